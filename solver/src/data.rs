@@ -1,0 +1,214 @@
+//! What a calibration is computed from: robot poses, stereo observations of the board, the board
+//! model, and (for the seed methods) which station plays which role in the protocol.
+
+use nalgebra::Point3;
+
+use crate::geometry::{kabsch_pose, validate_pose};
+use crate::{HandEyeError, Pose, Result, StereoPixel, StereoRig};
+
+/// The calibration board: its feature points in the target frame (metres, on the plane z = 0),
+/// indexed by point id.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Board {
+    /// Feature point `id` is `points[id]`, in the target frame, metres.
+    pub points: Vec<Point3<f64>>,
+}
+
+impl Board {
+    /// A planar grid of `cols x rows` points at `pitch_m` spacing, centred on the target origin.
+    /// Point `id = row * cols + col` sits at `((col - (cols-1)/2) pitch, (row - (rows-1)/2) pitch, 0)`.
+    pub fn grid(cols: usize, rows: usize, pitch_m: f64) -> Self {
+        let cx = (cols as f64 - 1.0) / 2.0;
+        let cy = (rows as f64 - 1.0) / 2.0;
+        let points = (0..rows)
+            .flat_map(|r| {
+                (0..cols).map(move |c| {
+                    Point3::new((c as f64 - cx) * pitch_m, (r as f64 - cy) * pitch_m, 0.0)
+                })
+            })
+            .collect();
+        Self { points }
+    }
+
+    /// The seed reference board: 11 x 8 points at 30 mm pitch.
+    pub fn reference() -> Self {
+        Self::grid(11, 8, 0.030)
+    }
+}
+
+/// One board point seen in both images.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObservedPoint {
+    /// Index into [`Board::points`].
+    pub id: usize,
+    /// Its image positions, pixels.
+    pub pixel: StereoPixel,
+}
+
+/// One station: the flange pose the robot reports and the board points the rig saw there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StationObservation {
+    /// Flange pose reported by the robot controller, in the base frame.
+    pub base_from_flange: Pose,
+    /// Board points identified in both images.
+    pub points: Vec<ObservedPoint>,
+}
+
+/// One station after triangulation: board points in the left camera frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointStation {
+    /// Flange pose reported by the robot, in the base frame.
+    pub base_from_flange: Pose,
+    /// `(id, point in the left camera frame, metres)`, sorted by id.
+    pub points: Vec<(usize, Point3<f64>)>,
+}
+
+/// A robot pose and the board pose measured at the same station: the input of every AX=XB and
+/// AX=YB method.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PosePair {
+    /// Flange pose in the base frame (`T_base_ee`).
+    pub base_from_flange: Pose,
+    /// Board pose in the left camera frame (`T_cam_target`).
+    pub cam_from_target: Pose,
+}
+
+/// Roles of the stations in the seed protocol (indices into the station list).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct SeedProtocol {
+    /// The reference station (the seed's index 0).
+    pub home: usize,
+    /// Stations reached from home by a pure translation of the flange.
+    pub translations: Vec<usize>,
+    /// Stations reached from home by a rotation of the flange about its own origin.
+    pub rotations: Vec<usize>,
+}
+
+impl SeedProtocol {
+    /// Classifies stations against `home` by their reported flange poses: a station whose
+    /// orientation equals home's within `angle_tol_rad` is a translation, one whose flange
+    /// origin equals home's within `position_tol_m` is a rotation; others get no seed role.
+    pub fn classify(
+        robot: &[Pose],
+        home: usize,
+        angle_tol_rad: f64,
+        position_tol_m: f64,
+    ) -> Result<Self> {
+        let Some(h) = robot.get(home) else {
+            return Err(HandEyeError::TooFewStations {
+                what: "stations",
+                got: robot.len(),
+                need: home + 1,
+            });
+        };
+        let mut protocol = Self {
+            home,
+            ..Self::default()
+        };
+        for (i, p) in robot.iter().enumerate() {
+            if i == home {
+                continue;
+            }
+            let angle = h.rotation.angle_to(&p.rotation);
+            let shift = (p.translation.vector - h.translation.vector).norm();
+            if angle <= angle_tol_rad && shift > position_tol_m {
+                protocol.translations.push(i);
+            } else if shift <= position_tol_m && angle > angle_tol_rad {
+                protocol.rotations.push(i);
+            }
+        }
+        Ok(protocol)
+    }
+}
+
+/// Everything the image-based methods consume: the rig, the board, the stations and optionally
+/// the seed protocol roles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CalibrationData {
+    /// The stereo rig (intrinsics and baseline).
+    pub rig: StereoRig,
+    /// The board model.
+    pub board: Board,
+    /// The stations, in the order they were visited.
+    pub stations: Vec<StationObservation>,
+    /// Roles for the seed methods; `None` lets them classify the stations themselves
+    /// (home = station 0, tolerances 1e-6 rad and 1e-6 m).
+    pub protocol: Option<SeedProtocol>,
+}
+
+impl CalibrationData {
+    /// Checks the rig, every robot pose and every observation (ids on the board, finite pixels).
+    pub fn validate(&self) -> Result<()> {
+        self.rig.validate()?;
+        for (i, s) in self.stations.iter().enumerate() {
+            validate_pose(&s.base_from_flange, &format!("robot pose of station {i}"))?;
+            for p in &s.points {
+                if p.id >= self.board.points.len() {
+                    return Err(HandEyeError::Protocol {
+                        station: i,
+                        reason: format!(
+                            "point id {} is not on the board ({} points)",
+                            p.id,
+                            self.board.points.len()
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The seed protocol roles: the given ones, or a classification of the robot poses.
+    pub fn seed_protocol(&self) -> Result<SeedProtocol> {
+        match &self.protocol {
+            Some(p) => Ok(p.clone()),
+            None => {
+                let robot: Vec<Pose> = self.stations.iter().map(|s| s.base_from_flange).collect();
+                SeedProtocol::classify(&robot, 0, 1e-6, 1e-6)
+            }
+        }
+    }
+
+    /// Triangulates every observed point of every station with eq. (1).
+    pub fn point_stations(&self) -> Result<Vec<PointStation>> {
+        self.validate()?;
+        self.stations
+            .iter()
+            .map(|s| {
+                let mut points = s
+                    .points
+                    .iter()
+                    .map(|p| Ok((p.id, self.rig.triangulate(&p.pixel)?)))
+                    .collect::<Result<Vec<_>>>()?;
+                points.sort_by_key(|(id, _)| *id);
+                Ok(PointStation {
+                    base_from_flange: s.base_from_flange,
+                    points,
+                })
+            })
+            .collect()
+    }
+
+    /// The robot pose and the board pose in the camera for every station, the board pose fitted
+    /// to the triangulated points by Kabsch.
+    pub fn pose_pairs(&self) -> Result<Vec<PosePair>> {
+        self.point_stations()?
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                Ok(PosePair {
+                    base_from_flange: s.base_from_flange,
+                    cam_from_target: fit_board_pose(&self.board, s, i)?,
+                })
+            })
+            .collect()
+    }
+}
+
+/// Fits the board model to one station's triangulated points (Kabsch with the determinant fix):
+/// the board pose in the left camera frame.
+pub fn fit_board_pose(board: &Board, station: &PointStation, index: usize) -> Result<Pose> {
+    let model: Vec<Point3<f64>> = station.points.iter().map(|(id, _)| board.points[*id]).collect();
+    let measured: Vec<Point3<f64>> = station.points.iter().map(|(_, p)| *p).collect();
+    kabsch_pose(&model, &measured, &format!("board points of station {index}"))
+}

@@ -1,0 +1,75 @@
+//! Eye-to-hand calibration of a six-axis robot and a fixed, rectified parallel stereo rig.
+//!
+//! The robot holds a planar calibration board (the *target*) at its flange; the stereo rig is
+//! fixed in the robot's world. The crate estimates `base_from_cam` (the pose of the left camera in
+//! the robot base frame) and `flange_from_target` (the board's mounting on the flange) from robot
+//! poses and stereo observations of the board, with:
+//!
+//! * the seed method of Xie & Peng (2018), literally ([`Method::XiePeng`]) and corrected
+//!   ([`Method::XiePengLs`]), see [`seed`];
+//! * the AX=XB classics Tsai-Lenz, Shiu-Ahmad, Park-Martin, Horaud-Dornaika, Daniilidis and
+//!   Andreff, and the AX=YB methods of Shah and Li, see [`methods`];
+//! * maximum-likelihood refinement on the stereo reprojection error ([`refine`]) and the
+//!   Cramer-Rao bound of the whole problem ([`refine::cramer_rao_bound`]).
+//!
+//! It depends on nalgebra and nothing that renders or simulates, so it runs on a real robot's data.
+//!
+//! # Conventions
+//! * **Poses** are [`Pose`] (`nalgebra::Isometry3<f64>`) named `a_from_b`: the pose of frame `b`
+//!   in frame `a`, mapping `b`-coordinates into `a`-coordinates (`p_a = a_from_b * p_b`). File
+//!   formats spell the same thing `T_a_b`. Frames: `base` (robot base), `flange` (robot end
+//!   flange, also called `ee`), `target` (calibration board), `cam` (the *left* rectified camera).
+//! * **Camera optical frame**: x right, y down, z forward (along the optical axis).
+//! * **Units**: metres and radians inside the library; pixels for image coordinates, with (0, 0)
+//!   at the centre of the top-left pixel. Reports may convert to millimetres and degrees; every
+//!   such field says so in its name (`_mm`, `_deg`).
+//! * **Quaternions** are nalgebra's `UnitQuaternion`, whose coordinates are stored (i, j, k, w);
+//!   wherever this crate reads or writes a quaternion as four numbers the order is named.
+//! * **Unknowns**: every station obeys `base_from_flange_i * flange_from_target =
+//!   base_from_cam * cam_from_target_i` (the AX=YB form with A = robot pose, X =
+//!   `flange_from_target`, Y = `base_from_cam`, B = board pose in the camera).
+//!
+//! # Example
+//! ```
+//! use handeye_solver::{Method, PairPolicy, SolveOptions, reference::ReferenceSetup};
+//!
+//! // The seed's reference rig and 13-station protocol, observed without noise.
+//! let setup = ReferenceSetup::seed_protocol();
+//! let data = setup.observe_exact().unwrap();
+//! let options = SolveOptions::default();
+//! for method in [Method::XiePengLs, Method::TsaiLenz, Method::MlRefine] {
+//!     let solution = handeye_solver::calibrate(method, &data, &options).unwrap();
+//!     let err = solution.errors_against(&setup.truth);
+//!     assert!(err.base_cam_rot_deg < 1e-7 && err.base_cam_trans_mm < 1e-6, "{method}: {err:?}");
+//! }
+//! # let _ = PairPolicy::All;
+//! ```
+#![deny(missing_docs)]
+
+pub mod data;
+pub mod error;
+pub mod geometry;
+pub mod methods;
+pub mod motion;
+pub mod observability;
+pub mod reference;
+pub mod refine;
+pub mod rig;
+pub mod seed;
+mod solve;
+
+pub use data::{Board, CalibrationData, PointStation, PosePair, SeedProtocol, StationObservation};
+pub use error::HandEyeError;
+pub use motion::PairPolicy;
+pub use rig::{StereoPixel, StereoRig};
+pub use solve::{
+    HandEyeTransforms, UnknownMethod,
+    HandEyeSolution, Method, PoseErrors, SolveOptions, StepCondition, calibrate,
+    calibrate_from_poses,
+};
+
+/// A rigid transform in metres; named `a_from_b` wherever it is stored (see the crate docs).
+pub type Pose = nalgebra::Isometry3<f64>;
+
+/// Result of every fallible function in this crate.
+pub type Result<T, E = HandEyeError> = std::result::Result<T, E>;

@@ -1,0 +1,101 @@
+//! Daniilidis (1999), "Hand-eye calibration using dual quaternions", IJRR 18(3): rotation and
+//! translation together from the two-dimensional null space of the stacked 6x8 screw
+//! congruence system.
+
+use nalgebra::{Matrix2, Quaternion, SMatrix, SVector, SymmetricEigen, UnitQuaternion, Vector4};
+
+use super::quat_wxyz;
+use crate::geometry::skew;
+use crate::motion::Motion;
+use crate::{HandEyeError, Pose, Result};
+
+/// Dual quaternion (real, dual) of a pose with the real part's w >= 0; the dual part is
+/// `0.5 t q` with `t` as a pure quaternion. Both as (w, x, y, z).
+fn dual_quaternion(pose: &Pose) -> (Vector4<f64>, Vector4<f64>) {
+    let real = quat_wxyz(&pose.rotation);
+    let t = pose.translation.vector;
+    let tq = Vector4::new(0.0, t.x, t.y, t.z);
+    let dual = super::horaud_dornaika::q_left(&tq) * real * 0.5;
+    (real, dual)
+}
+
+/// Solves `A X = X B` for `X = cam_from_base` by Daniilidis' dual-quaternion SVD. The 8x8 normal
+/// matrix of the stacked system replaces the SVD of the tall matrix (same right singular
+/// vectors); the two null vectors are combined under the unit-norm and orthogonality constraints
+/// of a dual quaternion.
+pub fn daniilidis(motions: &[Motion]) -> Result<Pose> {
+    let mut gram = SMatrix::<f64, 8, 8>::zeros();
+    for m in motions {
+        let (a, a_d) = dual_quaternion(&m.cam);
+        let (b, b_d) = dual_quaternion(&m.base);
+        let va = a.fixed_rows::<3>(1).into_owned();
+        let vb = b.fixed_rows::<3>(1).into_owned();
+        let vad = a_d.fixed_rows::<3>(1).into_owned();
+        let vbd = b_d.fixed_rows::<3>(1).into_owned();
+        let mut s = SMatrix::<f64, 6, 8>::zeros();
+        s.fixed_view_mut::<3, 1>(0, 0).copy_from(&(va - vb));
+        s.fixed_view_mut::<3, 3>(0, 1).copy_from(&skew(&(va + vb)));
+        s.fixed_view_mut::<3, 1>(3, 0).copy_from(&(vad - vbd));
+        s.fixed_view_mut::<3, 3>(3, 1).copy_from(&skew(&(vad + vbd)));
+        s.fixed_view_mut::<3, 1>(3, 4).copy_from(&(va - vb));
+        s.fixed_view_mut::<3, 3>(3, 5).copy_from(&skew(&(va + vb)));
+        gram += s.transpose() * s;
+    }
+    let eig = SymmetricEigen::new(gram);
+    let mut order: [usize; 8] = [0, 1, 2, 3, 4, 5, 6, 7];
+    order.sort_by(|&x, &y| eig.eigenvalues[x].total_cmp(&eig.eigenvalues[y]));
+    let max = eig.eigenvalues.max();
+    if !(max > 0.0) || eig.eigenvalues[order[2]] <= 1e-12 * max {
+        return Err(HandEyeError::Degenerate {
+            reason: "Daniilidis: the null space of the screw system is more than 2-dimensional \
+                     (rotations about fewer than two non-parallel axes)"
+                .into(),
+        });
+    }
+    let v1: SVector<f64, 8> = eig.eigenvectors.column(order[0]).into_owned();
+    let v2: SVector<f64, 8> = eig.eigenvectors.column(order[1]).into_owned();
+    let (u1, w1) = (v1.fixed_rows::<4>(0), v1.fixed_rows::<4>(4));
+    let (u2, w2) = (v2.fixed_rows::<4>(0), v2.fixed_rows::<4>(4));
+    // Orthogonality q . q' = 0 is the quadratic form x^T Q x = 0 in x = (l1, l2); unit norm of
+    // q is x^T G x = 1.
+    let q_form = Matrix2::new(
+        u1.dot(&w1),
+        0.5 * (u1.dot(&w2) + u2.dot(&w1)),
+        0.5 * (u1.dot(&w2) + u2.dot(&w1)),
+        u2.dot(&w2),
+    );
+    let g_form = Matrix2::new(u1.dot(&u1), u1.dot(&u2), u1.dot(&u2), u2.dot(&u2));
+    let qe = SymmetricEigen::new(q_form);
+    let (m0, m1) = (qe.eigenvalues[0], qe.eigenvalues[1]);
+    let e0 = qe.eigenvectors.column(0).into_owned();
+    let e1 = qe.eigenvectors.column(1).into_owned();
+    let candidates = if m0 * m1 < 0.0 {
+        let r = (-m0 / m1).sqrt();
+        vec![e0 + e1 * r, e0 - e1 * r]
+    } else if m0.abs() <= m1.abs() {
+        vec![e0]
+    } else {
+        vec![e1]
+    };
+    let best = candidates
+        .into_iter()
+        .map(|x| {
+            let norm = (x.transpose() * g_form * x)[0];
+            (x, norm)
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .filter(|(_, n)| *n > 0.0)
+        .ok_or_else(|| HandEyeError::Degenerate {
+            reason: "Daniilidis: no real dual-quaternion solution".into(),
+        })?;
+    let x = best.0 / best.1.sqrt();
+    let real = u1 * x[0] + u2 * x[1];
+    let dual = w1 * x[0] + w2 * x[1];
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(real[0], real[1], real[2], real[3]));
+    // t = 2 q' q*, taken with the normalised real part.
+    let scale = 1.0 / real.norm();
+    let conj = Vector4::new(real[0], -real[1], -real[2], -real[3]) * scale;
+    let tq = super::horaud_dornaika::q_left(&(dual * (2.0 * scale))) * conj;
+    let t = nalgebra::Vector3::new(tq[1], tq[2], tq[3]);
+    Ok(Pose::from_parts(t.into(), q))
+}

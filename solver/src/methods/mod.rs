@@ -1,0 +1,80 @@
+//! The classic closed-form hand-eye methods.
+//!
+//! AX=XB methods ([`tsai_lenz`], [`shiu_ahmad`], [`park_martin`], [`horaud_dornaika`],
+//! [`daniilidis`], [`andreff`]) take eye-to-hand motions (see [`crate::motion`]) and return
+//! `X = cam_from_base`. AX=YB methods ([`shah`], [`li`]) take the absolute pose pairs and return
+//! both `flange_from_target` and `base_from_cam` directly.
+
+pub mod andreff;
+pub mod daniilidis;
+pub mod horaud_dornaika;
+pub mod li;
+pub mod park_martin;
+pub mod shah;
+pub mod shiu_ahmad;
+pub mod tsai_lenz;
+
+use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, SymmetricEigen, UnitQuaternion, Vector4};
+
+use crate::geometry::nearest_rotation;
+use crate::{HandEyeError, Result};
+
+/// A unit quaternion as (w, x, y, z) with w >= 0, so that paired rotations of equal angle get
+/// equal scalar parts.
+pub(crate) fn quat_wxyz(q: &UnitQuaternion<f64>) -> Vector4<f64> {
+    let q = q.quaternion();
+    let v = Vector4::new(q.w, q.i, q.j, q.k);
+    if q.w < 0.0 { -v } else { v }
+}
+
+/// Column-major 9-vector of a 3x3 matrix reshaped back, scaled to det +1 and projected onto
+/// SO(3) (the normalisation of the Kronecker methods).
+pub(crate) fn rotation_from_vec9(v: &[f64], what: &str) -> Result<Rotation3<f64>> {
+    let m = Matrix3::from_column_slice(v);
+    let det = m.determinant();
+    if !det.is_finite() || det.abs() < 1e-12 {
+        return Err(HandEyeError::Degenerate {
+            reason: format!("{what}: the linear solution is singular (det {det:.3e})"),
+        });
+    }
+    let scale = det.signum() / det.abs().cbrt();
+    nearest_rotation(&(m * scale), what)
+}
+
+/// Eigen-decomposition of a symmetric matrix with eigenvalues sorted ascending.
+pub(crate) fn sorted_eigen(m: DMatrix<f64>) -> (DVector<f64>, DMatrix<f64>) {
+    let eig = SymmetricEigen::new(m);
+    let n = eig.eigenvalues.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let values = DVector::from_iterator(n, order.iter().map(|&k| eig.eigenvalues[k]));
+    let vectors = DMatrix::from_columns(
+        &order
+            .iter()
+            .map(|&k| eig.eigenvectors.column(k).into_owned())
+            .collect::<Vec<_>>(),
+    );
+    (values, vectors)
+}
+
+/// Solves the symmetric positive semi-definite system `a x = b`, failing with
+/// [`HandEyeError::Degenerate`] when `a` is rank deficient (relative eigenvalue below 1e-12).
+pub(crate) fn solve_checked(a: DMatrix<f64>, b: DVector<f64>, what: &str) -> Result<DVector<f64>> {
+    let (values, vectors) = sorted_eigen(a);
+    let max = values[values.len() - 1];
+    if !(max > 0.0) || values[0] <= 1e-12 * max {
+        return Err(HandEyeError::Degenerate {
+            reason: format!(
+                "{what} is rank deficient (eigenvalue ratio {:.1e}); rotate about at least two \
+                 non-parallel axes",
+                if max > 0.0 { values[0] / max } else { 0.0 }
+            ),
+        });
+    }
+    let mut x = DVector::zeros(b.len());
+    for k in 0..values.len() {
+        let v = vectors.column(k);
+        x += v * (v.dot(&b) / values[k]);
+    }
+    Ok(x)
+}

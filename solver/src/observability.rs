@@ -1,0 +1,105 @@
+//! Observability descriptors of a motion set, and the checks the AX=XB / AX=YB methods run
+//! before solving.
+
+use nalgebra::{Matrix3, SymmetricEigen};
+
+use crate::motion::Motion;
+use crate::{HandEyeError, Result};
+
+/// How well a set of relative motions determines the hand-eye transform.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observability {
+    /// Number of motions.
+    pub motions: usize,
+    /// Motions whose flange rotation exceeds the minimum rotation angle.
+    pub rotational_motions: usize,
+    /// Smallest flange rotation angle among the motions, degrees.
+    pub min_rotation_deg: f64,
+    /// Largest flange rotation angle among the motions, degrees.
+    pub max_rotation_deg: f64,
+    /// Spread of the rotation axes of the rotational motions, degrees: `2 asin(sqrt(l2))` with
+    /// `l2` the middle eigenvalue of the mean of `k k^T`; two axes at angle phi give phi, three
+    /// orthogonal axes 70.5, a single axis 0.
+    pub rotation_axis_spread_deg: f64,
+    /// `sqrt(l_min / l_max)` of `sum (R_B - I)^T (R_B - I)`: the condition of the stacked
+    /// translation system (0 = unobservable, 1 = ideal).
+    pub translation_condition: f64,
+}
+
+impl Observability {
+    /// Describes `motions`, counting as rotational those rotating by more than
+    /// `min_rotation_rad`.
+    pub fn of(motions: &[Motion], min_rotation_rad: f64) -> Self {
+        let mut axes = Matrix3::zeros();
+        let mut stacked = Matrix3::zeros();
+        let mut rotational = 0usize;
+        let (mut min_a, mut max_a) = (f64::INFINITY, 0.0f64);
+        for m in motions {
+            let angle = m.base.rotation.angle();
+            min_a = min_a.min(angle);
+            max_a = max_a.max(angle);
+            if angle > min_rotation_rad
+                && let Some(axis) = m.base.rotation.axis()
+            {
+                axes += axis.into_inner() * axis.transpose();
+                rotational += 1;
+            }
+            let c = m.base.rotation.to_rotation_matrix().into_inner() - Matrix3::identity();
+            stacked += c.transpose() * c;
+        }
+        let spread = if rotational >= 2 {
+            let mut l = SymmetricEigen::new(axes / rotational as f64).eigenvalues;
+            l.as_mut_slice().sort_by(|a, b| b.total_cmp(a));
+            2.0 * l[1].clamp(0.0, 1.0).sqrt().asin()
+        } else {
+            0.0
+        };
+        let eig = SymmetricEigen::new(stacked).eigenvalues;
+        let condition = if eig.max() > 0.0 {
+            (eig.min().max(0.0) / eig.max()).sqrt()
+        } else {
+            0.0
+        };
+        Self {
+            motions: motions.len(),
+            rotational_motions: rotational,
+            min_rotation_deg: if motions.is_empty() { 0.0 } else { min_a.to_degrees() },
+            max_rotation_deg: max_a.to_degrees(),
+            rotation_axis_spread_deg: spread.to_degrees(),
+            translation_condition: condition,
+        }
+    }
+
+    /// Fails unless at least two motions rotate and their axes spread by `min_axis_spread_deg`:
+    /// the condition for every AX=XB and AX=YB method to determine the rotation.
+    pub fn require_rotations(&self, min_axis_spread_deg: f64) -> Result<()> {
+        if self.rotational_motions < 2 {
+            return Err(if self.motions < 2 {
+                HandEyeError::TooFewStations {
+                    what: "motions (station pairs)",
+                    got: self.motions,
+                    need: 2,
+                }
+            } else {
+                HandEyeError::Degenerate {
+                    reason: format!(
+                        "only {} of {} motions rotate the flange; AX=XB needs at least two \
+                         rotations about non-parallel axes",
+                        self.rotational_motions, self.motions
+                    ),
+                }
+            });
+        }
+        if self.rotation_axis_spread_deg < min_axis_spread_deg {
+            return Err(HandEyeError::Degenerate {
+                reason: format!(
+                    "all rotations are about one axis (axis spread {:.3} deg < {:.3} deg); the \
+                     rotation about it and the translation along it are unobservable: add a \
+                     rotation about a non-parallel axis",
+                    self.rotation_axis_spread_deg, min_axis_spread_deg
+                ),
+            });
+        }
+        Ok(())
+    }
+}

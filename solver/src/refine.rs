@@ -1,0 +1,381 @@
+//! Maximum-likelihood refinement on the stereo reprojection error, its covariance, and the
+//! Cramer-Rao bound of the eye-to-hand problem.
+//!
+//! # Model
+//! Board point `b_j` (target frame) at station `i` is seen at
+//! `P_ij = cam_from_base * base_from_flange_i * flange_from_target * b_j` and projected into both
+//! images; the four coordinates `(x_l, y_l, x_r, y_r)` carry independent Gaussian noise of
+//! `pixel_sigma_px`. The 12 parameters are a left perturbation `(omega, v)` of `cam_from_base`
+//! (`P -> P + omega x P + v`) and a right perturbation `(omega2, v2)` of `flange_from_target`
+//! (`b -> b + omega2 x b + v2`), radians and metres. Updates use the SO(3) exponential map for
+//! rotations with additive translation increments.
+//!
+//! With robot pose noise ([`PoseSigma`], a right perturbation of each reported flange pose) the
+//! residuals of one station are correlated; each station is whitened by
+//! `C_i = sigma^2 I + J_a,i S_a J_a,i^T` (errors-in-variables), using the Woodbury identity so
+//! the cost stays linear in the number of points.
+
+use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, SVector, SymmetricEigen, UnitQuaternion};
+
+use crate::data::{CalibrationData, StationObservation};
+use crate::geometry::skew;
+use crate::{Board, HandEyeError, Pose, Result, StereoRig};
+
+type Mat12 = SMatrix<f64, 12, 12>;
+type Vec12 = SVector<f64, 12>;
+
+/// Per-axis 1-sigma noise of a reported flange pose, as a right perturbation in the flange frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseSigma {
+    /// Rotation noise per axis, radians.
+    pub rotation_rad: f64,
+    /// Translation noise per axis, metres.
+    pub translation_m: f64,
+}
+
+/// Settings of [`ml_refine`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefineOptions {
+    /// The pixel noise (1 sigma per coordinate, pixels) used to scale the covariance; `None`
+    /// estimates it from the final residuals. Required when `robot_pose_sigma` is set.
+    /// Default: `None`.
+    pub pixel_sigma_px: Option<f64>,
+    /// Robot pose noise to whiten each station by (errors-in-variables). Default: `None`
+    /// (exact robot).
+    pub robot_pose_sigma: Option<PoseSigma>,
+    /// Levenberg-Marquardt iteration limit. Default: 50.
+    pub max_iterations: usize,
+}
+
+impl Default for RefineOptions {
+    fn default() -> Self {
+        Self {
+            pixel_sigma_px: None,
+            robot_pose_sigma: None,
+            max_iterations: 50,
+        }
+    }
+}
+
+/// 1-sigma uncertainty of a calibration: the square root of the trace of each 3x3 block of the
+/// covariance (the RMS of the rotation angle error and of the translation error norm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolutionSigma {
+    /// Rotation of `base_from_cam`, degrees.
+    pub base_cam_rot_deg: f64,
+    /// Translation of `base_from_cam` (the camera position in the base), millimetres.
+    pub base_cam_trans_mm: f64,
+    /// Rotation of `flange_from_target`, degrees.
+    pub flange_target_rot_deg: f64,
+    /// Translation of `flange_from_target`, millimetres.
+    pub flange_target_trans_mm: f64,
+}
+
+impl SolutionSigma {
+    fn from_covariance(c: &Mat12) -> Self {
+        let block = |k: usize| {
+            (c[(k, k)] + c[(k + 1, k + 1)] + c[(k + 2, k + 2)])
+                .max(0.0)
+                .sqrt()
+        };
+        Self {
+            base_cam_rot_deg: block(0).to_degrees(),
+            base_cam_trans_mm: block(3) * 1e3,
+            flange_target_rot_deg: block(6).to_degrees(),
+            flange_target_trans_mm: block(9) * 1e3,
+        }
+    }
+}
+
+/// The result of [`ml_refine`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refined {
+    /// Refined pose of the left camera in the base frame.
+    pub base_from_cam: Pose,
+    /// Refined board mounting.
+    pub flange_from_target: Pose,
+    /// Covariance of the 12 parameters (see the module docs for their order and frames).
+    pub covariance: Mat12,
+    /// 1-sigma summary of `covariance`.
+    pub sigma: SolutionSigma,
+    /// Levenberg-Marquardt iterations run.
+    pub iterations: usize,
+    /// RMS reprojection residual per coordinate at the solution, pixels.
+    pub rms_px: f64,
+}
+
+/// The Cramer-Rao bound of a calibration set-up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CramerRaoBound {
+    /// Inverse Fisher information of the 12 parameters.
+    pub covariance: Mat12,
+    /// The bound as 1-sigma RMS errors.
+    pub sigma: SolutionSigma,
+}
+
+/// Normal equations accumulated over all stations, in units of the noise.
+struct Normal {
+    h: Mat12,
+    g: Vec12,
+    cost: f64,
+    residuals: usize,
+}
+
+fn retract(cam_from_base: &Pose, flange_from_target: &Pose, d: &Vec12) -> (Pose, Pose) {
+    let left = Pose::from_parts(
+        nalgebra::Vector3::new(d[3], d[4], d[5]).into(),
+        UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(d[0], d[1], d[2])),
+    );
+    let right = Pose::from_parts(
+        nalgebra::Vector3::new(d[9], d[10], d[11]).into(),
+        UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(d[6], d[7], d[8])),
+    );
+    (left * cam_from_base, flange_from_target * right)
+}
+
+fn accumulate(
+    rig: &StereoRig,
+    board: &Board,
+    stations: &[StationObservation],
+    cam_from_base: &Pose,
+    flange_from_target: &Pose,
+    sigma_px: f64,
+    robot: Option<&PoseSigma>,
+) -> Result<Normal> {
+    let w = 1.0 / (sigma_px * sigma_px);
+    let r_cb = cam_from_base.rotation.to_rotation_matrix().into_inner();
+    let r_ft = flange_from_target.rotation.to_rotation_matrix().into_inner();
+    let robot_info = robot.map(|s| {
+        let rot = 1.0 / (s.rotation_rad * s.rotation_rad);
+        let tr = 1.0 / (s.translation_m * s.translation_m);
+        Matrix6::from_diagonal(&SVector::<f64, 6>::new(rot, rot, rot, tr, tr, tr))
+    });
+    let mut out = Normal {
+        h: Mat12::zeros(),
+        g: Vec12::zeros(),
+        cost: 0.0,
+        residuals: 0,
+    };
+    for s in stations {
+        let r_a = s.base_from_flange.rotation.to_rotation_matrix().into_inner();
+        let r_ca = r_cb * r_a;
+        let r_total = r_ca * r_ft;
+        let mut jtj = Mat12::zeros();
+        let mut jtr = Vec12::zeros();
+        let mut ata = Matrix6::zeros();
+        let mut atj = SMatrix::<f64, 6, 12>::zeros();
+        let mut atr = SVector::<f64, 6>::zeros();
+        let mut rtr = 0.0;
+        for obs in &s.points {
+            let b = board.points[obs.id];
+            let q_f = flange_from_target * b;
+            let p = cam_from_base * (s.base_from_flange * q_f);
+            let pred = rig.project(&p)?;
+            let r = nalgebra::Vector4::new(
+                pred.left.x - obs.pixel.left.x,
+                pred.left.y - obs.pixel.left.y,
+                pred.right.x - obs.pixel.right.x,
+                pred.right.y - obs.pixel.right.y,
+            );
+            let jp = rig.projection_jacobian(&p);
+            let mut dp = SMatrix::<f64, 3, 12>::zeros();
+            dp.fixed_view_mut::<3, 3>(0, 0).copy_from(&-skew(&p.coords));
+            dp.fixed_view_mut::<3, 3>(0, 3).copy_from(&Matrix3::identity());
+            dp.fixed_view_mut::<3, 3>(0, 6)
+                .copy_from(&(-r_total * skew(&b.coords)));
+            dp.fixed_view_mut::<3, 3>(0, 9).copy_from(&r_total);
+            let j = jp * dp;
+            jtj += j.transpose() * j;
+            jtr += j.transpose() * r;
+            rtr += r.norm_squared();
+            if robot_info.is_some() {
+                let mut da = SMatrix::<f64, 3, 6>::zeros();
+                da.fixed_view_mut::<3, 3>(0, 0)
+                    .copy_from(&(-r_ca * skew(&q_f.coords)));
+                da.fixed_view_mut::<3, 3>(0, 3).copy_from(&r_ca);
+                let ja = jp * da;
+                ata += ja.transpose() * ja;
+                atj += ja.transpose() * j;
+                atr += ja.transpose() * r;
+            }
+        }
+        out.residuals += 4 * s.points.len();
+        if let Some(info) = &robot_info {
+            // Woodbury: C^-1 = w (I - J_a M^-1 J_a^T), M = sigma^2 S_a^-1 + J_a^T J_a.
+            let m = info * (sigma_px * sigma_px) + ata;
+            let Some(chol) = Cholesky::new(m) else {
+                return Err(HandEyeError::Degenerate {
+                    reason: "robot pose whitening matrix is not positive definite".into(),
+                });
+            };
+            let m_atj = chol.solve(&atj);
+            let m_atr = chol.solve(&atr);
+            jtj -= atj.transpose() * m_atj;
+            jtr -= atj.transpose() * m_atr;
+            rtr -= atr.dot(&m_atr);
+        }
+        out.h += jtj * w;
+        out.g += jtr * w;
+        out.cost += rtr * w;
+    }
+    Ok(out)
+}
+
+fn check_information(h: &Mat12) -> Result<Mat12> {
+    let eig = SymmetricEigen::new(*h);
+    let max = eig.eigenvalues.max();
+    let min = eig.eigenvalues.min();
+    if !(max > 0.0) || !(min > 1e-12 * max) {
+        return Err(HandEyeError::Degenerate {
+            reason: format!(
+                "the Fisher information of the 12 parameters is singular (eigenvalue ratio \
+                 {:.1e}): the station set does not determine base_from_cam and \
+                 flange_from_target (rotate about two non-parallel axes)",
+                if max > 0.0 { min / max } else { 0.0 }
+            ),
+        });
+    }
+    let mut inv = Mat12::zeros();
+    for k in 0..12 {
+        let v = eig.eigenvectors.column(k);
+        inv += v * v.transpose() / eig.eigenvalues[k];
+    }
+    Ok(inv)
+}
+
+/// Refines `base_from_cam` and `flange_from_target` by Levenberg-Marquardt on the stereo
+/// reprojection error of every observed board point at every station, starting from the given
+/// estimate (any closed form). Returns the refined transforms and their covariance from the
+/// Fisher information at the solution.
+pub fn ml_refine(
+    data: &CalibrationData,
+    base_from_cam: &Pose,
+    flange_from_target: &Pose,
+    options: &RefineOptions,
+) -> Result<Refined> {
+    data.validate()?;
+    if options.robot_pose_sigma.is_some() && options.pixel_sigma_px.is_none() {
+        return Err(HandEyeError::MissingInput {
+            method: "ml-refine with robot pose whitening",
+            needs: "the pixel sigma (RefineOptions::pixel_sigma_px)",
+        });
+    }
+    if let Some(s) = options.pixel_sigma_px
+        && !(s > 0.0 && s.is_finite())
+    {
+        return Err(HandEyeError::NonFinite {
+            what: format!("pixel sigma {s} (must be positive)"),
+        });
+    }
+    let total: usize = data.stations.iter().map(|s| s.points.len()).sum();
+    if total * 4 <= 12 {
+        return Err(HandEyeError::TooFewStations {
+            what: "observed points",
+            got: total,
+            need: 4,
+        });
+    }
+    let sigma = options.pixel_sigma_px.unwrap_or(1.0);
+    let robot = options.robot_pose_sigma.as_ref();
+    let eval = |c: &Pose, f: &Pose| {
+        accumulate(&data.rig, &data.board, &data.stations, c, f, sigma, robot)
+    };
+    let mut cam_from_base = base_from_cam.inverse();
+    let mut mounting = *flange_from_target;
+    let mut normal = eval(&cam_from_base, &mounting)?;
+    let mut lambda = 1e-6;
+    let mut iterations = 0;
+    while iterations < options.max_iterations {
+        iterations += 1;
+        let mut damped = normal.h;
+        for k in 0..12 {
+            damped[(k, k)] += lambda * normal.h[(k, k)].max(1e-12);
+        }
+        let Some(chol) = Cholesky::new(damped) else {
+            lambda *= 10.0;
+            continue;
+        };
+        let step = -chol.solve(&normal.g);
+        let (c, f) = retract(&cam_from_base, &mounting, &step);
+        match eval(&c, &f) {
+            Ok(candidate) if candidate.cost <= normal.cost => {
+                let decrease = normal.cost - candidate.cost;
+                cam_from_base = c;
+                mounting = f;
+                normal = candidate;
+                lambda = (lambda * 0.1).max(1e-12);
+                if decrease <= 1e-14 * normal.cost.max(1e-300) || step.norm() < 1e-13 {
+                    break;
+                }
+            }
+            _ => {
+                lambda *= 10.0;
+                if lambda > 1e12 {
+                    break;
+                }
+            }
+        }
+    }
+    if !normal.cost.is_finite() {
+        return Err(HandEyeError::NoConvergence {
+            iterations,
+            rms_px: f64::INFINITY,
+        });
+    }
+    let rms_px = sigma * (normal.cost / normal.residuals as f64).sqrt();
+    let mut covariance = check_information(&normal.h)?;
+    if options.pixel_sigma_px.is_none() {
+        // Residual-based variance estimate in place of the unit sigma used so far.
+        let dof = (normal.residuals - 12) as f64;
+        covariance *= normal.cost / dof;
+    }
+    Ok(Refined {
+        base_from_cam: cam_from_base.inverse(),
+        flange_from_target: mounting,
+        sigma: SolutionSigma::from_covariance(&covariance),
+        covariance,
+        iterations,
+        rms_px,
+    })
+}
+
+/// The Cramer-Rao bound on `base_from_cam` and `flange_from_target` for a rig, a board, the true
+/// flange poses of a station set and the true transforms, with `pixel_sigma_px` of noise per
+/// image coordinate and optionally robot pose noise. Only board points in front of the rig and
+/// inside both images count. The result bounds the RMS error of any unbiased estimator.
+pub fn cramer_rao_bound(
+    rig: &StereoRig,
+    board: &Board,
+    true_base_from_flange: &[Pose],
+    true_base_from_cam: &Pose,
+    true_flange_from_target: &Pose,
+    pixel_sigma_px: f64,
+    robot_pose_sigma: Option<PoseSigma>,
+) -> Result<CramerRaoBound> {
+    if !(pixel_sigma_px > 0.0 && pixel_sigma_px.is_finite()) {
+        return Err(HandEyeError::NonFinite {
+            what: format!("pixel sigma {pixel_sigma_px} (must be positive)"),
+        });
+    }
+    let stations = crate::reference::observe(
+        rig,
+        board,
+        true_base_from_flange,
+        true_base_from_cam,
+        true_flange_from_target,
+    )?;
+    let normal = accumulate(
+        rig,
+        board,
+        &stations,
+        &true_base_from_cam.inverse(),
+        true_flange_from_target,
+        pixel_sigma_px,
+        robot_pose_sigma.as_ref(),
+    )?;
+    let covariance = check_information(&normal.h)?;
+    Ok(CramerRaoBound {
+        sigma: SolutionSigma::from_covariance(&covariance),
+        covariance,
+    })
+}

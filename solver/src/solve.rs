@@ -1,0 +1,367 @@
+//! The method catalogue and the one entry point, [`calibrate`].
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::data::{CalibrationData, PosePair};
+use crate::geometry::validate_pose;
+use crate::methods;
+use crate::motion::{PairPolicy, eye_to_hand_motions, flange_from_target_given};
+use crate::observability::Observability;
+use crate::refine::{RefineOptions, SolutionSigma, ml_refine};
+use crate::seed::{SeedOptions, xie_peng, xie_peng_ls};
+use crate::{HandEyeError, Pose, Result};
+
+/// Every hand-eye method of the crate, named as on the command line and in files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Method {
+    /// `xie-peng`: the literal seed method (eqs. 9 and 11).
+    XiePeng,
+    /// `xie-peng-ls`: the corrected seed method (Kabsch rotation, joint linear translation).
+    XiePengLs,
+    /// `tsai-lenz`: Tsai & Lenz 1989, AX=XB.
+    TsaiLenz,
+    /// `shiu-ahmad`: Shiu & Ahmad 1989, AX=XB.
+    ShiuAhmad,
+    /// `park-martin`: Park & Martin 1994, AX=XB.
+    ParkMartin,
+    /// `horaud-dornaika`: Horaud & Dornaika 1995, AX=XB.
+    HoraudDornaika,
+    /// `daniilidis`: Daniilidis 1999, AX=XB by dual quaternions.
+    Daniilidis,
+    /// `andreff`: Andreff et al. 2001, AX=XB by Kronecker products.
+    Andreff,
+    /// `shah`: Shah 2013, AX=YB.
+    Shah,
+    /// `li`: Li et al. 2010, AX=YB.
+    Li,
+    /// `ml-refine`: maximum likelihood on the stereo reprojection error.
+    MlRefine,
+}
+
+impl Method {
+    /// All methods, in report order.
+    pub const ALL: [Method; 11] = [
+        Method::XiePeng,
+        Method::XiePengLs,
+        Method::TsaiLenz,
+        Method::ShiuAhmad,
+        Method::ParkMartin,
+        Method::HoraudDornaika,
+        Method::Daniilidis,
+        Method::Andreff,
+        Method::Shah,
+        Method::Li,
+        Method::MlRefine,
+    ];
+
+    /// The kebab-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::XiePeng => "xie-peng",
+            Method::XiePengLs => "xie-peng-ls",
+            Method::TsaiLenz => "tsai-lenz",
+            Method::ShiuAhmad => "shiu-ahmad",
+            Method::ParkMartin => "park-martin",
+            Method::HoraudDornaika => "horaud-dornaika",
+            Method::Daniilidis => "daniilidis",
+            Method::Andreff => "andreff",
+            Method::Shah => "shah",
+            Method::Li => "li",
+            Method::MlRefine => "ml-refine",
+        }
+    }
+
+    /// Whether the method works on robot and board poses alone (AX=XB, AX=YB), as opposed to
+    /// needing the board points themselves (the seed methods, ML refinement).
+    pub fn uses_poses_only(self) -> bool {
+        !matches!(self, Method::XiePeng | Method::XiePengLs | Method::MlRefine)
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A method name that is not in [`Method::ALL`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown method '{0}' (expected one of: xie-peng, xie-peng-ls, tsai-lenz, shiu-ahmad, park-martin, horaud-dornaika, daniilidis, andreff, shah, li, ml-refine)")]
+pub struct UnknownMethod(pub String);
+
+impl FromStr for Method {
+    type Err = UnknownMethod;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| UnknownMethod(s.to_owned()))
+    }
+}
+
+/// Settings shared by all methods.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolveOptions {
+    /// Which station pairs form motions for the AX=XB methods. Default: [`PairPolicy::All`].
+    pub pair_policy: PairPolicy,
+    /// A motion rotating by less than this counts as a translation, degrees. Default: 0.5.
+    pub min_rotation_deg: f64,
+    /// The rotation axes must spread by at least this for AX=XB / AX=YB, degrees. Default: 2.
+    pub min_axis_spread_deg: f64,
+    /// Settings of the seed methods.
+    pub seed: SeedOptions,
+    /// Settings of `ml-refine`.
+    pub refine: RefineOptions,
+    /// The closed form `ml-refine` starts from; `None` takes the first of `xie-peng-ls`,
+    /// `tsai-lenz` and `li` that solves the data. Default: `None`.
+    pub refine_from: Option<Method>,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        Self {
+            pair_policy: PairPolicy::All,
+            min_rotation_deg: 0.5,
+            min_axis_spread_deg: 2.0,
+            seed: SeedOptions::default(),
+            refine: RefineOptions::default(),
+            refine_from: None,
+        }
+    }
+}
+
+/// The two unknowns of eye-to-hand calibration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandEyeTransforms {
+    /// Pose of the left camera in the robot base frame (`T_base_cam`).
+    pub base_from_cam: Pose,
+    /// Pose of the board on the flange (`T_ee_target`).
+    pub flange_from_target: Pose,
+}
+
+/// How well one linear step of a method was conditioned.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepCondition {
+    /// Which step.
+    pub step: &'static str,
+    /// Smallest singular value of its system matrix (in that matrix's units).
+    pub min_singular_value: f64,
+    /// Smallest singular value divided by the largest (0 = rank deficient).
+    pub relative_min_singular_value: f64,
+}
+
+/// A method's answer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HandEyeSolution {
+    /// The method that produced it.
+    pub method: Method,
+    /// Estimated pose of the left camera in the base frame.
+    pub base_from_cam: Pose,
+    /// Estimated board mounting on the flange.
+    pub flange_from_target: Pose,
+    /// Conditions of the method's linear steps (seed methods).
+    pub conditions: Vec<StepCondition>,
+    /// Observability of the motion set (AX=XB and AX=YB methods).
+    pub observability: Option<Observability>,
+    /// 1-sigma uncertainty where the method knows it (`ml-refine`).
+    pub sigma: Option<SolutionSigma>,
+}
+
+/// Errors of an estimate against the truth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseErrors {
+    /// Rotation error of `base_from_cam`, degrees.
+    pub base_cam_rot_deg: f64,
+    /// Translation error of `base_from_cam` (camera position in the base), millimetres.
+    pub base_cam_trans_mm: f64,
+    /// Rotation error of `flange_from_target`, degrees.
+    pub flange_target_rot_deg: f64,
+    /// Translation error of `flange_from_target`, millimetres.
+    pub flange_target_trans_mm: f64,
+}
+
+impl HandEyeSolution {
+    /// Both transforms.
+    pub fn transforms(&self) -> HandEyeTransforms {
+        HandEyeTransforms {
+            base_from_cam: self.base_from_cam,
+            flange_from_target: self.flange_from_target,
+        }
+    }
+
+    /// Errors of this estimate against `truth`.
+    pub fn errors_against(&self, truth: &HandEyeTransforms) -> PoseErrors {
+        self.transforms().errors_against(truth)
+    }
+}
+
+impl HandEyeTransforms {
+    /// Errors of these transforms against `truth`: geodesic rotation angle and translation
+    /// distance of each.
+    pub fn errors_against(&self, truth: &HandEyeTransforms) -> PoseErrors {
+        let rot = |a: &Pose, b: &Pose| a.rotation.angle_to(&b.rotation).to_degrees();
+        let trans = |a: &Pose, b: &Pose| (a.translation.vector - b.translation.vector).norm() * 1e3;
+        PoseErrors {
+            base_cam_rot_deg: rot(&self.base_from_cam, &truth.base_from_cam),
+            base_cam_trans_mm: trans(&self.base_from_cam, &truth.base_from_cam),
+            flange_target_rot_deg: rot(&self.flange_from_target, &truth.flange_from_target),
+            flange_target_trans_mm: trans(&self.flange_from_target, &truth.flange_from_target),
+        }
+    }
+}
+
+fn finished(
+    method: Method,
+    base_from_cam: Pose,
+    flange_from_target: Pose,
+    conditions: Vec<StepCondition>,
+    observability: Option<Observability>,
+) -> Result<HandEyeSolution> {
+    validate_pose(&base_from_cam, &format!("{method} result base_from_cam")).map_err(|_| {
+        HandEyeError::Degenerate {
+            reason: format!("{method} produced a non-finite base_from_cam"),
+        }
+    })?;
+    validate_pose(&flange_from_target, &format!("{method} result flange_from_target")).map_err(
+        |_| HandEyeError::Degenerate {
+            reason: format!("{method} produced a non-finite flange_from_target"),
+        },
+    )?;
+    Ok(HandEyeSolution {
+        method,
+        base_from_cam,
+        flange_from_target,
+        conditions,
+        observability,
+        sigma: None,
+    })
+}
+
+/// Calibrates with `method` from robot poses and board poses alone (AX=XB and AX=YB methods).
+/// The seed methods and `ml-refine` need board points: they return
+/// [`HandEyeError::MissingInput`] here (use [`calibrate`]).
+pub fn calibrate_from_poses(
+    method: Method,
+    pairs: &[PosePair],
+    options: &SolveOptions,
+) -> Result<HandEyeSolution> {
+    for (i, p) in pairs.iter().enumerate() {
+        validate_pose(&p.base_from_flange, &format!("robot pose {i}"))?;
+        validate_pose(&p.cam_from_target, &format!("board pose {i}"))?;
+    }
+    if !method.uses_poses_only() {
+        return Err(HandEyeError::MissingInput {
+            method: method.name(),
+            needs: "the triangulated board points of every station (use calibrate)",
+        });
+    }
+    if pairs.len() < 3 {
+        return Err(HandEyeError::TooFewStations {
+            what: "stations",
+            got: pairs.len(),
+            need: 3,
+        });
+    }
+    let min_rotation = options.min_rotation_deg.to_radians();
+    let motions = eye_to_hand_motions(pairs, options.pair_policy);
+    let observability = Observability::of(&motions, min_rotation);
+    if method != Method::Andreff {
+        observability.require_rotations(options.min_axis_spread_deg)?;
+    }
+    let (base_from_cam, flange_from_target) = match method {
+        Method::Shah | Method::Li => {
+            let (x, y) = if method == Method::Shah {
+                methods::shah::shah(pairs)?
+            } else {
+                methods::li::li(pairs)?
+            };
+            (y, x)
+        }
+        _ => {
+            let cam_from_base = match method {
+                Method::TsaiLenz => methods::tsai_lenz::tsai_lenz(&motions)?,
+                Method::ShiuAhmad => methods::shiu_ahmad::shiu_ahmad(&motions, min_rotation)?,
+                Method::ParkMartin => methods::park_martin::park_martin(&motions)?,
+                Method::HoraudDornaika => methods::horaud_dornaika::horaud_dornaika(&motions)?,
+                Method::Daniilidis => methods::daniilidis::daniilidis(&motions)?,
+                _ => methods::andreff::andreff(&motions)?,
+            };
+            (
+                cam_from_base.inverse(),
+                flange_from_target_given(pairs, &cam_from_base)?,
+            )
+        }
+    };
+    finished(method, base_from_cam, flange_from_target, Vec::new(), Some(observability))
+}
+
+/// Calibrates with `method` from stereo observations: triangulates the board points, fits board
+/// poses where the method needs them, and solves.
+pub fn calibrate(
+    method: Method,
+    data: &CalibrationData,
+    options: &SolveOptions,
+) -> Result<HandEyeSolution> {
+    match method {
+        Method::XiePeng | Method::XiePengLs => {
+            let stations = data.point_stations()?;
+            let protocol = data.seed_protocol()?;
+            let solve = if method == Method::XiePeng {
+                xie_peng
+            } else {
+                xie_peng_ls
+            };
+            let (base_from_cam, flange_from_target, conditions) =
+                solve(&stations, &protocol, &data.board, &options.seed)?;
+            finished(method, base_from_cam, flange_from_target, conditions, None)
+        }
+        Method::MlRefine => {
+            let start = match options.refine_from {
+                Some(Method::MlRefine) => {
+                    return Err(HandEyeError::MissingInput {
+                        method: "ml-refine",
+                        needs: "a closed-form method to start from, not itself",
+                    });
+                }
+                Some(m) => calibrate(m, data, options)?,
+                None => {
+                    let mut first_error = None;
+                    let mut found = None;
+                    for m in [Method::XiePengLs, Method::TsaiLenz, Method::Li] {
+                        match calibrate(m, data, options) {
+                            Ok(s) => {
+                                found = Some(s);
+                                break;
+                            }
+                            Err(e) => {
+                                first_error.get_or_insert(e);
+                            }
+                        }
+                    }
+                    match (found, first_error) {
+                        (Some(s), _) => s,
+                        (None, Some(e)) => return Err(e),
+                        (None, None) => unreachable!("three methods were tried"),
+                    }
+                }
+            };
+            let refined = ml_refine(
+                data,
+                &start.base_from_cam,
+                &start.flange_from_target,
+                &options.refine,
+            )?;
+            let mut solution = finished(
+                method,
+                refined.base_from_cam,
+                refined.flange_from_target,
+                start.conditions,
+                start.observability,
+            )?;
+            solution.sigma = Some(refined.sigma);
+            Ok(solution)
+        }
+        _ => calibrate_from_poses(method, &data.pose_pairs()?, options),
+    }
+}
