@@ -79,7 +79,8 @@ pub fn axxb_translation(motions: &[Motion], rotation: &Rotation3<f64>) -> Result
         normal += c.transpose() * c;
         rhs += c.transpose() * b;
     }
-    solve_spd3(&normal, &rhs, "the stacked (R_A - I) of the translation step").map_err(|e| {
+    let what = "the stacked (R_A - I) of the translation step";
+    solve_spd3(&normal, &rhs, motions.len(), what).map_err(|e| {
         match e {
             HandEyeError::Degenerate { reason } => HandEyeError::TranslationUnobservable {
                 base_from_cam_rotation: rotation.inverse(),
@@ -90,13 +91,19 @@ pub fn axxb_translation(motions: &[Motion], rotation: &Rotation3<f64>) -> Result
     })
 }
 
-/// Solves a symmetric positive semi-definite 3x3 system, failing when its smallest eigenvalue is
-/// below 1e-10 of the largest (relative), i.e. the system is rank deficient.
-pub(crate) fn solve_spd3(a: &Matrix3<f64>, b: &Vector3<f64>, what: &str) -> Result<Vector3<f64>> {
+/// Solves a symmetric positive semi-definite 3x3 system that sums `terms` dimensionless terms
+/// of order one (rotation differences), failing when it is rank deficient: its smallest
+/// eigenvalue below 1e-10 of the largest or below 1e-12 per term.
+pub(crate) fn solve_spd3(
+    a: &Matrix3<f64>,
+    b: &Vector3<f64>,
+    terms: usize,
+    what: &str,
+) -> Result<Vector3<f64>> {
     let eig = SymmetricEigen::new(*a);
     let max = eig.eigenvalues.max();
     let min = eig.eigenvalues.min();
-    if !(max > 0.0) || min <= 1e-10 * max {
+    if !(max > 0.0) || min <= 1e-10 * max || min <= 1e-12 * terms as f64 {
         return Err(HandEyeError::Degenerate {
             reason: format!(
                 "{what} is rank deficient (eigenvalue ratio {:.1e}); rotate about at least two \

@@ -126,8 +126,38 @@ fn to_pose(rotation: &Rotation3<f64>, translation: Vector3<f64>) -> Pose {
     )
 }
 
-/// The literal seed method (eqs. 9 and 11) on the first three translations and the first
-/// rotation of `protocol`. The "marker point" of the paper is the centroid of the board points
+/// The first three translations of `protocol` whose moves are not coplanar (eq. 9 inverts them),
+/// in protocol order: the reference protocol's +-x, +-y, +-z gives +x, +y, +z.
+fn first_spanning_translations(
+    stations: &[PointStation],
+    protocol: &SeedProtocol,
+) -> Result<[usize; 3]> {
+    let t0 = station(stations, protocol.home)?.base_from_flange.translation.vector;
+    let mut chosen: Vec<(usize, Vector3<f64>)> = Vec::with_capacity(3);
+    for &i in &protocol.translations {
+        let d = station(stations, i)?.base_from_flange.translation.vector - t0;
+        let independent = match chosen.as_slice() {
+            [] => d.norm() > 0.0,
+            [(_, a)] => a.cross(&d).norm() > 1e-6 * a.norm() * d.norm(),
+            [(_, a), (_, b)] => a.cross(b).normalize().dot(&d).abs() > 1e-6 * d.norm(),
+            _ => false,
+        };
+        if independent {
+            chosen.push((i, d));
+        }
+        if chosen.len() == 3 {
+            return Ok([chosen[0].0, chosen[1].0, chosen[2].0]);
+        }
+    }
+    Err(HandEyeError::Degenerate {
+        reason: "eq. (9) needs three non-coplanar translations; the protocol's translations are \
+                 coplanar"
+            .into(),
+    })
+}
+
+/// The literal seed method (eqs. 9 and 11) on the first three non-coplanar translations and the
+/// first rotation of `protocol`. The "marker point" of the paper is the centroid of the board points
 /// seen at all five stations. Returns `(base_from_cam, flange_from_target, conditions)`.
 pub fn xie_peng(
     stations: &[PointStation],
@@ -164,7 +194,7 @@ pub fn xie_peng(
             ),
         });
     }
-    let trans: Vec<&PointStation> = protocol.translations[..3]
+    let trans: Vec<&PointStation> = first_spanning_translations(stations, protocol)?
         .iter()
         .map(|&i| station(stations, i))
         .collect::<Result<_>>()?;
@@ -323,6 +353,7 @@ pub fn xie_peng_ls(
     let mut h = Matrix3::zeros();
     let mut g = Vector3::zeros();
     let mut eliminated = Vec::with_capacity(per_point.len());
+    let mut terms = 0usize;
     for (id, obs) in per_point.iter().filter(|(_, o)| o.len() >= 2) {
         let n = obs.len() as f64;
         let s_mean = obs.iter().fold(Matrix3::zeros(), |a, (r, _)| a + r.transpose()) / n;
@@ -331,11 +362,12 @@ pub fn xie_peng_ls(
             let c = Matrix3::identity() - r * s_mean;
             h += c.transpose() * c;
             g += c.transpose() * (q - r * a);
+            terms += 1;
         }
         eliminated.push((*id, a, s_mean));
     }
     conditions.push(condition("translation: reduced normal matrix", &h));
-    let u = solve_spd3(&h, &g, "the reduced translation system").map_err(|e| match e {
+    let u = solve_spd3(&h, &g, terms, "the reduced translation system").map_err(|e| match e {
         HandEyeError::Degenerate { reason } => HandEyeError::TranslationUnobservable {
             base_from_cam_rotation: cr_inv,
             reason: format!(

@@ -6,16 +6,16 @@
 //! other AX=XB method fails; this module then returns the rotation with a
 //! [`HandEyeError::TranslationUnobservable`].
 
-use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, UnitQuaternion};
 
 use super::{rotation_from_vec9, sorted_eigen};
-use crate::motion::Motion;
+use crate::motion::{Motion, axxb_translation};
 use crate::{HandEyeError, Pose, Result};
 
 /// Solves `A X = X B` for `X = cam_from_base` by Andreff's linear formulation. Unknowns are
 /// `z = (vec R_X (column-major), t_X)`; per motion
 /// `(I (x) R_A - R_B^T (x) I) vec R_X = 0` and `(R_A - I) t_X - (t_B^T (x) I) vec R_X = -t_A`.
-/// The rotation is orthonormalised after the linear solve.
+/// The rotation is orthonormalised after the linear solve and the translation re-solved with it.
 pub fn andreff(motions: &[Motion]) -> Result<Pose> {
     if motions.is_empty() {
         return Err(HandEyeError::TooFewStations {
@@ -85,7 +85,9 @@ pub fn andreff(motions: &[Motion]) -> Result<Pose> {
             reason: "Andreff: the translation needs rotations about two non-parallel axes".into(),
         });
     }
-    let t = Vector3::new(z[9], z[10], z[11]);
+    // As in OpenCV, the translation is solved again with the orthonormalised rotation: the
+    // joint linear estimate absorbs the rotation's non-orthogonality and is far noisier.
+    let t = axxb_translation(motions, &rotation)?;
     Ok(Pose::from_parts(
         t.into(),
         UnitQuaternion::from_rotation_matrix(&rotation),

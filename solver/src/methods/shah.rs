@@ -9,9 +9,9 @@ use crate::{HandEyeError, Pose, PosePair, Result};
 /// Solves `A_i X = Y B_i` with `A_i = base_from_flange_i`, `B_i = cam_from_target_i`,
 /// `X = flange_from_target`, `Y = base_from_cam`; returns `(X, Y)`.
 ///
-/// Rotation: `vec R_Y = (R_B (x) R_A) vec R_X` for every station, so `T = sum R_B (x) R_A` has
-/// rank one, `vec R_Y` and `vec R_X` its leading singular vectors (scaled to det +1 and
-/// orthonormalised). Translation: least squares on `R_A t_X - t_Y = R_Y t_B - t_A`.
+/// Rotation: `vec R_Y = (R_B (x) R_A) vec R_X` for every station, so `T = sum R_B (x) R_A`
+/// reaches its largest possible singular value N on `vec R_X`, with `vec R_Y` as the left
+/// singular vector; both are scaled to det +1 and orthonormalised. Translation: least squares on `R_A t_X - t_Y = R_Y t_B - t_A`.
 pub fn shah(pairs: &[PosePair]) -> Result<(Pose, Pose)> {
     if pairs.len() < 3 {
         return Err(HandEyeError::TooFewStations {
@@ -40,13 +40,13 @@ pub fn shah(pairs: &[PosePair]) -> Result<(Pose, Pose)> {
         .filter(|(i, _)| *i != i1)
         .map(|(_, v)| *v)
         .fold(0.0, f64::max);
-    if second > 0.5 * s[i1] {
+    // The largest singular value is N (every term maps vec R_X onto vec R_Y); a second one as
+    // large means the maximiser is not unique.
+    if second >= (1.0 - 1e-10) * s[i1] {
         return Err(HandEyeError::Degenerate {
-            reason: format!(
-                "Shah: the Kronecker matrix is not rank one (singular value ratio {:.3}); \
-                 rotations about fewer than two non-parallel axes",
-                second / s[i1]
-            ),
+            reason: "Shah: the leading singular value of the Kronecker sum is repeated; \
+                     rotations about fewer than two non-parallel axes"
+                .into(),
         });
     }
     let ry = rotation_from_vec9(u.column(i1).as_slice(), "Shah R_Y")?;

@@ -30,7 +30,7 @@ pub fn tsai_lenz(motions: &[Motion]) -> Result<Pose> {
         normal += s.transpose() * s;
         rhs += s.transpose() * (pb - pa);
     }
-    let g = solve_spd3(&normal, &rhs, "Tsai-Lenz rotation system")?;
+    let g = solve_spd3(&normal, &rhs, motions.len(), "Tsai-Lenz rotation system")?;
     let p = g * (2.0 / (1.0 + g.norm_squared()).sqrt());
     let p2 = p.norm_squared();
     let r = Matrix3::identity() * (1.0 - 0.5 * p2)

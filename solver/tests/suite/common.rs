@@ -1,0 +1,162 @@
+//! Shared generators: random ground truths and station sets, pixel noise, fixture loading.
+
+use handeye_solver::data::SeedProtocol;
+use handeye_solver::reference::{ReferenceSetup, observe};
+use handeye_solver::{
+    Board, CalibrationData, HandEyeSolution, HandEyeTransforms, Pose, PosePair, StereoRig,
+};
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal, StandardNormal};
+
+pub fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// Uniformly distributed random rotation.
+pub fn random_rotation(rng: &mut impl Rng) -> UnitQuaternion<f64> {
+    let v: [f64; 4] = std::array::from_fn(|_| StandardNormal.sample(rng));
+    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(v[0], v[1], v[2], v[3]))
+}
+
+pub fn random_unit(rng: &mut impl Rng) -> Vector3<f64> {
+    let v: [f64; 3] = std::array::from_fn(|_| StandardNormal.sample(rng));
+    Vector3::from(v).normalize()
+}
+
+fn uniform(rng: &mut impl Rng, lo: f64, hi: f64) -> f64 {
+    rng.random_range(lo..hi)
+}
+
+/// A random eye-to-hand set-up: random camera pose in the base, random board mounting, and a
+/// home flange pose that puts the board 0.6-1.0 m in front of the rig, facing it.
+pub fn random_setup(rng: &mut impl Rng) -> (HandEyeTransforms, Pose) {
+    let base_from_cam = Pose::from_parts(
+        Translation3::new(
+            uniform(rng, -1.0, 1.0),
+            uniform(rng, -1.0, 1.0),
+            uniform(rng, 0.0, 1.5),
+        ),
+        random_rotation(rng),
+    );
+    let tilt = UnitQuaternion::from_scaled_axis(random_unit(rng) * uniform(rng, 0.0, 0.25));
+    let cam_from_target = Pose::from_parts(
+        Translation3::new(
+            uniform(rng, -0.05, 0.15),
+            uniform(rng, -0.08, 0.08),
+            uniform(rng, 0.6, 1.0),
+        ),
+        tilt * UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0),
+    );
+    let flange_from_target = Pose::from_parts(
+        Translation3::new(
+            uniform(rng, -0.05, 0.05),
+            uniform(rng, -0.05, 0.05),
+            uniform(rng, 0.02, 0.15),
+        ),
+        random_rotation(rng),
+    );
+    let home = base_from_cam * cam_from_target * flange_from_target.inverse();
+    (
+        HandEyeTransforms {
+            base_from_cam,
+            flange_from_target,
+        },
+        home,
+    )
+}
+
+/// `n` well-spread stations around `home`: rotations of 10-35 deg about random tool axes and
+/// translations up to 60 mm.
+pub fn random_stations(rng: &mut impl Rng, home: &Pose, n: usize) -> Vec<Pose> {
+    (0..n)
+        .map(|_| {
+            let r = UnitQuaternion::from_scaled_axis(
+                random_unit(rng) * uniform(rng, 10.0, 35.0).to_radians(),
+            );
+            let t = random_unit(rng) * uniform(rng, 0.0, 0.06);
+            Translation3::from(t) * home * r
+        })
+        .collect()
+}
+
+/// Exact board poses for the given flange poses.
+pub fn exact_pairs(truth: &HandEyeTransforms, robot: &[Pose]) -> Vec<PosePair> {
+    let cam_from_base = truth.base_from_cam.inverse();
+    robot
+        .iter()
+        .map(|a| PosePair {
+            base_from_flange: *a,
+            cam_from_target: cam_from_base * a * truth.flange_from_target,
+        })
+        .collect()
+}
+
+/// A random seed-style protocol: home, `k` translations of 30-80 mm in random directions, and
+/// `m` rotations of 8-20 deg about random tool axes.
+pub fn random_protocol(rng: &mut impl Rng, home: &Pose, k: usize, m: usize) -> (Vec<Pose>, SeedProtocol) {
+    let mut poses = vec![*home];
+    let mut protocol = SeedProtocol::default();
+    for _ in 0..k {
+        protocol.translations.push(poses.len());
+        let t = random_unit(rng) * uniform(rng, 0.03, 0.08);
+        poses.push(Translation3::from(t) * home);
+    }
+    for _ in 0..m {
+        protocol.rotations.push(poses.len());
+        let r = UnitQuaternion::from_scaled_axis(
+            random_unit(rng) * uniform(rng, 8.0, 20.0).to_radians(),
+        );
+        poses.push(home * r);
+    }
+    (poses, protocol)
+}
+
+/// Exact stereo observations of a set-up on the reference rig with a 7 x 5 board.
+pub fn exact_data(truth: &HandEyeTransforms, robot: &[Pose], protocol: Option<SeedProtocol>) -> CalibrationData {
+    let rig = StereoRig::reference();
+    let board = Board::grid(7, 5, 0.03);
+    let stations = observe(&rig, &board, robot, &truth.base_from_cam, &truth.flange_from_target)
+        .expect("board in front of the rig");
+    CalibrationData {
+        rig,
+        board,
+        stations,
+        protocol,
+    }
+}
+
+/// Adds independent Gaussian noise of `sigma` pixels to every image coordinate.
+pub fn with_pixel_noise(data: &CalibrationData, sigma: f64, rng: &mut impl Rng) -> CalibrationData {
+    let normal = Normal::new(0.0, sigma).expect("valid sigma");
+    let mut noisy = data.clone();
+    for s in &mut noisy.stations {
+        for p in &mut s.points {
+            p.pixel.left.x += normal.sample(rng);
+            p.pixel.left.y += normal.sample(rng);
+            p.pixel.right.x += normal.sample(rng);
+            p.pixel.right.y += normal.sample(rng);
+        }
+    }
+    noisy
+}
+
+/// Rotation error (rad) and translation error (m) of `base_from_cam` and `flange_from_target`.
+pub fn errors_si(solution: &HandEyeSolution, truth: &HandEyeTransforms) -> [f64; 4] {
+    let e = solution.errors_against(truth);
+    [
+        e.base_cam_rot_deg.to_radians(),
+        e.base_cam_trans_mm * 1e-3,
+        e.flange_target_rot_deg.to_radians(),
+        e.flange_target_trans_mm * 1e-3,
+    ]
+}
+
+pub fn reference() -> ReferenceSetup {
+    ReferenceSetup::seed_protocol()
+}
+
+pub fn fixture_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/opencv")
+}

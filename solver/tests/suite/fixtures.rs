@@ -1,0 +1,120 @@
+//! Cross-checks against OpenCV 5.1 on the three eye-to-hand fixture sets (fixtures/opencv).
+
+use handeye_solver::geometry::pose_from_matrix;
+use handeye_solver::{HandEyeTransforms, Method, Pose, PosePair, SolveOptions, calibrate_from_poses};
+use nalgebra::{Matrix4, Quaternion, Translation3, UnitQuaternion};
+
+use super::common::fixture_dir;
+
+/// Reads the merged pose CSV (`<stem>.csv`): measured robot and board poses, quaternions (w,x,y,z).
+fn read_pairs(stem: &str) -> Vec<PosePair> {
+    let text = std::fs::read_to_string(fixture_dir().join(format!("{stem}.csv"))).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let pose = |row: &[f64], prefix: &str| {
+        let g = |s: &str| row[col(&format!("{prefix}_{s}"))];
+        Pose::from_parts(
+            Translation3::new(g("px"), g("py"), g("pz")),
+            UnitQuaternion::from_quaternion(Quaternion::new(g("qw"), g("qx"), g("qy"), g("qz"))),
+        )
+    };
+    lines
+        .map(|l| {
+            let row: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+            PosePair {
+                base_from_flange: pose(&row, "base_ee_meas"),
+                cam_from_target: pose(&row, "cam_target_meas"),
+            }
+        })
+        .collect()
+}
+
+fn matrix(v: &serde_json::Value) -> Matrix4<f64> {
+    Matrix4::from_fn(|r, c| v[r][c].as_f64().unwrap())
+}
+
+fn to_pose(v: &serde_json::Value) -> Pose {
+    pose_from_matrix(&matrix(v), 1e-6, "fixture pose").unwrap()
+}
+
+struct Reference {
+    truth: HandEyeTransforms,
+    opencv: serde_json::Value,
+}
+
+fn reference(stem: &str) -> Reference {
+    let text = std::fs::read_to_string(fixture_dir().join(format!("{stem}_opencv.json"))).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    Reference {
+        truth: HandEyeTransforms {
+            base_from_cam: to_pose(&json["ground_truth"]["T_base_cam"]),
+            flange_from_target: to_pose(&json["ground_truth"]["T_ee_target"]),
+        },
+        opencv: json["methods"].clone(),
+    }
+}
+
+const PAIRS: [(Method, &str); 7] = [
+    (Method::TsaiLenz, "cv_TSAI"),
+    (Method::ParkMartin, "cv_PARK"),
+    (Method::HoraudDornaika, "cv_HORAUD"),
+    (Method::Andreff, "cv_ANDREFF"),
+    (Method::Daniilidis, "cv_DANIILIDIS"),
+    (Method::Shah, "cv_RW_SHAH"),
+    (Method::Li, "cv_RW_LI"),
+];
+
+#[test]
+fn noise_free_set_matches_opencv_within_1e_9() {
+    let stem = "e2h_n20_s1001";
+    let pairs = read_pairs(stem);
+    let reference = reference(stem);
+    for (method, cv) in PAIRS {
+        let ours = calibrate_from_poses(method, &pairs, &SolveOptions::default()).unwrap();
+        let theirs = &reference.opencv[cv];
+        for (key, pose) in [("T_base_cam", ours.base_from_cam), ("T_ee_target", ours.flange_from_target)] {
+            let diff = (pose.to_homogeneous() - matrix(&theirs[key])).amax();
+            assert!(diff < 1e-9, "{method} vs {cv} {key}: max entry difference {diff:e}");
+        }
+    }
+    // Shiu-Ahmad has no OpenCV twin: check it against the truth.
+    let shiu = calibrate_from_poses(Method::ShiuAhmad, &pairs, &SolveOptions::default()).unwrap();
+    let e = shiu.errors_against(&reference.truth);
+    assert!(e.base_cam_rot_deg < 1e-7 && e.base_cam_trans_mm < 1e-6, "{e:?}");
+}
+
+/// On the noisy sets the errors against the truth are of OpenCV's magnitude: never more than
+/// three times OpenCV's, for both transforms (rotation and translation), and not suspiciously
+/// small either (at least a tenth). Li's translation is the one large difference: OpenCV's comes
+/// out of a differently weighted joint system and is 5x worse than ours on `s1003`.
+#[test]
+fn noisy_sets_have_opencv_error_magnitudes() {
+    let mut table = String::new();
+    for stem in ["e2h_n20_s1002", "e2h_n20_s1003"] {
+        let pairs = read_pairs(stem);
+        let reference = reference(stem);
+        for (method, cv) in PAIRS {
+            let ours = calibrate_from_poses(method, &pairs, &SolveOptions::default())
+                .unwrap()
+                .errors_against(&reference.truth);
+            let theirs = &reference.opencv[cv];
+            let pairs_of = [
+                ("Y_rot_err_deg", ours.base_cam_rot_deg),
+                ("Y_trans_err_mm", ours.base_cam_trans_mm),
+                ("X_rot_err_deg", ours.flange_target_rot_deg),
+                ("X_trans_err_mm", ours.flange_target_trans_mm),
+            ];
+            for (key, mine) in pairs_of {
+                let cv_err = theirs[key].as_f64().unwrap();
+                table.push_str(&format!("{stem} {method:16} {key:15} ours {mine:9.4} opencv {cv_err:9.4}\n"));
+                let ratio = mine / cv_err;
+                assert!(
+                    (0.1..=3.0).contains(&ratio),
+                    "{stem} {method} {key}: ours {mine} vs OpenCV {cv_err}\n{table}"
+                );
+            }
+        }
+    }
+    println!("{table}");
+}

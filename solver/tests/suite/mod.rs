@@ -1,0 +1,5 @@
+mod common;
+mod degenerate;
+mod exact;
+mod fixtures;
+mod noise;

@@ -1,0 +1,118 @@
+//! Statistical checks on the reference rig with analytic pixel noise (exact robot): the
+//! triangulation covariance, the efficiency of ml-refine against the Cramer-Rao bound, and the
+//! ranking of the seed method against the baselines.
+
+use handeye_solver::{Method, SolveOptions, calibrate};
+use nalgebra::Point3;
+use rand_distr::{Distribution, Normal};
+
+use super::common::*;
+
+/// The normalised triangulation error `e^T S^-1 e` is chi-square with 3 degrees of freedom.
+#[test]
+fn triangulation_error_follows_its_covariance() {
+    let rig = handeye_solver::StereoRig::reference();
+    let mut r = rng(21);
+    let sigma = 0.5;
+    let normal = Normal::new(0.0, sigma).unwrap();
+    let n = 20_000;
+    let (mut sum, mut above) = (0.0, 0usize);
+    for k in 0..n {
+        let p = Point3::new(
+            -0.2 + 0.4 * (k % 97) as f64 / 97.0,
+            -0.15 + 0.3 * (k % 89) as f64 / 89.0,
+            0.6 + 0.5 * (k % 83) as f64 / 83.0,
+        );
+        let exact = rig.project(&p).unwrap();
+        let mut px = exact;
+        px.left.x += normal.sample(&mut r);
+        px.left.y += normal.sample(&mut r);
+        px.right.x += normal.sample(&mut r);
+        px.right.y += normal.sample(&mut r);
+        let e = rig.triangulate(&px).unwrap() - p;
+        let cov = rig.triangulation_covariance(&exact, sigma).unwrap();
+        let d2 = (e.transpose() * cov.try_inverse().unwrap() * e)[0];
+        sum += d2;
+        above += usize::from(d2 > 7.815);
+    }
+    let mean = sum / n as f64;
+    let tail = above as f64 / n as f64;
+    // Mean 3 (std of the mean sqrt(6/n) = 0.017); 5 % above the 95 % quantile (std 0.15 %).
+    assert!((mean - 3.0).abs() < 0.06, "mean {mean}");
+    assert!((tail - 0.05).abs() < 0.006, "tail {tail}");
+}
+
+struct Stats {
+    rms: [f64; 2],
+}
+
+fn rms_errors(method: Method, sigma: f64, trials: usize, seed: u64) -> Stats {
+    let setup = reference();
+    let exact = setup.observe_exact().unwrap();
+    let mut r = rng(seed);
+    let options = SolveOptions::default();
+    let (mut rot, mut trans) = (0.0, 0.0);
+    for _ in 0..trials {
+        let data = with_pixel_noise(&exact, sigma, &mut r);
+        let e = calibrate(method, &data, &options).unwrap().errors_against(&setup.truth);
+        rot += e.base_cam_rot_deg.powi(2);
+        trans += e.base_cam_trans_mm.powi(2);
+    }
+    Stats {
+        rms: [(rot / trials as f64).sqrt(), (trans / trials as f64).sqrt()],
+    }
+}
+
+/// ml-refine is efficient: its RMS error over 120 trials is within 15 % of the Cramer-Rao bound
+/// at every pixel sigma from 0.05 to 1 px.
+#[test]
+fn ml_refine_reaches_the_cramer_rao_bound() {
+    let setup = reference();
+    let mut report = String::new();
+    for (k, sigma) in [0.05, 0.2, 0.5, 1.0].into_iter().enumerate() {
+        let bound = setup.cramer_rao_bound(sigma, None).unwrap().sigma;
+        let ml = rms_errors(Method::MlRefine, sigma, 120, 100 + k as u64);
+        let ratios = [ml.rms[0] / bound.base_cam_rot_deg, ml.rms[1] / bound.base_cam_trans_mm];
+        report.push_str(&format!(
+            "sigma {sigma:4.2} px: rot rms {:.5} deg (crb {:.5}), trans rms {:.4} mm (crb {:.4}), ratios {ratios:.3?}\n",
+            ml.rms[0], bound.base_cam_rot_deg, ml.rms[1], bound.base_cam_trans_mm
+        ));
+        for ratio in ratios {
+            assert!((0.85..=1.15).contains(&ratio), "{report}");
+        }
+    }
+    println!("{report}");
+}
+
+/// The corrected seed method beats Tsai-Lenz and Shiu-Ahmad in rotation error on the seed's own
+/// reference protocol.
+#[test]
+fn corrected_seed_method_beats_the_baselines_in_rotation() {
+    let mut line = String::new();
+    for (k, sigma) in [0.05, 0.5, 1.0].into_iter().enumerate() {
+        let seed_rms = rms_errors(Method::XiePengLs, sigma, 100, 200 + k as u64).rms[0];
+        let tsai = rms_errors(Method::TsaiLenz, sigma, 100, 200 + k as u64).rms[0];
+        let shiu = rms_errors(Method::ShiuAhmad, sigma, 100, 200 + k as u64).rms[0];
+        line.push_str(&format!("sigma {sigma}: xie-peng-ls {seed_rms:.5} deg, tsai-lenz {tsai:.5}, shiu-ahmad {shiu:.5}\n"));
+        assert!(seed_rms < tsai && seed_rms < shiu, "{line}");
+    }
+    println!("{line}");
+}
+
+/// The covariance ml-refine reports agrees with the bound at the truth (same Fisher information).
+#[test]
+fn ml_refine_reports_its_uncertainty() {
+    let setup = reference();
+    let exact = setup.observe_exact().unwrap();
+    let data = with_pixel_noise(&exact, 0.3, &mut rng(5));
+    let mut options = SolveOptions::default();
+    options.refine.pixel_sigma_px = Some(0.3);
+    let sigma = calibrate(Method::MlRefine, &data, &options).unwrap().sigma.unwrap();
+    let bound = setup.cramer_rao_bound(0.3, None).unwrap().sigma;
+    let r = sigma.base_cam_rot_deg / bound.base_cam_rot_deg;
+    assert!((r - 1.0).abs() < 0.02, "reported {sigma:?} vs bound {bound:?}");
+    // Without a given sigma it is estimated from the residuals, within sampling error.
+    let estimated = calibrate(Method::MlRefine, &data, &SolveOptions::default()).unwrap().sigma.unwrap();
+    let r = estimated.base_cam_trans_mm / bound.base_cam_trans_mm;
+    assert!((r - 1.0).abs() < 0.05, "estimated {estimated:?} vs bound {bound:?}");
+}

@@ -1,0 +1,2 @@
+//! The solver's one integration-test binary (modules in `suite/`).
+mod suite;
