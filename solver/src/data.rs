@@ -208,7 +208,15 @@ impl CalibrationData {
 /// Fits the board model to one station's triangulated points (Kabsch with the determinant fix):
 /// the board pose in the left camera frame.
 pub fn fit_board_pose(board: &Board, station: &PointStation, index: usize) -> Result<Pose> {
-    let model: Vec<Point3<f64>> = station.points.iter().map(|(id, _)| board.points[*id]).collect();
+    let model: Vec<Point3<f64>> = station
+        .points
+        .iter()
+        .map(|(id, _)| board.points[*id])
+        .collect();
     let measured: Vec<Point3<f64>> = station.points.iter().map(|(_, p)| *p).collect();
-    kabsch_pose(&model, &measured, &format!("board points of station {index}"))
+    kabsch_pose(
+        &model,
+        &measured,
+        &format!("board points of station {index}"),
+    )
 }

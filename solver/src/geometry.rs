@@ -52,7 +52,11 @@ pub fn kabsch_rotation(
 pub fn kabsch_pose(src: &[Point3<f64>], dst: &[Point3<f64>], what: &str) -> Result<Pose> {
     if src.len() != dst.len() {
         return Err(HandEyeError::Degenerate {
-            reason: format!("{what}: {} model points but {} measured", src.len(), dst.len()),
+            reason: format!(
+                "{what}: {} model points but {} measured",
+                src.len(),
+                dst.len()
+            ),
         });
     }
     if src.len() < 3 {
@@ -66,7 +70,9 @@ pub fn kabsch_pose(src: &[Point3<f64>], dst: &[Point3<f64>], what: &str) -> Resu
     let cs = src.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / n;
     let cd = dst.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / n;
     let r = kabsch_rotation(
-        src.iter().zip(dst).map(|(s, d)| (s.coords - cs, d.coords - cd)),
+        src.iter()
+            .zip(dst)
+            .map(|(s, d)| (s.coords - cs, d.coords - cd)),
         what,
     )?;
     let t = cd - r * cs;

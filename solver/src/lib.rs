@@ -63,9 +63,8 @@ pub use error::HandEyeError;
 pub use motion::PairPolicy;
 pub use rig::{StereoPixel, StereoRig};
 pub use solve::{
-    HandEyeTransforms, UnknownMethod,
-    HandEyeSolution, Method, PoseErrors, SolveOptions, StepCondition, calibrate,
-    calibrate_from_poses,
+    HandEyeSolution, HandEyeTransforms, Method, PoseErrors, SolveOptions, StepCondition,
+    UnknownMethod, calibrate, calibrate_from_poses,
 };
 
 /// A rigid transform in metres; named `a_from_b` wherever it is stored (see the crate docs).

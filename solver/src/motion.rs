@@ -80,14 +80,12 @@ pub fn axxb_translation(motions: &[Motion], rotation: &Rotation3<f64>) -> Result
         rhs += c.transpose() * b;
     }
     let what = "the stacked (R_A - I) of the translation step";
-    solve_spd3(&normal, &rhs, motions.len(), what).map_err(|e| {
-        match e {
-            HandEyeError::Degenerate { reason } => HandEyeError::TranslationUnobservable {
-                base_from_cam_rotation: rotation.inverse(),
-                reason,
-            },
-            other => other,
-        }
+    solve_spd3(&normal, &rhs, motions.len(), what).map_err(|e| match e {
+        HandEyeError::Degenerate { reason } => HandEyeError::TranslationUnobservable {
+            base_from_cam_rotation: rotation.inverse(),
+            reason,
+        },
+        other => other,
     })
 }
 

@@ -63,7 +63,11 @@ impl Observability {
         Self {
             motions: motions.len(),
             rotational_motions: rotational,
-            min_rotation_deg: if motions.is_empty() { 0.0 } else { min_a.to_degrees() },
+            min_rotation_deg: if motions.is_empty() {
+                0.0
+            } else {
+                min_a.to_degrees()
+            },
             max_rotation_deg: max_a.to_degrees(),
             rotation_axis_spread_deg: spread.to_degrees(),
             translation_condition: condition,

@@ -9,7 +9,7 @@ use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
 use crate::data::{CalibrationData, ObservedPoint, SeedProtocol, StationObservation};
 use crate::refine::{CramerRaoBound, PoseSigma, cramer_rao_bound};
-use crate::{Board, HandEyeTransforms, Pose, Result, StereoRig};
+use crate::{Board, HandEyeTransforms, Pose, PosePair, Result, StereoRig};
 
 /// A complete, exactly known calibration set-up.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,7 +29,11 @@ pub struct ReferenceSetup {
 /// The seed protocol around `home`: home, then translations of `+-translation_m` along base x,
 /// y and z (orientation kept), then rotations of `+-rotation_rad` about the tool's own x, y and
 /// z axes (flange origin kept). 13 stations.
-pub fn seed_stations(home: &Pose, translation_m: f64, rotation_rad: f64) -> (Vec<Pose>, SeedProtocol) {
+pub fn seed_stations(
+    home: &Pose,
+    translation_m: f64,
+    rotation_rad: f64,
+) -> (Vec<Pose>, SeedProtocol) {
     let mut poses = vec![*home];
     let mut protocol = SeedProtocol {
         home: 0,
@@ -50,7 +54,60 @@ pub fn seed_stations(home: &Pose, translation_m: f64, rotation_rad: f64) -> (Vec
     (poses, protocol)
 }
 
+/// `n` well-spread stations around `home` for the AX=XB / AX=YB methods, without randomness:
+/// station 0 is home; station k rotates about the k-th point of a Fibonacci sphere (tool frame)
+/// by 50-100 % of `max_angle_rad` and shifts the flange by up to `max_shift_m` along another
+/// Fibonacci direction (base frame).
+pub fn spread_stations(home: &Pose, n: usize, max_angle_rad: f64, max_shift_m: f64) -> Vec<Pose> {
+    let golden = (5f64.sqrt() - 1.0) / 2.0;
+    let fibonacci = |k: usize, m: usize| {
+        let z = 1.0 - 2.0 * (k as f64 + 0.5) / m as f64;
+        let phi = 2.0 * std::f64::consts::PI * golden * k as f64;
+        let r = (1.0 - z * z).sqrt();
+        Vector3::new(r * phi.cos(), r * phi.sin(), z)
+    };
+    let m = n.max(2) - 1;
+    let mut poses = Vec::with_capacity(n);
+    if n > 0 {
+        poses.push(*home);
+    }
+    for k in 0..m.min(n.saturating_sub(1)) {
+        let frac = (k as f64 * golden).fract();
+        let axis = fibonacci(k, m);
+        let rotation =
+            UnitQuaternion::from_scaled_axis(axis * (max_angle_rad * (0.5 + 0.5 * frac)));
+        let shift =
+            fibonacci((k * 7 + 3) % m, m) * (max_shift_m * (k as f64 * 2f64.sqrt()).fract());
+        poses.push(Translation3::from(shift) * home * rotation);
+    }
+    poses
+}
+
 impl ReferenceSetup {
+    /// The reference rig and board at `n` well-spread stations ([`spread_stations`], up to
+    /// 25 deg and 50 mm), with no seed roles: the set-up for the AX=XB / AX=YB methods.
+    pub fn spread(n: usize) -> Self {
+        let seed = Self::seed_protocol();
+        let home = seed.base_from_flange[0];
+        Self {
+            base_from_flange: spread_stations(&home, n, 25f64.to_radians(), 0.050),
+            protocol: SeedProtocol::default(),
+            ..seed
+        }
+    }
+
+    /// Exact robot and board poses of every station (no triangulation).
+    pub fn exact_pose_pairs(&self) -> Vec<PosePair> {
+        let cam_from_base = self.truth.base_from_cam.inverse();
+        self.base_from_flange
+            .iter()
+            .map(|a| PosePair {
+                base_from_flange: *a,
+                cam_from_target: cam_from_base * a * self.truth.flange_from_target,
+            })
+            .collect()
+    }
+
     /// The seed's reference rig, board and 13-station protocol (80 mm, 20 deg).
     pub fn seed_protocol() -> Self {
         // Left camera 0.8 m from the board, looking along -x of the base, tilted down.

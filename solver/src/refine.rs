@@ -144,7 +144,10 @@ fn accumulate(
 ) -> Result<Normal> {
     let w = 1.0 / (sigma_px * sigma_px);
     let r_cb = cam_from_base.rotation.to_rotation_matrix().into_inner();
-    let r_ft = flange_from_target.rotation.to_rotation_matrix().into_inner();
+    let r_ft = flange_from_target
+        .rotation
+        .to_rotation_matrix()
+        .into_inner();
     let robot_info = robot.map(|s| {
         let rot = 1.0 / (s.rotation_rad * s.rotation_rad);
         let tr = 1.0 / (s.translation_m * s.translation_m);
@@ -157,7 +160,11 @@ fn accumulate(
         residuals: 0,
     };
     for s in stations {
-        let r_a = s.base_from_flange.rotation.to_rotation_matrix().into_inner();
+        let r_a = s
+            .base_from_flange
+            .rotation
+            .to_rotation_matrix()
+            .into_inner();
         let r_ca = r_cb * r_a;
         let r_total = r_ca * r_ft;
         let mut jtj = Mat12::zeros();
@@ -180,7 +187,8 @@ fn accumulate(
             let jp = rig.projection_jacobian(&p);
             let mut dp = SMatrix::<f64, 3, 12>::zeros();
             dp.fixed_view_mut::<3, 3>(0, 0).copy_from(&-skew(&p.coords));
-            dp.fixed_view_mut::<3, 3>(0, 3).copy_from(&Matrix3::identity());
+            dp.fixed_view_mut::<3, 3>(0, 3)
+                .copy_from(&Matrix3::identity());
             dp.fixed_view_mut::<3, 3>(0, 6)
                 .copy_from(&(-r_total * skew(&b.coords)));
             dp.fixed_view_mut::<3, 3>(0, 9).copy_from(&r_total);
@@ -277,9 +285,8 @@ pub fn ml_refine(
     }
     let sigma = options.pixel_sigma_px.unwrap_or(1.0);
     let robot = options.robot_pose_sigma.as_ref();
-    let eval = |c: &Pose, f: &Pose| {
-        accumulate(&data.rig, &data.board, &data.stations, c, f, sigma, robot)
-    };
+    let eval =
+        |c: &Pose, f: &Pose| accumulate(&data.rig, &data.board, &data.stations, c, f, sigma, robot);
     let mut cam_from_base = base_from_cam.inverse();
     let mut mounting = *flange_from_target;
     let mut normal = eval(&cam_from_base, &mounting)?;

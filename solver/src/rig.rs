@@ -55,7 +55,13 @@ impl StereoRig {
 
     /// Checks that every parameter is finite and positive where it must be.
     pub fn validate(&self) -> Result<()> {
-        let values = [self.focal_px, self.left_cx_px, self.right_cx_px, self.cy_px, self.baseline_m];
+        let values = [
+            self.focal_px,
+            self.left_cx_px,
+            self.right_cx_px,
+            self.cy_px,
+            self.baseline_m,
+        ];
         if values.iter().any(|v| !v.is_finite()) {
             return Err(HandEyeError::InvalidRig {
                 reason: "a parameter is not finite".into(),
@@ -129,7 +135,11 @@ impl StereoRig {
 
     /// First-order covariance (m^2) of [`StereoRig::triangulate`]'s point when each of the four
     /// pixel coordinates carries independent noise of `sigma_px` pixels (1 sigma).
-    pub fn triangulation_covariance(&self, px: &StereoPixel, sigma_px: f64) -> Result<Matrix3<f64>> {
+    pub fn triangulation_covariance(
+        &self,
+        px: &StereoPixel,
+        sigma_px: f64,
+    ) -> Result<Matrix3<f64>> {
         let d = self.checked_disparity(px)?;
         let t = self.baseline_m;
         let f = self.focal_px;
@@ -227,6 +237,9 @@ mod tests {
             left: Point2::new(600.0, 400.0),
             right: Point2::new(700.0, 400.0),
         };
-        assert!(matches!(rig.triangulate(&px), Err(HandEyeError::Geometry { .. })));
+        assert!(matches!(
+            rig.triangulate(&px),
+            Err(HandEyeError::Geometry { .. })
+        ));
     }
 }

@@ -51,7 +51,14 @@ impl Default for SeedOptions {
 /// steps)`.
 pub type SeedSolution = (Pose, Pose, Vec<StepCondition>);
 
-fn station<'a>(stations: &'a [PointStation], index: usize) -> Result<&'a PointStation> {
+/// Per board point: `(flange position in the base, point in the camera)` at each translation
+/// station.
+type Tracks = BTreeMap<usize, Vec<(Vector3<f64>, Vector3<f64>)>>;
+
+/// Per board point: `(flange rotation R_i, q_ij = C_R^T P_ij - t_i)` at each station.
+type RotatedObservations = BTreeMap<usize, Vec<(Matrix3<f64>, Vector3<f64>)>>;
+
+fn station(stations: &[PointStation], index: usize) -> Result<&PointStation> {
     stations.get(index).ok_or(HandEyeError::TooFewStations {
         what: "stations (protocol index out of range)",
         got: stations.len(),
@@ -67,7 +74,10 @@ fn check_translations(
     let home = station(stations, protocol.home)?;
     for &i in &protocol.translations {
         let s = station(stations, i)?;
-        let angle = home.base_from_flange.rotation.angle_to(&s.base_from_flange.rotation);
+        let angle = home
+            .base_from_flange
+            .rotation
+            .angle_to(&s.base_from_flange.rotation);
         if angle > options.translation_angle_tol_rad {
             return Err(HandEyeError::Protocol {
                 station: i,
@@ -132,7 +142,10 @@ fn first_spanning_translations(
     stations: &[PointStation],
     protocol: &SeedProtocol,
 ) -> Result<[usize; 3]> {
-    let t0 = station(stations, protocol.home)?.base_from_flange.translation.vector;
+    let t0 = station(stations, protocol.home)?
+        .base_from_flange
+        .translation
+        .vector;
     let mut chosen: Vec<(usize, Vector3<f64>)> = Vec::with_capacity(3);
     for &i in &protocol.translations {
         let d = station(stations, i)?.base_from_flange.translation.vector - t0;
@@ -182,8 +195,8 @@ pub fn xie_peng(
     check_translations(stations, protocol, options)?;
     let home = station(stations, protocol.home)?;
     let rot = station(stations, rot_index)?;
-    let shift = (rot.base_from_flange.translation.vector - home.base_from_flange.translation.vector)
-        .norm();
+    let shift =
+        (rot.base_from_flange.translation.vector - home.base_from_flange.translation.vector).norm();
     if shift > options.rotation_position_tol_m {
         return Err(HandEyeError::Protocol {
             station: rot_index,
@@ -234,12 +247,17 @@ pub fn xie_peng(
     let cam_r = nearest_rotation(&(dp * dt_inv), "eq. (9) rotation")?;
 
     // Eq. (11): (R1^-1 - R0^-1) C_R^-1 C_t = R1^-1 C_R^-1 P1 - R0^-1 C_R^-1 P0 - R1^-1 t1 + R0^-1 t0.
-    let r0_inv = home.base_from_flange.rotation.inverse().to_rotation_matrix();
+    let r0_inv = home
+        .base_from_flange
+        .rotation
+        .inverse()
+        .to_rotation_matrix();
     let r1_inv = rot.base_from_flange.rotation.inverse().to_rotation_matrix();
     let cr_inv = cam_r.inverse();
     let m = (r1_inv.matrix() - r0_inv.matrix()) * cr_inv.matrix();
     let p1 = centroid(rot, &ids);
-    let b = r1_inv * (cr_inv * p1.coords) - r0_inv * (cr_inv * p0.coords)
+    let b = r1_inv * (cr_inv * p1.coords)
+        - r0_inv * (cr_inv * p0.coords)
         - r1_inv * rot.base_from_flange.translation.vector
         + r0_inv * t0;
     let cond = condition("eq. 11 M", &m);
@@ -304,7 +322,7 @@ pub fn xie_peng_ls(
     let mut translation_set = vec![protocol.home];
     translation_set.extend(&protocol.translations);
     // Per point: its camera positions and flange positions over the translation stations.
-    let mut tracks: BTreeMap<usize, Vec<(Vector3<f64>, Vector3<f64>)>> = BTreeMap::new();
+    let mut tracks = Tracks::new();
     for &i in &translation_set {
         let s = station(stations, i)?;
         let t = s.base_from_flange.translation.vector;
@@ -339,9 +357,13 @@ pub fn xie_peng_ls(
     let cr_inv = cam_r.inverse();
 
     // Translation: eliminate the marker points point by point.
-    let mut per_point: BTreeMap<usize, Vec<(Matrix3<f64>, Vector3<f64>)>> = BTreeMap::new();
+    let mut per_point = RotatedObservations::new();
     for s in stations {
-        let r = s.base_from_flange.rotation.to_rotation_matrix().into_inner();
+        let r = s
+            .base_from_flange
+            .rotation
+            .to_rotation_matrix()
+            .into_inner();
         let t = s.base_from_flange.translation.vector;
         for (id, p) in &s.points {
             per_point
@@ -356,8 +378,14 @@ pub fn xie_peng_ls(
     let mut terms = 0usize;
     for (id, obs) in per_point.iter().filter(|(_, o)| o.len() >= 2) {
         let n = obs.len() as f64;
-        let s_mean = obs.iter().fold(Matrix3::zeros(), |a, (r, _)| a + r.transpose()) / n;
-        let a = obs.iter().fold(Vector3::zeros(), |acc, (r, q)| acc + r.transpose() * q) / n;
+        let s_mean = obs
+            .iter()
+            .fold(Matrix3::zeros(), |a, (r, _)| a + r.transpose())
+            / n;
+        let a = obs
+            .iter()
+            .fold(Vector3::zeros(), |acc, (r, q)| acc + r.transpose() * q)
+            / n;
         for (r, q) in obs {
             let c = Matrix3::identity() - r * s_mean;
             h += c.transpose() * c;

@@ -87,7 +87,9 @@ impl fmt::Display for Method {
 
 /// A method name that is not in [`Method::ALL`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown method '{0}' (expected one of: xie-peng, xie-peng-ls, tsai-lenz, shiu-ahmad, park-martin, horaud-dornaika, daniilidis, andreff, shah, li, ml-refine)")]
+#[error(
+    "unknown method '{0}' (expected one of: xie-peng, xie-peng-ls, tsai-lenz, shiu-ahmad, park-martin, horaud-dornaika, daniilidis, andreff, shah, li, ml-refine)"
+)]
 pub struct UnknownMethod(pub String);
 
 impl FromStr for Method {
@@ -223,11 +225,13 @@ fn finished(
             reason: format!("{method} produced a non-finite base_from_cam"),
         }
     })?;
-    validate_pose(&flange_from_target, &format!("{method} result flange_from_target")).map_err(
-        |_| HandEyeError::Degenerate {
-            reason: format!("{method} produced a non-finite flange_from_target"),
-        },
-    )?;
+    validate_pose(
+        &flange_from_target,
+        &format!("{method} result flange_from_target"),
+    )
+    .map_err(|_| HandEyeError::Degenerate {
+        reason: format!("{method} produced a non-finite flange_from_target"),
+    })?;
     Ok(HandEyeSolution {
         method,
         base_from_cam,
@@ -293,7 +297,13 @@ pub fn calibrate_from_poses(
             )
         }
     };
-    finished(method, base_from_cam, flange_from_target, Vec::new(), Some(observability))
+    finished(
+        method,
+        base_from_cam,
+        flange_from_target,
+        Vec::new(),
+        Some(observability),
+    )
 }
 
 /// Calibrates with `method` from stereo observations: triangulates the board points, fits board

@@ -36,7 +36,8 @@ pub fn daniilidis(motions: &[Motion]) -> Result<Pose> {
         s.fixed_view_mut::<3, 1>(0, 0).copy_from(&(va - vb));
         s.fixed_view_mut::<3, 3>(0, 1).copy_from(&skew(&(va + vb)));
         s.fixed_view_mut::<3, 1>(3, 0).copy_from(&(vad - vbd));
-        s.fixed_view_mut::<3, 3>(3, 1).copy_from(&skew(&(vad + vbd)));
+        s.fixed_view_mut::<3, 3>(3, 1)
+            .copy_from(&skew(&(vad + vbd)));
         s.fixed_view_mut::<3, 1>(3, 4).copy_from(&(va - vb));
         s.fixed_view_mut::<3, 3>(3, 5).copy_from(&skew(&(va + vb)));
         gram += s.transpose() * s;

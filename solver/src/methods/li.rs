@@ -26,12 +26,17 @@ pub fn li(pairs: &[PosePair]) -> Result<(Pose, Pose)> {
     let mut rhs = SMatrix::<f64, 24, 1>::zeros();
     let eye = Matrix3::identity();
     for p in pairs {
-        let ra = p.base_from_flange.rotation.to_rotation_matrix().into_inner();
+        let ra = p
+            .base_from_flange
+            .rotation
+            .to_rotation_matrix()
+            .into_inner();
         let rb = p.cam_from_target.rotation.to_rotation_matrix().into_inner();
         let ta = p.base_from_flange.translation.vector;
         let tb = p.cam_from_target.translation.vector;
         let mut rows = SMatrix::<f64, 12, 24>::zeros();
-        rows.fixed_view_mut::<9, 9>(0, 0).copy_from(&eye.kronecker(&ra));
+        rows.fixed_view_mut::<9, 9>(0, 0)
+            .copy_from(&eye.kronecker(&ra));
         rows.fixed_view_mut::<9, 9>(0, 9)
             .copy_from(&-(rb.transpose().kronecker(&eye)));
         for k in 0..3 {

@@ -22,7 +22,11 @@ pub fn shah(pairs: &[PosePair]) -> Result<(Pose, Pose)> {
     }
     let mut t = SMatrix::<f64, 9, 9>::zeros();
     for p in pairs {
-        let ra = p.base_from_flange.rotation.to_rotation_matrix().into_inner();
+        let ra = p
+            .base_from_flange
+            .rotation
+            .to_rotation_matrix()
+            .into_inner();
         let rb = p.cam_from_target.rotation.to_rotation_matrix().into_inner();
         t += rb.kronecker(&ra);
     }
@@ -55,7 +59,11 @@ pub fn shah(pairs: &[PosePair]) -> Result<(Pose, Pose)> {
     let mut normal = Matrix6::zeros();
     let mut rhs = Vector6::zeros();
     for p in pairs {
-        let ra = p.base_from_flange.rotation.to_rotation_matrix().into_inner();
+        let ra = p
+            .base_from_flange
+            .rotation
+            .to_rotation_matrix()
+            .into_inner();
         let b = ry * p.cam_from_target.translation.vector - p.base_from_flange.translation.vector;
         let mut row = SMatrix::<f64, 3, 6>::zeros();
         row.fixed_view_mut::<3, 3>(0, 0).copy_from(&ra);

@@ -32,7 +32,11 @@ fn rotation_between(from: &Vector3<f64>, to: &Vector3<f64>) -> Matrix3<f64> {
             return Matrix3::identity();
         }
         // Opposite vectors: half a turn about any perpendicular axis.
-        let helper = if from.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let helper = if from.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
         let k = from.cross(&helper).normalize();
         return Matrix3::identity() * -1.0 + k * k.transpose() * 2.0;
     }

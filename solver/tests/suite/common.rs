@@ -95,7 +95,12 @@ pub fn exact_pairs(truth: &HandEyeTransforms, robot: &[Pose]) -> Vec<PosePair> {
 
 /// A random seed-style protocol: home, `k` translations of 30-80 mm in random directions, and
 /// `m` rotations of 8-20 deg about random tool axes.
-pub fn random_protocol(rng: &mut impl Rng, home: &Pose, k: usize, m: usize) -> (Vec<Pose>, SeedProtocol) {
+pub fn random_protocol(
+    rng: &mut impl Rng,
+    home: &Pose,
+    k: usize,
+    m: usize,
+) -> (Vec<Pose>, SeedProtocol) {
     let mut poses = vec![*home];
     let mut protocol = SeedProtocol::default();
     for _ in 0..k {
@@ -114,11 +119,21 @@ pub fn random_protocol(rng: &mut impl Rng, home: &Pose, k: usize, m: usize) -> (
 }
 
 /// Exact stereo observations of a set-up on the reference rig with a 7 x 5 board.
-pub fn exact_data(truth: &HandEyeTransforms, robot: &[Pose], protocol: Option<SeedProtocol>) -> CalibrationData {
+pub fn exact_data(
+    truth: &HandEyeTransforms,
+    robot: &[Pose],
+    protocol: Option<SeedProtocol>,
+) -> CalibrationData {
     let rig = StereoRig::reference();
     let board = Board::grid(7, 5, 0.03);
-    let stations = observe(&rig, &board, robot, &truth.base_from_cam, &truth.flange_from_target)
-        .expect("board in front of the rig");
+    let stations = observe(
+        &rig,
+        &board,
+        robot,
+        &truth.base_from_cam,
+        &truth.flange_from_target,
+    )
+    .expect("board in front of the rig");
     CalibrationData {
         rig,
         board,

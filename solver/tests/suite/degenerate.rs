@@ -9,7 +9,14 @@ use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
 use super::common::*;
 
-fn solve_all(truth: &HandEyeTransforms, robot: &[Pose], protocol: SeedProtocol) -> Vec<(Method, Result<handeye_solver::HandEyeSolution, HandEyeError>)> {
+fn solve_all(
+    truth: &HandEyeTransforms,
+    robot: &[Pose],
+    protocol: SeedProtocol,
+) -> Vec<(
+    Method,
+    Result<handeye_solver::HandEyeSolution, HandEyeError>,
+)> {
     let data = exact_data(truth, robot, Some(protocol));
     let options = SolveOptions::default();
     Method::ALL
@@ -19,20 +26,39 @@ fn solve_all(truth: &HandEyeTransforms, robot: &[Pose], protocol: SeedProtocol) 
 }
 
 fn assert_rotation(err: &HandEyeError, truth: &HandEyeTransforms, method: Method) {
-    let HandEyeError::TranslationUnobservable { base_from_cam_rotation, .. } = err else {
+    let HandEyeError::TranslationUnobservable {
+        base_from_cam_rotation,
+        ..
+    } = err
+    else {
         panic!("{method}: expected TranslationUnobservable with the rotation, got {err}");
     };
     let angle = UnitQuaternion::from_rotation_matrix(base_from_cam_rotation)
         .angle_to(&truth.base_from_cam.rotation);
-    assert!(angle < 1e-9, "{method}: returned rotation is off by {angle} rad");
+    assert!(
+        angle < 1e-9,
+        "{method}: returned rotation is off by {angle} rad"
+    );
 }
 
 fn pure_translations(home: &Pose) -> (Vec<Pose>, SeedProtocol) {
     let mut robot = vec![*home];
-    for d in [Vector3::x(), Vector3::y(), Vector3::z(), Vector3::new(1.0, 1.0, 0.0)] {
+    for d in [
+        Vector3::x(),
+        Vector3::y(),
+        Vector3::z(),
+        Vector3::new(1.0, 1.0, 0.0),
+    ] {
         robot.push(Translation3::from(d * 0.05) * home);
     }
-    (robot, SeedProtocol { home: 0, translations: vec![1, 2, 3, 4], rotations: vec![] })
+    (
+        robot,
+        SeedProtocol {
+            home: 0,
+            translations: vec![1, 2, 3, 4],
+            rotations: vec![],
+        },
+    )
 }
 
 #[test]
@@ -42,9 +68,14 @@ fn pure_translations_fail_except_for_the_observable_rotation() {
     for (method, result) in solve_all(&truth, &robot, protocol) {
         let err = result.expect_err(&format!("{method} must not solve pure translations"));
         match method {
-            Method::XiePengLs | Method::Andreff | Method::MlRefine => assert_rotation(&err, &truth, method),
+            Method::XiePengLs | Method::Andreff | Method::MlRefine => {
+                assert_rotation(&err, &truth, method)
+            }
             _ => assert!(
-                matches!(err, HandEyeError::Degenerate { .. } | HandEyeError::TooFewStations { .. }),
+                matches!(
+                    err,
+                    HandEyeError::Degenerate { .. } | HandEyeError::TooFewStations { .. }
+                ),
                 "{method}: {err}"
             ),
         }
@@ -62,9 +93,14 @@ fn rotations_about_one_axis_fail_except_for_the_observable_rotation() {
     for (method, result) in solve_all(&truth, &robot, protocol) {
         let err = result.expect_err(&format!("{method} must not solve one-axis rotations"));
         match method {
-            Method::XiePengLs | Method::Andreff | Method::MlRefine => assert_rotation(&err, &truth, method),
+            Method::XiePengLs | Method::Andreff | Method::MlRefine => {
+                assert_rotation(&err, &truth, method)
+            }
             Method::XiePeng => assert!(matches!(err, HandEyeError::RankDeficient { .. }), "{err}"),
-            _ => assert!(matches!(err, HandEyeError::Degenerate { .. }), "{method}: {err}"),
+            _ => assert!(
+                matches!(err, HandEyeError::Degenerate { .. }),
+                "{method}: {err}"
+            ),
         }
     }
 }
@@ -76,11 +112,18 @@ fn rotations_only_about_one_axis_without_translations() {
         .iter()
         .map(|a| home * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), a.to_radians()))
         .collect();
-    let protocol = SeedProtocol { home: 0, translations: vec![], rotations: vec![1, 2, 3, 4] };
+    let protocol = SeedProtocol {
+        home: 0,
+        translations: vec![],
+        rotations: vec![1, 2, 3, 4],
+    };
     for (method, result) in solve_all(&truth, &robot, protocol) {
         let err = result.expect_err(&format!("{method} must fail"));
         assert!(
-            matches!(err, HandEyeError::Degenerate { .. } | HandEyeError::TooFewStations { .. }),
+            matches!(
+                err,
+                HandEyeError::Degenerate { .. } | HandEyeError::TooFewStations { .. }
+            ),
             "{method}: {err}"
         );
     }
@@ -94,11 +137,22 @@ fn too_few_stations_is_a_typed_error() {
     for method in Method::ALL.into_iter().filter(|m| m.uses_poses_only()) {
         let err = calibrate_from_poses(method, &pairs, &SolveOptions::default()).unwrap_err();
         assert!(
-            matches!(err, HandEyeError::TooFewStations { got: 2, need: 3, .. }),
+            matches!(
+                err,
+                HandEyeError::TooFewStations {
+                    got: 2,
+                    need: 3,
+                    ..
+                }
+            ),
             "{method}: {err}"
         );
     }
-    let protocol = SeedProtocol { home: 0, translations: vec![1], rotations: vec![] };
+    let protocol = SeedProtocol {
+        home: 0,
+        translations: vec![1],
+        rotations: vec![],
+    };
     for (method, result) in solve_all(&truth, &robot, protocol) {
         assert!(result.is_err(), "{method} solved two stations");
     }
@@ -116,7 +170,8 @@ fn non_finite_and_non_unit_inputs_are_rejected() {
     let mut pairs = exact_pairs(&truth, &robot);
     pairs[2].cam_from_target.rotation =
         UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(1.0, 0.5, 0.0, 0.0));
-    let err = calibrate_from_poses(Method::ParkMartin, &pairs, &SolveOptions::default()).unwrap_err();
+    let err =
+        calibrate_from_poses(Method::ParkMartin, &pairs, &SolveOptions::default()).unwrap_err();
     assert!(matches!(err, HandEyeError::NotARotation { .. }), "{err}");
 
     let mut data = exact_data(&truth, &robot, None);
@@ -134,7 +189,10 @@ fn protocol_violation_names_the_station() {
     protocol.translations.push(protocol.rotations[0]);
     data.protocol = Some(protocol);
     let err = calibrate(Method::XiePengLs, &data, &SolveOptions::default()).unwrap_err();
-    assert!(matches!(err, HandEyeError::Protocol { station: 7, .. }), "{err}");
+    assert!(
+        matches!(err, HandEyeError::Protocol { station: 7, .. }),
+        "{err}"
+    );
 }
 
 #[test]
@@ -144,12 +202,18 @@ fn observability_descriptors_tell_good_from_degenerate() {
     let (truth, home) = random_setup(&mut rng(14));
     let good = exact_pairs(&truth, &random_stations(&mut rng(15), &home, 10));
     let o = Observability::of(&eye_to_hand_motions(&good, PairPolicy::All), 0.01);
-    assert!(o.rotation_axis_spread_deg > 30.0 && o.translation_condition > 0.1, "{o:?}");
+    assert!(
+        o.rotation_axis_spread_deg > 30.0 && o.translation_condition > 0.1,
+        "{o:?}"
+    );
     let one_axis: Vec<Pose> = [0.0f64, 10.0, 20.0]
         .iter()
         .map(|a| home * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), a.to_radians()))
         .collect();
     let bad = exact_pairs(&truth, &one_axis);
     let o = Observability::of(&eye_to_hand_motions(&bad, PairPolicy::All), 0.01);
-    assert!(o.rotation_axis_spread_deg < 1e-3 && o.translation_condition < 1e-6, "{o:?}");
+    assert!(
+        o.rotation_axis_spread_deg < 1e-3 && o.translation_condition < 1e-6,
+        "{o:?}"
+    );
 }

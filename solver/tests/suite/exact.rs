@@ -94,17 +94,26 @@ fn literal_xie_peng_is_rank_deficient_with_one_rotation() {
     let setup = reference();
     let data = setup.observe_exact().unwrap();
     let err = calibrate(Method::XiePeng, &data, &SolveOptions::default()).unwrap_err();
-    let handeye_solver::HandEyeError::RankDeficient { singular_values, .. } = err else {
+    let handeye_solver::HandEyeError::RankDeficient {
+        singular_values, ..
+    } = err
+    else {
         panic!("expected RankDeficient, got {err}");
     };
-    assert!(singular_values[2] < 1e-12 * singular_values[0], "{singular_values:?}");
+    assert!(
+        singular_values[2] < 1e-12 * singular_values[0],
+        "{singular_values:?}"
+    );
 
     let mut options = SolveOptions::default();
     options.seed.allow_min_norm = true;
     let solution = calibrate(Method::XiePeng, &data, &options).unwrap();
     let e = solution.errors_against(&setup.truth);
     assert!(e.base_cam_rot_deg < 1e-9, "rotation is observable: {e:?}");
-    assert!(e.base_cam_trans_mm > 50.0, "minimum-norm translation should be far off: {e:?}");
+    assert!(
+        e.base_cam_trans_mm > 50.0,
+        "minimum-norm translation should be far off: {e:?}"
+    );
 }
 
 /// With a second rotation about a non-parallel axis the corrected method is exact on the same
@@ -116,7 +125,12 @@ fn corrected_seed_method_is_exact_on_the_reference_protocol() {
     let solution = calibrate(Method::XiePengLs, &data, &SolveOptions::default()).unwrap();
     let e = errors_si(&solution, &setup.truth);
     assert!(e.iter().all(|v| *v < 1e-9), "{e:?}");
-    assert!(solution.conditions.iter().all(|c| c.relative_min_singular_value > 1e-3));
+    assert!(
+        solution
+            .conditions
+            .iter()
+            .all(|c| c.relative_min_singular_value > 1e-3)
+    );
 }
 
 /// Station roles can be inferred from the robot poses.
@@ -134,4 +148,28 @@ fn method_names_round_trip() {
         assert_eq!(m.name().parse::<Method>().unwrap(), m);
     }
     assert!("tsai".parse::<Method>().is_err());
+}
+
+/// The deterministic spread station set is well conditioned and fully visible on the reference
+/// rig, so benches and demos can rely on it.
+#[test]
+fn spread_stations_are_visible_and_well_spread() {
+    use handeye_solver::motion::{PairPolicy, eye_to_hand_motions};
+    use handeye_solver::observability::Observability;
+    for n in [5, 20, 100] {
+        let setup = handeye_solver::reference::ReferenceSetup::spread(n);
+        let data = setup.observe_exact().unwrap();
+        assert_eq!(data.stations.len(), n);
+        assert!(
+            data.stations.iter().all(|s| s.points.len() == 88),
+            "board leaves the view at n={n}"
+        );
+        let o = Observability::of(
+            &eye_to_hand_motions(&setup.exact_pose_pairs(), PairPolicy::All),
+            0.01,
+        );
+        assert!(o.rotation_axis_spread_deg > 40.0, "{o:?}");
+        let s = calibrate(Method::MlRefine, &data, &SolveOptions::default()).unwrap();
+        assert!(errors_si(&s, &setup.truth).iter().all(|e| *e < 1e-9));
+    }
 }

@@ -1,7 +1,9 @@
 //! Cross-checks against OpenCV 5.1 on the three eye-to-hand fixture sets (fixtures/opencv).
 
 use handeye_solver::geometry::pose_from_matrix;
-use handeye_solver::{HandEyeTransforms, Method, Pose, PosePair, SolveOptions, calibrate_from_poses};
+use handeye_solver::{
+    HandEyeTransforms, Method, Pose, PosePair, SolveOptions, calibrate_from_poses,
+};
 use nalgebra::{Matrix4, Quaternion, Translation3, UnitQuaternion};
 
 use super::common::fixture_dir;
@@ -73,15 +75,24 @@ fn noise_free_set_matches_opencv_within_1e_9() {
     for (method, cv) in PAIRS {
         let ours = calibrate_from_poses(method, &pairs, &SolveOptions::default()).unwrap();
         let theirs = &reference.opencv[cv];
-        for (key, pose) in [("T_base_cam", ours.base_from_cam), ("T_ee_target", ours.flange_from_target)] {
+        for (key, pose) in [
+            ("T_base_cam", ours.base_from_cam),
+            ("T_ee_target", ours.flange_from_target),
+        ] {
             let diff = (pose.to_homogeneous() - matrix(&theirs[key])).amax();
-            assert!(diff < 1e-9, "{method} vs {cv} {key}: max entry difference {diff:e}");
+            assert!(
+                diff < 1e-9,
+                "{method} vs {cv} {key}: max entry difference {diff:e}"
+            );
         }
     }
     // Shiu-Ahmad has no OpenCV twin: check it against the truth.
     let shiu = calibrate_from_poses(Method::ShiuAhmad, &pairs, &SolveOptions::default()).unwrap();
     let e = shiu.errors_against(&reference.truth);
-    assert!(e.base_cam_rot_deg < 1e-7 && e.base_cam_trans_mm < 1e-6, "{e:?}");
+    assert!(
+        e.base_cam_rot_deg < 1e-7 && e.base_cam_trans_mm < 1e-6,
+        "{e:?}"
+    );
 }
 
 /// On the noisy sets the errors against the truth are of OpenCV's magnitude: never more than
@@ -107,7 +118,9 @@ fn noisy_sets_have_opencv_error_magnitudes() {
             ];
             for (key, mine) in pairs_of {
                 let cv_err = theirs[key].as_f64().unwrap();
-                table.push_str(&format!("{stem} {method:16} {key:15} ours {mine:9.4} opencv {cv_err:9.4}\n"));
+                table.push_str(&format!(
+                    "{stem} {method:16} {key:15} ours {mine:9.4} opencv {cv_err:9.4}\n"
+                ));
                 let ratio = mine / cv_err;
                 assert!(
                     (0.1..=3.0).contains(&ratio),

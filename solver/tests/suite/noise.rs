@@ -54,7 +54,9 @@ fn rms_errors(method: Method, sigma: f64, trials: usize, seed: u64) -> Stats {
     let (mut rot, mut trans) = (0.0, 0.0);
     for _ in 0..trials {
         let data = with_pixel_noise(&exact, sigma, &mut r);
-        let e = calibrate(method, &data, &options).unwrap().errors_against(&setup.truth);
+        let e = calibrate(method, &data, &options)
+            .unwrap()
+            .errors_against(&setup.truth);
         rot += e.base_cam_rot_deg.powi(2);
         trans += e.base_cam_trans_mm.powi(2);
     }
@@ -72,7 +74,10 @@ fn ml_refine_reaches_the_cramer_rao_bound() {
     for (k, sigma) in [0.05, 0.2, 0.5, 1.0].into_iter().enumerate() {
         let bound = setup.cramer_rao_bound(sigma, None).unwrap().sigma;
         let ml = rms_errors(Method::MlRefine, sigma, 120, 100 + k as u64);
-        let ratios = [ml.rms[0] / bound.base_cam_rot_deg, ml.rms[1] / bound.base_cam_trans_mm];
+        let ratios = [
+            ml.rms[0] / bound.base_cam_rot_deg,
+            ml.rms[1] / bound.base_cam_trans_mm,
+        ];
         report.push_str(&format!(
             "sigma {sigma:4.2} px: rot rms {:.5} deg (crb {:.5}), trans rms {:.4} mm (crb {:.4}), ratios {ratios:.3?}\n",
             ml.rms[0], bound.base_cam_rot_deg, ml.rms[1], bound.base_cam_trans_mm
@@ -107,12 +112,24 @@ fn ml_refine_reports_its_uncertainty() {
     let data = with_pixel_noise(&exact, 0.3, &mut rng(5));
     let mut options = SolveOptions::default();
     options.refine.pixel_sigma_px = Some(0.3);
-    let sigma = calibrate(Method::MlRefine, &data, &options).unwrap().sigma.unwrap();
+    let sigma = calibrate(Method::MlRefine, &data, &options)
+        .unwrap()
+        .sigma
+        .unwrap();
     let bound = setup.cramer_rao_bound(0.3, None).unwrap().sigma;
     let r = sigma.base_cam_rot_deg / bound.base_cam_rot_deg;
-    assert!((r - 1.0).abs() < 0.02, "reported {sigma:?} vs bound {bound:?}");
+    assert!(
+        (r - 1.0).abs() < 0.02,
+        "reported {sigma:?} vs bound {bound:?}"
+    );
     // Without a given sigma it is estimated from the residuals, within sampling error.
-    let estimated = calibrate(Method::MlRefine, &data, &SolveOptions::default()).unwrap().sigma.unwrap();
+    let estimated = calibrate(Method::MlRefine, &data, &SolveOptions::default())
+        .unwrap()
+        .sigma
+        .unwrap();
     let r = estimated.base_cam_trans_mm / bound.base_cam_trans_mm;
-    assert!((r - 1.0).abs() < 0.05, "estimated {estimated:?} vs bound {bound:?}");
+    assert!(
+        (r - 1.0).abs() < 0.05,
+        "estimated {estimated:?} vs bound {bound:?}"
+    );
 }

@@ -1,0 +1,64 @@
+#![allow(missing_docs)] // criterion_group! generates undocumented functions
+//! Solver speed: every closed form at N = 10, 20, 50, 100 stations under both pair policies,
+//! the seed methods on the 13-station reference protocol, and ml-refine on the reference rig.
+//! Inputs are built outside the timed closure; only the solver call is measured.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use handeye_sim::analytic::PixelNoise;
+use handeye_solver::reference::ReferenceSetup;
+use handeye_solver::{Method, PairPolicy, SolveOptions, calibrate, calibrate_from_poses};
+use rand::SeedableRng;
+
+fn closed_forms(c: &mut Criterion) {
+    for policy in [PairPolicy::All, PairPolicy::Consecutive] {
+        let mut group = c.benchmark_group(format!("closed-form/{}", policy.name()));
+        let options = SolveOptions {
+            pair_policy: policy,
+            ..SolveOptions::default()
+        };
+        for n in [10usize, 20, 50, 100] {
+            let pairs = ReferenceSetup::spread(n).exact_pose_pairs();
+            for method in Method::ALL.into_iter().filter(|m| m.uses_poses_only()) {
+                group.bench_with_input(BenchmarkId::new(method.name(), n), &pairs, |b, pairs| {
+                    b.iter(|| calibrate_from_poses(method, black_box(pairs), &options))
+                });
+            }
+        }
+        group.finish();
+    }
+}
+
+fn reference_rig(c: &mut Criterion) {
+    let setup = ReferenceSetup::seed_protocol();
+    let exact = setup.observe_exact().expect("reference set-up is visible");
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let data = PixelNoise::new(0.3)
+        .expect("valid sigma")
+        .apply(&exact, &mut rng);
+    let mut literal = SolveOptions::default();
+    literal.seed.allow_min_norm = true;
+    let mut group = c.benchmark_group("reference-rig");
+    for (method, options) in [
+        (Method::XiePeng, literal),
+        (Method::XiePengLs, SolveOptions::default()),
+        (Method::MlRefine, SolveOptions::default()),
+    ] {
+        group.bench_function(method.name(), |b| {
+            b.iter(|| calibrate(method, black_box(&data), &options))
+        });
+    }
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .sample_size(30)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_millis(900));
+    targets = closed_forms, reference_rig
+}
+criterion_main!(benches);

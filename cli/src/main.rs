@@ -1,0 +1,116 @@
+//! `handeye`: the command-line front door of the handeye workspace.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use handeye_scenarios::study::{self, PixelNoiseStudy, StudyResult};
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Test harness and benchmark suite for eye-to-hand calibration with a fixed stereo rig.
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Compare every method on the seed's reference rig at 0.05-1 px of pixel noise (analytic
+    /// observer) and write a report with tables, CSVs and a plot.
+    Demo {
+        /// Output folder; the report goes to DIR/<study name>/.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Trials per noise level.
+        #[arg(long, default_value_t = 200)]
+        trials: usize,
+        /// Worker threads (results are identical for any count); default: all cores.
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+}
+
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Demo {
+            out,
+            trials,
+            threads,
+        } => demo(&out, trials, threads),
+    }
+}
+
+fn demo(out: &Path, trials: usize, threads: Option<usize>) -> Result<()> {
+    let study = PixelNoiseStudy::demo(trials);
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        pool = pool.num_threads(n);
+    }
+    let pool = pool.build().context("cannot start the worker threads")?;
+    let bar = ProgressBar::new((study.trials * study.pixel_sigmas_px.len()) as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} trials ({eta} left)")
+            .context("progress bar template")?
+            .progress_chars("=> "),
+    );
+    bar.set_message(study.name.clone());
+    let result = pool.install(|| study::run(&study, &|| bar.inc(1)))?;
+    bar.finish_and_clear();
+    let dir = out.join(&study.name);
+    write_reports(&result, &dir)?;
+    print_table(&result);
+    println!("\nreport: {}", dir.join("report.md").display());
+    println!("plot:   {}", dir.join("pixel-noise.svg").display());
+    Ok(())
+}
+
+fn write_reports(result: &StudyResult, dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let files = [
+        ("report.md", handeye_reports::markdown(result)),
+        ("cells.csv", handeye_reports::cells_csv(result)),
+        ("trials.csv", handeye_reports::trials_csv(result)),
+        ("pixel-noise.svg", handeye_reports::pixel_noise_svg(result)?),
+    ];
+    for (name, text) in files {
+        let path = dir.join(name);
+        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn print_table(result: &StudyResult) {
+    let sigmas = &result.study.pixel_sigmas_px;
+    print!("{:<18}", "median rot (deg)");
+    for s in sigmas {
+        print!("{:>11}", format!("{s:.2} px"));
+    }
+    println!();
+    for &method in &result.study.methods {
+        print!("{:<18}", method.name());
+        for cell in result.cells.iter().filter(|c| c.method == method) {
+            match &cell.base_cam_rot_deg {
+                Some(s) => print!("{:>11.5}", s.median),
+                None => print!("{:>11}", "failed"),
+            }
+        }
+        println!();
+    }
+    print!("{:<18}", "cramer-rao");
+    for b in &result.bounds {
+        print!("{:>11.5}", b.base_cam_rot_deg);
+    }
+    println!();
+}
