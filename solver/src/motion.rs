@@ -57,12 +57,16 @@ pub struct Motion {
 
 /// Forms the eye-to-hand motions of `pairs` under `policy`.
 pub fn eye_to_hand_motions(pairs: &[PosePair], policy: PairPolicy) -> Vec<Motion> {
+    let inverses: Vec<(Pose, Pose)> = pairs
+        .iter()
+        .map(|p| (p.cam_from_target.inverse(), p.base_from_flange.inverse()))
+        .collect();
     policy
         .pairs(pairs.len())
         .into_iter()
         .map(|(i, j)| Motion {
-            cam: pairs[i].cam_from_target * pairs[j].cam_from_target.inverse(),
-            base: pairs[i].base_from_flange * pairs[j].base_from_flange.inverse(),
+            cam: pairs[i].cam_from_target * inverses[j].0,
+            base: pairs[i].base_from_flange * inverses[j].1,
         })
         .collect()
 }
@@ -74,10 +78,11 @@ pub fn axxb_translation(motions: &[Motion], rotation: &Rotation3<f64>) -> Result
     let mut normal = Matrix3::zeros();
     let mut rhs = Vector3::zeros();
     for m in motions {
-        let c = m.cam.rotation.to_rotation_matrix().into_inner() - Matrix3::identity();
+        let r = m.cam.rotation.to_rotation_matrix().into_inner();
         let b = rotation * m.base.translation.vector - m.cam.translation.vector;
-        normal += c.transpose() * c;
-        rhs += c.transpose() * b;
+        // (R - I)^T (R - I) = 2 I - R - R^T.
+        normal += Matrix3::identity() * 2.0 - r - r.transpose();
+        rhs += r.tr_mul(&b) - b;
     }
     let what = "the stacked (R_A - I) of the translation step";
     solve_spd3(&normal, &rhs, motions.len(), what).map_err(|e| match e {

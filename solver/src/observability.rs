@@ -33,20 +33,24 @@ impl Observability {
         let mut axes = Matrix3::zeros();
         let mut stacked = Matrix3::zeros();
         let mut rotational = 0usize;
-        let (mut min_a, mut max_a) = (f64::INFINITY, 0.0f64);
+        // The rotation angle 2 acos|w| falls as |w| grows: track |w| and convert once.
+        let (mut max_w, mut min_w) = (0.0f64, 1.0f64);
+        let w_threshold = (0.5 * min_rotation_rad).cos();
         for m in motions {
-            let angle = m.base.rotation.angle();
-            min_a = min_a.min(angle);
-            max_a = max_a.max(angle);
-            if angle > min_rotation_rad
-                && let Some(axis) = m.base.rotation.axis()
-            {
-                axes += axis.into_inner() * axis.transpose();
+            let q = m.base.rotation.quaternion();
+            let w = q.w.abs().min(1.0);
+            max_w = max_w.max(w);
+            min_w = min_w.min(w);
+            if w < w_threshold {
+                let axis = q.imag().normalize();
+                axes += axis * axis.transpose();
                 rotational += 1;
             }
-            let c = m.base.rotation.to_rotation_matrix().into_inner() - Matrix3::identity();
-            stacked += c.transpose() * c;
+            // (R - I)^T (R - I) = 2 I - R - R^T.
+            let r = m.base.rotation.to_rotation_matrix().into_inner();
+            stacked += Matrix3::identity() * 2.0 - r - r.transpose();
         }
+        let (min_a, max_a) = (2.0 * max_w.acos(), 2.0 * min_w.acos());
         let spread = if rotational >= 2 {
             let mut l = SymmetricEigen::new(axes / rotational as f64).eigenvalues;
             l.as_mut_slice().sort_by(|a, b| b.total_cmp(a));

@@ -6,7 +6,7 @@
 //! other AX=XB method fails; this module then returns the rotation with a
 //! [`HandEyeError::TranslationUnobservable`].
 
-use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, UnitQuaternion};
+use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, Rotation3, SMatrix, UnitQuaternion, Vector3};
 
 use super::{rotation_from_vec9, sorted_eigen};
 use crate::motion::{Motion, axxb_translation};
@@ -24,32 +24,55 @@ pub fn andreff(motions: &[Motion]) -> Result<Pose> {
             need: 2,
         });
     }
-    let mut gram = SMatrix::<f64, 12, 12>::zeros();
-    let mut rhs = SMatrix::<f64, 12, 1>::zeros();
+    // Blocks of the normal equations, accumulated in closed form: with
+    // D = [-(t_B^T (x) I), R_A - I] the translation rows contribute
+    // D^T D = [[(t_B t_B^T) (x) I, -t_B (x) (R_A - I)], [., (R_A - I)^T (R_A - I)]] and
+    // D^T (-t_A) = [t_B (x) t_A, -(R_A - I)^T t_A]; the rotation rows contribute
+    // 2 I - K - K^T with K = R_B (x) R_A.
     let mut kron_sum = SMatrix::<f64, 9, 9>::zeros();
+    let mut tbtb = Matrix3::zeros();
+    let mut cross = SMatrix::<f64, 9, 3>::zeros();
+    let mut ctc = Matrix3::zeros();
+    let mut rhs_r = SMatrix::<f64, 9, 1>::zeros();
+    let mut rhs_t = Vector3::zeros();
     for m in motions {
         let ra = m.cam.rotation.to_rotation_matrix().into_inner();
         let rb = m.base.rotation.to_rotation_matrix().into_inner();
-        // Gram of the rotation rows: 2 I - K - K^T with K = R_B (x) R_A.
-        kron_sum += rb.kronecker(&ra);
+        let c = ra - Matrix3::identity();
         let tb = m.base.translation.vector;
         let ta = m.cam.translation.vector;
-        let mut d = SMatrix::<f64, 3, 12>::zeros();
-        for k in 0..3 {
-            d.fixed_view_mut::<3, 3>(0, 3 * k)
-                .copy_from(&(Matrix3::identity() * -tb[k]));
-        }
-        d.fixed_view_mut::<3, 3>(0, 9)
-            .copy_from(&(ra - Matrix3::identity()));
-        gram += d.transpose() * d;
-        rhs += d.transpose() * (-ta);
+        kron_sum += rb.kronecker(&ra);
+        tbtb += tb * tb.transpose();
+        cross -= tb.kronecker(&c);
+        ctc += c.transpose() * c;
+        rhs_r += tb.kronecker(&ta);
+        rhs_t -= c.transpose() * ta;
     }
-    let rot_gram = SMatrix::<f64, 9, 9>::identity() * (2.0 * motions.len() as f64)
-        - kron_sum
-        - kron_sum.transpose();
-    let mut top = gram.fixed_view_mut::<9, 9>(0, 0);
-    top += rot_gram;
+    let mut gram = SMatrix::<f64, 12, 12>::zeros();
+    gram.fixed_view_mut::<9, 9>(0, 0).copy_from(
+        &(SMatrix::<f64, 9, 9>::identity() * (2.0 * motions.len() as f64)
+            - kron_sum
+            - kron_sum.transpose()
+            + tbtb.kronecker(&Matrix3::identity())),
+    );
+    gram.fixed_view_mut::<9, 3>(0, 9).copy_from(&cross);
+    gram.fixed_view_mut::<3, 9>(9, 0)
+        .copy_from(&cross.transpose());
+    gram.fixed_view_mut::<3, 3>(9, 9).copy_from(&ctc);
+    let mut rhs = SMatrix::<f64, 12, 1>::zeros();
+    rhs.fixed_rows_mut::<9>(0).copy_from(&rhs_r);
+    rhs.fixed_rows_mut::<3>(9).copy_from(&rhs_t);
 
+    // Fast path: a well-conditioned system is solved by Cholesky.
+    if let Some(chol) = Cholesky::new(gram) {
+        let diag = chol.l_dirty().diagonal();
+        if diag.min().powi(2) > 1e-9 * diag.max().powi(2) {
+            let z = chol.solve(&rhs);
+            let rotation = rotation_from_vec9(&z.as_slice()[0..9], "Andreff rotation")?;
+            return finish(motions, rotation);
+        }
+    }
+    // Otherwise find out what the null space leaves undetermined.
     let (values, vectors) = sorted_eigen(DMatrix::from_column_slice(12, 12, gram.as_slice()));
     let max = values[11];
     if !(max > 0.0) {
@@ -85,8 +108,12 @@ pub fn andreff(motions: &[Motion]) -> Result<Pose> {
             reason: "Andreff: the translation needs rotations about two non-parallel axes".into(),
         });
     }
-    // As in OpenCV, the translation is solved again with the orthonormalised rotation: the
-    // joint linear estimate absorbs the rotation's non-orthogonality and is far noisier.
+    finish(motions, rotation)
+}
+
+/// As in OpenCV, the translation is solved again with the orthonormalised rotation: the joint
+/// linear estimate absorbs the rotation's non-orthogonality and is far noisier.
+fn finish(motions: &[Motion], rotation: Rotation3<f64>) -> Result<Pose> {
     let t = axxb_translation(motions, &rotation)?;
     Ok(Pose::from_parts(
         t.into(),

@@ -78,3 +78,24 @@ pub(crate) fn solve_checked(a: DMatrix<f64>, b: DVector<f64>, what: &str) -> Res
     }
     Ok(x)
 }
+
+/// Solves a symmetric positive semi-definite system by Cholesky when it is well conditioned
+/// (squared Cholesky diagonal ratio above 1e-12), falling back to the eigen-decomposition of
+/// [`solve_checked`] to diagnose a rank deficiency.
+pub(crate) fn solve_spd_fast<const N: usize>(
+    a: nalgebra::SMatrix<f64, N, N>,
+    b: nalgebra::SVector<f64, N>,
+    what: &str,
+) -> Result<DVector<f64>> {
+    if let Some(chol) = nalgebra::Cholesky::new(a) {
+        let diag = chol.l_dirty().diagonal();
+        if diag.min().powi(2) > 1e-12 * diag.max().powi(2) {
+            return Ok(DVector::from_column_slice(chol.solve(&b).as_slice()));
+        }
+    }
+    solve_checked(
+        DMatrix::from_column_slice(N, N, a.as_slice()),
+        DVector::from_column_slice(b.as_slice()),
+        what,
+    )
+}

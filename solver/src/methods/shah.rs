@@ -72,11 +72,7 @@ pub fn shah(pairs: &[PosePair]) -> Result<(Pose, Pose)> {
         normal += row.transpose() * row;
         rhs += row.transpose() * b;
     }
-    let z = super::solve_checked(
-        nalgebra::DMatrix::from_column_slice(6, 6, normal.as_slice()),
-        nalgebra::DVector::from_column_slice(rhs.as_slice()),
-        "Shah translation system",
-    )?;
+    let z = super::solve_spd_fast(normal, rhs, "Shah translation system")?;
     let flange_from_target = Pose::from_parts(
         nalgebra::Vector3::new(z[0], z[1], z[2]).into(),
         UnitQuaternion::from_rotation_matrix(&rx),

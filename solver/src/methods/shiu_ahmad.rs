@@ -15,7 +15,7 @@
 //! the two basis matrices of a motion are orthogonal with squared norm 2, so its projector is
 //! `(p p^T + q q^T) / 2`, and the reduced 9x9 system stays small for any number of motions.
 
-use nalgebra::{Matrix3, SMatrix, SVector, SymmetricEigen, UnitQuaternion, Vector3};
+use nalgebra::{Cholesky, Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 use crate::geometry::{nearest_rotation, skew};
 use crate::motion::{Motion, axxb_translation};
@@ -44,34 +44,42 @@ fn rotation_between(from: &Vector3<f64>, to: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::identity() * c + skew(&k) * s + k * k.transpose() * (1.0 - c)
 }
 
+/// Unit axis of a pose's rotation for its angle in [0, pi], and `|w| = cos(angle / 2)`; `None`
+/// for the identity.
+fn axis_w(pose: &Pose) -> Option<(Vector3<f64>, f64)> {
+    let q = pose.rotation.quaternion();
+    let v = if q.w < 0.0 { -q.imag() } else { q.imag() };
+    let sin_half = v.norm();
+    (sin_half > 0.0).then(|| (v / sin_half, q.w.abs()))
+}
+
 /// Solves `A X = X B` for `X = cam_from_base` by Shiu-Ahmad; motions rotating by less than
 /// `min_rotation_rad` carry no axis and are skipped in the rotation step.
 pub fn shiu_ahmad(motions: &[Motion], min_rotation_rad: f64) -> Result<Pose> {
-    let mut normal = SMatrix::<f64, 9, 9>::zeros();
+    // Sum of the projectors onto span(p_m, q_m); the reduced system is
+    // (n I - projectors) vec R_X = sum f_m, since f_m is orthogonal to p_m and q_m.
+    let mut projectors = SMatrix::<f64, 9, 9>::zeros();
     let mut rhs = SVector::<f64, 9>::zeros();
     let mut used = 0usize;
+    let w_threshold = (0.5 * min_rotation_rad).cos();
     for m in motions {
-        let (Some(ka), Some(kb)) = (m.cam.rotation.axis(), m.base.rotation.axis()) else {
+        // Axes of the angles in [0, pi] (w >= 0), so that k_A = R_X k_B for paired motions.
+        let (Some((ka, _)), Some((kb, w))) = (axis_w(&m.cam), axis_w(&m.base)) else {
             continue;
         };
-        if m.base.rotation.angle() < min_rotation_rad {
+        if w > w_threshold {
             continue;
         }
-        // nalgebra's axes belong to angles in [0, pi], so k_A = R_X k_B for paired motions.
-        let (ka, kb) = (ka.into_inner(), kb.into_inner());
         let r0 = rotation_between(&kb, &ka);
         let kk = ka * ka.transpose();
         let fixed = kk * r0;
-        let p = (Matrix3::identity() - kk) * r0;
+        let p = r0 - fixed;
         let q = skew(&ka) * r0;
-        let p = SVector::<f64, 9>::from_column_slice(p.as_slice());
-        let q = SVector::<f64, 9>::from_column_slice(q.as_slice());
-        let fixed = SVector::<f64, 9>::from_column_slice(fixed.as_slice());
-        // (I - P_m) with P_m the projector onto span(p, q).
-        let residual_projector =
-            SMatrix::<f64, 9, 9>::identity() - (p * p.transpose() + q * q.transpose()) * 0.5;
-        normal += residual_projector;
-        rhs += residual_projector * fixed;
+        let mut basis = SMatrix::<f64, 9, 2>::zeros();
+        basis.column_mut(0).copy_from_slice(p.as_slice());
+        basis.column_mut(1).copy_from_slice(q.as_slice());
+        projectors += basis * basis.transpose();
+        rhs += SVector::<f64, 9>::from_column_slice(fixed.as_slice());
         used += 1;
     }
     if used < 2 {
@@ -81,20 +89,18 @@ pub fn shiu_ahmad(motions: &[Motion], min_rotation_rad: f64) -> Result<Pose> {
             need: 2,
         });
     }
-    let eig = SymmetricEigen::new(normal);
-    let max = eig.eigenvalues.max();
-    if eig.eigenvalues.min() <= 1e-10 * max {
-        return Err(HandEyeError::Degenerate {
-            reason: "Shiu-Ahmad: the (cos, sin) system is rank deficient (rotation axes are \
-                     parallel)"
-                .into(),
-        });
+    let normal = SMatrix::<f64, 9, 9>::identity() * used as f64 - projectors * 0.5;
+    let degenerate = || HandEyeError::Degenerate {
+        reason: "Shiu-Ahmad: the (cos, sin) system is rank deficient (rotation axes are \
+                 parallel)"
+            .into(),
+    };
+    let chol = Cholesky::new(normal).ok_or_else(degenerate)?;
+    let diag = chol.l_dirty().diagonal();
+    if diag.min().powi(2) <= 1e-10 * diag.max().powi(2) {
+        return Err(degenerate());
     }
-    let mut x = SVector::<f64, 9>::zeros();
-    for k in 0..9 {
-        let v = eig.eigenvectors.column(k);
-        x += v * (v.dot(&rhs) / eig.eigenvalues[k]);
-    }
+    let x = chol.solve(&rhs);
     let rotation = nearest_rotation(&Matrix3::from_column_slice(x.as_slice()), "Shiu-Ahmad R_X")?;
     let t = axxb_translation(motions, &rotation)?;
     Ok(Pose::from_parts(
