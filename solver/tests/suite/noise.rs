@@ -133,3 +133,67 @@ fn ml_refine_reports_its_uncertainty() {
         "estimated {estimated:?} vs bound {bound:?}"
     );
 }
+
+/// With noisy reported robot poses, whitening each station by the robot pose covariance
+/// (errors-in-variables) brings ml-refine to the bound that includes the robot noise, and does
+/// better than ignoring it.
+#[test]
+fn whitened_ml_refine_reaches_the_bound_with_robot_noise() {
+    use handeye_solver::refine::PoseSigma;
+    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+    let setup = reference();
+    let exact = setup.observe_exact().unwrap();
+    let robot = PoseSigma {
+        rotation_rad: 3e-4,
+        translation_m: 2e-4,
+    };
+    let pixel = 0.2;
+    let bound = setup.cramer_rao_bound(pixel, Some(robot)).unwrap().sigma;
+    let mut whitened = SolveOptions::default();
+    whitened.refine.pixel_sigma_px = Some(pixel);
+    whitened.refine.robot_pose_sigma = Some(robot);
+    let plain = SolveOptions::default();
+    let mut r = rng(77);
+    let rot_noise = Normal::new(0.0, robot.rotation_rad).unwrap();
+    let trans_noise = Normal::new(0.0, robot.translation_m).unwrap();
+    let trials = 120;
+    let (mut w_rot, mut w_trans, mut p_rot, mut p_trans) = (0.0, 0.0, 0.0, 0.0);
+    for _ in 0..trials {
+        let mut data = with_pixel_noise(&exact, pixel, &mut r);
+        for s in &mut data.stations {
+            let v = Vector3::from_fn(|_, _| trans_noise.sample(&mut r));
+            let w = Vector3::from_fn(|_, _| rot_noise.sample(&mut r));
+            s.base_from_flange =
+                s.base_from_flange * Translation3::from(v) * UnitQuaternion::from_scaled_axis(w);
+        }
+        let ew = calibrate(Method::MlRefine, &data, &whitened)
+            .unwrap()
+            .errors_against(&setup.truth);
+        let ep = calibrate(Method::MlRefine, &data, &plain)
+            .unwrap()
+            .errors_against(&setup.truth);
+        w_rot += ew.base_cam_rot_deg.powi(2);
+        w_trans += ew.base_cam_trans_mm.powi(2);
+        p_rot += ep.base_cam_rot_deg.powi(2);
+        p_trans += ep.base_cam_trans_mm.powi(2);
+    }
+    let rms = |s: f64| (s / trials as f64).sqrt();
+    let report = format!(
+        "bound {bound:?}\nwhitened rot {:.5} deg trans {:.4} mm; plain rot {:.5} trans {:.4}",
+        rms(w_rot),
+        rms(w_trans),
+        rms(p_rot),
+        rms(p_trans)
+    );
+    println!("{report}");
+    for ratio in [
+        rms(w_rot) / bound.base_cam_rot_deg,
+        rms(w_trans) / bound.base_cam_trans_mm,
+    ] {
+        assert!((0.8..=1.2).contains(&ratio), "{report}");
+    }
+    assert!(
+        rms(w_rot) <= rms(p_rot) * 1.02 && rms(w_trans) <= rms(p_trans) * 1.02,
+        "{report}"
+    );
+}
