@@ -1,7 +1,9 @@
 //! The simulated side of handeye: what the robot really did and what the cameras saw.
 //!
-//! For now this holds the analytic observer ([`analytic`]): exact projection of the board plus
-//! Gaussian pixel noise, with no GPU. The six-axis arm and the wgpu-rendered rig come next.
+//! * [`arm`]: the six-axis arm (DH kinematics, presets, inverse kinematics, motion protocols,
+//!   joint-error models).
+//! * [`analytic`]: the analytic observer, exact projection of the board plus Gaussian pixel
+//!   noise, with no GPU. The wgpu-rendered rig comes next.
 //!
 //! # Conventions
 //! As in `handeye_solver`: poses `a_from_b` map b-coordinates into a; metres and radians; pixels
@@ -10,3 +12,4 @@
 #![deny(missing_docs)]
 
 pub mod analytic;
+pub mod arm;

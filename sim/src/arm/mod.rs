@@ -1,0 +1,15 @@
+//! The six-axis arm: Denavit-Hartenberg kinematics in f64, presets of published arms, inverse
+//! kinematics, motion protocols, and joint-error models.
+//!
+//! Frames: `base` is the robot base frame (the frame the controller reports flange poses in),
+//! `flange` the tool flange after the tool offset. Joint angles are radians.
+
+pub mod error;
+pub mod ik;
+pub mod joint_error;
+pub mod kinematics;
+pub mod presets;
+pub mod protocol;
+
+pub use error::ArmError;
+pub use kinematics::{Arm, DhConvention, DhLink, Joints};

@@ -1,0 +1,173 @@
+//! Motion protocols as flange poses, checked for reachability: the seed protocol, its extended
+//! form, and well-spread random stations for the AX=XB baselines.
+
+use handeye_solver::Pose;
+use handeye_solver::data::SeedProtocol;
+use handeye_solver::reference::seed_stations;
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use super::ik::IkOptions;
+use super::{Arm, ArmError, Joints};
+
+/// Stations that the arm can reach: commanded joints and the nominal flange poses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stations {
+    /// Joint angles commanded at each station, radians.
+    pub joints: Vec<Joints>,
+    /// Flange pose at each station by the nominal kinematics, base frame.
+    pub base_from_flange: Vec<Pose>,
+    /// Seed-protocol roles, where the stations follow that protocol.
+    pub protocol: SeedProtocol,
+}
+
+/// A station that cannot be reached, with its index.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("station {index}: {source}")]
+pub struct UnreachableStation {
+    /// Index of the station in its protocol.
+    pub index: usize,
+    /// Why.
+    pub source: ArmError,
+}
+
+/// Reaches every pose in order, each from the previous station's joints (the first from `start`).
+pub fn reach(arm: &Arm, poses: &[Pose], start: &Joints) -> Result<Vec<Joints>, UnreachableStation> {
+    let mut current = *start;
+    let options = IkOptions::default();
+    poses
+        .iter()
+        .enumerate()
+        .map(|(index, pose)| {
+            let q = arm
+                .inverse(pose, &current, &options)
+                .map_err(|source| UnreachableStation { index, source })?;
+            current = q;
+            Ok(q)
+        })
+        .collect()
+}
+
+/// The seed protocol around the flange pose at `home` joints: home, +-`translation_m` along the
+/// base x, y, z axes, and +-`rotation_rad` about the tool x, y, z axes with the flange origin
+/// fixed (13 stations).
+pub fn seed(
+    arm: &Arm,
+    home: &Joints,
+    translation_m: f64,
+    rotation_rad: f64,
+) -> Result<Stations, UnreachableStation> {
+    let (poses, protocol) = seed_stations(&arm.forward(home), translation_m, rotation_rad);
+    let joints = reach(arm, &poses, home)?;
+    Ok(Stations {
+        joints,
+        base_from_flange: poses,
+        protocol,
+    })
+}
+
+/// The extended seed protocol: home, one pure translation per entry of `translations_m` (base
+/// frame, metres), and one rotation about the flange origin per `(tool-frame axis, angle in
+/// radians)` of `rotations`.
+pub fn extended(
+    arm: &Arm,
+    home: &Joints,
+    translations_m: &[Vector3<f64>],
+    rotations: &[(Vector3<f64>, f64)],
+) -> Result<Stations, UnreachableStation> {
+    let h = arm.forward(home);
+    let mut poses = vec![h];
+    let mut protocol = SeedProtocol::default();
+    for t in translations_m {
+        protocol.translations.push(poses.len());
+        poses.push(Translation3::from(*t) * h);
+    }
+    for (axis, angle) in rotations {
+        protocol.rotations.push(poses.len());
+        let axis = nalgebra::Unit::new_normalize(*axis);
+        poses.push(h * UnitQuaternion::from_axis_angle(&axis, *angle));
+    }
+    let joints = reach(arm, &poses, home)?;
+    Ok(Stations {
+        joints,
+        base_from_flange: poses,
+        protocol,
+    })
+}
+
+/// Settings of [`spread`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpreadOptions {
+    /// Smallest rotation from home, radians. Default: 10 deg.
+    pub min_angle_rad: f64,
+    /// Largest rotation from home, radians. Default: 30 deg.
+    pub max_angle_rad: f64,
+    /// Largest flange shift from home, metres. Default: 0.05.
+    pub max_shift_m: f64,
+    /// Attempts per station before giving up. Default: 50.
+    pub attempts: usize,
+}
+
+impl Default for SpreadOptions {
+    fn default() -> Self {
+        Self {
+            min_angle_rad: 10f64.to_radians(),
+            max_angle_rad: 30f64.to_radians(),
+            max_shift_m: 0.05,
+            attempts: 50,
+        }
+    }
+}
+
+/// `n` reachable stations spread around home: station 0 is home, each other rotates the flange
+/// about a uniformly random tool axis by a uniform angle in the configured range and shifts it
+/// by up to `max_shift_m`; unreachable draws are redrawn.
+pub fn spread(
+    arm: &Arm,
+    home: &Joints,
+    n: usize,
+    options: &SpreadOptions,
+    rng: &mut impl Rng,
+) -> Result<Stations, UnreachableStation> {
+    let h = arm.forward(home);
+    let mut poses = vec![h];
+    let mut joints = vec![*home];
+    let ik = IkOptions::default();
+    while poses.len() < n {
+        let index = poses.len();
+        let mut last_error = None;
+        let mut found = false;
+        for _ in 0..options.attempts {
+            let axis: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
+            let angle = rng.random_range(options.min_angle_rad..=options.max_angle_rad);
+            let shift: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
+            let shift = shift.normalize() * (options.max_shift_m * rng.random::<f64>());
+            let pose = Translation3::from(shift)
+                * h
+                * UnitQuaternion::from_scaled_axis(axis.normalize() * angle);
+            match arm.inverse(&pose, home, &ik) {
+                Ok(q) => {
+                    poses.push(pose);
+                    joints.push(q);
+                    found = true;
+                    break;
+                }
+                Err(e) => last_error = Some(e),
+            }
+        }
+        if !found {
+            return Err(UnreachableStation {
+                index,
+                source: last_error.unwrap_or(ArmError::InvalidModel {
+                    reason: "no attempts allowed".into(),
+                }),
+            });
+        }
+    }
+    Ok(Stations {
+        joints,
+        base_from_flange: poses,
+        protocol: SeedProtocol::default(),
+    })
+}
