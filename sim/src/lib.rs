@@ -13,3 +13,5 @@
 
 pub mod analytic;
 pub mod arm;
+#[cfg(feature = "physics")]
+pub mod physics;

@@ -22,26 +22,70 @@ pub struct Stations {
     pub protocol: SeedProtocol,
 }
 
-/// A station that cannot be reached, with its index.
+/// A check every station must pass besides reachability (collisions, with the `physics`
+/// feature's `Workcell`).
+pub trait StationCheck {
+    /// `Err` with a reason when the arm must not be at `q`.
+    fn check(&self, arm: &Arm, q: &Joints) -> Result<(), String>;
+}
+
+/// No obstacles: every reachable station is accepted.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoObstacles;
+
+impl StationCheck for NoObstacles {
+    fn check(&self, _: &Arm, _: &Joints) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// Why a station was rejected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Rejection {
+    /// Inverse kinematics found no admissible solution.
+    #[error(transparent)]
+    Unreachable(#[from] ArmError),
+    /// The station's check failed (for example a collision).
+    #[error("rejected: {0}")]
+    Check(String),
+}
+
+/// A station that cannot be used, with its index.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("station {index}: {source}")]
 pub struct UnreachableStation {
     /// Index of the station in its protocol.
     pub index: usize,
     /// Why.
-    pub source: ArmError,
+    pub source: Rejection,
 }
 
-/// Reaches every pose in order, each from the previous station's joints (the first from `start`).
-pub fn reach(arm: &Arm, poses: &[Pose], start: &Joints) -> Result<Vec<Joints>, UnreachableStation> {
+/// Joints for one pose, from `current`, that pass `check`.
+fn admit(
+    arm: &Arm,
+    pose: &Pose,
+    current: &Joints,
+    check: &dyn StationCheck,
+) -> Result<Joints, Rejection> {
+    let q = arm.inverse(pose, current, &IkOptions::default())?;
+    check.check(arm, &q).map_err(Rejection::Check)?;
+    Ok(q)
+}
+
+/// Reaches every pose in order, each from the previous station's joints (the first from
+/// `start`), rejecting the first that is unreachable or fails `check`.
+pub fn reach(
+    arm: &Arm,
+    poses: &[Pose],
+    start: &Joints,
+    check: &dyn StationCheck,
+) -> Result<Vec<Joints>, UnreachableStation> {
     let mut current = *start;
-    let options = IkOptions::default();
     poses
         .iter()
         .enumerate()
         .map(|(index, pose)| {
-            let q = arm
-                .inverse(pose, &current, &options)
+            let q = admit(arm, pose, &current, check)
                 .map_err(|source| UnreachableStation { index, source })?;
             current = q;
             Ok(q)
@@ -57,9 +101,10 @@ pub fn seed(
     home: &Joints,
     translation_m: f64,
     rotation_rad: f64,
+    check: &dyn StationCheck,
 ) -> Result<Stations, UnreachableStation> {
     let (poses, protocol) = seed_stations(&arm.forward(home), translation_m, rotation_rad);
-    let joints = reach(arm, &poses, home)?;
+    let joints = reach(arm, &poses, home, check)?;
     Ok(Stations {
         joints,
         base_from_flange: poses,
@@ -75,6 +120,7 @@ pub fn extended(
     home: &Joints,
     translations_m: &[Vector3<f64>],
     rotations: &[(Vector3<f64>, f64)],
+    check: &dyn StationCheck,
 ) -> Result<Stations, UnreachableStation> {
     let h = arm.forward(home);
     let mut poses = vec![h];
@@ -88,7 +134,7 @@ pub fn extended(
         let axis = nalgebra::Unit::new_normalize(*axis);
         poses.push(h * UnitQuaternion::from_axis_angle(&axis, *angle));
     }
-    let joints = reach(arm, &poses, home)?;
+    let joints = reach(arm, &poses, home, check)?;
     Ok(Stations {
         joints,
         base_from_flange: poses,
@@ -122,18 +168,18 @@ impl Default for SpreadOptions {
 
 /// `n` reachable stations spread around home: station 0 is home, each other rotates the flange
 /// about a uniformly random tool axis by a uniform angle in the configured range and shifts it
-/// by up to `max_shift_m`; unreachable draws are redrawn.
+/// by up to `max_shift_m`; draws that are unreachable or fail `check` are redrawn.
 pub fn spread(
     arm: &Arm,
     home: &Joints,
     n: usize,
     options: &SpreadOptions,
+    check: &dyn StationCheck,
     rng: &mut impl Rng,
 ) -> Result<Stations, UnreachableStation> {
     let h = arm.forward(home);
     let mut poses = vec![h];
     let mut joints = vec![*home];
-    let ik = IkOptions::default();
     while poses.len() < n {
         let index = poses.len();
         let mut last_error = None;
@@ -146,7 +192,7 @@ pub fn spread(
             let pose = Translation3::from(shift)
                 * h
                 * UnitQuaternion::from_scaled_axis(axis.normalize() * angle);
-            match arm.inverse(&pose, home, &ik) {
+            match admit(arm, &pose, home, check) {
                 Ok(q) => {
                     poses.push(pose);
                     joints.push(q);
@@ -159,9 +205,7 @@ pub fn spread(
         if !found {
             return Err(UnreachableStation {
                 index,
-                source: last_error.unwrap_or(ArmError::InvalidModel {
-                    reason: "no attempts allowed".into(),
-                }),
+                source: last_error.unwrap_or(Rejection::Check("no attempts allowed".into())),
             });
         }
     }

@@ -231,7 +231,14 @@ fn seed_protocol_is_reachable_for_the_default_preset() {
             &IkOptions::default(),
         )
         .unwrap();
-    let stations = protocol::seed(&arm, &home, 0.080, 20f64.to_radians()).unwrap();
+    let stations = protocol::seed(
+        &arm,
+        &home,
+        0.080,
+        20f64.to_radians(),
+        &protocol::NoObstacles,
+    )
+    .unwrap();
     assert_eq!(stations.joints.len(), 13);
     for (q, pose) in stations.joints.iter().zip(&stations.base_from_flange) {
         let reached = arm.forward(q);
@@ -243,6 +250,7 @@ fn seed_protocol_is_reachable_for_the_default_preset() {
         &home,
         12,
         &Default::default(),
+        &protocol::NoObstacles,
         &mut ChaCha8Rng::seed_from_u64(3),
     )
     .unwrap();

@@ -1,1 +1,3 @@
 mod arm;
+#[cfg(feature = "physics")]
+mod physics;

@@ -1,0 +1,178 @@
+//! Collision checks of a station: the arm's links (capsules between consecutive joint frames)
+//! and the board (a box on the flange) against the table, the camera stand, other obstacles and
+//! each other, with parry's exact intersection tests (as rapier uses them).
+
+use handeye_solver::Pose;
+use nalgebra::Vector3;
+use rapier3d::parry::query::intersection_test;
+use rapier3d::parry::shape::{Capsule, Cuboid, Shape};
+
+use super::bridge;
+use crate::arm::{Arm, Joints};
+
+/// A box-shaped obstacle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Obstacle {
+    /// Its name in messages (`"table"`, `"camera stand"`).
+    pub name: String,
+    /// Pose of the box centre in the base frame.
+    pub base_from_box: Pose,
+    /// Half extents along the box axes, metres.
+    pub half_extents_m: Vector3<f64>,
+}
+
+/// The robot's surroundings and its collision geometry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Workcell {
+    /// Fixed obstacles: the table, the camera stand, anything else.
+    pub obstacles: Vec<Obstacle>,
+    /// Radius of every link capsule, metres. Default: 0.04.
+    pub link_radius_m: f64,
+    /// Pose of the board's centre on the flange.
+    pub flange_from_board: Pose,
+    /// Half extents of the board, metres (x, y in its plane, z its half thickness).
+    pub board_half_extents_m: Vector3<f64>,
+}
+
+impl Workcell {
+    /// A table whose top is the plane z = `top_z_m` of the base frame (the robot stands on it;
+    /// 2 x 2 m, 10 cm thick), a camera stand as a 12 cm box around the camera and its mount
+    /// reaching down to the table, and the board of the given size on the flange.
+    pub fn standard(
+        top_z_m: f64,
+        base_from_cam: &Pose,
+        flange_from_board: Pose,
+        board_half_extents_m: Vector3<f64>,
+    ) -> Self {
+        let cam = base_from_cam.translation.vector;
+        // The stand: a post from the table to 10 cm below the camera, 20 cm behind it along
+        // its optical axis, and a box around the camera head.
+        let behind: Vector3<f64> = base_from_cam.rotation * Vector3::new(0.0, 0.0, -0.2);
+        let post_top = cam.z - 0.1;
+        let post_height = (post_top - top_z_m).max(0.0);
+        Self {
+            obstacles: vec![
+                Obstacle {
+                    name: "table".into(),
+                    base_from_box: Pose::translation(0.0, 0.0, top_z_m - 0.05),
+                    half_extents_m: Vector3::new(1.0, 1.0, 0.05),
+                },
+                Obstacle {
+                    name: "camera".into(),
+                    base_from_box: *base_from_cam,
+                    half_extents_m: Vector3::new(0.12, 0.06, 0.06),
+                },
+                Obstacle {
+                    name: "camera stand".into(),
+                    base_from_box: Pose::translation(
+                        cam.x + behind.x,
+                        cam.y + behind.y,
+                        top_z_m + 0.5 * post_height,
+                    ),
+                    half_extents_m: Vector3::new(0.03, 0.03, 0.5 * post_height),
+                },
+            ],
+            link_radius_m: 0.04,
+            flange_from_board,
+            board_half_extents_m,
+        }
+    }
+}
+
+/// Two bodies of a station touch.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{first} collides with {second}")]
+pub struct Collision {
+    /// One body (`"link 3"`, `"board"`).
+    pub first: String,
+    /// The other.
+    pub second: String,
+}
+
+struct Body {
+    name: String,
+    pose: Pose,
+    shape: Box<dyn Shape>,
+    /// Index in the chain (links 0-5, board 6) for self-collision filtering; obstacles none.
+    chain: Option<usize>,
+}
+
+impl Workcell {
+    fn bodies(&self, arm: &Arm, q: &Joints) -> Vec<Body> {
+        let frames = arm.frames(q);
+        let mut bodies = Vec::new();
+        for k in 0..6 {
+            let a = frames[k].translation.vector;
+            let b = frames[k + 1].translation.vector;
+            if (b - a).norm() < 1e-3 {
+                continue;
+            }
+            bodies.push(Body {
+                name: format!("link {}", k + 1),
+                pose: Pose::identity(),
+                shape: Box::new(Capsule::new(
+                    bridge::vector(&a),
+                    bridge::vector(&b),
+                    self.link_radius_m as rapier3d::math::Real,
+                )),
+                chain: Some(k),
+            });
+        }
+        bodies.push(Body {
+            name: "board".into(),
+            pose: frames[6] * self.flange_from_board,
+            shape: Box::new(Cuboid::new(bridge::vector(&self.board_half_extents_m))),
+            chain: Some(6),
+        });
+        for o in &self.obstacles {
+            bodies.push(Body {
+                name: o.name.clone(),
+                pose: o.base_from_box,
+                shape: Box::new(Cuboid::new(bridge::vector(&o.half_extents_m))),
+                chain: None,
+            });
+        }
+        bodies
+    }
+
+    /// Fails with the first pair of bodies that intersect at joints `q`. Links closer than three
+    /// places in the chain are not tested against each other (they meet at their joints), nor
+    /// the board against the last two links; link 1 stands on the table.
+    pub fn check(&self, arm: &Arm, q: &Joints) -> Result<(), Collision> {
+        let bodies = self.bodies(arm, q);
+        for (i, a) in bodies.iter().enumerate() {
+            for b in &bodies[i + 1..] {
+                let skip = match (a.chain, b.chain) {
+                    (Some(x), Some(y)) => y.abs_diff(x) < 3,
+                    (Some(0), None) | (None, Some(0)) => a.name == "table" || b.name == "table",
+                    (None, None) => true,
+                    _ => false,
+                };
+                if skip {
+                    continue;
+                }
+                let hit = intersection_test(
+                    &bridge::pose(&a.pose),
+                    a.shape.as_ref(),
+                    &bridge::pose(&b.pose),
+                    b.shape.as_ref(),
+                )
+                // A pair parry cannot test counts as touching: never pass a station unchecked.
+                .map_or(true, |r| r.intersecting);
+                if hit {
+                    return Err(Collision {
+                        first: a.name.clone(),
+                        second: b.name.clone(),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl crate::arm::protocol::StationCheck for Workcell {
+    fn check(&self, arm: &Arm, q: &Joints) -> Result<(), String> {
+        Workcell::check(self, arm, q).map_err(|c| c.to_string())
+    }
+}
