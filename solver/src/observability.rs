@@ -18,8 +18,9 @@ pub struct Observability {
     /// Largest flange rotation angle among the motions, degrees.
     pub max_rotation_deg: f64,
     /// Spread of the rotation axes of the rotational motions, degrees: `2 asin(sqrt(l2))` with
-    /// `l2` the middle eigenvalue of the mean of `k k^T`; two axes at angle phi give phi, three
-    /// orthogonal axes 70.5, a single axis 0.
+    /// `l2` the middle eigenvalue of the mean of `k k^T` weighted by `sin^2(theta/2)` (a small
+    /// rotation says little about its axis); two equal rotations about axes at angle phi give
+    /// phi, three orthogonal ones 70.5, a single axis 0.
     pub rotation_axis_spread_deg: f64,
     /// `sqrt(l_min / l_max)` of `sum (R_B - I)^T (R_B - I)`: the condition of the stacked
     /// translation system (0 = unobservable, 1 = ideal).
@@ -33,6 +34,7 @@ impl Observability {
         let mut axes = Matrix3::zeros();
         let mut stacked = Matrix3::zeros();
         let mut rotational = 0usize;
+        let mut weight = 0.0;
         // The rotation angle 2 acos|w| falls as |w| grows: track |w| and convert once.
         let (mut max_w, mut min_w) = (0.0f64, 1.0f64);
         let w_threshold = (0.5 * min_rotation_rad).cos();
@@ -42,8 +44,10 @@ impl Observability {
             max_w = max_w.max(w);
             min_w = min_w.min(w);
             if w < w_threshold {
-                let axis = q.imag().normalize();
-                axes += axis * axis.transpose();
+                // sin(theta/2) k: its outer product is the weighted k k^T.
+                let v = q.imag();
+                axes += v * v.transpose();
+                weight += v.norm_squared();
                 rotational += 1;
             }
             // (R - I)^T (R - I) = 2 I - R - R^T.
@@ -52,7 +56,7 @@ impl Observability {
         }
         let (min_a, max_a) = (2.0 * max_w.acos(), 2.0 * min_w.acos());
         let spread = if rotational >= 2 {
-            let mut l = SymmetricEigen::new(axes / rotational as f64).eigenvalues;
+            let mut l = SymmetricEigen::new(axes / weight).eigenvalues;
             l.as_mut_slice().sort_by(|a, b| b.total_cmp(a));
             2.0 * l[1].clamp(0.0, 1.0).sqrt().asin()
         } else {

@@ -149,6 +149,9 @@ pub struct SpreadOptions {
     pub min_angle_rad: f64,
     /// Largest rotation from home, radians. Default: 30 deg.
     pub max_angle_rad: f64,
+    /// Rotation axes are uniform within this angle of the tool z axis (pi: uniform over the
+    /// sphere; small values make the axes nearly parallel), radians. Default: pi.
+    pub axis_cone_rad: f64,
     /// Largest flange shift from home, metres. Default: 0.05.
     pub max_shift_m: f64,
     /// Attempts per station before giving up. Default: 50.
@@ -160,14 +163,24 @@ impl Default for SpreadOptions {
         Self {
             min_angle_rad: 10f64.to_radians(),
             max_angle_rad: 30f64.to_radians(),
+            axis_cone_rad: std::f64::consts::PI,
             max_shift_m: 0.05,
             attempts: 50,
         }
     }
 }
 
+/// A unit vector uniform on the spherical cap within `cone_rad` of +z.
+fn cone_axis(cone_rad: f64, rng: &mut impl Rng) -> Vector3<f64> {
+    let cos_min = cone_rad.clamp(0.0, std::f64::consts::PI).cos();
+    let z = rng.random_range(cos_min..=1.0);
+    let phi = rng.random_range(0.0..2.0 * std::f64::consts::PI);
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    Vector3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
 /// `n` reachable stations spread around home: station 0 is home, each other rotates the flange
-/// about a uniformly random tool axis by a uniform angle in the configured range and shifts it
+/// about a random tool axis (uniform within `axis_cone_rad` of the tool z axis) by a uniform angle in the configured range and shifts it
 /// by up to `max_shift_m`; draws that are unreachable or fail `check` are redrawn.
 pub fn spread(
     arm: &Arm,
@@ -185,7 +198,7 @@ pub fn spread(
         let mut last_error = None;
         let mut found = false;
         for _ in 0..options.attempts {
-            let axis: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
+            let axis = cone_axis(options.axis_cone_rad, rng);
             let angle = rng.random_range(options.min_angle_rad..=options.max_angle_rad);
             let shift: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
             let shift = shift.normalize() * (options.max_shift_m * rng.random::<f64>());

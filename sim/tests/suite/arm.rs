@@ -255,6 +255,38 @@ fn seed_protocol_is_reachable_for_the_default_preset() {
     )
     .unwrap();
     assert_eq!(spread.joints.len(), 12);
+    // A narrow cone of axes gives nearly parallel rotations: the observability descriptor says so.
+    let narrow = protocol::spread(
+        &arm,
+        &home,
+        12,
+        &protocol::SpreadOptions {
+            axis_cone_rad: 1f64.to_radians(),
+            ..Default::default()
+        },
+        &protocol::NoObstacles,
+        &mut ChaCha8Rng::seed_from_u64(3),
+    )
+    .unwrap();
+    let spread_of = |s: &protocol::Stations| {
+        let pairs = handeye_solver::data::PosePair {
+            base_from_flange: Pose::identity(),
+            cam_from_target: Pose::identity(),
+        };
+        let pairs: Vec<_> = s
+            .base_from_flange
+            .iter()
+            .map(|p| handeye_solver::data::PosePair {
+                base_from_flange: *p,
+                ..pairs
+            })
+            .collect();
+        let motions =
+            handeye_solver::motion::eye_to_hand_motions(&pairs, handeye_solver::PairPolicy::All);
+        handeye_solver::observability::Observability::of(&motions, 0.01).rotation_axis_spread_deg
+    };
+    assert!(spread_of(&spread) > 15.0, "{}", spread_of(&spread));
+    assert!(spread_of(&narrow) < 5.0, "{}", spread_of(&narrow));
 }
 
 /// The flange position error from encoder noise has the spread the Jacobian predicts

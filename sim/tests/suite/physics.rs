@@ -153,3 +153,41 @@ fn settled_stations_carry_the_gravity_sag() {
         .norm();
     assert!(sag > 1e-5 && sag < 5e-3, "sag {sag} m");
 }
+
+/// Settled stations are bit-identical for the same seed on 1 and 2 threads.
+#[test]
+fn settled_stations_are_bit_identical_across_thread_counts() {
+    use handeye_sim::arm::joint_error::JointErrorModel;
+    use handeye_sim::physics::settling::settle_station;
+    use rand::{Rng, SeedableRng};
+    use rayon::prelude::*;
+    let arm = presets::kr6_r900();
+    let model = JointErrorModel {
+        encoder_sigma_rad: [1e-4; 6],
+        ..Default::default()
+    };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            (0..8u64)
+                .into_par_iter()
+                .map(|k| {
+                    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+                    rng.set_stream(k);
+                    let q = pose_q() + Joints::from_fn(|_, _| rng.random_range(-0.2..0.2));
+                    let s = model.station(&arm, &arm, &q, &mut rng);
+                    let s = settle_station(&s, &arm, &Dynamics::default()).unwrap();
+                    s.true_base_from_flange
+                        .to_homogeneous()
+                        .iter()
+                        .map(|v| v.to_bits())
+                        .collect::<Vec<u64>>()
+                })
+                .collect::<Vec<_>>()
+        })
+    };
+    assert_eq!(run(1), run(2));
+}
