@@ -30,6 +30,28 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Render one station of the reference set-up (seed protocol on the KR 6 R900) with wgpu
+    /// and write left.png, right.png and truth.json.
+    Render {
+        /// Station index in the 13-station seed protocol (0 = home).
+        #[arg(long, default_value_t = 0)]
+        station: usize,
+        /// Output folder.
+        #[arg(long, default_value = "out/render")]
+        out: PathBuf,
+        /// Gaussian read noise, DN (8-bit), 1 sigma.
+        #[arg(long, default_value_t = 0.0)]
+        read_noise_dn: f64,
+        /// Gaussian blur, pixels (1 sigma); 0 = none.
+        #[arg(long, default_value_t = 0.0)]
+        blur_px: f64,
+        /// Full-well capacity for photon shot noise, electrons; 0 = none.
+        #[arg(long, default_value_t = 0.0)]
+        full_well_e: f64,
+        /// Seed of the image noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
 }
 
 fn main() -> std::process::ExitCode {
@@ -49,7 +71,54 @@ fn run(cli: Cli) -> Result<()> {
             trials,
             threads,
         } => demo(&out, trials, threads),
+        Command::Render {
+            station,
+            out,
+            read_noise_dn,
+            blur_px,
+            full_well_e,
+            seed,
+        } => render(station, &out, read_noise_dn, blur_px, full_well_e, seed),
     }
+}
+
+fn render(
+    station: usize,
+    out: &Path,
+    read_noise_dn: f64,
+    blur_px: f64,
+    full_well_e: f64,
+    seed: u64,
+) -> Result<()> {
+    use handeye_scenarios::station::render_reference_station;
+    use handeye_scenarios::station::{Blur, ImageNoise};
+    let noise = ImageNoise {
+        blur: (blur_px > 0.0).then_some(Blur::Gaussian { sigma_px: blur_px }),
+        full_well_e: (full_well_e > 0.0).then_some(full_well_e),
+        read_noise_dn,
+        ..ImageNoise::default()
+    };
+    let rendered = render_reference_station(station, &noise, seed)?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    for (name, img) in [("left.png", &rendered.left), ("right.png", &rendered.right)] {
+        let path = out.join(name);
+        img.save(&path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    let path = out.join("truth.json");
+    let json = serde_json::to_string_pretty(&rendered.truth).context("truth to JSON")?;
+    std::fs::write(&path, json).with_context(|| format!("cannot write {}", path.display()))?;
+    let visible = rendered.truth.points.iter().filter(|p| p.visible()).count();
+    println!(
+        "station {station}: {visible} of {} board points visible in both images; rendered on {}",
+        rendered.truth.points.len(),
+        rendered.adapter
+    );
+    println!(
+        "wrote {}/{{left.png, right.png, truth.json}}",
+        out.display()
+    );
+    Ok(())
 }
 
 fn demo(out: &Path, trials: usize, threads: Option<usize>) -> Result<()> {

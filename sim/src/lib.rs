@@ -3,7 +3,9 @@
 //! * [`arm`]: the six-axis arm (DH kinematics, presets, inverse kinematics, motion protocols,
 //!   joint-error models).
 //! * [`analytic`]: the analytic observer, exact projection of the board plus Gaussian pixel
-//!   noise, with no GPU. The wgpu-rendered rig comes next.
+//!   noise, with no GPU.
+//! * [`render`] (feature `render`): offscreen wgpu rendering of the stereo pair with image
+//!   noise and per-point ground truth.
 //!
 //! # Conventions
 //! As in `handeye_solver`: poses `a_from_b` map b-coordinates into a; metres and radians; pixels
@@ -15,3 +17,5 @@ pub mod analytic;
 pub mod arm;
 #[cfg(feature = "physics")]
 pub mod physics;
+#[cfg(feature = "render")]
+pub mod render;

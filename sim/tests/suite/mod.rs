@@ -1,3 +1,5 @@
 mod arm;
 #[cfg(feature = "physics")]
 mod physics;
+#[cfg(feature = "render")]
+mod render;

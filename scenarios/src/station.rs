@@ -1,0 +1,220 @@
+//! One station of the reference set-up, rendered: the seed's rig and board, the default arm
+//! (KUKA KR 6 R900) holding the board at the seed protocol's stations, exact robot.
+
+use handeye_sim::arm::ik::IkOptions;
+use handeye_sim::arm::{Joints, presets, protocol};
+pub use handeye_sim::render::noise::{Blur, ImageNoise};
+use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::truth::{PointTruth, board_truth};
+use handeye_sim::render::{Renderer, Scene, arm_links};
+use handeye_solver::Pose;
+use handeye_solver::reference::ReferenceSetup;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+/// Why a station cannot be rendered.
+#[derive(Debug, thiserror::Error)]
+pub enum StationError {
+    /// The station index is out of range.
+    #[error("station {index} does not exist: the protocol has {count} stations (0-{})", count - 1)]
+    NoSuchStation {
+        /// The requested index.
+        index: usize,
+        /// Stations in the protocol.
+        count: usize,
+    },
+    /// The arm cannot reach the protocol.
+    #[error(transparent)]
+    Unreachable(#[from] handeye_sim::arm::protocol::UnreachableStation),
+    /// The arm cannot reach the home pose.
+    #[error("home pose: {0}")]
+    Home(#[from] handeye_sim::arm::ArmError),
+    /// Rendering failed.
+    #[error(transparent)]
+    Render(#[from] handeye_sim::render::RenderError),
+    /// The noise settings are invalid.
+    #[error(transparent)]
+    Noise(#[from] handeye_sim::render::noise::NoiseSettingError),
+}
+
+/// A 4x4 homogeneous matrix, row-major, metres.
+pub type Matrix4RowMajor = [[f64; 4]; 4];
+
+fn rows(p: &Pose) -> Matrix4RowMajor {
+    let m = p.to_homogeneous();
+    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
+}
+
+/// The rig as written to `truth.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RigTruth {
+    /// Focal length, pixels.
+    pub focal_px: f64,
+    /// Left principal column c1, pixels.
+    pub left_cx_px: f64,
+    /// Right principal column c2, pixels.
+    pub right_cx_px: f64,
+    /// Principal row, pixels.
+    pub cy_px: f64,
+    /// Baseline, metres.
+    pub baseline_m: f64,
+    /// Image width, pixels.
+    pub width_px: u32,
+    /// Image height, pixels.
+    pub height_px: u32,
+}
+
+/// Everything true about one rendered station (`truth.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct StationTruth {
+    /// Station index in the protocol.
+    pub station: usize,
+    /// The rig.
+    pub rig: RigTruth,
+    /// Commanded joints, radians.
+    pub joints_rad: [f64; 6],
+    /// `T_base_cam`: the left camera in the base.
+    pub t_base_cam: Matrix4RowMajor,
+    /// `T_base_ee`: the true flange pose in the base.
+    pub t_base_ee: Matrix4RowMajor,
+    /// `T_ee_target`: the board on the flange.
+    pub t_ee_target: Matrix4RowMajor,
+    /// `T_cam_target`: the board in the left camera.
+    pub t_cam_target: Matrix4RowMajor,
+    /// Every board point: exact pixel positions and visibility.
+    pub points: Vec<PointTruth>,
+}
+
+/// A rendered station: both images (8-bit) and the truth.
+pub struct RenderedStation {
+    /// Left image.
+    pub left: image::GrayImage,
+    /// Right image.
+    pub right: image::GrayImage,
+    /// Ground truth.
+    pub truth: StationTruth,
+    /// The adapter that rendered it.
+    pub adapter: String,
+}
+
+/// Renders station `index` of the seed protocol (80 mm, 20 deg) on the reference set-up, with
+/// image noise drawn from `seed` (one stream per image).
+pub fn render_reference_station(
+    index: usize,
+    noise: &ImageNoise,
+    seed: u64,
+) -> Result<RenderedStation, StationError> {
+    noise.validate()?;
+    let setup = ReferenceSetup::seed_protocol();
+    let arm = presets::kr6_r900();
+    let home = arm.inverse(
+        &setup.base_from_flange[0],
+        &Joints::from([0.2, -0.3, 0.3, 0.0, 0.8, 0.0]),
+        &IkOptions::default(),
+    )?;
+    let stations = protocol::seed(
+        &arm,
+        &home,
+        0.080,
+        20f64.to_radians(),
+        &protocol::NoObstacles,
+    )?;
+    let count = stations.joints.len();
+    let q = *stations
+        .joints
+        .get(index)
+        .ok_or(StationError::NoSuchStation { index, count })?;
+    let base_from_flange = arm.forward(&q);
+    let cam_from_base = setup.truth.base_from_cam.inverse();
+    let cam_from_target = cam_from_base * base_from_flange * setup.truth.flange_from_target;
+    let links = arm_links(&arm, &q, 0.04);
+    let pattern = DotBoard::reference();
+    let rig = setup.rig;
+    let mut renderer = Renderer::new()?;
+    let frame = renderer.render(&Scene {
+        rig: &rig,
+        pattern: &pattern,
+        cam_from_target,
+        cam_from_base,
+        links: &links,
+        background: 0.3,
+        link_albedo: 0.55,
+    })?;
+    let mut left_rng = ChaCha8Rng::seed_from_u64(seed);
+    left_rng.set_stream(2 * index as u64);
+    let mut right_rng = ChaCha8Rng::seed_from_u64(seed);
+    right_rng.set_stream(2 * index as u64 + 1);
+    let left = noise.to_gray8(&noise.apply(&frame.left, &mut left_rng)?);
+    let right = noise.to_gray8(&noise.apply(&frame.right, &mut right_rng)?);
+    let truth = StationTruth {
+        station: index,
+        rig: RigTruth {
+            focal_px: rig.focal_px,
+            left_cx_px: rig.left_cx_px,
+            right_cx_px: rig.right_cx_px,
+            cy_px: rig.cy_px,
+            baseline_m: rig.baseline_m,
+            width_px: rig.width_px,
+            height_px: rig.height_px,
+        },
+        joints_rad: std::array::from_fn(|i| q[i]),
+        t_base_cam: rows(&setup.truth.base_from_cam),
+        t_base_ee: rows(&base_from_flange),
+        t_ee_target: rows(&setup.truth.flange_from_target),
+        t_cam_target: rows(&cam_from_target),
+        points: board_truth(&rig, &pattern, &cam_from_target, &cam_from_base, &links),
+    };
+    Ok(RenderedStation {
+        left,
+        right,
+        truth,
+        adapter: renderer.adapter().to_owned(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rendered station's truth agrees with the solver's own projection of the reference
+    /// set-up, and the dots sit where the truth says (dark pixels at their centres).
+    #[test]
+    fn truth_matches_the_solver_projection_and_the_image() {
+        let rendered = render_reference_station(4, &ImageNoise::default(), 1).unwrap();
+        let setup = ReferenceSetup::seed_protocol();
+        let exact = setup.observe_exact().unwrap();
+        let observed = &exact.stations[4];
+        let visible: Vec<&PointTruth> = rendered
+            .truth
+            .points
+            .iter()
+            .filter(|p| p.visible())
+            .collect();
+        assert!(
+            visible.len() >= observed.points.len() - 10,
+            "{} visible",
+            visible.len()
+        );
+        for p in &observed.points {
+            let t = &rendered.truth.points[p.id];
+            assert!(
+                (t.left_px[0] - p.pixel.left.x).abs() < 1e-6
+                    && (t.right_px[1] - p.pixel.right.y).abs() < 1e-6
+            );
+        }
+        for t in &visible {
+            let dark = rendered
+                .left
+                .get_pixel(t.left_px[0].round() as u32, t.left_px[1].round() as u32)[0];
+            assert!(dark < 60, "dot {} centre has value {dark}", t.id);
+        }
+        assert!(matches!(
+            render_reference_station(13, &ImageNoise::default(), 1),
+            Err(StationError::NoSuchStation {
+                index: 13,
+                count: 13
+            })
+        ));
+    }
+}

@@ -1,0 +1,491 @@
+//! The wgpu side: adapter selection, the two pipelines (board, arm links), offscreen targets and
+//! readback. A synchronous facade over wgpu's asynchronous calls (`pollster::block_on`).
+
+use handeye_solver::{Pose, StereoRig};
+use nalgebra::{Matrix4, Point3, Vector3};
+use wgpu::util::DeviceExt;
+
+use super::pattern::DotBoard;
+use super::{LinkBox, RadianceImage, RenderError, StereoFrame};
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct ViewUniform {
+    clip_from_cam: [[f32; 4]; 4],
+    cam_from_target: [[f32; 4]; 4],
+    target_from_cam: [[f32; 4]; 4],
+    cam_from_base: [[f32; 4]; 4],
+    intrinsics: [f32; 4],
+    board: [f32; 4],
+    board2: [f32; 4],
+    markers: [f32; 4],
+    plate: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct LinkVertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+}
+
+fn columns(m: &Matrix4<f64>) -> [[f32; 4]; 4] {
+    std::array::from_fn(|c| std::array::from_fn(|r| m[(r, c)] as f32))
+}
+
+/// Projection from camera coordinates to wgpu clip space for pinhole intrinsics, with the
+/// project's pixel convention ((0, 0) = centre of the top-left pixel) and depth in [near, far].
+fn clip_from_cam(rig: &StereoRig, cx: f64, near: f64, far: f64) -> Matrix4<f64> {
+    let (w, h) = (rig.width_px as f64, rig.height_px as f64);
+    let f = rig.focal_px;
+    let zs = far / (far - near);
+    Matrix4::new(
+        2.0 * f / w,
+        0.0,
+        2.0 * (cx + 0.5) / w - 1.0,
+        0.0,
+        0.0,
+        -2.0 * f / h,
+        1.0 - 2.0 * (rig.cy_px + 0.5) / h,
+        0.0,
+        0.0,
+        0.0,
+        zs,
+        -near * zs,
+        0.0,
+        0.0,
+        1.0,
+        0.0,
+    )
+}
+
+struct Targets {
+    width: u32,
+    height: u32,
+    color: wgpu::Texture,
+    depth: wgpu::Texture,
+    readback: wgpu::Buffer,
+    bytes_per_row: u32,
+}
+
+/// An offscreen stereo renderer on one wgpu device.
+pub struct Renderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    board_pipeline: wgpu::RenderPipeline,
+    link_pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    adapter: String,
+    targets: Option<Targets>,
+}
+
+const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+impl Renderer {
+    /// Opens the first adapter of the backends in `WGPU_BACKEND` (default: Vulkan, Metal,
+    /// DX12, then GL), preferring a GPU and accepting a CPU adapter such as lavapipe.
+    pub fn new() -> Result<Self, RenderError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        let backends =
+            wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY | wgpu::Backends::GL);
+        desc.backends = backends;
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| RenderError::NoAdapter {
+            tried: format!("{backends:?}: {e}"),
+        })?;
+        let info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("handeye renderer"),
+            ..Default::default()
+        }))
+        .map_err(|e| RenderError::Device(e.to_string()))?;
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("board"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("board.wgsl").into()),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("view"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("view"),
+            bind_group_layouts: &[Some(&layout)],
+            ..Default::default()
+        });
+        let pipeline = |label, vs, fs, attributes: &[wgpu::VertexAttribute], stride| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: stride,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes,
+                    })],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: COLOR,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let board_pipeline = pipeline(
+            "board",
+            "board_vs",
+            "board_fs",
+            &wgpu::vertex_attr_array![0 => Float32x3],
+            12,
+        );
+        let link_pipeline = pipeline(
+            "links",
+            "link_vs",
+            "link_fs",
+            &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+            24,
+        );
+        Ok(Self {
+            device,
+            queue,
+            board_pipeline,
+            link_pipeline,
+            layout,
+            adapter: format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type),
+            targets: None,
+        })
+    }
+
+    /// The adapter in use, in words.
+    pub fn adapter(&self) -> &str {
+        &self.adapter
+    }
+
+    fn ensure_targets(&mut self, width: u32, height: u32) {
+        if !self
+            .targets
+            .as_ref()
+            .is_some_and(|t| t.width == width && t.height == height)
+        {
+            let size = wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            };
+            let texture = |format, usage| {
+                self.device.create_texture(&wgpu::TextureDescriptor {
+                    label: None,
+                    size,
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage,
+                    view_formats: &[],
+                })
+            };
+            // Rows are copied out padded to wgpu's 256-byte alignment.
+            let bytes_per_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+                * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+            self.targets = Some(Targets {
+                width,
+                height,
+                color: texture(
+                    COLOR,
+                    wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                ),
+                depth: texture(DEPTH, wgpu::TextureUsages::RENDER_ATTACHMENT),
+                readback: self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("readback"),
+                    size: u64::from(bytes_per_row) * u64::from(height),
+                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                    mapped_at_creation: false,
+                }),
+                bytes_per_row,
+            });
+        }
+    }
+
+    /// Renders both images of `scene`: linear radiance in [0, 1] per pixel.
+    pub fn render(&mut self, scene: &super::Scene<'_>) -> Result<StereoFrame, RenderError> {
+        let rig = scene.rig;
+        rig.validate()
+            .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
+        let left = self.render_view(scene, false)?;
+        let right = self.render_view(scene, true)?;
+        Ok(StereoFrame { left, right })
+    }
+
+    fn render_view(
+        &mut self,
+        scene: &super::Scene<'_>,
+        right: bool,
+    ) -> Result<RadianceImage, RenderError> {
+        let rig = scene.rig;
+        let (width, height) = (rig.width_px, rig.height_px);
+        self.ensure_targets(width, height);
+        let shift = if right {
+            Pose::translation(-rig.baseline_m, 0.0, 0.0)
+        } else {
+            Pose::identity()
+        };
+        let cx = if right {
+            rig.right_cx_px
+        } else {
+            rig.left_cx_px
+        };
+        let cam_from_target = shift * scene.cam_from_target;
+        let cam_from_base = shift * scene.cam_from_base;
+        let pattern: &DotBoard = scene.pattern;
+        let markers = pattern.markers();
+        let (hx, hy) = pattern.half_extents_m();
+        let uniform = ViewUniform {
+            clip_from_cam: columns(&clip_from_cam(rig, cx, 0.01, 20.0)),
+            cam_from_target: columns(&cam_from_target.to_homogeneous()),
+            target_from_cam: columns(&cam_from_target.inverse().to_homogeneous()),
+            cam_from_base: columns(&cam_from_base.to_homogeneous()),
+            intrinsics: [
+                rig.focal_px as f32,
+                cx as f32,
+                rig.cy_px as f32,
+                scene.background as f32,
+            ],
+            board: [
+                pattern.pitch_m as f32,
+                pattern.dot_radius_m as f32,
+                pattern.marker_radius_m as f32,
+                pattern.cols as f32,
+            ],
+            board2: [
+                pattern.rows as f32,
+                pattern.plate_albedo as f32,
+                pattern.dot_albedo as f32,
+                scene.link_albedo as f32,
+            ],
+            markers: [
+                markers[0] as f32,
+                markers[1] as f32,
+                markers[2] as f32,
+                -1.0,
+            ],
+            plate: [hx as f32, hy as f32, 0.0, 0.0],
+        };
+        // The board quad reaches 5 % beyond the plate so its edge is antialiased in the shader.
+        let (qx, qy) = (hx as f32 * 1.05, hy as f32 * 1.05);
+        let quad: [[f32; 3]; 6] = [
+            [-qx, -qy, 0.0],
+            [qx, -qy, 0.0],
+            [qx, qy, 0.0],
+            [-qx, -qy, 0.0],
+            [qx, qy, 0.0],
+            [-qx, qy, 0.0],
+        ];
+        let links = link_mesh(scene.links);
+        let device = &self.device;
+        let uniform_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("view"),
+            contents: bytemuck::bytes_of(&uniform),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("view"),
+            layout: &self.layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform_buffer.as_entire_binding(),
+            }],
+        });
+        let quad_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("board"),
+            contents: bytemuck::cast_slice(&quad),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let link_buffer = (!links.is_empty()).then(|| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("links"),
+                contents: bytemuck::cast_slice(&links),
+                usage: wgpu::BufferUsages::VERTEX,
+            })
+        });
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let Some(targets) = self.targets.as_ref() else {
+            return Err(RenderError::Device("no render target".into()));
+        };
+        let color_view = targets.color.create_view(&Default::default());
+        let depth_view = targets.depth.create_view(&Default::default());
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("stereo view"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &color_view,
+                    resolve_target: None,
+                    depth_slice: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: scene.background,
+                            g: 0.0,
+                            b: 0.0,
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &bind_group, &[]);
+            if let Some(buffer) = &link_buffer {
+                pass.set_pipeline(&self.link_pipeline);
+                pass.set_vertex_buffer(0, buffer.slice(..));
+                pass.draw(0..links.len() as u32, 0..1);
+            }
+            pass.set_pipeline(&self.board_pipeline);
+            pass.set_vertex_buffer(0, quad_buffer.slice(..));
+            pass.draw(0..6, 0..1);
+        }
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &targets.color,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &targets.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(targets.bytes_per_row),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.queue.submit([encoder.finish()]);
+        let slice = targets.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        let mapped = slice
+            .get_mapped_range()
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        // Strip the row padding.
+        let row_bytes = width as usize * 4;
+        let mut data = Vec::with_capacity(width as usize * height as usize);
+        for row in mapped
+            .chunks(targets.bytes_per_row as usize)
+            .take(height as usize)
+        {
+            data.extend(
+                row[..row_bytes]
+                    .chunks_exact(4)
+                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+            );
+        }
+        drop(mapped);
+        targets.readback.unmap();
+        Ok(RadianceImage {
+            width,
+            height,
+            data,
+        })
+    }
+}
+
+/// Triangles of the link boxes (base frame) with outward normals.
+fn link_mesh(links: &[LinkBox]) -> Vec<LinkVertex> {
+    let mut out = Vec::with_capacity(links.len() * 36);
+    for link in links {
+        let axis = link.b - link.a;
+        let length = axis.norm();
+        if length < 1e-9 {
+            continue;
+        }
+        let u = axis / length;
+        let helper = if u.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        let v = u.cross(&helper).normalize();
+        let w = u.cross(&v);
+        let centre = Point3::from((link.a.coords + link.b.coords) * 0.5);
+        let half = [
+            0.5 * length + link.half_width_m,
+            link.half_width_m,
+            link.half_width_m,
+        ];
+        let axes = [u, v, w];
+        for (k, axis) in axes.iter().enumerate() {
+            for sign in [-1.0, 1.0] {
+                let n = axis * sign;
+                let (a1, a2) = (axes[(k + 1) % 3], axes[(k + 2) % 3]);
+                let (h1, h2) = (half[(k + 1) % 3], half[(k + 2) % 3]);
+                let face = centre + n * half[k];
+                let corner = |s1: f64, s2: f64| {
+                    let p = face + a1 * (s1 * h1) + a2 * (s2 * h2);
+                    LinkVertex {
+                        position: [p.x as f32, p.y as f32, p.z as f32],
+                        normal: [n.x as f32, n.y as f32, n.z as f32],
+                    }
+                };
+                out.extend([corner(-1.0, -1.0), corner(1.0, -1.0), corner(1.0, 1.0)]);
+                out.extend([corner(-1.0, -1.0), corner(1.0, 1.0), corner(-1.0, 1.0)]);
+            }
+        }
+    }
+    out
+}

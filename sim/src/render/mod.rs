@@ -1,0 +1,114 @@
+//! Offscreen wgpu rendering of the stereo rig's view: the dot board on the flange, the arm's
+//! links as shaded boxes that can occlude it, and a background; image noise applied per image;
+//! and the exact ground truth of every board point.
+
+mod gpu;
+pub mod noise;
+pub mod pattern;
+pub mod truth;
+
+pub use gpu::Renderer;
+
+use handeye_solver::{Pose, StereoRig};
+use nalgebra::Point3;
+
+use pattern::DotBoard;
+
+/// Why rendering failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RenderError {
+    /// No graphics adapter could be opened.
+    #[error(
+        "no graphics adapter found (tried {tried}). On Debian/Ubuntu install the CPU Vulkan \
+         driver with `apt-get install mesa-vulkan-drivers` (lavapipe), or set WGPU_BACKEND=gl \
+         for Mesa's llvmpipe; the analytic observer needs no GPU"
+    )]
+    NoAdapter {
+        /// The backends asked for and the adapter request's error.
+        tried: String,
+    },
+    /// The adapter would not give a device.
+    #[error("cannot open the graphics device: {0}")]
+    Device(String),
+    /// Copying the image back failed.
+    #[error("cannot read the rendered image back: {0}")]
+    Readback(String),
+    /// The scene cannot be rendered.
+    #[error("invalid scene: {0}")]
+    InvalidScene(String),
+}
+
+/// One link of the arm as a box around the segment from `a` to `b` (base frame, metres),
+/// `half_width_m` across, reaching `half_width_m` beyond both ends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkBox {
+    /// One end of the link's axis, base frame.
+    pub a: Point3<f64>,
+    /// The other end, base frame.
+    pub b: Point3<f64>,
+    /// Half the box's width, metres.
+    pub half_width_m: f64,
+}
+
+/// Everything in one stereo exposure.
+#[derive(Debug, Clone, Copy)]
+pub struct Scene<'a> {
+    /// The rig.
+    pub rig: &'a StereoRig,
+    /// The board's pattern.
+    pub pattern: &'a DotBoard,
+    /// True pose of the board in the left camera.
+    pub cam_from_target: Pose,
+    /// Pose of the robot base in the left camera (for the links).
+    pub cam_from_base: Pose,
+    /// The arm's links, base frame.
+    pub links: &'a [LinkBox],
+    /// Radiance of the background, 0-1.
+    pub background: f64,
+    /// Reflectance of the links, 0-1 (shaded by the angle to the camera).
+    pub link_albedo: f64,
+}
+
+/// A linear radiance image, row-major, values in [0, 1].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RadianceImage {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// `width * height` values, row by row from the top.
+    pub data: Vec<f32>,
+}
+
+impl RadianceImage {
+    /// The value at column `x`, row `y`.
+    pub fn at(&self, x: u32, y: u32) -> f32 {
+        self.data[(y * self.width + x) as usize]
+    }
+}
+
+/// The two images of one exposure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StereoFrame {
+    /// Left camera image.
+    pub left: RadianceImage,
+    /// Right camera image.
+    pub right: RadianceImage,
+}
+
+/// Link boxes of an arm at joints `q`: one per segment between consecutive joint frames longer
+/// than 1 cm.
+pub fn arm_links(arm: &crate::arm::Arm, q: &crate::arm::Joints, half_width_m: f64) -> Vec<LinkBox> {
+    let frames = arm.frames(q);
+    frames
+        .windows(2)
+        .filter_map(|w| {
+            let (a, b) = (w[0].translation.vector, w[1].translation.vector);
+            ((b - a).norm() > 0.01).then(|| LinkBox {
+                a: Point3::from(a),
+                b: Point3::from(b),
+                half_width_m,
+            })
+        })
+        .collect()
+}

@@ -1,0 +1,126 @@
+//! Ground truth of a rendered exposure: the exact image position of every board point in both
+//! images and whether each camera sees it (inside the image, on the board's front face, and not
+//! hidden behind a link box).
+
+use handeye_solver::{Pose, StereoRig};
+use nalgebra::{Point3, Vector3};
+use serde::Serialize;
+
+use super::LinkBox;
+use super::pattern::DotBoard;
+
+/// One board point's truth.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PointTruth {
+    /// The point's id on the board.
+    pub id: usize,
+    /// Exact position in the left image, pixels.
+    pub left_px: [f64; 2],
+    /// Exact position in the right image, pixels.
+    pub right_px: [f64; 2],
+    /// Whether the left camera sees it.
+    pub visible_left: bool,
+    /// Whether the right camera sees it.
+    pub visible_right: bool,
+}
+
+impl PointTruth {
+    /// Seen by both cameras.
+    pub fn visible(&self) -> bool {
+        self.visible_left && self.visible_right
+    }
+}
+
+/// Whether the segment from `from` to `to` (camera frame) passes through the box (slab test).
+fn blocked(from: &Vector3<f64>, to: &Vector3<f64>, link: &LinkBox, cam_from_base: &Pose) -> bool {
+    let a = cam_from_base * link.a;
+    let b = cam_from_base * link.b;
+    let axis = b - a;
+    let length = axis.norm();
+    if length < 1e-9 {
+        return false;
+    }
+    let u = axis / length;
+    let helper = if u.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let v = u.cross(&helper).normalize();
+    let w = u.cross(&v);
+    let centre = (a.coords + b.coords) * 0.5;
+    let half = [
+        0.5 * length + link.half_width_m,
+        link.half_width_m,
+        link.half_width_m,
+    ];
+    let d = to - from;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (axis, h) in [u, v, w].iter().zip(half) {
+        let o = axis.dot(&(from - centre));
+        let s = axis.dot(&d);
+        if s.abs() < 1e-15 {
+            if o.abs() > h {
+                return false;
+            }
+            continue;
+        }
+        let (mut ta, mut tb) = ((-h - o) / s, (h - o) / s);
+        if ta > tb {
+            std::mem::swap(&mut ta, &mut tb);
+        }
+        t0 = t0.max(ta);
+        t1 = t1.min(tb);
+        if t0 > t1 {
+            return false;
+        }
+    }
+    // The point itself lies on the board, just behind any box face it touches.
+    t0 < 1.0 - 1e-9
+}
+
+/// The truth of every board point of `pattern` at `cam_from_target` (left camera), with the
+/// links (base frame, placed by `cam_from_base`) as occluders.
+pub fn board_truth(
+    rig: &StereoRig,
+    pattern: &DotBoard,
+    cam_from_target: &Pose,
+    cam_from_base: &Pose,
+    links: &[LinkBox],
+) -> Vec<PointTruth> {
+    let normal: Vector3<f64> = cam_from_target.rotation * Vector3::z();
+    let right_centre = rig.right_centre();
+    pattern
+        .model()
+        .points
+        .iter()
+        .enumerate()
+        .map(|(id, b)| {
+            let p: Point3<f64> = cam_from_target * b;
+            let projected = rig.project(&p).ok();
+            let inside = |px: Option<[f64; 2]>| {
+                px.is_some_and(|[x, y]| {
+                    x >= -0.5
+                        && y >= -0.5
+                        && x <= rig.width_px as f64 - 0.5
+                        && y <= rig.height_px as f64 - 0.5
+                })
+            };
+            let left = projected.map(|s| [s.left.x, s.left.y]);
+            let right = projected.map(|s| [s.right.x, s.right.y]);
+            let sees = |centre: &Vector3<f64>| {
+                normal.dot(&(p.coords - centre)) < 0.0
+                    && !links
+                        .iter()
+                        .any(|l| blocked(centre, &p.coords, l, cam_from_base))
+            };
+            PointTruth {
+                id,
+                left_px: left.unwrap_or([f64::NAN; 2]),
+                right_px: right.unwrap_or([f64::NAN; 2]),
+                visible_left: inside(left) && sees(&Vector3::zeros()),
+                visible_right: inside(right) && sees(&right_centre),
+            }
+        })
+        .collect()
+}

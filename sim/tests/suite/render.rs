@@ -1,0 +1,265 @@
+//! The wgpu renderer against analytic references; image noise statistics; ground truth.
+
+use handeye_sim::render::noise::{BitDepth, Blur, ImageNoise};
+use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::truth::board_truth;
+use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene};
+use handeye_solver::{Pose, StereoRig};
+use nalgebra::{Point3, Translation3, UnitQuaternion};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// A small rig with an odd width (401 px: rows need padding to 256 bytes on readback).
+fn small_rig() -> StereoRig {
+    StereoRig {
+        focal_px: 420.0,
+        left_cx_px: 205.0,
+        right_cx_px: 195.0,
+        cy_px: 150.0,
+        baseline_m: 0.15,
+        width_px: 401,
+        height_px: 300,
+    }
+}
+
+fn tilted_board() -> Pose {
+    Pose::from_parts(
+        Translation3::new(0.06, 0.01, 0.85),
+        UnitQuaternion::from_euler_angles(std::f64::consts::PI + 0.5, 0.35, 0.2),
+    )
+}
+
+fn save_gray(path: &std::path::Path, values: &[f64], w: u32, h: u32, scale: f64) {
+    let img = image::GrayImage::from_fn(w, h, |x, y| {
+        image::Luma([(values[(y * w + x) as usize] * scale)
+            .round()
+            .clamp(0.0, 255.0) as u8])
+    });
+    img.save(path).unwrap();
+}
+
+/// A rendered board (left and right) matches the analytic reference (16 x 16 exact rays per
+/// pixel, f64) within 0.5 DN RMS and 16 DN at worst (8-bit scale); on failure
+/// `target/golden/board-{left,right}-actual.png` and `-difference.png` are written.
+#[test]
+fn rendered_board_matches_the_analytic_reference() {
+    let rig = small_rig();
+    let pattern = DotBoard::reference();
+    let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
+    let scene = Scene {
+        rig: &rig,
+        pattern: &pattern,
+        cam_from_target: tilted_board(),
+        cam_from_base: Pose::identity(),
+        links: &[],
+        background: 0.3,
+        link_albedo: 0.5,
+    };
+    let frame = renderer.render(&scene).unwrap();
+    for (name, image, right) in [("left", &frame.left, false), ("right", &frame.right, true)] {
+        let reference = pattern.reference_image(&rig, &scene.cam_from_target, right, 16, 0.3);
+        let diff: Vec<f64> = image
+            .data
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (f64::from(*a) - b) * 255.0)
+            .collect();
+        let rms = (diff.iter().map(|d| d * d).sum::<f64>() / diff.len() as f64).sqrt();
+        let max = diff.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        println!("{name}: {rms:.3} DN RMS, {max:.2} DN max against the analytic reference");
+        if rms > 0.5 || max > 16.0 {
+            let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/golden");
+            std::fs::create_dir_all(&dir).unwrap();
+            let actual: Vec<f64> = image.data.iter().map(|v| f64::from(*v)).collect();
+            save_gray(
+                &dir.join(format!("board-{name}-actual.png")),
+                &actual,
+                rig.width_px,
+                rig.height_px,
+                255.0,
+            );
+            save_gray(
+                &dir.join(format!("board-{name}-expected.png")),
+                &reference,
+                rig.width_px,
+                rig.height_px,
+                255.0,
+            );
+            let abs: Vec<f64> = diff.iter().map(|d| d.abs()).collect();
+            save_gray(
+                &dir.join(format!("board-{name}-difference.png")),
+                &abs,
+                rig.width_px,
+                rig.height_px,
+                8.0,
+            );
+            panic!(
+                "{name}: {rms:.3} DN RMS, {max:.1} DN max; images in {}",
+                dir.display()
+            );
+        }
+    }
+}
+
+/// A link box between the camera and the board hides the dots behind it, in the image and in
+/// the ground truth alike.
+#[test]
+fn links_occlude_the_board_consistently() {
+    let rig = small_rig();
+    let pattern = DotBoard::reference();
+    let cam_from_target = tilted_board();
+    // A bar across the view, 0.3 m in front of the camera (camera frame = base frame here).
+    let links = [LinkBox {
+        a: Point3::new(-0.3, 0.0, 0.45),
+        b: Point3::new(0.3, 0.0, 0.45),
+        half_width_m: 0.02,
+    }];
+    let truth = board_truth(&rig, &pattern, &cam_from_target, &Pose::identity(), &links);
+    let hidden: Vec<_> = truth.iter().filter(|t| !t.visible_left).collect();
+    let seen: Vec<_> = truth.iter().filter(|t| t.visible_left).collect();
+    assert!(
+        !hidden.is_empty() && seen.len() > 40,
+        "{} hidden",
+        hidden.len()
+    );
+    let mut renderer = Renderer::new().unwrap();
+    let frame = renderer
+        .render(&Scene {
+            rig: &rig,
+            pattern: &pattern,
+            cam_from_target,
+            cam_from_base: Pose::identity(),
+            links: &links,
+            background: 0.3,
+            link_albedo: 0.5,
+        })
+        .unwrap();
+    // At a hidden dot's centre the image shows the bar (shaded link), at a seen one the dot.
+    for t in &hidden {
+        let v = frame
+            .left
+            .at(t.left_px[0].round() as u32, t.left_px[1].round() as u32);
+        assert!((v - 0.5).abs() < 0.15, "hidden dot {} shows {v}", t.id);
+    }
+    for t in seen
+        .iter()
+        .filter(|t| t.left_px[1] < 100.0 || t.left_px[1] > 200.0)
+    {
+        let v = frame
+            .left
+            .at(t.left_px[0].round() as u32, t.left_px[1].round() as u32);
+        assert!(v < 0.2, "visible dot {} shows {v}", t.id);
+    }
+}
+
+fn flat(value: f32, w: u32, h: u32) -> RadianceImage {
+    RadianceImage {
+        width: w,
+        height: h,
+        data: vec![value; (w * h) as usize],
+    }
+}
+
+fn stats(img: &handeye_sim::render::noise::Gray16) -> (f64, f64) {
+    let v: Vec<f64> = img.pixels().map(|p| f64::from(p[0])).collect();
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64;
+    (mean, var)
+}
+
+/// Flat patches have the mean and variance each noise model claims (quantisation adds 1/12 DN^2).
+#[test]
+fn noise_models_have_their_stated_statistics() {
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let patch = flat(0.5, 256, 256);
+    let read = ImageNoise {
+        read_noise_dn: 3.0,
+        ..Default::default()
+    };
+    let (mean, var) = stats(&read.apply(&patch, &mut rng).unwrap());
+    assert!(
+        (mean - 127.5).abs() < 0.1 && (var / (9.0 + 1.0 / 12.0) - 1.0).abs() < 0.03,
+        "read: {mean} {var}"
+    );
+
+    let shot = ImageNoise {
+        full_well_e: Some(2000.0),
+        bit_depth: BitDepth::Sixteen,
+        ..Default::default()
+    };
+    let (mean, var) = stats(&shot.apply(&patch, &mut rng).unwrap());
+    // Poisson: variance in DN^2 = full_scale^2 * radiance / full well.
+    let expected = 65535f64.powi(2) * 0.5 / 2000.0;
+    assert!(
+        (mean / 32767.5 - 1.0).abs() < 1e-3 && (var / expected - 1.0).abs() < 0.03,
+        "shot: {mean} {var} vs {expected}"
+    );
+
+    let dim = ImageNoise {
+        exposure: 0.5,
+        contrast: 0.8,
+        ..Default::default()
+    };
+    let (mean, var) = stats(&dim.apply(&flat(0.8, 64, 64), &mut rng).unwrap());
+    let expected = ((0.5 + 0.8 * 0.3) * 0.5 * 255.0f64).round();
+    assert!(mean == expected && var == 0.0, "exposure/contrast: {mean}");
+    let clipped = ImageNoise {
+        exposure: 3.0,
+        ..Default::default()
+    };
+    assert_eq!(stats(&clipped.apply(&patch, &mut rng).unwrap()).0, 255.0);
+    assert!(
+        ImageNoise {
+            read_noise_dn: -1.0,
+            ..Default::default()
+        }
+        .validate()
+        .is_err()
+    );
+}
+
+/// The blur kernels spread a point by their stated width: second moment sigma^2 (Gaussian) and
+/// r^2 / 4 per axis (disk).
+#[test]
+fn blur_has_its_stated_width() {
+    let (w, h) = (41u32, 41u32);
+    let mut impulse = flat(0.0, w, h);
+    impulse.data[(20 * w + 20) as usize] = 1.0;
+    for (blur, expected) in [
+        (Blur::Gaussian { sigma_px: 2.0 }, 4.0),
+        (Blur::Disk { radius_px: 6.0 }, 9.0),
+    ] {
+        let noise = ImageNoise {
+            blur: Some(blur),
+            bit_depth: BitDepth::Sixteen,
+            ..Default::default()
+        };
+        // Contrast 1 maps 0 to 0; exposure 1; no noise: the output is the kernel in DN.
+        let out = noise
+            .apply(&impulse, &mut ChaCha8Rng::seed_from_u64(1))
+            .unwrap();
+        let (mut total, mut m2) = (0.0, 0.0);
+        for (x, _, p) in out.enumerate_pixels() {
+            let v = f64::from(p[0]);
+            total += v;
+            m2 += v * (x as f64 - 20.0).powi(2);
+        }
+        let second = m2 / total;
+        assert!(
+            (second / expected - 1.0).abs() < 0.05,
+            "{blur:?}: {second} vs {expected}"
+        );
+    }
+}
+
+#[test]
+fn missing_adapter_says_what_to_install() {
+    let e = RenderError::NoAdapter {
+        tried: "VULKAN".into(),
+    };
+    let text = e.to_string();
+    assert!(
+        text.contains("mesa-vulkan-drivers") && text.contains("analytic observer"),
+        "{text}"
+    );
+}
