@@ -51,7 +51,21 @@ enum Command {
         /// Seed of the image noise.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Bits per sample of the PNGs: 8 or 16.
+        #[arg(long, value_enum, default_value_t = Depth::Eight)]
+        bit_depth: Depth,
     },
+}
+
+/// Bits per PNG sample.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Depth {
+    /// 8-bit grayscale.
+    #[value(name = "8")]
+    Eight,
+    /// 16-bit grayscale.
+    #[value(name = "16")]
+    Sixteen,
 }
 
 fn main() -> std::process::ExitCode {
@@ -78,31 +92,36 @@ fn run(cli: Cli) -> Result<()> {
             blur_px,
             full_well_e,
             seed,
-        } => render(station, &out, read_noise_dn, blur_px, full_well_e, seed),
+            bit_depth,
+        } => {
+            let noise = handeye_scenarios::station::ImageNoise {
+                blur: (blur_px > 0.0)
+                    .then_some(handeye_scenarios::station::Blur::Gaussian { sigma_px: blur_px }),
+                full_well_e: (full_well_e > 0.0).then_some(full_well_e),
+                read_noise_dn,
+                bit_depth: match bit_depth {
+                    Depth::Eight => handeye_scenarios::station::BitDepth::Eight,
+                    Depth::Sixteen => handeye_scenarios::station::BitDepth::Sixteen,
+                },
+                ..Default::default()
+            };
+            render(station, &out, &noise, seed)
+        }
     }
 }
 
 fn render(
     station: usize,
     out: &Path,
-    read_noise_dn: f64,
-    blur_px: f64,
-    full_well_e: f64,
+    noise: &handeye_scenarios::station::ImageNoise,
     seed: u64,
 ) -> Result<()> {
-    use handeye_scenarios::station::render_reference_station;
-    use handeye_scenarios::station::{Blur, ImageNoise};
-    let noise = ImageNoise {
-        blur: (blur_px > 0.0).then_some(Blur::Gaussian { sigma_px: blur_px }),
-        full_well_e: (full_well_e > 0.0).then_some(full_well_e),
-        read_noise_dn,
-        ..ImageNoise::default()
-    };
-    let rendered = render_reference_station(station, &noise, seed)?;
+    let rendered = handeye_scenarios::station::render_reference_station(station, noise, seed)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     for (name, img) in [("left.png", &rendered.left), ("right.png", &rendered.right)] {
         let path = out.join(name);
-        img.save(&path)
+        rendered
+            .save_png(img, &path)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
     let path = out.join("truth.json");

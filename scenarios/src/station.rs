@@ -1,14 +1,13 @@
 //! One station of the reference set-up, rendered: the seed's rig and board, the default arm
 //! (KUKA KR 6 R900) holding the board at the seed protocol's stations, exact robot.
 
-use handeye_sim::arm::ik::IkOptions;
-use handeye_sim::arm::{Joints, presets, protocol};
-pub use handeye_sim::render::noise::{Blur, ImageNoise};
+use handeye_sim::arm::{presets, protocol};
+pub use handeye_sim::render::noise::{BitDepth, Blur, Gray16, ImageNoise};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::{PointTruth, board_truth};
 use handeye_sim::render::{Renderer, Scene, arm_links};
-use handeye_solver::Pose;
 use handeye_solver::reference::ReferenceSetup;
+use handeye_solver::{Pose, StereoRig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -46,32 +45,13 @@ fn rows(p: &Pose) -> Matrix4RowMajor {
     std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
 }
 
-/// The rig as written to `truth.json`.
-#[derive(Debug, Clone, Serialize)]
-pub struct RigTruth {
-    /// Focal length, pixels.
-    pub focal_px: f64,
-    /// Left principal column c1, pixels.
-    pub left_cx_px: f64,
-    /// Right principal column c2, pixels.
-    pub right_cx_px: f64,
-    /// Principal row, pixels.
-    pub cy_px: f64,
-    /// Baseline, metres.
-    pub baseline_m: f64,
-    /// Image width, pixels.
-    pub width_px: u32,
-    /// Image height, pixels.
-    pub height_px: u32,
-}
-
 /// Everything true about one rendered station (`truth.json`).
 #[derive(Debug, Clone, Serialize)]
 pub struct StationTruth {
     /// Station index in the protocol.
     pub station: usize,
     /// The rig.
-    pub rig: RigTruth,
+    pub rig: StereoRig,
     /// Commanded joints, radians.
     pub joints_rad: [f64; 6],
     /// `T_base_cam`: the left camera in the base.
@@ -86,16 +66,31 @@ pub struct StationTruth {
     pub points: Vec<PointTruth>,
 }
 
-/// A rendered station: both images (8-bit) and the truth.
+/// A rendered station: both images and the truth.
 pub struct RenderedStation {
-    /// Left image.
-    pub left: image::GrayImage,
-    /// Right image.
-    pub right: image::GrayImage,
+    /// Left image, in DN of the noise model's bit depth (0-255 for 8-bit).
+    pub left: Gray16,
+    /// Right image, likewise.
+    pub right: Gray16,
+    /// The bit depth of the samples.
+    pub bit_depth: BitDepth,
     /// Ground truth.
     pub truth: StationTruth,
     /// The adapter that rendered it.
     pub adapter: String,
+}
+
+impl RenderedStation {
+    /// Writes one image as PNG: 8-bit grayscale for 8-bit samples, 16-bit otherwise.
+    pub fn save_png(&self, image: &Gray16, path: &std::path::Path) -> image::ImageResult<()> {
+        match self.bit_depth {
+            BitDepth::Eight => image::GrayImage::from_fn(image.width(), image.height(), |x, y| {
+                image::Luma([image.get_pixel(x, y)[0].min(255) as u8])
+            })
+            .save(path),
+            BitDepth::Sixteen => image.save(path),
+        }
+    }
 }
 
 /// Renders station `index` of the seed protocol (80 mm, 20 deg) on the reference set-up, with
@@ -108,11 +103,7 @@ pub fn render_reference_station(
     noise.validate()?;
     let setup = ReferenceSetup::seed_protocol();
     let arm = presets::kr6_r900();
-    let home = arm.inverse(
-        &setup.base_from_flange[0],
-        &Joints::from([0.2, -0.3, 0.3, 0.0, 0.8, 0.0]),
-        &IkOptions::default(),
-    )?;
+    let home = presets::reference_home(&arm)?;
     let stations = protocol::seed(
         &arm,
         &home,
@@ -145,19 +136,11 @@ pub fn render_reference_station(
     left_rng.set_stream(2 * index as u64);
     let mut right_rng = ChaCha8Rng::seed_from_u64(seed);
     right_rng.set_stream(2 * index as u64 + 1);
-    let left = noise.to_gray8(&noise.apply(&frame.left, &mut left_rng)?);
-    let right = noise.to_gray8(&noise.apply(&frame.right, &mut right_rng)?);
+    let left = noise.apply(&frame.left, &mut left_rng)?;
+    let right = noise.apply(&frame.right, &mut right_rng)?;
     let truth = StationTruth {
         station: index,
-        rig: RigTruth {
-            focal_px: rig.focal_px,
-            left_cx_px: rig.left_cx_px,
-            right_cx_px: rig.right_cx_px,
-            cy_px: rig.cy_px,
-            baseline_m: rig.baseline_m,
-            width_px: rig.width_px,
-            height_px: rig.height_px,
-        },
+        rig,
         joints_rad: std::array::from_fn(|i| q[i]),
         t_base_cam: rows(&setup.truth.base_from_cam),
         t_base_ee: rows(&base_from_flange),
@@ -168,6 +151,7 @@ pub fn render_reference_station(
     Ok(RenderedStation {
         left,
         right,
+        bit_depth: noise.bit_depth,
         truth,
         adapter: renderer.adapter().to_owned(),
     })

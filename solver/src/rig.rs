@@ -10,6 +10,7 @@ use crate::{HandEyeError, Result};
 /// its own principal column. All points are expressed in the left camera's optical frame
 /// (x right, y down, z forward, metres).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct StereoRig {
     /// Focal length `f` of both cameras, pixels.
     pub focal_px: f64,

@@ -213,6 +213,30 @@ impl HandEyeTransforms {
     }
 }
 
+/// Renormalises a method's result (rounding leaves quaternions within ~1e-15 of unit norm) and
+/// turns a non-finite one into an error.
+fn settled_pose(method: Method, pose: Pose, what: &str) -> Result<Pose> {
+    let q = *pose.rotation.quaternion();
+    let values = [
+        q.w,
+        q.i,
+        q.j,
+        q.k,
+        pose.translation.x,
+        pose.translation.y,
+        pose.translation.z,
+    ];
+    if values.iter().any(|v| !v.is_finite()) || q.norm() < 0.5 {
+        return Err(HandEyeError::Degenerate {
+            reason: format!("{method} produced a non-finite {what}"),
+        });
+    }
+    Ok(Pose::from_parts(
+        pose.translation,
+        nalgebra::UnitQuaternion::new_normalize(q),
+    ))
+}
+
 fn finished(
     method: Method,
     base_from_cam: Pose,
@@ -220,22 +244,10 @@ fn finished(
     conditions: Vec<StepCondition>,
     observability: Option<Observability>,
 ) -> Result<HandEyeSolution> {
-    validate_pose(&base_from_cam, &format!("{method} result base_from_cam")).map_err(|_| {
-        HandEyeError::Degenerate {
-            reason: format!("{method} produced a non-finite base_from_cam"),
-        }
-    })?;
-    validate_pose(
-        &flange_from_target,
-        &format!("{method} result flange_from_target"),
-    )
-    .map_err(|_| HandEyeError::Degenerate {
-        reason: format!("{method} produced a non-finite flange_from_target"),
-    })?;
     Ok(HandEyeSolution {
         method,
-        base_from_cam,
-        flange_from_target,
+        base_from_cam: settled_pose(method, base_from_cam, "base_from_cam")?,
+        flange_from_target: settled_pose(method, flange_from_target, "flange_from_target")?,
         conditions,
         observability,
         sigma: None,

@@ -88,12 +88,11 @@ fn board_fs(in: BoardOut) -> @location(0) vec4<f32> {
     let u = in.position.x - 0.5;
     let v = in.position.y - 0.5;
     let centre = board_point(u, v);
-    // Footprint of the pixel on the board: the largest distance to its corners.
-    let c0 = board_point(u - 0.5, v - 0.5);
-    let c1 = board_point(u + 0.5, v - 0.5);
-    let c2 = board_point(u - 0.5, v + 0.5);
-    let c3 = board_point(u + 0.5, v + 0.5);
-    let reach = max(max(length(c0 - centre), length(c1 - centre)), max(length(c2 - centre), length(c3 - centre)));
+    // The board mapping is affine across one pixel to far below a pixel's size: the screen-space
+    // derivatives give the pixel's footprint on the board.
+    let du = dpdxFine(centre);
+    let dv = dpdyFine(centre);
+    let reach = 0.5 * (length(du) + length(dv));
     let d = dot_distance(centre);
     let edge = max(abs(centre.x) - view.plate.x, abs(centre.y) - view.plate.y);
     var value: f32;
@@ -101,13 +100,13 @@ fn board_fs(in: BoardOut) -> @location(0) vec4<f32> {
         // The whole footprint is on one side of every edge.
         value = radiance(centre);
     } else {
-        // Supersample the pixel's square footprint on an 8 x 8 grid through exact rays.
+        // Box-filter the pixel: 8 x 8 samples of its footprint.
         var sum = 0.0;
         for (var i = 0; i < SUB; i = i + 1) {
             for (var j = 0; j < SUB; j = j + 1) {
                 let su = (f32(i) + 0.5) / f32(SUB) - 0.5;
                 let sv = (f32(j) + 0.5) / f32(SUB) - 0.5;
-                sum = sum + radiance(board_point(u + su, v + sv));
+                sum = sum + radiance(centre + du * su + dv * sv);
             }
         }
         value = sum / f32(SUB * SUB);

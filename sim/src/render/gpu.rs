@@ -2,7 +2,7 @@
 //! readback. A synchronous facade over wgpu's asynchronous calls (`pollster::block_on`).
 
 use handeye_solver::{Pose, StereoRig};
-use nalgebra::{Matrix4, Point3, Vector3};
+use nalgebra::{Matrix4, Point3};
 use wgpu::util::DeviceExt;
 
 use super::pattern::DotBoard;
@@ -448,27 +448,8 @@ impl Renderer {
 /// Triangles of the link boxes (base frame) with outward normals.
 fn link_mesh(links: &[LinkBox]) -> Vec<LinkVertex> {
     let mut out = Vec::with_capacity(links.len() * 36);
-    for link in links {
-        let axis = link.b - link.a;
-        let length = axis.norm();
-        if length < 1e-9 {
-            continue;
-        }
-        let u = axis / length;
-        let helper = if u.x.abs() < 0.9 {
-            Vector3::x()
-        } else {
-            Vector3::y()
-        };
-        let v = u.cross(&helper).normalize();
-        let w = u.cross(&v);
-        let centre = Point3::from((link.a.coords + link.b.coords) * 0.5);
-        let half = [
-            0.5 * length + link.half_width_m,
-            link.half_width_m,
-            link.half_width_m,
-        ];
-        let axes = [u, v, w];
+    for frame in links.iter().filter_map(|l| l.frame(&Pose::identity())) {
+        let (centre, axes, half) = (Point3::from(frame.centre), frame.axes, frame.half);
         for (k, axis) in axes.iter().enumerate() {
             for sign in [-1.0, 1.0] {
                 let n = axis * sign;

@@ -50,6 +50,42 @@ pub struct LinkBox {
     pub half_width_m: f64,
 }
 
+/// An oriented box: centre, unit axes (the first along the link) and half extents along them.
+pub(crate) struct BoxFrame {
+    pub(crate) centre: nalgebra::Vector3<f64>,
+    pub(crate) axes: [nalgebra::Vector3<f64>; 3],
+    pub(crate) half: [f64; 3],
+}
+
+impl LinkBox {
+    /// The box in the frame of `a_from_base` (identity for the base frame); `None` for a link of
+    /// zero length.
+    pub(crate) fn frame(&self, a_from_base: &Pose) -> Option<BoxFrame> {
+        let (a, b) = (a_from_base * self.a, a_from_base * self.b);
+        let axis = b - a;
+        let length = axis.norm();
+        if length < 1e-9 {
+            return None;
+        }
+        let u = axis / length;
+        let helper = if u.x.abs() < 0.9 {
+            nalgebra::Vector3::x()
+        } else {
+            nalgebra::Vector3::y()
+        };
+        let v = u.cross(&helper).normalize();
+        Some(BoxFrame {
+            centre: (a.coords + b.coords) * 0.5,
+            axes: [u, v, u.cross(&v)],
+            half: [
+                0.5 * length + self.half_width_m,
+                self.half_width_m,
+                self.half_width_m,
+            ],
+        })
+    }
+}
+
 /// Everything in one stereo exposure.
 #[derive(Debug, Clone, Copy)]
 pub struct Scene<'a> {

@@ -33,30 +33,13 @@ impl PointTruth {
 
 /// Whether the segment from `from` to `to` (camera frame) passes through the box (slab test).
 fn blocked(from: &Vector3<f64>, to: &Vector3<f64>, link: &LinkBox, cam_from_base: &Pose) -> bool {
-    let a = cam_from_base * link.a;
-    let b = cam_from_base * link.b;
-    let axis = b - a;
-    let length = axis.norm();
-    if length < 1e-9 {
+    let Some(frame) = link.frame(cam_from_base) else {
         return false;
-    }
-    let u = axis / length;
-    let helper = if u.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
     };
-    let v = u.cross(&helper).normalize();
-    let w = u.cross(&v);
-    let centre = (a.coords + b.coords) * 0.5;
-    let half = [
-        0.5 * length + link.half_width_m,
-        link.half_width_m,
-        link.half_width_m,
-    ];
+    let (centre, half) = (frame.centre, frame.half);
     let d = to - from;
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for (axis, h) in [u, v, w].iter().zip(half) {
+    for (axis, h) in frame.axes.iter().zip(half) {
         let o = axis.dot(&(from - centre));
         let s = axis.dot(&d);
         if s.abs() < 1e-15 {

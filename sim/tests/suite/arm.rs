@@ -162,7 +162,14 @@ fn random_joints(arm: &Arm, rng: &mut impl Rng) -> Joints {
 }
 
 proptest! {
-    #![proptest_config(Config { cases: 64, failure_persistence: None, ..Config::default() })]
+    #![proptest_config(Config {
+        cases: std::env::var("HANDEYE_PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(64),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(
+            std::env::var("HANDEYE_PROPTEST_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(2018),
+        ),
+        failure_persistence: None,
+        ..Config::default()
+    })]
 
     /// Random reachable poses -> IK (from a start up to 0.3 rad away) -> FK, within 1e-10.
     #[test]
@@ -223,14 +230,9 @@ fn unreachable_poses_say_why() {
 #[test]
 fn seed_protocol_is_reachable_for_the_default_preset() {
     let arm = presets::kr6_r900();
+    let home = presets::reference_home(&arm).unwrap();
     let home_pose = ReferenceSetup::seed_protocol().base_from_flange[0];
-    let home = arm
-        .inverse(
-            &home_pose,
-            &Joints::from([0.2, -0.3, 0.3, 0.0, 0.8, 0.0]),
-            &IkOptions::default(),
-        )
-        .unwrap();
+    assert!((arm.forward(&home).translation.vector - home_pose.translation.vector).norm() < 1e-10);
     let stations = protocol::seed(
         &arm,
         &home,

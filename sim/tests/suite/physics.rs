@@ -1,6 +1,5 @@
 //! rapier3d: dynamic settling against statics, and collision checks.
 
-use handeye_sim::arm::ik::IkOptions;
 use handeye_sim::arm::{Joints, presets, protocol};
 use handeye_sim::physics::collision::Workcell;
 use handeye_sim::physics::settling::{Dynamics, settle, static_deflection};
@@ -72,13 +71,7 @@ fn steady_state_error_follows_statics() {
 fn reference_workcell() -> (Workcell, Joints) {
     let setup = ReferenceSetup::seed_protocol();
     let arm = presets::kr6_r900();
-    let home = arm
-        .inverse(
-            &setup.base_from_flange[0],
-            &Joints::from([0.2, -0.3, 0.3, 0.0, 0.8, 0.0]),
-            &IkOptions::default(),
-        )
-        .unwrap();
+    let home = presets::reference_home(&arm).unwrap();
     let cell = Workcell::standard(
         0.0,
         &setup.truth.base_from_cam,

@@ -2,7 +2,7 @@
 //! calibration", IEEE T-RA 5(3): rotation from modified Rodrigues vectors, then translation by
 //! linear least squares.
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use crate::geometry::skew;
 use crate::motion::{Motion, axxb_translation, solve_spd3};
@@ -21,24 +21,73 @@ fn modified_rodrigues(q: &UnitQuaternion<f64>) -> Vector3<f64> {
 /// system is solved by least squares, `P_X = 2 g / sqrt(1 + |g|^2)`, and the translation follows
 /// from `(R_A - I) t_X = R_X t_B - t_A`.
 pub fn tsai_lenz(motions: &[Motion]) -> Result<Pose> {
+    // The Gibbs vector diverges as R_X nears a half turn. Substituting X = X' Q with a known
+    // quarter turn Q gives A X' = X' (Q B Q^T); solve that when the direct system is singular or
+    // its solution is within ~1 deg of a half turn, and rotate back.
+    let turns = [
+        None,
+        Some(UnitQuaternion::from_axis_angle(
+            &Vector3::x_axis(),
+            std::f64::consts::FRAC_PI_2,
+        )),
+        Some(UnitQuaternion::from_axis_angle(
+            &Vector3::y_axis(),
+            std::f64::consts::FRAC_PI_2,
+        )),
+    ];
+    let mut first_error = None;
+    for q in turns {
+        match gibbs_vector(motions, q.as_ref()) {
+            Ok(g) if g.norm() < 100.0 || first_error.is_some() => {
+                let rotation = rotation_from_gibbs(&g)?;
+                let rotation = match q {
+                    Some(q) => rotation * q.to_rotation_matrix(),
+                    None => rotation,
+                };
+                let t = axxb_translation(motions, &rotation)?;
+                return Ok(Pose::from_parts(
+                    t.into(),
+                    UnitQuaternion::from_rotation_matrix(&rotation),
+                ));
+            }
+            Ok(_) => {
+                first_error.get_or_insert(crate::HandEyeError::Degenerate {
+                    reason: "Tsai-Lenz: the rotation is a half turn".into(),
+                });
+            }
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    Err(first_error.unwrap_or(crate::HandEyeError::Degenerate {
+        reason: "Tsai-Lenz failed".into(),
+    }))
+}
+
+/// Least-squares Gibbs vector of `R_X` (of `R_X Q^T` when `q` is given, with `B -> Q B Q^T`).
+fn gibbs_vector(motions: &[Motion], q: Option<&UnitQuaternion<f64>>) -> Result<Vector3<f64>> {
     let mut normal = Matrix3::zeros();
     let mut rhs = Vector3::zeros();
     for m in motions {
         let pa = modified_rodrigues(&m.cam.rotation);
-        let pb = modified_rodrigues(&m.base.rotation);
+        let base = match q {
+            Some(q) => q * m.base.rotation * q.inverse(),
+            None => m.base.rotation,
+        };
+        let pb = modified_rodrigues(&base);
         let s = skew(&(pa + pb));
         normal += s.transpose() * s;
         rhs += s.transpose() * (pb - pa);
     }
-    let g = solve_spd3(&normal, &rhs, motions.len(), "Tsai-Lenz rotation system")?;
+    solve_spd3(&normal, &rhs, motions.len(), "Tsai-Lenz rotation system")
+}
+
+/// `R = (1 - |P|^2 / 2) I + (P P^T + sqrt(4 - |P|^2) [P]x) / 2` with `P = 2 g / sqrt(1 + |g|^2)`.
+fn rotation_from_gibbs(g: &Vector3<f64>) -> Result<nalgebra::Rotation3<f64>> {
     let p = g * (2.0 / (1.0 + g.norm_squared()).sqrt());
     let p2 = p.norm_squared();
     let r = Matrix3::identity() * (1.0 - 0.5 * p2)
         + (p * p.transpose() + skew(&p) * (4.0 - p2).max(0.0).sqrt()) * 0.5;
-    let rotation = Rotation3::from_matrix_unchecked(r);
-    let t = axxb_translation(motions, &rotation)?;
-    Ok(Pose::from_parts(
-        t.into(),
-        UnitQuaternion::from_rotation_matrix(&rotation),
-    ))
+    crate::geometry::nearest_rotation(&r, "Tsai-Lenz R_X")
 }

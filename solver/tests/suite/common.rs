@@ -94,7 +94,7 @@ pub fn exact_pairs(truth: &HandEyeTransforms, robot: &[Pose]) -> Vec<PosePair> {
 }
 
 /// A random seed-style protocol: home, `k` translations of 30-80 mm in random directions, and
-/// `m` rotations of 8-20 deg about random tool axes.
+/// `m` rotations of 8-20 deg about random tool axes at least 30 deg apart.
 pub fn random_protocol(
     rng: &mut impl Rng,
     home: &Pose,
@@ -108,11 +108,20 @@ pub fn random_protocol(
         let t = random_unit(rng) * uniform(rng, 0.03, 0.08);
         poses.push(Translation3::from(t) * home);
     }
-    for _ in 0..m {
+    // Rotation axes at least 30 deg apart, so the set is never nearly degenerate.
+    let mut axes: Vec<Vector3<f64>> = Vec::new();
+    while axes.len() < m {
+        let a = random_unit(rng);
+        if axes
+            .iter()
+            .all(|b| a.dot(b).abs() < 30f64.to_radians().cos())
+        {
+            axes.push(a);
+        }
+    }
+    for axis in axes {
         protocol.rotations.push(poses.len());
-        let r = UnitQuaternion::from_scaled_axis(
-            random_unit(rng) * uniform(rng, 8.0, 20.0).to_radians(),
-        );
+        let r = UnitQuaternion::from_scaled_axis(axis * uniform(rng, 8.0, 20.0).to_radians());
         poses.push(home * r);
     }
     (poses, protocol)

@@ -10,9 +10,15 @@ use super::common::*;
 const TOL_RAD: f64 = 1e-9;
 const TOL_M: f64 = 1e-9;
 
+/// 48 cases from a fixed seed, so CI is reproducible; `HANDEYE_PROPTEST_CASES=N` and
+/// `HANDEYE_PROPTEST_SEED=S` explore further.
 fn config() -> Config {
+    let env = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<u64>().ok());
     Config {
-        cases: 48,
+        cases: env("HANDEYE_PROPTEST_CASES").map_or(48, |n| n as u32),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(
+            env("HANDEYE_PROPTEST_SEED").unwrap_or(2018),
+        ),
         failure_persistence: None,
         ..Config::default()
     }
@@ -172,4 +178,19 @@ fn spread_stations_are_visible_and_well_spread() {
         let s = calibrate(Method::MlRefine, &data, &SolveOptions::default()).unwrap();
         assert!(errors_si(&s, &setup.truth).iter().all(|e| *e < 1e-9));
     }
+}
+
+/// Regression: a 4-station consecutive set (3 motions) whose Park-Martin polar factor was
+/// orthogonal only to ~1e-9 was rejected as "non-finite"; it is now projected onto SO(3).
+#[test]
+fn park_martin_with_three_motions_is_exact() {
+    let mut r = rng(18332200652464311286);
+    let (truth, home) = random_setup(&mut r);
+    let pairs = exact_pairs(&truth, &random_stations(&mut r, &home, 4));
+    let options = SolveOptions {
+        pair_policy: PairPolicy::Consecutive,
+        ..SolveOptions::default()
+    };
+    let solution = calibrate_from_poses(Method::ParkMartin, &pairs, &options).unwrap();
+    assert!(errors_si(&solution, &truth).iter().all(|e| *e < 1e-9));
 }
