@@ -7,8 +7,9 @@ struct View {
     clip_from_cam: mat4x4<f32>,
     // Rigid transform of board coordinates into this camera.
     cam_from_target: mat4x4<f32>,
-    // Rigid transform of camera coordinates into board coordinates.
-    target_from_cam: mat4x4<f32>,
+    // Homography from project pixel coordinates (u, v, 1) to board coordinates (x, y, w)
+    // (columns; the fourth is unused).
+    board_from_pixel: mat4x4<f32>,
     // Rigid transform of base coordinates into this camera (for the arm's links).
     cam_from_base: mat4x4<f32>,
     // f, cx, cy (pixels), background radiance.
@@ -37,16 +38,10 @@ fn board_vs(@location(0) corner: vec3<f32>) -> BoardOut {
     return out;
 }
 
-// Board coordinates (metres, z = 0 plane) hit by the ray through project pixel (u, v).
+// Board coordinates (metres, z = 0 plane) seen at project pixel (u, v).
 fn board_point(u: f32, v: f32) -> vec2<f32> {
-    let f = view.intrinsics.x;
-    let dir = vec3<f32>((u - view.intrinsics.y) / f, (v - view.intrinsics.z) / f, 1.0);
-    // The plane z_target = 0 in camera coordinates: origin o, normal n.
-    let o = view.cam_from_target[3].xyz;
-    let n = view.cam_from_target[2].xyz;
-    let t = dot(o, n) / dot(dir, n);
-    let hit = view.target_from_cam * vec4<f32>(dir * t, 1.0);
-    return hit.xy;
+    let p = view.board_from_pixel * vec4<f32>(u, v, 1.0, 0.0);
+    return p.xy / p.z;
 }
 
 fn dot_radius(col: i32, row: i32) -> f32 {
@@ -57,8 +52,9 @@ fn dot_radius(col: i32, row: i32) -> f32 {
     return view.board.y;
 }
 
-// Signed distance (m) from a board point to the nearest dot's edge: negative inside a dot.
-fn dot_distance(q: vec2<f32>) -> f32 {
+// The nearest dot to a board point: signed distance (m) to its edge (negative inside) in x,
+// unit vector from its centre towards the point in yz.
+fn nearest_dot(q: vec2<f32>) -> vec3<f32> {
     let pitch = view.board.x;
     let cols = view.board.w;
     let rows = view.board2.x;
@@ -66,51 +62,81 @@ fn dot_distance(q: vec2<f32>) -> f32 {
     let g = (q - origin) / pitch;
     let c = clamp(round(g.x), 0.0, cols - 1.0);
     let r = clamp(round(g.y), 0.0, rows - 1.0);
-    let centre = origin + vec2<f32>(c, r) * pitch;
-    return length(q - centre) - dot_radius(i32(c), i32(r));
+    let offset = q - (origin + vec2<f32>(c, r) * pitch);
+    let l = length(offset);
+    let n = select(vec2<f32>(1.0, 0.0), offset / l, l > 1e-12);
+    return vec3<f32>(l - dot_radius(i32(c), i32(r)), n);
 }
 
-// Radiance of one ray's hit: background off the plate, dot or plate albedo on it.
-fn radiance(q: vec2<f32>) -> f32 {
-    if (abs(q.x) > view.plate.x || abs(q.y) > view.plate.y) {
-        return view.intrinsics.w;
-    }
-    if (dot_distance(q) < 0.0) {
-        return view.board2.z;
-    }
-    return view.board2.y;
+fn dot_distance(q: vec2<f32>) -> f32 {
+    return nearest_dot(q).x;
 }
 
-const SUB: i32 = 8;
+// Fraction of the pixel footprint {centre + s du + t dv : s, t in [-1/2, 1/2]} inside a dot
+// whose signed distance is d0 at the centre and changes by a = n.du, b = n.dv per pixel (the
+// edge is straight across one pixel to ~1/(8 R) px). Exact along s, 4 rows in t; the caller
+// passes the steeper direction as s.
+fn row_coverage(dr: f32, a: f32) -> f32 {
+    let s0 = -dr / a;
+    return select(clamp(0.5 - s0, 0.0, 1.0), clamp(s0 + 0.5, 0.0, 1.0), a > 0.0);
+}
+
+fn edge_coverage(d0: f32, a: f32, b: f32) -> f32 {
+    if (abs(a) < 1e-12) {
+        return select(0.0, 1.0, d0 < 0.0);
+    }
+    return 0.25 * (row_coverage(d0 - 0.375 * b, a) + row_coverage(d0 - 0.125 * b, a)
+        + row_coverage(d0 + 0.125 * b, a) + row_coverage(d0 + 0.375 * b, a));
+}
+
+// Coverage with the steeper of the two footprint directions integrated exactly.
+fn footprint_coverage(d0: f32, a: f32, b: f32) -> f32 {
+    return select(edge_coverage(d0, b, a), edge_coverage(d0, a, b), abs(a) >= abs(b));
+}
 
 @fragment
 fn board_fs(in: BoardOut) -> @location(0) vec4<f32> {
     let u = in.position.x - 0.5;
     let v = in.position.y - 0.5;
-    let centre = board_point(u, v);
-    // The board mapping is affine across one pixel to far below a pixel's size: the screen-space
-    // derivatives give the pixel's footprint on the board.
-    let du = dpdxFine(centre);
-    let dv = dpdyFine(centre);
+    // Board point and the Jacobian of the homography there: the mapping is affine across one
+    // pixel to far below a pixel's size, so du and dv span the pixel's footprint on the board.
+    let p = view.board_from_pixel * vec4<f32>(u, v, 1.0, 0.0);
+    let inv_w = 1.0 / p.z;
+    let centre = p.xy * inv_w;
+    let h0 = view.board_from_pixel[0].xyz;
+    let h1 = view.board_from_pixel[1].xyz;
+    let du = (h0.xy - centre * h0.z) * inv_w;
+    let dv = (h1.xy - centre * h1.z) * inv_w;
     let reach = 0.5 * (length(du) + length(dv));
-    let d = dot_distance(centre);
-    let edge = max(abs(centre.x) - view.plate.x, abs(centre.y) - view.plate.y);
-    var value: f32;
-    if (abs(d) > reach && abs(edge) > reach) {
-        // The whole footprint is on one side of every edge.
-        value = radiance(centre);
-    } else {
-        // Box-filter the pixel: 8 x 8 samples of its footprint.
-        var sum = 0.0;
-        for (var i = 0; i < SUB; i = i + 1) {
-            for (var j = 0; j < SUB; j = j + 1) {
-                let su = (f32(i) + 0.5) / f32(SUB) - 0.5;
-                let sv = (f32(j) + 0.5) / f32(SUB) - 0.5;
-                sum = sum + radiance(centre + du * su + dv * sv);
-            }
-        }
-        value = sum / f32(SUB * SUB);
-    }
+    let nearest = nearest_dot(centre);
+    let d = nearest.x;
+    // Signed distances to the plate's sides and their outward normals.
+    let ex = abs(centre.x) - view.plate.x;
+    let ey = abs(centre.y) - view.plate.y;
+    let nx = vec2<f32>(sign(centre.x), 0.0);
+    let ny = vec2<f32>(0.0, sign(centre.y));
+    // Coverage of the footprint by the dot and by the plate, each in closed form; a dot never
+    // comes within a pixel of the plate's border.
+    let dot_cover = select(
+        select(0.0, 1.0, d < 0.0),
+        footprint_coverage(d, dot(nearest.yz, du), dot(nearest.yz, dv)),
+        abs(d) <= reach,
+    );
+    // The plate is the intersection of two strips: its coverage is the product of theirs
+    // (exact away from the corners, close at them).
+    let cover_x = select(
+        select(0.0, 1.0, ex < 0.0),
+        footprint_coverage(ex, dot(nx, du), dot(nx, dv)),
+        abs(ex) <= reach,
+    );
+    let cover_y = select(
+        select(0.0, 1.0, ey < 0.0),
+        footprint_coverage(ey, dot(ny, du), dot(ny, dv)),
+        abs(ey) <= reach,
+    );
+    let plate_cover = cover_x * cover_y;
+    let on_plate = mix(view.board2.y, view.board2.z, dot_cover);
+    let value = mix(view.intrinsics.w, on_plate, plate_cover);
     return vec4<f32>(value, 0.0, 0.0, 1.0);
 }
 

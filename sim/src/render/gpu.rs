@@ -13,7 +13,7 @@ use super::{LinkBox, RadianceImage, RenderError, StereoFrame};
 struct ViewUniform {
     clip_from_cam: [[f32; 4]; 4],
     cam_from_target: [[f32; 4]; 4],
-    target_from_cam: [[f32; 4]; 4],
+    board_from_pixel: [[f32; 4]; 4],
     cam_from_base: [[f32; 4]; 4],
     intrinsics: [f32; 4],
     board: [f32; 4],
@@ -59,12 +59,41 @@ fn clip_from_cam(rig: &StereoRig, cx: f64, near: f64, far: f64) -> Matrix4<f64> 
     )
 }
 
+/// The homography taking project pixel coordinates `(u, v, 1)` to board-plane coordinates
+/// `(x, y, w)`: the inverse of `K [r1 r2 t]` for the board pose in the camera (f64, then f32).
+fn board_from_pixel(
+    cam_from_target: &Pose,
+    f: f64,
+    cx: f64,
+    cy: f64,
+) -> Result<[[f32; 4]; 4], RenderError> {
+    let r = cam_from_target.rotation.to_rotation_matrix().into_inner();
+    let t = cam_from_target.translation.vector;
+    let k = nalgebra::Matrix3::new(f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0);
+    let h = k * nalgebra::Matrix3::from_columns(&[
+        r.column(0).into_owned(),
+        r.column(1).into_owned(),
+        t,
+    ]);
+    let inv = h
+        .try_inverse()
+        .ok_or_else(|| RenderError::InvalidScene("the board is seen edge-on".into()))?;
+    let mut out = [[0.0f32; 4]; 4];
+    for (c, column) in out.iter_mut().enumerate().take(3) {
+        for (r, value) in column.iter_mut().enumerate().take(3) {
+            *value = inv[(r, c)] as f32;
+        }
+    }
+    Ok(out)
+}
+
 struct Targets {
     width: u32,
     height: u32,
     color: wgpu::Texture,
     depth: wgpu::Texture,
-    readback: wgpu::Buffer,
+    /// One readback buffer per view, so both views go in one submission.
+    readback: [wgpu::Buffer; 2],
     bytes_per_row: u32,
 }
 
@@ -76,10 +105,11 @@ pub struct Renderer {
     link_pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     adapter: String,
+    /// R32Float where the adapter renders to it, else Rgba8Unorm (8-bit radiance).
+    color: wgpu::TextureFormat,
     targets: Option<Targets>,
 }
 
-const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 impl Renderer {
@@ -101,11 +131,24 @@ impl Renderer {
             tried: format!("{backends:?}: {e}"),
         })?;
         let info = adapter.get_info();
+        // Full-precision radiance where the adapter can render it (not GLES without
+        // EXT_color_buffer_float), 8-bit otherwise.
+        let color = if adapter
+            .get_texture_format_features(wgpu::TextureFormat::R32Float)
+            .allowed_usages
+            .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+        {
+            wgpu::TextureFormat::R32Float
+        } else {
+            wgpu::TextureFormat::Rgba8Unorm
+        };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("handeye renderer"),
             ..Default::default()
         }))
         .map_err(|e| RenderError::Device(e.to_string()))?;
+        // Collect validation errors of the set-up instead of wgpu's default panic.
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("board"),
             source: wgpu::ShaderSource::Wgsl(include_str!("board.wgsl").into()),
@@ -156,7 +199,7 @@ impl Renderer {
                     entry_point: Some(fs),
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
-                        format: COLOR,
+                        format: color,
                         blend: None,
                         write_mask: wgpu::ColorWrites::ALL,
                     })],
@@ -179,13 +222,23 @@ impl Renderer {
             &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
             24,
         );
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(RenderError::Device(format!(
+                "{} ({:?}): {e}",
+                info.name, info.backend
+            )));
+        }
         Ok(Self {
             device,
             queue,
             board_pipeline,
             link_pipeline,
             layout,
-            adapter: format!("{} ({:?}, {:?})", info.name, info.backend, info.device_type),
+            adapter: format!(
+                "{} ({:?}, {:?}, {:?} target)",
+                info.name, info.backend, info.device_type, color
+            ),
+            color,
             targets: None,
         })
     }
@@ -225,15 +278,17 @@ impl Renderer {
                 width,
                 height,
                 color: texture(
-                    COLOR,
+                    self.color,
                     wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
                 ),
                 depth: texture(DEPTH, wgpu::TextureUsages::RENDER_ATTACHMENT),
-                readback: self.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("readback"),
-                    size: u64::from(bytes_per_row) * u64::from(height),
-                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                    mapped_at_creation: false,
+                readback: std::array::from_fn(|_| {
+                    self.device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some("readback"),
+                        size: u64::from(bytes_per_row) * u64::from(height),
+                        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                        mapped_at_creation: false,
+                    })
                 }),
                 bytes_per_row,
             });
@@ -242,22 +297,66 @@ impl Renderer {
 
     /// Renders both images of `scene`: linear radiance in [0, 1] per pixel.
     pub fn render(&mut self, scene: &super::Scene<'_>) -> Result<StereoFrame, RenderError> {
+        let empty = || RadianceImage {
+            width: 0,
+            height: 0,
+            data: Vec::new(),
+        };
+        let mut frame = StereoFrame {
+            left: empty(),
+            right: empty(),
+        };
+        self.render_into(scene, &mut frame)?;
+        Ok(frame)
+    }
+
+    /// Like [`Renderer::render`], reusing `frame`'s pixel buffers (for loops over many frames).
+    pub fn render_into(
+        &mut self,
+        scene: &super::Scene<'_>,
+        frame: &mut StereoFrame,
+    ) -> Result<(), RenderError> {
         let rig = scene.rig;
         rig.validate()
             .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
-        let left = self.render_view(scene, false)?;
-        let right = self.render_view(scene, true)?;
-        Ok(StereoFrame { left, right })
-    }
-
-    fn render_view(
-        &mut self,
-        scene: &super::Scene<'_>,
-        right: bool,
-    ) -> Result<RadianceImage, RenderError> {
-        let rig = scene.rig;
         let (width, height) = (rig.width_px, rig.height_px);
         self.ensure_targets(width, height);
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        let _left_resources = self.encode_view(scene, false, &mut encoder)?;
+        let _right_resources = self.encode_view(scene, true, &mut encoder)?;
+        self.queue.submit([encoder.finish()]);
+        let Some(targets) = self.targets.as_ref() else {
+            return Err(RenderError::Device("no render target".into()));
+        };
+        let (tx, rx) = std::sync::mpsc::channel();
+        for (k, buffer) in targets.readback.iter().enumerate() {
+            let tx = tx.clone();
+            buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+                let _ = tx.send((k, r));
+            });
+        }
+        drop(tx);
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        for (_, result) in rx.iter() {
+            result.map_err(|e| RenderError::Readback(e.to_string()))?;
+        }
+        let layout = (self.color, targets.bytes_per_row, width, height);
+        read_back(&targets.readback[0], layout, &mut frame.left)?;
+        read_back(&targets.readback[1], layout, &mut frame.right)
+    }
+
+    /// Records one view into `encoder`: its pass and the copy into its readback buffer. Returns
+    /// the per-view resources, to be kept until the submission.
+    fn encode_view(
+        &self,
+        scene: &super::Scene<'_>,
+        right: bool,
+        encoder: &mut wgpu::CommandEncoder,
+    ) -> Result<Vec<wgpu::Buffer>, RenderError> {
+        let rig = scene.rig;
+        let (width, height) = (rig.width_px, rig.height_px);
         let shift = if right {
             Pose::translation(-rig.baseline_m, 0.0, 0.0)
         } else {
@@ -276,7 +375,7 @@ impl Renderer {
         let uniform = ViewUniform {
             clip_from_cam: columns(&clip_from_cam(rig, cx, 0.01, 20.0)),
             cam_from_target: columns(&cam_from_target.to_homogeneous()),
-            target_from_cam: columns(&cam_from_target.inverse().to_homogeneous()),
+            board_from_pixel: board_from_pixel(&cam_from_target, rig.focal_px, cx, rig.cy_px)?,
             cam_from_base: columns(&cam_from_base.to_homogeneous()),
             intrinsics: [
                 rig.focal_px as f32,
@@ -341,7 +440,6 @@ impl Renderer {
                 usage: wgpu::BufferUsages::VERTEX,
             })
         });
-        let mut encoder = device.create_command_encoder(&Default::default());
         let Some(targets) = self.targets.as_ref() else {
             return Err(RenderError::Device("no render target".into()));
         };
@@ -377,14 +475,15 @@ impl Renderer {
                 multiview_mask: None,
             });
             pass.set_bind_group(0, &bind_group, &[]);
+            // The board first: links behind it then fail the depth test early.
+            pass.set_pipeline(&self.board_pipeline);
+            pass.set_vertex_buffer(0, quad_buffer.slice(..));
+            pass.draw(0..6, 0..1);
             if let Some(buffer) = &link_buffer {
                 pass.set_pipeline(&self.link_pipeline);
                 pass.set_vertex_buffer(0, buffer.slice(..));
                 pass.draw(0..links.len() as u32, 0..1);
             }
-            pass.set_pipeline(&self.board_pipeline);
-            pass.set_vertex_buffer(0, quad_buffer.slice(..));
-            pass.draw(0..6, 0..1);
         }
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
@@ -394,7 +493,7 @@ impl Renderer {
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
-                buffer: &targets.readback,
+                buffer: &targets.readback[usize::from(right)],
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(targets.bytes_per_row),
@@ -407,42 +506,47 @@ impl Renderer {
                 depth_or_array_layers: 1,
             },
         );
-        self.queue.submit([encoder.finish()]);
-        let slice = targets.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        let mapped = slice
-            .get_mapped_range()
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        // Strip the row padding.
-        let row_bytes = width as usize * 4;
-        let mut data = Vec::with_capacity(width as usize * height as usize);
-        for row in mapped
-            .chunks(targets.bytes_per_row as usize)
-            .take(height as usize)
-        {
-            data.extend(
-                row[..row_bytes]
-                    .chunks_exact(4)
-                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
-            );
-        }
-        drop(mapped);
-        targets.readback.unmap();
-        Ok(RadianceImage {
-            width,
-            height,
-            data,
-        })
+        let mut resources = vec![uniform_buffer, quad_buffer];
+        resources.extend(link_buffer);
+        Ok(resources)
     }
+}
+
+/// Copies a mapped readback buffer into `image` (reusing its allocation), stripping the row
+/// padding, and unmaps the buffer.
+fn read_back(
+    buffer: &wgpu::Buffer,
+    (format, bytes_per_row, width, height): (wgpu::TextureFormat, u32, u32, u32),
+    image: &mut RadianceImage,
+) -> Result<(), RenderError> {
+    let mapped = buffer
+        .slice(..)
+        .get_mapped_range()
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    let row_bytes = width as usize * 4;
+    image.width = width;
+    image.height = height;
+    let data = &mut image.data;
+    data.clear();
+    data.reserve(width as usize * height as usize);
+    for row in mapped.chunks(bytes_per_row as usize).take(height as usize) {
+        let row = &row[..row_bytes];
+        if format == wgpu::TextureFormat::Rgba8Unorm {
+            data.extend(row.chunks_exact(4).map(|b| f32::from(b[0]) / 255.0));
+            continue;
+        }
+        // Mapped buffers are aligned, so the row reinterprets in place; copy bytewise otherwise.
+        match bytemuck::try_cast_slice::<u8, f32>(row) {
+            Ok(values) => data.extend_from_slice(values),
+            Err(_) => data.extend(
+                row.chunks_exact(4)
+                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+            ),
+        }
+    }
+    drop(mapped);
+    buffer.unmap();
+    Ok(())
 }
 
 /// Triangles of the link boxes (base frame) with outward normals.
