@@ -38,12 +38,6 @@ fn board_vs(@location(0) corner: vec3<f32>) -> BoardOut {
     return out;
 }
 
-// Board coordinates (metres, z = 0 plane) seen at project pixel (u, v).
-fn board_point(u: f32, v: f32) -> vec2<f32> {
-    let p = view.board_from_pixel * vec4<f32>(u, v, 1.0, 0.0);
-    return p.xy / p.z;
-}
-
 fn dot_radius(col: i32, row: i32) -> f32 {
     let id = f32(row * i32(view.board.w) + col);
     if (any(view.markers == vec4<f32>(id))) {
@@ -68,9 +62,6 @@ fn nearest_dot(q: vec2<f32>) -> vec3<f32> {
     return vec3<f32>(l - dot_radius(i32(c), i32(r)), n);
 }
 
-fn dot_distance(q: vec2<f32>) -> f32 {
-    return nearest_dot(q).x;
-}
 
 // Fraction of the pixel footprint {centre + s du + t dv : s, t in [-1/2, 1/2]} inside a dot
 // whose signed distance is d0 at the centre and changes by a = n.du, b = n.dv per pixel (the
@@ -89,9 +80,19 @@ fn edge_coverage(d0: f32, a: f32, b: f32) -> f32 {
         + row_coverage(d0 + 0.125 * b, a) + row_coverage(d0 + 0.375 * b, a));
 }
 
-// Coverage with the steeper of the two footprint directions integrated exactly.
-fn footprint_coverage(d0: f32, a: f32, b: f32) -> f32 {
-    return select(edge_coverage(d0, b, a), edge_coverage(d0, a, b), abs(a) >= abs(b));
+// Coverage with the steeper of the two footprint directions integrated exactly; only pixels
+// within `reach` of the edge pay for it (WGSL's select would evaluate both sides).
+fn footprint_coverage(d0: f32, a: f32, b: f32, reach: f32) -> f32 {
+    if (d0 > reach) {
+        return 0.0;
+    }
+    if (d0 < -reach) {
+        return 1.0;
+    }
+    if (abs(a) >= abs(b)) {
+        return edge_coverage(d0, a, b);
+    }
+    return edge_coverage(d0, b, a);
 }
 
 @fragment
@@ -117,23 +118,11 @@ fn board_fs(in: BoardOut) -> @location(0) vec4<f32> {
     let ny = vec2<f32>(0.0, sign(centre.y));
     // Coverage of the footprint by the dot and by the plate, each in closed form; a dot never
     // comes within a pixel of the plate's border.
-    let dot_cover = select(
-        select(0.0, 1.0, d < 0.0),
-        footprint_coverage(d, dot(nearest.yz, du), dot(nearest.yz, dv)),
-        abs(d) <= reach,
-    );
+    let dot_cover = footprint_coverage(d, dot(nearest.yz, du), dot(nearest.yz, dv), reach);
     // The plate is the intersection of two strips: its coverage is the product of theirs
     // (exact away from the corners, close at them).
-    let cover_x = select(
-        select(0.0, 1.0, ex < 0.0),
-        footprint_coverage(ex, dot(nx, du), dot(nx, dv)),
-        abs(ex) <= reach,
-    );
-    let cover_y = select(
-        select(0.0, 1.0, ey < 0.0),
-        footprint_coverage(ey, dot(ny, du), dot(ny, dv)),
-        abs(ey) <= reach,
-    );
+    let cover_x = footprint_coverage(ex, dot(nx, du), dot(nx, dv), reach);
+    let cover_y = footprint_coverage(ey, dot(ny, du), dot(ny, dv), reach);
     let plate_cover = cover_x * cover_y;
     let on_plate = mix(view.board2.y, view.board2.z, dot_cover);
     let value = mix(view.intrinsics.w, on_plate, plate_cover);
