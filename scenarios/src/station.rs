@@ -107,8 +107,8 @@ pub fn render_reference_station(
     let stations = protocol::seed(
         &arm,
         &home,
-        0.080,
-        20f64.to_radians(),
+        handeye_solver::reference::SEED_TRANSLATION_M,
+        handeye_solver::reference::SEED_ROTATION_RAD,
         &protocol::NoObstacles,
     )?;
     let count = stations.joints.len();

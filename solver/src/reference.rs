@@ -11,6 +11,12 @@ use crate::data::{CalibrationData, ObservedPoint, SeedProtocol, StationObservati
 use crate::refine::{CramerRaoBound, PoseSigma, cramer_rao_bound};
 use crate::{Board, HandEyeTransforms, Pose, PosePair, Result, StereoRig};
 
+/// The seed protocol's default translation step, metres.
+pub const SEED_TRANSLATION_M: f64 = 0.080;
+
+/// The seed protocol's default rotation step, radians (20 deg).
+pub const SEED_ROTATION_RAD: f64 = 20.0 * (std::f64::consts::PI / 180.0);
+
 /// A complete, exactly known calibration set-up.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReferenceSetup {
@@ -126,7 +132,8 @@ impl ReferenceSetup {
             UnitQuaternion::from_euler_angles(0.03, -0.02, std::f64::consts::FRAC_PI_2),
         );
         let home = base_from_cam * cam_from_target_home * flange_from_target.inverse();
-        let (base_from_flange, protocol) = seed_stations(&home, 0.080, 20f64.to_radians());
+        let (base_from_flange, protocol) =
+            seed_stations(&home, SEED_TRANSLATION_M, SEED_ROTATION_RAD);
         Self {
             rig: StereoRig::reference(),
             board: Board::reference(),

@@ -236,8 +236,8 @@ fn seed_protocol_is_reachable_for_the_default_preset() {
     let stations = protocol::seed(
         &arm,
         &home,
-        0.080,
-        20f64.to_radians(),
+        handeye_solver::reference::SEED_TRANSLATION_M,
+        handeye_solver::reference::SEED_ROTATION_RAD,
         &protocol::NoObstacles,
     )
     .unwrap();

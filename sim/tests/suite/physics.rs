@@ -88,7 +88,14 @@ fn collisions_are_found_and_named() {
     let arm = presets::kr6_r900();
     let (cell, home) = reference_workcell();
     // Building the protocol with the workcell as its check passes every station.
-    let stations = protocol::seed(&arm, &home, 0.080, 20f64.to_radians(), &cell).unwrap();
+    let stations = protocol::seed(
+        &arm,
+        &home,
+        handeye_solver::reference::SEED_TRANSLATION_M,
+        handeye_solver::reference::SEED_ROTATION_RAD,
+        &cell,
+    )
+    .unwrap();
     assert_eq!(stations.joints.len(), 13);
     // Shoulder down: the upper arm and forearm reach below the table top.
     let down = Joints::from([0.0, 1.2, 0.3, 0.0, 0.5, 0.0]);
@@ -110,7 +117,14 @@ fn collisions_are_found_and_named() {
     assert!(["board", "link 6"].contains(&err.first.as_str()), "{err}");
     assert!(cluttered.check(&arm, &stations.joints[0]).is_ok());
     // The protocol builder rejects that station by index, saying why.
-    let err = protocol::seed(&arm, &home, 0.080, 20f64.to_radians(), &cluttered).unwrap_err();
+    let err = protocol::seed(
+        &arm,
+        &home,
+        handeye_solver::reference::SEED_TRANSLATION_M,
+        handeye_solver::reference::SEED_ROTATION_RAD,
+        &cluttered,
+    )
+    .unwrap_err();
     assert_eq!(err.index, 1);
     assert!(err.to_string().contains("collides with fixture"), "{err}");
     assert!(err.to_string().contains("collides with"));
