@@ -133,10 +133,15 @@ pub fn cells_csv(result: &StudyResult) -> String {
          rot_p90_deg,rot_max_deg,trans_median_mm,trans_mean_mm,trans_p90_mm,trans_max_mm,\
          crb_rot_deg,crb_trans_mm\n",
     );
-    let levels = result.study.pixel_sigmas_px.len();
-    for (k, bound) in result.bounds.iter().enumerate().take(levels) {
-        let sigma = result.study.pixel_sigmas_px[k];
-        for cell in result.cells.iter().filter(|c| c.pixel_sigma_px == sigma) {
+    // Cells come noise level by noise level, one per method.
+    let per_level = result.study.methods.len().max(1);
+    for ((cells, bound), sigma) in result
+        .cells
+        .chunks(per_level)
+        .zip(&result.bounds)
+        .zip(&result.study.pixel_sigmas_px)
+    {
+        for cell in cells {
             let stats = |s: &Option<Summary>| {
                 [
                     fmt_opt(s, |s| s.median, 6),

@@ -131,14 +131,17 @@ fn trial(
             if method == Method::XiePeng {
                 options.seed.allow_min_norm = true;
             }
-            let result = calibrate(method, &data, &options)
+            let solution = calibrate(method, &data, &options);
+            // The literal method's eq. (11) condition says whether it ran rank deficient.
+            let rank_deficient = solution.as_ref().is_ok_and(|s| {
+                s.conditions.iter().any(|c| {
+                    c.step == handeye_solver::seed::EQ11_STEP
+                        && c.relative_min_singular_value < options.seed.rank_tol
+                })
+            });
+            let result = solution
                 .map(|s| s.errors_against(&study.setup.truth))
                 .map_err(|e| e.to_string());
-            let rank_deficient = method == Method::XiePeng
-                && matches!(
-                    calibrate(method, &data, &study.options),
-                    Err(HandEyeError::RankDeficient { .. })
-                );
             TrialOutcome {
                 sigma_index: k,
                 trial: t,

@@ -113,11 +113,6 @@ pub fn mean_pose(poses: &[Pose]) -> Result<Pose> {
     ))
 }
 
-/// Angle in radians of the rotation taking `a` to `b` (the geodesic distance on SO(3)).
-pub fn rotation_distance(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
-    a.angle_to(b)
-}
-
 /// Fails with [`HandEyeError::NonFinite`] unless every value is finite.
 pub fn ensure_finite_matrix(values: &[f64], what: &str) -> Result<()> {
     if values.iter().all(|v| v.is_finite()) {
@@ -181,11 +176,6 @@ pub fn checked_rotation(r: &Matrix3<f64>, tolerance: f64, what: &str) -> Result<
         });
     }
     nearest_rotation(r, what)
-}
-
-/// The pose as a homogeneous 4x4 matrix (row-major when read as `m[(row, col)]`).
-pub fn pose_to_matrix(pose: &Pose) -> Matrix4<f64> {
-    pose.to_homogeneous()
 }
 
 #[cfg(test)]

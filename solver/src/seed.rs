@@ -19,6 +19,9 @@ use crate::geometry::{kabsch_pose, kabsch_rotation, nearest_rotation};
 use crate::motion::solve_spd3;
 use crate::{HandEyeError, Pose, Result, StepCondition};
 
+/// Name of the literal method's eq. (11) step in [`crate::HandEyeSolution::conditions`].
+pub const EQ11_STEP: &str = "eq. 11 M";
+
 /// Settings of the seed methods.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SeedOptions {
@@ -260,7 +263,7 @@ pub fn xie_peng(
         - r0_inv * (cr_inv * p0.coords)
         - r1_inv * rot.base_from_flange.translation.vector
         + r0_inv * t0;
-    let cond = condition("eq. 11 M", &m);
+    let cond = condition(EQ11_STEP, &m);
     conditions.push(cond);
     let svd = m.svd(true, true);
     let mut sv = [

@@ -348,24 +348,17 @@ pub fn calibrate(
                 }
                 Some(m) => calibrate(m, data, options)?,
                 None => {
-                    let mut first_error = None;
-                    let mut found = None;
-                    for m in [Method::XiePengLs, Method::TsaiLenz, Method::Li] {
-                        match calibrate(m, data, options) {
-                            Ok(s) => {
-                                found = Some(s);
-                                break;
-                            }
-                            Err(e) => {
-                                first_error.get_or_insert(e);
-                            }
+                    // The first that solves; if none does, the first one's error.
+                    let mut start = calibrate(Method::XiePengLs, data, options);
+                    for m in [Method::TsaiLenz, Method::Li] {
+                        if start.is_ok() {
+                            break;
+                        }
+                        if let Ok(s) = calibrate(m, data, options) {
+                            start = Ok(s);
                         }
                     }
-                    match (found, first_error) {
-                        (Some(s), _) => s,
-                        (None, Some(e)) => return Err(e),
-                        (None, None) => unreachable!("three methods were tried"),
-                    }
+                    start?
                 }
             };
             let refined = ml_refine(
