@@ -7,6 +7,8 @@ use clap::{Parser, Subcommand};
 use handeye_scenarios::study::{self, PixelNoiseStudy, StudyResult};
 use indicatif::{ProgressBar, ProgressStyle};
 
+mod detect;
+
 /// Test harness and benchmark suite for eye-to-hand calibration with a fixed stereo rig.
 #[derive(Parser)]
 #[command(version, about)]
@@ -54,6 +56,22 @@ enum Command {
         /// Bits per sample of the PNGs: 8 or 16.
         #[arg(long, value_enum, default_value_t = Depth::Eight)]
         bit_depth: Depth,
+    },
+    /// Find the reference dot board in a rectified stereo pair (8- or 16-bit PNGs): identified
+    /// sub-pixel dots, the rectification check, triangulated points with covariances and the
+    /// board pose, printed and written as JSON.
+    Detect {
+        /// Left image (PNG).
+        left: PathBuf,
+        /// Right image (PNG).
+        right: PathBuf,
+        /// Rig file (JSON: focal_px, left_cx_px, right_cx_px, cy_px, baseline_m, width_px,
+        /// height_px); default: the reference rig.
+        #[arg(long)]
+        rig: Option<PathBuf>,
+        /// Where to write the detection.
+        #[arg(long, default_value = "out/detection.json")]
+        out: PathBuf,
     },
 }
 
@@ -107,6 +125,12 @@ fn run(cli: Cli) -> Result<()> {
             };
             render(station, &out, &noise, seed)
         }
+        Command::Detect {
+            left,
+            right,
+            rig,
+            out,
+        } => detect::detect(&left, &right, rig.as_deref(), &out),
     }
 }
 

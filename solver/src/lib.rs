@@ -47,6 +47,7 @@
 #![deny(missing_docs)]
 
 pub mod data;
+pub mod detect;
 pub mod error;
 pub mod geometry;
 pub mod methods;

@@ -1,7 +1,7 @@
 //! The rectified parallel stereo rig of the seed paper: projection, triangulation (eq. 1) and the
 //! first-order covariance of a triangulated point.
 
-use nalgebra::{Matrix3, Matrix3x4, Point2, Point3, Vector3};
+use nalgebra::{Matrix3, Matrix3x4, Matrix4, Point2, Point3, Vector3};
 
 use crate::{HandEyeError, Result};
 
@@ -141,6 +141,16 @@ impl StereoRig {
         px: &StereoPixel,
         sigma_px: f64,
     ) -> Result<Matrix3<f64>> {
+        self.triangulation_covariance_of(px, &(Matrix4::identity() * (sigma_px * sigma_px)))
+    }
+
+    /// First-order covariance (m^2) of [`StereoRig::triangulate`]'s point when the pixel
+    /// coordinates in the order `(x_l, x_r, y_l, y_r)` have covariance `pixel_covariance` (px^2).
+    pub fn triangulation_covariance_of(
+        &self,
+        px: &StereoPixel,
+        pixel_covariance: &Matrix4<f64>,
+    ) -> Result<Matrix3<f64>> {
         let d = self.checked_disparity(px)?;
         let t = self.baseline_m;
         let f = self.focal_px;
@@ -162,7 +172,7 @@ impl StereoRig {
             0.0,
             0.0,
         );
-        Ok(j * j.transpose() * (sigma_px * sigma_px))
+        Ok(j * pixel_covariance * j.transpose())
     }
 
     fn checked_disparity(&self, px: &StereoPixel) -> Result<f64> {

@@ -370,7 +370,7 @@ impl Renderer {
         let cam_from_target = shift * scene.cam_from_target;
         let cam_from_base = shift * scene.cam_from_base;
         let pattern: &DotBoard = scene.pattern;
-        let markers = pattern.markers();
+        let markers = pattern.grid.markers();
         let (hx, hy) = pattern.half_extents_m();
         let uniform = ViewUniform {
             clip_from_cam: columns(&clip_from_cam(rig, cx, 0.01, 20.0)),
@@ -384,13 +384,13 @@ impl Renderer {
                 scene.background as f32,
             ],
             board: [
-                pattern.pitch_m as f32,
-                pattern.dot_radius_m as f32,
-                pattern.marker_radius_m as f32,
-                pattern.cols as f32,
+                pattern.grid.pitch_m as f32,
+                pattern.grid.dot_radius_m as f32,
+                pattern.grid.marker_radius_m as f32,
+                pattern.grid.cols as f32,
             ],
             board2: [
-                pattern.rows as f32,
+                pattern.grid.rows as f32,
                 pattern.plate_albedo as f32,
                 pattern.dot_albedo as f32,
                 scene.link_albedo as f32,

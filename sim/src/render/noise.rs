@@ -1,5 +1,5 @@
 //! Image noise, applied per image with its own random stream, in the order light takes:
-//! optical blur, exposure and contrast, photon shot noise, read noise, quantisation.
+//! optical blur, exposure, vignetting and contrast, photon shot noise, read noise, quantisation.
 
 use image::{ImageBuffer, Luma};
 use rand::Rng;
@@ -49,6 +49,10 @@ pub struct ImageNoise {
     pub blur: Option<Blur>,
     /// Multiplies the radiance (exposure time x gain), unitless. Default: 1.
     pub exposure: f64,
+    /// Uneven exposure: the fraction of light lost at the image corners, falling off with the
+    /// square of the distance from the image centre (`gain = 1 - v r^2 / r_corner^2`), 0-1.
+    /// Default: 0.
+    pub vignetting: f64,
     /// Contrast about mid-grey: `0.5 + contrast (I - 0.5)`, unitless. Default: 1.
     pub contrast: f64,
     /// Electrons at full scale (radiance 1); photon shot noise is Poisson in electrons.
@@ -65,6 +69,7 @@ impl Default for ImageNoise {
         Self {
             blur: None,
             exposure: 1.0,
+            vignetting: 0.0,
             contrast: 1.0,
             full_well_e: None,
             read_noise_dn: 0.0,
@@ -192,6 +197,9 @@ impl ImageNoise {
         if !(self.exposure > 0.0 && self.exposure.is_finite()) {
             return bad("exposure", "a positive factor");
         }
+        if !(self.vignetting >= 0.0 && self.vignetting < 1.0) {
+            return bad("vignetting", "a fraction in [0, 1)");
+        }
         if !(self.contrast > 0.0 && self.contrast.is_finite()) {
             return bad("contrast", "a positive factor");
         }
@@ -222,10 +230,15 @@ impl ImageNoise {
         let full = self.bit_depth.full_scale();
         let read = (self.read_noise_dn > 0.0)
             .then(|| Normal::new(0.0, self.read_noise_dn).expect("validated sigma"));
+        let (cx, cy) = (0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0));
+        let corner_sq = cx * cx + cy * cy;
         let data = signal
             .into_iter()
-            .map(|v| {
-                let mut v = (0.5 + self.contrast * (v - 0.5)) * self.exposure;
+            .enumerate()
+            .map(|(i, v)| {
+                let (dx, dy) = ((i % w) as f64 - cx, (i / w) as f64 - cy);
+                let gain = 1.0 - self.vignetting * (dx * dx + dy * dy) / corner_sq;
+                let mut v = (0.5 + self.contrast * (v - 0.5)) * self.exposure * gain;
                 if let Some(e) = self.full_well_e {
                     let electrons = (v * e).max(0.0);
                     v = if electrons > 0.0 {

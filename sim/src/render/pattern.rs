@@ -1,24 +1,17 @@
 //! The calibration board's pattern: a grid of circular dots with three larger marker dots in one
 //! corner as the orientation cue, and its exact (analytic) image for reference.
 
+use handeye_solver::detect::DotGrid;
 use handeye_solver::{Board, Pose, StereoRig};
 use nalgebra::{Point3, Vector3};
 
-/// A planar grid of dark dots on a light plate, in the target frame (z = 0 plane, metres).
-/// Dot `id = row * cols + col` is centred like [`Board::grid`]; three larger dots at ids 0, 1
-/// and `cols` (an L in the corner at the most negative x and y) tell the board's orientation.
+/// A printed dot board: the solver's [`DotGrid`] layout (dot `id = row * cols + col` centred like
+/// [`Board::grid`], three larger marker dots at ids 0, 1 and `cols`) on a plate with a border and
+/// reflectances.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DotBoard {
-    /// Dots per row.
-    pub cols: usize,
-    /// Rows of dots.
-    pub rows: usize,
-    /// Centre-to-centre spacing, metres.
-    pub pitch_m: f64,
-    /// Radius of an ordinary dot, metres.
-    pub dot_radius_m: f64,
-    /// Radius of the three marker dots, metres.
-    pub marker_radius_m: f64,
+    /// Where the dots are and how large, target frame, metres.
+    pub grid: DotGrid,
     /// Plate border beyond the outer dot centres, metres.
     pub margin_m: f64,
     /// Reflectance of the plate, 0-1.
@@ -28,56 +21,44 @@ pub struct DotBoard {
 }
 
 impl DotBoard {
-    /// The reference board: 11 x 8 dots at 30 mm pitch, 7.5 mm dots, 10.5 mm markers, 30 mm border.
+    /// The reference board: [`DotGrid::reference`] with a 30 mm border, plate 0.9, dots 0.1.
     pub fn reference() -> Self {
         Self {
-            cols: 11,
-            rows: 8,
-            pitch_m: 0.030,
-            dot_radius_m: 0.0075,
-            marker_radius_m: 0.0105,
+            grid: DotGrid::reference(),
             margin_m: 0.030,
             plate_albedo: 0.9,
             dot_albedo: 0.1,
         }
     }
 
-    /// The marker dot ids.
-    pub fn markers(&self) -> [usize; 3] {
-        [0, 1, self.cols]
-    }
-
     /// The board model the solver uses: the dot centres by id.
     pub fn model(&self) -> Board {
-        Board::grid(self.cols, self.rows, self.pitch_m)
+        self.grid.model()
     }
 
     /// Half extents of the plate in its plane, metres.
     pub fn half_extents_m(&self) -> (f64, f64) {
+        let g = &self.grid;
         (
-            0.5 * (self.cols as f64 - 1.0) * self.pitch_m + self.margin_m,
-            0.5 * (self.rows as f64 - 1.0) * self.pitch_m + self.margin_m,
+            0.5 * (g.cols as f64 - 1.0) * g.pitch_m + self.margin_m,
+            0.5 * (g.rows as f64 - 1.0) * g.pitch_m + self.margin_m,
         )
     }
 
     /// Signed distance (m) from a point of the board plane to the nearest dot's edge (negative
     /// inside a dot), the same function the shader evaluates.
     pub fn dot_distance(&self, x: f64, y: f64) -> f64 {
-        let ox = -0.5 * (self.cols as f64 - 1.0) * self.pitch_m;
-        let oy = -0.5 * (self.rows as f64 - 1.0) * self.pitch_m;
-        let c = ((x - ox) / self.pitch_m)
+        let g = &self.grid;
+        let ox = -0.5 * (g.cols as f64 - 1.0) * g.pitch_m;
+        let oy = -0.5 * (g.rows as f64 - 1.0) * g.pitch_m;
+        let c = ((x - ox) / g.pitch_m)
             .round()
-            .clamp(0.0, self.cols as f64 - 1.0);
-        let r = ((y - oy) / self.pitch_m)
+            .clamp(0.0, g.cols as f64 - 1.0);
+        let r = ((y - oy) / g.pitch_m)
             .round()
-            .clamp(0.0, self.rows as f64 - 1.0);
-        let id = r as usize * self.cols + c as usize;
-        let radius = if self.markers().contains(&id) {
-            self.marker_radius_m
-        } else {
-            self.dot_radius_m
-        };
-        (x - (ox + c * self.pitch_m)).hypot(y - (oy + r * self.pitch_m)) - radius
+            .clamp(0.0, g.rows as f64 - 1.0);
+        let id = r as usize * g.cols + c as usize;
+        (x - (ox + c * g.pitch_m)).hypot(y - (oy + r * g.pitch_m)) - g.radius_m(id)
     }
 
     /// The analytic reference image of the board alone (no arm) in one camera of `rig`

@@ -1,4 +1,6 @@
 mod arm;
+#[cfg(feature = "render")]
+mod detect;
 #[cfg(feature = "physics")]
 mod physics;
 #[cfg(feature = "render")]

@@ -1,5 +1,6 @@
 mod common;
 mod degenerate;
+mod detect;
 mod exact;
 mod fixtures;
 mod noise;

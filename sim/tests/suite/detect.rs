@@ -1,0 +1,481 @@
+//! The solver's dot detector on wgpu renders of the reference set-up: accuracy against the
+//! renderer's truth on random reachable views (steep and occluded ones included), its error
+//! under image noise, the chi-square of triangulated points, and garbage images.
+
+use handeye_sim::arm::{Arm, Joints, ik::IkOptions, presets};
+use handeye_sim::render::noise::{BitDepth, Blur, Gray16, ImageNoise};
+use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::truth::{PointTruth, board_truth};
+use handeye_sim::render::{LinkBox, Renderer, Scene, StereoFrame, arm_links};
+use handeye_solver::Pose;
+use handeye_solver::detect::{
+    DetectError, DetectorOptions, GrayImage, detect_board, detect_stereo,
+};
+use handeye_solver::reference::ReferenceSetup;
+use nalgebra::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// One random view of the board: its pose, the occluders and the truth.
+struct View {
+    cam_from_target: Pose,
+    tilt_deg: f64,
+    links: Vec<LinkBox>,
+    truth: Vec<PointTruth>,
+    occluded: bool,
+}
+
+/// A reachable random board pose in front of the reference rig: 0.55-1.1 m away, tilted up to
+/// `max_tilt_deg` about a random in-plane axis, any spin; the arm's links as occluders, and in
+/// one view of three an extra bar (a cable, a tool) across the board.
+fn random_view(
+    rng: &mut ChaCha8Rng,
+    arm: &Arm,
+    home: &Joints,
+    setup: &ReferenceSetup,
+    max_tilt_deg: f64,
+) -> View {
+    let rig = setup.rig;
+    let cam_from_base = setup.truth.base_from_cam.inverse();
+    loop {
+        let z = rng.random_range(0.55..1.1);
+        let x = rng.random_range(-0.12..0.25) * z;
+        let y = rng.random_range(-0.12..0.12) * z;
+        let tilt = rng.random_range(0.0..max_tilt_deg).to_radians();
+        let phi = rng.random_range(0.0..std::f64::consts::TAU);
+        let spin = rng.random_range(-0.6..0.6);
+        let axis = Unit::new_normalize(Vector3::new(phi.cos(), phi.sin(), 0.0));
+        // Facing the rig (board z towards the camera), then tilted and spun.
+        let rotation = UnitQuaternion::from_axis_angle(&axis, tilt)
+            * UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, spin);
+        let cam_from_target = Pose::from_parts(Translation3::new(x, y, z), rotation);
+        let base_from_flange =
+            setup.truth.base_from_cam * cam_from_target * setup.truth.flange_from_target.inverse();
+        let Ok(q) = arm.inverse(&base_from_flange, home, &IkOptions::default()) else {
+            continue;
+        };
+        let mut links = arm_links(arm, &q, 0.04);
+        let bar = rng.random_bool(1.0 / 3.0);
+        if bar {
+            // A 2 cm bar 15 cm in front of the board, across a random chord.
+            let o = cam_from_target * Point3::new(0.0, 0.0, 0.15);
+            let d = cam_from_target.rotation * Vector3::new(phi.sin(), -phi.cos(), 0.0) * 0.3;
+            let shift = cam_from_target.rotation * Vector3::new(phi.cos(), phi.sin(), 0.0) * 0.06;
+            let base_from_cam = setup.truth.base_from_cam;
+            links.push(LinkBox {
+                a: base_from_cam * (o + shift - d),
+                b: base_from_cam * (o + shift + d),
+                half_width_m: 0.01,
+            });
+        }
+        let truth = board_truth(
+            &rig,
+            &DotBoard::reference(),
+            &cam_from_target,
+            &cam_from_base,
+            &links,
+        );
+        let in_view = truth.iter().filter(|t| t.visible()).count();
+        let hidden_in_image = truth
+            .iter()
+            .filter(|t| {
+                t.left_px[0] > 0.0
+                    && t.left_px[0] < rig.width_px as f64
+                    && t.left_px[1] > 0.0
+                    && t.left_px[1] < rig.height_px as f64
+                    && !t.visible_left
+            })
+            .count();
+        let markers_seen = [0, 1, 11].iter().all(|&id| truth[id].visible());
+        if in_view < 30 || !markers_seen {
+            continue;
+        }
+        return View {
+            cam_from_target,
+            tilt_deg: tilt.to_degrees(),
+            links,
+            truth,
+            occluded: hidden_in_image > 0,
+        };
+    }
+}
+
+fn render(renderer: &mut Renderer, setup: &ReferenceSetup, view: &View) -> StereoFrame {
+    renderer
+        .render(&Scene {
+            rig: &setup.rig,
+            pattern: &DotBoard::reference(),
+            cam_from_target: view.cam_from_target,
+            cam_from_base: setup.truth.base_from_cam.inverse(),
+            links: &view.links,
+            background: 0.3,
+            link_albedo: 0.55,
+        })
+        .unwrap()
+}
+
+fn gray(samples: &Gray16, noise: &ImageNoise) -> GrayImage {
+    GrayImage::new(
+        samples.width() as usize,
+        samples.height() as usize,
+        samples.as_raw(),
+        noise.bit_depth.full_scale() as f32,
+    )
+    .unwrap()
+}
+
+/// What one image's detection gave against the truth.
+#[derive(Default)]
+struct Tally {
+    /// Distance of each detected dot from its truth, pixels.
+    errors: Vec<f64>,
+    /// Each detected dot's own predicted 1-sigma error per coordinate, pixels.
+    predicted: Vec<f64>,
+    /// Dots the truth says are visible.
+    visible: usize,
+    /// Images where no board was found.
+    failures: usize,
+}
+
+impl Tally {
+    /// Detects the board in one image and scores it; panics on a mislabelled dot (one more than
+    /// 1 px from its id's true position, or one the truth says is hidden).
+    fn score(&mut self, image: &GrayImage, truth: &[PointTruth], right: bool) {
+        let grid = DotBoard::reference().grid;
+        self.visible += truth
+            .iter()
+            .filter(|t| {
+                if right {
+                    t.visible_right
+                } else {
+                    t.visible_left
+                }
+            })
+            .count();
+        let Ok(found) = detect_board(image, &grid, &DetectorOptions::default()) else {
+            self.failures += 1;
+            return;
+        };
+        for dot in &found.dots {
+            let t = &truth[dot.id];
+            let (px, seen) = if right {
+                (t.right_px, t.visible_right)
+            } else {
+                (t.left_px, t.visible_left)
+            };
+            let e = (dot.pixel.x - px[0]).hypot(dot.pixel.y - px[1]);
+            assert!(
+                seen && e < 1.0,
+                "dot {} mislabelled: {e} px off (seen {seen})",
+                dot.id
+            );
+            self.errors.push(e);
+            self.predicted
+                .push((0.5 * dot.covariance_px.trace()).sqrt());
+        }
+    }
+
+    /// RMS error per image coordinate, pixels.
+    fn rms_per_coordinate(&self) -> f64 {
+        rms(&self.errors) / std::f64::consts::SQRT_2
+    }
+}
+
+fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+fn reference() -> (Arm, Joints, ReferenceSetup) {
+    let arm = presets::kr6_r900();
+    let home = presets::reference_home(&arm).unwrap();
+    (arm, home, ReferenceSetup::seed_protocol())
+}
+
+/// 200 random reachable views (400 images), noise-free 8-bit renders: detected centres are
+/// within 0.03 px RMS and 0.1 px max of the truth and none is mislabelled.
+#[test]
+fn noise_free_detection_is_within_three_hundredths_of_a_pixel() {
+    let (arm, home, setup) = reference();
+    let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
+    let mut rng = ChaCha8Rng::seed_from_u64(55);
+    let noise = ImageNoise::default();
+    let (mut tally, mut steep, mut occluded) = (Tally::default(), 0, 0);
+    for _ in 0..200 {
+        let view = random_view(&mut rng, &arm, &home, &setup, 60.0);
+        let frame = render(&mut renderer, &setup, &view);
+        steep += usize::from(view.tilt_deg > 45.0);
+        occluded += usize::from(view.occluded);
+        for (image, right) in [(&frame.left, false), (&frame.right, true)] {
+            let samples = noise.apply(image, &mut rng).unwrap();
+            tally.score(&gray(&samples, &noise), &view.truth, right);
+        }
+    }
+    let max = tally.errors.iter().copied().fold(0.0, f64::max);
+    let found = tally.errors.len();
+    println!(
+        "noise-free: {found} of {} visible dots identified in 400 images ({} without a \
+         detection; {steep} views tilted over 45 deg, {occluded} occluded): distance to the \
+         truth RMS {:.4} px, max {max:.4} px",
+        tally.visible,
+        tally.failures,
+        rms(&tally.errors)
+    );
+    assert!(
+        steep >= 40 && occluded >= 40,
+        "{steep} steep, {occluded} occluded views"
+    );
+    assert!(
+        tally.failures <= 10,
+        "{} images without a detection",
+        tally.failures
+    );
+    assert!(
+        found as f64 >= 0.9 * tally.visible as f64,
+        "{found} of {}",
+        tally.visible
+    );
+    assert!(
+        rms(&tally.errors) <= 0.03 && max <= 0.1,
+        "RMS {} max {max}",
+        rms(&tally.errors)
+    );
+}
+
+/// The detection error as a function of Gaussian read noise (8-bit, plate 230 DN, dots 26 DN):
+/// the table the README quotes, the error grows in proportion to the noise, and each dot's own
+/// predicted sigma matches the error it has.
+#[test]
+fn detection_error_table_under_read_noise() {
+    let (arm, home, setup) = reference();
+    let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    let levels = [0.5, 1.0, 2.0, 4.0, 8.0];
+    let mut tallies: Vec<Tally> = levels.iter().map(|_| Tally::default()).collect();
+    for _ in 0..40 {
+        let view = random_view(&mut rng, &arm, &home, &setup, 60.0);
+        let frame = render(&mut renderer, &setup, &view);
+        for (sigma, tally) in levels.iter().zip(&mut tallies) {
+            let noise = ImageNoise {
+                read_noise_dn: *sigma,
+                ..ImageNoise::default()
+            };
+            for (image, right) in [(&frame.left, false), (&frame.right, true)] {
+                let samples = noise.apply(image, &mut rng).unwrap();
+                tally.score(&gray(&samples, &noise), &view.truth, right);
+            }
+        }
+    }
+    println!(
+        "| read noise (DN) | dots | RMS error per coordinate (px) | predicted (px) | error / noise (px/DN) |"
+    );
+    println!("|---|---|---|---|---|");
+    let mut per_dn: Vec<(f64, f64, usize)> = Vec::new();
+    for (sigma, tally) in levels.iter().zip(&tallies) {
+        let measured = tally.rms_per_coordinate();
+        let predicted = rms(&tally.predicted);
+        println!(
+            "| {sigma} | {} | {measured:.4} | {predicted:.4} | {:.4} |",
+            tally.errors.len(),
+            measured / sigma
+        );
+        per_dn.push((measured / sigma, measured / predicted, tally.failures));
+    }
+    for (sigma, (_, ratio, failures)) in levels.iter().zip(&per_dn) {
+        assert!(*failures <= 4, "{failures} failures at {sigma} DN");
+        // From 1 DN up; below, quantisation and the renderer's own error count.
+        assert!(
+            *sigma < 1.0 || (ratio - 1.0).abs() < 0.2,
+            "at {sigma} DN the error is {ratio} x the predicted"
+        );
+    }
+    // Linear in the noise from 1 DN up (below, quantisation and the renderer's own error count).
+    for (k, _, _) in &per_dn[1..] {
+        assert!((k / per_dn[2].0 - 1.0).abs() < 0.15, "px per DN {per_dn:?}");
+    }
+}
+
+/// With 2 DN of read noise, triangulated dots agree with the truth within their stated
+/// covariance: the normalised squared error is chi-square with 3 degrees of freedom (mean 3,
+/// 5 % above 7.815) within sampling error; the refined board pose is closer to the truth than
+/// the Kabsch fit on average.
+#[test]
+fn triangulated_dots_are_chi_square_against_their_covariance() {
+    let (arm, home, setup) = reference();
+    let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
+    let mut rng = ChaCha8Rng::seed_from_u64(91);
+    let noise = ImageNoise {
+        read_noise_dn: 2.0,
+        ..ImageNoise::default()
+    };
+    let grid = DotBoard::reference().grid;
+    let model = grid.model();
+    let (mut chi2, mut kabsch_mm, mut refined_mm) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..60 {
+        let view = random_view(&mut rng, &arm, &home, &setup, 50.0);
+        let frame = render(&mut renderer, &setup, &view);
+        let left = noise.apply(&frame.left, &mut rng).unwrap();
+        let right = noise.apply(&frame.right, &mut rng).unwrap();
+        let Ok(found) = detect_stereo(
+            &setup.rig,
+            &gray(&left, &noise),
+            &gray(&right, &noise),
+            &grid,
+            &DetectorOptions::default(),
+        ) else {
+            continue;
+        };
+        for dot in &found.dots {
+            let truth = view.cam_from_target * model.points[dot.id];
+            let e = dot.point - truth;
+            let inverse = dot.covariance.try_inverse().unwrap();
+            chi2.push((e.transpose() * inverse * e)[0]);
+        }
+        let error = |p: &Pose| {
+            (p.translation.vector - view.cam_from_target.translation.vector).norm() * 1e3
+        };
+        kabsch_mm.push(error(&found.cam_from_target_kabsch));
+        refined_mm.push(error(&found.cam_from_target));
+        assert!(
+            found.rectification.median_px < 0.1,
+            "{:?}",
+            found.rectification
+        );
+    }
+    let n = chi2.len() as f64;
+    let mean = chi2.iter().sum::<f64>() / n;
+    let tail = chi2.iter().filter(|c| **c > 7.815).count() as f64 / n;
+    let mean_of = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    println!(
+        "{} dots in {} pairs: chi-square mean {mean:.3} (3), above 7.815: {:.2} % (5 %); board \
+         position error Kabsch {:.3} mm, refined {:.3} mm",
+        chi2.len(),
+        kabsch_mm.len(),
+        100.0 * tail,
+        mean_of(&kabsch_mm),
+        mean_of(&refined_mm)
+    );
+    assert!(kabsch_mm.len() >= 55, "{} pairs detected", kabsch_mm.len());
+    // Sampling error of the mean: sqrt(6 / n) ~ 0.01; the model's first order adds a little.
+    assert!((mean - 3.0).abs() < 0.15, "mean {mean}");
+    assert!((tail - 0.05).abs() < 0.01, "tail {tail}");
+    assert!(mean_of(&refined_mm) < mean_of(&kabsch_mm));
+}
+
+/// Detection on a stereo pair names a rig/image size mismatch and a pair that is not rectified.
+#[test]
+fn stereo_pairs_that_do_not_fit_the_rig_are_errors() {
+    let (arm, home, setup) = reference();
+    let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let view = random_view(&mut rng, &arm, &home, &setup, 20.0);
+    let frame = render(&mut renderer, &setup, &view);
+    let noise = ImageNoise::default();
+    let left = gray(&noise.apply(&frame.left, &mut rng).unwrap(), &noise);
+    let right = gray(&noise.apply(&frame.right, &mut rng).unwrap(), &noise);
+    let grid = DotBoard::reference().grid;
+    let options = DetectorOptions::default();
+    let good = detect_stereo(&setup.rig, &left, &right, &grid, &options);
+    assert!(good.is_ok(), "{:?}", good.err());
+    let mut shifted = setup.rig;
+    shifted.width_px += 2;
+    assert!(matches!(
+        detect_stereo(&shifted, &left, &right, &grid, &options),
+        Err(DetectError::SizeMismatch { .. })
+    ));
+    // Shift the right image down by 4 rows: no longer rectified.
+    let (w, h) = (right.width(), right.height());
+    let moved: Vec<f32> = (0..w * h)
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            right.data()[y.saturating_sub(4) * w + x]
+        })
+        .collect();
+    let moved = GrayImage::new(w, h, &moved, 1.0).unwrap();
+    let err = detect_stereo(&setup.rig, &left, &moved, &grid, &options).unwrap_err();
+    assert!(matches!(err, DetectError::NotRectified { .. }), "{err}");
+    println!("{err}");
+}
+
+/// Blur (Gaussian and defocus), dim and uneven exposure (half exposure, 40 % vignetting) and
+/// 16-bit output with shot noise: still no mislabel, and the error stays under 0.01 px.
+#[test]
+fn detection_holds_under_blur_uneven_exposure_and_16_bit() {
+    let (arm, home, setup) = reference();
+    let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let cases = [
+        (
+            "gaussian blur 1 px",
+            ImageNoise {
+                blur: Some(Blur::Gaussian { sigma_px: 1.0 }),
+                ..ImageNoise::default()
+            },
+        ),
+        (
+            "defocus disk 2 px",
+            ImageNoise {
+                blur: Some(Blur::Disk { radius_px: 2.0 }),
+                ..ImageNoise::default()
+            },
+        ),
+        (
+            "exposure 0.5",
+            ImageNoise {
+                exposure: 0.5,
+                ..ImageNoise::default()
+            },
+        ),
+        (
+            "vignetting 0.4",
+            ImageNoise {
+                vignetting: 0.4,
+                ..ImageNoise::default()
+            },
+        ),
+        (
+            "vignetting 0.4, exposure 0.5",
+            ImageNoise {
+                vignetting: 0.4,
+                exposure: 0.5,
+                ..ImageNoise::default()
+            },
+        ),
+        (
+            "16-bit, shot noise 20000 e-",
+            ImageNoise {
+                bit_depth: BitDepth::Sixteen,
+                full_well_e: Some(20000.0),
+                ..ImageNoise::default()
+            },
+        ),
+    ];
+    let mut tallies: Vec<Tally> = cases.iter().map(|_| Tally::default()).collect();
+    for _ in 0..20 {
+        let view = random_view(&mut rng, &arm, &home, &setup, 60.0);
+        let frame = render(&mut renderer, &setup, &view);
+        for ((_, noise), tally) in cases.iter().zip(&mut tallies) {
+            for (image, right) in [(&frame.left, false), (&frame.right, true)] {
+                let samples = noise.apply(image, &mut rng).unwrap();
+                tally.score(&gray(&samples, noise), &view.truth, right);
+            }
+        }
+    }
+    for ((name, _), tally) in cases.iter().zip(&tallies) {
+        let (measured, predicted) = (tally.rms_per_coordinate(), rms(&tally.predicted));
+        println!(
+            "{name}: {} of {} visible dots, {} failed images, RMS {measured:.4} px per \
+             coordinate (predicted {predicted:.4})",
+            tally.errors.len(),
+            tally.visible,
+            tally.failures
+        );
+        assert!(tally.failures <= 2, "{name}: {} failures", tally.failures);
+        assert!(
+            tally.errors.len() as f64 >= 0.85 * tally.visible as f64,
+            "{name}: too few dots"
+        );
+        // Noise-free 8-bit quantisation of a shaded plate leaves a structured error of a few
+        // thousandths of a pixel that no per-dot sigma predicts; it stays far below 0.03 px.
+        assert!(measured < 0.01, "{name}: {measured}");
+    }
+}

@@ -1,0 +1,339 @@
+//! Finding the dot board in rectified stereo images and measuring it in 3-D: sub-pixel dot
+//! centres identified by id, the rectification check, eq. (1) triangulation with covariances,
+//! and the board pose (Kabsch, then refined on the stereo reprojection error).
+//!
+//! # Pattern
+//! The board is a [`DotGrid`]: dark dots on a light plate, dot `id = row * cols + col` at the
+//! position of [`Board::grid`](crate::Board::grid), and three larger *marker* dots at ids 0, 1 and
+//! `cols` (an L in the corner at the most negative board x and y) that fix the board's orientation.
+//!
+//! # Method
+//! 1. **Candidates** ([`blobs`]): a local threshold halfway between the dark and light levels of
+//!    each 16 px tile's neighbourhood, run-length connected components, and a shape test (filled,
+//!    convex, elliptical, away from the image border).
+//! 2. **Sub-pixel centre**: the centroid of `B - I` over an elliptical window around the dot, with
+//!    `B` a plane fitted to the plate around it; a window whose surround is not clean plate (an
+//!    occluding link, the plate's edge, a neighbour) rejects the dot rather than biasing it.
+//! 3. **Identification** ([`identify`]): the three markers by size and their L's handedness
+//!    (fixed, because only the board's front face is ever seen), then growth over grid neighbours
+//!    with a homography refitted after every ring; a dot is accepted only when it lies within a
+//!    fraction of the local pitch of its predicted position and its size matches the predicted
+//!    ellipse, so a dot is missed rather than mislabelled.
+//! 4. **Perspective correction**: the centroid of a circle's image is not the image of its
+//!    centre. With the board-to-image homography `H`, the circle's image conic is
+//!    `H^-T C H^-1`; each centroid is moved by `H(c) - centre(H^-T C H^-1)`, and `H` is refitted.
+//!
+//! Images are single-channel, any bit depth ([`GrayImage`]); the board must be seen from its
+//! front, whole dots only (a dot cut by the image border or an occluder is left out).
+
+mod blobs;
+mod homography;
+mod identify;
+#[cfg(feature = "png")]
+pub mod io;
+mod stereo;
+
+use nalgebra::{Matrix2, Matrix3, Point2};
+
+pub use stereo::{RectificationCheck, StereoDetection, TriangulatedDot, detect_stereo};
+
+use crate::{Board, HandEyeError};
+
+/// The layout of a dot board, in the target frame (metres, plane z = 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct DotGrid {
+    /// Dots per row.
+    pub cols: usize,
+    /// Rows of dots.
+    pub rows: usize,
+    /// Centre-to-centre spacing, metres.
+    pub pitch_m: f64,
+    /// Radius of an ordinary dot, metres.
+    pub dot_radius_m: f64,
+    /// Radius of the three marker dots (ids 0, 1 and `cols`), metres.
+    pub marker_radius_m: f64,
+}
+
+impl DotGrid {
+    /// The reference board: 11 x 8 dots at 30 mm pitch, 7.5 mm dots, 10.5 mm markers.
+    pub fn reference() -> Self {
+        Self {
+            cols: 11,
+            rows: 8,
+            pitch_m: 0.030,
+            dot_radius_m: 0.0075,
+            marker_radius_m: 0.0105,
+        }
+    }
+
+    /// The marker dot ids: the corner, its neighbour along +x, its neighbour along +y.
+    pub fn markers(&self) -> [usize; 3] {
+        [0, 1, self.cols]
+    }
+
+    /// The radius of dot `id`, metres.
+    pub fn radius_m(&self, id: usize) -> f64 {
+        if self.markers().contains(&id) {
+            self.marker_radius_m
+        } else {
+            self.dot_radius_m
+        }
+    }
+
+    /// The board model: the dot centres by id.
+    pub fn model(&self) -> Board {
+        Board::grid(self.cols, self.rows, self.pitch_m)
+    }
+
+    /// Checks that the layout is usable: at least 3 x 3 dots, markers larger than dots, and dots
+    /// that do not touch.
+    pub fn validate(&self) -> Result<(), DetectError> {
+        let ok = self.cols >= 3
+            && self.rows >= 3
+            && self.pitch_m > 0.0
+            && self.dot_radius_m > 0.0
+            && self.marker_radius_m > 1.2 * self.dot_radius_m
+            && self.marker_radius_m < 0.45 * self.pitch_m
+            && self.pitch_m.is_finite();
+        if ok {
+            Ok(())
+        } else {
+            Err(DetectError::InvalidPattern(format!(
+                "{self:?}: need at least 3 x 3 dots, marker radius over 1.2x the dot radius and \
+                 under 0.45x the pitch"
+            )))
+        }
+    }
+}
+
+/// A single-channel image, row-major, samples scaled to 0-1 of the source's full scale.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GrayImage {
+    width: usize,
+    height: usize,
+    data: Vec<f32>,
+}
+
+impl GrayImage {
+    /// Wraps `data` (`width * height` samples, row by row from the top), dividing each by
+    /// `full_scale` (255 for 8-bit images, 65535 for 16-bit).
+    pub fn new<T: Copy + Into<f32>>(
+        width: usize,
+        height: usize,
+        data: &[T],
+        full_scale: f32,
+    ) -> Result<Self, DetectError> {
+        if width == 0 || height == 0 || data.len() != width * height {
+            return Err(DetectError::ImageSize {
+                width,
+                height,
+                samples: data.len(),
+            });
+        }
+        if !(full_scale > 0.0) {
+            return Err(DetectError::ImageSize {
+                width,
+                height,
+                samples: data.len(),
+            });
+        }
+        let scale = 1.0 / full_scale;
+        Ok(Self {
+            width,
+            height,
+            data: data.iter().map(|&v| v.into() * scale).collect(),
+        })
+    }
+
+    /// Width, pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height, pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// The samples, row by row.
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+
+    fn at(&self, x: usize, y: usize) -> f32 {
+        self.data[y * self.width + x]
+    }
+}
+
+/// Settings of the detector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectorOptions {
+    /// Fewest identified dots for a detection to count. Default: 12.
+    pub min_points: usize,
+    /// Smallest dot image, pixels of area. Default: 12.
+    pub min_dot_area_px: f64,
+    /// Smallest dark-to-light difference that counts as contrast, fraction of full scale.
+    /// Default: 0.08.
+    pub min_contrast: f32,
+    /// Largest accepted distance of a dot from its predicted position while identifying, as a
+    /// fraction of the local pitch. Default: 0.25.
+    pub match_fraction: f64,
+    /// Largest median `|y_l - y_r|` of a rectified pair, pixels; more fails with
+    /// [`DetectError::NotRectified`]. Default: 1.0.
+    pub max_row_disagreement_px: f64,
+    /// A point whose rows disagree by more than this is dropped from a pair, pixels. Default: 3.0.
+    pub max_point_row_disagreement_px: f64,
+    /// Pixel noise (1 sigma per coordinate) for the triangulation covariances, pixels; `None`
+    /// uses each dot's own [`DetectedDot::covariance_px`]. Default: `None`.
+    pub pixel_sigma_px: Option<f64>,
+}
+
+impl Default for DetectorOptions {
+    fn default() -> Self {
+        Self {
+            min_points: 12,
+            min_dot_area_px: 12.0,
+            min_contrast: 0.08,
+            match_fraction: 0.25,
+            max_row_disagreement_px: 1.0,
+            max_point_row_disagreement_px: 3.0,
+            pixel_sigma_px: None,
+        }
+    }
+}
+
+/// Why no board was found or measured.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DetectError {
+    /// The image buffer does not match its size.
+    #[error("image of {width} x {height} px cannot hold {samples} samples (or a bad full scale)")]
+    ImageSize {
+        /// Stated width.
+        width: usize,
+        /// Stated height.
+        height: usize,
+        /// Samples given.
+        samples: usize,
+    },
+    /// The two images of a pair differ in size from each other or from the rig.
+    #[error("image size {got:?} px does not match {expected:?} px ({what})")]
+    SizeMismatch {
+        /// What was compared.
+        what: &'static str,
+        /// The image's size.
+        got: (usize, usize),
+        /// The expected size.
+        expected: (usize, usize),
+    },
+    /// The board layout is unusable.
+    #[error("invalid dot pattern: {0}")]
+    InvalidPattern(String),
+    /// The image has no contrast at all.
+    #[error("blank image: no tile has a dark-to-light difference of {min_contrast} of full scale")]
+    Blank {
+        /// The contrast asked for.
+        min_contrast: f32,
+    },
+    /// The three marker dots were not found.
+    #[error(
+        "no marker L found among {candidates} dot-like blobs ({markers} marker-sized): the board \
+         is not in view, its corner is hidden, or this is another pattern"
+    )]
+    NoMarkers {
+        /// Dot-like blobs found.
+        candidates: usize,
+        /// Of them, marker-sized.
+        markers: usize,
+    },
+    /// More than one marker L fits.
+    #[error("{count} candidate marker L shapes: cannot tell the board's orientation")]
+    AmbiguousMarkers {
+        /// L shapes found.
+        count: usize,
+    },
+    /// Too few dots were identified.
+    #[error("only {found} board dots identified in the {image} image, need {need}")]
+    TooFewPoints {
+        /// Which image (left, right or both).
+        image: &'static str,
+        /// Dots identified.
+        found: usize,
+        /// Dots needed.
+        need: usize,
+    },
+    /// The rows of the two images disagree: the pair is not rectified or the rig is wrong.
+    #[error(
+        "the pair is not rectified: median |y_l - y_r| = {median_px:.3} px (max {max_px:.3} px) \
+         over {points} dots, tolerance {tolerance_px} px"
+    )]
+    NotRectified {
+        /// Median row disagreement, pixels.
+        median_px: f64,
+        /// Largest row disagreement, pixels.
+        max_px: f64,
+        /// Dots compared.
+        points: usize,
+        /// The tolerance, pixels.
+        tolerance_px: f64,
+    },
+    /// Triangulation or the pose fit failed.
+    #[error(transparent)]
+    Geometry(#[from] HandEyeError),
+    /// An image or rig file could not be read.
+    #[error("{path}: {reason}")]
+    File {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        reason: String,
+    },
+}
+
+/// One identified dot in one image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectedDot {
+    /// The dot's id on the board.
+    pub id: usize,
+    /// Its centre (the image of the dot's centre, perspective-corrected), pixels.
+    pub pixel: Point2<f64>,
+    /// Its area, pixels.
+    pub area_px: f64,
+    /// Covariance of `pixel` from the image noise (first order, with the noise level measured on
+    /// the plate around the dot), px^2.
+    pub covariance_px: Matrix2<f64>,
+}
+
+/// The board found in one image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoardDetection {
+    /// The identified dots, by increasing id.
+    pub dots: Vec<DetectedDot>,
+    /// Homography from board coordinates (x, y, 1), metres, to pixels (homogeneous).
+    pub image_from_board: Matrix3<f64>,
+    /// RMS distance of the dots from the homography's prediction, pixels.
+    pub homography_rms_px: f64,
+    /// Dot-like blobs that were not identified (clutter, occluded or cut dots).
+    pub unidentified: usize,
+}
+
+impl BoardDetection {
+    /// The dot with `id`, if identified.
+    pub fn dot(&self, id: usize) -> Option<&DetectedDot> {
+        self.dots
+            .binary_search_by_key(&id, |d| d.id)
+            .ok()
+            .map(|i| &self.dots[i])
+    }
+}
+
+/// Finds and identifies the dots of `grid` in `image`.
+pub fn detect_board(
+    image: &GrayImage,
+    grid: &DotGrid,
+    options: &DetectorOptions,
+) -> Result<BoardDetection, DetectError> {
+    grid.validate()?;
+    let candidates = blobs::candidates(image, options)?;
+    identify::identify(image, &candidates, grid, options)
+}

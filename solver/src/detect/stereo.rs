@@ -1,0 +1,267 @@
+//! A rectified pair: both detections joined by id, the rectification check, eq. (1)
+//! triangulation with covariances, and the board pose.
+
+use nalgebra::{Matrix3, Matrix4, Matrix6, Point3, SMatrix, UnitQuaternion, Vector3, Vector6};
+
+use super::{BoardDetection, DetectError, DetectorOptions, DotGrid, GrayImage, detect_board};
+use crate::data::{ObservedPoint, StationObservation};
+use crate::geometry::{kabsch_pose, skew};
+use crate::{Pose, StereoPixel, StereoRig};
+
+/// One dot found in both images and triangulated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TriangulatedDot {
+    /// The dot's id on the board.
+    pub id: usize,
+    /// Its centre in both images, pixels.
+    pub pixel: StereoPixel,
+    /// Eq. (1) triangulation, left camera frame, metres.
+    pub point: Point3<f64>,
+    /// First-order covariance of `point` from the dot's pixel covariances (or the options'
+    /// fixed sigma), m^2.
+    pub covariance: Matrix3<f64>,
+}
+
+/// How well the rows of the pair agree, over the dots found in both images.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RectificationCheck {
+    /// Median `|y_l - y_r|`, pixels.
+    pub median_px: f64,
+    /// Largest `|y_l - y_r|`, pixels.
+    pub max_px: f64,
+    /// Dots left out because their rows disagree by more than the per-point tolerance.
+    pub dropped: Vec<usize>,
+}
+
+/// The board measured by a rectified stereo pair.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StereoDetection {
+    /// The left image's detection.
+    pub left: BoardDetection,
+    /// The right image's detection.
+    pub right: BoardDetection,
+    /// Dots found in both, by increasing id.
+    pub dots: Vec<TriangulatedDot>,
+    /// The row agreement of the pair.
+    pub rectification: RectificationCheck,
+    /// Kabsch fit of the board model to the triangulated dots: the board in the left camera.
+    pub cam_from_target_kabsch: Pose,
+    /// The same, refined on the stereo reprojection error (the estimate to use).
+    pub cam_from_target: Pose,
+    /// RMS stereo reprojection error of `cam_from_target` per image coordinate, pixels.
+    pub reprojection_rms_px: f64,
+}
+
+impl StereoDetection {
+    /// The pair as one station's observation, with the robot's reported flange pose.
+    pub fn observation(&self, base_from_flange: Pose) -> StationObservation {
+        StationObservation {
+            base_from_flange,
+            points: self
+                .dots
+                .iter()
+                .map(|d| ObservedPoint {
+                    id: d.id,
+                    pixel: d.pixel,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Detects the board in both images of a rectified pair of `rig`, joins the dots by id, checks
+/// the rectification, triangulates and fits the board pose.
+pub fn detect_stereo(
+    rig: &StereoRig,
+    left: &GrayImage,
+    right: &GrayImage,
+    grid: &DotGrid,
+    options: &DetectorOptions,
+) -> Result<StereoDetection, DetectError> {
+    rig.validate()?;
+    let expected = (rig.width_px as usize, rig.height_px as usize);
+    for (image, what) in [(left, "left image vs rig"), (right, "right image vs rig")] {
+        if (image.width, image.height) != expected {
+            return Err(DetectError::SizeMismatch {
+                what,
+                got: (image.width, image.height),
+                expected,
+            });
+        }
+    }
+    let tag = |image: &'static str| {
+        move |e: DetectError| match e {
+            DetectError::TooFewPoints { found, need, .. } => {
+                DetectError::TooFewPoints { image, found, need }
+            }
+            other => other,
+        }
+    };
+    let left = detect_board(left, grid, options).map_err(tag("left"))?;
+    let right = detect_board(right, grid, options).map_err(tag("right"))?;
+    let mut rows = Vec::new();
+    let mut dropped = Vec::new();
+    let mut joined = Vec::new();
+    for l in &left.dots {
+        let Some(r) = right.dot(l.id) else { continue };
+        let dy = (l.pixel.y - r.pixel.y).abs();
+        rows.push(dy);
+        if dy > options.max_point_row_disagreement_px {
+            dropped.push(l.id);
+        } else {
+            // Pixel covariance in the order (x_l, x_r, y_l, y_r).
+            let (cl, cr) = (l.covariance_px, r.covariance_px);
+            let sigmas = options.pixel_sigma_px.map_or(
+                Matrix4::new(
+                    cl[(0, 0)],
+                    0.0,
+                    cl[(0, 1)],
+                    0.0,
+                    0.0,
+                    cr[(0, 0)],
+                    0.0,
+                    cr[(0, 1)],
+                    cl[(1, 0)],
+                    0.0,
+                    cl[(1, 1)],
+                    0.0,
+                    0.0,
+                    cr[(1, 0)],
+                    0.0,
+                    cr[(1, 1)],
+                ),
+                |s| Matrix4::identity() * (s * s),
+            );
+            joined.push((
+                l.id,
+                StereoPixel {
+                    left: l.pixel,
+                    right: r.pixel,
+                },
+                sigmas,
+            ));
+        }
+    }
+    if rows.is_empty() {
+        return Err(DetectError::TooFewPoints {
+            image: "both",
+            found: 0,
+            need: options.min_points,
+        });
+    }
+    let mut sorted = rows.clone();
+    sorted.sort_by(f64::total_cmp);
+    let rectification = RectificationCheck {
+        median_px: sorted[sorted.len() / 2],
+        max_px: sorted[sorted.len() - 1],
+        dropped,
+    };
+    if rectification.median_px > options.max_row_disagreement_px {
+        return Err(DetectError::NotRectified {
+            median_px: rectification.median_px,
+            max_px: rectification.max_px,
+            points: rows.len(),
+            tolerance_px: options.max_row_disagreement_px,
+        });
+    }
+    if joined.len() < options.min_points {
+        return Err(DetectError::TooFewPoints {
+            image: "both",
+            found: joined.len(),
+            need: options.min_points,
+        });
+    }
+    let dots = joined
+        .into_iter()
+        .map(|(id, pixel, sigmas)| {
+            Ok(TriangulatedDot {
+                id,
+                pixel,
+                point: rig.triangulate(&pixel)?,
+                covariance: rig.triangulation_covariance_of(&pixel, &sigmas)?,
+            })
+        })
+        .collect::<Result<Vec<_>, crate::HandEyeError>>()?;
+    let model = grid.model();
+    let board: Vec<Point3<f64>> = dots.iter().map(|d| model.points[d.id]).collect();
+    let measured: Vec<Point3<f64>> = dots.iter().map(|d| d.point).collect();
+    let kabsch = kabsch_pose(&board, &measured, "triangulated board dots")?;
+    let pixels: Vec<StereoPixel> = dots.iter().map(|d| d.pixel).collect();
+    let (refined, rms) = refine_board_pose(rig, &board, &pixels, kabsch);
+    Ok(StereoDetection {
+        left,
+        right,
+        dots,
+        rectification,
+        cam_from_target_kabsch: kabsch,
+        cam_from_target: refined,
+        reprojection_rms_px: rms,
+    })
+}
+
+fn residuals(rig: &StereoRig, pose: &Pose, board: &[Point3<f64>], pixels: &[StereoPixel]) -> f64 {
+    board
+        .iter()
+        .zip(pixels)
+        .map(|(b, px)| {
+            rig.project(&(pose * b)).map_or(f64::INFINITY, |p| {
+                (p.left - px.left).norm_squared() + (p.right - px.right).norm_squared()
+            })
+        })
+        .sum()
+}
+
+/// Gauss-Newton on the stereo reprojection error over a left perturbation `(omega, v)` of the
+/// board pose (`P -> P + omega x P + v`); returns the pose and the RMS error per coordinate.
+fn refine_board_pose(
+    rig: &StereoRig,
+    board: &[Point3<f64>],
+    pixels: &[StereoPixel],
+    start: Pose,
+) -> (Pose, f64) {
+    let mut pose = start;
+    let mut cost = residuals(rig, &pose, board, pixels);
+    for _ in 0..20 {
+        let mut normal = Matrix6::zeros();
+        let mut gradient = Vector6::zeros();
+        for (b, px) in board.iter().zip(pixels) {
+            let p = pose * b;
+            let Ok(projected) = rig.project(&p) else {
+                continue;
+            };
+            let r = nalgebra::Vector4::new(
+                projected.left.x - px.left.x,
+                projected.left.y - px.left.y,
+                projected.right.x - px.right.x,
+                projected.right.y - px.right.y,
+            );
+            let mut dp = SMatrix::<f64, 3, 6>::zeros();
+            dp.fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&(-skew(&p.coords)));
+            dp.fixed_view_mut::<3, 3>(0, 3)
+                .copy_from(&Matrix3::identity());
+            let j = rig.projection_jacobian(&p) * dp;
+            normal += j.transpose() * j;
+            gradient += j.transpose() * r;
+        }
+        let Some(step) = normal.cholesky().map(|c| -c.solve(&gradient)) else {
+            break;
+        };
+        let rotation = UnitQuaternion::from_scaled_axis(Vector3::new(step[0], step[1], step[2]));
+        let candidate = Pose::from_parts(
+            (rotation * pose.translation.vector + Vector3::new(step[3], step[4], step[5])).into(),
+            rotation * pose.rotation,
+        );
+        let next = residuals(rig, &candidate, board, pixels);
+        if !(next <= cost) {
+            break;
+        }
+        pose = candidate;
+        let converged = cost - next <= 1e-14 * cost.max(1e-300);
+        cost = next;
+        if converged || step.norm() < 1e-13 {
+            break;
+        }
+    }
+    (pose, (cost / (4 * board.len()) as f64).sqrt())
+}
