@@ -1,13 +1,18 @@
 //! `handeye`: the command-line front door of the handeye workspace.
 
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
+use handeye_scenarios::runner::Experiment;
+use handeye_scenarios::scenario::{Observer, Scenario};
+use handeye_scenarios::station::{BitDepth, Blur, ImageNoise};
 use handeye_scenarios::study::{self, PixelNoiseStudy, StudyResult};
 use indicatif::{ProgressBar, ProgressStyle};
 
 mod detect;
+mod run;
 
 /// Test harness and benchmark suite for eye-to-hand calibration with a fixed stereo rig.
 #[derive(Parser)]
@@ -19,9 +24,33 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Compare every method on the seed's reference rig at 0.05-1 px of pixel noise (analytic
-    /// observer) and write a report with tables, CSVs and a plot.
-    Demo {
+    /// Run scenario files: print a table, write DIR/<name>/{summary.json, trials.csv,
+    /// report.md, errors.svg, timing.json}; exit 0 when every threshold holds, 1 when one
+    /// fails, 2 for bad input.
+    Run {
+        /// Scenario files (TOML).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Override the files' observer.
+        #[arg(long, value_enum)]
+        observer: Option<ObserverArg>,
+        /// Override the files' number of trials.
+        #[arg(long)]
+        trials: Option<usize>,
+        /// Worker threads (results are identical for any count); default: all cores.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Also write the thresholds as JUnit XML here.
+        #[arg(long)]
+        junit: Option<PathBuf>,
+    },
+    /// The pixel-noise study: every method on the seed's reference rig at 0.05-1 px of pixel
+    /// noise (analytic observer) against the Cramer-Rao bound; a report with tables, CSVs and
+    /// a plot.
+    NoiseStudy {
         /// Output folder; the report goes to DIR/<study name>/.
         #[arg(long, default_value = "out")]
         out: PathBuf,
@@ -32,30 +61,34 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
-    /// Render one station of the reference set-up (seed protocol on the KR 6 R900) with wgpu
-    /// and write left.png, right.png and truth.json.
+    /// Render one station of a scenario (default: the reference set-up, the seed protocol on
+    /// the KR 6 R900) with wgpu and write left.png, right.png and truth.json.
     Render {
-        /// Station index in the 13-station seed protocol (0 = home).
+        /// Scenario file; its rig, board, arm and image noise are used (the noise options below
+        /// override the noise).
+        scenario: Option<PathBuf>,
+        /// Station: 0-12 the seed protocol (0 = home), then the spread stations of trial 0.
         #[arg(long, default_value_t = 0)]
         station: usize,
         /// Output folder.
         #[arg(long, default_value = "out/render")]
         out: PathBuf,
-        /// Gaussian read noise, DN (8-bit), 1 sigma.
-        #[arg(long, default_value_t = 0.0)]
-        read_noise_dn: f64,
-        /// Gaussian blur, pixels (1 sigma); 0 = none.
-        #[arg(long, default_value_t = 0.0)]
-        blur_px: f64,
-        /// Full-well capacity for photon shot noise, electrons; 0 = none.
-        #[arg(long, default_value_t = 0.0)]
-        full_well_e: f64,
+        /// Gaussian read noise, DN, 1 sigma (default: the scenario's, else 0).
+        #[arg(long)]
+        read_noise_dn: Option<f64>,
+        /// Gaussian blur, pixels (1 sigma); 0 = none (default: the scenario's, else none).
+        #[arg(long)]
+        blur_px: Option<f64>,
+        /// Full-well capacity for photon shot noise, electrons; 0 = none (default: the
+        /// scenario's, else none).
+        #[arg(long)]
+        full_well_e: Option<f64>,
         /// Seed of the image noise.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Bits per sample of the PNGs: 8 or 16.
-        #[arg(long, value_enum, default_value_t = Depth::Eight)]
-        bit_depth: Depth,
+        /// Bits per sample of the PNGs: 8 or 16 (default: the scenario's, else 8).
+        #[arg(long, value_enum)]
+        bit_depth: Option<Depth>,
     },
     /// Find the reference dot board in a rectified stereo pair (8- or 16-bit PNGs): identified
     /// sub-pixel dots, the rectification check, triangulated points with covariances and the
@@ -75,6 +108,15 @@ enum Command {
     },
 }
 
+/// The observer on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ObserverArg {
+    /// wgpu renders, the detector, triangulation.
+    Rendered,
+    /// Exact projection plus Gaussian pixel noise; no GPU.
+    Analytic,
+}
+
 /// Bits per PNG sample.
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum Depth {
@@ -86,24 +128,51 @@ enum Depth {
     Sixteen,
 }
 
-fn main() -> std::process::ExitCode {
-    match run(Cli::parse()) {
-        Ok(()) => std::process::ExitCode::SUCCESS,
+fn main() -> ExitCode {
+    match dispatch(Cli::parse()) {
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            std::process::ExitCode::from(2)
+            ExitCode::from(2)
         }
     }
 }
 
-fn run(cli: Cli) -> Result<()> {
+/// Runs the command; `Ok` carries the exit code (1: a threshold failed), `Err` is bad input or
+/// a failure (exit code 2).
+fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
-        Command::Demo {
+        Command::Run {
+            files,
+            out,
+            observer,
+            trials,
+            threads,
+            junit,
+        } => {
+            let options = run::RunOptions {
+                files,
+                out,
+                observer: observer.map(|o| match o {
+                    ObserverArg::Rendered => Observer::Rendered,
+                    ObserverArg::Analytic => Observer::Analytic,
+                }),
+                trials,
+                threads,
+                junit,
+            };
+            Ok(match run::run(&options)? {
+                run::Outcome::Passed => ExitCode::SUCCESS,
+                run::Outcome::Failed => ExitCode::from(1),
+            })
+        }
+        Command::NoiseStudy {
             out,
             trials,
             threads,
-        } => demo(&out, trials, threads),
+        } => noise_study(&out, trials, threads).map(|()| ExitCode::SUCCESS),
         Command::Render {
+            scenario,
             station,
             out,
             read_noise_dn,
@@ -112,35 +181,49 @@ fn run(cli: Cli) -> Result<()> {
             seed,
             bit_depth,
         } => {
-            let noise = handeye_scenarios::station::ImageNoise {
-                blur: (blur_px > 0.0)
-                    .then_some(handeye_scenarios::station::Blur::Gaussian { sigma_px: blur_px }),
-                full_well_e: (full_well_e > 0.0).then_some(full_well_e),
-                read_noise_dn,
-                bit_depth: match bit_depth {
-                    Depth::Eight => handeye_scenarios::station::BitDepth::Eight,
-                    Depth::Sixteen => handeye_scenarios::station::BitDepth::Sixteen,
-                },
-                ..Default::default()
+            let source = match &scenario {
+                Some(path) => Scenario::load(path)?,
+                None => Scenario::parse(
+                    "name = \"reference\"\n",
+                    Path::new("<built-in reference scenario>"),
+                )?,
             };
-            render(station, &out, &noise, seed)
+            let experiment = Experiment::new(source, None, None)?;
+            let mut noise = experiment.image_noise();
+            if let Some(v) = read_noise_dn {
+                noise.read_noise_dn = v;
+            }
+            if let Some(v) = blur_px {
+                noise.blur = (v > 0.0).then_some(Blur::Gaussian { sigma_px: v });
+            }
+            if let Some(v) = full_well_e {
+                noise.full_well_e = (v > 0.0).then_some(v);
+            }
+            if let Some(depth) = bit_depth {
+                noise.bit_depth = match depth {
+                    Depth::Eight => BitDepth::Eight,
+                    Depth::Sixteen => BitDepth::Sixteen,
+                };
+            }
+            render(&experiment, station, &out, &noise, seed).map(|()| ExitCode::SUCCESS)
         }
         Command::Detect {
             left,
             right,
             rig,
             out,
-        } => detect::detect(&left, &right, rig.as_deref(), &out),
+        } => detect::detect(&left, &right, rig.as_deref(), &out).map(|()| ExitCode::SUCCESS),
     }
 }
 
 fn render(
+    experiment: &Experiment,
     station: usize,
     out: &Path,
-    noise: &handeye_scenarios::station::ImageNoise,
+    noise: &ImageNoise,
     seed: u64,
 ) -> Result<()> {
-    let rendered = handeye_scenarios::station::render_reference_station(station, noise, seed)?;
+    let rendered = experiment.render_station(station, noise, seed)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     for (name, img) in [("left.png", &rendered.left), ("right.png", &rendered.right)] {
         let path = out.join(name);
@@ -164,7 +247,7 @@ fn render(
     Ok(())
 }
 
-fn demo(out: &Path, trials: usize, threads: Option<usize>) -> Result<()> {
+fn noise_study(out: &Path, trials: usize, threads: Option<usize>) -> Result<()> {
     let study = PixelNoiseStudy::demo(trials);
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {

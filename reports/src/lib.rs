@@ -1,9 +1,12 @@
 //! Reports of study results: a Markdown report, a CSV of every summary cell, a CSV of every
-//! trial, and an SVG plot of error against pixel noise with the Cramer-Rao bound.
+//! trial, and an SVG plot of error against pixel noise with the Cramer-Rao bound; and of
+//! scenario runs ([`run`]).
 //!
 //! Output is deterministic: fixed float precision, rows in the study's order, no timestamps or
 //! host names, so two runs of the same study diff cleanly.
 #![deny(missing_docs)]
+
+pub mod run;
 
 use std::fmt::Write as _;
 

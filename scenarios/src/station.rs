@@ -1,15 +1,10 @@
-//! One station of the reference set-up, rendered: the seed's rig and board, the default arm
-//! (KUKA KR 6 R900) holding the board at the seed protocol's stations, exact robot.
+//! One station of a scenario, rendered, with its ground truth (`handeye render`); by default the
+//! reference set-up: the seed's rig and board, the KUKA KR 6 R900 holding the board at the seed
+//! protocol's stations, exact robot.
 
-use handeye_sim::arm::{presets, protocol};
 pub use handeye_sim::render::noise::{BitDepth, Blur, Gray16, ImageNoise};
-use handeye_sim::render::pattern::DotBoard;
-use handeye_sim::render::truth::{PointTruth, board_truth};
-use handeye_sim::render::{Renderer, Scene, arm_links};
-use handeye_solver::reference::ReferenceSetup;
+use handeye_sim::render::truth::PointTruth;
 use handeye_solver::{Pose, StereoRig};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 /// Why a station cannot be rendered.
@@ -23,12 +18,9 @@ pub enum StationError {
         /// Stations in the protocol.
         count: usize,
     },
-    /// The arm cannot reach the protocol.
+    /// The scenario is unusable.
     #[error(transparent)]
-    Unreachable(#[from] handeye_sim::arm::protocol::UnreachableStation),
-    /// The arm cannot reach the home pose.
-    #[error("home pose: {0}")]
-    Home(#[from] handeye_sim::arm::ArmError),
+    Scenario(#[from] crate::scenario::ScenarioError),
     /// Rendering failed.
     #[error(transparent)]
     Render(#[from] handeye_sim::render::RenderError),
@@ -40,7 +32,7 @@ pub enum StationError {
 /// A 4x4 homogeneous matrix, row-major, metres.
 pub type Matrix4RowMajor = [[f64; 4]; 4];
 
-fn rows(p: &Pose) -> Matrix4RowMajor {
+pub(crate) fn rows(p: &Pose) -> Matrix4RowMajor {
     let m = p.to_homogeneous();
     std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
 }
@@ -93,73 +85,24 @@ impl RenderedStation {
     }
 }
 
-/// Renders station `index` of the seed protocol (80 mm, 20 deg) on the reference set-up, with
-/// image noise drawn from `seed` (one stream per image).
+/// Renders station `index` of the reference set-up (the default scenario: the seed protocol on
+/// the KR 6 R900, then trial 0's spread stations), exact robot, with `noise` drawn from `seed`.
 pub fn render_reference_station(
     index: usize,
     noise: &ImageNoise,
     seed: u64,
 ) -> Result<RenderedStation, StationError> {
-    noise.validate()?;
-    let setup = ReferenceSetup::seed_protocol();
-    let arm = presets::kr6_r900();
-    let home = presets::reference_home(&arm)?;
-    let stations = protocol::seed(
-        &arm,
-        &home,
-        handeye_solver::reference::SEED_TRANSLATION_M,
-        handeye_solver::reference::SEED_ROTATION_RAD,
-        &protocol::NoObstacles,
+    let scenario = crate::scenario::Scenario::parse(
+        "name = \"reference\"\n",
+        std::path::Path::new("<built-in reference scenario>"),
     )?;
-    let count = stations.joints.len();
-    let q = *stations
-        .joints
-        .get(index)
-        .ok_or(StationError::NoSuchStation { index, count })?;
-    let base_from_flange = arm.forward(&q);
-    let cam_from_base = setup.truth.base_from_cam.inverse();
-    let cam_from_target = cam_from_base * base_from_flange * setup.truth.flange_from_target;
-    let links = arm_links(&arm, &q, 0.04);
-    let pattern = DotBoard::reference();
-    let rig = setup.rig;
-    let mut renderer = Renderer::new()?;
-    let frame = renderer.render(&Scene {
-        rig: &rig,
-        pattern: &pattern,
-        cam_from_target,
-        cam_from_base,
-        links: &links,
-        background: 0.3,
-        link_albedo: 0.55,
-    })?;
-    let mut left_rng = ChaCha8Rng::seed_from_u64(seed);
-    left_rng.set_stream(2 * index as u64);
-    let mut right_rng = ChaCha8Rng::seed_from_u64(seed);
-    right_rng.set_stream(2 * index as u64 + 1);
-    let left = noise.apply(&frame.left, &mut left_rng)?;
-    let right = noise.apply(&frame.right, &mut right_rng)?;
-    let truth = StationTruth {
-        station: index,
-        rig,
-        joints_rad: std::array::from_fn(|i| q[i]),
-        t_base_cam: rows(&setup.truth.base_from_cam),
-        t_base_ee: rows(&base_from_flange),
-        t_ee_target: rows(&setup.truth.flange_from_target),
-        t_cam_target: rows(&cam_from_target),
-        points: board_truth(&rig, &pattern, &cam_from_target, &cam_from_base, &links),
-    };
-    Ok(RenderedStation {
-        left,
-        right,
-        bit_depth: noise.bit_depth,
-        truth,
-        adapter: renderer.adapter().to_owned(),
-    })
+    crate::runner::Experiment::new(scenario, None, None)?.render_station(index, noise, seed)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use handeye_solver::reference::ReferenceSetup;
 
     /// The rendered station's truth agrees with the solver's own projection of the reference
     /// set-up, and the dots sit where the truth says (dark pixels at their centres).
@@ -194,10 +137,10 @@ mod tests {
             assert!(dark < 60, "dot {} centre has value {dark}", t.id);
         }
         assert!(matches!(
-            render_reference_station(13, &ImageNoise::default(), 1),
+            render_reference_station(26, &ImageNoise::default(), 1),
             Err(StationError::NoSuchStation {
-                index: 13,
-                count: 13
+                index: 26,
+                count: 26
             })
         ));
     }

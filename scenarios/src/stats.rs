@@ -1,7 +1,7 @@
 //! Order statistics for summaries.
 
 /// Median, mean, 90th percentile and maximum of a sample.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Summary {
     /// Number of values.
     pub count: usize,

@@ -60,6 +60,7 @@ impl Default for RefineOptions {
 /// 1-sigma uncertainty of a calibration: the square root of the trace of each 3x3 block of the
 /// covariance (the RMS of the rotation angle error and of the translation error norm).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SolutionSigma {
     /// Rotation of `base_from_cam`, degrees.
     pub base_cam_rot_deg: f64,

@@ -223,22 +223,27 @@ impl ImageNoise {
     ) -> Result<Gray16, NoiseSettingError> {
         self.validate()?;
         let (w, h) = (image.width as usize, image.height as usize);
-        let mut signal: Vec<f64> = image.data.iter().map(|&v| f64::from(v)).collect();
-        if let Some(blur) = &self.blur {
-            signal = convolve(&signal, w, h, &kernel(blur));
-        }
+        let blurred = self.blur.as_ref().map(|blur| {
+            let signal: Vec<f64> = image.data.iter().map(|&v| f64::from(v)).collect();
+            convolve(&signal, w, h, &kernel(blur))
+        });
+        let at = |i: usize| blurred.as_ref().map_or(f64::from(image.data[i]), |b| b[i]);
         let full = self.bit_depth.full_scale();
         let read = (self.read_noise_dn > 0.0)
             .then(|| Normal::new(0.0, self.read_noise_dn).expect("validated sigma"));
         let (cx, cy) = (0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0));
         let corner_sq = cx * cx + cy * cy;
-        let data = signal
-            .into_iter()
-            .enumerate()
-            .map(|(i, v)| {
-                let (dx, dy) = ((i % w) as f64 - cx, (i / w) as f64 - cy);
-                let gain = 1.0 - self.vignetting * (dx * dx + dy * dy) / corner_sq;
-                let mut v = (0.5 + self.contrast * (v - 0.5)) * self.exposure * gain;
+        let mut data = Vec::with_capacity(w * h);
+        for y in 0..h {
+            let dy = y as f64 - cy;
+            for x in 0..w {
+                let gain = if self.vignetting > 0.0 {
+                    let dx = x as f64 - cx;
+                    1.0 - self.vignetting * (dx * dx + dy * dy) / corner_sq
+                } else {
+                    1.0
+                };
+                let mut v = (0.5 + self.contrast * (at(y * w + x) - 0.5)) * self.exposure * gain;
                 if let Some(e) = self.full_well_e {
                     let electrons = (v * e).max(0.0);
                     v = if electrons > 0.0 {
@@ -251,9 +256,9 @@ impl ImageNoise {
                 if let Some(n) = &read {
                     dn += n.sample(rng);
                 }
-                dn.round().clamp(0.0, full) as u16
-            })
-            .collect();
+                data.push(dn.round().clamp(0.0, full) as u16);
+            }
+        }
         Ok(ImageBuffer::from_raw(image.width, image.height, data).expect("size matches"))
     }
 

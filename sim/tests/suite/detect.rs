@@ -35,10 +35,22 @@ fn random_view(
     setup: &ReferenceSetup,
     max_tilt_deg: f64,
 ) -> View {
+    random_view_at(rng, arm, home, setup, max_tilt_deg, 0.55..1.1)
+}
+
+/// [`random_view`] at distances `z_m` from the left camera.
+fn random_view_at(
+    rng: &mut ChaCha8Rng,
+    arm: &Arm,
+    home: &Joints,
+    setup: &ReferenceSetup,
+    max_tilt_deg: f64,
+    z_m: std::ops::Range<f64>,
+) -> View {
     let rig = setup.rig;
     let cam_from_base = setup.truth.base_from_cam.inverse();
     loop {
-        let z = rng.random_range(0.55..1.1);
+        let z = rng.random_range(z_m.clone());
         let x = rng.random_range(-0.12..0.25) * z;
         let y = rng.random_range(-0.12..0.12) * z;
         let tilt = rng.random_range(0.0..max_tilt_deg).to_radians();
@@ -477,5 +489,41 @@ fn detection_holds_under_blur_uneven_exposure_and_16_bit() {
         // Noise-free 8-bit quantisation of a shaded plate leaves a structured error of a few
         // thousandths of a pixel that no per-dot sigma predicts; it stays far below 0.03 px.
         assert!(measured < 0.01, "{name}: {measured}");
+    }
+}
+
+/// The noise table at the reference set-up's stations (0.75-0.85 m, tilts to 30 deg, dots about
+/// 11 px in radius): the slope the scenario runner's pixel-sigma prediction uses (0.00267 px
+/// per DN at 204 DN contrast, `handeye_scenarios::observer::DETECTOR_PX_PER_DN`).
+#[test]
+fn detection_error_at_the_reference_stations() {
+    let (arm, home, setup) = reference();
+    let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
+    let mut rng = ChaCha8Rng::seed_from_u64(78);
+    let levels = [2.0, 8.0];
+    let mut tallies: Vec<Tally> = levels.iter().map(|_| Tally::default()).collect();
+    for _ in 0..30 {
+        let view = random_view_at(&mut rng, &arm, &home, &setup, 30.0, 0.75..0.85);
+        let frame = render(&mut renderer, &setup, &view);
+        for (sigma, tally) in levels.iter().zip(&mut tallies) {
+            let noise = ImageNoise {
+                read_noise_dn: *sigma,
+                ..ImageNoise::default()
+            };
+            for (image, right) in [(&frame.left, false), (&frame.right, true)] {
+                let samples = noise.apply(image, &mut rng).unwrap();
+                tally.score(&gray(&samples, &noise), &view.truth, right);
+            }
+        }
+    }
+    for (sigma, tally) in levels.iter().zip(&tallies) {
+        let measured = tally.rms_per_coordinate();
+        let slope = (measured.powi(2) - 0.0011f64.powi(2)).sqrt() / sigma;
+        println!(
+            "reference stations, {sigma} DN: {} dots, RMS {measured:.4} px per coordinate, \
+             {slope:.5} px per DN",
+            tally.errors.len()
+        );
+        assert!((slope / 0.00267 - 1.0).abs() < 0.1, "slope {slope}");
     }
 }

@@ -22,25 +22,33 @@ pub(super) struct Candidate {
 }
 
 /// Per-tile threshold halfway between the darkest and lightest sample of its neighbourhood, or
-/// `-inf` where the neighbourhood has less than `min_contrast`.
+/// `-inf` where the neighbourhood's tile means differ by less than `min_contrast` (means of 256
+/// samples, so image noise alone does not count as contrast).
 fn tile_thresholds(image: &GrayImage, min_contrast: f32) -> (Vec<f32>, usize) {
     let (w, h) = (image.width, image.height);
     let (tw, th) = (w.div_ceil(TILE), h.div_ceil(TILE));
     let mut lo = vec![f32::INFINITY; tw * th];
     let mut hi = vec![f32::NEG_INFINITY; tw * th];
+    let mut sum = vec![0.0f32; tw * th];
+    let mut count = vec![0u32; tw * th];
     for y in 0..h {
         let row = &image.data[y * w..(y + 1) * w];
         let ty = y / TILE;
         for (tx, chunk) in row.chunks(TILE).enumerate() {
-            let (mut a, mut b) = (lo[ty * tw + tx], hi[ty * tw + tx]);
+            let k = ty * tw + tx;
+            let (mut a, mut b, mut s) = (lo[k], hi[k], 0.0f32);
             for &v in chunk {
                 a = a.min(v);
                 b = b.max(v);
+                s += v;
             }
-            lo[ty * tw + tx] = a;
-            hi[ty * tw + tx] = b;
+            lo[k] = a;
+            hi[k] = b;
+            sum[k] += s;
+            count[k] += chunk.len() as u32;
         }
     }
+    let mean: Vec<f32> = sum.iter().zip(&count).map(|(s, n)| s / *n as f32).collect();
     let dilate = |values: &[f32], pick: fn(f32, f32) -> f32| {
         let mut rows = values.to_vec();
         for ty in 0..th {
@@ -64,14 +72,12 @@ fn tile_thresholds(image: &GrayImage, min_contrast: f32) -> (Vec<f32>, usize) {
         }
         out
     };
-    let lo = dilate(&lo, f32::min);
-    let hi = dilate(&hi, f32::max);
-    let thresholds = lo
-        .iter()
-        .zip(&hi)
-        .map(|(&a, &b)| {
-            if b - a >= min_contrast {
-                0.5 * (a + b)
+    let (lo, hi) = (dilate(&lo, f32::min), dilate(&hi, f32::max));
+    let (mean_lo, mean_hi) = (dilate(&mean, f32::min), dilate(&mean, f32::max));
+    let thresholds = (0..tw * th)
+        .map(|k| {
+            if mean_hi[k] - mean_lo[k] >= min_contrast {
+                0.5 * (lo[k] + hi[k])
             } else {
                 f32::NEG_INFINITY
             }

@@ -1,0 +1,183 @@
+//! `handeye run`: scenario files to reports, with thresholds as the exit code.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use handeye_scenarios::runner::{Experiment, RunResult};
+use handeye_scenarios::scenario::{Observer, Scenario};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+
+/// How a run ended, for the exit code.
+pub enum Outcome {
+    /// Every threshold held.
+    Passed,
+    /// At least one threshold failed.
+    Failed,
+}
+
+/// Options of `handeye run`.
+pub struct RunOptions {
+    /// Scenario files.
+    pub files: Vec<PathBuf>,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Observer override.
+    pub observer: Option<Observer>,
+    /// Trial-count override.
+    pub trials: Option<usize>,
+    /// Worker threads.
+    pub threads: Option<usize>,
+    /// JUnit file.
+    pub junit: Option<PathBuf>,
+}
+
+/// A scenario that cannot run: bad input (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error(transparent)]
+pub struct BadScenario(#[from] pub handeye_scenarios::scenario::ScenarioError);
+
+/// Loads every file first (so bad input stops the run before any work), then runs each.
+pub fn run(options: &RunOptions) -> Result<Outcome> {
+    let experiments = options
+        .files
+        .iter()
+        .map(|path| {
+            let scenario = Scenario::load(path).map_err(BadScenario)?;
+            Experiment::new(scenario, options.observer, options.trials).map_err(BadScenario)
+        })
+        .collect::<Result<Vec<_>, BadScenario>>()?;
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = options.threads {
+        pool = pool.num_threads(n);
+    }
+    let pool = pool.build().context("cannot start the worker threads")?;
+    let mut results = Vec::new();
+    for experiment in &experiments {
+        let started = Instant::now();
+        let bar = ProgressBar::new(experiment.trials as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} trials ({eta} left)")
+                .context("progress bar template")?
+                .progress_chars("=> "),
+        );
+        bar.set_message(format!(
+            "{} ({})",
+            experiment.scenario.file.name,
+            experiment.observer.name()
+        ));
+        let result = pool.install(|| experiment.run(&|| bar.inc(1)));
+        bar.finish_and_clear();
+        let wall_s = started.elapsed().as_secs_f64();
+        let dir = options.out.join(&result.name);
+        write(&result, &dir, wall_s, pool.current_num_threads())?;
+        print_table(&result);
+        println!("report: {}\n", dir.join("report.md").display());
+        results.push(result);
+    }
+    if let Some(path) = &options.junit {
+        let xml = handeye_reports::run::junit(&results).context("JUnit report")?;
+        write_file(path, &xml)?;
+    }
+    Ok(if results.iter().all(RunResult::passed) {
+        Outcome::Passed
+    } else {
+        Outcome::Failed
+    })
+}
+
+fn write_file(path: &Path, text: &str) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn write(result: &RunResult, dir: &Path, wall_s: f64, threads: usize) -> Result<()> {
+    use handeye_reports::run;
+    write_file(&dir.join("summary.json"), &run::summary_json(result)?)?;
+    write_file(&dir.join("trials.csv"), &run::trials_csv(result))?;
+    write_file(&dir.join("report.md"), &run::markdown(result))?;
+    write_file(&dir.join("errors.svg"), &run::errors_svg(result)?)?;
+    // Timings vary from run to run, so they live apart from the results.
+    let per_method: serde_json::Map<String, serde_json::Value> = result
+        .summaries
+        .iter()
+        .map(|s| {
+            let mut ms: Vec<f64> = result
+                .trial_results
+                .iter()
+                .flat_map(|t| t.methods.iter())
+                .filter(|m| m.method == s.method)
+                .map(|m| m.runtime_ms)
+                .collect();
+            ms.sort_by(f64::total_cmp);
+            let median = ms.get(ms.len() / 2).copied().unwrap_or(0.0);
+            (s.method.clone(), json!({ "median_solve_ms": median }))
+        })
+        .collect();
+    let timing = json!({
+        "wall_s": wall_s,
+        "threads": threads,
+        "trials": result.trials,
+        "methods": per_method,
+    });
+    write_file(
+        &dir.join("timing.json"),
+        &serde_json::to_string_pretty(&timing)?,
+    )
+}
+
+fn print_table(result: &RunResult) {
+    println!(
+        "\n{} ({}, {} trials)",
+        result.name,
+        result.observer.name(),
+        result.trials
+    );
+    println!(
+        "{:<16}{:>8}{:>14}{:>14}{:>16}{:>16}",
+        "median", "solved", "rot (deg)", "trans (mm)", "position (mm)", "varied (mm)"
+    );
+    let pick = [0usize, 1, 4, 5];
+    for s in &result.summaries {
+        print!(
+            "{:<16}{:>8}",
+            s.method,
+            format!("{}/{}", s.solved, s.solved + s.failed)
+        );
+        for (k, width) in pick.iter().zip([14, 14, 16, 16]) {
+            match &s.metrics[*k].1 {
+                Some(m) => print!("{:>width$.5}", m.median),
+                None => print!("{:>width$}", "-"),
+            }
+        }
+        println!();
+    }
+    for t in result.thresholds.iter().filter(|t| !t.passed) {
+        match t.value {
+            Some(v) => println!(
+                "FAIL {} {} {} = {v:.6} > {} (by {:.6}, {:.1}x)",
+                t.method,
+                t.metric,
+                t.statistic,
+                t.limit,
+                v - t.limit,
+                if t.limit > 0.0 {
+                    v / t.limit
+                } else {
+                    f64::INFINITY
+                }
+            ),
+            None => println!(
+                "FAIL {} {} {}: no trial produced it (limit {})",
+                t.method, t.metric, t.statistic, t.limit
+            ),
+        }
+    }
+    let passed = result.thresholds.iter().filter(|t| t.passed).count();
+    if !result.thresholds.is_empty() {
+        println!("thresholds: {passed} of {} held", result.thresholds.len());
+    }
+}

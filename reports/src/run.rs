@@ -1,0 +1,320 @@
+//! Reports of a scenario run: `summary.json`, `trials.csv`, `report.md`, an SVG plot of every
+//! trial's errors per method, and JUnit XML of the thresholds. Nothing here holds a timestamp,
+//! host name or timing, so two runs of one scenario compare byte for byte.
+
+use std::fmt::Write as _;
+
+use handeye_scenarios::runner::{GroupStats, METRICS, PositioningTable, RunResult};
+use plotters::prelude::*;
+
+use crate::PlotError;
+
+/// The whole result as pretty JSON (summaries, thresholds, Table 1, every trial).
+pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
+    serde_json::to_string_pretty(result)
+}
+
+/// One row per trial and method: status, every metric, the rank flag and the failure message.
+pub fn trials_csv(result: &RunResult) -> String {
+    let mut out = format!(
+        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message\n",
+        METRICS.join(",")
+    );
+    for t in &result.trial_results {
+        for m in &t.methods {
+            let metrics = match &m.metrics {
+                Some(v) => v
+                    .iter()
+                    .map(|x| x.map_or(String::new(), |x| format!("{x:.9}")))
+                    .collect::<Vec<_>>()
+                    .join(","),
+                None => ",".repeat(METRICS.len() - 1),
+            };
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{},{metrics},\"{}\"",
+                t.trial,
+                m.method,
+                if m.error.is_some() { "error" } else { "ok" },
+                m.rank_deficient,
+                t.stations_lost,
+                t.pixel_error_px
+                    .map_or(String::new(), |e| format!("{e:.6}")),
+                m.error.as_deref().unwrap_or("").replace('"', "'")
+            );
+        }
+    }
+    out
+}
+
+fn stat_cell(result: &RunResult, method: &str, metric: usize, digits: usize) -> String {
+    result
+        .summaries
+        .iter()
+        .find(|s| s.method == method)
+        .and_then(|s| s.metrics[metric].1.as_ref())
+        .map_or("-".into(), |s| {
+            format!("{:.*} / {:.*}", digits, s.median, digits, s.p90)
+        })
+}
+
+fn group_row(out: &mut String, label: &str, g: &GroupStats) {
+    let _ = writeln!(
+        out,
+        "| {label} | {} | {:.3} | {:.3} | {:.3} | {:.3} |",
+        g.points, g.min_mm, g.max_mm, g.mean_mm, g.std_mm
+    );
+}
+
+fn table1(out: &mut String, t: &PositioningTable) {
+    for (title, groups, all) in [
+        (
+            "at the calibration orientation",
+            &t.calibration_orientation,
+            &t.calibration_orientation_all,
+        ),
+        (
+            "at varied orientations",
+            &t.varied_orientation,
+            &t.varied_orientation_all,
+        ),
+    ] {
+        let Some(all) = all else { continue };
+        let _ = writeln!(out, "`{}`, {title}:\n", t.method);
+        let _ = writeln!(
+            out,
+            "| group | points | min mm | max mm | mean mm | std mm |"
+        );
+        let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|");
+        for (i, g) in groups.iter().enumerate() {
+            group_row(out, &(i + 1).to_string(), g);
+        }
+        group_row(out, "all", all);
+        let _ = writeln!(out);
+    }
+}
+
+/// The Markdown report: set-up, per-method medians and p90s of every metric, the bound, the
+/// thresholds, the seed paper's Table 1 for trial 0, and notes.
+pub fn markdown(result: &RunResult) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "# {}\n", result.name);
+    if !result.description.is_empty() {
+        let _ = writeln!(out, "{}\n", result.description);
+    }
+    let _ = writeln!(
+        out,
+        "Observer `{}`, {} trials, seed {}; seed protocol {} stations, spread set {} stations. \
+         Pixel sigma {:.4} px{}.\n",
+        result.observer.name(),
+        result.trials,
+        result.seed,
+        result.stations.0,
+        result.stations.1,
+        result.pixel_sigma_px,
+        result
+            .measured_pixel_error_px
+            .map_or(String::new(), |m| format!(
+                " (observed minus true image positions: {m:.4} px RMS per coordinate)"
+            ))
+    );
+    let _ = writeln!(out, "## Errors (median / p90 over trials)\n");
+    let _ = writeln!(
+        out,
+        "| method | solved | T_base_cam rot deg | T_base_cam trans mm | T_ee_target rot deg | \
+         T_ee_target trans mm | positioning mm | positioning, varied mm | calibration-only mm | \
+         calibration-only, varied mm |"
+    );
+    let _ = writeln!(out, "|---|---:|{}", "---:|".repeat(METRICS.len()));
+    for s in &result.summaries {
+        let _ = write!(
+            out,
+            "| {} | {}/{} |",
+            s.method,
+            s.solved,
+            s.solved + s.failed
+        );
+        for k in 0..METRICS.len() {
+            let digits = if k % 2 == 0 && k < 4 { 4 } else { 3 };
+            let _ = write!(out, " {} |", stat_cell(result, &s.method, k, digits));
+        }
+        let _ = writeln!(out);
+    }
+    if let Some(b) = &result.cramer_rao {
+        let _ = writeln!(
+            out,
+            "| Cramer-Rao bound (RMS, spread stations) | | {:.4} | {:.3} | {:.4} | {:.3} | | | | |",
+            b.base_cam_rot_deg,
+            b.base_cam_trans_mm,
+            b.flange_target_rot_deg,
+            b.flange_target_trans_mm
+        );
+    }
+    let _ = writeln!(out, "\n![errors per trial](errors.svg)\n");
+    if !result.thresholds.is_empty() {
+        let _ = writeln!(out, "## Thresholds\n");
+        let _ = writeln!(
+            out,
+            "| method | metric | statistic | limit | value | result |"
+        );
+        let _ = writeln!(out, "|---|---|---|---:|---:|---|");
+        for t in &result.thresholds {
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} | {} | {} | {} |",
+                t.method,
+                t.metric,
+                t.statistic,
+                t.limit,
+                t.value.map_or("-".into(), |v| format!("{v:.6}")),
+                if t.passed { "pass" } else { "**FAIL**" }
+            );
+        }
+        let _ = writeln!(out);
+    }
+    if !result.table1.is_empty() {
+        let _ = writeln!(
+            out,
+            "## Positioning test, Table 1 layout (trial 0)\n\nEq. (12): each test point \
+             measured by the rig and mapped into the base by the calibration, against where the \
+             robot reports it; one group per test station.\n"
+        );
+        for t in &result.table1 {
+            table1(&mut out, t);
+        }
+    }
+    let _ = writeln!(out, "## Notes\n");
+    for s in &result.summaries {
+        if s.rank_deficient_trials > 0 {
+            let _ = writeln!(
+                out,
+                "- `{}` was rank deficient (eq. 11, one rotation axis) in {} of {} trials: its \
+                 translation along the rotation axis is the minimum-norm guess.",
+                s.method,
+                s.rank_deficient_trials,
+                s.solved + s.failed
+            );
+        }
+        if let Some(f) = &s.first_failure {
+            let _ = writeln!(
+                out,
+                "- `{}` failed {} of {} trials; first: {f}",
+                s.method,
+                s.failed,
+                s.solved + s.failed
+            );
+        }
+    }
+    out
+}
+
+/// Every trial's rotation and translation error of `T_base_cam` per method (log scale), with
+/// the median marked: two panels side by side.
+pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1100, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| PlotError(e.to_string()))?;
+        let panels = root.split_evenly((1, 2));
+        let names: Vec<&str> = result.summaries.iter().map(|s| s.method.as_str()).collect();
+        for (panel, (k, title)) in panels.iter().zip([
+            (0usize, "T_base_cam rotation error (deg)"),
+            (1, "T_base_cam translation error (mm)"),
+        ]) {
+            let points: Vec<(usize, f64)> = result
+                .trial_results
+                .iter()
+                .flat_map(|t| t.methods.iter())
+                .filter_map(|m| {
+                    let i = names.iter().position(|n| *n == m.method)?;
+                    let v = m.metrics.as_ref()?[k]?;
+                    (v > 0.0).then_some((i, v))
+                })
+                .collect();
+            let lo = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+            let hi = points.iter().map(|p| p.1).fold(0.0, f64::max);
+            let (lo, hi) = if lo.is_finite() && hi > lo {
+                (lo / 1.5, hi * 1.5)
+            } else {
+                (1e-6, 1.0)
+            };
+            let mut chart = ChartBuilder::on(panel)
+                .caption(title, ("sans-serif", 18))
+                .margin(10)
+                .x_label_area_size(90)
+                .y_label_area_size(60)
+                .build_cartesian_2d(-0.5f64..(names.len() as f64 - 0.5), (lo..hi).log_scale())
+                .map_err(|e| PlotError(e.to_string()))?;
+            chart
+                .configure_mesh()
+                .x_labels(names.len())
+                .x_label_formatter(&|x| {
+                    let i = x.round();
+                    if (x - i).abs() < 1e-6 && i >= 0.0 {
+                        names
+                            .get(i as usize)
+                            .map_or(String::new(), |s| s.to_string())
+                    } else {
+                        String::new()
+                    }
+                })
+                .x_label_style(
+                    ("sans-serif", 11)
+                        .into_font()
+                        .transform(FontTransform::Rotate90),
+                )
+                .draw()
+                .map_err(|e| PlotError(e.to_string()))?;
+            chart
+                .draw_series(points.iter().enumerate().map(|(j, &(i, v))| {
+                    // Deterministic horizontal jitter so points do not hide each other.
+                    let dx = ((j * 7919) % 41) as f64 / 41.0 * 0.5 - 0.25;
+                    Circle::new((i as f64 + dx, v), 2, BLUE.mix(0.5).filled())
+                }))
+                .map_err(|e| PlotError(e.to_string()))?;
+            for (i, s) in result.summaries.iter().enumerate() {
+                if let Some(m) = s.metrics[k].1.as_ref().filter(|m| m.median > 0.0) {
+                    chart
+                        .draw_series(LineSeries::new(
+                            [(i as f64 - 0.35, m.median), (i as f64 + 0.35, m.median)],
+                            RED.stroke_width(2),
+                        ))
+                        .map_err(|e| PlotError(e.to_string()))?;
+                }
+            }
+        }
+        root.present().map_err(|e| PlotError(e.to_string()))?;
+    }
+    Ok(svg)
+}
+
+/// JUnit XML: one test suite per scenario, one test case per threshold (named
+/// `method metric statistic <= limit`), failing with the measured value.
+pub fn junit(results: &[RunResult]) -> Result<String, quick_junit::SerializeError> {
+    use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
+    let mut report = Report::new("handeye");
+    for r in results {
+        let mut suite = TestSuite::new(r.name.clone());
+        for t in &r.thresholds {
+            let name = format!("{} {} {} <= {}", t.method, t.metric, t.statistic, t.limit);
+            let status = if t.passed {
+                TestCaseStatus::success()
+            } else {
+                let mut s = TestCaseStatus::non_success(NonSuccessKind::Failure);
+                s.set_message(format!(
+                    "{} {} {} = {} exceeds {}",
+                    t.method,
+                    t.metric,
+                    t.statistic,
+                    t.value
+                        .map_or("none (no trial produced it)".into(), |v| format!("{v:.6}")),
+                    t.limit
+                ));
+                s
+            };
+            suite.add_test_case(TestCase::new(name, status));
+        }
+        report.add_test_suite(suite);
+    }
+    report.to_string()
+}

@@ -1,0 +1,280 @@
+//! What the rig saw at one station: wgpu renders through the detector (rendered), or the exact
+//! projections of the visible board points plus Gaussian pixel noise (analytic). Both see the
+//! same points: those in both images, on the board's front face and not behind a link.
+
+use std::sync::Mutex;
+
+use handeye_sim::render::noise::{BitDepth, Blur, ImageNoise};
+use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::truth::board_truth;
+use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene};
+use handeye_solver::data::ObservedPoint;
+use handeye_solver::detect::{DetectorOptions, GrayImage, detect_stereo};
+use handeye_solver::{Pose, StereoPixel, StereoRig};
+use nalgebra::Point2;
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Normal};
+
+use crate::scenario::ImageNoiseSection;
+
+/// Detector error per image coordinate on noise-free 8-bit renders of the reference board,
+/// pixels (README, detection: 0.0011 px RMS distance to the truth over 400 images).
+pub const DETECTOR_FLOOR_PX: f64 = 0.0011;
+
+/// Detector error per DN of Gaussian read noise at a dot contrast of 204 DN (plate 0.9, dots
+/// 0.1 of 8-bit full scale) on the reference set-up's stations (dots of
+/// [`REFERENCE_DOT_RADIUS_PX`]), pixels per DN (README, detection: the noise table's slope at
+/// the reference stations).
+pub const DETECTOR_PX_PER_DN: f64 = 0.00267;
+
+/// Dot radius in the image at the reference home (7.5 mm at 0.8 m, f = 1200 px), pixels.
+pub const REFERENCE_DOT_RADIUS_PX: f64 = 11.25;
+
+/// Plate and dot reflectance of the rendered board (the difference sets the contrast).
+const PLATE_MINUS_DOT: f64 = 0.8;
+
+/// The sensor model of a scenario's `[image_noise]`.
+pub fn image_noise(section: &ImageNoiseSection) -> ImageNoise {
+    ImageNoise {
+        blur: (section.blur_sigma_px > 0.0).then_some(Blur::Gaussian {
+            sigma_px: section.blur_sigma_px,
+        }),
+        exposure: section.exposure,
+        vignetting: section.vignetting,
+        full_well_e: (section.full_well_e > 0.0).then_some(section.full_well_e),
+        read_noise_dn: section.read_noise_dn,
+        bit_depth: if section.bit_depth == 16 {
+            BitDepth::Sixteen
+        } else {
+            BitDepth::Eight
+        },
+        ..ImageNoise::default()
+    }
+}
+
+/// The detector's pixel sigma per coordinate that the README's noise table predicts for
+/// `noise` with dots of `dot_radius_px`: the noise-free floor and the read-noise slope scaled to
+/// the dot contrast in DN and to the dot size (the centroid's first-order variance grows as
+/// `((R + 3) / R)^4` with the 3 px window margin), with photon shot noise at the mean of plate
+/// and dot taken as extra read noise. Blur is not modelled (it changes the error little).
+pub fn predicted_pixel_sigma(noise: &ImageNoise, dot_radius_px: f64) -> f64 {
+    let size = |r: f64| ((r + 3.0) / r).powi(2);
+    let size_factor = size(dot_radius_px.max(1.0)) / size(REFERENCE_DOT_RADIUS_PX);
+    let full = noise.bit_depth.full_scale();
+    let contrast_dn = PLATE_MINUS_DOT * noise.exposure * noise.contrast * full;
+    let shot_var_dn = noise.full_well_e.map_or(0.0, |e| {
+        let level = 0.5 * noise.exposure;
+        level * full * full / e
+    });
+    let sigma_dn = (noise.read_noise_dn.powi(2) + shot_var_dn).sqrt();
+    let slope = DETECTOR_PX_PER_DN * 204.0 / contrast_dn * size_factor;
+    (DETECTOR_FLOOR_PX.powi(2) + (slope * sigma_dn).powi(2)).sqrt()
+}
+
+/// One station as the rig saw it, and how far its points are from the truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Seen {
+    /// The board points seen in both images, by id.
+    pub points: Vec<ObservedPoint>,
+    /// Distances of the observed from the true image positions, pixels (both images).
+    pub pixel_errors: Vec<f64>,
+}
+
+/// Why a station was not seen.
+#[derive(Debug, thiserror::Error)]
+pub enum ObserveError {
+    /// The renderer failed.
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    /// The detector found no board.
+    #[error("station {station}: {source}")]
+    Detect {
+        /// Station index in its set.
+        station: usize,
+        /// The detector's error.
+        source: handeye_solver::detect::DetectError,
+    },
+}
+
+/// Renderers for the worker threads, one slot per thread, opened on first use and closed by
+/// whoever owns the pool (not in thread-exit destructors, where graphics drivers may already be
+/// gone).
+pub struct RendererPool {
+    slots: Vec<Mutex<Option<Renderer>>>,
+}
+
+impl RendererPool {
+    /// A pool for the current rayon pool's threads.
+    pub fn for_current_threads() -> Self {
+        Self {
+            slots: (0..rayon::current_num_threads().max(1))
+                .map(|_| Mutex::new(None))
+                .collect(),
+        }
+    }
+
+    /// Runs `f` with the calling worker's renderer.
+    fn with<T>(&self, f: impl FnOnce(&mut Renderer) -> T) -> Result<T, RenderError> {
+        let index = rayon::current_thread_index().unwrap_or(0) % self.slots.len();
+        let mut slot = self.slots[index]
+            .lock()
+            .map_err(|_| RenderError::Device("a renderer's worker panicked".into()))?;
+        if slot.is_none() {
+            *slot = Some(Renderer::new()?);
+        }
+        let renderer = slot
+            .as_mut()
+            .ok_or_else(|| RenderError::Device("renderer not opened".into()))?;
+        Ok(f(renderer))
+    }
+}
+
+/// A station to observe: the board pose in the left camera and the occluding links.
+pub struct View<'a> {
+    /// True board pose in the left camera.
+    pub cam_from_target: Pose,
+    /// The base in the left camera.
+    pub cam_from_base: Pose,
+    /// The arm's links (base frame).
+    pub links: &'a [LinkBox],
+}
+
+/// The visible points of `view` with their exact image positions.
+fn visible(rig: &StereoRig, board: &DotBoard, view: &View<'_>) -> Vec<(usize, StereoPixel)> {
+    board_truth(
+        rig,
+        board,
+        &view.cam_from_target,
+        &view.cam_from_base,
+        view.links,
+    )
+    .into_iter()
+    .filter(|t| t.visible())
+    .map(|t| {
+        (
+            t.id,
+            StereoPixel {
+                left: Point2::new(t.left_px[0], t.left_px[1]),
+                right: Point2::new(t.right_px[0], t.right_px[1]),
+            },
+        )
+    })
+    .collect()
+}
+
+/// Exact projections of the visible points plus Gaussian noise of `sigma_px` per coordinate.
+pub fn analytic(
+    rig: &StereoRig,
+    board: &DotBoard,
+    view: &View<'_>,
+    sigma_px: f64,
+    rng: &mut impl Rng,
+) -> Seen {
+    let normal = Normal::new(0.0, sigma_px).ok();
+    let mut draw = || normal.map_or(0.0, |n| n.sample(rng));
+    let mut pixel_errors = Vec::new();
+    let points = visible(rig, board, view)
+        .into_iter()
+        .map(|(id, exact)| {
+            let pixel = StereoPixel {
+                left: Point2::new(exact.left.x + draw(), exact.left.y + draw()),
+                right: Point2::new(exact.right.x + draw(), exact.right.y + draw()),
+            };
+            pixel_errors.push((pixel.left - exact.left).norm());
+            pixel_errors.push((pixel.right - exact.right).norm());
+            ObservedPoint { id, pixel }
+        })
+        .collect();
+    Seen {
+        points,
+        pixel_errors,
+    }
+}
+
+/// The exact, noise-free observation of `view` (for the calibration-only positioning test).
+pub fn exact(rig: &StereoRig, board: &DotBoard, view: &View<'_>) -> Vec<ObservedPoint> {
+    visible(rig, board, view)
+        .into_iter()
+        .map(|(id, pixel)| ObservedPoint { id, pixel })
+        .collect()
+}
+
+/// Renders `view`, applies `noise` (one stream per image from `rng`) and detects the board.
+pub fn rendered(
+    renderers: &RendererPool,
+    rig: &StereoRig,
+    board: &DotBoard,
+    view: &View<'_>,
+    noise: &ImageNoise,
+    station: usize,
+    rng: &mut impl Rng,
+) -> Result<Seen, ObserveError> {
+    let frame = renderers.with(|renderer| {
+        renderer.render(&Scene {
+            rig,
+            pattern: board,
+            cam_from_target: view.cam_from_target,
+            cam_from_base: view.cam_from_base,
+            links: view.links,
+            background: 0.3,
+            link_albedo: 0.55,
+        })
+    })??;
+    let full = noise.bit_depth.full_scale() as f32;
+    let mut gray = |image| -> Result<GrayImage, ObserveError> {
+        // A fast generator per image, seeded from the trial's image stream: a million
+        // Gaussian samples per image from ChaCha would cost more than rendering.
+        let mut fast = rand::rngs::SmallRng::from_rng(&mut *rng);
+        let samples = noise
+            .apply(image, &mut fast)
+            .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
+        GrayImage::new(
+            samples.width() as usize,
+            samples.height() as usize,
+            samples.as_raw(),
+            full,
+        )
+        .map_err(|source| ObserveError::Detect { station, source })
+    };
+    let (left, right) = (gray(&frame.left)?, gray(&frame.right)?);
+    let found = detect_stereo(rig, &left, &right, &board.grid, &DetectorOptions::default())
+        .map_err(|source| ObserveError::Detect { station, source })?;
+    let truth = visible(rig, board, view);
+    let mut pixel_errors = Vec::new();
+    for dot in &found.dots {
+        if let Some((_, exact)) = truth.iter().find(|(id, _)| *id == dot.id) {
+            pixel_errors.push((dot.pixel.left - exact.left).norm());
+            pixel_errors.push((dot.pixel.right - exact.right).norm());
+        }
+    }
+    Ok(Seen {
+        points: found
+            .dots
+            .iter()
+            .map(|d| ObservedPoint {
+                id: d.id,
+                pixel: d.pixel,
+            })
+            .collect(),
+        pixel_errors,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The prediction reproduces the README's noise table at the reference stations within
+    /// 10 %.
+    #[test]
+    fn prediction_matches_the_noise_table() {
+        for (dn, table) in [(2.0, 0.0055), (8.0, 0.0213)] {
+            let noise = ImageNoise {
+                read_noise_dn: dn,
+                ..ImageNoise::default()
+            };
+            let p = predicted_pixel_sigma(&noise, REFERENCE_DOT_RADIUS_PX);
+            assert!((p / table - 1.0).abs() < 0.1, "{dn} DN: {p} vs {table}");
+        }
+    }
+}

@@ -1,0 +1,971 @@
+//! Running a scenario: the set-up from the file, one seeded trial per index (independent
+//! streams for station poses, joint error and image noise), every method on its fair protocol,
+//! the metrics, their summaries and the thresholds.
+//!
+//! Fair comparison: `xie-peng` and `xie-peng-ls` get the seed protocol (home, pure translations,
+//! rotations about the flange origin); the AX=XB / AX=YB methods and `ml-refine` get well-spread
+//! stations, as many as the seed protocol has unless the file says otherwise.
+
+use std::time::Instant;
+
+use handeye_sim::arm::ik::IkOptions;
+use handeye_sim::arm::joint_error::{DhSigma, JointErrorModel, RobotStation};
+use handeye_sim::arm::protocol::{self, SpreadOptions, StationCheck, Stations};
+use handeye_sim::arm::{Arm, Joints, presets};
+use handeye_sim::render::noise::ImageNoise;
+use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::truth::board_truth;
+use handeye_sim::render::{LinkBox, arm_links};
+use handeye_solver::data::{ObservedPoint, StationObservation};
+use handeye_solver::detect::DotGrid;
+use handeye_solver::refine::{PoseSigma, SolutionSigma, cramer_rao_bound};
+use handeye_solver::{
+    Board, CalibrationData, HandEyeTransforms, Method, Pose, SolveOptions, StereoRig, calibrate,
+};
+use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal, StandardNormal};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::observer::{self, RendererPool, Seen, View};
+use crate::scenario::{Observer, Scenario, ScenarioError};
+use crate::stats::Summary;
+
+/// The metrics of one method in one trial, in this order everywhere.
+pub const METRICS: [&str; 8] = [
+    "base_cam_rot_deg",
+    "base_cam_trans_mm",
+    "flange_target_rot_deg",
+    "flange_target_trans_mm",
+    "positioning_mm",
+    "positioning_varied_mm",
+    "calibration_positioning_mm",
+    "calibration_positioning_varied_mm",
+];
+
+/// Half-width of the arm's link boxes, metres.
+const LINK_HALF_WIDTH_M: f64 = 0.04;
+
+/// Joints near which the home pose is looked for (elbow up, wrist towards the rig).
+const HOME_HINT: [f64; 6] = [0.2, -0.3, 0.3, 0.0, 0.8, 0.0];
+
+/// Tries per random test station before the trial gives up on it.
+const TEST_STATION_ATTEMPTS: usize = 50;
+
+/// Everything fixed before the trials: the arm, rig, board, truth and seed protocol.
+pub struct Experiment {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Observer used (the file's, or an override).
+    pub observer: Observer,
+    /// Trials to run (the file's, or an override).
+    pub trials: usize,
+    arm: Arm,
+    rig: StereoRig,
+    board: DotBoard,
+    truth: HandEyeTransforms,
+    home: Joints,
+    seed: Stations,
+    spread0: Stations,
+    spread_count: usize,
+    spread_options: SpreadOptions,
+    joint_error: JointErrorModel,
+    joint_offset_sigma_rad: f64,
+    image_noise: ImageNoise,
+    /// Pixel sigma of the analytic observer, or the one the noise table predicts for the
+    /// rendered observer's image noise, pixels.
+    pub pixel_sigma_px: f64,
+    bound: Option<SolutionSigma>,
+}
+
+/// Accepts a station only if the board shows at least `min_points` points to both cameras.
+struct BoardInView<'a> {
+    rig: &'a StereoRig,
+    board: &'a DotBoard,
+    cam_from_base: Pose,
+    flange_from_target: Pose,
+    min_points: usize,
+}
+
+impl StationCheck for BoardInView<'_> {
+    fn check(&self, arm: &Arm, q: &Joints) -> Result<(), String> {
+        let cam_from_target = self.cam_from_base * arm.forward(q) * self.flange_from_target;
+        let links = arm_links(arm, q, LINK_HALF_WIDTH_M);
+        let seen = board_truth(
+            self.rig,
+            self.board,
+            &cam_from_target,
+            &self.cam_from_base,
+            &links,
+        )
+        .iter()
+        .filter(|t| t.visible())
+        .count();
+        if seen >= self.min_points {
+            Ok(())
+        } else {
+            Err(format!(
+                "only {seen} board points are in view of both cameras (need {})",
+                self.min_points
+            ))
+        }
+    }
+}
+
+impl Experiment {
+    /// Builds the set-up of `scenario`, with optional overrides of the observer and trial
+    /// count. Impossible set-ups (home out of reach, board out of view, unreachable protocol)
+    /// are errors naming the key that causes them.
+    pub fn new(
+        scenario: Scenario,
+        observer: Option<Observer>,
+        trials: Option<usize>,
+    ) -> Result<Self, ScenarioError> {
+        let f = &scenario.file;
+        let arm = presets::by_name(&f.robot.preset)
+            .ok_or_else(|| scenario.error_at(&["robot", "preset"], "unknown preset".into()))?;
+        let g = &f.rig;
+        let rig = StereoRig {
+            focal_px: g.focal_px,
+            left_cx_px: g.left_cx_px,
+            right_cx_px: g.right_cx_px,
+            cy_px: g.cy_px,
+            baseline_m: g.baseline_mm * 1e-3,
+            width_px: g.width_px,
+            height_px: g.height_px,
+        };
+        let position = Vector3::from(g.position_mm) * 1e-3;
+        let view = Vector3::from(g.looks_at_mm) * 1e-3 - position;
+        let base_from_cam = Pose::from_parts(
+            Translation3::from(position),
+            UnitQuaternion::face_towards(&view, &-Vector3::z()),
+        );
+        let b = &f.board;
+        let grid = DotGrid {
+            cols: b.cols,
+            rows: b.rows,
+            pitch_m: b.pitch_mm * 1e-3,
+            dot_radius_m: b.dot_radius_mm * 1e-3,
+            marker_radius_m: b.marker_radius_mm * 1e-3,
+        };
+        let board = DotBoard {
+            grid,
+            margin_m: grid.pitch_m,
+            ..DotBoard::reference()
+        };
+        let [roll, pitch, yaw] = b.mount_rpy_deg.map(f64::to_radians);
+        let flange_from_target = Pose::from_parts(
+            Translation3::from(Vector3::from(b.mount_mm) * 1e-3),
+            UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+        );
+        let truth = HandEyeTransforms {
+            base_from_cam,
+            flange_from_target,
+        };
+        let p = &f.protocol;
+        // Board facing the rig with the reference set-up's slight tilt.
+        let cam_from_target_home = Pose::from_parts(
+            Translation3::from(Vector3::from(p.home_in_camera_mm) * 1e-3),
+            UnitQuaternion::from_euler_angles(std::f64::consts::PI + 0.05, 0.08, 0.02),
+        );
+        let home_pose = base_from_cam * cam_from_target_home * flange_from_target.inverse();
+        let home_key = ["protocol", "home_in_camera_mm"];
+        let home = arm
+            .inverse(&home_pose, &Joints::from(HOME_HINT), &IkOptions::default())
+            .map_err(|e| {
+                scenario.error_at(
+                    &home_key,
+                    format!("the {} cannot reach the home pose: {e}", arm.name),
+                )
+            })?;
+        let check = BoardInView {
+            rig: &rig,
+            board: &board,
+            cam_from_base: base_from_cam.inverse(),
+            flange_from_target,
+            min_points: (grid.cols * grid.rows / 2).max(12),
+        };
+        check.check(&arm, &home).map_err(|e| {
+            scenario.error_at(&home_key, format!("the board is not in view at home: {e}"))
+        })?;
+        let seed = protocol::seed(
+            &arm,
+            &home,
+            p.seed_translation_mm * 1e-3,
+            p.seed_rotation_deg.to_radians(),
+            &check,
+        )
+        .map_err(|e| {
+            scenario.error_at(
+                &["protocol", "seed_translation_mm"],
+                format!("the seed protocol is not feasible: {e}"),
+            )
+        })?;
+        let spread_count = if p.spread_stations == 0 {
+            seed.joints.len()
+        } else {
+            p.spread_stations
+        };
+        let spread_options = SpreadOptions {
+            min_angle_rad: p.spread_min_angle_deg.to_radians(),
+            max_angle_rad: p.spread_max_angle_deg.to_radians(),
+            max_shift_m: p.spread_shift_mm * 1e-3,
+            ..SpreadOptions::default()
+        };
+        // A dry run of trial 0's spread stations: an impossible spread fails here, not in
+        // every trial; its true poses give the Cramer-Rao bound.
+        let spread0 = protocol::spread(
+            &arm,
+            &home,
+            spread_count,
+            &spread_options,
+            &check,
+            &mut stream(f.seed, 0, Stream::Poses),
+        )
+        .map_err(|e| {
+            scenario.error_at(
+                &["protocol", "spread_max_angle_deg"],
+                format!("cannot place {spread_count} spread stations: {e}"),
+            )
+        })?;
+        let r = &f.robot;
+        let reported_pose_sigma = (r.reported_rotation_sigma_deg > 0.0
+            || r.reported_translation_sigma_mm > 0.0)
+            .then(|| PoseSigma {
+                rotation_rad: r.reported_rotation_sigma_deg.to_radians(),
+                translation_m: r.reported_translation_sigma_mm * 1e-3,
+            });
+        let joint_error = JointErrorModel {
+            encoder_sigma_rad: [r.encoder_sigma_deg.to_radians(); 6],
+            joint_offsets_rad: [0.0; 6],
+            dh_sigma: DhSigma {
+                length_m: r.dh_length_sigma_mm * 1e-3,
+                angle_rad: r.dh_angle_sigma_deg.to_radians(),
+            },
+            reported_pose_sigma,
+        };
+        let observer = observer.unwrap_or(f.observer);
+        let image_noise = observer::image_noise(&f.image_noise);
+        let pixel_sigma_px = match (observer, f.analytic.pixel_sigma_px) {
+            (Observer::Analytic, Some(s)) => s,
+            _ => observer::predicted_pixel_sigma(
+                &image_noise,
+                g.focal_px * grid.dot_radius_m / (p.home_in_camera_mm[2] * 1e-3),
+            ),
+        };
+        let bound = cramer_rao_bound(
+            &rig,
+            &grid.model(),
+            &spread0.base_from_flange,
+            &base_from_cam,
+            &flange_from_target,
+            pixel_sigma_px,
+            reported_pose_sigma,
+        )
+        .ok()
+        .map(|b| b.sigma);
+        let trials = trials.unwrap_or(f.trials);
+        Ok(Self {
+            observer,
+            trials,
+            arm,
+            rig,
+            board,
+            truth,
+            home,
+            seed,
+            spread0,
+            spread_count,
+            spread_options,
+            joint_error,
+            joint_offset_sigma_rad: r.joint_offset_sigma_deg.to_radians(),
+            image_noise,
+            pixel_sigma_px,
+            bound,
+            scenario,
+        })
+    }
+}
+
+impl Experiment {
+    /// Stations `render_station` numbers: the seed protocol's, then trial 0's spread stations.
+    pub fn station_count(&self) -> usize {
+        self.seed.joints.len() + self.spread0.joints.len()
+    }
+
+    /// Renders station `index` (see [`Experiment::station_count`]) with an exact robot, image
+    /// noise `noise` drawn from `seed` (one stream per image), and its ground truth.
+    pub fn render_station(
+        &self,
+        index: usize,
+        noise: &ImageNoise,
+        seed: u64,
+    ) -> Result<crate::station::RenderedStation, crate::station::StationError> {
+        use crate::station::{RenderedStation, StationError, StationTruth, rows};
+        noise.validate()?;
+        let count = self.station_count();
+        let q = *self
+            .seed
+            .joints
+            .iter()
+            .chain(&self.spread0.joints)
+            .nth(index)
+            .ok_or(StationError::NoSuchStation { index, count })?;
+        let base_from_flange = self.arm.forward(&q);
+        let cam_from_base = self.truth.base_from_cam.inverse();
+        let cam_from_target = cam_from_base * base_from_flange * self.truth.flange_from_target;
+        let links = arm_links(&self.arm, &q, LINK_HALF_WIDTH_M);
+        let mut renderer = handeye_sim::render::Renderer::new()?;
+        let frame = renderer.render(&handeye_sim::render::Scene {
+            rig: &self.rig,
+            pattern: &self.board,
+            cam_from_target,
+            cam_from_base,
+            links: &links,
+            background: 0.3,
+            link_albedo: 0.55,
+        })?;
+        let mut left_rng = ChaCha8Rng::seed_from_u64(seed);
+        left_rng.set_stream(2 * index as u64);
+        let mut right_rng = ChaCha8Rng::seed_from_u64(seed);
+        right_rng.set_stream(2 * index as u64 + 1);
+        let left = noise.apply(&frame.left, &mut left_rng)?;
+        let right = noise.apply(&frame.right, &mut right_rng)?;
+        Ok(RenderedStation {
+            left,
+            right,
+            bit_depth: noise.bit_depth,
+            truth: StationTruth {
+                station: index,
+                rig: self.rig,
+                joints_rad: std::array::from_fn(|i| q[i]),
+                t_base_cam: rows(&self.truth.base_from_cam),
+                t_base_ee: rows(&base_from_flange),
+                t_ee_target: rows(&self.truth.flange_from_target),
+                t_cam_target: rows(&cam_from_target),
+                points: board_truth(
+                    &self.rig,
+                    &self.board,
+                    &cam_from_target,
+                    &cam_from_base,
+                    &links,
+                ),
+            },
+            adapter: renderer.adapter().to_owned(),
+        })
+    }
+
+    /// The sensor model of the file's `[image_noise]`.
+    pub fn image_noise(&self) -> ImageNoise {
+        self.image_noise
+    }
+}
+
+/// The independent random streams of a trial.
+#[derive(Clone, Copy)]
+enum Stream {
+    /// Spread and test station poses.
+    Poses = 0,
+    /// Joint offsets, DH errors, encoder and reported-pose noise.
+    Robot = 1,
+    /// Image or pixel noise.
+    Images = 2,
+}
+
+fn stream(seed: u64, trial: usize, which: Stream) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(((trial as u64) << 8) | which as u64);
+    rng
+}
+
+/// Distances of one group of test points (one test station), millimetres.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GroupStats {
+    /// Points in the group.
+    pub points: usize,
+    /// Smallest distance, mm.
+    pub min_mm: f64,
+    /// Largest distance, mm.
+    pub max_mm: f64,
+    /// Mean distance, mm.
+    pub mean_mm: f64,
+    /// Standard deviation of the distances, mm.
+    pub std_mm: f64,
+}
+
+impl GroupStats {
+    fn of(d: &[f64]) -> Option<Self> {
+        if d.is_empty() {
+            return None;
+        }
+        let n = d.len() as f64;
+        let mean = d.iter().sum::<f64>() / n;
+        let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+        Some(Self {
+            points: d.len(),
+            min_mm: d.iter().copied().fold(f64::INFINITY, f64::min),
+            max_mm: d.iter().copied().fold(0.0, f64::max),
+            mean_mm: mean,
+            std_mm: var.sqrt(),
+        })
+    }
+}
+
+/// The seed paper's Table 1 for one method: per test group and for all points together.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PositioningTable {
+    /// The method.
+    pub method: String,
+    /// Groups at the calibration orientation.
+    pub calibration_orientation: Vec<GroupStats>,
+    /// All of them together.
+    pub calibration_orientation_all: Option<GroupStats>,
+    /// Groups at varied orientations.
+    pub varied_orientation: Vec<GroupStats>,
+    /// All of them together.
+    pub varied_orientation_all: Option<GroupStats>,
+}
+
+/// One method's outcome in one trial.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MethodTrial {
+    /// The method.
+    pub method: String,
+    /// The metrics in [`METRICS`] order (`None`: not computable, e.g. no test points).
+    pub metrics: Option<Vec<Option<f64>>>,
+    /// The method's error, when it failed.
+    pub error: Option<String>,
+    /// Whether its equations were rank deficient (the literal `xie-peng`'s eq. 11).
+    pub rank_deficient: bool,
+    /// Solve time, milliseconds (kept out of the results files).
+    #[serde(skip)]
+    pub runtime_ms: f64,
+}
+
+/// One trial.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrialResult {
+    /// Trial index.
+    pub trial: usize,
+    /// Stations that could not be observed (detector failures) or placed.
+    pub stations_lost: usize,
+    /// RMS of the observed minus true image positions per coordinate, pixels.
+    pub pixel_error_px: Option<f64>,
+    /// Every method.
+    pub methods: Vec<MethodTrial>,
+    /// Table 1 (kept for trial 0 only).
+    #[serde(skip)]
+    pub tables: Vec<PositioningTable>,
+}
+
+/// A method's summary over trials.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MethodSummary {
+    /// The method.
+    pub method: String,
+    /// Trials it solved.
+    pub solved: usize,
+    /// Trials it failed.
+    pub failed: usize,
+    /// Its first failure's message.
+    pub first_failure: Option<String>,
+    /// Trials in which it was rank deficient.
+    pub rank_deficient_trials: usize,
+    /// Per metric in [`METRICS`] order: the summary over the trials that have it.
+    pub metrics: Vec<(String, Option<Summary>)>,
+}
+
+/// One threshold and whether it held.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ThresholdCheck {
+    /// The method.
+    pub method: String,
+    /// The metric (or `failure_fraction`).
+    pub metric: String,
+    /// The statistic (`median`, `mean`, `p90`, `max`, or `fraction`).
+    pub statistic: String,
+    /// The limit.
+    pub limit: f64,
+    /// The measured value (`None`: no trial produced the metric).
+    pub value: Option<f64>,
+    /// Whether `value <= limit`.
+    pub passed: bool,
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunResult {
+    /// Scenario name.
+    pub name: String,
+    /// Its description.
+    pub description: String,
+    /// Observer used.
+    pub observer: Observer,
+    /// Master seed.
+    pub seed: u64,
+    /// Trials run.
+    pub trials: usize,
+    /// Pixel sigma of the analytic observer, or the noise table's prediction for the rendered
+    /// one, pixels.
+    pub pixel_sigma_px: f64,
+    /// Observed minus true image positions over all trials, per coordinate RMS, pixels.
+    pub measured_pixel_error_px: Option<f64>,
+    /// Stations of the seed protocol, and of the spread set.
+    pub stations: (usize, usize),
+    /// The Cramer-Rao bound of the spread stations at `pixel_sigma_px`.
+    pub cramer_rao: Option<SolutionSigma>,
+    /// Per method.
+    pub summaries: Vec<MethodSummary>,
+    /// Every threshold of the file.
+    pub thresholds: Vec<ThresholdCheck>,
+    /// Table 1 of trial 0, per method.
+    pub table1: Vec<PositioningTable>,
+    /// Every trial.
+    pub trial_results: Vec<TrialResult>,
+}
+
+impl RunResult {
+    /// Whether every threshold held.
+    pub fn passed(&self) -> bool {
+        self.thresholds.iter().all(|t| t.passed)
+    }
+}
+
+/// A station as commanded, what the robot did, and what the rig saw.
+struct Observed {
+    robot: RobotStation,
+    seen: Option<Seen>,
+    exact: Vec<ObservedPoint>,
+}
+
+impl Experiment {
+    fn observe(
+        &self,
+        renderers: &RendererPool,
+        real: &Arm,
+        model: &JointErrorModel,
+        joints: &[Joints],
+        robot_rng: &mut ChaCha8Rng,
+        image_rng: &mut ChaCha8Rng,
+    ) -> Vec<Observed> {
+        let cam_from_base = self.truth.base_from_cam.inverse();
+        joints
+            .iter()
+            .enumerate()
+            .map(|(i, q)| {
+                let robot = model.station(&self.arm, real, q, robot_rng);
+                let links: Vec<LinkBox> = arm_links(real, &robot.true_joints, LINK_HALF_WIDTH_M);
+                let view = View {
+                    cam_from_target: cam_from_base
+                        * robot.true_base_from_flange
+                        * self.truth.flange_from_target,
+                    cam_from_base,
+                    links: &links,
+                };
+                let seen = match self.observer {
+                    Observer::Analytic => Some(observer::analytic(
+                        &self.rig,
+                        &self.board,
+                        &view,
+                        self.pixel_sigma_px,
+                        image_rng,
+                    )),
+                    Observer::Rendered => observer::rendered(
+                        renderers,
+                        &self.rig,
+                        &self.board,
+                        &view,
+                        &self.image_noise,
+                        i,
+                        image_rng,
+                    )
+                    .ok(),
+                };
+                Observed {
+                    robot,
+                    exact: observer::exact(&self.rig, &self.board, &view),
+                    seen,
+                }
+            })
+            .collect()
+    }
+
+    /// Random reachable test stations around home: at the calibration orientation (shifted
+    /// only) or at a varied one (shifted and rotated by the evaluation angle).
+    fn test_stations(&self, varied: bool, rng: &mut ChaCha8Rng) -> Vec<Joints> {
+        let e = &self.scenario.file.evaluation;
+        let home = self.arm.forward(&self.home);
+        let check = self.check();
+        let mut out = Vec::new();
+        for _ in 0..e.groups {
+            for _ in 0..TEST_STATION_ATTEMPTS {
+                let shift: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
+                let shift = shift.normalize() * (e.shift_mm * 1e-3 * rng.random::<f64>());
+                let mut pose = Translation3::from(shift) * home;
+                if varied {
+                    let axis: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
+                    pose *= UnitQuaternion::from_axis_angle(
+                        &Unit::new_normalize(axis),
+                        e.rotation_deg.to_radians(),
+                    );
+                }
+                if let Ok(q) = protocol::reach(&self.arm, &[pose], &self.home, &check) {
+                    out.push(q[0]);
+                    break;
+                }
+            }
+        }
+        out
+    }
+
+    fn check(&self) -> BoardInView<'_> {
+        BoardInView {
+            rig: &self.rig,
+            board: &self.board,
+            cam_from_base: self.truth.base_from_cam.inverse(),
+            flange_from_target: self.truth.flange_from_target,
+            min_points: (self.board.grid.cols * self.board.grid.rows / 2).max(12),
+        }
+    }
+
+    fn trial(&self, renderers: &RendererPool, t: usize) -> TrialResult {
+        let f = &self.scenario.file;
+        let mut poses = stream(f.seed, t, Stream::Poses);
+        let mut robot_rng = stream(f.seed, t, Stream::Robot);
+        let mut image_rng = stream(f.seed, t, Stream::Images);
+        let mut model = self.joint_error;
+        if let Some(n) = Normal::new(0.0, self.joint_offset_sigma_rad)
+            .ok()
+            .filter(|_| self.joint_offset_sigma_rad > 0.0)
+        {
+            model.joint_offsets_rad = std::array::from_fn(|_| n.sample(&mut robot_rng));
+        }
+        let real = model.realise(&self.arm, &mut robot_rng);
+        let spread = protocol::spread(
+            &self.arm,
+            &self.home,
+            self.spread_count,
+            &self.spread_options,
+            &self.check(),
+            &mut poses,
+        );
+        let tests_fixed = self.test_stations(false, &mut poses);
+        let tests_varied = self.test_stations(true, &mut poses);
+        let mut lost = 0;
+        // Only the station sets some method uses are observed (rendering is the cost).
+        let seeded = |m: &Method| matches!(m, Method::XiePeng | Method::XiePengLs);
+        let needs_seed = self.scenario.methods.iter().any(seeded);
+        let needs_spread = self.scenario.methods.iter().any(|m| !seeded(m));
+        let seed_obs = if needs_seed {
+            self.observe(
+                renderers,
+                &real,
+                &model,
+                &self.seed.joints,
+                &mut robot_rng,
+                &mut image_rng,
+            )
+        } else {
+            Vec::new()
+        };
+        let spread_obs = match &spread {
+            Ok(s) if needs_spread => self.observe(
+                renderers,
+                &real,
+                &model,
+                &s.joints,
+                &mut robot_rng,
+                &mut image_rng,
+            ),
+            Ok(_) => Vec::new(),
+            Err(_) => {
+                lost += self.spread_count;
+                Vec::new()
+            }
+        };
+        let fixed_obs = self.observe(
+            renderers,
+            &real,
+            &model,
+            &tests_fixed,
+            &mut robot_rng,
+            &mut image_rng,
+        );
+        let varied_obs = self.observe(
+            renderers,
+            &real,
+            &model,
+            &tests_varied,
+            &mut robot_rng,
+            &mut image_rng,
+        );
+        let groups = f.evaluation.groups;
+        lost += 2 * groups - tests_fixed.len() - tests_varied.len();
+        let all = [&seed_obs, &spread_obs, &fixed_obs, &varied_obs];
+        lost += all
+            .iter()
+            .flat_map(|s| s.iter())
+            .filter(|o| o.seen.is_none())
+            .count();
+        let errors: Vec<f64> = all
+            .iter()
+            .flat_map(|s| s.iter())
+            .filter_map(|o| o.seen.as_ref())
+            .flat_map(|s| s.pixel_errors.iter().copied())
+            .collect();
+        let pixel_error_px = (!errors.is_empty()).then(|| {
+            (errors.iter().map(|e| e * e).sum::<f64>() / (2 * errors.len()) as f64).sqrt()
+        });
+        let model_board = self.board.grid.model();
+        let data_of = |obs: &[Observed], protocol| CalibrationData {
+            rig: self.rig,
+            board: model_board.clone(),
+            stations: obs
+                .iter()
+                .filter_map(|o| {
+                    o.seen.as_ref().map(|s| StationObservation {
+                        base_from_flange: o.robot.reported_base_from_flange,
+                        points: s.points.clone(),
+                    })
+                })
+                .collect(),
+            protocol,
+        };
+        let seed_complete = seed_obs.iter().all(|o| o.seen.is_some());
+        let seed_data = data_of(&seed_obs, seed_complete.then(|| self.seed.protocol.clone()));
+        let spread_data = data_of(&spread_obs, None);
+        let mut tables = Vec::new();
+        let methods = self
+            .scenario
+            .methods
+            .iter()
+            .map(|&method| {
+                let mut options = SolveOptions::default();
+                if method == Method::XiePeng {
+                    options.seed.allow_min_norm = true;
+                }
+                let data = match method {
+                    Method::XiePeng | Method::XiePengLs => &seed_data,
+                    _ => &spread_data,
+                };
+                let started = Instant::now();
+                let solution = calibrate(method, data, &options);
+                let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
+                match solution {
+                    Ok(s) => {
+                        let rank_deficient = s.conditions.iter().any(|c| {
+                            c.step == handeye_solver::seed::EQ11_STEP
+                                && c.relative_min_singular_value < options.seed.rank_tol
+                        });
+                        let est = s.transforms();
+                        let e = s.errors_against(&self.truth);
+                        let measured = |obs: &[Observed]| {
+                            positioning(&self.rig, &model_board, &est, obs, false)
+                        };
+                        let exact = |obs: &[Observed]| {
+                            positioning(&self.rig, &model_board, &est, obs, true)
+                        };
+                        let (fixed, varied) = (measured(&fixed_obs), measured(&varied_obs));
+                        let mean_of = |groups: &[Vec<f64>]| {
+                            let all: Vec<f64> = groups.iter().flatten().copied().collect();
+                            GroupStats::of(&all).map(|g| g.mean_mm)
+                        };
+                        let metrics = vec![
+                            Some(e.base_cam_rot_deg),
+                            Some(e.base_cam_trans_mm),
+                            Some(e.flange_target_rot_deg),
+                            Some(e.flange_target_trans_mm),
+                            mean_of(&fixed),
+                            mean_of(&varied),
+                            mean_of(&exact(&fixed_obs)),
+                            mean_of(&exact(&varied_obs)),
+                        ];
+                        if t == 0 {
+                            tables.push(table(method, &fixed, &varied));
+                        }
+                        MethodTrial {
+                            method: method.name().into(),
+                            metrics: Some(metrics),
+                            error: None,
+                            rank_deficient,
+                            runtime_ms,
+                        }
+                    }
+                    Err(e) => MethodTrial {
+                        method: method.name().into(),
+                        metrics: None,
+                        error: Some(e.to_string()),
+                        rank_deficient: false,
+                        runtime_ms,
+                    },
+                }
+            })
+            .collect();
+        TrialResult {
+            trial: t,
+            stations_lost: lost,
+            pixel_error_px,
+            methods,
+            tables,
+        }
+    }
+
+    /// Runs every trial on the current rayon pool, calling `progress` after each. The result
+    /// does not depend on the number of threads.
+    pub fn run(&self, progress: &(dyn Fn() + Sync)) -> RunResult {
+        let renderers = RendererPool::for_current_threads();
+        let trials: Vec<TrialResult> = (0..self.trials)
+            .into_par_iter()
+            .map(|t| {
+                let r = self.trial(&renderers, t);
+                progress();
+                r
+            })
+            .collect();
+        self.summarise(trials)
+    }
+
+    fn summarise(&self, mut trials: Vec<TrialResult>) -> RunResult {
+        let f = &self.scenario.file;
+        let summaries: Vec<MethodSummary> = self
+            .scenario
+            .methods
+            .iter()
+            .map(|m| {
+                let mine: Vec<&MethodTrial> = trials
+                    .iter()
+                    .flat_map(|t| t.methods.iter())
+                    .filter(|r| r.method == m.name())
+                    .collect();
+                let metrics = METRICS
+                    .iter()
+                    .enumerate()
+                    .map(|(k, name)| {
+                        let values: Vec<f64> = mine
+                            .iter()
+                            .filter_map(|r| r.metrics.as_ref().and_then(|v| v[k]))
+                            .collect();
+                        (name.to_string(), Summary::of(&values))
+                    })
+                    .collect();
+                MethodSummary {
+                    method: m.name().into(),
+                    solved: mine.iter().filter(|r| r.error.is_none()).count(),
+                    failed: mine.iter().filter(|r| r.error.is_some()).count(),
+                    first_failure: mine.iter().find_map(|r| r.error.clone()),
+                    rank_deficient_trials: mine.iter().filter(|r| r.rank_deficient).count(),
+                    metrics,
+                }
+            })
+            .collect();
+        let mut thresholds = Vec::new();
+        for (name, limits) in &f.thresholds {
+            let Some(summary) = summaries.iter().find(|s| &s.method == name) else {
+                continue;
+            };
+            for (metric, limit) in limits.all() {
+                let found = summary
+                    .metrics
+                    .iter()
+                    .find(|(m, _)| m == metric)
+                    .and_then(|(_, s)| *s);
+                for (statistic, bound) in limit.all() {
+                    let value = found.as_ref().map(|s| match statistic {
+                        "median" => s.median,
+                        "mean" => s.mean,
+                        "p90" => s.p90,
+                        _ => s.max,
+                    });
+                    thresholds.push(ThresholdCheck {
+                        method: name.clone(),
+                        metric: metric.into(),
+                        statistic: statistic.into(),
+                        limit: bound,
+                        value,
+                        passed: value.is_some_and(|v| v <= bound),
+                    });
+                }
+            }
+            let total = (summary.solved + summary.failed).max(1) as f64;
+            let fraction = summary.failed as f64 / total;
+            let allowed = limits.max_failure_fraction.unwrap_or(0.0);
+            thresholds.push(ThresholdCheck {
+                method: name.clone(),
+                metric: "failure_fraction".into(),
+                statistic: "fraction".into(),
+                limit: allowed,
+                value: Some(fraction),
+                passed: fraction <= allowed,
+            });
+        }
+        let errors: Vec<f64> = trials.iter().filter_map(|t| t.pixel_error_px).collect();
+        let measured_pixel_error_px = (!errors.is_empty())
+            .then(|| (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt());
+        let table1 = trials
+            .first_mut()
+            .map(|t| std::mem::take(&mut t.tables))
+            .unwrap_or_default();
+        RunResult {
+            name: f.name.clone(),
+            description: f.description.clone(),
+            observer: self.observer,
+            seed: f.seed,
+            trials: self.trials,
+            pixel_sigma_px: self.pixel_sigma_px,
+            measured_pixel_error_px,
+            stations: (self.seed.joints.len(), self.spread_count),
+            cramer_rao: self.bound,
+            summaries,
+            thresholds,
+            table1,
+            trial_results: trials,
+        }
+    }
+}
+
+/// The seed's positioning test (eq. 12) at each observed test station: the camera's point
+/// mapped into the base by the estimate (`A = T_base_cam p`), against where the robot says the
+/// point is (`B = T_base_ee T_ee_target b`); distances in millimetres. `exact` uses the noise-free
+/// observation and the true flange pose (the calibration's own error only).
+fn positioning(
+    rig: &StereoRig,
+    board: &Board,
+    estimate: &HandEyeTransforms,
+    stations: &[Observed],
+    exact: bool,
+) -> Vec<Vec<f64>> {
+    stations
+        .iter()
+        .filter_map(|o| {
+            let (points, flange) = if exact {
+                (&o.exact, o.robot.true_base_from_flange)
+            } else {
+                (&o.seen.as_ref()?.points, o.robot.reported_base_from_flange)
+            };
+            Some(
+                points
+                    .iter()
+                    .filter_map(|p| {
+                        let in_cam = rig.triangulate(&p.pixel).ok()?;
+                        let a = estimate.base_from_cam * in_cam;
+                        let b = flange * estimate.flange_from_target * board.points[p.id];
+                        Some((a - b).norm() * 1e3)
+                    })
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+fn table(method: Method, fixed: &[Vec<f64>], varied: &[Vec<f64>]) -> PositioningTable {
+    let all = |g: &[Vec<f64>]| GroupStats::of(&g.iter().flatten().copied().collect::<Vec<_>>());
+    PositioningTable {
+        method: method.name().into(),
+        calibration_orientation: fixed.iter().filter_map(|g| GroupStats::of(g)).collect(),
+        calibration_orientation_all: all(fixed),
+        varied_orientation: varied.iter().filter_map(|g| GroupStats::of(g)).collect(),
+        varied_orientation_all: all(varied),
+    }
+}

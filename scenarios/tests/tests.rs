@@ -1,0 +1,145 @@
+//! The scenarios crate's one integration-test binary: every shipped scenario file, one named
+//! test each, and the checks the issue asks of the runner.
+#![allow(clippy::unwrap_used)] // a panic is how a test fails
+
+use std::path::PathBuf;
+
+use handeye_scenarios::runner::{Experiment, RunResult};
+use handeye_scenarios::scenario::{Observer, Scenario};
+
+fn path(relative: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(relative)
+}
+
+fn run(relative: &str, observer: Option<Observer>, trials: Option<usize>) -> RunResult {
+    let scenario = Scenario::load(&path(relative)).unwrap();
+    Experiment::new(scenario, observer, trials)
+        .unwrap()
+        .run(&|| {})
+}
+
+fn assert_thresholds_hold(result: &RunResult) {
+    let failed: Vec<_> = result.thresholds.iter().filter(|t| !t.passed).collect();
+    assert!(failed.is_empty(), "{}: {failed:#?}", result.name);
+}
+
+fn median(result: &RunResult, method: &str, metric: usize) -> f64 {
+    let s = result
+        .summaries
+        .iter()
+        .find(|s| s.method == method)
+        .unwrap();
+    s.metrics[metric].1.unwrap().median
+}
+
+#[test]
+fn ci_analytic_exact_robot() {
+    assert_thresholds_hold(&run("ci/analytic-exact-robot.toml", None, None));
+}
+
+#[test]
+fn ci_observers_agree() {
+    assert_thresholds_hold(&run("ci/observers-agree.toml", None, None));
+}
+
+/// The same scenario through wgpu renders and the detector, and through the analytic observer
+/// at the pixel sigma the noise table predicts for its image noise: median errors of
+/// `T_base_cam` per method within 15 %.
+#[test]
+fn rendered_and_analytic_observers_agree_within_15_percent() {
+    let rendered = run("ci/observers-agree.toml", Some(Observer::Rendered), None);
+    let analytic = run("ci/observers-agree.toml", Some(Observer::Analytic), None);
+    println!(
+        "pixel sigma predicted {:.4} px; rendered detections {:.4} px RMS per coordinate",
+        analytic.pixel_sigma_px,
+        rendered.measured_pixel_error_px.unwrap()
+    );
+    for s in &rendered.summaries {
+        for (k, name) in [(0, "rotation"), (1, "translation")] {
+            let (r, a) = (
+                median(&rendered, &s.method, k),
+                median(&analytic, &s.method, k),
+            );
+            println!(
+                "{} {name}: rendered {r:.5}, analytic {a:.5}, ratio {:.3}",
+                s.method,
+                r / a
+            );
+            assert!(
+                (r / a - 1.0).abs() < 0.15,
+                "{} {name}: {r} vs {a}",
+                s.method
+            );
+        }
+    }
+}
+
+/// The paper scenario: Table 1's layout (5 groups of 88 points), positioning near the published
+/// 0.53 mm for the corrected method, and the literal method's masking: as good as the others at
+/// the calibration orientation, tens of millimetres off at varied ones, flagged rank deficient.
+#[test]
+fn paper_scenario_reproduces_table_1_and_the_masking() {
+    let result = run("paper/xie-peng-2018.toml", None, None);
+    assert_thresholds_hold(&result);
+    let literal = result
+        .summaries
+        .iter()
+        .find(|s| s.method == "xie-peng")
+        .unwrap();
+    assert_eq!(literal.rank_deficient_trials, result.trials);
+    let (fixed, varied) = (
+        median(&result, "xie-peng", 4),
+        median(&result, "xie-peng", 5),
+    );
+    let tsai = median(&result, "tsai-lenz", 4);
+    println!(
+        "xie-peng positioning: {fixed:.3} mm at the calibration orientation, {varied:.2} mm varied; tsai-lenz {tsai:.3} mm"
+    );
+    assert!(
+        fixed < 2.0 * tsai && varied > 20.0,
+        "{fixed} {varied} {tsai}"
+    );
+    let table = result
+        .table1
+        .iter()
+        .find(|t| t.method == "xie-peng-ls")
+        .unwrap();
+    assert_eq!(table.calibration_orientation.len(), 5);
+    assert!(table.calibration_orientation.iter().all(|g| g.points == 88));
+    let all = table.calibration_orientation_all.as_ref().unwrap();
+    println!(
+        "xie-peng-ls, trial 0: mean {:.3} mm, std {:.3} mm over {} points",
+        all.mean_mm, all.std_mm, all.points
+    );
+    assert!(
+        (all.mean_mm - 0.53).abs() < 0.15 && (all.std_mm - 0.19).abs() < 0.1,
+        "{all:?}"
+    );
+}
+
+/// The demo scenario builds (its rendered run is the README's main command; CI runs it).
+#[test]
+fn demo_scenario_is_valid() {
+    let scenario = Scenario::load(&path("demo.toml")).unwrap();
+    let experiment = Experiment::new(scenario, None, None).unwrap();
+    assert_eq!(experiment.observer, Observer::Rendered);
+}
+
+/// Errors name the file, line, column and key.
+#[test]
+fn errors_are_located() {
+    let err = Scenario::parse(
+        "name = \"x\"\n\n[rig]\nfocal_px = -3\n",
+        &path("inline.toml"),
+    )
+    .unwrap_err();
+    assert_eq!(
+        (err.line, err.column, err.key.as_str()),
+        (4, 12, "rig.focal_px"),
+        "{err}"
+    );
+    assert!(err.to_string().starts_with(&format!(
+        "{}:4:12: rig.focal_px:",
+        path("inline.toml").display()
+    )));
+}
