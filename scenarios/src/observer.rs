@@ -248,14 +248,7 @@ pub fn rendered(
         }
     }
     Ok(Seen {
-        points: found
-            .dots
-            .iter()
-            .map(|d| ObservedPoint {
-                id: d.id,
-                pixel: d.pixel,
-            })
-            .collect(),
+        points: found.observation(Pose::identity()).points,
         pixel_errors,
     })
 }

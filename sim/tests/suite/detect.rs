@@ -253,30 +253,47 @@ fn noise_free_detection_is_within_three_hundredths_of_a_pixel() {
     );
 }
 
+/// Renders `views` views (each from `draw`) and scores the detector on both images of each view
+/// under every noise model of `noises`, one tally per model.
+fn tally_views(
+    noises: &[ImageNoise],
+    views: usize,
+    seed: u64,
+    draw: impl Fn(&mut ChaCha8Rng, &Arm, &Joints, &ReferenceSetup) -> View,
+) -> Vec<Tally> {
+    let (arm, home, setup) = reference();
+    let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut tallies: Vec<Tally> = noises.iter().map(|_| Tally::default()).collect();
+    for _ in 0..views {
+        let view = draw(&mut rng, &arm, &home, &setup);
+        let frame = render(&mut renderer, &setup, &view);
+        for (noise, tally) in noises.iter().zip(&mut tallies) {
+            for (image, right) in [(&frame.left, false), (&frame.right, true)] {
+                let samples = noise.apply(image, &mut rng).unwrap();
+                tally.score(&gray(&samples, noise), &view.truth, right);
+            }
+        }
+    }
+    tallies
+}
+
+fn read_noise(dn: f64) -> ImageNoise {
+    ImageNoise {
+        read_noise_dn: dn,
+        ..ImageNoise::default()
+    }
+}
+
 /// The detection error as a function of Gaussian read noise (8-bit, plate 230 DN, dots 26 DN):
 /// the table the README quotes, the error grows in proportion to the noise, and each dot's own
 /// predicted sigma matches the error it has.
 #[test]
 fn detection_error_table_under_read_noise() {
-    let (arm, home, setup) = reference();
-    let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
-    let mut rng = ChaCha8Rng::seed_from_u64(77);
     let levels = [0.5, 1.0, 2.0, 4.0, 8.0];
-    let mut tallies: Vec<Tally> = levels.iter().map(|_| Tally::default()).collect();
-    for _ in 0..40 {
-        let view = random_view(&mut rng, &arm, &home, &setup, 60.0);
-        let frame = render(&mut renderer, &setup, &view);
-        for (sigma, tally) in levels.iter().zip(&mut tallies) {
-            let noise = ImageNoise {
-                read_noise_dn: *sigma,
-                ..ImageNoise::default()
-            };
-            for (image, right) in [(&frame.left, false), (&frame.right, true)] {
-                let samples = noise.apply(image, &mut rng).unwrap();
-                tally.score(&gray(&samples, &noise), &view.truth, right);
-            }
-        }
-    }
+    let tallies = tally_views(&levels.map(read_noise), 40, 77, |rng, arm, home, setup| {
+        random_view(rng, arm, home, setup, 60.0)
+    });
     println!(
         "| read noise (DN) | dots | RMS error per coordinate (px) | predicted (px) | error / noise (px/DN) |"
     );
@@ -412,9 +429,6 @@ fn stereo_pairs_that_do_not_fit_the_rig_are_errors() {
 /// 16-bit output with shot noise: still no mislabel, and the error stays under 0.01 px.
 #[test]
 fn detection_holds_under_blur_uneven_exposure_and_16_bit() {
-    let (arm, home, setup) = reference();
-    let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
-    let mut rng = ChaCha8Rng::seed_from_u64(13);
     let cases = [
         (
             "gaussian blur 1 px",
@@ -461,17 +475,10 @@ fn detection_holds_under_blur_uneven_exposure_and_16_bit() {
             },
         ),
     ];
-    let mut tallies: Vec<Tally> = cases.iter().map(|_| Tally::default()).collect();
-    for _ in 0..20 {
-        let view = random_view(&mut rng, &arm, &home, &setup, 60.0);
-        let frame = render(&mut renderer, &setup, &view);
-        for ((_, noise), tally) in cases.iter().zip(&mut tallies) {
-            for (image, right) in [(&frame.left, false), (&frame.right, true)] {
-                let samples = noise.apply(image, &mut rng).unwrap();
-                tally.score(&gray(&samples, noise), &view.truth, right);
-            }
-        }
-    }
+    let noises: Vec<ImageNoise> = cases.iter().map(|(_, n)| *n).collect();
+    let tallies = tally_views(&noises, 20, 13, |rng, arm, home, setup| {
+        random_view(rng, arm, home, setup, 60.0)
+    });
     for ((name, _), tally) in cases.iter().zip(&tallies) {
         let (measured, predicted) = (tally.rms_per_coordinate(), rms(&tally.predicted));
         println!(
@@ -497,25 +504,10 @@ fn detection_holds_under_blur_uneven_exposure_and_16_bit() {
 /// per DN at 204 DN contrast, `handeye_scenarios::observer::DETECTOR_PX_PER_DN`).
 #[test]
 fn detection_error_at_the_reference_stations() {
-    let (arm, home, setup) = reference();
-    let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
-    let mut rng = ChaCha8Rng::seed_from_u64(78);
     let levels = [2.0, 8.0];
-    let mut tallies: Vec<Tally> = levels.iter().map(|_| Tally::default()).collect();
-    for _ in 0..30 {
-        let view = random_view_at(&mut rng, &arm, &home, &setup, 30.0, 0.75..0.85);
-        let frame = render(&mut renderer, &setup, &view);
-        for (sigma, tally) in levels.iter().zip(&mut tallies) {
-            let noise = ImageNoise {
-                read_noise_dn: *sigma,
-                ..ImageNoise::default()
-            };
-            for (image, right) in [(&frame.left, false), (&frame.right, true)] {
-                let samples = noise.apply(image, &mut rng).unwrap();
-                tally.score(&gray(&samples, &noise), &view.truth, right);
-            }
-        }
-    }
+    let tallies = tally_views(&levels.map(read_noise), 30, 78, |rng, arm, home, setup| {
+        random_view_at(rng, arm, home, setup, 30.0, 0.75..0.85)
+    });
     for (sigma, tally) in levels.iter().zip(&tallies) {
         let measured = tally.rms_per_coordinate();
         let slope = (measured.powi(2) - 0.0011f64.powi(2)).sqrt() / sigma;
