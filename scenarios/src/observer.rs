@@ -96,29 +96,27 @@ pub enum ObserveError {
     },
 }
 
-/// Renderers for the worker threads, one slot per thread, opened on first use and closed by
-/// whoever owns the pool (not in thread-exit destructors, where graphics drivers may already be
-/// gone).
+/// The renderer the worker threads share: one device, opened on first use, rendering one
+/// frame at a time (noise and detection, most of the work, stay parallel), and closed by whoever
+/// owns the pool. Mesa's software drivers have aborted at exit with one device per thread.
 pub struct RendererPool {
-    slots: Vec<Mutex<Option<Renderer>>>,
+    renderer: Mutex<Option<Renderer>>,
 }
 
 impl RendererPool {
-    /// A pool for the current rayon pool's threads.
-    pub fn for_current_threads() -> Self {
+    /// An empty pool; the renderer opens on first use.
+    pub fn new() -> Self {
         Self {
-            slots: (0..rayon::current_num_threads().max(1))
-                .map(|_| Mutex::new(None))
-                .collect(),
+            renderer: Mutex::new(None),
         }
     }
 
-    /// Runs `f` with the calling worker's renderer.
+    /// Runs `f` with the renderer, holding it for the call.
     fn with<T>(&self, f: impl FnOnce(&mut Renderer) -> T) -> Result<T, RenderError> {
-        let index = rayon::current_thread_index().unwrap_or(0) % self.slots.len();
-        let mut slot = self.slots[index]
+        let mut slot = self
+            .renderer
             .lock()
-            .map_err(|_| RenderError::Device("a renderer's worker panicked".into()))?;
+            .map_err(|_| RenderError::Device("a rendering worker panicked".into()))?;
         if slot.is_none() {
             *slot = Some(Renderer::new()?);
         }
@@ -126,6 +124,12 @@ impl RendererPool {
             .as_mut()
             .ok_or_else(|| RenderError::Device("renderer not opened".into()))?;
         Ok(f(renderer))
+    }
+}
+
+impl Default for RendererPool {
+    fn default() -> Self {
+        Self::new()
     }
 }
 

@@ -815,7 +815,7 @@ impl Experiment {
     /// Runs every trial on the current rayon pool, calling `progress` after each. The result
     /// does not depend on the number of threads.
     pub fn run(&self, progress: &(dyn Fn() + Sync)) -> RunResult {
-        let renderers = RendererPool::for_current_threads();
+        let renderers = RendererPool::new();
         let trials: Vec<TrialResult> = (0..self.trials)
             .into_par_iter()
             .map(|t| {
