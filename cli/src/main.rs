@@ -11,7 +11,9 @@ use handeye_scenarios::station::{BitDepth, Blur, ImageNoise};
 use handeye_scenarios::study::{self, PixelNoiseStudy, StudyResult};
 use indicatif::{ProgressBar, ProgressStyle};
 
+mod calibrate;
 mod detect;
+mod poses;
 mod run;
 
 /// Test harness and benchmark suite for eye-to-hand calibration with a fixed stereo rig.
@@ -90,6 +92,41 @@ enum Command {
         #[arg(long, value_enum)]
         bit_depth: Option<Depth>,
     },
+    /// Calibrate real pose data: KinHEC CSV (--robot, --camera), one merged CSV (--poses) or
+    /// TUM trajectories (--robot-tum, --camera-tum); every method that works on poses, or those
+    /// named. Exit 0 when one solved, 2 for unreadable or invalid input.
+    Calibrate {
+        /// KinHEC robot file (`base_ee_meas_*` columns, metres, quaternion w, x, y, z).
+        #[arg(long, requires = "camera")]
+        robot: Option<PathBuf>,
+        /// KinHEC camera file (`cam_target_meas_*` columns).
+        #[arg(long, requires = "robot")]
+        camera: Option<PathBuf>,
+        /// One CSV with both poses per row.
+        #[arg(long, conflicts_with_all = ["robot", "camera", "robot_tum", "camera_tum"])]
+        poses: Option<PathBuf>,
+        /// TUM trajectory of the flange in the base (`timestamp tx ty tz qx qy qz qw`).
+        #[arg(long, requires = "camera_tum", conflicts_with_all = ["robot", "camera"])]
+        robot_tum: Option<PathBuf>,
+        /// TUM trajectory of the board in the camera.
+        #[arg(long, requires = "robot_tum")]
+        camera_tum: Option<PathBuf>,
+        /// Ground truth JSON (`X_matrix` = T_ee_target, `Y_matrix` = T_base_cam) to score against.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// A method to run (repeatable); default: all that work on poses.
+        #[arg(long = "method")]
+        methods: Vec<String>,
+        /// Motion pairs of the AX=XB methods.
+        #[arg(long, value_enum, default_value_t = PairsArg::All)]
+        pairs: PairsArg,
+        /// Time each solver call this many times and report the median.
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
+        /// Output: a table, one JSON object, or OpenCV FileStorage YAML.
+        #[arg(long, value_enum, default_value_t = OutputArg::Table)]
+        output: OutputArg,
+    },
     /// Find the reference dot board in a rectified stereo pair (8- or 16-bit PNGs): identified
     /// sub-pixel dots, the rectification check, triangulated points with covariances and the
     /// board pose, printed and written as JSON.
@@ -106,6 +143,26 @@ enum Command {
         #[arg(long, default_value = "out/detection.json")]
         out: PathBuf,
     },
+}
+
+/// Motion pairs on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum PairsArg {
+    /// Every pair of stations.
+    All,
+    /// Consecutive stations only.
+    Consecutive,
+}
+
+/// Output formats of `calibrate`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum OutputArg {
+    /// A table.
+    Table,
+    /// One JSON object on stdout.
+    Json,
+    /// OpenCV FileStorage YAML.
+    YamlOpencv,
 }
 
 /// The observer on the command line.
@@ -206,6 +263,58 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 };
             }
             render(&experiment, station, &out, &noise, seed).map(|()| ExitCode::SUCCESS)
+        }
+        Command::Calibrate {
+            robot,
+            camera,
+            poses,
+            robot_tum,
+            camera_tum,
+            truth,
+            methods,
+            pairs,
+            repeat,
+            output,
+        } => {
+            let source = match (robot, camera, poses, robot_tum, camera_tum) {
+                (Some(robot), Some(camera), None, None, None) => {
+                    calibrate::Source::Kinhec { robot, camera }
+                }
+                (None, None, Some(file), None, None) => calibrate::Source::Merged(file),
+                (None, None, None, Some(robot), Some(camera)) => {
+                    calibrate::Source::Tum { robot, camera }
+                }
+                _ => anyhow::bail!(
+                    "give the poses as --robot and --camera, --poses, or --robot-tum and --camera-tum"
+                ),
+            };
+            let methods = methods
+                .iter()
+                .map(|m| {
+                    m.parse::<handeye_solver::Method>()
+                        .map_err(anyhow::Error::msg)
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let request = calibrate::Request {
+                source,
+                truth,
+                methods,
+                pairs: match pairs {
+                    PairsArg::All => handeye_solver::PairPolicy::All,
+                    PairsArg::Consecutive => handeye_solver::PairPolicy::Consecutive,
+                },
+                repeat,
+                output: match output {
+                    OutputArg::Table => calibrate::Output::Table,
+                    OutputArg::Json => calibrate::Output::Json,
+                    OutputArg::YamlOpencv => calibrate::Output::YamlOpencv,
+                },
+            };
+            Ok(if calibrate::calibrate(&request)? {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(2)
+            })
         }
         Command::Detect {
             left,

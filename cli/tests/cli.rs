@@ -171,3 +171,214 @@ fn runs_are_identical_on_any_thread_count_and_thresholds_set_the_exit_code() {
         "{xml}"
     );
 }
+
+fn json_of(output: &Output) -> serde_json::Value {
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).unwrap()
+}
+
+fn fixture(name: &str) -> String {
+    repo(&format!("fixtures/opencv/{name}"))
+        .to_str()
+        .unwrap()
+        .to_string()
+}
+
+/// The fixtures through `calibrate`: the noise-free set gives the truth within 1e-9 for every
+/// pose method; on the noisy sets every `T_base_cam` error is within 0.1x-3x of OpenCV 5.1's on
+/// the same data; the merged CSV and TUM files give the same results as the KinHEC pair.
+#[test]
+fn calibrate_reproduces_the_fixtures_and_opencv_magnitudes() {
+    let opencv_name = [
+        ("tsai-lenz", "cv_TSAI"),
+        ("park-martin", "cv_PARK"),
+        ("horaud-dornaika", "cv_HORAUD"),
+        ("andreff", "cv_ANDREFF"),
+        ("daniilidis", "cv_DANIILIDIS"),
+        ("shah", "cv_RW_SHAH"),
+        ("li", "cv_RW_LI"),
+    ];
+    for stem in ["e2h_n20_s1001", "e2h_n20_s1002", "e2h_n20_s1003"] {
+        let (robot, camera) = (
+            fixture(&format!("{stem}_robot.csv")),
+            fixture(&format!("{stem}_camera.csv")),
+        );
+        let truth = fixture(&format!("{stem}_groundtruth.json"));
+        let ours = json_of(&handeye(&[
+            "calibrate",
+            "--robot",
+            &robot,
+            "--camera",
+            &camera,
+            "--truth",
+            &truth,
+            "--output",
+            "json",
+        ]));
+        assert_eq!(ours["inputs"]["pairs"], 20);
+        let results = ours["results"].as_array().unwrap();
+        assert_eq!(results.len(), 8);
+        let opencv: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(fixture(&format!("{stem}_opencv.json"))).unwrap(),
+        )
+        .unwrap();
+        for r in results {
+            assert_eq!(r["status"], "ok", "{r}");
+            let e = &r["errors"];
+            let (rot, trans) = (
+                e["base_cam_rot_deg"].as_f64().unwrap(),
+                e["base_cam_trans_mm"].as_f64().unwrap(),
+            );
+            if stem.ends_with("1001") {
+                assert!(
+                    rot < 1e-7 && trans < 1e-6,
+                    "{stem} {}: {rot} deg {trans} mm",
+                    r["method"]
+                );
+                assert!(e["ee_target_rot_deg"].as_f64().unwrap() < 1e-7);
+            } else if let Some((_, cv)) = opencv_name.iter().find(|(m, _)| r["method"] == *m) {
+                let theirs = &opencv["methods"][cv];
+                let ratio_rot = rot / theirs["Y_rot_err_deg"].as_f64().unwrap();
+                let ratio_trans = trans / theirs["Y_trans_err_mm"].as_f64().unwrap();
+                println!(
+                    "{stem} {}: error ratio to OpenCV rot {ratio_rot:.2} trans {ratio_trans:.2}",
+                    r["method"]
+                );
+                assert!(
+                    (0.1..3.0).contains(&ratio_rot) && (0.1..3.0).contains(&ratio_trans),
+                    "{stem} {}",
+                    r["method"]
+                );
+            }
+        }
+        // The merged file gives the same transforms.
+        let merged = json_of(&handeye(&[
+            "calibrate",
+            "--poses",
+            &fixture(&format!("{stem}.csv")),
+            "--output",
+            "json",
+        ]));
+        for (a, b) in results.iter().zip(merged["results"].as_array().unwrap()) {
+            assert_eq!(a["T_base_cam"], b["T_base_cam"]);
+        }
+    }
+    // TUM: the noise-free set rewritten as two trajectories (w last).
+    let text = std::fs::read_to_string(fixture("e2h_n20_s1001.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (mut robot, mut camera) = (String::new(), String::new());
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        let get = |name: &str| cells[header.iter().position(|h| *h == name).unwrap()];
+        for (out, p) in [
+            (&mut robot, "base_ee_meas"),
+            (&mut camera, "cam_target_meas"),
+        ] {
+            let f = |s: &str| get(&format!("{p}_{s}"));
+            out.push_str(&format!(
+                "{} {} {} {} {} {} {} {}\n",
+                get("t"),
+                f("px"),
+                f("py"),
+                f("pz"),
+                f("qx"),
+                f("qy"),
+                f("qz"),
+                f("qw")
+            ));
+        }
+    }
+    let (r, c) = (scratch("robot.tum"), scratch("camera.tum"));
+    std::fs::write(&r, robot).unwrap();
+    std::fs::write(&c, camera).unwrap();
+    let tum = json_of(&handeye(&[
+        "calibrate",
+        "--robot-tum",
+        r.to_str().unwrap(),
+        "--camera-tum",
+        c.to_str().unwrap(),
+        "--truth",
+        &fixture("e2h_n20_s1001_groundtruth.json"),
+        "--output",
+        "json",
+        "--method",
+        "park-martin",
+    ]));
+    assert!(
+        tum["results"][0]["errors"]["base_cam_trans_mm"]
+            .as_f64()
+            .unwrap()
+            < 1e-6,
+        "{tum}"
+    );
+    let yaml = handeye(&[
+        "calibrate",
+        "--poses",
+        &fixture("e2h_n20_s1001.csv"),
+        "--output",
+        "yaml-opencv",
+        "--method",
+        "shah",
+    ]);
+    let yaml = String::from_utf8_lossy(&yaml.stdout);
+    assert!(
+        yaml.starts_with("%YAML:1.0") && yaml.contains("shah_T_base_cam: !!opencv-matrix"),
+        "{yaml}"
+    );
+}
+
+/// Every file in `tests/malformed-poses/` exits 2 with a message naming it and the problem.
+#[test]
+fn malformed_pose_files_exit_2_naming_file_and_problem() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/malformed-poses");
+    let path = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let good_tum = path("tum-good.txt");
+    let camera = fixture("e2h_n20_s1001_camera.csv");
+    let merged = fixture("e2h_n20_s1001.csv");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_str().unwrap().to_string())
+        .filter(|n| n != "tum-good.txt")
+        .collect();
+    names.sort();
+    assert!(names.len() >= 15, "{} malformed files", names.len());
+    for name in &names {
+        let file = path(name);
+        let args: Vec<&str> = if name.contains("-tum-") {
+            vec!["--robot-tum", &file, "--camera-tum", &good_tum]
+        } else if name.contains("-kinhec-") {
+            vec!["--robot", &file, "--camera", &camera]
+        } else if name.ends_with(".json") {
+            vec!["--poses", &merged, "--truth", &file]
+        } else {
+            vec!["--poses", &file]
+        };
+        let mut all = vec!["calibrate"];
+        all.extend(args);
+        let output = handeye(&all);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{name}: {stderr}");
+        assert!(
+            stderr.contains(name.as_str()),
+            "{name}: not named in {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+        let text = std::fs::read_to_string(&file).unwrap();
+        if let Some(expect) = text
+            .lines()
+            .next()
+            .and_then(|l| l.strip_prefix("# expect: "))
+        {
+            assert!(
+                stderr.contains(expect),
+                "{name}: expected {expect:?} in {stderr}"
+            );
+        }
+    }
+}

@@ -1,0 +1,264 @@
+//! `handeye calibrate`: every requested method on real pose data, as a table, JSON or OpenCV
+//! FileStorage YAML.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+use handeye_solver::{
+    HandEyeSolution, HandEyeTransforms, Method, PairPolicy, Pose, PosePair, SolveOptions,
+    calibrate_from_poses,
+};
+use serde_json::{Value, json};
+
+use crate::poses::{self, InputCounts};
+
+/// Where the poses come from.
+pub enum Source {
+    /// KinHEC's robot and camera CSV files.
+    Kinhec {
+        /// `<id>_robot.csv`.
+        robot: PathBuf,
+        /// `<id>_camera.csv`.
+        camera: PathBuf,
+    },
+    /// One merged pose CSV.
+    Merged(PathBuf),
+    /// TUM trajectories of the robot and the camera.
+    Tum {
+        /// Robot trajectory (`T_base_ee`).
+        robot: PathBuf,
+        /// Camera trajectory (`T_cam_target`).
+        camera: PathBuf,
+    },
+}
+
+impl Source {
+    /// The input files, for messages.
+    fn files(&self) -> String {
+        match self {
+            Source::Kinhec { robot, camera } | Source::Tum { robot, camera } => {
+                format!("{} + {}", robot.display(), camera.display())
+            }
+            Source::Merged(file) => file.display().to_string(),
+        }
+    }
+}
+
+/// Output formats.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Output {
+    /// A table for people.
+    Table,
+    /// One JSON object on stdout.
+    Json,
+    /// OpenCV FileStorage YAML.
+    YamlOpencv,
+}
+
+/// Settings of one `calibrate` call.
+pub struct Request {
+    /// The poses.
+    pub source: Source,
+    /// Ground truth to score against.
+    pub truth: Option<PathBuf>,
+    /// Methods; empty: every method that works on poses.
+    pub methods: Vec<Method>,
+    /// Motion pairs of the AX=XB methods.
+    pub pairs: PairPolicy,
+    /// Solver calls to time per method (the median is reported).
+    pub repeat: usize,
+    /// Output format.
+    pub output: Output,
+}
+
+struct Outcome {
+    method: Method,
+    solution: Result<HandEyeSolution, String>,
+    runtime_us: f64,
+}
+
+fn rows(pose: &Pose) -> Vec<Vec<f64>> {
+    pose.to_homogeneous()
+        .row_iter()
+        .map(|r| r.iter().copied().collect())
+        .collect()
+}
+
+/// Runs `request`; `Ok(true)` when at least one method solved the data.
+pub fn calibrate(request: &Request) -> Result<bool> {
+    let (pairs, counts) = match &request.source {
+        Source::Kinhec { robot, camera } => poses::read_kinhec(robot, camera)?,
+        Source::Merged(file) => poses::read_merged(file)?,
+        Source::Tum { robot, camera } => poses::read_tum_pair(robot, camera)?,
+    };
+    if pairs.len() < 3 {
+        bail!(
+            "{}: only {} usable pose pairs ({} robot and {} camera rows without a measurement, \
+             {} unpaired); need at least 3",
+            request.source.files(),
+            pairs.len(),
+            counts.skipped_robot_rows,
+            counts.skipped_camera_rows,
+            counts.unpaired_rows
+        );
+    }
+    let truth = request
+        .truth
+        .as_deref()
+        .map(poses::read_truth)
+        .transpose()?;
+    let methods: Vec<Method> = if request.methods.is_empty() {
+        Method::ALL
+            .into_iter()
+            .filter(|m| m.uses_poses_only())
+            .collect()
+    } else {
+        request.methods.clone()
+    };
+    let options = SolveOptions {
+        pair_policy: request.pairs,
+        ..SolveOptions::default()
+    };
+    let outcomes: Vec<Outcome> = methods
+        .iter()
+        .map(|&method| solve(method, &pairs, &options, request.repeat.max(1)))
+        .collect();
+    let text = match request.output {
+        Output::Table => table(&outcomes, &counts, truth.as_ref()),
+        Output::Json => serde_json::to_string_pretty(&to_json(&outcomes, &counts, truth.as_ref()))?,
+        Output::YamlOpencv => yaml_opencv(&outcomes),
+    };
+    println!("{text}");
+    Ok(outcomes.iter().any(|o| o.solution.is_ok()))
+}
+
+fn solve(method: Method, pairs: &[PosePair], options: &SolveOptions, repeat: usize) -> Outcome {
+    let mut times = Vec::with_capacity(repeat);
+    let mut solution = Err(String::new());
+    for _ in 0..repeat {
+        let started = Instant::now();
+        solution = calibrate_from_poses(method, pairs, options).map_err(|e| e.to_string());
+        times.push(started.elapsed().as_secs_f64() * 1e6);
+    }
+    times.sort_by(f64::total_cmp);
+    Outcome {
+        method,
+        solution,
+        runtime_us: times[times.len() / 2],
+    }
+}
+
+fn errors(solution: &HandEyeSolution, truth: Option<&HandEyeTransforms>) -> Value {
+    truth.map_or(Value::Null, |t| {
+        let e = solution.errors_against(t);
+        json!({
+            "base_cam_rot_deg": e.base_cam_rot_deg,
+            "base_cam_trans_mm": e.base_cam_trans_mm,
+            "ee_target_rot_deg": e.flange_target_rot_deg,
+            "ee_target_trans_mm": e.flange_target_trans_mm,
+        })
+    })
+}
+
+fn to_json(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTransforms>) -> Value {
+    let results: Vec<Value> = outcomes
+        .iter()
+        .map(|o| match &o.solution {
+            Ok(s) => json!({
+                "method": o.method.name(),
+                "status": "ok",
+                "T_base_cam": rows(&s.base_from_cam),
+                "T_ee_target": rows(&s.flange_from_target),
+                "sigma": s.sigma.map(|g| json!({
+                    "base_cam_rot_deg": g.base_cam_rot_deg,
+                    "base_cam_trans_mm": g.base_cam_trans_mm,
+                    "ee_target_rot_deg": g.flange_target_rot_deg,
+                    "ee_target_trans_mm": g.flange_target_trans_mm,
+                })),
+                "errors": errors(s, truth),
+                "runtime_us": o.runtime_us,
+            }),
+            Err(message) => json!({
+                "method": o.method.name(),
+                "status": "error",
+                "message": message,
+                "runtime_us": o.runtime_us,
+            }),
+        })
+        .collect();
+    json!({ "inputs": counts, "results": results })
+}
+
+fn table(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTransforms>) -> String {
+    let mut out = format!(
+        "{} pose pairs ({} robot and {} camera rows skipped without a measurement, {} unpaired)\n",
+        counts.pairs, counts.skipped_robot_rows, counts.skipped_camera_rows, counts.unpaired_rows
+    );
+    let _ = writeln!(
+        out,
+        "{:<16} {:>34} {:>10}{}",
+        "method",
+        "T_base_cam t (mm)",
+        "time (us)",
+        if truth.is_some() {
+            "   rot err (deg)  trans err (mm)"
+        } else {
+            ""
+        }
+    );
+    for o in outcomes {
+        match &o.solution {
+            Ok(s) => {
+                let t = s.base_from_cam.translation.vector * 1e3;
+                let _ = write!(
+                    out,
+                    "{:<16} {:>34} {:>10.1}",
+                    o.method.name(),
+                    format!("({:.3}, {:.3}, {:.3})", t.x, t.y, t.z),
+                    o.runtime_us
+                );
+                if let Some(truth) = truth {
+                    let e = s.errors_against(truth);
+                    let _ = write!(
+                        out,
+                        " {:>15.6} {:>15.4}",
+                        e.base_cam_rot_deg, e.base_cam_trans_mm
+                    );
+                }
+                let _ = writeln!(out);
+            }
+            Err(message) => {
+                let _ = writeln!(out, "{:<16} error: {message}", o.method.name());
+            }
+        }
+    }
+    out
+}
+
+/// OpenCV FileStorage YAML: per solved method `<method>_T_base_cam` and `<method>_T_ee_target`
+/// as 4 x 4 `!!opencv-matrix` of doubles (`cv::FileStorage` reads them back).
+fn yaml_opencv(outcomes: &[Outcome]) -> String {
+    let mut out = String::from("%YAML:1.0\n---\n");
+    for o in outcomes {
+        let Ok(s) = &o.solution else { continue };
+        let name = o.method.name().replace('-', "_");
+        for (what, pose) in [
+            ("T_base_cam", &s.base_from_cam),
+            ("T_ee_target", &s.flange_from_target),
+        ] {
+            let data: Vec<String> = rows(pose)
+                .into_iter()
+                .flatten()
+                .map(|v| format!("{v:.17e}"))
+                .collect();
+            let _ = writeln!(
+                out,
+                "{name}_{what}: !!opencv-matrix\n   rows: 4\n   cols: 4\n   dt: d\n   data: [ {} ]",
+                data.join(", ")
+            );
+        }
+    }
+    out
+}
