@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
+use handeye_solver::robust::{RobustOptions, calibrate_robust};
 use handeye_solver::{
     HandEyeSolution, HandEyeTransforms, Method, PairPolicy, Pose, PosePair, SolveOptions,
     calibrate_from_poses,
@@ -71,11 +72,15 @@ pub struct Request {
     pub repeat: usize,
     /// Output format.
     pub output: Output,
+    /// Least-median-of-squares outlier rejection before each method.
+    pub robust: bool,
 }
 
 struct Outcome {
     method: Method,
     solution: Result<HandEyeSolution, String>,
+    /// Stations (indices of the used pairs) the robust estimation rejected.
+    rejected: Vec<usize>,
     runtime_us: f64,
 }
 
@@ -123,7 +128,15 @@ pub fn calibrate(request: &Request) -> Result<bool> {
     };
     let outcomes: Vec<Outcome> = methods
         .iter()
-        .map(|&method| solve(method, &pairs, &options, request.repeat.max(1)))
+        .map(|&method| {
+            solve(
+                method,
+                &pairs,
+                &options,
+                request.repeat.max(1),
+                request.robust,
+            )
+        })
         .collect();
     let text = match request.output {
         Output::Table => table(&outcomes, &counts, truth.as_ref()),
@@ -134,18 +147,34 @@ pub fn calibrate(request: &Request) -> Result<bool> {
     Ok(outcomes.iter().any(|o| o.solution.is_ok()))
 }
 
-fn solve(method: Method, pairs: &[PosePair], options: &SolveOptions, repeat: usize) -> Outcome {
+fn solve(
+    method: Method,
+    pairs: &[PosePair],
+    options: &SolveOptions,
+    repeat: usize,
+    robust: bool,
+) -> Outcome {
     let mut times = Vec::with_capacity(repeat);
     let mut solution = Err(String::new());
+    let mut rejected = Vec::new();
     for _ in 0..repeat {
         let started = Instant::now();
-        solution = calibrate_from_poses(method, pairs, options).map_err(|e| e.to_string());
+        solution = if robust {
+            calibrate_robust(method, pairs, options, &RobustOptions::default()).map(|r| {
+                rejected = r.rejected;
+                r.solution
+            })
+        } else {
+            calibrate_from_poses(method, pairs, options)
+        }
+        .map_err(|e| e.to_string());
         times.push(started.elapsed().as_secs_f64() * 1e6);
     }
     times.sort_by(f64::total_cmp);
     Outcome {
         method,
         solution,
+        rejected,
         runtime_us: times[times.len() / 2],
     }
 }
@@ -178,6 +207,7 @@ fn to_json(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTra
                     "ee_target_trans_mm": g.flange_target_trans_mm,
                 })),
                 "errors": errors(s, truth),
+                "rejected_stations": o.rejected,
                 "runtime_us": o.runtime_us,
             }),
             Err(message) => json!({

@@ -126,6 +126,10 @@ enum Command {
         /// Output: a table, one JSON object, or OpenCV FileStorage YAML.
         #[arg(long, value_enum, default_value_t = OutputArg::Table)]
         output: OutputArg,
+        /// Reject outlier stations first (least median of squares over random minimal sets)
+        /// and list them.
+        #[arg(long)]
+        robust: bool,
     },
     /// Find the reference dot board in a rectified stereo pair (8- or 16-bit PNGs): identified
     /// sub-pixel dots, the rectification check, triangulated points with covariances and the
@@ -275,6 +279,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             pairs,
             repeat,
             output,
+            robust,
         } => {
             let source = match (robot, camera, poses, robot_tum, camera_tum) {
                 (Some(robot), Some(camera), None, None, None) => {
@@ -309,6 +314,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                     OutputArg::Json => calibrate::Output::Json,
                     OutputArg::YamlOpencv => calibrate::Output::YamlOpencv,
                 },
+                robust,
             };
             Ok(if calibrate::calibrate(&request)? {
                 ExitCode::SUCCESS

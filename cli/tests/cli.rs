@@ -382,3 +382,46 @@ fn malformed_pose_files_exit_2_naming_file_and_problem() {
         }
     }
 }
+
+/// `--robust` names the station whose camera pose belongs to another frame (a mis-paired
+/// frame), and the result stays near the clean one.
+#[test]
+fn calibrate_robust_lists_the_mispaired_station() {
+    let text = std::fs::read_to_string(fixture("e2h_n20_s1002.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let camera_columns: Vec<usize> = (0..header.len())
+        .filter(|&i| header[i].starts_with("cam_target_meas_"))
+        .collect();
+    let (row5, row12): (Vec<&str>, Vec<&str>) = (
+        lines[5].split(',').collect(),
+        lines[12].split(',').collect(),
+    );
+    let mut bad = row5.clone();
+    for &c in &camera_columns {
+        bad[c] = row12[c];
+    }
+    let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    out[5] = bad.join(",");
+    let dirty = scratch("dirty.csv");
+    std::fs::write(&dirty, out.join("\n")).unwrap();
+    let truth = fixture("e2h_n20_s1002_groundtruth.json");
+    let result = json_of(&handeye(&[
+        "calibrate",
+        "--poses",
+        dirty.to_str().unwrap(),
+        "--truth",
+        &truth,
+        "--robust",
+        "--output",
+        "json",
+        "--method",
+        "park-martin",
+    ]));
+    let r = &result["results"][0];
+    assert_eq!(r["rejected_stations"], serde_json::json!([4]), "{r}");
+    assert!(
+        r["errors"]["base_cam_trans_mm"].as_f64().unwrap() < 2.0,
+        "{r}"
+    );
+}

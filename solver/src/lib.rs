@@ -56,6 +56,7 @@ pub mod observability;
 pub mod reference;
 pub mod refine;
 pub mod rig;
+pub mod robust;
 pub mod seed;
 mod solve;
 

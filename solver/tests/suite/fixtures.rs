@@ -131,3 +131,48 @@ fn noisy_sets_have_opencv_error_magnitudes() {
     }
     println!("{table}");
 }
+
+/// With 3 of 20 stations (15 %) replaced by gross outliers (the board pose of another frame, a
+/// 30 deg / 200 mm error, a robot pose in millimetres), `calibrate_robust` rejects exactly those
+/// and every method's `T_base_cam` errors stay within 2x of its errors on the clean data.
+#[test]
+fn robust_calibration_rejects_planted_outliers() {
+    use handeye_solver::robust::{RobustOptions, calibrate_robust};
+    use nalgebra::Vector3;
+    let stem = "e2h_n20_s1002";
+    let clean = read_pairs(stem);
+    let truth = reference(stem).truth;
+    let mut dirty = clean.clone();
+    dirty[3].cam_from_target = clean[11].cam_from_target;
+    dirty[8].cam_from_target = dirty[8].cam_from_target
+        * Pose::from_parts(
+            Translation3::new(0.2, 0.0, 0.0),
+            UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 30f64.to_radians(), 0.0)),
+        );
+    dirty[15].base_from_flange.translation.vector *= 1000.0;
+    let options = SolveOptions::default();
+    for (method, _) in PAIRS {
+        let plain = calibrate_from_poses(method, &clean, &options)
+            .unwrap()
+            .errors_against(&truth);
+        let robust = calibrate_robust(method, &dirty, &options, &RobustOptions::default()).unwrap();
+        let e = robust.solution.errors_against(&truth);
+        println!(
+            "{method}: clean {:.4} deg {:.3} mm; robust on dirty {:.4} deg {:.3} mm, rejected {:?}",
+            plain.base_cam_rot_deg,
+            plain.base_cam_trans_mm,
+            e.base_cam_rot_deg,
+            e.base_cam_trans_mm,
+            robust.rejected
+        );
+        assert_eq!(robust.rejected, vec![3, 8, 15], "{method}");
+        assert!(
+            e.base_cam_rot_deg <= 2.0 * plain.base_cam_rot_deg.max(1e-3),
+            "{method}"
+        );
+        assert!(
+            e.base_cam_trans_mm <= 2.0 * plain.base_cam_trans_mm.max(1e-2),
+            "{method}"
+        );
+    }
+}
