@@ -144,11 +144,10 @@ fn robust_calibration_rejects_planted_outliers() {
     let truth = reference(stem).truth;
     let mut dirty = clean.clone();
     dirty[3].cam_from_target = clean[11].cam_from_target;
-    dirty[8].cam_from_target = dirty[8].cam_from_target
-        * Pose::from_parts(
-            Translation3::new(0.2, 0.0, 0.0),
-            UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 30f64.to_radians(), 0.0)),
-        );
+    dirty[8].cam_from_target *= Pose::from_parts(
+        Translation3::new(0.2, 0.0, 0.0),
+        UnitQuaternion::from_scaled_axis(Vector3::new(0.0, 30f64.to_radians(), 0.0)),
+    );
     dirty[15].base_from_flange.translation.vector *= 1000.0;
     let options = SolveOptions::default();
     for (method, _) in PAIRS {
