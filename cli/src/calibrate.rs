@@ -91,24 +91,54 @@ fn rows(pose: &Pose) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Runs `request`; `Ok(true)` when at least one method solved the data.
-pub fn calibrate(request: &Request) -> Result<bool> {
-    let (pairs, counts) = match &request.source {
+/// Reads the pose pairs of `source`, at least `need` of them.
+fn read(source: &Source, need: usize) -> Result<(Vec<PosePair>, InputCounts)> {
+    let (pairs, counts) = match source {
         Source::Kinhec { robot, camera } => poses::read_kinhec(robot, camera)?,
         Source::Merged(file) => poses::read_merged(file)?,
         Source::Tum { robot, camera } => poses::read_tum_pair(robot, camera)?,
     };
-    if pairs.len() < 3 {
+    if pairs.len() < need {
         bail!(
             "{}: only {} usable pose pairs ({} robot and {} camera rows without a measurement, \
-             {} unpaired); need at least 3",
-            request.source.files(),
+             {} unpaired); need at least {need}",
+            source.files(),
             pairs.len(),
             counts.skipped_robot_rows,
             counts.skipped_camera_rows,
             counts.unpaired_rows
         );
     }
+    Ok((pairs, counts))
+}
+
+/// `handeye doctor`: prints the diagnosis; `Ok(true)` when the data is consistent.
+pub fn doctor(source: Source) -> Result<bool> {
+    let (pairs, counts) = read(&source, 4)?;
+    let d = handeye_solver::diagnose::diagnose(&pairs);
+    println!("{}: {} pose pairs", source.files(), counts.pairs);
+    println!(
+        "rotation angles of paired motions differ by {:.4} deg (median); station residual of the \
+         best calibration {}",
+        d.angle_mismatch_deg,
+        d.residual_m
+            .map_or("-".into(), |r| format!("{:.3} mm (median)", r * 1e3))
+    );
+    if let Some((mistake, score)) = d.mistake {
+        println!("MISTAKE: {mistake} (after the fix: {score:.4})");
+    }
+    if let Some(why) = &d.degeneracy {
+        println!("DEGENERATE: {why}");
+    }
+    if d.consistent() {
+        println!("the data is consistent");
+    }
+    Ok(d.consistent())
+}
+
+/// Runs `request`; `Ok(true)` when at least one method solved the data.
+pub fn calibrate(request: &Request) -> Result<bool> {
+    let (pairs, counts) = read(&request.source, 3)?;
     let truth = request
         .truth
         .as_deref()

@@ -96,21 +96,8 @@ enum Command {
     /// TUM trajectories (--robot-tum, --camera-tum); every method that works on poses, or those
     /// named. Exit 0 when one solved, 2 for unreadable or invalid input.
     Calibrate {
-        /// KinHEC robot file (`base_ee_meas_*` columns, metres, quaternion w, x, y, z).
-        #[arg(long, requires = "camera")]
-        robot: Option<PathBuf>,
-        /// KinHEC camera file (`cam_target_meas_*` columns).
-        #[arg(long, requires = "robot")]
-        camera: Option<PathBuf>,
-        /// One CSV with both poses per row.
-        #[arg(long, conflicts_with_all = ["robot", "camera", "robot_tum", "camera_tum"])]
-        poses: Option<PathBuf>,
-        /// TUM trajectory of the flange in the base (`timestamp tx ty tz qx qy qz qw`).
-        #[arg(long, requires = "camera_tum", conflicts_with_all = ["robot", "camera"])]
-        robot_tum: Option<PathBuf>,
-        /// TUM trajectory of the board in the camera.
-        #[arg(long, requires = "robot_tum")]
-        camera_tum: Option<PathBuf>,
+        #[command(flatten)]
+        input: PoseArgs,
         /// Ground truth JSON (`X_matrix` = T_ee_target, `Y_matrix` = T_base_cam) to score against.
         #[arg(long)]
         truth: Option<PathBuf>,
@@ -131,6 +118,13 @@ enum Command {
         #[arg(long)]
         robust: bool,
     },
+    /// Check pose data for the usual mistakes (inverted robot or camera poses, eye-in-hand data,
+    /// quaternion order, millimetres, a shifted pairing, degenerate motions) and say which fix
+    /// makes it consistent. Exit 0 when consistent, 1 when a mistake was found, 2 for bad input.
+    Doctor {
+        #[command(flatten)]
+        input: PoseArgs,
+    },
     /// Find the reference dot board in a rectified stereo pair (8- or 16-bit PNGs): identified
     /// sub-pixel dots, the rectification check, triangulated points with covariances and the
     /// board pose, printed and written as JSON.
@@ -147,6 +141,52 @@ enum Command {
         #[arg(long, default_value = "out/detection.json")]
         out: PathBuf,
     },
+}
+
+/// Where pose data comes from (one of three forms).
+#[derive(clap::Args)]
+struct PoseArgs {
+    /// KinHEC robot file (`base_ee_meas_*` columns, metres, quaternion w, x, y, z).
+    #[arg(long, requires = "camera")]
+    robot: Option<PathBuf>,
+    /// KinHEC camera file (`cam_target_meas_*` columns).
+    #[arg(long, requires = "robot")]
+    camera: Option<PathBuf>,
+    /// One CSV with both poses per row.
+    #[arg(long, conflicts_with_all = ["robot", "camera", "robot_tum", "camera_tum"])]
+    poses: Option<PathBuf>,
+    /// TUM trajectory of the flange in the base (`timestamp tx ty tz qx qy qz qw`).
+    #[arg(long, requires = "camera_tum", conflicts_with_all = ["robot", "camera"])]
+    robot_tum: Option<PathBuf>,
+    /// TUM trajectory of the board in the camera.
+    #[arg(long, requires = "robot_tum")]
+    camera_tum: Option<PathBuf>,
+}
+
+impl PoseArgs {
+    fn source(self) -> Result<calibrate::Source> {
+        Ok(
+            match (
+                self.robot,
+                self.camera,
+                self.poses,
+                self.robot_tum,
+                self.camera_tum,
+            ) {
+                (Some(robot), Some(camera), None, None, None) => {
+                    calibrate::Source::Kinhec { robot, camera }
+                }
+                (None, None, Some(file), None, None) => calibrate::Source::Merged(file),
+                (None, None, None, Some(robot), Some(camera)) => {
+                    calibrate::Source::Tum { robot, camera }
+                }
+                _ => anyhow::bail!(
+                    "give the poses as --robot and --camera, --poses, or --robot-tum and \
+                     --camera-tum"
+                ),
+            },
+        )
+    }
 }
 
 /// Motion pairs on the command line.
@@ -268,12 +308,13 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             }
             render(&experiment, station, &out, &noise, seed).map(|()| ExitCode::SUCCESS)
         }
+        Command::Doctor { input } => Ok(if calibrate::doctor(input.source()?)? {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        }),
         Command::Calibrate {
-            robot,
-            camera,
-            poses,
-            robot_tum,
-            camera_tum,
+            input,
             truth,
             methods,
             pairs,
@@ -281,18 +322,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             output,
             robust,
         } => {
-            let source = match (robot, camera, poses, robot_tum, camera_tum) {
-                (Some(robot), Some(camera), None, None, None) => {
-                    calibrate::Source::Kinhec { robot, camera }
-                }
-                (None, None, Some(file), None, None) => calibrate::Source::Merged(file),
-                (None, None, None, Some(robot), Some(camera)) => {
-                    calibrate::Source::Tum { robot, camera }
-                }
-                _ => anyhow::bail!(
-                    "give the poses as --robot and --camera, --poses, or --robot-tum and --camera-tum"
-                ),
-            };
+            let source = input.source()?;
             let methods = methods
                 .iter()
                 .map(|m| {

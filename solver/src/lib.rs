@@ -48,6 +48,7 @@
 
 pub mod data;
 pub mod detect;
+pub mod diagnose;
 pub mod error;
 pub mod geometry;
 pub mod methods;

@@ -175,3 +175,108 @@ fn robust_calibration_rejects_planted_outliers() {
         );
     }
 }
+
+/// `diagnose` on `e2h_n20_s1002` with each classic mistake planted names that mistake; on the
+/// data as it is (and on noise-free data) it finds nothing; motions about one axis are reported
+/// as degenerate.
+#[test]
+fn diagnose_names_each_planted_mistake() {
+    use handeye_solver::PosePair;
+    use handeye_solver::diagnose::{Mistake, diagnose};
+    use nalgebra::{Quaternion, Vector3};
+    let good = read_pairs("e2h_n20_s1002");
+    for stem in ["e2h_n20_s1001", "e2h_n20_s1002", "e2h_n20_s1003"] {
+        let d = diagnose(&read_pairs(stem));
+        assert!(d.consistent(), "{stem}: {d:?}");
+    }
+    let swap = |p: &Pose| {
+        let q = p.rotation.quaternion();
+        // Stored (x, y, z, w), read as (w, x, y, z).
+        Pose::from_parts(
+            p.translation,
+            UnitQuaternion::from_quaternion(Quaternion::new(q.i, q.j, q.k, q.w)),
+        )
+    };
+    let mm = |p: &Pose| {
+        let mut p = *p;
+        p.translation.vector *= 1000.0;
+        p
+    };
+    let corrupt =
+        |robot: &dyn Fn(&Pose) -> Pose, camera: &dyn Fn(&Pose) -> Pose| -> Vec<PosePair> {
+            good.iter()
+                .map(|p| PosePair {
+                    base_from_flange: robot(&p.base_from_flange),
+                    cam_from_target: camera(&p.cam_from_target),
+                })
+                .collect()
+        };
+    let id = |p: &Pose| *p;
+    let inv = |p: &Pose| p.inverse();
+    let mut shifted: Vec<PosePair> = good.clone();
+    for i in 0..shifted.len() - 1 {
+        shifted[i].cam_from_target = good[i + 1].cam_from_target;
+    }
+    shifted.pop();
+    let cases: Vec<(&str, Vec<PosePair>, Mistake)> = vec![
+        ("robot inverted", corrupt(&inv, &id), Mistake::RobotInverted),
+        (
+            "camera inverted / eye-in-hand",
+            corrupt(&id, &inv),
+            Mistake::CameraInverted,
+        ),
+        (
+            "robot quaternion order",
+            corrupt(&swap, &id),
+            Mistake::RobotQuaternionOrder,
+        ),
+        (
+            "camera quaternion order",
+            corrupt(&id, &swap),
+            Mistake::CameraQuaternionOrder,
+        ),
+        ("dropped frame", shifted, Mistake::ShiftedPairing(-1)),
+        (
+            "robot in millimetres",
+            corrupt(&mm, &id),
+            Mistake::RobotMillimetres,
+        ),
+        (
+            "camera in millimetres",
+            corrupt(&id, &mm),
+            Mistake::CameraMillimetres,
+        ),
+    ];
+    for (name, data, expected) in cases {
+        let d = diagnose(&data);
+        println!(
+            "{name}: {:?} (as given {:.3} deg)",
+            d.mistake, d.angle_mismatch_deg
+        );
+        assert_eq!(d.mistake.map(|m| m.0), Some(expected), "{name}: {d:?}");
+    }
+    // One rotation axis: every station turns about the flange z axis.
+    let truth = reference("e2h_n20_s1002").truth;
+    let home = good[0].base_from_flange;
+    let one_axis: Vec<PosePair> = (0..8)
+        .map(|i| {
+            let a = home
+                * Pose::from_parts(
+                    Translation3::new(0.01 * i as f64, 0.0, 0.0),
+                    UnitQuaternion::from_scaled_axis(Vector3::z() * (0.1 * i as f64)),
+                );
+            PosePair {
+                base_from_flange: a,
+                cam_from_target: truth.base_from_cam.inverse() * a * truth.flange_from_target,
+            }
+        })
+        .collect();
+    let d = diagnose(&one_axis);
+    println!("one axis: {:?}", d.degeneracy);
+    assert!(
+        d.degeneracy
+            .as_deref()
+            .is_some_and(|s| s.contains("one axis")),
+        "{d:?}"
+    );
+}

@@ -1,0 +1,246 @@
+//! What is wrong with a set of pose pairs: the mistakes most reported against hand-eye tools
+//! (inverted robot or camera poses, eye-in-hand data, quaternion order, millimetres for metres,
+//! a dropped frame that shifts the pairing, degenerate motions), each tested on the data.
+//!
+//! # Tests
+//! * **Rotation angles of paired motions.** For every pair of stations, `A_j^-1 A_i X =
+//!   X B_j^-1 B_i` (`A` robot, `B` board-in-camera): the two relative rotations are conjugate, so
+//!   their angles are equal whatever `X` and `Y` are. The median absolute angle difference (deg)
+//!   scores the data as given and under each candidate fix; a fix that scores far better names
+//!   the mistake.
+//! * **Translation scale.** With the rotations consistent, the data's best calibration
+//!   (Park-Martin) leaves a median station residual; scaling the robot or camera translations by
+//!   1000 either way and recalibrating tells millimetres from metres.
+//! * **Degeneracy.** The spread of the robot's relative rotation axes says whether the
+//!   translation is observable and which motions to add.
+
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+use crate::robust::station_residuals;
+use crate::{Method, Pose, PosePair, SolveOptions, calibrate_from_poses};
+
+/// A mistake the data may carry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mistake {
+    /// The robot poses are `T_ee_base` instead of `T_base_ee`.
+    RobotInverted,
+    /// The camera poses are `T_target_cam` instead of `T_cam_target` (or the data is eye-in-hand:
+    /// camera on the flange, board fixed).
+    CameraInverted,
+    /// The robot quaternions were written (x, y, z, w) but read (w, x, y, z).
+    RobotQuaternionOrder,
+    /// The camera quaternions likewise.
+    CameraQuaternionOrder,
+    /// The camera stream is shifted against the robot stream by this many frames (a dropped
+    /// frame); positive: camera frame `i + k` belongs to robot frame `i`.
+    ShiftedPairing(i32),
+    /// The robot translations are in millimetres.
+    RobotMillimetres,
+    /// The camera translations are in millimetres.
+    CameraMillimetres,
+}
+
+impl std::fmt::Display for Mistake {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Mistake::RobotInverted => write!(
+                f,
+                "the robot poses are inverted (T_ee_base given for T_base_ee): invert them"
+            ),
+            Mistake::CameraInverted => write!(
+                f,
+                "the camera poses are inverted (T_target_cam given for T_cam_target), or this is \
+                 eye-in-hand data (camera on the flange): invert them, or calibrate eye-in-hand"
+            ),
+            Mistake::RobotQuaternionOrder => write!(
+                f,
+                "the robot quaternions are in (x, y, z, w) order but were read as (w, x, y, z)"
+            ),
+            Mistake::CameraQuaternionOrder => write!(
+                f,
+                "the camera quaternions are in (x, y, z, w) order but were read as (w, x, y, z)"
+            ),
+            Mistake::ShiftedPairing(k) => write!(
+                f,
+                "the pairing is shifted by {k} frame(s): camera frame i{k:+} belongs to robot \
+                 frame i (a dropped or extra frame)"
+            ),
+            Mistake::RobotMillimetres => {
+                write!(
+                    f,
+                    "the robot translations are in millimetres: divide them by 1000"
+                )
+            }
+            Mistake::CameraMillimetres => {
+                write!(
+                    f,
+                    "the camera translations are in millimetres: divide them by 1000"
+                )
+            }
+        }
+    }
+}
+
+/// The verdict on a data set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diagnosis {
+    /// Median rotation-angle mismatch of paired motions as given, degrees.
+    pub angle_mismatch_deg: f64,
+    /// Median station residual of the best calibration as given, metres (rotation at a 0.5 m
+    /// lever plus translation), if one solved.
+    pub residual_m: Option<f64>,
+    /// The mistake the data most likely carries, with the median station residual after fixing
+    /// it (metres); `None` when the data is consistent.
+    pub mistake: Option<(Mistake, f64)>,
+    /// Why the motions cannot determine the calibration, and what to add; `None` when they can.
+    pub degeneracy: Option<String>,
+}
+
+impl Diagnosis {
+    /// Whether nothing is wrong.
+    pub fn consistent(&self) -> bool {
+        self.mistake.is_none() && self.degeneracy.is_none()
+    }
+}
+
+/// Median |angle(A_j^-1 A_i) - angle(B_j^-1 B_i)| over consecutive and two-apart pairs, degrees.
+fn angle_mismatch(pairs: &[PosePair]) -> f64 {
+    let mut d = Vec::new();
+    for gap in [1, 2, 3] {
+        for i in 0..pairs.len().saturating_sub(gap) {
+            let (a, b) = (&pairs[i], &pairs[i + gap]);
+            let robot = (b.base_from_flange.inverse() * a.base_from_flange)
+                .rotation
+                .angle();
+            let camera = (b.cam_from_target.inverse() * a.cam_from_target)
+                .rotation
+                .angle();
+            d.push((robot - camera).abs().to_degrees());
+        }
+    }
+    if d.is_empty() {
+        return f64::INFINITY;
+    }
+    d.sort_by(f64::total_cmp);
+    d[d.len() / 2]
+}
+
+/// The quaternion read as (w, x, y, z) from a file that stored (x, y, z, w), put right.
+fn reorder(p: &Pose) -> Pose {
+    let q = p.rotation.quaternion();
+    // Read w = file x, read x = file y, read y = file z, read z = file w.
+    let fixed = Quaternion::new(q.k, q.w, q.i, q.j);
+    Pose::from_parts(p.translation, UnitQuaternion::from_quaternion(fixed))
+}
+
+fn map(
+    pairs: &[PosePair],
+    robot: impl Fn(&Pose) -> Pose,
+    camera: impl Fn(&Pose) -> Pose,
+) -> Vec<PosePair> {
+    pairs
+        .iter()
+        .map(|p| PosePair {
+            base_from_flange: robot(&p.base_from_flange),
+            cam_from_target: camera(&p.cam_from_target),
+        })
+        .collect()
+}
+
+fn shifted(pairs: &[PosePair], k: i32) -> Vec<PosePair> {
+    let n = pairs.len() as i32;
+    (0..n)
+        .filter(|i| (0..n).contains(&(i + k)))
+        .map(|i| PosePair {
+            base_from_flange: pairs[i as usize].base_from_flange,
+            cam_from_target: pairs[(i + k) as usize].cam_from_target,
+        })
+        .collect()
+}
+
+fn scaled(p: &Pose, s: f64) -> Pose {
+    let mut out = *p;
+    out.translation.vector *= s;
+    out
+}
+
+/// Median station residual of the Park-Martin calibration of `pairs`, metres.
+fn residual(pairs: &[PosePair]) -> Option<f64> {
+    let s = calibrate_from_poses(Method::ParkMartin, pairs, &SolveOptions::default()).ok()?;
+    let mut r = station_residuals(pairs, &s.transforms(), 0.5);
+    r.sort_by(f64::total_cmp);
+    Some(r[r.len() / 2])
+}
+
+/// Rotation-axis spread of the robot's relative motions: `None` when translation is observable.
+fn degeneracy(pairs: &[PosePair]) -> Option<String> {
+    let mut axes: Vec<Vector3<f64>> = Vec::new();
+    for i in 0..pairs.len() {
+        for j in i + 1..pairs.len() {
+            let m = pairs[j].base_from_flange.inverse() * pairs[i].base_from_flange;
+            if let Some((axis, angle)) = m.rotation.axis_angle()
+                && angle > 1f64.to_radians()
+            {
+                axes.push(axis.into_inner());
+            }
+        }
+    }
+    if axes.is_empty() {
+        return Some(
+            "the robot only translates (no motion rotates over 1 deg): rotation about the flange \
+             is needed; add stations rotated 15-30 deg about two different axes"
+                .into(),
+        );
+    }
+    let spread = axes
+        .iter()
+        .flat_map(|a| {
+            axes.iter()
+                .map(move |b| a.dot(b).abs().clamp(0.0, 1.0).acos())
+        })
+        .fold(0.0f64, f64::max)
+        .to_degrees();
+    (spread < 5.0).then(|| {
+        let a = axes[0];
+        format!(
+            "every motion rotates about one axis (flange frame ({:.2}, {:.2}, {:.2}), spread \
+             {spread:.1} deg): the translation along it is unobservable; add stations rotated \
+             15-30 deg about an axis perpendicular to it",
+            a.x, a.y, a.z
+        )
+    })
+}
+
+/// Diagnoses `pairs` (at least 4).
+pub fn diagnose(pairs: &[PosePair]) -> Diagnosis {
+    let given = angle_mismatch(pairs);
+    let id = |p: &Pose| *p;
+    let inv = |p: &Pose| p.inverse();
+    let milli = |p: &Pose| scaled(p, 1e-3);
+    let mut candidates: Vec<(Mistake, Vec<PosePair>)> = vec![
+        (Mistake::RobotInverted, map(pairs, inv, id)),
+        (Mistake::CameraInverted, map(pairs, id, inv)),
+        (Mistake::RobotQuaternionOrder, map(pairs, reorder, id)),
+        (Mistake::CameraQuaternionOrder, map(pairs, id, reorder)),
+        (Mistake::RobotMillimetres, map(pairs, milli, id)),
+        (Mistake::CameraMillimetres, map(pairs, id, milli)),
+    ];
+    for k in [-3i32, -2, -1, 1, 2, 3] {
+        if pairs.len() as i32 - k.abs() >= 4 {
+            candidates.push((Mistake::ShiftedPairing(k), shifted(pairs, k)));
+        }
+    }
+    let residual_m = residual(pairs);
+    // A fix must explain the data far better than the data as given.
+    let mistake = candidates
+        .iter()
+        .filter_map(|(m, data)| residual(data).map(|r| (*m, r)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .filter(|(_, r)| residual_m.is_none_or(|given| *r < 0.2 * given));
+    Diagnosis {
+        angle_mismatch_deg: given,
+        residual_m,
+        mistake,
+        degeneracy: degeneracy(pairs),
+    }
+}
