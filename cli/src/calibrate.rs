@@ -8,8 +8,8 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 use handeye_solver::robust::{RobustOptions, calibrate_robust};
 use handeye_solver::{
-    HandEyeSolution, HandEyeTransforms, Method, PairPolicy, Pose, PosePair, SolveOptions,
-    calibrate_from_poses,
+    CalibrationData, HandEyeSolution, HandEyeTransforms, Method, PairPolicy, Pose, PosePair,
+    SolveOptions, calibrate_from_poses,
 };
 use serde_json::{Value, json};
 
@@ -26,6 +26,16 @@ pub enum Source {
     },
     /// One merged pose CSV.
     Merged(PathBuf),
+    /// A folder of rectified stereo pairs `<frame>_left.png`, `<frame>_right.png`, a robot pose
+    /// file with a `frame` column, and the rig (JSON): the full pipeline through the detector.
+    Images {
+        /// The folder.
+        dir: PathBuf,
+        /// Robot poses by frame.
+        robot: PathBuf,
+        /// The rig file.
+        rig: PathBuf,
+    },
     /// TUM trajectories of the robot and the camera.
     Tum {
         /// Robot trajectory (`T_base_ee`).
@@ -43,6 +53,7 @@ impl Source {
                 format!("{} + {}", robot.display(), camera.display())
             }
             Source::Merged(file) => file.display().to_string(),
+            Source::Images { dir, robot, .. } => format!("{} + {}", dir.display(), robot.display()),
         }
     }
 }
@@ -91,12 +102,73 @@ fn rows(pose: &Pose) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Reads the pose pairs of `source`, at least `need` of them.
-fn read(source: &Source, need: usize) -> Result<(Vec<PosePair>, InputCounts)> {
-    let (pairs, counts) = match source {
-        Source::Kinhec { robot, camera } => poses::read_kinhec(robot, camera)?,
-        Source::Merged(file) => poses::read_merged(file)?,
-        Source::Tum { robot, camera } => poses::read_tum_pair(robot, camera)?,
+/// Detects the board in every frame's stereo pair: the observations (for the methods that need
+/// board points) and the pose pairs (board pose from the detection).
+fn read_images(
+    dir: &std::path::Path,
+    robot: &std::path::Path,
+    rig: &std::path::Path,
+) -> Result<(Vec<PosePair>, InputCounts, CalibrationData)> {
+    use handeye_solver::detect::io::{read_png, read_rig};
+    use handeye_solver::detect::{DetectorOptions, DotGrid, detect_stereo};
+    let rig = read_rig(rig)?;
+    let (frames, skipped) = poses::read_robot_frames(robot)?;
+    let grid = DotGrid::reference();
+    let mut counts = InputCounts {
+        skipped_robot_rows: skipped,
+        ..InputCounts::default()
+    };
+    let (mut pairs, mut stations) = (Vec::new(), Vec::new());
+    for (frame, base_from_flange) in frames {
+        let [left, right] = ["left", "right"].map(|side| dir.join(format!("{frame}_{side}.png")));
+        if !left.exists() || !right.exists() {
+            counts.unpaired_rows += 1;
+            continue;
+        }
+        match detect_stereo(
+            &rig,
+            &read_png(&left)?,
+            &read_png(&right)?,
+            &grid,
+            &DetectorOptions::default(),
+        ) {
+            Ok(found) => {
+                pairs.push(PosePair {
+                    base_from_flange,
+                    cam_from_target: found.cam_from_target,
+                });
+                stations.push(found.observation(base_from_flange));
+            }
+            Err(e) => {
+                eprintln!("frame {frame}: no board measured ({e}); skipped");
+                counts.skipped_camera_rows += 1;
+            }
+        }
+    }
+    counts.pairs = pairs.len();
+    let data = CalibrationData {
+        rig,
+        board: grid.model(),
+        stations,
+        protocol: None,
+    };
+    Ok((pairs, counts, data))
+}
+
+/// Reads the pose pairs of `source`, at least `need` of them, and the board observations where
+/// the source has images.
+fn read(
+    source: &Source,
+    need: usize,
+) -> Result<(Vec<PosePair>, InputCounts, Option<CalibrationData>)> {
+    let (pairs, counts, data) = match source {
+        Source::Kinhec { robot, camera } => with_none(poses::read_kinhec(robot, camera)?),
+        Source::Merged(file) => with_none(poses::read_merged(file)?),
+        Source::Tum { robot, camera } => with_none(poses::read_tum_pair(robot, camera)?),
+        Source::Images { dir, robot, rig } => {
+            let (pairs, counts, data) = read_images(dir, robot, rig)?;
+            (pairs, counts, Some(data))
+        }
     };
     if pairs.len() < need {
         bail!(
@@ -109,12 +181,18 @@ fn read(source: &Source, need: usize) -> Result<(Vec<PosePair>, InputCounts)> {
             counts.unpaired_rows
         );
     }
-    Ok((pairs, counts))
+    Ok((pairs, counts, data))
+}
+
+fn with_none(
+    (pairs, counts): (Vec<PosePair>, InputCounts),
+) -> (Vec<PosePair>, InputCounts, Option<CalibrationData>) {
+    (pairs, counts, None)
 }
 
 /// `handeye doctor`: prints the diagnosis; `Ok(true)` when the data is consistent.
 pub fn doctor(source: Source) -> Result<bool> {
-    let (pairs, counts) = read(&source, 4)?;
+    let (pairs, counts, _) = read(&source, 4)?;
     let d = handeye_solver::diagnose::diagnose(&pairs);
     println!("{}: {} pose pairs", source.files(), counts.pairs);
     println!(
@@ -138,7 +216,7 @@ pub fn doctor(source: Source) -> Result<bool> {
 
 /// Runs `request`; `Ok(true)` when at least one method solved the data.
 pub fn calibrate(request: &Request) -> Result<bool> {
-    let (pairs, counts) = read(&request.source, 3)?;
+    let (pairs, counts, data) = read(&request.source, 3)?;
     let truth = request
         .truth
         .as_deref()
@@ -147,7 +225,7 @@ pub fn calibrate(request: &Request) -> Result<bool> {
     let methods: Vec<Method> = if request.methods.is_empty() {
         Method::ALL
             .into_iter()
-            .filter(|m| m.uses_poses_only())
+            .filter(|m| data.is_some() || m.uses_poses_only())
             .collect()
     } else {
         request.methods.clone()
@@ -161,7 +239,7 @@ pub fn calibrate(request: &Request) -> Result<bool> {
         .map(|&method| {
             solve(
                 method,
-                &pairs,
+                (&pairs, data.as_ref()),
                 &options,
                 request.repeat.max(1),
                 request.robust,
@@ -179,7 +257,7 @@ pub fn calibrate(request: &Request) -> Result<bool> {
 
 fn solve(
     method: Method,
-    pairs: &[PosePair],
+    (pairs, data): (&[PosePair], Option<&CalibrationData>),
     options: &SolveOptions,
     repeat: usize,
     robust: bool,
@@ -189,7 +267,9 @@ fn solve(
     let mut rejected = Vec::new();
     for _ in 0..repeat {
         let started = Instant::now();
-        solution = if robust {
+        solution = if let (false, Some(data)) = (method.uses_poses_only(), data) {
+            handeye_solver::calibrate(method, data, options)
+        } else if robust {
             calibrate_robust(method, pairs, options, &RobustOptions::default()).map(|r| {
                 rejected = r.rejected;
                 r.solution

@@ -147,7 +147,7 @@ enum Command {
 #[derive(clap::Args)]
 struct PoseArgs {
     /// KinHEC robot file (`base_ee_meas_*` columns, metres, quaternion w, x, y, z).
-    #[arg(long, requires = "camera")]
+    #[arg(long)]
     robot: Option<PathBuf>,
     /// KinHEC camera file (`cam_target_meas_*` columns).
     #[arg(long, requires = "robot")]
@@ -161,6 +161,13 @@ struct PoseArgs {
     /// TUM trajectory of the board in the camera.
     #[arg(long, requires = "robot_tum")]
     camera_tum: Option<PathBuf>,
+    /// A folder of rectified stereo pairs `<frame>_left.png` / `<frame>_right.png` (the
+    /// reference dot board); with --robot (a `frame` column and `base_ee_meas_*`) and --rig.
+    #[arg(long, requires_all = ["robot", "rig"], conflicts_with_all = ["camera", "poses"])]
+    images: Option<PathBuf>,
+    /// The rig file (JSON) of --images.
+    #[arg(long, requires = "images")]
+    rig: Option<PathBuf>,
 }
 
 impl PoseArgs {
@@ -173,6 +180,13 @@ impl PoseArgs {
                 self.robot_tum,
                 self.camera_tum,
             ) {
+                (Some(robot), None, None, None, None) if self.images.is_some() => {
+                    calibrate::Source::Images {
+                        dir: self.images.unwrap_or_default(),
+                        robot,
+                        rig: self.rig.unwrap_or_default(),
+                    }
+                }
                 (Some(robot), Some(camera), None, None, None) => {
                     calibrate::Source::Kinhec { robot, camera }
                 }
@@ -181,8 +195,8 @@ impl PoseArgs {
                     calibrate::Source::Tum { robot, camera }
                 }
                 _ => anyhow::bail!(
-                    "give the poses as --robot and --camera, --poses, or --robot-tum and \
-                     --camera-tum"
+                    "give the poses as --robot and --camera, --poses, --robot-tum and \
+                     --camera-tum, or --images with --robot and --rig"
                 ),
             },
         )

@@ -233,6 +233,19 @@ pub fn read_kinhec(
     Ok((pairs, counts))
 }
 
+/// A robot pose file for an image folder: a `frame` column naming each station's images and
+/// the `base_ee_meas_*` columns. Rows without a measurement are skipped and counted.
+pub fn read_robot_frames(file: &Path) -> Result<(Vec<(String, Pose)>, usize), InputError> {
+    let rows = read_csv(file)?.poses(file, "base_ee_meas", "frame")?;
+    let skipped = rows.iter().filter(|(_, _, p)| p.is_none()).count();
+    Ok((
+        rows.into_iter()
+            .filter_map(|(_, frame, pose)| pose.map(|p| (frame, p)))
+            .collect(),
+        skipped,
+    ))
+}
+
 /// One merged pose CSV with both poses per row (`base_ee_meas_*` and `cam_target_meas_*`).
 pub fn read_merged(file: &Path) -> Result<(Vec<PosePair>, InputCounts), InputError> {
     let csv = read_csv(file)?;

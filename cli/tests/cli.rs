@@ -473,3 +473,90 @@ fn doctor_names_millimetres() {
         "{stdout}"
     );
 }
+
+/// The full pipeline on images: 16 stations of the reference set-up rendered by `handeye
+/// render` (2 DN read noise) into a folder with a robot pose file and the rig, then `calibrate
+/// --images`: every method that applies solves it, `ml-refine` within 0.01 deg / 0.05 mm.
+#[test]
+fn calibrate_from_a_folder_of_rendered_stereo_pairs() {
+    use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
+    let dir = scratch("images");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut robot = String::from(
+        "frame,base_ee_meas_px,base_ee_meas_py,base_ee_meas_pz,base_ee_meas_qw,base_ee_meas_qx,base_ee_meas_qy,base_ee_meas_qz\n",
+    );
+    let mut truth = serde_json::Value::Null;
+    for k in 0..16 {
+        let out = dir.join(format!("render-{k}"));
+        let r = handeye(&[
+            "render",
+            "--station",
+            &k.to_string(),
+            "--read-noise-dn",
+            "2",
+            "--seed",
+            &k.to_string(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(
+            r.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        for side in ["left", "right"] {
+            std::fs::rename(
+                out.join(format!("{side}.png")),
+                dir.join(format!("{k}_{side}.png")),
+            )
+            .unwrap();
+        }
+        let t: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("truth.json")).unwrap())
+                .unwrap();
+        let m = |r: usize, c: usize| t["t_base_ee"][r][c].as_f64().unwrap();
+        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+            Matrix3::from_fn(&m),
+        ));
+        robot.push_str(&format!(
+            "{k},{},{},{},{},{},{},{}\n",
+            m(0, 3),
+            m(1, 3),
+            m(2, 3),
+            q.w,
+            q.i,
+            q.j,
+            q.k
+        ));
+        std::fs::write(dir.join("rig.json"), t["rig"].to_string()).unwrap();
+        truth = serde_json::json!({ "X_matrix": t["t_ee_target"], "Y_matrix": t["t_base_cam"] });
+    }
+    std::fs::write(dir.join("robot.csv"), robot).unwrap();
+    std::fs::write(dir.join("truth.json"), truth.to_string()).unwrap();
+    let result = json_of(&handeye(&[
+        "calibrate",
+        "--images",
+        dir.to_str().unwrap(),
+        "--robot",
+        dir.join("robot.csv").to_str().unwrap(),
+        "--rig",
+        dir.join("rig.json").to_str().unwrap(),
+        "--truth",
+        dir.join("truth.json").to_str().unwrap(),
+        "--output",
+        "json",
+    ]));
+    assert_eq!(result["inputs"]["pairs"], 16);
+    for r in result["results"].as_array().unwrap() {
+        if r["method"] == "xie-peng" {
+            continue; // rank deficient by design: a typed error, reported as such
+        }
+        assert_eq!(r["status"], "ok", "{r}");
+        if r["method"] == "ml-refine" {
+            let e = &r["errors"];
+            assert!(e["base_cam_rot_deg"].as_f64().unwrap() < 0.01, "{r}");
+            assert!(e["base_cam_trans_mm"].as_f64().unwrap() < 0.05, "{r}");
+        }
+    }
+}
