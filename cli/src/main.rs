@@ -15,6 +15,7 @@ mod calibrate;
 mod detect;
 mod poses;
 mod run;
+mod sweep;
 
 /// Test harness and benchmark suite for eye-to-hand calibration with a fixed stereo rig.
 #[derive(Parser)]
@@ -117,6 +118,31 @@ enum Command {
         /// and list them.
         #[arg(long)]
         robust: bool,
+    },
+    /// Run a sweep file (a base scenario and axes of values) cell by cell; each finished cell is
+    /// appended to DIR/<name>/cells.jsonl, so `--resume` finishes an interrupted sweep, and
+    /// `--shard I/N` runs every N-th cell from I (merge shards with `handeye report`).
+    Sweep {
+        /// The sweep file (TOML).
+        file: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Run one deterministic slice: the cells whose index is I modulo N.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Finish the cells a previous run of this sweep left.
+        #[arg(long)]
+        resume: bool,
+    },
+    /// Merge the output folders of a sweep's shards into OUT/cells.csv.
+    Report {
+        /// Shard output folders (each with a cells.jsonl).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where the merged cells.csv goes.
+        #[arg(long, default_value = "out/report")]
+        out: PathBuf,
     },
     /// Check pose data for the usual mistakes (inverted robot or camera poses, eye-in-hand data,
     /// quaternion order, millimetres, a shifted pairing, degenerate motions) and say which fix
@@ -322,6 +348,16 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             }
             render(&experiment, station, &out, &noise, seed).map(|()| ExitCode::SUCCESS)
         }
+        Command::Sweep {
+            file,
+            out,
+            shard,
+            resume,
+        } => {
+            let shard = shard.as_deref().map(sweep::parse_shard).transpose()?;
+            sweep::sweep(&file, &out, shard, resume).map(|()| ExitCode::SUCCESS)
+        }
+        Command::Report { dirs, out } => sweep::report(&dirs, &out).map(|()| ExitCode::SUCCESS),
         Command::Doctor { input } => Ok(if calibrate::doctor(input.source()?)? {
             ExitCode::SUCCESS
         } else {

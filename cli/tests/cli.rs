@@ -560,3 +560,96 @@ fn calibrate_from_a_folder_of_rendered_stereo_pairs() {
         }
     }
 }
+
+/// A sweep killed (SIGKILL) after its first finished cell and finished with `--resume` writes
+/// the same `cells.csv` as an uninterrupted run; two shards merged with `report` equal it too.
+#[test]
+fn sweeps_resume_after_kill_and_shards_merge_to_the_same_cells() {
+    let sweep = repo("scenarios/studies/pixel-noise.toml");
+    let sweep = sweep.to_str().unwrap();
+    let whole = scratch("sweep-whole");
+    let r = handeye(&["sweep", sweep, "--out", whole.to_str().unwrap()]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let expected = std::fs::read(whole.join("pixel-noise/cells.csv")).unwrap();
+    assert!(expected.len() > 1000);
+
+    let killed = scratch("sweep-killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_handeye"))
+        .args(["sweep", sweep, "--out", killed.to_str().unwrap()])
+        .spawn()
+        .unwrap();
+    let journal = killed.join("pixel-noise/cells.jsonl");
+    while std::fs::read_to_string(&journal).map_or(true, |t| t.lines().count() < 1) {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().ok();
+    child.wait().unwrap();
+    // A torn line, as a kill in the middle of a write would leave.
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&journal)
+        .unwrap();
+    std::io::Write::write_all(&mut f, b"{\"cell\": 4, \"val").unwrap();
+    drop(f);
+    let again = handeye(&["sweep", sweep, "--out", killed.to_str().unwrap()]);
+    assert_eq!(
+        again.status.code(),
+        Some(2),
+        "a second run without --resume must refuse"
+    );
+    let r = handeye(&[
+        "sweep",
+        sweep,
+        "--out",
+        killed.to_str().unwrap(),
+        "--resume",
+    ]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(std::fs::read(killed.join("pixel-noise/cells.csv")).unwrap() == expected);
+
+    let shards = scratch("sweep-shards");
+    for shard in ["0/2", "1/2"] {
+        let r = handeye(&[
+            "sweep",
+            sweep,
+            "--out",
+            shards.to_str().unwrap(),
+            "--shard",
+            shard,
+        ]);
+        assert_eq!(
+            r.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+    }
+    let merged = scratch("sweep-merged");
+    let r = handeye(&[
+        "report",
+        shards.join("pixel-noise/shard-0-of-2").to_str().unwrap(),
+        shards.join("pixel-noise/shard-1-of-2").to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(std::fs::read(merged.join("cells.csv")).unwrap() == expected);
+}

@@ -19,3 +19,4 @@ pub mod scenario;
 pub mod station;
 pub mod stats;
 pub mod study;
+pub mod sweep;

@@ -1,0 +1,84 @@
+//! `handeye sweep` and `handeye report`: sweeps cell by cell into a journal that survives
+//! interruption, shards for job arrays, and the merged `cells.csv`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use handeye_scenarios::sweep::{Sweep, cells_csv, read_journal};
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Parses `I/N` (0 <= I < N).
+pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
+    let (i, n) = text.split_once('/').context("--shard is I/N, e.g. 0/4")?;
+    let (i, n): (usize, usize) = (i.trim().parse()?, n.trim().parse()?);
+    if n == 0 || i >= n {
+        bail!("--shard {text}: need 0 <= I < N");
+    }
+    Ok((i, n))
+}
+
+/// Runs `file`'s cells of `shard` into `out/<name>/` (or `out/<name>/shard-I-of-N/`).
+pub fn sweep(file: &Path, out: &Path, shard: Option<(usize, usize)>, resume: bool) -> Result<()> {
+    let sweep = Sweep::load(file)?;
+    let mut dir = out.join(&sweep.file.name);
+    if let Some((i, n)) = shard {
+        dir = dir.join(format!("shard-{i}-of-{n}"));
+    }
+    if dir.join("cells.jsonl").exists() && !resume {
+        bail!(
+            "{} already holds results: add --resume to finish it, or choose another --out",
+            dir.display()
+        );
+    }
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} cells ({eta} left)")
+            .context("progress bar template")?
+            .progress_chars("=> "),
+    );
+    bar.set_message(sweep.file.name.clone());
+    let ran = sweep
+        .run(&dir, shard.unwrap_or((0, 1)), &|done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        })
+        .with_context(|| format!("sweep into {}", dir.display()))?;
+    bar.finish_and_clear();
+    let records = read_journal(&dir.join("cells.jsonl"), false)?;
+    std::fs::write(dir.join("cells.csv"), cells_csv(&records))
+        .with_context(|| format!("cannot write {}", dir.display()))?;
+    println!(
+        "{}: ran {ran} cells, {} of {} done; wrote {}",
+        sweep.file.name,
+        records.len(),
+        sweep.cells.len(),
+        dir.join("cells.csv").display()
+    );
+    Ok(())
+}
+
+/// Merges the journals of `dirs` (shards of one sweep) into `out/cells.csv`.
+pub fn report(dirs: &[PathBuf], out: &Path) -> Result<()> {
+    let mut records = Vec::new();
+    for dir in dirs {
+        let journal = dir.join("cells.jsonl");
+        if !journal.exists() {
+            bail!(
+                "{}: no cells.jsonl (not a sweep output folder)",
+                dir.display()
+            );
+        }
+        records.extend(read_journal(&journal, false)?);
+    }
+    records.sort_by_key(|r| r.cell);
+    records.dedup_by_key(|r| r.cell);
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    std::fs::write(out.join("cells.csv"), cells_csv(&records))
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    println!(
+        "{} cells merged into {}",
+        records.len(),
+        out.join("cells.csv").display()
+    );
+    Ok(())
+}

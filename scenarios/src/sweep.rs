@@ -1,0 +1,295 @@
+//! Sweeps: a base scenario and axes to vary (any scenario key, each with a list of values); the
+//! grid of cells runs cell by cell, each finished cell appended as one JSON line, so an
+//! interrupted sweep resumes without losing or repeating a cell, and a deterministic shard
+//! (`I/N`: the cells whose index is `I` modulo `N`) runs a slice on its own machine.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::runner::{Experiment, MethodSummary};
+use crate::scenario::{Scenario, ScenarioError};
+
+/// One axis of a sweep: a dotted scenario key and its values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Axis {
+    /// The scenario key, dotted (`analytic.pixel_sigma_px`, `robot.encoder_sigma_deg`, ...).
+    pub key: String,
+    /// Its values, in order.
+    pub values: Vec<toml::Value>,
+}
+
+/// A sweep file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Name; the output folder.
+    pub name: String,
+    /// The base scenario, relative to the sweep file.
+    pub scenario: PathBuf,
+    /// Trials per cell (default: the scenario's).
+    pub trials: Option<usize>,
+    /// The axes; the grid is their Cartesian product, the last axis varying fastest.
+    #[serde(rename = "axis")]
+    pub axes: Vec<Axis>,
+}
+
+/// A loaded sweep: the file, the base scenario's text, and every cell's scenario.
+pub struct Sweep {
+    /// The file.
+    pub file: SweepFile,
+    /// Where it was read from.
+    pub path: PathBuf,
+    /// The cells in grid order: axis values and the checked scenario.
+    pub cells: Vec<(Vec<toml::Value>, Scenario)>,
+}
+
+/// One finished cell, as appended to `cells.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellRecord {
+    /// Index in the grid.
+    pub cell: usize,
+    /// `key = value` per axis.
+    pub values: Vec<(String, String)>,
+    /// Trials run.
+    pub trials: usize,
+    /// Pixel sigma of the cell's observer, pixels.
+    pub pixel_sigma_px: f64,
+    /// Cramer-Rao bound of `T_base_cam` (rotation deg, translation mm), where computable.
+    pub cramer_rao: Option<(f64, f64)>,
+    /// Per method: name and the median, mean and p90 of every metric (None where absent).
+    pub methods: Vec<(String, Vec<Option<[f64; 3]>>)>,
+}
+
+fn sweep_error(path: &Path, key: &str, message: String) -> ScenarioError {
+    ScenarioError {
+        file: path.display().to_string(),
+        line: 1,
+        column: 1,
+        key: key.into(),
+        message,
+    }
+}
+
+/// Sets the dotted `key` in a TOML table.
+fn set(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().ok_or("an empty key")?;
+    let mut t = table;
+    for p in parts {
+        t = t
+            .entry(p)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a table"))?;
+    }
+    t.insert(last.into(), value);
+    Ok(())
+}
+
+impl Sweep {
+    /// Reads a sweep file and builds (and checks) every cell's scenario.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| sweep_error(path, "-", format!("cannot read the file: {e}")))?;
+        let file: SweepFile = toml::from_str(&text).map_err(|e| {
+            let offset = e.span().map_or(0, |s| s.start);
+            let line = text[..offset.min(text.len())].matches('\n').count() + 1;
+            ScenarioError {
+                line,
+                ..sweep_error(path, "-", e.message().trim().to_string())
+            }
+        })?;
+        if file.axes.is_empty() || file.axes.iter().any(|a| a.values.is_empty()) {
+            return Err(sweep_error(
+                path,
+                "axis",
+                "name at least one axis, each with values".into(),
+            ));
+        }
+        let base_path = path.parent().unwrap_or(Path::new(".")).join(&file.scenario);
+        let base_text = std::fs::read_to_string(&base_path).map_err(|e| {
+            sweep_error(
+                path,
+                "scenario",
+                format!("cannot read {}: {e}", base_path.display()),
+            )
+        })?;
+        let base: toml::Table = toml::from_str(&base_text)
+            .map_err(|e| sweep_error(&base_path, "-", e.message().trim().to_string()))?;
+        let count: usize = file.axes.iter().map(|a| a.values.len()).product();
+        let mut cells = Vec::with_capacity(count);
+        for index in 0..count {
+            let mut rest = index;
+            let mut values = vec![toml::Value::Boolean(false); file.axes.len()];
+            for (k, axis) in file.axes.iter().enumerate().rev() {
+                values[k] = axis.values[rest % axis.values.len()].clone();
+                rest /= axis.values.len();
+            }
+            let mut table = base.clone();
+            for (axis, value) in file.axes.iter().zip(&values) {
+                set(&mut table, &axis.key, value.clone())
+                    .map_err(|e| sweep_error(path, &axis.key, e))?;
+            }
+            if let Some(trials) = file.trials {
+                table.insert("trials".into(), toml::Value::Integer(trials as i64));
+            }
+            let text = toml::to_string(&table)
+                .map_err(|e| sweep_error(path, "-", format!("cannot build cell {index}: {e}")))?;
+            // A cell's errors name the sweep file and the axis values that made it.
+            let label = format!(
+                "{} (cell {index}: {})",
+                path.display(),
+                file.axes
+                    .iter()
+                    .zip(&values)
+                    .map(|(a, v)| format!("{} = {v}", a.key))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            cells.push((values, Scenario::parse(&text, Path::new(&label))?));
+        }
+        Ok(Self {
+            file,
+            path: path.to_path_buf(),
+            cells,
+        })
+    }
+
+    /// Runs the cells of shard `shard` of `shards` not yet in `dir/cells.jsonl`, appending each
+    /// as it finishes; returns how many it ran. A torn last line (a run killed mid-write) is
+    /// dropped first.
+    pub fn run(
+        &self,
+        dir: &Path,
+        (shard, shards): (usize, usize),
+        progress: &dyn Fn(usize, usize),
+    ) -> Result<usize, std::io::Error> {
+        std::fs::create_dir_all(dir)?;
+        let journal = dir.join("cells.jsonl");
+        let done = read_journal(&journal, true)?;
+        let todo: Vec<usize> = (0..self.cells.len())
+            .filter(|i| i % shards == shard && !done.iter().any(|c| c.cell == *i))
+            .collect();
+        for (n, &index) in todo.iter().enumerate() {
+            let (values, scenario) = &self.cells[index];
+            let experiment = Experiment::new(scenario.clone(), None, None)
+                .map_err(|e| std::io::Error::other(e.to_string()))?;
+            let result = experiment.run(&|| {});
+            let record = CellRecord {
+                cell: index,
+                values: self
+                    .file
+                    .axes
+                    .iter()
+                    .zip(values)
+                    .map(|(a, v)| (a.key.clone(), v.to_string()))
+                    .collect(),
+                trials: result.trials,
+                pixel_sigma_px: result.pixel_sigma_px,
+                cramer_rao: result
+                    .cramer_rao
+                    .map(|b| (b.base_cam_rot_deg, b.base_cam_trans_mm)),
+                methods: result.summaries.iter().map(summarise).collect(),
+            };
+            let mut line = serde_json::to_string(&record).map_err(std::io::Error::other)?;
+            line.push('\n');
+            let mut f = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(&journal)?;
+            f.write_all(line.as_bytes())?;
+            f.sync_all()?;
+            progress(n + 1, todo.len());
+        }
+        Ok(todo.len())
+    }
+}
+
+fn summarise(s: &MethodSummary) -> (String, Vec<Option<[f64; 3]>>) {
+    (
+        s.method.clone(),
+        s.metrics
+            .iter()
+            .map(|(_, m)| m.as_ref().map(|m| [m.median, m.mean, m.p90]))
+            .collect(),
+    )
+}
+
+/// The finished cells of a journal, by cell index; with `repair`, a torn last line is cut off
+/// the file.
+pub fn read_journal(path: &Path, repair: bool) -> Result<Vec<CellRecord>, std::io::Error> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(Vec::new());
+    };
+    let mut records = Vec::new();
+    let mut good_bytes = 0;
+    for line in text.split_inclusive('\n') {
+        match (
+            line.ends_with('\n'),
+            serde_json::from_str::<CellRecord>(line.trim_end()),
+        ) {
+            (true, Ok(r)) => {
+                good_bytes += line.len();
+                records.push(r);
+            }
+            _ => break,
+        }
+    }
+    if repair && good_bytes < text.len() {
+        let f = std::fs::OpenOptions::new().write(true).open(path)?;
+        f.set_len(good_bytes as u64)?;
+    }
+    records.sort_by_key(|r| r.cell);
+    records.dedup_by_key(|r| r.cell);
+    Ok(records)
+}
+
+/// `cells.csv` of finished cells (from one or many shard folders): one row per cell and
+/// method, the axis values, median, mean and p90 of every metric and the Cramer-Rao bound, in
+/// cell then method order with fixed precision.
+pub fn cells_csv(records: &[CellRecord]) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let Some(first) = records.first() else {
+        return out;
+    };
+    let mut header: Vec<String> = vec!["cell".into()];
+    header.extend(first.values.iter().map(|(k, _)| k.clone()));
+    header.extend(["method".into(), "trials".into(), "pixel_sigma_px".into()]);
+    for m in crate::runner::METRICS {
+        for s in ["median", "mean", "p90"] {
+            header.push(format!("{m}_{s}"));
+        }
+    }
+    header.extend([
+        "crb_base_cam_rot_deg".into(),
+        "crb_base_cam_trans_mm".into(),
+    ]);
+    let _ = writeln!(out, "{}", header.join(","));
+    for r in records {
+        for (method, metrics) in &r.methods {
+            let mut row: Vec<String> = vec![r.cell.to_string()];
+            row.extend(r.values.iter().map(|(_, v)| v.clone()));
+            row.extend([
+                method.clone(),
+                r.trials.to_string(),
+                format!("{:.6}", r.pixel_sigma_px),
+            ]);
+            for m in metrics {
+                match m {
+                    Some(v) => row.extend(v.iter().map(|x| format!("{x:.9}"))),
+                    None => row.extend(["".into(), "".into(), "".into()]),
+                }
+            }
+            match r.cramer_rao {
+                Some((a, b)) => row.extend([format!("{a:.9}"), format!("{b:.9}")]),
+                None => row.extend(["".into(), "".into()]),
+            }
+            let _ = writeln!(out, "{}", row.join(","));
+        }
+    }
+    out
+}
