@@ -45,8 +45,7 @@ pub fn sweep(file: &Path, out: &Path, shard: Option<(usize, usize)>, resume: boo
         .with_context(|| format!("sweep into {}", dir.display()))?;
     bar.finish_and_clear();
     let records = read_journal(&dir.join("cells.jsonl"), false)?;
-    std::fs::write(dir.join("cells.csv"), cells_csv(&records))
-        .with_context(|| format!("cannot write {}", dir.display()))?;
+    write_outputs(&records, &dir)?;
     println!(
         "{}: ran {ran} cells, {} of {} done; wrote {}",
         sweep.file.name,
@@ -73,12 +72,22 @@ pub fn report(dirs: &[PathBuf], out: &Path) -> Result<()> {
     records.sort_by_key(|r| r.cell);
     records.dedup_by_key(|r| r.cell);
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    std::fs::write(out.join("cells.csv"), cells_csv(&records))
-        .with_context(|| format!("cannot write {}", out.display()))?;
+    write_outputs(&records, out)?;
     println!(
         "{} cells merged into {}",
         records.len(),
         out.join("cells.csv").display()
     );
+    Ok(())
+}
+
+/// `cells.csv`, and `errors.svg` where the sweep has one numeric axis.
+fn write_outputs(records: &[handeye_scenarios::sweep::CellRecord], dir: &Path) -> Result<()> {
+    std::fs::write(dir.join("cells.csv"), cells_csv(records))
+        .with_context(|| format!("cannot write {}", dir.display()))?;
+    if let Some(svg) = handeye_reports::run::sweep_svg(records)? {
+        std::fs::write(dir.join("errors.svg"), svg)
+            .with_context(|| format!("cannot write {}", dir.display()))?;
+    }
     Ok(())
 }

@@ -210,31 +210,78 @@ pub fn trials_csv(result: &StudyResult) -> String {
 /// Two log-log panels, rotation (deg) and translation (mm) error of `base_from_cam` against the
 /// pixel noise: the median of each method and the Cramer-Rao bound (dashed).
 pub fn pixel_noise_svg(result: &StudyResult) -> Result<String, PlotError> {
+    let panels: Vec<Panel> = METRICS
+        .iter()
+        .map(|metric| Panel {
+            title: metric.title,
+            axis: metric.axis,
+            series: result
+                .study
+                .methods
+                .iter()
+                .map(|&method| {
+                    let points = result
+                        .cells
+                        .iter()
+                        .filter(|c| c.method == method)
+                        .filter_map(|c| (metric.cell)(c).map(|s| (c.pixel_sigma_px, s.median)))
+                        .collect();
+                    (method.name().to_string(), points)
+                })
+                .collect(),
+            bound: result
+                .study
+                .pixel_sigmas_px
+                .iter()
+                .zip(&result.bounds)
+                .map(|(s, b)| (*s, (metric.bound)(b)))
+                .collect(),
+        })
+        .collect();
+    curves_svg(&panels, "pixel noise sigma (px)")
+}
+
+/// One panel of [`curves_svg`]: per method a curve of (x, median error), and the bound.
+pub struct Panel {
+    /// Title above the panel.
+    pub title: &'static str,
+    /// Label of the error axis, with its unit.
+    pub axis: &'static str,
+    /// Per method: its name and its points.
+    pub series: Vec<(String, Vec<(f64, f64)>)>,
+    /// The Cramer-Rao bound's points (dashed), if any.
+    pub bound: Vec<(f64, f64)>,
+}
+
+/// Error curves against a swept value, one panel per entry of `panels` side by side, log axes,
+/// a legend per panel, the bound dashed. Points with a non-positive coordinate are left out.
+pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
+    let positive = |p: &&(f64, f64)| p.0 > 0.0 && p.1 > 0.0;
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (1200, 520)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (600 * panels.len().max(1) as u32, 520))
+            .into_drawing_area();
         root.fill(&WHITE).map_err(|e| PlotError(e.to_string()))?;
-        let panels = root.split_evenly((1, 2));
-        let sigmas = &result.study.pixel_sigmas_px;
-        let (x_lo, x_hi) = (
-            sigmas.iter().copied().fold(f64::INFINITY, f64::min) * 0.8,
-            sigmas.iter().copied().fold(0.0, f64::max) * 1.25,
-        );
-        for (panel, metric) in panels.iter().zip(&METRICS) {
-            let pick = |c: &CellSummary| (metric.cell)(c).map(|s| s.median);
-            let crb = metric.bound;
-            let values: Vec<f64> = result
-                .cells
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for (area, panel) in areas.iter().zip(panels) {
+            let all: Vec<(f64, f64)> = panel
+                .series
                 .iter()
-                .filter_map(&pick)
-                .chain(result.bounds.iter().map(crb))
-                .filter(|v| *v > 0.0)
+                .flat_map(|(_, s)| s.iter())
+                .chain(&panel.bound)
+                .filter(positive)
+                .copied()
                 .collect();
-            let y_lo = values.iter().copied().fold(f64::INFINITY, f64::min) * 0.6;
+            if all.is_empty() {
+                continue;
+            }
+            let x_lo = all.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) * 0.8;
+            let x_hi = all.iter().map(|p| p.0).fold(0.0, f64::max) * 1.25;
+            let y_lo = all.iter().map(|p| p.1).fold(f64::INFINITY, f64::min) * 0.6;
             // Headroom above the data for the legend.
-            let y_hi = values.iter().copied().fold(0.0, f64::max) * 40.0;
-            let mut chart = ChartBuilder::on(panel)
-                .caption(metric.title, ("sans-serif", 20))
+            let y_hi = all.iter().map(|p| p.1).fold(0.0, f64::max) * 40.0;
+            let mut chart = ChartBuilder::on(area)
+                .caption(panel.title, ("sans-serif", 20))
                 .margin(12)
                 .x_label_area_size(45)
                 .y_label_area_size(70)
@@ -244,21 +291,15 @@ pub fn pixel_noise_svg(result: &StudyResult) -> Result<String, PlotError> {
                 .configure_mesh()
                 .x_labels(8)
                 .y_labels(8)
-                .x_label_formatter(&|v| format!("{v:.2}"))
+                .x_label_formatter(&|v| format!("{v:.3}"))
                 .y_label_formatter(&|v| format!("{v:.0e}"))
                 .light_line_style(BLACK.mix(0.04))
-                .x_desc("pixel noise sigma (px)")
-                .y_desc(metric.axis)
+                .x_desc(x_desc)
+                .y_desc(panel.axis)
                 .draw()
                 .map_err(|e| PlotError(e.to_string()))?;
-            for (i, &method) in result.study.methods.iter().enumerate() {
-                let points: Vec<(f64, f64)> = result
-                    .cells
-                    .iter()
-                    .filter(|c| c.method == method)
-                    .filter_map(|c| pick(c).map(|v| (c.pixel_sigma_px, v)))
-                    .filter(|(_, v)| *v > 0.0)
-                    .collect();
+            for (i, (name, series)) in panel.series.iter().enumerate() {
+                let points: Vec<(f64, f64)> = series.iter().filter(positive).copied().collect();
                 if points.is_empty() {
                     continue;
                 }
@@ -266,7 +307,7 @@ pub fn pixel_noise_svg(result: &StudyResult) -> Result<String, PlotError> {
                 chart
                     .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
                     .map_err(|e| PlotError(e.to_string()))?
-                    .label(method.name())
+                    .label(name.as_str())
                     .legend(move |(x, y)| {
                         PathElement::new([(x, y), (x + 18, y)], color.stroke_width(2))
                     });
@@ -274,16 +315,16 @@ pub fn pixel_noise_svg(result: &StudyResult) -> Result<String, PlotError> {
                     .draw_series(points.iter().map(|p| Circle::new(*p, 3, color.filled())))
                     .map_err(|e| PlotError(e.to_string()))?;
             }
-            let bound: Vec<(f64, f64)> = sigmas
-                .iter()
-                .zip(&result.bounds)
-                .map(|(s, b)| (*s, crb(b)))
-                .collect();
-            chart
-                .draw_series(DashedLineSeries::new(bound, 6, 4, BLACK.stroke_width(2)))
-                .map_err(|e| PlotError(e.to_string()))?
-                .label("Cramer-Rao bound (RMS)")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], BLACK.stroke_width(2)));
+            let bound: Vec<(f64, f64)> = panel.bound.iter().filter(positive).copied().collect();
+            if !bound.is_empty() {
+                chart
+                    .draw_series(DashedLineSeries::new(bound, 6, 4, BLACK.stroke_width(2)))
+                    .map_err(|e| PlotError(e.to_string()))?
+                    .label("Cramer-Rao bound (RMS)")
+                    .legend(|(x, y)| {
+                        PathElement::new([(x, y), (x + 18, y)], BLACK.stroke_width(2))
+                    });
+            }
             chart
                 .configure_series_labels()
                 .position(SeriesLabelPosition::UpperLeft)

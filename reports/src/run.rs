@@ -318,3 +318,63 @@ pub fn junit(results: &[RunResult]) -> Result<String, quick_junit::SerializeErro
     }
     report.to_string()
 }
+
+/// Median `T_base_cam` errors per method against the sweep's first axis (numeric values only),
+/// with the Cramer-Rao bound: the plot of a sweep's `cells.csv`. `None` when the first axis is
+/// not numeric or other axes vary too (one curve per method needs one swept value).
+pub fn sweep_svg(
+    records: &[handeye_scenarios::sweep::CellRecord],
+) -> Result<Option<String>, PlotError> {
+    use crate::{Panel, curves_svg};
+    let Some(first) = records.first() else {
+        return Ok(None);
+    };
+    if first.values.len() != 1 {
+        return Ok(None);
+    }
+    let key = first.values[0].0.clone();
+    let x: Vec<Option<f64>> = records.iter().map(|r| r.values[0].1.parse().ok()).collect();
+    if x.iter().any(Option::is_none) {
+        return Ok(None);
+    }
+    let x: Vec<f64> = x.into_iter().flatten().collect();
+    let methods: Vec<String> = first.methods.iter().map(|(m, _)| m.clone()).collect();
+    let panel = |metric: usize, title, axis, bound: fn((f64, f64)) -> f64| Panel {
+        title,
+        axis,
+        series: methods
+            .iter()
+            .map(|m| {
+                let points = records
+                    .iter()
+                    .zip(&x)
+                    .filter_map(|(r, x)| {
+                        let (_, metrics) = r.methods.iter().find(|(n, _)| n == m)?;
+                        metrics[metric].map(|v| (*x, v[0]))
+                    })
+                    .collect();
+                (m.clone(), points)
+            })
+            .collect(),
+        bound: records
+            .iter()
+            .zip(&x)
+            .filter_map(|(r, x)| r.cramer_rao.map(|b| (*x, bound(b))))
+            .collect(),
+    };
+    let panels = [
+        panel(
+            0,
+            "rotation error of T_base_cam",
+            "median error (deg)",
+            |b| b.0,
+        ),
+        panel(
+            1,
+            "translation error of T_base_cam",
+            "median error (mm)",
+            |b| b.1,
+        ),
+    ];
+    curves_svg(&panels, &key).map(Some)
+}
