@@ -198,26 +198,25 @@ struct PoseArgs {
 
 impl PoseArgs {
     fn source(self) -> Result<calibrate::Source> {
+        let PoseArgs {
+            robot,
+            camera,
+            poses,
+            robot_tum,
+            camera_tum,
+            images,
+            rig,
+        } = self;
         Ok(
-            match (
-                self.robot,
-                self.camera,
-                self.poses,
-                self.robot_tum,
-                self.camera_tum,
-            ) {
-                (Some(robot), None, None, None, None) if self.images.is_some() => {
-                    calibrate::Source::Images {
-                        dir: self.images.unwrap_or_default(),
-                        robot,
-                        rig: self.rig.unwrap_or_default(),
-                    }
+            match (images, rig, robot, camera, poses, robot_tum, camera_tum) {
+                (Some(dir), Some(rig), Some(robot), None, None, None, None) => {
+                    calibrate::Source::Images { dir, robot, rig }
                 }
-                (Some(robot), Some(camera), None, None, None) => {
+                (None, None, Some(robot), Some(camera), None, None, None) => {
                     calibrate::Source::Kinhec { robot, camera }
                 }
-                (None, None, Some(file), None, None) => calibrate::Source::Merged(file),
-                (None, None, None, Some(robot), Some(camera)) => {
+                (None, None, None, None, Some(file), None, None) => calibrate::Source::Merged(file),
+                (None, None, None, None, None, Some(robot), Some(camera)) => {
                     calibrate::Source::Tum { robot, camera }
                 }
                 _ => anyhow::bail!(
@@ -324,10 +323,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         } => {
             let source = match &scenario {
                 Some(path) => Scenario::load(path)?,
-                None => Scenario::parse(
-                    "name = \"reference\"\n",
-                    Path::new("<built-in reference scenario>"),
-                )?,
+                None => Scenario::reference(),
             };
             let experiment = Experiment::new(source, None, None)?;
             let mut noise = experiment.image_noise();

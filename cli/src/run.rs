@@ -33,21 +33,16 @@ pub struct RunOptions {
     pub junit: Option<PathBuf>,
 }
 
-/// A scenario that cannot run: bad input (exit code 2).
-#[derive(Debug, thiserror::Error)]
-#[error(transparent)]
-pub struct BadScenario(#[from] pub handeye_scenarios::scenario::ScenarioError);
-
 /// Loads every file first (so bad input stops the run before any work), then runs each.
 pub fn run(options: &RunOptions) -> Result<Outcome> {
     let experiments = options
         .files
         .iter()
         .map(|path| {
-            let scenario = Scenario::load(path).map_err(BadScenario)?;
-            Experiment::new(scenario, options.observer, options.trials).map_err(BadScenario)
+            let scenario = Scenario::load(path)?;
+            Experiment::new(scenario, options.observer, options.trials)
         })
-        .collect::<Result<Vec<_>, BadScenario>>()?;
+        .collect::<Result<Vec<_>, _>>()?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = options.threads {
         pool = pool.num_threads(n);

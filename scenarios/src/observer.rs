@@ -7,7 +7,7 @@ use std::sync::Mutex;
 use handeye_sim::render::noise::{BitDepth, Blur, ImageNoise};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
-use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene};
+use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, StereoFrame};
 use handeye_solver::data::ObservedPoint;
 use handeye_solver::detect::{DetectorOptions, GrayImage, detect_stereo};
 use handeye_solver::{Pose, StereoPixel, StereoRig};
@@ -111,6 +111,15 @@ impl RendererPool {
         }
     }
 
+    /// The adapter's name, once the renderer is open.
+    pub fn adapter(&self) -> Option<String> {
+        self.renderer
+            .lock()
+            .ok()?
+            .as_ref()
+            .map(|r| r.adapter().to_owned())
+    }
+
     /// Runs `f` with the renderer, holding it for the call.
     fn with<T>(&self, f: impl FnOnce(&mut Renderer) -> T) -> Result<T, RenderError> {
         let mut slot = self
@@ -143,8 +152,15 @@ pub struct View<'a> {
     pub links: &'a [LinkBox],
 }
 
-/// The visible points of `view` with their exact image positions.
-fn visible(rig: &StereoRig, board: &DotBoard, view: &View<'_>) -> Vec<(usize, StereoPixel)> {
+/// Radiance of the background behind the board and the arm.
+const BACKGROUND_RADIANCE: f64 = 0.3;
+
+/// Reflectance of the arm's links.
+const LINK_ALBEDO: f64 = 0.55;
+
+/// The exact, noise-free observation of `view`: every board point both cameras see (inside
+/// both images, front face, not behind a link) at its exact image positions, by increasing id.
+pub fn exact(rig: &StereoRig, board: &DotBoard, view: &View<'_>) -> Vec<ObservedPoint> {
     board_truth(
         rig,
         board,
@@ -154,39 +170,31 @@ fn visible(rig: &StereoRig, board: &DotBoard, view: &View<'_>) -> Vec<(usize, St
     )
     .into_iter()
     .filter(|t| t.visible())
-    .map(|t| {
-        (
-            t.id,
-            StereoPixel {
-                left: Point2::new(t.left_px[0], t.left_px[1]),
-                right: Point2::new(t.right_px[0], t.right_px[1]),
-            },
-        )
+    .map(|t| ObservedPoint {
+        id: t.id,
+        pixel: StereoPixel {
+            left: Point2::new(t.left_px[0], t.left_px[1]),
+            right: Point2::new(t.right_px[0], t.right_px[1]),
+        },
     })
     .collect()
 }
 
-/// Exact projections of the visible points plus Gaussian noise of `sigma_px` per coordinate.
-pub fn analytic(
-    rig: &StereoRig,
-    board: &DotBoard,
-    view: &View<'_>,
-    sigma_px: f64,
-    rng: &mut impl Rng,
-) -> Seen {
+/// The `exact` observation plus Gaussian noise of `sigma_px` per coordinate.
+pub fn analytic(exact: &[ObservedPoint], sigma_px: f64, rng: &mut impl Rng) -> Seen {
     let normal = Normal::new(0.0, sigma_px).ok();
     let mut draw = || normal.map_or(0.0, |n| n.sample(rng));
     let mut pixel_errors = Vec::new();
-    let points = visible(rig, board, view)
-        .into_iter()
-        .map(|(id, exact)| {
+    let points = exact
+        .iter()
+        .map(|e| {
             let pixel = StereoPixel {
-                left: Point2::new(exact.left.x + draw(), exact.left.y + draw()),
-                right: Point2::new(exact.right.x + draw(), exact.right.y + draw()),
+                left: Point2::new(e.pixel.left.x + draw(), e.pixel.left.y + draw()),
+                right: Point2::new(e.pixel.right.x + draw(), e.pixel.right.y + draw()),
             };
-            pixel_errors.push((pixel.left - exact.left).norm());
-            pixel_errors.push((pixel.right - exact.right).norm());
-            ObservedPoint { id, pixel }
+            pixel_errors.push((pixel.left - e.pixel.left).norm());
+            pixel_errors.push((pixel.right - e.pixel.right).norm());
+            ObservedPoint { id: e.id, pixel }
         })
         .collect();
     Seen {
@@ -195,35 +203,40 @@ pub fn analytic(
     }
 }
 
-/// The exact, noise-free observation of `view` (for the calibration-only positioning test).
-pub fn exact(rig: &StereoRig, board: &DotBoard, view: &View<'_>) -> Vec<ObservedPoint> {
-    visible(rig, board, view)
-        .into_iter()
-        .map(|(id, pixel)| ObservedPoint { id, pixel })
-        .collect()
-}
-
-/// Renders `view`, applies `noise` (one stream per image from `rng`) and detects the board.
-pub fn rendered(
+/// Renders both images of `view` (radiance, no sensor noise).
+pub fn render_frame(
     renderers: &RendererPool,
     rig: &StereoRig,
     board: &DotBoard,
     view: &View<'_>,
-    noise: &ImageNoise,
-    station: usize,
-    rng: &mut impl Rng,
-) -> Result<Seen, ObserveError> {
-    let frame = renderers.with(|renderer| {
+) -> Result<StereoFrame, RenderError> {
+    renderers.with(|renderer| {
         renderer.render(&Scene {
             rig,
             pattern: board,
             cam_from_target: view.cam_from_target,
             cam_from_base: view.cam_from_base,
             links: view.links,
-            background: 0.3,
-            link_albedo: 0.55,
+            background: BACKGROUND_RADIANCE,
+            link_albedo: LINK_ALBEDO,
         })
-    })??;
+    })?
+}
+
+/// Renders `view`, applies `noise` (one stream per image from `rng`) and detects the board;
+/// the pixel errors are against `exact`, the view's noise-free observation.
+#[allow(clippy::too_many_arguments)] // the view, its truth, the sensor and the streams
+pub fn rendered(
+    renderers: &RendererPool,
+    rig: &StereoRig,
+    board: &DotBoard,
+    view: &View<'_>,
+    exact: &[ObservedPoint],
+    noise: &ImageNoise,
+    station: usize,
+    rng: &mut impl Rng,
+) -> Result<Seen, ObserveError> {
+    let frame = render_frame(renderers, rig, board, view)?;
     let full = noise.bit_depth.full_scale() as f32;
     let mut gray = |image| -> Result<GrayImage, ObserveError> {
         // A fast generator per image, seeded from the trial's image stream: a million
@@ -243,12 +256,11 @@ pub fn rendered(
     let (left, right) = (gray(&frame.left)?, gray(&frame.right)?);
     let found = detect_stereo(rig, &left, &right, &board.grid, &DetectorOptions::default())
         .map_err(|source| ObserveError::Detect { station, source })?;
-    let truth = visible(rig, board, view);
     let mut pixel_errors = Vec::new();
     for dot in &found.dots {
-        if let Some((_, exact)) = truth.iter().find(|(id, _)| *id == dot.id) {
-            pixel_errors.push((dot.pixel.left - exact.left).norm());
-            pixel_errors.push((dot.pixel.right - exact.right).norm());
+        if let Ok(k) = exact.binary_search_by_key(&dot.id, |e| e.id) {
+            pixel_errors.push((dot.pixel.left - exact[k].pixel.left).norm());
+            pixel_errors.push((dot.pixel.right - exact[k].pixel.right).norm());
         }
     }
     Ok(Seen {

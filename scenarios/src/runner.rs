@@ -89,6 +89,19 @@ struct BoardInView<'a> {
     min_points: usize,
 }
 
+impl<'a> BoardInView<'a> {
+    /// The check of a set-up: at least half the board's points (and 12) in view.
+    fn new(rig: &'a StereoRig, board: &'a DotBoard, truth: &HandEyeTransforms) -> Self {
+        Self {
+            rig,
+            board,
+            cam_from_base: truth.base_from_cam.inverse(),
+            flange_from_target: truth.flange_from_target,
+            min_points: (board.grid.cols * board.grid.rows / 2).max(12),
+        }
+    }
+}
+
 impl StationCheck for BoardInView<'_> {
     fn check(&self, arm: &Arm, q: &Joints) -> Result<(), String> {
         let cam_from_target = self.cam_from_base * arm.forward(q) * self.flange_from_target;
@@ -180,13 +193,7 @@ impl Experiment {
                     format!("the {} cannot reach the home pose: {e}", arm.name),
                 )
             })?;
-        let check = BoardInView {
-            rig: &rig,
-            board: &board,
-            cam_from_base: base_from_cam.inverse(),
-            flange_from_target,
-            min_points: (grid.cols * grid.rows / 2).max(12),
-        };
+        let check = BoardInView::new(&rig, &board, &truth);
         check.check(&arm, &home).map_err(|e| {
             scenario.error_at(&home_key, format!("the board is not in view at home: {e}"))
         })?;
@@ -317,16 +324,13 @@ impl Experiment {
         let cam_from_base = self.truth.base_from_cam.inverse();
         let cam_from_target = cam_from_base * base_from_flange * self.truth.flange_from_target;
         let links = arm_links(&self.arm, &q, LINK_HALF_WIDTH_M);
-        let mut renderer = handeye_sim::render::Renderer::new()?;
-        let frame = renderer.render(&handeye_sim::render::Scene {
-            rig: &self.rig,
-            pattern: &self.board,
+        let renderers = RendererPool::new();
+        let view = View {
             cam_from_target,
             cam_from_base,
             links: &links,
-            background: 0.3,
-            link_albedo: 0.55,
-        })?;
+        };
+        let frame = observer::render_frame(&renderers, &self.rig, &self.board, &view)?;
         let mut left_rng = ChaCha8Rng::seed_from_u64(seed);
         left_rng.set_stream(2 * index as u64);
         let mut right_rng = ChaCha8Rng::seed_from_u64(seed);
@@ -353,7 +357,7 @@ impl Experiment {
                     &links,
                 ),
             },
-            adapter: renderer.adapter().to_owned(),
+            adapter: renderers.adapter().unwrap_or_default(),
         })
     }
 
@@ -564,30 +568,24 @@ impl Experiment {
                     cam_from_base,
                     links: &links,
                 };
+                let exact = observer::exact(&self.rig, &self.board, &view);
                 let seen = match self.observer {
-                    Observer::Analytic => Some(observer::analytic(
-                        &self.rig,
-                        &self.board,
-                        &view,
-                        self.pixel_sigma_px,
-                        image_rng,
-                    )),
+                    Observer::Analytic => {
+                        Some(observer::analytic(&exact, self.pixel_sigma_px, image_rng))
+                    }
                     Observer::Rendered => observer::rendered(
                         renderers,
                         &self.rig,
                         &self.board,
                         &view,
+                        &exact,
                         &self.image_noise,
                         i,
                         image_rng,
                     )
                     .ok(),
                 };
-                Observed {
-                    robot,
-                    exact: observer::exact(&self.rig, &self.board, &view),
-                    seen,
-                }
+                Observed { robot, exact, seen }
             })
             .collect()
     }
@@ -621,13 +619,7 @@ impl Experiment {
     }
 
     fn check(&self) -> BoardInView<'_> {
-        BoardInView {
-            rig: &self.rig,
-            board: &self.board,
-            cam_from_base: self.truth.base_from_cam.inverse(),
-            flange_from_target: self.truth.flange_from_target,
-            min_points: (self.board.grid.cols * self.board.grid.rows / 2).max(12),
-        }
+        BoardInView::new(&self.rig, &self.board, &self.truth)
     }
 
     fn trial(&self, renderers: &RendererPool, t: usize) -> TrialResult {

@@ -449,6 +449,32 @@ impl Scenario {
         Self::parse(&source, path)
     }
 
+    /// The built-in reference scenario: every key at its default (the seed's rig and board, the
+    /// KR 6 R900, the seed protocol), named `reference`.
+    pub fn reference() -> Self {
+        Self {
+            file: ScenarioFile {
+                name: "reference".into(),
+                description: String::new(),
+                seed: default_seed(),
+                trials: default_trials(),
+                observer: default_observer(),
+                methods: Vec::new(),
+                robot: RobotSection::default(),
+                rig: RigSection::default(),
+                board: BoardSection::default(),
+                protocol: ProtocolSection::default(),
+                image_noise: ImageNoiseSection::default(),
+                analytic: AnalyticSection::default(),
+                evaluation: EvaluationSection::default(),
+                thresholds: BTreeMap::new(),
+            },
+            path: PathBuf::from("<built-in reference scenario>"),
+            methods: Method::ALL.to_vec(),
+            source: String::new(),
+        }
+    }
+
     /// Parses and checks scenario text; `path` names it in errors.
     pub fn parse(source: &str, path: &Path) -> Result<Self, ScenarioError> {
         let file_name = path.display().to_string();

@@ -92,10 +92,7 @@ pub fn render_reference_station(
     noise: &ImageNoise,
     seed: u64,
 ) -> Result<RenderedStation, StationError> {
-    let scenario = crate::scenario::Scenario::parse(
-        "name = \"reference\"\n",
-        std::path::Path::new("<built-in reference scenario>"),
-    )?;
+    let scenario = crate::scenario::Scenario::reference();
     crate::runner::Experiment::new(scenario, None, None)?.render_station(index, noise, seed)
 }
 

@@ -50,27 +50,8 @@ fn tile_thresholds(image: &GrayImage, min_contrast: f32) -> (Vec<f32>, usize) {
     }
     let mean: Vec<f32> = sum.iter().zip(&count).map(|(s, n)| s / *n as f32).collect();
     let dilate = |values: &[f32], pick: fn(f32, f32) -> f32| {
-        let mut rows = values.to_vec();
-        for ty in 0..th {
-            for tx in 0..tw {
-                let range = tx.saturating_sub(REACH)..(tx + REACH + 1).min(tw);
-                rows[ty * tw + tx] = range
-                    .map(|x| values[ty * tw + x])
-                    .reduce(pick)
-                    .unwrap_or(values[ty * tw + tx]);
-            }
-        }
-        let mut out = rows.clone();
-        for ty in 0..th {
-            for tx in 0..tw {
-                let range = ty.saturating_sub(REACH)..(ty + REACH + 1).min(th);
-                out[ty * tw + tx] = range
-                    .map(|y| rows[y * tw + tx])
-                    .reduce(pick)
-                    .unwrap_or(rows[ty * tw + tx]);
-            }
-        }
-        out
+        let rows = dilate_axis(values, (tw, th), (1, tw), pick);
+        dilate_axis(&rows, (th, tw), (tw, 1), pick)
     };
     let (lo, hi) = (dilate(&lo, f32::min), dilate(&hi, f32::max));
     let (mean_lo, mean_hi) = (dilate(&mean, f32::min), dilate(&mean, f32::max));
@@ -84,6 +65,27 @@ fn tile_thresholds(image: &GrayImage, min_contrast: f32) -> (Vec<f32>, usize) {
         })
         .collect();
     (thresholds, tw)
+}
+
+/// `pick` over the `REACH` neighbours on each side along one axis of a tile grid: `len` cells
+/// along it and `lines` across, at `(step along, step across)` in `values`.
+fn dilate_axis(
+    values: &[f32],
+    (len, lines): (usize, usize),
+    (along, across): (usize, usize),
+    pick: fn(f32, f32) -> f32,
+) -> Vec<f32> {
+    let mut out = values.to_vec();
+    for line in 0..lines {
+        for i in 0..len {
+            let window = i.saturating_sub(REACH)..(i + REACH + 1).min(len);
+            out[line * across + i * along] = window
+                .map(|j| values[line * across + j * along])
+                .reduce(pick)
+                .unwrap_or(values[line * across + i * along]);
+        }
+    }
+    out
 }
 
 /// Moments of one connected component.

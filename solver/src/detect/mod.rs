@@ -124,14 +124,7 @@ impl GrayImage {
         data: &[T],
         full_scale: f32,
     ) -> Result<Self, DetectError> {
-        if width == 0 || height == 0 || data.len() != width * height {
-            return Err(DetectError::ImageSize {
-                width,
-                height,
-                samples: data.len(),
-            });
-        }
-        if !(full_scale > 0.0) {
+        if width == 0 || height == 0 || data.len() != width * height || !(full_scale > 0.0) {
             return Err(DetectError::ImageSize {
                 width,
                 height,
