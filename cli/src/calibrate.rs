@@ -205,8 +205,28 @@ pub fn doctor(source: Source) -> Result<bool> {
     if let Some((mistake, score)) = d.mistake {
         println!("MISTAKE: {mistake} (after the fix: {score:.4})");
     }
-    if let Some(why) = &d.degeneracy {
-        println!("DEGENERATE: {why}");
+    if let Some(g) = &d.degeneracy {
+        println!(
+            "DEGENERATE: {} (translation condition {:.3}, 0 = unobservable, 1 = ideal)",
+            g.problem, g.translation_condition
+        );
+        println!(
+            "add these stations (T_base_ee; the first station's flange turned {} deg; keep the \
+             board in view):",
+            handeye_solver::diagnose::SUGGESTED_TURN_DEG
+        );
+        for pose in &g.add_stations {
+            let (t, q) = (pose.translation.vector * 1e3, pose.rotation.quaternion());
+            println!(
+                "  position ({:.1}, {:.1}, {:.1}) mm, quaternion (w, x, y, z) ({:.4}, {:.4}, \
+                 {:.4}, {:.4})",
+                t.x, t.y, t.z, q.w, q.i, q.j, q.k
+            );
+        }
+        println!(
+            "with them the translation condition becomes {:.3}",
+            g.condition_after
+        );
     }
     if d.consistent() {
         println!("the data is consistent");

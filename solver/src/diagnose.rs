@@ -12,10 +12,13 @@
 //!   (Park-Martin) leaves a median station residual; scaling the robot or camera translations by
 //!   1000 either way and recalibrating tells millimetres from metres.
 //! * **Degeneracy.** The spread of the robot's relative rotation axes says whether the
-//!   translation is observable and which motions to add.
+//!   translation is observable; the cure is stations turned about the missing flange axes, and
+//!   the translation condition with them added shows it works.
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
+use crate::motion::PairPolicy;
+use crate::observability::Observability;
 use crate::robust::station_residuals;
 use crate::{Method, Pose, PosePair, SolveOptions, calibrate_from_poses};
 
@@ -93,7 +96,7 @@ pub struct Diagnosis {
     /// it (metres); `None` when the data is consistent.
     pub mistake: Option<(Mistake, f64)>,
     /// Why the motions cannot determine the calibration, and what to add; `None` when they can.
-    pub degeneracy: Option<String>,
+    pub degeneracy: Option<Degeneracy>,
 }
 
 impl Diagnosis {
@@ -172,12 +175,43 @@ fn residual(pairs: &[PosePair]) -> Option<f64> {
     Some(r[r.len() / 2])
 }
 
-/// Rotation-axis spread of the robot's relative motions: `None` when translation is observable.
-fn degeneracy(pairs: &[PosePair]) -> Option<String> {
+/// Why a set of stations cannot determine the calibration, and which stations would cure it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Degeneracy {
+    /// What is missing from the motions, in words.
+    pub problem: String,
+    /// Condition of the stacked translation system of the data as given (0 = unobservable,
+    /// 1 = ideal), all station pairs.
+    pub translation_condition: f64,
+    /// Stations to add, `T_base_ee` (metres): the first station's flange turned by
+    /// [`SUGGESTED_TURN_DEG`] about the flange-frame axes the motions lack. A turn about the
+    /// flange moves the board, so check that each stays in the camera's view.
+    pub add_stations: Vec<Pose>,
+    /// The translation condition with [`Degeneracy::add_stations`] added.
+    pub condition_after: f64,
+}
+
+/// Rotation of each suggested station against the first, degrees: large enough to condition
+/// the translation, small enough to keep a board in view in most set-ups.
+pub const SUGGESTED_TURN_DEG: f64 = 20.0;
+
+/// Observability of every pair of the flange poses `flanges` (`T_base_ee`).
+fn flange_observability(flanges: &[Pose]) -> Observability {
+    let rotations = PairPolicy::All
+        .pairs(flanges.len())
+        .into_iter()
+        .map(|(i, j)| flanges[i].rotation * flanges[j].rotation.inverse());
+    Observability::of_flange_rotations(rotations, 1f64.to_radians())
+}
+
+/// Whether the robot's relative motions leave the translation unobservable (no rotation, or
+/// every rotation about one flange-frame axis), and the stations that would cure it.
+fn degeneracy(pairs: &[PosePair]) -> Option<Degeneracy> {
+    let flanges: Vec<Pose> = pairs.iter().map(|p| p.base_from_flange).collect();
     let mut axes: Vec<Vector3<f64>> = Vec::new();
-    for i in 0..pairs.len() {
-        for j in i + 1..pairs.len() {
-            let m = pairs[j].base_from_flange.inverse() * pairs[i].base_from_flange;
+    for i in 0..flanges.len() {
+        for j in i + 1..flanges.len() {
+            let m = flanges[j].inverse() * flanges[i];
             if let Some((axis, angle)) = m.rotation.axis_angle()
                 && angle > 1f64.to_radians()
             {
@@ -185,29 +219,55 @@ fn degeneracy(pairs: &[PosePair]) -> Option<String> {
             }
         }
     }
-    if axes.is_empty() {
-        return Some(
-            "the robot only translates (no motion rotates over 1 deg): rotation about the flange \
-             is needed; add stations rotated 15-30 deg about two different axes"
-                .into(),
-        );
-    }
-    let spread = axes
+    let (problem, missing) = match axes.first() {
+        None => (
+            "the robot only translates (no motion rotates over 1 deg): the rotation of the \
+             calibration and its translation are unobservable; rotate the flange about two \
+             different axes"
+                .to_string(),
+            [Vector3::x(), Vector3::y()],
+        ),
+        Some(&a) => {
+            let spread = axes
+                .iter()
+                .flat_map(|a| {
+                    axes.iter()
+                        .map(move |b| a.dot(b).abs().clamp(0.0, 1.0).acos())
+                })
+                .fold(0.0f64, f64::max)
+                .to_degrees();
+            if spread >= 5.0 {
+                return None;
+            }
+            // Two flange-frame axes perpendicular to the one the motions share.
+            let u = a.cross(&if a.x.abs() < 0.9 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            });
+            let u = u.normalize();
+            (
+                format!(
+                    "every motion rotates about one axis (flange frame ({:.2}, {:.2}, {:.2}), \
+                     spread {spread:.1} deg): the translation along it is unobservable; rotate \
+                     the flange about an axis perpendicular to it",
+                    a.x, a.y, a.z
+                ),
+                [u, a.cross(&u)],
+            )
+        }
+    };
+    let turn = SUGGESTED_TURN_DEG.to_radians();
+    let add_stations: Vec<Pose> = missing
         .iter()
-        .flat_map(|a| {
-            axes.iter()
-                .map(move |b| a.dot(b).abs().clamp(0.0, 1.0).acos())
-        })
-        .fold(0.0f64, f64::max)
-        .to_degrees();
-    (spread < 5.0).then(|| {
-        let a = axes[0];
-        format!(
-            "every motion rotates about one axis (flange frame ({:.2}, {:.2}, {:.2}), spread \
-             {spread:.1} deg): the translation along it is unobservable; add stations rotated \
-             15-30 deg about an axis perpendicular to it",
-            a.x, a.y, a.z
-        )
+        .map(|axis| flanges[0] * UnitQuaternion::from_scaled_axis(axis * turn))
+        .collect();
+    let cured: Vec<Pose> = flanges.iter().chain(&add_stations).copied().collect();
+    Some(Degeneracy {
+        problem,
+        translation_condition: flange_observability(&flanges).translation_condition,
+        add_stations,
+        condition_after: flange_observability(&cured).translation_condition,
     })
 }
 

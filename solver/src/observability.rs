@@ -1,7 +1,7 @@
 //! Observability descriptors of a motion set, and the checks the AX=XB / AX=YB methods run
 //! before solving.
 
-use nalgebra::{Matrix3, SymmetricEigen};
+use nalgebra::{Matrix3, SymmetricEigen, UnitQuaternion};
 
 use crate::motion::Motion;
 use crate::{HandEyeError, Result};
@@ -31,6 +31,16 @@ impl Observability {
     /// Describes `motions`, counting as rotational those rotating by more than
     /// `min_rotation_rad`.
     pub fn of(motions: &[Motion], min_rotation_rad: f64) -> Self {
+        Self::of_flange_rotations(motions.iter().map(|m| m.base.rotation), min_rotation_rad)
+    }
+
+    /// Describes the motions whose flange rotations (`base_from_flange_i * flange_from_base_j`,
+    /// base frame) are `rotations`; the camera side does not enter (its rotations are conjugate).
+    pub fn of_flange_rotations(
+        rotations: impl IntoIterator<Item = UnitQuaternion<f64>>,
+        min_rotation_rad: f64,
+    ) -> Self {
+        let mut motions = 0usize;
         let mut axes = Matrix3::zeros();
         let mut stacked = Matrix3::zeros();
         let mut rotational = 0usize;
@@ -38,8 +48,9 @@ impl Observability {
         // The rotation angle 2 acos|w| falls as |w| grows: track |w| and convert once.
         let (mut max_w, mut min_w) = (0.0f64, 1.0f64);
         let w_threshold = (0.5 * min_rotation_rad).cos();
-        for m in motions {
-            let q = m.base.rotation.quaternion();
+        for rotation in rotations {
+            motions += 1;
+            let q = rotation.quaternion();
             let w = q.w.abs().min(1.0);
             max_w = max_w.max(w);
             min_w = min_w.min(w);
@@ -51,7 +62,7 @@ impl Observability {
                 rotational += 1;
             }
             // (R - I)^T (R - I) = 2 I - R - R^T.
-            let r = m.base.rotation.to_rotation_matrix().into_inner();
+            let r = rotation.to_rotation_matrix().into_inner();
             stacked += Matrix3::identity() * 2.0 - r - r.transpose();
         }
         let (min_a, max_a) = (2.0 * max_w.acos(), 2.0 * min_w.acos());
@@ -69,9 +80,9 @@ impl Observability {
             0.0
         };
         Self {
-            motions: motions.len(),
+            motions,
             rotational_motions: rotational,
-            min_rotation_deg: if motions.is_empty() {
+            min_rotation_deg: if motions == 0 {
                 0.0
             } else {
                 min_a.to_degrees()

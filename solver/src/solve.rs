@@ -280,7 +280,14 @@ pub fn calibrate_from_poses(
         });
     }
     let min_rotation = options.min_rotation_deg.to_radians();
-    let motions = eye_to_hand_motions(pairs, options.pair_policy);
+    // Shah and Li solve on the absolute poses: their rotation check runs on the N-1 consecutive
+    // motions (rotations about one axis are caught by them as by all pairs), so that they stay
+    // O(N) where all N(N-1)/2 pairs would cost more than the solve.
+    let policy = match method {
+        Method::Shah | Method::Li => PairPolicy::Consecutive,
+        _ => options.pair_policy,
+    };
+    let motions = eye_to_hand_motions(pairs, policy);
     let observability = Observability::of(&motions, min_rotation);
     if method != Method::Andreff {
         observability.require_rotations(options.min_axis_spread_deg)?;

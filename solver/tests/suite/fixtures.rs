@@ -255,28 +255,47 @@ fn diagnose_names_each_planted_mistake() {
         );
         assert_eq!(d.mistake.map(|m| m.0), Some(expected), "{name}: {d:?}");
     }
-    // One rotation axis: every station turns about the flange z axis.
+    // Degenerate motions: every station turns about the flange z axis, or none turns at all.
     let truth = reference("e2h_n20_s1002").truth;
-    let home = good[0].base_from_flange;
-    let one_axis: Vec<PosePair> = (0..8)
-        .map(|i| {
-            let a = home
-                * Pose::from_parts(
-                    Translation3::new(0.01 * i as f64, 0.0, 0.0),
-                    UnitQuaternion::from_scaled_axis(Vector3::z() * (0.1 * i as f64)),
-                );
-            PosePair {
+    let observe = |flanges: &mut dyn Iterator<Item = Pose>| -> Vec<PosePair> {
+        flanges
+            .map(|a| PosePair {
                 base_from_flange: a,
                 cam_from_target: truth.base_from_cam.inverse() * a * truth.flange_from_target,
-            }
-        })
-        .collect();
-    let d = diagnose(&one_axis);
-    println!("one axis: {:?}", d.degeneracy);
-    assert!(
-        d.degeneracy
-            .as_deref()
-            .is_some_and(|s| s.contains("one axis")),
-        "{d:?}"
-    );
+            })
+            .collect()
+    };
+    let home = good[0].base_from_flange;
+    for (name, turn, expected) in [
+        ("one axis", 0.1, "one axis"),
+        ("translations only", 0.0, "only translates"),
+    ] {
+        let degenerate = observe(&mut (0..8).map(|i| {
+            home * Pose::from_parts(
+                Translation3::new(0.01 * i as f64, 0.004 * (i % 3) as f64, 0.0),
+                UnitQuaternion::from_scaled_axis(Vector3::z() * (turn * i as f64)),
+            )
+        }));
+        let d = diagnose(&degenerate);
+        println!("{name}: {:?}", d.degeneracy);
+        let g = d.degeneracy.expect("degenerate motions");
+        assert!(g.problem.contains(expected), "{name}: {g:?}");
+        assert!(g.translation_condition < 1e-6, "{name}: {g:?}");
+        // The suggested stations cure it: with them every method's translation is observable.
+        assert_eq!(g.add_stations.len(), 2);
+        assert!(g.condition_after > 0.05, "{name}: {g:?}");
+        let cured = observe(
+            &mut degenerate
+                .iter()
+                .map(|p| p.base_from_flange)
+                .chain(g.add_stations.iter().copied()),
+        );
+        let cured_diagnosis = diagnose(&cured);
+        assert!(cured_diagnosis.consistent(), "{name}: {cured_diagnosis:?}");
+        let s = calibrate_from_poses(Method::ParkMartin, &cured, &SolveOptions::default())
+            .expect("the cured set solves");
+        let error =
+            (s.base_from_cam.translation.vector - truth.base_from_cam.translation.vector).norm();
+        assert!(error < 1e-9, "{name}: {error:e}");
+    }
 }

@@ -1,0 +1,140 @@
+"""The same eye-to-hand pose data through handeye and OpenCV, timed side by side.
+
+For each station count N, one synthetic set (noise 0.1 deg / 0.5 mm per axis on both streams,
+as the s1002 fixture) is written as a merged pose CSV. handeye calibrates it with
+`handeye calibrate --repeat R --output json` (median solver time, in process, all N(N-1)/2
+station pairs as OpenCV forms them); OpenCV's `calibrateHandEye` and
+`calibrateRobotWorldHandEye` get the same poses from Python (median of R calls, including
+Python's conversion of the pose lists, which is what a Python user pays). Both sides' errors
+against the truth are printed next to each other, and the time ratio is OpenCV / handeye.
+
+Usage: python peers/opencv_compare.py --handeye target/release/handeye --out out/peers
+"""
+
+import argparse
+import os
+import statistics
+import time
+
+import cv2
+import numpy as np
+
+from common import (
+    errors,
+    eye_to_hand_set,
+    handeye_json,
+    pose,
+    ratio,
+    write_merged_csv,
+    write_truth,
+)
+
+HAND_EYE = {
+    "tsai-lenz": cv2.CALIB_HAND_EYE_TSAI,
+    "park-martin": cv2.CALIB_HAND_EYE_PARK,
+    "horaud-dornaika": cv2.CALIB_HAND_EYE_HORAUD,
+    "andreff": cv2.CALIB_HAND_EYE_ANDREFF,
+    "daniilidis": cv2.CALIB_HAND_EYE_DANIILIDIS,
+}
+ROBOT_WORLD = {
+    "shah": cv2.CALIB_ROBOT_WORLD_HAND_EYE_SHAH,
+    "li": cv2.CALIB_ROBOT_WORLD_HAND_EYE_LI,
+}
+
+
+def chordal_mean(poses):
+    """Mean of 4x4 poses: averaged translation, rotation projected back onto SO(3)."""
+    u, _, vt = np.linalg.svd(sum(p[:3, :3] for p in poses))
+    r = u @ np.diag([1, 1, np.linalg.det(u @ vt)]) @ vt
+    return pose(r, np.mean([p[:3, 3] for p in poses], axis=0))
+
+
+def opencv_call(method, robot, camera):
+    """The bare OpenCV call for `method` on these poses, as a function of no arguments, with its
+    inputs prepared as the fixtures' README describes (preparation is not timed)."""
+    column = lambda t: np.ascontiguousarray(t[:3, 3].reshape(3, 1))
+    rotation = lambda t: np.ascontiguousarray(t[:3, :3])
+    if method in HAND_EYE:
+        inverted = [np.linalg.inv(a) for a in robot]
+        r_g, t_g = [rotation(a) for a in inverted], [column(a) for a in inverted]
+        r_c, t_c = [rotation(b) for b in camera], [column(b) for b in camera]
+        return lambda: cv2.calibrateHandEye(r_g, t_g, r_c, t_c, method=HAND_EYE[method])
+    r_w, t_w = [rotation(b) for b in camera], [column(b) for b in camera]
+    r_b, t_b = [rotation(a) for a in robot], [column(a) for a in robot]
+    return lambda: cv2.calibrateRobotWorldHandEye(r_w, t_w, r_b, t_b, method=ROBOT_WORLD[method])
+
+
+def opencv_transforms(method, output, robot, camera):
+    """(T_base_cam, T_ee_target) from OpenCV's output; calibrateHandEye gives no T_ee_target,
+    so it is the chordal mean of inv(T_base_ee_i) T_base_cam T_cam_target_i."""
+    if method in HAND_EYE:
+        y = pose(output[0], output[1].ravel())
+        x = chordal_mean([np.linalg.inv(a) @ y @ b for a, b in zip(robot, camera)])
+        return y, x
+    # World = target and gripper = base in OpenCV's naming: base2world is inv(X), gripper2cam
+    # is inv(Y).
+    r_bw, t_bw, r_gc, t_gc = output
+    return np.linalg.inv(pose(r_gc, t_gc.ravel())), np.linalg.inv(pose(r_bw, t_bw.ravel()))
+
+
+def timed(f, repeat):
+    """Median wall time of f() over `repeat` calls, microseconds, and f's last result."""
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter_ns()
+        result = f()
+        times.append((time.perf_counter_ns() - start) / 1e3)
+    return statistics.median(times), result
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--handeye", required=True, help="path of the handeye binary")
+    parser.add_argument("--out", default="out/peers", help="folder for data and the table")
+    parser.add_argument("--stations", default="10,30,100,300,1000")
+    parser.add_argument("--seed", type=int, default=2018)
+    args = parser.parse_args()
+    os.makedirs(args.out, exist_ok=True)
+    rows = []
+    for n in [int(s) for s in args.stations.split(",")]:
+        repeat = 51 if n <= 100 else (11 if n <= 300 else 3)
+        x, y, robot, camera = eye_to_hand_set(n, args.seed + n, 0.1, 0.5)
+        data = os.path.join(args.out, f"opencv_n{n}.csv")
+        truth = os.path.join(args.out, f"opencv_n{n}_truth.json")
+        write_merged_csv(data, robot, camera)
+        write_truth(truth, x, y)
+        ours = handeye_json(
+            args.handeye,
+            ["--poses", data, "--truth", truth, "--pairs", "all", "--repeat", str(repeat)]
+            + [a for m in [*HAND_EYE, *ROBOT_WORLD] for a in ("--method", m)],
+        )
+        by_method = {r["method"]: r for r in ours["results"]}
+        for method in [*HAND_EYE, *ROBOT_WORLD]:
+            us, output = timed(opencv_call(method, robot, camera), repeat)
+            cv_y, _ = opencv_transforms(method, output, robot, camera)
+            mine = by_method[method]
+            e = mine.get("errors") or {}
+            cv_rot, cv_trans = errors(cv_y, y)
+            rows.append(
+                (n, method, mine.get("runtime_us"), us, e.get("base_cam_rot_deg"),
+                 cv_rot, e.get("base_cam_trans_mm"), cv_trans)
+            )
+            print(f"N={n} {method}: handeye {mine.get('runtime_us'):.1f} us, OpenCV {us:.1f} us")
+    lines = [
+        "| N | method | handeye (us) | OpenCV (us) | OpenCV / handeye | rot err handeye (deg) "
+        "| rot err OpenCV (deg) | trans err handeye (mm) | trans err OpenCV (mm) |",
+        "|---:|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for n, m, ours_us, cv_us, rot, cv_rot, trans, cv_trans in rows:
+        lines.append(
+            f"| {n} | {m} | {ours_us:.1f} | {cv_us:.1f} | {ratio(cv_us, ours_us)} | {rot:.4f} "
+            f"| {cv_rot:.4f} | {trans:.3f} | {cv_trans:.3f} |"
+        )
+    table = "\n".join(lines) + "\n"
+    with open(os.path.join(args.out, "opencv.md"), "w") as f:
+        f.write(table)
+    print(table)
+
+
+if __name__ == "__main__":
+    main()
