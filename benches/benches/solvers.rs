@@ -1,5 +1,6 @@
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
-//! Solver speed: every closed form at N = 10, 20, 50, 100 stations under both pair policies,
+//! Solver speed: every closed form at N = 10, 30, 100, 300, 1000 stations under both pair
+//! policies (all pairs: N(N-1)/2 motions, so N = 1000 is 499500 of them),
 //! the seed methods on the 13-station reference protocol, and ml-refine on the reference rig.
 //! Inputs are built outside the timed closure; only the solver call is measured.
 
@@ -19,7 +20,9 @@ fn closed_forms(c: &mut Criterion) {
             pair_policy: policy,
             ..SolveOptions::default()
         };
-        for n in [10usize, 20, 50, 100] {
+        for n in [10usize, 30, 100, 300, 1000] {
+            // Large inputs take tens of milliseconds a call: fewer samples keep the run short.
+            group.sample_size(if n >= 300 { 10 } else { 30 });
             let pairs = ReferenceSetup::spread(n).exact_pose_pairs();
             for method in Method::ALL.into_iter().filter(|m| m.uses_poses_only()) {
                 group.bench_with_input(BenchmarkId::new(method.name(), n), &pairs, |b, pairs| {

@@ -13,6 +13,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 mod calibrate;
 mod detect;
+mod output;
 mod poses;
 mod run;
 mod sweep;
@@ -422,9 +423,9 @@ fn render(
             .save_png(img, &path)
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
-    let path = out.join("truth.json");
     let json = serde_json::to_string_pretty(&rendered.truth).context("truth to JSON")?;
-    std::fs::write(&path, json).with_context(|| format!("cannot write {}", path.display()))?;
+    output::write_file(&out.join("truth.json"), json)?;
+    let (left, right) = output::write_thumbnail(experiment, &rendered, &out.join("stereo.png"))?;
     let visible = rendered.truth.points.iter().filter(|p| p.visible()).count();
     println!(
         "station {station}: {visible} of {} board points visible in both images; rendered on {}",
@@ -432,7 +433,8 @@ fn render(
         rendered.adapter
     );
     println!(
-        "wrote {}/{{left.png, right.png, truth.json}}",
+        "detected {left} dots in the left image and {right} in the right; wrote \
+         {}/{{left.png, right.png, truth.json, stereo.png}}",
         out.display()
     );
     Ok(())
@@ -458,23 +460,24 @@ fn noise_study(out: &Path, trials: usize, threads: Option<usize>) -> Result<()> 
     write_reports(&result, &dir)?;
     print_table(&result);
     println!("\nreport: {}", dir.join("report.md").display());
-    println!("plot:   {}", dir.join("pixel-noise.svg").display());
+    println!("plot:   {}", dir.join("pixel-noise.{svg,png}").display());
     Ok(())
 }
 
 fn write_reports(result: &StudyResult, dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let files = [
         ("report.md", handeye_reports::markdown(result)),
         ("cells.csv", handeye_reports::cells_csv(result)),
         ("trials.csv", handeye_reports::trials_csv(result)),
-        ("pixel-noise.svg", handeye_reports::pixel_noise_svg(result)?),
     ];
     for (name, text) in files {
-        let path = dir.join(name);
-        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+        output::write_file(&dir.join(name), text)?;
     }
-    Ok(())
+    output::write_plot(
+        dir,
+        "pixel-noise",
+        &handeye_reports::pixel_noise_svg(result)?,
+    )
 }
 
 fn print_table(result: &StudyResult) {

@@ -9,6 +9,8 @@ use handeye_scenarios::scenario::{Observer, Scenario};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
+use crate::output::{write_file, write_plot, write_thumbnail};
+
 /// How a run ended, for the exit code.
 pub enum Outcome {
     /// Every threshold held.
@@ -67,6 +69,15 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
         let wall_s = started.elapsed().as_secs_f64();
         let dir = options.out.join(&result.name);
         write(&result, &dir, wall_s, pool.current_num_threads())?;
+        if experiment.observer == Observer::Rendered {
+            // What the detector saw: the first station, with the scenario's image noise.
+            let station = experiment.render_station(
+                0,
+                &experiment.image_noise(),
+                experiment.scenario.file.seed,
+            )?;
+            write_thumbnail(experiment, &station, &dir.join("stereo.png"))?;
+        }
         print_table(&result);
         println!("report: {}\n", dir.join("report.md").display());
         results.push(result);
@@ -82,19 +93,15 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
     })
 }
 
-fn write_file(path: &Path, text: &str) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    }
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
-}
-
 fn write(result: &RunResult, dir: &Path, wall_s: f64, threads: usize) -> Result<()> {
     use handeye_reports::run;
     write_file(&dir.join("summary.json"), &run::summary_json(result)?)?;
-    write_file(&dir.join("trials.csv"), &run::trials_csv(result))?;
-    write_file(&dir.join("report.md"), &run::markdown(result))?;
-    write_file(&dir.join("errors.svg"), &run::errors_svg(result)?)?;
+    write_file(&dir.join("trials.csv"), run::trials_csv(result))?;
+    write_file(&dir.join("report.md"), run::markdown(result))?;
+    write_plot(dir, "errors", &run::errors_svg(result)?)?;
+    if let Some(svg) = run::positioning_histogram_svg(result)? {
+        write_plot(dir, "positioning", &svg)?;
+    }
     // Timings vary from run to run, so they live apart from the results.
     let per_method: serde_json::Map<String, serde_json::Value> = result
         .summaries

@@ -7,6 +7,8 @@ use anyhow::{Context, Result, bail};
 use handeye_scenarios::sweep::{Sweep, cells_csv, read_journal};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::output::{write_file, write_plot};
+
 /// Parses `I/N` (0 <= I < N).
 pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
     let (i, n) = text.split_once('/').context("--shard is I/N, e.g. 0/4")?;
@@ -81,13 +83,16 @@ pub fn report(dirs: &[PathBuf], out: &Path) -> Result<()> {
     Ok(())
 }
 
-/// `cells.csv`, and `errors.svg` where the sweep has one numeric axis.
+/// `cells.csv`; `errors.{svg,png}` where the sweep has one numeric axis, and
+/// `errors-vs-pixel-sigma.{svg,png}` where that axis changes the pixel sigma (image noise).
 fn write_outputs(records: &[handeye_scenarios::sweep::CellRecord], dir: &Path) -> Result<()> {
-    std::fs::write(dir.join("cells.csv"), cells_csv(records))
-        .with_context(|| format!("cannot write {}", dir.display()))?;
-    if let Some(svg) = handeye_reports::run::sweep_svg(records)? {
-        std::fs::write(dir.join("errors.svg"), svg)
-            .with_context(|| format!("cannot write {}", dir.display()))?;
+    write_file(&dir.join("cells.csv"), cells_csv(records))?;
+    use handeye_reports::run::{SweepAxis, sweep_svg};
+    if let Some(svg) = sweep_svg(records, SweepAxis::Value)? {
+        write_plot(dir, "errors", &svg)?;
+    }
+    if let Some(svg) = sweep_svg(records, SweepAxis::PixelSigma)? {
+        write_plot(dir, "errors-vs-pixel-sigma", &svg)?;
     }
     Ok(())
 }

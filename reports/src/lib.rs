@@ -6,6 +6,7 @@
 //! host names, so two runs of the same study diff cleanly.
 #![deny(missing_docs)]
 
+pub mod png;
 pub mod run;
 
 use std::fmt::Write as _;
@@ -14,6 +15,7 @@ use handeye_scenarios::stats::Summary;
 use handeye_scenarios::study::{CellSummary, StudyResult};
 use handeye_solver::Method;
 use handeye_solver::refine::SolutionSigma;
+use plotters::coord::combinators::BindKeyPoints;
 use plotters::prelude::*;
 
 /// One reported error metric of `base_from_cam`: how to read it from a summary cell and from
@@ -47,6 +49,25 @@ const METRICS: [Metric; 2] = [
 #[derive(Debug, thiserror::Error)]
 #[error("cannot draw the plot: {0}")]
 pub struct PlotError(String);
+
+/// A log-axis tick label: three significant digits without trailing zeros, scientific below
+/// 0.001 and from 10^5.
+fn tick(v: f64) -> String {
+    if !(v > 0.0) {
+        return format!("{v}");
+    }
+    let exponent = v.log10().floor();
+    if !(-3.0..5.0).contains(&exponent) {
+        return format!("{v:.1e}");
+    }
+    let decimals = (2.0 - exponent).max(0.0) as usize;
+    let text = format!("{v:.decimals$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
 
 fn fmt_opt(s: &Option<Summary>, pick: fn(&Summary) -> f64, digits: usize) -> String {
     s.as_ref()
@@ -241,6 +262,32 @@ pub fn pixel_noise_svg(result: &StudyResult) -> Result<String, PlotError> {
     curves_svg(&panels, "pixel noise sigma (px)")
 }
 
+/// Ticks of a log x axis: the swept values themselves (at most 12, spread evenly).
+fn x_ticks(points: &[(f64, f64)]) -> Vec<f64> {
+    let mut x: Vec<f64> = points.iter().map(|p| p.0).collect();
+    x.sort_by(f64::total_cmp);
+    x.dedup();
+    let step = x.len().div_ceil(12).max(1);
+    x.into_iter().step_by(step).collect()
+}
+
+/// Ticks of a log axis at 1, 2 and 5 times each power of ten in `[lo, hi]`, thinned to the
+/// powers of ten when that makes more than 12.
+fn decade_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let (first, last) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let all: Vec<f64> = (first..=last)
+        .flat_map(|e| [1.0, 2.0, 5.0].map(|m| m * 10f64.powi(e)))
+        .filter(|v| (lo..=hi).contains(v))
+        .collect();
+    if all.len() > 12 {
+        all.into_iter()
+            .filter(|v| (v.log10() - v.log10().round()).abs() < 1e-9)
+            .collect()
+    } else {
+        all
+    }
+}
+
 /// One panel of [`curves_svg`]: per method a curve of (x, median error), and the bound.
 pub struct Panel {
     /// Title above the panel.
@@ -285,15 +332,20 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
                 .margin(12)
                 .x_label_area_size(45)
                 .y_label_area_size(70)
-                .build_cartesian_2d((x_lo..x_hi).log_scale(), (y_lo..y_hi).log_scale())
+                .build_cartesian_2d(
+                    (x_lo..x_hi).log_scale().with_key_points(x_ticks(&all)),
+                    (y_lo..y_hi)
+                        .log_scale()
+                        .with_key_points(decade_ticks(y_lo, y_hi)),
+                )
                 .map_err(|e| PlotError(e.to_string()))?;
             chart
                 .configure_mesh()
                 .x_labels(8)
                 .y_labels(8)
-                .x_label_formatter(&|v| format!("{v:.3}"))
-                .y_label_formatter(&|v| format!("{v:.0e}"))
-                .light_line_style(BLACK.mix(0.04))
+                .x_label_formatter(&|v| tick(*v))
+                .y_label_formatter(&|v| tick(*v))
+                .light_line_style(TRANSPARENT)
                 .x_desc(x_desc)
                 .y_desc(panel.axis)
                 .draw()
@@ -337,4 +389,24 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
         root.present().map_err(|e| PlotError(e.to_string()))?;
     }
     Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick;
+
+    #[test]
+    fn ticks_are_short() {
+        let cases = [
+            (0.01, "0.01"),
+            (0.005, "0.005"),
+            (0.0001, "1.0e-4"),
+            (2.5, "2.5"),
+            (100.0, "100"),
+            (1e6, "1.0e6"),
+        ];
+        for (v, text) in cases {
+            assert_eq!(tick(v), text);
+        }
+    }
 }

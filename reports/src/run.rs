@@ -263,6 +263,10 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
                         .into_font()
                         .transform(FontTransform::Rotate90),
                 )
+                .y_labels(8)
+                .y_label_formatter(&|v| crate::tick(*v))
+                .y_desc("per trial (dots), median (bar)")
+                .light_line_style(TRANSPARENT)
                 .draw()
                 .map_err(|e| PlotError(e.to_string()))?;
             chart
@@ -319,11 +323,36 @@ pub fn junit(results: &[RunResult]) -> Result<String, quick_junit::SerializeErro
     report.to_string()
 }
 
-/// Median `T_base_cam` errors per method against the sweep's first axis (numeric values only),
-/// with the Cramer-Rao bound: the plot of a sweep's `cells.csv`. `None` when the first axis is
-/// not numeric or other axes vary too (one curve per method needs one swept value).
+/// The Euclidean length of a TOML array of numbers written as text (`[75.0, 0.0, 600.0]`).
+fn vector_length(text: &str) -> Option<f64> {
+    let inner = text.trim().strip_prefix('[')?.strip_suffix(']')?;
+    let mut sum = 0.0;
+    for part in inner.split(',') {
+        let v: f64 = part.trim().parse().ok()?;
+        sum += v * v;
+    }
+    Some(sum.sqrt())
+}
+
+/// What a sweep plot's horizontal axis shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepAxis {
+    /// The swept value (numeric values only).
+    Value,
+    /// Each cell's pixel sigma (the analytic observer's, or the one the detector noise table
+    /// predicts for the rendered observer's image noise), pixels: sweeps of image noise read as
+    /// the pixel-noise study.
+    PixelSigma,
+}
+
+/// Median `T_base_cam` errors per method against the sweep's one axis (`SweepAxis::Value`; a
+/// vector's length for vector values) or
+/// the cells' pixel sigma, with the Cramer-Rao bound: the plot of a sweep's `cells.csv`.
+/// `None` when the sweep has more than one axis, the value is not numeric, or (for
+/// `PixelSigma`) the pixel sigma is the same in every cell.
 pub fn sweep_svg(
     records: &[handeye_scenarios::sweep::CellRecord],
+    axis: SweepAxis,
 ) -> Result<Option<String>, PlotError> {
     use crate::{Panel, curves_svg};
     let Some(first) = records.first() else {
@@ -332,8 +361,31 @@ pub fn sweep_svg(
     if first.values.len() != 1 {
         return Ok(None);
     }
-    let key = first.values[0].0.clone();
-    let x: Vec<Option<f64>> = records.iter().map(|r| r.values[0].1.parse().ok()).collect();
+    let (key, x): (String, Vec<Option<f64>>) = match axis {
+        SweepAxis::Value if first.values[0].1.starts_with('[') => (
+            format!("|{}| (length of the swept vector)", first.values[0].0),
+            records.iter().map(|r| vector_length(&r.values[0].1)).collect(),
+        ),
+        SweepAxis::Value => (
+            first.values[0].0.clone(),
+            records.iter().map(|r| r.values[0].1.parse().ok()).collect(),
+        ),
+        SweepAxis::PixelSigma => {
+            // Sweeping the pixel sigma itself, the value plot already is this one.
+            if first.values[0].0 == "analytic.pixel_sigma_px"
+                || records.iter().all(|r| r.pixel_sigma_px == first.pixel_sigma_px)
+            {
+                return Ok(None);
+            }
+            (
+                format!(
+                    "pixel noise sigma (px), predicted for {}",
+                    first.values[0].0
+                ),
+                records.iter().map(|r| Some(r.pixel_sigma_px)).collect(),
+            )
+        }
+    };
     if x.iter().any(Option::is_none) {
         return Ok(None);
     }
@@ -377,4 +429,116 @@ pub fn sweep_svg(
         ),
     ];
     curves_svg(&panels, &key).map(Some)
+}
+
+/// The positioning test (eq. 12) of trial 0 as histograms, one panel per method: the distances
+/// of every test point at the calibration orientation and at varied orientations (mm), each
+/// over 24 bins up to the 99th percentile of both (larger distances in the last bin). `None`
+/// when the scenario has no test points.
+pub fn positioning_histogram_svg(result: &RunResult) -> Result<Option<String>, PlotError> {
+    let tables: Vec<&PositioningTable> = result
+        .table1
+        .iter()
+        .filter(|t| !t.calibration_orientation_mm.is_empty() || !t.varied_orientation_mm.is_empty())
+        .collect();
+    if tables.is_empty() {
+        return Ok(None);
+    }
+    const BINS: usize = 24;
+    let cols = tables.len().min(4);
+    let rows = tables.len().div_ceil(cols);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (330 * cols as u32, 40 + 260 * rows as u32))
+            .into_drawing_area();
+        root.fill(&WHITE).map_err(|e| PlotError(e.to_string()))?;
+        let (title, body) = root.split_vertically(40);
+        title
+            .draw_text(
+                "positioning test of trial 0: distance of each test point (mm); blue at the \
+                 calibration orientation, orange at varied orientations",
+                &("sans-serif", 15).into_font().color(&BLACK),
+                (12, 12),
+            )
+            .map_err(|e| PlotError(e.to_string()))?;
+        let panels = body.split_evenly((rows, cols));
+        let fixed_colour = RGBColor(31, 119, 180);
+        let varied_colour = RGBColor(255, 127, 14);
+        for (panel, table) in panels.iter().zip(&tables) {
+            let mut all: Vec<f64> = table
+                .calibration_orientation_mm
+                .iter()
+                .chain(&table.varied_orientation_mm)
+                .copied()
+                .filter(|d| d.is_finite())
+                .collect();
+            all.sort_by(f64::total_cmp);
+            let top = all
+                .get(((all.len() as f64 * 0.99) as usize).min(all.len().saturating_sub(1)))
+                .copied()
+                .unwrap_or(1.0)
+                .max(1e-6);
+            let width = top / BINS as f64;
+            let histogram = |d: &[f64]| {
+                let mut counts = [0usize; BINS];
+                for &v in d.iter().filter(|v| v.is_finite()) {
+                    counts[((v / width) as usize).min(BINS - 1)] += 1;
+                }
+                counts
+            };
+            let (fixed, varied) = (
+                histogram(&table.calibration_orientation_mm),
+                histogram(&table.varied_orientation_mm),
+            );
+            let peak = fixed
+                .iter()
+                .chain(&varied)
+                .copied()
+                .max()
+                .unwrap_or(1)
+                .max(1);
+            let mean = |g: &Option<GroupStats>| {
+                g.as_ref()
+                    .map_or("-".into(), |g| format!("{:.3}", g.mean_mm))
+            };
+            let caption = format!(
+                "{}: mean {} / {} mm",
+                table.method,
+                mean(&table.calibration_orientation_all),
+                mean(&table.varied_orientation_all)
+            );
+            let mut chart = ChartBuilder::on(panel)
+                .caption(caption, ("sans-serif", 13))
+                .margin(8)
+                .x_label_area_size(36)
+                .y_label_area_size(44)
+                .build_cartesian_2d(0.0..top, 0.0..peak as f64 * 1.1)
+                .map_err(|e| PlotError(e.to_string()))?;
+            chart
+                .configure_mesh()
+                .x_labels(5)
+                .y_labels(4)
+                .x_label_formatter(&|v| format!("{v:.2}"))
+                .y_label_formatter(&|v| format!("{v:.0}"))
+                .x_desc("distance (mm)")
+                .y_desc("points")
+                .light_line_style(BLACK.mix(0.03))
+                .draw()
+                .map_err(|e| PlotError(e.to_string()))?;
+            for (counts, colour) in [(fixed, fixed_colour), (varied, varied_colour)] {
+                chart
+                    .draw_series(counts.iter().enumerate().filter(|(_, c)| **c > 0).map(
+                        |(i, &c)| {
+                            Rectangle::new(
+                                [(i as f64 * width, 0.0), ((i + 1) as f64 * width, c as f64)],
+                                colour.mix(0.55).filled(),
+                            )
+                        },
+                    ))
+                    .map_err(|e| PlotError(e.to_string()))?;
+            }
+        }
+        root.present().map_err(|e| PlotError(e.to_string()))?;
+    }
+    Ok(Some(svg))
 }

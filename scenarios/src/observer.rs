@@ -4,12 +4,14 @@
 
 use std::sync::Mutex;
 
-use handeye_sim::render::noise::{BitDepth, Blur, ImageNoise};
+use handeye_sim::render::noise::{BitDepth, Blur, Gray16, ImageNoise};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, StereoFrame};
 use handeye_solver::data::ObservedPoint;
-use handeye_solver::detect::{DetectorOptions, GrayImage, detect_stereo};
+use handeye_solver::detect::{
+    DetectError, DetectorOptions, GrayImage, StereoDetection, detect_stereo,
+};
 use handeye_solver::{Pose, StereoPixel, StereoRig};
 use nalgebra::Point2;
 use rand::{Rng, SeedableRng};
@@ -223,6 +225,31 @@ pub fn render_frame(
     })?
 }
 
+/// Detects `board` in a rendered pair whose samples run up to `full_scale` DN.
+pub fn detect_pair(
+    rig: &StereoRig,
+    board: &DotBoard,
+    left: &Gray16,
+    right: &Gray16,
+    full_scale: f64,
+) -> Result<StereoDetection, DetectError> {
+    let gray = |image: &Gray16| {
+        GrayImage::new(
+            image.width() as usize,
+            image.height() as usize,
+            image.as_raw(),
+            full_scale as f32,
+        )
+    };
+    detect_stereo(
+        rig,
+        &gray(left)?,
+        &gray(right)?,
+        &board.grid,
+        &DetectorOptions::default(),
+    )
+}
+
 /// Renders `view`, applies `noise` (one stream per image from `rng`) and detects the board;
 /// the pixel errors are against `exact`, the view's noise-free observation.
 #[allow(clippy::too_many_arguments)] // the view, its truth, the sensor and the streams
@@ -237,24 +264,16 @@ pub fn rendered(
     rng: &mut impl Rng,
 ) -> Result<Seen, ObserveError> {
     let frame = render_frame(renderers, rig, board, view)?;
-    let full = noise.bit_depth.full_scale() as f32;
-    let mut gray = |image| -> Result<GrayImage, ObserveError> {
+    let mut sensor = |image| {
         // A fast generator per image, seeded from the trial's image stream: a million
         // Gaussian samples per image from ChaCha would cost more than rendering.
         let mut fast = rand::rngs::SmallRng::from_rng(&mut *rng);
-        let samples = noise
+        noise
             .apply(image, &mut fast)
-            .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
-        GrayImage::new(
-            samples.width() as usize,
-            samples.height() as usize,
-            samples.as_raw(),
-            full,
-        )
-        .map_err(|source| ObserveError::Detect { station, source })
+            .map_err(|e| RenderError::InvalidScene(e.to_string()))
     };
-    let (left, right) = (gray(&frame.left)?, gray(&frame.right)?);
-    let found = detect_stereo(rig, &left, &right, &board.grid, &DetectorOptions::default())
+    let (left, right) = (sensor(&frame.left)?, sensor(&frame.right)?);
+    let found = detect_pair(rig, board, &left, &right, noise.bit_depth.full_scale())
         .map_err(|source| ObserveError::Detect { station, source })?;
     let mut pixel_errors = Vec::new();
     for dot in &found.dots {

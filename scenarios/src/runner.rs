@@ -361,6 +361,21 @@ impl Experiment {
         })
     }
 
+    /// Runs the detector on a station from [`Experiment::render_station`] with the scenario's
+    /// rig and board, as the rendered observer does.
+    pub fn detect_station(
+        &self,
+        station: &crate::station::RenderedStation,
+    ) -> Result<handeye_solver::detect::StereoDetection, handeye_solver::detect::DetectError> {
+        observer::detect_pair(
+            &self.rig,
+            &self.board,
+            &station.left,
+            &station.right,
+            station.bit_depth.full_scale(),
+        )
+    }
+
     /// The sensor model of the file's `[image_noise]`.
     pub fn image_noise(&self) -> ImageNoise {
         self.image_noise
@@ -430,6 +445,13 @@ pub struct PositioningTable {
     pub varied_orientation: Vec<GroupStats>,
     /// All of them together.
     pub varied_orientation_all: Option<GroupStats>,
+    /// Every point's distance at the calibration orientation, mm, group after group (for the
+    /// histogram; not in summary.json).
+    #[serde(skip)]
+    pub calibration_orientation_mm: Vec<f64>,
+    /// Every point's distance at varied orientations, mm, likewise.
+    #[serde(skip)]
+    pub varied_orientation_mm: Vec<f64>,
 }
 
 /// One method's outcome in one trial.
@@ -761,8 +783,7 @@ impl Experiment {
                         };
                         let (fixed, varied) = (measured(&fixed_obs), measured(&varied_obs));
                         let mean_of = |groups: &[Vec<f64>]| {
-                            let all: Vec<f64> = groups.iter().flatten().copied().collect();
-                            GroupStats::of(&all).map(|g| g.mean_mm)
+                            GroupStats::of(&groups.concat()).map(|g| g.mean_mm)
                         };
                         let metrics = vec![
                             Some(e.base_cam_rot_deg),
@@ -952,12 +973,14 @@ fn positioning(
 }
 
 fn table(method: Method, fixed: &[Vec<f64>], varied: &[Vec<f64>]) -> PositioningTable {
-    let all = |g: &[Vec<f64>]| GroupStats::of(&g.iter().flatten().copied().collect::<Vec<_>>());
+    let (fixed_mm, varied_mm) = (fixed.concat(), varied.concat());
     PositioningTable {
         method: method.name().into(),
         calibration_orientation: fixed.iter().filter_map(|g| GroupStats::of(g)).collect(),
-        calibration_orientation_all: all(fixed),
+        calibration_orientation_all: GroupStats::of(&fixed_mm),
         varied_orientation: varied.iter().filter_map(|g| GroupStats::of(g)).collect(),
-        varied_orientation_all: all(varied),
+        varied_orientation_all: GroupStats::of(&varied_mm),
+        calibration_orientation_mm: fixed_mm,
+        varied_orientation_mm: varied_mm,
     }
 }

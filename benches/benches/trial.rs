@@ -1,0 +1,37 @@
+#![allow(missing_docs)] // criterion_group! generates undocumented functions
+//! One whole trial of the demo scenario (`scenarios/demo.toml`: the seed protocol and 12 spread
+//! stations, the test stations of the positioning test, every method, their errors), with the
+//! analytic observer (exact projection plus pixel noise) and with the rendered one (wgpu
+//! rendering, image noise, the detector, triangulation). The set-up (arm, stations, bound) is
+//! built once outside the timed closure.
+
+use std::path::Path;
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use handeye_scenarios::runner::Experiment;
+use handeye_scenarios::scenario::{Observer, Scenario};
+
+fn one_trial(c: &mut Criterion) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/demo.toml");
+    let scenario = Scenario::load(&path).expect("the demo scenario loads");
+    let mut group = c.benchmark_group("trial");
+    group.sample_size(10);
+    for observer in [Observer::Analytic, Observer::Rendered] {
+        let experiment = Experiment::new(scenario.clone(), Some(observer), Some(1))
+            .expect("the demo set-up is valid");
+        group.bench_function(format!("demo/{}", observer.name()), |b| {
+            b.iter(|| experiment.run(&|| ()))
+        });
+    }
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(4));
+    targets = one_trial
+}
+criterion_main!(benches);
