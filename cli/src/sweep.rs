@@ -83,11 +83,12 @@ pub fn report(dirs: &[PathBuf], out: &Path) -> Result<()> {
     Ok(())
 }
 
-/// `cells.csv`; `errors.{svg,png}` where the sweep has one numeric axis, and
+/// `cells.csv`, `report.md`; `errors.{svg,png}` where the sweep has one numeric axis, and
 /// `errors-vs-pixel-sigma.{svg,png}` where that axis changes the pixel sigma (image noise).
 fn write_outputs(records: &[handeye_scenarios::sweep::CellRecord], dir: &Path) -> Result<()> {
+    use handeye_reports::run::{SweepAxis, sweep_markdown, sweep_svg};
     write_file(&dir.join("cells.csv"), cells_csv(records))?;
-    use handeye_reports::run::{SweepAxis, sweep_svg};
+    write_file(&dir.join("report.md"), sweep_markdown(records))?;
     if let Some(svg) = sweep_svg(records, SweepAxis::Value)? {
         write_plot(dir, "errors", &svg)?;
     }

@@ -364,7 +364,10 @@ pub fn sweep_svg(
     let (key, x): (String, Vec<Option<f64>>) = match axis {
         SweepAxis::Value if first.values[0].1.starts_with('[') => (
             format!("|{}| (length of the swept vector)", first.values[0].0),
-            records.iter().map(|r| vector_length(&r.values[0].1)).collect(),
+            records
+                .iter()
+                .map(|r| vector_length(&r.values[0].1))
+                .collect(),
         ),
         SweepAxis::Value => (
             first.values[0].0.clone(),
@@ -373,7 +376,9 @@ pub fn sweep_svg(
         SweepAxis::PixelSigma => {
             // Sweeping the pixel sigma itself, the value plot already is this one.
             if first.values[0].0 == "analytic.pixel_sigma_px"
-                || records.iter().all(|r| r.pixel_sigma_px == first.pixel_sigma_px)
+                || records
+                    .iter()
+                    .all(|r| r.pixel_sigma_px == first.pixel_sigma_px)
             {
                 return Ok(None);
             }
@@ -541,4 +546,97 @@ pub fn positioning_histogram_svg(result: &RunResult) -> Result<Option<String>, P
         root.present().map_err(|e| PlotError(e.to_string()))?;
     }
     Ok(Some(svg))
+}
+
+/// The Markdown report of a sweep's finished cells: per metric of `T_base_cam` (rotation deg,
+/// translation mm) one table, a row per method and a column per cell (its axis values), of the
+/// median over the cell's trials, with the cell's pixel sigma and Cramer-Rao bound (RMS) below.
+/// Mean and p90, and every other metric, are in `cells.csv`.
+pub fn sweep_markdown(records: &[handeye_scenarios::sweep::CellRecord]) -> String {
+    let mut out = String::new();
+    let Some(first) = records.first() else {
+        return "No finished cells.\n".into();
+    };
+    let label = |r: &handeye_scenarios::sweep::CellRecord| {
+        r.values
+            .iter()
+            .map(|(k, v)| format!("{} = {v}", k.rsplit('.').next().unwrap_or(k)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let _ = writeln!(
+        out,
+        "Sweep of {} over {} cells ({} trials per cell); medians over the trials.",
+        first
+            .values
+            .iter()
+            .map(|(k, _)| format!("`{k}`"))
+            .collect::<Vec<_>>()
+            .join(" x "),
+        records.len(),
+        first.trials
+    );
+    let methods: Vec<&str> = first.methods.iter().map(|(m, _)| m.as_str()).collect();
+    for (metric, title, digits, bound) in [
+        (0usize, "rotation error of T_base_cam (deg)", 5usize, 0usize),
+        (1, "translation error of T_base_cam (mm)", 4, 1),
+    ] {
+        let _ = writeln!(out, "\n### Median {title}\n");
+        let _ = write!(out, "| method |");
+        for r in records {
+            let _ = write!(out, " {} |", label(r));
+        }
+        let _ = write!(out, "\n|---|");
+        for _ in records {
+            let _ = write!(out, "---:|");
+        }
+        out.push('\n');
+        for m in &methods {
+            let _ = write!(out, "| {m} |");
+            for r in records {
+                let value = r
+                    .methods
+                    .iter()
+                    .find(|(n, _)| n == m)
+                    .and_then(|(_, v)| v[metric]);
+                match value {
+                    Some(v) => {
+                        let _ = write!(out, " {:.*} |", digits, v[0]);
+                    }
+                    None => out.push_str(" failed |"),
+                }
+            }
+            out.push('\n');
+        }
+        let _ = write!(out, "| Cramer-Rao bound (RMS) |");
+        for r in records {
+            match r.cramer_rao {
+                Some(b) => {
+                    let _ = write!(out, " {:.*} |", digits, [b.0, b.1][bound]);
+                }
+                None => out.push_str(" - |"),
+            }
+        }
+        let _ = write!(out, "\n| pixel sigma (px) |");
+        for r in records {
+            let _ = write!(out, " {:.4} |", r.pixel_sigma_px);
+        }
+        out.push('\n');
+    }
+    let failures: Vec<String> = records
+        .iter()
+        .flat_map(|r| {
+            r.failures.iter().map(move |(method, n, why)| {
+                format!(
+                    "- {}: `{method}` failed {n} of {} trials; first: {why}",
+                    label(r),
+                    r.trials
+                )
+            })
+        })
+        .collect();
+    if !failures.is_empty() {
+        let _ = writeln!(out, "\n### Failures\n\n{}", failures.join("\n"));
+    }
+    out
 }

@@ -61,6 +61,9 @@ pub struct CellRecord {
     pub cramer_rao: Option<(f64, f64)>,
     /// Per method: name and the median, mean and p90 of every metric (None where absent).
     pub methods: Vec<(String, Vec<Option<[f64; 3]>>)>,
+    /// Per method that failed in some trial: name, failed trials and the first error.
+    #[serde(default)]
+    pub failures: Vec<(String, usize, String)>,
 }
 
 fn sweep_error(path: &Path, key: &str, message: String) -> ScenarioError {
@@ -193,6 +196,15 @@ impl Sweep {
                     .cramer_rao
                     .map(|b| (b.base_cam_rot_deg, b.base_cam_trans_mm)),
                 methods: result.summaries.iter().map(summarise).collect(),
+                failures: result
+                    .summaries
+                    .iter()
+                    .filter(|s| s.failed > 0)
+                    .map(|s| {
+                        let why = s.first_failure.clone().unwrap_or_default();
+                        (s.method.clone(), s.failed, why)
+                    })
+                    .collect(),
             };
             let mut line = serde_json::to_string(&record).map_err(std::io::Error::other)?;
             line.push('\n');

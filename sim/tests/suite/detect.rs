@@ -323,6 +323,37 @@ fn detection_error_table_under_read_noise() {
     }
 }
 
+/// Heavy read noise (24 and 32 DN: a signal-to-noise ratio of 8.5 and 6.4 on the dots' 204 DN
+/// contrast) still identifies most dots, none mislabelled, with errors their predicted sigma
+/// explains: the clean-surround test allows what noise alone puts past its threshold. At most
+/// one of the 20 images may lose the board (a steep view whose marker drowns).
+#[test]
+fn heavy_read_noise_still_detects() {
+    let levels = [24.0, 32.0];
+    let tallies = tally_views(&levels.map(read_noise), 10, 91, |rng, arm, home, setup| {
+        random_view(rng, arm, home, setup, 30.0)
+    });
+    for (sigma, tally) in levels.iter().zip(&tallies) {
+        let found = tally.errors.len() as f64 / tally.visible as f64;
+        let ratio = tally.rms_per_coordinate() / rms(&tally.predicted);
+        println!(
+            "{sigma} DN: {} of {} visible dots, RMS {:.4} px ({ratio:.3} x predicted), {} \
+             images without a board",
+            tally.errors.len(),
+            tally.visible,
+            tally.rms_per_coordinate(),
+            tally.failures
+        );
+        assert!(
+            tally.failures <= 1,
+            "{sigma} DN: {} of 20 images failed",
+            tally.failures
+        );
+        assert!(found > 0.8, "{sigma} DN: found {found}");
+        assert!((ratio - 1.0).abs() < 0.3, "{sigma} DN: {ratio} x predicted");
+    }
+}
+
 /// With 2 DN of read noise, triangulated dots agree with the truth within their stated
 /// covariance: the normalised squared error is chi-square with 3 degrees of freedom (mean 3,
 /// 5 % above 7.815) within sampling error; the refined board pose is closer to the truth than

@@ -288,6 +288,40 @@ pub(super) struct MeasuredDot {
     pub covariance_px: Matrix2<f64>,
 }
 
+/// The standard deviation of Gaussian samples estimated from their median absolute deviation
+/// (1.4826 MAD): robust to a minority of outliers. Reorders `samples`.
+fn robust_sigma(samples: &mut [f64]) -> f64 {
+    if samples.is_empty() {
+        return 0.0;
+    }
+    let mid = samples.len() / 2;
+    let median = *samples.select_nth_unstable_by(mid, f64::total_cmp).1;
+    for v in samples.iter_mut() {
+        *v = (*v - median).abs();
+    }
+    1.4826 * *samples.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+/// `P(Z > z)` for a standard normal `Z` (Abramowitz & Stegun 7.1.26, absolute error under
+/// 1.5e-7); 0 for a non-finite or huge `z`.
+fn upper_tail(z: f64) -> f64 {
+    if !z.is_finite() {
+        return if z < 0.0 { 1.0 } else { 0.0 };
+    }
+    let x = z.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.327_591_1 * x);
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let erfc = poly * (-x * x).exp();
+    if z >= 0.0 {
+        0.5 * erfc
+    } else {
+        1.0 - 0.5 * erfc
+    }
+}
+
 /// Centroid of `B - I` over the predicted ellipse of the dot grown by a margin, with `B` a plane
 /// fitted to a ring of plate around it. `None` when the ring is not clean plate (an occluder, the
 /// plate's edge, the image border) or the dot's darkness does not match its predicted area.
@@ -373,7 +407,8 @@ fn measure_at(
     }
     let plane_fit = normal.cholesky()?;
     let plane = plane_fit.solve(&rhs);
-    let (mut residual_sq, mut ring_sum) = (0.0, 0usize);
+    let mut residual_sq = 0.0;
+    let mut ring_residuals: Vec<f64> = Vec::with_capacity(ring);
     let dark = core_sum / core_n as f64;
     let contrast = plane[0] - dark;
     // The plate's own shading is nearly flat across one dot; a steep plane means the ring holds
@@ -400,7 +435,7 @@ fn measure_at(
             let background = plane[0] + plane[1] * d.x + plane[2] * d.y;
             if q >= inner && q <= outer {
                 residual_sq += (v - background).powi(2);
-                ring_sum += 1;
+                ring_residuals.push(v - background);
             }
             if q >= clear && q <= outer {
                 checked += 1;
@@ -424,11 +459,18 @@ fn measure_at(
             }
         }
     }
-    if outliers > checked / 1000 || !(mass > 0.0) || !(plane[0] > 0.0) {
+    let noise_var = residual_sq / (ring_residuals.len().saturating_sub(3).max(1)) as f64;
+    // Noise alone puts a few plate samples past the threshold when it is within a few sigma
+    // (read noise over a twelfth of the contrast): allow what Gaussian noise explains, plus four
+    // of its standard deviations. The noise is the ring residuals' median absolute deviation,
+    // which an occluder in the ring does not inflate; its tens of dark samples still fail.
+    let false_alarms =
+        checked as f64 * upper_tail(0.25 * contrast / robust_sigma(&mut ring_residuals));
+    let allowed = checked / 1000 + (false_alarms + 4.0 * false_alarms.sqrt()).floor() as usize;
+    if outliers > allowed || !(mass > 0.0) || !(plane[0] > 0.0) {
         return None;
     }
     let c = moment / mass;
-    let noise_var = residual_sq / (ring_sum.saturating_sub(3).max(1)) as f64;
     let window = e2 - c * e1.transpose() - e1 * c.transpose() + c * c.transpose() * e0;
     let first = u1 - c * u0;
     let second = u2 - c * u1.transpose();
@@ -446,4 +488,50 @@ fn measure_at(
         area_px: mass / (contrast / plane[0]),
         covariance_px: (window + plane_part) * (noise_var / (mass * mass)),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{robust_sigma, upper_tail};
+
+    #[test]
+    fn robust_sigma_ignores_a_minority_of_outliers() {
+        // Evenly spaced normal quantiles have sigma 1; a tenth replaced by -50 barely moves it.
+        let mut clean: Vec<f64> = (1..400)
+            .map(|i| {
+                let p = i as f64 / 400.0;
+                // Inverse of the tail by bisection: z with P(Z > z) = 1 - p.
+                let (mut lo, mut hi) = (-6.0, 6.0);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if upper_tail(mid) > 1.0 - p {
+                        lo = mid
+                    } else {
+                        hi = mid
+                    }
+                }
+                0.5 * (lo + hi)
+            })
+            .collect();
+        let mut dirty = clean.clone();
+        for v in dirty.iter_mut().step_by(10) {
+            *v = -50.0;
+        }
+        assert!((robust_sigma(&mut clean) - 1.0).abs() < 0.02);
+        assert!(robust_sigma(&mut dirty) < 1.25);
+    }
+
+    #[test]
+    fn normal_tail_matches_tables() {
+        for (z, p) in [
+            (0.0, 0.5),
+            (1.0, 0.158_655_25),
+            (2.0, 0.022_750_13),
+            (3.0, 0.001_349_90),
+            (-1.0, 0.841_344_75),
+        ] {
+            assert!((upper_tail(z) - p).abs() < 2e-7, "{z}: {}", upper_tail(z));
+        }
+        assert_eq!(upper_tail(f64::INFINITY), 0.0);
+    }
 }

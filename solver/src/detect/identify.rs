@@ -191,7 +191,7 @@ pub(super) fn identify(
             .collect()
     };
     let too_few = |found: usize| DetectError::TooFewPoints {
-        image: "one",
+        image: "the image",
         found,
         need: options.min_points,
     };

@@ -246,9 +246,9 @@ pub enum DetectError {
         count: usize,
     },
     /// Too few dots were identified.
-    #[error("only {found} board dots identified in the {image} image, need {need}")]
+    #[error("only {found} board dots identified in {image}, need {need}")]
     TooFewPoints {
-        /// Which image (left, right or both).
+        /// Where: `the left image`, `the right image`, `both images` or `the image`.
         image: &'static str,
         /// Dots identified.
         found: usize,

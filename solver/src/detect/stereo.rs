@@ -97,8 +97,8 @@ pub fn detect_stereo(
             other => other,
         }
     };
-    let left = detect_board(left, grid, options).map_err(tag("left"))?;
-    let right = detect_board(right, grid, options).map_err(tag("right"))?;
+    let left = detect_board(left, grid, options).map_err(tag("the left image"))?;
+    let right = detect_board(right, grid, options).map_err(tag("the right image"))?;
     let mut rows = Vec::new();
     let mut dropped = Vec::new();
     let mut joined = Vec::new();
@@ -144,7 +144,7 @@ pub fn detect_stereo(
     }
     if rows.is_empty() {
         return Err(DetectError::TooFewPoints {
-            image: "both",
+            image: "both images",
             found: 0,
             need: options.min_points,
         });
@@ -166,7 +166,7 @@ pub fn detect_stereo(
     }
     if joined.len() < options.min_points {
         return Err(DetectError::TooFewPoints {
-            image: "both",
+            image: "both images",
             found: joined.len(),
             need: options.min_points,
         });
