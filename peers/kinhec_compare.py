@@ -2,9 +2,12 @@
 
 Generates the smoke tier (`kinhec generate --tier smoke`), runs KinHEC's benchmark on it, exports
 every synchronous eye-to-hand sequence (`kinhec export --format csv`) and calibrates each export
-with `handeye calibrate --robot --camera --truth --output json`. KinHEC's X is T_ee_target and
-its Y is T_base_cam (the AX=XB solvers report X only), so the table sets handeye's T_ee_target
-errors against KinHEC's X errors for the methods both have, and the ratio of the two.
+with `handeye calibrate --robot --camera --truth --output json`, once with all station pairs and
+once with consecutive pairs (KinHEC's AX=XB solvers use consecutive motions). KinHEC's X is
+T_ee_target and its Y is T_base_cam (the AX=XB solvers report X only), so the table sets
+handeye's T_ee_target errors against KinHEC's X errors for the methods both have. On continuous
+trajectories KinHEC keeps only keyframes (fewer motions than stations - 1): those rows are
+marked and left out of the same-data medians.
 
 Usage: python peers/kinhec_compare.py --handeye target/release/handeye --out out/peers
 """
@@ -15,7 +18,7 @@ import os
 import statistics
 import subprocess
 
-from common import handeye_json, ratio
+from common import handeye_json
 
 # handeye method -> KinHEC solver.
 SOLVERS = {
@@ -43,7 +46,8 @@ def main():
     data = os.path.join(args.out, "kinhec-smoke")
     bench = os.path.join(args.out, "kinhec-bench")
     if not os.path.exists(os.path.join(data, "sequences.csv")):
-        kinhec("generate", "--tier", "smoke", "--out", data, "--workers", args.workers)
+        kinhec("generate", "--tier", "smoke", "--out", data, "--workers", args.workers,
+               "--work-dir", os.path.join(args.out, "kinhec-work"))
     if not os.path.exists(os.path.join(bench, "results.csv")):
         kinhec("benchmark", data, "--out", bench, "--workers", args.workers, "--no-card",
                "--sync", "oracle")
@@ -59,46 +63,60 @@ def main():
             and float(r["scale"]) == 1.0
         ]
     lines = [
-        "| sequence | track | robot | pairs | method | rot err handeye (deg) "
-        "| rot err KinHEC (deg) | trans err handeye (mm) | trans err KinHEC (mm) |",
-        "|---|---|---|---:|---|---:|---:|---:|---:|",
+        "| sequence | track | robot | pairs | KinHEC motions | method | rot err handeye all / "
+        "consecutive (deg) | rot err KinHEC (deg) | trans err handeye all / consecutive (mm) "
+        "| trans err KinHEC (mm) |",
+        "|---|---|---|---:|---:|---|---:|---:|---:|---:|",
     ]
-    ratios = {m: ([], []) for m in SOLVERS}
+    # Per method: ratios (all pairs rot, trans, consecutive rot, trans) on the same frames.
+    ratios = {m: ([], [], [], []) for m in SOLVERS}
     for seq in sequences:
         sid = seq["sequence_id"]
         folder = os.path.join(args.out, "kinhec-export", sid)
         kinhec("export", data, sid, "--format", "csv", "--out", folder)
-        ours = handeye_json(
-            args.handeye,
-            ["--robot", os.path.join(folder, f"{sid}_robot.csv"),
-             "--camera", os.path.join(folder, f"{sid}_camera.csv"),
-             "--truth", os.path.join(folder, f"{sid}_groundtruth.json")]
-            + [a for m in SOLVERS for a in ("--method", m)],
-        )
-        for result in ours["results"]:
-            method = result["method"]
-            row = theirs.get((sid, SOLVERS[method]))
-            if result["status"] != "ok" or row is None:
+        inputs = [
+            "--robot", os.path.join(folder, f"{sid}_robot.csv"),
+            "--camera", os.path.join(folder, f"{sid}_camera.csv"),
+            "--truth", os.path.join(folder, f"{sid}_groundtruth.json"),
+        ] + [a for m in SOLVERS for a in ("--method", m)]
+        runs = [
+            handeye_json(args.handeye, inputs + ["--pairs", policy])
+            for policy in ("all", "consecutive")
+        ]
+        pairs = runs[0]["inputs"]["pairs"]
+        by_method = [{r["method"]: r for r in run["results"]} for run in runs]
+        for method, solver in SOLVERS.items():
+            row = theirs.get((sid, solver))
+            results = [b.get(method) for b in by_method]
+            if row is None or any(r is None or r["status"] != "ok" for r in results):
                 continue
-            e = result["errors"]
-            rot, trans = e["ee_target_rot_deg"], e["ee_target_trans_mm"]
+            errors = [(r["errors"]["ee_target_rot_deg"], r["errors"]["ee_target_trans_mm"])
+                      for r in results]
             k_rot, k_trans = float(row["X_rot_err_deg"]), float(row["X_trans_err_mm"])
-            ratios[method][0].append(rot / k_rot)
-            ratios[method][1].append(trans / k_trans)
+            motions = int(row["n_motions"])
+            keyframes = motions < pairs - 1
+            if not keyframes:
+                for k, v in enumerate([errors[0][0] / k_rot, errors[0][1] / k_trans,
+                                       errors[1][0] / k_rot, errors[1][1] / k_trans]):
+                    ratios[method][k].append(v)
             lines.append(
-                f"| {sid} | {seq['track']} | {seq['robot']} | {ours['inputs']['pairs']} "
-                f"| {method} | {rot:.4f} | {k_rot:.4f} | {trans:.3f} | {k_trans:.3f} |"
+                f"| {sid} | {seq['track']} | {seq['robot']} | {pairs} "
+                f"| {motions}{' (keyframes)' if keyframes else ''} | {method} "
+                f"| {errors[0][0]:.4f} / {errors[1][0]:.4f} | {k_rot:.4f} "
+                f"| {errors[0][1]:.3f} / {errors[1][1]:.3f} | {k_trans:.3f} |"
             )
     lines += [
         "",
-        "| method | sequences | median rot ratio handeye / KinHEC | median trans ratio |",
-        "|---|---:|---:|---:|",
+        "| method | sequences (same frames) | rot ratio all pairs | trans ratio all pairs "
+        "| rot ratio consecutive | trans ratio consecutive |",
+        "|---|---:|---:|---:|---:|---:|",
     ]
-    for method, (rot, trans) in ratios.items():
-        if rot:
+    for method, r in ratios.items():
+        if r[0]:
             lines.append(
-                f"| {method} | {len(rot)} | {statistics.median(rot):.3f} "
-                f"| {statistics.median(trans):.3f} |"
+                f"| {method} | {len(r[0])} | "
+                + " | ".join(f"{statistics.median(v):.3f}" for v in r)
+                + " |"
             )
     table = "\n".join(lines) + "\n"
     with open(os.path.join(args.out, "kinhec.md"), "w") as f:

@@ -57,3 +57,16 @@ pub fn write_thumbnail(
     write_file(path, png)?;
     Ok((left.len(), right.len()))
 }
+
+/// What the detector saw: the experiment's station 0 rendered with its image noise and seed,
+/// thumbnailed to `path`. The picture is a courtesy: a station it cannot show is a warning on
+/// stderr, not a failed run.
+pub fn write_station_thumbnail(experiment: &Experiment, path: &Path) {
+    let written = experiment
+        .render_station(0, &experiment.image_noise(), experiment.scenario.file.seed)
+        .map_err(anyhow::Error::from)
+        .and_then(|station| write_thumbnail(experiment, &station, path));
+    if let Err(e) = written {
+        eprintln!("warning: no {}: {e:#}", path.display());
+    }
+}

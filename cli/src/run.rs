@@ -9,7 +9,7 @@ use handeye_scenarios::scenario::{Observer, Scenario};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
-use crate::output::{write_file, write_plot, write_thumbnail};
+use crate::output::{write_file, write_plot, write_station_thumbnail};
 
 /// How a run ended, for the exit code.
 pub enum Outcome {
@@ -70,15 +70,7 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
         let dir = options.out.join(&result.name);
         write(&result, &dir, wall_s, pool.current_num_threads())?;
         if experiment.observer == Observer::Rendered {
-            // What the detector saw: the first station, with the scenario's image noise. The
-            // picture is a courtesy: a station it cannot show is a warning, not a failed run.
-            let thumbnail = experiment
-                .render_station(0, &experiment.image_noise(), experiment.scenario.file.seed)
-                .map_err(anyhow::Error::from)
-                .and_then(|station| write_thumbnail(experiment, &station, &dir.join("stereo.png")));
-            if let Err(e) = thumbnail {
-                eprintln!("warning: no stereo.png: {e:#}");
-            }
+            write_station_thumbnail(experiment, &dir.join("stereo.png"));
         }
         print_table(&result);
         println!("report: {}\n", dir.join("report.md").display());

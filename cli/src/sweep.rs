@@ -7,7 +7,10 @@ use anyhow::{Context, Result, bail};
 use handeye_scenarios::sweep::{Sweep, cells_csv, read_journal};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::output::{write_file, write_plot};
+use handeye_scenarios::runner::{Experiment, RunResult};
+use handeye_scenarios::scenario::Observer;
+
+use crate::output::{write_file, write_plot, write_station_thumbnail};
 
 /// Parses `I/N` (0 <= I < N).
 pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
@@ -40,10 +43,18 @@ pub fn sweep(file: &Path, out: &Path, shard: Option<(usize, usize)>, resume: boo
     );
     bar.set_message(sweep.file.name.clone());
     let ran = sweep
-        .run(&dir, shard.unwrap_or((0, 1)), &|done, total| {
-            bar.set_length(total as u64);
-            bar.set_position(done as u64);
-        })
+        .run(
+            &dir,
+            shard.unwrap_or((0, 1)),
+            &|done, total| {
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
+            },
+            &|index, experiment, result| {
+                cell_plots(&dir.join(format!("cell-{index}")), experiment, result)
+                    .map_err(|e| std::io::Error::other(format!("{e:#}")))
+            },
+        )
         .with_context(|| format!("sweep into {}", dir.display()))?;
     bar.finish_and_clear();
     let records = read_journal(&dir.join("cells.jsonl"), false)?;
@@ -83,12 +94,27 @@ pub fn report(dirs: &[PathBuf], out: &Path) -> Result<()> {
     Ok(())
 }
 
-/// `cells.csv`, `report.md`; `errors.{svg,png}` where the sweep has one numeric axis, and
+/// One cell's own pictures in `dir`: the positioning-test histogram of its trial 0 (when the
+/// scenario has test stations) and, for the rendered observer, the stereo thumbnail of its
+/// station 0.
+fn cell_plots(dir: &Path, experiment: &Experiment, result: &RunResult) -> Result<()> {
+    if let Some(svg) = handeye_reports::run::positioning_histogram_svg(result)? {
+        write_plot(dir, "positioning", &svg)?;
+    }
+    if experiment.observer == Observer::Rendered {
+        write_station_thumbnail(experiment, &dir.join("stereo.png"));
+    }
+    Ok(())
+}
+
+/// `cells.csv`, `report.md`, `summary.json` (every cell record); `errors.{svg,png}` where the sweep has one numeric axis, and
 /// `errors-vs-pixel-sigma.{svg,png}` where that axis changes the pixel sigma (image noise).
 fn write_outputs(records: &[handeye_scenarios::sweep::CellRecord], dir: &Path) -> Result<()> {
     use handeye_reports::run::{SweepAxis, sweep_markdown, sweep_svg};
     write_file(&dir.join("cells.csv"), cells_csv(records))?;
     write_file(&dir.join("report.md"), sweep_markdown(records))?;
+    let summary = serde_json::to_string_pretty(records).context("summary.json")?;
+    write_file(&dir.join("summary.json"), summary)?;
     if let Some(svg) = sweep_svg(records, SweepAxis::Value)? {
         write_plot(dir, "errors", &svg)?;
     }

@@ -579,7 +579,10 @@ fn sweeps_resume_after_kill_and_shards_merge_to_the_same_cells() {
     assert!(expected.len() > 1000);
     // The report and the plot in both formats come with it.
     let report = std::fs::read_to_string(whole.join("pixel-noise/report.md")).unwrap();
-    assert!(report.contains("| ml-refine |") && report.contains("Cramer-Rao"), "{report}");
+    assert!(
+        report.contains("| ml-refine |") && report.contains("Cramer-Rao"),
+        "{report}"
+    );
     let png = std::fs::read(whole.join("pixel-noise/errors.png")).unwrap();
     assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000);
 

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::runner::{Experiment, MethodSummary};
+use crate::runner::{Experiment, MethodSummary, RunResult};
 use crate::scenario::{Scenario, ScenarioError};
 
 /// One axis of a sweep: a dotted scenario key and its values.
@@ -34,6 +34,8 @@ pub struct SweepFile {
     /// The axes; the grid is their Cartesian product, the last axis varying fastest.
     #[serde(rename = "axis")]
     pub axes: Vec<Axis>,
+    /// Run only these cells of the grid (indices in grid order); default: all.
+    pub cells: Option<Vec<usize>>,
 }
 
 /// A loaded sweep: the file, the base scenario's text, and every cell's scenario.
@@ -123,6 +125,13 @@ impl Sweep {
         let base: toml::Table = toml::from_str(&base_text)
             .map_err(|e| sweep_error(&base_path, "-", e.message().trim().to_string()))?;
         let count: usize = file.axes.iter().map(|a| a.values.len()).product();
+        if let Some(bad) = file.cells.iter().flatten().find(|&&i| i >= count) {
+            return Err(sweep_error(
+                path,
+                "cells",
+                format!("cell {bad} is not in the grid (cells 0 to {})", count - 1),
+            ));
+        }
         let mut cells = Vec::with_capacity(count);
         for index in 0..count {
             let mut rest = index;
@@ -163,17 +172,20 @@ impl Sweep {
 
     /// Runs the cells of shard `shard` of `shards` not yet in `dir/cells.jsonl`, appending each
     /// as it finishes; returns how many it ran. A torn last line (a run killed mid-write) is
-    /// dropped first.
+    /// dropped first. `on_cell` sees each cell's experiment and full result before the cell is
+    /// journaled (for per-cell plots), so a journaled cell has had it.
     pub fn run(
         &self,
         dir: &Path,
         (shard, shards): (usize, usize),
         progress: &dyn Fn(usize, usize),
+        on_cell: &dyn Fn(usize, &Experiment, &RunResult) -> Result<(), std::io::Error>,
     ) -> Result<usize, std::io::Error> {
         std::fs::create_dir_all(dir)?;
         let journal = dir.join("cells.jsonl");
         let done = read_journal(&journal, true)?;
         let todo: Vec<usize> = (0..self.cells.len())
+            .filter(|i| self.file.cells.as_ref().is_none_or(|only| only.contains(i)))
             .filter(|i| i % shards == shard && !done.iter().any(|c| c.cell == *i))
             .collect();
         for (n, &index) in todo.iter().enumerate() {
@@ -181,6 +193,7 @@ impl Sweep {
             let experiment = Experiment::new(scenario.clone(), None, None)
                 .map_err(|e| std::io::Error::other(e.to_string()))?;
             let result = experiment.run(&|| {});
+            on_cell(index, &experiment, &result)?;
             let record = CellRecord {
                 cell: index,
                 values: self

@@ -143,3 +143,50 @@ fn errors_are_located() {
         path("inline.toml").display()
     )));
 }
+
+/// Every shipped study loads (all its cells build and pass the checks), and `cells` picks a
+/// subset of the grid: only those run, and one outside the grid is an error naming the key.
+#[test]
+fn studies_load_and_cells_select_a_subset() {
+    use handeye_scenarios::sweep::{Sweep, read_journal};
+    let studies = path("studies");
+    for entry in std::fs::read_dir(&studies).unwrap() {
+        let file = entry.unwrap().path();
+        let name = file.file_name().unwrap().to_string_lossy().into_owned();
+        if !name.starts_with("reference-") {
+            let sweep = Sweep::load(&file).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(!sweep.cells.is_empty(), "{name}");
+        }
+    }
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("sweep-subset");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = path("studies/reference-analytic.toml")
+        .display()
+        .to_string();
+    let sweep_file = |cells: &str| {
+        let file = dir.join(format!("subset-{}.toml", cells.len()));
+        let text = format!(
+            "name = \"subset\"\nscenario = {base:?}\ntrials = 3\ncells = {cells}\n\n[[axis]]\n\
+             key = \"analytic.pixel_sigma_px\"\nvalues = [0.05, 0.1, 0.2, 0.5, 1.0]\n"
+        );
+        std::fs::write(&file, text).unwrap();
+        file
+    };
+    let sweep = Sweep::load(&sweep_file("[1, 3]")).unwrap();
+    let ran = sweep
+        .run(&dir.join("out"), (0, 1), &|_, _| {}, &|_, _, _| Ok(()))
+        .unwrap();
+    assert_eq!(ran, 2);
+    let cells: Vec<usize> = read_journal(&dir.join("out/cells.jsonl"), false)
+        .unwrap()
+        .iter()
+        .map(|r| r.cell)
+        .collect();
+    assert_eq!(cells, [1, 3]);
+    let err = Sweep::load(&sweep_file("[0, 7]"))
+        .err()
+        .expect("cell 7 is outside the grid");
+    assert_eq!(err.key, "cells", "{err}");
+    assert!(err.to_string().contains("not in the grid"), "{err}");
+}
