@@ -52,7 +52,7 @@ pub struct PlotError(String);
 
 /// A log-axis tick label: three significant digits without trailing zeros, scientific below
 /// 0.001 and from 10^5.
-fn tick(v: f64) -> String {
+pub(crate) fn tick(v: f64) -> String {
     if !(v > 0.0) {
         return format!("{v}");
     }
@@ -273,7 +273,7 @@ fn x_ticks(points: &[(f64, f64)]) -> Vec<f64> {
 
 /// Ticks of a log axis at 1, 2 and 5 times each power of ten in `[lo, hi]`, thinned to the
 /// powers of ten when that makes more than 12.
-fn decade_ticks(lo: f64, hi: f64) -> Vec<f64> {
+pub(crate) fn decade_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let (first, last) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
     let all: Vec<f64> = (first..=last)
         .flat_map(|e| [1.0, 2.0, 5.0].map(|m| m * 10f64.powi(e)))

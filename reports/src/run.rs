@@ -5,6 +5,7 @@
 use std::fmt::Write as _;
 
 use handeye_scenarios::runner::{GroupStats, METRICS, PositioningTable, RunResult};
+use plotters::coord::combinators::BindKeyPoints;
 use plotters::prelude::*;
 
 use crate::PlotError;
@@ -208,8 +209,8 @@ pub fn markdown(result: &RunResult) -> String {
     out
 }
 
-/// Every trial's rotation and translation error of `T_base_cam` per method (log scale), with
-/// the median marked: two panels side by side.
+/// Every trial's rotation and translation error of `T_base_cam` per method (one row per method,
+/// log error axis), with the median marked: two panels side by side.
 pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
     let mut svg = String::new();
     {
@@ -238,49 +239,49 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
             } else {
                 (1e-6, 1.0)
             };
+            // Methods top to bottom on the vertical axis, errors on a log horizontal axis.
+            let row = |i: usize| (names.len() - 1 - i) as f64;
             let mut chart = ChartBuilder::on(panel)
                 .caption(title, ("sans-serif", 18))
                 .margin(10)
-                .x_label_area_size(90)
-                .y_label_area_size(60)
-                .build_cartesian_2d(-0.5f64..(names.len() as f64 - 0.5), (lo..hi).log_scale())
+                .x_label_area_size(45)
+                .y_label_area_size(110)
+                .build_cartesian_2d(
+                    (lo..hi)
+                        .log_scale()
+                        .with_key_points(crate::decade_ticks(lo, hi)),
+                    -0.5f64..(names.len() as f64 - 0.5),
+                )
                 .map_err(|e| PlotError(e.to_string()))?;
             chart
                 .configure_mesh()
-                .x_labels(names.len())
-                .x_label_formatter(&|x| {
-                    let i = x.round();
-                    if (x - i).abs() < 1e-6 && i >= 0.0 {
-                        names
-                            .get(i as usize)
-                            .map_or(String::new(), |s| s.to_string())
+                .y_labels(names.len())
+                .y_label_formatter(&|y| {
+                    let r = y.round();
+                    if (y - r).abs() < 1e-6 && r >= 0.0 && (r as usize) < names.len() {
+                        names[names.len() - 1 - r as usize].to_string()
                     } else {
                         String::new()
                     }
                 })
-                .x_label_style(
-                    ("sans-serif", 11)
-                        .into_font()
-                        .transform(FontTransform::Rotate90),
-                )
-                .y_labels(8)
-                .y_label_formatter(&|v| crate::tick(*v))
-                .y_desc("per trial (dots), median (bar)")
+                .y_label_style(("sans-serif", 12))
+                .x_label_formatter(&|v| crate::tick(*v))
+                .x_desc("per trial (dots), median (bar)")
                 .light_line_style(TRANSPARENT)
                 .draw()
                 .map_err(|e| PlotError(e.to_string()))?;
             chart
                 .draw_series(points.iter().enumerate().map(|(j, &(i, v))| {
-                    // Deterministic horizontal jitter so points do not hide each other.
-                    let dx = ((j * 7919) % 41) as f64 / 41.0 * 0.5 - 0.25;
-                    Circle::new((i as f64 + dx, v), 2, BLUE.mix(0.5).filled())
+                    // Deterministic vertical jitter so points do not hide each other.
+                    let dy = ((j * 7919) % 41) as f64 / 41.0 * 0.5 - 0.25;
+                    Circle::new((v, row(i) + dy), 2, BLUE.mix(0.5).filled())
                 }))
                 .map_err(|e| PlotError(e.to_string()))?;
             for (i, s) in result.summaries.iter().enumerate() {
                 if let Some(m) = s.metrics[k].1.as_ref().filter(|m| m.median > 0.0) {
                     chart
                         .draw_series(LineSeries::new(
-                            [(i as f64 - 0.35, m.median), (i as f64 + 0.35, m.median)],
+                            [(m.median, row(i) - 0.35), (m.median, row(i) + 0.35)],
                             RED.stroke_width(2),
                         ))
                         .map_err(|e| PlotError(e.to_string()))?;
