@@ -117,6 +117,14 @@ def handeye_json(binary, args):
     return json.loads(out.stdout)
 
 
+def write_table(lines, path):
+    """Writes the Markdown lines to `path` and prints them."""
+    table = "\n".join(lines) + "\n"
+    with open(path, "w") as f:
+        f.write(table)
+    print(table)
+
+
 def ratio(a, b):
     """a / b printed with 2 decimals, '-' when either is missing."""
     if a is None or b is None or b == 0:

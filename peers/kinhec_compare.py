@@ -18,7 +18,7 @@ import os
 import statistics
 import subprocess
 
-from common import handeye_json
+from common import handeye_json, write_table
 
 # handeye method -> KinHEC solver.
 SOLVERS = {
@@ -118,10 +118,7 @@ def main():
                 + " | ".join(f"{statistics.median(v):.3f}" for v in r)
                 + " |"
             )
-    table = "\n".join(lines) + "\n"
-    with open(os.path.join(args.out, "kinhec.md"), "w") as f:
-        f.write(table)
-    print(table)
+    write_table(lines, os.path.join(args.out, "kinhec.md"))
 
 
 if __name__ == "__main__":

@@ -26,6 +26,7 @@ from common import (
     pose,
     ratio,
     write_merged_csv,
+    write_table,
     write_truth,
 )
 
@@ -130,10 +131,7 @@ def main():
             f"| {n} | {m} | {ours_us:.1f} | {cv_us:.1f} | {ratio(cv_us, ours_us)} | {rot:.4f} "
             f"| {cv_rot:.4f} | {trans:.3f} | {cv_trans:.3f} |"
         )
-    table = "\n".join(lines) + "\n"
-    with open(os.path.join(args.out, "opencv.md"), "w") as f:
-        f.write(table)
-    print(table)
+    write_table(lines, os.path.join(args.out, "opencv.md"))
 
 
 if __name__ == "__main__":

@@ -4,11 +4,10 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use handeye_scenarios::sweep::{Sweep, cells_csv, read_journal};
-use indicatif::{ProgressBar, ProgressStyle};
-
 use handeye_scenarios::runner::{Experiment, RunResult};
 use handeye_scenarios::scenario::Observer;
+use handeye_scenarios::sweep::{Sweep, cells_csv, read_journal};
+use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::output::{write_file, write_plot, write_station_thumbnail};
 
@@ -107,8 +106,9 @@ fn cell_plots(dir: &Path, experiment: &Experiment, result: &RunResult) -> Result
     Ok(())
 }
 
-/// `cells.csv`, `report.md`, `summary.json` (every cell record); `errors.{svg,png}` where the sweep has one numeric axis, and
-/// `errors-vs-pixel-sigma.{svg,png}` where that axis changes the pixel sigma (image noise).
+/// `cells.csv`, `report.md`, `summary.json` (every cell record); `errors.{svg,png}` where the
+/// sweep has one numeric axis, and `errors-vs-pixel-sigma.{svg,png}` where that axis changes
+/// the pixel sigma (image noise).
 fn write_outputs(records: &[handeye_scenarios::sweep::CellRecord], dir: &Path) -> Result<()> {
     use handeye_reports::run::{SweepAxis, sweep_markdown, sweep_svg};
     write_file(&dir.join("cells.csv"), cells_csv(records))?;

@@ -578,9 +578,9 @@ pub fn sweep_markdown(records: &[handeye_scenarios::sweep::CellRecord]) -> Strin
         first.trials
     );
     let methods: Vec<&str> = first.methods.iter().map(|(m, _)| m.as_str()).collect();
-    for (metric, title, digits, bound) in [
-        (0usize, "rotation error of T_base_cam (deg)", 5usize, 0usize),
-        (1, "translation error of T_base_cam (mm)", 4, 1),
+    for (metric, title, digits) in [
+        (0usize, "rotation error of T_base_cam (deg)", 5usize),
+        (1, "translation error of T_base_cam (mm)", 4),
     ] {
         let _ = writeln!(out, "\n### Median {title}\n");
         let _ = write!(out, "| method |");
@@ -613,7 +613,7 @@ pub fn sweep_markdown(records: &[handeye_scenarios::sweep::CellRecord]) -> Strin
         for r in records {
             match r.cramer_rao {
                 Some(b) => {
-                    let _ = write!(out, " {:.*} |", digits, [b.0, b.1][bound]);
+                    let _ = write!(out, " {:.*} |", digits, [b.0, b.1][metric]);
                 }
                 None => out.push_str(" - |"),
             }

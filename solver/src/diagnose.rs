@@ -228,12 +228,11 @@ fn degeneracy(pairs: &[PosePair]) -> Option<Degeneracy> {
             [Vector3::x(), Vector3::y()],
         ),
         Some(&a) => {
+            // Largest angle of any motion's axis from the first one's (either sign): under
+            // 5 deg, every motion turns about one axis.
             let spread = axes
                 .iter()
-                .flat_map(|a| {
-                    axes.iter()
-                        .map(move |b| a.dot(b).abs().clamp(0.0, 1.0).acos())
-                })
+                .map(|b| a.dot(b).abs().clamp(0.0, 1.0).acos())
                 .fold(0.0f64, f64::max)
                 .to_degrees();
             if spread >= 5.0 {

@@ -464,10 +464,13 @@ fn measure_at(
     // (read noise over a twelfth of the contrast): allow what Gaussian noise explains, plus four
     // of its standard deviations. The noise is the ring residuals' median absolute deviation,
     // which an occluder in the ring does not inflate; its tens of dark samples still fail.
-    let false_alarms =
-        checked as f64 * upper_tail(0.25 * contrast / robust_sigma(&mut ring_residuals));
-    let allowed = checked / 1000 + (false_alarms + 4.0 * false_alarms.sqrt()).floor() as usize;
-    if outliers > allowed || !(mass > 0.0) || !(plane[0] > 0.0) {
+    let noise_explains = |ring_residuals: &mut [f64]| {
+        let false_alarms =
+            checked as f64 * upper_tail(0.25 * contrast / robust_sigma(ring_residuals));
+        outliers <= checked / 1000 + (false_alarms + 4.0 * false_alarms.sqrt()).floor() as usize
+    };
+    let clean = outliers <= checked / 1000 || noise_explains(&mut ring_residuals);
+    if !clean || !(mass > 0.0) || !(plane[0] > 0.0) {
         return None;
     }
     let c = moment / mass;
