@@ -6,7 +6,10 @@ as the s1002 fixture) is written as a merged pose CSV. handeye calibrates it wit
 station pairs as OpenCV forms them); OpenCV's `calibrateHandEye` and
 `calibrateRobotWorldHandEye` get the same poses from Python (median of R calls, including
 Python's conversion of the pose lists, which is what a Python user pays). Both sides' errors
-against the truth are printed next to each other, and the time ratio is OpenCV / handeye.
+against the truth are printed next to each other, the time ratio is OpenCV / handeye, and the
+last column is the largest difference of a `T_base_cam` entry between the two answers (rotation
+entries, translation in millimetres): handeye's baselines are OpenCV's algorithms, so it is at
+rounding level wherever OpenCV's answer is sound.
 
 Usage: python peers/opencv_compare.py --handeye target/release/handeye --out out/peers
 """
@@ -116,20 +119,23 @@ def main():
             mine = by_method[method]
             e = mine.get("errors") or {}
             cv_rot, cv_trans = errors(cv_y, y)
+            diff = np.abs(np.array(mine["T_base_cam"]) - cv_y)
             rows.append(
                 (n, method, mine.get("runtime_us"), us, e.get("base_cam_rot_deg"),
-                 cv_rot, e.get("base_cam_trans_mm"), cv_trans)
+                 cv_rot, e.get("base_cam_trans_mm"), cv_trans,
+                 diff[:3, :3].max(), 1e3 * diff[:3, 3].max())
             )
             print(f"N={n} {method}: handeye {mine.get('runtime_us'):.1f} us, OpenCV {us:.1f} us")
     lines = [
         "| N | method | handeye (us) | OpenCV (us) | OpenCV / handeye | rot err handeye (deg) "
-        "| rot err OpenCV (deg) | trans err handeye (mm) | trans err OpenCV (mm) |",
-        "|---:|---|---:|---:|---:|---:|---:|---:|---:|",
+        "| rot err OpenCV (deg) | trans err handeye (mm) | trans err OpenCV (mm) "
+        "| largest difference from OpenCV (rotation entry / mm) |",
+        "|---:|---|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
-    for n, m, ours_us, cv_us, rot, cv_rot, trans, cv_trans in rows:
+    for n, m, ours_us, cv_us, rot, cv_rot, trans, cv_trans, d_rot, d_mm in rows:
         lines.append(
             f"| {n} | {m} | {ours_us:.1f} | {cv_us:.1f} | {ratio(cv_us, ours_us)} | {rot:.4f} "
-            f"| {cv_rot:.4f} | {trans:.3f} | {cv_trans:.3f} |"
+            f"| {cv_rot:.4f} | {trans:.3f} | {cv_trans:.3f} | {d_rot:.1e} / {d_mm:.1e} |"
         )
     write_table(lines, os.path.join(args.out, "opencv.md"))
 

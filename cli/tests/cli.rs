@@ -190,8 +190,9 @@ fn fixture(name: &str) -> String {
 }
 
 /// The fixtures through `calibrate`: the noise-free set gives the truth within 1e-9 for every
-/// pose method; on the noisy sets every `T_base_cam` error is within 0.1x-3x of OpenCV 5.1's on
-/// the same data; the merged CSV and TUM files give the same results as the KinHEC pair.
+/// pose method; on the noisy sets every OpenCV method's `T_base_cam` equals OpenCV 5.1's on the
+/// same data to 1e-9 (entries, metres); the merged CSV and TUM files give the same results as
+/// the KinHEC pair.
 #[test]
 fn calibrate_reproduces_the_fixtures_and_opencv_magnitudes() {
     let opencv_name = [
@@ -222,7 +223,7 @@ fn calibrate_reproduces_the_fixtures_and_opencv_magnitudes() {
         ]));
         assert_eq!(ours["inputs"]["pairs"], 20);
         let results = ours["results"].as_array().unwrap();
-        assert_eq!(results.len(), 8);
+        assert_eq!(results.len(), 10);
         let opencv: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(fixture(&format!("{stem}_opencv.json"))).unwrap(),
         )
@@ -242,16 +243,17 @@ fn calibrate_reproduces_the_fixtures_and_opencv_magnitudes() {
                 );
                 assert!(e["ee_target_rot_deg"].as_f64().unwrap() < 1e-7);
             } else if let Some((_, cv)) = opencv_name.iter().find(|(m, _)| r["method"] == *m) {
-                let theirs = &opencv["methods"][cv];
-                let ratio_rot = rot / theirs["Y_rot_err_deg"].as_f64().unwrap();
-                let ratio_trans = trans / theirs["Y_trans_err_mm"].as_f64().unwrap();
-                println!(
-                    "{stem} {}: error ratio to OpenCV rot {ratio_rot:.2} trans {ratio_trans:.2}",
-                    r["method"]
-                );
+                let theirs = &opencv["methods"][cv]["T_base_cam"];
+                let diff = (0..4)
+                    .flat_map(|i| (0..4).map(move |j| (i, j)))
+                    .map(|(i, j)| {
+                        (r["T_base_cam"][i][j].as_f64().unwrap() - theirs[i][j].as_f64().unwrap())
+                            .abs()
+                    })
+                    .fold(0.0, f64::max);
                 assert!(
-                    (0.1..3.0).contains(&ratio_rot) && (0.1..3.0).contains(&ratio_trans),
-                    "{stem} {}",
+                    diff < 1e-9,
+                    "{stem} {}: T_base_cam differs from OpenCV's by {diff:e} ({rot} deg, {trans} mm)",
                     r["method"]
                 );
             }

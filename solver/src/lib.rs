@@ -8,7 +8,9 @@
 //! * the seed method of Xie & Peng (2018), literally ([`Method::XiePeng`]) and corrected
 //!   ([`Method::XiePengLs`]), see [`seed`];
 //! * the AX=XB classics Tsai-Lenz, Shiu-Ahmad, Park-Martin, Horaud-Dornaika, Daniilidis and
-//!   Andreff, and the AX=YB methods of Shah and Li, see [`methods`];
+//!   Andreff, and the AX=YB methods of Shah and Li, see [`methods`]: each one that OpenCV 5.1
+//!   implements is OpenCV's algorithm, answer for answer wherever OpenCV's answer is sound, and
+//!   the variants that improve on it have names of their own (`andreff-refit`, `li-refit`);
 //! * maximum-likelihood refinement on the stereo reprojection error ([`refine`]) and the
 //!   Cramer-Rao bound of the whole problem ([`refine::cramer_rao_bound`]).
 //!

@@ -1,16 +1,19 @@
-//! Relative motions for the AX=XB methods in the eye-to-hand pairing.
+//! Relative motions for the AX=XB methods in the eye-to-hand pairing, formed as OpenCV's
+//! `calibrateHandEye` forms them when it is given the inverted robot poses (its documented
+//! eye-to-hand use).
 //!
 //! From `base_from_flange_i * flange_from_target = base_from_cam * cam_from_target_i` for two
-//! stations i and j:
+//! stations i < j:
 //!
 //! ```text
-//! (cam_from_target_i * target_from_cam_j) * cam_from_base = cam_from_base * (base_from_flange_i * flange_from_base_j)
-//!                    A_ij                 *      X        =      X        *                 B_ij
+//! (base_from_flange_j * flange_from_base_i) * base_from_cam = base_from_cam * (cam_from_target_j * target_from_cam_i)
+//!                  A_ij (OpenCV's Hg_ij)    *       X       =       X       *       B_ij (OpenCV's Hc_ij)
 //! ```
 //!
-//! so A is the board's motion seen in the camera, B the flange's motion in the base, and the
-//! unknown is `X = cam_from_base`. (The eye-in-hand pairing `inv(B_i) B_j` does not hold here and
-//! fails silently; this module never forms it.)
+//! so A is the flange's motion in the base, B the board's motion seen in the camera, and the
+//! unknown is `X = base_from_cam` (OpenCV's `cam2gripper` output in the eye-to-hand use). The
+//! pairs i < j come in OpenCV's order (i outer, j inner). (The eye-in-hand pairing `inv(A_i) A_j`
+//! does not hold here and fails silently; this module never forms it.)
 
 use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
 
@@ -19,10 +22,13 @@ use crate::{HandEyeError, Pose, PosePair, Result};
 /// Which station pairs form motions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PairPolicy {
-    /// Every pair i < j: N(N-1)/2 motions (what OpenCV does). Default.
+    /// Every pair i < j: N(N-1)/2 motions, in OpenCV's order (what `calibrateHandEye` forms).
+    /// Default.
     #[default]
     All,
-    /// Consecutive stations (i, i+1): N-1 motions.
+    /// Consecutive stations (i, i+1): N-1 motions. handeye's own option: OpenCV has no
+    /// counterpart, so with it the OpenCV-faithful methods solve OpenCV's equations on fewer
+    /// motions.
     Consecutive,
 }
 
@@ -46,40 +52,43 @@ impl PairPolicy {
     }
 }
 
-/// One relative motion: `cam * X = X * base` with `X = cam_from_base`.
+/// One relative motion of stations i < j: `base * X = X * cam` with `X = base_from_cam`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Motion {
-    /// The board's motion in the camera frame, `cam_from_target_i * target_from_cam_j`.
-    pub cam: Pose,
-    /// The flange's motion in the base frame, `base_from_flange_i * flange_from_base_j`.
+    /// The flange's motion in the base frame, `base_from_flange_j * flange_from_base_i`
+    /// (OpenCV's `Hg_ij` in the eye-to-hand use).
     pub base: Pose,
+    /// The board's motion in the camera frame, `cam_from_target_j * target_from_cam_i`
+    /// (OpenCV's `Hc_ij`).
+    pub cam: Pose,
 }
 
 /// Forms the eye-to-hand motions of `pairs` under `policy`.
 pub fn eye_to_hand_motions(pairs: &[PosePair], policy: PairPolicy) -> Vec<Motion> {
     let inverses: Vec<(Pose, Pose)> = pairs
         .iter()
-        .map(|p| (p.cam_from_target.inverse(), p.base_from_flange.inverse()))
+        .map(|p| (p.base_from_flange.inverse(), p.cam_from_target.inverse()))
         .collect();
     policy
         .pairs(pairs.len())
         .into_iter()
         .map(|(i, j)| Motion {
-            cam: pairs[i].cam_from_target * inverses[j].0,
-            base: pairs[i].base_from_flange * inverses[j].1,
+            base: pairs[j].base_from_flange * inverses[i].0,
+            cam: pairs[j].cam_from_target * inverses[i].1,
         })
         .collect()
 }
 
-/// Translation of `X` in `A X = X B` given its rotation: least squares on
-/// `(R_A - I) t_X = R_X t_B - t_A` over all motions. Fails when the stacked `R_A - I` is
-/// rank deficient (rotations about fewer than two non-parallel axes).
+/// Translation of `X = base_from_cam` in `A X = X B` given its rotation: least squares on
+/// `(R_A - I) t_X = R_X t_B - t_A` over all motions (OpenCV's translation step of Tsai, Park and
+/// Horaud, solved through the normal equations). Fails when the stacked `R_A - I` is rank
+/// deficient (rotations about fewer than two non-parallel axes).
 pub fn axxb_translation(motions: &[Motion], rotation: &Rotation3<f64>) -> Result<Vector3<f64>> {
     let mut normal = Matrix3::zeros();
     let mut rhs = Vector3::zeros();
     for m in motions {
-        let r = m.cam.rotation.to_rotation_matrix().into_inner();
-        let b = rotation * m.base.translation.vector - m.cam.translation.vector;
+        let r = m.base.rotation.to_rotation_matrix().into_inner();
+        let b = rotation * m.cam.translation.vector - m.base.translation.vector;
         // (R - I)^T (R - I) = 2 I - R - R^T.
         normal += Matrix3::identity() * 2.0 - r - r.transpose();
         rhs += r.tr_mul(&b) - b;
@@ -87,7 +96,7 @@ pub fn axxb_translation(motions: &[Motion], rotation: &Rotation3<f64>) -> Result
     let what = "the stacked (R_A - I) of the translation step";
     solve_spd3(&normal, &rhs, motions.len(), what).map_err(|e| match e {
         HandEyeError::Degenerate { reason } => HandEyeError::TranslationUnobservable {
-            base_from_cam_rotation: rotation.inverse(),
+            base_from_cam_rotation: *rotation,
             reason,
         },
         other => other,
@@ -123,10 +132,9 @@ pub(crate) fn solve_spd3(
     Ok(x)
 }
 
-/// Given `cam_from_base`, the board mounting that fits every station best: the chordal mean of
+/// Given `base_from_cam`, the board mounting that fits every station best: the chordal mean of
 /// `flange_from_base * base_from_cam * cam_from_target_i` over the stations.
-pub fn flange_from_target_given(pairs: &[PosePair], cam_from_base: &Pose) -> Result<Pose> {
-    let base_from_cam = cam_from_base.inverse();
+pub fn flange_from_target_given(pairs: &[PosePair], base_from_cam: &Pose) -> Result<Pose> {
     let per_station: Vec<Pose> = pairs
         .iter()
         .map(|p| p.base_from_flange.inverse() * base_from_cam * p.cam_from_target)

@@ -19,29 +19,35 @@ pub enum Method {
     XiePeng,
     /// `xie-peng-ls`: the corrected seed method (Kabsch rotation, joint linear translation).
     XiePengLs,
-    /// `tsai-lenz`: Tsai & Lenz 1989, AX=XB.
+    /// `tsai-lenz`: Tsai & Lenz 1989, AX=XB (OpenCV's `CALIB_HAND_EYE_TSAI`).
     TsaiLenz,
     /// `shiu-ahmad`: Shiu & Ahmad 1989, AX=XB.
     ShiuAhmad,
-    /// `park-martin`: Park & Martin 1994, AX=XB.
+    /// `park-martin`: Park & Martin 1994, AX=XB (OpenCV's `CALIB_HAND_EYE_PARK`).
     ParkMartin,
-    /// `horaud-dornaika`: Horaud & Dornaika 1995, AX=XB.
+    /// `horaud-dornaika`: Horaud & Dornaika 1995, AX=XB (OpenCV's `CALIB_HAND_EYE_HORAUD`).
     HoraudDornaika,
-    /// `daniilidis`: Daniilidis 1999, AX=XB by dual quaternions.
+    /// `daniilidis`: Daniilidis 1999, AX=XB by dual quaternions (OpenCV's
+    /// `CALIB_HAND_EYE_DANIILIDIS`).
     Daniilidis,
-    /// `andreff`: Andreff et al. 2001, AX=XB by Kronecker products.
+    /// `andreff`: Andreff et al. 2001, AX=XB by Kronecker products (OpenCV's
+    /// `CALIB_HAND_EYE_ANDREFF`).
     Andreff,
-    /// `shah`: Shah 2013, AX=YB.
+    /// `andreff-refit`: Andreff's rotation, the translation solved again with it.
+    AndreffRefit,
+    /// `shah`: Shah 2013, AX=YB (OpenCV's `CALIB_ROBOT_WORLD_HAND_EYE_SHAH`).
     Shah,
-    /// `li`: Li et al. 2010, AX=YB.
+    /// `li`: Li et al. 2010, AX=YB (OpenCV's `CALIB_ROBOT_WORLD_HAND_EYE_LI`).
     Li,
+    /// `li-refit`: Li's rotations, the translations solved again with them.
+    LiRefit,
     /// `ml-refine`: maximum likelihood on the stereo reprojection error.
     MlRefine,
 }
 
 impl Method {
     /// All methods, in report order.
-    pub const ALL: [Method; 11] = [
+    pub const ALL: [Method; 13] = [
         Method::XiePeng,
         Method::XiePengLs,
         Method::TsaiLenz,
@@ -50,8 +56,10 @@ impl Method {
         Method::HoraudDornaika,
         Method::Daniilidis,
         Method::Andreff,
+        Method::AndreffRefit,
         Method::Shah,
         Method::Li,
+        Method::LiRefit,
         Method::MlRefine,
     ];
 
@@ -66,8 +74,10 @@ impl Method {
             Method::HoraudDornaika => "horaud-dornaika",
             Method::Daniilidis => "daniilidis",
             Method::Andreff => "andreff",
+            Method::AndreffRefit => "andreff-refit",
             Method::Shah => "shah",
             Method::Li => "li",
+            Method::LiRefit => "li-refit",
             Method::MlRefine => "ml-refine",
         }
     }
@@ -88,7 +98,7 @@ impl fmt::Display for Method {
 /// A method name that is not in [`Method::ALL`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error(
-    "unknown method '{0}' (expected one of: xie-peng, xie-peng-ls, tsai-lenz, shiu-ahmad, park-martin, horaud-dornaika, daniilidis, andreff, shah, li, ml-refine)"
+    "unknown method '{0}' (expected one of: xie-peng, xie-peng-ls, tsai-lenz, shiu-ahmad, park-martin, horaud-dornaika, daniilidis, andreff, andreff-refit, shah, li, li-refit, ml-refine)"
 )]
 pub struct UnknownMethod(pub String);
 
@@ -284,42 +294,50 @@ pub fn calibrate_from_poses(
     // motions (rotations about one axis are caught by them as by all pairs), so that they stay
     // O(N) where all N(N-1)/2 pairs would cost more than the solve.
     let policy = match method {
-        Method::Shah | Method::Li => PairPolicy::Consecutive,
+        Method::Shah | Method::Li | Method::LiRefit => PairPolicy::Consecutive,
         _ => options.pair_policy,
     };
     let motions = eye_to_hand_motions(pairs, policy);
     let observability = Observability::of(&motions, min_rotation);
-    if method != Method::Andreff {
-        observability.require_rotations(options.min_axis_spread_deg)?;
+    if let Err(unobservable) = observability.require_rotations(options.min_axis_spread_deg) {
+        return Err(match method {
+            // Andreff's translation rows determine the rotation from translations alone: hand
+            // it back with the typed error, never as a solution.
+            Method::Andreff | Method::AndreffRefit => match methods::andreff::andreff(&motions) {
+                Ok(x) => HandEyeError::TranslationUnobservable {
+                    base_from_cam_rotation: x.rotation.to_rotation_matrix(),
+                    reason: unobservable.to_string(),
+                },
+                Err(e @ HandEyeError::TranslationUnobservable { .. }) => e,
+                Err(_) => unobservable,
+            },
+            _ => unobservable,
+        });
     }
-    let (base_from_cam, flange_from_target) = match method {
-        Method::Shah | Method::Li => {
-            let (x, y) = if method == Method::Shah {
-                methods::shah::shah(pairs)?
-            } else {
-                methods::li::li(pairs)?
-            };
-            (y, x)
-        }
+    let transforms = match method {
+        Method::Shah => methods::shah::shah(pairs)?,
+        Method::Li => methods::li::li(pairs)?,
+        Method::LiRefit => methods::li::li_refit(pairs)?,
         _ => {
-            let cam_from_base = match method {
-                Method::TsaiLenz => methods::tsai_lenz::tsai_lenz(&motions)?,
+            let base_from_cam = match method {
+                Method::TsaiLenz => methods::tsai_lenz::tsai_lenz(&motions, min_rotation)?,
                 Method::ShiuAhmad => methods::shiu_ahmad::shiu_ahmad(&motions, min_rotation)?,
                 Method::ParkMartin => methods::park_martin::park_martin(&motions)?,
                 Method::HoraudDornaika => methods::horaud_dornaika::horaud_dornaika(&motions)?,
                 Method::Daniilidis => methods::daniilidis::daniilidis(&motions)?,
+                Method::AndreffRefit => methods::andreff::andreff_refit(&motions)?,
                 _ => methods::andreff::andreff(&motions)?,
             };
-            (
-                cam_from_base.inverse(),
-                flange_from_target_given(pairs, &cam_from_base)?,
-            )
+            HandEyeTransforms {
+                base_from_cam,
+                flange_from_target: flange_from_target_given(pairs, &base_from_cam)?,
+            }
         }
     };
     finished(
         method,
-        base_from_cam,
-        flange_from_target,
+        transforms.base_from_cam,
+        transforms.flange_from_target,
         Vec::new(),
         Some(observability),
     )

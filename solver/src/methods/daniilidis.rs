@@ -1,6 +1,6 @@
 //! Daniilidis (1999), "Hand-eye calibration using dual quaternions", IJRR 18(3): rotation and
 //! translation together from the two-dimensional null space of the stacked 6x8 screw
-//! congruence system.
+//! congruence system. This is OpenCV 5.1's `CALIB_HAND_EYE_DANIILIDIS`, answer for answer.
 
 use nalgebra::{Matrix2, Quaternion, SMatrix, SVector, SymmetricEigen, UnitQuaternion, Vector4};
 
@@ -9,8 +9,9 @@ use crate::geometry::skew;
 use crate::motion::Motion;
 use crate::{HandEyeError, Pose, Result};
 
-/// Dual quaternion (real, dual) of a pose with the real part's w >= 0; the dual part is
-/// `0.5 t q` with `t` as a pure quaternion. Both as (w, x, y, z).
+/// Dual quaternion (real, dual) of a pose with the real part's w >= 0 (OpenCV flips the whole
+/// dual quaternion when it is negative); the dual part is `0.5 t q` with `t` as a pure
+/// quaternion. Both as (w, x, y, z).
 fn dual_quaternion(pose: &Pose) -> (Vector4<f64>, Vector4<f64>) {
     let real = quat_wxyz(&pose.rotation);
     let t = pose.translation.vector;
@@ -19,15 +20,24 @@ fn dual_quaternion(pose: &Pose) -> (Vector4<f64>, Vector4<f64>) {
     (real, dual)
 }
 
-/// Solves `A X = X B` for `X = cam_from_base` by Daniilidis' dual-quaternion SVD. The 8x8 normal
-/// matrix of the stacked system replaces the SVD of the tall matrix (same right singular
-/// vectors); the two null vectors are combined under the unit-norm and orthogonality constraints
-/// of a dual quaternion.
+/// Solves `A X = X B` for `X = base_from_cam` by Daniilidis' dual-quaternion SVD as OpenCV 5.1
+/// does: per motion the rows `[a - b, [a + b]x, 0, 0; a' - b', [a' + b']x, a - b, [a + b]x]`
+/// (vector parts of the real and dual quaternions of `A` and `B`), the two right singular
+/// vectors `(u1, v1)`, `(u2, v2)` of the smallest singular values, `s` from
+/// `(u1.v1) s^2 + (u1.v2 + u2.v1) s + u2.v2 = 0` with the root whose `|s u1 + u2|` is larger,
+/// and the dual quaternion `(s (u1, v1) + (u2, v2)) / |s u1 + u2|`.
+///
+/// The 8x8 normal matrix of the stacked system replaces OpenCV's SVD of the tall matrix (the
+/// same right singular vectors, up to a sign that does not change the answer), which keeps it
+/// exact at N = 1000 stations where OpenCV's rotation is 14 degrees off. Where OpenCV's
+/// quadratic has no usable root (a leading coefficient of zero, a negative discriminant), the
+/// two null vectors are combined under the same constraints by an eigen-decomposition of the
+/// constraint forms instead.
 pub fn daniilidis(motions: &[Motion]) -> Result<Pose> {
     let mut gram = SMatrix::<f64, 8, 8>::zeros();
     for m in motions {
-        let (a, a_d) = dual_quaternion(&m.cam);
-        let (b, b_d) = dual_quaternion(&m.base);
+        let (a, a_d) = dual_quaternion(&m.base);
+        let (b, b_d) = dual_quaternion(&m.cam);
         let va = a.fixed_rows::<3>(1).into_owned();
         let vb = b.fixed_rows::<3>(1).into_owned();
         let vad = a_d.fixed_rows::<3>(1).into_owned();
@@ -53,8 +63,46 @@ pub fn daniilidis(motions: &[Motion]) -> Result<Pose> {
                 .into(),
         });
     }
-    let v1: SVector<f64, 8> = eig.eigenvectors.column(order[0]).into_owned();
-    let v2: SVector<f64, 8> = eig.eigenvectors.column(order[1]).into_owned();
+    // OpenCV's order: the second smallest singular value's vector first, then the smallest's.
+    let v1: SVector<f64, 8> = eig.eigenvectors.column(order[1]).into_owned();
+    let v2: SVector<f64, 8> = eig.eigenvectors.column(order[0]).into_owned();
+    let (u1, w1) = (v1.fixed_rows::<4>(0), v1.fixed_rows::<4>(4));
+    let (u2, w2) = (v2.fixed_rows::<4>(0), v2.fixed_rows::<4>(4));
+    let x = opencv_combination(&v1, &v2).map_or_else(|| constrained_combination(&v1, &v2), Ok)?;
+    let real = u1 * x[0] + u2 * x[1];
+    let dual = w1 * x[0] + w2 * x[1];
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(real[0], real[1], real[2], real[3]));
+    // t = 2 q' q*, taken with the normalised real part.
+    let scale = 1.0 / real.norm();
+    let conj = Vector4::new(real[0], -real[1], -real[2], -real[3]) * scale;
+    let tq = super::horaud_dornaika::q_left(&(dual * (2.0 * scale))) * conj;
+    let t = nalgebra::Vector3::new(tq[1], tq[2], tq[3]);
+    Ok(Pose::from_parts(t.into(), q))
+}
+
+/// OpenCV's combination `(lambda1, lambda2)` of the null vectors `v1`, `v2` (the second smallest
+/// singular value's first), or `None` where its quadratic has no finite, real, usable root.
+fn opencv_combination(v1: &SVector<f64, 8>, v2: &SVector<f64, 8>) -> Option<[f64; 2]> {
+    let (u1, w1) = (v1.fixed_rows::<4>(0), v1.fixed_rows::<4>(4));
+    let (u2, w2) = (v2.fixed_rows::<4>(0), v2.fixed_rows::<4>(4));
+    let a = u1.dot(&w1);
+    let b = u1.dot(&w2) + u2.dot(&w1);
+    let c = u2.dot(&w2);
+    let root = (b * b - 4.0 * a * c).sqrt();
+    let s1 = (-b + root) / (2.0 * a);
+    let s2 = (-b - root) / (2.0 * a);
+    let norm = |s: f64| s * s * u1.dot(&u1) + 2.0 * s * u1.dot(&u2) + u2.dot(&u2);
+    let (n1, n2) = (norm(s1), norm(s2));
+    let (s, val) = if n1 > n2 { (s1, n1) } else { (s2, n2) };
+    let lambda2 = (1.0 / val).sqrt();
+    let x = [s * lambda2, lambda2];
+    (x.iter().all(|v| v.is_finite()) && val > 0.0).then_some(x)
+}
+
+/// The combination of the null vectors `v1`, `v2` under the dual-quaternion constraints (unit
+/// real part, real part orthogonal to the dual part), found by an eigen-decomposition of the
+/// orthogonality form; of its two solutions the one with the larger real part.
+fn constrained_combination(v1: &SVector<f64, 8>, v2: &SVector<f64, 8>) -> Result<[f64; 2]> {
     let (u1, w1) = (v1.fixed_rows::<4>(0), v1.fixed_rows::<4>(4));
     let (u2, w2) = (v2.fixed_rows::<4>(0), v2.fixed_rows::<4>(4));
     // Orthogonality q . q' = 0 is the quadratic form x^T Q x = 0 in x = (l1, l2); unit norm of
@@ -90,13 +138,5 @@ pub fn daniilidis(motions: &[Motion]) -> Result<Pose> {
             reason: "Daniilidis: no real dual-quaternion solution".into(),
         })?;
     let x = best.0 / best.1.sqrt();
-    let real = u1 * x[0] + u2 * x[1];
-    let dual = w1 * x[0] + w2 * x[1];
-    let q = UnitQuaternion::from_quaternion(Quaternion::new(real[0], real[1], real[2], real[3]));
-    // t = 2 q' q*, taken with the normalised real part.
-    let scale = 1.0 / real.norm();
-    let conj = Vector4::new(real[0], -real[1], -real[2], -real[3]) * scale;
-    let tq = super::horaud_dornaika::q_left(&(dual * (2.0 * scale))) * conj;
-    let t = nalgebra::Vector3::new(tq[1], tq[2], tq[3]);
-    Ok(Pose::from_parts(t.into(), q))
+    Ok([x[0], x[1]])
 }

@@ -1,6 +1,7 @@
 //! Horaud & Dornaika (1995), "Hand-eye calibration", IJRR 14(3): the rotation as the unit
 //! quaternion minimising `sum |q_A q_X - q_X q_B|^2` (an eigenvector problem), then the
-//! translation by linear least squares.
+//! translation by linear least squares. This is OpenCV 5.1's `CALIB_HAND_EYE_HORAUD`, answer for
+//! answer.
 
 use nalgebra::{Matrix4, Quaternion, SymmetricEigen, UnitQuaternion, Vector4};
 
@@ -28,11 +29,15 @@ pub(crate) fn q_right(b: &Vector4<f64>) -> Matrix4<f64> {
     )
 }
 
-/// Solves `A X = X B` for `X = cam_from_base` by Horaud-Dornaika.
+/// Solves `A X = X B` for `X = base_from_cam` by Horaud-Dornaika as OpenCV 5.1 does: both
+/// motions' quaternions with w >= 0 (OpenCV flips a negative real part), `q_X` the eigenvector
+/// of the smallest eigenvalue of `sum (Q(q_A) - W(q_B))^T (Q(q_A) - W(q_B))`, then the
+/// translation from `(R_A - I) t_X = R_X t_B - t_A` by linear least squares. Fails when the
+/// smallest eigenvalue is repeated (rotations about fewer than two non-parallel axes).
 pub fn horaud_dornaika(motions: &[Motion]) -> Result<Pose> {
     let mut gram = Matrix4::zeros();
     for m in motions {
-        let d = q_left(&quat_wxyz(&m.cam.rotation)) - q_right(&quat_wxyz(&m.base.rotation));
+        let d = q_left(&quat_wxyz(&m.base.rotation)) - q_right(&quat_wxyz(&m.cam.rotation));
         gram += d.transpose() * d;
     }
     let eig = SymmetricEigen::new(gram);

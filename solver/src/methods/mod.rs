@@ -2,8 +2,16 @@
 //!
 //! AX=XB methods ([`tsai_lenz`], [`shiu_ahmad`], [`park_martin`], [`horaud_dornaika`],
 //! [`daniilidis`], [`andreff`]) take eye-to-hand motions (see [`crate::motion`]) and return
-//! `X = cam_from_base`. AX=YB methods ([`shah`], [`li`]) take the absolute pose pairs and return
-//! both `flange_from_target` and `base_from_cam` directly.
+//! `X = base_from_cam`. AX=YB methods ([`shah`], [`li`]) take the absolute pose pairs and return
+//! both unknowns as [`HandEyeTransforms`](crate::HandEyeTransforms).
+//!
+//! Every method that OpenCV 5.1 implements (`calibrateHandEye`: Tsai, Park, Horaud, Andreff,
+//! Daniilidis; `calibrateRobotWorldHandEye`: Shah, Li) is OpenCV's algorithm under its usual
+//! name: the same motion pairs in the same order and direction, the same equations, the same
+//! least squares, the same orthonormalisation, so that on any input where OpenCV's answer is
+//! sound ours equals it (`fixtures/opencv-noisy`, to 1e-9). Each method's docs say where
+//! OpenCV's answer is not sound and what handeye does there instead. Variants that differ from
+//! OpenCV on ordinary data have names of their own (`andreff-refit`, `li-refit`).
 
 pub mod andreff;
 pub mod daniilidis;
@@ -27,12 +35,11 @@ pub(crate) fn quat_wxyz(q: &UnitQuaternion<f64>) -> Vector4<f64> {
     if q.w < 0.0 { -v } else { v }
 }
 
-/// Column-major 9-vector of a 3x3 matrix reshaped back, scaled to det +1 and projected onto
-/// SO(3) (the normalisation of the Kronecker methods).
-pub(crate) fn rotation_from_vec9(v: &[f64], what: &str) -> Result<Rotation3<f64>> {
-    let m = Matrix3::from_column_slice(v);
+/// OpenCV's `normalizeRotation` of the Kronecker methods: `m` scaled to det +1 and projected
+/// onto SO(3); an error where its determinant is below single-precision epsilon, as in OpenCV.
+pub(crate) fn normalize_rotation(m: &Matrix3<f64>, what: &str) -> Result<Rotation3<f64>> {
     let det = m.determinant();
-    if !det.is_finite() || det.abs() < 1e-12 {
+    if !det.is_finite() || det.abs() < f64::from(f32::EPSILON) {
         return Err(HandEyeError::Degenerate {
             reason: format!("{what}: the linear solution is singular (det {det:.3e})"),
         });

@@ -1,8 +1,8 @@
 //! Shiu & Ahmad (1989), "Calibration of wrist-mounted robotic sensors by solving homogeneous
 //! transform equations of the form AX=XB", IEEE T-RA 5(1).
 //!
-//! Each motion fixes `R_X` up to a rotation `beta_m` about the axis `k_A` of its camera-side
-//! motion: `R_X = Rot(k_A, beta_m) R_0,m` with `R_0,m k_B = k_A`, which is affine in
+//! Each motion fixes `R_X` up to a rotation `beta_m` about the axis `k_A` of its flange-side
+//! motion (`k_A = R_X k_B` with `k_B` the board motion's axis): `R_X = Rot(k_A, beta_m) R_0,m` with `R_0,m k_B = k_A`, which is affine in
 //! `(cos beta_m, sin beta_m)`:
 //!
 //! ```text
@@ -53,8 +53,10 @@ fn axis_w(pose: &Pose) -> Option<(Vector3<f64>, f64)> {
     (sin_half > 0.0).then(|| (v / sin_half, q.w.abs()))
 }
 
-/// Solves `A X = X B` for `X = cam_from_base` by Shiu-Ahmad; motions rotating by less than
-/// `min_rotation_rad` carry no axis and are skipped in the rotation step.
+/// Solves `A X = X B` for `X = base_from_cam` by Shiu-Ahmad; motions rotating by less than
+/// `min_rotation_rad` carry no axis and are skipped in the rotation step. OpenCV has no
+/// Shiu-Ahmad; `peers/shiu_ahmad.py` is an independent implementation of the same estimator
+/// (the unreduced system solved densely) that `fixtures/opencv-noisy` checks this one against.
 pub fn shiu_ahmad(motions: &[Motion], min_rotation_rad: f64) -> Result<Pose> {
     // Sum of the projectors onto span(p_m, q_m); the reduced system is
     // (n I - projectors) vec R_X = sum f_m, since f_m is orthogonal to p_m and q_m.
@@ -64,7 +66,7 @@ pub fn shiu_ahmad(motions: &[Motion], min_rotation_rad: f64) -> Result<Pose> {
     let w_threshold = (0.5 * min_rotation_rad).cos();
     for m in motions {
         // Axes of the angles in [0, pi] (w >= 0), so that k_A = R_X k_B for paired motions.
-        let (Some((ka, _)), Some((kb, w))) = (axis_w(&m.cam), axis_w(&m.base)) else {
+        let (Some((ka, w)), Some((kb, _))) = (axis_w(&m.base), axis_w(&m.cam)) else {
             continue;
         };
         if w > w_threshold {

@@ -1,12 +1,17 @@
 //! Tsai & Lenz (1989), "A new technique for fully autonomous and efficient 3D robotics hand/eye
 //! calibration", IEEE T-RA 5(3): rotation from modified Rodrigues vectors, then translation by
-//! linear least squares.
+//! linear least squares. This is OpenCV 5.1's `CALIB_HAND_EYE_TSAI`, answer for answer.
 
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use crate::geometry::skew;
 use crate::motion::{Motion, axxb_translation, solve_spd3};
-use crate::{Pose, Result};
+use crate::{HandEyeError, Pose, Result};
+
+/// OpenCV keeps a motion only when both modified Rodrigues vectors have a length in this range
+/// (`2 sin(theta/2)`: rotations between 17.3 and 116.4 degrees): smaller rotations carry a noisy
+/// axis, larger ones approach the half turn where the vector's sign flips.
+const INFORMATIVE_LENGTH: std::ops::RangeInclusive<f64> = 0.3..=1.7;
 
 /// The modified Rodrigues vector `2 sin(theta/2) k` of a rotation (angle in [0, pi]).
 fn modified_rodrigues(q: &UnitQuaternion<f64>) -> Vector3<f64> {
@@ -14,16 +19,46 @@ fn modified_rodrigues(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     if q.w < 0.0 { -v } else { v }
 }
 
-/// Solves `A X = X B` for `X = cam_from_base` by Tsai-Lenz.
+/// Solves `A X = X B` for `X = base_from_cam` by Tsai-Lenz as OpenCV 5.1 does.
 ///
-/// With `P_A = R_X P_B` for the modified Rodrigues vectors of each motion and `g` the Gibbs
-/// vector `tan(theta_X/2) k_X`, each motion gives `[P_A + P_B]x g = P_B - P_A`; the stacked
-/// system is solved by least squares, `P_X = 2 g / sqrt(1 + |g|^2)`, and the translation follows
-/// from `(R_A - I) t_X = R_X t_B - t_A`.
-pub fn tsai_lenz(motions: &[Motion]) -> Result<Pose> {
-    // The Gibbs vector diverges as R_X nears a half turn. Substituting X = X' Q with a known
-    // quarter turn Q gives A X' = X' (Q B Q^T); solve that when the direct system is singular or
-    // its solution is within ~1 deg of a half turn, and rotate back.
+/// Each motion whose two modified Rodrigues vectors `P_A`, `P_B` both have a length in
+/// [0.3, 1.7] gives `[P_A + P_B]x g = P_B - P_A` for the vector `g = tan(theta_X/2) k_X`; the
+/// stacked system is solved by least squares, `R_X` follows from `P_X = 2 g / sqrt(1 + |g|^2)`,
+/// and the translation from `(R_A - I) t_X = R_X t_B - t_A` over the same motions.
+///
+/// handeye's remedies, applied only where OpenCV's answer is not sound:
+/// * the motions that pass the length test do not determine `R_X` (fewer than two of them,
+///   where OpenCV logs an error and returns the identity, or all about one axis, where its
+///   least squares is singular): every motion rotating by at least `min_rotation_rad` is used
+///   instead;
+/// * `R_X` within about 1 degree of a half turn, where `g` diverges (`|g| >= 100`) or the system
+///   is singular: `X = X' Q` with a known quarter turn `Q` is solved instead
+///   (`A X' = X' (Q B Q^T)`) and rotated back.
+pub fn tsai_lenz(motions: &[Motion], min_rotation_rad: f64) -> Result<Pose> {
+    let informative: Vec<Motion> = motions
+        .iter()
+        .filter(|m| {
+            INFORMATIVE_LENGTH.contains(&modified_rodrigues(&m.base.rotation).norm())
+                && INFORMATIVE_LENGTH.contains(&modified_rodrigues(&m.cam.rotation).norm())
+        })
+        .copied()
+        .collect();
+    let min_length = 2.0 * (0.5 * min_rotation_rad).sin();
+    let rotational = || -> Vec<Motion> {
+        motions
+            .iter()
+            .filter(|m| modified_rodrigues(&m.base.rotation).norm() >= min_length)
+            .copied()
+            .collect()
+    };
+    match solve(&informative) {
+        Err(_) if informative.len() < motions.len() => solve(&rotational()),
+        result => result,
+    }
+}
+
+/// Tsai-Lenz on `motions`, with the quarter-turn substitution where `R_X` is a half turn.
+fn solve(motions: &[Motion]) -> Result<Pose> {
     let turns = [
         None,
         Some(UnitQuaternion::from_axis_angle(
@@ -39,7 +74,7 @@ pub fn tsai_lenz(motions: &[Motion]) -> Result<Pose> {
     for q in turns {
         match gibbs_vector(motions, q.as_ref()) {
             Ok(g) if g.norm() < 100.0 || first_error.is_some() => {
-                let rotation = rotation_from_gibbs(&g)?;
+                let rotation = rotation_from_gibbs(&g);
                 let rotation = match q {
                     Some(q) => rotation * q.to_rotation_matrix(),
                     None => rotation,
@@ -51,7 +86,7 @@ pub fn tsai_lenz(motions: &[Motion]) -> Result<Pose> {
                 ));
             }
             Ok(_) => {
-                first_error.get_or_insert(crate::HandEyeError::Degenerate {
+                first_error.get_or_insert(HandEyeError::Degenerate {
                     reason: "Tsai-Lenz: the rotation is a half turn".into(),
                 });
             }
@@ -60,22 +95,30 @@ pub fn tsai_lenz(motions: &[Motion]) -> Result<Pose> {
             }
         }
     }
-    Err(first_error.unwrap_or(crate::HandEyeError::Degenerate {
+    Err(first_error.unwrap_or(HandEyeError::Degenerate {
         reason: "Tsai-Lenz failed".into(),
     }))
 }
 
-/// Least-squares Gibbs vector of `R_X` (of `R_X Q^T` when `q` is given, with `B -> Q B Q^T`).
+/// Least-squares `g` of `R_X` (of `R_X Q^T` when `q` is given, with `B -> Q B Q^T`), through
+/// the normal equations of OpenCV's stacked system.
 fn gibbs_vector(motions: &[Motion], q: Option<&UnitQuaternion<f64>>) -> Result<Vector3<f64>> {
+    if motions.len() < 2 {
+        return Err(HandEyeError::TooFewStations {
+            what: "rotational motions",
+            got: motions.len(),
+            need: 2,
+        });
+    }
     let mut normal = Matrix3::zeros();
     let mut rhs = Vector3::zeros();
     for m in motions {
-        let pa = modified_rodrigues(&m.cam.rotation);
-        let base = match q {
-            Some(q) => q * m.base.rotation * q.inverse(),
-            None => m.base.rotation,
+        let pa = modified_rodrigues(&m.base.rotation);
+        let cam = match q {
+            Some(q) => q * m.cam.rotation * q.inverse(),
+            None => m.cam.rotation,
         };
-        let pb = modified_rodrigues(&base);
+        let pb = modified_rodrigues(&cam);
         let s = skew(&(pa + pb));
         normal += s.transpose() * s;
         rhs += s.transpose() * (pb - pa);
@@ -83,11 +126,12 @@ fn gibbs_vector(motions: &[Motion], q: Option<&UnitQuaternion<f64>>) -> Result<V
     solve_spd3(&normal, &rhs, motions.len(), "Tsai-Lenz rotation system")
 }
 
-/// `R = (1 - |P|^2 / 2) I + (P P^T + sqrt(4 - |P|^2) [P]x) / 2` with `P = 2 g / sqrt(1 + |g|^2)`.
-fn rotation_from_gibbs(g: &Vector3<f64>) -> Result<nalgebra::Rotation3<f64>> {
-    let p = g * (2.0 / (1.0 + g.norm_squared()).sqrt());
-    let p2 = p.norm_squared();
-    let r = Matrix3::identity() * (1.0 - 0.5 * p2)
-        + (p * p.transpose() + skew(&p) * (4.0 - p2).max(0.0).sqrt()) * 0.5;
-    crate::geometry::nearest_rotation(&r, "Tsai-Lenz R_X")
+/// OpenCV's `quatMinimal2rot`: with `q = g / sqrt(1 + |g|^2)` (half of `P_X`) and
+/// `w = sqrt(1 - |q|^2)`, `R = (1 - 2|q|^2) I + 2 q q^T + 2 w [q]x`, a rotation by construction.
+fn rotation_from_gibbs(g: &Vector3<f64>) -> Rotation3<f64> {
+    let q = g / (1.0 + g.norm_squared()).sqrt();
+    let q2 = q.norm_squared();
+    let w = (1.0 - q2).max(0.0).sqrt();
+    let r = Matrix3::identity() * (1.0 - 2.0 * q2) + q * q.transpose() * 2.0 + skew(&q) * (2.0 * w);
+    Rotation3::from_matrix_unchecked(r)
 }

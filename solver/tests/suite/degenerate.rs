@@ -68,7 +68,7 @@ fn pure_translations_fail_except_for_the_observable_rotation() {
     for (method, result) in solve_all(&truth, &robot, protocol) {
         let err = result.expect_err(&format!("{method} must not solve pure translations"));
         match method {
-            Method::XiePengLs | Method::Andreff | Method::MlRefine => {
+            Method::XiePengLs | Method::Andreff | Method::AndreffRefit | Method::MlRefine => {
                 assert_rotation(&err, &truth, method)
             }
             _ => assert!(
@@ -93,7 +93,7 @@ fn rotations_about_one_axis_fail_except_for_the_observable_rotation() {
     for (method, result) in solve_all(&truth, &robot, protocol) {
         let err = result.expect_err(&format!("{method} must not solve one-axis rotations"));
         match method {
-            Method::XiePengLs | Method::Andreff | Method::MlRefine => {
+            Method::XiePengLs | Method::Andreff | Method::AndreffRefit | Method::MlRefine => {
                 assert_rotation(&err, &truth, method)
             }
             Method::XiePeng => assert!(matches!(err, HandEyeError::RankDeficient { .. }), "{err}"),
@@ -216,4 +216,98 @@ fn observability_descriptors_tell_good_from_degenerate() {
         o.rotation_axis_spread_deg < 1e-3 && o.translation_condition < 1e-6,
         "{o:?}"
     );
+}
+
+/// `pose` with Gaussian noise of 0.1 deg per rotation axis and 0.5 mm per translation axis.
+fn noisy_pose(pose: &Pose, rng: &mut impl rand::Rng) -> Pose {
+    use rand_distr::{Distribution, Normal};
+    let rot = Normal::new(0.0, 0.1f64.to_radians()).expect("valid sigma");
+    let trans = Normal::new(0.0, 0.5e-3).expect("valid sigma");
+    let mut draw = |d: &Normal<f64>| Vector3::new(d.sample(rng), d.sample(rng), d.sample(rng));
+    let turn = UnitQuaternion::from_scaled_axis(draw(&rot));
+    Pose::from_parts(
+        Translation3::from(pose.translation.vector + draw(&trans)),
+        pose.rotation * turn,
+    )
+}
+
+/// The degenerate sets with noise on every input (0.1 deg / 0.5 mm on the robot poses and the
+/// board poses, 0.2 px on the image points): rotations about axes within 0.6 deg of each other,
+/// pure translations, and two stations. No method returns `Ok`; each gives the typed error, and
+/// those that can estimate the rotation return it with `TranslationUnobservable`.
+#[test]
+fn noisy_degenerate_sets_give_typed_errors_for_every_method() {
+    let mut r = rng(21);
+    let (truth, home) = random_setup(&mut r);
+    let (translations, translation_protocol) = pure_translations(&home);
+    // Rotations of 15-40 deg about axes within 0.6 deg of each other, with translations.
+    let (mut one_axis, mut one_axis_protocol) = pure_translations(&home);
+    for (angle, tilt) in [(15.0f64, 0.0f64), (-25.0, 0.3), (30.0, -0.3), (40.0, 0.2)] {
+        let axis = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), tilt.to_radians())
+            * Vector3::z_axis();
+        one_axis_protocol.rotations.push(one_axis.len());
+        one_axis.push(home * UnitQuaternion::from_axis_angle(&axis, angle.to_radians()));
+    }
+    let two = random_stations(&mut r, &home, 2);
+    let two_protocol = SeedProtocol {
+        home: 0,
+        translations: vec![1],
+        rotations: vec![],
+    };
+    let cases = [
+        (
+            "one axis (axes within 0.6 deg)",
+            one_axis,
+            one_axis_protocol,
+        ),
+        ("pure translations", translations, translation_protocol),
+        ("two stations", two, two_protocol),
+    ];
+    for (case, robot, protocol) in cases {
+        // Pose methods on noisy robot and board poses.
+        let pairs: Vec<_> = exact_pairs(&truth, &robot)
+            .into_iter()
+            .map(|p| handeye_solver::PosePair {
+                base_from_flange: noisy_pose(&p.base_from_flange, &mut r),
+                cam_from_target: noisy_pose(&p.cam_from_target, &mut r),
+            })
+            .collect();
+        for method in Method::ALL.into_iter().filter(|m| m.uses_poses_only()) {
+            let result = calibrate_from_poses(method, &pairs, &SolveOptions::default());
+            assert_typed(case, method, result);
+        }
+        // Every method on noisy images and noisy robot poses.
+        let mut data = with_pixel_noise(&exact_data(&truth, &robot, Some(protocol)), 0.2, &mut r);
+        for s in &mut data.stations {
+            s.base_from_flange = noisy_pose(&s.base_from_flange, &mut r);
+        }
+        for method in Method::ALL {
+            assert_typed(
+                case,
+                method,
+                calibrate(method, &data, &SolveOptions::default()),
+            );
+        }
+    }
+}
+
+fn assert_typed(
+    case: &str,
+    method: Method,
+    result: Result<handeye_solver::HandEyeSolution, HandEyeError>,
+) {
+    match result {
+        Ok(s) => panic!(
+            "{case}: {method} returned a solution ({:?}) for a degenerate set",
+            s.base_from_cam
+        ),
+        Err(
+            HandEyeError::Degenerate { .. }
+            | HandEyeError::TooFewStations { .. }
+            | HandEyeError::TranslationUnobservable { .. }
+            | HandEyeError::RankDeficient { .. }
+            | HandEyeError::Protocol { .. },
+        ) => {}
+        Err(other) => panic!("{case}: {method}: unexpected error {other}"),
+    }
 }

@@ -95,41 +95,124 @@ fn noise_free_set_matches_opencv_within_1e_9() {
     );
 }
 
-/// On the noisy sets the errors against the truth are of OpenCV's magnitude: never more than
-/// three times OpenCV's, for both transforms (rotation and translation), and not suspiciously
-/// small either (at least a tenth). Li's translation is the one large difference: OpenCV's comes
-/// out of a differently weighted joint system and is 5x worse than ours on `s1003`.
+/// Reads a 4x4 row-major matrix from JSON as a pose (checked rotation).
+fn pose_of(v: &serde_json::Value) -> Pose {
+    to_pose(v)
+}
+
+/// Largest entry difference of two poses as 4x4 matrices (rotation entries, metres).
+fn entry_difference(a: &Pose, b: &Matrix4<f64>) -> f64 {
+    (a.to_homogeneous() - b).amax()
+}
+
+/// Every OpenCV method equals OpenCV 5.1 to 1e-9 (entries, metres) on the noisy sets: the
+/// shared s1002 / s1003 sets and the 30 sets of `fixtures/opencv-noisy` (N = 3 to 200, 0.01 to
+/// 1 deg and 0.1 to 5 mm of noise, two seeds), wherever OpenCV's answer is sound; Shiu-Ahmad
+/// equals the independent Python implementation (`peers/shiu_ahmad.py`) to the same tolerance.
+/// Where OpenCV's answer is not sound (its Tsai with fewer than two motions between 17 and 116
+/// deg returns the identity) ours is still within 20 deg of the truth.
 #[test]
-fn noisy_sets_have_opencv_error_magnitudes() {
-    let mut table = String::new();
+fn every_method_equals_its_reference_on_noisy_data() {
+    let mut compared = 0usize;
+    let mut worst = 0.0f64;
+    let mut unsound = Vec::new();
+    let check = |stem: &str,
+                 method: Method,
+                 pairs: &[PosePair],
+                 theirs: &serde_json::Value,
+                 truth: &HandEyeTransforms,
+                 worst: &mut f64|
+     -> bool {
+        let ours = calibrate_from_poses(method, pairs, &SolveOptions::default())
+            .unwrap_or_else(|e| panic!("{stem} {method}: {e}"));
+        if theirs.get("sound").and_then(|v| v.as_bool()) == Some(false) {
+            let e = ours.errors_against(truth);
+            assert!(e.base_cam_rot_deg < 20.0, "{stem} {method}: {e:?}");
+            return false;
+        }
+        for (key, pose) in [
+            ("T_base_cam", ours.base_from_cam),
+            ("T_ee_target", ours.flange_from_target),
+        ] {
+            if let Some(m) = theirs
+                .get(key)
+                .filter(|_| key == "T_base_cam" || matches!(method, Method::Shah | Method::Li))
+            {
+                let diff = entry_difference(&pose, &matrix(m));
+                *worst = worst.max(diff);
+                assert!(
+                    diff < 1e-9,
+                    "{stem} {method} {key}: max entry difference {diff:e}"
+                );
+            }
+        }
+        true
+    };
     for stem in ["e2h_n20_s1002", "e2h_n20_s1003"] {
         let pairs = read_pairs(stem);
         let reference = reference(stem);
         for (method, cv) in PAIRS {
-            let ours = calibrate_from_poses(method, &pairs, &SolveOptions::default())
-                .unwrap()
-                .errors_against(&reference.truth);
-            let theirs = &reference.opencv[cv];
-            let pairs_of = [
-                ("Y_rot_err_deg", ours.base_cam_rot_deg),
-                ("Y_trans_err_mm", ours.base_cam_trans_mm),
-                ("X_rot_err_deg", ours.flange_target_rot_deg),
-                ("X_trans_err_mm", ours.flange_target_trans_mm),
-            ];
-            for (key, mine) in pairs_of {
-                let cv_err = theirs[key].as_f64().unwrap();
-                table.push_str(&format!(
-                    "{stem} {method:16} {key:15} ours {mine:9.4} opencv {cv_err:9.4}\n"
-                ));
-                let ratio = mine / cv_err;
-                assert!(
-                    (0.1..=3.0).contains(&ratio),
-                    "{stem} {method} {key}: ours {mine} vs OpenCV {cv_err}\n{table}"
-                );
+            compared += usize::from(check(
+                stem,
+                method,
+                &pairs,
+                &reference.opencv[cv],
+                &reference.truth,
+                &mut worst,
+            ));
+        }
+    }
+    let dir = fixture_dir().join("../opencv-noisy");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 30, "fixtures in {}", dir.display());
+    for path in files {
+        let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let poses = |key: &str| -> Vec<Pose> {
+            json[key].as_array().unwrap().iter().map(pose_of).collect()
+        };
+        let pairs: Vec<PosePair> = poses("T_base_ee")
+            .into_iter()
+            .zip(poses("T_cam_target"))
+            .map(|(base_from_flange, cam_from_target)| PosePair {
+                base_from_flange,
+                cam_from_target,
+            })
+            .collect();
+        let truth = HandEyeTransforms {
+            base_from_cam: pose_of(&json["truth"]["T_base_cam"]),
+            flange_from_target: pose_of(&json["truth"]["T_ee_target"]),
+        };
+        let references = PAIRS
+            .iter()
+            .copied()
+            .chain([(Method::ShiuAhmad, "py_SHIU_AHMAD")]);
+        for (method, name) in references {
+            if check(
+                &stem,
+                method,
+                &pairs,
+                &json["methods"][name],
+                &truth,
+                &mut worst,
+            ) {
+                compared += 1;
+            } else {
+                unsound.push(format!("{stem} {name}"));
             }
         }
     }
-    println!("{table}");
+    println!(
+        "{compared} answers equal to the reference, largest entry difference {worst:.2e}; \
+         not sound in the reference: {unsound:?}"
+    );
+    assert!(compared >= 240, "{compared}");
 }
 
 /// With 3 of 20 stations (15 %) replaced by gross outliers (the board pose of another frame, a
