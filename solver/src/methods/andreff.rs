@@ -27,8 +27,8 @@ use crate::{HandEyeError, Pose, Result};
 /// `normalizeRotation`) and `t_X` is taken from the same solve.
 ///
 /// The least squares goes through the 12 x 12 normal equations, accumulated in closed form:
-/// the same solution as OpenCV's SVD of the 12 N(N-1)/2 x 12 matrix wherever that SVD is sound
-/// (at N = 1000 stations OpenCV's returns a rotation 28 degrees off; this one stays exact).
+/// the same solution as OpenCV's SVD of the 12 N(N-1)/2 x 12 matrix (to 1e-12 m at N = 1000,
+/// `peers/opencv_compare.py`) in O(N^2) time and O(1) memory.
 pub fn andreff(motions: &[Motion]) -> Result<Pose> {
     let (rotation, t) = linear_solution(motions)?;
     Ok(Pose::from_parts(

@@ -28,8 +28,7 @@ fn dual_quaternion(pose: &Pose) -> (Vector4<f64>, Vector4<f64>) {
 /// and the dual quaternion `(s (u1, v1) + (u2, v2)) / |s u1 + u2|`.
 ///
 /// The 8x8 normal matrix of the stacked system replaces OpenCV's SVD of the tall matrix (the
-/// same right singular vectors, up to a sign that does not change the answer), which keeps it
-/// exact at N = 1000 stations where OpenCV's rotation is 14 degrees off. Where OpenCV's
+/// same right singular vectors, up to a sign that does not change the answer). Where OpenCV's
 /// quadratic has no usable root (a leading coefficient of zero, a negative discriminant), the
 /// two null vectors are combined under the same constraints by an eigen-decomposition of the
 /// constraint forms instead.

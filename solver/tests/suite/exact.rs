@@ -194,3 +194,24 @@ fn park_martin_with_three_motions_is_exact() {
     let solution = calibrate_from_poses(Method::ParkMartin, &pairs, &options).unwrap();
     assert!(errors_si(&solution, &truth).iter().all(|e| *e < 1e-9));
 }
+
+/// Where OpenCV's Tsai breaks: with `base_from_cam` a half turn its Gibbs vector diverges, and
+/// handeye's quarter-turn substitution (applied only there) still recovers the truth; every other
+/// pose method does too.
+#[test]
+fn a_half_turn_camera_is_recovered() {
+    let mut r = rng(5);
+    let (mut truth, home) = random_setup(&mut r);
+    let robot = random_stations(&mut r, &home, 10);
+    truth.base_from_cam.rotation = nalgebra::UnitQuaternion::from_axis_angle(
+        &nalgebra::Vector3::y_axis(),
+        std::f64::consts::PI,
+    );
+    let pairs = exact_pairs(&truth, &robot);
+    for method in Method::ALL.into_iter().filter(|m| m.uses_poses_only()) {
+        let solution = calibrate_from_poses(method, &pairs, &SolveOptions::default())
+            .unwrap_or_else(|e| panic!("{method}: {e}"));
+        let e = errors_si(&solution, &truth);
+        assert!(e.iter().all(|v| *v < 1e-9), "{method}: {e:?}");
+    }
+}

@@ -95,11 +95,6 @@ fn noise_free_set_matches_opencv_within_1e_9() {
     );
 }
 
-/// Reads a 4x4 row-major matrix from JSON as a pose (checked rotation).
-fn pose_of(v: &serde_json::Value) -> Pose {
-    to_pose(v)
-}
-
 /// Largest entry difference of two poses as 4x4 matrices (rotation entries, metres).
 fn entry_difference(a: &Pose, b: &Matrix4<f64>) -> f64 {
     (a.to_homogeneous() - b).amax()
@@ -175,7 +170,7 @@ fn every_method_equals_its_reference_on_noisy_data() {
         let json: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
         let poses = |key: &str| -> Vec<Pose> {
-            json[key].as_array().unwrap().iter().map(pose_of).collect()
+            json[key].as_array().unwrap().iter().map(to_pose).collect()
         };
         let pairs: Vec<PosePair> = poses("T_base_ee")
             .into_iter()
@@ -186,8 +181,8 @@ fn every_method_equals_its_reference_on_noisy_data() {
             })
             .collect();
         let truth = HandEyeTransforms {
-            base_from_cam: pose_of(&json["truth"]["T_base_cam"]),
-            flange_from_target: pose_of(&json["truth"]["T_ee_target"]),
+            base_from_cam: to_pose(&json["truth"]["T_base_cam"]),
+            flange_from_target: to_pose(&json["truth"]["T_ee_target"]),
         };
         let references = PAIRS
             .iter()
