@@ -13,6 +13,7 @@ use handeye_solver::{
 };
 use serde_json::{Value, json};
 
+use crate::console::outln;
 use crate::poses::{self, InputCounts};
 
 /// Where the poses come from.
@@ -194,8 +195,8 @@ fn with_none(
 pub fn doctor(source: Source) -> Result<bool> {
     let (pairs, counts, _) = read(&source, 4)?;
     let d = handeye_solver::diagnose::diagnose(&pairs);
-    println!("{}: {} pose pairs", source.files(), counts.pairs);
-    println!(
+    outln!("{}: {} pose pairs", source.files(), counts.pairs);
+    outln!(
         "rotation angles of paired motions differ by {:.4} deg (median); station residual of the \
          best calibration {}",
         d.angle_mismatch_deg,
@@ -203,33 +204,40 @@ pub fn doctor(source: Source) -> Result<bool> {
             .map_or("-".into(), |r| format!("{:.3} mm (median)", r * 1e3))
     );
     if let Some((mistake, score)) = d.mistake {
-        println!("MISTAKE: {mistake} (after the fix: {score:.4})");
+        outln!("MISTAKE: {mistake} (after the fix: {score:.4})");
     }
     if let Some(g) = &d.degeneracy {
-        println!(
+        outln!(
             "DEGENERATE: {} (translation condition {:.3}, 0 = unobservable, 1 = ideal)",
-            g.problem, g.translation_condition
+            g.problem,
+            g.translation_condition
         );
-        println!(
+        outln!(
             "add these stations (T_base_ee; the first station's flange turned {} deg; keep the \
              board in view):",
             handeye_solver::diagnose::SUGGESTED_TURN_DEG
         );
         for pose in &g.add_stations {
             let (t, q) = (pose.translation.vector * 1e3, pose.rotation.quaternion());
-            println!(
+            outln!(
                 "  position ({:.1}, {:.1}, {:.1}) mm, quaternion (w, x, y, z) ({:.4}, {:.4}, \
                  {:.4}, {:.4})",
-                t.x, t.y, t.z, q.w, q.i, q.j, q.k
+                t.x,
+                t.y,
+                t.z,
+                q.w,
+                q.i,
+                q.j,
+                q.k
             );
         }
-        println!(
+        outln!(
             "with them the translation condition becomes {:.3}",
             g.condition_after
         );
     }
     if d.consistent() {
-        println!("the data is consistent");
+        outln!("the data is consistent");
     }
     Ok(d.consistent())
 }
@@ -250,6 +258,12 @@ pub fn calibrate(request: &Request) -> Result<bool> {
     } else {
         request.methods.clone()
     };
+    if let (None, Some(m)) = (&data, methods.iter().find(|m| !m.uses_poses_only())) {
+        bail!(
+            "--method {m} needs the board points of every station, which pose files do not \
+             carry: give the stereo images as --images DIR with --robot and --rig"
+        );
+    }
     let options = SolveOptions {
         pair_policy: request.pairs,
         ..SolveOptions::default()
@@ -271,7 +285,7 @@ pub fn calibrate(request: &Request) -> Result<bool> {
         Output::Json => serde_json::to_string_pretty(&to_json(&outcomes, &counts, truth.as_ref()))?,
         Output::YamlOpencv => yaml_opencv(&outcomes),
     };
-    println!("{text}");
+    outln!("{text}");
     Ok(outcomes.iter().any(|o| o.solution.is_ok()))
 }
 

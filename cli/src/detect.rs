@@ -8,6 +8,8 @@ use handeye_solver::detect::io::{read_png, read_rig};
 use handeye_solver::detect::{DetectorOptions, DotGrid, detect_stereo};
 use serde_json::json;
 
+use crate::console::outln;
+
 /// Detects the reference board in `left` and `right` (rig from `rig`, else the reference rig),
 /// prints a summary and writes every dot and the board pose to `out` as JSON.
 pub fn detect(left: &Path, right: &Path, rig: Option<&Path>, out: &Path) -> Result<()> {
@@ -34,19 +36,19 @@ pub fn detect(left: &Path, right: &Path, rig: Option<&Path>, out: &Path) -> Resu
     let pose = found.cam_from_target;
     let q = pose.rotation;
     let t = pose.translation.vector;
-    println!(
+    outln!(
         "{} dots in the left image, {} in the right, {} in both",
         found.left.dots.len(),
         found.right.dots.len(),
         found.dots.len()
     );
-    println!(
+    outln!(
         "rows agree to {:.4} px median, {:.4} px max ({} dots dropped)",
         found.rectification.median_px,
         found.rectification.max_px,
         found.rectification.dropped.len()
     );
-    println!(
+    outln!(
         "T_cam_target: t = ({:.2}, {:.2}, {:.2}) mm, q (x, y, z, w) = ({:.6}, {:.6}, {:.6}, {:.6}); \
          stereo reprojection RMS {:.4} px",
         t.x * 1e3,
@@ -88,7 +90,7 @@ pub fn detect(left: &Path, right: &Path, rig: Option<&Path>, out: &Path) -> Resu
     }
     std::fs::write(out, serde_json::to_string_pretty(&report)?)
         .with_context(|| format!("cannot write {}", out.display()))?;
-    println!("wrote {}", out.display());
+    outln!("wrote {}", out.display());
     Ok(())
 }
 

@@ -9,9 +9,11 @@ use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::{Observer, Scenario};
 use handeye_scenarios::station::{BitDepth, Blur, ImageNoise};
 use handeye_scenarios::study::{self, PixelNoiseStudy, StudyResult};
-use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::console::{Progress, out, outln};
 
 mod calibrate;
+mod console;
 mod detect;
 mod output;
 mod poses;
@@ -29,8 +31,10 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run scenario files: print a table, write DIR/<name>/{summary.json, trials.csv,
-    /// report.md, errors.svg, timing.json}; exit 0 when every threshold holds, 1 when one
-    /// fails, 2 for bad input.
+    /// report.md, timing.json, errors.{svg,png}, positioning.{svg,png} (with test stations),
+    /// stereo.png (rendered observer)} and, with --junit, the thresholds as JUnit XML; exit 0
+    /// when every threshold holds, 1 when one fails, 2 for bad input or a broken set-up (no
+    /// graphics adapter, an unwritable output), checked before any trial.
     Run {
         /// Scenario files (TOML).
         #[arg(required = true)]
@@ -66,7 +70,8 @@ enum Command {
         threads: Option<usize>,
     },
     /// Render one station of a scenario (default: the reference set-up, the seed protocol on
-    /// the KR 6 R900) with wgpu and write left.png, right.png and truth.json.
+    /// the KR 6 R900) with wgpu and write left.png, right.png, truth.json and stereo.png (both
+    /// images at half size with the detected dots marked).
     Render {
         /// Scenario file; its rig, board, arm and image noise are used (the noise options below
         /// override the noise).
@@ -136,7 +141,8 @@ enum Command {
         #[arg(long)]
         resume: bool,
     },
-    /// Merge the output folders of a sweep's shards into OUT/cells.csv.
+    /// Merge the output folders of a sweep's shards into OUT/{cells.csv, report.md,
+    /// summary.json, errors.{svg,png}, errors-vs-pixel-sigma.{svg,png}}.
     Report {
         /// Shard output folders (each with a cells.jsonl).
         #[arg(required = true)]
@@ -179,7 +185,9 @@ struct PoseArgs {
     /// KinHEC camera file (`cam_target_meas_*` columns).
     #[arg(long, requires = "robot")]
     camera: Option<PathBuf>,
-    /// One CSV with both poses per row.
+    /// One CSV with both poses per row: columns `base_ee_meas_{px,py,pz,qw,qx,qy,qz}` and
+    /// `cam_target_meas_{px,py,pz,qw,qx,qy,qz}` (metres, quaternion w, x, y, z) and `t` (time
+    /// stamp, seconds).
     #[arg(long, conflicts_with_all = ["robot", "camera", "robot_tum", "camera_tum"])]
     poses: Option<PathBuf>,
     /// TUM trajectory of the flange in the base (`timestamp tx ty tz qx qy qz qw`).
@@ -270,13 +278,39 @@ enum Depth {
 }
 
 fn main() -> ExitCode {
-    match dispatch(Cli::parse()) {
+    let runtime_dir = private_runtime_dir();
+    let code = match dispatch(Cli::parse()) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)
         }
+    };
+    if let Some(dir) = runtime_dir {
+        std::fs::remove_dir_all(dir).ok();
     }
+    code
+}
+
+/// Mesa's Vulkan drivers print `error: XDG_RUNTIME_DIR is invalid or not set` whenever the
+/// variable is missing (a container, a CI job, `sudo`), though offscreen rendering needs no
+/// window system. Where it is unset or not a folder, this points it at a private folder made
+/// for this process (removed at exit), which it returns.
+#[allow(unsafe_code)]
+fn private_runtime_dir() -> Option<PathBuf> {
+    let valid = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| Path::new(&d).is_dir());
+    if valid {
+        return None;
+    }
+    let dir = std::env::temp_dir().join(format!("handeye-runtime-{}", std::process::id()));
+    let mut builder = std::fs::DirBuilder::new();
+    #[cfg(unix)]
+    std::os::unix::fs::DirBuilderExt::mode(&mut builder, 0o700);
+    builder.recursive(true).create(&dir).ok()?;
+    // SAFETY: called first thing in `main`, before any other thread exists, so nothing reads
+    // the environment concurrently.
+    unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
+    Some(dir)
 }
 
 /// Runs the command; `Ok` carries the exit code (1: a threshold failed), `Err` is bad input or
@@ -427,12 +461,12 @@ fn render(
     output::write_file(&out.join("truth.json"), json)?;
     let (left, right) = output::write_thumbnail(experiment, &rendered, &out.join("stereo.png"))?;
     let visible = rendered.truth.points.iter().filter(|p| p.visible()).count();
-    println!(
+    outln!(
         "station {station}: {visible} of {} board points visible in both images; rendered on {}",
         rendered.truth.points.len(),
         rendered.adapter
     );
-    println!(
+    outln!(
         "detected {left} dots in the left image and {right} in the right; wrote \
          {}/{{left.png, right.png, truth.json, stereo.png}}",
         out.display()
@@ -447,20 +481,18 @@ fn noise_study(out: &Path, trials: usize, threads: Option<usize>) -> Result<()> 
         pool = pool.num_threads(n);
     }
     let pool = pool.build().context("cannot start the worker threads")?;
-    let bar = ProgressBar::new((study.trials * study.pixel_sigmas_px.len()) as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} trials ({eta} left)")
-            .context("progress bar template")?
-            .progress_chars("=> "),
-    );
-    bar.set_message(study.name.clone());
-    let result = pool.install(|| study::run(&study, &|| bar.inc(1)))?;
-    bar.finish_and_clear();
+    let progress = Progress::new(
+        study.name.clone(),
+        (study.trials * study.pixel_sigmas_px.len()) as u64,
+        "trials",
+    )?;
+    let result = pool.install(|| study::run(&study, &|| progress.inc()))?;
+    progress.finish();
     let dir = out.join(&study.name);
     write_reports(&result, &dir)?;
     print_table(&result);
-    println!("\nreport: {}", dir.join("report.md").display());
-    println!("plot:   {}", dir.join("pixel-noise.{svg,png}").display());
+    outln!("\nreport: {}", dir.join("report.md").display());
+    outln!("plot:   {}", dir.join("pixel-noise.{svg,png}").display());
     Ok(())
 }
 
@@ -482,24 +514,24 @@ fn write_reports(result: &StudyResult, dir: &Path) -> Result<()> {
 
 fn print_table(result: &StudyResult) {
     let sigmas = &result.study.pixel_sigmas_px;
-    print!("{:<18}", "median rot (deg)");
+    out!("{:<18}", "median rot (deg)");
     for s in sigmas {
-        print!("{:>11}", format!("{s:.2} px"));
+        out!("{:>11}", format!("{s:.2} px"));
     }
-    println!();
+    outln!();
     for &method in &result.study.methods {
-        print!("{:<18}", method.name());
+        out!("{:<18}", method.name());
         for cell in result.cells.iter().filter(|c| c.method == method) {
             match &cell.base_cam_rot_deg {
-                Some(s) => print!("{:>11.5}", s.median),
-                None => print!("{:>11}", "failed"),
+                Some(s) => out!("{:>11.5}", s.median),
+                None => out!("{:>11}", "failed"),
             }
         }
-        println!();
+        outln!();
     }
-    print!("{:<18}", "cramer-rao");
+    out!("{:<18}", "cramer-rao");
     for b in &result.bounds {
-        print!("{:>11.5}", b.base_cam_rot_deg);
+        out!("{:>11.5}", b.base_cam_rot_deg);
     }
-    println!();
+    outln!();
 }

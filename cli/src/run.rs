@@ -3,12 +3,12 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use handeye_scenarios::runner::{Experiment, RunResult};
 use handeye_scenarios::scenario::{Observer, Scenario};
-use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
+use crate::console::{Progress, out, outln};
 use crate::output::{write_file, write_plot, write_station_thumbnail};
 
 /// How a run ended, for the exit code.
@@ -45,6 +45,7 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
             Experiment::new(scenario, options.observer, options.trials)
         })
         .collect::<Result<Vec<_>, _>>()?;
+    preflight(&experiments, options)?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = options.threads {
         pool = pool.num_threads(n);
@@ -53,19 +54,17 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
     let mut results = Vec::new();
     for experiment in &experiments {
         let started = Instant::now();
-        let bar = ProgressBar::new(experiment.trials as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} trials ({eta} left)")
-                .context("progress bar template")?
-                .progress_chars("=> "),
-        );
-        bar.set_message(format!(
-            "{} ({})",
-            experiment.scenario.file.name,
-            experiment.observer.name()
-        ));
-        let result = pool.install(|| experiment.run(&|| bar.inc(1)));
-        bar.finish_and_clear();
+        let progress = Progress::new(
+            format!(
+                "{} ({})",
+                experiment.scenario.file.name,
+                experiment.observer.name()
+            ),
+            experiment.trials as u64,
+            "trials",
+        )?;
+        let result = pool.install(|| experiment.run(&|| progress.inc()));
+        progress.finish();
         let wall_s = started.elapsed().as_secs_f64();
         let dir = options.out.join(&result.name);
         write(&result, &dir, wall_s, pool.current_num_threads())?;
@@ -73,7 +72,7 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
             write_station_thumbnail(experiment, &dir.join("stereo.png"));
         }
         print_table(&result);
-        println!("report: {}\n", dir.join("report.md").display());
+        outln!("report: {}\n", dir.join("report.md").display());
         results.push(result);
     }
     if let Some(path) = &options.junit {
@@ -85,6 +84,43 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
     } else {
         Outcome::Failed
     })
+}
+
+/// What would otherwise fail after the trials, or fail every trial, checked before any runs
+/// (each an exit 2): two scenarios writing one folder, an output folder or JUnit file that
+/// cannot be written, and a rendered observer without a graphics adapter.
+fn preflight(experiments: &[Experiment], options: &RunOptions) -> Result<()> {
+    let mut names: Vec<&str> = experiments
+        .iter()
+        .map(|e| e.scenario.file.name.as_str())
+        .collect();
+    names.sort_unstable();
+    if let Some(pair) = names.windows(2).find(|w| w[0] == w[1]) {
+        bail!(
+            "two scenarios are named {:?}: their outputs would overwrite each other in {}",
+            pair[0],
+            options.out.join(pair[0]).display()
+        );
+    }
+    for name in &names {
+        let dir = options.out.join(name);
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create the output folder {}", dir.display()))?;
+    }
+    if let Some(path) = &options.junit {
+        write_file(path, "").with_context(|| "the --junit file cannot be written")?;
+    }
+    for experiment in experiments {
+        experiment.preflight().with_context(|| {
+            format!(
+                "{}: the rendered observer needs a graphics adapter (install \
+                 mesa-vulkan-drivers for the CPU one, check WGPU_BACKEND, or run with \
+                 --observer analytic)",
+                experiment.scenario.path.display()
+            )
+        })?;
+    }
+    Ok(())
 }
 
 fn write(result: &RunResult, dir: &Path, wall_s: f64, threads: usize) -> Result<()> {
@@ -126,34 +162,39 @@ fn write(result: &RunResult, dir: &Path, wall_s: f64, threads: usize) -> Result<
 }
 
 fn print_table(result: &RunResult) {
-    println!(
+    outln!(
         "\n{} ({}, {} trials)",
         result.name,
         result.observer.name(),
         result.trials
     );
-    println!(
+    outln!(
         "{:<16}{:>8}{:>14}{:>14}{:>16}{:>16}",
-        "median", "solved", "rot (deg)", "trans (mm)", "position (mm)", "varied (mm)"
+        "median",
+        "solved",
+        "rot (deg)",
+        "trans (mm)",
+        "position (mm)",
+        "varied (mm)"
     );
     let pick = [0usize, 1, 4, 5];
     for s in &result.summaries {
-        print!(
+        out!(
             "{:<16}{:>8}",
             s.method,
             format!("{}/{}", s.solved, s.solved + s.failed)
         );
         for (k, width) in pick.iter().zip([14, 14, 16, 16]) {
             match &s.metrics[*k].1 {
-                Some(m) => print!("{:>width$.5}", m.median),
-                None => print!("{:>width$}", "-"),
+                Some(m) => out!("{:>width$.5}", m.median),
+                None => out!("{:>width$}", "-"),
             }
         }
-        println!();
+        outln!();
     }
     for t in result.thresholds.iter().filter(|t| !t.passed) {
         match t.value {
-            Some(v) => println!(
+            Some(v) => outln!(
                 "FAIL {} {} {} = {v:.6} > {} (by {:.6}, {:.1}x)",
                 t.method,
                 t.metric,
@@ -166,14 +207,17 @@ fn print_table(result: &RunResult) {
                     f64::INFINITY
                 }
             ),
-            None => println!(
+            None => outln!(
                 "FAIL {} {} {}: no trial produced it (limit {})",
-                t.method, t.metric, t.statistic, t.limit
+                t.method,
+                t.metric,
+                t.statistic,
+                t.limit
             ),
         }
     }
     let passed = result.thresholds.iter().filter(|t| t.passed).count();
     if !result.thresholds.is_empty() {
-        println!("thresholds: {passed} of {} held", result.thresholds.len());
+        outln!("thresholds: {passed} of {} held", result.thresholds.len());
     }
 }

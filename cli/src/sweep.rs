@@ -7,8 +7,8 @@ use anyhow::{Context, Result, bail};
 use handeye_scenarios::runner::{Experiment, RunResult};
 use handeye_scenarios::scenario::Observer;
 use handeye_scenarios::sweep::{Sweep, cells_csv, read_journal};
-use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::console::{Progress, outln};
 use crate::output::{write_file, write_plot, write_station_thumbnail};
 
 /// Parses `I/N` (0 <= I < N).
@@ -34,31 +34,35 @@ pub fn sweep(file: &Path, out: &Path, shard: Option<(usize, usize)>, resume: boo
             dir.display()
         );
     }
-    let bar = ProgressBar::new(0);
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} cells ({eta} left)")
-            .context("progress bar template")?
-            .progress_chars("=> "),
-    );
-    bar.set_message(sweep.file.name.clone());
+    if sweep
+        .cells
+        .iter()
+        .any(|(_, scenario)| scenario.file.observer == Observer::Rendered)
+    {
+        handeye_scenarios::observer::check_adapter().with_context(|| {
+            format!(
+                "{}: the rendered observer needs a graphics adapter (install \
+                 mesa-vulkan-drivers for the CPU one, or check WGPU_BACKEND)",
+                file.display()
+            )
+        })?;
+    }
+    let progress = Progress::new(sweep.file.name.clone(), sweep.cells.len() as u64, "cells")?;
     let ran = sweep
         .run(
             &dir,
             shard.unwrap_or((0, 1)),
-            &|done, total| {
-                bar.set_length(total as u64);
-                bar.set_position(done as u64);
-            },
+            &|done, total| progress.set(done as u64, total as u64),
             &|index, experiment, result| {
                 cell_plots(&dir.join(format!("cell-{index}")), experiment, result)
                     .map_err(|e| std::io::Error::other(format!("{e:#}")))
             },
         )
         .with_context(|| format!("sweep into {}", dir.display()))?;
-    bar.finish_and_clear();
+    progress.finish();
     let records = read_journal(&dir.join("cells.jsonl"), false)?;
     write_outputs(&records, &dir)?;
-    println!(
+    outln!(
         "{}: ran {ran} cells, {} of {} done; wrote {}",
         sweep.file.name,
         records.len(),
@@ -85,7 +89,7 @@ pub fn report(dirs: &[PathBuf], out: &Path) -> Result<()> {
     records.dedup_by_key(|r| r.cell);
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     write_outputs(&records, out)?;
-    println!(
+    outln!(
         "{} cells merged into {}",
         records.len(),
         out.join("cells.csv").display()

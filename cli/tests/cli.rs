@@ -663,3 +663,231 @@ fn sweeps_resume_after_kill_and_shards_merge_to_the_same_cells() {
     );
     assert!(std::fs::read(merged.join("cells.csv")).unwrap() == expected);
 }
+
+/// A small sweep (two analytic cells, 3 trials each) written next to the shipped studies' base,
+/// for tests that need a sweep but not its numbers.
+fn small_sweep(name: &str) -> PathBuf {
+    let path = scratch(&format!("{name}.toml"));
+    let base = repo("scenarios/studies/reference-analytic.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "name = \"{name}\"\nscenario = {:?}\ntrials = 3\n\n[[axis]]\nkey = \
+             \"analytic.pixel_sigma_px\"\nvalues = [0.1, 0.2]\n",
+            base.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    path
+}
+
+/// `handeye ARGS` with its stdout closed before it writes a byte (`handeye ... | head -0`).
+fn handeye_into_closed_pipe(args: &[&str]) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_handeye"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    child.wait_with_output().unwrap()
+}
+
+/// Every subcommand run into a closed pipe exits as it does with a reader (no panic, no 101),
+/// quietly, after writing all its files.
+#[test]
+fn a_closed_stdout_is_a_quiet_clean_exit_in_every_subcommand() {
+    let dir = scratch("closed-pipe");
+    let d = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let scenario = repo("scenarios/ci/analytic-exact-robot.toml");
+    let scenario = scenario.to_str().unwrap().to_string();
+    let sweep = small_sweep("closed-pipe-sweep");
+    let poses = fixture("e2h_n20_s1002.csv");
+    let cases: Vec<(Vec<String>, Vec<String>)> = vec![
+        (
+            [
+                "run",
+                &scenario,
+                "--trials",
+                "3",
+                "--out",
+                &d("run"),
+                "--junit",
+                &d("junit.xml"),
+            ]
+            .map(String::from)
+            .to_vec(),
+            vec![
+                d("run/ci-analytic-exact-robot/summary.json"),
+                d("junit.xml"),
+            ],
+        ),
+        (
+            ["render", "--station", "2", "--out", &d("render")]
+                .map(String::from)
+                .to_vec(),
+            vec![d("render/truth.json"), d("render/stereo.png")],
+        ),
+        (
+            [
+                "detect",
+                &d("render/left.png"),
+                &d("render/right.png"),
+                "--out",
+                &d("detection.json"),
+            ]
+            .map(String::from)
+            .to_vec(),
+            vec![d("detection.json")],
+        ),
+        (
+            ["calibrate", "--poses", &poses, "--output", "json"]
+                .map(String::from)
+                .to_vec(),
+            vec![],
+        ),
+        (
+            ["doctor", "--poses", &poses].map(String::from).to_vec(),
+            vec![],
+        ),
+        (
+            ["sweep", sweep.to_str().unwrap(), "--out", &d("sweep")]
+                .map(String::from)
+                .to_vec(),
+            vec![d("sweep/closed-pipe-sweep/cells.csv")],
+        ),
+        (
+            [
+                "report",
+                &d("sweep/closed-pipe-sweep"),
+                "--out",
+                &d("report"),
+            ]
+            .map(String::from)
+            .to_vec(),
+            vec![d("report/cells.csv")],
+        ),
+        (
+            ["noise-study", "--trials", "2", "--out", &d("study")]
+                .map(String::from)
+                .to_vec(),
+            vec![d("study/reference-rig-pixel-noise/report.md")],
+        ),
+    ];
+    for (args, files) in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        // The exit code with a reader, on a fresh output (sweep refuses a finished folder).
+        let reference = handeye(&args);
+        for f in &files {
+            std::fs::remove_file(f).ok();
+        }
+        if args[0] == "sweep" {
+            std::fs::remove_dir_all(d("sweep")).unwrap();
+        }
+        let closed = handeye_into_closed_pipe(&args);
+        let stderr = String::from_utf8_lossy(&closed.stderr);
+        assert_eq!(
+            closed.status.code(),
+            reference.status.code(),
+            "{args:?} into a closed pipe: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        for f in &files {
+            assert!(
+                std::path::Path::new(f).exists(),
+                "{args:?} did not write {f}"
+            );
+        }
+    }
+}
+
+/// Faults of the set-up exit 2 with the cause, before any trial: no graphics adapter
+/// (`WGPU_BACKEND=dx12` on Linux), `--trials` outside the file key's range, an unwritable
+/// `--junit` path, two scenarios with one name, a point method asked of pose files; a log
+/// (stderr not a terminal) gets a heartbeat, and rendering without `XDG_RUNTIME_DIR` is quiet.
+#[test]
+fn set_up_faults_exit_2_before_any_trial() {
+    let demo = repo("scenarios/demo.toml");
+    let demo = demo.to_str().unwrap();
+    let analytic = repo("scenarios/ci/analytic-exact-robot.toml");
+    let analytic = analytic.to_str().unwrap();
+    let out = scratch("set-up-faults");
+    let out = out.to_str().unwrap();
+    let poses = fixture("e2h_n20_s1002.csv");
+    let started = std::time::Instant::now();
+    let no_adapter = Command::new(env!("CARGO_BIN_EXE_handeye"))
+        .args(["run", demo, "--out", out])
+        .env("WGPU_BACKEND", "dx12")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&no_adapter.stderr);
+    assert_eq!(no_adapter.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("graphics adapter"), "{stderr}");
+    assert!(
+        started.elapsed().as_secs() < 20,
+        "the adapter check must come before the trials"
+    );
+    let sweep = repo("scenarios/studies/pixel-noise-rendered.toml");
+    let no_adapter = Command::new(env!("CARGO_BIN_EXE_handeye"))
+        .args(["sweep", sweep.to_str().unwrap(), "--out", out])
+        .env("WGPU_BACKEND", "dx12")
+        .output()
+        .unwrap();
+    assert_eq!(no_adapter.status.code(), Some(2));
+    for (args, needle) in [
+        (
+            vec!["run", analytic, "--trials", "0", "--out", out],
+            "--trials",
+        ),
+        (
+            vec!["run", analytic, "--trials", "1000000", "--out", out],
+            "--trials",
+        ),
+        (
+            vec![
+                "run",
+                analytic,
+                "--junit",
+                "/proc/no-such/junit.xml",
+                "--out",
+                out,
+            ],
+            "--junit",
+        ),
+        (
+            vec!["run", analytic, analytic, "--out", out],
+            "two scenarios",
+        ),
+        (
+            vec!["calibrate", "--poses", &poses, "--method", "ml-refine"],
+            "--images DIR",
+        ),
+    ] {
+        let output = handeye(&args);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+    }
+    let logged = handeye(&["run", analytic, "--trials", "3", "--out", out]);
+    let stderr = String::from_utf8_lossy(&logged.stderr);
+    assert!(
+        stderr.contains("ci-analytic-exact-robot (analytic): 3/3 trials"),
+        "no heartbeat in the log: {stderr}"
+    );
+    // Rendering on a headless machine without a runtime directory says nothing about it (the
+    // GL backend, whose EGL probe complains, is only asked where Vulkan has no adapter).
+    let render = Command::new(env!("CARGO_BIN_EXE_handeye"))
+        .args([
+            "render",
+            "--station",
+            "1",
+            "--out",
+            &format!("{out}/render"),
+        ])
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&render.stderr);
+    assert_eq!(render.status.code(), Some(0), "{stderr}");
+    assert!(!stderr.contains("XDG_RUNTIME_DIR"), "{stderr}");
+}

@@ -98,6 +98,13 @@ pub enum ObserveError {
     },
 }
 
+/// Opens (and closes) a renderer to check that this machine has a graphics adapter: what a
+/// rendered run must know before its first trial, so that a missing adapter is reported as a
+/// set-up fault instead of every method failing.
+pub fn check_adapter() -> Result<(), RenderError> {
+    Renderer::new().map(drop)
+}
+
 /// The renderer the worker threads share: one device, opened on first use, rendering one
 /// frame at a time (noise and detection, most of the work, stay parallel), and closed by whoever
 /// owns the pool. Mesa's software drivers have aborted at exit with one device per thread.

@@ -273,7 +273,10 @@ impl Experiment {
         )
         .ok()
         .map(|b| b.sigma);
-        let trials = trials.unwrap_or(f.trials);
+        let trials = match trials {
+            Some(n) => scenario.checked_trials_override(n)?,
+            None => f.trials,
+        };
         Ok(Self {
             observer,
             trials,
@@ -297,6 +300,16 @@ impl Experiment {
 }
 
 impl Experiment {
+    /// Checks what the trials need from this machine before any of them runs: with the rendered
+    /// observer, that a graphics adapter opens. A failure here is a fault of the set-up (no
+    /// trial could render), to be reported as such rather than as every method failing.
+    pub fn preflight(&self) -> Result<(), handeye_sim::render::RenderError> {
+        if self.observer == Observer::Rendered {
+            observer::check_adapter()?;
+        }
+        Ok(())
+    }
+
     /// Stations `render_station` numbers: the seed protocol's, then trial 0's spread stations.
     pub fn station_count(&self) -> usize {
         self.seed.joints.len() + self.spread0.joints.len()

@@ -525,6 +525,31 @@ impl Scenario {
     }
 }
 
+/// The numbers of trials a scenario may ask for.
+pub const TRIALS: std::ops::RangeInclusive<usize> = 1..=100_000;
+const TRIALS_EXPECTED: &str = "a number of trials from 1 to 100000";
+
+impl Scenario {
+    /// `trials` given on the command line in place of the file's key, checked as the key is;
+    /// the error names the option and the file whose key it overrides.
+    pub fn checked_trials_override(&self, trials: usize) -> Result<usize, ScenarioError> {
+        expect(
+            TRIALS.contains(&trials),
+            &["trials"],
+            TRIALS_EXPECTED,
+            trials,
+            &|_, message| ScenarioError {
+                file: "command line".into(),
+                line: 1,
+                column: 1,
+                key: "--trials".into(),
+                message: format!("{message} (overriding `trials` of {})", self.path.display()),
+            },
+        )?;
+        Ok(trials)
+    }
+}
+
 /// A range check: `Ok` when `ok`, else the key and what was expected.
 fn expect(
     ok: bool,
@@ -562,9 +587,9 @@ fn check(
         fail,
     )?;
     expect(
-        (1..=100_000).contains(&f.trials),
+        TRIALS.contains(&f.trials),
         &["trials"],
-        "a number of trials from 1 to 100000",
+        TRIALS_EXPECTED,
         f.trials,
         fail,
     )?;
