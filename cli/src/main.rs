@@ -134,7 +134,9 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Run one deterministic slice: the cells whose index is I modulo N.
+        /// Run one deterministic slice: `I/N`, the cells whose index is I modulo N; `auto`, I
+        /// and N from a Slurm job array (SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_COUNT); `auto/N`,
+        /// I from a Kubernetes Indexed Job (JOB_COMPLETION_INDEX) or Slurm. See docs/cluster.md.
         #[arg(long)]
         shard: Option<String>,
         /// Finish the cells a previous run of this sweep left.
@@ -142,14 +144,19 @@ enum Command {
         resume: bool,
     },
     /// Merge the output folders of a sweep's shards into OUT/{cells.csv, report.md,
-    /// summary.json, errors.{svg,png}, errors-vs-pixel-sigma.{svg,png}}.
+    /// summary.json, errors.{svg,png}, errors-vs-pixel-sigma.{svg,png}}; exit 2 when the
+    /// folders hold different sweeps or miss cells (unless --partial).
     Report {
         /// Shard output folders (each with a cells.jsonl).
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
-        /// Where the merged cells.csv goes.
+        /// Where the merged outputs go.
         #[arg(long, default_value = "out/report")]
         out: PathBuf,
+        /// Merge even when cells of the sweep are missing (the report says which); without it
+        /// an incomplete set of shards is exit 2.
+        #[arg(long)]
+        partial: bool,
     },
     /// Check pose data for the usual mistakes (inverted robot or camera poses, eye-in-hand data,
     /// quaternion order, millimetres, a shifted pairing, degenerate motions) and say which fix
@@ -388,7 +395,9 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let shard = shard.as_deref().map(sweep::parse_shard).transpose()?;
             sweep::sweep(&file, &out, shard, resume).map(|()| ExitCode::SUCCESS)
         }
-        Command::Report { dirs, out } => sweep::report(&dirs, &out).map(|()| ExitCode::SUCCESS),
+        Command::Report { dirs, out, partial } => {
+            sweep::report(&dirs, &out, partial).map(|()| ExitCode::SUCCESS)
+        }
         Command::Doctor { input } => Ok(if calibrate::doctor(input.source()?)? {
             ExitCode::SUCCESS
         } else {

@@ -6,17 +6,70 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use handeye_scenarios::runner::{Experiment, RunResult};
 use handeye_scenarios::scenario::Observer;
-use handeye_scenarios::sweep::{Sweep, cells_csv, read_journal};
+use handeye_scenarios::sweep::{Manifest, Sweep, cells_csv, read_journal};
 
 use crate::console::{Progress, outln};
 use crate::output::{write_file, write_plot, write_station_thumbnail};
 
-/// Parses `I/N` (0 <= I < N).
+/// Parses `--shard`: `I/N` (0 <= I < N), `auto` (a Slurm job array's task: the index from
+/// `SLURM_ARRAY_TASK_ID` less `SLURM_ARRAY_TASK_MIN`, the count from `SLURM_ARRAY_TASK_COUNT`)
+/// or `auto/N` (the index from a Kubernetes Indexed Job's `JOB_COMPLETION_INDEX`, else from
+/// Slurm, the count N given).
 pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
-    let (i, n) = text.split_once('/').context("--shard is I/N, e.g. 0/4")?;
-    let (i, n): (usize, usize) = (i.trim().parse()?, n.trim().parse()?);
+    let env = |name: &str| -> Result<Option<usize>> {
+        std::env::var(name)
+            .ok()
+            .map(|v| {
+                v.trim()
+                    .parse()
+                    .with_context(|| format!("{name}={v:?} is not a whole number"))
+            })
+            .transpose()
+    };
+    let slurm_index = || -> Result<Option<usize>> {
+        Ok(match env("SLURM_ARRAY_TASK_ID")? {
+            Some(id) => Some(
+                id.checked_sub(env("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0))
+                    .context("SLURM_ARRAY_TASK_ID is below SLURM_ARRAY_TASK_MIN")?,
+            ),
+            None => None,
+        })
+    };
+    let (i, n) = match text.split_once('/') {
+        None if text == "auto" => {
+            let i = slurm_index()?;
+            let n = env("SLURM_ARRAY_TASK_COUNT")?;
+            let (Some(i), Some(n)) = (i, n) else {
+                bail!(
+                    "--shard auto takes the shard from a Slurm job array (SLURM_ARRAY_TASK_ID \
+                     and SLURM_ARRAY_TASK_COUNT are not both set); elsewhere give the count, \
+                     --shard auto/N, or the shard, --shard I/N"
+                );
+            };
+            (i, n)
+        }
+        Some(("auto", n)) => {
+            let n: usize = n
+                .trim()
+                .parse()
+                .context("--shard auto/N: N is not a number")?;
+            let i = match env("JOB_COMPLETION_INDEX")? {
+                Some(i) => i,
+                None => slurm_index()?.context(
+                    "--shard auto/N takes the index from JOB_COMPLETION_INDEX (a Kubernetes \
+                     Indexed Job) or SLURM_ARRAY_TASK_ID; neither is set",
+                )?,
+            };
+            (i, n)
+        }
+        Some((i, n)) => (
+            i.trim().parse().context("--shard is I/N, e.g. 0/4")?,
+            n.trim().parse().context("--shard is I/N, e.g. 0/4")?,
+        ),
+        None => bail!("--shard is I/N (e.g. 0/4), auto or auto/N"),
+    };
     if n == 0 || i >= n {
-        bail!("--shard {text}: need 0 <= I < N");
+        bail!("--shard {text}: need 0 <= I < N, got I = {i}, N = {n}");
     }
     Ok((i, n))
 }
@@ -72,9 +125,12 @@ pub fn sweep(file: &Path, out: &Path, shard: Option<(usize, usize)>, resume: boo
     Ok(())
 }
 
-/// Merges the journals of `dirs` (shards of one sweep) into `out/cells.csv`.
-pub fn report(dirs: &[PathBuf], out: &Path) -> Result<()> {
+/// Merges the journals of `dirs` (shards of one sweep) into `out/`. Every folder must hold the
+/// same sweep definition (its `sweep.json`), and together they must hold every cell of it;
+/// with `partial` a merge with cells missing is written, and its report says which.
+pub fn report(dirs: &[PathBuf], out: &Path, partial: bool) -> Result<()> {
     let mut records = Vec::new();
+    let mut first: Option<(&PathBuf, Manifest)> = None;
     for dir in dirs {
         let journal = dir.join("cells.jsonl");
         if !journal.exists() {
@@ -83,16 +139,65 @@ pub fn report(dirs: &[PathBuf], out: &Path) -> Result<()> {
                 dir.display()
             );
         }
+        let manifest = Manifest::read(dir)?.with_context(|| {
+            format!(
+                "{}: no sweep.json, so its sweep definition is unknown (an older handeye wrote \
+                 it)",
+                dir.display()
+            )
+        })?;
+        match &first {
+            Some((first_dir, theirs)) => {
+                let differences = theirs.differences(&manifest);
+                if !differences.is_empty() {
+                    bail!(
+                        "{} and {} hold different sweeps (different: {})",
+                        first_dir.display(),
+                        dir.display(),
+                        differences.join("; ")
+                    );
+                }
+            }
+            None => first = Some((dir, manifest)),
+        }
         records.extend(read_journal(&journal, false)?);
     }
     records.sort_by_key(|r| r.cell);
     records.dedup_by_key(|r| r.cell);
+    let expected = first.map(|(_, m)| m.cells).unwrap_or_default();
+    let missing: Vec<String> = expected
+        .iter()
+        .filter(|c| !records.iter().any(|r| r.cell == **c))
+        .map(ToString::to_string)
+        .collect();
+    if !missing.is_empty() && !partial {
+        bail!(
+            "the folders hold {} of the sweep's {} cells; missing: {} (run the missing shards, \
+             or merge anyway with --partial)",
+            records.len(),
+            expected.len(),
+            missing.join(", ")
+        );
+    }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     write_outputs(&records, out)?;
+    if !missing.is_empty() {
+        let report = out.join("report.md");
+        let text = std::fs::read_to_string(&report).unwrap_or_default();
+        let note = format!(
+            "**Partial merge: {} of {} cells; missing cells {}.**\n\n",
+            records.len(),
+            expected.len(),
+            missing.join(", ")
+        );
+        write_file(&report, note + &text)?;
+    }
     outln!(
-        "{} cells merged into {}",
+        "{} of {} cells merged into {}{}",
         records.len(),
-        out.join("cells.csv").display()
+        expected.len(),
+        out.join("cells.csv").display(),
+        if missing.is_empty() { "" } else { " (partial)" }
     );
     Ok(())
 }

@@ -891,3 +891,134 @@ fn set_up_faults_exit_2_before_any_trial() {
     assert_eq!(render.status.code(), Some(0), "{stderr}");
     assert!(!stderr.contains("XDG_RUNTIME_DIR"), "{stderr}");
 }
+
+/// `handeye sweep FILE --out OUT --shard SHARD` with the scheduler's variables `env` set.
+fn sweep_shard(file: &str, out: &str, shard: &str, env: &[(&str, &str)]) -> Output {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_handeye"));
+    command.args(["sweep", file, "--out", out, "--shard", shard]);
+    for name in [
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_COUNT",
+        "SLURM_ARRAY_TASK_MIN",
+        "JOB_COMPLETION_INDEX",
+    ] {
+        command.env_remove(name);
+    }
+    command.envs(env.iter().copied()).output().unwrap()
+}
+
+/// A resume refuses a changed definition and names what changed; `report` refuses different
+/// sweeps, and incomplete shard sets (listing the missing cells) unless `--partial`, which the
+/// report then says; `--shard auto` under a Slurm job array's variables and `--shard auto/2`
+/// under a Kubernetes Indexed Job's give shards, run as separate processes, whose merge equals
+/// the single-machine sweep.
+#[test]
+fn sweep_definitions_are_checked_on_resume_and_merge_and_shards_follow_the_scheduler() {
+    let sweep = small_sweep("guarded");
+    let file = sweep.to_str().unwrap();
+    let text = std::fs::read_to_string(&sweep).unwrap();
+    let whole = scratch("guarded-whole");
+    let whole = whole.to_str().unwrap();
+    let r = handeye(&["sweep", file, "--out", whole]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let expected = std::fs::read(format!("{whole}/guarded/cells.csv")).unwrap();
+    let variant = |name: &str, from: &str, to: &str| {
+        let path = scratch(&format!("{name}.toml"));
+        assert!(text.contains(from));
+        std::fs::write(&path, text.replace(from, to)).unwrap();
+        path.to_str().unwrap().to_string()
+    };
+    let other_values = variant("guarded-values", "[0.1, 0.2]", "[0.1, 0.3]");
+    let other_trials = variant("guarded-trials", "trials = 3", "trials = 4");
+    for (changed, needle) in [
+        (&other_values, "analytic.pixel_sigma_px"),
+        (&other_trials, "trials (3 / 4)"),
+    ] {
+        let r = handeye(&["sweep", changed, "--out", whole, "--resume"]);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(needle), "{stderr}");
+    }
+
+    let slurm_task =
+        |i: &'static str| vec![("SLURM_ARRAY_TASK_ID", i), ("SLURM_ARRAY_TASK_COUNT", "2")];
+    let k8s_task = |i: &'static str| vec![("JOB_COMPLETION_INDEX", i)];
+    let schedulers = [
+        ("slurm", "auto", [slurm_task("0"), slurm_task("1")]),
+        ("kubernetes", "auto/2", [k8s_task("0"), k8s_task("1")]),
+    ];
+    for (name, shard, tasks) in schedulers {
+        let out = scratch(&format!("guarded-{name}"));
+        let out = out.to_str().unwrap();
+        for env in tasks {
+            let r = sweep_shard(file, out, shard, &env);
+            assert_eq!(
+                r.status.code(),
+                Some(0),
+                "{name}: {}",
+                String::from_utf8_lossy(&r.stderr)
+            );
+        }
+        let merged = format!("{out}/merged");
+        let r = handeye(&[
+            "report",
+            &format!("{out}/guarded/shard-0-of-2"),
+            &format!("{out}/guarded/shard-1-of-2"),
+            "--out",
+            &merged,
+        ]);
+        assert_eq!(
+            r.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        assert!(
+            std::fs::read(format!("{merged}/cells.csv")).unwrap() == expected,
+            "{name}: the merged shards differ from the single-machine sweep"
+        );
+    }
+    let r = sweep_shard(file, "unused", "auto", &[]);
+    assert_eq!(r.status.code(), Some(2), "--shard auto outside a job array");
+
+    let slurm = scratch("guarded-slurm");
+    let shard0 = format!("{}/guarded/shard-0-of-2", slurm.to_str().unwrap());
+    let partial = scratch("guarded-partial");
+    let partial = partial.to_str().unwrap();
+    let r = handeye(&["report", &shard0, "--out", partial]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("missing: 1"), "{stderr}");
+    let r = handeye(&["report", &shard0, "--out", partial, "--partial"]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let report = std::fs::read_to_string(format!("{partial}/report.md")).unwrap();
+    assert!(
+        report.starts_with("**Partial merge: 1 of 2 cells; missing cells 1.**"),
+        "{report}"
+    );
+
+    let other = scratch("guarded-other");
+    let other = other.to_str().unwrap();
+    let r = handeye(&["sweep", &other_trials, "--out", other, "--shard", "1/2"]);
+    assert_eq!(r.status.code(), Some(0));
+    let r = handeye(&[
+        "report",
+        &shard0,
+        &format!("{other}/guarded/shard-1-of-2"),
+        "--out",
+        partial,
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("different sweeps"), "{stderr}");
+}

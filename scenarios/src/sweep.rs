@@ -46,6 +46,109 @@ pub struct Sweep {
     pub path: PathBuf,
     /// The cells in grid order: axis values and the checked scenario.
     pub cells: Vec<(Vec<toml::Value>, Scenario)>,
+    /// SHA-256 of the base scenario file, hex.
+    base_sha256: String,
+    /// SHA-256 of the resolved definition (every cell's scenario text, the cells selected and
+    /// the program version), hex.
+    definition_sha256: String,
+}
+
+/// What a sweep's output folder records (`sweep.json`) about the definition that made its
+/// cells, so that a resume or a merge refuses cells of another definition and a merge knows
+/// which cells make the sweep complete.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Version of this layout: 1.
+    pub schema_version: u32,
+    /// The sweep's name.
+    pub sweep: String,
+    /// The handeye version that ran it.
+    pub program_version: String,
+    /// SHA-256 of the resolved definition: every cell's scenario (base scenario, axis values,
+    /// trials), the cells selected and the program version.
+    pub definition_sha256: String,
+    /// SHA-256 of the base scenario file.
+    pub base_scenario_sha256: String,
+    /// The axes as resolved.
+    pub axes: Vec<Axis>,
+    /// Trials per cell set by the sweep file (`None`: the scenario's).
+    pub trials: Option<usize>,
+    /// The cells of the whole sweep (every shard), in grid order.
+    pub cells: Vec<usize>,
+    /// The shard this folder holds: `[index, count]`.
+    pub shard: [usize; 2],
+}
+
+/// The layout version of [`Manifest`].
+const MANIFEST_VERSION: u32 = 1;
+
+impl Manifest {
+    /// What differs between the definition of `self` and of `other`, in words (empty when the
+    /// definitions are the same).
+    pub fn differences(&self, other: &Manifest) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.sweep != other.sweep {
+            out.push(format!("the sweep name ({} / {})", self.sweep, other.sweep));
+        }
+        if self.program_version != other.program_version {
+            out.push(format!(
+                "the handeye version ({} / {})",
+                self.program_version, other.program_version
+            ));
+        }
+        if self.base_scenario_sha256 != other.base_scenario_sha256 {
+            out.push("the base scenario file".into());
+        }
+        for (a, b) in self.axes.iter().zip(&other.axes) {
+            if a != b {
+                let show = |x: &Axis| {
+                    let values: Vec<String> = x.values.iter().map(ToString::to_string).collect();
+                    format!("{} = [{}]", x.key, values.join(", "))
+                };
+                out.push(format!("the axis {} / {}", show(a), show(b)));
+            }
+        }
+        if self.axes.len() != other.axes.len() {
+            out.push(format!(
+                "the number of axes ({} / {})",
+                self.axes.len(),
+                other.axes.len()
+            ));
+        }
+        if self.trials != other.trials {
+            let show = |t: Option<usize>| t.map_or("the scenario's".into(), |n| n.to_string());
+            out.push(format!(
+                "the trials ({} / {})",
+                show(self.trials),
+                show(other.trials)
+            ));
+        }
+        if self.cells != other.cells {
+            out.push("the cells selected".into());
+        }
+        if out.is_empty() && self.definition_sha256 != other.definition_sha256 {
+            out.push("the resolved definition".into());
+        }
+        out
+    }
+
+    /// Reads `dir/sweep.json`; `Ok(None)` where there is none.
+    pub fn read(dir: &Path) -> Result<Option<Self>, std::io::Error> {
+        let path = dir.join("sweep.json");
+        match std::fs::read_to_string(&path) {
+            Ok(text) => serde_json::from_str(&text).map(Some).map_err(|e| {
+                std::io::Error::other(format!("{}: not a sweep manifest: {e}", path.display()))
+            }),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(e),
+        }
+    }
+}
+
+/// SHA-256 of `bytes` as lowercase hex.
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    format!("{:x}", sha2::Sha256::digest(bytes))
 }
 
 /// One finished cell, as appended to `cells.jsonl`.
@@ -133,6 +236,7 @@ impl Sweep {
             ));
         }
         let mut cells = Vec::with_capacity(count);
+        let mut definition = env!("CARGO_PKG_VERSION").as_bytes().to_vec();
         for index in 0..count {
             let mut rest = index;
             let mut values = vec![toml::Value::Boolean(false); file.axes.len()];
@@ -161,17 +265,84 @@ impl Sweep {
                     .collect::<Vec<_>>()
                     .join(", ")
             );
+            definition.extend_from_slice(text.as_bytes());
             cells.push((values, Scenario::parse(&text, Path::new(&label))?));
         }
+        definition.extend_from_slice(format!("{:?}", file.cells).as_bytes());
         Ok(Self {
             file,
             path: path.to_path_buf(),
             cells,
+            base_sha256: sha256_hex(base_text.as_bytes()),
+            definition_sha256: sha256_hex(&definition),
         })
     }
 
+    /// The cells this sweep runs (over every shard), in grid order.
+    pub fn selected_cells(&self) -> Vec<usize> {
+        (0..self.cells.len())
+            .filter(|i| self.file.cells.as_ref().is_none_or(|only| only.contains(i)))
+            .collect()
+    }
+
+    /// The manifest of shard `shard` of this sweep.
+    pub fn manifest(&self, shard: (usize, usize)) -> Manifest {
+        Manifest {
+            schema_version: MANIFEST_VERSION,
+            sweep: self.file.name.clone(),
+            program_version: env!("CARGO_PKG_VERSION").into(),
+            definition_sha256: self.definition_sha256.clone(),
+            base_scenario_sha256: self.base_sha256.clone(),
+            axes: self.file.axes.clone(),
+            trials: self.file.trials,
+            cells: self.selected_cells(),
+            shard: [shard.0, shard.1],
+        }
+    }
+
+    /// Makes sure `dir` holds this sweep's cells only: writes its manifest where there is none,
+    /// and refuses a folder whose manifest records another definition (naming what differs) or
+    /// whose journal has no manifest.
+    fn claim(&self, dir: &Path, shard: (usize, usize)) -> Result<(), std::io::Error> {
+        let mine = self.manifest(shard);
+        match Manifest::read(dir)? {
+            Some(theirs) => {
+                let differences = theirs.differences(&mine);
+                if !differences.is_empty() {
+                    return Err(std::io::Error::other(format!(
+                        "{} holds cells of another definition of this sweep (different: {}); \
+                         run it into another --out",
+                        dir.display(),
+                        differences.join("; ")
+                    )));
+                }
+                if theirs.shard != mine.shard {
+                    return Err(std::io::Error::other(format!(
+                        "{} holds shard {}/{}, not {}/{}",
+                        dir.display(),
+                        theirs.shard[0],
+                        theirs.shard[1],
+                        shard.0,
+                        shard.1
+                    )));
+                }
+                Ok(())
+            }
+            None if dir.join("cells.jsonl").exists() => Err(std::io::Error::other(format!(
+                "{} has cells but no sweep.json (an older handeye wrote it): its definition is \
+                 unknown, so run the sweep into another --out",
+                dir.display()
+            ))),
+            None => {
+                let text = serde_json::to_string_pretty(&mine).map_err(std::io::Error::other)?;
+                std::fs::write(dir.join("sweep.json"), text + "\n")
+            }
+        }
+    }
+
     /// Runs the cells of shard `shard` of `shards` not yet in `dir/cells.jsonl`, appending each
-    /// as it finishes; returns how many it ran. A torn last line (a run killed mid-write) is
+    /// as it finishes; returns how many it ran. `dir/sweep.json` records the definition; a
+    /// folder of another definition is refused. A torn last line (a run killed mid-write) is
     /// dropped first. `on_cell` sees each cell's experiment and full result before the cell is
     /// journaled (for per-cell plots), so a journaled cell has had it.
     pub fn run(
@@ -182,10 +353,12 @@ impl Sweep {
         on_cell: &dyn Fn(usize, &Experiment, &RunResult) -> Result<(), std::io::Error>,
     ) -> Result<usize, std::io::Error> {
         std::fs::create_dir_all(dir)?;
+        self.claim(dir, (shard, shards))?;
         let journal = dir.join("cells.jsonl");
         let done = read_journal(&journal, true)?;
-        let todo: Vec<usize> = (0..self.cells.len())
-            .filter(|i| self.file.cells.as_ref().is_none_or(|only| only.contains(i)))
+        let todo: Vec<usize> = self
+            .selected_cells()
+            .into_iter()
             .filter(|i| i % shards == shard && !done.iter().any(|c| c.cell == *i))
             .collect();
         for (n, &index) in todo.iter().enumerate() {
