@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use handeye_solver::robust::{RobustOptions, calibrate_robust};
+use handeye_solver::robust::{RobustOptions, calibrate_robust, station_residuals};
 use handeye_solver::{
     CalibrationData, HandEyeSolution, HandEyeTransforms, Method, PairPolicy, Pose, PosePair,
     SolveOptions, calibrate_from_poses,
@@ -93,7 +93,44 @@ struct Outcome {
     solution: Result<HandEyeSolution, String>,
     /// Stations (indices of the used pairs) the robust estimation rejected.
     rejected: Vec<usize>,
+    /// Median station residual of the solution (rotation at a 0.5 m lever plus translation),
+    /// millimetres: how well `T_base_ee_i T_ee_target = T_base_cam T_cam_target_i` holds.
+    residual_mm: Option<f64>,
     runtime_us: f64,
+}
+
+/// `doctor`'s consistency tests on the data a calibration is about to use, as warnings: the
+/// usual mistakes (millimetres, quaternion order, inverted poses, a shifted pairing) and
+/// degenerate motions. They do not stop the calibration.
+fn warnings(pairs: &[PosePair]) -> Vec<String> {
+    if pairs.len() < 4 {
+        return Vec::new();
+    }
+    let d = handeye_solver::diagnose::diagnose(pairs);
+    let mut out = Vec::new();
+    if let Some((mistake, after_m)) = d.mistake {
+        out.push(format!(
+            "the data looks wrong: {mistake} (median station residual {} as given, {:.3} mm \
+             after that fix; `handeye doctor` checks the data in detail)",
+            d.residual_m
+                .map_or("-".into(), |r| format!("{:.3} mm", r * 1e3)),
+            after_m * 1e3
+        ));
+    }
+    if let Some(g) = &d.degeneracy {
+        out.push(format!(
+            "the motions are degenerate: {} (`handeye doctor` names stations to add)",
+            g.problem
+        ));
+    }
+    out
+}
+
+/// Median of `station_residuals` of a solution, millimetres.
+fn median_residual_mm(pairs: &[PosePair], solution: &HandEyeSolution) -> Option<f64> {
+    let mut r = station_residuals(pairs, &solution.transforms(), 0.5);
+    r.sort_by(f64::total_cmp);
+    r.get(r.len() / 2).map(|m| m * 1e3)
 }
 
 fn rows(pose: &Pose) -> Vec<Vec<f64>> {
@@ -280,12 +317,18 @@ pub fn calibrate(request: &Request) -> Result<bool> {
             )
         })
         .collect();
+    let warnings = warnings(&pairs);
     let text = match request.output {
         Output::Table => table(&outcomes, &counts, truth.as_ref()),
-        Output::Json => serde_json::to_string_pretty(&to_json(&outcomes, &counts, truth.as_ref()))?,
+        Output::Json => {
+            serde_json::to_string_pretty(&to_json(&outcomes, &counts, truth.as_ref(), &warnings))?
+        }
         Output::YamlOpencv => yaml_opencv(&outcomes),
     };
     outln!("{text}");
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
     Ok(outcomes.iter().any(|o| o.solution.is_ok()))
 }
 
@@ -317,6 +360,10 @@ fn solve(
     times.sort_by(f64::total_cmp);
     Outcome {
         method,
+        residual_mm: solution
+            .as_ref()
+            .ok()
+            .and_then(|s| median_residual_mm(pairs, s)),
         solution,
         rejected,
         runtime_us: times[times.len() / 2],
@@ -335,7 +382,12 @@ fn errors(solution: &HandEyeSolution, truth: Option<&HandEyeTransforms>) -> Valu
     })
 }
 
-fn to_json(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTransforms>) -> Value {
+fn to_json(
+    outcomes: &[Outcome],
+    counts: &InputCounts,
+    truth: Option<&HandEyeTransforms>,
+    warnings: &[String],
+) -> Value {
     let results: Vec<Value> = outcomes
         .iter()
         .map(|o| match &o.solution {
@@ -351,6 +403,7 @@ fn to_json(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTra
                     "ee_target_trans_mm": g.flange_target_trans_mm,
                 })),
                 "errors": errors(s, truth),
+                "consistency_residual_mm": o.residual_mm,
                 "rejected_stations": o.rejected,
                 "runtime_us": o.runtime_us,
             }),
@@ -362,7 +415,7 @@ fn to_json(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTra
             }),
         })
         .collect();
-    json!({ "inputs": counts, "results": results })
+    json!({ "inputs": counts, "warnings": warnings, "results": results })
 }
 
 fn table(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTransforms>) -> String {
@@ -372,9 +425,10 @@ fn table(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTrans
     );
     let _ = writeln!(
         out,
-        "{:<16} {:>34} {:>10}{}",
+        "{:<16} {:>34} {:>13} {:>10}{}",
         "method",
         "T_base_cam t (mm)",
+        "residual (mm)",
         "time (us)",
         if truth.is_some() {
             "   rot err (deg)  trans err (mm)"
@@ -388,9 +442,10 @@ fn table(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTrans
                 let t = s.base_from_cam.translation.vector * 1e3;
                 let _ = write!(
                     out,
-                    "{:<16} {:>34} {:>10.1}",
+                    "{:<16} {:>34} {:>13} {:>10.1}",
                     o.method.name(),
                     format!("({:.3}, {:.3}, {:.3})", t.x, t.y, t.z),
+                    o.residual_mm.map_or("-".into(), |r| format!("{r:.3}")),
                     o.runtime_us
                 );
                 if let Some(truth) = truth {

@@ -1022,3 +1022,113 @@ fn sweep_definitions_are_checked_on_resume_and_merge_and_shards_follow_the_sched
     assert_eq!(r.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("different sweeps"), "{stderr}");
 }
+
+/// A change planted in one row's measured robot and camera poses (`[px, py, pz, qw, qx, qy,
+/// qz]` each).
+type Plant<'a> = &'a dyn Fn(&mut [f64; 7], &mut [f64; 7]);
+
+/// The merged fixture `e2h_n20_s1002.csv` with `plant` applied to every row and the camera rows
+/// shifted by `shift`.
+fn planted(name: &str, plant: Plant, shift: usize) -> String {
+    let text = std::fs::read_to_string(fixture("e2h_n20_s1002.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let keys = ["px", "py", "pz", "qw", "qx", "qy", "qz"];
+    let robot_cols = keys.map(|k| col(&format!("base_ee_meas_{k}")));
+    let camera_cols = keys.map(|k| col(&format!("cam_target_meas_{k}")));
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    let mut out = vec![header.join(",")];
+    for i in 0..rows.len() - shift {
+        let mut row = rows[i].clone();
+        let read = |r: &Vec<String>, cols: &[usize; 7]| cols.map(|c| r[c].parse::<f64>().unwrap());
+        let mut robot = read(&rows[i], &robot_cols);
+        let mut camera = read(&rows[i + shift], &camera_cols);
+        plant(&mut robot, &mut camera);
+        for (k, &c) in robot_cols.iter().enumerate() {
+            row[c] = robot[k].to_string();
+        }
+        for (k, &c) in camera_cols.iter().enumerate() {
+            row[c] = camera[k].to_string();
+        }
+        out.push(row.join(","));
+    }
+    let path = scratch(&format!("{name}.csv"));
+    std::fs::write(&path, out.join("\n")).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+/// `calibrate` runs doctor's consistency tests: on clean data no warning; on data in
+/// millimetres, with (x, y, z, w) quaternions, inverted robot poses or a shifted pairing a
+/// warning naming the mistake (on stderr, and in the JSON's `warnings`), each method's
+/// consistency residual in the output, and still exit 0.
+#[test]
+fn calibrate_warns_about_planted_mistakes_and_still_exits_0() {
+    use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+    let clean = json_of(&handeye(&[
+        "calibrate",
+        "--poses",
+        &fixture("e2h_n20_s1002.csv"),
+        "--output",
+        "json",
+    ]));
+    assert_eq!(clean["warnings"], serde_json::json!([]), "{clean}");
+    let clean_residual = clean["results"][0]["consistency_residual_mm"]
+        .as_f64()
+        .unwrap();
+    assert!(clean_residual < 10.0, "{clean_residual}");
+    let invert = |r: &mut [f64; 7]| {
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(r[3], r[4], r[5], r[6]));
+        let t = q.inverse() * -Vector3::new(r[0], r[1], r[2]);
+        let qi = q.inverse().into_inner();
+        *r = [t.x, t.y, t.z, qi.w, qi.i, qi.j, qi.k];
+    };
+    let cases: [(&str, Plant, usize, &str); 4] = [
+        (
+            "planted-mm",
+            &|_, c| c[..3].iter_mut().for_each(|v| *v *= 1000.0),
+            0,
+            "camera translations are in millimetres",
+        ),
+        (
+            "planted-xyzw",
+            &|r, _| *r = [r[0], r[1], r[2], r[4], r[5], r[6], r[3]],
+            0,
+            "robot quaternions are in (x, y, z, w) order",
+        ),
+        (
+            "planted-inverted",
+            &|r, _| invert(r),
+            0,
+            "robot poses are inverted",
+        ),
+        ("planted-shift", &|_, _| {}, 1, "pairing is shifted"),
+    ];
+    for (name, plant, shift, needle) in cases {
+        let file = planted(name, plant, shift);
+        let output = handeye(&["calibrate", "--poses", &file, "--output", "json"]);
+        assert_eq!(output.status.code(), Some(0), "{name}");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            stderr.contains(&format!("warning: the data looks wrong: the {needle}")),
+            "{name}: {stderr}"
+        );
+        let json = json_of(&output);
+        let warnings = json["warnings"].as_array().unwrap();
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.as_str().unwrap().contains(needle)),
+            "{name}: {warnings:?}"
+        );
+        let residual = json["results"][0]["consistency_residual_mm"]
+            .as_f64()
+            .unwrap();
+        assert!(
+            residual > 5.0 * clean_residual,
+            "{name}: residual {residual} mm"
+        );
+    }
+}
