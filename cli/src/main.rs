@@ -367,6 +367,9 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 Some(path) => Scenario::load(path)?,
                 None => Scenario::reference(),
             };
+            for warning in source.unit_warnings() {
+                eprintln!("warning: {warning}");
+            }
             let experiment = Experiment::new(source, None, None)?;
             let mut noise = experiment.image_noise();
             if let Some(v) = read_noise_dn {

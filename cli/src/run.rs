@@ -42,6 +42,9 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
         .iter()
         .map(|path| {
             let scenario = Scenario::load(path)?;
+            for warning in scenario.unit_warnings() {
+                eprintln!("warning: {warning}");
+            }
             Experiment::new(scenario, options.observer, options.trials)
         })
         .collect::<Result<Vec<_>, _>>()?;

@@ -77,6 +77,9 @@ pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
 /// Runs `file`'s cells of `shard` into `out/<name>/` (or `out/<name>/shard-I-of-N/`).
 pub fn sweep(file: &Path, out: &Path, shard: Option<(usize, usize)>, resume: bool) -> Result<()> {
     let sweep = Sweep::load(file)?;
+    for warning in sweep.unit_warnings() {
+        eprintln!("warning: {warning}");
+    }
     let mut dir = out.join(&sweep.file.name);
     if let Some((i, n)) = shard {
         dir = dir.join(format!("shard-{i}-of-{n}"));

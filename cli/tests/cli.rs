@@ -1132,3 +1132,82 @@ fn calibrate_warns_about_planted_mistakes_and_still_exits_0() {
         );
     }
 }
+
+/// Values valid in range but implausible in their unit are warned about at their line (a
+/// 0.15 mm baseline); a rig position in metres gets that warning and an error that names the
+/// rig placement, not only the home key; a sweep cell's error points at the sweep file's line
+/// of the axis or of `trials`, not at lines of the generated cell.
+#[test]
+fn implausible_units_warn_and_sweep_errors_point_at_the_sweep_file() {
+    let base = std::fs::read_to_string(repo("scenarios/ci/analytic-exact-robot.toml")).unwrap();
+    let with_rig = |name: &str, rig: &str| {
+        let path = scratch(&format!("{name}.toml"));
+        std::fs::write(&path, format!("{base}\n[rig]\n{rig}\n")).unwrap();
+        path
+    };
+    let rig_line = base.lines().count() + 3;
+    let short = with_rig("short-baseline", "baseline_mm = 0.15");
+    let out = scratch("implausible");
+    let r = handeye(&[
+        "run",
+        short.to_str().unwrap(),
+        "--trials",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        stderr.contains(&format!(
+            "warning: {}:{rig_line}:15: rig.baseline_mm: a 0.15 mm baseline",
+            short.display()
+        )),
+        "{stderr}"
+    );
+    let metres = with_rig("rig-in-metres", "position_mm = [1.2, 0.15, 0.6]");
+    let r = handeye(&[
+        "run",
+        metres.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("warning:") && stderr.contains("rig.position_mm"),
+        "{stderr}"
+    );
+
+    let sweep = small_sweep("misplaced");
+    let text = std::fs::read_to_string(&sweep).unwrap();
+    for (name, from, to, key) in [
+        (
+            "misplaced-axis",
+            "[0.1, 0.2]",
+            "[0.1, -2.0]",
+            "analytic.pixel_sigma_px",
+        ),
+        ("misplaced-trials", "trials = 3", "trials = 0", "trials"),
+    ] {
+        let path = scratch(&format!("{name}.toml"));
+        let changed = text.replace(from, to);
+        std::fs::write(&path, &changed).unwrap();
+        let line = changed
+            .lines()
+            .position(|l| l.contains(if key == "trials" { "trials =" } else { key }))
+            .unwrap()
+            + 1;
+        let r = handeye(&[
+            "sweep",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains(&format!("{}:{line}:1: {key}:", path.display())),
+            "{name}: {stderr}"
+        );
+    }
+}

@@ -190,7 +190,12 @@ impl Experiment {
             .map_err(|e| {
                 scenario.error_at(
                     &home_key,
-                    format!("the {} cannot reach the home pose: {e}", arm.name),
+                    format!(
+                        "the {} cannot reach the home pose: {e} (the home pose is this offset \
+                         from the rig at rig.position_mm = {:?} looking at rig.looks_at_mm = \
+                         {:?}, millimetres in the base frame)",
+                        arm.name, g.position_mm, g.looks_at_mm
+                    ),
                 )
             })?;
         let check = BoardInView::new(&rig, &board, &truth);

@@ -511,17 +511,90 @@ impl Scenario {
         })
     }
 
-    /// An error about the value at `key` (dotted path from the top), located in the file.
+    /// An error about the value at `key` (dotted path from the top), located in the file; a key
+    /// the file does not set is said to be at its default.
     pub fn error_at(&self, key: &[&str], message: String) -> ScenarioError {
-        let span = spans::find(&self.source, key).unwrap_or(0..0);
-        let (line, column) = line_column(&self.source, span.start);
-        ScenarioError {
-            file: self.path.display().to_string(),
-            line,
-            column,
-            key: key.join("."),
-            message,
+        locate(&self.source, &self.path.display().to_string(), key, message)
+    }
+
+    /// Values that pass the range checks but are implausible in their key's unit (a length in
+    /// metres where the key is in millimetres, ...), located like errors, for a command to print
+    /// as warnings before it runs.
+    pub fn unit_warnings(&self) -> Vec<ScenarioError> {
+        let f = &self.file;
+        let norm = |v: &[f64; 3]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let checks: [(&[&str], bool, String); 5] = [
+            (
+                &["rig", "baseline_mm"],
+                f.rig.baseline_mm < 10.0,
+                format!(
+                    "a {} mm baseline is implausibly short for a stereo rig: the key is in \
+                     millimetres (150 for 0.15 m)",
+                    f.rig.baseline_mm
+                ),
+            ),
+            (
+                &["rig", "position_mm"],
+                norm(&f.rig.position_mm) < 100.0,
+                format!(
+                    "the rig is {:.3} mm from the robot base's origin: the key is in millimetres \
+                     (1200 for 1.2 m)",
+                    norm(&f.rig.position_mm)
+                ),
+            ),
+            (
+                &["board", "pitch_mm"],
+                f.board.pitch_mm < 1.0,
+                format!(
+                    "a dot pitch of {} mm is implausibly small: the key is in millimetres",
+                    f.board.pitch_mm
+                ),
+            ),
+            (
+                &["protocol", "home_in_camera_mm"],
+                f.protocol.home_in_camera_mm[2] < 50.0,
+                format!(
+                    "the board is {} mm in front of the camera at home: the key is in millimetres",
+                    f.protocol.home_in_camera_mm[2]
+                ),
+            ),
+            (
+                &["protocol", "seed_translation_mm"],
+                f.protocol.seed_translation_mm < 1.0,
+                format!(
+                    "seed translations of {} mm are implausibly short: the key is in millimetres",
+                    f.protocol.seed_translation_mm
+                ),
+            ),
+        ];
+        checks
+            .into_iter()
+            .filter(|(_, implausible, _)| *implausible)
+            .map(|(key, _, message)| self.error_at(key, message))
+            .collect()
+    }
+}
+
+/// An error about the value at `key` in `source` (the text of `file`); a key the text does not
+/// set is placed at the start with a note that its default applies.
+pub(crate) fn locate(source: &str, file: &str, key: &[&str], message: String) -> ScenarioError {
+    let (line, column, message) = match spans::find(source, key) {
+        Some(span) => {
+            let (line, column) = line_column(source, span.start);
+            (line, column, message)
         }
+        None => (
+            1,
+            1,
+            format!("{message} (the key is not in the file: its default applies)"),
+        ),
+    };
+    ScenarioError {
+        file: file.into(),
+        line,
+        column,
+        key: key.join("."),
+        message,
     }
 }
 

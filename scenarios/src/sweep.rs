@@ -51,6 +51,15 @@ pub struct Sweep {
     /// SHA-256 of the resolved definition (every cell's scenario text, the cells selected and
     /// the program version), hex.
     definition_sha256: String,
+    /// The sweep file's text, the base scenario's path and text: where cell messages point.
+    sources: Sources,
+}
+
+/// The texts a sweep was built from, for placing a cell's message in the file the user wrote.
+struct Sources {
+    sweep_text: String,
+    base_path: PathBuf,
+    base_text: String,
 }
 
 /// What a sweep's output folder records (`sweep.json`) about the definition that made its
@@ -145,6 +154,63 @@ impl Manifest {
     }
 }
 
+/// A cell scenario's error placed where the user can fix it: an axis's or the sweep's own
+/// `trials` key at its line in the sweep file, any other key in the base scenario file (the
+/// generated cell text has lines of its own that neither file has).
+fn relocate(
+    e: ScenarioError,
+    sweep_path: &Path,
+    sources: &Sources,
+    file: &SweepFile,
+) -> ScenarioError {
+    let Sources {
+        sweep_text,
+        base_path,
+        base_text,
+    } = sources;
+    // The cell's label is its scenario's path: `SWEEP (cell K: key = value, ...)`.
+    let cell = e
+        .file
+        .split_once(" (")
+        .map_or(e.file.as_str(), |(_, rest)| rest.trim_end_matches(')'));
+    let message = format!("{} ({cell})", e.message);
+    let from_sweep =
+        file.axes.iter().any(|a| a.key == e.key) || (e.key == "trials" && file.trials.is_some());
+    if from_sweep {
+        // The axis is named by its `key = "..."` line; `trials` is a key of its own.
+        let quoted = format!("\"{}\"", e.key);
+        let line = sweep_text
+            .lines()
+            .position(|l| {
+                let l = l.trim_start();
+                if e.key == "trials" {
+                    l.starts_with("trials")
+                } else {
+                    l.starts_with("key") && l.contains(&quoted)
+                }
+            })
+            .map_or(1, |i| i + 1);
+        ScenarioError {
+            file: sweep_path.display().to_string(),
+            line,
+            column: 1,
+            key: e.key,
+            message,
+        }
+    } else {
+        let key: Vec<&str> = e.key.split('.').collect();
+        crate::scenario::locate(base_text, &base_path.display().to_string(), &key, message)
+    }
+}
+
+fn sources_of(sweep_text: &str, base_path: &Path, base_text: &str) -> Sources {
+    Sources {
+        sweep_text: sweep_text.into(),
+        base_path: base_path.into(),
+        base_text: base_text.into(),
+    }
+}
+
 /// SHA-256 of `bytes` as lowercase hex.
 fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
@@ -200,9 +266,10 @@ fn set(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), Str
 impl Sweep {
     /// Reads a sweep file and builds (and checks) every cell's scenario.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path)
+        let text_of_sweep = std::fs::read_to_string(path)
             .map_err(|e| sweep_error(path, "-", format!("cannot read the file: {e}")))?;
-        let file: SweepFile = toml::from_str(&text).map_err(|e| {
+        let text = &text_of_sweep;
+        let file: SweepFile = toml::from_str(text).map_err(|e| {
             let offset = e.span().map_or(0, |s| s.start);
             let line = text[..offset.min(text.len())].matches('\n').count() + 1;
             ScenarioError {
@@ -266,7 +333,15 @@ impl Sweep {
                     .join(", ")
             );
             definition.extend_from_slice(text.as_bytes());
-            cells.push((values, Scenario::parse(&text, Path::new(&label))?));
+            let scenario = Scenario::parse(&text, Path::new(&label)).map_err(|e| {
+                relocate(
+                    e,
+                    path,
+                    &sources_of(&text_of_sweep, &base_path, &base_text),
+                    &file,
+                )
+            })?;
+            cells.push((values, scenario));
         }
         definition.extend_from_slice(format!("{:?}", file.cells).as_bytes());
         Ok(Self {
@@ -275,7 +350,26 @@ impl Sweep {
             cells,
             base_sha256: sha256_hex(base_text.as_bytes()),
             definition_sha256: sha256_hex(&definition),
+            sources: sources_of(&text_of_sweep, &base_path, &base_text),
         })
+    }
+
+    /// The cells' implausible values (see [`Scenario::unit_warnings`]), placed in the sweep file
+    /// or the base scenario, each once.
+    pub fn unit_warnings(&self) -> Vec<ScenarioError> {
+        let mut out: Vec<ScenarioError> = Vec::new();
+        for (_, scenario) in &self.cells {
+            for w in scenario.unit_warnings() {
+                let w = relocate(w, &self.path, &self.sources, &self.file);
+                if !out
+                    .iter()
+                    .any(|o| o.file == w.file && o.line == w.line && o.key == w.key)
+                {
+                    out.push(w);
+                }
+            }
+        }
+        out
     }
 
     /// The cells this sweep runs (over every shard), in grid order.
