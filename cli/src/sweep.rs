@@ -117,7 +117,7 @@ pub fn sweep(file: &Path, out: &Path, shard: Option<(usize, usize)>, resume: boo
         .with_context(|| format!("sweep into {}", dir.display()))?;
     progress.finish();
     let records = read_journal(&dir.join("cells.jsonl"), false)?;
-    write_outputs(&records, &dir)?;
+    write_outputs(&records, &dir, &sweep.file.name)?;
     outln!(
         "{}: ran {ran} cells, {} of {} done; wrote {}",
         sweep.file.name,
@@ -167,7 +167,7 @@ pub fn report(dirs: &[PathBuf], out: &Path, partial: bool) -> Result<()> {
     }
     records.sort_by_key(|r| r.cell);
     records.dedup_by_key(|r| r.cell);
-    let expected = first.map(|(_, m)| m.cells).unwrap_or_default();
+    let (name, expected) = first.map(|(_, m)| (m.sweep, m.cells)).unwrap_or_default();
     let missing: Vec<String> = expected
         .iter()
         .filter(|c| !records.iter().any(|r| r.cell == **c))
@@ -183,7 +183,7 @@ pub fn report(dirs: &[PathBuf], out: &Path, partial: bool) -> Result<()> {
         );
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    write_outputs(&records, out)?;
+    write_outputs(&records, out, &name)?;
     if !missing.is_empty() {
         let report = out.join("report.md");
         let text = std::fs::read_to_string(&report).unwrap_or_default();
@@ -193,7 +193,9 @@ pub fn report(dirs: &[PathBuf], out: &Path, partial: bool) -> Result<()> {
             expected.len(),
             missing.join(", ")
         );
-        write_file(&report, note + &text)?;
+        // Under the title.
+        let (title, body) = text.split_once("\n\n").unwrap_or(("", &text));
+        write_file(&report, format!("{title}\n\n{note}{body}"))?;
     }
     outln!(
         "{} of {} cells merged into {}{}",
@@ -221,17 +223,38 @@ fn cell_plots(dir: &Path, experiment: &Experiment, result: &RunResult) -> Result
 /// `cells.csv`, `report.md`, `summary.json` (every cell record); `errors.{svg,png}` where the
 /// sweep has one numeric axis, and `errors-vs-pixel-sigma.{svg,png}` where that axis changes
 /// the pixel sigma (image noise).
-fn write_outputs(records: &[handeye_scenarios::sweep::CellRecord], dir: &Path) -> Result<()> {
+fn write_outputs(
+    records: &[handeye_scenarios::sweep::CellRecord],
+    dir: &Path,
+    name: &str,
+) -> Result<()> {
     use handeye_reports::run::{SweepAxis, sweep_markdown, sweep_svg};
     write_file(&dir.join("cells.csv"), cells_csv(records))?;
-    write_file(&dir.join("report.md"), sweep_markdown(records))?;
     let summary = serde_json::to_string_pretty(records).context("summary.json")?;
     write_file(&dir.join("summary.json"), summary)?;
-    if let Some(svg) = sweep_svg(records, SweepAxis::Value)? {
-        write_plot(dir, "errors", &svg)?;
+    let mut plots = Vec::new();
+    let captions = [
+        (
+            SweepAxis::Value,
+            "errors",
+            "Median T_base_cam errors per method against the swept value; dashed: the median \
+             error the Cramer-Rao bound implies, dotted: the bound as RMS.",
+        ),
+        (
+            SweepAxis::PixelSigma,
+            "errors-vs-pixel-sigma",
+            "The same medians against the pixel sigma the detector's noise table predicts.",
+        ),
+    ];
+    for (axis, stem, caption) in captions {
+        if let Some(svg) = sweep_svg(records, axis)? {
+            write_plot(dir, stem, &svg)?;
+            plots.push((format!("{stem}.png"), caption));
+        }
     }
-    if let Some(svg) = sweep_svg(records, SweepAxis::PixelSigma)? {
-        write_plot(dir, "errors-vs-pixel-sigma", &svg)?;
-    }
-    Ok(())
+    let plots: Vec<(&str, &str)> = plots.iter().map(|(f, c)| (f.as_str(), *c)).collect();
+    write_file(
+        &dir.join("report.md"),
+        sweep_markdown(records, name, &plots),
+    )
 }

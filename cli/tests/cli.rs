@@ -1003,7 +1003,8 @@ fn sweep_definitions_are_checked_on_resume_and_merge_and_shards_follow_the_sched
     );
     let report = std::fs::read_to_string(format!("{partial}/report.md")).unwrap();
     assert!(
-        report.starts_with("**Partial merge: 1 of 2 cells; missing cells 1.**"),
+        report
+            .starts_with("# Sweep `guarded`\n\n**Partial merge: 1 of 2 cells; missing cells 1.**"),
         "{report}"
     );
 

@@ -8,6 +8,7 @@
 
 pub mod png;
 pub mod run;
+pub mod style;
 
 use std::fmt::Write as _;
 
@@ -257,6 +258,7 @@ pub fn pixel_noise_svg(result: &StudyResult) -> Result<String, PlotError> {
                 .zip(&result.bounds)
                 .map(|(s, b)| (*s, (metric.bound)(b)))
                 .collect(),
+            bound_median: Vec::new(),
         })
         .collect();
     curves_svg(&panels, "pixel noise sigma (px)")
@@ -296,97 +298,155 @@ pub struct Panel {
     pub axis: &'static str,
     /// Per method: its name and its points.
     pub series: Vec<(String, Vec<(f64, f64)>)>,
-    /// The Cramer-Rao bound's points (dashed), if any.
+    /// The Cramer-Rao bound as an RMS error (dotted), if any.
     pub bound: Vec<(f64, f64)>,
+    /// The median error the bound implies (dashed): what a method's median curve is to be
+    /// compared with; empty where it is not known.
+    pub bound_median: Vec<(f64, f64)>,
 }
 
-/// Error curves against a swept value, one panel per entry of `panels` side by side, log axes,
-/// a legend per panel, the bound dashed. Points with a non-positive coordinate are left out.
+/// Width of the legend column right of the panels, pixels.
+const LEGEND_WIDTH: u32 = 250;
+
+/// Median-error curves against a swept value, one panel per entry of `panels` side by side, log
+/// axes fitted to the data, every method in its own style ([`style::method_style`]), the bound's
+/// implied median dashed and its RMS dotted, one legend right of the panels. Points with a
+/// non-positive coordinate are left out.
 pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
     let positive = |p: &&(f64, f64)| p.0 > 0.0 && p.1 > 0.0;
+    let err = |e: &dyn std::fmt::Display| PlotError(e.to_string());
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (600 * panels.len().max(1) as u32, 520))
-            .into_drawing_area();
-        root.fill(&WHITE).map_err(|e| PlotError(e.to_string()))?;
-        let areas = root.split_evenly((1, panels.len().max(1)));
+        let width = 560 * panels.len().max(1) as u32 + LEGEND_WIDTH;
+        let root = SVGBackend::with_string(&mut svg, (width, 500)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let (plots, legend) = root.split_horizontally(width - LEGEND_WIDTH);
+        let areas = plots.split_evenly((1, panels.len().max(1)));
         for (area, panel) in areas.iter().zip(panels) {
             let all: Vec<(f64, f64)> = panel
                 .series
                 .iter()
                 .flat_map(|(_, s)| s.iter())
                 .chain(&panel.bound)
+                .chain(&panel.bound_median)
                 .filter(positive)
                 .copied()
                 .collect();
             if all.is_empty() {
                 continue;
             }
-            let x_lo = all.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) * 0.8;
-            let x_hi = all.iter().map(|p| p.0).fold(0.0, f64::max) * 1.25;
-            let y_lo = all.iter().map(|p| p.1).fold(f64::INFINITY, f64::min) * 0.6;
-            // Headroom above the data for the legend.
-            let y_hi = all.iter().map(|p| p.1).fold(0.0, f64::max) * 40.0;
+            let x_lo = all.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) * 0.85;
+            let x_hi = all.iter().map(|p| p.0).fold(0.0, f64::max) * 1.15;
+            let y_lo = all.iter().map(|p| p.1).fold(f64::INFINITY, f64::min) / 1.3;
+            let y_hi = all.iter().map(|p| p.1).fold(0.0, f64::max) * 1.3;
             let mut chart = ChartBuilder::on(area)
                 .caption(panel.title, ("sans-serif", 20))
                 .margin(12)
-                .x_label_area_size(45)
-                .y_label_area_size(70)
+                .x_label_area_size(50)
+                .y_label_area_size(75)
                 .build_cartesian_2d(
                     (x_lo..x_hi).log_scale().with_key_points(x_ticks(&all)),
                     (y_lo..y_hi)
                         .log_scale()
                         .with_key_points(decade_ticks(y_lo, y_hi)),
                 )
-                .map_err(|e| PlotError(e.to_string()))?;
+                .map_err(|e| err(&e))?;
             chart
                 .configure_mesh()
                 .x_labels(8)
                 .y_labels(8)
                 .x_label_formatter(&|v| tick(*v))
                 .y_label_formatter(&|v| tick(*v))
+                .label_style(("sans-serif", 14))
                 .light_line_style(TRANSPARENT)
+                .bold_line_style(BLACK.mix(0.12))
                 .x_desc(x_desc)
                 .y_desc(panel.axis)
                 .draw()
-                .map_err(|e| PlotError(e.to_string()))?;
-            for (i, (name, series)) in panel.series.iter().enumerate() {
+                .map_err(|e| err(&e))?;
+            for (name, series) in &panel.series {
                 let points: Vec<(f64, f64)> = series.iter().filter(positive).copied().collect();
                 if points.is_empty() {
                     continue;
                 }
-                let color = Palette99::pick(i).to_rgba();
-                chart
-                    .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
-                    .map_err(|e| PlotError(e.to_string()))?
-                    .label(name.as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new([(x, y), (x + 18, y)], color.stroke_width(2))
-                    });
-                chart
-                    .draw_series(points.iter().map(|p| Circle::new(*p, 3, color.filled())))
-                    .map_err(|e| PlotError(e.to_string()))?;
+                let look = style::method_style(name);
+                let line = look.colour.stroke_width(2);
+                match look.dash {
+                    Some((dash, gap)) => chart
+                        .draw_series(DashedLineSeries::new(points.clone(), dash, gap, line))
+                        .map(drop),
+                    None => chart
+                        .draw_series(LineSeries::new(points.clone(), line))
+                        .map(drop),
+                }
+                .map_err(|e| err(&e))?;
+                for &p in &points {
+                    look.draw_marker(chart.plotting_area(), p, 8)
+                        .map_err(|e| err(&e))?;
+                }
             }
-            let bound: Vec<(f64, f64)> = panel.bound.iter().filter(positive).copied().collect();
-            if !bound.is_empty() {
-                chart
-                    .draw_series(DashedLineSeries::new(bound, 6, 4, BLACK.stroke_width(2)))
-                    .map_err(|e| PlotError(e.to_string()))?
-                    .label("Cramer-Rao bound (RMS)")
-                    .legend(|(x, y)| {
-                        PathElement::new([(x, y), (x + 18, y)], BLACK.stroke_width(2))
-                    });
+            for (points, dash) in [(&panel.bound_median, (8, 5)), (&panel.bound, (2, 4))] {
+                let points: Vec<(f64, f64)> = points.iter().filter(positive).copied().collect();
+                if !points.is_empty() {
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            points,
+                            dash.0,
+                            dash.1,
+                            BLACK.stroke_width(2),
+                        ))
+                        .map_err(|e| err(&e))?;
+                }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 12))
-                .draw()
-                .map_err(|e| PlotError(e.to_string()))?;
         }
-        root.present().map_err(|e| PlotError(e.to_string()))?;
+        // The legend, once for all panels, outside the data.
+        let names: Vec<&str> = panels
+            .first()
+            .map(|p| p.series.iter().map(|(n, _)| n.as_str()).collect())
+            .unwrap_or_default();
+        let font = ("sans-serif", 14).into_font().color(&BLACK);
+        let mut y = 60;
+        for name in &names {
+            style::method_style(name)
+                .draw_legend_sample(&legend, (14, y), 34)
+                .map_err(|e| err(&e))?;
+            legend
+                .draw_text(name, &font, (58, y - 8))
+                .map_err(|e| err(&e))?;
+            y += 24;
+        }
+        let bounds = [
+            (
+                panels.iter().any(|p| !p.bound_median.is_empty()),
+                (8, 5),
+                "Cramer-Rao: implied median",
+            ),
+            (
+                panels.iter().any(|p| !p.bound.is_empty()),
+                (2, 4),
+                "Cramer-Rao bound (RMS)",
+            ),
+        ];
+        for (shown, (dash, gap), label) in bounds {
+            if shown {
+                legend
+                    .draw(&plotters::element::DashedPathElement::new(
+                        vec![(14, y), (48, y)],
+                        dash,
+                        gap,
+                        BLACK.stroke_width(2),
+                    ))
+                    .map_err(|e| err(&e))?;
+                legend
+                    .draw_text(label, &font, (58, y - 8))
+                    .map_err(|e| err(&e))?;
+                y += 24;
+            }
+        }
+        legend
+            .draw_text("curves: medians over trials", &font, (14, y + 10))
+            .map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))?;
     }
     Ok(svg)
 }

@@ -209,8 +209,9 @@ pub fn markdown(result: &RunResult) -> String {
     out
 }
 
-/// Every trial's rotation and translation error of `T_base_cam` per method (one row per method,
-/// log error axis), with the median marked: two panels side by side.
+/// Every trial's rotation and translation error of `T_base_cam` per method (one row per method
+/// in its colour, log error axis), with the median marked and the Cramer-Rao bound drawn across
+/// (dashed: the median error it implies, dotted: its RMS): two panels side by side.
 pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
     let mut svg = String::new();
     {
@@ -218,9 +219,24 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
         root.fill(&WHITE).map_err(|e| PlotError(e.to_string()))?;
         let panels = root.split_evenly((1, 2));
         let names: Vec<&str> = result.summaries.iter().map(|s| s.method.as_str()).collect();
-        for (panel, (k, title)) in panels.iter().zip([
-            (0usize, "T_base_cam rotation error (deg)"),
-            (1, "T_base_cam translation error (mm)"),
+        let bounds = |pick: fn(&handeye_solver::refine::SolutionSigma) -> f64| {
+            [
+                result.cramer_rao_median.as_ref(),
+                result.cramer_rao.as_ref(),
+            ]
+            .map(|b| b.map(pick).filter(|v| *v > 0.0))
+        };
+        for (panel, (k, title, bound)) in panels.iter().zip([
+            (
+                0usize,
+                "T_base_cam rotation error (deg)",
+                bounds(|b| b.base_cam_rot_deg),
+            ),
+            (
+                1,
+                "T_base_cam translation error (mm)",
+                bounds(|b| b.base_cam_trans_mm),
+            ),
         ]) {
             let points: Vec<(usize, f64)> = result
                 .trial_results
@@ -232,8 +248,12 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
                     (v > 0.0).then_some((i, v))
                 })
                 .collect();
-            let lo = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
-            let hi = points.iter().map(|p| p.1).fold(0.0, f64::max);
+            let values = points
+                .iter()
+                .map(|p| p.1)
+                .chain(bound.iter().flatten().copied());
+            let lo = values.clone().fold(f64::INFINITY, f64::min);
+            let hi = values.fold(0.0, f64::max);
             let (lo, hi) = if lo.is_finite() && hi > lo {
                 (lo / 1.5, hi * 1.5)
             } else {
@@ -266,7 +286,7 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
                 })
                 .y_label_style(("sans-serif", 12))
                 .x_label_formatter(&|v| crate::tick(*v))
-                .x_desc("per trial (dots), median (bar)")
+                .x_desc("per trial (dots), median (bar); Cramer-Rao: implied median (dashed), RMS (dotted)")
                 .light_line_style(TRANSPARENT)
                 .draw()
                 .map_err(|e| PlotError(e.to_string()))?;
@@ -274,15 +294,28 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
                 .draw_series(points.iter().enumerate().map(|(j, &(i, v))| {
                     // Deterministic vertical jitter so points do not hide each other.
                     let dy = ((j * 7919) % 41) as f64 / 41.0 * 0.5 - 0.25;
-                    Circle::new((v, row(i) + dy), 2, BLUE.mix(0.5).filled())
+                    let colour = crate::style::method_style(names[i]).colour;
+                    Circle::new((v, row(i) + dy), 2, colour.mix(0.6).filled())
                 }))
                 .map_err(|e| PlotError(e.to_string()))?;
+            for (value, (dash, gap)) in bound.iter().zip([(8, 5), (2, 4)]) {
+                if let Some(v) = value {
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            [(*v, -0.5), (*v, names.len() as f64 - 0.5)],
+                            dash,
+                            gap,
+                            BLACK.stroke_width(2),
+                        ))
+                        .map_err(|e| PlotError(e.to_string()))?;
+                }
+            }
             for (i, s) in result.summaries.iter().enumerate() {
                 if let Some(m) = s.metrics[k].1.as_ref().filter(|m| m.median > 0.0) {
                     chart
                         .draw_series(LineSeries::new(
                             [(m.median, row(i) - 0.35), (m.median, row(i) + 0.35)],
-                            RED.stroke_width(2),
+                            BLACK.stroke_width(3),
                         ))
                         .map_err(|e| PlotError(e.to_string()))?;
                 }
@@ -364,14 +397,17 @@ pub fn sweep_svg(
     }
     let (key, x): (String, Vec<Option<f64>>) = match axis {
         SweepAxis::Value if first.values[0].1.starts_with('[') => (
-            format!("|{}| (length of the swept vector)", first.values[0].0),
+            format!(
+                "|{}|, length of the swept vector",
+                crate::style::axis_label(&first.values[0].0)
+            ),
             records
                 .iter()
                 .map(|r| vector_length(&r.values[0].1))
                 .collect(),
         ),
         SweepAxis::Value => (
-            first.values[0].0.clone(),
+            crate::style::axis_label(&first.values[0].0),
             records.iter().map(|r| r.values[0].1.parse().ok()).collect(),
         ),
         SweepAxis::PixelSigma => {
@@ -385,8 +421,8 @@ pub fn sweep_svg(
             }
             (
                 format!(
-                    "pixel noise sigma (px), predicted for {}",
-                    first.values[0].0
+                    "pixel noise sigma (px) the detector's noise table predicts for {}",
+                    crate::style::axis_label(&first.values[0].0)
                 ),
                 records.iter().map(|r| Some(r.pixel_sigma_px)).collect(),
             )
@@ -397,6 +433,13 @@ pub fn sweep_svg(
     }
     let x: Vec<f64> = x.into_iter().flatten().collect();
     let methods: Vec<String> = first.methods.iter().map(|(m, _)| m.clone()).collect();
+    let bound_points = |bound: &dyn Fn(&handeye_scenarios::sweep::CellRecord) -> Option<f64>| {
+        records
+            .iter()
+            .zip(&x)
+            .filter_map(|(r, x)| bound(r).map(|b| (*x, b)))
+            .collect::<Vec<_>>()
+    };
     let panel = |metric: usize, title, axis, bound: fn((f64, f64)) -> f64| Panel {
         title,
         axis,
@@ -414,11 +457,8 @@ pub fn sweep_svg(
                 (m.clone(), points)
             })
             .collect(),
-        bound: records
-            .iter()
-            .zip(&x)
-            .filter_map(|(r, x)| r.cramer_rao.map(|b| (*x, bound(b))))
-            .collect(),
+        bound: bound_points(&|r| r.cramer_rao.map(bound)),
+        bound_median: bound_points(&|r| r.cramer_rao_median.map(bound)),
     };
     let panels = [
         panel(
@@ -439,7 +479,8 @@ pub fn sweep_svg(
 
 /// The positioning test (eq. 12) of trial 0 as histograms, one panel per method: the distances
 /// of every test point at the calibration orientation and at varied orientations (mm), each
-/// over 24 bins up to the 99th percentile of both (larger distances in the last bin). `None`
+/// over 24 bins up to the 99th percentile of both, larger distances in an open overflow bar
+/// right of the axis with their count written above. `None`
 /// when the scenario has no test points.
 pub fn positioning_histogram_svg(result: &RunResult) -> Result<Option<String>, PlotError> {
     let tables: Vec<&PositioningTable> = result
@@ -485,10 +526,12 @@ pub fn positioning_histogram_svg(result: &RunResult) -> Result<Option<String>, P
                 .unwrap_or(1.0)
                 .max(1e-6);
             let width = top / BINS as f64;
+            // Distances beyond the 99th percentile go to an overflow bin right of the axis's
+            // end, drawn open and labelled, so that it is not read as the last bin.
             let histogram = |d: &[f64]| {
-                let mut counts = [0usize; BINS];
+                let mut counts = [0usize; BINS + 1];
                 for &v in d.iter().filter(|v| v.is_finite()) {
-                    counts[((v / width) as usize).min(BINS - 1)] += 1;
+                    counts[((v / width) as usize).min(BINS)] += 1;
                 }
                 counts
             };
@@ -518,7 +561,7 @@ pub fn positioning_histogram_svg(result: &RunResult) -> Result<Option<String>, P
                 .margin(8)
                 .x_label_area_size(36)
                 .y_label_area_size(44)
-                .build_cartesian_2d(0.0..top, 0.0..peak as f64 * 1.1)
+                .build_cartesian_2d(0.0..top + 2.0 * width, 0.0..peak as f64 * 1.2)
                 .map_err(|e| PlotError(e.to_string()))?;
             chart
                 .configure_mesh()
@@ -533,14 +576,37 @@ pub fn positioning_histogram_svg(result: &RunResult) -> Result<Option<String>, P
                 .map_err(|e| PlotError(e.to_string()))?;
             for (counts, colour) in [(fixed, fixed_colour), (varied, varied_colour)] {
                 chart
-                    .draw_series(counts.iter().enumerate().filter(|(_, c)| **c > 0).map(
-                        |(i, &c)| {
-                            Rectangle::new(
-                                [(i as f64 * width, 0.0), ((i + 1) as f64 * width, c as f64)],
-                                colour.mix(0.55).filled(),
-                            )
-                        },
-                    ))
+                    .draw_series(
+                        counts[..BINS]
+                            .iter()
+                            .enumerate()
+                            .filter(|(_, c)| **c > 0)
+                            .map(|(i, &c)| {
+                                Rectangle::new(
+                                    [(i as f64 * width, 0.0), ((i + 1) as f64 * width, c as f64)],
+                                    colour.mix(0.55).filled(),
+                                )
+                            }),
+                    )
+                    .map_err(|e| PlotError(e.to_string()))?;
+                if counts[BINS] > 0 {
+                    let (x0, x1) = (top + 0.4 * width, top + 1.6 * width);
+                    chart
+                        .draw_series([Rectangle::new(
+                            [(x0, 0.0), (x1, counts[BINS] as f64)],
+                            colour.stroke_width(2),
+                        )])
+                        .map_err(|e| PlotError(e.to_string()))?;
+                }
+            }
+            let overflow = fixed[BINS] + varied[BINS];
+            if overflow > 0 {
+                chart
+                    .draw_series([Text::new(
+                        format!("{overflow} > {top:.2}"),
+                        (top - 3.0 * width, peak as f64 * 1.15),
+                        ("sans-serif", 11).into_font(),
+                    )])
                     .map_err(|e| PlotError(e.to_string()))?;
             }
         }
@@ -552,12 +618,21 @@ pub fn positioning_histogram_svg(result: &RunResult) -> Result<Option<String>, P
 /// The Markdown report of a sweep's finished cells: per metric of `T_base_cam` (rotation deg,
 /// translation mm) one table, a row per method and a column per cell (its axis values), of the
 /// median over the cell's trials, with the cell's pixel sigma and Cramer-Rao bound (RMS) below.
-/// Mean and p90, and every other metric, are in `cells.csv`.
-pub fn sweep_markdown(records: &[handeye_scenarios::sweep::CellRecord]) -> String {
-    let mut out = String::new();
+/// Mean and p90, and every other metric, are in `cells.csv`. Titled with the sweep's `name`;
+/// `plots` (file name, caption) are embedded under the title.
+pub fn sweep_markdown(
+    records: &[handeye_scenarios::sweep::CellRecord],
+    name: &str,
+    plots: &[(&str, &str)],
+) -> String {
+    let mut out = format!("# Sweep `{name}`\n\n");
     let Some(first) = records.first() else {
-        return "No finished cells.\n".into();
+        out.push_str("No finished cells.\n");
+        return out;
     };
+    for (file, caption) in plots {
+        let _ = writeln!(out, "![{caption}]({file})\n\n*{caption}*\n");
+    }
     let label = |r: &handeye_scenarios::sweep::CellRecord| {
         r.values
             .iter()
@@ -612,6 +687,15 @@ pub fn sweep_markdown(records: &[handeye_scenarios::sweep::CellRecord]) -> Strin
         let _ = write!(out, "| Cramer-Rao bound (RMS) |");
         for r in records {
             match r.cramer_rao {
+                Some(b) => {
+                    let _ = write!(out, " {:.*} |", digits, [b.0, b.1][metric]);
+                }
+                None => out.push_str(" - |"),
+            }
+        }
+        let _ = write!(out, "\n| Cramer-Rao: implied median |");
+        for r in records {
+            match r.cramer_rao_median {
                 Some(b) => {
                     let _ = write!(out, " {:.*} |", digits, [b.0, b.1][metric]);
                 }

@@ -13,6 +13,7 @@
 //! names say.
 #![deny(missing_docs)]
 
+pub mod bound;
 pub mod observer;
 pub mod runner;
 pub mod scenario;

@@ -77,7 +77,8 @@ pub struct Experiment {
     /// Pixel sigma of the analytic observer, or the one the noise table predicts for the
     /// rendered observer's image noise, pixels.
     pub pixel_sigma_px: f64,
-    bound: Option<SolutionSigma>,
+    /// The Cramer-Rao bound (RMS) and the median errors it implies.
+    bound: Option<(SolutionSigma, SolutionSigma)>,
 }
 
 /// Accepts a station only if the board shows at least `min_points` points to both cameras.
@@ -277,7 +278,7 @@ impl Experiment {
             reported_pose_sigma,
         )
         .ok()
-        .map(|b| b.sigma);
+        .map(|b| (b.sigma, crate::bound::implied_median(&b)));
         let trials = match trials {
             Some(n) => scenario.checked_trials_override(n)?,
             None => f.trials,
@@ -558,8 +559,11 @@ pub struct RunResult {
     pub measured_pixel_error_px: Option<f64>,
     /// Stations of the seed protocol, and of the spread set.
     pub stations: (usize, usize),
-    /// The Cramer-Rao bound of the spread stations at `pixel_sigma_px`.
+    /// The Cramer-Rao bound of the spread stations at `pixel_sigma_px`, as RMS errors.
     pub cramer_rao: Option<SolutionSigma>,
+    /// The median errors that bound implies (see [`crate::bound`]): what median errors compare
+    /// with.
+    pub cramer_rao_median: Option<SolutionSigma>,
     /// Per method.
     pub summaries: Vec<MethodSummary>,
     /// Every threshold of the file.
@@ -947,7 +951,8 @@ impl Experiment {
             pixel_sigma_px: self.pixel_sigma_px,
             measured_pixel_error_px,
             stations: (self.seed.joints.len(), self.spread_count),
-            cramer_rao: self.bound,
+            cramer_rao: self.bound.map(|b| b.0),
+            cramer_rao_median: self.bound.map(|b| b.1),
             summaries,
             thresholds,
             table1,

@@ -228,8 +228,12 @@ pub struct CellRecord {
     pub trials: usize,
     /// Pixel sigma of the cell's observer, pixels.
     pub pixel_sigma_px: f64,
-    /// Cramer-Rao bound of `T_base_cam` (rotation deg, translation mm), where computable.
+    /// Cramer-Rao bound of `T_base_cam` as RMS errors (rotation deg, translation mm), where
+    /// computable.
     pub cramer_rao: Option<(f64, f64)>,
+    /// The median errors of `T_base_cam` that bound implies (rotation deg, translation mm).
+    #[serde(default)]
+    pub cramer_rao_median: Option<(f64, f64)>,
     /// Per method: name and the median, mean and p90 of every metric (None where absent).
     pub methods: Vec<(String, Vec<Option<[f64; 3]>>)>,
     /// Per method that failed in some trial: name, failed trials and the first error.
@@ -475,6 +479,9 @@ impl Sweep {
                 cramer_rao: result
                     .cramer_rao
                     .map(|b| (b.base_cam_rot_deg, b.base_cam_trans_mm)),
+                cramer_rao_median: result
+                    .cramer_rao_median
+                    .map(|b| (b.base_cam_rot_deg, b.base_cam_trans_mm)),
                 methods: result.summaries.iter().map(summarise).collect(),
                 failures: result
                     .summaries
@@ -540,7 +547,8 @@ pub fn read_journal(path: &Path, repair: bool) -> Result<Vec<CellRecord>, std::i
 }
 
 /// `cells.csv` of finished cells (from one or many shard folders): one row per cell and
-/// method, the axis values, median, mean and p90 of every metric and the Cramer-Rao bound, in
+/// method, the axis values, median, mean and p90 of every metric, the Cramer-Rao bound (RMS)
+/// and the median it implies, in
 /// cell then method order with fixed precision.
 pub fn cells_csv(records: &[CellRecord]) -> String {
     use std::fmt::Write as _;
@@ -559,6 +567,8 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
     header.extend([
         "crb_base_cam_rot_deg".into(),
         "crb_base_cam_trans_mm".into(),
+        "crb_median_base_cam_rot_deg".into(),
+        "crb_median_base_cam_trans_mm".into(),
     ]);
     let _ = writeln!(out, "{}", header.join(","));
     for r in records {
@@ -576,9 +586,11 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
                     None => row.extend(["".into(), "".into(), "".into()]),
                 }
             }
-            match r.cramer_rao {
-                Some((a, b)) => row.extend([format!("{a:.9}"), format!("{b:.9}")]),
-                None => row.extend(["".into(), "".into()]),
+            for bound in [r.cramer_rao, r.cramer_rao_median] {
+                match bound {
+                    Some((a, b)) => row.extend([format!("{a:.9}"), format!("{b:.9}")]),
+                    None => row.extend(["".into(), "".into()]),
+                }
             }
             let _ = writeln!(out, "{}", row.join(","));
         }
