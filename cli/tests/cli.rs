@@ -1212,3 +1212,41 @@ fn implausible_units_warn_and_sweep_errors_point_at_the_sweep_file() {
         );
     }
 }
+
+/// A trial's lost stations say why in `trials.csv`: the demo rendered with 120 DN of read noise
+/// loses every station to the detector, and each row names the stations and the detector's
+/// reason.
+#[test]
+fn lost_stations_say_why_in_trials_csv() {
+    let text = std::fs::read_to_string(repo("scenarios/demo.toml")).unwrap();
+    assert!(text.contains("read_noise_dn = 6.0"));
+    let noisy = scratch("drowned.toml");
+    std::fs::write(
+        &noisy,
+        text.replace("read_noise_dn = 6.0", "read_noise_dn = 120.0"),
+    )
+    .unwrap();
+    let out = scratch("drowned");
+    let r = handeye(&[
+        "run",
+        noisy.to_str().unwrap(),
+        "--trials",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        r.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("demo/trials.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.ends_with(",message,stations_lost_why"), "{header}");
+    let row = csv.lines().nth(1).unwrap();
+    assert!(
+        row.contains("seed station 0: no marker") && row.contains("spread station"),
+        "{row}"
+    );
+}

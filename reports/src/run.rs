@@ -15,10 +15,11 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
     serde_json::to_string_pretty(result)
 }
 
-/// One row per trial and method: status, every metric, the rank flag and the failure message.
+/// One row per trial and method: status, every metric, the rank flag, the failure message, and
+/// why the trial's lost stations were lost.
 pub fn trials_csv(result: &RunResult) -> String {
     let mut out = format!(
-        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message\n",
+        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why\n",
         METRICS.join(",")
     );
     for t in &result.trial_results {
@@ -33,7 +34,7 @@ pub fn trials_csv(result: &RunResult) -> String {
             };
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{metrics},\"{}\"",
+                "{},{},{},{},{},{},{metrics},\"{}\",\"{}\"",
                 t.trial,
                 m.method,
                 if m.error.is_some() { "error" } else { "ok" },
@@ -41,7 +42,8 @@ pub fn trials_csv(result: &RunResult) -> String {
                 t.stations_lost,
                 t.pixel_error_px
                     .map_or(String::new(), |e| format!("{e:.6}")),
-                m.error.as_deref().unwrap_or("").replace('"', "'")
+                m.error.as_deref().unwrap_or("").replace('"', "'"),
+                t.stations_lost_why.join("; ").replace('"', "'")
             );
         }
     }

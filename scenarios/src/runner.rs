@@ -496,6 +496,8 @@ pub struct TrialResult {
     pub trial: usize,
     /// Stations that could not be observed (detector failures) or placed.
     pub stations_lost: usize,
+    /// Why each lost station was lost (`spread station 3: ...`), in station order.
+    pub stations_lost_why: Vec<String>,
     /// RMS of the observed minus true image positions per coordinate, pixels.
     pub pixel_error_px: Option<f64>,
     /// Every method.
@@ -584,7 +586,8 @@ impl RunResult {
 /// A station as commanded, what the robot did, and what the rig saw.
 struct Observed {
     robot: RobotStation,
-    seen: Option<Seen>,
+    /// What the rig saw, or why it saw nothing (the detector's error).
+    seen: Result<Seen, String>,
     exact: Vec<ObservedPoint>,
 }
 
@@ -615,7 +618,7 @@ impl Experiment {
                 let exact = observer::exact(&self.rig, &self.board, &view);
                 let seen = match self.observer {
                     Observer::Analytic => {
-                        Some(observer::analytic(&exact, self.pixel_sigma_px, image_rng))
+                        Ok(observer::analytic(&exact, self.pixel_sigma_px, image_rng))
                     }
                     Observer::Rendered => observer::rendered(
                         renderers,
@@ -627,7 +630,7 @@ impl Experiment {
                         i,
                         image_rng,
                     )
-                    .ok(),
+                    .map_err(|e| e.to_string()),
                 };
                 Observed { robot, exact, seen }
             })
@@ -690,6 +693,7 @@ impl Experiment {
         let tests_fixed = self.test_stations(false, &mut poses);
         let tests_varied = self.test_stations(true, &mut poses);
         let mut lost = 0;
+        let mut why_lost = Vec::new();
         // Only the station sets some method uses are observed (rendering is the cost).
         let seeded = |m: &Method| matches!(m, Method::XiePeng | Method::XiePengLs);
         let needs_seed = self.scenario.methods.iter().any(seeded);
@@ -716,8 +720,9 @@ impl Experiment {
                 &mut image_rng,
             ),
             Ok(_) => Vec::new(),
-            Err(_) => {
+            Err(e) => {
                 lost += self.spread_count;
+                why_lost.push(format!("spread stations not placed: {e}"));
                 Vec::new()
             }
         };
@@ -738,17 +743,28 @@ impl Experiment {
             &mut image_rng,
         );
         let groups = f.evaluation.groups;
-        lost += 2 * groups - tests_fixed.len() - tests_varied.len();
+        let unplaced = 2 * groups - tests_fixed.len() - tests_varied.len();
+        if unplaced > 0 {
+            lost += unplaced;
+            why_lost.push(format!(
+                "{unplaced} of {} test stations not placed",
+                2 * groups
+            ));
+        }
         let all = [&seed_obs, &spread_obs, &fixed_obs, &varied_obs];
-        lost += all
-            .iter()
-            .flat_map(|s| s.iter())
-            .filter(|o| o.seen.is_none())
-            .count();
+        for (set, observed) in ["seed", "spread", "test", "varied test"].iter().zip(all) {
+            for o in observed {
+                if let Err(e) = &o.seen {
+                    lost += 1;
+                    // The observer's error names the station: `station 3: ...`.
+                    why_lost.push(format!("{set} {e}"));
+                }
+            }
+        }
         let errors: Vec<f64> = all
             .iter()
             .flat_map(|s| s.iter())
-            .filter_map(|o| o.seen.as_ref())
+            .filter_map(|o| o.seen.as_ref().ok())
             .flat_map(|s| s.pixel_errors.iter().copied())
             .collect();
         let pixel_error_px = (!errors.is_empty()).then(|| {
@@ -761,7 +777,7 @@ impl Experiment {
             stations: obs
                 .iter()
                 .filter_map(|o| {
-                    o.seen.as_ref().map(|s| StationObservation {
+                    o.seen.as_ref().ok().map(|s| StationObservation {
                         base_from_flange: o.robot.reported_base_from_flange,
                         points: s.points.clone(),
                     })
@@ -769,7 +785,7 @@ impl Experiment {
                 .collect(),
             protocol,
         };
-        let seed_complete = seed_obs.iter().all(|o| o.seen.is_some());
+        let seed_complete = seed_obs.iter().all(|o| o.seen.is_ok());
         let seed_data = data_of(&seed_obs, seed_complete.then(|| self.seed.protocol.clone()));
         let spread_data = data_of(&spread_obs, None);
         let mut tables = Vec::new();
@@ -841,6 +857,7 @@ impl Experiment {
         TrialResult {
             trial: t,
             stations_lost: lost,
+            stations_lost_why: why_lost,
             pixel_error_px,
             methods,
             tables,
@@ -978,7 +995,10 @@ fn positioning(
             let (points, flange) = if exact {
                 (&o.exact, o.robot.true_base_from_flange)
             } else {
-                (&o.seen.as_ref()?.points, o.robot.reported_base_from_flange)
+                (
+                    &o.seen.as_ref().ok()?.points,
+                    o.robot.reported_base_from_flange,
+                )
             };
             Some(
                 points
