@@ -6,8 +6,8 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use handeye_scenarios::runner::Experiment;
-use handeye_scenarios::scenario::{Observer, Scenario};
-use handeye_scenarios::station::{BitDepth, Blur, ImageNoise};
+use handeye_scenarios::scenario::{KeyValue, Observer, Scenario};
+use handeye_scenarios::station::ImageNoise;
 use handeye_scenarios::study::{self, PixelNoiseStudy, StudyResult};
 
 use crate::console::{Progress, out, outln};
@@ -370,23 +370,32 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             for warning in source.unit_warnings() {
                 eprintln!("warning: {warning}");
             }
-            let experiment = Experiment::new(source, None, None)?;
-            let mut noise = experiment.image_noise();
-            if let Some(v) = read_noise_dn {
-                noise.read_noise_dn = v;
-            }
-            if let Some(v) = blur_px {
-                noise.blur = (v > 0.0).then_some(Blur::Gaussian { sigma_px: v });
-            }
-            if let Some(v) = full_well_e {
-                noise.full_well_e = (v > 0.0).then_some(v);
-            }
-            if let Some(depth) = bit_depth {
-                noise.bit_depth = match depth {
-                    Depth::Eight => BitDepth::Eight,
-                    Depth::Sixteen => BitDepth::Sixteen,
+            // The noise options go through the range checks of the keys they replace.
+            let overrides: Vec<(&str, &str, KeyValue)> = [
+                (
+                    "--read-noise-dn",
+                    "image_noise.read_noise_dn",
+                    read_noise_dn,
+                ),
+                ("--blur-px", "image_noise.blur_sigma_px", blur_px),
+                ("--full-well-e", "image_noise.full_well_e", full_well_e),
+            ]
+            .into_iter()
+            .filter_map(|(option, key, v)| v.map(|v| (option, key, KeyValue::Float(v))))
+            .chain(bit_depth.map(|d| {
+                let bits = match d {
+                    Depth::Eight => 8,
+                    Depth::Sixteen => 16,
                 };
-            }
+                (
+                    "--bit-depth",
+                    "image_noise.bit_depth",
+                    KeyValue::Integer(bits),
+                )
+            }))
+            .collect();
+            let experiment = Experiment::new(source.with_overrides(&overrides)?, None, None)?;
+            let noise = experiment.image_noise();
             render(&experiment, station, &out, &noise, seed).map(|()| ExitCode::SUCCESS)
         }
         Command::Sweep {

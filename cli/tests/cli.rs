@@ -862,6 +862,10 @@ fn set_up_faults_exit_2_before_any_trial() {
             vec!["calibrate", "--poses", &poses, "--method", "ml-refine"],
             "--images DIR",
         ),
+        (
+            vec!["render", "--read-noise-dn=-5", "--out", out],
+            "command line: --read-noise-dn: expected a value from 0 to 10000",
+        ),
     ] {
         let output = handeye(&args);
         let stderr = String::from_utf8_lossy(&output.stderr);

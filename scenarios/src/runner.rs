@@ -30,7 +30,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::observer::{self, RendererPool, Seen, View};
-use crate::scenario::{Observer, Scenario, ScenarioError};
+use crate::scenario::{KeyValue, Observer, Scenario, ScenarioError};
 use crate::stats::Summary;
 
 /// The metrics of one method in one trial, in this order everywhere.
@@ -137,6 +137,14 @@ impl Experiment {
         observer: Option<Observer>,
         trials: Option<usize>,
     ) -> Result<Self, ScenarioError> {
+        let scenario = match trials {
+            Some(n) => scenario.with_overrides(&[(
+                "--trials",
+                "trials",
+                KeyValue::Integer(i64::try_from(n).unwrap_or(i64::MAX)),
+            )])?,
+            None => scenario,
+        };
         let f = &scenario.file;
         let arm = presets::by_name(&f.robot.preset)
             .ok_or_else(|| scenario.error_at(&["robot", "preset"], "unknown preset".into()))?;
@@ -279,10 +287,7 @@ impl Experiment {
         )
         .ok()
         .map(|b| (b.sigma, crate::bound::implied_median(&b)));
-        let trials = match trials {
-            Some(n) => scenario.checked_trials_override(n)?,
-            None => f.trials,
-        };
+        let trials = f.trials;
         Ok(Self {
             observer,
             trials,

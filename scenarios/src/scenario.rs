@@ -12,11 +12,12 @@ use serde::{Deserialize, Serialize};
 
 /// A scenario file that cannot be used, with where and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{file}:{line}:{column}: {key}: {message}")]
+#[error("{}: {key}: {message}", location(.file, .line, .column))]
 pub struct ScenarioError {
     /// The file.
     pub file: String,
-    /// 1-based line of the offending key or value (1 for whole-file problems).
+    /// 1-based line of the offending key or value (1 for whole-file problems, 0 for a
+    /// command-line option).
     pub line: usize,
     /// 1-based column.
     pub column: usize,
@@ -24,6 +25,15 @@ pub struct ScenarioError {
     pub key: String,
     /// What is wrong and what was expected.
     pub message: String,
+}
+
+/// `file:line:column`, or the file (or `command line`) alone where there is no line (0).
+fn location(file: &str, line: &usize, column: &usize) -> String {
+    if *line == 0 {
+        file.to_string()
+    } else {
+        format!("{file}:{line}:{column}")
+    }
 }
 
 /// Which images the calibration sees.
@@ -598,28 +608,83 @@ pub(crate) fn locate(source: &str, file: &str, key: &[&str], message: String) ->
     }
 }
 
-/// The numbers of trials a scenario may ask for.
-pub const TRIALS: std::ops::RangeInclusive<usize> = 1..=100_000;
-const TRIALS_EXPECTED: &str = "a number of trials from 1 to 100000";
+/// Sets the dotted `key` in a TOML table, making the tables on its way.
+pub(crate) fn set_key(
+    table: &mut toml::Table,
+    key: &str,
+    value: toml::Value,
+) -> Result<(), String> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().ok_or("an empty key")?;
+    let mut t = table;
+    for p in parts {
+        t = t
+            .entry(p)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a table"))?;
+    }
+    t.insert(last.into(), value);
+    Ok(())
+}
+
+/// A value given on the command line for a scenario key.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum KeyValue {
+    /// A real number.
+    Float(f64),
+    /// A whole number.
+    Integer(i64),
+}
+
+impl From<KeyValue> for toml::Value {
+    fn from(v: KeyValue) -> Self {
+        match v {
+            KeyValue::Float(x) => toml::Value::Float(x),
+            KeyValue::Integer(n) => toml::Value::Integer(n),
+        }
+    }
+}
 
 impl Scenario {
-    /// `trials` given on the command line in place of the file's key, checked as the key is;
-    /// the error names the option and the file whose key it overrides.
-    pub fn checked_trials_override(&self, trials: usize) -> Result<usize, ScenarioError> {
-        expect(
-            TRIALS.contains(&trials),
-            &["trials"],
-            TRIALS_EXPECTED,
-            trials,
-            &|_, message| ScenarioError {
-                file: "command line".into(),
-                line: 1,
-                column: 1,
-                key: "--trials".into(),
-                message: format!("{message} (overriding `trials` of {})", self.path.display()),
-            },
-        )?;
-        Ok(trials)
+    /// The scenario with command-line values in place of its keys (`(option, dotted key,
+    /// value)`), checked as the file's keys are: an out-of-range value is an error that names
+    /// the option and the key it overrides.
+    pub fn with_overrides(
+        self,
+        overrides: &[(&str, &str, KeyValue)],
+    ) -> Result<Self, ScenarioError> {
+        let on_command_line = |option: &str, message: String| ScenarioError {
+            file: "command line".into(),
+            line: 0,
+            column: 0,
+            key: option.into(),
+            message,
+        };
+        let mut table = toml::Table::try_from(&self.file)
+            .map_err(|e| on_command_line("-", format!("cannot apply the options: {e}")))?;
+        for (option, key, value) in overrides {
+            set_key(&mut table, key, (*value).into()).map_err(|e| on_command_line(option, e))?;
+        }
+        let file: ScenarioFile = table
+            .try_into()
+            .map_err(|e: toml::de::Error| on_command_line("-", e.message().to_string()))?;
+        let fail = |path: &[&str], message: String| {
+            let key = path.join(".");
+            match overrides.iter().find(|(_, k, _)| *k == key) {
+                Some((option, _, _)) => on_command_line(
+                    option,
+                    format!("{message} (overriding `{key}` of {})", self.path.display()),
+                ),
+                None => self.error_at(path, message),
+            }
+        };
+        let methods = check(&file, &fail)?;
+        Ok(Self {
+            file,
+            methods,
+            ..self
+        })
     }
 }
 
@@ -660,9 +725,9 @@ fn check(
         fail,
     )?;
     expect(
-        TRIALS.contains(&f.trials),
+        (1..=100_000).contains(&f.trials),
         &["trials"],
-        TRIALS_EXPECTED,
+        "a number of trials from 1 to 100000",
         f.trials,
         fail,
     )?;

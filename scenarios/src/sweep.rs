@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::runner::{Experiment, MethodSummary, RunResult};
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::{Scenario, ScenarioError, set_key};
 
 /// One axis of a sweep: a dotted scenario key and its values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -251,22 +251,6 @@ fn sweep_error(path: &Path, key: &str, message: String) -> ScenarioError {
     }
 }
 
-/// Sets the dotted `key` in a TOML table.
-fn set(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
-    let mut parts: Vec<&str> = key.split('.').collect();
-    let last = parts.pop().ok_or("an empty key")?;
-    let mut t = table;
-    for p in parts {
-        t = t
-            .entry(p)
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-            .as_table_mut()
-            .ok_or_else(|| format!("`{p}` is not a table"))?;
-    }
-    t.insert(last.into(), value);
-    Ok(())
-}
-
 impl Sweep {
     /// Reads a sweep file and builds (and checks) every cell's scenario.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
@@ -317,7 +301,7 @@ impl Sweep {
             }
             let mut table = base.clone();
             for (axis, value) in file.axes.iter().zip(&values) {
-                set(&mut table, &axis.key, value.clone())
+                set_key(&mut table, &axis.key, value.clone())
                     .map_err(|e| sweep_error(path, &axis.key, e))?;
             }
             if let Some(trials) = file.trials {
