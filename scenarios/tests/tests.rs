@@ -1,5 +1,6 @@
-//! The scenarios crate's one integration-test binary: every shipped scenario file, one named
-//! test each, and the checks the issue asks of the runner.
+//! The scenarios crate's one integration-test binary (libtest-mimic harness): one named test per
+//! `scenarios/ci/*.toml`, found from the files (`ci::<stem>`: its thresholds hold), and the
+//! checks of the runner.
 #![allow(clippy::unwrap_used)] // a panic is how a test fails
 
 use std::path::PathBuf;
@@ -32,20 +33,9 @@ fn median(result: &RunResult, method: &str, metric: usize) -> f64 {
     s.metrics[metric].1.unwrap().median
 }
 
-#[test]
-fn ci_analytic_exact_robot() {
-    assert_thresholds_hold(&run("ci/analytic-exact-robot.toml", None, None));
-}
-
-#[test]
-fn ci_observers_agree() {
-    assert_thresholds_hold(&run("ci/observers-agree.toml", None, None));
-}
-
 /// The same scenario through wgpu renders and the detector, and through the analytic observer
 /// at the pixel sigma the noise table predicts for its image noise: median errors of
 /// `T_base_cam` per method within 15 %.
-#[test]
 fn rendered_and_analytic_observers_agree_within_15_percent() {
     let rendered = run("ci/observers-agree.toml", Some(Observer::Rendered), None);
     let analytic = run("ci/observers-agree.toml", Some(Observer::Analytic), None);
@@ -77,7 +67,6 @@ fn rendered_and_analytic_observers_agree_within_15_percent() {
 /// The paper scenario: Table 1's layout (5 groups of 88 points), positioning near the published
 /// 0.53 mm for the corrected method, and the literal method's masking: as good as the others at
 /// the calibration orientation, tens of millimetres off at varied ones, flagged rank deficient.
-#[test]
 fn paper_scenario_reproduces_table_1_and_the_masking() {
     let result = run("paper/xie-peng-2018.toml", None, None);
     assert_thresholds_hold(&result);
@@ -118,7 +107,6 @@ fn paper_scenario_reproduces_table_1_and_the_masking() {
 }
 
 /// The demo scenario builds (its rendered run is the README's main command; CI runs it).
-#[test]
 fn demo_scenario_is_valid() {
     let scenario = Scenario::load(&path("demo.toml")).unwrap();
     let experiment = Experiment::new(scenario, None, None).unwrap();
@@ -126,7 +114,6 @@ fn demo_scenario_is_valid() {
 }
 
 /// Errors name the file, line, column and key.
-#[test]
 fn errors_are_located() {
     let err = Scenario::parse(
         "name = \"x\"\n\n[rig]\nfocal_px = -3\n",
@@ -146,7 +133,6 @@ fn errors_are_located() {
 
 /// Every shipped study loads (all its cells build and pass the checks), and `cells` picks a
 /// subset of the grid: only those run, and one outside the grid is an error naming the key.
-#[test]
 fn studies_load_and_cells_select_a_subset() {
     use handeye_scenarios::sweep::{Sweep, read_journal};
     let studies = path("studies");
@@ -189,4 +175,52 @@ fn studies_load_and_cells_select_a_subset() {
         .expect("cell 7 is outside the grid");
     assert_eq!(err.key, "cells", "{err}");
     assert!(err.to_string().contains("not in the grid"), "{err}");
+}
+
+fn main() -> std::process::ExitCode {
+    let args = libtest_mimic::Arguments::from_args();
+    let mut ci: Vec<PathBuf> = std::fs::read_dir(path("ci"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    ci.sort();
+    assert!(!ci.is_empty(), "no scenarios/ci/*.toml");
+    let mut trials: Vec<libtest_mimic::Trial> = ci
+        .into_iter()
+        .map(|file| {
+            let stem = file.file_stem().unwrap().to_string_lossy().into_owned();
+            libtest_mimic::Trial::test(format!("ci::{stem}"), move || {
+                let scenario = Scenario::load(&file).map_err(|e| e.to_string())?;
+                let result = Experiment::new(scenario, None, None)
+                    .map_err(|e| e.to_string())?
+                    .run(&|| {});
+                assert_thresholds_hold(&result);
+                Ok(())
+            })
+        })
+        .collect();
+    let checks: [(&str, fn()); 5] = [
+        (
+            "rendered_and_analytic_observers_agree_within_15_percent",
+            rendered_and_analytic_observers_agree_within_15_percent,
+        ),
+        (
+            "paper_scenario_reproduces_table_1_and_the_masking",
+            paper_scenario_reproduces_table_1_and_the_masking,
+        ),
+        ("demo_scenario_is_valid", demo_scenario_is_valid),
+        ("errors_are_located", errors_are_located),
+        (
+            "studies_load_and_cells_select_a_subset",
+            studies_load_and_cells_select_a_subset,
+        ),
+    ];
+    trials.extend(checks.map(|(name, check)| {
+        libtest_mimic::Trial::test(name, move || {
+            check();
+            Ok(())
+        })
+    }));
+    libtest_mimic::run(&args, trials).exit_code()
 }
