@@ -37,7 +37,7 @@ pub struct RunOptions {
 
 /// Loads every file first (so bad input stops the run before any work), then runs each.
 pub fn run(options: &RunOptions) -> Result<Outcome> {
-    let experiments = options
+    let mut experiments = options
         .files
         .iter()
         .map(|path| {
@@ -48,7 +48,7 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
             Experiment::new(scenario, options.observer, options.trials)
         })
         .collect::<Result<Vec<_>, _>>()?;
-    preflight(&experiments, options)?;
+    preflight(&mut experiments, options)?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = options.threads {
         pool = pool.num_threads(n);
@@ -91,8 +91,10 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
 
 /// What would otherwise fail after the trials, or fail every trial, checked before any runs
 /// (each an exit 2): two scenarios writing one folder, an output folder or JUnit file that
-/// cannot be written, and a rendered observer without a graphics adapter.
-fn preflight(experiments: &[Experiment], options: &RunOptions) -> Result<()> {
+/// cannot be written, a rendered observer without a graphics adapter, an external method's
+/// command that does not start. Each external method's stderr goes to
+/// `OUT/<name>/external/<method>.log`.
+fn preflight(experiments: &mut [Experiment], options: &RunOptions) -> Result<()> {
     let mut names: Vec<&str> = experiments
         .iter()
         .map(|e| e.scenario.file.name.as_str())
@@ -113,13 +115,18 @@ fn preflight(experiments: &[Experiment], options: &RunOptions) -> Result<()> {
     if let Some(path) = &options.junit {
         write_file(path, "").with_context(|| "the --junit file cannot be written")?;
     }
-    for experiment in experiments {
-        experiment.preflight().with_context(|| {
+    for experiment in experiments.iter_mut() {
+        experiment
+            .preflight()
+            .map_err(|e| anyhow::anyhow!("{}: {e}", experiment.scenario.path.display()))?;
+        let logs = options
+            .out
+            .join(&experiment.scenario.file.name)
+            .join("external");
+        experiment.log_externals_to(&logs).with_context(|| {
             format!(
-                "{}: the rendered observer needs a graphics adapter (install \
-                 mesa-vulkan-drivers for the CPU one, check WGPU_BACKEND, or run with \
-                 --observer analytic)",
-                experiment.scenario.path.display()
+                "cannot write the external methods' logs in {}",
+                logs.display()
             )
         })?;
     }

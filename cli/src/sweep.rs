@@ -103,6 +103,16 @@ pub fn sweep(file: &Path, out: &Path, shard: Option<(usize, usize)>, resume: boo
             )
         })?;
     }
+    // External methods' commands must start (the same in every cell).
+    if let Some((_, first)) = sweep
+        .cells
+        .iter()
+        .find(|(_, s)| !s.file.external.is_empty())
+    {
+        Experiment::new(first.clone(), None, None)?
+            .preflight()
+            .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+    }
     let progress = Progress::new(sweep.file.name.clone(), sweep.cells.len() as u64, "cells")?;
     let ran = sweep
         .run(

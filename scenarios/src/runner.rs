@@ -6,6 +6,7 @@
 //! rotations about the flange origin); the AX=XB / AX=YB methods and `ml-refine` get well-spread
 //! stations, as many as the seed protocol has unless the file says otherwise.
 
+use std::path::Path;
 use std::time::Instant;
 
 use handeye_sim::arm::ik::IkOptions;
@@ -29,8 +30,9 @@ use rand_distr::{Distribution, Normal, StandardNormal};
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::external::{self, ExternalMethod};
 use crate::observer::{self, RendererPool, Seen, View};
-use crate::scenario::{KeyValue, Observer, Scenario, ScenarioError};
+use crate::scenario::{ExternalStations, KeyValue, MethodId, Observer, Scenario, ScenarioError};
 use crate::stats::Summary;
 
 /// The metrics of one method in one trial, in this order everywhere.
@@ -79,6 +81,8 @@ pub struct Experiment {
     pub pixel_sigma_px: f64,
     /// The Cramer-Rao bound (RMS) and the median errors it implies.
     bound: Option<(SolutionSigma, SolutionSigma)>,
+    /// The scenario's external methods, in `[[external]]` order.
+    externals: Vec<ExternalMethod>,
 }
 
 /// Accepts a station only if the board shows at least `min_points` points to both cameras.
@@ -305,6 +309,13 @@ impl Experiment {
             image_noise,
             pixel_sigma_px,
             bound,
+            externals: f
+                .external
+                .iter()
+                .map(|spec| {
+                    ExternalMethod::new(spec, scenario.path.parent().unwrap_or(Path::new(".")))
+                })
+                .collect(),
             scenario,
         })
     }
@@ -312,11 +323,30 @@ impl Experiment {
 
 impl Experiment {
     /// Checks what the trials need from this machine before any of them runs: with the rendered
-    /// observer, that a graphics adapter opens. A failure here is a fault of the set-up (no
-    /// trial could render), to be reported as such rather than as every method failing.
-    pub fn preflight(&self) -> Result<(), handeye_sim::render::RenderError> {
+    /// observer, that a graphics adapter opens; for each external method, that its command
+    /// starts. A failure here is a fault of the set-up, to be reported as such (exit 2) rather
+    /// than as every method failing.
+    pub fn preflight(&self) -> Result<(), String> {
         if self.observer == Observer::Rendered {
-            observer::check_adapter()?;
+            observer::check_adapter().map_err(|e| {
+                format!(
+                    "the rendered observer needs a graphics adapter (install \
+                     mesa-vulkan-drivers for the CPU one, check WGPU_BACKEND, or run with \
+                     --observer analytic): {e}"
+                )
+            })?;
+        }
+        for external in &self.externals {
+            external.check_starts()?;
+        }
+        Ok(())
+    }
+
+    /// Sends each external method's stderr to `dir/<method>.log` (capped at 1 MiB).
+    pub fn log_externals_to(&mut self, dir: &Path) -> std::io::Result<()> {
+        for external in &mut self.externals {
+            let path = dir.join(format!("{}.log", external.spec.name));
+            external.log_to(&path)?;
         }
         Ok(())
     }
@@ -700,7 +730,12 @@ impl Experiment {
         let mut lost = 0;
         let mut why_lost = Vec::new();
         // Only the station sets some method uses are observed (rendering is the cost).
-        let seeded = |m: &Method| matches!(m, Method::XiePeng | Method::XiePengLs);
+        let seeded = |m: &MethodId| match m {
+            MethodId::BuiltIn(m) => matches!(m, Method::XiePeng | Method::XiePengLs),
+            MethodId::External(k) => {
+                self.scenario.file.external[*k].stations == ExternalStations::Seed
+            }
+        };
         let needs_seed = self.scenario.methods.iter().any(seeded);
         let needs_spread = self.scenario.methods.iter().any(|m| !seeded(m));
         let seed_obs = if needs_seed {
@@ -799,25 +834,39 @@ impl Experiment {
             .methods
             .iter()
             .map(|&method| {
-                let mut options = SolveOptions::default();
-                if method == Method::XiePeng {
-                    options.seed.allow_min_norm = true;
-                }
-                let data = match method {
-                    Method::XiePeng | Method::XiePengLs => &seed_data,
-                    _ => &spread_data,
-                };
+                let name = self.scenario.method_name(method);
+                let uses_seed = seeded(&method);
+                let data = if uses_seed { &seed_data } else { &spread_data };
                 let started = Instant::now();
-                let solution = calibrate(method, data, &options);
+                // The estimate and the seed method's rank flag, or why there is none.
+                let outcome: Result<(HandEyeTransforms, bool), String> = match method {
+                    MethodId::BuiltIn(m) => {
+                        let mut options = SolveOptions::default();
+                        if m == Method::XiePeng {
+                            options.seed.allow_min_norm = true;
+                        }
+                        calibrate(m, data, &options)
+                            .map(|s| {
+                                let rank_deficient = s.conditions.iter().any(|c| {
+                                    c.step == handeye_solver::seed::EQ11_STEP
+                                        && c.relative_min_singular_value < options.seed.rank_tol
+                                });
+                                (s.transforms(), rank_deficient)
+                            })
+                            .map_err(|e| e.to_string())
+                    }
+                    MethodId::External(k) => {
+                        let external = &self.externals[k];
+                        let roles = (uses_seed && seed_complete).then_some(&self.seed.protocol);
+                        let request =
+                            external::request(name, t, data, external.spec.stations, roles);
+                        external.solve(&request).map(|est| (est, false))
+                    }
+                };
                 let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
-                match solution {
-                    Ok(s) => {
-                        let rank_deficient = s.conditions.iter().any(|c| {
-                            c.step == handeye_solver::seed::EQ11_STEP
-                                && c.relative_min_singular_value < options.seed.rank_tol
-                        });
-                        let est = s.transforms();
-                        let e = s.errors_against(&self.truth);
+                match outcome {
+                    Ok((est, rank_deficient)) => {
+                        let e = est.errors_against(&self.truth);
                         let measured = |obs: &[Observed]| {
                             positioning(&self.rig, &model_board, &est, obs, false)
                         };
@@ -839,20 +888,20 @@ impl Experiment {
                             mean_of(&exact(&varied_obs)),
                         ];
                         if t == 0 {
-                            tables.push(table(method, &fixed, &varied));
+                            tables.push(table(name, &fixed, &varied));
                         }
                         MethodTrial {
-                            method: method.name().into(),
+                            method: name.into(),
                             metrics: Some(metrics),
                             error: None,
                             rank_deficient,
                             runtime_ms,
                         }
                     }
-                    Err(e) => MethodTrial {
-                        method: method.name().into(),
+                    Err(error) => MethodTrial {
+                        method: name.into(),
                         metrics: None,
-                        error: Some(e.to_string()),
+                        error: Some(error),
                         rank_deficient: false,
                         runtime_ms,
                     },
@@ -890,11 +939,12 @@ impl Experiment {
             .scenario
             .methods
             .iter()
-            .map(|m| {
+            .map(|&m| {
+                let m = self.scenario.method_name(m);
                 let mine: Vec<&MethodTrial> = trials
                     .iter()
                     .flat_map(|t| t.methods.iter())
-                    .filter(|r| r.method == m.name())
+                    .filter(|r| r.method == m)
                     .collect();
                 let metrics = METRICS
                     .iter()
@@ -908,7 +958,7 @@ impl Experiment {
                     })
                     .collect();
                 MethodSummary {
-                    method: m.name().into(),
+                    method: m.into(),
                     solved: mine.iter().filter(|r| r.error.is_none()).count(),
                     failed: mine.iter().filter(|r| r.error.is_some()).count(),
                     first_failure: mine.iter().find_map(|r| r.error.clone()),
@@ -1020,10 +1070,10 @@ fn positioning(
         .collect()
 }
 
-fn table(method: Method, fixed: &[Vec<f64>], varied: &[Vec<f64>]) -> PositioningTable {
+fn table(method: &str, fixed: &[Vec<f64>], varied: &[Vec<f64>]) -> PositioningTable {
     let (fixed_mm, varied_mm) = (fixed.concat(), varied.concat());
     PositioningTable {
-        method: method.name().into(),
+        method: method.into(),
         calibration_orientation: fixed.iter().filter_map(|g| GroupStats::of(g)).collect(),
         calibration_orientation_all: GroupStats::of(&fixed_mm),
         varied_orientation: varied.iter().filter_map(|g| GroupStats::of(g)).collect(),

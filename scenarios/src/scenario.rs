@@ -350,6 +350,54 @@ pub struct ScenarioFile {
     /// Pass/fail limits by method name.
     #[serde(default)]
     pub thresholds: BTreeMap<String, MethodLimits>,
+    /// Methods outside handeye, run as processes over the JSON-lines protocol
+    /// (`docs/external.md`); their names go into `methods` like built-in ones.
+    #[serde(default)]
+    pub external: Vec<ExternalSection>,
+}
+
+/// One `[[external]]` method: a program that answers calibration requests, one JSON object per
+/// line on stdin and stdout (protocol version 1, `docs/external.md`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExternalSection {
+    /// The method's name in `methods`, thresholds and reports: 1-64 lowercase letters, digits
+    /// or '-', not a built-in method's.
+    pub name: String,
+    /// The program and its arguments, run in the scenario file's folder; a relative program
+    /// path (one with a `/`) resolves against that folder, a bare name against `PATH`.
+    pub command: Vec<String>,
+    /// Seconds one request may take before the process is killed and the trial fails.
+    /// Default: 10.
+    #[serde(default = "default_timeout_s")]
+    pub timeout_s: f64,
+    /// Which stations it gets. Default: `spread`.
+    #[serde(default)]
+    pub stations: ExternalStations,
+}
+
+/// The station set an external method gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ExternalStations {
+    /// The spread stations (what the AX=XB / AX=YB methods get).
+    #[default]
+    Spread,
+    /// The seed protocol (home, translations, rotations), with their roles in the request.
+    Seed,
+}
+
+fn default_timeout_s() -> f64 {
+    10.0
+}
+
+/// A method of a scenario: built into handeye, or the scenario's `[[external]]` entry `k`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MethodId {
+    /// A built-in method.
+    BuiltIn(Method),
+    /// The `k`-th `[[external]]` method of the file.
+    External(usize),
 }
 
 fn default_seed() -> u64 {
@@ -372,7 +420,7 @@ pub struct Scenario {
     /// Where it was read from.
     pub path: PathBuf,
     /// The methods, in the file's order.
-    pub methods: Vec<Method>,
+    pub methods: Vec<MethodId>,
     /// The file's text (for locating keys in later errors).
     source: String,
 }
@@ -478,9 +526,10 @@ impl Scenario {
                 analytic: AnalyticSection::default(),
                 evaluation: EvaluationSection::default(),
                 thresholds: BTreeMap::new(),
+                external: Vec::new(),
             },
             path: PathBuf::from("<built-in reference scenario>"),
-            methods: Method::ALL.to_vec(),
+            methods: Method::ALL.map(MethodId::BuiltIn).to_vec(),
             source: String::new(),
         }
     }
@@ -707,11 +756,76 @@ fn finite3(v: &[f64; 3]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// The `[[external]]` entries: names, commands, time-outs.
+fn check_externals(
+    f: &ScenarioFile,
+    fail: &dyn Fn(&[&str], String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    for (k, e) in f.external.iter().enumerate() {
+        let key = |field: &str| format!("external.{k}.{field}");
+        let at = |field: &str, message: String| {
+            let key = key(field);
+            let path: Vec<&str> = key.split('.').collect();
+            fail(&path, message)
+        };
+        let name_ok = !e.name.is_empty()
+            && e.name.len() <= 64
+            && e.name
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-');
+        if !name_ok {
+            return Err(at(
+                "name",
+                format!(
+                    "expected 1-64 lowercase letters, digits or '-', got {:?}",
+                    e.name
+                ),
+            ));
+        }
+        if e.name.parse::<Method>().is_ok() {
+            return Err(at(
+                "name",
+                format!(
+                    "{:?} is a built-in method; give the external one another name",
+                    e.name
+                ),
+            ));
+        }
+        if f.external[..k].iter().any(|other| other.name == e.name) {
+            return Err(at("name", format!("{:?} is declared twice", e.name)));
+        }
+        if e.command.is_empty() || e.command[0].is_empty() {
+            return Err(at(
+                "command",
+                "expected the program and its arguments, e.g. [\"python3\", \"my_method.py\"]"
+                    .into(),
+            ));
+        }
+        if !(e.timeout_s > 0.0 && e.timeout_s <= 3600.0) {
+            return Err(at(
+                "timeout_s",
+                format!("expected seconds in (0, 3600], got {}", e.timeout_s),
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl Scenario {
+    /// The name of `method` (a built-in method's, or the `[[external]]` entry's).
+    pub fn method_name(&self, method: MethodId) -> &str {
+        match method {
+            MethodId::BuiltIn(m) => m.name(),
+            MethodId::External(k) => &self.file.external[k].name,
+        }
+    }
+}
+
 /// Every range and cross-key check; the methods by name.
 fn check(
     f: &ScenarioFile,
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
-) -> Result<Vec<Method>, ScenarioError> {
+) -> Result<Vec<MethodId>, ScenarioError> {
     let name_ok = !f.name.is_empty()
         && f.name.len() <= 64
         && f.name
@@ -731,18 +845,39 @@ fn check(
         f.trials,
         fail,
     )?;
+    check_externals(f, fail)?;
+    let known = || {
+        Method::ALL
+            .iter()
+            .map(|m| m.name().to_string())
+            .chain(f.external.iter().map(|e| e.name.clone()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let resolve = |name: &str| -> Option<MethodId> {
+        name.parse::<Method>()
+            .ok()
+            .map(MethodId::BuiltIn)
+            .or_else(|| {
+                f.external
+                    .iter()
+                    .position(|e| e.name == name)
+                    .map(MethodId::External)
+            })
+    };
     let methods = if f.methods.is_empty() {
-        Method::ALL.to_vec()
+        Method::ALL
+            .map(MethodId::BuiltIn)
+            .into_iter()
+            .chain((0..f.external.len()).map(MethodId::External))
+            .collect()
     } else {
         let mut out = Vec::new();
         for name in &f.methods {
-            let method: Method = name.parse().map_err(|_| {
+            let method = resolve(name).ok_or_else(|| {
                 fail(
                     &["methods"],
-                    format!(
-                        "unknown method {name:?}; expected one of {}",
-                        Method::ALL.map(Method::name).join(", ")
-                    ),
+                    format!("unknown method {name:?}; expected one of {}", known()),
                 )
             })?;
             if out.contains(&method) {
@@ -999,13 +1134,10 @@ fn check(
         fail,
     )?;
     for (name, limits) in &f.thresholds {
-        let method: Method = name.parse().map_err(|_| {
+        let method = resolve(name).ok_or_else(|| {
             fail(
                 &["thresholds", name],
-                format!(
-                    "unknown method {name:?}; expected one of {}",
-                    Method::ALL.map(Method::name).join(", ")
-                ),
+                format!("unknown method {name:?}; expected one of {}", known()),
             )
         })?;
         if !methods.contains(&method) {

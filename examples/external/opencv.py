@@ -1,0 +1,92 @@
+#!/usr/bin/env python3
+"""OpenCV 5.x's hand-eye methods as handeye external methods (protocol version 1,
+docs/external.md), one per process, selected by the first argument: tsai, park, horaud,
+andreff, daniilidis (cv2.calibrateHandEye) or shah, li (cv2.calibrateRobotWorldHandEye).
+
+Make its environment with examples/external/make-opencv-venv (OpenCV 5.1 and numpy from PyPI
+into target/external-venv); scenarios/external/opencv.toml runs every method next to handeye's.
+
+OpenCV is called as for eye-to-hand data: calibrateHandEye gets the inverted robot poses in its
+gripper-to-base slots, so its cam-to-gripper output is T_base_cam; T_ee_target is then the
+chordal mean of inv(T_base_flange_i) T_base_cam T_cam_target_i. calibrateRobotWorldHandEye gets
+T_cam_target as world-to-camera and T_base_flange as base-to-gripper; its outputs are
+inv(T_ee_target) and inv(T_base_cam).
+"""
+
+import json
+import sys
+
+import cv2
+import numpy as np
+
+HAND_EYE = {
+    "tsai": cv2.CALIB_HAND_EYE_TSAI,
+    "park": cv2.CALIB_HAND_EYE_PARK,
+    "horaud": cv2.CALIB_HAND_EYE_HORAUD,
+    "andreff": cv2.CALIB_HAND_EYE_ANDREFF,
+    "daniilidis": cv2.CALIB_HAND_EYE_DANIILIDIS,
+}
+ROBOT_WORLD = {
+    "shah": cv2.CALIB_ROBOT_WORLD_HAND_EYE_SHAH,
+    "li": cv2.CALIB_ROBOT_WORLD_HAND_EYE_LI,
+}
+
+
+def pose(r, t):
+    m = np.eye(4)
+    m[:3, :3] = r
+    m[:3, 3] = np.ravel(t)
+    return m
+
+
+def chordal_mean(poses):
+    u, _, vt = np.linalg.svd(sum(p[:3, :3] for p in poses))
+    r = u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt
+    return pose(r, np.mean([p[:3, 3] for p in poses], axis=0))
+
+
+def calibrate(method, request):
+    stations = [s for s in request["stations"] if s.get("cam_from_target") is not None]
+    if len(stations) < 3:
+        raise ValueError(f"{len(stations)} stations with a board pose; need 3")
+    robot = [np.array(s["base_from_flange"], dtype=float) for s in stations]
+    camera = [np.array(s["cam_from_target"], dtype=float) for s in stations]
+    column = lambda t: np.ascontiguousarray(t[:3, 3].reshape(3, 1))
+    rotation = lambda t: np.ascontiguousarray(t[:3, :3])
+    if method in HAND_EYE:
+        inverted = [np.linalg.inv(a) for a in robot]
+        r, t = cv2.calibrateHandEye(
+            [rotation(a) for a in inverted], [column(a) for a in inverted],
+            [rotation(b) for b in camera], [column(b) for b in camera],
+            method=HAND_EYE[method])
+        base_from_cam = pose(r, t)
+        flange_from_target = chordal_mean(
+            [np.linalg.inv(a) @ base_from_cam @ b for a, b in zip(robot, camera)])
+    else:
+        r_bw, t_bw, r_gc, t_gc = cv2.calibrateRobotWorldHandEye(
+            [rotation(b) for b in camera], [column(b) for b in camera],
+            [rotation(a) for a in robot], [column(a) for a in robot],
+            method=ROBOT_WORLD[method])
+        base_from_cam = np.linalg.inv(pose(r_gc, t_gc))
+        flange_from_target = np.linalg.inv(pose(r_bw, t_bw))
+    if not (np.all(np.isfinite(base_from_cam)) and np.all(np.isfinite(flange_from_target))):
+        raise ValueError("OpenCV returned a non-finite answer")
+    return {"base_from_cam": base_from_cam.tolist(),
+            "flange_from_target": flange_from_target.tolist()}
+
+
+def main():
+    method = sys.argv[1] if len(sys.argv) > 1 else ""
+    if method not in HAND_EYE and method not in ROBOT_WORLD:
+        sys.exit(f"usage: opencv.py {{{','.join([*HAND_EYE, *ROBOT_WORLD])}}}")
+    for line in sys.stdin:
+        try:
+            response = calibrate(method, json.loads(line))
+        except (ValueError, KeyError, cv2.error) as e:
+            response = {"error": str(e)}
+        sys.stdout.write(json.dumps(response) + "\n")
+        sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()
