@@ -2,8 +2,9 @@
 //! (`docs/external.md`): one JSON request per line on its stdin, one JSON response per line on
 //! its stdout.
 //!
-//! Each worker thread that needs the method gets a process of its own, started the first time
-//! and kept for the run; requests to one process are strictly sequential. A crash, a time-out
+//! The method's processes are a pool: a worker thread takes an idle one (or starts one the first
+//! time none is idle) for each request and gives it back, so there are at most as many as
+//! worker threads, each kept for the run; requests to one process are strictly sequential. A crash, a time-out
 //! (the process is killed), a line that is not JSON, a missing key, a non-finite number or a
 //! 3x3 block that is not a rotation fail that trial of that method with the reason, and the
 //! next request starts a fresh process. Every process is killed when the run ends.
