@@ -21,6 +21,7 @@ use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol};
 use nalgebra::Matrix4;
 use serde_json::{Value, json};
 
+use crate::calibrator::Calibrator;
 use crate::scenario::{ExternalSection, ExternalStations};
 
 /// The protocol version this runner speaks.
@@ -55,6 +56,28 @@ pub struct ExternalMethod {
     dir: PathBuf,
     idle: Mutex<Vec<Client>>,
     log: Option<Arc<Mutex<Log>>>,
+}
+
+impl Calibrator for ExternalMethod {
+    fn stations(&self) -> ExternalStations {
+        self.spec.stations
+    }
+
+    /// One request to a process of the method (see [`ExternalMethod::solve`]).
+    fn calibrate(
+        &self,
+        trial: usize,
+        data: &CalibrationData,
+        seed_roles: Option<&SeedProtocol>,
+    ) -> Result<HandEyeTransforms, String> {
+        self.solve(&request(
+            &self.spec.name,
+            trial,
+            data,
+            self.spec.stations,
+            seed_roles,
+        ))
+    }
 }
 
 /// A capped stderr log shared by the method's processes.

@@ -14,6 +14,7 @@
 #![deny(missing_docs)]
 
 pub mod bound;
+pub mod calibrator;
 pub mod external;
 pub mod observer;
 pub mod runner;

@@ -7,6 +7,7 @@
 //! stations, as many as the seed protocol has unless the file says otherwise.
 
 use std::path::Path;
+use std::sync::Arc;
 use std::time::Instant;
 
 use handeye_sim::arm::ik::IkOptions;
@@ -30,7 +31,8 @@ use rand_distr::{Distribution, Normal, StandardNormal};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::external::{self, ExternalMethod};
+use crate::calibrator::Calibrator;
+use crate::external::ExternalMethod;
 use crate::observer::{self, RendererPool, Seen, View};
 use crate::scenario::{ExternalStations, KeyValue, MethodId, Observer, Scenario, ScenarioError};
 use crate::stats::Summary;
@@ -83,6 +85,8 @@ pub struct Experiment {
     bound: Option<(SolutionSigma, SolutionSigma)>,
     /// The scenario's external methods, in `[[external]]` order.
     externals: Vec<ExternalMethod>,
+    /// Methods added from Rust, with their names.
+    library: Vec<(String, Arc<dyn Calibrator>)>,
 }
 
 /// Accepts a station only if the board shows at least `min_points` points to both cameras.
@@ -316,6 +320,7 @@ impl Experiment {
                     ExternalMethod::new(spec, scenario.path.parent().unwrap_or(Path::new(".")))
                 })
                 .collect(),
+            library: Vec::new(),
             scenario,
         })
     }
@@ -340,6 +345,59 @@ impl Experiment {
             external.check_starts()?;
         }
         Ok(())
+    }
+
+    /// Adds a method implemented in Rust under `name`, after the scenario's methods: it runs in
+    /// every trial like them. Fails when `name` is not a method name (1-64 lowercase letters,
+    /// digits or '-') or is already taken.
+    pub fn add_method(
+        &mut self,
+        name: &str,
+        method: Arc<dyn Calibrator>,
+    ) -> Result<(), ScenarioError> {
+        let valid = !name.is_empty()
+            && name.len() <= 64
+            && name
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-');
+        let taken = self
+            .scenario
+            .methods
+            .iter()
+            .any(|&m| self.method_name(m) == name)
+            || name.parse::<Method>().is_ok();
+        if !valid || taken {
+            return Err(ScenarioError {
+                file: "Experiment::add_method".into(),
+                line: 0,
+                column: 0,
+                key: name.into(),
+                message: if valid {
+                    "the name is taken by another method of the experiment".into()
+                } else {
+                    "a method name is 1-64 lowercase letters, digits or '-'".into()
+                },
+            });
+        }
+        self.scenario
+            .methods
+            .push(MethodId::Library(self.library.len()));
+        self.library.push((name.into(), method));
+        Ok(())
+    }
+
+    /// The true `base_from_cam` and `flange_from_target` of the set-up.
+    pub fn truth(&self) -> &HandEyeTransforms {
+        &self.truth
+    }
+
+    /// The name of `method` in this experiment.
+    pub fn method_name(&self, method: MethodId) -> &str {
+        match method {
+            MethodId::BuiltIn(m) => m.name(),
+            MethodId::External(k) => &self.externals[k].spec.name,
+            MethodId::Library(k) => &self.library[k].0,
+        }
     }
 
     /// Sends each external method's stderr to `dir/<method>.log` (capped at 1 MiB).
@@ -732,9 +790,8 @@ impl Experiment {
         // Only the station sets some method uses are observed (rendering is the cost).
         let seeded = |m: &MethodId| match m {
             MethodId::BuiltIn(m) => matches!(m, Method::XiePeng | Method::XiePengLs),
-            MethodId::External(k) => {
-                self.scenario.file.external[*k].stations == ExternalStations::Seed
-            }
+            MethodId::External(k) => self.externals[*k].spec.stations == ExternalStations::Seed,
+            MethodId::Library(k) => self.library[*k].1.stations() == ExternalStations::Seed,
         };
         let needs_seed = self.scenario.methods.iter().any(seeded);
         let needs_spread = self.scenario.methods.iter().any(|m| !seeded(m));
@@ -834,7 +891,7 @@ impl Experiment {
             .methods
             .iter()
             .map(|&method| {
-                let name = self.scenario.method_name(method);
+                let name = self.method_name(method);
                 let uses_seed = seeded(&method);
                 let data = if uses_seed { &seed_data } else { &spread_data };
                 let started = Instant::now();
@@ -856,11 +913,17 @@ impl Experiment {
                             .map_err(|e| e.to_string())
                     }
                     MethodId::External(k) => {
-                        let external = &self.externals[k];
                         let roles = (uses_seed && seed_complete).then_some(&self.seed.protocol);
-                        let request =
-                            external::request(name, t, data, external.spec.stations, roles);
-                        external.solve(&request).map(|est| (est, false))
+                        self.externals[k]
+                            .calibrate(t, data, roles)
+                            .map(|est| (est, false))
+                    }
+                    MethodId::Library(k) => {
+                        let roles = (uses_seed && seed_complete).then_some(&self.seed.protocol);
+                        self.library[k]
+                            .1
+                            .calibrate(t, data, roles)
+                            .map(|est| (est, false))
                     }
                 };
                 let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
@@ -940,7 +1003,7 @@ impl Experiment {
             .methods
             .iter()
             .map(|&m| {
-                let m = self.scenario.method_name(m);
+                let m = self.method_name(m);
                 let mine: Vec<&MethodTrial> = trials
                     .iter()
                     .flat_map(|t| t.methods.iter())

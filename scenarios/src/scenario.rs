@@ -398,6 +398,8 @@ pub enum MethodId {
     BuiltIn(Method),
     /// The `k`-th `[[external]]` method of the file.
     External(usize),
+    /// The `k`-th method added from Rust ([`crate::runner::Experiment::add_method`]).
+    Library(usize),
 }
 
 fn default_seed() -> u64 {
@@ -809,16 +811,6 @@ fn check_externals(
         }
     }
     Ok(())
-}
-
-impl Scenario {
-    /// The name of `method` (a built-in method's, or the `[[external]]` entry's).
-    pub fn method_name(&self, method: MethodId) -> &str {
-        match method {
-            MethodId::BuiltIn(m) => m.name(),
-            MethodId::External(k) => &self.file.external[k].name,
-        }
-    }
 }
 
 /// Every range and cross-key check; the methods by name.

@@ -5,9 +5,11 @@
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
+use crate::calibrator::Calibrator;
 use crate::runner::{Experiment, MethodSummary, RunResult};
 use crate::scenario::{Scenario, ScenarioError, set_key};
 
@@ -53,6 +55,8 @@ pub struct Sweep {
     definition_sha256: String,
     /// The sweep file's text, the base scenario's path and text: where cell messages point.
     sources: Sources,
+    /// Methods added from Rust, run in every cell.
+    library: Vec<(String, Arc<dyn Calibrator>)>,
 }
 
 /// The texts a sweep was built from, for placing a cell's message in the file the user wrote.
@@ -339,7 +343,17 @@ impl Sweep {
             base_sha256: sha256_hex(base_text.as_bytes()),
             definition_sha256: sha256_hex(&definition),
             sources: sources_of(&text_of_sweep, &base_path, &base_text),
+            library: Vec::new(),
         })
+    }
+
+    /// Adds a method implemented in Rust to every cell (see
+    /// [`Experiment::add_method`]); its name becomes part of the sweep's definition, so a resume
+    /// or merge with other methods is refused.
+    pub fn add_method(&mut self, name: &str, method: Arc<dyn Calibrator>) {
+        self.definition_sha256 =
+            sha256_hex(format!("{}+{name}", self.definition_sha256).as_bytes());
+        self.library.push((name.into(), method));
     }
 
     /// The cells' implausible values (see [`Scenario::unit_warnings`]), placed in the sweep file
@@ -445,8 +459,13 @@ impl Sweep {
             .collect();
         for (n, &index) in todo.iter().enumerate() {
             let (values, scenario) = &self.cells[index];
-            let experiment = Experiment::new(scenario.clone(), None, None)
+            let mut experiment = Experiment::new(scenario.clone(), None, None)
                 .map_err(|e| std::io::Error::other(e.to_string()))?;
+            for (name, method) in &self.library {
+                experiment
+                    .add_method(name, method.clone())
+                    .map_err(|e| std::io::Error::other(e.to_string()))?;
+            }
             let result = experiment.run(&|| {});
             on_cell(index, &experiment, &result)?;
             let record = CellRecord {

@@ -177,6 +177,73 @@ fn studies_load_and_cells_select_a_subset() {
     assert!(err.to_string().contains("not in the grid"), "{err}");
 }
 
+/// A method that answers the truth it is given: what a library method's results look like.
+struct Oracle(handeye_solver::HandEyeTransforms);
+
+impl handeye_scenarios::calibrator::Calibrator for Oracle {
+    fn calibrate(
+        &self,
+        _trial: usize,
+        _data: &handeye_solver::CalibrationData,
+        _seed_roles: Option<&handeye_solver::SeedProtocol>,
+    ) -> Result<handeye_solver::HandEyeTransforms, String> {
+        Ok(self.0)
+    }
+}
+
+/// Methods added from Rust run in every trial and every sweep cell with the built-in ones'
+/// metrics (the truth scores 0 error); a taken or malformed name is refused.
+fn library_methods_run_in_experiments_and_sweeps() {
+    use std::sync::Arc;
+    let scenario = Scenario::load(&path("ci/analytic-exact-robot.toml")).unwrap();
+    let mut experiment = Experiment::new(scenario, None, Some(2)).unwrap();
+    let truth = *experiment.truth();
+    experiment
+        .add_method("oracle", Arc::new(Oracle(truth)))
+        .unwrap();
+    assert!(
+        experiment
+            .add_method("oracle", Arc::new(Oracle(truth)))
+            .is_err()
+    );
+    assert!(
+        experiment
+            .add_method("tsai-lenz", Arc::new(Oracle(truth)))
+            .is_err()
+    );
+    assert!(
+        experiment
+            .add_method("Bad Name", Arc::new(Oracle(truth)))
+            .is_err()
+    );
+    let result = experiment.run(&|| {});
+    let oracle = result
+        .summaries
+        .iter()
+        .find(|s| s.method == "oracle")
+        .unwrap();
+    assert_eq!(oracle.solved, 2);
+    assert!(oracle.metrics[0].1.as_ref().unwrap().max < 1e-9);
+
+    let mut sweep =
+        handeye_scenarios::sweep::Sweep::load(&path("studies/pixel-noise.toml")).unwrap();
+    let before = sweep.manifest((0, 1)).definition_sha256;
+    sweep.add_method("oracle", Arc::new(Oracle(truth)));
+    assert_ne!(sweep.manifest((0, 1)).definition_sha256, before);
+    let dir = std::env::temp_dir().join(format!("handeye-library-sweep-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let cells = std::cell::RefCell::new(Vec::new());
+    sweep
+        .run(&dir, (0, 5), &|_, _| {}, &|_, _, result| {
+            cells
+                .borrow_mut()
+                .push(result.summaries.iter().any(|s| s.method == "oracle"));
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(*cells.borrow(), vec![true]);
+}
+
 fn main() -> std::process::ExitCode {
     let args = libtest_mimic::Arguments::from_args();
     let mut ci: Vec<PathBuf> = std::fs::read_dir(path("ci"))
@@ -200,7 +267,7 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 5] = [
+    let checks: [(&str, fn()); 6] = [
         (
             "rendered_and_analytic_observers_agree_within_15_percent",
             rendered_and_analytic_observers_agree_within_15_percent,
@@ -214,6 +281,10 @@ fn main() -> std::process::ExitCode {
         (
             "studies_load_and_cells_select_a_subset",
             studies_load_and_cells_select_a_subset,
+        ),
+        (
+            "library_methods_run_in_experiments_and_sweeps",
+            library_methods_run_in_experiments_and_sweeps,
         ),
     ];
     trials.extend(checks.map(|(name, check)| {

@@ -1,0 +1,57 @@
+//! A method of your own, written in Rust, run by handeye as a library next to the built-in
+//! methods: `cargo run --release -p handeye-scenarios --example library_method`.
+//!
+//! The method here is "tsai-then-ml": Tsai-Lenz's closed form, then maximum-likelihood
+//! refinement on the stereo reprojection error started from it. It implements
+//! [`Calibrator`], is added to the experiment of a shipped scenario next to `tsai-lenz`, and the
+//! example asserts what the run shows: starting from Tsai-Lenz, the refinement beats Tsai-Lenz.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // an example fails by panicking
+
+use std::path::Path;
+use std::sync::Arc;
+
+use handeye_scenarios::calibrator::Calibrator;
+use handeye_scenarios::runner::Experiment;
+use handeye_scenarios::scenario::Scenario;
+use handeye_solver::{CalibrationData, HandEyeTransforms, Method, SeedProtocol, SolveOptions};
+
+/// Tsai-Lenz, refined by maximum likelihood.
+struct TsaiThenMl;
+
+impl Calibrator for TsaiThenMl {
+    fn calibrate(
+        &self,
+        _trial: usize,
+        data: &CalibrationData,
+        _seed_roles: Option<&SeedProtocol>,
+    ) -> Result<HandEyeTransforms, String> {
+        let options = SolveOptions {
+            refine_from: Some(Method::TsaiLenz),
+            ..SolveOptions::default()
+        };
+        handeye_solver::calibrate(Method::MlRefine, data, &options)
+            .map(|s| s.transforms())
+            .map_err(|e| e.to_string())
+    }
+}
+
+fn main() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("ci/analytic-exact-robot.toml");
+    let scenario = Scenario::load(&path).expect("the shipped scenario loads");
+    let mut experiment = Experiment::new(scenario, None, Some(8)).expect("a valid set-up");
+    experiment
+        .add_method("tsai-then-ml", Arc::new(TsaiThenMl))
+        .expect("a free method name");
+    let result = experiment.run(&|| {});
+    let median_rot = |name: &str| {
+        let s = result.summaries.iter().find(|s| s.method == name).unwrap();
+        s.metrics[0].1.as_ref().unwrap().median
+    };
+    let (tsai, ours) = (median_rot("tsai-lenz"), median_rot("tsai-then-ml"));
+    println!(
+        "median rotation error of T_base_cam over {} trials: tsai-lenz {tsai:.5} deg, \
+         tsai-then-ml {ours:.5} deg",
+        result.trials
+    );
+    assert!(ours < tsai, "the refinement must beat its start");
+}
