@@ -15,6 +15,7 @@ use crate::console::{Progress, out, outln};
 mod calibrate;
 mod console;
 mod detect;
+mod offline;
 mod output;
 mod poses;
 mod run;
@@ -158,6 +159,45 @@ enum Command {
         #[arg(long)]
         partial: bool,
     },
+    /// Write every trial's request for a method that cannot run as a process: OUT/<name>/
+    /// requests.jsonl (one protocol-1 request per line, docs/external.md) and per trial
+    /// trial-NNNN/{robot.csv, camera.csv, poses.csv, truth.json}, the pose streams and truth
+    /// `calibrate` reads. Solve them offline, then `handeye score`.
+    Export {
+        /// Scenario file.
+        scenario: PathBuf,
+        /// The method's name (the scenario's [[external]] entry of that name, or a new one).
+        #[arg(long)]
+        method: String,
+        /// Which stations a method not declared in the scenario gets.
+        #[arg(long, value_enum, default_value_t = StationsArg::Spread)]
+        stations: StationsArg,
+        /// Output folder.
+        #[arg(long, default_value = "out/export")]
+        out: PathBuf,
+        /// Override the file's number of trials.
+        #[arg(long)]
+        trials: Option<usize>,
+    },
+    /// Score estimates computed offline exactly as `run` scores a live method: FILE has one
+    /// response per line with its `trial` and `method`; writes what `run` writes, with its exit
+    /// codes.
+    Score {
+        /// Scenario file (the one the requests were exported from).
+        scenario: PathBuf,
+        /// The estimates (JSON lines).
+        #[arg(long)]
+        estimates: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Override the file's number of trials.
+        #[arg(long)]
+        trials: Option<usize>,
+        /// Also write the thresholds as JUnit XML here.
+        #[arg(long)]
+        junit: Option<PathBuf>,
+    },
     /// Check pose data for the usual mistakes (inverted robot or camera poses, eye-in-hand data,
     /// quaternion order, millimetres, a shifted pairing, degenerate motions) and say which fix
     /// makes it consistent. Exit 0 when consistent, 1 when a mistake was found, 2 for bad input.
@@ -242,6 +282,15 @@ impl PoseArgs {
             },
         )
     }
+}
+
+/// An exported method's station set on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum StationsArg {
+    /// The spread stations.
+    Spread,
+    /// The seed protocol.
+    Seed,
 }
 
 /// Motion pairs on the command line.
@@ -342,6 +391,41 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 trials,
                 threads,
                 junit,
+                estimates: None,
+            };
+            Ok(match run::run(&options)? {
+                run::Outcome::Passed => ExitCode::SUCCESS,
+                run::Outcome::Failed => ExitCode::from(1),
+            })
+        }
+        Command::Export {
+            scenario,
+            method,
+            stations,
+            out,
+            trials,
+        } => {
+            let stations = match stations {
+                StationsArg::Spread => handeye_scenarios::scenario::ExternalStations::Spread,
+                StationsArg::Seed => handeye_scenarios::scenario::ExternalStations::Seed,
+            };
+            offline::export(&scenario, &out, trials, &method, stations).map(|()| ExitCode::SUCCESS)
+        }
+        Command::Score {
+            scenario,
+            estimates,
+            out,
+            trials,
+            junit,
+        } => {
+            let options = run::RunOptions {
+                files: vec![scenario],
+                out,
+                observer: None,
+                trials,
+                threads: None,
+                junit,
+                estimates: Some(estimates),
             };
             Ok(match run::run(&options)? {
                 run::Outcome::Passed => ExitCode::SUCCESS,

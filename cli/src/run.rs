@@ -33,6 +33,8 @@ pub struct RunOptions {
     pub threads: Option<usize>,
     /// JUnit file.
     pub junit: Option<PathBuf>,
+    /// Estimates computed offline (`handeye score`) to score in place of their methods.
+    pub estimates: Option<PathBuf>,
 }
 
 /// Loads every file first (so bad input stops the run before any work), then runs each.
@@ -48,6 +50,11 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
             Experiment::new(scenario, options.observer, options.trials)
         })
         .collect::<Result<Vec<_>, _>>()?;
+    if let Some(file) = &options.estimates {
+        for experiment in &mut experiments {
+            crate::offline::replay(experiment, file)?;
+        }
+    }
     preflight(&mut experiments, options)?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = options.threads {

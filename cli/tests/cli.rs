@@ -1422,3 +1422,118 @@ fn an_external_method_matches_its_built_in_twin_on_any_thread_count() {
         }
     }
 }
+
+/// Export, an offline client, score: the requests of `scenarios/external/minimal.toml` written
+/// by `handeye export`, solved by minimal.py outside handeye, and scored by `handeye score` give
+/// the live run's summary.json and trials.csv byte for byte; the exported pose streams are what
+/// `calibrate` reads. A built-in method's name in the estimates is refused.
+#[test]
+fn export_offline_and_score_equal_the_live_run() {
+    let scenario = repo("scenarios/external/minimal.toml");
+    let scenario = scenario.to_str().unwrap();
+    let out = scratch("offline");
+    let d = |p: &str| out.join(p).to_str().unwrap().to_string();
+    let live = handeye(&["run", scenario, "--out", &d("live")]);
+    assert_eq!(
+        live.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&live.stderr)
+    );
+    let export = handeye(&[
+        "export",
+        scenario,
+        "--method",
+        "minimal",
+        "--out",
+        &d("export"),
+    ]);
+    assert_eq!(
+        export.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&export.stderr)
+    );
+    let offline = "import json, sys\n\
+                   sys.path.insert(0, sys.argv[1])\n\
+                   import minimal\n\
+                   for line in open(sys.argv[2]):\n    \
+                       req = json.loads(line)\n    \
+                       resp = minimal.calibrate(req)\n    \
+                       resp.update(trial=req['trial'], method=req['method'])\n    \
+                       print(json.dumps(resp))\n";
+    let solved = Command::new("python3")
+        .args([
+            "-c",
+            offline,
+            repo("examples/external").to_str().unwrap(),
+            &d("export/external-minimal/requests.jsonl"),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        solved.status.success(),
+        "{}",
+        String::from_utf8_lossy(&solved.stderr)
+    );
+    std::fs::write(out.join("estimates.jsonl"), &solved.stdout).unwrap();
+    let score = handeye(&[
+        "score",
+        scenario,
+        "--estimates",
+        &d("estimates.jsonl"),
+        "--out",
+        &d("score"),
+    ]);
+    assert_eq!(
+        score.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&score.stderr)
+    );
+    for file in ["summary.json", "trials.csv"] {
+        let a = std::fs::read(out.join("live/external-minimal").join(file)).unwrap();
+        let b = std::fs::read(out.join("score/external-minimal").join(file)).unwrap();
+        assert!(
+            a == b,
+            "{file} differs between the live run and export + score"
+        );
+    }
+    let trial = d("export/external-minimal/trial-0000");
+    let calibrated = handeye(&[
+        "calibrate",
+        "--robot",
+        &format!("{trial}/robot.csv"),
+        "--camera",
+        &format!("{trial}/camera.csv"),
+        "--truth",
+        &format!("{trial}/truth.json"),
+        "--method",
+        "park-martin",
+        "--output",
+        "json",
+    ]);
+    let json = json_of(&calibrated);
+    assert!(
+        json["results"][0]["errors"]["base_cam_rot_deg"]
+            .as_f64()
+            .unwrap()
+            < 0.5,
+        "{json}"
+    );
+    let built_in = out.join("built-in.jsonl");
+    std::fs::write(
+        &built_in,
+        "{\"trial\": 0, \"method\": \"tsai-lenz\", \"error\": \"x\"}\n",
+    )
+    .unwrap();
+    let r = handeye(&[
+        "score",
+        scenario,
+        "--estimates",
+        built_in.to_str().unwrap(),
+        "--out",
+        &d("x"),
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+}

@@ -232,8 +232,9 @@ fn exchange(client: &mut Client, request: &Value, timeout_s: f64) -> Result<Stri
     }
 }
 
-/// A response line: the two transforms, or the method's own error.
-fn parse_response(line: &str) -> Result<HandEyeTransforms, String> {
+/// A response line: the two transforms, or the method's own error, checked as a live response
+/// is (keys, finite numbers, rotations to 1e-6). Keys it does not know are ignored.
+pub fn parse_response(line: &str) -> Result<HandEyeTransforms, String> {
     let value: Value = serde_json::from_str(line).map_err(|e| {
         let shown: String = line.chars().take(80).collect();
         format!("the response is not JSON ({e}): {shown:?}")

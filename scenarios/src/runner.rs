@@ -87,6 +87,8 @@ pub struct Experiment {
     externals: Vec<ExternalMethod>,
     /// Methods added from Rust, with their names.
     library: Vec<(String, Arc<dyn Calibrator>)>,
+    /// Per external method, what answers in its place (`replace_method`), if anything.
+    replacements: Vec<Option<Arc<dyn Calibrator>>>,
 }
 
 /// Accepts a station only if the board shows at least `min_points` points to both cameras.
@@ -321,6 +323,7 @@ impl Experiment {
                 })
                 .collect(),
             library: Vec::new(),
+            replacements: vec![None; f.external.len()],
             scenario,
         })
     }
@@ -341,8 +344,10 @@ impl Experiment {
                 )
             })?;
         }
-        for external in &self.externals {
-            external.check_starts()?;
+        for (external, replacement) in self.externals.iter().zip(&self.replacements) {
+            if replacement.is_none() {
+                external.check_starts()?;
+            }
         }
         Ok(())
     }
@@ -384,6 +389,35 @@ impl Experiment {
             .push(MethodId::Library(self.library.len()));
         self.library.push((name.into(), method));
         Ok(())
+    }
+
+    /// Answers the requests of the scenario's external method `name` with `method` instead of
+    /// its command (which is then never started): how `handeye export` records the requests
+    /// and `handeye score` replays answers computed offline. Fails when the scenario has no
+    /// external method of that name.
+    pub fn replace_method(
+        &mut self,
+        name: &str,
+        method: Arc<dyn Calibrator>,
+    ) -> Result<(), ScenarioError> {
+        let k = self
+            .externals
+            .iter()
+            .position(|e| e.spec.name == name)
+            .ok_or_else(|| ScenarioError {
+                file: self.scenario.path.display().to_string(),
+                line: 0,
+                column: 0,
+                key: name.into(),
+                message: "the scenario has no [[external]] method of this name".into(),
+            })?;
+        self.replacements[k] = Some(method);
+        Ok(())
+    }
+
+    /// Whether the scenario declares the external method `name`.
+    pub fn has_external(&self, name: &str) -> bool {
+        self.externals.iter().any(|e| e.spec.name == name)
     }
 
     /// The true `base_from_cam` and `flange_from_target` of the set-up.
@@ -914,9 +948,11 @@ impl Experiment {
                     }
                     MethodId::External(k) => {
                         let roles = (uses_seed && seed_complete).then_some(&self.seed.protocol);
-                        self.externals[k]
-                            .calibrate(t, data, roles)
-                            .map(|est| (est, false))
+                        match &self.replacements[k] {
+                            Some(replacement) => replacement.calibrate(t, data, roles),
+                            None => self.externals[k].calibrate(t, data, roles),
+                        }
+                        .map(|est| (est, false))
                     }
                     MethodId::Library(k) => {
                         let roles = (uses_seed && seed_complete).then_some(&self.seed.protocol);

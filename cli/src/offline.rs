@@ -1,0 +1,234 @@
+//! `handeye export` and `handeye score`: a method that cannot run as a process gets every
+//! trial's request (and the pose streams `calibrate` reads) as files, is solved offline, and its
+//! answers are scored exactly as a live run would score them.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use anyhow::{Context, Result, bail};
+use handeye_scenarios::calibrator::Calibrator;
+use handeye_scenarios::external::{parse_response, request};
+use handeye_scenarios::runner::Experiment;
+use handeye_scenarios::scenario::{ExternalStations, Scenario};
+use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol};
+use serde_json::Value;
+
+use crate::console::{Progress, outln};
+use crate::output::write_file;
+
+/// Records each trial's request instead of solving it.
+struct Recorder {
+    name: String,
+    stations: ExternalStations,
+    recorded: Mutex<BTreeMap<usize, (Value, CalibrationData)>>,
+}
+
+impl Calibrator for Recorder {
+    fn stations(&self) -> ExternalStations {
+        self.stations
+    }
+
+    fn calibrate(
+        &self,
+        trial: usize,
+        data: &CalibrationData,
+        seed_roles: Option<&SeedProtocol>,
+    ) -> Result<HandEyeTransforms, String> {
+        let r = request(&self.name, trial, data, self.stations, seed_roles);
+        if let Ok(mut recorded) = self.recorded.lock() {
+            recorded.insert(trial, (r, data.clone()));
+        }
+        Err("exported for offline solving".into())
+    }
+}
+
+/// A method's answers by trial: the transforms, or why there are none.
+type Answers = BTreeMap<usize, Result<HandEyeTransforms, String>>;
+
+/// Answers recorded offline, by trial.
+struct Replay {
+    answers: Answers,
+    file: PathBuf,
+}
+
+impl Calibrator for Replay {
+    fn calibrate(
+        &self,
+        trial: usize,
+        _data: &CalibrationData,
+        _seed_roles: Option<&SeedProtocol>,
+    ) -> Result<HandEyeTransforms, String> {
+        self.answers.get(&trial).cloned().unwrap_or_else(|| {
+            Err(format!(
+                "no estimate for trial {trial} in {}",
+                self.file.display()
+            ))
+        })
+    }
+}
+
+/// `handeye export`: for the method `method` (the scenario's `[[external]]` entry of that name,
+/// or a new name with `stations`), every trial's request as one line of
+/// `OUT/<name>/requests.jsonl`, and per trial `trial-NNNN/` with the pose streams `calibrate`
+/// reads (`robot.csv` + `camera.csv`, KinHEC's layout; `poses.csv`, merged) and `truth.json`.
+pub fn export(
+    file: &Path,
+    out: &Path,
+    trials: Option<usize>,
+    method: &str,
+    stations: ExternalStations,
+) -> Result<()> {
+    let scenario = Scenario::load(file)?;
+    let declared = scenario.file.external.iter().find(|e| e.name == method);
+    let stations = declared.map_or(stations, |e| e.stations);
+    let mut experiment = Experiment::new(scenario, None, trials)?;
+    let recorder = Arc::new(Recorder {
+        name: method.into(),
+        stations,
+        recorded: Mutex::new(BTreeMap::new()),
+    });
+    if experiment.has_external(method) {
+        experiment.replace_method(method, recorder.clone())?;
+    } else {
+        experiment.add_method(method, recorder.clone())?;
+    }
+    experiment
+        .preflight()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+    let progress = Progress::new(
+        format!("export {}", experiment.scenario.file.name),
+        experiment.trials as u64,
+        "trials",
+    )?;
+    experiment.run(&|| progress.inc());
+    progress.finish();
+    let dir = out.join(&experiment.scenario.file.name);
+    let recorded = recorder
+        .recorded
+        .lock()
+        .map_err(|_| anyhow::anyhow!("a trial panicked"))?;
+    let mut lines = String::new();
+    let truth = experiment.truth();
+    for (trial, (r, data)) in recorded.iter() {
+        let _ = writeln!(lines, "{r}");
+        let trial_dir = dir.join(format!("trial-{trial:04}"));
+        write_streams(&trial_dir, data)?;
+        let truth_json = serde_json::json!({
+            "X_matrix": rows(&truth.flange_from_target),
+            "Y_matrix": rows(&truth.base_from_cam),
+        });
+        write_file(&trial_dir.join("truth.json"), format!("{truth_json:#}\n"))?;
+    }
+    write_file(&dir.join("requests.jsonl"), lines)?;
+    outln!(
+        "{} requests for {method} in {}; per trial the pose streams and the truth in {}",
+        recorded.len(),
+        dir.join("requests.jsonl").display(),
+        dir.join("trial-NNNN").display()
+    );
+    Ok(())
+}
+
+fn rows(pose: &Pose) -> Vec<Vec<f64>> {
+    pose.to_homogeneous()
+        .row_iter()
+        .map(|r| r.iter().copied().collect())
+        .collect()
+}
+
+/// Translation (metres) and quaternion (w, x, y, z) of a pose as CSV cells.
+fn cells(pose: &Pose) -> String {
+    let (t, q) = (pose.translation.vector, pose.rotation.quaternion());
+    format!("{},{},{},{},{},{},{}", t.x, t.y, t.z, q.w, q.i, q.j, q.k)
+}
+
+/// `robot.csv`, `camera.csv` (KinHEC's export layout) and `poses.csv` (merged) of one trial's
+/// stations; a station without a board pose has empty camera cells (`calibrate` skips it).
+fn write_streams(dir: &Path, data: &CalibrationData) -> Result<()> {
+    let names = |prefix: &str| {
+        ["px", "py", "pz", "qw", "qx", "qy", "qz"]
+            .map(|c| format!("{prefix}_{c}"))
+            .join(",")
+    };
+    let boards: Vec<Option<Pose>> = match data.pose_pairs() {
+        Ok(pairs) if pairs.len() == data.stations.len() => {
+            pairs.into_iter().map(|p| Some(p.cam_from_target)).collect()
+        }
+        _ => vec![None; data.stations.len()],
+    };
+    let (robot_cols, camera_cols) = (names("base_ee_meas"), names("cam_target_meas"));
+    let mut robot = format!("t,{robot_cols}\n");
+    let mut camera = format!("t,{camera_cols}\n");
+    let mut merged = format!("frame,t,{robot_cols},{camera_cols}\n");
+    for (i, (station, board)) in data.stations.iter().zip(&boards).enumerate() {
+        let r = cells(&station.base_from_flange);
+        let c = board.as_ref().map_or(",,,,,,".into(), cells);
+        let _ = writeln!(robot, "{i}.0,{r}");
+        let _ = writeln!(camera, "{i}.0,{c}");
+        let _ = writeln!(merged, "{i},{i}.0,{r},{c}");
+    }
+    write_file(&dir.join("robot.csv"), robot)?;
+    write_file(&dir.join("camera.csv"), camera)?;
+    write_file(&dir.join("poses.csv"), merged)
+}
+
+/// Reads `handeye score`'s estimates: one response per line with its `trial` and `method`;
+/// per method the answers by trial. Bad lines are errors naming the file and line.
+pub fn read_estimates(file: &Path) -> Result<BTreeMap<String, Answers>> {
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let mut out: BTreeMap<String, Answers> = BTreeMap::new();
+    for (n, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let at = || format!("{}:{}", file.display(), n + 1);
+        let value: Value =
+            serde_json::from_str(line).with_context(|| format!("{}: not JSON", at()))?;
+        let trial = value
+            .get("trial")
+            .and_then(Value::as_u64)
+            .with_context(|| format!("{}: no whole-number `trial`", at()))?;
+        let method = value
+            .get("method")
+            .and_then(Value::as_str)
+            .with_context(|| format!("{}: no `method` name", at()))?;
+        let answers = out.entry(method.to_string()).or_default();
+        if answers
+            .insert(trial as usize, parse_response(line))
+            .is_some()
+        {
+            bail!("{}: a second estimate of trial {trial} for {method}", at());
+        }
+    }
+    if out.is_empty() {
+        bail!("{}: no estimates", file.display());
+    }
+    Ok(out)
+}
+
+/// Puts the estimates of `file` in place of their methods in `experiment`: a method the
+/// scenario declares as `[[external]]` is replaced (its command is not run), any other new name
+/// is added; a built-in name is an error.
+pub fn replay(experiment: &mut Experiment, file: &Path) -> Result<()> {
+    for (method, answers) in read_estimates(file)? {
+        let replay = Arc::new(Replay {
+            answers,
+            file: file.to_path_buf(),
+        });
+        if method.parse::<handeye_solver::Method>().is_ok() {
+            bail!(
+                "{}: `{method}` is a built-in method; estimates are for methods outside handeye",
+                file.display()
+            );
+        }
+        if experiment.has_external(&method) {
+            experiment.replace_method(&method, replay)?;
+        } else {
+            experiment.add_method(&method, replay)?;
+        }
+    }
+    Ok(())
+}
