@@ -6,9 +6,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
+use handeye_scenarios::external::rows;
 use handeye_solver::robust::{RobustOptions, calibrate_robust, station_residuals};
 use handeye_solver::{
-    CalibrationData, HandEyeSolution, HandEyeTransforms, Method, PairPolicy, Pose, PosePair,
+    CalibrationData, HandEyeSolution, HandEyeTransforms, Method, PairPolicy, PosePair,
     SolveOptions, calibrate_from_poses,
 };
 use serde_json::{Value, json};
@@ -131,13 +132,6 @@ fn median_residual_mm(pairs: &[PosePair], solution: &HandEyeSolution) -> Option<
     let mut r = station_residuals(pairs, &solution.transforms(), 0.5);
     r.sort_by(f64::total_cmp);
     r.get(r.len() / 2).map(|m| m * 1e3)
-}
-
-fn rows(pose: &Pose) -> Vec<Vec<f64>> {
-    pose.to_homogeneous()
-        .row_iter()
-        .map(|r| r.iter().copied().collect())
-        .collect()
 }
 
 /// Detects the board in every frame's stereo pair: the observations (for the methods that need

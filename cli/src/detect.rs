@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use handeye_scenarios::external::rows;
 use handeye_solver::StereoRig;
 use handeye_solver::detect::io::{read_png, read_rig};
 use handeye_solver::detect::{DetectorOptions, DotGrid, detect_stereo};
@@ -92,12 +93,4 @@ pub fn detect(left: &Path, right: &Path, rig: Option<&Path>, out: &Path) -> Resu
         .with_context(|| format!("cannot write {}", out.display()))?;
     outln!("wrote {}", out.display());
     Ok(())
-}
-
-/// A pose as its 4 x 4 homogeneous matrix, row by row.
-fn rows(pose: &handeye_solver::Pose) -> Vec<Vec<f64>> {
-    pose.to_homogeneous()
-        .row_iter()
-        .map(|r| r.iter().copied().collect())
-        .collect()
 }

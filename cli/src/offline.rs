@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::{Context, Result, bail};
 use handeye_scenarios::calibrator::Calibrator;
-use handeye_scenarios::external::{parse_response, request};
+use handeye_scenarios::external::{parse_response, request, rows};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::{ExternalStations, Scenario};
 use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol};
@@ -129,13 +129,6 @@ pub fn export(
         dir.join("trial-NNNN").display()
     );
     Ok(())
-}
-
-fn rows(pose: &Pose) -> Vec<Vec<f64>> {
-    pose.to_homogeneous()
-        .row_iter()
-        .map(|r| r.iter().copied().collect())
-        .collect()
 }
 
 /// Translation (metres) and quaternion (w, x, y, z) of a pose as CSV cells.

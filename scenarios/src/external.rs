@@ -273,8 +273,8 @@ pub fn parse_response(line: &str) -> Result<HandEyeTransforms, String> {
     })
 }
 
-/// Rows of a pose's 4x4 matrix.
-fn rows(pose: &Pose) -> Vec<Vec<f64>> {
+/// A pose as the protocol writes it: the rows of its 4x4 matrix (metres).
+pub fn rows(pose: &Pose) -> Vec<Vec<f64>> {
     pose.to_homogeneous()
         .row_iter()
         .map(|r| r.iter().copied().collect())
