@@ -360,11 +360,7 @@ impl Experiment {
         name: &str,
         method: Arc<dyn Calibrator>,
     ) -> Result<(), ScenarioError> {
-        let valid = !name.is_empty()
-            && name.len() <= 64
-            && name
-                .chars()
-                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-');
+        let valid = crate::scenario::is_method_name(name);
         let taken = self
             .scenario
             .methods

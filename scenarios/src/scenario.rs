@@ -758,6 +758,15 @@ fn finite3(v: &[f64; 3]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// Whether `name` can name a method: 1-64 lowercase letters, digits or '-'.
+pub(crate) fn is_method_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.len() <= 64
+        && name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-')
+}
+
 /// The `[[external]]` entries: names, commands, time-outs.
 fn check_externals(
     f: &ScenarioFile,
@@ -770,12 +779,7 @@ fn check_externals(
             let path: Vec<&str> = key.split('.').collect();
             fail(&path, message)
         };
-        let name_ok = !e.name.is_empty()
-            && e.name.len() <= 64
-            && e.name
-                .chars()
-                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-');
-        if !name_ok {
+        if !is_method_name(&e.name) {
             return Err(at(
                 "name",
                 format!(
