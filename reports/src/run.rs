@@ -686,25 +686,24 @@ pub fn sweep_markdown(
             }
             out.push('\n');
         }
-        let _ = write!(out, "| Cramer-Rao bound (RMS) |");
-        for r in records {
-            match r.cramer_rao {
-                Some(b) => {
-                    let _ = write!(out, " {:.*} |", digits, [b.0, b.1][metric]);
+        type Bound = fn(&handeye_scenarios::sweep::CellRecord) -> Option<(f64, f64)>;
+        let bounds: [(&str, Bound); 2] = [
+            ("Cramer-Rao bound (RMS)", |r| r.cramer_rao),
+            ("Cramer-Rao: implied median", |r| r.cramer_rao_median),
+        ];
+        for (row, bound) in bounds {
+            let _ = write!(out, "| {row} |");
+            for r in records {
+                match bound(r) {
+                    Some(b) => {
+                        let _ = write!(out, " {:.*} |", digits, [b.0, b.1][metric]);
+                    }
+                    None => out.push_str(" - |"),
                 }
-                None => out.push_str(" - |"),
             }
+            out.push('\n');
         }
-        let _ = write!(out, "\n| Cramer-Rao: implied median |");
-        for r in records {
-            match r.cramer_rao_median {
-                Some(b) => {
-                    let _ = write!(out, " {:.*} |", digits, [b.0, b.1][metric]);
-                }
-                None => out.push_str(" - |"),
-            }
-        }
-        let _ = write!(out, "\n| pixel sigma (px) |");
+        let _ = write!(out, "| pixel sigma (px) |");
         for r in records {
             let _ = write!(out, " {:.4} |", r.pixel_sigma_px);
         }
