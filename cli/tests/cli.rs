@@ -1371,6 +1371,58 @@ fn faulty_external_methods_fail_their_trials_and_never_hang_the_run() {
     );
 }
 
+/// An external method in a sweep: every cell runs it (its rows in cells.csv), and each cell
+/// keeps the method's stderr in `cell-K/external/<method>.log`.
+#[test]
+fn external_methods_run_in_every_sweep_cell_with_their_own_logs() {
+    let clients = repo("cli/tests/external/clients.py");
+    let scenario = external_scenario(
+        "sweep-external",
+        2,
+        &[(
+            "noisy",
+            &["python3", clients.to_str().unwrap(), "stderr"],
+            5.0,
+        )],
+    );
+    let sweep = scratch("sweep-external-study.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "name = \"sweep-external\"\nscenario = {:?}\n\n[[axis]]\nkey = \
+             \"analytic.pixel_sigma_px\"\nvalues = [0.1, 0.2]\n",
+            scenario.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let out = scratch("sweep-external-out");
+    let r = handeye(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let dir = out.join("sweep-external");
+    let csv = std::fs::read_to_string(dir.join("cells.csv")).unwrap();
+    assert_eq!(
+        csv.lines().filter(|l| l.contains(",noisy,")).count(),
+        2,
+        "{csv}"
+    );
+    for cell in 0..2 {
+        let log = dir.join(format!("cell-{cell}/external/noisy.log"));
+        // Two requests, 200 kB of stderr each.
+        let len = std::fs::metadata(&log).unwrap().len();
+        assert!(len >= 400_000, "{}: {len} bytes", log.display());
+    }
+}
+
 /// An external method through `handeye run`: examples/external/minimal.py (Park-Martin in plain
 /// Python) gives park-martin's errors in every trial, and summary.json and trials.csv are
 /// byte-identical on 1 and 2 threads.
@@ -1420,6 +1472,68 @@ fn an_external_method_matches_its_built_in_twin_on_any_thread_count() {
         for (x, y) in a.iter().zip(b) {
             assert!((x - y).abs() < 1e-6, "park-martin {a:?} vs minimal {b:?}");
         }
+    }
+}
+
+/// OpenCV 5.1 through the protocol (`scenarios/external/opencv.toml`, the environment made by
+/// `examples/external/make-opencv-venv`, which `scripts/test` runs): each of OpenCV's seven
+/// methods gives its handeye twin's errors (all eight metrics) in every trial, to the precision
+/// of trials.csv.
+#[test]
+fn opencv_through_the_protocol_equals_the_handeye_baselines_in_every_trial() {
+    let python = repo("target/external-venv/bin/python");
+    assert!(
+        python.exists(),
+        "{} is missing: run examples/external/make-opencv-venv (scripts/test does)",
+        python.display()
+    );
+    let out = scratch("opencv");
+    let r = handeye(&[
+        "run",
+        repo("scenarios/external/opencv.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("external-opencv/trials.csv")).unwrap();
+    let metrics = |method: &str| -> Vec<Vec<f64>> {
+        csv.lines()
+            .filter(|l| l.split(',').nth(1) == Some(method))
+            .map(|l| {
+                assert!(l.contains(",ok,"), "{l}");
+                l.split(',')
+                    .skip(6)
+                    .take(8)
+                    .map(|v| v.parse().unwrap())
+                    .collect()
+            })
+            .collect()
+    };
+    let pairs = [
+        ("tsai-lenz", "cv-tsai"),
+        ("park-martin", "cv-park"),
+        ("horaud-dornaika", "cv-horaud"),
+        ("andreff", "cv-andreff"),
+        ("daniilidis", "cv-daniilidis"),
+        ("shah", "cv-shah"),
+        ("li", "cv-li"),
+    ];
+    for (ours, theirs) in pairs {
+        let (a, b) = (metrics(ours), metrics(theirs));
+        assert_eq!((a.len(), b.len()), (20, 20), "{ours} / {theirs}");
+        let largest = a
+            .iter()
+            .flatten()
+            .zip(b.iter().flatten())
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        println!("{ours} vs OpenCV's {theirs}: largest metric difference {largest:.1e}");
+        assert!(largest < 1e-6, "{ours} vs {theirs}: {largest}");
     }
 }
 

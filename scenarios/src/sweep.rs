@@ -440,7 +440,8 @@ impl Sweep {
     /// as it finishes; returns how many it ran. `dir/sweep.json` records the definition; a
     /// folder of another definition is refused. A torn last line (a run killed mid-write) is
     /// dropped first. `on_cell` sees each cell's experiment and full result before the cell is
-    /// journaled (for per-cell plots), so a journaled cell has had it.
+    /// journaled (for per-cell plots), so a journaled cell has had it. External methods' stderr
+    /// goes to `dir/cell-<index>/external/<method>.log`.
     pub fn run(
         &self,
         dir: &Path,
@@ -466,6 +467,7 @@ impl Sweep {
                     .add_method(name, method.clone())
                     .map_err(|e| std::io::Error::other(e.to_string()))?;
             }
+            experiment.log_externals_to(&dir.join(format!("cell-{index}/external")))?;
             let result = experiment.run(&|| {});
             on_cell(index, &experiment, &result)?;
             let record = CellRecord {
