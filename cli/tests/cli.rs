@@ -1537,6 +1537,103 @@ fn opencv_through_the_protocol_equals_the_handeye_baselines_in_every_trial() {
     }
 }
 
+/// The validator of `docs/schemas/<file>`.
+fn schema(file: &str) -> jsonschema::Validator {
+    let path = repo("docs/schemas").join(file);
+    let text = std::fs::read_to_string(&path).unwrap();
+    jsonschema::validator_for(&serde_json::from_str(&text).unwrap())
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Fails with every violation when `value` (from `what`) does not match `validator`'s schema.
+fn assert_matches(validator: &jsonschema::Validator, value: &serde_json::Value, what: &str) {
+    let errors: Vec<String> = validator
+        .iter_errors(value)
+        .map(|e| format!("{} at {}", e, e.instance_path))
+        .collect();
+    assert!(errors.is_empty(), "{what}: {errors:#?}");
+}
+
+/// The protocol's JSON Schemas (`docs/schemas/external-{request,response}.v1.schema.json`)
+/// accept the requests handeye really sends (written by `export`: spread and seed stations, the
+/// analytic and the rendered observer, whose points carry the detector's covariances) and the
+/// answers of a real client (minimal.py on them), and refuse a wrong protocol version, a
+/// missing key, a 3x4 matrix and a string for a matrix.
+#[test]
+fn protocol_requests_and_responses_match_their_json_schemas() {
+    use serde_json::{Value, json};
+    let request = schema("external-request.v1.schema.json");
+    let response = schema("external-response.v1.schema.json");
+    let exports = [
+        ("scenarios/external/minimal.toml", "minimal", "spread", "2"),
+        ("scenarios/external/minimal.toml", "seeded", "seed", "1"),
+        ("scenarios/demo.toml", "rendered", "spread", "1"),
+    ];
+    for (scenario, method, stations, trials) in exports {
+        let dir = scratch(&format!("schema-export-{method}"));
+        let r = handeye(&[
+            "export",
+            repo(scenario).to_str().unwrap(),
+            "--method",
+            method,
+            "--stations",
+            stations,
+            "--trials",
+            trials,
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert_eq!(
+            r.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        let requests = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path().join("requests.jsonl"))
+            .find(|p| p.exists())
+            .unwrap();
+        let text = std::fs::read_to_string(&requests).unwrap();
+        assert_eq!(text.lines().count(), trials.parse::<usize>().unwrap());
+        for line in text.lines() {
+            let value: Value = serde_json::from_str(line).unwrap();
+            assert_matches(&request, &value, &format!("{method} request"));
+            assert_eq!(value.get("seed_roles").is_some(), stations == "seed");
+            let point = &value["stations"][0]["points"][0];
+            assert_eq!(point.get("left_cov_px").is_some(), method == "rendered");
+        }
+        let solved = Command::new("python3")
+            .arg(repo("examples/external/minimal.py"))
+            .stdin(std::fs::File::open(&requests).unwrap())
+            .output()
+            .unwrap();
+        let answers = String::from_utf8(solved.stdout).unwrap();
+        assert_eq!(answers.lines().count(), text.lines().count(), "{method}");
+        for line in answers.lines() {
+            let value: Value = serde_json::from_str(line).unwrap();
+            assert!(value.get("base_from_cam").is_some(), "{method}: {line}");
+            assert_matches(&response, &value, &format!("{method} response"));
+        }
+    }
+    let identity = json!([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]);
+    assert_matches(&response, &json!({"error": "too few stations"}), "error");
+    for wrong in [
+        json!({"base_from_cam": identity}),
+        json!({"base_from_cam": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]], "flange_from_target": identity}),
+        json!({"base_from_cam": identity, "flange_from_target": "identity"}),
+    ] {
+        assert!(!response.is_valid(&wrong), "accepted {wrong}");
+    }
+    let text = std::fs::read_to_string(scratch(
+        "schema-export-minimal/external-minimal/requests.jsonl",
+    ))
+    .unwrap();
+    let mut wrong: Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    wrong["protocol"] = json!(2);
+    assert!(!request.is_valid(&wrong), "accepted protocol 2");
+}
+
 /// Export, an offline client, score: the requests of `scenarios/external/minimal.toml` written
 /// by `handeye export`, solved by minimal.py outside handeye, and scored by `handeye score` give
 /// the live run's summary.json and trials.csv byte for byte; the exported pose streams are what

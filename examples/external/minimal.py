@@ -28,6 +28,15 @@ def mat_mul(a, b):
             for i in range(len(a))]
 
 
+def rigid_mul(a, b):
+    """The product of two 4x4 rigid transforms (the last row taken as 0 0 0 1)."""
+    b0, b1, b2 = b[0], b[1], b[2]
+    rows = [[r[0] * b0[j] + r[1] * b1[j] + r[2] * b2[j] for j in range(4)] for r in a[:3]]
+    for i in range(3):
+        rows[i][3] += a[i][3]
+    return rows + [[0.0, 0.0, 0.0, 1.0]]
+
+
 def transpose(a):
     return [list(r) for r in zip(*a)]
 
@@ -118,7 +127,8 @@ def calibrate(request):
         raise ValueError(f"{len(stations)} stations with a board pose; need 3")
     robot = [s["base_from_flange"] for s in stations]
     camera = [s["cam_from_target"] for s in stations]
-    motions = [(mat_mul(robot[j], inverse(robot[i])), mat_mul(camera[j], inverse(camera[i])))
+    robot_inv, camera_inv = [inverse(t) for t in robot], [inverse(t) for t in camera]
+    motions = [(rigid_mul(robot[j], robot_inv[i]), rigid_mul(camera[j], camera_inv[i]))
                for i in range(len(stations)) for j in range(i + 1, len(stations))]
     # Rotation: M = sum beta alpha^T, R = polar factor of M^T.
     m = [[0.0] * 3 for _ in range(3)]
@@ -132,12 +142,13 @@ def calibrate(request):
     normal = [[0.0] * 3 for _ in range(3)]
     rhs = [0.0] * 3
     for a, b in motions:
-        c = [[a[i][j] - (1.0 if i == j else 0.0) for j in range(3)] for i in range(3)]
-        d = [sum(r[i][k] * b[k][3] for k in range(3)) - a[i][3] for i in range(3)]
-        for i in range(3):
-            for j in range(3):
-                normal[i][j] += sum(c[k][i] * c[k][j] for k in range(3))
-            rhs[i] += sum(c[k][i] * d[k] for k in range(3))
+        for k in range(3):  # row k of C = R_A - I and of d = R t_B - t_A
+            c = [a[k][j] - (1.0 if k == j else 0.0) for j in range(3)]
+            d = r[k][0] * b[0][3] + r[k][1] * b[1][3] + r[k][2] * b[2][3] - a[k][3]
+            for i in range(3):
+                rhs[i] += c[i] * d
+                for j in range(3):
+                    normal[i][j] += c[i] * c[j]
     base_from_cam = pose(r, solve3(normal, rhs))
     # The board mounting: chordal mean of T_flange_base T_base_cam T_cam_target_i.
     per_station = [mat_mul(mat_mul(inverse(a), base_from_cam), b) for a, b in zip(robot, camera)]

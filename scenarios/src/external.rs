@@ -16,9 +16,10 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use handeye_solver::data::ObservedPoint;
 use handeye_solver::geometry::pose_from_matrix;
 use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol};
-use nalgebra::Matrix4;
+use nalgebra::{Matrix2, Matrix4};
 use serde_json::{Value, json};
 
 use crate::calibrator::Calibrator;
@@ -281,6 +282,22 @@ pub fn rows(pose: &Pose) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// A station's image point as the protocol writes it, with the detector's covariances where
+/// there are some.
+fn point(p: &ObservedPoint) -> Value {
+    let mut point = json!({
+        "id": p.id,
+        "left_px": [p.pixel.left.x, p.pixel.left.y],
+        "right_px": [p.pixel.right.x, p.pixel.right.y],
+    });
+    if let Some(c) = &p.pixel_covariance {
+        let rows = |m: &Matrix2<f64>| [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]];
+        point["left_cov_px"] = json!(rows(&c.left));
+        point["right_cov_px"] = json!(rows(&c.right));
+    }
+    point
+}
+
 /// The request of trial `trial` for `method` on `data` (the station set it asked for; the seed
 /// roles with the seed protocol).
 pub fn request(
@@ -305,11 +322,7 @@ pub fn request(
             json!({
                 "base_from_flange": rows(&s.base_from_flange),
                 "cam_from_target": board.as_ref().map(rows),
-                "points": s.points.iter().map(|p| json!({
-                    "id": p.id,
-                    "left_px": [p.pixel.left.x, p.pixel.left.y],
-                    "right_px": [p.pixel.right.x, p.pixel.right.y],
-                })).collect::<Vec<_>>(),
+                "points": s.points.iter().map(point).collect::<Vec<_>>(),
             })
         })
         .collect();

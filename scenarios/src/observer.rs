@@ -185,6 +185,7 @@ pub fn exact(rig: &StereoRig, board: &DotBoard, view: &View<'_>) -> Vec<Observed
             left: Point2::new(t.left_px[0], t.left_px[1]),
             right: Point2::new(t.right_px[0], t.right_px[1]),
         },
+        pixel_covariance: None,
     })
     .collect()
 }
@@ -203,7 +204,11 @@ pub fn analytic(exact: &[ObservedPoint], sigma_px: f64, rng: &mut impl Rng) -> S
             };
             pixel_errors.push((pixel.left - e.pixel.left).norm());
             pixel_errors.push((pixel.right - e.pixel.right).norm());
-            ObservedPoint { id: e.id, pixel }
+            ObservedPoint {
+                id: e.id,
+                pixel,
+                pixel_covariance: None,
+            }
         })
         .collect();
     Seen {

@@ -4,7 +4,7 @@
 use nalgebra::Point3;
 
 use crate::geometry::{kabsch_pose, validate_pose};
-use crate::{HandEyeError, Pose, Result, StereoPixel, StereoRig};
+use crate::{HandEyeError, Pose, Result, StereoPixel, StereoPixelCovariance, StereoRig};
 
 /// The calibration board: its feature points in the target frame (metres, on the plane z = 0),
 /// indexed by point id.
@@ -43,6 +43,9 @@ pub struct ObservedPoint {
     pub id: usize,
     /// Its image positions, pixels.
     pub pixel: StereoPixel,
+    /// The detector's covariances of `pixel` where an image detector measured it; `None` for
+    /// observations without one (the analytic observer, pose files).
+    pub pixel_covariance: Option<StereoPixelCovariance>,
 }
 
 /// One station: the flange pose the robot reports and the board points the rig saw there.

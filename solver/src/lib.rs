@@ -66,7 +66,7 @@ mod solve;
 pub use data::{Board, CalibrationData, PointStation, PosePair, SeedProtocol, StationObservation};
 pub use error::HandEyeError;
 pub use motion::PairPolicy;
-pub use rig::{StereoPixel, StereoRig};
+pub use rig::{StereoPixel, StereoPixelCovariance, StereoRig};
 pub use solve::{
     HandEyeSolution, HandEyeTransforms, Method, PoseErrors, SolveOptions, StepCondition,
     UnknownMethod, calibrate, calibrate_from_poses,

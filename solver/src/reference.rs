@@ -204,7 +204,11 @@ pub fn observe(
                 }
                 let pixel = rig.project(&p)?;
                 if rig.sees(&pixel) {
-                    points.push(ObservedPoint { id, pixel });
+                    points.push(ObservedPoint {
+                        id,
+                        pixel,
+                        pixel_covariance: None,
+                    });
                 }
             }
             Ok(StationObservation {

@@ -1,7 +1,7 @@
 //! The rectified parallel stereo rig of the seed paper: projection, triangulation (eq. 1) and the
 //! first-order covariance of a triangulated point.
 
-use nalgebra::{Matrix3, Matrix3x4, Matrix4, Point2, Point3, Vector3};
+use nalgebra::{Matrix2, Matrix3, Matrix3x4, Matrix4, Point2, Point3, Vector3};
 
 use crate::{HandEyeError, Result};
 
@@ -37,6 +37,16 @@ pub struct StereoPixel {
     pub left: Point2<f64>,
     /// Position in the right image.
     pub right: Point2<f64>,
+}
+
+/// First-order covariances of the two image positions of a [`StereoPixel`] (from the image
+/// noise, as the detector measures it), px^2, rows and columns in the order (x, y).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StereoPixelCovariance {
+    /// Covariance of the left image position.
+    pub left: Matrix2<f64>,
+    /// Covariance of the right image position.
+    pub right: Matrix2<f64>,
 }
 
 impl StereoRig {

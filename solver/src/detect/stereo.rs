@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Matrix4, Matrix6, Point3, SMatrix, UnitQuaternion, Vecto
 use super::{BoardDetection, DetectError, DetectorOptions, DotGrid, GrayImage, detect_board};
 use crate::data::{ObservedPoint, StationObservation};
 use crate::geometry::{kabsch_pose, skew};
-use crate::{Pose, StereoPixel, StereoRig};
+use crate::{Pose, StereoPixel, StereoPixelCovariance, StereoRig};
 
 /// One dot found in both images and triangulated.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -15,6 +15,8 @@ pub struct TriangulatedDot {
     pub id: usize,
     /// Its centre in both images, pixels.
     pub pixel: StereoPixel,
+    /// The covariances of `pixel` the detector measured in each image, px^2.
+    pub pixel_covariance: StereoPixelCovariance,
     /// Eq. (1) triangulation, left camera frame, metres.
     pub point: Point3<f64>,
     /// First-order covariance of `point` from the dot's pixel covariances (or the options'
@@ -63,6 +65,7 @@ impl StereoDetection {
                 .map(|d| ObservedPoint {
                     id: d.id,
                     pixel: d.pixel,
+                    pixel_covariance: Some(d.pixel_covariance),
                 })
                 .collect(),
         }
@@ -138,6 +141,10 @@ pub fn detect_stereo(
                     left: l.pixel,
                     right: r.pixel,
                 },
+                StereoPixelCovariance {
+                    left: cl,
+                    right: cr,
+                },
                 sigmas,
             ));
         }
@@ -173,10 +180,11 @@ pub fn detect_stereo(
     }
     let dots = joined
         .into_iter()
-        .map(|(id, pixel, sigmas)| {
+        .map(|(id, pixel, pixel_covariance, sigmas)| {
             Ok(TriangulatedDot {
                 id,
                 pixel,
+                pixel_covariance,
                 point: rig.triangulate(&pixel)?,
                 covariance: rig.triangulation_covariance_of(&pixel, &sigmas)?,
             })
