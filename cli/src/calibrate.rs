@@ -17,6 +17,9 @@ use serde_json::{Value, json};
 use crate::console::outln;
 use crate::poses::{self, InputCounts};
 
+/// The version of `calibrate --output json`'s layout (`docs/schemas/calibrate.v1.schema.json`).
+const CALIBRATE_SCHEMA_VERSION: u32 = 1;
+
 /// Where the poses come from.
 pub enum Source {
     /// KinHEC's robot and camera CSV files.
@@ -370,8 +373,8 @@ fn errors(solution: &HandEyeSolution, truth: Option<&HandEyeTransforms>) -> Valu
         json!({
             "base_cam_rot_deg": e.base_cam_rot_deg,
             "base_cam_trans_mm": e.base_cam_trans_mm,
-            "ee_target_rot_deg": e.flange_target_rot_deg,
-            "ee_target_trans_mm": e.flange_target_trans_mm,
+            "flange_target_rot_deg": e.flange_target_rot_deg,
+            "flange_target_trans_mm": e.flange_target_trans_mm,
         })
     })
 }
@@ -388,13 +391,13 @@ fn to_json(
             Ok(s) => json!({
                 "method": o.method.name(),
                 "status": "ok",
-                "T_base_cam": rows(&s.base_from_cam),
-                "T_ee_target": rows(&s.flange_from_target),
+                "base_from_cam": rows(&s.base_from_cam),
+                "flange_from_target": rows(&s.flange_from_target),
                 "sigma": s.sigma.map(|g| json!({
                     "base_cam_rot_deg": g.base_cam_rot_deg,
                     "base_cam_trans_mm": g.base_cam_trans_mm,
-                    "ee_target_rot_deg": g.flange_target_rot_deg,
-                    "ee_target_trans_mm": g.flange_target_trans_mm,
+                    "flange_target_rot_deg": g.flange_target_rot_deg,
+                    "flange_target_trans_mm": g.flange_target_trans_mm,
                 })),
                 "errors": errors(s, truth),
                 "consistency_residual_mm": o.residual_mm,
@@ -409,7 +412,12 @@ fn to_json(
             }),
         })
         .collect();
-    json!({ "inputs": counts, "warnings": warnings, "results": results })
+    json!({
+        "schema_version": CALIBRATE_SCHEMA_VERSION,
+        "inputs": counts,
+        "warnings": warnings,
+        "results": results,
+    })
 }
 
 fn table(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTransforms>) -> String {

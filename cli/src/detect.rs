@@ -11,6 +11,9 @@ use serde_json::json;
 
 use crate::console::outln;
 
+/// The version of `detection.json`'s layout (`docs/schemas/detection.v1.schema.json`).
+const DETECTION_SCHEMA_VERSION: u32 = 1;
+
 /// Detects the reference board in `left` and `right` (rig from `rig`, else the reference rig),
 /// prints a summary and writes every dot and the board pose to `out` as JSON.
 pub fn detect(left: &Path, right: &Path, rig: Option<&Path>, out: &Path) -> Result<()> {
@@ -50,15 +53,15 @@ pub fn detect(left: &Path, right: &Path, rig: Option<&Path>, out: &Path) -> Resu
         found.rectification.dropped.len()
     );
     outln!(
-        "T_cam_target: t = ({:.2}, {:.2}, {:.2}) mm, q (x, y, z, w) = ({:.6}, {:.6}, {:.6}, {:.6}); \
+        "cam_from_target: t = ({:.2}, {:.2}, {:.2}) mm, q (w, x, y, z) = ({:.6}, {:.6}, {:.6}, {:.6}); \
          stereo reprojection RMS {:.4} px",
         t.x * 1e3,
         t.y * 1e3,
         t.z * 1e3,
+        q.w,
         q.i,
         q.j,
         q.k,
-        q.w,
         found.reprojection_rms_px
     );
     let dots: Vec<_> = found
@@ -75,11 +78,12 @@ pub fn detect(left: &Path, right: &Path, rig: Option<&Path>, out: &Path) -> Resu
         })
         .collect();
     let report = json!({
+        "schema_version": DETECTION_SCHEMA_VERSION,
         "left": left.display().to_string(),
         "right": right.display().to_string(),
         "rig": rig,
-        "t_cam_target": rows(&pose),
-        "t_cam_target_kabsch": rows(&found.cam_from_target_kabsch),
+        "cam_from_target": rows(&pose),
+        "cam_from_target_kabsch": rows(&found.cam_from_target_kabsch),
         "reprojection_rms_px": found.reprojection_rms_px,
         "rows_median_px": found.rectification.median_px,
         "rows_max_px": found.rectification.max_px,

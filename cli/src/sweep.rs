@@ -230,7 +230,7 @@ fn cell_plots(dir: &Path, experiment: &Experiment, result: &RunResult) -> Result
     Ok(())
 }
 
-/// `cells.csv`, `report.md`, `summary.json` (every cell record); `errors.{svg,png}` where the
+/// `cells.csv`, `report.md`, `summary.json` (the sweep's name and every cell record); `errors.{svg,png}` where the
 /// sweep has one numeric axis, and `errors-vs-pixel-sigma.{svg,png}` where that axis changes
 /// the pixel sigma (image noise).
 fn write_outputs(
@@ -238,9 +238,9 @@ fn write_outputs(
     dir: &Path,
     name: &str,
 ) -> Result<()> {
-    use handeye_reports::run::{SweepAxis, sweep_markdown, sweep_svg};
+    use handeye_reports::run::{SweepAxis, sweep_markdown, sweep_summary_json, sweep_svg};
     write_file(&dir.join("cells.csv"), cells_csv(records))?;
-    let summary = serde_json::to_string_pretty(records).context("summary.json")?;
+    let summary = sweep_summary_json(records, name).context("summary.json")?;
     write_file(&dir.join("summary.json"), summary)?;
     let mut plots = Vec::new();
     let captions = [

@@ -241,14 +241,15 @@ fn calibrate_reproduces_the_fixtures_and_opencv_magnitudes() {
                     "{stem} {}: {rot} deg {trans} mm",
                     r["method"]
                 );
-                assert!(e["ee_target_rot_deg"].as_f64().unwrap() < 1e-7);
+                assert!(e["flange_target_rot_deg"].as_f64().unwrap() < 1e-7);
             } else if let Some((_, cv)) = opencv_name.iter().find(|(m, _)| r["method"] == *m) {
                 let theirs = &opencv["methods"][cv]["T_base_cam"];
                 let diff = (0..4)
                     .flat_map(|i| (0..4).map(move |j| (i, j)))
                     .map(|(i, j)| {
-                        (r["T_base_cam"][i][j].as_f64().unwrap() - theirs[i][j].as_f64().unwrap())
-                            .abs()
+                        (r["base_from_cam"][i][j].as_f64().unwrap()
+                            - theirs[i][j].as_f64().unwrap())
+                        .abs()
                     })
                     .fold(0.0, f64::max);
                 assert!(
@@ -267,7 +268,7 @@ fn calibrate_reproduces_the_fixtures_and_opencv_magnitudes() {
             "json",
         ]));
         for (a, b) in results.iter().zip(merged["results"].as_array().unwrap()) {
-            assert_eq!(a["T_base_cam"], b["T_base_cam"]);
+            assert_eq!(a["base_from_cam"], b["base_from_cam"]);
         }
     }
     // TUM: the noise-free set rewritten as two trajectories (w last).
@@ -517,7 +518,7 @@ fn calibrate_from_a_folder_of_rendered_stereo_pairs() {
         let t: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("truth.json")).unwrap())
                 .unwrap();
-        let m = |r: usize, c: usize| t["t_base_ee"][r][c].as_f64().unwrap();
+        let m = |r: usize, c: usize| t["base_from_flange"][r][c].as_f64().unwrap();
         let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
             Matrix3::from_fn(&m),
         ));
@@ -532,7 +533,7 @@ fn calibrate_from_a_folder_of_rendered_stereo_pairs() {
             q.k
         ));
         std::fs::write(dir.join("rig.json"), t["rig"].to_string()).unwrap();
-        truth = serde_json::json!({ "X_matrix": t["t_ee_target"], "Y_matrix": t["t_base_cam"] });
+        truth = serde_json::json!({ "X_matrix": t["flange_from_target"], "Y_matrix": t["base_from_cam"] });
     }
     std::fs::write(dir.join("robot.csv"), robot).unwrap();
     std::fs::write(dir.join("truth.json"), truth.to_string()).unwrap();
@@ -1552,6 +1553,122 @@ fn assert_matches(validator: &jsonschema::Validator, value: &serde_json::Value, 
         .map(|e| format!("{} at {}", e, e.instance_path))
         .collect();
     assert!(errors.is_empty(), "{what}: {errors:#?}");
+}
+
+/// Every JSON output matches its schema in `docs/schemas/` and carries `schema_version` 1: a
+/// run's summary.json (its metrics by name, in trials.csv's order), a sweep's summary.json and
+/// every cells.jsonl line, `calibrate --output json` (with errors against the truth), render's
+/// truth.json and detect's detection.json. A key the schema does not
+/// know is refused.
+#[test]
+fn json_outputs_match_their_schemas() {
+    use serde_json::Value;
+    let read = |path: PathBuf| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap())
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    };
+    let ok = |r: Output| {
+        assert_eq!(
+            r.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        r
+    };
+    let dir = scratch("schemas");
+    let d = |p: &str| dir.join(p).to_str().unwrap().to_string();
+
+    let scenario = repo("scenarios/paper/xie-peng-2018.toml");
+    ok(handeye(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--trials",
+        "2",
+        "--out",
+        &d("run"),
+    ]));
+    let summary = read(dir.join("run/xie-peng-2018/summary.json"));
+    let run = schema("run-summary.v1.schema.json");
+    assert_matches(&run, &summary, "run summary.json");
+    assert_eq!(summary["schema_version"], 1);
+    let names: Vec<&str> = summary["methods"][0]["metrics"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    assert_eq!(names, handeye_scenarios::runner::METRICS);
+    assert!(!summary["thresholds"].as_array().unwrap().is_empty());
+    assert!(!summary["table1"].as_array().unwrap().is_empty());
+    let mut extra = summary.clone();
+    extra["trial_results"] = serde_json::json!([]);
+    assert!(!run.is_valid(&extra), "a key the schema does not know");
+
+    let sweep = small_sweep("schema-sweep");
+    ok(handeye(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        &d("sweep"),
+    ]));
+    let summary = read(dir.join("sweep/schema-sweep/summary.json"));
+    assert_matches(
+        &schema("sweep-summary.v1.schema.json"),
+        &summary,
+        "sweep summary.json",
+    );
+    assert_eq!(summary["cells"].as_array().unwrap().len(), 2);
+    let cell = schema("sweep-cell.v1.schema.json");
+    let journal = std::fs::read_to_string(dir.join("sweep/schema-sweep/cells.jsonl")).unwrap();
+    for line in journal.lines() {
+        assert_matches(&cell, &serde_json::from_str(line).unwrap(), "cells.jsonl");
+    }
+
+    let calibrated = ok(handeye(&[
+        "calibrate",
+        "--robot",
+        &fixture("e2h_n20_s1002_robot.csv"),
+        "--camera",
+        &fixture("e2h_n20_s1002_camera.csv"),
+        "--truth",
+        &fixture("e2h_n20_s1002_groundtruth.json"),
+        "--output",
+        "json",
+    ]));
+    let json = json_of(&calibrated);
+    assert_matches(&schema("calibrate.v1.schema.json"), &json, "calibrate json");
+    let results = json["results"].as_array().unwrap();
+    assert!(results.iter().all(|r| r["errors"].is_object()), "{json}");
+
+    ok(handeye(&[
+        "render",
+        "--station",
+        "7",
+        "--read-noise-dn",
+        "1",
+        "--out",
+        &d("render"),
+    ]));
+    assert_matches(
+        &schema("render-truth.v1.schema.json"),
+        &read(dir.join("render/truth.json")),
+        "truth.json",
+    );
+    ok(handeye(&[
+        "detect",
+        &d("render/left.png"),
+        &d("render/right.png"),
+        "--out",
+        &d("render/detection.json"),
+    ]));
+    let detection = read(dir.join("render/detection.json"));
+    assert_matches(
+        &schema("detection.v1.schema.json"),
+        &detection,
+        "detection.json",
+    );
+    assert!(detection["dots"].as_array().unwrap().len() > 40);
 }
 
 /// The protocol's JSON Schemas (`docs/schemas/external-{request,response}.v1.schema.json`)

@@ -5,14 +5,58 @@
 use std::fmt::Write as _;
 
 use handeye_scenarios::runner::{GroupStats, METRICS, PositioningTable, RunResult};
+use handeye_scenarios::sweep::{CellBound, CellRecord};
 use plotters::coord::combinators::BindKeyPoints;
 use plotters::prelude::*;
 
 use crate::PlotError;
 
-/// The whole result as pretty JSON (summaries, thresholds, Table 1, every trial).
+/// The version of `summary.json`'s layout (`docs/schemas/run-summary.v1.schema.json`).
+pub const RUN_SUMMARY_SCHEMA_VERSION: u32 = 1;
+
+/// The run's `summary.json` (pretty JSON, `docs/schemas/run-summary.v1.schema.json`): the
+/// set-up, the bound, per method its counts and the summary of every metric by name, the
+/// thresholds, and Table 1 of trial 0. The trials themselves are in `trials.csv`.
 pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
-    serde_json::to_string_pretty(result)
+    use serde_json::{Map, Value, json};
+    let methods: Vec<Value> = result
+        .summaries
+        .iter()
+        .map(|s| {
+            let metrics: Map<String, Value> = s
+                .metrics
+                .iter()
+                .map(|(name, summary)| Ok((name.clone(), serde_json::to_value(summary)?)))
+                .collect::<Result<_, serde_json::Error>>()?;
+            Ok(json!({
+                "method": s.method,
+                "solved": s.solved,
+                "failed": s.failed,
+                "first_failure": s.first_failure,
+                "rank_deficient_trials": s.rank_deficient_trials,
+                "metrics": metrics,
+            }))
+        })
+        .collect::<Result<_, serde_json::Error>>()?;
+    let (seed_stations, spread_stations) = result.stations;
+    let summary = json!({
+        "schema_version": RUN_SUMMARY_SCHEMA_VERSION,
+        "name": result.name,
+        "description": result.description,
+        "observer": result.observer.name(),
+        "seed": result.seed,
+        "trials": result.trials,
+        "pixel_sigma_px": result.pixel_sigma_px,
+        "measured_pixel_error_px": result.measured_pixel_error_px,
+        "stations": {"seed": seed_stations, "spread": spread_stations},
+        "cramer_rao": result.cramer_rao,
+        "cramer_rao_median": result.cramer_rao_median,
+        "passed": result.passed(),
+        "methods": methods,
+        "thresholds": result.thresholds,
+        "table1": result.table1,
+    });
+    serde_json::to_string_pretty(&summary)
 }
 
 /// One row per trial and method: status, every metric, the rank flag, the failure message, and
@@ -359,17 +403,6 @@ pub fn junit(results: &[RunResult]) -> Result<String, quick_junit::SerializeErro
     report.to_string()
 }
 
-/// The Euclidean length of a TOML array of numbers written as text (`[75.0, 0.0, 600.0]`).
-fn vector_length(text: &str) -> Option<f64> {
-    let inner = text.trim().strip_prefix('[')?.strip_suffix(']')?;
-    let mut sum = 0.0;
-    for part in inner.split(',') {
-        let v: f64 = part.trim().parse().ok()?;
-        sum += v * v;
-    }
-    Some(sum.sqrt())
-}
-
 /// What a sweep plot's horizontal axis shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SweepAxis {
@@ -386,10 +419,7 @@ pub enum SweepAxis {
 /// the cells' pixel sigma, with the Cramer-Rao bound: the plot of a sweep's `cells.csv`.
 /// `None` when the sweep has more than one axis, the value is not numeric, or (for
 /// `PixelSigma`) the pixel sigma is the same in every cell.
-pub fn sweep_svg(
-    records: &[handeye_scenarios::sweep::CellRecord],
-    axis: SweepAxis,
-) -> Result<Option<String>, PlotError> {
+pub fn sweep_svg(records: &[CellRecord], axis: SweepAxis) -> Result<Option<String>, PlotError> {
     use crate::{Panel, curves_svg};
     let Some(first) = records.first() else {
         return Ok(None);
@@ -398,23 +428,23 @@ pub fn sweep_svg(
         return Ok(None);
     }
     let (key, x): (String, Vec<Option<f64>>) = match axis {
-        SweepAxis::Value if first.values[0].1.starts_with('[') => (
+        SweepAxis::Value if first.values[0].value.is_array() => (
             format!(
                 "|{}|, length of the swept vector",
-                crate::style::axis_label(&first.values[0].0)
+                crate::style::axis_label(&first.values[0].key)
             ),
             records
                 .iter()
-                .map(|r| vector_length(&r.values[0].1))
+                .map(|r| r.values[0].vector_length())
                 .collect(),
         ),
         SweepAxis::Value => (
-            crate::style::axis_label(&first.values[0].0),
-            records.iter().map(|r| r.values[0].1.parse().ok()).collect(),
+            crate::style::axis_label(&first.values[0].key),
+            records.iter().map(|r| r.values[0].number()).collect(),
         ),
         SweepAxis::PixelSigma => {
             // Sweeping the pixel sigma itself, the value plot already is this one.
-            if first.values[0].0 == "analytic.pixel_sigma_px"
+            if first.values[0].key == "analytic.pixel_sigma_px"
                 || records
                     .iter()
                     .all(|r| r.pixel_sigma_px == first.pixel_sigma_px)
@@ -424,7 +454,7 @@ pub fn sweep_svg(
             (
                 format!(
                     "pixel noise sigma (px) the detector's noise table predicts for {}",
-                    crate::style::axis_label(&first.values[0].0)
+                    crate::style::axis_label(&first.values[0].key)
                 ),
                 records.iter().map(|r| Some(r.pixel_sigma_px)).collect(),
             )
@@ -434,15 +464,15 @@ pub fn sweep_svg(
         return Ok(None);
     }
     let x: Vec<f64> = x.into_iter().flatten().collect();
-    let methods: Vec<String> = first.methods.iter().map(|(m, _)| m.clone()).collect();
-    let bound_points = |bound: &dyn Fn(&handeye_scenarios::sweep::CellRecord) -> Option<f64>| {
+    let methods: Vec<String> = first.methods.iter().map(|c| c.method.clone()).collect();
+    let bound_points = |bound: &dyn Fn(&CellRecord) -> Option<f64>| {
         records
             .iter()
             .zip(&x)
             .filter_map(|(r, x)| bound(r).map(|b| (*x, b)))
             .collect::<Vec<_>>()
     };
-    let panel = |metric: usize, title, axis, bound: fn((f64, f64)) -> f64| Panel {
+    let panel = |metric: usize, title, axis, bound: fn(CellBound) -> f64| Panel {
         title,
         axis,
         series: methods
@@ -452,8 +482,8 @@ pub fn sweep_svg(
                     .iter()
                     .zip(&x)
                     .filter_map(|(r, x)| {
-                        let (_, metrics) = r.methods.iter().find(|(n, _)| n == m)?;
-                        metrics[metric].map(|v| (*x, v[0]))
+                        let cell = r.methods.iter().find(|c| &c.method == m)?;
+                        cell.metrics[metric].map(|v| (*x, v.median))
                     })
                     .collect();
                 (m.clone(), points)
@@ -467,13 +497,13 @@ pub fn sweep_svg(
             0,
             "rotation error of T_base_cam",
             "median error (deg)",
-            |b| b.0,
+            |b| b.base_cam_rot_deg,
         ),
         panel(
             1,
             "translation error of T_base_cam",
             "median error (mm)",
-            |b| b.1,
+            |b| b.base_cam_trans_mm,
         ),
     ];
     curves_svg(&panels, &key).map(Some)
@@ -617,16 +647,26 @@ pub fn positioning_histogram_svg(result: &RunResult) -> Result<Option<String>, P
     Ok(Some(svg))
 }
 
+/// The version of a sweep's `summary.json` layout
+/// (`docs/schemas/sweep-summary.v1.schema.json`).
+pub const SWEEP_SUMMARY_SCHEMA_VERSION: u32 = 1;
+
+/// A sweep's `summary.json` (pretty JSON, `docs/schemas/sweep-summary.v1.schema.json`): its
+/// name and every finished cell's record, in cell order, as `cells.jsonl` holds them.
+pub fn sweep_summary_json(records: &[CellRecord], name: &str) -> Result<String, serde_json::Error> {
+    serde_json::to_string_pretty(&serde_json::json!({
+        "schema_version": SWEEP_SUMMARY_SCHEMA_VERSION,
+        "sweep": name,
+        "cells": records,
+    }))
+}
+
 /// The Markdown report of a sweep's finished cells: per metric of `T_base_cam` (rotation deg,
 /// translation mm) one table, a row per method and a column per cell (its axis values), of the
 /// median over the cell's trials, with the cell's pixel sigma and Cramer-Rao bound (RMS) below.
 /// Mean and p90, and every other metric, are in `cells.csv`. Titled with the sweep's `name`;
 /// `plots` (file name, caption) are embedded under the title.
-pub fn sweep_markdown(
-    records: &[handeye_scenarios::sweep::CellRecord],
-    name: &str,
-    plots: &[(&str, &str)],
-) -> String {
+pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]) -> String {
     let mut out = format!("# Sweep `{name}`\n\n");
     let Some(first) = records.first() else {
         out.push_str("No finished cells.\n");
@@ -635,10 +675,13 @@ pub fn sweep_markdown(
     for (file, caption) in plots {
         let _ = writeln!(out, "![{caption}]({file})\n\n*{caption}*\n");
     }
-    let label = |r: &handeye_scenarios::sweep::CellRecord| {
+    let label = |r: &CellRecord| {
         r.values
             .iter()
-            .map(|(k, v)| format!("{} = {v}", k.rsplit('.').next().unwrap_or(k)))
+            .map(|v| {
+                let key = v.key.rsplit('.').next().unwrap_or(&v.key);
+                format!("{key} = {}", v.text())
+            })
             .collect::<Vec<_>>()
             .join(", ")
     };
@@ -648,13 +691,13 @@ pub fn sweep_markdown(
         first
             .values
             .iter()
-            .map(|(k, _)| format!("`{k}`"))
+            .map(|v| format!("`{}`", v.key))
             .collect::<Vec<_>>()
             .join(" x "),
         records.len(),
         first.trials
     );
-    let methods: Vec<&str> = first.methods.iter().map(|(m, _)| m.as_str()).collect();
+    let methods: Vec<&str> = first.methods.iter().map(|c| c.method.as_str()).collect();
     for (metric, title, digits) in [
         (0usize, "rotation error of T_base_cam (deg)", 5usize),
         (1, "translation error of T_base_cam (mm)", 4),
@@ -675,18 +718,18 @@ pub fn sweep_markdown(
                 let value = r
                     .methods
                     .iter()
-                    .find(|(n, _)| n == m)
-                    .and_then(|(_, v)| v[metric]);
+                    .find(|c| c.method == *m)
+                    .and_then(|c| c.metrics[metric]);
                 match value {
                     Some(v) => {
-                        let _ = write!(out, " {:.*} |", digits, v[0]);
+                        let _ = write!(out, " {:.*} |", digits, v.median);
                     }
                     None => out.push_str(" failed |"),
                 }
             }
             out.push('\n');
         }
-        type Bound = fn(&handeye_scenarios::sweep::CellRecord) -> Option<(f64, f64)>;
+        type Bound = fn(&CellRecord) -> Option<CellBound>;
         let bounds: [(&str, Bound); 2] = [
             ("Cramer-Rao bound (RMS)", |r| r.cramer_rao),
             ("Cramer-Rao: implied median", |r| r.cramer_rao_median),
@@ -696,7 +739,8 @@ pub fn sweep_markdown(
             for r in records {
                 match bound(r) {
                     Some(b) => {
-                        let _ = write!(out, " {:.*} |", digits, [b.0, b.1][metric]);
+                        let value = [b.base_cam_rot_deg, b.base_cam_trans_mm][metric];
+                        let _ = write!(out, " {:.*} |", digits, value);
                     }
                     None => out.push_str(" - |"),
                 }
@@ -712,11 +756,14 @@ pub fn sweep_markdown(
     let failures: Vec<String> = records
         .iter()
         .flat_map(|r| {
-            r.failures.iter().map(move |(method, n, why)| {
+            r.failures.iter().map(move |f| {
                 format!(
-                    "- {}: `{method}` failed {n} of {} trials; first: {why}",
+                    "- {}: `{}` failed {} of {} trials; first: {}",
                     label(r),
-                    r.trials
+                    f.method,
+                    f.failed_trials,
+                    r.trials,
+                    f.first_error
                 )
             })
         })

@@ -274,12 +274,13 @@ pub fn parse_response(line: &str) -> Result<HandEyeTransforms, String> {
     })
 }
 
-/// A pose as the protocol writes it: the rows of its 4x4 matrix (metres).
-pub fn rows(pose: &Pose) -> Vec<Vec<f64>> {
-    pose.to_homogeneous()
-        .row_iter()
-        .map(|r| r.iter().copied().collect())
-        .collect()
+/// A 4x4 homogeneous matrix, row-major, metres.
+pub type Matrix4RowMajor = [[f64; 4]; 4];
+
+/// A pose as every JSON output of handeye writes it: the rows of its 4x4 matrix (metres).
+pub fn rows(pose: &Pose) -> Matrix4RowMajor {
+    let m = pose.to_homogeneous();
+    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
 }
 
 /// A station's image point as the protocol writes it, with the detector's covariances where

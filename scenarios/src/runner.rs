@@ -452,7 +452,8 @@ impl Experiment {
         noise: &ImageNoise,
         seed: u64,
     ) -> Result<crate::station::RenderedStation, crate::station::StationError> {
-        use crate::station::{RenderedStation, StationError, StationTruth, rows};
+        use crate::external::rows;
+        use crate::station::{RenderedStation, StationError, StationTruth, TRUTH_SCHEMA_VERSION};
         noise.validate()?;
         let count = self.station_count();
         let q = *self
@@ -487,10 +488,11 @@ impl Experiment {
                 station: index,
                 rig: self.rig,
                 joints_rad: std::array::from_fn(|i| q[i]),
-                t_base_cam: rows(&self.truth.base_from_cam),
-                t_base_ee: rows(&base_from_flange),
-                t_ee_target: rows(&self.truth.flange_from_target),
-                t_cam_target: rows(&cam_from_target),
+                schema_version: TRUTH_SCHEMA_VERSION,
+                base_from_cam: rows(&self.truth.base_from_cam),
+                base_from_flange: rows(&base_from_flange),
+                flange_from_target: rows(&self.truth.flange_from_target),
+                cam_from_target: rows(&cam_from_target),
                 points: board_truth(
                     &self.rig,
                     &self.board,
@@ -597,7 +599,7 @@ pub struct PositioningTable {
 }
 
 /// One method's outcome in one trial.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MethodTrial {
     /// The method.
     pub method: String,
@@ -608,12 +610,11 @@ pub struct MethodTrial {
     /// Whether its equations were rank deficient (the literal `xie-peng`'s eq. 11).
     pub rank_deficient: bool,
     /// Solve time, milliseconds (kept out of the results files).
-    #[serde(skip)]
     pub runtime_ms: f64,
 }
 
 /// One trial.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TrialResult {
     /// Trial index.
     pub trial: usize,
@@ -626,12 +627,11 @@ pub struct TrialResult {
     /// Every method.
     pub methods: Vec<MethodTrial>,
     /// Table 1 (kept for trial 0 only).
-    #[serde(skip)]
     pub tables: Vec<PositioningTable>,
 }
 
 /// A method's summary over trials.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MethodSummary {
     /// The method.
     pub method: String,
@@ -665,7 +665,7 @@ pub struct ThresholdCheck {
 }
 
 /// Everything a run produced.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RunResult {
     /// Scenario name.
     pub name: String,

@@ -4,8 +4,10 @@
 
 pub use handeye_sim::render::noise::{BitDepth, Blur, Gray16, ImageNoise};
 use handeye_sim::render::truth::PointTruth;
-use handeye_solver::{Pose, StereoRig};
+use handeye_solver::StereoRig;
 use serde::Serialize;
+
+use crate::external::Matrix4RowMajor;
 
 /// Why a station cannot be rendered.
 #[derive(Debug, thiserror::Error)]
@@ -29,31 +31,29 @@ pub enum StationError {
     Noise(#[from] handeye_sim::render::noise::NoiseSettingError),
 }
 
-/// A 4x4 homogeneous matrix, row-major, metres.
-pub type Matrix4RowMajor = [[f64; 4]; 4];
+/// The version of `truth.json`'s layout (`docs/schemas/render-truth.v1.schema.json`).
+pub const TRUTH_SCHEMA_VERSION: u32 = 1;
 
-pub(crate) fn rows(p: &Pose) -> Matrix4RowMajor {
-    let m = p.to_homogeneous();
-    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
-}
-
-/// Everything true about one rendered station (`truth.json`).
+/// Everything true about one rendered station (`truth.json`,
+/// `docs/schemas/render-truth.v1.schema.json`).
 #[derive(Debug, Clone, Serialize)]
 pub struct StationTruth {
+    /// The layout's version, [`TRUTH_SCHEMA_VERSION`].
+    pub schema_version: u32,
     /// Station index in the protocol.
     pub station: usize,
     /// The rig.
     pub rig: StereoRig,
     /// Commanded joints, radians.
     pub joints_rad: [f64; 6],
-    /// `T_base_cam`: the left camera in the base.
-    pub t_base_cam: Matrix4RowMajor,
-    /// `T_base_ee`: the true flange pose in the base.
-    pub t_base_ee: Matrix4RowMajor,
-    /// `T_ee_target`: the board on the flange.
-    pub t_ee_target: Matrix4RowMajor,
-    /// `T_cam_target`: the board in the left camera.
-    pub t_cam_target: Matrix4RowMajor,
+    /// The left camera in the base.
+    pub base_from_cam: Matrix4RowMajor,
+    /// The true flange pose in the base.
+    pub base_from_flange: Matrix4RowMajor,
+    /// The board on the flange.
+    pub flange_from_target: Matrix4RowMajor,
+    /// The board in the left camera.
+    pub cam_from_target: Matrix4RowMajor,
     /// Every board point: exact pixel positions and visibility.
     pub points: Vec<PointTruth>,
 }

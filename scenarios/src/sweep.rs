@@ -7,6 +7,8 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use handeye_solver::refine::SolutionSigma;
+use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
 
 use crate::calibrator::Calibrator;
@@ -221,28 +223,121 @@ fn sha256_hex(bytes: &[u8]) -> String {
     format!("{:x}", sha2::Sha256::digest(bytes))
 }
 
-/// One finished cell, as appended to `cells.jsonl`.
+/// The version of a `cells.jsonl` line's layout (`docs/schemas/sweep-cell.v1.schema.json`).
+pub const CELL_SCHEMA_VERSION: u32 = 1;
+
+/// One finished cell, as appended to `cells.jsonl` (one JSON object per line,
+/// `docs/schemas/sweep-cell.v1.schema.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CellRecord {
+    /// The layout's version, [`CELL_SCHEMA_VERSION`].
+    pub schema_version: u32,
     /// Index in the grid.
     pub cell: usize,
-    /// `key = value` per axis.
-    pub values: Vec<(String, String)>,
+    /// The cell's value of each axis, in axis order.
+    pub values: Vec<AxisValue>,
     /// Trials run.
     pub trials: usize,
     /// Pixel sigma of the cell's observer, pixels.
     pub pixel_sigma_px: f64,
-    /// Cramer-Rao bound of `T_base_cam` as RMS errors (rotation deg, translation mm), where
-    /// computable.
-    pub cramer_rao: Option<(f64, f64)>,
-    /// The median errors of `T_base_cam` that bound implies (rotation deg, translation mm).
-    #[serde(default)]
-    pub cramer_rao_median: Option<(f64, f64)>,
-    /// Per method: name and the median, mean and p90 of every metric (None where absent).
-    pub methods: Vec<(String, Vec<Option<[f64; 3]>>)>,
-    /// Per method that failed in some trial: name, failed trials and the first error.
-    #[serde(default)]
-    pub failures: Vec<(String, usize, String)>,
+    /// Cramer-Rao bound of `T_base_cam` as RMS errors, where computable.
+    pub cramer_rao: Option<CellBound>,
+    /// The median errors of `T_base_cam` that bound implies.
+    pub cramer_rao_median: Option<CellBound>,
+    /// Per method, in the scenario's order.
+    pub methods: Vec<CellMethod>,
+    /// Per method that failed in some trial.
+    pub failures: Vec<CellFailure>,
+}
+
+/// One axis's value in a cell: the scenario key and the value as the sweep file gives it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisValue {
+    /// The dotted scenario key (`analytic.pixel_sigma_px`).
+    pub key: String,
+    /// Its value (a number, string, boolean or array, as in the sweep file).
+    pub value: serde_json::Value,
+}
+
+impl AxisValue {
+    /// The value as the sweep file writes it (`0.5`, `"seed"`, `[0.1, 0, 0]`).
+    pub fn text(&self) -> String {
+        match &self.value {
+            serde_json::Value::Array(items) => {
+                let items: Vec<String> = items.iter().map(ToString::to_string).collect();
+                format!("[{}]", items.join(", "))
+            }
+            other => other.to_string(),
+        }
+    }
+
+    /// The value as a number, where it is one.
+    pub fn number(&self) -> Option<f64> {
+        self.value.as_f64()
+    }
+
+    /// The Euclidean length of a vector value, where it is an array of numbers.
+    pub fn vector_length(&self) -> Option<f64> {
+        let items = self.value.as_array()?;
+        let squares: Option<f64> = items.iter().map(|v| v.as_f64().map(|x| x * x)).sum();
+        squares.map(f64::sqrt)
+    }
+}
+
+/// A bound on the `T_base_cam` errors of a cell.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellBound {
+    /// Rotation, degrees.
+    pub base_cam_rot_deg: f64,
+    /// Translation, millimetres.
+    pub base_cam_trans_mm: f64,
+}
+
+impl CellBound {
+    fn of(sigma: &SolutionSigma) -> Self {
+        Self {
+            base_cam_rot_deg: sigma.base_cam_rot_deg,
+            base_cam_trans_mm: sigma.base_cam_trans_mm,
+        }
+    }
+}
+
+/// One method's results in a cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellMethod {
+    /// The method's name.
+    pub method: String,
+    /// Per metric by name ([`crate::runner::METRICS`], in that order): its statistics over the
+    /// cell's trials, `null` where no trial produced it.
+    pub metrics: IndexMap<String, Option<CellStatistics>>,
+}
+
+/// A metric's statistics over a cell's trials, in the metric's unit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellStatistics {
+    /// Median.
+    pub median: f64,
+    /// Arithmetic mean.
+    pub mean: f64,
+    /// 90th percentile.
+    pub p90: f64,
+}
+
+/// A method that failed in some of a cell's trials.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellFailure {
+    /// The method's name.
+    pub method: String,
+    /// Trials it failed.
+    pub failed_trials: usize,
+    /// The first failure's message.
+    pub first_error: String,
 }
 
 fn sweep_error(path: &Path, key: &str, message: String) -> ScenarioError {
@@ -471,30 +566,34 @@ impl Sweep {
             let result = experiment.run(&|| {});
             on_cell(index, &experiment, &result)?;
             let record = CellRecord {
+                schema_version: CELL_SCHEMA_VERSION,
                 cell: index,
                 values: self
                     .file
                     .axes
                     .iter()
                     .zip(values)
-                    .map(|(a, v)| (a.key.clone(), v.to_string()))
-                    .collect(),
+                    .map(|(a, v)| {
+                        Ok(AxisValue {
+                            key: a.key.clone(),
+                            value: serde_json::to_value(v)?,
+                        })
+                    })
+                    .collect::<Result<_, serde_json::Error>>()
+                    .map_err(std::io::Error::other)?,
                 trials: result.trials,
                 pixel_sigma_px: result.pixel_sigma_px,
-                cramer_rao: result
-                    .cramer_rao
-                    .map(|b| (b.base_cam_rot_deg, b.base_cam_trans_mm)),
-                cramer_rao_median: result
-                    .cramer_rao_median
-                    .map(|b| (b.base_cam_rot_deg, b.base_cam_trans_mm)),
+                cramer_rao: result.cramer_rao.as_ref().map(CellBound::of),
+                cramer_rao_median: result.cramer_rao_median.as_ref().map(CellBound::of),
                 methods: result.summaries.iter().map(summarise).collect(),
                 failures: result
                     .summaries
                     .iter()
                     .filter(|s| s.failed > 0)
-                    .map(|s| {
-                        let why = s.first_failure.clone().unwrap_or_default();
-                        (s.method.clone(), s.failed, why)
+                    .map(|s| CellFailure {
+                        method: s.method.clone(),
+                        failed_trials: s.failed,
+                        first_error: s.first_failure.clone().unwrap_or_default(),
                     })
                     .collect(),
             };
@@ -512,35 +611,63 @@ impl Sweep {
     }
 }
 
-fn summarise(s: &MethodSummary) -> (String, Vec<Option<[f64; 3]>>) {
-    (
-        s.method.clone(),
-        s.metrics
+fn summarise(s: &MethodSummary) -> CellMethod {
+    CellMethod {
+        method: s.method.clone(),
+        metrics: s
+            .metrics
             .iter()
-            .map(|(_, m)| m.as_ref().map(|m| [m.median, m.mean, m.p90]))
+            .map(|(name, m)| {
+                let statistics = m.as_ref().map(|m| CellStatistics {
+                    median: m.median,
+                    mean: m.mean,
+                    p90: m.p90,
+                });
+                (name.clone(), statistics)
+            })
             .collect(),
-    )
+    }
 }
 
-/// The finished cells of a journal, by cell index; with `repair`, a torn last line is cut off
-/// the file.
+/// The finished cells of a journal, by cell index; with `repair`, a torn last line (one
+/// without its newline: a run killed mid-write) is cut off the file. A whole line that is not a
+/// cell record of this version is an error naming the file and the line, and nothing is cut.
 pub fn read_journal(path: &Path, repair: bool) -> Result<Vec<CellRecord>, std::io::Error> {
     let Ok(text) = std::fs::read_to_string(path) else {
         return Ok(Vec::new());
     };
     let mut records = Vec::new();
     let mut good_bytes = 0;
-    for line in text.split_inclusive('\n') {
-        match (
-            line.ends_with('\n'),
-            serde_json::from_str::<CellRecord>(line.trim_end()),
-        ) {
-            (true, Ok(r)) => {
-                good_bytes += line.len();
-                records.push(r);
-            }
-            _ => break,
+    for (number, line) in text.split_inclusive('\n').enumerate() {
+        if !line.ends_with('\n') {
+            break;
         }
+        let record = serde_json::from_str::<CellRecord>(line.trim_end()).map_err(|e| {
+            let version = serde_json::from_str::<serde_json::Value>(line)
+                .ok()
+                .and_then(|v| v.get("schema_version").and_then(serde_json::Value::as_u64));
+            let why = match version {
+                Some(v) if v != u64::from(CELL_SCHEMA_VERSION) => format!(
+                    "a cell record of schema version {v}; this handeye writes version \
+                     {CELL_SCHEMA_VERSION}"
+                ),
+                None if !line.contains("schema_version") => format!(
+                    "a cell record of an older handeye (no schema_version); this handeye \
+                     writes version {CELL_SCHEMA_VERSION}"
+                ),
+                _ => format!("not a cell record: {e}"),
+            };
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "{}:{}: {why}; sweep into a new folder",
+                    path.display(),
+                    number + 1
+                ),
+            )
+        })?;
+        good_bytes += line.len();
+        records.push(record);
     }
     if repair && good_bytes < text.len() {
         let f = std::fs::OpenOptions::new().write(true).open(path)?;
@@ -562,7 +689,7 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
         return out;
     };
     let mut header: Vec<String> = vec!["cell".into()];
-    header.extend(first.values.iter().map(|(k, _)| k.clone()));
+    header.extend(first.values.iter().map(|v| v.key.clone()));
     header.extend(["method".into(), "trials".into(), "pixel_sigma_px".into()]);
     for m in crate::runner::METRICS {
         for s in ["median", "mean", "p90"] {
@@ -577,23 +704,25 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
     ]);
     let _ = writeln!(out, "{}", header.join(","));
     for r in records {
-        for (method, metrics) in &r.methods {
+        for CellMethod { method, metrics } in &r.methods {
             let mut row: Vec<String> = vec![r.cell.to_string()];
-            row.extend(r.values.iter().map(|(_, v)| v.clone()));
+            row.extend(r.values.iter().map(AxisValue::text));
             row.extend([
                 method.clone(),
                 r.trials.to_string(),
                 format!("{:.6}", r.pixel_sigma_px),
             ]);
-            for m in metrics {
+            for m in metrics.values() {
                 match m {
-                    Some(v) => row.extend(v.iter().map(|x| format!("{x:.9}"))),
+                    Some(v) => row.extend([v.median, v.mean, v.p90].map(|x| format!("{x:.9}"))),
                     None => row.extend(["".into(), "".into(), "".into()]),
                 }
             }
             for bound in [r.cramer_rao, r.cramer_rao_median] {
                 match bound {
-                    Some((a, b)) => row.extend([format!("{a:.9}"), format!("{b:.9}")]),
+                    Some(b) => row.extend(
+                        [b.base_cam_rot_deg, b.base_cam_trans_mm].map(|x| format!("{x:.9}")),
+                    ),
                     None => row.extend(["".into(), "".into()]),
                 }
             }
