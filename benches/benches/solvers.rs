@@ -8,7 +8,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use handeye_sim::analytic::PixelNoise;
+use handeye_scenarios::observer::analytic;
 use handeye_solver::reference::ReferenceSetup;
 use handeye_solver::{Method, PairPolicy, SolveOptions, calibrate, calibrate_from_poses};
 use rand::SeedableRng;
@@ -38,9 +38,10 @@ fn reference_rig(c: &mut Criterion) {
     let setup = ReferenceSetup::seed_protocol();
     let exact = setup.observe_exact().expect("reference set-up is visible");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let data = PixelNoise::new(0.3)
-        .expect("valid sigma")
-        .apply(&exact, &mut rng);
+    let mut data = exact.clone();
+    for station in &mut data.stations {
+        station.points = analytic(&station.points, 0.3, &mut rng).points;
+    }
     let mut literal = SolveOptions::default();
     literal.seed.allow_min_norm = true;
     let mut group = c.benchmark_group("reference-rig");

@@ -8,9 +8,8 @@ use clap::{Parser, Subcommand};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::{KeyValue, Observer, Scenario};
 use handeye_scenarios::station::ImageNoise;
-use handeye_scenarios::study::{self, PixelNoiseStudy, StudyResult};
 
-use crate::console::{Progress, out, outln};
+use crate::console::outln;
 
 mod calibrate;
 mod console;
@@ -55,20 +54,6 @@ enum Command {
         /// Also write the thresholds as JUnit XML here.
         #[arg(long)]
         junit: Option<PathBuf>,
-    },
-    /// The pixel-noise study: every method on the seed's reference rig at 0.05-1 px of pixel
-    /// noise (analytic observer) against the Cramer-Rao bound; a report with tables, CSVs and
-    /// a plot.
-    NoiseStudy {
-        /// Output folder; the report goes to DIR/<study name>/.
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
-        /// Trials per noise level.
-        #[arg(long, default_value_t = 200)]
-        trials: usize,
-        /// Worker threads (results are identical for any count); default: all cores.
-        #[arg(long)]
-        threads: Option<usize>,
     },
     /// Render one station of a scenario (default: the reference set-up, the seed protocol on
     /// the KR 6 R900) with wgpu and write left.png, right.png, truth.json and stereo.png (both
@@ -432,11 +417,6 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 run::Outcome::Failed => ExitCode::from(1),
             })
         }
-        Command::NoiseStudy {
-            out,
-            trials,
-            threads,
-        } => noise_study(&out, trials, threads).map(|()| ExitCode::SUCCESS),
         Command::Render {
             scenario,
             station,
@@ -577,66 +557,4 @@ fn render(
         out.display()
     );
     Ok(())
-}
-
-fn noise_study(out: &Path, trials: usize, threads: Option<usize>) -> Result<()> {
-    let study = PixelNoiseStudy::demo(trials);
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        pool = pool.num_threads(n);
-    }
-    let pool = pool.build().context("cannot start the worker threads")?;
-    let progress = Progress::new(
-        study.name.clone(),
-        (study.trials * study.pixel_sigmas_px.len()) as u64,
-        "trials",
-    )?;
-    let result = pool.install(|| study::run(&study, &|| progress.inc()))?;
-    progress.finish();
-    let dir = out.join(&study.name);
-    write_reports(&result, &dir)?;
-    print_table(&result);
-    outln!("\nreport: {}", dir.join("report.md").display());
-    outln!("plot:   {}", dir.join("pixel-noise.{svg,png}").display());
-    Ok(())
-}
-
-fn write_reports(result: &StudyResult, dir: &Path) -> Result<()> {
-    let files = [
-        ("report.md", handeye_reports::markdown(result)),
-        ("cells.csv", handeye_reports::cells_csv(result)),
-        ("trials.csv", handeye_reports::trials_csv(result)),
-    ];
-    for (name, text) in files {
-        output::write_file(&dir.join(name), text)?;
-    }
-    output::write_plot(
-        dir,
-        "pixel-noise",
-        &handeye_reports::pixel_noise_svg(result)?,
-    )
-}
-
-fn print_table(result: &StudyResult) {
-    let sigmas = &result.study.pixel_sigmas_px;
-    out!("{:<18}", "median rot (deg)");
-    for s in sigmas {
-        out!("{:>11}", format!("{s:.2} px"));
-    }
-    outln!();
-    for &method in &result.study.methods {
-        out!("{:<18}", method.name());
-        for cell in result.cells.iter().filter(|c| c.method == method) {
-            match &cell.base_cam_rot_deg {
-                Some(s) => out!("{:>11.5}", s.median),
-                None => out!("{:>11}", "failed"),
-            }
-        }
-        outln!();
-    }
-    out!("{:<18}", "cramer-rao");
-    for b in &result.bounds {
-        out!("{:>11.5}", b.base_cam_rot_deg);
-    }
-    outln!();
 }

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::{Experiment, RunResult};
 use handeye_scenarios::scenario::{Observer, Scenario};
 use serde_json::json;
@@ -194,7 +195,12 @@ fn print_table(result: &RunResult) {
         "position (mm)",
         "varied (mm)"
     );
-    let pick = [0usize, 1, 4, 5];
+    let pick = [
+        Metric::BaseCamRot,
+        Metric::BaseCamTrans,
+        Metric::Positioning,
+        Metric::PositioningVaried,
+    ];
     for s in &result.summaries {
         out!(
             "{:<16}{:>8}",
@@ -202,7 +208,7 @@ fn print_table(result: &RunResult) {
             format!("{}/{}", s.solved, s.solved + s.failed)
         );
         for (k, width) in pick.iter().zip([14, 14, 16, 16]) {
-            match &s.metrics[*k].1 {
+            match s.metric(*k) {
                 Some(m) => out!("{:>width$.5}", m.median),
                 None => out!("{:>width$}", "-"),
             }

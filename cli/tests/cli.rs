@@ -768,12 +768,6 @@ fn a_closed_stdout_is_a_quiet_clean_exit_in_every_subcommand() {
             .to_vec(),
             vec![d("report/cells.csv")],
         ),
-        (
-            ["noise-study", "--trials", "2", "--out", &d("study")]
-                .map(String::from)
-                .to_vec(),
-            vec![d("study/reference-rig-pixel-noise/report.md")],
-        ),
     ];
     for (args, files) in cases {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
@@ -1598,7 +1592,8 @@ fn json_outputs_match_their_schemas() {
         .keys()
         .map(String::as_str)
         .collect();
-    assert_eq!(names, handeye_scenarios::runner::METRICS);
+    let expected = handeye_scenarios::metric::Metric::ALL.map(|m| m.name());
+    assert_eq!(names, expected);
     assert!(!summary["thresholds"].as_array().unwrap().is_empty());
     assert!(!summary["table1"].as_array().unwrap().is_empty());
     let mut extra = summary.clone();

@@ -4,7 +4,8 @@
 
 use std::fmt::Write as _;
 
-use handeye_scenarios::runner::{GroupStats, METRICS, PositioningTable, RunResult};
+use handeye_scenarios::metric::Metric;
+use handeye_scenarios::runner::{GroupStats, MethodSummary, PositioningTable, RunResult};
 use handeye_scenarios::sweep::{CellBound, CellRecord};
 use plotters::coord::combinators::BindKeyPoints;
 use plotters::prelude::*;
@@ -23,10 +24,9 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
         .summaries
         .iter()
         .map(|s| {
-            let metrics: Map<String, Value> = s
-                .metrics
-                .iter()
-                .map(|(name, summary)| Ok((name.clone(), serde_json::to_value(summary)?)))
+            let metrics: Map<String, Value> = Metric::ALL
+                .into_iter()
+                .map(|m| Ok((m.name().to_string(), serde_json::to_value(s.metric(m))?)))
                 .collect::<Result<_, serde_json::Error>>()?;
             Ok(json!({
                 "method": s.method,
@@ -64,7 +64,7 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
 pub fn trials_csv(result: &RunResult) -> String {
     let mut out = format!(
         "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why\n",
-        METRICS.join(",")
+        Metric::ALL.map(Metric::name).join(",")
     );
     for t in &result.trial_results {
         for m in &t.methods {
@@ -74,7 +74,7 @@ pub fn trials_csv(result: &RunResult) -> String {
                     .map(|x| x.map_or(String::new(), |x| format!("{x:.9}")))
                     .collect::<Vec<_>>()
                     .join(","),
-                None => ",".repeat(METRICS.len() - 1),
+                None => ",".repeat(Metric::ALL.len() - 1),
             };
             let _ = writeln!(
                 out,
@@ -94,15 +94,11 @@ pub fn trials_csv(result: &RunResult) -> String {
     out
 }
 
-fn stat_cell(result: &RunResult, method: &str, metric: usize, digits: usize) -> String {
-    result
-        .summaries
-        .iter()
-        .find(|s| s.method == method)
-        .and_then(|s| s.metrics[metric].1.as_ref())
-        .map_or("-".into(), |s| {
-            format!("{:.*} / {:.*}", digits, s.median, digits, s.p90)
-        })
+fn stat_cell(summary: &MethodSummary, metric: Metric) -> String {
+    let digits = metric.digits();
+    summary.metric(metric).map_or("-".into(), |s| {
+        format!("{:.*} / {:.*}", digits, s.median, digits, s.p90)
+    })
 }
 
 fn group_row(out: &mut String, label: &str, g: &GroupStats) {
@@ -168,11 +164,10 @@ pub fn markdown(result: &RunResult) -> String {
     let _ = writeln!(out, "## Errors (median / p90 over trials)\n");
     let _ = writeln!(
         out,
-        "| method | solved | T_base_cam rot deg | T_base_cam trans mm | T_ee_target rot deg | \
-         T_ee_target trans mm | positioning mm | positioning, varied mm | calibration-only mm | \
-         calibration-only, varied mm |"
+        "| method | solved | {} |",
+        Metric::ALL.map(Metric::heading).join(" | ")
     );
-    let _ = writeln!(out, "|---|---:|{}", "---:|".repeat(METRICS.len()));
+    let _ = writeln!(out, "|---|---:|{}", "---:|".repeat(Metric::ALL.len()));
     for s in &result.summaries {
         let _ = write!(
             out,
@@ -181,9 +176,8 @@ pub fn markdown(result: &RunResult) -> String {
             s.solved,
             s.solved + s.failed
         );
-        for k in 0..METRICS.len() {
-            let digits = if k % 2 == 0 && k < 4 { 4 } else { 3 };
-            let _ = write!(out, " {} |", stat_cell(result, &s.method, k, digits));
+        for metric in Metric::ALL {
+            let _ = write!(out, " {} |", stat_cell(s, metric));
         }
         let _ = writeln!(out);
     }
@@ -265,32 +259,23 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
         root.fill(&WHITE).map_err(|e| PlotError(e.to_string()))?;
         let panels = root.split_evenly((1, 2));
         let names: Vec<&str> = result.summaries.iter().map(|s| s.method.as_str()).collect();
-        let bounds = |pick: fn(&handeye_solver::refine::SolutionSigma) -> f64| {
-            [
+        for (panel, metric) in panels
+            .iter()
+            .zip([Metric::BaseCamRot, Metric::BaseCamTrans])
+        {
+            let title = format!("{} ({})", metric.label(), metric.unit().symbol());
+            let bound = [
                 result.cramer_rao_median.as_ref(),
                 result.cramer_rao.as_ref(),
             ]
-            .map(|b| b.map(pick).filter(|v| *v > 0.0))
-        };
-        for (panel, (k, title, bound)) in panels.iter().zip([
-            (
-                0usize,
-                "T_base_cam rotation error (deg)",
-                bounds(|b| b.base_cam_rot_deg),
-            ),
-            (
-                1,
-                "T_base_cam translation error (mm)",
-                bounds(|b| b.base_cam_trans_mm),
-            ),
-        ]) {
+            .map(|b| b.and_then(|b| metric.bound(b)).filter(|v| *v > 0.0));
             let points: Vec<(usize, f64)> = result
                 .trial_results
                 .iter()
                 .flat_map(|t| t.methods.iter())
                 .filter_map(|m| {
                     let i = names.iter().position(|n| *n == m.method)?;
-                    let v = m.metrics.as_ref()?[k]?;
+                    let v = m.metrics.as_ref()?[metric.index()]?;
                     (v > 0.0).then_some((i, v))
                 })
                 .collect();
@@ -357,7 +342,7 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
                 }
             }
             for (i, s) in result.summaries.iter().enumerate() {
-                if let Some(m) = s.metrics[k].1.as_ref().filter(|m| m.median > 0.0) {
+                if let Some(m) = s.metric(metric).filter(|m| m.median > 0.0) {
                     chart
                         .draw_series(LineSeries::new(
                             [(m.median, row(i) - 0.35), (m.median, row(i) + 0.35)],
@@ -472,9 +457,9 @@ pub fn sweep_svg(records: &[CellRecord], axis: SweepAxis) -> Result<Option<Strin
             .filter_map(|(r, x)| bound(r).map(|b| (*x, b)))
             .collect::<Vec<_>>()
     };
-    let panel = |metric: usize, title, axis, bound: fn(CellBound) -> f64| Panel {
-        title,
-        axis,
+    let panel = |metric: Metric| Panel {
+        title: metric.label(),
+        axis: metric.unit().median_axis(),
         series: methods
             .iter()
             .map(|m| {
@@ -483,29 +468,16 @@ pub fn sweep_svg(records: &[CellRecord], axis: SweepAxis) -> Result<Option<Strin
                     .zip(&x)
                     .filter_map(|(r, x)| {
                         let cell = r.methods.iter().find(|c| &c.method == m)?;
-                        cell.metrics[metric].map(|v| (*x, v.median))
+                        cell.metric(metric).map(|v| (*x, v.median))
                     })
                     .collect();
                 (m.clone(), points)
             })
             .collect(),
-        bound: bound_points(&|r| r.cramer_rao.map(bound)),
-        bound_median: bound_points(&|r| r.cramer_rao_median.map(bound)),
+        bound: bound_points(&|r| r.cramer_rao.and_then(|b| b.get(metric))),
+        bound_median: bound_points(&|r| r.cramer_rao_median.and_then(|b| b.get(metric))),
     };
-    let panels = [
-        panel(
-            0,
-            "rotation error of T_base_cam",
-            "median error (deg)",
-            |b| b.base_cam_rot_deg,
-        ),
-        panel(
-            1,
-            "translation error of T_base_cam",
-            "median error (mm)",
-            |b| b.base_cam_trans_mm,
-        ),
-    ];
+    let panels = [panel(Metric::BaseCamRot), panel(Metric::BaseCamTrans)];
     curves_svg(&panels, &key).map(Some)
 }
 
@@ -698,10 +670,10 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
         first.trials
     );
     let methods: Vec<&str> = first.methods.iter().map(|c| c.method.as_str()).collect();
-    for (metric, title, digits) in [
-        (0usize, "rotation error of T_base_cam (deg)", 5usize),
-        (1, "translation error of T_base_cam (mm)", 4),
-    ] {
+    for metric in [Metric::BaseCamRot, Metric::BaseCamTrans] {
+        // One digit more than a run's tables: cells are compared with each other.
+        let digits = metric.digits() + 1;
+        let title = format!("{} ({})", metric.label(), metric.unit().symbol());
         let _ = writeln!(out, "\n### Median {title}\n");
         let _ = write!(out, "| method |");
         for r in records {
@@ -719,7 +691,7 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
                     .methods
                     .iter()
                     .find(|c| c.method == *m)
-                    .and_then(|c| c.metrics[metric]);
+                    .and_then(|c| c.metric(metric));
                 match value {
                     Some(v) => {
                         let _ = write!(out, " {:.*} |", digits, v.median);
@@ -737,9 +709,8 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
         for (row, bound) in bounds {
             let _ = write!(out, "| {row} |");
             for r in records {
-                match bound(r) {
-                    Some(b) => {
-                        let value = [b.base_cam_rot_deg, b.base_cam_trans_mm][metric];
+                match bound(r).and_then(|b| b.get(metric)) {
+                    Some(value) => {
                         let _ = write!(out, " {:.*} |", digits, value);
                     }
                     None => out.push_str(" - |"),

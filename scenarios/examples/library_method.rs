@@ -11,6 +11,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use handeye_scenarios::calibrator::Calibrator;
+use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::Scenario;
 use handeye_solver::{CalibrationData, HandEyeTransforms, Method, SeedProtocol, SolveOptions};
@@ -45,7 +46,7 @@ fn main() {
     let result = experiment.run(&|| {});
     let median_rot = |name: &str| {
         let s = result.summaries.iter().find(|s| s.method == name).unwrap();
-        s.metrics[0].1.as_ref().unwrap().median
+        s.metric(Metric::BaseCamRot).unwrap().median
     };
     let (tsai, ours) = (median_rot("tsai-lenz"), median_rot("tsai-then-ml"));
     println!(

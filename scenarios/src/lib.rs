@@ -3,10 +3,17 @@
 //!
 //! * [`scenario`]: scenario files (TOML), parsed and checked with errors that name the file,
 //!   line, column and key;
-//! * [`runner`]: the set-up, the seeded parallel trials, the metrics, summaries and thresholds;
+//! * [`runner`]: the set-up, the seeded parallel trials, the summaries and thresholds;
+//! * [`metric`]: what a trial measures per method and what is summarised, each with its one
+//!   name, unit and label;
 //! * [`observer`]: what the rig saw, rendered (wgpu + detector) or analytic;
-//! * [`study`]: the pixel-noise study of the seed's reference rig; [`station`]: one rendered
-//!   station of the reference set-up.
+//! * [`station`]: one rendered station of a set-up;
+//! * [`sweep`]: the one study engine, a grid of scenario keys run cell by cell into a journal;
+//! * [`external`] and [`calibrator`]: methods outside handeye, as processes or as Rust;
+//! * [`bound`]: the Cramer-Rao bound's implied median errors.
+//!
+//! It drives `handeye_sim` (arm, renderer) and calls `handeye_solver`; it writes no files but
+//! the sweep journal and external methods' logs (reports are `handeye_reports`' job).
 //!
 //! # Conventions
 //! As in `handeye_solver`. Summaries report errors in degrees and millimetres, as their field
@@ -16,10 +23,10 @@
 pub mod bound;
 pub mod calibrator;
 pub mod external;
+pub mod metric;
 pub mod observer;
 pub mod runner;
 pub mod scenario;
 pub mod station;
 pub mod stats;
-pub mod study;
 pub mod sweep;

@@ -33,21 +33,10 @@ use serde::Serialize;
 
 use crate::calibrator::Calibrator;
 use crate::external::ExternalMethod;
+use crate::metric::{Metric, PerMetric};
 use crate::observer::{self, RendererPool, Seen, View};
 use crate::scenario::{ExternalStations, KeyValue, MethodId, Observer, Scenario, ScenarioError};
 use crate::stats::Summary;
-
-/// The metrics of one method in one trial, in this order everywhere.
-pub const METRICS: [&str; 8] = [
-    "base_cam_rot_deg",
-    "base_cam_trans_mm",
-    "flange_target_rot_deg",
-    "flange_target_trans_mm",
-    "positioning_mm",
-    "positioning_varied_mm",
-    "calibration_positioning_mm",
-    "calibration_positioning_varied_mm",
-];
 
 /// Half-width of the arm's link boxes, metres.
 const LINK_HALF_WIDTH_M: f64 = 0.04;
@@ -603,8 +592,8 @@ pub struct PositioningTable {
 pub struct MethodTrial {
     /// The method.
     pub method: String,
-    /// The metrics in [`METRICS`] order (`None`: not computable, e.g. no test points).
-    pub metrics: Option<Vec<Option<f64>>>,
+    /// Every metric (`None`: not computable, e.g. no test points); `None` when it failed.
+    pub metrics: Option<PerMetric<Option<f64>>>,
     /// The method's error, when it failed.
     pub error: Option<String>,
     /// Whether its equations were rank deficient (the literal `xie-peng`'s eq. 11).
@@ -643,8 +632,15 @@ pub struct MethodSummary {
     pub first_failure: Option<String>,
     /// Trials in which it was rank deficient.
     pub rank_deficient_trials: usize,
-    /// Per metric in [`METRICS`] order: the summary over the trials that have it.
-    pub metrics: Vec<(String, Option<Summary>)>,
+    /// Per metric: the summary over the trials that have it.
+    pub metrics: PerMetric<Option<Summary>>,
+}
+
+impl MethodSummary {
+    /// The summary of `metric`, where some trial produced it.
+    pub fn metric(&self, metric: Metric) -> Option<&Summary> {
+        self.metrics[metric.index()].as_ref()
+    }
 }
 
 /// One threshold and whether it held.
@@ -972,16 +968,16 @@ impl Experiment {
                         let mean_of = |groups: &[Vec<f64>]| {
                             GroupStats::of(&groups.concat()).map(|g| g.mean_mm)
                         };
-                        let metrics = vec![
-                            Some(e.base_cam_rot_deg),
-                            Some(e.base_cam_trans_mm),
-                            Some(e.flange_target_rot_deg),
-                            Some(e.flange_target_trans_mm),
-                            mean_of(&fixed),
-                            mean_of(&varied),
-                            mean_of(&exact(&fixed_obs)),
-                            mean_of(&exact(&varied_obs)),
-                        ];
+                        let metrics = Metric::ALL.map(|metric| match metric {
+                            Metric::BaseCamRot => Some(e.base_cam_rot_deg),
+                            Metric::BaseCamTrans => Some(e.base_cam_trans_mm),
+                            Metric::FlangeTargetRot => Some(e.flange_target_rot_deg),
+                            Metric::FlangeTargetTrans => Some(e.flange_target_trans_mm),
+                            Metric::Positioning => mean_of(&fixed),
+                            Metric::PositioningVaried => mean_of(&varied),
+                            Metric::CalibrationPositioning => mean_of(&exact(&fixed_obs)),
+                            Metric::CalibrationPositioningVaried => mean_of(&exact(&varied_obs)),
+                        });
                         if t == 0 {
                             tables.push(table(name, &fixed, &varied));
                         }
@@ -1041,17 +1037,13 @@ impl Experiment {
                     .flat_map(|t| t.methods.iter())
                     .filter(|r| r.method == m)
                     .collect();
-                let metrics = METRICS
-                    .iter()
-                    .enumerate()
-                    .map(|(k, name)| {
-                        let values: Vec<f64> = mine
-                            .iter()
-                            .filter_map(|r| r.metrics.as_ref().and_then(|v| v[k]))
-                            .collect();
-                        (name.to_string(), Summary::of(&values))
-                    })
-                    .collect();
+                let metrics = Metric::ALL.map(|metric| {
+                    let values: Vec<f64> = mine
+                        .iter()
+                        .filter_map(|r| r.metrics.as_ref().and_then(|v| v[metric.index()]))
+                        .collect();
+                    Summary::of(&values)
+                });
                 MethodSummary {
                     method: m.into(),
                     solved: mine.iter().filter(|r| r.error.is_none()).count(),
@@ -1067,23 +1059,14 @@ impl Experiment {
             let Some(summary) = summaries.iter().find(|s| &s.method == name) else {
                 continue;
             };
-            for (metric, limit) in limits.all() {
-                let found = summary
-                    .metrics
-                    .iter()
-                    .find(|(m, _)| m == metric)
-                    .and_then(|(_, s)| *s);
-                for (statistic, bound) in limit.all() {
-                    let value = found.as_ref().map(|s| match statistic {
-                        "median" => s.median,
-                        "mean" => s.mean,
-                        "p90" => s.p90,
-                        _ => s.max,
-                    });
+            for (metric, limit) in limits.checked().into_iter().flatten() {
+                let found = summary.metric(metric);
+                for (statistic, bound) in limit {
+                    let value = found.map(|s| statistic.of(s));
                     thresholds.push(ThresholdCheck {
                         method: name.clone(),
-                        metric: metric.into(),
-                        statistic: statistic.into(),
+                        metric: metric.name().into(),
+                        statistic: statistic.name().into(),
                         limit: bound,
                         value,
                         passed: value.is_some_and(|v| v <= bound),

@@ -10,6 +10,8 @@ use handeye_sim::arm::presets;
 use handeye_solver::Method;
 use serde::{Deserialize, Serialize};
 
+use crate::metric::{Metric, Statistic};
+
 /// A scenario file that cannot be used, with where and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{}: {key}: {message}", location(.file, .line, .column))]
@@ -267,42 +269,66 @@ impl Default for EvaluationSection {
     }
 }
 
-/// Pass/fail limits on one metric's summary over trials (any subset).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Limit {
-    /// Largest allowed median.
-    pub median: Option<f64>,
-    /// Largest allowed mean.
-    pub mean: Option<f64>,
-    /// Largest allowed 90th percentile.
-    pub p90: Option<f64>,
-    /// Largest allowed maximum.
-    pub max: Option<f64>,
-}
+/// Pass/fail limits on one metric's summary over trials: statistic name (`median`, `mean`,
+/// `p90`, `max`; see [`Statistic`]) to the largest allowed value, in the metric's unit.
+pub type Limit = BTreeMap<String, f64>;
 
-/// One method's limits, per metric (see [`crate::runner::Metric`]).
+/// One method's limits: per metric name (see [`Metric`]) its [`Limit`], and the fraction of
+/// trials it may fail. Names are checked by [`Scenario::check`] (through
+/// [`MethodLimits::checked`]).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct MethodLimits {
-    /// Rotation error of `T_base_cam`, degrees.
-    pub base_cam_rot_deg: Option<Limit>,
-    /// Translation error of `T_base_cam`, millimetres.
-    pub base_cam_trans_mm: Option<Limit>,
-    /// Rotation error of `T_ee_target`, degrees.
-    pub flange_target_rot_deg: Option<Limit>,
-    /// Translation error of `T_ee_target`, millimetres.
-    pub flange_target_trans_mm: Option<Limit>,
-    /// Eq. (12) mean distance at the calibration orientation, millimetres.
-    pub positioning_mm: Option<Limit>,
-    /// Eq. (12) mean distance at varied orientations, millimetres.
-    pub positioning_varied_mm: Option<Limit>,
-    /// The same with noise-free test observations, calibration orientation, millimetres.
-    pub calibration_positioning_mm: Option<Limit>,
-    /// The same with noise-free test observations, varied orientations, millimetres.
-    pub calibration_positioning_varied_mm: Option<Limit>,
     /// Fraction of trials the method may fail (0-1). Default: 0.
     pub max_failure_fraction: Option<f64>,
+    /// Per metric name, its limits.
+    #[serde(flatten)]
+    pub metrics: BTreeMap<String, Limit>,
+}
+
+/// A method's limits after the names are checked: per metric (in [`Metric::ALL`] order) the
+/// largest allowed value of each limited statistic (in [`Statistic::ALL`] order).
+pub type CheckedLimits = Vec<(Metric, Vec<(Statistic, f64)>)>;
+
+/// A threshold key that names no metric or statistic: its path below the method's table, and
+/// what was expected there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnknownLimit {
+    /// `[metric]` or `[metric, statistic]`.
+    pub path: Vec<String>,
+    /// The message.
+    pub message: String,
+}
+
+impl MethodLimits {
+    /// The limits by metric and statistic, both in their canonical order, or the first key
+    /// that names neither.
+    pub fn checked(&self) -> Result<CheckedLimits, UnknownLimit> {
+        let mut out = Vec::new();
+        for (key, limit) in &self.metrics {
+            let metric = Metric::from_name(key).ok_or_else(|| UnknownLimit {
+                path: vec![key.clone()],
+                message: format!(
+                    "unknown metric `{key}`; expected one of {}",
+                    Metric::names()
+                ),
+            })?;
+            let mut statistics = Vec::new();
+            for (name, &value) in limit {
+                let statistic = Statistic::from_name(name).ok_or_else(|| UnknownLimit {
+                    path: vec![key.clone(), name.clone()],
+                    message: format!(
+                        "unknown statistic `{name}`; expected one of {}",
+                        Statistic::names()
+                    ),
+                })?;
+                statistics.push((statistic, value));
+            }
+            statistics.sort_by_key(|(s, _)| *s);
+            out.push((metric, statistics));
+        }
+        out.sort_by_key(|(m, _)| *m);
+        Ok(out)
+    }
 }
 
 /// A scenario file as written.
@@ -1142,11 +1168,16 @@ fn check(
                 format!("{name} has thresholds but is not in `methods`"),
             ));
         }
-        for (metric, limit) in limits.all() {
-            for (stat, value) in limit.all() {
+        let checked = limits.checked().map_err(|unknown| {
+            let mut path = vec!["thresholds", name.as_str()];
+            path.extend(unknown.path.iter().map(String::as_str));
+            fail(&path, unknown.message)
+        })?;
+        for (metric, limit) in checked {
+            for (statistic, value) in limit {
                 expect(
                     value >= 0.0 && value.is_finite(),
-                    &["thresholds", name, metric, stat],
+                    &["thresholds", name, metric.name(), statistic.name()],
                     "a non-negative limit",
                     value,
                     fail,
@@ -1164,44 +1195,4 @@ fn check(
         }
     }
     Ok(methods)
-}
-
-impl Limit {
-    /// The limits that are set, by statistic name.
-    pub fn all(&self) -> Vec<(&'static str, f64)> {
-        [
-            ("median", self.median),
-            ("mean", self.mean),
-            ("p90", self.p90),
-            ("max", self.max),
-        ]
-        .into_iter()
-        .filter_map(|(k, v)| v.map(|v| (k, v)))
-        .collect()
-    }
-}
-
-impl MethodLimits {
-    /// The metric limits that are set, by metric name.
-    pub fn all(&self) -> Vec<(&'static str, Limit)> {
-        [
-            ("base_cam_rot_deg", self.base_cam_rot_deg),
-            ("base_cam_trans_mm", self.base_cam_trans_mm),
-            ("flange_target_rot_deg", self.flange_target_rot_deg),
-            ("flange_target_trans_mm", self.flange_target_trans_mm),
-            ("positioning_mm", self.positioning_mm),
-            ("positioning_varied_mm", self.positioning_varied_mm),
-            (
-                "calibration_positioning_mm",
-                self.calibration_positioning_mm,
-            ),
-            (
-                "calibration_positioning_varied_mm",
-                self.calibration_positioning_varied_mm,
-            ),
-        ]
-        .into_iter()
-        .filter_map(|(k, v)| v.map(|v| (k, v)))
-        .collect()
-    }
 }

@@ -12,6 +12,7 @@ use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
 
 use crate::calibrator::Calibrator;
+use crate::metric::{Metric, Statistic};
 use crate::runner::{Experiment, MethodSummary, RunResult};
 use crate::scenario::{Scenario, ScenarioError, set_key};
 
@@ -303,6 +304,15 @@ impl CellBound {
             base_cam_trans_mm: sigma.base_cam_trans_mm,
         }
     }
+
+    /// The bound on `metric`, where the record holds one (the `T_base_cam` errors).
+    pub fn get(&self, metric: Metric) -> Option<f64> {
+        match metric {
+            Metric::BaseCamRot => Some(self.base_cam_rot_deg),
+            Metric::BaseCamTrans => Some(self.base_cam_trans_mm),
+            _ => None,
+        }
+    }
 }
 
 /// One method's results in a cell.
@@ -311,9 +321,16 @@ impl CellBound {
 pub struct CellMethod {
     /// The method's name.
     pub method: String,
-    /// Per metric by name ([`crate::runner::METRICS`], in that order): its statistics over the
-    /// cell's trials, `null` where no trial produced it.
+    /// Per metric by name (every [`Metric`], in [`Metric::ALL`] order): its statistics over
+    /// the cell's trials, `null` where no trial produced it.
     pub metrics: IndexMap<String, Option<CellStatistics>>,
+}
+
+impl CellMethod {
+    /// The statistics of `metric`, where some trial produced it.
+    pub fn metric(&self, metric: Metric) -> Option<&CellStatistics> {
+        self.metrics.get(metric.name()).and_then(Option::as_ref)
+    }
 }
 
 /// A metric's statistics over a cell's trials, in the metric's unit.
@@ -614,16 +631,15 @@ impl Sweep {
 fn summarise(s: &MethodSummary) -> CellMethod {
     CellMethod {
         method: s.method.clone(),
-        metrics: s
-            .metrics
-            .iter()
-            .map(|(name, m)| {
-                let statistics = m.as_ref().map(|m| CellStatistics {
+        metrics: Metric::ALL
+            .into_iter()
+            .map(|metric| {
+                let statistics = s.metric(metric).map(|m| CellStatistics {
                     median: m.median,
                     mean: m.mean,
                     p90: m.p90,
                 });
-                (name.clone(), statistics)
+                (metric.name().to_string(), statistics)
             })
             .collect(),
     }
@@ -691,17 +707,16 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
     let mut header: Vec<String> = vec!["cell".into()];
     header.extend(first.values.iter().map(|v| v.key.clone()));
     header.extend(["method".into(), "trials".into(), "pixel_sigma_px".into()]);
-    for m in crate::runner::METRICS {
-        for s in ["median", "mean", "p90"] {
-            header.push(format!("{m}_{s}"));
+    for m in Metric::ALL {
+        for s in [Statistic::Median, Statistic::Mean, Statistic::P90] {
+            header.push(format!("{}_{}", m.name(), s.name()));
         }
     }
-    header.extend([
-        "crb_base_cam_rot_deg".into(),
-        "crb_base_cam_trans_mm".into(),
-        "crb_median_base_cam_rot_deg".into(),
-        "crb_median_base_cam_trans_mm".into(),
-    ]);
+    for prefix in ["crb", "crb_median"] {
+        for m in [Metric::BaseCamRot, Metric::BaseCamTrans] {
+            header.push(format!("{prefix}_{}", m.name()));
+        }
+    }
     let _ = writeln!(out, "{}", header.join(","));
     for r in records {
         for CellMethod { method, metrics } in &r.methods {

@@ -5,6 +5,7 @@
 
 use std::path::PathBuf;
 
+use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::{Experiment, RunResult};
 use handeye_scenarios::scenario::{Observer, Scenario};
 
@@ -24,13 +25,13 @@ fn assert_thresholds_hold(result: &RunResult) {
     assert!(failed.is_empty(), "{}: {failed:#?}", result.name);
 }
 
-fn median(result: &RunResult, method: &str, metric: usize) -> f64 {
+fn median(result: &RunResult, method: &str, metric: Metric) -> f64 {
     let s = result
         .summaries
         .iter()
         .find(|s| s.method == method)
         .unwrap();
-    s.metrics[metric].1.unwrap().median
+    s.metric(metric).unwrap().median
 }
 
 /// The same scenario through wgpu renders and the detector, and through the analytic observer
@@ -45,7 +46,10 @@ fn rendered_and_analytic_observers_agree_within_15_percent() {
         rendered.measured_pixel_error_px.unwrap()
     );
     for s in &rendered.summaries {
-        for (k, name) in [(0, "rotation"), (1, "translation")] {
+        for (k, name) in [
+            (Metric::BaseCamRot, "rotation"),
+            (Metric::BaseCamTrans, "translation"),
+        ] {
             let (r, a) = (
                 median(&rendered, &s.method, k),
                 median(&analytic, &s.method, k),
@@ -77,10 +81,10 @@ fn paper_scenario_reproduces_table_1_and_the_masking() {
         .unwrap();
     assert_eq!(literal.rank_deficient_trials, result.trials);
     let (fixed, varied) = (
-        median(&result, "xie-peng", 4),
-        median(&result, "xie-peng", 5),
+        median(&result, "xie-peng", Metric::Positioning),
+        median(&result, "xie-peng", Metric::PositioningVaried),
     );
-    let tsai = median(&result, "tsai-lenz", 4);
+    let tsai = median(&result, "tsai-lenz", Metric::Positioning);
     println!(
         "xie-peng positioning: {fixed:.3} mm at the calibration orientation, {varied:.2} mm varied; tsai-lenz {tsai:.3} mm"
     );
@@ -223,7 +227,7 @@ fn library_methods_run_in_experiments_and_sweeps() {
         .find(|s| s.method == "oracle")
         .unwrap();
     assert_eq!(oracle.solved, 2);
-    assert!(oracle.metrics[0].1.as_ref().unwrap().max < 1e-9);
+    assert!(oracle.metric(Metric::BaseCamRot).unwrap().max < 1e-9);
 
     let mut sweep =
         handeye_scenarios::sweep::Sweep::load(&path("studies/pixel-noise.toml")).unwrap();

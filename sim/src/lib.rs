@@ -2,10 +2,11 @@
 //!
 //! * [`arm`]: the six-axis arm (DH kinematics, presets, inverse kinematics, motion protocols,
 //!   joint-error models).
-//! * [`analytic`]: the analytic observer, exact projection of the board plus Gaussian pixel
-//!   noise, with no GPU.
 //! * [`render`] (feature `render`): offscreen wgpu rendering of the stereo pair with image
 //!   noise and per-point ground truth.
+//!
+//! It is driven: it decides nothing about experiments (`handeye_scenarios` does) and knows
+//! no hand-eye method.
 //!
 //! # Conventions
 //! As in `handeye_solver`: poses `a_from_b` map b-coordinates into a; metres and radians; pixels
@@ -13,7 +14,6 @@
 //! `&mut impl Rng`, so a caller owns one stream per concern.
 #![deny(missing_docs)]
 
-pub mod analytic;
 pub mod arm;
 #[cfg(feature = "physics")]
 pub mod physics;
