@@ -6,7 +6,8 @@
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use handeye_scenarios::station::{Gray16, ImageNoise, render_reference_station};
+use handeye_scenarios::runner::Experiment;
+use handeye_scenarios::station::{Gray16, ImageNoise};
 use handeye_solver::detect::{DetectorOptions, DotGrid, GrayImage, detect_board, detect_stereo};
 
 fn gray(samples: &Gray16) -> GrayImage {
@@ -24,7 +25,10 @@ fn detection(c: &mut Criterion) {
         read_noise_dn: 1.0,
         ..ImageNoise::default()
     };
-    let station = render_reference_station(3, &noise, 1).expect("a wgpu adapter (scripts/setup)");
+    let station = Experiment::reference()
+        .expect("the reference set-up")
+        .render_station(3, &noise, 1)
+        .expect("a wgpu adapter (scripts/setup)");
     let (left, right) = (gray(&station.left), gray(&station.right));
     let (rig, grid, options) = (
         station.truth.rig,

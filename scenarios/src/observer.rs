@@ -299,22 +299,3 @@ pub fn rendered(
         pixel_errors,
     })
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The prediction reproduces the README's noise table at the reference stations within
-    /// 10 %.
-    #[test]
-    fn prediction_matches_the_noise_table() {
-        for (dn, table) in [(2.0, 0.0055), (8.0, 0.0213)] {
-            let noise = ImageNoise {
-                read_noise_dn: dn,
-                ..ImageNoise::default()
-            };
-            let p = predicted_pixel_sigma(&noise, REFERENCE_DOT_RADIUS_PX);
-            assert!((p / table - 1.0).abs() < 0.1, "{dn} DN: {p} vs {table}");
-        }
-    }
-}

@@ -128,6 +128,12 @@ impl StationCheck for BoardInView<'_> {
 }
 
 impl Experiment {
+    /// The reference set-up ([`Scenario::reference`]: the seed protocol on the KR 6 R900,
+    /// rendered observer, the file's defaults).
+    pub fn reference() -> Result<Self, ScenarioError> {
+        Self::new(Scenario::reference(), None, None)
+    }
+
     /// Builds the set-up of `scenario`, with optional overrides of the observer and trial
     /// count. Impossible set-ups (home out of reach, board out of view, unreachable protocol)
     /// are errors naming the key that causes them.

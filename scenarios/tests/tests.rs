@@ -35,15 +35,24 @@ fn median(result: &RunResult, method: &str, metric: Metric) -> f64 {
 }
 
 /// The same scenario through wgpu renders and the detector, and through the analytic observer
-/// at the pixel sigma the noise table predicts for its image noise: median errors of
-/// `T_base_cam` per method within 15 %.
+/// at the pixel sigma the noise table predicts for its image noise: the detector's measured
+/// pixel error within 10 % of that prediction, and median errors of `T_base_cam` per method
+/// within 15 %.
 fn rendered_and_analytic_observers_agree_within_15_percent() {
     let rendered = run("ci/observers-agree.toml", Some(Observer::Rendered), None);
     let analytic = run("ci/observers-agree.toml", Some(Observer::Analytic), None);
-    println!(
-        "pixel sigma predicted {:.4} px; rendered detections {:.4} px RMS per coordinate",
+    let (predicted, measured) = (
         analytic.pixel_sigma_px,
-        rendered.measured_pixel_error_px.unwrap()
+        rendered.measured_pixel_error_px.unwrap(),
+    );
+    println!(
+        "pixel sigma predicted {predicted:.4} px; rendered detections {measured:.4} px RMS per \
+         coordinate"
+    );
+    // The noise table's prediction is what the detector does on these renders.
+    assert!(
+        (measured / predicted - 1.0).abs() < 0.1,
+        "predicted {predicted} px, measured {measured} px"
     );
     for s in &rendered.summaries {
         for (k, name) in [
@@ -108,6 +117,51 @@ fn paper_scenario_reproduces_table_1_and_the_masking() {
         (all.mean_mm - 0.53).abs() < 0.15 && (all.std_mm - 0.19).abs() < 0.1,
         "{all:?}"
     );
+}
+
+/// A rendered station's truth agrees with the solver's own projection of the reference set-up,
+/// the dots sit where the truth says (dark pixels at their centres), and a station past the
+/// last is a typed error.
+fn rendered_station_truth_matches_the_solver_projection_and_the_image() {
+    use handeye_scenarios::station::{ImageNoise, StationError};
+    use handeye_solver::reference::ReferenceSetup;
+    let experiment = Experiment::reference().unwrap();
+    let rendered = experiment
+        .render_station(4, &ImageNoise::default(), 1)
+        .unwrap();
+    let exact = ReferenceSetup::seed_protocol().observe_exact().unwrap();
+    let observed = &exact.stations[4];
+    let visible: Vec<_> = rendered
+        .truth
+        .points
+        .iter()
+        .filter(|p| p.visible())
+        .collect();
+    assert!(
+        visible.len() >= observed.points.len() - 10,
+        "{} visible",
+        visible.len()
+    );
+    for p in &observed.points {
+        let t = &rendered.truth.points[p.id];
+        assert!(
+            (t.left_px[0] - p.pixel.left.x).abs() < 1e-6
+                && (t.right_px[1] - p.pixel.right.y).abs() < 1e-6
+        );
+    }
+    for t in &visible {
+        let dark = rendered
+            .left
+            .get_pixel(t.left_px[0].round() as u32, t.left_px[1].round() as u32)[0];
+        assert!(dark < 60, "dot {} centre has value {dark}", t.id);
+    }
+    assert!(matches!(
+        experiment.render_station(26, &ImageNoise::default(), 1),
+        Err(StationError::NoSuchStation {
+            index: 26,
+            count: 26
+        })
+    ));
 }
 
 /// The demo scenario builds (its rendered run is the README's main command; CI runs it).
@@ -271,7 +325,7 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 6] = [
+    let checks: [(&str, fn()); 7] = [
         (
             "rendered_and_analytic_observers_agree_within_15_percent",
             rendered_and_analytic_observers_agree_within_15_percent,
@@ -281,6 +335,10 @@ fn main() -> std::process::ExitCode {
             paper_scenario_reproduces_table_1_and_the_masking,
         ),
         ("demo_scenario_is_valid", demo_scenario_is_valid),
+        (
+            "rendered_station_truth_matches_the_solver_projection_and_the_image",
+            rendered_station_truth_matches_the_solver_projection_and_the_image,
+        ),
         ("errors_are_located", errors_are_located),
         (
             "studies_load_and_cells_select_a_subset",

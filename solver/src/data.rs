@@ -1,7 +1,7 @@
 //! What a calibration is computed from: robot poses, stereo observations of the board, the board
 //! model, and (for the seed methods) which station plays which role in the protocol.
 
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 
 use crate::geometry::{kabsch_pose, validate_pose};
 use crate::{HandEyeError, Pose, Result, StereoPixel, StereoPixelCovariance, StereoRig};
@@ -222,4 +222,43 @@ pub fn fit_board_pose(board: &Board, station: &PointStation, index: usize) -> Re
         &measured,
         &format!("board points of station {index}"),
     )
+}
+
+/// Exact stereo observations of the board at each flange pose: every board point in front of
+/// the rig, inside both images and on the face of the board turned towards the camera (the
+/// target's +z axis), with its exact projections. The reported robot poses equal the true ones.
+pub fn exact_observations(
+    rig: &StereoRig,
+    board: &Board,
+    base_from_flange: &[Pose],
+    base_from_cam: &Pose,
+    flange_from_target: &Pose,
+) -> Result<Vec<StationObservation>> {
+    let cam_from_base = base_from_cam.inverse();
+    base_from_flange
+        .iter()
+        .map(|a| {
+            let cam_from_target = cam_from_base * a * flange_from_target;
+            let normal = cam_from_target.rotation * Vector3::z();
+            let mut points = Vec::with_capacity(board.points.len());
+            for (id, b) in board.points.iter().enumerate() {
+                let p = cam_from_target * b;
+                if p.z <= 0.0 || normal.dot(&p.coords) >= 0.0 {
+                    continue;
+                }
+                let pixel = rig.project(&p)?;
+                if rig.sees(&pixel) {
+                    points.push(ObservedPoint {
+                        id,
+                        pixel,
+                        pixel_covariance: None,
+                    });
+                }
+            }
+            Ok(StationObservation {
+                base_from_flange: *a,
+                points,
+            })
+        })
+        .collect()
 }

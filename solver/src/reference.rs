@@ -7,7 +7,7 @@
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
-use crate::data::{CalibrationData, ObservedPoint, SeedProtocol, StationObservation};
+use crate::data::{CalibrationData, SeedProtocol, exact_observations};
 use crate::refine::{CramerRaoBound, PoseSigma, cramer_rao_bound};
 use crate::{Board, HandEyeTransforms, Pose, PosePair, Result, StereoRig};
 
@@ -151,7 +151,7 @@ impl ReferenceSetup {
         Ok(CalibrationData {
             rig: self.rig,
             board: self.board.clone(),
-            stations: observe(
+            stations: exact_observations(
                 &self.rig,
                 &self.board,
                 &self.base_from_flange,
@@ -178,43 +178,4 @@ impl ReferenceSetup {
             robot_pose_sigma,
         )
     }
-}
-
-/// Exact stereo observations of the board at each flange pose: every board point in front of
-/// the rig, inside both images and on the face of the board turned towards the camera (the
-/// target's +z axis), with its exact projections. The reported robot poses equal the true ones.
-pub fn observe(
-    rig: &StereoRig,
-    board: &Board,
-    base_from_flange: &[Pose],
-    base_from_cam: &Pose,
-    flange_from_target: &Pose,
-) -> Result<Vec<StationObservation>> {
-    let cam_from_base = base_from_cam.inverse();
-    base_from_flange
-        .iter()
-        .map(|a| {
-            let cam_from_target = cam_from_base * a * flange_from_target;
-            let normal = cam_from_target.rotation * Vector3::z();
-            let mut points = Vec::with_capacity(board.points.len());
-            for (id, b) in board.points.iter().enumerate() {
-                let p = cam_from_target * b;
-                if p.z <= 0.0 || normal.dot(&p.coords) >= 0.0 {
-                    continue;
-                }
-                let pixel = rig.project(&p)?;
-                if rig.sees(&pixel) {
-                    points.push(ObservedPoint {
-                        id,
-                        pixel,
-                        pixel_covariance: None,
-                    });
-                }
-            }
-            Ok(StationObservation {
-                base_from_flange: *a,
-                points,
-            })
-        })
-        .collect()
 }

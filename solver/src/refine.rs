@@ -365,7 +365,7 @@ pub fn cramer_rao_bound(
             what: format!("pixel sigma {pixel_sigma_px} (must be positive)"),
         });
     }
-    let stations = crate::reference::observe(
+    let stations = crate::data::exact_observations(
         rig,
         board,
         true_base_from_flange,

@@ -1,7 +1,8 @@
 //! Shared generators: random ground truths and station sets, pixel noise, fixture loading.
 
 use handeye_solver::data::SeedProtocol;
-use handeye_solver::reference::{ReferenceSetup, observe};
+use handeye_solver::data::exact_observations;
+use handeye_solver::reference::ReferenceSetup;
 use handeye_solver::{
     Board, CalibrationData, HandEyeSolution, HandEyeTransforms, Pose, PosePair, StereoRig,
 };
@@ -135,7 +136,7 @@ pub fn exact_data(
 ) -> CalibrationData {
     let rig = StereoRig::reference();
     let board = Board::grid(7, 5, 0.03);
-    let stations = observe(
+    let stations = exact_observations(
         &rig,
         &board,
         robot,
