@@ -74,10 +74,10 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
             experiment.trials as u64,
             "trials",
         )?;
-        let result = pool.install(|| experiment.run(&|| progress.inc()));
+        let dir = options.out.join(&experiment.scenario.file.name);
+        let result = pool.install(|| stream_trials(experiment, &dir, &|| progress.inc()))?;
         progress.finish();
         let wall_s = started.elapsed().as_secs_f64();
-        let dir = options.out.join(&result.name);
         write(&result, &dir, wall_s, pool.current_num_threads())?;
         if experiment.observer == Observer::Rendered {
             write_station_thumbnail(experiment, &dir.join("stereo.png"));
@@ -141,10 +141,32 @@ fn preflight(experiments: &mut [Experiment], options: &RunOptions) -> Result<()>
     Ok(())
 }
 
+/// Runs `experiment`, writing `dir/trials.csv` a trial at a time as the trials finish (in
+/// trial order), so a long run holds only what its summaries need.
+fn stream_trials(
+    experiment: &Experiment,
+    dir: &Path,
+    progress: &(dyn Fn() + Sync),
+) -> Result<RunResult> {
+    use std::io::Write as _;
+    let path = dir.join("trials.csv");
+    let cannot = |e: std::io::Error| anyhow::anyhow!("cannot write {}: {e}", path.display());
+    let file = std::fs::File::create(&path).map_err(cannot)?;
+    let mut csv = std::io::BufWriter::new(file);
+    csv.write_all(handeye_reports::run::trials_csv_header().as_bytes())
+        .map_err(cannot)?;
+    let result = experiment
+        .run_streaming(progress, &mut |trial| {
+            csv.write_all(handeye_reports::run::trials_csv_rows(trial).as_bytes())
+        })
+        .map_err(cannot)?;
+    csv.flush().map_err(cannot)?;
+    Ok(result)
+}
+
 fn write(result: &RunResult, dir: &Path, wall_s: f64, threads: usize) -> Result<()> {
     use handeye_reports::run;
     write_file(&dir.join("summary.json"), &run::summary_json(result)?)?;
-    write_file(&dir.join("trials.csv"), run::trials_csv(result))?;
     write_file(&dir.join("report.md"), run::markdown(result))?;
     write_plot(dir, "errors", &run::errors_svg(result)?)?;
     if let Some(svg) = run::positioning_histogram_svg(result)? {
@@ -154,14 +176,9 @@ fn write(result: &RunResult, dir: &Path, wall_s: f64, threads: usize) -> Result<
     let per_method: serde_json::Map<String, serde_json::Value> = result
         .summaries
         .iter()
-        .map(|s| {
-            let mut ms: Vec<f64> = result
-                .trial_results
-                .iter()
-                .flat_map(|t| t.methods.iter())
-                .filter(|m| m.method == s.method)
-                .map(|m| m.runtime_ms)
-                .collect();
+        .zip(&result.values)
+        .map(|(s, kept)| {
+            let mut ms = kept.solve_ms.clone();
             ms.sort_by(f64::total_cmp);
             let median = ms.get(ms.len() / 2).copied().unwrap_or(0.0);
             (s.method.clone(), json!({ "median_solve_ms": median }))

@@ -5,7 +5,9 @@
 use std::fmt::Write as _;
 
 use handeye_scenarios::metric::Metric;
-use handeye_scenarios::runner::{GroupStats, MethodSummary, PositioningTable, RunResult};
+use handeye_scenarios::runner::{
+    GroupStats, MethodSummary, PositioningTable, RunResult, TrialResult,
+};
 use handeye_scenarios::sweep::{CellBound, CellRecord};
 use plotters::coord::combinators::BindKeyPoints;
 use plotters::prelude::*;
@@ -59,37 +61,40 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
     serde_json::to_string_pretty(&summary)
 }
 
-/// One row per trial and method: status, every metric, the rank flag, the failure message, and
-/// why the trial's lost stations were lost.
-pub fn trials_csv(result: &RunResult) -> String {
-    let mut out = format!(
+/// The header line of `trials.csv`.
+pub fn trials_csv_header() -> String {
+    format!(
         "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why\n",
         Metric::ALL.map(Metric::name).join(",")
-    );
-    for t in &result.trial_results {
-        for m in &t.methods {
-            let metrics = match &m.metrics {
-                Some(v) => v
-                    .iter()
-                    .map(|x| x.map_or(String::new(), |x| format!("{x:.9}")))
-                    .collect::<Vec<_>>()
-                    .join(","),
-                None => ",".repeat(Metric::ALL.len() - 1),
-            };
-            let _ = writeln!(
-                out,
-                "{},{},{},{},{},{},{metrics},\"{}\",\"{}\"",
-                t.trial,
-                m.method,
-                if m.error.is_some() { "error" } else { "ok" },
-                m.rank_deficient,
-                t.stations_lost,
-                t.pixel_error_px
-                    .map_or(String::new(), |e| format!("{e:.6}")),
-                m.error.as_deref().unwrap_or("").replace('"', "'"),
-                t.stations_lost_why.join("; ").replace('"', "'")
-            );
-        }
+    )
+}
+
+/// The rows of `trials.csv` for one trial, one per method: status, every metric, the rank
+/// flag, the failure message, and why the trial's lost stations were lost.
+pub fn trials_csv_rows(t: &TrialResult) -> String {
+    let mut out = String::new();
+    for m in &t.methods {
+        let metrics = match &m.metrics {
+            Some(v) => v
+                .iter()
+                .map(|x| x.map_or(String::new(), |x| format!("{x:.9}")))
+                .collect::<Vec<_>>()
+                .join(","),
+            None => ",".repeat(Metric::ALL.len() - 1),
+        };
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{metrics},\"{}\",\"{}\"",
+            t.trial,
+            m.method,
+            if m.error.is_some() { "error" } else { "ok" },
+            m.rank_deficient,
+            t.stations_lost,
+            t.pixel_error_px
+                .map_or(String::new(), |e| format!("{e:.6}")),
+            m.error.as_deref().unwrap_or("").replace('"', "'"),
+            t.stations_lost_why.join("; ").replace('"', "'")
+        );
     }
     out
 }
@@ -249,9 +254,14 @@ pub fn markdown(result: &RunResult) -> String {
     out
 }
 
+/// The most trials [`errors_svg`] draws as dots per method: beyond it, every k-th trial (the
+/// medians are always over all trials).
+pub const MAX_DOTS_PER_METHOD: usize = 2000;
+
 /// Every trial's rotation and translation error of `T_base_cam` per method (one row per method
-/// in its colour, log error axis), with the median marked and the Cramer-Rao bound drawn across
-/// (dashed: the median error it implies, dotted: its RMS): two panels side by side.
+/// in its colour, log error axis; at most [`MAX_DOTS_PER_METHOD`] evenly spaced trials), with
+/// the median marked and the Cramer-Rao bound drawn across (dashed: the median error it
+/// implies, dotted: its RMS): two panels side by side.
 pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
     let mut svg = String::new();
     {
@@ -270,13 +280,17 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
             ]
             .map(|b| b.and_then(|b| metric.bound(b)).filter(|v| *v > 0.0));
             let points: Vec<(usize, f64)> = result
-                .trial_results
+                .values
                 .iter()
-                .flat_map(|t| t.methods.iter())
-                .filter_map(|m| {
-                    let i = names.iter().position(|n| *n == m.method)?;
-                    let v = m.metrics.as_ref()?[metric.index()]?;
-                    (v > 0.0).then_some((i, v))
+                .enumerate()
+                .flat_map(|(i, kept)| {
+                    let values = &kept.values[metric.index()];
+                    let step = values.len().div_ceil(MAX_DOTS_PER_METHOD).max(1);
+                    values
+                        .iter()
+                        .step_by(step)
+                        .filter(|v| **v > 0.0)
+                        .map(move |v| (i, *v))
                 })
                 .collect();
             let values = points
@@ -317,7 +331,11 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
                 })
                 .y_label_style(("sans-serif", 12))
                 .x_label_formatter(&|v| crate::tick(*v))
-                .x_desc("per trial (dots), median (bar); Cramer-Rao: implied median (dashed), RMS (dotted)")
+                .x_desc(if result.trials > MAX_DOTS_PER_METHOD {
+                    "evenly spaced trials (dots), median of all (bar); Cramer-Rao: implied median (dashed), RMS (dotted)"
+                } else {
+                    "per trial (dots), median (bar); Cramer-Rao: implied median (dashed), RMS (dotted)"
+                })
                 .light_line_style(TRANSPARENT)
                 .draw()
                 .map_err(|e| PlotError(e.to_string()))?;

@@ -697,8 +697,9 @@ pub struct RunResult {
     pub thresholds: Vec<ThresholdCheck>,
     /// Table 1 of trial 0, per method.
     pub table1: Vec<PositioningTable>,
-    /// Every trial.
-    pub trial_results: Vec<TrialResult>,
+    /// What was kept of every trial, per method in `summaries`' order (the trials themselves
+    /// went to [`Experiment::run_streaming`]'s callback).
+    pub values: Vec<MethodValues>,
 }
 
 impl RunResult {
@@ -935,13 +936,7 @@ impl Experiment {
                             options.seed.allow_min_norm = true;
                         }
                         calibrate(m, data, &options)
-                            .map(|s| {
-                                let rank_deficient = s.conditions.iter().any(|c| {
-                                    c.step == handeye_solver::seed::EQ11_STEP
-                                        && c.relative_min_singular_value < options.seed.rank_tol
-                                });
-                                (s.transforms(), rank_deficient)
-                            })
+                            .map(|s| (s.transforms(), s.rank_deficient()))
                             .map_err(|e| e.to_string())
                     }
                     MethodId::External(k) => {
@@ -1018,46 +1013,64 @@ impl Experiment {
     /// Runs every trial on the current rayon pool, calling `progress` after each. The result
     /// does not depend on the number of threads.
     pub fn run(&self, progress: &(dyn Fn() + Sync)) -> RunResult {
-        let renderers = RendererPool::new();
-        let trials: Vec<TrialResult> = (0..self.trials)
-            .into_par_iter()
-            .map(|t| {
-                let r = self.trial(&renderers, t);
-                progress();
-                r
-            })
-            .collect();
-        self.summarise(trials)
+        let streamed =
+            self.run_streaming(progress, &mut |_| Ok::<(), std::convert::Infallible>(()));
+        match streamed {
+            Ok(result) => result,
+            Err(never) => match never {},
+        }
     }
 
-    fn summarise(&self, mut trials: Vec<TrialResult>) -> RunResult {
+    /// [`Experiment::run`], handing each trial to `on_trial` as it finishes, in trial order
+    /// (for `trials.csv`), and keeping of it only what the summaries, plots and timings need:
+    /// memory grows by a few hundred bytes per trial, not by the trial. Trials run in chunks of
+    /// [`TRIAL_CHUNK`] per worker thread; an error from `on_trial` stops the run.
+    pub fn run_streaming<E>(
+        &self,
+        progress: &(dyn Fn() + Sync),
+        on_trial: &mut dyn FnMut(&TrialResult) -> Result<(), E>,
+    ) -> Result<RunResult, E> {
+        let renderers = RendererPool::new();
+        let mut kept = KeptValues::new(self.scenario.methods.len());
+        let mut table1 = Vec::new();
+        let chunk = TRIAL_CHUNK * rayon::current_num_threads().max(1);
+        let mut start = 0;
+        while start < self.trials {
+            let end = (start + chunk).min(self.trials);
+            let trials: Vec<TrialResult> = (start..end)
+                .into_par_iter()
+                .map(|t| {
+                    let r = self.trial(&renderers, t);
+                    progress();
+                    r
+                })
+                .collect();
+            for mut trial in trials {
+                on_trial(&trial)?;
+                if trial.trial == 0 {
+                    table1 = std::mem::take(&mut trial.tables);
+                }
+                kept.add(&trial);
+            }
+            start = end;
+        }
+        Ok(self.summarise(kept, table1))
+    }
+
+    fn summarise(&self, kept: KeptValues, table1: Vec<PositioningTable>) -> RunResult {
         let f = &self.scenario.file;
         let summaries: Vec<MethodSummary> = self
             .scenario
             .methods
             .iter()
-            .map(|&m| {
-                let m = self.method_name(m);
-                let mine: Vec<&MethodTrial> = trials
-                    .iter()
-                    .flat_map(|t| t.methods.iter())
-                    .filter(|r| r.method == m)
-                    .collect();
-                let metrics = Metric::ALL.map(|metric| {
-                    let values: Vec<f64> = mine
-                        .iter()
-                        .filter_map(|r| r.metrics.as_ref().and_then(|v| v[metric.index()]))
-                        .collect();
-                    Summary::of(&values)
-                });
-                MethodSummary {
-                    method: m.into(),
-                    solved: mine.iter().filter(|r| r.error.is_none()).count(),
-                    failed: mine.iter().filter(|r| r.error.is_some()).count(),
-                    first_failure: mine.iter().find_map(|r| r.error.clone()),
-                    rank_deficient_trials: mine.iter().filter(|r| r.rank_deficient).count(),
-                    metrics,
-                }
+            .zip(&kept.methods)
+            .map(|(&m, k)| MethodSummary {
+                method: self.method_name(m).into(),
+                solved: k.solved,
+                failed: k.failed,
+                first_failure: k.first_failure.clone(),
+                rank_deficient_trials: k.rank_deficient,
+                metrics: Metric::ALL.map(|metric| Summary::of(&k.values[metric.index()])),
             })
             .collect();
         let mut thresholds = Vec::new();
@@ -1091,13 +1104,8 @@ impl Experiment {
                 passed: fraction <= allowed,
             });
         }
-        let errors: Vec<f64> = trials.iter().filter_map(|t| t.pixel_error_px).collect();
-        let measured_pixel_error_px = (!errors.is_empty())
-            .then(|| (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt());
-        let table1 = trials
-            .first_mut()
-            .map(|t| std::mem::take(&mut t.tables))
-            .unwrap_or_default();
+        let measured_pixel_error_px = (kept.pixel_error_trials > 0)
+            .then(|| (kept.pixel_error_square_sum / kept.pixel_error_trials as f64).sqrt());
         RunResult {
             name: f.name.clone(),
             description: f.description.clone(),
@@ -1112,7 +1120,67 @@ impl Experiment {
             summaries,
             thresholds,
             table1,
-            trial_results: trials,
+            values: kept.methods,
+        }
+    }
+}
+
+/// Trials per worker thread that [`Experiment::run_streaming`] runs before handing them on.
+pub const TRIAL_CHUNK: usize = 64;
+
+/// What a run keeps of one method's trials.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MethodValues {
+    /// Per metric, the values of the trials that produced it, in trial order.
+    pub values: PerMetric<Vec<f64>>,
+    /// Solve time of every trial, milliseconds, in trial order (kept out of the results files).
+    pub solve_ms: Vec<f64>,
+    /// Trials solved.
+    pub solved: usize,
+    /// Trials failed.
+    pub failed: usize,
+    /// The first failure's message.
+    pub first_failure: Option<String>,
+    /// Trials flagged rank deficient.
+    pub rank_deficient: usize,
+}
+
+/// The running totals of [`Experiment::run_streaming`].
+struct KeptValues {
+    methods: Vec<MethodValues>,
+    pixel_error_square_sum: f64,
+    pixel_error_trials: usize,
+}
+
+impl KeptValues {
+    fn new(methods: usize) -> Self {
+        Self {
+            methods: vec![MethodValues::default(); methods],
+            pixel_error_square_sum: 0.0,
+            pixel_error_trials: 0,
+        }
+    }
+
+    fn add(&mut self, trial: &TrialResult) {
+        if let Some(e) = trial.pixel_error_px {
+            self.pixel_error_square_sum += e * e;
+            self.pixel_error_trials += 1;
+        }
+        for (kept, m) in self.methods.iter_mut().zip(&trial.methods) {
+            kept.solve_ms.push(m.runtime_ms);
+            match &m.error {
+                None => kept.solved += 1,
+                Some(error) => {
+                    kept.failed += 1;
+                    kept.first_failure.get_or_insert_with(|| error.clone());
+                }
+            }
+            kept.rank_deficient += usize::from(m.rank_deficient);
+            if let Some(values) = &m.metrics {
+                for (list, v) in kept.values.iter_mut().zip(values) {
+                    list.extend(*v);
+                }
+            }
         }
     }
 }

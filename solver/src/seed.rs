@@ -20,7 +20,7 @@ use crate::motion::solve_spd3;
 use crate::{HandEyeError, Pose, Result, StepCondition};
 
 /// Name of the literal method's eq. (11) step in [`crate::HandEyeSolution::conditions`].
-pub const EQ11_STEP: &str = "eq. 11 M";
+const EQ11_STEP: &str = "eq. 11 M";
 
 /// Settings of the seed methods.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -115,13 +115,17 @@ fn common_ids(stations: &[&PointStation]) -> Vec<usize> {
     ids
 }
 
-fn condition(step: &'static str, m: &Matrix3<f64>) -> StepCondition {
+/// The condition of the step `step` with system matrix `m`, rank deficient below `rank_tol`
+/// (relative smallest singular value).
+fn condition(step: &'static str, m: &Matrix3<f64>, rank_tol: f64) -> StepCondition {
     let mut s = m.singular_values();
     s.as_mut_slice().sort_by(|a, b| b.total_cmp(a));
+    let relative = if s[0] > 0.0 { s[2] / s[0] } else { 0.0 };
     StepCondition {
         step,
         min_singular_value: s[2],
-        relative_min_singular_value: if s[0] > 0.0 { s[2] / s[0] } else { 0.0 },
+        relative_min_singular_value: relative,
+        rank_deficient: relative < rank_tol,
     }
 }
 
@@ -236,8 +240,8 @@ pub fn xie_peng(
         trans[1].base_from_flange.translation.vector - t0,
         trans[2].base_from_flange.translation.vector - t0,
     ]);
-    let mut conditions = vec![condition("eq. 9 [dt1 dt2 dt3]", &dt)];
-    if conditions[0].relative_min_singular_value < options.rank_tol {
+    let mut conditions = vec![condition("eq. 9 [dt1 dt2 dt3]", &dt, options.rank_tol)];
+    if conditions[0].rank_deficient {
         return Err(HandEyeError::Degenerate {
             reason: "eq. (9): the three translations are coplanar".into(),
         });
@@ -263,7 +267,7 @@ pub fn xie_peng(
         - r0_inv * (cr_inv * p0.coords)
         - r1_inv * rot.base_from_flange.translation.vector
         + r0_inv * t0;
-    let cond = condition(EQ11_STEP, &m);
+    let cond = condition(EQ11_STEP, &m, options.rank_tol);
     conditions.push(cond);
     let svd = m.svd(true, true);
     let mut sv = [
@@ -272,7 +276,7 @@ pub fn xie_peng(
         svd.singular_values[2],
     ];
     sv.sort_by(|a, b| b.total_cmp(a));
-    if cond.relative_min_singular_value < options.rank_tol && !options.allow_min_norm {
+    if cond.rank_deficient && !options.allow_min_norm {
         return Err(HandEyeError::RankDeficient {
             step: "eq. (11)",
             singular_values: sv,
@@ -344,7 +348,11 @@ pub fn xie_peng_ls(
             centred.push((t - mt, p - mp));
         }
     }
-    let mut conditions = vec![condition("rotation: spread of the translations", &spread)];
+    let mut conditions = vec![condition(
+        "rotation: spread of the translations",
+        &spread,
+        options.rank_tol,
+    )];
     if centred.is_empty() {
         return Err(HandEyeError::Degenerate {
             reason: "no board point is seen at two translation stations".into(),
@@ -397,7 +405,11 @@ pub fn xie_peng_ls(
         }
         eliminated.push((*id, a, s_mean));
     }
-    conditions.push(condition("translation: reduced normal matrix", &h));
+    conditions.push(condition(
+        "translation: reduced normal matrix",
+        &h,
+        options.rank_tol,
+    ));
     let u = solve_spd3(&h, &g, terms, "the reduced translation system").map_err(|e| match e {
         HandEyeError::Degenerate { reason } => HandEyeError::TranslationUnobservable {
             base_from_cam_rotation: cr_inv,

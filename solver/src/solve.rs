@@ -161,6 +161,10 @@ pub struct StepCondition {
     pub min_singular_value: f64,
     /// Smallest singular value divided by the largest (0 = rank deficient).
     pub relative_min_singular_value: f64,
+    /// Whether the step was rank deficient under the method's tolerance (`rank_tol`): where
+    /// the method went on (`allow_min_norm`), its unknowns along the null space are the
+    /// minimum-norm guess, not measured.
+    pub rank_deficient: bool,
 }
 
 /// A method's answer.
@@ -194,6 +198,12 @@ pub struct PoseErrors {
 }
 
 impl HandEyeSolution {
+    /// Whether a linear step was rank deficient (the literal `xie-peng` with one rotation axis,
+    /// run with `allow_min_norm`): part of the answer is a minimum-norm guess.
+    pub fn rank_deficient(&self) -> bool {
+        self.conditions.iter().any(|c| c.rank_deficient)
+    }
+
     /// Both transforms.
     pub fn transforms(&self) -> HandEyeTransforms {
         HandEyeTransforms {

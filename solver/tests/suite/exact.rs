@@ -114,6 +114,7 @@ fn literal_xie_peng_is_rank_deficient_with_one_rotation() {
     let mut options = SolveOptions::default();
     options.seed.allow_min_norm = true;
     let solution = calibrate(Method::XiePeng, &data, &options).unwrap();
+    assert!(solution.rank_deficient(), "{:?}", solution.conditions);
     let e = solution.errors_against(&setup.truth);
     assert!(e.base_cam_rot_deg < 1e-9, "rotation is observable: {e:?}");
     assert!(
@@ -137,6 +138,7 @@ fn corrected_seed_method_is_exact_on_the_reference_protocol() {
             .iter()
             .all(|c| c.relative_min_singular_value > 1e-3)
     );
+    assert!(!solution.rank_deficient());
 }
 
 /// Station roles can be inferred from the robot poses.
