@@ -176,11 +176,9 @@ fn write(result: &RunResult, dir: &Path, wall_s: f64, threads: usize) -> Result<
     let per_method: serde_json::Map<String, serde_json::Value> = result
         .summaries
         .iter()
-        .zip(&result.values)
-        .map(|(s, kept)| {
-            let mut ms = kept.solve_ms.clone();
-            ms.sort_by(f64::total_cmp);
-            let median = ms.get(ms.len() / 2).copied().unwrap_or(0.0);
+        .zip(&result.samples)
+        .map(|(s, sample)| {
+            let median = sample.median_solve_ms;
             (s.method.clone(), json!({ "median_solve_ms": median }))
         })
         .collect();

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 
 use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::{
-    GroupStats, MethodSummary, PositioningTable, RunResult, TrialResult,
+    GroupStats, MethodSummary, PositioningTable, RunResult, SAMPLE_TRIALS, TrialResult,
 };
 use handeye_scenarios::sweep::{CellBound, CellRecord};
 use plotters::coord::combinators::BindKeyPoints;
@@ -254,12 +254,8 @@ pub fn markdown(result: &RunResult) -> String {
     out
 }
 
-/// The most trials [`errors_svg`] draws as dots per method: beyond it, every k-th trial (the
-/// medians are always over all trials).
-pub const MAX_DOTS_PER_METHOD: usize = 2000;
-
 /// Every trial's rotation and translation error of `T_base_cam` per method (one row per method
-/// in its colour, log error axis; at most [`MAX_DOTS_PER_METHOD`] evenly spaced trials), with
+/// in its colour, log error axis; at most [`SAMPLE_TRIALS`] evenly spaced trials), with
 /// the median marked and the Cramer-Rao bound drawn across (dashed: the median error it
 /// implies, dotted: its RMS): two panels side by side.
 pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
@@ -280,15 +276,12 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
             ]
             .map(|b| b.and_then(|b| metric.bound(b)).filter(|v| *v > 0.0));
             let points: Vec<(usize, f64)> = result
-                .values
+                .samples
                 .iter()
                 .enumerate()
-                .flat_map(|(i, kept)| {
-                    let values = &kept.values[metric.index()];
-                    let step = values.len().div_ceil(MAX_DOTS_PER_METHOD).max(1);
-                    values
+                .flat_map(|(i, sample)| {
+                    sample.values[metric.index()]
                         .iter()
-                        .step_by(step)
                         .filter(|v| **v > 0.0)
                         .map(move |v| (i, *v))
                 })
@@ -331,7 +324,7 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
                 })
                 .y_label_style(("sans-serif", 12))
                 .x_label_formatter(&|v| crate::tick(*v))
-                .x_desc(if result.trials > MAX_DOTS_PER_METHOD {
+                .x_desc(if result.trials > SAMPLE_TRIALS {
                     "evenly spaced trials (dots), median of all (bar); Cramer-Rao: implied median (dashed), RMS (dotted)"
                 } else {
                     "per trial (dots), median (bar); Cramer-Rao: implied median (dashed), RMS (dotted)"

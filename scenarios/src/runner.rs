@@ -697,9 +697,9 @@ pub struct RunResult {
     pub thresholds: Vec<ThresholdCheck>,
     /// Table 1 of trial 0, per method.
     pub table1: Vec<PositioningTable>,
-    /// What was kept of every trial, per method in `summaries`' order (the trials themselves
-    /// went to [`Experiment::run_streaming`]'s callback).
-    pub values: Vec<MethodValues>,
+    /// Per method in `summaries`' order, a sample of its trials for plots and its median solve
+    /// time (the trials themselves went to [`Experiment::run_streaming`]'s callback).
+    pub samples: Vec<MethodSample>,
 }
 
 impl RunResult {
@@ -1031,7 +1031,7 @@ impl Experiment {
         on_trial: &mut dyn FnMut(&TrialResult) -> Result<(), E>,
     ) -> Result<RunResult, E> {
         let renderers = RendererPool::new();
-        let mut kept = KeptValues::new(self.scenario.methods.len());
+        let mut kept = KeptValues::new(self.scenario.methods.len(), self.trials);
         let mut table1 = Vec::new();
         let chunk = TRIAL_CHUNK * rayon::current_num_threads().max(1);
         let mut start = 0;
@@ -1120,7 +1120,7 @@ impl Experiment {
             summaries,
             thresholds,
             table1,
-            values: kept.methods,
+            samples: kept.methods.iter().map(MethodValues::sample).collect(),
         }
     }
 }
@@ -1128,21 +1128,49 @@ impl Experiment {
 /// Trials per worker thread that [`Experiment::run_streaming`] runs before handing them on.
 pub const TRIAL_CHUNK: usize = 64;
 
-/// What a run keeps of one method's trials.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct MethodValues {
-    /// Per metric, the values of the trials that produced it, in trial order.
+/// The most trials per method a [`MethodSample`] holds.
+pub const SAMPLE_TRIALS: usize = 2000;
+
+/// What a run result keeps of one method's trials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodSample {
+    /// Per metric, the values of at most [`SAMPLE_TRIALS`] evenly spaced trials that produced
+    /// it (every trial's where there are fewer), in trial order.
     pub values: PerMetric<Vec<f64>>,
+    /// The median solve time over all trials, milliseconds (kept out of the results files).
+    pub median_solve_ms: f64,
+}
+
+/// What a run keeps of one method's trials while it runs.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct MethodValues {
+    /// Per metric, the values of the trials that produced it, in trial order.
+    values: PerMetric<Vec<f64>>,
     /// Solve time of every trial, milliseconds, in trial order (kept out of the results files).
-    pub solve_ms: Vec<f64>,
+    solve_ms: Vec<f64>,
     /// Trials solved.
-    pub solved: usize,
+    solved: usize,
     /// Trials failed.
-    pub failed: usize,
+    failed: usize,
     /// The first failure's message.
-    pub first_failure: Option<String>,
+    first_failure: Option<String>,
     /// Trials flagged rank deficient.
-    pub rank_deficient: usize,
+    rank_deficient: usize,
+}
+
+impl MethodValues {
+    fn sample(&self) -> MethodSample {
+        let mut ms = self.solve_ms.clone();
+        ms.sort_by(f64::total_cmp);
+        MethodSample {
+            values: std::array::from_fn(|k| {
+                let values = &self.values[k];
+                let step = values.len().div_ceil(SAMPLE_TRIALS).max(1);
+                values.iter().step_by(step).copied().collect()
+            }),
+            median_solve_ms: ms.get(ms.len() / 2).copied().unwrap_or(0.0),
+        }
+    }
 }
 
 /// The running totals of [`Experiment::run_streaming`].
@@ -1153,9 +1181,15 @@ struct KeptValues {
 }
 
 impl KeptValues {
-    fn new(methods: usize) -> Self {
+    /// Room for `trials` trials of `methods` methods, reserved up front (no growth slack).
+    fn new(methods: usize, trials: usize) -> Self {
+        let method = || MethodValues {
+            values: std::array::from_fn(|_| Vec::with_capacity(trials)),
+            solve_ms: Vec::with_capacity(trials),
+            ..MethodValues::default()
+        };
         Self {
-            methods: vec![MethodValues::default(); methods],
+            methods: (0..methods).map(|_| method()).collect(),
             pixel_error_square_sum: 0.0,
             pixel_error_trials: 0,
         }

@@ -2,8 +2,10 @@
 //!
 //! * [`arm`]: the six-axis arm (DH kinematics, presets, inverse kinematics, motion protocols,
 //!   joint-error models).
-//! * [`render`] (feature `render`): offscreen wgpu rendering of the stereo pair with image
-//!   noise and per-point ground truth.
+//! * [`render`]: the dot board, image noise and per-point ground truth (always), and the
+//!   offscreen wgpu renderer of the stereo pair (feature `render`; without it
+//!   [`render::Renderer::new`] is [`render::RenderError::NotBuilt`], and nothing of wgpu is
+//!   compiled).
 //!
 //! It is driven: it decides nothing about experiments (`handeye_scenarios` does) and knows
 //! no hand-eye method.
@@ -17,5 +19,4 @@
 pub mod arm;
 #[cfg(feature = "physics")]
 pub mod physics;
-#[cfg(feature = "render")]
 pub mod render;

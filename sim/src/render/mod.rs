@@ -2,12 +2,18 @@
 //! links as shaded boxes that can occlude it, and a background; image noise applied per image;
 //! and the exact ground truth of every board point.
 
+#[cfg(feature = "render")]
 mod gpu;
+#[cfg(not(feature = "render"))]
+mod no_gpu;
 pub mod noise;
 pub mod pattern;
 pub mod truth;
 
+#[cfg(feature = "render")]
 pub use gpu::Renderer;
+#[cfg(not(feature = "render"))]
+pub use no_gpu::Renderer;
 
 use handeye_solver::{Pose, StereoRig};
 use nalgebra::Point3;
@@ -36,6 +42,12 @@ pub enum RenderError {
     /// The scene cannot be rendered.
     #[error("invalid scene: {0}")]
     InvalidScene(String),
+    /// This build has no renderer.
+    #[error(
+        "this handeye was built without the `render` feature (wgpu): rebuild with it, or use \
+         the analytic observer"
+    )]
+    NotBuilt,
 }
 
 /// One link of the arm as a box around the segment from `a` to `b` (base frame, metres),
