@@ -1,4 +1,8 @@
-//! `handeye`: the command-line front door of the handeye workspace.
+//! `handeye`: the command-line front door of the handeye workspace. It owns the commands, their
+//! arguments, console output (tables, progress, heartbeats) and exit codes (0 pass, 1 a
+//! threshold failed, 2 bad input or a broken set-up); experiments come from
+//! `handeye_scenarios`, files from `handeye_reports`, calibration from `handeye_solver`. No
+//! library depends on it.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

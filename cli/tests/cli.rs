@@ -665,6 +665,43 @@ fn sweeps_resume_after_kill_and_shards_merge_to_the_same_cells() {
     assert!(std::fs::read(merged.join("cells.csv")).unwrap() == expected);
 }
 
+/// A journal written in another layout (here: schema version 0) is refused on resume with exit
+/// 2 naming the file, the line and the versions, and the journal is left as it was.
+#[test]
+fn a_journal_of_another_version_is_refused_and_kept() {
+    let sweep = small_sweep("old-journal");
+    let out = scratch("old-journal-out");
+    let args = |resume: bool| {
+        let mut a = vec![
+            "sweep".to_string(),
+            sweep.to_str().unwrap().to_string(),
+            "--out".into(),
+            out.to_str().unwrap().to_string(),
+        ];
+        if resume {
+            a.push("--resume".into());
+        }
+        a
+    };
+    let run = |resume: bool| {
+        let a = args(resume);
+        handeye(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    assert_eq!(run(false).status.code(), Some(0));
+    let journal = out.join("old-journal/cells.jsonl");
+    let text = std::fs::read_to_string(&journal).unwrap();
+    let old = text.replacen("\"schema_version\":1", "\"schema_version\":0", 1);
+    std::fs::write(&journal, &old).unwrap();
+    let r = run(true);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("cells.jsonl:1") && stderr.contains("schema version 0"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read_to_string(&journal).unwrap(), old);
+}
+
 /// A small sweep (two analytic cells, 3 trials each) written next to the shipped studies' base,
 /// for tests that need a sweep but not its numbers.
 fn small_sweep(name: &str) -> PathBuf {

@@ -658,7 +658,16 @@ pub fn read_journal(path: &Path, repair: bool) -> Result<Vec<CellRecord>, std::i
         if !line.ends_with('\n') {
             break;
         }
-        let record = serde_json::from_str::<CellRecord>(line.trim_end()).map_err(|e| {
+        let record = serde_json::from_str::<CellRecord>(line.trim_end())
+            .map_err(|e| e.to_string())
+            .and_then(|r| {
+                if r.schema_version == CELL_SCHEMA_VERSION {
+                    Ok(r)
+                } else {
+                    Err(String::new())
+                }
+            });
+        let record = record.map_err(|e| {
             let version = serde_json::from_str::<serde_json::Value>(line)
                 .ok()
                 .and_then(|v| v.get("schema_version").and_then(serde_json::Value::as_u64));
