@@ -1,0 +1,126 @@
+//! Running a scenario: the set-up from the file, one seeded trial per index (independent
+//! streams for station poses, joint error and image noise), every method on its fair protocol,
+//! the metrics, their summaries and the thresholds.
+//!
+//! Fair comparison: `xie-peng` and `xie-peng-ls` get the seed protocol (home, pure translations,
+//! rotations about the flange origin); the AX=XB / AX=YB methods and `ml-refine` get well-spread
+//! stations, as many as the seed protocol has unless the file says otherwise.
+//!
+//! One file per job: `setup` builds the experiment (and offers preflight, methods added from
+//! Rust, one rendered station), `trial` runs one seeded trial and streams the run, `summary`
+//! keeps what the summaries need and makes them and the thresholds, `results` holds the result
+//! types, `positioning` the seed's eq. (12) test.
+
+mod positioning;
+mod results;
+mod setup;
+mod summary;
+mod trial;
+
+pub use results::*;
+pub use summary::{MethodSample, SAMPLE_TRIALS, TRIAL_CHUNK};
+
+use std::sync::Arc;
+
+use handeye_sim::arm::joint_error::JointErrorModel;
+use handeye_sim::arm::protocol::{SpreadOptions, StationCheck, Stations};
+use handeye_sim::arm::{Arm, Joints};
+use handeye_sim::render::arm_links;
+use handeye_sim::render::noise::ImageNoise;
+use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::truth::board_truth;
+use handeye_solver::refine::SolutionSigma;
+use handeye_solver::{HandEyeTransforms, Pose, StereoRig};
+
+use crate::calibrator::Calibrator;
+use crate::external::ExternalMethod;
+use crate::scenario::{Observer, Scenario};
+
+/// Half-width of the arm's link boxes, metres.
+const LINK_HALF_WIDTH_M: f64 = 0.04;
+
+/// Joints near which the home pose is looked for (elbow up, wrist towards the rig).
+const HOME_HINT: [f64; 6] = [0.2, -0.3, 0.3, 0.0, 0.8, 0.0];
+
+/// Tries per random test station before the trial gives up on it.
+const TEST_STATION_ATTEMPTS: usize = 50;
+
+/// Everything fixed before the trials: the arm, rig, board, truth and seed protocol.
+pub struct Experiment {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Observer used (the file's, or an override).
+    pub observer: Observer,
+    /// Trials to run (the file's, or an override).
+    pub trials: usize,
+    arm: Arm,
+    rig: StereoRig,
+    board: DotBoard,
+    truth: HandEyeTransforms,
+    home: Joints,
+    seed: Stations,
+    spread0: Stations,
+    spread_count: usize,
+    spread_options: SpreadOptions,
+    joint_error: JointErrorModel,
+    joint_offset_sigma_rad: f64,
+    image_noise: ImageNoise,
+    /// Pixel sigma of the analytic observer, or the one the noise table predicts for the
+    /// rendered observer's image noise, pixels.
+    pub pixel_sigma_px: f64,
+    /// The Cramer-Rao bound (RMS) and the median errors it implies.
+    bound: Option<(SolutionSigma, SolutionSigma)>,
+    /// The scenario's external methods, in `[[external]]` order.
+    externals: Vec<ExternalMethod>,
+    /// Methods added from Rust, with their names.
+    library: Vec<(String, Arc<dyn Calibrator>)>,
+    /// Per external method, what answers in its place (`replace_method`), if anything.
+    replacements: Vec<Option<Arc<dyn Calibrator>>>,
+}
+
+/// Accepts a station only if the board shows at least `min_points` points to both cameras.
+struct BoardInView<'a> {
+    rig: &'a StereoRig,
+    board: &'a DotBoard,
+    cam_from_base: Pose,
+    flange_from_target: Pose,
+    min_points: usize,
+}
+
+impl<'a> BoardInView<'a> {
+    /// The check of a set-up: at least half the board's points (and 12) in view.
+    fn new(rig: &'a StereoRig, board: &'a DotBoard, truth: &HandEyeTransforms) -> Self {
+        Self {
+            rig,
+            board,
+            cam_from_base: truth.base_from_cam.inverse(),
+            flange_from_target: truth.flange_from_target,
+            min_points: (board.grid.cols * board.grid.rows / 2).max(12),
+        }
+    }
+}
+
+impl StationCheck for BoardInView<'_> {
+    fn check(&self, arm: &Arm, q: &Joints) -> Result<(), String> {
+        let cam_from_target = self.cam_from_base * arm.forward(q) * self.flange_from_target;
+        let links = arm_links(arm, q, LINK_HALF_WIDTH_M);
+        let seen = board_truth(
+            self.rig,
+            self.board,
+            &cam_from_target,
+            &self.cam_from_base,
+            &links,
+        )
+        .iter()
+        .filter(|t| t.visible())
+        .count();
+        if seen >= self.min_points {
+            Ok(())
+        } else {
+            Err(format!(
+                "only {seen} board points are in view of both cameras (need {})",
+                self.min_points
+            ))
+        }
+    }
+}

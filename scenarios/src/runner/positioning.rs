@@ -1,0 +1,56 @@
+//! The seed's positioning test (eq. 12) and its Table 1 layout.
+
+use handeye_solver::{Board, HandEyeTransforms, StereoRig};
+
+use super::trial::Observed;
+use super::*;
+
+/// The seed's positioning test (eq. 12) at each observed test station: the camera's point
+/// mapped into the base by the estimate (`A = T_base_cam p`), against where the robot says the
+/// point is (`B = T_base_ee T_ee_target b`); distances in millimetres. `exact` uses the noise-free
+/// observation and the true flange pose (the calibration's own error only).
+pub(super) fn positioning(
+    rig: &StereoRig,
+    board: &Board,
+    estimate: &HandEyeTransforms,
+    stations: &[Observed],
+    exact: bool,
+) -> Vec<Vec<f64>> {
+    stations
+        .iter()
+        .filter_map(|o| {
+            let (points, flange) = if exact {
+                (&o.exact, o.robot.true_base_from_flange)
+            } else {
+                (
+                    &o.seen.as_ref().ok()?.points,
+                    o.robot.reported_base_from_flange,
+                )
+            };
+            Some(
+                points
+                    .iter()
+                    .filter_map(|p| {
+                        let in_cam = rig.triangulate(&p.pixel).ok()?;
+                        let a = estimate.base_from_cam * in_cam;
+                        let b = flange * estimate.flange_from_target * board.points[p.id];
+                        Some((a - b).norm() * 1e3)
+                    })
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+pub(super) fn table(method: &str, fixed: &[Vec<f64>], varied: &[Vec<f64>]) -> PositioningTable {
+    let (fixed_mm, varied_mm) = (fixed.concat(), varied.concat());
+    PositioningTable {
+        method: method.into(),
+        calibration_orientation: fixed.iter().filter_map(|g| GroupStats::of(g)).collect(),
+        calibration_orientation_all: GroupStats::of(&fixed_mm),
+        varied_orientation: varied.iter().filter_map(|g| GroupStats::of(g)).collect(),
+        varied_orientation_all: GroupStats::of(&varied_mm),
+        calibration_orientation_mm: fixed_mm,
+        varied_orientation_mm: varied_mm,
+    }
+}

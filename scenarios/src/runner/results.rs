@@ -1,0 +1,181 @@
+//! The results of a run: per trial and method, per method over trials, thresholds, Table 1.
+
+use handeye_solver::refine::SolutionSigma;
+use serde::Serialize;
+
+use crate::metric::{Metric, PerMetric};
+use crate::scenario::Observer;
+use crate::stats::Summary;
+
+use super::summary::MethodSample;
+
+/// Distances of one group of test points (one test station), millimetres.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GroupStats {
+    /// Points in the group.
+    pub points: usize,
+    /// Smallest distance, mm.
+    pub min_mm: f64,
+    /// Largest distance, mm.
+    pub max_mm: f64,
+    /// Mean distance, mm.
+    pub mean_mm: f64,
+    /// Standard deviation of the distances, mm.
+    pub std_mm: f64,
+}
+
+impl GroupStats {
+    pub(super) fn of(d: &[f64]) -> Option<Self> {
+        if d.is_empty() {
+            return None;
+        }
+        let n = d.len() as f64;
+        let mean = d.iter().sum::<f64>() / n;
+        let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+        Some(Self {
+            points: d.len(),
+            min_mm: d.iter().copied().fold(f64::INFINITY, f64::min),
+            max_mm: d.iter().copied().fold(0.0, f64::max),
+            mean_mm: mean,
+            std_mm: var.sqrt(),
+        })
+    }
+}
+
+/// The seed paper's Table 1 for one method: per test group and for all points together.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PositioningTable {
+    /// The method.
+    pub method: String,
+    /// Groups at the calibration orientation.
+    pub calibration_orientation: Vec<GroupStats>,
+    /// All of them together.
+    pub calibration_orientation_all: Option<GroupStats>,
+    /// Groups at varied orientations.
+    pub varied_orientation: Vec<GroupStats>,
+    /// All of them together.
+    pub varied_orientation_all: Option<GroupStats>,
+    /// Every point's distance at the calibration orientation, mm, group after group (for the
+    /// histogram; not in summary.json).
+    #[serde(skip)]
+    pub calibration_orientation_mm: Vec<f64>,
+    /// Every point's distance at varied orientations, mm, likewise.
+    #[serde(skip)]
+    pub varied_orientation_mm: Vec<f64>,
+}
+
+/// One method's outcome in one trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodTrial {
+    /// The method.
+    pub method: String,
+    /// Every metric (`None`: not computable, e.g. no test points); `None` when it failed.
+    pub metrics: Option<PerMetric<Option<f64>>>,
+    /// The method's error, when it failed.
+    pub error: Option<String>,
+    /// Whether its equations were rank deficient (the literal `xie-peng`'s eq. 11).
+    pub rank_deficient: bool,
+    /// Solve time, milliseconds (kept out of the results files).
+    pub runtime_ms: f64,
+}
+
+/// One trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialResult {
+    /// Trial index.
+    pub trial: usize,
+    /// Stations that could not be observed (detector failures) or placed.
+    pub stations_lost: usize,
+    /// Why each lost station was lost (`spread station 3: ...`), in station order.
+    pub stations_lost_why: Vec<String>,
+    /// RMS of the observed minus true image positions per coordinate, pixels.
+    pub pixel_error_px: Option<f64>,
+    /// Every method.
+    pub methods: Vec<MethodTrial>,
+    /// Table 1 (kept for trial 0 only).
+    pub tables: Vec<PositioningTable>,
+}
+
+/// A method's summary over trials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodSummary {
+    /// The method.
+    pub method: String,
+    /// Trials it solved.
+    pub solved: usize,
+    /// Trials it failed.
+    pub failed: usize,
+    /// Its first failure's message.
+    pub first_failure: Option<String>,
+    /// Trials in which it was rank deficient.
+    pub rank_deficient_trials: usize,
+    /// Per metric: the summary over the trials that have it.
+    pub metrics: PerMetric<Option<Summary>>,
+}
+
+impl MethodSummary {
+    /// The summary of `metric`, where some trial produced it.
+    pub fn metric(&self, metric: Metric) -> Option<&Summary> {
+        self.metrics[metric.index()].as_ref()
+    }
+}
+
+/// One threshold and whether it held.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ThresholdCheck {
+    /// The method.
+    pub method: String,
+    /// The metric (or `failure_fraction`).
+    pub metric: String,
+    /// The statistic (`median`, `mean`, `p90`, `max`, or `fraction`).
+    pub statistic: String,
+    /// The limit.
+    pub limit: f64,
+    /// The measured value (`None`: no trial produced the metric).
+    pub value: Option<f64>,
+    /// Whether `value <= limit`.
+    pub passed: bool,
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    /// Scenario name.
+    pub name: String,
+    /// Its description.
+    pub description: String,
+    /// Observer used.
+    pub observer: Observer,
+    /// Master seed.
+    pub seed: u64,
+    /// Trials run.
+    pub trials: usize,
+    /// Pixel sigma of the analytic observer, or the noise table's prediction for the rendered
+    /// one, pixels.
+    pub pixel_sigma_px: f64,
+    /// Observed minus true image positions over all trials, per coordinate RMS, pixels.
+    pub measured_pixel_error_px: Option<f64>,
+    /// Stations of the seed protocol, and of the spread set.
+    pub stations: (usize, usize),
+    /// The Cramer-Rao bound of the spread stations at `pixel_sigma_px`, as RMS errors.
+    pub cramer_rao: Option<SolutionSigma>,
+    /// The median errors that bound implies (see [`crate::bound`]): what median errors compare
+    /// with.
+    pub cramer_rao_median: Option<SolutionSigma>,
+    /// Per method.
+    pub summaries: Vec<MethodSummary>,
+    /// Every threshold of the file.
+    pub thresholds: Vec<ThresholdCheck>,
+    /// Table 1 of trial 0, per method.
+    pub table1: Vec<PositioningTable>,
+    /// Per method in `summaries`' order, a sample of its trials for plots and its median solve
+    /// time (the trials themselves went to [`Experiment::run_streaming`]'s callback).
+    pub samples: Vec<MethodSample>,
+}
+
+impl RunResult {
+    /// Whether every threshold held.
+    pub fn passed(&self) -> bool {
+        self.thresholds.iter().all(|t| t.passed)
+    }
+}

@@ -1,0 +1,422 @@
+//! Building an experiment from a scenario (arm, rig, board, truth, stations, methods) and
+//! what it offers before the trials: preflight, methods added from Rust, rendering one station.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use handeye_sim::arm::ik::IkOptions;
+use handeye_sim::arm::joint_error::{DhSigma, JointErrorModel};
+use handeye_sim::arm::protocol::{self, SpreadOptions, StationCheck};
+use handeye_sim::arm::{Joints, presets};
+use handeye_sim::render::arm_links;
+use handeye_sim::render::noise::ImageNoise;
+use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::truth::board_truth;
+use handeye_solver::detect::DotGrid;
+use handeye_solver::refine::{PoseSigma, cramer_rao_bound};
+use handeye_solver::{HandEyeTransforms, Method, Pose, StereoRig};
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::calibrator::Calibrator;
+use crate::external::ExternalMethod;
+use crate::observer::{self, RendererPool, View};
+use crate::scenario::{KeyValue, MethodId, Observer, Scenario, ScenarioError};
+
+use super::trial::{Stream, stream};
+use super::*;
+
+impl Experiment {
+    /// The reference set-up ([`Scenario::reference`]: the seed protocol on the KR 6 R900,
+    /// rendered observer, the file's defaults).
+    pub fn reference() -> Result<Self, ScenarioError> {
+        Self::new(Scenario::reference(), None, None)
+    }
+
+    /// Builds the set-up of `scenario`, with optional overrides of the observer and trial
+    /// count. Impossible set-ups (home out of reach, board out of view, unreachable protocol)
+    /// are errors naming the key that causes them.
+    pub fn new(
+        scenario: Scenario,
+        observer: Option<Observer>,
+        trials: Option<usize>,
+    ) -> Result<Self, ScenarioError> {
+        let scenario = match trials {
+            Some(n) => scenario.with_overrides(&[(
+                "--trials",
+                "trials",
+                KeyValue::Integer(i64::try_from(n).unwrap_or(i64::MAX)),
+            )])?,
+            None => scenario,
+        };
+        let f = &scenario.file;
+        let arm = presets::by_name(&f.robot.preset)
+            .ok_or_else(|| scenario.error_at(&["robot", "preset"], "unknown preset".into()))?;
+        let g = &f.rig;
+        let rig = StereoRig {
+            focal_px: g.focal_px,
+            left_cx_px: g.left_cx_px,
+            right_cx_px: g.right_cx_px,
+            cy_px: g.cy_px,
+            baseline_m: g.baseline_mm * 1e-3,
+            width_px: g.width_px,
+            height_px: g.height_px,
+        };
+        let position = Vector3::from(g.position_mm) * 1e-3;
+        let view = Vector3::from(g.looks_at_mm) * 1e-3 - position;
+        let base_from_cam = Pose::from_parts(
+            Translation3::from(position),
+            UnitQuaternion::face_towards(&view, &-Vector3::z()),
+        );
+        let b = &f.board;
+        let grid = DotGrid {
+            cols: b.cols,
+            rows: b.rows,
+            pitch_m: b.pitch_mm * 1e-3,
+            dot_radius_m: b.dot_radius_mm * 1e-3,
+            marker_radius_m: b.marker_radius_mm * 1e-3,
+        };
+        let board = DotBoard {
+            grid,
+            margin_m: grid.pitch_m,
+            ..DotBoard::reference()
+        };
+        let [roll, pitch, yaw] = b.mount_rpy_deg.map(f64::to_radians);
+        let flange_from_target = Pose::from_parts(
+            Translation3::from(Vector3::from(b.mount_mm) * 1e-3),
+            UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+        );
+        let truth = HandEyeTransforms {
+            base_from_cam,
+            flange_from_target,
+        };
+        let p = &f.protocol;
+        // Board facing the rig with the reference set-up's slight tilt.
+        let cam_from_target_home = Pose::from_parts(
+            Translation3::from(Vector3::from(p.home_in_camera_mm) * 1e-3),
+            UnitQuaternion::from_euler_angles(std::f64::consts::PI + 0.05, 0.08, 0.02),
+        );
+        let home_pose = base_from_cam * cam_from_target_home * flange_from_target.inverse();
+        let home_key = ["protocol", "home_in_camera_mm"];
+        let home = arm
+            .inverse(&home_pose, &Joints::from(HOME_HINT), &IkOptions::default())
+            .map_err(|e| {
+                scenario.error_at(
+                    &home_key,
+                    format!(
+                        "the {} cannot reach the home pose: {e} (the home pose is this offset \
+                         from the rig at rig.position_mm = {:?} looking at rig.looks_at_mm = \
+                         {:?}, millimetres in the base frame)",
+                        arm.name, g.position_mm, g.looks_at_mm
+                    ),
+                )
+            })?;
+        let check = BoardInView::new(&rig, &board, &truth);
+        check.check(&arm, &home).map_err(|e| {
+            scenario.error_at(&home_key, format!("the board is not in view at home: {e}"))
+        })?;
+        let seed = protocol::seed(
+            &arm,
+            &home,
+            p.seed_translation_mm * 1e-3,
+            p.seed_rotation_deg.to_radians(),
+            &check,
+        )
+        .map_err(|e| {
+            scenario.error_at(
+                &["protocol", "seed_translation_mm"],
+                format!("the seed protocol is not feasible: {e}"),
+            )
+        })?;
+        let spread_count = if p.spread_stations == 0 {
+            seed.joints.len()
+        } else {
+            p.spread_stations
+        };
+        let spread_options = SpreadOptions {
+            min_angle_rad: p.spread_min_angle_deg.to_radians(),
+            max_angle_rad: p.spread_max_angle_deg.to_radians(),
+            max_shift_m: p.spread_shift_mm * 1e-3,
+            ..SpreadOptions::default()
+        };
+        // A dry run of trial 0's spread stations: an impossible spread fails here, not in
+        // every trial; its true poses give the Cramer-Rao bound.
+        let spread0 = protocol::spread(
+            &arm,
+            &home,
+            spread_count,
+            &spread_options,
+            &check,
+            &mut stream(f.seed, 0, Stream::Poses),
+        )
+        .map_err(|e| {
+            scenario.error_at(
+                &["protocol", "spread_max_angle_deg"],
+                format!("cannot place {spread_count} spread stations: {e}"),
+            )
+        })?;
+        let r = &f.robot;
+        let reported_pose_sigma = (r.reported_rotation_sigma_deg > 0.0
+            || r.reported_translation_sigma_mm > 0.0)
+            .then(|| PoseSigma {
+                rotation_rad: r.reported_rotation_sigma_deg.to_radians(),
+                translation_m: r.reported_translation_sigma_mm * 1e-3,
+            });
+        let joint_error = JointErrorModel {
+            encoder_sigma_rad: [r.encoder_sigma_deg.to_radians(); 6],
+            joint_offsets_rad: [0.0; 6],
+            dh_sigma: DhSigma {
+                length_m: r.dh_length_sigma_mm * 1e-3,
+                angle_rad: r.dh_angle_sigma_deg.to_radians(),
+            },
+            reported_pose_sigma,
+        };
+        let observer = observer.unwrap_or(f.observer);
+        let image_noise = observer::image_noise(&f.image_noise);
+        let pixel_sigma_px = match (observer, f.analytic.pixel_sigma_px) {
+            (Observer::Analytic, Some(s)) => s,
+            _ => observer::predicted_pixel_sigma(
+                &image_noise,
+                g.focal_px * grid.dot_radius_m / (p.home_in_camera_mm[2] * 1e-3),
+            ),
+        };
+        let bound = cramer_rao_bound(
+            &rig,
+            &grid.model(),
+            &spread0.base_from_flange,
+            &base_from_cam,
+            &flange_from_target,
+            pixel_sigma_px,
+            reported_pose_sigma,
+        )
+        .ok()
+        .map(|b| (b.sigma, crate::bound::implied_median(&b)));
+        let trials = f.trials;
+        Ok(Self {
+            observer,
+            trials,
+            arm,
+            rig,
+            board,
+            truth,
+            home,
+            seed,
+            spread0,
+            spread_count,
+            spread_options,
+            joint_error,
+            joint_offset_sigma_rad: r.joint_offset_sigma_deg.to_radians(),
+            image_noise,
+            pixel_sigma_px,
+            bound,
+            externals: f
+                .external
+                .iter()
+                .map(|spec| {
+                    ExternalMethod::new(spec, scenario.path.parent().unwrap_or(Path::new(".")))
+                })
+                .collect(),
+            library: Vec::new(),
+            replacements: vec![None; f.external.len()],
+            scenario,
+        })
+    }
+}
+
+impl Experiment {
+    /// Checks what the trials need from this machine before any of them runs: with the rendered
+    /// observer, that a graphics adapter opens; for each external method, that its command
+    /// starts. A failure here is a fault of the set-up, to be reported as such (exit 2) rather
+    /// than as every method failing.
+    pub fn preflight(&self) -> Result<(), String> {
+        if self.observer == Observer::Rendered {
+            observer::check_adapter().map_err(|e| {
+                format!(
+                    "the rendered observer needs a graphics adapter (install \
+                     mesa-vulkan-drivers for the CPU one, check WGPU_BACKEND, or run with \
+                     --observer analytic): {e}"
+                )
+            })?;
+        }
+        for (external, replacement) in self.externals.iter().zip(&self.replacements) {
+            if replacement.is_none() {
+                external.check_starts()?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds a method implemented in Rust under `name`, after the scenario's methods: it runs in
+    /// every trial like them. Fails when `name` is not a method name (1-64 lowercase letters,
+    /// digits or '-') or is already taken.
+    pub fn add_method(
+        &mut self,
+        name: &str,
+        method: Arc<dyn Calibrator>,
+    ) -> Result<(), ScenarioError> {
+        let valid = crate::scenario::is_method_name(name);
+        let taken = self
+            .scenario
+            .methods
+            .iter()
+            .any(|&m| self.method_name(m) == name)
+            || name.parse::<Method>().is_ok();
+        if !valid || taken {
+            return Err(ScenarioError {
+                file: "Experiment::add_method".into(),
+                line: 0,
+                column: 0,
+                key: name.into(),
+                message: if valid {
+                    "the name is taken by another method of the experiment".into()
+                } else {
+                    "a method name is 1-64 lowercase letters, digits or '-'".into()
+                },
+            });
+        }
+        self.scenario
+            .methods
+            .push(MethodId::Library(self.library.len()));
+        self.library.push((name.into(), method));
+        Ok(())
+    }
+
+    /// Answers the requests of the scenario's external method `name` with `method` instead of
+    /// its command (which is then never started): how `handeye export` records the requests
+    /// and `handeye score` replays answers computed offline. Fails when the scenario has no
+    /// external method of that name.
+    pub fn replace_method(
+        &mut self,
+        name: &str,
+        method: Arc<dyn Calibrator>,
+    ) -> Result<(), ScenarioError> {
+        let k = self
+            .externals
+            .iter()
+            .position(|e| e.spec.name == name)
+            .ok_or_else(|| ScenarioError {
+                file: self.scenario.path.display().to_string(),
+                line: 0,
+                column: 0,
+                key: name.into(),
+                message: "the scenario has no [[external]] method of this name".into(),
+            })?;
+        self.replacements[k] = Some(method);
+        Ok(())
+    }
+
+    /// Whether the scenario declares the external method `name`.
+    pub fn has_external(&self, name: &str) -> bool {
+        self.externals.iter().any(|e| e.spec.name == name)
+    }
+
+    /// The true `base_from_cam` and `flange_from_target` of the set-up.
+    pub fn truth(&self) -> &HandEyeTransforms {
+        &self.truth
+    }
+
+    /// The name of `method` in this experiment.
+    pub fn method_name(&self, method: MethodId) -> &str {
+        match method {
+            MethodId::BuiltIn(m) => m.name(),
+            MethodId::External(k) => &self.externals[k].spec.name,
+            MethodId::Library(k) => &self.library[k].0,
+        }
+    }
+
+    /// Sends each external method's stderr to `dir/<method>.log` (capped at 1 MiB).
+    pub fn log_externals_to(&mut self, dir: &Path) -> std::io::Result<()> {
+        for external in &mut self.externals {
+            let path = dir.join(format!("{}.log", external.spec.name));
+            external.log_to(&path)?;
+        }
+        Ok(())
+    }
+
+    /// Stations `render_station` numbers: the seed protocol's, then trial 0's spread stations.
+    pub fn station_count(&self) -> usize {
+        self.seed.joints.len() + self.spread0.joints.len()
+    }
+
+    /// Renders station `index` (see [`Experiment::station_count`]) with an exact robot, image
+    /// noise `noise` drawn from `seed` (one stream per image), and its ground truth.
+    pub fn render_station(
+        &self,
+        index: usize,
+        noise: &ImageNoise,
+        seed: u64,
+    ) -> Result<crate::station::RenderedStation, crate::station::StationError> {
+        use crate::external::rows;
+        use crate::station::{RenderedStation, StationError, StationTruth, TRUTH_SCHEMA_VERSION};
+        noise.validate()?;
+        let count = self.station_count();
+        let q = *self
+            .seed
+            .joints
+            .iter()
+            .chain(&self.spread0.joints)
+            .nth(index)
+            .ok_or(StationError::NoSuchStation { index, count })?;
+        let base_from_flange = self.arm.forward(&q);
+        let cam_from_base = self.truth.base_from_cam.inverse();
+        let cam_from_target = cam_from_base * base_from_flange * self.truth.flange_from_target;
+        let links = arm_links(&self.arm, &q, LINK_HALF_WIDTH_M);
+        let renderers = RendererPool::new();
+        let view = View {
+            cam_from_target,
+            cam_from_base,
+            links: &links,
+        };
+        let frame = observer::render_frame(&renderers, &self.rig, &self.board, &view)?;
+        let mut left_rng = ChaCha8Rng::seed_from_u64(seed);
+        left_rng.set_stream(2 * index as u64);
+        let mut right_rng = ChaCha8Rng::seed_from_u64(seed);
+        right_rng.set_stream(2 * index as u64 + 1);
+        let left = noise.apply(&frame.left, &mut left_rng)?;
+        let right = noise.apply(&frame.right, &mut right_rng)?;
+        Ok(RenderedStation {
+            left,
+            right,
+            bit_depth: noise.bit_depth,
+            truth: StationTruth {
+                station: index,
+                rig: self.rig,
+                joints_rad: std::array::from_fn(|i| q[i]),
+                schema_version: TRUTH_SCHEMA_VERSION,
+                base_from_cam: rows(&self.truth.base_from_cam),
+                base_from_flange: rows(&base_from_flange),
+                flange_from_target: rows(&self.truth.flange_from_target),
+                cam_from_target: rows(&cam_from_target),
+                points: board_truth(
+                    &self.rig,
+                    &self.board,
+                    &cam_from_target,
+                    &cam_from_base,
+                    &links,
+                ),
+            },
+            adapter: renderers.adapter().unwrap_or_default(),
+        })
+    }
+
+    /// Runs the detector on a station from [`Experiment::render_station`] with the scenario's
+    /// rig and board, as the rendered observer does.
+    pub fn detect_station(
+        &self,
+        station: &crate::station::RenderedStation,
+    ) -> Result<handeye_solver::detect::StereoDetection, handeye_solver::detect::DetectError> {
+        observer::detect_pair(
+            &self.rig,
+            &self.board,
+            &station.left,
+            &station.right,
+            station.bit_depth.full_scale(),
+        )
+    }
+
+    /// The sensor model of the file's `[image_noise]`.
+    pub fn image_noise(&self) -> ImageNoise {
+        self.image_noise
+    }
+}

@@ -1,0 +1,170 @@
+//! What a run keeps of its trials while it runs, and the summaries, thresholds and plot
+//! samples made of it at the end.
+
+use crate::metric::{Metric, PerMetric};
+use crate::stats::Summary;
+
+use super::*;
+
+impl Experiment {
+    pub(super) fn summarise(&self, kept: KeptValues, table1: Vec<PositioningTable>) -> RunResult {
+        let f = &self.scenario.file;
+        let summaries: Vec<MethodSummary> = self
+            .scenario
+            .methods
+            .iter()
+            .zip(&kept.methods)
+            .map(|(&m, k)| MethodSummary {
+                method: self.method_name(m).into(),
+                solved: k.solved,
+                failed: k.failed,
+                first_failure: k.first_failure.clone(),
+                rank_deficient_trials: k.rank_deficient,
+                metrics: Metric::ALL.map(|metric| Summary::of(&k.values[metric.index()])),
+            })
+            .collect();
+        let mut thresholds = Vec::new();
+        for (name, limits) in &f.thresholds {
+            let Some(summary) = summaries.iter().find(|s| &s.method == name) else {
+                continue;
+            };
+            for (metric, limit) in limits.checked().into_iter().flatten() {
+                let found = summary.metric(metric);
+                for (statistic, bound) in limit {
+                    let value = found.map(|s| statistic.of(s));
+                    thresholds.push(ThresholdCheck {
+                        method: name.clone(),
+                        metric: metric.name().into(),
+                        statistic: statistic.name().into(),
+                        limit: bound,
+                        value,
+                        passed: value.is_some_and(|v| v <= bound),
+                    });
+                }
+            }
+            let total = (summary.solved + summary.failed).max(1) as f64;
+            let fraction = summary.failed as f64 / total;
+            let allowed = limits.max_failure_fraction.unwrap_or(0.0);
+            thresholds.push(ThresholdCheck {
+                method: name.clone(),
+                metric: "failure_fraction".into(),
+                statistic: "fraction".into(),
+                limit: allowed,
+                value: Some(fraction),
+                passed: fraction <= allowed,
+            });
+        }
+        let measured_pixel_error_px = (kept.pixel_error_trials > 0)
+            .then(|| (kept.pixel_error_square_sum / kept.pixel_error_trials as f64).sqrt());
+        RunResult {
+            name: f.name.clone(),
+            description: f.description.clone(),
+            observer: self.observer,
+            seed: f.seed,
+            trials: self.trials,
+            pixel_sigma_px: self.pixel_sigma_px,
+            measured_pixel_error_px,
+            stations: (self.seed.joints.len(), self.spread_count),
+            cramer_rao: self.bound.map(|b| b.0),
+            cramer_rao_median: self.bound.map(|b| b.1),
+            summaries,
+            thresholds,
+            table1,
+            samples: kept.methods.iter().map(MethodValues::sample).collect(),
+        }
+    }
+}
+
+/// Trials per worker thread that [`Experiment::run_streaming`] runs before handing them on.
+pub const TRIAL_CHUNK: usize = 64;
+
+/// The most trials per method a [`MethodSample`] holds.
+pub const SAMPLE_TRIALS: usize = 2000;
+
+/// What a run result keeps of one method's trials.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MethodSample {
+    /// Per metric, the values of at most [`SAMPLE_TRIALS`] evenly spaced trials that produced
+    /// it (every trial's where there are fewer), in trial order.
+    pub values: PerMetric<Vec<f64>>,
+    /// The median solve time over all trials, milliseconds (kept out of the results files).
+    pub median_solve_ms: f64,
+}
+
+/// What a run keeps of one method's trials while it runs.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct MethodValues {
+    /// Per metric, the values of the trials that produced it, in trial order.
+    values: PerMetric<Vec<f64>>,
+    /// Solve time of every trial, milliseconds, in trial order (kept out of the results files).
+    solve_ms: Vec<f64>,
+    /// Trials solved.
+    solved: usize,
+    /// Trials failed.
+    failed: usize,
+    /// The first failure's message.
+    first_failure: Option<String>,
+    /// Trials flagged rank deficient.
+    rank_deficient: usize,
+}
+
+impl MethodValues {
+    fn sample(&self) -> MethodSample {
+        let mut ms = self.solve_ms.clone();
+        ms.sort_by(f64::total_cmp);
+        MethodSample {
+            values: std::array::from_fn(|k| {
+                let values = &self.values[k];
+                let step = values.len().div_ceil(SAMPLE_TRIALS).max(1);
+                values.iter().step_by(step).copied().collect()
+            }),
+            median_solve_ms: ms.get(ms.len() / 2).copied().unwrap_or(0.0),
+        }
+    }
+}
+
+/// The running totals of [`Experiment::run_streaming`].
+pub(super) struct KeptValues {
+    methods: Vec<MethodValues>,
+    pixel_error_square_sum: f64,
+    pixel_error_trials: usize,
+}
+
+impl KeptValues {
+    /// Room for `trials` trials of `methods` methods, reserved up front (no growth slack).
+    pub(super) fn new(methods: usize, trials: usize) -> Self {
+        let method = || MethodValues {
+            values: std::array::from_fn(|_| Vec::with_capacity(trials)),
+            solve_ms: Vec::with_capacity(trials),
+            ..MethodValues::default()
+        };
+        Self {
+            methods: (0..methods).map(|_| method()).collect(),
+            pixel_error_square_sum: 0.0,
+            pixel_error_trials: 0,
+        }
+    }
+
+    pub(super) fn add(&mut self, trial: &TrialResult) {
+        if let Some(e) = trial.pixel_error_px {
+            self.pixel_error_square_sum += e * e;
+            self.pixel_error_trials += 1;
+        }
+        for (kept, m) in self.methods.iter_mut().zip(&trial.methods) {
+            kept.solve_ms.push(m.runtime_ms);
+            match &m.error {
+                None => kept.solved += 1,
+                Some(error) => {
+                    kept.failed += 1;
+                    kept.first_failure.get_or_insert_with(|| error.clone());
+                }
+            }
+            kept.rank_deficient += usize::from(m.rank_deficient);
+            if let Some(values) = &m.metrics {
+                for (list, v) in kept.values.iter_mut().zip(values) {
+                    list.extend(*v);
+                }
+            }
+        }
+    }
+}

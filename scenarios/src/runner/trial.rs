@@ -1,0 +1,391 @@
+//! One seeded trial (stations drawn and observed, every method on its fair protocol, every
+//! metric) and the run over all trials, streamed in trial order.
+
+use std::time::Instant;
+
+use handeye_sim::arm::joint_error::{JointErrorModel, RobotStation};
+use handeye_sim::arm::protocol;
+use handeye_sim::arm::{Arm, Joints};
+use handeye_sim::render::{LinkBox, arm_links};
+use handeye_solver::data::{ObservedPoint, StationObservation};
+use handeye_solver::{CalibrationData, HandEyeTransforms, Method, SolveOptions, calibrate};
+use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal, StandardNormal};
+use rayon::prelude::*;
+
+use crate::calibrator::Calibrator;
+use crate::metric::Metric;
+use crate::observer::{self, RendererPool, Seen, View};
+use crate::scenario::{ExternalStations, MethodId, Observer};
+
+use super::positioning::{positioning, table};
+use super::summary::KeptValues;
+use super::*;
+
+/// The independent random streams of a trial.
+#[derive(Clone, Copy)]
+pub(super) enum Stream {
+    /// Spread and test station poses.
+    Poses = 0,
+    /// Joint offsets, DH errors, encoder and reported-pose noise.
+    Robot = 1,
+    /// Image or pixel noise.
+    Images = 2,
+}
+
+pub(super) fn stream(seed: u64, trial: usize, which: Stream) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(((trial as u64) << 8) | which as u64);
+    rng
+}
+
+/// A station as commanded, what the robot did, and what the rig saw.
+pub(super) struct Observed {
+    pub(super) robot: RobotStation,
+    /// What the rig saw, or why it saw nothing (the detector's error).
+    pub(super) seen: Result<Seen, String>,
+    pub(super) exact: Vec<ObservedPoint>,
+}
+
+impl Experiment {
+    fn observe(
+        &self,
+        renderers: &RendererPool,
+        real: &Arm,
+        model: &JointErrorModel,
+        joints: &[Joints],
+        robot_rng: &mut ChaCha8Rng,
+        image_rng: &mut ChaCha8Rng,
+    ) -> Vec<Observed> {
+        let cam_from_base = self.truth.base_from_cam.inverse();
+        joints
+            .iter()
+            .enumerate()
+            .map(|(i, q)| {
+                let robot = model.station(&self.arm, real, q, robot_rng);
+                let links: Vec<LinkBox> = arm_links(real, &robot.true_joints, LINK_HALF_WIDTH_M);
+                let view = View {
+                    cam_from_target: cam_from_base
+                        * robot.true_base_from_flange
+                        * self.truth.flange_from_target,
+                    cam_from_base,
+                    links: &links,
+                };
+                let exact = observer::exact(&self.rig, &self.board, &view);
+                let seen = match self.observer {
+                    Observer::Analytic => {
+                        Ok(observer::analytic(&exact, self.pixel_sigma_px, image_rng))
+                    }
+                    Observer::Rendered => observer::rendered(
+                        renderers,
+                        &self.rig,
+                        &self.board,
+                        &view,
+                        &exact,
+                        &self.image_noise,
+                        i,
+                        image_rng,
+                    )
+                    .map_err(|e| e.to_string()),
+                };
+                Observed { robot, exact, seen }
+            })
+            .collect()
+    }
+
+    /// Random reachable test stations around home: at the calibration orientation (shifted
+    /// only) or at a varied one (shifted and rotated by the evaluation angle).
+    fn test_stations(&self, varied: bool, rng: &mut ChaCha8Rng) -> Vec<Joints> {
+        let e = &self.scenario.file.evaluation;
+        let home = self.arm.forward(&self.home);
+        let check = self.check();
+        let mut out = Vec::new();
+        for _ in 0..e.groups {
+            for _ in 0..TEST_STATION_ATTEMPTS {
+                let shift: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
+                let shift = shift.normalize() * (e.shift_mm * 1e-3 * rng.random::<f64>());
+                let mut pose = Translation3::from(shift) * home;
+                if varied {
+                    let axis: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
+                    pose *= UnitQuaternion::from_axis_angle(
+                        &Unit::new_normalize(axis),
+                        e.rotation_deg.to_radians(),
+                    );
+                }
+                if let Ok(q) = protocol::reach(&self.arm, &[pose], &self.home, &check) {
+                    out.push(q[0]);
+                    break;
+                }
+            }
+        }
+        out
+    }
+
+    fn check(&self) -> BoardInView<'_> {
+        BoardInView::new(&self.rig, &self.board, &self.truth)
+    }
+
+    fn trial(&self, renderers: &RendererPool, t: usize) -> TrialResult {
+        let f = &self.scenario.file;
+        let mut poses = stream(f.seed, t, Stream::Poses);
+        let mut robot_rng = stream(f.seed, t, Stream::Robot);
+        let mut image_rng = stream(f.seed, t, Stream::Images);
+        let mut model = self.joint_error;
+        if let Some(n) = Normal::new(0.0, self.joint_offset_sigma_rad)
+            .ok()
+            .filter(|_| self.joint_offset_sigma_rad > 0.0)
+        {
+            model.joint_offsets_rad = std::array::from_fn(|_| n.sample(&mut robot_rng));
+        }
+        let real = model.realise(&self.arm, &mut robot_rng);
+        let spread = protocol::spread(
+            &self.arm,
+            &self.home,
+            self.spread_count,
+            &self.spread_options,
+            &self.check(),
+            &mut poses,
+        );
+        let tests_fixed = self.test_stations(false, &mut poses);
+        let tests_varied = self.test_stations(true, &mut poses);
+        let mut lost = 0;
+        let mut why_lost = Vec::new();
+        // Only the station sets some method uses are observed (rendering is the cost).
+        let seeded = |m: &MethodId| match m {
+            MethodId::BuiltIn(m) => matches!(m, Method::XiePeng | Method::XiePengLs),
+            MethodId::External(k) => self.externals[*k].spec.stations == ExternalStations::Seed,
+            MethodId::Library(k) => self.library[*k].1.stations() == ExternalStations::Seed,
+        };
+        let needs_seed = self.scenario.methods.iter().any(seeded);
+        let needs_spread = self.scenario.methods.iter().any(|m| !seeded(m));
+        let seed_obs = if needs_seed {
+            self.observe(
+                renderers,
+                &real,
+                &model,
+                &self.seed.joints,
+                &mut robot_rng,
+                &mut image_rng,
+            )
+        } else {
+            Vec::new()
+        };
+        let spread_obs = match &spread {
+            Ok(s) if needs_spread => self.observe(
+                renderers,
+                &real,
+                &model,
+                &s.joints,
+                &mut robot_rng,
+                &mut image_rng,
+            ),
+            Ok(_) => Vec::new(),
+            Err(e) => {
+                lost += self.spread_count;
+                why_lost.push(format!("spread stations not placed: {e}"));
+                Vec::new()
+            }
+        };
+        let fixed_obs = self.observe(
+            renderers,
+            &real,
+            &model,
+            &tests_fixed,
+            &mut robot_rng,
+            &mut image_rng,
+        );
+        let varied_obs = self.observe(
+            renderers,
+            &real,
+            &model,
+            &tests_varied,
+            &mut robot_rng,
+            &mut image_rng,
+        );
+        let groups = f.evaluation.groups;
+        let unplaced = 2 * groups - tests_fixed.len() - tests_varied.len();
+        if unplaced > 0 {
+            lost += unplaced;
+            why_lost.push(format!(
+                "{unplaced} of {} test stations not placed",
+                2 * groups
+            ));
+        }
+        let all = [&seed_obs, &spread_obs, &fixed_obs, &varied_obs];
+        for (set, observed) in ["seed", "spread", "test", "varied test"].iter().zip(all) {
+            for o in observed {
+                if let Err(e) = &o.seen {
+                    lost += 1;
+                    // The observer's error names the station: `station 3: ...`.
+                    why_lost.push(format!("{set} {e}"));
+                }
+            }
+        }
+        let errors: Vec<f64> = all
+            .iter()
+            .flat_map(|s| s.iter())
+            .filter_map(|o| o.seen.as_ref().ok())
+            .flat_map(|s| s.pixel_errors.iter().copied())
+            .collect();
+        let pixel_error_px = (!errors.is_empty()).then(|| {
+            (errors.iter().map(|e| e * e).sum::<f64>() / (2 * errors.len()) as f64).sqrt()
+        });
+        let model_board = self.board.grid.model();
+        let data_of = |obs: &[Observed], protocol| CalibrationData {
+            rig: self.rig,
+            board: model_board.clone(),
+            stations: obs
+                .iter()
+                .filter_map(|o| {
+                    o.seen.as_ref().ok().map(|s| StationObservation {
+                        base_from_flange: o.robot.reported_base_from_flange,
+                        points: s.points.clone(),
+                    })
+                })
+                .collect(),
+            protocol,
+        };
+        let seed_complete = seed_obs.iter().all(|o| o.seen.is_ok());
+        let seed_data = data_of(&seed_obs, seed_complete.then(|| self.seed.protocol.clone()));
+        let spread_data = data_of(&spread_obs, None);
+        let mut tables = Vec::new();
+        let methods = self
+            .scenario
+            .methods
+            .iter()
+            .map(|&method| {
+                let name = self.method_name(method);
+                let uses_seed = seeded(&method);
+                let data = if uses_seed { &seed_data } else { &spread_data };
+                let started = Instant::now();
+                // The estimate and the seed method's rank flag, or why there is none.
+                let outcome: Result<(HandEyeTransforms, bool), String> = match method {
+                    MethodId::BuiltIn(m) => {
+                        let mut options = SolveOptions::default();
+                        if m == Method::XiePeng {
+                            options.seed.allow_min_norm = true;
+                        }
+                        calibrate(m, data, &options)
+                            .map(|s| (s.transforms(), s.rank_deficient()))
+                            .map_err(|e| e.to_string())
+                    }
+                    MethodId::External(k) => {
+                        let roles = (uses_seed && seed_complete).then_some(&self.seed.protocol);
+                        match &self.replacements[k] {
+                            Some(replacement) => replacement.calibrate(t, data, roles),
+                            None => self.externals[k].calibrate(t, data, roles),
+                        }
+                        .map(|est| (est, false))
+                    }
+                    MethodId::Library(k) => {
+                        let roles = (uses_seed && seed_complete).then_some(&self.seed.protocol);
+                        self.library[k]
+                            .1
+                            .calibrate(t, data, roles)
+                            .map(|est| (est, false))
+                    }
+                };
+                let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
+                match outcome {
+                    Ok((est, rank_deficient)) => {
+                        let e = est.errors_against(&self.truth);
+                        let measured = |obs: &[Observed]| {
+                            positioning(&self.rig, &model_board, &est, obs, false)
+                        };
+                        let exact = |obs: &[Observed]| {
+                            positioning(&self.rig, &model_board, &est, obs, true)
+                        };
+                        let (fixed, varied) = (measured(&fixed_obs), measured(&varied_obs));
+                        let mean_of = |groups: &[Vec<f64>]| {
+                            GroupStats::of(&groups.concat()).map(|g| g.mean_mm)
+                        };
+                        let metrics = Metric::ALL.map(|metric| match metric {
+                            Metric::BaseCamRot => Some(e.base_cam_rot_deg),
+                            Metric::BaseCamTrans => Some(e.base_cam_trans_mm),
+                            Metric::FlangeTargetRot => Some(e.flange_target_rot_deg),
+                            Metric::FlangeTargetTrans => Some(e.flange_target_trans_mm),
+                            Metric::Positioning => mean_of(&fixed),
+                            Metric::PositioningVaried => mean_of(&varied),
+                            Metric::CalibrationPositioning => mean_of(&exact(&fixed_obs)),
+                            Metric::CalibrationPositioningVaried => mean_of(&exact(&varied_obs)),
+                        });
+                        if t == 0 {
+                            tables.push(table(name, &fixed, &varied));
+                        }
+                        MethodTrial {
+                            method: name.into(),
+                            metrics: Some(metrics),
+                            error: None,
+                            rank_deficient,
+                            runtime_ms,
+                        }
+                    }
+                    Err(error) => MethodTrial {
+                        method: name.into(),
+                        metrics: None,
+                        error: Some(error),
+                        rank_deficient: false,
+                        runtime_ms,
+                    },
+                }
+            })
+            .collect();
+        TrialResult {
+            trial: t,
+            stations_lost: lost,
+            stations_lost_why: why_lost,
+            pixel_error_px,
+            methods,
+            tables,
+        }
+    }
+
+    /// Runs every trial on the current rayon pool, calling `progress` after each. The result
+    /// does not depend on the number of threads.
+    pub fn run(&self, progress: &(dyn Fn() + Sync)) -> RunResult {
+        let streamed =
+            self.run_streaming(progress, &mut |_| Ok::<(), std::convert::Infallible>(()));
+        match streamed {
+            Ok(result) => result,
+            Err(never) => match never {},
+        }
+    }
+
+    /// [`Experiment::run`], handing each trial to `on_trial` as it finishes, in trial order
+    /// (for `trials.csv`), and keeping of it only what the summaries, plots and timings need:
+    /// memory grows by a few hundred bytes per trial, not by the trial. Trials run in chunks of
+    /// [`TRIAL_CHUNK`] per worker thread; an error from `on_trial` stops the run.
+    pub fn run_streaming<E>(
+        &self,
+        progress: &(dyn Fn() + Sync),
+        on_trial: &mut dyn FnMut(&TrialResult) -> Result<(), E>,
+    ) -> Result<RunResult, E> {
+        let renderers = RendererPool::new();
+        let mut kept = KeptValues::new(self.scenario.methods.len(), self.trials);
+        let mut table1 = Vec::new();
+        let chunk = TRIAL_CHUNK * rayon::current_num_threads().max(1);
+        let mut start = 0;
+        while start < self.trials {
+            let end = (start + chunk).min(self.trials);
+            let trials: Vec<TrialResult> = (start..end)
+                .into_par_iter()
+                .map(|t| {
+                    let r = self.trial(&renderers, t);
+                    progress();
+                    r
+                })
+                .collect();
+            for mut trial in trials {
+                on_trial(&trial)?;
+                if trial.trial == 0 {
+                    table1 = std::mem::take(&mut trial.tables);
+                }
+                kept.add(&trial);
+            }
+            start = end;
+        }
+        Ok(self.summarise(kept, table1))
+    }
+}
