@@ -87,7 +87,7 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
         results.push(result);
     }
     if let Some(path) = &options.junit {
-        let xml = handeye_reports::run::junit(&results).context("JUnit report")?;
+        let xml = handeye_reports::junit::junit(&results).context("JUnit report")?;
         write_file(path, &xml)?;
     }
     Ok(if results.iter().all(RunResult::passed) {

@@ -238,7 +238,7 @@ fn write_outputs(
     dir: &Path,
     name: &str,
 ) -> Result<()> {
-    use handeye_reports::run::{SweepAxis, sweep_markdown, sweep_summary_json, sweep_svg};
+    use handeye_reports::sweep::{SweepAxis, sweep_markdown, sweep_summary_json, sweep_svg};
     write_file(&dir.join("cells.csv"), cells_csv(records))?;
     let summary = sweep_summary_json(records, name).context("summary.json")?;
     write_file(&dir.join("summary.json"), summary)?;

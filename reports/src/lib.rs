@@ -1,14 +1,17 @@
-//! Reports of scenario runs and sweeps ([`run`]: JSON, CSV, Markdown, JUnit, SVG plots), the
-//! plots' shared style ([`style`]) and their PNG rasterisation ([`png`]). It reads results; it
-//! runs nothing.
+//! Reports of scenario runs ([`run`]: JSON, CSV, Markdown, SVG plots; [`junit`]: the
+//! thresholds as JUnit XML) and of sweeps ([`sweep`]), the plots' shared style ([`style`]) and
+//! their PNG rasterisation ([`png`]). It reads results and runs nothing: it depends on the
+//! scenarios' result types and the solver's method names, never on the renderer or the physics.
 //!
 //! Output is deterministic: fixed float precision, rows in the results' order, no timestamps or
 //! host names, so two runs of the same scenario or sweep diff cleanly.
 #![deny(missing_docs)]
 
+pub mod junit;
 pub mod png;
 pub mod run;
 pub mod style;
+pub mod sweep;
 
 use plotters::coord::combinators::BindKeyPoints;
 use plotters::prelude::*;

@@ -1,0 +1,254 @@
+//! Reports of a scenario run: `summary.json`, `trials.csv`, `report.md`, and (in `plots`) the
+//! SVG plots of every trial's errors and of the positioning test. Nothing here holds a
+//! timestamp, host name or timing, so two runs of one scenario compare byte for byte.
+
+mod plots;
+
+pub use plots::{errors_svg, positioning_histogram_svg};
+
+use std::fmt::Write as _;
+
+use handeye_scenarios::metric::Metric;
+use handeye_scenarios::runner::{
+    GroupStats, MethodSummary, PositioningTable, RunResult, TrialResult,
+};
+
+/// The version of `summary.json`'s layout (`docs/schemas/run-summary.v1.schema.json`).
+pub const RUN_SUMMARY_SCHEMA_VERSION: u32 = 1;
+
+/// The run's `summary.json` (pretty JSON, `docs/schemas/run-summary.v1.schema.json`): the
+/// set-up, the bound, per method its counts and the summary of every metric by name, the
+/// thresholds, and Table 1 of trial 0. The trials themselves are in `trials.csv`.
+pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
+    use serde_json::{Map, Value, json};
+    let methods: Vec<Value> = result
+        .summaries
+        .iter()
+        .map(|s| {
+            let metrics: Map<String, Value> = Metric::ALL
+                .into_iter()
+                .map(|m| Ok((m.name().to_string(), serde_json::to_value(s.metric(m))?)))
+                .collect::<Result<_, serde_json::Error>>()?;
+            Ok(json!({
+                "method": s.method,
+                "solved": s.solved,
+                "failed": s.failed,
+                "first_failure": s.first_failure,
+                "rank_deficient_trials": s.rank_deficient_trials,
+                "metrics": metrics,
+            }))
+        })
+        .collect::<Result<_, serde_json::Error>>()?;
+    let (seed_stations, spread_stations) = result.stations;
+    let summary = json!({
+        "schema_version": RUN_SUMMARY_SCHEMA_VERSION,
+        "name": result.name,
+        "description": result.description,
+        "observer": result.observer.name(),
+        "seed": result.seed,
+        "trials": result.trials,
+        "pixel_sigma_px": result.pixel_sigma_px,
+        "measured_pixel_error_px": result.measured_pixel_error_px,
+        "stations": {"seed": seed_stations, "spread": spread_stations},
+        "cramer_rao": result.cramer_rao,
+        "cramer_rao_median": result.cramer_rao_median,
+        "passed": result.passed(),
+        "methods": methods,
+        "thresholds": result.thresholds,
+        "table1": result.table1,
+    });
+    serde_json::to_string_pretty(&summary)
+}
+
+/// The header line of `trials.csv`.
+pub fn trials_csv_header() -> String {
+    format!(
+        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why\n",
+        Metric::ALL.map(Metric::name).join(",")
+    )
+}
+
+/// The rows of `trials.csv` for one trial, one per method: status, every metric, the rank
+/// flag, the failure message, and why the trial's lost stations were lost.
+pub fn trials_csv_rows(t: &TrialResult) -> String {
+    let mut out = String::new();
+    for m in &t.methods {
+        let metrics = match &m.metrics {
+            Some(v) => v
+                .iter()
+                .map(|x| x.map_or(String::new(), |x| format!("{x:.9}")))
+                .collect::<Vec<_>>()
+                .join(","),
+            None => ",".repeat(Metric::ALL.len() - 1),
+        };
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{metrics},\"{}\",\"{}\"",
+            t.trial,
+            m.method,
+            if m.error.is_some() { "error" } else { "ok" },
+            m.rank_deficient,
+            t.stations_lost,
+            t.pixel_error_px
+                .map_or(String::new(), |e| format!("{e:.6}")),
+            m.error.as_deref().unwrap_or("").replace('"', "'"),
+            t.stations_lost_why.join("; ").replace('"', "'")
+        );
+    }
+    out
+}
+
+fn stat_cell(summary: &MethodSummary, metric: Metric) -> String {
+    let digits = metric.digits();
+    summary.metric(metric).map_or("-".into(), |s| {
+        format!("{:.*} / {:.*}", digits, s.median, digits, s.p90)
+    })
+}
+
+fn group_row(out: &mut String, label: &str, g: &GroupStats) {
+    let _ = writeln!(
+        out,
+        "| {label} | {} | {:.3} | {:.3} | {:.3} | {:.3} |",
+        g.points, g.min_mm, g.max_mm, g.mean_mm, g.std_mm
+    );
+}
+
+fn table1(out: &mut String, t: &PositioningTable) {
+    for (title, groups, all) in [
+        (
+            "at the calibration orientation",
+            &t.calibration_orientation,
+            &t.calibration_orientation_all,
+        ),
+        (
+            "at varied orientations",
+            &t.varied_orientation,
+            &t.varied_orientation_all,
+        ),
+    ] {
+        let Some(all) = all else { continue };
+        let _ = writeln!(out, "`{}`, {title}:\n", t.method);
+        let _ = writeln!(
+            out,
+            "| group | points | min mm | max mm | mean mm | std mm |"
+        );
+        let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|");
+        for (i, g) in groups.iter().enumerate() {
+            group_row(out, &(i + 1).to_string(), g);
+        }
+        group_row(out, "all", all);
+        let _ = writeln!(out);
+    }
+}
+
+/// The Markdown report: set-up, per-method medians and p90s of every metric, the bound, the
+/// thresholds, the seed paper's Table 1 for trial 0, and notes.
+pub fn markdown(result: &RunResult) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "# {}\n", result.name);
+    if !result.description.is_empty() {
+        let _ = writeln!(out, "{}\n", result.description);
+    }
+    let _ = writeln!(
+        out,
+        "Observer `{}`, {} trials, seed {}; seed protocol {} stations, spread set {} stations. \
+         Pixel sigma {:.4} px{}.\n",
+        result.observer.name(),
+        result.trials,
+        result.seed,
+        result.stations.0,
+        result.stations.1,
+        result.pixel_sigma_px,
+        result
+            .measured_pixel_error_px
+            .map_or(String::new(), |m| format!(
+                " (observed minus true image positions: {m:.4} px RMS per coordinate)"
+            ))
+    );
+    let _ = writeln!(out, "## Errors (median / p90 over trials)\n");
+    let _ = writeln!(
+        out,
+        "| method | solved | {} |",
+        Metric::ALL.map(Metric::heading).join(" | ")
+    );
+    let _ = writeln!(out, "|---|---:|{}", "---:|".repeat(Metric::ALL.len()));
+    for s in &result.summaries {
+        let _ = write!(
+            out,
+            "| {} | {}/{} |",
+            s.method,
+            s.solved,
+            s.solved + s.failed
+        );
+        for metric in Metric::ALL {
+            let _ = write!(out, " {} |", stat_cell(s, metric));
+        }
+        let _ = writeln!(out);
+    }
+    if let Some(b) = &result.cramer_rao {
+        let _ = writeln!(
+            out,
+            "| Cramer-Rao bound (RMS, spread stations) | | {:.4} | {:.3} | {:.4} | {:.3} | | | | |",
+            b.base_cam_rot_deg,
+            b.base_cam_trans_mm,
+            b.flange_target_rot_deg,
+            b.flange_target_trans_mm
+        );
+    }
+    let _ = writeln!(out, "\n![errors per trial](errors.svg)\n");
+    if !result.thresholds.is_empty() {
+        let _ = writeln!(out, "## Thresholds\n");
+        let _ = writeln!(
+            out,
+            "| method | metric | statistic | limit | value | result |"
+        );
+        let _ = writeln!(out, "|---|---|---|---:|---:|---|");
+        for t in &result.thresholds {
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} | {} | {} | {} |",
+                t.method,
+                t.metric,
+                t.statistic,
+                t.limit,
+                t.value.map_or("-".into(), |v| format!("{v:.6}")),
+                if t.passed { "pass" } else { "**FAIL**" }
+            );
+        }
+        let _ = writeln!(out);
+    }
+    if !result.table1.is_empty() {
+        let _ = writeln!(
+            out,
+            "## Positioning test, Table 1 layout (trial 0)\n\nEq. (12): each test point \
+             measured by the rig and mapped into the base by the calibration, against where the \
+             robot reports it; one group per test station.\n"
+        );
+        for t in &result.table1 {
+            table1(&mut out, t);
+        }
+    }
+    let _ = writeln!(out, "## Notes\n");
+    for s in &result.summaries {
+        if s.rank_deficient_trials > 0 {
+            let _ = writeln!(
+                out,
+                "- `{}` was rank deficient (eq. 11, one rotation axis) in {} of {} trials: its \
+                 translation along the rotation axis is the minimum-norm guess.",
+                s.method,
+                s.rank_deficient_trials,
+                s.solved + s.failed
+            );
+        }
+        if let Some(f) = &s.first_failure {
+            let _ = writeln!(
+                out,
+                "- `{}` failed {} of {} trials; first: {f}",
+                s.method,
+                s.failed,
+                s.solved + s.failed
+            );
+        }
+    }
+    out
+}
