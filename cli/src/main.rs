@@ -7,13 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
-use handeye_scenarios::runner::Experiment;
-use handeye_scenarios::scenario::{KeyValue, Observer, Scenario};
-use handeye_scenarios::station::ImageNoise;
-
-use crate::console::outln;
+use handeye_scenarios::scenario::Observer;
 
 mod calibrate;
 mod console;
@@ -21,6 +17,7 @@ mod detect;
 mod offline;
 mod output;
 mod poses;
+mod render;
 mod run;
 mod sweep;
 
@@ -430,42 +427,20 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             full_well_e,
             seed,
             bit_depth,
-        } => {
-            let source = match &scenario {
-                Some(path) => Scenario::load(path)?,
-                None => Scenario::reference(),
-            };
-            for warning in source.unit_warnings() {
-                eprintln!("warning: {warning}");
-            }
-            // The noise options go through the range checks of the keys they replace.
-            let overrides: Vec<(&str, &str, KeyValue)> = [
-                (
-                    "--read-noise-dn",
-                    "image_noise.read_noise_dn",
-                    read_noise_dn,
-                ),
-                ("--blur-px", "image_noise.blur_sigma_px", blur_px),
-                ("--full-well-e", "image_noise.full_well_e", full_well_e),
-            ]
-            .into_iter()
-            .filter_map(|(option, key, v)| v.map(|v| (option, key, KeyValue::Float(v))))
-            .chain(bit_depth.map(|d| {
-                let bits = match d {
-                    Depth::Eight => 8,
-                    Depth::Sixteen => 16,
-                };
-                (
-                    "--bit-depth",
-                    "image_noise.bit_depth",
-                    KeyValue::Integer(bits),
-                )
-            }))
-            .collect();
-            let experiment = Experiment::new(source.with_overrides(&overrides)?, None, None)?;
-            let noise = experiment.image_noise();
-            render(&experiment, station, &out, &noise, seed).map(|()| ExitCode::SUCCESS)
-        }
+        } => render::render(&render::Request {
+            scenario: scenario.as_deref(),
+            station,
+            out: &out,
+            read_noise_dn,
+            blur_px,
+            full_well_e,
+            seed,
+            bit_depth: bit_depth.map(|d| match d {
+                Depth::Eight => 8,
+                Depth::Sixteen => 16,
+            }),
+        })
+        .map(|()| ExitCode::SUCCESS),
         Command::Sweep {
             file,
             out,
@@ -529,36 +504,4 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             out,
         } => detect::detect(&left, &right, rig.as_deref(), &out).map(|()| ExitCode::SUCCESS),
     }
-}
-
-fn render(
-    experiment: &Experiment,
-    station: usize,
-    out: &Path,
-    noise: &ImageNoise,
-    seed: u64,
-) -> Result<()> {
-    let rendered = experiment.render_station(station, noise, seed)?;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    for (name, img) in [("left.png", &rendered.left), ("right.png", &rendered.right)] {
-        let path = out.join(name);
-        rendered
-            .save_png(img, &path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
-    }
-    let json = serde_json::to_string_pretty(&rendered.truth).context("truth to JSON")?;
-    output::write_file(&out.join("truth.json"), json)?;
-    let (left, right) = output::write_thumbnail(experiment, &rendered, &out.join("stereo.png"))?;
-    let visible = rendered.truth.points.iter().filter(|p| p.visible()).count();
-    outln!(
-        "station {station}: {visible} of {} board points visible in both images; rendered on {}",
-        rendered.truth.points.len(),
-        rendered.adapter
-    );
-    outln!(
-        "detected {left} dots in the left image and {right} in the right; wrote \
-         {}/{{left.png, right.png, truth.json, stereo.png}}",
-        out.display()
-    );
-    Ok(())
 }
