@@ -1,0 +1,439 @@
+//! Checking a parsed scenario: every range, every name, every external method, the
+//! thresholds; each failure names the key and what was expected.
+
+use handeye_sim::arm::presets;
+use handeye_solver::Method;
+
+use super::*;
+
+/// A range check: `Ok` when `ok`, else the key and what was expected.
+fn expect(
+    ok: bool,
+    path: &[&str],
+    expected: &str,
+    got: impl std::fmt::Display,
+    fail: &dyn Fn(&[&str], String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(fail(path, format!("expected {expected}, got {got}")))
+    }
+}
+
+fn finite3(v: &[f64; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// Whether `name` can name a method: 1-64 lowercase letters, digits or '-'.
+pub(crate) fn is_method_name(name: &str) -> bool {
+    !name.is_empty()
+        && name.len() <= 64
+        && name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-')
+}
+
+/// The `[[external]]` entries: names, commands, time-outs.
+fn check_externals(
+    f: &ScenarioFile,
+    fail: &dyn Fn(&[&str], String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    for (k, e) in f.external.iter().enumerate() {
+        let key = |field: &str| format!("external.{k}.{field}");
+        let at = |field: &str, message: String| {
+            let key = key(field);
+            let path: Vec<&str> = key.split('.').collect();
+            fail(&path, message)
+        };
+        if !is_method_name(&e.name) {
+            return Err(at(
+                "name",
+                format!(
+                    "expected 1-64 lowercase letters, digits or '-', got {:?}",
+                    e.name
+                ),
+            ));
+        }
+        if e.name.parse::<Method>().is_ok() {
+            return Err(at(
+                "name",
+                format!(
+                    "{:?} is a built-in method; give the external one another name",
+                    e.name
+                ),
+            ));
+        }
+        if f.external[..k].iter().any(|other| other.name == e.name) {
+            return Err(at("name", format!("{:?} is declared twice", e.name)));
+        }
+        if e.command.is_empty() || e.command[0].is_empty() {
+            return Err(at(
+                "command",
+                "expected the program and its arguments, e.g. [\"python3\", \"my_method.py\"]"
+                    .into(),
+            ));
+        }
+        if !(e.timeout_s > 0.0 && e.timeout_s <= 3600.0) {
+            return Err(at(
+                "timeout_s",
+                format!("expected seconds in (0, 3600], got {}", e.timeout_s),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Every range and cross-key check; the methods by name.
+pub(super) fn check(
+    f: &ScenarioFile,
+    fail: &dyn Fn(&[&str], String) -> ScenarioError,
+) -> Result<Vec<MethodId>, ScenarioError> {
+    let name_ok = !f.name.is_empty()
+        && f.name.len() <= 64
+        && f.name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    expect(
+        name_ok,
+        &["name"],
+        "1-64 letters, digits, '-' or '_' (it names the output folder)",
+        format!("{:?}", f.name),
+        fail,
+    )?;
+    expect(
+        (1..=100_000).contains(&f.trials),
+        &["trials"],
+        "a number of trials from 1 to 100000",
+        f.trials,
+        fail,
+    )?;
+    check_externals(f, fail)?;
+    let known = || {
+        Method::ALL
+            .iter()
+            .map(|m| m.name().to_string())
+            .chain(f.external.iter().map(|e| e.name.clone()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let resolve = |name: &str| -> Option<MethodId> {
+        name.parse::<Method>()
+            .ok()
+            .map(MethodId::BuiltIn)
+            .or_else(|| {
+                f.external
+                    .iter()
+                    .position(|e| e.name == name)
+                    .map(MethodId::External)
+            })
+    };
+    let methods = if f.methods.is_empty() {
+        Method::ALL
+            .map(MethodId::BuiltIn)
+            .into_iter()
+            .chain((0..f.external.len()).map(MethodId::External))
+            .collect()
+    } else {
+        let mut out = Vec::new();
+        for name in &f.methods {
+            let method = resolve(name).ok_or_else(|| {
+                fail(
+                    &["methods"],
+                    format!("unknown method {name:?}; expected one of {}", known()),
+                )
+            })?;
+            if out.contains(&method) {
+                return Err(fail(&["methods"], format!("{name:?} is listed twice")));
+            }
+            out.push(method);
+        }
+        out
+    };
+    let r = &f.robot;
+    expect(
+        presets::by_name(&r.preset).is_some(),
+        &["robot", "preset"],
+        &format!("one of {}", presets::NAMES.join(", ")),
+        format!("{:?}", r.preset),
+        fail,
+    )?;
+    for (key, value, max) in [
+        ("encoder_sigma_deg", r.encoder_sigma_deg, 1.0),
+        ("joint_offset_sigma_deg", r.joint_offset_sigma_deg, 1.0),
+        ("dh_length_sigma_mm", r.dh_length_sigma_mm, 5.0),
+        ("dh_angle_sigma_deg", r.dh_angle_sigma_deg, 1.0),
+        (
+            "reported_rotation_sigma_deg",
+            r.reported_rotation_sigma_deg,
+            1.0,
+        ),
+        (
+            "reported_translation_sigma_mm",
+            r.reported_translation_sigma_mm,
+            5.0,
+        ),
+    ] {
+        expect(
+            (0.0..=max).contains(&value),
+            &["robot", key],
+            &format!("a sigma from 0 to {max}"),
+            value,
+            fail,
+        )?;
+    }
+    let g = &f.rig;
+    for (key, value) in [
+        ("focal_px", g.focal_px),
+        ("baseline_mm", g.baseline_mm),
+        ("left_cx_px", g.left_cx_px),
+        ("right_cx_px", g.right_cx_px),
+        ("cy_px", g.cy_px),
+    ] {
+        expect(
+            value > 0.0 && value.is_finite(),
+            &["rig", key],
+            "a positive number",
+            value,
+            fail,
+        )?;
+    }
+    for (key, value) in [("width_px", g.width_px), ("height_px", g.height_px)] {
+        expect(
+            (16..=8192).contains(&value),
+            &["rig", key],
+            "an image size from 16 to 8192 pixels",
+            value,
+            fail,
+        )?;
+    }
+    expect(
+        finite3(&g.position_mm),
+        &["rig", "position_mm"],
+        "three finite millimetre values",
+        format!("{:?}", g.position_mm),
+        fail,
+    )?;
+    let view: Vec<f64> = (0..3)
+        .map(|i| g.looks_at_mm[i] - g.position_mm[i])
+        .collect();
+    let horizontal = view[0].hypot(view[1]);
+    expect(
+        finite3(&g.looks_at_mm) && horizontal > 1e-3 * view[2].abs().max(1.0),
+        &["rig", "looks_at_mm"],
+        "a point away from the camera and not straight above or below it",
+        format!("{:?}", g.looks_at_mm),
+        fail,
+    )?;
+    let b = &f.board;
+    expect(
+        (3..=100).contains(&b.cols),
+        &["board", "cols"],
+        "3 to 100 dots per row",
+        b.cols,
+        fail,
+    )?;
+    expect(
+        (3..=100).contains(&b.rows),
+        &["board", "rows"],
+        "3 to 100 rows",
+        b.rows,
+        fail,
+    )?;
+    expect(
+        b.pitch_mm > 0.0 && b.pitch_mm < 1000.0,
+        &["board", "pitch_mm"],
+        "a pitch in (0, 1000) mm",
+        b.pitch_mm,
+        fail,
+    )?;
+    expect(
+        b.dot_radius_mm > 0.0 && b.dot_radius_mm < 0.35 * b.pitch_mm,
+        &["board", "dot_radius_mm"],
+        &format!(
+            "a radius in (0, {:.2}) mm (0.35 x pitch)",
+            0.35 * b.pitch_mm
+        ),
+        b.dot_radius_mm,
+        fail,
+    )?;
+    expect(
+        b.marker_radius_mm > 1.2 * b.dot_radius_mm && b.marker_radius_mm < 0.45 * b.pitch_mm,
+        &["board", "marker_radius_mm"],
+        &format!(
+            "a radius in ({:.2}, {:.2}) mm (over 1.2 x the dot radius, under 0.45 x pitch)",
+            1.2 * b.dot_radius_mm,
+            0.45 * b.pitch_mm
+        ),
+        b.marker_radius_mm,
+        fail,
+    )?;
+    for (key, v) in [
+        ("mount_mm", &b.mount_mm),
+        ("mount_rpy_deg", &b.mount_rpy_deg),
+    ] {
+        expect(
+            finite3(v),
+            &["board", key],
+            "three finite numbers",
+            format!("{v:?}"),
+            fail,
+        )?;
+    }
+    let p = &f.protocol;
+    expect(
+        finite3(&p.home_in_camera_mm) && p.home_in_camera_mm[2] > 100.0,
+        &["protocol", "home_in_camera_mm"],
+        "a point in front of the camera (z over 100 mm)",
+        format!("{:?}", p.home_in_camera_mm),
+        fail,
+    )?;
+    expect(
+        p.seed_translation_mm > 1.0 && p.seed_translation_mm <= 500.0,
+        &["protocol", "seed_translation_mm"],
+        "a translation in (1, 500] mm",
+        p.seed_translation_mm,
+        fail,
+    )?;
+    expect(
+        p.seed_rotation_deg > 1.0 && p.seed_rotation_deg <= 90.0,
+        &["protocol", "seed_rotation_deg"],
+        "an angle in (1, 90] degrees",
+        p.seed_rotation_deg,
+        fail,
+    )?;
+    expect(
+        p.spread_stations == 0 || (3..=1000).contains(&p.spread_stations),
+        &["protocol", "spread_stations"],
+        "0 (as many as the seed protocol) or 3 to 1000 stations",
+        p.spread_stations,
+        fail,
+    )?;
+    expect(
+        p.spread_min_angle_deg > 0.0 && p.spread_min_angle_deg <= p.spread_max_angle_deg,
+        &["protocol", "spread_min_angle_deg"],
+        "a positive angle no larger than spread_max_angle_deg",
+        p.spread_min_angle_deg,
+        fail,
+    )?;
+    expect(
+        p.spread_max_angle_deg <= 90.0,
+        &["protocol", "spread_max_angle_deg"],
+        "an angle up to 90 degrees",
+        p.spread_max_angle_deg,
+        fail,
+    )?;
+    expect(
+        (0.0..=500.0).contains(&p.spread_shift_mm),
+        &["protocol", "spread_shift_mm"],
+        "a shift from 0 to 500 mm",
+        p.spread_shift_mm,
+        fail,
+    )?;
+    let n = &f.image_noise;
+    for (key, value, max) in [
+        ("read_noise_dn", n.read_noise_dn, 1e4),
+        ("blur_sigma_px", n.blur_sigma_px, 20.0),
+        ("full_well_e", n.full_well_e, 1e9),
+    ] {
+        expect(
+            (0.0..=max).contains(&value),
+            &["image_noise", key],
+            &format!("a value from 0 to {max}"),
+            value,
+            fail,
+        )?;
+    }
+    expect(
+        n.exposure > 0.0 && n.exposure <= 10.0,
+        &["image_noise", "exposure"],
+        "a factor in (0, 10]",
+        n.exposure,
+        fail,
+    )?;
+    expect(
+        (0.0..1.0).contains(&n.vignetting),
+        &["image_noise", "vignetting"],
+        "a fraction in [0, 1)",
+        n.vignetting,
+        fail,
+    )?;
+    expect(
+        n.bit_depth == 8 || n.bit_depth == 16,
+        &["image_noise", "bit_depth"],
+        "8 or 16",
+        n.bit_depth,
+        fail,
+    )?;
+    if let Some(s) = f.analytic.pixel_sigma_px {
+        expect(
+            s > 0.0 && s <= 20.0,
+            &["analytic", "pixel_sigma_px"],
+            "a sigma in (0, 20] pixels",
+            s,
+            fail,
+        )?;
+    }
+    let e = &f.evaluation;
+    expect(
+        e.groups <= 100,
+        &["evaluation", "groups"],
+        "0 to 100 test stations",
+        e.groups,
+        fail,
+    )?;
+    expect(
+        (0.0..=500.0).contains(&e.shift_mm),
+        &["evaluation", "shift_mm"],
+        "a shift from 0 to 500 mm",
+        e.shift_mm,
+        fail,
+    )?;
+    expect(
+        e.rotation_deg > 0.0 && e.rotation_deg <= 90.0,
+        &["evaluation", "rotation_deg"],
+        "an angle in (0, 90] degrees",
+        e.rotation_deg,
+        fail,
+    )?;
+    for (name, limits) in &f.thresholds {
+        let method = resolve(name).ok_or_else(|| {
+            fail(
+                &["thresholds", name],
+                format!("unknown method {name:?}; expected one of {}", known()),
+            )
+        })?;
+        if !methods.contains(&method) {
+            return Err(fail(
+                &["thresholds", name],
+                format!("{name} has thresholds but is not in `methods`"),
+            ));
+        }
+        let checked = limits.checked().map_err(|unknown| {
+            let mut path = vec!["thresholds", name.as_str()];
+            path.extend(unknown.path.iter().map(String::as_str));
+            fail(&path, unknown.message)
+        })?;
+        for (metric, limit) in checked {
+            for (statistic, value) in limit {
+                expect(
+                    value >= 0.0 && value.is_finite(),
+                    &["thresholds", name, metric.name(), statistic.name()],
+                    "a non-negative limit",
+                    value,
+                    fail,
+                )?;
+            }
+        }
+        if let Some(v) = limits.max_failure_fraction {
+            expect(
+                (0.0..=1.0).contains(&v),
+                &["thresholds", name, "max_failure_fraction"],
+                "a fraction from 0 to 1",
+                v,
+                fail,
+            )?;
+        }
+    }
+    Ok(methods)
+}

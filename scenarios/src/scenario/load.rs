@@ -1,0 +1,322 @@
+//! Reading a scenario file: TOML with every key located (line and column) for later errors,
+//! overrides of single keys, and the derived views (methods, unit warnings).
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use handeye_solver::Method;
+
+use super::check::check;
+use super::*;
+
+/// valid TOML and so has no parsed keys.
+fn key_on_line(source: &str, offset: usize) -> Option<String> {
+    let start = source[..offset.min(source.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
+    let line = source[start..].lines().next()?;
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim();
+    (!key.is_empty() && !key.starts_with('[')).then(|| key.to_string())
+}
+
+/// Byte offset to 1-based (line, column).
+fn line_column(source: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(source.len());
+    let before = &source[..offset];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rfind('\n').map_or(offset, |i| offset - i - 1) + 1;
+    (line, column)
+}
+
+/// The span of the value at `path` (dotted keys from the top) in a TOML document, and the
+/// path of the innermost key whose value contains `offset`.
+mod spans {
+    use std::ops::Range;
+
+    use toml::de::{DeTable, DeValue};
+
+    /// Span of the value at `path`, or of the deepest table on the way that exists.
+    pub fn find(source: &str, path: &[&str]) -> Option<Range<usize>> {
+        let root = DeTable::parse(source).ok()?;
+        let mut table = root.get_ref();
+        let mut span = None;
+        for (i, key) in path.iter().enumerate() {
+            let Some(value) = table.get(*key) else {
+                return span;
+            };
+            span = Some(value.span());
+            match value.get_ref() {
+                DeValue::Table(t) if i + 1 < path.len() => table = t,
+                _ => return span,
+            }
+        }
+        span
+    }
+
+    /// The dotted key whose key or value holds `offset` (innermost), if any.
+    pub fn key_at(source: &str, offset: usize) -> Option<String> {
+        let root = DeTable::parse(source).ok()?;
+        search(root.get_ref(), offset).map(|path| path.join("."))
+    }
+
+    fn search(table: &DeTable<'_>, offset: usize) -> Option<Vec<String>> {
+        for (key, value) in table.iter() {
+            let here = key.span().contains(&offset) || value.span().contains(&offset);
+            let deeper = match value.get_ref() {
+                DeValue::Table(t) => search(t, offset),
+                _ => None,
+            };
+            if deeper.is_some() || here {
+                let mut path = vec![key.get_ref().to_string()];
+                path.extend(deeper.unwrap_or_default());
+                return Some(path);
+            }
+        }
+        None
+    }
+}
+
+impl Scenario {
+    /// Reads and checks a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let source = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: path.display().to_string(),
+            line: 1,
+            column: 1,
+            key: "-".into(),
+            message: format!("cannot read the file: {e}"),
+        })?;
+        Self::parse(&source, path)
+    }
+
+    /// The built-in reference scenario: every key at its default (the seed's rig and board, the
+    /// KR 6 R900, the seed protocol), named `reference`.
+    pub fn reference() -> Self {
+        Self {
+            file: ScenarioFile {
+                name: "reference".into(),
+                description: String::new(),
+                seed: default_seed(),
+                trials: default_trials(),
+                observer: default_observer(),
+                methods: Vec::new(),
+                robot: RobotSection::default(),
+                rig: RigSection::default(),
+                board: BoardSection::default(),
+                protocol: ProtocolSection::default(),
+                image_noise: ImageNoiseSection::default(),
+                analytic: AnalyticSection::default(),
+                evaluation: EvaluationSection::default(),
+                thresholds: BTreeMap::new(),
+                external: Vec::new(),
+            },
+            path: PathBuf::from("<built-in reference scenario>"),
+            methods: Method::ALL.map(MethodId::BuiltIn).to_vec(),
+            source: String::new(),
+        }
+    }
+
+    /// Parses and checks scenario text; `path` names it in errors.
+    pub fn parse(source: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let file_name = path.display().to_string();
+        let file: ScenarioFile = toml::from_str(source).map_err(|e| {
+            let offset = e.span().map_or(0, |s| s.start);
+            let (line, column) = line_column(source, offset);
+            ScenarioError {
+                file: file_name.clone(),
+                line,
+                column,
+                key: spans::key_at(source, offset)
+                    .or_else(|| key_on_line(source, offset))
+                    .unwrap_or_else(|| "-".into()),
+                message: e.message().trim().to_string(),
+            }
+        })?;
+        let fail = |path: &[&str], message: String| {
+            let span: Range<usize> = spans::find(source, path).unwrap_or(0..0);
+            let (line, column) = line_column(source, span.start);
+            ScenarioError {
+                file: file_name.clone(),
+                line,
+                column,
+                key: path.join("."),
+                message,
+            }
+        };
+        let methods = check(&file, &fail)?;
+        Ok(Self {
+            file,
+            path: path.to_path_buf(),
+            methods,
+            source: source.to_string(),
+        })
+    }
+
+    /// An error about the value at `key` (dotted path from the top), located in the file; a key
+    /// the file does not set is said to be at its default.
+    pub fn error_at(&self, key: &[&str], message: String) -> ScenarioError {
+        locate(&self.source, &self.path.display().to_string(), key, message)
+    }
+
+    /// Values that pass the range checks but are implausible in their key's unit (a length in
+    /// metres where the key is in millimetres, ...), located like errors, for a command to print
+    /// as warnings before it runs.
+    pub fn unit_warnings(&self) -> Vec<ScenarioError> {
+        let f = &self.file;
+        let norm = |v: &[f64; 3]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let checks: [(&[&str], bool, String); 5] = [
+            (
+                &["rig", "baseline_mm"],
+                f.rig.baseline_mm < 10.0,
+                format!(
+                    "a {} mm baseline is implausibly short for a stereo rig: the key is in \
+                     millimetres (150 for 0.15 m)",
+                    f.rig.baseline_mm
+                ),
+            ),
+            (
+                &["rig", "position_mm"],
+                norm(&f.rig.position_mm) < 100.0,
+                format!(
+                    "the rig is {:.3} mm from the robot base's origin: the key is in millimetres \
+                     (1200 for 1.2 m)",
+                    norm(&f.rig.position_mm)
+                ),
+            ),
+            (
+                &["board", "pitch_mm"],
+                f.board.pitch_mm < 1.0,
+                format!(
+                    "a dot pitch of {} mm is implausibly small: the key is in millimetres",
+                    f.board.pitch_mm
+                ),
+            ),
+            (
+                &["protocol", "home_in_camera_mm"],
+                f.protocol.home_in_camera_mm[2] < 50.0,
+                format!(
+                    "the board is {} mm in front of the camera at home: the key is in millimetres",
+                    f.protocol.home_in_camera_mm[2]
+                ),
+            ),
+            (
+                &["protocol", "seed_translation_mm"],
+                f.protocol.seed_translation_mm < 1.0,
+                format!(
+                    "seed translations of {} mm are implausibly short: the key is in millimetres",
+                    f.protocol.seed_translation_mm
+                ),
+            ),
+        ];
+        checks
+            .into_iter()
+            .filter(|(_, implausible, _)| *implausible)
+            .map(|(key, _, message)| self.error_at(key, message))
+            .collect()
+    }
+}
+
+/// An error about the value at `key` in `source` (the text of `file`); a key the text does not
+/// set is placed at the start with a note that its default applies.
+pub(crate) fn locate(source: &str, file: &str, key: &[&str], message: String) -> ScenarioError {
+    let (line, column, message) = match spans::find(source, key) {
+        Some(span) => {
+            let (line, column) = line_column(source, span.start);
+            (line, column, message)
+        }
+        None => (
+            1,
+            1,
+            format!("{message} (the key is not in the file: its default applies)"),
+        ),
+    };
+    ScenarioError {
+        file: file.into(),
+        line,
+        column,
+        key: key.join("."),
+        message,
+    }
+}
+
+/// Sets the dotted `key` in a TOML table, making the tables on its way.
+pub(crate) fn set_key(
+    table: &mut toml::Table,
+    key: &str,
+    value: toml::Value,
+) -> Result<(), String> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().ok_or("an empty key")?;
+    let mut t = table;
+    for p in parts {
+        t = t
+            .entry(p)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a table"))?;
+    }
+    t.insert(last.into(), value);
+    Ok(())
+}
+
+/// A value given on the command line for a scenario key.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum KeyValue {
+    /// A real number.
+    Float(f64),
+    /// A whole number.
+    Integer(i64),
+}
+
+impl From<KeyValue> for toml::Value {
+    fn from(v: KeyValue) -> Self {
+        match v {
+            KeyValue::Float(x) => toml::Value::Float(x),
+            KeyValue::Integer(n) => toml::Value::Integer(n),
+        }
+    }
+}
+
+impl Scenario {
+    /// The scenario with command-line values in place of its keys (`(option, dotted key,
+    /// value)`), checked as the file's keys are: an out-of-range value is an error that names
+    /// the option and the key it overrides.
+    pub fn with_overrides(
+        self,
+        overrides: &[(&str, &str, KeyValue)],
+    ) -> Result<Self, ScenarioError> {
+        let on_command_line = |option: &str, message: String| ScenarioError {
+            file: "command line".into(),
+            line: 0,
+            column: 0,
+            key: option.into(),
+            message,
+        };
+        let mut table = toml::Table::try_from(&self.file)
+            .map_err(|e| on_command_line("-", format!("cannot apply the options: {e}")))?;
+        for (option, key, value) in overrides {
+            set_key(&mut table, key, (*value).into()).map_err(|e| on_command_line(option, e))?;
+        }
+        let file: ScenarioFile = table
+            .try_into()
+            .map_err(|e: toml::de::Error| on_command_line("-", e.message().to_string()))?;
+        let fail = |path: &[&str], message: String| {
+            let key = path.join(".");
+            match overrides.iter().find(|(_, k, _)| *k == key) {
+                Some((option, _, _)) => on_command_line(
+                    option,
+                    format!("{message} (overriding `{key}` of {})", self.path.display()),
+                ),
+                None => self.error_at(path, message),
+            }
+        };
+        let methods = check(&file, &fail)?;
+        Ok(Self {
+            file,
+            methods,
+            ..self
+        })
+    }
+}

@@ -1,0 +1,462 @@
+//! Scenario files: one TOML file describes one experiment (see `scenarios/README.md` for every
+//! key, its unit and default). Parsing and checking name the file, the line and column, the key
+//! and what was expected.
+//!
+//! This file holds the schema (the sections and their defaults); `load` reads a file and
+//! locates its keys, `check` checks every value.
+
+mod check;
+mod load;
+
+pub(crate) use check::is_method_name;
+pub use load::KeyValue;
+pub(crate) use load::{locate, set_key};
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use handeye_solver::Method;
+use serde::{Deserialize, Serialize};
+
+use crate::metric::{Metric, Statistic};
+
+/// A scenario file that cannot be used, with where and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}: {key}: {message}", location(.file, .line, .column))]
+pub struct ScenarioError {
+    /// The file.
+    pub file: String,
+    /// 1-based line of the offending key or value (1 for whole-file problems, 0 for a
+    /// command-line option).
+    pub line: usize,
+    /// 1-based column.
+    pub column: usize,
+    /// The key, dotted from the top (`robot.preset`); `-` where the file is not TOML.
+    pub key: String,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+/// `file:line:column`, or the file (or `command line`) alone where there is no line (0).
+fn location(file: &str, line: &usize, column: &usize) -> String {
+    if *line == 0 {
+        file.to_string()
+    } else {
+        format!("{file}:{line}:{column}")
+    }
+}
+
+/// Which images the calibration sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Observer {
+    /// wgpu renders, the detector, triangulation.
+    Rendered,
+    /// Exact projection plus Gaussian pixel noise; no GPU.
+    Analytic,
+}
+
+impl Observer {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Observer::Rendered => "rendered",
+            Observer::Analytic => "analytic",
+        }
+    }
+}
+
+/// The robot and what it gets wrong.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotSection {
+    /// Arm preset: `kr6-r900`, `ur5e` or `puma560`.
+    pub preset: String,
+    /// Encoder noise per joint and station, 1 sigma, degrees.
+    pub encoder_sigma_deg: f64,
+    /// Constant joint zero offsets, drawn once per trial, 1 sigma, degrees.
+    pub joint_offset_sigma_deg: f64,
+    /// DH length errors (a, d) of the real arm, drawn once per trial, 1 sigma, millimetres.
+    pub dh_length_sigma_mm: f64,
+    /// DH angle errors (alpha, theta offset), drawn once per trial, 1 sigma, degrees.
+    pub dh_angle_sigma_deg: f64,
+    /// Noise on each reported flange pose, rotation per axis, 1 sigma, degrees.
+    pub reported_rotation_sigma_deg: f64,
+    /// Noise on each reported flange pose, translation per axis, 1 sigma, millimetres.
+    pub reported_translation_sigma_mm: f64,
+}
+
+impl Default for RobotSection {
+    fn default() -> Self {
+        Self {
+            preset: "kr6-r900".into(),
+            encoder_sigma_deg: 0.0,
+            joint_offset_sigma_deg: 0.0,
+            dh_length_sigma_mm: 0.0,
+            dh_angle_sigma_deg: 0.0,
+            reported_rotation_sigma_deg: 0.0,
+            reported_translation_sigma_mm: 0.0,
+        }
+    }
+}
+
+/// The rectified stereo rig and where it stands.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RigSection {
+    /// Focal length of both cameras, pixels.
+    pub focal_px: f64,
+    /// Principal column of the left camera, pixels.
+    pub left_cx_px: f64,
+    /// Principal column of the right camera, pixels.
+    pub right_cx_px: f64,
+    /// Principal row of both, pixels.
+    pub cy_px: f64,
+    /// Baseline, millimetres.
+    pub baseline_mm: f64,
+    /// Image width, pixels.
+    pub width_px: u32,
+    /// Image height, pixels.
+    pub height_px: u32,
+    /// Left camera centre in the robot base frame, millimetres.
+    pub position_mm: [f64; 3],
+    /// A base-frame point on the left camera's optical axis, millimetres (image rows point as
+    /// nearly as they can along the base's -z).
+    pub looks_at_mm: [f64; 3],
+}
+
+impl Default for RigSection {
+    fn default() -> Self {
+        let rig = handeye_solver::StereoRig::reference();
+        Self {
+            focal_px: rig.focal_px,
+            left_cx_px: rig.left_cx_px,
+            right_cx_px: rig.right_cx_px,
+            cy_px: rig.cy_px,
+            baseline_mm: rig.baseline_m * 1e3,
+            width_px: rig.width_px,
+            height_px: rig.height_px,
+            // The reference set-up: 1.4 m out along base x, looking back and down.
+            position_mm: [1400.0, 50.0, 750.0],
+            looks_at_mm: [400.0, 50.0, 400.0],
+        }
+    }
+}
+
+/// The dot board and its mounting on the flange.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BoardSection {
+    /// Dots per row.
+    pub cols: usize,
+    /// Rows of dots.
+    pub rows: usize,
+    /// Dot spacing, millimetres.
+    pub pitch_mm: f64,
+    /// Dot radius, millimetres.
+    pub dot_radius_mm: f64,
+    /// Marker dot radius, millimetres.
+    pub marker_radius_mm: f64,
+    /// `T_ee_target` translation, millimetres.
+    pub mount_mm: [f64; 3],
+    /// `T_ee_target` rotation as roll, pitch, yaw (about x, then y, then z of the flange),
+    /// degrees.
+    pub mount_rpy_deg: [f64; 3],
+}
+
+impl Default for BoardSection {
+    fn default() -> Self {
+        Self {
+            cols: 11,
+            rows: 8,
+            pitch_mm: 30.0,
+            dot_radius_mm: 7.5,
+            marker_radius_mm: 10.5,
+            mount_mm: [10.0, -5.0, 60.0],
+            // 0.03 and -0.02 rad, as in the solver's reference set-up.
+            mount_rpy_deg: [1.718_873_385_393_1, -1.145_915_590_261_6, 90.0],
+        }
+    }
+}
+
+/// Where the stations are.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ProtocolSection {
+    /// The board centre at home, in the left camera frame, millimetres.
+    pub home_in_camera_mm: [f64; 3],
+    /// Seed protocol: translation of each pure move, millimetres.
+    pub seed_translation_mm: f64,
+    /// Seed protocol: angle of each rotation about the flange origin, degrees.
+    pub seed_rotation_deg: f64,
+    /// Stations of the AX=XB / AX=YB methods and `ml-refine` (home included); 0: as many as the
+    /// seed protocol (13), so every method gets the same number.
+    pub spread_stations: usize,
+    /// Smallest rotation of a spread station from home, degrees.
+    pub spread_min_angle_deg: f64,
+    /// Largest rotation of a spread station from home, degrees.
+    pub spread_max_angle_deg: f64,
+    /// Largest shift of a spread station from home, millimetres.
+    pub spread_shift_mm: f64,
+}
+
+impl Default for ProtocolSection {
+    fn default() -> Self {
+        Self {
+            home_in_camera_mm: [75.0, 0.0, 800.0],
+            seed_translation_mm: 80.0,
+            seed_rotation_deg: 20.0,
+            spread_stations: 0,
+            spread_min_angle_deg: 10.0,
+            spread_max_angle_deg: 30.0,
+            spread_shift_mm: 50.0,
+        }
+    }
+}
+
+/// The sensor model of the rendered observer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImageNoiseSection {
+    /// Gaussian read noise, DN of the output depth, 1 sigma.
+    pub read_noise_dn: f64,
+    /// Gaussian blur, pixels, 1 sigma; 0: none.
+    pub blur_sigma_px: f64,
+    /// Full-well capacity for photon shot noise, electrons; 0: none.
+    pub full_well_e: f64,
+    /// Exposure factor.
+    pub exposure: f64,
+    /// Light lost at the image corners, 0-1.
+    pub vignetting: f64,
+    /// Bits per sample: 8 or 16.
+    pub bit_depth: u32,
+}
+
+impl Default for ImageNoiseSection {
+    fn default() -> Self {
+        Self {
+            read_noise_dn: 0.0,
+            blur_sigma_px: 0.0,
+            full_well_e: 0.0,
+            exposure: 1.0,
+            vignetting: 0.0,
+            bit_depth: 8,
+        }
+    }
+}
+
+/// The analytic observer.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnalyticSection {
+    /// Pixel noise per image coordinate, 1 sigma, pixels; absent: the detector's noise table's
+    /// value for `[image_noise]`.
+    pub pixel_sigma_px: Option<f64>,
+}
+
+/// The positioning test of the seed paper (eq. 12).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EvaluationSection {
+    /// Test stations (groups of board points) at the calibration orientation, and as many at
+    /// varied orientations.
+    pub groups: usize,
+    /// Largest shift of a test station from home, millimetres.
+    pub shift_mm: f64,
+    /// Rotation of a varied-orientation test station from home, degrees.
+    pub rotation_deg: f64,
+}
+
+impl Default for EvaluationSection {
+    fn default() -> Self {
+        Self {
+            groups: 5,
+            shift_mm: 60.0,
+            rotation_deg: 20.0,
+        }
+    }
+}
+
+/// Pass/fail limits on one metric's summary over trials: statistic name (`median`, `mean`,
+/// `p90`, `max`; see [`Statistic`]) to the largest allowed value, in the metric's unit.
+pub type Limit = BTreeMap<String, f64>;
+
+/// One method's limits: per metric name (see [`Metric`]) its [`Limit`], and the fraction of
+/// trials it may fail. Names are checked by [`Scenario::check`] (through
+/// [`MethodLimits::checked`]).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct MethodLimits {
+    /// Fraction of trials the method may fail (0-1). Default: 0.
+    pub max_failure_fraction: Option<f64>,
+    /// Per metric name, its limits.
+    #[serde(flatten)]
+    pub metrics: BTreeMap<String, Limit>,
+}
+
+/// A method's limits after the names are checked: per metric (in [`Metric::ALL`] order) the
+/// largest allowed value of each limited statistic (in [`Statistic::ALL`] order).
+pub type CheckedLimits = Vec<(Metric, Vec<(Statistic, f64)>)>;
+
+/// A threshold key that names no metric or statistic: its path below the method's table, and
+/// what was expected there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnknownLimit {
+    /// `[metric]` or `[metric, statistic]`.
+    pub path: Vec<String>,
+    /// The message.
+    pub message: String,
+}
+
+impl MethodLimits {
+    /// The limits by metric and statistic, both in their canonical order, or the first key
+    /// that names neither.
+    pub fn checked(&self) -> Result<CheckedLimits, UnknownLimit> {
+        let mut out = Vec::new();
+        for (key, limit) in &self.metrics {
+            let metric = Metric::from_name(key).ok_or_else(|| UnknownLimit {
+                path: vec![key.clone()],
+                message: format!(
+                    "unknown metric `{key}`; expected one of {}",
+                    Metric::names()
+                ),
+            })?;
+            let mut statistics = Vec::new();
+            for (name, &value) in limit {
+                let statistic = Statistic::from_name(name).ok_or_else(|| UnknownLimit {
+                    path: vec![key.clone(), name.clone()],
+                    message: format!(
+                        "unknown statistic `{name}`; expected one of {}",
+                        Statistic::names()
+                    ),
+                })?;
+                statistics.push((statistic, value));
+            }
+            statistics.sort_by_key(|(s, _)| *s);
+            out.push((metric, statistics));
+        }
+        out.sort_by_key(|(m, _)| *m);
+        Ok(out)
+    }
+}
+
+/// A scenario file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Name of the experiment (letters, digits, `-`, `_`); names the output folder.
+    pub name: String,
+    /// A sentence on what the scenario shows.
+    #[serde(default)]
+    pub description: String,
+    /// Master seed.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Trials.
+    #[serde(default = "default_trials")]
+    pub trials: usize,
+    /// Observer: `rendered` or `analytic`.
+    #[serde(default = "default_observer")]
+    pub observer: Observer,
+    /// Methods to run (kebab-case names); default: all.
+    #[serde(default)]
+    pub methods: Vec<String>,
+    /// The robot.
+    #[serde(default)]
+    pub robot: RobotSection,
+    /// The rig.
+    #[serde(default)]
+    pub rig: RigSection,
+    /// The board.
+    #[serde(default)]
+    pub board: BoardSection,
+    /// The calibration protocols.
+    #[serde(default)]
+    pub protocol: ProtocolSection,
+    /// Image noise (rendered observer).
+    #[serde(default)]
+    pub image_noise: ImageNoiseSection,
+    /// Pixel noise (analytic observer).
+    #[serde(default)]
+    pub analytic: AnalyticSection,
+    /// The positioning test.
+    #[serde(default)]
+    pub evaluation: EvaluationSection,
+    /// Pass/fail limits by method name.
+    #[serde(default)]
+    pub thresholds: BTreeMap<String, MethodLimits>,
+    /// Methods outside handeye, run as processes over the JSON-lines protocol
+    /// (`docs/external.md`); their names go into `methods` like built-in ones.
+    #[serde(default)]
+    pub external: Vec<ExternalSection>,
+}
+
+/// One `[[external]]` method: a program that answers calibration requests, one JSON object per
+/// line on stdin and stdout (protocol version 1, `docs/external.md`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExternalSection {
+    /// The method's name in `methods`, thresholds and reports: 1-64 lowercase letters, digits
+    /// or '-', not a built-in method's.
+    pub name: String,
+    /// The program and its arguments, run in the scenario file's folder; a relative program
+    /// path (one with a `/`) resolves against that folder, a bare name against `PATH`.
+    pub command: Vec<String>,
+    /// Seconds one request may take before the process is killed and the trial fails.
+    /// Default: 10.
+    #[serde(default = "default_timeout_s")]
+    pub timeout_s: f64,
+    /// Which stations it gets. Default: `spread`.
+    #[serde(default)]
+    pub stations: ExternalStations,
+}
+
+/// The station set an external method gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ExternalStations {
+    /// The spread stations (what the AX=XB / AX=YB methods get).
+    #[default]
+    Spread,
+    /// The seed protocol (home, translations, rotations), with their roles in the request.
+    Seed,
+}
+
+fn default_timeout_s() -> f64 {
+    10.0
+}
+
+/// A method of a scenario: built into handeye, or the scenario's `[[external]]` entry `k`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MethodId {
+    /// A built-in method.
+    BuiltIn(Method),
+    /// The `k`-th `[[external]]` method of the file.
+    External(usize),
+    /// The `k`-th method added from Rust ([`crate::runner::Experiment::add_method`]).
+    Library(usize),
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+fn default_trials() -> usize {
+    20
+}
+
+fn default_observer() -> Observer {
+    Observer::Analytic
+}
+
+/// A checked scenario: the file, where it came from, and the methods it names.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// The file's contents.
+    pub file: ScenarioFile,
+    /// Where it was read from.
+    pub path: PathBuf,
+    /// The methods, in the file's order.
+    pub methods: Vec<MethodId>,
+    /// The file's text (for locating keys in later errors).
+    source: String,
+}
