@@ -12,7 +12,7 @@
 //!   implements is OpenCV's algorithm, answer for answer wherever OpenCV's answer is sound, and
 //!   the variants that improve on it have names of their own (`andreff-refit`, `li-refit`);
 //! * maximum-likelihood refinement on the stereo reprojection error ([`refine`]) and the
-//!   Cramer-Rao bound of the whole problem ([`refine::cramer_rao_bound`]).
+//!   Cramer-Rao bound of the whole problem ([`cramer_rao::cramer_rao_bound`]).
 //!
 //! It depends on nalgebra and nothing that renders or simulates, so it runs on a real robot's data.
 //!
@@ -48,6 +48,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod cramer_rao;
 pub mod data;
 pub mod detect;
 pub mod diagnose;

@@ -7,8 +7,9 @@
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
+use crate::cramer_rao::{CramerRaoBound, cramer_rao_bound};
 use crate::data::{CalibrationData, SeedProtocol, exact_observations};
-use crate::refine::{CramerRaoBound, PoseSigma, cramer_rao_bound};
+use crate::refine::PoseSigma;
 use crate::{Board, HandEyeTransforms, Pose, PosePair, Result, StereoRig};
 
 /// The seed protocol's default translation step, metres.

@@ -21,7 +21,7 @@ use crate::data::{CalibrationData, StationObservation};
 use crate::geometry::skew;
 use crate::{Board, HandEyeError, Pose, Result, StereoRig};
 
-type Mat12 = SMatrix<f64, 12, 12>;
+pub(crate) type Mat12 = SMatrix<f64, 12, 12>;
 type Vec12 = SVector<f64, 12>;
 
 /// Per-axis 1-sigma noise of a reported flange pose, as a right perturbation in the flange frame.
@@ -73,7 +73,7 @@ pub struct SolutionSigma {
 }
 
 impl SolutionSigma {
-    fn from_covariance(c: &Mat12) -> Self {
+    pub(crate) fn from_covariance(c: &Mat12) -> Self {
         let block = |k: usize| {
             (c[(k, k)] + c[(k + 1, k + 1)] + c[(k + 2, k + 2)])
                 .max(0.0)
@@ -105,18 +105,9 @@ pub struct Refined {
     pub rms_px: f64,
 }
 
-/// The Cramer-Rao bound of a calibration set-up.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CramerRaoBound {
-    /// Inverse Fisher information of the 12 parameters.
-    pub covariance: Mat12,
-    /// The bound as 1-sigma RMS errors.
-    pub sigma: SolutionSigma,
-}
-
 /// Normal equations accumulated over all stations, in units of the noise.
-struct Normal {
-    h: Mat12,
+pub(crate) struct Normal {
+    pub(crate) h: Mat12,
     g: Vec12,
     cost: f64,
     residuals: usize,
@@ -134,7 +125,7 @@ fn retract(cam_from_base: &Pose, flange_from_target: &Pose, d: &Vec12) -> (Pose,
     (left * cam_from_base, flange_from_target * right)
 }
 
-fn accumulate(
+pub(crate) fn accumulate(
     rig: &StereoRig,
     board: &Board,
     stations: &[StationObservation],
@@ -230,7 +221,7 @@ fn accumulate(
     Ok(out)
 }
 
-fn check_information(h: &Mat12) -> Result<Mat12> {
+pub(crate) fn check_information(h: &Mat12) -> Result<Mat12> {
     let eig = SymmetricEigen::new(*h);
     let max = eig.eigenvalues.max();
     let min = eig.eigenvalues.min();
@@ -344,46 +335,5 @@ pub fn ml_refine(
         covariance,
         iterations,
         rms_px,
-    })
-}
-
-/// The Cramer-Rao bound on `base_from_cam` and `flange_from_target` for a rig, a board, the true
-/// flange poses of a station set and the true transforms, with `pixel_sigma_px` of noise per
-/// image coordinate and optionally robot pose noise. Only board points in front of the rig and
-/// inside both images count. The result bounds the RMS error of any unbiased estimator.
-pub fn cramer_rao_bound(
-    rig: &StereoRig,
-    board: &Board,
-    true_base_from_flange: &[Pose],
-    true_base_from_cam: &Pose,
-    true_flange_from_target: &Pose,
-    pixel_sigma_px: f64,
-    robot_pose_sigma: Option<PoseSigma>,
-) -> Result<CramerRaoBound> {
-    if !(pixel_sigma_px > 0.0 && pixel_sigma_px.is_finite()) {
-        return Err(HandEyeError::NonFinite {
-            what: format!("pixel sigma {pixel_sigma_px} (must be positive)"),
-        });
-    }
-    let stations = crate::data::exact_observations(
-        rig,
-        board,
-        true_base_from_flange,
-        true_base_from_cam,
-        true_flange_from_target,
-    )?;
-    let normal = accumulate(
-        rig,
-        board,
-        &stations,
-        &true_base_from_cam.inverse(),
-        true_flange_from_target,
-        pixel_sigma_px,
-        robot_pose_sigma.as_ref(),
-    )?;
-    let covariance = check_information(&normal.h)?;
-    Ok(CramerRaoBound {
-        sigma: SolutionSigma::from_covariance(&covariance),
-        covariance,
     })
 }

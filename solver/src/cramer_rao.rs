@@ -1,0 +1,58 @@
+//! The Cramer-Rao bound of the whole calibration problem: the inverse Fisher information of
+//! the 12 parameters of `base_from_cam` and `flange_from_target` under stereo pixel noise (and
+//! optionally robot pose noise), at the truth, for a given rig, board and station set. It is
+//! the information matrix of the maximum-likelihood problem ([`crate::refine`]) evaluated at the
+//! truth, so the ML estimate's covariance and this bound are computed alike.
+
+use crate::refine::{Mat12, PoseSigma, SolutionSigma, accumulate, check_information};
+use crate::{Board, HandEyeError, Pose, Result, StereoRig};
+
+/// The Cramer-Rao bound of a calibration set-up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CramerRaoBound {
+    /// Inverse Fisher information of the 12 parameters.
+    pub covariance: Mat12,
+    /// The bound as 1-sigma RMS errors.
+    pub sigma: SolutionSigma,
+}
+
+/// The Cramer-Rao bound on `base_from_cam` and `flange_from_target` for a rig, a board, the true
+/// flange poses of a station set and the true transforms, with `pixel_sigma_px` of noise per
+/// image coordinate and optionally robot pose noise. Only board points in front of the rig and
+/// inside both images count. The result bounds the RMS error of any unbiased estimator.
+pub fn cramer_rao_bound(
+    rig: &StereoRig,
+    board: &Board,
+    true_base_from_flange: &[Pose],
+    true_base_from_cam: &Pose,
+    true_flange_from_target: &Pose,
+    pixel_sigma_px: f64,
+    robot_pose_sigma: Option<PoseSigma>,
+) -> Result<CramerRaoBound> {
+    if !(pixel_sigma_px > 0.0 && pixel_sigma_px.is_finite()) {
+        return Err(HandEyeError::NonFinite {
+            what: format!("pixel sigma {pixel_sigma_px} (must be positive)"),
+        });
+    }
+    let stations = crate::data::exact_observations(
+        rig,
+        board,
+        true_base_from_flange,
+        true_base_from_cam,
+        true_flange_from_target,
+    )?;
+    let normal = accumulate(
+        rig,
+        board,
+        &stations,
+        &true_base_from_cam.inverse(),
+        true_flange_from_target,
+        pixel_sigma_px,
+        robot_pose_sigma.as_ref(),
+    )?;
+    let covariance = check_information(&normal.h)?;
+    Ok(CramerRaoBound {
+        sigma: SolutionSigma::from_covariance(&covariance),
+        covariance,
+    })
+}
