@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use handeye_scenarios::external::rows;
+use handeye_scenarios::metric::Metric;
 use handeye_solver::robust::{RobustOptions, calibrate_robust, station_residuals};
 use handeye_solver::{
     CalibrationData, HandEyeSolution, HandEyeTransforms, Method, PairPolicy, PosePair,
@@ -367,15 +368,20 @@ fn solve(
     }
 }
 
+/// The metrics `value` gives (the four transform errors or uncertainties), by their names.
+fn by_metric(value: impl Fn(Metric) -> Option<f64>) -> Value {
+    Value::Object(
+        Metric::ALL
+            .into_iter()
+            .filter_map(|m| value(m).map(|v| (m.name().to_string(), json!(v))))
+            .collect(),
+    )
+}
+
 fn errors(solution: &HandEyeSolution, truth: Option<&HandEyeTransforms>) -> Value {
     truth.map_or(Value::Null, |t| {
         let e = solution.errors_against(t);
-        json!({
-            "base_cam_rot_deg": e.base_cam_rot_deg,
-            "base_cam_trans_mm": e.base_cam_trans_mm,
-            "flange_target_rot_deg": e.flange_target_rot_deg,
-            "flange_target_trans_mm": e.flange_target_trans_mm,
-        })
+        by_metric(|m| m.of_errors(&e))
     })
 }
 
@@ -393,12 +399,7 @@ fn to_json(
                 "status": "ok",
                 "base_from_cam": rows(&s.base_from_cam),
                 "flange_from_target": rows(&s.flange_from_target),
-                "sigma": s.sigma.map(|g| json!({
-                    "base_cam_rot_deg": g.base_cam_rot_deg,
-                    "base_cam_trans_mm": g.base_cam_trans_mm,
-                    "flange_target_rot_deg": g.flange_target_rot_deg,
-                    "flange_target_trans_mm": g.flange_target_trans_mm,
-                })),
+                "sigma": s.sigma.map(|g| by_metric(|m| m.bound(&g))),
                 "errors": errors(s, truth),
                 "consistency_residual_mm": o.residual_mm,
                 "rejected_stations": o.rejected,

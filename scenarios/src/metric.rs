@@ -2,6 +2,7 @@
 //! ([`Statistic`]): each with the one name every output spells it with (CSV columns, JSON keys,
 //! threshold keys), its unit, a label for tables and plots, and the digits tables print.
 
+use handeye_solver::PoseErrors;
 use handeye_solver::refine::SolutionSigma;
 
 use crate::stats::Summary;
@@ -148,6 +149,17 @@ impl Metric {
         match self.unit() {
             Unit::Deg => 4,
             Unit::Mm => 3,
+        }
+    }
+
+    /// The value of this metric in `errors`, where it is one of the four transform errors.
+    pub fn of_errors(self, errors: &PoseErrors) -> Option<f64> {
+        match self {
+            Metric::BaseCamRot => Some(errors.base_cam_rot_deg),
+            Metric::BaseCamTrans => Some(errors.base_cam_trans_mm),
+            Metric::FlangeTargetRot => Some(errors.flange_target_rot_deg),
+            Metric::FlangeTargetTrans => Some(errors.flange_target_trans_mm),
+            _ => None,
         }
     }
 

@@ -302,14 +302,11 @@ impl Experiment {
                             GroupStats::of(&groups.concat()).map(|g| g.mean_mm)
                         };
                         let metrics = Metric::ALL.map(|metric| match metric {
-                            Metric::BaseCamRot => Some(e.base_cam_rot_deg),
-                            Metric::BaseCamTrans => Some(e.base_cam_trans_mm),
-                            Metric::FlangeTargetRot => Some(e.flange_target_rot_deg),
-                            Metric::FlangeTargetTrans => Some(e.flange_target_trans_mm),
                             Metric::Positioning => mean_of(&fixed),
                             Metric::PositioningVaried => mean_of(&varied),
                             Metric::CalibrationPositioning => mean_of(&exact(&fixed_obs)),
                             Metric::CalibrationPositioningVaried => mean_of(&exact(&varied_obs)),
+                            transform => transform.of_errors(&e),
                         });
                         if t == 0 {
                             tables.push(table(name, &fixed, &varied));
