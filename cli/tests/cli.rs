@@ -11,6 +11,16 @@ fn handeye(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// Fails, showing its stderr, unless `output` exited with `code`.
+fn assert_exit(output: &Output, code: i32) {
+    assert_eq!(
+        output.status.code(),
+        Some(code),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("handeye-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -131,12 +141,7 @@ fn runs_are_identical_on_any_thread_count_and_thresholds_set_the_exit_code() {
             "--threads",
             threads,
         ]);
-        assert_eq!(
-            output.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        assert_exit(&output, 0);
         let dir = out.join("ci-analytic-exact-robot");
         for name in ["report.md", "errors.svg", "timing.json"] {
             assert!(dir.join(name).exists(), "{name} missing");
@@ -173,12 +178,7 @@ fn runs_are_identical_on_any_thread_count_and_thresholds_set_the_exit_code() {
 }
 
 fn json_of(output: &Output) -> serde_json::Value {
-    assert_eq!(
-        output.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    assert_exit(output, 0);
     serde_json::from_slice(&output.stdout).unwrap()
 }
 
@@ -502,12 +502,7 @@ fn calibrate_from_a_folder_of_rendered_stereo_pairs() {
             "--out",
             out.to_str().unwrap(),
         ]);
-        assert_eq!(
-            r.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&r.stderr)
-        );
+        assert_exit(&r, 0);
         for side in ["left", "right"] {
             std::fs::rename(
                 out.join(format!("{side}.png")),
@@ -572,12 +567,7 @@ fn sweeps_resume_after_kill_and_shards_merge_to_the_same_cells() {
     let sweep = sweep.to_str().unwrap();
     let whole = scratch("sweep-whole");
     let r = handeye(&["sweep", sweep, "--out", whole.to_str().unwrap()]);
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    assert_exit(&r, 0);
     let expected = std::fs::read(whole.join("pixel-noise/cells.csv")).unwrap();
     assert!(expected.len() > 1000);
     // The report and the plot in both formats come with it.
@@ -623,12 +613,7 @@ fn sweeps_resume_after_kill_and_shards_merge_to_the_same_cells() {
         killed.to_str().unwrap(),
         "--resume",
     ]);
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    assert_exit(&r, 0);
     assert!(std::fs::read(killed.join("pixel-noise/cells.csv")).unwrap() == expected);
 
     let shards = scratch("sweep-shards");
@@ -641,12 +626,7 @@ fn sweeps_resume_after_kill_and_shards_merge_to_the_same_cells() {
             "--shard",
             shard,
         ]);
-        assert_eq!(
-            r.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&r.stderr)
-        );
+        assert_exit(&r, 0);
     }
     let merged = scratch("sweep-merged");
     let r = handeye(&[
@@ -656,12 +636,7 @@ fn sweeps_resume_after_kill_and_shards_merge_to_the_same_cells() {
         "--out",
         merged.to_str().unwrap(),
     ]);
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    assert_exit(&r, 0);
     assert!(std::fs::read(merged.join("cells.csv")).unwrap() == expected);
 }
 
@@ -956,12 +931,7 @@ fn sweep_definitions_are_checked_on_resume_and_merge_and_shards_follow_the_sched
     let whole = scratch("guarded-whole");
     let whole = whole.to_str().unwrap();
     let r = handeye(&["sweep", file, "--out", whole]);
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    assert_exit(&r, 0);
     let expected = std::fs::read(format!("{whole}/guarded/cells.csv")).unwrap();
     let variant = |name: &str, from: &str, to: &str| {
         let path = scratch(&format!("{name}.toml"));
@@ -1008,12 +978,7 @@ fn sweep_definitions_are_checked_on_resume_and_merge_and_shards_follow_the_sched
             "--out",
             &merged,
         ]);
-        assert_eq!(
-            r.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&r.stderr)
-        );
+        assert_exit(&r, 0);
         assert!(
             std::fs::read(format!("{merged}/cells.csv")).unwrap() == expected,
             "{name}: the merged shards differ from the single-machine sweep"
@@ -1031,12 +996,7 @@ fn sweep_definitions_are_checked_on_resume_and_merge_and_shards_follow_the_sched
     assert_eq!(r.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("missing: 1"), "{stderr}");
     let r = handeye(&["report", &shard0, "--out", partial, "--partial"]);
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    assert_exit(&r, 0);
     let report = std::fs::read_to_string(format!("{partial}/report.md")).unwrap();
     assert!(
         report
@@ -1271,12 +1231,7 @@ fn lost_stations_say_why_in_trials_csv() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(
-        r.status.code(),
-        Some(1),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    assert_exit(&r, 1);
     let csv = std::fs::read_to_string(out.join("demo/trials.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(header.ends_with(",message,stations_lost_why"), "{header}");
@@ -1434,12 +1389,7 @@ fn external_methods_run_in_every_sweep_cell_with_their_own_logs() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    assert_exit(&r, 0);
     let dir = out.join("sweep-external");
     let csv = std::fs::read_to_string(dir.join("cells.csv")).unwrap();
     assert_eq!(
@@ -1472,12 +1422,7 @@ fn an_external_method_matches_its_built_in_twin_on_any_thread_count() {
             "--out",
             out.to_str().unwrap(),
         ]);
-        assert_eq!(
-            r.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&r.stderr)
-        );
+        assert_exit(&r, 0);
         let dir = out.join("external-minimal");
         outputs.push(["summary.json", "trials.csv"].map(|n| std::fs::read(dir.join(n)).unwrap()));
     }
@@ -1526,12 +1471,7 @@ fn opencv_through_the_protocol_equals_the_handeye_baselines_in_every_trial() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    assert_exit(&r, 0);
     let csv = std::fs::read_to_string(out.join("external-opencv/trials.csv")).unwrap();
     let metrics = |method: &str| -> Vec<Vec<f64>> {
         csv.lines()
@@ -1599,12 +1539,7 @@ fn json_outputs_match_their_schemas() {
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
     };
     let ok = |r: Output| {
-        assert_eq!(
-            r.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&r.stderr)
-        );
+        assert_exit(&r, 0);
         r
     };
     let dir = scratch("schemas");
@@ -1732,12 +1667,7 @@ fn protocol_requests_and_responses_match_their_json_schemas() {
             "--out",
             dir.to_str().unwrap(),
         ]);
-        assert_eq!(
-            r.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&r.stderr)
-        );
+        assert_exit(&r, 0);
         let requests = std::fs::read_dir(&dir)
             .unwrap()
             .map(|e| e.unwrap().path().join("requests.jsonl"))
@@ -1794,12 +1724,7 @@ fn export_offline_and_score_equal_the_live_run() {
     let out = scratch("offline");
     let d = |p: &str| out.join(p).to_str().unwrap().to_string();
     let live = handeye(&["run", scenario, "--out", &d("live")]);
-    assert_eq!(
-        live.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&live.stderr)
-    );
+    assert_exit(&live, 0);
     let export = handeye(&[
         "export",
         scenario,
@@ -1808,12 +1733,7 @@ fn export_offline_and_score_equal_the_live_run() {
         "--out",
         &d("export"),
     ]);
-    assert_eq!(
-        export.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&export.stderr)
-    );
+    assert_exit(&export, 0);
     let offline = "import json, sys\n\
                    sys.path.insert(0, sys.argv[1])\n\
                    import minimal\n\
@@ -1845,12 +1765,7 @@ fn export_offline_and_score_equal_the_live_run() {
         "--out",
         &d("score"),
     ]);
-    assert_eq!(
-        score.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&score.stderr)
-    );
+    assert_exit(&score, 0);
     for file in ["summary.json", "trials.csv"] {
         let a = std::fs::read(out.join("live/external-minimal").join(file)).unwrap();
         let b = std::fs::read(out.join("score/external-minimal").join(file)).unwrap();

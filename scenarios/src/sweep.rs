@@ -645,6 +645,23 @@ fn summarise(s: &MethodSummary) -> CellMethod {
     }
 }
 
+/// One journal line as a cell record of this version, or why it is not one.
+fn parse_cell(line: &str) -> Result<CellRecord, String> {
+    let value: serde_json::Value =
+        serde_json::from_str(line).map_err(|e| format!("not a cell record: {e}"))?;
+    match value.get("schema_version").map(serde_json::Value::as_u64) {
+        None => Err(format!(
+            "a cell record of an older handeye (no schema_version); this handeye writes \
+             version {CELL_SCHEMA_VERSION}"
+        )),
+        Some(Some(v)) if v != u64::from(CELL_SCHEMA_VERSION) => Err(format!(
+            "a cell record of schema version {v}; this handeye writes version \
+             {CELL_SCHEMA_VERSION}"
+        )),
+        _ => serde_json::from_value(value).map_err(|e| format!("not a cell record: {e}")),
+    }
+}
+
 /// The finished cells of a journal, by cell index; with `repair`, a torn last line (one
 /// without its newline: a run killed mid-write) is cut off the file. A whole line that is not a
 /// cell record of this version is an error naming the file and the line, and nothing is cut.
@@ -658,30 +675,7 @@ pub fn read_journal(path: &Path, repair: bool) -> Result<Vec<CellRecord>, std::i
         if !line.ends_with('\n') {
             break;
         }
-        let record = serde_json::from_str::<CellRecord>(line.trim_end())
-            .map_err(|e| e.to_string())
-            .and_then(|r| {
-                if r.schema_version == CELL_SCHEMA_VERSION {
-                    Ok(r)
-                } else {
-                    Err(String::new())
-                }
-            });
-        let record = record.map_err(|e| {
-            let version = serde_json::from_str::<serde_json::Value>(line)
-                .ok()
-                .and_then(|v| v.get("schema_version").and_then(serde_json::Value::as_u64));
-            let why = match version {
-                Some(v) if v != u64::from(CELL_SCHEMA_VERSION) => format!(
-                    "a cell record of schema version {v}; this handeye writes version \
-                     {CELL_SCHEMA_VERSION}"
-                ),
-                None if !line.contains("schema_version") => format!(
-                    "a cell record of an older handeye (no schema_version); this handeye \
-                     writes version {CELL_SCHEMA_VERSION}"
-                ),
-                _ => format!("not a cell record: {e}"),
-            };
+        let record = parse_cell(line.trim_end()).map_err(|why| {
             std::io::Error::new(
                 std::io::ErrorKind::InvalidData,
                 format!(

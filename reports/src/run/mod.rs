@@ -186,14 +186,16 @@ pub fn markdown(result: &RunResult) -> String {
         let _ = writeln!(out);
     }
     if let Some(b) = &result.cramer_rao {
-        let _ = writeln!(
-            out,
-            "| Cramer-Rao bound (RMS, spread stations) | | {:.4} | {:.3} | {:.4} | {:.3} | | | | |",
-            b.base_cam_rot_deg,
-            b.base_cam_trans_mm,
-            b.flange_target_rot_deg,
-            b.flange_target_trans_mm
-        );
+        let _ = write!(out, "| Cramer-Rao bound (RMS, spread stations) | |");
+        for metric in Metric::ALL {
+            match metric.bound(b) {
+                Some(v) => {
+                    let _ = write!(out, " {:.*} |", metric.digits(), v);
+                }
+                None => out.push_str(" |"),
+            }
+        }
+        let _ = writeln!(out);
     }
     let _ = writeln!(out, "\n![errors per trial](errors.svg)\n");
     if !result.thresholds.is_empty() {
