@@ -8,11 +8,11 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 use handeye_scenarios::external::rows;
 use handeye_scenarios::metric::Metric;
-use handeye_solver::robust::{RobustOptions, calibrate_robust, station_residuals};
 use handeye_solver::{
     CalibrationData, HandEyeSolution, HandEyeTransforms, Method, PairPolicy, PosePair,
     SolveOptions, calibrate_from_poses,
 };
+use handeye_solver::{RobustOptions, calibrate_robust, station_residuals};
 use serde_json::{Value, json};
 
 use crate::console::outln;
@@ -133,7 +133,7 @@ fn warnings(pairs: &[PosePair]) -> Vec<String> {
 
 /// Median of `station_residuals` of a solution, millimetres.
 fn median_residual_mm(pairs: &[PosePair], solution: &HandEyeSolution) -> Option<f64> {
-    let mut r = station_residuals(pairs, &solution.transforms(), 0.5);
+    let mut r = station_residuals(pairs, &solution.transforms, 0.5);
     r.sort_by(f64::total_cmp);
     r.get(r.len() / 2).map(|m| m * 1e3)
 }
@@ -397,9 +397,9 @@ fn to_json(
             Ok(s) => json!({
                 "method": o.method.name(),
                 "status": "ok",
-                "base_from_cam": rows(&s.base_from_cam),
-                "flange_from_target": rows(&s.flange_from_target),
-                "sigma": s.sigma.map(|g| by_metric(|m| m.bound(&g))),
+                "base_from_cam": rows(&s.transforms.base_from_cam),
+                "flange_from_target": rows(&s.transforms.flange_from_target),
+                "sigma": s.diagnostics.sigma.map(|g| by_metric(|m| m.bound(&g))),
                 "errors": errors(s, truth),
                 "consistency_residual_mm": o.residual_mm,
                 "rejected_stations": o.rejected,
@@ -442,7 +442,7 @@ fn table(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTrans
     for o in outcomes {
         match &o.solution {
             Ok(s) => {
-                let t = s.base_from_cam.translation.vector * 1e3;
+                let t = s.transforms.base_from_cam.translation.vector * 1e3;
                 let _ = write!(
                     out,
                     "{:<16} {:>34} {:>13} {:>10.1}",
@@ -477,8 +477,8 @@ fn yaml_opencv(outcomes: &[Outcome]) -> String {
         let Ok(s) = &o.solution else { continue };
         let name = o.method.name().replace('-', "_");
         for (what, pose) in [
-            ("T_base_cam", &s.base_from_cam),
-            ("T_ee_target", &s.flange_from_target),
+            ("T_base_cam", &s.transforms.base_from_cam),
+            ("T_ee_target", &s.transforms.flange_from_target),
         ] {
             let data: Vec<String> = rows(pose)
                 .into_iter()

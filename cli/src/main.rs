@@ -64,8 +64,13 @@ enum Command {
         /// override the noise).
         scenario: Option<PathBuf>,
         /// Station: 0-12 the seed protocol (0 = home), then the spread stations of trial 0.
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, conflicts_with = "stations")]
         station: usize,
+        /// Render a calibration set instead: stations 0 to N-1 as K_left.png, K_right.png and
+        /// K_truth.json, with robot.csv, rig.json and truth.json, the layout `calibrate
+        /// --images` reads.
+        #[arg(long, value_name = "N")]
+        stations: Option<usize>,
         /// Output folder.
         #[arg(long, default_value = "out/render")]
         out: PathBuf,
@@ -421,6 +426,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Render {
             scenario,
             station,
+            stations,
             out,
             read_noise_dn,
             blur_px,
@@ -430,6 +436,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         } => render::render(&render::Request {
             scenario: scenario.as_deref(),
             station,
+            stations,
             out: &out,
             read_noise_dn,
             blur_px,

@@ -356,7 +356,7 @@ pub fn read_truth(file: &Path) -> Result<HandEyeTransforms, InputError> {
                 })?;
             }
         }
-        handeye_solver::geometry::pose_from_matrix(&out, 1e-6, key)
+        handeye_solver::pose_from_matrix(&out, 1e-6, key)
             .map_err(|e| error(file, None, Some(key), e.to_string()))
     };
     Ok(HandEyeTransforms {

@@ -1,14 +1,20 @@
 //! `handeye render`: one station of a scenario (default: the reference set-up) rendered with
 //! wgpu, written as `left.png`, `right.png`, `truth.json` and `stereo.png` (both images at half
-//! size with the detected dots marked).
+//! size with the detected dots marked); or, with `--stations N`, a calibration set of the first
+//! N stations in the layout `calibrate --images` reads.
 
 use std::path::Path;
+
+use std::fmt::Write as _;
 
 use anyhow::{Context, Result};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::{KeyValue, Scenario};
+use handeye_scenarios::station::RenderedStation;
+use handeye_solver::Pose;
+use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
 
-use crate::console::outln;
+use crate::console::{Progress, outln};
 use crate::output;
 
 /// What to render.
@@ -17,6 +23,8 @@ pub struct Request<'a> {
     pub scenario: Option<&'a Path>,
     /// The station (the seed protocol's, then trial 0's spread stations).
     pub station: usize,
+    /// Render a calibration set of stations `0..N` instead of one station.
+    pub stations: Option<usize>,
     /// The output folder.
     pub out: &'a Path,
     /// Read noise override, DN.
@@ -65,19 +73,19 @@ pub fn render(request: &Request<'_>) -> Result<()> {
     }))
     .collect();
     let experiment = Experiment::new(source.with_overrides(&overrides)?, None, None)?;
-    let noise = experiment.image_noise();
-    let (station, out) = (request.station, request.out);
-    let rendered = experiment.render_station(station, &noise, request.seed)?;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    for (name, img) in [("left.png", &rendered.left), ("right.png", &rendered.right)] {
-        let path = out.join(name);
-        rendered
-            .save_png(img, &path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+    match request.stations {
+        Some(n) => render_set(&experiment, n, request),
+        None => render_one(&experiment, request),
     }
-    let json = serde_json::to_string_pretty(&rendered.truth).context("truth to JSON")?;
-    output::write_file(&out.join("truth.json"), json)?;
-    let (left, right) = output::write_thumbnail(&experiment, &rendered, &out.join("stereo.png"))?;
+}
+
+/// Renders station `request.station` into `left.png`, `right.png`, `truth.json` and
+/// `stereo.png`.
+fn render_one(experiment: &Experiment, request: &Request<'_>) -> Result<()> {
+    let (station, out) = (request.station, request.out);
+    let rendered = experiment.render_station(station, &experiment.image_noise(), request.seed)?;
+    write_station(&rendered, out, "")?;
+    let (left, right) = output::write_thumbnail(experiment, &rendered, &out.join("stereo.png"))?;
     let visible = rendered.truth.points.iter().filter(|p| p.visible()).count();
     outln!(
         "station {station}: {visible} of {} board points visible in both images; rendered on {}",
@@ -90,4 +98,86 @@ pub fn render(request: &Request<'_>) -> Result<()> {
         out.display()
     );
     Ok(())
+}
+
+/// Writes a rendered station's images and truth into `out` as `{prefix}left.png`,
+/// `{prefix}right.png` and `{prefix}truth.json`.
+fn write_station(rendered: &RenderedStation, out: &Path, prefix: &str) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    for (side, img) in [("left", &rendered.left), ("right", &rendered.right)] {
+        let path = out.join(format!("{prefix}{side}.png"));
+        rendered
+            .save_png(img, &path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    let json = serde_json::to_string_pretty(&rendered.truth).context("truth to JSON")?;
+    output::write_file(&out.join(format!("{prefix}truth.json")), json)
+}
+
+/// Renders stations `0..count` into the layout of `calibrate --images`: `K_left.png`,
+/// `K_right.png` and `K_truth.json` per station, `robot.csv` (`frame` and the true flange
+/// poses as `base_ee_meas_*`, metres and a (w, x, y, z) quaternion), `rig.json`, and
+/// `truth.json` (`X_matrix` = `flange_from_target`, `Y_matrix` = `base_from_cam`, the form
+/// `calibrate --truth` reads).
+fn render_set(experiment: &Experiment, count: usize, request: &Request<'_>) -> Result<()> {
+    let available = experiment.station_count();
+    if count < 3 || count > available {
+        anyhow::bail!(
+            "--stations {count}: this set-up has {available} stations and a calibration needs \
+             at least 3"
+        );
+    }
+    let out = request.out;
+    let mut robot = String::from(
+        "frame,base_ee_meas_px,base_ee_meas_py,base_ee_meas_pz,base_ee_meas_qw,base_ee_meas_qx,\
+         base_ee_meas_qy,base_ee_meas_qz\n",
+    );
+    let progress = Progress::new("rendering stations".into(), count as u64, "stations")?;
+    let mut last = None;
+    for k in 0..count {
+        let rendered = experiment.render_station(k, &experiment.image_noise(), request.seed)?;
+        write_station(&rendered, out, &format!("{k}_"))?;
+        let pose = matrix_pose(&rendered.truth.base_from_flange);
+        let (t, q) = (pose.translation.vector, pose.rotation.quaternion());
+        let _ = writeln!(
+            robot,
+            "{k},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+            t.x, t.y, t.z, q.w, q.i, q.j, q.k
+        );
+        last = Some(rendered.truth);
+        progress.inc();
+    }
+    progress.finish();
+    let truth = last.context("no station rendered")?;
+    output::write_file(&out.join("robot.csv"), robot)?;
+    output::write_file(
+        &out.join("rig.json"),
+        serde_json::to_string_pretty(&truth.rig).context("rig to JSON")?,
+    )?;
+    let hand_eye = serde_json::json!({
+        "X_matrix": truth.flange_from_target,
+        "Y_matrix": truth.base_from_cam,
+    });
+    output::write_file(
+        &out.join("truth.json"),
+        serde_json::to_string_pretty(&hand_eye).context("truth to JSON")?,
+    )?;
+    outln!(
+        "rendered stations 0-{} into {}: K_left.png, K_right.png, K_truth.json, robot.csv, \
+         rig.json, truth.json (calibrate --images {dir} --robot {dir}/robot.csv --rig \
+         {dir}/rig.json)",
+        count - 1,
+        out.display(),
+        dir = out.display()
+    );
+    Ok(())
+}
+
+/// A row-major 4 x 4 rigid transform as a pose (it came from one, so no check is needed).
+fn matrix_pose(m: &[[f64; 4]; 4]) -> Pose {
+    let rotation = Matrix3::from_fn(|r, c| m[r][c]);
+    Pose::from_parts(
+        Translation3::new(m[0][3], m[1][3], m[2][3]),
+        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rotation)),
+    )
 }

@@ -478,60 +478,27 @@ fn doctor_names_millimetres() {
 }
 
 /// The full pipeline on images: 16 stations of the reference set-up rendered by `handeye
-/// render` (2 DN read noise) into a folder with a robot pose file and the rig, then `calibrate
-/// --images`: every method that applies solves it, `ml-refine` within 0.01 deg / 0.05 mm.
+/// render --stations 16` (2 DN read noise) into a folder with a robot pose file, the rig and
+/// the truth, then `calibrate --images`: every method that applies solves it, `ml-refine`
+/// within 0.01 deg / 0.05 mm.
 #[test]
 fn calibrate_from_a_folder_of_rendered_stereo_pairs() {
-    use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
     let dir = scratch("images");
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut robot = String::from(
-        "frame,base_ee_meas_px,base_ee_meas_py,base_ee_meas_pz,base_ee_meas_qw,base_ee_meas_qx,base_ee_meas_qy,base_ee_meas_qz\n",
-    );
-    let mut truth = serde_json::Value::Null;
-    for k in 0..16 {
-        let out = dir.join(format!("render-{k}"));
-        let r = handeye(&[
-            "render",
-            "--station",
-            &k.to_string(),
-            "--read-noise-dn",
-            "2",
-            "--seed",
-            &k.to_string(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert_exit(&r, 0);
-        for side in ["left", "right"] {
-            std::fs::rename(
-                out.join(format!("{side}.png")),
-                dir.join(format!("{k}_{side}.png")),
-            )
-            .unwrap();
+    let r = handeye(&[
+        "render",
+        "--stations",
+        "16",
+        "--read-noise-dn",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    for k in [0, 15] {
+        for file in ["left.png", "right.png", "truth.json"] {
+            assert!(dir.join(format!("{k}_{file}")).is_file(), "{k}_{file}");
         }
-        let t: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("truth.json")).unwrap())
-                .unwrap();
-        let m = |r: usize, c: usize| t["base_from_flange"][r][c].as_f64().unwrap();
-        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-            Matrix3::from_fn(&m),
-        ));
-        robot.push_str(&format!(
-            "{k},{},{},{},{},{},{},{}\n",
-            m(0, 3),
-            m(1, 3),
-            m(2, 3),
-            q.w,
-            q.i,
-            q.j,
-            q.k
-        ));
-        std::fs::write(dir.join("rig.json"), t["rig"].to_string()).unwrap();
-        truth = serde_json::json!({ "X_matrix": t["flange_from_target"], "Y_matrix": t["base_from_cam"] });
     }
-    std::fs::write(dir.join("robot.csv"), robot).unwrap();
-    std::fs::write(dir.join("truth.json"), truth.to_string()).unwrap();
     let result = json_of(&handeye(&[
         "calibrate",
         "--images",
@@ -872,6 +839,14 @@ fn set_up_faults_exit_2_before_any_trial() {
         (
             vec!["render", "--read-noise-dn=-5", "--out", out],
             "command line: --read-noise-dn: expected a value from 0 to 10000",
+        ),
+        (
+            vec!["render", "--stations", "2", "--out", out],
+            "--stations 2: this set-up has 26 stations and a calibration needs at least 3",
+        ),
+        (
+            vec!["render", "--stations", "27", "--out", out],
+            "--stations 27: this set-up has 26 stations",
         ),
     ] {
         let output = handeye(&args);

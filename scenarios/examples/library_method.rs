@@ -31,7 +31,7 @@ impl Calibrator for TsaiThenMl {
             ..SolveOptions::default()
         };
         handeye_solver::calibrate(Method::MlRefine, data, &options)
-            .map(|s| s.transforms())
+            .map(|s| s.transforms)
             .map_err(|e| e.to_string())
     }
 }

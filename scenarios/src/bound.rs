@@ -7,8 +7,8 @@
 //! compared with the implied median (comparing it with the RMS puts an efficient estimator
 //! "below the bound").
 
-use handeye_solver::cramer_rao::CramerRaoBound;
-use handeye_solver::refine::SolutionSigma;
+use handeye_solver::CramerRaoBound;
+use handeye_solver::SolutionSigma;
 use nalgebra::{Matrix3, SymmetricEigen};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

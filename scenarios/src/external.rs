@@ -16,8 +16,8 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use handeye_solver::data::ObservedPoint;
-use handeye_solver::geometry::pose_from_matrix;
+use handeye_solver::ObservedPoint;
+use handeye_solver::pose_from_matrix;
 use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol};
 use nalgebra::{Matrix2, Matrix4};
 use serde_json::{Value, json};

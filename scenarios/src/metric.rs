@@ -3,7 +3,7 @@
 //! threshold keys), its unit, a label for tables and plots, and the digits tables print.
 
 use handeye_solver::PoseErrors;
-use handeye_solver::refine::SolutionSigma;
+use handeye_solver::SolutionSigma;
 
 use crate::stats::Summary;
 

@@ -4,18 +4,17 @@
 
 use std::sync::Mutex;
 
-use handeye_sim::render::noise::{BitDepth, Blur, Gray16, ImageNoise};
+use handeye_sim::noise::image::{BitDepth, Blur, Gray16, ImageNoise};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, StereoFrame};
-use handeye_solver::data::ObservedPoint;
+use handeye_solver::ObservedPoint;
 use handeye_solver::detect::{
     DetectError, DetectorOptions, GrayImage, StereoDetection, detect_stereo,
 };
 use handeye_solver::{Pose, StereoPixel, StereoRig};
 use nalgebra::Point2;
 use rand::{Rng, SeedableRng};
-use rand_distr::{Distribution, Normal};
 
 use crate::scenario::ImageNoiseSection;
 
@@ -190,25 +189,18 @@ pub fn exact(rig: &StereoRig, board: &DotBoard, view: &View<'_>) -> Vec<Observed
     .collect()
 }
 
-/// The `exact` observation plus Gaussian noise of `sigma_px` per coordinate.
+/// The `exact` observation plus Gaussian noise of `sigma_px` per coordinate
+/// ([`handeye_sim::noise::pixel::gaussian`]).
 pub fn analytic(exact: &[ObservedPoint], sigma_px: f64, rng: &mut impl Rng) -> Seen {
-    let normal = Normal::new(0.0, sigma_px).ok();
-    let mut draw = || normal.map_or(0.0, |n| n.sample(rng));
-    let mut pixel_errors = Vec::new();
-    let points = exact
+    let points = handeye_sim::noise::pixel::gaussian(exact, sigma_px, rng);
+    let pixel_errors = points
         .iter()
-        .map(|e| {
-            let pixel = StereoPixel {
-                left: Point2::new(e.pixel.left.x + draw(), e.pixel.left.y + draw()),
-                right: Point2::new(e.pixel.right.x + draw(), e.pixel.right.y + draw()),
-            };
-            pixel_errors.push((pixel.left - e.pixel.left).norm());
-            pixel_errors.push((pixel.right - e.pixel.right).norm());
-            ObservedPoint {
-                id: e.id,
-                pixel,
-                pixel_covariance: None,
-            }
+        .zip(exact)
+        .flat_map(|(p, e)| {
+            [
+                (p.pixel.left - e.pixel.left).norm(),
+                (p.pixel.right - e.pixel.right).norm(),
+            ]
         })
         .collect();
     Seen {

@@ -2,7 +2,7 @@
 //! reference set-up: the seed's rig and board, the KUKA KR 6 R900 holding the board at the seed
 //! protocol's stations, exact robot.
 
-pub use handeye_sim::render::noise::{BitDepth, Blur, Gray16, ImageNoise};
+pub use handeye_sim::noise::image::{BitDepth, Blur, Gray16, ImageNoise};
 use handeye_sim::render::truth::PointTruth;
 use handeye_solver::StereoRig;
 use serde::Serialize;
@@ -28,7 +28,7 @@ pub enum StationError {
     Render(#[from] handeye_sim::render::RenderError),
     /// The noise settings are invalid.
     #[error(transparent)]
-    Noise(#[from] handeye_sim::render::noise::NoiseSettingError),
+    Noise(#[from] handeye_sim::noise::image::NoiseSettingError),
 }
 
 /// The version of `truth.json`'s layout (`docs/schemas/render-truth.v1.schema.json`).

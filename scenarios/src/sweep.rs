@@ -7,7 +7,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use handeye_solver::refine::SolutionSigma;
+use handeye_solver::SolutionSigma;
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
 

@@ -1,9 +1,10 @@
 //! The simulated side of handeye: what the robot really did and what the cameras saw.
 //!
-//! * [`arm`]: the six-axis arm (DH kinematics, presets, inverse kinematics, motion protocols,
-//!   joint-error models).
-//! * [`render`]: the dot board, image noise and per-point ground truth (always), and the
-//!   offscreen wgpu renderer of the stereo pair (feature `render`; without it
+//! * [`arm`]: the six-axis arm (DH kinematics, presets, inverse kinematics, motion protocols).
+//! * [`noise`]: every error source, one file each: the robot's joint and reported-pose error,
+//!   the image sensor, the analytic observer's pixel noise.
+//! * [`render`]: the dot board and per-point ground truth (always), and the offscreen wgpu
+//!   renderer of the stereo pair (feature `render`; without it
 //!   [`render::Renderer::new`] is [`render::RenderError::NotBuilt`], and nothing of wgpu is
 //!   compiled).
 //!
@@ -17,6 +18,7 @@
 #![deny(missing_docs)]
 
 pub mod arm;
+pub mod noise;
 #[cfg(feature = "physics")]
 pub mod physics;
 pub mod render;

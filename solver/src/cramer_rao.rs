@@ -1,7 +1,7 @@
 //! The Cramer-Rao bound of the whole calibration problem: the inverse Fisher information of
 //! the 12 parameters of `base_from_cam` and `flange_from_target` under stereo pixel noise (and
 //! optionally robot pose noise), at the truth, for a given rig, board and station set. It is
-//! the information matrix of the maximum-likelihood problem ([`crate::refine`]) evaluated at the
+//! the information matrix of the maximum-likelihood problem ([`crate::ml_refine`]) evaluated at the
 //! truth, so the ML estimate's covariance and this bound are computed alike.
 
 use crate::refine::{Mat12, PoseSigma, SolutionSigma, accumulate, check_information};
@@ -20,6 +20,16 @@ pub struct CramerRaoBound {
 /// flange poses of a station set and the true transforms, with `pixel_sigma_px` of noise per
 /// image coordinate and optionally robot pose noise. Only board points in front of the rig and
 /// inside both images count. The result bounds the RMS error of any unbiased estimator.
+///
+/// # Example
+/// ```
+/// use handeye_solver::reference::ReferenceSetup;
+///
+/// // The seed protocol on the reference rig with 0.05 px of noise per image coordinate.
+/// let bound = ReferenceSetup::seed_protocol().cramer_rao_bound(0.05, None)?;
+/// assert!(bound.sigma.base_cam_rot_deg > 0.0 && bound.sigma.base_cam_rot_deg < 0.01);
+/// # Ok::<(), handeye_solver::HandEyeError>(())
+/// ```
 pub fn cramer_rao_bound(
     rig: &StereoRig,
     board: &Board,

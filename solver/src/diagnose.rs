@@ -170,7 +170,7 @@ fn scaled(p: &Pose, s: f64) -> Pose {
 /// Median station residual of the Park-Martin calibration of `pairs`, metres.
 fn residual(pairs: &[PosePair]) -> Option<f64> {
     let s = calibrate_from_poses(Method::ParkMartin, pairs, &SolveOptions::default()).ok()?;
-    let mut r = station_residuals(pairs, &s.transforms(), 0.5);
+    let mut r = station_residuals(pairs, &s.transforms, 0.5);
     r.sort_by(f64::total_cmp);
     Some(r[r.len() / 2])
 }

@@ -6,13 +6,23 @@
 //! poses and stereo observations of the board, with:
 //!
 //! * the seed method of Xie & Peng (2018), literally ([`Method::XiePeng`]) and corrected
-//!   ([`Method::XiePengLs`]), see [`seed`];
+//!   ([`Method::XiePengLs`]);
 //! * the AX=XB classics Tsai-Lenz, Shiu-Ahmad, Park-Martin, Horaud-Dornaika, Daniilidis and
-//!   Andreff, and the AX=YB methods of Shah and Li, see [`methods`]: each one that OpenCV 5.1
-//!   implements is OpenCV's algorithm, answer for answer wherever OpenCV's answer is sound, and
-//!   the variants that improve on it have names of their own (`andreff-refit`, `li-refit`);
-//! * maximum-likelihood refinement on the stereo reprojection error ([`refine`]) and the
-//!   Cramer-Rao bound of the whole problem ([`cramer_rao::cramer_rao_bound`]).
+//!   Andreff, and the AX=YB methods of Shah and Li: each one that OpenCV 5.1 implements is
+//!   OpenCV's algorithm, answer for answer wherever OpenCV's answer is sound, and the variants
+//!   that improve on it have names of their own (`andreff-refit`, `li-refit`);
+//! * maximum-likelihood refinement on the stereo reprojection error ([`Method::MlRefine`],
+//!   [`ml_refine`]) and the Cramer-Rao bound of the whole problem ([`cramer_rao_bound`]);
+//! * robust estimation by least median of squares ([`calibrate_robust`]) and a diagnosis of
+//!   the usual set-up mistakes ([`diagnose`]);
+//! * the dot-grid detector and stereo matcher that turn a pair of rectified images into board
+//!   points ([`detect`]).
+//!
+//! Every method answers with a [`HandEyeSolution`]: the two unknowns as [`HandEyeTransforms`]
+//! and the method's [`Diagnostics`]. Start from [`calibrate`] (stereo observations of the board,
+//! [`CalibrationData`]) or [`calibrate_from_poses`] (robot and board poses, [`PosePair`]);
+//! `examples/` shows both on data of your own. [`reference`](mod@reference) builds the seed paper's synthetic
+//! set-up for tests and studies.
 //!
 //! It depends on nalgebra and nothing that renders or simulates, so it runs on a real robot's data.
 //!
@@ -33,7 +43,7 @@
 //!
 //! # Example
 //! ```
-//! use handeye_solver::{Method, PairPolicy, SolveOptions, reference::ReferenceSetup};
+//! use handeye_solver::{Method, SolveOptions, reference::ReferenceSetup};
 //!
 //! // The seed's reference rig and 13-station protocol, observed without noise.
 //! let setup = ReferenceSetup::seed_protocol();
@@ -44,33 +54,41 @@
 //!     let err = solution.errors_against(&setup.truth);
 //!     assert!(err.base_cam_rot_deg < 1e-7 && err.base_cam_trans_mm < 1e-6, "{method}: {err:?}");
 //! }
-//! # let _ = PairPolicy::All;
 //! ```
 #![deny(missing_docs)]
 
-pub mod cramer_rao;
-pub mod data;
+mod cramer_rao;
+mod data;
 pub mod detect;
 pub mod diagnose;
-pub mod error;
-pub mod geometry;
-pub mod methods;
-pub mod motion;
-pub mod observability;
+mod error;
+mod geometry;
+mod methods;
+mod motion;
+mod observability;
 pub mod reference;
-pub mod refine;
-pub mod rig;
-pub mod robust;
-pub mod seed;
+mod refine;
+mod rig;
+mod robust;
+mod seed;
 mod solve;
 
-pub use data::{Board, CalibrationData, PointStation, PosePair, SeedProtocol, StationObservation};
+pub use cramer_rao::{CramerRaoBound, cramer_rao_bound};
+pub use data::{
+    Board, CalibrationData, ObservedPoint, PointStation, PosePair, SeedProtocol,
+    StationObservation, fit_board_pose,
+};
 pub use error::HandEyeError;
+pub use geometry::pose_from_matrix;
 pub use motion::PairPolicy;
+pub use observability::Observability;
+pub use refine::{PoseSigma, RefineOptions, Refined, SolutionSigma, ml_refine};
 pub use rig::{StereoPixel, StereoPixelCovariance, StereoRig};
+pub use robust::{RobustOptions, RobustSolution, calibrate_robust, station_residuals};
+pub use seed::SeedOptions;
 pub use solve::{
-    HandEyeSolution, HandEyeTransforms, Method, PoseErrors, SolveOptions, StepCondition,
-    UnknownMethod, calibrate, calibrate_from_poses,
+    Diagnostics, HandEyeSolution, HandEyeTransforms, Method, PoseErrors, SolveOptions,
+    StepCondition, UnknownMethod, calibrate, calibrate_from_poses,
 };
 
 /// A rigid transform in metres; named `a_from_b` wherever it is stored (see the crate docs).

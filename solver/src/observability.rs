@@ -3,8 +3,8 @@
 
 use nalgebra::{Matrix3, SymmetricEigen, UnitQuaternion};
 
-use crate::motion::Motion;
-use crate::{HandEyeError, Result};
+use crate::motion::{Motion, PairPolicy, eye_to_hand_motions};
+use crate::{HandEyeError, PosePair, Result};
 
 /// How well a set of relative motions determines the hand-eye transform.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,9 +28,15 @@ pub struct Observability {
 }
 
 impl Observability {
+    /// Describes the motions between the stations of `pairs` that `policy` forms (as the AX=XB
+    /// methods see them), counting as rotational those rotating by more than `min_rotation_rad`.
+    pub fn of_pose_pairs(pairs: &[PosePair], policy: PairPolicy, min_rotation_rad: f64) -> Self {
+        Self::of(&eye_to_hand_motions(pairs, policy), min_rotation_rad)
+    }
+
     /// Describes `motions`, counting as rotational those rotating by more than
     /// `min_rotation_rad`.
-    pub fn of(motions: &[Motion], min_rotation_rad: f64) -> Self {
+    pub(crate) fn of(motions: &[Motion], min_rotation_rad: f64) -> Self {
         Self::of_flange_rotations(motions.iter().map(|m| m.base.rotation), min_rotation_rad)
     }
 

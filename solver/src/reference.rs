@@ -8,7 +8,8 @@
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
 use crate::cramer_rao::{CramerRaoBound, cramer_rao_bound};
-use crate::data::{CalibrationData, SeedProtocol, exact_observations};
+pub use crate::data::exact_observations;
+use crate::data::{CalibrationData, SeedProtocol};
 use crate::refine::PoseSigma;
 use crate::{Board, HandEyeTransforms, Pose, PosePair, Result, StereoRig};
 

@@ -19,7 +19,7 @@ use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, SVector, SymmetricEigen, Uni
 
 use crate::data::{CalibrationData, StationObservation};
 use crate::geometry::skew;
-use crate::{Board, HandEyeError, Pose, Result, StereoRig};
+use crate::{Board, HandEyeError, HandEyeTransforms, Pose, Result, StereoRig};
 
 pub(crate) type Mat12 = SMatrix<f64, 12, 12>;
 type Vec12 = SVector<f64, 12>;
@@ -91,10 +91,8 @@ impl SolutionSigma {
 /// The result of [`ml_refine`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Refined {
-    /// Refined pose of the left camera in the base frame.
-    pub base_from_cam: Pose,
-    /// Refined board mounting.
-    pub flange_from_target: Pose,
+    /// The refined `base_from_cam` and `flange_from_target`.
+    pub transforms: HandEyeTransforms,
     /// Covariance of the 12 parameters (see the module docs for their order and frames).
     pub covariance: Mat12,
     /// 1-sigma summary of `covariance`.
@@ -249,8 +247,7 @@ pub(crate) fn check_information(h: &Mat12) -> Result<Mat12> {
 /// Fisher information at the solution.
 pub fn ml_refine(
     data: &CalibrationData,
-    base_from_cam: &Pose,
-    flange_from_target: &Pose,
+    start: &HandEyeTransforms,
     options: &RefineOptions,
 ) -> Result<Refined> {
     data.validate()?;
@@ -279,8 +276,8 @@ pub fn ml_refine(
     let robot = options.robot_pose_sigma.as_ref();
     let eval =
         |c: &Pose, f: &Pose| accumulate(&data.rig, &data.board, &data.stations, c, f, sigma, robot);
-    let mut cam_from_base = base_from_cam.inverse();
-    let mut mounting = *flange_from_target;
+    let mut cam_from_base = start.base_from_cam.inverse();
+    let mut mounting = start.flange_from_target;
     let mut normal = eval(&cam_from_base, &mounting)?;
     let mut lambda = 1e-6;
     let mut iterations = 0;
@@ -329,8 +326,10 @@ pub fn ml_refine(
         covariance *= normal.cost / dof;
     }
     Ok(Refined {
-        base_from_cam: cam_from_base.inverse(),
-        flange_from_target: mounting,
+        transforms: HandEyeTransforms {
+            base_from_cam: cam_from_base.inverse(),
+            flange_from_target: mounting,
+        },
         sigma: SolutionSigma::from_covariance(&covariance),
         covariance,
         iterations,

@@ -99,6 +99,29 @@ fn median(values: &[f64]) -> f64 {
 /// Calibrates with `method` (one that works on poses) robustly: least median of squares over
 /// `options.samples` random sets of `options.subset` stations, rejection of the stations beyond
 /// `options.cutoff` robust sigmas, and the method on the rest.
+///
+/// # Example
+/// ```
+/// use handeye_solver::{Method, RobustOptions, SolveOptions, calibrate_robust};
+/// use handeye_solver::reference::ReferenceSetup;
+/// use nalgebra::{Translation3, Vector3};
+///
+/// // Twelve exact stations, one of which the robot reports 5 cm off.
+/// let setup = ReferenceSetup::spread(12);
+/// let mut pairs = setup.exact_pose_pairs();
+/// pairs[3].base_from_flange = Translation3::from(Vector3::new(0.05, 0.0, 0.0))
+///     * pairs[3].base_from_flange;
+/// let robust = calibrate_robust(
+///     Method::TsaiLenz,
+///     &pairs,
+///     &SolveOptions::default(),
+///     &RobustOptions::default(),
+/// )?;
+/// assert_eq!(robust.rejected, vec![3]);
+/// let err = robust.solution.errors_against(&setup.truth);
+/// assert!(err.base_cam_rot_deg < 1e-9 && err.base_cam_trans_mm < 1e-6, "{err:?}");
+/// # Ok::<(), handeye_solver::HandEyeError>(())
+/// ```
 pub fn calibrate_robust(
     method: Method,
     pairs: &[PosePair],
@@ -121,7 +144,7 @@ pub fn calibrate_robust(
         let Ok(hypothesis) = crate::calibrate_from_poses(method, &subset, solve) else {
             continue;
         };
-        let t = hypothesis.transforms();
+        let t = hypothesis.transforms;
         let score = median(&station_residuals(pairs, &t, options.lever_m));
         if best.as_ref().is_none_or(|(s, _)| score < *s) {
             best = Some((score, t));
@@ -148,7 +171,7 @@ pub fn calibrate_robust(
         .filter_map(|(p, k)| k.then_some(*p))
         .collect();
     let solution = crate::calibrate_from_poses(method, &inliers, solve)?;
-    let residuals_m = station_residuals(pairs, &solution.transforms(), options.lever_m);
+    let residuals_m = station_residuals(pairs, &solution.transforms, options.lever_m);
     Ok(RobustSolution {
         solution,
         rejected: keep

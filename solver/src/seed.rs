@@ -17,7 +17,7 @@ use nalgebra::{Matrix3, Point3, Rotation3, UnitQuaternion, Vector3};
 use crate::data::{Board, PointStation, SeedProtocol};
 use crate::geometry::{kabsch_pose, kabsch_rotation, nearest_rotation};
 use crate::motion::solve_spd3;
-use crate::{HandEyeError, Pose, Result, StepCondition};
+use crate::{HandEyeError, HandEyeTransforms, Pose, Result, StepCondition};
 
 /// Name of the literal method's eq. (11) step in [`crate::HandEyeSolution::conditions`].
 const EQ11_STEP: &str = "eq. 11 M";
@@ -52,7 +52,7 @@ impl Default for SeedOptions {
 
 /// What a seed method returns: `(base_from_cam, flange_from_target, conditions of its linear
 /// steps)`.
-pub type SeedSolution = (Pose, Pose, Vec<StepCondition>);
+pub type SeedSolution = (HandEyeTransforms, Vec<StepCondition>);
 
 /// Per board point: `(flange position in the base, point in the camera)` at each translation
 /// station.
@@ -178,7 +178,7 @@ fn first_spanning_translations(
 
 /// The literal seed method (eqs. 9 and 11) on the first three non-coplanar translations and the
 /// first rotation of `protocol`. The "marker point" of the paper is the centroid of the board points
-/// seen at all five stations. Returns `(base_from_cam, flange_from_target, conditions)`.
+/// seen at all five stations. Returns both unknowns and the conditions of its linear steps.
 pub fn xie_peng(
     stations: &[PointStation],
     protocol: &SeedProtocol,
@@ -299,7 +299,11 @@ pub fn xie_peng(
         .collect();
     let flange_from_target = mounting(board, &flange_points)?;
     let cam_from_base = to_pose(&cam_r, cam_t);
-    Ok((cam_from_base.inverse(), flange_from_target, conditions))
+    let transforms = HandEyeTransforms {
+        base_from_cam: cam_from_base.inverse(),
+        flange_from_target,
+    };
+    Ok((transforms, conditions))
 }
 
 /// The corrected seed method.
@@ -427,5 +431,9 @@ pub fn xie_peng_ls(
         .collect();
     let flange_from_target = mounting(board, &flange_points)?;
     let cam_from_base = to_pose(&cam_r, cam_t);
-    Ok((cam_from_base.inverse(), flange_from_target, conditions))
+    let transforms = HandEyeTransforms {
+        base_from_cam: cam_from_base.inverse(),
+        flange_from_target,
+    };
+    Ok((transforms, conditions))
 }

@@ -6,7 +6,7 @@ use std::str::FromStr;
 use crate::data::{CalibrationData, PosePair};
 use crate::geometry::validate_pose;
 use crate::methods;
-use crate::motion::{PairPolicy, eye_to_hand_motions, flange_from_target_given};
+use crate::motion::{PairPolicy, eye_to_hand_motions};
 use crate::observability::Observability;
 use crate::refine::{RefineOptions, SolutionSigma, ml_refine};
 use crate::seed::{SeedOptions, xie_peng, xie_peng_ls};
@@ -167,21 +167,35 @@ pub struct StepCondition {
     pub rank_deficient: bool,
 }
 
-/// A method's answer.
+/// What a method reports about its own answer, beside the transforms.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Diagnostics {
+    /// Conditions of the method's linear steps (the seed methods; empty for the others).
+    pub conditions: Vec<StepCondition>,
+    /// Observability of the motion set (AX=XB and AX=YB methods, and `ml-refine` started from
+    /// one of them).
+    pub observability: Option<Observability>,
+    /// 1-sigma uncertainty where the method knows it (`ml-refine`).
+    pub sigma: Option<SolutionSigma>,
+}
+
+impl Diagnostics {
+    /// Whether a linear step was rank deficient (the literal `xie-peng` with one rotation axis,
+    /// run with `allow_min_norm`): part of the answer is a minimum-norm guess.
+    pub fn rank_deficient(&self) -> bool {
+        self.conditions.iter().any(|c| c.rank_deficient)
+    }
+}
+
+/// A method's answer: the two unknowns and what the method knows about them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HandEyeSolution {
     /// The method that produced it.
     pub method: Method,
-    /// Estimated pose of the left camera in the base frame.
-    pub base_from_cam: Pose,
-    /// Estimated board mounting on the flange.
-    pub flange_from_target: Pose,
-    /// Conditions of the method's linear steps (seed methods).
-    pub conditions: Vec<StepCondition>,
-    /// Observability of the motion set (AX=XB and AX=YB methods).
-    pub observability: Option<Observability>,
-    /// 1-sigma uncertainty where the method knows it (`ml-refine`).
-    pub sigma: Option<SolutionSigma>,
+    /// The estimated `base_from_cam` and `flange_from_target`.
+    pub transforms: HandEyeTransforms,
+    /// The method's conditions, observability and uncertainty.
+    pub diagnostics: Diagnostics,
 }
 
 /// Errors of an estimate against the truth.
@@ -198,23 +212,9 @@ pub struct PoseErrors {
 }
 
 impl HandEyeSolution {
-    /// Whether a linear step was rank deficient (the literal `xie-peng` with one rotation axis,
-    /// run with `allow_min_norm`): part of the answer is a minimum-norm guess.
-    pub fn rank_deficient(&self) -> bool {
-        self.conditions.iter().any(|c| c.rank_deficient)
-    }
-
-    /// Both transforms.
-    pub fn transforms(&self) -> HandEyeTransforms {
-        HandEyeTransforms {
-            base_from_cam: self.base_from_cam,
-            flange_from_target: self.flange_from_target,
-        }
-    }
-
     /// Errors of this estimate against `truth`.
     pub fn errors_against(&self, truth: &HandEyeTransforms) -> PoseErrors {
-        self.transforms().errors_against(truth)
+        self.transforms.errors_against(truth)
     }
 }
 
@@ -257,26 +257,45 @@ fn settled_pose(method: Method, pose: Pose, what: &str) -> Result<Pose> {
     ))
 }
 
+/// The solution of `method`, its transforms settled by [`settled_pose`].
 fn finished(
     method: Method,
-    base_from_cam: Pose,
-    flange_from_target: Pose,
-    conditions: Vec<StepCondition>,
-    observability: Option<Observability>,
+    transforms: HandEyeTransforms,
+    diagnostics: Diagnostics,
 ) -> Result<HandEyeSolution> {
     Ok(HandEyeSolution {
         method,
-        base_from_cam: settled_pose(method, base_from_cam, "base_from_cam")?,
-        flange_from_target: settled_pose(method, flange_from_target, "flange_from_target")?,
-        conditions,
-        observability,
-        sigma: None,
+        transforms: HandEyeTransforms {
+            base_from_cam: settled_pose(method, transforms.base_from_cam, "base_from_cam")?,
+            flange_from_target: settled_pose(
+                method,
+                transforms.flange_from_target,
+                "flange_from_target",
+            )?,
+        },
+        diagnostics,
     })
 }
 
 /// Calibrates with `method` from robot poses and board poses alone (AX=XB and AX=YB methods).
 /// The seed methods and `ml-refine` need board points: they return
 /// [`HandEyeError::MissingInput`] here (use [`calibrate`]).
+///
+/// # Example
+/// ```
+/// use handeye_solver::{Method, SolveOptions, calibrate_from_poses, reference::ReferenceSetup};
+///
+/// // Ten well-spread stations of the reference set-up, as exact robot and board poses.
+/// let setup = ReferenceSetup::spread(10);
+/// let pairs = setup.exact_pose_pairs();
+/// let solution = calibrate_from_poses(Method::TsaiLenz, &pairs, &SolveOptions::default())?;
+/// let err = solution.errors_against(&setup.truth);
+/// assert!(err.base_cam_rot_deg < 1e-9 && err.base_cam_trans_mm < 1e-6, "{err:?}");
+/// // The AX=XB methods report how well the motions determine the answer.
+/// let observability = solution.diagnostics.observability.expect("a pose method reports it");
+/// assert!(observability.rotation_axis_spread_deg > 40.0);
+/// # Ok::<(), handeye_solver::HandEyeError>(())
+/// ```
 pub fn calibrate_from_poses(
     method: Method,
     pairs: &[PosePair],
@@ -324,37 +343,34 @@ pub fn calibrate_from_poses(
             _ => unobservable,
         });
     }
-    let transforms = match method {
-        Method::Shah => methods::shah::shah(pairs)?,
-        Method::Li => methods::li::li(pairs)?,
-        Method::LiRefit => methods::li::li_refit(pairs)?,
-        _ => {
-            let base_from_cam = match method {
-                Method::TsaiLenz => methods::tsai_lenz::tsai_lenz(&motions, min_rotation)?,
-                Method::ShiuAhmad => methods::shiu_ahmad::shiu_ahmad(&motions, min_rotation)?,
-                Method::ParkMartin => methods::park_martin::park_martin(&motions)?,
-                Method::HoraudDornaika => methods::horaud_dornaika::horaud_dornaika(&motions)?,
-                Method::Daniilidis => methods::daniilidis::daniilidis(&motions)?,
-                Method::AndreffRefit => methods::andreff::andreff_refit(&motions)?,
-                _ => methods::andreff::andreff(&motions)?,
-            };
-            HandEyeTransforms {
-                base_from_cam,
-                flange_from_target: flange_from_target_given(pairs, &base_from_cam)?,
-            }
-        }
-    };
+    let transforms = methods::solve_from_poses(method, pairs, &motions, min_rotation)?;
     finished(
         method,
-        transforms.base_from_cam,
-        transforms.flange_from_target,
-        Vec::new(),
-        Some(observability),
+        transforms,
+        Diagnostics {
+            observability: Some(observability),
+            ..Diagnostics::default()
+        },
     )
 }
 
 /// Calibrates with `method` from stereo observations: triangulates the board points, fits board
 /// poses where the method needs them, and solves.
+///
+/// # Example
+/// ```
+/// use handeye_solver::{Method, SolveOptions, calibrate, reference::ReferenceSetup};
+///
+/// // The seed paper's 13 stations, observed by the reference rig without noise.
+/// let setup = ReferenceSetup::seed_protocol();
+/// let data = setup.observe_exact()?;
+/// let solution = calibrate(Method::MlRefine, &data, &SolveOptions::default())?;
+/// let err = solution.errors_against(&setup.truth);
+/// assert!(err.base_cam_rot_deg < 1e-9 && err.base_cam_trans_mm < 1e-6, "{err:?}");
+/// // ml-refine knows its own uncertainty (here from the residuals, which are zero).
+/// assert!(solution.diagnostics.sigma.is_some());
+/// # Ok::<(), handeye_solver::HandEyeError>(())
+/// ```
 pub fn calibrate(
     method: Method,
     data: &CalibrationData,
@@ -369,9 +385,15 @@ pub fn calibrate(
             } else {
                 xie_peng_ls
             };
-            let (base_from_cam, flange_from_target, conditions) =
-                solve(&stations, &protocol, &data.board, &options.seed)?;
-            finished(method, base_from_cam, flange_from_target, conditions, None)
+            let (transforms, conditions) = solve(&stations, &protocol, &data.board, &options.seed)?;
+            finished(
+                method,
+                transforms,
+                Diagnostics {
+                    conditions,
+                    ..Diagnostics::default()
+                },
+            )
         }
         Method::MlRefine => {
             let start = match options.refine_from {
@@ -396,21 +418,15 @@ pub fn calibrate(
                     start?
                 }
             };
-            let refined = ml_refine(
-                data,
-                &start.base_from_cam,
-                &start.flange_from_target,
-                &options.refine,
-            )?;
-            let mut solution = finished(
+            let refined = ml_refine(data, &start.transforms, &options.refine)?;
+            finished(
                 method,
-                refined.base_from_cam,
-                refined.flange_from_target,
-                start.conditions,
-                start.observability,
-            )?;
-            solution.sigma = Some(refined.sigma);
-            Ok(solution)
+                refined.transforms,
+                Diagnostics {
+                    sigma: Some(refined.sigma),
+                    ..start.diagnostics
+                },
+            )
         }
         _ => calibrate_from_poses(method, &data.pose_pairs()?, options),
     }

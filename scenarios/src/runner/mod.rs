@@ -22,14 +22,14 @@ pub use summary::{MethodSample, SAMPLE_TRIALS, TRIAL_CHUNK};
 
 use std::sync::Arc;
 
-use handeye_sim::arm::joint_error::JointErrorModel;
 use handeye_sim::arm::protocol::{SpreadOptions, StationCheck, Stations};
 use handeye_sim::arm::{Arm, Joints};
+use handeye_sim::noise::image::ImageNoise;
+use handeye_sim::noise::robot::JointErrorModel;
 use handeye_sim::render::arm_links;
-use handeye_sim::render::noise::ImageNoise;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
-use handeye_solver::refine::SolutionSigma;
+use handeye_solver::SolutionSigma;
 use handeye_solver::{HandEyeTransforms, Pose, StereoRig};
 
 use crate::calibrator::Calibrator;

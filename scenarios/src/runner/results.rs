@@ -1,6 +1,6 @@
 //! The results of a run: per trial and method, per method over trials, thresholds, Table 1.
 
-use handeye_solver::refine::SolutionSigma;
+use handeye_solver::SolutionSigma;
 use serde::Serialize;
 
 use crate::metric::{Metric, PerMetric};

@@ -3,12 +3,12 @@
 
 use std::time::Instant;
 
-use handeye_sim::arm::joint_error::{JointErrorModel, RobotStation};
 use handeye_sim::arm::protocol;
 use handeye_sim::arm::{Arm, Joints};
+use handeye_sim::noise::robot::{JointErrorModel, RobotStation};
 use handeye_sim::render::{LinkBox, arm_links};
-use handeye_solver::data::{ObservedPoint, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, Method, SolveOptions, calibrate};
+use handeye_solver::{ObservedPoint, StationObservation};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -268,7 +268,7 @@ impl Experiment {
                             options.seed.allow_min_norm = true;
                         }
                         calibrate(m, data, &options)
-                            .map(|s| (s.transforms(), s.rank_deficient()))
+                            .map(|s| (s.transforms, s.diagnostics.rank_deficient()))
                             .map_err(|e| e.to_string())
                     }
                     MethodId::External(k) => {

@@ -6,7 +6,6 @@
 
 pub mod error;
 pub mod ik;
-pub mod joint_error;
 pub mod kinematics;
 pub mod presets;
 pub mod protocol;

@@ -2,7 +2,7 @@
 //! form, and well-spread random stations for the AX=XB baselines.
 
 use handeye_solver::Pose;
-use handeye_solver::data::SeedProtocol;
+use handeye_solver::SeedProtocol;
 use handeye_solver::reference::seed_stations;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use rand::Rng;

@@ -251,12 +251,12 @@ pub fn settle(arm: &Arm, commanded: &Joints, dynamics: &Dynamics) -> Result<Join
 /// A station whose real joints then settle under gravity: the true joints become the settled
 /// ones, and the true flange pose follows from the real arm's kinematics (f64).
 pub fn settle_station(
-    station: &crate::arm::joint_error::RobotStation,
+    station: &crate::noise::robot::RobotStation,
     real: &Arm,
     dynamics: &Dynamics,
-) -> Result<crate::arm::joint_error::RobotStation, SettlingError> {
+) -> Result<crate::noise::robot::RobotStation, SettlingError> {
     let settled = settle(real, &station.true_joints, dynamics)?;
-    Ok(crate::arm::joint_error::RobotStation {
+    Ok(crate::noise::robot::RobotStation {
         true_joints: settled,
         true_base_from_flange: real.forward(&settled),
         ..*station

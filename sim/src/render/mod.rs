@@ -1,12 +1,11 @@
 //! Offscreen wgpu rendering of the stereo rig's view: the dot board on the flange, the arm's
-//! links as shaded boxes that can occlude it, and a background; image noise applied per image;
-//! and the exact ground truth of every board point.
+//! links as shaded boxes that can occlude it, and a background (radiance; the sensor is
+//! [`crate::noise::image`]); and the exact ground truth of every board point.
 
 #[cfg(feature = "render")]
 mod gpu;
 #[cfg(not(feature = "render"))]
 mod no_gpu;
-pub mod noise;
 pub mod pattern;
 pub mod truth;
 

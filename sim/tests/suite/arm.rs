@@ -4,8 +4,8 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use handeye_sim::arm::ik::IkOptions;
-use handeye_sim::arm::joint_error::{DhSigma, JointErrorModel};
 use handeye_sim::arm::{Arm, ArmError, DhConvention, DhLink, Joints, presets, protocol};
+use handeye_sim::noise::robot::{DhSigma, JointErrorModel};
 use handeye_solver::Pose;
 use handeye_solver::reference::ReferenceSetup;
 use nalgebra::{Matrix3, Translation3, UnitQuaternion, Vector3};
@@ -271,21 +271,20 @@ fn seed_protocol_is_reachable_for_the_default_preset() {
     )
     .unwrap();
     let spread_of = |s: &protocol::Stations| {
-        let pairs = handeye_solver::data::PosePair {
+        let pairs = handeye_solver::PosePair {
             base_from_flange: Pose::identity(),
             cam_from_target: Pose::identity(),
         };
         let pairs: Vec<_> = s
             .base_from_flange
             .iter()
-            .map(|p| handeye_solver::data::PosePair {
+            .map(|p| handeye_solver::PosePair {
                 base_from_flange: *p,
                 ..pairs
             })
             .collect();
-        let motions =
-            handeye_solver::motion::eye_to_hand_motions(&pairs, handeye_solver::PairPolicy::All);
-        handeye_solver::observability::Observability::of(&motions, 0.01).rotation_axis_spread_deg
+        handeye_solver::Observability::of_pose_pairs(&pairs, handeye_solver::PairPolicy::All, 0.01)
+            .rotation_axis_spread_deg
     };
     assert!(spread_of(&spread) > 15.0, "{}", spread_of(&spread));
     assert!(spread_of(&narrow) < 5.0, "{}", spread_of(&narrow));
@@ -372,7 +371,7 @@ fn stations_are_bit_identical_across_thread_counts() {
             length_m: 1e-4,
             angle_rad: 1e-4,
         },
-        reported_pose_sigma: Some(handeye_solver::refine::PoseSigma {
+        reported_pose_sigma: Some(handeye_solver::PoseSigma {
             rotation_rad: 1e-4,
             translation_m: 1e-4,
         }),
@@ -395,7 +394,7 @@ fn stations_are_bit_identical_across_thread_counts() {
                 .collect::<Vec<_>>()
         })
     };
-    let hash = |stations: &[handeye_sim::arm::joint_error::RobotStation]| {
+    let hash = |stations: &[handeye_sim::noise::robot::RobotStation]| {
         let mut h = std::collections::hash_map::DefaultHasher::new();
         for s in stations {
             for p in [s.true_base_from_flange, s.reported_base_from_flange] {

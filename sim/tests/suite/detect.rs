@@ -3,7 +3,7 @@
 //! under image noise, the chi-square of triangulated points, and garbage images.
 
 use handeye_sim::arm::{Arm, Joints, ik::IkOptions, presets};
-use handeye_sim::render::noise::{BitDepth, Blur, Gray16, ImageNoise};
+use handeye_sim::noise::image::{BitDepth, Blur, Gray16, ImageNoise};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::{PointTruth, board_truth};
 use handeye_sim::render::{LinkBox, Renderer, Scene, StereoFrame, arm_links};

@@ -133,7 +133,7 @@ fn collisions_are_found_and_named() {
 /// Settling a station moves the truth by the gravity sag and leaves the report alone.
 #[test]
 fn settled_stations_carry_the_gravity_sag() {
-    use handeye_sim::arm::joint_error::JointErrorModel;
+    use handeye_sim::noise::robot::JointErrorModel;
     use handeye_sim::physics::settling::settle_station;
     use rand::SeedableRng;
     let arm = presets::kr6_r900();
@@ -164,7 +164,7 @@ fn settled_stations_carry_the_gravity_sag() {
 /// Settled stations are bit-identical for the same seed on 1 and 2 threads.
 #[test]
 fn settled_stations_are_bit_identical_across_thread_counts() {
-    use handeye_sim::arm::joint_error::JointErrorModel;
+    use handeye_sim::noise::robot::JointErrorModel;
     use handeye_sim::physics::settling::settle_station;
     use rand::{Rng, SeedableRng};
     use rayon::prelude::*;

@@ -1,6 +1,6 @@
 //! The wgpu renderer against analytic references; image noise statistics; ground truth.
 
-use handeye_sim::render::noise::{BitDepth, Blur, ImageNoise};
+use handeye_sim::noise::image::{BitDepth, Blur, ImageNoise};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene};
@@ -160,7 +160,7 @@ fn flat(value: f32, w: u32, h: u32) -> RadianceImage {
     }
 }
 
-fn stats(img: &handeye_sim::render::noise::Gray16) -> (f64, f64) {
+fn stats(img: &handeye_sim::noise::image::Gray16) -> (f64, f64) {
     let v: Vec<f64> = img.pixels().map(|p| f64::from(p[0])).collect();
     let mean = v.iter().sum::<f64>() / v.len() as f64;
     let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64;

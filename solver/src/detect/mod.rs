@@ -8,13 +8,13 @@
 //! `cols` (an L in the corner at the most negative board x and y) that fix the board's orientation.
 //!
 //! # Method
-//! 1. **Candidates** ([`blobs`]): a local threshold halfway between the dark and light levels of
+//! 1. **Candidates** (`blobs`): a local threshold halfway between the dark and light levels of
 //!    each 16 px tile's neighbourhood, run-length connected components, and a shape test (filled,
 //!    convex, elliptical, away from the image border).
 //! 2. **Sub-pixel centre**: the centroid of `B - I` over an elliptical window around the dot, with
 //!    `B` a plane fitted to the plate around it; a window whose surround is not clean plate (an
 //!    occluding link, the plate's edge, a neighbour) rejects the dot rather than biasing it.
-//! 3. **Identification** ([`identify`]): the three markers by size and their L's handedness
+//! 3. **Identification** (`identify`): the three markers by size and their L's handedness
 //!    (fixed, because only the board's front face is ever seen), then growth over grid neighbours
 //!    with a homography refitted after every ring; a dot is accepted only when it lies within a
 //!    fraction of the local pitch of its predicted position and its size matches the predicted

@@ -1,9 +1,10 @@
 //! The classic closed-form hand-eye methods.
 //!
 //! AX=XB methods ([`tsai_lenz`], [`shiu_ahmad`], [`park_martin`], [`horaud_dornaika`],
-//! [`daniilidis`], [`andreff`]) take eye-to-hand motions (see [`crate::motion`]) and return
-//! `X = base_from_cam`. AX=YB methods ([`shah`], [`li`]) take the absolute pose pairs and return
-//! both unknowns as [`HandEyeTransforms`](crate::HandEyeTransforms).
+//! [`daniilidis`], [`andreff`]) solve eye-to-hand motions (see [`crate::motion`]) for
+//! `X = base_from_cam`; AX=YB methods ([`shah`], [`li`]) solve the absolute pose pairs for both
+//! unknowns. [`solve_from_poses`] runs any of them and returns both unknowns as
+//! [`HandEyeTransforms`].
 //!
 //! Every method that OpenCV 5.1 implements (`calibrateHandEye`: Tsai, Park, Horaud, Andreff,
 //! Daniilidis; `calibrateRobotWorldHandEye`: Shah, Li) is OpenCV's algorithm under its usual
@@ -13,19 +14,54 @@
 //! OpenCV's answer is not sound and what handeye does there instead. Variants that differ from
 //! OpenCV on ordinary data have names of their own (`andreff-refit`, `li-refit`).
 
-pub mod andreff;
-pub mod daniilidis;
-pub mod horaud_dornaika;
-pub mod li;
-pub mod park_martin;
-pub mod shah;
-pub mod shiu_ahmad;
-pub mod tsai_lenz;
+pub(crate) mod andreff;
+mod daniilidis;
+mod horaud_dornaika;
+mod li;
+mod park_martin;
+mod shah;
+mod shiu_ahmad;
+mod tsai_lenz;
 
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, SymmetricEigen, UnitQuaternion, Vector4};
 
 use crate::geometry::nearest_rotation;
-use crate::{HandEyeError, Result};
+use crate::motion::{Motion, flange_from_target_given};
+use crate::{HandEyeError, HandEyeTransforms, Method, PosePair, Result};
+
+/// Solves `pairs` with the pose-only `method` (not a seed method, not `ml-refine`): the AX=YB
+/// methods on the pairs themselves, the AX=XB methods on `motions` (formed from `pairs`), their
+/// board mounting then fitted to `X` by [`flange_from_target_given`]. `min_rotation_rad` is the
+/// rotation below which Tsai-Lenz and Shiu-Ahmad treat a motion as a translation.
+pub(crate) fn solve_from_poses(
+    method: Method,
+    pairs: &[PosePair],
+    motions: &[Motion],
+    min_rotation_rad: f64,
+) -> Result<HandEyeTransforms> {
+    let base_from_cam = match method {
+        Method::Shah => return shah::shah(pairs),
+        Method::Li => return li::li(pairs),
+        Method::LiRefit => return li::li_refit(pairs),
+        Method::TsaiLenz => tsai_lenz::tsai_lenz(motions, min_rotation_rad)?,
+        Method::ShiuAhmad => shiu_ahmad::shiu_ahmad(motions, min_rotation_rad)?,
+        Method::ParkMartin => park_martin::park_martin(motions)?,
+        Method::HoraudDornaika => horaud_dornaika::horaud_dornaika(motions)?,
+        Method::Daniilidis => daniilidis::daniilidis(motions)?,
+        Method::Andreff => andreff::andreff(motions)?,
+        Method::AndreffRefit => andreff::andreff_refit(motions)?,
+        Method::XiePeng | Method::XiePengLs | Method::MlRefine => {
+            return Err(HandEyeError::MissingInput {
+                method: method.name(),
+                needs: "the triangulated board points of every station (use calibrate)",
+            });
+        }
+    };
+    Ok(HandEyeTransforms {
+        base_from_cam,
+        flange_from_target: flange_from_target_given(pairs, &base_from_cam)?,
+    })
+}
 
 /// A unit quaternion as (w, x, y, z) with w >= 0, so that paired rotations of equal angle get
 /// equal scalar parts.

@@ -1,8 +1,8 @@
 //! Shared generators: random ground truths and station sets, pixel noise, fixture loading.
 
-use handeye_solver::data::SeedProtocol;
-use handeye_solver::data::exact_observations;
+use handeye_solver::SeedProtocol;
 use handeye_solver::reference::ReferenceSetup;
+use handeye_solver::reference::exact_observations;
 use handeye_solver::{
     Board, CalibrationData, HandEyeSolution, HandEyeTransforms, Pose, PosePair, StereoRig,
 };

@@ -1,7 +1,7 @@
 //! Degenerate motion sets and bad input: typed errors, never NaN, identity or a reflection; the
 //! rotation still comes back where it is observable.
 
-use handeye_solver::data::SeedProtocol;
+use handeye_solver::SeedProtocol;
 use handeye_solver::{
     HandEyeError, HandEyeTransforms, Method, Pose, SolveOptions, calibrate, calibrate_from_poses,
 };
@@ -197,11 +197,10 @@ fn protocol_violation_names_the_station() {
 
 #[test]
 fn observability_descriptors_tell_good_from_degenerate() {
-    use handeye_solver::motion::{PairPolicy, eye_to_hand_motions};
-    use handeye_solver::observability::Observability;
+    use handeye_solver::{Observability, PairPolicy};
     let (truth, home) = random_setup(&mut rng(14));
     let good = exact_pairs(&truth, &random_stations(&mut rng(15), &home, 10));
-    let o = Observability::of(&eye_to_hand_motions(&good, PairPolicy::All), 0.01);
+    let o = Observability::of_pose_pairs(&good, PairPolicy::All, 0.01);
     assert!(
         o.rotation_axis_spread_deg > 30.0 && o.translation_condition > 0.1,
         "{o:?}"
@@ -211,7 +210,7 @@ fn observability_descriptors_tell_good_from_degenerate() {
         .map(|a| home * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), a.to_radians()))
         .collect();
     let bad = exact_pairs(&truth, &one_axis);
-    let o = Observability::of(&eye_to_hand_motions(&bad, PairPolicy::All), 0.01);
+    let o = Observability::of_pose_pairs(&bad, PairPolicy::All, 0.01);
     assert!(
         o.rotation_axis_spread_deg < 1e-3 && o.translation_condition < 1e-6,
         "{o:?}"
@@ -299,7 +298,7 @@ fn assert_typed(
     match result {
         Ok(s) => panic!(
             "{case}: {method} returned a solution ({:?}) for a degenerate set",
-            s.base_from_cam
+            s.transforms.base_from_cam
         ),
         Err(
             HandEyeError::Degenerate { .. }

@@ -77,16 +77,13 @@ proptest! {
                 * p
                 * nalgebra::UnitQuaternion::from_scaled_axis(random_unit(r) * 0.02)
         };
-        let start_cam = nudge(&truth.base_from_cam, &mut r);
-        let start_mount = nudge(&truth.flange_from_target, &mut r);
-        let refined = handeye_solver::refine::ml_refine(
-            &data, &start_cam, &start_mount, &Default::default(),
-        ).map_err(|e| TestCaseError::fail(e.to_string()))?;
-        let solution = handeye_solver::HandEyeTransforms {
-            base_from_cam: refined.base_from_cam,
-            flange_from_target: refined.flange_from_target,
+        let start = handeye_solver::HandEyeTransforms {
+            base_from_cam: nudge(&truth.base_from_cam, &mut r),
+            flange_from_target: nudge(&truth.flange_from_target, &mut r),
         };
-        let e = solution.errors_against(&truth);
+        let refined = handeye_solver::ml_refine(&data, &start, &Default::default())
+            .map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let e = refined.transforms.errors_against(&truth);
         prop_assert!(e.base_cam_rot_deg.to_radians() < TOL_RAD && e.base_cam_trans_mm * 1e-3 < TOL_M, "{e:?}");
         prop_assert!(refined.rms_px < 1e-8, "rms {}", refined.rms_px);
     }
@@ -114,7 +111,11 @@ fn literal_xie_peng_is_rank_deficient_with_one_rotation() {
     let mut options = SolveOptions::default();
     options.seed.allow_min_norm = true;
     let solution = calibrate(Method::XiePeng, &data, &options).unwrap();
-    assert!(solution.rank_deficient(), "{:?}", solution.conditions);
+    assert!(
+        solution.diagnostics.rank_deficient(),
+        "{:?}",
+        solution.diagnostics.conditions
+    );
     let e = solution.errors_against(&setup.truth);
     assert!(e.base_cam_rot_deg < 1e-9, "rotation is observable: {e:?}");
     assert!(
@@ -134,11 +135,12 @@ fn corrected_seed_method_is_exact_on_the_reference_protocol() {
     assert!(e.iter().all(|v| *v < 1e-9), "{e:?}");
     assert!(
         solution
+            .diagnostics
             .conditions
             .iter()
             .all(|c| c.relative_min_singular_value > 1e-3)
     );
-    assert!(!solution.rank_deficient());
+    assert!(!solution.diagnostics.rank_deficient());
 }
 
 /// Station roles can be inferred from the robot poses.
@@ -162,8 +164,7 @@ fn method_names_round_trip() {
 /// rig, so benches and demos can rely on it.
 #[test]
 fn spread_stations_are_visible_and_well_spread() {
-    use handeye_solver::motion::{PairPolicy, eye_to_hand_motions};
-    use handeye_solver::observability::Observability;
+    use handeye_solver::{Observability, PairPolicy};
     for n in [5, 20, 100] {
         let setup = handeye_solver::reference::ReferenceSetup::spread(n);
         let data = setup.observe_exact().unwrap();
@@ -172,10 +173,7 @@ fn spread_stations_are_visible_and_well_spread() {
             data.stations.iter().all(|s| s.points.len() == 88),
             "board leaves the view at n={n}"
         );
-        let o = Observability::of(
-            &eye_to_hand_motions(&setup.exact_pose_pairs(), PairPolicy::All),
-            0.01,
-        );
+        let o = Observability::of_pose_pairs(&setup.exact_pose_pairs(), PairPolicy::All, 0.01);
         assert!(o.rotation_axis_spread_deg > 40.0, "{o:?}");
         let s = calibrate(Method::MlRefine, &data, &SolveOptions::default()).unwrap();
         assert!(errors_si(&s, &setup.truth).iter().all(|e| *e < 1e-9));

@@ -1,6 +1,6 @@
 //! Cross-checks against OpenCV 5.1 on the three eye-to-hand fixture sets (fixtures/opencv).
 
-use handeye_solver::geometry::pose_from_matrix;
+use handeye_solver::pose_from_matrix;
 use handeye_solver::{
     HandEyeTransforms, Method, Pose, PosePair, SolveOptions, calibrate_from_poses,
 };
@@ -76,8 +76,8 @@ fn noise_free_set_matches_opencv_within_1e_9() {
         let ours = calibrate_from_poses(method, &pairs, &SolveOptions::default()).unwrap();
         let theirs = &reference.opencv[cv];
         for (key, pose) in [
-            ("T_base_cam", ours.base_from_cam),
-            ("T_ee_target", ours.flange_from_target),
+            ("T_base_cam", ours.transforms.base_from_cam),
+            ("T_ee_target", ours.transforms.flange_from_target),
         ] {
             let diff = (pose.to_homogeneous() - matrix(&theirs[key])).amax();
             assert!(
@@ -126,8 +126,8 @@ fn every_method_equals_its_reference_on_noisy_data() {
             return false;
         }
         for (key, pose) in [
-            ("T_base_cam", ours.base_from_cam),
-            ("T_ee_target", ours.flange_from_target),
+            ("T_base_cam", ours.transforms.base_from_cam),
+            ("T_ee_target", ours.transforms.flange_from_target),
         ] {
             if let Some(m) = theirs
                 .get(key)
@@ -215,7 +215,7 @@ fn every_method_equals_its_reference_on_noisy_data() {
 /// and every method's `T_base_cam` errors stay within 2x of its errors on the clean data.
 #[test]
 fn robust_calibration_rejects_planted_outliers() {
-    use handeye_solver::robust::{RobustOptions, calibrate_robust};
+    use handeye_solver::{RobustOptions, calibrate_robust};
     use nalgebra::Vector3;
     let stem = "e2h_n20_s1002";
     let clean = read_pairs(stem);
@@ -372,8 +372,9 @@ fn diagnose_names_each_planted_mistake() {
         assert!(cured_diagnosis.consistent(), "{name}: {cured_diagnosis:?}");
         let s = calibrate_from_poses(Method::ParkMartin, &cured, &SolveOptions::default())
             .expect("the cured set solves");
-        let error =
-            (s.base_from_cam.translation.vector - truth.base_from_cam.translation.vector).norm();
+        let error = (s.transforms.base_from_cam.translation.vector
+            - truth.base_from_cam.translation.vector)
+            .norm();
         assert!(error < 1e-9, "{name}: {error:e}");
     }
 }

@@ -114,6 +114,7 @@ fn ml_refine_reports_its_uncertainty() {
     options.refine.pixel_sigma_px = Some(0.3);
     let sigma = calibrate(Method::MlRefine, &data, &options)
         .unwrap()
+        .diagnostics
         .sigma
         .unwrap();
     let bound = setup.cramer_rao_bound(0.3, None).unwrap().sigma;
@@ -125,6 +126,7 @@ fn ml_refine_reports_its_uncertainty() {
     // Without a given sigma it is estimated from the residuals, within sampling error.
     let estimated = calibrate(Method::MlRefine, &data, &SolveOptions::default())
         .unwrap()
+        .diagnostics
         .sigma
         .unwrap();
     let r = estimated.base_cam_trans_mm / bound.base_cam_trans_mm;
@@ -139,7 +141,7 @@ fn ml_refine_reports_its_uncertainty() {
 /// better than ignoring it.
 #[test]
 fn whitened_ml_refine_reaches_the_bound_with_robot_noise() {
-    use handeye_solver::refine::PoseSigma;
+    use handeye_solver::PoseSigma;
     use nalgebra::{Translation3, UnitQuaternion, Vector3};
     let setup = reference();
     let exact = setup.observe_exact().unwrap();

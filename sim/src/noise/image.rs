@@ -1,11 +1,11 @@
-//! Image noise, applied per image with its own random stream, in the order light takes:
+//! The image sensor: noise applied to a rendered radiance image with its own random stream, in the order light takes:
 //! optical blur, exposure, vignetting and contrast, photon shot noise, read noise, quantisation.
 
 use image::{ImageBuffer, Luma};
 use rand::Rng;
 use rand_distr::{Distribution, Normal, Poisson};
 
-use super::RadianceImage;
+use crate::render::RadianceImage;
 
 /// A point spread function.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -8,12 +8,12 @@
 //! absolute accuracy.
 
 use handeye_solver::Pose;
-use handeye_solver::refine::PoseSigma;
+use handeye_solver::PoseSigma;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 
-use super::{Arm, Joints};
+use crate::arm::{Arm, Joints};
 
 /// 1-sigma errors of the DH parameters of the real arm against the nominal model.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

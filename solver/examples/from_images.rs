@@ -1,0 +1,75 @@
+//! Calibration from your own stereo images: a folder with `K_left.png` and `K_right.png` per
+//! station K (rectified, the board a dot grid of the reference layout), `robot.csv` (a `frame`
+//! column with K and the flange poses as `base_ee_meas_{px,py,pz,qw,qx,qy,qz}`, metres and a
+//! (w, x, y, z) quaternion) and `rig.json` (the rectified rig); optionally `truth.json`
+//! (`X_matrix` = `flange_from_target`, `Y_matrix` = `base_from_cam`). `handeye render --stations
+//! 16 --out DIR` writes such a folder from the simulator.
+//!
+//! ```text
+//! cargo run -p handeye-solver --features png --example from_images -- DIR
+//! ```
+//!
+//! It detects the board in every pair, triangulates it, and calibrates with the corrected seed
+//! method, Tsai-Lenz and the maximum-likelihood refinement; with a truth file, it checks that
+//! `ml-refine` is within 0.01 deg and 0.05 mm.
+
+mod common;
+
+use std::path::PathBuf;
+
+use handeye_solver::detect::io::{read_png, read_rig};
+use handeye_solver::detect::{DetectorOptions, DotGrid, detect_stereo};
+use handeye_solver::{CalibrationData, Method, SolveOptions, calibrate};
+
+fn main() -> Result<(), common::Error> {
+    let dir: PathBuf = std::env::args_os()
+        .nth(1)
+        .map(PathBuf::from)
+        .ok_or("usage: from_images DIR (see the example's docs for the layout)")?;
+    let rig = read_rig(&dir.join("rig.json"))?;
+    let grid = DotGrid::reference();
+    let mut stations = Vec::new();
+    for (frame, base_from_flange) in
+        common::read_poses(&dir.join("robot.csv"), "frame", "base_ee_meas")?
+    {
+        let [left, right] = ["left", "right"].map(|side| dir.join(format!("{frame}_{side}.png")));
+        match detect_stereo(
+            &rig,
+            &read_png(&left)?,
+            &read_png(&right)?,
+            &grid,
+            &DetectorOptions::default(),
+        ) {
+            Ok(found) => stations.push(found.observation(base_from_flange)),
+            Err(e) => println!("frame {frame}: no board measured ({e}); skipped"),
+        }
+    }
+    let data = CalibrationData {
+        rig,
+        board: grid.model(),
+        stations,
+        protocol: None,
+    };
+    let truth_file = dir.join("truth.json");
+    let truth = truth_file
+        .exists()
+        .then(|| common::read_truth(&truth_file))
+        .transpose()?;
+    println!(
+        "{}: the board measured in {} stations",
+        dir.display(),
+        data.stations.len()
+    );
+    let options = SolveOptions::default();
+    for method in [Method::XiePengLs, Method::TsaiLenz, Method::MlRefine] {
+        let solution = calibrate(method, &data, &options)?;
+        common::print_solution(&solution, truth.as_ref());
+        if let (Method::MlRefine, Some(truth)) = (method, &truth) {
+            let e = solution.errors_against(truth);
+            if e.base_cam_rot_deg > 0.01 || e.base_cam_trans_mm > 0.05 {
+                return Err(format!("ml-refine is off: {e:?}").into());
+            }
+        }
+    }
+    Ok(())
+}
