@@ -1,12 +1,15 @@
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
 //! Renderer speed: one 1280x960 stereo pair of the reference station (board, arm links,
-//! background), rendered on the default adapter and read back into memory.
+//! background), rendered on the default adapter and read back into memory; the same pair with
+//! the demo's sensor (0.7 px blur, 6 DN read noise, 8 bit) applied to both images; and the
+//! sensor alone on one image.
 
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use handeye_sim::arm::ik::IkOptions;
 use handeye_sim::arm::presets;
+use handeye_sim::noise::image::{Blur, ImageNoise, NoiseKey, SensorScratch};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::{Renderer, Scene, arm_links};
 use handeye_solver::reference::ReferenceSetup;
@@ -36,6 +39,32 @@ fn stereo_pair(c: &mut Criterion) {
     group.throughput(Throughput::Elements(1));
     group.bench_function("stereo-pair-1280x960", |b| {
         b.iter(|| renderer.render(&scene).expect("render"))
+    });
+    let noise = ImageNoise {
+        blur: Some(Blur::Gaussian { sigma_px: 0.7 }),
+        read_noise_dn: 6.0,
+        ..ImageNoise::default()
+    };
+    let mut frame = renderer.render(&scene).expect("render");
+    let mut scratch = SensorScratch::default();
+    let (mut left, mut right) = (Vec::new(), Vec::new());
+    group.bench_function("stereo-pair-1280x960-blur-read-noise", |b| {
+        b.iter(|| {
+            renderer.render_into(&scene, &mut frame).expect("render");
+            noise
+                .apply_into(&frame.left, NoiseKey::new(1, 0), &mut scratch, &mut left)
+                .expect("valid noise");
+            noise
+                .apply_into(&frame.right, NoiseKey::new(1, 1), &mut scratch, &mut right)
+                .expect("valid noise");
+        })
+    });
+    group.bench_function("sensor-1280x960-blur-read-noise", |b| {
+        b.iter(|| {
+            noise
+                .apply_into(&frame.left, NoiseKey::new(1, 0), &mut scratch, &mut left)
+                .expect("valid noise")
+        })
     });
     group.finish();
 }

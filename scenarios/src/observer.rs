@@ -4,17 +4,19 @@
 
 use std::sync::Mutex;
 
-use handeye_sim::noise::image::{BitDepth, Blur, Gray16, ImageNoise};
+use handeye_sim::noise::image::{
+    BitDepth, Blur, Gray16, ImageNoise, NoiseKey, NoiseSettingError, SensorScratch,
+};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
-use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, StereoFrame};
+use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene, StereoFrame};
 use handeye_solver::ObservedPoint;
 use handeye_solver::detect::{
     DetectError, DetectorOptions, GrayImage, StereoDetection, detect_stereo,
 };
 use handeye_solver::{Pose, StereoPixel, StereoRig};
 use nalgebra::Point2;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 
 use crate::scenario::ImageNoiseSection;
 
@@ -209,6 +211,19 @@ pub fn analytic(exact: &[ObservedPoint], sigma_px: f64, rng: &mut impl Rng) -> S
     }
 }
 
+/// The scene of `view`: the board, the links and the background.
+fn scene<'a>(rig: &'a StereoRig, board: &'a DotBoard, view: &View<'a>) -> Scene<'a> {
+    Scene {
+        rig,
+        pattern: board,
+        cam_from_target: view.cam_from_target,
+        cam_from_base: view.cam_from_base,
+        links: view.links,
+        background: BACKGROUND_RADIANCE,
+        link_albedo: LINK_ALBEDO,
+    }
+}
+
 /// Renders both images of `view` (radiance, no sensor noise).
 pub fn render_frame(
     renderers: &RendererPool,
@@ -216,17 +231,28 @@ pub fn render_frame(
     board: &DotBoard,
     view: &View<'_>,
 ) -> Result<StereoFrame, RenderError> {
-    renderers.with(|renderer| {
-        renderer.render(&Scene {
-            rig,
-            pattern: board,
-            cam_from_target: view.cam_from_target,
-            cam_from_base: view.cam_from_base,
-            links: view.links,
-            background: BACKGROUND_RADIANCE,
-            link_albedo: LINK_ALBEDO,
-        })
-    })?
+    renderers.with(|renderer| renderer.render(&scene(rig, board, view)))?
+}
+
+/// A worker thread's memory for rendered stations, reused from station to station: the
+/// radiance frame, the sensor's scratch and both images' samples.
+struct Sensor {
+    frame: StereoFrame,
+    scratch: SensorScratch,
+    left: Vec<u16>,
+    right: Vec<u16>,
+}
+
+thread_local! {
+    static SENSOR: std::cell::RefCell<Sensor> = std::cell::RefCell::new(Sensor {
+        frame: StereoFrame {
+            left: RadianceImage { width: 0, height: 0, data: Vec::new() },
+            right: RadianceImage { width: 0, height: 0, data: Vec::new() },
+        },
+        scratch: SensorScratch::default(),
+        left: Vec::new(),
+        right: Vec::new(),
+    });
 }
 
 /// Detects `board` in a rendered pair whose samples run up to `full_scale` DN.
@@ -254,7 +280,7 @@ pub fn detect_pair(
     )
 }
 
-/// Renders `view`, applies `noise` (one stream per image from `rng`) and detects the board;
+/// Renders `view`, applies `noise` (one key per image drawn from `rng`) and detects the board;
 /// the pixel errors are against `exact`, the view's noise-free observation.
 #[allow(clippy::too_many_arguments)] // the view, its truth, the sensor and the streams
 pub fn rendered(
@@ -267,18 +293,32 @@ pub fn rendered(
     station: usize,
     rng: &mut impl Rng,
 ) -> Result<Seen, ObserveError> {
-    let frame = render_frame(renderers, rig, board, view)?;
-    let mut sensor = |image| {
-        // A fast generator per image, seeded from the trial's image stream: a million
-        // Gaussian samples per image from ChaCha would cost more than rendering.
-        let mut fast = rand::rngs::SmallRng::from_rng(&mut *rng);
-        noise
-            .apply(image, &mut fast)
-            .map_err(|e| RenderError::InvalidScene(e.to_string()))
-    };
-    let (left, right) = (sensor(&frame.left)?, sensor(&frame.right)?);
-    let found = detect_pair(rig, board, &left, &right, noise.bit_depth.full_scale())
-        .map_err(|source| ObserveError::Detect { station, source })?;
+    let full_scale = noise.bit_depth.full_scale();
+    let found = SENSOR.with_borrow_mut(|sensor| {
+        let Sensor {
+            frame,
+            scratch,
+            left,
+            right,
+        } = sensor;
+        renderers.with(|renderer| renderer.render_into(&scene(rig, board, view), frame))??;
+        let invalid = |e: NoiseSettingError| RenderError::InvalidScene(e.to_string());
+        // One key per image, drawn from the trial's image stream.
+        for (image, samples) in [(&frame.left, &mut *left), (&frame.right, &mut *right)] {
+            noise
+                .apply_into(image, NoiseKey::draw(rng), scratch, samples)
+                .map_err(invalid)?;
+        }
+        let (w, h) = (frame.left.width, frame.left.height);
+        let as_image = |samples: &mut Vec<u16>| {
+            Gray16::from_raw(w, h, std::mem::take(samples))
+                .ok_or_else(|| RenderError::Readback("the samples do not fill the image".into()))
+        };
+        let (left_image, right_image) = (as_image(left)?, as_image(right)?);
+        let found = detect_pair(rig, board, &left_image, &right_image, full_scale);
+        (*left, *right) = (left_image.into_raw(), right_image.into_raw());
+        found.map_err(|source| ObserveError::Detect { station, source })
+    })?;
     let mut pixel_errors = Vec::new();
     for dot in &found.dots {
         if let Ok(k) = exact.binary_search_by_key(&dot.id, |e| e.id) {

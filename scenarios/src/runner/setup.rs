@@ -7,7 +7,7 @@ use std::sync::Arc;
 use handeye_sim::arm::ik::IkOptions;
 use handeye_sim::arm::protocol::{self, SpreadOptions, StationCheck};
 use handeye_sim::arm::{Joints, presets};
-use handeye_sim::noise::image::ImageNoise;
+use handeye_sim::noise::image::{ImageNoise, NoiseKey};
 use handeye_sim::noise::robot::{DhSigma, JointErrorModel};
 use handeye_sim::render::arm_links;
 use handeye_sim::render::pattern::DotBoard;
@@ -17,8 +17,6 @@ use handeye_solver::cramer_rao_bound;
 use handeye_solver::detect::DotGrid;
 use handeye_solver::{HandEyeTransforms, Method, Pose, StereoRig};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 
 use crate::calibrator::Calibrator;
 use crate::external::ExternalMethod;
@@ -370,12 +368,9 @@ impl Experiment {
             links: &links,
         };
         let frame = observer::render_frame(&renderers, &self.rig, &self.board, &view)?;
-        let mut left_rng = ChaCha8Rng::seed_from_u64(seed);
-        left_rng.set_stream(2 * index as u64);
-        let mut right_rng = ChaCha8Rng::seed_from_u64(seed);
-        right_rng.set_stream(2 * index as u64 + 1);
-        let left = noise.apply(&frame.left, &mut left_rng)?;
-        let right = noise.apply(&frame.right, &mut right_rng)?;
+        let key = |camera: u64| NoiseKey::new(seed, 2 * index as u64 + camera);
+        let left = noise.apply_keyed(&frame.left, key(0))?;
+        let right = noise.apply_keyed(&frame.right, key(1))?;
         Ok(RenderedStation {
             left,
             right,

@@ -1,9 +1,14 @@
-//! The image sensor: noise applied to a rendered radiance image with its own random stream, in the order light takes:
+//! The image sensor: noise applied to a rendered radiance image, in the order light takes:
 //! optical blur, exposure, vignetting and contrast, photon shot noise, read noise, quantisation.
+//!
+//! The random draws are counter based: pixel (x, y) of an image takes its four uniforms from
+//! the `pcg4d` hash (Jarzynski & Olano 2020, "Hash Functions for GPU Rendering") of
+//! `(x, y, key)`, with one [`NoiseKey`] per image. An image's noise therefore depends on its key
+//! alone, never on the order in which pixels, rows or images are computed, nor on the thread
+//! that computes them; and the same arithmetic runs in a shader. Everything is single precision.
 
 use image::{ImageBuffer, Luma};
 use rand::Rng;
-use rand_distr::{Distribution, Normal, Poisson};
 
 use crate::render::RadianceImage;
 
@@ -91,7 +96,122 @@ pub struct NoiseSettingError {
     pub reason: String,
 }
 
-fn kernel(blur: &Blur) -> Vec<Vec<f64>> {
+/// The key of one image's noise (see the module docs): two 32-bit words, mixed from a seed and
+/// a stream number by SplitMix64.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct NoiseKey(pub [u32; 2]);
+
+impl NoiseKey {
+    /// The key of image `stream` under `seed`.
+    pub fn new(seed: u64, stream: u64) -> Self {
+        let mixed = splitmix64(seed ^ splitmix64(stream));
+        Self([mixed as u32, (mixed >> 32) as u32])
+    }
+
+    /// A key drawn from `rng` (one `u64`).
+    pub fn draw(rng: &mut impl Rng) -> Self {
+        Self::new(rng.random(), 0)
+    }
+}
+
+fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The `pcg4d` hash: four well-mixed words from four.
+fn pcg4d(mut v: [u32; 4]) -> [u32; 4] {
+    for x in &mut v {
+        *x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+    }
+    let mix = |v: &mut [u32; 4]| {
+        v[0] = v[0].wrapping_add(v[1].wrapping_mul(v[3]));
+        v[1] = v[1].wrapping_add(v[2].wrapping_mul(v[0]));
+        v[2] = v[2].wrapping_add(v[0].wrapping_mul(v[1]));
+        v[3] = v[3].wrapping_add(v[1].wrapping_mul(v[2]));
+    };
+    mix(&mut v);
+    for x in &mut v {
+        *x ^= *x >> 16;
+    }
+    mix(&mut v);
+    v
+}
+
+/// A uniform in the open interval (0, 1) from the top 24 bits of `u`.
+fn unit(u: u32) -> f32 {
+    ((u >> 8) as f32 + 0.5) * (1.0 / 16_777_216.0)
+}
+
+/// `ln x` for positive normal `x`, to about 1e-7 relative, without a library call (so the
+/// pixel loop vectorises): `x = m 2^e` with `m` in [0.71, 1.41], then the series of
+/// `2 atanh((m - 1) / (m + 1))` to its seventh power.
+fn ln(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let mut e = ((bits >> 23) & 0xff) as i32 - 127;
+    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    if m > std::f32::consts::SQRT_2 {
+        m *= 0.5;
+        e += 1;
+    }
+    let t = (m - 1.0) / (m + 1.0);
+    let t2 = t * t;
+    let series = t * (2.0 + t2 * (2.0 / 3.0 + t2 * (2.0 / 5.0 + t2 * (2.0 / 7.0))));
+    e as f32 * std::f32::consts::LN_2 + series
+}
+
+/// `cos(2 pi u)` for `u` in [0, 1], to about 1e-7, without a library call: reduced to a quarter
+/// turn, then Taylor's series to the twelfth power.
+fn cos_turns(u: f32) -> f32 {
+    let w = (u - 0.5).abs(); // cos(2 pi u) = -cos(2 pi w), w in [0, 0.5]
+    let (w, sign) = if w > 0.25 { (0.5 - w, 1.0) } else { (w, -1.0) };
+    let x = std::f32::consts::TAU * w;
+    let x2 = x * x;
+    let c = 1.0
+        + x2 * (-1.0 / 2.0
+            + x2 * (1.0 / 24.0
+                + x2 * (-1.0 / 720.0
+                    + x2 * (1.0 / 40_320.0
+                        + x2 * (-1.0 / 3_628_800.0 + x2 * (1.0 / 479_001_600.0))))));
+    sign * c
+}
+
+/// A standard normal from two uniform words (Box-Muller, cosine branch).
+fn gaussian(a: u32, b: u32) -> f32 {
+    (-2.0 * ln(unit(a))).sqrt() * cos_turns(unit(b))
+}
+
+/// Below this mean the shot noise is drawn exactly (Poisson by inversion); from it on, by the
+/// normal approximation `N(lambda, lambda)`, whose skewness `lambda^-1/2` is then under 0.18.
+const POISSON_EXACT_BELOW: f32 = 32.0;
+
+/// A Poisson draw of mean `lambda` electrons from the uniform words `a` and `b`.
+fn poisson(lambda: f32, a: u32, b: u32) -> f32 {
+    if lambda >= POISSON_EXACT_BELOW {
+        return lambda + lambda.sqrt() * gaussian(a, b);
+    }
+    let u = unit(a);
+    let (mut k, mut p) = (0.0f32, (-lambda).exp());
+    let mut cdf = p;
+    // The tail beyond lambda + 12 sqrt(lambda) + 12 holds no single-precision mass.
+    while u > cdf && k < 12.0 * lambda.sqrt() + lambda + 12.0 {
+        k += 1.0;
+        p *= lambda / k;
+        cdf += p;
+    }
+    k
+}
+
+/// The point spread function as taps: one row applied along both axes (Gaussian), or a square
+/// 2-D kernel (disk); each sums to 1.
+enum Kernel {
+    Separable(Vec<f32>),
+    Square(Vec<Vec<f32>>),
+}
+
+fn kernel(blur: &Blur) -> Kernel {
     match *blur {
         Blur::Gaussian { sigma_px } => {
             let r = (3.0 * sigma_px).ceil() as i64;
@@ -99,7 +219,7 @@ fn kernel(blur: &Blur) -> Vec<Vec<f64>> {
                 .map(|i| (-(i * i) as f64 / (2.0 * sigma_px * sigma_px)).exp())
                 .collect();
             let s: f64 = k.iter().sum();
-            vec![k.iter().map(|v| v / s).collect()]
+            Kernel::Separable(k.iter().map(|v| (v / s) as f32).collect())
         }
         Blur::Disk { radius_px } => {
             // Coverage of each pixel by the disk, 8 x 8 samples per pixel.
@@ -122,58 +242,98 @@ fn kernel(blur: &Blur) -> Vec<Vec<f64>> {
                     total += inside;
                 }
             }
-            k.iter()
-                .map(|row| row.iter().map(|v| v / total).collect())
-                .collect()
+            Kernel::Square(
+                k.iter()
+                    .map(|row| row.iter().map(|v| (v / total) as f32).collect())
+                    .collect(),
+            )
         }
     }
 }
 
-/// Convolves with clamped borders; a one-row kernel is applied separably.
-fn convolve(img: &[f64], w: usize, h: usize, k: &[Vec<f64>]) -> Vec<f64> {
-    let clamp = |v: i64, n: usize| v.clamp(0, n as i64 - 1) as usize;
-    if k.len() == 1 {
-        let k = &k[0];
-        let r = (k.len() / 2) as i64;
-        let mut tmp = vec![0.0; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                tmp[y * w + x] = k
-                    .iter()
-                    .enumerate()
-                    .map(|(i, kv)| kv * img[y * w + clamp(x as i64 + i as i64 - r, w)])
-                    .sum();
-            }
+/// Convolves row `src` (length `w`) with `taps` into `dst`, clamping at both ends: the interior
+/// runs without index checks on the border.
+fn convolve_row(src: &[f32], taps: &[f32], dst: &mut [f32]) {
+    let w = src.len();
+    let r = taps.len() / 2;
+    let at = |x: usize, i: usize| src[(x + i).saturating_sub(r).min(w - 1)];
+    let edge = |x: usize| taps.iter().enumerate().map(|(i, k)| k * at(x, i)).sum();
+    if w <= 2 * r {
+        for (x, d) in dst.iter_mut().enumerate() {
+            *d = edge(x);
         }
-        let mut out = vec![0.0; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                out[y * w + x] = k
-                    .iter()
-                    .enumerate()
-                    .map(|(i, kv)| kv * tmp[clamp(y as i64 + i as i64 - r, h) * w + x])
-                    .sum();
-            }
-        }
-        return out;
+        return;
     }
-    let r = (k.len() / 2) as i64;
-    let mut out = vec![0.0; w * h];
-    for y in 0..h {
-        for x in 0..w {
-            let mut s = 0.0;
-            for (ky, row) in k.iter().enumerate() {
-                let yy = clamp(y as i64 + ky as i64 - r, h);
-                for (kx, kv) in row.iter().enumerate() {
-                    if *kv != 0.0 {
-                        s += kv * img[yy * w + clamp(x as i64 + kx as i64 - r, w)];
+    for x in (0..r).chain(w - r..w) {
+        dst[x] = edge(x);
+    }
+    // The interior tap by tap along the row, which vectorises.
+    let interior = &mut dst[r..w - r];
+    interior.fill(0.0);
+    for (i, k) in taps.iter().enumerate() {
+        for (d, v) in interior.iter_mut().zip(&src[i..]) {
+            *d += k * v;
+        }
+    }
+}
+
+/// Reusable working memory of [`ImageNoise::apply_into`], so that a loop over images does not
+/// allocate per image.
+#[derive(Debug, Default)]
+pub struct SensorScratch {
+    /// The horizontal pass of a separable blur.
+    horizontal: Vec<f32>,
+    /// The blurred image.
+    blurred: Vec<f32>,
+    /// One row of output in DN before quantisation.
+    row: Vec<f32>,
+}
+
+/// Blurs `image` (`w` x `h`) by `kernel` into `out`, clamped at the borders: the Gaussian as a
+/// horizontal pass over each row and a vertical pass that accumulates whole rows, so both run
+/// along memory.
+fn blur_into(image: &[f32], w: usize, h: usize, kernel: &Kernel, scratch: &mut SensorScratch) {
+    let out = &mut scratch.blurred;
+    out.clear();
+    out.resize(w * h, 0.0);
+    match kernel {
+        Kernel::Separable(taps) => {
+            let r = taps.len() / 2;
+            // Horizontal pass of every row, then rows accumulated with their vertical weights.
+            let horizontal = &mut scratch.horizontal;
+            horizontal.resize(w * h, 0.0);
+            for (src, dst) in image.chunks_exact(w).zip(horizontal.chunks_exact_mut(w)) {
+                convolve_row(src, taps, dst);
+            }
+            for (y, dst) in out.chunks_exact_mut(w).enumerate() {
+                for (i, k) in taps.iter().enumerate() {
+                    let yy = (y + i).saturating_sub(r).min(h - 1);
+                    let src = &horizontal[yy * w..(yy + 1) * w];
+                    for (d, s) in dst.iter_mut().zip(src) {
+                        *d += k * s;
                     }
                 }
             }
-            out[y * w + x] = s;
+        }
+        Kernel::Square(k) => {
+            let r = (k.len() / 2) as i64;
+            let clamp = |v: i64, n: usize| v.clamp(0, n as i64 - 1) as usize;
+            for y in 0..h {
+                for x in 0..w {
+                    let mut s = 0.0;
+                    for (ky, row) in k.iter().enumerate() {
+                        let yy = clamp(y as i64 + ky as i64 - r, h);
+                        for (kx, kv) in row.iter().enumerate() {
+                            if *kv != 0.0 {
+                                s += kv * image[yy * w + clamp(x as i64 + kx as i64 - r, w)];
+                            }
+                        }
+                    }
+                    out[y * w + x] = s;
+                }
+            }
         }
     }
-    out
 }
 
 impl ImageNoise {
@@ -215,51 +375,93 @@ impl ImageNoise {
     }
 
     /// The sensor's output for radiance `image`, as 16-bit samples (8-bit depth uses 0-255),
-    /// drawing noise from `rng`.
+    /// its noise keyed by one draw from `rng` ([`NoiseKey::draw`]).
     pub fn apply(
         &self,
         image: &RadianceImage,
         rng: &mut impl Rng,
     ) -> Result<Gray16, NoiseSettingError> {
+        self.apply_keyed(image, NoiseKey::draw(rng))
+    }
+
+    /// The sensor's output for radiance `image` with the noise of `key`.
+    pub fn apply_keyed(
+        &self,
+        image: &RadianceImage,
+        key: NoiseKey,
+    ) -> Result<Gray16, NoiseSettingError> {
+        let mut samples = Vec::new();
+        self.apply_into(image, key, &mut SensorScratch::default(), &mut samples)?;
+        Ok(ImageBuffer::from_raw(image.width, image.height, samples).expect("size matches"))
+    }
+
+    /// [`ImageNoise::apply_keyed`] into `samples` (row by row, `width * height` values),
+    /// reusing its allocation and `scratch`'s.
+    pub fn apply_into(
+        &self,
+        image: &RadianceImage,
+        key: NoiseKey,
+        scratch: &mut SensorScratch,
+        samples: &mut Vec<u16>,
+    ) -> Result<(), NoiseSettingError> {
         self.validate()?;
         let (w, h) = (image.width as usize, image.height as usize);
-        let blurred = self.blur.as_ref().map(|blur| {
-            let signal: Vec<f64> = image.data.iter().map(|&v| f64::from(v)).collect();
-            convolve(&signal, w, h, &kernel(blur))
-        });
-        let at = |i: usize| blurred.as_ref().map_or(f64::from(image.data[i]), |b| b[i]);
-        let full = self.bit_depth.full_scale();
-        let read = (self.read_noise_dn > 0.0)
-            .then(|| Normal::new(0.0, self.read_noise_dn).expect("validated sigma"));
-        let (cx, cy) = (0.5 * (w as f64 - 1.0), 0.5 * (h as f64 - 1.0));
-        let corner_sq = cx * cx + cy * cy;
-        let mut data = Vec::with_capacity(w * h);
-        for y in 0..h {
-            let dy = y as f64 - cy;
-            for x in 0..w {
-                let gain = if self.vignetting > 0.0 {
-                    let dx = x as f64 - cx;
-                    1.0 - self.vignetting * (dx * dx + dy * dy) / corner_sq
-                } else {
-                    1.0
-                };
-                let mut v = (0.5 + self.contrast * (at(y * w + x) - 0.5)) * self.exposure * gain;
-                if let Some(e) = self.full_well_e {
-                    let electrons = (v * e).max(0.0);
-                    v = if electrons > 0.0 {
-                        Poisson::new(electrons).map_or(electrons, |p| p.sample(rng)) / e
+        let signal: &[f32] = match &self.blur {
+            Some(blur) if w > 0 && h > 0 => {
+                blur_into(&image.data, w, h, &kernel(blur), scratch);
+                &scratch.blurred
+            }
+            _ => &image.data,
+        };
+        let full = self.bit_depth.full_scale() as f32;
+        let (contrast, exposure) = (self.contrast as f32, self.exposure as f32);
+        let vignetting = self.vignetting as f32;
+        let read = self.read_noise_dn as f32;
+        let full_well = self.full_well_e.map(|e| e as f32);
+        let (cx, cy) = (0.5 * (w as f32 - 1.0), 0.5 * (h as f32 - 1.0));
+        let inv_corner_sq = 1.0 / (cx * cx + cy * cy).max(f32::MIN_POSITIVE);
+        samples.clear();
+        samples.reserve(w * h);
+        // Row by row in separate passes, each a straight loop the compiler vectorises.
+        let dn = &mut scratch.row;
+        for (y, row) in signal.chunks_exact(w.max(1)).take(h).enumerate() {
+            dn.clear();
+            dn.extend(
+                row.iter()
+                    .map(|&radiance| (0.5 + contrast * (radiance - 0.5)) * exposure),
+            );
+            if vignetting > 0.0 {
+                let dy = y as f32 - cy;
+                for (x, v) in dn.iter_mut().enumerate() {
+                    let dx = x as f32 - cx;
+                    *v *= 1.0 - vignetting * (dx * dx + dy * dy) * inv_corner_sq;
+                }
+            }
+            let y32 = y as u32;
+            if let Some(e) = full_well {
+                for (x, v) in dn.iter_mut().enumerate() {
+                    let electrons = (*v * e).max(0.0);
+                    let [a, b, _, _] = pcg4d([x as u32, y32, key.0[0], key.0[1]]);
+                    *v = if electrons > 0.0 {
+                        poisson(electrons, a, b) / e
                     } else {
                         0.0
                     };
                 }
-                let mut dn = v * full;
-                if let Some(n) = &read {
-                    dn += n.sample(rng);
-                }
-                data.push(dn.round().clamp(0.0, full) as u16);
             }
+            for v in dn.iter_mut() {
+                *v *= full;
+            }
+            if read > 0.0 {
+                for (x, v) in dn.iter_mut().enumerate() {
+                    let [_, _, c, d] = pcg4d([x as u32, y32, key.0[0], key.0[1]]);
+                    *v += read * gaussian(c, d);
+                }
+            }
+            // Clamped first, then rounded half up: the same as rounding, then clamping.
+            samples.extend(dn.iter().map(|v| (v.clamp(0.0, full) + 0.5) as u16));
         }
-        Ok(ImageBuffer::from_raw(image.width, image.height, data).expect("size matches"))
+        Ok(())
     }
 
     /// The output as an 8-bit image (16-bit output is scaled down).
@@ -268,5 +470,29 @@ impl ImageNoise {
         ImageBuffer::from_fn(samples.width(), samples.height(), |x, y| {
             Luma([(f64::from(samples.get_pixel(x, y)[0]) * scale).round() as u8])
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The loop's own `ln` and `cos` agree with the library's to single precision.
+    #[test]
+    fn fast_ln_and_cos_match_the_library() {
+        for k in 1..=100_000u32 {
+            let u = k as f32 / 100_001.0;
+            assert!(
+                (ln(u) - u.ln()).abs() <= 2e-7 * u.ln().abs().max(1.0),
+                "ln {u}"
+            );
+            let c = (std::f32::consts::TAU * u).cos();
+            assert!(
+                (cos_turns(u) - c).abs() < 1e-6,
+                "cos {u}: {} {c}",
+                cos_turns(u)
+            );
+        }
+        assert!((ln(unit(0)) - unit(0).ln()).abs() < 1e-5);
     }
 }

@@ -3,7 +3,7 @@
 //! under image noise, the chi-square of triangulated points, and garbage images.
 
 use handeye_sim::arm::{Arm, Joints, ik::IkOptions, presets};
-use handeye_sim::noise::image::{BitDepth, Blur, Gray16, ImageNoise};
+use handeye_sim::noise::image::{BitDepth, Blur, Gray16, ImageNoise, NoiseKey};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::{PointTruth, board_truth};
 use handeye_sim::render::{LinkBox, Renderer, Scene, StereoFrame, arm_links};
@@ -218,7 +218,8 @@ fn noise_free_detection_is_within_three_hundredths_of_a_pixel() {
         steep += usize::from(view.tilt_deg > 45.0);
         occluded += usize::from(view.occluded);
         for (image, right) in [(&frame.left, false), (&frame.right, true)] {
-            let samples = noise.apply(image, &mut rng).unwrap();
+            // Noise-free: the key is unused, and the views' stream stays the views' own.
+            let samples = noise.apply_keyed(image, NoiseKey::new(0, 0)).unwrap();
             tally.score(&gray(&samples, &noise), &view.truth, right);
         }
     }

@@ -195,6 +195,19 @@ fn noise_models_have_their_stated_statistics() {
         "shot: {mean} {var} vs {expected}"
     );
 
+    // Few electrons: the exact Poisson branch (mean 8 e at full well 16), variance = mean.
+    let faint = ImageNoise {
+        full_well_e: Some(16.0),
+        bit_depth: BitDepth::Sixteen,
+        ..Default::default()
+    };
+    let (mean, var) = stats(&faint.apply(&patch, &mut rng).unwrap());
+    let (mean_e, var_e) = (mean / 65535.0 * 16.0, var * (16.0f64 / 65535.0).powi(2));
+    assert!(
+        (mean_e / 8.0 - 1.0).abs() < 0.01 && (var_e / 8.0 - 1.0).abs() < 0.03,
+        "faint shot: {mean_e} e, variance {var_e} e^2"
+    );
+
     let dim = ImageNoise {
         exposure: 0.5,
         contrast: 0.8,
@@ -216,6 +229,43 @@ fn noise_models_have_their_stated_statistics() {
         .validate()
         .is_err()
     );
+}
+
+/// A pixel's noise is a function of its key and position alone: the same key gives the same
+/// image, a smaller image is the corner of a larger one, and neighbouring pixels and two keys'
+/// images are uncorrelated.
+#[test]
+fn image_noise_is_keyed_per_pixel() {
+    use handeye_sim::noise::image::NoiseKey;
+    let noise = ImageNoise {
+        read_noise_dn: 4.0,
+        full_well_e: Some(5000.0),
+        bit_depth: BitDepth::Sixteen,
+        ..Default::default()
+    };
+    let key = NoiseKey::new(7, 3);
+    let large = noise.apply_keyed(&flat(0.5, 256, 192), key).unwrap();
+    let small = noise.apply_keyed(&flat(0.5, 100, 50), key).unwrap();
+    assert_eq!(large, noise.apply_keyed(&flat(0.5, 256, 192), key).unwrap());
+    for (x, y, p) in small.enumerate_pixels() {
+        assert_eq!(p, large.get_pixel(x, y), "({x}, {y})");
+    }
+    let other = noise
+        .apply_keyed(&flat(0.5, 256, 192), NoiseKey::new(7, 4))
+        .unwrap();
+    let centred = |img: &handeye_sim::noise::image::Gray16| -> Vec<f64> {
+        let (mean, _) = stats(img);
+        img.pixels().map(|p| f64::from(p[0]) - mean).collect()
+    };
+    let (a, b) = (centred(&large), centred(&other));
+    let correlation = |u: &[f64], v: &[f64]| {
+        let dot: f64 = u.iter().zip(v).map(|(x, y)| x * y).sum();
+        dot / (u.iter().map(|x| x * x).sum::<f64>() * v.iter().map(|y| y * y).sum::<f64>()).sqrt()
+    };
+    // 49152 samples: a correlation's standard error is 0.0045.
+    assert!(correlation(&a, &b).abs() < 0.02, "{}", correlation(&a, &b));
+    assert!(correlation(&a[1..], &a[..a.len() - 1]).abs() < 0.02);
+    assert!(correlation(&a[256..], &a[..a.len() - 256]).abs() < 0.02);
 }
 
 /// The blur kernels spread a point by their stated width: second moment sigma^2 (Gaussian) and
