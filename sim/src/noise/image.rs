@@ -439,23 +439,29 @@ impl ImageNoise {
             }
             let y32 = y as u32;
             if let Some(e) = full_well {
+                // Shot and read noise from one hash per pixel.
                 for (x, v) in dn.iter_mut().enumerate() {
                     let electrons = (*v * e).max(0.0);
-                    let [a, b, _, _] = pcg4d([x as u32, y32, key.0[0], key.0[1]]);
-                    *v = if electrons > 0.0 {
+                    let [a, b, c, d] = pcg4d([x as u32, y32, key.0[0], key.0[1]]);
+                    let shot = if electrons > 0.0 {
                         poisson(electrons, a, b) / e
                     } else {
                         0.0
                     };
+                    *v = shot * full;
+                    if read > 0.0 {
+                        *v += read * gaussian(c, d);
+                    }
                 }
-            }
-            for v in dn.iter_mut() {
-                *v *= full;
-            }
-            if read > 0.0 {
-                for (x, v) in dn.iter_mut().enumerate() {
-                    let [_, _, c, d] = pcg4d([x as u32, y32, key.0[0], key.0[1]]);
-                    *v += read * gaussian(c, d);
+            } else {
+                for v in dn.iter_mut() {
+                    *v *= full;
+                }
+                if read > 0.0 {
+                    for (x, v) in dn.iter_mut().enumerate() {
+                        let [_, _, c, d] = pcg4d([x as u32, y32, key.0[0], key.0[1]]);
+                        *v += read * gaussian(c, d);
+                    }
                 }
             }
             // Clamped first, then rounded half up: the same as rounding, then clamping.
