@@ -20,6 +20,7 @@ mod poses;
 mod render;
 mod run;
 mod sweep;
+mod workers;
 
 /// Test harness and benchmark suite for eye-to-hand calibration with a fixed stereo rig.
 #[derive(Parser)]

@@ -11,6 +11,7 @@ use serde_json::json;
 
 use crate::console::{Progress, out, outln};
 use crate::output::{write_file, write_plot, write_station_thumbnail};
+use crate::workers::Workers;
 
 /// How a run ended, for the exit code.
 pub enum Outcome {
@@ -57,11 +58,8 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
         }
     }
     preflight(&mut experiments, options)?;
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = options.threads {
-        pool = pool.num_threads(n);
-    }
-    let pool = pool.build().context("cannot start the worker threads")?;
+    let workers = Workers::start(options.threads)?;
+    let pool = workers.pool();
     let mut results = Vec::new();
     for experiment in &experiments {
         let started = Instant::now();
