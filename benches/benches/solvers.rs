@@ -8,7 +8,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use handeye_scenarios::observer::analytic;
+use handeye_sim::noise::pixel::{PixelNoise, perturbed};
 use handeye_solver::reference::ReferenceSetup;
 use handeye_solver::{Method, PairPolicy, SolveOptions, calibrate, calibrate_from_poses};
 use rand::SeedableRng;
@@ -40,7 +40,11 @@ fn reference_rig(c: &mut Criterion) {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut data = exact.clone();
     for station in &mut data.stations {
-        station.points = analytic(&station.points, 0.3, &mut rng).points;
+        station.points = perturbed(
+            &station.points,
+            PixelNoise::Gaussian { sigma_px: 0.3 },
+            &mut rng,
+        );
     }
     let mut literal = SolveOptions::default();
     literal.seed.allow_min_norm = true;

@@ -199,8 +199,16 @@ fn print_table(result: &RunResult) {
         result.observer.name(),
         result.trials
     );
+    // The method column fits the longest name (`daniilidis-robust`).
+    let name_width = result
+        .summaries
+        .iter()
+        .map(|s| s.method.len() + 1)
+        .max()
+        .unwrap_or(0)
+        .max(16);
     outln!(
-        "{:<16}{:>8}{:>14}{:>14}{:>16}{:>16}",
+        "{:<name_width$}{:>8}{:>14}{:>14}{:>16}{:>16}",
         "median",
         "solved",
         "rot (deg)",
@@ -216,7 +224,7 @@ fn print_table(result: &RunResult) {
     ];
     for s in &result.summaries {
         out!(
-            "{:<16}{:>8}",
+            "{:<name_width$}{:>8}",
             s.method,
             format!("{}/{}", s.solved, s.solved + s.failed)
         );

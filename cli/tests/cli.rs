@@ -1209,7 +1209,10 @@ fn lost_stations_say_why_in_trials_csv() {
     assert_exit(&r, 1);
     let csv = std::fs::read_to_string(out.join("demo/trials.csv")).unwrap();
     let header = csv.lines().next().unwrap();
-    assert!(header.ends_with(",message,stations_lost_why"), "{header}");
+    assert!(
+        header.ends_with(",message,stations_lost_why,planted_stations,rejected_stations"),
+        "{header}"
+    );
     let row = csv.lines().nth(1).unwrap();
     assert!(
         row.contains("seed station 0: no marker") && row.contains("spread station"),
@@ -1502,7 +1505,8 @@ fn assert_matches(validator: &jsonschema::Validator, value: &serde_json::Value, 
 }
 
 /// Every JSON output matches its schema in `docs/schemas/` and carries `schema_version` 1: a
-/// run's summary.json (its metrics by name, in trials.csv's order), a sweep's summary.json and
+/// run's summary.json (its metrics by name, in trials.csv's order; with `-robust` methods, their
+/// station rejection's counts), a sweep's summary.json and
 /// every cells.jsonl line, `calibrate --output json` (with errors against the truth), render's
 /// truth.json and detect's detection.json. A key the schema does not
 /// know is refused.
@@ -1546,6 +1550,30 @@ fn json_outputs_match_their_schemas() {
     let mut extra = summary.clone();
     extra["trial_results"] = serde_json::json!([]);
     assert!(!run.is_valid(&extra), "a key the schema does not know");
+    // A run with `-robust` methods: their station rejection's counts.
+    let robust = repo("scenarios/ci/outliers-robust.toml");
+    ok(handeye(&[
+        "run",
+        robust.to_str().unwrap(),
+        "--trials",
+        "2",
+        "--out",
+        &d("run"),
+    ]));
+    let summary = read(dir.join("run/ci-outliers-robust/summary.json"));
+    assert_matches(&run, &summary, "run summary.json with -robust methods");
+    let rejection = summary["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["method"] == "tsai-lenz-robust")
+        .map(|m| m["rejection"].clone())
+        .unwrap();
+    assert_eq!(
+        rejection["planted"], 6,
+        "3 of 20 stations in each of 2 trials"
+    );
+    assert_eq!(rejection["recall"], 1.0, "{rejection}");
 
     let sweep = small_sweep("schema-sweep");
     ok(handeye(&[

@@ -7,6 +7,7 @@ use std::sync::Mutex;
 use handeye_sim::noise::image::{
     BitDepth, Blur, Gray16, ImageNoise, NoiseKey, NoiseSettingError, SensorScratch,
 };
+use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene, StereoFrame};
@@ -191,10 +192,10 @@ pub fn exact(rig: &StereoRig, board: &DotBoard, view: &View<'_>) -> Vec<Observed
     .collect()
 }
 
-/// The `exact` observation plus Gaussian noise of `sigma_px` per coordinate
-/// ([`handeye_sim::noise::pixel::gaussian`]).
-pub fn analytic(exact: &[ObservedPoint], sigma_px: f64, rng: &mut impl Rng) -> Seen {
-    let points = handeye_sim::noise::pixel::gaussian(exact, sigma_px, rng);
+/// The `exact` observation plus `noise` on each coordinate
+/// ([`handeye_sim::noise::pixel::perturbed`]).
+pub fn analytic(exact: &[ObservedPoint], noise: PixelNoise, rng: &mut impl Rng) -> Seen {
+    let points = handeye_sim::noise::pixel::perturbed(exact, noise, rng);
     let pixel_errors = points
         .iter()
         .zip(exact)

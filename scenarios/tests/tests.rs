@@ -189,6 +189,164 @@ fn errors_are_located() {
     )));
 }
 
+/// Each key of `[outliers]` and `[robust]`, and the `-robust` names: a malformed or
+/// impossible value is an error naming the file, the line and the key.
+fn outlier_and_robust_keys_are_checked_and_located() {
+    // (the file's body after `name = "x"` and a blank line, the line of the offending key, the
+    // key, what the message says was expected)
+    let cases = [
+        (
+            "[outliers]\nrobot_fraction = 0.7\n",
+            4,
+            "outliers.robot_fraction",
+            "0 to 0.5",
+        ),
+        (
+            "[outliers]\nrobot_fraction = -0.1\n",
+            4,
+            "outliers.robot_fraction",
+            "0 to 0.5",
+        ),
+        (
+            "[outliers]\nrobot_fraction = 0.3\nboard_fraction = 0.3\n",
+            5,
+            "outliers.board_fraction",
+            "together with robot_fraction",
+        ),
+        (
+            "[outliers]\nrobot_rotation_deg = 200.0\n",
+            4,
+            "outliers.robot_rotation_deg",
+            "0 to 180",
+        ),
+        (
+            "[outliers]\nrobot_translation_mm = -5.0\n",
+            4,
+            "outliers.robot_translation_mm",
+            "0 to 1000",
+        ),
+        (
+            "[outliers]\npixel_t_dof = 1.5\n",
+            4,
+            "outliers.pixel_t_dof",
+            "(2, 1e6]",
+        ),
+        (
+            "[outliers]\nrobot_fraction = \"many\"\n",
+            4,
+            "outliers.robot_fraction",
+            "expected f64",
+        ),
+        (
+            "[outliers]\nfraction = 0.1\n",
+            4,
+            "outliers.fraction",
+            "unknown field",
+        ),
+        (
+            "[robust]\nsamples = 3\n",
+            4,
+            "robust.samples",
+            "10 to 100000",
+        ),
+        ("[robust]\ncutoff = 0.5\n", 4, "robust.cutoff", "1 to 100"),
+        (
+            "[robust]\nlever_mm = 0.0\n",
+            4,
+            "robust.lever_mm",
+            "(0, 10000]",
+        ),
+        (
+            "methods = [\"tsai-lenz-robust-robust\"]\n",
+            3,
+            "methods",
+            "-robust",
+        ),
+        (
+            "methods = [\"tsai-lenz-robust\", \"tsai-lenz-robust\"]\n",
+            3,
+            "methods",
+            "listed twice",
+        ),
+        (
+            "[[external]]\nname = \"mine-robust\"\ncommand = [\"true\"]\n",
+            4,
+            "external.0.name",
+            "station rejection",
+        ),
+    ];
+    let file = path("inline.toml");
+    for (body, line, key, expected) in cases {
+        let text = format!("name = \"x\"\n\n{body}");
+        let err = Scenario::parse(&text, &file).unwrap_err();
+        assert_eq!((err.line, err.key.as_str()), (line, key), "{body}: {err}");
+        assert!(err.message.contains(expected), "{body}: {err}");
+        assert!(
+            err.to_string()
+                .starts_with(&format!("{}:{line}:", file.display())),
+            "{err}"
+        );
+    }
+}
+
+/// With 3 of 20 spread stations (2 of 13 seed ones) given a gross robot-report error or a
+/// flipped board, every `-robust`
+/// method rejects every planted station and comes within 2x of the plain method's error on the
+/// same trials without the errors, while the plain methods are far off.
+fn robust_methods_recover_from_outliers() {
+    use handeye_scenarios::scenario::KeyValue;
+    let scenario = Scenario::load(&path("ci/outliers-robust.toml")).unwrap();
+    let clean = scenario
+        .clone()
+        .with_overrides(&[
+            ("test", "outliers.robot_fraction", KeyValue::Float(0.0)),
+            ("test", "outliers.board_fraction", KeyValue::Float(0.0)),
+        ])
+        .unwrap();
+    let dirty = Experiment::new(scenario, None, None).unwrap().run(&|| {});
+    let clean = Experiment::new(clean, None, None).unwrap().run(&|| {});
+    for s in dirty.summaries.iter().filter(|s| s.rejection.is_some()) {
+        let plain = s.method.strip_suffix("-robust").unwrap();
+        let r = s.rejection.unwrap();
+        println!(
+            "{}: {}/{} solved, recall {:?}, precision {:?}",
+            s.method,
+            s.solved,
+            s.solved + s.failed,
+            r.recall(),
+            r.precision()
+        );
+        assert_eq!(r.recall(), Some(1.0), "{}: {r:?}", s.method);
+        assert!(r.precision().unwrap() >= 0.9, "{}: {r:?}", s.method);
+        for metric in [Metric::BaseCamRot, Metric::BaseCamTrans] {
+            let (robust, reference) = (
+                median(&dirty, &s.method, metric),
+                median(&clean, plain, metric),
+            );
+            // The plain method on the corrupted stations, where it solved any trial.
+            let outlying = dirty
+                .summaries
+                .iter()
+                .find(|p| p.method == plain)
+                .and_then(|p| p.metric(metric))
+                .map_or("no".to_string(), |m| format!("{:.5}", m.median));
+            println!(
+                "  {}: {robust:.5} robust, {reference:.5} clean, {outlying} plain",
+                metric.name()
+            );
+            assert!(robust <= 2.0 * reference, "{} {}", s.method, metric.name());
+        }
+    }
+    // The planted errors matter: the plain closed forms are off by far more than 2x.
+    for plain in ["tsai-lenz", "shah", "ml-refine"] {
+        let (dirty, clean) = (
+            median(&dirty, plain, Metric::BaseCamRot),
+            median(&clean, plain, Metric::BaseCamRot),
+        );
+        assert!(dirty > 5.0 * clean, "{plain}: {dirty} vs {clean}");
+    }
+}
+
 /// Every shipped study loads (all its cells build and pass the checks), and `cells` picks a
 /// subset of the grid: only those run, and one outside the grid is an error naming the key.
 fn studies_load_and_cells_select_a_subset() {
@@ -325,7 +483,15 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 7] = [
+    let checks: [(&str, fn()); 9] = [
+        (
+            "outlier_and_robust_keys_are_checked_and_located",
+            outlier_and_robust_keys_are_checked_and_located,
+        ),
+        (
+            "robust_methods_recover_from_outliers",
+            robust_methods_recover_from_outliers,
+        ),
         (
             "rendered_and_analytic_observers_agree_within_15_percent",
             rendered_and_analytic_observers_agree_within_15_percent,

@@ -84,7 +84,9 @@ pub use motion::PairPolicy;
 pub use observability::Observability;
 pub use refine::{PoseSigma, RefineOptions, Refined, SolutionSigma, ml_refine};
 pub use rig::{StereoPixel, StereoPixelCovariance, StereoRig};
-pub use robust::{RobustOptions, RobustSolution, calibrate_robust, station_residuals};
+pub use robust::{
+    Rejection, RobustOptions, RobustSolution, calibrate_robust, reject_outliers, station_residuals,
+};
 pub use seed::SeedOptions;
 pub use solve::{
     Diagnostics, HandEyeSolution, HandEyeTransforms, Method, PoseErrors, SolveOptions,

@@ -52,6 +52,17 @@ pub struct RobustSolution {
     pub residuals_m: Vec<f64>,
 }
 
+/// The stations a least-median-of-squares fit rejects ([`reject_outliers`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rejection {
+    /// Indices of the rejected stations, ascending.
+    pub rejected: Vec<usize>,
+    /// The winning fit of a minimal set.
+    pub hypothesis: HandEyeTransforms,
+    /// Every station's residual under `hypothesis`, metres (see the module docs).
+    pub residuals_m: Vec<f64>,
+}
+
 /// SplitMix64: a small, well-mixed generator for choosing subsets deterministically.
 struct SplitMix(u64);
 
@@ -96,38 +107,17 @@ fn median(values: &[f64]) -> f64 {
     v[v.len() / 2]
 }
 
-/// Calibrates with `method` (one that works on poses) robustly: least median of squares over
-/// `options.samples` random sets of `options.subset` stations, rejection of the stations beyond
-/// `options.cutoff` robust sigmas, and the method on the rest.
-///
-/// # Example
-/// ```
-/// use handeye_solver::{Method, RobustOptions, SolveOptions, calibrate_robust};
-/// use handeye_solver::reference::ReferenceSetup;
-/// use nalgebra::{Translation3, Vector3};
-///
-/// // Twelve exact stations, one of which the robot reports 5 cm off.
-/// let setup = ReferenceSetup::spread(12);
-/// let mut pairs = setup.exact_pose_pairs();
-/// pairs[3].base_from_flange = Translation3::from(Vector3::new(0.05, 0.0, 0.0))
-///     * pairs[3].base_from_flange;
-/// let robust = calibrate_robust(
-///     Method::TsaiLenz,
-///     &pairs,
-///     &SolveOptions::default(),
-///     &RobustOptions::default(),
-/// )?;
-/// assert_eq!(robust.rejected, vec![3]);
-/// let err = robust.solution.errors_against(&setup.truth);
-/// assert!(err.base_cam_rot_deg < 1e-9 && err.base_cam_trans_mm < 1e-6, "{err:?}");
-/// # Ok::<(), handeye_solver::HandEyeError>(())
-/// ```
-pub fn calibrate_robust(
+/// The stations a least-median-of-squares fit of `method` (one that works on poses) rejects:
+/// the fit over `options.samples` random sets of `options.subset` stations with the smallest
+/// median residual, and every station beyond `options.cutoff` robust sigmas of it. The method
+/// that is then run on the rest need not be `method`: the harness rejects this way for methods
+/// that need board points or run outside this crate.
+pub fn reject_outliers(
     method: Method,
     pairs: &[PosePair],
     solve: &SolveOptions,
     options: &RobustOptions,
-) -> Result<RobustSolution> {
+) -> Result<Rejection> {
     let n = pairs.len();
     let need = options.subset.max(3);
     if n < need + 1 {
@@ -159,26 +149,62 @@ pub fn calibrate_robust(
         });
     };
     // Rousseeuw's robust scale of the least-median-of-squares fit.
-    let residuals = station_residuals(pairs, &hypothesis, options.lever_m);
-    let scale = 1.4826 * (1.0 + 5.0 / (n - need).max(1) as f64) * median(&residuals);
-    let keep: Vec<bool> = residuals
+    let residuals_m = station_residuals(pairs, &hypothesis, options.lever_m);
+    let scale = 1.4826 * (1.0 + 5.0 / (n - need).max(1) as f64) * median(&residuals_m);
+    let rejected = residuals_m
         .iter()
-        .map(|r| *r <= options.cutoff * scale.max(1e-12))
+        .enumerate()
+        .filter_map(|(i, r)| (!(*r <= options.cutoff * scale.max(1e-12))).then_some(i))
         .collect();
+    Ok(Rejection {
+        rejected,
+        hypothesis,
+        residuals_m,
+    })
+}
+
+/// Calibrates with `method` (one that works on poses) robustly: the stations
+/// [`reject_outliers`] rejects left out, and the method on the rest.
+///
+/// # Example
+/// ```
+/// use handeye_solver::{Method, RobustOptions, SolveOptions, calibrate_robust};
+/// use handeye_solver::reference::ReferenceSetup;
+/// use nalgebra::{Translation3, Vector3};
+///
+/// // Twelve exact stations, one of which the robot reports 5 cm off.
+/// let setup = ReferenceSetup::spread(12);
+/// let mut pairs = setup.exact_pose_pairs();
+/// pairs[3].base_from_flange = Translation3::from(Vector3::new(0.05, 0.0, 0.0))
+///     * pairs[3].base_from_flange;
+/// let robust = calibrate_robust(
+///     Method::TsaiLenz,
+///     &pairs,
+///     &SolveOptions::default(),
+///     &RobustOptions::default(),
+/// )?;
+/// assert_eq!(robust.rejected, vec![3]);
+/// let err = robust.solution.errors_against(&setup.truth);
+/// assert!(err.base_cam_rot_deg < 1e-9 && err.base_cam_trans_mm < 1e-6, "{err:?}");
+/// # Ok::<(), handeye_solver::HandEyeError>(())
+/// ```
+pub fn calibrate_robust(
+    method: Method,
+    pairs: &[PosePair],
+    solve: &SolveOptions,
+    options: &RobustOptions,
+) -> Result<RobustSolution> {
+    let rejected = reject_outliers(method, pairs, solve, options)?.rejected;
     let inliers: Vec<PosePair> = pairs
         .iter()
-        .zip(&keep)
-        .filter_map(|(p, k)| k.then_some(*p))
+        .enumerate()
+        .filter_map(|(i, p)| rejected.binary_search(&i).is_err().then_some(*p))
         .collect();
     let solution = crate::calibrate_from_poses(method, &inliers, solve)?;
     let residuals_m = station_residuals(pairs, &solution.transforms, options.lever_m);
     Ok(RobustSolution {
         solution,
-        rejected: keep
-            .iter()
-            .enumerate()
-            .filter_map(|(i, k)| (!k).then_some(i))
-            .collect(),
+        rejected,
         residuals_m,
     })
 }

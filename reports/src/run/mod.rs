@@ -35,6 +35,14 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
                 "failed": s.failed,
                 "first_failure": s.first_failure,
                 "rank_deficient_trials": s.rank_deficient_trials,
+                "rejection": s.rejection.map(|r| json!({
+                    "trials": r.trials,
+                    "planted": r.planted,
+                    "rejected": r.rejected,
+                    "rejected_planted": r.rejected_planted,
+                    "precision": r.precision(),
+                    "recall": r.recall(),
+                })),
                 "metrics": metrics,
             }))
         })
@@ -63,13 +71,15 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
 /// The header line of `trials.csv`.
 pub fn trials_csv_header() -> String {
     format!(
-        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why\n",
+        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why,planted_stations,rejected_stations\n",
         Metric::ALL.map(Metric::name).join(",")
     )
 }
 
 /// The rows of `trials.csv` for one trial, one per method: status, every metric, the rank
-/// flag, the failure message, and why the trial's lost stations were lost.
+/// flag, the failure message, why the trial's lost stations were lost, and the stations of the
+/// method's calibration set with a planted gross error and (`-robust` methods) those its
+/// station rejection left out, as `;`-separated indices.
 pub fn trials_csv_rows(t: &TrialResult) -> String {
     let mut out = String::new();
     for m in &t.methods {
@@ -81,9 +91,16 @@ pub fn trials_csv_rows(t: &TrialResult) -> String {
                 .join(","),
             None => ",".repeat(Metric::ALL.len() - 1),
         };
+        let list = |stations: &[usize]| {
+            stations
+                .iter()
+                .map(usize::to_string)
+                .collect::<Vec<_>>()
+                .join(";")
+        };
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{metrics},\"{}\",\"{}\"",
+            "{},{},{},{},{},{},{metrics},\"{}\",\"{}\",{},{}",
             t.trial,
             m.method,
             if m.error.is_some() { "error" } else { "ok" },
@@ -92,7 +109,9 @@ pub fn trials_csv_rows(t: &TrialResult) -> String {
             t.pixel_error_px
                 .map_or(String::new(), |e| format!("{e:.6}")),
             m.error.as_deref().unwrap_or("").replace('"', "'"),
-            t.stations_lost_why.join("; ").replace('"', "'")
+            t.stations_lost_why.join("; ").replace('"', "'"),
+            list(&m.planted_stations),
+            m.rejected_stations.as_deref().map_or(String::new(), list),
         );
     }
     out
@@ -139,6 +158,40 @@ fn table1(out: &mut String, t: &PositioningTable) {
         group_row(out, "all", all);
         let _ = writeln!(out);
     }
+}
+
+/// The `-robust` methods' station rejection against the planted gross errors, where the run
+/// has any.
+fn rejection_table(out: &mut String, result: &RunResult) {
+    let robust: Vec<_> = result
+        .summaries
+        .iter()
+        .filter_map(|s| s.rejection.map(|r| (s.method.as_str(), r)))
+        .collect();
+    if robust.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "## Station rejection\n\nLeast median of squares over random sets of 4 stations, then \
+         the method on the stations within the cutoff; planted: stations given a gross error by \
+         `[outliers]`.\n\n| method | trials | planted | rejected | of them planted | precision \
+         | recall |\n|---|---:|---:|---:|---:|---:|---:|"
+    );
+    let fraction = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
+    for (method, r) in robust {
+        let _ = writeln!(
+            out,
+            "| {method} | {} | {} | {} | {} | {} | {} |",
+            r.trials,
+            r.planted,
+            r.rejected,
+            r.rejected_planted,
+            fraction(r.precision()),
+            fraction(r.recall())
+        );
+    }
+    let _ = writeln!(out);
 }
 
 /// The Markdown report: set-up, per-method medians and p90s of every metric, the bound, the
@@ -198,6 +251,7 @@ pub fn markdown(result: &RunResult) -> String {
         let _ = writeln!(out);
     }
     let _ = writeln!(out, "\n![errors per trial](errors.svg)\n");
+    rejection_table(&mut out, result);
     if !result.thresholds.is_empty() {
         let _ = writeln!(out, "## Thresholds\n");
         let _ = writeln!(

@@ -9,8 +9,10 @@
 //! One file per job: `setup` builds the experiment (and offers preflight, methods added from
 //! Rust, one rendered station), `trial` runs one seeded trial and streams the run, `summary`
 //! keeps what the summaries need and makes them and the thresholds, `results` holds the result
-//! types, `positioning` the seed's eq. (12) test.
+//! types, `positioning` the seed's eq. (12) test, `outliers` the planted gross errors and the
+//! station rejection of the `-robust` methods.
 
+mod outliers;
 mod positioning;
 mod results;
 mod setup;
@@ -25,16 +27,19 @@ use std::sync::Arc;
 use handeye_sim::arm::protocol::{SpreadOptions, StationCheck, Stations};
 use handeye_sim::arm::{Arm, Joints};
 use handeye_sim::noise::image::ImageNoise;
+use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::noise::robot::JointErrorModel;
 use handeye_sim::render::arm_links;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
-use handeye_solver::SolutionSigma;
 use handeye_solver::{HandEyeTransforms, Pose, StereoRig};
+use handeye_solver::{RobustOptions, SolutionSigma};
 
 use crate::calibrator::Calibrator;
 use crate::external::ExternalMethod;
 use crate::scenario::{Observer, Scenario};
+
+use outliers::OutlierModel;
 
 /// Half-width of the arm's link boxes, metres.
 const LINK_HALF_WIDTH_M: f64 = 0.04;
@@ -65,6 +70,12 @@ pub struct Experiment {
     joint_error: JointErrorModel,
     joint_offset_sigma_rad: f64,
     image_noise: ImageNoise,
+    /// The analytic observer's pixel noise.
+    pixel_noise: PixelNoise,
+    /// Gross errors planted in the calibration stations.
+    outliers: OutlierModel,
+    /// Station rejection of the `-robust` methods.
+    robust: RobustOptions,
     /// Pixel sigma of the analytic observer, or the one the noise table predicts for the
     /// rendered observer's image noise, pixels.
     pub pixel_sigma_px: f64,

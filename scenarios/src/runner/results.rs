@@ -77,6 +77,51 @@ pub struct MethodTrial {
     pub rank_deficient: bool,
     /// Solve time, milliseconds (kept out of the results files).
     pub runtime_ms: f64,
+    /// The stations of its calibration set (indices into the stations it was given, lost ones
+    /// left out) that carry a planted gross error (`[outliers]`), ascending.
+    pub planted_stations: Vec<usize>,
+    /// For a `-robust` method, the stations its station rejection left out (same indices),
+    /// ascending; `None` for the others and where the rejection failed.
+    pub rejected_stations: Option<Vec<usize>>,
+}
+
+/// How well a `-robust` method's station rejection found the planted gross errors, over the
+/// trials in which it ran.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct RejectionSummary {
+    /// Trials in which the rejection ran.
+    pub trials: usize,
+    /// Stations with a planted gross error, over those trials.
+    pub planted: usize,
+    /// Stations rejected.
+    pub rejected: usize,
+    /// Stations rejected that were planted.
+    pub rejected_planted: usize,
+}
+
+impl RejectionSummary {
+    /// Counts one trial.
+    pub fn add(&mut self, planted: &[usize], rejected: &[usize]) {
+        self.trials += 1;
+        self.planted += planted.len();
+        self.rejected += rejected.len();
+        self.rejected_planted += rejected
+            .iter()
+            .filter(|r| planted.binary_search(r).is_ok())
+            .count();
+    }
+
+    /// Rejected stations that were planted, as a fraction of the rejected (`None`: none was
+    /// rejected).
+    pub fn precision(&self) -> Option<f64> {
+        (self.rejected > 0).then(|| self.rejected_planted as f64 / self.rejected as f64)
+    }
+
+    /// Planted stations that were rejected, as a fraction of the planted (`None`: none was
+    /// planted).
+    pub fn recall(&self) -> Option<f64> {
+        (self.planted > 0).then(|| self.rejected_planted as f64 / self.planted as f64)
+    }
 }
 
 /// One trial.
@@ -109,6 +154,8 @@ pub struct MethodSummary {
     pub first_failure: Option<String>,
     /// Trials in which it was rank deficient.
     pub rank_deficient_trials: usize,
+    /// For a `-robust` method, how its station rejection did.
+    pub rejection: Option<RejectionSummary>,
     /// Per metric: the summary over the trials that have it.
     pub metrics: PerMetric<Option<Summary>>,
 }

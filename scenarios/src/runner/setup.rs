@@ -8,20 +8,23 @@ use handeye_sim::arm::ik::IkOptions;
 use handeye_sim::arm::protocol::{self, SpreadOptions, StationCheck};
 use handeye_sim::arm::{Joints, presets};
 use handeye_sim::noise::image::{ImageNoise, NoiseKey};
+use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::noise::robot::{DhSigma, JointErrorModel};
 use handeye_sim::render::arm_links;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
-use handeye_solver::PoseSigma;
 use handeye_solver::cramer_rao_bound;
 use handeye_solver::detect::DotGrid;
 use handeye_solver::{HandEyeTransforms, Method, Pose, StereoRig};
+use handeye_solver::{PoseSigma, RobustOptions};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
 use crate::calibrator::Calibrator;
 use crate::external::ExternalMethod;
 use crate::observer::{self, RendererPool, View};
-use crate::scenario::{KeyValue, MethodId, Observer, Scenario, ScenarioError};
+use crate::scenario::{
+    KeyValue, MethodId, MethodRun, Observer, ROBUST_SUFFIX, Scenario, ScenarioError,
+};
 
 use super::trial::{Stream, stream};
 use super::*;
@@ -191,6 +194,21 @@ impl Experiment {
         )
         .ok()
         .map(|b| (b.sigma, crate::bound::implied_median(&b)));
+        let pixel_noise = match f.outliers.pixel_t_dof {
+            Some(dof) => PixelNoise::StudentT {
+                sigma_px: pixel_sigma_px,
+                dof,
+            },
+            None => PixelNoise::Gaussian {
+                sigma_px: pixel_sigma_px,
+            },
+        };
+        let robust = RobustOptions {
+            samples: f.robust.samples,
+            cutoff: f.robust.cutoff,
+            lever_m: f.robust.lever_mm * 1e-3,
+            ..RobustOptions::default()
+        };
         let trials = f.trials;
         Ok(Self {
             observer,
@@ -207,6 +225,9 @@ impl Experiment {
             joint_error,
             joint_offset_sigma_rad: r.joint_offset_sigma_deg.to_radians(),
             image_noise,
+            pixel_noise,
+            outliers: OutlierModel::of(&f.outliers),
+            robust,
             pixel_sigma_px,
             bound,
             externals: f
@@ -260,7 +281,8 @@ impl Experiment {
             .methods
             .iter()
             .any(|&m| self.method_name(m) == name)
-            || name.parse::<Method>().is_ok();
+            || name.parse::<Method>().is_ok()
+            || name.ends_with(ROBUST_SUFFIX);
         if !valid || taken {
             return Err(ScenarioError {
                 file: "Experiment::add_method".into(),
@@ -268,7 +290,9 @@ impl Experiment {
                 column: 0,
                 key: name.into(),
                 message: if valid {
-                    "the name is taken by another method of the experiment".into()
+                    "the name is taken by another method of the experiment (or ends in \
+                     `-robust`, which names a method run after station rejection)"
+                        .into()
                 } else {
                     "a method name is 1-64 lowercase letters, digits or '-'".into()
                 },
@@ -276,7 +300,7 @@ impl Experiment {
         }
         self.scenario
             .methods
-            .push(MethodId::Library(self.library.len()));
+            .push(MethodRun::plain(MethodId::Library(self.library.len())));
         self.library.push((name.into(), method));
         Ok(())
     }
@@ -315,8 +339,19 @@ impl Experiment {
         &self.truth
     }
 
-    /// The name of `method` in this experiment.
-    pub fn method_name(&self, method: MethodId) -> &str {
+    /// The name of `run` in this experiment: its method's, with [`ROBUST_SUFFIX`] after it when
+    /// it runs after station rejection.
+    pub fn method_name(&self, run: MethodRun) -> String {
+        let name = self.base_name(run.method);
+        if run.robust {
+            format!("{name}{ROBUST_SUFFIX}")
+        } else {
+            name.to_owned()
+        }
+    }
+
+    /// The name of `method` itself.
+    fn base_name(&self, method: MethodId) -> &str {
         match method {
             MethodId::BuiltIn(m) => m.name(),
             MethodId::External(k) => &self.externals[k].spec.name,

@@ -15,11 +15,12 @@ impl Experiment {
             .iter()
             .zip(&kept.methods)
             .map(|(&m, k)| MethodSummary {
-                method: self.method_name(m).into(),
+                method: self.method_name(m),
                 solved: k.solved,
                 failed: k.failed,
                 first_failure: k.first_failure.clone(),
                 rank_deficient_trials: k.rank_deficient,
+                rejection: m.robust.then_some(k.rejection),
                 metrics: Metric::ALL.map(|metric| Summary::of(&k.values[metric.index()])),
             })
             .collect();
@@ -106,6 +107,8 @@ struct MethodValues {
     first_failure: Option<String>,
     /// Trials flagged rank deficient.
     rank_deficient: usize,
+    /// The station rejection's counts (`-robust` methods).
+    rejection: RejectionSummary,
 }
 
 impl MethodValues {
@@ -160,6 +163,9 @@ impl KeptValues {
                 }
             }
             kept.rank_deficient += usize::from(m.rank_deficient);
+            if let Some(rejected) = &m.rejected_stations {
+                kept.rejection.add(&m.planted_stations, rejected);
+            }
             if let Some(values) = &m.metrics {
                 for (list, v) in kept.values.iter_mut().zip(values) {
                     list.extend(*v);

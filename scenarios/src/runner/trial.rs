@@ -20,6 +20,7 @@ use crate::metric::Metric;
 use crate::observer::{self, RendererPool, Seen, View};
 use crate::scenario::{ExternalStations, MethodId, Observer};
 
+use super::outliers;
 use super::positioning::{positioning, table};
 use super::summary::KeptValues;
 use super::*;
@@ -33,6 +34,8 @@ pub(super) enum Stream {
     Robot = 1,
     /// Image or pixel noise.
     Images = 2,
+    /// Which calibration stations carry gross errors, and the errors.
+    Outliers = 3,
 }
 
 pub(super) fn stream(seed: u64, trial: usize, which: Stream) -> ChaCha8Rng {
@@ -76,7 +79,7 @@ impl Experiment {
                 let exact = observer::exact(&self.rig, &self.board, &view);
                 let seen = match self.observer {
                     Observer::Analytic => {
-                        Ok(observer::analytic(&exact, self.pixel_sigma_px, image_rng))
+                        Ok(observer::analytic(&exact, self.pixel_noise, image_rng))
                     }
                     Observer::Rendered => observer::rendered(
                         renderers,
@@ -158,9 +161,9 @@ impl Experiment {
             MethodId::External(k) => self.externals[*k].spec.stations == ExternalStations::Seed,
             MethodId::Library(k) => self.library[*k].1.stations() == ExternalStations::Seed,
         };
-        let needs_seed = self.scenario.methods.iter().any(seeded);
-        let needs_spread = self.scenario.methods.iter().any(|m| !seeded(m));
-        let seed_obs = if needs_seed {
+        let needs_seed = self.scenario.methods.iter().any(|r| seeded(&r.method));
+        let needs_spread = self.scenario.methods.iter().any(|r| !seeded(&r.method));
+        let mut seed_obs = if needs_seed {
             self.observe(
                 renderers,
                 &real,
@@ -172,7 +175,7 @@ impl Experiment {
         } else {
             Vec::new()
         };
-        let spread_obs = match &spread {
+        let mut spread_obs = match &spread {
             Ok(s) if needs_spread => self.observe(
                 renderers,
                 &real,
@@ -188,6 +191,15 @@ impl Experiment {
                 Vec::new()
             }
         };
+        // Gross errors, from a stream of their own (the other streams draw as without them).
+        let mut outlier_rng = stream(f.seed, t, Stream::Outliers);
+        let board_points = self.board.grid.cols * self.board.grid.rows;
+        let seed_planted = self
+            .outliers
+            .plant(&mut seed_obs, board_points, &mut outlier_rng);
+        let spread_planted = self
+            .outliers
+            .plant(&mut spread_obs, board_points, &mut outlier_rng);
         let fixed_obs = self.observe(
             renderers,
             &real,
@@ -233,62 +245,68 @@ impl Experiment {
             (errors.iter().map(|e| e * e).sum::<f64>() / (2 * errors.len()) as f64).sqrt()
         });
         let model_board = self.board.grid.model();
-        let data_of = |obs: &[Observed], protocol| CalibrationData {
-            rig: self.rig,
-            board: model_board.clone(),
-            stations: obs
+        // The calibration sets as the methods get them, and which of their stations (indices
+        // into the data) carry a planted gross error.
+        let data_of = |obs: &[Observed], planted: &[bool], protocol| {
+            let seen: Vec<(&Observed, &Seen, bool)> = obs
                 .iter()
-                .filter_map(|o| {
-                    o.seen.as_ref().ok().map(|s| StationObservation {
+                .zip(planted)
+                .filter_map(|(o, &p)| o.seen.as_ref().ok().map(|s| (o, s, p)))
+                .collect();
+            let data = CalibrationData {
+                rig: self.rig,
+                board: model_board.clone(),
+                stations: seen
+                    .iter()
+                    .map(|(o, s, _)| StationObservation {
                         base_from_flange: o.robot.reported_base_from_flange,
                         points: s.points.clone(),
                     })
-                })
-                .collect(),
-            protocol,
+                    .collect(),
+                protocol,
+            };
+            let planted = seen
+                .iter()
+                .enumerate()
+                .filter_map(|(i, (_, _, p))| p.then_some(i))
+                .collect::<Vec<usize>>();
+            (data, planted)
         };
         let seed_complete = seed_obs.iter().all(|o| o.seen.is_ok());
-        let seed_data = data_of(&seed_obs, seed_complete.then(|| self.seed.protocol.clone()));
-        let spread_data = data_of(&spread_obs, None);
+        let seed_set = data_of(
+            &seed_obs,
+            &seed_planted,
+            seed_complete.then(|| self.seed.protocol.clone()),
+        );
+        let spread_set = data_of(&spread_obs, &spread_planted, None);
         let mut tables = Vec::new();
         let methods = self
             .scenario
             .methods
             .iter()
-            .map(|&method| {
-                let name = self.method_name(method);
-                let uses_seed = seeded(&method);
-                let data = if uses_seed { &seed_data } else { &spread_data };
+            .map(|&run| {
+                let name = self.method_name(run);
+                let (data, planted) = if seeded(&run.method) {
+                    &seed_set
+                } else {
+                    &spread_set
+                };
                 let started = Instant::now();
-                // The estimate and the seed method's rank flag, or why there is none.
-                let outcome: Result<(HandEyeTransforms, bool), String> = match method {
-                    MethodId::BuiltIn(m) => {
-                        let mut options = SolveOptions::default();
-                        if m == Method::XiePeng {
-                            options.seed.allow_min_norm = true;
+                // The stations rejected first (`-robust`), then the estimate and the seed
+                // method's rank flag, or why there is none.
+                let (rejected, outcome) = if run.robust {
+                    match outliers::reject(run.method, data, &self.robust) {
+                        Ok(rejected) => {
+                            let inliers = outliers::without(data, &rejected);
+                            (Some(rejected), self.solve(run.method, t, &inliers))
                         }
-                        calibrate(m, data, &options)
-                            .map(|s| (s.transforms, s.diagnostics.rank_deficient()))
-                            .map_err(|e| e.to_string())
+                        Err(e) => (None, Err(e)),
                     }
-                    MethodId::External(k) => {
-                        let roles = (uses_seed && seed_complete).then_some(&self.seed.protocol);
-                        match &self.replacements[k] {
-                            Some(replacement) => replacement.calibrate(t, data, roles),
-                            None => self.externals[k].calibrate(t, data, roles),
-                        }
-                        .map(|est| (est, false))
-                    }
-                    MethodId::Library(k) => {
-                        let roles = (uses_seed && seed_complete).then_some(&self.seed.protocol);
-                        self.library[k]
-                            .1
-                            .calibrate(t, data, roles)
-                            .map(|est| (est, false))
-                    }
+                } else {
+                    (None, self.solve(run.method, t, data))
                 };
                 let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
-                match outcome {
+                let (metrics, error, rank_deficient) = match outcome {
                     Ok((est, rank_deficient)) => {
                         let e = est.errors_against(&self.truth);
                         let measured = |obs: &[Observed]| {
@@ -309,23 +327,20 @@ impl Experiment {
                             transform => transform.of_errors(&e),
                         });
                         if t == 0 {
-                            tables.push(table(name, &fixed, &varied));
+                            tables.push(table(&name, &fixed, &varied));
                         }
-                        MethodTrial {
-                            method: name.into(),
-                            metrics: Some(metrics),
-                            error: None,
-                            rank_deficient,
-                            runtime_ms,
-                        }
+                        (Some(metrics), None, rank_deficient)
                     }
-                    Err(error) => MethodTrial {
-                        method: name.into(),
-                        metrics: None,
-                        error: Some(error),
-                        rank_deficient: false,
-                        runtime_ms,
-                    },
+                    Err(error) => (None, Some(error), false),
+                };
+                MethodTrial {
+                    method: name,
+                    metrics,
+                    error,
+                    rank_deficient,
+                    runtime_ms,
+                    planted_stations: planted.clone(),
+                    rejected_stations: rejected,
                 }
             })
             .collect();
@@ -336,6 +351,37 @@ impl Experiment {
             pixel_error_px,
             methods,
             tables,
+        }
+    }
+
+    /// `method`'s estimate from `data` in trial `t`, and the seed method's rank flag, or why
+    /// there is none. Seed roles go to outside methods where `data` has them.
+    fn solve(
+        &self,
+        method: MethodId,
+        t: usize,
+        data: &CalibrationData,
+    ) -> Result<(HandEyeTransforms, bool), String> {
+        let roles = data.protocol.as_ref();
+        match method {
+            MethodId::BuiltIn(m) => {
+                let mut options = SolveOptions::default();
+                if m == Method::XiePeng {
+                    options.seed.allow_min_norm = true;
+                }
+                calibrate(m, data, &options)
+                    .map(|s| (s.transforms, s.diagnostics.rank_deficient()))
+                    .map_err(|e| e.to_string())
+            }
+            MethodId::External(k) => match &self.replacements[k] {
+                Some(replacement) => replacement.calibrate(t, data, roles),
+                None => self.externals[k].calibrate(t, data, roles),
+            }
+            .map(|est| (est, false)),
+            MethodId::Library(k) => self.library[k]
+                .1
+                .calibrate(t, data, roles)
+                .map(|est| (est, false)),
         }
     }
 

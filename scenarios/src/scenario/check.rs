@@ -64,6 +64,16 @@ fn check_externals(
                 ),
             ));
         }
+        if e.name.ends_with(ROBUST_SUFFIX) {
+            return Err(at(
+                "name",
+                format!(
+                    "{:?} ends in {ROBUST_SUFFIX:?}, which names a method run after station \
+                     rejection; give the external method another name",
+                    e.name
+                ),
+            ));
+        }
         if f.external[..k].iter().any(|other| other.name == e.name) {
             return Err(at("name", format!("{:?} is declared twice", e.name)));
         }
@@ -84,11 +94,84 @@ fn check_externals(
     Ok(())
 }
 
+/// The `[outliers]` and `[robust]` sections.
+fn check_outliers(
+    f: &ScenarioFile,
+    fail: &dyn Fn(&[&str], String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    let o = &f.outliers;
+    for (key, value) in [
+        ("robot_fraction", o.robot_fraction),
+        ("board_fraction", o.board_fraction),
+    ] {
+        expect(
+            (0.0..=0.5).contains(&value),
+            &["outliers", key],
+            "a fraction from 0 to 0.5",
+            value,
+            fail,
+        )?;
+    }
+    expect(
+        o.robot_fraction + o.board_fraction <= 0.5,
+        &["outliers", "board_fraction"],
+        "at most 0.5 together with robot_fraction (least median of squares breaks down at half \
+         the stations)",
+        o.robot_fraction + o.board_fraction,
+        fail,
+    )?;
+    expect(
+        (0.0..=180.0).contains(&o.robot_rotation_deg),
+        &["outliers", "robot_rotation_deg"],
+        "an angle from 0 to 180 degrees",
+        o.robot_rotation_deg,
+        fail,
+    )?;
+    expect(
+        (0.0..=1000.0).contains(&o.robot_translation_mm),
+        &["outliers", "robot_translation_mm"],
+        "a distance from 0 to 1000 mm",
+        o.robot_translation_mm,
+        fail,
+    )?;
+    if let Some(dof) = o.pixel_t_dof {
+        expect(
+            dof > 2.0 && dof <= 1e6,
+            &["outliers", "pixel_t_dof"],
+            "degrees of freedom in (2, 1e6] (the noise needs a finite variance)",
+            dof,
+            fail,
+        )?;
+    }
+    let r = &f.robust;
+    expect(
+        (10..=100_000).contains(&r.samples),
+        &["robust", "samples"],
+        "a number of minimal sets from 10 to 100000",
+        r.samples,
+        fail,
+    )?;
+    expect(
+        r.cutoff >= 1.0 && r.cutoff <= 100.0,
+        &["robust", "cutoff"],
+        "robust standard deviations from 1 to 100",
+        r.cutoff,
+        fail,
+    )?;
+    expect(
+        r.lever_mm > 0.0 && r.lever_mm <= 10_000.0,
+        &["robust", "lever_mm"],
+        "a length in (0, 10000] mm",
+        r.lever_mm,
+        fail,
+    )
+}
+
 /// Every range and cross-key check; the methods by name.
 pub(super) fn check(
     f: &ScenarioFile,
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
-) -> Result<Vec<MethodId>, ScenarioError> {
+) -> Result<Vec<MethodRun>, ScenarioError> {
     let name_ok = !f.name.is_empty()
         && f.name.len() <= 64
         && f.name
@@ -117,7 +200,7 @@ pub(super) fn check(
             .collect::<Vec<_>>()
             .join(", ")
     };
-    let resolve = |name: &str| -> Option<MethodId> {
+    let exact = |name: &str| -> Option<MethodId> {
         name.parse::<Method>()
             .ok()
             .map(MethodId::BuiltIn)
@@ -128,11 +211,22 @@ pub(super) fn check(
                     .map(MethodId::External)
             })
     };
+    // A method's own name first, then `<method>-robust`.
+    let resolve = |name: &str| -> Option<MethodRun> {
+        exact(name).map(MethodRun::plain).or_else(|| {
+            let method = exact(name.strip_suffix(ROBUST_SUFFIX)?)?;
+            Some(MethodRun {
+                method,
+                robust: true,
+            })
+        })
+    };
     let methods = if f.methods.is_empty() {
         Method::ALL
             .map(MethodId::BuiltIn)
             .into_iter()
             .chain((0..f.external.len()).map(MethodId::External))
+            .map(MethodRun::plain)
             .collect()
     } else {
         let mut out = Vec::new();
@@ -140,7 +234,11 @@ pub(super) fn check(
             let method = resolve(name).ok_or_else(|| {
                 fail(
                     &["methods"],
-                    format!("unknown method {name:?}; expected one of {}", known()),
+                    format!(
+                        "unknown method {name:?}; expected one of {} (or one of them with \
+                         {ROBUST_SUFFIX:?} after it)",
+                        known()
+                    ),
                 )
             })?;
             if out.contains(&method) {
@@ -396,6 +494,7 @@ pub(super) fn check(
         e.rotation_deg,
         fail,
     )?;
+    check_outliers(f, fail)?;
     for (name, limits) in &f.thresholds {
         let method = resolve(name).ok_or_else(|| {
             fail(

@@ -37,20 +37,34 @@ mod spans {
 
     use toml::de::{DeTable, DeValue};
 
-    /// Span of the value at `path`, or of the deepest table on the way that exists.
+    /// Span of the value at `path`, or of the deepest table on the way that exists. A number
+    /// after an array's key picks its element (`external.0.name`).
     pub fn find(source: &str, path: &[&str]) -> Option<Range<usize>> {
         let root = DeTable::parse(source).ok()?;
         let mut table = root.get_ref();
         let mut span = None;
-        for (i, key) in path.iter().enumerate() {
-            let Some(value) = table.get(*key) else {
+        let mut i = 0;
+        while i < path.len() {
+            let Some(mut value) = table.get(path[i]) else {
                 return span;
             };
             span = Some(value.span());
+            while let (DeValue::Array(items), Some(index)) = (
+                value.get_ref(),
+                path.get(i + 1).and_then(|k| k.parse::<usize>().ok()),
+            ) {
+                let Some(item) = items.get(index) else {
+                    return span;
+                };
+                value = item;
+                span = Some(value.span());
+                i += 1;
+            }
             match value.get_ref() {
                 DeValue::Table(t) if i + 1 < path.len() => table = t,
                 _ => return span,
             }
+            i += 1;
         }
         span
     }
@@ -109,11 +123,15 @@ impl Scenario {
                 image_noise: ImageNoiseSection::default(),
                 analytic: AnalyticSection::default(),
                 evaluation: EvaluationSection::default(),
+                outliers: OutliersSection::default(),
+                robust: RobustSection::default(),
                 thresholds: BTreeMap::new(),
                 external: Vec::new(),
             },
             path: PathBuf::from("<built-in reference scenario>"),
-            methods: Method::ALL.map(MethodId::BuiltIn).to_vec(),
+            methods: Method::ALL
+                .map(|m| MethodRun::plain(MethodId::BuiltIn(m)))
+                .to_vec(),
             source: String::new(),
         }
     }

@@ -254,6 +254,65 @@ pub struct AnalyticSection {
     pub pixel_sigma_px: Option<f64>,
 }
 
+/// Gross errors planted in the calibration stations (the seed and the spread set alike), and
+/// heavy-tailed pixel noise: what real logs hold and robust estimation is for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutliersSection {
+    /// Fraction of each calibration set whose reported flange pose carries a gross error
+    /// (rounded to whole stations, drawn per trial). Default: 0.
+    pub robot_fraction: f64,
+    /// Rotation of that error about a random axis through the flange, degrees. Default: 2.
+    pub robot_rotation_deg: f64,
+    /// Translation of that error in a random direction, millimetres. Default: 20.
+    pub robot_translation_mm: f64,
+    /// Fraction of each calibration set whose board detection is mislabelled: every point takes
+    /// the label of the point opposite it through the board centre, so the board pose the
+    /// stereo points give is turned 180 degrees about the board normal. Other stations than
+    /// the robot errors'. Default: 0.
+    pub board_fraction: f64,
+    /// Student-t pixel noise in the analytic observer with these degrees of freedom (> 2),
+    /// scaled so that its standard deviation is the pixel sigma; absent: Gaussian.
+    pub pixel_t_dof: Option<f64>,
+}
+
+impl Default for OutliersSection {
+    fn default() -> Self {
+        Self {
+            robot_fraction: 0.0,
+            robot_rotation_deg: 2.0,
+            robot_translation_mm: 20.0,
+            board_fraction: 0.0,
+            pixel_t_dof: None,
+        }
+    }
+}
+
+/// The least-median-of-squares station rejection of the `-robust` methods (`tsai-lenz-robust`
+/// in `methods` is `tsai-lenz` on the stations that survive it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobustSection {
+    /// Random minimal sets of 4 stations tried. Default: 300.
+    pub samples: usize,
+    /// Rejection threshold, robust standard deviations of the best fit. Default: 3.
+    pub cutoff: f64,
+    /// Length that turns a station's rotation residual into a distance, millimetres. Default:
+    /// 500.
+    pub lever_mm: f64,
+}
+
+impl Default for RobustSection {
+    fn default() -> Self {
+        let solver = handeye_solver::RobustOptions::default();
+        Self {
+            samples: solver.samples,
+            cutoff: solver.cutoff,
+            lever_mm: solver.lever_m * 1e3,
+        }
+    }
+}
+
 /// The positioning test of the seed paper (eq. 12).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -381,6 +440,12 @@ pub struct ScenarioFile {
     /// The positioning test.
     #[serde(default)]
     pub evaluation: EvaluationSection,
+    /// Gross errors and heavy-tailed pixel noise.
+    #[serde(default)]
+    pub outliers: OutliersSection,
+    /// Station rejection of the `-robust` methods.
+    #[serde(default)]
+    pub robust: RobustSection,
     /// Pass/fail limits by method name.
     #[serde(default)]
     pub thresholds: BTreeMap<String, MethodLimits>,
@@ -436,6 +501,29 @@ pub enum MethodId {
     Library(usize),
 }
 
+/// The suffix that runs a method through station rejection: `tsai-lenz-robust`.
+pub const ROBUST_SUFFIX: &str = "-robust";
+
+/// A method as the scenario runs it: which one, and whether on the stations that survive the
+/// least-median-of-squares rejection (`[robust]`) or on all of them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MethodRun {
+    /// The method.
+    pub method: MethodId,
+    /// Whether it runs after station rejection (its name ends in [`ROBUST_SUFFIX`]).
+    pub robust: bool,
+}
+
+impl MethodRun {
+    /// The method on every station.
+    pub fn plain(method: MethodId) -> Self {
+        Self {
+            method,
+            robust: false,
+        }
+    }
+}
+
 fn default_seed() -> u64 {
     1
 }
@@ -456,7 +544,7 @@ pub struct Scenario {
     /// Where it was read from.
     pub path: PathBuf,
     /// The methods, in the file's order.
-    pub methods: Vec<MethodId>,
+    pub methods: Vec<MethodRun>,
     /// The file's text (for locating keys in later errors).
     source: String,
 }
