@@ -1651,10 +1651,28 @@ fn protocol_requests_and_responses_match_their_json_schemas() {
     use serde_json::{Value, json};
     let request = schema("external-request.v1.schema.json");
     let response = schema("external-response.v1.schema.json");
+    // The minimal scenario with encoder noise: its requests carry each station's pose
+    // covariance.
+    let noisy = scratch("schema-encoder.toml");
+    let text = std::fs::read_to_string(repo("scenarios/external/minimal.toml")).unwrap();
+    let examples = repo("examples/external/minimal.py");
+    std::fs::write(
+        &noisy,
+        text.replace(
+            "../../examples/external/minimal.py",
+            examples.to_str().unwrap(),
+        )
+        .replace(
+            "[analytic]",
+            "[robot]\nencoder_sigma_deg = 0.01\n\n[analytic]",
+        ),
+    )
+    .unwrap();
     let exports = [
         ("scenarios/external/minimal.toml", "minimal", "spread", "2"),
         ("scenarios/external/minimal.toml", "seeded", "seed", "1"),
         ("scenarios/demo.toml", "rendered", "spread", "1"),
+        (noisy.to_str().unwrap(), "encoder", "spread", "1"),
     ];
     for (scenario, method, stations, trials) in exports {
         let dir = scratch(&format!("schema-export-{method}"));
@@ -1684,6 +1702,8 @@ fn protocol_requests_and_responses_match_their_json_schemas() {
             assert_eq!(value.get("seed_roles").is_some(), stations == "seed");
             let point = &value["stations"][0]["points"][0];
             assert_eq!(point.get("left_cov_px").is_some(), method == "rendered");
+            let pose_covariance = value["stations"][0].get("pose_covariance");
+            assert_eq!(pose_covariance.is_some(), method == "encoder", "{method}");
         }
         let solved = Command::new("python3")
             .arg(repo("examples/external/minimal.py"))

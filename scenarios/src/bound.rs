@@ -7,12 +7,13 @@
 //! compared with the implied median (comparing it with the RMS puts an efficient estimator
 //! "below the bound").
 
-use handeye_solver::CramerRaoBound;
 use handeye_solver::SolutionSigma;
 use nalgebra::{Matrix3, SymmetricEigen};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+
+use crate::runner::Mat12;
 
 /// Samples of the error norm's distribution; with a fixed seed the median is the same in every
 /// run, to about 0.5 % of the exact one.
@@ -41,9 +42,10 @@ fn median_norm(c: &Matrix3<f64>) -> f64 {
     norms[SAMPLES / 2]
 }
 
-/// The median errors the bound implies, in [`SolutionSigma`]'s units (degrees, millimetres).
-pub fn implied_median(bound: &CramerRaoBound) -> SolutionSigma {
-    let block = |k: usize| median_norm(&bound.covariance.fixed_view::<3, 3>(k, k).into_owned());
+/// The median errors the bound with `covariance` implies, in [`SolutionSigma`]'s units
+/// (degrees, millimetres).
+pub fn implied_median(covariance: &Mat12) -> SolutionSigma {
+    let block = |k: usize| median_norm(&covariance.fixed_view::<3, 3>(k, k).into_owned());
     SolutionSigma {
         base_cam_rot_deg: block(0).to_degrees(),
         base_cam_trans_mm: block(3) * 1e3,

@@ -320,11 +320,17 @@ pub fn request(
         .iter()
         .zip(&board_poses)
         .map(|(s, board)| {
-            json!({
+            let mut station = json!({
                 "base_from_flange": rows(&s.base_from_flange),
                 "cam_from_target": board.as_ref().map(rows),
                 "points": s.points.iter().map(point).collect::<Vec<_>>(),
-            })
+            });
+            if let Some(c) = &s.pose_covariance {
+                let rows: [[f64; 6]; 6] =
+                    std::array::from_fn(|r| std::array::from_fn(|k| c[(r, k)]));
+                station["pose_covariance"] = json!(rows);
+            }
+            station
         })
         .collect();
     let mut request = json!({

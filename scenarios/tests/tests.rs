@@ -347,6 +347,57 @@ fn robust_methods_recover_from_outliers() {
     }
 }
 
+/// With encoder noise, ml-refine whitens each station by its pose covariance through the arm's
+/// Jacobian: its RMS error is within 10 % of the Cramer-Rao bound under that noise (the mean
+/// over the trials' station sets) and no closed form does better, at two noise levels.
+fn encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms() {
+    use handeye_scenarios::scenario::KeyValue;
+    for encoder_deg in [0.005, 0.02] {
+        let scenario = Scenario::load(&path("studies/reference-analytic.toml"))
+            .unwrap()
+            .with_overrides(&[
+                (
+                    "test",
+                    "robot.encoder_sigma_deg",
+                    KeyValue::Float(encoder_deg),
+                ),
+                ("test", "trials", KeyValue::Integer(300)),
+            ])
+            .unwrap();
+        let result = Experiment::new(scenario, None, None).unwrap().run(&|| {});
+        let bound = result.cramer_rao.unwrap();
+        let rms = |method: &str, metric: Metric| {
+            let s = result
+                .summaries
+                .iter()
+                .find(|s| s.method == method)
+                .unwrap();
+            s.metric(metric).unwrap().rms
+        };
+        for (metric, limit) in [
+            (Metric::BaseCamRot, bound.base_cam_rot_deg),
+            (Metric::BaseCamTrans, bound.base_cam_trans_mm),
+        ] {
+            let ml = rms("ml-refine", metric);
+            println!(
+                "encoder {encoder_deg} deg, {}: ml-refine RMS {ml:.5}, bound {limit:.5}, ratio \
+                 {:.3}",
+                metric.name(),
+                ml / limit
+            );
+            assert!((ml / limit - 1.0).abs() < 0.1, "{}", metric.name());
+            for s in result.summaries.iter().filter(|s| s.method != "ml-refine") {
+                let closed = rms(&s.method, metric);
+                assert!(
+                    ml <= closed,
+                    "{} beats ml-refine: {closed} < {ml}",
+                    s.method
+                );
+            }
+        }
+    }
+}
+
 /// Every shipped study loads (all its cells build and pass the checks), and `cells` picks a
 /// subset of the grid: only those run, and one outside the grid is an error naming the key.
 fn studies_load_and_cells_select_a_subset() {
@@ -483,7 +534,11 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 9] = [
+    let checks: [(&str, fn()); 10] = [
+        (
+            "encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms",
+            encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms,
+        ),
         (
             "outlier_and_robust_keys_are_checked_and_located",
             outlier_and_robust_keys_are_checked_and_located,

@@ -4,8 +4,23 @@
 //! the information matrix of the maximum-likelihood problem ([`crate::ml_refine`]) evaluated at the
 //! truth, so the ML estimate's covariance and this bound are computed alike.
 
+use nalgebra::Matrix6;
+
 use crate::refine::{Mat12, PoseSigma, SolutionSigma, accumulate, check_information};
 use crate::{Board, HandEyeError, Pose, Result, StereoRig};
+
+/// The noise of the reported flange poses in [`cramer_rao_bound`], as a right perturbation in
+/// the flange frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RobotPoseNoise<'a> {
+    /// An exact robot.
+    Exact,
+    /// The same per-axis noise at every station.
+    PerAxis(PoseSigma),
+    /// One covariance per station (rotation, radians, then translation, metres), in the order
+    /// of the flange poses: encoder noise through the arm's Jacobian, `J S_q J^T`.
+    PerStation(&'a [Matrix6<f64>]),
+}
 
 /// The Cramer-Rao bound of a calibration set-up.
 #[derive(Debug, Clone, PartialEq)]
@@ -18,7 +33,7 @@ pub struct CramerRaoBound {
 
 /// The Cramer-Rao bound on `base_from_cam` and `flange_from_target` for a rig, a board, the true
 /// flange poses of a station set and the true transforms, with `pixel_sigma_px` of noise per
-/// image coordinate and optionally robot pose noise. Only board points in front of the rig and
+/// image coordinate and `robot` pose noise. Only board points in front of the rig and
 /// inside both images count. The result bounds the RMS error of any unbiased estimator.
 ///
 /// # Example
@@ -37,20 +52,39 @@ pub fn cramer_rao_bound(
     true_base_from_cam: &Pose,
     true_flange_from_target: &Pose,
     pixel_sigma_px: f64,
-    robot_pose_sigma: Option<PoseSigma>,
+    robot: RobotPoseNoise<'_>,
 ) -> Result<CramerRaoBound> {
     if !(pixel_sigma_px > 0.0 && pixel_sigma_px.is_finite()) {
         return Err(HandEyeError::NonFinite {
             what: format!("pixel sigma {pixel_sigma_px} (must be positive)"),
         });
     }
-    let stations = crate::data::exact_observations(
+    let mut stations = crate::data::exact_observations(
         rig,
         board,
         true_base_from_flange,
         true_base_from_cam,
         true_flange_from_target,
     )?;
+    let per_axis = match robot {
+        RobotPoseNoise::Exact => None,
+        RobotPoseNoise::PerAxis(sigma) => Some(sigma),
+        RobotPoseNoise::PerStation(covariances) => {
+            if covariances.len() != stations.len() {
+                return Err(HandEyeError::Mismatch {
+                    what: format!(
+                        "{} pose covariances for {} flange poses",
+                        covariances.len(),
+                        stations.len()
+                    ),
+                });
+            }
+            for (station, covariance) in stations.iter_mut().zip(covariances) {
+                station.pose_covariance = Some(*covariance);
+            }
+            None
+        }
+    };
     let normal = accumulate(
         rig,
         board,
@@ -58,7 +92,7 @@ pub fn cramer_rao_bound(
         &true_base_from_cam.inverse(),
         true_flange_from_target,
         pixel_sigma_px,
-        robot_pose_sigma.as_ref(),
+        per_axis.as_ref(),
     )?;
     let covariance = check_information(&normal.h)?;
     Ok(CramerRaoBound {

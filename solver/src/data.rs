@@ -55,6 +55,11 @@ pub struct StationObservation {
     pub base_from_flange: Pose,
     /// Board points identified in both images.
     pub points: Vec<ObservedPoint>,
+    /// Covariance of `base_from_flange` where it is known, as a right perturbation in the
+    /// flange frame (rotation, radians, then translation, metres): encoder noise through the
+    /// arm's Jacobian, `J S_q J^T`. [`crate::ml_refine`] whitens the station by it in place of
+    /// [`crate::RefineOptions::robot_pose_sigma`]; `None`: that option's (or an exact robot).
+    pub pose_covariance: Option<nalgebra::Matrix6<f64>>,
 }
 
 /// One station after triangulation: board points in the left camera frame.
@@ -258,6 +263,7 @@ pub fn exact_observations(
             Ok(StationObservation {
                 base_from_flange: *a,
                 points,
+                pose_covariance: None,
             })
         })
         .collect()

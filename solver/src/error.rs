@@ -50,6 +50,12 @@ pub enum HandEyeError {
         /// What is wrong with it.
         reason: String,
     },
+    /// Inputs that must agree in number do not.
+    #[error("inputs do not agree: {what}")]
+    Mismatch {
+        /// Which inputs, and their sizes.
+        what: String,
+    },
     /// An input number is NaN or infinite.
     #[error("non-finite input: {what}")]
     NonFinite {

@@ -73,7 +73,7 @@ mod robust;
 mod seed;
 mod solve;
 
-pub use cramer_rao::{CramerRaoBound, cramer_rao_bound};
+pub use cramer_rao::{CramerRaoBound, RobotPoseNoise, cramer_rao_bound};
 pub use data::{
     Board, CalibrationData, ObservedPoint, PointStation, PosePair, SeedProtocol,
     StationObservation, fit_board_pose,

@@ -7,7 +7,7 @@
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
-use crate::cramer_rao::{CramerRaoBound, cramer_rao_bound};
+use crate::cramer_rao::{CramerRaoBound, RobotPoseNoise, cramer_rao_bound};
 pub use crate::data::exact_observations;
 use crate::data::{CalibrationData, SeedProtocol};
 use crate::refine::PoseSigma;
@@ -177,7 +177,7 @@ impl ReferenceSetup {
             &self.truth.base_from_cam,
             &self.truth.flange_from_target,
             pixel_sigma_px,
-            robot_pose_sigma,
+            robot_pose_sigma.map_or(RobotPoseNoise::Exact, RobotPoseNoise::PerAxis),
         )
     }
 }

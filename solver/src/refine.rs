@@ -10,10 +10,12 @@
 //! (`b -> b + omega2 x b + v2`), radians and metres. Updates use the SO(3) exponential map for
 //! rotations with additive translation increments.
 //!
-//! With robot pose noise ([`PoseSigma`], a right perturbation of each reported flange pose) the
-//! residuals of one station are correlated; each station is whitened by
-//! `C_i = sigma^2 I + J_a,i S_a J_a,i^T` (errors-in-variables), using the Woodbury identity so
-//! the cost stays linear in the number of points.
+//! With robot pose noise (a right perturbation of each reported flange pose with covariance
+//! `S_a,i`: the station's own [`StationObservation::pose_covariance`], or [`PoseSigma`] per
+//! axis) the residuals of one station are correlated; each station is whitened by
+//! `C_i = sigma^2 I + J_a,i S_a,i J_a,i^T` (errors-in-variables), using the Woodbury identity on
+//! a square-root factor of `S_a,i` so the cost stays linear in the number of points and a
+//! singular `S_a,i` (a joint without encoder noise) is fine.
 
 use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, SVector, SymmetricEigen, UnitQuaternion};
 
@@ -37,11 +39,12 @@ pub struct PoseSigma {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefineOptions {
     /// The pixel noise (1 sigma per coordinate, pixels) used to scale the covariance; `None`
-    /// estimates it from the final residuals. Required when `robot_pose_sigma` is set.
+    /// estimates it from the final residuals. Required when `robot_pose_sigma` is set or a
+    /// station has a pose covariance.
     /// Default: `None`.
     pub pixel_sigma_px: Option<f64>,
-    /// Robot pose noise to whiten each station by (errors-in-variables). Default: `None`
-    /// (exact robot).
+    /// Robot pose noise to whiten each station by (errors-in-variables), where the station has
+    /// no [`StationObservation::pose_covariance`] of its own. Default: `None` (exact robot).
     pub robot_pose_sigma: Option<PoseSigma>,
     /// Levenberg-Marquardt iteration limit. Default: 50.
     pub max_iterations: usize,
@@ -73,7 +76,8 @@ pub struct SolutionSigma {
 }
 
 impl SolutionSigma {
-    pub(crate) fn from_covariance(c: &Mat12) -> Self {
+    /// The summary of a covariance of the 12 parameters (in [`ml_refine`]'s order).
+    pub fn from_covariance(c: &SMatrix<f64, 12, 12>) -> Self {
         let block = |k: usize| {
             (c[(k, k)] + c[(k + 1, k + 1)] + c[(k + 2, k + 2)])
                 .max(0.0)
@@ -138,9 +142,9 @@ pub(crate) fn accumulate(
         .rotation
         .to_rotation_matrix()
         .into_inner();
-    let robot_info = robot.map(|s| {
-        let rot = 1.0 / (s.rotation_rad * s.rotation_rad);
-        let tr = 1.0 / (s.translation_m * s.translation_m);
+    let per_axis = robot.map(|s| {
+        let rot = s.rotation_rad * s.rotation_rad;
+        let tr = s.translation_m * s.translation_m;
         Matrix6::from_diagonal(&SVector::<f64, 6>::new(rot, rot, rot, tr, tr, tr))
     });
     let mut out = Normal {
@@ -149,7 +153,12 @@ pub(crate) fn accumulate(
         cost: 0.0,
         residuals: 0,
     };
-    for s in stations {
+    for (i, s) in stations.iter().enumerate() {
+        let factor = s
+            .pose_covariance
+            .or(per_axis)
+            .map(|c| square_root(&c, i))
+            .transpose()?;
         let r_a = s
             .base_from_flange
             .rotation
@@ -186,7 +195,7 @@ pub(crate) fn accumulate(
             jtj += j.transpose() * j;
             jtr += j.transpose() * r;
             rtr += r.norm_squared();
-            if robot_info.is_some() {
+            if factor.is_some() {
                 let mut da = SMatrix::<f64, 3, 6>::zeros();
                 da.fixed_view_mut::<3, 3>(0, 0)
                     .copy_from(&(-r_ca * skew(&q_f.coords)));
@@ -198,25 +207,45 @@ pub(crate) fn accumulate(
             }
         }
         out.residuals += 4 * s.points.len();
-        if let Some(info) = &robot_info {
-            // Woodbury: C^-1 = w (I - J_a M^-1 J_a^T), M = sigma^2 S_a^-1 + J_a^T J_a.
-            let m = info * (sigma_px * sigma_px) + ata;
+        if let Some(l) = &factor {
+            // Woodbury with S_a = L L^T: C^-1 = w (I - B M^-1 B^T), B = J_a L,
+            // M = sigma^2 I + B^T B.
+            let m = Matrix6::identity() * (sigma_px * sigma_px) + l.transpose() * ata * l;
             let Some(chol) = Cholesky::new(m) else {
                 return Err(HandEyeError::Degenerate {
-                    reason: "robot pose whitening matrix is not positive definite".into(),
+                    reason: format!("station {i}: the robot pose whitening matrix is singular"),
                 });
             };
-            let m_atj = chol.solve(&atj);
-            let m_atr = chol.solve(&atr);
-            jtj -= atj.transpose() * m_atj;
-            jtr -= atj.transpose() * m_atr;
-            rtr -= atr.dot(&m_atr);
+            let (btj, btr) = (l.transpose() * atj, l.transpose() * atr);
+            let (m_btj, m_btr) = (chol.solve(&btj), chol.solve(&btr));
+            jtj -= btj.transpose() * m_btj;
+            jtr -= btj.transpose() * m_btr;
+            rtr -= btr.dot(&m_btr);
         }
         out.h += jtj * w;
         out.g += jtr * w;
         out.cost += rtr * w;
     }
     Ok(out)
+}
+
+/// A square-root factor `L` of station `i`'s pose covariance (`L L^T = covariance`), which
+/// must be symmetric positive semi-definite and finite.
+fn square_root(covariance: &Matrix6<f64>, i: usize) -> Result<Matrix6<f64>> {
+    let symmetric = (covariance - covariance.transpose()).norm() <= 1e-9 * covariance.norm();
+    let eig = SymmetricEigen::new(*covariance);
+    let scale = eig.eigenvalues.amax();
+    let finite = covariance.iter().all(|x| x.is_finite());
+    if !finite || !symmetric || eig.eigenvalues.min() < -1e-9 * scale {
+        return Err(HandEyeError::NonFinite {
+            what: format!(
+                "station {i}: pose covariance (must be finite, symmetric and positive \
+                 semi-definite)"
+            ),
+        });
+    }
+    let roots = eig.eigenvalues.map(|v| v.max(0.0).sqrt());
+    Ok(eig.eigenvectors * Matrix6::from_diagonal(&roots))
 }
 
 pub(crate) fn check_information(h: &Mat12) -> Result<Mat12> {
@@ -251,7 +280,9 @@ pub fn ml_refine(
     options: &RefineOptions,
 ) -> Result<Refined> {
     data.validate()?;
-    if options.robot_pose_sigma.is_some() && options.pixel_sigma_px.is_none() {
+    let robot_noise = options.robot_pose_sigma.is_some()
+        || data.stations.iter().any(|s| s.pose_covariance.is_some());
+    if robot_noise && options.pixel_sigma_px.is_none() {
         return Err(HandEyeError::MissingInput {
             method: "ml-refine with robot pose whitening",
             needs: "the pixel sigma (RefineOptions::pixel_sigma_px)",

@@ -32,8 +32,8 @@ use handeye_sim::noise::robot::JointErrorModel;
 use handeye_sim::render::arm_links;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
+use handeye_solver::RobustOptions;
 use handeye_solver::{HandEyeTransforms, Pose, StereoRig};
-use handeye_solver::{RobustOptions, SolutionSigma};
 
 use crate::calibrator::Calibrator;
 use crate::external::ExternalMethod;
@@ -79,8 +79,6 @@ pub struct Experiment {
     /// Pixel sigma of the analytic observer, or the one the noise table predicts for the
     /// rendered observer's image noise, pixels.
     pub pixel_sigma_px: f64,
-    /// The Cramer-Rao bound (RMS) and the median errors it implies.
-    bound: Option<(SolutionSigma, SolutionSigma)>,
     /// The scenario's external methods, in `[[external]]` order.
     externals: Vec<ExternalMethod>,
     /// Methods added from Rust, with their names.

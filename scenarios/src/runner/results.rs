@@ -1,6 +1,9 @@
 //! The results of a run: per trial and method, per method over trials, thresholds, Table 1.
 
 use handeye_solver::SolutionSigma;
+
+/// A 12 x 12 covariance of the calibration's parameters (`handeye_solver::ml_refine`'s order).
+pub type Mat12 = nalgebra::SMatrix<f64, 12, 12>;
 use serde::Serialize;
 
 use crate::metric::{Metric, PerMetric};
@@ -137,6 +140,9 @@ pub struct TrialResult {
     pub pixel_error_px: Option<f64>,
     /// Every method.
     pub methods: Vec<MethodTrial>,
+    /// The Cramer-Rao bound of this trial's spread stations (inverse Fisher information of
+    /// the 12 parameters under its pixel and per-station robot noise), where they were placed.
+    pub cramer_rao_covariance: Option<Box<Mat12>>,
     /// Table 1 (kept for trial 0 only).
     pub tables: Vec<PositioningTable>,
 }

@@ -13,7 +13,6 @@ use handeye_sim::noise::robot::{DhSigma, JointErrorModel};
 use handeye_sim::render::arm_links;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
-use handeye_solver::cramer_rao_bound;
 use handeye_solver::detect::DotGrid;
 use handeye_solver::{HandEyeTransforms, Method, Pose, StereoRig};
 use handeye_solver::{PoseSigma, RobustOptions};
@@ -183,17 +182,6 @@ impl Experiment {
                 g.focal_px * grid.dot_radius_m / (p.home_in_camera_mm[2] * 1e-3),
             ),
         };
-        let bound = cramer_rao_bound(
-            &rig,
-            &grid.model(),
-            &spread0.base_from_flange,
-            &base_from_cam,
-            &flange_from_target,
-            pixel_sigma_px,
-            reported_pose_sigma,
-        )
-        .ok()
-        .map(|b| (b.sigma, crate::bound::implied_median(&b)));
         let pixel_noise = match f.outliers.pixel_t_dof {
             Some(dof) => PixelNoise::StudentT {
                 sigma_px: pixel_sigma_px,
@@ -229,7 +217,6 @@ impl Experiment {
             outliers: OutlierModel::of(&f.outliers),
             robust,
             pixel_sigma_px,
-            bound,
             externals: f
                 .external
                 .iter()

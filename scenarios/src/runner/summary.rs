@@ -3,6 +3,7 @@
 
 use crate::metric::{Metric, PerMetric};
 use crate::stats::Summary;
+use handeye_solver::SolutionSigma;
 
 use super::*;
 
@@ -55,6 +56,9 @@ impl Experiment {
                 passed: fraction <= allowed,
             });
         }
+        // The bound of the trials' station sets together: the mean of their covariances, whose
+        // RMS is the RMS over trials an efficient estimator reaches.
+        let bound = (kept.bound_trials > 0).then(|| kept.bound_sum / kept.bound_trials as f64);
         let measured_pixel_error_px = (kept.pixel_error_trials > 0)
             .then(|| (kept.pixel_error_square_sum / kept.pixel_error_trials as f64).sqrt());
         RunResult {
@@ -66,8 +70,8 @@ impl Experiment {
             pixel_sigma_px: self.pixel_sigma_px,
             measured_pixel_error_px,
             stations: (self.seed.joints.len(), self.spread_count),
-            cramer_rao: self.bound.map(|b| b.0),
-            cramer_rao_median: self.bound.map(|b| b.1),
+            cramer_rao: bound.as_ref().map(SolutionSigma::from_covariance),
+            cramer_rao_median: bound.as_ref().map(crate::bound::implied_median),
             summaries,
             thresholds,
             table1,
@@ -129,6 +133,9 @@ impl MethodValues {
 /// The running totals of [`Experiment::run_streaming`].
 pub(super) struct KeptValues {
     methods: Vec<MethodValues>,
+    /// Sum of the trials' Cramer-Rao covariances, and how many trials had one.
+    bound_sum: Mat12,
+    bound_trials: usize,
     pixel_error_square_sum: f64,
     pixel_error_trials: usize,
 }
@@ -143,12 +150,18 @@ impl KeptValues {
         };
         Self {
             methods: (0..methods).map(|_| method()).collect(),
+            bound_sum: Mat12::zeros(),
+            bound_trials: 0,
             pixel_error_square_sum: 0.0,
             pixel_error_trials: 0,
         }
     }
 
     pub(super) fn add(&mut self, trial: &TrialResult) {
+        if let Some(c) = &trial.cramer_rao_covariance {
+            self.bound_sum += **c;
+            self.bound_trials += 1;
+        }
         if let Some(e) = trial.pixel_error_px {
             self.pixel_error_square_sum += e * e;
             self.pixel_error_trials += 1;

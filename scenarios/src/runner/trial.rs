@@ -3,12 +3,13 @@
 
 use std::time::Instant;
 
-use handeye_sim::arm::protocol;
+use handeye_sim::arm::protocol::{self, Stations};
 use handeye_sim::arm::{Arm, Joints};
 use handeye_sim::noise::robot::{JointErrorModel, RobotStation};
 use handeye_sim::render::{LinkBox, arm_links};
 use handeye_solver::{CalibrationData, HandEyeTransforms, Method, SolveOptions, calibrate};
 use handeye_solver::{ObservedPoint, StationObservation};
+use handeye_solver::{RobotPoseNoise, cramer_rao_bound};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -151,6 +152,11 @@ impl Experiment {
             &self.check(),
             &mut poses,
         );
+        let cramer_rao_covariance = spread
+            .as_ref()
+            .ok()
+            .and_then(|s| self.bound_covariance(s))
+            .map(Box::new);
         let tests_fixed = self.test_stations(false, &mut poses);
         let tests_varied = self.test_stations(true, &mut poses);
         let mut lost = 0;
@@ -261,6 +267,9 @@ impl Experiment {
                     .map(|(o, s, _)| StationObservation {
                         base_from_flange: o.robot.reported_base_from_flange,
                         points: s.points.clone(),
+                        pose_covariance: self
+                            .joint_error
+                            .pose_covariance(&self.arm, &o.robot.commanded),
                     })
                     .collect(),
                 protocol,
@@ -350,8 +359,34 @@ impl Experiment {
             stations_lost_why: why_lost,
             pixel_error_px,
             methods,
+            cramer_rao_covariance,
             tables,
         }
+    }
+
+    /// The Cramer-Rao bound of `stations` (a trial's spread set) under the scenario's pixel
+    /// noise and per-station robot noise (encoder noise through the arm's Jacobian,
+    /// reported-pose noise), as the inverse Fisher information; `None` where it is singular.
+    fn bound_covariance(&self, stations: &Stations) -> Option<Mat12> {
+        let covariances: Option<Vec<_>> = stations
+            .joints
+            .iter()
+            .map(|q| self.joint_error.pose_covariance(&self.arm, q))
+            .collect();
+        let robot = covariances
+            .as_deref()
+            .map_or(RobotPoseNoise::Exact, RobotPoseNoise::PerStation);
+        cramer_rao_bound(
+            &self.rig,
+            &self.board.grid.model(),
+            &stations.base_from_flange,
+            &self.truth.base_from_cam,
+            &self.truth.flange_from_target,
+            self.pixel_sigma_px,
+            robot,
+        )
+        .ok()
+        .map(|b| b.covariance)
     }
 
     /// `method`'s estimate from `data` in trial `t`, and the seed method's rank flag, or why
@@ -368,6 +403,11 @@ impl Experiment {
                 let mut options = SolveOptions::default();
                 if m == Method::XiePeng {
                     options.seed.allow_min_norm = true;
+                }
+                // ML with the robot's noise in its model: each station whitened by its pose
+                // covariance, weighed against the pixel noise.
+                if data.stations.iter().any(|s| s.pose_covariance.is_some()) {
+                    options.refine.pixel_sigma_px = Some(self.pixel_sigma_px);
                 }
                 calibrate(m, data, &options)
                     .map(|s| (s.transforms, s.diagnostics.rank_deficient()))

@@ -68,6 +68,7 @@ impl StereoDetection {
                     pixel_covariance: Some(d.pixel_covariance),
                 })
                 .collect(),
+            pose_covariance: None,
         }
     }
 }

@@ -199,3 +199,114 @@ fn whitened_ml_refine_reaches_the_bound_with_robot_noise() {
         "{report}"
     );
 }
+
+/// With a different, correlated and singular pose covariance at every station (what encoder
+/// noise through an arm's Jacobian gives), whitening each station by its own covariance brings
+/// ml-refine to the bound under that noise and beats ignoring it; a covariance that is not
+/// positive semi-definite is a typed error.
+#[test]
+fn ml_refine_whitens_each_station_by_its_own_pose_covariance() {
+    use handeye_solver::{HandEyeError, RobotPoseNoise, cramer_rao_bound};
+    use nalgebra::{Matrix6, SMatrix, Translation3, UnitQuaternion, Vector3};
+    let setup = reference();
+    let exact = setup.observe_exact().unwrap();
+    let pixel = 0.2;
+    let mut r = rng(78);
+    let unit = Normal::new(0.0, 1.0).unwrap();
+    // Rank 4 square roots: rotations about 3e-4 rad, translations about 2e-4 m.
+    let roots: Vec<SMatrix<f64, 6, 4>> = (0..exact.stations.len())
+        .map(|_| {
+            let mut a = SMatrix::<f64, 6, 4>::from_fn(|_, _| unit.sample(&mut r));
+            for row in 0..6 {
+                let scale = if row < 3 { 3e-4 } else { 2e-4 };
+                a.row_mut(row).scale_mut(scale / 2.0);
+            }
+            a
+        })
+        .collect();
+    let covariances: Vec<Matrix6<f64>> = roots.iter().map(|a| a * a.transpose()).collect();
+    let bound = cramer_rao_bound(
+        &setup.rig,
+        &setup.board,
+        &setup.base_from_flange,
+        &setup.truth.base_from_cam,
+        &setup.truth.flange_from_target,
+        pixel,
+        RobotPoseNoise::PerStation(&covariances),
+    )
+    .unwrap()
+    .sigma;
+    let mut whitened = SolveOptions::default();
+    whitened.refine.pixel_sigma_px = Some(pixel);
+    let trials = 100;
+    let (mut w_rot, mut w_trans, mut p_rot, mut p_trans) = (0.0, 0.0, 0.0, 0.0);
+    for _ in 0..trials {
+        let mut data = with_pixel_noise(&exact, pixel, &mut r);
+        for (s, (a, c)) in data.stations.iter_mut().zip(roots.iter().zip(&covariances)) {
+            let xi = a * nalgebra::Vector4::from_fn(|_, _| unit.sample(&mut r));
+            let w = Vector3::new(xi[0], xi[1], xi[2]);
+            let v = Vector3::new(xi[3], xi[4], xi[5]);
+            s.base_from_flange =
+                s.base_from_flange * Translation3::from(v) * UnitQuaternion::from_scaled_axis(w);
+            s.pose_covariance = Some(*c);
+        }
+        let ew = calibrate(Method::MlRefine, &data, &whitened)
+            .unwrap()
+            .errors_against(&setup.truth);
+        let mut plain_data = data.clone();
+        for s in &mut plain_data.stations {
+            s.pose_covariance = None;
+        }
+        let ep = calibrate(Method::MlRefine, &plain_data, &SolveOptions::default())
+            .unwrap()
+            .errors_against(&setup.truth);
+        w_rot += ew.base_cam_rot_deg.powi(2);
+        w_trans += ew.base_cam_trans_mm.powi(2);
+        p_rot += ep.base_cam_rot_deg.powi(2);
+        p_trans += ep.base_cam_trans_mm.powi(2);
+    }
+    let rms = |s: f64| (s / trials as f64).sqrt();
+    let report = format!(
+        "bound {bound:?}\nwhitened rot {:.5} deg trans {:.4} mm; plain rot {:.5} trans {:.4}",
+        rms(w_rot),
+        rms(w_trans),
+        rms(p_rot),
+        rms(p_trans)
+    );
+    println!("{report}");
+    for ratio in [
+        rms(w_rot) / bound.base_cam_rot_deg,
+        rms(w_trans) / bound.base_cam_trans_mm,
+    ] {
+        assert!((0.8..=1.2).contains(&ratio), "{report}");
+    }
+    assert!(
+        rms(w_rot) <= rms(p_rot) * 1.02 && rms(w_trans) <= rms(p_trans) * 1.02,
+        "{report}"
+    );
+    // Not positive semi-definite: refused with the station named, never a NaN.
+    let mut bad = exact.clone();
+    bad.stations[2].pose_covariance = Some(-Matrix6::identity() * 1e-6);
+    match calibrate(Method::MlRefine, &bad, &whitened) {
+        Err(HandEyeError::NonFinite { what }) => assert!(what.contains("station 2"), "{what}"),
+        other => panic!("{other:?}"),
+    }
+    // Without the pixel sigma the relative weight of the two noises is unknown.
+    assert!(matches!(
+        calibrate(Method::MlRefine, &bad, &SolveOptions::default()),
+        Err(HandEyeError::MissingInput { .. })
+    ));
+    // One covariance per flange pose, or a typed error.
+    assert!(matches!(
+        cramer_rao_bound(
+            &setup.rig,
+            &setup.board,
+            &setup.base_from_flange,
+            &setup.truth.base_from_cam,
+            &setup.truth.flange_from_target,
+            pixel,
+            RobotPoseNoise::PerStation(&covariances[1..]),
+        ),
+        Err(HandEyeError::Mismatch { .. })
+    ));
+}
