@@ -1210,7 +1210,10 @@ fn lost_stations_say_why_in_trials_csv() {
     let csv = std::fs::read_to_string(out.join("demo/trials.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(
-        header.ends_with(",message,stations_lost_why,planted_stations,rejected_stations"),
+        header.ends_with(
+            ",message,stations_lost_why,planted_stations,rejected_stations,\
+             rotation_axis_spread_deg,translation_condition"
+        ),
         "{header}"
     );
     let row = csv.lines().nth(1).unwrap();

@@ -189,7 +189,8 @@ fn errors_are_located() {
     )));
 }
 
-/// Each key of `[outliers]` and `[robust]`, and the `-robust` names: a malformed or
+/// Each key of `[outliers]` and `[robust]`, the spread stations' axis cone, and the `-robust`
+/// names: a malformed or
 /// impossible value is an error naming the file, the line and the key.
 fn outlier_and_robust_keys_are_checked_and_located() {
     // (the file's body after `name = "x"` and a blank line, the line of the offending key, the
@@ -250,6 +251,18 @@ fn outlier_and_robust_keys_are_checked_and_located() {
             "10 to 100000",
         ),
         ("[robust]\ncutoff = 0.5\n", 4, "robust.cutoff", "1 to 100"),
+        (
+            "[protocol]\nspread_axis_cone_deg = 0.0\n",
+            4,
+            "protocol.spread_axis_cone_deg",
+            "(0, 180]",
+        ),
+        (
+            "[protocol]\nspread_axis_cone_deg = 200.0\n",
+            4,
+            "protocol.spread_axis_cone_deg",
+            "(0, 180]",
+        ),
         (
             "[robust]\nlever_mm = 0.0\n",
             4,
@@ -398,6 +411,63 @@ fn encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms() {
     }
 }
 
+/// Spread stations whose rotation axes lie within 2 deg of the tool axis make a nearly
+/// degenerate set: every trial's descriptors say so (axis spread and translation condition far
+/// below the default set's), and the closed forms' errors grow.
+fn degenerate_station_sets_show_in_the_descriptors() {
+    use handeye_scenarios::runner::SetGeometry;
+    use handeye_scenarios::scenario::KeyValue;
+    // (smallest and largest axis spread, smallest and largest translation condition over the
+    // trials, tsai-lenz's median translation error)
+    let descriptors = |cone_deg: f64| {
+        let scenario = Scenario::load(&path("studies/reference-analytic.toml"))
+            .unwrap()
+            .with_overrides(&[
+                (
+                    "test",
+                    "protocol.spread_axis_cone_deg",
+                    KeyValue::Float(cone_deg),
+                ),
+                ("test", "trials", KeyValue::Integer(6)),
+            ])
+            .unwrap();
+        let experiment = Experiment::new(scenario, None, None).unwrap();
+        let mut seen: Vec<SetGeometry> = Vec::new();
+        let result = experiment
+            .run_streaming(&|| {}, &mut |trial| {
+                let tsai = trial.methods.iter().find(|m| m.method == "tsai-lenz");
+                seen.push(tsai.unwrap().geometry.unwrap());
+                Ok::<(), ()>(())
+            })
+            .unwrap();
+        let range = |f: fn(&SetGeometry) -> f64| {
+            let values = seen.iter().map(f);
+            (
+                values.clone().fold(f64::INFINITY, f64::min),
+                values.fold(0.0, f64::max),
+            )
+        };
+        let (spread, condition) = (
+            range(|g| g.rotation_axis_spread_deg),
+            range(|g| g.translation_condition),
+        );
+        (
+            spread,
+            condition,
+            median(&result, "tsai-lenz", Metric::BaseCamTrans),
+        )
+    };
+    let wide = descriptors(180.0);
+    let narrow = descriptors(2.0);
+    println!(
+        "axis spread (min, max) deg, condition (min, max), tsai-lenz median mm: default {wide:?}, \
+         2 deg cone {narrow:?}"
+    );
+    assert!(narrow.0.1 < 10.0 && wide.0.0 > 30.0, "{wide:?} {narrow:?}");
+    assert!(narrow.1.1 < 0.2 && wide.1.0 > 0.4, "{wide:?} {narrow:?}");
+    assert!(narrow.2 > 5.0 * wide.2, "{wide:?} {narrow:?}");
+}
+
 /// Every shipped study loads (all its cells build and pass the checks), and `cells` picks a
 /// subset of the grid: only those run, and one outside the grid is an error naming the key.
 fn studies_load_and_cells_select_a_subset() {
@@ -534,7 +604,11 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 10] = [
+    let checks: [(&str, fn()); 11] = [
+        (
+            "degenerate_station_sets_show_in_the_descriptors",
+            degenerate_station_sets_show_in_the_descriptors,
+        ),
         (
             "encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms",
             encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms,

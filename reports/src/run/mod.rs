@@ -71,7 +71,7 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
 /// The header line of `trials.csv`.
 pub fn trials_csv_header() -> String {
     format!(
-        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why,planted_stations,rejected_stations\n",
+        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why,planted_stations,rejected_stations,rotation_axis_spread_deg,translation_condition\n",
         Metric::ALL.map(Metric::name).join(",")
     )
 }
@@ -79,7 +79,8 @@ pub fn trials_csv_header() -> String {
 /// The rows of `trials.csv` for one trial, one per method: status, every metric, the rank
 /// flag, the failure message, why the trial's lost stations were lost, and the stations of the
 /// method's calibration set with a planted gross error and (`-robust` methods) those its
-/// station rejection left out, as `;`-separated indices.
+/// station rejection left out, as `;`-separated indices, and the set's observability
+/// descriptors (rotation axis spread, translation condition).
 pub fn trials_csv_rows(t: &TrialResult) -> String {
     let mut out = String::new();
     for m in &t.methods {
@@ -100,7 +101,7 @@ pub fn trials_csv_rows(t: &TrialResult) -> String {
         };
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{metrics},\"{}\",\"{}\",{},{}",
+            "{},{},{},{},{},{},{metrics},\"{}\",\"{}\",{},{},{},{}",
             t.trial,
             m.method,
             if m.error.is_some() { "error" } else { "ok" },
@@ -112,6 +113,12 @@ pub fn trials_csv_rows(t: &TrialResult) -> String {
             t.stations_lost_why.join("; ").replace('"', "'"),
             list(&m.planted_stations),
             m.rejected_stations.as_deref().map_or(String::new(), list),
+            m.geometry.map_or(String::new(), |g| format!(
+                "{:.4}",
+                g.rotation_axis_spread_deg
+            )),
+            m.geometry
+                .map_or(String::new(), |g| format!("{:.6}", g.translation_condition)),
         );
     }
     out

@@ -86,6 +86,19 @@ pub struct MethodTrial {
     /// For a `-robust` method, the stations its station rejection left out (same indices),
     /// ascending; `None` for the others and where the rejection failed.
     pub rejected_stations: Option<Vec<usize>>,
+    /// How well its calibration set determines the calibration.
+    pub geometry: Option<SetGeometry>,
+}
+
+/// Observability descriptors of a calibration set (see `handeye_solver::Observability`), to
+/// plot errors against degeneracy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SetGeometry {
+    /// Spread of the flange motions' rotation axes, degrees (0: one axis, 70.5: three
+    /// orthogonal ones).
+    pub rotation_axis_spread_deg: f64,
+    /// Condition of the stacked translation system, 0 (unobservable) to 1 (ideal).
+    pub translation_condition: f64,
 }
 
 /// How well a `-robust` method's station rejection found the planted gross errors, over the

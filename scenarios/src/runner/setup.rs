@@ -139,6 +139,7 @@ impl Experiment {
             min_angle_rad: p.spread_min_angle_deg.to_radians(),
             max_angle_rad: p.spread_max_angle_deg.to_radians(),
             max_shift_m: p.spread_shift_mm * 1e-3,
+            axis_cone_rad: p.spread_axis_cone_deg.to_radians(),
             ..SpreadOptions::default()
         };
         // A dry run of trial 0's spread stations: an impossible spread fails here, not in

@@ -8,8 +8,8 @@ use handeye_sim::arm::{Arm, Joints};
 use handeye_sim::noise::robot::{JointErrorModel, RobotStation};
 use handeye_sim::render::{LinkBox, arm_links};
 use handeye_solver::{CalibrationData, HandEyeTransforms, Method, SolveOptions, calibrate};
+use handeye_solver::{Observability, RobotPoseNoise, cramer_rao_bound};
 use handeye_solver::{ObservedPoint, StationObservation};
-use handeye_solver::{RobotPoseNoise, cramer_rao_bound};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -43,6 +43,27 @@ pub(super) fn stream(seed: u64, trial: usize, which: Stream) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(((trial as u64) << 8) | which as u64);
     rng
+}
+
+/// How well a calibration set's reported flange motions (every pair of its stations, as the
+/// AX=XB methods form them) determine the calibration; `None` for fewer than two stations.
+fn geometry(data: &CalibrationData) -> Option<SetGeometry> {
+    let poses: Vec<_> = data.stations.iter().map(|s| s.base_from_flange).collect();
+    let inverses: Vec<_> = poses.iter().map(|p| p.inverse()).collect();
+    let rotations = (0..poses.len())
+        .flat_map(|i| (i + 1..poses.len()).map(move |j| (i, j)))
+        .map(|(i, j)| (poses[j] * inverses[i]).rotation)
+        .collect::<Vec<_>>();
+    (!rotations.is_empty()).then(|| {
+        let o = Observability::of_flange_rotations(
+            rotations,
+            SolveOptions::default().min_rotation_deg.to_radians(),
+        );
+        SetGeometry {
+            rotation_axis_spread_deg: o.rotation_axis_spread_deg,
+            translation_condition: o.translation_condition,
+        }
+    })
 }
 
 /// A station as commanded, what the robot did, and what the rig saw.
@@ -288,6 +309,7 @@ impl Experiment {
             seed_complete.then(|| self.seed.protocol.clone()),
         );
         let spread_set = data_of(&spread_obs, &spread_planted, None);
+        let (seed_geometry, spread_geometry) = (geometry(&seed_set.0), geometry(&spread_set.0));
         let mut tables = Vec::new();
         let methods = self
             .scenario
@@ -295,10 +317,10 @@ impl Experiment {
             .iter()
             .map(|&run| {
                 let name = self.method_name(run);
-                let (data, planted) = if seeded(&run.method) {
-                    &seed_set
+                let ((data, planted), geometry) = if seeded(&run.method) {
+                    (&seed_set, seed_geometry)
                 } else {
-                    &spread_set
+                    (&spread_set, spread_geometry)
                 };
                 let started = Instant::now();
                 // The stations rejected first (`-robust`), then the estimate and the seed
@@ -350,6 +372,7 @@ impl Experiment {
                     runtime_ms,
                     planted_stations: planted.clone(),
                     rejected_stations: rejected,
+                    geometry,
                 }
             })
             .collect();

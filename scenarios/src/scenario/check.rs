@@ -428,6 +428,13 @@ pub(super) fn check(
         p.spread_shift_mm,
         fail,
     )?;
+    expect(
+        p.spread_axis_cone_deg > 0.0 && p.spread_axis_cone_deg <= 180.0,
+        &["protocol", "spread_axis_cone_deg"],
+        "an angle in (0, 180] degrees",
+        p.spread_axis_cone_deg,
+        fail,
+    )?;
     let n = &f.image_noise;
     for (key, value, max) in [
         ("read_noise_dn", n.read_noise_dn, 1e4),

@@ -198,6 +198,10 @@ pub struct ProtocolSection {
     pub spread_max_angle_deg: f64,
     /// Largest shift of a spread station from home, millimetres.
     pub spread_shift_mm: f64,
+    /// The spread stations' rotation axes are uniform within this angle of the tool z axis,
+    /// degrees: 180 spreads them over the sphere, a few degrees makes them nearly parallel (a
+    /// degenerate set).
+    pub spread_axis_cone_deg: f64,
 }
 
 impl Default for ProtocolSection {
@@ -210,6 +214,7 @@ impl Default for ProtocolSection {
             spread_min_angle_deg: 10.0,
             spread_max_angle_deg: 30.0,
             spread_shift_mm: 50.0,
+            spread_axis_cone_deg: 180.0,
         }
     }
 }
