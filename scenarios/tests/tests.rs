@@ -20,6 +20,18 @@ fn run(relative: &str, observer: Option<Observer>, trials: Option<usize>) -> Run
         .run(&|| {})
 }
 
+/// `studies/reference-analytic.toml` with `key` set to `value` and `trials` trials.
+fn reference_analytic(key: &str, value: f64, trials: i64) -> Scenario {
+    use handeye_scenarios::scenario::KeyValue;
+    Scenario::load(&path("studies/reference-analytic.toml"))
+        .unwrap()
+        .with_overrides(&[
+            ("test", key, KeyValue::Float(value)),
+            ("test", "trials", KeyValue::Integer(trials)),
+        ])
+        .unwrap()
+}
+
 fn assert_thresholds_hold(result: &RunResult) {
     let failed: Vec<_> = result.thresholds.iter().filter(|t| !t.passed).collect();
     assert!(failed.is_empty(), "{}: {failed:#?}", result.name);
@@ -252,6 +264,48 @@ fn outlier_and_robust_keys_are_checked_and_located() {
         ),
         ("[robust]\ncutoff = 0.5\n", 4, "robust.cutoff", "1 to 100"),
         (
+            "[robot.dynamics]\nstiffness_scale = 0.0\n",
+            4,
+            "robot.dynamics.stiffness_scale",
+            "(0, 100]",
+        ),
+        (
+            "[robot.dynamics]\nsettle_time_s = 20.0\n",
+            4,
+            "robot.dynamics.settle_time_s",
+            "(0, 10]",
+        ),
+        (
+            "[robot.dynamics]\npayload_kg = -1.0\n",
+            4,
+            "robot.dynamics.payload_kg",
+            "0 to 100 kg",
+        ),
+        (
+            "[robot.dynamics]\nstiffness_nm_per_rad = [1.0, 1.0, 1.0, 1.0, 1.0, 0.0]\n",
+            4,
+            "robot.dynamics.stiffness_nm_per_rad",
+            "six stiffnesses",
+        ),
+        (
+            "[robot.dynamics]\nstifness = 1.0\n",
+            4,
+            "robot.dynamics.stifness",
+            "unknown field",
+        ),
+        (
+            "[workcell]\nlink_radius_mm = -1.0\n",
+            4,
+            "workcell.link_radius_mm",
+            "(0, 500]",
+        ),
+        (
+            "[[workcell.boxes]]\nname = \"fixture\"\ncenter_mm = [0.0, 0.0, 0.0]\nhalf_extents_mm = [0.0, 1.0, 1.0]\n",
+            6,
+            "workcell.boxes.0.half_extents_mm",
+            "three half extents",
+        ),
+        (
             "[protocol]\nspread_axis_cone_deg = 0.0\n",
             4,
             "protocol.spread_axis_cone_deg",
@@ -364,19 +418,8 @@ fn robust_methods_recover_from_outliers() {
 /// Jacobian: its RMS error is within 10 % of the Cramer-Rao bound under that noise (the mean
 /// over the trials' station sets) and no closed form does better, at two noise levels.
 fn encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms() {
-    use handeye_scenarios::scenario::KeyValue;
     for encoder_deg in [0.005, 0.02] {
-        let scenario = Scenario::load(&path("studies/reference-analytic.toml"))
-            .unwrap()
-            .with_overrides(&[
-                (
-                    "test",
-                    "robot.encoder_sigma_deg",
-                    KeyValue::Float(encoder_deg),
-                ),
-                ("test", "trials", KeyValue::Integer(300)),
-            ])
-            .unwrap();
+        let scenario = reference_analytic("robot.encoder_sigma_deg", encoder_deg, 300);
         let result = Experiment::new(scenario, None, None).unwrap().run(&|| {});
         let bound = result.cramer_rao.unwrap();
         let rms = |method: &str, metric: Metric| {
@@ -416,21 +459,10 @@ fn encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms() {
 /// below the default set's), and the closed forms' errors grow.
 fn degenerate_station_sets_show_in_the_descriptors() {
     use handeye_scenarios::runner::SetGeometry;
-    use handeye_scenarios::scenario::KeyValue;
     // (smallest and largest axis spread, smallest and largest translation condition over the
     // trials, tsai-lenz's median translation error)
     let descriptors = |cone_deg: f64| {
-        let scenario = Scenario::load(&path("studies/reference-analytic.toml"))
-            .unwrap()
-            .with_overrides(&[
-                (
-                    "test",
-                    "protocol.spread_axis_cone_deg",
-                    KeyValue::Float(cone_deg),
-                ),
-                ("test", "trials", KeyValue::Integer(6)),
-            ])
-            .unwrap();
+        let scenario = reference_analytic("protocol.spread_axis_cone_deg", cone_deg, 6);
         let experiment = Experiment::new(scenario, None, None).unwrap();
         let mut seen: Vec<SetGeometry> = Vec::new();
         let result = experiment
@@ -466,6 +498,63 @@ fn degenerate_station_sets_show_in_the_descriptors() {
     assert!(narrow.0.1 < 10.0 && wide.0.0 > 30.0, "{wide:?} {narrow:?}");
     assert!(narrow.1.1 < 0.2 && wide.1.0 > 0.4, "{wide:?} {narrow:?}");
     assert!(narrow.2 > 5.0 * wide.2, "{wide:?} {narrow:?}");
+}
+
+/// `[robot.dynamics]`: the stations settle under gravity with rapier3d, and halving the motor
+/// stiffness doubles the flange sag. `[workcell]`: a home station inside the table, and a seed
+/// station inside a box, are errors naming the station's bodies.
+fn dynamics_sag_follows_the_stiffness_and_collisions_are_named() {
+    let sag = |scale: f64| {
+        let scenario = reference_analytic("robot.dynamics.stiffness_scale", scale, 2);
+        let result = Experiment::new(scenario, None, None).unwrap().run(&|| {});
+        assert!(result.dynamics);
+        result.flange_error_mm.unwrap()
+    };
+    let (stiff, soft) = (sag(1.0), sag(0.5));
+    println!("mean flange sag: {stiff:.4} mm at the default stiffness, {soft:.4} mm at half");
+    assert!(stiff > 0.05 && stiff < 2.0, "{stiff}");
+    assert!((soft / stiff - 2.0).abs() < 0.1, "{stiff} -> {soft}");
+
+    let base = "name = \"x\"\nobserver = \"analytic\"\n";
+    let inside_table = format!("{base}\n[workcell]\ntable_top_mm = 450.0\n");
+    let err = Experiment::new(
+        Scenario::parse(&inside_table, &path("inline.toml")).unwrap(),
+        None,
+        None,
+    )
+    .err()
+    .unwrap();
+    println!("{err}");
+    assert_eq!((err.key.as_str(), err.line), ("workcell", 4), "{err}");
+    assert!(err.message.contains("collides with table"), "{err}");
+
+    // A small box 80 mm along base x from the board's centre at home: clear of the board there,
+    // but one of the seed protocol's +-80 mm x stations puts the board inside it.
+    let reference = Experiment::new(Scenario::reference(), Some(Observer::Analytic), None).unwrap();
+    let truth = reference.truth();
+    let above = truth.base_from_cam * nalgebra::Point3::new(0.075, 0.0, 0.8)
+        + nalgebra::Vector3::new(0.08, 0.0, 0.0);
+    let in_box = format!(
+        "{base}\n[workcell]\ntable_top_mm = -300.0\n\n[[workcell.boxes]]\nname = \"fixture\"\n\
+         center_mm = [{:.1}, {:.1}, {:.1}]\nhalf_extents_mm = [10.0, 10.0, 10.0]\n",
+        above.x * 1e3,
+        above.y * 1e3,
+        above.z * 1e3
+    );
+    let err = Experiment::new(
+        Scenario::parse(&in_box, &path("inline.toml")).unwrap(),
+        None,
+        None,
+    )
+    .err()
+    .unwrap();
+    println!("{err}");
+    assert!(
+        err.message.contains("seed protocol")
+            && err.message.contains("station")
+            && err.message.contains("collides with fixture"),
+        "{err}"
+    );
 }
 
 /// Every shipped study loads (all its cells build and pass the checks), and `cells` picks a
@@ -604,7 +693,11 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 11] = [
+    let checks: [(&str, fn()); 12] = [
+        (
+            "dynamics_sag_follows_the_stiffness_and_collisions_are_named",
+            dynamics_sag_follows_the_stiffness_and_collisions_are_named,
+        ),
         (
             "degenerate_station_sets_show_in_the_descriptors",
             degenerate_station_sets_show_in_the_descriptors,

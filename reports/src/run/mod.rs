@@ -58,6 +58,8 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
         "pixel_sigma_px": result.pixel_sigma_px,
         "measured_pixel_error_px": result.measured_pixel_error_px,
         "stations": {"seed": seed_stations, "spread": spread_stations},
+        "collision_redraws": result.collision_redraws,
+        "flange_error_mm": result.flange_error_mm,
         "cramer_rao": result.cramer_rao,
         "cramer_rao_median": result.cramer_rao_median,
         "passed": result.passed(),
@@ -225,6 +227,18 @@ pub fn markdown(result: &RunResult) -> String {
                 " (observed minus true image positions: {m:.4} px RMS per coordinate)"
             ))
     );
+    if let Some(e) = result.flange_error_mm.filter(|e| *e > 0.0) {
+        let _ = writeln!(
+            out,
+            "The real flange is {e:.4} mm from the reported one on average over the calibration \
+             stations (joint errors{}).\n",
+            if result.dynamics {
+                " and settling under gravity"
+            } else {
+                ""
+            }
+        );
+    }
     let _ = writeln!(out, "## Errors (median / p90 over trials)\n");
     let _ = writeln!(
         out,
@@ -292,6 +306,14 @@ pub fn markdown(result: &RunResult) -> String {
         }
     }
     let _ = writeln!(out, "## Notes\n");
+    if result.collision_redraws > 0 {
+        let _ = writeln!(
+            out,
+            "- {} spread and test station draws over the {} trials would have touched the \
+             workcell (`[workcell]`) and were drawn again.",
+            result.collision_redraws, result.trials
+        );
+    }
     for s in &result.summaries {
         if s.rank_deficient_trials > 0 {
             let _ = writeln!(

@@ -22,6 +22,7 @@ mod trial;
 pub use results::*;
 pub use summary::{MethodSample, SAMPLE_TRIALS, TRIAL_CHUNK};
 
+use std::cell::Cell;
 use std::sync::Arc;
 
 use handeye_sim::arm::protocol::{SpreadOptions, StationCheck, Stations};
@@ -29,6 +30,8 @@ use handeye_sim::arm::{Arm, Joints};
 use handeye_sim::noise::image::ImageNoise;
 use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::noise::robot::JointErrorModel;
+use handeye_sim::physics::collision::Workcell;
+use handeye_sim::physics::settling::Dynamics;
 use handeye_sim::render::arm_links;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
@@ -72,6 +75,10 @@ pub struct Experiment {
     image_noise: ImageNoise,
     /// The analytic observer's pixel noise.
     pixel_noise: PixelNoise,
+    /// The arm's dynamics (`None`: kinematic).
+    dynamics: Option<Dynamics>,
+    /// The obstacles stations are checked against (`None`: no checks).
+    workcell: Option<Workcell>,
     /// Gross errors planted in the calibration stations.
     outliers: OutlierModel,
     /// Station rejection of the `-robust` methods.
@@ -87,30 +94,45 @@ pub struct Experiment {
     replacements: Vec<Option<Arc<dyn Calibrator>>>,
 }
 
-/// Accepts a station only if the board shows at least `min_points` points to both cameras.
+/// Accepts a station only if nothing of the arm or board touches the workcell (where there is
+/// one) and the board shows at least `min_points` points to both cameras; counts the stations
+/// it turned down for collisions.
 struct BoardInView<'a> {
     rig: &'a StereoRig,
     board: &'a DotBoard,
     cam_from_base: Pose,
     flange_from_target: Pose,
     min_points: usize,
+    workcell: Option<&'a Workcell>,
+    collisions: Cell<usize>,
 }
 
 impl<'a> BoardInView<'a> {
-    /// The check of a set-up: at least half the board's points (and 12) in view.
-    fn new(rig: &'a StereoRig, board: &'a DotBoard, truth: &HandEyeTransforms) -> Self {
+    /// The check of a set-up: no collision, at least half the board's points (and 12) in view.
+    fn new(
+        rig: &'a StereoRig,
+        board: &'a DotBoard,
+        truth: &HandEyeTransforms,
+        workcell: Option<&'a Workcell>,
+    ) -> Self {
         Self {
             rig,
             board,
             cam_from_base: truth.base_from_cam.inverse(),
             flange_from_target: truth.flange_from_target,
             min_points: (board.grid.cols * board.grid.rows / 2).max(12),
+            workcell,
+            collisions: Cell::new(0),
         }
     }
 }
 
 impl StationCheck for BoardInView<'_> {
     fn check(&self, arm: &Arm, q: &Joints) -> Result<(), String> {
+        if let Some(Err(collision)) = self.workcell.map(|w| w.check(arm, q)) {
+            self.collisions.set(self.collisions.get() + 1);
+            return Err(collision.to_string());
+        }
         let cam_from_target = self.cam_from_base * arm.forward(q) * self.flange_from_target;
         let links = arm_links(arm, q, LINK_HALF_WIDTH_M);
         let seen = board_truth(

@@ -156,6 +156,12 @@ pub struct TrialResult {
     /// The Cramer-Rao bound of this trial's spread stations (inverse Fisher information of
     /// the 12 parameters under its pixel and per-station robot noise), where they were placed.
     pub cramer_rao_covariance: Option<Box<Mat12>>,
+    /// Spread and test station draws turned down because the arm or board would touch the
+    /// workcell (each was drawn again).
+    pub collision_redraws: usize,
+    /// Mean distance of the true flange position from the reported one over the calibration
+    /// stations, millimetres (with dynamics alone: the sag).
+    pub flange_error_mm: Option<f64>,
     /// Table 1 (kept for trial 0 only).
     pub tables: Vec<PositioningTable>,
 }
@@ -223,6 +229,13 @@ pub struct RunResult {
     pub measured_pixel_error_px: Option<f64>,
     /// Stations of the seed protocol, and of the spread set.
     pub stations: (usize, usize),
+    /// Spread and test station draws turned down for collisions with the workcell, over all
+    /// trials.
+    pub collision_redraws: usize,
+    /// Mean over trials of [`TrialResult::flange_error_mm`], millimetres.
+    pub flange_error_mm: Option<f64>,
+    /// Whether the stations settled under gravity (`[robot.dynamics]`).
+    pub dynamics: bool,
     /// The Cramer-Rao bound of the spread stations at `pixel_sigma_px`, as RMS errors.
     pub cramer_rao: Option<SolutionSigma>,
     /// The median errors that bound implies (see [`crate::bound`]): what median errors compare

@@ -10,6 +10,8 @@ use handeye_sim::arm::{Joints, presets};
 use handeye_sim::noise::image::{ImageNoise, NoiseKey};
 use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::noise::robot::{DhSigma, JointErrorModel};
+use handeye_sim::physics::collision::{Obstacle, Workcell};
+use handeye_sim::physics::settling::{Dynamics, settle};
 use handeye_sim::render::arm_links;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
@@ -22,11 +24,61 @@ use crate::calibrator::Calibrator;
 use crate::external::ExternalMethod;
 use crate::observer::{self, RendererPool, View};
 use crate::scenario::{
-    KeyValue, MethodId, MethodRun, Observer, ROBUST_SUFFIX, Scenario, ScenarioError,
+    DynamicsSection, KeyValue, MethodId, MethodRun, Observer, ROBUST_SUFFIX, Scenario,
+    ScenarioError, WorkcellSection,
 };
 
 use super::trial::{Stream, stream};
 use super::*;
+
+/// The board as a 3 mm aluminium plate, kg per square metre.
+const BOARD_AREAL_DENSITY_KG_M2: f64 = 8.1;
+
+/// The board's mount on the flange, kg.
+const BOARD_MOUNT_KG: f64 = 0.2;
+
+/// The obstacles of `[workcell]`: the table, the camera and its stand, the boxes; the board
+/// 5 mm thick at the target frame.
+fn workcell_of(section: &WorkcellSection, board: &DotBoard, truth: &HandEyeTransforms) -> Workcell {
+    let (hx, hy) = board.half_extents_m();
+    let mut workcell = Workcell::standard(
+        section.table_top_mm * 1e-3,
+        &truth.base_from_cam,
+        truth.flange_from_target,
+        Vector3::new(hx, hy, 0.0025),
+    );
+    workcell.link_radius_m = section.link_radius_mm * 1e-3;
+    workcell.obstacles.extend(section.boxes.iter().map(|b| {
+        let [roll, pitch, yaw] = b.rpy_deg.map(f64::to_radians);
+        Obstacle {
+            name: b.name.clone(),
+            base_from_box: Pose::from_parts(
+                Translation3::from(Vector3::from(b.center_mm) * 1e-3),
+                UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+            ),
+            half_extents_m: Vector3::from(b.half_extents_mm) * 1e-3,
+        }
+    }));
+    workcell
+}
+
+/// The dynamic model of `[robot.dynamics]`; the payload (unless given) is the board plate and
+/// its mount, centred at the board.
+fn dynamics_of(section: &DynamicsSection, board: &DotBoard, truth: &HandEyeTransforms) -> Dynamics {
+    let (hx, hy) = board.half_extents_m();
+    let board_kg = 4.0 * hx * hy * BOARD_AREAL_DENSITY_KG_M2 + BOARD_MOUNT_KG;
+    Dynamics {
+        link_masses_kg: section.link_masses_kg,
+        payload_kg: section.payload_kg.unwrap_or(board_kg),
+        payload_com_m: truth.flange_from_target.translation.vector,
+        stiffness_nm_per_rad: section
+            .stiffness_nm_per_rad
+            .map(|k| k * section.stiffness_scale),
+        damping_nms_per_rad: section.damping_nms_per_rad,
+        settle_time_s: section.settle_time_s,
+        ..Dynamics::default()
+    }
+}
 
 impl Experiment {
     /// The reference set-up ([`Scenario::reference`]: the seed protocol on the KR 6 R900,
@@ -113,7 +165,17 @@ impl Experiment {
                     ),
                 )
             })?;
-        let check = BoardInView::new(&rig, &board, &truth);
+        let workcell = f.workcell.as_ref().map(|w| workcell_of(w, &board, &truth));
+        if let Some(Err(collision)) = workcell.as_ref().map(|w| w.check(&arm, &home)) {
+            return Err(scenario.error_at(
+                &["workcell"],
+                format!(
+                    "the home station collides: {collision} (move the table, the boxes or \
+                     protocol.home_in_camera_mm)"
+                ),
+            ));
+        }
+        let check = BoardInView::new(&rig, &board, &truth, workcell.as_ref());
         check.check(&arm, &home).map_err(|e| {
             scenario.error_at(&home_key, format!("the board is not in view at home: {e}"))
         })?;
@@ -183,6 +245,16 @@ impl Experiment {
                 g.focal_px * grid.dot_radius_m / (p.home_in_camera_mm[2] * 1e-3),
             ),
         };
+        let dynamics = r.dynamics.as_ref().map(|d| dynamics_of(d, &board, &truth));
+        if let Some(d) = &dynamics {
+            // Settles home once: a model rapier cannot simulate fails here, not in a trial.
+            settle(&arm, &home, d).map_err(|e| {
+                scenario.error_at(
+                    &["robot", "dynamics"],
+                    format!("cannot settle the arm: {e}"),
+                )
+            })?;
+        }
         let pixel_noise = match f.outliers.pixel_t_dof {
             Some(dof) => PixelNoise::StudentT {
                 sigma_px: pixel_sigma_px,
@@ -215,6 +287,8 @@ impl Experiment {
             joint_offset_sigma_rad: r.joint_offset_sigma_deg.to_radians(),
             image_noise,
             pixel_noise,
+            dynamics,
+            workcell,
             outliers: OutlierModel::of(&f.outliers),
             robust,
             pixel_sigma_px,

@@ -70,6 +70,10 @@ impl Experiment {
             pixel_sigma_px: self.pixel_sigma_px,
             measured_pixel_error_px,
             stations: (self.seed.joints.len(), self.spread_count),
+            collision_redraws: kept.collision_redraws,
+            dynamics: self.dynamics.is_some(),
+            flange_error_mm: (kept.flange_error_trials > 0)
+                .then(|| kept.flange_error_sum_mm / kept.flange_error_trials as f64),
             cramer_rao: bound.as_ref().map(SolutionSigma::from_covariance),
             cramer_rao_median: bound.as_ref().map(crate::bound::implied_median),
             summaries,
@@ -136,6 +140,9 @@ pub(super) struct KeptValues {
     /// Sum of the trials' Cramer-Rao covariances, and how many trials had one.
     bound_sum: Mat12,
     bound_trials: usize,
+    collision_redraws: usize,
+    flange_error_sum_mm: f64,
+    flange_error_trials: usize,
     pixel_error_square_sum: f64,
     pixel_error_trials: usize,
 }
@@ -152,12 +159,20 @@ impl KeptValues {
             methods: (0..methods).map(|_| method()).collect(),
             bound_sum: Mat12::zeros(),
             bound_trials: 0,
+            collision_redraws: 0,
+            flange_error_sum_mm: 0.0,
+            flange_error_trials: 0,
             pixel_error_square_sum: 0.0,
             pixel_error_trials: 0,
         }
     }
 
     pub(super) fn add(&mut self, trial: &TrialResult) {
+        self.collision_redraws += trial.collision_redraws;
+        if let Some(e) = trial.flange_error_mm {
+            self.flange_error_sum_mm += e;
+            self.flange_error_trials += 1;
+        }
         if let Some(c) = &trial.cramer_rao_covariance {
             self.bound_sum += **c;
             self.bound_trials += 1;

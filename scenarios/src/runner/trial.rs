@@ -6,6 +6,7 @@ use std::time::Instant;
 use handeye_sim::arm::protocol::{self, Stations};
 use handeye_sim::arm::{Arm, Joints};
 use handeye_sim::noise::robot::{JointErrorModel, RobotStation};
+use handeye_sim::physics::settling::settle_station;
 use handeye_sim::render::{LinkBox, arm_links};
 use handeye_solver::{CalibrationData, HandEyeTransforms, Method, SolveOptions, calibrate};
 use handeye_solver::{Observability, RobotPoseNoise, cramer_rao_bound};
@@ -90,6 +91,21 @@ impl Experiment {
             .enumerate()
             .map(|(i, q)| {
                 let robot = model.station(&self.arm, real, q, robot_rng);
+                // With dynamics the real joints settle under gravity from where the joint
+                // errors put them.
+                let robot = match &self.dynamics {
+                    Some(d) => match settle_station(&robot, real, d) {
+                        Ok(settled) => settled,
+                        Err(e) => {
+                            return Observed {
+                                robot,
+                                exact: Vec::new(),
+                                seen: Err(format!("station {i}: cannot settle: {e}")),
+                            };
+                        }
+                    },
+                    None => robot,
+                };
                 let links: Vec<LinkBox> = arm_links(real, &robot.true_joints, LINK_HALF_WIDTH_M);
                 let view = View {
                     cam_from_target: cam_from_base
@@ -122,10 +138,14 @@ impl Experiment {
 
     /// Random reachable test stations around home: at the calibration orientation (shifted
     /// only) or at a varied one (shifted and rotated by the evaluation angle).
-    fn test_stations(&self, varied: bool, rng: &mut ChaCha8Rng) -> Vec<Joints> {
+    fn test_stations(
+        &self,
+        varied: bool,
+        check: &BoardInView<'_>,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<Joints> {
         let e = &self.scenario.file.evaluation;
         let home = self.arm.forward(&self.home);
-        let check = self.check();
         let mut out = Vec::new();
         for _ in 0..e.groups {
             for _ in 0..TEST_STATION_ATTEMPTS {
@@ -139,7 +159,7 @@ impl Experiment {
                         e.rotation_deg.to_radians(),
                     );
                 }
-                if let Ok(q) = protocol::reach(&self.arm, &[pose], &self.home, &check) {
+                if let Ok(q) = protocol::reach(&self.arm, &[pose], &self.home, check) {
                     out.push(q[0]);
                     break;
                 }
@@ -149,7 +169,7 @@ impl Experiment {
     }
 
     fn check(&self) -> BoardInView<'_> {
-        BoardInView::new(&self.rig, &self.board, &self.truth)
+        BoardInView::new(&self.rig, &self.board, &self.truth, self.workcell.as_ref())
     }
 
     fn trial(&self, renderers: &RendererPool, t: usize) -> TrialResult {
@@ -165,12 +185,14 @@ impl Experiment {
             model.joint_offsets_rad = std::array::from_fn(|_| n.sample(&mut robot_rng));
         }
         let real = model.realise(&self.arm, &mut robot_rng);
+        // One check for the trial's drawn stations: it counts those turned down for collisions.
+        let check = self.check();
         let spread = protocol::spread(
             &self.arm,
             &self.home,
             self.spread_count,
             &self.spread_options,
-            &self.check(),
+            &check,
             &mut poses,
         );
         let cramer_rao_covariance = spread
@@ -178,8 +200,10 @@ impl Experiment {
             .ok()
             .and_then(|s| self.bound_covariance(s))
             .map(Box::new);
-        let tests_fixed = self.test_stations(false, &mut poses);
-        let tests_varied = self.test_stations(true, &mut poses);
+        let tests_fixed = self.test_stations(false, &check, &mut poses);
+        let tests_varied = self.test_stations(true, &check, &mut poses);
+        let collision_redraws = check.collisions.get();
+
         let mut lost = 0;
         let mut why_lost = Vec::new();
         // Only the station sets some method uses are observed (rendering is the cost).
@@ -218,6 +242,21 @@ impl Experiment {
                 Vec::new()
             }
         };
+        // How far the flange really is from where the controller reports it, over the
+        // calibration stations: with dynamics alone, the sag.
+        let flange_errors: Vec<f64> = seed_obs
+            .iter()
+            .chain(&spread_obs)
+            .map(|o| {
+                let (t, r) = (
+                    o.robot.true_base_from_flange.translation.vector,
+                    o.robot.reported_base_from_flange.translation.vector,
+                );
+                (t - r).norm() * 1e3
+            })
+            .collect();
+        let flange_error_mm = (!flange_errors.is_empty())
+            .then(|| flange_errors.iter().sum::<f64>() / flange_errors.len() as f64);
         // Gross errors, from a stream of their own (the other streams draw as without them).
         let mut outlier_rng = stream(f.seed, t, Stream::Outliers);
         let board_points = self.board.grid.cols * self.board.grid.rows;
@@ -383,6 +422,8 @@ impl Experiment {
             pixel_error_px,
             methods,
             cramer_rao_covariance,
+            collision_redraws,
+            flange_error_mm,
             tables,
         }
     }

@@ -94,6 +94,115 @@ fn check_externals(
     Ok(())
 }
 
+/// `[robot.dynamics]` and `[workcell]`.
+fn check_dynamics_and_workcell(
+    f: &ScenarioFile,
+    fail: &dyn Fn(&[&str], String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    if let Some(d) = &f.robot.dynamics {
+        let at = |key: &'static str| ["robot", "dynamics", key];
+        let all = |values: &[f64], ok: &dyn Fn(f64) -> bool| values.iter().all(|v| ok(*v));
+        expect(
+            all(&d.stiffness_nm_per_rad, &|k| k > 0.0 && k <= 1e9),
+            &at("stiffness_nm_per_rad"),
+            "six stiffnesses in (0, 1e9] N m / rad",
+            format!("{:?}", d.stiffness_nm_per_rad),
+            fail,
+        )?;
+        expect(
+            d.stiffness_scale > 0.0 && d.stiffness_scale <= 100.0,
+            &at("stiffness_scale"),
+            "a factor in (0, 100]",
+            d.stiffness_scale,
+            fail,
+        )?;
+        if let Some(c) = &d.damping_nms_per_rad {
+            expect(
+                all(c, &|v| (0.0..=1e7).contains(&v)),
+                &at("damping_nms_per_rad"),
+                "six dampings from 0 to 1e7 N m s / rad",
+                format!("{c:?}"),
+                fail,
+            )?;
+        }
+        expect(
+            all(&d.link_masses_kg, &|m| m > 0.0 && m <= 1000.0),
+            &at("link_masses_kg"),
+            "six masses in (0, 1000] kg",
+            format!("{:?}", d.link_masses_kg),
+            fail,
+        )?;
+        if let Some(m) = d.payload_kg {
+            expect(
+                (0.0..=100.0).contains(&m),
+                &at("payload_kg"),
+                "a mass from 0 to 100 kg",
+                m,
+                fail,
+            )?;
+        }
+        expect(
+            d.settle_time_s > 0.0 && d.settle_time_s <= 10.0,
+            &at("settle_time_s"),
+            "a time in (0, 10] s",
+            d.settle_time_s,
+            fail,
+        )?;
+    }
+    if let Some(w) = &f.workcell {
+        expect(
+            w.table_top_mm.abs() <= 5000.0,
+            &["workcell", "table_top_mm"],
+            "a height from -5000 to 5000 mm",
+            w.table_top_mm,
+            fail,
+        )?;
+        expect(
+            w.link_radius_mm > 0.0 && w.link_radius_mm <= 500.0,
+            &["workcell", "link_radius_mm"],
+            "a radius in (0, 500] mm",
+            w.link_radius_mm,
+            fail,
+        )?;
+        for (k, b) in w.boxes.iter().enumerate() {
+            let k = k.to_string();
+            let at = |key: &'static str| -> Vec<String> {
+                vec!["workcell".into(), "boxes".into(), k.clone(), key.into()]
+            };
+            let located = |key: &'static str, ok: bool, expected: &str, got: String| {
+                let path = at(key);
+                let path: Vec<&str> = path.iter().map(String::as_str).collect();
+                expect(ok, &path, expected, got, fail)
+            };
+            located(
+                "name",
+                !b.name.trim().is_empty(),
+                "a name for messages",
+                format!("{:?}", b.name),
+            )?;
+            located(
+                "center_mm",
+                finite3(&b.center_mm),
+                "a finite point in mm",
+                format!("{:?}", b.center_mm),
+            )?;
+            located(
+                "half_extents_mm",
+                b.half_extents_mm.iter().all(|h| *h > 0.0 && *h <= 1e5),
+                "three half extents in (0, 1e5] mm",
+                format!("{:?}", b.half_extents_mm),
+            )?;
+            located(
+                "rpy_deg",
+                finite3(&b.rpy_deg),
+                "three finite angles in degrees",
+                format!("{:?}", b.rpy_deg),
+            )?;
+        }
+    }
+    Ok(())
+}
+
 /// The `[outliers]` and `[robust]` sections.
 fn check_outliers(
     f: &ScenarioFile,
@@ -502,6 +611,7 @@ pub(super) fn check(
         fail,
     )?;
     check_outliers(f, fail)?;
+    check_dynamics_and_workcell(f, fail)?;
     for (name, limits) in &f.thresholds {
         let method = resolve(name).ok_or_else(|| {
             fail(

@@ -123,6 +123,7 @@ impl Scenario {
                 image_noise: ImageNoiseSection::default(),
                 analytic: AnalyticSection::default(),
                 evaluation: EvaluationSection::default(),
+                workcell: None,
                 outliers: OutliersSection::default(),
                 robust: RobustSection::default(),
                 thresholds: BTreeMap::new(),

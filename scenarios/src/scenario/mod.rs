@@ -84,6 +84,88 @@ pub struct RobotSection {
     pub reported_rotation_sigma_deg: f64,
     /// Noise on each reported flange pose, translation per axis, 1 sigma, millimetres.
     pub reported_translation_sigma_mm: f64,
+    /// The arm's dynamics; absent: kinematic (the real joints are where they are commanded,
+    /// plus the joint errors).
+    pub dynamics: Option<DynamicsSection>,
+}
+
+/// `[robot.dynamics]`: every station settles under gravity with rapier3d (PD position motors,
+/// link masses, the board as payload); the settled pose is the truth, the controller still
+/// reports the commanded one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DynamicsSection {
+    /// Motor stiffness per joint, N m / rad.
+    pub stiffness_nm_per_rad: [f64; 6],
+    /// Factor on every joint's stiffness (for sweeps). Default: 1.
+    pub stiffness_scale: f64,
+    /// Motor damping per joint, N m s / rad; absent: near-critical per joint.
+    pub damping_nms_per_rad: Option<[f64; 6]>,
+    /// Mass of each moving link, kg.
+    pub link_masses_kg: [f64; 6],
+    /// Payload on the flange (board and mount), kg; absent: the board as a 3 mm aluminium
+    /// plate (8.1 kg/m^2) plus a 0.2 kg mount, centred at the board.
+    pub payload_kg: Option<f64>,
+    /// Simulated time before the joints are read, seconds. Default: 0.3 (the default arm's
+    /// joints are then within 1e-8 rad of where they are after 1 s).
+    pub settle_time_s: f64,
+}
+
+impl Default for DynamicsSection {
+    fn default() -> Self {
+        let d = handeye_sim::physics::settling::Dynamics::default();
+        Self {
+            stiffness_nm_per_rad: d.stiffness_nm_per_rad,
+            stiffness_scale: 1.0,
+            damping_nms_per_rad: None,
+            link_masses_kg: d.link_masses_kg,
+            payload_kg: None,
+            settle_time_s: DEFAULT_SETTLE_TIME_S,
+        }
+    }
+}
+
+/// Default of [`DynamicsSection::settle_time_s`], seconds.
+const DEFAULT_SETTLE_TIME_S: f64 = 0.3;
+
+/// `[workcell]`: what the arm must not touch. Every station (seed, spread, test) is checked
+/// for collisions of the links and the board with the table, the camera and its stand, the
+/// boxes and each other; absent: no checks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WorkcellSection {
+    /// Height of the table top in the base frame (the robot stands on it), millimetres.
+    /// Default: 0.
+    pub table_top_mm: f64,
+    /// Radius of the links' collision capsules, millimetres. Default: 40.
+    pub link_radius_mm: f64,
+    /// Further obstacles.
+    pub boxes: Vec<BoxSection>,
+}
+
+impl Default for WorkcellSection {
+    fn default() -> Self {
+        Self {
+            table_top_mm: 0.0,
+            link_radius_mm: 40.0,
+            boxes: Vec::new(),
+        }
+    }
+}
+
+/// One `[[workcell.boxes]]` obstacle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSection {
+    /// Its name in messages.
+    pub name: String,
+    /// Centre in the base frame, millimetres.
+    pub center_mm: [f64; 3],
+    /// Half extents along its axes, millimetres.
+    pub half_extents_mm: [f64; 3],
+    /// Orientation as roll, pitch, yaw about base x, y, z, degrees. Default: 0.
+    #[serde(default)]
+    pub rpy_deg: [f64; 3],
 }
 
 impl Default for RobotSection {
@@ -96,6 +178,7 @@ impl Default for RobotSection {
             dh_angle_sigma_deg: 0.0,
             reported_rotation_sigma_deg: 0.0,
             reported_translation_sigma_mm: 0.0,
+            dynamics: None,
         }
     }
 }
@@ -445,6 +528,9 @@ pub struct ScenarioFile {
     /// The positioning test.
     #[serde(default)]
     pub evaluation: EvaluationSection,
+    /// Obstacles the stations are checked against; absent: none.
+    #[serde(default)]
+    pub workcell: Option<WorkcellSection>,
     /// Gross errors and heavy-tailed pixel noise.
     #[serde(default)]
     pub outliers: OutliersSection,
