@@ -8,9 +8,9 @@ use handeye_sim::arm::{Arm, Joints};
 use handeye_sim::noise::robot::{JointErrorModel, RobotStation};
 use handeye_sim::physics::settling::settle_station;
 use handeye_sim::render::{LinkBox, arm_links};
+use handeye_solver::{Board, ObservedPoint, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, Method, SolveOptions, calibrate};
 use handeye_solver::{Observability, RobotPoseNoise, cramer_rao_bound};
-use handeye_solver::{ObservedPoint, StationObservation};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use crate::calibrator::Calibrator;
 use crate::metric::Metric;
 use crate::observer::{self, RendererPool, Seen, View};
-use crate::scenario::{ExternalStations, MethodId, Observer};
+use crate::scenario::{ExternalStations, MethodId, MethodRun, Observer};
 
 use super::outliers;
 use super::positioning::{positioning, table};
@@ -44,6 +44,43 @@ pub(super) fn stream(seed: u64, trial: usize, which: Stream) -> ChaCha8Rng {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(((trial as u64) << 8) | which as u64);
     rng
+}
+
+/// A calibration set as the methods get it.
+pub(super) struct CalibrationSet {
+    /// The seen stations.
+    data: CalibrationData,
+    /// Which of them (indices into `data.stations`) carry a planted gross error.
+    planted: Vec<usize>,
+    /// How well they determine the calibration.
+    geometry: Option<SetGeometry>,
+}
+
+/// The test stations of a trial and the board model the positioning test measures with.
+pub(super) struct TestStations<'a> {
+    /// At the calibration orientation.
+    fixed: &'a [Observed],
+    /// At varied orientations.
+    varied: &'a [Observed],
+    /// The board model.
+    board: &'a Board,
+}
+
+/// The mean distance of the true flange position from the reported one over `sets`,
+/// millimetres (with dynamics alone: the sag); `None` without stations.
+fn mean_flange_error_mm(sets: &[&[Observed]]) -> Option<f64> {
+    let errors: Vec<f64> = sets
+        .iter()
+        .flat_map(|s| s.iter())
+        .map(|o| {
+            let (truth, reported) = (
+                o.robot.true_base_from_flange.translation.vector,
+                o.robot.reported_base_from_flange.translation.vector,
+            );
+            (truth - reported).norm() * 1e3
+        })
+        .collect();
+    (!errors.is_empty()).then(|| errors.iter().sum::<f64>() / errors.len() as f64)
 }
 
 /// How well a calibration set's reported flange motions (every pair of its stations, as the
@@ -242,21 +279,7 @@ impl Experiment {
                 Vec::new()
             }
         };
-        // How far the flange really is from where the controller reports it, over the
-        // calibration stations: with dynamics alone, the sag.
-        let flange_errors: Vec<f64> = seed_obs
-            .iter()
-            .chain(&spread_obs)
-            .map(|o| {
-                let (t, r) = (
-                    o.robot.true_base_from_flange.translation.vector,
-                    o.robot.reported_base_from_flange.translation.vector,
-                );
-                (t - r).norm() * 1e3
-            })
-            .collect();
-        let flange_error_mm = (!flange_errors.is_empty())
-            .then(|| flange_errors.iter().sum::<f64>() / flange_errors.len() as f64);
+        let flange_error_mm = mean_flange_error_mm(&[&seed_obs, &spread_obs]);
         // Gross errors, from a stream of their own (the other streams draw as without them).
         let mut outlier_rng = stream(f.seed, t, Stream::Outliers);
         let board_points = self.board.grid.cols * self.board.grid.rows;
@@ -311,108 +334,31 @@ impl Experiment {
             (errors.iter().map(|e| e * e).sum::<f64>() / (2 * errors.len()) as f64).sqrt()
         });
         let model_board = self.board.grid.model();
-        // The calibration sets as the methods get them, and which of their stations (indices
-        // into the data) carry a planted gross error.
-        let data_of = |obs: &[Observed], planted: &[bool], protocol| {
-            let seen: Vec<(&Observed, &Seen, bool)> = obs
-                .iter()
-                .zip(planted)
-                .filter_map(|(o, &p)| o.seen.as_ref().ok().map(|s| (o, s, p)))
-                .collect();
-            let data = CalibrationData {
-                rig: self.rig,
-                board: model_board.clone(),
-                stations: seen
-                    .iter()
-                    .map(|(o, s, _)| StationObservation {
-                        base_from_flange: o.robot.reported_base_from_flange,
-                        points: s.points.clone(),
-                        pose_covariance: self
-                            .joint_error
-                            .pose_covariance(&self.arm, &o.robot.commanded),
-                    })
-                    .collect(),
-                protocol,
-            };
-            let planted = seen
-                .iter()
-                .enumerate()
-                .filter_map(|(i, (_, _, p))| p.then_some(i))
-                .collect::<Vec<usize>>();
-            (data, planted)
-        };
         let seed_complete = seed_obs.iter().all(|o| o.seen.is_ok());
-        let seed_set = data_of(
+        let seed_set = self.calibration_set(
             &seed_obs,
             &seed_planted,
             seed_complete.then(|| self.seed.protocol.clone()),
+            &model_board,
         );
-        let spread_set = data_of(&spread_obs, &spread_planted, None);
-        let (seed_geometry, spread_geometry) = (geometry(&seed_set.0), geometry(&spread_set.0));
+        let spread_set = self.calibration_set(&spread_obs, &spread_planted, None, &model_board);
+        let tests = TestStations {
+            fixed: &fixed_obs,
+            varied: &varied_obs,
+            board: &model_board,
+        };
         let mut tables = Vec::new();
         let methods = self
             .scenario
             .methods
             .iter()
             .map(|&run| {
-                let name = self.method_name(run);
-                let ((data, planted), geometry) = if seeded(&run.method) {
-                    (&seed_set, seed_geometry)
+                let set = if seeded(&run.method) {
+                    &seed_set
                 } else {
-                    (&spread_set, spread_geometry)
+                    &spread_set
                 };
-                let started = Instant::now();
-                // The stations rejected first (`-robust`), then the estimate and the seed
-                // method's rank flag, or why there is none.
-                let (rejected, outcome) = if run.robust {
-                    match outliers::reject(run.method, data, &self.robust) {
-                        Ok(rejected) => {
-                            let inliers = outliers::without(data, &rejected);
-                            (Some(rejected), self.solve(run.method, t, &inliers))
-                        }
-                        Err(e) => (None, Err(e)),
-                    }
-                } else {
-                    (None, self.solve(run.method, t, data))
-                };
-                let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
-                let (metrics, error, rank_deficient) = match outcome {
-                    Ok((est, rank_deficient)) => {
-                        let e = est.errors_against(&self.truth);
-                        let measured = |obs: &[Observed]| {
-                            positioning(&self.rig, &model_board, &est, obs, false)
-                        };
-                        let exact = |obs: &[Observed]| {
-                            positioning(&self.rig, &model_board, &est, obs, true)
-                        };
-                        let (fixed, varied) = (measured(&fixed_obs), measured(&varied_obs));
-                        let mean_of = |groups: &[Vec<f64>]| {
-                            GroupStats::of(&groups.concat()).map(|g| g.mean_mm)
-                        };
-                        let metrics = Metric::ALL.map(|metric| match metric {
-                            Metric::Positioning => mean_of(&fixed),
-                            Metric::PositioningVaried => mean_of(&varied),
-                            Metric::CalibrationPositioning => mean_of(&exact(&fixed_obs)),
-                            Metric::CalibrationPositioningVaried => mean_of(&exact(&varied_obs)),
-                            transform => transform.of_errors(&e),
-                        });
-                        if t == 0 {
-                            tables.push(table(&name, &fixed, &varied));
-                        }
-                        (Some(metrics), None, rank_deficient)
-                    }
-                    Err(error) => (None, Some(error), false),
-                };
-                MethodTrial {
-                    method: name,
-                    metrics,
-                    error,
-                    rank_deficient,
-                    runtime_ms,
-                    planted_stations: planted.clone(),
-                    rejected_stations: rejected,
-                    geometry,
-                }
+                self.evaluate(run, t, set, &tests, &mut tables)
             })
             .collect();
         TrialResult {
@@ -425,6 +371,107 @@ impl Experiment {
             collision_redraws,
             flange_error_mm,
             tables,
+        }
+    }
+
+    /// The calibration set of `observed` as the methods get it: the seen stations with their
+    /// reported poses and pose covariances, which of them carry a planted gross error, and
+    /// how well they determine the calibration.
+    fn calibration_set(
+        &self,
+        observed: &[Observed],
+        planted: &[bool],
+        protocol: Option<SeedProtocol>,
+        board: &Board,
+    ) -> CalibrationSet {
+        let seen: Vec<(&Observed, &Seen, bool)> = observed
+            .iter()
+            .zip(planted)
+            .filter_map(|(o, &p)| o.seen.as_ref().ok().map(|s| (o, s, p)))
+            .collect();
+        let data = CalibrationData {
+            rig: self.rig,
+            board: board.clone(),
+            stations: seen
+                .iter()
+                .map(|(o, s, _)| StationObservation {
+                    base_from_flange: o.robot.reported_base_from_flange,
+                    points: s.points.clone(),
+                    pose_covariance: self
+                        .joint_error
+                        .pose_covariance(&self.arm, &o.robot.commanded),
+                })
+                .collect(),
+            protocol,
+        };
+        CalibrationSet {
+            geometry: geometry(&data),
+            planted: seen
+                .iter()
+                .enumerate()
+                .filter_map(|(i, (_, _, p))| p.then_some(i))
+                .collect(),
+            data,
+        }
+    }
+
+    /// One method of trial `t` on its calibration set (after station rejection for a `-robust`
+    /// one): its metrics against the truth and on the test stations, or why it failed; trial
+    /// 0's Table 1 goes to `tables`.
+    fn evaluate(
+        &self,
+        run: MethodRun,
+        t: usize,
+        set: &CalibrationSet,
+        tests: &TestStations<'_>,
+        tables: &mut Vec<PositioningTable>,
+    ) -> MethodTrial {
+        let name = self.method_name(run);
+        let started = Instant::now();
+        let (rejected, outcome) = if run.robust {
+            match outliers::reject(run.method, &set.data, &self.robust) {
+                Ok(rejected) => {
+                    let inliers = outliers::without(&set.data, &rejected);
+                    (Some(rejected), self.solve(run.method, t, &inliers))
+                }
+                Err(e) => (None, Err(e)),
+            }
+        } else {
+            (None, self.solve(run.method, t, &set.data))
+        };
+        let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
+        let (metrics, error, rank_deficient) = match outcome {
+            Ok((est, rank_deficient)) => {
+                let e = est.errors_against(&self.truth);
+                let measured =
+                    |obs: &[Observed]| positioning(&self.rig, tests.board, &est, obs, false);
+                let exact = |obs: &[Observed]| positioning(&self.rig, tests.board, &est, obs, true);
+                let (fixed, varied) = (measured(tests.fixed), measured(tests.varied));
+                let mean_of =
+                    |groups: &[Vec<f64>]| GroupStats::of(&groups.concat()).map(|g| g.mean_mm);
+                let metrics = Metric::ALL.map(|metric| match metric {
+                    Metric::Positioning => mean_of(&fixed),
+                    Metric::PositioningVaried => mean_of(&varied),
+                    Metric::CalibrationPositioning => mean_of(&exact(tests.fixed)),
+                    Metric::CalibrationPositioningVaried => mean_of(&exact(tests.varied)),
+                    transform => transform.of_errors(&e),
+                });
+                if t == 0 {
+                    tables.push(table(&name, &fixed, &varied));
+                }
+                (Some(metrics), None, rank_deficient)
+            }
+            Err(error) => (None, Some(error), false),
+        };
+        MethodTrial {
+            method: name,
+            metrics,
+            error,
+            rank_deficient,
+            runtime_ms,
+            planted_stations: set.planted.clone(),
+            rejected_stations: rejected,
+            geometry: set.geometry,
         }
     }
 
