@@ -264,6 +264,18 @@ fn outlier_and_robust_keys_are_checked_and_located() {
         ),
         ("[robust]\ncutoff = 0.5\n", 4, "robust.cutoff", "1 to 100"),
         (
+            "[rig]\nplacement_sigma_mm = -1.0\n",
+            4,
+            "rig.placement_sigma_mm",
+            "0 to 100 mm",
+        ),
+        (
+            "[board]\nmount_sigma_deg = 20.0\n",
+            4,
+            "board.mount_sigma_deg",
+            "0 to 10 degrees",
+        ),
+        (
             "[robot.dynamics]\nstiffness_scale = 0.0\n",
             4,
             "robot.dynamics.stiffness_scale",
@@ -557,6 +569,35 @@ fn dynamics_sag_follows_the_stiffness_and_collisions_are_named() {
     );
 }
 
+/// With the rig placement (20 mm, 2 deg) and the board mount (5 mm, 1 deg) varied per trial,
+/// every method is scored against its own trial's truth: the errors stay those of a fixed
+/// set-up, two orders of magnitude below the variation.
+fn varied_set_ups_are_scored_against_each_trials_truth() {
+    use handeye_scenarios::scenario::KeyValue;
+    let scenario = Scenario::load(&path("studies/reference-analytic.toml"))
+        .unwrap()
+        .with_overrides(&[
+            ("test", "rig.placement_sigma_mm", KeyValue::Float(20.0)),
+            ("test", "rig.placement_sigma_deg", KeyValue::Float(2.0)),
+            ("test", "board.mount_sigma_mm", KeyValue::Float(5.0)),
+            ("test", "board.mount_sigma_deg", KeyValue::Float(1.0)),
+            ("test", "trials", KeyValue::Integer(20)),
+        ])
+        .unwrap();
+    let result = Experiment::new(scenario, None, None).unwrap().run(&|| {});
+    for (method, rot_deg, trans_mm) in [("ml-refine", 0.01, 0.1), ("tsai-lenz", 0.1, 2.0)] {
+        let (rot, trans) = (
+            median(&result, method, Metric::BaseCamRot),
+            median(&result, method, Metric::BaseCamTrans),
+        );
+        println!("{method}: {rot:.5} deg, {trans:.4} mm with the set-up varied per trial");
+        assert!(
+            rot < rot_deg && trans < trans_mm,
+            "{method}: {rot} deg {trans} mm"
+        );
+    }
+}
+
 /// Every shipped study loads (all its cells build and pass the checks), and `cells` picks a
 /// subset of the grid: only those run, and one outside the grid is an error naming the key.
 fn studies_load_and_cells_select_a_subset() {
@@ -693,7 +734,11 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 12] = [
+    let checks: [(&str, fn()); 13] = [
+        (
+            "varied_set_ups_are_scored_against_each_trials_truth",
+            varied_set_ups_are_scored_against_each_trials_truth,
+        ),
         (
             "dynamics_sag_follows_the_stiffness_and_collisions_are_named",
             dynamics_sag_follows_the_stiffness_and_collisions_are_named,

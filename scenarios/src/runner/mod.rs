@@ -35,8 +35,8 @@ use handeye_sim::physics::settling::Dynamics;
 use handeye_sim::render::arm_links;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
-use handeye_solver::RobustOptions;
 use handeye_solver::{HandEyeTransforms, Pose, StereoRig};
+use handeye_solver::{PoseSigma, RobustOptions};
 
 use crate::calibrator::Calibrator;
 use crate::external::ExternalMethod;
@@ -73,6 +73,9 @@ pub struct Experiment {
     joint_error: JointErrorModel,
     joint_offset_sigma_rad: f64,
     image_noise: ImageNoise,
+    /// Per-trial variation of the rig placement and of the board mount, as right
+    /// perturbations of `truth` (camera and target frames).
+    setup_sigma: [PoseSigma; 2],
     /// The analytic observer's pixel noise.
     pixel_noise: PixelNoise,
     /// The arm's dynamics (`None`: kinematic).

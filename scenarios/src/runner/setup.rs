@@ -286,6 +286,16 @@ impl Experiment {
             joint_error,
             joint_offset_sigma_rad: r.joint_offset_sigma_deg.to_radians(),
             image_noise,
+            setup_sigma: [
+                PoseSigma {
+                    rotation_rad: g.placement_sigma_deg.to_radians(),
+                    translation_m: g.placement_sigma_mm * 1e-3,
+                },
+                PoseSigma {
+                    rotation_rad: b.mount_sigma_deg.to_radians(),
+                    translation_m: b.mount_sigma_mm * 1e-3,
+                },
+            ],
             pixel_noise,
             dynamics,
             workcell,

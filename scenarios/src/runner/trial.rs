@@ -8,7 +8,7 @@ use handeye_sim::arm::{Arm, Joints};
 use handeye_sim::noise::robot::{JointErrorModel, RobotStation};
 use handeye_sim::physics::settling::settle_station;
 use handeye_sim::render::{LinkBox, arm_links};
-use handeye_solver::{Board, ObservedPoint, SeedProtocol, StationObservation};
+use handeye_solver::{Board, ObservedPoint, PoseSigma, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, Method, SolveOptions, calibrate};
 use handeye_solver::{Observability, RobotPoseNoise, cramer_rao_bound};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
@@ -38,6 +38,8 @@ pub(super) enum Stream {
     Images = 2,
     /// Which calibration stations carry gross errors, and the errors.
     Outliers = 3,
+    /// The trial's rig placement and board mount.
+    Setup = 4,
 }
 
 pub(super) fn stream(seed: u64, trial: usize, which: Stream) -> ChaCha8Rng {
@@ -56,14 +58,25 @@ pub(super) struct CalibrationSet {
     geometry: Option<SetGeometry>,
 }
 
-/// The test stations of a trial and the board model the positioning test measures with.
+/// What a trial's methods are scored against: its test stations, the board model the
+/// positioning test measures with, and its true transforms.
 pub(super) struct TestStations<'a> {
+    /// The trial's true `base_from_cam` and `flange_from_target`.
+    truth: &'a HandEyeTransforms,
     /// At the calibration orientation.
     fixed: &'a [Observed],
     /// At varied orientations.
     varied: &'a [Observed],
     /// The board model.
     board: &'a Board,
+}
+
+/// What a trial's stations are observed in: the real arm, the joint-error model and the true
+/// transforms (the set-up's, varied per trial by `[rig]`/`[board]` sigmas).
+struct TrialCell<'a> {
+    real: &'a Arm,
+    model: &'a JointErrorModel,
+    truth: &'a HandEyeTransforms,
 }
 
 /// The mean distance of the true flange position from the reported one over `sets`,
@@ -116,13 +129,13 @@ impl Experiment {
     fn observe(
         &self,
         renderers: &RendererPool,
-        real: &Arm,
-        model: &JointErrorModel,
+        cell: &TrialCell<'_>,
         joints: &[Joints],
         robot_rng: &mut ChaCha8Rng,
         image_rng: &mut ChaCha8Rng,
     ) -> Vec<Observed> {
-        let cam_from_base = self.truth.base_from_cam.inverse();
+        let (real, model) = (cell.real, cell.model);
+        let cam_from_base = cell.truth.base_from_cam.inverse();
         joints
             .iter()
             .enumerate()
@@ -147,7 +160,7 @@ impl Experiment {
                 let view = View {
                     cam_from_target: cam_from_base
                         * robot.true_base_from_flange
-                        * self.truth.flange_from_target,
+                        * cell.truth.flange_from_target,
                     cam_from_base,
                     links: &links,
                 };
@@ -205,8 +218,8 @@ impl Experiment {
         out
     }
 
-    fn check(&self) -> BoardInView<'_> {
-        BoardInView::new(&self.rig, &self.board, &self.truth, self.workcell.as_ref())
+    fn check<'a>(&'a self, truth: &HandEyeTransforms) -> BoardInView<'a> {
+        BoardInView::new(&self.rig, &self.board, truth, self.workcell.as_ref())
     }
 
     fn trial(&self, renderers: &RendererPool, t: usize) -> TrialResult {
@@ -222,8 +235,14 @@ impl Experiment {
             model.joint_offsets_rad = std::array::from_fn(|_| n.sample(&mut robot_rng));
         }
         let real = model.realise(&self.arm, &mut robot_rng);
+        let truth = self.trial_truth(t);
+        let cell = TrialCell {
+            real: &real,
+            model: &model,
+            truth: &truth,
+        };
         // One check for the trial's drawn stations: it counts those turned down for collisions.
-        let check = self.check();
+        let check = self.check(&truth);
         let spread = protocol::spread(
             &self.arm,
             &self.home,
@@ -235,7 +254,7 @@ impl Experiment {
         let cramer_rao_covariance = spread
             .as_ref()
             .ok()
-            .and_then(|s| self.bound_covariance(s))
+            .and_then(|s| self.bound_covariance(s, &truth))
             .map(Box::new);
         let tests_fixed = self.test_stations(false, &check, &mut poses);
         let tests_varied = self.test_stations(true, &check, &mut poses);
@@ -254,8 +273,7 @@ impl Experiment {
         let mut seed_obs = if needs_seed {
             self.observe(
                 renderers,
-                &real,
-                &model,
+                &cell,
                 &self.seed.joints,
                 &mut robot_rng,
                 &mut image_rng,
@@ -264,14 +282,9 @@ impl Experiment {
             Vec::new()
         };
         let mut spread_obs = match &spread {
-            Ok(s) if needs_spread => self.observe(
-                renderers,
-                &real,
-                &model,
-                &s.joints,
-                &mut robot_rng,
-                &mut image_rng,
-            ),
+            Ok(s) if needs_spread => {
+                self.observe(renderers, &cell, &s.joints, &mut robot_rng, &mut image_rng)
+            }
             Ok(_) => Vec::new(),
             Err(e) => {
                 lost += self.spread_count;
@@ -291,16 +304,14 @@ impl Experiment {
             .plant(&mut spread_obs, board_points, &mut outlier_rng);
         let fixed_obs = self.observe(
             renderers,
-            &real,
-            &model,
+            &cell,
             &tests_fixed,
             &mut robot_rng,
             &mut image_rng,
         );
         let varied_obs = self.observe(
             renderers,
-            &real,
-            &model,
+            &cell,
             &tests_varied,
             &mut robot_rng,
             &mut image_rng,
@@ -346,6 +357,7 @@ impl Experiment {
             fixed: &fixed_obs,
             varied: &varied_obs,
             board: &model_board,
+            truth: &truth,
         };
         let mut tables = Vec::new();
         let methods = self
@@ -371,6 +383,32 @@ impl Experiment {
             collision_redraws,
             flange_error_mm,
             tables,
+        }
+    }
+
+    /// Trial `t`'s true transforms: the set-up's, each perturbed on the right (camera and
+    /// target frames) by the per-trial placement and mount sigmas, from a stream of their own;
+    /// the set-up's own where both are zero (nothing drawn).
+    fn trial_truth(&self, t: usize) -> HandEyeTransforms {
+        let [rig, mount] = self.setup_sigma;
+        let zero = |s: PoseSigma| s.rotation_rad == 0.0 && s.translation_m == 0.0;
+        if zero(rig) && zero(mount) {
+            return self.truth;
+        }
+        let mut rng = stream(self.scenario.file.seed, t, Stream::Setup);
+        let mut perturb = |pose: &Pose, sigma: PoseSigma| {
+            let mut draw = |s: f64| -> Vector3<f64> {
+                Vector3::from_fn(|_, _| {
+                    let z: f64 = StandardNormal.sample(&mut rng);
+                    s * z
+                })
+            };
+            let (w, v) = (draw(sigma.rotation_rad), draw(sigma.translation_m));
+            pose * Translation3::from(v) * UnitQuaternion::from_scaled_axis(w)
+        };
+        HandEyeTransforms {
+            base_from_cam: perturb(&self.truth.base_from_cam, rig),
+            flange_from_target: perturb(&self.truth.flange_from_target, mount),
         }
     }
 
@@ -442,7 +480,7 @@ impl Experiment {
         let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
         let (metrics, error, rank_deficient) = match outcome {
             Ok((est, rank_deficient)) => {
-                let e = est.errors_against(&self.truth);
+                let e = est.errors_against(tests.truth);
                 let measured =
                     |obs: &[Observed]| positioning(&self.rig, tests.board, &est, obs, false);
                 let exact = |obs: &[Observed]| positioning(&self.rig, tests.board, &est, obs, true);
@@ -478,7 +516,7 @@ impl Experiment {
     /// The Cramer-Rao bound of `stations` (a trial's spread set) under the scenario's pixel
     /// noise and per-station robot noise (encoder noise through the arm's Jacobian,
     /// reported-pose noise), as the inverse Fisher information; `None` where it is singular.
-    fn bound_covariance(&self, stations: &Stations) -> Option<Mat12> {
+    fn bound_covariance(&self, stations: &Stations, truth: &HandEyeTransforms) -> Option<Mat12> {
         let covariances: Option<Vec<_>> = stations
             .joints
             .iter()
@@ -491,8 +529,8 @@ impl Experiment {
             &self.rig,
             &self.board.grid.model(),
             &stations.base_from_flange,
-            &self.truth.base_from_cam,
-            &self.truth.flange_from_target,
+            &truth.base_from_cam,
+            &truth.flange_from_target,
             self.pixel_sigma_px,
             robot,
         )

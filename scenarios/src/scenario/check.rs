@@ -610,6 +610,40 @@ pub(super) fn check(
         e.rotation_deg,
         fail,
     )?;
+    for (path, value, max, expected) in [
+        (
+            ["rig", "placement_sigma_mm"],
+            f.rig.placement_sigma_mm,
+            100.0,
+            "0 to 100 mm",
+        ),
+        (
+            ["rig", "placement_sigma_deg"],
+            f.rig.placement_sigma_deg,
+            10.0,
+            "0 to 10 degrees",
+        ),
+        (
+            ["board", "mount_sigma_mm"],
+            f.board.mount_sigma_mm,
+            100.0,
+            "0 to 100 mm",
+        ),
+        (
+            ["board", "mount_sigma_deg"],
+            f.board.mount_sigma_deg,
+            10.0,
+            "0 to 10 degrees",
+        ),
+    ] {
+        expect(
+            (0.0..=max).contains(&value),
+            &path,
+            &format!("a per-trial sigma from {expected}"),
+            value,
+            fail,
+        )?;
+    }
     check_outliers(f, fail)?;
     check_dynamics_and_workcell(f, fail)?;
     for (name, limits) in &f.thresholds {

@@ -206,6 +206,11 @@ pub struct RigSection {
     /// A base-frame point on the left camera's optical axis, millimetres (image rows point as
     /// nearly as they can along the base's -z).
     pub looks_at_mm: [f64; 3],
+    /// Per-trial variation of the rig's placement (`T_base_cam`), translation per axis, 1
+    /// sigma, millimetres; each trial's truth differs, the robot program does not. Default: 0.
+    pub placement_sigma_mm: f64,
+    /// The same, rotation per axis (camera frame), 1 sigma, degrees. Default: 0.
+    pub placement_sigma_deg: f64,
 }
 
 impl Default for RigSection {
@@ -222,6 +227,8 @@ impl Default for RigSection {
             // The reference set-up: 1.4 m out along base x, looking back and down.
             position_mm: [1400.0, 50.0, 750.0],
             looks_at_mm: [400.0, 50.0, 400.0],
+            placement_sigma_mm: 0.0,
+            placement_sigma_deg: 0.0,
         }
     }
 }
@@ -245,6 +252,11 @@ pub struct BoardSection {
     /// `T_ee_target` rotation as roll, pitch, yaw (about x, then y, then z of the flange),
     /// degrees.
     pub mount_rpy_deg: [f64; 3],
+    /// Per-trial variation of the mount (`T_ee_target`), translation per axis, 1 sigma,
+    /// millimetres. Default: 0.
+    pub mount_sigma_mm: f64,
+    /// The same, rotation per axis (target frame), 1 sigma, degrees. Default: 0.
+    pub mount_sigma_deg: f64,
 }
 
 impl Default for BoardSection {
@@ -258,6 +270,8 @@ impl Default for BoardSection {
             mount_mm: [10.0, -5.0, 60.0],
             // 0.03 and -0.02 rad, as in the solver's reference set-up.
             mount_rpy_deg: [1.718_873_385_393_1, -1.145_915_590_261_6, 90.0],
+            mount_sigma_mm: 0.0,
+            mount_sigma_deg: 0.0,
         }
     }
 }
