@@ -528,15 +528,13 @@ fn dynamics_sag_follows_the_stiffness_and_collisions_are_named() {
     assert!((soft / stiff - 2.0).abs() < 0.1, "{stiff} -> {soft}");
 
     let base = "name = \"x\"\nobserver = \"analytic\"\n";
-    let inside_table = format!("{base}\n[workcell]\ntable_top_mm = 450.0\n");
-    let err = Experiment::new(
-        Scenario::parse(&inside_table, &path("inline.toml")).unwrap(),
-        None,
-        None,
-    )
-    .err()
-    .unwrap();
-    println!("{err}");
+    let set_up_error = |text: &str| {
+        let scenario = Scenario::parse(text, &path("inline.toml")).unwrap();
+        let err = Experiment::new(scenario, None, None).err().unwrap();
+        println!("{err}");
+        err
+    };
+    let err = set_up_error(&format!("{base}\n[workcell]\ntable_top_mm = 450.0\n"));
     assert_eq!((err.key.as_str(), err.line), ("workcell", 4), "{err}");
     assert!(err.message.contains("collides with table"), "{err}");
 
@@ -544,23 +542,16 @@ fn dynamics_sag_follows_the_stiffness_and_collisions_are_named() {
     // but one of the seed protocol's +-80 mm x stations puts the board inside it.
     let reference = Experiment::new(Scenario::reference(), Some(Observer::Analytic), None).unwrap();
     let truth = reference.truth();
-    let above = truth.base_from_cam * nalgebra::Point3::new(0.075, 0.0, 0.8)
+    let beside = truth.base_from_cam * nalgebra::Point3::new(0.075, 0.0, 0.8)
         + nalgebra::Vector3::new(0.08, 0.0, 0.0);
     let in_box = format!(
         "{base}\n[workcell]\ntable_top_mm = -300.0\n\n[[workcell.boxes]]\nname = \"fixture\"\n\
          center_mm = [{:.1}, {:.1}, {:.1}]\nhalf_extents_mm = [10.0, 10.0, 10.0]\n",
-        above.x * 1e3,
-        above.y * 1e3,
-        above.z * 1e3
+        beside.x * 1e3,
+        beside.y * 1e3,
+        beside.z * 1e3
     );
-    let err = Experiment::new(
-        Scenario::parse(&in_box, &path("inline.toml")).unwrap(),
-        None,
-        None,
-    )
-    .err()
-    .unwrap();
-    println!("{err}");
+    let err = set_up_error(&in_box);
     assert!(
         err.message.contains("seed protocol")
             && err.message.contains("station")

@@ -6,7 +6,7 @@
 
 use nalgebra::Matrix6;
 
-use crate::refine::{Mat12, PoseSigma, SolutionSigma, accumulate, check_information};
+use crate::refine::{Mat12, PoseSigma, SolutionSigma, accumulate, check_information, pose_factors};
 use crate::{Board, HandEyeError, Pose, Result, StereoRig};
 
 /// The noise of the reported flange poses in [`cramer_rao_bound`], as a right perturbation in
@@ -85,14 +85,15 @@ pub fn cramer_rao_bound(
             None
         }
     };
+    let factors = pose_factors(&stations, per_axis.as_ref())?;
     let normal = accumulate(
         rig,
         board,
         &stations,
+        &factors,
         &true_base_from_cam.inverse(),
         true_flange_from_target,
         pixel_sigma_px,
-        per_axis.as_ref(),
     )?;
     let covariance = check_information(&normal.h)?;
     Ok(CramerRaoBound {

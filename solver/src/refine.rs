@@ -127,14 +127,40 @@ fn retract(cam_from_base: &Pose, flange_from_target: &Pose, d: &Vec12) -> (Pose,
     (left * cam_from_base, flange_from_target * right)
 }
 
+/// Per station, a square-root factor `L` of its pose covariance (`L L^T`; the station's own,
+/// else `robot` per axis), or `None` for an exact robot pose: what [`accumulate`] whitens by.
+/// Computed once per problem, not per iteration.
+pub(crate) fn pose_factors(
+    stations: &[StationObservation],
+    robot: Option<&PoseSigma>,
+) -> Result<Vec<Option<Matrix6<f64>>>> {
+    let per_axis = robot.map(|s| {
+        let rot = s.rotation_rad * s.rotation_rad;
+        let tr = s.translation_m * s.translation_m;
+        Matrix6::from_diagonal(&SVector::<f64, 6>::new(rot, rot, rot, tr, tr, tr))
+    });
+    stations
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            s.pose_covariance
+                .or(per_axis)
+                .map(|c| square_root(&c, i))
+                .transpose()
+        })
+        .collect()
+}
+
+/// The normal equations at (`cam_from_base`, `flange_from_target`), each station whitened by
+/// its pose factor from [`pose_factors`] (one per station).
 pub(crate) fn accumulate(
     rig: &StereoRig,
     board: &Board,
     stations: &[StationObservation],
+    factors: &[Option<Matrix6<f64>>],
     cam_from_base: &Pose,
     flange_from_target: &Pose,
     sigma_px: f64,
-    robot: Option<&PoseSigma>,
 ) -> Result<Normal> {
     let w = 1.0 / (sigma_px * sigma_px);
     let r_cb = cam_from_base.rotation.to_rotation_matrix().into_inner();
@@ -142,23 +168,13 @@ pub(crate) fn accumulate(
         .rotation
         .to_rotation_matrix()
         .into_inner();
-    let per_axis = robot.map(|s| {
-        let rot = s.rotation_rad * s.rotation_rad;
-        let tr = s.translation_m * s.translation_m;
-        Matrix6::from_diagonal(&SVector::<f64, 6>::new(rot, rot, rot, tr, tr, tr))
-    });
     let mut out = Normal {
         h: Mat12::zeros(),
         g: Vec12::zeros(),
         cost: 0.0,
         residuals: 0,
     };
-    for (i, s) in stations.iter().enumerate() {
-        let factor = s
-            .pose_covariance
-            .or(per_axis)
-            .map(|c| square_root(&c, i))
-            .transpose()?;
+    for (i, (s, factor)) in stations.iter().zip(factors).enumerate() {
         let r_a = s
             .base_from_flange
             .rotation
@@ -304,9 +320,18 @@ pub fn ml_refine(
         });
     }
     let sigma = options.pixel_sigma_px.unwrap_or(1.0);
-    let robot = options.robot_pose_sigma.as_ref();
-    let eval =
-        |c: &Pose, f: &Pose| accumulate(&data.rig, &data.board, &data.stations, c, f, sigma, robot);
+    let factors = pose_factors(&data.stations, options.robot_pose_sigma.as_ref())?;
+    let eval = |c: &Pose, f: &Pose| {
+        accumulate(
+            &data.rig,
+            &data.board,
+            &data.stations,
+            &factors,
+            c,
+            f,
+            sigma,
+        )
+    };
     let mut cam_from_base = start.base_from_cam.inverse();
     let mut mounting = start.flange_from_target;
     let mut normal = eval(&cam_from_base, &mounting)?;

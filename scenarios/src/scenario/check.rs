@@ -166,13 +166,8 @@ fn check_dynamics_and_workcell(
         )?;
         for (k, b) in w.boxes.iter().enumerate() {
             let k = k.to_string();
-            let at = |key: &'static str| -> Vec<String> {
-                vec!["workcell".into(), "boxes".into(), k.clone(), key.into()]
-            };
-            let located = |key: &'static str, ok: bool, expected: &str, got: String| {
-                let path = at(key);
-                let path: Vec<&str> = path.iter().map(String::as_str).collect();
-                expect(ok, &path, expected, got, fail)
+            let located = |key: &str, ok: bool, expected: &str, got: String| {
+                expect(ok, &["workcell", "boxes", &k, key], expected, got, fail)
             };
             located(
                 "name",

@@ -2,7 +2,9 @@
 //! triangulation covariance, the efficiency of ml-refine against the Cramer-Rao bound, and the
 //! ranking of the seed method against the baselines.
 
-use handeye_solver::{Method, SolveOptions, calibrate};
+use handeye_solver::{
+    CalibrationData, HandEyeTransforms, Method, SolutionSigma, SolveOptions, calibrate,
+};
 use nalgebra::Point3;
 use rand_distr::{Distribution, Normal};
 
@@ -154,13 +156,10 @@ fn whitened_ml_refine_reaches_the_bound_with_robot_noise() {
     let mut whitened = SolveOptions::default();
     whitened.refine.pixel_sigma_px = Some(pixel);
     whitened.refine.robot_pose_sigma = Some(robot);
-    let plain = SolveOptions::default();
     let mut r = rng(77);
     let rot_noise = Normal::new(0.0, robot.rotation_rad).unwrap();
     let trans_noise = Normal::new(0.0, robot.translation_m).unwrap();
-    let trials = 120;
-    let (mut w_rot, mut w_trans, mut p_rot, mut p_trans) = (0.0, 0.0, 0.0, 0.0);
-    for _ in 0..trials {
+    assert_whitening_reaches_the_bound(&bound, &setup.truth, &whitened, 120, || {
         let mut data = with_pixel_noise(&exact, pixel, &mut r);
         for s in &mut data.stations {
             let v = Vector3::from_fn(|_, _| trans_noise.sample(&mut r));
@@ -168,12 +167,29 @@ fn whitened_ml_refine_reaches_the_bound_with_robot_noise() {
             s.base_from_flange =
                 s.base_from_flange * Translation3::from(v) * UnitQuaternion::from_scaled_axis(w);
         }
-        let ew = calibrate(Method::MlRefine, &data, &whitened)
+        (data.clone(), data)
+    });
+}
+
+/// Over `trials` draws of (data whose robot noise is modelled, by `whitened` or by the data's
+/// pose covariances; the same data without them), ml-refine with the model reaches `bound`
+/// (RMS within 20 %) and does no worse than without it.
+fn assert_whitening_reaches_the_bound(
+    bound: &SolutionSigma,
+    truth: &HandEyeTransforms,
+    whitened: &SolveOptions,
+    trials: usize,
+    mut draw: impl FnMut() -> (CalibrationData, CalibrationData),
+) {
+    let (mut w_rot, mut w_trans, mut p_rot, mut p_trans) = (0.0, 0.0, 0.0, 0.0);
+    for _ in 0..trials {
+        let (modelled, plain) = draw();
+        let ew = calibrate(Method::MlRefine, &modelled, whitened)
             .unwrap()
-            .errors_against(&setup.truth);
-        let ep = calibrate(Method::MlRefine, &data, &plain)
+            .errors_against(truth);
+        let ep = calibrate(Method::MlRefine, &plain, &SolveOptions::default())
             .unwrap()
-            .errors_against(&setup.truth);
+            .errors_against(truth);
         w_rot += ew.base_cam_rot_deg.powi(2);
         w_trans += ew.base_cam_trans_mm.powi(2);
         p_rot += ep.base_cam_rot_deg.powi(2);
@@ -238,9 +254,7 @@ fn ml_refine_whitens_each_station_by_its_own_pose_covariance() {
     .sigma;
     let mut whitened = SolveOptions::default();
     whitened.refine.pixel_sigma_px = Some(pixel);
-    let trials = 100;
-    let (mut w_rot, mut w_trans, mut p_rot, mut p_trans) = (0.0, 0.0, 0.0, 0.0);
-    for _ in 0..trials {
+    assert_whitening_reaches_the_bound(&bound, &setup.truth, &whitened, 100, || {
         let mut data = with_pixel_noise(&exact, pixel, &mut r);
         for (s, (a, c)) in data.stations.iter_mut().zip(roots.iter().zip(&covariances)) {
             let xi = a * nalgebra::Vector4::from_fn(|_, _| unit.sample(&mut r));
@@ -250,40 +264,12 @@ fn ml_refine_whitens_each_station_by_its_own_pose_covariance() {
                 s.base_from_flange * Translation3::from(v) * UnitQuaternion::from_scaled_axis(w);
             s.pose_covariance = Some(*c);
         }
-        let ew = calibrate(Method::MlRefine, &data, &whitened)
-            .unwrap()
-            .errors_against(&setup.truth);
-        let mut plain_data = data.clone();
-        for s in &mut plain_data.stations {
+        let mut plain = data.clone();
+        for s in &mut plain.stations {
             s.pose_covariance = None;
         }
-        let ep = calibrate(Method::MlRefine, &plain_data, &SolveOptions::default())
-            .unwrap()
-            .errors_against(&setup.truth);
-        w_rot += ew.base_cam_rot_deg.powi(2);
-        w_trans += ew.base_cam_trans_mm.powi(2);
-        p_rot += ep.base_cam_rot_deg.powi(2);
-        p_trans += ep.base_cam_trans_mm.powi(2);
-    }
-    let rms = |s: f64| (s / trials as f64).sqrt();
-    let report = format!(
-        "bound {bound:?}\nwhitened rot {:.5} deg trans {:.4} mm; plain rot {:.5} trans {:.4}",
-        rms(w_rot),
-        rms(w_trans),
-        rms(p_rot),
-        rms(p_trans)
-    );
-    println!("{report}");
-    for ratio in [
-        rms(w_rot) / bound.base_cam_rot_deg,
-        rms(w_trans) / bound.base_cam_trans_mm,
-    ] {
-        assert!((0.8..=1.2).contains(&ratio), "{report}");
-    }
-    assert!(
-        rms(w_rot) <= rms(p_rot) * 1.02 && rms(w_trans) <= rms(p_trans) * 1.02,
-        "{report}"
-    );
+        (data, plain)
+    });
     // Not positive semi-definite: refused with the station named, never a NaN.
     let mut bad = exact.clone();
     bad.stations[2].pose_covariance = Some(-Matrix6::identity() * 1e-6);
