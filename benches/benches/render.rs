@@ -12,6 +12,7 @@ use handeye_sim::arm::presets;
 use handeye_sim::noise::image::{Blur, ImageNoise, NoiseKey, SensorScratch};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::{Renderer, Scene, arm_links};
+use handeye_sim::rig::TrueRig;
 use handeye_solver::reference::ReferenceSetup;
 
 fn stereo_pair(c: &mut Criterion) {
@@ -24,8 +25,9 @@ fn stereo_pair(c: &mut Criterion) {
     let cam_from_base = setup.truth.base_from_cam.inverse();
     let links = arm_links(&arm, &q, 0.04);
     let pattern = DotBoard::reference();
+    let rig = TrueRig::exact(setup.rig);
     let scene = Scene {
-        rig: &setup.rig,
+        rig: &rig,
         pattern: &pattern,
         cam_from_target: cam_from_base * arm.forward(&q) * setup.truth.flange_from_target,
         cam_from_base,

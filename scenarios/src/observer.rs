@@ -11,6 +11,7 @@ use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene, StereoFrame};
+use handeye_sim::rig::TrueRig;
 use handeye_solver::ObservedPoint;
 use handeye_solver::detect::{
     DetectError, DetectorOptions, GrayImage, StereoDetection, detect_stereo,
@@ -153,8 +154,11 @@ impl Default for RendererPool {
     }
 }
 
-/// A station to observe: the board pose in the left camera and the occluding links.
+/// A station to observe: the rig as built, the board pose in the left camera and the
+/// occluding links.
 pub struct View<'a> {
+    /// The rig as built (what the images and the exact observation come from).
+    pub rig: &'a TrueRig,
     /// True board pose in the left camera.
     pub cam_from_target: Pose,
     /// The base in the left camera.
@@ -169,11 +173,12 @@ const BACKGROUND_RADIANCE: f64 = 0.3;
 /// Reflectance of the arm's links.
 const LINK_ALBEDO: f64 = 0.55;
 
-/// The exact, noise-free observation of `view`: every board point both cameras see (inside
-/// both images, front face, not behind a link) at its exact image positions, by increasing id.
-pub fn exact(rig: &StereoRig, board: &DotBoard, view: &View<'_>) -> Vec<ObservedPoint> {
+/// The exact, noise-free observation of `view`: every board point both cameras of the rig as
+/// built see (inside both images, front face, not behind a link) at its exact image positions,
+/// by increasing id.
+pub fn exact(board: &DotBoard, view: &View<'_>) -> Vec<ObservedPoint> {
     board_truth(
-        rig,
+        view.rig,
         board,
         &view.cam_from_target,
         &view.cam_from_base,
@@ -213,9 +218,9 @@ pub fn analytic(exact: &[ObservedPoint], noise: PixelNoise, rng: &mut impl Rng) 
 }
 
 /// The scene of `view`: the board, the links and the background.
-fn scene<'a>(rig: &'a StereoRig, board: &'a DotBoard, view: &View<'a>) -> Scene<'a> {
+fn scene<'a>(board: &'a DotBoard, view: &View<'a>) -> Scene<'a> {
     Scene {
-        rig,
+        rig: view.rig,
         pattern: board,
         cam_from_target: view.cam_from_target,
         cam_from_base: view.cam_from_base,
@@ -228,11 +233,10 @@ fn scene<'a>(rig: &'a StereoRig, board: &'a DotBoard, view: &View<'a>) -> Scene<
 /// Renders both images of `view` (radiance, no sensor noise).
 pub fn render_frame(
     renderers: &RendererPool,
-    rig: &StereoRig,
     board: &DotBoard,
     view: &View<'_>,
 ) -> Result<StereoFrame, RenderError> {
-    renderers.with(|renderer| renderer.render(&scene(rig, board, view)))?
+    renderers.with(|renderer| renderer.render(&scene(board, view)))?
 }
 
 /// A worker thread's memory for rendered stations, reused from station to station: the
@@ -281,12 +285,13 @@ pub fn detect_pair(
     )
 }
 
-/// Renders `view`, applies `noise` (one key per image drawn from `rng`) and detects the board;
-/// the pixel errors are against `exact`, the view's noise-free observation.
+/// Renders `view` (with the rig as built), applies `noise` (one key per image drawn from
+/// `rng`) and detects the board with the `told` rig; the pixel errors are against `exact`, the
+/// view's noise-free observation.
 #[allow(clippy::too_many_arguments)] // the view, its truth, the sensor and the streams
 pub fn rendered(
     renderers: &RendererPool,
-    rig: &StereoRig,
+    told: &StereoRig,
     board: &DotBoard,
     view: &View<'_>,
     exact: &[ObservedPoint],
@@ -302,7 +307,7 @@ pub fn rendered(
             left,
             right,
         } = sensor;
-        renderers.with(|renderer| renderer.render_into(&scene(rig, board, view), frame))??;
+        renderers.with(|renderer| renderer.render_into(&scene(board, view), frame))??;
         let invalid = |e: NoiseSettingError| RenderError::InvalidScene(e.to_string());
         // One key per image, drawn from the trial's image stream.
         for (image, samples) in [(&frame.left, &mut *left), (&frame.right, &mut *right)] {
@@ -316,7 +321,7 @@ pub fn rendered(
                 .ok_or_else(|| RenderError::Readback("the samples do not fill the image".into()))
         };
         let (left_image, right_image) = (as_image(left)?, as_image(right)?);
-        let found = detect_pair(rig, board, &left_image, &right_image, full_scale);
+        let found = detect_pair(told, board, &left_image, &right_image, full_scale);
         (*left, *right) = (left_image.into_raw(), right_image.into_raw());
         found.map_err(|source| ObserveError::Detect { station, source })
     })?;

@@ -42,7 +42,8 @@ pub struct StationTruth {
     pub schema_version: u32,
     /// Station index in the protocol.
     pub station: usize,
-    /// The rig.
+    /// The rig the methods are told (`[rig]`; the images show the rig as built, with
+    /// `[rig_error]`'s fixed error, and `points` are its exact projections).
     pub rig: StereoRig,
     /// Commanded joints, radians.
     pub joints_rad: [f64; 6],

@@ -51,8 +51,36 @@ fn median(result: &RunResult, method: &str, metric: Metric) -> f64 {
 /// pixel error within 10 % of that prediction, and median errors of `T_base_cam` per method
 /// within 15 %.
 fn rendered_and_analytic_observers_agree_within_15_percent() {
-    let rendered = run("ci/observers-agree.toml", Some(Observer::Rendered), None);
-    let analytic = run("ci/observers-agree.toml", Some(Observer::Analytic), None);
+    observers_agree(Scenario::load(&path("ci/observers-agree.toml")).unwrap());
+}
+
+/// The same with a miscalibrated rig: lenses with k1 = 0.02 and the right camera turned
+/// 0.03 deg about its x axis (0.6 px of vertical disparity), 40 trials. The rig error, not the
+/// image noise, sets the errors now, and both observers see it alike.
+fn observers_agree_with_distortion_and_rectification_error() {
+    use handeye_scenarios::scenario::KeyValue;
+    let scenario = Scenario::load(&path("ci/observers-agree.toml"))
+        .unwrap()
+        .with_overrides(&[
+            ("test", "rig_error.k1", KeyValue::Float(0.02)),
+            (
+                "test",
+                "rig_error.rectification_x_deg",
+                KeyValue::Float(0.03),
+            ),
+            ("test", "trials", KeyValue::Integer(40)),
+        ])
+        .unwrap();
+    observers_agree(scenario);
+}
+
+fn observers_agree(scenario: Scenario) {
+    let run = |observer| {
+        Experiment::new(scenario.clone(), Some(observer), None)
+            .unwrap()
+            .run(&|| {})
+    };
+    let (rendered, analytic) = (run(Observer::Rendered), run(Observer::Analytic));
     let (predicted, measured) = (
         analytic.pixel_sigma_px,
         rendered.measured_pixel_error_px.unwrap(),
@@ -84,6 +112,54 @@ fn rendered_and_analytic_observers_agree_within_15_percent() {
                 (r / a - 1.0).abs() < 0.15,
                 "{} {name}: {r} vs {a}",
                 s.method
+            );
+        }
+    }
+}
+
+/// A baseline 0.5 % longer than the methods are told scales every triangulated point by
+/// `lambda = b_told / b_true` about the left camera: the consistent explanation of the images
+/// is a camera moved by `(1 - lambda) |flange - camera|` towards the flange and a board mount
+/// shortened by `(1 - lambda) |t_flange_target|`. Nearly noise-free, the methods' medians are
+/// within 3 % of both predictions.
+fn a_baseline_error_gives_the_predicted_translation_bias() {
+    let scenario = reference_analytic("rig_error.baseline_mm", 0.75, 20)
+        .with_overrides(&[(
+            "test",
+            "analytic.pixel_sigma_px",
+            handeye_scenarios::scenario::KeyValue::Float(0.001),
+        )])
+        .unwrap();
+    let experiment = Experiment::new(scenario, None, None).unwrap();
+    let truth = *experiment.truth();
+    let epsilon = 1.0 - 150.0 / 150.75;
+    let flange_from_camera = (experiment.home_base_from_flange().translation.vector
+        - truth.base_from_cam.translation.vector)
+        .norm();
+    let camera_mm = epsilon * flange_from_camera * 1e3;
+    let mount_mm = epsilon * truth.flange_from_target.translation.vector.norm() * 1e3;
+    println!(
+        "predicted: T_base_cam {camera_mm:.4} mm ({:.1} mm from camera to flange), \
+         T_flange_target {mount_mm:.4} mm",
+        flange_from_camera * 1e3
+    );
+    let result = experiment.run(&|| {});
+    for method in ["xie-peng-ls", "tsai-lenz", "park-martin", "shah"] {
+        let camera = median(&result, method, Metric::BaseCamTrans);
+        let mount = median(&result, method, Metric::FlangeTargetTrans);
+        println!(
+            "{method}: T_base_cam {camera:.4} mm ({:.3}x), T_flange_target {mount:.4} mm ({:.3}x)",
+            camera / camera_mm,
+            mount / mount_mm
+        );
+        assert!(
+            (camera / camera_mm - 1.0).abs() < 0.03,
+            "{method}: {camera} mm"
+        );
+        if method == "xie-peng-ls" {
+            assert!(
+                (mount / mount_mm - 1.0).abs() < 0.03,
+                "{method}: {mount} mm"
             );
         }
     }
@@ -352,6 +428,49 @@ fn outlier_and_robust_keys_are_checked_and_located() {
             4,
             "external.0.name",
             "station rejection",
+        ),
+        (
+            "[rig_error]\nk1 = -0.5\nk2 = -0.5\n",
+            4,
+            "rig_error.k1",
+            "folds over",
+        ),
+        ("[rig_error]\nk2 = 0.7\n", 4, "rig_error.k2", "-0.5 to 0.5"),
+        (
+            "[rig_error]\nbaseline_mm = -150.0\n",
+            4,
+            "rig_error.baseline_mm",
+            "-100 to 100 mm",
+        ),
+        (
+            "[rig]\nbaseline_mm = 60.0\n\n[rig_error]\nbaseline_mm = -60.0\n",
+            7,
+            "rig_error.baseline_mm",
+            "must be positive",
+        ),
+        (
+            "[rig_error]\nrectification_x_deg = 7.0\n",
+            4,
+            "rig_error.rectification_x_deg",
+            "-5 to 5 degrees",
+        ),
+        (
+            "[rig_error]\nfocal_sigma_px = -1.0\n",
+            4,
+            "rig_error.focal_sigma_px",
+            "per-trial sigma",
+        ),
+        (
+            "[rig_error]\nk1_sigma = 0.2\n",
+            4,
+            "rig_error.k1_sigma",
+            "0 to 0.05",
+        ),
+        (
+            "[rig_error]\nfocus_px = 1.0\n",
+            4,
+            "rig_error.focus_px",
+            "focal_px",
         ),
     ];
     let file = path("inline.toml");
@@ -725,7 +844,15 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 13] = [
+    let checks: [(&str, fn()); 15] = [
+        (
+            "observers_agree_with_distortion_and_rectification_error",
+            observers_agree_with_distortion_and_rectification_error,
+        ),
+        (
+            "a_baseline_error_gives_the_predicted_translation_bias",
+            a_baseline_error_gives_the_predicted_translation_bias,
+        ),
         (
             "varied_set_ups_are_scored_against_each_trials_truth",
             varied_set_ups_are_scored_against_each_trials_truth,

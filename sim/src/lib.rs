@@ -3,6 +3,8 @@
 //! * [`arm`]: the six-axis arm (DH kinematics, presets, inverse kinematics, motion protocols).
 //! * [`noise`]: every error source, one file each: the robot's joint and reported-pose error,
 //!   the image sensor, the analytic observer's pixel noise.
+//! * [`rig`]: the stereo rig as built (the told rig plus focal, principal-point, baseline,
+//!   rectification and distortion error), which the renderer and the ground truth use.
 //! * [`render`]: the dot board and per-point ground truth (always), and the offscreen wgpu
 //!   renderer of the stereo pair (feature `render`; without it
 //!   [`render::Renderer::new`] is [`render::RenderError::NotBuilt`], and nothing of wgpu is
@@ -22,3 +24,4 @@ pub mod noise;
 #[cfg(feature = "physics")]
 pub mod physics;
 pub mod render;
+pub mod rig;

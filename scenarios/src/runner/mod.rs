@@ -10,11 +10,12 @@
 //! Rust, one rendered station), `trial` runs one seeded trial and streams the run, `summary`
 //! keeps what the summaries need and makes them and the thresholds, `results` holds the result
 //! types, `positioning` the seed's eq. (12) test, `outliers` the planted gross errors and the
-//! station rejection of the `-robust` methods.
+//! station rejection of the `-robust` methods, `rig_error` the rig as built.
 
 mod outliers;
 mod positioning;
 mod results;
+mod rig_error;
 mod setup;
 mod summary;
 mod trial;
@@ -35,6 +36,7 @@ use handeye_sim::physics::settling::Dynamics;
 use handeye_sim::render::arm_links;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
+use handeye_sim::rig::TrueRig;
 use handeye_solver::{HandEyeTransforms, Pose, StereoRig};
 use handeye_solver::{PoseSigma, RobustOptions};
 
@@ -43,6 +45,7 @@ use crate::external::ExternalMethod;
 use crate::scenario::{Observer, Scenario};
 
 use outliers::OutlierModel;
+use rig_error::RigErrorModel;
 
 /// Half-width of the arm's link boxes, metres.
 const LINK_HALF_WIDTH_M: f64 = 0.04;
@@ -62,7 +65,13 @@ pub struct Experiment {
     /// Trials to run (the file's, or an override).
     pub trials: usize,
     arm: Arm,
+    /// The rig the methods are told (`[rig]`).
     rig: StereoRig,
+    /// The rig as built with `[rig_error]`'s fixed error (every trial's where it has no
+    /// sigmas).
+    true_rig: TrueRig,
+    /// `[rig_error]`.
+    rig_error: RigErrorModel,
     board: DotBoard,
     truth: HandEyeTransforms,
     home: Joints,
@@ -101,7 +110,8 @@ pub struct Experiment {
 /// one) and the board shows at least `min_points` points to both cameras; counts the stations
 /// it turned down for collisions.
 struct BoardInView<'a> {
-    rig: &'a StereoRig,
+    /// The told rig (the stations are planned with what is known).
+    rig: TrueRig,
     board: &'a DotBoard,
     cam_from_base: Pose,
     flange_from_target: Pose,
@@ -119,7 +129,7 @@ impl<'a> BoardInView<'a> {
         workcell: Option<&'a Workcell>,
     ) -> Self {
         Self {
-            rig,
+            rig: TrueRig::exact(*rig),
             board,
             cam_from_base: truth.base_from_cam.inverse(),
             flange_from_target: truth.flange_from_target,
@@ -139,7 +149,7 @@ impl StationCheck for BoardInView<'_> {
         let cam_from_target = self.cam_from_base * arm.forward(q) * self.flange_from_target;
         let links = arm_links(arm, q, LINK_HALF_WIDTH_M);
         let seen = board_truth(
-            self.rig,
+            &self.rig,
             self.board,
             &cam_from_target,
             &self.cam_from_base,

@@ -16,7 +16,7 @@ use handeye_sim::render::arm_links;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_solver::detect::DotGrid;
-use handeye_solver::{HandEyeTransforms, Method, Pose, StereoRig};
+use handeye_solver::{HandEyeTransforms, Method, Pose};
 use handeye_solver::{PoseSigma, RobustOptions};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
@@ -107,15 +107,11 @@ impl Experiment {
         let arm = presets::by_name(&f.robot.preset)
             .ok_or_else(|| scenario.error_at(&["robot", "preset"], "unknown preset".into()))?;
         let g = &f.rig;
-        let rig = StereoRig {
-            focal_px: g.focal_px,
-            left_cx_px: g.left_cx_px,
-            right_cx_px: g.right_cx_px,
-            cy_px: g.cy_px,
-            baseline_m: g.baseline_mm * 1e-3,
-            width_px: g.width_px,
-            height_px: g.height_px,
-        };
+        let rig = g.stereo_rig();
+        let rig_error = RigErrorModel::of(&f.rig_error);
+        let true_rig = rig_error
+            .fixed_rig(&rig)
+            .map_err(|e| scenario.error_at(&["rig_error"], e.to_string()))?;
         let position = Vector3::from(g.position_mm) * 1e-3;
         let view = Vector3::from(g.looks_at_mm) * 1e-3 - position;
         let base_from_cam = Pose::from_parts(
@@ -276,6 +272,8 @@ impl Experiment {
             trials,
             arm,
             rig,
+            true_rig,
+            rig_error,
             board,
             truth,
             home,
@@ -440,6 +438,11 @@ impl Experiment {
         Ok(())
     }
 
+    /// The flange at home, base frame (the nominal arm at the seed protocol's first station).
+    pub fn home_base_from_flange(&self) -> Pose {
+        self.arm.forward(&self.home)
+    }
+
     /// Stations `render_station` numbers: the seed protocol's, then trial 0's spread stations.
     pub fn station_count(&self) -> usize {
         self.seed.joints.len() + self.spread0.joints.len()
@@ -470,11 +473,12 @@ impl Experiment {
         let links = arm_links(&self.arm, &q, LINK_HALF_WIDTH_M);
         let renderers = RendererPool::new();
         let view = View {
+            rig: &self.true_rig,
             cam_from_target,
             cam_from_base,
             links: &links,
         };
-        let frame = observer::render_frame(&renderers, &self.rig, &self.board, &view)?;
+        let frame = observer::render_frame(&renderers, &self.board, &view)?;
         let key = |camera: u64| NoiseKey::new(seed, 2 * index as u64 + camera);
         let left = noise.apply_keyed(&frame.left, key(0))?;
         let right = noise.apply_keyed(&frame.right, key(1))?;
@@ -492,7 +496,7 @@ impl Experiment {
                 flange_from_target: rows(&self.truth.flange_from_target),
                 cam_from_target: rows(&cam_from_target),
                 points: board_truth(
-                    &self.rig,
+                    &self.true_rig,
                     &self.board,
                     &cam_from_target,
                     &cam_from_base,

@@ -40,6 +40,8 @@ pub(super) enum Stream {
     Outliers = 3,
     /// The trial's rig placement and board mount.
     Setup = 4,
+    /// The trial's rig calibration error (`[rig_error]` sigmas).
+    RigError = 5,
 }
 
 pub(super) fn stream(seed: u64, trial: usize, which: Stream) -> ChaCha8Rng {
@@ -71,9 +73,11 @@ pub(super) struct TestStations<'a> {
     board: &'a Board,
 }
 
-/// What a trial's stations are observed in: the real arm, the joint-error model and the true
-/// transforms (the set-up's, varied per trial by `[rig]`/`[board]` sigmas).
+/// What a trial's stations are observed in: the rig as built, the real arm, the joint-error
+/// model and the true transforms (the set-up's, varied per trial by `[rig]`/`[board]` sigmas).
 struct TrialCell<'a> {
+    /// The rig as built in this trial.
+    rig: &'a TrueRig,
     real: &'a Arm,
     model: &'a JointErrorModel,
     truth: &'a HandEyeTransforms,
@@ -158,13 +162,14 @@ impl Experiment {
                 };
                 let links: Vec<LinkBox> = arm_links(real, &robot.true_joints, LINK_HALF_WIDTH_M);
                 let view = View {
+                    rig: cell.rig,
                     cam_from_target: cam_from_base
                         * robot.true_base_from_flange
                         * cell.truth.flange_from_target,
                     cam_from_base,
                     links: &links,
                 };
-                let exact = observer::exact(&self.rig, &self.board, &view);
+                let exact = observer::exact(&self.board, &view);
                 let seen = match self.observer {
                     Observer::Analytic => {
                         Ok(observer::analytic(&exact, self.pixel_noise, image_rng))
@@ -236,7 +241,9 @@ impl Experiment {
         }
         let real = model.realise(&self.arm, &mut robot_rng);
         let truth = self.trial_truth(t);
+        let rig = self.trial_rig(t);
         let cell = TrialCell {
+            rig: &rig,
             real: &real,
             model: &model,
             truth: &truth,
@@ -410,6 +417,16 @@ impl Experiment {
             base_from_cam: perturb(&self.truth.base_from_cam, rig),
             flange_from_target: perturb(&self.truth.flange_from_target, mount),
         }
+    }
+
+    /// Trial `t`'s rig as built: the fixed `[rig_error]`, plus a draw of its sigmas from a
+    /// stream of its own where it has any (nothing drawn otherwise).
+    fn trial_rig(&self, t: usize) -> TrueRig {
+        if self.rig_error.is_fixed() {
+            return self.true_rig;
+        }
+        let mut rng = stream(self.scenario.file.seed, t, Stream::RigError);
+        self.rig_error.trial_rig(&self.rig, self.true_rig, &mut rng)
     }
 
     /// The calibration set of `observed` as the methods get it: the seen stations with their

@@ -2,6 +2,7 @@
 //! thresholds; each failure names the key and what was expected.
 
 use handeye_sim::arm::presets;
+use handeye_sim::rig::{RigErrorInvalid, TrueRig};
 use handeye_solver::Method;
 
 use super::*;
@@ -269,6 +270,72 @@ fn check_outliers(
         r.lever_mm,
         fail,
     )
+}
+
+/// The `[rig_error]` section: each error and sigma in its range, and a fixed error that
+/// leaves a rig (positive focal length and baseline, lenses that do not fold over).
+fn check_rig_error(
+    f: &ScenarioFile,
+    fail: &dyn Fn(&[&str], String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    let e = &f.rig_error;
+    for (key, value, max, unit) in [
+        ("focal_px", e.focal_px, 200.0, "px"),
+        ("left_cx_px", e.left_cx_px, 200.0, "px"),
+        ("right_cx_px", e.right_cx_px, 200.0, "px"),
+        ("cy_px", e.cy_px, 200.0, "px"),
+        ("baseline_mm", e.baseline_mm, 100.0, "mm"),
+        ("rectification_x_deg", e.rectification_x_deg, 5.0, "degrees"),
+        ("rectification_y_deg", e.rectification_y_deg, 5.0, "degrees"),
+        ("rectification_z_deg", e.rectification_z_deg, 5.0, "degrees"),
+        ("k1", e.k1, 0.5, "(unitless)"),
+        ("k2", e.k2, 0.5, "(unitless)"),
+    ] {
+        expect(
+            value.abs() <= max,
+            &["rig_error", key],
+            &format!("an error from -{max} to {max} {unit}"),
+            value,
+            fail,
+        )?;
+    }
+    for (key, value, max, unit) in [
+        ("focal_sigma_px", e.focal_sigma_px, 20.0, "px"),
+        ("cx_sigma_px", e.cx_sigma_px, 20.0, "px"),
+        ("cy_sigma_px", e.cy_sigma_px, 20.0, "px"),
+        ("baseline_sigma_mm", e.baseline_sigma_mm, 10.0, "mm"),
+        (
+            "rectification_sigma_deg",
+            e.rectification_sigma_deg,
+            1.0,
+            "degrees",
+        ),
+        ("k1_sigma", e.k1_sigma, 0.05, "(unitless)"),
+        ("k2_sigma", e.k2_sigma, 0.05, "(unitless)"),
+    ] {
+        expect(
+            (0.0..=max).contains(&value),
+            &["rig_error", key],
+            &format!("a per-trial sigma from 0 to {max} {unit}"),
+            value,
+            fail,
+        )?;
+    }
+    let (told, error) = (f.rig.stereo_rig(), e.fixed());
+    match TrueRig::new(&told, &error) {
+        Ok(_) => Ok(()),
+        Err(why @ RigErrorInvalid::FoldsOver { .. }) => {
+            Err(fail(&["rig_error", "k1"], why.to_string()))
+        }
+        Err(why) => {
+            let key = if told.baseline_m + error.baseline_m <= 0.0 {
+                "baseline_mm"
+            } else {
+                "focal_px"
+            };
+            Err(fail(&["rig_error", key], why.to_string()))
+        }
+    }
 }
 
 /// Every range and cross-key check; the methods by name.
@@ -640,6 +707,7 @@ pub(super) fn check(
         )?;
     }
     check_outliers(f, fail)?;
+    check_rig_error(f, fail)?;
     check_dynamics_and_workcell(f, fail)?;
     for (name, limits) in &f.thresholds {
         let method = resolve(name).ok_or_else(|| {

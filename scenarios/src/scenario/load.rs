@@ -118,6 +118,7 @@ impl Scenario {
                 methods: Vec::new(),
                 robot: RobotSection::default(),
                 rig: RigSection::default(),
+                rig_error: RigErrorSection::default(),
                 board: BoardSection::default(),
                 protocol: ProtocolSection::default(),
                 image_noise: ImageNoiseSection::default(),

@@ -22,6 +22,9 @@ struct View {
     markers: vec4<f32>,
     // Half extents of the plate (m), unused, unused.
     plate: vec4<f32>,
+    // Radial distortion of this camera's lens: k1, k2, 1 when distorted (else 0), and the
+    // squared normalised radius beyond which vertices are not distorted further.
+    lens: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> view: View;
@@ -30,11 +33,40 @@ struct BoardOut {
     @builtin(position) position: vec4<f32>,
 };
 
+// A camera-frame point moved to where the lens images it: the clip position of the distorted
+// pixel at the point's own depth.
+fn distorted(cam: vec4<f32>) -> vec4<f32> {
+    if (view.lens.z < 0.5 || cam.z < 1e-3) {
+        return cam;
+    }
+    let r2 = min(dot(cam.xy, cam.xy) / (cam.z * cam.z), view.lens.w);
+    let s = 1.0 + view.lens.x * r2 + view.lens.y * r2 * r2;
+    return vec4<f32>(cam.xy * s, cam.zw);
+}
+
+// The lens's distortion of normalised coordinates, and its Jacobian.
+fn distort(x: vec2<f32>) -> vec2<f32> {
+    let r2 = dot(x, x);
+    return x * (1.0 + view.lens.x * r2 + view.lens.y * r2 * r2);
+}
+
+fn distortion_jacobian(x: vec2<f32>) -> mat2x2<f32> {
+    let r2 = dot(x, x);
+    let s = 1.0 + view.lens.x * r2 + view.lens.y * r2 * r2;
+    let g = 2.0 * (view.lens.x + 2.0 * view.lens.y * r2);
+    return mat2x2<f32>(s + g * x.x * x.x, g * x.x * x.y, g * x.x * x.y, s + g * x.y * x.y);
+}
+
+fn inverse2(m: mat2x2<f32>) -> mat2x2<f32> {
+    let det = m[0].x * m[1].y - m[1].x * m[0].y;
+    return mat2x2<f32>(m[1].y, -m[0].y, -m[1].x, m[0].x) * (1.0 / det);
+}
+
 @vertex
 fn board_vs(@location(0) corner: vec3<f32>) -> BoardOut {
     var out: BoardOut;
     let cam = view.cam_from_target * vec4<f32>(corner, 1.0);
-    out.position = view.clip_from_cam * cam;
+    out.position = view.clip_from_cam * distorted(cam);
     return out;
 }
 
@@ -97,8 +129,23 @@ fn footprint_coverage(d0: f32, a: f32, b: f32, reach: f32) -> f32 {
 
 @fragment
 fn board_fs(in: BoardOut) -> @location(0) vec4<f32> {
-    let u = in.position.x - 0.5;
-    let v = in.position.y - 0.5;
+    var u = in.position.x - 0.5;
+    var v = in.position.y - 0.5;
+    // Through a distorted lens: the undistorted pixel (Newton from the distorted one) and the
+    // derivative of the undistorted pixel by the distorted one (columns).
+    var undistorted_by_pixel = mat2x2<f32>(1.0, 0.0, 0.0, 1.0);
+    if (view.lens.z > 0.5) {
+        let f = view.intrinsics.x;
+        let c = view.intrinsics.yz;
+        let xd = (vec2<f32>(u, v) - c) / f;
+        var x = xd;
+        for (var i = 0; i < 4; i++) {
+            x = x - inverse2(distortion_jacobian(x)) * (distort(x) - xd);
+        }
+        undistorted_by_pixel = inverse2(distortion_jacobian(x));
+        u = f * x.x + c.x;
+        v = f * x.y + c.y;
+    }
     // Board point and the Jacobian of the homography there: the mapping is affine across one
     // pixel to far below a pixel's size, so du and dv span the pixel's footprint on the board.
     let p = view.board_from_pixel * vec4<f32>(u, v, 1.0, 0.0);
@@ -106,8 +153,14 @@ fn board_fs(in: BoardOut) -> @location(0) vec4<f32> {
     let centre = p.xy * inv_w;
     let h0 = view.board_from_pixel[0].xyz;
     let h1 = view.board_from_pixel[1].xyz;
-    let du = (h0.xy - centre * h0.z) * inv_w;
-    let dv = (h1.xy - centre * h1.z) * inv_w;
+    var du = (h0.xy - centre * h0.z) * inv_w;
+    var dv = (h1.xy - centre * h1.z) * inv_w;
+    if (view.lens.z > 0.5) {
+        let j = undistorted_by_pixel;
+        let du0 = du;
+        du = du0 * j[0].x + dv * j[0].y;
+        dv = du0 * j[1].x + dv * j[1].y;
+    }
     let reach = 0.5 * (length(du) + length(dv));
     let nearest = nearest_dot(centre);
     let d = nearest.x;
@@ -138,7 +191,7 @@ struct LinkOut {
 fn link_vs(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> LinkOut {
     var out: LinkOut;
     let cam = view.cam_from_base * vec4<f32>(position, 1.0);
-    out.position = view.clip_from_cam * cam;
+    out.position = view.clip_from_cam * distorted(cam);
     out.normal = (view.cam_from_base * vec4<f32>(normal, 0.0)).xyz;
     return out;
 }

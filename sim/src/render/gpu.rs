@@ -2,6 +2,8 @@
 //! readback. A synchronous facade over wgpu's asynchronous calls (`pollster::block_on`).
 
 use handeye_solver::{Pose, StereoRig};
+
+use crate::rig::{Camera, TrueRig};
 use nalgebra::{Matrix4, Point3};
 use wgpu::util::DeviceExt;
 
@@ -20,6 +22,7 @@ struct ViewUniform {
     board2: [f32; 4],
     markers: [f32; 4],
     plate: [f32; 4],
+    lens: [f32; 4],
 }
 
 #[repr(C)]
@@ -316,7 +319,7 @@ impl Renderer {
         scene: &super::Scene<'_>,
         frame: &mut StereoFrame,
     ) -> Result<(), RenderError> {
-        let rig = scene.rig;
+        let rig = &scene.rig.pinhole;
         rig.validate()
             .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
         let (width, height) = (rig.width_px, rig.height_px);
@@ -355,18 +358,14 @@ impl Renderer {
         right: bool,
         encoder: &mut wgpu::CommandEncoder,
     ) -> Result<Vec<wgpu::Buffer>, RenderError> {
-        let rig = scene.rig;
+        let true_rig: &TrueRig = scene.rig;
+        let rig = &true_rig.pinhole;
         let (width, height) = (rig.width_px, rig.height_px);
-        let shift = if right {
-            Pose::translation(-rig.baseline_m, 0.0, 0.0)
-        } else {
-            Pose::identity()
-        };
-        let cx = if right {
-            rig.right_cx_px
-        } else {
-            rig.left_cx_px
-        };
+        let camera = if right { Camera::Right } else { Camera::Left };
+        let shift = true_rig.camera_from_left(camera);
+        let cx = true_rig.cx_px(camera);
+        let lens = true_rig.lens(camera);
+        let distorted = !lens.is_none();
         let cam_from_target = shift * scene.cam_from_target;
         let cam_from_base = shift * scene.cam_from_base;
         let pattern: &DotBoard = scene.pattern;
@@ -402,18 +401,20 @@ impl Renderer {
                 -1.0,
             ],
             plate: [hx as f32, hy as f32, 0.0, 0.0],
+            // Vertices are distorted up to 1.2 times the corner radius (where the rig checked
+            // the lens is one to one), and clamped beyond.
+            lens: [
+                lens.k1 as f32,
+                lens.k2 as f32,
+                if distorted { 1.0 } else { 0.0 },
+                (1.44 * true_rig.corner_radius2(camera)) as f32,
+            ],
         };
-        // The board quad reaches 5 % beyond the plate so its edge is antialiased in the shader.
+        // The board reaches 5 % beyond the plate so its edge is antialiased in the shader; a
+        // distorted view bends its straight lines, so it is drawn as a fine grid then.
         let (qx, qy) = (hx as f32 * 1.05, hy as f32 * 1.05);
-        let quad: [[f32; 3]; 6] = [
-            [-qx, -qy, 0.0],
-            [qx, -qy, 0.0],
-            [qx, qy, 0.0],
-            [-qx, -qy, 0.0],
-            [qx, qy, 0.0],
-            [-qx, qy, 0.0],
-        ];
-        let links = link_mesh(scene.links);
+        let quad = board_mesh(qx, qy, if distorted { BENT_CELLS } else { 1 });
+        let links = link_mesh(scene.links, if distorted { BENT_CELLS / 2 } else { 1 });
         let device = &self.device;
         let uniform_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("view"),
@@ -478,7 +479,7 @@ impl Renderer {
             // The board first: links behind it then fail the depth test early.
             pass.set_pipeline(&self.board_pipeline);
             pass.set_vertex_buffer(0, quad_buffer.slice(..));
-            pass.draw(0..6, 0..1);
+            pass.draw(0..quad.len() as u32, 0..1);
             if let Some(buffer) = &link_buffer {
                 pass.set_pipeline(&self.link_pipeline);
                 pass.set_vertex_buffer(0, buffer.slice(..));
@@ -549,9 +550,31 @@ fn read_back(
     Ok(())
 }
 
-/// Triangles of the link boxes (base frame) with outward normals.
-fn link_mesh(links: &[LinkBox]) -> Vec<LinkVertex> {
-    let mut out = Vec::with_capacity(links.len() * 36);
+/// Cells per side of the board grid in a distorted view (the link faces get half as many).
+const BENT_CELLS: usize = 16;
+
+/// Triangles of the board rectangle `[-qx, qx] x [-qy, qy]` (target frame) in `cells` x
+/// `cells` cells.
+fn board_mesh(qx: f32, qy: f32, cells: usize) -> Vec<[f32; 3]> {
+    let at = |i: usize, j: usize| {
+        let (s, t) = (i as f32 / cells as f32, j as f32 / cells as f32);
+        [qx * (2.0 * s - 1.0), qy * (2.0 * t - 1.0), 0.0]
+    };
+    let mut out = Vec::with_capacity(6 * cells * cells);
+    for j in 0..cells {
+        for i in 0..cells {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+            out.extend([a, b, c, a, c, d]);
+        }
+    }
+    out
+}
+
+/// Triangles of the link boxes (base frame) with outward normals, each face in `cells` x
+/// `cells` cells.
+fn link_mesh(links: &[LinkBox], cells: usize) -> Vec<LinkVertex> {
+    let mut out = Vec::with_capacity(links.len() * 36 * cells * cells);
+    let step = 2.0 / cells as f64;
     for frame in links.iter().filter_map(|l| l.frame(&Pose::identity())) {
         let (centre, axes, half) = (Point3::from(frame.centre), frame.axes, frame.half);
         for (k, axis) in axes.iter().enumerate() {
@@ -567,8 +590,14 @@ fn link_mesh(links: &[LinkBox]) -> Vec<LinkVertex> {
                         normal: [n.x as f32, n.y as f32, n.z as f32],
                     }
                 };
-                out.extend([corner(-1.0, -1.0), corner(1.0, -1.0), corner(1.0, 1.0)]);
-                out.extend([corner(-1.0, -1.0), corner(1.0, 1.0), corner(-1.0, 1.0)]);
+                for j in 0..cells {
+                    for i in 0..cells {
+                        let (s0, t0) = (-1.0 + i as f64 * step, -1.0 + j as f64 * step);
+                        let (s1, t1) = (s0 + step, t0 + step);
+                        out.extend([corner(s0, t0), corner(s1, t0), corner(s1, t1)]);
+                        out.extend([corner(s0, t0), corner(s1, t1), corner(s0, t1)]);
+                    }
+                }
             }
         }
     }

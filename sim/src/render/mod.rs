@@ -14,7 +14,7 @@ pub use gpu::Renderer;
 #[cfg(not(feature = "render"))]
 pub use no_gpu::Renderer;
 
-use handeye_solver::{Pose, StereoRig};
+use handeye_solver::Pose;
 use nalgebra::Point3;
 
 use pattern::DotBoard;
@@ -100,8 +100,9 @@ impl LinkBox {
 /// Everything in one stereo exposure.
 #[derive(Debug, Clone, Copy)]
 pub struct Scene<'a> {
-    /// The rig.
-    pub rig: &'a StereoRig,
+    /// The rig as built (the renderer draws through its lenses and its right camera's
+    /// rotation).
+    pub rig: &'a crate::rig::TrueRig,
     /// The board's pattern.
     pub pattern: &'a DotBoard,
     /// True pose of the board in the left camera.

@@ -2,8 +2,10 @@
 //! corner as the orientation cue, and its exact (analytic) image for reference.
 
 use handeye_solver::detect::DotGrid;
-use handeye_solver::{Board, Pose, StereoRig};
+use handeye_solver::{Board, Pose};
 use nalgebra::{Point3, Vector3};
+
+use crate::rig::{Camera, TrueRig};
 
 /// A printed dot board: the solver's [`DotGrid`] layout (dot `id = row * cols + col` centred like
 /// [`Board::grid`], three larger marker dots at ids 0, 1 and `cols`) on a plate with a border and
@@ -61,30 +63,26 @@ impl DotBoard {
         (x - (ox + c * g.pitch_m)).hypot(y - (oy + r * g.pitch_m)) - g.radius_m(id)
     }
 
-    /// The analytic reference image of the board alone (no arm) in one camera of `rig`
-    /// (`right` selects the right camera): each pixel's exact plate/dot coverage by `samples` x
-    /// `samples` rays per pixel, in f64; `background` where no ray hits the plate.
+    /// The analytic reference image of the board alone (no arm) in `camera` of the rig as
+    /// built: each pixel's exact plate/dot coverage by `samples` x `samples` rays per pixel
+    /// (through the lens's distortion), in f64; `background` where no ray hits the plate.
     pub fn reference_image(
         &self,
-        rig: &StereoRig,
+        rig: &TrueRig,
         left_cam_from_target: &Pose,
-        right: bool,
+        camera: Camera,
         samples: usize,
         background: f64,
     ) -> Vec<f64> {
-        let (cam_from_target, cx) = if right {
-            (
-                Pose::translation(-rig.baseline_m, 0.0, 0.0) * left_cam_from_target,
-                rig.right_cx_px,
-            )
-        } else {
-            (*left_cam_from_target, rig.left_cx_px)
-        };
+        let cam_from_target = rig.camera_from_left(camera) * left_cam_from_target;
         let target_from_cam = cam_from_target.inverse();
         let o = cam_from_target.translation.vector;
         let n: Vector3<f64> = cam_from_target.rotation * Vector3::z();
         let (hx, hy) = self.half_extents_m();
-        let (w, h) = (rig.width_px as usize, rig.height_px as usize);
+        let (w, h) = (
+            rig.pinhole.width_px as usize,
+            rig.pinhole.height_px as usize,
+        );
         let mut out = vec![background; w * h];
         for v in 0..h {
             for u in 0..w {
@@ -93,11 +91,7 @@ impl DotBoard {
                     for j in 0..samples {
                         let su = u as f64 + (i as f64 + 0.5) / samples as f64 - 0.5;
                         let sv = v as f64 + (j as f64 + 0.5) / samples as f64 - 0.5;
-                        let dir = Vector3::new(
-                            (su - cx) / rig.focal_px,
-                            (sv - rig.cy_px) / rig.focal_px,
-                            1.0,
-                        );
+                        let dir = rig.ray(camera, su, sv);
                         let denom = dir.dot(&n);
                         let t = o.dot(&n) / denom;
                         let q = target_from_cam * Point3::from(dir * t);

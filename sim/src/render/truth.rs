@@ -2,12 +2,13 @@
 //! images and whether each camera sees it (inside the image, on the board's front face, and not
 //! hidden behind a link box).
 
-use handeye_solver::{Pose, StereoRig};
+use handeye_solver::Pose;
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 
 use super::LinkBox;
 use super::pattern::DotBoard;
+use crate::rig::TrueRig;
 
 /// One board point's truth.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -62,10 +63,10 @@ fn blocked(from: &Vector3<f64>, to: &Vector3<f64>, link: &LinkBox, cam_from_base
     t0 < 1.0 - 1e-9
 }
 
-/// The truth of every board point of `pattern` at `cam_from_target` (left camera), with the
-/// links (base frame, placed by `cam_from_base`) as occluders.
+/// The truth of every board point of `pattern` at `cam_from_target` (left camera) as the rig
+/// as built sees it, with the links (base frame, placed by `cam_from_base`) as occluders.
 pub fn board_truth(
-    rig: &StereoRig,
+    rig: &TrueRig,
     pattern: &DotBoard,
     cam_from_target: &Pose,
     cam_from_base: &Pose,
@@ -80,13 +81,13 @@ pub fn board_truth(
         .enumerate()
         .map(|(id, b)| {
             let p: Point3<f64> = cam_from_target * b;
-            let projected = rig.project(&p).ok();
+            let projected = rig.project(&p);
             let inside = |px: Option<[f64; 2]>| {
                 px.is_some_and(|[x, y]| {
                     x >= -0.5
                         && y >= -0.5
-                        && x <= rig.width_px as f64 - 0.5
-                        && y <= rig.height_px as f64 - 0.5
+                        && x <= rig.pinhole.width_px as f64 - 0.5
+                        && y <= rig.pinhole.height_px as f64 - 0.5
                 })
             };
             let left = projected.map(|s| [s.left.x, s.left.y]);

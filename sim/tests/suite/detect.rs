@@ -7,6 +7,7 @@ use handeye_sim::noise::image::{BitDepth, Blur, Gray16, ImageNoise, NoiseKey};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::{PointTruth, board_truth};
 use handeye_sim::render::{LinkBox, Renderer, Scene, StereoFrame, arm_links};
+use handeye_sim::rig::TrueRig;
 use handeye_solver::Pose;
 use handeye_solver::detect::{
     DetectError, DetectorOptions, GrayImage, detect_board, detect_stereo,
@@ -81,7 +82,7 @@ fn random_view_at(
             });
         }
         let truth = board_truth(
-            &rig,
+            &TrueRig::exact(rig),
             &DotBoard::reference(),
             &cam_from_target,
             &cam_from_base,
@@ -115,7 +116,7 @@ fn random_view_at(
 fn render(renderer: &mut Renderer, setup: &ReferenceSetup, view: &View) -> StereoFrame {
     renderer
         .render(&Scene {
-            rig: &setup.rig,
+            rig: &TrueRig::exact(setup.rig),
             pattern: &DotBoard::reference(),
             cam_from_target: view.cam_from_target,
             cam_from_base: setup.truth.base_from_cam.inverse(),

@@ -4,8 +4,9 @@ use handeye_sim::noise::image::{BitDepth, Blur, ImageNoise};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene};
+use handeye_sim::rig::{Camera, RadialDistortion, RigError, TrueRig};
 use handeye_solver::{Pose, StereoRig};
-use nalgebra::{Point3, Translation3, UnitQuaternion};
+use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -43,11 +44,37 @@ fn save_gray(path: &std::path::Path, values: &[f64], w: u32, h: u32, scale: f64)
 /// `target/golden/board-{left,right}-actual.png` and `-difference.png` are written.
 #[test]
 fn rendered_board_matches_the_analytic_reference() {
-    let rig = small_rig();
+    matches_the_analytic_reference(&TrueRig::exact(small_rig()), "board");
+}
+
+/// The same through distorted lenses (barrel left, pincushion right) and a right camera
+/// turned from its rectified orientation: the renderer bends what the rays bend.
+#[test]
+fn a_miscalibrated_rig_renders_as_its_rays_see() {
+    let rig = TrueRig::new(
+        &small_rig(),
+        &RigError {
+            right_rotation_rad: Vector3::new(2e-3, -1e-3, 1.5e-3),
+            left_lens: RadialDistortion {
+                k1: -0.12,
+                k2: 0.03,
+            },
+            right_lens: RadialDistortion {
+                k1: 0.08,
+                k2: -0.01,
+            },
+            ..RigError::default()
+        },
+    )
+    .unwrap();
+    matches_the_analytic_reference(&rig, "bent-board");
+}
+
+fn matches_the_analytic_reference(rig: &TrueRig, label: &str) {
     let pattern = DotBoard::reference();
     let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
     let scene = Scene {
-        rig: &rig,
+        rig,
         pattern: &pattern,
         cam_from_target: tilted_board(),
         cam_from_base: Pose::identity(),
@@ -56,8 +83,13 @@ fn rendered_board_matches_the_analytic_reference() {
         link_albedo: 0.5,
     };
     let frame = renderer.render(&scene).unwrap();
-    for (name, image, right) in [("left", &frame.left, false), ("right", &frame.right, true)] {
-        let reference = pattern.reference_image(&rig, &scene.cam_from_target, right, 16, 0.3);
+    let rig_pinhole = rig.pinhole;
+    let views = [
+        ("left", &frame.left, Camera::Left),
+        ("right", &frame.right, Camera::Right),
+    ];
+    for (name, image, camera) in views {
+        let reference = pattern.reference_image(rig, &scene.cam_from_target, camera, 16, 0.3);
         let diff: Vec<f64> = image
             .data
             .iter()
@@ -66,35 +98,35 @@ fn rendered_board_matches_the_analytic_reference() {
             .collect();
         let rms = (diff.iter().map(|d| d * d).sum::<f64>() / diff.len() as f64).sqrt();
         let max = diff.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        println!("{name}: {rms:.3} DN RMS, {max:.2} DN max against the analytic reference");
+        println!("{label} {name}: {rms:.3} DN RMS, {max:.2} DN max against the analytic reference");
         if rms > 0.5 || max > 16.0 {
             let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/golden");
             std::fs::create_dir_all(&dir).unwrap();
             let actual: Vec<f64> = image.data.iter().map(|v| f64::from(*v)).collect();
             save_gray(
-                &dir.join(format!("board-{name}-actual.png")),
+                &dir.join(format!("{label}-{name}-actual.png")),
                 &actual,
-                rig.width_px,
-                rig.height_px,
+                rig_pinhole.width_px,
+                rig_pinhole.height_px,
                 255.0,
             );
             save_gray(
-                &dir.join(format!("board-{name}-expected.png")),
+                &dir.join(format!("{label}-{name}-expected.png")),
                 &reference,
-                rig.width_px,
-                rig.height_px,
+                rig_pinhole.width_px,
+                rig_pinhole.height_px,
                 255.0,
             );
             let abs: Vec<f64> = diff.iter().map(|d| d.abs()).collect();
             save_gray(
-                &dir.join(format!("board-{name}-difference.png")),
+                &dir.join(format!("{label}-{name}-difference.png")),
                 &abs,
-                rig.width_px,
-                rig.height_px,
+                rig_pinhole.width_px,
+                rig_pinhole.height_px,
                 8.0,
             );
             panic!(
-                "{name}: {rms:.3} DN RMS, {max:.1} DN max; images in {}",
+                "{label} {name}: {rms:.3} DN RMS, {max:.1} DN max; images in {}",
                 dir.display()
             );
         }
@@ -105,7 +137,7 @@ fn rendered_board_matches_the_analytic_reference() {
 /// the ground truth alike.
 #[test]
 fn links_occlude_the_board_consistently() {
-    let rig = small_rig();
+    let rig = TrueRig::exact(small_rig());
     let pattern = DotBoard::reference();
     let cam_from_target = tilted_board();
     // A bar across the view, 0.3 m in front of the camera (camera frame = base frame here).
