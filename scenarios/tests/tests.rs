@@ -467,6 +467,36 @@ fn outlier_and_robust_keys_are_checked_and_located() {
             "0 to 0.05",
         ),
         (
+            "[robot.arm]\nconvention = \"craig\"\na_mm = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n",
+            4,
+            "robot.arm.convention",
+            "modified",
+        ),
+        (
+            "[robot.arm]\na_mm = [0.0, 400.0, 0.0, 0.0, 0.0]\nd_mm = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\nalpha_deg = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n",
+            4,
+            "robot.arm.a_mm",
+            "6",
+        ),
+        (
+            "[robot.arm]\na_mm = [0.0, 400.0, 0.0, 0.0, 0.0, 0.0]\nd_mm = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\nalpha_deg = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\nmin_deg = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\nmax_deg = [1.0, 1.0, -1.0, 1.0, 1.0, 1.0]\n",
+            8,
+            "robot.arm.max_deg",
+            "joint 3 limits",
+        ),
+        (
+            "[robot]\npreset = \"ur5e\"\n\n[robot.arm]\na_mm = [0.0, 400.0, 0.0, 0.0, 0.0, 0.0]\nd_mm = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\nalpha_deg = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n",
+            4,
+            "robot.preset",
+            "not both",
+        ),
+        (
+            "[robot.arm]\na_mm = [0.0, 400.0, 0.0, 0.0, 0.0, 0.0]\nd_mm = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\nalpha_deg = [0.0, 0.0, 0.0, 0.0, 0.0, 9000.0]\n",
+            6,
+            "robot.arm.alpha_deg",
+            "joint 6",
+        ),
+        (
             "[rig_error]\nfocus_px = 1.0\n",
             4,
             "rig_error.focus_px",
@@ -708,6 +738,78 @@ fn varied_set_ups_are_scored_against_each_trials_truth() {
     }
 }
 
+/// `studies/reference-analytic.toml` with `[robot.arm]` set to `table`, `trials` trials.
+fn with_arm_table(table: &str, trials: usize) -> Experiment {
+    let base = std::fs::read_to_string(path("studies/reference-analytic.toml")).unwrap();
+    let scenario =
+        Scenario::parse(&format!("{base}\n[robot.arm]\n{table}"), &path("arm.toml")).unwrap();
+    Experiment::new(scenario, None, Some(trials)).unwrap()
+}
+
+/// Every method's median of every metric, for comparing two runs.
+fn medians(result: &RunResult) -> Vec<(String, Metric, f64)> {
+    result
+        .summaries
+        .iter()
+        .flat_map(|s| {
+            Metric::ALL
+                .iter()
+                .filter_map(move |&m| s.metric(m).map(|x| (s.method.clone(), m, x.median)))
+        })
+        .collect()
+}
+
+/// A custom arm from a DH table: the KR 6 R900 preset's own standard table gives the preset's
+/// results bit for bit; the same arm as a modified (Craig) table (each link's `a` and `alpha`
+/// moved to the next joint) reaches the same home to 1e-12 m and calibrates as well.
+fn custom_arms_from_dh_tables() {
+    let standard = "a_mm = [25.0, 455.0, 35.0, 0.0, 0.0, 0.0]\n\
+                    d_mm = [400.0, 0.0, 0.0, 420.0, 0.0, 80.0]\n\
+                    alpha_deg = [-90.0, 0.0, -90.0, 90.0, -90.0, 0.0]\n\
+                    theta_offset_deg = [0.0, 0.0, -90.0, 0.0, 0.0, 0.0]\n\
+                    min_deg = [-170.0, -140.0, -120.0, -185.0, -120.0, -350.0]\n\
+                    max_deg = [170.0, 95.0, 156.0, 185.0, 120.0, 350.0]\n";
+    let modified = "convention = \"modified\"\n\
+                    a_mm = [0.0, 25.0, 455.0, 35.0, 0.0, 0.0]\n\
+                    d_mm = [400.0, 0.0, 0.0, 420.0, 0.0, 80.0]\n\
+                    alpha_deg = [0.0, -90.0, 0.0, -90.0, 90.0, -90.0]\n\
+                    theta_offset_deg = [0.0, 0.0, -90.0, 0.0, 0.0, 0.0]\n\
+                    min_deg = [-170.0, -140.0, -120.0, -185.0, -120.0, -350.0]\n\
+                    max_deg = [170.0, 95.0, 156.0, 185.0, 120.0, 350.0]\n";
+    let preset = Experiment::new(
+        Scenario::load(&path("studies/reference-analytic.toml")).unwrap(),
+        None,
+        Some(10),
+    )
+    .unwrap();
+    let (table, craig) = (with_arm_table(standard, 10), with_arm_table(modified, 10));
+    let home = preset.home_base_from_flange();
+    assert_eq!(table.home_base_from_flange(), home);
+    let offset =
+        (craig.home_base_from_flange().translation.vector - home.translation.vector).norm();
+    let turn = craig
+        .home_base_from_flange()
+        .rotation
+        .angle_to(&home.rotation);
+    println!("modified-DH home: {offset:.2e} m, {turn:.2e} rad from the preset's");
+    assert!(offset < 1e-12 && turn < 1e-12);
+    let reference = medians(&preset.run(&|| {}));
+    assert_eq!(medians(&table.run(&|| {})), reference);
+    let craig = craig.run(&|| {});
+    for method in ["tsai-lenz", "ml-refine"] {
+        let (a, b) = (
+            median(&craig, method, Metric::BaseCamRot),
+            reference
+                .iter()
+                .find(|(m, k, _)| m == method && *k == Metric::BaseCamRot)
+                .unwrap()
+                .2,
+        );
+        println!("{method}: {a:.5} deg with the modified table, {b:.5} with the preset");
+        assert!((a / b - 1.0).abs() < 0.01, "{method}: {a} vs {b}");
+    }
+}
+
 /// Every shipped study loads (all its cells build and pass the checks), and `cells` picks a
 /// subset of the grid: only those run, and one outside the grid is an error naming the key.
 fn studies_load_and_cells_select_a_subset() {
@@ -844,7 +946,8 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 15] = [
+    let checks: [(&str, fn()); 16] = [
+        ("custom_arms_from_dh_tables", custom_arms_from_dh_tables),
         (
             "observers_agree_with_distortion_and_rectification_error",
             observers_agree_with_distortion_and_rectification_error,

@@ -4,9 +4,9 @@
 use std::path::Path;
 use std::sync::Arc;
 
+use handeye_sim::arm::Joints;
 use handeye_sim::arm::ik::IkOptions;
 use handeye_sim::arm::protocol::{self, SpreadOptions, StationCheck};
-use handeye_sim::arm::{Joints, presets};
 use handeye_sim::noise::image::{ImageNoise, NoiseKey};
 use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::noise::robot::{DhSigma, JointErrorModel};
@@ -104,7 +104,9 @@ impl Experiment {
             None => scenario,
         };
         let f = &scenario.file;
-        let arm = presets::by_name(&f.robot.preset)
+        let arm = f
+            .robot
+            .arm()
             .ok_or_else(|| scenario.error_at(&["robot", "preset"], "unknown preset".into()))?;
         let g = &f.rig;
         let rig = g.stereo_rig();
@@ -149,7 +151,11 @@ impl Experiment {
         let home_pose = base_from_cam * cam_from_target_home * flange_from_target.inverse();
         let home_key = ["protocol", "home_in_camera_mm"];
         let home = arm
-            .inverse(&home_pose, &Joints::from(HOME_HINT), &IkOptions::default())
+            .inverse(
+                &home_pose,
+                &Joints::from(f.robot.home_hint_rad()),
+                &IkOptions::default(),
+            )
             .map_err(|e| {
                 scenario.error_at(
                     &home_key,

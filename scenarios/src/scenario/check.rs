@@ -338,6 +338,108 @@ fn check_rig_error(
     }
 }
 
+/// A `[robot.arm]` DH table: a name, finite lengths and angles in range, non-empty limits.
+fn check_arm_table(
+    table: &ArmSection,
+    fail: &dyn Fn(&[&str], String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    expect(
+        is_method_name(&table.name),
+        &["robot", "arm", "name"],
+        "1-64 lowercase letters, digits or '-'",
+        format!("{:?}", table.name),
+        fail,
+    )?;
+    let six = [
+        ("a_mm", table.a_mm, 5000.0, "a length from -5000 to 5000 mm"),
+        ("d_mm", table.d_mm, 5000.0, "a length from -5000 to 5000 mm"),
+        (
+            "alpha_deg",
+            table.alpha_deg,
+            360.0,
+            "an angle from -360 to 360 degrees",
+        ),
+        (
+            "theta_offset_deg",
+            table.theta_offset_deg,
+            360.0,
+            "an angle from -360 to 360 degrees",
+        ),
+        (
+            "min_deg",
+            table.min_deg,
+            720.0,
+            "a limit from -720 to 720 degrees",
+        ),
+        (
+            "max_deg",
+            table.max_deg,
+            720.0,
+            "a limit from -720 to 720 degrees",
+        ),
+    ];
+    let hint = table.home_hint_deg.map(|h| {
+        (
+            "home_hint_deg",
+            h,
+            720.0,
+            "an angle from -720 to 720 degrees",
+        )
+    });
+    for (key, values, max, expected) in six.into_iter().chain(hint) {
+        for (joint, value) in values.iter().enumerate() {
+            expect(
+                value.abs() <= max,
+                &["robot", "arm", key],
+                &format!("{expected} (joint {})", joint + 1),
+                value,
+                fail,
+            )?;
+        }
+    }
+    for joint in 0..6 {
+        let (min, max) = (table.min_deg[joint], table.max_deg[joint]);
+        expect(
+            min < max,
+            &["robot", "arm", "max_deg"],
+            &format!("joint {} limits with min_deg below max_deg", joint + 1),
+            format!("{min} to {max}"),
+            fail,
+        )?;
+    }
+    for (key, values, max, expected) in [
+        (
+            "flange_mm",
+            table.flange_mm,
+            5000.0,
+            "a length from -5000 to 5000 mm",
+        ),
+        (
+            "flange_rpy_deg",
+            table.flange_rpy_deg,
+            360.0,
+            "an angle from -360 to 360 degrees",
+        ),
+    ] {
+        expect(
+            values.iter().all(|v| v.abs() <= max),
+            &["robot", "arm", key],
+            expected,
+            format!("{values:?}"),
+            fail,
+        )?;
+    }
+    let arm = table.arm();
+    let reach: f64 = arm.links.iter().map(|l| l.a_m.abs() + l.d_m.abs()).sum();
+    expect(
+        reach > 0.05,
+        &["robot", "arm", "a_mm"],
+        "an arm longer than 50 mm in all (the sum of |a| and |d|)",
+        format!("{:.1} mm", reach * 1e3),
+        fail,
+    )
+}
+
 /// Every range and cross-key check; the methods by name.
 pub(super) fn check(
     f: &ScenarioFile,
@@ -427,6 +529,16 @@ pub(super) fn check(
         format!("{:?}", r.preset),
         fail,
     )?;
+    if let Some(table) = &r.arm {
+        expect(
+            r.preset == DEFAULT_PRESET,
+            &["robot", "preset"],
+            "either a preset or a [robot.arm] table, not both",
+            format!("{:?} with [robot.arm]", r.preset),
+            fail,
+        )?;
+        check_arm_table(table, fail)?;
+    }
     for (key, value, max) in [
         ("encoder_sigma_deg", r.encoder_sigma_deg, 1.0),
         ("joint_offset_sigma_deg", r.joint_offset_sigma_deg, 1.0),
