@@ -39,7 +39,11 @@ const BOARD_MOUNT_KG: f64 = 0.2;
 
 /// The obstacles of `[workcell]`: the table, the camera and its stand, the boxes; the board
 /// 5 mm thick at the target frame.
-fn workcell_of(section: &WorkcellSection, board: &DotBoard, truth: &HandEyeTransforms) -> Workcell {
+pub(super) fn workcell_of(
+    section: &WorkcellSection,
+    board: &DotBoard,
+    truth: &HandEyeTransforms,
+) -> Workcell {
     let (hx, hy) = board.half_extents_m();
     let mut workcell = Workcell::standard(
         section.table_top_mm * 1e-3,
@@ -64,7 +68,11 @@ fn workcell_of(section: &WorkcellSection, board: &DotBoard, truth: &HandEyeTrans
 
 /// The dynamic model of `[robot.dynamics]`; the payload (unless given) is the board plate and
 /// its mount, centred at the board.
-fn dynamics_of(section: &DynamicsSection, board: &DotBoard, truth: &HandEyeTransforms) -> Dynamics {
+pub(super) fn dynamics_of(
+    section: &DynamicsSection,
+    board: &DotBoard,
+    truth: &HandEyeTransforms,
+) -> Dynamics {
     let (hx, hy) = board.half_extents_m();
     let board_kg = 4.0 * hx * hy * BOARD_AREAL_DENSITY_KG_M2 + BOARD_MOUNT_KG;
     Dynamics {

@@ -78,6 +78,8 @@ pub(super) struct TestStations<'a> {
 struct TrialCell<'a> {
     /// The rig as built in this trial.
     rig: &'a TrueRig,
+    /// The arm's dynamics, the payload where this trial's board mount puts it.
+    dynamics: Option<&'a Dynamics>,
     real: &'a Arm,
     model: &'a JointErrorModel,
     truth: &'a HandEyeTransforms,
@@ -147,7 +149,7 @@ impl Experiment {
                 let robot = model.station(&self.arm, real, q, robot_rng);
                 // With dynamics the real joints settle under gravity from where the joint
                 // errors put them.
-                let robot = match &self.dynamics {
+                let robot = match cell.dynamics {
                     Some(d) => match settle_station(&robot, real, d) {
                         Ok(settled) => settled,
                         Err(e) => {
@@ -223,8 +225,31 @@ impl Experiment {
         out
     }
 
-    fn check<'a>(&'a self, truth: &HandEyeTransforms) -> BoardInView<'a> {
-        BoardInView::new(&self.rig, &self.board, truth, self.workcell.as_ref())
+    fn check<'a>(
+        &'a self,
+        truth: &HandEyeTransforms,
+        workcell: Option<&'a Workcell>,
+    ) -> BoardInView<'a> {
+        BoardInView::new(&self.rig, &self.board, truth, workcell)
+    }
+
+    /// The workcell and the dynamics of a trial whose set-up is varied: the camera stand where
+    /// `truth` puts the camera, the payload where it puts the board (`None` for the set-up's
+    /// own truth, or where the file has neither).
+    fn varied_cell(&self, truth: &HandEyeTransforms) -> (Option<Workcell>, Option<Dynamics>) {
+        if *truth == self.truth {
+            return (None, None);
+        }
+        let f = &self.scenario.file;
+        (
+            f.workcell
+                .as_ref()
+                .map(|w| setup::workcell_of(w, &self.board, truth)),
+            f.robot
+                .dynamics
+                .as_ref()
+                .map(|d| setup::dynamics_of(d, &self.board, truth)),
+        )
     }
 
     fn trial(&self, renderers: &RendererPool, t: usize) -> TrialResult {
@@ -242,14 +267,16 @@ impl Experiment {
         let real = model.realise(&self.arm, &mut robot_rng);
         let truth = self.trial_truth(t);
         let rig = self.trial_rig(t);
+        let (workcell, dynamics) = self.varied_cell(&truth);
         let cell = TrialCell {
             rig: &rig,
+            dynamics: dynamics.as_ref().or(self.dynamics.as_ref()),
             real: &real,
             model: &model,
             truth: &truth,
         };
         // One check for the trial's drawn stations: it counts those turned down for collisions.
-        let check = self.check(&truth);
+        let check = self.check(&truth, workcell.as_ref().or(self.workcell.as_ref()));
         let spread = protocol::spread(
             &self.arm,
             &self.home,
@@ -636,5 +663,44 @@ impl Experiment {
             start = end;
         }
         Ok(self.summarise(kept, table1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::KeyValue;
+
+    use super::*;
+
+    /// With the set-up varied per trial, the camera and its stand stand where the trial's
+    /// truth puts the camera, and the payload sits where it puts the board.
+    #[test]
+    fn a_varied_set_up_moves_the_camera_stand_and_the_payload() {
+        let text = "name = \"x\"\nobserver = \"analytic\"\n\n[rig]\nplacement_sigma_mm = 20.0\n\n\
+                    [board]\nmount_sigma_mm = 5.0\n\n[robot.dynamics]\n\n[workcell]\n";
+        let scenario = Scenario::parse(text, std::path::Path::new("inline.toml"))
+            .unwrap()
+            .with_overrides(&[("test", "trials", KeyValue::Integer(3))])
+            .unwrap();
+        let experiment = Experiment::new(scenario, None, None).unwrap();
+        assert_eq!(experiment.varied_cell(&experiment.truth), (None, None));
+        for t in 0..3 {
+            let truth = experiment.trial_truth(t);
+            assert_ne!(truth, experiment.truth);
+            let (Some(workcell), Some(dynamics)) = experiment.varied_cell(&truth) else {
+                panic!("trial {t}: no workcell or dynamics of its own");
+            };
+            let camera = workcell
+                .obstacles
+                .iter()
+                .find(|o| o.name == "camera")
+                .unwrap();
+            assert_eq!(camera.base_from_box, truth.base_from_cam);
+            assert_eq!(workcell.flange_from_board, truth.flange_from_target);
+            assert_eq!(
+                dynamics.payload_com_m,
+                truth.flange_from_target.translation.vector
+            );
+        }
     }
 }
