@@ -61,6 +61,23 @@ fn stereo_pair(c: &mut Criterion) {
                 .expect("valid noise");
         })
     });
+    let on_device = renderer.sensor_on_device();
+    renderer
+        .set_sensor_on_device(true)
+        .expect("an adapter with compute shaders");
+    group.bench_function("stereo-pair-1280x960-blur-read-noise-device-sensor", |b| {
+        b.iter(|| {
+            renderer
+                .render_samples_into(
+                    &scene,
+                    &noise,
+                    [NoiseKey::new(1, 0), NoiseKey::new(1, 1)],
+                    [&mut left, &mut right],
+                )
+                .expect("render")
+        })
+    });
+    renderer.set_sensor_on_device(on_device).expect("as it was");
     group.bench_function("sensor-1280x960-blur-read-noise", |b| {
         b.iter(|| {
             noise

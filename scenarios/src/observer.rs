@@ -307,15 +307,30 @@ pub fn rendered(
             left,
             right,
         } = sensor;
-        renderers.with(|renderer| renderer.render_into(&scene(board, view), frame))??;
-        let invalid = |e: NoiseSettingError| RenderError::InvalidScene(e.to_string());
         // One key per image, drawn from the trial's image stream.
-        for (image, samples) in [(&frame.left, &mut *left), (&frame.right, &mut *right)] {
-            noise
-                .apply_into(image, NoiseKey::draw(rng), scratch, samples)
-                .map_err(invalid)?;
+        let keys = [NoiseKey::draw(rng), NoiseKey::draw(rng)];
+        let scene = scene(board, view);
+        // On a GPU the sensor runs there under the renderer's lock; on a CPU adapter the
+        // radiance comes back and each worker applies the sensor itself, in parallel.
+        let on_device = renderers.with(|renderer| {
+            if renderer.sensor_on_device() {
+                renderer
+                    .render_samples_into(&scene, noise, keys, [&mut *left, &mut *right])
+                    .map(|()| true)
+            } else {
+                renderer.render_into(&scene, frame).map(|()| false)
+            }
+        })??;
+        if !on_device {
+            let invalid = |e: NoiseSettingError| RenderError::InvalidScene(e.to_string());
+            let images = [(&frame.left, &mut *left), (&frame.right, &mut *right)];
+            for ((image, samples), key) in images.into_iter().zip(keys) {
+                noise
+                    .apply_into(image, key, scratch, samples)
+                    .map_err(invalid)?;
+            }
         }
-        let (w, h) = (frame.left.width, frame.left.height);
+        let (w, h) = (view.rig.pinhole.width_px, view.rig.pinhole.height_px);
         let as_image = |samples: &mut Vec<u16>| {
             Gray16::from_raw(w, h, std::mem::take(samples))
                 .ok_or_else(|| RenderError::Readback("the samples do not fill the image".into()))

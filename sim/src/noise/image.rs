@@ -206,47 +206,52 @@ fn poisson(lambda: f32, a: u32, b: u32) -> f32 {
 
 /// The point spread function as taps: one row applied along both axes (Gaussian), or a square
 /// 2-D kernel (disk); each sums to 1.
-enum Kernel {
+pub(crate) enum Kernel {
+    /// Taps of one row, applied along rows, then columns.
     Separable(Vec<f32>),
+    /// Rows of a square kernel.
     Square(Vec<Vec<f32>>),
 }
 
-fn kernel(blur: &Blur) -> Kernel {
-    match *blur {
-        Blur::Gaussian { sigma_px } => {
-            let r = (3.0 * sigma_px).ceil() as i64;
-            let k: Vec<f64> = (-r..=r)
-                .map(|i| (-(i * i) as f64 / (2.0 * sigma_px * sigma_px)).exp())
-                .collect();
-            let s: f64 = k.iter().sum();
-            Kernel::Separable(k.iter().map(|v| (v / s) as f32).collect())
-        }
-        Blur::Disk { radius_px } => {
-            // Coverage of each pixel by the disk, 8 x 8 samples per pixel.
-            let r = radius_px.ceil() as i64 + 1;
-            let mut k = vec![vec![0.0; (2 * r + 1) as usize]; (2 * r + 1) as usize];
-            let mut total = 0.0;
-            for (y, row) in k.iter_mut().enumerate() {
-                for (x, value) in row.iter_mut().enumerate() {
-                    let mut inside = 0.0;
-                    for i in 0..8 {
-                        for j in 0..8 {
-                            let dx = x as f64 - r as f64 + (i as f64 + 0.5) / 8.0 - 0.5;
-                            let dy = y as f64 - r as f64 + (j as f64 + 0.5) / 8.0 - 0.5;
-                            if dx * dx + dy * dy <= radius_px * radius_px {
-                                inside += 1.0;
+impl Kernel {
+    /// The taps of `blur`.
+    pub(crate) fn of(blur: &Blur) -> Kernel {
+        match *blur {
+            Blur::Gaussian { sigma_px } => {
+                let r = (3.0 * sigma_px).ceil() as i64;
+                let k: Vec<f64> = (-r..=r)
+                    .map(|i| (-(i * i) as f64 / (2.0 * sigma_px * sigma_px)).exp())
+                    .collect();
+                let s: f64 = k.iter().sum();
+                Kernel::Separable(k.iter().map(|v| (v / s) as f32).collect())
+            }
+            Blur::Disk { radius_px } => {
+                // Coverage of each pixel by the disk, 8 x 8 samples per pixel.
+                let r = radius_px.ceil() as i64 + 1;
+                let mut k = vec![vec![0.0; (2 * r + 1) as usize]; (2 * r + 1) as usize];
+                let mut total = 0.0;
+                for (y, row) in k.iter_mut().enumerate() {
+                    for (x, value) in row.iter_mut().enumerate() {
+                        let mut inside = 0.0;
+                        for i in 0..8 {
+                            for j in 0..8 {
+                                let dx = x as f64 - r as f64 + (i as f64 + 0.5) / 8.0 - 0.5;
+                                let dy = y as f64 - r as f64 + (j as f64 + 0.5) / 8.0 - 0.5;
+                                if dx * dx + dy * dy <= radius_px * radius_px {
+                                    inside += 1.0;
+                                }
                             }
                         }
+                        *value = inside;
+                        total += inside;
                     }
-                    *value = inside;
-                    total += inside;
                 }
+                Kernel::Square(
+                    k.iter()
+                        .map(|row| row.iter().map(|v| (v / total) as f32).collect())
+                        .collect(),
+                )
             }
-            Kernel::Square(
-                k.iter()
-                    .map(|row| row.iter().map(|v| (v / total) as f32).collect())
-                    .collect(),
-            )
         }
     }
 }
@@ -408,7 +413,7 @@ impl ImageNoise {
         let (w, h) = (image.width as usize, image.height as usize);
         let signal: &[f32] = match &self.blur {
             Some(blur) if w > 0 && h > 0 => {
-                blur_into(&image.data, w, h, &kernel(blur), scratch);
+                blur_into(&image.data, w, h, &Kernel::of(blur), scratch);
                 &scratch.blurred
             }
             _ => &image.data,

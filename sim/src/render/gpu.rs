@@ -8,7 +8,9 @@ use nalgebra::{Matrix4, Point3};
 use wgpu::util::DeviceExt;
 
 use super::pattern::DotBoard;
+use super::sensor::{SensorBuffers, SensorPipelines};
 use super::{LinkBox, RadianceImage, RenderError, StereoFrame};
+use crate::noise::image::{ImageNoise, NoiseKey, SensorScratch};
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -97,7 +99,11 @@ struct Targets {
     depth: wgpu::Texture,
     /// One readback buffer per view, so both views go in one submission.
     readback: [wgpu::Buffer; 2],
+    /// The radiance of the view being sensed, as the sensor's compute passes read it.
+    radiance: wgpu::Buffer,
     bytes_per_row: u32,
+    /// Each view's sensor buffers (`None` without the compute sensor or beyond its limits).
+    sensor: Option<[SensorBuffers; 2]>,
 }
 
 /// An offscreen stereo renderer on one wgpu device.
@@ -111,6 +117,11 @@ pub struct Renderer {
     /// R32Float where the adapter renders to it, else Rgba8Unorm (8-bit radiance).
     color: wgpu::TextureFormat,
     targets: Option<Targets>,
+    /// The image sensor as compute passes, where the adapter has compute shaders.
+    sensor: Option<SensorPipelines>,
+    /// Whether [`Renderer::render_samples_into`] uses them (by default on a GPU, not on a CPU
+    /// adapter such as lavapipe, where the vectorised CPU sensor is faster).
+    sensor_on_device: bool,
 }
 
 const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -225,6 +236,11 @@ impl Renderer {
             &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
             24,
         );
+        let sensor = adapter
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::COMPUTE_SHADERS)
+            .then(|| SensorPipelines::new(&device));
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::Device(format!(
                 "{} ({:?}): {e}",
@@ -243,12 +259,37 @@ impl Renderer {
             ),
             color,
             targets: None,
+            sensor_on_device: sensor.is_some()
+                && color == wgpu::TextureFormat::R32Float
+                && info.device_type != wgpu::DeviceType::Cpu,
+            sensor,
         })
     }
 
     /// The adapter in use, in words.
     pub fn adapter(&self) -> &str {
         &self.adapter
+    }
+
+    /// Whether [`Renderer::render_samples_into`] runs the sensor on the device rather than on
+    /// the CPU: by default on a GPU with compute shaders and float targets, not on a CPU
+    /// adapter (on lavapipe the device's passes take 166 ms a pair with blur and read noise, the
+    /// CPU's 53 ms: `cargo bench -p handeye-benches --bench render`).
+    pub fn sensor_on_device(&self) -> bool {
+        self.sensor_on_device
+    }
+
+    /// Runs the sensor on the device (`true`) or the CPU; `true` is an error on an adapter
+    /// without compute shaders or float targets.
+    pub fn set_sensor_on_device(&mut self, on: bool) -> Result<(), RenderError> {
+        if on && (self.sensor.is_none() || self.color != wgpu::TextureFormat::R32Float) {
+            return Err(RenderError::Device(format!(
+                "{} cannot run the sensor: it lacks compute shaders or float render targets",
+                self.adapter
+            )));
+        }
+        self.sensor_on_device = on;
+        Ok(())
     }
 
     fn ensure_targets(&mut self, width: u32, height: u32) {
@@ -293,7 +334,19 @@ impl Renderer {
                         mapped_at_creation: false,
                     })
                 }),
+                // The sensor reads the radiance from here (R32Float rows only).
+                radiance: self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("radiance"),
+                    size: u64::from(bytes_per_row) * u64::from(height),
+                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::STORAGE,
+                    mapped_at_creation: false,
+                }),
                 bytes_per_row,
+                sensor: self.sensor.as_ref().and_then(|_| {
+                    let left = SensorBuffers::new(&self.device, width, height)?;
+                    let right = SensorBuffers::new(&self.device, width, height)?;
+                    Some([left, right])
+                }),
             });
         }
     }
@@ -319,20 +372,106 @@ impl Renderer {
         scene: &super::Scene<'_>,
         frame: &mut StereoFrame,
     ) -> Result<(), RenderError> {
+        let (width, height) = self.prepare(scene)?;
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        let mut resources = Vec::new();
+        for right in [false, true] {
+            resources.extend(self.encode_view(scene, right, &mut encoder)?);
+            self.encode_radiance_copy(Some(right), (width, height), &mut encoder)?;
+        }
+        let targets = self.submit_and_map(encoder, |t| t.readback.each_ref())?;
+        let layout = (self.color, targets.bytes_per_row, width, height);
+        read_back(&targets.readback[0], layout, &mut frame.left)?;
+        read_back(&targets.readback[1], layout, &mut frame.right)
+    }
+
+    /// Renders both images of `scene` and applies the sensor `noise` to each (`keys`: left,
+    /// right) on the device, where it has compute shaders: only the samples (DN, row by row,
+    /// `width * height` each, 8-bit depth in 0-255) come back. Elsewhere the radiance comes
+    /// back and [`ImageNoise::apply_into`], the reference of the device's passes, runs here.
+    pub fn render_samples_into(
+        &mut self,
+        scene: &super::Scene<'_>,
+        noise: &ImageNoise,
+        keys: [NoiseKey; 2],
+        [left, right]: [&mut Vec<u16>; 2],
+    ) -> Result<(), RenderError> {
+        noise
+            .validate()
+            .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
+        let (width, height) = self.prepare(scene)?;
+        let on_device =
+            self.sensor.is_some() && self.targets.as_ref().is_some_and(|t| t.sensor.is_some());
+        if !on_device {
+            let frame = self.render(scene)?;
+            let mut scratch = SensorScratch::default();
+            for (image, key, samples) in
+                [(&frame.left, keys[0], left), (&frame.right, keys[1], right)]
+            {
+                noise
+                    .apply_into(image, key, &mut scratch, samples)
+                    .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
+            }
+            return Ok(());
+        }
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        let mut resources = Vec::new();
+        for view in [0, 1] {
+            resources.extend(self.encode_view(scene, view == 1, &mut encoder)?);
+            let (Some(pipelines), Some(targets)) = (self.sensor.as_ref(), self.targets.as_ref())
+            else {
+                return Err(RenderError::Device("no sensor buffers".into()));
+            };
+            let Some(buffers) = targets.sensor.as_ref() else {
+                return Err(RenderError::Device("no sensor buffers".into()));
+            };
+            self.encode_radiance_copy(None, (width, height), &mut encoder)?;
+            resources.extend(buffers[view].encode(
+                &self.device,
+                pipelines,
+                &targets.radiance,
+                targets.bytes_per_row / 4,
+                (width, height),
+                noise,
+                keys[view],
+                &mut encoder,
+            ));
+        }
+        let targets = self.submit_and_map(encoder, |t| match &t.sensor {
+            Some([l, r]) => [&l.readback, &r.readback],
+            None => t.readback.each_ref(),
+        })?;
+        let Some(buffers) = targets.sensor.as_ref() else {
+            return Err(RenderError::Device("no sensor buffers".into()));
+        };
+        buffers[0]
+            .read(width, left)
+            .map_err(RenderError::Readback)?;
+        buffers[1].read(width, right).map_err(RenderError::Readback)
+    }
+
+    /// Checks `scene`'s rig and makes the targets its size; returns the size.
+    fn prepare(&mut self, scene: &super::Scene<'_>) -> Result<(u32, u32), RenderError> {
         let rig = &scene.rig.pinhole;
         rig.validate()
             .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
-        let (width, height) = (rig.width_px, rig.height_px);
-        self.ensure_targets(width, height);
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        let _left_resources = self.encode_view(scene, false, &mut encoder)?;
-        let _right_resources = self.encode_view(scene, true, &mut encoder)?;
+        self.ensure_targets(rig.width_px, rig.height_px);
+        Ok((rig.width_px, rig.height_px))
+    }
+
+    /// Submits `encoder` and maps the two buffers `which` picks from the targets, waiting for
+    /// both; returns the targets.
+    fn submit_and_map(
+        &self,
+        encoder: wgpu::CommandEncoder,
+        which: impl Fn(&Targets) -> [&wgpu::Buffer; 2],
+    ) -> Result<&Targets, RenderError> {
         self.queue.submit([encoder.finish()]);
         let Some(targets) = self.targets.as_ref() else {
             return Err(RenderError::Device("no render target".into()));
         };
         let (tx, rx) = std::sync::mpsc::channel();
-        for (k, buffer) in targets.readback.iter().enumerate() {
+        for (k, buffer) in which(targets).into_iter().enumerate() {
             let tx = tx.clone();
             buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
                 let _ = tx.send((k, r));
@@ -345,13 +484,49 @@ impl Renderer {
         for (_, result) in rx.iter() {
             result.map_err(|e| RenderError::Readback(e.to_string()))?;
         }
-        let layout = (self.color, targets.bytes_per_row, width, height);
-        read_back(&targets.readback[0], layout, &mut frame.left)?;
-        read_back(&targets.readback[1], layout, &mut frame.right)
+        Ok(targets)
     }
 
-    /// Records one view into `encoder`: its pass and the copy into its readback buffer. Returns
-    /// the per-view resources, to be kept until the submission.
+    /// Records the copy of the radiance target into view `right`'s readback buffer, or (`None`)
+    /// into the sensor's radiance buffer.
+    fn encode_radiance_copy(
+        &self,
+        right: Option<bool>,
+        (width, height): (u32, u32),
+        encoder: &mut wgpu::CommandEncoder,
+    ) -> Result<(), RenderError> {
+        let Some(targets) = self.targets.as_ref() else {
+            return Err(RenderError::Device("no render target".into()));
+        };
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &targets.color,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: match right {
+                    Some(right) => &targets.readback[usize::from(right)],
+                    None => &targets.radiance,
+                },
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(targets.bytes_per_row),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+        );
+        Ok(())
+    }
+
+    /// Records one view's draw into `encoder` (into the colour target). Returns the per-view
+    /// resources, to be kept until the submission.
     fn encode_view(
         &self,
         scene: &super::Scene<'_>,
@@ -360,7 +535,6 @@ impl Renderer {
     ) -> Result<Vec<wgpu::Buffer>, RenderError> {
         let true_rig: &TrueRig = scene.rig;
         let rig = &true_rig.pinhole;
-        let (width, height) = (rig.width_px, rig.height_px);
         let camera = if right { Camera::Right } else { Camera::Left };
         let shift = true_rig.camera_from_left(camera);
         let cx = true_rig.cx_px(camera);
@@ -486,27 +660,6 @@ impl Renderer {
                 pass.draw(0..links.len() as u32, 0..1);
             }
         }
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &targets.color,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &targets.readback[usize::from(right)],
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(targets.bytes_per_row),
-                    rows_per_image: Some(height),
-                },
-            },
-            wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-        );
         let mut resources = vec![uniform_buffer, quad_buffer];
         resources.extend(link_buffer);
         Ok(resources)

@@ -7,6 +7,8 @@ mod gpu;
 #[cfg(not(feature = "render"))]
 mod no_gpu;
 pub mod pattern;
+#[cfg(feature = "render")]
+mod sensor;
 pub mod truth;
 
 #[cfg(feature = "render")]

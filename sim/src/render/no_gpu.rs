@@ -2,6 +2,7 @@
 //! path builds and runs without wgpu and the rendered observer says why it cannot run.
 
 use super::{RenderError, Scene, StereoFrame};
+use crate::noise::image::{ImageNoise, NoiseKey};
 
 /// No renderer: this build has no wgpu. The type has no values; [`Renderer::new`] is always
 /// [`RenderError::NotBuilt`].
@@ -28,6 +29,27 @@ impl Renderer {
         &mut self,
         _scene: &Scene<'_>,
         _frame: &mut StereoFrame,
+    ) -> Result<(), RenderError> {
+        match *self {}
+    }
+
+    /// Whether the sensor runs on the device (unreachable: no value of this type exists).
+    pub fn sensor_on_device(&self) -> bool {
+        match *self {}
+    }
+
+    /// Chooses where the sensor runs (unreachable: no value of this type exists).
+    pub fn set_sensor_on_device(&mut self, _on: bool) -> Result<(), RenderError> {
+        match *self {}
+    }
+
+    /// Renders `scene` through the sensor (unreachable: no value of this type exists).
+    pub fn render_samples_into(
+        &mut self,
+        _scene: &Scene<'_>,
+        _noise: &ImageNoise,
+        _keys: [NoiseKey; 2],
+        _samples: [&mut Vec<u16>; 2],
     ) -> Result<(), RenderError> {
         match *self {}
     }

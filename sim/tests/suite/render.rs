@@ -302,6 +302,97 @@ fn image_noise_is_keyed_per_pixel() {
 
 /// The blur kernels spread a point by their stated width: second moment sigma^2 (Gaussian) and
 /// r^2 / 4 per axis (disk).
+/// The device's sensor passes against the CPU reference, on the same render and keys: every
+/// sample within 1 DN, and at most 1 in 10,000 off by that much (a rounding edge where the
+/// device's `exp` or a fused multiply-add differs in the last bit), for each part of the model
+/// (blur Gaussian and disk, exposure, contrast, vignetting, shot noise exact and approximate,
+/// read noise, 8 and 16 bits), on an odd width (two samples a word, the last one alone).
+#[test]
+fn the_device_sensor_matches_the_cpu_reference() {
+    use handeye_sim::noise::image::{Gray16, NoiseKey, SensorScratch};
+    let rig = TrueRig::exact(small_rig());
+    let pattern = DotBoard::reference();
+    let links = [LinkBox {
+        a: Point3::new(-0.3, 0.0, 0.45),
+        b: Point3::new(0.3, 0.0, 0.45),
+        half_width_m: 0.02,
+    }];
+    let scene = Scene {
+        rig: &rig,
+        pattern: &pattern,
+        cam_from_target: tilted_board(),
+        cam_from_base: Pose::identity(),
+        links: &links,
+        background: 0.3,
+        link_albedo: 0.5,
+    };
+    let mut renderer = Renderer::new().unwrap();
+    renderer.set_sensor_on_device(true).unwrap();
+    let frame = renderer.render(&scene).unwrap();
+    let sensors = [
+        ImageNoise::default(),
+        ImageNoise {
+            blur: Some(Blur::Gaussian { sigma_px: 0.7 }),
+            read_noise_dn: 6.0,
+            ..ImageNoise::default()
+        },
+        ImageNoise {
+            blur: Some(Blur::Disk { radius_px: 1.5 }),
+            exposure: 0.8,
+            contrast: 0.9,
+            vignetting: 0.3,
+            full_well_e: Some(4000.0),
+            read_noise_dn: 2.0,
+            ..ImageNoise::default()
+        },
+        ImageNoise {
+            // 20 electrons at full scale: the exact Poisson draws.
+            full_well_e: Some(20.0),
+            bit_depth: BitDepth::Sixteen,
+            read_noise_dn: 30.0,
+            ..ImageNoise::default()
+        },
+    ];
+    let mut scratch = SensorScratch::default();
+    for (k, noise) in sensors.iter().enumerate() {
+        let keys = [
+            NoiseKey::new(11, 2 * k as u64),
+            NoiseKey::new(11, 2 * k as u64 + 1),
+        ];
+        let (mut left, mut right) = (Vec::new(), Vec::new());
+        renderer
+            .render_samples_into(&scene, noise, keys, [&mut left, &mut right])
+            .unwrap();
+        for (image, key, device) in [
+            (&frame.left, keys[0], &left),
+            (&frame.right, keys[1], &right),
+        ] {
+            let mut cpu = Vec::new();
+            noise
+                .apply_into(image, key, &mut scratch, &mut cpu)
+                .unwrap();
+            assert_eq!(cpu.len(), device.len(), "sensor {k}");
+            let off: Vec<i32> = cpu
+                .iter()
+                .zip(device)
+                .map(|(a, b)| i32::from(*a) - i32::from(*b))
+                .filter(|d| *d != 0)
+                .collect();
+            let worst = off.iter().map(|d| d.abs()).max().unwrap_or(0);
+            println!(
+                "sensor {k}: {} of {} samples differ from the CPU reference, by at most {worst} DN",
+                off.len(),
+                cpu.len()
+            );
+            assert!(
+                worst <= 1 && off.len() * 10_000 <= cpu.len(),
+                "sensor {k}: {off:?}"
+            );
+            let _ = Gray16::from_raw(image.width, image.height, device.clone()).unwrap();
+        }
+    }
+}
+
 #[test]
 fn blur_has_its_stated_width() {
     let (w, h) = (41u32, 41u32);
