@@ -285,61 +285,127 @@ pub fn detect_pair(
     )
 }
 
-/// Renders `view` (with the rig as built), applies `noise` (one key per image drawn from
-/// `rng`) and detects the board with the `told` rig; the pixel errors are against `exact`, the
-/// view's noise-free observation.
-#[allow(clippy::too_many_arguments)] // the view, its truth, the sensor and the streams
+/// Renders `views` (with the rig as built), applies `noise` (one key per image, drawn from
+/// `rng` in view order) and detects the board in each with the `told` rig; the pixel errors
+/// are against each view's noise-free observation in `exact`. On a CPU adapter the device
+/// renders the next view while this thread senses and detects the current one; on a GPU the
+/// sensor runs there too. Station `k` of the errors is `views[k]`.
 pub fn rendered(
     renderers: &RendererPool,
     told: &StereoRig,
     board: &DotBoard,
-    view: &View<'_>,
-    exact: &[ObservedPoint],
+    views: &[View<'_>],
+    exact: &[Vec<ObservedPoint>],
     noise: &ImageNoise,
-    station: usize,
     rng: &mut impl Rng,
-) -> Result<Seen, ObserveError> {
-    let full_scale = noise.bit_depth.full_scale();
-    let found = SENSOR.with_borrow_mut(|sensor| {
+) -> Vec<Result<Seen, ObserveError>> {
+    let keys: Vec<[NoiseKey; 2]> = views
+        .iter()
+        .map(|_| [NoiseKey::draw(rng), NoiseKey::draw(rng)])
+        .collect();
+    let on_device = match renderers.with(|renderer| renderer.sensor_on_device()) {
+        Ok(on) => on,
+        Err(e) => return views.iter().map(|_| Err(e.clone().into())).collect(),
+    };
+    SENSOR.with_borrow_mut(|sensor| {
         let Sensor {
             frame,
             scratch,
             left,
             right,
         } = sensor;
-        // One key per image, drawn from the trial's image stream.
-        let keys = [NoiseKey::draw(rng), NoiseKey::draw(rng)];
-        let scene = scene(board, view);
-        // On a GPU the sensor runs there under the renderer's lock; on a CPU adapter the
-        // radiance comes back and each worker applies the sensor itself, in parallel.
-        let on_device = renderers.with(|renderer| {
-            if renderer.sensor_on_device() {
-                renderer
-                    .render_samples_into(&scene, noise, keys, [&mut *left, &mut *right])
-                    .map(|()| true)
-            } else {
-                renderer.render_into(&scene, frame).map(|()| false)
+        let mut out = Vec::with_capacity(views.len());
+        if on_device {
+            for (station, (view, keys)) in views.iter().zip(&keys).enumerate() {
+                let sensed = renderers
+                    .with(|r| {
+                        r.render_samples_into(
+                            &scene(board, view),
+                            noise,
+                            *keys,
+                            [&mut *left, &mut *right],
+                        )
+                    })
+                    .and_then(|r| r);
+                out.push(sensed.map_err(ObserveError::from).and_then(|()| {
+                    detected(
+                        told,
+                        board,
+                        view,
+                        &exact[station],
+                        noise,
+                        [left, right],
+                        station,
+                    )
+                }));
             }
-        })??;
-        if !on_device {
-            let invalid = |e: NoiseSettingError| RenderError::InvalidScene(e.to_string());
-            let images = [(&frame.left, &mut *left), (&frame.right, &mut *right)];
-            for ((image, samples), key) in images.into_iter().zip(keys) {
-                noise
-                    .apply_into(image, key, scratch, samples)
-                    .map_err(invalid)?;
-            }
+            return out;
         }
-        let (w, h) = (view.rig.pinhole.width_px, view.rig.pinhole.height_px);
-        let as_image = |samples: &mut Vec<u16>| {
-            Gray16::from_raw(w, h, std::mem::take(samples))
-                .ok_or_else(|| RenderError::Readback("the samples do not fill the image".into()))
+        let submit = |view: &View<'_>| {
+            renderers
+                .with(|r| r.submit(&scene(board, view)))
+                .and_then(|r| r)
         };
-        let (left_image, right_image) = (as_image(left)?, as_image(right)?);
-        let found = detect_pair(told, board, &left_image, &right_image, full_scale);
-        (*left, *right) = (left_image.into_raw(), right_image.into_raw());
-        found.map_err(|source| ObserveError::Detect { station, source })
-    })?;
+        let mut next = views.first().map(submit);
+        for (station, view) in views.iter().enumerate() {
+            let current = next.take();
+            next = views.get(station + 1).map(submit);
+            let sensed = current
+                .ok_or_else(|| RenderError::Device("no frame submitted".into()))
+                .and_then(|p| p)
+                .and_then(|pending| renderers.with(|r| r.finish(pending, frame)).and_then(|r| r))
+                .and_then(|()| {
+                    let invalid = |e: NoiseSettingError| RenderError::InvalidScene(e.to_string());
+                    let images = [(&frame.left, &mut *left), (&frame.right, &mut *right)];
+                    for ((image, samples), key) in images.into_iter().zip(keys[station]) {
+                        noise
+                            .apply_into(image, key, scratch, samples)
+                            .map_err(invalid)?;
+                    }
+                    Ok(())
+                });
+            out.push(sensed.map_err(ObserveError::from).and_then(|()| {
+                detected(
+                    told,
+                    board,
+                    view,
+                    &exact[station],
+                    noise,
+                    [left, right],
+                    station,
+                )
+            }));
+        }
+        out
+    })
+}
+
+/// Detects the board in the samples of `view` (station `station`), and the detected points'
+/// distances from `exact`.
+fn detected(
+    told: &StereoRig,
+    board: &DotBoard,
+    view: &View<'_>,
+    exact: &[ObservedPoint],
+    noise: &ImageNoise,
+    [left, right]: [&mut Vec<u16>; 2],
+    station: usize,
+) -> Result<Seen, ObserveError> {
+    let (w, h) = (view.rig.pinhole.width_px, view.rig.pinhole.height_px);
+    let as_image = |samples: &mut Vec<u16>| {
+        Gray16::from_raw(w, h, std::mem::take(samples))
+            .ok_or_else(|| RenderError::Readback("the samples do not fill the image".into()))
+    };
+    let (left_image, right_image) = (as_image(left)?, as_image(right)?);
+    let found = detect_pair(
+        told,
+        board,
+        &left_image,
+        &right_image,
+        noise.bit_depth.full_scale(),
+    );
+    (*left, *right) = (left_image.into_raw(), right_image.into_raw());
+    let found = found.map_err(|source| ObserveError::Detect { station, source })?;
     let mut pixel_errors = Vec::new();
     for dot in &found.dots {
         if let Ok(k) = exact.binary_search_by_key(&dot.id, |e| e.id) {

@@ -19,7 +19,7 @@ use rayon::prelude::*;
 
 use crate::calibrator::Calibrator;
 use crate::metric::Metric;
-use crate::observer::{self, RendererPool, Seen, View};
+use crate::observer::{self, ObserveError, RendererPool, Seen, View};
 use crate::scenario::{ExternalStations, MethodId, MethodRun, Observer};
 
 use super::outliers;
@@ -142,53 +142,97 @@ impl Experiment {
     ) -> Vec<Observed> {
         let (real, model) = (cell.real, cell.model);
         let cam_from_base = cell.truth.base_from_cam.inverse();
-        joints
+        // What the robot did at each station (robot stream, in station order); with dynamics
+        // the real joints settle under gravity from where the joint errors put them.
+        let robots: Vec<(RobotStation, Result<Vec<LinkBox>, String>)> = joints
             .iter()
             .enumerate()
             .map(|(i, q)| {
                 let robot = model.station(&self.arm, real, q, robot_rng);
-                // With dynamics the real joints settle under gravity from where the joint
-                // errors put them.
-                let robot = match cell.dynamics {
+                match cell.dynamics {
                     Some(d) => match settle_station(&robot, real, d) {
-                        Ok(settled) => settled,
-                        Err(e) => {
-                            return Observed {
-                                robot,
-                                exact: Vec::new(),
-                                seen: Err(format!("station {i}: cannot settle: {e}")),
-                            };
+                        Ok(settled) => {
+                            let links = arm_links(real, &settled.true_joints, LINK_HALF_WIDTH_M);
+                            (settled, Ok(links))
                         }
+                        Err(e) => (robot, Err(format!("station {i}: cannot settle: {e}"))),
                     },
-                    None => robot,
-                };
-                let links: Vec<LinkBox> = arm_links(real, &robot.true_joints, LINK_HALF_WIDTH_M);
-                let view = View {
-                    rig: cell.rig,
-                    cam_from_target: cam_from_base
-                        * robot.true_base_from_flange
-                        * cell.truth.flange_from_target,
-                    cam_from_base,
-                    links: &links,
-                };
-                let exact = observer::exact(&self.board, &view);
-                let seen = match self.observer {
-                    Observer::Analytic => {
-                        Ok(observer::analytic(&exact, self.pixel_noise, image_rng))
+                    None => {
+                        let links = arm_links(real, &robot.true_joints, LINK_HALF_WIDTH_M);
+                        (robot, Ok(links))
                     }
-                    Observer::Rendered => observer::rendered(
-                        renderers,
-                        &self.rig,
-                        &self.board,
-                        &view,
-                        &exact,
-                        &self.image_noise,
-                        i,
-                        image_rng,
-                    )
-                    .map_err(|e| e.to_string()),
-                };
-                Observed { robot, exact, seen }
+                }
+            })
+            .collect();
+        // The settled stations as the rig sees them (image stream, in station order).
+        let (placed, views): (Vec<usize>, Vec<View<'_>>) = robots
+            .iter()
+            .enumerate()
+            .filter_map(|(i, (robot, links))| {
+                let links = links.as_ref().ok()?;
+                Some((
+                    i,
+                    View {
+                        rig: cell.rig,
+                        cam_from_target: cam_from_base
+                            * robot.true_base_from_flange
+                            * cell.truth.flange_from_target,
+                        cam_from_base,
+                        links,
+                    },
+                ))
+            })
+            .unzip();
+        let exact: Vec<Vec<ObservedPoint>> = views
+            .iter()
+            .map(|view| observer::exact(&self.board, view))
+            .collect();
+        let seen: Vec<Result<Seen, String>> = match self.observer {
+            Observer::Analytic => exact
+                .iter()
+                .map(|e| Ok(observer::analytic(e, self.pixel_noise, image_rng)))
+                .collect(),
+            Observer::Rendered => observer::rendered(
+                renderers,
+                &self.rig,
+                &self.board,
+                &views,
+                &exact,
+                &self.image_noise,
+                image_rng,
+            )
+            .into_iter()
+            .zip(&placed)
+            .map(|(r, i)| {
+                r.map_err(|e| match e {
+                    ObserveError::Detect { source, .. } => format!("station {i}: {source}"),
+                    other => other.to_string(),
+                })
+            })
+            .collect(),
+        };
+        let mut exact = exact.into_iter();
+        let mut placed = placed.into_iter();
+        let mut seen_iter = seen.into_iter();
+        robots
+            .into_iter()
+            .enumerate()
+            .map(|(i, (robot, links))| match links {
+                Err(why) => Observed {
+                    robot,
+                    exact: Vec::new(),
+                    seen: Err(why),
+                },
+                Ok(_) => {
+                    debug_assert_eq!(placed.next(), Some(i));
+                    Observed {
+                        robot,
+                        exact: exact.next().unwrap_or_default(),
+                        seen: seen_iter
+                            .next()
+                            .unwrap_or_else(|| Err(format!("station {i}: not observed"))),
+                    }
+                }
             })
             .collect()
     }

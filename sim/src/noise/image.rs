@@ -122,6 +122,7 @@ fn splitmix64(x: u64) -> u64 {
 }
 
 /// The `pcg4d` hash: four well-mixed words from four.
+#[inline(always)]
 fn pcg4d(mut v: [u32; 4]) -> [u32; 4] {
     for x in &mut v {
         *x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
@@ -141,6 +142,7 @@ fn pcg4d(mut v: [u32; 4]) -> [u32; 4] {
 }
 
 /// A uniform in the open interval (0, 1) from the top 24 bits of `u`.
+#[inline(always)]
 fn unit(u: u32) -> f32 {
     ((u >> 8) as f32 + 0.5) * (1.0 / 16_777_216.0)
 }
@@ -148,6 +150,7 @@ fn unit(u: u32) -> f32 {
 /// `ln x` for positive normal `x`, to about 1e-7 relative, without a library call (so the
 /// pixel loop vectorises): `x = m 2^e` with `m` in [0.71, 1.41], then the series of
 /// `2 atanh((m - 1) / (m + 1))` to its seventh power.
+#[inline(always)]
 fn ln(x: f32) -> f32 {
     let bits = x.to_bits();
     let mut e = ((bits >> 23) & 0xff) as i32 - 127;
@@ -164,6 +167,7 @@ fn ln(x: f32) -> f32 {
 
 /// `cos(2 pi u)` for `u` in [0, 1], to about 1e-7, without a library call: reduced to a quarter
 /// turn, then Taylor's series to the twelfth power.
+#[inline(always)]
 fn cos_turns(u: f32) -> f32 {
     let w = (u - 0.5).abs(); // cos(2 pi u) = -cos(2 pi w), w in [0, 0.5]
     let (w, sign) = if w > 0.25 { (0.5 - w, 1.0) } else { (w, -1.0) };
@@ -179,6 +183,7 @@ fn cos_turns(u: f32) -> f32 {
 }
 
 /// A standard normal from two uniform words (Box-Muller, cosine branch).
+#[inline(always)]
 fn gaussian(a: u32, b: u32) -> f32 {
     (-2.0 * ln(unit(a))).sqrt() * cos_turns(unit(b))
 }
@@ -188,6 +193,7 @@ fn gaussian(a: u32, b: u32) -> f32 {
 const POISSON_EXACT_BELOW: f32 = 32.0;
 
 /// A Poisson draw of mean `lambda` electrons from the uniform words `a` and `b`.
+#[inline(always)]
 fn poisson(lambda: f32, a: u32, b: u32) -> f32 {
     if lambda >= POISSON_EXACT_BELOW {
         return lambda + lambda.sqrt() * gaussian(a, b);
@@ -258,6 +264,7 @@ impl Kernel {
 
 /// Convolves row `src` (length `w`) with `taps` into `dst`, clamping at both ends: the interior
 /// runs without index checks on the border.
+#[inline(always)]
 fn convolve_row(src: &[f32], taps: &[f32], dst: &mut [f32]) {
     let w = src.len();
     let r = taps.len() / 2;
@@ -297,6 +304,7 @@ pub struct SensorScratch {
 /// Blurs `image` (`w` x `h`) by `kernel` into `out`, clamped at the borders: the Gaussian as a
 /// horizontal pass over each row and a vertical pass that accumulates whole rows, so both run
 /// along memory.
+#[inline(always)]
 fn blur_into(image: &[f32], w: usize, h: usize, kernel: &Kernel, scratch: &mut SensorScratch) {
     let out = &mut scratch.blurred;
     out.clear();
@@ -401,7 +409,8 @@ impl ImageNoise {
     }
 
     /// [`ImageNoise::apply_keyed`] into `samples` (row by row, `width * height` values),
-    /// reusing its allocation and `scratch`'s.
+    /// reusing its allocation and `scratch`'s. On an x86-64 CPU with AVX2 the same code runs
+    /// eight lanes wide (no fused multiply-adds: the results are the same bit for bit).
     pub fn apply_into(
         &self,
         image: &RadianceImage,
@@ -410,6 +419,45 @@ impl ImageNoise {
         samples: &mut Vec<u16>,
     ) -> Result<(), NoiseSettingError> {
         self.validate()?;
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: `sense_avx2` needs AVX2, which the CPU was just found to have.
+            #[allow(unsafe_code)]
+            unsafe {
+                self.sense_avx2(image, key, scratch, samples);
+            }
+            return Ok(());
+        }
+        self.sense(image, key, scratch, samples);
+        Ok(())
+    }
+
+    /// [`ImageNoise::sense`] compiled for AVX2.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[allow(unsafe_code)]
+    #[target_feature(enable = "avx2")]
+    unsafe fn sense_avx2(
+        &self,
+        image: &RadianceImage,
+        key: NoiseKey,
+        scratch: &mut SensorScratch,
+        samples: &mut Vec<u16>,
+    ) {
+        self.sense(image, key, scratch, samples);
+    }
+
+    /// The model on validated settings (inlined into each instruction-set variant).
+    #[inline(always)]
+    fn sense(
+        &self,
+        image: &RadianceImage,
+        key: NoiseKey,
+        scratch: &mut SensorScratch,
+        samples: &mut Vec<u16>,
+    ) {
         let (w, h) = (image.width as usize, image.height as usize);
         let signal: &[f32] = match &self.blur {
             Some(blur) if w > 0 && h > 0 => {
@@ -472,7 +520,6 @@ impl ImageNoise {
             // Clamped first, then rounded half up: the same as rounding, then clamping.
             samples.extend(dn.iter().map(|v| (v.clamp(0.0, full) + 0.5) as u16));
         }
-        Ok(())
     }
 
     /// The output as an 8-bit image (16-bit output is scaled down).

@@ -97,13 +97,24 @@ struct Targets {
     height: u32,
     color: wgpu::Texture,
     depth: wgpu::Texture,
-    /// One readback buffer per view, so both views go in one submission.
-    readback: [wgpu::Buffer; 2],
+    /// Spare readback buffers, one per view, for frames to come ([`Renderer::submit`] takes a
+    /// pair, [`Renderer::finish`] returns it).
+    spare_readback: Vec<[wgpu::Buffer; 2]>,
     /// The radiance of the view being sensed, as the sensor's compute passes read it.
     radiance: wgpu::Buffer,
+    /// Bytes per padded row of a radiance buffer.
     bytes_per_row: u32,
     /// Each view's sensor buffers (`None` without the compute sensor or beyond its limits).
     sensor: Option<[SensorBuffers; 2]>,
+}
+
+/// A stereo frame submitted to the device and not yet read back ([`Renderer::submit`]): its
+/// two readback buffers and the image size.
+pub struct PendingFrame {
+    readback: [wgpu::Buffer; 2],
+    size: (u32, u32),
+    /// Its submission: what [`Renderer::finish`] waits for, and no later one.
+    submission: wgpu::SubmissionIndex,
 }
 
 /// An offscreen stereo renderer on one wgpu device.
@@ -326,14 +337,7 @@ impl Renderer {
                     wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
                 ),
                 depth: texture(DEPTH, wgpu::TextureUsages::RENDER_ATTACHMENT),
-                readback: std::array::from_fn(|_| {
-                    self.device.create_buffer(&wgpu::BufferDescriptor {
-                        label: Some("readback"),
-                        size: u64::from(bytes_per_row) * u64::from(height),
-                        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                        mapped_at_creation: false,
-                    })
-                }),
+                spare_readback: Vec::new(),
                 // The sensor reads the radiance from here (R32Float rows only).
                 radiance: self.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("radiance"),
@@ -372,17 +376,78 @@ impl Renderer {
         scene: &super::Scene<'_>,
         frame: &mut StereoFrame,
     ) -> Result<(), RenderError> {
-        let (width, height) = self.prepare(scene)?;
+        let pending = self.submit(scene)?;
+        self.finish(pending, frame)
+    }
+
+    /// Starts rendering both images of `scene` and returns at once: the device works while the
+    /// caller does (on lavapipe, its own threads render while the caller's thread detects the
+    /// previous frame). [`Renderer::finish`] waits for the frame and reads it back; frames
+    /// finish in any order, each with its own readback buffers.
+    pub fn submit(&mut self, scene: &super::Scene<'_>) -> Result<PendingFrame, RenderError> {
+        let size = self.prepare(scene)?;
+        let readback = self.take_readback(size)?;
         let mut encoder = self.device.create_command_encoder(&Default::default());
-        let mut resources = Vec::new();
-        for right in [false, true] {
-            resources.extend(self.encode_view(scene, right, &mut encoder)?);
-            self.encode_radiance_copy(Some(right), (width, height), &mut encoder)?;
+        for (view, buffer) in readback.iter().enumerate() {
+            // The view's uniforms and meshes live until the submission holds them.
+            let _resources = self.encode_view(scene, view == 1, &mut encoder)?;
+            self.encode_radiance_copy(buffer, size, &mut encoder)?;
         }
-        let targets = self.submit_and_map(encoder, |t| t.readback.each_ref())?;
-        let layout = (self.color, targets.bytes_per_row, width, height);
-        read_back(&targets.readback[0], layout, &mut frame.left)?;
-        read_back(&targets.readback[1], layout, &mut frame.right)
+        let submission = self.queue.submit([encoder.finish()]);
+        Ok(PendingFrame {
+            readback,
+            size,
+            submission,
+        })
+    }
+
+    /// Waits for `pending` and reads its radiance into `frame` (reusing its buffers).
+    pub fn finish(
+        &mut self,
+        pending: PendingFrame,
+        frame: &mut StereoFrame,
+    ) -> Result<(), RenderError> {
+        let PendingFrame {
+            readback,
+            size,
+            submission,
+        } = pending;
+        self.map_pair(readback.each_ref(), Some(submission))?;
+        let bytes_per_row = size.0 * 4;
+        let bytes_per_row = bytes_per_row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let layout = (self.color, bytes_per_row, size.0, size.1);
+        read_back(&readback[0], layout, &mut frame.left)?;
+        read_back(&readback[1], layout, &mut frame.right)?;
+        if let Some(targets) = self.targets.as_mut()
+            && (targets.width, targets.height) == size
+        {
+            targets.spare_readback.push(readback);
+        }
+        Ok(())
+    }
+
+    /// A spare pair of readback buffers for `size` images, or a new one.
+    fn take_readback(
+        &mut self,
+        (width, height): (u32, u32),
+    ) -> Result<[wgpu::Buffer; 2], RenderError> {
+        let Some(targets) = self.targets.as_mut() else {
+            return Err(RenderError::Device("no render target".into()));
+        };
+        if let Some(pair) = targets.spare_readback.pop() {
+            return Ok(pair);
+        }
+        let size = u64::from(targets.bytes_per_row) * u64::from(height);
+        debug_assert_eq!(targets.width, width);
+        Ok(std::array::from_fn(|_| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback"),
+                size,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            })
+        }))
     }
 
     /// Renders both images of `scene` and applies the sensor `noise` to each (`keys`: left,
@@ -425,7 +490,7 @@ impl Renderer {
             let Some(buffers) = targets.sensor.as_ref() else {
                 return Err(RenderError::Device("no sensor buffers".into()));
             };
-            self.encode_radiance_copy(None, (width, height), &mut encoder)?;
+            self.encode_radiance_copy(&targets.radiance, (width, height), &mut encoder)?;
             resources.extend(buffers[view].encode(
                 &self.device,
                 pipelines,
@@ -437,13 +502,11 @@ impl Renderer {
                 &mut encoder,
             ));
         }
-        let targets = self.submit_and_map(encoder, |t| match &t.sensor {
-            Some([l, r]) => [&l.readback, &r.readback],
-            None => t.readback.each_ref(),
-        })?;
-        let Some(buffers) = targets.sensor.as_ref() else {
+        self.queue.submit([encoder.finish()]);
+        let Some(buffers) = self.targets.as_ref().and_then(|t| t.sensor.as_ref()) else {
             return Err(RenderError::Device("no sensor buffers".into()));
         };
+        self.map_pair([&buffers[0].readback, &buffers[1].readback], None)?;
         buffers[0]
             .read(width, left)
             .map_err(RenderError::Readback)?;
@@ -459,19 +522,14 @@ impl Renderer {
         Ok((rig.width_px, rig.height_px))
     }
 
-    /// Submits `encoder` and maps the two buffers `which` picks from the targets, waiting for
-    /// both; returns the targets.
-    fn submit_and_map(
+    /// Maps both `buffers` for reading, waiting for `submission` (or all work submitted).
+    fn map_pair(
         &self,
-        encoder: wgpu::CommandEncoder,
-        which: impl Fn(&Targets) -> [&wgpu::Buffer; 2],
-    ) -> Result<&Targets, RenderError> {
-        self.queue.submit([encoder.finish()]);
-        let Some(targets) = self.targets.as_ref() else {
-            return Err(RenderError::Device("no render target".into()));
-        };
+        buffers: [&wgpu::Buffer; 2],
+        submission: Option<wgpu::SubmissionIndex>,
+    ) -> Result<(), RenderError> {
         let (tx, rx) = std::sync::mpsc::channel();
-        for (k, buffer) in which(targets).into_iter().enumerate() {
+        for (k, buffer) in buffers.into_iter().enumerate() {
             let tx = tx.clone();
             buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
                 let _ = tx.send((k, r));
@@ -479,19 +537,22 @@ impl Renderer {
         }
         drop(tx);
         self.device
-            .poll(wgpu::PollType::wait_indefinitely())
+            .poll(wgpu::PollType::Wait {
+                submission_index: submission,
+                timeout: None,
+            })
             .map_err(|e| RenderError::Readback(e.to_string()))?;
         for (_, result) in rx.iter() {
             result.map_err(|e| RenderError::Readback(e.to_string()))?;
         }
-        Ok(targets)
+        Ok(())
     }
 
-    /// Records the copy of the radiance target into view `right`'s readback buffer, or (`None`)
-    /// into the sensor's radiance buffer.
+    /// Records the copy of the radiance target into `buffer` (rows padded to the copy
+    /// alignment).
     fn encode_radiance_copy(
         &self,
-        right: Option<bool>,
+        buffer: &wgpu::Buffer,
         (width, height): (u32, u32),
         encoder: &mut wgpu::CommandEncoder,
     ) -> Result<(), RenderError> {
@@ -506,10 +567,7 @@ impl Renderer {
                 aspect: wgpu::TextureAspect::All,
             },
             wgpu::TexelCopyBufferInfo {
-                buffer: match right {
-                    Some(right) => &targets.readback[usize::from(right)],
-                    None => &targets.radiance,
-                },
+                buffer,
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(targets.bytes_per_row),

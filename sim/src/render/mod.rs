@@ -12,9 +12,9 @@ mod sensor;
 pub mod truth;
 
 #[cfg(feature = "render")]
-pub use gpu::Renderer;
+pub use gpu::{PendingFrame, Renderer};
 #[cfg(not(feature = "render"))]
-pub use no_gpu::Renderer;
+pub use no_gpu::{PendingFrame, Renderer};
 
 use handeye_solver::Pose;
 use nalgebra::Point3;

@@ -4,6 +4,9 @@
 use super::{RenderError, Scene, StereoFrame};
 use crate::noise::image::{ImageNoise, NoiseKey};
 
+/// No frame is ever pending: this build has no wgpu.
+pub enum PendingFrame {}
+
 /// No renderer: this build has no wgpu. The type has no values; [`Renderer::new`] is always
 /// [`RenderError::NotBuilt`].
 pub enum Renderer {}
@@ -21,6 +24,20 @@ impl Renderer {
 
     /// Renders `scene` (unreachable: no value of this type exists).
     pub fn render(&mut self, _scene: &Scene<'_>) -> Result<StereoFrame, RenderError> {
+        match *self {}
+    }
+
+    /// Submits `scene` (unreachable: no value of this type exists).
+    pub fn submit(&mut self, _scene: &Scene<'_>) -> Result<PendingFrame, RenderError> {
+        match *self {}
+    }
+
+    /// Reads a pending frame back (unreachable: no value of this type exists).
+    pub fn finish(
+        &mut self,
+        _pending: PendingFrame,
+        _frame: &mut StereoFrame,
+    ) -> Result<(), RenderError> {
         match *self {}
     }
 
