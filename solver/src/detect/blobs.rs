@@ -37,9 +37,11 @@ fn tile_thresholds(image: &GrayImage, min_contrast: f32) -> (Vec<f32>, usize) {
         for (tx, chunk) in row.chunks(TILE).enumerate() {
             let k = ty * tw + tx;
             let (mut a, mut b, mut s) = (lo[k], hi[k], 0.0f32);
+            // Compare-and-select rather than `f32::min`/`max` (the samples are finite), so
+            // the loop vectorises.
             for &v in chunk {
-                a = a.min(v);
-                b = b.max(v);
+                a = if v < a { v } else { a };
+                b = if v > b { v } else { b };
                 s += v;
             }
             lo[k] = a;
@@ -173,6 +175,19 @@ pub(super) fn candidates(
                 if let Some(a) = open.take() {
                     row_runs.push((a, base - 1));
                 }
+                continue;
+            }
+            // Most chunks are plate or background: count the dark samples first (a loop
+            // that vectorises) and walk the chunk only where a run may start or end in it.
+            let dark = chunk.iter().filter(|&&v| v < t).count();
+            if dark == 0 {
+                if let Some(a) = open.take() {
+                    row_runs.push((a, base - 1));
+                }
+                continue;
+            }
+            if dark == chunk.len() {
+                open.get_or_insert(base);
                 continue;
             }
             for (i, &v) in chunk.iter().enumerate() {
