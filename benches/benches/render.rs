@@ -61,6 +61,19 @@ fn stereo_pair(c: &mut Criterion) {
                 .expect("valid noise");
         })
     });
+    // The scenario runner's loop: the next pair renders while this thread senses the last.
+    group.bench_function("stereo-pair-1280x960-blur-read-noise-pipelined", |b| {
+        b.iter(|| {
+            let pending = renderer.submit(&scene).expect("submit");
+            noise
+                .apply_into(&frame.left, NoiseKey::new(1, 0), &mut scratch, &mut left)
+                .expect("valid noise");
+            noise
+                .apply_into(&frame.right, NoiseKey::new(1, 1), &mut scratch, &mut right)
+                .expect("valid noise");
+            renderer.finish(pending, &mut frame).expect("finish");
+        })
+    });
     let on_device = renderer.sensor_on_device();
     renderer
         .set_sensor_on_device(true)
