@@ -246,6 +246,8 @@ struct Sensor {
     scratch: SensorScratch,
     left: Vec<u16>,
     right: Vec<u16>,
+    /// Both images as the detector reads them.
+    gray: [GrayImage; 2],
 }
 
 thread_local! {
@@ -257,6 +259,7 @@ thread_local! {
         scratch: SensorScratch::default(),
         left: Vec::new(),
         right: Vec::new(),
+        gray: [GrayImage::default(), GrayImage::default()],
     });
 }
 
@@ -313,6 +316,7 @@ pub fn rendered(
             scratch,
             left,
             right,
+            gray,
         } = sensor;
         let mut out = Vec::with_capacity(views.len());
         if on_device {
@@ -335,6 +339,7 @@ pub fn rendered(
                         &exact[station],
                         noise,
                         [left, right],
+                        gray,
                         station,
                     )
                 }));
@@ -372,6 +377,7 @@ pub fn rendered(
                     &exact[station],
                     noise,
                     [left, right],
+                    gray,
                     station,
                 )
             }));
@@ -380,32 +386,36 @@ pub fn rendered(
     })
 }
 
-/// Detects the board in the samples of `view` (station `station`), and the detected points'
-/// distances from `exact`.
+/// Detects the board in the samples of `view` (station `station`; `gray` holds the images as
+/// the detector reads them), and the detected points' distances from `exact`.
+#[allow(clippy::too_many_arguments)] // the rigs and board, the truth, the samples, the buffers
 fn detected(
     told: &StereoRig,
     board: &DotBoard,
     view: &View<'_>,
     exact: &[ObservedPoint],
     noise: &ImageNoise,
-    [left, right]: [&mut Vec<u16>; 2],
+    samples: [&mut Vec<u16>; 2],
+    gray: &mut [GrayImage; 2],
     station: usize,
 ) -> Result<Seen, ObserveError> {
-    let (w, h) = (view.rig.pinhole.width_px, view.rig.pinhole.height_px);
-    let as_image = |samples: &mut Vec<u16>| {
-        Gray16::from_raw(w, h, std::mem::take(samples))
-            .ok_or_else(|| RenderError::Readback("the samples do not fill the image".into()))
-    };
-    let (left_image, right_image) = (as_image(left)?, as_image(right)?);
-    let found = detect_pair(
-        told,
-        board,
-        &left_image,
-        &right_image,
-        noise.bit_depth.full_scale(),
+    let (w, h) = (
+        view.rig.pinhole.width_px as usize,
+        view.rig.pinhole.height_px as usize,
     );
-    (*left, *right) = (left_image.into_raw(), right_image.into_raw());
-    let found = found.map_err(|source| ObserveError::Detect { station, source })?;
+    let full_scale = noise.bit_depth.full_scale() as f32;
+    let detect = |source| ObserveError::Detect { station, source };
+    for (image, samples) in gray.iter_mut().zip(samples) {
+        image.refill(w, h, samples, full_scale).map_err(detect)?;
+    }
+    let found = detect_stereo(
+        told,
+        &gray[0],
+        &gray[1],
+        &board.grid,
+        &DetectorOptions::default(),
+    )
+    .map_err(detect)?;
     let mut pixel_errors = Vec::new();
     for dot in &found.dots {
         if let Ok(k) = exact.binary_search_by_key(&dot.id, |e| e.id) {

@@ -107,8 +107,9 @@ impl DotGrid {
     }
 }
 
-/// A single-channel image, row-major, samples scaled to 0-1 of the source's full scale.
-#[derive(Debug, Clone, PartialEq)]
+/// A single-channel image, row-major, samples scaled to 0-1 of the source's full scale. The
+/// default is the empty image (0 x 0), to [`GrayImage::refill`].
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct GrayImage {
     width: usize,
     height: usize,
@@ -124,6 +125,20 @@ impl GrayImage {
         data: &[T],
         full_scale: f32,
     ) -> Result<Self, DetectError> {
+        let mut image = Self::default();
+        image.refill(width, height, data, full_scale)?;
+        Ok(image)
+    }
+
+    /// Like [`GrayImage::new`], into this image's own allocation (for loops over many images);
+    /// on an error the image is left as it was.
+    pub fn refill<T: Copy + Into<f32>>(
+        &mut self,
+        width: usize,
+        height: usize,
+        data: &[T],
+        full_scale: f32,
+    ) -> Result<(), DetectError> {
         if width == 0 || height == 0 || data.len() != width * height || !(full_scale > 0.0) {
             return Err(DetectError::ImageSize {
                 width,
@@ -132,11 +147,11 @@ impl GrayImage {
             });
         }
         let scale = 1.0 / full_scale;
-        Ok(Self {
-            width,
-            height,
-            data: data.iter().map(|&v| v.into() * scale).collect(),
-        })
+        self.width = width;
+        self.height = height;
+        self.data.clear();
+        self.data.extend(data.iter().map(|&v| v.into() * scale));
+        Ok(())
     }
 
     /// Width, pixels.
