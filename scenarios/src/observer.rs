@@ -318,65 +318,61 @@ pub fn rendered(
             right,
             gray,
         } = sensor;
-        let mut out = Vec::with_capacity(views.len());
-        if on_device {
-            for (station, (view, keys)) in views.iter().zip(&keys).enumerate() {
-                let sensed = renderers
-                    .with(|r| {
-                        r.render_samples_into(
-                            &scene(board, view),
-                            noise,
-                            *keys,
-                            [&mut *left, &mut *right],
-                        )
-                    })
-                    .and_then(|r| r);
-                out.push(sensed.map_err(ObserveError::from).and_then(|()| {
-                    detected(
-                        told,
-                        board,
-                        view,
-                        &exact[station],
-                        noise,
-                        [left, right],
-                        gray,
-                        station,
-                    )
-                }));
-            }
-            return out;
-        }
         let submit = |view: &View<'_>| {
             renderers
                 .with(|r| r.submit(&scene(board, view)))
                 .and_then(|r| r)
         };
-        let mut next = views.first().map(submit);
+        // On a CPU adapter one frame is always in flight ahead of the one being sensed.
+        let mut next = if on_device {
+            None
+        } else {
+            views.first().map(submit)
+        };
+        let mut out = Vec::with_capacity(views.len());
         for (station, view) in views.iter().enumerate() {
-            let current = next.take();
-            next = views.get(station + 1).map(submit);
-            let sensed = current
-                .ok_or_else(|| RenderError::Device("no frame submitted".into()))
-                .and_then(|p| p)
-                .and_then(|pending| renderers.with(|r| r.finish(pending, frame)).and_then(|r| r))
-                .and_then(|()| {
-                    let invalid = |e: NoiseSettingError| RenderError::InvalidScene(e.to_string());
-                    let images = [(&frame.left, &mut *left), (&frame.right, &mut *right)];
-                    for ((image, samples), key) in images.into_iter().zip(keys[station]) {
-                        noise
-                            .apply_into(image, key, scratch, samples)
-                            .map_err(invalid)?;
-                    }
-                    Ok(())
-                });
+            let sensed = if on_device {
+                renderers
+                    .with(|r| {
+                        let scene = scene(board, view);
+                        r.render_samples_into(
+                            &scene,
+                            noise,
+                            keys[station],
+                            [&mut *left, &mut *right],
+                        )
+                    })
+                    .and_then(|r| r)
+            } else {
+                let current = next.take();
+                next = views.get(station + 1).map(submit);
+                current
+                    .ok_or_else(|| RenderError::Device("no frame submitted".into()))
+                    .and_then(|p| p)
+                    .and_then(|pending| {
+                        renderers.with(|r| r.finish(pending, frame)).and_then(|r| r)
+                    })
+                    .and_then(|()| {
+                        let invalid =
+                            |e: NoiseSettingError| RenderError::InvalidScene(e.to_string());
+                        let images = [(&frame.left, &mut *left), (&frame.right, &mut *right)];
+                        for ((image, samples), key) in images.into_iter().zip(keys[station]) {
+                            noise
+                                .apply_into(image, key, scratch, samples)
+                                .map_err(invalid)?;
+                        }
+                        Ok(())
+                    })
+            };
             out.push(sensed.map_err(ObserveError::from).and_then(|()| {
+                let samples = [&mut *left, &mut *right];
                 detected(
                     told,
                     board,
                     view,
                     &exact[station],
                     noise,
-                    [left, right],
+                    samples,
                     gray,
                     station,
                 )

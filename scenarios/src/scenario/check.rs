@@ -279,44 +279,61 @@ fn check_rig_error(
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
 ) -> Result<(), ScenarioError> {
     let e = &f.rig_error;
-    for (key, value, max, unit) in [
-        ("focal_px", e.focal_px, 200.0, "px"),
-        ("left_cx_px", e.left_cx_px, 200.0, "px"),
-        ("right_cx_px", e.right_cx_px, 200.0, "px"),
-        ("cy_px", e.cy_px, 200.0, "px"),
-        ("baseline_mm", e.baseline_mm, 100.0, "mm"),
-        ("rectification_x_deg", e.rectification_x_deg, 5.0, "degrees"),
-        ("rectification_y_deg", e.rectification_y_deg, 5.0, "degrees"),
-        ("rectification_z_deg", e.rectification_z_deg, 5.0, "degrees"),
-        ("k1", e.k1, 0.5, "(unitless)"),
-        ("k2", e.k2, 0.5, "(unitless)"),
-    ] {
-        expect(
-            value.abs() <= max,
-            &["rig_error", key],
-            &format!("an error from -{max} to {max} {unit}"),
-            value,
-            fail,
-        )?;
-    }
-    for (key, value, max, unit) in [
-        ("focal_sigma_px", e.focal_sigma_px, 20.0, "px"),
-        ("cx_sigma_px", e.cx_sigma_px, 20.0, "px"),
-        ("cy_sigma_px", e.cy_sigma_px, 20.0, "px"),
-        ("baseline_sigma_mm", e.baseline_sigma_mm, 10.0, "mm"),
+    // (key, value, largest magnitude, unit, whether it is a per-trial sigma (0 up) or an
+    // error (either sign))
+    let keys = [
+        ("focal_px", e.focal_px, 200.0, "px", false),
+        ("left_cx_px", e.left_cx_px, 200.0, "px", false),
+        ("right_cx_px", e.right_cx_px, 200.0, "px", false),
+        ("cy_px", e.cy_px, 200.0, "px", false),
+        ("baseline_mm", e.baseline_mm, 100.0, "mm", false),
+        (
+            "rectification_x_deg",
+            e.rectification_x_deg,
+            5.0,
+            "degrees",
+            false,
+        ),
+        (
+            "rectification_y_deg",
+            e.rectification_y_deg,
+            5.0,
+            "degrees",
+            false,
+        ),
+        (
+            "rectification_z_deg",
+            e.rectification_z_deg,
+            5.0,
+            "degrees",
+            false,
+        ),
+        ("k1", e.k1, 0.5, "(unitless)", false),
+        ("k2", e.k2, 0.5, "(unitless)", false),
+        ("focal_sigma_px", e.focal_sigma_px, 20.0, "px", true),
+        ("cx_sigma_px", e.cx_sigma_px, 20.0, "px", true),
+        ("cy_sigma_px", e.cy_sigma_px, 20.0, "px", true),
+        ("baseline_sigma_mm", e.baseline_sigma_mm, 10.0, "mm", true),
         (
             "rectification_sigma_deg",
             e.rectification_sigma_deg,
             1.0,
             "degrees",
+            true,
         ),
-        ("k1_sigma", e.k1_sigma, 0.05, "(unitless)"),
-        ("k2_sigma", e.k2_sigma, 0.05, "(unitless)"),
-    ] {
+        ("k1_sigma", e.k1_sigma, 0.05, "(unitless)", true),
+        ("k2_sigma", e.k2_sigma, 0.05, "(unitless)", true),
+    ];
+    for (key, value, max, unit, sigma) in keys {
+        let (low, what) = if sigma {
+            (0.0, "a per-trial sigma")
+        } else {
+            (-max, "an error")
+        };
         expect(
-            (0.0..=max).contains(&value),
+            (low..=max).contains(&value),
             &["rig_error", key],
-            &format!("a per-trial sigma from 0 to {max} {unit}"),
+            &format!("{what} from {low} to {max} {unit}"),
             value,
             fail,
         )?;
