@@ -11,7 +11,7 @@ use handeye_sim::arm::ik::IkOptions;
 use handeye_sim::arm::presets;
 use handeye_sim::noise::image::{Blur, ImageNoise, NoiseKey, SensorScratch};
 use handeye_sim::render::pattern::DotBoard;
-use handeye_sim::render::{Renderer, Scene, StereoFrame, arm_links};
+use handeye_sim::render::{Renderer, Scene, arm_links};
 use handeye_sim::rig::TrueRig;
 use handeye_solver::reference::ReferenceSetup;
 
@@ -50,28 +50,22 @@ fn stereo_pair(c: &mut Criterion) {
     let mut frame = renderer.render(&scene).expect("render");
     let mut scratch = SensorScratch::default();
     let (mut left, mut right) = (Vec::new(), Vec::new());
-    // Both images of `frame` through the sensor on the CPU.
-    let sense = |frame: &StereoFrame,
-                 scratch: &mut SensorScratch,
-                 left: &mut Vec<u16>,
-                 right: &mut Vec<u16>| {
-        for (image, stream, samples) in [(&frame.left, 0, left), (&frame.right, 1, right)] {
-            noise
-                .apply_into(image, NoiseKey::new(1, stream), scratch, samples)
-                .expect("valid noise");
-        }
-    };
+    let keys = [NoiseKey::new(1, 0), NoiseKey::new(1, 1)];
     group.bench_function("stereo-pair-1280x960-blur-read-noise", |b| {
         b.iter(|| {
             renderer.render_into(&scene, &mut frame).expect("render");
-            sense(&frame, &mut scratch, &mut left, &mut right);
+            noise
+                .apply_pair_into(&frame, keys, &mut scratch, [&mut left, &mut right])
+                .expect("valid noise");
         })
     });
     // The scenario runner's loop: the next pair renders while this thread senses the last.
     group.bench_function("stereo-pair-1280x960-blur-read-noise-pipelined", |b| {
         b.iter(|| {
             let pending = renderer.submit(&scene).expect("submit");
-            sense(&frame, &mut scratch, &mut left, &mut right);
+            noise
+                .apply_pair_into(&frame, keys, &mut scratch, [&mut left, &mut right])
+                .expect("valid noise");
             renderer.finish(pending, &mut frame).expect("finish");
         })
     });
@@ -82,12 +76,7 @@ fn stereo_pair(c: &mut Criterion) {
     group.bench_function("stereo-pair-1280x960-blur-read-noise-device-sensor", |b| {
         b.iter(|| {
             renderer
-                .render_samples_into(
-                    &scene,
-                    &noise,
-                    [NoiseKey::new(1, 0), NoiseKey::new(1, 1)],
-                    [&mut left, &mut right],
-                )
+                .render_samples_into(&scene, &noise, keys, [&mut left, &mut right])
                 .expect("render")
         })
     });

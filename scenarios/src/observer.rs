@@ -4,9 +4,7 @@
 
 use std::sync::Mutex;
 
-use handeye_sim::noise::image::{
-    BitDepth, Blur, Gray16, ImageNoise, NoiseKey, NoiseSettingError, SensorScratch,
-};
+use handeye_sim::noise::image::{BitDepth, Blur, Gray16, ImageNoise, NoiseKey, SensorScratch};
 use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
@@ -133,7 +131,10 @@ impl RendererPool {
     }
 
     /// Runs `f` with the renderer, holding it for the call.
-    fn with<T>(&self, f: impl FnOnce(&mut Renderer) -> T) -> Result<T, RenderError> {
+    fn with<T>(
+        &self,
+        f: impl FnOnce(&mut Renderer) -> Result<T, RenderError>,
+    ) -> Result<T, RenderError> {
         let mut slot = self
             .renderer
             .lock()
@@ -144,7 +145,7 @@ impl RendererPool {
         let renderer = slot
             .as_mut()
             .ok_or_else(|| RenderError::Device("renderer not opened".into()))?;
-        Ok(f(renderer))
+        f(renderer)
     }
 }
 
@@ -236,7 +237,7 @@ pub fn render_frame(
     board: &DotBoard,
     view: &View<'_>,
 ) -> Result<StereoFrame, RenderError> {
-    renderers.with(|renderer| renderer.render(&scene(board, view)))?
+    renderers.with(|renderer| renderer.render(&scene(board, view)))
 }
 
 /// A worker thread's memory for rendered stations, reused from station to station: the
@@ -306,7 +307,7 @@ pub fn rendered(
         .iter()
         .map(|_| [NoiseKey::draw(rng), NoiseKey::draw(rng)])
         .collect();
-    let on_device = match renderers.with(|renderer| renderer.sensor_on_device()) {
+    let on_device = match renderers.with(|renderer| Ok(renderer.sensor_on_device())) {
         Ok(on) => on,
         Err(e) => return views.iter().map(|_| Err(e.clone().into())).collect(),
     };
@@ -318,11 +319,7 @@ pub fn rendered(
             right,
             gray,
         } = sensor;
-        let submit = |view: &View<'_>| {
-            renderers
-                .with(|r| r.submit(&scene(board, view)))
-                .and_then(|r| r)
-        };
+        let submit = |view: &View<'_>| renderers.with(|r| r.submit(&scene(board, view)));
         // On a CPU adapter one frame is always in flight ahead of the one being sensed.
         let mut next = if on_device {
             None
@@ -332,36 +329,26 @@ pub fn rendered(
         let mut out = Vec::with_capacity(views.len());
         for (station, view) in views.iter().enumerate() {
             let sensed = if on_device {
-                renderers
-                    .with(|r| {
-                        let scene = scene(board, view);
-                        r.render_samples_into(
-                            &scene,
-                            noise,
-                            keys[station],
-                            [&mut *left, &mut *right],
-                        )
-                    })
-                    .and_then(|r| r)
+                renderers.with(|r| {
+                    let scene = scene(board, view);
+                    r.render_samples_into(&scene, noise, keys[station], [&mut *left, &mut *right])
+                })
             } else {
                 let current = next.take();
                 next = views.get(station + 1).map(submit);
                 current
                     .ok_or_else(|| RenderError::Device("no frame submitted".into()))
                     .and_then(|p| p)
-                    .and_then(|pending| {
-                        renderers.with(|r| r.finish(pending, frame)).and_then(|r| r)
-                    })
+                    .and_then(|pending| renderers.with(|r| r.finish(pending, frame)))
                     .and_then(|()| {
-                        let invalid =
-                            |e: NoiseSettingError| RenderError::InvalidScene(e.to_string());
-                        let images = [(&frame.left, &mut *left), (&frame.right, &mut *right)];
-                        for ((image, samples), key) in images.into_iter().zip(keys[station]) {
-                            noise
-                                .apply_into(image, key, scratch, samples)
-                                .map_err(invalid)?;
-                        }
-                        Ok(())
+                        noise
+                            .apply_pair_into(
+                                frame,
+                                keys[station],
+                                scratch,
+                                [&mut *left, &mut *right],
+                            )
+                            .map_err(|e| RenderError::InvalidScene(e.to_string()))
                     })
             };
             out.push(sensed.map_err(ObserveError::from).and_then(|()| {

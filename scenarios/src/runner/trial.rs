@@ -149,19 +149,16 @@ impl Experiment {
             .enumerate()
             .map(|(i, q)| {
                 let robot = model.station(&self.arm, real, q, robot_rng);
-                match cell.dynamics {
+                let (robot, settled) = match cell.dynamics {
                     Some(d) => match settle_station(&robot, real, d) {
-                        Ok(settled) => {
-                            let links = arm_links(real, &settled.true_joints, LINK_HALF_WIDTH_M);
-                            (settled, Ok(links))
-                        }
+                        Ok(settled) => (settled, Ok(())),
                         Err(e) => (robot, Err(format!("station {i}: cannot settle: {e}"))),
                     },
-                    None => {
-                        let links = arm_links(real, &robot.true_joints, LINK_HALF_WIDTH_M);
-                        (robot, Ok(links))
-                    }
-                }
+                    None => (robot, Ok(())),
+                };
+                let links =
+                    settled.map(|()| arm_links(real, &robot.true_joints, LINK_HALF_WIDTH_M));
+                (robot, links)
             })
             .collect();
         // The settled stations as the rig sees them (image stream, in station order).
@@ -211,28 +208,19 @@ impl Experiment {
             })
             .collect(),
         };
-        let mut exact = exact.into_iter();
-        let mut placed = placed.into_iter();
-        let mut seen_iter = seen.into_iter();
+        // Back in station order, the stations that could not settle with their reason.
+        let mut observed = exact.into_iter().zip(seen);
         robots
             .into_iter()
             .enumerate()
-            .map(|(i, (robot, links))| match links {
-                Err(why) => Observed {
-                    robot,
-                    exact: Vec::new(),
-                    seen: Err(why),
-                },
-                Ok(_) => {
-                    debug_assert_eq!(placed.next(), Some(i));
-                    Observed {
-                        robot,
-                        exact: exact.next().unwrap_or_default(),
-                        seen: seen_iter
-                            .next()
-                            .unwrap_or_else(|| Err(format!("station {i}: not observed"))),
-                    }
-                }
+            .map(|(i, (robot, links))| {
+                let (exact, seen) = match links {
+                    Err(why) => (Vec::new(), Err(why)),
+                    Ok(_) => observed
+                        .next()
+                        .unwrap_or_else(|| (Vec::new(), Err(format!("station {i}: not observed")))),
+                };
+                Observed { robot, exact, seen }
             })
             .collect()
     }

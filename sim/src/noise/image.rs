@@ -10,7 +10,7 @@
 use image::{ImageBuffer, Luma};
 use rand::Rng;
 
-use crate::render::RadianceImage;
+use crate::render::{RadianceImage, StereoFrame};
 
 /// A point spread function.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -520,6 +520,18 @@ impl ImageNoise {
             // Clamped first, then rounded half up: the same as rounding, then clamping.
             samples.extend(dn.iter().map(|v| (v.clamp(0.0, full) + 0.5) as u16));
         }
+    }
+
+    /// [`ImageNoise::apply_into`] on both images of `frame`, each with its key (left, right).
+    pub fn apply_pair_into(
+        &self,
+        frame: &StereoFrame,
+        keys: [NoiseKey; 2],
+        scratch: &mut SensorScratch,
+        [left, right]: [&mut Vec<u16>; 2],
+    ) -> Result<(), NoiseSettingError> {
+        self.apply_into(&frame.left, keys[0], scratch, left)?;
+        self.apply_into(&frame.right, keys[1], scratch, right)
     }
 
     /// The output as an 8-bit image (16-bit output is scaled down).

@@ -100,9 +100,7 @@ struct Targets {
     /// Spare readback buffers, one per view, for frames to come ([`Renderer::submit`] takes a
     /// pair, [`Renderer::finish`] returns it).
     spare_readback: Vec<[wgpu::Buffer; 2]>,
-    /// The radiance of the view being sensed, as the sensor's compute passes read it.
-    radiance: wgpu::Buffer,
-    /// Bytes per padded row of a radiance buffer.
+    /// Bytes per padded row of a readback buffer ([`padded_row_bytes`]).
     bytes_per_row: u32,
     /// Each view's sensor buffers (`None` without the compute sensor or beyond its limits).
     sensor: Option<[SensorBuffers; 2]>,
@@ -326,9 +324,7 @@ impl Renderer {
                     view_formats: &[],
                 })
             };
-            // Rows are copied out padded to wgpu's 256-byte alignment.
-            let bytes_per_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-                * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+            let bytes_per_row = padded_row_bytes(width);
             self.targets = Some(Targets {
                 width,
                 height,
@@ -338,13 +334,6 @@ impl Renderer {
                 ),
                 depth: texture(DEPTH, wgpu::TextureUsages::RENDER_ATTACHMENT),
                 spare_readback: Vec::new(),
-                // The sensor reads the radiance from here (R32Float rows only).
-                radiance: self.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("radiance"),
-                    size: u64::from(bytes_per_row) * u64::from(height),
-                    usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::STORAGE,
-                    mapped_at_creation: false,
-                }),
                 bytes_per_row,
                 sensor: self.sensor.as_ref().and_then(|_| {
                     let left = SensorBuffers::new(&self.device, width, height)?;
@@ -386,14 +375,16 @@ impl Renderer {
     /// finish in any order, each with its own readback buffers.
     pub fn submit(&mut self, scene: &super::Scene<'_>) -> Result<PendingFrame, RenderError> {
         let size = self.prepare(scene)?;
-        let readback = self.take_readback(size)?;
+        let readback = self.take_readback()?;
         let mut encoder = self.device.create_command_encoder(&Default::default());
+        // The views' uniforms and meshes, kept until the submission.
+        let mut resources = Vec::new();
         for (view, buffer) in readback.iter().enumerate() {
-            // The view's uniforms and meshes live until the submission holds them.
-            let _resources = self.encode_view(scene, view == 1, &mut encoder)?;
+            resources.extend(self.encode_view(scene, view == 1, &mut encoder)?);
             self.encode_radiance_copy(buffer, size, &mut encoder)?;
         }
         let submission = self.queue.submit([encoder.finish()]);
+        drop(resources);
         Ok(PendingFrame {
             readback,
             size,
@@ -413,10 +404,7 @@ impl Renderer {
             submission,
         } = pending;
         self.map_pair(readback.each_ref(), Some(submission))?;
-        let bytes_per_row = size.0 * 4;
-        let bytes_per_row = bytes_per_row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let layout = (self.color, bytes_per_row, size.0, size.1);
+        let layout = (self.color, padded_row_bytes(size.0), size.0, size.1);
         read_back(&readback[0], layout, &mut frame.left)?;
         read_back(&readback[1], layout, &mut frame.right)?;
         if let Some(targets) = self.targets.as_mut()
@@ -427,19 +415,15 @@ impl Renderer {
         Ok(())
     }
 
-    /// A spare pair of readback buffers for `size` images, or a new one.
-    fn take_readback(
-        &mut self,
-        (width, height): (u32, u32),
-    ) -> Result<[wgpu::Buffer; 2], RenderError> {
+    /// A spare pair of readback buffers for the targets' image size, or a new one.
+    fn take_readback(&mut self) -> Result<[wgpu::Buffer; 2], RenderError> {
         let Some(targets) = self.targets.as_mut() else {
             return Err(RenderError::Device("no render target".into()));
         };
         if let Some(pair) = targets.spare_readback.pop() {
             return Ok(pair);
         }
-        let size = u64::from(targets.bytes_per_row) * u64::from(height);
-        debug_assert_eq!(targets.width, width);
+        let size = u64::from(targets.bytes_per_row) * u64::from(targets.height);
         Ok(std::array::from_fn(|_| {
             self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("readback"),
@@ -465,37 +449,22 @@ impl Renderer {
             .validate()
             .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
         let (width, height) = self.prepare(scene)?;
-        let on_device =
-            self.sensor.is_some() && self.targets.as_ref().is_some_and(|t| t.sensor.is_some());
-        if !on_device {
+        let sensor = self.sensor.as_ref().filter(|_| self.sensor_on_device);
+        let buffers = self.targets.as_ref().and_then(|t| t.sensor.as_ref());
+        let (Some(pipelines), Some(buffers)) = (sensor, buffers) else {
             let frame = self.render(scene)?;
-            let mut scratch = SensorScratch::default();
-            for (image, key, samples) in
-                [(&frame.left, keys[0], left), (&frame.right, keys[1], right)]
-            {
-                noise
-                    .apply_into(image, key, &mut scratch, samples)
-                    .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
-            }
-            return Ok(());
-        }
+            return noise
+                .apply_pair_into(&frame, keys, &mut SensorScratch::default(), [left, right])
+                .map_err(|e| RenderError::InvalidScene(e.to_string()));
+        };
         let mut encoder = self.device.create_command_encoder(&Default::default());
         let mut resources = Vec::new();
-        for view in [0, 1] {
+        for (view, buffers) in buffers.iter().enumerate() {
             resources.extend(self.encode_view(scene, view == 1, &mut encoder)?);
-            let (Some(pipelines), Some(targets)) = (self.sensor.as_ref(), self.targets.as_ref())
-            else {
-                return Err(RenderError::Device("no sensor buffers".into()));
-            };
-            let Some(buffers) = targets.sensor.as_ref() else {
-                return Err(RenderError::Device("no sensor buffers".into()));
-            };
-            self.encode_radiance_copy(&targets.radiance, (width, height), &mut encoder)?;
-            resources.extend(buffers[view].encode(
+            self.encode_radiance_copy(&buffers.radiance, (width, height), &mut encoder)?;
+            resources.extend(buffers.encode(
                 &self.device,
                 pipelines,
-                &targets.radiance,
-                targets.bytes_per_row / 4,
                 (width, height),
                 noise,
                 keys[view],
@@ -503,9 +472,7 @@ impl Renderer {
             ));
         }
         self.queue.submit([encoder.finish()]);
-        let Some(buffers) = self.targets.as_ref().and_then(|t| t.sensor.as_ref()) else {
-            return Err(RenderError::Device("no sensor buffers".into()));
-        };
+        drop(resources);
         self.map_pair([&buffers[0].readback, &buffers[1].readback], None)?;
         buffers[0]
             .read(width, left)
@@ -722,6 +689,12 @@ impl Renderer {
         resources.extend(link_buffer);
         Ok(resources)
     }
+}
+
+/// Bytes per row of a `width`-pixel image of 4-byte samples copied out of a texture, padded
+/// to wgpu's 256-byte alignment.
+pub(super) fn padded_row_bytes(width: u32) -> u32 {
+    (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
 }
 
 /// Copies a mapped readback buffer into `image` (reusing its allocation), stripping the row

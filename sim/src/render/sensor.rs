@@ -83,9 +83,13 @@ impl SensorPipelines {
     }
 }
 
-/// One view's sensor buffers at one image size: the blur's horizontal pass, the samples, and
-/// the buffer they are read back through.
+/// One view's sensor buffers at one image size: the radiance as the passes read it, the blur's
+/// horizontal pass, the samples, and the buffer they are read back through.
 pub(super) struct SensorBuffers {
+    /// The view's radiance, copied from the colour target (rows padded to the copy alignment).
+    pub(super) radiance: wgpu::Buffer,
+    /// Radiance values per padded row.
+    row_stride: u32,
     horizontal: wgpu::Buffer,
     samples: wgpu::Buffer,
     /// Mapped to read the samples back.
@@ -98,6 +102,7 @@ impl SensorBuffers {
     /// buffer limit (the caller then applies the sensor on the CPU).
     pub(super) fn new(device: &wgpu::Device, width: u32, height: u32) -> Option<Self> {
         let words_per_row = width.div_ceil(SAMPLES_PER_WORD);
+        let row_bytes = super::gpu::padded_row_bytes(width);
         let pixels = u64::from(width) * u64::from(height);
         let limit = device.limits().max_storage_buffer_binding_size;
         if pixels * 4 > limit {
@@ -113,6 +118,12 @@ impl SensorBuffers {
             })
         };
         Some(Self {
+            radiance: buffer(
+                "radiance",
+                u64::from(row_bytes) * u64::from(height),
+                wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::STORAGE,
+            ),
+            row_stride: row_bytes / 4,
             horizontal: buffer("blurred rows", pixels * 4, wgpu::BufferUsages::STORAGE),
             samples: buffer(
                 "samples",
@@ -128,16 +139,13 @@ impl SensorBuffers {
         })
     }
 
-    /// Records the sensor `noise` with `key` on the radiance in `radiance` (`width` x
-    /// `height` f32 values, rows `row_stride` values apart) and the copy of its samples into
-    /// the readback buffer. Returns the resources to keep until the submission.
-    #[allow(clippy::too_many_arguments)] // the device, the image, the model and the encoder
+    /// Records the sensor `noise` with `key` on the `width` x `height` radiance in
+    /// [`SensorBuffers::radiance`] and the copy of its samples into the readback buffer.
+    /// Returns the resources to keep until the submission.
     pub(super) fn encode(
         &self,
         device: &wgpu::Device,
         pipelines: &SensorPipelines,
-        radiance: &wgpu::Buffer,
-        row_stride: u32,
         (width, height): (u32, u32),
         noise: &ImageNoise,
         key: NoiseKey,
@@ -183,7 +191,7 @@ impl SensorBuffers {
                 0.0,
                 0.0,
             ],
-            layout: [row_stride, 0, 0, 0],
+            layout: [self.row_stride, 0, 0, 0],
         };
         let uniform_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("sensor"),
@@ -205,7 +213,7 @@ impl SensorBuffers {
                 },
                 wgpu::BindGroupEntry {
                     binding: 1,
-                    resource: radiance.as_entire_binding(),
+                    resource: self.radiance.as_entire_binding(),
                 },
                 wgpu::BindGroupEntry {
                     binding: 2,
