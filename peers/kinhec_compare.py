@@ -90,7 +90,7 @@ def main():
             results = [b.get(method) for b in by_method]
             if row is None or any(r is None or r["status"] != "ok" for r in results):
                 continue
-            errors = [(r["errors"]["ee_target_rot_deg"], r["errors"]["ee_target_trans_mm"])
+            errors = [(r["errors"]["flange_target_rot_deg"], r["errors"]["flange_target_trans_mm"])
                       for r in results]
             k_rot, k_trans = float(row["X_rot_err_deg"]), float(row["X_trans_err_mm"])
             motions = int(row["n_motions"])

@@ -5,7 +5,12 @@ as the s1002 fixture) is written as a merged pose CSV. handeye calibrates it wit
 `handeye calibrate --repeat R --output json` (median solver time, in process, all N(N-1)/2
 station pairs as OpenCV forms them); OpenCV's `calibrateHandEye` and
 `calibrateRobotWorldHandEye` get the same poses from Python (median of R calls, including
-Python's conversion of the pose lists, which is what a Python user pays). Both sides' errors
+Python's conversion of the pose lists, which is what a Python user pays). The two sides take
+turns, one method at a time, in up to nine rounds, and each side's time is the median of its
+round medians: a burst of load on the machine then slows one round of both, not one side. Up
+to N = 100 handeye makes 100 times as many calls per round as OpenCV, so that both sides'
+medians span a similar stretch of wall time. Both
+sides' errors
 against the truth are printed next to each other, the time ratio is OpenCV / handeye, and the
 last column is the largest difference of a `T_base_cam` entry between the two answers (rotation
 entries, translation in millimetres): handeye's baselines are OpenCV's algorithms, so it is at
@@ -95,37 +100,44 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--handeye", required=True, help="path of the handeye binary")
     parser.add_argument("--out", default="out/peers", help="folder for data and the table")
-    parser.add_argument("--stations", default="10,30,100,300,1000")
+    parser.add_argument("--stations", default="10,20,30,100,300,1000")
     parser.add_argument("--seed", type=int, default=2018)
     args = parser.parse_args()
     os.makedirs(args.out, exist_ok=True)
     rows = []
     for n in [int(s) for s in args.stations.split(",")]:
-        repeat = 51 if n <= 100 else (11 if n <= 300 else 3)
+        # Many calls where each is short, so that a burst of load on the machine moves neither
+        # median.
+        repeat = 501 if n <= 30 else (51 if n <= 100 else (11 if n <= 300 else 3))
         x, y, robot, camera = eye_to_hand_set(n, args.seed + n, 0.1, 0.5)
         data = os.path.join(args.out, f"opencv_n{n}.csv")
         truth = os.path.join(args.out, f"opencv_n{n}_truth.json")
         write_merged_csv(data, robot, camera)
         write_truth(truth, x, y)
-        ours = handeye_json(
-            args.handeye,
-            ["--poses", data, "--truth", truth, "--pairs", "all", "--repeat", str(repeat)]
-            + [a for m in [*HAND_EYE, *ROBOT_WORLD] for a in ("--method", m)],
-        )
-        by_method = {r["method"]: r for r in ours["results"]}
+        rounds = 9 if n <= 30 else (5 if n <= 100 else 1)
         for method in [*HAND_EYE, *ROBOT_WORLD]:
-            us, output = timed(opencv_call(method, robot, camera), repeat)
+            ours_us, cv_us = [], []
+            for _ in range(rounds):
+                ours = handeye_json(
+                    args.handeye,
+                    ["--poses", data, "--truth", truth, "--pairs", "all",
+                     "--repeat", str(repeat * (100 if n <= 100 else 1)), "--method", method],
+                )
+                mine = ours["results"][0]
+                ours_us.append(mine["runtime_us"])
+                us, output = timed(opencv_call(method, robot, camera), repeat)
+                cv_us.append(us)
+            ours_median, us = statistics.median(ours_us), statistics.median(cv_us)
             cv_y, _ = opencv_transforms(method, output, robot, camera)
-            mine = by_method[method]
             e = mine.get("errors") or {}
             cv_rot, cv_trans = errors(cv_y, y)
-            diff = np.abs(np.array(mine["T_base_cam"]) - cv_y)
+            diff = np.abs(np.array(mine["base_from_cam"]) - cv_y)
             rows.append(
-                (n, method, mine.get("runtime_us"), us, e.get("base_cam_rot_deg"),
+                (n, method, ours_median, us, e.get("base_cam_rot_deg"),
                  cv_rot, e.get("base_cam_trans_mm"), cv_trans,
                  diff[:3, :3].max(), 1e3 * diff[:3, 3].max())
             )
-            print(f"N={n} {method}: handeye {mine.get('runtime_us'):.1f} us, OpenCV {us:.1f} us")
+            print(f"N={n} {method}: handeye {ours_median:.1f} us, OpenCV {us:.1f} us")
     lines = [
         "| N | method | handeye (us) | OpenCV (us) | OpenCV / handeye | rot err handeye (deg) "
         "| rot err OpenCV (deg) | trans err handeye (mm) | trans err OpenCV (mm) "

@@ -1,5 +1,5 @@
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
-//! Solver speed: every closed form at N = 10, 30, 100, 300, 1000 stations under both pair
+//! Solver speed: every closed form at N = 10, 20, 30, 100, 300, 1000 stations under both pair
 //! policies (all pairs: N(N-1)/2 motions, so N = 1000 is 499500 of them),
 //! the seed methods on the 13-station reference protocol, and ml-refine on the reference rig.
 //! Inputs are built outside the timed closure; only the solver call is measured.
@@ -20,7 +20,7 @@ fn closed_forms(c: &mut Criterion) {
             pair_policy: policy,
             ..SolveOptions::default()
         };
-        for n in [10usize, 30, 100, 300, 1000] {
+        for n in [10usize, 20, 30, 100, 300, 1000] {
             // Large inputs take tens of milliseconds a call: fewer samples keep the run short.
             group.sample_size(if n >= 300 { 10 } else { 30 });
             let pairs = ReferenceSetup::spread(n).exact_pose_pairs();

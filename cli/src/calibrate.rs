@@ -21,6 +21,9 @@ use crate::poses::{self, InputCounts};
 /// The version of `calibrate --output json`'s layout (`docs/schemas/calibrate.v1.schema.json`).
 const CALIBRATE_SCHEMA_VERSION: u32 = 1;
 
+/// How long `--repeat` warms the solver up before timing it.
+const WARM_UP: std::time::Duration = std::time::Duration::from_millis(50);
+
 /// Where the poses come from.
 pub enum Source {
     /// KinHEC's robot and camera CSV files.
@@ -337,24 +340,44 @@ fn solve(
     repeat: usize,
     robust: bool,
 ) -> Outcome {
-    let mut times = Vec::with_capacity(repeat);
-    let mut solution = Err(String::new());
-    let mut rejected = Vec::new();
-    for _ in 0..repeat {
-        let started = Instant::now();
-        solution = if let (false, Some(data)) = (method.uses_poses_only(), data) {
-            handeye_solver::calibrate(method, data, options)
+    // One solver call: the solution and, with --robust, the stations it rejected.
+    let call = || {
+        if let (false, Some(data)) = (method.uses_poses_only(), data) {
+            handeye_solver::calibrate(method, data, options).map(|s| (s, Vec::new()))
         } else if robust {
-            calibrate_robust(method, pairs, options, &RobustOptions::default()).map(|r| {
-                rejected = r.rejected;
-                r.solution
-            })
+            calibrate_robust(method, pairs, options, &RobustOptions::default())
+                .map(|r| (r.solution, r.rejected))
         } else {
-            calibrate_from_poses(method, pairs, options)
+            calibrate_from_poses(method, pairs, options).map(|s| (s, Vec::new()))
         }
-        .map_err(|e| e.to_string());
-        times.push(started.elapsed().as_secs_f64() * 1e6);
+    };
+    // Timing runs warm up first, as criterion does (caches, branch predictors, clock speed):
+    // untimed calls for up to WARM_UP, at most `repeat` of them.
+    if repeat > 1 {
+        let warm_up = Instant::now();
+        for _ in 0..repeat {
+            if warm_up.elapsed() > WARM_UP {
+                break;
+            }
+            let _ = call();
+        }
     }
+    let timed = || {
+        let started = Instant::now();
+        let result = call();
+        (result, started.elapsed().as_secs_f64() * 1e6)
+    };
+    let (mut result, first) = timed();
+    let mut times = vec![first];
+    for _ in 1..repeat {
+        let (next, time) = timed();
+        result = next;
+        times.push(time);
+    }
+    let (solution, rejected) = match result {
+        Ok((solution, rejected)) => (Ok(solution), rejected),
+        Err(e) => (Err(e.to_string()), Vec::new()),
+    };
     times.sort_by(f64::total_cmp);
     Outcome {
         method,

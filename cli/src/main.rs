@@ -107,7 +107,8 @@ enum Command {
         /// Motion pairs of the AX=XB methods.
         #[arg(long, value_enum, default_value_t = PairsArg::All)]
         pairs: PairsArg,
-        /// Time each solver call this many times and report the median.
+        /// Time each solver call this many times and report the median (after untimed
+        /// warm-up calls, for up to 50 ms, when it is above 1).
         #[arg(long, default_value_t = 1)]
         repeat: usize,
         /// Output: a table, one JSON object, or OpenCV FileStorage YAML.

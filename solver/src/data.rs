@@ -149,7 +149,10 @@ impl CalibrationData {
     pub fn validate(&self) -> Result<()> {
         self.rig.validate()?;
         for (i, s) in self.stations.iter().enumerate() {
-            validate_pose(&s.base_from_flange, &format!("robot pose of station {i}"))?;
+            validate_pose(
+                &s.base_from_flange,
+                &format_args!("robot pose of station {i}"),
+            )?;
             for p in &s.points {
                 if p.id >= self.board.points.len() {
                     return Err(HandEyeError::Protocol {

@@ -14,6 +14,15 @@ pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 /// is never a reflection). Fails when `m` is not finite or has rank below 2.
 pub fn nearest_rotation(m: &Matrix3<f64>, what: &str) -> Result<Rotation3<f64>> {
     ensure_finite_matrix(m.as_slice(), what)?;
+    match polar_rotation_by_newton(m) {
+        Some(r) => Ok(Rotation3::from_matrix_unchecked(r)),
+        None => nearest_rotation_by_svd(m, what),
+    }
+}
+
+/// [`nearest_rotation`] by the SVD, for every finite `m` (the Newton iteration covers the
+/// well-conditioned ones with a positive determinant).
+fn nearest_rotation_by_svd(m: &Matrix3<f64>, what: &str) -> Result<Rotation3<f64>> {
     let svd = m.svd(true, true);
     let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
         return Err(HandEyeError::Degenerate {
@@ -32,6 +41,64 @@ pub fn nearest_rotation(m: &Matrix3<f64>, what: &str) -> Result<Rotation3<f64>> 
     let d = (u * v_t).determinant().signum();
     let r = u * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * v_t;
     Ok(Rotation3::from_matrix_unchecked(r))
+}
+
+/// The eigenvalues of a symmetric 3x3 matrix, ascending: by the trigonometric closed form of
+/// the characteristic cubic (Smith 1961) where they are well apart, else by nalgebra's QR
+/// iteration. The closed form's error grows like `1 / sqrt(1 - r^2)` as two eigenvalues meet
+/// (`r = det((m - q I) / p) / 2` reaching +-1); within `|r| < 1 - 1e-3` it stays within about
+/// 30 rounding units of `p`, the eigenvalues' spread, as the QR iteration's does.
+pub fn symmetric3_eigenvalues(m: &Matrix3<f64>) -> Vector3<f64> {
+    let q = m.trace() / 3.0;
+    let off = m[(0, 1)].powi(2) + m[(0, 2)].powi(2) + m[(1, 2)].powi(2);
+    let centred = m - Matrix3::from_diagonal_element(q);
+    let p = ((centred.diagonal().norm_squared() + 2.0 * off) / 6.0).sqrt();
+    if p > 0.0 {
+        let r = (centred / p).determinant() / 2.0;
+        if r.abs() < 1.0 - 1e-3 {
+            let phi = r.acos() / 3.0;
+            let largest = q + 2.0 * p * phi.cos();
+            let smallest = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+            return Vector3::new(smallest, 3.0 * q - largest - smallest, largest);
+        }
+    }
+    let mut values = m.symmetric_eigenvalues();
+    values.as_mut_slice().sort_by(f64::total_cmp);
+    values
+}
+
+/// The orthogonal polar factor `U V^T` of `m` (its nearest rotation when `det m > 0`) by
+/// Newton's iteration `X <- (g X + (g X)^-T) / 2`, which converges quadratically, with Higham's
+/// scaling `g = (det X)^(-1/3)` while `det X` is more than 1 % from 1; `None` where `m` is not
+/// well conditioned for it (`det m <= 1e-6 |m|_F^3`, so that its rank is certainly 3) or it has
+/// not settled within 16 steps, leaving the SVD to decide.
+fn polar_rotation_by_newton(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    if !(m.determinant() > 1e-6 * m.norm().powi(3)) {
+        return None;
+    }
+    let mut x = *m;
+    for _ in 0..16 {
+        let (c0, c1, c2) = (x.column(0), x.column(1), x.column(2));
+        // X^-T is the cofactor matrix over the determinant.
+        let cofactors = Matrix3::from_columns(&[c1.cross(&c2), c2.cross(&c0), c0.cross(&c1)]);
+        let det = c0.dot(&cofactors.column(0));
+        if !(det > 0.0) {
+            return None;
+        }
+        let g = if (det - 1.0).abs() > 1e-2 {
+            det.cbrt().recip()
+        } else {
+            1.0
+        };
+        let next = (x * g + cofactors / (g * det)) * 0.5;
+        // Quadratic convergence: the error of `next` is about half the square of this step.
+        let step = (next - x).amax();
+        x = next;
+        if step < 1e-10 {
+            return Some(x);
+        }
+    }
+    None
 }
 
 /// Rotation `R` minimising `sum |dst_i - R src_i|^2` over paired direction vectors (the Kabsch
@@ -124,11 +191,19 @@ pub fn ensure_finite_matrix(values: &[f64], what: &str) -> Result<()> {
     }
 }
 
-/// Checks that a pose is finite and that its quaternion has unit norm (within 1e-9).
-pub fn validate_pose(pose: &Pose, what: &str) -> Result<()> {
+/// Checks that a pose is finite and that its quaternion has unit norm (within 1e-9). `what`
+/// names the pose in the error; it is formatted only when the check fails.
+pub fn validate_pose(pose: &Pose, what: &dyn std::fmt::Display) -> Result<()> {
     let q = pose.rotation.quaternion();
-    ensure_finite_matrix(&[q.w, q.i, q.j, q.k], what)?;
-    ensure_finite_matrix(pose.translation.vector.as_slice(), what)?;
+    let t = &pose.translation.vector;
+    if ![q.w, q.i, q.j, q.k, t.x, t.y, t.z]
+        .iter()
+        .all(|v| v.is_finite())
+    {
+        return Err(HandEyeError::NonFinite {
+            what: what.to_string(),
+        });
+    }
     let norm = q.norm();
     if (norm - 1.0).abs() > 1e-9 {
         return Err(HandEyeError::NotARotation {
@@ -187,6 +262,64 @@ mod tests {
         let reflection = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -1.0));
         let r = nearest_rotation(&reflection, "m").unwrap();
         assert!(r.matrix().determinant() > 0.0);
+    }
+
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A random matrix with entries uniform in [-1, 1].
+    fn random_matrix(rng: &mut ChaCha8Rng) -> Matrix3<f64> {
+        Matrix3::from_fn(|_, _| rng.random_range(-1.0..1.0))
+    }
+
+    #[test]
+    fn newton_polar_factor_equals_the_svd_answer() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut newton = 0;
+        for k in 0..2000 {
+            // Near-rotations (sums and noisy estimates) and general matrices of either sign.
+            let m = if k % 2 == 0 {
+                let axis = Vector3::new(rng.random(), rng.random(), rng.random());
+                let r = Rotation3::new(axis * 3.0).into_inner();
+                r * 20.0 + random_matrix(&mut rng) * 0.05
+            } else {
+                random_matrix(&mut rng)
+            };
+            let by_svd = nearest_rotation_by_svd(&m, "m").unwrap();
+            if let Some(r) = polar_rotation_by_newton(&m) {
+                newton += 1;
+                assert!((r - by_svd.matrix()).amax() < 1e-13, "{m} {r} {by_svd}");
+            }
+            let r = nearest_rotation(&m, "m").unwrap();
+            assert!((r.matrix() - by_svd.matrix()).amax() < 1e-13, "{m}");
+        }
+        // Every near-rotation and most positive-determinant general matrices take Newton's path.
+        assert!(newton > 1300, "{newton}");
+    }
+
+    #[test]
+    fn closed_form_eigenvalues_match_the_qr_iteration() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for k in 0..3000 {
+            let a = random_matrix(&mut rng);
+            let v = Vector3::new(rng.random(), rng.random(), rng.random());
+            let m = match k % 4 {
+                0 => a + a.transpose(),
+                // Rank one and nearly repeated eigenvalues, where the closed form steps aside.
+                1 => v * v.transpose(),
+                2 => Matrix3::identity() + (a + a.transpose()) * 1e-9,
+                _ => a * a.transpose() * 1e-3 + Matrix3::identity() * 1e3,
+            };
+            let mut expected = m.symmetric_eigenvalues();
+            expected.as_mut_slice().sort_by(f64::total_cmp);
+            let got = symmetric3_eigenvalues(&m);
+            let scale = m.norm();
+            assert!(
+                (got - expected).amax() <= 1e-14 * scale,
+                "{m}: {got} vs {expected}"
+            );
+            assert!(got[0] <= got[1] && got[1] <= got[2], "{got}");
+        }
     }
 
     #[test]

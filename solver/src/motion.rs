@@ -15,7 +15,7 @@
 //! pairs i < j come in OpenCV's order (i outer, j inner). (The eye-in-hand pairing `inv(A_i) A_j`
 //! does not hold here and fails silently; this module never forms it.)
 
-use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use crate::{HandEyeError, Pose, PosePair, Result};
 
@@ -87,11 +87,9 @@ pub fn axxb_translation(motions: &[Motion], rotation: &Rotation3<f64>) -> Result
     let mut normal = Matrix3::zeros();
     let mut rhs = Vector3::zeros();
     for m in motions {
-        let r = m.base.rotation.to_rotation_matrix().into_inner();
         let b = rotation * m.cam.translation.vector - m.base.translation.vector;
-        // (R - I)^T (R - I) = 2 I - R - R^T.
-        normal += Matrix3::identity() * 2.0 - r - r.transpose();
-        rhs += r.tr_mul(&b) - b;
+        normal += rotation_difference_gram(&m.base.rotation);
+        rhs += m.base.rotation.inverse_transform_vector(&b) - b;
     }
     let what = "the stacked (R_A - I) of the translation step";
     solve_spd3(&normal, &rhs, motions.len(), what).map_err(|e| match e {
@@ -112,9 +110,27 @@ pub(crate) fn solve_spd3(
     terms: usize,
     what: &str,
 ) -> Result<Vector3<f64>> {
-    let eig = SymmetricEigen::new(*a);
-    let max = eig.eigenvalues.max();
-    let min = eig.eigenvalues.min();
+    // For a positive semi-definite `a`, lambda_min >= det / lambda_max^2 >= det / trace^2: where
+    // that bound passes both tests the eigenvalues need not be computed.
+    let (trace, det) = (a.trace(), a.determinant());
+    let lower = det / (trace * trace);
+    let clearly_definite = trace > 0.0 && lower > 1e-10 * trace && lower > 1e-12 * terms as f64;
+    if !clearly_definite {
+        rank_check_spd3(a, terms, what)?;
+    }
+    // Conditioned to better than 1e10 here, so Cholesky solves it to rounding.
+    nalgebra::Cholesky::new(*a)
+        .map(|chol| chol.solve(b))
+        .ok_or_else(|| HandEyeError::Degenerate {
+            reason: format!("{what} is not positive definite"),
+        })
+}
+
+/// The eigenvalue test of [`solve_spd3`]: fails unless the smallest eigenvalue of `a` is above
+/// 1e-10 of the largest and above 1e-12 per term.
+fn rank_check_spd3(a: &Matrix3<f64>, terms: usize, what: &str) -> Result<()> {
+    let eigenvalues = crate::geometry::symmetric3_eigenvalues(a);
+    let (min, max) = (eigenvalues[0], eigenvalues[2]);
     if !(max > 0.0) || min <= 1e-10 * max || min <= 1e-12 * terms as f64 {
         return Err(HandEyeError::Degenerate {
             reason: format!(
@@ -124,12 +140,14 @@ pub(crate) fn solve_spd3(
             ),
         });
     }
-    let mut x = Vector3::zeros();
-    for k in 0..3 {
-        let v = eig.eigenvectors.column(k);
-        x += v * (v.dot(b) / eig.eigenvalues[k]);
-    }
-    Ok(x)
+    Ok(())
+}
+
+/// `(R - I)^T (R - I) = 2 I - R - R^T` of the rotation `q`, from its quaternion `(w, v)`:
+/// `4 (|v|^2 I - v v^T)` (no cancellation for small rotations).
+fn rotation_difference_gram(q: &UnitQuaternion<f64>) -> Matrix3<f64> {
+    let v = q.imag();
+    (Matrix3::from_diagonal_element(v.norm_squared()) - v * v.transpose()) * 4.0
 }
 
 /// Given `base_from_cam`, the board mounting that fits every station best: the chordal mean of

@@ -1,8 +1,9 @@
 //! Observability descriptors of a motion set, and the checks the AX=XB / AX=YB methods run
 //! before solving.
 
-use nalgebra::{Matrix3, SymmetricEigen, UnitQuaternion};
+use nalgebra::{Matrix3, UnitQuaternion};
 
+use crate::geometry::symmetric3_eigenvalues;
 use crate::motion::{Motion, PairPolicy, eye_to_hand_motions};
 use crate::{HandEyeError, PosePair, Result};
 
@@ -47,10 +48,12 @@ impl Observability {
         min_rotation_rad: f64,
     ) -> Self {
         let mut motions = 0usize;
-        let mut axes = Matrix3::zeros();
-        let mut stacked = Matrix3::zeros();
+        // Sums of v v^T and |v|^2 of the quaternions' vector parts v = sin(theta/2) k, over the
+        // rotational motions (the weighted axes) and over all of them (for the stacked
+        // (R - I)^T (R - I) = 4 (|v|^2 I - v v^T)).
+        let (mut axes, mut all_axes) = (Matrix3::zeros(), Matrix3::zeros());
+        let (mut weight, mut all_weight) = (0.0, 0.0);
         let mut rotational = 0usize;
-        let mut weight = 0.0;
         // The rotation angle 2 acos|w| falls as |w| grows: track |w| and convert once.
         let (mut max_w, mut min_w) = (0.0f64, 1.0f64);
         let w_threshold = (0.5 * min_rotation_rad).cos();
@@ -60,28 +63,28 @@ impl Observability {
             let w = q.w.abs().min(1.0);
             max_w = max_w.max(w);
             min_w = min_w.min(w);
+            let v = q.imag();
+            let outer = v * v.transpose();
+            let norm_squared = v.norm_squared();
+            all_axes += outer;
+            all_weight += norm_squared;
             if w < w_threshold {
-                // sin(theta/2) k: its outer product is the weighted k k^T.
-                let v = q.imag();
-                axes += v * v.transpose();
-                weight += v.norm_squared();
+                axes += outer;
+                weight += norm_squared;
                 rotational += 1;
             }
-            // (R - I)^T (R - I) = 2 I - R - R^T.
-            let r = rotation.to_rotation_matrix().into_inner();
-            stacked += Matrix3::identity() * 2.0 - r - r.transpose();
         }
+        let stacked = (Matrix3::from_diagonal_element(all_weight) - all_axes) * 4.0;
         let (min_a, max_a) = (2.0 * max_w.acos(), 2.0 * min_w.acos());
         let spread = if rotational >= 2 {
-            let mut l = SymmetricEigen::new(axes / weight).eigenvalues;
-            l.as_mut_slice().sort_by(|a, b| b.total_cmp(a));
+            let l = symmetric3_eigenvalues(&(axes / weight));
             2.0 * l[1].clamp(0.0, 1.0).sqrt().asin()
         } else {
             0.0
         };
-        let eig = SymmetricEigen::new(stacked).eigenvalues;
-        let condition = if eig.max() > 0.0 {
-            (eig.min().max(0.0) / eig.max()).sqrt()
+        let eig = symmetric3_eigenvalues(&stacked);
+        let condition = if eig[2] > 0.0 {
+            (eig[0].max(0.0) / eig[2]).sqrt()
         } else {
             0.0
         };

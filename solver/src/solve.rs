@@ -302,8 +302,8 @@ pub fn calibrate_from_poses(
     options: &SolveOptions,
 ) -> Result<HandEyeSolution> {
     for (i, p) in pairs.iter().enumerate() {
-        validate_pose(&p.base_from_flange, &format!("robot pose {i}"))?;
-        validate_pose(&p.cam_from_target, &format!("board pose {i}"))?;
+        validate_pose(&p.base_from_flange, &format_args!("robot pose {i}"))?;
+        validate_pose(&p.cam_from_target, &format_args!("board pose {i}"))?;
     }
     if !method.uses_poses_only() {
         return Err(HandEyeError::MissingInput {
@@ -322,12 +322,22 @@ pub fn calibrate_from_poses(
     // Shah and Li solve on the absolute poses: their rotation check runs on the N-1 consecutive
     // motions (rotations about one axis are caught by them as by all pairs), so that they stay
     // O(N) where all N(N-1)/2 pairs would cost more than the solve.
-    let policy = match method {
-        Method::Shah | Method::Li | Method::LiRefit => PairPolicy::Consecutive,
-        _ => options.pair_policy,
+    let (motions, observability) = match method {
+        Method::Shah | Method::Li | Method::LiRefit => (
+            Vec::new(),
+            Observability::of_flange_rotations(
+                pairs.windows(2).map(|w| {
+                    w[1].base_from_flange.rotation * w[0].base_from_flange.rotation.inverse()
+                }),
+                min_rotation,
+            ),
+        ),
+        _ => {
+            let motions = eye_to_hand_motions(pairs, options.pair_policy);
+            let observability = Observability::of(&motions, min_rotation);
+            (motions, observability)
+        }
     };
-    let motions = eye_to_hand_motions(pairs, policy);
-    let observability = Observability::of(&motions, min_rotation);
     if let Err(unobservable) = observability.require_rotations(options.min_axis_spread_deg) {
         return Err(match method {
             // Andreff's translation rows determine the rotation from translations alone: hand

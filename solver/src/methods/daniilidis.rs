@@ -2,22 +2,62 @@
 //! translation together from the two-dimensional null space of the stacked 6x8 screw
 //! congruence system. This is OpenCV 5.1's `CALIB_HAND_EYE_DANIILIDIS`, answer for answer.
 
-use nalgebra::{Matrix2, Quaternion, SMatrix, SVector, SymmetricEigen, UnitQuaternion, Vector4};
+use nalgebra::{
+    Matrix2, Matrix3, Matrix4, Quaternion, SMatrix, SVector, SymmetricEigen, UnitQuaternion,
+    Vector3, Vector4,
+};
 
 use super::quat_wxyz;
-use crate::geometry::skew;
 use crate::motion::Motion;
 use crate::{HandEyeError, Pose, Result};
 
-/// Dual quaternion (real, dual) of a pose with the real part's w >= 0 (OpenCV flips the whole
-/// dual quaternion when it is negative); the dual part is `0.5 t q` with `t` as a pure
-/// quaternion. Both as (w, x, y, z).
-fn dual_quaternion(pose: &Pose) -> (Vector4<f64>, Vector4<f64>) {
+/// Vector parts of the dual quaternion (real, dual) of a pose, the real part's w >= 0 (OpenCV
+/// flips the whole dual quaternion when it is negative): with `real = (w, v)`, the dual part
+/// `0.5 (0, t) real` has the vector part `0.5 (w t + t x v)`.
+fn dual_quaternion_vectors(pose: &Pose) -> (Vector3<f64>, Vector3<f64>) {
     let real = quat_wxyz(&pose.rotation);
+    let (w, v) = (real[0], Vector3::new(real[1], real[2], real[3]));
     let t = pose.translation.vector;
-    let tq = Vector4::new(0.0, t.x, t.y, t.z);
-    let dual = super::horaud_dornaika::q_left(&tq) * real * 0.5;
-    (real, dual)
+    (v, (t * w + t.cross(&v)) * 0.5)
+}
+
+/// A sum of `S_p^T S_q` over motions for two 3x4 blocks `S = [d, [s]x]` of the screw rows,
+/// kept as the sums of its pieces: `S_p^T S_q = [[d_p.d_q, (d_p x s_q)^T],
+/// [d_q x s_p, (s_p.s_q) I - s_q s_p^T]]`.
+#[derive(Default)]
+struct BlockGramSum {
+    dd: f64,
+    dp_x_sq: Vector3<f64>,
+    dq_x_sp: Vector3<f64>,
+    ss: f64,
+    sq_sp: Matrix3<f64>,
+}
+
+impl BlockGramSum {
+    /// Adds `S_p^T S_q` of the blocks `(d_p, s_p)` and `(d_q, s_q)`.
+    fn add(
+        &mut self,
+        (dp, sp): (&Vector3<f64>, &Vector3<f64>),
+        (dq, sq): (&Vector3<f64>, &Vector3<f64>),
+    ) {
+        self.dd += dp.dot(dq);
+        self.dp_x_sq += dp.cross(sq);
+        self.dq_x_sp += dq.cross(sp);
+        self.ss += sp.dot(sq);
+        self.sq_sp += sq * sp.transpose();
+    }
+
+    /// The summed 4x4 matrix.
+    fn matrix(&self) -> Matrix4<f64> {
+        let mut g = Matrix4::zeros();
+        g[(0, 0)] = self.dd;
+        g.fixed_view_mut::<1, 3>(0, 1)
+            .copy_from(&self.dp_x_sq.transpose());
+        g.fixed_view_mut::<3, 1>(1, 0).copy_from(&self.dq_x_sp);
+        g.fixed_view_mut::<3, 3>(1, 1)
+            .copy_from(&(Matrix3::from_diagonal_element(self.ss) - self.sq_sp));
+        g
+    }
 }
 
 /// Solves `A X = X B` for `X = base_from_cam` by Daniilidis' dual-quaternion SVD as OpenCV 5.1
@@ -33,24 +73,30 @@ fn dual_quaternion(pose: &Pose) -> (Vector4<f64>, Vector4<f64>) {
 /// two null vectors are combined under the same constraints by an eigen-decomposition of the
 /// constraint forms instead.
 pub fn daniilidis(motions: &[Motion]) -> Result<Pose> {
-    let mut gram = SMatrix::<f64, 8, 8>::zeros();
+    // Per motion the 6x8 rows are [[S1, 0], [S2, S1]] with S1 = [a - b, [a + b]x] and
+    // S2 = [a' - b', [a' + b']x], so their Gram matrix is
+    // [[S1^T S1 + S2^T S2, S2^T S1], [S1^T S2, S1^T S1]]: three 4x4 sums.
+    let (mut g11, mut g22, mut g21) = (
+        BlockGramSum::default(),
+        BlockGramSum::default(),
+        BlockGramSum::default(),
+    );
     for m in motions {
-        let (a, a_d) = dual_quaternion(&m.base);
-        let (b, b_d) = dual_quaternion(&m.cam);
-        let va = a.fixed_rows::<3>(1).into_owned();
-        let vb = b.fixed_rows::<3>(1).into_owned();
-        let vad = a_d.fixed_rows::<3>(1).into_owned();
-        let vbd = b_d.fixed_rows::<3>(1).into_owned();
-        let mut s = SMatrix::<f64, 6, 8>::zeros();
-        s.fixed_view_mut::<3, 1>(0, 0).copy_from(&(va - vb));
-        s.fixed_view_mut::<3, 3>(0, 1).copy_from(&skew(&(va + vb)));
-        s.fixed_view_mut::<3, 1>(3, 0).copy_from(&(vad - vbd));
-        s.fixed_view_mut::<3, 3>(3, 1)
-            .copy_from(&skew(&(vad + vbd)));
-        s.fixed_view_mut::<3, 1>(3, 4).copy_from(&(va - vb));
-        s.fixed_view_mut::<3, 3>(3, 5).copy_from(&skew(&(va + vb)));
-        gram += s.transpose() * s;
+        let (va, vad) = dual_quaternion_vectors(&m.base);
+        let (vb, vbd) = dual_quaternion_vectors(&m.cam);
+        let s1 = (va - vb, va + vb);
+        let s2 = (vad - vbd, vad + vbd);
+        g11.add((&s1.0, &s1.1), (&s1.0, &s1.1));
+        g22.add((&s2.0, &s2.1), (&s2.0, &s2.1));
+        g21.add((&s2.0, &s2.1), (&s1.0, &s1.1));
     }
+    let (g11, g22, g21) = (g11.matrix(), g22.matrix(), g21.matrix());
+    let mut gram = SMatrix::<f64, 8, 8>::zeros();
+    gram.fixed_view_mut::<4, 4>(0, 0).copy_from(&(g11 + g22));
+    gram.fixed_view_mut::<4, 4>(0, 4).copy_from(&g21);
+    gram.fixed_view_mut::<4, 4>(4, 0)
+        .copy_from(&g21.transpose());
+    gram.fixed_view_mut::<4, 4>(4, 4).copy_from(&g11);
     let eig = SymmetricEigen::new(gram);
     let mut order: [usize; 8] = [0, 1, 2, 3, 4, 5, 6, 7];
     order.sort_by(|&x, &y| eig.eigenvalues[x].total_cmp(&eig.eigenvalues[y]));

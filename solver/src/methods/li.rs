@@ -102,7 +102,6 @@ fn linear_solution(
     rhs.fixed_rows_mut::<3>(18).copy_from(&rhs_tw);
     rhs.fixed_rows_mut::<3>(21).copy_from(&sum_tb);
     let z = super::solve_spd_fast(gram, rhs, "Li linear system")?;
-    let z = SMatrix::<f64, 24, 1>::from_column_slice(z.as_slice());
     let r_w = normalize_rotation(
         &Matrix3::from_row_slice(&z.as_slice()[0..9]),
         "Li R_target_flange",

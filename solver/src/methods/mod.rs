@@ -129,16 +129,17 @@ pub(crate) fn solve_spd_fast<const N: usize>(
     a: nalgebra::SMatrix<f64, N, N>,
     b: nalgebra::SVector<f64, N>,
     what: &str,
-) -> Result<DVector<f64>> {
+) -> Result<nalgebra::SVector<f64, N>> {
     if let Some(chol) = nalgebra::Cholesky::new(a) {
         let diag = chol.l_dirty().diagonal();
         if diag.min().powi(2) > 1e-12 * diag.max().powi(2) {
-            return Ok(DVector::from_column_slice(chol.solve(&b).as_slice()));
+            return Ok(chol.solve(&b));
         }
     }
-    solve_checked(
+    let x = solve_checked(
         DMatrix::from_column_slice(N, N, a.as_slice()),
         DVector::from_column_slice(b.as_slice()),
         what,
-    )
+    )?;
+    Ok(nalgebra::SVector::from_column_slice(x.as_slice()))
 }

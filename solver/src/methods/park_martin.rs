@@ -9,6 +9,25 @@ use crate::geometry::nearest_rotation;
 use crate::motion::{Motion, axxb_translation};
 use crate::{HandEyeError, Pose, Result};
 
+/// The rotation vector `theta k` (theta in [0, pi]) of a unit quaternion `(w, v)`:
+/// `2 atan2(|v|, w) v / |v|` with w >= 0, or `2 v / w` (its limit, exact to rounding) where
+/// `|v| <= 1e-8`. Half the cost of nalgebra's `scaled_axis`, which normalises the axis and takes
+/// `acos`.
+fn rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let (w, v) = if q.w < 0.0 {
+        (-q.w, -q.imag())
+    } else {
+        (q.w, q.imag())
+    };
+    let s = v.norm();
+    let scale = if s > 1e-8 {
+        2.0 * s.atan2(w) / s
+    } else {
+        2.0 / w
+    };
+    v * scale
+}
+
 /// Solves `A X = X B` for `X = base_from_cam` by Park-Martin as OpenCV 5.1 does. `alpha =
 /// log R_A` and `beta = log R_B` are the rotation vectors of each motion, `M = sum beta alpha^T`;
 /// the translation follows from `(R_A - I) t_X = R_X t_B - t_A` by linear least squares. Fails
@@ -16,8 +35,8 @@ use crate::{HandEyeError, Pose, Result};
 pub fn park_martin(motions: &[Motion]) -> Result<Pose> {
     let mut m = Matrix3::zeros();
     for mo in motions {
-        let alpha: Vector3<f64> = mo.base.rotation.scaled_axis();
-        let beta: Vector3<f64> = mo.cam.rotation.scaled_axis();
+        let alpha = rotation_vector(&mo.base.rotation);
+        let beta = rotation_vector(&mo.cam.rotation);
         m += beta * alpha.transpose();
     }
     // Park's closed form (M^T M)^(-1/2) M^T (OpenCV's formula) is the orthogonal polar factor of

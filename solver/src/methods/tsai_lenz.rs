@@ -8,10 +8,16 @@ use crate::geometry::skew;
 use crate::motion::{Motion, axxb_translation, solve_spd3};
 use crate::{HandEyeError, Pose, Result};
 
-/// OpenCV keeps a motion only when both modified Rodrigues vectors have a length in this range
+/// OpenCV keeps a motion only when both modified Rodrigues vectors have a length in [0.3, 1.7]
 /// (`2 sin(theta/2)`: rotations between 17.3 and 116.4 degrees): smaller rotations carry a noisy
-/// axis, larger ones approach the half turn where the vector's sign flips.
-const INFORMATIVE_LENGTH: std::ops::RangeInclusive<f64> = 0.3..=1.7;
+/// axis, larger ones approach the half turn where the vector's sign flips. As squared lengths of
+/// the quaternion's vector part `sin(theta/2) k`: [0.15^2, 0.85^2].
+const INFORMATIVE_HALF_LENGTH_SQUARED: std::ops::RangeInclusive<f64> = 0.0225..=0.7225;
+
+/// Whether a rotation's modified Rodrigues vector has a length OpenCV's Tsai keeps.
+fn informative(q: &UnitQuaternion<f64>) -> bool {
+    INFORMATIVE_HALF_LENGTH_SQUARED.contains(&q.imag().norm_squared())
+}
 
 /// The modified Rodrigues vector `2 sin(theta/2) k` of a rotation (angle in [0, pi]).
 fn modified_rodrigues(q: &UnitQuaternion<f64>) -> Vector3<f64> {
@@ -37,10 +43,7 @@ fn modified_rodrigues(q: &UnitQuaternion<f64>) -> Vector3<f64> {
 pub fn tsai_lenz(motions: &[Motion], min_rotation_rad: f64) -> Result<Pose> {
     let informative: Vec<Motion> = motions
         .iter()
-        .filter(|m| {
-            INFORMATIVE_LENGTH.contains(&modified_rodrigues(&m.base.rotation).norm())
-                && INFORMATIVE_LENGTH.contains(&modified_rodrigues(&m.cam.rotation).norm())
-        })
+        .filter(|m| informative(&m.base.rotation) && informative(&m.cam.rotation))
         .copied()
         .collect();
     let min_length = 2.0 * (0.5 * min_rotation_rad).sin();
@@ -119,9 +122,10 @@ fn gibbs_vector(motions: &[Motion], q: Option<&UnitQuaternion<f64>>) -> Result<V
             None => m.cam.rotation,
         };
         let pb = modified_rodrigues(&cam);
-        let s = skew(&(pa + pb));
-        normal += s.transpose() * s;
-        rhs += s.transpose() * (pb - pa);
+        // With s = pa + pb: [s]x^T [s]x = |s|^2 I - s s^T and [s]x^T (pb - pa) = (pb - pa) x s.
+        let sum = pa + pb;
+        normal += Matrix3::from_diagonal_element(sum.norm_squared()) - sum * sum.transpose();
+        rhs += (pb - pa).cross(&sum);
     }
     solve_spd3(&normal, &rhs, motions.len(), "Tsai-Lenz rotation system")
 }
