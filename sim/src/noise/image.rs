@@ -301,13 +301,16 @@ pub struct SensorScratch {
     row: Vec<f32>,
 }
 
+/// Samples the vertical blur pass keeps in registers at once (two AVX2 vectors).
+const LANES: usize = 16;
+
 /// Blurs `image` (`w` x `h`) by `kernel` into `out`, clamped at the borders: the Gaussian as a
-/// horizontal pass over each row and a vertical pass that accumulates whole rows, so both run
-/// along memory.
+/// horizontal pass over each row and a vertical pass down the rows, `LANES` samples at a time,
+/// so both run along memory.
 #[inline(always)]
 fn blur_into(image: &[f32], w: usize, h: usize, kernel: &Kernel, scratch: &mut SensorScratch) {
     let out = &mut scratch.blurred;
-    out.clear();
+    // Every sample is written below, so a reused buffer is not cleared first.
     out.resize(w * h, 0.0);
     match kernel {
         Kernel::Separable(taps) => {
@@ -319,12 +322,28 @@ fn blur_into(image: &[f32], w: usize, h: usize, kernel: &Kernel, scratch: &mut S
                 convolve_row(src, taps, dst);
             }
             for (y, dst) in out.chunks_exact_mut(w).enumerate() {
-                for (i, k) in taps.iter().enumerate() {
+                let row = |i: usize| {
                     let yy = (y + i).saturating_sub(r).min(h - 1);
-                    let src = &horizontal[yy * w..(yy + 1) * w];
-                    for (d, s) in dst.iter_mut().zip(src) {
-                        *d += k * s;
+                    &horizontal[yy * w..(yy + 1) * w]
+                };
+                // LANES samples at a time with every tap accumulated in registers (one store per
+                // sample, not one per tap), the taps in order as a tap-by-tap pass adds them.
+                let whole = w - w % LANES;
+                for x in (0..whole).step_by(LANES) {
+                    let mut acc = [0.0f32; LANES];
+                    for (i, k) in taps.iter().enumerate() {
+                        let src = &row(i)[x..x + LANES];
+                        for (a, s) in acc.iter_mut().zip(src) {
+                            *a += k * s;
+                        }
                     }
+                    dst[x..x + LANES].copy_from_slice(&acc);
+                }
+                for (x, d) in dst.iter_mut().enumerate().skip(whole) {
+                    *d = taps
+                        .iter()
+                        .enumerate()
+                        .fold(0.0, |acc, (i, k)| acc + k * row(i)[x]);
                 }
             }
         }
@@ -473,16 +492,21 @@ impl ImageNoise {
         let full_well = self.full_well_e.map(|e| e as f32);
         let (cx, cy) = (0.5 * (w as f32 - 1.0), 0.5 * (h as f32 - 1.0));
         let inv_corner_sq = 1.0 / (cx * cx + cy * cy).max(f32::MIN_POSITIVE);
-        samples.clear();
-        samples.reserve(w * h);
         // Row by row in separate passes, each a straight loop the compiler vectorises.
+        // Filled by index, not by `extend`: `extend` is a call of its own that the instruction
+        // set variants do not inline, so it would run unvectorised.
+        samples.resize(w * h, 0);
         let dn = &mut scratch.row;
-        for (y, row) in signal.chunks_exact(w.max(1)).take(h).enumerate() {
-            dn.clear();
-            dn.extend(
-                row.iter()
-                    .map(|&radiance| (0.5 + contrast * (radiance - 0.5)) * exposure),
-            );
+        dn.resize(w, 0.0);
+        for ((y, row), out) in signal
+            .chunks_exact(w.max(1))
+            .take(h)
+            .enumerate()
+            .zip(samples.chunks_exact_mut(w.max(1)))
+        {
+            for (v, &radiance) in dn.iter_mut().zip(row) {
+                *v = (0.5 + contrast * (radiance - 0.5)) * exposure;
+            }
             if vignetting > 0.0 {
                 let dy = y as f32 - cy;
                 for (x, v) in dn.iter_mut().enumerate() {
@@ -518,7 +542,9 @@ impl ImageNoise {
                 }
             }
             // Clamped first, then rounded half up: the same as rounding, then clamping.
-            samples.extend(dn.iter().map(|v| (v.clamp(0.0, full) + 0.5) as u16));
+            for (sample, v) in out.iter_mut().zip(dn.iter()) {
+                *sample = (v.clamp(0.0, full) + 0.5) as u16;
+            }
         }
     }
 
