@@ -149,8 +149,11 @@ impl GrayImage {
         let scale = 1.0 / full_scale;
         self.width = width;
         self.height = height;
-        self.data.clear();
-        self.data.extend(data.iter().map(|&v| v.into() * scale));
+        // Resized, then written by index: a straight loop the compiler vectorises.
+        self.data.resize(data.len(), 0.0);
+        for (out, &v) in self.data.iter_mut().zip(data) {
+            *out = v.into() * scale;
+        }
         Ok(())
     }
 
