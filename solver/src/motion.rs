@@ -15,7 +15,7 @@
 //! pairs i < j come in OpenCV's order (i outer, j inner). (The eye-in-hand pairing `inv(A_i) A_j`
 //! does not hold here and fails silently; this module never forms it.)
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::{HandEyeError, Pose, PosePair, Result};
 
@@ -84,11 +84,12 @@ pub fn eye_to_hand_motions(pairs: &[PosePair], policy: PairPolicy) -> Vec<Motion
 /// Horaud, solved through the normal equations). Fails when the stacked `R_A - I` is rank
 /// deficient (rotations about fewer than two non-parallel axes).
 pub fn axxb_translation(motions: &[Motion], rotation: &Rotation3<f64>) -> Result<Vector3<f64>> {
-    let mut normal = Matrix3::zeros();
     let mut rhs = Vector3::zeros();
+    let mut normal = Matrix3::zeros();
     for m in motions {
         let b = rotation * m.cam.translation.vector - m.base.translation.vector;
-        normal += rotation_difference_gram(&m.base.rotation);
+        let v = m.base.rotation.imag();
+        normal += stacked_rotation_differences(v.norm_squared(), &(v * v.transpose()));
         rhs += m.base.rotation.inverse_transform_vector(&b) - b;
     }
     let what = "the stacked (R_A - I) of the translation step";
@@ -143,11 +144,14 @@ fn rank_check_spd3(a: &Matrix3<f64>, terms: usize, what: &str) -> Result<()> {
     Ok(())
 }
 
-/// `(R - I)^T (R - I) = 2 I - R - R^T` of the rotation `q`, from its quaternion `(w, v)`:
+/// `sum (R_i - I)^T (R_i - I)` over rotations whose unit quaternions `(w_i, v_i)` have
+/// `sum |v_i|^2 = norm_squared` and `sum v_i v_i^T = outer`: each term `2 I - R - R^T` is
 /// `4 (|v|^2 I - v v^T)` (no cancellation for small rotations).
-fn rotation_difference_gram(q: &UnitQuaternion<f64>) -> Matrix3<f64> {
-    let v = q.imag();
-    (Matrix3::from_diagonal_element(v.norm_squared()) - v * v.transpose()) * 4.0
+pub(crate) fn stacked_rotation_differences(
+    norm_squared: f64,
+    outer: &Matrix3<f64>,
+) -> Matrix3<f64> {
+    (Matrix3::from_diagonal_element(norm_squared) - outer) * 4.0
 }
 
 /// Given `base_from_cam`, the board mounting that fits every station best: the chordal mean of

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix3, UnitQuaternion};
 
 use crate::geometry::symmetric3_eigenvalues;
-use crate::motion::{Motion, PairPolicy, eye_to_hand_motions};
+use crate::motion::{Motion, PairPolicy, stacked_rotation_differences};
 use crate::{HandEyeError, PosePair, Result};
 
 /// How well a set of relative motions determines the hand-eye transform.
@@ -31,8 +31,15 @@ pub struct Observability {
 impl Observability {
     /// Describes the motions between the stations of `pairs` that `policy` forms (as the AX=XB
     /// methods see them), counting as rotational those rotating by more than `min_rotation_rad`.
+    /// Only the flange rotations `R_j R_i^-1` are formed (the motions' translations and camera
+    /// sides do not enter), bit for bit as the AX=XB methods' motions carry them.
     pub fn of_pose_pairs(pairs: &[PosePair], policy: PairPolicy, min_rotation_rad: f64) -> Self {
-        Self::of(&eye_to_hand_motions(pairs, policy), min_rotation_rad)
+        Self::of_flange_rotations(
+            policy.pairs(pairs.len()).into_iter().map(|(i, j)| {
+                pairs[j].base_from_flange.rotation * pairs[i].base_from_flange.rotation.inverse()
+            }),
+            min_rotation_rad,
+        )
     }
 
     /// Describes `motions`, counting as rotational those rotating by more than
@@ -50,7 +57,7 @@ impl Observability {
         let mut motions = 0usize;
         // Sums of v v^T and |v|^2 of the quaternions' vector parts v = sin(theta/2) k, over the
         // rotational motions (the weighted axes) and over all of them (for the stacked
-        // (R - I)^T (R - I) = 4 (|v|^2 I - v v^T)).
+        // (R - I)^T (R - I)).
         let (mut axes, mut all_axes) = (Matrix3::zeros(), Matrix3::zeros());
         let (mut weight, mut all_weight) = (0.0, 0.0);
         let mut rotational = 0usize;
@@ -74,7 +81,7 @@ impl Observability {
                 rotational += 1;
             }
         }
-        let stacked = (Matrix3::from_diagonal_element(all_weight) - all_axes) * 4.0;
+        let stacked = stacked_rotation_differences(all_weight, &all_axes);
         let (min_a, max_a) = (2.0 * max_w.acos(), 2.0 * min_w.acos());
         let spread = if rotational >= 2 {
             let l = symmetric3_eigenvalues(&(axes / weight));

@@ -325,12 +325,7 @@ pub fn calibrate_from_poses(
     let (motions, observability) = match method {
         Method::Shah | Method::Li | Method::LiRefit => (
             Vec::new(),
-            Observability::of_flange_rotations(
-                pairs.windows(2).map(|w| {
-                    w[1].base_from_flange.rotation * w[0].base_from_flange.rotation.inverse()
-                }),
-                min_rotation,
-            ),
+            Observability::of_pose_pairs(pairs, PairPolicy::Consecutive, min_rotation),
         ),
         _ => {
             let motions = eye_to_hand_motions(pairs, options.pair_policy);
