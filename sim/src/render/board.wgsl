@@ -95,46 +95,34 @@ fn nearest_dot(q: vec2<f32>) -> vec3<f32> {
 }
 
 
-// Fraction of the pixel footprint {centre + s du + t dv : s, t in [-1/2, 1/2]} inside a dot
+// Fraction of the pixel footprint {centre + s du + t dv : s, t in [-1/2, 1/2]} inside a region
 // whose signed distance is d0 at the centre and changes by a = n.du, b = n.dv per pixel (the
-// edge is straight across one pixel to ~1/(8 R) px). Exact along s, 4 rows in t; the caller
-// passes the steeper direction as s.
-fn row_coverage(dr: f32, a: f32) -> f32 {
-    let s0 = -dr / a;
-    return select(clamp(0.5 - s0, 0.0, 1.0), clamp(s0 + 0.5, 0.0, 1.0), a > 0.0);
+// edge is straight across one pixel to ~1/(8 R) px). Exact along the steeper of the two
+// directions, 4 rows across the other: a row at offset t is covered over
+// clamp(1/2 - (d0 + t b) / |a|, 0, 1) of its length.
+// Written without branches: a CPU adapter such as lavapipe runs every side of a branch for
+// every pixel of a block, so early exits would only add work there.
+fn footprint_coverage(d0: f32, a: f32, b: f32) -> f32 {
+    let steep = max(abs(a), abs(b));
+    let across = select(a, b, abs(a) >= abs(b));
+    let inv = 1.0 / max(steep, 1e-12);
+    let x = 0.5 - d0 * inv;
+    let y = across * inv;
+    let rows = 0.25 * (clamp(x - 0.375 * y, 0.0, 1.0) + clamp(x - 0.125 * y, 0.0, 1.0)
+        + clamp(x + 0.125 * y, 0.0, 1.0) + clamp(x + 0.375 * y, 0.0, 1.0));
+    // A footprint of no extent along the normal is inside or outside as a whole.
+    return select(rows, select(0.0, 1.0, d0 < 0.0), steep < 1e-12);
 }
 
-fn edge_coverage(d0: f32, a: f32, b: f32) -> f32 {
-    if (abs(a) < 1e-12) {
-        return select(0.0, 1.0, d0 < 0.0);
-    }
-    return 0.25 * (row_coverage(d0 - 0.375 * b, a) + row_coverage(d0 - 0.125 * b, a)
-        + row_coverage(d0 + 0.125 * b, a) + row_coverage(d0 + 0.375 * b, a));
-}
-
-// Coverage with the steeper of the two footprint directions integrated exactly; only pixels
-// within `reach` of the edge pay for it (WGSL's select would evaluate both sides).
-fn footprint_coverage(d0: f32, a: f32, b: f32, reach: f32) -> f32 {
-    if (d0 > reach) {
-        return 0.0;
-    }
-    if (d0 < -reach) {
-        return 1.0;
-    }
-    if (abs(a) >= abs(b)) {
-        return edge_coverage(d0, a, b);
-    }
-    return edge_coverage(d0, b, a);
-}
-
-@fragment
-fn board_fs(in: BoardOut) -> @location(0) vec4<f32> {
-    var u = in.position.x - 0.5;
-    var v = in.position.y - 0.5;
+// The board's radiance at a fragment. `distorted` is a constant at each entry point below, so
+// the undistorting Newton iteration is compiled only into the distorted view's shader.
+fn board_radiance(position: vec4<f32>, distorted: bool) -> f32 {
+    var u = position.x - 0.5;
+    var v = position.y - 0.5;
     // Through a distorted lens: the undistorted pixel (Newton from the distorted one) and the
     // derivative of the undistorted pixel by the distorted one (columns).
     var undistorted_by_pixel = mat2x2<f32>(1.0, 0.0, 0.0, 1.0);
-    if (view.lens.z > 0.5) {
+    if (distorted) {
         let f = view.intrinsics.x;
         let c = view.intrinsics.yz;
         let xd = (vec2<f32>(u, v) - c) / f;
@@ -155,31 +143,39 @@ fn board_fs(in: BoardOut) -> @location(0) vec4<f32> {
     let h1 = view.board_from_pixel[1].xyz;
     var du = (h0.xy - centre * h0.z) * inv_w;
     var dv = (h1.xy - centre * h1.z) * inv_w;
-    if (view.lens.z > 0.5) {
+    if (distorted) {
         let j = undistorted_by_pixel;
         let du0 = du;
         du = du0 * j[0].x + dv * j[0].y;
         dv = du0 * j[1].x + dv * j[1].y;
     }
-    let reach = 0.5 * (length(du) + length(dv));
     let nearest = nearest_dot(centre);
-    let d = nearest.x;
-    // Signed distances to the plate's sides and their outward normals.
+    // Signed distances to the plate's sides; their outward normals are +-x and +-y, so the
+    // footprint's rates along them are the components of du and dv.
     let ex = abs(centre.x) - view.plate.x;
     let ey = abs(centre.y) - view.plate.y;
-    let nx = vec2<f32>(sign(centre.x), 0.0);
-    let ny = vec2<f32>(0.0, sign(centre.y));
+    let sx = sign(centre.x);
+    let sy = sign(centre.y);
     // Coverage of the footprint by the dot and by the plate, each in closed form; a dot never
     // comes within a pixel of the plate's border.
-    let dot_cover = footprint_coverage(d, dot(nearest.yz, du), dot(nearest.yz, dv), reach);
+    let dot_cover = footprint_coverage(nearest.x, dot(nearest.yz, du), dot(nearest.yz, dv));
     // The plate is the intersection of two strips: its coverage is the product of theirs
     // (exact away from the corners, close at them).
-    let cover_x = footprint_coverage(ex, dot(nx, du), dot(nx, dv), reach);
-    let cover_y = footprint_coverage(ey, dot(ny, du), dot(ny, dv), reach);
+    let cover_x = footprint_coverage(ex, sx * du.x, sx * dv.x);
+    let cover_y = footprint_coverage(ey, sy * du.y, sy * dv.y);
     let plate_cover = cover_x * cover_y;
     let on_plate = mix(view.board2.y, view.board2.z, dot_cover);
-    let value = mix(view.intrinsics.w, on_plate, plate_cover);
-    return vec4<f32>(value, 0.0, 0.0, 1.0);
+    return mix(view.intrinsics.w, on_plate, plate_cover);
+}
+
+@fragment
+fn board_fs(in: BoardOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(board_radiance(in.position, false), 0.0, 0.0, 1.0);
+}
+
+@fragment
+fn board_distorted_fs(in: BoardOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(board_radiance(in.position, true), 0.0, 0.0, 1.0);
 }
 
 struct LinkOut {

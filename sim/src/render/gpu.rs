@@ -119,7 +119,8 @@ pub struct PendingFrame {
 pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    board_pipeline: wgpu::RenderPipeline,
+    /// The board through a pinhole lens, and through a radially distorted one.
+    board_pipelines: [wgpu::RenderPipeline; 2],
     link_pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     adapter: String,
@@ -231,13 +232,19 @@ impl Renderer {
                 cache: None,
             })
         };
-        let board_pipeline = pipeline(
-            "board",
-            "board_vs",
-            "board_fs",
-            &wgpu::vertex_attr_array![0 => Float32x3],
-            12,
-        );
+        let board_pipelines = [
+            ("board", "board_fs"),
+            ("distorted board", "board_distorted_fs"),
+        ]
+        .map(|(label, fs)| {
+            pipeline(
+                label,
+                "board_vs",
+                fs,
+                &wgpu::vertex_attr_array![0 => Float32x3],
+                12,
+            )
+        });
         let link_pipeline = pipeline(
             "links",
             "link_vs",
@@ -259,7 +266,7 @@ impl Renderer {
         Ok(Self {
             device,
             queue,
-            board_pipeline,
+            board_pipelines,
             link_pipeline,
             layout,
             adapter: format!(
@@ -676,7 +683,7 @@ impl Renderer {
             });
             pass.set_bind_group(0, &bind_group, &[]);
             // The board first: links behind it then fail the depth test early.
-            pass.set_pipeline(&self.board_pipeline);
+            pass.set_pipeline(&self.board_pipelines[usize::from(distorted)]);
             pass.set_vertex_buffer(0, quad_buffer.slice(..));
             pass.draw(0..quad.len() as u32, 0..1);
             if let Some(buffer) = &link_buffer {
