@@ -59,16 +59,23 @@ fn stereo_pair(c: &mut Criterion) {
                 .expect("valid noise");
         })
     });
-    // The scenario runner's loop: the next pair renders while this thread senses the last.
+    // The scenario runner's loop: the next pair renders while this thread senses the last,
+    // straight from its mapped readback buffers.
+    let mut pending = Some(renderer.submit(&scene).expect("submit"));
     group.bench_function("stereo-pair-1280x960-blur-read-noise-pipelined", |b| {
         b.iter(|| {
-            let pending = renderer.submit(&scene).expect("submit");
-            noise
-                .apply_pair_into(&frame, keys, &mut scratch, [&mut left, &mut right])
+            let next = renderer.submit(&scene).expect("submit");
+            let done = pending.replace(next).expect("a frame in flight");
+            let mapped = renderer.wait(done).expect("wait");
+            mapped
+                .sense_into(&noise, keys, &mut scratch, [&mut left, &mut right])
                 .expect("valid noise");
-            renderer.finish(pending, &mut frame).expect("finish");
+            renderer.recycle(mapped);
         })
     });
+    if let Some(last) = pending {
+        renderer.finish(last, &mut frame).expect("finish");
+    }
     let on_device = renderer.sensor_on_device();
     renderer
         .set_sensor_on_device(true)

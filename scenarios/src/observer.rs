@@ -8,7 +8,7 @@ use handeye_sim::noise::image::{BitDepth, Blur, Gray16, ImageNoise, NoiseKey, Se
 use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
-use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene, StereoFrame};
+use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, StereoFrame};
 use handeye_sim::rig::TrueRig;
 use handeye_solver::ObservedPoint;
 use handeye_solver::detect::{
@@ -241,9 +241,8 @@ pub fn render_frame(
 }
 
 /// A worker thread's memory for rendered stations, reused from station to station: the
-/// radiance frame, the sensor's scratch and both images' samples.
+/// sensor's scratch and both images' samples.
 struct Sensor {
-    frame: StereoFrame,
     scratch: SensorScratch,
     left: Vec<u16>,
     right: Vec<u16>,
@@ -253,10 +252,6 @@ struct Sensor {
 
 thread_local! {
     static SENSOR: std::cell::RefCell<Sensor> = std::cell::RefCell::new(Sensor {
-        frame: StereoFrame {
-            left: RadianceImage { width: 0, height: 0, data: Vec::new() },
-            right: RadianceImage { width: 0, height: 0, data: Vec::new() },
-        },
         scratch: SensorScratch::default(),
         left: Vec::new(),
         right: Vec::new(),
@@ -313,7 +308,6 @@ pub fn rendered(
     };
     SENSOR.with_borrow_mut(|sensor| {
         let Sensor {
-            frame,
             scratch,
             left,
             right,
@@ -339,16 +333,21 @@ pub fn rendered(
                 current
                     .ok_or_else(|| RenderError::Device("no frame submitted".into()))
                     .and_then(|p| p)
-                    .and_then(|pending| renderers.with(|r| r.finish(pending, frame)))
-                    .and_then(|()| {
-                        noise
-                            .apply_pair_into(
-                                frame,
-                                keys[station],
-                                scratch,
-                                [&mut *left, &mut *right],
-                            )
-                            .map_err(|e| RenderError::InvalidScene(e.to_string()))
+                    .and_then(|pending| renderers.with(|r| r.wait(pending)))
+                    .and_then(|mapped| {
+                        // Sensed in place, outside the shared renderer's lock.
+                        let sensed = mapped.sense_into(
+                            noise,
+                            keys[station],
+                            scratch,
+                            [&mut *left, &mut *right],
+                        );
+                        renderers
+                            .with(|r| {
+                                r.recycle(mapped);
+                                Ok(())
+                            })
+                            .and(sensed)
                     })
             };
             out.push(sensed.map_err(ObserveError::from).and_then(|()| {

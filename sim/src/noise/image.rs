@@ -10,7 +10,7 @@
 use image::{ImageBuffer, Luma};
 use rand::Rng;
 
-use crate::render::{RadianceImage, StereoFrame};
+use crate::render::{RadianceImage, RadianceRows, StereoFrame};
 
 /// A point spread function.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -304,11 +304,12 @@ pub struct SensorScratch {
 /// Samples the vertical blur pass keeps in registers at once (two AVX2 vectors).
 const LANES: usize = 16;
 
-/// Blurs `image` (`w` x `h`) by `kernel` into `out`, clamped at the borders: the Gaussian as a
-/// horizontal pass over each row and a vertical pass down the rows, `LANES` samples at a time,
-/// so both run along memory.
+/// Blurs `image` by `kernel` into `scratch.blurred` (rows unpadded), clamped at the borders: the
+/// Gaussian as a horizontal pass over each row and a vertical pass down the rows, `LANES`
+/// samples at a time, so both run along memory.
 #[inline(always)]
-fn blur_into(image: &[f32], w: usize, h: usize, kernel: &Kernel, scratch: &mut SensorScratch) {
+fn blur_into(image: RadianceRows<'_>, kernel: &Kernel, scratch: &mut SensorScratch) {
+    let (w, h) = (image.width, image.height);
     let out = &mut scratch.blurred;
     // Every sample is written below, so a reused buffer is not cleared first.
     out.resize(w * h, 0.0);
@@ -318,7 +319,7 @@ fn blur_into(image: &[f32], w: usize, h: usize, kernel: &Kernel, scratch: &mut S
             // Horizontal pass of every row, then rows accumulated with their vertical weights.
             let horizontal = &mut scratch.horizontal;
             horizontal.resize(w * h, 0.0);
-            for (src, dst) in image.chunks_exact(w).zip(horizontal.chunks_exact_mut(w)) {
+            for (src, dst) in image.iter().zip(horizontal.chunks_exact_mut(w)) {
                 convolve_row(src, taps, dst);
             }
             for (y, dst) in out.chunks_exact_mut(w).enumerate() {
@@ -354,10 +355,10 @@ fn blur_into(image: &[f32], w: usize, h: usize, kernel: &Kernel, scratch: &mut S
                 for x in 0..w {
                     let mut s = 0.0;
                     for (ky, row) in k.iter().enumerate() {
-                        let yy = clamp(y as i64 + ky as i64 - r, h);
+                        let source = image.row(clamp(y as i64 + ky as i64 - r, h));
                         for (kx, kv) in row.iter().enumerate() {
                             if *kv != 0.0 {
-                                s += kv * image[yy * w + clamp(x as i64 + kx as i64 - r, w)];
+                                s += kv * source[clamp(x as i64 + kx as i64 - r, w)];
                             }
                         }
                     }
@@ -428,11 +429,32 @@ impl ImageNoise {
     }
 
     /// [`ImageNoise::apply_keyed`] into `samples` (row by row, `width * height` values),
-    /// reusing its allocation and `scratch`'s. On an x86-64 CPU with AVX2 the same code runs
-    /// eight lanes wide (no fused multiply-adds: the results are the same bit for bit).
+    /// reusing its allocation and `scratch`'s.
     pub fn apply_into(
         &self,
         image: &RadianceImage,
+        key: NoiseKey,
+        scratch: &mut SensorScratch,
+        samples: &mut Vec<u16>,
+    ) -> Result<(), NoiseSettingError> {
+        let rows = image.rows().ok_or_else(|| NoiseSettingError {
+            key: "image",
+            reason: format!(
+                "a radiance image of {} x {} values (it holds {})",
+                image.width,
+                image.height,
+                image.data.len()
+            ),
+        })?;
+        self.apply_rows_into(rows, key, scratch, samples)
+    }
+
+    /// [`ImageNoise::apply_into`] on radiance rows that may be padded (a mapped readback
+    /// buffer's, read in place). On an x86-64 CPU with AVX2 the same code runs eight lanes wide
+    /// (no fused multiply-adds: the results are the same bit for bit).
+    pub fn apply_rows_into(
+        &self,
+        image: RadianceRows<'_>,
         key: NoiseKey,
         scratch: &mut SensorScratch,
         samples: &mut Vec<u16>,
@@ -460,7 +482,7 @@ impl ImageNoise {
     #[target_feature(enable = "avx2")]
     unsafe fn sense_avx2(
         &self,
-        image: &RadianceImage,
+        image: RadianceRows<'_>,
         key: NoiseKey,
         scratch: &mut SensorScratch,
         samples: &mut Vec<u16>,
@@ -472,18 +494,23 @@ impl ImageNoise {
     #[inline(always)]
     fn sense(
         &self,
-        image: &RadianceImage,
+        image: RadianceRows<'_>,
         key: NoiseKey,
         scratch: &mut SensorScratch,
         samples: &mut Vec<u16>,
     ) {
-        let (w, h) = (image.width as usize, image.height as usize);
-        let signal: &[f32] = match &self.blur {
+        let (w, h) = (image.width, image.height);
+        let signal = match &self.blur {
             Some(blur) if w > 0 && h > 0 => {
-                blur_into(&image.data, w, h, &Kernel::of(blur), scratch);
-                &scratch.blurred
+                blur_into(image, &Kernel::of(blur), scratch);
+                RadianceRows {
+                    width: w,
+                    height: h,
+                    stride: w,
+                    data: &scratch.blurred,
+                }
             }
-            _ => &image.data,
+            _ => image,
         };
         let full = self.bit_depth.full_scale() as f32;
         let (contrast, exposure) = (self.contrast as f32, self.exposure as f32);
@@ -499,8 +526,7 @@ impl ImageNoise {
         let dn = &mut scratch.row;
         dn.resize(w, 0.0);
         for ((y, row), out) in signal
-            .chunks_exact(w.max(1))
-            .take(h)
+            .iter()
             .enumerate()
             .zip(samples.chunks_exact_mut(w.max(1)))
         {

@@ -9,7 +9,7 @@ use wgpu::util::DeviceExt;
 
 use super::pattern::DotBoard;
 use super::sensor::{SensorBuffers, SensorPipelines};
-use super::{LinkBox, RadianceImage, RenderError, StereoFrame};
+use super::{LinkBox, RadianceImage, RadianceRows, RenderError, StereoFrame};
 use crate::noise::image::{ImageNoise, NoiseKey, SensorScratch};
 
 #[repr(C)]
@@ -98,7 +98,7 @@ struct Targets {
     color: wgpu::Texture,
     depth: wgpu::Texture,
     /// Spare readback buffers, one per view, for frames to come ([`Renderer::submit`] takes a
-    /// pair, [`Renderer::finish`] returns it).
+    /// pair, [`Renderer::recycle`] returns it).
     spare_readback: Vec<[wgpu::Buffer; 2]>,
     /// Bytes per padded row of a readback buffer ([`padded_row_bytes`]).
     bytes_per_row: u32,
@@ -111,7 +111,7 @@ struct Targets {
 pub struct PendingFrame {
     readback: [wgpu::Buffer; 2],
     size: (u32, u32),
-    /// Its submission: what [`Renderer::finish`] waits for, and no later one.
+    /// Its submission: what [`Renderer::wait`] waits for, and no later one.
     submission: wgpu::SubmissionIndex,
 }
 
@@ -378,8 +378,9 @@ impl Renderer {
 
     /// Starts rendering both images of `scene` and returns at once: the device works while the
     /// caller does (on lavapipe, its own threads render while the caller's thread detects the
-    /// previous frame). [`Renderer::finish`] waits for the frame and reads it back; frames
-    /// finish in any order, each with its own readback buffers.
+    /// previous frame). [`Renderer::finish`] waits for the frame and reads it back, or
+    /// [`Renderer::wait`] maps it to be read in place; frames finish in any order, each with
+    /// its own readback buffers.
     pub fn submit(&mut self, scene: &super::Scene<'_>) -> Result<PendingFrame, RenderError> {
         let size = self.prepare(scene)?;
         let readback = self.take_readback()?;
@@ -405,21 +406,41 @@ impl Renderer {
         pending: PendingFrame,
         frame: &mut StereoFrame,
     ) -> Result<(), RenderError> {
+        let mapped = self.wait(pending)?;
+        let read = mapped.read_into(frame);
+        self.recycle(mapped);
+        read
+    }
+
+    /// Waits for `pending` and maps its readback buffers: its radiance is then read in place
+    /// ([`MappedFrame::sense_into`]), with no renderer needed, so a shared renderer's lock need
+    /// not be held meanwhile. [`Renderer::recycle`] takes the buffers back.
+    pub fn wait(&mut self, pending: PendingFrame) -> Result<MappedFrame, RenderError> {
         let PendingFrame {
             readback,
             size,
             submission,
         } = pending;
         self.map_pair(readback.each_ref(), Some(submission))?;
-        let layout = (self.color, padded_row_bytes(size.0), size.0, size.1);
-        read_back(&readback[0], layout, &mut frame.left)?;
-        read_back(&readback[1], layout, &mut frame.right)?;
+        Ok(MappedFrame {
+            readback,
+            size,
+            format: self.color,
+        })
+    }
+
+    /// Unmaps `frame`'s readback buffers and keeps them for frames to come (while the targets
+    /// are still its size).
+    pub fn recycle(&mut self, frame: MappedFrame) {
+        let MappedFrame { readback, size, .. } = frame;
+        for buffer in &readback {
+            buffer.unmap();
+        }
         if let Some(targets) = self.targets.as_mut()
             && (targets.width, targets.height) == size
         {
             targets.spare_readback.push(readback);
         }
-        Ok(())
     }
 
     /// A spare pair of readback buffers for the targets' image size, or a new one.
@@ -459,10 +480,12 @@ impl Renderer {
         let sensor = self.sensor.as_ref().filter(|_| self.sensor_on_device);
         let buffers = self.targets.as_ref().and_then(|t| t.sensor.as_ref());
         let (Some(pipelines), Some(buffers)) = (sensor, buffers) else {
-            let frame = self.render(scene)?;
-            return noise
-                .apply_pair_into(&frame, keys, &mut SensorScratch::default(), [left, right])
-                .map_err(|e| RenderError::InvalidScene(e.to_string()));
+            let pending = self.submit(scene)?;
+            let mapped = self.wait(pending)?;
+            let sensed =
+                mapped.sense_into(noise, keys, &mut SensorScratch::default(), [left, right]);
+            self.recycle(mapped);
+            return sensed;
         };
         let mut encoder = self.device.create_command_encoder(&Default::default());
         let mut resources = Vec::new();
@@ -704,41 +727,111 @@ pub(super) fn padded_row_bytes(width: u32) -> u32 {
     (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
 }
 
-/// Copies a mapped readback buffer into `image` (reusing its allocation), stripping the row
-/// padding, and unmaps the buffer.
-fn read_back(
-    buffer: &wgpu::Buffer,
-    (format, bytes_per_row, width, height): (wgpu::TextureFormat, u32, u32, u32),
-    image: &mut RadianceImage,
-) -> Result<(), RenderError> {
-    let mapped = buffer
-        .slice(..)
-        .get_mapped_range()
-        .map_err(|e| RenderError::Readback(e.to_string()))?;
-    let row_bytes = width as usize * 4;
-    image.width = width;
-    image.height = height;
-    let data = &mut image.data;
-    data.clear();
-    data.reserve(width as usize * height as usize);
-    for row in mapped.chunks(bytes_per_row as usize).take(height as usize) {
-        let row = &row[..row_bytes];
-        if format == wgpu::TextureFormat::Rgba8Unorm {
-            data.extend(row.chunks_exact(4).map(|b| f32::from(b[0]) / 255.0));
-            continue;
+/// A rendered stereo frame in its mapped readback buffers ([`Renderer::wait`]).
+pub struct MappedFrame {
+    readback: [wgpu::Buffer; 2],
+    size: (u32, u32),
+    /// The format the radiance was rendered in.
+    format: wgpu::TextureFormat,
+}
+
+impl MappedFrame {
+    /// Applies the sensor `noise` to both images (`keys`: left, right) into `samples`, reading
+    /// the radiance in place: float rows straight from mapped memory, 8-bit ones through a
+    /// converted copy.
+    pub fn sense_into(
+        &self,
+        noise: &ImageNoise,
+        keys: [NoiseKey; 2],
+        scratch: &mut SensorScratch,
+        samples: [&mut Vec<u16>; 2],
+    ) -> Result<(), RenderError> {
+        let invalid =
+            |e: crate::noise::image::NoiseSettingError| RenderError::InvalidScene(e.to_string());
+        for ((buffer, key), samples) in self.readback.iter().zip(keys).zip(samples) {
+            let mapped = mapped_bytes(buffer)?;
+            if let Some(rows) = self.float_rows(&mapped) {
+                noise
+                    .apply_rows_into(rows, key, scratch, samples)
+                    .map_err(invalid)?;
+            } else {
+                let mut image = RadianceImage {
+                    width: 0,
+                    height: 0,
+                    data: Vec::new(),
+                };
+                self.copy_into(&mapped, &mut image);
+                noise
+                    .apply_into(&image, key, scratch, samples)
+                    .map_err(invalid)?;
+            }
         }
-        // Mapped buffers are aligned, so the row reinterprets in place; copy bytewise otherwise.
-        match bytemuck::try_cast_slice::<u8, f32>(row) {
-            Ok(values) => data.extend_from_slice(values),
-            Err(_) => data.extend(
-                row.chunks_exact(4)
-                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
-            ),
+        Ok(())
+    }
+
+    /// Copies both images' radiance into `frame` (reusing its buffers), without the row
+    /// padding.
+    pub fn read_into(&self, frame: &mut StereoFrame) -> Result<(), RenderError> {
+        self.copy_into(&mapped_bytes(&self.readback[0])?, &mut frame.left);
+        self.copy_into(&mapped_bytes(&self.readback[1])?, &mut frame.right);
+        Ok(())
+    }
+
+    /// The radiance rows of one mapped buffer, in place: `None` for an 8-bit target (or
+    /// memory not aligned for `f32`).
+    fn float_rows<'a>(&self, mapped: &'a [u8]) -> Option<RadianceRows<'a>> {
+        if self.format != wgpu::TextureFormat::R32Float {
+            return None;
+        }
+        let values = bytemuck::try_cast_slice::<u8, f32>(mapped).ok()?;
+        let (width, height) = (self.size.0 as usize, self.size.1 as usize);
+        RadianceRows::new(
+            values,
+            width,
+            height,
+            padded_row_bytes(self.size.0) as usize / 4,
+        )
+    }
+
+    /// Copies one mapped buffer into `image` (reusing its allocation), stripping the row
+    /// padding.
+    fn copy_into(&self, mapped: &[u8], image: &mut RadianceImage) {
+        let (width, height) = self.size;
+        image.width = width;
+        image.height = height;
+        let data = &mut image.data;
+        data.clear();
+        data.reserve(width as usize * height as usize);
+        if let Some(rows) = self.float_rows(mapped) {
+            for row in rows.iter() {
+                data.extend_from_slice(row);
+            }
+            return;
+        }
+        let row_bytes = width as usize * 4;
+        for row in mapped
+            .chunks(padded_row_bytes(width) as usize)
+            .take(height as usize)
+        {
+            let row = &row[..row_bytes];
+            if self.format == wgpu::TextureFormat::Rgba8Unorm {
+                data.extend(row.chunks_exact(4).map(|b| f32::from(b[0]) / 255.0));
+            } else {
+                data.extend(
+                    row.chunks_exact(4)
+                        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+                );
+            }
         }
     }
-    drop(mapped);
-    buffer.unmap();
-    Ok(())
+}
+
+/// The mapped contents of a readback buffer.
+fn mapped_bytes(buffer: &wgpu::Buffer) -> Result<wgpu::BufferView, RenderError> {
+    buffer
+        .slice(..)
+        .get_mapped_range()
+        .map_err(|e| RenderError::Readback(e.to_string()))
 }
 
 /// Cells per side of the board grid in a distorted view (the link faces get half as many).

@@ -12,9 +12,9 @@ mod sensor;
 pub mod truth;
 
 #[cfg(feature = "render")]
-pub use gpu::{PendingFrame, Renderer};
+pub use gpu::{MappedFrame, PendingFrame, Renderer};
 #[cfg(not(feature = "render"))]
-pub use no_gpu::{PendingFrame, Renderer};
+pub use no_gpu::{MappedFrame, PendingFrame, Renderer};
 
 use handeye_solver::Pose;
 use nalgebra::Point3;
@@ -134,6 +134,60 @@ impl RadianceImage {
     /// The value at column `x`, row `y`.
     pub fn at(&self, x: u32, y: u32) -> f32 {
         self.data[(y * self.width + x) as usize]
+    }
+
+    /// The image as rows; `None` where `data` holds fewer than `width * height` values.
+    pub fn rows(&self) -> Option<RadianceRows<'_>> {
+        let width = self.width as usize;
+        RadianceRows::new(&self.data, width, self.height as usize, width)
+    }
+}
+
+/// A borrowed radiance image whose rows may be padded, as a readback buffer's are: row `y` is
+/// `data[y * stride..y * stride + width]`; values linear in [0, 1].
+#[derive(Debug, Clone, Copy)]
+pub struct RadianceRows<'a> {
+    pub(crate) width: usize,
+    pub(crate) height: usize,
+    pub(crate) stride: usize,
+    pub(crate) data: &'a [f32],
+}
+
+impl<'a> RadianceRows<'a> {
+    /// `height` rows of `width` values, each `stride` values after the last, in `data`; `None`
+    /// where the stride is shorter than a row or `data` ends before the last row does.
+    pub fn new(data: &'a [f32], width: usize, height: usize, stride: usize) -> Option<Self> {
+        let needed = match height {
+            0 => 0,
+            h => (h - 1).checked_mul(stride)?.checked_add(width)?,
+        };
+        (stride >= width && data.len() >= needed).then_some(Self {
+            width,
+            height,
+            stride,
+            data,
+        })
+    }
+
+    /// Width, pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height, pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Row `y` (`y < height`).
+    pub fn row(&self, y: usize) -> &'a [f32] {
+        &self.data[y * self.stride..y * self.stride + self.width]
+    }
+
+    /// The rows from the top.
+    pub fn iter(&self) -> impl Iterator<Item = &'a [f32]> + use<'a> {
+        let (data, width, stride) = (self.data, self.width, self.stride);
+        (0..self.height).map(move |y| &data[y * stride..y * stride + width])
     }
 }
 

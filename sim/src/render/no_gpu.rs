@@ -2,10 +2,31 @@
 //! path builds and runs without wgpu and the rendered observer says why it cannot run.
 
 use super::{RenderError, Scene, StereoFrame};
-use crate::noise::image::{ImageNoise, NoiseKey};
+use crate::noise::image::{ImageNoise, NoiseKey, SensorScratch};
 
 /// No frame is ever pending: this build has no wgpu.
 pub enum PendingFrame {}
+
+/// No frame is ever mapped: this build has no wgpu.
+pub enum MappedFrame {}
+
+impl MappedFrame {
+    /// Senses a mapped frame (unreachable: no value of this type exists).
+    pub fn sense_into(
+        &self,
+        _noise: &ImageNoise,
+        _keys: [NoiseKey; 2],
+        _scratch: &mut SensorScratch,
+        _samples: [&mut Vec<u16>; 2],
+    ) -> Result<(), RenderError> {
+        match *self {}
+    }
+
+    /// Copies a mapped frame (unreachable: no value of this type exists).
+    pub fn read_into(&self, _frame: &mut StereoFrame) -> Result<(), RenderError> {
+        match *self {}
+    }
+}
 
 /// No renderer: this build has no wgpu. The type has no values; [`Renderer::new`] is always
 /// [`RenderError::NotBuilt`].
@@ -38,6 +59,16 @@ impl Renderer {
         _pending: PendingFrame,
         _frame: &mut StereoFrame,
     ) -> Result<(), RenderError> {
+        match *self {}
+    }
+
+    /// Maps a pending frame (unreachable: no value of this type exists).
+    pub fn wait(&mut self, _pending: PendingFrame) -> Result<MappedFrame, RenderError> {
+        match *self {}
+    }
+
+    /// Takes a mapped frame's buffers back (unreachable: no value of this type exists).
+    pub fn recycle(&mut self, _frame: MappedFrame) {
         match *self {}
     }
 

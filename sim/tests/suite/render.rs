@@ -300,8 +300,6 @@ fn image_noise_is_keyed_per_pixel() {
     assert!(correlation(&a[256..], &a[..a.len() - 256]).abs() < 0.02);
 }
 
-/// The blur kernels spread a point by their stated width: second moment sigma^2 (Gaussian) and
-/// r^2 / 4 per axis (disk).
 /// The device's sensor passes against the CPU reference, on the same render and keys: every
 /// sample within 1 DN, and at most 1 in 10,000 off by that much (a rounding edge where the
 /// device's `exp` or a fused multiply-add differs in the last bit), for each part of the model
@@ -393,6 +391,96 @@ fn the_device_sensor_matches_the_cpu_reference() {
     }
 }
 
+/// Sensing a frame in its mapped readback buffers, rows padded to 256 bytes (401 px wide),
+/// gives the same samples bit for bit as sensing the copied-out radiance; and padded rows in
+/// memory give what unpadded ones do, for every part of the model.
+#[test]
+fn sensing_in_place_matches_sensing_a_copy() {
+    use handeye_sim::noise::image::{NoiseKey, SensorScratch};
+    use handeye_sim::render::RadianceRows;
+    let rig = TrueRig::exact(small_rig());
+    let pattern = DotBoard::reference();
+    let scene = Scene {
+        rig: &rig,
+        pattern: &pattern,
+        cam_from_target: tilted_board(),
+        cam_from_base: Pose::identity(),
+        links: &[],
+        background: 0.3,
+        link_albedo: 0.5,
+    };
+    let sensors = [
+        ImageNoise {
+            blur: Some(Blur::Gaussian { sigma_px: 0.7 }),
+            read_noise_dn: 6.0,
+            ..ImageNoise::default()
+        },
+        ImageNoise {
+            blur: Some(Blur::Disk { radius_px: 1.5 }),
+            vignetting: 0.3,
+            full_well_e: Some(4000.0),
+            read_noise_dn: 2.0,
+            bit_depth: BitDepth::Sixteen,
+            ..ImageNoise::default()
+        },
+        ImageNoise {
+            read_noise_dn: 3.0,
+            ..ImageNoise::default()
+        },
+    ];
+    let mut renderer = Renderer::new().unwrap();
+    let frame = renderer.render(&scene).unwrap();
+    let mut scratch = SensorScratch::default();
+    let keys = [NoiseKey::new(5, 0), NoiseKey::new(5, 1)];
+    for (k, noise) in sensors.iter().enumerate() {
+        let pending = renderer.submit(&scene).unwrap();
+        let mapped = renderer.wait(pending).unwrap();
+        let (mut left, mut right) = (Vec::new(), Vec::new());
+        mapped
+            .sense_into(noise, keys, &mut scratch, [&mut left, &mut right])
+            .unwrap();
+        renderer.recycle(mapped);
+        let (mut copied_left, mut copied_right) = (Vec::new(), Vec::new());
+        noise
+            .apply_pair_into(
+                &frame,
+                keys,
+                &mut scratch,
+                [&mut copied_left, &mut copied_right],
+            )
+            .unwrap();
+        assert!(left == copied_left && right == copied_right, "sensor {k}");
+        // The left image laid out with 7 unused values after every row.
+        let (w, h) = (frame.left.width as usize, frame.left.height as usize);
+        let mut padded = vec![f32::NAN; h * (w + 7)];
+        for (y, row) in frame.left.data.chunks_exact(w).enumerate() {
+            padded[y * (w + 7)..][..w].copy_from_slice(row);
+        }
+        let rows = RadianceRows::new(&padded, w, h, w + 7).unwrap();
+        let mut from_padded = Vec::new();
+        noise
+            .apply_rows_into(rows, keys[0], &mut scratch, &mut from_padded)
+            .unwrap();
+        assert!(from_padded == copied_left, "sensor {k}, padded rows");
+    }
+    // Rows that do not fit their buffer are refused, not read past its end.
+    let data = vec![0.0f32; 100];
+    assert!(RadianceRows::new(&data, 10, 10, 10).is_some());
+    assert!(RadianceRows::new(&data, 10, 10, 11).is_none());
+    assert!(RadianceRows::new(&data, 12, 2, 10).is_none());
+    let short = handeye_sim::render::RadianceImage {
+        width: 10,
+        height: 11,
+        data: data.clone(),
+    };
+    let error = ImageNoise::default()
+        .apply_into(&short, keys[0], &mut scratch, &mut Vec::new())
+        .unwrap_err();
+    assert!(error.to_string().contains("10 x 11"), "{error}");
+}
+
+/// The blur kernels spread a point by their stated width: second moment sigma^2 (Gaussian) and
+/// r^2 / 4 per axis (disk).
 #[test]
 fn blur_has_its_stated_width() {
     let (w, h) = (41u32, 41u32);
