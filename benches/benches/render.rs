@@ -2,7 +2,7 @@
 //! Renderer speed: one 1280x960 stereo pair of the reference station (board, arm links,
 //! background), rendered on the default adapter and read back into memory; the same pair with
 //! the demo's sensor (0.7 px blur, 6 DN read noise, 8 bit) applied to both images; and the
-//! sensor alone on one image.
+//! sensor alone on one image, the demo's and the rendered studies' (2 DN read noise only).
 
 use std::time::Duration;
 
@@ -88,13 +88,20 @@ fn stereo_pair(c: &mut Criterion) {
         })
     });
     renderer.set_sensor_on_device(on_device).expect("as it was");
-    group.bench_function("sensor-1280x960-blur-read-noise", |b| {
-        b.iter(|| {
-            noise
-                .apply_into(&frame.left, NoiseKey::new(1, 0), &mut scratch, &mut left)
-                .expect("valid noise")
-        })
-    });
+    // The sensor alone on one image: the demo's, and the rendered studies' (read noise only).
+    let read_only = ImageNoise {
+        read_noise_dn: 2.0,
+        ..ImageNoise::default()
+    };
+    for (name, noise) in [("blur-read-noise", noise), ("read-noise", read_only)] {
+        group.bench_function(format!("sensor-1280x960-{name}"), |b| {
+            b.iter(|| {
+                noise
+                    .apply_into(&frame.left, NoiseKey::new(1, 0), &mut scratch, &mut left)
+                    .expect("valid noise")
+            })
+        });
+    }
     group.finish();
 }
 

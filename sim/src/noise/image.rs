@@ -1,11 +1,14 @@
 //! The image sensor: noise applied to a rendered radiance image, in the order light takes:
 //! optical blur, exposure, vignetting and contrast, photon shot noise, read noise, quantisation.
 //!
-//! The random draws are counter based: pixel (x, y) of an image takes its four uniforms from
-//! the `pcg4d` hash (Jarzynski & Olano 2020, "Hash Functions for GPU Rendering") of
-//! `(x, y, key)`, with one [`NoiseKey`] per image. An image's noise therefore depends on its key
-//! alone, never on the order in which pixels, rows or images are computed, nor on the thread
-//! that computes them; and the same arithmetic runs in a shader. Everything is single precision.
+//! The random draws are counter based, from the `pcg4d` hash (Jarzynski & Olano 2020, "Hash
+//! Functions for GPU Rendering") with one [`NoiseKey`] per image. With shot noise, pixel (x, y)
+//! takes four uniforms from the hash of `(x, y, key)`: two for its shot noise, two for its read
+//! noise. Without, pixels (2j, y) and (2j + 1, y) share the hash of `(j, y, key)`, whose last
+//! two words give both their read noise (the cosine and sine branches of Box-Muller, two
+//! independent normals). An image's noise therefore depends on its key alone, never on the
+//! order in which pixels, rows or images are computed, nor on the thread that computes them;
+//! and the same arithmetic runs in a shader. Everything is single precision.
 
 use image::{ImageBuffer, Luma};
 use rand::Rng;
@@ -182,10 +185,25 @@ fn cos_turns(u: f32) -> f32 {
     sign * c
 }
 
+/// `sin(2 pi u)` for `u` in [0, 1]: `cos(2 pi (u + 3/4))`, the argument taken back into [0, 1].
+#[inline(always)]
+fn sin_turns(u: f32) -> f32 {
+    let v = u + 0.75;
+    cos_turns(if v >= 1.0 { v - 1.0 } else { v })
+}
+
 /// A standard normal from two uniform words (Box-Muller, cosine branch).
 #[inline(always)]
 fn gaussian(a: u32, b: u32) -> f32 {
     (-2.0 * ln(unit(a))).sqrt() * cos_turns(unit(b))
+}
+
+/// Two independent standard normals from two uniform words (Box-Muller, both branches); the
+/// first is [`gaussian`]'s.
+#[inline(always)]
+fn gaussian_pair(a: u32, b: u32) -> [f32; 2] {
+    let r = (-2.0 * ln(unit(a))).sqrt();
+    [r * cos_turns(unit(b)), r * sin_turns(unit(b))]
 }
 
 /// Below this mean the shot noise is drawn exactly (Poisson by inversion); from it on, by the
@@ -561,15 +579,26 @@ impl ImageNoise {
                     *v *= full;
                 }
                 if read > 0.0 {
-                    for (x, v) in dn.iter_mut().enumerate() {
-                        let [_, _, c, d] = pcg4d([x as u32, y32, key.0[0], key.0[1]]);
-                        *v += read * gaussian(c, d);
+                    // Two pixels from one hash, both branches of one Box-Muller draw.
+                    let mut pairs = dn.chunks_exact_mut(2);
+                    for (j, pair) in (&mut pairs).enumerate() {
+                        let [_, _, c, d] = pcg4d([j as u32, y32, key.0[0], key.0[1]]);
+                        let [n0, n1] = gaussian_pair(c, d);
+                        pair[0] += read * n0;
+                        pair[1] += read * n1;
+                    }
+                    if let [last] = pairs.into_remainder() {
+                        let [_, _, c, d] = pcg4d([(w / 2) as u32, y32, key.0[0], key.0[1]]);
+                        *last += read * gaussian(c, d);
                     }
                 }
             }
-            // Clamped first, then rounded half up: the same as rounding, then clamping.
+            // Clamped first (NaN to 0), then rounded half up: the same as rounding, then
+            // clamping. The integer is read from the low bits of `floor + 2^23`, exact below
+            // 2^23, where a saturating `as u16` would not vectorise.
             for (sample, v) in out.iter_mut().zip(dn.iter()) {
-                *sample = (v.clamp(0.0, full) + 0.5) as u16;
+                let rounded = (v.max(0.0).min(full) + 0.5).floor();
+                *sample = ((rounded + 8_388_608.0).to_bits() & 0xffff) as u16;
             }
         }
     }
@@ -599,9 +628,9 @@ impl ImageNoise {
 mod tests {
     use super::*;
 
-    /// The loop's own `ln` and `cos` agree with the library's to single precision.
+    /// The loop's own `ln`, `cos` and `sin` agree with the library's to single precision.
     #[test]
-    fn fast_ln_and_cos_match_the_library() {
+    fn fast_ln_cos_and_sin_match_the_library() {
         for k in 1..=100_000u32 {
             let u = k as f32 / 100_001.0;
             assert!(
@@ -613,6 +642,12 @@ mod tests {
                 (cos_turns(u) - c).abs() < 1e-6,
                 "cos {u}: {} {c}",
                 cos_turns(u)
+            );
+            let s = (std::f32::consts::TAU * u).sin();
+            assert!(
+                (sin_turns(u) - s).abs() < 1e-6,
+                "sin {u}: {} {s}",
+                sin_turns(u)
             );
         }
         assert!((ln(unit(0)) - unit(0).ln()).abs() < 1e-5);

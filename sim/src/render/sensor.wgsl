@@ -77,8 +77,23 @@ fn cos_turns(u: f32) -> f32 {
     return sign * c;
 }
 
+// sin(2 pi u) for u in [0, 1]: cos(2 pi (u + 3/4)), the argument taken back into [0, 1].
+fn sin_turns(u: f32) -> f32 {
+    var v = u + 0.75;
+    if (v >= 1.0) {
+        v = v - 1.0;
+    }
+    return cos_turns(v);
+}
+
 fn gaussian(a: u32, b: u32) -> f32 {
     return sqrt(-2.0 * ln_series(unit(a))) * cos_turns(unit(b));
+}
+
+// Two independent normals (both branches of Box-Muller); the first is gaussian's.
+fn gaussian_pair(a: u32, b: u32) -> vec2<f32> {
+    let r = sqrt(-2.0 * ln_series(unit(a)));
+    return vec2<f32>(r * cos_turns(unit(b)), r * sin_turns(unit(b)));
 }
 
 // Poisson electrons of mean lambda: by inversion below 32, the normal approximation above.
@@ -149,49 +164,76 @@ fn signal(x: u32, y: u32) -> f32 {
     return load(i32(x), i32(y));
 }
 
-// Pixel (x, y)'s sample, DN.
-fn sample_dn(x: u32, y: u32) -> u32 {
-    let full = sensor.levels.x;
+// Pixel (x, y)'s exposed signal, DN of full scale, before any noise.
+fn exposed(x: u32, y: u32) -> f32 {
     let contrast = sensor.levels.y;
     let exposure = sensor.levels.z;
     let vignetting = sensor.levels.w;
-    let read = sensor.noise.x;
-    let full_well = sensor.noise.y;
     var v = (0.5 + contrast * (signal(x, y) - 0.5)) * exposure;
     if (vignetting > 0.0) {
         let dx = f32(x) - sensor.noise.z;
         let dy = f32(y) - sensor.noise.w;
         v *= 1.0 - vignetting * (dx * dx + dy * dy) * sensor.extra.x;
     }
-    let u = pcg4d(vec4<u32>(x, y, sensor.key.x, sensor.key.y));
-    if (full_well > 0.0) {
-        let electrons = max(v * full_well, 0.0);
-        var shot = 0.0;
-        if (electrons > 0.0) {
-            shot = poisson(electrons, u.x, u.y) / full_well;
-        }
-        v = shot * full;
-    } else {
-        v *= full;
-    }
-    if (read > 0.0) {
-        v += read * gaussian(u.z, u.w);
-    }
-    // Clamped first, then rounded half up.
-    return u32(clamp(v, 0.0, full) + 0.5);
+    return v;
 }
 
-// Two samples a word (the left one in the low half), row by row.
+// Pixel (x, y) with shot noise and its read noise, both from its own hash, DN.
+fn with_shot_noise(v: f32, x: u32, y: u32) -> f32 {
+    let full = sensor.levels.x;
+    let read = sensor.noise.x;
+    let full_well = sensor.noise.y;
+    let u = pcg4d(vec4<u32>(x, y, sensor.key.x, sensor.key.y));
+    let electrons = max(v * full_well, 0.0);
+    var shot = 0.0;
+    if (electrons > 0.0) {
+        shot = poisson(electrons, u.x, u.y) / full_well;
+    }
+    var out = shot * full;
+    if (read > 0.0) {
+        out += read * gaussian(u.z, u.w);
+    }
+    return out;
+}
+
+// Clamped first, then rounded half up.
+fn quantised(v: f32) -> u32 {
+    return u32(clamp(v, 0.0, sensor.levels.x) + 0.5);
+}
+
+// Two samples a word (the left one in the low half), row by row: pixels 2j and 2j + 1, which
+// without shot noise share the hash of (j, y) for their read noise.
 @compute @workgroup_size(64, 1, 1)
 fn expose(@builtin(global_invocation_id) id: vec3<u32>) {
     let words = sensor.blur.w;
     if (id.x >= words || id.y >= sensor.size.y) {
         return;
     }
+    let full = sensor.levels.x;
+    let read = sensor.noise.x;
     let x = 2u * id.x;
-    var word = sample_dn(x, id.y);
-    if (x + 1u < sensor.size.x) {
-        word |= sample_dn(x + 1u, id.y) << 16u;
+    let pair = x + 1u < sensor.size.x;
+    var v0 = exposed(x, id.y);
+    var v1 = 0.0;
+    if (pair) {
+        v1 = exposed(x + 1u, id.y);
+    }
+    if (sensor.noise.y > 0.0) {
+        v0 = with_shot_noise(v0, x, id.y);
+        v1 = with_shot_noise(v1, x + 1u, id.y);
+    } else {
+        v0 *= full;
+        v1 *= full;
+        if (read > 0.0) {
+            let u = pcg4d(vec4<u32>(id.x, id.y, sensor.key.x, sensor.key.y));
+            let n = gaussian_pair(u.z, u.w);
+            v0 += read * n.x;
+            v1 += read * n.y;
+        }
+    }
+    var word = quantised(v0);
+    if (pair) {
+        word |= quantised(v1) << 16u;
     }
     samples[id.y * words + id.x] = word;
 }

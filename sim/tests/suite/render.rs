@@ -264,40 +264,61 @@ fn noise_models_have_their_stated_statistics() {
 }
 
 /// A pixel's noise is a function of its key and position alone: the same key gives the same
-/// image, a smaller image is the corner of a larger one, and neighbouring pixels and two keys'
-/// images are uncorrelated.
+/// image, a smaller image (of odd width) is the corner of a larger one, and neighbouring pixels
+/// (also the two that share one hash without shot noise) and two keys' images are
+/// uncorrelated; with shot noise and without.
 #[test]
 fn image_noise_is_keyed_per_pixel() {
     use handeye_sim::noise::image::NoiseKey;
-    let noise = ImageNoise {
+    let with_shot_noise = ImageNoise {
         read_noise_dn: 4.0,
         full_well_e: Some(5000.0),
         bit_depth: BitDepth::Sixteen,
         ..Default::default()
     };
-    let key = NoiseKey::new(7, 3);
-    let large = noise.apply_keyed(&flat(0.5, 256, 192), key).unwrap();
-    let small = noise.apply_keyed(&flat(0.5, 100, 50), key).unwrap();
-    assert_eq!(large, noise.apply_keyed(&flat(0.5, 256, 192), key).unwrap());
-    for (x, y, p) in small.enumerate_pixels() {
-        assert_eq!(p, large.get_pixel(x, y), "({x}, {y})");
+    let read_only = ImageNoise {
+        read_noise_dn: 40.0,
+        bit_depth: BitDepth::Sixteen,
+        ..Default::default()
+    };
+    for noise in [with_shot_noise, read_only] {
+        let key = NoiseKey::new(7, 3);
+        let large = noise.apply_keyed(&flat(0.5, 256, 192), key).unwrap();
+        let small = noise.apply_keyed(&flat(0.5, 101, 50), key).unwrap();
+        assert_eq!(large, noise.apply_keyed(&flat(0.5, 256, 192), key).unwrap());
+        for (x, y, p) in small.enumerate_pixels() {
+            assert_eq!(p, large.get_pixel(x, y), "({x}, {y})");
+        }
+        let other = noise
+            .apply_keyed(&flat(0.5, 256, 192), NoiseKey::new(7, 4))
+            .unwrap();
+        let centred = |img: &handeye_sim::noise::image::Gray16| -> Vec<f64> {
+            let (mean, _) = stats(img);
+            img.pixels().map(|p| f64::from(p[0]) - mean).collect()
+        };
+        let (a, b) = (centred(&large), centred(&other));
+        let correlation = |u: &[f64], v: &[f64]| {
+            let dot: f64 = u.iter().zip(v).map(|(x, y)| x * y).sum();
+            dot / (u.iter().map(|x| x * x).sum::<f64>() * v.iter().map(|y| y * y).sum::<f64>())
+                .sqrt()
+        };
+        // 49152 samples: a correlation's standard error is 0.0045 (0.0064 for the 24576
+        // pairs).
+        assert!(correlation(&a, &b).abs() < 0.02, "{}", correlation(&a, &b));
+        assert!(correlation(&a[1..], &a[..a.len() - 1]).abs() < 0.02);
+        assert!(correlation(&a[256..], &a[..a.len() - 256]).abs() < 0.02);
+        let (even, odd): (Vec<f64>, Vec<f64>) =
+            a.chunks_exact(2).map(|pair| (pair[0], pair[1])).unzip();
+        let within_pairs = correlation(&even, &odd);
+        assert!(within_pairs.abs() < 0.03, "within pairs: {within_pairs}");
+        // Both pixels of a pair (both branches of Box-Muller) have the full spread.
+        let spread = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+        let ratio = spread(&odd) / spread(&even);
+        assert!(
+            (ratio - 1.0).abs() < 0.03,
+            "odd / even pixels' spread {ratio}"
+        );
     }
-    let other = noise
-        .apply_keyed(&flat(0.5, 256, 192), NoiseKey::new(7, 4))
-        .unwrap();
-    let centred = |img: &handeye_sim::noise::image::Gray16| -> Vec<f64> {
-        let (mean, _) = stats(img);
-        img.pixels().map(|p| f64::from(p[0]) - mean).collect()
-    };
-    let (a, b) = (centred(&large), centred(&other));
-    let correlation = |u: &[f64], v: &[f64]| {
-        let dot: f64 = u.iter().zip(v).map(|(x, y)| x * y).sum();
-        dot / (u.iter().map(|x| x * x).sum::<f64>() * v.iter().map(|y| y * y).sum::<f64>()).sqrt()
-    };
-    // 49152 samples: a correlation's standard error is 0.0045.
-    assert!(correlation(&a, &b).abs() < 0.02, "{}", correlation(&a, &b));
-    assert!(correlation(&a[1..], &a[..a.len() - 1]).abs() < 0.02);
-    assert!(correlation(&a[256..], &a[..a.len() - 256]).abs() < 0.02);
 }
 
 /// The device's sensor passes against the CPU reference, on the same render and keys: every
