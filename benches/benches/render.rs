@@ -88,12 +88,21 @@ fn stereo_pair(c: &mut Criterion) {
         })
     });
     renderer.set_sensor_on_device(on_device).expect("as it was");
-    // The sensor alone on one image: the demo's, and the rendered studies' (read noise only).
+    // The sensor alone on one image: the demo's, the rendered studies' (read noise only), and
+    // the image-noise study's middle cell (shot noise of a 10000 e- well, read noise).
     let read_only = ImageNoise {
         read_noise_dn: 2.0,
         ..ImageNoise::default()
     };
-    for (name, noise) in [("blur-read-noise", noise), ("read-noise", read_only)] {
+    let shot = ImageNoise {
+        full_well_e: Some(10_000.0),
+        ..read_only
+    };
+    for (name, noise) in [
+        ("blur-read-noise", noise),
+        ("read-noise", read_only),
+        ("shot-read-noise", shot),
+    ] {
         group.bench_function(format!("sensor-1280x960-{name}"), |b| {
             b.iter(|| {
                 noise

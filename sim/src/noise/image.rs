@@ -210,12 +210,16 @@ fn gaussian_pair(a: u32, b: u32) -> [f32; 2] {
 /// normal approximation `N(lambda, lambda)`, whose skewness `lambda^-1/2` is then under 0.18.
 const POISSON_EXACT_BELOW: f32 = 32.0;
 
-/// A Poisson draw of mean `lambda` electrons from the uniform words `a` and `b`.
+/// A Poisson draw of mean `lambda` electrons, at or above [`POISSON_EXACT_BELOW`], from the
+/// uniform words `a` and `b`: the normal approximation.
 #[inline(always)]
-fn poisson(lambda: f32, a: u32, b: u32) -> f32 {
-    if lambda >= POISSON_EXACT_BELOW {
-        return lambda + lambda.sqrt() * gaussian(a, b);
-    }
+fn poisson_approximate(lambda: f32, a: u32, b: u32) -> f32 {
+    lambda + lambda.sqrt() * gaussian(a, b)
+}
+
+/// A Poisson draw of mean `lambda` electrons, below [`POISSON_EXACT_BELOW`], from the uniform
+/// word `a`: exact, by inversion of the distribution function.
+fn poisson_exact(lambda: f32, a: u32) -> f32 {
     let u = unit(a);
     let (mut k, mut p) = (0.0f32, (-lambda).exp());
     let mut cdf = p;
@@ -317,6 +321,8 @@ pub struct SensorScratch {
     blurred: Vec<f32>,
     /// One row of output in DN before quantisation.
     row: Vec<f32>,
+    /// One row's expected electrons (with shot noise).
+    electrons: Vec<f32>,
 }
 
 /// Samples the vertical blur pass keeps in registers at once (two AVX2 vectors).
@@ -543,6 +549,8 @@ impl ImageNoise {
         samples.resize(w * h, 0);
         let dn = &mut scratch.row;
         dn.resize(w, 0.0);
+        let expected = &mut scratch.electrons;
+        expected.resize(w, 0.0);
         for ((y, row), out) in signal
             .iter()
             .enumerate()
@@ -560,18 +568,34 @@ impl ImageNoise {
             }
             let y32 = y as u32;
             if let Some(e) = full_well {
-                // Shot and read noise from one hash per pixel.
-                for (x, v) in dn.iter_mut().enumerate() {
-                    let electrons = (*v * e).max(0.0);
+                // Shot and read noise from one hash per pixel: every pixel by the normal
+                // approximation in one straight loop, then the dim ones again, exactly.
+                let mut any_dim = false;
+                for (electrons, v) in expected.iter_mut().zip(dn.iter()) {
+                    *electrons = (*v * e).max(0.0);
+                    any_dim |= *electrons < POISSON_EXACT_BELOW;
+                }
+                for (x, (v, &electrons)) in dn.iter_mut().zip(expected.iter()).enumerate() {
                     let [a, b, c, d] = pcg4d([x as u32, y32, key.0[0], key.0[1]]);
-                    let shot = if electrons > 0.0 {
-                        poisson(electrons, a, b) / e
-                    } else {
-                        0.0
-                    };
-                    *v = shot * full;
+                    *v = poisson_approximate(electrons, a, b) / e * full;
                     if read > 0.0 {
                         *v += read * gaussian(c, d);
+                    }
+                }
+                if any_dim {
+                    for (x, (v, &electrons)) in dn.iter_mut().zip(expected.iter()).enumerate() {
+                        if electrons < POISSON_EXACT_BELOW {
+                            let [a, _, c, d] = pcg4d([x as u32, y32, key.0[0], key.0[1]]);
+                            let shot = if electrons > 0.0 {
+                                poisson_exact(electrons, a) / e
+                            } else {
+                                0.0
+                            };
+                            *v = shot * full;
+                            if read > 0.0 {
+                                *v += read * gaussian(c, d);
+                            }
+                        }
                     }
                 }
             } else {
