@@ -27,30 +27,34 @@ pub(super) struct Candidate {
 fn tile_thresholds(image: &GrayImage, min_contrast: f32) -> (Vec<f32>, usize) {
     let (w, h) = (image.width, image.height);
     let (tw, th) = (w.div_ceil(TILE), h.div_ceil(TILE));
-    let mut lo = vec![f32::INFINITY; tw * th];
-    let mut hi = vec![f32::NEG_INFINITY; tw * th];
-    let mut sum = vec![0.0f32; tw * th];
-    let mut count = vec![0u32; tw * th];
-    for y in 0..h {
-        let row = &image.data[y * w..(y + 1) * w];
-        let ty = y / TILE;
-        for (tx, chunk) in row.chunks(TILE).enumerate() {
-            let k = ty * tw + tx;
-            let (mut a, mut b, mut s) = (lo[k], hi[k], 0.0f32);
-            // Compare-and-select rather than `f32::min`/`max` (the samples are finite), so
-            // the loop vectorises.
-            for &v in chunk {
-                a = if v < a { v } else { a };
-                b = if v > b { v } else { b };
-                s += v;
+    let (mut lo, mut hi, mut mean) = (Vec::new(), Vec::new(), Vec::new());
+    for ty in 0..th {
+        let rows = ty * TILE..((ty + 1) * TILE).min(h);
+        for tx in 0..tw {
+            let cols = tx * TILE..((tx + 1) * TILE).min(w);
+            // One lane per column, folded down the tile's rows in registers (a loop that
+            // vectorises: no sum runs along a row), then the lanes reduced. Compare-and-select
+            // rather than `f32::min`/`max` (the samples are finite).
+            let (mut a, mut b) = ([f32::INFINITY; TILE], [f32::NEG_INFINITY; TILE]);
+            let mut s = [0.0f32; TILE];
+            for y in rows.clone() {
+                let chunk = &image.data[y * w + cols.start..y * w + cols.end];
+                let mut fold = |i: usize, v: f32| {
+                    a[i] = if v < a[i] { v } else { a[i] };
+                    b[i] = if v > b[i] { v } else { b[i] };
+                    s[i] += v;
+                };
+                // A whole tile's row has a length the compiler knows.
+                match <&[f32; TILE]>::try_from(chunk) {
+                    Ok(whole) => (0..TILE).for_each(|i| fold(i, whole[i])),
+                    Err(_) => chunk.iter().enumerate().for_each(|(i, &v)| fold(i, v)),
+                }
             }
-            lo[k] = a;
-            hi[k] = b;
-            sum[k] += s;
-            count[k] += chunk.len() as u32;
+            lo.push(a.into_iter().fold(f32::INFINITY, f32::min));
+            hi.push(b.into_iter().fold(f32::NEG_INFINITY, f32::max));
+            mean.push(s.into_iter().sum::<f32>() / (rows.len() * cols.len()) as f32);
         }
     }
-    let mean: Vec<f32> = sum.iter().zip(&count).map(|(s, n)| s / *n as f32).collect();
     let dilate = |values: &[f32], pick: fn(f32, f32) -> f32| {
         let rows = dilate_axis(values, (tw, th), (1, tw), pick);
         dilate_axis(&rows, (th, tw), (tw, 1), pick)
