@@ -289,8 +289,8 @@ impl Renderer {
 
     /// Whether [`Renderer::render_samples_into`] runs the sensor on the device rather than on
     /// the CPU: by default on a GPU with compute shaders and float targets, not on a CPU
-    /// adapter (on lavapipe the device's passes take 166 ms a pair with blur and read noise, the
-    /// CPU's 53 ms: `cargo bench -p handeye-benches --bench render`).
+    /// adapter (on lavapipe the device's passes take 108 ms a pair with blur and read noise, the
+    /// CPU's 24 ms: `cargo bench -p handeye-benches --bench render`).
     pub fn sensor_on_device(&self) -> bool {
         self.sensor_on_device
     }
