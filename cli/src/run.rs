@@ -185,6 +185,7 @@ fn write(result: &RunResult, dir: &Path, wall_s: f64, threads: usize) -> Result<
         "threads": threads,
         "trials": result.trials,
         "methods": per_method,
+        "adapter": result.adapter,
     });
     write_file(
         &dir.join("timing.json"),

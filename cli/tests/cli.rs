@@ -146,6 +146,10 @@ fn runs_are_identical_on_any_thread_count_and_thresholds_set_the_exit_code() {
         for name in ["report.md", "errors.svg", "timing.json"] {
             assert!(dir.join(name).exists(), "{name} missing");
         }
+        let timing: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("timing.json")).unwrap())
+                .unwrap();
+        assert!(timing["adapter"].is_null(), "analytic runs render nothing");
         outputs.push(["summary.json", "trials.csv"].map(|n| std::fs::read(dir.join(n)).unwrap()));
     }
     assert!(
@@ -1207,6 +1211,12 @@ fn lost_stations_say_why_in_trials_csv() {
         out.to_str().unwrap(),
     ]);
     assert_exit(&r, 1);
+    let timing = std::fs::read_to_string(out.join("demo/timing.json")).unwrap();
+    let timing: serde_json::Value = serde_json::from_str(&timing).unwrap();
+    assert!(
+        timing["adapter"].as_str().is_some_and(|a| !a.is_empty()),
+        "a rendered run names its adapter: {timing}"
+    );
     let csv = std::fs::read_to_string(out.join("demo/trials.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(

@@ -250,6 +250,10 @@ pub struct RunResult {
     /// Per method in `summaries`' order, a sample of its trials for plots and its median solve
     /// time (the trials themselves went to [`Experiment::run_streaming`]'s callback).
     pub samples: Vec<MethodSample>,
+    /// The graphics adapter that rendered the trials, in words (`None` when nothing was
+    /// rendered): a fact of the machine, like the timings, since another driver rasterises
+    /// slightly different pixels.
+    pub adapter: Option<String>,
 }
 
 impl RunResult {

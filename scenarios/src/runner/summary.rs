@@ -80,6 +80,7 @@ impl Experiment {
             thresholds,
             table1,
             samples: kept.methods.iter().map(MethodValues::sample).collect(),
+            adapter: None,
         }
     }
 }

@@ -694,7 +694,9 @@ impl Experiment {
             }
             start = end;
         }
-        Ok(self.summarise(kept, table1))
+        let mut result = self.summarise(kept, table1);
+        result.adapter = renderers.adapter();
+        Ok(result)
     }
 }
 
