@@ -575,26 +575,25 @@ impl ImageNoise {
                     *electrons = (*v * e).max(0.0);
                     any_dim |= *electrons < POISSON_EXACT_BELOW;
                 }
+                // A pixel's DN from its electrons drawn and the last two words of its hash.
+                let exposed = |electrons: f32, [c, d]: [u32; 2]| {
+                    let shot = electrons / e * full;
+                    if read > 0.0 {
+                        shot + read * gaussian(c, d)
+                    } else {
+                        shot
+                    }
+                };
                 for (x, (v, &electrons)) in dn.iter_mut().zip(expected.iter()).enumerate() {
                     let [a, b, c, d] = pcg4d([x as u32, y32, key.0[0], key.0[1]]);
-                    *v = poisson_approximate(electrons, a, b) / e * full;
-                    if read > 0.0 {
-                        *v += read * gaussian(c, d);
-                    }
+                    *v = exposed(poisson_approximate(electrons, a, b), [c, d]);
                 }
                 if any_dim {
                     for (x, (v, &electrons)) in dn.iter_mut().zip(expected.iter()).enumerate() {
                         if electrons < POISSON_EXACT_BELOW {
                             let [a, _, c, d] = pcg4d([x as u32, y32, key.0[0], key.0[1]]);
-                            let shot = if electrons > 0.0 {
-                                poisson_exact(electrons, a) / e
-                            } else {
-                                0.0
-                            };
-                            *v = shot * full;
-                            if read > 0.0 {
-                                *v += read * gaussian(c, d);
-                            }
+                            // No light draws no electrons: `poisson_exact(0, _)` is 0.
+                            *v = exposed(poisson_exact(electrons, a), [c, d]);
                         }
                     }
                 }

@@ -186,8 +186,8 @@ impl<'a> RadianceRows<'a> {
 
     /// The rows from the top.
     pub fn iter(&self) -> impl Iterator<Item = &'a [f32]> + use<'a> {
-        let (data, width, stride) = (self.data, self.width, self.stride);
-        (0..self.height).map(move |y| &data[y * stride..y * stride + width])
+        let rows = *self;
+        (0..self.height).map(move |y| rows.row(y))
     }
 }
 
