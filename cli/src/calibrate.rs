@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use handeye_scenarios::external::rows;
 use handeye_scenarios::metric::Metric;
+use handeye_solver::pose_rows;
 use handeye_solver::{
     CalibrationData, HandEyeSolution, HandEyeTransforms, Method, PairPolicy, PosePair,
     SolveOptions, calibrate_from_poses,
@@ -125,6 +125,15 @@ fn warnings(pairs: &[PosePair]) -> Vec<String> {
             after_m * 1e3
         ));
     }
+    if d.mistake.is_none() && !d.residual_explained() {
+        out.push(format!(
+            "the data looks inconsistent: median station residual {} as given, more than the \
+             {:.3} mm its own scatter explains (`handeye doctor` checks the data in detail)",
+            d.residual_m
+                .map_or("-".into(), |r| format!("{:.3} mm", r * 1e3)),
+            d.explained_m * 1e3
+        ));
+    }
     if let Some(g) = &d.degeneracy {
         out.push(format!(
             "the motions are degenerate: {} (`handeye doctor` names stations to add)",
@@ -235,14 +244,31 @@ pub fn doctor(source: Source) -> Result<bool> {
     let d = handeye_solver::diagnose::diagnose(&pairs);
     outln!("{}: {} pose pairs", source.files(), counts.pairs);
     outln!(
-        "rotation angles of paired motions differ by {:.4} deg (median); station residual of the \
-         best calibration {}",
+        "paired motions differ by {:.4} deg in rotation angle and {} along their rotation axes \
+         (medians)",
         d.angle_mismatch_deg,
-        d.residual_m
-            .map_or("-".into(), |r| format!("{:.3} mm (median)", r * 1e3))
+        d.pitch_mismatch_m
+            .map_or("- mm".into(), |p| format!("{:.3} mm", p * 1e3))
     );
-    if let Some((mistake, score)) = d.mistake {
-        outln!("MISTAKE: {mistake} (after the fix: {score:.4})");
+    outln!(
+        "station residual of the best calibration: {} (median); the data's own scatter explains \
+         up to {:.3} mm ({} x (0.5 m x the angle difference + the axial difference))",
+        d.residual_m
+            .map_or("-".into(), |r| format!("{:.3} mm", r * 1e3)),
+        d.explained_m * 1e3,
+        handeye_solver::diagnose::EXPLAINED_FACTOR
+    );
+    if let Some((mistake, after_m)) = d.mistake {
+        outln!(
+            "MISTAKE: {mistake} (median station residual after the fix: {:.3} mm)",
+            after_m * 1e3
+        );
+    } else if !d.residual_explained() {
+        outln!(
+            "INCONSISTENT: the station residual is more than the data's scatter explains, and \
+             no single fix (inverted poses, quaternion order, millimetres, a shifted pairing) \
+             explains it: check the frames and conventions of both streams"
+        );
     }
     if let Some(g) = &d.degeneracy {
         outln!(
@@ -420,8 +446,8 @@ fn to_json(
             Ok(s) => json!({
                 "method": o.method.name(),
                 "status": "ok",
-                "base_from_cam": rows(&s.transforms.base_from_cam),
-                "flange_from_target": rows(&s.transforms.flange_from_target),
+                "base_from_cam": pose_rows(&s.transforms.base_from_cam),
+                "flange_from_target": pose_rows(&s.transforms.flange_from_target),
                 "sigma": s.diagnostics.sigma.map(|g| by_metric(|m| m.bound(&g))),
                 "errors": errors(s, truth),
                 "consistency_residual_mm": o.residual_mm,
@@ -503,7 +529,7 @@ fn yaml_opencv(outcomes: &[Outcome]) -> String {
             ("T_base_cam", &s.transforms.base_from_cam),
             ("T_ee_target", &s.transforms.flange_from_target),
         ] {
-            let data: Vec<String> = rows(pose)
+            let data: Vec<String> = pose_rows(pose)
                 .into_iter()
                 .flatten()
                 .map(|v| format!("{v:.17e}"))

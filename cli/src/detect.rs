@@ -3,10 +3,10 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use handeye_scenarios::external::rows;
 use handeye_solver::StereoRig;
 use handeye_solver::detect::io::{read_png, read_rig};
 use handeye_solver::detect::{DetectorOptions, DotGrid, detect_stereo};
+use handeye_solver::pose_rows;
 use serde_json::json;
 
 use crate::console::outln;
@@ -82,8 +82,8 @@ pub fn detect(left: &Path, right: &Path, rig: Option<&Path>, out: &Path) -> Resu
         "left": left.display().to_string(),
         "right": right.display().to_string(),
         "rig": rig,
-        "cam_from_target": rows(&pose),
-        "cam_from_target_kabsch": rows(&found.cam_from_target_kabsch),
+        "cam_from_target": pose_rows(&pose),
+        "cam_from_target_kabsch": pose_rows(&found.cam_from_target_kabsch),
         "reprojection_rms_px": found.reprojection_rms_px,
         "rows_median_px": found.rectification.median_px,
         "rows_max_px": found.rectification.max_px,

@@ -14,6 +14,7 @@ use handeye_scenarios::scenario::Observer;
 mod calibrate;
 mod console;
 mod detect;
+mod init;
 mod offline;
 mod output;
 mod poses;
@@ -24,7 +25,7 @@ mod workers;
 
 /// Test harness and benchmark suite for eye-to-hand calibration with a fixed stereo rig.
 #[derive(Parser)]
-#[command(version, about)]
+#[command(name = "handeye", version, about)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -32,6 +33,25 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Start a project: write DIR/scenario.toml (the reference set-up, park-martin and your
+    /// method) and DIR/my_method.py (a working external method in standard-library Python, to
+    /// replace with yours); `handeye run DIR/scenario.toml` runs them as they are. Existing
+    /// files are kept (exit 2) unless --force.
+    Init {
+        /// The project folder.
+        #[arg(default_value = "handeye-project")]
+        dir: PathBuf,
+        /// Overwrite the two files where they exist.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Print a completion script for SHELL on stdout, e.g. `handeye completions bash >
+    /// ~/.local/share/bash-completion/completions/handeye`, or `handeye completions zsh >
+    /// ~/.zfunc/_handeye`.
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
     /// Run scenario files: print a table, write DIR/<name>/{summary.json, trials.csv,
     /// report.md, timing.json, errors.{svg,png}, positioning.{svg,png} (with test stations),
     /// stereo.png (rendered observer)} and, with --junit, the thresholds as JUnit XML; exit 0
@@ -190,6 +210,10 @@ enum Command {
         /// Also write the thresholds as JUnit XML here.
         #[arg(long)]
         junit: Option<PathBuf>,
+        /// Score a file that lacks some trials' answers (those trials fail); without it a
+        /// missing trial is exit 2.
+        #[arg(long)]
+        partial: bool,
     },
     /// Check pose data for the usual mistakes (inverted robot or camera poses, eye-in-hand data,
     /// quaternion order, millimetres, a shifted pairing, degenerate motions) and say which fix
@@ -328,6 +352,7 @@ enum Depth {
 
 fn main() -> ExitCode {
     let runtime_dir = private_runtime_dir();
+    end_external_methods_with_the_run();
     let code = match dispatch(Cli::parse()) {
         Ok(code) => code,
         Err(e) => {
@@ -339,6 +364,27 @@ fn main() -> ExitCode {
         std::fs::remove_dir_all(dir).ok();
     }
     code
+}
+
+/// External methods run in process groups of their own, so the terminal's Ctrl-C reaches
+/// only handeye: on Ctrl-C (or SIGTERM, SIGHUP) this kills every group and leaves with exit
+/// code 130; a panic kills them too, so the trials still running fail at once instead of
+/// waiting for their time-outs.
+fn end_external_methods_with_the_run() {
+    use handeye_scenarios::external::end_all_processes;
+    let handler = ctrlc::set_handler(|| {
+        end_all_processes();
+        eprintln!("\ninterrupted: every external method's processes were killed");
+        std::process::exit(130);
+    });
+    if let Err(e) = handler {
+        eprintln!("warning: no Ctrl-C handler ({e}); an interrupted run may leave processes");
+    }
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        default_hook(info);
+        end_all_processes();
+    }));
 }
 
 /// Mesa's Vulkan drivers print `error: XDG_RUNTIME_DIR is invalid or not set` whenever the
@@ -366,6 +412,15 @@ fn private_runtime_dir() -> Option<PathBuf> {
 /// a failure (exit code 2).
 fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
+        Command::Init { dir, force } => init::init(&dir, force).map(|()| ExitCode::SUCCESS),
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            let mut command = Cli::command();
+            let mut script = Vec::new();
+            clap_complete::generate(shell, &mut command, "handeye", &mut script);
+            console::outln!("{}", String::from_utf8_lossy(&script).trim_end());
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Run {
             files,
             out,
@@ -410,6 +465,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             out,
             trials,
             junit,
+            partial,
         } => {
             let options = run::RunOptions {
                 files: vec![scenario],
@@ -418,7 +474,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 trials,
                 threads: None,
                 junit,
-                estimates: Some(estimates),
+                estimates: Some(run::Estimates {
+                    file: estimates,
+                    partial,
+                }),
             };
             Ok(match run::run(&options)? {
                 run::Outcome::Passed => ExitCode::SUCCESS,

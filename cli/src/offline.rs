@@ -9,9 +9,10 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::{Context, Result, bail};
 use handeye_scenarios::calibrator::Calibrator;
-use handeye_scenarios::external::{parse_response, request, rows};
+use handeye_scenarios::external::{Response, parse_response, request};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::{ExternalStations, Scenario};
+use handeye_solver::pose_rows;
 use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol};
 use serde_json::Value;
 
@@ -116,8 +117,8 @@ pub fn export(
         let trial_dir = dir.join(format!("trial-{trial:04}"));
         write_streams(&trial_dir, data)?;
         let truth_json = serde_json::json!({
-            "X_matrix": rows(&truth.flange_from_target),
-            "Y_matrix": rows(&truth.base_from_cam),
+            "X_matrix": pose_rows(&truth.flange_from_target),
+            "Y_matrix": pose_rows(&truth.base_from_cam),
         });
         write_file(&trial_dir.join("truth.json"), format!("{truth_json:#}\n"))?;
     }
@@ -167,6 +168,21 @@ fn write_streams(dir: &Path, data: &CalibrationData) -> Result<()> {
     write_file(&dir.join("poses.csv"), merged)
 }
 
+/// Trial numbers as `0, 1, 2, 5` (the first ten, then how many more).
+fn list_trials(trials: &[usize]) -> String {
+    const SHOWN: usize = 10;
+    let mut text = trials
+        .iter()
+        .take(SHOWN)
+        .map(|t| format!("trial {t}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    if trials.len() > SHOWN {
+        let _ = write!(text, " and {} more", trials.len() - SHOWN);
+    }
+    text
+}
+
 /// Reads `handeye score`'s estimates: one response per line with its `trial` and `method`;
 /// per method the answers by trial. Bad lines are errors naming the file and line.
 pub fn read_estimates(file: &Path) -> Result<BTreeMap<String, Answers>> {
@@ -190,7 +206,10 @@ pub fn read_estimates(file: &Path) -> Result<BTreeMap<String, Answers>> {
             .with_context(|| format!("{}: no `method` name", at()))?;
         let answers = out.entry(method.to_string()).or_default();
         if answers
-            .insert(trial as usize, parse_response(line))
+            .insert(
+                trial as usize,
+                parse_response(line).and_then(Response::into_result),
+            )
             .is_some()
         {
             bail!("{}: a second estimate of trial {trial} for {method}", at());
@@ -204,9 +223,22 @@ pub fn read_estimates(file: &Path) -> Result<BTreeMap<String, Answers>> {
 
 /// Puts the estimates of `file` in place of their methods in `experiment`: a method the
 /// scenario declares as `[[external]]` is replaced (its command is not run), any other new name
-/// is added; a built-in name is an error.
-pub fn replay(experiment: &mut Experiment, file: &Path) -> Result<()> {
+/// is added; a built-in name is an error, and so is a method without an answer for every trial
+/// of the run unless `partial` (then those trials fail).
+pub fn replay(experiment: &mut Experiment, file: &Path, partial: bool) -> Result<()> {
     for (method, answers) in read_estimates(file)? {
+        let missing: Vec<usize> = (0..experiment.trials)
+            .filter(|t| !answers.contains_key(t))
+            .collect();
+        if !missing.is_empty() && !partial {
+            bail!(
+                "{}: {method} has no estimate for {} of the run's {} trials ({}); answer every                  request of `handeye export`, or score with --partial (those trials then fail)",
+                file.display(),
+                missing.len(),
+                experiment.trials,
+                list_trials(&missing)
+            );
+        }
         let replay = Arc::new(Replay {
             answers,
             file: file.to_path_buf(),

@@ -36,11 +36,31 @@ pub struct RunOptions {
     /// JUnit file.
     pub junit: Option<PathBuf>,
     /// Estimates computed offline (`handeye score`) to score in place of their methods.
-    pub estimates: Option<PathBuf>,
+    pub estimates: Option<Estimates>,
 }
 
-/// Loads every file first (so bad input stops the run before any work), then runs each.
+/// `handeye score`'s answers file.
+pub struct Estimates {
+    /// The JSON-lines file.
+    pub file: PathBuf,
+    /// Whether trials without an answer may fail instead of stopping the run.
+    pub partial: bool,
+}
+
+/// Loads every file first (so bad input stops the run before any work), then runs each. With
+/// `--junit`, a run that ends in an error (exit 2) still writes the JUnit file, with the error.
 pub fn run(options: &RunOptions) -> Result<Outcome> {
+    let outcome = run_files(options);
+    if let (Err(e), Some(path)) = (&outcome, &options.junit) {
+        // The run's error is what the user must see, whether or not the file can be written.
+        if let Ok(xml) = handeye_reports::junit::error_report(&format!("{e:#}")) {
+            let _ = write_file(path, &xml);
+        }
+    }
+    outcome
+}
+
+fn run_files(options: &RunOptions) -> Result<Outcome> {
     let mut experiments = options
         .files
         .iter()
@@ -52,9 +72,9 @@ pub fn run(options: &RunOptions) -> Result<Outcome> {
             Experiment::new(scenario, options.observer, options.trials)
         })
         .collect::<Result<Vec<_>, _>>()?;
-    if let Some(file) = &options.estimates {
+    if let Some(estimates) = &options.estimates {
         for experiment in &mut experiments {
-            crate::offline::replay(experiment, file)?;
+            crate::offline::replay(experiment, &estimates.file, estimates.partial)?;
         }
     }
     preflight(&mut experiments, options)?;
@@ -236,6 +256,25 @@ fn print_table(result: &RunResult) {
             }
         }
         outln!();
+    }
+    for s in result.summaries.iter().filter(|s| s.failed > 0) {
+        outln!(
+            "{}: {} of {} trials failed: {}",
+            s.method,
+            s.failed,
+            s.solved + s.failed,
+            s.first_failure.as_deref().unwrap_or("-")
+        );
+    }
+    for s in &result.summaries {
+        if let Some(w) = &s.first_warning {
+            eprintln!(
+                "warning: {}: the answer looks wrong in {} of {} trials: {w}",
+                s.method,
+                s.warned,
+                s.solved + s.failed
+            );
+        }
     }
     for t in result.thresholds.iter().filter(|t| !t.passed) {
         match t.value {

@@ -160,9 +160,18 @@ def calibrate(request):
 def main():
     for line in sys.stdin:
         try:
-            response = calibrate(json.loads(line))
-        except (ValueError, KeyError, ZeroDivisionError) as e:
-            response = {"error": str(e)}
+            request = json.loads(line)
+        except ValueError as e:
+            request, response = {}, {"error": f"the request is not JSON: {e}"}
+        else:
+            try:
+                response = calibrate(request)
+            except (ValueError, KeyError, ZeroDivisionError) as e:
+                response = {"error": str(e)}
+        # Naming the trial lets handeye tell this answer from a stray line.
+        if "trial" in request:
+            response["trial"] = request["trial"]
+        # stdout carries answers only, one line each, flushed; anything else goes to stderr.
         sys.stdout.write(json.dumps(response) + "\n")
         sys.stdout.flush()
 

@@ -81,9 +81,17 @@ def main():
         sys.exit(f"usage: opencv.py {{{','.join([*HAND_EYE, *ROBOT_WORLD])}}}")
     for line in sys.stdin:
         try:
-            response = calibrate(method, json.loads(line))
-        except (ValueError, KeyError, cv2.error) as e:
-            response = {"error": str(e)}
+            request = json.loads(line)
+        except ValueError as e:
+            request, response = {}, {"error": f"the request is not JSON: {e}"}
+        else:
+            try:
+                response = calibrate(method, request)
+            except (ValueError, KeyError, cv2.error) as e:
+                response = {"error": str(e)}
+        # Naming the trial lets handeye tell this answer from a stray line.
+        if "trial" in request:
+            response["trial"] = request["trial"]
         sys.stdout.write(json.dumps(response) + "\n")
         sys.stdout.flush()
 

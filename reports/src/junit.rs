@@ -15,8 +15,20 @@ pub fn junit(results: &[RunResult]) -> Result<String, quick_junit::SerializeErro
                 TestCaseStatus::success()
             } else {
                 let mut s = TestCaseStatus::non_success(NonSuccessKind::Failure);
+                let failures = r
+                    .summaries
+                    .iter()
+                    .find(|s| s.method == t.method && s.failed > 0)
+                    .map_or(String::new(), |s| {
+                        format!(
+                            "; {} of {} trials failed, the first: {}",
+                            s.failed,
+                            s.solved + s.failed,
+                            s.first_failure.as_deref().unwrap_or("-")
+                        )
+                    });
                 s.set_message(format!(
-                    "{} {} {} = {} exceeds {}",
+                    "{} {} {} = {} exceeds {}{failures}",
                     t.method,
                     t.metric,
                     t.statistic,
@@ -28,7 +40,46 @@ pub fn junit(results: &[RunResult]) -> Result<String, quick_junit::SerializeErro
             };
             suite.add_test_case(TestCase::new(name, status));
         }
+        let notes: Vec<String> = r
+            .summaries
+            .iter()
+            .flat_map(|s| {
+                let failed = s.first_failure.as_ref().map(|f| {
+                    format!(
+                        "{}: {} of {} trials failed: {f}",
+                        s.method,
+                        s.failed,
+                        s.solved + s.failed
+                    )
+                });
+                let warned = s.first_warning.as_ref().map(|w| {
+                    format!(
+                        "warning: {}: the answer looks wrong in {} of {} trials: {w}",
+                        s.method,
+                        s.warned,
+                        s.solved + s.failed
+                    )
+                });
+                failed.into_iter().chain(warned)
+            })
+            .collect();
+        if !notes.is_empty() {
+            suite.set_system_err(notes.join("\n"));
+        }
         report.add_test_suite(suite);
     }
+    report.to_string()
+}
+
+/// JUnit XML of a run that could not be run (bad input, a broken set-up: exit 2): one test case
+/// `handeye run` in error with `message`, so CI shows why.
+pub fn error_report(message: &str) -> Result<String, quick_junit::SerializeError> {
+    use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
+    let mut status = TestCaseStatus::non_success(NonSuccessKind::Error);
+    status.set_message(message);
+    let mut suite = TestSuite::new("handeye");
+    suite.add_test_case(TestCase::new("handeye run", status));
+    let mut report = Report::new("handeye");
+    report.add_test_suite(suite);
     report.to_string()
 }

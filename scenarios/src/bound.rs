@@ -7,13 +7,11 @@
 //! compared with the implied median (comparing it with the RMS puts an efficient estimator
 //! "below the bound").
 
-use handeye_solver::SolutionSigma;
+use handeye_solver::{Mat12, SolutionSigma};
 use nalgebra::{Matrix3, SymmetricEigen};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-
-use crate::runner::Mat12;
 
 /// Samples of the error norm's distribution; with a fixed seed the median is the same in every
 /// run, to about 0.5 % of the exact one.

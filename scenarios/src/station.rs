@@ -7,7 +7,7 @@ use handeye_sim::render::truth::PointTruth;
 use handeye_solver::StereoRig;
 use serde::Serialize;
 
-use crate::external::Matrix4RowMajor;
+use handeye_solver::Matrix4RowMajor;
 
 /// Why a station cannot be rendered.
 #[derive(Debug, thiserror::Error)]

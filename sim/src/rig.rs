@@ -282,11 +282,21 @@ impl TrueRig {
     }
 
     /// Projects a point of the left camera frame (metres) into both images; `None` when it is
-    /// on or behind either camera's plane. Bit for bit [`StereoRig::project`] for a rectified
-    /// pinhole rig.
+    /// on or behind either camera's plane. The simulator's own projection, not the solver's:
+    /// for a rectified pinhole rig it is written in the same arithmetic as
+    /// [`StereoRig::project`], so the two agree bit for bit, which a test holds.
     pub fn project(&self, p_left: &Point3<f64>) -> Option<StereoPixel> {
         if self.is_rectified_pinhole() {
-            return self.pinhole.project(p_left).ok();
+            if !(p_left.z > 0.0) {
+                return None;
+            }
+            let rig = &self.pinhole;
+            let inv_z = rig.focal_px / p_left.z;
+            let v = p_left.y * inv_z + rig.cy_px;
+            return Some(StereoPixel {
+                left: Point2::new(p_left.x * inv_z + rig.left_cx_px, v),
+                right: Point2::new((p_left.x - rig.baseline_m) * inv_z + rig.right_cx_px, v),
+            });
         }
         let p_right = self.camera_from_left(Camera::Right) * p_left;
         Some(StereoPixel {
@@ -323,12 +333,35 @@ mod tests {
         .unwrap()
     }
 
+    /// The simulator's projection (its own code) against the solver's, on points over the
+    /// view and behind it; and the general path (lenses, the right camera's pose) with no error
+    /// against the rectified one, to rounding.
     #[test]
     fn an_exact_rig_projects_as_its_stereo_rig_bit_for_bit() {
         let told = StereoRig::reference();
         let rig = TrueRig::new(&told, &RigError::default()).unwrap();
-        for p in [Point3::new(0.1, -0.07, 0.8), Point3::new(-0.2, 0.15, 1.3)] {
-            assert_eq!(rig.project(&p), told.project(&p).ok());
+        assert!(rig.is_rectified_pinhole());
+        for i in 0..200 {
+            let t = f64::from(i);
+            let p = Point3::new(
+                0.4 * (0.37 * t).sin(),
+                0.3 * (0.53 * t).cos(),
+                0.3 + 1.5 * (0.5 + 0.5 * (0.71 * t).sin()),
+            );
+            assert_eq!(rig.project(&p), told.project(&p).ok(), "{p}");
+            let general = StereoPixel {
+                left: rig.pixel(Camera::Left, &p).unwrap(),
+                right: rig
+                    .pixel(Camera::Right, &(rig.camera_from_left(Camera::Right) * p))
+                    .unwrap(),
+            };
+            let exact = rig.project(&p).unwrap();
+            assert!((general.left - exact.left).norm() < 1e-9, "{p}");
+            assert!((general.right - exact.right).norm() < 1e-9, "{p}");
+        }
+        for behind in [Point3::new(0.1, 0.0, 0.0), Point3::new(0.1, 0.0, -0.5)] {
+            assert_eq!(rig.project(&behind), None);
+            assert!(told.project(&behind).is_err());
         }
     }
 

@@ -215,6 +215,15 @@ pub fn validate_pose(pose: &Pose, what: &dyn std::fmt::Display) -> Result<()> {
     Ok(())
 }
 
+/// A 4x4 homogeneous matrix, row-major, metres: how every JSON output of handeye writes a pose.
+pub type Matrix4RowMajor = [[f64; 4]; 4];
+
+/// The rows of `pose`'s homogeneous 4x4 matrix (metres); [`pose_from_matrix`] reads them back.
+pub fn pose_rows(pose: &Pose) -> Matrix4RowMajor {
+    let m = pose.to_homogeneous();
+    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
+}
+
 /// Builds a pose from a homogeneous 4x4 matrix (rotation block and translation column, metres),
 /// rejecting non-finite entries, a bottom row other than (0 0 0 1), and a rotation block that is
 /// not orthonormal within `tolerance` or is a reflection.

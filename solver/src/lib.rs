@@ -79,10 +79,10 @@ pub use data::{
     StationObservation, fit_board_pose,
 };
 pub use error::HandEyeError;
-pub use geometry::pose_from_matrix;
+pub use geometry::{Matrix4RowMajor, pose_from_matrix, pose_rows};
 pub use motion::PairPolicy;
 pub use observability::Observability;
-pub use refine::{PoseSigma, RefineOptions, Refined, SolutionSigma, ml_refine};
+pub use refine::{Mat12, PoseSigma, RefineOptions, Refined, SolutionSigma, ml_refine};
 pub use rig::{StereoPixel, StereoPixelCovariance, StereoRig};
 pub use robust::{
     Rejection, RobustOptions, RobustSolution, calibrate_robust, reject_outliers, station_residuals,

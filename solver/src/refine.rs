@@ -23,7 +23,9 @@ use crate::data::{CalibrationData, StationObservation};
 use crate::geometry::skew;
 use crate::{Board, HandEyeError, HandEyeTransforms, Pose, Result, StereoRig};
 
-pub(crate) type Mat12 = SMatrix<f64, 12, 12>;
+/// A 12 x 12 covariance of the calibration's parameters, in [`ml_refine`]'s order: the
+/// rotation (rad) and translation (m) of `base_from_cam`, then those of `flange_from_target`.
+pub type Mat12 = SMatrix<f64, 12, 12>;
 type Vec12 = SVector<f64, 12>;
 
 /// Per-axis 1-sigma noise of a reported flange pose, as a right perturbation in the flange frame.

@@ -34,6 +34,8 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
                 "solved": s.solved,
                 "failed": s.failed,
                 "first_failure": s.first_failure,
+                "warned": s.warned,
+                "first_warning": s.first_warning,
                 "rank_deficient_trials": s.rank_deficient_trials,
                 "rejection": s.rejection.map(|r| json!({
                     "trials": r.trials,
@@ -73,7 +75,7 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
 /// The header line of `trials.csv`.
 pub fn trials_csv_header() -> String {
     format!(
-        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why,planted_stations,rejected_stations,rotation_axis_spread_deg,translation_condition\n",
+        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why,planted_stations,rejected_stations,rotation_axis_spread_deg,translation_condition,warning\n",
         Metric::ALL.map(Metric::name).join(",")
     )
 }
@@ -103,7 +105,7 @@ pub fn trials_csv_rows(t: &TrialResult) -> String {
         };
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{metrics},\"{}\",\"{}\",{},{},{},{}",
+            "{},{},{},{},{},{},{metrics},\"{}\",\"{}\",{},{},{},{},\"{}\"",
             t.trial,
             m.method,
             if m.error.is_some() { "error" } else { "ok" },
@@ -121,6 +123,7 @@ pub fn trials_csv_rows(t: &TrialResult) -> String {
             )),
             m.geometry
                 .map_or(String::new(), |g| format!("{:.6}", g.translation_condition)),
+            m.warning.as_deref().unwrap_or("").replace('"', "'"),
         );
     }
     out
@@ -331,6 +334,15 @@ pub fn markdown(result: &RunResult) -> String {
                 "- `{}` failed {} of {} trials; first: {f}",
                 s.method,
                 s.failed,
+                s.solved + s.failed
+            );
+        }
+        if let Some(w) = &s.first_warning {
+            let _ = writeln!(
+                out,
+                "- **warning**: `{}`'s answer looks wrong in {} of {} trials; first: {w}",
+                s.method,
+                s.warned,
                 s.solved + s.failed
             );
         }

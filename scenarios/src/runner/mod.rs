@@ -12,6 +12,7 @@
 //! types, `positioning` the seed's eq. (12) test, `outliers` the planted gross errors and the
 //! station rejection of the `-robust` methods, `rig_error` the rig as built.
 
+mod observed;
 mod outliers;
 mod positioning;
 mod results;
@@ -49,10 +50,6 @@ use rig_error::RigErrorModel;
 
 /// Half-width of the arm's link boxes, metres.
 const LINK_HALF_WIDTH_M: f64 = 0.04;
-
-/// Joints near which the home pose is looked for (elbow up, wrist towards the rig), radians;
-/// `[robot.arm]` may give its own.
-pub const HOME_HINT_RAD: [f64; 6] = [0.2, -0.3, 0.3, 0.0, 0.8, 0.0];
 
 /// Tries per random test station before the trial gives up on it.
 const TEST_STATION_ATTEMPTS: usize = 50;

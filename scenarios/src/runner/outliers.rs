@@ -11,7 +11,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::scenario::{MethodId, OutliersSection};
 
-use super::trial::Observed;
+use super::observed::Observed;
 
 /// The gross errors of a scenario, in metres and radians.
 #[derive(Debug, Clone, Copy, PartialEq)]

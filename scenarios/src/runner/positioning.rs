@@ -2,7 +2,7 @@
 
 use handeye_solver::{Board, HandEyeTransforms, StereoRig};
 
-use super::trial::Observed;
+use super::observed::Observed;
 use super::*;
 
 /// The seed's positioning test (eq. 12) at each observed test station: the camera's point

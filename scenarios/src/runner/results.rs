@@ -1,9 +1,6 @@
 //! The results of a run: per trial and method, per method over trials, thresholds, Table 1.
 
-use handeye_solver::SolutionSigma;
-
-/// A 12 x 12 covariance of the calibration's parameters (`handeye_solver::ml_refine`'s order).
-pub type Mat12 = nalgebra::SMatrix<f64, 12, 12>;
+use handeye_solver::{Mat12, SolutionSigma};
 use serde::Serialize;
 
 use crate::metric::{Metric, PerMetric};
@@ -76,6 +73,10 @@ pub struct MethodTrial {
     pub metrics: Option<PerMetric<Option<f64>>>,
     /// The method's error, when it failed.
     pub error: Option<String>,
+    /// What looks wrong with its answer, when it solved but an inverted or swapped answer
+    /// fits the stations' data far better (methods from outside handeye only; see
+    /// `handeye_solver::diagnose::suspect_answer`).
+    pub warning: Option<String>,
     /// Whether its equations were rank deficient (the literal `xie-peng`'s eq. 11).
     pub rank_deficient: bool,
     /// Solve time, milliseconds (kept out of the results files).
@@ -177,6 +178,10 @@ pub struct MethodSummary {
     pub failed: usize,
     /// Its first failure's message.
     pub first_failure: Option<String>,
+    /// Trials whose answer carried a warning ([`MethodTrial::warning`]).
+    pub warned: usize,
+    /// The first of those warnings.
+    pub first_warning: Option<String>,
     /// Trials in which it was rank deficient.
     pub rank_deficient_trials: usize,
     /// For a `-robust` method, how its station rejection did.

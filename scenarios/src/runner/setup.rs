@@ -470,8 +470,8 @@ impl Experiment {
         noise: &ImageNoise,
         seed: u64,
     ) -> Result<crate::station::RenderedStation, crate::station::StationError> {
-        use crate::external::rows;
         use crate::station::{RenderedStation, StationError, StationTruth, TRUTH_SCHEMA_VERSION};
+        use handeye_solver::pose_rows;
         noise.validate()?;
         let count = self.station_count();
         let q = *self
@@ -505,10 +505,10 @@ impl Experiment {
                 rig: self.rig,
                 joints_rad: std::array::from_fn(|i| q[i]),
                 schema_version: TRUTH_SCHEMA_VERSION,
-                base_from_cam: rows(&self.truth.base_from_cam),
-                base_from_flange: rows(&base_from_flange),
-                flange_from_target: rows(&self.truth.flange_from_target),
-                cam_from_target: rows(&cam_from_target),
+                base_from_cam: pose_rows(&self.truth.base_from_cam),
+                base_from_flange: pose_rows(&base_from_flange),
+                flange_from_target: pose_rows(&self.truth.flange_from_target),
+                cam_from_target: pose_rows(&cam_from_target),
                 points: board_truth(
                     &self.true_rig,
                     &self.board,

@@ -3,7 +3,7 @@
 
 use crate::metric::{Metric, PerMetric};
 use crate::stats::Summary;
-use handeye_solver::SolutionSigma;
+use handeye_solver::{Mat12, SolutionSigma};
 
 use super::*;
 
@@ -20,6 +20,8 @@ impl Experiment {
                 solved: k.solved,
                 failed: k.failed,
                 first_failure: k.first_failure.clone(),
+                warned: k.warned,
+                first_warning: k.first_warning.clone(),
                 rank_deficient_trials: k.rank_deficient,
                 rejection: m.robust.then_some(k.rejection),
                 metrics: Metric::ALL.map(|metric| Summary::of(&k.values[metric.index()])),
@@ -114,6 +116,10 @@ struct MethodValues {
     failed: usize,
     /// The first failure's message.
     first_failure: Option<String>,
+    /// Trials whose answer carried a warning.
+    warned: usize,
+    /// The first of those warnings.
+    first_warning: Option<String>,
     /// Trials flagged rank deficient.
     rank_deficient: usize,
     /// The station rejection's counts (`-robust` methods).
@@ -190,6 +196,10 @@ impl KeptValues {
                     kept.failed += 1;
                     kept.first_failure.get_or_insert_with(|| error.clone());
                 }
+            }
+            if let Some(warning) = &m.warning {
+                kept.warned += 1;
+                kept.first_warning.get_or_insert_with(|| warning.clone());
             }
             kept.rank_deficient += usize::from(m.rank_deficient);
             if let Some(rejected) = &m.rejected_stations {

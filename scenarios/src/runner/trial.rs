@@ -8,9 +8,10 @@ use handeye_sim::arm::{Arm, Joints};
 use handeye_sim::noise::robot::{JointErrorModel, RobotStation};
 use handeye_sim::physics::settling::settle_station;
 use handeye_sim::render::{LinkBox, arm_links};
+use handeye_solver::diagnose::suspect_answer;
 use handeye_solver::{Board, ObservedPoint, PoseSigma, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, Method, SolveOptions, calibrate};
-use handeye_solver::{Observability, RobotPoseNoise, cramer_rao_bound};
+use handeye_solver::{Mat12, Observability, RobotPoseNoise, cramer_rao_bound};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -22,6 +23,7 @@ use crate::metric::Metric;
 use crate::observer::{self, ObserveError, RendererPool, Seen, View};
 use crate::scenario::{ExternalStations, MethodId, MethodRun, Observer};
 
+use super::observed::Observed;
 use super::outliers;
 use super::positioning::{positioning, table};
 use super::summary::KeptValues;
@@ -121,14 +123,6 @@ fn geometry(data: &CalibrationData) -> Option<SetGeometry> {
             translation_condition: o.translation_condition,
         }
     })
-}
-
-/// A station as commanded, what the robot did, and what the rig saw.
-pub(super) struct Observed {
-    pub(super) robot: RobotStation,
-    /// What the rig saw, or why it saw nothing (the detector's error).
-    pub(super) seen: Result<Seen, String>,
-    pub(super) exact: Vec<ObservedPoint>,
 }
 
 impl Experiment {
@@ -554,8 +548,18 @@ impl Experiment {
             (None, self.solve(run.method, t, &set.data))
         };
         let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
-        let (metrics, error, rank_deficient) = match outcome {
+        let (metrics, error, rank_deficient, warning) = match outcome {
             Ok((est, rank_deficient)) => {
+                // An answer from outside handeye is checked for the usual client mistakes.
+                let warning = match run.method {
+                    MethodId::BuiltIn(_) => None,
+                    MethodId::External(_) | MethodId::Library(_) => set
+                        .data
+                        .pose_pairs()
+                        .ok()
+                        .and_then(|pairs| suspect_answer(&pairs, &est))
+                        .map(|s| s.to_string()),
+                };
                 let e = est.errors_against(tests.truth);
                 let measured =
                     |obs: &[Observed]| positioning(&self.rig, tests.board, &est, obs, false);
@@ -573,14 +577,15 @@ impl Experiment {
                 if t == 0 {
                     tables.push(table(&name, &fixed, &varied));
                 }
-                (Some(metrics), None, rank_deficient)
+                (Some(metrics), None, rank_deficient, warning)
             }
-            Err(error) => (None, Some(error), false),
+            Err(error) => (None, Some(error), false, None),
         };
         MethodTrial {
             method: name,
             metrics,
             error,
+            warning,
             rank_deficient,
             runtime_ms,
             planted_stations: set.planted.clone(),

@@ -66,6 +66,10 @@ impl Observer {
     }
 }
 
+/// Joints near which the home pose is looked for (elbow up, wrist towards the rig), radians;
+/// `[robot.arm]` may give its own (`home_hint_deg`).
+pub const HOME_HINT_RAD: [f64; 6] = [0.2, -0.3, 0.3, 0.0, 0.8, 0.0];
+
 /// The robot and what it gets wrong.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -205,7 +209,7 @@ impl RobotSection {
         self.arm
             .as_ref()
             .and_then(|a| a.home_hint_deg)
-            .map_or(crate::runner::HOME_HINT_RAD, |q| q.map(f64::to_radians))
+            .map_or(HOME_HINT_RAD, |q| q.map(f64::to_radians))
     }
 }
 

@@ -8,6 +8,7 @@ use nalgebra::{Matrix4, Point3};
 use wgpu::util::DeviceExt;
 
 use super::pattern::DotBoard;
+use super::readback::padded_row_bytes;
 use super::sensor::{SensorBuffers, SensorPipelines};
 use super::{LinkBox, RadianceImage, RadianceRows, RenderError, StereoFrame};
 use crate::noise::image::{ImageNoise, NoiseKey, SensorScratch};
@@ -719,12 +720,6 @@ impl Renderer {
         resources.extend(link_buffer);
         Ok(resources)
     }
-}
-
-/// Bytes per row of a `width`-pixel image of 4-byte samples copied out of a texture, padded
-/// to wgpu's 256-byte alignment.
-pub(super) fn padded_row_bytes(width: u32) -> u32 {
-    (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
 }
 
 /// A rendered stereo frame in its mapped readback buffers ([`Renderer::wait`]).

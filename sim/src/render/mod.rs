@@ -8,6 +8,8 @@ mod gpu;
 mod no_gpu;
 pub mod pattern;
 #[cfg(feature = "render")]
+mod readback;
+#[cfg(feature = "render")]
 mod sensor;
 pub mod truth;
 

@@ -102,7 +102,7 @@ impl SensorBuffers {
     /// buffer limit (the caller then applies the sensor on the CPU).
     pub(super) fn new(device: &wgpu::Device, width: u32, height: u32) -> Option<Self> {
         let words_per_row = width.div_ceil(SAMPLES_PER_WORD);
-        let row_bytes = super::gpu::padded_row_bytes(width);
+        let row_bytes = super::readback::padded_row_bytes(width);
         let pixels = u64::from(width) * u64::from(height);
         let limit = device.limits().max_storage_buffer_binding_size;
         if pixels * 4 > limit {

@@ -324,6 +324,16 @@ fn diagnose_names_each_planted_mistake() {
             corrupt(&id, &mm),
             Mistake::CameraMillimetres,
         ),
+        (
+            "both quaternion orders",
+            corrupt(&swap, &swap),
+            Mistake::BothQuaternionOrder,
+        ),
+        (
+            "both in millimetres",
+            corrupt(&mm, &mm),
+            Mistake::BothMillimetres,
+        ),
     ];
     for (name, data, expected) in cases {
         let d = diagnose(&data);
@@ -376,5 +386,37 @@ fn diagnose_names_each_planted_mistake() {
             - truth.base_from_cam.translation.vector)
             .norm();
         assert!(error < 1e-9, "{name}: {error:e}");
+    }
+}
+
+/// An answer checked against its stations' data: the truth (noise-free and on the noisy
+/// fixtures, as Park-Martin answers them) raises nothing; each mistake a client makes with the
+/// truth is named, and undoing it gives the truth back.
+#[test]
+fn suspect_answers_name_the_client_mistake_and_correct_ones_pass() {
+    use handeye_solver::HandEyeTransforms;
+    use handeye_solver::diagnose::{AnswerMistake, suspect_answer};
+    for stem in ["e2h_n20_s1001", "e2h_n20_s1002", "e2h_n20_s1003"] {
+        let pairs = read_pairs(stem);
+        let truth = reference(stem).truth;
+        let answered = calibrate_from_poses(Method::ParkMartin, &pairs, &SolveOptions::default())
+            .expect("the fixture solves")
+            .transforms;
+        for answer in [truth, answered] {
+            assert_eq!(suspect_answer(&pairs, &answer), None, "{stem}");
+        }
+        for mistake in AnswerMistake::ALL {
+            // Each mistake is its own inverse, so applying it makes the wrong answer.
+            let wrong: HandEyeTransforms = mistake.undo(&answered);
+            let s = suspect_answer(&pairs, &wrong).expect("a wrong answer is suspect");
+            assert_eq!(s.mistake, mistake, "{stem}: {s}");
+            assert!(s.undone_residual_m * 10.0 < s.residual_m, "{stem}: {s}");
+            let undone = s.mistake.undo(&wrong);
+            assert!(
+                (undone.base_from_cam.to_homogeneous() - answered.base_from_cam.to_homogeneous())
+                    .norm()
+                    < 1e-12
+            );
+        }
     }
 }

@@ -11,9 +11,18 @@
 //! * **Translation scale.** With the rotations consistent, the data's best calibration
 //!   (Park-Martin) leaves a median station residual; scaling the robot or camera translations by
 //!   1000 either way and recalibrating tells millimetres from metres.
+//! * **Sizes.** A median flange distance or board distance over [`CELL_SIZE_M`] is millimetres,
+//!   in one stream or both (both in millimetres is consistent as given, up to scale).
+//! * **Scatter.** The paired motions' screw pitches (translation along the rotation axis) are
+//!   equal too; the angle and pitch mismatches measure the data's own scatter, and the best
+//!   calibration's residual must be what that scatter explains ([`Diagnosis::explained_m`]).
 //! * **Degeneracy.** The spread of the robot's relative rotation axes says whether the
 //!   translation is observable; the cure is stations turned about the missing flange axes, and
 //!   the translation condition with them added shows it works.
+
+mod answer;
+
+pub use answer::{AnswerMistake, BETTER_BY, SuspectAnswer, suspect_answer};
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
@@ -41,6 +50,11 @@ pub enum Mistake {
     RobotMillimetres,
     /// The camera translations are in millimetres.
     CameraMillimetres,
+    /// Both streams' quaternions were written (x, y, z, w) but read (w, x, y, z).
+    BothQuaternionOrder,
+    /// Both streams' translations are in millimetres (the data is then consistent as given, up
+    /// to scale: only the sizes tell).
+    BothMillimetres,
 }
 
 impl std::fmt::Display for Mistake {
@@ -80,6 +94,16 @@ impl std::fmt::Display for Mistake {
                     "the camera translations are in millimetres: divide them by 1000"
                 )
             }
+            Mistake::BothQuaternionOrder => write!(
+                f,
+                "the robot and camera quaternions are in (x, y, z, w) order but were read as \
+                 (w, x, y, z)"
+            ),
+            Mistake::BothMillimetres => write!(
+                f,
+                "the robot and camera translations are in millimetres (median distances of \
+                 over {CELL_SIZE_M} m): divide them by 1000"
+            ),
         }
     }
 }
@@ -92,17 +116,31 @@ pub struct Diagnosis {
     /// Median station residual of the best calibration as given, metres (rotation at a 0.5 m
     /// lever plus translation), if one solved.
     pub residual_m: Option<f64>,
+    /// Median difference of the paired motions' translations along their rotation axes
+    /// (the screw pitch, equal for conjugate motions whatever `X` and `Y` are), metres, over
+    /// the motions that turn more than [`PITCH_MIN_ANGLE_DEG`]; `None` without such motions.
+    pub pitch_mismatch_m: Option<f64>,
+    /// The largest median station residual the data's own scatter explains, metres:
+    /// [`EXPLAINED_FACTOR`] x (0.5 m x the angle mismatch in radians + the pitch mismatch).
+    /// A larger residual is inconsistent data even when no single fix names the mistake.
+    pub explained_m: f64,
     /// The mistake the data most likely carries, with the median station residual after fixing
-    /// it (metres); `None` when the data is consistent.
+    /// it (metres); `None` when no fix explains the data far better.
     pub mistake: Option<(Mistake, f64)>,
     /// Why the motions cannot determine the calibration, and what to add; `None` when they can.
     pub degeneracy: Option<Degeneracy>,
 }
 
 impl Diagnosis {
-    /// Whether nothing is wrong.
+    /// Whether the best calibration's residual is what the data's own scatter explains.
+    pub fn residual_explained(&self) -> bool {
+        self.residual_m.is_some_and(|r| r <= self.explained_m)
+    }
+
+    /// Whether nothing is wrong: no mistake found, motions that determine the calibration,
+    /// and a residual the data's scatter explains.
     pub fn consistent(&self) -> bool {
-        self.mistake.is_none() && self.degeneracy.is_none()
+        self.mistake.is_none() && self.degeneracy.is_none() && self.residual_explained()
     }
 }
 
@@ -121,11 +159,60 @@ fn angle_mismatch(pairs: &[PosePair]) -> f64 {
             d.push((robot - camera).abs().to_degrees());
         }
     }
-    if d.is_empty() {
-        return f64::INFINITY;
+    median(d).unwrap_or(f64::INFINITY)
+}
+
+/// Motions that turn less than this have too ill-defined an axis for their pitch, degrees.
+pub const PITCH_MIN_ANGLE_DEG: f64 = 10.0;
+
+/// How many times the residual that the invariants' scatter predicts a consistent set may
+/// show. On 600 consistent sets simulated by handeye (13 and 20 stations, pixel, encoder and
+/// reported-pose noise) the median station residual was 1.7 times the prediction (the median
+/// of a 3-D residual of two poses against a 1-D difference of four), 3.7 times at most.
+pub const EXPLAINED_FACTOR: f64 = 5.0;
+
+/// Residuals below this always count as explained, metres (a noise-free set's rounding).
+const EXPLAINED_FLOOR_M: f64 = 1e-6;
+
+/// A median flange distance from the base, or board distance from the camera, above this is
+/// no cell's size but millimetres read as metres, metres.
+pub const CELL_SIZE_M: f64 = 10.0;
+
+/// Median |pitch(A_j^-1 A_i) - pitch(B_j^-1 B_i)| over the station pairs whose motions turn
+/// over [`PITCH_MIN_ANGLE_DEG`], metres.
+fn pitch_mismatch(pairs: &[PosePair]) -> Option<f64> {
+    let pitch = |m: &Pose| {
+        m.rotation
+            .axis_angle()
+            .filter(|(_, angle)| *angle > PITCH_MIN_ANGLE_DEG.to_radians())
+            .map(|(axis, _)| m.translation.vector.dot(&axis))
+    };
+    let mut d = Vec::new();
+    for i in 0..pairs.len() {
+        for j in i + 1..pairs.len() {
+            let (a, b) = (&pairs[i], &pairs[j]);
+            let robot = pitch(&(b.base_from_flange.inverse() * a.base_from_flange));
+            let camera = pitch(&(b.cam_from_target.inverse() * a.cam_from_target));
+            if let (Some(r), Some(c)) = (robot, camera) {
+                d.push((r - c).abs());
+            }
+        }
     }
-    d.sort_by(f64::total_cmp);
-    d[d.len() / 2]
+    median(d)
+}
+
+/// The median of `values`; `None` when empty.
+fn median(mut values: Vec<f64>) -> Option<f64> {
+    if values.is_empty() {
+        return None;
+    }
+    values.sort_by(f64::total_cmp);
+    Some(values[values.len() / 2])
+}
+
+/// The median translation length of `poses`, metres.
+fn median_distance<'a>(poses: impl Iterator<Item = &'a Pose>) -> f64 {
+    median(poses.map(|p| p.translation.vector.norm()).collect()).unwrap_or(0.0)
 }
 
 /// The quaternion read as (w, x, y, z) from a file that stored (x, y, z, w), put right.
@@ -283,6 +370,7 @@ pub fn diagnose(pairs: &[PosePair]) -> Diagnosis {
         (Mistake::CameraQuaternionOrder, map(pairs, id, reorder)),
         (Mistake::RobotMillimetres, map(pairs, milli, id)),
         (Mistake::CameraMillimetres, map(pairs, id, milli)),
+        (Mistake::BothQuaternionOrder, map(pairs, reorder, reorder)),
     ];
     for k in [-3i32, -2, -1, 1, 2, 3] {
         if pairs.len() as i32 - k.abs() >= 4 {
@@ -290,15 +378,41 @@ pub fn diagnose(pairs: &[PosePair]) -> Diagnosis {
         }
     }
     let residual_m = residual(pairs);
-    // A fix must explain the data far better than the data as given.
-    let mistake = candidates
-        .iter()
-        .filter_map(|(m, data)| residual(data).map(|r| (*m, r)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .filter(|(_, r)| residual_m.is_none_or(|given| *r < 0.2 * given));
+    // Each stream's own evidence first: sizes no cell has are millimetres, whatever the
+    // agreement of the two streams (millimetres in both agree perfectly, up to scale).
+    let robot_mm = median_distance(pairs.iter().map(|p| &p.base_from_flange)) > CELL_SIZE_M;
+    let camera_mm = median_distance(pairs.iter().map(|p| &p.cam_from_target)) > CELL_SIZE_M;
+    let by_size = match (robot_mm, camera_mm) {
+        (true, true) => Some(Mistake::BothMillimetres),
+        (true, false) => Some(Mistake::RobotMillimetres),
+        (false, true) => Some(Mistake::CameraMillimetres),
+        (false, false) => None,
+    };
+    let mistake = match by_size {
+        Some(m) => {
+            let fixed = match m {
+                Mistake::BothMillimetres => map(pairs, milli, milli),
+                Mistake::RobotMillimetres => map(pairs, milli, id),
+                _ => map(pairs, id, milli),
+            };
+            residual(&fixed).map(|r| (m, r))
+        }
+        // Then the agreement: a fix must explain the data far better than the data as given.
+        None => candidates
+            .iter()
+            .filter_map(|(m, data)| residual(data).map(|r| (*m, r)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .filter(|(_, r)| residual_m.is_none_or(|given| *r < 0.2 * given)),
+    };
+    let pitch_mismatch_m = pitch_mismatch(pairs);
+    let explained_m = EXPLAINED_FACTOR
+        * (0.5 * given.to_radians() + pitch_mismatch_m.unwrap_or(0.0))
+        + EXPLAINED_FLOOR_M;
     Diagnosis {
         angle_mismatch_deg: given,
         residual_m,
+        pitch_mismatch_m,
+        explained_m,
         mistake,
         degeneracy: degeneracy(pairs),
     }

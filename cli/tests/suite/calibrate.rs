@@ -1,0 +1,395 @@
+//! `handeye calibrate`: the fixtures, OpenCV's answers, robust rejection, planted mistakes, images.
+
+use std::path::PathBuf;
+
+use crate::{Plant, assert_exit, fixture, handeye, json_of, planted, scratch};
+
+/// The fixtures through `calibrate`: the noise-free set gives the truth within 1e-9 for every
+/// pose method; on the noisy sets every OpenCV method's `T_base_cam` equals OpenCV 5.1's on the
+/// same data to 1e-9 (entries, metres); the merged CSV and TUM files give the same results as
+/// the KinHEC pair.
+#[test]
+fn calibrate_reproduces_the_fixtures_and_opencv_magnitudes() {
+    let opencv_name = [
+        ("tsai-lenz", "cv_TSAI"),
+        ("park-martin", "cv_PARK"),
+        ("horaud-dornaika", "cv_HORAUD"),
+        ("andreff", "cv_ANDREFF"),
+        ("daniilidis", "cv_DANIILIDIS"),
+        ("shah", "cv_RW_SHAH"),
+        ("li", "cv_RW_LI"),
+    ];
+    for stem in ["e2h_n20_s1001", "e2h_n20_s1002", "e2h_n20_s1003"] {
+        let (robot, camera) = (
+            fixture(&format!("{stem}_robot.csv")),
+            fixture(&format!("{stem}_camera.csv")),
+        );
+        let truth = fixture(&format!("{stem}_groundtruth.json"));
+        let ours = json_of(&handeye(&[
+            "calibrate",
+            "--robot",
+            &robot,
+            "--camera",
+            &camera,
+            "--truth",
+            &truth,
+            "--output",
+            "json",
+        ]));
+        assert_eq!(ours["inputs"]["pairs"], 20);
+        let results = ours["results"].as_array().unwrap();
+        assert_eq!(results.len(), 10);
+        let opencv: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(fixture(&format!("{stem}_opencv.json"))).unwrap(),
+        )
+        .unwrap();
+        for r in results {
+            assert_eq!(r["status"], "ok", "{r}");
+            let e = &r["errors"];
+            let (rot, trans) = (
+                e["base_cam_rot_deg"].as_f64().unwrap(),
+                e["base_cam_trans_mm"].as_f64().unwrap(),
+            );
+            if stem.ends_with("1001") {
+                assert!(
+                    rot < 1e-7 && trans < 1e-6,
+                    "{stem} {}: {rot} deg {trans} mm",
+                    r["method"]
+                );
+                assert!(e["flange_target_rot_deg"].as_f64().unwrap() < 1e-7);
+            } else if let Some((_, cv)) = opencv_name.iter().find(|(m, _)| r["method"] == *m) {
+                let theirs = &opencv["methods"][cv]["T_base_cam"];
+                let diff = (0..4)
+                    .flat_map(|i| (0..4).map(move |j| (i, j)))
+                    .map(|(i, j)| {
+                        (r["base_from_cam"][i][j].as_f64().unwrap()
+                            - theirs[i][j].as_f64().unwrap())
+                        .abs()
+                    })
+                    .fold(0.0, f64::max);
+                assert!(
+                    diff < 1e-9,
+                    "{stem} {}: T_base_cam differs from OpenCV's by {diff:e} ({rot} deg, {trans} mm)",
+                    r["method"]
+                );
+            }
+        }
+        // The merged file gives the same transforms.
+        let merged = json_of(&handeye(&[
+            "calibrate",
+            "--poses",
+            &fixture(&format!("{stem}.csv")),
+            "--output",
+            "json",
+        ]));
+        for (a, b) in results.iter().zip(merged["results"].as_array().unwrap()) {
+            assert_eq!(a["base_from_cam"], b["base_from_cam"]);
+        }
+    }
+    // TUM: the noise-free set rewritten as two trajectories (w last).
+    let text = std::fs::read_to_string(fixture("e2h_n20_s1001.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (mut robot, mut camera) = (String::new(), String::new());
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        let get = |name: &str| cells[header.iter().position(|h| *h == name).unwrap()];
+        for (out, p) in [
+            (&mut robot, "base_ee_meas"),
+            (&mut camera, "cam_target_meas"),
+        ] {
+            let f = |s: &str| get(&format!("{p}_{s}"));
+            out.push_str(&format!(
+                "{} {} {} {} {} {} {} {}\n",
+                get("t"),
+                f("px"),
+                f("py"),
+                f("pz"),
+                f("qx"),
+                f("qy"),
+                f("qz"),
+                f("qw")
+            ));
+        }
+    }
+    let (r, c) = (scratch("robot.tum"), scratch("camera.tum"));
+    std::fs::write(&r, robot).unwrap();
+    std::fs::write(&c, camera).unwrap();
+    let tum = json_of(&handeye(&[
+        "calibrate",
+        "--robot-tum",
+        r.to_str().unwrap(),
+        "--camera-tum",
+        c.to_str().unwrap(),
+        "--truth",
+        &fixture("e2h_n20_s1001_groundtruth.json"),
+        "--output",
+        "json",
+        "--method",
+        "park-martin",
+    ]));
+    assert!(
+        tum["results"][0]["errors"]["base_cam_trans_mm"]
+            .as_f64()
+            .unwrap()
+            < 1e-6,
+        "{tum}"
+    );
+    let yaml = handeye(&[
+        "calibrate",
+        "--poses",
+        &fixture("e2h_n20_s1001.csv"),
+        "--output",
+        "yaml-opencv",
+        "--method",
+        "shah",
+    ]);
+    let yaml = String::from_utf8_lossy(&yaml.stdout);
+    assert!(
+        yaml.starts_with("%YAML:1.0") && yaml.contains("shah_T_base_cam: !!opencv-matrix"),
+        "{yaml}"
+    );
+}
+
+/// Every file in `tests/malformed-poses/` exits 2 with a message naming it and the problem.
+#[test]
+fn malformed_pose_files_exit_2_naming_file_and_problem() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/malformed-poses");
+    let path = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let good_tum = path("tum-good.txt");
+    let camera = fixture("e2h_n20_s1001_camera.csv");
+    let merged = fixture("e2h_n20_s1001.csv");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_str().unwrap().to_string())
+        .filter(|n| n != "tum-good.txt")
+        .collect();
+    names.sort();
+    assert!(names.len() >= 15, "{} malformed files", names.len());
+    for name in &names {
+        let file = path(name);
+        let args: Vec<&str> = if name.contains("-tum-") {
+            vec!["--robot-tum", &file, "--camera-tum", &good_tum]
+        } else if name.contains("-kinhec-") {
+            vec!["--robot", &file, "--camera", &camera]
+        } else if name.ends_with(".json") {
+            vec!["--poses", &merged, "--truth", &file]
+        } else {
+            vec!["--poses", &file]
+        };
+        let mut all = vec!["calibrate"];
+        all.extend(args);
+        let output = handeye(&all);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{name}: {stderr}");
+        assert!(
+            stderr.contains(name.as_str()),
+            "{name}: not named in {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+        let text = std::fs::read_to_string(&file).unwrap();
+        if let Some(expect) = text
+            .lines()
+            .next()
+            .and_then(|l| l.strip_prefix("# expect: "))
+        {
+            assert!(
+                stderr.contains(expect),
+                "{name}: expected {expect:?} in {stderr}"
+            );
+        }
+    }
+}
+
+/// `--robust` names the station whose camera pose belongs to another frame (a mis-paired
+/// frame), and the result stays near the clean one.
+#[test]
+fn calibrate_robust_lists_the_mispaired_station() {
+    let text = std::fs::read_to_string(fixture("e2h_n20_s1002.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let camera_columns: Vec<usize> = (0..header.len())
+        .filter(|&i| header[i].starts_with("cam_target_meas_"))
+        .collect();
+    let (row5, row12): (Vec<&str>, Vec<&str>) = (
+        lines[5].split(',').collect(),
+        lines[12].split(',').collect(),
+    );
+    let mut bad = row5.clone();
+    for &c in &camera_columns {
+        bad[c] = row12[c];
+    }
+    let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    out[5] = bad.join(",");
+    let dirty = scratch("dirty.csv");
+    std::fs::write(&dirty, out.join("\n")).unwrap();
+    let truth = fixture("e2h_n20_s1002_groundtruth.json");
+    let result = json_of(&handeye(&[
+        "calibrate",
+        "--poses",
+        dirty.to_str().unwrap(),
+        "--truth",
+        &truth,
+        "--robust",
+        "--output",
+        "json",
+        "--method",
+        "park-martin",
+    ]));
+    let r = &result["results"][0];
+    assert_eq!(r["rejected_stations"], serde_json::json!([4]), "{r}");
+    assert!(
+        r["errors"]["base_cam_trans_mm"].as_f64().unwrap() < 2.0,
+        "{r}"
+    );
+}
+
+/// The full pipeline on images: 16 stations of the reference set-up rendered by `handeye
+/// render --stations 16` (2 DN read noise) into a folder with a robot pose file, the rig and
+/// the truth, then `calibrate --images`: every method that applies solves it, `ml-refine`
+/// within 0.01 deg / 0.05 mm.
+#[test]
+fn calibrate_from_a_folder_of_rendered_stereo_pairs() {
+    let dir = scratch("images");
+    let r = handeye(&[
+        "render",
+        "--stations",
+        "16",
+        "--read-noise-dn",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    for k in [0, 15] {
+        for file in ["left.png", "right.png", "truth.json"] {
+            assert!(dir.join(format!("{k}_{file}")).is_file(), "{k}_{file}");
+        }
+    }
+    let result = json_of(&handeye(&[
+        "calibrate",
+        "--images",
+        dir.to_str().unwrap(),
+        "--robot",
+        dir.join("robot.csv").to_str().unwrap(),
+        "--rig",
+        dir.join("rig.json").to_str().unwrap(),
+        "--truth",
+        dir.join("truth.json").to_str().unwrap(),
+        "--output",
+        "json",
+    ]));
+    assert_eq!(result["inputs"]["pairs"], 16);
+    for r in result["results"].as_array().unwrap() {
+        if r["method"] == "xie-peng" {
+            continue; // rank deficient by design: a typed error, reported as such
+        }
+        assert_eq!(r["status"], "ok", "{r}");
+        if r["method"] == "ml-refine" {
+            let e = &r["errors"];
+            assert!(e["base_cam_rot_deg"].as_f64().unwrap() < 0.01, "{r}");
+            assert!(e["base_cam_trans_mm"].as_f64().unwrap() < 0.05, "{r}");
+        }
+    }
+}
+
+/// `calibrate` runs doctor's consistency tests: on clean data no warning; on data in
+/// millimetres, with (x, y, z, w) quaternions, inverted robot poses or a shifted pairing a
+/// warning naming the mistake (on stderr, and in the JSON's `warnings`), each method's
+/// consistency residual in the output, and still exit 0.
+#[test]
+fn calibrate_warns_about_planted_mistakes_and_still_exits_0() {
+    use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+    let clean = json_of(&handeye(&[
+        "calibrate",
+        "--poses",
+        &fixture("e2h_n20_s1002.csv"),
+        "--output",
+        "json",
+    ]));
+    assert_eq!(clean["warnings"], serde_json::json!([]), "{clean}");
+    let clean_residual = clean["results"][0]["consistency_residual_mm"]
+        .as_f64()
+        .unwrap();
+    assert!(clean_residual < 10.0, "{clean_residual}");
+    let invert = |r: &mut [f64; 7]| {
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(r[3], r[4], r[5], r[6]));
+        let t = q.inverse() * -Vector3::new(r[0], r[1], r[2]);
+        let qi = q.inverse().into_inner();
+        *r = [t.x, t.y, t.z, qi.w, qi.i, qi.j, qi.k];
+    };
+    let cases: [(&str, Plant, usize, &str); 6] = [
+        (
+            "planted-mm",
+            &|_, c| c[..3].iter_mut().for_each(|v| *v *= 1000.0),
+            0,
+            "camera translations are in millimetres",
+        ),
+        (
+            "planted-xyzw",
+            &|r, _| *r = [r[0], r[1], r[2], r[4], r[5], r[6], r[3]],
+            0,
+            "robot quaternions are in (x, y, z, w) order",
+        ),
+        (
+            "planted-inverted",
+            &|r, _| invert(r),
+            0,
+            "robot poses are inverted",
+        ),
+        ("planted-shift", &|_, _| {}, 1, "pairing is shifted"),
+        (
+            "planted-mm-both",
+            &|r, c| {
+                r[..3].iter_mut().for_each(|v| *v *= 1000.0);
+                c[..3].iter_mut().for_each(|v| *v *= 1000.0);
+            },
+            0,
+            "robot and camera translations are in millimetres",
+        ),
+        (
+            "planted-xyzw-both",
+            &|r, c| {
+                *r = [r[0], r[1], r[2], r[4], r[5], r[6], r[3]];
+                *c = [c[0], c[1], c[2], c[4], c[5], c[6], c[3]];
+            },
+            0,
+            "robot and camera quaternions are in (x, y, z, w) order",
+        ),
+    ];
+    for (name, plant, shift, needle) in cases {
+        let file = planted(name, plant, shift);
+        let output = handeye(&["calibrate", "--poses", &file, "--output", "json"]);
+        assert_eq!(output.status.code(), Some(0), "{name}");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            stderr.contains(&format!("warning: the data looks wrong: the {needle}")),
+            "{name}: {stderr}"
+        );
+        let json = json_of(&output);
+        let warnings = json["warnings"].as_array().unwrap();
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.as_str().unwrap().contains(needle)),
+            "{name}: {warnings:?}"
+        );
+        let residual = json["results"][0]["consistency_residual_mm"]
+            .as_f64()
+            .unwrap();
+        assert!(
+            residual > 5.0 * clean_residual,
+            "{name}: residual {residual} mm"
+        );
+        if name.ends_with("-both") {
+            // The same mistake in both streams: doctor names it too (exit 1).
+            let doctor = handeye(&["doctor", "--poses", &file]);
+            let stdout = String::from_utf8_lossy(&doctor.stdout);
+            assert_eq!(doctor.status.code(), Some(1), "{name}: {stdout}");
+            assert!(
+                stdout.contains(&format!("MISTAKE: the {needle}")),
+                "{name}: {stdout}"
+            );
+        }
+    }
+}

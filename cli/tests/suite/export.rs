@@ -1,0 +1,139 @@
+//! `handeye export` and `handeye score`: offline solving scored as a live run.
+
+use std::process::Command;
+
+use crate::{assert_exit, handeye, json_of, repo, scratch};
+
+/// Export, an offline client, score: the requests of `scenarios/external/minimal.toml` written
+/// by `handeye export`, solved by minimal.py outside handeye, and scored by `handeye score` give
+/// the live run's summary.json and trials.csv byte for byte; the exported pose streams are what
+/// `calibrate` reads. A built-in method's name in the estimates is refused.
+#[test]
+fn export_offline_and_score_equal_the_live_run() {
+    let scenario = repo("scenarios/external/minimal.toml");
+    let scenario = scenario.to_str().unwrap();
+    let out = scratch("offline");
+    let d = |p: &str| out.join(p).to_str().unwrap().to_string();
+    let live = handeye(&["run", scenario, "--out", &d("live")]);
+    assert_exit(&live, 0);
+    let export = handeye(&[
+        "export",
+        scenario,
+        "--method",
+        "minimal",
+        "--out",
+        &d("export"),
+    ]);
+    assert_exit(&export, 0);
+    let offline = "import json, sys\n\
+                   sys.path.insert(0, sys.argv[1])\n\
+                   import minimal\n\
+                   for line in open(sys.argv[2]):\n    \
+                       req = json.loads(line)\n    \
+                       resp = minimal.calibrate(req)\n    \
+                       resp.update(trial=req['trial'], method=req['method'])\n    \
+                       print(json.dumps(resp))\n";
+    let solved = Command::new("python3")
+        .args([
+            "-c",
+            offline,
+            repo("examples/external").to_str().unwrap(),
+            &d("export/external-minimal/requests.jsonl"),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        solved.status.success(),
+        "{}",
+        String::from_utf8_lossy(&solved.stderr)
+    );
+    std::fs::write(out.join("estimates.jsonl"), &solved.stdout).unwrap();
+    let score = handeye(&[
+        "score",
+        scenario,
+        "--estimates",
+        &d("estimates.jsonl"),
+        "--out",
+        &d("score"),
+    ]);
+    assert_exit(&score, 0);
+    for file in ["summary.json", "trials.csv"] {
+        let a = std::fs::read(out.join("live/external-minimal").join(file)).unwrap();
+        let b = std::fs::read(out.join("score/external-minimal").join(file)).unwrap();
+        assert!(
+            a == b,
+            "{file} differs between the live run and export + score"
+        );
+    }
+    let trial = d("export/external-minimal/trial-0000");
+    let calibrated = handeye(&[
+        "calibrate",
+        "--robot",
+        &format!("{trial}/robot.csv"),
+        "--camera",
+        &format!("{trial}/camera.csv"),
+        "--truth",
+        &format!("{trial}/truth.json"),
+        "--method",
+        "park-martin",
+        "--output",
+        "json",
+    ]);
+    let json = json_of(&calibrated);
+    assert!(
+        json["results"][0]["errors"]["base_cam_rot_deg"]
+            .as_f64()
+            .unwrap()
+            < 0.5,
+        "{json}"
+    );
+    let built_in = out.join("built-in.jsonl");
+    std::fs::write(
+        &built_in,
+        "{\"trial\": 0, \"method\": \"tsai-lenz\", \"error\": \"x\"}\n",
+    )
+    .unwrap();
+    let r = handeye(&[
+        "score",
+        scenario,
+        "--estimates",
+        built_in.to_str().unwrap(),
+        "--out",
+        &d("x"),
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+    // A file short of trials is refused, naming them, unless --partial.
+    let short = out.join("short.jsonl");
+    let first_three: Vec<&[u8]> = solved.stdout.split(|b| *b == b'\n').take(3).collect();
+    std::fs::write(&short, first_three.join(&b'\n')).unwrap();
+    let score_short = |extra: &[&str]| {
+        let mut args = vec![
+            "score",
+            scenario,
+            "--estimates",
+            short.to_str().unwrap(),
+            "--out",
+        ];
+        let dir = d("short");
+        args.push(&dir);
+        args.extend_from_slice(extra);
+        handeye(&args)
+    };
+    let r = score_short(&[]);
+    assert_exit(&r, 2);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        stderr.contains("no estimate for 5 of the run's 8 trials (trial 3, trial 4, trial 5")
+            && stderr.contains("--partial"),
+        "{stderr}"
+    );
+    let r = score_short(&["--partial"]);
+    assert_ne!(
+        r.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("short/external-minimal/trials.csv")).unwrap();
+    assert!(csv.contains("no estimate for trial 7"), "{csv}");
+}

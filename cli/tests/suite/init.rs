@@ -1,0 +1,54 @@
+//! `handeye init`, `handeye completions` and `handeye --version`: what a new user meets first.
+
+use crate::{assert_exit, handeye, scratch};
+
+/// `init` writes a scenario and a Python method that run as they are (the method solves every
+/// trial, as park-martin does, and its thresholds hold), and keeps existing files.
+#[test]
+fn init_writes_a_project_that_runs_as_it_is() {
+    let dir = scratch("init-project");
+    let r = handeye(&["init", dir.to_str().unwrap()]);
+    assert_exit(&r, 0);
+    let out = scratch("init-out");
+    let r = handeye(&[
+        "run",
+        dir.join("scenario.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        stdout
+            .lines()
+            .any(|l| l.starts_with("my-method") && l.contains("20/20")),
+        "{stdout}"
+    );
+    assert!(!stdout.contains("FAIL"), "{stdout}");
+    let again = handeye(&["init", dir.to_str().unwrap()]);
+    assert_exit(&again, 2);
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    assert_exit(&handeye(&["init", dir.to_str().unwrap(), "--force"]), 0);
+}
+
+/// `--version` names the binary; completions come for the usual shells.
+#[test]
+fn version_and_completions() {
+    let r = handeye(&["--version"]);
+    assert_exit(&r, 0);
+    assert_eq!(
+        String::from_utf8_lossy(&r.stdout).trim(),
+        format!("handeye {}", env!("CARGO_PKG_VERSION"))
+    );
+    for (shell, needle) in [
+        ("bash", "_handeye()"),
+        ("zsh", "#compdef handeye"),
+        ("fish", "complete -c handeye"),
+    ] {
+        let r = handeye(&["completions", shell]);
+        assert_exit(&r, 0);
+        let script = String::from_utf8_lossy(&r.stdout);
+        assert!(script.contains(needle), "{shell}: {script}");
+        assert!(script.contains("calibrate"), "{shell}");
+    }
+}

@@ -1,0 +1,14 @@
+//! Test modules of the `handeye` binary, one per command or subject, in the one test binary
+//! `cli.rs`.
+
+mod calibrate;
+mod console;
+mod detect;
+mod doctor;
+mod export;
+mod external;
+mod hostile;
+mod init;
+mod run;
+mod schemas;
+mod sweep;

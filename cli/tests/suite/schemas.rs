@@ -1,0 +1,248 @@
+//! Every JSON output and the protocol against their JSON Schemas.
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::process::Output;
+
+use crate::{assert_exit, fixture, handeye, json_of, repo, schema, scratch, small_sweep};
+
+/// Fails with every violation when `value` (from `what`) does not match `validator`'s schema.
+fn assert_matches(validator: &jsonschema::Validator, value: &serde_json::Value, what: &str) {
+    let errors: Vec<String> = validator
+        .iter_errors(value)
+        .map(|e| format!("{} at {}", e, e.instance_path))
+        .collect();
+    assert!(errors.is_empty(), "{what}: {errors:#?}");
+}
+
+/// Every JSON output matches its schema in `docs/schemas/` and carries `schema_version` 1: a
+/// run's summary.json (its metrics by name, in trials.csv's order; with `-robust` methods, their
+/// station rejection's counts), a sweep's summary.json and
+/// every cells.jsonl line, `calibrate --output json` (with errors against the truth), render's
+/// truth.json and detect's detection.json. A key the schema does not
+/// know is refused.
+#[test]
+fn json_outputs_match_their_schemas() {
+    use serde_json::Value;
+    let read = |path: PathBuf| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap())
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    };
+    let ok = |r: Output| {
+        assert_exit(&r, 0);
+        r
+    };
+    let dir = scratch("schemas");
+    let d = |p: &str| dir.join(p).to_str().unwrap().to_string();
+
+    let scenario = repo("scenarios/paper/xie-peng-2018.toml");
+    ok(handeye(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--trials",
+        "2",
+        "--out",
+        &d("run"),
+    ]));
+    let summary = read(dir.join("run/xie-peng-2018/summary.json"));
+    let run = schema("run-summary.v1.schema.json");
+    assert_matches(&run, &summary, "run summary.json");
+    assert_eq!(summary["schema_version"], 1);
+    let names: Vec<&str> = summary["methods"][0]["metrics"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    let expected = handeye_scenarios::metric::Metric::ALL.map(|m| m.name());
+    assert_eq!(names, expected);
+    assert!(!summary["thresholds"].as_array().unwrap().is_empty());
+    assert!(!summary["table1"].as_array().unwrap().is_empty());
+    let mut extra = summary.clone();
+    extra["trial_results"] = serde_json::json!([]);
+    assert!(!run.is_valid(&extra), "a key the schema does not know");
+    // A run with `-robust` methods: their station rejection's counts.
+    let robust = repo("scenarios/ci/outliers-robust.toml");
+    ok(handeye(&[
+        "run",
+        robust.to_str().unwrap(),
+        "--trials",
+        "2",
+        "--out",
+        &d("run"),
+    ]));
+    let summary = read(dir.join("run/ci-outliers-robust/summary.json"));
+    assert_matches(&run, &summary, "run summary.json with -robust methods");
+    let rejection = summary["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["method"] == "tsai-lenz-robust")
+        .map(|m| m["rejection"].clone())
+        .unwrap();
+    assert_eq!(
+        rejection["planted"], 6,
+        "3 of 20 stations in each of 2 trials"
+    );
+    assert_eq!(rejection["recall"], 1.0, "{rejection}");
+
+    let sweep = small_sweep("schema-sweep");
+    ok(handeye(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        &d("sweep"),
+    ]));
+    let summary = read(dir.join("sweep/schema-sweep/summary.json"));
+    assert_matches(
+        &schema("sweep-summary.v1.schema.json"),
+        &summary,
+        "sweep summary.json",
+    );
+    assert_eq!(summary["cells"].as_array().unwrap().len(), 2);
+    let cell = schema("sweep-cell.v1.schema.json");
+    let journal = std::fs::read_to_string(dir.join("sweep/schema-sweep/cells.jsonl")).unwrap();
+    for line in journal.lines() {
+        assert_matches(&cell, &serde_json::from_str(line).unwrap(), "cells.jsonl");
+    }
+
+    let calibrated = ok(handeye(&[
+        "calibrate",
+        "--robot",
+        &fixture("e2h_n20_s1002_robot.csv"),
+        "--camera",
+        &fixture("e2h_n20_s1002_camera.csv"),
+        "--truth",
+        &fixture("e2h_n20_s1002_groundtruth.json"),
+        "--output",
+        "json",
+    ]));
+    let json = json_of(&calibrated);
+    assert_matches(&schema("calibrate.v1.schema.json"), &json, "calibrate json");
+    let results = json["results"].as_array().unwrap();
+    assert!(results.iter().all(|r| r["errors"].is_object()), "{json}");
+
+    ok(handeye(&[
+        "render",
+        "--station",
+        "7",
+        "--read-noise-dn",
+        "1",
+        "--out",
+        &d("render"),
+    ]));
+    assert_matches(
+        &schema("render-truth.v1.schema.json"),
+        &read(dir.join("render/truth.json")),
+        "truth.json",
+    );
+    ok(handeye(&[
+        "detect",
+        &d("render/left.png"),
+        &d("render/right.png"),
+        "--out",
+        &d("render/detection.json"),
+    ]));
+    let detection = read(dir.join("render/detection.json"));
+    assert_matches(
+        &schema("detection.v1.schema.json"),
+        &detection,
+        "detection.json",
+    );
+    assert!(detection["dots"].as_array().unwrap().len() > 40);
+}
+
+/// The protocol's JSON Schemas (`docs/schemas/external-{request,response}.v1.schema.json`)
+/// accept the requests handeye really sends (written by `export`: spread and seed stations, the
+/// analytic and the rendered observer, whose points carry the detector's covariances) and the
+/// answers of a real client (minimal.py on them), and refuse a wrong protocol version, a
+/// missing key, a 3x4 matrix and a string for a matrix.
+#[test]
+fn protocol_requests_and_responses_match_their_json_schemas() {
+    use serde_json::{Value, json};
+    let request = schema("external-request.v1.schema.json");
+    let response = schema("external-response.v1.schema.json");
+    // The minimal scenario with encoder noise: its requests carry each station's pose
+    // covariance.
+    let noisy = scratch("schema-encoder.toml");
+    let text = std::fs::read_to_string(repo("scenarios/external/minimal.toml")).unwrap();
+    let examples = repo("examples/external/minimal.py");
+    std::fs::write(
+        &noisy,
+        text.replace(
+            "../../examples/external/minimal.py",
+            examples.to_str().unwrap(),
+        )
+        .replace(
+            "[analytic]",
+            "[robot]\nencoder_sigma_deg = 0.01\n\n[analytic]",
+        ),
+    )
+    .unwrap();
+    let exports = [
+        ("scenarios/external/minimal.toml", "minimal", "spread", "2"),
+        ("scenarios/external/minimal.toml", "seeded", "seed", "1"),
+        ("scenarios/demo.toml", "rendered", "spread", "1"),
+        (noisy.to_str().unwrap(), "encoder", "spread", "1"),
+    ];
+    for (scenario, method, stations, trials) in exports {
+        let dir = scratch(&format!("schema-export-{method}"));
+        let r = handeye(&[
+            "export",
+            repo(scenario).to_str().unwrap(),
+            "--method",
+            method,
+            "--stations",
+            stations,
+            "--trials",
+            trials,
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert_exit(&r, 0);
+        let requests = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path().join("requests.jsonl"))
+            .find(|p| p.exists())
+            .unwrap();
+        let text = std::fs::read_to_string(&requests).unwrap();
+        assert_eq!(text.lines().count(), trials.parse::<usize>().unwrap());
+        for line in text.lines() {
+            let value: Value = serde_json::from_str(line).unwrap();
+            assert_matches(&request, &value, &format!("{method} request"));
+            assert_eq!(value.get("seed_roles").is_some(), stations == "seed");
+            let point = &value["stations"][0]["points"][0];
+            assert_eq!(point.get("left_cov_px").is_some(), method == "rendered");
+            let pose_covariance = value["stations"][0].get("pose_covariance");
+            assert_eq!(pose_covariance.is_some(), method == "encoder", "{method}");
+        }
+        let solved = Command::new("python3")
+            .arg(repo("examples/external/minimal.py"))
+            .stdin(std::fs::File::open(&requests).unwrap())
+            .output()
+            .unwrap();
+        let answers = String::from_utf8(solved.stdout).unwrap();
+        assert_eq!(answers.lines().count(), text.lines().count(), "{method}");
+        for line in answers.lines() {
+            let value: Value = serde_json::from_str(line).unwrap();
+            assert!(value.get("base_from_cam").is_some(), "{method}: {line}");
+            assert_matches(&response, &value, &format!("{method} response"));
+        }
+    }
+    let identity = json!([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]);
+    assert_matches(&response, &json!({"error": "too few stations"}), "error");
+    for wrong in [
+        json!({"base_from_cam": identity}),
+        json!({"base_from_cam": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]], "flange_from_target": identity}),
+        json!({"base_from_cam": identity, "flange_from_target": "identity"}),
+    ] {
+        assert!(!response.is_valid(&wrong), "accepted {wrong}");
+    }
+    let text = std::fs::read_to_string(scratch(
+        "schema-export-minimal/external-minimal/requests.jsonl",
+    ))
+    .unwrap();
+    let mut wrong: Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    wrong["protocol"] = json!(2);
+    assert!(!request.is_valid(&wrong), "accepted protocol 2");
+}

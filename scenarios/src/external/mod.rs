@@ -1,0 +1,186 @@
+//! External methods: a user's program, in any language, that calibrates over protocol version 1
+//! (`docs/external.md`): one JSON request per line on its stdin, one JSON response per line on
+//! its stdout.
+//!
+//! The method's processes are a pool: a worker thread takes an idle one (or starts one the first
+//! time none is idle) for each request and gives it back, so there are at most as many as
+//! worker threads, each kept for the run; requests to one process are strictly sequential.
+//! Writing the request and reading the answer share one deadline (`timeout_s`). An answer
+//! `{"error": ...}` fails that trial and keeps the process. A fault (a crash, a time-out, a line
+//! that is not JSON, a response addressed to another trial, a line written while no request was
+//! outstanding, a missing key, a non-finite number or a 3x3 block that is not a rotation) fails
+//! that trial with the reason and kills the process's whole process group; the next request
+//! starts a fresh process. Every process is killed when the run ends ([`process`]).
+
+mod process;
+mod protocol;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
+
+use handeye_solver::{CalibrationData, HandEyeTransforms, SeedProtocol};
+use serde_json::Value;
+
+pub use process::end_all_processes;
+pub use protocol::{
+    PROTOCOL, Response, check_addressed, parse_response, read_line, request, response,
+};
+
+use crate::calibrator::Calibrator;
+use crate::scenario::{ExternalSection, ExternalStations};
+use process::Process;
+
+/// How much of a method's stderr its log keeps, bytes; the rest is counted, not written.
+const LOG_CAP: usize = 1 << 20;
+
+/// An external method of a run: its spec, the program resolved, and its idle processes.
+pub struct ExternalMethod {
+    /// The `[[external]]` entry.
+    pub spec: ExternalSection,
+    program: PathBuf,
+    /// The scenario file's folder: the processes' working directory.
+    dir: PathBuf,
+    idle: Mutex<Vec<Process>>,
+    log: Option<Arc<Mutex<Log>>>,
+}
+
+impl Calibrator for ExternalMethod {
+    fn stations(&self) -> ExternalStations {
+        self.spec.stations
+    }
+
+    /// One request to a process of the method (see [`ExternalMethod::solve`]).
+    fn calibrate(
+        &self,
+        trial: usize,
+        data: &CalibrationData,
+        seed_roles: Option<&SeedProtocol>,
+    ) -> Result<HandEyeTransforms, String> {
+        self.solve(&request(
+            &self.spec.name,
+            trial,
+            data,
+            self.spec.stations,
+            seed_roles,
+        ))
+    }
+}
+
+/// A capped stderr log shared by the method's processes.
+struct Log {
+    file: std::fs::File,
+    written: usize,
+}
+
+impl Log {
+    /// Appends what fits under [`LOG_CAP`].
+    fn append(&mut self, bytes: &[u8]) {
+        let take = LOG_CAP.saturating_sub(self.written).min(bytes.len());
+        if take > 0 && self.file.write_all(&bytes[..take]).is_ok() {
+            self.written += take;
+        }
+    }
+}
+
+impl ExternalMethod {
+    /// The method of `spec`, its relative program path resolved against `scenario_dir` (an
+    /// empty path is the current folder).
+    pub fn new(spec: &ExternalSection, scenario_dir: &Path) -> Self {
+        let scenario_dir = if scenario_dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            scenario_dir
+        };
+        // Absolute, because the process runs in `scenario_dir` and a relative program path
+        // would be looked up from there on some platforms and from here on others.
+        let scenario_dir =
+            std::path::absolute(scenario_dir).unwrap_or_else(|_| scenario_dir.to_path_buf());
+        let program = PathBuf::from(&spec.command[0]);
+        let program = if program.is_relative() && spec.command[0].contains('/') {
+            scenario_dir.join(program)
+        } else {
+            program
+        };
+        Self {
+            spec: spec.clone(),
+            program,
+            dir: scenario_dir,
+            idle: Mutex::new(Vec::new()),
+            log: None,
+        }
+    }
+
+    /// Sends the processes' stderr to `path` (at most 1 MiB is kept).
+    pub fn log_to(&mut self, path: &Path) -> std::io::Result<()> {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
+        let file = std::fs::File::create(path)?;
+        self.log = Some(Arc::new(Mutex::new(Log { file, written: 0 })));
+        Ok(())
+    }
+
+    /// Starts the command once and stops it: a command that cannot be started is bad input,
+    /// found before any trial.
+    pub fn check_starts(&self) -> Result<(), String> {
+        self.start().map(drop)
+    }
+
+    fn start(&self) -> Result<Process, String> {
+        Process::start(
+            &self.program,
+            &self.spec.command[1..],
+            &self.dir,
+            self.log.clone(),
+        )
+        .map_err(|e| {
+            format!(
+                "external method {}: cannot start {:?}: {e}",
+                self.spec.name, self.spec.command
+            )
+        })
+    }
+
+    /// One request (its `trial` and `method` are those the answer must carry, where it carries
+    /// them), answered by an idle process of this method or a new one. The method's own error
+    /// keeps the process; a fault kills it (with its process group) and fails the request with
+    /// the reason.
+    pub fn solve(&self, request: &Value) -> Result<HandEyeTransforms, String> {
+        let trial = request
+            .get("trial")
+            .and_then(Value::as_u64)
+            .map_or(0, |t| t as usize);
+        let idle = self
+            .idle
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .pop();
+        let mut process = match idle {
+            Some(p) => p,
+            None => self.start()?,
+        };
+        let mut line = request.to_string();
+        line.push('\n');
+        let timeout = Duration::from_secs_f64(self.spec.timeout_s);
+        let answer = process
+            .exchange(line.as_bytes(), trial, timeout)
+            .and_then(|line| read_line(&line))
+            .and_then(|value| {
+                check_addressed(&value, trial, &self.spec.name)?;
+                response(&value)
+            });
+        match answer {
+            Ok(answer) => {
+                self.idle
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner)
+                    .push(process);
+                answer.into_result()
+            }
+            // Dropping the process kills its group.
+            Err(fault) => Err(fault),
+        }
+    }
+}

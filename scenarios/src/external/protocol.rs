@@ -1,0 +1,193 @@
+//! Protocol version 1's messages (`docs/external.md`): the request of a trial, and the checks
+//! of a response line (JSON, addressed to its request, keys, finite numbers, rotations).
+
+use handeye_solver::ObservedPoint;
+use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol};
+use handeye_solver::{pose_from_matrix, pose_rows};
+use nalgebra::{Matrix2, Matrix4};
+use serde_json::{Value, json};
+
+use crate::scenario::ExternalStations;
+
+/// The protocol version this runner speaks.
+pub const PROTOCOL: u32 = 1;
+
+/// Tolerance of a returned 3x3 block's orthonormality and determinant.
+const ROTATION_TOLERANCE: f64 = 1e-6;
+
+/// Characters of a faulty line quoted in its error.
+const SHOWN_CHARS: usize = 80;
+
+/// A well-formed response: the method's answer, or its own account of why it has none.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Response {
+    /// The two transforms.
+    Solved(HandEyeTransforms),
+    /// The method's `{"error": ...}`: a normal answer that says this trial has no solution.
+    Failed(String),
+}
+
+impl Response {
+    /// The transforms, or the method's error as the trial's failure message.
+    pub fn into_result(self) -> Result<HandEyeTransforms, String> {
+        match self {
+            Response::Solved(t) => Ok(t),
+            Response::Failed(message) => Err(format!("the method failed: {message}")),
+        }
+    }
+}
+
+/// The first [`SHOWN_CHARS`] characters of `line`, quoted, for an error message.
+pub(crate) fn shown(line: &str) -> String {
+    let shown: String = line.chars().take(SHOWN_CHARS).collect();
+    format!("{shown:?}")
+}
+
+/// A response line as JSON, or the protocol fault that it is not.
+pub fn read_line(line: &str) -> Result<Value, String> {
+    serde_json::from_str(line)
+        .map_err(|e| format!("the response is not JSON ({e}): {}", shown(line)))
+}
+
+/// Checks that a response's optional `"trial"` and `"method"` name the request it answers
+/// (`trial` of `method`); a response that names another is a protocol fault.
+pub fn check_addressed(value: &Value, trial: usize, method: &str) -> Result<(), String> {
+    if let Some(t) = value.get("trial")
+        && t.as_u64() != Some(trial as u64)
+    {
+        return Err(format!(
+            "protocol fault: the response is for trial {t}, but the request was trial {trial} \
+             (a line left from an earlier request, or an answer out of order?)"
+        ));
+    }
+    if let Some(m) = value.get("method")
+        && m.as_str() != Some(method)
+    {
+        return Err(format!(
+            "protocol fault: the response is for method {m}, but the request was for {method:?}"
+        ));
+    }
+    Ok(())
+}
+
+/// A response's answer, checked as a live response is (keys, finite numbers, rotations to
+/// 1e-6); keys it does not know are ignored. `Err` is a protocol fault.
+pub fn response(value: &Value) -> Result<Response, String> {
+    if let Some(message) = value.get("error") {
+        return Ok(Response::Failed(
+            message
+                .as_str()
+                .map_or_else(|| message.to_string(), str::to_string),
+        ));
+    }
+    let pose = |key: &str| -> Result<Pose, String> {
+        let rows = value
+            .get(key)
+            .and_then(Value::as_array)
+            .filter(|r| r.len() == 4)
+            .ok_or_else(|| format!("the response has no 4x4 `{key}`"))?;
+        let mut m = Matrix4::zeros();
+        for (i, row) in rows.iter().enumerate() {
+            let row = row
+                .as_array()
+                .filter(|r| r.len() == 4)
+                .ok_or_else(|| format!("`{key}` row {i} is not 4 numbers"))?;
+            for (j, v) in row.iter().enumerate() {
+                let x = v
+                    .as_f64()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| format!("`{key}`[{i}][{j}] is not a finite number: {v}"))?;
+                m[(i, j)] = x;
+            }
+        }
+        pose_from_matrix(&m, ROTATION_TOLERANCE, key).map_err(|e| e.to_string())
+    };
+    Ok(Response::Solved(HandEyeTransforms {
+        base_from_cam: pose("base_from_cam")?,
+        flange_from_target: pose("flange_from_target")?,
+    }))
+}
+
+/// A response line read and checked ([`read_line`], then [`response`]); `Err` is a protocol
+/// fault.
+pub fn parse_response(line: &str) -> Result<Response, String> {
+    response(&read_line(line)?)
+}
+
+/// A station's image point as the protocol writes it, with the detector's covariances where
+/// there are some.
+fn point(p: &ObservedPoint) -> Value {
+    let mut point = json!({
+        "id": p.id,
+        "left_px": [p.pixel.left.x, p.pixel.left.y],
+        "right_px": [p.pixel.right.x, p.pixel.right.y],
+    });
+    if let Some(c) = &p.pixel_covariance {
+        let rows = |m: &Matrix2<f64>| [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]];
+        point["left_cov_px"] = json!(rows(&c.left));
+        point["right_cov_px"] = json!(rows(&c.right));
+    }
+    point
+}
+
+/// The request of trial `trial` for `method` on `data` (the station set it asked for; the seed
+/// roles with the seed protocol).
+pub fn request(
+    method: &str,
+    trial: usize,
+    data: &CalibrationData,
+    stations: ExternalStations,
+    seed_roles: Option<&SeedProtocol>,
+) -> Value {
+    let rig = &data.rig;
+    let board_poses: Vec<Option<Pose>> = match data.pose_pairs() {
+        Ok(pairs) if pairs.len() == data.stations.len() => {
+            pairs.into_iter().map(|p| Some(p.cam_from_target)).collect()
+        }
+        _ => vec![None; data.stations.len()],
+    };
+    let stations_json: Vec<Value> = data
+        .stations
+        .iter()
+        .zip(&board_poses)
+        .map(|(s, board)| {
+            let mut station = json!({
+                "base_from_flange": pose_rows(&s.base_from_flange),
+                "cam_from_target": board.as_ref().map(pose_rows),
+                "points": s.points.iter().map(point).collect::<Vec<_>>(),
+            });
+            if let Some(c) = &s.pose_covariance {
+                let rows: [[f64; 6]; 6] =
+                    std::array::from_fn(|r| std::array::from_fn(|k| c[(r, k)]));
+                station["pose_covariance"] = json!(rows);
+            }
+            station
+        })
+        .collect();
+    let mut request = json!({
+        "protocol": PROTOCOL,
+        "method": method,
+        "trial": trial,
+        "rig": {
+            "focal_px": rig.focal_px,
+            "left_cx_px": rig.left_cx_px,
+            "right_cx_px": rig.right_cx_px,
+            "cy_px": rig.cy_px,
+            "baseline_m": rig.baseline_m,
+            "width_px": rig.width_px,
+            "height_px": rig.height_px,
+        },
+        "board": {
+            "points_m": data.board.points.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+        },
+        "stations": stations_json,
+    });
+    if let (ExternalStations::Seed, Some(roles)) = (stations, seed_roles) {
+        request["seed_roles"] = json!({
+            "home": roles.home,
+            "translations": roles.translations,
+            "rotations": roles.rotations,
+        });
+    }
+    request
+}
