@@ -10,8 +10,9 @@ use std::path::Path;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use handeye_scenarios::calibrator::StationSet;
 use handeye_scenarios::external::{ExternalMethod, request};
-use handeye_scenarios::scenario::{ExternalSection, ExternalStations};
+use handeye_scenarios::scenario::ExternalSection;
 use handeye_solver::reference::ReferenceSetup;
 
 /// Answers every request with identity transforms, reading each request in full.
@@ -28,7 +29,7 @@ fn round_trip(c: &mut Criterion) {
     let data = setup
         .observe_exact()
         .expect("the reference trial is observable");
-    let request = request("bench", 0, &data, ExternalStations::Spread, None);
+    let request = request("bench", 0, &data, StationSet::Spread, None);
     let mut group = c.benchmark_group("external");
     for (name, command) in [
         (
@@ -44,7 +45,7 @@ fn round_trip(c: &mut Criterion) {
             name: name.into(),
             command,
             timeout_s: 60.0,
-            stations: ExternalStations::Spread,
+            stations: StationSet::Spread,
         };
         let method = ExternalMethod::new(&spec, &root);
         method.solve(&request).expect("the client answers");

@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use handeye_sim::arm::ik::IkOptions;
-use handeye_sim::arm::presets;
+use handeye_sim::arm::{Joints, presets};
 use handeye_sim::noise::image::{Blur, ImageNoise, NoiseKey, SensorScratch};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::{Renderer, Scene, arm_links};
@@ -18,7 +18,10 @@ use handeye_solver::reference::ReferenceSetup;
 fn stereo_pair(c: &mut Criterion) {
     let setup = ReferenceSetup::seed_protocol();
     let arm = presets::kr6_r900();
-    let home = presets::reference_home(&arm).expect("reference home is reachable");
+    let hint = Joints::from(handeye_scenarios::scenario::HOME_HINT_RAD);
+    let home = arm
+        .inverse(&setup.base_from_flange[0], &hint, &IkOptions::default())
+        .expect("reference home is reachable");
     let q = arm
         .inverse(&setup.base_from_flange[3], &home, &IkOptions::default())
         .expect("reference station is reachable");

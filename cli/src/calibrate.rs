@@ -16,7 +16,7 @@ use handeye_solver::{RobustOptions, calibrate_robust, station_residuals};
 use serde_json::{Value, json};
 
 use crate::console::outln;
-use crate::poses::{self, InputCounts};
+use handeye_solver::poses::{self, InputCounts};
 
 /// The version of `calibrate --output json`'s layout (`docs/schemas/calibrate.v1.schema.json`).
 const CALIBRATE_SCHEMA_VERSION: u32 = 1;

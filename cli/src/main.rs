@@ -15,9 +15,9 @@ mod calibrate;
 mod console;
 mod detect;
 mod init;
+mod methods;
 mod offline;
 mod output;
-mod poses;
 mod render;
 mod run;
 mod sweep;
@@ -44,6 +44,12 @@ enum Command {
         /// Overwrite the two files where they exist.
         #[arg(long)]
         force: bool,
+    },
+    /// List every method a run can use: name, kind (built-in, external, library), set-ups,
+    /// station set and a description; with a scenario file, its external methods too.
+    Methods {
+        /// Scenario file (default: the built-in reference scenario).
+        scenario: Option<PathBuf>,
     },
     /// Print a completion script for SHELL on stdout, e.g. `handeye completions bash >
     /// ~/.local/share/bash-completion/completions/handeye`, or `handeye completions zsh >
@@ -413,6 +419,9 @@ fn private_runtime_dir() -> Option<PathBuf> {
 fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Init { dir, force } => init::init(&dir, force).map(|()| ExitCode::SUCCESS),
+        Command::Methods { scenario } => {
+            methods::methods(scenario.as_deref()).map(|()| ExitCode::SUCCESS)
+        }
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut command = Cli::command();
@@ -454,8 +463,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             trials,
         } => {
             let stations = match stations {
-                StationsArg::Spread => handeye_scenarios::scenario::ExternalStations::Spread,
-                StationsArg::Seed => handeye_scenarios::scenario::ExternalStations::Seed,
+                StationsArg::Spread => handeye_scenarios::calibrator::StationSet::Spread,
+                StationsArg::Seed => handeye_scenarios::calibrator::StationSet::Seed,
             };
             offline::export(&scenario, &out, trials, &method, stations).map(|()| ExitCode::SUCCESS)
         }

@@ -8,10 +8,10 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 use anyhow::{Context, Result, bail};
-use handeye_scenarios::calibrator::Calibrator;
+use handeye_scenarios::calibrator::{Answer, Calibrator, MethodError, StationSet};
 use handeye_scenarios::external::{Response, parse_response, request};
 use handeye_scenarios::runner::Experiment;
-use handeye_scenarios::scenario::{ExternalStations, Scenario};
+use handeye_scenarios::scenario::Scenario;
 use handeye_solver::pose_rows;
 use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol};
 use serde_json::Value;
@@ -22,12 +22,12 @@ use crate::output::write_file;
 /// Records each trial's request instead of solving it.
 struct Recorder {
     name: String,
-    stations: ExternalStations,
+    stations: StationSet,
     recorded: Mutex<BTreeMap<usize, (Value, CalibrationData)>>,
 }
 
 impl Calibrator for Recorder {
-    fn stations(&self) -> ExternalStations {
+    fn stations(&self) -> StationSet {
         self.stations
     }
 
@@ -36,37 +36,51 @@ impl Calibrator for Recorder {
         trial: usize,
         data: &CalibrationData,
         seed_roles: Option<&SeedProtocol>,
-    ) -> Result<HandEyeTransforms, String> {
+    ) -> Result<Answer, MethodError> {
         let r = request(&self.name, trial, data, self.stations, seed_roles);
         if let Ok(mut recorded) = self.recorded.lock() {
             recorded.insert(trial, (r, data.clone()));
         }
-        Err("exported for offline solving".into())
+        Err(MethodError::Failed("exported for offline solving".into()))
     }
 }
 
 /// A method's answers by trial: the transforms, or why there are none.
 type Answers = BTreeMap<usize, Result<HandEyeTransforms, String>>;
 
-/// Answers recorded offline, by trial.
+/// Answers recorded offline, by trial, for a method that got `stations`.
 struct Replay {
     answers: Answers,
     file: PathBuf,
+    stations: StationSet,
 }
 
 impl Calibrator for Replay {
+    fn stations(&self) -> StationSet {
+        self.stations
+    }
+
+    fn description(&self) -> String {
+        format!(
+            "answers computed offline, read from {}",
+            self.file.display()
+        )
+    }
+
     fn calibrate(
         &self,
         trial: usize,
         _data: &CalibrationData,
         _seed_roles: Option<&SeedProtocol>,
-    ) -> Result<HandEyeTransforms, String> {
-        self.answers.get(&trial).cloned().unwrap_or_else(|| {
-            Err(format!(
+    ) -> Result<Answer, MethodError> {
+        match self.answers.get(&trial) {
+            Some(Ok(transforms)) => Ok(Answer::from(*transforms)),
+            Some(Err(why)) => Err(MethodError::Failed(why.clone())),
+            None => Err(MethodError::Failed(format!(
                 "no estimate for trial {trial} in {}",
                 self.file.display()
-            ))
-        })
+            ))),
+        }
     }
 }
 
@@ -79,7 +93,7 @@ pub fn export(
     out: &Path,
     trials: Option<usize>,
     method: &str,
-    stations: ExternalStations,
+    stations: StationSet,
 ) -> Result<()> {
     let scenario = Scenario::load(file)?;
     let declared = scenario.file.external.iter().find(|e| e.name == method);
@@ -99,13 +113,13 @@ pub fn export(
         .preflight()
         .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
     let progress = Progress::new(
-        format!("export {}", experiment.scenario.file.name),
-        experiment.trials as u64,
+        format!("export {}", experiment.scenario().file.name),
+        experiment.trials() as u64,
         "trials",
     )?;
     experiment.run(&|| progress.inc());
     progress.finish();
-    let dir = out.join(&experiment.scenario.file.name);
+    let dir = out.join(&experiment.scenario().file.name);
     let recorded = recorder
         .recorded
         .lock()
@@ -227,7 +241,7 @@ pub fn read_estimates(file: &Path) -> Result<BTreeMap<String, Answers>> {
 /// of the run unless `partial` (then those trials fail).
 pub fn replay(experiment: &mut Experiment, file: &Path, partial: bool) -> Result<()> {
     for (method, answers) in read_estimates(file)? {
-        let missing: Vec<usize> = (0..experiment.trials)
+        let missing: Vec<usize> = (0..experiment.trials())
             .filter(|t| !answers.contains_key(t))
             .collect();
         if !missing.is_empty() && !partial {
@@ -235,13 +249,22 @@ pub fn replay(experiment: &mut Experiment, file: &Path, partial: bool) -> Result
                 "{}: {method} has no estimate for {} of the run's {} trials ({}); answer every                  request of `handeye export`, or score with --partial (those trials then fail)",
                 file.display(),
                 missing.len(),
-                experiment.trials,
+                experiment.trials(),
                 list_trials(&missing)
             );
         }
+        // A method the scenario declares gets the stations it declares; a new one the spread set.
+        let stations = experiment
+            .scenario()
+            .file
+            .external
+            .iter()
+            .find(|e| e.name == method)
+            .map_or(StationSet::Spread, |e| e.stations);
         let replay = Arc::new(Replay {
             answers,
             file: file.to_path_buf(),
+            stations,
         });
         if method.parse::<handeye_solver::Method>().is_ok() {
             bail!(

@@ -63,7 +63,11 @@ pub fn write_thumbnail(
 /// stderr, not a failed run.
 pub fn write_station_thumbnail(experiment: &Experiment, path: &Path) {
     let written = experiment
-        .render_station(0, &experiment.image_noise(), experiment.scenario.file.seed)
+        .render_station(
+            0,
+            &experiment.image_noise(),
+            experiment.scenario().file.seed,
+        )
         .map_err(anyhow::Error::from)
         .and_then(|station| write_thumbnail(experiment, &station, path));
     if let Err(e) = written {

@@ -86,18 +86,18 @@ fn run_files(options: &RunOptions) -> Result<Outcome> {
         let progress = Progress::new(
             format!(
                 "{} ({})",
-                experiment.scenario.file.name,
-                experiment.observer.name()
+                experiment.scenario().file.name,
+                experiment.observer().name()
             ),
-            experiment.trials as u64,
+            experiment.trials() as u64,
             "trials",
         )?;
-        let dir = options.out.join(&experiment.scenario.file.name);
+        let dir = options.out.join(&experiment.scenario().file.name);
         let result = pool.install(|| stream_trials(experiment, &dir, &|| progress.inc()))?;
         progress.finish();
         let wall_s = started.elapsed().as_secs_f64();
         write(&result, &dir, wall_s, pool.current_num_threads())?;
-        if experiment.observer == Observer::Rendered {
+        if experiment.observer() == Observer::Rendered {
             write_station_thumbnail(experiment, &dir.join("stereo.png"));
         }
         print_table(&result);
@@ -123,7 +123,7 @@ fn run_files(options: &RunOptions) -> Result<Outcome> {
 fn preflight(experiments: &mut [Experiment], options: &RunOptions) -> Result<()> {
     let mut names: Vec<&str> = experiments
         .iter()
-        .map(|e| e.scenario.file.name.as_str())
+        .map(|e| e.scenario().file.name.as_str())
         .collect();
     names.sort_unstable();
     if let Some(pair) = names.windows(2).find(|w| w[0] == w[1]) {
@@ -144,10 +144,10 @@ fn preflight(experiments: &mut [Experiment], options: &RunOptions) -> Result<()>
     for experiment in experiments.iter_mut() {
         experiment
             .preflight()
-            .map_err(|e| anyhow::anyhow!("{}: {e}", experiment.scenario.path.display()))?;
+            .map_err(|e| anyhow::anyhow!("{}: {e}", experiment.scenario().path.display()))?;
         let logs = options
             .out
-            .join(&experiment.scenario.file.name)
+            .join(&experiment.scenario().file.name)
             .join("external");
         experiment.log_externals_to(&logs).with_context(|| {
             format!(

@@ -224,7 +224,7 @@ fn cell_plots(dir: &Path, experiment: &Experiment, result: &RunResult) -> Result
     if let Some(svg) = handeye_reports::run::positioning_histogram_svg(result)? {
         write_plot(dir, "positioning", &svg)?;
     }
-    if experiment.observer == Observer::Rendered {
+    if experiment.observer() == Observer::Rendered {
         write_station_thumbnail(experiment, &dir.join("stereo.png"));
     }
     Ok(())

@@ -10,11 +10,11 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use handeye_scenarios::calibrator::Calibrator;
+use handeye_scenarios::calibrator::{Answer, Calibrator, MethodError};
 use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::Scenario;
-use handeye_solver::{CalibrationData, HandEyeTransforms, Method, SeedProtocol, SolveOptions};
+use handeye_solver::{CalibrationData, Method, SeedProtocol, SolveOptions};
 
 /// Tsai-Lenz, refined by maximum likelihood.
 struct TsaiThenMl;
@@ -25,14 +25,17 @@ impl Calibrator for TsaiThenMl {
         _trial: usize,
         data: &CalibrationData,
         _seed_roles: Option<&SeedProtocol>,
-    ) -> Result<HandEyeTransforms, String> {
+    ) -> Result<Answer, MethodError> {
         let options = SolveOptions {
             refine_from: Some(Method::TsaiLenz),
             ..SolveOptions::default()
         };
-        handeye_solver::calibrate(Method::MlRefine, data, &options)
-            .map(|s| s.transforms)
-            .map_err(|e| e.to_string())
+        let solution = handeye_solver::calibrate(Method::MlRefine, data, &options)?;
+        Ok(solution.transforms.into())
+    }
+
+    fn description(&self) -> String {
+        "Tsai-Lenz, refined by maximum likelihood".into()
     }
 }
 

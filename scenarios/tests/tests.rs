@@ -256,7 +256,7 @@ fn rendered_station_truth_matches_the_solver_projection_and_the_image() {
 fn demo_scenario_is_valid() {
     let scenario = Scenario::load(&path("demo.toml")).unwrap();
     let experiment = Experiment::new(scenario, None, None).unwrap();
-    assert_eq!(experiment.observer, Observer::Rendered);
+    assert_eq!(experiment.observer(), Observer::Rendered);
 }
 
 /// Errors name the file, line, column and key.
@@ -865,8 +865,9 @@ impl handeye_scenarios::calibrator::Calibrator for Oracle {
         _trial: usize,
         _data: &handeye_solver::CalibrationData,
         _seed_roles: Option<&handeye_solver::SeedProtocol>,
-    ) -> Result<handeye_solver::HandEyeTransforms, String> {
-        Ok(self.0)
+    ) -> Result<handeye_scenarios::calibrator::Answer, handeye_scenarios::calibrator::MethodError>
+    {
+        Ok(self.0.into())
     }
 }
 

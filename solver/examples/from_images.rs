@@ -19,6 +19,7 @@ use std::path::PathBuf;
 
 use handeye_solver::detect::io::{read_png, read_rig};
 use handeye_solver::detect::{DetectorOptions, DotGrid, detect_stereo};
+use handeye_solver::poses::{read_robot_frames, read_truth};
 use handeye_solver::{CalibrationData, Method, SolveOptions, calibrate};
 
 fn main() -> Result<(), common::Error> {
@@ -29,9 +30,11 @@ fn main() -> Result<(), common::Error> {
     let rig = read_rig(&dir.join("rig.json"))?;
     let grid = DotGrid::reference();
     let mut stations = Vec::new();
-    for (frame, base_from_flange) in
-        common::read_poses(&dir.join("robot.csv"), "frame", "base_ee_meas")?
-    {
+    let (frames, skipped) = read_robot_frames(&dir.join("robot.csv"))?;
+    if skipped > 0 {
+        println!("skipped {skipped} robot rows without a complete measurement");
+    }
+    for (frame, base_from_flange) in frames {
         let [left, right] = ["left", "right"].map(|side| dir.join(format!("{frame}_{side}.png")));
         match detect_stereo(
             &rig,
@@ -53,7 +56,7 @@ fn main() -> Result<(), common::Error> {
     let truth_file = dir.join("truth.json");
     let truth = truth_file
         .exists()
-        .then(|| common::read_truth(&truth_file))
+        .then(|| read_truth(&truth_file))
         .transpose()?;
     println!(
         "{}: the board measured in {} stations",

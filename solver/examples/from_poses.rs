@@ -4,7 +4,7 @@
 //! quaternions, the form `handeye calibrate --poses` reads.
 //!
 //! ```text
-//! cargo run -p handeye-solver --example from_poses -- POSES.csv [TRUTH.json]
+//! cargo run -p handeye-solver --features files --example from_poses -- POSES.csv [TRUTH.json]
 //! ```
 //!
 //! Without arguments it calibrates the noise-free fixture `fixtures/opencv/e2h_n20_s1001.csv`
@@ -14,7 +14,8 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use handeye_solver::{Method, PosePair, SolveOptions, calibrate_from_poses};
+use handeye_solver::poses::{read_merged, read_truth};
+use handeye_solver::{Method, SolveOptions, calibrate_from_poses};
 
 fn main() -> Result<(), common::Error> {
     let args: Vec<PathBuf> = std::env::args_os().skip(1).map(PathBuf::from).collect();
@@ -29,20 +30,17 @@ fn main() -> Result<(), common::Error> {
         [poses, truth] => (poses.clone(), Some(truth.clone()), false),
         _ => return Err("usage: from_poses [POSES.csv [TRUTH.json]]".into()),
     };
-    let robot = common::read_poses(&poses, "frame", "base_ee_meas")?;
-    let camera = common::read_poses(&poses, "frame", "cam_target_meas")?;
-    // Pair the rows by frame: a row may lack one of the two measurements.
-    let pairs: Vec<PosePair> = robot
-        .iter()
-        .filter_map(|(frame, base_from_flange)| {
-            let (_, cam_from_target) = camera.iter().find(|(f, _)| f == frame)?;
-            Some(PosePair {
-                base_from_flange: *base_from_flange,
-                cam_from_target: *cam_from_target,
-            })
-        })
-        .collect();
-    let truth = truth.map(|t| common::read_truth(&t)).transpose()?;
+    // The crate's readers check what `handeye calibrate` checks: rows with an empty or NaN
+    // cell are skipped and counted, a quaternion that is not of unit norm is an error naming
+    // the row and column.
+    let (pairs, counts) = read_merged(&poses)?;
+    if counts.skipped_robot_rows + counts.skipped_camera_rows > 0 {
+        println!(
+            "skipped {} robot and {} camera rows without a complete measurement",
+            counts.skipped_robot_rows, counts.skipped_camera_rows
+        );
+    }
+    let truth = truth.map(|t| read_truth(&t)).transpose()?;
     println!("{}: {} pose pairs", poses.display(), pairs.len());
     let options = SolveOptions::default();
     for method in Method::ALL.into_iter().filter(|m| m.uses_poses_only()) {

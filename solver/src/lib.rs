@@ -21,10 +21,13 @@
 //! Every method answers with a [`HandEyeSolution`]: the two unknowns as [`HandEyeTransforms`]
 //! and the method's [`Diagnostics`]. Start from [`calibrate`] (stereo observations of the board,
 //! [`CalibrationData`]) or [`calibrate_from_poses`] (robot and board poses, [`PosePair`]);
-//! `examples/` shows both on data of your own. [`reference`](mod@reference) builds the seed paper's synthetic
-//! set-up for tests and studies.
+//! `examples/` shows both on data of your own, read by the `poses` module (feature `files`:
+//! KinHEC, merged and TUM pose files and the truth JSON, with the checks `handeye calibrate`
+//! makes). [`reference`](mod@reference) builds the seed paper's synthetic set-up, the fixture
+//! of tests, benches and examples; nothing in the library depends on it.
 //!
-//! It depends on nalgebra and nothing that renders or simulates, so it runs on a real robot's data.
+//! It depends on nalgebra and nothing that renders or simulates, so it runs on a real robot's
+//! data.
 //!
 //! # Conventions
 //! * **Poses** are [`Pose`] (`nalgebra::Isometry3<f64>`) named `a_from_b`: the pose of frame `b`
@@ -63,14 +66,19 @@ pub mod detect;
 pub mod diagnose;
 mod error;
 mod geometry;
+mod method;
 mod methods;
 mod motion;
 mod observability;
+#[cfg(feature = "files")]
+pub mod poses;
 pub mod reference;
 mod refine;
 mod rig;
 mod robust;
 mod seed;
+mod seed_protocol;
+mod solution;
 mod solve;
 
 pub use cramer_rao::{CramerRaoBound, RobotPoseNoise, cramer_rao_bound};
@@ -80,6 +88,7 @@ pub use data::{
 };
 pub use error::HandEyeError;
 pub use geometry::{Matrix4RowMajor, pose_from_matrix, pose_rows};
+pub use method::{Method, SolveOptions, UnknownMethod};
 pub use motion::PairPolicy;
 pub use observability::Observability;
 pub use refine::{Mat12, PoseSigma, RefineOptions, Refined, SolutionSigma, ml_refine};
@@ -88,10 +97,9 @@ pub use robust::{
     Rejection, RobustOptions, RobustSolution, calibrate_robust, reject_outliers, station_residuals,
 };
 pub use seed::SeedOptions;
-pub use solve::{
-    Diagnostics, HandEyeSolution, HandEyeTransforms, Method, PoseErrors, SolveOptions,
-    StepCondition, UnknownMethod, calibrate, calibrate_from_poses,
-};
+pub use seed_protocol::{SEED_ROTATION_RAD, SEED_TRANSLATION_M, seed_stations};
+pub use solution::{Diagnostics, HandEyeSolution, HandEyeTransforms, PoseErrors, StepCondition};
+pub use solve::{calibrate, calibrate_from_poses};
 
 /// A rigid transform in metres; named `a_from_b` wherever it is stored (see the crate docs).
 pub type Pose = nalgebra::Isometry3<f64>;

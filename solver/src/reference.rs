@@ -1,4 +1,5 @@
-//! The seed's reference set-up as ground truth, and exact (noise-free) observation of any set-up.
+//! The seed's reference set-up as ground truth, and exact (noise-free) observation of any set-up:
+//! the fixture of the tests, benches and examples (no library code of the workspace needs it).
 //!
 //! Reference: the rig of [`StereoRig::reference`] about 800 mm from an 11 x 8 board at 30 mm
 //! pitch ([`Board::reference`]) held 60 mm in front of the flange; 13 stations: home, +-80 mm
@@ -11,13 +12,8 @@ use crate::cramer_rao::{CramerRaoBound, RobotPoseNoise, cramer_rao_bound};
 pub use crate::data::exact_observations;
 use crate::data::{CalibrationData, SeedProtocol};
 use crate::refine::PoseSigma;
+use crate::seed_protocol::{SEED_ROTATION_RAD, SEED_TRANSLATION_M, seed_stations};
 use crate::{Board, HandEyeTransforms, Pose, PosePair, Result, StereoRig};
-
-/// The seed protocol's default translation step, metres.
-pub const SEED_TRANSLATION_M: f64 = 0.080;
-
-/// The seed protocol's default rotation step, radians (20 deg).
-pub const SEED_ROTATION_RAD: f64 = 20.0 * (std::f64::consts::PI / 180.0);
 
 /// A complete, exactly known calibration set-up.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,34 +28,6 @@ pub struct ReferenceSetup {
     pub base_from_flange: Vec<Pose>,
     /// Roles of the stations in the seed protocol.
     pub protocol: SeedProtocol,
-}
-
-/// The seed protocol around `home`: home, then translations of `+-translation_m` along base x,
-/// y and z (orientation kept), then rotations of `+-rotation_rad` about the tool's own x, y and
-/// z axes (flange origin kept). 13 stations.
-pub fn seed_stations(
-    home: &Pose,
-    translation_m: f64,
-    rotation_rad: f64,
-) -> (Vec<Pose>, SeedProtocol) {
-    let mut poses = vec![*home];
-    let mut protocol = SeedProtocol {
-        home: 0,
-        ..SeedProtocol::default()
-    };
-    for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
-        for sign in [1.0, -1.0] {
-            protocol.translations.push(poses.len());
-            poses.push(Translation3::from(axis * (sign * translation_m)) * home);
-        }
-    }
-    for axis in [Vector3::x_axis(), Vector3::y_axis(), Vector3::z_axis()] {
-        for sign in [1.0, -1.0] {
-            protocol.rotations.push(poses.len());
-            poses.push(home * UnitQuaternion::from_axis_angle(&axis, sign * rotation_rad));
-        }
-    }
-    (poses, protocol)
 }
 
 /// `n` well-spread stations around `home` for the AX=XB / AX=YB methods, without randomness:

@@ -9,6 +9,7 @@ mod export;
 mod external;
 mod hostile;
 mod init;
+mod methods;
 mod run;
 mod schemas;
 mod sweep;

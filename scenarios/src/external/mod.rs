@@ -28,8 +28,8 @@ pub use protocol::{
     PROTOCOL, Response, check_addressed, parse_response, read_line, request, response,
 };
 
-use crate::calibrator::Calibrator;
-use crate::scenario::{ExternalSection, ExternalStations};
+use crate::calibrator::{Answer, Calibrator, MethodError, StationSet};
+use crate::scenario::ExternalSection;
 use process::Process;
 
 /// How much of a method's stderr its log keeps, bytes; the rest is counted, not written.
@@ -43,12 +43,35 @@ pub struct ExternalMethod {
     /// The scenario file's folder: the processes' working directory.
     dir: PathBuf,
     idle: Mutex<Vec<Process>>,
-    log: Option<Arc<Mutex<Log>>>,
+    /// Where its processes' stderr goes (none: discarded).
+    log: Mutex<Option<Arc<Mutex<Log>>>>,
 }
 
 impl Calibrator for ExternalMethod {
-    fn stations(&self) -> ExternalStations {
+    fn stations(&self) -> StationSet {
         self.spec.stations
+    }
+
+    fn description(&self) -> String {
+        format!("the program {:?}", self.spec.command)
+    }
+
+    /// Starts the command once and stops it: a command that cannot be started is bad input,
+    /// found before any trial.
+    fn preflight(&self) -> Result<(), String> {
+        self.start().map(drop)
+    }
+
+    /// Sends the stderr of the processes started from now on to `path` (at most 1 MiB is
+    /// kept).
+    fn log_to(&self, path: &Path) -> std::io::Result<()> {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
+        let file = std::fs::File::create(path)?;
+        *self.log.lock().unwrap_or_else(PoisonError::into_inner) =
+            Some(Arc::new(Mutex::new(Log { file, written: 0 })));
+        Ok(())
     }
 
     /// One request to a process of the method (see [`ExternalMethod::solve`]).
@@ -57,7 +80,7 @@ impl Calibrator for ExternalMethod {
         trial: usize,
         data: &CalibrationData,
         seed_roles: Option<&SeedProtocol>,
-    ) -> Result<HandEyeTransforms, String> {
+    ) -> Result<Answer, MethodError> {
         self.solve(&request(
             &self.spec.name,
             trial,
@@ -65,6 +88,7 @@ impl Calibrator for ExternalMethod {
             self.spec.stations,
             seed_roles,
         ))
+        .map(Answer::from)
     }
 }
 
@@ -108,34 +132,17 @@ impl ExternalMethod {
             program,
             dir: scenario_dir,
             idle: Mutex::new(Vec::new()),
-            log: None,
+            log: Mutex::new(None),
         }
-    }
-
-    /// Sends the processes' stderr to `path` (at most 1 MiB is kept).
-    pub fn log_to(&mut self, path: &Path) -> std::io::Result<()> {
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)?;
-        }
-        let file = std::fs::File::create(path)?;
-        self.log = Some(Arc::new(Mutex::new(Log { file, written: 0 })));
-        Ok(())
-    }
-
-    /// Starts the command once and stops it: a command that cannot be started is bad input,
-    /// found before any trial.
-    pub fn check_starts(&self) -> Result<(), String> {
-        self.start().map(drop)
     }
 
     fn start(&self) -> Result<Process, String> {
-        Process::start(
-            &self.program,
-            &self.spec.command[1..],
-            &self.dir,
-            self.log.clone(),
-        )
-        .map_err(|e| {
+        let log = self
+            .log
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .clone();
+        Process::start(&self.program, &self.spec.command[1..], &self.dir, log).map_err(|e| {
             format!(
                 "external method {}: cannot start {:?}: {e}",
                 self.spec.name, self.spec.command
@@ -147,7 +154,7 @@ impl ExternalMethod {
     /// them), answered by an idle process of this method or a new one. The method's own error
     /// keeps the process; a fault kills it (with its process group) and fails the request with
     /// the reason.
-    pub fn solve(&self, request: &Value) -> Result<HandEyeTransforms, String> {
+    pub fn solve(&self, request: &Value) -> Result<HandEyeTransforms, MethodError> {
         let trial = request
             .get("trial")
             .and_then(Value::as_u64)
@@ -159,7 +166,7 @@ impl ExternalMethod {
             .pop();
         let mut process = match idle {
             Some(p) => p,
-            None => self.start()?,
+            None => self.start().map_err(MethodError::Fault)?,
         };
         let mut line = request.to_string();
         line.push('\n');
@@ -177,10 +184,10 @@ impl ExternalMethod {
                     .lock()
                     .unwrap_or_else(PoisonError::into_inner)
                     .push(process);
-                answer.into_result()
+                answer.into_result().map_err(MethodError::Failed)
             }
             // Dropping the process kills its group.
-            Err(fault) => Err(fault),
+            Err(fault) => Err(MethodError::Fault(fault)),
         }
     }
 }

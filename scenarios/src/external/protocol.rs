@@ -7,7 +7,7 @@ use handeye_solver::{pose_from_matrix, pose_rows};
 use nalgebra::{Matrix2, Matrix4};
 use serde_json::{Value, json};
 
-use crate::scenario::ExternalStations;
+use crate::calibrator::StationSet;
 
 /// The protocol version this runner speaks.
 pub const PROTOCOL: u32 = 1;
@@ -136,7 +136,7 @@ pub fn request(
     method: &str,
     trial: usize,
     data: &CalibrationData,
-    stations: ExternalStations,
+    stations: StationSet,
     seed_roles: Option<&SeedProtocol>,
 ) -> Value {
     let rig = &data.rig;
@@ -182,7 +182,7 @@ pub fn request(
         },
         "stations": stations_json,
     });
-    if let (ExternalStations::Seed, Some(roles)) = (stations, seed_roles) {
+    if let (StationSet::Seed, Some(roles)) = (stations, seed_roles) {
         request["seed_roles"] = json!({
             "home": roles.home,
             "translations": roles.translations,

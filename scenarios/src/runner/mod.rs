@@ -25,7 +25,6 @@ pub use results::*;
 pub use summary::{MethodSample, SAMPLE_TRIALS, TRIAL_CHUNK};
 
 use std::cell::Cell;
-use std::sync::Arc;
 
 use handeye_sim::arm::protocol::{SpreadOptions, StationCheck, Stations};
 use handeye_sim::arm::{Arm, Joints};
@@ -41,8 +40,7 @@ use handeye_sim::rig::TrueRig;
 use handeye_solver::{HandEyeTransforms, Pose, StereoRig};
 use handeye_solver::{PoseSigma, RobustOptions};
 
-use crate::calibrator::Calibrator;
-use crate::external::ExternalMethod;
+use crate::calibrator::Registry;
 use crate::scenario::{Observer, Scenario};
 
 use outliers::OutlierModel;
@@ -56,12 +54,12 @@ const TEST_STATION_ATTEMPTS: usize = 50;
 
 /// Everything fixed before the trials: the arm, rig, board, truth and seed protocol.
 pub struct Experiment {
-    /// The scenario.
-    pub scenario: Scenario,
+    /// The scenario, its `methods` with those added from Rust.
+    scenario: Scenario,
     /// Observer used (the file's, or an override).
-    pub observer: Observer,
+    observer: Observer,
     /// Trials to run (the file's, or an override).
-    pub trials: usize,
+    trials: usize,
     arm: Arm,
     /// The rig the methods are told (`[rig]`).
     rig: StereoRig,
@@ -95,13 +93,10 @@ pub struct Experiment {
     robust: RobustOptions,
     /// Pixel sigma of the analytic observer, or the one the noise table predicts for the
     /// rendered observer's image noise, pixels.
-    pub pixel_sigma_px: f64,
-    /// The scenario's external methods, in `[[external]]` order.
-    externals: Vec<ExternalMethod>,
-    /// Methods added from Rust, with their names.
-    library: Vec<(String, Arc<dyn Calibrator>)>,
-    /// Per external method, what answers in its place (`replace_method`), if anything.
-    replacements: Vec<Option<Arc<dyn Calibrator>>>,
+    pixel_sigma_px: f64,
+    /// Every method the experiment can run, by name: the built-in ones, the scenario's
+    /// external ones, and those added from Rust.
+    registry: Registry,
 }
 
 /// Accepts a station only if nothing of the arm or board touches the workcell (where there is

@@ -20,7 +20,7 @@ use handeye_solver::{HandEyeTransforms, Method, Pose};
 use handeye_solver::{PoseSigma, RobustOptions};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
-use crate::calibrator::Calibrator;
+use crate::calibrator::{BuiltIn, Calibrator, Entry, MethodKind, Registry};
 use crate::external::ExternalMethod;
 use crate::observer::{self, RendererPool, View};
 use crate::scenario::{
@@ -314,15 +314,7 @@ impl Experiment {
             outliers: OutlierModel::of(&f.outliers),
             robust,
             pixel_sigma_px,
-            externals: f
-                .external
-                .iter()
-                .map(|spec| {
-                    ExternalMethod::new(spec, scenario.path.parent().unwrap_or(Path::new(".")))
-                })
-                .collect(),
-            library: Vec::new(),
-            replacements: vec![None; f.external.len()],
+            registry: registry(&scenario, pixel_sigma_px),
             scenario,
         })
     }
@@ -343,10 +335,8 @@ impl Experiment {
                 )
             })?;
         }
-        for (external, replacement) in self.externals.iter().zip(&self.replacements) {
-            if replacement.is_none() {
-                external.check_starts()?;
-            }
+        for entry in self.registry.iter() {
+            entry.method.preflight()?;
         }
         Ok(())
     }
@@ -365,9 +355,13 @@ impl Experiment {
             .methods
             .iter()
             .any(|&m| self.method_name(m) == name)
-            || name.parse::<Method>().is_ok()
             || name.ends_with(ROBUST_SUFFIX);
-        if !valid || taken {
+        let index = if valid && !taken {
+            self.registry.register(name, MethodKind::Library, method)
+        } else {
+            None
+        };
+        let Some(index) = index else {
             return Err(ScenarioError {
                 file: "Experiment::add_method".into(),
                 line: 0,
@@ -381,11 +375,10 @@ impl Experiment {
                     "a method name is 1-64 lowercase letters, digits or '-'".into()
                 },
             });
-        }
+        };
         self.scenario
             .methods
-            .push(MethodRun::plain(MethodId::Library(self.library.len())));
-        self.library.push((name.into(), method));
+            .push(MethodRun::plain(MethodId::Library(index)));
         Ok(())
     }
 
@@ -398,10 +391,10 @@ impl Experiment {
         name: &str,
         method: Arc<dyn Calibrator>,
     ) -> Result<(), ScenarioError> {
-        let k = self
-            .externals
-            .iter()
-            .position(|e| e.spec.name == name)
+        let index = self
+            .registry
+            .find(name)
+            .filter(|&i| self.registry.get(i).kind == MethodKind::External)
             .ok_or_else(|| ScenarioError {
                 file: self.scenario.path.display().to_string(),
                 line: 0,
@@ -409,13 +402,55 @@ impl Experiment {
                 key: name.into(),
                 message: "the scenario has no [[external]] method of this name".into(),
             })?;
-        self.replacements[k] = Some(method);
+        self.registry.replace(index, method);
         Ok(())
     }
 
     /// Whether the scenario declares the external method `name`.
     pub fn has_external(&self, name: &str) -> bool {
-        self.externals.iter().any(|e| e.spec.name == name)
+        self.registry
+            .find(name)
+            .is_some_and(|i| self.registry.get(i).kind == MethodKind::External)
+    }
+
+    /// The scenario it runs, with the methods added from Rust in its `methods`.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The observer it uses: the file's, or the override it was built with.
+    pub fn observer(&self) -> Observer {
+        self.observer
+    }
+
+    /// The trials it runs: the file's, or the override it was built with.
+    pub fn trials(&self) -> usize {
+        self.trials
+    }
+
+    /// Pixel sigma per coordinate, pixels: the analytic observer's, or the one the detector's
+    /// noise table predicts for the rendered observer's image noise.
+    pub fn pixel_sigma_px(&self) -> f64 {
+        self.pixel_sigma_px
+    }
+
+    /// Every method this experiment can run, by name (the built-in ones, the scenario's
+    /// external ones, those added from Rust), whether or not its `methods` name them.
+    pub fn registry(&self) -> &Registry {
+        &self.registry
+    }
+
+    /// The registered method that `method` names.
+    pub(super) fn entry(&self, method: MethodId) -> &Entry {
+        let index = match method {
+            MethodId::Library(index) => Some(index),
+            MethodId::BuiltIn(m) => self.registry.find(m.name()),
+            MethodId::External(k) => self.registry.find(&self.scenario.file.external[k].name),
+        };
+        // Every MethodId is made from a registered method: built-ins and the scenario's
+        // externals when the experiment is built, the rest by `add_method`.
+        self.registry
+            .get(index.expect("every MethodId names a registered method"))
     }
 
     /// The true `base_from_cam` and `flange_from_target` of the set-up.
@@ -436,18 +471,17 @@ impl Experiment {
 
     /// The name of `method` itself.
     fn base_name(&self, method: MethodId) -> &str {
-        match method {
-            MethodId::BuiltIn(m) => m.name(),
-            MethodId::External(k) => &self.externals[k].spec.name,
-            MethodId::Library(k) => &self.library[k].0,
-        }
+        &self.entry(method).name
     }
 
     /// Sends each external method's stderr to `dir/<method>.log` (capped at 1 MiB).
     pub fn log_externals_to(&mut self, dir: &Path) -> std::io::Result<()> {
-        for external in &mut self.externals {
-            let path = dir.join(format!("{}.log", external.spec.name));
-            external.log_to(&path)?;
+        for entry in self.registry.iter() {
+            if entry.kind == MethodKind::External {
+                entry
+                    .method
+                    .log_to(&dir.join(format!("{}.log", entry.name)))?;
+            }
         }
         Ok(())
     }
@@ -540,4 +574,24 @@ impl Experiment {
     pub fn image_noise(&self) -> ImageNoise {
         self.image_noise
     }
+}
+
+/// The methods of `scenario`: every built-in one (weighing the robot's noise against
+/// `pixel_sigma_px`), then its `[[external]]` programs, run in the scenario file's folder.
+fn registry(scenario: &Scenario, pixel_sigma_px: f64) -> Registry {
+    let mut registry = Registry::default();
+    for method in Method::ALL {
+        let built_in = BuiltIn {
+            method,
+            pixel_sigma_px,
+        };
+        registry.register(method.name(), MethodKind::BuiltIn, Arc::new(built_in));
+    }
+    let dir = scenario.path.parent().unwrap_or(Path::new("."));
+    for spec in &scenario.file.external {
+        // The checks keep external names apart from the built-in ones and from each other.
+        let method = Arc::new(ExternalMethod::new(spec, dir));
+        registry.register(&spec.name, MethodKind::External, method);
+    }
+    registry
 }

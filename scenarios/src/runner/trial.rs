@@ -10,7 +10,7 @@ use handeye_sim::physics::settling::settle_station;
 use handeye_sim::render::{LinkBox, arm_links};
 use handeye_solver::diagnose::suspect_answer;
 use handeye_solver::{Board, ObservedPoint, PoseSigma, SeedProtocol, StationObservation};
-use handeye_solver::{CalibrationData, HandEyeTransforms, Method, SolveOptions, calibrate};
+use handeye_solver::{CalibrationData, HandEyeTransforms, SolveOptions};
 use handeye_solver::{Mat12, Observability, RobotPoseNoise, cramer_rao_bound};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -18,10 +18,10 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal, StandardNormal};
 use rayon::prelude::*;
 
-use crate::calibrator::Calibrator;
+use crate::calibrator::{MethodKind, StationSet};
 use crate::metric::Metric;
 use crate::observer::{self, ObserveError, RendererPool, Seen, View};
-use crate::scenario::{ExternalStations, MethodId, MethodRun, Observer};
+use crate::scenario::{MethodId, MethodRun, Observer};
 
 use super::observed::Observed;
 use super::outliers;
@@ -323,11 +323,7 @@ impl Experiment {
         let mut lost = 0;
         let mut why_lost = Vec::new();
         // Only the station sets some method uses are observed (rendering is the cost).
-        let seeded = |m: &MethodId| match m {
-            MethodId::BuiltIn(m) => matches!(m, Method::XiePeng | Method::XiePengLs),
-            MethodId::External(k) => self.externals[*k].spec.stations == ExternalStations::Seed,
-            MethodId::Library(k) => self.library[*k].1.stations() == ExternalStations::Seed,
-        };
+        let seeded = |m: &MethodId| self.entry(*m).method.stations() == StationSet::Seed;
         let needs_seed = self.scenario.methods.iter().any(|r| seeded(&r.method));
         let needs_spread = self.scenario.methods.iter().any(|r| !seeded(&r.method));
         let mut seed_obs = if needs_seed {
@@ -551,9 +547,9 @@ impl Experiment {
         let (metrics, error, rank_deficient, warning) = match outcome {
             Ok((est, rank_deficient)) => {
                 // An answer from outside handeye is checked for the usual client mistakes.
-                let warning = match run.method {
-                    MethodId::BuiltIn(_) => None,
-                    MethodId::External(_) | MethodId::Library(_) => set
+                let warning = match self.entry(run.method).kind {
+                    MethodKind::BuiltIn => None,
+                    MethodKind::External | MethodKind::Library => set
                         .data
                         .pose_pairs()
                         .ok()
@@ -619,40 +615,19 @@ impl Experiment {
         .map(|b| b.covariance)
     }
 
-    /// `method`'s estimate from `data` in trial `t`, and the seed method's rank flag, or why
-    /// there is none. Seed roles go to outside methods where `data` has them.
+    /// `method`'s estimate from `data` in trial `t`, and its rank flag, or why there is none.
+    /// Seed roles go to every method where `data` has them.
     fn solve(
         &self,
         method: MethodId,
         t: usize,
         data: &CalibrationData,
     ) -> Result<(HandEyeTransforms, bool), String> {
-        let roles = data.protocol.as_ref();
-        match method {
-            MethodId::BuiltIn(m) => {
-                let mut options = SolveOptions::default();
-                if m == Method::XiePeng {
-                    options.seed.allow_min_norm = true;
-                }
-                // ML with the robot's noise in its model: each station whitened by its pose
-                // covariance, weighed against the pixel noise.
-                if data.stations.iter().any(|s| s.pose_covariance.is_some()) {
-                    options.refine.pixel_sigma_px = Some(self.pixel_sigma_px);
-                }
-                calibrate(m, data, &options)
-                    .map(|s| (s.transforms, s.diagnostics.rank_deficient()))
-                    .map_err(|e| e.to_string())
-            }
-            MethodId::External(k) => match &self.replacements[k] {
-                Some(replacement) => replacement.calibrate(t, data, roles),
-                None => self.externals[k].calibrate(t, data, roles),
-            }
-            .map(|est| (est, false)),
-            MethodId::Library(k) => self.library[k]
-                .1
-                .calibrate(t, data, roles)
-                .map(|est| (est, false)),
-        }
+        self.entry(method)
+            .method
+            .calibrate(t, data, data.protocol.as_ref())
+            .map(|answer| (answer.transforms, answer.rank_deficient))
+            .map_err(|e| e.to_string())
     }
 
     /// Runs every trial on the current rayon pool, calling `progress` after each. The result

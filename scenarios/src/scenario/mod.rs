@@ -18,6 +18,7 @@ use std::path::PathBuf;
 use handeye_solver::Method;
 use serde::{Deserialize, Serialize};
 
+pub use crate::calibrator::StationSet;
 use crate::metric::{Metric, Statistic};
 
 /// A scenario file that cannot be used, with where and why.
@@ -816,18 +817,7 @@ pub struct ExternalSection {
     pub timeout_s: f64,
     /// Which stations it gets. Default: `spread`.
     #[serde(default)]
-    pub stations: ExternalStations,
-}
-
-/// The station set an external method gets.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ExternalStations {
-    /// The spread stations (what the AX=XB / AX=YB methods get).
-    #[default]
-    Spread,
-    /// The seed protocol (home, translations, rotations), with their roles in the request.
-    Seed,
+    pub stations: StationSet,
 }
 
 fn default_timeout_s() -> f64 {

@@ -99,12 +99,3 @@ pub fn by_name(name: &str) -> Option<Arm> {
 
 /// The names [`by_name`] accepts.
 pub const NAMES: [&str; 3] = ["kr6-r900", "ur5e", "puma560"];
-
-/// Joints that put the flange of `arm` at the home pose of the solver's reference set-up
-/// ([`handeye_solver::reference::ReferenceSetup::seed_protocol`]), elbow up, wrist flipped
-/// towards the rig.
-pub fn reference_home(arm: &Arm) -> Result<super::Joints, super::ArmError> {
-    let home = handeye_solver::reference::ReferenceSetup::seed_protocol().base_from_flange[0];
-    let hint = super::Joints::from([0.2, -0.3, 0.3, 0.0, 0.8, 0.0]);
-    arm.inverse(&home, &hint, &super::ik::IkOptions::default())
-}

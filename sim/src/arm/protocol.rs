@@ -3,7 +3,7 @@
 
 use handeye_solver::Pose;
 use handeye_solver::SeedProtocol;
-use handeye_solver::reference::seed_stations;
+use handeye_solver::seed_stations;
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};

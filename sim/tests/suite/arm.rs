@@ -230,14 +230,14 @@ fn unreachable_poses_say_why() {
 #[test]
 fn seed_protocol_is_reachable_for_the_default_preset() {
     let arm = presets::kr6_r900();
-    let home = presets::reference_home(&arm).unwrap();
+    let home = super::reference_home(&arm);
     let home_pose = ReferenceSetup::seed_protocol().base_from_flange[0];
     assert!((arm.forward(&home).translation.vector - home_pose.translation.vector).norm() < 1e-10);
     let stations = protocol::seed(
         &arm,
         &home,
-        handeye_solver::reference::SEED_TRANSLATION_M,
-        handeye_solver::reference::SEED_ROTATION_RAD,
+        handeye_solver::SEED_TRANSLATION_M,
+        handeye_solver::SEED_ROTATION_RAD,
         &protocol::NoObstacles,
     )
     .unwrap();

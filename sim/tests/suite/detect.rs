@@ -200,7 +200,7 @@ fn rms(v: &[f64]) -> f64 {
 
 fn reference() -> (Arm, Joints, ReferenceSetup) {
     let arm = presets::kr6_r900();
-    let home = presets::reference_home(&arm).unwrap();
+    let home = super::reference_home(&arm);
     (arm, home, ReferenceSetup::seed_protocol())
 }
 

@@ -71,7 +71,7 @@ fn steady_state_error_follows_statics() {
 fn reference_workcell() -> (Workcell, Joints) {
     let setup = ReferenceSetup::seed_protocol();
     let arm = presets::kr6_r900();
-    let home = presets::reference_home(&arm).unwrap();
+    let home = super::reference_home(&arm);
     let cell = Workcell::standard(
         0.0,
         &setup.truth.base_from_cam,
@@ -91,8 +91,8 @@ fn collisions_are_found_and_named() {
     let stations = protocol::seed(
         &arm,
         &home,
-        handeye_solver::reference::SEED_TRANSLATION_M,
-        handeye_solver::reference::SEED_ROTATION_RAD,
+        handeye_solver::SEED_TRANSLATION_M,
+        handeye_solver::SEED_ROTATION_RAD,
         &cell,
     )
     .unwrap();
@@ -120,8 +120,8 @@ fn collisions_are_found_and_named() {
     let err = protocol::seed(
         &arm,
         &home,
-        handeye_solver::reference::SEED_TRANSLATION_M,
-        handeye_solver::reference::SEED_ROTATION_RAD,
+        handeye_solver::SEED_TRANSLATION_M,
+        handeye_solver::SEED_ROTATION_RAD,
         &cluttered,
     )
     .unwrap_err();

@@ -1,11 +1,13 @@
 //! Reading real pose data: KinHEC's CSV export (robot and camera files paired by `t`, optional
-//! ground-truth JSON), one merged pose CSV, and TUM trajectory files. Every problem names the
-//! file, the row and the column.
+//! ground-truth JSON), one merged pose CSV, and TUM trajectory files, with their checks (unit
+//! quaternions, finite numbers, pairing by time). Every problem names the file, the row and
+//! the column. `handeye calibrate` and the crate's examples read their files with these
+//! (feature `files`).
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use handeye_solver::{HandEyeTransforms, Pose, PosePair};
+use crate::{HandEyeTransforms, Pose, PosePair};
 use nalgebra::{Matrix4, Quaternion, Translation3, UnitQuaternion};
 
 /// Unreadable or invalid input, with where.
@@ -356,7 +358,7 @@ pub fn read_truth(file: &Path) -> Result<HandEyeTransforms, InputError> {
                 })?;
             }
         }
-        handeye_solver::pose_from_matrix(&out, 1e-6, key)
+        crate::pose_from_matrix(&out, 1e-6, key)
             .map_err(|e| error(file, None, Some(key), e.to_string()))
     };
     Ok(HandEyeTransforms {

@@ -1,0 +1,50 @@
+//! `handeye methods`: every method a run can use, from the one registry the runner uses.
+
+use std::path::Path;
+
+use anyhow::Result;
+use handeye_scenarios::runner::Experiment;
+use handeye_scenarios::scenario::Scenario;
+
+use crate::console::outln;
+
+/// Prints the methods of `scenario` (default: the built-in reference scenario): name, kind,
+/// set-ups, station set and description.
+pub fn methods(scenario: Option<&Path>) -> Result<()> {
+    let scenario = match scenario {
+        Some(path) => Scenario::load(path)?,
+        None => Scenario::reference(),
+    };
+    let experiment = Experiment::new(scenario, None, Some(1))?;
+    let entries: Vec<_> = experiment.registry().iter().collect();
+    let width = entries
+        .iter()
+        .map(|e| e.name.len())
+        .max()
+        .unwrap_or(0)
+        .max(6)
+        + 2;
+    outln!(
+        "{:<width$}{:<10}{:<13}{:<10}description",
+        "method",
+        "kind",
+        "set-ups",
+        "stations"
+    );
+    for entry in entries {
+        let setups: Vec<&str> = entry.method.setups().iter().map(|s| s.name()).collect();
+        outln!(
+            "{:<width$}{:<10}{:<13}{:<10}{}",
+            entry.name,
+            entry.kind.name(),
+            setups.join(","),
+            entry.method.stations().name(),
+            entry.method.description()
+        );
+    }
+    outln!(
+        "\nany method also runs after station rejection as NAME-robust (scenarios/README.md, \
+         [robust])"
+    );
+    Ok(())
+}
