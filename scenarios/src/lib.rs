@@ -9,7 +9,9 @@
 //! * [`observer`]: what the rig saw, rendered (wgpu + detector) or analytic;
 //! * [`station`]: one rendered station of a set-up;
 //! * [`sweep`]: the one study engine, a grid of scenario keys run cell by cell into a journal;
-//! * [`external`] and [`calibrator`]: methods outside handeye, as processes or as Rust;
+//! * [`calibrator`]: every method of a run behind one trait, registered by name, and
+//!   [`external`]: methods outside handeye as processes;
+//! * [`sources`]: the error sources, one module each (keys, checks, documentation, draws);
 //! * [`bound`]: the Cramer-Rao bound's implied median errors.
 //!
 //! It drives `handeye_sim` (arm, renderer) and calls `handeye_solver`; it writes no files but
@@ -27,6 +29,7 @@ pub mod metric;
 pub mod observer;
 pub mod runner;
 pub mod scenario;
+pub mod sources;
 pub mod station;
 pub mod stats;
 pub mod sweep;

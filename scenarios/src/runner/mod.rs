@@ -10,13 +10,12 @@
 //! Rust, one rendered station), `trial` runs one seeded trial and streams the run, `summary`
 //! keeps what the summaries need and makes them and the thresholds, `results` holds the result
 //! types, `positioning` the seed's eq. (12) test, `outliers` the planted gross errors and the
-//! station rejection of the `-robust` methods, `rig_error` the rig as built.
+//! station rejection of the `-robust` methods, `observed` a station as a trial keeps it.
 
 mod observed;
 mod outliers;
 mod positioning;
 mod results;
-mod rig_error;
 mod setup;
 mod summary;
 mod trial;
@@ -43,8 +42,8 @@ use handeye_solver::{PoseSigma, RobustOptions};
 use crate::calibrator::Registry;
 use crate::scenario::{Observer, Scenario};
 
+use crate::sources::rig_error::RigErrorModel;
 use outliers::OutlierModel;
-use rig_error::RigErrorModel;
 
 /// Half-width of the arm's link boxes, metres.
 const LINK_HALF_WIDTH_M: f64 = 0.04;

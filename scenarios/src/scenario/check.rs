@@ -2,7 +2,6 @@
 //! thresholds; each failure names the key and what was expected.
 
 use handeye_sim::arm::presets;
-use handeye_sim::rig::{RigErrorInvalid, TrueRig};
 use handeye_solver::Method;
 
 use super::*;
@@ -272,87 +271,14 @@ fn check_outliers(
     )
 }
 
-/// The `[rig_error]` section: each error and sigma in its range, and a fixed error that
-/// leaves a rig (positive focal length and baseline, lenses that do not fold over).
+/// The `[rig_error]` section ([`crate::sources::rig_error::check`]), its problem located at
+/// its key.
 fn check_rig_error(
     f: &ScenarioFile,
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
 ) -> Result<(), ScenarioError> {
-    let e = &f.rig_error;
-    // (key, value, largest magnitude, unit, whether it is a per-trial sigma (0 up) or an
-    // error (either sign))
-    let keys = [
-        ("focal_px", e.focal_px, 200.0, "px", false),
-        ("left_cx_px", e.left_cx_px, 200.0, "px", false),
-        ("right_cx_px", e.right_cx_px, 200.0, "px", false),
-        ("cy_px", e.cy_px, 200.0, "px", false),
-        ("baseline_mm", e.baseline_mm, 100.0, "mm", false),
-        (
-            "rectification_x_deg",
-            e.rectification_x_deg,
-            5.0,
-            "degrees",
-            false,
-        ),
-        (
-            "rectification_y_deg",
-            e.rectification_y_deg,
-            5.0,
-            "degrees",
-            false,
-        ),
-        (
-            "rectification_z_deg",
-            e.rectification_z_deg,
-            5.0,
-            "degrees",
-            false,
-        ),
-        ("k1", e.k1, 0.5, "(unitless)", false),
-        ("k2", e.k2, 0.5, "(unitless)", false),
-        ("focal_sigma_px", e.focal_sigma_px, 20.0, "px", true),
-        ("cx_sigma_px", e.cx_sigma_px, 20.0, "px", true),
-        ("cy_sigma_px", e.cy_sigma_px, 20.0, "px", true),
-        ("baseline_sigma_mm", e.baseline_sigma_mm, 10.0, "mm", true),
-        (
-            "rectification_sigma_deg",
-            e.rectification_sigma_deg,
-            1.0,
-            "degrees",
-            true,
-        ),
-        ("k1_sigma", e.k1_sigma, 0.05, "(unitless)", true),
-        ("k2_sigma", e.k2_sigma, 0.05, "(unitless)", true),
-    ];
-    for (key, value, max, unit, sigma) in keys {
-        let (low, what) = if sigma {
-            (0.0, "a per-trial sigma")
-        } else {
-            (-max, "an error")
-        };
-        expect(
-            (low..=max).contains(&value),
-            &["rig_error", key],
-            &format!("{what} from {low} to {max} {unit}"),
-            value,
-            fail,
-        )?;
-    }
-    let (told, error) = (f.rig.stereo_rig(), e.fixed());
-    match TrueRig::new(&told, &error) {
-        Ok(_) => Ok(()),
-        Err(why @ RigErrorInvalid::FoldsOver { .. }) => {
-            Err(fail(&["rig_error", "k1"], why.to_string()))
-        }
-        Err(why) => {
-            let key = if told.baseline_m + error.baseline_m <= 0.0 {
-                "baseline_mm"
-            } else {
-                "focal_px"
-            };
-            Err(fail(&["rig_error", key], why.to_string()))
-        }
-    }
+    crate::sources::rig_error::check(&f.rig_error, &f.rig.stereo_rig())
+        .map_err(|p| fail(&["rig_error", p.key], p.message))
 }
 
 /// A `[robot.arm]` DH table: a name, finite lengths and angles in range, non-empty limits.

@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::calibrator::StationSet;
 use crate::metric::{Metric, Statistic};
+pub use crate::sources::rig_error::RigErrorSection;
 
 /// A scenario file that cannot be used, with where and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -370,102 +371,6 @@ impl Default for RigSection {
             looks_at_mm: [400.0, 50.0, 400.0],
             placement_sigma_mm: 0.0,
             placement_sigma_deg: 0.0,
-        }
-    }
-}
-
-/// How the rig as built differs from the `[rig]` the methods are told (true minus told):
-/// fixed errors, and per-trial sigmas drawn around them (a draw whose lens would fold over
-/// inside the image is drawn again). The renderer and the analytic observer both see the rig as
-/// built; the methods, the detector and the positioning test use `[rig]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RigErrorSection {
-    /// Focal length error of both cameras, pixels. Default: 0.
-    pub focal_px: f64,
-    /// Principal column error of the left camera, pixels. Default: 0.
-    pub left_cx_px: f64,
-    /// Principal column error of the right camera, pixels. Default: 0.
-    pub right_cx_px: f64,
-    /// Principal row error of both cameras, pixels. Default: 0.
-    pub cy_px: f64,
-    /// Baseline error, millimetres. Default: 0.
-    pub baseline_mm: f64,
-    /// Rotation of the right camera from its rectified orientation about its x axis (the
-    /// rotation vector's x component, right camera frame), degrees: a vertical disparity of
-    /// about `f * angle` pixels. Default: 0.
-    pub rectification_x_deg: f64,
-    /// The same about the right camera's y axis: a horizontal disparity error (depth bias).
-    /// Default: 0.
-    pub rectification_y_deg: f64,
-    /// The same about the right camera's optical axis: a vertical disparity growing across the
-    /// image. Default: 0.
-    pub rectification_z_deg: f64,
-    /// Residual radial distortion of both lenses, second order, unitless. Default: 0.
-    pub k1: f64,
-    /// The same, fourth order. Default: 0.
-    pub k2: f64,
-    /// Per-trial focal error (both cameras alike), 1 sigma, pixels. Default: 0.
-    pub focal_sigma_px: f64,
-    /// Per-trial principal column error, each camera its own, 1 sigma, pixels. Default: 0.
-    pub cx_sigma_px: f64,
-    /// Per-trial principal row error, 1 sigma, pixels. Default: 0.
-    pub cy_sigma_px: f64,
-    /// Per-trial baseline error, 1 sigma, millimetres. Default: 0.
-    pub baseline_sigma_mm: f64,
-    /// Per-trial rectification error per axis, 1 sigma, degrees. Default: 0.
-    pub rectification_sigma_deg: f64,
-    /// Per-trial k1, each lens its own, 1 sigma. Default: 0.
-    pub k1_sigma: f64,
-    /// Per-trial k2, each lens its own, 1 sigma. Default: 0.
-    pub k2_sigma: f64,
-}
-
-impl RigErrorSection {
-    /// The fixed error in metres and radians, both lenses alike.
-    pub fn fixed(&self) -> handeye_sim::rig::RigError {
-        let lens = handeye_sim::rig::RadialDistortion {
-            k1: self.k1,
-            k2: self.k2,
-        };
-        handeye_sim::rig::RigError {
-            focal_px: self.focal_px,
-            left_cx_px: self.left_cx_px,
-            right_cx_px: self.right_cx_px,
-            cy_px: self.cy_px,
-            baseline_m: self.baseline_mm * 1e-3,
-            right_rotation_rad: nalgebra::Vector3::new(
-                self.rectification_x_deg,
-                self.rectification_y_deg,
-                self.rectification_z_deg,
-            )
-            .map(f64::to_radians),
-            left_lens: lens,
-            right_lens: lens,
-        }
-    }
-}
-
-impl Default for RigErrorSection {
-    fn default() -> Self {
-        Self {
-            focal_px: 0.0,
-            left_cx_px: 0.0,
-            right_cx_px: 0.0,
-            cy_px: 0.0,
-            baseline_mm: 0.0,
-            rectification_x_deg: 0.0,
-            rectification_y_deg: 0.0,
-            rectification_z_deg: 0.0,
-            k1: 0.0,
-            k2: 0.0,
-            focal_sigma_px: 0.0,
-            cx_sigma_px: 0.0,
-            cy_sigma_px: 0.0,
-            baseline_sigma_mm: 0.0,
-            rectification_sigma_deg: 0.0,
-            k1_sigma: 0.0,
-            k2_sigma: 0.0,
         }
     }
 }

@@ -1,0 +1,429 @@
+//! The rig as built (`[rig_error]`): its keys, their checks and documentation, the fixed
+//! calibration error of the told rig, and each trial's own draw around it (stream 5). The rig
+//! model itself, how a miscalibrated rig projects, is `handeye_sim::rig::TrueRig`.
+
+use handeye_sim::rig::{RadialDistortion, RigError, RigErrorInvalid, TrueRig};
+use handeye_solver::StereoRig;
+use nalgebra::Vector3;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use super::{KeyDoc, KeyKind, KeyProblem, Unit, check_keys};
+
+/// How the rig as built differs from the `[rig]` the methods are told (true minus told):
+/// fixed errors, and per-trial sigmas drawn around them (a draw whose lens would fold over
+/// inside the image is drawn again). The renderer and the analytic observer both see the rig as
+/// built; the methods, the detector and the positioning test use `[rig]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RigErrorSection {
+    /// Focal length error of both cameras, pixels. Default: 0.
+    pub focal_px: f64,
+    /// Principal column error of the left camera, pixels. Default: 0.
+    pub left_cx_px: f64,
+    /// Principal column error of the right camera, pixels. Default: 0.
+    pub right_cx_px: f64,
+    /// Principal row error of both cameras, pixels. Default: 0.
+    pub cy_px: f64,
+    /// Baseline error, millimetres. Default: 0.
+    pub baseline_mm: f64,
+    /// Rotation of the right camera from its rectified orientation about its x axis (the
+    /// rotation vector's x component, right camera frame), degrees: a vertical disparity of
+    /// about `f * angle` pixels. Default: 0.
+    pub rectification_x_deg: f64,
+    /// The same about the right camera's y axis: a horizontal disparity error (depth bias).
+    /// Default: 0.
+    pub rectification_y_deg: f64,
+    /// The same about the right camera's optical axis: a vertical disparity growing across the
+    /// image. Default: 0.
+    pub rectification_z_deg: f64,
+    /// Residual radial distortion of both lenses, second order, unitless. Default: 0.
+    pub k1: f64,
+    /// The same, fourth order. Default: 0.
+    pub k2: f64,
+    /// Per-trial focal error (both cameras alike), 1 sigma, pixels. Default: 0.
+    pub focal_sigma_px: f64,
+    /// Per-trial principal column error, each camera its own, 1 sigma, pixels. Default: 0.
+    pub cx_sigma_px: f64,
+    /// Per-trial principal row error, 1 sigma, pixels. Default: 0.
+    pub cy_sigma_px: f64,
+    /// Per-trial baseline error, 1 sigma, millimetres. Default: 0.
+    pub baseline_sigma_mm: f64,
+    /// Per-trial rectification error per axis, 1 sigma, degrees. Default: 0.
+    pub rectification_sigma_deg: f64,
+    /// Per-trial k1, each lens its own, 1 sigma. Default: 0.
+    pub k1_sigma: f64,
+    /// Per-trial k2, each lens its own, 1 sigma. Default: 0.
+    pub k2_sigma: f64,
+}
+
+impl RigErrorSection {
+    /// The fixed error in metres and radians, both lenses alike.
+    pub fn fixed(&self) -> RigError {
+        let lens = RadialDistortion {
+            k1: self.k1,
+            k2: self.k2,
+        };
+        RigError {
+            focal_px: self.focal_px,
+            left_cx_px: self.left_cx_px,
+            right_cx_px: self.right_cx_px,
+            cy_px: self.cy_px,
+            baseline_m: self.baseline_mm * 1e-3,
+            right_rotation_rad: Vector3::new(
+                self.rectification_x_deg,
+                self.rectification_y_deg,
+                self.rectification_z_deg,
+            )
+            .map(f64::to_radians),
+            left_lens: lens,
+            right_lens: lens,
+        }
+    }
+}
+
+impl Default for RigErrorSection {
+    fn default() -> Self {
+        Self {
+            focal_px: 0.0,
+            left_cx_px: 0.0,
+            right_cx_px: 0.0,
+            cy_px: 0.0,
+            baseline_mm: 0.0,
+            rectification_x_deg: 0.0,
+            rectification_y_deg: 0.0,
+            rectification_z_deg: 0.0,
+            k1: 0.0,
+            k2: 0.0,
+            focal_sigma_px: 0.0,
+            cx_sigma_px: 0.0,
+            cy_sigma_px: 0.0,
+            baseline_sigma_mm: 0.0,
+            rectification_sigma_deg: 0.0,
+            k1_sigma: 0.0,
+            k2_sigma: 0.0,
+        }
+    }
+}
+
+/// The keys of `[rig_error]`: every fixed error and per-trial sigma, its unit and range.
+pub const KEYS: &[KeyDoc<RigErrorSection>] = &[
+    key(
+        "focal_px",
+        Unit::Px,
+        KeyKind::Error,
+        200.0,
+        "focal length error of both cameras",
+        |s| s.focal_px,
+    ),
+    key(
+        "left_cx_px",
+        Unit::Px,
+        KeyKind::Error,
+        200.0,
+        "principal column error of the left camera",
+        |s| s.left_cx_px,
+    ),
+    key(
+        "right_cx_px",
+        Unit::Px,
+        KeyKind::Error,
+        200.0,
+        "principal column error of the right camera",
+        |s| s.right_cx_px,
+    ),
+    key(
+        "cy_px",
+        Unit::Px,
+        KeyKind::Error,
+        200.0,
+        "principal row error of both cameras",
+        |s| s.cy_px,
+    ),
+    key(
+        "baseline_mm",
+        Unit::Mm,
+        KeyKind::Error,
+        100.0,
+        "baseline error (the true baseline stays positive)",
+        |s| s.baseline_mm,
+    ),
+    key(
+        "rectification_x_deg",
+        Unit::Deg,
+        KeyKind::Error,
+        5.0,
+        "right camera turned about its x axis: a vertical disparity of `f * angle` px",
+        |s| s.rectification_x_deg,
+    ),
+    key(
+        "rectification_y_deg",
+        Unit::Deg,
+        KeyKind::Error,
+        5.0,
+        "the same about its y axis: a horizontal disparity error (depth bias)",
+        |s| s.rectification_y_deg,
+    ),
+    key(
+        "rectification_z_deg",
+        Unit::Deg,
+        KeyKind::Error,
+        5.0,
+        "the same about its optical axis: a vertical disparity growing across the image",
+        |s| s.rectification_z_deg,
+    ),
+    key(
+        "k1",
+        Unit::None,
+        KeyKind::Error,
+        0.5,
+        "residual radial distortion of both lenses, second order; `1 + 3 k1 r^2 + 5 k2 r^4` must stay positive to 1.2 times the image corner's radius (the lens must not fold over)",
+        |s| s.k1,
+    ),
+    key(
+        "k2",
+        Unit::None,
+        KeyKind::Error,
+        0.5,
+        "the same, fourth order",
+        |s| s.k2,
+    ),
+    key(
+        "focal_sigma_px",
+        Unit::Px,
+        KeyKind::Sigma,
+        20.0,
+        "per-trial focal error, both cameras alike, 1 sigma",
+        |s| s.focal_sigma_px,
+    ),
+    key(
+        "cx_sigma_px",
+        Unit::Px,
+        KeyKind::Sigma,
+        20.0,
+        "per-trial principal column error, each camera its own, 1 sigma",
+        |s| s.cx_sigma_px,
+    ),
+    key(
+        "cy_sigma_px",
+        Unit::Px,
+        KeyKind::Sigma,
+        20.0,
+        "per-trial principal row error, 1 sigma",
+        |s| s.cy_sigma_px,
+    ),
+    key(
+        "baseline_sigma_mm",
+        Unit::Mm,
+        KeyKind::Sigma,
+        10.0,
+        "per-trial baseline error, 1 sigma",
+        |s| s.baseline_sigma_mm,
+    ),
+    key(
+        "rectification_sigma_deg",
+        Unit::Deg,
+        KeyKind::Sigma,
+        1.0,
+        "per-trial right-camera rotation per axis, 1 sigma",
+        |s| s.rectification_sigma_deg,
+    ),
+    key(
+        "k1_sigma",
+        Unit::None,
+        KeyKind::Sigma,
+        0.05,
+        "per-trial k1, each lens its own, 1 sigma",
+        |s| s.k1_sigma,
+    ),
+    key(
+        "k2_sigma",
+        Unit::None,
+        KeyKind::Sigma,
+        0.05,
+        "per-trial k2, each lens its own, 1 sigma",
+        |s| s.k2_sigma,
+    ),
+];
+
+/// A [`KeyDoc`] of `[rig_error]`.
+const fn key(
+    name: &'static str,
+    unit: Unit,
+    kind: KeyKind,
+    max: f64,
+    meaning: &'static str,
+    value: fn(&RigErrorSection) -> f64,
+) -> KeyDoc<RigErrorSection> {
+    KeyDoc {
+        name,
+        unit,
+        kind,
+        max,
+        meaning,
+        value,
+    }
+}
+
+/// Checks `[rig_error]` against the rig `told` (`[rig]`): each key in its range, and a fixed
+/// error that gives a valid rig (a positive baseline and focal length, lenses that do not fold
+/// over inside the image).
+pub fn check(section: &RigErrorSection, told: &StereoRig) -> Result<(), KeyProblem> {
+    check_keys(KEYS, section)?;
+    let error = section.fixed();
+    TrueRig::new(told, &error).map(drop).map_err(|why| {
+        let key = match why {
+            RigErrorInvalid::FoldsOver { .. } => "k1",
+            _ if told.baseline_m + error.baseline_m <= 0.0 => "baseline_mm",
+            _ => "focal_px",
+        };
+        KeyProblem {
+            key,
+            message: why.to_string(),
+        }
+    })
+}
+
+/// Draws of one trial before it keeps the fixed error (a lens that folds over is drawn again).
+const DRAWS: usize = 100;
+
+/// Per-trial sigmas of the rig error, in metres and radians where they have units.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct RigErrorSigma {
+    focal_px: f64,
+    cx_px: f64,
+    cy_px: f64,
+    baseline_m: f64,
+    rectification_rad: f64,
+    k1: f64,
+    k2: f64,
+}
+
+impl RigErrorSigma {
+    fn is_zero(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// The rig error of a scenario: fixed, plus a per-trial draw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct RigErrorModel {
+    fixed: RigError,
+    sigma: RigErrorSigma,
+}
+
+impl RigErrorModel {
+    /// The model of `[rig_error]`.
+    pub(crate) fn of(section: &RigErrorSection) -> Self {
+        Self {
+            fixed: section.fixed(),
+            sigma: RigErrorSigma {
+                focal_px: section.focal_sigma_px,
+                cx_px: section.cx_sigma_px,
+                cy_px: section.cy_sigma_px,
+                baseline_m: section.baseline_sigma_mm * 1e-3,
+                rectification_rad: section.rectification_sigma_deg.to_radians(),
+                k1: section.k1_sigma,
+                k2: section.k2_sigma,
+            },
+        }
+    }
+
+    /// Whether every trial sees the same rig.
+    pub(crate) fn is_fixed(&self) -> bool {
+        self.sigma.is_zero()
+    }
+
+    /// The rig `told` describes with the fixed error.
+    pub(crate) fn fixed_rig(&self, told: &StereoRig) -> Result<TrueRig, RigErrorInvalid> {
+        TrueRig::new(told, &self.fixed)
+    }
+
+    /// A trial's rig: the fixed error plus one draw of the sigmas from `rng` (drawn again where
+    /// a lens would fold over inside the image; `fixed` after [`DRAWS`] such draws).
+    pub(crate) fn trial_rig(
+        &self,
+        told: &StereoRig,
+        fixed: TrueRig,
+        rng: &mut ChaCha8Rng,
+    ) -> TrueRig {
+        let mut normal = |sigma: f64| -> f64 {
+            let z: f64 = StandardNormal.sample(rng);
+            sigma * z
+        };
+        let (f, s) = (&self.fixed, &self.sigma);
+        for _ in 0..DRAWS {
+            let mut lens = |base: RadialDistortion| RadialDistortion {
+                k1: base.k1 + normal(s.k1),
+                k2: base.k2 + normal(s.k2),
+            };
+            let (left_lens, right_lens) = (lens(f.left_lens), lens(f.right_lens));
+            let error = RigError {
+                focal_px: f.focal_px + normal(s.focal_px),
+                left_cx_px: f.left_cx_px + normal(s.cx_px),
+                right_cx_px: f.right_cx_px + normal(s.cx_px),
+                cy_px: f.cy_px + normal(s.cy_px),
+                baseline_m: f.baseline_m + normal(s.baseline_m),
+                right_rotation_rad: f.right_rotation_rad
+                    + Vector3::from_fn(|_, _| normal(s.rectification_rad)),
+                left_lens,
+                right_lens,
+            };
+            if let Ok(rig) = TrueRig::new(told, &error) {
+                return rig;
+            }
+        }
+        fixed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+
+    use handeye_sim::rig::Camera;
+
+    use super::*;
+
+    #[test]
+    fn trial_rigs_scatter_by_their_sigmas_and_never_fold_over() {
+        let told = StereoRig::reference();
+        let section = RigErrorSection {
+            baseline_mm: 0.75,
+            focal_sigma_px: 5.0,
+            // Far beyond what a file may ask: some draws fold over and are drawn again.
+            k1_sigma: 0.4,
+            ..RigErrorSection::default()
+        };
+        let model = RigErrorModel::of(&section);
+        assert!(!model.is_fixed());
+        let fixed = model.fixed_rig(&told).unwrap();
+        assert_eq!(fixed.pinhole.baseline_m, told.baseline_m + 0.00075);
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let rigs: Vec<TrueRig> = (0..400)
+            .map(|_| model.trial_rig(&told, fixed, &mut rng))
+            .collect();
+        let focal: Vec<f64> = rigs
+            .iter()
+            .map(|r| r.pinhole.focal_px - told.focal_px)
+            .collect();
+        let mean = focal.iter().sum::<f64>() / focal.len() as f64;
+        let sd = (focal.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / 399.0).sqrt();
+        assert!(
+            mean.abs() < 0.75 && (sd / 5.0 - 1.0).abs() < 0.1,
+            "{mean} {sd}"
+        );
+        for rig in &rigs {
+            assert_eq!(rig.pinhole.baseline_m, fixed.pinhole.baseline_m);
+            for camera in [Camera::Left, Camera::Right] {
+                let r2 = 1.44 * rig.corner_radius2(camera);
+                assert!(rig.lens(camera).is_monotonic_to(r2));
+            }
+        }
+        // The two lenses are drawn apart.
+        assert!(rigs.iter().all(|r| r.left_lens != r.right_lens));
+        let mut again = ChaCha8Rng::seed_from_u64(7);
+        assert_eq!(model.trial_rig(&told, fixed, &mut again), rigs[0]);
+    }
+}
