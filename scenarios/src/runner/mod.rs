@@ -42,8 +42,8 @@ use handeye_solver::{PoseSigma, RobustOptions};
 use crate::calibrator::Registry;
 use crate::scenario::{Observer, Scenario};
 
+use crate::sources::outliers::OutlierModel;
 use crate::sources::rig_error::RigErrorModel;
-use outliers::OutlierModel;
 
 /// Half-width of the arm's link boxes, metres.
 const LINK_HALF_WIDTH_M: f64 = 0.04;

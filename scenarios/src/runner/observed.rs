@@ -6,6 +6,7 @@ use handeye_sim::noise::robot::RobotStation;
 use handeye_solver::ObservedPoint;
 
 use crate::observer::Seen;
+use crate::sources::outliers::Planted;
 
 /// A station as commanded, what the robot did, and what the rig saw.
 pub(super) struct Observed {
@@ -15,4 +16,28 @@ pub(super) struct Observed {
     pub(super) seen: Result<Seen, String>,
     /// The board points' exact image positions (no noise), in board point order.
     pub(super) exact: Vec<ObservedPoint>,
+}
+
+/// Plants `plan` (one entry per station of `observed`): a robot error moves the reported flange
+/// pose by it (flange frame), a board error turns the labels of the `board_points` board points
+/// end for end where the board was seen. Returns, per station, whether it was planted.
+pub(super) fn plant(
+    observed: &mut [Observed],
+    plan: &[Option<Planted>],
+    board_points: usize,
+) -> Vec<bool> {
+    for (station, planted) in observed.iter_mut().zip(plan) {
+        match planted {
+            Some(Planted::Robot(error)) => station.robot.reported_base_from_flange *= error,
+            Some(Planted::Board) => {
+                if let Ok(seen) = &mut station.seen {
+                    for point in &mut seen.points {
+                        point.id = board_points - 1 - point.id;
+                    }
+                }
+            }
+            None => {}
+        }
+    }
+    plan.iter().map(Option::is_some).collect()
 }

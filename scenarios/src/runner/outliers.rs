@@ -1,95 +1,11 @@
-//! Gross errors planted in the calibration stations (`[outliers]`), and the station rejection
-//! the `-robust` methods run first (`[robust]`).
+//! The station rejection the `-robust` methods run first (`[robust]`); the gross errors it is
+//! for are planted by `crate::sources::outliers`.
 
 use handeye_solver::{
-    CalibrationData, Method, Pose, RobustOptions, SeedProtocol, SolveOptions, reject_outliers,
+    CalibrationData, Method, RobustOptions, SeedProtocol, SolveOptions, reject_outliers,
 };
-use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
-use rand::Rng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 
-use crate::scenario::{MethodId, OutliersSection};
-
-use super::observed::Observed;
-
-/// The gross errors of a scenario, in metres and radians.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct OutlierModel {
-    robot_fraction: f64,
-    robot_rotation_rad: f64,
-    robot_translation_m: f64,
-    board_fraction: f64,
-}
-
-impl OutlierModel {
-    /// The model of `[outliers]`.
-    pub(super) fn of(section: &OutliersSection) -> Self {
-        Self {
-            robot_fraction: section.robot_fraction,
-            robot_rotation_rad: section.robot_rotation_deg.to_radians(),
-            robot_translation_m: section.robot_translation_mm * 1e-3,
-            board_fraction: section.board_fraction,
-        }
-    }
-
-    /// Corrupts a random `robot_fraction` of `observed` (rounded) with a gross error of the
-    /// reported flange pose, and a random `board_fraction` of the others with a board whose
-    /// `board_points` labels are turned end for end. Returns, per station, whether it was
-    /// corrupted. Draws nothing where both fractions round to no station.
-    pub(super) fn plant(
-        &self,
-        observed: &mut [Observed],
-        board_points: usize,
-        rng: &mut ChaCha8Rng,
-    ) -> Vec<bool> {
-        let n = observed.len();
-        let robot = (self.robot_fraction * n as f64).round() as usize;
-        let board = ((self.board_fraction * n as f64).round() as usize).min(n - robot.min(n));
-        let mut planted = vec![false; n];
-        if robot + board == 0 {
-            return planted;
-        }
-        // The first `robot + board` of a partial Fisher-Yates shuffle.
-        let mut order: Vec<usize> = (0..n).collect();
-        for i in 0..robot + board {
-            let j = rng.random_range(i..n);
-            order.swap(i, j);
-        }
-        for (k, &i) in order[..robot + board].iter().enumerate() {
-            planted[i] = true;
-            if k < robot {
-                let error = self.robot_error(rng);
-                let reported = &mut observed[i].robot.reported_base_from_flange;
-                *reported *= error;
-            } else if let Ok(seen) = &mut observed[i].seen {
-                for point in &mut seen.points {
-                    point.id = board_points - 1 - point.id;
-                }
-            }
-        }
-        planted
-    }
-
-    /// A flange-frame error of the configured size: a rotation about a random axis and a
-    /// translation in a random direction.
-    fn robot_error(&self, rng: &mut ChaCha8Rng) -> Pose {
-        let mut direction = || -> Unit<Vector3<f64>> {
-            loop {
-                let v: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
-                if let Some(unit) = Unit::try_new(v, 1e-9) {
-                    return unit;
-                }
-            }
-        };
-        let axis = direction();
-        let shift = direction().into_inner() * self.robot_translation_m;
-        Pose::from_parts(
-            Translation3::from(shift),
-            UnitQuaternion::from_axis_angle(&axis, self.robot_rotation_rad),
-        )
-    }
-}
+use crate::scenario::MethodId;
 
 /// The stations of `data` (ascending indices) that a least-median-of-squares fit rejects:
 /// a fit of `method` itself where it works on poses, else of `tsai-lenz` (methods that need

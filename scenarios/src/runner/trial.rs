@@ -23,7 +23,7 @@ use crate::metric::Metric;
 use crate::observer::{self, ObserveError, RendererPool, Seen, View};
 use crate::scenario::{MethodId, MethodRun, Observer};
 
-use super::observed::Observed;
+use super::observed::{self, Observed};
 use super::outliers;
 use super::positioning::{positioning, table};
 use super::summary::KeptValues;
@@ -352,12 +352,10 @@ impl Experiment {
         // Gross errors, from a stream of their own (the other streams draw as without them).
         let mut outlier_rng = stream(f.seed, t, Stream::Outliers);
         let board_points = self.board.grid.cols * self.board.grid.rows;
-        let seed_planted = self
-            .outliers
-            .plant(&mut seed_obs, board_points, &mut outlier_rng);
-        let spread_planted = self
-            .outliers
-            .plant(&mut spread_obs, board_points, &mut outlier_rng);
+        let seed_plan = self.outliers.plan(seed_obs.len(), &mut outlier_rng);
+        let seed_planted = observed::plant(&mut seed_obs, &seed_plan, board_points);
+        let spread_plan = self.outliers.plan(spread_obs.len(), &mut outlier_rng);
+        let spread_planted = observed::plant(&mut spread_obs, &spread_plan, board_points);
         let fixed_obs = self.observe(
             renderers,
             &cell,

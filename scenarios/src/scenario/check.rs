@@ -203,50 +203,8 @@ fn check_outliers(
     f: &ScenarioFile,
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
 ) -> Result<(), ScenarioError> {
-    let o = &f.outliers;
-    for (key, value) in [
-        ("robot_fraction", o.robot_fraction),
-        ("board_fraction", o.board_fraction),
-    ] {
-        expect(
-            (0.0..=0.5).contains(&value),
-            &["outliers", key],
-            "a fraction from 0 to 0.5",
-            value,
-            fail,
-        )?;
-    }
-    expect(
-        o.robot_fraction + o.board_fraction <= 0.5,
-        &["outliers", "board_fraction"],
-        "at most 0.5 together with robot_fraction (least median of squares breaks down at half \
-         the stations)",
-        o.robot_fraction + o.board_fraction,
-        fail,
-    )?;
-    expect(
-        (0.0..=180.0).contains(&o.robot_rotation_deg),
-        &["outliers", "robot_rotation_deg"],
-        "an angle from 0 to 180 degrees",
-        o.robot_rotation_deg,
-        fail,
-    )?;
-    expect(
-        (0.0..=1000.0).contains(&o.robot_translation_mm),
-        &["outliers", "robot_translation_mm"],
-        "a distance from 0 to 1000 mm",
-        o.robot_translation_mm,
-        fail,
-    )?;
-    if let Some(dof) = o.pixel_t_dof {
-        expect(
-            dof > 2.0 && dof <= 1e6,
-            &["outliers", "pixel_t_dof"],
-            "degrees of freedom in (2, 1e6] (the noise needs a finite variance)",
-            dof,
-            fail,
-        )?;
-    }
+    crate::sources::outliers::check(&f.outliers)
+        .map_err(|p| fail(&["outliers", p.key], p.message))?;
     let r = &f.robust;
     expect(
         (10..=100_000).contains(&r.samples),

@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::calibrator::StationSet;
 use crate::metric::{Metric, Statistic};
+pub use crate::sources::outliers::OutliersSection;
 pub use crate::sources::rig_error::RigErrorSection;
 
 /// A scenario file that cannot be used, with where and why.
@@ -496,40 +497,6 @@ pub struct AnalyticSection {
     /// Pixel noise per image coordinate, 1 sigma, pixels; absent: the detector's noise table's
     /// value for `[image_noise]`.
     pub pixel_sigma_px: Option<f64>,
-}
-
-/// Gross errors planted in the calibration stations (the seed and the spread set alike), and
-/// heavy-tailed pixel noise: what real logs hold and robust estimation is for.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct OutliersSection {
-    /// Fraction of each calibration set whose reported flange pose carries a gross error
-    /// (rounded to whole stations, drawn per trial). Default: 0.
-    pub robot_fraction: f64,
-    /// Rotation of that error about a random axis through the flange, degrees. Default: 2.
-    pub robot_rotation_deg: f64,
-    /// Translation of that error in a random direction, millimetres. Default: 20.
-    pub robot_translation_mm: f64,
-    /// Fraction of each calibration set whose board detection is mislabelled: every point takes
-    /// the label of the point opposite it through the board centre, so the board pose the
-    /// stereo points give is turned 180 degrees about the board normal. Other stations than
-    /// the robot errors'. Default: 0.
-    pub board_fraction: f64,
-    /// Student-t pixel noise in the analytic observer with these degrees of freedom (> 2),
-    /// scaled so that its standard deviation is the pixel sigma; absent: Gaussian.
-    pub pixel_t_dof: Option<f64>,
-}
-
-impl Default for OutliersSection {
-    fn default() -> Self {
-        Self {
-            robot_fraction: 0.0,
-            robot_rotation_deg: 2.0,
-            robot_translation_mm: 20.0,
-            board_fraction: 0.0,
-            pixel_t_dof: None,
-        }
-    }
 }
 
 /// The least-median-of-squares station rejection of the `-robust` methods (`tsai-lenz-robust`

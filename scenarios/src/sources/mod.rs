@@ -1,19 +1,11 @@
 //! The error sources of a scenario, one module each, owning the section's keys (a serde
 //! struct), their documentation ([`KeyDoc`], rendered into `scenarios/README.md` and held
 //! current by a test), their checks, and the per-trial draws (each from a stream of its own).
-//! Adding a source is adding a module here. So far [`rig_error`] has moved in; the others
-//! still live in `scenario`, `runner` and `handeye_sim::noise` (issue 27).
+//! Adding a source is adding a module here. So far [`rig_error`] and [`outliers`] have moved
+//! in; the others still live in `scenario`, `runner` and `handeye_sim::noise` (issue 27).
 
+pub mod outliers;
 pub mod rig_error;
-
-/// What a numeric key holds, which sets its range.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum KeyKind {
-    /// An error of either sign, within `max` of zero.
-    Error,
-    /// A per-trial 1-sigma, from 0 to `max`.
-    Sigma,
-}
 
 /// The unit of a key, as messages and tables write it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -24,18 +16,21 @@ pub enum Unit {
     Mm,
     /// Degrees.
     Deg,
-    /// No unit.
+    /// No unit ("(unitless)" in messages).
     None,
+    /// A fraction of the stations (no unit in messages).
+    Fraction,
 }
 
 impl Unit {
     /// In a check's message.
     fn in_message(self) -> &'static str {
         match self {
-            Unit::Px => "px",
-            Unit::Mm => "mm",
-            Unit::Deg => "degrees",
-            Unit::None => "(unitless)",
+            Unit::Px => " px",
+            Unit::Mm => " mm",
+            Unit::Deg => " degrees",
+            Unit::None => " (unitless)",
+            Unit::Fraction => "",
         }
     }
 
@@ -45,7 +40,7 @@ impl Unit {
             Unit::Px => "px",
             Unit::Mm => "mm",
             Unit::Deg => "deg",
-            Unit::None => "-",
+            Unit::None | Unit::Fraction => "-",
         }
     }
 }
@@ -57,10 +52,12 @@ pub struct KeyDoc<S> {
     pub name: &'static str,
     /// Its unit.
     pub unit: Unit,
-    /// An error or a sigma.
-    pub kind: KeyKind,
-    /// The largest magnitude a file may give.
-    pub max: f64,
+    /// What it is, for messages (`an error`, `a per-trial sigma`, `a fraction`).
+    pub what: &'static str,
+    /// The smallest value a file may give.
+    pub low: f64,
+    /// The largest value a file may give.
+    pub high: f64,
     /// What it means, for the key table.
     pub meaning: &'static str,
     /// Its value in a section.
@@ -77,29 +74,19 @@ pub struct KeyProblem {
 }
 
 impl<S> KeyDoc<S> {
-    /// The smallest and largest value a file may give.
-    pub fn range(&self) -> (f64, f64) {
-        match self.kind {
-            KeyKind::Error => (-self.max, self.max),
-            KeyKind::Sigma => (0.0, self.max),
-        }
-    }
-
     /// Checks the key's value in `section` against its range.
     pub fn check(&self, section: &S) -> Result<(), KeyProblem> {
         let value = (self.value)(section);
-        let (low, high) = self.range();
-        if (low..=high).contains(&value) {
+        if (self.low..=self.high).contains(&value) {
             return Ok(());
         }
-        let what = match self.kind {
-            KeyKind::Error => "an error",
-            KeyKind::Sigma => "a per-trial sigma",
-        };
         Err(KeyProblem {
             key: self.name,
             message: format!(
-                "expected {what} from {low} to {high} {}, got {value}",
+                "expected {} from {} to {}{}, got {value}",
+                self.what,
+                self.low,
+                self.high,
                 self.unit.in_message()
             ),
         })
@@ -117,11 +104,12 @@ pub fn key_table<S: Default>(keys: &[KeyDoc<S>]) -> String {
     let mut table =
         String::from("| key | unit | range | default | meaning |\n|---|---|---|---|---|\n");
     for k in keys {
-        let (low, high) = k.range();
         table.push_str(&format!(
-            "| `{}` | {} | {low} to {high} | {} | {} |\n",
+            "| `{}` | {} | {} to {} | {} | {} |\n",
             k.name,
             k.unit.in_table(),
+            k.low,
+            k.high,
             (k.value)(&defaults),
             k.meaning
         ));
@@ -139,7 +127,13 @@ mod tests {
     fn the_readme_key_tables_are_generated_from_the_key_definitions() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md");
         let mut text = std::fs::read_to_string(&path).expect("scenarios/README.md");
-        let tables = [("rig_error", key_table(rig_error::KEYS))];
+        let tables = [
+            ("rig_error", key_table(rig_error::KEYS)),
+            (
+                "outliers",
+                key_table(outliers::KEYS) + outliers::PIXEL_T_DOF_ROW,
+            ),
+        ];
         let mut stale = Vec::new();
         for (section, table) in tables {
             let (open, close) = (format!("<!-- keys: {section} -->\n"), "<!-- /keys -->");

@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use super::{KeyDoc, KeyKind, KeyProblem, Unit, check_keys};
+use super::{KeyDoc, KeyProblem, Unit, check_keys};
 
 /// How the rig as built differs from the `[rig]` the methods are told (true minus told):
 /// fixed errors, and per-trial sigmas drawn around them (a draw whose lens would fold over
@@ -109,149 +109,125 @@ impl Default for RigErrorSection {
 
 /// The keys of `[rig_error]`: every fixed error and per-trial sigma, its unit and range.
 pub const KEYS: &[KeyDoc<RigErrorSection>] = &[
-    key(
+    error(
         "focal_px",
         Unit::Px,
-        KeyKind::Error,
         200.0,
         "focal length error of both cameras",
         |s| s.focal_px,
     ),
-    key(
+    error(
         "left_cx_px",
         Unit::Px,
-        KeyKind::Error,
         200.0,
         "principal column error of the left camera",
         |s| s.left_cx_px,
     ),
-    key(
+    error(
         "right_cx_px",
         Unit::Px,
-        KeyKind::Error,
         200.0,
         "principal column error of the right camera",
         |s| s.right_cx_px,
     ),
-    key(
+    error(
         "cy_px",
         Unit::Px,
-        KeyKind::Error,
         200.0,
         "principal row error of both cameras",
         |s| s.cy_px,
     ),
-    key(
+    error(
         "baseline_mm",
         Unit::Mm,
-        KeyKind::Error,
         100.0,
         "baseline error (the true baseline stays positive)",
         |s| s.baseline_mm,
     ),
-    key(
+    error(
         "rectification_x_deg",
         Unit::Deg,
-        KeyKind::Error,
         5.0,
         "right camera turned about its x axis: a vertical disparity of `f * angle` px",
         |s| s.rectification_x_deg,
     ),
-    key(
+    error(
         "rectification_y_deg",
         Unit::Deg,
-        KeyKind::Error,
         5.0,
         "the same about its y axis: a horizontal disparity error (depth bias)",
         |s| s.rectification_y_deg,
     ),
-    key(
+    error(
         "rectification_z_deg",
         Unit::Deg,
-        KeyKind::Error,
         5.0,
         "the same about its optical axis: a vertical disparity growing across the image",
         |s| s.rectification_z_deg,
     ),
-    key(
+    error(
         "k1",
         Unit::None,
-        KeyKind::Error,
         0.5,
         "residual radial distortion of both lenses, second order; `1 + 3 k1 r^2 + 5 k2 r^4` must stay positive to 1.2 times the image corner's radius (the lens must not fold over)",
         |s| s.k1,
     ),
-    key(
-        "k2",
-        Unit::None,
-        KeyKind::Error,
-        0.5,
-        "the same, fourth order",
-        |s| s.k2,
-    ),
-    key(
+    error("k2", Unit::None, 0.5, "the same, fourth order", |s| s.k2),
+    sigma(
         "focal_sigma_px",
         Unit::Px,
-        KeyKind::Sigma,
         20.0,
         "per-trial focal error, both cameras alike, 1 sigma",
         |s| s.focal_sigma_px,
     ),
-    key(
+    sigma(
         "cx_sigma_px",
         Unit::Px,
-        KeyKind::Sigma,
         20.0,
         "per-trial principal column error, each camera its own, 1 sigma",
         |s| s.cx_sigma_px,
     ),
-    key(
+    sigma(
         "cy_sigma_px",
         Unit::Px,
-        KeyKind::Sigma,
         20.0,
         "per-trial principal row error, 1 sigma",
         |s| s.cy_sigma_px,
     ),
-    key(
+    sigma(
         "baseline_sigma_mm",
         Unit::Mm,
-        KeyKind::Sigma,
         10.0,
         "per-trial baseline error, 1 sigma",
         |s| s.baseline_sigma_mm,
     ),
-    key(
+    sigma(
         "rectification_sigma_deg",
         Unit::Deg,
-        KeyKind::Sigma,
         1.0,
         "per-trial right-camera rotation per axis, 1 sigma",
         |s| s.rectification_sigma_deg,
     ),
-    key(
+    sigma(
         "k1_sigma",
         Unit::None,
-        KeyKind::Sigma,
         0.05,
         "per-trial k1, each lens its own, 1 sigma",
         |s| s.k1_sigma,
     ),
-    key(
+    sigma(
         "k2_sigma",
         Unit::None,
-        KeyKind::Sigma,
         0.05,
         "per-trial k2, each lens its own, 1 sigma",
         |s| s.k2_sigma,
     ),
 ];
 
-/// A [`KeyDoc`] of `[rig_error]`.
-const fn key(
+/// A fixed error of `[rig_error]`: either sign, up to `max`.
+const fn error(
     name: &'static str,
     unit: Unit,
-    kind: KeyKind,
     max: f64,
     meaning: &'static str,
     value: fn(&RigErrorSection) -> f64,
@@ -259,8 +235,28 @@ const fn key(
     KeyDoc {
         name,
         unit,
-        kind,
-        max,
+        what: "an error",
+        low: -max,
+        high: max,
+        meaning,
+        value,
+    }
+}
+
+/// A per-trial sigma of `[rig_error]`: 0 to `max`.
+const fn sigma(
+    name: &'static str,
+    unit: Unit,
+    max: f64,
+    meaning: &'static str,
+    value: fn(&RigErrorSection) -> f64,
+) -> KeyDoc<RigErrorSection> {
+    KeyDoc {
+        name,
+        unit,
+        what: "a per-trial sigma",
+        low: 0.0,
+        high: max,
         meaning,
         value,
     }
