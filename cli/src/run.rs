@@ -279,16 +279,17 @@ fn print_table(result: &RunResult) {
     for t in result.thresholds.iter().filter(|t| !t.passed) {
         match t.value {
             Some(v) => outln!(
-                "FAIL {} {} {} = {v:.6} > {} (by {:.6}, {:.1}x)",
+                "FAIL {} {} {} = {v:.6} > {} (by {:.6}{})",
                 t.method,
                 t.metric,
                 t.statistic,
                 t.limit,
                 v - t.limit,
+                // A ratio to a zero limit says nothing.
                 if t.limit > 0.0 {
-                    v / t.limit
+                    format!(", {:.1}x", v / t.limit)
                 } else {
-                    f64::INFINITY
+                    String::new()
                 }
             ),
             None => outln!(
