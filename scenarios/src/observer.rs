@@ -4,7 +4,7 @@
 
 use std::sync::Mutex;
 
-use handeye_sim::noise::image::{BitDepth, Blur, Gray16, ImageNoise, NoiseKey, SensorScratch};
+use handeye_sim::noise::image::{Gray16, ImageNoise, NoiseKey, SensorScratch};
 use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
@@ -17,8 +17,6 @@ use handeye_solver::detect::{
 use handeye_solver::{Pose, StereoPixel, StereoRig};
 use nalgebra::Point2;
 use rand::Rng;
-
-use crate::scenario::ImageNoiseSection;
 
 /// Detector error per image coordinate on noise-free 8-bit renders of the reference board,
 /// pixels (README, detection: 0.0011 px RMS distance to the truth over 400 images).
@@ -35,25 +33,6 @@ pub const REFERENCE_DOT_RADIUS_PX: f64 = 11.25;
 
 /// Plate and dot reflectance of the rendered board (the difference sets the contrast).
 const PLATE_MINUS_DOT: f64 = 0.8;
-
-/// The sensor model of a scenario's `[image_noise]`.
-pub fn image_noise(section: &ImageNoiseSection) -> ImageNoise {
-    ImageNoise {
-        blur: (section.blur_sigma_px > 0.0).then_some(Blur::Gaussian {
-            sigma_px: section.blur_sigma_px,
-        }),
-        exposure: section.exposure,
-        vignetting: section.vignetting,
-        full_well_e: (section.full_well_e > 0.0).then_some(section.full_well_e),
-        read_noise_dn: section.read_noise_dn,
-        bit_depth: if section.bit_depth == 16 {
-            BitDepth::Sixteen
-        } else {
-            BitDepth::Eight
-        },
-        ..ImageNoise::default()
-    }
-}
 
 /// The detector's pixel sigma per coordinate that the README's noise table predicts for
 /// `noise` with dots of `dot_radius_px`: the noise-free floor and the read-noise slope scaled to

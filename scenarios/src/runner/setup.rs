@@ -247,7 +247,7 @@ impl Experiment {
             reported_pose_sigma,
         };
         let observer = observer.unwrap_or(f.observer);
-        let image_noise = observer::image_noise(&f.image_noise);
+        let image_noise = crate::sources::image_noise::model(&f.image_noise);
         let pixel_sigma_px = match (observer, f.analytic.pixel_sigma_px) {
             (Observer::Analytic, Some(s)) => s,
             _ => observer::predicted_pixel_sigma(

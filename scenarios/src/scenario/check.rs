@@ -619,41 +619,8 @@ pub(super) fn check(
         p.spread_axis_cone_deg,
         fail,
     )?;
-    let n = &f.image_noise;
-    for (key, value, max) in [
-        ("read_noise_dn", n.read_noise_dn, 1e4),
-        ("blur_sigma_px", n.blur_sigma_px, 20.0),
-        ("full_well_e", n.full_well_e, 1e9),
-    ] {
-        expect(
-            (0.0..=max).contains(&value),
-            &["image_noise", key],
-            &format!("a value from 0 to {max}"),
-            value,
-            fail,
-        )?;
-    }
-    expect(
-        n.exposure > 0.0 && n.exposure <= 10.0,
-        &["image_noise", "exposure"],
-        "a factor in (0, 10]",
-        n.exposure,
-        fail,
-    )?;
-    expect(
-        (0.0..1.0).contains(&n.vignetting),
-        &["image_noise", "vignetting"],
-        "a fraction in [0, 1)",
-        n.vignetting,
-        fail,
-    )?;
-    expect(
-        n.bit_depth == 8 || n.bit_depth == 16,
-        &["image_noise", "bit_depth"],
-        "8 or 16",
-        n.bit_depth,
-        fail,
-    )?;
+    crate::sources::image_noise::check(&f.image_noise)
+        .map_err(|p| fail(&["image_noise", p.key], p.message))?;
     if let Some(s) = f.analytic.pixel_sigma_px {
         expect(
             s > 0.0 && s <= 20.0,

@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::calibrator::StationSet;
 use crate::metric::{Metric, Statistic};
+pub use crate::sources::image_noise::ImageNoiseSection;
 pub use crate::sources::outliers::OutliersSection;
 pub use crate::sources::rig_error::RigErrorSection;
 
@@ -455,37 +456,6 @@ impl Default for ProtocolSection {
             spread_max_angle_deg: 30.0,
             spread_shift_mm: 50.0,
             spread_axis_cone_deg: 180.0,
-        }
-    }
-}
-
-/// The sensor model of the rendered observer.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ImageNoiseSection {
-    /// Gaussian read noise, DN of the output depth, 1 sigma.
-    pub read_noise_dn: f64,
-    /// Gaussian blur, pixels, 1 sigma; 0: none.
-    pub blur_sigma_px: f64,
-    /// Full-well capacity for photon shot noise, electrons; 0: none.
-    pub full_well_e: f64,
-    /// Exposure factor.
-    pub exposure: f64,
-    /// Light lost at the image corners, 0-1.
-    pub vignetting: f64,
-    /// Bits per sample: 8 or 16.
-    pub bit_depth: u32,
-}
-
-impl Default for ImageNoiseSection {
-    fn default() -> Self {
-        Self {
-            read_noise_dn: 0.0,
-            blur_sigma_px: 0.0,
-            full_well_e: 0.0,
-            exposure: 1.0,
-            vignetting: 0.0,
-            bit_depth: 8,
         }
     }
 }

@@ -1,9 +1,10 @@
 //! The error sources of a scenario, one module each, owning the section's keys (a serde
 //! struct), their documentation ([`KeyDoc`], rendered into `scenarios/README.md` and held
 //! current by a test), their checks, and the per-trial draws (each from a stream of its own).
-//! Adding a source is adding a module here. So far [`rig_error`] and [`outliers`] have moved
-//! in; the others still live in `scenario`, `runner` and `handeye_sim::noise` (issue 27).
+//! Adding a source is adding a module here. So far [`rig_error`], [`outliers`] and
+//! [`image_noise`] have moved in; the others still live in `scenario`, `runner` and `handeye_sim::noise` (issue 27).
 
+pub mod image_noise;
 pub mod outliers;
 pub mod rig_error;
 
@@ -18,8 +19,14 @@ pub enum Unit {
     Deg,
     /// No unit ("(unitless)" in messages).
     None,
-    /// A fraction of the stations (no unit in messages).
+    /// A fraction (no unit in messages).
     Fraction,
+    /// A dimensionless factor (no unit in messages).
+    Factor,
+    /// Digital numbers of the output depth.
+    Dn,
+    /// Electrons.
+    Electrons,
 }
 
 impl Unit {
@@ -30,7 +37,9 @@ impl Unit {
             Unit::Mm => " mm",
             Unit::Deg => " degrees",
             Unit::None => " (unitless)",
-            Unit::Fraction => "",
+            Unit::Fraction | Unit::Factor => "",
+            Unit::Dn => " DN",
+            Unit::Electrons => " electrons",
         }
     }
 
@@ -40,7 +49,9 @@ impl Unit {
             Unit::Px => "px",
             Unit::Mm => "mm",
             Unit::Deg => "deg",
-            Unit::None | Unit::Fraction => "-",
+            Unit::None | Unit::Fraction | Unit::Factor => "-",
+            Unit::Dn => "DN",
+            Unit::Electrons => "e-",
         }
     }
 }
@@ -54,10 +65,16 @@ pub struct KeyDoc<S> {
     pub unit: Unit,
     /// What it is, for messages (`an error`, `a per-trial sigma`, `a fraction`).
     pub what: &'static str,
-    /// The smallest value a file may give.
+    /// The smallest value a file may give (or the bound above which it must lie, when
+    /// `low_open`).
     pub low: f64,
-    /// The largest value a file may give.
+    /// Whether `low` itself is refused.
+    pub low_open: bool,
+    /// The largest value a file may give (or the bound below which it must lie, when
+    /// `high_open`).
     pub high: f64,
+    /// Whether `high` itself is refused.
+    pub high_open: bool,
     /// What it means, for the key table.
     pub meaning: &'static str,
     /// Its value in a section.
@@ -77,19 +94,53 @@ impl<S> KeyDoc<S> {
     /// Checks the key's value in `section` against its range.
     pub fn check(&self, section: &S) -> Result<(), KeyProblem> {
         let value = (self.value)(section);
-        if (self.low..=self.high).contains(&value) {
+        let above = if self.low_open {
+            value > self.low
+        } else {
+            value >= self.low
+        };
+        let below = if self.high_open {
+            value < self.high
+        } else {
+            value <= self.high
+        };
+        if above && below {
             return Ok(());
         }
         Err(KeyProblem {
             key: self.name,
             message: format!(
-                "expected {} from {} to {}{}, got {value}",
+                "expected {} {}{}, got {value}",
                 self.what,
-                self.low,
-                self.high,
+                self.range(),
                 self.unit.in_message()
             ),
         })
+    }
+
+    /// The range in words: `from 0 to 20`, or in interval notation where a bound is open
+    /// (`in (0, 10]`).
+    pub fn range(&self) -> String {
+        if self.low_open || self.high_open {
+            format!(
+                "in {}{}, {}{}",
+                if self.low_open { '(' } else { '[' },
+                number(self.low),
+                number(self.high),
+                if self.high_open { ')' } else { ']' }
+            )
+        } else {
+            format!("from {} to {}", number(self.low), number(self.high))
+        }
+    }
+}
+
+/// A bound as people read it: `1e9` rather than `1000000000`.
+fn number(x: f64) -> String {
+    if x.abs() >= 1e5 && x.fract() == 0.0 {
+        format!("{x:e}")
+    } else {
+        x.to_string()
     }
 }
 
@@ -104,12 +155,15 @@ pub fn key_table<S: Default>(keys: &[KeyDoc<S>]) -> String {
     let mut table =
         String::from("| key | unit | range | default | meaning |\n|---|---|---|---|---|\n");
     for k in keys {
+        let range = k.range();
+        let range = range
+            .strip_prefix("from ")
+            .or_else(|| range.strip_prefix("in "))
+            .unwrap_or(&range);
         table.push_str(&format!(
-            "| `{}` | {} | {} to {} | {} | {} |\n",
+            "| `{}` | {} | {range} | {} | {} |\n",
             k.name,
             k.unit.in_table(),
-            k.low,
-            k.high,
             (k.value)(&defaults),
             k.meaning
         ));
@@ -129,6 +183,10 @@ mod tests {
         let mut text = std::fs::read_to_string(&path).expect("scenarios/README.md");
         let tables = [
             ("rig_error", key_table(rig_error::KEYS)),
+            (
+                "image_noise",
+                key_table(image_noise::KEYS) + image_noise::BIT_DEPTH_ROW,
+            ),
             (
                 "outliers",
                 key_table(outliers::KEYS) + outliers::PIXEL_T_DOF_ROW,

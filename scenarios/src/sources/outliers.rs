@@ -53,7 +53,9 @@ pub const KEYS: &[KeyDoc<OutliersSection>] = &[
         unit: Unit::Fraction,
         what: "a fraction",
         low: 0.0,
+        low_open: false,
         high: 0.5,
+        high_open: false,
         meaning: "fraction of each calibration set (rounded to whole stations) whose reported \
                   flange pose carries a gross error",
         value: |s| s.robot_fraction,
@@ -63,7 +65,9 @@ pub const KEYS: &[KeyDoc<OutliersSection>] = &[
         unit: Unit::Deg,
         what: "an angle",
         low: 0.0,
+        low_open: false,
         high: 180.0,
+        high_open: false,
         meaning: "that error's rotation about a random axis through the flange",
         value: |s| s.robot_rotation_deg,
     },
@@ -72,7 +76,9 @@ pub const KEYS: &[KeyDoc<OutliersSection>] = &[
         unit: Unit::Mm,
         what: "a distance",
         low: 0.0,
+        low_open: false,
         high: 1000.0,
+        high_open: false,
         meaning: "its translation in a random direction",
         value: |s| s.robot_translation_mm,
     },
@@ -81,7 +87,9 @@ pub const KEYS: &[KeyDoc<OutliersSection>] = &[
         unit: Unit::Fraction,
         what: "a fraction",
         low: 0.0,
+        low_open: false,
         high: 0.5,
+        high_open: false,
         meaning: "fraction of each calibration set, other stations than the robot errors', whose \
                   board is mislabelled end for end (point `k` of `n` reported as `n - 1 - k`: \
                   the board pose turned 180 deg about its normal, a flipped detection); with \

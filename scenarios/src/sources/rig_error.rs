@@ -237,7 +237,9 @@ const fn error(
         unit,
         what: "an error",
         low: -max,
+        low_open: false,
         high: max,
+        high_open: false,
         meaning,
         value,
     }
@@ -256,7 +258,9 @@ const fn sigma(
         unit,
         what: "a per-trial sigma",
         low: 0.0,
+        low_open: false,
         high: max,
+        high_open: false,
         meaning,
         value,
     }
