@@ -257,24 +257,11 @@ fn print_table(result: &RunResult) {
         }
         outln!();
     }
-    for s in result.summaries.iter().filter(|s| s.failed > 0) {
-        outln!(
-            "{}: {} of {} trials failed: {}",
-            s.method,
-            s.failed,
-            s.solved + s.failed,
-            s.first_failure.as_deref().unwrap_or("-")
-        );
+    for line in result.summaries.iter().filter_map(|s| s.failure_line()) {
+        outln!("{line}");
     }
-    for s in &result.summaries {
-        if let Some(w) = &s.first_warning {
-            eprintln!(
-                "warning: {}: the answer looks wrong in {} of {} trials: {w}",
-                s.method,
-                s.warned,
-                s.solved + s.failed
-            );
-        }
+    for line in result.summaries.iter().filter_map(|s| s.warning_line()) {
+        eprintln!("{line}");
     }
     for t in result.thresholds.iter().filter(|t| !t.passed) {
         match t.value {

@@ -43,25 +43,7 @@ pub fn junit(results: &[RunResult]) -> Result<String, quick_junit::SerializeErro
         let notes: Vec<String> = r
             .summaries
             .iter()
-            .flat_map(|s| {
-                let failed = s.first_failure.as_ref().map(|f| {
-                    format!(
-                        "{}: {} of {} trials failed: {f}",
-                        s.method,
-                        s.failed,
-                        s.solved + s.failed
-                    )
-                });
-                let warned = s.first_warning.as_ref().map(|w| {
-                    format!(
-                        "warning: {}: the answer looks wrong in {} of {} trials: {w}",
-                        s.method,
-                        s.warned,
-                        s.solved + s.failed
-                    )
-                });
-                failed.into_iter().chain(warned)
-            })
+            .flat_map(|s| s.failure_line().into_iter().chain(s.warning_line()))
             .collect();
         if !notes.is_empty() {
             suite.set_system_err(notes.join("\n"));

@@ -191,6 +191,31 @@ pub struct MethodSummary {
 }
 
 impl MethodSummary {
+    /// `NAME: k of n trials failed: <the first reason>`, where some trial failed.
+    pub fn failure_line(&self) -> Option<String> {
+        self.first_failure.as_ref().map(|f| {
+            format!(
+                "{}: {} of {} trials failed: {f}",
+                self.method,
+                self.failed,
+                self.solved + self.failed
+            )
+        })
+    }
+
+    /// `warning: NAME: the answer looks wrong in k of n trials: <the first warning>`, where
+    /// some answer carried one.
+    pub fn warning_line(&self) -> Option<String> {
+        self.first_warning.as_ref().map(|w| {
+            format!(
+                "warning: {}: the answer looks wrong in {} of {} trials: {w}",
+                self.method,
+                self.warned,
+                self.solved + self.failed
+            )
+        })
+    }
+
     /// The summary of `metric`, where some trial produced it.
     pub fn metric(&self, metric: Metric) -> Option<&Summary> {
         self.metrics[metric.index()].as_ref()

@@ -96,17 +96,7 @@ const fn closed(
     meaning: &'static str,
     value: fn(&ImageNoiseSection) -> f64,
 ) -> KeyDoc<ImageNoiseSection> {
-    KeyDoc {
-        name,
-        unit,
-        what: "a value",
-        low: 0.0,
-        low_open: false,
-        high: max,
-        high_open: false,
-        meaning,
-        value,
-    }
+    KeyDoc::closed(name, unit, "a value", (0.0, max), meaning, value)
 }
 
 /// Checks `[image_noise]`: each key in its range, and 8 or 16 bits.

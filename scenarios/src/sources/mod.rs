@@ -91,6 +91,28 @@ pub struct KeyProblem {
 }
 
 impl<S> KeyDoc<S> {
+    /// A key whose value may be anything from `low` to `high`, both included.
+    pub const fn closed(
+        name: &'static str,
+        unit: Unit,
+        what: &'static str,
+        (low, high): (f64, f64),
+        meaning: &'static str,
+        value: fn(&S) -> f64,
+    ) -> Self {
+        Self {
+            name,
+            unit,
+            what,
+            low,
+            low_open: false,
+            high,
+            high_open: false,
+            meaning,
+            value,
+        }
+    }
+
     /// Checks the key's value in `section` against its range.
     pub fn check(&self, section: &S) -> Result<(), KeyProblem> {
         let value = (self.value)(section);

@@ -48,54 +48,42 @@ impl Default for OutliersSection {
 
 /// The keys of `[outliers]` with a range (`pixel_t_dof` is checked apart: it may be absent).
 pub const KEYS: &[KeyDoc<OutliersSection>] = &[
-    KeyDoc {
-        name: "robot_fraction",
-        unit: Unit::Fraction,
-        what: "a fraction",
-        low: 0.0,
-        low_open: false,
-        high: 0.5,
-        high_open: false,
-        meaning: "fraction of each calibration set (rounded to whole stations) whose reported \
+    KeyDoc::closed(
+        "robot_fraction",
+        Unit::Fraction,
+        "a fraction",
+        (0.0, 0.5),
+        "fraction of each calibration set (rounded to whole stations) whose reported \
                   flange pose carries a gross error",
-        value: |s| s.robot_fraction,
-    },
-    KeyDoc {
-        name: "robot_rotation_deg",
-        unit: Unit::Deg,
-        what: "an angle",
-        low: 0.0,
-        low_open: false,
-        high: 180.0,
-        high_open: false,
-        meaning: "that error's rotation about a random axis through the flange",
-        value: |s| s.robot_rotation_deg,
-    },
-    KeyDoc {
-        name: "robot_translation_mm",
-        unit: Unit::Mm,
-        what: "a distance",
-        low: 0.0,
-        low_open: false,
-        high: 1000.0,
-        high_open: false,
-        meaning: "its translation in a random direction",
-        value: |s| s.robot_translation_mm,
-    },
-    KeyDoc {
-        name: "board_fraction",
-        unit: Unit::Fraction,
-        what: "a fraction",
-        low: 0.0,
-        low_open: false,
-        high: 0.5,
-        high_open: false,
-        meaning: "fraction of each calibration set, other stations than the robot errors', whose \
+        |s| s.robot_fraction,
+    ),
+    KeyDoc::closed(
+        "robot_rotation_deg",
+        Unit::Deg,
+        "an angle",
+        (0.0, 180.0),
+        "that error's rotation about a random axis through the flange",
+        |s| s.robot_rotation_deg,
+    ),
+    KeyDoc::closed(
+        "robot_translation_mm",
+        Unit::Mm,
+        "a distance",
+        (0.0, 1000.0),
+        "its translation in a random direction",
+        |s| s.robot_translation_mm,
+    ),
+    KeyDoc::closed(
+        "board_fraction",
+        Unit::Fraction,
+        "a fraction",
+        (0.0, 0.5),
+        "fraction of each calibration set, other stations than the robot errors', whose \
                   board is mislabelled end for end (point `k` of `n` reported as `n - 1 - k`: \
                   the board pose turned 180 deg about its normal, a flipped detection); with \
                   `robot_fraction` at most 0.5",
-        value: |s| s.board_fraction,
-    },
+        |s| s.board_fraction,
+    ),
 ];
 
 /// The key table's row of the optional `pixel_t_dof`.

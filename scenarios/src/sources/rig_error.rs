@@ -232,17 +232,7 @@ const fn error(
     meaning: &'static str,
     value: fn(&RigErrorSection) -> f64,
 ) -> KeyDoc<RigErrorSection> {
-    KeyDoc {
-        name,
-        unit,
-        what: "an error",
-        low: -max,
-        low_open: false,
-        high: max,
-        high_open: false,
-        meaning,
-        value,
-    }
+    KeyDoc::closed(name, unit, "an error", (-max, max), meaning, value)
 }
 
 /// A per-trial sigma of `[rig_error]`: 0 to `max`.
@@ -253,17 +243,7 @@ const fn sigma(
     meaning: &'static str,
     value: fn(&RigErrorSection) -> f64,
 ) -> KeyDoc<RigErrorSection> {
-    KeyDoc {
-        name,
-        unit,
-        what: "a per-trial sigma",
-        low: 0.0,
-        low_open: false,
-        high: max,
-        high_open: false,
-        meaning,
-        value,
-    }
+    KeyDoc::closed(name, unit, "a per-trial sigma", (0.0, max), meaning, value)
 }
 
 /// Checks `[rig_error]` against the rig `told` (`[rig]`): each key in its range, and a fixed

@@ -5,11 +5,8 @@
 //! `base_from_flange_i * flange_from_target = base_from_cam * cam_from_target_i`, and one that
 //! fits far better than the answer names the mistake.
 
-use crate::robust::station_residuals;
+use super::median_station_residual;
 use crate::{HandEyeTransforms, PosePair};
-
-/// The lever that turns a rotation residual into metres, as in `doctor`.
-const LEVER_M: f64 = 0.5;
 
 /// How much better an alternative must fit than the answer to be named, as a ratio of median
 /// station residuals.
@@ -104,32 +101,24 @@ impl std::fmt::Display for SuspectAnswer {
     }
 }
 
-/// Median of `station_residuals`, metres; `None` without stations or for a non-finite one.
-fn median_residual(pairs: &[PosePair], t: &HandEyeTransforms) -> Option<f64> {
-    let mut r = station_residuals(pairs, t, LEVER_M);
-    if r.is_empty() || r.iter().any(|x| !x.is_finite()) {
-        return None;
-    }
-    r.sort_by(f64::total_cmp);
-    Some(r[r.len() / 2])
-}
-
 /// The likely mistake of `answer` on the stations `pairs` (robot poses as reported, board
 /// poses as measured): the alternative of [`AnswerMistake::ALL`] that fits best, where it fits
 /// at least [`BETTER_BY`] times better than the answer; `None` when the answer fits as well as
 /// any of them (or there are no stations).
 pub fn suspect_answer(pairs: &[PosePair], answer: &HandEyeTransforms) -> Option<SuspectAnswer> {
-    let residual_m = median_residual(pairs, answer)?;
+    let residual_m = median_station_residual(pairs, answer)?;
     if residual_m <= QUESTIONED_ABOVE_M {
         return None;
     }
     AnswerMistake::ALL
         .iter()
         .filter_map(|&mistake| {
-            median_residual(pairs, &mistake.undo(answer)).map(|undone_residual_m| SuspectAnswer {
-                mistake,
-                residual_m,
-                undone_residual_m,
+            median_station_residual(pairs, &mistake.undo(answer)).map(|undone_residual_m| {
+                SuspectAnswer {
+                    mistake,
+                    residual_m,
+                    undone_residual_m,
+                }
             })
         })
         .min_by(|a, b| a.undone_residual_m.total_cmp(&b.undone_residual_m))

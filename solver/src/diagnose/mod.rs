@@ -29,7 +29,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use crate::motion::PairPolicy;
 use crate::observability::Observability;
 use crate::robust::station_residuals;
-use crate::{Method, Pose, PosePair, SolveOptions, calibrate_from_poses};
+use crate::{HandEyeTransforms, Method, Pose, PosePair, SolveOptions, calibrate_from_poses};
 
 /// A mistake the data may carry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -254,12 +254,23 @@ fn scaled(p: &Pose, s: f64) -> Pose {
     out
 }
 
+/// The lever that turns a station's rotation residual into metres.
+const LEVER_M: f64 = 0.5;
+
+/// Median of `station_residuals` of `t` on `pairs` (rotation at a [`LEVER_M`] lever plus
+/// translation), metres; `None` without stations or for a non-finite one.
+fn median_station_residual(pairs: &[PosePair], t: &HandEyeTransforms) -> Option<f64> {
+    let r = station_residuals(pairs, t, LEVER_M);
+    if r.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    median(r)
+}
+
 /// Median station residual of the Park-Martin calibration of `pairs`, metres.
 fn residual(pairs: &[PosePair]) -> Option<f64> {
     let s = calibrate_from_poses(Method::ParkMartin, pairs, &SolveOptions::default()).ok()?;
-    let mut r = station_residuals(pairs, &s.transforms, 0.5);
-    r.sort_by(f64::total_cmp);
-    Some(r[r.len() / 2])
+    median_station_residual(pairs, &s.transforms)
 }
 
 /// Why a set of stations cannot determine the calibration, and which stations would cure it.
