@@ -12,6 +12,8 @@
 //! * [`calibrator`]: every method of a run behind one trait, registered by name, and
 //!   [`external`]: methods outside handeye as processes;
 //! * [`sources`]: the error sources, one module each (keys, checks, documentation, draws);
+//! * [`keys`]: a numeric key described once (unit, range, meaning) for its check and its
+//!   table in `scenarios/README.md`;
 //! * [`bound`]: the Cramer-Rao bound's implied median errors.
 //!
 //! It drives `handeye_sim` (arm, renderer) and calls `handeye_solver`; it writes no files but
@@ -25,6 +27,7 @@
 pub mod bound;
 pub mod calibrator;
 pub mod external;
+pub mod keys;
 pub mod metric;
 pub mod observer;
 pub mod runner;

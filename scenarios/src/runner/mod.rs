@@ -6,30 +6,33 @@
 //! rotations about the flange origin); the AX=XB / AX=YB methods and `ml-refine` get well-spread
 //! stations, as many as the seed protocol has unless the file says otherwise.
 //!
-//! One file per job: `setup` builds the experiment (and offers preflight, methods added from
-//! Rust, one rendered station), `trial` runs one seeded trial and streams the run, `summary`
-//! keeps what the summaries need and makes them and the thresholds, `results` holds the result
-//! types, `positioning` the seed's eq. (12) test, `outliers` the planted gross errors and the
-//! station rejection of the `-robust` methods, `observed` a station as a trial keeps it.
+//! One file per job: `stages` builds the experiment's stages (the set-up, the trial plan, the
+//! evaluation), `setup` puts them together with the methods (and offers preflight, methods
+//! added from Rust, one rendered station), `streams` names each trial's random streams,
+//! `trial` runs one seeded trial and streams the run, `summary` keeps what the summaries need
+//! and makes them and the thresholds, `results` holds the result types, `positioning` the
+//! seed's eq. (12) test, `outliers` the station rejection of the `-robust` methods, `observed`
+//! a station as a trial keeps it (with its planted gross error).
 
 mod observed;
 mod outliers;
 mod positioning;
 mod results;
 mod setup;
+mod stages;
+mod streams;
 mod summary;
 mod trial;
 
 pub use results::*;
 pub use summary::{MethodSample, SAMPLE_TRIALS, TRIAL_CHUNK};
 
+use stages::{Evaluation, SetUp, TrialPlan};
+
 use std::cell::Cell;
 
-use handeye_sim::arm::protocol::{SpreadOptions, StationCheck, Stations};
+use handeye_sim::arm::protocol::StationCheck;
 use handeye_sim::arm::{Arm, Joints};
-use handeye_sim::noise::image::ImageNoise;
-use handeye_sim::noise::pixel::PixelNoise;
-use handeye_sim::noise::robot::JointErrorModel;
 use handeye_sim::physics::collision::Workcell;
 use handeye_sim::physics::settling::Dynamics;
 use handeye_sim::render::arm_links;
@@ -37,13 +40,9 @@ use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::rig::TrueRig;
 use handeye_solver::{HandEyeTransforms, Pose, StereoRig};
-use handeye_solver::{PoseSigma, RobustOptions};
 
 use crate::calibrator::Registry;
-use crate::scenario::{Observer, Scenario};
-
-use crate::sources::outliers::OutlierModel;
-use crate::sources::rig_error::RigErrorModel;
+use crate::scenario::Scenario;
 
 /// Half-width of the arm's link boxes, metres.
 const LINK_HALF_WIDTH_M: f64 = 0.04;
@@ -51,48 +50,20 @@ const LINK_HALF_WIDTH_M: f64 = 0.04;
 /// Tries per random test station before the trial gives up on it.
 const TEST_STATION_ATTEMPTS: usize = 50;
 
-/// Everything fixed before the trials: the arm, rig, board, truth and seed protocol.
+/// An experiment, built in stages from its scenario: the set-up (the cell), the trial plan
+/// (what each trial draws and observes), the evaluation (how methods are scored), and the
+/// methods it can run.
 pub struct Experiment {
     /// The scenario, its `methods` with those added from Rust.
     scenario: Scenario,
-    /// Observer used (the file's, or an override).
-    observer: Observer,
     /// Trials to run (the file's, or an override).
     trials: usize,
-    arm: Arm,
-    /// The rig the methods are told (`[rig]`).
-    rig: StereoRig,
-    /// The rig as built with `[rig_error]`'s fixed error (every trial's where it has no
-    /// sigmas).
-    true_rig: TrueRig,
-    /// `[rig_error]`.
-    rig_error: RigErrorModel,
-    board: DotBoard,
-    truth: HandEyeTransforms,
-    home: Joints,
-    seed: Stations,
-    spread0: Stations,
-    spread_count: usize,
-    spread_options: SpreadOptions,
-    joint_error: JointErrorModel,
-    joint_offset_sigma_rad: f64,
-    image_noise: ImageNoise,
-    /// Per-trial variation of the rig placement and of the board mount, as right
-    /// perturbations of `truth` (camera and target frames).
-    setup_sigma: [PoseSigma; 2],
-    /// The analytic observer's pixel noise.
-    pixel_noise: PixelNoise,
-    /// The arm's dynamics (`None`: kinematic).
-    dynamics: Option<Dynamics>,
-    /// The obstacles stations are checked against (`None`: no checks).
-    workcell: Option<Workcell>,
-    /// Gross errors planted in the calibration stations.
-    outliers: OutlierModel,
-    /// Station rejection of the `-robust` methods.
-    robust: RobustOptions,
-    /// Pixel sigma of the analytic observer, or the one the noise table predicts for the
-    /// rendered observer's image noise, pixels.
-    pixel_sigma_px: f64,
+    /// What stands in the cell.
+    setup: SetUp,
+    /// What each trial draws and how it observes.
+    plan: TrialPlan,
+    /// How the methods are scored.
+    evaluation: Evaluation,
     /// Every method the experiment can run, by name: the built-in ones, the scenario's
     /// external ones, and those added from Rust.
     registry: Registry,

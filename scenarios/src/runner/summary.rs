@@ -66,14 +66,14 @@ impl Experiment {
         RunResult {
             name: f.name.clone(),
             description: f.description.clone(),
-            observer: self.observer,
+            observer: self.plan.observer,
             seed: f.seed,
             trials: self.trials,
-            pixel_sigma_px: self.pixel_sigma_px,
+            pixel_sigma_px: self.plan.pixel_sigma_px,
             measured_pixel_error_px,
-            stations: (self.seed.joints.len(), self.spread_count),
+            stations: (self.plan.seed.joints.len(), self.plan.spread_count),
             collision_redraws: kept.collision_redraws,
-            dynamics: self.dynamics.is_some(),
+            dynamics: self.setup.dynamics.is_some(),
             flange_error_mm: (kept.flange_error_trials > 0)
                 .then(|| kept.flange_error_sum_mm / kept.flange_error_trials as f64),
             cramer_rao: bound.as_ref().map(SolutionSigma::from_covariance),

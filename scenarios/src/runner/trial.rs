@@ -9,48 +9,28 @@ use handeye_sim::noise::robot::{JointErrorModel, RobotStation};
 use handeye_sim::physics::settling::settle_station;
 use handeye_sim::render::{LinkBox, arm_links};
 use handeye_solver::diagnose::suspect_answer;
-use handeye_solver::{Board, ObservedPoint, PoseSigma, SeedProtocol, StationObservation};
+use handeye_solver::{Board, ObservedPoint, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, SolveOptions};
 use handeye_solver::{Mat12, Observability, RobotPoseNoise, cramer_rao_bound};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal, StandardNormal};
+use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
 use crate::calibrator::{MethodKind, StationSet};
 use crate::metric::Metric;
 use crate::observer::{self, ObserveError, RendererPool, Seen, View};
 use crate::scenario::{MethodId, MethodRun, Observer};
+use crate::sources::dynamics;
 
 use super::observed::{self, Observed};
 use super::outliers;
 use super::positioning::{positioning, table};
+use super::stages;
+use super::streams::{Stream, stream};
 use super::summary::KeptValues;
 use super::*;
-
-/// The independent random streams of a trial.
-#[derive(Clone, Copy)]
-pub(super) enum Stream {
-    /// Spread and test station poses.
-    Poses = 0,
-    /// Joint offsets, DH errors, encoder and reported-pose noise.
-    Robot = 1,
-    /// Image or pixel noise.
-    Images = 2,
-    /// Which calibration stations carry gross errors, and the errors.
-    Outliers = 3,
-    /// The trial's rig placement and board mount.
-    Setup = 4,
-    /// The trial's rig calibration error (`[rig_error]` sigmas).
-    RigError = 5,
-}
-
-pub(super) fn stream(seed: u64, trial: usize, which: Stream) -> ChaCha8Rng {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(((trial as u64) << 8) | which as u64);
-    rng
-}
 
 /// A calibration set as the methods get it.
 pub(super) struct CalibrationSet {
@@ -142,7 +122,7 @@ impl Experiment {
             .iter()
             .enumerate()
             .map(|(i, q)| {
-                let robot = model.station(&self.arm, real, q, robot_rng);
+                let robot = model.station(&self.setup.arm, real, q, robot_rng);
                 let (robot, settled) = match cell.dynamics {
                     Some(d) => match settle_station(&robot, real, d) {
                         Ok(settled) => (settled, Ok(())),
@@ -176,20 +156,20 @@ impl Experiment {
             .unzip();
         let exact: Vec<Vec<ObservedPoint>> = views
             .iter()
-            .map(|view| observer::exact(&self.board, view))
+            .map(|view| observer::exact(&self.setup.board, view))
             .collect();
-        let seen: Vec<Result<Seen, String>> = match self.observer {
+        let seen: Vec<Result<Seen, String>> = match self.plan.observer {
             Observer::Analytic => exact
                 .iter()
-                .map(|e| Ok(observer::analytic(e, self.pixel_noise, image_rng)))
+                .map(|e| Ok(observer::analytic(e, self.plan.pixel_noise, image_rng)))
                 .collect(),
             Observer::Rendered => observer::rendered(
                 renderers,
-                &self.rig,
-                &self.board,
+                &self.setup.rig,
+                &self.setup.board,
                 &views,
                 &exact,
-                &self.image_noise,
+                &self.plan.image_noise,
                 image_rng,
             )
             .into_iter()
@@ -227,22 +207,20 @@ impl Experiment {
         check: &BoardInView<'_>,
         rng: &mut ChaCha8Rng,
     ) -> Vec<Joints> {
-        let e = &self.scenario.file.evaluation;
-        let home = self.arm.forward(&self.home);
+        let e = &self.evaluation;
+        let home = self.setup.arm.forward(&self.setup.home);
         let mut out = Vec::new();
         for _ in 0..e.groups {
             for _ in 0..TEST_STATION_ATTEMPTS {
                 let shift: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
-                let shift = shift.normalize() * (e.shift_mm * 1e-3 * rng.random::<f64>());
+                let shift = shift.normalize() * (e.shift_m * rng.random::<f64>());
                 let mut pose = Translation3::from(shift) * home;
                 if varied {
                     let axis: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
-                    pose *= UnitQuaternion::from_axis_angle(
-                        &Unit::new_normalize(axis),
-                        e.rotation_deg.to_radians(),
-                    );
+                    pose *=
+                        UnitQuaternion::from_axis_angle(&Unit::new_normalize(axis), e.rotation_rad);
                 }
-                if let Ok(q) = protocol::reach(&self.arm, &[pose], &self.home, check) {
+                if let Ok(q) = protocol::reach(&self.setup.arm, &[pose], &self.setup.home, check) {
                     out.push(q[0]);
                     break;
                 }
@@ -251,30 +229,22 @@ impl Experiment {
         out
     }
 
-    fn check<'a>(
-        &'a self,
-        truth: &HandEyeTransforms,
-        workcell: Option<&'a Workcell>,
-    ) -> BoardInView<'a> {
-        BoardInView::new(&self.rig, &self.board, truth, workcell)
-    }
-
     /// The workcell and the dynamics of a trial whose set-up is varied: the camera stand where
     /// `truth` puts the camera, the payload where it puts the board (`None` for the set-up's
     /// own truth, or where the file has neither).
     fn varied_cell(&self, truth: &HandEyeTransforms) -> (Option<Workcell>, Option<Dynamics>) {
-        if *truth == self.truth {
+        if *truth == self.setup.truth {
             return (None, None);
         }
         let f = &self.scenario.file;
         (
             f.workcell
                 .as_ref()
-                .map(|w| setup::workcell_of(w, &self.board, truth)),
+                .map(|w| stages::workcell_of(w, &self.setup.board, truth)),
             f.robot
                 .dynamics
                 .as_ref()
-                .map(|d| setup::dynamics_of(d, &self.board, truth)),
+                .map(|d| dynamics::model(d, &self.setup.board, truth)),
         )
     }
 
@@ -283,31 +253,26 @@ impl Experiment {
         let mut poses = stream(f.seed, t, Stream::Poses);
         let mut robot_rng = stream(f.seed, t, Stream::Robot);
         let mut image_rng = stream(f.seed, t, Stream::Images);
-        let mut model = self.joint_error;
-        if let Some(n) = Normal::new(0.0, self.joint_offset_sigma_rad)
-            .ok()
-            .filter(|_| self.joint_offset_sigma_rad > 0.0)
-        {
-            model.joint_offsets_rad = std::array::from_fn(|_| n.sample(&mut robot_rng));
-        }
-        let real = model.realise(&self.arm, &mut robot_rng);
+        let (model, real) = self.plan.robot_noise.trial(&self.setup.arm, &mut robot_rng);
         let truth = self.trial_truth(t);
         let rig = self.trial_rig(t);
         let (workcell, dynamics) = self.varied_cell(&truth);
         let cell = TrialCell {
             rig: &rig,
-            dynamics: dynamics.as_ref().or(self.dynamics.as_ref()),
+            dynamics: dynamics.as_ref().or(self.setup.dynamics.as_ref()),
             real: &real,
             model: &model,
             truth: &truth,
         };
         // One check for the trial's drawn stations: it counts those turned down for collisions.
-        let check = self.check(&truth, workcell.as_ref().or(self.workcell.as_ref()));
+        let check = self
+            .setup
+            .check(&truth, workcell.as_ref().or(self.setup.workcell.as_ref()));
         let spread = protocol::spread(
-            &self.arm,
-            &self.home,
-            self.spread_count,
-            &self.spread_options,
+            &self.setup.arm,
+            &self.setup.home,
+            self.plan.spread_count,
+            &self.plan.spread_options,
             &check,
             &mut poses,
         );
@@ -330,7 +295,7 @@ impl Experiment {
             self.observe(
                 renderers,
                 &cell,
-                &self.seed.joints,
+                &self.plan.seed.joints,
                 &mut robot_rng,
                 &mut image_rng,
             )
@@ -343,7 +308,7 @@ impl Experiment {
             }
             Ok(_) => Vec::new(),
             Err(e) => {
-                lost += self.spread_count;
+                lost += self.plan.spread_count;
                 why_lost.push(format!("spread stations not placed: {e}"));
                 Vec::new()
             }
@@ -351,10 +316,10 @@ impl Experiment {
         let flange_error_mm = mean_flange_error_mm(&[&seed_obs, &spread_obs]);
         // Gross errors, from a stream of their own (the other streams draw as without them).
         let mut outlier_rng = stream(f.seed, t, Stream::Outliers);
-        let board_points = self.board.grid.cols * self.board.grid.rows;
-        let seed_plan = self.outliers.plan(seed_obs.len(), &mut outlier_rng);
+        let board_points = self.setup.board.grid.cols * self.setup.board.grid.rows;
+        let seed_plan = self.plan.outliers.plan(seed_obs.len(), &mut outlier_rng);
         let seed_planted = observed::plant(&mut seed_obs, &seed_plan, board_points);
-        let spread_plan = self.outliers.plan(spread_obs.len(), &mut outlier_rng);
+        let spread_plan = self.plan.outliers.plan(spread_obs.len(), &mut outlier_rng);
         let spread_planted = observed::plant(&mut spread_obs, &spread_plan, board_points);
         let fixed_obs = self.observe(
             renderers,
@@ -370,7 +335,7 @@ impl Experiment {
             &mut robot_rng,
             &mut image_rng,
         );
-        let groups = f.evaluation.groups;
+        let groups = self.evaluation.groups;
         let unplaced = 2 * groups - tests_fixed.len() - tests_varied.len();
         if unplaced > 0 {
             lost += unplaced;
@@ -398,12 +363,12 @@ impl Experiment {
         let pixel_error_px = (!errors.is_empty()).then(|| {
             (errors.iter().map(|e| e * e).sum::<f64>() / (2 * errors.len()) as f64).sqrt()
         });
-        let model_board = self.board.grid.model();
+        let model_board = self.setup.board.grid.model();
         let seed_complete = seed_obs.iter().all(|o| o.seen.is_ok());
         let seed_set = self.calibration_set(
             &seed_obs,
             &seed_planted,
-            seed_complete.then(|| self.seed.protocol.clone()),
+            seed_complete.then(|| self.plan.seed.protocol.clone()),
             &model_board,
         );
         let spread_set = self.calibration_set(&spread_obs, &spread_planted, None, &model_board);
@@ -440,40 +405,26 @@ impl Experiment {
         }
     }
 
-    /// Trial `t`'s true transforms: the set-up's, each perturbed on the right (camera and
-    /// target frames) by the per-trial placement and mount sigmas, from a stream of their own;
-    /// the set-up's own where both are zero (nothing drawn).
+    /// Trial `t`'s true transforms: the set-up's, varied by `[rig]`'s placement and
+    /// `[board]`'s mount sigmas from a stream of their own.
     fn trial_truth(&self, t: usize) -> HandEyeTransforms {
-        let [rig, mount] = self.setup_sigma;
-        let zero = |s: PoseSigma| s.rotation_rad == 0.0 && s.translation_m == 0.0;
-        if zero(rig) && zero(mount) {
-            return self.truth;
-        }
-        let mut rng = stream(self.scenario.file.seed, t, Stream::Setup);
-        let mut perturb = |pose: &Pose, sigma: PoseSigma| {
-            let mut draw = |s: f64| -> Vector3<f64> {
-                Vector3::from_fn(|_, _| {
-                    let z: f64 = StandardNormal.sample(&mut rng);
-                    s * z
-                })
-            };
-            let (w, v) = (draw(sigma.rotation_rad), draw(sigma.translation_m));
-            pose * Translation3::from(v) * UnitQuaternion::from_scaled_axis(w)
-        };
-        HandEyeTransforms {
-            base_from_cam: perturb(&self.truth.base_from_cam, rig),
-            flange_from_target: perturb(&self.truth.flange_from_target, mount),
-        }
+        self.plan
+            .setup_variation
+            .trial_truth(&self.setup.truth, || {
+                stream(self.scenario.file.seed, t, Stream::Setup)
+            })
     }
 
     /// Trial `t`'s rig as built: the fixed `[rig_error]`, plus a draw of its sigmas from a
     /// stream of its own where it has any (nothing drawn otherwise).
     fn trial_rig(&self, t: usize) -> TrueRig {
-        if self.rig_error.is_fixed() {
-            return self.true_rig;
+        if self.plan.rig_error.is_fixed() {
+            return self.setup.true_rig;
         }
         let mut rng = stream(self.scenario.file.seed, t, Stream::RigError);
-        self.rig_error.trial_rig(&self.rig, self.true_rig, &mut rng)
+        self.plan
+            .rig_error
+            .trial_rig(&self.setup.rig, self.setup.true_rig, &mut rng)
     }
 
     /// The calibration set of `observed` as the methods get it: the seen stations with their
@@ -492,7 +443,7 @@ impl Experiment {
             .filter_map(|(o, &p)| o.seen.as_ref().ok().map(|s| (o, s, p)))
             .collect();
         let data = CalibrationData {
-            rig: self.rig,
+            rig: self.setup.rig,
             board: board.clone(),
             stations: seen
                 .iter()
@@ -500,8 +451,10 @@ impl Experiment {
                     base_from_flange: o.robot.reported_base_from_flange,
                     points: s.points.clone(),
                     pose_covariance: self
-                        .joint_error
-                        .pose_covariance(&self.arm, &o.robot.commanded),
+                        .plan
+                        .robot_noise
+                        .per_station()
+                        .pose_covariance(&self.setup.arm, &o.robot.commanded),
                 })
                 .collect(),
             protocol,
@@ -531,7 +484,7 @@ impl Experiment {
         let name = self.method_name(run);
         let started = Instant::now();
         let (rejected, outcome) = if run.robust {
-            match outliers::reject(run.method, &set.data, &self.robust) {
+            match outliers::reject(run.method, &set.data, &self.evaluation.robust) {
                 Ok(rejected) => {
                     let inliers = outliers::without(&set.data, &rejected);
                     (Some(rejected), self.solve(run.method, t, &inliers))
@@ -556,8 +509,9 @@ impl Experiment {
                 };
                 let e = est.errors_against(tests.truth);
                 let measured =
-                    |obs: &[Observed]| positioning(&self.rig, tests.board, &est, obs, false);
-                let exact = |obs: &[Observed]| positioning(&self.rig, tests.board, &est, obs, true);
+                    |obs: &[Observed]| positioning(&self.setup.rig, tests.board, &est, obs, false);
+                let exact =
+                    |obs: &[Observed]| positioning(&self.setup.rig, tests.board, &est, obs, true);
                 let (fixed, varied) = (measured(tests.fixed), measured(tests.varied));
                 let mean_of =
                     |groups: &[Vec<f64>]| GroupStats::of(&groups.concat()).map(|g| g.mean_mm);
@@ -595,18 +549,23 @@ impl Experiment {
         let covariances: Option<Vec<_>> = stations
             .joints
             .iter()
-            .map(|q| self.joint_error.pose_covariance(&self.arm, q))
+            .map(|q| {
+                self.plan
+                    .robot_noise
+                    .per_station()
+                    .pose_covariance(&self.setup.arm, q)
+            })
             .collect();
         let robot = covariances
             .as_deref()
             .map_or(RobotPoseNoise::Exact, RobotPoseNoise::PerStation);
         cramer_rao_bound(
-            &self.rig,
-            &self.board.grid.model(),
+            &self.setup.rig,
+            &self.setup.board.grid.model(),
             &stations.base_from_flange,
             &truth.base_from_cam,
             &truth.flange_from_target,
-            self.pixel_sigma_px,
+            self.plan.pixel_sigma_px,
             robot,
         )
         .ok()
@@ -695,10 +654,10 @@ mod tests {
             .with_overrides(&[("test", "trials", KeyValue::Integer(3))])
             .unwrap();
         let experiment = Experiment::new(scenario, None, None).unwrap();
-        assert_eq!(experiment.varied_cell(&experiment.truth), (None, None));
+        assert_eq!(experiment.varied_cell(experiment.truth()), (None, None));
         for t in 0..3 {
             let truth = experiment.trial_truth(t);
-            assert_ne!(truth, experiment.truth);
+            assert_ne!(&truth, experiment.truth());
             let (Some(workcell), Some(dynamics)) = experiment.varied_cell(&truth) else {
                 panic!("trial {t}: no workcell or dynamics of its own");
             };

@@ -5,7 +5,7 @@
 use handeye_sim::noise::image::{BitDepth, Blur, ImageNoise};
 use serde::{Deserialize, Serialize};
 
-use super::{KeyDoc, KeyProblem, Unit, check_keys};
+use crate::keys::{KeyDoc, KeyProblem, Unit, check_keys};
 
 /// The sensor model of the rendered observer.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -61,28 +61,24 @@ pub const KEYS: &[KeyDoc<ImageNoiseSection>] = &[
         "electrons at full scale, for photon shot noise; 0 = none",
         |s| s.full_well_e,
     ),
-    KeyDoc {
-        name: "exposure",
-        unit: Unit::Factor,
-        what: "a factor",
-        low: 0.0,
-        low_open: true,
-        high: 10.0,
-        high_open: false,
-        meaning: "exposure factor on the rendered radiance",
-        value: |s| s.exposure,
-    },
-    KeyDoc {
-        name: "vignetting",
-        unit: Unit::Fraction,
-        what: "a fraction",
-        low: 0.0,
-        low_open: false,
-        high: 1.0,
-        high_open: true,
-        meaning: "light lost at the image corners",
-        value: |s| s.vignetting,
-    },
+    KeyDoc::closed(
+        "exposure",
+        Unit::Factor,
+        "a factor",
+        (0.0, 10.0),
+        "exposure factor on the rendered radiance",
+        |s: &ImageNoiseSection| s.exposure,
+    )
+    .open_low(),
+    KeyDoc::closed(
+        "vignetting",
+        Unit::Fraction,
+        "a fraction",
+        (0.0, 1.0),
+        "light lost at the image corners",
+        |s: &ImageNoiseSection| s.vignetting,
+    )
+    .open_high(),
 ];
 
 /// The key table's row of `bit_depth`.

@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use super::{KeyDoc, KeyProblem, Unit, check_keys};
+use crate::keys::{KeyDoc, KeyProblem, Unit, check_keys};
 
 /// Gross errors planted in the calibration stations (the seed and the spread set alike), and
 /// heavy-tailed pixel noise: what real logs hold and robust estimation is for.

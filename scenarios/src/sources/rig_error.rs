@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use super::{KeyDoc, KeyProblem, Unit, check_keys};
+use crate::keys::{KeyDoc, KeyProblem, Unit, check_keys};
 
 /// How the rig as built differs from the `[rig]` the methods are told (true minus told):
 /// fixed errors, and per-trial sigmas drawn around them (a draw whose lens would fold over
