@@ -1,8 +1,10 @@
-"""Pose I/O, synthetic eye-to-hand data and error metrics shared by the peer comparisons.
+"""Pose I/O, synthetic eye-to-hand and eye-in-hand data and error metrics shared by the peer
+comparisons.
 
 Conventions as in handeye: `T_a_b` is the pose of frame b in frame a (4x4, metres); quaternions
-are (w, x, y, z) with w >= 0. Unknowns: X = T_ee_target, Y = T_base_cam, and every station obeys
-T_base_ee_i @ X = Y @ T_cam_target_i.
+are (w, x, y, z) with w >= 0. Eye-to-hand unknowns: X = T_ee_target, Y = T_base_cam, and every
+station obeys T_base_ee_i @ X = Y @ T_cam_target_i. Eye-in-hand unknowns: T_ee_cam and
+T_base_target, and every station obeys T_base_ee_i @ T_ee_cam @ T_cam_target_i = T_base_target.
 """
 
 import json
@@ -71,6 +73,30 @@ def eye_to_hand_set(n, seed, rot_sigma_deg, trans_sigma_mm):
         robot.append(noisy(a, rng, rot_sigma_deg, trans_sigma_mm))
         camera.append(noisy(b, rng, rot_sigma_deg, trans_sigma_mm))
     return x, y, robot, camera
+
+
+def eye_in_hand_set(n, seed, rot_sigma_deg, trans_sigma_mm):
+    """A synthetic eye-in-hand set of n stations (the camera on the flange looks down at a board
+    on the table from 0.35-0.6 m, from all sides and turned about its axis), with Gaussian
+    per-axis pose noise on both streams as in `eye_to_hand_set`. Returns (truth T_ee_cam, truth
+    T_base_target, robot poses measured, camera poses measured)."""
+    rng = np.random.default_rng(seed)
+    ee_cam = pose(rotation_from_vector(np.radians([2.0, -3.0, 88.0])), [0.06, -0.02, 0.09])
+    centre = np.array([0.55, 0.05, 0.02])
+    base_target = pose(rotation_from_vector(np.radians([1.0, 2.0, 30.0])), centre)
+    robot, camera = [], []
+    for _ in range(n):
+        azimuth = rng.uniform(0.0, 2.0 * np.pi)
+        eye = centre + np.array(
+            [0.25 * np.cos(azimuth), 0.25 * np.sin(azimuth), rng.uniform(0.35, 0.6)]
+        )
+        roll = rotation_from_vector(np.array([0.0, 0.0, rng.uniform(-1.0, 1.0)]))
+        cam = look_at(eye, centre + rng.uniform(-0.05, 0.05, 3)) @ pose(roll, np.zeros(3))
+        a = cam @ np.linalg.inv(ee_cam)
+        b = np.linalg.inv(cam) @ base_target
+        robot.append(noisy(a, rng, rot_sigma_deg, trans_sigma_mm))
+        camera.append(noisy(b, rng, rot_sigma_deg, trans_sigma_mm))
+    return ee_cam, base_target, robot, camera
 
 
 def noisy(t, rng, rot_sigma_deg, trans_sigma_mm):

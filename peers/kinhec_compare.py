@@ -9,6 +9,11 @@ handeye's T_ee_target errors against KinHEC's X errors for the methods both have
 trajectories KinHEC keeps only keyframes (fewer motions than stations - 1): those rows are
 marked and left out of the same-data medians.
 
+The eye-in-hand sequences (synchronous, unscaled) go through `handeye calibrate --setup
+eye-in-hand` (KinHEC's eye-in-hand X is T_ee_cam and its Y T_base_target, which is how handeye
+reads an eye-in-hand truth file), and the second table sets handeye's T_ee_cam errors against
+KinHEC's X errors for Shah, the closed form both implement, and the AX=XB methods.
+
 Usage: python peers/kinhec_compare.py --handeye target/release/handeye --out out/peers
 """
 
@@ -57,11 +62,11 @@ def main():
             if row["ok"] == "True":
                 theirs[(row["sequence_id"], row["solver"])] = row
     with open(os.path.join(data, "sequences.csv")) as f:
-        sequences = [
+        every = [
             r for r in csv.DictReader(f)
-            if r["configuration"] == "eye_to_hand" and r["sync"] == "synchronous"
-            and float(r["scale"]) == 1.0
+            if r["sync"] == "synchronous" and float(r["scale"]) == 1.0
         ]
+    sequences = [r for r in every if r["configuration"] == "eye_to_hand"]
     lines = [
         "| sequence | track | robot | pairs | KinHEC motions | method | rot err handeye all / "
         "consecutive (deg) | rot err KinHEC (deg) | trans err handeye all / consecutive (mm) "
@@ -118,7 +123,55 @@ def main():
                 + " | ".join(f"{statistics.median(v):.3f}" for v in r)
                 + " |"
             )
+    lines += ["", *eye_in_hand_table(args, data, theirs,
+                                     [r for r in every if r["configuration"] == "eye_in_hand"])]
     write_table(lines, os.path.join(args.out, "kinhec.md"))
+
+
+def eye_in_hand_table(args, data, theirs, sequences):
+    """The eye-in-hand sequences through `calibrate --setup eye-in-hand` (consecutive pairs, as
+    KinHEC's AX=XB solvers): per sequence and method handeye's and KinHEC's T_ee_cam errors, and
+    per method the largest ratio over the sequences where both used every frame."""
+    lines = [
+        "| eye-in-hand sequence | track | robot | pairs | method | rot err handeye / KinHEC "
+        "(deg) | trans err handeye / KinHEC (mm) | ratio rot / trans |",
+        "|---|---|---|---:|---|---:|---:|---:|",
+    ]
+    worst = {m: [0, 0.0] for m in SOLVERS}
+    for seq in sequences:
+        sid = seq["sequence_id"]
+        folder = os.path.join(args.out, "kinhec-export", sid)
+        kinhec("export", data, sid, "--format", "csv", "--out", folder)
+        run = handeye_json(args.handeye, [
+            "--robot", os.path.join(folder, f"{sid}_robot.csv"),
+            "--camera", os.path.join(folder, f"{sid}_camera.csv"),
+            "--truth", os.path.join(folder, f"{sid}_groundtruth.json"),
+            "--setup", "eye-in-hand", "--pairs", "consecutive",
+        ] + [a for m in SOLVERS for a in ("--method", m)])
+        pairs = run["inputs"]["pairs"]
+        for r in run["results"]:
+            row = theirs.get((sid, SOLVERS[r["method"]]))
+            if row is None or r["status"] != "ok":
+                continue
+            rot, trans = r["errors"]["flange_cam_rot_deg"], r["errors"]["flange_cam_trans_mm"]
+            k_rot, k_trans = float(row["X_rot_err_deg"]), float(row["X_trans_err_mm"])
+            same = int(row["n_motions"]) >= pairs - 1 or r["method"] in ("shah", "li")
+            ratio = (rot / k_rot, trans / k_trans)
+            if same:
+                worst[r["method"]][0] += 1
+                worst[r["method"]][1] = max(worst[r["method"]][1], *ratio)
+            lines.append(
+                f"| {sid} | {seq['track']} | {seq['robot']} | {pairs} | {r['method']} "
+                f"| {rot:.4f} / {k_rot:.4f} | {trans:.3f} / {k_trans:.3f} "
+                f"| {ratio[0]:.3f} / {ratio[1]:.3f}{'' if same else ' (keyframes)'} |"
+            )
+    lines += [
+        "",
+        "| method | eye-in-hand sequences (same frames) | largest ratio (rot or trans) |",
+        "|---|---:|---:|",
+    ]
+    lines += [f"| {m} | {n} | {w:.3f} |" for m, (n, w) in worst.items() if n]
+    return lines
 
 
 if __name__ == "__main__":

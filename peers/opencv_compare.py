@@ -86,6 +86,29 @@ def opencv_transforms(method, output, robot, camera):
     return np.linalg.inv(pose(r_gc, t_gc.ravel())), np.linalg.inv(pose(r_bw, t_bw.ravel()))
 
 
+def opencv_eye_in_hand(method, robot, camera):
+    """(T_ee_cam, T_base_target) from OpenCV on eye-in-hand poses, each called in its own
+    eye-in-hand form: calibrateHandEye with T_base_ee as gripper-to-base and T_cam_target as
+    target-to-camera (cam-to-gripper is T_ee_cam; T_base_target is the chordal mean of
+    T_base_ee_i T_ee_cam T_cam_target_i), calibrateRobotWorldHandEye with T_cam_target as
+    world-to-camera and inv(T_base_ee) as base-to-gripper (base-to-world is inv(T_base_target),
+    gripper-to-camera inv(T_ee_cam))."""
+    column = lambda t: np.ascontiguousarray(t[:3, 3].reshape(3, 1))
+    rotation = lambda t: np.ascontiguousarray(t[:3, :3])
+    r_c, t_c = [rotation(b) for b in camera], [column(b) for b in camera]
+    if method in HAND_EYE:
+        r_g, t_g = [rotation(a) for a in robot], [column(a) for a in robot]
+        r, t = cv2.calibrateHandEye(r_g, t_g, r_c, t_c, method=HAND_EYE[method])
+        ee_cam = pose(r, t.ravel())
+        return ee_cam, chordal_mean([a @ ee_cam @ b for a, b in zip(robot, camera)])
+    inverted = [np.linalg.inv(a) for a in robot]
+    r_b, t_b = [rotation(a) for a in inverted], [column(a) for a in inverted]
+    r_bw, t_bw, r_gc, t_gc = cv2.calibrateRobotWorldHandEye(
+        r_c, t_c, r_b, t_b, method=ROBOT_WORLD[method]
+    )
+    return np.linalg.inv(pose(r_gc, t_gc.ravel())), np.linalg.inv(pose(r_bw, t_bw.ravel()))
+
+
 def timed(f, repeat):
     """Median wall time of f() over `repeat` calls, microseconds, and f's last result."""
     times = []

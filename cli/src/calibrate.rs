@@ -1,5 +1,6 @@
 //! `handeye calibrate`: every requested method on real pose data, as a table, JSON or OpenCV
-//! FileStorage YAML.
+//! FileStorage YAML. Eye-in-hand data is solved in its eye-to-hand form (the robot poses
+//! inverted, `handeye_solver::eye_in_hand`) and reported with its own unknowns.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -7,9 +8,10 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use handeye_scenarios::metric::Metric;
+use handeye_solver::eye_in_hand::{self, calibrate_eye_in_hand};
 use handeye_solver::pose_rows;
 use handeye_solver::{
-    CalibrationData, HandEyeSolution, HandEyeTransforms, Method, PairPolicy, PosePair,
+    CalibrationData, HandEyeSolution, HandEyeTransforms, Method, PairPolicy, PosePair, SetUp,
     SolveOptions, calibrate_from_poses,
 };
 use handeye_solver::{RobustOptions, calibrate_robust, station_residuals};
@@ -82,6 +84,8 @@ pub enum Output {
 pub struct Request {
     /// The poses.
     pub source: Source,
+    /// Where the camera is.
+    pub setup: SetUp,
     /// Ground truth to score against.
     pub truth: Option<PathBuf>,
     /// Methods; empty: every method that works on poses.
@@ -110,7 +114,8 @@ struct Outcome {
 /// `doctor`'s consistency tests on the data a calibration is about to use, as warnings: the
 /// usual mistakes (millimetres, quaternion order, inverted poses, a shifted pairing) and
 /// degenerate motions. They do not stop the calibration.
-fn warnings(pairs: &[PosePair]) -> Vec<String> {
+/// `pairs` are the eye-to-hand form of `setup`'s data.
+fn warnings(setup: SetUp, pairs: &[PosePair]) -> Vec<String> {
     if pairs.len() < 4 {
         return Vec::new();
     }
@@ -118,8 +123,9 @@ fn warnings(pairs: &[PosePair]) -> Vec<String> {
     let mut out = Vec::new();
     if let Some((mistake, after_m)) = d.mistake {
         out.push(format!(
-            "the data looks wrong: {mistake} (median station residual {} as given, {:.3} mm \
-             after that fix; `handeye doctor` checks the data in detail)",
+            "the data looks wrong: {} (median station residual {} as given, {:.3} mm after \
+             that fix; `handeye doctor` checks the data in detail)",
+            mistake.in_set_up(setup),
             d.residual_m
                 .map_or("-".into(), |r| format!("{:.3} mm", r * 1e3)),
             after_m * 1e3
@@ -238,10 +244,11 @@ fn with_none(
     (pairs, counts, None)
 }
 
-/// `handeye doctor`: prints the diagnosis; `Ok(true)` when the data is consistent.
-pub fn doctor(source: Source) -> Result<bool> {
+/// `handeye doctor`: prints the diagnosis of the data read as `setup`'s; `Ok(true)` when the
+/// data is consistent.
+pub fn doctor((source, setup): (Source, SetUp)) -> Result<bool> {
     let (pairs, counts, _) = read(&source, 4)?;
-    let d = handeye_solver::diagnose::diagnose(&pairs);
+    let d = handeye_solver::diagnose::diagnose(&form(setup, &pairs));
     outln!("{}: {} pose pairs", source.files(), counts.pairs);
     outln!(
         "paired motions differ by {:.4} deg in rotation angle and {} along their rotation axes \
@@ -260,7 +267,8 @@ pub fn doctor(source: Source) -> Result<bool> {
     );
     if let Some((mistake, after_m)) = d.mistake {
         outln!(
-            "MISTAKE: {mistake} (median station residual after the fix: {:.3} mm)",
+            "MISTAKE: {} (median station residual after the fix: {:.3} mm)",
+            mistake.in_set_up(setup),
             after_m * 1e3
         );
     } else if !d.residual_explained() {
@@ -308,20 +316,33 @@ pub fn doctor(source: Source) -> Result<bool> {
 
 /// Runs `request`; `Ok(true)` when at least one method solved the data.
 pub fn calibrate(request: &Request) -> Result<bool> {
+    let setup = request.setup;
     let (pairs, counts, data) = read(&request.source, 3)?;
-    let truth = request
-        .truth
-        .as_deref()
-        .map(poses::read_truth)
-        .transpose()?;
+    // Everything below works on the eye-to-hand form: the data as it is eye-to-hand, with the
+    // robot poses inverted eye-in-hand (its `base_from_cam` is then `flange_from_cam`).
+    let pairs = form(setup, &pairs);
+    let truth = match (&request.truth, setup) {
+        (None, _) => None,
+        (Some(file), SetUp::EyeToHand) => Some(poses::read_truth(file)?),
+        (Some(file), SetUp::EyeInHand) => {
+            Some(poses::read_eye_in_hand_truth(file)?.eye_to_hand_form())
+        }
+    };
+    let has_form = |m: &Method| setup == SetUp::EyeToHand || !m.uses_seed_protocol();
     let methods: Vec<Method> = if request.methods.is_empty() {
         Method::ALL
             .into_iter()
-            .filter(|m| data.is_some() || m.uses_poses_only())
+            .filter(|m| (data.is_some() || m.uses_poses_only()) && has_form(m))
             .collect()
     } else {
         request.methods.clone()
     };
+    if let Some(m) = methods.iter().find(|m| !has_form(m)) {
+        bail!(
+            "--method {m} does not calibrate {setup} data yet (the seed protocol's rotations \
+             about the flange origin are eye-to-hand's); choose a pose method or ml-refine"
+        );
+    }
     if let (None, Some(m)) = (&data, methods.iter().find(|m| !m.uses_poses_only())) {
         bail!(
             "--method {m} needs the board points of every station, which pose files do not \
@@ -337,20 +358,24 @@ pub fn calibrate(request: &Request) -> Result<bool> {
         .map(|&method| {
             solve(
                 method,
-                (&pairs, data.as_ref()),
+                (setup, &pairs, data.as_ref()),
                 &options,
                 request.repeat.max(1),
                 request.robust,
             )
         })
         .collect();
-    let warnings = warnings(&pairs);
+    let warnings = warnings(setup, &pairs);
     let text = match request.output {
-        Output::Table => table(&outcomes, &counts, truth.as_ref()),
-        Output::Json => {
-            serde_json::to_string_pretty(&to_json(&outcomes, &counts, truth.as_ref(), &warnings))?
-        }
-        Output::YamlOpencv => yaml_opencv(&outcomes),
+        Output::Table => table(setup, &outcomes, &counts, truth.as_ref()),
+        Output::Json => serde_json::to_string_pretty(&to_json(
+            setup,
+            &outcomes,
+            &counts,
+            truth.as_ref(),
+            &warnings,
+        ))?,
+        Output::YamlOpencv => yaml_opencv(setup, &outcomes),
     };
     outln!("{text}");
     for w in &warnings {
@@ -359,17 +384,39 @@ pub fn calibrate(request: &Request) -> Result<bool> {
     Ok(outcomes.iter().any(|o| o.solution.is_ok()))
 }
 
+/// The pose pairs in the eye-to-hand form of `setup`'s data (`pairs` themselves eye-to-hand,
+/// their robot poses inverted eye-in-hand).
+fn form(setup: SetUp, pairs: &[PosePair]) -> Vec<PosePair> {
+    match setup {
+        SetUp::EyeToHand => pairs.to_vec(),
+        SetUp::EyeInHand => eye_in_hand::eye_to_hand_form(pairs),
+    }
+}
+
+/// `method` on the data: `pairs` in the eye-to-hand form, `data` (the stereo observations,
+/// where there are images) as read.
 fn solve(
     method: Method,
-    (pairs, data): (&[PosePair], Option<&CalibrationData>),
+    (setup, pairs, data): (SetUp, &[PosePair], Option<&CalibrationData>),
     options: &SolveOptions,
     repeat: usize,
     robust: bool,
 ) -> Outcome {
-    // One solver call: the solution and, with --robust, the stations it rejected.
+    // One solver call: the solution (in the eye-to-hand form) and, with --robust, the stations
+    // it rejected.
     let call = || {
         if let (false, Some(data)) = (method.uses_poses_only(), data) {
-            handeye_solver::calibrate(method, data, options).map(|s| (s, Vec::new()))
+            match setup {
+                SetUp::EyeToHand => handeye_solver::calibrate(method, data, options),
+                SetUp::EyeInHand => {
+                    calibrate_eye_in_hand(method, data, options).map(|s| HandEyeSolution {
+                        method,
+                        transforms: s.transforms.eye_to_hand_form(),
+                        diagnostics: s.diagnostics,
+                    })
+                }
+            }
+            .map(|s| (s, Vec::new()))
         } else if robust {
             calibrate_robust(method, pairs, options, &RobustOptions::default())
                 .map(|r| (r.solution, r.rejected))
@@ -417,39 +464,42 @@ fn solve(
     }
 }
 
-/// The metrics `value` gives (the four transform errors or uncertainties), by their names.
-fn by_metric(value: impl Fn(Metric) -> Option<f64>) -> Value {
+/// The metrics `value` gives (the four transform errors or uncertainties, of the eye-to-hand
+/// form), by their names in `setup`.
+fn by_metric(setup: SetUp, value: impl Fn(Metric) -> Option<f64>) -> Value {
     Value::Object(
         Metric::ALL
             .into_iter()
-            .filter_map(|m| value(m).map(|v| (m.name().to_string(), json!(v))))
+            .filter_map(|m| value(m).map(|v| (setup.error_name(m.name()), json!(v))))
             .collect(),
     )
 }
 
-fn errors(solution: &HandEyeSolution, truth: Option<&HandEyeTransforms>) -> Value {
+fn errors(setup: SetUp, solution: &HandEyeSolution, truth: Option<&HandEyeTransforms>) -> Value {
     truth.map_or(Value::Null, |t| {
         let e = solution.errors_against(t);
-        by_metric(|m| m.of_errors(&e))
+        by_metric(setup, |m| m.of_errors(&e))
     })
 }
 
 fn to_json(
+    setup: SetUp,
     outcomes: &[Outcome],
     counts: &InputCounts,
     truth: Option<&HandEyeTransforms>,
     warnings: &[String],
 ) -> Value {
+    let [camera, other] = setup.unknowns();
     let results: Vec<Value> = outcomes
         .iter()
         .map(|o| match &o.solution {
             Ok(s) => json!({
                 "method": o.method.name(),
                 "status": "ok",
-                "base_from_cam": pose_rows(&s.transforms.base_from_cam),
-                "flange_from_target": pose_rows(&s.transforms.flange_from_target),
-                "sigma": s.diagnostics.sigma.map(|g| by_metric(|m| m.bound(&g))),
-                "errors": errors(s, truth),
+                camera: pose_rows(&s.transforms.base_from_cam),
+                other: pose_rows(&s.transforms.flange_from_target),
+                "sigma": s.diagnostics.sigma.map(|g| by_metric(setup, |m| m.bound(&g))),
+                "errors": errors(setup, s, truth),
                 "consistency_residual_mm": o.residual_mm,
                 "rejected_stations": o.rejected,
                 "runtime_us": o.runtime_us,
@@ -462,15 +512,25 @@ fn to_json(
             }),
         })
         .collect();
-    json!({
+    let mut out = json!({
         "schema_version": CALIBRATE_SCHEMA_VERSION,
         "inputs": counts,
         "warnings": warnings,
         "results": results,
-    })
+    });
+    // Eye-to-hand output stays as it was: no `setup` key means eye-to-hand.
+    if setup == SetUp::EyeInHand {
+        out["setup"] = json!(setup.name());
+    }
+    out
 }
 
-fn table(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTransforms>) -> String {
+fn table(
+    setup: SetUp,
+    outcomes: &[Outcome],
+    counts: &InputCounts,
+    truth: Option<&HandEyeTransforms>,
+) -> String {
     let mut out = format!(
         "{} pose pairs ({} robot and {} camera rows skipped without a measurement, {} unpaired)\n",
         counts.pairs, counts.skipped_robot_rows, counts.skipped_camera_rows, counts.unpaired_rows
@@ -479,7 +539,7 @@ fn table(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTrans
         out,
         "{:<16} {:>34} {:>13} {:>10}{}",
         "method",
-        "T_base_cam t (mm)",
+        format!("{} t (mm)", setup.unknown_matrices()[0]),
         "residual (mm)",
         "time (us)",
         if truth.is_some() {
@@ -519,15 +579,17 @@ fn table(outcomes: &[Outcome], counts: &InputCounts, truth: Option<&HandEyeTrans
 }
 
 /// OpenCV FileStorage YAML: per solved method `<method>_T_base_cam` and `<method>_T_ee_target`
-/// as 4 x 4 `!!opencv-matrix` of doubles (`cv::FileStorage` reads them back).
-fn yaml_opencv(outcomes: &[Outcome]) -> String {
+/// (eye-in-hand: `<method>_T_ee_cam` and `<method>_T_base_target`) as 4 x 4 `!!opencv-matrix`
+/// of doubles (`cv::FileStorage` reads them back).
+fn yaml_opencv(setup: SetUp, outcomes: &[Outcome]) -> String {
     let mut out = String::from("%YAML:1.0\n---\n");
+    let [camera, other] = setup.unknown_matrices();
     for o in outcomes {
         let Ok(s) = &o.solution else { continue };
         let name = o.method.name().replace('-', "_");
         for (what, pose) in [
-            ("T_base_cam", &s.transforms.base_from_cam),
-            ("T_ee_target", &s.transforms.flange_from_target),
+            (camera, &s.transforms.base_from_cam),
+            (other, &s.transforms.flange_from_target),
         ] {
             let data: Vec<String> = pose_rows(pose)
                 .into_iter()

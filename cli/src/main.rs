@@ -124,7 +124,9 @@ enum Command {
     Calibrate {
         #[command(flatten)]
         input: PoseArgs,
-        /// Ground truth JSON (`X_matrix` = T_ee_target, `Y_matrix` = T_base_cam) to score against.
+        /// Ground truth JSON to score against: `X_matrix` = T_ee_target and `Y_matrix` =
+        /// T_base_cam, or with `--setup eye-in-hand` `X_matrix` = T_ee_cam and `Y_matrix` =
+        /// T_base_target (KinHEC's AX=YB unknowns in either set-up).
         #[arg(long)]
         truth: Option<PathBuf>,
         /// A method to run (repeatable); default: all that work on poses.
@@ -273,10 +275,25 @@ struct PoseArgs {
     /// The rig file (JSON) of --images.
     #[arg(long, requires = "images")]
     rig: Option<PathBuf>,
+    /// Where the camera is: `eye-to-hand` (in the cell, the board on the flange; the unknowns
+    /// T_base_cam and T_ee_target) or `eye-in-hand` (on the flange, the board in the cell;
+    /// T_ee_cam and T_base_target). The poses are T_base_ee and T_cam_target either way.
+    #[arg(long, value_enum, default_value_t = SetUpArg::EyeToHand)]
+    setup: SetUpArg,
+}
+
+/// A set-up on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum SetUpArg {
+    /// The camera in the cell, the board on the flange.
+    EyeToHand,
+    /// The camera on the flange, the board in the cell.
+    EyeInHand,
 }
 
 impl PoseArgs {
-    fn source(self) -> Result<calibrate::Source> {
+    /// The poses' source and their set-up.
+    fn source(self) -> Result<(calibrate::Source, handeye_solver::SetUp)> {
         let PoseArgs {
             robot,
             camera,
@@ -285,25 +302,29 @@ impl PoseArgs {
             camera_tum,
             images,
             rig,
+            setup,
         } = self;
-        Ok(
-            match (images, rig, robot, camera, poses, robot_tum, camera_tum) {
-                (Some(dir), Some(rig), Some(robot), None, None, None, None) => {
-                    calibrate::Source::Images { dir, robot, rig }
-                }
-                (None, None, Some(robot), Some(camera), None, None, None) => {
-                    calibrate::Source::Kinhec { robot, camera }
-                }
-                (None, None, None, None, Some(file), None, None) => calibrate::Source::Merged(file),
-                (None, None, None, None, None, Some(robot), Some(camera)) => {
-                    calibrate::Source::Tum { robot, camera }
-                }
-                _ => anyhow::bail!(
-                    "give the poses as --robot and --camera, --poses, --robot-tum and \
+        let setup = match setup {
+            SetUpArg::EyeToHand => handeye_solver::SetUp::EyeToHand,
+            SetUpArg::EyeInHand => handeye_solver::SetUp::EyeInHand,
+        };
+        let source = match (images, rig, robot, camera, poses, robot_tum, camera_tum) {
+            (Some(dir), Some(rig), Some(robot), None, None, None, None) => {
+                calibrate::Source::Images { dir, robot, rig }
+            }
+            (None, None, Some(robot), Some(camera), None, None, None) => {
+                calibrate::Source::Kinhec { robot, camera }
+            }
+            (None, None, None, None, Some(file), None, None) => calibrate::Source::Merged(file),
+            (None, None, None, None, None, Some(robot), Some(camera)) => {
+                calibrate::Source::Tum { robot, camera }
+            }
+            _ => anyhow::bail!(
+                "give the poses as --robot and --camera, --poses, --robot-tum and \
                      --camera-tum, or --images with --robot and --rig"
-                ),
-            },
-        )
+            ),
+        };
+        Ok((source, setup))
     }
 }
 
@@ -544,7 +565,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             output,
             robust,
         } => {
-            let source = input.source()?;
+            let (source, setup) = input.source()?;
             let methods = methods
                 .iter()
                 .map(|m| {
@@ -554,6 +575,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 .collect::<Result<Vec<_>>>()?;
             let request = calibrate::Request {
                 source,
+                setup,
                 truth,
                 methods,
                 pairs: match pairs {

@@ -18,6 +18,10 @@
 //! * the dot-grid detector and stereo matcher that turn a pair of rectified images into board
 //!   points ([`detect`]).
 //!
+//! Eye-in-hand data (the camera on the flange, the board in the cell) is calibrated by
+//! [`eye_in_hand`] in its eye-to-hand form (the robot poses inverted), with every pose method
+//! and `ml-refine`; the [`SetUp`] names which is which.
+//!
 //! Every method answers with a [`HandEyeSolution`]: the two unknowns as [`HandEyeTransforms`]
 //! and the method's [`Diagnostics`]. Start from [`calibrate`] (stereo observations of the board,
 //! [`CalibrationData`]) or [`calibrate_from_poses`] (robot and board poses, [`PosePair`]);
@@ -65,6 +69,7 @@ mod data;
 pub mod detect;
 pub mod diagnose;
 mod error;
+pub mod eye_in_hand;
 mod geometry;
 mod method;
 mod methods;
@@ -78,6 +83,7 @@ mod rig;
 mod robust;
 mod seed;
 mod seed_protocol;
+mod setup;
 mod solution;
 mod solve;
 
@@ -98,6 +104,7 @@ pub use robust::{
 };
 pub use seed::SeedOptions;
 pub use seed_protocol::{SEED_ROTATION_RAD, SEED_TRANSLATION_M, seed_stations};
+pub use setup::{SetUp, UnknownSetUp};
 pub use solution::{Diagnostics, HandEyeSolution, HandEyeTransforms, PoseErrors, StepCondition};
 pub use solve::{calibrate, calibrate_from_poses};
 

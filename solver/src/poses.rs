@@ -332,6 +332,27 @@ pub fn read_tum_pair(
 /// Ground truth: a JSON object with `X_matrix` (`T_ee_target`) and `Y_matrix` (`T_base_cam`),
 /// 4 x 4 row-major, metres, as KinHEC writes it (bare `NaN` tokens are tolerated).
 pub fn read_truth(file: &Path) -> Result<HandEyeTransforms, InputError> {
+    let [x, y] = read_xy(file)?;
+    Ok(HandEyeTransforms {
+        flange_from_target: x,
+        base_from_cam: y,
+    })
+}
+
+/// Eye-in-hand ground truth: the same layout, with KinHEC's eye-in-hand unknowns (`A_i X B_i =
+/// Y`): `X_matrix` is `T_ee_cam`, `Y_matrix` is `T_base_target`.
+pub fn read_eye_in_hand_truth(
+    file: &Path,
+) -> Result<crate::eye_in_hand::EyeInHandTransforms, InputError> {
+    let [x, y] = read_xy(file)?;
+    Ok(crate::eye_in_hand::EyeInHandTransforms {
+        flange_from_cam: x,
+        base_from_target: y,
+    })
+}
+
+/// `X_matrix` and `Y_matrix` of a truth file.
+fn read_xy(file: &Path) -> Result<[Pose; 2], InputError> {
     let text = std::fs::read_to_string(file)
         .map_err(|e| error(file, None, None, format!("cannot read: {e}")))?;
     let value: serde_json::Value = serde_json::from_str(&nan_to_null(&text))
@@ -361,10 +382,7 @@ pub fn read_truth(file: &Path) -> Result<HandEyeTransforms, InputError> {
         crate::pose_from_matrix(&out, 1e-6, key)
             .map_err(|e| error(file, None, Some(key), e.to_string()))
     };
-    Ok(HandEyeTransforms {
-        flange_from_target: matrix("X_matrix")?,
-        base_from_cam: matrix("Y_matrix")?,
-    })
+    Ok([matrix("X_matrix")?, matrix("Y_matrix")?])
 }
 
 /// Replaces bare `NaN` tokens outside strings by `null`, so strict JSON parsers accept the file.

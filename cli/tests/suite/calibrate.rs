@@ -335,7 +335,7 @@ fn calibrate_warns_about_planted_mistakes_and_still_exits_0() {
             "planted-inverted",
             &|r, _| invert(r),
             0,
-            "robot poses are inverted",
+            "robot poses (T_ee_base given for T_base_ee) are inverted",
         ),
         ("planted-shift", &|_, _| {}, 1, "pairing is shifted"),
         (
@@ -363,7 +363,7 @@ fn calibrate_warns_about_planted_mistakes_and_still_exits_0() {
         assert_eq!(output.status.code(), Some(0), "{name}");
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert!(
-            stderr.contains(&format!("warning: the data looks wrong: the {needle}")),
+            stderr.contains("warning: the data looks wrong: ") && stderr.contains(needle),
             "{name}: {stderr}"
         );
         let json = json_of(&output);
@@ -392,4 +392,96 @@ fn calibrate_warns_about_planted_mistakes_and_still_exits_0() {
             );
         }
     }
+}
+
+/// `--setup eye-in-hand` on eye-in-hand poses (`fixtures/opencv-eye-in-hand`): the output names
+/// the set-up and its unknowns (`flange_from_cam`, `base_from_target`, `flange_cam_rot_deg`,
+/// ...) and matches the schema, every OpenCV method's `T_ee_cam` equals OpenCV's eye-in-hand
+/// call to 1e-9, the errors against the truth are those of the noise; without `--setup` the
+/// same data is named eye-in-hand data, and the seed methods, which have no eye-in-hand form,
+/// are exit 2.
+#[test]
+fn calibrate_eye_in_hand_names_its_unknowns_and_equals_opencv() {
+    let dir = crate::repo("fixtures/opencv-eye-in-hand");
+    let file = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let (poses, truth) = (
+        file("eih_n20_r0.1_t0.5_s1.csv"),
+        file("eih_n20_r0.1_t0.5_s1_groundtruth.json"),
+    );
+    let reference: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(file("eih_n20_r0.1_t0.5_s1.json")).unwrap())
+            .unwrap();
+    let json = json_of(&handeye(&[
+        "calibrate",
+        "--poses",
+        &poses,
+        "--truth",
+        &truth,
+        "--setup",
+        "eye-in-hand",
+        "--output",
+        "json",
+    ]));
+    let errors: Vec<String> = crate::schema("calibrate.v1.schema.json")
+        .iter_errors(&json)
+        .map(|e| format!("{e} at {}", e.instance_path))
+        .collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+    assert_eq!(json["setup"], "eye-in-hand");
+    let results = json["results"].as_array().unwrap();
+    assert_eq!(results.len(), 10, "every pose method: {json}");
+    for r in results {
+        let method = r["method"].as_str().unwrap();
+        assert!(r.get("base_from_cam").is_none(), "{method}: {r}");
+        let e = &r["errors"];
+        assert!(
+            e["flange_cam_rot_deg"].as_f64().unwrap() < 0.5
+                && e["base_target_trans_mm"].as_f64().unwrap() < 10.0,
+            "{method}: {e}"
+        );
+        let name = match method {
+            "tsai-lenz" => "cv_TSAI",
+            "park-martin" => "cv_PARK",
+            "horaud-dornaika" => "cv_HORAUD",
+            "andreff" => "cv_ANDREFF",
+            "daniilidis" => "cv_DANIILIDIS",
+            "shah" => "cv_RW_SHAH",
+            "li" => "cv_RW_LI",
+            _ => continue,
+        };
+        let theirs = &reference["methods"][name]["T_ee_cam"];
+        let ours = &r["flange_from_cam"];
+        let gap = (0..4)
+            .flat_map(|i| (0..4).map(move |j| (i, j)))
+            .map(|(i, j)| (ours[i][j].as_f64().unwrap() - theirs[i][j].as_f64().unwrap()).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            gap < 1e-9,
+            "{method}: T_ee_cam differs from {name} by {gap:e}"
+        );
+    }
+    // Read as eye-to-hand, the data is named for what it is.
+    let as_eye_to_hand = handeye(&["calibrate", "--poses", &poses, "--method", "tsai-lenz"]);
+    assert_exit(&as_eye_to_hand, 0);
+    let stderr = String::from_utf8_lossy(&as_eye_to_hand.stderr);
+    assert!(
+        stderr.contains("these poses look like eye-in-hand data")
+            && stderr.contains("--setup eye-in-hand"),
+        "{stderr}"
+    );
+    let seed = handeye(&[
+        "calibrate",
+        "--poses",
+        &poses,
+        "--setup",
+        "eye-in-hand",
+        "--method",
+        "xie-peng-ls",
+    ]);
+    assert_exit(&seed, 2);
+    let stderr = String::from_utf8_lossy(&seed.stderr);
+    assert!(
+        stderr.contains("xie-peng-ls does not calibrate eye-in-hand"),
+        "{stderr}"
+    );
 }

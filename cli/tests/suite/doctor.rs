@@ -54,3 +54,33 @@ fn doctor_names_millimetres() {
         "{stdout}"
     );
 }
+
+/// Eye-in-hand poses checked as eye-to-hand are named eye-in-hand data (exit 1), and are
+/// consistent checked as eye-in-hand (exit 0); eye-to-hand poses checked as eye-in-hand are
+/// named eye-to-hand data.
+#[test]
+fn doctor_tells_the_set_ups_apart() {
+    let eye_in_hand = crate::repo("fixtures/opencv-eye-in-hand/eih_n20_r0.1_t0.5_s1.csv");
+    let eye_in_hand = eye_in_hand.to_str().unwrap();
+    let eye_to_hand = fixture("e2h_n20_s1002.csv");
+    for (poses, setup, code, says) in [
+        (
+            eye_in_hand,
+            "eye-to-hand",
+            1,
+            "these poses look like eye-in-hand data",
+        ),
+        (eye_in_hand, "eye-in-hand", 0, "the data is consistent"),
+        (
+            eye_to_hand.as_str(),
+            "eye-in-hand",
+            1,
+            "these poses look like eye-to-hand data",
+        ),
+    ] {
+        let out = handeye(&["doctor", "--poses", poses, "--setup", setup]);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(code), "{setup}: {stdout}");
+        assert!(stdout.contains(says), "{setup}: {stdout}");
+    }
+}

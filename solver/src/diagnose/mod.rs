@@ -29,7 +29,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use crate::motion::PairPolicy;
 use crate::observability::Observability;
 use crate::robust::station_residuals;
-use crate::{HandEyeTransforms, Method, Pose, PosePair, SolveOptions, calibrate_from_poses};
+use crate::{HandEyeTransforms, Method, Pose, PosePair, SetUp, SolveOptions, calibrate_from_poses};
 
 /// A mistake the data may carry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -57,17 +57,48 @@ pub enum Mistake {
     BothMillimetres,
 }
 
+impl Mistake {
+    /// The mistake in words for data read as `set_up`'s. Inverting either stream of consistent
+    /// data gives data that reads as the other set-up's, so an inversion is named as that
+    /// set-up first: eye-to-hand data read as eye-in-hand (or the reverse) is the likelier
+    /// mistake than a stream written inverted.
+    pub fn in_set_up(self, set_up: SetUp) -> String {
+        let stream = match self {
+            Mistake::RobotInverted => "robot poses (T_ee_base given for T_base_ee)",
+            Mistake::CameraInverted => "camera poses (T_target_cam given for T_cam_target)",
+            _ => return self.to_string(),
+        };
+        let (looks, other, here) = match set_up {
+            SetUp::EyeToHand => (
+                "eye-in-hand data (camera on the flange, board in the cell)",
+                SetUp::EyeInHand,
+                "stand in the cell",
+            ),
+            SetUp::EyeInHand => (
+                "eye-to-hand data (camera in the cell, board on the flange)",
+                SetUp::EyeToHand,
+                "sit on the flange",
+            ),
+        };
+        format!(
+            "these poses look like {looks}: calibrate with --setup {other}; if the camera does \
+             {here}, the {stream} are inverted: invert them"
+        )
+    }
+}
+
 impl std::fmt::Display for Mistake {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Mistake::RobotInverted => write!(
                 f,
-                "the robot poses are inverted (T_ee_base given for T_base_ee): invert them"
+                "the robot poses are inverted (T_ee_base given for T_base_ee): invert them, or \
+                 the data is the other set-up's (eye-in-hand for eye-to-hand, or the reverse)"
             ),
             Mistake::CameraInverted => write!(
                 f,
-                "the camera poses are inverted (T_target_cam given for T_cam_target), or this is \
-                 eye-in-hand data (camera on the flange): invert them, or calibrate eye-in-hand"
+                "the camera poses are inverted (T_target_cam given for T_cam_target), or the \
+                 data is the other set-up's (eye-in-hand for eye-to-hand, or the reverse)"
             ),
             Mistake::RobotQuaternionOrder => write!(
                 f,

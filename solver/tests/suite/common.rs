@@ -185,3 +185,67 @@ pub fn reference() -> ReferenceSetup {
 pub fn fixture_dir() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/opencv")
 }
+
+/// The reference sets of a fixture folder (`fixtures/opencv-noisy`, ...): each JSON file but the
+/// truth files, sorted, with its stem.
+pub fn fixture_sets(dir: &std::path::Path) -> Vec<(String, serde_json::Value)> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .filter(|p| !p.to_string_lossy().ends_with("_groundtruth.json"))
+        .collect();
+    files.sort();
+    files
+        .into_iter()
+        .map(|path| {
+            let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+            let text = std::fs::read_to_string(&path).unwrap();
+            (stem, serde_json::from_str(&text).unwrap())
+        })
+        .collect()
+}
+
+/// A 4x4 row-major matrix of a fixture.
+pub fn json_matrix(v: &serde_json::Value) -> nalgebra::Matrix4<f64> {
+    nalgebra::Matrix4::from_fn(|r, c| v[r][c].as_f64().unwrap())
+}
+
+/// A pose of a fixture.
+pub fn json_pose(v: &serde_json::Value) -> Pose {
+    handeye_solver::pose_from_matrix(&json_matrix(v), 1e-6, "fixture pose").unwrap()
+}
+
+/// The measured pose pairs of a reference set (`T_base_ee`, `T_cam_target`).
+pub fn json_pairs(json: &serde_json::Value) -> Vec<PosePair> {
+    let poses = |key: &str| -> Vec<Pose> {
+        json[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(json_pose)
+            .collect()
+    };
+    poses("T_base_ee")
+        .into_iter()
+        .zip(poses("T_cam_target"))
+        .map(|(base_from_flange, cam_from_target)| PosePair {
+            base_from_flange,
+            cam_from_target,
+        })
+        .collect()
+}
+
+/// handeye's OpenCV baselines and their names in the fixtures.
+pub const OPENCV_REFERENCES: [(handeye_solver::Method, &str); 7] = {
+    use handeye_solver::Method;
+    [
+        (Method::TsaiLenz, "cv_TSAI"),
+        (Method::ParkMartin, "cv_PARK"),
+        (Method::HoraudDornaika, "cv_HORAUD"),
+        (Method::Andreff, "cv_ANDREFF"),
+        (Method::Daniilidis, "cv_DANIILIDIS"),
+        (Method::Shah, "cv_RW_SHAH"),
+        (Method::Li, "cv_RW_LI"),
+    ]
+};

@@ -1,12 +1,13 @@
 //! Cross-checks against OpenCV 5.1 on the three eye-to-hand fixture sets (fixtures/opencv).
 
-use handeye_solver::pose_from_matrix;
 use handeye_solver::{
     HandEyeTransforms, Method, Pose, PosePair, SolveOptions, calibrate_from_poses,
 };
 use nalgebra::{Matrix4, Quaternion, Translation3, UnitQuaternion};
 
-use super::common::fixture_dir;
+use super::common::{
+    OPENCV_REFERENCES, fixture_dir, fixture_sets, json_matrix, json_pairs, json_pose,
+};
 
 /// Reads the merged pose CSV (`<stem>.csv`): measured robot and board poses, quaternions (w,x,y,z).
 fn read_pairs(stem: &str) -> Vec<PosePair> {
@@ -32,14 +33,6 @@ fn read_pairs(stem: &str) -> Vec<PosePair> {
         .collect()
 }
 
-fn matrix(v: &serde_json::Value) -> Matrix4<f64> {
-    Matrix4::from_fn(|r, c| v[r][c].as_f64().unwrap())
-}
-
-fn to_pose(v: &serde_json::Value) -> Pose {
-    pose_from_matrix(&matrix(v), 1e-6, "fixture pose").unwrap()
-}
-
 struct Reference {
     truth: HandEyeTransforms,
     opencv: serde_json::Value,
@@ -50,36 +43,26 @@ fn reference(stem: &str) -> Reference {
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();
     Reference {
         truth: HandEyeTransforms {
-            base_from_cam: to_pose(&json["ground_truth"]["T_base_cam"]),
-            flange_from_target: to_pose(&json["ground_truth"]["T_ee_target"]),
+            base_from_cam: json_pose(&json["ground_truth"]["T_base_cam"]),
+            flange_from_target: json_pose(&json["ground_truth"]["T_ee_target"]),
         },
         opencv: json["methods"].clone(),
     }
 }
-
-const PAIRS: [(Method, &str); 7] = [
-    (Method::TsaiLenz, "cv_TSAI"),
-    (Method::ParkMartin, "cv_PARK"),
-    (Method::HoraudDornaika, "cv_HORAUD"),
-    (Method::Andreff, "cv_ANDREFF"),
-    (Method::Daniilidis, "cv_DANIILIDIS"),
-    (Method::Shah, "cv_RW_SHAH"),
-    (Method::Li, "cv_RW_LI"),
-];
 
 #[test]
 fn noise_free_set_matches_opencv_within_1e_9() {
     let stem = "e2h_n20_s1001";
     let pairs = read_pairs(stem);
     let reference = reference(stem);
-    for (method, cv) in PAIRS {
+    for (method, cv) in OPENCV_REFERENCES {
         let ours = calibrate_from_poses(method, &pairs, &SolveOptions::default()).unwrap();
         let theirs = &reference.opencv[cv];
         for (key, pose) in [
             ("T_base_cam", ours.transforms.base_from_cam),
             ("T_ee_target", ours.transforms.flange_from_target),
         ] {
-            let diff = (pose.to_homogeneous() - matrix(&theirs[key])).amax();
+            let diff = (pose.to_homogeneous() - json_matrix(&theirs[key])).amax();
             assert!(
                 diff < 1e-9,
                 "{method} vs {cv} {key}: max entry difference {diff:e}"
@@ -133,7 +116,7 @@ fn every_method_equals_its_reference_on_noisy_data() {
                 .get(key)
                 .filter(|_| key == "T_base_cam" || matches!(method, Method::Shah | Method::Li))
             {
-                let diff = entry_difference(&pose, &matrix(m));
+                let diff = entry_difference(&pose, &json_matrix(m));
                 *worst = worst.max(diff);
                 assert!(
                     diff < 1e-9,
@@ -146,7 +129,7 @@ fn every_method_equals_its_reference_on_noisy_data() {
     for stem in ["e2h_n20_s1002", "e2h_n20_s1003"] {
         let pairs = read_pairs(stem);
         let reference = reference(stem);
-        for (method, cv) in PAIRS {
+        for (method, cv) in OPENCV_REFERENCES {
             compared += usize::from(check(
                 stem,
                 method,
@@ -157,34 +140,15 @@ fn every_method_equals_its_reference_on_noisy_data() {
             ));
         }
     }
-    let dir = fixture_dir().join("../opencv-noisy");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "json"))
-        .collect();
-    files.sort();
-    assert_eq!(files.len(), 30, "fixtures in {}", dir.display());
-    for path in files {
-        let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
-        let json: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-        let poses = |key: &str| -> Vec<Pose> {
-            json[key].as_array().unwrap().iter().map(to_pose).collect()
-        };
-        let pairs: Vec<PosePair> = poses("T_base_ee")
-            .into_iter()
-            .zip(poses("T_cam_target"))
-            .map(|(base_from_flange, cam_from_target)| PosePair {
-                base_from_flange,
-                cam_from_target,
-            })
-            .collect();
+    let sets = fixture_sets(&fixture_dir().join("../opencv-noisy"));
+    assert_eq!(sets.len(), 30, "fixtures in opencv-noisy");
+    for (stem, json) in sets {
+        let pairs = json_pairs(&json);
         let truth = HandEyeTransforms {
-            base_from_cam: to_pose(&json["truth"]["T_base_cam"]),
-            flange_from_target: to_pose(&json["truth"]["T_ee_target"]),
+            base_from_cam: json_pose(&json["truth"]["T_base_cam"]),
+            flange_from_target: json_pose(&json["truth"]["T_ee_target"]),
         };
-        let references = PAIRS
+        let references = OPENCV_REFERENCES
             .iter()
             .copied()
             .chain([(Method::ShiuAhmad, "py_SHIU_AHMAD")]);
@@ -228,7 +192,7 @@ fn robust_calibration_rejects_planted_outliers() {
     );
     dirty[15].base_from_flange.translation.vector *= 1000.0;
     let options = SolveOptions::default();
-    for (method, _) in PAIRS {
+    for (method, _) in OPENCV_REFERENCES {
         let plain = calibrate_from_poses(method, &clean, &options)
             .unwrap()
             .errors_against(&truth);

@@ -2,5 +2,6 @@ mod common;
 mod degenerate;
 mod detect;
 mod exact;
+mod eye_in_hand;
 mod fixtures;
 mod noise;
