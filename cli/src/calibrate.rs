@@ -328,21 +328,14 @@ pub fn calibrate(request: &Request) -> Result<bool> {
             Some(poses::read_eye_in_hand_truth(file)?.eye_to_hand_form())
         }
     };
-    let has_form = |m: &Method| setup == SetUp::EyeToHand || !m.uses_seed_protocol();
     let methods: Vec<Method> = if request.methods.is_empty() {
         Method::ALL
             .into_iter()
-            .filter(|m| (data.is_some() || m.uses_poses_only()) && has_form(m))
+            .filter(|m| data.is_some() || m.uses_poses_only())
             .collect()
     } else {
         request.methods.clone()
     };
-    if let Some(m) = methods.iter().find(|m| !has_form(m)) {
-        bail!(
-            "--method {m} does not calibrate {setup} data yet (the seed protocol's rotations \
-             about the flange origin are eye-to-hand's); choose a pose method or ml-refine"
-        );
-    }
     if let (None, Some(m)) = (&data, methods.iter().find(|m| !m.uses_poses_only())) {
         bail!(
             "--method {m} needs the board points of every station, which pose files do not \

@@ -92,16 +92,6 @@ pub enum HandEyeError {
         /// RMS reprojection error reached, in pixels.
         rms_px: f64,
     },
-    /// The method has no form for this set-up.
-    #[error("{method} does not calibrate {set_up}: {why}")]
-    NotInSetUp {
-        /// The method's name.
-        method: &'static str,
-        /// The set-up's name.
-        set_up: &'static str,
-        /// Why not.
-        why: &'static str,
-    },
     /// The method needs data this input does not carry.
     #[error("{method} needs {needs}")]
     MissingInput {

@@ -13,71 +13,20 @@
 //! cancel, so each baseline is OpenCV's eye-in-hand call answer for answer
 //! (`fixtures/opencv-eye-in-hand`).
 //!
-//! The seed methods rely on the eye-to-hand protocol's rotations about the flange origin, which
-//! the eye-to-hand form of eye-in-hand data does not have: they answer
-//! [`HandEyeError::NotInSetUp`].
+//! The seed methods have an eye-in-hand form of their own (derived in `docs/methods.md`, "The
+//! seed method eye-in-hand"): in the eye-to-hand form the seed protocol's rotations about the
+//! flange origin are no rotations about a fixed point.
 
 use nalgebra::{Matrix3, Matrix6};
 
-use crate::Result;
+pub use crate::solution::{EyeInHandErrors, EyeInHandTransforms};
+
+use crate::seed::{xie_peng_eye_in_hand, xie_peng_ls_eye_in_hand};
+use crate::solve::{finished, refine};
 use crate::{
-    CalibrationData, Diagnostics, HandEyeError, HandEyeTransforms, Method, Pose, PosePair, SetUp,
-    SolveOptions, calibrate, calibrate_from_poses,
+    CalibrationData, Diagnostics, HandEyeSolution, Method, Pose, PosePair, Result, SolveOptions,
+    calibrate, calibrate_from_poses,
 };
-
-/// The two unknowns of eye-in-hand calibration.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EyeInHandTransforms {
-    /// Pose of the left camera on the flange (`T_ee_cam`).
-    pub flange_from_cam: Pose,
-    /// Pose of the board in the robot base frame (`T_base_target`).
-    pub base_from_target: Pose,
-}
-
-/// Errors of an eye-in-hand estimate against the truth.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EyeInHandErrors {
-    /// Rotation error of `flange_from_cam`, degrees.
-    pub flange_cam_rot_deg: f64,
-    /// Translation error of `flange_from_cam` (camera position on the flange), millimetres.
-    pub flange_cam_trans_mm: f64,
-    /// Rotation error of `base_from_target`, degrees.
-    pub base_target_rot_deg: f64,
-    /// Translation error of `base_from_target`, millimetres.
-    pub base_target_trans_mm: f64,
-}
-
-impl EyeInHandTransforms {
-    /// The eye-in-hand unknowns of an answer to the eye-to-hand form (its `base_from_cam` is
-    /// `flange_from_cam`, its `flange_from_target` is `base_from_target`).
-    pub fn from_eye_to_hand_form(form: &HandEyeTransforms) -> Self {
-        Self {
-            flange_from_cam: form.base_from_cam,
-            base_from_target: form.flange_from_target,
-        }
-    }
-
-    /// These unknowns as the eye-to-hand form's.
-    pub fn eye_to_hand_form(&self) -> HandEyeTransforms {
-        HandEyeTransforms {
-            base_from_cam: self.flange_from_cam,
-            flange_from_target: self.base_from_target,
-        }
-    }
-
-    /// Errors against `truth`: geodesic rotation angle and translation distance of each.
-    pub fn errors_against(&self, truth: &EyeInHandTransforms) -> EyeInHandErrors {
-        let e = self
-            .eye_to_hand_form()
-            .errors_against(&truth.eye_to_hand_form());
-        EyeInHandErrors {
-            flange_cam_rot_deg: e.base_cam_rot_deg,
-            flange_cam_trans_mm: e.base_cam_trans_mm,
-            base_target_rot_deg: e.flange_target_rot_deg,
-            base_target_trans_mm: e.flange_target_trans_mm,
-        }
-    }
-}
 
 /// A method's eye-in-hand answer: the two unknowns and what the method knows about them (its
 /// diagnostics are those of the eye-to-hand form; `ml-refine`'s sigma of `base_from_cam` is
@@ -141,19 +90,6 @@ fn adjoint(pose: &Pose) -> Matrix6<f64> {
     ad
 }
 
-/// The seed methods have no eye-in-hand form yet.
-fn refuse_seed(method: Method) -> Result<()> {
-    if method.uses_seed_protocol() {
-        return Err(HandEyeError::NotInSetUp {
-            method: method.name(),
-            set_up: SetUp::EyeInHand.name(),
-            why: "its rotations about the flange origin are not rotations about a fixed point \
-                  of the eye-to-hand form",
-        });
-    }
-    Ok(())
-}
-
 /// [`calibrate_from_poses`] on eye-in-hand pose pairs (robot poses `base_from_flange`, board
 /// poses `cam_from_target` of the fixed board seen by the flange camera).
 ///
@@ -198,7 +134,6 @@ pub fn calibrate_eye_in_hand_from_poses(
     pairs: &[PosePair],
     options: &SolveOptions,
 ) -> Result<EyeInHandSolution> {
-    refuse_seed(method)?;
     let form = calibrate_from_poses(method, &eye_to_hand_form(pairs), options)?;
     Ok(EyeInHandSolution {
         method,
@@ -208,30 +143,42 @@ pub fn calibrate_eye_in_hand_from_poses(
 }
 
 /// [`calibrate`] on eye-in-hand stereo data (each station's reported `base_from_flange` and the
-/// fixed board's points seen by the flange rig). `ml-refine` starts, unless told otherwise,
-/// from the first of `tsai-lenz` and `li` that solves the data.
+/// fixed board's points seen by the flange rig): the seed methods in their eye-in-hand form
+/// (the data's seed protocol as it is), the others on the data's eye-to-hand form. `ml-refine`
+/// starts, unless told otherwise, from the first of `xie-peng-ls`, `tsai-lenz` and `li` that
+/// solves the data.
 pub fn calibrate_eye_in_hand(
     method: Method,
     data: &CalibrationData,
     options: &SolveOptions,
 ) -> Result<EyeInHandSolution> {
-    refuse_seed(method)?;
-    if let Some(start) = options.refine_from {
-        refuse_seed(start)?;
-    }
-    let form = eye_to_hand_form_of_data(data);
-    let solution = match (method, options.refine_from) {
-        (Method::MlRefine, None) => {
-            let from = |start| {
-                let options = SolveOptions {
-                    refine_from: Some(start),
-                    ..*options
-                };
-                calibrate(method, &form, &options)
+    let solution = match method {
+        Method::XiePeng | Method::XiePengLs => {
+            let stations = data.point_stations()?;
+            let protocol = data.seed_protocol()?;
+            let solve = if method == Method::XiePeng {
+                xie_peng_eye_in_hand
+            } else {
+                xie_peng_ls_eye_in_hand
             };
-            from(Method::TsaiLenz).or_else(|first| from(Method::Li).map_err(|_| first))?
+            let (transforms, conditions) = solve(&stations, &protocol, &data.board, &options.seed)?;
+            finished(
+                method,
+                transforms.eye_to_hand_form(),
+                Diagnostics {
+                    conditions,
+                    ..Diagnostics::default()
+                },
+            )?
         }
-        _ => calibrate(method, &form, options)?,
+        Method::MlRefine => refine(&eye_to_hand_form_of_data(data), options, |start| {
+            calibrate_eye_in_hand(start, data, options).map(|s| HandEyeSolution {
+                method: start,
+                transforms: s.transforms.eye_to_hand_form(),
+                diagnostics: s.diagnostics,
+            })
+        })?,
+        _ => calibrate(method, &eye_to_hand_form_of_data(data), options)?,
     };
     Ok(EyeInHandSolution {
         method,

@@ -19,8 +19,9 @@
 //!   points ([`detect`]).
 //!
 //! Eye-in-hand data (the camera on the flange, the board in the cell) is calibrated by
-//! [`eye_in_hand`] in its eye-to-hand form (the robot poses inverted), with every pose method
-//! and `ml-refine`; the [`SetUp`] names which is which.
+//! [`eye_in_hand`], with every method: the seed methods in their own eye-in-hand form, the pose
+//! methods and `ml-refine` in the data's eye-to-hand form (the robot poses inverted); the
+//! [`SetUp`] names which is which.
 //!
 //! Every method answers with a [`HandEyeSolution`]: the two unknowns as [`HandEyeTransforms`]
 //! and the method's [`Diagnostics`]. Start from [`calibrate`] (stereo observations of the board,
@@ -105,7 +106,10 @@ pub use robust::{
 pub use seed::SeedOptions;
 pub use seed_protocol::{SEED_ROTATION_RAD, SEED_TRANSLATION_M, seed_stations};
 pub use setup::{SetUp, UnknownSetUp};
-pub use solution::{Diagnostics, HandEyeSolution, HandEyeTransforms, PoseErrors, StepCondition};
+pub use solution::{
+    Diagnostics, EyeInHandErrors, EyeInHandTransforms, HandEyeSolution, HandEyeTransforms,
+    PoseErrors, StepCondition,
+};
 pub use solve::{calibrate, calibrate_from_poses};
 
 /// A rigid transform in metres; named `a_from_b` wherever it is stored (see the crate docs).

@@ -111,12 +111,6 @@ impl Method {
     pub fn uses_poses_only(self) -> bool {
         !matches!(self, Method::XiePeng | Method::XiePengLs | Method::MlRefine)
     }
-
-    /// Whether the method needs the seed protocol's stations (pure translations, rotations
-    /// about the flange origin): the seed methods.
-    pub fn uses_seed_protocol(self) -> bool {
-        matches!(self, Method::XiePeng | Method::XiePengLs)
-    }
 }
 
 impl fmt::Display for Method {

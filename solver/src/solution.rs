@@ -1,5 +1,5 @@
-//! What every method returns: the two unknowns, how well each step was conditioned, and the
-//! errors of an answer against the truth.
+//! What every method returns: the two unknowns (of eye-to-hand and of eye-in-hand), how well
+//! each step was conditioned, and the errors of an answer against the truth.
 
 use crate::observability::Observability;
 use crate::refine::SolutionSigma;
@@ -91,6 +91,60 @@ impl HandEyeTransforms {
             base_cam_trans_mm: trans(&self.base_from_cam, &truth.base_from_cam),
             flange_target_rot_deg: rot(&self.flange_from_target, &truth.flange_from_target),
             flange_target_trans_mm: trans(&self.flange_from_target, &truth.flange_from_target),
+        }
+    }
+}
+
+/// The two unknowns of eye-in-hand calibration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EyeInHandTransforms {
+    /// Pose of the left camera on the flange (`T_ee_cam`).
+    pub flange_from_cam: Pose,
+    /// Pose of the board in the robot base frame (`T_base_target`).
+    pub base_from_target: Pose,
+}
+
+/// Errors of an eye-in-hand estimate against the truth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EyeInHandErrors {
+    /// Rotation error of `flange_from_cam`, degrees.
+    pub flange_cam_rot_deg: f64,
+    /// Translation error of `flange_from_cam` (camera position on the flange), millimetres.
+    pub flange_cam_trans_mm: f64,
+    /// Rotation error of `base_from_target`, degrees.
+    pub base_target_rot_deg: f64,
+    /// Translation error of `base_from_target`, millimetres.
+    pub base_target_trans_mm: f64,
+}
+
+impl EyeInHandTransforms {
+    /// The eye-in-hand unknowns of an answer to the eye-to-hand form (its `base_from_cam` is
+    /// `flange_from_cam`, its `flange_from_target` is `base_from_target`).
+    pub fn from_eye_to_hand_form(form: &HandEyeTransforms) -> Self {
+        Self {
+            flange_from_cam: form.base_from_cam,
+            base_from_target: form.flange_from_target,
+        }
+    }
+
+    /// These unknowns as the eye-to-hand form's.
+    pub fn eye_to_hand_form(&self) -> HandEyeTransforms {
+        HandEyeTransforms {
+            base_from_cam: self.flange_from_cam,
+            flange_from_target: self.base_from_target,
+        }
+    }
+
+    /// Errors against `truth`: geodesic rotation angle and translation distance of each.
+    pub fn errors_against(&self, truth: &EyeInHandTransforms) -> EyeInHandErrors {
+        let e = self
+            .eye_to_hand_form()
+            .errors_against(&truth.eye_to_hand_form());
+        EyeInHandErrors {
+            flange_cam_rot_deg: e.base_cam_rot_deg,
+            flange_cam_trans_mm: e.base_cam_trans_mm,
+            base_target_rot_deg: e.flange_target_rot_deg,
+            base_target_trans_mm: e.flange_target_trans_mm,
         }
     }
 }

@@ -39,7 +39,7 @@ fn settled_pose(method: Method, pose: Pose, what: &str) -> Result<Pose> {
 }
 
 /// The solution of `method`, its transforms settled by [`settled_pose`].
-fn finished(
+pub(crate) fn finished(
     method: Method,
     transforms: HandEyeTransforms,
     diagnostics: Diagnostics,
@@ -181,39 +181,47 @@ pub fn calibrate(
                 },
             )
         }
-        Method::MlRefine => {
-            let start = match options.refine_from {
-                Some(Method::MlRefine) => {
-                    return Err(HandEyeError::MissingInput {
-                        method: "ml-refine",
-                        needs: "a closed-form method to start from, not itself",
-                    });
-                }
-                Some(m) => calibrate(m, data, options)?,
-                None => {
-                    // The first that solves; if none does, the first one's error.
-                    let mut start = calibrate(Method::XiePengLs, data, options);
-                    for m in [Method::TsaiLenz, Method::Li] {
-                        if start.is_ok() {
-                            break;
-                        }
-                        if let Ok(s) = calibrate(m, data, options) {
-                            start = Ok(s);
-                        }
-                    }
-                    start?
-                }
-            };
-            let refined = ml_refine(data, &start.transforms, &options.refine)?;
-            finished(
-                method,
-                refined.transforms,
-                Diagnostics {
-                    sigma: Some(refined.sigma),
-                    ..start.diagnostics
-                },
-            )
-        }
+        Method::MlRefine => refine(data, options, |m| calibrate(m, data, options)),
         _ => calibrate_from_poses(method, &data.pose_pairs()?, options),
     }
+}
+
+/// `ml-refine` on `data` (eye-to-hand or an eye-to-hand form) from the answer `start` gives for
+/// `options.refine_from`, or, unset, for the first of `xie-peng-ls`, `tsai-lenz` and `li` that
+/// solves the data (if none does, the first one's error).
+pub(crate) fn refine(
+    data: &CalibrationData,
+    options: &SolveOptions,
+    start: impl Fn(Method) -> Result<HandEyeSolution>,
+) -> Result<HandEyeSolution> {
+    let start = match options.refine_from {
+        Some(Method::MlRefine) => {
+            return Err(HandEyeError::MissingInput {
+                method: "ml-refine",
+                needs: "a closed-form method to start from, not itself",
+            });
+        }
+        Some(m) => start(m)?,
+        None => {
+            let mut first = start(Method::XiePengLs);
+            for m in [Method::TsaiLenz, Method::Li] {
+                if first.is_ok() {
+                    break;
+                }
+                if let Ok(s) = start(m) {
+                    first = Ok(s);
+                }
+            }
+            first?
+        }
+    };
+    let refined = ml_refine(data, &start.transforms, &options.refine)?;
+    finished(
+        Method::MlRefine,
+        refined.transforms,
+        Diagnostics {
+            sigma: Some(refined.sigma),
+            ..start.diagnostics
+        },
+    )
 }

@@ -398,8 +398,8 @@ fn calibrate_warns_about_planted_mistakes_and_still_exits_0() {
 /// the set-up and its unknowns (`flange_from_cam`, `base_from_target`, `flange_cam_rot_deg`,
 /// ...) and matches the schema, every OpenCV method's `T_ee_cam` equals OpenCV's eye-in-hand
 /// call to 1e-9, the errors against the truth are those of the noise; without `--setup` the
-/// same data is named eye-in-hand data, and the seed methods, which have no eye-in-hand form,
-/// are exit 2.
+/// same data is named eye-in-hand data, and the seed methods, which need the board points, are
+/// exit 2 on pose data.
 #[test]
 fn calibrate_eye_in_hand_names_its_unknowns_and_equals_opencv() {
     let dir = crate::repo("fixtures/opencv-eye-in-hand");
@@ -481,7 +481,7 @@ fn calibrate_eye_in_hand_names_its_unknowns_and_equals_opencv() {
     assert_exit(&seed, 2);
     let stderr = String::from_utf8_lossy(&seed.stderr);
     assert!(
-        stderr.contains("xie-peng-ls does not calibrate eye-in-hand"),
+        stderr.contains("--method xie-peng-ls needs the board points"),
         "{stderr}"
     );
 }

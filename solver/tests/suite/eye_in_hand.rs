@@ -1,6 +1,7 @@
-//! Eye-in-hand: the camera on the flange, the board in the cell. Every pose method and
-//! `ml-refine` recover random ground truths exactly, the OpenCV baselines equal OpenCV's
-//! eye-in-hand calls on noisy data, and degenerate or unsupported input is a typed error.
+//! Eye-in-hand: the camera on the flange, the board in the cell. Every method recovers random
+//! ground truths exactly (the seed methods from the seed protocol: the literal one up to its
+//! unobservable direction), the OpenCV baselines equal OpenCV's eye-in-hand calls on noisy data,
+//! and degenerate input is a typed error.
 
 use handeye_solver::eye_in_hand::{
     EyeInHandTransforms, calibrate_eye_in_hand, calibrate_eye_in_hand_from_poses, eye_to_hand_form,
@@ -8,7 +9,8 @@ use handeye_solver::eye_in_hand::{
 };
 use handeye_solver::reference::exact_observations;
 use handeye_solver::{
-    Board, CalibrationData, HandEyeError, Method, Pose, PosePair, SolveOptions, StereoRig,
+    Board, CalibrationData, HandEyeError, Method, Pose, PosePair, SeedOptions, SeedProtocol,
+    SolveOptions, StereoRig, seed_stations,
 };
 use nalgebra::{Translation3, UnitQuaternion};
 use proptest::prelude::*;
@@ -143,10 +145,10 @@ proptest! {
     }
 }
 
-/// The form of the form is the data; the seed methods, which have no eye-in-hand form yet, say
-/// so; flange turns about one axis are degenerate (a typed error, never an answer).
+/// The form of the form is the data; flange turns about one axis are degenerate (a typed error,
+/// never an answer).
 #[test]
-fn unsupported_and_degenerate_eye_in_hand_input_is_a_typed_error() {
+fn degenerate_eye_in_hand_input_is_a_typed_error() {
     let mut r = rng(7);
     let (truth, flanges) = random_cell(&mut r, 8);
     let pairs = exact_pairs(&truth, &flanges);
@@ -161,20 +163,6 @@ fn unsupported_and_degenerate_eye_in_hand_input_is_a_typed_error() {
         let gap =
             (a.base_from_flange.to_homogeneous() - b.base_from_flange.to_homogeneous()).amax();
         assert!(gap < 1e-14, "{gap:e}");
-    }
-    let data = exact_data(&truth, &flanges);
-    for method in [Method::XiePeng, Method::XiePengLs] {
-        let err = calibrate_eye_in_hand(method, &data, &SolveOptions::default()).unwrap_err();
-        assert!(
-            matches!(
-                err,
-                HandEyeError::NotInSetUp {
-                    set_up: "eye-in-hand",
-                    ..
-                }
-            ),
-            "{method}: {err}"
-        );
     }
     // Every station turned about the flange's own z axis from the first.
     let one_axis: Vec<Pose> = (0..8)
@@ -225,4 +213,147 @@ fn eye_in_hand_methods_equal_opencv_in_its_eye_in_hand_form() {
     }
     println!("{compared} eye-in-hand answers equal to the reference, largest gap {worst:.2e}");
     assert_eq!(compared, 72);
+}
+
+/// A random eye-in-hand cell observed at the seed protocol around one of its flange poses
+/// (home, +-50 mm along the base axes, +-8 deg about the tool axes), with its protocol roles.
+fn seed_cell(r: &mut impl Rng) -> (EyeInHandTransforms, CalibrationData) {
+    let (truth, home) = random_cell(r, 1);
+    let (flanges, protocol) = seed_stations(&home[0], 0.05, 8f64.to_radians());
+    let data = CalibrationData {
+        protocol: Some(protocol),
+        ..exact_data(&truth, &flanges)
+    };
+    (truth, data)
+}
+
+/// The errors of `method`'s eye-in-hand answer in SI units (rad, m, rad, m).
+fn errors_si(
+    method: Method,
+    data: &CalibrationData,
+    options: &SolveOptions,
+    truth: &EyeInHandTransforms,
+) -> [f64; 4] {
+    let s =
+        calibrate_eye_in_hand(method, data, options).unwrap_or_else(|e| panic!("{method}: {e}"));
+    let e = s.errors_against(truth);
+    [
+        e.flange_cam_rot_deg.to_radians(),
+        e.flange_cam_trans_mm * 1e-3,
+        e.base_target_rot_deg.to_radians(),
+        e.base_target_trans_mm * 1e-3,
+    ]
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    /// The seed methods eye-in-hand on the noise-free seed protocol: `xie-peng-ls` and
+    /// `ml-refine` (which starts from it) recover the truth to 1e-9; the literal `xie-peng` is
+    /// rank deficient with its one rotation, and with the minimum-norm option its rotation is
+    /// exact and its translation wrong only along the rotation's axis (the flange x axis).
+    #[test]
+    fn the_seed_methods_recover_random_eye_in_hand_truths(seed in any::<u64>()) {
+        let mut r = rng(seed);
+        let (truth, data) = seed_cell(&mut r);
+        let options = SolveOptions::default();
+        for method in [Method::XiePengLs, Method::MlRefine] {
+            let si = errors_si(method, &data, &options, &truth);
+            prop_assert!(si.iter().all(|v| *v < 1e-9), "{method}: (rad, m, rad, m) {si:?}");
+        }
+        let literal = calibrate_eye_in_hand(Method::XiePeng, &data, &options);
+        prop_assert!(
+            matches!(literal, Err(HandEyeError::RankDeficient { .. })),
+            "{literal:?}"
+        );
+        let min_norm = SolveOptions {
+            seed: SeedOptions { allow_min_norm: true, ..SeedOptions::default() },
+            ..options
+        };
+        let s = calibrate_eye_in_hand(Method::XiePeng, &data, &min_norm)
+            .map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert!(s.diagnostics.rank_deficient());
+        let e = s.errors_against(&truth);
+        prop_assert!(e.flange_cam_rot_deg.to_radians() < 1e-9, "{e:?}");
+        let gap = s.transforms.flange_from_cam.translation.vector
+            - truth.flange_from_cam.translation.vector;
+        prop_assert!(gap.y.abs() < 1e-9 && gap.z.abs() < 1e-9, "{gap:?}");
+    }
+}
+
+/// The seed methods eye-in-hand on protocols that cannot determine the answer: every one a
+/// typed error, the rotation handed back where only the translation is unobservable.
+#[test]
+fn degenerate_eye_in_hand_seed_protocols_are_typed_errors() {
+    let mut r = rng(11);
+    let (truth, data) = seed_cell(&mut r);
+    let full = data.protocol.clone().expect("the seed protocol");
+    let with = |protocol: SeedProtocol| CalibrationData {
+        protocol: Some(protocol),
+        ..data.clone()
+    };
+    let solve = |method, data: &CalibrationData| {
+        calibrate_eye_in_hand(method, data, &SolveOptions::default())
+    };
+    // Rotations about the tool z axis only (stations 11 and 12 kept, the other rotations
+    // dropped): the rotation, not the translation.
+    let one_axis = CalibrationData {
+        stations: [&data.stations[..7], &data.stations[11..]].concat(),
+        protocol: Some(SeedProtocol {
+            rotations: vec![7, 8],
+            ..full.clone()
+        }),
+        ..data.clone()
+    };
+    match solve(Method::XiePengLs, &one_axis) {
+        Err(HandEyeError::TranslationUnobservable {
+            base_from_cam_rotation,
+            ..
+        }) => {
+            let gap = (base_from_cam_rotation.matrix()
+                - truth.flange_from_cam.rotation.to_rotation_matrix().matrix())
+            .amax();
+            assert!(gap < 1e-9, "{gap:e}");
+        }
+        other => panic!("expected TranslationUnobservable, got {other:?}"),
+    }
+    // Translations along x only (stations 1 and 2): the rotation about x is unobservable.
+    let collinear = with(SeedProtocol {
+        translations: vec![1, 2],
+        ..full.clone()
+    });
+    for method in [Method::XiePengLs, Method::XiePeng] {
+        match solve(method, &collinear) {
+            Err(HandEyeError::Degenerate { .. } | HandEyeError::TooFewStations { .. }) => {}
+            other => panic!("{method}: expected a degenerate-input error, got {other:?}"),
+        }
+    }
+    // A rotation station named a translation, a translation named the literal rotation.
+    let rotated = with(SeedProtocol {
+        translations: vec![1, 3, 5, 7],
+        ..full.clone()
+    });
+    let moved = with(SeedProtocol {
+        rotations: vec![1],
+        ..full.clone()
+    });
+    for (method, data) in [
+        (Method::XiePengLs, &rotated),
+        (Method::XiePeng, &rotated),
+        (Method::XiePeng, &moved),
+    ] {
+        match solve(method, data) {
+            Err(HandEyeError::Protocol { station, .. }) => assert!([1, 7].contains(&station)),
+            other => panic!("{method}: expected a protocol error, got {other:?}"),
+        }
+    }
+    // Stations with no seed roles (random flange poses).
+    let (truth, flanges) = random_cell(&mut r, 8);
+    let spread = exact_data(&truth, &flanges);
+    for method in [Method::XiePengLs, Method::XiePeng] {
+        match solve(method, &spread) {
+            Err(HandEyeError::TooFewStations { .. }) => {}
+            other => panic!("{method}: expected too few stations, got {other:?}"),
+        }
+    }
 }
