@@ -133,13 +133,17 @@ def errors(estimate, truth):
 
 
 def handeye_json(binary, args):
-    """Runs `handeye calibrate ARGS --output json` and returns the parsed object."""
+    """Runs `handeye calibrate ARGS --output json` and returns the parsed object: exit 0 (a
+    method solved) or 2 with the JSON written (every method refused the data, each result saying
+    why); anything else raises with handeye's message."""
     out = subprocess.run(
         [binary, "calibrate", *args, "--output", "json"],
-        check=True,
         capture_output=True,
         text=True,
     )
+    if out.returncode not in (0, 2) or not out.stdout.strip():
+        raise RuntimeError(f"handeye calibrate {' '.join(args)}: exit {out.returncode}: "
+                           f"{out.stderr.strip()}")
     return json.loads(out.stdout)
 
 

@@ -12,16 +12,25 @@ marked and left out of the same-data medians.
 The eye-in-hand sequences (synchronous, unscaled) go through `handeye calibrate --setup
 eye-in-hand` (KinHEC's eye-in-hand X is T_ee_cam and its Y T_base_target, which is how handeye
 reads an eye-in-hand truth file), and the second table sets handeye's T_ee_cam errors against
-KinHEC's X errors for Shah, the closed form both implement, and the AX=XB methods.
+KinHEC's X errors for Shah, the closed form both implement, and the AX=XB methods. KinHEC's
+benchmark keeps keyframes, so the third table calls KinHEC's own `shah` on every exported frame
+and compares its answer with handeye's: the same rotation, and a translation that differs only
+by the arrangement of its least squares (KinHEC's in the base frame, `T_base_ee T_ee_cam =
+T_base_target T_target_cam`; OpenCV's, which handeye follows, in the camera frame, `T_cam_target
+T_target_base = T_cam_ee T_ee_base`), shown by KinHEC's translation step run in OpenCV's
+arrangement, which gives handeye's answer.
 
 Usage: python peers/kinhec_compare.py --handeye target/release/handeye --out out/peers
 """
 
 import argparse
 import csv
+import json
 import os
 import statistics
 import subprocess
+
+import numpy as np
 
 from common import handeye_json, write_table
 
@@ -138,6 +147,7 @@ def eye_in_hand_table(args, data, theirs, sequences):
         "|---|---|---|---:|---|---:|---:|---:|",
     ]
     worst = {m: [0, 0.0] for m in SOLVERS}
+    refusals = {m: 0 for m in SOLVERS}
     for seq in sequences:
         sid = seq["sequence_id"]
         folder = os.path.join(args.out, "kinhec-export", sid)
@@ -151,11 +161,21 @@ def eye_in_hand_table(args, data, theirs, sequences):
         pairs = run["inputs"]["pairs"]
         for r in run["results"]:
             row = theirs.get((sid, SOLVERS[r["method"]]))
-            if row is None or r["status"] != "ok":
+            if row is None:
+                continue
+            if r["status"] != "ok":
+                # handeye refuses the data (a typed error); KinHEC answered anyway.
+                refusals[r["method"]] += 1
+                lines.append(
+                    f"| {sid} | {seq['track']} | {seq['robot']} | {pairs} | {r['method']} "
+                    f"| refused / {float(row['X_rot_err_deg']):.4f} "
+                    f"| refused / {float(row['X_trans_err_mm']):.3f} "
+                    f"| {r['message'].split(':')[0]} |"
+                )
                 continue
             rot, trans = r["errors"]["flange_cam_rot_deg"], r["errors"]["flange_cam_trans_mm"]
             k_rot, k_trans = float(row["X_rot_err_deg"]), float(row["X_trans_err_mm"])
-            same = int(row["n_motions"]) >= pairs - 1 or r["method"] in ("shah", "li")
+            same = int(row["n_motions"]) >= pairs - 1
             ratio = (rot / k_rot, trans / k_trans)
             if same:
                 worst[r["method"]][0] += 1
@@ -167,10 +187,76 @@ def eye_in_hand_table(args, data, theirs, sequences):
             )
     lines += [
         "",
-        "| method | eye-in-hand sequences (same frames) | largest ratio (rot or trans) |",
-        "|---|---:|---:|",
+        "| method | eye-in-hand sequences (same frames) | largest ratio (rot or trans) "
+        "| refused by handeye |",
+        "|---|---:|---:|---:|",
     ]
-    lines += [f"| {m} | {n} | {w:.3f} |" for m, (n, w) in worst.items() if n]
+    lines += [f"| {m} | {n} | {w:.3f} | {refusals[m]} |" for m, (n, w) in worst.items() if n]
+    return lines + ["", *shah_same_frames_table(args, sequences)]
+
+
+def exported_poses(path, prefix):
+    """The 4x4 poses of a KinHEC export's columns PREFIX_p{x,y,z}, PREFIX_q{w,x,y,z}."""
+    from kinhec import se3
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return np.array([
+        se3.make_transform(
+            se3.quat_to_matrix(np.array([float(r[f"{prefix}_q{a}"]) for a in "wxyz"])),
+            np.array([float(r[f"{prefix}_p{a}"]) for a in "xyz"]),
+        )
+        for r in rows
+    ])
+
+
+def shah_same_frames_table(args, sequences):
+    """KinHEC's `shah` on every exported frame of each eye-in-hand sequence against handeye's
+    `shah` on the same file: rotation gap, the two T_ee_cam errors and their ratio, and the gap
+    between handeye's translation and KinHEC's translation step run in OpenCV's arrangement."""
+    from kinhec import se3
+    from kinhec.solvers import axyb
+    lines = [
+        "| eye-in-hand sequence | pairs | rotation gap | trans err handeye / KinHEC shah, "
+        "every frame (mm) | ratio | gap to KinHEC's step in OpenCV's arrangement (mm) |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    ratios, arrangement_gaps = [], []
+    for seq in sequences:
+        sid = seq["sequence_id"]
+        folder = os.path.join(args.out, "kinhec-export", sid)
+        robot = exported_poses(os.path.join(folder, f"{sid}_robot.csv"), "base_ee_meas")
+        cam_from_target = exported_poses(os.path.join(folder, f"{sid}_camera.csv"),
+                                         "cam_target_meas")
+        with open(os.path.join(folder, f"{sid}_groundtruth.json")) as f:
+            truth = np.array(json.load(f)["X_matrix"])
+        run = handeye_json(args.handeye, [
+            "--robot", os.path.join(folder, f"{sid}_robot.csv"),
+            "--camera", os.path.join(folder, f"{sid}_camera.csv"),
+            "--setup", "eye-in-hand", "--method", "shah",
+        ])
+        ours = run["results"][0]
+        if ours["status"] != "ok" or len(robot) != len(cam_from_target):
+            lines.append(f"| {sid} | {len(robot)} | handeye: {ours.get('message', 'unpaired').split(':')[0]} "
+                         "| | | |")
+            continue
+        ee_cam = np.array(ours["flange_from_cam"])
+        x, y = axyb.shah(robot, se3.inverse(cam_from_target))
+        # KinHEC's translation step on cam_from_target * target_from_base = cam_from_ee *
+        # ee_from_base, with KinHEC's rotations.
+        _, t_cam_ee = axyb.solve_translations(cam_from_target, se3.inverse(robot),
+                                              y[:3, :3].T, x[:3, :3].T)
+        arrangement = 1e3 * np.linalg.norm(ee_cam[:3, 3] + x[:3, :3] @ t_cam_ee)
+        rot_gap = np.abs(ee_cam[:3, :3] - x[:3, :3]).max()
+        errors = [1e3 * np.linalg.norm(t[:3, 3] - truth[:3, 3]) for t in (ee_cam, x)]
+        ratios.append(errors[0] / errors[1])
+        arrangement_gaps.append(arrangement)
+        lines.append(f"| {sid} | {len(robot)} | {rot_gap:.1e} | {errors[0]:.3f} / {errors[1]:.3f} "
+                     f"| {ratios[-1]:.3f} | {arrangement:.1e} |")
+    if ratios:
+        lines += ["", f"shah, every frame, {len(ratios)} sequences: T_ee_cam translation error "
+                      f"ratio handeye / KinHEC median {statistics.median(ratios):.3f}, range "
+                      f"{min(ratios):.3f}-{max(ratios):.3f}; handeye's translation equals KinHEC's "
+                      f"step in OpenCV's arrangement to {max(arrangement_gaps):.1e} mm"]
     return lines
 
 

@@ -355,7 +355,7 @@ pub fn read_eye_in_hand_truth(
 fn read_xy(file: &Path) -> Result<[Pose; 2], InputError> {
     let text = std::fs::read_to_string(file)
         .map_err(|e| error(file, None, None, format!("cannot read: {e}")))?;
-    let value: serde_json::Value = serde_json::from_str(&nan_to_null(&text))
+    let value: serde_json::Value = serde_json::from_str(&non_finite_to_null(&text))
         .map_err(|e| error(file, Some(e.line()), None, format!("not JSON: {e}")))?;
     let matrix = |key: &str| -> Result<Pose, InputError> {
         let m = value.get(key).ok_or_else(|| {
@@ -385,8 +385,10 @@ fn read_xy(file: &Path) -> Result<[Pose; 2], InputError> {
     Ok([matrix("X_matrix")?, matrix("Y_matrix")?])
 }
 
-/// Replaces bare `NaN` tokens outside strings by `null`, so strict JSON parsers accept the file.
-fn nan_to_null(text: &str) -> String {
+/// Replaces the bare `NaN`, `Infinity` and `-Infinity` tokens that Python's `json` writes (KinHEC's
+/// truth files have them for unset rates and conditions) outside strings by `null`, so a strict
+/// JSON parser accepts the file.
+fn non_finite_to_null(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     let mut in_string = false;
     let mut escaped = false;
@@ -397,9 +399,12 @@ fn nan_to_null(text: &str) -> String {
             escaped = c == '\\' && !escaped;
         } else if c == '"' {
             in_string = true;
-        } else if rest.starts_with("NaN") {
+        } else if let Some(token) = ["NaN", "Infinity", "-Infinity"]
+            .into_iter()
+            .find(|t| rest.starts_with(t))
+        {
             out.push_str("null");
-            rest = &rest[3..];
+            rest = &rest[token.len()..];
             continue;
         }
         out.push(c);
@@ -413,10 +418,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn bare_nan_becomes_null_outside_strings() {
+    fn bare_non_finite_numbers_become_null_outside_strings() {
         assert_eq!(
-            nan_to_null(r#"{"a": NaN, "b": "NaN"}"#),
-            r#"{"a": null, "b": "NaN"}"#
+            non_finite_to_null(r#"{"a": NaN, "b": "NaN", "c": [Infinity, -Infinity, -1]}"#),
+            r#"{"a": null, "b": "NaN", "c": [null, null, -1]}"#
         );
     }
 }
