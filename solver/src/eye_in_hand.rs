@@ -24,9 +24,141 @@ pub use crate::solution::{EyeInHandErrors, EyeInHandTransforms};
 use crate::seed::{xie_peng_eye_in_hand, xie_peng_ls_eye_in_hand};
 use crate::solve::{finished, refine};
 use crate::{
-    CalibrationData, Diagnostics, HandEyeSolution, Method, Pose, PosePair, Result, SolveOptions,
-    calibrate, calibrate_from_poses,
+    Board, CalibrationData, Diagnostics, HandEyeError, HandEyeSolution, Mat12, Method, Pose,
+    PosePair, Result, RobotPoseNoise, SolutionSigma, SolveOptions, StereoRig, calibrate,
+    calibrate_from_poses, cramer_rao_bound,
 };
+
+/// 1-sigma figures of the eye-in-hand unknowns: a bound, or what a method knows of its own
+/// answer (RMS over the three axes of each rotation and position).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EyeInHandSigma {
+    /// Rotation of `flange_from_cam`, degrees.
+    pub flange_cam_rot_deg: f64,
+    /// Position of the camera on the flange, millimetres.
+    pub flange_cam_trans_mm: f64,
+    /// Rotation of `base_from_target`, degrees.
+    pub base_target_rot_deg: f64,
+    /// Position of the board in the base, millimetres.
+    pub base_target_trans_mm: f64,
+}
+
+impl EyeInHandSigma {
+    /// The eye-in-hand figures of the eye-to-hand form's (its `base_from_cam` is
+    /// `flange_from_cam`, its `flange_from_target` is `base_from_target`).
+    pub fn from_eye_to_hand_form(sigma: &SolutionSigma) -> Self {
+        Self {
+            flange_cam_rot_deg: sigma.base_cam_rot_deg,
+            flange_cam_trans_mm: sigma.base_cam_trans_mm,
+            base_target_rot_deg: sigma.flange_target_rot_deg,
+            base_target_trans_mm: sigma.flange_target_trans_mm,
+        }
+    }
+}
+
+/// The Cramer-Rao bound of an eye-in-hand set-up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EyeInHandBound {
+    /// Inverse Fisher information of the 12 parameters of the eye-to-hand form (a left
+    /// perturbation of `cam_from_flange`, a right perturbation of `base_from_target`).
+    pub covariance: Mat12,
+    /// The bound as 1-sigma RMS errors.
+    pub sigma: EyeInHandSigma,
+}
+
+/// The Cramer-Rao bound on `flange_from_cam` and `base_from_target` for a rig on the flange, a
+/// board fixed in the cell, the true flange poses of a station set and the true transforms,
+/// with `pixel_sigma_px` of noise per image coordinate and `robot` pose noise (a right
+/// perturbation of each `base_from_flange`, as eye-to-hand): the eye-to-hand form's bound
+/// ([`cramer_rao_bound`]), the robot noise carried to the inverted poses by the adjoint.
+///
+/// # Example
+/// ```
+/// use handeye_solver::eye_in_hand::{EyeInHandTransforms, cramer_rao_bound_eye_in_hand};
+/// use handeye_solver::{Board, Pose, RobotPoseNoise, StereoRig};
+/// use nalgebra::{Translation3, UnitQuaternion};
+///
+/// let truth = EyeInHandTransforms {
+///     flange_from_cam: Pose::from_parts(
+///         Translation3::new(0.0, 0.04, 0.08),
+///         UnitQuaternion::identity(),
+///     ),
+///     base_from_target: Pose::from_parts(
+///         Translation3::new(0.6, 0.0, 0.0),
+///         UnitQuaternion::from_euler_angles(0.0, 0.0, 0.3),
+///     ),
+/// };
+/// // The flange 0.7 m above the board, the rig looking down, turned about varied axes.
+/// let flanges: Vec<Pose> = (0..8)
+///     .map(|i| {
+///         let turn = UnitQuaternion::from_euler_angles(0.1 * (i % 3) as f64, 0.08 * (i % 2) as f64, 0.2 * i as f64);
+///         let cam_from_target = Pose::from_parts(
+///             Translation3::new(-0.07, -0.1, 0.7),
+///             turn * UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0),
+///         );
+///         truth.base_from_target * cam_from_target.inverse() * truth.flange_from_cam.inverse()
+///     })
+///     .collect();
+/// let bound = cramer_rao_bound_eye_in_hand(
+///     &StereoRig::reference(),
+///     &Board::reference(),
+///     &flanges,
+///     &truth,
+///     0.1,
+///     RobotPoseNoise::Exact,
+/// )?;
+/// assert!(bound.sigma.flange_cam_rot_deg > 0.0 && bound.sigma.flange_cam_rot_deg < 0.05);
+/// # Ok::<(), handeye_solver::HandEyeError>(())
+/// ```
+pub fn cramer_rao_bound_eye_in_hand(
+    rig: &StereoRig,
+    board: &Board,
+    true_base_from_flange: &[Pose],
+    truth: &EyeInHandTransforms,
+    pixel_sigma_px: f64,
+    robot: RobotPoseNoise<'_>,
+) -> Result<EyeInHandBound> {
+    let carried = |covariances: &mut dyn Iterator<Item = Matrix6<f64>>| -> Vec<Matrix6<f64>> {
+        true_base_from_flange
+            .iter()
+            .zip(covariances)
+            .map(|(pose, c)| covariance_of_inverse(pose, &c))
+            .collect()
+    };
+    let covariances = match robot {
+        RobotPoseNoise::Exact => None,
+        RobotPoseNoise::PerAxis(sigma) => Some(carried(&mut std::iter::repeat(sigma.covariance()))),
+        RobotPoseNoise::PerStation(covariances) => {
+            if covariances.len() != true_base_from_flange.len() {
+                return Err(HandEyeError::Mismatch {
+                    what: format!(
+                        "{} pose covariances for {} flange poses",
+                        covariances.len(),
+                        true_base_from_flange.len()
+                    ),
+                });
+            }
+            Some(carried(&mut covariances.iter().copied()))
+        }
+    };
+    let inverted: Vec<Pose> = true_base_from_flange.iter().map(Pose::inverse).collect();
+    let form = truth.eye_to_hand_form();
+    let bound = cramer_rao_bound(
+        rig,
+        board,
+        &inverted,
+        &form.base_from_cam,
+        &form.flange_from_target,
+        pixel_sigma_px,
+        covariances
+            .as_deref()
+            .map_or(RobotPoseNoise::Exact, RobotPoseNoise::PerStation),
+    )?;
+    Ok(EyeInHandBound {
+        sigma: EyeInHandSigma::from_eye_to_hand_form(&bound.sigma),
+        covariance: bound.covariance,
+    })
+}
 
 /// A method's eye-in-hand answer: the two unknowns and what the method knows about them (its
 /// diagnostics are those of the eye-to-hand form; `ml-refine`'s sigma of `base_from_cam` is
@@ -68,13 +200,39 @@ pub fn eye_to_hand_form_of_data(data: &CalibrationData) -> CalibrationData {
     form.protocol = None;
     for station in &mut form.stations {
         let pose = station.base_from_flange;
-        station.pose_covariance = station.pose_covariance.map(|c| {
-            let ad = adjoint(&pose);
-            ad * c * ad.transpose()
-        });
+        station.pose_covariance = station
+            .pose_covariance
+            .map(|c| covariance_of_inverse(&pose, &c));
         station.base_from_flange = pose.inverse();
     }
     form
+}
+
+/// The covariance of a right perturbation of `pose^-1`, given `covariance` of a right
+/// perturbation of `pose`: `Ad c Ad^T`.
+fn covariance_of_inverse(pose: &Pose, covariance: &Matrix6<f64>) -> Matrix6<f64> {
+    let ad = adjoint(pose);
+    ad * covariance * ad.transpose()
+}
+
+/// The eye-to-hand form of `data` and the options to solve it with: a per-axis robot pose
+/// sigma of the options (a right perturbation of each `base_from_flange`) becomes the
+/// covariance of every station that has none of its own, so that it reaches the form through
+/// the adjoint like theirs.
+fn form_with_options(
+    data: &CalibrationData,
+    options: &SolveOptions,
+) -> (CalibrationData, SolveOptions) {
+    let Some(sigma) = options.refine.robot_pose_sigma else {
+        return (eye_to_hand_form_of_data(data), *options);
+    };
+    let mut with_covariances = data.clone();
+    for station in &mut with_covariances.stations {
+        station.pose_covariance = station.pose_covariance.or(Some(sigma.covariance()));
+    }
+    let mut options = *options;
+    options.refine.robot_pose_sigma = None;
+    (eye_to_hand_form_of_data(&with_covariances), options)
 }
 
 /// The adjoint of `pose` on (rotation, translation) perturbations: `pose * exp(xi) * pose^-1
@@ -171,14 +329,20 @@ pub fn calibrate_eye_in_hand(
                 },
             )?
         }
-        Method::MlRefine => refine(&eye_to_hand_form_of_data(data), options, |start| {
-            calibrate_eye_in_hand(start, data, options).map(|s| HandEyeSolution {
-                method: start,
-                transforms: s.transforms.eye_to_hand_form(),
-                diagnostics: s.diagnostics,
-            })
-        })?,
-        _ => calibrate(method, &eye_to_hand_form_of_data(data), options)?,
+        Method::MlRefine => {
+            let (form, form_options) = form_with_options(data, options);
+            refine(&form, &form_options, |start| {
+                calibrate_eye_in_hand(start, data, options).map(|s| HandEyeSolution {
+                    method: start,
+                    transforms: s.transforms.eye_to_hand_form(),
+                    diagnostics: s.diagnostics,
+                })
+            })?
+        }
+        _ => {
+            let (form, form_options) = form_with_options(data, options);
+            calibrate(method, &form, &form_options)?
+        }
     };
     Ok(EyeInHandSolution {
         method,

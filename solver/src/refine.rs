@@ -37,6 +37,16 @@ pub struct PoseSigma {
     pub translation_m: f64,
 }
 
+impl PoseSigma {
+    /// The covariance of the perturbation (rotation, radians, then translation, metres):
+    /// diagonal, the same on every axis.
+    pub fn covariance(&self) -> Matrix6<f64> {
+        let rot = self.rotation_rad * self.rotation_rad;
+        let tr = self.translation_m * self.translation_m;
+        Matrix6::from_diagonal(&SVector::<f64, 6>::new(rot, rot, rot, tr, tr, tr))
+    }
+}
+
 /// Settings of [`ml_refine`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefineOptions {
@@ -136,11 +146,7 @@ pub(crate) fn pose_factors(
     stations: &[StationObservation],
     robot: Option<&PoseSigma>,
 ) -> Result<Vec<Option<Matrix6<f64>>>> {
-    let per_axis = robot.map(|s| {
-        let rot = s.rotation_rad * s.rotation_rad;
-        let tr = s.translation_m * s.translation_m;
-        Matrix6::from_diagonal(&SVector::<f64, 6>::new(rot, rot, rot, tr, tr, tr))
-    });
+    let per_axis = robot.map(PoseSigma::covariance);
     stations
         .iter()
         .enumerate()

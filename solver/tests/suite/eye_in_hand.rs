@@ -4,13 +4,13 @@
 //! and degenerate input is a typed error.
 
 use handeye_solver::eye_in_hand::{
-    EyeInHandTransforms, calibrate_eye_in_hand, calibrate_eye_in_hand_from_poses, eye_to_hand_form,
-    eye_to_hand_form_of_data,
+    EyeInHandTransforms, calibrate_eye_in_hand, calibrate_eye_in_hand_from_poses,
+    cramer_rao_bound_eye_in_hand, eye_to_hand_form, eye_to_hand_form_of_data,
 };
 use handeye_solver::reference::exact_observations;
 use handeye_solver::{
-    Board, CalibrationData, HandEyeError, Method, Pose, PosePair, SeedOptions, SeedProtocol,
-    SolveOptions, StereoRig, seed_stations,
+    Board, CalibrationData, HandEyeError, Method, Pose, PosePair, PoseSigma, RobotPoseNoise,
+    SeedOptions, SeedProtocol, SolveOptions, StereoRig, seed_stations,
 };
 use nalgebra::{Translation3, UnitQuaternion};
 use proptest::prelude::*;
@@ -19,7 +19,7 @@ use rand::Rng;
 
 use super::common::{
     OPENCV_REFERENCES, fixture_dir, fixture_sets, json_matrix, json_pairs, random_rotation,
-    random_unit, rng,
+    random_unit, rng, with_pixel_noise,
 };
 
 /// A random eye-in-hand cell and `n` flange poses from which the flange rig sees the board
@@ -356,4 +356,194 @@ fn degenerate_eye_in_hand_seed_protocols_are_typed_errors() {
             other => panic!("{method}: expected too few stations, got {other:?}"),
         }
     }
+}
+
+/// A fixed eye-in-hand cell of 15 well-spread stations, its exact stereo observations and its
+/// Cramer-Rao bound at `pixel_sigma_px`.
+fn bound_cell(
+    pixel_sigma_px: f64,
+) -> (
+    EyeInHandTransforms,
+    Vec<Pose>,
+    CalibrationData,
+    handeye_solver::eye_in_hand::EyeInHandBound,
+) {
+    let (truth, flanges) = random_cell(&mut rng(2026), 15);
+    let data = exact_data(&truth, &flanges);
+    let bound = cramer_rao_bound_eye_in_hand(
+        &data.rig,
+        &data.board,
+        &flanges,
+        &truth,
+        pixel_sigma_px,
+        RobotPoseNoise::Exact,
+    )
+    .expect("a well-spread cell has a bound");
+    (truth, flanges, data, bound)
+}
+
+/// ml-refine is efficient eye-in-hand: over 400 trials at 0.1 px its RMS error of each of the
+/// four figures is within 10 % of the eye-in-hand Cramer-Rao bound.
+#[test]
+fn ml_refine_reaches_the_eye_in_hand_bound() {
+    let sigma_px = 0.1;
+    let (truth, _, exact, bound) = bound_cell(sigma_px);
+    let trials = 400;
+    let mut sum_sq = [0.0f64; 4];
+    for t in 0..trials {
+        let noisy = with_pixel_noise(&exact, sigma_px, &mut rng(5000 + t));
+        let e = calibrate_eye_in_hand(Method::MlRefine, &noisy, &SolveOptions::default())
+            .unwrap_or_else(|e| panic!("trial {t}: {e}"))
+            .errors_against(&truth);
+        let values = [
+            e.flange_cam_rot_deg,
+            e.flange_cam_trans_mm,
+            e.base_target_rot_deg,
+            e.base_target_trans_mm,
+        ];
+        for (s, v) in sum_sq.iter_mut().zip(values) {
+            *s += v * v;
+        }
+    }
+    let b = bound.sigma;
+    let bounds = [
+        b.flange_cam_rot_deg,
+        b.flange_cam_trans_mm,
+        b.base_target_rot_deg,
+        b.base_target_trans_mm,
+    ];
+    let names = [
+        "flange_cam_rot_deg",
+        "flange_cam_trans_mm",
+        "base_target_rot_deg",
+        "base_target_trans_mm",
+    ];
+    let mut report = String::new();
+    for ((name, s), b) in names.iter().zip(sum_sq).zip(bounds) {
+        let rms = (s / trials as f64).sqrt();
+        report.push_str(&format!(
+            "{name}: rms {rms:.5}, bound {b:.5}, ratio {:.3}\n",
+            rms / b
+        ));
+    }
+    println!("{trials} trials at {sigma_px} px\n{report}");
+    for (s, b) in sum_sq.iter().zip(bounds) {
+        let ratio = (s / trials as f64).sqrt() / b;
+        assert!((0.9..=1.1).contains(&ratio), "{report}");
+    }
+}
+
+/// The eye-in-hand bound, checked independently of the eye-to-hand form it is computed in: the
+/// Fisher information of the eye-in-hand projection `(T_base_flange_i T_flange_cam)^-1
+/// T_base_target b_j`, differentiated numerically in right perturbations of both unknowns, gives
+/// the same four figures to 1e-5 (relative), with and without robot pose noise carried by
+/// the adjoint.
+#[test]
+fn the_eye_in_hand_bound_matches_finite_differences_of_its_own_projection() {
+    use nalgebra::{SMatrix, SVector, Translation3, Vector3};
+    let sigma_px = 0.1;
+    let (truth, flanges, exact, bound) = bound_cell(sigma_px);
+    let perturbed = |pose: &Pose, d: &[f64]| {
+        pose * Translation3::new(d[3], d[4], d[5])
+            * UnitQuaternion::from_scaled_axis(Vector3::new(d[0], d[1], d[2]))
+    };
+    // Pixels of every observed point at parameters `p` (flange_from_cam, base_from_target).
+    let pixels = |p: &SVector<f64, 12>| -> Vec<f64> {
+        let x = perturbed(&truth.flange_from_cam, &p.as_slice()[..6]);
+        let y = perturbed(&truth.base_from_target, &p.as_slice()[6..]);
+        let mut out = Vec::new();
+        for (s, f) in exact.stations.iter().zip(&flanges) {
+            let cam_from_target = (f * x).inverse() * y;
+            for o in &s.points {
+                let px = exact
+                    .rig
+                    .project(&(cam_from_target * exact.board.points[o.id]))
+                    .unwrap();
+                out.extend([px.left.x, px.left.y, px.right.x, px.right.y]);
+            }
+        }
+        out
+    };
+    let h = 1e-7;
+    let columns: Vec<Vec<f64>> = (0..12)
+        .map(|k| {
+            let mut step = SVector::<f64, 12>::zeros();
+            step[k] = h;
+            let (plus, minus) = (pixels(&step), pixels(&-step));
+            plus.iter()
+                .zip(&minus)
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect()
+        })
+        .collect();
+    let information = SMatrix::<f64, 12, 12>::from_fn(|i, j| {
+        columns[i]
+            .iter()
+            .zip(&columns[j])
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            / (sigma_px * sigma_px)
+    });
+    let covariance = information.try_inverse().expect("an informative cell");
+    let rms = |k: usize| {
+        (covariance[(k, k)] + covariance[(k + 1, k + 1)] + covariance[(k + 2, k + 2)]).sqrt()
+    };
+    let ours = [
+        rms(0).to_degrees(),
+        rms(3) * 1e3,
+        rms(6).to_degrees(),
+        rms(9) * 1e3,
+    ];
+    let b = bound.sigma;
+    let theirs = [
+        b.flange_cam_rot_deg,
+        b.flange_cam_trans_mm,
+        b.base_target_rot_deg,
+        b.base_target_trans_mm,
+    ];
+    for (a, b) in ours.iter().zip(theirs) {
+        assert!(
+            ((a - b) / b).abs() < 1e-5,
+            "finite differences {ours:?}, bound {theirs:?}"
+        );
+    }
+    // Robot noise: per-axis in the flange frame equals the same covariance given per station,
+    // grows the bound, and ml-refine whitens by it alike (per-axis option or per-station).
+    let robot = PoseSigma {
+        rotation_rad: 2e-4,
+        translation_m: 1e-4,
+    };
+    let bound_of = |noise| {
+        cramer_rao_bound_eye_in_hand(&exact.rig, &exact.board, &flanges, &truth, sigma_px, noise)
+            .unwrap()
+    };
+    let per_axis = bound_of(RobotPoseNoise::PerAxis(robot));
+    let covariances = vec![robot.covariance(); flanges.len()];
+    let per_station = bound_of(RobotPoseNoise::PerStation(&covariances));
+    assert_eq!(per_axis, per_station);
+    assert!(per_axis.sigma.flange_cam_trans_mm > bound.sigma.flange_cam_trans_mm);
+    let noisy = with_pixel_noise(&exact, sigma_px, &mut rng(9));
+    let mut options = SolveOptions::default();
+    options.refine.pixel_sigma_px = Some(sigma_px);
+    options.refine.robot_pose_sigma = Some(robot);
+    let by_option = calibrate_eye_in_hand(Method::MlRefine, &noisy, &options).unwrap();
+    let mut given = noisy.clone();
+    for s in &mut given.stations {
+        s.pose_covariance = Some(robot.covariance());
+    }
+    options.refine.robot_pose_sigma = None;
+    let by_station = calibrate_eye_in_hand(Method::MlRefine, &given, &options).unwrap();
+    assert_eq!(by_option.transforms, by_station.transforms);
+    let short = cramer_rao_bound_eye_in_hand(
+        &exact.rig,
+        &exact.board,
+        &flanges,
+        &truth,
+        sigma_px,
+        RobotPoseNoise::PerStation(&covariances[1..]),
+    );
+    assert!(
+        matches!(short, Err(HandEyeError::Mismatch { .. })),
+        "{short:?}"
+    );
 }
