@@ -126,7 +126,8 @@ pub fn daniilidis(motions: &[Motion]) -> Result<Pose> {
 }
 
 /// OpenCV's combination `(lambda1, lambda2)` of the null vectors `v1`, `v2` (the second smallest
-/// singular value's first), or `None` where its quadratic has no finite, real, usable root.
+/// singular value's first), or `None` where its quadratic has no finite, real, usable root (one
+/// whose dual quaternion has a real part).
 fn opencv_combination(v1: &SVector<f64, 8>, v2: &SVector<f64, 8>) -> Option<[f64; 2]> {
     let (u1, w1) = (v1.fixed_rows::<4>(0), v1.fixed_rows::<4>(4));
     let (u2, w2) = (v2.fixed_rows::<4>(0), v2.fixed_rows::<4>(4));
@@ -141,7 +142,15 @@ fn opencv_combination(v1: &SVector<f64, 8>, v2: &SVector<f64, 8>) -> Option<[f64
     let (s, val) = if n1 > n2 { (s1, n1) } else { (s2, n2) };
     let lambda2 = (1.0 / val).sqrt();
     let x = [s * lambda2, lambda2];
-    (x.iter().all(|v| v.is_finite()) && val > 0.0).then_some(x)
+    // The null space also holds `(0, q)`, a dual quaternion with no real part. Where rounding
+    // takes the leading coefficient (noise-free data, a camera mounted without rotation), one
+    // root runs off to it and, its real part scaled to one, gives a translation of ~1e14 m;
+    // OpenCV takes the larger-norm root and answers that. A root is usable only with a real
+    // part (a translation under 2000 km).
+    let real = u1 * x[0] + u2 * x[1];
+    let dual = w1 * x[0] + w2 * x[1];
+    let has_real_part = dual.norm() <= 1e6 * real.norm();
+    (x.iter().all(|v| v.is_finite()) && val > 0.0 && has_real_part).then_some(x)
 }
 
 /// The combination of the null vectors `v1`, `v2` under the dual-quaternion constraints (unit

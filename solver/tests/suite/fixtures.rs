@@ -384,3 +384,44 @@ fn suspect_answers_name_the_client_mistake_and_correct_ones_pass() {
         }
     }
 }
+
+/// `fixtures/regressions/daniilidis-no-real-part.txt`: noise-free pose pairs (a camera mounted
+/// without rotation, eye-in-hand's eye-to-hand form) where rounding takes the leading
+/// coefficient of OpenCV's Daniilidis quadratic and its larger-norm root is the null vector
+/// with no real part. Daniilidis answers the truth (Tsai-Lenz's, to 1e-12), not OpenCV's
+/// translation of ~1e14 m.
+#[test]
+fn daniilidis_never_takes_the_root_without_a_real_part() {
+    let path = fixture_dir().join("../regressions/daniilidis-no-real-part.txt");
+    let text = std::fs::read_to_string(&path).expect("the regression fixture");
+    let pose = |s: &str| {
+        let v: Vec<f64> = s.split_whitespace().map(|x| x.parse().unwrap()).collect();
+        Pose::from_parts(
+            nalgebra::Translation3::new(v[4], v[5], v[6]),
+            nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(
+                v[0], v[1], v[2], v[3],
+            )),
+        )
+    };
+    let pairs: Vec<PosePair> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| {
+            let (a, b) = l.split_once(';').expect("two poses a line");
+            PosePair {
+                base_from_flange: pose(a),
+                cam_from_target: pose(b),
+            }
+        })
+        .collect();
+    assert_eq!(pairs.len(), 13);
+    let solve = |m| {
+        calibrate_from_poses(m, &pairs, &SolveOptions::default())
+            .unwrap()
+            .transforms
+            .base_from_cam
+    };
+    let (daniilidis, tsai) = (solve(Method::Daniilidis), solve(Method::TsaiLenz));
+    let gap = (daniilidis.to_homogeneous() - tsai.to_homogeneous()).amax();
+    assert!(gap < 1e-12, "{gap:e}: {daniilidis:?} against {tsai:?}");
+}
