@@ -463,7 +463,7 @@ fn by_metric(setup: SetUp, value: impl Fn(Metric) -> Option<f64>) -> Value {
     Value::Object(
         Metric::ALL
             .into_iter()
-            .filter_map(|m| value(m).map(|v| (setup.error_name(m.name()), json!(v))))
+            .filter_map(|m| value(m).map(|v| (m.name(setup).to_string(), json!(v))))
             .collect(),
     )
 }

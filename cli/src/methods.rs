@@ -24,20 +24,35 @@ pub fn methods(scenario: Option<&Path>) -> Result<()> {
         .unwrap_or(0)
         .max(6)
         + 2;
+    let setups_of = |entry: &handeye_scenarios::calibrator::Entry| {
+        entry
+            .method
+            .setups()
+            .iter()
+            .map(|s| s.name())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let setups_width = entries
+        .iter()
+        .map(|e| setups_of(e).len())
+        .max()
+        .unwrap_or(0)
+        .max(7)
+        + 2;
     outln!(
-        "{:<width$}{:<10}{:<13}{:<10}description",
+        "{:<width$}{:<10}{:<setups_width$}{:<10}description",
         "method",
         "kind",
         "set-ups",
         "stations"
     );
     for entry in entries {
-        let setups: Vec<&str> = entry.method.setups().iter().map(|s| s.name()).collect();
         outln!(
-            "{:<width$}{:<10}{:<13}{:<10}{}",
+            "{:<width$}{:<10}{:<setups_width$}{:<10}{}",
             entry.name,
             entry.kind.name(),
-            setups.join(","),
+            setups_of(entry),
             entry.method.stations().name(),
             entry.method.description()
         );

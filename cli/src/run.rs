@@ -171,8 +171,10 @@ fn stream_trials(
     let cannot = |e: std::io::Error| anyhow::anyhow!("cannot write {}: {e}", path.display());
     let file = std::fs::File::create(&path).map_err(cannot)?;
     let mut csv = std::io::BufWriter::new(file);
-    csv.write_all(handeye_reports::run::trials_csv_header().as_bytes())
-        .map_err(cannot)?;
+    csv.write_all(
+        handeye_reports::run::trials_csv_header(experiment.scenario().file.setup).as_bytes(),
+    )
+    .map_err(cannot)?;
     let result = experiment
         .run_streaming(progress, &mut |trial| {
             csv.write_all(handeye_reports::run::trials_csv_rows(trial).as_bytes())

@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 
 use handeye_scenarios::metric::Metric;
 use handeye_scenarios::sweep::{CellBound, CellRecord};
+use handeye_solver::SetUp;
 
 use crate::PlotError;
 
@@ -78,7 +79,7 @@ pub fn sweep_svg(records: &[CellRecord], axis: SweepAxis) -> Result<Option<Strin
             .collect::<Vec<_>>()
     };
     let panel = |metric: Metric| Panel {
-        title: metric.label(),
+        title: metric.label(SetUp::EyeToHand),
         axis: metric.unit().median_axis(),
         series: methods
             .iter()
@@ -155,7 +156,11 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
     for metric in [Metric::BaseCamRot, Metric::BaseCamTrans] {
         // One digit more than a run's tables: cells are compared with each other.
         let digits = metric.digits() + 1;
-        let title = format!("{} ({})", metric.label(), metric.unit().symbol());
+        let title = format!(
+            "{} ({})",
+            metric.label(SetUp::EyeToHand),
+            metric.unit().symbol()
+        );
         let _ = writeln!(out, "\n### Median {title}\n");
         let _ = write!(out, "| method |");
         for r in records {

@@ -2,12 +2,14 @@
 //! ([`Statistic`]): each with the one name every output spells it with (CSV columns, JSON keys,
 //! threshold keys), its unit, a label for tables and plots, and the digits tables print.
 
-use handeye_solver::PoseErrors;
-use handeye_solver::SolutionSigma;
+use handeye_solver::{PoseErrors, SetUp, SolutionSigma};
 
 use crate::stats::Summary;
 
-/// A quantity measured for each method in each trial.
+/// A quantity measured for each method in each trial. The four transform errors are those of
+/// the set-up's unknowns in the eye-to-hand form (eye-in-hand: `base_from_cam` is
+/// `flange_from_cam`, `flange_from_target` is `base_from_target`); [`Metric::name`] spells them
+/// for the set-up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Metric {
     /// Rotation error of the estimated `T_base_cam` (`base_from_cam`), degrees.
@@ -76,29 +78,35 @@ impl Metric {
         Metric::CalibrationPositioningVaried,
     ];
 
-    /// The one name of the metric in every output and in scenario thresholds; it ends in the
-    /// unit.
-    pub fn name(self) -> &'static str {
-        match self {
-            Metric::BaseCamRot => "base_cam_rot_deg",
-            Metric::BaseCamTrans => "base_cam_trans_mm",
-            Metric::FlangeTargetRot => "flange_target_rot_deg",
-            Metric::FlangeTargetTrans => "flange_target_trans_mm",
-            Metric::Positioning => "positioning_mm",
-            Metric::PositioningVaried => "positioning_varied_mm",
-            Metric::CalibrationPositioning => "calibration_positioning_mm",
-            Metric::CalibrationPositioningVaried => "calibration_positioning_varied_mm",
+    /// The one name of the metric in every output and in scenario thresholds of `setup`; it
+    /// ends in the unit. The transform errors are named for the set-up's unknowns: eye-to-hand
+    /// `base_cam_rot_deg`, ..., eye-in-hand `flange_cam_rot_deg`, ..., `base_target_trans_mm`
+    /// (the camera's unknown first, as in the eye-to-hand form the runner solves).
+    pub fn name(self, setup: SetUp) -> &'static str {
+        match (setup, self) {
+            (SetUp::EyeToHand, Metric::BaseCamRot) => "base_cam_rot_deg",
+            (SetUp::EyeToHand, Metric::BaseCamTrans) => "base_cam_trans_mm",
+            (SetUp::EyeToHand, Metric::FlangeTargetRot) => "flange_target_rot_deg",
+            (SetUp::EyeToHand, Metric::FlangeTargetTrans) => "flange_target_trans_mm",
+            (SetUp::EyeInHand, Metric::BaseCamRot) => "flange_cam_rot_deg",
+            (SetUp::EyeInHand, Metric::BaseCamTrans) => "flange_cam_trans_mm",
+            (SetUp::EyeInHand, Metric::FlangeTargetRot) => "base_target_rot_deg",
+            (SetUp::EyeInHand, Metric::FlangeTargetTrans) => "base_target_trans_mm",
+            (_, Metric::Positioning) => "positioning_mm",
+            (_, Metric::PositioningVaried) => "positioning_varied_mm",
+            (_, Metric::CalibrationPositioning) => "calibration_positioning_mm",
+            (_, Metric::CalibrationPositioningVaried) => "calibration_positioning_varied_mm",
         }
     }
 
-    /// The metric of that name.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.name() == name)
+    /// The metric of that name in `setup`.
+    pub fn from_name(name: &str, setup: SetUp) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name(setup) == name)
     }
 
-    /// Every name, comma-separated (for messages).
-    pub fn names() -> String {
-        Self::ALL.map(Metric::name).join(", ")
+    /// Every name in `setup`, comma-separated (for messages).
+    pub fn names(setup: SetUp) -> String {
+        Self::ALL.map(|m| m.name(setup)).join(", ")
     }
 
     /// Its position in [`Metric::ALL`].
@@ -114,31 +122,39 @@ impl Metric {
         }
     }
 
-    /// A short heading for a table column (with the unit).
-    pub fn heading(self) -> &'static str {
-        match self {
-            Metric::BaseCamRot => "T_base_cam rot deg",
-            Metric::BaseCamTrans => "T_base_cam trans mm",
-            Metric::FlangeTargetRot => "T_flange_target rot deg",
-            Metric::FlangeTargetTrans => "T_flange_target trans mm",
-            Metric::Positioning => "positioning mm",
-            Metric::PositioningVaried => "positioning, varied mm",
-            Metric::CalibrationPositioning => "calibration-only mm",
-            Metric::CalibrationPositioningVaried => "calibration-only, varied mm",
+    /// A short heading for a table column (with the unit), in `setup`.
+    pub fn heading(self, setup: SetUp) -> &'static str {
+        match (setup, self) {
+            (SetUp::EyeToHand, Metric::BaseCamRot) => "T_base_cam rot deg",
+            (SetUp::EyeToHand, Metric::BaseCamTrans) => "T_base_cam trans mm",
+            (SetUp::EyeToHand, Metric::FlangeTargetRot) => "T_flange_target rot deg",
+            (SetUp::EyeToHand, Metric::FlangeTargetTrans) => "T_flange_target trans mm",
+            (SetUp::EyeInHand, Metric::BaseCamRot) => "T_flange_cam rot deg",
+            (SetUp::EyeInHand, Metric::BaseCamTrans) => "T_flange_cam trans mm",
+            (SetUp::EyeInHand, Metric::FlangeTargetRot) => "T_base_target rot deg",
+            (SetUp::EyeInHand, Metric::FlangeTargetTrans) => "T_base_target trans mm",
+            (_, Metric::Positioning) => "positioning mm",
+            (_, Metric::PositioningVaried) => "positioning, varied mm",
+            (_, Metric::CalibrationPositioning) => "calibration-only mm",
+            (_, Metric::CalibrationPositioningVaried) => "calibration-only, varied mm",
         }
     }
 
-    /// What it is, for plot titles (no unit).
-    pub fn label(self) -> &'static str {
-        match self {
-            Metric::BaseCamRot => "rotation error of T_base_cam",
-            Metric::BaseCamTrans => "translation error of T_base_cam",
-            Metric::FlangeTargetRot => "rotation error of T_flange_target",
-            Metric::FlangeTargetTrans => "translation error of T_flange_target",
-            Metric::Positioning => "positioning error, calibration orientation",
-            Metric::PositioningVaried => "positioning error, varied orientations",
-            Metric::CalibrationPositioning => "calibration-only positioning error",
-            Metric::CalibrationPositioningVaried => {
+    /// What it is, for plot titles (no unit), in `setup`.
+    pub fn label(self, setup: SetUp) -> &'static str {
+        match (setup, self) {
+            (SetUp::EyeToHand, Metric::BaseCamRot) => "rotation error of T_base_cam",
+            (SetUp::EyeToHand, Metric::BaseCamTrans) => "translation error of T_base_cam",
+            (SetUp::EyeToHand, Metric::FlangeTargetRot) => "rotation error of T_flange_target",
+            (SetUp::EyeToHand, Metric::FlangeTargetTrans) => "translation error of T_flange_target",
+            (SetUp::EyeInHand, Metric::BaseCamRot) => "rotation error of T_flange_cam",
+            (SetUp::EyeInHand, Metric::BaseCamTrans) => "translation error of T_flange_cam",
+            (SetUp::EyeInHand, Metric::FlangeTargetRot) => "rotation error of T_base_target",
+            (SetUp::EyeInHand, Metric::FlangeTargetTrans) => "translation error of T_base_target",
+            (_, Metric::Positioning) => "positioning error, calibration orientation",
+            (_, Metric::PositioningVaried) => "positioning error, varied orientations",
+            (_, Metric::CalibrationPositioning) => "calibration-only positioning error",
+            (_, Metric::CalibrationPositioningVaried) => {
                 "calibration-only positioning error, varied orientations"
             }
         }
@@ -235,16 +251,28 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_end_in_the_unit() {
-        for (k, m) in Metric::ALL.into_iter().enumerate() {
-            assert_eq!(m.index(), k);
-            assert_eq!(Metric::from_name(m.name()), Some(m));
-            assert!(m.name().ends_with(&format!("_{}", m.unit().symbol())));
-            assert!(m.heading().ends_with(m.unit().symbol()));
+        for setup in SetUp::ALL {
+            for (k, m) in Metric::ALL.into_iter().enumerate() {
+                assert_eq!(m.index(), k);
+                assert_eq!(Metric::from_name(m.name(setup), setup), Some(m));
+                assert!(m.name(setup).ends_with(&format!("_{}", m.unit().symbol())));
+                assert!(m.heading(setup).ends_with(m.unit().symbol()));
+                // One spelling per quantity: the solver's names for the set-up's errors.
+                assert_eq!(
+                    m.name(setup),
+                    setup.error_name(m.name(SetUp::EyeToHand)),
+                    "{m:?}"
+                );
+            }
         }
+        assert_eq!(
+            Metric::from_name("base_cam_rot_deg", SetUp::EyeInHand),
+            None
+        );
         for s in Statistic::ALL {
             assert_eq!(Statistic::from_name(s.name()), Some(s));
         }
-        assert_eq!(Metric::from_name("rotation_error"), None);
+        assert_eq!(Metric::from_name("rotation_error", SetUp::EyeToHand), None);
         assert_eq!(Statistic::from_name("p95"), None);
     }
 }

@@ -47,11 +47,12 @@ pub struct StationTruth {
     pub rig: StereoRig,
     /// Commanded joints, radians.
     pub joints_rad: [f64; 6],
-    /// The left camera in the base.
+    /// The left camera in the base (eye-in-hand: where the flange carries it at this station).
     pub base_from_cam: Matrix4RowMajor,
     /// The true flange pose in the base.
     pub base_from_flange: Matrix4RowMajor,
-    /// The board on the flange.
+    /// The board relative to the flange (eye-to-hand its mount; eye-in-hand the board in the
+    /// cell seen from this station's flange).
     pub flange_from_target: Matrix4RowMajor,
     /// The board in the left camera.
     pub cam_from_target: Matrix4RowMajor,

@@ -7,7 +7,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use handeye_solver::SolutionSigma;
+use handeye_solver::{SetUp, SolutionSigma};
 use indexmap::IndexMap;
 use serde::{Deserialize, Serialize};
 
@@ -329,7 +329,9 @@ pub struct CellMethod {
 impl CellMethod {
     /// The statistics of `metric`, where some trial produced it.
     pub fn metric(&self, metric: Metric) -> Option<&CellStatistics> {
-        self.metrics.get(metric.name()).and_then(Option::as_ref)
+        self.metrics
+            .get(metric.name(SetUp::EyeToHand))
+            .and_then(Option::as_ref)
     }
 }
 
@@ -445,6 +447,17 @@ impl Sweep {
                     &file,
                 )
             })?;
+            if scenario.file.setup != SetUp::EyeToHand {
+                return Err(sweep_error(
+                    path,
+                    "scenario",
+                    format!(
+                        "cell {index} is an {} scenario: sweeps run eye-to-hand scenarios \
+                         (eye-in-hand ones with `handeye run` for now)",
+                        scenario.file.setup
+                    ),
+                ));
+            }
             cells.push((values, scenario));
         }
         definition.extend_from_slice(format!("{:?}", file.cells).as_bytes());
@@ -639,7 +652,7 @@ fn summarise(s: &MethodSummary) -> CellMethod {
                     mean: m.mean,
                     p90: m.p90,
                 });
-                (metric.name().to_string(), statistics)
+                (metric.name(SetUp::EyeToHand).to_string(), statistics)
             })
             .collect(),
     }
@@ -712,12 +725,12 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
     header.extend(["method".into(), "trials".into(), "pixel_sigma_px".into()]);
     for m in Metric::ALL {
         for s in [Statistic::Median, Statistic::Mean, Statistic::P90] {
-            header.push(format!("{}_{}", m.name(), s.name()));
+            header.push(format!("{}_{}", m.name(SetUp::EyeToHand), s.name()));
         }
     }
     for prefix in ["crb", "crb_median"] {
         for m in [Metric::BaseCamRot, Metric::BaseCamTrans] {
-            header.push(format!("{prefix}_{}", m.name()));
+            header.push(format!("{prefix}_{}", m.name(SetUp::EyeToHand)));
         }
     }
     let _ = writeln!(out, "{}", header.join(","));

@@ -560,9 +560,14 @@ fn robust_methods_recover_from_outliers() {
                 .map_or("no".to_string(), |m| format!("{:.5}", m.median));
             println!(
                 "  {}: {robust:.5} robust, {reference:.5} clean, {outlying} plain",
-                metric.name()
+                metric.name(handeye_solver::SetUp::EyeToHand)
             );
-            assert!(robust <= 2.0 * reference, "{} {}", s.method, metric.name());
+            assert!(
+                robust <= 2.0 * reference,
+                "{} {}",
+                s.method,
+                metric.name(handeye_solver::SetUp::EyeToHand)
+            );
         }
     }
     // The planted errors matter: the plain closed forms are off by far more than 2x.
@@ -599,10 +604,14 @@ fn encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms() {
             println!(
                 "encoder {encoder_deg} deg, {}: ml-refine RMS {ml:.5}, bound {limit:.5}, ratio \
                  {:.3}",
-                metric.name(),
+                metric.name(handeye_solver::SetUp::EyeToHand),
                 ml / limit
             );
-            assert!((ml / limit - 1.0).abs() < 0.1, "{}", metric.name());
+            assert!(
+                (ml / limit - 1.0).abs() < 0.1,
+                "{}",
+                metric.name(handeye_solver::SetUp::EyeToHand)
+            );
             for s in result.summaries.iter().filter(|s| s.method != "ml-refine") {
                 let closed = rms(&s.method, metric);
                 assert!(
@@ -924,6 +933,106 @@ fn library_methods_run_in_experiments_and_sweeps() {
     assert_eq!(*cells.borrow(), vec![true]);
 }
 
+/// Eye-in-hand runs (the rig on the flange, the board in the cell): with next to no pixel noise
+/// every method recovers both unknowns to 1e-9 (rad, m) and the positioning test is exact (the
+/// literal `xie-peng` rank deficient in every trial, its rotation exact); the metrics and
+/// thresholds are named for `T_ee_cam` and `T_base_target`; and keys of the other set-up, or of
+/// what eye-in-hand cells do not model yet, are located errors naming the set-up.
+fn eye_in_hand_runs_recover_the_truth_and_name_their_unknowns() {
+    use handeye_solver::SetUp;
+    let base = r#"
+name = "eih-exact"
+setup = "eye-in-hand"
+trials = 2
+[protocol]
+seed_rotation_deg = 8.0
+[analytic]
+pixel_sigma_px = 1e-12
+"#;
+    let parse = |extra: &str| Scenario::parse(&format!("{base}{extra}"), &path("eih.toml"));
+    let scenario = parse("[thresholds.ml-refine]\nflange_cam_rot_deg = { max = 1e-7 }\n").unwrap();
+    let result = Experiment::new(scenario, None, None).unwrap().run(&|| {});
+    assert_eq!(result.setup, SetUp::EyeInHand);
+    assert_eq!(result.summaries.len(), handeye_solver::Method::ALL.len());
+    for s in &result.summaries {
+        assert_eq!(s.solved, 2, "{}: {:?}", s.method, s.first_failure);
+        let max = |m: Metric| s.metric(m).unwrap().max;
+        let literal = s.method == "xie-peng";
+        assert_eq!(
+            s.rank_deficient_trials,
+            if literal { 2 } else { 0 },
+            "{}",
+            s.method
+        );
+        let rotations = [Metric::BaseCamRot, Metric::FlangeTargetRot].map(|m| max(m).to_radians());
+        let lengths = [
+            Metric::BaseCamTrans,
+            Metric::FlangeTargetTrans,
+            Metric::CalibrationPositioning,
+            Metric::CalibrationPositioningVaried,
+        ]
+        .map(|m| max(m) * 1e-3);
+        assert!(
+            rotations.iter().all(|e| *e < 1e-9),
+            "{}: {rotations:?}",
+            s.method
+        );
+        if !literal {
+            assert!(
+                lengths.iter().all(|e| *e < 1e-9),
+                "{}: {lengths:?}",
+                s.method
+            );
+        }
+    }
+    assert_eq!(result.thresholds[0].metric, "flange_cam_rot_deg");
+    assert!(result.passed());
+    let bound = result.cramer_rao.expect("the spread set has a bound");
+    assert!(bound.base_cam_rot_deg > 0.0 && bound.base_cam_rot_deg < 1e-9);
+
+    // Keys of the other set-up, eye-to-hand metric names, and what eye-in-hand does not model.
+    for (extra, key, needle) in [
+        (
+            "[rig]\nposition_mm = [1400.0, 0.0, 700.0]\n",
+            "rig.position_mm",
+            "belongs to the other set-up",
+        ),
+        (
+            "[board]\nmount_mm = [0.0, 0.0, 60.0]\n",
+            "board.mount_mm",
+            "eye-in-hand",
+        ),
+        (
+            "[thresholds.tsai-lenz]\nbase_cam_rot_deg = { median = 0.1 }\n",
+            "thresholds.tsai-lenz.base_cam_rot_deg",
+            "flange_cam_rot_deg",
+        ),
+        ("[workcell]\n", "workcell", "not modelled eye-in-hand yet"),
+        (
+            "[rig]\nplacement_sigma_mm = 1.0\n",
+            "rig.placement_sigma_mm",
+            "eye-in-hand",
+        ),
+    ] {
+        let e = parse(extra).unwrap_err();
+        assert_eq!(e.key, key, "{e}");
+        assert!(e.message.contains(needle), "{e}");
+        assert!(e.line > 0, "{e}");
+    }
+    let e = Scenario::parse(
+        "name = \"x\"\n[board]\nposition_mm = [500.0, 0.0, 0.0]\n",
+        &path("eth.toml"),
+    )
+    .unwrap_err();
+    assert!(
+        e.key == "board.position_mm" && e.message.contains("eye-to-hand"),
+        "{e}"
+    );
+    let e =
+        Scenario::parse("name = \"x\"\nsetup = \"eye-on-hand\"\n", &path("x.toml")).unwrap_err();
+    assert!(e.message.contains("eye-to-hand or eye-in-hand"), "{e}");
+}
+
 fn main() -> std::process::ExitCode {
     let args = libtest_mimic::Arguments::from_args();
     let mut ci: Vec<PathBuf> = std::fs::read_dir(path("ci"))
@@ -947,7 +1056,11 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 16] = [
+    let checks: [(&str, fn()); 17] = [
+        (
+            "eye_in_hand_runs_recover_the_truth_and_name_their_unknowns",
+            eye_in_hand_runs_recover_the_truth_and_name_their_unknowns,
+        ),
         ("custom_arms_from_dh_tables", custom_arms_from_dh_tables),
         (
             "observers_agree_with_distortion_and_rectification_error",

@@ -2,7 +2,8 @@
 
 use crate::{assert_exit, handeye, repo};
 
-/// Every built-in method with its station set, and a scenario's external method as external.
+/// Every built-in method with its set-ups (both) and station set, and a scenario's external
+/// method as external (eye-to-hand only, until protocol 1 carries the set-up).
 #[test]
 fn methods_lists_the_registry_of_a_run() {
     let r = handeye(&["methods"]);
@@ -17,7 +18,7 @@ fn methods_lists_the_registry_of_a_run() {
     assert_eq!(rows.len(), 13, "{stdout}");
     for row in &rows {
         assert_eq!(row[1], "built-in", "{row:?}");
-        assert_eq!(row[2], "eye-to-hand", "{row:?}");
+        assert_eq!(row[2], "eye-to-hand,eye-in-hand", "{row:?}");
         let seed = row[0].starts_with("xie-peng");
         assert_eq!(row[3], if seed { "seed" } else { "spread" }, "{row:?}");
     }
@@ -32,7 +33,9 @@ fn methods_lists_the_registry_of_a_run() {
         .find(|l| l.starts_with("minimal "))
         .unwrap_or_else(|| panic!("{stdout}"));
     assert!(
-        minimal.contains("external") && minimal.contains("minimal.py"),
+        minimal.contains("external")
+            && minimal.contains("minimal.py")
+            && !minimal.contains("eye-in-hand"),
         "{minimal}"
     );
 }

@@ -48,19 +48,65 @@ fn json_outputs_match_their_schemas() {
     let run = schema("run-summary.v1.schema.json");
     assert_matches(&run, &summary, "run summary.json");
     assert_eq!(summary["schema_version"], 1);
-    let names: Vec<&str> = summary["methods"][0]["metrics"]
-        .as_object()
-        .unwrap()
-        .keys()
-        .map(String::as_str)
-        .collect();
-    let expected = handeye_scenarios::metric::Metric::ALL.map(|m| m.name());
+    let metric_names = |summary: &Value| -> Vec<String> {
+        summary["methods"][0]["metrics"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .cloned()
+            .collect()
+    };
+    let names = metric_names(&summary);
+    use handeye_solver::SetUp;
+    let expected = handeye_scenarios::metric::Metric::ALL.map(|m| m.name(SetUp::EyeToHand));
     assert_eq!(names, expected);
+    assert!(
+        summary.get("setup").is_none(),
+        "eye-to-hand files stay as they were"
+    );
     assert!(!summary["thresholds"].as_array().unwrap().is_empty());
     assert!(!summary["table1"].as_array().unwrap().is_empty());
     let mut extra = summary.clone();
     extra["trial_results"] = serde_json::json!([]);
     assert!(!run.is_valid(&extra), "a key the schema does not know");
+    // An eye-in-hand run: the set-up said, its metrics and bound named for its unknowns, in
+    // summary.json and trials.csv alike; the eye-to-hand names there are refused.
+    let eye_in_hand = repo("scenarios/ci/eye-in-hand.toml");
+    ok(handeye(&[
+        "run",
+        eye_in_hand.to_str().unwrap(),
+        "--trials",
+        "2",
+        "--out",
+        &d("run"),
+    ]));
+    let summary = read(dir.join("run/ci-eye-in-hand/summary.json"));
+    assert_matches(&run, &summary, "eye-in-hand run summary.json");
+    assert_eq!(summary["setup"], "eye-in-hand");
+    let names = metric_names(&summary);
+    let expected = handeye_scenarios::metric::Metric::ALL.map(|m| m.name(SetUp::EyeInHand));
+    assert_eq!(names, expected);
+    assert!(names[..2] == ["flange_cam_rot_deg", "flange_cam_trans_mm"]);
+    assert!(
+        summary["cramer_rao"]["base_target_trans_mm"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    let csv = std::fs::read_to_string(dir.join("run/ci-eye-in-hand/trials.csv")).unwrap();
+    assert!(csv.starts_with(&format!(
+        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},",
+        expected.join(",")
+    )));
+    let mut misnamed = summary.clone();
+    misnamed["cramer_rao"] = serde_json::json!({
+        "base_cam_rot_deg": 0.1, "base_cam_trans_mm": 0.1,
+        "flange_target_rot_deg": 0.1, "flange_target_trans_mm": 0.1
+    });
+    assert!(
+        !run.is_valid(&misnamed),
+        "an eye-in-hand bound in eye-to-hand names"
+    );
     // A run with `-robust` methods: their station rejection's counts.
     let robust = repo("scenarios/ci/outliers-robust.toml");
     ok(handeye(&[

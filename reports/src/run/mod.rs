@@ -12,6 +12,7 @@ use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::{
     GroupStats, MethodSummary, PositioningTable, RunResult, TrialResult,
 };
+use handeye_solver::SetUp;
 
 /// The version of `summary.json`'s layout (`docs/schemas/run-summary.v1.schema.json`).
 pub const RUN_SUMMARY_SCHEMA_VERSION: u32 = 1;
@@ -27,7 +28,12 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
         .map(|s| {
             let metrics: Map<String, Value> = Metric::ALL
                 .into_iter()
-                .map(|m| Ok((m.name().to_string(), serde_json::to_value(s.metric(m))?)))
+                .map(|m| {
+                    Ok((
+                        m.name(result.setup).to_string(),
+                        serde_json::to_value(s.metric(m))?,
+                    ))
+                })
                 .collect::<Result<_, serde_json::Error>>()?;
             Ok(json!({
                 "method": s.method,
@@ -50,7 +56,20 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
         })
         .collect::<Result<_, serde_json::Error>>()?;
     let (seed_stations, spread_stations) = result.stations;
-    let summary = json!({
+    // The bound's figures are named for the set-up's unknowns, as the metrics are.
+    let named =
+        |sigma: &Option<handeye_solver::SolutionSigma>| -> Result<Value, serde_json::Error> {
+            Ok(match serde_json::to_value(sigma)? {
+                Value::Object(fields) => Value::Object(
+                    fields
+                        .into_iter()
+                        .map(|(k, v)| (result.setup.error_name(&k), v))
+                        .collect(),
+                ),
+                other => other,
+            })
+        };
+    let mut summary = json!({
         "schema_version": RUN_SUMMARY_SCHEMA_VERSION,
         "name": result.name,
         "description": result.description,
@@ -62,21 +81,25 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
         "stations": {"seed": seed_stations, "spread": spread_stations},
         "collision_redraws": result.collision_redraws,
         "flange_error_mm": result.flange_error_mm,
-        "cramer_rao": result.cramer_rao,
-        "cramer_rao_median": result.cramer_rao_median,
+        "cramer_rao": named(&result.cramer_rao)?,
+        "cramer_rao_median": named(&result.cramer_rao_median)?,
         "passed": result.passed(),
         "methods": methods,
         "thresholds": result.thresholds,
         "table1": result.table1,
     });
+    // Eye-to-hand files stay as they were; eye-in-hand ones say so.
+    if result.setup != SetUp::EyeToHand {
+        summary["setup"] = json!(result.setup.name());
+    }
     serde_json::to_string_pretty(&summary)
 }
 
-/// The header line of `trials.csv`.
-pub fn trials_csv_header() -> String {
+/// The header line of `trials.csv` of a run in `setup`.
+pub fn trials_csv_header(setup: SetUp) -> String {
     format!(
         "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why,planted_stations,rejected_stations,rotation_axis_spread_deg,translation_condition,warning\n",
-        Metric::ALL.map(Metric::name).join(",")
+        Metric::ALL.map(|m| m.name(setup)).join(",")
     )
 }
 
@@ -230,6 +253,13 @@ pub fn markdown(result: &RunResult) -> String {
                 " (observed minus true image positions: {m:.4} px RMS per coordinate)"
             ))
     );
+    if result.setup == SetUp::EyeInHand {
+        let _ = writeln!(
+            out,
+            "Eye-in-hand: the rig on the flange (`T_ee_cam`), the board in the cell \
+             (`T_base_target`).\n"
+        );
+    }
     if let Some(e) = result.flange_error_mm.filter(|e| *e > 0.0) {
         let _ = writeln!(
             out,
@@ -246,7 +276,7 @@ pub fn markdown(result: &RunResult) -> String {
     let _ = writeln!(
         out,
         "| method | solved | {} |",
-        Metric::ALL.map(Metric::heading).join(" | ")
+        Metric::ALL.map(|m| m.heading(result.setup)).join(" | ")
     );
     let _ = writeln!(out, "|---|---:|{}", "---:|".repeat(Metric::ALL.len()));
     for s in &result.summaries {
@@ -298,11 +328,20 @@ pub fn markdown(result: &RunResult) -> String {
         let _ = writeln!(out);
     }
     if !result.table1.is_empty() {
+        let against = match result.setup {
+            SetUp::EyeToHand => {
+                "measured by the rig and mapped into the base by the calibration, against where \
+                 the robot reports it"
+            }
+            SetUp::EyeInHand => {
+                "measured by the hand rig and mapped into the base by the robot's reported pose \
+                 and the calibration, against the board's true point"
+            }
+        };
         let _ = writeln!(
             out,
             "## Positioning test, Table 1 layout (trial 0)\n\nEq. (12): each test point \
-             measured by the rig and mapped into the base by the calibration, against where the \
-             robot reports it; one group per test station.\n"
+             {against}; one group per test station.\n"
         );
         for t in &result.table1 {
             table1(&mut out, t);

@@ -22,7 +22,11 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
             .iter()
             .zip([Metric::BaseCamRot, Metric::BaseCamTrans])
         {
-            let title = format!("{} ({})", metric.label(), metric.unit().symbol());
+            let title = format!(
+                "{} ({})",
+                metric.label(result.setup),
+                metric.unit().symbol()
+            );
             let bound = [
                 result.cramer_rao_median.as_ref(),
                 result.cramer_rao.as_ref(),

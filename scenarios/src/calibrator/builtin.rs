@@ -1,14 +1,19 @@
 //! The solver's methods behind [`Calibrator`], as a run calls them.
 
+use handeye_solver::eye_in_hand::calibrate_eye_in_hand;
 use handeye_solver::{CalibrationData, Method, SeedProtocol, SolveOptions, calibrate};
 
-use super::{Answer, Calibrator, MethodError, StationSet};
+use super::{Answer, Calibrator, MethodError, SetUp, StationSet};
 
-/// A method built into handeye, with the run's pixel noise for the methods that weigh it.
+/// A method built into handeye, in the run's set-up, with the run's pixel noise for the methods
+/// that weigh it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BuiltIn {
     /// The method.
     pub method: Method,
+    /// The set-up it calibrates: eye-in-hand data is solved by
+    /// `handeye_solver::eye_in_hand::calibrate_eye_in_hand`, its answer in the eye-to-hand form.
+    pub setup: SetUp,
     /// The scenario's pixel sigma, pixels: what `ml-refine` weighs the robot's pose noise
     /// against where the stations carry pose covariances.
     pub pixel_sigma_px: f64,
@@ -22,6 +27,10 @@ impl Calibrator for BuiltIn {
         } else {
             StationSet::Spread
         }
+    }
+
+    fn setups(&self) -> &'static [SetUp] {
+        &SetUp::ALL
     }
 
     fn description(&self) -> String {
@@ -43,10 +52,19 @@ impl Calibrator for BuiltIn {
         if data.stations.iter().any(|s| s.pose_covariance.is_some()) {
             options.refine.pixel_sigma_px = Some(self.pixel_sigma_px);
         }
-        let solution = calibrate(self.method, data, &options)?;
+        let (transforms, diagnostics) = match self.setup {
+            SetUp::EyeToHand => {
+                let solution = calibrate(self.method, data, &options)?;
+                (solution.transforms, solution.diagnostics)
+            }
+            SetUp::EyeInHand => {
+                let solution = calibrate_eye_in_hand(self.method, data, &options)?;
+                (solution.transforms.eye_to_hand_form(), solution.diagnostics)
+            }
+        };
         Ok(Answer {
-            transforms: solution.transforms,
-            rank_deficient: solution.diagnostics.rank_deficient(),
+            transforms,
+            rank_deficient: diagnostics.rank_deficient(),
         })
     }
 }

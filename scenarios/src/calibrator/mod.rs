@@ -11,6 +11,8 @@ mod registry;
 pub use builtin::BuiltIn;
 pub use registry::{Entry, Registry};
 
+pub use handeye_solver::SetUp;
+
 use handeye_solver::{CalibrationData, HandEyeError, HandEyeTransforms, SeedProtocol};
 use serde::{Deserialize, Serialize};
 
@@ -31,23 +33,6 @@ impl StationSet {
         match self {
             StationSet::Spread => "spread",
             StationSet::Seed => "seed",
-        }
-    }
-}
-
-/// The set-up a method calibrates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SetUp {
-    /// A stationary camera beside the robot, the board on the flange (`base_from_cam`,
-    /// `flange_from_target`).
-    EyeToHand,
-}
-
-impl SetUp {
-    /// The name used in files and listings.
-    pub fn name(self) -> &'static str {
-        match self {
-            SetUp::EyeToHand => "eye-to-hand",
         }
     }
 }
@@ -77,7 +62,9 @@ impl MethodKind {
 /// A method's answer for one trial.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Answer {
-    /// The two unknowns.
+    /// The two unknowns, in the set-up's eye-to-hand form (eye-in-hand: `base_from_cam` holds
+    /// `flange_from_cam`, `flange_from_target` holds `base_from_target`; see
+    /// `handeye_solver::eye_in_hand::EyeInHandTransforms::eye_to_hand_form`).
     pub transforms: HandEyeTransforms,
     /// Whether the method's equations were rank deficient (the literal `xie-peng`'s eq. 11).
     pub rank_deficient: bool,

@@ -2,6 +2,11 @@
 //! streams for station poses, joint error and image noise), every method on its fair protocol,
 //! the metrics, their summaries and the thresholds.
 //!
+//! Both set-ups run through one path: the unknowns are kept in the eye-to-hand form
+//! (eye-in-hand: `flange_from_cam` where eye-to-hand has `base_from_cam`, `base_from_target`
+//! where it has `flange_from_target`), [`camera_and_board`] places the camera and the board at
+//! each station, and the built-in methods solve eye-in-hand data in its own form.
+//!
 //! Fair comparison: `xie-peng` and `xie-peng-ls` get the seed protocol (home, pure translations,
 //! rotations about the flange origin); the AX=XB / AX=YB methods and `ml-refine` get well-spread
 //! stations, as many as the seed protocol has unless the file says otherwise.
@@ -27,9 +32,7 @@ mod trial;
 pub use results::*;
 pub use summary::{MethodSample, SAMPLE_TRIALS, TRIAL_CHUNK};
 
-use stages::{Evaluation, SetUp, TrialPlan};
-
-use std::cell::Cell;
+use stages::{Cell, Evaluation, TrialPlan};
 
 use handeye_sim::arm::protocol::StationCheck;
 use handeye_sim::arm::{Arm, Joints};
@@ -39,7 +42,7 @@ use handeye_sim::render::arm_links;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::rig::TrueRig;
-use handeye_solver::{HandEyeTransforms, Pose, StereoRig};
+use handeye_solver::{HandEyeTransforms, Pose, SetUp, StereoRig};
 
 use crate::calibrator::Registry;
 use crate::scenario::Scenario;
@@ -59,7 +62,7 @@ pub struct Experiment {
     /// Trials to run (the file's, or an override).
     trials: usize,
     /// What stands in the cell.
-    setup: SetUp,
+    setup: Cell,
     /// What each trial draws and how it observes.
     plan: TrialPlan,
     /// How the methods are scored.
@@ -69,6 +72,31 @@ pub struct Experiment {
     registry: Registry,
 }
 
+/// Where the camera and the board are, `(cam_from_base, cam_from_target)`, with the flange at
+/// `base_from_flange` in `setup`, `truth` in its eye-to-hand form: eye-to-hand the camera stands
+/// at `base_from_cam` and the board rides the flange; eye-in-hand the camera rides the flange at
+/// `flange_from_cam` (the form's `base_from_cam`) and the board stands at `base_from_target`
+/// (the form's `flange_from_target`).
+fn camera_and_board(
+    setup: SetUp,
+    truth: &HandEyeTransforms,
+    base_from_flange: &Pose,
+) -> (Pose, Pose) {
+    match setup {
+        SetUp::EyeToHand => {
+            let cam_from_base = truth.base_from_cam.inverse();
+            (
+                cam_from_base,
+                cam_from_base * base_from_flange * truth.flange_from_target,
+            )
+        }
+        SetUp::EyeInHand => {
+            let cam_from_base = (base_from_flange * truth.base_from_cam).inverse();
+            (cam_from_base, cam_from_base * truth.flange_from_target)
+        }
+    }
+}
+
 /// Accepts a station only if nothing of the arm or board touches the workcell (where there is
 /// one) and the board shows at least `min_points` points to both cameras; counts the stations
 /// it turned down for collisions.
@@ -76,16 +104,18 @@ struct BoardInView<'a> {
     /// The told rig (the stations are planned with what is known).
     rig: TrueRig,
     board: &'a DotBoard,
-    cam_from_base: Pose,
-    flange_from_target: Pose,
+    setup: SetUp,
+    /// The unknowns in the eye-to-hand form.
+    truth: HandEyeTransforms,
     min_points: usize,
     workcell: Option<&'a Workcell>,
-    collisions: Cell<usize>,
+    collisions: std::cell::Cell<usize>,
 }
 
 impl<'a> BoardInView<'a> {
     /// The check of a set-up: no collision, at least half the board's points (and 12) in view.
     fn new(
+        setup: SetUp,
         rig: &'a StereoRig,
         board: &'a DotBoard,
         truth: &HandEyeTransforms,
@@ -94,11 +124,11 @@ impl<'a> BoardInView<'a> {
         Self {
             rig: TrueRig::exact(*rig),
             board,
-            cam_from_base: truth.base_from_cam.inverse(),
-            flange_from_target: truth.flange_from_target,
+            setup,
+            truth: *truth,
             min_points: (board.grid.cols * board.grid.rows / 2).max(12),
             workcell,
-            collisions: Cell::new(0),
+            collisions: std::cell::Cell::new(0),
         }
     }
 }
@@ -109,13 +139,14 @@ impl StationCheck for BoardInView<'_> {
             self.collisions.set(self.collisions.get() + 1);
             return Err(collision.to_string());
         }
-        let cam_from_target = self.cam_from_base * arm.forward(q) * self.flange_from_target;
+        let (cam_from_base, cam_from_target) =
+            camera_and_board(self.setup, &self.truth, &arm.forward(q));
         let links = arm_links(arm, q, LINK_HALF_WIDTH_M);
         let seen = board_truth(
             &self.rig,
             self.board,
             &cam_from_target,
-            &self.cam_from_base,
+            &cam_from_base,
             &links,
         )
         .iter()

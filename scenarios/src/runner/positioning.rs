@@ -1,18 +1,21 @@
 //! The seed's positioning test (eq. 12) and its Table 1 layout.
 
-use handeye_solver::{Board, HandEyeTransforms, StereoRig};
+use handeye_solver::{Board, HandEyeTransforms, SetUp, StereoRig};
 
 use super::observed::Observed;
 use super::*;
 
-/// The seed's positioning test (eq. 12) at each observed test station: the camera's point
-/// mapped into the base by the estimate (`A = T_base_cam p`), against where the robot says the
-/// point is (`B = T_base_ee T_ee_target b`); distances in millimetres. `exact` uses the noise-free
+/// The seed's positioning test (eq. 12) at each observed test station, distances in
+/// millimetres. Eye-to-hand: the camera's point mapped into the base by the estimate (`A =
+/// T_base_cam p`), against where the robot says the point is (`B = T_base_ee T_ee_target b`).
+/// Eye-in-hand: the hand camera's point mapped into the base by the robot's pose and the
+/// estimate (`A = T_base_ee T_ee_cam p`), against the board's true point (`B = T_base_target
+/// b`). `estimate` and `truth` are in the eye-to-hand form; `exact` uses the noise-free
 /// observation and the true flange pose (the calibration's own error only).
 pub(super) fn positioning(
-    rig: &StereoRig,
-    board: &Board,
+    (setup, rig, board): (SetUp, &StereoRig, &Board),
     estimate: &HandEyeTransforms,
+    truth: &HandEyeTransforms,
     stations: &[Observed],
     exact: bool,
 ) -> Vec<Vec<f64>> {
@@ -32,8 +35,16 @@ pub(super) fn positioning(
                     .iter()
                     .filter_map(|p| {
                         let in_cam = rig.triangulate(&p.pixel).ok()?;
-                        let a = estimate.base_from_cam * in_cam;
-                        let b = flange * estimate.flange_from_target * board.points[p.id];
+                        let (a, b) = match setup {
+                            SetUp::EyeToHand => (
+                                estimate.base_from_cam * in_cam,
+                                flange * estimate.flange_from_target * board.points[p.id],
+                            ),
+                            SetUp::EyeInHand => (
+                                flange * estimate.base_from_cam * in_cam,
+                                truth.flange_from_target * board.points[p.id],
+                            ),
+                        };
                         Some((a - b).norm() * 1e3)
                     })
                     .collect(),

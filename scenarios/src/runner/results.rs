@@ -1,6 +1,6 @@
 //! The results of a run: per trial and method, per method over trials, thresholds, Table 1.
 
-use handeye_solver::{Mat12, SolutionSigma};
+use handeye_solver::{Mat12, SetUp, SolutionSigma};
 use serde::Serialize;
 
 use crate::metric::{Metric, PerMetric};
@@ -248,6 +248,9 @@ pub struct RunResult {
     pub description: String,
     /// Observer used.
     pub observer: Observer,
+    /// Where the camera is: the metrics and the bound are named for this set-up's unknowns
+    /// ([`crate::metric::Metric::name`]).
+    pub setup: SetUp,
     /// Master seed.
     pub seed: u64,
     /// Trials run.

@@ -42,7 +42,7 @@ impl Experiment {
             )])?,
             None => scenario,
         };
-        let setup = SetUp::new(&scenario)?;
+        let setup = Cell::new(&scenario)?;
         let plan = TrialPlan::new(
             &scenario,
             &setup,
@@ -88,6 +88,24 @@ impl Experiment {
         name: &str,
         method: Arc<dyn Calibrator>,
     ) -> Result<(), ScenarioError> {
+        let setup = self.scenario.file.setup;
+        if !method.setups().contains(&setup) {
+            return Err(ScenarioError {
+                file: "Experiment::add_method".into(),
+                line: 0,
+                column: 0,
+                key: name.into(),
+                message: format!(
+                    "the method does not calibrate {setup} (its `Calibrator::setups` are {})",
+                    method
+                        .setups()
+                        .iter()
+                        .map(|s| s.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            });
+        }
         let valid = crate::scenario::is_method_name(name);
         let taken = self
             .scenario
@@ -192,7 +210,9 @@ impl Experiment {
             .get(index.expect("every MethodId names a registered method"))
     }
 
-    /// The true `base_from_cam` and `flange_from_target` of the set-up.
+    /// The true unknowns of the set-up in its eye-to-hand form: `base_from_cam` and
+    /// `flange_from_target`, or eye-in-hand `flange_from_cam` and `base_from_target`
+    /// ([`handeye_solver::eye_in_hand::EyeInHandTransforms::from_eye_to_hand_form`]).
     pub fn truth(&self) -> &HandEyeTransforms {
         &self.setup.truth
     }
@@ -256,9 +276,20 @@ impl Experiment {
             .nth(index)
             .ok_or(StationError::NoSuchStation { index, count })?;
         let base_from_flange = self.setup.arm.forward(&q);
-        let cam_from_base = self.setup.truth.base_from_cam.inverse();
-        let cam_from_target =
-            cam_from_base * base_from_flange * self.setup.truth.flange_from_target;
+        let (cam_from_base, cam_from_target) =
+            camera_and_board(self.setup.setup, &self.setup.truth, &base_from_flange);
+        // Eye-in-hand the camera's pose in the base and the board's relative to the flange are
+        // this station's.
+        let (base_from_cam, flange_from_target) = match self.setup.setup {
+            handeye_solver::SetUp::EyeToHand => (
+                self.setup.truth.base_from_cam,
+                self.setup.truth.flange_from_target,
+            ),
+            handeye_solver::SetUp::EyeInHand => (
+                cam_from_base.inverse(),
+                base_from_flange.inverse() * self.setup.truth.flange_from_target,
+            ),
+        };
         let links = arm_links(&self.setup.arm, &q, LINK_HALF_WIDTH_M);
         let renderers = RendererPool::new();
         let view = View {
@@ -280,9 +311,9 @@ impl Experiment {
                 rig: self.setup.rig,
                 joints_rad: std::array::from_fn(|i| q[i]),
                 schema_version: TRUTH_SCHEMA_VERSION,
-                base_from_cam: pose_rows(&self.setup.truth.base_from_cam),
+                base_from_cam: pose_rows(&base_from_cam),
                 base_from_flange: pose_rows(&base_from_flange),
-                flange_from_target: pose_rows(&self.setup.truth.flange_from_target),
+                flange_from_target: pose_rows(&flange_from_target),
                 cam_from_target: pose_rows(&cam_from_target),
                 points: board_truth(
                     &self.setup.true_rig,
@@ -324,6 +355,7 @@ fn registry(scenario: &Scenario, pixel_sigma_px: f64) -> Registry {
     for method in Method::ALL {
         let built_in = BuiltIn {
             method,
+            setup: scenario.file.setup,
             pixel_sigma_px,
         };
         registry.register(method.name(), MethodKind::BuiltIn, Arc::new(built_in));

@@ -1,4 +1,4 @@
-//! An experiment's stages, each built from the scenario and owning its data: the [`SetUp`]
+//! An experiment's stages, each built from the scenario and owning its data: the [`Cell`]
 //! (what stands in the cell), the [`TrialPlan`] (what each trial draws and how it observes) and
 //! the [`Evaluation`] (how the methods are scored). Each constructor checks what its stage needs
 //! and names the key that makes it impossible.
@@ -13,7 +13,8 @@ use handeye_sim::physics::settling::{Dynamics, settle};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::rig::TrueRig;
 use handeye_solver::detect::DotGrid;
-use handeye_solver::{HandEyeTransforms, Pose, RobustOptions, StereoRig};
+use handeye_solver::eye_in_hand::EyeInHandTransforms;
+use handeye_solver::{HandEyeTransforms, Pose, RobustOptions, SetUp, StereoRig};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
 use crate::observer;
@@ -29,7 +30,9 @@ use super::streams::{Stream, stream};
 
 /// What stands in the cell, fixed before the trials: the arm, the rig (as told and as built),
 /// the board, the true transforms, the home station, the obstacles and the arm's dynamics.
-pub(super) struct SetUp {
+pub(super) struct Cell {
+    /// Where the camera is: beside the robot or on its flange.
+    pub setup: SetUp,
     /// The nominal arm (what the controller models).
     pub arm: Arm,
     /// The rig the methods are told (`[rig]`).
@@ -39,7 +42,9 @@ pub(super) struct SetUp {
     pub true_rig: TrueRig,
     /// The rendered board.
     pub board: DotBoard,
-    /// The true `base_from_cam` and `flange_from_target`.
+    /// The true unknowns in the eye-to-hand form: eye-to-hand `base_from_cam` and
+    /// `flange_from_target`, eye-in-hand `flange_from_cam` (in `base_from_cam`) and
+    /// `base_from_target` (in `flange_from_target`).
     pub truth: HandEyeTransforms,
     /// The home station's joints.
     pub home: Joints,
@@ -47,6 +52,9 @@ pub(super) struct SetUp {
     pub workcell: Option<Workcell>,
     /// The arm's dynamics (`None`: kinematic).
     pub dynamics: Option<Dynamics>,
+    /// The point the spread and test stations turn about, in the flange frame, metres: the
+    /// flange origin eye-to-hand, the board's centre at home eye-in-hand (the camera orbits it).
+    pub pivot_in_flange_m: Vector3<f64>,
 }
 
 /// The obstacles of `[workcell]`: the table, the camera and its stand, the boxes; the board
@@ -81,7 +89,7 @@ pub(super) fn workcell_of(
 /// The key a home-station problem is placed at.
 const HOME_KEY: [&str; 2] = ["protocol", "home_in_camera_mm"];
 
-impl SetUp {
+impl Cell {
     /// The cell of `scenario`: fails where the arm cannot reach home, home collides, the board
     /// is not in view at home, or the arm cannot settle there.
     pub fn new(scenario: &Scenario) -> Result<Self, ScenarioError> {
@@ -95,12 +103,13 @@ impl SetUp {
         let true_rig = RigErrorModel::of(&f.rig_error)
             .fixed_rig(&rig)
             .map_err(|e| scenario.error_at(&["rig_error"], e.to_string()))?;
-        let position = Vector3::from(g.position_mm) * 1e-3;
-        let view = Vector3::from(g.looks_at_mm) * 1e-3 - position;
-        let base_from_cam = Pose::from_parts(
-            Translation3::from(position),
-            UnitQuaternion::face_towards(&view, &-Vector3::z()),
-        );
+        let pose = |mm: [f64; 3], rpy_deg: [f64; 3]| {
+            let [roll, pitch, yaw] = rpy_deg.map(f64::to_radians);
+            Pose::from_parts(
+                Translation3::from(Vector3::from(mm) * 1e-3),
+                UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+            )
+        };
         let b = &f.board;
         let grid = DotGrid {
             cols: b.cols,
@@ -114,21 +123,50 @@ impl SetUp {
             margin_m: grid.pitch_m,
             ..DotBoard::reference()
         };
-        let [roll, pitch, yaw] = b.mount_rpy_deg.map(f64::to_radians);
-        let flange_from_target = Pose::from_parts(
-            Translation3::from(Vector3::from(b.mount_mm) * 1e-3),
-            UnitQuaternion::from_euler_angles(roll, pitch, yaw),
-        );
-        let truth = HandEyeTransforms {
-            base_from_cam,
-            flange_from_target,
-        };
         // Board facing the rig with the reference set-up's slight tilt.
         let cam_from_target_home = Pose::from_parts(
             Translation3::from(Vector3::from(f.protocol.home_in_camera_mm) * 1e-3),
             UnitQuaternion::from_euler_angles(std::f64::consts::PI + 0.05, 0.08, 0.02),
         );
-        let home_pose = base_from_cam * cam_from_target_home * flange_from_target.inverse();
+        let (truth, home_pose, rig_at, pivot_in_flange_m) = match f.setup {
+            SetUp::EyeToHand => {
+                let (position_mm, looks_at_mm) = (g.position_mm(), g.looks_at_mm());
+                let position = Vector3::from(position_mm) * 1e-3;
+                let view = Vector3::from(looks_at_mm) * 1e-3 - position;
+                let base_from_cam = Pose::from_parts(
+                    Translation3::from(position),
+                    UnitQuaternion::face_towards(&view, &-Vector3::z()),
+                );
+                let flange_from_target = pose(b.mount_mm(), b.mount_rpy_deg());
+                let home = base_from_cam * cam_from_target_home * flange_from_target.inverse();
+                let truth = HandEyeTransforms {
+                    base_from_cam,
+                    flange_from_target,
+                };
+                let rig_at = format!(
+                    "from the rig at rig.position_mm = {position_mm:?} looking at \
+                     rig.looks_at_mm = {looks_at_mm:?}"
+                );
+                (truth, home, rig_at, Vector3::zeros())
+            }
+            SetUp::EyeInHand => {
+                let truth = EyeInHandTransforms {
+                    flange_from_cam: pose(g.mount_mm(), g.mount_rpy_deg()),
+                    base_from_target: pose(b.position_mm(), b.rpy_deg()),
+                };
+                let home = truth.base_from_target
+                    * cam_from_target_home.inverse()
+                    * truth.flange_from_cam.inverse();
+                let rig_at = format!(
+                    "from the rig on the flange at rig.mount_mm = {:?}, the board at \
+                     board.position_mm = {:?}",
+                    g.mount_mm(),
+                    b.position_mm()
+                );
+                let pivot = truth.flange_from_cam * cam_from_target_home.translation.vector;
+                (truth.eye_to_hand_form(), home, rig_at, pivot)
+            }
+        };
         let home = arm
             .inverse(
                 &home_pose,
@@ -140,9 +178,8 @@ impl SetUp {
                     &HOME_KEY,
                     format!(
                         "the {} cannot reach the home pose: {e} (the home pose is this offset \
-                         from the rig at rig.position_mm = {:?} looking at rig.looks_at_mm = \
-                         {:?}, millimetres in the base frame)",
-                        arm.name, g.position_mm, g.looks_at_mm
+                         {rig_at}, millimetres in the base frame)",
+                        arm.name
                     ),
                 )
             })?;
@@ -157,6 +194,8 @@ impl SetUp {
             ));
         }
         let setup = Self {
+            setup: f.setup,
+            pivot_in_flange_m,
             dynamics: f
                 .robot
                 .dynamics
@@ -195,7 +234,7 @@ impl SetUp {
         truth: &HandEyeTransforms,
         workcell: Option<&'a Workcell>,
     ) -> BoardInView<'a> {
-        BoardInView::new(&self.rig, &self.board, truth, workcell)
+        BoardInView::new(self.setup, &self.rig, &self.board, truth, workcell)
     }
 }
 
@@ -234,7 +273,7 @@ impl TrialPlan {
     /// protocol or trial 0's spread stations cannot be placed.
     pub fn new(
         scenario: &Scenario,
-        setup: &SetUp,
+        setup: &Cell,
         observer: Observer,
     ) -> Result<Self, ScenarioError> {
         let f = &scenario.file;
@@ -263,6 +302,7 @@ impl TrialPlan {
             max_angle_rad: p.spread_max_angle_deg.to_radians(),
             max_shift_m: p.spread_shift_mm * 1e-3,
             axis_cone_rad: p.spread_axis_cone_deg.to_radians(),
+            pivot_in_flange_m: setup.pivot_in_flange_m,
             ..SpreadOptions::default()
         };
         // A dry run of trial 0's spread stations: an impossible spread fails here, not in

@@ -32,13 +32,13 @@ impl Experiment {
             let Some(summary) = summaries.iter().find(|s| &s.method == name) else {
                 continue;
             };
-            for (metric, limit) in limits.checked().into_iter().flatten() {
+            for (metric, limit) in limits.checked(f.setup).into_iter().flatten() {
                 let found = summary.metric(metric);
                 for (statistic, bound) in limit {
                     let value = found.map(|s| statistic.of(s));
                     thresholds.push(ThresholdCheck {
                         method: name.clone(),
-                        metric: metric.name().into(),
+                        metric: metric.name(f.setup).into(),
                         statistic: statistic.name().into(),
                         limit: bound,
                         value,
@@ -67,6 +67,7 @@ impl Experiment {
             name: f.name.clone(),
             description: f.description.clone(),
             observer: self.plan.observer,
+            setup: f.setup,
             seed: f.seed,
             trials: self.trials,
             pixel_sigma_px: self.plan.pixel_sigma_px,

@@ -1,6 +1,7 @@
 //! One seeded trial (stations drawn and observed, every method on its fair protocol, every
 //! metric) and the run over all trials, streamed in trial order.
 
+use std::borrow::Cow;
 use std::time::Instant;
 
 use handeye_sim::arm::protocol::{self, Stations};
@@ -9,9 +10,12 @@ use handeye_sim::noise::robot::{JointErrorModel, RobotStation};
 use handeye_sim::physics::settling::settle_station;
 use handeye_sim::render::{LinkBox, arm_links};
 use handeye_solver::diagnose::suspect_answer;
+use handeye_solver::eye_in_hand::{
+    EyeInHandTransforms, cramer_rao_bound_eye_in_hand, eye_to_hand_form_of_data,
+};
 use handeye_solver::{Board, ObservedPoint, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, SolveOptions};
-use handeye_solver::{Mat12, Observability, RobotPoseNoise, cramer_rao_bound};
+use handeye_solver::{Mat12, Observability, RobotPoseNoise, SetUp, cramer_rao_bound};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -115,7 +119,6 @@ impl Experiment {
         image_rng: &mut ChaCha8Rng,
     ) -> Vec<Observed> {
         let (real, model) = (cell.real, cell.model);
-        let cam_from_base = cell.truth.base_from_cam.inverse();
         // What the robot did at each station (robot stream, in station order); with dynamics
         // the real joints settle under gravity from where the joint errors put them.
         let robots: Vec<(RobotStation, Result<Vec<LinkBox>, String>)> = joints
@@ -141,13 +144,13 @@ impl Experiment {
             .enumerate()
             .filter_map(|(i, (robot, links))| {
                 let links = links.as_ref().ok()?;
+                let (cam_from_base, cam_from_target) =
+                    camera_and_board(self.setup.setup, cell.truth, &robot.true_base_from_flange);
                 Some((
                     i,
                     View {
                         rig: cell.rig,
-                        cam_from_target: cam_from_base
-                            * robot.true_base_from_flange
-                            * cell.truth.flange_from_target,
+                        cam_from_target,
                         cam_from_base,
                         links,
                     },
@@ -217,8 +220,9 @@ impl Experiment {
                 let mut pose = Translation3::from(shift) * home;
                 if varied {
                     let axis: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
-                    pose *=
+                    let turn =
                         UnitQuaternion::from_axis_angle(&Unit::new_normalize(axis), e.rotation_rad);
+                    pose = protocol::turned(&pose, &turn, &self.setup.pivot_in_flange_m);
                 }
                 if let Ok(q) = protocol::reach(&self.setup.arm, &[pose], &self.setup.home, check) {
                     out.push(q[0]);
@@ -427,6 +431,16 @@ impl Experiment {
             .trial_rig(&self.setup.rig, self.setup.true_rig, &mut rng)
     }
 
+    /// `data` in the set-up's eye-to-hand form (eye-in-hand: the robot poses inverted), for
+    /// what works on that form alone: the motions' geometry, station rejection, the checks of
+    /// an answer from outside handeye.
+    fn eye_to_hand_form<'d>(&self, data: &'d CalibrationData) -> Cow<'d, CalibrationData> {
+        match self.setup.setup {
+            SetUp::EyeToHand => Cow::Borrowed(data),
+            SetUp::EyeInHand => Cow::Owned(eye_to_hand_form_of_data(data)),
+        }
+    }
+
     /// The calibration set of `observed` as the methods get it: the seen stations with their
     /// reported poses and pose covariances, which of them carry a planted gross error, and
     /// how well they determine the calibration.
@@ -460,7 +474,7 @@ impl Experiment {
             protocol,
         };
         CalibrationSet {
-            geometry: geometry(&data),
+            geometry: geometry(&self.eye_to_hand_form(&data)),
             planted: seen
                 .iter()
                 .enumerate()
@@ -484,7 +498,11 @@ impl Experiment {
         let name = self.method_name(run);
         let started = Instant::now();
         let (rejected, outcome) = if run.robust {
-            match outliers::reject(run.method, &set.data, &self.evaluation.robust) {
+            match outliers::reject(
+                run.method,
+                &self.eye_to_hand_form(&set.data),
+                &self.evaluation.robust,
+            ) {
                 Ok(rejected) => {
                     let inliers = outliers::without(&set.data, &rejected);
                     (Some(rejected), self.solve(run.method, t, &inliers))
@@ -500,18 +518,17 @@ impl Experiment {
                 // An answer from outside handeye is checked for the usual client mistakes.
                 let warning = match self.entry(run.method).kind {
                     MethodKind::BuiltIn => None,
-                    MethodKind::External | MethodKind::Library => set
-                        .data
+                    MethodKind::External | MethodKind::Library => self
+                        .eye_to_hand_form(&set.data)
                         .pose_pairs()
                         .ok()
                         .and_then(|pairs| suspect_answer(&pairs, &est))
                         .map(|s| s.to_string()),
                 };
                 let e = est.errors_against(tests.truth);
-                let measured =
-                    |obs: &[Observed]| positioning(&self.setup.rig, tests.board, &est, obs, false);
-                let exact =
-                    |obs: &[Observed]| positioning(&self.setup.rig, tests.board, &est, obs, true);
+                let cell = (self.setup.setup, &self.setup.rig, tests.board);
+                let measured = |obs: &[Observed]| positioning(cell, &est, tests.truth, obs, false);
+                let exact = |obs: &[Observed]| positioning(cell, &est, tests.truth, obs, true);
                 let (fixed, varied) = (measured(tests.fixed), measured(tests.varied));
                 let mean_of =
                     |groups: &[Vec<f64>]| GroupStats::of(&groups.concat()).map(|g| g.mean_mm);
@@ -559,17 +576,30 @@ impl Experiment {
         let robot = covariances
             .as_deref()
             .map_or(RobotPoseNoise::Exact, RobotPoseNoise::PerStation);
-        cramer_rao_bound(
-            &self.setup.rig,
-            &self.setup.board.grid.model(),
-            &stations.base_from_flange,
-            &truth.base_from_cam,
-            &truth.flange_from_target,
-            self.plan.pixel_sigma_px,
-            robot,
-        )
-        .ok()
-        .map(|b| b.covariance)
+        let board = self.setup.board.grid.model();
+        match self.setup.setup {
+            SetUp::EyeToHand => cramer_rao_bound(
+                &self.setup.rig,
+                &board,
+                &stations.base_from_flange,
+                &truth.base_from_cam,
+                &truth.flange_from_target,
+                self.plan.pixel_sigma_px,
+                robot,
+            )
+            .ok()
+            .map(|b| b.covariance),
+            SetUp::EyeInHand => cramer_rao_bound_eye_in_hand(
+                &self.setup.rig,
+                &board,
+                &stations.base_from_flange,
+                &EyeInHandTransforms::from_eye_to_hand_form(truth),
+                self.plan.pixel_sigma_px,
+                robot,
+            )
+            .ok()
+            .map(|b| b.covariance),
+        }
     }
 
     /// `method`'s estimate from `data` in trial `t`, and its rank flag, or why there is none.

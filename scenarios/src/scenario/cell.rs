@@ -24,11 +24,18 @@ pub struct RigSection {
     pub width_px: u32,
     /// Image height, pixels.
     pub height_px: u32,
-    /// Left camera centre in the robot base frame, millimetres.
-    pub position_mm: [f64; 3],
-    /// A base-frame point on the left camera's optical axis, millimetres (image rows point as
-    /// nearly as they can along the base's -z).
-    pub looks_at_mm: [f64; 3],
+    /// Eye-to-hand: left camera centre in the robot base frame, millimetres. Default:
+    /// [`RIG_POSITION_MM`].
+    pub position_mm: Option<[f64; 3]>,
+    /// Eye-to-hand: a base-frame point on the left camera's optical axis, millimetres (image
+    /// rows point as nearly as they can along the base's -z). Default: [`RIG_LOOKS_AT_MM`].
+    pub looks_at_mm: Option<[f64; 3]>,
+    /// Eye-in-hand: `T_ee_cam` translation (the left camera centre in the flange frame),
+    /// millimetres. Default: [`RIG_MOUNT_MM`].
+    pub mount_mm: Option<[f64; 3]>,
+    /// Eye-in-hand: `T_ee_cam` rotation as roll, pitch, yaw (about x, then y, then z of the
+    /// flange), degrees. Default: 0 (the camera looks along the tool z axis).
+    pub mount_rpy_deg: Option<[f64; 3]>,
     /// Per-trial variation of the rig's placement (`T_base_cam`), translation per axis, 1
     /// sigma, millimetres; each trial's truth differs, the robot program does not. Default: 0.
     pub placement_sigma_mm: f64,
@@ -36,7 +43,43 @@ pub struct RigSection {
     pub placement_sigma_deg: f64,
 }
 
+/// Default `[rig]` `position_mm`: 1.4 m out along base x.
+pub const RIG_POSITION_MM: [f64; 3] = [1400.0, 50.0, 750.0];
+/// Default `[rig]` `looks_at_mm`: back and down towards the arm.
+pub const RIG_LOOKS_AT_MM: [f64; 3] = [400.0, 50.0, 400.0];
+/// Default `[rig]` `mount_mm` (eye-in-hand): the left camera half a baseline beside the tool
+/// axis, 100 mm out along it, so that the rig's middle is on the axis.
+pub const RIG_MOUNT_MM: [f64; 3] = [-75.0, 0.0, 100.0];
+/// Default `[board]` `mount_mm` (eye-to-hand).
+pub const BOARD_MOUNT_MM: [f64; 3] = [10.0, -5.0, 60.0];
+/// Default `[board]` `mount_rpy_deg` (eye-to-hand): 0.03 and -0.02 rad, as in the solver's
+/// reference set-up.
+pub const BOARD_MOUNT_RPY_DEG: [f64; 3] = [1.718_873_385_393_1, -1.145_915_590_261_6, 90.0];
+/// Default `[board]` `position_mm` (eye-in-hand): on a table 200 mm below the robot base, 500
+/// mm out along base x.
+pub const BOARD_POSITION_MM: [f64; 3] = [500.0, 0.0, -200.0];
+
 impl RigSection {
+    /// `position_mm`, or its default.
+    pub fn position_mm(&self) -> [f64; 3] {
+        self.position_mm.unwrap_or(RIG_POSITION_MM)
+    }
+
+    /// `looks_at_mm`, or its default.
+    pub fn looks_at_mm(&self) -> [f64; 3] {
+        self.looks_at_mm.unwrap_or(RIG_LOOKS_AT_MM)
+    }
+
+    /// `mount_mm`, or its default.
+    pub fn mount_mm(&self) -> [f64; 3] {
+        self.mount_mm.unwrap_or(RIG_MOUNT_MM)
+    }
+
+    /// `mount_rpy_deg`, or its default.
+    pub fn mount_rpy_deg(&self) -> [f64; 3] {
+        self.mount_rpy_deg.unwrap_or([0.0; 3])
+    }
+
     /// The rig the methods are told, in metres.
     pub fn stereo_rig(&self) -> handeye_solver::StereoRig {
         handeye_solver::StereoRig {
@@ -62,9 +105,10 @@ impl Default for RigSection {
             baseline_mm: rig.baseline_m * 1e3,
             width_px: rig.width_px,
             height_px: rig.height_px,
-            // The reference set-up: 1.4 m out along base x, looking back and down.
-            position_mm: [1400.0, 50.0, 750.0],
-            looks_at_mm: [400.0, 50.0, 400.0],
+            position_mm: None,
+            looks_at_mm: None,
+            mount_mm: None,
+            mount_rpy_deg: None,
             placement_sigma_mm: 0.0,
             placement_sigma_deg: 0.0,
         }
@@ -85,16 +129,44 @@ pub struct BoardSection {
     pub dot_radius_mm: f64,
     /// Marker dot radius, millimetres.
     pub marker_radius_mm: f64,
-    /// `T_ee_target` translation, millimetres.
-    pub mount_mm: [f64; 3],
-    /// `T_ee_target` rotation as roll, pitch, yaw (about x, then y, then z of the flange),
-    /// degrees.
-    pub mount_rpy_deg: [f64; 3],
+    /// Eye-to-hand: `T_ee_target` translation, millimetres. Default: [`BOARD_MOUNT_MM`].
+    pub mount_mm: Option<[f64; 3]>,
+    /// Eye-to-hand: `T_ee_target` rotation as roll, pitch, yaw (about x, then y, then z of the
+    /// flange), degrees. Default: [`BOARD_MOUNT_RPY_DEG`].
+    pub mount_rpy_deg: Option<[f64; 3]>,
+    /// Eye-in-hand: `T_base_target` translation (the board's centre in the base), millimetres.
+    /// Default: [`BOARD_POSITION_MM`].
+    pub position_mm: Option<[f64; 3]>,
+    /// Eye-in-hand: `T_base_target` rotation as roll, pitch, yaw (about base x, then y, then
+    /// z), degrees. Default: 0 (lying face up).
+    pub rpy_deg: Option<[f64; 3]>,
     /// Per-trial variation of the mount (`T_ee_target`), translation per axis, 1 sigma,
     /// millimetres. Default: 0.
     pub mount_sigma_mm: f64,
     /// The same, rotation per axis (target frame), 1 sigma, degrees. Default: 0.
     pub mount_sigma_deg: f64,
+}
+
+impl BoardSection {
+    /// `mount_mm`, or its default.
+    pub fn mount_mm(&self) -> [f64; 3] {
+        self.mount_mm.unwrap_or(BOARD_MOUNT_MM)
+    }
+
+    /// `mount_rpy_deg`, or its default.
+    pub fn mount_rpy_deg(&self) -> [f64; 3] {
+        self.mount_rpy_deg.unwrap_or(BOARD_MOUNT_RPY_DEG)
+    }
+
+    /// `position_mm`, or its default.
+    pub fn position_mm(&self) -> [f64; 3] {
+        self.position_mm.unwrap_or(BOARD_POSITION_MM)
+    }
+
+    /// `rpy_deg`, or its default.
+    pub fn rpy_deg(&self) -> [f64; 3] {
+        self.rpy_deg.unwrap_or([0.0; 3])
+    }
 }
 
 impl Default for BoardSection {
@@ -105,9 +177,10 @@ impl Default for BoardSection {
             pitch_mm: 30.0,
             dot_radius_mm: 7.5,
             marker_radius_mm: 10.5,
-            mount_mm: [10.0, -5.0, 60.0],
-            // 0.03 and -0.02 rad, as in the solver's reference set-up.
-            mount_rpy_deg: [1.718_873_385_393_1, -1.145_915_590_261_6, 90.0],
+            mount_mm: None,
+            mount_rpy_deg: None,
+            position_mm: None,
+            rpy_deg: None,
             mount_sigma_mm: 0.0,
             mount_sigma_deg: 0.0,
         }
@@ -199,8 +272,10 @@ pub const RIG_KEYS: &[KeyDoc<RigSection>] = &[
 
 /// The key table's rows of `[rig]`'s points.
 pub const RIG_POINT_ROWS: &str = "\
-| `position_mm` | mm | finite | `[1400, 50, 750]` | left camera centre in the robot base |
-| `looks_at_mm` | mm | away from the camera, not straight above or below it | `[400, 50, 400]` | a base point on the optical axis (image rows point as nearly as they can along base -z) |
+| `position_mm` | mm | finite; eye-to-hand only | `[1400, 50, 750]` | left camera centre in the robot base |
+| `looks_at_mm` | mm | away from the camera, not straight above or below it; eye-to-hand only | `[400, 50, 400]` | a base point on the optical axis (image rows point as nearly as they can along base -z) |
+| `mount_mm` | mm | finite; eye-in-hand only | `[-75, 0, 100]` | `T_ee_cam` translation: the left camera centre in the flange frame |
+| `mount_rpy_deg` | deg | finite; eye-in-hand only | `[0, 0, 0]` | `T_ee_cam` rotation: roll, pitch, yaw about flange x, y, z (0: looking along the tool z axis) |
 ";
 
 /// A key of `[rig]` that must be positive and finite.
@@ -258,8 +333,10 @@ pub const BOARD_KEYS: &[KeyDoc<BoardSection>] = &[
 pub const BOARD_OTHER_ROWS: &str = "\
 | `dot_radius_mm` | mm | above 0, under 0.35 x pitch | 7.5 | dot radius |
 | `marker_radius_mm` | mm | over 1.2 x the dot radius, under 0.45 x pitch | 10.5 | marker radius |
-| `mount_mm` | mm | finite | `[10, -5, 60]` | `T_ee_target` translation |
-| `mount_rpy_deg` | deg | finite | `[1.72, -1.15, 90]` | `T_ee_target` rotation: roll, pitch, yaw about flange x, y, z |
+| `mount_mm` | mm | finite; eye-to-hand only | `[10, -5, 60]` | `T_ee_target` translation |
+| `mount_rpy_deg` | deg | finite; eye-to-hand only | `[1.72, -1.15, 90]` | `T_ee_target` rotation: roll, pitch, yaw about flange x, y, z |
+| `position_mm` | mm | finite; eye-in-hand only | `[500, 0, -200]` | `T_base_target` translation: the board's centre in the base |
+| `rpy_deg` | deg | finite; eye-in-hand only | `[0, 0, 0]` | `T_base_target` rotation: roll, pitch, yaw about base x, y, z (0: face up) |
 ";
 
 /// The keys of `[workcell]` with a range (`[[workcell.boxes]]` are checked apart).

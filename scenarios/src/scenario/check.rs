@@ -146,24 +146,6 @@ fn check_cell(
 ) -> Result<(), ScenarioError> {
     let g = &f.rig;
     check_keys(cell::RIG_KEYS, g).map_err(at(&["rig"], fail))?;
-    expect(
-        finite3(&g.position_mm),
-        &["rig", "position_mm"],
-        "three finite millimetre values",
-        format!("{:?}", g.position_mm),
-        fail,
-    )?;
-    let view: Vec<f64> = (0..3)
-        .map(|i| g.looks_at_mm[i] - g.position_mm[i])
-        .collect();
-    let horizontal = view[0].hypot(view[1]);
-    expect(
-        finite3(&g.looks_at_mm) && horizontal > 1e-3 * view[2].abs().max(1.0),
-        &["rig", "looks_at_mm"],
-        "a point away from the camera and not straight above or below it",
-        format!("{:?}", g.looks_at_mm),
-        fail,
-    )?;
     let b = &f.board;
     check_keys(cell::BOARD_KEYS, b).map_err(at(&["board"], fail))?;
     expect(
@@ -187,18 +169,7 @@ fn check_cell(
         b.marker_radius_mm,
         fail,
     )?;
-    for (key, v) in [
-        ("mount_mm", &b.mount_mm),
-        ("mount_rpy_deg", &b.mount_rpy_deg),
-    ] {
-        expect(
-            finite3(v),
-            &["board", key],
-            "three finite numbers",
-            format!("{v:?}"),
-            fail,
-        )?;
-    }
+    check_placement(f, fail)?;
     let Some(w) = &f.workcell else {
         return Ok(());
     };
@@ -234,6 +205,169 @@ fn check_cell(
         )?;
     }
     Ok(())
+}
+
+/// Where the rig and the board are, for the file's set-up: eye-to-hand the rig stands in the
+/// cell (`[rig]` `position_mm`, `looks_at_mm`) and the board is on the flange (`[board]`
+/// `mount_mm`, `mount_rpy_deg`); eye-in-hand the rig is on the flange (`[rig]` `mount_mm`,
+/// `mount_rpy_deg`) and the board in the cell (`[board]` `position_mm`, `rpy_deg`). A key of
+/// the other set-up is an error naming the set-up, and so is what eye-in-hand cells do not
+/// model yet (obstacles, dynamics, per-trial variation).
+fn check_placement(
+    f: &ScenarioFile,
+    fail: &dyn Fn(&[&str], String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    let (g, b) = (&f.rig, &f.board);
+    // The set-up's own points (the direction `looks_at_mm` is checked below), and whether the
+    // file gives the other set-up's.
+    type Points<'a> = Vec<(&'a str, &'a str, [f64; 3], &'a str)>;
+    let (ours, theirs): (Points<'_>, [(&str, &str, bool); 4]) = match f.setup {
+        SetUp::EyeToHand => (
+            vec![
+                (
+                    "rig",
+                    "position_mm",
+                    g.position_mm(),
+                    "three finite millimetre values",
+                ),
+                ("board", "mount_mm", b.mount_mm(), "three finite numbers"),
+                (
+                    "board",
+                    "mount_rpy_deg",
+                    b.mount_rpy_deg(),
+                    "three finite numbers",
+                ),
+            ],
+            [
+                ("rig", "mount_mm", g.mount_mm.is_some()),
+                ("rig", "mount_rpy_deg", g.mount_rpy_deg.is_some()),
+                ("board", "position_mm", b.position_mm.is_some()),
+                ("board", "rpy_deg", b.rpy_deg.is_some()),
+            ],
+        ),
+        SetUp::EyeInHand => (
+            vec![
+                (
+                    "rig",
+                    "mount_mm",
+                    g.mount_mm(),
+                    "three finite millimetre values",
+                ),
+                (
+                    "rig",
+                    "mount_rpy_deg",
+                    g.mount_rpy_deg(),
+                    "three finite angles in degrees",
+                ),
+                (
+                    "board",
+                    "position_mm",
+                    b.position_mm(),
+                    "three finite millimetre values",
+                ),
+                (
+                    "board",
+                    "rpy_deg",
+                    b.rpy_deg(),
+                    "three finite angles in degrees",
+                ),
+            ],
+            [
+                ("rig", "position_mm", g.position_mm.is_some()),
+                ("rig", "looks_at_mm", g.looks_at_mm.is_some()),
+                ("board", "mount_mm", b.mount_mm.is_some()),
+                ("board", "mount_rpy_deg", b.mount_rpy_deg.is_some()),
+            ],
+        ),
+    };
+    let where_they_are = match f.setup {
+        SetUp::EyeToHand => {
+            "the rig stands in the cell (rig.position_mm, rig.looks_at_mm) and the board is on \
+             the flange (board.mount_mm, board.mount_rpy_deg)"
+        }
+        SetUp::EyeInHand => {
+            "the rig is on the flange (rig.mount_mm, rig.mount_rpy_deg) and the board stands \
+             in the cell (board.position_mm, board.rpy_deg)"
+        }
+    };
+    for (section, key, given) in theirs {
+        if given {
+            return Err(fail(
+                &[section, key],
+                format!(
+                    "{section}.{key} belongs to the other set-up: in this {} scenario (setup = \
+                     \"{}\") {where_they_are}",
+                    f.setup, f.setup
+                ),
+            ));
+        }
+    }
+    for (section, key, value, expected) in ours {
+        expect(
+            finite3(&value),
+            &[section, key],
+            expected,
+            format!("{value:?}"),
+            fail,
+        )?;
+    }
+    match f.setup {
+        SetUp::EyeToHand => {
+            let (position, looks_at) = (g.position_mm(), g.looks_at_mm());
+            let view: Vec<f64> = (0..3).map(|i| looks_at[i] - position[i]).collect();
+            let horizontal = view[0].hypot(view[1]);
+            expect(
+                finite3(&looks_at) && horizontal > 1e-3 * view[2].abs().max(1.0),
+                &["rig", "looks_at_mm"],
+                "a point away from the camera and not straight above or below it",
+                format!("{looks_at:?}"),
+                fail,
+            )
+        }
+        SetUp::EyeInHand => {
+            let not_yet = |path: &[&str], what: &str| {
+                fail(
+                    path,
+                    format!(
+                        "{what} are not modelled eye-in-hand yet: leave them out of this \
+                         eye-in-hand scenario (setup = \"eye-in-hand\")"
+                    ),
+                )
+            };
+            if f.workcell.is_some() {
+                return Err(not_yet(&["workcell"], "obstacles ([workcell])"));
+            }
+            if f.robot.dynamics.is_some() {
+                return Err(not_yet(
+                    &["robot", "dynamics"],
+                    "the arm's dynamics ([robot.dynamics])",
+                ));
+            }
+            let v = f.setup_variation();
+            for (section, key, sigma) in [
+                ("rig", "placement_sigma_mm", v.placement_sigma_mm),
+                ("rig", "placement_sigma_deg", v.placement_sigma_deg),
+                ("board", "mount_sigma_mm", v.mount_sigma_mm),
+                ("board", "mount_sigma_deg", v.mount_sigma_deg),
+            ] {
+                if sigma != 0.0 {
+                    return Err(not_yet(
+                        &[section, key],
+                        "per-trial variations of the rig's and the board's poses",
+                    ));
+                }
+            }
+            if let Some(k) = (!f.external.is_empty()).then_some(0) {
+                return Err(fail(
+                    &["external", &k.to_string(), "name"],
+                    "external methods get eye-in-hand requests once protocol 1 carries the \
+                     set-up (not yet): run the built-in methods in this eye-in-hand scenario"
+                        .into(),
+                ));
+            }
+            Ok(())
+        }
+    }
 }
 
 /// `[protocol]`, `[evaluation]` and `[robust]`.
@@ -482,7 +616,7 @@ pub(super) fn check(
                 format!("{name} has thresholds but is not in `methods`"),
             ));
         }
-        let checked = limits.checked().map_err(|unknown| {
+        let checked = limits.checked(f.setup).map_err(|unknown| {
             let mut path = vec!["thresholds", name.as_str()];
             path.extend(unknown.path.iter().map(String::as_str));
             fail(&path, unknown.message)
@@ -491,7 +625,7 @@ pub(super) fn check(
             for (statistic, value) in limit {
                 expect(
                     value >= 0.0 && value.is_finite(),
-                    &["thresholds", name, metric.name(), statistic.name()],
+                    &["thresholds", name, metric.name(f.setup), statistic.name()],
                     "a non-negative limit",
                     value,
                     fail,

@@ -114,6 +114,7 @@ impl Scenario {
                 description: String::new(),
                 seed: default_seed(),
                 trials: default_trials(),
+                setup: SetUp::EyeToHand,
                 observer: default_observer(),
                 methods: Vec::new(),
                 robot: RobotSection::default(),
@@ -198,11 +199,11 @@ impl Scenario {
             ),
             (
                 &["rig", "position_mm"],
-                norm(&f.rig.position_mm) < 100.0,
+                f.setup == SetUp::EyeToHand && norm(&f.rig.position_mm()) < 100.0,
                 format!(
                     "the rig is {:.3} mm from the robot base's origin: the key is in millimetres \
                      (1200 for 1.2 m)",
-                    norm(&f.rig.position_mm)
+                    norm(&f.rig.position_mm())
                 ),
             ),
             (

@@ -23,7 +23,7 @@ pub use robot::{ArmSection, DEFAULT_PRESET, DhTableConvention, HOME_HINT_RAD, Ro
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use handeye_solver::Method;
+use handeye_solver::{Method, SetUp};
 use serde::{Deserialize, Serialize};
 
 pub use crate::calibrator::StationSet;
@@ -113,16 +113,20 @@ pub struct UnknownLimit {
 }
 
 impl MethodLimits {
-    /// The limits by metric and statistic, both in their canonical order, or the first key
-    /// that names neither.
-    pub fn checked(&self) -> Result<CheckedLimits, UnknownLimit> {
+    /// The limits by metric and statistic, both in their canonical order (metric names as
+    /// `setup` spells them), or the first key that names neither.
+    pub fn checked(&self, setup: SetUp) -> Result<CheckedLimits, UnknownLimit> {
         let mut out = Vec::new();
         for (key, limit) in &self.metrics {
-            let metric = Metric::from_name(key).ok_or_else(|| UnknownLimit {
+            let metric = Metric::from_name(key, setup).ok_or_else(|| UnknownLimit {
                 path: vec![key.clone()],
                 message: format!(
-                    "unknown metric `{key}`; expected one of {}",
-                    Metric::names()
+                    "unknown metric `{key}`; expected one of {}{}",
+                    Metric::names(setup),
+                    match setup {
+                        SetUp::EyeToHand => "",
+                        SetUp::EyeInHand => " (eye-in-hand names the errors for its unknowns)",
+                    }
                 ),
             })?;
             let mut statistics = Vec::new();
@@ -159,6 +163,10 @@ pub struct ScenarioFile {
     /// Trials.
     #[serde(default = "default_trials")]
     pub trials: usize,
+    /// Where the camera is: `eye-to-hand` (beside the robot, the board on the flange; the
+    /// default) or `eye-in-hand` (on the flange, the board in the cell).
+    #[serde(default, with = "set_up_name")]
+    pub setup: SetUp,
     /// Observer: `rendered` or `analytic`.
     #[serde(default = "default_observer")]
     pub observer: Observer,
@@ -236,6 +244,21 @@ impl ScenarioFile {
             mount_sigma_mm: self.board.mount_sigma_mm,
             mount_sigma_deg: self.board.mount_sigma_deg,
         }
+    }
+}
+
+/// A [`SetUp`] as files spell it (`eye-to-hand`, `eye-in-hand`).
+mod set_up_name {
+    use handeye_solver::SetUp;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(setup: &SetUp, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(setup.name())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<SetUp, D::Error> {
+        let name = String::deserialize(d)?;
+        name.parse().map_err(serde::de::Error::custom)
     }
 }
 

@@ -156,6 +156,10 @@ pub struct SpreadOptions {
     pub max_shift_m: f64,
     /// Attempts per station before giving up. Default: 50.
     pub attempts: usize,
+    /// The point the rotations turn about, fixed in the flange frame, metres. Default: the
+    /// flange origin. With the camera on the flange, the point it looks at (the board's centre
+    /// at home) keeps the board in view: the camera orbits it.
+    pub pivot_in_flange_m: Vector3<f64>,
 }
 
 impl Default for SpreadOptions {
@@ -166,6 +170,7 @@ impl Default for SpreadOptions {
             axis_cone_rad: std::f64::consts::PI,
             max_shift_m: 0.05,
             attempts: 50,
+            pivot_in_flange_m: Vector3::zeros(),
         }
     }
 }
@@ -179,8 +184,17 @@ fn cone_axis(cone_rad: f64, rng: &mut impl Rng) -> Vector3<f64> {
     Vector3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
+/// `flange` turned by `turn` (tool frame) about `pivot` (a point fixed in the flange frame,
+/// metres): the pivot stays where it is in the base.
+pub fn turned(flange: &Pose, turn: &UnitQuaternion<f64>, pivot: &Vector3<f64>) -> Pose {
+    if *pivot == Vector3::zeros() {
+        return flange * turn;
+    }
+    flange * Translation3::from(*pivot) * turn * Translation3::from(-pivot)
+}
+
 /// `n` reachable stations spread around home: station 0 is home, each other rotates the flange
-/// about a random tool axis (uniform within `axis_cone_rad` of the tool z axis) by a uniform angle in the configured range and shifts it
+/// (about `pivot_in_flange_m`) about a random tool axis (uniform within `axis_cone_rad` of the tool z axis) by a uniform angle in the configured range and shifts it
 /// by up to `max_shift_m`; draws that are unreachable or fail `check` are redrawn.
 pub fn spread(
     arm: &Arm,
@@ -202,9 +216,8 @@ pub fn spread(
             let angle = rng.random_range(options.min_angle_rad..=options.max_angle_rad);
             let shift: Vector3<f64> = Vector3::from_fn(|_, _| StandardNormal.sample(rng));
             let shift = shift.normalize() * (options.max_shift_m * rng.random::<f64>());
-            let pose = Translation3::from(shift)
-                * h
-                * UnitQuaternion::from_scaled_axis(axis.normalize() * angle);
+            let turn = UnitQuaternion::from_scaled_axis(axis.normalize() * angle);
+            let pose = Translation3::from(shift) * turned(&h, &turn, &options.pivot_in_flange_m);
             match admit(arm, &pose, home, check) {
                 Ok(q) => {
                     poses.push(pose);

@@ -2,7 +2,7 @@
 
 use std::collections::BTreeMap;
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Point3, Rotation3, Vector3};
 
 use super::steps::{
     BoardMoves, LinearObservation, LiteralStations, PointsById, board_pose, centroid,
@@ -14,6 +14,20 @@ use crate::{HandEyeTransforms, Result};
 
 /// What the marker points are, for the board's Kabsch fit.
 const FLANGE_POINTS: &str = "marker points in the flange frame";
+
+/// The unknowns from `cam_from_base` (`cam_r`, `cam_t`) and the marker points in the flange
+/// frame (the board mounting by Kabsch of the board model).
+fn answer(
+    cam_r: &Rotation3<f64>,
+    cam_t: Vector3<f64>,
+    board: &Board,
+    flange_points: &PointsById,
+) -> Result<HandEyeTransforms> {
+    Ok(HandEyeTransforms {
+        base_from_cam: to_pose(cam_r, cam_t).inverse(),
+        flange_from_target: board_pose(board, flange_points, FLANGE_POINTS)?,
+    })
+}
 
 /// The literal seed method (eqs. 9 and 11) on the first three non-coplanar translations and the
 /// first rotation of `protocol`. The "marker point" of the paper is the centroid of the board points
@@ -57,13 +71,7 @@ pub fn xie_peng(
             (*id, Point3::from(r0_inv * (base - t0)))
         })
         .collect();
-    let flange_from_target = board_pose(board, &flange_points, FLANGE_POINTS)?;
-    let cam_from_base = to_pose(&cam_r, cam_t);
-    let transforms = HandEyeTransforms {
-        base_from_cam: cam_from_base.inverse(),
-        flange_from_target,
-    };
-    Ok((transforms, conditions))
+    Ok((answer(&cam_r, cam_t, board, &flange_points)?, conditions))
 }
 
 /// The corrected seed method.
@@ -109,11 +117,5 @@ pub fn xie_peng_ls(
         eliminate_points(&per_point, options, &mut conditions)
             .map_err(translation_unobservable(cr_inv))?;
     let cam_t = cam_r * u;
-    let flange_from_target = board_pose(board, &flange_points, FLANGE_POINTS)?;
-    let cam_from_base = to_pose(&cam_r, cam_t);
-    let transforms = HandEyeTransforms {
-        base_from_cam: cam_from_base.inverse(),
-        flange_from_target,
-    };
-    Ok((transforms, conditions))
+    Ok((answer(&cam_r, cam_t, board, &flange_points)?, conditions))
 }
