@@ -10,7 +10,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use handeye_scenarios::calibrator::StationSet;
+use handeye_scenarios::calibrator::{SetUp, StationSet};
 use handeye_scenarios::external::{ExternalMethod, request};
 use handeye_scenarios::scenario::ExternalSection;
 use handeye_solver::reference::ReferenceSetup;
@@ -29,7 +29,13 @@ fn round_trip(c: &mut Criterion) {
     let data = setup
         .observe_exact()
         .expect("the reference trial is observable");
-    let request = request("bench", 0, &data, StationSet::Spread, None);
+    let request = request(
+        "bench",
+        0,
+        (&data, SetUp::EyeToHand),
+        StationSet::Spread,
+        None,
+    );
     let mut group = c.benchmark_group("external");
     for (name, command) in [
         (
@@ -46,8 +52,9 @@ fn round_trip(c: &mut Criterion) {
             command,
             timeout_s: 60.0,
             stations: StationSet::Spread,
+            setups: vec![SetUp::EyeToHand],
         };
-        let method = ExternalMethod::new(&spec, &root);
+        let method = ExternalMethod::new(&spec, &root, SetUp::EyeToHand);
         method.solve(&request).expect("the client answers");
         group.bench_function(format!("{name}/13-stations"), |b| {
             b.iter(|| method.solve(&request).expect("the client answers"))

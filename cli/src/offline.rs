@@ -13,16 +13,17 @@ use handeye_scenarios::external::{Response, parse_response, request};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::Scenario;
 use handeye_solver::pose_rows;
-use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol};
+use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol, SetUp};
 use serde_json::Value;
 
 use crate::console::{Progress, outln};
 use crate::output::write_file;
 
-/// Records each trial's request instead of solving it.
+/// Records each trial's request (of the run's `setup`) instead of solving it.
 struct Recorder {
     name: String,
     stations: StationSet,
+    setup: [SetUp; 1],
     recorded: Mutex<BTreeMap<usize, (Value, CalibrationData)>>,
 }
 
@@ -31,13 +32,23 @@ impl Calibrator for Recorder {
         self.stations
     }
 
+    fn setups(&self) -> &[SetUp] {
+        &self.setup
+    }
+
     fn calibrate(
         &self,
         trial: usize,
         data: &CalibrationData,
         seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
-        let r = request(&self.name, trial, data, self.stations, seed_roles);
+        let r = request(
+            &self.name,
+            trial,
+            (data, self.setup[0]),
+            self.stations,
+            seed_roles,
+        );
         if let Ok(mut recorded) = self.recorded.lock() {
             recorded.insert(trial, (r, data.clone()));
         }
@@ -48,16 +59,21 @@ impl Calibrator for Recorder {
 /// A method's answers by trial: the transforms, or why there are none.
 type Answers = BTreeMap<usize, Result<HandEyeTransforms, String>>;
 
-/// Answers recorded offline, by trial, for a method that got `stations`.
+/// Answers recorded offline, by trial, for a method that got `stations` in a run of `setup`.
 struct Replay {
     answers: Answers,
     file: PathBuf,
     stations: StationSet,
+    setup: [SetUp; 1],
 }
 
 impl Calibrator for Replay {
     fn stations(&self) -> StationSet {
         self.stations
+    }
+
+    fn setups(&self) -> &[SetUp] {
+        &self.setup
     }
 
     fn description(&self) -> String {
@@ -98,10 +114,12 @@ pub fn export(
     let scenario = Scenario::load(file)?;
     let declared = scenario.file.external.iter().find(|e| e.name == method);
     let stations = declared.map_or(stations, |e| e.stations);
+    let setup = scenario.file.setup;
     let mut experiment = Experiment::new(scenario, None, trials)?;
     let recorder = Arc::new(Recorder {
         name: method.into(),
         stations,
+        setup: [setup],
         recorded: Mutex::new(BTreeMap::new()),
     });
     if experiment.has_external(method) {
@@ -130,9 +148,16 @@ pub fn export(
         let _ = writeln!(lines, "{r}");
         let trial_dir = dir.join(format!("trial-{trial:04}"));
         write_streams(&trial_dir, data)?;
+        // KinHEC's unknowns, as `calibrate --truth` reads them: eye-to-hand X = T_ee_target, Y =
+        // T_base_cam; eye-in-hand X = T_ee_cam, Y = T_base_target (the form's base_from_cam
+        // and flange_from_target).
+        let (x, y) = match setup {
+            SetUp::EyeToHand => (truth.flange_from_target, truth.base_from_cam),
+            SetUp::EyeInHand => (truth.base_from_cam, truth.flange_from_target),
+        };
         let truth_json = serde_json::json!({
-            "X_matrix": pose_rows(&truth.flange_from_target),
-            "Y_matrix": pose_rows(&truth.base_from_cam),
+            "X_matrix": pose_rows(&x),
+            "Y_matrix": pose_rows(&y),
         });
         write_file(&trial_dir.join("truth.json"), format!("{truth_json:#}\n"))?;
     }
@@ -197,9 +222,10 @@ fn list_trials(trials: &[usize]) -> String {
     text
 }
 
-/// Reads `handeye score`'s estimates: one response per line with its `trial` and `method`;
-/// per method the answers by trial. Bad lines are errors naming the file and line.
-pub fn read_estimates(file: &Path) -> Result<BTreeMap<String, Answers>> {
+/// Reads `handeye score`'s estimates for a run of `setup`: one response per line with its
+/// `trial` and `method` (and the set-up's unknowns); per method the answers by trial. Bad lines
+/// are errors naming the file and line.
+pub fn read_estimates(file: &Path, setup: SetUp) -> Result<BTreeMap<String, Answers>> {
     let text =
         std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
     let mut out: BTreeMap<String, Answers> = BTreeMap::new();
@@ -222,7 +248,7 @@ pub fn read_estimates(file: &Path) -> Result<BTreeMap<String, Answers>> {
         if answers
             .insert(
                 trial as usize,
-                parse_response(line).and_then(Response::into_result),
+                parse_response(line, setup).and_then(Response::into_result),
             )
             .is_some()
         {
@@ -240,7 +266,8 @@ pub fn read_estimates(file: &Path) -> Result<BTreeMap<String, Answers>> {
 /// is added; a built-in name is an error, and so is a method without an answer for every trial
 /// of the run unless `partial` (then those trials fail).
 pub fn replay(experiment: &mut Experiment, file: &Path, partial: bool) -> Result<()> {
-    for (method, answers) in read_estimates(file)? {
+    let setup = experiment.scenario().file.setup;
+    for (method, answers) in read_estimates(file, setup)? {
         let missing: Vec<usize> = (0..experiment.trials())
             .filter(|t| !answers.contains_key(t))
             .collect();
@@ -265,6 +292,7 @@ pub fn replay(experiment: &mut Experiment, file: &Path, partial: bool) -> Result
             answers,
             file: file.to_path_buf(),
             stations,
+            setup: [setup],
         });
         if method.parse::<handeye_solver::Method>().is_ok() {
             bail!(

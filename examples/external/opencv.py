@@ -6,11 +6,17 @@ andreff, daniilidis (cv2.calibrateHandEye) or shah, li (cv2.calibrateRobotWorldH
 Make its environment with examples/external/make-opencv-venv (OpenCV 5.1 and numpy from PyPI
 into target/external-venv); scenarios/external/opencv.toml runs every method next to handeye's.
 
-OpenCV is called as for eye-to-hand data: calibrateHandEye gets the inverted robot poses in its
+Eye-to-hand requests (no "setup" key): calibrateHandEye gets the inverted robot poses in its
 gripper-to-base slots, so its cam-to-gripper output is T_base_cam; T_ee_target is then the
 chordal mean of inv(T_base_flange_i) T_base_cam T_cam_target_i. calibrateRobotWorldHandEye gets
 T_cam_target as world-to-camera and T_base_flange as base-to-gripper; its outputs are
 inv(T_ee_target) and inv(T_base_cam).
+
+Eye-in-hand requests ("setup": "eye-in-hand"), OpenCV's native use: calibrateHandEye gets
+T_base_flange as gripper-to-base and T_cam_target as target-to-camera, and answers T_ee_cam;
+T_base_target is the chordal mean of T_base_flange_i T_ee_cam T_cam_target_i.
+calibrateRobotWorldHandEye gets T_cam_target as world-to-camera and inv(T_base_flange) as
+base-to-gripper; its outputs are inv(T_base_target) and inv(T_ee_cam).
 """
 
 import json
@@ -51,28 +57,35 @@ def calibrate(method, request):
         raise ValueError(f"{len(stations)} stations with a board pose; need 3")
     robot = [np.array(s["base_from_flange"], dtype=float) for s in stations]
     camera = [np.array(s["cam_from_target"], dtype=float) for s in stations]
+    setup = request.get("setup", "eye-to-hand")
+    if setup not in ("eye-to-hand", "eye-in-hand"):
+        raise ValueError(f"unknown set-up {setup!r}")
+    # OpenCV's gripper-to-base poses: the robot's eye-in-hand, their inverses eye-to-hand. Then
+    # its camera-side answer is T_ee_cam or T_base_cam, and the board's is the chordal mean of
+    # gripper_i * that * T_cam_target_i (T_base_target or T_ee_target).
+    grippers = robot if setup == "eye-in-hand" else [np.linalg.inv(a) for a in robot]
     column = lambda t: np.ascontiguousarray(t[:3, 3].reshape(3, 1))
     rotation = lambda t: np.ascontiguousarray(t[:3, :3])
     if method in HAND_EYE:
-        inverted = [np.linalg.inv(a) for a in robot]
         r, t = cv2.calibrateHandEye(
-            [rotation(a) for a in inverted], [column(a) for a in inverted],
+            [rotation(g) for g in grippers], [column(g) for g in grippers],
             [rotation(b) for b in camera], [column(b) for b in camera],
             method=HAND_EYE[method])
-        base_from_cam = pose(r, t)
-        flange_from_target = chordal_mean(
-            [np.linalg.inv(a) @ base_from_cam @ b for a, b in zip(robot, camera)])
+        of_camera = pose(r, t)
+        of_board = chordal_mean([g @ of_camera @ b for g, b in zip(grippers, camera)])
     else:
+        base_to_gripper = [np.linalg.inv(g) for g in grippers]
         r_bw, t_bw, r_gc, t_gc = cv2.calibrateRobotWorldHandEye(
             [rotation(b) for b in camera], [column(b) for b in camera],
-            [rotation(a) for a in robot], [column(a) for a in robot],
+            [rotation(a) for a in base_to_gripper], [column(a) for a in base_to_gripper],
             method=ROBOT_WORLD[method])
-        base_from_cam = np.linalg.inv(pose(r_gc, t_gc))
-        flange_from_target = np.linalg.inv(pose(r_bw, t_bw))
-    if not (np.all(np.isfinite(base_from_cam)) and np.all(np.isfinite(flange_from_target))):
+        of_camera = np.linalg.inv(pose(r_gc, t_gc))
+        of_board = np.linalg.inv(pose(r_bw, t_bw))
+    if not (np.all(np.isfinite(of_camera)) and np.all(np.isfinite(of_board))):
         raise ValueError("OpenCV returned a non-finite answer")
-    return {"base_from_cam": base_from_cam.tolist(),
-            "flange_from_target": flange_from_target.tolist()}
+    names = (("flange_from_cam", "base_from_target") if setup == "eye-in-hand"
+             else ("base_from_cam", "flange_from_target"))
+    return {names[0]: of_camera.tolist(), names[1]: of_board.tolist()}
 
 
 def main():

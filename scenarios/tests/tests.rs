@@ -936,8 +936,9 @@ fn library_methods_run_in_experiments_and_sweeps() {
 /// Eye-in-hand runs (the rig on the flange, the board in the cell): with next to no pixel noise
 /// every method recovers both unknowns to 1e-9 (rad, m) and the positioning test is exact (the
 /// literal `xie-peng` rank deficient in every trial, its rotation exact); the metrics and
-/// thresholds are named for `T_ee_cam` and `T_base_target`; and keys of the other set-up, or of
-/// what eye-in-hand cells do not model yet, are located errors naming the set-up.
+/// thresholds are named for `T_ee_cam` and `T_base_target`; and keys of the other set-up, of
+/// what eye-in-hand cells do not model yet, or an external method that does not list the
+/// set-up, are located errors naming it.
 fn eye_in_hand_runs_recover_the_truth_and_name_their_unknowns() {
     use handeye_solver::SetUp;
     let base = r#"
@@ -1013,6 +1014,11 @@ pixel_sigma_px = 1e-12
             "rig.placement_sigma_mm",
             "eye-in-hand",
         ),
+        (
+            "[[external]]\nname = \"mine\"\ncommand = [\"python3\", \"mine.py\"]\n",
+            "external.0.setups",
+            "add \"eye-in-hand\" to its setups",
+        ),
     ] {
         let e = parse(extra).unwrap_err();
         assert_eq!(e.key, key, "{e}");
@@ -1030,7 +1036,7 @@ pixel_sigma_px = 1e-12
     );
     let e =
         Scenario::parse("name = \"x\"\nsetup = \"eye-on-hand\"\n", &path("x.toml")).unwrap_err();
-    assert!(e.message.contains("eye-to-hand or eye-in-hand"), "{e}");
+    assert!(e.message.contains("`eye-to-hand` or `eye-in-hand`"), "{e}");
 }
 
 fn main() -> std::process::ExitCode {

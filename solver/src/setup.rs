@@ -5,6 +5,11 @@ use std::str::FromStr;
 
 /// A hand-eye set-up, named as on the command line and in files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum SetUp {
     /// `eye-to-hand`: the camera stands in the cell (`base_from_cam`), the board is on the
     /// flange (`flange_from_target`).

@@ -194,19 +194,10 @@ fn an_external_method_matches_its_built_in_twin_on_any_thread_count() {
         "results differ between 1 and 2 threads"
     );
     let csv = String::from_utf8(outputs[0][1].clone()).unwrap();
-    let metrics = |method: &str| -> Vec<Vec<f64>> {
-        csv.lines()
-            .filter(|l| l.split(',').nth(1) == Some(method))
-            .map(|l| {
-                l.split(',')
-                    .skip(6)
-                    .take(8)
-                    .map(|v| v.parse().unwrap())
-                    .collect()
-            })
-            .collect()
-    };
-    let (ours, theirs) = (metrics("park-martin"), metrics("minimal"));
+    let (ours, theirs) = (
+        trial_metrics(&csv, "park-martin"),
+        trial_metrics(&csv, "minimal"),
+    );
     assert_eq!(ours.len(), 8);
     for (a, b) in ours.iter().zip(&theirs) {
         for (x, y) in a.iter().zip(b) {
@@ -215,7 +206,24 @@ fn an_external_method_matches_its_built_in_twin_on_any_thread_count() {
     }
 }
 
-/// OpenCV 5.1 through the protocol (`scenarios/external/opencv.toml`, the environment made by
+/// The eight metrics of every trial of `method` in a run's `trials.csv` (each trial solved).
+fn trial_metrics(csv: &str, method: &str) -> Vec<Vec<f64>> {
+    csv.lines()
+        .filter(|l| l.split(',').nth(1) == Some(method))
+        .map(|l| {
+            assert!(l.contains(",ok,"), "{l}");
+            l.split(',')
+                .skip(6)
+                .take(8)
+                .map(|v| v.parse().unwrap())
+                .collect()
+        })
+        .collect()
+}
+
+/// OpenCV 5.1 through the protocol (`scenarios/external/opencv.toml`, eye-to-hand, and
+/// `opencv-eye-in-hand.toml`, whose requests say `"setup": "eye-in-hand"` and whose answers are
+/// `{"flange_from_cam", "base_from_target"}`; the environment made by
 /// `examples/external/make-opencv-venv`, which `scripts/test` runs): each of OpenCV's seven
 /// methods gives its handeye twin's errors (all eight metrics) in every trial, to the precision
 /// of trials.csv.
@@ -227,47 +235,44 @@ fn opencv_through_the_protocol_equals_the_handeye_baselines_in_every_trial() {
         "{} is missing: run examples/external/make-opencv-venv (scripts/test does)",
         python.display()
     );
-    let out = scratch("opencv");
-    let r = handeye(&[
-        "run",
-        repo("scenarios/external/opencv.toml").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_exit(&r, 0);
-    let csv = std::fs::read_to_string(out.join("external-opencv/trials.csv")).unwrap();
-    let metrics = |method: &str| -> Vec<Vec<f64>> {
-        csv.lines()
-            .filter(|l| l.split(',').nth(1) == Some(method))
-            .map(|l| {
-                assert!(l.contains(",ok,"), "{l}");
-                l.split(',')
-                    .skip(6)
-                    .take(8)
-                    .map(|v| v.parse().unwrap())
-                    .collect()
-            })
-            .collect()
-    };
-    let pairs = [
-        ("tsai-lenz", "cv-tsai"),
-        ("park-martin", "cv-park"),
-        ("horaud-dornaika", "cv-horaud"),
-        ("andreff", "cv-andreff"),
-        ("daniilidis", "cv-daniilidis"),
-        ("shah", "cv-shah"),
-        ("li", "cv-li"),
-    ];
-    for (ours, theirs) in pairs {
-        let (a, b) = (metrics(ours), metrics(theirs));
-        assert_eq!((a.len(), b.len()), (20, 20), "{ours} / {theirs}");
-        let largest = a
-            .iter()
-            .flatten()
-            .zip(b.iter().flatten())
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max);
-        println!("{ours} vs OpenCV's {theirs}: largest metric difference {largest:.1e}");
-        assert!(largest < 1e-6, "{ours} vs {theirs}: {largest}");
+    for (file, name) in [
+        ("opencv.toml", "external-opencv"),
+        ("opencv-eye-in-hand.toml", "external-opencv-eye-in-hand"),
+    ] {
+        let out = scratch(name);
+        let r = handeye(&[
+            "run",
+            repo(&format!("scenarios/external/{file}"))
+                .to_str()
+                .unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_exit(&r, 0);
+        let csv = std::fs::read_to_string(out.join(name).join("trials.csv")).unwrap();
+
+        let pairs = [
+            ("tsai-lenz", "cv-tsai"),
+            ("park-martin", "cv-park"),
+            ("horaud-dornaika", "cv-horaud"),
+            ("andreff", "cv-andreff"),
+            ("daniilidis", "cv-daniilidis"),
+            ("shah", "cv-shah"),
+            ("li", "cv-li"),
+        ];
+        for (ours, theirs) in pairs {
+            let (a, b) = (trial_metrics(&csv, ours), trial_metrics(&csv, theirs));
+            assert_eq!((a.len(), b.len()), (20, 20), "{file}: {ours} / {theirs}");
+            let largest = a
+                .iter()
+                .flatten()
+                .zip(b.iter().flatten())
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            println!(
+                "{file}: {ours} vs OpenCV's {theirs}: largest metric difference {largest:.1e}"
+            );
+            assert!(largest < 1e-6, "{file}: {ours} vs {theirs}: {largest}");
+        }
     }
 }

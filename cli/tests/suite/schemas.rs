@@ -201,8 +201,10 @@ fn json_outputs_match_their_schemas() {
 /// The protocol's JSON Schemas (`docs/schemas/external-{request,response}.v1.schema.json`)
 /// accept the requests handeye really sends (written by `export`: spread and seed stations, the
 /// analytic and the rendered observer, whose points carry the detector's covariances) and the
-/// answers of a real client (minimal.py on them), and refuse a wrong protocol version, a
-/// missing key, a 3x4 matrix and a string for a matrix.
+/// answers of a real client (minimal.py on them; OpenCV's on eye-in-hand requests, which say
+/// `"setup"` and are answered with `flange_from_cam` and `base_from_target`), and refuse a wrong
+/// protocol version, a missing key, a 3x4 matrix, a string for a matrix and a mix of the two
+/// set-ups' unknowns.
 #[test]
 fn protocol_requests_and_responses_match_their_json_schemas() {
     use serde_json::{Value, json};
@@ -275,7 +277,47 @@ fn protocol_requests_and_responses_match_their_json_schemas() {
             assert_matches(&response, &value, &format!("{method} response"));
         }
     }
+    // Eye-in-hand: the requests say so, OpenCV's client answers with the set-up's unknowns.
+    let dir = scratch("schema-export-eye-in-hand");
+    let r = handeye(&[
+        "export",
+        repo("scenarios/external/opencv-eye-in-hand.toml")
+            .to_str()
+            .unwrap(),
+        "--method",
+        "cv-tsai",
+        "--trials",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    let requests = dir.join("external-opencv-eye-in-hand/requests.jsonl");
+    for line in std::fs::read_to_string(&requests).unwrap().lines() {
+        let value: Value = serde_json::from_str(line).unwrap();
+        assert_matches(&request, &value, "eye-in-hand request");
+        assert_eq!(value["setup"], "eye-in-hand");
+    }
+    let solved = Command::new(repo("target/external-venv/bin/python"))
+        .args([
+            repo("examples/external/opencv.py").to_str().unwrap(),
+            "tsai",
+        ])
+        .stdin(std::fs::File::open(&requests).unwrap())
+        .output()
+        .unwrap();
+    let answers = String::from_utf8(solved.stdout).unwrap();
+    assert_eq!(answers.lines().count(), 2, "{answers}");
+    for line in answers.lines() {
+        let value: Value = serde_json::from_str(line).unwrap();
+        assert!(value.get("flange_from_cam").is_some(), "{line}");
+        assert_matches(&response, &value, "eye-in-hand response");
+    }
     let identity = json!([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]);
+    assert!(
+        !response.is_valid(&json!({"flange_from_cam": identity, "flange_from_target": identity})),
+        "a mix of the two set-ups' unknowns"
+    );
     assert_matches(&response, &json!({"error": "too few stations"}), "error");
     for wrong in [
         json!({"base_from_cam": identity}),

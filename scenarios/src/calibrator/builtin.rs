@@ -29,7 +29,7 @@ impl Calibrator for BuiltIn {
         }
     }
 
-    fn setups(&self) -> &'static [SetUp] {
+    fn setups(&self) -> &[SetUp] {
         &SetUp::ALL
     }
 

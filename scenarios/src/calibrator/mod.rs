@@ -102,7 +102,7 @@ pub trait Calibrator: Send + Sync {
     }
 
     /// The set-ups it calibrates. Default: eye-to-hand.
-    fn setups(&self) -> &'static [SetUp] {
+    fn setups(&self) -> &[SetUp] {
         &[SetUp::EyeToHand]
     }
 

@@ -28,7 +28,7 @@ pub use protocol::{
     PROTOCOL, Response, check_addressed, parse_response, read_line, request, response,
 };
 
-use crate::calibrator::{Answer, Calibrator, MethodError, StationSet};
+use crate::calibrator::{Answer, Calibrator, MethodError, SetUp, StationSet};
 use crate::scenario::ExternalSection;
 use process::Process;
 
@@ -39,6 +39,8 @@ const LOG_CAP: usize = 1 << 20;
 pub struct ExternalMethod {
     /// The `[[external]]` entry.
     pub spec: ExternalSection,
+    /// The set-up of the run's requests.
+    setup: SetUp,
     program: PathBuf,
     /// The scenario file's folder: the processes' working directory.
     dir: PathBuf,
@@ -50,6 +52,10 @@ pub struct ExternalMethod {
 impl Calibrator for ExternalMethod {
     fn stations(&self) -> StationSet {
         self.spec.stations
+    }
+
+    fn setups(&self) -> &[SetUp] {
+        &self.spec.setups
     }
 
     fn description(&self) -> String {
@@ -84,7 +90,7 @@ impl Calibrator for ExternalMethod {
         self.solve(&request(
             &self.spec.name,
             trial,
-            data,
+            (data, self.setup),
             self.spec.stations,
             seed_roles,
         ))
@@ -109,9 +115,9 @@ impl Log {
 }
 
 impl ExternalMethod {
-    /// The method of `spec`, its relative program path resolved against `scenario_dir` (an
-    /// empty path is the current folder).
-    pub fn new(spec: &ExternalSection, scenario_dir: &Path) -> Self {
+    /// The method of `spec` in a run of `setup`, its relative program path resolved against
+    /// `scenario_dir` (an empty path is the current folder).
+    pub fn new(spec: &ExternalSection, scenario_dir: &Path, setup: SetUp) -> Self {
         let scenario_dir = if scenario_dir.as_os_str().is_empty() {
             Path::new(".")
         } else {
@@ -129,6 +135,7 @@ impl ExternalMethod {
         };
         Self {
             spec: spec.clone(),
+            setup,
             program,
             dir: scenario_dir,
             idle: Mutex::new(Vec::new()),
@@ -176,7 +183,7 @@ impl ExternalMethod {
             .and_then(|line| read_line(&line))
             .and_then(|value| {
                 check_addressed(&value, trial, &self.spec.name)?;
-                response(&value)
+                response(&value, self.setup)
             });
         match answer {
             Ok(answer) => {

@@ -2,7 +2,7 @@
 //! of a response line (JSON, addressed to its request, keys, finite numbers, rotations).
 
 use handeye_solver::ObservedPoint;
-use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol};
+use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol, SetUp};
 use handeye_solver::{pose_from_matrix, pose_rows};
 use nalgebra::{Matrix2, Matrix4};
 use serde_json::{Value, json};
@@ -70,9 +70,12 @@ pub fn check_addressed(value: &Value, trial: usize, method: &str) -> Result<(), 
     Ok(())
 }
 
-/// A response's answer, checked as a live response is (keys, finite numbers, rotations to
-/// 1e-6); keys it does not know are ignored. `Err` is a protocol fault.
-pub fn response(value: &Value) -> Result<Response, String> {
+/// A response's answer to a request of `setup`, checked as a live response is (keys, finite
+/// numbers, rotations to 1e-6); keys it does not know are ignored. Eye-to-hand the answer is
+/// `{"base_from_cam", "flange_from_target"}`, eye-in-hand `{"flange_from_cam",
+/// "base_from_target"}`, returned in the eye-to-hand form (`base_from_cam` holds
+/// `flange_from_cam`, `flange_from_target` holds `base_from_target`). `Err` is a protocol fault.
+pub fn response(value: &Value, setup: SetUp) -> Result<Response, String> {
     if let Some(message) = value.get("error") {
         return Ok(Response::Failed(
             message
@@ -102,16 +105,18 @@ pub fn response(value: &Value) -> Result<Response, String> {
         }
         pose_from_matrix(&m, ROTATION_TOLERANCE, key).map_err(|e| e.to_string())
     };
+    // Eye-in-hand answers name their unknowns; the runner keeps them in the eye-to-hand form.
+    let [camera, board] = setup.unknowns();
     Ok(Response::Solved(HandEyeTransforms {
-        base_from_cam: pose("base_from_cam")?,
-        flange_from_target: pose("flange_from_target")?,
+        base_from_cam: pose(camera)?,
+        flange_from_target: pose(board)?,
     }))
 }
 
 /// A response line read and checked ([`read_line`], then [`response`]); `Err` is a protocol
 /// fault.
-pub fn parse_response(line: &str) -> Result<Response, String> {
-    response(&read_line(line)?)
+pub fn parse_response(line: &str, setup: SetUp) -> Result<Response, String> {
+    response(&read_line(line)?, setup)
 }
 
 /// A station's image point as the protocol writes it, with the detector's covariances where
@@ -131,11 +136,12 @@ fn point(p: &ObservedPoint) -> Value {
 }
 
 /// The request of trial `trial` for `method` on `data` (the station set it asked for; the seed
-/// roles with the seed protocol).
+/// roles with the seed protocol), in `setup` (said as `"setup"` eye-in-hand; eye-to-hand
+/// requests are as before the key existed).
 pub fn request(
     method: &str,
     trial: usize,
-    data: &CalibrationData,
+    (data, setup): (&CalibrationData, SetUp),
     stations: StationSet,
     seed_roles: Option<&SeedProtocol>,
 ) -> Value {
@@ -182,6 +188,9 @@ pub fn request(
         },
         "stations": stations_json,
     });
+    if setup != SetUp::EyeToHand {
+        request["setup"] = json!(setup.name());
+    }
     if let (StationSet::Seed, Some(roles)) = (stations, seed_roles) {
         request["seed_roles"] = json!({
             "home": roles.home,

@@ -363,7 +363,7 @@ fn registry(scenario: &Scenario, pixel_sigma_px: f64) -> Registry {
     let dir = scenario.path.parent().unwrap_or(Path::new("."));
     for spec in &scenario.file.external {
         // The checks keep external names apart from the built-in ones and from each other.
-        let method = Arc::new(ExternalMethod::new(spec, dir));
+        let method = Arc::new(ExternalMethod::new(spec, dir, scenario.file.setup));
         registry.register(&spec.name, MethodKind::External, method);
     }
     registry

@@ -77,6 +77,28 @@ fn check_externals(
                 ),
             ));
         }
+        if e.setups.is_empty() || !e.setups.contains(&f.setup) {
+            return Err(at(
+                "setups",
+                format!(
+                    "{} calibrates {}; this scenario is {} (setup = \"{}\"): add \"{}\" to its \
+                     setups once the program answers such requests (docs/external.md)",
+                    e.name,
+                    if e.setups.is_empty() {
+                        "no set-up".to_string()
+                    } else {
+                        e.setups
+                            .iter()
+                            .map(|s| s.name())
+                            .collect::<Vec<_>>()
+                            .join(" and ")
+                    },
+                    f.setup,
+                    f.setup,
+                    f.setup
+                ),
+            ));
+        }
         if f.external[..k].iter().any(|other| other.name == e.name) {
             return Err(at("name", format!("{:?} is declared twice", e.name)));
         }
@@ -356,14 +378,6 @@ fn check_placement(
                         "per-trial variations of the rig's and the board's poses",
                     ));
                 }
-            }
-            if let Some(k) = (!f.external.is_empty()).then_some(0) {
-                return Err(fail(
-                    &["external", &k.to_string(), "name"],
-                    "external methods get eye-in-hand requests once protocol 1 carries the \
-                     set-up (not yet): run the built-in methods in this eye-in-hand scenario"
-                        .into(),
-                ));
             }
             Ok(())
         }

@@ -165,7 +165,7 @@ pub struct ScenarioFile {
     pub trials: usize,
     /// Where the camera is: `eye-to-hand` (beside the robot, the board on the flange; the
     /// default) or `eye-in-hand` (on the flange, the board in the cell).
-    #[serde(default, with = "set_up_name")]
+    #[serde(default)]
     pub setup: SetUp,
     /// Observer: `rendered` or `analytic`.
     #[serde(default = "default_observer")]
@@ -233,6 +233,14 @@ pub struct ExternalSection {
     /// Which stations it gets. Default: `spread`.
     #[serde(default)]
     pub stations: StationSet,
+    /// The set-ups it calibrates (`eye-to-hand`, `eye-in-hand`); a scenario of another set-up
+    /// cannot run it. Default: `["eye-to-hand"]`.
+    #[serde(default = "eye_to_hand_only")]
+    pub setups: Vec<SetUp>,
+}
+
+fn eye_to_hand_only() -> Vec<SetUp> {
+    vec![SetUp::EyeToHand]
 }
 
 impl ScenarioFile {
@@ -244,21 +252,6 @@ impl ScenarioFile {
             mount_sigma_mm: self.board.mount_sigma_mm,
             mount_sigma_deg: self.board.mount_sigma_deg,
         }
-    }
-}
-
-/// A [`SetUp`] as files spell it (`eye-to-hand`, `eye-in-hand`).
-mod set_up_name {
-    use handeye_solver::SetUp;
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    pub fn serialize<S: Serializer>(setup: &SetUp, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(setup.name())
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<SetUp, D::Error> {
-        let name = String::deserialize(d)?;
-        name.parse().map_err(serde::de::Error::custom)
     }
 }
 
