@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use crate::{HandEyeTransforms, Pose, PosePair};
+use crate::{HandEyeTransforms, Pose, PosePair, SetUp};
 use nalgebra::{Matrix4, Quaternion, Translation3, UnitQuaternion};
 
 /// Unreadable or invalid input, with where.
@@ -330,9 +330,11 @@ pub fn read_tum_pair(
 }
 
 /// Ground truth: a JSON object with `X_matrix` (`T_ee_target`) and `Y_matrix` (`T_base_cam`),
-/// 4 x 4 row-major, metres, as KinHEC writes it (bare `NaN` tokens are tolerated).
+/// 4 x 4 row-major, metres, as KinHEC writes it (bare `NaN` tokens are tolerated). A file whose
+/// `configuration` (KinHEC's key) is `eye_in_hand` holds the other set-up's unknowns: an error
+/// that says so.
 pub fn read_truth(file: &Path) -> Result<HandEyeTransforms, InputError> {
-    let [x, y] = read_xy(file)?;
+    let [x, y] = read_xy(file, SetUp::EyeToHand)?;
     Ok(HandEyeTransforms {
         flange_from_target: x,
         base_from_cam: y,
@@ -340,23 +342,51 @@ pub fn read_truth(file: &Path) -> Result<HandEyeTransforms, InputError> {
 }
 
 /// Eye-in-hand ground truth: the same layout, with KinHEC's eye-in-hand unknowns (`A_i X B_i =
-/// Y`): `X_matrix` is `T_ee_cam`, `Y_matrix` is `T_base_target`.
+/// Y`): `X_matrix` is `T_ee_cam`, `Y_matrix` is `T_base_target`; a `configuration` of
+/// `eye_to_hand` is an error.
 pub fn read_eye_in_hand_truth(
     file: &Path,
 ) -> Result<crate::eye_in_hand::EyeInHandTransforms, InputError> {
-    let [x, y] = read_xy(file)?;
+    let [x, y] = read_xy(file, SetUp::EyeInHand)?;
     Ok(crate::eye_in_hand::EyeInHandTransforms {
         flange_from_cam: x,
         base_from_target: y,
     })
 }
 
-/// `X_matrix` and `Y_matrix` of a truth file.
-fn read_xy(file: &Path) -> Result<[Pose; 2], InputError> {
+/// `X_matrix` and `Y_matrix` of a truth file read as `setup`'s (its KinHEC `configuration`,
+/// where it has one, must name that set-up).
+fn read_xy(file: &Path, setup: SetUp) -> Result<[Pose; 2], InputError> {
     let text = std::fs::read_to_string(file)
         .map_err(|e| error(file, None, None, format!("cannot read: {e}")))?;
     let value: serde_json::Value = serde_json::from_str(&non_finite_to_null(&text))
         .map_err(|e| error(file, Some(e.line()), None, format!("not JSON: {e}")))?;
+    let theirs = match value
+        .get("configuration")
+        .and_then(serde_json::Value::as_str)
+    {
+        Some("eye_to_hand") => Some(SetUp::EyeToHand),
+        Some("eye_in_hand") => Some(SetUp::EyeInHand),
+        _ => None,
+    };
+    if let Some(theirs) = theirs.filter(|t| *t != setup) {
+        // KinHEC's X is the unknown on the flange side: T_ee_target, or T_ee_cam.
+        let [camera, board] = theirs.unknown_matrices();
+        let (x, y) = match theirs {
+            SetUp::EyeToHand => (board, camera),
+            SetUp::EyeInHand => (camera, board),
+        };
+        return Err(error(
+            file,
+            None,
+            Some("configuration"),
+            format!(
+                "the truth is {theirs} ({}: X_matrix = {x}, Y_matrix = {y}), but the poses are \
+                 read as {setup}: calibrate with --setup {theirs}",
+                theirs.name().replace('-', "_")
+            ),
+        ));
+    }
     let matrix = |key: &str| -> Result<Pose, InputError> {
         let m = value.get(key).ok_or_else(|| {
             error(
@@ -416,6 +446,42 @@ fn non_finite_to_null(text: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A truth file of the other set-up (KinHEC's `configuration`) is an error naming both and
+    /// the fix; one without the key reads either way.
+    #[test]
+    fn a_truth_of_the_other_set_up_is_named() {
+        let dir = std::env::temp_dir().join(format!("handeye-truth-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let identity = "[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]";
+        let file = |name: &str, configuration: &str| {
+            let path = dir.join(name);
+            std::fs::write(
+                &path,
+                format!("{{{configuration}\"X_matrix\": {identity}, \"Y_matrix\": {identity}}}"),
+            )
+            .unwrap();
+            path
+        };
+        let eih = file("eih.json", "\"configuration\": \"eye_in_hand\", ");
+        let e = read_truth(&eih).unwrap_err();
+        assert_eq!(e.column.as_deref(), Some("configuration"));
+        assert!(
+            e.message.contains("X_matrix = T_ee_cam") && e.message.contains("--setup eye-in-hand"),
+            "{e}"
+        );
+        assert!(read_eye_in_hand_truth(&eih).is_ok());
+        let e2h = file("e2h.json", "\"configuration\": \"eye_to_hand\", ");
+        assert!(
+            read_eye_in_hand_truth(&e2h)
+                .unwrap_err()
+                .message
+                .contains("X_matrix = T_ee_target")
+        );
+        let plain = file("plain.json", "");
+        assert!(read_truth(&plain).is_ok() && read_eye_in_hand_truth(&plain).is_ok());
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     #[test]
     fn bare_non_finite_numbers_become_null_outside_strings() {
