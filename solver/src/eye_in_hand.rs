@@ -22,11 +22,11 @@ use nalgebra::{Matrix3, Matrix6};
 pub use crate::solution::{EyeInHandErrors, EyeInHandTransforms};
 
 use crate::seed::{xie_peng_eye_in_hand, xie_peng_ls_eye_in_hand};
-use crate::solve::{finished, refine};
+use crate::solve::{refine, seed_solution};
 use crate::{
-    Board, CalibrationData, Diagnostics, HandEyeError, HandEyeSolution, Mat12, Method, Pose,
-    PosePair, Result, RobotPoseNoise, SolutionSigma, SolveOptions, StereoRig, calibrate,
-    calibrate_from_poses, cramer_rao_bound,
+    Board, CalibrationData, Diagnostics, HandEyeError, Mat12, Method, Pose, PosePair, Result,
+    RobotPoseNoise, SolutionSigma, SolveOptions, StereoRig, calibrate, calibrate_from_poses,
+    cramer_rao_bound,
 };
 
 /// 1-sigma figures of the eye-in-hand unknowns: a bound, or what a method knows of its own
@@ -310,38 +310,28 @@ pub fn calibrate_eye_in_hand(
     data: &CalibrationData,
     options: &SolveOptions,
 ) -> Result<EyeInHandSolution> {
+    // The seed methods in their own form, on the data as it is; the others on its eye-to-hand
+    // form, built once (ml-refine and its closed-form start share it).
+    let own_form = |method| {
+        seed_solution(
+            method,
+            data,
+            options,
+            [xie_peng_eye_in_hand, xie_peng_ls_eye_in_hand],
+            |t: EyeInHandTransforms| t.eye_to_hand_form(),
+        )
+    };
     let solution = match method {
-        Method::XiePeng | Method::XiePengLs => {
-            let stations = data.point_stations()?;
-            let protocol = data.seed_protocol()?;
-            let solve = if method == Method::XiePeng {
-                xie_peng_eye_in_hand
-            } else {
-                xie_peng_ls_eye_in_hand
-            };
-            let (transforms, conditions) = solve(&stations, &protocol, &data.board, &options.seed)?;
-            finished(
-                method,
-                transforms.eye_to_hand_form(),
-                Diagnostics {
-                    conditions,
-                    ..Diagnostics::default()
-                },
-            )?
-        }
-        Method::MlRefine => {
-            let (form, form_options) = form_with_options(data, options);
-            refine(&form, &form_options, |start| {
-                calibrate_eye_in_hand(start, data, options).map(|s| HandEyeSolution {
-                    method: start,
-                    transforms: s.transforms.eye_to_hand_form(),
-                    diagnostics: s.diagnostics,
-                })
-            })?
-        }
+        Method::XiePeng | Method::XiePengLs => own_form(method)?,
         _ => {
             let (form, form_options) = form_with_options(data, options);
-            calibrate(method, &form, &form_options)?
+            match method {
+                Method::MlRefine => refine(&form, &form_options, |start| match start {
+                    Method::XiePeng | Method::XiePengLs => own_form(start),
+                    _ => calibrate(start, &form, &form_options),
+                })?,
+                _ => calibrate(method, &form, &form_options)?,
+            }
         }
     };
     Ok(EyeInHandSolution {

@@ -8,7 +8,7 @@ use crate::methods;
 use crate::motion::{PairPolicy, eye_to_hand_motions};
 use crate::observability::Observability;
 use crate::refine::ml_refine;
-use crate::seed::{xie_peng, xie_peng_ls};
+use crate::seed::{SeedMethod, xie_peng, xie_peng_ls};
 use crate::{
     Diagnostics, HandEyeError, HandEyeSolution, HandEyeTransforms, Method, Pose, Result,
     SolveOptions,
@@ -164,26 +164,39 @@ pub fn calibrate(
 ) -> Result<HandEyeSolution> {
     match method {
         Method::XiePeng | Method::XiePengLs => {
-            let stations = data.point_stations()?;
-            let protocol = data.seed_protocol()?;
-            let solve = if method == Method::XiePeng {
-                xie_peng
-            } else {
-                xie_peng_ls
-            };
-            let (transforms, conditions) = solve(&stations, &protocol, &data.board, &options.seed)?;
-            finished(
-                method,
-                transforms,
-                Diagnostics {
-                    conditions,
-                    ..Diagnostics::default()
-                },
-            )
+            seed_solution(method, data, options, [xie_peng, xie_peng_ls], |t| t)
         }
         Method::MlRefine => refine(data, options, |m| calibrate(m, data, options)),
         _ => calibrate_from_poses(method, &data.pose_pairs()?, options),
     }
+}
+
+/// `method`, `xie-peng` (`literal`) or `xie-peng-ls` (`corrected`) of one set-up, on `data`'s
+/// triangulated stations and seed roles; its answer turned into the eye-to-hand form by `form`
+/// and settled.
+pub(crate) fn seed_solution<T>(
+    method: Method,
+    data: &CalibrationData,
+    options: &SolveOptions,
+    [literal, corrected]: [SeedMethod<T>; 2],
+    form: impl Fn(T) -> HandEyeTransforms,
+) -> Result<HandEyeSolution> {
+    let stations = data.point_stations()?;
+    let protocol = data.seed_protocol()?;
+    let solve = if method == Method::XiePeng {
+        literal
+    } else {
+        corrected
+    };
+    let (transforms, conditions) = solve(&stations, &protocol, &data.board, &options.seed)?;
+    finished(
+        method,
+        form(transforms),
+        Diagnostics {
+            conditions,
+            ..Diagnostics::default()
+        },
+    )
 }
 
 /// `ml-refine` on `data` (eye-to-hand or an eye-to-hand form) from the answer `start` gives for

@@ -1,7 +1,6 @@
 //! One seeded trial (stations drawn and observed, every method on its fair protocol, every
 //! metric) and the run over all trials, streamed in trial order.
 
-use std::borrow::Cow;
 use std::time::Instant;
 
 use handeye_sim::arm::protocol::{self, Stations};
@@ -40,10 +39,21 @@ use super::*;
 pub(super) struct CalibrationSet {
     /// The seen stations.
     data: CalibrationData,
+    /// Eye-in-hand, `data`'s eye-to-hand form (the robot poses inverted), made once for what
+    /// works on that form alone: the motions' geometry, station rejection, the checks of an
+    /// answer from outside handeye. `None` eye-to-hand, where `data` is its own form.
+    inverted: Option<CalibrationData>,
     /// Which of them (indices into `data.stations`) carry a planted gross error.
     planted: Vec<usize>,
     /// How well they determine the calibration.
     geometry: Option<SetGeometry>,
+}
+
+impl CalibrationSet {
+    /// The set in the set-up's eye-to-hand form.
+    fn eye_to_hand_form(&self) -> &CalibrationData {
+        self.inverted.as_ref().unwrap_or(&self.data)
+    }
 }
 
 /// What a trial's methods are scored against: its test stations, the board model the
@@ -431,16 +441,6 @@ impl Experiment {
             .trial_rig(&self.setup.rig, self.setup.true_rig, &mut rng)
     }
 
-    /// `data` in the set-up's eye-to-hand form (eye-in-hand: the robot poses inverted), for
-    /// what works on that form alone: the motions' geometry, station rejection, the checks of
-    /// an answer from outside handeye.
-    fn eye_to_hand_form<'d>(&self, data: &'d CalibrationData) -> Cow<'d, CalibrationData> {
-        match self.setup.setup {
-            SetUp::EyeToHand => Cow::Borrowed(data),
-            SetUp::EyeInHand => Cow::Owned(eye_to_hand_form_of_data(data)),
-        }
-    }
-
     /// The calibration set of `observed` as the methods get it: the seen stations with their
     /// reported poses and pose covariances, which of them carry a planted gross error, and
     /// how well they determine the calibration.
@@ -473,14 +473,17 @@ impl Experiment {
                 .collect(),
             protocol,
         };
+        let inverted =
+            (self.setup.setup == SetUp::EyeInHand).then(|| eye_to_hand_form_of_data(&data));
         CalibrationSet {
-            geometry: geometry(&self.eye_to_hand_form(&data)),
+            geometry: geometry(inverted.as_ref().unwrap_or(&data)),
             planted: seen
                 .iter()
                 .enumerate()
                 .filter_map(|(i, (_, _, p))| p.then_some(i))
                 .collect(),
             data,
+            inverted,
         }
     }
 
@@ -498,11 +501,7 @@ impl Experiment {
         let name = self.method_name(run);
         let started = Instant::now();
         let (rejected, outcome) = if run.robust {
-            match outliers::reject(
-                run.method,
-                &self.eye_to_hand_form(&set.data),
-                &self.evaluation.robust,
-            ) {
+            match outliers::reject(run.method, set.eye_to_hand_form(), &self.evaluation.robust) {
                 Ok(rejected) => {
                     let inliers = outliers::without(&set.data, &rejected);
                     (Some(rejected), self.solve(run.method, t, &inliers))
@@ -518,8 +517,8 @@ impl Experiment {
                 // An answer from outside handeye is checked for the usual client mistakes.
                 let warning = match self.entry(run.method).kind {
                     MethodKind::BuiltIn => None,
-                    MethodKind::External | MethodKind::Library => self
-                        .eye_to_hand_form(&set.data)
+                    MethodKind::External | MethodKind::Library => set
+                        .eye_to_hand_form()
                         .pose_pairs()
                         .ok()
                         .and_then(|pairs| suspect_answer(&pairs, &est))

@@ -24,7 +24,8 @@ mod steps;
 pub use eye_in_hand::{xie_peng_eye_in_hand, xie_peng_ls_eye_in_hand};
 pub use eye_to_hand::{xie_peng, xie_peng_ls};
 
-use crate::{HandEyeTransforms, StepCondition};
+use crate::data::{Board, PointStation, SeedProtocol};
+use crate::{HandEyeTransforms, Result, StepCondition};
 
 /// Settings of the seed methods.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,3 +58,8 @@ impl Default for SeedOptions {
 /// What a seed method returns: the two unknowns of its set-up (eye-to-hand's
 /// [`HandEyeTransforms`] unless told otherwise) and the conditions of its linear steps.
 pub type SeedSolution<T = HandEyeTransforms> = (T, Vec<StepCondition>);
+
+/// A seed method of one set-up: the stations, their seed roles, the board and the settings in,
+/// the set-up's unknowns `T` out.
+pub(crate) type SeedMethod<T> =
+    fn(&[PointStation], &SeedProtocol, &Board, &SeedOptions) -> Result<SeedSolution<T>>;
