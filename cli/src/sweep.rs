@@ -243,17 +243,23 @@ fn write_outputs(
     let summary = sweep_summary_json(records, name).context("summary.json")?;
     write_file(&dir.join("summary.json"), summary)?;
     let mut plots = Vec::new();
+    let camera = match records.first().map(|r| r.setup) {
+        Some(handeye_solver::SetUp::EyeInHand) => "T_flange_cam",
+        _ => "T_base_cam",
+    };
     let captions = [
         (
             SweepAxis::Value,
             "errors",
-            "Median T_base_cam errors per method against the swept value; dashed: the median \
-             error the Cramer-Rao bound implies, dotted: the bound as RMS.",
+            format!(
+                "Median {camera} errors per method against the swept value; dashed: the median \
+                 error the Cramer-Rao bound implies, dotted: the bound as RMS."
+            ),
         ),
         (
             SweepAxis::PixelSigma,
             "errors-vs-pixel-sigma",
-            "The same medians against the pixel sigma the detector's noise table predicts.",
+            "The same medians against the pixel sigma the detector's noise table predicts.".into(),
         ),
     ];
     for (axis, stem, caption) in captions {
@@ -262,7 +268,10 @@ fn write_outputs(
             plots.push((format!("{stem}.png"), caption));
         }
     }
-    let plots: Vec<(&str, &str)> = plots.iter().map(|(f, c)| (f.as_str(), *c)).collect();
+    let plots: Vec<(&str, &str)> = plots
+        .iter()
+        .map(|(f, c)| (f.as_str(), c.as_str()))
+        .collect();
     write_file(
         &dir.join("report.md"),
         sweep_markdown(records, name, &plots),

@@ -51,8 +51,14 @@ fn fixture(name: &str) -> String {
 /// A small sweep (two analytic cells, 3 trials each) written next to the shipped studies' base,
 /// for tests that need a sweep but not its numbers.
 fn small_sweep(name: &str) -> PathBuf {
+    small_sweep_of(name, "scenarios/studies/reference-analytic.toml")
+}
+
+/// A two-cell pixel-noise sweep of the scenario at `base` (relative to the repository), 3
+/// trials per cell, written to the scratch folder.
+fn small_sweep_of(name: &str, base: &str) -> PathBuf {
     let path = scratch(&format!("{name}.toml"));
-    let base = repo("scenarios/studies/reference-analytic.toml");
+    let base = repo(base);
     std::fs::write(
         &path,
         format!(

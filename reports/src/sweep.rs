@@ -5,7 +5,6 @@ use std::fmt::Write as _;
 
 use handeye_scenarios::metric::Metric;
 use handeye_scenarios::sweep::{CellBound, CellRecord};
-use handeye_solver::SetUp;
 
 use crate::PlotError;
 
@@ -20,7 +19,8 @@ pub enum SweepAxis {
     PixelSigma,
 }
 
-/// Median `T_base_cam` errors per method against the sweep's one axis (`SweepAxis::Value`; a
+/// Median errors of the camera's unknown (`T_base_cam`, eye-in-hand `T_ee_cam`) per method
+/// against the sweep's one axis (`SweepAxis::Value`; a
 /// vector's length for vector values) or
 /// the cells' pixel sigma, with the Cramer-Rao bound: the plot of a sweep's `cells.csv`.
 /// `None` when the sweep has more than one axis, the value is not numeric, or (for
@@ -79,7 +79,7 @@ pub fn sweep_svg(records: &[CellRecord], axis: SweepAxis) -> Result<Option<Strin
             .collect::<Vec<_>>()
     };
     let panel = |metric: Metric| Panel {
-        title: metric.label(SetUp::EyeToHand),
+        title: metric.label(first.setup),
         axis: metric.unit().median_axis(),
         series: methods
             .iter()
@@ -89,7 +89,7 @@ pub fn sweep_svg(records: &[CellRecord], axis: SweepAxis) -> Result<Option<Strin
                     .zip(&x)
                     .filter_map(|(r, x)| {
                         let cell = r.methods.iter().find(|c| &c.method == m)?;
-                        cell.metric(metric).map(|v| (*x, v.median))
+                        cell.metric(metric, r.setup).map(|v| (*x, v.median))
                     })
                     .collect();
                 (m.clone(), points)
@@ -116,7 +116,8 @@ pub fn sweep_summary_json(records: &[CellRecord], name: &str) -> Result<String, 
     }))
 }
 
-/// The Markdown report of a sweep's finished cells: per metric of `T_base_cam` (rotation deg,
+/// The Markdown report of a sweep's finished cells: per metric of the camera's unknown
+/// (`T_base_cam`, eye-in-hand `T_ee_cam`; rotation deg,
 /// translation mm) one table, a row per method and a column per cell (its axis values), of the
 /// median over the cell's trials, with the cell's pixel sigma and Cramer-Rao bound (RMS) below.
 /// Mean and p90, and every other metric, are in `cells.csv`. Titled with the sweep's `name`;
@@ -156,11 +157,7 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
     for metric in [Metric::BaseCamRot, Metric::BaseCamTrans] {
         // One digit more than a run's tables: cells are compared with each other.
         let digits = metric.digits() + 1;
-        let title = format!(
-            "{} ({})",
-            metric.label(SetUp::EyeToHand),
-            metric.unit().symbol()
-        );
+        let title = format!("{} ({})", metric.label(first.setup), metric.unit().symbol());
         let _ = writeln!(out, "\n### Median {title}\n");
         let _ = write!(out, "| method |");
         for r in records {
@@ -178,7 +175,7 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
                     .methods
                     .iter()
                     .find(|c| c.method == *m)
-                    .and_then(|c| c.metric(metric));
+                    .and_then(|c| c.metric(metric, r.setup));
                 match value {
                     Some(v) => {
                         let _ = write!(out, " {:.*} |", digits, v.median);

@@ -238,13 +238,18 @@ pub struct CellRecord {
     pub cell: usize,
     /// The cell's value of each axis, in axis order.
     pub values: Vec<AxisValue>,
+    /// The set-up (written only eye-in-hand: a record without it is eye-to-hand); it names the
+    /// metrics and the bound.
+    #[serde(default, skip_serializing_if = "is_eye_to_hand")]
+    pub setup: SetUp,
     /// Trials run.
     pub trials: usize,
     /// Pixel sigma of the cell's observer, pixels.
     pub pixel_sigma_px: f64,
-    /// Cramer-Rao bound of `T_base_cam` as RMS errors, where computable.
+    /// Cramer-Rao bound of the camera's unknown (`T_base_cam`, eye-in-hand `T_ee_cam`) as RMS
+    /// errors, where computable.
     pub cramer_rao: Option<CellBound>,
-    /// The median errors of `T_base_cam` that bound implies.
+    /// The median errors of the camera's unknown that bound implies.
     pub cramer_rao_median: Option<CellBound>,
     /// Per method, in the scenario's order.
     pub methods: Vec<CellMethod>,
@@ -287,29 +292,67 @@ impl AxisValue {
     }
 }
 
-/// A bound on the `T_base_cam` errors of a cell.
+/// Whether `setup` is eye-to-hand (what a cell record leaves unwritten).
+fn is_eye_to_hand(setup: &SetUp) -> bool {
+    *setup == SetUp::EyeToHand
+}
+
+/// A bound on the errors of a cell's camera unknown, its fields named for the set-up.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CellBound {
-    /// Rotation, degrees.
-    pub base_cam_rot_deg: f64,
-    /// Translation, millimetres.
-    pub base_cam_trans_mm: f64,
+#[serde(untagged, deny_unknown_fields)]
+pub enum CellBound {
+    /// Of `T_base_cam`.
+    EyeToHand {
+        /// Rotation, degrees.
+        base_cam_rot_deg: f64,
+        /// Translation, millimetres.
+        base_cam_trans_mm: f64,
+    },
+    /// Of `T_ee_cam` (`flange_from_cam`).
+    EyeInHand {
+        /// Rotation, degrees.
+        flange_cam_rot_deg: f64,
+        /// Translation, millimetres.
+        flange_cam_trans_mm: f64,
+    },
 }
 
 impl CellBound {
-    fn of(sigma: &SolutionSigma) -> Self {
-        Self {
-            base_cam_rot_deg: sigma.base_cam_rot_deg,
-            base_cam_trans_mm: sigma.base_cam_trans_mm,
+    /// The bound on the camera unknown of `sigma` (in the eye-to-hand form) in `setup`.
+    fn of(sigma: &SolutionSigma, setup: SetUp) -> Self {
+        let (rot, trans) = (sigma.base_cam_rot_deg, sigma.base_cam_trans_mm);
+        match setup {
+            SetUp::EyeToHand => Self::EyeToHand {
+                base_cam_rot_deg: rot,
+                base_cam_trans_mm: trans,
+            },
+            SetUp::EyeInHand => Self::EyeInHand {
+                flange_cam_rot_deg: rot,
+                flange_cam_trans_mm: trans,
+            },
         }
     }
 
-    /// The bound on `metric`, where the record holds one (the `T_base_cam` errors).
+    /// Rotation and translation, degrees and millimetres.
+    pub fn values(&self) -> [f64; 2] {
+        match *self {
+            Self::EyeToHand {
+                base_cam_rot_deg,
+                base_cam_trans_mm,
+            } => [base_cam_rot_deg, base_cam_trans_mm],
+            Self::EyeInHand {
+                flange_cam_rot_deg,
+                flange_cam_trans_mm,
+            } => [flange_cam_rot_deg, flange_cam_trans_mm],
+        }
+    }
+
+    /// The bound on `metric`, where the record holds one (the camera unknown's errors).
     pub fn get(&self, metric: Metric) -> Option<f64> {
+        let [rot, trans] = self.values();
         match metric {
-            Metric::BaseCamRot => Some(self.base_cam_rot_deg),
-            Metric::BaseCamTrans => Some(self.base_cam_trans_mm),
+            Metric::BaseCamRot => Some(rot),
+            Metric::BaseCamTrans => Some(trans),
             _ => None,
         }
     }
@@ -327,10 +370,10 @@ pub struct CellMethod {
 }
 
 impl CellMethod {
-    /// The statistics of `metric`, where some trial produced it.
-    pub fn metric(&self, metric: Metric) -> Option<&CellStatistics> {
+    /// The statistics of `metric` in a cell of `setup`, where some trial produced it.
+    pub fn metric(&self, metric: Metric, setup: SetUp) -> Option<&CellStatistics> {
         self.metrics
-            .get(metric.name(SetUp::EyeToHand))
+            .get(metric.name(setup))
             .and_then(Option::as_ref)
     }
 }
@@ -408,7 +451,7 @@ impl Sweep {
                 format!("cell {bad} is not in the grid (cells 0 to {})", count - 1),
             ));
         }
-        let mut cells = Vec::with_capacity(count);
+        let mut cells: Vec<(Vec<toml::Value>, Scenario)> = Vec::with_capacity(count);
         let mut definition = env!("CARGO_PKG_VERSION").as_bytes().to_vec();
         for index in 0..count {
             let mut rest = index;
@@ -447,16 +490,19 @@ impl Sweep {
                     &file,
                 )
             })?;
-            if scenario.file.setup != SetUp::EyeToHand {
-                return Err(sweep_error(
-                    path,
-                    "scenario",
-                    format!(
-                        "cell {index} is an {} scenario: sweeps run eye-to-hand scenarios \
-                         (eye-in-hand ones with `handeye run` for now)",
-                        scenario.file.setup
-                    ),
-                ));
+            if let Some((_, first)) = cells.first() {
+                let (this, first) = (scenario.file.setup, first.file.setup);
+                if this != first {
+                    return Err(sweep_error(
+                        path,
+                        "axis",
+                        format!(
+                            "cell {index} is {this} but cell 0 is {first}: a sweep runs one \
+                             set-up (its metrics are named for that set-up's unknowns); sweep \
+                             each set-up in a file of its own"
+                        ),
+                    ));
+                }
             }
             cells.push((values, scenario));
         }
@@ -611,11 +657,22 @@ impl Sweep {
                     })
                     .collect::<Result<_, serde_json::Error>>()
                     .map_err(std::io::Error::other)?,
+                setup: result.setup,
                 trials: result.trials,
                 pixel_sigma_px: result.pixel_sigma_px,
-                cramer_rao: result.cramer_rao.as_ref().map(CellBound::of),
-                cramer_rao_median: result.cramer_rao_median.as_ref().map(CellBound::of),
-                methods: result.summaries.iter().map(summarise).collect(),
+                cramer_rao: result
+                    .cramer_rao
+                    .as_ref()
+                    .map(|b| CellBound::of(b, result.setup)),
+                cramer_rao_median: result
+                    .cramer_rao_median
+                    .as_ref()
+                    .map(|b| CellBound::of(b, result.setup)),
+                methods: result
+                    .summaries
+                    .iter()
+                    .map(|s| summarise(s, result.setup))
+                    .collect(),
                 failures: result
                     .summaries
                     .iter()
@@ -641,7 +698,8 @@ impl Sweep {
     }
 }
 
-fn summarise(s: &MethodSummary) -> CellMethod {
+/// A method's statistics of every metric, named for `setup`.
+fn summarise(s: &MethodSummary, setup: SetUp) -> CellMethod {
     CellMethod {
         method: s.method.clone(),
         metrics: Metric::ALL
@@ -652,7 +710,7 @@ fn summarise(s: &MethodSummary) -> CellMethod {
                     mean: m.mean,
                     p90: m.p90,
                 });
-                (metric.name(SetUp::EyeToHand).to_string(), statistics)
+                (metric.name(setup).to_string(), statistics)
             })
             .collect(),
     }
@@ -720,17 +778,18 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
     let Some(first) = records.first() else {
         return out;
     };
+    let setup = first.setup;
     let mut header: Vec<String> = vec!["cell".into()];
     header.extend(first.values.iter().map(|v| v.key.clone()));
     header.extend(["method".into(), "trials".into(), "pixel_sigma_px".into()]);
     for m in Metric::ALL {
         for s in [Statistic::Median, Statistic::Mean, Statistic::P90] {
-            header.push(format!("{}_{}", m.name(SetUp::EyeToHand), s.name()));
+            header.push(format!("{}_{}", m.name(setup), s.name()));
         }
     }
     for prefix in ["crb", "crb_median"] {
         for m in [Metric::BaseCamRot, Metric::BaseCamTrans] {
-            header.push(format!("{prefix}_{}", m.name(SetUp::EyeToHand)));
+            header.push(format!("{prefix}_{}", m.name(setup)));
         }
     }
     let _ = writeln!(out, "{}", header.join(","));
@@ -751,9 +810,7 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
             }
             for bound in [r.cramer_rao, r.cramer_rao_median] {
                 match bound {
-                    Some(b) => row.extend(
-                        [b.base_cam_rot_deg, b.base_cam_trans_mm].map(|x| format!("{x:.9}")),
-                    ),
+                    Some(b) => row.extend(b.values().map(|x| format!("{x:.9}"))),
                     None => row.extend(["".into(), "".into()]),
                 }
             }

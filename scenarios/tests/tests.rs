@@ -718,32 +718,62 @@ fn dynamics_sag_follows_the_stiffness_and_collisions_are_named() {
     );
 }
 
-/// With the rig placement (20 mm, 2 deg) and the board mount (5 mm, 1 deg) varied per trial,
-/// every method is scored against its own trial's truth: the errors stay those of a fixed
-/// set-up, two orders of magnitude below the variation.
+/// With the rig's pose (20 mm, 2 deg) and the board's (5 mm, 1 deg) varied per trial, every
+/// method is scored against its own trial's truth: the errors stay those of a fixed set-up, two
+/// orders of magnitude below the variation. Eye-to-hand the rig's placement and the board's
+/// mount vary; eye-in-hand the rig's mount (5 mm, 1 deg) and the board's placement (20 mm, 2
+/// deg).
 fn varied_set_ups_are_scored_against_each_trials_truth() {
     use handeye_scenarios::scenario::KeyValue;
-    let scenario = Scenario::load(&path("studies/reference-analytic.toml"))
-        .unwrap()
-        .with_overrides(&[
-            ("test", "rig.placement_sigma_mm", KeyValue::Float(20.0)),
-            ("test", "rig.placement_sigma_deg", KeyValue::Float(2.0)),
-            ("test", "board.mount_sigma_mm", KeyValue::Float(5.0)),
-            ("test", "board.mount_sigma_deg", KeyValue::Float(1.0)),
-            ("test", "trials", KeyValue::Integer(20)),
-        ])
-        .unwrap();
-    let result = Experiment::new(scenario, None, None).unwrap().run(&|| {});
-    for (method, rot_deg, trans_mm) in [("ml-refine", 0.01, 0.1), ("tsai-lenz", 0.1, 2.0)] {
-        let (rot, trans) = (
-            median(&result, method, Metric::BaseCamRot),
-            median(&result, method, Metric::BaseCamTrans),
-        );
-        println!("{method}: {rot:.5} deg, {trans:.4} mm with the set-up varied per trial");
-        assert!(
-            rot < rot_deg && trans < trans_mm,
-            "{method}: {rot} deg {trans} mm"
-        );
+    for (file, rig, board, bounds) in [
+        (
+            "studies/reference-analytic.toml",
+            ["rig.placement_sigma_mm", "rig.placement_sigma_deg"],
+            ["board.mount_sigma_mm", "board.mount_sigma_deg"],
+            [(20.0, 2.0), (5.0, 1.0)],
+        ),
+        (
+            "ci/eye-in-hand.toml",
+            ["rig.mount_sigma_mm", "rig.mount_sigma_deg"],
+            ["board.placement_sigma_mm", "board.placement_sigma_deg"],
+            [(5.0, 1.0), (20.0, 2.0)],
+        ),
+    ] {
+        let [(rig_mm, rig_deg), (board_mm, board_deg)] = bounds;
+        let scenario = Scenario::load(&path(file))
+            .unwrap()
+            .with_overrides(&[
+                ("test", rig[0], KeyValue::Float(rig_mm)),
+                ("test", rig[1], KeyValue::Float(rig_deg)),
+                ("test", board[0], KeyValue::Float(board_mm)),
+                ("test", board[1], KeyValue::Float(board_deg)),
+                ("test", "trials", KeyValue::Integer(20)),
+            ])
+            .unwrap();
+        let experiment = Experiment::new(scenario, None, None).unwrap();
+        let result = experiment.run(&|| {});
+        for (method, rot_deg, trans_mm) in [("ml-refine", 0.01, 0.1), ("tsai-lenz", 0.1, 2.0)] {
+            for (rot, trans) in [
+                (Metric::BaseCamRot, Metric::BaseCamTrans),
+                (Metric::FlangeTargetRot, Metric::FlangeTargetTrans),
+            ] {
+                let (rot_err, trans_err) =
+                    (median(&result, method, rot), median(&result, method, trans));
+                println!(
+                    "{file} {method}: {} {rot_err:.5} deg, {} {trans_err:.4} mm with the \
+                     set-up varied per trial",
+                    rot.name(result.setup),
+                    trans.name(result.setup)
+                );
+                assert!(
+                    rot_err < rot_deg && trans_err < 5.0 * trans_mm,
+                    "{file} {method}: {rot_err} deg {trans_err} mm"
+                );
+                if rot == Metric::BaseCamRot {
+                    assert!(trans_err < trans_mm, "{file} {method}: {trans_err} mm");
+                }
+            }
+        }
     }
 }
 
@@ -863,6 +893,21 @@ fn studies_load_and_cells_select_a_subset() {
         .expect("cell 7 is outside the grid");
     assert_eq!(err.key, "cells", "{err}");
     assert!(err.to_string().contains("not in the grid"), "{err}");
+    // One set-up per sweep: its metrics are named for that set-up's unknowns.
+    let file = dir.join("both-set-ups.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "name = \"both\"\nscenario = {base:?}\n\n[[axis]]\nkey = \"setup\"\n\
+             values = [\"eye-to-hand\", \"eye-in-hand\"]\n"
+        ),
+    )
+    .unwrap();
+    let err = Sweep::load(&file).err().expect("two set-ups in one sweep");
+    assert!(
+        err.key == "axis" && err.message.contains("a sweep runs one set-up"),
+        "{err}"
+    );
 }
 
 /// A method that answers the truth it is given: what a library method's results look like.
@@ -1015,6 +1060,16 @@ pixel_sigma_px = 1e-12
             "eye-in-hand",
         ),
         (
+            "[board]\nmount_sigma_deg = 0.0\n",
+            "board.mount_sigma_deg",
+            "belongs to the other set-up",
+        ),
+        (
+            "[board]\nplacement_sigma_deg = 20.0\n",
+            "board.placement_sigma_deg",
+            "0 to 10 degrees",
+        ),
+        (
             "[[external]]\nname = \"mine\"\ncommand = [\"python3\", \"mine.py\"]\n",
             "external.0.setups",
             "add \"eye-in-hand\" to its setups",
@@ -1032,6 +1087,15 @@ pixel_sigma_px = 1e-12
     .unwrap_err();
     assert!(
         e.key == "board.position_mm" && e.message.contains("eye-to-hand"),
+        "{e}"
+    );
+    let e = Scenario::parse(
+        "name = \"x\"\n[rig]\nmount_sigma_mm = 1.0\n",
+        &path("eth.toml"),
+    )
+    .unwrap_err();
+    assert!(
+        e.key == "rig.mount_sigma_mm" && e.message.contains("eye-to-hand"),
         "{e}"
     );
     let e =

@@ -4,7 +4,9 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::process::Output;
 
-use crate::{assert_exit, fixture, handeye, json_of, repo, schema, scratch, small_sweep};
+use crate::{
+    assert_exit, fixture, handeye, json_of, repo, schema, scratch, small_sweep, small_sweep_of,
+};
 
 /// Fails with every violation when `value` (from `what`) does not match `validator`'s schema.
 fn assert_matches(validator: &jsonschema::Validator, value: &serde_json::Value, what: &str) {
@@ -151,6 +153,46 @@ fn json_outputs_match_their_schemas() {
     for line in journal.lines() {
         assert_matches(&cell, &serde_json::from_str(line).unwrap(), "cells.jsonl");
     }
+    // An eye-in-hand sweep: the set-up said, the metrics and the bound named for its unknowns.
+    let sweep = small_sweep_of("schema-sweep-eih", "scenarios/ci/eye-in-hand.toml");
+    ok(handeye(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        &d("sweep"),
+    ]));
+    let journal = std::fs::read_to_string(dir.join("sweep/schema-sweep-eih/cells.jsonl")).unwrap();
+    for line in journal.lines() {
+        let record: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_matches(&cell, &record, "eye-in-hand cells.jsonl");
+        assert_eq!(record["setup"], "eye-in-hand");
+        assert!(
+            record["cramer_rao"]["flange_cam_trans_mm"]
+                .as_f64()
+                .unwrap()
+                > 0.0
+        );
+        assert!(record["methods"][0]["metrics"]["base_target_trans_mm"].is_object());
+        let mut misnamed = record.clone();
+        misnamed["cramer_rao"] =
+            serde_json::json!({"base_cam_rot_deg": 0.1, "base_cam_trans_mm": 0.1});
+        assert!(
+            !cell.is_valid(&misnamed),
+            "an eye-in-hand cell's bound in eye-to-hand names"
+        );
+    }
+    let csv = std::fs::read_to_string(dir.join("sweep/schema-sweep-eih/cells.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.contains(",flange_cam_rot_deg_median,")
+            && header.ends_with("crb_median_flange_cam_trans_mm"),
+        "{header}"
+    );
+    let report = std::fs::read_to_string(dir.join("sweep/schema-sweep-eih/report.md")).unwrap();
+    assert!(
+        report.contains("rotation error of T_flange_cam"),
+        "{report}"
+    );
 
     let calibrated = ok(handeye(&[
         "calibrate",

@@ -703,4 +703,40 @@ mod tests {
             );
         }
     }
+
+    /// Eye-in-hand, `[rig]`'s `mount_sigma_*` move the rig on the flange (the form's first
+    /// transform) and `[board]`'s `placement_sigma_*` the board in the cell, each by about its
+    /// sigma.
+    #[test]
+    fn an_eye_in_hand_variation_moves_the_rig_mount_and_the_board_placement() {
+        let text = "name = \"x\"\nsetup = \"eye-in-hand\"\nobserver = \"analytic\"\n\n[rig]\n\
+                    mount_sigma_mm = 2.0\n\n[board]\nplacement_sigma_mm = 20.0\n";
+        let scenario = Scenario::parse(text, std::path::Path::new("inline.toml"))
+            .unwrap()
+            .with_overrides(&[("test", "trials", KeyValue::Integer(20))])
+            .unwrap();
+        let experiment = Experiment::new(scenario, None, None).unwrap();
+        let nominal = *experiment.truth();
+        let moved = |t: usize| {
+            let truth = experiment.trial_truth(t);
+            let distance =
+                |a: &Pose, b: &Pose| (a.translation.vector - b.translation.vector).norm();
+            (
+                distance(&truth.base_from_cam, &nominal.base_from_cam) * 1e3,
+                distance(&truth.flange_from_target, &nominal.flange_from_target) * 1e3,
+            )
+        };
+        let (rig, board): (Vec<f64>, Vec<f64>) = (0..20).map(moved).unzip();
+        let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+        // Three axes of 1 sigma each: an RMS distance of sqrt(3) sigma.
+        let (rig, board) = (rms(&rig) / 3f64.sqrt(), rms(&board) / 3f64.sqrt());
+        assert!(
+            (1.4..2.8).contains(&rig),
+            "rig mount moved {rig} mm per axis"
+        );
+        assert!(
+            (14.0..28.0).contains(&board),
+            "board moved {board} mm per axis"
+        );
+    }
 }

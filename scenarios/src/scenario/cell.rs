@@ -36,11 +36,17 @@ pub struct RigSection {
     /// Eye-in-hand: `T_ee_cam` rotation as roll, pitch, yaw (about x, then y, then z of the
     /// flange), degrees. Default: 0 (the camera looks along the tool z axis).
     pub mount_rpy_deg: Option<[f64; 3]>,
-    /// Per-trial variation of the rig's placement (`T_base_cam`), translation per axis, 1
-    /// sigma, millimetres; each trial's truth differs, the robot program does not. Default: 0.
-    pub placement_sigma_mm: f64,
-    /// The same, rotation per axis (camera frame), 1 sigma, degrees. Default: 0.
-    pub placement_sigma_deg: f64,
+    /// Eye-to-hand: per-trial variation of the rig's placement (`T_base_cam`), translation
+    /// per axis, 1 sigma, millimetres; each trial's truth differs, the robot program does not.
+    /// Default: 0.
+    pub placement_sigma_mm: Option<f64>,
+    /// Eye-to-hand: the same, rotation per axis (camera frame), 1 sigma, degrees. Default: 0.
+    pub placement_sigma_deg: Option<f64>,
+    /// Eye-in-hand: per-trial variation of the rig's mount (`T_ee_cam`), translation per axis,
+    /// 1 sigma, millimetres. Default: 0.
+    pub mount_sigma_mm: Option<f64>,
+    /// Eye-in-hand: the same, rotation per axis (camera frame), 1 sigma, degrees. Default: 0.
+    pub mount_sigma_deg: Option<f64>,
 }
 
 /// Default `[rig]` `position_mm`: 1.4 m out along base x.
@@ -109,8 +115,10 @@ impl Default for RigSection {
             looks_at_mm: None,
             mount_mm: None,
             mount_rpy_deg: None,
-            placement_sigma_mm: 0.0,
-            placement_sigma_deg: 0.0,
+            placement_sigma_mm: None,
+            placement_sigma_deg: None,
+            mount_sigma_mm: None,
+            mount_sigma_deg: None,
         }
     }
 }
@@ -140,11 +148,16 @@ pub struct BoardSection {
     /// Eye-in-hand: `T_base_target` rotation as roll, pitch, yaw (about base x, then y, then
     /// z), degrees. Default: 0 (lying face up).
     pub rpy_deg: Option<[f64; 3]>,
-    /// Per-trial variation of the mount (`T_ee_target`), translation per axis, 1 sigma,
-    /// millimetres. Default: 0.
-    pub mount_sigma_mm: f64,
-    /// The same, rotation per axis (target frame), 1 sigma, degrees. Default: 0.
-    pub mount_sigma_deg: f64,
+    /// Eye-to-hand: per-trial variation of the mount (`T_ee_target`), translation per axis, 1
+    /// sigma, millimetres. Default: 0.
+    pub mount_sigma_mm: Option<f64>,
+    /// Eye-to-hand: the same, rotation per axis (target frame), 1 sigma, degrees. Default: 0.
+    pub mount_sigma_deg: Option<f64>,
+    /// Eye-in-hand: per-trial variation of the board's placement (`T_base_target`),
+    /// translation per axis, 1 sigma, millimetres. Default: 0.
+    pub placement_sigma_mm: Option<f64>,
+    /// Eye-in-hand: the same, rotation per axis (target frame), 1 sigma, degrees. Default: 0.
+    pub placement_sigma_deg: Option<f64>,
 }
 
 impl BoardSection {
@@ -181,8 +194,10 @@ impl Default for BoardSection {
             mount_rpy_deg: None,
             position_mm: None,
             rpy_deg: None,
-            mount_sigma_mm: 0.0,
-            mount_sigma_deg: 0.0,
+            mount_sigma_mm: None,
+            mount_sigma_deg: None,
+            placement_sigma_mm: None,
+            placement_sigma_deg: None,
         }
     }
 }

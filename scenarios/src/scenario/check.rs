@@ -233,8 +233,9 @@ fn check_cell(
 /// cell (`[rig]` `position_mm`, `looks_at_mm`) and the board is on the flange (`[board]`
 /// `mount_mm`, `mount_rpy_deg`); eye-in-hand the rig is on the flange (`[rig]` `mount_mm`,
 /// `mount_rpy_deg`) and the board in the cell (`[board]` `position_mm`, `rpy_deg`). A key of
-/// the other set-up is an error naming the set-up, and so is what eye-in-hand cells do not
-/// model yet (obstacles, dynamics, per-trial variation).
+/// the other set-up is an error naming the set-up (the per-trial sigmas too: eye-in-hand the
+/// rig has `mount_sigma_*`, the board `placement_sigma_*`), and so is what eye-in-hand cells
+/// do not model yet (obstacles, dynamics).
 fn check_placement(
     f: &ScenarioFile,
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
@@ -243,7 +244,7 @@ fn check_placement(
     // The set-up's own points (the direction `looks_at_mm` is checked below), and whether the
     // file gives the other set-up's.
     type Points<'a> = Vec<(&'a str, &'a str, [f64; 3], &'a str)>;
-    let (ours, theirs): (Points<'_>, [(&str, &str, bool); 4]) = match f.setup {
+    let (ours, theirs): (Points<'_>, [(&str, &str, bool); 8]) = match f.setup {
         SetUp::EyeToHand => (
             vec![
                 (
@@ -263,8 +264,20 @@ fn check_placement(
             [
                 ("rig", "mount_mm", g.mount_mm.is_some()),
                 ("rig", "mount_rpy_deg", g.mount_rpy_deg.is_some()),
+                ("rig", "mount_sigma_mm", g.mount_sigma_mm.is_some()),
+                ("rig", "mount_sigma_deg", g.mount_sigma_deg.is_some()),
                 ("board", "position_mm", b.position_mm.is_some()),
                 ("board", "rpy_deg", b.rpy_deg.is_some()),
+                (
+                    "board",
+                    "placement_sigma_mm",
+                    b.placement_sigma_mm.is_some(),
+                ),
+                (
+                    "board",
+                    "placement_sigma_deg",
+                    b.placement_sigma_deg.is_some(),
+                ),
             ],
         ),
         SetUp::EyeInHand => (
@@ -297,8 +310,16 @@ fn check_placement(
             [
                 ("rig", "position_mm", g.position_mm.is_some()),
                 ("rig", "looks_at_mm", g.looks_at_mm.is_some()),
+                ("rig", "placement_sigma_mm", g.placement_sigma_mm.is_some()),
+                (
+                    "rig",
+                    "placement_sigma_deg",
+                    g.placement_sigma_deg.is_some(),
+                ),
                 ("board", "mount_mm", b.mount_mm.is_some()),
                 ("board", "mount_rpy_deg", b.mount_rpy_deg.is_some()),
+                ("board", "mount_sigma_mm", b.mount_sigma_mm.is_some()),
+                ("board", "mount_sigma_deg", b.mount_sigma_deg.is_some()),
             ],
         ),
     };
@@ -365,20 +386,6 @@ fn check_placement(
                     "the arm's dynamics ([robot.dynamics])",
                 ));
             }
-            let v = f.setup_variation();
-            for (section, key, sigma) in [
-                ("rig", "placement_sigma_mm", v.placement_sigma_mm),
-                ("rig", "placement_sigma_deg", v.placement_sigma_deg),
-                ("board", "mount_sigma_mm", v.mount_sigma_mm),
-                ("board", "mount_sigma_deg", v.mount_sigma_deg),
-            ] {
-                if sigma != 0.0 {
-                    return Err(not_yet(
-                        &[section, key],
-                        "per-trial variations of the rig's and the board's poses",
-                    ));
-                }
-            }
             Ok(())
         }
     }
@@ -421,7 +428,7 @@ fn check_sources(
     f: &ScenarioFile,
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
 ) -> Result<(), ScenarioError> {
-    sources::setup_variation::check(&f.setup_variation())
+    sources::setup_variation::check(&f.setup_variation(), f.setup)
         .map_err(|(section, p)| fail(&[section, p.key], p.message))?;
     sources::rig_error::check(&f.rig_error, &f.rig.stereo_rig())
         .map_err(at(&["rig_error"], fail))?;

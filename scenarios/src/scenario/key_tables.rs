@@ -17,13 +17,13 @@ pub fn key_tables() -> Vec<(&'static str, String)> {
         ("dynamics", key_table(dynamics::KEYS) + dynamics::ARRAY_ROWS),
         ("workcell", key_table(cell::WORKCELL_KEYS) + cell::BOXES_ROW),
         ("rig", key_table(cell::RIG_KEYS) + cell::RIG_POINT_ROWS),
-        ("placement", key_table(setup_variation::RIG_KEYS)),
+        ("rig_variation", key_table(setup_variation::RIG_KEYS)),
         ("rig_error", key_table(rig_error::KEYS)),
         (
             "board",
             key_table(cell::BOARD_KEYS) + cell::BOARD_OTHER_ROWS,
         ),
-        ("mount", key_table(setup_variation::BOARD_KEYS)),
+        ("board_variation", key_table(setup_variation::BOARD_KEYS)),
         (
             "protocol",
             key_table(protocol::PROTOCOL_KEYS) + protocol::PROTOCOL_OTHER_ROWS,

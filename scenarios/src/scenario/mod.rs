@@ -244,13 +244,30 @@ fn eye_to_hand_only() -> Vec<SetUp> {
 }
 
 impl ScenarioFile {
-    /// The set-up variation's keys, from `[rig]` and `[board]`.
+    /// The set-up variation's keys, from `[rig]` and `[board]`: the rig's placement and the
+    /// board's mount eye-to-hand, the rig's mount and the board's placement eye-in-hand (the
+    /// other set-up's keys are refused by the check).
     pub fn setup_variation(&self) -> SetupVariationKeys {
+        let (rig, board) = match self.setup {
+            SetUp::EyeToHand => (
+                [self.rig.placement_sigma_mm, self.rig.placement_sigma_deg],
+                [self.board.mount_sigma_mm, self.board.mount_sigma_deg],
+            ),
+            SetUp::EyeInHand => (
+                [self.rig.mount_sigma_mm, self.rig.mount_sigma_deg],
+                [
+                    self.board.placement_sigma_mm,
+                    self.board.placement_sigma_deg,
+                ],
+            ),
+        };
+        let [rig_sigma_mm, rig_sigma_deg] = rig.map(|s| s.unwrap_or(0.0));
+        let [board_sigma_mm, board_sigma_deg] = board.map(|s| s.unwrap_or(0.0));
         SetupVariationKeys {
-            placement_sigma_mm: self.rig.placement_sigma_mm,
-            placement_sigma_deg: self.rig.placement_sigma_deg,
-            mount_sigma_mm: self.board.mount_sigma_mm,
-            mount_sigma_deg: self.board.mount_sigma_deg,
+            rig_sigma_mm,
+            rig_sigma_deg,
+            board_sigma_mm,
+            board_sigma_deg,
         }
     }
 }
