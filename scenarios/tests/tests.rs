@@ -718,6 +718,73 @@ fn dynamics_sag_follows_the_stiffness_and_collisions_are_named() {
     );
 }
 
+/// Eye-in-hand cells: the rig is the payload (the sag doubles at half the stiffness and
+/// ml-refine's error grows with it), the rig's body on the flange and the board on its stand are
+/// checked (a seed station that drives the rig into a box is an error naming the camera), and a
+/// board below the table top is an error at the table.
+fn eye_in_hand_cells_carry_the_rig_and_stand_the_board() {
+    use handeye_scenarios::scenario::KeyValue;
+    let base = std::fs::read_to_string(path("ci/eye-in-hand.toml")).unwrap();
+    let with = |extra: &str| Scenario::parse(&format!("{base}\n{extra}"), &path("eih.toml"));
+    let cell = "[workcell]\ntable_top_mm = -300.0\n\n[robot.dynamics]\n";
+    let run = |scale: f64| {
+        let scenario = with(cell)
+            .unwrap()
+            .with_overrides(&[
+                (
+                    "test",
+                    "robot.dynamics.stiffness_scale",
+                    KeyValue::Float(scale),
+                ),
+                ("test", "trials", KeyValue::Integer(4)),
+            ])
+            .unwrap();
+        let result = Experiment::new(scenario, None, None).unwrap().run(&|| {});
+        assert!(result.dynamics);
+        (
+            result.flange_error_mm.unwrap(),
+            median(&result, "ml-refine", Metric::BaseCamRot),
+        )
+    };
+    let ((stiff, stiff_rot), (soft, soft_rot)) = (run(1.0), run(0.5));
+    println!(
+        "eye-in-hand flange sag {stiff:.4} mm ({stiff_rot:.5} deg ml-refine) at the default \
+         stiffness, {soft:.4} mm ({soft_rot:.5} deg) at half"
+    );
+    assert!(stiff > 0.05 && stiff < 2.0, "{stiff}");
+    assert!((soft / stiff - 2.0).abs() < 0.1, "{stiff} -> {soft}");
+    assert!(soft_rot > 1.5 * stiff_rot, "{stiff_rot} -> {soft_rot}");
+
+    let err = Experiment::new(with("[workcell]\n").unwrap(), None, None)
+        .err()
+        .expect("the board below the table top");
+    assert_eq!(err.key, "workcell.table_top_mm", "{err}");
+    assert!(err.message.contains("below the table top"), "{err}");
+
+    // A small box 80 mm along base y from the rig's body at home: clear of it there, but the
+    // seed protocol's +80 mm y station drives the rig into it.
+    let plain = Experiment::new(with("").unwrap(), None, Some(1)).unwrap();
+    let body = plain.home_base_from_flange()
+        * plain.truth().base_from_cam
+        * nalgebra::Point3::new(0.075, 0.0, -0.04);
+    let in_box = format!(
+        "[workcell]\ntable_top_mm = -300.0\n\n[[workcell.boxes]]\nname = \"fixture\"\n\
+         center_mm = [{:.1}, {:.1}, {:.1}]\nhalf_extents_mm = [10.0, 10.0, 10.0]\n",
+        body.x * 1e3,
+        body.y * 1e3 + 80.0,
+        body.z * 1e3
+    );
+    let err = Experiment::new(with(&in_box).unwrap(), None, None)
+        .err()
+        .expect("a seed station in the box");
+    println!("{err}");
+    assert!(
+        err.message.contains("seed protocol")
+            && err.message.contains("camera collides with fixture"),
+        "{err}"
+    );
+}
+
 /// With the rig's pose (20 mm, 2 deg) and the board's (5 mm, 1 deg) varied per trial, every
 /// method is scored against its own trial's truth: the errors stay those of a fixed set-up, two
 /// orders of magnitude below the variation. Eye-to-hand the rig's placement and the board's
@@ -1053,7 +1120,6 @@ pixel_sigma_px = 1e-12
             "thresholds.tsai-lenz.base_cam_rot_deg",
             "flange_cam_rot_deg",
         ),
-        ("[workcell]\n", "workcell", "not modelled eye-in-hand yet"),
         (
             "[rig]\nplacement_sigma_mm = 1.0\n",
             "rig.placement_sigma_mm",
@@ -1126,7 +1192,7 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 17] = [
+    let checks: [(&str, fn()); 18] = [
         (
             "eye_in_hand_runs_recover_the_truth_and_name_their_unknowns",
             eye_in_hand_runs_recover_the_truth_and_name_their_unknowns,
@@ -1143,6 +1209,10 @@ fn main() -> std::process::ExitCode {
         (
             "varied_set_ups_are_scored_against_each_trials_truth",
             varied_set_ups_are_scored_against_each_trials_truth,
+        ),
+        (
+            "eye_in_hand_cells_carry_the_rig_and_stand_the_board",
+            eye_in_hand_cells_carry_the_rig_and_stand_the_board,
         ),
         (
             "dynamics_sag_follows_the_stiffness_and_collisions_are_named",

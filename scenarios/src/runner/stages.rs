@@ -8,7 +8,7 @@ use handeye_sim::arm::protocol::{self, SpreadOptions, StationCheck, Stations};
 use handeye_sim::arm::{Arm, Joints};
 use handeye_sim::noise::image::ImageNoise;
 use handeye_sim::noise::pixel::PixelNoise;
-use handeye_sim::physics::collision::{Obstacle, Workcell};
+use handeye_sim::physics::collision::{Carried, Obstacle, Workcell};
 use handeye_sim::physics::settling::{Dynamics, settle};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::rig::TrueRig;
@@ -57,20 +57,55 @@ pub(super) struct Cell {
     pub pivot_in_flange_m: Vector3<f64>,
 }
 
-/// The obstacles of `[workcell]`: the table, the camera and its stand, the boxes; the board
-/// 5 mm thick at the target frame.
+/// What the flange carries in `setup`, `truth` in the eye-to-hand form: the board (5 mm thick
+/// at the target frame) eye-to-hand, the rig's body eye-in-hand.
+pub(super) fn carried(
+    setup: SetUp,
+    rig: &StereoRig,
+    board: &DotBoard,
+    truth: &HandEyeTransforms,
+) -> Carried {
+    match setup {
+        SetUp::EyeToHand => Carried {
+            name: "board".into(),
+            flange_from_box: truth.flange_from_target,
+            half_extents_m: board_half_extents_m(board),
+        },
+        SetUp::EyeInHand => Carried::stereo_rig(&truth.base_from_cam, rig.baseline_m),
+    }
+}
+
+/// The board as a box 5 mm thick, metres.
+fn board_half_extents_m(board: &DotBoard) -> Vector3<f64> {
+    let (hx, hy) = board.half_extents_m();
+    Vector3::new(hx, hy, 0.0025)
+}
+
+/// The obstacles of `[workcell]` in `setup`, `truth` in the eye-to-hand form: the table, the
+/// boxes, and eye-to-hand the camera and its stand (the board on the flange), eye-in-hand the
+/// board and its stand (the rig's body on the flange).
 pub(super) fn workcell_of(
     section: &WorkcellSection,
+    setup: SetUp,
+    rig: &StereoRig,
     board: &DotBoard,
     truth: &HandEyeTransforms,
 ) -> Workcell {
-    let (hx, hy) = board.half_extents_m();
-    let mut workcell = Workcell::standard(
-        section.table_top_mm * 1e-3,
-        &truth.base_from_cam,
-        truth.flange_from_target,
-        Vector3::new(hx, hy, 0.0025),
-    );
+    let top_z_m = section.table_top_mm * 1e-3;
+    let mut workcell = match setup {
+        SetUp::EyeToHand => Workcell::standard(
+            top_z_m,
+            &truth.base_from_cam,
+            truth.flange_from_target,
+            board_half_extents_m(board),
+        ),
+        SetUp::EyeInHand => Workcell::eye_in_hand(
+            top_z_m,
+            carried(setup, rig, board, truth),
+            &truth.flange_from_target,
+            board_half_extents_m(board),
+        ),
+    };
     workcell.link_radius_m = section.link_radius_mm * 1e-3;
     workcell.obstacles.extend(section.boxes.iter().map(|b| {
         let [roll, pitch, yaw] = b.rpy_deg.map(f64::to_radians);
@@ -183,7 +218,28 @@ impl Cell {
                     ),
                 )
             })?;
-        let workcell = f.workcell.as_ref().map(|w| workcell_of(w, &board, &truth));
+        let workcell = f
+            .workcell
+            .as_ref()
+            .map(|w| workcell_of(w, f.setup, &rig, &board, &truth));
+        let table_top_mm = f.workcell.as_ref().map_or(0.0, |w| w.table_top_mm);
+        if let Some(lowest_z) = workcell.as_ref().and_then(|w| {
+            (f.setup == SetUp::EyeInHand)
+                .then(|| w.lowest_z_of("board"))
+                .flatten()
+        }) && lowest_z * 1e3 < table_top_mm
+        {
+            return Err(scenario.error_at(
+                &["workcell", "table_top_mm"],
+                format!(
+                    "the board (board.position_mm = {:?}) reaches {:.1} mm, below the table top \
+                     at {table_top_mm} mm: lower the table (the robot then stands on a \
+                     pedestal) or raise the board",
+                    b.position_mm(),
+                    lowest_z * 1e3
+                ),
+            ));
+        }
         if let Some(Err(collision)) = workcell.as_ref().map(|w| w.check(&arm, &home)) {
             return Err(scenario.error_at(
                 &["workcell"],
@@ -196,11 +252,9 @@ impl Cell {
         let setup = Self {
             setup: f.setup,
             pivot_in_flange_m,
-            dynamics: f
-                .robot
-                .dynamics
-                .as_ref()
-                .map(|d| dynamics::model(d, &board, &truth)),
+            dynamics: f.robot.dynamics.as_ref().map(|d| {
+                dynamics::model(d, f.setup, &board, &carried(f.setup, &rig, &board, &truth))
+            }),
             arm,
             rig,
             true_rig,

@@ -251,14 +251,15 @@ impl Experiment {
             return (None, None);
         }
         let f = &self.scenario.file;
+        let c = &self.setup;
         (
             f.workcell
                 .as_ref()
-                .map(|w| stages::workcell_of(w, &self.setup.board, truth)),
-            f.robot
-                .dynamics
-                .as_ref()
-                .map(|d| dynamics::model(d, &self.setup.board, truth)),
+                .map(|w| stages::workcell_of(w, c.setup, &c.rig, &c.board, truth)),
+            f.robot.dynamics.as_ref().map(|d| {
+                let carried = stages::carried(c.setup, &c.rig, &c.board, truth);
+                dynamics::model(d, c.setup, &c.board, &carried)
+            }),
         )
     }
 
@@ -668,6 +669,8 @@ impl Experiment {
 
 #[cfg(test)]
 mod tests {
+    use handeye_sim::physics::collision::Carried;
+
     use crate::scenario::KeyValue;
 
     use super::*;
@@ -696,7 +699,7 @@ mod tests {
                 .find(|o| o.name == "camera")
                 .unwrap();
             assert_eq!(camera.base_from_box, truth.base_from_cam);
-            assert_eq!(workcell.flange_from_board, truth.flange_from_target);
+            assert_eq!(workcell.carried.flange_from_box, truth.flange_from_target);
             assert_eq!(
                 dynamics.payload_com_m,
                 truth.flange_from_target.translation.vector
@@ -705,12 +708,13 @@ mod tests {
     }
 
     /// Eye-in-hand, `[rig]`'s `mount_sigma_*` move the rig on the flange (the form's first
-    /// transform) and `[board]`'s `placement_sigma_*` the board in the cell, each by about its
-    /// sigma.
+    /// transform; its body and the payload with it) and `[board]`'s `placement_sigma_*` the
+    /// board in the cell (the board obstacle with it), each by about its sigma.
     #[test]
     fn an_eye_in_hand_variation_moves_the_rig_mount_and_the_board_placement() {
         let text = "name = \"x\"\nsetup = \"eye-in-hand\"\nobserver = \"analytic\"\n\n[rig]\n\
-                    mount_sigma_mm = 2.0\n\n[board]\nplacement_sigma_mm = 20.0\n";
+                    mount_sigma_mm = 2.0\n\n[board]\nplacement_sigma_mm = 20.0\n\n\
+                    [robot.dynamics]\n\n[workcell]\ntable_top_mm = -400.0\n";
         let scenario = Scenario::parse(text, std::path::Path::new("inline.toml"))
             .unwrap()
             .with_overrides(&[("test", "trials", KeyValue::Integer(20))])
@@ -719,6 +723,23 @@ mod tests {
         let nominal = *experiment.truth();
         let moved = |t: usize| {
             let truth = experiment.trial_truth(t);
+            // The rig's body and the payload ride the trial's mount; the board obstacle stands
+            // where the trial puts the board.
+            let (Some(workcell), Some(dynamics)) = experiment.varied_cell(&truth) else {
+                panic!("trial {t}: no workcell or dynamics of its own");
+            };
+            let body = Carried::stereo_rig(&truth.base_from_cam, experiment.setup.rig.baseline_m);
+            assert_eq!(workcell.carried, body);
+            assert_eq!(
+                dynamics.payload_com_m,
+                body.flange_from_box.translation.vector
+            );
+            let board = workcell
+                .obstacles
+                .iter()
+                .find(|o| o.name == "board")
+                .unwrap();
+            assert_eq!(board.base_from_box, truth.flange_from_target);
             let distance =
                 |a: &Pose, b: &Pose| (a.translation.vector - b.translation.vector).norm();
             (

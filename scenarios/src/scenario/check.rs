@@ -234,8 +234,7 @@ fn check_cell(
 /// `mount_mm`, `mount_rpy_deg`); eye-in-hand the rig is on the flange (`[rig]` `mount_mm`,
 /// `mount_rpy_deg`) and the board in the cell (`[board]` `position_mm`, `rpy_deg`). A key of
 /// the other set-up is an error naming the set-up (the per-trial sigmas too: eye-in-hand the
-/// rig has `mount_sigma_*`, the board `placement_sigma_*`), and so is what eye-in-hand cells
-/// do not model yet (obstacles, dynamics).
+/// rig has `mount_sigma_*`, the board `placement_sigma_*`).
 fn check_placement(
     f: &ScenarioFile,
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
@@ -367,27 +366,7 @@ fn check_placement(
                 fail,
             )
         }
-        SetUp::EyeInHand => {
-            let not_yet = |path: &[&str], what: &str| {
-                fail(
-                    path,
-                    format!(
-                        "{what} are not modelled eye-in-hand yet: leave them out of this \
-                         eye-in-hand scenario (setup = \"eye-in-hand\")"
-                    ),
-                )
-            };
-            if f.workcell.is_some() {
-                return Err(not_yet(&["workcell"], "obstacles ([workcell])"));
-            }
-            if f.robot.dynamics.is_some() {
-                return Err(not_yet(
-                    &["robot", "dynamics"],
-                    "the arm's dynamics ([robot.dynamics])",
-                ));
-            }
-            Ok(())
-        }
+        SetUp::EyeInHand => Ok(()),
     }
 }
 

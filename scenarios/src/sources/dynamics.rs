@@ -1,12 +1,13 @@
 //! The arm's sag (`[robot.dynamics]`): every station's real joints settle under gravity with
 //! rapier3d (`handeye_sim::physics::settling`), PD position motors on the joints, the links'
-//! masses and the board as payload; the settled pose is the truth, the controller still reports
+//! masses and the board (eye-in-hand the rig) as payload; the settled pose is the truth, the controller still reports
 //! the commanded one. Its keys, checks and documentation, and the dynamic model of a set-up.
 //! Nothing is drawn: the sag is deterministic.
 
+use handeye_sim::physics::collision::Carried;
 use handeye_sim::physics::settling::Dynamics;
 use handeye_sim::render::pattern::DotBoard;
-use handeye_solver::HandEyeTransforms;
+use handeye_solver::SetUp;
 use serde::{Deserialize, Serialize};
 
 use crate::keys::{KeyDoc, KeyProblem, Unit, check_keys};
@@ -23,8 +24,9 @@ pub struct DynamicsSection {
     pub damping_nms_per_rad: Option<[f64; 6]>,
     /// Mass of each moving link, kg.
     pub link_masses_kg: [f64; 6],
-    /// Payload on the flange (board and mount), kg; absent: the board as a 3 mm aluminium
-    /// plate (8.1 kg/m^2) plus a 0.2 kg mount, centred at the board.
+    /// Payload on the flange (board and mount eye-to-hand, the rig eye-in-hand), kg; absent:
+    /// the board as a 3 mm aluminium plate (8.1 kg/m^2) plus a 0.2 kg mount, centred at the
+    /// board, or a 1 kg rig at the rig body's centre.
     pub payload_kg: Option<f64>,
     /// Simulated time before the joints are read, seconds. Default: 0.3 (the default arm's
     /// joints are then within 1e-8 rad of where they are after 1 s).
@@ -53,6 +55,9 @@ const BOARD_AREAL_DENSITY_KG_M2: f64 = 8.1;
 
 /// The board's mount on the flange, kg.
 const BOARD_MOUNT_KG: f64 = 0.2;
+/// The stereo rig on the flange eye-in-hand (two machine-vision cameras with lenses, their bar
+/// and the mount), kg.
+pub const RIG_KG: f64 = 1.0;
 
 /// The scalar keys of `[robot.dynamics]` (the per-joint arrays and the optional payload are
 /// checked apart).
@@ -83,7 +88,7 @@ pub const ARRAY_ROWS: &str = "\
 | `stiffness_nm_per_rad` | N m/rad | six in (0, 1e9] | `[2e5, 2e5, 1e5, 3e4, 3e4, 1e4]` | motor stiffness per joint |
 | `damping_nms_per_rad` | N m s/rad | six from 0 to 1e7, or absent | near-critical per joint | motor damping per joint |
 | `link_masses_kg` | kg | six in (0, 1000] | `[9, 7, 3.5, 2.5, 1.2, 0.5]` | mass of each moving link |
-| `payload_kg` | kg | 0 to 100, or absent | the board as 3 mm aluminium (8.1 kg/m^2) plus a 0.2 kg mount | board and mount on the flange, at the board centre |
+| `payload_kg` | kg | 0 to 100, or absent | the board as 3 mm aluminium (8.1 kg/m^2) plus a 0.2 kg mount; eye-in-hand 1 kg | what the flange carries: board and mount at the board centre, or eye-in-hand the rig at its body's centre |
 ";
 
 /// Checks `[robot.dynamics]`: the scalar keys in range, six stiffnesses, dampings and masses,
@@ -129,15 +134,26 @@ pub fn check(section: &DynamicsSection) -> Result<(), KeyProblem> {
     }
 }
 
-/// The dynamic model of `section` for a set-up with `board` mounted as `truth` says; the
-/// payload (unless given) is the board plate and its mount, centred at the board.
-pub fn model(section: &DynamicsSection, board: &DotBoard, truth: &HandEyeTransforms) -> Dynamics {
-    let (hx, hy) = board.half_extents_m();
-    let board_kg = 4.0 * hx * hy * BOARD_AREAL_DENSITY_KG_M2 + BOARD_MOUNT_KG;
+/// The dynamic model of `section` in `setup` with `carried` on the flange (the board
+/// eye-to-hand, the rig's body eye-in-hand): the payload sits at the carried box's centre and
+/// weighs, unless given, what the board plate and its mount weigh, or [`RIG_KG`].
+pub fn model(
+    section: &DynamicsSection,
+    setup: SetUp,
+    board: &DotBoard,
+    carried: &Carried,
+) -> Dynamics {
+    let default_kg = match setup {
+        SetUp::EyeToHand => {
+            let (hx, hy) = board.half_extents_m();
+            4.0 * hx * hy * BOARD_AREAL_DENSITY_KG_M2 + BOARD_MOUNT_KG
+        }
+        SetUp::EyeInHand => RIG_KG,
+    };
     Dynamics {
         link_masses_kg: section.link_masses_kg,
-        payload_kg: section.payload_kg.unwrap_or(board_kg),
-        payload_com_m: truth.flange_from_target.translation.vector,
+        payload_kg: section.payload_kg.unwrap_or(default_kg),
+        payload_com_m: carried.flange_from_box.translation.vector,
         stiffness_nm_per_rad: section
             .stiffness_nm_per_rad
             .map(|k| k * section.stiffness_scale),

@@ -55,7 +55,8 @@ pub const RIG_KEYS: &[KeyDoc<SetupVariationKeys>] = &[
         Unit::Mm,
         100.0,
         "eye-in-hand: per-trial variation of the rig's mount `T_ee_cam`, translation per axis, \
-         1 sigma (stream 4)",
+         1 sigma (stream 4); `[workcell]` checks the trial's rig body and `[robot.dynamics]` \
+         puts the payload at it",
         |s| s.rig_sigma_mm,
     ),
     sigma(
@@ -91,7 +92,8 @@ pub const BOARD_KEYS: &[KeyDoc<SetupVariationKeys>] = &[
         Unit::Mm,
         100.0,
         "eye-in-hand: per-trial variation of the board's placement `T_base_target`, \
-         translation per axis, 1 sigma (stream 4)",
+         translation per axis, 1 sigma (stream 4); `[workcell]`'s board and stand stand where \
+         it puts the board",
         |s| s.board_sigma_mm,
     ),
     sigma(

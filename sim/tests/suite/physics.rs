@@ -103,7 +103,7 @@ fn collisions_are_found_and_named() {
     assert!(err.second == "table" || err.first == "table", "{err}");
     // A 6 cm fixture where the board's centre is at station 1 (80 mm towards the camera).
     let mut cluttered = cell.clone();
-    let board_at = arm.forward(&stations.joints[1]) * cluttered.flange_from_board;
+    let board_at = arm.forward(&stations.joints[1]) * cluttered.carried.flange_from_box;
     cluttered
         .obstacles
         .push(handeye_sim::physics::collision::Obstacle {
@@ -128,6 +128,50 @@ fn collisions_are_found_and_named() {
     assert_eq!(err.index, 1);
     assert!(err.to_string().contains("collides with fixture"), "{err}");
     assert!(err.to_string().contains("collides with"));
+}
+
+/// The eye-in-hand cell: the table, the board on its stand (a post from the table to just under
+/// the board), the rig's body on the flange; a board where the rig's body is collides, naming
+/// both.
+#[test]
+fn an_eye_in_hand_cell_carries_the_rig_and_stands_the_board() {
+    use handeye_sim::physics::collision::Carried;
+    use handeye_solver::Pose;
+    let arm = presets::kr6_r900();
+    let q = pose_q();
+    let flange_from_cam = Pose::translation(-0.075, 0.0, 0.1);
+    let rig = Carried::stereo_rig(&flange_from_cam, 0.15);
+    // The body's centre on the tool axis (half a baseline beside the left camera), 4 cm back.
+    let centre = rig.flange_from_box.translation.vector;
+    assert!(
+        (centre - Vector3::new(0.0, 0.0, 0.06)).norm() < 1e-12,
+        "{centre}"
+    );
+    let board_half = Vector3::new(0.18, 0.135, 0.0025);
+    let base_from_board = Pose::translation(0.5, 0.0, -0.2);
+    let cell = Workcell::eye_in_hand(-0.3, rig.clone(), &base_from_board, board_half);
+    let names: Vec<&str> = cell.obstacles.iter().map(|o| o.name.as_str()).collect();
+    assert_eq!(names, ["table", "board", "board stand"]);
+    assert!((cell.lowest_z_of("board").unwrap() + 0.2025).abs() < 1e-12);
+    let stand = &cell.obstacles[2];
+    let (z, h) = (
+        stand.base_from_box.translation.vector.z,
+        stand.half_extents_m.z,
+    );
+    assert!(
+        (z - h + 0.3).abs() < 1e-12 && (z + h + 0.205).abs() < 1e-12,
+        "{stand:?}"
+    );
+    assert!(cell.check(&arm, &q).is_ok());
+    // The board where the rig's body is at q.
+    let at_rig = arm.forward(&q) * rig.flange_from_box;
+    let crashed = Workcell::eye_in_hand(-0.3, rig, &at_rig, Vector3::new(0.02, 0.02, 0.0025));
+    let err = crashed.check(&arm, &q).unwrap_err();
+    assert_eq!(
+        (err.first.as_str(), err.second.as_str()),
+        ("camera", "board"),
+        "{err}"
+    );
 }
 
 /// Settling a station moves the truth by the gravity sag and leaves the report alone.
