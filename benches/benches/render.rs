@@ -35,6 +35,7 @@ fn stereo_pair(c: &mut Criterion) {
         cam_from_target: cam_from_base * arm.forward(&q) * setup.truth.flange_from_target,
         cam_from_base,
         links: &links,
+        solids: &[],
         background: 0.3,
         link_albedo: 0.55,
     };

@@ -8,7 +8,7 @@ use handeye_sim::noise::image::{Gray16, ImageNoise, NoiseKey, SensorScratch};
 use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
-use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, StereoFrame};
+use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, SolidBox, StereoFrame};
 use handeye_sim::rig::TrueRig;
 use handeye_solver::ObservedPoint;
 use handeye_solver::detect::{
@@ -145,6 +145,9 @@ pub struct View<'a> {
     pub cam_from_base: Pose,
     /// The arm's links (base frame).
     pub links: &'a [LinkBox],
+    /// The cell's fixed boxes the rig sees (base frame): eye-in-hand the table, the board's
+    /// stand and the boxes of `[workcell]`.
+    pub solids: &'a [SolidBox],
 }
 
 /// Radiance of the background behind the board and the arm.
@@ -163,6 +166,7 @@ pub fn exact(board: &DotBoard, view: &View<'_>) -> Vec<ObservedPoint> {
         &view.cam_from_target,
         &view.cam_from_base,
         view.links,
+        view.solids,
     )
     .into_iter()
     .filter(|t| t.visible())
@@ -197,7 +201,7 @@ pub fn analytic(exact: &[ObservedPoint], noise: PixelNoise, rng: &mut impl Rng) 
     }
 }
 
-/// The scene of `view`: the board, the links and the background.
+/// The scene of `view`: the board, the links, the cell's fixed boxes and the background.
 fn scene<'a>(board: &'a DotBoard, view: &View<'a>) -> Scene<'a> {
     Scene {
         rig: view.rig,
@@ -205,6 +209,7 @@ fn scene<'a>(board: &'a DotBoard, view: &View<'a>) -> Scene<'a> {
         cam_from_target: view.cam_from_target,
         cam_from_base: view.cam_from_base,
         links: view.links,
+        solids: view.solids,
         background: BACKGROUND_RADIANCE,
         link_albedo: LINK_ALBEDO,
     }

@@ -394,6 +394,12 @@ fn outlier_and_robust_keys_are_checked_and_located() {
             "three half extents",
         ),
         (
+            "[[workcell.boxes]]\nname = \"table\"\ncenter_mm = [0.0, 0.0, 0.0]\nhalf_extents_mm = [1.0, 1.0, 1.0]\n",
+            4,
+            "workcell.boxes.0.name",
+            "not one of the cell's own bodies",
+        ),
+        (
             "[protocol]\nspread_axis_cone_deg = 0.0\n",
             4,
             "protocol.spread_axis_cone_deg",
@@ -782,6 +788,25 @@ fn eye_in_hand_cells_carry_the_rig_and_stand_the_board() {
         err.message.contains("seed protocol")
             && err.message.contains("camera collides with fixture"),
         "{err}"
+    );
+
+    // Rendered, the hand rig sees the table around the board (the links' grey, brighter than
+    // the empty background); the board's dots are found as without it.
+    use handeye_scenarios::station::ImageNoise;
+    let corner = |extra: &str| {
+        let experiment = Experiment::new(with(extra).unwrap(), Some(Observer::Rendered), Some(1));
+        let rendered = experiment
+            .unwrap()
+            .render_station(0, &ImageNoise::default(), 1)
+            .unwrap();
+        let seen = rendered.truth.points.iter().filter(|p| p.visible()).count();
+        (rendered.left.get_pixel(8, 8)[0], seen)
+    };
+    let (table, background) = (corner("[workcell]\ntable_top_mm = -300.0\n"), corner(""));
+    println!("corner pixel: {table:?} with the table, {background:?} without");
+    assert!(
+        table.0 > background.0 + 20 && table.1 == background.1,
+        "{table:?} {background:?}"
     );
 }
 

@@ -36,11 +36,11 @@ use stages::{Cell, Evaluation, TrialPlan};
 
 use handeye_sim::arm::protocol::StationCheck;
 use handeye_sim::arm::{Arm, Joints};
-use handeye_sim::physics::collision::Workcell;
+use handeye_sim::physics::collision::{self, Workcell};
 use handeye_sim::physics::settling::Dynamics;
-use handeye_sim::render::arm_links;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
+use handeye_sim::render::{SolidBox, arm_links};
 use handeye_sim::rig::TrueRig;
 use handeye_solver::{HandEyeTransforms, Pose, SetUp, StereoRig};
 
@@ -97,6 +97,24 @@ fn camera_and_board(
     }
 }
 
+/// The fixed boxes of `workcell` the rig sees in `setup`: eye-in-hand every obstacle but the
+/// board (the table, the board's stand, the boxes; the board is drawn as the board);
+/// eye-to-hand none (the rig looks at the board on the flange; its stand stands behind it).
+fn solids_of(setup: SetUp, workcell: Option<&Workcell>) -> Vec<SolidBox> {
+    match (setup, workcell) {
+        (SetUp::EyeInHand, Some(w)) => w
+            .obstacles
+            .iter()
+            .filter(|o| o.name != collision::BOARD)
+            .map(|o| SolidBox {
+                base_from_box: o.base_from_box,
+                half_extents_m: o.half_extents_m,
+            })
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
 /// Accepts a station only if nothing of the arm or board touches the workcell (where there is
 /// one) and the board shows at least `min_points` points to both cameras; counts the stations
 /// it turned down for collisions.
@@ -109,6 +127,8 @@ struct BoardInView<'a> {
     truth: HandEyeTransforms,
     min_points: usize,
     workcell: Option<&'a Workcell>,
+    /// The workcell's boxes that can hide the board.
+    solids: Vec<SolidBox>,
     collisions: std::cell::Cell<usize>,
 }
 
@@ -128,6 +148,7 @@ impl<'a> BoardInView<'a> {
             truth: *truth,
             min_points: (board.grid.cols * board.grid.rows / 2).max(12),
             workcell,
+            solids: solids_of(setup, workcell),
             collisions: std::cell::Cell::new(0),
         }
     }
@@ -148,6 +169,7 @@ impl StationCheck for BoardInView<'_> {
             &cam_from_target,
             &cam_from_base,
             &links,
+            &self.solids,
         )
         .iter()
         .filter(|t| t.visible())

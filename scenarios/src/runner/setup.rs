@@ -291,12 +291,14 @@ impl Experiment {
             ),
         };
         let links = arm_links(&self.setup.arm, &q, LINK_HALF_WIDTH_M);
+        let solids = solids_of(self.setup.setup, self.setup.workcell.as_ref());
         let renderers = RendererPool::new();
         let view = View {
             rig: &self.setup.true_rig,
             cam_from_target,
             cam_from_base,
             links: &links,
+            solids: &solids,
         };
         let frame = observer::render_frame(&renderers, &self.setup.board, &view)?;
         let key = |camera: u64| NoiseKey::new(seed, 2 * index as u64 + camera);
@@ -321,6 +323,7 @@ impl Experiment {
                     &cam_from_target,
                     &cam_from_base,
                     &links,
+                    &solids,
                 ),
             },
             adapter: renderers.adapter().unwrap_or_default(),

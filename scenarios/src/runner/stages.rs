@@ -8,7 +8,7 @@ use handeye_sim::arm::protocol::{self, SpreadOptions, StationCheck, Stations};
 use handeye_sim::arm::{Arm, Joints};
 use handeye_sim::noise::image::ImageNoise;
 use handeye_sim::noise::pixel::PixelNoise;
-use handeye_sim::physics::collision::{Carried, Obstacle, Workcell};
+use handeye_sim::physics::collision::{self, Carried, Obstacle, Workcell};
 use handeye_sim::physics::settling::{Dynamics, settle};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::rig::TrueRig;
@@ -67,7 +67,7 @@ pub(super) fn carried(
 ) -> Carried {
     match setup {
         SetUp::EyeToHand => Carried {
-            name: "board".into(),
+            name: collision::BOARD.into(),
             flange_from_box: truth.flange_from_target,
             half_extents_m: board_half_extents_m(board),
         },
@@ -225,7 +225,7 @@ impl Cell {
         let table_top_mm = f.workcell.as_ref().map_or(0.0, |w| w.table_top_mm);
         if let Some(lowest_z) = workcell.as_ref().and_then(|w| {
             (f.setup == SetUp::EyeInHand)
-                .then(|| w.lowest_z_of("board"))
+                .then(|| w.lowest_z_of(collision::BOARD))
                 .flatten()
         }) && lowest_z * 1e3 < table_top_mm
         {

@@ -79,6 +79,8 @@ struct TrialCell<'a> {
     real: &'a Arm,
     model: &'a JointErrorModel,
     truth: &'a HandEyeTransforms,
+    /// The fixed boxes the rig sees (where this trial's workcell puts them).
+    solids: &'a [SolidBox],
 }
 
 /// The mean distance of the true flange position from the reported one over `sets`,
@@ -163,6 +165,7 @@ impl Experiment {
                         cam_from_target,
                         cam_from_base,
                         links,
+                        solids: cell.solids,
                     },
                 ))
             })
@@ -272,17 +275,18 @@ impl Experiment {
         let truth = self.trial_truth(t);
         let rig = self.trial_rig(t);
         let (workcell, dynamics) = self.varied_cell(&truth);
+        let workcell = workcell.as_ref().or(self.setup.workcell.as_ref());
+        let solids = solids_of(self.setup.setup, workcell);
         let cell = TrialCell {
             rig: &rig,
             dynamics: dynamics.as_ref().or(self.setup.dynamics.as_ref()),
             real: &real,
             model: &model,
             truth: &truth,
+            solids: &solids,
         };
         // One check for the trial's drawn stations: it counts those turned down for collisions.
-        let check = self
-            .setup
-            .check(&truth, workcell.as_ref().or(self.setup.workcell.as_ref()));
+        let check = self.setup.check(&truth, workcell);
         let spread = protocol::spread(
             &self.setup.arm,
             &self.setup.home,

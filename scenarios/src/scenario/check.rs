@@ -2,6 +2,7 @@
 //! thresholds; each failure names the key and what was expected.
 
 use handeye_sim::arm::presets;
+use handeye_sim::physics::collision::BUILT_IN_BODIES;
 use handeye_solver::Method;
 
 use crate::keys::{KeyProblem, check_keys};
@@ -203,8 +204,11 @@ fn check_cell(
         };
         located(
             "name",
-            !b.name.trim().is_empty(),
-            "a name for messages",
+            !b.name.trim().is_empty() && !BUILT_IN_BODIES.contains(&b.name.as_str()),
+            &format!(
+                "a name for messages, not one of the cell's own bodies ({})",
+                BUILT_IN_BODIES.join(", ")
+            ),
             format!("{:?}", b.name),
         )?;
         located(

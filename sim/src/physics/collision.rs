@@ -11,6 +11,12 @@ use rapier3d::parry::shape::{Capsule, Cuboid, Shape};
 use super::bridge;
 use crate::arm::{Arm, Joints};
 
+/// The board's name as a body (eye-to-hand on the flange, eye-in-hand in the cell).
+pub const BOARD: &str = "board";
+
+/// The names of the bodies a workcell makes itself; another obstacle may not take one.
+pub const BUILT_IN_BODIES: [&str; 5] = ["table", "camera", "camera stand", BOARD, "board stand"];
+
 /// A box-shaped obstacle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Obstacle {
@@ -40,7 +46,7 @@ impl Carried {
     pub fn stereo_rig(flange_from_cam: &Pose, baseline_m: f64) -> Self {
         let depth = 0.04;
         Self {
-            name: "camera".into(),
+            name: BUILT_IN_BODIES[1].into(),
             flange_from_box: flange_from_cam * Pose::translation(0.5 * baseline_m, 0.0, -depth),
             half_extents_m: Vector3::new(0.5 * baseline_m + 0.03, 0.04, depth),
         }
@@ -62,7 +68,7 @@ pub struct Workcell {
 /// The table: its top the plane z = `top_z_m` of the base frame, 2 x 2 m, 10 cm thick.
 fn table(top_z_m: f64) -> Obstacle {
     Obstacle {
-        name: "table".into(),
+        name: BUILT_IN_BODIES[0].into(),
         base_from_box: Pose::translation(0.0, 0.0, top_z_m - 0.05),
         half_extents_m: Vector3::new(1.0, 1.0, 0.05),
     }
@@ -96,12 +102,12 @@ impl Workcell {
             obstacles: vec![
                 table(top_z_m),
                 Obstacle {
-                    name: "camera".into(),
+                    name: BUILT_IN_BODIES[1].into(),
                     base_from_box: *base_from_cam,
                     half_extents_m: Vector3::new(0.12, 0.06, 0.06),
                 },
                 post(
-                    "camera stand",
+                    BUILT_IN_BODIES[2],
                     top_z_m,
                     (cam.x + behind.x, cam.y + behind.y),
                     cam.z - 0.1,
@@ -109,7 +115,7 @@ impl Workcell {
             ],
             link_radius_m: 0.04,
             carried: Carried {
-                name: "board".into(),
+                name: BOARD.into(),
                 flange_from_box: flange_from_board,
                 half_extents_m: board_half_extents_m,
             },
@@ -130,12 +136,12 @@ impl Workcell {
             obstacles: vec![
                 table(top_z_m),
                 Obstacle {
-                    name: "board".into(),
+                    name: BOARD.into(),
                     base_from_box: *base_from_board,
                     half_extents_m: board_half_extents_m,
                 },
                 post(
-                    "board stand",
+                    BUILT_IN_BODIES[4],
                     top_z_m,
                     (centre.x, centre.y),
                     centre.z - 2.0 * board_half_extents_m.z,

@@ -10,7 +10,7 @@ use wgpu::util::DeviceExt;
 use super::pattern::DotBoard;
 use super::readback::padded_row_bytes;
 use super::sensor::{SensorBuffers, SensorPipelines};
-use super::{LinkBox, RadianceImage, RadianceRows, RenderError, StereoFrame};
+use super::{LinkBox, RadianceImage, RadianceRows, RenderError, SolidBox, StereoFrame};
 use crate::noise::image::{ImageNoise, NoiseKey, SensorScratch};
 
 #[repr(C)]
@@ -644,7 +644,11 @@ impl Renderer {
         // distorted view bends its straight lines, so it is drawn as a fine grid then.
         let (qx, qy) = (hx as f32 * 1.05, hy as f32 * 1.05);
         let quad = board_mesh(qx, qy, if distorted { BENT_CELLS } else { 1 });
-        let links = link_mesh(scene.links, if distorted { BENT_CELLS / 2 } else { 1 });
+        let links = link_mesh(
+            scene.links,
+            scene.solids,
+            if distorted { BENT_CELLS / 2 } else { 1 },
+        );
         let device = &self.device;
         let uniform_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("view"),
@@ -849,12 +853,16 @@ fn board_mesh(qx: f32, qy: f32, cells: usize) -> Vec<[f32; 3]> {
     out
 }
 
-/// Triangles of the link boxes (base frame) with outward normals, each face in `cells` x
-/// `cells` cells.
-fn link_mesh(links: &[LinkBox], cells: usize) -> Vec<LinkVertex> {
-    let mut out = Vec::with_capacity(links.len() * 36 * cells * cells);
+/// Triangles of the link boxes and the cell's fixed boxes (base frame) with outward normals,
+/// each face in `cells` x `cells` cells.
+fn link_mesh(links: &[LinkBox], solids: &[SolidBox], cells: usize) -> Vec<LinkVertex> {
+    let mut out = Vec::with_capacity((links.len() + solids.len()) * 36 * cells * cells);
     let step = 2.0 / cells as f64;
-    for frame in links.iter().filter_map(|l| l.frame(&Pose::identity())) {
+    let frames = links
+        .iter()
+        .filter_map(|l| l.frame(&Pose::identity()))
+        .chain(solids.iter().map(|s| s.frame(&Pose::identity())));
+    for frame in frames {
         let (centre, axes, half) = (Point3::from(frame.centre), frame.axes, frame.half);
         for (k, axis) in axes.iter().enumerate() {
             for sign in [-1.0, 1.0] {

@@ -101,6 +101,29 @@ impl LinkBox {
     }
 }
 
+/// A fixed box of the cell the rig can see (the table, a stand, an obstacle): its centre's pose
+/// in the base frame and its half extents along its axes, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolidBox {
+    /// Pose of the box centre in the base frame.
+    pub base_from_box: Pose,
+    /// Half extents along the box axes, metres.
+    pub half_extents_m: nalgebra::Vector3<f64>,
+}
+
+impl SolidBox {
+    /// The box in the frame of `a_from_base` (identity for the base frame).
+    pub(crate) fn frame(&self, a_from_base: &Pose) -> BoxFrame {
+        let a_from_box = a_from_base * self.base_from_box;
+        let r = a_from_box.rotation.to_rotation_matrix();
+        BoxFrame {
+            centre: a_from_box.translation.vector,
+            axes: [0, 1, 2].map(|k| r.matrix().column(k).into_owned()),
+            half: [0, 1, 2].map(|k| self.half_extents_m[k]),
+        }
+    }
+}
+
 /// Everything in one stereo exposure.
 #[derive(Debug, Clone, Copy)]
 pub struct Scene<'a> {
@@ -115,6 +138,8 @@ pub struct Scene<'a> {
     pub cam_from_base: Pose,
     /// The arm's links, base frame.
     pub links: &'a [LinkBox],
+    /// The fixed boxes of the cell the rig sees (base frame), drawn as the links are.
+    pub solids: &'a [SolidBox],
     /// Radiance of the background, 0-1.
     pub background: f64,
     /// Reflectance of the links, 0-1 (shaded by the angle to the camera).

@@ -1,13 +1,13 @@
 //! Ground truth of a rendered exposure: the exact image position of every board point in both
 //! images and whether each camera sees it (inside the image, on the board's front face, and not
-//! hidden behind a link box).
+//! hidden behind a link box or one of the cell's fixed boxes).
 
 use handeye_solver::Pose;
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 
-use super::LinkBox;
 use super::pattern::DotBoard;
+use super::{BoxFrame, LinkBox, SolidBox};
 use crate::rig::TrueRig;
 
 /// One board point's truth.
@@ -32,11 +32,9 @@ impl PointTruth {
     }
 }
 
-/// Whether the segment from `from` to `to` (camera frame) passes through the box (slab test).
-fn blocked(from: &Vector3<f64>, to: &Vector3<f64>, link: &LinkBox, cam_from_base: &Pose) -> bool {
-    let Some(frame) = link.frame(cam_from_base) else {
-        return false;
-    };
+/// Whether the segment from `from` to `to` (camera frame) passes through the box `frame` (camera
+/// frame; slab test).
+fn blocked(from: &Vector3<f64>, to: &Vector3<f64>, frame: &BoxFrame) -> bool {
     let (centre, half) = (frame.centre, frame.half);
     let d = to - from;
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
@@ -64,14 +62,21 @@ fn blocked(from: &Vector3<f64>, to: &Vector3<f64>, link: &LinkBox, cam_from_base
 }
 
 /// The truth of every board point of `pattern` at `cam_from_target` (left camera) as the rig
-/// as built sees it, with the links (base frame, placed by `cam_from_base`) as occluders.
+/// as built sees it, with the links and the cell's fixed boxes (base frame, placed by
+/// `cam_from_base`) as occluders.
 pub fn board_truth(
     rig: &TrueRig,
     pattern: &DotBoard,
     cam_from_target: &Pose,
     cam_from_base: &Pose,
     links: &[LinkBox],
+    solids: &[SolidBox],
 ) -> Vec<PointTruth> {
+    let occluders: Vec<BoxFrame> = links
+        .iter()
+        .filter_map(|l| l.frame(cam_from_base))
+        .chain(solids.iter().map(|s| s.frame(cam_from_base)))
+        .collect();
     let normal: Vector3<f64> = cam_from_target.rotation * Vector3::z();
     let right_centre = rig.right_centre();
     pattern
@@ -94,9 +99,7 @@ pub fn board_truth(
             let right = projected.map(|s| [s.right.x, s.right.y]);
             let sees = |centre: &Vector3<f64>| {
                 normal.dot(&(p.coords - centre)) < 0.0
-                    && !links
-                        .iter()
-                        .any(|l| blocked(centre, &p.coords, l, cam_from_base))
+                    && !occluders.iter().any(|o| blocked(centre, &p.coords, o))
             };
             PointTruth {
                 id,

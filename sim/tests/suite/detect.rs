@@ -87,6 +87,7 @@ fn random_view_at(
             &cam_from_target,
             &cam_from_base,
             &links,
+            &[],
         );
         let in_view = truth.iter().filter(|t| t.visible()).count();
         let hidden_in_image = truth
@@ -121,6 +122,7 @@ fn render(renderer: &mut Renderer, setup: &ReferenceSetup, view: &View) -> Stere
             cam_from_target: view.cam_from_target,
             cam_from_base: setup.truth.base_from_cam.inverse(),
             links: &view.links,
+            solids: &[],
             background: 0.3,
             link_albedo: 0.55,
         })

@@ -3,7 +3,7 @@
 use handeye_sim::noise::image::{BitDepth, Blur, ImageNoise};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
-use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene};
+use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene, SolidBox};
 use handeye_sim::rig::{Camera, RadialDistortion, RigError, TrueRig};
 use handeye_solver::{Pose, StereoRig};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
@@ -79,6 +79,7 @@ fn matches_the_analytic_reference(rig: &TrueRig, label: &str) {
         cam_from_target: tilted_board(),
         cam_from_base: Pose::identity(),
         links: &[],
+        solids: &[],
         background: 0.3,
         link_albedo: 0.5,
     };
@@ -134,9 +135,9 @@ fn matches_the_analytic_reference(rig: &TrueRig, label: &str) {
 }
 
 /// A link box between the camera and the board hides the dots behind it, in the image and in
-/// the ground truth alike.
+/// the ground truth alike; so does a fixed box of the cell (a `SolidBox`) of the same shape.
 #[test]
-fn links_occlude_the_board_consistently() {
+fn links_and_fixed_boxes_occlude_the_board_consistently() {
     let rig = TrueRig::exact(small_rig());
     let pattern = DotBoard::reference();
     let cam_from_target = tilted_board();
@@ -146,42 +147,67 @@ fn links_occlude_the_board_consistently() {
         b: Point3::new(0.3, 0.0, 0.45),
         half_width_m: 0.02,
     }];
-    let truth = board_truth(&rig, &pattern, &cam_from_target, &Pose::identity(), &links);
-    let hidden: Vec<_> = truth.iter().filter(|t| !t.visible_left).collect();
-    let seen: Vec<_> = truth.iter().filter(|t| t.visible_left).collect();
-    assert!(
-        !hidden.is_empty() && seen.len() > 40,
-        "{} hidden",
-        hidden.len()
-    );
+    let bar = [SolidBox {
+        base_from_box: Pose::translation(0.0, 0.0, 0.45),
+        half_extents_m: Vector3::new(0.32, 0.02, 0.02),
+    }];
+    let truth_of = |links: &[LinkBox], solids: &[SolidBox]| {
+        board_truth(
+            &rig,
+            &pattern,
+            &cam_from_target,
+            &Pose::identity(),
+            links,
+            solids,
+        )
+    };
     let mut renderer = Renderer::new().unwrap();
-    let frame = renderer
-        .render(&Scene {
-            rig: &rig,
-            pattern: &pattern,
-            cam_from_target,
-            cam_from_base: Pose::identity(),
-            links: &links,
-            background: 0.3,
-            link_albedo: 0.5,
-        })
-        .unwrap();
-    // At a hidden dot's centre the image shows the bar (shaded link), at a seen one the dot.
-    for t in &hidden {
-        let v = frame
-            .left
-            .at(t.left_px[0].round() as u32, t.left_px[1].round() as u32);
-        assert!((v - 0.5).abs() < 0.15, "hidden dot {} shows {v}", t.id);
+    for (links, solids) in [(&links[..], &[][..]), (&[][..], &bar[..])] {
+        let truth = truth_of(links, solids);
+        let hidden: Vec<_> = truth.iter().filter(|t| !t.visible_left).collect();
+        let seen: Vec<_> = truth.iter().filter(|t| t.visible_left).collect();
+        assert!(
+            !hidden.is_empty() && seen.len() > 40,
+            "{} hidden",
+            hidden.len()
+        );
+        let frame = renderer
+            .render(&Scene {
+                rig: &rig,
+                pattern: &pattern,
+                cam_from_target,
+                cam_from_base: Pose::identity(),
+                links,
+                solids,
+                background: 0.3,
+                link_albedo: 0.5,
+            })
+            .unwrap();
+        // At a hidden dot's centre the image shows the bar (shaded box), at a seen one the dot.
+        for t in &hidden {
+            let v = frame
+                .left
+                .at(t.left_px[0].round() as u32, t.left_px[1].round() as u32);
+            assert!((v - 0.5).abs() < 0.15, "hidden dot {} shows {v}", t.id);
+        }
+        for t in seen
+            .iter()
+            .filter(|t| t.left_px[1] < 100.0 || t.left_px[1] > 200.0)
+        {
+            let v = frame
+                .left
+                .at(t.left_px[0].round() as u32, t.left_px[1].round() as u32);
+            assert!(v < 0.2, "visible dot {} shows {v}", t.id);
+        }
     }
-    for t in seen
-        .iter()
-        .filter(|t| t.left_px[1] < 100.0 || t.left_px[1] > 200.0)
-    {
-        let v = frame
-            .left
-            .at(t.left_px[0].round() as u32, t.left_px[1].round() as u32);
-        assert!(v < 0.2, "visible dot {} shows {v}", t.id);
-    }
+    // The same box as a link and as a fixed box hides the same dots.
+    let visible = |links: &[LinkBox], solids: &[SolidBox]| -> Vec<bool> {
+        truth_of(links, solids)
+            .iter()
+            .map(|t| t.visible_left)
+            .collect()
+    };
+    assert_eq!(visible(&links, &[]), visible(&[], &bar));
 }
 
 fn flat(value: f32, w: u32, h: u32) -> RadianceImage {
@@ -342,6 +368,7 @@ fn the_device_sensor_matches_the_cpu_reference() {
         cam_from_target: tilted_board(),
         cam_from_base: Pose::identity(),
         links: &links,
+        solids: &[],
         background: 0.3,
         link_albedo: 0.5,
     };
@@ -427,6 +454,7 @@ fn sensing_in_place_matches_sensing_a_copy() {
         cam_from_target: tilted_board(),
         cam_from_base: Pose::identity(),
         links: &[],
+        solids: &[],
         background: 0.3,
         link_albedo: 0.5,
     };
