@@ -16,7 +16,9 @@
 //! * robust estimation by least median of squares ([`calibrate_robust`]) and a diagnosis of
 //!   the usual set-up mistakes ([`diagnose`]);
 //! * the dot-grid detector and stereo matcher that turn a pair of rectified images into board
-//!   points ([`detect`]).
+//!   points ([`detect`]);
+//! * the board's pose from one camera's view ([`pnp`]: IPPE's two solutions refined by
+//!   Levenberg-Marquardt, the planar ambiguity flagged; OpenCV's `solvePnP` to 1e-6).
 //!
 //! Eye-in-hand data (the camera on the flange, the board in the cell) is calibrated by
 //! [`eye_in_hand`], with every method: the seed methods in their own eye-in-hand form, the pose
@@ -76,6 +78,7 @@ mod method;
 mod methods;
 mod motion;
 mod observability;
+pub mod pnp;
 #[cfg(feature = "files")]
 pub mod poses;
 pub mod reference;

@@ -27,7 +27,7 @@
 //! front, whole dots only (a dot cut by the image border or an occluder is left out).
 
 mod blobs;
-mod homography;
+pub(crate) mod homography;
 mod identify;
 #[cfg(feature = "png")]
 pub mod io;

@@ -5,3 +5,4 @@ mod exact;
 mod eye_in_hand;
 mod fixtures;
 mod noise;
+mod pnp;

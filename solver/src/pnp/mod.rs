@@ -1,0 +1,206 @@
+//! The pose of a planar board from one view (PnP): the homography's two infinitesimal-plane
+//! solutions (IPPE, Collins & Bartoli 2014), each refined by Levenberg-Marquardt on the
+//! reprojection error (whitened by each point's covariance where there is one), the better one
+//! chosen and the other kept with its residual, so a flip of the board's pose (the planar
+//! ambiguity at small tilts or long range) can be seen and counted.
+//!
+//! Frames: `cam_from_target` maps board points (the target frame, the board in its z = 0 plane,
+//! metres) into the camera's optical frame (x right, y down, z forward); pixels as the rig's
+//! ((0, 0) the centre of the top-left pixel).
+
+mod ippe;
+mod lm;
+
+use nalgebra::{Matrix2, Point2, Point3};
+
+use crate::{HandEyeError, Pose, Result, StereoRig};
+
+/// A pinhole camera without distortion: focal length and principal point, pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pinhole {
+    /// Focal length, pixels.
+    pub focal_px: f64,
+    /// Principal column, pixels.
+    pub cx_px: f64,
+    /// Principal row, pixels.
+    pub cy_px: f64,
+}
+
+impl Pinhole {
+    /// The left camera of `rig`.
+    pub fn left_of(rig: &StereoRig) -> Self {
+        Self {
+            focal_px: rig.focal_px,
+            cx_px: rig.left_cx_px,
+            cy_px: rig.cy_px,
+        }
+    }
+
+    /// The pixel of a camera-frame point; `None` at or behind the camera's plane.
+    pub fn project(&self, p_cam: &Point3<f64>) -> Option<Point2<f64>> {
+        (p_cam.z > 0.0).then(|| {
+            Point2::new(
+                self.cx_px + self.focal_px * p_cam.x / p_cam.z,
+                self.cy_px + self.focal_px * p_cam.y / p_cam.z,
+            )
+        })
+    }
+
+    /// The normalised image coordinates (`x / z`, `y / z`) of a pixel.
+    fn normalised(&self, px: &Point2<f64>) -> Point2<f64> {
+        Point2::new(
+            (px.x - self.cx_px) / self.focal_px,
+            (px.y - self.cy_px) / self.focal_px,
+        )
+    }
+}
+
+/// A board's pose from one view: the better of the two refined IPPE solutions and the other.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanarPose {
+    /// The chosen pose (the smaller reprojection residual), `cam_from_target`.
+    pub cam_from_target: Pose,
+    /// Its RMS reprojection residual over the points and both coordinates, pixels (whitened,
+    /// so in units of sigma, where covariances were given).
+    pub rms_px: f64,
+    /// The other solution, refined (where it stays in front of the camera).
+    pub alternative: Option<Pose>,
+    /// The other solution's RMS residual, in the units of `rms_px`.
+    pub alternative_rms_px: Option<f64>,
+}
+
+impl PlanarPose {
+    /// Whether the other solution explains the points nearly as well: its residual within
+    /// [`AMBIGUITY_RATIO`] of the chosen one's (where both differ as poses), so noise could have
+    /// picked either.
+    pub fn ambiguous(&self) -> bool {
+        match (self.alternative, self.alternative_rms_px) {
+            (Some(_), Some(alt)) => alt <= AMBIGUITY_RATIO * self.rms_px,
+            _ => false,
+        }
+    }
+}
+
+/// The residual ratio under which a board pose is called ambiguous.
+pub const AMBIGUITY_RATIO: f64 = 1.5;
+
+/// Iterations of the refinement before it gives up.
+const MAX_ITERATIONS: usize = 100;
+
+/// Two refined solutions closer than this (rotation, radians; translation, metres) are one.
+const SAME_POSE: f64 = 1e-9;
+
+/// The pose of a planar board from one view: `board` the board's points in the target frame
+/// (all with z = 0, metres), `image` their pixels in the same order, `covariances` their 2 x 2
+/// pixel covariances (px^2) where the detector gives them. Needs four points, not all on one
+/// line.
+///
+/// # Errors
+/// Too few points, inputs of different lengths, a non-finite number, a point off the board's
+/// plane, a degenerate (collinear) set, or a refinement that does not converge.
+///
+/// # Example
+/// ```
+/// use handeye_solver::pnp::{Pinhole, board_pose};
+/// use handeye_solver::Pose;
+/// use nalgebra::{Point3, Translation3, UnitQuaternion};
+///
+/// let camera = Pinhole { focal_px: 1200.0, cx_px: 640.0, cy_px: 480.0 };
+/// let truth = Pose::from_parts(
+///     Translation3::new(0.05, -0.02, 0.8),
+///     UnitQuaternion::from_euler_angles(2.9, 0.2, 0.1),
+/// );
+/// let board: Vec<Point3<f64>> = (0..30)
+///     .map(|i| Point3::new(0.03 * (i % 6) as f64, 0.03 * (i / 6) as f64, 0.0))
+///     .collect();
+/// let image: Vec<_> = board.iter().map(|p| camera.project(&(truth * p)).unwrap()).collect();
+/// let pose = board_pose(&camera, &board, &image, None).unwrap();
+/// assert!((pose.cam_from_target.translation.vector - truth.translation.vector).norm() < 1e-9);
+/// ```
+pub fn board_pose(
+    camera: &Pinhole,
+    board: &[Point3<f64>],
+    image: &[Point2<f64>],
+    covariances: Option<&[Matrix2<f64>]>,
+) -> Result<PlanarPose> {
+    check(camera, board, image, covariances)?;
+    let normalised: Vec<Point2<f64>> = image.iter().map(|p| camera.normalised(p)).collect();
+    let whitening = covariances.map(lm::whitening).transpose()?;
+    let observations = lm::Observations {
+        camera,
+        board,
+        image,
+        whitening: whitening.as_deref(),
+    };
+    let mut refined = Vec::with_capacity(2);
+    for start in ippe::solutions(board, &normalised)? {
+        if let Ok(solution) = lm::refine(&observations, &start, MAX_ITERATIONS) {
+            refined.push(solution);
+        }
+    }
+    refined.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut solutions = refined.into_iter();
+    let Some((best, rms_px)) = solutions.next() else {
+        return Err(HandEyeError::Degenerate {
+            reason: "no board pose in front of the camera explains the points".into(),
+        });
+    };
+    let other = solutions.next().filter(|(pose, _)| {
+        let turn = (pose.rotation.inverse() * best.rotation).angle();
+        let shift = (pose.translation.vector - best.translation.vector).norm();
+        turn > SAME_POSE || shift > SAME_POSE
+    });
+    Ok(PlanarPose {
+        cam_from_target: best,
+        rms_px,
+        alternative: other.map(|(pose, _)| pose),
+        alternative_rms_px: other.map(|(_, rms)| rms),
+    })
+}
+
+/// The inputs' counts, finiteness and planarity.
+fn check(
+    camera: &Pinhole,
+    board: &[Point3<f64>],
+    image: &[Point2<f64>],
+    covariances: Option<&[Matrix2<f64>]>,
+) -> Result<()> {
+    if board.len() != image.len() || covariances.is_some_and(|c| c.len() != board.len()) {
+        return Err(HandEyeError::Mismatch {
+            what: format!(
+                "{} board points, {} image points{}",
+                board.len(),
+                image.len(),
+                covariances.map_or(String::new(), |c| format!(", {} covariances", c.len()))
+            ),
+        });
+    }
+    if board.len() < 4 {
+        return Err(HandEyeError::TooFewStations {
+            what: "board points in view",
+            got: board.len(),
+            need: 4,
+        });
+    }
+    let finite = [camera.focal_px, camera.cx_px, camera.cy_px]
+        .iter()
+        .chain(board.iter().flat_map(|p| p.coords.iter()))
+        .chain(image.iter().flat_map(|p| p.coords.iter()))
+        .all(|v| v.is_finite());
+    if !finite || camera.focal_px <= 0.0 {
+        return Err(HandEyeError::NonFinite {
+            what: "the camera, a board point or an image point (or a focal length not above 0)"
+                .into(),
+        });
+    }
+    if let Some(p) = board.iter().find(|p| p.z.abs() > 1e-12) {
+        return Err(HandEyeError::Degenerate {
+            reason: format!(
+                "a board point is off the board's plane (z = {} m); a planar board's points lie \
+                 in its z = 0 plane",
+                p.z
+            ),
+        });
+    }
+    Ok(())
+}
