@@ -6,8 +6,11 @@
 
 use nalgebra::Matrix6;
 
-use crate::refine::{Mat12, PoseSigma, SolutionSigma, accumulate, check_information, pose_factors};
-use crate::{Board, HandEyeError, Pose, Result, StereoRig};
+use crate::refine::{
+    FitStation, Mat12, PoseSigma, Projection, SolutionSigma, accumulate, check_information,
+    pose_factors, stereo_stations,
+};
+use crate::{Board, HandEyeError, HandEyeTransforms, Pose, Result, StereoRig};
 
 /// The noise of the reported flange poses in [`cramer_rao_bound`], as a right perturbation in
 /// the flange frame.
@@ -54,45 +57,45 @@ pub fn cramer_rao_bound(
     pixel_sigma_px: f64,
     robot: RobotPoseNoise<'_>,
 ) -> Result<CramerRaoBound> {
-    if !(pixel_sigma_px > 0.0 && pixel_sigma_px.is_finite()) {
-        return Err(HandEyeError::NonFinite {
-            what: format!("pixel sigma {pixel_sigma_px} (must be positive)"),
-        });
-    }
-    let mut stations = crate::data::exact_observations(
+    check_pixel_sigma(pixel_sigma_px)?;
+    let stations = crate::data::exact_observations(
         rig,
         board,
         true_base_from_flange,
         true_base_from_cam,
         true_flange_from_target,
     )?;
-    let per_axis = match robot {
-        RobotPoseNoise::Exact => None,
-        RobotPoseNoise::PerAxis(sigma) => Some(sigma),
-        RobotPoseNoise::PerStation(covariances) => {
-            if covariances.len() != stations.len() {
-                return Err(HandEyeError::Mismatch {
-                    what: format!(
-                        "{} pose covariances for {} flange poses",
-                        covariances.len(),
-                        stations.len()
-                    ),
-                });
-            }
-            for (station, covariance) in stations.iter_mut().zip(covariances) {
-                station.pose_covariance = Some(*covariance);
-            }
-            None
-        }
-    };
-    let factors = pose_factors(&stations, per_axis.as_ref())?;
-    let normal = accumulate(
+    bound_of(
         rig,
         board,
-        &stations,
+        &stereo_stations(&stations),
+        robot,
+        &HandEyeTransforms {
+            base_from_cam: *true_base_from_cam,
+            flange_from_target: *true_flange_from_target,
+        },
+        pixel_sigma_px,
+    )
+}
+
+/// The bound of the exact `stations` `camera` sees at `truth`, with `pixel_sigma_px` per
+/// coordinate and `robot` pose noise: the inverse of the refinement's information there.
+pub(crate) fn bound_of<const K: usize, C: Projection<K>>(
+    camera: &C,
+    board: &Board,
+    stations: &[FitStation<'_, C::Point>],
+    robot: RobotPoseNoise<'_>,
+    truth: &HandEyeTransforms,
+    pixel_sigma_px: f64,
+) -> Result<CramerRaoBound> {
+    let factors = robot_factors(robot, stations.len())?;
+    let normal = accumulate(
+        camera,
+        board,
+        stations,
         &factors,
-        &true_base_from_cam.inverse(),
-        true_flange_from_target,
+        &truth.base_from_cam.inverse(),
+        &truth.flange_from_target,
         pixel_sigma_px,
     )?;
     let covariance = check_information(&normal.h)?;
@@ -100,4 +103,40 @@ pub fn cramer_rao_bound(
         sigma: SolutionSigma::from_covariance(&covariance),
         covariance,
     })
+}
+
+/// Fails unless `pixel_sigma_px` is positive and finite.
+pub(crate) fn check_pixel_sigma(pixel_sigma_px: f64) -> Result<()> {
+    if pixel_sigma_px > 0.0 && pixel_sigma_px.is_finite() {
+        Ok(())
+    } else {
+        Err(HandEyeError::NonFinite {
+            what: format!("pixel sigma {pixel_sigma_px} (must be positive)"),
+        })
+    }
+}
+
+/// The pose factors of `count` exact stations under `robot` (one covariance per station
+/// checked against the count).
+pub(crate) fn robot_factors(
+    robot: RobotPoseNoise<'_>,
+    count: usize,
+) -> Result<Vec<Option<Matrix6<f64>>>> {
+    match robot {
+        RobotPoseNoise::Exact => Ok(vec![None; count]),
+        RobotPoseNoise::PerAxis(sigma) => {
+            pose_factors(std::iter::repeat_n(None, count), Some(&sigma))
+        }
+        RobotPoseNoise::PerStation(covariances) => {
+            if covariances.len() != count {
+                return Err(HandEyeError::Mismatch {
+                    what: format!(
+                        "{} pose covariances for {count} flange poses",
+                        covariances.len()
+                    ),
+                });
+            }
+            pose_factors(covariances.iter().map(|c| Some(*c)), None)
+        }
+    }
 }

@@ -149,35 +149,22 @@ impl CalibrationData {
     pub fn validate(&self) -> Result<()> {
         self.rig.validate()?;
         for (i, s) in self.stations.iter().enumerate() {
-            validate_pose(
+            validate_station(
+                i,
                 &s.base_from_flange,
-                &format_args!("robot pose of station {i}"),
+                s.points.iter().map(|p| p.id),
+                &self.board,
             )?;
-            for p in &s.points {
-                if p.id >= self.board.points.len() {
-                    return Err(HandEyeError::Protocol {
-                        station: i,
-                        reason: format!(
-                            "point id {} is not on the board ({} points)",
-                            p.id,
-                            self.board.points.len()
-                        ),
-                    });
-                }
-            }
         }
         Ok(())
     }
 
     /// The seed protocol roles: the given ones, or a classification of the robot poses.
     pub fn seed_protocol(&self) -> Result<SeedProtocol> {
-        match &self.protocol {
-            Some(p) => Ok(p.clone()),
-            None => {
-                let robot: Vec<Pose> = self.stations.iter().map(|s| s.base_from_flange).collect();
-                SeedProtocol::classify(&robot, 0, 1e-6, 1e-6)
-            }
-        }
+        seed_roles(
+            self.protocol.as_ref(),
+            self.stations.iter().map(|s| s.base_from_flange),
+        )
     }
 
     /// Triangulates every observed point of every station with eq. (1).
@@ -213,6 +200,38 @@ impl CalibrationData {
                 })
             })
             .collect()
+    }
+}
+
+/// Checks station `i`: its robot pose, and that every point id is on `board`.
+pub(crate) fn validate_station(
+    i: usize,
+    base_from_flange: &Pose,
+    mut ids: impl Iterator<Item = usize>,
+    board: &Board,
+) -> Result<()> {
+    validate_pose(base_from_flange, &format_args!("robot pose of station {i}"))?;
+    match ids.find(|id| *id >= board.points.len()) {
+        Some(id) => Err(HandEyeError::Protocol {
+            station: i,
+            reason: format!(
+                "point id {id} is not on the board ({} points)",
+                board.points.len()
+            ),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The seed protocol roles: `given`, or a classification of the reported flange poses `robot`
+/// (home = station 0, tolerances 1e-6 rad and 1e-6 m).
+pub(crate) fn seed_roles(
+    given: Option<&SeedProtocol>,
+    robot: impl Iterator<Item = Pose>,
+) -> Result<SeedProtocol> {
+    match given {
+        Some(p) => Ok(p.clone()),
+        None => SeedProtocol::classify(&robot.collect::<Vec<_>>(), 0, 1e-6, 1e-6),
     }
 }
 

@@ -18,7 +18,9 @@
 //! * the dot-grid detector and stereo matcher that turn a pair of rectified images into board
 //!   points ([`detect`]);
 //! * the board's pose from one camera's view ([`pnp`]: IPPE's two solutions refined by
-//!   Levenberg-Marquardt, the planar ambiguity flagged; OpenCV's `solvePnP` to 1e-6).
+//!   Levenberg-Marquardt, the planar ambiguity flagged; OpenCV's `solvePnP` to 1e-6), and
+//!   calibration with the left camera alone ([`monocular`]: every method, `ml-refine` on the
+//!   monocular reprojection error and its Cramer-Rao bound).
 //!
 //! Eye-in-hand data (the camera on the flange, the board in the cell) is calibrated by
 //! [`eye_in_hand`], with every method: the seed methods in their own eye-in-hand form, the pose
@@ -76,6 +78,7 @@ pub mod eye_in_hand;
 mod geometry;
 mod method;
 mod methods;
+pub mod monocular;
 mod motion;
 mod observability;
 pub mod pnp;

@@ -132,6 +132,23 @@ impl ReferenceSetup {
         })
     }
 
+    /// Exact observations of every station by the rig's left camera alone (see
+    /// [`crate::monocular::exact_monocular_observations`]), with the protocol roles.
+    pub fn observe_exact_monocular(&self) -> Result<crate::monocular::MonoCalibrationData> {
+        Ok(crate::monocular::MonoCalibrationData {
+            rig: self.rig,
+            board: self.board.clone(),
+            stations: crate::monocular::exact_monocular_observations(
+                &self.rig,
+                &self.board,
+                &self.base_from_flange,
+                &self.truth.base_from_cam,
+                &self.truth.flange_from_target,
+            )?,
+            protocol: Some(self.protocol.clone()),
+        })
+    }
+
     /// The Cramer-Rao bound of this set-up (see [`cramer_rao_bound`]).
     pub fn cramer_rao_bound(
         &self,

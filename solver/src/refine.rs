@@ -17,9 +17,11 @@
 //! a square-root factor of `S_a,i` so the cost stays linear in the number of points and a
 //! singular `S_a,i` (a joint without encoder noise) is fine.
 
-use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, SVector, SymmetricEigen, UnitQuaternion};
+use nalgebra::{
+    Cholesky, Matrix3, Matrix6, Point3, SMatrix, SVector, SymmetricEigen, UnitQuaternion,
+};
 
-use crate::data::{CalibrationData, StationObservation};
+use crate::data::{CalibrationData, ObservedPoint, StationObservation};
 use crate::geometry::skew;
 use crate::{Board, HandEyeError, HandEyeTransforms, Pose, Result, StereoRig};
 
@@ -139,32 +141,82 @@ fn retract(cam_from_base: &Pose, flange_from_target: &Pose, d: &Vec12) -> (Pose,
     (left * cam_from_base, flange_from_target * right)
 }
 
-/// Per station, a square-root factor `L` of its pose covariance (`L L^T`; the station's own,
-/// else `robot` per axis), or `None` for an exact robot pose: what [`accumulate`] whitens by.
-/// Computed once per problem, not per iteration.
+/// Per station, a square-root factor `L` of its pose covariance (`L L^T`; the station's own
+/// from `covariances`, else `robot` per axis), or `None` for an exact robot pose: what
+/// [`accumulate`] whitens by. Computed once per problem, not per iteration.
 pub(crate) fn pose_factors(
-    stations: &[StationObservation],
+    covariances: impl Iterator<Item = Option<Matrix6<f64>>>,
     robot: Option<&PoseSigma>,
 ) -> Result<Vec<Option<Matrix6<f64>>>> {
     let per_axis = robot.map(PoseSigma::covariance);
+    covariances
+        .enumerate()
+        .map(|(i, own)| own.or(per_axis).map(|c| square_root(&c, i)).transpose())
+        .collect()
+}
+
+/// A camera model the refinement fits: the `K` pixel coordinates one board point gives (the
+/// stereo rig's four, one camera's two), their residuals and their Jacobian.
+pub(crate) trait Projection<const K: usize> {
+    /// One observed board point.
+    type Point;
+    /// Its id on the board.
+    fn id(point: &Self::Point) -> usize;
+    /// Predicted minus observed pixels of `point`, the board point being at `p` (camera frame).
+    fn residual(&self, p: &Point3<f64>, point: &Self::Point) -> Result<SVector<f64, K>>;
+    /// The Jacobian of the predicted pixels at `p`, pixels per metre.
+    fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, K, 3>;
+}
+
+impl Projection<4> for StereoRig {
+    type Point = ObservedPoint;
+
+    fn id(point: &ObservedPoint) -> usize {
+        point.id
+    }
+
+    fn residual(&self, p: &Point3<f64>, obs: &ObservedPoint) -> Result<SVector<f64, 4>> {
+        let pred = self.project(p)?;
+        Ok(nalgebra::Vector4::new(
+            pred.left.x - obs.pixel.left.x,
+            pred.left.y - obs.pixel.left.y,
+            pred.right.x - obs.pixel.right.x,
+            pred.right.y - obs.pixel.right.y,
+        ))
+    }
+
+    fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, 4, 3> {
+        self.projection_jacobian(p)
+    }
+}
+
+/// One station as the refinement fits it: the reported flange pose and the points seen there.
+pub(crate) struct FitStation<'a, P> {
+    /// Flange pose reported by the robot, in the base frame.
+    pub base_from_flange: Pose,
+    /// The board points seen there.
+    pub points: &'a [P],
+}
+
+/// Stereo stations as the refinement fits them.
+pub(crate) fn stereo_stations(
+    stations: &[StationObservation],
+) -> Vec<FitStation<'_, ObservedPoint>> {
     stations
         .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            s.pose_covariance
-                .or(per_axis)
-                .map(|c| square_root(&c, i))
-                .transpose()
+        .map(|s| FitStation {
+            base_from_flange: s.base_from_flange,
+            points: &s.points,
         })
         .collect()
 }
 
-/// The normal equations at (`cam_from_base`, `flange_from_target`), each station whitened by
-/// its pose factor from [`pose_factors`] (one per station).
-pub(crate) fn accumulate(
-    rig: &StereoRig,
+/// The normal equations at (`cam_from_base`, `flange_from_target`) of the points `camera` sees,
+/// each station whitened by its pose factor from [`pose_factors`] (one per station).
+pub(crate) fn accumulate<const K: usize, C: Projection<K>>(
+    camera: &C,
     board: &Board,
-    stations: &[StationObservation],
+    stations: &[FitStation<'_, C::Point>],
     factors: &[Option<Matrix6<f64>>],
     cam_from_base: &Pose,
     flange_from_target: &Pose,
@@ -196,18 +248,12 @@ pub(crate) fn accumulate(
         let mut atj = SMatrix::<f64, 6, 12>::zeros();
         let mut atr = SVector::<f64, 6>::zeros();
         let mut rtr = 0.0;
-        for obs in &s.points {
-            let b = board.points[obs.id];
+        for obs in s.points {
+            let b = board.points[C::id(obs)];
             let q_f = flange_from_target * b;
             let p = cam_from_base * (s.base_from_flange * q_f);
-            let pred = rig.project(&p)?;
-            let r = nalgebra::Vector4::new(
-                pred.left.x - obs.pixel.left.x,
-                pred.left.y - obs.pixel.left.y,
-                pred.right.x - obs.pixel.right.x,
-                pred.right.y - obs.pixel.right.y,
-            );
-            let jp = rig.projection_jacobian(&p);
+            let r = camera.residual(&p, obs)?;
+            let jp = camera.jacobian(&p);
             let mut dp = SMatrix::<f64, 3, 12>::zeros();
             dp.fixed_view_mut::<3, 3>(0, 0).copy_from(&-skew(&p.coords));
             dp.fixed_view_mut::<3, 3>(0, 3)
@@ -230,7 +276,7 @@ pub(crate) fn accumulate(
                 atr += ja.transpose() * r;
             }
         }
-        out.residuals += 4 * s.points.len();
+        out.residuals += K * s.points.len();
         if let Some(l) = &factor {
             // Woodbury with S_a = L L^T: C^-1 = w (I - B M^-1 B^T), B = J_a L,
             // M = sigma^2 I + B^T B.
@@ -304,8 +350,36 @@ pub fn ml_refine(
     options: &RefineOptions,
 ) -> Result<Refined> {
     data.validate()?;
-    let robot_noise = options.robot_pose_sigma.is_some()
-        || data.stations.iter().any(|s| s.pose_covariance.is_some());
+    refine_stations(
+        &data.rig,
+        &data.board,
+        &stereo_stations(&data.stations),
+        data.stations.iter().map(|s| s.pose_covariance),
+        start,
+        options,
+    )
+}
+
+/// [`refine_fit`] of `stations` with their own pose `covariances` (one per station, `None`
+/// where it has none), after the options' checks.
+pub(crate) fn refine_stations<const K: usize, C: Projection<K>>(
+    camera: &C,
+    board: &Board,
+    stations: &[FitStation<'_, C::Point>],
+    covariances: impl Iterator<Item = Option<Matrix6<f64>>> + Clone,
+    start: &HandEyeTransforms,
+    options: &RefineOptions,
+) -> Result<Refined> {
+    let robot_noise =
+        options.robot_pose_sigma.is_some() || covariances.clone().any(|c| c.is_some());
+    check_refine_options(options, robot_noise)?;
+    let factors = pose_factors(covariances, options.robot_pose_sigma.as_ref())?;
+    refine_fit(camera, board, stations, &factors, start, options)
+}
+
+/// Checks the pixel sigma a refinement is told, and that it has one where robot pose noise
+/// (`robot_noise`) is whitened.
+fn check_refine_options(options: &RefineOptions, robot_noise: bool) -> Result<()> {
     if robot_noise && options.pixel_sigma_px.is_none() {
         return Err(HandEyeError::MissingInput {
             method: "ml-refine with robot pose whitening",
@@ -319,27 +393,29 @@ pub fn ml_refine(
             what: format!("pixel sigma {s} (must be positive)"),
         });
     }
-    let total: usize = data.stations.iter().map(|s| s.points.len()).sum();
-    if total * 4 <= 12 {
+    Ok(())
+}
+
+/// Levenberg-Marquardt on the reprojection error of the points `camera` sees at `stations`
+/// (whitened by `factors`), from `start`; the covariance from the Fisher information.
+fn refine_fit<const K: usize, C: Projection<K>>(
+    camera: &C,
+    board: &Board,
+    stations: &[FitStation<'_, C::Point>],
+    factors: &[Option<Matrix6<f64>>],
+    start: &HandEyeTransforms,
+    options: &RefineOptions,
+) -> Result<Refined> {
+    let total: usize = stations.iter().map(|s| s.points.len()).sum();
+    if total * K <= 12 {
         return Err(HandEyeError::TooFewStations {
             what: "observed points",
             got: total,
-            need: 4,
+            need: 12 / K + 1,
         });
     }
     let sigma = options.pixel_sigma_px.unwrap_or(1.0);
-    let factors = pose_factors(&data.stations, options.robot_pose_sigma.as_ref())?;
-    let eval = |c: &Pose, f: &Pose| {
-        accumulate(
-            &data.rig,
-            &data.board,
-            &data.stations,
-            &factors,
-            c,
-            f,
-            sigma,
-        )
-    };
+    let eval = |c: &Pose, f: &Pose| accumulate(camera, board, stations, factors, c, f, sigma);
     let mut cam_from_base = start.base_from_cam.inverse();
     let mut mounting = start.flange_from_target;
     let mut normal = eval(&cam_from_base, &mounting)?;

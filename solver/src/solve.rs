@@ -200,21 +200,30 @@ pub(crate) fn seed_solution<T>(
 }
 
 /// `ml-refine` on `data` (eye-to-hand or an eye-to-hand form) from the answer `start` gives for
-/// `options.refine_from`, or, unset, for the first of `xie-peng-ls`, `tsai-lenz` and `li` that
-/// solves the data (if none does, the first one's error).
+/// the start [`refine_start`] picks.
 pub(crate) fn refine(
     data: &CalibrationData,
     options: &SolveOptions,
     start: impl Fn(Method) -> Result<HandEyeSolution>,
 ) -> Result<HandEyeSolution> {
-    let start = match options.refine_from {
-        Some(Method::MlRefine) => {
-            return Err(HandEyeError::MissingInput {
-                method: "ml-refine",
-                needs: "a closed-form method to start from, not itself",
-            });
-        }
-        Some(m) => start(m)?,
+    let start = refine_start(options, start)?;
+    let refined = ml_refine(data, &start.transforms, &options.refine)?;
+    refined_solution(refined, start)
+}
+
+/// Where `ml-refine` starts: the answer `start` gives for `options.refine_from`, or, unset, for
+/// the first of `xie-peng-ls`, `tsai-lenz` and `li` that solves the data (if none does, the
+/// first one's error).
+pub(crate) fn refine_start(
+    options: &SolveOptions,
+    start: impl Fn(Method) -> Result<HandEyeSolution>,
+) -> Result<HandEyeSolution> {
+    match options.refine_from {
+        Some(Method::MlRefine) => Err(HandEyeError::MissingInput {
+            method: "ml-refine",
+            needs: "a closed-form method to start from, not itself",
+        }),
+        Some(m) => start(m),
         None => {
             let mut first = start(Method::XiePengLs);
             for m in [Method::TsaiLenz, Method::Li] {
@@ -225,10 +234,17 @@ pub(crate) fn refine(
                     first = Ok(s);
                 }
             }
-            first?
+            first
         }
-    };
-    let refined = ml_refine(data, &start.transforms, &options.refine)?;
+    }
+}
+
+/// `ml-refine`'s solution: the refined transforms with their uncertainty and the start's other
+/// diagnostics.
+pub(crate) fn refined_solution(
+    refined: crate::Refined,
+    start: HandEyeSolution,
+) -> Result<HandEyeSolution> {
     finished(
         Method::MlRefine,
         refined.transforms,

@@ -249,3 +249,46 @@ pub const OPENCV_REFERENCES: [(handeye_solver::Method, &str); 7] = {
         (Method::Li, "cv_RW_LI"),
     ]
 };
+
+/// The 1-sigma figures (rotation deg and translation mm of each unknown, in the solver's
+/// parameter order) of the inverse Fisher information of `pixels` (every observed coordinate
+/// at 12 parameters), differentiated by central differences with a step of 1e-7, at
+/// `sigma_px` per coordinate: an independent check of a Cramer-Rao bound.
+pub fn finite_difference_sigma(
+    pixels: impl Fn(&nalgebra::SVector<f64, 12>) -> Vec<f64>,
+    sigma_px: f64,
+) -> [f64; 4] {
+    use nalgebra::{SMatrix, SVector};
+    let h = 1e-7;
+    let columns: Vec<Vec<f64>> = (0..12)
+        .map(|k| {
+            let mut step = SVector::<f64, 12>::zeros();
+            step[k] = h;
+            let (plus, minus) = (pixels(&step), pixels(&-step));
+            plus.iter()
+                .zip(&minus)
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect()
+        })
+        .collect();
+    let information = SMatrix::<f64, 12, 12>::from_fn(|i, j| {
+        columns[i]
+            .iter()
+            .zip(&columns[j])
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            / (sigma_px * sigma_px)
+    });
+    let covariance = information
+        .try_inverse()
+        .expect("the parameters are determined");
+    let rms = |k: usize| {
+        (covariance[(k, k)] + covariance[(k + 1, k + 1)] + covariance[(k + 2, k + 2)]).sqrt()
+    };
+    [
+        rms(0).to_degrees(),
+        rms(3) * 1e3,
+        rms(6).to_degrees(),
+        rms(9) * 1e3,
+    ]
+}

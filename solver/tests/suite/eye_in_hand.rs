@@ -18,8 +18,8 @@ use proptest::test_runner::Config;
 use rand::Rng;
 
 use super::common::{
-    OPENCV_REFERENCES, fixture_dir, fixture_sets, json_matrix, json_pairs, random_rotation,
-    random_unit, rng, with_pixel_noise,
+    OPENCV_REFERENCES, finite_difference_sigma, fixture_dir, fixture_sets, json_matrix, json_pairs,
+    random_rotation, random_unit, rng, with_pixel_noise,
 };
 
 /// A random eye-in-hand cell and `n` flange poses from which the flange rig sees the board
@@ -440,7 +440,7 @@ fn ml_refine_reaches_the_eye_in_hand_bound() {
 /// the adjoint.
 #[test]
 fn the_eye_in_hand_bound_matches_finite_differences_of_its_own_projection() {
-    use nalgebra::{SMatrix, SVector, Translation3, Vector3};
+    use nalgebra::{SVector, Translation3, Vector3};
     let sigma_px = 0.1;
     let (truth, flanges, exact, bound) = bound_cell(sigma_px);
     let perturbed = |pose: &Pose, d: &[f64]| {
@@ -464,36 +464,7 @@ fn the_eye_in_hand_bound_matches_finite_differences_of_its_own_projection() {
         }
         out
     };
-    let h = 1e-7;
-    let columns: Vec<Vec<f64>> = (0..12)
-        .map(|k| {
-            let mut step = SVector::<f64, 12>::zeros();
-            step[k] = h;
-            let (plus, minus) = (pixels(&step), pixels(&-step));
-            plus.iter()
-                .zip(&minus)
-                .map(|(a, b)| (a - b) / (2.0 * h))
-                .collect()
-        })
-        .collect();
-    let information = SMatrix::<f64, 12, 12>::from_fn(|i, j| {
-        columns[i]
-            .iter()
-            .zip(&columns[j])
-            .map(|(a, b)| a * b)
-            .sum::<f64>()
-            / (sigma_px * sigma_px)
-    });
-    let covariance = information.try_inverse().expect("an informative cell");
-    let rms = |k: usize| {
-        (covariance[(k, k)] + covariance[(k + 1, k + 1)] + covariance[(k + 2, k + 2)]).sqrt()
-    };
-    let ours = [
-        rms(0).to_degrees(),
-        rms(3) * 1e3,
-        rms(6).to_degrees(),
-        rms(9) * 1e3,
-    ];
+    let ours = finite_difference_sigma(pixels, sigma_px);
     let b = bound.sigma;
     let theirs = [
         b.flange_cam_rot_deg,

@@ -4,5 +4,6 @@ mod detect;
 mod exact;
 mod eye_in_hand;
 mod fixtures;
+mod monocular;
 mod noise;
 mod pnp;

@@ -1,0 +1,343 @@
+//! Calibration with one camera: the rig's left camera alone sees the board. Each station's
+//! board pose comes from its view by PnP ([`crate::pnp::board_pose`]); the pose methods solve on
+//! those poses, the seed methods on the board points those poses put in the camera frame (what a
+//! monocular user of the seed method would do: the depth of every point comes from the board's
+//! model, not from a second view), and `ml-refine` on the monocular reprojection error, whose
+//! Cramer-Rao bound [`cramer_rao_bound_monocular`] gives.
+//!
+//! The unknowns and frames are those of [`crate::calibrate`] (eye-to-hand: `base_from_cam` of
+//! the left camera, `flange_from_target`); eye-in-hand data goes through its eye-to-hand form as
+//! [`crate::eye_in_hand`] does.
+
+use nalgebra::{Matrix2, Matrix6, Point2, Point3, SMatrix, SVector, Vector3};
+
+use crate::cramer_rao::{CramerRaoBound, bound_of, check_pixel_sigma};
+use crate::data::{PointStation, PosePair, SeedProtocol, seed_roles, validate_station};
+use crate::pnp::{Pinhole, PlanarPose, board_pose};
+use crate::refine::{FitStation, Projection, RefineOptions, Refined, refine_stations};
+use crate::seed::{xie_peng, xie_peng_ls};
+use crate::solve::{finished, refine_start, refined_solution};
+use crate::{
+    Board, Diagnostics, HandEyeError, HandEyeSolution, HandEyeTransforms, Method, Pose, Result,
+    RobotPoseNoise, SolveOptions, StereoRig, calibrate_from_poses,
+};
+
+/// One board point seen by the camera.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MonoPoint {
+    /// Index into [`Board::points`].
+    pub id: usize,
+    /// Its position in the image, pixels.
+    pub pixel: Point2<f64>,
+    /// The detector's covariance of `pixel` (px^2) where it gives one.
+    pub covariance: Option<Matrix2<f64>>,
+}
+
+/// One station: the reported flange pose and the board points the camera saw there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MonoStation {
+    /// Flange pose reported by the robot controller, in the base frame.
+    pub base_from_flange: Pose,
+    /// Board points identified in the image.
+    pub points: Vec<MonoPoint>,
+    /// Covariance of `base_from_flange` where known (as
+    /// [`crate::StationObservation::pose_covariance`]).
+    pub pose_covariance: Option<Matrix6<f64>>,
+}
+
+/// Everything a monocular calibration consumes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MonoCalibrationData {
+    /// The rig whose left camera saw the board (its focal length, left principal point and
+    /// image size; the baseline and the right camera are not used).
+    pub rig: StereoRig,
+    /// The board model.
+    pub board: Board,
+    /// The stations, in the order they were visited.
+    pub stations: Vec<MonoStation>,
+    /// Roles for the seed methods (as [`crate::CalibrationData::protocol`]).
+    pub protocol: Option<SeedProtocol>,
+}
+
+/// A monocular calibration's answer and the board pose of every station (with the other planar
+/// solution, so flips and ambiguous views can be counted).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MonoSolution {
+    /// The calibration.
+    pub solution: HandEyeSolution,
+    /// Each station's board pose from its view, in station order.
+    pub board_poses: Vec<PlanarPose>,
+}
+
+/// The left camera of a rig as the refinement's projection: two pixel coordinates per point.
+struct LeftCamera<'a>(&'a StereoRig);
+
+impl Projection<2> for LeftCamera<'_> {
+    type Point = MonoPoint;
+
+    fn id(point: &MonoPoint) -> usize {
+        point.id
+    }
+
+    fn residual(&self, p: &Point3<f64>, obs: &MonoPoint) -> Result<SVector<f64, 2>> {
+        let pred = self.0.project(p)?;
+        Ok(pred.left - obs.pixel)
+    }
+
+    fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, 2, 3> {
+        self.0
+            .projection_jacobian(p)
+            .fixed_rows::<2>(0)
+            .into_owned()
+    }
+}
+
+impl MonoCalibrationData {
+    /// Checks the rig, every robot pose and every point id.
+    pub fn validate(&self) -> Result<()> {
+        self.rig.validate()?;
+        for (i, s) in self.stations.iter().enumerate() {
+            validate_station(
+                i,
+                &s.base_from_flange,
+                s.points.iter().map(|p| p.id),
+                &self.board,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The board pose of every station from its view (PnP, each point weighted by its
+    /// covariance where every point of the station has one); an error names the station.
+    pub fn board_poses(&self) -> Result<Vec<PlanarPose>> {
+        self.validate()?;
+        let camera = Pinhole::left_of(&self.rig);
+        self.stations
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let board: Vec<Point3<f64>> =
+                    s.points.iter().map(|p| self.board.points[p.id]).collect();
+                let image: Vec<Point2<f64>> = s.points.iter().map(|p| p.pixel).collect();
+                let covariances: Option<Vec<Matrix2<f64>>> =
+                    s.points.iter().map(|p| p.covariance).collect();
+                board_pose(&camera, &board, &image, covariances.as_deref()).map_err(|e| {
+                    HandEyeError::Protocol {
+                        station: i,
+                        reason: format!("no board pose from its view: {e}"),
+                    }
+                })
+            })
+            .collect()
+    }
+
+    /// The seed protocol roles: the given ones, or a classification of the robot poses (as
+    /// [`crate::CalibrationData::seed_protocol`]).
+    pub fn seed_protocol(&self) -> Result<SeedProtocol> {
+        seed_roles(
+            self.protocol.as_ref(),
+            self.stations.iter().map(|s| s.base_from_flange),
+        )
+    }
+}
+
+/// Calibrates with `method` from one camera's views: the board poses by PnP, then as described
+/// in the module docs.
+///
+/// # Errors
+/// A station whose view gives no board pose (fewer than four points, a degenerate view), and
+/// every error of the method itself.
+///
+/// # Example
+/// ```
+/// use handeye_solver::monocular::calibrate_monocular;
+/// use handeye_solver::{Method, SolveOptions, reference::ReferenceSetup};
+///
+/// let setup = ReferenceSetup::seed_protocol();
+/// let data = setup.observe_exact_monocular()?;
+/// let mono = calibrate_monocular(Method::TsaiLenz, &data, &SolveOptions::default())?;
+/// let err = mono.solution.errors_against(&setup.truth);
+/// assert!(err.base_cam_rot_deg < 1e-7 && err.base_cam_trans_mm < 1e-6, "{err:?}");
+/// # Ok::<(), handeye_solver::HandEyeError>(())
+/// ```
+pub fn calibrate_monocular(
+    method: Method,
+    data: &MonoCalibrationData,
+    options: &SolveOptions,
+) -> Result<MonoSolution> {
+    let board_poses = data.board_poses()?;
+    let pairs: Vec<PosePair> = data
+        .stations
+        .iter()
+        .zip(&board_poses)
+        .map(|(s, p)| PosePair {
+            base_from_flange: s.base_from_flange,
+            cam_from_target: p.cam_from_target,
+        })
+        .collect();
+    let solution = solve(method, data, &pairs, options)?;
+    Ok(MonoSolution {
+        solution,
+        board_poses,
+    })
+}
+
+/// `method` on the stations' PnP board poses `pairs`.
+fn solve(
+    method: Method,
+    data: &MonoCalibrationData,
+    pairs: &[PosePair],
+    options: &SolveOptions,
+) -> Result<HandEyeSolution> {
+    match method {
+        Method::XiePeng | Method::XiePengLs => {
+            let stations: Vec<PointStation> = data
+                .stations
+                .iter()
+                .zip(pairs)
+                .map(|(s, pair)| {
+                    let mut points: Vec<(usize, Point3<f64>)> = s
+                        .points
+                        .iter()
+                        .map(|p| (p.id, pair.cam_from_target * data.board.points[p.id]))
+                        .collect();
+                    points.sort_by_key(|(id, _)| *id);
+                    PointStation {
+                        base_from_flange: s.base_from_flange,
+                        points,
+                    }
+                })
+                .collect();
+            let solve = if method == Method::XiePeng {
+                xie_peng
+            } else {
+                xie_peng_ls
+            };
+            let protocol = data.seed_protocol()?;
+            let (transforms, conditions) = solve(&stations, &protocol, &data.board, &options.seed)?;
+            finished(
+                method,
+                transforms,
+                Diagnostics {
+                    conditions,
+                    ..Diagnostics::default()
+                },
+            )
+        }
+        Method::MlRefine => {
+            let start = refine_start(options, |m| solve(m, data, pairs, options))?;
+            let refined = ml_refine_monocular(data, &start.transforms, &options.refine)?;
+            refined_solution(refined, start)
+        }
+        _ => calibrate_from_poses(method, pairs, options),
+    }
+}
+
+/// Refines `base_from_cam` and `flange_from_target` by Levenberg-Marquardt on the monocular
+/// reprojection error of every observed point (2 coordinates, `pixel_sigma_px` each), from
+/// `start`, robot poses whitened as [`crate::ml_refine`] does.
+pub fn ml_refine_monocular(
+    data: &MonoCalibrationData,
+    start: &HandEyeTransforms,
+    options: &RefineOptions,
+) -> Result<Refined> {
+    data.validate()?;
+    refine_stations(
+        &LeftCamera(&data.rig),
+        &data.board,
+        &fit_stations(&data.stations),
+        data.stations.iter().map(|s| s.pose_covariance),
+        start,
+        options,
+    )
+}
+
+/// The stations as the refinement fits them.
+fn fit_stations(stations: &[MonoStation]) -> Vec<FitStation<'_, MonoPoint>> {
+    stations
+        .iter()
+        .map(|s| FitStation {
+            base_from_flange: s.base_from_flange,
+            points: &s.points,
+        })
+        .collect()
+}
+
+/// Exact monocular observations of the board at each flange pose: every board point in front
+/// of the camera, inside its image and on the board's face turned towards it, at its exact
+/// pixel. The reported robot poses equal the true ones.
+pub fn exact_monocular_observations(
+    rig: &StereoRig,
+    board: &Board,
+    base_from_flange: &[Pose],
+    base_from_cam: &Pose,
+    flange_from_target: &Pose,
+) -> Result<Vec<MonoStation>> {
+    let cam_from_base = base_from_cam.inverse();
+    let inside = |p: &Point2<f64>| {
+        p.x >= -0.5
+            && p.y >= -0.5
+            && p.x <= rig.width_px as f64 - 0.5
+            && p.y <= rig.height_px as f64 - 0.5
+    };
+    base_from_flange
+        .iter()
+        .map(|a| {
+            let cam_from_target = cam_from_base * a * flange_from_target;
+            let normal = cam_from_target.rotation * Vector3::z();
+            let mut points = Vec::with_capacity(board.points.len());
+            for (id, b) in board.points.iter().enumerate() {
+                let p = cam_from_target * b;
+                if p.z <= 0.0 || normal.dot(&p.coords) >= 0.0 {
+                    continue;
+                }
+                let pixel = rig.project(&p)?.left;
+                if inside(&pixel) {
+                    points.push(MonoPoint {
+                        id,
+                        pixel,
+                        covariance: None,
+                    });
+                }
+            }
+            Ok(MonoStation {
+                base_from_flange: *a,
+                points,
+                pose_covariance: None,
+            })
+        })
+        .collect()
+}
+
+/// The Cramer-Rao bound on `base_from_cam` and `flange_from_target` with the rig's left camera
+/// alone, as [`crate::cramer_rao_bound`] gives it for the stereo rig: `pixel_sigma_px` per image
+/// coordinate, `robot` pose noise, the points the camera sees.
+pub fn cramer_rao_bound_monocular(
+    rig: &StereoRig,
+    board: &Board,
+    true_base_from_flange: &[Pose],
+    true_base_from_cam: &Pose,
+    true_flange_from_target: &Pose,
+    pixel_sigma_px: f64,
+    robot: RobotPoseNoise<'_>,
+) -> Result<CramerRaoBound> {
+    check_pixel_sigma(pixel_sigma_px)?;
+    let stations = exact_monocular_observations(
+        rig,
+        board,
+        true_base_from_flange,
+        true_base_from_cam,
+        true_flange_from_target,
+    )?;
+    bound_of(
+        &LeftCamera(rig),
+        board,
+        &fit_stations(&stations),
+        robot,
+        &HandEyeTransforms {
+            base_from_cam: *true_base_from_cam,
+            flange_from_target: *true_flange_from_target,
+        },
+        pixel_sigma_px,
+    )
+}
