@@ -84,21 +84,74 @@ pub struct Panel {
 /// Width of the legend column right of the panels, pixels.
 const LEGEND_WIDTH: u32 = 250;
 
+/// A panel's positive points and its axes' ranges `[x_lo, x_hi, y_lo, y_hi]`.
+type PanelRange = (Vec<(f64, f64)>, [f64; 4]);
+
+/// Characters of a legend line at its 14 px font before it wraps.
+const LEGEND_CHARS: usize = 30;
+
+/// Height of a panel's plotting area, pixels (500 less the caption and the axis labels).
+const PLOT_HEIGHT_PX: f64 = 400.0;
+
+/// The groups of two or more methods whose curves coincide: the same abscissae, and at every
+/// one medians within `line_decades` of each other on the log axis (each joins the first group
+/// whose first member it is that close to), in the series' order.
+fn coinciding_groups(series: &[(String, Vec<(f64, f64)>)], line_decades: f64) -> Vec<Vec<&str>> {
+    let close = |a: &[(f64, f64)], b: &[(f64, f64)]| {
+        !a.is_empty()
+            && a.len() == b.len()
+            && a.iter().zip(b).all(|(p, q)| {
+                p.0 == q.0 && p.1 > 0.0 && q.1 > 0.0 && (p.1 / q.1).log10().abs() < line_decades
+            })
+    };
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, (_, points)) in series.iter().enumerate() {
+        match groups.iter_mut().find(|g| close(&series[g[0]].1, points)) {
+            Some(group) => group.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    groups
+        .into_iter()
+        .filter(|g| g.len() > 1)
+        .map(|g| g.into_iter().map(|i| series[i].0.as_str()).collect())
+        .collect()
+}
+
+/// `text` in lines of at most `width` characters, broken at spaces.
+fn wrapped(text: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split(' ') {
+        match lines.last_mut() {
+            Some(line) if line.len() + 1 + word.len() <= width => {
+                line.push(' ');
+                line.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
+}
+
 /// Median-error curves against a swept value, one panel per entry of `panels` side by side, log
-/// axes fitted to the data, every method in its own style ([`style::method_style`]), the bound's
-/// implied median dashed and its RMS dotted, one legend right of the panels. Points with a
-/// non-positive coordinate are left out.
+/// axes fitted to the data, every method in its own style ([`style::method_styles`]), the bound's
+/// implied median dashed and its RMS dotted, one legend right of the panels, which names the
+/// methods whose curves coincide in a panel (drawn over each other within the line's width).
+/// Points with a non-positive coordinate are left out.
 pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
     let positive = |p: &&(f64, f64)| p.0 > 0.0 && p.1 > 0.0;
     let err = |e: &dyn std::fmt::Display| PlotError(e.to_string());
-    let mut svg = String::new();
-    {
-        let width = 560 * panels.len().max(1) as u32 + LEGEND_WIDTH;
-        let root = SVGBackend::with_string(&mut svg, (width, 500)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(&e))?;
-        let (plots, legend) = root.split_horizontally(width - LEGEND_WIDTH);
-        let areas = plots.split_evenly((1, panels.len().max(1)));
-        for (area, panel) in areas.iter().zip(panels) {
+    // The first panel's methods name the legend; every panel lists them alike.
+    let names: Vec<&str> = panels
+        .first()
+        .map(|p| p.series.iter().map(|(n, _)| n.as_str()).collect())
+        .unwrap_or_default();
+    let styles = style::method_styles(&names);
+    // Each panel's points and axis ranges, and the methods whose curves coincide there (a 2 px
+    // line over the plot's height, in decades: curves closer are drawn as one).
+    let ranges: Vec<Option<PanelRange>> = panels
+        .iter()
+        .map(|panel| {
             let all: Vec<(f64, f64)> = panel
                 .series
                 .iter()
@@ -108,20 +161,53 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
                 .filter(positive)
                 .copied()
                 .collect();
-            if all.is_empty() {
-                continue;
-            }
             let x_lo = all.iter().map(|p| p.0).fold(f64::INFINITY, f64::min) * 0.85;
             let x_hi = all.iter().map(|p| p.0).fold(0.0, f64::max) * 1.15;
             let y_lo = all.iter().map(|p| p.1).fold(f64::INFINITY, f64::min) / 1.3;
             let y_hi = all.iter().map(|p| p.1).fold(0.0, f64::max) * 1.3;
+            (!all.is_empty()).then_some((all, [x_lo, x_hi, y_lo, y_hi]))
+        })
+        .collect();
+    let coinciding: Vec<(&str, Vec<Vec<&str>>)> = panels
+        .iter()
+        .zip(&ranges)
+        .filter_map(|(panel, range)| {
+            let [_, _, y_lo, y_hi] = range.as_ref()?.1;
+            let line_decades = 2.0 * (y_hi / y_lo).log10() / PLOT_HEIGHT_PX;
+            let groups = coinciding_groups(&panel.series, line_decades);
+            (!groups.is_empty()).then_some((panel.title, groups))
+        })
+        .collect();
+    let coinciding_lines: usize = coinciding
+        .iter()
+        .map(|(_, groups)| {
+            1 + groups
+                .iter()
+                .map(|g| wrapped(&g.join(" = "), LEGEND_CHARS).len())
+                .sum::<usize>()
+        })
+        .sum();
+    let legend_height = 60 + 24 * (names.len() + 2) + 56 + 20 * coinciding_lines;
+    let height = (legend_height as u32).max(500);
+    let mut svg = String::new();
+    {
+        let width = 560 * panels.len().max(1) as u32 + LEGEND_WIDTH;
+        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let (plots, legend) = root.split_horizontally(width - LEGEND_WIDTH);
+        let areas = plots.split_evenly((1, panels.len().max(1)));
+        for ((area, panel), range) in areas.iter().zip(panels).zip(&ranges) {
+            let Some((all, [x_lo, x_hi, y_lo, y_hi])) = range else {
+                continue;
+            };
+            let (all, x_lo, x_hi, y_lo, y_hi) = (all, *x_lo, *x_hi, *y_lo, *y_hi);
             let mut chart = ChartBuilder::on(area)
                 .caption(panel.title, ("sans-serif", 20))
                 .margin(12)
                 .x_label_area_size(50)
                 .y_label_area_size(75)
                 .build_cartesian_2d(
-                    (x_lo..x_hi).log_scale().with_key_points(x_ticks(&all)),
+                    (x_lo..x_hi).log_scale().with_key_points(x_ticks(all)),
                     (y_lo..y_hi)
                         .log_scale()
                         .with_key_points(decade_ticks(y_lo, y_hi)),
@@ -140,12 +226,11 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
                 .y_desc(panel.axis)
                 .draw()
                 .map_err(|e| err(&e))?;
-            for (name, series) in &panel.series {
+            for ((_, series), look) in panel.series.iter().zip(&styles) {
                 let points: Vec<(f64, f64)> = series.iter().filter(positive).copied().collect();
                 if points.is_empty() {
                     continue;
                 }
-                let look = style::method_style(name);
                 let line = look.colour.stroke_width(2);
                 match look.dash {
                     Some((dash, gap)) => chart
@@ -176,15 +261,10 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
             }
         }
         // The legend, once for all panels, outside the data.
-        let names: Vec<&str> = panels
-            .first()
-            .map(|p| p.series.iter().map(|(n, _)| n.as_str()).collect())
-            .unwrap_or_default();
         let font = ("sans-serif", 14).into_font().color(&BLACK);
         let mut y = 60;
-        for name in &names {
-            style::method_style(name)
-                .draw_legend_sample(&legend, (14, y), 34)
+        for (name, look) in names.iter().zip(&styles) {
+            look.draw_legend_sample(&legend, (14, y), 34)
                 .map_err(|e| err(&e))?;
             legend
                 .draw_text(name, &font, (58, y - 8))
@@ -222,6 +302,28 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
         legend
             .draw_text("curves: medians over trials", &font, (14, y + 10))
             .map_err(|e| err(&e))?;
+        y += 34;
+        // Curves drawn over each other, named: per panel, the groups that coincide.
+        if !coinciding.is_empty() {
+            legend
+                .draw_text("coinciding (within the line):", &font, (14, y + 10))
+                .map_err(|e| err(&e))?;
+            y += 22;
+            for (title, groups) in &coinciding {
+                legend
+                    .draw_text(&format!("{title}:"), &font, (14, y + 10))
+                    .map_err(|e| err(&e))?;
+                y += 20;
+                for group in groups {
+                    for line in wrapped(&group.join(" = "), LEGEND_CHARS) {
+                        legend
+                            .draw_text(&line, &font, (24, y + 10))
+                            .map_err(|e| err(&e))?;
+                        y += 18;
+                    }
+                }
+            }
+        }
         root.present().map_err(|e| err(&e))?;
     }
     Ok(svg)
@@ -229,7 +331,43 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
 
 #[cfg(test)]
 mod tests {
-    use super::tick;
+    use super::*;
+
+    /// A panel of one curve per name, each `factor` times the last.
+    fn panel(names: &[&str], factor: f64) -> Panel {
+        Panel {
+            title: "rotation error of T_base_cam",
+            axis: "median error (deg)",
+            series: names
+                .iter()
+                .enumerate()
+                .map(|(k, n)| {
+                    let scale = factor.powi(k as i32);
+                    (n.to_string(), vec![(0.1, 0.01 * scale), (1.0, 0.1 * scale)])
+                })
+                .collect(),
+            bound: Vec::new(),
+            bound_median: Vec::new(),
+        }
+    }
+
+    /// Curves within the line's width of each other are named as coinciding; curves apart are
+    /// not.
+    #[test]
+    fn coinciding_curves_are_named() {
+        let names = ["tsai-lenz", "park-martin", "shah"];
+        let together = curves_svg(&[panel(&names, 1.0001)], "x").unwrap();
+        assert!(
+            together.contains("tsai-lenz = park-martin = shah"),
+            "not named"
+        );
+        let apart = curves_svg(&[panel(&names, 1.5)], "x").unwrap();
+        assert!(!apart.contains("coinciding"));
+        assert_eq!(
+            wrapped("park-martin = horaud-dornaika = daniilidis", 30),
+            ["park-martin = horaud-dornaika", "= daniilidis"]
+        );
+    }
 
     #[test]
     fn ticks_are_short() {

@@ -3,8 +3,7 @@
 //! A method keeps its style in every figure: a colour from the Okabe-Ito palette (safe for
 //! colour-blind readers; its yellow, too pale on white, is left out), a marker shape and a dash
 //! pattern, so that a greyscale print still tells the methods apart. Built-in methods take their
-//! place in [`Method::ALL`]; any other name (an external method) gets a place from its name, the
-//! same in every plot.
+//! place in [`Method::ALL`]; any other method the next free place in the figure's list.
 
 use handeye_solver::Method;
 use plotters::coord::CoordTranslate;
@@ -61,19 +60,32 @@ pub struct MethodStyle {
     pub dash: Option<(u32, u32)>,
 }
 
-/// The style of the method named `name`: fixed by its place in [`Method::ALL`], or for a method
-/// that is not built in by its name (FNV-1a), after the built-in ones. Colour, marker and dash
-/// cycle with coprime periods (7, 5, 3), so the first 105 places all differ.
-pub fn method_style(name: &str) -> MethodStyle {
-    let place = Method::ALL
+/// The styles of a figure's methods, in the order given: a built-in method keeps its fixed
+/// style (its place in [`Method::ALL`]); every other method (an external or library one, a
+/// `-robust` variant) takes the next place after the built-in ones, in the order the methods
+/// are given, so that a run's, a sweep's or a suite's figures (which list their methods alike)
+/// style each method alike. Colour, marker and dash cycle with coprime periods (7, 5, 3): the
+/// first 105 places all differ, and the first 35 already in colour and marker together (what a
+/// scatter of points shows).
+pub fn method_styles(names: &[&str]) -> Vec<MethodStyle> {
+    let mut next = Method::ALL.len();
+    names
         .iter()
-        .position(|m| m.name() == name)
-        .unwrap_or_else(|| {
-            let hash = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-                (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-            });
-            Method::ALL.len() + (hash % 92) as usize
-        });
+        .map(|name| {
+            let place = Method::ALL
+                .iter()
+                .position(|m| m.name() == *name)
+                .unwrap_or_else(|| {
+                    next += 1;
+                    next - 1
+                });
+            style_at(place)
+        })
+        .collect()
+}
+
+/// The style of place `place`.
+fn style_at(place: usize) -> MethodStyle {
     MethodStyle {
         colour: PALETTE[place % PALETTE.len()],
         marker: MARKERS[place % MARKERS.len()],
@@ -158,18 +170,29 @@ pub fn axis_label(key: &str) -> String {
 mod tests {
     use super::*;
 
+    /// Built-in methods keep their style wherever they stand; other methods take the free places
+    /// in order; no two share a style, nor (for a scatter) a colour and marker, nor (in grey) a
+    /// marker and dash among the built-in ones.
     #[test]
-    fn every_built_in_method_has_its_own_style() {
-        let styles: Vec<MethodStyle> = Method::ALL.iter().map(|m| method_style(m.name())).collect();
+    fn every_method_of_a_figure_has_its_own_style() {
+        let built_in: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+        let mut names = vec!["my-axyb", "tsai-lenz-robust"];
+        names.extend(&built_in);
+        names.push("other");
+        let styles = method_styles(&names);
         for (i, a) in styles.iter().enumerate() {
             for b in &styles[i + 1..] {
-                assert!(
-                    a != b && (a.marker, a.dash) != (b.marker, b.dash),
-                    "two methods share a greyscale style"
-                );
+                assert!(a != b && (a.colour, a.marker) != (b.colour, b.marker));
             }
         }
-        assert_eq!(method_style("my-method"), method_style("my-method"));
+        let alone = method_styles(&built_in);
+        assert_eq!(&styles[2..2 + built_in.len()], &alone[..]);
+        for (i, a) in alone.iter().enumerate() {
+            for b in &alone[i + 1..] {
+                assert!((a.marker, a.dash) != (b.marker, b.dash), "a greyscale twin");
+            }
+        }
+        assert_eq!(method_styles(&["my-axyb"]), method_styles(&["my-axyb"]));
     }
 
     #[test]

@@ -329,3 +329,86 @@ fn lost_stations_say_why_in_trials_csv() {
         "{row}"
     );
 }
+
+/// The attribute `name` of an SVG element's text.
+fn attribute<'a>(element: &'a str, name: &str) -> Option<&'a str> {
+    let start = element.find(&format!(" {name}=\""))? + name.len() + 3;
+    element[start..].split('"').next()
+}
+
+/// The look (shape, fill, stroke) of an SVG marker element: a circle, rect or polygon, or a
+/// polyline that is not horizontal or vertical (a cross's stroke); `None` for anything else,
+/// and for black or white (axes, grid, bars, the bound, the background).
+fn marker_look(element: &str) -> Option<String> {
+    let kind = element.split([' ', '/', '>']).next()?;
+    if !matches!(kind, "circle" | "rect" | "polygon" | "polyline") {
+        return None;
+    }
+    if kind == "polyline" {
+        let points: Vec<(f64, f64)> = attribute(element, "points")?
+            .split_whitespace()
+            .filter_map(|p| {
+                let (x, y) = p.split_once(',')?;
+                Some((x.parse().ok()?, y.parse().ok()?))
+            })
+            .collect();
+        let straight = points
+            .windows(2)
+            .all(|w| (w[0].0 - w[1].0).abs() < 0.5 || (w[0].1 - w[1].1).abs() < 0.5);
+        if straight {
+            return None;
+        }
+    }
+    let (fill, stroke) = (attribute(element, "fill"), attribute(element, "stroke"));
+    let plain = |c: Option<&str>| matches!(c, None | Some("none" | "#000000" | "#FFFFFF"));
+    if plain(fill) && plain(stroke) {
+        return None;
+    }
+    Some(format!("{kind} fill={fill:?} stroke={stroke:?}"))
+}
+
+/// A run with two external methods next to every built-in one: in `errors.svg` the markers of
+/// the trials, read from the SVG, show one look per method (shape, fill and stroke) and no
+/// two methods share one.
+#[test]
+fn no_two_methods_of_a_run_share_a_style() {
+    let client = repo("examples/external/minimal.py");
+    let client = client.to_str().unwrap();
+    let built_in: Vec<String> = handeye_solver::Method::ALL
+        .iter()
+        .map(|m| format!("\"{}\"", m.name()))
+        .collect();
+    let mut text = format!(
+        "name = \"styles\"\nseed = 3\ntrials = 2\nobserver = \"analytic\"\nmethods = [{}, \
+         \"mine-a\", \"mine-b\"]\n",
+        built_in.join(", ")
+    );
+    for name in ["mine-a", "mine-b"] {
+        text.push_str(&format!(
+            "\n[[external]]\nname = \"{name}\"\ncommand = [\"python3\", {client:?}]\n"
+        ));
+    }
+    let scenario = scratch("styles.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let out = scratch("styles-out");
+    assert_exit(
+        &handeye(&[
+            "run",
+            scenario.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        0,
+    );
+    let svg = std::fs::read_to_string(out.join("styles/errors.svg")).unwrap();
+    let mut looks: Vec<String> = svg.split('<').skip(1).filter_map(marker_look).collect();
+    looks.sort();
+    looks.dedup();
+    let methods = built_in.len() + 2;
+    assert_eq!(
+        looks.len(),
+        methods,
+        "{} looks for {methods} methods: {looks:#?}",
+        looks.len()
+    );
+}

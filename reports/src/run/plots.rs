@@ -8,7 +8,7 @@ use plotters::prelude::*;
 use crate::PlotError;
 
 /// Every trial's rotation and translation error of `T_base_cam` per method (one row per method
-/// in its colour, log error axis; at most [`SAMPLE_TRIALS`] evenly spaced trials), with
+/// in its colour and marker, log error axis; at most [`SAMPLE_TRIALS`] evenly spaced trials), with
 /// the median marked and the Cramer-Rao bound drawn across (dashed: the median error it
 /// implies, dotted: its RMS): two panels side by side.
 pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
@@ -18,6 +18,7 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
         root.fill(&WHITE).map_err(|e| PlotError(e.to_string()))?;
         let panels = root.split_evenly((1, 2));
         let names: Vec<&str> = result.summaries.iter().map(|s| s.method.as_str()).collect();
+        let styles = crate::style::method_styles(&names);
         for (panel, metric) in panels
             .iter()
             .zip([Metric::BaseCamRot, Metric::BaseCamTrans])
@@ -82,21 +83,20 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
                 .y_label_style(("sans-serif", 12))
                 .x_label_formatter(&|v| crate::tick(*v))
                 .x_desc(if result.trials > SAMPLE_TRIALS {
-                    "evenly spaced trials (dots), median of all (bar); Cramer-Rao: implied median (dashed), RMS (dotted)"
+                    "evenly spaced trials (markers), median of all (bar); Cramer-Rao: implied median (dashed), RMS (dotted)"
                 } else {
-                    "per trial (dots), median (bar); Cramer-Rao: implied median (dashed), RMS (dotted)"
+                    "per trial (markers), median (bar); Cramer-Rao: implied median (dashed), RMS (dotted)"
                 })
                 .light_line_style(TRANSPARENT)
                 .draw()
                 .map_err(|e| PlotError(e.to_string()))?;
-            chart
-                .draw_series(points.iter().enumerate().map(|(j, &(i, v))| {
-                    // Deterministic vertical jitter so points do not hide each other.
-                    let dy = ((j * 7919) % 41) as f64 / 41.0 * 0.5 - 0.25;
-                    let colour = crate::style::method_style(names[i]).colour;
-                    Circle::new((v, row(i) + dy), 2, colour.mix(0.6).filled())
-                }))
-                .map_err(|e| PlotError(e.to_string()))?;
+            for (j, &(i, v)) in points.iter().enumerate() {
+                // Deterministic vertical jitter so points do not hide each other.
+                let dy = ((j * 7919) % 41) as f64 / 41.0 * 0.5 - 0.25;
+                styles[i]
+                    .draw_marker(chart.plotting_area(), (v, row(i) + dy), 5)
+                    .map_err(|e| PlotError(e.to_string()))?;
+            }
             for (value, (dash, gap)) in bound.iter().zip([(8, 5), (2, 4)]) {
                 if let Some(v) = value {
                     chart
