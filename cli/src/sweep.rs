@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::{Experiment, RunResult};
 use handeye_scenarios::scenario::Observer;
 use handeye_scenarios::sweep::{Manifest, Sweep, cells_csv, read_journal};
@@ -230,6 +231,17 @@ fn cell_plots(dir: &Path, experiment: &Experiment, result: &RunResult) -> Result
     Ok(())
 }
 
+/// The trials of a sweep's cells in words: `20 trials`, or `12 to 20 trials` where they differ.
+fn trials_per_cell(records: &[handeye_scenarios::sweep::CellRecord]) -> String {
+    let fewest = records.iter().map(|r| r.trials).min().unwrap_or(0);
+    let most = records.iter().map(|r| r.trials).max().unwrap_or(0);
+    if fewest == most {
+        format!("{most} trials")
+    } else {
+        format!("{fewest} to {most} trials")
+    }
+}
+
 /// `cells.csv`, `report.md`, `summary.json` (the sweep's name and every cell record); `errors.{svg,png}` where the
 /// sweep has one numeric axis, and `errors-vs-pixel-sigma.{svg,png}` where that axis changes
 /// the pixel sigma (image noise).
@@ -243,17 +255,18 @@ fn write_outputs(
     let summary = sweep_summary_json(records, name).context("summary.json")?;
     write_file(&dir.join("summary.json"), summary)?;
     let mut plots = Vec::new();
-    let camera = match records.first().map(|r| r.setup) {
-        Some(handeye_solver::SetUp::EyeInHand) => "T_flange_cam",
-        _ => "T_base_cam",
-    };
+    let setup = records.first().map_or_else(Default::default, |r| r.setup);
+    let camera = Metric::BaseCamRot.label(setup);
+    let camera = camera.split(':').next().unwrap_or(camera);
+    let trials = trials_per_cell(records);
     let captions = [
         (
             SweepAxis::Value,
             "errors",
             format!(
-                "Median {camera} errors per method against the swept value; dashed: the median \
-                 error the Cramer-Rao bound implies, dotted: the bound as RMS."
+                "The median rotation and translation errors of the {camera} per method against \
+                 the swept value, over {trials} a cell; dashed: the median error the Cramer-Rao \
+                 bound implies, dotted: the bound as RMS."
             ),
         ),
         (

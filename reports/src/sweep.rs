@@ -158,7 +158,7 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
         // One digit more than a run's tables: cells are compared with each other.
         let digits = metric.digits() + 1;
         let title = format!("{} ({})", metric.label(first.setup), metric.unit().symbol());
-        let _ = writeln!(out, "\n### Median {title}\n");
+        let _ = writeln!(out, "\n### {title}, median over the trials\n");
         let _ = write!(out, "| method |");
         for r in records {
             let _ = write!(out, " {} |", label(r));

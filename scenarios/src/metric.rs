@@ -140,17 +140,34 @@ impl Metric {
         }
     }
 
-    /// What it is, for plot titles (no unit), in `setup`.
+    /// What it is in words, the symbol after them, for plot titles and report headings (no
+    /// unit), in `setup`.
     pub fn label(self, setup: SetUp) -> &'static str {
         match (setup, self) {
-            (SetUp::EyeToHand, Metric::BaseCamRot) => "rotation error of T_base_cam",
-            (SetUp::EyeToHand, Metric::BaseCamTrans) => "translation error of T_base_cam",
-            (SetUp::EyeToHand, Metric::FlangeTargetRot) => "rotation error of T_flange_target",
-            (SetUp::EyeToHand, Metric::FlangeTargetTrans) => "translation error of T_flange_target",
-            (SetUp::EyeInHand, Metric::BaseCamRot) => "rotation error of T_flange_cam",
-            (SetUp::EyeInHand, Metric::BaseCamTrans) => "translation error of T_flange_cam",
-            (SetUp::EyeInHand, Metric::FlangeTargetRot) => "rotation error of T_base_target",
-            (SetUp::EyeInHand, Metric::FlangeTargetTrans) => "translation error of T_base_target",
+            (SetUp::EyeToHand, Metric::BaseCamRot) => {
+                "camera in the base T_base_cam: rotation error"
+            }
+            (SetUp::EyeToHand, Metric::BaseCamTrans) => {
+                "camera in the base T_base_cam: translation error"
+            }
+            (SetUp::EyeToHand, Metric::FlangeTargetRot) => {
+                "board on the flange T_flange_target: rotation error"
+            }
+            (SetUp::EyeToHand, Metric::FlangeTargetTrans) => {
+                "board on the flange T_flange_target: translation error"
+            }
+            (SetUp::EyeInHand, Metric::BaseCamRot) => {
+                "camera on the flange T_flange_cam: rotation error"
+            }
+            (SetUp::EyeInHand, Metric::BaseCamTrans) => {
+                "camera on the flange T_flange_cam: translation error"
+            }
+            (SetUp::EyeInHand, Metric::FlangeTargetRot) => {
+                "board in the base T_base_target: rotation error"
+            }
+            (SetUp::EyeInHand, Metric::FlangeTargetTrans) => {
+                "board in the base T_base_target: translation error"
+            }
             (_, Metric::Positioning) => "positioning error, calibration orientation",
             (_, Metric::PositioningVaried) => "positioning error, varied orientations",
             (_, Metric::CalibrationPositioning) => "calibration-only positioning error",

@@ -190,7 +190,7 @@ fn json_outputs_match_their_schemas() {
     );
     let report = std::fs::read_to_string(dir.join("sweep/schema-sweep-eih/report.md")).unwrap();
     assert!(
-        report.contains("rotation error of T_flange_cam"),
+        report.contains("camera on the flange T_flange_cam: rotation error"),
         "{report}"
     );
 

@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 
 use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::{
-    GroupStats, MethodSummary, PositioningTable, RunResult, TrialResult,
+    GroupStats, MethodSummary, PositioningTable, RunResult, SAMPLE_TRIALS, TrialResult,
 };
 use handeye_solver::SetUp;
 
@@ -229,8 +229,21 @@ fn rejection_table(out: &mut String, result: &RunResult) {
     let _ = writeln!(out);
 }
 
+/// The noise model of a run, in words for a caption: the observer and the pixel noise.
+fn noise_model(result: &RunResult) -> String {
+    let observer = match result.observer.name() {
+        "rendered" => "rendered images, the detector's noise table predicting",
+        _ => "analytic observer,",
+    };
+    format!(
+        "{observer} {:.4} px of pixel noise per coordinate",
+        result.pixel_sigma_px
+    )
+}
+
 /// The Markdown report: set-up, per-method medians and p90s of every metric, the bound, the
-/// thresholds, the seed paper's Table 1 for trial 0, and notes.
+/// thresholds, the seed paper's Table 1 for trial 0, the figures with their captions, and
+/// notes.
 pub fn markdown(result: &RunResult) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "# {}\n", result.name);
@@ -304,7 +317,35 @@ pub fn markdown(result: &RunResult) -> String {
         }
         let _ = writeln!(out);
     }
-    let _ = writeln!(out, "\n![errors per trial](errors.svg)\n");
+    let camera = Metric::BaseCamRot.label(result.setup);
+    let camera = camera.split(':').next().unwrap_or(camera);
+    let _ = writeln!(
+        out,
+        "\n![errors per trial](errors.svg)\n\n*The rotation and translation errors of the {camera} \
+         of every method in {} (a marker per trial, the bar at the median; dashed: the median \
+         error the Cramer-Rao bound implies, dotted: the bound as RMS); {}.*\n",
+        if result.trials > SAMPLE_TRIALS {
+            format!("{SAMPLE_TRIALS} evenly spaced trials of {}", result.trials)
+        } else {
+            format!("{} trials", result.trials)
+        },
+        noise_model(result)
+    );
+    if result
+        .table1
+        .iter()
+        .any(|t| !t.calibration_orientation_mm.is_empty() || !t.varied_orientation_mm.is_empty())
+    {
+        let _ = writeln!(
+            out,
+            "![positioning test](positioning.svg)\n\n*The seed paper's positioning test (eq. 12) \
+             in trial 0: histograms of the distances of the test points from where the \
+             calibration and the robot's reported pose put them, at the calibration orientation \
+             (blue) and at varied ones (orange), distances over the 99th percentile counted \
+             right of the axis; {}.*\n",
+            noise_model(result)
+        );
+    }
     rejection_table(&mut out, result);
     if !result.thresholds.is_empty() {
         let _ = writeln!(out, "## Thresholds\n");

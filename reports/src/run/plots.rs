@@ -251,8 +251,8 @@ pub fn positioning_histogram_svg(result: &RunResult) -> Result<Option<String>, P
             if overflow > 0 {
                 chart
                     .draw_series([Text::new(
-                        format!("{overflow} > {top:.2}"),
-                        (top - 3.0 * width, peak as f64 * 1.15),
+                        format!("{overflow} points over {top:.2} mm"),
+                        (0.35 * top, peak as f64 * 1.15),
                         ("sans-serif", 11).into_font(),
                     )])
                     .map_err(|e| PlotError(e.to_string()))?;
