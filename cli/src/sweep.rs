@@ -265,14 +265,17 @@ fn write_outputs(
             "errors",
             format!(
                 "The median rotation and translation errors of the {camera} per method against \
-                 the swept value, over {trials} a cell; dashed: the median error the Cramer-Rao \
-                 bound implies, dotted: the bound as RMS."
+                 the swept value, over {trials} a cell, each with its 95 % confidence interval \
+                 (bars; a seeded bootstrap over the trials); dashed: the median error the \
+                 Cramer-Rao bound implies, dotted: the bound as RMS."
             ),
         ),
         (
             SweepAxis::PixelSigma,
             "errors-vs-pixel-sigma",
-            "The same medians against the pixel sigma the detector's noise table predicts.".into(),
+            "The same medians and intervals against the pixel sigma the detector's noise table \
+             predicts."
+                .into(),
         ),
     ];
     for (axis, stem, caption) in captions {

@@ -66,19 +66,38 @@ pub(crate) fn decade_ticks(lo: f64, hi: f64) -> Vec<f64> {
     }
 }
 
+/// A median for a table, `digits` after the point, with its 95 % interval in brackets where
+/// known: `0.0123 [0.0110, 0.0135]`.
+pub(crate) fn median_text(median: f64, ci95: Option<[f64; 2]>, digits: usize) -> String {
+    match ci95 {
+        Some([lo, hi]) => format!("{median:.digits$} [{lo:.digits$}, {hi:.digits$}]"),
+        None => format!("{median:.digits$}"),
+    }
+}
+
 /// One panel of [`curves_svg`]: per method a curve of (x, median error), and the bound.
 pub struct Panel {
     /// Title above the panel.
     pub title: &'static str,
     /// Label of the error axis, with its unit.
     pub axis: &'static str,
-    /// Per method: its name and its points.
-    pub series: Vec<(String, Vec<(f64, f64)>)>,
+    /// Per method: its curve.
+    pub series: Vec<Curve>,
     /// The Cramer-Rao bound as an RMS error (dotted), if any.
     pub bound: Vec<(f64, f64)>,
     /// The median error the bound implies (dashed): what a method's median curve is to be
     /// compared with; empty where it is not known.
     pub bound_median: Vec<(f64, f64)>,
+}
+
+/// One method's curve in a [`Panel`].
+pub struct Curve {
+    /// The method's name.
+    pub method: String,
+    /// Its points, (x, median error).
+    pub points: Vec<(f64, f64)>,
+    /// Error bars, (x, `[low, high]`): the median's 95 % interval at each x where known.
+    pub ci95: Vec<(f64, [f64; 2])>,
 }
 
 /// Width of the legend column right of the panels, pixels.
@@ -96,7 +115,7 @@ const PLOT_HEIGHT_PX: f64 = 400.0;
 /// The groups of two or more methods whose curves coincide: the same abscissae, and at every
 /// one medians within `line_decades` of each other on the log axis (each joins the first group
 /// whose first member it is that close to), in the series' order.
-fn coinciding_groups(series: &[(String, Vec<(f64, f64)>)], line_decades: f64) -> Vec<Vec<&str>> {
+fn coinciding_groups(series: &[Curve], line_decades: f64) -> Vec<Vec<&str>> {
     let close = |a: &[(f64, f64)], b: &[(f64, f64)]| {
         !a.is_empty()
             && a.len() == b.len()
@@ -105,8 +124,11 @@ fn coinciding_groups(series: &[(String, Vec<(f64, f64)>)], line_decades: f64) ->
             })
     };
     let mut groups: Vec<Vec<usize>> = Vec::new();
-    for (i, (_, points)) in series.iter().enumerate() {
-        match groups.iter_mut().find(|g| close(&series[g[0]].1, points)) {
+    for (i, curve) in series.iter().enumerate() {
+        match groups
+            .iter_mut()
+            .find(|g| close(&series[g[0]].points, &curve.points))
+        {
             Some(group) => group.push(i),
             None => groups.push(vec![i]),
         }
@@ -114,7 +136,7 @@ fn coinciding_groups(series: &[(String, Vec<(f64, f64)>)], line_decades: f64) ->
     groups
         .into_iter()
         .filter(|g| g.len() > 1)
-        .map(|g| g.into_iter().map(|i| series[i].0.as_str()).collect())
+        .map(|g| g.into_iter().map(|i| series[i].method.as_str()).collect())
         .collect()
 }
 
@@ -144,7 +166,7 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
     // The first panel's methods name the legend; every panel lists them alike.
     let names: Vec<&str> = panels
         .first()
-        .map(|p| p.series.iter().map(|(n, _)| n.as_str()).collect())
+        .map(|p| p.series.iter().map(|c| c.method.as_str()).collect())
         .unwrap_or_default();
     let styles = style::method_styles(&names);
     // Each panel's points and axis ranges, and the methods whose curves coincide there (a 2 px
@@ -152,10 +174,17 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
     let ranges: Vec<Option<PanelRange>> = panels
         .iter()
         .map(|panel| {
+            let bar_ends: Vec<(f64, f64)> = panel
+                .series
+                .iter()
+                .flat_map(|c| &c.ci95)
+                .flat_map(|&(x, [lo, hi])| [(x, lo), (x, hi)])
+                .collect();
             let all: Vec<(f64, f64)> = panel
                 .series
                 .iter()
-                .flat_map(|(_, s)| s.iter())
+                .flat_map(|c| &c.points)
+                .chain(&bar_ends)
                 .chain(&panel.bound)
                 .chain(&panel.bound_median)
                 .filter(positive)
@@ -180,14 +209,16 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
         .collect();
     let coinciding_lines: usize = coinciding
         .iter()
-        .map(|(_, groups)| {
-            1 + groups
-                .iter()
-                .map(|g| wrapped(&g.join(" = "), LEGEND_CHARS).len())
-                .sum::<usize>()
+        .map(|(title, groups)| {
+            let what = title.rsplit(": ").next().unwrap_or(title);
+            wrapped(&format!("{what}:"), LEGEND_CHARS).len()
+                + groups
+                    .iter()
+                    .map(|g| wrapped(&g.join(" = "), LEGEND_CHARS).len())
+                    .sum::<usize>()
         })
         .sum();
-    let legend_height = 60 + 24 * (names.len() + 2) + 56 + 20 * coinciding_lines;
+    let legend_height = 60 + 24 * (names.len() + 2) + 76 + 20 * coinciding_lines;
     let height = (legend_height as u32).max(500);
     let mut svg = String::new();
     {
@@ -226,8 +257,27 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
                 .y_desc(panel.axis)
                 .draw()
                 .map_err(|e| err(&e))?;
-            for ((_, series), look) in panel.series.iter().zip(&styles) {
-                let points: Vec<(f64, f64)> = series.iter().filter(positive).copied().collect();
+            // An error bar's caps, half their width in decades of the x axis.
+            let cap = 0.01 * (x_hi / x_lo).log10();
+            for (curve, look) in panel.series.iter().zip(&styles) {
+                for &(x, [lo, hi]) in &curve.ci95 {
+                    if x <= 0.0 || lo <= 0.0 || hi <= 0.0 {
+                        continue;
+                    }
+                    let (left, right) = (x / 10f64.powf(cap), x * 10f64.powf(cap));
+                    let bar = look.colour.stroke_width(1);
+                    for path in [
+                        vec![(x, lo), (x, hi)],
+                        vec![(left, lo), (right, lo)],
+                        vec![(left, hi), (right, hi)],
+                    ] {
+                        chart
+                            .draw_series([PathElement::new(path, bar)])
+                            .map_err(|e| err(&e))?;
+                    }
+                }
+                let points: Vec<(f64, f64)> =
+                    curve.points.iter().filter(positive).copied().collect();
                 if points.is_empty() {
                     continue;
                 }
@@ -302,7 +352,17 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
         legend
             .draw_text("curves: medians over trials", &font, (14, y + 10))
             .map_err(|e| err(&e))?;
-        y += 34;
+        y += 20;
+        if panels
+            .iter()
+            .any(|p| p.series.iter().any(|c| !c.ci95.is_empty()))
+        {
+            legend
+                .draw_text("bars: their 95 % intervals", &font, (14, y + 10))
+                .map_err(|e| err(&e))?;
+            y += 20;
+        }
+        y += 14;
         // Curves drawn over each other, named: per panel, the groups that coincide.
         if !coinciding.is_empty() {
             legend
@@ -310,10 +370,14 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
                 .map_err(|e| err(&e))?;
             y += 22;
             for (title, groups) in &coinciding {
-                legend
-                    .draw_text(&format!("{title}:"), &font, (14, y + 10))
-                    .map_err(|e| err(&e))?;
-                y += 20;
+                // The panel by what it shows ("rotation error"), its thing named in the title.
+                let what = title.rsplit(": ").next().unwrap_or(title);
+                for line in wrapped(&format!("{what}:"), LEGEND_CHARS) {
+                    legend
+                        .draw_text(&line, &font, (14, y + 10))
+                        .map_err(|e| err(&e))?;
+                    y += 20;
+                }
                 for group in groups {
                     for line in wrapped(&group.join(" = "), LEGEND_CHARS) {
                         legend
@@ -343,7 +407,11 @@ mod tests {
                 .enumerate()
                 .map(|(k, n)| {
                     let scale = factor.powi(k as i32);
-                    (n.to_string(), vec![(0.1, 0.01 * scale), (1.0, 0.1 * scale)])
+                    Curve {
+                        method: n.to_string(),
+                        points: vec![(0.1, 0.01 * scale), (1.0, 0.1 * scale)],
+                        ci95: vec![(0.1, [0.008 * scale, 0.012 * scale])],
+                    }
                 })
                 .collect(),
             bound: Vec::new(),
@@ -361,6 +429,20 @@ mod tests {
             together.contains("tsai-lenz = park-martin = shah"),
             "not named"
         );
+        // Every curve's one interval is a bar and two caps; the legend says what they are.
+        let bar_strokes = |svg: &str| {
+            svg.lines()
+                .filter(|l| l.contains("<polyline") && l.contains("stroke-width=\"1\""))
+                .filter(|l| !l.contains("stroke=\"#000000\""))
+                .count()
+        };
+        assert_eq!(bar_strokes(&together), 3 * names.len());
+        let mut bare = panel(&names, 1.0001);
+        bare.series.iter_mut().for_each(|c| c.ci95.clear());
+        let bare = curves_svg(&[bare], "x").unwrap();
+        assert_eq!(bar_strokes(&bare), 0);
+        assert!(!bare.contains("bars:"));
+        assert!(together.contains("bars: their 95 % intervals"));
         let apart = curves_svg(&[panel(&names, 1.5)], "x").unwrap();
         assert!(!apart.contains("coinciding"));
         assert_eq!(

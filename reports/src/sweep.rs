@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use handeye_scenarios::metric::Metric;
-use handeye_scenarios::sweep::{CellBound, CellRecord};
+use handeye_scenarios::sweep::{CellBound, CellRecord, CellStatistics};
 
 use crate::PlotError;
 
@@ -26,7 +26,7 @@ pub enum SweepAxis {
 /// `None` when the sweep has more than one axis, the value is not numeric, or (for
 /// `PixelSigma`) the pixel sigma is the same in every cell.
 pub fn sweep_svg(records: &[CellRecord], axis: SweepAxis) -> Result<Option<String>, PlotError> {
-    use crate::{Panel, curves_svg};
+    use crate::{Curve, Panel, curves_svg};
     let Some(first) = records.first() else {
         return Ok(None);
     };
@@ -84,15 +84,22 @@ pub fn sweep_svg(records: &[CellRecord], axis: SweepAxis) -> Result<Option<Strin
         series: methods
             .iter()
             .map(|m| {
-                let points = records
+                let statistics: Vec<(f64, &CellStatistics)> = records
                     .iter()
                     .zip(&x)
                     .filter_map(|(r, x)| {
                         let cell = r.methods.iter().find(|c| &c.method == m)?;
-                        cell.metric(metric, r.setup).map(|v| (*x, v.median))
+                        cell.metric(metric, r.setup).map(|v| (*x, v))
                     })
                     .collect();
-                (m.clone(), points)
+                Curve {
+                    method: m.clone(),
+                    points: statistics.iter().map(|(x, v)| (*x, v.median)).collect(),
+                    ci95: statistics
+                        .iter()
+                        .filter_map(|(x, v)| v.median_ci95.map(|ci| (*x, ci)))
+                        .collect(),
+                }
             })
             .collect(),
         bound: bound_points(&|r| r.cramer_rao.and_then(|b| b.get(metric))),
@@ -119,7 +126,7 @@ pub fn sweep_summary_json(records: &[CellRecord], name: &str) -> Result<String, 
 /// The Markdown report of a sweep's finished cells: per metric of the camera's unknown
 /// (`T_base_cam`, eye-in-hand `T_ee_cam`; rotation deg,
 /// translation mm) one table, a row per method and a column per cell (its axis values), of the
-/// median over the cell's trials, with the cell's pixel sigma and Cramer-Rao bound (RMS) below.
+/// median over the cell's trials and its 95 % interval, with the cell's pixel sigma and Cramer-Rao bound (RMS) below.
 /// Mean and p90, and every other metric, are in `cells.csv`. Titled with the sweep's `name`;
 /// `plots` (file name, caption) are embedded under the title.
 pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]) -> String {
@@ -143,7 +150,8 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
     };
     let _ = writeln!(
         out,
-        "Sweep of {} over {} cells ({} trials per cell); medians over the trials.",
+        "Sweep of {} over {} cells ({} trials per cell); medians over the trials, each with \
+         its 95 % confidence interval in brackets (a seeded bootstrap over the trials).",
         first
             .values
             .iter()
@@ -178,7 +186,11 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
                     .and_then(|c| c.metric(metric, r.setup));
                 match value {
                     Some(v) => {
-                        let _ = write!(out, " {:.*} |", digits, v.median);
+                        let _ = write!(
+                            out,
+                            " {} |",
+                            crate::median_text(v.median, v.median_ci95, digits)
+                        );
                     }
                     None => out.push_str(" failed |"),
                 }

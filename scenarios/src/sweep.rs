@@ -384,6 +384,11 @@ impl CellMethod {
 pub struct CellStatistics {
     /// Median.
     pub median: f64,
+    /// The median's 95 % confidence interval `[low, high]` (a seeded percentile bootstrap
+    /// over the trials, `stats::Summary::median_ci95`); absent from records written before
+    /// handeye gave intervals.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub median_ci95: Option<[f64; 2]>,
     /// Arithmetic mean.
     pub mean: f64,
     /// 90th percentile.
@@ -707,6 +712,7 @@ fn summarise(s: &MethodSummary, setup: SetUp) -> CellMethod {
             .map(|metric| {
                 let statistics = s.metric(metric).map(|m| CellStatistics {
                     median: m.median,
+                    median_ci95: Some(m.median_ci95),
                     mean: m.mean,
                     p90: m.p90,
                 });
@@ -769,7 +775,8 @@ pub fn read_journal(path: &Path, repair: bool) -> Result<Vec<CellRecord>, std::i
 }
 
 /// `cells.csv` of finished cells (from one or many shard folders): one row per cell and
-/// method, the axis values, median, mean and p90 of every metric, the Cramer-Rao bound (RMS)
+/// method, the axis values, median (with its 95 % interval, `_median_ci95_low`/`_high`), mean
+/// and p90 of every metric, the Cramer-Rao bound (RMS)
 /// and the median it implies, in
 /// cell then method order with fixed precision.
 pub fn cells_csv(records: &[CellRecord]) -> String {
@@ -783,8 +790,12 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
     header.extend(first.values.iter().map(|v| v.key.clone()));
     header.extend(["method".into(), "trials".into(), "pixel_sigma_px".into()]);
     for m in Metric::ALL {
-        for s in [Statistic::Median, Statistic::Mean, Statistic::P90] {
-            header.push(format!("{}_{}", m.name(setup), s.name()));
+        let name = m.name(setup);
+        header.push(format!("{name}_median"));
+        header.push(format!("{name}_median_ci95_low"));
+        header.push(format!("{name}_median_ci95_high"));
+        for s in [Statistic::Mean, Statistic::P90] {
+            header.push(format!("{name}_{}", s.name()));
         }
     }
     for prefix in ["crb", "crb_median"] {
@@ -803,9 +814,17 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
                 format!("{:.6}", r.pixel_sigma_px),
             ]);
             for m in metrics.values() {
+                let [low, high] = match m.and_then(|v| v.median_ci95) {
+                    Some(ci) => ci.map(|x| format!("{x:.9}")),
+                    None => [String::new(), String::new()],
+                };
                 match m {
-                    Some(v) => row.extend([v.median, v.mean, v.p90].map(|x| format!("{x:.9}"))),
-                    None => row.extend(["".into(), "".into(), "".into()]),
+                    Some(v) => {
+                        row.push(format!("{:.9}", v.median));
+                        row.extend([low, high]);
+                        row.extend([v.mean, v.p90].map(|x| format!("{x:.9}")));
+                    }
+                    None => row.extend(std::iter::repeat_n(String::new(), 5)),
                 }
             }
             for bound in [r.cramer_rao, r.cramer_rao_median] {

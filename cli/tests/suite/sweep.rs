@@ -22,6 +22,14 @@ fn sweeps_resume_after_kill_and_shards_merge_to_the_same_cells() {
         report.contains("| ml-refine |") && report.contains("Cramer-Rao"),
         "{report}"
     );
+    // The pixel-noise figure names the methods whose curves coincide and draws intervals.
+    let svg = std::fs::read_to_string(whole.join("pixel-noise/errors.svg")).unwrap();
+    assert!(
+        svg.contains("coinciding (within the line):")
+            && svg.contains("park-martin = horaud-dornaika")
+            && svg.contains("bars: their 95 % intervals"),
+        "{svg}"
+    );
     let png = std::fs::read(whole.join("pixel-noise/errors.png")).unwrap();
     assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000);
 

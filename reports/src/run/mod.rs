@@ -155,7 +155,12 @@ pub fn trials_csv_rows(t: &TrialResult) -> String {
 fn stat_cell(summary: &MethodSummary, metric: Metric) -> String {
     let digits = metric.digits();
     summary.metric(metric).map_or("-".into(), |s| {
-        format!("{:.*} / {:.*}", digits, s.median, digits, s.p90)
+        format!(
+            "{} / {:.*}",
+            crate::median_text(s.median, Some(s.median_ci95), digits),
+            digits,
+            s.p90
+        )
     })
 }
 
@@ -285,7 +290,10 @@ pub fn markdown(result: &RunResult) -> String {
             }
         );
     }
-    let _ = writeln!(out, "## Errors (median / p90 over trials)\n");
+    let _ = writeln!(
+        out,
+        "## Errors (median [95 % interval] / p90 over trials)\n"
+    );
     let _ = writeln!(
         out,
         "| method | solved | {} |",
