@@ -82,6 +82,8 @@ enum Command {
         /// Also write the thresholds as JUnit XML here.
         #[arg(long)]
         junit: Option<PathBuf>,
+        #[command(flatten)]
+        figures: FigureArgs,
     },
     /// Render one station of a scenario (default: the reference set-up, the seed protocol on
     /// the KR 6 R900) with wgpu and write left.png, right.png, truth.json and stereo.png (both
@@ -164,6 +166,8 @@ enum Command {
         /// Finish the cells a previous run of this sweep left.
         #[arg(long)]
         resume: bool,
+        #[command(flatten)]
+        figures: FigureArgs,
     },
     /// Merge the output folders of a sweep's shards into OUT/{cells.csv, report.md,
     /// summary.json, errors.{svg,png}, errors-vs-pixel-sigma.{svg,png}}; exit 2 when the
@@ -179,6 +183,8 @@ enum Command {
         /// an incomplete set of shards is exit 2.
         #[arg(long)]
         partial: bool,
+        #[command(flatten)]
+        figures: FigureArgs,
     },
     /// Write every trial's request for a method that cannot run as a process: OUT/<name>/
     /// requests.jsonl (one protocol-1 request per line, docs/external.md) and per trial
@@ -222,6 +228,8 @@ enum Command {
         /// missing trial is exit 2.
         #[arg(long)]
         partial: bool,
+        #[command(flatten)]
+        figures: FigureArgs,
     },
     /// Check pose data for the usual mistakes (inverted robot or camera poses, eye-in-hand data,
     /// quaternion order, millimetres, a shifted pairing, degenerate motions) and say which fix
@@ -280,6 +288,24 @@ struct PoseArgs {
     /// T_ee_cam and T_base_target). The poses are T_base_ee and T_cam_target either way.
     #[arg(long, value_enum, default_value_t = SetUpArg::EyeToHand)]
     setup: SetUpArg,
+}
+
+/// How the figures are laid out.
+#[derive(Clone, Copy, clap::Args)]
+struct FigureArgs {
+    /// Lay every figure out for a paper this many millimetres wide (85: one column, 178: both
+    /// columns): its text prints at 7 pt or more and its PDF page is this wide. Default: a
+    /// screen layout, the PDF one point per SVG unit.
+    #[arg(long, value_name = "MM", value_parser = figure_width)]
+    figure_width_mm: Option<handeye_reports::FigureWidth>,
+}
+
+/// `--figure-width-mm`'s value, checked.
+fn figure_width(text: &str) -> Result<handeye_reports::FigureWidth, String> {
+    let mm: f64 = text
+        .parse()
+        .map_err(|_| format!("'{text}' is not a number of millimetres"))?;
+    handeye_reports::FigureWidth::new(mm).map_err(|e| e.to_string())
 }
 
 /// A set-up on the command line.
@@ -458,6 +484,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             trials,
             threads,
             junit,
+            figures,
         } => {
             let options = run::RunOptions {
                 files,
@@ -470,6 +497,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 threads,
                 junit,
                 estimates: None,
+                figure_width: figures.figure_width_mm,
             };
             Ok(match run::run(&options)? {
                 run::Outcome::Passed => ExitCode::SUCCESS,
@@ -496,6 +524,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             trials,
             junit,
             partial,
+            figures,
         } => {
             let options = run::RunOptions {
                 files: vec![scenario],
@@ -508,6 +537,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                     file: estimates,
                     partial,
                 }),
+                figure_width: figures.figure_width_mm,
             };
             Ok(match run::run(&options)? {
                 run::Outcome::Passed => ExitCode::SUCCESS,
@@ -544,12 +574,19 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             out,
             shard,
             resume,
+            figures,
         } => {
             let shard = shard.as_deref().map(sweep::parse_shard).transpose()?;
-            sweep::sweep(&file, &out, shard, resume).map(|()| ExitCode::SUCCESS)
+            sweep::sweep(&file, &out, shard, resume, figures.figure_width_mm)
+                .map(|()| ExitCode::SUCCESS)
         }
-        Command::Report { dirs, out, partial } => {
-            sweep::report(&dirs, &out, partial).map(|()| ExitCode::SUCCESS)
+        Command::Report {
+            dirs,
+            out,
+            partial,
+            figures,
+        } => {
+            sweep::report(&dirs, &out, partial, figures.figure_width_mm).map(|()| ExitCode::SUCCESS)
         }
         Command::Doctor { input } => Ok(if calibrate::doctor(input.source()?)? {
             ExitCode::SUCCESS

@@ -1,9 +1,11 @@
-//! Writing results: files with their folder made first, plots as SVG and PNG side by side, and
+//! Writing results: files with their folder made first, plots as SVG, PNG and PDF side by side, and
 //! the thumbnail of a rendered stereo pair with its detected dots.
 
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use handeye_reports::FigureWidth;
+use handeye_reports::pdf::svg_to_pdf;
 use handeye_reports::png::{ThumbnailImage, stereo_thumbnail_png, svg_to_png};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::station::RenderedStation;
@@ -19,11 +21,15 @@ pub fn write_file(path: &Path, bytes: impl AsRef<[u8]>) -> Result<()> {
     std::fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// Writes the plot `svg` as `dir/stem.svg` and, rasterised, `dir/stem.png`.
-pub fn write_plot(dir: &Path, stem: &str, svg: &str) -> Result<()> {
+/// Writes the plot `svg` as `dir/stem.svg`, rasterised as `dir/stem.png`, and as
+/// `dir/stem.pdf` with its fonts embedded, its page `width` wide where given (the plot laid
+/// out for it).
+pub fn write_plot(dir: &Path, stem: &str, svg: &str, width: Option<FigureWidth>) -> Result<()> {
     write_file(&dir.join(format!("{stem}.svg")), svg)?;
     let png = svg_to_png(svg, PNG_SCALE).with_context(|| format!("{stem}.png"))?;
-    write_file(&dir.join(format!("{stem}.png")), png)
+    write_file(&dir.join(format!("{stem}.png")), png)?;
+    let pdf = svg_to_pdf(svg, width.map(FigureWidth::mm)).with_context(|| format!("{stem}.pdf"))?;
+    write_file(&dir.join(format!("{stem}.pdf")), pdf)
 }
 
 /// Detects the board in `station` and writes both images side by side at half size with the

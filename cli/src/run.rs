@@ -37,6 +37,8 @@ pub struct RunOptions {
     pub junit: Option<PathBuf>,
     /// Estimates computed offline (`handeye score`) to score in place of their methods.
     pub estimates: Option<Estimates>,
+    /// The printed width the figures are laid out for, where given.
+    pub figure_width: Option<handeye_reports::FigureWidth>,
 }
 
 /// `handeye score`'s answers file.
@@ -96,7 +98,13 @@ fn run_files(options: &RunOptions) -> Result<Outcome> {
         let result = pool.install(|| stream_trials(experiment, &dir, &|| progress.inc()))?;
         progress.finish();
         let wall_s = started.elapsed().as_secs_f64();
-        write(&result, &dir, wall_s, pool.current_num_threads())?;
+        write(
+            &result,
+            &dir,
+            wall_s,
+            pool.current_num_threads(),
+            options.figure_width,
+        )?;
         if experiment.observer() == Observer::Rendered {
             write_station_thumbnail(experiment, &dir.join("stereo.png"));
         }
@@ -184,13 +192,19 @@ fn stream_trials(
     Ok(result)
 }
 
-fn write(result: &RunResult, dir: &Path, wall_s: f64, threads: usize) -> Result<()> {
+fn write(
+    result: &RunResult,
+    dir: &Path,
+    wall_s: f64,
+    threads: usize,
+    width: Option<handeye_reports::FigureWidth>,
+) -> Result<()> {
     use handeye_reports::run;
     write_file(&dir.join("summary.json"), &run::summary_json(result)?)?;
     write_file(&dir.join("report.md"), run::markdown(result))?;
-    write_plot(dir, "errors", &run::errors_svg(result)?)?;
-    if let Some(svg) = run::positioning_histogram_svg(result)? {
-        write_plot(dir, "positioning", &svg)?;
+    write_plot(dir, "errors", &run::errors_svg(result, width)?, width)?;
+    if let Some(svg) = run::positioning_histogram_svg(result, width)? {
+        write_plot(dir, "positioning", &svg, width)?;
     }
     // Timings vary from run to run, so they live apart from the results.
     let per_method: serde_json::Map<String, serde_json::Value> = result

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use handeye_reports::FigureWidth;
 use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::{Experiment, RunResult};
 use handeye_scenarios::scenario::Observer;
@@ -76,7 +77,13 @@ pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
 }
 
 /// Runs `file`'s cells of `shard` into `out/<name>/` (or `out/<name>/shard-I-of-N/`).
-pub fn sweep(file: &Path, out: &Path, shard: Option<(usize, usize)>, resume: bool) -> Result<()> {
+pub fn sweep(
+    file: &Path,
+    out: &Path,
+    shard: Option<(usize, usize)>,
+    resume: bool,
+    width: Option<FigureWidth>,
+) -> Result<()> {
     let sweep = Sweep::load(file)?;
     for warning in sweep.unit_warnings() {
         eprintln!("warning: {warning}");
@@ -121,14 +128,19 @@ pub fn sweep(file: &Path, out: &Path, shard: Option<(usize, usize)>, resume: boo
             shard.unwrap_or((0, 1)),
             &|done, total| progress.set(done as u64, total as u64),
             &|index, experiment, result| {
-                cell_plots(&dir.join(format!("cell-{index}")), experiment, result)
-                    .map_err(|e| std::io::Error::other(format!("{e:#}")))
+                cell_plots(
+                    &dir.join(format!("cell-{index}")),
+                    experiment,
+                    result,
+                    width,
+                )
+                .map_err(|e| std::io::Error::other(format!("{e:#}")))
             },
         )
         .with_context(|| format!("sweep into {}", dir.display()))?;
     progress.finish();
     let records = read_journal(&dir.join("cells.jsonl"), false)?;
-    write_outputs(&records, &dir, &sweep.file.name)?;
+    write_outputs(&records, &dir, &sweep.file.name, width)?;
     outln!(
         "{}: ran {ran} cells, {} of {} done; wrote {}",
         sweep.file.name,
@@ -142,7 +154,12 @@ pub fn sweep(file: &Path, out: &Path, shard: Option<(usize, usize)>, resume: boo
 /// Merges the journals of `dirs` (shards of one sweep) into `out/`. Every folder must hold the
 /// same sweep definition (its `sweep.json`), and together they must hold every cell of it;
 /// with `partial` a merge with cells missing is written, and its report says which.
-pub fn report(dirs: &[PathBuf], out: &Path, partial: bool) -> Result<()> {
+pub fn report(
+    dirs: &[PathBuf],
+    out: &Path,
+    partial: bool,
+    width: Option<FigureWidth>,
+) -> Result<()> {
     let mut records = Vec::new();
     let mut first: Option<(&PathBuf, Manifest)> = None;
     for dir in dirs {
@@ -194,7 +211,7 @@ pub fn report(dirs: &[PathBuf], out: &Path, partial: bool) -> Result<()> {
         );
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    write_outputs(&records, out, &name)?;
+    write_outputs(&records, out, &name, width)?;
     if !missing.is_empty() {
         let report = out.join("report.md");
         let text = std::fs::read_to_string(&report).unwrap_or_default();
@@ -221,9 +238,14 @@ pub fn report(dirs: &[PathBuf], out: &Path, partial: bool) -> Result<()> {
 /// One cell's own pictures in `dir`: the positioning-test histogram of its trial 0 (when the
 /// scenario has test stations) and, for the rendered observer, the stereo thumbnail of its
 /// station 0.
-fn cell_plots(dir: &Path, experiment: &Experiment, result: &RunResult) -> Result<()> {
-    if let Some(svg) = handeye_reports::run::positioning_histogram_svg(result)? {
-        write_plot(dir, "positioning", &svg)?;
+fn cell_plots(
+    dir: &Path,
+    experiment: &Experiment,
+    result: &RunResult,
+    width: Option<FigureWidth>,
+) -> Result<()> {
+    if let Some(svg) = handeye_reports::run::positioning_histogram_svg(result, width)? {
+        write_plot(dir, "positioning", &svg, width)?;
     }
     if experiment.observer() == Observer::Rendered {
         write_station_thumbnail(experiment, &dir.join("stereo.png"));
@@ -249,6 +271,7 @@ fn write_outputs(
     records: &[handeye_scenarios::sweep::CellRecord],
     dir: &Path,
     name: &str,
+    width: Option<FigureWidth>,
 ) -> Result<()> {
     use handeye_reports::sweep::{SweepAxis, sweep_markdown, sweep_summary_json, sweep_svg};
     write_file(&dir.join("cells.csv"), cells_csv(records))?;
@@ -279,8 +302,8 @@ fn write_outputs(
         ),
     ];
     for (axis, stem, caption) in captions {
-        if let Some(svg) = sweep_svg(records, axis)? {
-            write_plot(dir, stem, &svg)?;
+        if let Some(svg) = sweep_svg(records, axis, width)? {
+            write_plot(dir, stem, &svg, width)?;
             plots.push((format!("{stem}.png"), caption));
         }
     }

@@ -7,7 +7,9 @@
 //! host names, so two runs of the same scenario or sweep diff cleanly.
 #![deny(missing_docs)]
 
+mod fonts;
 pub mod junit;
+pub mod pdf;
 pub mod png;
 pub mod run;
 pub mod style;
@@ -141,7 +143,7 @@ fn coinciding_groups(series: &[Curve], line_decades: f64) -> Vec<Vec<&str>> {
 }
 
 /// `text` in lines of at most `width` characters, broken at spaces.
-fn wrapped(text: &str, width: usize) -> Vec<String> {
+pub(crate) fn wrapped(text: &str, width: usize) -> Vec<String> {
     let mut lines: Vec<String> = Vec::new();
     for word in text.split(' ') {
         match lines.last_mut() {
@@ -155,14 +157,207 @@ fn wrapped(text: &str, width: usize) -> Vec<String> {
     lines
 }
 
-/// Median-error curves against a swept value, one panel per entry of `panels` side by side, log
-/// axes fitted to the data, every method in its own style ([`style::method_styles`]), the bound's
-/// implied median dashed and its RMS dotted, one legend right of the panels, which names the
-/// methods whose curves coincide in a panel (drawn over each other within the line's width).
+/// The printed width of a figure, millimetres: a figure made for it is laid out so that its
+/// smallest text prints at [`SMALLEST_TEXT_PT`] or more, and its PDF page is that wide.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FigureWidth {
+    mm: f64,
+}
+
+/// The size plotters' SVG backend writes for a font of size 1 (`font-size` is the size over
+/// 1.24).
+const PLOTTERS_FONT_SCALE: f64 = 1.0 / 1.24;
+
+/// The smallest text a figure made for a [`FigureWidth`] prints, points.
+pub const SMALLEST_TEXT_PT: f64 = 7.0;
+
+impl FigureWidth {
+    /// A single column of a two-column paper, millimetres.
+    pub const SINGLE_COLUMN_MM: f64 = 85.0;
+    /// Both columns of a two-column paper, millimetres.
+    pub const DOUBLE_COLUMN_MM: f64 = 178.0;
+
+    /// `mm` millimetres wide, from 40 (a figure narrower cannot hold two labelled axes at 7 pt)
+    /// to 500.
+    pub fn new(mm: f64) -> Result<Self, PlotError> {
+        if (40.0..=500.0).contains(&mm) {
+            Ok(Self { mm })
+        } else {
+            Err(PlotError(format!(
+                "a figure width of {mm} mm; give 40 to 500 (a paper's column is about {} mm, \
+                 both columns {} mm)",
+                Self::SINGLE_COLUMN_MM,
+                Self::DOUBLE_COLUMN_MM
+            )))
+        }
+    }
+
+    /// Millimetres.
+    pub fn mm(self) -> f64 {
+        self.mm
+    }
+
+    /// The canvas width, SVG units, at which the plot's smallest font, `smallest_font_px` as
+    /// given to plotters, prints at [`SMALLEST_TEXT_PT`].
+    pub(crate) fn canvas_px(self, smallest_font_px: f64) -> u32 {
+        let svg_px = smallest_font_px * PLOTTERS_FONT_SCALE;
+        (self.mm / 25.4 * 72.0 * svg_px / SMALLEST_TEXT_PT).floor() as u32
+    }
+}
+
+/// The legend's lines of [`curves_svg`]: the methods, the bounds and what the marks are, then
+/// the methods whose curves coincide, per panel.
+struct Legend<'a> {
+    names: &'a [&'a str],
+    styles: &'a [style::MethodStyle],
+    bounds: [(bool, (u32, u32), &'static str); 2],
+    intervals: bool,
+    coinciding: &'a [(&'a str, Vec<Vec<&'a str>>)],
+    /// Columns of method entries, and each column's width, pixels.
+    columns: usize,
+    column_px: i32,
+    /// Characters of a line before it wraps.
+    chars: usize,
+}
+
+impl Legend<'_> {
+    /// Height of the methods' block, pixels, drawn from `top`.
+    fn entries_height(&self, top: u32) -> u32 {
+        let shown = self.bounds.iter().filter(|b| b.0).count();
+        let rows = self.names.len().div_ceil(self.columns);
+        top + (24 * (rows + shown) + 34 + 20 * usize::from(self.intervals)) as u32
+    }
+
+    /// Height of the coinciding block, pixels; 0 where nothing coincides.
+    fn coinciding_height(&self) -> u32 {
+        if self.coinciding.is_empty() {
+            return 0;
+        }
+        let lines: usize = self
+            .coinciding
+            .iter()
+            .map(|(title, groups)| {
+                wrapped(&format!("{}:", panel_what(title)), self.chars).len()
+                    + groups
+                        .iter()
+                        .map(|g| wrapped(&g.join(" = "), self.chars).len())
+                        .sum::<usize>()
+            })
+            .sum();
+        (42 + 20 * lines) as u32
+    }
+
+    /// Draws the methods' block on `area` from `y`; returns the y below it.
+    fn draw_entries<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+        mut y: i32,
+    ) -> Result<i32, PlotError> {
+        let err = |e: &dyn std::fmt::Display| PlotError(e.to_string());
+        let font = ("sans-serif", 14).into_font().color(&BLACK);
+        let rows = self.names.len().div_ceil(self.columns);
+        for (k, (name, look)) in self.names.iter().zip(self.styles).enumerate() {
+            let (x, row_y) = (
+                self.column_px * (k / rows) as i32,
+                y + 24 * (k % rows) as i32,
+            );
+            look.draw_legend_sample(area, (x + 14, row_y), 34)
+                .map_err(|e| err(&e))?;
+            area.draw_text(name, &font, (x + 58, row_y - 8))
+                .map_err(|e| err(&e))?;
+        }
+        y += 24 * rows as i32;
+        for (shown, (dash, gap), label) in self.bounds {
+            if shown {
+                area.draw(&plotters::element::DashedPathElement::new(
+                    vec![(14, y), (48, y)],
+                    dash,
+                    gap,
+                    BLACK.stroke_width(2),
+                ))
+                .map_err(|e| err(&e))?;
+                area.draw_text(label, &font, (58, y - 8))
+                    .map_err(|e| err(&e))?;
+                y += 24;
+            }
+        }
+        area.draw_text("curves: medians over trials", &font, (14, y + 10))
+            .map_err(|e| err(&e))?;
+        y += 20;
+        if self.intervals {
+            area.draw_text("bars: their 95 % intervals", &font, (14, y + 10))
+                .map_err(|e| err(&e))?;
+            y += 20;
+        }
+        Ok(y + 14)
+    }
+
+    /// Draws the coinciding block on `area` from `y`.
+    fn draw_coinciding<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+        mut y: i32,
+    ) -> Result<(), PlotError> {
+        let err = |e: &dyn std::fmt::Display| PlotError(e.to_string());
+        let font = ("sans-serif", 14).into_font().color(&BLACK);
+        if self.coinciding.is_empty() {
+            return Ok(());
+        }
+        area.draw_text("coinciding (within the line):", &font, (14, y + 10))
+            .map_err(|e| err(&e))?;
+        y += 22;
+        for (title, groups) in self.coinciding {
+            for line in wrapped(&format!("{}:", panel_what(title)), self.chars) {
+                area.draw_text(&line, &font, (14, y + 10))
+                    .map_err(|e| err(&e))?;
+                y += 20;
+            }
+            for group in groups {
+                for line in wrapped(&group.join(" = "), self.chars) {
+                    area.draw_text(&line, &font, (24, y + 10))
+                        .map_err(|e| err(&e))?;
+                    y += 18;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A panel by what it shows ("rotation error"): its title after the thing it names.
+fn panel_what(title: &str) -> &str {
+    title.rsplit(": ").next().unwrap_or(title)
+}
+
+/// Narrowest panel beside others, pixels: narrower, the panels are stacked.
+const MIN_PANEL_WIDTH: u32 = 380;
+
+/// Height of a stacked panel, pixels.
+const STACKED_PANEL_HEIGHT: u32 = 330;
+
+/// Median-error curves against a swept value, one panel per entry of `panels`, log axes fitted
+/// to the data, every method in its own style ([`style::method_styles`]), each median's 95 %
+/// interval a bar, the bound's implied median dashed and its RMS dotted, and one legend that
+/// names the methods whose curves coincide in a panel (drawn over each other within the line's
+/// width). Side by side with the legend at the right (560 px a panel, or as `width` allows);
+/// where `width` leaves a panel under 380 px, stacked, the legend below in two columns.
 /// Points with a non-positive coordinate are left out.
-pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
+pub fn curves_svg(
+    panels: &[Panel],
+    x_desc: &str,
+    width: Option<FigureWidth>,
+) -> Result<String, PlotError> {
     let positive = |p: &&(f64, f64)| p.0 > 0.0 && p.1 > 0.0;
     let err = |e: &dyn std::fmt::Display| PlotError(e.to_string());
+    let count = panels.len().max(1) as u32;
+    // Every text is 14 px or more.
+    let width = width.map_or(560 * count + LEGEND_WIDTH, |w| w.canvas_px(14.0));
+    let side_by_side = width >= MIN_PANEL_WIDTH * count + LEGEND_WIDTH;
+    let plot_height = if side_by_side {
+        PLOT_HEIGHT_PX
+    } else {
+        f64::from(STACKED_PANEL_HEIGHT) - 100.0
+    };
     // The first panel's methods name the legend; every panel lists them alike.
     let names: Vec<&str> = panels
         .first()
@@ -202,38 +397,79 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
         .zip(&ranges)
         .filter_map(|(panel, range)| {
             let [_, _, y_lo, y_hi] = range.as_ref()?.1;
-            let line_decades = 2.0 * (y_hi / y_lo).log10() / PLOT_HEIGHT_PX;
+            let line_decades = 2.0 * (y_hi / y_lo).log10() / plot_height;
             let groups = coinciding_groups(&panel.series, line_decades);
             (!groups.is_empty()).then_some((panel.title, groups))
         })
         .collect();
-    let coinciding_lines: usize = coinciding
-        .iter()
-        .map(|(title, groups)| {
-            let what = title.rsplit(": ").next().unwrap_or(title);
-            wrapped(&format!("{what}:"), LEGEND_CHARS).len()
-                + groups
-                    .iter()
-                    .map(|g| wrapped(&g.join(" = "), LEGEND_CHARS).len())
-                    .sum::<usize>()
-        })
-        .sum();
-    let legend_height = 60 + 24 * (names.len() + 2) + 76 + 20 * coinciding_lines;
-    let height = (legend_height as u32).max(500);
+    let legend = Legend {
+        names: &names,
+        styles: &styles,
+        bounds: [
+            (
+                panels.iter().any(|p| !p.bound_median.is_empty()),
+                (8, 5),
+                "Cramer-Rao: implied median",
+            ),
+            (
+                panels.iter().any(|p| !p.bound.is_empty()),
+                (2, 4),
+                "Cramer-Rao bound (RMS)",
+            ),
+        ],
+        intervals: panels
+            .iter()
+            .any(|p| p.series.iter().any(|c| !c.ci95.is_empty())),
+        coinciding: &coinciding,
+        // Stacked, the legend spans the figure below the panels: two columns of methods,
+        // lines as long as the width holds (about 7 px a character).
+        columns: if side_by_side { 1 } else { 2 },
+        column_px: (width / 2) as i32,
+        chars: if side_by_side {
+            LEGEND_CHARS
+        } else {
+            (width as usize).saturating_sub(40) / 7
+        },
+    };
+    let legend_top = if side_by_side { 60 } else { 20 };
+    let legend_height = legend.entries_height(legend_top) + legend.coinciding_height();
+    let height = if side_by_side {
+        legend_height.max(500)
+    } else {
+        STACKED_PANEL_HEIGHT * count + legend_height
+    };
+    // A caption as large as the panel's width allows, from 14 to 20 (about 0.56 of its size a
+    // character).
+    let panel_px = if side_by_side {
+        (width - LEGEND_WIDTH) / count
+    } else {
+        width
+    };
+    let caption_size = |title: &str| {
+        (f64::from(panel_px.saturating_sub(24)) / (0.56 * title.len().max(1) as f64))
+            .clamp(14.0, 20.0)
+    };
     let mut svg = String::new();
     {
-        let width = 560 * panels.len().max(1) as u32 + LEGEND_WIDTH;
         let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
-        let (plots, legend) = root.split_horizontally(width - LEGEND_WIDTH);
-        let areas = plots.split_evenly((1, panels.len().max(1)));
+        let (plots, legend_area) = if side_by_side {
+            root.split_horizontally(width - LEGEND_WIDTH)
+        } else {
+            root.split_vertically(STACKED_PANEL_HEIGHT * count)
+        };
+        let areas = if side_by_side {
+            plots.split_evenly((1, count as usize))
+        } else {
+            plots.split_evenly((count as usize, 1))
+        };
         for ((area, panel), range) in areas.iter().zip(panels).zip(&ranges) {
             let Some((all, [x_lo, x_hi, y_lo, y_hi])) = range else {
                 continue;
             };
             let (all, x_lo, x_hi, y_lo, y_hi) = (all, *x_lo, *x_hi, *y_lo, *y_hi);
             let mut chart = ChartBuilder::on(area)
-                .caption(panel.title, ("sans-serif", 20))
+                .caption(panel.title, ("sans-serif", caption_size(panel.title)))
                 .margin(12)
                 .x_label_area_size(50)
                 .y_label_area_size(75)
@@ -311,83 +547,8 @@ pub fn curves_svg(panels: &[Panel], x_desc: &str) -> Result<String, PlotError> {
             }
         }
         // The legend, once for all panels, outside the data.
-        let font = ("sans-serif", 14).into_font().color(&BLACK);
-        let mut y = 60;
-        for (name, look) in names.iter().zip(&styles) {
-            look.draw_legend_sample(&legend, (14, y), 34)
-                .map_err(|e| err(&e))?;
-            legend
-                .draw_text(name, &font, (58, y - 8))
-                .map_err(|e| err(&e))?;
-            y += 24;
-        }
-        let bounds = [
-            (
-                panels.iter().any(|p| !p.bound_median.is_empty()),
-                (8, 5),
-                "Cramer-Rao: implied median",
-            ),
-            (
-                panels.iter().any(|p| !p.bound.is_empty()),
-                (2, 4),
-                "Cramer-Rao bound (RMS)",
-            ),
-        ];
-        for (shown, (dash, gap), label) in bounds {
-            if shown {
-                legend
-                    .draw(&plotters::element::DashedPathElement::new(
-                        vec![(14, y), (48, y)],
-                        dash,
-                        gap,
-                        BLACK.stroke_width(2),
-                    ))
-                    .map_err(|e| err(&e))?;
-                legend
-                    .draw_text(label, &font, (58, y - 8))
-                    .map_err(|e| err(&e))?;
-                y += 24;
-            }
-        }
-        legend
-            .draw_text("curves: medians over trials", &font, (14, y + 10))
-            .map_err(|e| err(&e))?;
-        y += 20;
-        if panels
-            .iter()
-            .any(|p| p.series.iter().any(|c| !c.ci95.is_empty()))
-        {
-            legend
-                .draw_text("bars: their 95 % intervals", &font, (14, y + 10))
-                .map_err(|e| err(&e))?;
-            y += 20;
-        }
-        y += 14;
-        // Curves drawn over each other, named: per panel, the groups that coincide.
-        if !coinciding.is_empty() {
-            legend
-                .draw_text("coinciding (within the line):", &font, (14, y + 10))
-                .map_err(|e| err(&e))?;
-            y += 22;
-            for (title, groups) in &coinciding {
-                // The panel by what it shows ("rotation error"), its thing named in the title.
-                let what = title.rsplit(": ").next().unwrap_or(title);
-                for line in wrapped(&format!("{what}:"), LEGEND_CHARS) {
-                    legend
-                        .draw_text(&line, &font, (14, y + 10))
-                        .map_err(|e| err(&e))?;
-                    y += 20;
-                }
-                for group in groups {
-                    for line in wrapped(&group.join(" = "), LEGEND_CHARS) {
-                        legend
-                            .draw_text(&line, &font, (24, y + 10))
-                            .map_err(|e| err(&e))?;
-                        y += 18;
-                    }
-                }
-            }
-        }
+        let y = legend.draw_entries(&legend_area, legend_top as i32)?;
+        legend.draw_coinciding(&legend_area, y)?;
         root.present().map_err(|e| err(&e))?;
     }
     Ok(svg)
@@ -424,7 +585,7 @@ mod tests {
     #[test]
     fn coinciding_curves_are_named() {
         let names = ["tsai-lenz", "park-martin", "shah"];
-        let together = curves_svg(&[panel(&names, 1.0001)], "x").unwrap();
+        let together = curves_svg(&[panel(&names, 1.0001)], "x", None).unwrap();
         assert!(
             together.contains("tsai-lenz = park-martin = shah"),
             "not named"
@@ -439,11 +600,11 @@ mod tests {
         assert_eq!(bar_strokes(&together), 3 * names.len());
         let mut bare = panel(&names, 1.0001);
         bare.series.iter_mut().for_each(|c| c.ci95.clear());
-        let bare = curves_svg(&[bare], "x").unwrap();
+        let bare = curves_svg(&[bare], "x", None).unwrap();
         assert_eq!(bar_strokes(&bare), 0);
         assert!(!bare.contains("bars:"));
         assert!(together.contains("bars: their 95 % intervals"));
-        let apart = curves_svg(&[panel(&names, 1.5)], "x").unwrap();
+        let apart = curves_svg(&[panel(&names, 1.5)], "x", None).unwrap();
         assert!(!apart.contains("coinciding"));
         assert_eq!(
             wrapped("park-martin = horaud-dornaika = daniilidis", 30),

@@ -1,55 +1,15 @@
 //! PNG renditions: every SVG plot rasterised (so a plot is drawn once and both files show the
 //! same thing), and the thumbnail of a rendered stereo pair with its detected dots.
 
-use std::sync::OnceLock;
-
 use image::{ImageBuffer, Luma, Rgb, RgbImage, imageops};
-use resvg::{tiny_skia, usvg};
+use resvg::tiny_skia;
 
 use crate::PlotError;
-
-/// Sans-serif families tried in order for the plots' text; the first one installed is used.
-const SANS_SERIF: [&str; 5] = [
-    "DejaVu Sans",
-    "Liberation Sans",
-    "Noto Sans",
-    "Helvetica",
-    "Arial",
-];
-
-/// The system's fonts, loaded once, with `sans-serif` mapped to an installed family; `None`
-/// when none of [`SANS_SERIF`] is installed.
-fn fonts() -> Option<&'static std::sync::Arc<usvg::fontdb::Database>> {
-    static FONTS: OnceLock<Option<std::sync::Arc<usvg::fontdb::Database>>> = OnceLock::new();
-    FONTS
-        .get_or_init(|| {
-            let mut db = usvg::fontdb::Database::new();
-            db.load_system_fonts();
-            let family = SANS_SERIF.iter().find(|name| {
-                db.faces()
-                    .any(|f| f.families.iter().any(|(n, _)| n == *name))
-            })?;
-            db.set_sans_serif_family(*family);
-            Some(std::sync::Arc::new(db))
-        })
-        .as_ref()
-}
 
 /// Rasterises `svg` at `scale` pixels per SVG unit onto white, as PNG bytes. Fails when no
 /// sans-serif font is installed (the text would silently vanish): install `fonts-dejavu-core`.
 pub fn svg_to_png(svg: &str, scale: f32) -> Result<Vec<u8>, PlotError> {
-    let fonts = fonts().ok_or_else(|| {
-        PlotError(format!(
-            "no sans-serif font for the PNG plots (tried {}); install one, e.g. Debian's \
-             fonts-dejavu-core",
-            SANS_SERIF.join(", ")
-        ))
-    })?;
-    let options = usvg::Options {
-        fontdb: fonts.clone(),
-        ..usvg::Options::default()
-    };
-    let tree = usvg::Tree::from_str(svg, &options).map_err(|e| PlotError(e.to_string()))?;
+    let tree = crate::fonts::svg_tree(svg)?;
     let size = tree.size();
     let (w, h) = (
         (size.width() * scale).ceil() as u32,

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use handeye_scenarios::metric::Metric;
 use handeye_scenarios::sweep::{CellBound, CellRecord, CellStatistics};
 
-use crate::PlotError;
+use crate::{FigureWidth, PlotError};
 
 /// What a sweep plot's horizontal axis shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -24,8 +24,13 @@ pub enum SweepAxis {
 /// vector's length for vector values) or
 /// the cells' pixel sigma, with the Cramer-Rao bound: the plot of a sweep's `cells.csv`.
 /// `None` when the sweep has more than one axis, the value is not numeric, or (for
-/// `PixelSigma`) the pixel sigma is the same in every cell.
-pub fn sweep_svg(records: &[CellRecord], axis: SweepAxis) -> Result<Option<String>, PlotError> {
+/// `PixelSigma`) the pixel sigma is the same in every cell. Laid out for `width` where given
+/// ([`crate::curves_svg`]).
+pub fn sweep_svg(
+    records: &[CellRecord],
+    axis: SweepAxis,
+    width: Option<FigureWidth>,
+) -> Result<Option<String>, PlotError> {
     use crate::{Curve, Panel, curves_svg};
     let Some(first) = records.first() else {
         return Ok(None);
@@ -106,7 +111,7 @@ pub fn sweep_svg(records: &[CellRecord], axis: SweepAxis) -> Result<Option<Strin
         bound_median: bound_points(&|r| r.cramer_rao_median.and_then(|b| b.get(metric))),
     };
     let panels = [panel(Metric::BaseCamRot), panel(Metric::BaseCamTrans)];
-    curves_svg(&panels, &key).map(Some)
+    curves_svg(&panels, &key, width).map(Some)
 }
 
 /// The version of a sweep's `summary.json` layout

@@ -247,3 +247,51 @@ fn sweep_definitions_are_checked_on_resume_and_merge_and_shards_follow_the_sched
     assert_eq!(r.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("different sweeps"), "{stderr}");
 }
+
+/// `--figure-width-mm 85` lays the pixel-noise figure out for one column of a paper: its PDF
+/// is a PDF 85 mm wide with its fonts embedded, its smallest text at 7 pt or more, and the
+/// same bytes in a second sweep; a width out of range is exit 2.
+#[test]
+fn pixel_noise_figure_prints_in_a_column() {
+    let sweep = repo("scenarios/studies/pixel-noise.toml");
+    let sweep = sweep.to_str().unwrap();
+    let mut pdfs = Vec::new();
+    for name in ["figure-column-a", "figure-column-b"] {
+        let out = scratch(name);
+        let r = handeye(&[
+            "sweep",
+            sweep,
+            "--out",
+            out.to_str().unwrap(),
+            "--figure-width-mm",
+            "85",
+        ]);
+        assert_exit(&r, 0);
+        let svg = std::fs::read_to_string(out.join("pixel-noise/errors.svg")).unwrap();
+        let pt = handeye_reports::pdf::smallest_text_pt(&svg, 85.0).unwrap();
+        assert!(pt >= 7.0, "smallest text {pt} pt");
+        assert!(svg.contains("coinciding") && svg.contains("95 % intervals"));
+        pdfs.push(std::fs::read(out.join("pixel-noise/errors.pdf")).unwrap());
+    }
+    let pdf = &pdfs[0];
+    assert!(pdf == &pdfs[1], "the PDF differs between two sweeps");
+    assert!(pdf.starts_with(b"%PDF-") && pdf.trim_ascii_end().ends_with(b"%%EOF"));
+    let text = String::from_utf8_lossy(pdf);
+    assert!(
+        text.contains("/FontFile2") || text.contains("/FontFile3"),
+        "no embedded font"
+    );
+    let width_pt: f64 = text
+        .split("/MediaBox [0 0 ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|w| w.parse().ok())
+        .unwrap();
+    assert!(
+        (width_pt - 85.0 / 25.4 * 72.0).abs() < 0.01,
+        "{width_pt} pt"
+    );
+    let bad = handeye(&["sweep", sweep, "--figure-width-mm", "5"]);
+    assert_exit(&bad, 2);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("40 to 500"));
+}

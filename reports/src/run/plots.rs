@@ -5,18 +5,23 @@ use handeye_scenarios::runner::{GroupStats, PositioningTable, RunResult, SAMPLE_
 use plotters::coord::combinators::BindKeyPoints;
 use plotters::prelude::*;
 
-use crate::PlotError;
+use crate::{FigureWidth, PlotError};
 
 /// Every trial's rotation and translation error of `T_base_cam` per method (one row per method
 /// in its colour and marker, log error axis; at most [`SAMPLE_TRIALS`] evenly spaced trials), with
 /// the median marked and the Cramer-Rao bound drawn across (dashed: the median error it
-/// implies, dotted: its RMS): two panels side by side.
-pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
+/// implies, dotted: its RMS): two panels side by side, 1100 px wide or laid out for `width`
+/// (stacked where a panel would be under 400 px).
+pub fn errors_svg(result: &RunResult, width: Option<FigureWidth>) -> Result<String, PlotError> {
+    // The smallest text, the methods' names, is 12 px.
+    let width = width.map_or(1100, |w| w.canvas_px(12.0));
+    let stacked = width < 800;
+    let size = if stacked { (width, 840) } else { (width, 480) };
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (1100, 480)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| PlotError(e.to_string()))?;
-        let panels = root.split_evenly((1, 2));
+        let panels = root.split_evenly(if stacked { (2, 1) } else { (1, 2) });
         let names: Vec<&str> = result.summaries.iter().map(|s| s.method.as_str()).collect();
         let styles = crate::style::method_styles(&names);
         for (panel, metric) in panels
@@ -129,8 +134,12 @@ pub fn errors_svg(result: &RunResult) -> Result<String, PlotError> {
 /// of every test point at the calibration orientation and at varied orientations (mm), each
 /// over 24 bins up to the 99th percentile of both, larger distances in an open overflow bar
 /// right of the axis with their count written above. `None`
-/// when the scenario has no test points.
-pub fn positioning_histogram_svg(result: &RunResult) -> Result<Option<String>, PlotError> {
+/// when the scenario has no test points. Four panels a row (330 px each), or as many as
+/// `width` holds at 300 px or more.
+pub fn positioning_histogram_svg(
+    result: &RunResult,
+    width: Option<FigureWidth>,
+) -> Result<Option<String>, PlotError> {
     let tables: Vec<&PositioningTable> = result
         .table1
         .iter()
@@ -140,22 +149,37 @@ pub fn positioning_histogram_svg(result: &RunResult) -> Result<Option<String>, P
         return Ok(None);
     }
     const BINS: usize = 24;
-    let cols = tables.len().min(4);
+    // The smallest text, the overflow bars' counts, is 11 px.
+    let canvas = width.map(|w| w.canvas_px(11.0));
+    let cols = match canvas {
+        Some(px) => (px / 300).clamp(1, 4) as usize,
+        None => 4,
+    }
+    .min(tables.len());
     let rows = tables.len().div_ceil(cols);
+    let canvas = canvas.unwrap_or(330 * cols as u32);
+    // The title in lines that fit (15 px text, about 8 px a character).
+    let title_lines = crate::wrapped(
+        "positioning test of trial 0: distance of each test point (mm); blue at the \
+         calibration orientation, orange at varied orientations",
+        (canvas as usize).saturating_sub(24) / 8,
+    );
+    let title_height = 20 + 20 * title_lines.len() as u32;
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (330 * cols as u32, 40 + 260 * rows as u32))
+        let root = SVGBackend::with_string(&mut svg, (canvas, title_height + 260 * rows as u32))
             .into_drawing_area();
         root.fill(&WHITE).map_err(|e| PlotError(e.to_string()))?;
-        let (title, body) = root.split_vertically(40);
-        title
-            .draw_text(
-                "positioning test of trial 0: distance of each test point (mm); blue at the \
-                 calibration orientation, orange at varied orientations",
-                &("sans-serif", 15).into_font().color(&BLACK),
-                (12, 12),
-            )
-            .map_err(|e| PlotError(e.to_string()))?;
+        let (title, body) = root.split_vertically(title_height);
+        for (k, line) in title_lines.iter().enumerate() {
+            title
+                .draw_text(
+                    line,
+                    &("sans-serif", 15).into_font().color(&BLACK),
+                    (12, 12 + 20 * k as i32),
+                )
+                .map_err(|e| PlotError(e.to_string()))?;
+        }
         let panels = body.split_evenly((rows, cols));
         let fixed_colour = RGBColor(31, 119, 180);
         let varied_colour = RGBColor(255, 127, 14);
