@@ -17,6 +17,13 @@ pub fn errors_svg(result: &RunResult, width: Option<FigureWidth>) -> Result<Stri
     let width = width.map_or(1100, |w| w.canvas_px(12.0));
     let stacked = width < 800;
     let size = if stacked { (width, 840) } else { (width, 480) };
+    let panel_px = if stacked { width } else { width / 2 };
+    // A caption as large as the panel allows, from 12 to 18 (about half its size a
+    // character).
+    let caption_size = |title: &str| {
+        (f64::from(panel_px.saturating_sub(24)) / (0.5 * title.len().max(1) as f64))
+            .clamp(12.0, 18.0)
+    };
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
@@ -63,7 +70,7 @@ pub fn errors_svg(result: &RunResult, width: Option<FigureWidth>) -> Result<Stri
             // Methods top to bottom on the vertical axis, errors on a log horizontal axis.
             let row = |i: usize| (names.len() - 1 - i) as f64;
             let mut chart = ChartBuilder::on(panel)
-                .caption(title, ("sans-serif", 18))
+                .caption(&title, ("sans-serif", caption_size(&title)))
                 .margin(10)
                 .x_label_area_size(45)
                 .y_label_area_size(110)
@@ -87,10 +94,11 @@ pub fn errors_svg(result: &RunResult, width: Option<FigureWidth>) -> Result<Stri
                 })
                 .y_label_style(("sans-serif", 12))
                 .x_label_formatter(&|v| crate::tick(*v))
-                .x_desc(if result.trials > SAMPLE_TRIALS {
-                    "evenly spaced trials (markers), median of all (bar); Cramer-Rao: implied median (dashed), RMS (dotted)"
-                } else {
-                    "per trial (markers), median (bar); Cramer-Rao: implied median (dashed), RMS (dotted)"
+                .x_desc(match (stacked, result.trials > SAMPLE_TRIALS) {
+                    // Narrow, the report's caption says what the lines are.
+                    (true, _) => "per trial, median (bar), bound (lines)",
+                    (false, true) => "evenly spaced trials (markers), median of all (bar); Cramer-Rao: implied median (dashed), RMS (dotted)",
+                    (false, false) => "per trial (markers), median (bar); Cramer-Rao: implied median (dashed), RMS (dotted)",
                 })
                 .light_line_style(TRANSPARENT)
                 .draw()
