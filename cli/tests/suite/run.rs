@@ -46,7 +46,8 @@ fn malformed_scenarios_exit_2_naming_file_and_problem() {
     }
 }
 
-/// `--threads 1` and `--threads 2` write byte-identical summary.json and trials.csv; the run
+/// `--threads 1` and `--threads 2` write byte-identical summary.json, trials.csv, report.md
+/// and figures (SVG, PNG, PDF); the run
 /// exits 0 with its thresholds held, and 1 (naming the failure) when a threshold is tightened.
 #[test]
 fn runs_are_identical_on_any_thread_count_and_thresholds_set_the_exit_code() {
@@ -72,7 +73,17 @@ fn runs_are_identical_on_any_thread_count_and_thresholds_set_the_exit_code() {
             serde_json::from_str(&std::fs::read_to_string(dir.join("timing.json")).unwrap())
                 .unwrap();
         assert!(timing["adapter"].is_null(), "analytic runs render nothing");
-        outputs.push(["summary.json", "trials.csv"].map(|n| std::fs::read(dir.join(n)).unwrap()));
+        outputs.push(
+            [
+                "summary.json",
+                "trials.csv",
+                "report.md",
+                "errors.svg",
+                "errors.png",
+                "errors.pdf",
+            ]
+            .map(|n| std::fs::read(dir.join(n)).unwrap()),
+        );
     }
     assert!(
         outputs[0] == outputs[1],
