@@ -630,6 +630,54 @@ fn encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms() {
     }
 }
 
+/// With one camera (`[rig] cameras = 1`, the same stations and pixel noise as the stereo rig's
+/// left images): ml-refine's RMS error within 10 % of the monocular Cramer-Rao bound over 400
+/// trials, that bound above the stereo one, and the stereo ml-refine better than the monocular.
+fn one_camera_ml_refine_reaches_the_monocular_bound() {
+    use handeye_scenarios::scenario::KeyValue;
+    let with_cameras = |cameras: i64| {
+        let scenario = Scenario::load(&path("studies/reference-analytic.toml"))
+            .unwrap()
+            .with_overrides(&[
+                ("test", "trials", KeyValue::Integer(400)),
+                ("test", "rig.cameras", KeyValue::Integer(cameras)),
+            ])
+            .unwrap();
+        Experiment::new(scenario, None, None).unwrap().run(&|| {})
+    };
+    let (mono, stereo) = (with_cameras(1), with_cameras(2));
+    let rms = |result: &RunResult, metric: Metric| {
+        let s = result.summaries.iter().find(|s| s.method == "ml-refine");
+        s.unwrap().metric(metric).unwrap().rms
+    };
+    let (mono_bound, stereo_bound) = (mono.cramer_rao.unwrap(), stereo.cramer_rao.unwrap());
+    for (metric, mono_limit, stereo_limit) in [
+        (
+            Metric::BaseCamRot,
+            mono_bound.base_cam_rot_deg,
+            stereo_bound.base_cam_rot_deg,
+        ),
+        (
+            Metric::BaseCamTrans,
+            mono_bound.base_cam_trans_mm,
+            stereo_bound.base_cam_trans_mm,
+        ),
+    ] {
+        let (one, two) = (rms(&mono, metric), rms(&stereo, metric));
+        println!(
+            "{}: one camera RMS {one:.5} / bound {mono_limit:.5} = {:.3}; two cameras RMS \
+             {two:.5} / bound {stereo_limit:.5}",
+            metric.name(handeye_solver::SetUp::EyeToHand),
+            one / mono_limit
+        );
+        assert!(
+            (one / mono_limit - 1.0).abs() < 0.1,
+            "{one} against {mono_limit}"
+        );
+        assert!(mono_limit > stereo_limit && one > two);
+    }
+}
+
 /// Spread stations whose rotation axes lie within 2 deg of the tool axis make a nearly
 /// degenerate set: every trial's descriptors say so (axis spread and translation condition far
 /// below the default set's), and the closed forms' errors grow.
@@ -1217,7 +1265,7 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 18] = [
+    let checks: [(&str, fn()); 19] = [
         (
             "eye_in_hand_runs_recover_the_truth_and_name_their_unknowns",
             eye_in_hand_runs_recover_the_truth_and_name_their_unknowns,
@@ -1246,6 +1294,10 @@ fn main() -> std::process::ExitCode {
         (
             "degenerate_station_sets_show_in_the_descriptors",
             degenerate_station_sets_show_in_the_descriptors,
+        ),
+        (
+            "one_camera_ml_refine_reaches_the_monocular_bound",
+            one_camera_ml_refine_reaches_the_monocular_bound,
         ),
         (
             "encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms",

@@ -18,8 +18,8 @@ use crate::refine::{FitStation, Projection, RefineOptions, Refined, refine_stati
 use crate::seed::{xie_peng, xie_peng_ls};
 use crate::solve::{finished, refine_start, refined_solution};
 use crate::{
-    Board, Diagnostics, HandEyeError, HandEyeSolution, HandEyeTransforms, Method, Pose, Result,
-    RobotPoseNoise, SolveOptions, StereoRig, calibrate_from_poses,
+    Board, CalibrationData, Diagnostics, HandEyeError, HandEyeSolution, HandEyeTransforms, Method,
+    Pose, Result, RobotPoseNoise, SolveOptions, StereoRig, calibrate_from_poses,
 };
 
 /// One board point seen by the camera.
@@ -93,6 +93,35 @@ impl Projection<2> for LeftCamera<'_> {
 }
 
 impl MonoCalibrationData {
+    /// What the left camera of stereo `data` saw: each point's left image position and
+    /// covariance, the same stations, pose covariances and seed roles. The points are those
+    /// both cameras saw, so the two calibrations of one data set differ by the second view
+    /// alone.
+    pub fn left_view_of(data: &CalibrationData) -> Self {
+        Self {
+            rig: data.rig,
+            board: data.board.clone(),
+            stations: data
+                .stations
+                .iter()
+                .map(|s| MonoStation {
+                    base_from_flange: s.base_from_flange,
+                    points: s
+                        .points
+                        .iter()
+                        .map(|p| MonoPoint {
+                            id: p.id,
+                            pixel: p.pixel.left,
+                            covariance: p.pixel_covariance.map(|c| c.left),
+                        })
+                        .collect(),
+                    pose_covariance: s.pose_covariance,
+                })
+                .collect(),
+            protocol: data.protocol.clone(),
+        }
+    }
+
     /// Checks the rig, every robot pose and every point id.
     pub fn validate(&self) -> Result<()> {
         self.rig.validate()?;

@@ -71,6 +71,23 @@ fn json_outputs_match_their_schemas() {
     let mut extra = summary.clone();
     extra["trial_results"] = serde_json::json!([]);
     assert!(!run.is_valid(&extra), "a key the schema does not know");
+    assert!(
+        summary.get("cameras").is_none(),
+        "stereo files stay as they were"
+    );
+    // A run with one camera says so, and matches the schema.
+    let one_camera = repo("scenarios/ci/one-camera.toml");
+    ok(handeye(&[
+        "run",
+        one_camera.to_str().unwrap(),
+        "--trials",
+        "2",
+        "--out",
+        &d("run"),
+    ]));
+    let summary = read(dir.join("run/ci-one-camera/summary.json"));
+    assert_matches(&run, &summary, "one-camera run summary.json");
+    assert_eq!(summary["cameras"], 1);
     // An eye-in-hand run: the set-up said, its metrics and bound named for its unknowns, in
     // summary.json and trials.csv alike; the eye-to-hand names there are refused.
     let eye_in_hand = repo("scenarios/ci/eye-in-hand.toml");

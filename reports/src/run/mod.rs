@@ -88,9 +88,12 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
         "thresholds": result.thresholds,
         "table1": result.table1,
     });
-    // Eye-to-hand files stay as they were; eye-in-hand ones say so.
+    // Eye-to-hand stereo files stay as they were; eye-in-hand and one-camera ones say so.
     if result.setup != SetUp::EyeToHand {
         summary["setup"] = json!(result.setup.name());
+    }
+    if result.cameras != 2 {
+        summary["cameras"] = json!(result.cameras);
     }
     serde_json::to_string_pretty(&summary)
 }
@@ -276,6 +279,14 @@ pub fn markdown(result: &RunResult) -> String {
             out,
             "Eye-in-hand: the rig on the flange (`T_ee_cam`), the board in the cell \
              (`T_base_target`).\n"
+        );
+    }
+    if result.cameras == 1 {
+        let _ = writeln!(
+            out,
+            "One camera: the rig's left camera alone; every station's board pose from its view \
+             by PnP, the positioning test's points where those poses put the board, the \
+             Cramer-Rao bound the monocular one.\n"
         );
     }
     if let Some(e) = result.flange_error_mm.filter(|e| *e > 0.0) {

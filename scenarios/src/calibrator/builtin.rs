@@ -1,6 +1,7 @@
 //! The solver's methods behind [`Calibrator`], as a run calls them.
 
 use handeye_solver::eye_in_hand::calibrate_eye_in_hand;
+use handeye_solver::monocular::{MonoCalibrationData, calibrate_monocular};
 use handeye_solver::{CalibrationData, Method, SeedProtocol, SolveOptions, calibrate};
 
 use super::{Answer, Calibrator, MethodError, SetUp, StationSet};
@@ -43,15 +44,7 @@ impl Calibrator for BuiltIn {
         data: &CalibrationData,
         _seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
-        let mut options = SolveOptions::default();
-        if self.method == Method::XiePeng {
-            options.seed.allow_min_norm = true;
-        }
-        // ML with the robot's noise in its model: each station whitened by its pose
-        // covariance, weighed against the pixel noise.
-        if data.stations.iter().any(|s| s.pose_covariance.is_some()) {
-            options.refine.pixel_sigma_px = Some(self.pixel_sigma_px);
-        }
+        let options = self.options(data.stations.iter().any(|s| s.pose_covariance.is_some()));
         let (transforms, diagnostics) = match self.setup {
             SetUp::EyeToHand => {
                 let solution = calibrate(self.method, data, &options)?;
@@ -66,5 +59,43 @@ impl Calibrator for BuiltIn {
             transforms,
             rank_deficient: diagnostics.rank_deficient(),
         })
+    }
+
+    /// Eye-to-hand only (a scenario with one camera on the flange is refused at load): the
+    /// board's pose from each view by PnP, as `handeye_solver::monocular` solves it.
+    fn calibrate_monocular(
+        &self,
+        _trial: usize,
+        data: &MonoCalibrationData,
+        _seed_roles: Option<&SeedProtocol>,
+    ) -> Result<Answer, MethodError> {
+        if self.setup != SetUp::EyeToHand {
+            return Err(MethodError::Failed(
+                "one camera on the flange has no monocular form yet".into(),
+            ));
+        }
+        let options = self.options(data.stations.iter().any(|s| s.pose_covariance.is_some()));
+        let answer = calibrate_monocular(self.method, data, &options)?;
+        Ok(Answer {
+            transforms: answer.solution.transforms,
+            rank_deficient: answer.solution.diagnostics.rank_deficient(),
+        })
+    }
+}
+
+impl BuiltIn {
+    /// The solver's options for this method: the literal seed method's minimum-norm solution
+    /// allowed, and, where the stations carry pose covariances (`robot_whitened`), ML with the
+    /// robot's noise in its model (each station whitened by its pose covariance, weighed
+    /// against the pixel noise).
+    fn options(&self, robot_whitened: bool) -> SolveOptions {
+        let mut options = SolveOptions::default();
+        if self.method == Method::XiePeng {
+            options.seed.allow_min_norm = true;
+        }
+        if robot_whitened {
+            options.refine.pixel_sigma_px = Some(self.pixel_sigma_px);
+        }
+        options
     }
 }

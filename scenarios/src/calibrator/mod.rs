@@ -13,6 +13,7 @@ pub use registry::{Entry, Registry};
 
 pub use handeye_solver::SetUp;
 
+use handeye_solver::monocular::MonoCalibrationData;
 use handeye_solver::{CalibrationData, HandEyeError, HandEyeTransforms, SeedProtocol};
 use serde::{Deserialize, Serialize};
 
@@ -132,4 +133,18 @@ pub trait Calibrator: Send + Sync {
         data: &CalibrationData,
         seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError>;
+
+    /// Calibrates trial `trial` from what one camera saw (`[rig] cameras = 1`): `data` holds the
+    /// left image positions only, as [`Calibrator::calibrate`]'s holds both. Default: no answer
+    /// (a method that takes stereo points only).
+    fn calibrate_monocular(
+        &self,
+        _trial: usize,
+        _data: &MonoCalibrationData,
+        _seed_roles: Option<&SeedProtocol>,
+    ) -> Result<Answer, MethodError> {
+        Err(MethodError::Failed(
+            "this method takes two cameras' points; it has no monocular form".into(),
+        ))
+    }
 }

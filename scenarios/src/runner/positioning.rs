@@ -1,6 +1,8 @@
 //! The seed's positioning test (eq. 12) and its Table 1 layout.
 
-use handeye_solver::{Board, HandEyeTransforms, SetUp, StereoRig};
+use handeye_solver::pnp::{Pinhole, board_pose};
+use handeye_solver::{Board, HandEyeTransforms, ObservedPoint, Pose, SetUp, StereoRig};
+use nalgebra::{Point2, Point3};
 
 use super::observed::Observed;
 use super::*;
@@ -11,9 +13,12 @@ use super::*;
 /// Eye-in-hand: the hand camera's point mapped into the base by the robot's pose and the
 /// estimate (`A = T_base_ee T_ee_cam p`), against the board's true point (`B = T_base_target
 /// b`). `estimate` and `truth` are in the eye-to-hand form; `exact` uses the noise-free
-/// observation and the true flange pose (the calibration's own error only).
+/// observation and the true flange pose (the calibration's own error only). With one camera
+/// (`cameras` 1) the camera's points are where the station's PnP board pose from the left view
+/// puts the board's points (what a monocular user measures with), with two they are
+/// triangulated.
 pub(super) fn positioning(
-    (setup, rig, board): (SetUp, &StereoRig, &Board),
+    (setup, rig, board, cameras): (SetUp, &StereoRig, &Board, u32),
     estimate: &HandEyeTransforms,
     truth: &HandEyeTransforms,
     stations: &[Observed],
@@ -30,11 +35,18 @@ pub(super) fn positioning(
                     o.robot.reported_base_from_flange,
                 )
             };
+            let cam_from_target = match cameras {
+                1 => Some(left_view_pose(rig, board, points)?),
+                _ => None,
+            };
             Some(
                 points
                     .iter()
                     .filter_map(|p| {
-                        let in_cam = rig.triangulate(&p.pixel).ok()?;
+                        let in_cam = match cam_from_target {
+                            Some(pose) => pose * board.points[p.id],
+                            None => rig.triangulate(&p.pixel).ok()?,
+                        };
                         let (a, b) = match setup {
                             SetUp::EyeToHand => (
                                 estimate.base_from_cam * in_cam,
@@ -51,6 +63,16 @@ pub(super) fn positioning(
             )
         })
         .collect()
+}
+
+/// The board's pose in the left camera from its view of `points` (PnP); `None` where there
+/// is none (too few points).
+fn left_view_pose(rig: &StereoRig, board: &Board, points: &[ObservedPoint]) -> Option<Pose> {
+    let model: Vec<Point3<f64>> = points.iter().map(|p| board.points[p.id]).collect();
+    let image: Vec<Point2<f64>> = points.iter().map(|p| p.pixel.left).collect();
+    board_pose(&Pinhole::left_of(rig), &model, &image, None)
+        .ok()
+        .map(|p| p.cam_from_target)
 }
 
 pub(super) fn table(method: &str, fixed: &[Vec<f64>], varied: &[Vec<f64>]) -> PositioningTable {

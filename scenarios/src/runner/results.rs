@@ -253,6 +253,8 @@ pub struct RunResult {
     pub setup: SetUp,
     /// Master seed.
     pub seed: u64,
+    /// Cameras that saw the board (`[rig] cameras`): 2, or 1 for the rig's left camera alone.
+    pub cameras: u32,
     /// Trials run.
     pub trials: usize,
     /// Pixel sigma of the analytic observer, or the noise table's prediction for the rendered

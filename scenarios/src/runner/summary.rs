@@ -69,6 +69,7 @@ impl Experiment {
             observer: self.plan.observer,
             setup: f.setup,
             seed: f.seed,
+            cameras: f.rig.cameras(),
             trials: self.trials,
             pixel_sigma_px: self.plan.pixel_sigma_px,
             measured_pixel_error_px,

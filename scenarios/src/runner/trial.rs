@@ -12,6 +12,7 @@ use handeye_solver::diagnose::suspect_answer;
 use handeye_solver::eye_in_hand::{
     EyeInHandTransforms, cramer_rao_bound_eye_in_hand, eye_to_hand_form_of_data,
 };
+use handeye_solver::monocular::{MonoCalibrationData, cramer_rao_bound_monocular};
 use handeye_solver::{Board, ObservedPoint, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, SolveOptions};
 use handeye_solver::{Mat12, Observability, RobotPoseNoise, SetUp, cramer_rao_bound};
@@ -43,6 +44,9 @@ pub(super) struct CalibrationSet {
     /// works on that form alone: the motions' geometry, station rejection, the checks of an
     /// answer from outside handeye. `None` eye-to-hand, where `data` is its own form.
     inverted: Option<CalibrationData>,
+    /// With `[rig] cameras = 1`, what the left camera alone saw of `data`'s stations (the
+    /// methods get this instead).
+    mono: Option<MonoCalibrationData>,
     /// Which of them (indices into `data.stations`) carry a planted gross error.
     planted: Vec<usize>,
     /// How well they determine the calibration.
@@ -481,6 +485,7 @@ impl Experiment {
         let inverted =
             (self.setup.setup == SetUp::EyeInHand).then(|| eye_to_hand_form_of_data(&data));
         CalibrationSet {
+            mono: (self.cameras() == 1).then(|| MonoCalibrationData::left_view_of(&data)),
             geometry: geometry(inverted.as_ref().unwrap_or(&data)),
             planted: seen
                 .iter()
@@ -513,6 +518,8 @@ impl Experiment {
                 }
                 Err(e) => (None, Err(e)),
             }
+        } else if let Some(mono) = &set.mono {
+            (None, self.solve_monocular(run.method, t, mono))
         } else {
             (None, self.solve(run.method, t, &set.data))
         };
@@ -530,7 +537,12 @@ impl Experiment {
                         .map(|s| s.to_string()),
                 };
                 let e = est.errors_against(tests.truth);
-                let cell = (self.setup.setup, &self.setup.rig, tests.board);
+                let cell = (
+                    self.setup.setup,
+                    &self.setup.rig,
+                    tests.board,
+                    self.cameras(),
+                );
                 let measured = |obs: &[Observed]| positioning(cell, &est, tests.truth, obs, false);
                 let exact = |obs: &[Observed]| positioning(cell, &est, tests.truth, obs, true);
                 let (fixed, varied) = (measured(tests.fixed), measured(tests.varied));
@@ -582,6 +594,17 @@ impl Experiment {
             .map_or(RobotPoseNoise::Exact, RobotPoseNoise::PerStation);
         let board = self.setup.board.grid.model();
         match self.setup.setup {
+            SetUp::EyeToHand if self.cameras() == 1 => cramer_rao_bound_monocular(
+                &self.setup.rig,
+                &board,
+                &stations.base_from_flange,
+                &truth.base_from_cam,
+                &truth.flange_from_target,
+                self.plan.pixel_sigma_px,
+                robot,
+            )
+            .ok()
+            .map(|b| b.covariance),
             SetUp::EyeToHand => cramer_rao_bound(
                 &self.setup.rig,
                 &board,
@@ -619,6 +642,25 @@ impl Experiment {
             .calibrate(t, data, data.protocol.as_ref())
             .map(|answer| (answer.transforms, answer.rank_deficient))
             .map_err(|e| e.to_string())
+    }
+
+    /// [`Experiment::solve`] from what one camera saw.
+    fn solve_monocular(
+        &self,
+        method: MethodId,
+        t: usize,
+        data: &MonoCalibrationData,
+    ) -> Result<(HandEyeTransforms, bool), String> {
+        self.entry(method)
+            .method
+            .calibrate_monocular(t, data, data.protocol.as_ref())
+            .map(|answer| (answer.transforms, answer.rank_deficient))
+            .map_err(|e| e.to_string())
+    }
+
+    /// Cameras that see the board (`[rig] cameras`): 2, or 1 for the left camera alone.
+    pub fn cameras(&self) -> u32 {
+        self.scenario.file.rig.cameras()
     }
 
     /// Runs every trial on the current rayon pool, calling `progress` after each. The result

@@ -24,6 +24,10 @@ pub struct RigSection {
     pub width_px: u32,
     /// Image height, pixels.
     pub height_px: u32,
+    /// Cameras that see the board: 2 (the stereo rig) or 1 (its left camera alone, the board's
+    /// pose from each view by PnP). Default: 2.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cameras: Option<u32>,
     /// Eye-to-hand: left camera centre in the robot base frame, millimetres. Default:
     /// [`RIG_POSITION_MM`].
     pub position_mm: Option<[f64; 3]>,
@@ -66,6 +70,11 @@ pub const BOARD_MOUNT_RPY_DEG: [f64; 3] = [1.718_873_385_393_1, -1.145_915_590_2
 pub const BOARD_POSITION_MM: [f64; 3] = [500.0, 0.0, -200.0];
 
 impl RigSection {
+    /// `cameras`, or its default (2).
+    pub fn cameras(&self) -> u32 {
+        self.cameras.unwrap_or(2)
+    }
+
     /// `position_mm`, or its default.
     pub fn position_mm(&self) -> [f64; 3] {
         self.position_mm.unwrap_or(RIG_POSITION_MM)
@@ -111,6 +120,7 @@ impl Default for RigSection {
             baseline_mm: rig.baseline_m * 1e3,
             width_px: rig.width_px,
             height_px: rig.height_px,
+            cameras: None,
             position_mm: None,
             looks_at_mm: None,
             mount_mm: None,
@@ -282,6 +292,15 @@ pub const RIG_KEYS: &[KeyDoc<RigSection>] = &[
         (16.0, 8192.0),
         "image height",
         |s| f64::from(s.height_px),
+    ),
+    KeyDoc::closed(
+        "cameras",
+        Unit::Count,
+        "a number of cameras",
+        (1.0, 2.0),
+        "cameras that see the board: 2, the stereo rig; 1, its left camera alone (each \
+         station's board pose by PnP; analytic observer, eye-to-hand, built-in methods)",
+        |s| f64::from(s.cameras()),
     ),
 ];
 

@@ -522,6 +522,50 @@ fn check_arm_table(
     )
 }
 
+/// `[rig] cameras = 1`: what one camera runs with so far (the analytic observer, eye-to-hand,
+/// the built-in methods without station rejection); anything else is an error naming the key
+/// that asks for it.
+fn check_cameras(
+    f: &ScenarioFile,
+    methods: &[MethodRun],
+    fail: &dyn Fn(&[&str], String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    if f.rig.cameras() != 1 {
+        return Ok(());
+    }
+    let one = "with [rig] cameras = 1";
+    expect(
+        f.observer == Observer::Analytic,
+        &["observer"],
+        &format!("\"analytic\" {one} (the rendered observer sees with two cameras only)"),
+        format!("{:?}", f.observer.name()),
+        fail,
+    )?;
+    expect(
+        f.setup == SetUp::EyeToHand,
+        &["setup"],
+        &format!("\"eye-to-hand\" {one} (one camera on the flange is not built yet)"),
+        format!("{:?}", f.setup.name()),
+        fail,
+    )?;
+    let not_yet = methods.iter().find_map(|r| match r.method {
+        MethodId::BuiltIn(m) if r.robust => Some(format!("{}{ROBUST_SUFFIX}", m.name())),
+        MethodId::BuiltIn(_) => None,
+        MethodId::External(k) => Some(f.external[k].name.clone()),
+        MethodId::Library(k) => Some(format!("library method {k}")),
+    });
+    match not_yet {
+        Some(name) => Err(fail(
+            &["methods"],
+            format!(
+                "built-in methods without {ROBUST_SUFFIX:?} {one} (external methods and station \
+                 rejection get stereo points only so far), got {name:?}"
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Every range and cross-key check; the methods by name.
 pub(super) fn check(
     f: &ScenarioFile,
@@ -605,6 +649,7 @@ pub(super) fn check(
     };
     check_robot(&f.robot, fail)?;
     check_cell(f, fail)?;
+    check_cameras(f, &methods, fail)?;
     check_protocol(f, fail)?;
     check_sources(f, fail)?;
     for (name, limits) in &f.thresholds {

@@ -96,6 +96,27 @@ fn a_view_without_a_board_pose_names_its_station() {
     );
 }
 
+/// The left camera's view of exact stereo data keeps every station and point with its left
+/// image position, and calibrates alone to the truth.
+#[test]
+fn the_left_view_of_stereo_data_calibrates_alone() {
+    let setup = reference();
+    let stereo = setup.observe_exact().unwrap();
+    let mono = MonoCalibrationData::left_view_of(&stereo);
+    assert_eq!(mono.stations.len(), stereo.stations.len());
+    for (m, s) in mono.stations.iter().zip(&stereo.stations) {
+        assert_eq!(m.base_from_flange, s.base_from_flange);
+        let left: Vec<_> = s.points.iter().map(|p| (p.id, p.pixel.left)).collect();
+        let seen: Vec<_> = m.points.iter().map(|p| (p.id, p.pixel)).collect();
+        assert_eq!(seen, left);
+    }
+    for method in [Method::TsaiLenz, Method::MlRefine] {
+        let answer = calibrate_monocular(method, &mono, &SolveOptions::default()).unwrap();
+        let e = errors_si(&answer.solution, &setup.truth);
+        assert!(e.iter().all(|v| *v < 1e-9), "{method}: {e:?}");
+    }
+}
+
 /// The reference spread set of 15 stations, its exact monocular views and the monocular bound.
 fn mono_cell(sigma_px: f64) -> (HandEyeTransforms, Vec<Pose>, MonoCalibrationData, [f64; 4]) {
     let setup = handeye_solver::reference::ReferenceSetup::spread(15);
