@@ -180,7 +180,11 @@ fn stream_trials(
     let file = std::fs::File::create(&path).map_err(cannot)?;
     let mut csv = std::io::BufWriter::new(file);
     csv.write_all(
-        handeye_reports::run::trials_csv_header(experiment.scenario().file.setup).as_bytes(),
+        handeye_reports::run::trials_csv_header(
+            experiment.scenario().file.setup,
+            experiment.cameras(),
+        )
+        .as_bytes(),
     )
     .map_err(cannot)?;
     let result = experiment

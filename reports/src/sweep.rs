@@ -224,6 +224,18 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
             let _ = write!(out, " {:.4} |", r.pixel_sigma_px);
         }
         out.push('\n');
+        if records.iter().any(|r| r.board_poses.is_some()) {
+            let _ = write!(out, "| flipped board poses (ambiguous) |");
+            for r in records {
+                match r.board_poses {
+                    Some(c) => {
+                        let _ = write!(out, " {} of {} ({}) |", c.flipped, c.stations, c.ambiguous);
+                    }
+                    None => out.push_str(" - |"),
+                }
+            }
+            out.push('\n');
+        }
     }
     let failures: Vec<String> = records
         .iter()

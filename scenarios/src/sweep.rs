@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::calibrator::Calibrator;
 use crate::metric::{Metric, Statistic};
-use crate::runner::{Experiment, MethodSummary, RunResult};
+use crate::runner::{BoardPoseCounts, Experiment, MethodSummary, RunResult};
 use crate::scenario::{Scenario, ScenarioError, set_key};
 
 /// One axis of a sweep: a dotted scenario key and its values.
@@ -255,6 +255,10 @@ pub struct CellRecord {
     pub methods: Vec<CellMethod>,
     /// Per method that failed in some trial.
     pub failures: Vec<CellFailure>,
+    /// With one camera (`[rig] cameras = 1`), how the calibration stations' board poses fared
+    /// over the cell's trials; absent with two.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub board_poses: Option<BoardPoseCounts>,
 }
 
 /// One axis's value in a cell: the scenario key and the value as the sweep file gives it.
@@ -664,6 +668,7 @@ impl Sweep {
                     .map_err(std::io::Error::other)?,
                 setup: result.setup,
                 trials: result.trials,
+                board_poses: result.board_poses,
                 pixel_sigma_px: result.pixel_sigma_px,
                 cramer_rao: result
                     .cramer_rao
@@ -803,6 +808,18 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
             header.push(format!("{prefix}_{}", m.name(setup)));
         }
     }
+    // One-camera sweeps add the cells' board-pose counts.
+    let board_poses = records.iter().any(|r| r.board_poses.is_some());
+    if board_poses {
+        header.extend(
+            [
+                "board_poses",
+                "flipped_board_poses",
+                "ambiguous_board_poses",
+            ]
+            .map(String::from),
+        );
+    }
     let _ = writeln!(out, "{}", header.join(","));
     for r in records {
         for CellMethod { method, metrics } in &r.methods {
@@ -832,6 +849,17 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
                     Some(b) => row.extend(b.values().map(|x| format!("{x:.9}"))),
                     None => row.extend(["".into(), "".into()]),
                 }
+            }
+            if board_poses {
+                let c = r.board_poses;
+                row.extend(
+                    [
+                        c.map(|c| c.stations),
+                        c.map(|c| c.flipped),
+                        c.map(|c| c.ambiguous),
+                    ]
+                    .map(|v| v.map_or(String::new(), |v| v.to_string())),
+                );
             }
             let _ = writeln!(out, "{}", row.join(","));
         }

@@ -210,6 +210,30 @@ fn json_outputs_match_their_schemas() {
         report.contains("camera on the flange T_flange_cam: rotation error"),
         "{report}"
     );
+    // A one-camera sweep: each cell's board-pose counts, in the journal and cells.csv.
+    let sweep = small_sweep_of(
+        "schema-sweep-mono",
+        "scenarios/studies/reference-one-camera.toml",
+    );
+    ok(handeye(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        &d("sweep"),
+    ]));
+    let journal = std::fs::read_to_string(dir.join("sweep/schema-sweep-mono/cells.jsonl")).unwrap();
+    for line in journal.lines() {
+        let record: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_matches(&cell, &record, "one-camera cells.jsonl");
+        assert!(record["board_poses"]["stations"].as_u64().unwrap() > 0);
+    }
+    let csv = std::fs::read_to_string(dir.join("sweep/schema-sweep-mono/cells.csv")).unwrap();
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .ends_with(",ambiguous_board_poses")
+    );
 
     let calibrated = ok(handeye(&[
         "calibrate",

@@ -95,16 +95,26 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
     if result.cameras != 2 {
         summary["cameras"] = json!(result.cameras);
     }
+    if let Some(c) = result.board_poses {
+        summary["board_poses"] = json!(c);
+    }
     serde_json::to_string_pretty(&summary)
 }
 
-/// The header line of `trials.csv` of a run in `setup`.
-pub fn trials_csv_header(setup: SetUp) -> String {
+/// The header line of `trials.csv` of a run in `setup` with `cameras` cameras (one camera
+/// adds the trial's board-pose counts, [`BOARD_POSE_COLUMNS`]).
+pub fn trials_csv_header(setup: SetUp, cameras: u32) -> String {
     format!(
-        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why,planted_stations,rejected_stations,rotation_axis_spread_deg,translation_condition,warning\n",
-        Metric::ALL.map(|m| m.name(setup)).join(",")
+        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why,planted_stations,rejected_stations,rotation_axis_spread_deg,translation_condition,warning{}\n",
+        Metric::ALL.map(|m| m.name(setup)).join(","),
+        if cameras == 1 { BOARD_POSE_COLUMNS } else { "" }
     )
 }
+
+/// The columns of `trials.csv` a one-camera run adds: per trial, its calibration stations with a
+/// board pose from their view, those whose pose is the flipped planar solution, and those
+/// flagged ambiguous.
+pub const BOARD_POSE_COLUMNS: &str = ",board_poses,flipped_board_poses,ambiguous_board_poses";
 
 /// The rows of `trials.csv` for one trial, one per method: status, every metric, the rank
 /// flag, the failure message, why the trial's lost stations were lost, and the stations of the
@@ -151,6 +161,10 @@ pub fn trials_csv_rows(t: &TrialResult) -> String {
                 .map_or(String::new(), |g| format!("{:.6}", g.translation_condition)),
             m.warning.as_deref().unwrap_or("").replace('"', "'"),
         );
+        if let Some(c) = t.board_poses {
+            out.pop();
+            let _ = writeln!(out, ",{},{},{}", c.stations, c.flipped, c.ambiguous);
+        }
     }
     out
 }
@@ -287,6 +301,18 @@ pub fn markdown(result: &RunResult) -> String {
             "One camera: the rig's left camera alone; every station's board pose from its view \
              by PnP, the positioning test's points where those poses put the board, the \
              Cramer-Rao bound the monocular one.\n"
+        );
+    }
+    if let Some(c) = result.board_poses {
+        let _ = writeln!(
+            out,
+            "Board poses: {} of the {} calibration stations' poses over all trials are the \
+             flipped planar solution (the other one is nearer the truth), {} ambiguous (the other \
+             explained the view within {}x the residual); per trial in `trials.csv`.\n",
+            c.flipped,
+            c.stations,
+            c.ambiguous,
+            handeye_solver::pnp::AMBIGUITY_RATIO
         );
     }
     if let Some(e) = result.flange_error_mm.filter(|e| *e > 0.0) {

@@ -102,6 +102,29 @@ pub struct SetGeometry {
     pub translation_condition: f64,
 }
 
+/// With one camera, how the calibration stations' board poses from their views (PnP) fared:
+/// how many were found, how many are the flipped one of the two planar solutions (the other is
+/// nearer the truth: the answer's error then comes from the pose, not from the noise), and how
+/// many were ambiguous (the other solution explained the view nearly as well).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoardPoseCounts {
+    /// Calibration stations with a board pose.
+    pub stations: usize,
+    /// Of them, those whose pose is the flipped solution.
+    pub flipped: usize,
+    /// Of them, those flagged ambiguous (`handeye_solver::pnp::PlanarPose::ambiguous`).
+    pub ambiguous: usize,
+}
+
+impl std::ops::AddAssign for BoardPoseCounts {
+    fn add_assign(&mut self, other: Self) {
+        self.stations += other.stations;
+        self.flipped += other.flipped;
+        self.ambiguous += other.ambiguous;
+    }
+}
+
 /// How well a `-robust` method's station rejection found the planted gross errors, over the
 /// trials in which it ran.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -163,6 +186,9 @@ pub struct TrialResult {
     /// Mean distance of the true flange position from the reported one over the calibration
     /// stations, millimetres (with dynamics alone: the sag).
     pub flange_error_mm: Option<f64>,
+    /// With one camera, how this trial's calibration stations' board poses fared; `None` with
+    /// two.
+    pub board_poses: Option<BoardPoseCounts>,
     /// Table 1 (kept for trial 0 only).
     pub tables: Vec<PositioningTable>,
 }
@@ -255,6 +281,8 @@ pub struct RunResult {
     pub seed: u64,
     /// Cameras that saw the board (`[rig] cameras`): 2, or 1 for the rig's left camera alone.
     pub cameras: u32,
+    /// With one camera, [`TrialResult::board_poses`] summed over the trials; `None` with two.
+    pub board_poses: Option<BoardPoseCounts>,
     /// Trials run.
     pub trials: usize,
     /// Pixel sigma of the analytic observer, or the noise table's prediction for the rendered

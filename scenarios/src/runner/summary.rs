@@ -70,6 +70,7 @@ impl Experiment {
             setup: f.setup,
             seed: f.seed,
             cameras: f.rig.cameras(),
+            board_poses: kept.board_poses,
             trials: self.trials,
             pixel_sigma_px: self.plan.pixel_sigma_px,
             measured_pixel_error_px,
@@ -154,6 +155,7 @@ pub(super) struct KeptValues {
     flange_error_trials: usize,
     pixel_error_square_sum: f64,
     pixel_error_trials: usize,
+    board_poses: Option<BoardPoseCounts>,
 }
 
 impl KeptValues {
@@ -173,11 +175,17 @@ impl KeptValues {
             flange_error_trials: 0,
             pixel_error_square_sum: 0.0,
             pixel_error_trials: 0,
+            board_poses: None,
         }
     }
 
     pub(super) fn add(&mut self, trial: &TrialResult) {
         self.collision_redraws += trial.collision_redraws;
+        if let Some(counts) = trial.board_poses {
+            *self
+                .board_poses
+                .get_or_insert_with(BoardPoseCounts::default) += counts;
+        }
         if let Some(e) = trial.flange_error_mm {
             self.flange_error_sum_mm += e;
             self.flange_error_trials += 1;

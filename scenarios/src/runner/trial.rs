@@ -13,6 +13,7 @@ use handeye_solver::eye_in_hand::{
     EyeInHandTransforms, cramer_rao_bound_eye_in_hand, eye_to_hand_form_of_data,
 };
 use handeye_solver::monocular::{MonoCalibrationData, cramer_rao_bound_monocular};
+use handeye_solver::pnp::{Pinhole, board_pose};
 use handeye_solver::{Board, ObservedPoint, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, SolveOptions};
 use handeye_solver::{Mat12, Observability, RobotPoseNoise, SetUp, cramer_rao_bound};
@@ -102,6 +103,40 @@ fn mean_flange_error_mm(sets: &[&[Observed]]) -> Option<f64> {
         })
         .collect();
     (!errors.is_empty()).then(|| errors.iter().sum::<f64>() / errors.len() as f64)
+}
+
+/// How the board poses of `set`'s one-camera views fared against the truth: `observed` are the
+/// stations `set` was made from (those seen, in order, are its stations), `truth` the trial's
+/// true transforms (eye-to-hand, as one camera runs).
+fn board_pose_counts(
+    set: &CalibrationSet,
+    observed: &[Observed],
+    truth: &HandEyeTransforms,
+) -> BoardPoseCounts {
+    let Some(mono) = &set.mono else {
+        return BoardPoseCounts::default();
+    };
+    let camera = Pinhole::left_of(&mono.rig);
+    let cam_from_base = truth.base_from_cam.inverse();
+    let seen = observed.iter().filter(|o| o.seen.is_ok());
+    let mut counts = BoardPoseCounts::default();
+    for (station, o) in mono.stations.iter().zip(seen) {
+        let board: Vec<_> = station
+            .points
+            .iter()
+            .map(|p| mono.board.points[p.id])
+            .collect();
+        let image: Vec<_> = station.points.iter().map(|p| p.pixel).collect();
+        let Ok(pose) = board_pose(&camera, &board, &image, None) else {
+            continue;
+        };
+        let true_cam_from_target =
+            cam_from_base * o.robot.true_base_from_flange * truth.flange_from_target;
+        counts.stations += 1;
+        counts.flipped += usize::from(pose.flipped(&true_cam_from_target));
+        counts.ambiguous += usize::from(pose.ambiguous());
+    }
+    counts
 }
 
 /// How well a calibration set's reported flange motions (every pair of its stations, as the
@@ -395,6 +430,13 @@ impl Experiment {
             &model_board,
         );
         let spread_set = self.calibration_set(&spread_obs, &spread_planted, None, &model_board);
+        let board_poses = (self.cameras() == 1).then(|| {
+            let mut counts = BoardPoseCounts::default();
+            for (set, observed) in [(&seed_set, &seed_obs), (&spread_set, &spread_obs)] {
+                counts += board_pose_counts(set, observed, &truth);
+            }
+            counts
+        });
         let tests = TestStations {
             fixed: &fixed_obs,
             varied: &varied_obs,
@@ -424,6 +466,7 @@ impl Experiment {
             cramer_rao_covariance,
             collision_redraws,
             flange_error_mm,
+            board_poses,
             tables,
         }
     }

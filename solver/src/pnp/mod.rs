@@ -79,6 +79,14 @@ impl PlanarPose {
             _ => false,
         }
     }
+
+    /// Whether the chosen pose is the flipped one of the two planar solutions: the other is
+    /// closer in rotation to `truth` (the true `cam_from_target`).
+    pub fn flipped(&self, truth: &Pose) -> bool {
+        let off = |pose: &Pose| (pose.rotation.inverse() * truth.rotation).angle();
+        self.alternative
+            .is_some_and(|alternative| off(&alternative) < off(&self.cam_from_target))
+    }
 }
 
 /// The residual ratio under which a board pose is called ambiguous.

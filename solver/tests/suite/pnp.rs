@@ -177,13 +177,8 @@ fn the_planar_ambiguity_is_flagged() {
                 .collect();
             let pose = board_pose(&camera(), board, &image, None).unwrap();
             ambiguous += usize::from(pose.ambiguous());
-            // Flipped: the other solution's normal is nearer the truth's than the chosen one's.
-            let normal = |p: &Pose| p.rotation * Vector3::z();
-            let off = |p: &Pose| normal(p).angle(&normal(&truth));
-            flipped += usize::from(
-                pose.alternative
-                    .is_some_and(|alt| off(&alt) < off(&pose.cam_from_target)),
-            );
+            // Flipped: the other solution is nearer the truth than the chosen one.
+            flipped += usize::from(pose.flipped(&truth));
         }
         (ambiguous, flipped)
     };
