@@ -11,7 +11,7 @@ use handeye_sim::arm::ik::IkOptions;
 use handeye_sim::arm::{Joints, presets};
 use handeye_sim::noise::image::{Blur, ImageNoise, NoiseKey, SensorScratch};
 use handeye_sim::render::pattern::DotBoard;
-use handeye_sim::render::{Renderer, Scene, arm_links};
+use handeye_sim::render::{Renderer, Scene, Views, arm_links};
 use handeye_sim::rig::TrueRig;
 use handeye_solver::reference::ReferenceSetup;
 
@@ -38,6 +38,7 @@ fn stereo_pair(c: &mut Criterion) {
         solids: &[],
         background: 0.3,
         link_albedo: 0.55,
+        views: Views::Pair,
     };
     let mut renderer = Renderer::new().expect("a wgpu adapter (scripts/setup installs lavapipe)");
     println!("adapter: {}", renderer.adapter());

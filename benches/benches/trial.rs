@@ -4,8 +4,10 @@
 //! analytic observer (exact projection plus pixel noise) and with the rendered one (wgpu
 //! rendering, image noise, the detector, triangulation), and of its eye-in-hand twin (the same
 //! rig on the flange, the board in the cell, the tool turned 8 deg in the seed protocol, the
-//! thresholds renamed): `demo-eye-in-hand/rendered` against `demo/rendered` in one run. The
-//! set-up (arm, stations, bound) is built once outside the timed closure.
+//! thresholds renamed): `demo-eye-in-hand/rendered` against `demo/rendered` in one run; and of
+//! its one-camera twin (`[rig] cameras = 1`: only the left image rendered, sensed and
+//! detected), `demo-one-camera/rendered`. The set-up (arm, stations, bound) is built once
+//! outside the timed closure.
 
 use std::path::Path;
 use std::time::Duration;
@@ -26,6 +28,8 @@ fn one_trial(c: &mut Criterion) {
         .replace("base_cam_", "flange_cam_")
         + "\n[protocol]\nseed_rotation_deg = 8.0\n";
     let eye_in_hand = Scenario::parse(&twin, &path).expect("the eye-in-hand twin loads");
+    let one_camera = Scenario::parse(&(text.clone() + "\n[rig]\ncameras = 1\n"), &path)
+        .expect("the one-camera twin loads");
     let mut group = c.benchmark_group("trial");
     group.sample_size(10);
     for (name, scenario, observers) in [
@@ -35,6 +39,7 @@ fn one_trial(c: &mut Criterion) {
             &[Observer::Analytic, Observer::Rendered][..],
         ),
         ("demo-eye-in-hand", &eye_in_hand, &[Observer::Rendered][..]),
+        ("demo-one-camera", &one_camera, &[Observer::Rendered][..]),
     ] {
         for &observer in observers {
             let experiment = Experiment::new(scenario.clone(), Some(observer), Some(1))

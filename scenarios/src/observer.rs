@@ -1,6 +1,8 @@
 //! What the rig saw at one station: wgpu renders through the detector (rendered), or the exact
 //! projections of the visible board points plus Gaussian pixel noise (analytic). Both see the
-//! same points: those in both images, on the board's front face and not behind a link.
+//! same points: those in both images, on the board's front face and not behind a link. With
+//! one camera ([`Views::Left`]) the analytic observer keeps the left image of those points and
+//! the rendered one renders and detects the left image alone (every dot it finds there).
 
 use std::sync::Mutex;
 
@@ -8,14 +10,15 @@ use handeye_sim::noise::image::{Gray16, ImageNoise, NoiseKey, SensorScratch};
 use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
-use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, SolidBox, StereoFrame};
+use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, SolidBox, StereoFrame, Views};
 use handeye_sim::rig::TrueRig;
 use handeye_solver::ObservedPoint;
 use handeye_solver::detect::{
-    DetectError, DetectorOptions, GrayImage, StereoDetection, detect_stereo,
+    DetectError, DetectorOptions, GrayImage, StereoDetection, detect_board, detect_stereo,
 };
+use handeye_solver::monocular::MonoPoint;
 use handeye_solver::{Pose, StereoPixel, StereoRig};
-use nalgebra::Point2;
+use nalgebra::{Matrix2, Point2};
 use rand::Rng;
 
 /// Detector error per image coordinate on noise-free 8-bit renders of the reference board,
@@ -53,12 +56,58 @@ pub fn predicted_pixel_sigma(noise: &ImageNoise, dot_radius_px: f64) -> f64 {
     (DETECTOR_FLOOR_PX.powi(2) + (slope * sigma_dn).powi(2)).sqrt()
 }
 
+/// The board points one station's images gave, by increasing id.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SeenPoints {
+    /// Each point in both images (two cameras).
+    Pair(Vec<ObservedPoint>),
+    /// Each point in the left image alone (one camera).
+    Left(Vec<MonoPoint>),
+}
+
+impl SeenPoints {
+    /// `points` (both images) as `views` see them: all of it for a pair, the left image
+    /// positions and covariances alone for one camera.
+    pub fn of(points: Vec<ObservedPoint>, views: Views) -> Self {
+        match views {
+            Views::Pair => Self::Pair(points),
+            Views::Left => Self::Left(points.iter().map(MonoPoint::left_of).collect()),
+        }
+    }
+
+    /// Both images' points; none where the left camera saw alone.
+    pub fn pair(&self) -> &[ObservedPoint] {
+        match self {
+            Self::Pair(points) => points,
+            Self::Left(_) => &[],
+        }
+    }
+
+    /// The left image's points (of a pair, its left views).
+    pub fn left(&self) -> Vec<MonoPoint> {
+        match self {
+            Self::Pair(points) => points.iter().map(MonoPoint::left_of).collect(),
+            Self::Left(points) => points.clone(),
+        }
+    }
+
+    /// Turns every point's label end for end on a board of `board_points` points (a planted
+    /// board error: the board read upside down).
+    pub fn reverse_labels(&mut self, board_points: usize) {
+        let reversed = |id: &mut usize| *id = board_points - 1 - *id;
+        match self {
+            Self::Pair(points) => points.iter_mut().for_each(|p| reversed(&mut p.id)),
+            Self::Left(points) => points.iter_mut().for_each(|p| reversed(&mut p.id)),
+        }
+    }
+}
+
 /// One station as the rig saw it, and how far its points are from the truth.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Seen {
-    /// The board points seen in both images, by id.
-    pub points: Vec<ObservedPoint>,
-    /// Distances of the observed from the true image positions, pixels (both images).
+    /// The board points seen, by id: in both images, or in the left alone with one camera.
+    pub points: SeenPoints,
+    /// Distances of the observed from the true image positions, pixels (every image seen).
     pub pixel_errors: Vec<f64>,
 }
 
@@ -148,6 +197,8 @@ pub struct View<'a> {
     /// The cell's fixed boxes the rig sees (base frame): eye-in-hand the table, the board's
     /// stand and the boxes of `[workcell]`.
     pub solids: &'a [SolidBox],
+    /// Which cameras see it: both, or the left alone (`[rig] cameras = 1`).
+    pub views: Views,
 }
 
 /// Radiance of the background behind the board and the arm.
@@ -182,9 +233,16 @@ pub fn exact(board: &DotBoard, view: &View<'_>) -> Vec<ObservedPoint> {
 }
 
 /// The `exact` observation plus `noise` on each coordinate
-/// ([`handeye_sim::noise::pixel::perturbed`]).
-pub fn analytic(exact: &[ObservedPoint], noise: PixelNoise, rng: &mut impl Rng) -> Seen {
+/// ([`handeye_sim::noise::pixel::perturbed`]), as `views` see it. One camera keeps the left
+/// image of the pair's draw, so that both rigs of one seed see the same left-image noise.
+pub fn analytic(
+    exact: &[ObservedPoint],
+    noise: PixelNoise,
+    views: Views,
+    rng: &mut impl Rng,
+) -> Seen {
     let points = handeye_sim::noise::pixel::perturbed(exact, noise, rng);
+    let images = views.count();
     let pixel_errors = points
         .iter()
         .zip(exact)
@@ -193,10 +251,12 @@ pub fn analytic(exact: &[ObservedPoint], noise: PixelNoise, rng: &mut impl Rng) 
                 (p.pixel.left - e.pixel.left).norm(),
                 (p.pixel.right - e.pixel.right).norm(),
             ]
+            .into_iter()
+            .take(images)
         })
         .collect();
     Seen {
-        points,
+        points: SeenPoints::of(points, views),
         pixel_errors,
     }
 }
@@ -212,10 +272,12 @@ fn scene<'a>(board: &'a DotBoard, view: &View<'a>) -> Scene<'a> {
         solids: view.solids,
         background: BACKGROUND_RADIANCE,
         link_albedo: LINK_ALBEDO,
+        views: view.views,
     }
 }
 
-/// Renders both images of `view` (radiance, no sensor noise).
+/// Renders the images of `view` (radiance, no sensor noise; the right one empty where the left
+/// camera sees alone).
 pub fn render_frame(
     renderers: &RendererPool,
     board: &DotBoard,
@@ -268,9 +330,10 @@ pub fn detect_pair(
     )
 }
 
-/// Renders `views` (with the rig as built), applies `noise` (one key per image, drawn from
-/// `rng` in view order) and detects the board in each with the `told` rig; the pixel errors
-/// are against each view's noise-free observation in `exact`. On a CPU adapter the device
+/// Renders `views` (with the rig as built), applies `noise` (two keys per view, drawn from
+/// `rng` in view order, the right one unused where the left camera sees alone) and detects the
+/// board in each with the `told` rig; the pixel errors are against each view's noise-free
+/// observation in `exact`. On a CPU adapter the device
 /// renders the next view while this thread senses and detects the current one; on a GPU the
 /// sensor runs there too. Station `k` of the errors is `views[k]`.
 pub fn rendered(
@@ -371,17 +434,38 @@ fn detected(
     );
     let full_scale = noise.bit_depth.full_scale() as f32;
     let detect = |source| ObserveError::Detect { station, source };
-    for (image, samples) in gray.iter_mut().zip(samples) {
+    for (image, samples) in gray.iter_mut().zip(samples).take(view.views.count()) {
         image.refill(w, h, samples, full_scale).map_err(detect)?;
     }
-    let found = detect_stereo(
-        told,
-        &gray[0],
-        &gray[1],
-        &board.grid,
-        &DetectorOptions::default(),
-    )
-    .map_err(detect)?;
+    let options = DetectorOptions::default();
+    if view.views == Views::Left {
+        let found = detect_board(&gray[0], &board.grid, &options).map_err(detect)?;
+        let points: Vec<MonoPoint> = found
+            .dots
+            .iter()
+            .map(|d| MonoPoint {
+                id: d.id,
+                pixel: d.pixel,
+                covariance: Some(
+                    options
+                        .pixel_sigma_px
+                        .map_or(d.covariance_px, |s| Matrix2::identity() * (s * s)),
+                ),
+            })
+            .collect();
+        let pixel_errors = points
+            .iter()
+            .filter_map(|p| {
+                let k = exact.binary_search_by_key(&p.id, |e| e.id).ok()?;
+                Some((p.pixel - exact[k].pixel.left).norm())
+            })
+            .collect();
+        return Ok(Seen {
+            points: SeenPoints::Left(points),
+            pixel_errors,
+        });
+    }
+    let found = detect_stereo(told, &gray[0], &gray[1], &board.grid, &options).map_err(detect)?;
     let mut pixel_errors = Vec::new();
     for dot in &found.dots {
         if let Ok(k) = exact.binary_search_by_key(&dot.id, |e| e.id) {
@@ -390,7 +474,7 @@ fn detected(
         }
     }
     Ok(Seen {
-        points: found.observation(Pose::identity()).points,
+        points: SeenPoints::Pair(found.observation(Pose::identity()).points),
         pixel_errors,
     })
 }

@@ -74,7 +74,25 @@ fn observers_agree_with_distortion_and_rectification_error() {
     observers_agree(scenario);
 }
 
+/// The same with one camera (`[rig] cameras = 1`): the left image alone rendered and detected,
+/// against the analytic observer's left view of the pair. The closed forms agree within 15 %;
+/// ml-refine's rendered errors are 14-16 % above the analytic ones at 2 and at 8 DN alike (the
+/// same points, no outlier above 0.1 px; docs/rendering.md), so it is held to 25 %.
+fn observers_agree_with_one_camera() {
+    use handeye_scenarios::scenario::KeyValue;
+    let scenario = Scenario::load(&path("ci/observers-agree.toml"))
+        .unwrap()
+        .with_overrides(&[("test", "rig.cameras", KeyValue::Integer(1))])
+        .unwrap();
+    observers_agree_within(scenario, 0.25);
+}
+
 fn observers_agree(scenario: Scenario) {
+    observers_agree_within(scenario, 0.15);
+}
+
+/// [`observers_agree`] with ml-refine held to `ml_refine_tolerance` (a fraction).
+fn observers_agree_within(scenario: Scenario, ml_refine_tolerance: f64) {
     let run = |observer| {
         Experiment::new(scenario.clone(), Some(observer), None)
             .unwrap()
@@ -108,8 +126,13 @@ fn observers_agree(scenario: Scenario) {
                 s.method,
                 r / a
             );
+            let tolerance = if s.method == "ml-refine" {
+                ml_refine_tolerance
+            } else {
+                0.15
+            };
             assert!(
-                (r / a - 1.0).abs() < 0.15,
+                (r / a - 1.0).abs() < tolerance,
                 "{} {name}: {r} vs {a}",
                 s.method
             );
@@ -1265,7 +1288,7 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 19] = [
+    let checks: [(&str, fn()); 20] = [
         (
             "eye_in_hand_runs_recover_the_truth_and_name_their_unknowns",
             eye_in_hand_runs_recover_the_truth_and_name_their_unknowns,
@@ -1274,6 +1297,10 @@ fn main() -> std::process::ExitCode {
         (
             "observers_agree_with_distortion_and_rectification_error",
             observers_agree_with_distortion_and_rectification_error,
+        ),
+        (
+            "observers_agree_with_one_camera",
+            observers_agree_with_one_camera,
         ),
         (
             "a_baseline_error_gives_the_predicted_translation_bias",

@@ -19,7 +19,7 @@ use crate::seed::{xie_peng, xie_peng_ls};
 use crate::solve::{finished, refine_start, refined_solution};
 use crate::{
     Board, CalibrationData, Diagnostics, HandEyeError, HandEyeSolution, HandEyeTransforms, Method,
-    Pose, Result, RobotPoseNoise, SolveOptions, StereoRig, calibrate_from_poses,
+    ObservedPoint, Pose, Result, RobotPoseNoise, SolveOptions, StereoRig, calibrate_from_poses,
 };
 
 /// One board point seen by the camera.
@@ -92,6 +92,17 @@ impl Projection<2> for LeftCamera<'_> {
     }
 }
 
+impl MonoPoint {
+    /// The left image of a point both cameras saw: its left position and covariance.
+    pub fn left_of(point: &ObservedPoint) -> Self {
+        Self {
+            id: point.id,
+            pixel: point.pixel.left,
+            covariance: point.pixel_covariance.map(|c| c.left),
+        }
+    }
+}
+
 impl MonoCalibrationData {
     /// What the left camera of stereo `data` saw: each point's left image position and
     /// covariance, the same stations, pose covariances and seed roles. The points are those
@@ -106,15 +117,7 @@ impl MonoCalibrationData {
                 .iter()
                 .map(|s| MonoStation {
                     base_from_flange: s.base_from_flange,
-                    points: s
-                        .points
-                        .iter()
-                        .map(|p| MonoPoint {
-                            id: p.id,
-                            pixel: p.pixel.left,
-                            covariance: p.pixel_covariance.map(|c| c.left),
-                        })
-                        .collect(),
+                    points: s.points.iter().map(MonoPoint::left_of).collect(),
                     pose_covariance: s.pose_covariance,
                 })
                 .collect(),

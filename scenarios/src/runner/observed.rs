@@ -3,9 +3,8 @@
 //! test read it.
 
 use handeye_sim::noise::robot::RobotStation;
-use handeye_solver::ObservedPoint;
 
-use crate::observer::Seen;
+use crate::observer::{Seen, SeenPoints};
 use crate::sources::outliers::Planted;
 
 /// A station as commanded, what the robot did, and what the rig saw.
@@ -14,8 +13,9 @@ pub(super) struct Observed {
     pub(super) robot: RobotStation,
     /// What the rig saw, or why it saw nothing (the detector's error).
     pub(super) seen: Result<Seen, String>,
-    /// The board points' exact image positions (no noise), in board point order.
-    pub(super) exact: Vec<ObservedPoint>,
+    /// The board points' exact image positions (no noise), in board point order, in the
+    /// images the rig has.
+    pub(super) exact: SeenPoints,
 }
 
 /// Plants `plan` (one entry per station of `observed`): a robot error moves the reported flange
@@ -31,9 +31,7 @@ pub(super) fn plant(
             Some(Planted::Robot(error)) => station.robot.reported_base_from_flange *= error,
             Some(Planted::Board) => {
                 if let Ok(seen) = &mut station.seen {
-                    for point in &mut seen.points {
-                        point.id = board_points - 1 - point.id;
-                    }
+                    seen.points.reverse_labels(board_points);
                 }
             }
             None => {}

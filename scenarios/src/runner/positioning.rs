@@ -1,11 +1,12 @@
 //! The seed's positioning test (eq. 12) and its Table 1 layout.
 
 use handeye_solver::pnp::{Pinhole, board_pose};
-use handeye_solver::{Board, HandEyeTransforms, ObservedPoint, Pose, SetUp, StereoRig};
+use handeye_solver::{Board, HandEyeTransforms, SetUp, StereoRig};
 use nalgebra::{Point2, Point3};
 
 use super::observed::Observed;
 use super::*;
+use crate::observer::SeenPoints;
 
 /// The seed's positioning test (eq. 12) at each observed test station, distances in
 /// millimetres. Eye-to-hand: the camera's point mapped into the base by the estimate (`A =
@@ -13,12 +14,11 @@ use super::*;
 /// Eye-in-hand: the hand camera's point mapped into the base by the robot's pose and the
 /// estimate (`A = T_base_ee T_ee_cam p`), against the board's true point (`B = T_base_target
 /// b`). `estimate` and `truth` are in the eye-to-hand form; `exact` uses the noise-free
-/// observation and the true flange pose (the calibration's own error only). With one camera
-/// (`cameras` 1) the camera's points are where the station's PnP board pose from the left view
-/// puts the board's points (what a monocular user measures with), with two they are
-/// triangulated.
+/// observation and the true flange pose (the calibration's own error only). The camera's
+/// points are triangulated from two cameras; from one, they are where the station's PnP board
+/// pose from the left view puts the board's points (what a monocular user measures with).
 pub(super) fn positioning(
-    (setup, rig, board, cameras): (SetUp, &StereoRig, &Board, u32),
+    (setup, rig, board): (SetUp, &StereoRig, &Board),
     estimate: &HandEyeTransforms,
     truth: &HandEyeTransforms,
     stations: &[Observed],
@@ -35,29 +35,21 @@ pub(super) fn positioning(
                     o.robot.reported_base_from_flange,
                 )
             };
-            let cam_from_target = match cameras {
-                1 => Some(left_view_pose(rig, board, points)?),
-                _ => None,
-            };
             Some(
-                points
-                    .iter()
-                    .filter_map(|p| {
-                        let in_cam = match cam_from_target {
-                            Some(pose) => pose * board.points[p.id],
-                            None => rig.triangulate(&p.pixel).ok()?,
-                        };
+                measured_points(rig, board, points)?
+                    .into_iter()
+                    .map(|(id, in_cam)| {
                         let (a, b) = match setup {
                             SetUp::EyeToHand => (
                                 estimate.base_from_cam * in_cam,
-                                flange * estimate.flange_from_target * board.points[p.id],
+                                flange * estimate.flange_from_target * board.points[id],
                             ),
                             SetUp::EyeInHand => (
                                 flange * estimate.base_from_cam * in_cam,
-                                truth.flange_from_target * board.points[p.id],
+                                truth.flange_from_target * board.points[id],
                             ),
                         };
-                        Some((a - b).norm() * 1e3)
+                        (a - b).norm() * 1e3
                     })
                     .collect(),
             )
@@ -65,14 +57,35 @@ pub(super) fn positioning(
         .collect()
 }
 
-/// The board's pose in the left camera from its view of `points` (PnP); `None` where there
-/// is none (too few points).
-fn left_view_pose(rig: &StereoRig, board: &Board, points: &[ObservedPoint]) -> Option<Pose> {
-    let model: Vec<Point3<f64>> = points.iter().map(|p| board.points[p.id]).collect();
-    let image: Vec<Point2<f64>> = points.iter().map(|p| p.pixel.left).collect();
-    board_pose(&Pinhole::left_of(rig), &model, &image, None)
-        .ok()
-        .map(|p| p.cam_from_target)
+/// The board points the camera measured at one station (by id, left camera frame, metres):
+/// triangulated from a pair, or where the left view's PnP board pose puts them; `None` where
+/// one view gives no pose (too few points).
+fn measured_points(
+    rig: &StereoRig,
+    board: &Board,
+    points: &SeenPoints,
+) -> Option<Vec<(usize, Point3<f64>)>> {
+    match points {
+        SeenPoints::Pair(points) => Some(
+            points
+                .iter()
+                .filter_map(|p| Some((p.id, rig.triangulate(&p.pixel).ok()?)))
+                .collect(),
+        ),
+        SeenPoints::Left(points) => {
+            let model: Vec<Point3<f64>> = points.iter().map(|p| board.points[p.id]).collect();
+            let image: Vec<Point2<f64>> = points.iter().map(|p| p.pixel).collect();
+            let pose = board_pose(&Pinhole::left_of(rig), &model, &image, None)
+                .ok()?
+                .cam_from_target;
+            Some(
+                points
+                    .iter()
+                    .map(|p| (p.id, pose * board.points[p.id]))
+                    .collect(),
+            )
+        }
+    }
 }
 
 pub(super) fn table(method: &str, fixed: &[Vec<f64>], varied: &[Vec<f64>]) -> PositioningTable {

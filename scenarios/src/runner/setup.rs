@@ -5,8 +5,8 @@ use std::path::Path;
 use std::sync::Arc;
 
 use handeye_sim::noise::image::{ImageNoise, NoiseKey};
-use handeye_sim::render::arm_links;
 use handeye_sim::render::truth::board_truth;
+use handeye_sim::render::{Views, arm_links};
 use handeye_solver::{HandEyeTransforms, Method, Pose};
 
 use crate::calibrator::{BuiltIn, Calibrator, Entry, MethodKind, Registry};
@@ -299,6 +299,7 @@ impl Experiment {
             cam_from_base,
             links: &links,
             solids: &solids,
+            views: Views::Pair,
         };
         let frame = observer::render_frame(&renderers, &self.setup.board, &view)?;
         let key = |camera: u64| NoiseKey::new(seed, 2 * index as u64 + camera);

@@ -7,14 +7,14 @@ use handeye_sim::arm::protocol::{self, Stations};
 use handeye_sim::arm::{Arm, Joints};
 use handeye_sim::noise::robot::{JointErrorModel, RobotStation};
 use handeye_sim::physics::settling::settle_station;
-use handeye_sim::render::{LinkBox, arm_links};
+use handeye_sim::render::{LinkBox, Views, arm_links};
 use handeye_solver::diagnose::suspect_answer;
 use handeye_solver::eye_in_hand::{
     EyeInHandTransforms, cramer_rao_bound_eye_in_hand, eye_to_hand_form_of_data,
 };
-use handeye_solver::monocular::{MonoCalibrationData, cramer_rao_bound_monocular};
+use handeye_solver::monocular::{MonoCalibrationData, MonoStation, cramer_rao_bound_monocular};
 use handeye_solver::pnp::{Pinhole, board_pose};
-use handeye_solver::{Board, ObservedPoint, SeedProtocol, StationObservation};
+use handeye_solver::{Board, ObservedPoint, Pose, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, SolveOptions};
 use handeye_solver::{Mat12, Observability, RobotPoseNoise, SetUp, cramer_rao_bound};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
@@ -25,7 +25,7 @@ use rayon::prelude::*;
 
 use crate::calibrator::{MethodKind, StationSet};
 use crate::metric::Metric;
-use crate::observer::{self, ObserveError, RendererPool, Seen, View};
+use crate::observer::{self, ObserveError, RendererPool, Seen, SeenPoints, View};
 use crate::scenario::{MethodId, MethodRun, Observer};
 use crate::sources::dynamics;
 
@@ -40,24 +40,37 @@ use super::*;
 /// A calibration set as the methods get it.
 pub(super) struct CalibrationSet {
     /// The seen stations.
-    data: CalibrationData,
-    /// Eye-in-hand, `data`'s eye-to-hand form (the robot poses inverted), made once for what
-    /// works on that form alone: the motions' geometry, station rejection, the checks of an
-    /// answer from outside handeye. `None` eye-to-hand, where `data` is its own form.
-    inverted: Option<CalibrationData>,
-    /// With `[rig] cameras = 1`, what the left camera alone saw of `data`'s stations (the
-    /// methods get this instead).
-    mono: Option<MonoCalibrationData>,
-    /// Which of them (indices into `data.stations`) carry a planted gross error.
+    data: SetData,
+    /// Which of them (indices into the stations) carry a planted gross error.
     planted: Vec<usize>,
     /// How well they determine the calibration.
     geometry: Option<SetGeometry>,
 }
 
+/// A calibration set's stations as the rig's cameras saw them.
+enum SetData {
+    /// Both cameras' points. Eye-in-hand `inverted` is `data`'s eye-to-hand form (the robot
+    /// poses inverted), made once for what works on that form alone: station rejection and the
+    /// checks of an answer from outside handeye; `None` eye-to-hand, where `data` is its own
+    /// form.
+    Pair {
+        /// The stations.
+        data: CalibrationData,
+        /// Eye-in-hand, their eye-to-hand form.
+        inverted: Option<CalibrationData>,
+    },
+    /// The left camera's alone (`[rig] cameras = 1`).
+    Left(MonoCalibrationData),
+}
+
 impl CalibrationSet {
-    /// The set in the set-up's eye-to-hand form.
-    fn eye_to_hand_form(&self) -> &CalibrationData {
-        self.inverted.as_ref().unwrap_or(&self.data)
+    /// The set in the set-up's eye-to-hand form; `None` with one camera, whose points neither
+    /// station rejection nor the protocol take yet.
+    fn eye_to_hand_form(&self) -> Option<&CalibrationData> {
+        match &self.data {
+            SetData::Pair { data, inverted } => Some(inverted.as_ref().unwrap_or(data)),
+            SetData::Left(_) => None,
+        }
     }
 }
 
@@ -113,7 +126,7 @@ fn board_pose_counts(
     observed: &[Observed],
     truth: &HandEyeTransforms,
 ) -> BoardPoseCounts {
-    let Some(mono) = &set.mono else {
+    let SetData::Left(mono) = &set.data else {
         return BoardPoseCounts::default();
     };
     let camera = Pinhole::left_of(&mono.rig);
@@ -139,10 +152,10 @@ fn board_pose_counts(
     counts
 }
 
-/// How well a calibration set's reported flange motions (every pair of its stations, as the
-/// AX=XB methods form them) determine the calibration; `None` for fewer than two stations.
-fn geometry(data: &CalibrationData) -> Option<SetGeometry> {
-    let poses: Vec<_> = data.stations.iter().map(|s| s.base_from_flange).collect();
+/// How well a calibration set's reported flange motions (every pair of its stations' `poses`
+/// in the set-up's eye-to-hand form, as the AX=XB methods form them) determine the
+/// calibration; `None` for fewer than two stations.
+fn geometry(poses: &[Pose]) -> Option<SetGeometry> {
     let inverses: Vec<_> = poses.iter().map(|p| p.inverse()).collect();
     let rotations = (0..poses.len())
         .flat_map(|i| (i + 1..poses.len()).map(move |j| (i, j)))
@@ -205,6 +218,7 @@ impl Experiment {
                         cam_from_base,
                         links,
                         solids: cell.solids,
+                        views: self.views(),
                     },
                 ))
             })
@@ -216,7 +230,14 @@ impl Experiment {
         let seen: Vec<Result<Seen, String>> = match self.plan.observer {
             Observer::Analytic => exact
                 .iter()
-                .map(|e| Ok(observer::analytic(e, self.plan.pixel_noise, image_rng)))
+                .map(|e| {
+                    Ok(observer::analytic(
+                        e,
+                        self.plan.pixel_noise,
+                        self.views(),
+                        image_rng,
+                    ))
+                })
                 .collect(),
             Observer::Rendered => observer::rendered(
                 renderers,
@@ -249,6 +270,7 @@ impl Experiment {
                         .next()
                         .unwrap_or_else(|| (Vec::new(), Err(format!("station {i}: not observed")))),
                 };
+                let exact = SeenPoints::of(exact, self.views());
                 Observed { robot, exact, seen }
             })
             .collect()
@@ -508,35 +530,61 @@ impl Experiment {
             .zip(planted)
             .filter_map(|(o, &p)| o.seen.as_ref().ok().map(|s| (o, s, p)))
             .collect();
-        let data = CalibrationData {
-            rig: self.setup.rig,
-            board: board.clone(),
-            stations: seen
-                .iter()
-                .map(|(o, s, _)| StationObservation {
-                    base_from_flange: o.robot.reported_base_from_flange,
-                    points: s.points.clone(),
-                    pose_covariance: self
-                        .plan
-                        .robot_noise
-                        .per_station()
-                        .pose_covariance(&self.setup.arm, &o.robot.commanded),
-                })
-                .collect(),
-            protocol,
+        let pose_covariance = |o: &Observed| {
+            self.plan
+                .robot_noise
+                .per_station()
+                .pose_covariance(&self.setup.arm, &o.robot.commanded)
         };
-        let inverted =
-            (self.setup.setup == SetUp::EyeInHand).then(|| eye_to_hand_form_of_data(&data));
+        let reported: Vec<Pose> = seen
+            .iter()
+            .map(|(o, _, _)| o.robot.reported_base_from_flange)
+            .collect();
+        let eye_to_hand_poses: Vec<Pose> = match self.setup.setup {
+            SetUp::EyeToHand => reported,
+            SetUp::EyeInHand => reported.iter().map(Pose::inverse).collect(),
+        };
+        let data = match self.views() {
+            Views::Pair => {
+                let data = CalibrationData {
+                    rig: self.setup.rig,
+                    board: board.clone(),
+                    stations: seen
+                        .iter()
+                        .map(|(o, s, _)| StationObservation {
+                            base_from_flange: o.robot.reported_base_from_flange,
+                            points: s.points.pair().to_vec(),
+                            pose_covariance: pose_covariance(o),
+                        })
+                        .collect(),
+                    protocol,
+                };
+                let inverted =
+                    (self.setup.setup == SetUp::EyeInHand).then(|| eye_to_hand_form_of_data(&data));
+                SetData::Pair { data, inverted }
+            }
+            Views::Left => SetData::Left(MonoCalibrationData {
+                rig: self.setup.rig,
+                board: board.clone(),
+                stations: seen
+                    .iter()
+                    .map(|(o, s, _)| MonoStation {
+                        base_from_flange: o.robot.reported_base_from_flange,
+                        points: s.points.left(),
+                        pose_covariance: pose_covariance(o),
+                    })
+                    .collect(),
+                protocol,
+            }),
+        };
         CalibrationSet {
-            mono: (self.cameras() == 1).then(|| MonoCalibrationData::left_view_of(&data)),
-            geometry: geometry(inverted.as_ref().unwrap_or(&data)),
+            geometry: geometry(&eye_to_hand_poses),
             planted: seen
                 .iter()
                 .enumerate()
                 .filter_map(|(i, (_, _, p))| p.then_some(i))
                 .collect(),
             data,
-            inverted,
         }
     }
 
@@ -553,18 +601,24 @@ impl Experiment {
     ) -> MethodTrial {
         let name = self.method_name(run);
         let started = Instant::now();
-        let (rejected, outcome) = if run.robust {
-            match outliers::reject(run.method, set.eye_to_hand_form(), &self.evaluation.robust) {
-                Ok(rejected) => {
-                    let inliers = outliers::without(&set.data, &rejected);
-                    (Some(rejected), self.solve(run.method, t, &inliers))
+        let (rejected, outcome) = match (&set.data, run.robust) {
+            (SetData::Pair { data, inverted }, true) => {
+                let form = inverted.as_ref().unwrap_or(data);
+                match outliers::reject(run.method, form, &self.evaluation.robust) {
+                    Ok(rejected) => {
+                        let inliers = outliers::without(data, &rejected);
+                        (Some(rejected), self.solve(run.method, t, &inliers))
+                    }
+                    Err(e) => (None, Err(e)),
                 }
-                Err(e) => (None, Err(e)),
             }
-        } else if let Some(mono) = &set.mono {
-            (None, self.solve_monocular(run.method, t, mono))
-        } else {
-            (None, self.solve(run.method, t, &set.data))
+            (SetData::Pair { data, .. }, false) => (None, self.solve(run.method, t, data)),
+            // A scenario refuses station rejection with one camera ([rig] cameras = 1).
+            (SetData::Left(_), true) => (
+                None,
+                Err("station rejection needs both cameras' points".to_owned()),
+            ),
+            (SetData::Left(mono), false) => (None, self.solve_monocular(run.method, t, mono)),
         };
         let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
         let (metrics, error, rank_deficient, warning) = match outcome {
@@ -574,18 +628,12 @@ impl Experiment {
                     MethodKind::BuiltIn => None,
                     MethodKind::External | MethodKind::Library => set
                         .eye_to_hand_form()
-                        .pose_pairs()
-                        .ok()
+                        .and_then(|form| form.pose_pairs().ok())
                         .and_then(|pairs| suspect_answer(&pairs, &est))
                         .map(|s| s.to_string()),
                 };
                 let e = est.errors_against(tests.truth);
-                let cell = (
-                    self.setup.setup,
-                    &self.setup.rig,
-                    tests.board,
-                    self.cameras(),
-                );
+                let cell = (self.setup.setup, &self.setup.rig, tests.board);
                 let measured = |obs: &[Observed]| positioning(cell, &est, tests.truth, obs, false);
                 let exact = |obs: &[Observed]| positioning(cell, &est, tests.truth, obs, true);
                 let (fixed, varied) = (measured(tests.fixed), measured(tests.varied));
@@ -704,6 +752,14 @@ impl Experiment {
     /// Cameras that see the board (`[rig] cameras`): 2, or 1 for the left camera alone.
     pub fn cameras(&self) -> u32 {
         self.scenario.file.rig.cameras()
+    }
+
+    /// The images each station gives: both cameras', or the left one's alone.
+    pub fn views(&self) -> Views {
+        match self.cameras() {
+            1 => Views::Left,
+            _ => Views::Pair,
+        }
     }
 
     /// Runs every trial on the current rayon pool, calling `progress` after each. The result

@@ -522,9 +522,9 @@ fn check_arm_table(
     )
 }
 
-/// `[rig] cameras = 1`: what one camera runs with so far (the analytic observer, eye-to-hand,
-/// the built-in methods without station rejection); anything else is an error naming the key
-/// that asks for it.
+/// `[rig] cameras = 1`: what one camera runs with so far (either observer, eye-to-hand, the
+/// built-in methods without station rejection); anything else is an error naming the key that
+/// asks for it.
 fn check_cameras(
     f: &ScenarioFile,
     methods: &[MethodRun],
@@ -534,13 +534,6 @@ fn check_cameras(
         return Ok(());
     }
     let one = "with [rig] cameras = 1";
-    expect(
-        f.observer == Observer::Analytic,
-        &["observer"],
-        &format!("\"analytic\" {one} (the rendered observer sees with two cameras only)"),
-        format!("{:?}", f.observer.name()),
-        fail,
-    )?;
     expect(
         f.setup == SetUp::EyeToHand,
         &["setup"],

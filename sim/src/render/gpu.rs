@@ -112,6 +112,8 @@ struct Targets {
 pub struct PendingFrame {
     readback: [wgpu::Buffer; 2],
     size: (u32, u32),
+    /// How many of the buffers hold an image (the left first).
+    views: usize,
     /// Its submission: what [`Renderer::wait`] waits for, and no later one.
     submission: wgpu::SubmissionIndex,
 }
@@ -352,7 +354,8 @@ impl Renderer {
         }
     }
 
-    /// Renders both images of `scene`: linear radiance in [0, 1] per pixel.
+    /// Renders the images of `scene` (both, or the left alone with [`super::Views::Left`],
+    /// the right then empty): linear radiance in [0, 1] per pixel.
     pub fn render(&mut self, scene: &super::Scene<'_>) -> Result<StereoFrame, RenderError> {
         let empty = || RadianceImage {
             width: 0,
@@ -385,10 +388,11 @@ impl Renderer {
     pub fn submit(&mut self, scene: &super::Scene<'_>) -> Result<PendingFrame, RenderError> {
         let size = self.prepare(scene)?;
         let readback = self.take_readback()?;
+        let views = scene.views.count();
         let mut encoder = self.device.create_command_encoder(&Default::default());
         // The views' uniforms and meshes, kept until the submission.
         let mut resources = Vec::new();
-        for (view, buffer) in readback.iter().enumerate() {
+        for (view, buffer) in readback.iter().take(views).enumerate() {
             resources.extend(self.encode_view(scene, view == 1, &mut encoder)?);
             self.encode_radiance_copy(buffer, size, &mut encoder)?;
         }
@@ -397,6 +401,7 @@ impl Renderer {
         Ok(PendingFrame {
             readback,
             size,
+            views,
             submission,
         })
     }
@@ -420,12 +425,15 @@ impl Renderer {
         let PendingFrame {
             readback,
             size,
+            views,
             submission,
         } = pending;
-        self.map_pair(readback.each_ref(), Some(submission))?;
+        let [left, right] = readback.each_ref();
+        self.map_views(&[left, right][..views], Some(submission))?;
         Ok(MappedFrame {
             readback,
             size,
+            views,
             format: self.color,
         })
     }
@@ -433,8 +441,13 @@ impl Renderer {
     /// Unmaps `frame`'s readback buffers and keeps them for frames to come (while the targets
     /// are still its size).
     pub fn recycle(&mut self, frame: MappedFrame) {
-        let MappedFrame { readback, size, .. } = frame;
-        for buffer in &readback {
+        let MappedFrame {
+            readback,
+            size,
+            views,
+            ..
+        } = frame;
+        for buffer in &readback[..views] {
             buffer.unmap();
         }
         if let Some(targets) = self.targets.as_mut()
@@ -463,9 +476,10 @@ impl Renderer {
         }))
     }
 
-    /// Renders both images of `scene` and applies the sensor `noise` to each (`keys`: left,
+    /// Renders the images of `scene` and applies the sensor `noise` to each (`keys`: left,
     /// right) on the device, where it has compute shaders: only the samples (DN, row by row,
-    /// `width * height` each, 8-bit depth in 0-255) come back. Elsewhere the radiance comes
+    /// `width * height` each, 8-bit depth in 0-255) come back; with [`super::Views::Left`] the
+    /// right samples come back empty. Elsewhere the radiance comes
     /// back and [`ImageNoise::apply_into`], the reference of the device's passes, runs here.
     pub fn render_samples_into(
         &mut self,
@@ -488,9 +502,10 @@ impl Renderer {
             self.recycle(mapped);
             return sensed;
         };
+        let views = scene.views.count();
         let mut encoder = self.device.create_command_encoder(&Default::default());
         let mut resources = Vec::new();
-        for (view, buffers) in buffers.iter().enumerate() {
+        for (view, buffers) in buffers.iter().take(views).enumerate() {
             resources.extend(self.encode_view(scene, view == 1, &mut encoder)?);
             self.encode_radiance_copy(&buffers.radiance, (width, height), &mut encoder)?;
             resources.extend(buffers.encode(
@@ -504,10 +519,15 @@ impl Renderer {
         }
         self.queue.submit([encoder.finish()]);
         drop(resources);
-        self.map_pair([&buffers[0].readback, &buffers[1].readback], None)?;
+        let readback = [&buffers[0].readback, &buffers[1].readback];
+        self.map_views(&readback[..views], None)?;
         buffers[0]
             .read(width, left)
             .map_err(RenderError::Readback)?;
+        if views < 2 {
+            right.clear();
+            return Ok(());
+        }
         buffers[1].read(width, right).map_err(RenderError::Readback)
     }
 
@@ -520,14 +540,14 @@ impl Renderer {
         Ok((rig.width_px, rig.height_px))
     }
 
-    /// Maps both `buffers` for reading, waiting for `submission` (or all work submitted).
-    fn map_pair(
+    /// Maps `buffers` for reading, waiting for `submission` (or all work submitted).
+    fn map_views(
         &self,
-        buffers: [&wgpu::Buffer; 2],
+        buffers: &[&wgpu::Buffer],
         submission: Option<wgpu::SubmissionIndex>,
     ) -> Result<(), RenderError> {
         let (tx, rx) = std::sync::mpsc::channel();
-        for (k, buffer) in buffers.into_iter().enumerate() {
+        for (k, buffer) in buffers.iter().enumerate() {
             let tx = tx.clone();
             buffer.slice(..).map_async(wgpu::MapMode::Read, move |r| {
                 let _ = tx.send((k, r));
@@ -726,28 +746,34 @@ impl Renderer {
     }
 }
 
-/// A rendered stereo frame in its mapped readback buffers ([`Renderer::wait`]).
+/// A rendered frame in its mapped readback buffers ([`Renderer::wait`]).
 pub struct MappedFrame {
     readback: [wgpu::Buffer; 2],
     size: (u32, u32),
+    /// How many of the buffers hold an image (the left first).
+    views: usize,
     /// The format the radiance was rendered in.
     format: wgpu::TextureFormat,
 }
 
 impl MappedFrame {
-    /// Applies the sensor `noise` to both images (`keys`: left, right) into `samples`, reading
-    /// the radiance in place: float rows straight from mapped memory, 8-bit ones through a
-    /// converted copy.
+    /// Applies the sensor `noise` to the frame's images (`keys`: left, right) into `samples`,
+    /// reading the radiance in place: float rows straight from mapped memory, 8-bit ones
+    /// through a converted copy. A left-only frame leaves the right samples empty.
     pub fn sense_into(
         &self,
         noise: &ImageNoise,
         keys: [NoiseKey; 2],
         scratch: &mut SensorScratch,
-        samples: [&mut Vec<u16>; 2],
+        mut samples: [&mut Vec<u16>; 2],
     ) -> Result<(), RenderError> {
         let invalid =
             |e: crate::noise::image::NoiseSettingError| RenderError::InvalidScene(e.to_string());
-        for ((buffer, key), samples) in self.readback.iter().zip(keys).zip(samples) {
+        for sensed in samples.iter_mut().skip(self.views) {
+            sensed.clear();
+        }
+        let images = self.readback.iter().zip(keys).zip(samples);
+        for ((buffer, key), samples) in images.take(self.views) {
             let mapped = mapped_bytes(buffer)?;
             if let Some(rows) = self.float_rows(&mapped) {
                 noise
@@ -768,11 +794,17 @@ impl MappedFrame {
         Ok(())
     }
 
-    /// Copies both images' radiance into `frame` (reusing its buffers), without the row
-    /// padding.
+    /// Copies the images' radiance into `frame` (reusing its buffers), without the row
+    /// padding; a left-only frame's right image comes back empty (0 x 0).
     pub fn read_into(&self, frame: &mut StereoFrame) -> Result<(), RenderError> {
         self.copy_into(&mapped_bytes(&self.readback[0])?, &mut frame.left);
-        self.copy_into(&mapped_bytes(&self.readback[1])?, &mut frame.right);
+        if self.views > 1 {
+            self.copy_into(&mapped_bytes(&self.readback[1])?, &mut frame.right);
+        } else {
+            frame.right.width = 0;
+            frame.right.height = 0;
+            frame.right.data.clear();
+        }
         Ok(())
     }
 

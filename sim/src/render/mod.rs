@@ -124,7 +124,28 @@ impl SolidBox {
     }
 }
 
-/// Everything in one stereo exposure.
+/// Which of the rig's cameras an exposure renders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Views {
+    /// Both cameras: a stereo pair.
+    #[default]
+    Pair,
+    /// The left camera alone (a one-camera rig, `[rig] cameras = 1`): the right image is
+    /// neither drawn nor read back, and comes back empty.
+    Left,
+}
+
+impl Views {
+    /// How many images the exposure renders (2 or 1).
+    pub fn count(self) -> usize {
+        match self {
+            Self::Pair => 2,
+            Self::Left => 1,
+        }
+    }
+}
+
+/// Everything in one exposure of the rig (both cameras, or the left alone).
 #[derive(Debug, Clone, Copy)]
 pub struct Scene<'a> {
     /// The rig as built (the renderer draws through its lenses and its right camera's
@@ -144,6 +165,8 @@ pub struct Scene<'a> {
     pub background: f64,
     /// Reflectance of the links, 0-1 (shaded by the angle to the camera).
     pub link_albedo: f64,
+    /// Which cameras' images to render.
+    pub views: Views,
 }
 
 /// A linear radiance image, row-major, values in [0, 1].

@@ -6,7 +6,7 @@ use handeye_sim::arm::{Arm, Joints, ik::IkOptions, presets};
 use handeye_sim::noise::image::{BitDepth, Blur, Gray16, ImageNoise, NoiseKey};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::{PointTruth, board_truth};
-use handeye_sim::render::{LinkBox, Renderer, Scene, StereoFrame, arm_links};
+use handeye_sim::render::{LinkBox, Renderer, Scene, StereoFrame, Views, arm_links};
 use handeye_sim::rig::TrueRig;
 use handeye_solver::Pose;
 use handeye_solver::detect::{
@@ -125,6 +125,7 @@ fn render(renderer: &mut Renderer, setup: &ReferenceSetup, view: &View) -> Stere
             solids: &[],
             background: 0.3,
             link_albedo: 0.55,
+            views: Views::Pair,
         })
         .unwrap()
 }

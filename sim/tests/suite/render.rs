@@ -3,7 +3,7 @@
 use handeye_sim::noise::image::{BitDepth, Blur, ImageNoise};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
-use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene, SolidBox};
+use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene, SolidBox, Views};
 use handeye_sim::rig::{Camera, RadialDistortion, RigError, TrueRig};
 use handeye_solver::{Pose, StereoRig};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
@@ -82,6 +82,7 @@ fn matches_the_analytic_reference(rig: &TrueRig, label: &str) {
         solids: &[],
         background: 0.3,
         link_albedo: 0.5,
+        views: Views::Pair,
     };
     let frame = renderer.render(&scene).unwrap();
     let rig_pinhole = rig.pinhole;
@@ -181,6 +182,7 @@ fn links_and_fixed_boxes_occlude_the_board_consistently() {
                 solids,
                 background: 0.3,
                 link_albedo: 0.5,
+                views: Views::Pair,
             })
             .unwrap();
         // At a hidden dot's centre the image shows the bar (shaded box), at a seen one the dot.
@@ -371,6 +373,7 @@ fn the_device_sensor_matches_the_cpu_reference() {
         solids: &[],
         background: 0.3,
         link_albedo: 0.5,
+        views: Views::Pair,
     };
     let mut renderer = Renderer::new().unwrap();
     renderer.set_sensor_on_device(true).unwrap();
@@ -457,6 +460,7 @@ fn sensing_in_place_matches_sensing_a_copy() {
         solids: &[],
         background: 0.3,
         link_albedo: 0.5,
+        views: Views::Pair,
     };
     let sensors = [
         ImageNoise {
@@ -530,6 +534,72 @@ fn sensing_in_place_matches_sensing_a_copy() {
 
 /// The blur kernels spread a point by their stated width: second moment sigma^2 (Gaussian) and
 /// r^2 / 4 per axis (disk).
+/// A left-only exposure ([`Views::Left`]) renders the pair's left image bit for bit and leaves
+/// the right one empty, through every path: radiance, a submitted frame sensed in place, and
+/// the sensor on the device (where the adapter runs it); then a pair renders whole again.
+#[test]
+fn a_left_only_exposure_is_the_pairs_left_image() {
+    use handeye_sim::noise::image::{NoiseKey, SensorScratch};
+    let rig = TrueRig::exact(small_rig());
+    let pattern = DotBoard::reference();
+    let pair = Scene {
+        rig: &rig,
+        pattern: &pattern,
+        cam_from_target: tilted_board(),
+        cam_from_base: Pose::identity(),
+        links: &[],
+        solids: &[],
+        background: 0.3,
+        link_albedo: 0.5,
+        views: Views::Pair,
+    };
+    let left_only = Scene {
+        views: Views::Left,
+        ..pair
+    };
+    let mut renderer = Renderer::new().unwrap();
+    let both = renderer.render(&pair).unwrap();
+    let left = renderer.render(&left_only).unwrap();
+    assert_eq!(left.left, both.left);
+    assert_eq!((left.right.width, left.right.height), (0, 0));
+    assert!(left.right.data.is_empty());
+    let noise = ImageNoise {
+        read_noise_dn: 4.0,
+        ..ImageNoise::default()
+    };
+    let keys = [NoiseKey::new(3, 0), NoiseKey::new(3, 1)];
+    let sense = |renderer: &mut Renderer, scene: &Scene<'_>| {
+        let mapped = renderer
+            .submit(scene)
+            .and_then(|pending| renderer.wait(pending))
+            .unwrap();
+        let (mut l, mut r) = (Vec::new(), vec![7u16]);
+        mapped
+            .sense_into(
+                &noise,
+                keys,
+                &mut SensorScratch::default(),
+                [&mut l, &mut r],
+            )
+            .unwrap();
+        renderer.recycle(mapped);
+        (l, r)
+    };
+    let (pair_left, pair_right) = sense(&mut renderer, &pair);
+    let (one_left, one_right) = sense(&mut renderer, &left_only);
+    assert_eq!(one_left, pair_left);
+    assert!(one_right.is_empty() && !pair_right.is_empty());
+    if renderer.set_sensor_on_device(true).is_ok() {
+        let (mut l, mut r) = (Vec::new(), vec![7u16]);
+        renderer
+            .render_samples_into(&left_only, &noise, keys, [&mut l, &mut r])
+            .unwrap();
+        assert_eq!(l.len(), pair_left.len());
+        assert!(r.is_empty());
+    }
+    assert_eq!(renderer.render(&pair).unwrap(), both);
+}
+
 #[test]
 fn blur_has_its_stated_width() {
     let (w, h) = (41u32, 41u32);
