@@ -446,11 +446,12 @@ fn detected(
             .map(|d| MonoPoint {
                 id: d.id,
                 pixel: d.pixel,
-                covariance: Some(
-                    options
-                        .pixel_sigma_px
-                        .map_or(d.covariance_px, |s| Matrix2::identity() * (s * s)),
-                ),
+                // The covariance the image noise gives plus the detector's noise-free floor
+                // (a noise-free render's covariance is zero, which PnP cannot weight by).
+                covariance: Some(options.pixel_sigma_px.map_or(
+                    d.covariance_px + Matrix2::identity() * DETECTOR_FLOOR_PX.powi(2),
+                    |s| Matrix2::identity() * (s * s),
+                )),
             })
             .collect();
         let pixel_errors = points

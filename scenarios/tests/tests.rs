@@ -1148,7 +1148,6 @@ fn library_methods_run_in_experiments_and_sweeps() {
 /// what eye-in-hand cells do not model yet, or an external method that does not list the
 /// set-up, are located errors naming it.
 fn eye_in_hand_runs_recover_the_truth_and_name_their_unknowns() {
-    use handeye_solver::SetUp;
     let base = r#"
 name = "eih-exact"
 setup = "eye-in-hand"
@@ -1159,8 +1158,47 @@ seed_rotation_deg = 8.0
 pixel_sigma_px = 1e-12
 "#;
     let parse = |extra: &str| Scenario::parse(&format!("{base}{extra}"), &path("eih.toml"));
-    let scenario = parse("[thresholds.ml-refine]\nflange_cam_rot_deg = { max = 1e-7 }\n").unwrap();
-    let result = Experiment::new(scenario, None, None).unwrap().run(&|| {});
+    let threshold = "[thresholds.ml-refine]\nflange_cam_rot_deg = { max = 1e-7 }\n";
+    // Both rigs: the pair and its left camera alone.
+    for cameras in ["", "[rig]\ncameras = 1\n"] {
+        let scenario = parse(&format!("{cameras}{threshold}")).unwrap();
+        exact_eye_in_hand_run(Experiment::new(scenario, None, None).unwrap().run(&|| {}));
+    }
+    // One camera rendered without image noise: every method solves (each dot's covariance
+    // has the detector's floor) and ml-refine is near the truth.
+    let one_trial = [(
+        "test",
+        "trials",
+        handeye_scenarios::scenario::KeyValue::Integer(1),
+    )];
+    let scenario = parse("[rig]\ncameras = 1\n").unwrap();
+    let scenario = scenario.with_overrides(&one_trial).unwrap();
+    let rendered = Experiment::new(scenario, Some(Observer::Rendered), None)
+        .unwrap()
+        .run(&|| {});
+    for s in &rendered.summaries {
+        assert_eq!(s.solved, 1, "{}: {:?}", s.method, s.first_failure);
+    }
+    let ml = rendered
+        .summaries
+        .iter()
+        .find(|s| s.method == "ml-refine")
+        .unwrap();
+    let (rot, trans) = (
+        ml.metric(Metric::BaseCamRot).unwrap().max,
+        ml.metric(Metric::BaseCamTrans).unwrap().max,
+    );
+    assert!(
+        rot < 1e-3 && trans < 1e-2,
+        "rendered one camera: {rot} deg, {trans} mm"
+    );
+    eye_in_hand_keys_are_checked(&parse);
+}
+
+/// An eye-in-hand run at 1e-12 px: every method exact to 1e-9 (the literal seed method rank
+/// deficient, its translation unobservable), the threshold named for the unknowns.
+fn exact_eye_in_hand_run(result: RunResult) {
+    use handeye_solver::SetUp;
     assert_eq!(result.setup, SetUp::EyeInHand);
     assert_eq!(result.summaries.len(), handeye_solver::Method::ALL.len());
     for s in &result.summaries {
@@ -1198,7 +1236,13 @@ pixel_sigma_px = 1e-12
     assert!(result.passed());
     let bound = result.cramer_rao.expect("the spread set has a bound");
     assert!(bound.base_cam_rot_deg > 0.0 && bound.base_cam_rot_deg < 1e-9);
+}
 
+/// Keys of the other set-up, eye-to-hand metric names, and what eye-in-hand does not model:
+/// errors naming them (`parse` adds its text to an eye-in-hand scenario).
+fn eye_in_hand_keys_are_checked(
+    parse: &dyn Fn(&str) -> Result<Scenario, handeye_scenarios::scenario::ScenarioError>,
+) {
     // Keys of the other set-up, eye-to-hand metric names, and what eye-in-hand does not model.
     for (extra, key, needle) in [
         (

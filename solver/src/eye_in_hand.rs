@@ -21,12 +21,13 @@ use nalgebra::{Matrix3, Matrix6};
 
 pub use crate::solution::{EyeInHandErrors, EyeInHandTransforms};
 
+use crate::cramer_rao::CramerRaoBound;
 use crate::seed::{xie_peng_eye_in_hand, xie_peng_ls_eye_in_hand};
 use crate::solve::{refine, seed_solution};
 use crate::{
-    Board, CalibrationData, Diagnostics, HandEyeError, Mat12, Method, Pose, PosePair, Result,
-    RobotPoseNoise, SolutionSigma, SolveOptions, StereoRig, calibrate, calibrate_from_poses,
-    cramer_rao_bound,
+    Board, CalibrationData, Diagnostics, HandEyeError, HandEyeTransforms, Mat12, Method, Pose,
+    PosePair, Result, RobotPoseNoise, SolutionSigma, SolveOptions, StereoRig, calibrate,
+    calibrate_from_poses, cramer_rao_bound,
 };
 
 /// 1-sigma figures of the eye-in-hand unknowns: a bound, or what a method knows of its own
@@ -118,6 +119,32 @@ pub fn cramer_rao_bound_eye_in_hand(
     pixel_sigma_px: f64,
     robot: RobotPoseNoise<'_>,
 ) -> Result<EyeInHandBound> {
+    bound_in_eye_to_hand_form(
+        true_base_from_flange,
+        truth,
+        robot,
+        |inverted, form, robot| {
+            cramer_rao_bound(
+                rig,
+                board,
+                inverted,
+                &form.base_from_cam,
+                &form.flange_from_target,
+                pixel_sigma_px,
+                robot,
+            )
+        },
+    )
+}
+
+/// An eye-in-hand bound computed by `bound` in the eye-to-hand form: the robot poses inverted,
+/// `robot`'s pose noise carried to them by the adjoint, the truth in its form.
+pub(crate) fn bound_in_eye_to_hand_form(
+    true_base_from_flange: &[Pose],
+    truth: &EyeInHandTransforms,
+    robot: RobotPoseNoise<'_>,
+    bound: impl FnOnce(&[Pose], &HandEyeTransforms, RobotPoseNoise<'_>) -> Result<CramerRaoBound>,
+) -> Result<EyeInHandBound> {
     let carried = |covariances: &mut dyn Iterator<Item = Matrix6<f64>>| -> Vec<Matrix6<f64>> {
         true_base_from_flange
             .iter()
@@ -142,14 +169,9 @@ pub fn cramer_rao_bound_eye_in_hand(
         }
     };
     let inverted: Vec<Pose> = true_base_from_flange.iter().map(Pose::inverse).collect();
-    let form = truth.eye_to_hand_form();
-    let bound = cramer_rao_bound(
-        rig,
-        board,
+    let bound = bound(
         &inverted,
-        &form.base_from_cam,
-        &form.flange_from_target,
-        pixel_sigma_px,
+        &truth.eye_to_hand_form(),
         covariances
             .as_deref()
             .map_or(RobotPoseNoise::Exact, RobotPoseNoise::PerStation),
@@ -196,16 +218,45 @@ pub fn eye_to_hand_form(pairs: &[PosePair]) -> Vec<PosePair> {
 /// covariance (a right perturbation of `base_from_flange`) carried to the inverse's right
 /// perturbation by the adjoint; no seed roles. The form of the form is the data itself.
 pub fn eye_to_hand_form_of_data(data: &CalibrationData) -> CalibrationData {
+    form_of_data(data, None)
+}
+
+/// [`eye_to_hand_form_of_data`], a station without a pose covariance taking `default`'s.
+fn form_of_data(data: &CalibrationData, default: Option<Matrix6<f64>>) -> CalibrationData {
     let mut form = data.clone();
     form.protocol = None;
     for station in &mut form.stations {
-        let pose = station.base_from_flange;
-        station.pose_covariance = station
-            .pose_covariance
-            .map(|c| covariance_of_inverse(&pose, &c));
-        station.base_from_flange = pose.inverse();
+        (station.base_from_flange, station.pose_covariance) = inverted_robot_pose(
+            &station.base_from_flange,
+            station.pose_covariance.or(default),
+        );
     }
     form
+}
+
+/// A station's robot pose `base_from_flange` and its covariance in the eye-to-hand form: the
+/// pose inverted, the covariance carried through the adjoint.
+pub(crate) fn inverted_robot_pose(
+    base_from_flange: &Pose,
+    covariance: Option<Matrix6<f64>>,
+) -> (Pose, Option<Matrix6<f64>>) {
+    (
+        base_from_flange.inverse(),
+        covariance.map(|c| covariance_of_inverse(base_from_flange, &c)),
+    )
+}
+
+/// The options to solve an eye-to-hand form with, and the covariance the original options'
+/// per-axis robot pose sigma gives a station without its own (a right perturbation of each
+/// `base_from_flange`, carried to the form like a station's own): the options lose the sigma.
+pub(crate) fn form_options(options: &SolveOptions) -> (Option<Matrix6<f64>>, SolveOptions) {
+    let mut form_options = *options;
+    let default = form_options
+        .refine
+        .robot_pose_sigma
+        .take()
+        .map(|sigma| sigma.covariance());
+    (default, form_options)
 }
 
 /// The covariance of a right perturbation of `pose^-1`, given `covariance` of a right
@@ -223,16 +274,8 @@ fn form_with_options(
     data: &CalibrationData,
     options: &SolveOptions,
 ) -> (CalibrationData, SolveOptions) {
-    let Some(sigma) = options.refine.robot_pose_sigma else {
-        return (eye_to_hand_form_of_data(data), *options);
-    };
-    let mut with_covariances = data.clone();
-    for station in &mut with_covariances.stations {
-        station.pose_covariance = station.pose_covariance.or(Some(sigma.covariance()));
-    }
-    let mut options = *options;
-    options.refine.robot_pose_sigma = None;
-    (eye_to_hand_form_of_data(&with_covariances), options)
+    let (default, options) = form_options(options);
+    (form_of_data(data, default), options)
 }
 
 /// The adjoint of `pose` on (rotation, translation) perturbations: `pose * exp(xi) * pose^-1

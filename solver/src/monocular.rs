@@ -6,16 +6,22 @@
 //! Cramer-Rao bound [`cramer_rao_bound_monocular`] gives.
 //!
 //! The unknowns and frames are those of [`crate::calibrate`] (eye-to-hand: `base_from_cam` of
-//! the left camera, `flange_from_target`); eye-in-hand data goes through its eye-to-hand form as
-//! [`crate::eye_in_hand`] does.
+//! the left camera, `flange_from_target`). Eye-in-hand ([`calibrate_monocular_eye_in_hand`]:
+//! `flange_from_cam`, `base_from_target`) the seed methods take their eye-in-hand form on the
+//! PnP points and the rest go through the data's eye-to-hand form as [`crate::eye_in_hand`]
+//! does; [`cramer_rao_bound_monocular_eye_in_hand`] is their bound.
 
 use nalgebra::{Matrix2, Matrix6, Point2, Point3, SMatrix, SVector, Vector3};
 
 use crate::cramer_rao::{CramerRaoBound, bound_of, check_pixel_sigma};
 use crate::data::{PointStation, PosePair, SeedProtocol, seed_roles, validate_station};
+use crate::eye_in_hand::{
+    EyeInHandBound, EyeInHandSolution, EyeInHandTransforms, bound_in_eye_to_hand_form,
+    eye_to_hand_form, form_options, inverted_robot_pose,
+};
 use crate::pnp::{Pinhole, PlanarPose, board_pose};
 use crate::refine::{FitStation, Projection, RefineOptions, Refined, refine_stations};
-use crate::seed::{xie_peng, xie_peng_ls};
+use crate::seed::{xie_peng, xie_peng_eye_in_hand, xie_peng_ls, xie_peng_ls_eye_in_hand};
 use crate::solve::{finished, refine_start, refined_solution};
 use crate::{
     Board, CalibrationData, Diagnostics, HandEyeError, HandEyeSolution, HandEyeTransforms, Method,
@@ -65,6 +71,15 @@ pub struct MonoCalibrationData {
 pub struct MonoSolution {
     /// The calibration.
     pub solution: HandEyeSolution,
+    /// Each station's board pose from its view, in station order.
+    pub board_poses: Vec<PlanarPose>,
+}
+
+/// An eye-in-hand monocular calibration's answer and the board pose of every station.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MonoEyeInHandSolution {
+    /// The calibration: `flange_from_cam` and `base_from_target`.
+    pub solution: EyeInHandSolution,
     /// Each station's board pose from its view, in station order.
     pub board_poses: Vec<PlanarPose>,
 }
@@ -198,20 +213,150 @@ pub fn calibrate_monocular(
     options: &SolveOptions,
 ) -> Result<MonoSolution> {
     let board_poses = data.board_poses()?;
-    let pairs: Vec<PosePair> = data
-        .stations
-        .iter()
-        .zip(&board_poses)
-        .map(|(s, p)| PosePair {
-            base_from_flange: s.base_from_flange,
-            cam_from_target: p.cam_from_target,
-        })
-        .collect();
+    let pairs = pose_pairs(data, &board_poses);
     let solution = solve(method, data, &pairs, options)?;
     Ok(MonoSolution {
         solution,
         board_poses,
     })
+}
+
+/// [`calibrate_monocular`] on eye-in-hand data (the left camera on the flange, the board fixed
+/// in the cell; each station's reported `base_from_flange` and the camera's view): the board
+/// poses by PnP, the seed methods in their eye-in-hand form on the points those poses put in
+/// the camera frame (the data's seed protocol as it is), the pose methods on the poses'
+/// eye-to-hand form, and `ml-refine` on the monocular reprojection error of the data's
+/// eye-to-hand form (robot poses inverted, their covariances carried by the adjoint), starting
+/// as [`crate::eye_in_hand::calibrate_eye_in_hand`]'s does.
+///
+/// # Errors
+/// As [`calibrate_monocular`].
+///
+/// # Example
+/// ```
+/// use handeye_solver::monocular::calibrate_monocular_eye_in_hand;
+/// use handeye_solver::{Method, SolveOptions, reference::ReferenceSetup};
+///
+/// let setup = ReferenceSetup::seed_protocol();
+/// let data = setup.observe_exact_monocular()?;
+/// // The reference cell's robot poses inverted are an eye-in-hand cell whose `flange_from_cam`
+/// // is the reference `base_from_cam` (the duality `handeye_solver::eye_in_hand` describes).
+/// let mut hand = data.clone();
+/// for s in &mut hand.stations {
+///     s.base_from_flange = s.base_from_flange.inverse();
+/// }
+/// hand.protocol = None;
+/// let answer = calibrate_monocular_eye_in_hand(Method::TsaiLenz, &hand, &SolveOptions::default())?;
+/// let gap = answer.solution.transforms.flange_from_cam.translation.vector
+///     - setup.truth.base_from_cam.translation.vector;
+/// assert!(gap.norm() < 1e-9, "{gap}");
+/// # Ok::<(), handeye_solver::HandEyeError>(())
+/// ```
+pub fn calibrate_monocular_eye_in_hand(
+    method: Method,
+    data: &MonoCalibrationData,
+    options: &SolveOptions,
+) -> Result<MonoEyeInHandSolution> {
+    let board_poses = data.board_poses()?;
+    let pairs = pose_pairs(data, &board_poses);
+    // The seed methods in their own form, on the data as it is; the others on its eye-to-hand
+    // form (ml-refine and its closed-form start share it).
+    let own_form = |method: Method| {
+        let solve = if method == Method::XiePeng {
+            xie_peng_eye_in_hand
+        } else {
+            xie_peng_ls_eye_in_hand
+        };
+        let protocol = data.seed_protocol()?;
+        let stations = pnp_point_stations(data, &pairs);
+        let (transforms, conditions) = solve(&stations, &protocol, &data.board, &options.seed)?;
+        finished(
+            method,
+            transforms.eye_to_hand_form(),
+            Diagnostics {
+                conditions,
+                ..Diagnostics::default()
+            },
+        )
+    };
+    let solution = match method {
+        Method::XiePeng | Method::XiePengLs => own_form(method)?,
+        _ => {
+            let (default, form_options) = form_options(options);
+            let form_pairs = eye_to_hand_form(&pairs);
+            let from_poses = |method| calibrate_from_poses(method, &form_pairs, &form_options);
+            if method == Method::MlRefine {
+                let start = refine_start(&form_options, |start| match start {
+                    Method::XiePeng | Method::XiePengLs => own_form(start),
+                    _ => from_poses(start),
+                })?;
+                let form = eye_to_hand_form_of_mono(data, default);
+                let refined = ml_refine_monocular(&form, &start.transforms, &form_options.refine)?;
+                refined_solution(refined, start)?
+            } else {
+                from_poses(method)?
+            }
+        }
+    };
+    Ok(MonoEyeInHandSolution {
+        solution: EyeInHandSolution {
+            method,
+            transforms: EyeInHandTransforms::from_eye_to_hand_form(&solution.transforms),
+            diagnostics: solution.diagnostics,
+        },
+        board_poses,
+    })
+}
+
+/// The eye-to-hand form of eye-in-hand `data` (as
+/// [`crate::eye_in_hand::eye_to_hand_form_of_data`] makes it of stereo data), a station without
+/// a pose covariance taking `default`'s.
+fn eye_to_hand_form_of_mono(
+    data: &MonoCalibrationData,
+    default: Option<Matrix6<f64>>,
+) -> MonoCalibrationData {
+    let mut form = data.clone();
+    form.protocol = None;
+    for station in &mut form.stations {
+        (station.base_from_flange, station.pose_covariance) = inverted_robot_pose(
+            &station.base_from_flange,
+            station.pose_covariance.or(default),
+        );
+    }
+    form
+}
+
+/// Each station's reported robot pose with its board pose.
+fn pose_pairs(data: &MonoCalibrationData, board_poses: &[PlanarPose]) -> Vec<PosePair> {
+    data.stations
+        .iter()
+        .zip(board_poses)
+        .map(|(s, p)| PosePair {
+            base_from_flange: s.base_from_flange,
+            cam_from_target: p.cam_from_target,
+        })
+        .collect()
+}
+
+/// The board points each station's board pose (`pairs`) puts in the camera frame, by id: what
+/// the seed methods take from one camera.
+fn pnp_point_stations(data: &MonoCalibrationData, pairs: &[PosePair]) -> Vec<PointStation> {
+    data.stations
+        .iter()
+        .zip(pairs)
+        .map(|(s, pair)| {
+            let mut points: Vec<(usize, Point3<f64>)> = s
+                .points
+                .iter()
+                .map(|p| (p.id, pair.cam_from_target * data.board.points[p.id]))
+                .collect();
+            points.sort_by_key(|(id, _)| *id);
+            PointStation {
+                base_from_flange: s.base_from_flange,
+                points,
+            }
+        })
+        .collect()
 }
 
 /// `method` on the stations' PnP board poses `pairs`.
@@ -223,23 +368,7 @@ fn solve(
 ) -> Result<HandEyeSolution> {
     match method {
         Method::XiePeng | Method::XiePengLs => {
-            let stations: Vec<PointStation> = data
-                .stations
-                .iter()
-                .zip(pairs)
-                .map(|(s, pair)| {
-                    let mut points: Vec<(usize, Point3<f64>)> = s
-                        .points
-                        .iter()
-                        .map(|p| (p.id, pair.cam_from_target * data.board.points[p.id]))
-                        .collect();
-                    points.sort_by_key(|(id, _)| *id);
-                    PointStation {
-                        base_from_flange: s.base_from_flange,
-                        points,
-                    }
-                })
-                .collect();
+            let stations = pnp_point_stations(data, pairs);
             let solve = if method == Method::XiePeng {
                 xie_peng
             } else {
@@ -371,5 +500,35 @@ pub fn cramer_rao_bound_monocular(
             flange_from_target: *true_flange_from_target,
         },
         pixel_sigma_px,
+    )
+}
+
+/// [`cramer_rao_bound_monocular`] eye-in-hand: the bound on `flange_from_cam` and
+/// `base_from_target` with the rig's left camera alone on the flange, computed in the
+/// eye-to-hand form (robot poses inverted, their noise carried by the adjoint) as
+/// [`crate::eye_in_hand::cramer_rao_bound_eye_in_hand`] computes the stereo one.
+pub fn cramer_rao_bound_monocular_eye_in_hand(
+    rig: &StereoRig,
+    board: &Board,
+    true_base_from_flange: &[Pose],
+    truth: &EyeInHandTransforms,
+    pixel_sigma_px: f64,
+    robot: RobotPoseNoise<'_>,
+) -> Result<EyeInHandBound> {
+    bound_in_eye_to_hand_form(
+        true_base_from_flange,
+        truth,
+        robot,
+        |inverted, form, robot| {
+            cramer_rao_bound_monocular(
+                rig,
+                board,
+                inverted,
+                &form.base_from_cam,
+                &form.flange_from_target,
+                pixel_sigma_px,
+                robot,
+            )
+        },
     )
 }

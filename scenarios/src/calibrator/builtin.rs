@@ -1,7 +1,9 @@
 //! The solver's methods behind [`Calibrator`], as a run calls them.
 
 use handeye_solver::eye_in_hand::calibrate_eye_in_hand;
-use handeye_solver::monocular::{MonoCalibrationData, calibrate_monocular};
+use handeye_solver::monocular::{
+    MonoCalibrationData, calibrate_monocular, calibrate_monocular_eye_in_hand,
+};
 use handeye_solver::{CalibrationData, Method, SeedProtocol, SolveOptions, calibrate};
 
 use super::{Answer, Calibrator, MethodError, SetUp, StationSet};
@@ -61,24 +63,29 @@ impl Calibrator for BuiltIn {
         })
     }
 
-    /// Eye-to-hand only (a scenario with one camera on the flange is refused at load): the
-    /// board's pose from each view by PnP, as `handeye_solver::monocular` solves it.
+    /// The board's pose from each view by PnP, as `handeye_solver::monocular` solves it in
+    /// either set-up (eye-in-hand, the answer in its eye-to-hand form).
     fn calibrate_monocular(
         &self,
         _trial: usize,
         data: &MonoCalibrationData,
         _seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
-        if self.setup != SetUp::EyeToHand {
-            return Err(MethodError::Failed(
-                "one camera on the flange has no monocular form yet".into(),
-            ));
-        }
         let options = self.options(data.stations.iter().any(|s| s.pose_covariance.is_some()));
-        let answer = calibrate_monocular(self.method, data, &options)?;
+        let (transforms, diagnostics) = match self.setup {
+            SetUp::EyeToHand => {
+                let answer = calibrate_monocular(self.method, data, &options)?;
+                (answer.solution.transforms, answer.solution.diagnostics)
+            }
+            SetUp::EyeInHand => {
+                let answer = calibrate_monocular_eye_in_hand(self.method, data, &options)?;
+                let solution = answer.solution;
+                (solution.transforms.eye_to_hand_form(), solution.diagnostics)
+            }
+        };
         Ok(Answer {
-            transforms: answer.solution.transforms,
-            rank_deficient: answer.solution.diagnostics.rank_deficient(),
+            transforms,
+            rank_deficient: diagnostics.rank_deficient(),
         })
     }
 }

@@ -12,7 +12,10 @@ use handeye_solver::diagnose::suspect_answer;
 use handeye_solver::eye_in_hand::{
     EyeInHandTransforms, cramer_rao_bound_eye_in_hand, eye_to_hand_form_of_data,
 };
-use handeye_solver::monocular::{MonoCalibrationData, MonoStation, cramer_rao_bound_monocular};
+use handeye_solver::monocular::{
+    MonoCalibrationData, MonoStation, cramer_rao_bound_monocular,
+    cramer_rao_bound_monocular_eye_in_hand,
+};
 use handeye_solver::pnp::{Pinhole, board_pose};
 use handeye_solver::{Board, ObservedPoint, Pose, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, SolveOptions};
@@ -120,8 +123,9 @@ fn mean_flange_error_mm(sets: &[&[Observed]]) -> Option<f64> {
 
 /// How the board poses of `set`'s one-camera views fared against the truth: `observed` are the
 /// stations `set` was made from (those seen, in order, are its stations), `truth` the trial's
-/// true transforms (eye-to-hand, as one camera runs).
+/// true transforms (in `setup`'s eye-to-hand form).
 fn board_pose_counts(
+    setup: SetUp,
     set: &CalibrationSet,
     observed: &[Observed],
     truth: &HandEyeTransforms,
@@ -130,7 +134,6 @@ fn board_pose_counts(
         return BoardPoseCounts::default();
     };
     let camera = Pinhole::left_of(&mono.rig);
-    let cam_from_base = truth.base_from_cam.inverse();
     let seen = observed.iter().filter(|o| o.seen.is_ok());
     let mut counts = BoardPoseCounts::default();
     for (station, o) in mono.stations.iter().zip(seen) {
@@ -143,8 +146,8 @@ fn board_pose_counts(
         let Ok(pose) = board_pose(&camera, &board, &image, None) else {
             continue;
         };
-        let true_cam_from_target =
-            cam_from_base * o.robot.true_base_from_flange * truth.flange_from_target;
+        let (_, true_cam_from_target) =
+            camera_and_board(setup, truth, &o.robot.true_base_from_flange);
         counts.stations += 1;
         counts.flipped += usize::from(pose.flipped(&true_cam_from_target));
         counts.ambiguous += usize::from(pose.ambiguous());
@@ -455,7 +458,7 @@ impl Experiment {
         let board_poses = (self.cameras() == 1).then(|| {
             let mut counts = BoardPoseCounts::default();
             for (set, observed) in [(&seed_set, &seed_obs), (&spread_set, &spread_obs)] {
-                counts += board_pose_counts(set, observed, &truth);
+                counts += board_pose_counts(self.setup.setup, set, observed, &truth);
             }
             counts
         });
@@ -702,6 +705,16 @@ impl Experiment {
                 &stations.base_from_flange,
                 &truth.base_from_cam,
                 &truth.flange_from_target,
+                self.plan.pixel_sigma_px,
+                robot,
+            )
+            .ok()
+            .map(|b| b.covariance),
+            SetUp::EyeInHand if self.cameras() == 1 => cramer_rao_bound_monocular_eye_in_hand(
+                &self.setup.rig,
+                &board,
+                &stations.base_from_flange,
+                &EyeInHandTransforms::from_eye_to_hand_form(truth),
                 self.plan.pixel_sigma_px,
                 robot,
             )

@@ -299,7 +299,7 @@ pub const RIG_KEYS: &[KeyDoc<RigSection>] = &[
         "a number of cameras",
         (1.0, 2.0),
         "cameras that see the board: 2, the stereo rig; 1, its left camera alone (each \
-         station's board pose by PnP; eye-to-hand, built-in methods)",
+         station's board pose by PnP; built-in methods)",
         |s| f64::from(s.cameras()),
     ),
 ];

@@ -522,9 +522,9 @@ fn check_arm_table(
     )
 }
 
-/// `[rig] cameras = 1`: what one camera runs with so far (either observer, eye-to-hand, the
-/// built-in methods without station rejection); anything else is an error naming the key that
-/// asks for it.
+/// `[rig] cameras = 1`: what one camera runs with so far (the built-in methods without station
+/// rejection, in either set-up and with either observer); anything else is an error naming the
+/// key that asks for it.
 fn check_cameras(
     f: &ScenarioFile,
     methods: &[MethodRun],
@@ -534,13 +534,6 @@ fn check_cameras(
         return Ok(());
     }
     let one = "with [rig] cameras = 1";
-    expect(
-        f.setup == SetUp::EyeToHand,
-        &["setup"],
-        &format!("\"eye-to-hand\" {one} (one camera on the flange is not built yet)"),
-        format!("{:?}", f.setup.name()),
-        fail,
-    )?;
     let not_yet = methods.iter().find_map(|r| match r.method {
         MethodId::BuiltIn(m) if r.robust => Some(format!("{}{ROBUST_SUFFIX}", m.name())),
         MethodId::BuiltIn(_) => None,

@@ -24,7 +24,7 @@ use super::common::{
 
 /// A random eye-in-hand cell and `n` flange poses from which the flange rig sees the board
 /// 0.5-0.9 m ahead, turned 10-35 deg about random axes from facing it squarely.
-fn random_cell(r: &mut impl Rng, n: usize) -> (EyeInHandTransforms, Vec<Pose>) {
+pub(super) fn random_cell(r: &mut impl Rng, n: usize) -> (EyeInHandTransforms, Vec<Pose>) {
     let flange_from_cam = Pose::from_parts(
         Translation3::new(
             r.random_range(-0.05..0.05),

@@ -1,20 +1,24 @@
 //! One camera: every method noise-free to 1e-9 from the left camera's views alone (board poses
 //! by PnP), the monocular Cramer-Rao bound against finite differences of the monocular
-//! projection, ml-refine at that bound over 400 trials, and what a second camera buys.
+//! projection, ml-refine at that bound over 400 trials, and what a second camera buys; the same
+//! eye-in-hand (the camera on the flange).
 
+use handeye_solver::eye_in_hand::EyeInHandTransforms;
 use handeye_solver::monocular::{
-    MonoCalibrationData, calibrate_monocular, cramer_rao_bound_monocular,
+    MonoCalibrationData, calibrate_monocular, calibrate_monocular_eye_in_hand,
+    cramer_rao_bound_monocular, cramer_rao_bound_monocular_eye_in_hand,
     exact_monocular_observations,
 };
 use handeye_solver::{
-    Board, HandEyeError, HandEyeTransforms, Method, Pose, RobotPoseNoise, SolveOptions, StereoRig,
-    cramer_rao_bound,
+    Board, HandEyeError, HandEyeTransforms, Method, Pose, PoseSigma, RobotPoseNoise, SolveOptions,
+    StereoRig, cramer_rao_bound, seed_stations,
 };
 use nalgebra::{SVector, Translation3, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use rand_distr::{Distribution, Normal};
 
 use super::common::*;
+use super::eye_in_hand::random_cell;
 
 /// Exact monocular observations of a set-up on the reference rig with an 11 x 8 board.
 fn exact_mono(
@@ -278,5 +282,227 @@ fn what_a_second_camera_buys() {
             ratio.iter().all(|r| (low..high).contains(r)),
             "{method}: {ratio:?}"
         );
+    }
+}
+
+/// Exact one-camera eye-in-hand views of `truth` from the flange poses `flanges` (observed in
+/// the eye-to-hand form, whose robot poses are the flanges' inverses).
+fn exact_mono_eye_in_hand(
+    truth: &EyeInHandTransforms,
+    flanges: &[Pose],
+    protocol: Option<handeye_solver::SeedProtocol>,
+) -> MonoCalibrationData {
+    let inverted: Vec<Pose> = flanges.iter().map(Pose::inverse).collect();
+    let mut data = exact_mono(&truth.eye_to_hand_form(), &inverted, protocol);
+    for (station, flange) in data.stations.iter_mut().zip(flanges) {
+        station.base_from_flange = *flange;
+    }
+    data
+}
+
+/// The errors of a one-camera eye-in-hand answer in SI units (rad, m, rad, m).
+fn eye_in_hand_errors_si(
+    method: Method,
+    data: &MonoCalibrationData,
+    options: &SolveOptions,
+    truth: &EyeInHandTransforms,
+) -> Result<[f64; 4], HandEyeError> {
+    let answer = calibrate_monocular_eye_in_hand(method, data, options)?;
+    let e = answer.solution.errors_against(truth);
+    Ok([
+        e.flange_cam_rot_deg.to_radians(),
+        e.flange_cam_trans_mm * 1e-3,
+        e.base_target_rot_deg.to_radians(),
+        e.base_target_trans_mm * 1e-3,
+    ])
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// Eye-in-hand, every method from one camera's exact views recovers random ground truths
+    /// to 1e-9: the pose methods and ml-refine on a spread set, the seed methods (and ml-refine
+    /// from them) on the seed protocol about a flange pose; the literal seed method is rank
+    /// deficient with its one rotation, as with two cameras.
+    #[test]
+    fn every_method_recovers_eye_in_hand_truths_with_one_camera(seed in any::<u64>(), n in 6usize..16) {
+        let mut r = rng(seed);
+        let (truth, flanges) = random_cell(&mut r, n);
+        let spread = exact_mono_eye_in_hand(&truth, &flanges, None);
+        let (seed_truth, home) = random_cell(&mut r, 1);
+        let (seed_flanges, protocol) = seed_stations(&home[0], 0.05, 8f64.to_radians());
+        let seed_set = exact_mono_eye_in_hand(&seed_truth, &seed_flanges, Some(protocol));
+        let options = SolveOptions::default();
+        for method in Method::ALL {
+            let seed_method = matches!(method, Method::XiePeng | Method::XiePengLs);
+            let (data, truth) = if seed_method { (&seed_set, &seed_truth) } else { (&spread, &truth) };
+            match eye_in_hand_errors_si(method, data, &options, truth) {
+                Ok(e) => prop_assert!(e.iter().all(|v| *v < 1e-9), "{method}: (rad, m, rad, m) {e:?}"),
+                Err(HandEyeError::RankDeficient { .. }) if method == Method::XiePeng => {}
+                Err(e) => return Err(TestCaseError::fail(format!("{method}: {e}"))),
+            }
+        }
+        let e = eye_in_hand_errors_si(Method::MlRefine, &seed_set, &SolveOptions {
+            refine_from: Some(Method::XiePengLs),
+            ..options
+        }, &seed_truth).map_err(|e| TestCaseError::fail(e.to_string()))?;
+        prop_assert!(e.iter().all(|v| *v < 1e-9), "ml-refine from xie-peng-ls: {e:?}");
+    }
+}
+
+/// Eye-in-hand, a station whose view has fewer than four board points is an error naming the
+/// station, for the seed methods and the pose methods alike.
+#[test]
+fn an_eye_in_hand_view_without_a_board_pose_names_its_station() {
+    let (truth, flanges) = random_cell(&mut rng(3), 8);
+    let mut data = exact_mono_eye_in_hand(&truth, &flanges, None);
+    data.stations[2].points.truncate(3);
+    for method in [Method::TsaiLenz, Method::XiePengLs, Method::MlRefine] {
+        let err =
+            calibrate_monocular_eye_in_hand(method, &data, &SolveOptions::default()).unwrap_err();
+        assert!(
+            matches!(&err, HandEyeError::Protocol { station: 2, reason } if reason.contains("too few")),
+            "{method}: {err}"
+        );
+    }
+}
+
+/// A fixed eye-in-hand cell of 15 well-spread stations, its exact one-camera views and their
+/// Cramer-Rao bound at `pixel_sigma_px`.
+fn mono_eye_in_hand_cell(
+    pixel_sigma_px: f64,
+) -> (
+    EyeInHandTransforms,
+    Vec<Pose>,
+    MonoCalibrationData,
+    handeye_solver::eye_in_hand::EyeInHandBound,
+) {
+    let (truth, flanges) = random_cell(&mut rng(2026), 15);
+    let data = exact_mono_eye_in_hand(&truth, &flanges, None);
+    let bound = cramer_rao_bound_monocular_eye_in_hand(
+        &data.rig,
+        &data.board,
+        &flanges,
+        &truth,
+        pixel_sigma_px,
+        RobotPoseNoise::Exact,
+    )
+    .expect("a well-spread cell has a bound");
+    (truth, flanges, data, bound)
+}
+
+/// The one-camera eye-in-hand bound, checked independently of the eye-to-hand form it is
+/// computed in: the Fisher information of the left camera's eye-in-hand projection
+/// `(T_base_flange_i T_flange_cam)^-1 T_base_target b_j`, differentiated numerically, gives the
+/// same four figures to 1e-5 (relative); robot pose noise grows it, per axis as per station.
+#[test]
+fn the_monocular_eye_in_hand_bound_matches_finite_differences_of_its_projection() {
+    let sigma_px = 0.1;
+    let (truth, flanges, exact, bound) = mono_eye_in_hand_cell(sigma_px);
+    let perturbed = |pose: &Pose, d: &[f64]| {
+        pose * Translation3::new(d[3], d[4], d[5])
+            * UnitQuaternion::from_scaled_axis(Vector3::new(d[0], d[1], d[2]))
+    };
+    let pixels = |p: &SVector<f64, 12>| -> Vec<f64> {
+        let x = perturbed(&truth.flange_from_cam, &p.as_slice()[..6]);
+        let y = perturbed(&truth.base_from_target, &p.as_slice()[6..]);
+        let mut out = Vec::new();
+        for (s, f) in exact.stations.iter().zip(&flanges) {
+            let cam_from_target = (f * x).inverse() * y;
+            for o in &s.points {
+                let px = exact
+                    .rig
+                    .project(&(cam_from_target * exact.board.points[o.id]))
+                    .unwrap()
+                    .left;
+                out.extend([px.x, px.y]);
+            }
+        }
+        out
+    };
+    let ours = finite_difference_sigma(pixels, sigma_px);
+    let b = bound.sigma;
+    let theirs = [
+        b.flange_cam_rot_deg,
+        b.flange_cam_trans_mm,
+        b.base_target_rot_deg,
+        b.base_target_trans_mm,
+    ];
+    for (a, b) in ours.iter().zip(theirs) {
+        assert!(
+            ((a - b) / b).abs() < 1e-5,
+            "finite differences {ours:?}, bound {theirs:?}"
+        );
+    }
+    let robot = PoseSigma {
+        rotation_rad: 2e-4,
+        translation_m: 1e-4,
+    };
+    let bound_of = |noise| {
+        cramer_rao_bound_monocular_eye_in_hand(
+            &exact.rig,
+            &exact.board,
+            &flanges,
+            &truth,
+            sigma_px,
+            noise,
+        )
+        .unwrap()
+    };
+    let per_axis = bound_of(RobotPoseNoise::PerAxis(robot));
+    let covariances = vec![robot.covariance(); flanges.len()];
+    assert_eq!(per_axis, bound_of(RobotPoseNoise::PerStation(&covariances)));
+    assert!(per_axis.sigma.flange_cam_trans_mm > bound.sigma.flange_cam_trans_mm);
+}
+
+/// Eye-in-hand, ml-refine from one camera is efficient: over 400 trials at 0.1 px its RMS error
+/// of each of the four figures is within 10 % of the one-camera eye-in-hand bound.
+#[test]
+fn ml_refine_reaches_the_monocular_eye_in_hand_bound() {
+    let sigma_px = 0.1;
+    let (truth, _, exact, bound) = mono_eye_in_hand_cell(sigma_px);
+    let trials = 400;
+    let mut sum_sq = [0.0f64; 4];
+    for t in 0..trials {
+        let noisy = with_noise(&exact, sigma_px, 7000 + t);
+        let e = calibrate_monocular_eye_in_hand(Method::MlRefine, &noisy, &SolveOptions::default())
+            .unwrap_or_else(|e| panic!("trial {t}: {e}"))
+            .solution
+            .errors_against(&truth);
+        let values = [
+            e.flange_cam_rot_deg,
+            e.flange_cam_trans_mm,
+            e.base_target_rot_deg,
+            e.base_target_trans_mm,
+        ];
+        for (s, v) in sum_sq.iter_mut().zip(values) {
+            *s += v * v;
+        }
+    }
+    let b = bound.sigma;
+    let bounds = [
+        b.flange_cam_rot_deg,
+        b.flange_cam_trans_mm,
+        b.base_target_rot_deg,
+        b.base_target_trans_mm,
+    ];
+    let names = [
+        "flange_cam_rot_deg",
+        "flange_cam_trans_mm",
+        "base_target_rot_deg",
+        "base_target_trans_mm",
+    ];
+    let mut report = String::new();
+    for ((name, s), b) in names.iter().zip(sum_sq).zip(bounds) {
+        let rms = (s / trials as f64).sqrt();
+        report.push_str(&format!(
+            "{name}: rms {rms:.5}, bound {b:.5}, ratio {:.3}\n",
+            rms / b
+        ));
+    }
+    println!("{trials} trials at {sigma_px} px, one camera, eye-in-hand\n{report}");
+    for (s, b) in sum_sq.iter().zip(bounds) {
+        let ratio = (s / trials as f64).sqrt() / b;
+        assert!((0.9..=1.1).contains(&ratio), "{report}");
     }
 }
