@@ -53,6 +53,7 @@ fn round_trip(c: &mut Criterion) {
             timeout_s: 60.0,
             stations: StationSet::Spread,
             setups: vec![SetUp::EyeToHand],
+            cameras: vec![2],
         };
         let method = ExternalMethod::new(&spec, &root, SetUp::EyeToHand);
         method.solve(&request).expect("the client answers");

@@ -9,9 +9,12 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::{Context, Result, bail};
 use handeye_scenarios::calibrator::{Answer, Calibrator, MethodError, StationSet};
-use handeye_scenarios::external::{Response, parse_response, request};
+use handeye_scenarios::external::{
+    Response, board_poses, parse_response, request, request_monocular,
+};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::Scenario;
+use handeye_solver::monocular::MonoCalibrationData;
 use handeye_solver::pose_rows;
 use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol, SetUp};
 use serde_json::Value;
@@ -19,12 +22,31 @@ use serde_json::Value;
 use crate::console::{Progress, outln};
 use crate::output::write_file;
 
+/// A trial's stations as the pose streams write them: each one's reported robot pose and its
+/// board pose (`None` where it has none).
+type Streams = Vec<(Pose, Option<Pose>)>;
+
 /// Records each trial's request (of the run's `setup`) instead of solving it.
 struct Recorder {
     name: String,
     stations: StationSet,
     setup: [SetUp; 1],
-    recorded: Mutex<BTreeMap<usize, (Value, CalibrationData)>>,
+    recorded: Mutex<BTreeMap<usize, (Value, Streams)>>,
+}
+
+impl Recorder {
+    /// Keeps trial `trial`'s request and streams; the method has no answer.
+    fn record(
+        &self,
+        trial: usize,
+        request: Value,
+        streams: Streams,
+    ) -> Result<Answer, MethodError> {
+        if let Ok(mut recorded) = self.recorded.lock() {
+            recorded.insert(trial, (request, streams));
+        }
+        Err(MethodError::Failed("exported for offline solving".into()))
+    }
 }
 
 impl Calibrator for Recorder {
@@ -49,10 +71,38 @@ impl Calibrator for Recorder {
             self.stations,
             seed_roles,
         );
-        if let Ok(mut recorded) = self.recorded.lock() {
-            recorded.insert(trial, (r, data.clone()));
-        }
-        Err(MethodError::Failed("exported for offline solving".into()))
+        let streams = data
+            .stations
+            .iter()
+            .map(|s| s.base_from_flange)
+            .zip(board_poses(data))
+            .collect();
+        self.record(trial, r, streams)
+    }
+
+    fn calibrate_monocular(
+        &self,
+        trial: usize,
+        data: &MonoCalibrationData,
+        seed_roles: Option<&SeedProtocol>,
+    ) -> Result<Answer, MethodError> {
+        let r = request_monocular(
+            &self.name,
+            trial,
+            (data, self.setup[0]),
+            self.stations,
+            seed_roles,
+        );
+        let streams = data
+            .stations
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let board = data.station_board_pose(i).ok();
+                (s.base_from_flange, board.map(|p| p.cam_from_target))
+            })
+            .collect();
+        self.record(trial, r, streams)
     }
 }
 
@@ -89,6 +139,22 @@ impl Calibrator for Replay {
         _data: &CalibrationData,
         _seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
+        self.answer(trial)
+    }
+
+    fn calibrate_monocular(
+        &self,
+        trial: usize,
+        _data: &MonoCalibrationData,
+        _seed_roles: Option<&SeedProtocol>,
+    ) -> Result<Answer, MethodError> {
+        self.answer(trial)
+    }
+}
+
+impl Replay {
+    /// The recorded answer of trial `trial`, or why there is none.
+    fn answer(&self, trial: usize) -> Result<Answer, MethodError> {
         match self.answers.get(&trial) {
             Some(Ok(transforms)) => Ok(Answer::from(*transforms)),
             Some(Err(why)) => Err(MethodError::Failed(why.clone())),
@@ -144,10 +210,10 @@ pub fn export(
         .map_err(|_| anyhow::anyhow!("a trial panicked"))?;
     let mut lines = String::new();
     let truth = experiment.truth();
-    for (trial, (r, data)) in recorded.iter() {
+    for (trial, (r, streams)) in recorded.iter() {
         let _ = writeln!(lines, "{r}");
         let trial_dir = dir.join(format!("trial-{trial:04}"));
-        write_streams(&trial_dir, data)?;
+        write_streams(&trial_dir, streams)?;
         // KinHEC's unknowns, as `calibrate --truth` reads them: eye-to-hand X = T_ee_target, Y =
         // T_base_cam; eye-in-hand X = T_ee_cam, Y = T_base_target (the form's base_from_cam
         // and flange_from_target).
@@ -179,24 +245,18 @@ fn cells(pose: &Pose) -> String {
 
 /// `robot.csv`, `camera.csv` (KinHEC's export layout) and `poses.csv` (merged) of one trial's
 /// stations; a station without a board pose has empty camera cells (`calibrate` skips it).
-fn write_streams(dir: &Path, data: &CalibrationData) -> Result<()> {
+fn write_streams(dir: &Path, streams: &Streams) -> Result<()> {
     let names = |prefix: &str| {
         ["px", "py", "pz", "qw", "qx", "qy", "qz"]
             .map(|c| format!("{prefix}_{c}"))
             .join(",")
     };
-    let boards: Vec<Option<Pose>> = match data.pose_pairs() {
-        Ok(pairs) if pairs.len() == data.stations.len() => {
-            pairs.into_iter().map(|p| Some(p.cam_from_target)).collect()
-        }
-        _ => vec![None; data.stations.len()],
-    };
     let (robot_cols, camera_cols) = (names("base_ee_meas"), names("cam_target_meas"));
     let mut robot = format!("t,{robot_cols}\n");
     let mut camera = format!("t,{camera_cols}\n");
     let mut merged = format!("frame,t,{robot_cols},{camera_cols}\n");
-    for (i, (station, board)) in data.stations.iter().zip(&boards).enumerate() {
-        let r = cells(&station.base_from_flange);
+    for (i, (base_from_flange, board)) in streams.iter().enumerate() {
+        let r = cells(base_from_flange);
         let c = board.as_ref().map_or(",,,,,,".into(), cells);
         let _ = writeln!(robot, "{i}.0,{r}");
         let _ = writeln!(camera, "{i}.0,{c}");

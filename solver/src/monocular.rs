@@ -158,24 +158,48 @@ impl MonoCalibrationData {
     /// covariance where every point of the station has one); an error names the station.
     pub fn board_poses(&self) -> Result<Vec<PlanarPose>> {
         self.validate()?;
-        let camera = Pinhole::left_of(&self.rig);
-        self.stations
-            .iter()
-            .enumerate()
-            .map(|(i, s)| {
-                let board: Vec<Point3<f64>> =
-                    s.points.iter().map(|p| self.board.points[p.id]).collect();
-                let image: Vec<Point2<f64>> = s.points.iter().map(|p| p.pixel).collect();
-                let covariances: Option<Vec<Matrix2<f64>>> =
-                    s.points.iter().map(|p| p.covariance).collect();
-                board_pose(&camera, &board, &image, covariances.as_deref()).map_err(|e| {
-                    HandEyeError::Protocol {
-                        station: i,
-                        reason: format!("no board pose from its view: {e}"),
-                    }
-                })
-            })
+        (0..self.stations.len())
+            .map(|i| self.station_board_pose(i))
             .collect()
+    }
+
+    /// The board pose of station `station` from its view, as [`MonoCalibrationData::board_poses`]
+    /// gives it (the data taken as valid: see [`MonoCalibrationData::validate`]); an error
+    /// names the station.
+    pub fn station_board_pose(&self, station: usize) -> Result<PlanarPose> {
+        let s = self
+            .stations
+            .get(station)
+            .ok_or_else(|| HandEyeError::Mismatch {
+                what: format!("station {station} of {}", self.stations.len()),
+            })?;
+        let board: Vec<Point3<f64>> = s
+            .points
+            .iter()
+            .map(|p| {
+                self.board
+                    .points
+                    .get(p.id)
+                    .copied()
+                    .ok_or_else(|| HandEyeError::Protocol {
+                        station,
+                        reason: format!("point id {} is not on the board", p.id),
+                    })
+            })
+            .collect::<Result<_>>()?;
+        let image: Vec<Point2<f64>> = s.points.iter().map(|p| p.pixel).collect();
+        let covariances: Option<Vec<Matrix2<f64>>> =
+            s.points.iter().map(|p| p.covariance).collect();
+        board_pose(
+            &Pinhole::left_of(&self.rig),
+            &board,
+            &image,
+            covariances.as_deref(),
+        )
+        .map_err(|e| HandEyeError::Protocol {
+            station,
+            reason: format!("no board pose from its view: {e}"),
+        })
     }
 
     /// The seed protocol roles: the given ones, or a classification of the robot poses (as

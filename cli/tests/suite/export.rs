@@ -4,15 +4,11 @@ use std::process::Command;
 
 use crate::{assert_exit, handeye, json_of, repo, scratch};
 
-/// Export, an offline client, score: the requests of `scenarios/external/minimal.toml` written
-/// by `handeye export`, solved by minimal.py outside handeye, and scored by `handeye score` give
-/// the live run's summary.json and trials.csv byte for byte; the exported pose streams are what
-/// `calibrate` reads. A built-in method's name in the estimates is refused.
-#[test]
-fn export_offline_and_score_equal_the_live_run() {
-    let scenario = repo("scenarios/external/minimal.toml");
-    let scenario = scenario.to_str().unwrap();
-    let out = scratch("offline");
+/// Export, an offline client, score: the requests of `scenario` (named `name`, its external
+/// method `minimal`) written by `handeye export` into `out`, solved by minimal.py outside
+/// handeye, and scored by `handeye score` give the live run's summary.json and trials.csv byte
+/// for byte. Returns the offline answers (one line per trial).
+fn export_solve_and_score(scenario: &str, name: &str, out: &std::path::Path) -> Vec<u8> {
     let d = |p: &str| out.join(p).to_str().unwrap().to_string();
     let live = handeye(&["run", scenario, "--out", &d("live")]);
     assert_exit(&live, 0);
@@ -38,7 +34,7 @@ fn export_offline_and_score_equal_the_live_run() {
             "-c",
             offline,
             repo("examples/external").to_str().unwrap(),
-            &d("export/external-minimal/requests.jsonl"),
+            &d(&format!("export/{name}/requests.jsonl")),
         ])
         .output()
         .unwrap();
@@ -58,13 +54,26 @@ fn export_offline_and_score_equal_the_live_run() {
     ]);
     assert_exit(&score, 0);
     for file in ["summary.json", "trials.csv"] {
-        let a = std::fs::read(out.join("live/external-minimal").join(file)).unwrap();
-        let b = std::fs::read(out.join("score/external-minimal").join(file)).unwrap();
+        let a = std::fs::read(out.join("live").join(name).join(file)).unwrap();
+        let b = std::fs::read(out.join("score").join(name).join(file)).unwrap();
         assert!(
             a == b,
-            "{file} differs between the live run and export + score"
+            "{name}: {file} differs between the live run and export + score"
         );
     }
+    solved.stdout
+}
+
+/// [`export_solve_and_score`] on `scenarios/external/minimal.toml`; the exported pose streams
+/// are what `calibrate` reads. A built-in method's name in the estimates is refused, and so is a
+/// file short of trials unless `--partial`.
+#[test]
+fn export_offline_and_score_equal_the_live_run() {
+    let scenario = repo("scenarios/external/minimal.toml");
+    let scenario = scenario.to_str().unwrap();
+    let out = scratch("offline");
+    let d = |p: &str| out.join(p).to_str().unwrap().to_string();
+    let solved = export_solve_and_score(scenario, "external-minimal", &out);
     let trial = d("export/external-minimal/trial-0000");
     let calibrated = handeye(&[
         "calibrate",
@@ -104,7 +113,7 @@ fn export_offline_and_score_equal_the_live_run() {
     assert_eq!(r.status.code(), Some(2));
     // A file short of trials is refused, naming them, unless --partial.
     let short = out.join("short.jsonl");
-    let first_three: Vec<&[u8]> = solved.stdout.split(|b| *b == b'\n').take(3).collect();
+    let first_three: Vec<&[u8]> = solved.split(|b| *b == b'\n').take(3).collect();
     std::fs::write(&short, first_three.join(&b'\n')).unwrap();
     let score_short = |extra: &[&str]| {
         let mut args = vec![
@@ -136,4 +145,38 @@ fn export_offline_and_score_equal_the_live_run() {
     );
     let csv = std::fs::read_to_string(out.join("short/external-minimal/trials.csv")).unwrap();
     assert!(csv.contains("no estimate for trial 7"), "{csv}");
+}
+
+/// [`export_solve_and_score`] with one camera (`[rig] cameras = 1`, minimal.py declared with
+/// `cameras = [1, 2]`): the requests say `"cameras": 1`, and the pose streams carry each
+/// station's PnP board pose.
+#[test]
+fn one_camera_export_offline_and_score_equal_the_live_run() {
+    let text = std::fs::read_to_string(repo("scenarios/external/minimal.toml")).unwrap();
+    let client = repo("examples/external/minimal.py");
+    let scenario = scratch("minimal-one-camera.toml");
+    std::fs::write(
+        &scenario,
+        text.replace(
+            "../../examples/external/minimal.py",
+            client.to_str().unwrap(),
+        )
+        .replace("[analytic]", "[rig]\ncameras = 1\n\n[analytic]")
+        .replace("timeout_s = 20", "timeout_s = 20\ncameras = [1, 2]"),
+    )
+    .unwrap();
+    let out = scratch("offline-one-camera");
+    export_solve_and_score(scenario.to_str().unwrap(), "external-minimal", &out);
+    let requests =
+        std::fs::read_to_string(out.join("export/external-minimal/requests.jsonl")).unwrap();
+    assert!(
+        requests.lines().all(|l| l.contains("\"cameras\":1")),
+        "{requests}"
+    );
+    let camera =
+        std::fs::read_to_string(out.join("export/external-minimal/trial-0000/camera.csv")).unwrap();
+    assert!(
+        camera.lines().skip(1).all(|l| !l.ends_with(",,,,,,")),
+        "{camera}"
+    );
 }

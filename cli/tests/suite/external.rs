@@ -221,9 +221,10 @@ fn trial_metrics(csv: &str, method: &str) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// OpenCV 5.1 through the protocol (`scenarios/external/opencv.toml`, eye-to-hand, and
+/// OpenCV 5.1 through the protocol (`scenarios/external/opencv.toml`, eye-to-hand,
 /// `opencv-eye-in-hand.toml`, whose requests say `"setup": "eye-in-hand"` and whose answers are
-/// `{"flange_from_cam", "base_from_target"}`; the environment made by
+/// `{"flange_from_cam", "base_from_target"}`, and `opencv-one-camera.toml`, whose requests say
+/// `"cameras": 1` with each station's PnP board pose; the environment made by
 /// `examples/external/make-opencv-venv`, which `scripts/test` runs): each of OpenCV's seven
 /// methods gives its handeye twin's errors (all eight metrics) in every trial, to the precision
 /// of trials.csv.
@@ -238,6 +239,7 @@ fn opencv_through_the_protocol_equals_the_handeye_baselines_in_every_trial() {
     for (file, name) in [
         ("opencv.toml", "external-opencv"),
         ("opencv-eye-in-hand.toml", "external-opencv-eye-in-hand"),
+        ("opencv-one-camera.toml", "external-opencv-one-camera"),
     ] {
         let out = scratch(name);
         let r = handeye(&[

@@ -315,6 +315,7 @@ fn protocol_requests_and_responses_match_their_json_schemas() {
         ("scenarios/external/minimal.toml", "seeded", "seed", "1"),
         ("scenarios/demo.toml", "rendered", "spread", "1"),
         (noisy.to_str().unwrap(), "encoder", "spread", "1"),
+        ("scenarios/ci/one-camera.toml", "mono", "spread", "1"),
     ];
     for (scenario, method, stations, trials) in exports {
         let dir = scratch(&format!("schema-export-{method}"));
@@ -346,6 +347,18 @@ fn protocol_requests_and_responses_match_their_json_schemas() {
             assert_eq!(point.get("left_cov_px").is_some(), method == "rendered");
             let pose_covariance = value["stations"][0].get("pose_covariance");
             assert_eq!(pose_covariance.is_some(), method == "encoder", "{method}");
+            // One camera: the rig says so and the points have their left image alone.
+            let one = method == "mono";
+            assert_eq!(
+                value["rig"].get("cameras"),
+                one.then_some(&json!(1)),
+                "{method}"
+            );
+            assert_eq!(point.get("right_px").is_none(), one, "{method}");
+            assert!(
+                value["stations"][0]["cam_from_target"].is_array(),
+                "{method}"
+            );
         }
         let solved = Command::new("python3")
             .arg(repo("examples/external/minimal.py"))
@@ -416,4 +429,20 @@ fn protocol_requests_and_responses_match_their_json_schemas() {
     let mut wrong: Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
     wrong["protocol"] = json!(2);
     assert!(!request.is_valid(&wrong), "accepted protocol 2");
+    // A two-camera request needs right_px; a one-camera one has none.
+    let stereo: Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    let mut one_claimed = stereo.clone();
+    one_claimed["rig"]["cameras"] = json!(1);
+    assert!(
+        !request.is_valid(&one_claimed),
+        "accepted right_px with one camera"
+    );
+    let mut no_right = stereo;
+    if let Some(point) = no_right["stations"][0]["points"][0].as_object_mut() {
+        point.remove("right_px");
+    }
+    assert!(
+        !request.is_valid(&no_right),
+        "accepted a stereo point without right_px"
+    );
 }

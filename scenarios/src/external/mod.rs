@@ -20,12 +20,14 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
+use handeye_solver::monocular::MonoCalibrationData;
 use handeye_solver::{CalibrationData, HandEyeTransforms, SeedProtocol};
 use serde_json::Value;
 
 pub use process::end_all_processes;
 pub use protocol::{
-    PROTOCOL, Response, check_addressed, parse_response, read_line, request, response,
+    PROTOCOL, Response, board_poses, check_addressed, parse_response, read_line, request,
+    request_monocular, response,
 };
 
 use crate::calibrator::{Answer, Calibrator, MethodError, SetUp, StationSet};
@@ -88,6 +90,24 @@ impl Calibrator for ExternalMethod {
         seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
         self.solve(&request(
+            &self.spec.name,
+            trial,
+            (data, self.setup),
+            self.spec.stations,
+            seed_roles,
+        ))
+        .map(Answer::from)
+    }
+
+    /// One request of one camera's points to a process of the method (its `[[external]]`
+    /// entry lists `cameras = [1]`).
+    fn calibrate_monocular(
+        &self,
+        trial: usize,
+        data: &MonoCalibrationData,
+        seed_roles: Option<&SeedProtocol>,
+    ) -> Result<Answer, MethodError> {
+        self.solve(&request_monocular(
             &self.spec.name,
             trial,
             (data, self.setup),

@@ -1,10 +1,11 @@
-//! Protocol version 1's messages (`docs/external.md`): the request of a trial, and the checks
-//! of a response line (JSON, addressed to its request, keys, finite numbers, rotations).
+//! Protocol version 1's messages (`docs/external.md`): the request of a trial (from two
+//! cameras' points or one's), and the checks of a response line (JSON, addressed to its request, keys, finite numbers, rotations).
 
-use handeye_solver::ObservedPoint;
-use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol, SetUp};
+use handeye_solver::monocular::{MonoCalibrationData, MonoPoint};
+use handeye_solver::{Board, CalibrationData, HandEyeTransforms, Pose, SeedProtocol, SetUp};
+use handeye_solver::{ObservedPoint, StereoRig};
 use handeye_solver::{pose_from_matrix, pose_rows};
-use nalgebra::{Matrix2, Matrix4};
+use nalgebra::{Matrix2, Matrix4, Matrix6};
 use serde_json::{Value, json};
 
 use crate::calibrator::StationSet;
@@ -119,6 +120,11 @@ pub fn parse_response(line: &str, setup: SetUp) -> Result<Response, String> {
     response(&read_line(line)?, setup)
 }
 
+/// A 2x2 covariance as the protocol writes it (row-major).
+fn rows(m: &Matrix2<f64>) -> [[f64; 2]; 2] {
+    [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]
+}
+
 /// A station's image point as the protocol writes it, with the detector's covariances where
 /// there are some.
 fn point(p: &ObservedPoint) -> Value {
@@ -128,41 +134,61 @@ fn point(p: &ObservedPoint) -> Value {
         "right_px": [p.pixel.right.x, p.pixel.right.y],
     });
     if let Some(c) = &p.pixel_covariance {
-        let rows = |m: &Matrix2<f64>| [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]];
         point["left_cov_px"] = json!(rows(&c.left));
         point["right_cov_px"] = json!(rows(&c.right));
     }
     point
 }
 
-/// The request of trial `trial` for `method` on `data` (the station set it asked for; the seed
-/// roles with the seed protocol), in `setup` (said as `"setup"` eye-in-hand; eye-to-hand
-/// requests are as before the key existed).
-pub fn request(
-    method: &str,
-    trial: usize,
-    (data, setup): (&CalibrationData, SetUp),
-    stations: StationSet,
+/// One camera's image point as the protocol writes it: the left image alone.
+fn left_point(p: &MonoPoint) -> Value {
+    let mut point = json!({
+        "id": p.id,
+        "left_px": [p.pixel.x, p.pixel.y],
+    });
+    if let Some(c) = &p.covariance {
+        point["left_cov_px"] = json!(rows(c));
+    }
+    point
+}
+
+/// One station of a request: the robot's reported pose, the board pose handeye's own pose
+/// methods get (`None` where there is none), the image points and the pose covariance.
+struct RequestStation<'a> {
+    base_from_flange: &'a Pose,
+    cam_from_target: Option<Pose>,
+    points: Vec<Value>,
+    pose_covariance: Option<&'a Matrix6<f64>>,
+}
+
+/// What a request says of the cell: the rig (and how many of its cameras see), the board and
+/// the set-up.
+struct RequestCell<'a> {
+    rig: &'a StereoRig,
+    cameras: u32,
+    board: &'a Board,
+    setup: SetUp,
+}
+
+/// The request of `trial` for `method` on `stations` of `cell`, with the seed roles where the
+/// method asked for the seed protocol's stations.
+fn request_of(
+    (method, trial): (&str, usize),
+    cell: RequestCell<'_>,
+    stations: Vec<RequestStation<'_>>,
+    station_set: StationSet,
     seed_roles: Option<&SeedProtocol>,
 ) -> Value {
-    let rig = &data.rig;
-    let board_poses: Vec<Option<Pose>> = match data.pose_pairs() {
-        Ok(pairs) if pairs.len() == data.stations.len() => {
-            pairs.into_iter().map(|p| Some(p.cam_from_target)).collect()
-        }
-        _ => vec![None; data.stations.len()],
-    };
-    let stations_json: Vec<Value> = data
-        .stations
-        .iter()
-        .zip(&board_poses)
-        .map(|(s, board)| {
+    let rig = cell.rig;
+    let stations_json: Vec<Value> = stations
+        .into_iter()
+        .map(|s| {
             let mut station = json!({
-                "base_from_flange": pose_rows(&s.base_from_flange),
-                "cam_from_target": board.as_ref().map(pose_rows),
-                "points": s.points.iter().map(point).collect::<Vec<_>>(),
+                "base_from_flange": pose_rows(s.base_from_flange),
+                "cam_from_target": s.cam_from_target.as_ref().map(pose_rows),
+                "points": s.points,
             });
-            if let Some(c) = &s.pose_covariance {
+            if let Some(c) = s.pose_covariance {
                 let rows: [[f64; 6]; 6] =
                     std::array::from_fn(|r| std::array::from_fn(|k| c[(r, k)]));
                 station["pose_covariance"] = json!(rows);
@@ -184,14 +210,17 @@ pub fn request(
             "height_px": rig.height_px,
         },
         "board": {
-            "points_m": data.board.points.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+            "points_m": cell.board.points.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
         },
         "stations": stations_json,
     });
-    if setup != SetUp::EyeToHand {
-        request["setup"] = json!(setup.name());
+    if cell.cameras != 2 {
+        request["rig"]["cameras"] = json!(cell.cameras);
     }
-    if let (StationSet::Seed, Some(roles)) = (stations, seed_roles) {
+    if cell.setup != SetUp::EyeToHand {
+        request["setup"] = json!(cell.setup.name());
+    }
+    if let (StationSet::Seed, Some(roles)) = (station_set, seed_roles) {
         request["seed_roles"] = json!({
             "home": roles.home,
             "translations": roles.translations,
@@ -199,4 +228,87 @@ pub fn request(
         });
     }
     request
+}
+
+/// Each station's board pose as handeye's own pose methods get it from `data` (fitted to the
+/// triangulated points), `None` for every station where a station has none.
+pub fn board_poses(data: &CalibrationData) -> Vec<Option<Pose>> {
+    match data.pose_pairs() {
+        Ok(pairs) if pairs.len() == data.stations.len() => {
+            pairs.into_iter().map(|p| Some(p.cam_from_target)).collect()
+        }
+        _ => vec![None; data.stations.len()],
+    }
+}
+
+/// The request of trial `trial` for `method` on `data` (the station set it asked for; the seed
+/// roles with the seed protocol), in `setup` (said as `"setup"` eye-in-hand; eye-to-hand
+/// requests are as before the key existed).
+pub fn request(
+    method: &str,
+    trial: usize,
+    (data, setup): (&CalibrationData, SetUp),
+    stations: StationSet,
+    seed_roles: Option<&SeedProtocol>,
+) -> Value {
+    let request_stations = data
+        .stations
+        .iter()
+        .zip(board_poses(data))
+        .map(|(s, cam_from_target)| RequestStation {
+            base_from_flange: &s.base_from_flange,
+            cam_from_target,
+            points: s.points.iter().map(point).collect(),
+            pose_covariance: s.pose_covariance.as_ref(),
+        })
+        .collect();
+    let cell = RequestCell {
+        rig: &data.rig,
+        cameras: 2,
+        board: &data.board,
+        setup,
+    };
+    request_of(
+        (method, trial),
+        cell,
+        request_stations,
+        stations,
+        seed_roles,
+    )
+}
+
+/// [`request`] from one camera's `data` (`[rig] cameras = 1`): the rig says `"cameras": 1`, each
+/// point has `left_px` (and `left_cov_px`) alone, and each station's `cam_from_target` is its
+/// PnP board pose from the view (`null` where the view gives none).
+pub fn request_monocular(
+    method: &str,
+    trial: usize,
+    (data, setup): (&MonoCalibrationData, SetUp),
+    stations: StationSet,
+    seed_roles: Option<&SeedProtocol>,
+) -> Value {
+    let request_stations = data
+        .stations
+        .iter()
+        .enumerate()
+        .map(|(i, s)| RequestStation {
+            base_from_flange: &s.base_from_flange,
+            cam_from_target: data.station_board_pose(i).ok().map(|p| p.cam_from_target),
+            points: s.points.iter().map(left_point).collect(),
+            pose_covariance: s.pose_covariance.as_ref(),
+        })
+        .collect();
+    let cell = RequestCell {
+        rig: &data.rig,
+        cameras: 1,
+        board: &data.board,
+        setup,
+    };
+    request_of(
+        (method, trial),
+        cell,
+        request_stations,
+        stations,
+        seed_roles,
+    )
 }

@@ -100,6 +100,29 @@ fn check_externals(
                 ),
             ));
         }
+        let cameras = f.rig.cameras();
+        if e.cameras.is_empty() || e.cameras.iter().any(|c| !(1..=2).contains(c)) {
+            return Err(at(
+                "cameras",
+                format!("a list of camera counts, 1 and/or 2, got {:?}", e.cameras),
+            ));
+        }
+        if !e.cameras.contains(&cameras) {
+            return Err(at(
+                "cameras",
+                format!(
+                    "{} calibrates from {} camera(s); this scenario's rig has {cameras} ([rig] \
+                     cameras = {cameras}): add {cameras} to its cameras once the program \
+                     answers such requests (docs/external.md)",
+                    e.name,
+                    e.cameras
+                        .iter()
+                        .map(u32::to_string)
+                        .collect::<Vec<_>>()
+                        .join(" or "),
+                ),
+            ));
+        }
         if f.external[..k].iter().any(|other| other.name == e.name) {
             return Err(at("name", format!("{:?} is declared twice", e.name)));
         }
@@ -522,9 +545,9 @@ fn check_arm_table(
     )
 }
 
-/// `[rig] cameras = 1`: what one camera runs with so far (the built-in methods without station
-/// rejection, in either set-up and with either observer); anything else is an error naming the
-/// key that asks for it.
+/// `[rig] cameras = 1`: what one camera runs with so far (the built-in and external methods
+/// without station rejection, in either set-up and with either observer); anything else is an
+/// error naming the key that asks for it.
 fn check_cameras(
     f: &ScenarioFile,
     methods: &[MethodRun],
@@ -536,16 +559,15 @@ fn check_cameras(
     let one = "with [rig] cameras = 1";
     let not_yet = methods.iter().find_map(|r| match r.method {
         MethodId::BuiltIn(m) if r.robust => Some(format!("{}{ROBUST_SUFFIX}", m.name())),
-        MethodId::BuiltIn(_) => None,
-        MethodId::External(k) => Some(f.external[k].name.clone()),
+        MethodId::BuiltIn(_) | MethodId::External(_) => None,
         MethodId::Library(k) => Some(format!("library method {k}")),
     });
     match not_yet {
         Some(name) => Err(fail(
             &["methods"],
             format!(
-                "built-in methods without {ROBUST_SUFFIX:?} {one} (external methods and station \
-                 rejection get stereo points only so far), got {name:?}"
+                "methods without {ROBUST_SUFFIX:?} {one} (station rejection and library methods \
+                 get stereo points only so far), got {name:?}"
             ),
         )),
         None => Ok(()),

@@ -237,10 +237,19 @@ pub struct ExternalSection {
     /// cannot run it. Default: `["eye-to-hand"]`.
     #[serde(default = "eye_to_hand_only")]
     pub setups: Vec<SetUp>,
+    /// The camera counts it calibrates from: 2, the stereo pair's points; 1, the left camera's
+    /// alone (requests with `"cameras": 1`); a scenario whose `[rig] cameras` it does not list
+    /// cannot run it. Default: `[2]`.
+    #[serde(default = "two_cameras_only")]
+    pub cameras: Vec<u32>,
 }
 
 fn eye_to_hand_only() -> Vec<SetUp> {
     vec![SetUp::EyeToHand]
+}
+
+fn two_cameras_only() -> Vec<u32> {
+    vec![2]
 }
 
 impl ScenarioFile {
