@@ -163,6 +163,12 @@ impl MonoCalibrationData {
             .collect()
     }
 
+    /// Each station's robot pose with its board pose from the view ([`Self::board_poses`]): the
+    /// pairs the pose methods solve.
+    pub fn pose_pairs(&self) -> Result<Vec<PosePair>> {
+        Ok(pose_pairs(self, &self.board_poses()?))
+    }
+
     /// The board pose of station `station` from its view, as [`MonoCalibrationData::board_poses`]
     /// gives it (the data taken as valid: see [`MonoCalibrationData::validate`]); an error
     /// names the station.

@@ -10,14 +10,14 @@ use handeye_sim::physics::settling::settle_station;
 use handeye_sim::render::{LinkBox, Views, arm_links};
 use handeye_solver::diagnose::suspect_answer;
 use handeye_solver::eye_in_hand::{
-    EyeInHandTransforms, cramer_rao_bound_eye_in_hand, eye_to_hand_form_of_data,
+    EyeInHandTransforms, cramer_rao_bound_eye_in_hand, eye_to_hand_form, eye_to_hand_form_of_data,
 };
 use handeye_solver::monocular::{
     MonoCalibrationData, MonoStation, cramer_rao_bound_monocular,
     cramer_rao_bound_monocular_eye_in_hand,
 };
 use handeye_solver::pnp::{Pinhole, board_pose};
-use handeye_solver::{Board, ObservedPoint, Pose, SeedProtocol, StationObservation};
+use handeye_solver::{Board, ObservedPoint, Pose, PosePair, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, SolveOptions};
 use handeye_solver::{Mat12, Observability, RobotPoseNoise, SetUp, cramer_rao_bound};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
@@ -64,6 +64,32 @@ enum SetData {
     },
     /// The left camera's alone (`[rig] cameras = 1`).
     Left(MonoCalibrationData),
+}
+
+impl SetData {
+    /// Each station's reported robot pose with its board pose (stereo: fitted to the
+    /// triangulated points; one camera: by PnP), in `setup`'s eye-to-hand form: what station
+    /// rejection fits.
+    fn eye_to_hand_pairs(&self, setup: SetUp) -> handeye_solver::Result<Vec<PosePair>> {
+        match self {
+            Self::Pair { data, inverted } => inverted.as_ref().unwrap_or(data).pose_pairs(),
+            Self::Left(mono) => mono.pose_pairs().map(|pairs| match setup {
+                SetUp::EyeToHand => pairs,
+                SetUp::EyeInHand => eye_to_hand_form(&pairs),
+            }),
+        }
+    }
+
+    /// The stations left after the `rejected` ones (ascending indices), to be solved.
+    fn without(&self, rejected: &[usize]) -> Self {
+        match self {
+            Self::Pair { data, .. } => Self::Pair {
+                data: outliers::without(data, rejected),
+                inverted: None,
+            },
+            Self::Left(mono) => Self::Left(outliers::without_monocular(mono, rejected)),
+        }
+    }
 }
 
 impl CalibrationSet {
@@ -604,24 +630,17 @@ impl Experiment {
     ) -> MethodTrial {
         let name = self.method_name(run);
         let started = Instant::now();
-        let (rejected, outcome) = match (&set.data, run.robust) {
-            (SetData::Pair { data, inverted }, true) => {
-                let form = inverted.as_ref().unwrap_or(data);
-                match outliers::reject(run.method, form, &self.evaluation.robust) {
-                    Ok(rejected) => {
-                        let inliers = outliers::without(data, &rejected);
-                        (Some(rejected), self.solve(run.method, t, &inliers))
-                    }
-                    Err(e) => (None, Err(e)),
+        let (rejected, outcome) = if run.robust {
+            let pairs = set.data.eye_to_hand_pairs(self.setup.setup);
+            match outliers::reject(run.method, pairs, &self.evaluation.robust) {
+                Ok(rejected) => {
+                    let inliers = set.data.without(&rejected);
+                    (Some(rejected), self.solve_set(run.method, t, &inliers))
                 }
+                Err(e) => (None, Err(e)),
             }
-            (SetData::Pair { data, .. }, false) => (None, self.solve(run.method, t, data)),
-            // A scenario refuses station rejection with one camera ([rig] cameras = 1).
-            (SetData::Left(_), true) => (
-                None,
-                Err("station rejection needs both cameras' points".to_owned()),
-            ),
-            (SetData::Left(mono), false) => (None, self.solve_monocular(run.method, t, mono)),
+        } else {
+            (None, self.solve_set(run.method, t, &set.data))
         };
         let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
         let (metrics, error, rank_deficient, warning) = match outcome {
@@ -746,6 +765,19 @@ impl Experiment {
             .calibrate(t, data, data.protocol.as_ref())
             .map(|answer| (answer.transforms, answer.rank_deficient))
             .map_err(|e| e.to_string())
+    }
+
+    /// [`Experiment::solve`] or [`Experiment::solve_monocular`], as `data` was seen.
+    fn solve_set(
+        &self,
+        method: MethodId,
+        t: usize,
+        data: &SetData,
+    ) -> Result<(HandEyeTransforms, bool), String> {
+        match data {
+            SetData::Pair { data, .. } => self.solve(method, t, data),
+            SetData::Left(mono) => self.solve_monocular(method, t, mono),
+        }
     }
 
     /// [`Experiment::solve`] from what one camera saw.

@@ -545,9 +545,9 @@ fn check_arm_table(
     )
 }
 
-/// `[rig] cameras = 1`: what one camera runs with so far (the built-in and external methods
-/// without station rejection, in either set-up and with either observer); anything else is an
-/// error naming the key that asks for it.
+/// `[rig] cameras = 1`: what one camera runs with so far (the built-in and external methods,
+/// in either set-up and with either observer, and the left camera's rig errors); anything else
+/// is an error naming the key that asks for it.
 fn check_cameras(
     f: &ScenarioFile,
     methods: &[MethodRun],
@@ -557,8 +557,30 @@ fn check_cameras(
         return Ok(());
     }
     let one = "with [rig] cameras = 1";
+    // The pair's own rig errors: one camera's are the left camera's (focal_px, left_cx_px,
+    // cy_px, k1, k2 and their sigmas).
+    let e = &f.rig_error;
+    for (key, value) in [
+        ("right_cx_px", e.right_cx_px),
+        ("baseline_mm", e.baseline_mm),
+        ("rectification_x_deg", e.rectification_x_deg),
+        ("rectification_y_deg", e.rectification_y_deg),
+        ("rectification_z_deg", e.rectification_z_deg),
+        ("baseline_sigma_mm", e.baseline_sigma_mm),
+        ("rectification_sigma_deg", e.rectification_sigma_deg),
+    ] {
+        expect(
+            value == 0.0,
+            &["rig_error", key],
+            &format!(
+                "0 {one} (an error of the stereo pair; one camera's are focal_px, left_cx_px, \
+                 cy_px, k1, k2 and their sigmas)"
+            ),
+            format!("{value}"),
+            fail,
+        )?;
+    }
     let not_yet = methods.iter().find_map(|r| match r.method {
-        MethodId::BuiltIn(m) if r.robust => Some(format!("{}{ROBUST_SUFFIX}", m.name())),
         MethodId::BuiltIn(_) | MethodId::External(_) => None,
         MethodId::Library(k) => Some(format!("library method {k}")),
     });
@@ -566,8 +588,8 @@ fn check_cameras(
         Some(name) => Err(fail(
             &["methods"],
             format!(
-                "methods without {ROBUST_SUFFIX:?} {one} (station rejection and library methods \
-                 get stereo points only so far), got {name:?}"
+                "built-in or external methods {one} (library methods get stereo points only \
+                 so far), got {name:?}"
             ),
         )),
         None => Ok(()),

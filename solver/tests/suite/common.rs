@@ -292,3 +292,83 @@ pub fn finite_difference_sigma(
         rms(9) * 1e3,
     ]
 }
+
+/// Asserts that over `trials` the RMS of each eye-in-hand figure of `errors(t)` (`T_flange_cam`
+/// rotation deg and translation mm, `T_base_target` rotation and translation) is within 10 % of
+/// `bound`'s, printing the ratios under `label`.
+pub fn assert_eye_in_hand_rms_at_bound(
+    label: &str,
+    trials: u64,
+    bound: &handeye_solver::eye_in_hand::EyeInHandSigma,
+    errors: impl Fn(u64) -> handeye_solver::eye_in_hand::EyeInHandErrors,
+) {
+    let mut sum_sq = [0.0f64; 4];
+    for t in 0..trials {
+        let e = errors(t);
+        let values = [
+            e.flange_cam_rot_deg,
+            e.flange_cam_trans_mm,
+            e.base_target_rot_deg,
+            e.base_target_trans_mm,
+        ];
+        for (s, v) in sum_sq.iter_mut().zip(values) {
+            *s += v * v;
+        }
+    }
+    let bounds = [
+        bound.flange_cam_rot_deg,
+        bound.flange_cam_trans_mm,
+        bound.base_target_rot_deg,
+        bound.base_target_trans_mm,
+    ];
+    let names = [
+        "flange_cam_rot_deg",
+        "flange_cam_trans_mm",
+        "base_target_rot_deg",
+        "base_target_trans_mm",
+    ];
+    let mut report = String::new();
+    for ((name, s), b) in names.iter().zip(sum_sq).zip(bounds) {
+        let rms = (s / trials as f64).sqrt();
+        report.push_str(&format!(
+            "{name}: rms {rms:.5}, bound {b:.5}, ratio {:.3}\n",
+            rms / b
+        ));
+    }
+    println!("{trials} trials, {label}\n{report}");
+    for (s, b) in sum_sq.iter().zip(bounds) {
+        let ratio = (s / trials as f64).sqrt() / b;
+        assert!((0.9..=1.1).contains(&ratio), "{report}");
+    }
+}
+
+/// The pixels of every observed point (each station's flange pose and point ids) under the
+/// eye-in-hand projection `(T_base_flange T_flange_cam)^-1 T_base_target b`, at parameters `p`:
+/// right perturbations (rotation, then translation) of `truth`'s `flange_from_cam`, then of its
+/// `base_from_target`. Both images' (x, y) per point, or the left one's alone (`left_only`).
+pub fn eye_in_hand_pixels(
+    (rig, board): (&StereoRig, &Board),
+    truth: &handeye_solver::eye_in_hand::EyeInHandTransforms,
+    stations: &[(Pose, Vec<usize>)],
+    p: &nalgebra::SVector<f64, 12>,
+    left_only: bool,
+) -> Vec<f64> {
+    let perturbed = |pose: &Pose, d: &[f64]| {
+        pose * Translation3::new(d[3], d[4], d[5])
+            * UnitQuaternion::from_scaled_axis(Vector3::new(d[0], d[1], d[2]))
+    };
+    let x = perturbed(&truth.flange_from_cam, &p.as_slice()[..6]);
+    let y = perturbed(&truth.base_from_target, &p.as_slice()[6..]);
+    let mut out = Vec::new();
+    for (flange, ids) in stations {
+        let cam_from_target = (flange * x).inverse() * y;
+        for id in ids {
+            let px = rig.project(&(cam_from_target * board.points[*id])).unwrap();
+            out.extend([px.left.x, px.left.y]);
+            if !left_only {
+                out.extend([px.right.x, px.right.y]);
+            }
+        }
+    }
+    out
+}

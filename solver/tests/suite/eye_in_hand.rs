@@ -18,8 +18,9 @@ use proptest::test_runner::Config;
 use rand::Rng;
 
 use super::common::{
-    OPENCV_REFERENCES, finite_difference_sigma, fixture_dir, fixture_sets, json_matrix, json_pairs,
-    random_rotation, random_unit, rng, with_pixel_noise,
+    OPENCV_REFERENCES, assert_eye_in_hand_rms_at_bound, eye_in_hand_pixels,
+    finite_difference_sigma, fixture_dir, fixture_sets, json_matrix, json_pairs, random_rotation,
+    random_unit, rng, with_pixel_noise,
 };
 
 /// A random eye-in-hand cell and `n` flange poses from which the flange rig sees the board
@@ -388,49 +389,12 @@ fn bound_cell(
 fn ml_refine_reaches_the_eye_in_hand_bound() {
     let sigma_px = 0.1;
     let (truth, _, exact, bound) = bound_cell(sigma_px);
-    let trials = 400;
-    let mut sum_sq = [0.0f64; 4];
-    for t in 0..trials {
+    assert_eye_in_hand_rms_at_bound("0.1 px", 400, &bound.sigma, |t| {
         let noisy = with_pixel_noise(&exact, sigma_px, &mut rng(5000 + t));
-        let e = calibrate_eye_in_hand(Method::MlRefine, &noisy, &SolveOptions::default())
+        calibrate_eye_in_hand(Method::MlRefine, &noisy, &SolveOptions::default())
             .unwrap_or_else(|e| panic!("trial {t}: {e}"))
-            .errors_against(&truth);
-        let values = [
-            e.flange_cam_rot_deg,
-            e.flange_cam_trans_mm,
-            e.base_target_rot_deg,
-            e.base_target_trans_mm,
-        ];
-        for (s, v) in sum_sq.iter_mut().zip(values) {
-            *s += v * v;
-        }
-    }
-    let b = bound.sigma;
-    let bounds = [
-        b.flange_cam_rot_deg,
-        b.flange_cam_trans_mm,
-        b.base_target_rot_deg,
-        b.base_target_trans_mm,
-    ];
-    let names = [
-        "flange_cam_rot_deg",
-        "flange_cam_trans_mm",
-        "base_target_rot_deg",
-        "base_target_trans_mm",
-    ];
-    let mut report = String::new();
-    for ((name, s), b) in names.iter().zip(sum_sq).zip(bounds) {
-        let rms = (s / trials as f64).sqrt();
-        report.push_str(&format!(
-            "{name}: rms {rms:.5}, bound {b:.5}, ratio {:.3}\n",
-            rms / b
-        ));
-    }
-    println!("{trials} trials at {sigma_px} px\n{report}");
-    for (s, b) in sum_sq.iter().zip(bounds) {
-        let ratio = (s / trials as f64).sqrt() / b;
-        assert!((0.9..=1.1).contains(&ratio), "{report}");
-    }
+            .errors_against(&truth)
+    });
 }
 
 /// The eye-in-hand bound, checked independently of the eye-to-hand form it is computed in: the
@@ -440,30 +404,17 @@ fn ml_refine_reaches_the_eye_in_hand_bound() {
 /// the adjoint.
 #[test]
 fn the_eye_in_hand_bound_matches_finite_differences_of_its_own_projection() {
-    use nalgebra::{SVector, Translation3, Vector3};
+    use nalgebra::SVector;
     let sigma_px = 0.1;
     let (truth, flanges, exact, bound) = bound_cell(sigma_px);
-    let perturbed = |pose: &Pose, d: &[f64]| {
-        pose * Translation3::new(d[3], d[4], d[5])
-            * UnitQuaternion::from_scaled_axis(Vector3::new(d[0], d[1], d[2]))
-    };
-    // Pixels of every observed point at parameters `p` (flange_from_cam, base_from_target).
-    let pixels = |p: &SVector<f64, 12>| -> Vec<f64> {
-        let x = perturbed(&truth.flange_from_cam, &p.as_slice()[..6]);
-        let y = perturbed(&truth.base_from_target, &p.as_slice()[6..]);
-        let mut out = Vec::new();
-        for (s, f) in exact.stations.iter().zip(&flanges) {
-            let cam_from_target = (f * x).inverse() * y;
-            for o in &s.points {
-                let px = exact
-                    .rig
-                    .project(&(cam_from_target * exact.board.points[o.id]))
-                    .unwrap();
-                out.extend([px.left.x, px.left.y, px.right.x, px.right.y]);
-            }
-        }
-        out
-    };
+    let stations: Vec<(Pose, Vec<usize>)> = exact
+        .stations
+        .iter()
+        .zip(&flanges)
+        .map(|(s, f)| (*f, s.points.iter().map(|o| o.id).collect()))
+        .collect();
+    let cell = (&exact.rig, &exact.board);
+    let pixels = |p: &SVector<f64, 12>| eye_in_hand_pixels(cell, &truth, &stations, p, false);
     let ours = finite_difference_sigma(pixels, sigma_px);
     let b = bound.sigma;
     let theirs = [

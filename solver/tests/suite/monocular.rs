@@ -399,27 +399,14 @@ fn mono_eye_in_hand_cell(
 fn the_monocular_eye_in_hand_bound_matches_finite_differences_of_its_projection() {
     let sigma_px = 0.1;
     let (truth, flanges, exact, bound) = mono_eye_in_hand_cell(sigma_px);
-    let perturbed = |pose: &Pose, d: &[f64]| {
-        pose * Translation3::new(d[3], d[4], d[5])
-            * UnitQuaternion::from_scaled_axis(Vector3::new(d[0], d[1], d[2]))
-    };
-    let pixels = |p: &SVector<f64, 12>| -> Vec<f64> {
-        let x = perturbed(&truth.flange_from_cam, &p.as_slice()[..6]);
-        let y = perturbed(&truth.base_from_target, &p.as_slice()[6..]);
-        let mut out = Vec::new();
-        for (s, f) in exact.stations.iter().zip(&flanges) {
-            let cam_from_target = (f * x).inverse() * y;
-            for o in &s.points {
-                let px = exact
-                    .rig
-                    .project(&(cam_from_target * exact.board.points[o.id]))
-                    .unwrap()
-                    .left;
-                out.extend([px.x, px.y]);
-            }
-        }
-        out
-    };
+    let stations: Vec<(Pose, Vec<usize>)> = exact
+        .stations
+        .iter()
+        .zip(&flanges)
+        .map(|(s, f)| (*f, s.points.iter().map(|o| o.id).collect()))
+        .collect();
+    let cell = (&exact.rig, &exact.board);
+    let pixels = |p: &SVector<f64, 12>| eye_in_hand_pixels(cell, &truth, &stations, p, true);
     let ours = finite_difference_sigma(pixels, sigma_px);
     let b = bound.sigma;
     let theirs = [
@@ -461,48 +448,11 @@ fn the_monocular_eye_in_hand_bound_matches_finite_differences_of_its_projection(
 fn ml_refine_reaches_the_monocular_eye_in_hand_bound() {
     let sigma_px = 0.1;
     let (truth, _, exact, bound) = mono_eye_in_hand_cell(sigma_px);
-    let trials = 400;
-    let mut sum_sq = [0.0f64; 4];
-    for t in 0..trials {
+    assert_eye_in_hand_rms_at_bound("0.1 px, one camera", 400, &bound.sigma, |t| {
         let noisy = with_noise(&exact, sigma_px, 7000 + t);
-        let e = calibrate_monocular_eye_in_hand(Method::MlRefine, &noisy, &SolveOptions::default())
+        calibrate_monocular_eye_in_hand(Method::MlRefine, &noisy, &SolveOptions::default())
             .unwrap_or_else(|e| panic!("trial {t}: {e}"))
             .solution
-            .errors_against(&truth);
-        let values = [
-            e.flange_cam_rot_deg,
-            e.flange_cam_trans_mm,
-            e.base_target_rot_deg,
-            e.base_target_trans_mm,
-        ];
-        for (s, v) in sum_sq.iter_mut().zip(values) {
-            *s += v * v;
-        }
-    }
-    let b = bound.sigma;
-    let bounds = [
-        b.flange_cam_rot_deg,
-        b.flange_cam_trans_mm,
-        b.base_target_rot_deg,
-        b.base_target_trans_mm,
-    ];
-    let names = [
-        "flange_cam_rot_deg",
-        "flange_cam_trans_mm",
-        "base_target_rot_deg",
-        "base_target_trans_mm",
-    ];
-    let mut report = String::new();
-    for ((name, s), b) in names.iter().zip(sum_sq).zip(bounds) {
-        let rms = (s / trials as f64).sqrt();
-        report.push_str(&format!(
-            "{name}: rms {rms:.5}, bound {b:.5}, ratio {:.3}\n",
-            rms / b
-        ));
-    }
-    println!("{trials} trials at {sigma_px} px, one camera, eye-in-hand\n{report}");
-    for (s, b) in sum_sq.iter().zip(bounds) {
-        let ratio = (s / trials as f64).sqrt() / b;
-        assert!((0.9..=1.1).contains(&ratio), "{report}");
-    }
+            .errors_against(&truth)
+    });
 }
