@@ -10,7 +10,7 @@ use handeye_sim::physics::settling::settle_station;
 use handeye_sim::render::{LinkBox, Views, arm_links};
 use handeye_solver::diagnose::suspect_answer;
 use handeye_solver::eye_in_hand::{
-    EyeInHandTransforms, cramer_rao_bound_eye_in_hand, eye_to_hand_form, eye_to_hand_form_of_data,
+    EyeInHandTransforms, cramer_rao_bound_eye_in_hand, eye_to_hand_form,
 };
 use handeye_solver::monocular::{
     MonoCalibrationData, MonoStation, cramer_rao_bound_monocular,
@@ -52,16 +52,8 @@ pub(super) struct CalibrationSet {
 
 /// A calibration set's stations as the rig's cameras saw them.
 enum SetData {
-    /// Both cameras' points. Eye-in-hand `inverted` is `data`'s eye-to-hand form (the robot
-    /// poses inverted), made once for what works on that form alone: station rejection and the
-    /// checks of an answer from outside handeye; `None` eye-to-hand, where `data` is its own
-    /// form.
-    Pair {
-        /// The stations.
-        data: CalibrationData,
-        /// Eye-in-hand, their eye-to-hand form.
-        inverted: Option<CalibrationData>,
-    },
+    /// Both cameras' points.
+    Pair(CalibrationData),
     /// The left camera's alone (`[rig] cameras = 1`).
     Left(MonoCalibrationData),
 }
@@ -71,34 +63,21 @@ impl SetData {
     /// triangulated points; one camera: by PnP), in `setup`'s eye-to-hand form: what station
     /// rejection fits.
     fn eye_to_hand_pairs(&self, setup: SetUp) -> handeye_solver::Result<Vec<PosePair>> {
-        match self {
-            Self::Pair { data, inverted } => inverted.as_ref().unwrap_or(data).pose_pairs(),
-            Self::Left(mono) => mono.pose_pairs().map(|pairs| match setup {
-                SetUp::EyeToHand => pairs,
-                SetUp::EyeInHand => eye_to_hand_form(&pairs),
-            }),
-        }
+        let pairs = match self {
+            Self::Pair(data) => data.pose_pairs(),
+            Self::Left(mono) => mono.pose_pairs(),
+        };
+        pairs.map(|pairs| match setup {
+            SetUp::EyeToHand => pairs,
+            SetUp::EyeInHand => eye_to_hand_form(&pairs),
+        })
     }
 
     /// The stations left after the `rejected` ones (ascending indices), to be solved.
     fn without(&self, rejected: &[usize]) -> Self {
         match self {
-            Self::Pair { data, .. } => Self::Pair {
-                data: outliers::without(data, rejected),
-                inverted: None,
-            },
+            Self::Pair(data) => Self::Pair(outliers::without(data, rejected)),
             Self::Left(mono) => Self::Left(outliers::without_monocular(mono, rejected)),
-        }
-    }
-}
-
-impl CalibrationSet {
-    /// The set in the set-up's eye-to-hand form; `None` with one camera, whose points neither
-    /// station rejection nor the protocol take yet.
-    fn eye_to_hand_form(&self) -> Option<&CalibrationData> {
-        match &self.data {
-            SetData::Pair { data, inverted } => Some(inverted.as_ref().unwrap_or(data)),
-            SetData::Left(_) => None,
         }
     }
 }
@@ -574,24 +553,19 @@ impl Experiment {
             SetUp::EyeInHand => reported.iter().map(Pose::inverse).collect(),
         };
         let data = match self.views() {
-            Views::Pair => {
-                let data = CalibrationData {
-                    rig: self.setup.rig,
-                    board: board.clone(),
-                    stations: seen
-                        .iter()
-                        .map(|(o, s, _)| StationObservation {
-                            base_from_flange: o.robot.reported_base_from_flange,
-                            points: s.points.pair().to_vec(),
-                            pose_covariance: pose_covariance(o),
-                        })
-                        .collect(),
-                    protocol,
-                };
-                let inverted =
-                    (self.setup.setup == SetUp::EyeInHand).then(|| eye_to_hand_form_of_data(&data));
-                SetData::Pair { data, inverted }
-            }
+            Views::Pair => SetData::Pair(CalibrationData {
+                rig: self.setup.rig,
+                board: board.clone(),
+                stations: seen
+                    .iter()
+                    .map(|(o, s, _)| StationObservation {
+                        base_from_flange: o.robot.reported_base_from_flange,
+                        points: s.points.pair().to_vec(),
+                        pose_covariance: pose_covariance(o),
+                    })
+                    .collect(),
+                protocol,
+            }),
             Views::Left => SetData::Left(MonoCalibrationData {
                 rig: self.setup.rig,
                 board: board.clone(),
@@ -649,8 +623,9 @@ impl Experiment {
                 let warning = match self.entry(run.method).kind {
                     MethodKind::BuiltIn => None,
                     MethodKind::External | MethodKind::Library => set
-                        .eye_to_hand_form()
-                        .and_then(|form| form.pose_pairs().ok())
+                        .data
+                        .eye_to_hand_pairs(self.setup.setup)
+                        .ok()
                         .and_then(|pairs| suspect_answer(&pairs, &est))
                         .map(|s| s.to_string()),
                 };
@@ -775,7 +750,7 @@ impl Experiment {
         data: &SetData,
     ) -> Result<(HandEyeTransforms, bool), String> {
         match data {
-            SetData::Pair { data, .. } => self.solve(method, t, data),
+            SetData::Pair(data) => self.solve(method, t, data),
             SetData::Left(mono) => self.solve_monocular(method, t, mono),
         }
     }
