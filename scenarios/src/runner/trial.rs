@@ -681,49 +681,35 @@ impl Experiment {
             .as_deref()
             .map_or(RobotPoseNoise::Exact, RobotPoseNoise::PerStation);
         let board = self.setup.board.grid.model();
+        let (rig, poses, sigma_px) = (
+            &self.setup.rig,
+            &stations.base_from_flange,
+            self.plan.pixel_sigma_px,
+        );
+        let one = self.cameras() == 1;
         match self.setup.setup {
-            SetUp::EyeToHand if self.cameras() == 1 => cramer_rao_bound_monocular(
-                &self.setup.rig,
-                &board,
-                &stations.base_from_flange,
-                &truth.base_from_cam,
-                &truth.flange_from_target,
-                self.plan.pixel_sigma_px,
-                robot,
-            )
-            .ok()
-            .map(|b| b.covariance),
-            SetUp::EyeToHand => cramer_rao_bound(
-                &self.setup.rig,
-                &board,
-                &stations.base_from_flange,
-                &truth.base_from_cam,
-                &truth.flange_from_target,
-                self.plan.pixel_sigma_px,
-                robot,
-            )
-            .ok()
-            .map(|b| b.covariance),
-            SetUp::EyeInHand if self.cameras() == 1 => cramer_rao_bound_monocular_eye_in_hand(
-                &self.setup.rig,
-                &board,
-                &stations.base_from_flange,
-                &EyeInHandTransforms::from_eye_to_hand_form(truth),
-                self.plan.pixel_sigma_px,
-                robot,
-            )
-            .ok()
-            .map(|b| b.covariance),
-            SetUp::EyeInHand => cramer_rao_bound_eye_in_hand(
-                &self.setup.rig,
-                &board,
-                &stations.base_from_flange,
-                &EyeInHandTransforms::from_eye_to_hand_form(truth),
-                self.plan.pixel_sigma_px,
-                robot,
-            )
-            .ok()
-            .map(|b| b.covariance),
+            SetUp::EyeToHand => {
+                let bound = if one {
+                    cramer_rao_bound_monocular
+                } else {
+                    cramer_rao_bound
+                };
+                let (x, y) = (&truth.base_from_cam, &truth.flange_from_target);
+                bound(rig, &board, poses, x, y, sigma_px, robot)
+                    .ok()
+                    .map(|b| b.covariance)
+            }
+            SetUp::EyeInHand => {
+                let bound = if one {
+                    cramer_rao_bound_monocular_eye_in_hand
+                } else {
+                    cramer_rao_bound_eye_in_hand
+                };
+                let truth = EyeInHandTransforms::from_eye_to_hand_form(truth);
+                bound(rig, &board, poses, &truth, sigma_px, robot)
+                    .ok()
+                    .map(|b| b.covariance)
+            }
         }
     }
 

@@ -342,33 +342,49 @@ pub fn assert_eye_in_hand_rms_at_bound(
     }
 }
 
-/// The pixels of every observed point (each station's flange pose and point ids) under the
-/// eye-in-hand projection `(T_base_flange T_flange_cam)^-1 T_base_target b`, at parameters `p`:
-/// right perturbations (rotation, then translation) of `truth`'s `flange_from_cam`, then of its
-/// `base_from_target`. Both images' (x, y) per point, or the left one's alone (`left_only`).
-pub fn eye_in_hand_pixels(
+/// Asserts that `bound` (an eye-in-hand bound at `sigma_px`) equals, to 1e-5 relative, the
+/// inverse Fisher information of the eye-in-hand projection `(T_base_flange T_flange_cam)^-1
+/// T_base_target b` of every observed point (each station's flange pose and point ids),
+/// differentiated numerically in right perturbations (rotation, then translation) of `truth`'s
+/// `flange_from_cam` and `base_from_target`: both images' pixels, or the left one's alone.
+pub fn assert_eye_in_hand_bound_is_the_projections(
     (rig, board): (&StereoRig, &Board),
     truth: &handeye_solver::eye_in_hand::EyeInHandTransforms,
     stations: &[(Pose, Vec<usize>)],
-    p: &nalgebra::SVector<f64, 12>,
-    left_only: bool,
-) -> Vec<f64> {
+    (sigma_px, left_only): (f64, bool),
+    bound: &handeye_solver::eye_in_hand::EyeInHandSigma,
+) {
     let perturbed = |pose: &Pose, d: &[f64]| {
         pose * Translation3::new(d[3], d[4], d[5])
             * UnitQuaternion::from_scaled_axis(Vector3::new(d[0], d[1], d[2]))
     };
-    let x = perturbed(&truth.flange_from_cam, &p.as_slice()[..6]);
-    let y = perturbed(&truth.base_from_target, &p.as_slice()[6..]);
-    let mut out = Vec::new();
-    for (flange, ids) in stations {
-        let cam_from_target = (flange * x).inverse() * y;
-        for id in ids {
-            let px = rig.project(&(cam_from_target * board.points[*id])).unwrap();
-            out.extend([px.left.x, px.left.y]);
-            if !left_only {
-                out.extend([px.right.x, px.right.y]);
+    let pixels = |p: &nalgebra::SVector<f64, 12>| {
+        let x = perturbed(&truth.flange_from_cam, &p.as_slice()[..6]);
+        let y = perturbed(&truth.base_from_target, &p.as_slice()[6..]);
+        let mut out = Vec::new();
+        for (flange, ids) in stations {
+            let cam_from_target = (flange * x).inverse() * y;
+            for id in ids {
+                let px = rig.project(&(cam_from_target * board.points[*id])).unwrap();
+                out.extend([px.left.x, px.left.y]);
+                if !left_only {
+                    out.extend([px.right.x, px.right.y]);
+                }
             }
         }
+        out
+    };
+    let ours = finite_difference_sigma(pixels, sigma_px);
+    let theirs = [
+        bound.flange_cam_rot_deg,
+        bound.flange_cam_trans_mm,
+        bound.base_target_rot_deg,
+        bound.base_target_trans_mm,
+    ];
+    for (a, b) in ours.iter().zip(theirs) {
+        assert!(
+            ((a - b) / b).abs() < 1e-5,
+            "finite differences {ours:?}, bound {theirs:?}"
+        );
     }
-    out
 }

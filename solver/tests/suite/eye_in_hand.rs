@@ -18,9 +18,9 @@ use proptest::test_runner::Config;
 use rand::Rng;
 
 use super::common::{
-    OPENCV_REFERENCES, assert_eye_in_hand_rms_at_bound, eye_in_hand_pixels,
-    finite_difference_sigma, fixture_dir, fixture_sets, json_matrix, json_pairs, random_rotation,
-    random_unit, rng, with_pixel_noise,
+    OPENCV_REFERENCES, assert_eye_in_hand_bound_is_the_projections,
+    assert_eye_in_hand_rms_at_bound, fixture_dir, fixture_sets, json_matrix, json_pairs,
+    random_rotation, random_unit, rng, with_pixel_noise,
 };
 
 /// A random eye-in-hand cell and `n` flange poses from which the flange rig sees the board
@@ -404,7 +404,6 @@ fn ml_refine_reaches_the_eye_in_hand_bound() {
 /// the adjoint.
 #[test]
 fn the_eye_in_hand_bound_matches_finite_differences_of_its_own_projection() {
-    use nalgebra::SVector;
     let sigma_px = 0.1;
     let (truth, flanges, exact, bound) = bound_cell(sigma_px);
     let stations: Vec<(Pose, Vec<usize>)> = exact
@@ -413,22 +412,13 @@ fn the_eye_in_hand_bound_matches_finite_differences_of_its_own_projection() {
         .zip(&flanges)
         .map(|(s, f)| (*f, s.points.iter().map(|o| o.id).collect()))
         .collect();
-    let cell = (&exact.rig, &exact.board);
-    let pixels = |p: &SVector<f64, 12>| eye_in_hand_pixels(cell, &truth, &stations, p, false);
-    let ours = finite_difference_sigma(pixels, sigma_px);
-    let b = bound.sigma;
-    let theirs = [
-        b.flange_cam_rot_deg,
-        b.flange_cam_trans_mm,
-        b.base_target_rot_deg,
-        b.base_target_trans_mm,
-    ];
-    for (a, b) in ours.iter().zip(theirs) {
-        assert!(
-            ((a - b) / b).abs() < 1e-5,
-            "finite differences {ours:?}, bound {theirs:?}"
-        );
-    }
+    assert_eye_in_hand_bound_is_the_projections(
+        (&exact.rig, &exact.board),
+        &truth,
+        &stations,
+        (sigma_px, false),
+        &bound.sigma,
+    );
     // Robot noise: per-axis in the flange frame equals the same covariance given per station,
     // grows the bound, and ml-refine whitens by it alike (per-axis option or per-station).
     let robot = PoseSigma {

@@ -405,22 +405,13 @@ fn the_monocular_eye_in_hand_bound_matches_finite_differences_of_its_projection(
         .zip(&flanges)
         .map(|(s, f)| (*f, s.points.iter().map(|o| o.id).collect()))
         .collect();
-    let cell = (&exact.rig, &exact.board);
-    let pixels = |p: &SVector<f64, 12>| eye_in_hand_pixels(cell, &truth, &stations, p, true);
-    let ours = finite_difference_sigma(pixels, sigma_px);
-    let b = bound.sigma;
-    let theirs = [
-        b.flange_cam_rot_deg,
-        b.flange_cam_trans_mm,
-        b.base_target_rot_deg,
-        b.base_target_trans_mm,
-    ];
-    for (a, b) in ours.iter().zip(theirs) {
-        assert!(
-            ((a - b) / b).abs() < 1e-5,
-            "finite differences {ours:?}, bound {theirs:?}"
-        );
-    }
+    assert_eye_in_hand_bound_is_the_projections(
+        (&exact.rig, &exact.board),
+        &truth,
+        &stations,
+        (sigma_px, true),
+        &bound.sigma,
+    );
     let robot = PoseSigma {
         rotation_rad: 2e-4,
         translation_m: 1e-4,
