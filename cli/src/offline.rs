@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex};
 use anyhow::{Context, Result, bail};
 use handeye_scenarios::calibrator::{Answer, Calibrator, MethodError, StationSet};
 use handeye_scenarios::external::{
-    Response, board_poses, parse_response, request, request_monocular,
+    Response, board_poses, monocular_board_poses, parse_response, request, request_monocular,
 };
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::Scenario;
@@ -96,11 +96,8 @@ impl Calibrator for Recorder {
         let streams = data
             .stations
             .iter()
-            .enumerate()
-            .map(|(i, s)| {
-                let board = data.station_board_pose(i).ok();
-                (s.base_from_flange, board.map(|p| p.cam_from_target))
-            })
+            .map(|s| s.base_from_flange)
+            .zip(monocular_board_poses(data))
             .collect();
         self.record(trial, r, streams)
     }

@@ -241,6 +241,14 @@ pub fn board_poses(data: &CalibrationData) -> Vec<Option<Pose>> {
     }
 }
 
+/// Each station's board pose from one camera's view of `data`, by PnP as handeye's own pose
+/// methods get it, `None` where the view gives none.
+pub fn monocular_board_poses(data: &MonoCalibrationData) -> Vec<Option<Pose>> {
+    (0..data.stations.len())
+        .map(|i| data.station_board_pose(i).ok().map(|p| p.cam_from_target))
+        .collect()
+}
+
 /// The request of trial `trial` for `method` on `data` (the station set it asked for; the seed
 /// roles with the seed protocol), in `setup` (said as `"setup"` eye-in-hand; eye-to-hand
 /// requests are as before the key existed).
@@ -290,10 +298,10 @@ pub fn request_monocular(
     let request_stations = data
         .stations
         .iter()
-        .enumerate()
-        .map(|(i, s)| RequestStation {
+        .zip(monocular_board_poses(data))
+        .map(|(s, cam_from_target)| RequestStation {
             base_from_flange: &s.base_from_flange,
-            cam_from_target: data.station_board_pose(i).ok().map(|p| p.cam_from_target),
+            cam_from_target,
             points: s.points.iter().map(left_point).collect(),
             pose_covariance: s.pose_covariance.as_ref(),
         })

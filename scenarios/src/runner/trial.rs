@@ -16,7 +16,6 @@ use handeye_solver::monocular::{
     MonoCalibrationData, MonoStation, cramer_rao_bound_monocular,
     cramer_rao_bound_monocular_eye_in_hand,
 };
-use handeye_solver::pnp::{Pinhole, board_pose};
 use handeye_solver::{Board, ObservedPoint, Pose, PosePair, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, SolveOptions};
 use handeye_solver::{Mat12, Observability, RobotPoseNoise, SetUp, cramer_rao_bound};
@@ -126,9 +125,9 @@ fn mean_flange_error_mm(sets: &[&[Observed]]) -> Option<f64> {
     (!errors.is_empty()).then(|| errors.iter().sum::<f64>() / errors.len() as f64)
 }
 
-/// How the board poses of `set`'s one-camera views fared against the truth: `observed` are the
-/// stations `set` was made from (those seen, in order, are its stations), `truth` the trial's
-/// true transforms (in `setup`'s eye-to-hand form).
+/// How the board poses the methods get from `set`'s one-camera views fared against the truth:
+/// `observed` are the stations `set` was made from (those seen, in order, are its stations),
+/// `truth` the trial's true transforms (in `setup`'s eye-to-hand form).
 fn board_pose_counts(
     setup: SetUp,
     set: &CalibrationSet,
@@ -138,17 +137,10 @@ fn board_pose_counts(
     let SetData::Left(mono) = &set.data else {
         return BoardPoseCounts::default();
     };
-    let camera = Pinhole::left_of(&mono.rig);
     let seen = observed.iter().filter(|o| o.seen.is_ok());
     let mut counts = BoardPoseCounts::default();
-    for (station, o) in mono.stations.iter().zip(seen) {
-        let board: Vec<_> = station
-            .points
-            .iter()
-            .map(|p| mono.board.points[p.id])
-            .collect();
-        let image: Vec<_> = station.points.iter().map(|p| p.pixel).collect();
-        let Ok(pose) = board_pose(&camera, &board, &image, None) else {
+    for (i, o) in seen.enumerate().take(mono.stations.len()) {
+        let Ok(pose) = mono.station_board_pose(i) else {
             continue;
         };
         let (_, true_cam_from_target) =
