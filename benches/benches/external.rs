@@ -50,6 +50,7 @@ fn round_trip(c: &mut Criterion) {
         let spec = ExternalSection {
             name: name.into(),
             command,
+            dir: None,
             timeout_s: 60.0,
             stations: StationSet::Spread,
             setups: vec![SetUp::EyeToHand],

@@ -20,6 +20,7 @@ mod offline;
 mod output;
 mod render;
 mod run;
+mod suite;
 mod sweep;
 mod workers;
 
@@ -169,6 +170,40 @@ enum Command {
         #[command(flatten)]
         figures: FigureArgs,
     },
+    /// Run the standard suite (scenarios/suite/v1): every track (one error source each) at a
+    /// tier's cells and trials, each an ordinary sweep into OUT/tracks/<track>/, scored into
+    /// OUT/leaderboard.md, OUT/leaderboard.json and OUT/efficiency.{svg,png,pdf} (docs/suite.md).
+    /// FILE... are scenario files whose [[external]] methods join every track they calibrate.
+    /// With --verify LEADERBOARD: rerun what it names, exit 0 when every figure is reproduced,
+    /// 1 naming those that are not.
+    Suite {
+        /// Scenario files whose [[external]] methods join the tracks.
+        files: Vec<PathBuf>,
+        /// The tier: smoke (a minute here), standard (a quarter of an hour), full (a cluster).
+        #[arg(long, value_enum, default_value_t = TierArg::Standard)]
+        tier: TierArg,
+        /// Run only this method (repeatable); default: every method of the tracks.
+        #[arg(long = "method")]
+        methods: Vec<String>,
+        /// Output folder (must not hold a suite run); default out/suite, with --verify
+        /// out/suite-verify.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// The suite version's folder.
+        #[arg(long, default_value = "scenarios/suite/v1")]
+        suite: PathBuf,
+        /// Run one deterministic slice of every track (`I/N`, `auto`, `auto/N`, as `sweep
+        /// --shard`) into OUT/tracks/<track>/shard-I-of-N/ and write no leaderboard; once every
+        /// shard has run into OUT, the same command without --shard merges and scores them.
+        #[arg(long, conflicts_with = "verify")]
+        shard: Option<String>,
+        /// Rerun the suite a leaderboard.json names (its tier, methods and files) and compare
+        /// every figure.
+        #[arg(long, value_name = "LEADERBOARD", conflicts_with_all = ["files", "methods"])]
+        verify: Option<PathBuf>,
+        #[command(flatten)]
+        figures: FigureArgs,
+    },
     /// Merge the output folders of a sweep's shards into OUT/{cells.csv, report.md,
     /// summary.json, errors.{svg,png}, errors-vs-pixel-sigma.{svg,png}}; exit 2 when the
     /// folders hold different sweeps or miss cells (unless --partial).
@@ -306,6 +341,27 @@ fn figure_width(text: &str) -> Result<handeye_reports::FigureWidth, String> {
         .parse()
         .map_err(|_| format!("'{text}' is not a number of millimetres"))?;
     handeye_reports::FigureWidth::new(mm).map_err(|e| e.to_string())
+}
+
+/// A suite tier on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum TierArg {
+    /// About a minute on a 2-core machine (CI runs it).
+    Smoke,
+    /// About a quarter of an hour on a 2-core machine.
+    Standard,
+    /// Every cell at many trials, for a cluster.
+    Full,
+}
+
+impl From<TierArg> for handeye_scenarios::suite::Tier {
+    fn from(tier: TierArg) -> Self {
+        match tier {
+            TierArg::Smoke => Self::Smoke,
+            TierArg::Standard => Self::Standard,
+            TierArg::Full => Self::Full,
+        }
+    }
 }
 
 /// A set-up on the command line.
@@ -580,6 +636,32 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             sweep::sweep(&file, &out, shard, resume, figures.figure_width_mm)
                 .map(|()| ExitCode::SUCCESS)
         }
+        Command::Suite {
+            files,
+            tier,
+            methods,
+            out,
+            suite,
+            verify,
+            shard,
+            figures,
+        } => match verify {
+            Some(board) => suite::verify(
+                &board,
+                &suite,
+                &out.unwrap_or_else(|| "out/suite-verify".into()),
+            ),
+            None => suite::suite(&suite::SuiteRun {
+                suite: &suite,
+                tier: tier.into(),
+                files: &files,
+                methods: &methods,
+                out: &out.unwrap_or_else(|| "out/suite".into()),
+                width: figures.figure_width_mm,
+                shard: shard.as_deref().map(sweep::parse_shard).transpose()?,
+            })
+            .map(|()| ExitCode::SUCCESS),
+        },
         Command::Report {
             dirs,
             out,

@@ -85,13 +85,29 @@ pub fn sweep(
     width: Option<FigureWidth>,
 ) -> Result<()> {
     let sweep = Sweep::load(file)?;
-    for warning in sweep.unit_warnings() {
-        eprintln!("warning: {warning}");
-    }
     let mut dir = out.join(&sweep.file.name);
     if let Some((i, n)) = shard {
         dir = dir.join(format!("shard-{i}-of-{n}"));
     }
+    run_sweep(&sweep, &dir, shard, resume, width, &|_| {})
+}
+
+/// Runs `sweep`'s cells of `shard` into `dir` (refusing a folder with results unless `resume`)
+/// and writes its outputs; `on_cell` sees each cell's result as it finishes (the suite takes
+/// its solve times).
+pub fn run_sweep(
+    sweep: &Sweep,
+    dir: &Path,
+    shard: Option<(usize, usize)>,
+    resume: bool,
+    width: Option<FigureWidth>,
+    on_cell: &dyn Fn(&RunResult),
+) -> Result<()> {
+    let file = &sweep.path;
+    for warning in sweep.unit_warnings() {
+        eprintln!("warning: {warning}");
+    }
+    let dir = dir.to_path_buf();
     if dir.join("cells.jsonl").exists() && !resume {
         bail!(
             "{} already holds results: add --resume to finish it, or choose another --out",
@@ -128,6 +144,7 @@ pub fn sweep(
             shard.unwrap_or((0, 1)),
             &|done, total| progress.set(done as u64, total as u64),
             &|index, experiment, result| {
+                on_cell(result);
                 cell_plots(
                     &dir.join(format!("cell-{index}")),
                     experiment,

@@ -1,5 +1,5 @@
 //! Reports of scenario runs ([`run`]: JSON, CSV, Markdown, SVG plots; [`junit`]: the
-//! thresholds as JUnit XML) and of sweeps ([`sweep`]), the plots' shared style ([`style`]) and
+//! thresholds as JUnit XML), of sweeps ([`sweep`]) and of the suite ([`leaderboard`]), the plots' shared style ([`style`]) and
 //! their PNG rasterisation ([`png`]). It reads results and runs nothing: it depends on the
 //! scenarios' result types and the solver's method names, never on the renderer or the physics.
 //!
@@ -9,6 +9,7 @@
 
 mod fonts;
 pub mod junit;
+pub mod leaderboard;
 pub mod pdf;
 pub mod png;
 pub mod run;

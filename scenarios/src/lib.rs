@@ -9,6 +9,7 @@
 //! * [`observer`]: what the rig saw, rendered (wgpu + detector) or analytic;
 //! * [`station`]: one rendered station of a set-up;
 //! * [`sweep`]: the one study engine, a grid of scenario keys run cell by cell into a journal;
+//! * [`suite`]: the standard suite, tracks of sweeps in tiers, and its leaderboard's scores;
 //! * [`calibrator`]: every method of a run behind one trait, registered by name, and
 //!   [`external`]: methods outside handeye as processes;
 //! * [`sources`]: the error sources, one module each (keys, checks, documentation, draws);
@@ -35,4 +36,5 @@ pub mod scenario;
 pub mod sources;
 pub mod station;
 pub mod stats;
+pub mod suite;
 pub mod sweep;

@@ -395,6 +395,10 @@ pub struct CellStatistics {
     pub median_ci95: Option<[f64; 2]>,
     /// Arithmetic mean.
     pub mean: f64,
+    /// Root mean square: what the Cramer-Rao bound (an RMS) compares with; absent from records
+    /// written before handeye recorded it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rms: Option<f64>,
     /// 90th percentile.
     pub p90: f64,
 }
@@ -424,10 +428,21 @@ fn sweep_error(path: &Path, key: &str, message: String) -> ScenarioError {
 impl Sweep {
     /// Reads a sweep file and builds (and checks) every cell's scenario.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        Self::load_edited(path, &|_, _| Ok(()))
+    }
+
+    /// Reads a sweep file, lets `edit` change the file as read and the base scenario's table
+    /// before the axes are applied (how the suite sets a tier's trials and cells, limits the
+    /// methods and adds external ones; an error of `edit` is placed at the sweep file), and
+    /// builds (and checks) every cell's scenario. The edits are part of the definition.
+    pub fn load_edited(
+        path: &Path,
+        edit: &dyn Fn(&mut SweepFile, &mut toml::Table) -> Result<(), String>,
+    ) -> Result<Self, ScenarioError> {
         let text_of_sweep = std::fs::read_to_string(path)
             .map_err(|e| sweep_error(path, "-", format!("cannot read the file: {e}")))?;
         let text = &text_of_sweep;
-        let file: SweepFile = toml::from_str(text).map_err(|e| {
+        let mut file: SweepFile = toml::from_str(text).map_err(|e| {
             let offset = e.span().map_or(0, |s| s.start);
             let line = text[..offset.min(text.len())].matches('\n').count() + 1;
             ScenarioError {
@@ -450,8 +465,9 @@ impl Sweep {
                 format!("cannot read {}: {e}", base_path.display()),
             )
         })?;
-        let base: toml::Table = toml::from_str(&base_text)
+        let mut base: toml::Table = toml::from_str(&base_text)
             .map_err(|e| sweep_error(&base_path, "-", e.message().trim().to_string()))?;
+        edit(&mut file, &mut base).map_err(|e| sweep_error(path, "-", e))?;
         let count: usize = file.axes.iter().map(|a| a.values.len()).product();
         if let Some(bad) = file.cells.iter().flatten().find(|&&i| i >= count) {
             return Err(sweep_error(
@@ -719,6 +735,7 @@ fn summarise(s: &MethodSummary, setup: SetUp) -> CellMethod {
                     median: m.median,
                     median_ci95: Some(m.median_ci95),
                     mean: m.mean,
+                    rms: Some(m.rms),
                     p90: m.p90,
                 });
                 (metric.name(setup).to_string(), statistics)

@@ -9,6 +9,7 @@ mod export;
 mod external;
 mod hostile;
 mod init;
+mod leaderboard;
 mod methods;
 mod run;
 mod schemas;

@@ -9,7 +9,11 @@ use crate::{
 };
 
 /// Fails with every violation when `value` (from `what`) does not match `validator`'s schema.
-fn assert_matches(validator: &jsonschema::Validator, value: &serde_json::Value, what: &str) {
+pub(super) fn assert_matches(
+    validator: &jsonschema::Validator,
+    value: &serde_json::Value,
+    what: &str,
+) {
     let errors: Vec<String> = validator
         .iter_errors(value)
         .map(|e| format!("{} at {}", e, e.instance_path))

@@ -353,7 +353,8 @@ impl Experiment {
 }
 
 /// The methods of `scenario`: every built-in one (weighing the robot's noise against
-/// `pixel_sigma_px`), then its `[[external]]` programs, run in the scenario file's folder.
+/// `pixel_sigma_px`), then its `[[external]]` programs, run in the scenario file's folder (or
+/// their `dir`).
 fn registry(scenario: &Scenario, pixel_sigma_px: f64) -> Registry {
     let mut registry = Registry::default();
     for method in Method::ALL {
@@ -367,7 +368,8 @@ fn registry(scenario: &Scenario, pixel_sigma_px: f64) -> Registry {
     let dir = scenario.path.parent().unwrap_or(Path::new("."));
     for spec in &scenario.file.external {
         // The checks keep external names apart from the built-in ones and from each other.
-        let method = Arc::new(ExternalMethod::new(spec, dir, scenario.file.setup));
+        let dir = spec.dir.as_ref().map_or(dir.to_path_buf(), |d| dir.join(d));
+        let method = Arc::new(ExternalMethod::new(spec, &dir, scenario.file.setup));
         registry.register(&spec.name, MethodKind::External, method);
     }
     registry

@@ -226,6 +226,10 @@ pub struct ExternalSection {
     /// The program and its arguments, run in the scenario file's folder; a relative program
     /// path (one with a `/`) resolves against that folder, a bare name against `PATH`.
     pub command: Vec<String>,
+    /// The folder the command runs in (and a relative program path resolves against),
+    /// relative to the scenario file's folder or absolute; absent: the scenario file's folder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dir: Option<PathBuf>,
     /// Seconds one request may take before the process is killed and the trial fails.
     /// Default: 10.
     #[serde(default = "default_timeout_s")]
