@@ -159,10 +159,13 @@ pub fn efficiency_heat_map_svg(
     Ok(Some(svg))
 }
 
-/// An efficiency in two decimals, or two significant digits below 0.1 (`0.0042`).
+/// An efficiency in two decimals, two significant digits below 0.1 (`0.0042`), scientific
+/// below 0.001 (`9.0e-9`).
 fn efficiency_text(v: f64) -> String {
     if v >= 0.095 || v <= 0.0 || !v.is_finite() {
         format!("{v:.2}")
+    } else if v < 0.001 {
+        format!("{v:.1e}")
     } else {
         let digits = (1.0 - v.log10().floor()) as usize;
         format!("{v:.digits$}")

@@ -94,6 +94,7 @@ pub struct Panel {
 }
 
 /// One method's curve in a [`Panel`].
+#[derive(Clone)]
 pub struct Curve {
     /// The method's name.
     pub method: String,
@@ -343,7 +344,81 @@ const STACKED_PANEL_HEIGHT: u32 = 330;
 /// width). Side by side with the legend at the right (560 px a panel, or as `width` allows);
 /// where `width` leaves a panel under 380 px, stacked, the legend below in two columns.
 /// Points with a non-positive coordinate are left out.
+///
+/// With more methods than [`style::DISTINCT_STYLES`], the methods are grouped
+/// ([`style::style_groups`]) and each group gets its own row of panels and legend, one above
+/// the other, so that no style is shared within a panel.
 pub fn curves_svg(
+    panels: &[Panel],
+    x_desc: &str,
+    width: Option<FigureWidth>,
+) -> Result<String, PlotError> {
+    let names: Vec<&str> = panels
+        .first()
+        .map(|p| p.series.iter().map(|c| c.method.as_str()).collect())
+        .unwrap_or_default();
+    let groups = style::style_groups(&names);
+    if groups.len() <= 1 {
+        return grouped_curves_svg(panels, x_desc, width);
+    }
+    let parts = groups
+        .iter()
+        .map(|group| {
+            let panels: Vec<Panel> = panels
+                .iter()
+                .map(|p| Panel {
+                    title: p.title,
+                    axis: p.axis,
+                    series: group
+                        .iter()
+                        .filter_map(|&k| p.series.get(k))
+                        .cloned()
+                        .collect(),
+                    bound: p.bound.clone(),
+                    bound_median: p.bound_median.clone(),
+                })
+                .collect();
+            grouped_curves_svg(&panels, x_desc, width)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(stacked_svg(&parts))
+}
+
+/// SVG documents one above the other in one document, as wide as the widest.
+fn stacked_svg(parts: &[String]) -> String {
+    use std::fmt::Write as _;
+    let size = |svg: &str, attribute: &str| -> u32 {
+        let key = format!("{attribute}=\"");
+        svg.find(&key)
+            .and_then(|i| {
+                let rest = &svg[i + key.len()..];
+                rest[..rest.find('"')?].parse().ok()
+            })
+            .unwrap_or(0)
+    };
+    let (mut body, mut top, mut width) = (String::new(), 0, 0);
+    for part in parts {
+        let start = part
+            .find("<svg")
+            .and_then(|s| part[s..].find('>').map(|e| s + e + 1))
+            .unwrap_or(0);
+        let end = part.rfind("</svg>").unwrap_or(part.len());
+        let _ = writeln!(
+            body,
+            "<g transform=\"translate(0,{top})\">{}</g>",
+            &part[start..end]
+        );
+        top += size(part, "height");
+        width = width.max(size(part, "width"));
+    }
+    format!(
+        "<svg width=\"{width}\" height=\"{top}\" viewBox=\"0 0 {width} {top}\" \
+         xmlns=\"http://www.w3.org/2000/svg\">\n{body}</svg>\n"
+    )
+}
+
+/// [`curves_svg`] of methods that all have distinct styles.
+fn grouped_curves_svg(
     panels: &[Panel],
     x_desc: &str,
     width: Option<FigureWidth>,
@@ -611,6 +686,39 @@ mod tests {
             wrapped("park-martin = horaud-dornaika = daniilidis", 30),
             ["park-martin = horaud-dornaika", "= daniilidis"]
         );
+    }
+
+    /// With more methods than distinct styles, each group of methods has its own row of panels,
+    /// no two methods of a group share a style, every method is in the legend once, and the
+    /// stacked figure renders.
+    #[test]
+    fn more_methods_than_styles_are_grouped_into_panels() {
+        let mut names: Vec<String> = handeye_solver::Method::ALL
+            .iter()
+            .map(|m| m.name().to_string())
+            .collect();
+        names.extend((0..108).map(|k| format!("m-{k:03}")));
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
+        let groups = style::style_groups(&names);
+        assert_eq!(
+            groups.iter().map(Vec::len).collect::<Vec<_>>(),
+            [style::DISTINCT_STYLES, names.len() - style::DISTINCT_STYLES]
+        );
+        for group in &groups {
+            let members: Vec<&str> = group.iter().map(|&k| names[k]).collect();
+            let styles = style::method_styles(&members);
+            for (a, x) in styles.iter().enumerate() {
+                assert!(styles[a + 1..].iter().all(|y| y != x), "{}", members[a]);
+            }
+        }
+        assert_eq!(style::style_groups(&names[..105]).len(), 1);
+        let svg = curves_svg(&[panel(&names, 1.1)], "x", None).unwrap();
+        assert_eq!(svg.matches("<g transform=\"translate(0,").count(), 2);
+        for name in &names {
+            let shown = format!(">\n{name}\n</text>");
+            assert_eq!(svg.matches(&shown).count(), 1, "{name}");
+        }
+        assert!(crate::png::svg_to_png(&svg, 1.0).is_ok());
     }
 
     #[test]

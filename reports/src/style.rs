@@ -84,6 +84,35 @@ pub fn method_styles(names: &[&str]) -> Vec<MethodStyle> {
         .collect()
 }
 
+/// How many methods a figure can style apart: colour, marker and dash cycle with periods 7, 5
+/// and 3, so places repeat after 105.
+pub const DISTINCT_STYLES: usize = PALETTE.len() * MARKERS.len() * DASHES.len();
+
+/// The methods of a figure grouped so that no two of a group share a style: the indices into
+/// `names` whose places ([`method_styles`]) fall in the same run of [`DISTINCT_STYLES`], in
+/// order. One group while the figure has at most [`DISTINCT_STYLES`] methods; a figure with
+/// more draws each group in panels of its own.
+pub fn style_groups(names: &[&str]) -> Vec<Vec<usize>> {
+    let mut next = Method::ALL.len();
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (k, name) in names.iter().enumerate() {
+        let place = Method::ALL
+            .iter()
+            .position(|m| m.name() == *name)
+            .unwrap_or_else(|| {
+                next += 1;
+                next - 1
+            });
+        let group = place / DISTINCT_STYLES;
+        if groups.len() <= group {
+            groups.resize(group + 1, Vec::new());
+        }
+        groups[group].push(k);
+    }
+    groups.retain(|g| !g.is_empty());
+    groups
+}
+
 /// The style of place `place`.
 fn style_at(place: usize) -> MethodStyle {
     MethodStyle {
