@@ -653,6 +653,45 @@ fn encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms() {
     }
 }
 
+/// ml-refine's stated covariance (the inverse Fisher information at its optimum) is honest over
+/// 1000 analytic trials of the reference set-up, with pixel noise alone and with encoder noise:
+/// each block's 95 % coverage within 0.93-0.97 (three binomial standard deviations about 0.95
+/// at this count), its 68 % coverage within 0.64-0.72, and the verdict honest.
+fn ml_refine_states_an_honest_covariance() {
+    use handeye_scenarios::runner::{Honesty, UNCERTAINTY_BLOCKS};
+    let base = std::fs::read_to_string(path("studies/reference-analytic.toml")).unwrap();
+    let base: String = base
+        .lines()
+        .map(|l| match l {
+            l if l.starts_with("methods") => "methods = [\"ml-refine\"]",
+            l if l.starts_with("trials") => "trials = 1000",
+            l => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    for (what, extra) in [
+        ("pixel noise", ""),
+        ("encoder noise", "\n[robot]\nencoder_sigma_deg = 0.005\n"),
+    ] {
+        let text = format!("{base}\n{extra}");
+        let scenario = Scenario::parse(&text, &path("studies/reference-analytic.toml")).unwrap();
+        let result = Experiment::new(scenario, None, None).unwrap().run(&|| {});
+        let coverage = result.summaries[0].coverage.unwrap();
+        for (b, metric) in UNCERTAINTY_BLOCKS.iter().enumerate() {
+            let [c68, c95] = coverage.within[b];
+            println!(
+                "{what}, {}: 68 % coverage {c68:.3}, 95 % coverage {c95:.3} over {} trials",
+                metric.name(handeye_solver::SetUp::EyeToHand),
+                coverage.trials[b]
+            );
+            assert_eq!(coverage.trials[b], 1000);
+            assert!((0.93..=0.97).contains(&c95), "{what}: {c95}");
+            assert!((0.64..=0.72).contains(&c68), "{what}: {c68}");
+            assert_eq!(coverage.honesty(b), Some(Honesty::Honest));
+        }
+    }
+}
+
 /// With one camera (`[rig] cameras = 1`, the same stations and pixel noise as the stereo rig's
 /// left images): ml-refine's RMS error within 10 % of the monocular Cramer-Rao bound over 400
 /// trials, that bound above the stereo one, and the stereo ml-refine better than the monocular.
@@ -1332,7 +1371,7 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 20] = [
+    let checks: [(&str, fn()); 21] = [
         (
             "eye_in_hand_runs_recover_the_truth_and_name_their_unknowns",
             eye_in_hand_runs_recover_the_truth_and_name_their_unknowns,
@@ -1373,6 +1412,10 @@ fn main() -> std::process::ExitCode {
         (
             "encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms",
             encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms,
+        ),
+        (
+            "ml_refine_states_an_honest_covariance",
+            ml_refine_states_an_honest_covariance,
         ),
         (
             "outlier_and_robust_keys_are_checked_and_located",

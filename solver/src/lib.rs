@@ -93,6 +93,7 @@ mod seed_protocol;
 mod setup;
 mod solution;
 mod solve;
+pub mod uncertainty;
 
 pub use cramer_rao::{CramerRaoBound, RobotPoseNoise, cramer_rao_bound};
 pub use data::{

@@ -39,6 +39,10 @@ pub struct Diagnostics {
     pub observability: Option<Observability>,
     /// 1-sigma uncertainty where the method knows it (`ml-refine`).
     pub sigma: Option<SolutionSigma>,
+    /// The covariance `sigma` summarises, in [`crate::ml_refine`]'s parameters of the
+    /// eye-to-hand form (`ml-refine`: the inverse Fisher information at the optimum, under the
+    /// pixel and robot noise it whitens by); [`crate::uncertainty`] compares it with the truth.
+    pub covariance: Option<crate::Mat12>,
 }
 
 impl Diagnostics {

@@ -250,6 +250,7 @@ pub(crate) fn refined_solution(
         refined.transforms,
         Diagnostics {
             sigma: Some(refined.sigma),
+            covariance: Some(refined.covariance),
             ..start.diagnostics
         },
     )

@@ -10,7 +10,8 @@ use std::fmt::Write as _;
 
 use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::{
-    GroupStats, MethodSummary, PositioningTable, RunResult, SAMPLE_TRIALS, TrialResult,
+    Coverage, GroupStats, Honesty, MethodSummary, PositioningTable, RunResult, SAMPLE_TRIALS,
+    TrialResult, UNCERTAINTY_BLOCKS,
 };
 use handeye_solver::SetUp;
 
@@ -52,6 +53,7 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
                     "recall": r.recall(),
                 })),
                 "metrics": metrics,
+                "uncertainty": uncertainty_json(s, result.setup),
             }))
         })
         .collect::<Result<_, serde_json::Error>>()?;
@@ -105,8 +107,14 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
 /// adds the trial's board-pose counts, [`BOARD_POSE_COLUMNS`]).
 pub fn trials_csv_header(setup: SetUp, cameras: u32) -> String {
     format!(
-        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},message,stations_lost_why,planted_stations,rejected_stations,rotation_axis_spread_deg,translation_condition,warning{}\n",
+        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},{},{},message,stations_lost_why,planted_stations,rejected_stations,rotation_axis_spread_deg,translation_condition,warning{}\n",
         Metric::ALL.map(|m| m.name(setup)).join(","),
+        UNCERTAINTY_BLOCKS
+            .map(|m| format!("sigma_{}", m.name(setup)))
+            .join(","),
+        UNCERTAINTY_BLOCKS
+            .map(|m| format!("nees_{}", block_name(m, setup)))
+            .join(","),
         if cameras == 1 { BOARD_POSE_COLUMNS } else { "" }
     )
 }
@@ -132,6 +140,20 @@ pub fn trials_csv_rows(t: &TrialResult) -> String {
                 .join(","),
             None => ",".repeat(Metric::ALL.len() - 1),
         };
+        let uncertainty = match &m.uncertainty {
+            Some(u) => u
+                .sigmas()
+                .iter()
+                .map(|x| format!("{x:.9}"))
+                .chain(
+                    u.nees
+                        .iter()
+                        .map(|n| n.map_or(String::new(), |n| format!("{n:.6}"))),
+                )
+                .collect::<Vec<_>>()
+                .join(","),
+            None => ",".repeat(2 * UNCERTAINTY_BLOCKS.len() - 1),
+        };
         let list = |stations: &[usize]| {
             stations
                 .iter()
@@ -141,7 +163,7 @@ pub fn trials_csv_rows(t: &TrialResult) -> String {
         };
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{metrics},\"{}\",\"{}\",{},{},{},{},\"{}\"",
+            "{},{},{},{},{},{},{metrics},{uncertainty},\"{}\",\"{}\",{},{},{},{},\"{}\"",
             t.trial,
             m.method,
             if m.error.is_some() { "error" } else { "ok" },
@@ -247,6 +269,78 @@ fn rejection_table(out: &mut String, result: &RunResult) {
             fraction(r.precision()),
             fraction(r.recall())
         );
+    }
+    let _ = writeln!(out);
+}
+
+/// A block's name in files: its metric's name without the unit (`base_cam_rot`).
+fn block_name(metric: Metric, setup: SetUp) -> &'static str {
+    let name = metric.name(setup);
+    name.strip_suffix("_deg")
+        .or_else(|| name.strip_suffix("_mm"))
+        .unwrap_or(name)
+}
+
+/// A method's stated uncertainty in `summary.json`: per block its trials, the median stated
+/// 1-sigma, the 68 % and 95 % coverage and the verdict; `null` where it stated none.
+fn uncertainty_json(s: &MethodSummary, setup: SetUp) -> serde_json::Value {
+    use serde_json::{Map, Value, json};
+    let Some(c) = &s.coverage else {
+        return Value::Null;
+    };
+    let blocks: Map<String, Value> = UNCERTAINTY_BLOCKS
+        .iter()
+        .enumerate()
+        .map(|(b, &m)| {
+            (
+                m.name(setup).to_string(),
+                json!({
+                    "trials": c.trials[b],
+                    "median_sigma": c.median_sigma[b],
+                    "coverage_68": c.within[b][0],
+                    "coverage_95": c.within[b][1],
+                    "honesty": c.honesty(b).map(Honesty::name),
+                }),
+            )
+        })
+        .collect();
+    Value::Object(blocks)
+}
+
+/// The report's section on stated uncertainties: per method that states a covariance and per
+/// block, the median 1-sigma, the coverage of the 68 % and 95 % regions and the verdict.
+fn uncertainty_table(out: &mut String, result: &RunResult) {
+    let stated: Vec<(&str, &Coverage)> = result
+        .summaries
+        .iter()
+        .filter_map(|s| s.coverage.as_ref().map(|c| (s.method.as_str(), c)))
+        .collect();
+    if stated.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "## Stated uncertainty\n\nMethods that state a covariance with their answer: the \
+         median 1-sigma it states, and how often the true error lay inside its 68 % and 95 % \
+         regions (the normalised error squared against chi-square with 3 degrees of freedom \
+         per block); optimistic or pessimistic where the 95 % coverage is more than three \
+         binomial standard deviations from 0.95.\n\n| method | unknown | median 1-sigma | 68 % \
+         coverage | 95 % coverage | verdict |\n|---|---|---:|---:|---:|---|"
+    );
+    for (method, c) in stated {
+        for (b, &m) in UNCERTAINTY_BLOCKS.iter().enumerate() {
+            let _ = writeln!(
+                out,
+                "| {method} | {} | {:.*} {} | {:.3} | {:.3} | {} |",
+                m.label(result.setup),
+                m.digits(),
+                c.median_sigma[b],
+                m.unit().symbol(),
+                c.within[b][0],
+                c.within[b][1],
+                c.honesty(b).map_or("-", Honesty::name)
+            );
+        }
     }
     let _ = writeln!(out);
 }
@@ -392,6 +486,7 @@ pub fn markdown(result: &RunResult) -> String {
         );
     }
     rejection_table(&mut out, result);
+    uncertainty_table(&mut out, result);
     if !result.thresholds.is_empty() {
         let _ = writeln!(out, "## Thresholds\n");
         let _ = writeln!(

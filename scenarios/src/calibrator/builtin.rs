@@ -60,6 +60,7 @@ impl Calibrator for BuiltIn {
         Ok(Answer {
             transforms,
             rank_deficient: diagnostics.rank_deficient(),
+            covariance: diagnostics.covariance,
         })
     }
 
@@ -86,6 +87,7 @@ impl Calibrator for BuiltIn {
         Ok(Answer {
             transforms,
             rank_deficient: diagnostics.rank_deficient(),
+            covariance: diagnostics.covariance,
         })
     }
 }

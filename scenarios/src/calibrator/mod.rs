@@ -14,7 +14,7 @@ pub use registry::{Entry, Registry};
 pub use handeye_solver::SetUp;
 
 use handeye_solver::monocular::MonoCalibrationData;
-use handeye_solver::{CalibrationData, HandEyeError, HandEyeTransforms, SeedProtocol};
+use handeye_solver::{CalibrationData, HandEyeError, HandEyeTransforms, Mat12, SeedProtocol};
 use serde::{Deserialize, Serialize};
 
 /// The station set a method gets.
@@ -69,6 +69,10 @@ pub struct Answer {
     pub transforms: HandEyeTransforms,
     /// Whether the method's equations were rank deficient (the literal `xie-peng`'s eq. 11).
     pub rank_deficient: bool,
+    /// The covariance the method states for `transforms`, in `handeye_solver::ml_refine`'s
+    /// parameters of the eye-to-hand form (`handeye_solver::uncertainty`); `None` where it
+    /// states none.
+    pub covariance: Option<Mat12>,
 }
 
 impl From<HandEyeTransforms> for Answer {
@@ -76,6 +80,7 @@ impl From<HandEyeTransforms> for Answer {
         Self {
             transforms,
             rank_deficient: false,
+            covariance: None,
         }
     }
 }

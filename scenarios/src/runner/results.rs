@@ -79,6 +79,8 @@ pub struct MethodTrial {
     pub warning: Option<String>,
     /// Whether its equations were rank deficient (the literal `xie-peng`'s eq. 11).
     pub rank_deficient: bool,
+    /// What its stated covariance says of its answer, where it stated one.
+    pub uncertainty: Option<StatedUncertainty>,
     /// Solve time, milliseconds (kept out of the results files).
     pub runtime_ms: f64,
     /// The stations of its calibration set (indices into the stations it was given, lost ones
@@ -89,6 +91,96 @@ pub struct MethodTrial {
     pub rejected_stations: Option<Vec<usize>>,
     /// How well its calibration set determines the calibration.
     pub geometry: Option<SetGeometry>,
+}
+
+/// A method's stated covariance in one trial against the truth
+/// (`handeye_solver::uncertainty`), per block: the four transform metrics' rotations and
+/// translations ([`UNCERTAINTY_BLOCKS`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StatedUncertainty {
+    /// Its 1-sigma per block (the square root of each 3x3 block's trace: the RMS error it
+    /// states), degrees and millimetres.
+    pub sigma: SolutionSigma,
+    /// The normalised estimation error squared of each block (chi-square with 3 degrees of
+    /// freedom where the covariance is honest); `None` where the block is not positive definite.
+    pub nees: [Option<f64>; 4],
+}
+
+impl StatedUncertainty {
+    /// The 1-sigma of each block, in [`UNCERTAINTY_BLOCKS`] order.
+    pub fn sigmas(&self) -> [f64; 4] {
+        let s = &self.sigma;
+        [
+            s.base_cam_rot_deg,
+            s.base_cam_trans_mm,
+            s.flange_target_rot_deg,
+            s.flange_target_trans_mm,
+        ]
+    }
+}
+
+/// The blocks a stated uncertainty is reported by: the metrics of the two unknowns' rotations
+/// and translations, in the order of `handeye_solver::ml_refine`'s parameters.
+pub const UNCERTAINTY_BLOCKS: [Metric; 4] = [
+    Metric::BaseCamRot,
+    Metric::BaseCamTrans,
+    Metric::FlangeTargetRot,
+    Metric::FlangeTargetTrans,
+];
+
+/// How honest a method's stated covariances were over a run's trials: per block
+/// ([`UNCERTAINTY_BLOCKS`]), the fraction of trials whose true error lies inside the stated
+/// 68 % and 95 % regions (NEES below the chi-square(3) quantile).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coverage {
+    /// Per block, the trials with a NEES.
+    pub trials: [usize; 4],
+    /// Per block, the fractions inside the 68 % and the 95 % region.
+    pub within: [[f64; 2]; 4],
+    /// Per block, the median stated 1-sigma, degrees or millimetres.
+    pub median_sigma: [f64; 4],
+}
+
+/// What a coverage says of the covariances that made it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Honesty {
+    /// The 95 % coverage is within three binomial standard deviations of 0.95.
+    Honest,
+    /// Below that: the covariance is smaller than the errors (trust the answer less).
+    Optimistic,
+    /// Above: the covariance is larger than the errors.
+    Pessimistic,
+}
+
+impl Honesty {
+    /// Its name in files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Honesty::Honest => "honest",
+            Honesty::Optimistic => "optimistic",
+            Honesty::Pessimistic => "pessimistic",
+        }
+    }
+}
+
+impl Coverage {
+    /// The verdict on block `b`: its 95 % coverage against 0.95 within three binomial standard
+    /// deviations at its trial count; `None` without trials.
+    pub fn honesty(&self, b: usize) -> Option<Honesty> {
+        let n = self.trials[b];
+        if n == 0 {
+            return None;
+        }
+        let band = 3.0 * (0.95 * 0.05 / n as f64).sqrt();
+        let covered = self.within[b][1];
+        Some(if covered < 0.95 - band {
+            Honesty::Optimistic
+        } else if covered > 0.95 + band {
+            Honesty::Pessimistic
+        } else {
+            Honesty::Honest
+        })
+    }
 }
 
 /// Observability descriptors of a calibration set (see `handeye_solver::Observability`), to
@@ -214,6 +306,8 @@ pub struct MethodSummary {
     pub rejection: Option<RejectionSummary>,
     /// Per metric: the summary over the trials that have it.
     pub metrics: PerMetric<Option<Summary>>,
+    /// How honest its stated covariances were, where it stated one.
+    pub coverage: Option<Coverage>,
 }
 
 impl MethodSummary {

@@ -25,6 +25,7 @@ impl Experiment {
                 rank_deficient_trials: k.rank_deficient,
                 rejection: m.robust.then_some(k.rejection),
                 metrics: Metric::ALL.map(|metric| Summary::of(&k.values[metric.index()])),
+                coverage: k.coverage(),
             })
             .collect();
         let mut thresholds = Vec::new();
@@ -127,9 +128,34 @@ struct MethodValues {
     rank_deficient: usize,
     /// The station rejection's counts (`-robust` methods).
     rejection: RejectionSummary,
+    /// Per uncertainty block, the NEES and the stated 1-sigma of the trials that stated one.
+    nees: [Vec<f64>; 4],
+    sigma: [Vec<f64>; 4],
 }
 
 impl MethodValues {
+    /// The coverage of the stated covariances; `None` where no trial stated one.
+    fn coverage(&self) -> Option<Coverage> {
+        if self.sigma.iter().all(Vec::is_empty) {
+            return None;
+        }
+        let fraction = |nees: &[f64], limit: f64| {
+            nees.iter().filter(|&&x| x <= limit).count() as f64 / nees.len().max(1) as f64
+        };
+        let [c68, c95] = handeye_solver::uncertainty::CHI2_3_QUANTILES;
+        Some(Coverage {
+            trials: self.nees.each_ref().map(Vec::len),
+            within: self
+                .nees
+                .each_ref()
+                .map(|n| [fraction(n, c68), fraction(n, c95)]),
+            median_sigma: self
+                .sigma
+                .each_ref()
+                .map(|s| Summary::of(s).map_or(0.0, |s| s.median)),
+        })
+    }
+
     fn sample(&self) -> MethodSample {
         let mut ms = self.solve_ms.clone();
         ms.sort_by(f64::total_cmp);
@@ -218,6 +244,12 @@ impl KeptValues {
             if let Some(values) = &m.metrics {
                 for (list, v) in kept.values.iter_mut().zip(values) {
                     list.extend(*v);
+                }
+            }
+            if let Some(u) = &m.uncertainty {
+                for (b, sigma) in u.sigmas().into_iter().enumerate() {
+                    kept.sigma[b].push(sigma);
+                    kept.nees[b].extend(u.nees[b]);
                 }
             }
         }

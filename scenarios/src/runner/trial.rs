@@ -16,16 +16,19 @@ use handeye_solver::monocular::{
     MonoCalibrationData, MonoStation, cramer_rao_bound_monocular,
     cramer_rao_bound_monocular_eye_in_hand,
 };
+use handeye_solver::uncertainty::{block_nees, parameter_error};
 use handeye_solver::{Board, ObservedPoint, Pose, PosePair, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, SolveOptions};
-use handeye_solver::{Mat12, Observability, RobotPoseNoise, SetUp, cramer_rao_bound};
+use handeye_solver::{
+    Mat12, Observability, RobotPoseNoise, SetUp, SolutionSigma, cramer_rao_bound,
+};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
-use crate::calibrator::{MethodKind, StationSet};
+use crate::calibrator::{Answer, MethodKind, StationSet};
 use crate::metric::Metric;
 use crate::observer::{self, ObserveError, RendererPool, Seen, SeenPoints, View};
 use crate::scenario::{MethodId, MethodRun, Observer};
@@ -609,8 +612,9 @@ impl Experiment {
             (None, self.solve_set(run.method, t, &set.data))
         };
         let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
-        let (metrics, error, rank_deficient, warning) = match outcome {
-            Ok((est, rank_deficient)) => {
+        let (metrics, error, rank_deficient, warning, uncertainty) = match outcome {
+            Ok(answer) => {
+                let est = answer.transforms;
                 // An answer from outside handeye is checked for the usual client mistakes.
                 let warning = match self.entry(run.method).kind {
                     MethodKind::BuiltIn => None,
@@ -638,9 +642,14 @@ impl Experiment {
                 if t == 0 {
                     tables.push(table(&name, &fixed, &varied));
                 }
-                (Some(metrics), None, rank_deficient, warning)
+                let uncertainty = answer.covariance.map(|c| StatedUncertainty {
+                    sigma: SolutionSigma::from_covariance(&c),
+                    nees: block_nees(&parameter_error(&est, tests.truth), &c),
+                });
+                let rank_deficient = answer.rank_deficient;
+                (Some(metrics), None, rank_deficient, warning, uncertainty)
             }
-            Err(error) => (None, Some(error), false, None),
+            Err(error) => (None, Some(error), false, None, None),
         };
         MethodTrial {
             method: name,
@@ -648,6 +657,7 @@ impl Experiment {
             error,
             warning,
             rank_deficient,
+            uncertainty,
             runtime_ms,
             planted_stations: set.planted.clone(),
             rejected_stations: rejected,
@@ -705,28 +715,17 @@ impl Experiment {
         }
     }
 
-    /// `method`'s estimate from `data` in trial `t`, and its rank flag, or why there is none.
-    /// Seed roles go to every method where `data` has them.
-    fn solve(
-        &self,
-        method: MethodId,
-        t: usize,
-        data: &CalibrationData,
-    ) -> Result<(HandEyeTransforms, bool), String> {
+    /// `method`'s answer from `data` in trial `t`, or why there is none. Seed roles go to every
+    /// method where `data` has them.
+    fn solve(&self, method: MethodId, t: usize, data: &CalibrationData) -> Result<Answer, String> {
         self.entry(method)
             .method
             .calibrate(t, data, data.protocol.as_ref())
-            .map(|answer| (answer.transforms, answer.rank_deficient))
             .map_err(|e| e.to_string())
     }
 
     /// [`Experiment::solve`] or [`Experiment::solve_monocular`], as `data` was seen.
-    fn solve_set(
-        &self,
-        method: MethodId,
-        t: usize,
-        data: &SetData,
-    ) -> Result<(HandEyeTransforms, bool), String> {
+    fn solve_set(&self, method: MethodId, t: usize, data: &SetData) -> Result<Answer, String> {
         match data {
             SetData::Pair(data) => self.solve(method, t, data),
             SetData::Left(mono) => self.solve_monocular(method, t, mono),
@@ -739,11 +738,10 @@ impl Experiment {
         method: MethodId,
         t: usize,
         data: &MonoCalibrationData,
-    ) -> Result<(HandEyeTransforms, bool), String> {
+    ) -> Result<Answer, String> {
         self.entry(method)
             .method
             .calibrate_monocular(t, data, data.protocol.as_ref())
-            .map(|answer| (answer.transforms, answer.rank_deficient))
             .map_err(|e| e.to_string())
     }
 
