@@ -692,6 +692,46 @@ fn ml_refine_states_an_honest_covariance() {
     }
 }
 
+/// The parametric bootstrap (`[evaluation] bootstrap = 100`) gives the closed forms, which state
+/// no covariance, an honest one on the reference set-up: over 200 trials each block's 95 %
+/// coverage within three binomial standard deviations of 0.95 (0.904-0.996), and ml-refine keeps
+/// its own.
+fn the_bootstrap_gives_closed_forms_an_honest_covariance() {
+    use handeye_scenarios::runner::{Honesty, UNCERTAINTY_BLOCKS};
+    let base = std::fs::read_to_string(path("studies/reference-analytic.toml")).unwrap();
+    let text: String = base
+        .lines()
+        .map(|l| match l {
+            l if l.starts_with("methods") => "methods = [\"tsai-lenz\", \"shah\", \"ml-refine\"]",
+            l if l.starts_with("trials") => "trials = 200",
+            l if l.starts_with("groups") => "groups = 5\nbootstrap = 100",
+            l => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let scenario = Scenario::parse(&text, &path("studies/reference-analytic.toml")).unwrap();
+    let result = Experiment::new(scenario, None, None).unwrap().run(&|| {});
+    for s in &result.summaries {
+        let coverage = s.coverage.unwrap();
+        assert_eq!(coverage.bootstrap, s.method != "ml-refine", "{}", s.method);
+        for (b, metric) in UNCERTAINTY_BLOCKS.iter().enumerate() {
+            let [c68, c95] = coverage.within[b];
+            println!(
+                "{} ({}), {}: 68 % coverage {c68:.3}, 95 % coverage {c95:.3}",
+                s.method,
+                if coverage.bootstrap {
+                    "bootstrap"
+                } else {
+                    "stated"
+                },
+                metric.name(handeye_solver::SetUp::EyeToHand)
+            );
+            assert_eq!(coverage.trials[b], 200);
+            assert_eq!(coverage.honesty(b), Some(Honesty::Honest), "{}", s.method);
+        }
+    }
+}
+
 /// With one camera (`[rig] cameras = 1`, the same stations and pixel noise as the stereo rig's
 /// left images): ml-refine's RMS error within 10 % of the monocular Cramer-Rao bound over 400
 /// trials, that bound above the stereo one, and the stereo ml-refine better than the monocular.
@@ -1371,7 +1411,7 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 21] = [
+    let checks: [(&str, fn()); 22] = [
         (
             "eye_in_hand_runs_recover_the_truth_and_name_their_unknowns",
             eye_in_hand_runs_recover_the_truth_and_name_their_unknowns,
@@ -1416,6 +1456,10 @@ fn main() -> std::process::ExitCode {
         (
             "ml_refine_states_an_honest_covariance",
             ml_refine_states_an_honest_covariance,
+        ),
+        (
+            "the_bootstrap_gives_closed_forms_an_honest_covariance",
+            the_bootstrap_gives_closed_forms_an_honest_covariance,
         ),
         (
             "outlier_and_robust_keys_are_checked_and_located",

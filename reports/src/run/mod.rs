@@ -281,8 +281,9 @@ fn block_name(metric: Metric, setup: SetUp) -> &'static str {
         .unwrap_or(name)
 }
 
-/// A method's stated uncertainty in `summary.json`: per block its trials, the median stated
-/// 1-sigma, the 68 % and 95 % coverage and the verdict; `null` where it stated none.
+/// A method's stated uncertainty in `summary.json`: whose covariance it is (the method's own or
+/// the bootstrap's) and per block its trials, the median stated 1-sigma, the 68 % and 95 %
+/// coverage and the verdict; `null` where it has none.
 fn uncertainty_json(s: &MethodSummary, setup: SetUp) -> serde_json::Value {
     use serde_json::{Map, Value, json};
     let Some(c) = &s.coverage else {
@@ -304,7 +305,10 @@ fn uncertainty_json(s: &MethodSummary, setup: SetUp) -> serde_json::Value {
             )
         })
         .collect();
-    Value::Object(blocks)
+    json!({
+        "covariance": if c.bootstrap { "bootstrap" } else { "stated" },
+        "blocks": blocks,
+    })
 }
 
 /// The report's section on stated uncertainties: per method that states a covariance and per
@@ -324,21 +328,24 @@ fn uncertainty_table(out: &mut String, result: &RunResult) {
          median 1-sigma it states, and how often the true error lay inside its 68 % and 95 % \
          regions (the normalised error squared against chi-square with 3 degrees of freedom \
          per block); optimistic or pessimistic where the 95 % coverage is more than three \
-         binomial standard deviations from 0.95.\n\n| method | unknown | median 1-sigma | 68 % \
-         coverage | 95 % coverage | verdict |\n|---|---|---:|---:|---:|---|"
+         binomial standard deviations from 0.95. Covariance: the method's own (stated), or a \
+         parametric bootstrap's (`[evaluation] bootstrap`: data sets drawn around its answer \
+         and solved by it).\n\n| method | unknown | median 1-sigma | 68 % \
+         coverage | 95 % coverage | verdict | covariance |\n|---|---|---:|---:|---:|---|---|"
     );
     for (method, c) in stated {
         for (b, &m) in UNCERTAINTY_BLOCKS.iter().enumerate() {
             let _ = writeln!(
                 out,
-                "| {method} | {} | {:.*} {} | {:.3} | {:.3} | {} |",
+                "| {method} | {} | {:.*} {} | {:.3} | {:.3} | {} | {} |",
                 m.label(result.setup),
                 m.digits(),
                 c.median_sigma[b],
                 m.unit().symbol(),
                 c.within[b][0],
                 c.within[b][1],
-                c.honesty(b).map_or("-", Honesty::name)
+                c.honesty(b).map_or("-", Honesty::name),
+                if c.bootstrap { "bootstrap" } else { "stated" }
             );
         }
     }

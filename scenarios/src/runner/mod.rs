@@ -19,6 +19,7 @@
 //! seed's eq. (12) test, `outliers` the station rejection of the `-robust` methods, `observed`
 //! a station as a trial keeps it (with its planted gross error).
 
+mod bootstrap;
 mod observed;
 mod outliers;
 mod positioning;
@@ -29,6 +30,7 @@ mod streams;
 mod summary;
 mod trial;
 
+pub use bootstrap::MIN_BOOTSTRAP_DRAWS;
 pub use results::*;
 pub use summary::{MethodSample, SAMPLE_TRIALS, TRIAL_CHUNK};
 

@@ -104,6 +104,9 @@ pub struct StatedUncertainty {
     /// The normalised estimation error squared of each block (chi-square with 3 degrees of
     /// freedom where the covariance is honest); `None` where the block is not positive definite.
     pub nees: [Option<f64>; 4],
+    /// Whether the covariance is the parametric bootstrap's (`[evaluation] bootstrap`) rather
+    /// than the method's own.
+    pub bootstrap: bool,
 }
 
 impl StatedUncertainty {
@@ -139,6 +142,9 @@ pub struct Coverage {
     pub within: [[f64; 2]; 4],
     /// Per block, the median stated 1-sigma, degrees or millimetres.
     pub median_sigma: [f64; 4],
+    /// Whether the covariances were the parametric bootstrap's (`[evaluation] bootstrap`)
+    /// rather than the method's own.
+    pub bootstrap: bool,
 }
 
 /// What a coverage says of the covariances that made it.

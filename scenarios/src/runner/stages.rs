@@ -413,6 +413,8 @@ pub(super) struct Evaluation {
     pub rotation_rad: f64,
     /// Station rejection of the `-robust` methods.
     pub robust: RobustOptions,
+    /// Bootstrap draws per trial for methods that state no covariance; 0: none.
+    pub bootstrap: usize,
 }
 
 impl Evaluation {
@@ -423,6 +425,7 @@ impl Evaluation {
             groups: e.groups,
             shift_m: e.shift_mm * 1e-3,
             rotation_rad: e.rotation_deg.to_radians(),
+            bootstrap: e.bootstrap,
             robust: RobustOptions {
                 samples: r.samples,
                 cutoff: r.cutoff,

@@ -131,6 +131,8 @@ struct MethodValues {
     /// Per uncertainty block, the NEES and the stated 1-sigma of the trials that stated one.
     nees: [Vec<f64>; 4],
     sigma: [Vec<f64>; 4],
+    /// Whether those covariances were the bootstrap's.
+    bootstrap: bool,
 }
 
 impl MethodValues {
@@ -153,6 +155,7 @@ impl MethodValues {
                 .sigma
                 .each_ref()
                 .map(|s| Summary::of(s).map_or(0.0, |s| s.median)),
+            bootstrap: self.bootstrap,
         })
     }
 
@@ -247,6 +250,7 @@ impl KeptValues {
                 }
             }
             if let Some(u) = &m.uncertainty {
+                kept.bootstrap |= u.bootstrap;
                 for (b, sigma) in u.sigmas().into_iter().enumerate() {
                     kept.sigma[b].push(sigma);
                     kept.nees[b].extend(u.nees[b]);

@@ -53,7 +53,8 @@ pub(super) struct CalibrationSet {
 }
 
 /// A calibration set's stations as the rig's cameras saw them.
-enum SetData {
+#[derive(Clone)]
+pub(super) enum SetData {
     /// Both cameras' points.
     Pair(CalibrationData),
     /// The left camera's alone (`[rig] cameras = 1`).
@@ -599,17 +600,22 @@ impl Experiment {
     ) -> MethodTrial {
         let name = self.method_name(run);
         let started = Instant::now();
-        let (rejected, outcome) = if run.robust {
+        // The set the method solves: after station rejection for a `-robust` one.
+        let (rejected, solved) = if run.robust {
             let pairs = set.data.eye_to_hand_pairs(self.setup.setup);
             match outliers::reject(run.method, pairs, &self.evaluation.robust) {
                 Ok(rejected) => {
                     let inliers = set.data.without(&rejected);
-                    (Some(rejected), self.solve_set(run.method, t, &inliers))
+                    (Some(rejected), Ok(std::borrow::Cow::Owned(inliers)))
                 }
                 Err(e) => (None, Err(e)),
             }
         } else {
-            (None, self.solve_set(run.method, t, &set.data))
+            (None, Ok(std::borrow::Cow::Borrowed(&set.data)))
+        };
+        let outcome = match &solved {
+            Ok(data) => self.solve_set(run.method, t, data),
+            Err(e) => Err(e.clone()),
         };
         let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
         let (metrics, error, rank_deficient, warning, uncertainty) = match outcome {
@@ -642,10 +648,19 @@ impl Experiment {
                 if t == 0 {
                     tables.push(table(&name, &fixed, &varied));
                 }
-                let uncertainty = answer.covariance.map(|c| StatedUncertainty {
-                    sigma: SolutionSigma::from_covariance(&c),
-                    nees: block_nees(&parameter_error(&est, tests.truth), &c),
-                });
+                let stated = answer.covariance.map(|c| (c, false));
+                let drawn = || {
+                    let data = solved.as_ref().ok()?;
+                    self.bootstrap_covariance(run, t, data, &est)
+                        .map(|c| (c, true))
+                };
+                let uncertainty = stated
+                    .or_else(drawn)
+                    .map(|(c, bootstrap)| StatedUncertainty {
+                        sigma: SolutionSigma::from_covariance(&c),
+                        nees: block_nees(&parameter_error(&est, tests.truth), &c),
+                        bootstrap,
+                    });
                 let rank_deficient = answer.rank_deficient;
                 (Some(metrics), None, rank_deficient, warning, uncertainty)
             }
@@ -713,6 +728,34 @@ impl Experiment {
                     .map(|b| b.covariance)
             }
         }
+    }
+
+    /// The parametric bootstrap covariance of `run`'s answer `about` from `data` in trial `t`
+    /// (`[evaluation] bootstrap` draws; see [`super::bootstrap`]); `None` without draws or
+    /// where fewer than [`super::MIN_BOOTSTRAP_DRAWS`] solved.
+    fn bootstrap_covariance(
+        &self,
+        run: MethodRun,
+        t: usize,
+        data: &SetData,
+        about: &HandEyeTransforms,
+    ) -> Option<Mat12> {
+        let draws = self.evaluation.bootstrap;
+        if draws == 0 {
+            return None;
+        }
+        let seed = self.scenario.file.seed;
+        let mut rng = super::bootstrap::bootstrap_stream(seed, t, &self.method_name(run));
+        let sigma_px = self.plan.pixel_sigma_px;
+        let answers: Vec<HandEyeTransforms> = (0..draws)
+            .filter_map(|_| {
+                let sample = data.resampled(about, self.setup.setup, sigma_px, &mut rng)?;
+                self.solve_set(run.method, t, &sample)
+                    .ok()
+                    .map(|a| a.transforms)
+            })
+            .collect();
+        super::bootstrap::sample_covariance(&answers, about)
     }
 
     /// `method`'s answer from `data` in trial `t`, or why there is none. Seed roles go to every

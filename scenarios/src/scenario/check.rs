@@ -426,6 +426,14 @@ fn check_protocol(
         fail,
     )?;
     check_keys(protocol::EVALUATION_KEYS, &f.evaluation).map_err(at(&["evaluation"], fail))?;
+    let draws = f.evaluation.bootstrap;
+    expect(
+        draws == 0 || draws >= crate::runner::MIN_BOOTSTRAP_DRAWS,
+        &["evaluation", "bootstrap"],
+        "0 (no bootstrap) or at least 20 draws (fewer give a covariance too noisy to test)",
+        draws,
+        fail,
+    )?;
     check_keys(protocol::ROBUST_KEYS, &f.robust).map_err(at(&["robust"], fail))
 }
 

@@ -81,6 +81,9 @@ pub struct EvaluationSection {
     pub shift_mm: f64,
     /// Rotation of a varied-orientation test station from home, degrees.
     pub rotation_deg: f64,
+    /// Parametric bootstrap draws per trial for the covariance of each method that states
+    /// none (`runner::bootstrap`); 0: none.
+    pub bootstrap: usize,
 }
 
 impl Default for EvaluationSection {
@@ -89,6 +92,7 @@ impl Default for EvaluationSection {
             groups: 5,
             shift_mm: 60.0,
             rotation_deg: 20.0,
+            bootstrap: 0,
         }
     }
 }
@@ -188,6 +192,16 @@ pub const EVALUATION_KEYS: &[KeyDoc<EvaluationSection>] = &[
         |s: &EvaluationSection| s.rotation_deg,
     )
     .open_low(),
+    KeyDoc::closed(
+        "bootstrap",
+        Unit::Count,
+        "a number of draws",
+        (0.0, 10000.0),
+        "0, or at least 20: for each method that states no covariance, that many data sets drawn \
+         around its answer and solved by it (a parametric bootstrap), their answers' covariance \
+         its uncertainty; costs that many solves a method and trial",
+        |s: &EvaluationSection| s.bootstrap as f64,
+    ),
 ];
 
 /// The keys of `[robust]`.
