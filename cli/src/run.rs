@@ -207,6 +207,9 @@ fn write(
     write_file(&dir.join("summary.json"), &run::summary_json(result)?)?;
     write_file(&dir.join("report.md"), run::markdown(result))?;
     write_plot(dir, "errors", &run::errors_svg(result, width)?, width)?;
+    if let Some(svg) = run::coverage_svg(result, width)? {
+        write_plot(dir, "coverage", &svg, width)?;
+    }
     if let Some(svg) = run::positioning_histogram_svg(result, width)? {
         write_plot(dir, "positioning", &svg, width)?;
     }

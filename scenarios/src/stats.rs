@@ -83,11 +83,31 @@ impl Summary {
     }
 }
 
+/// The chi-square distribution function with 3 degrees of freedom at `x`:
+/// `erf(sqrt(x / 2)) - sqrt(2 x / pi) exp(-x / 2)`; 0 for `x <= 0`.
+pub fn chi_square_3_cdf(x: f64) -> f64 {
+    if !(x > 0.0) {
+        return 0.0;
+    }
+    (libm::erf((x / 2.0).sqrt()) - (2.0 * x / std::f64::consts::PI).sqrt() * (-x / 2.0).exp())
+        .clamp(0.0, 1.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::Summary;
     use rand::SeedableRng;
     use rand_distr::Distribution;
+
+    /// The chi-square(3) distribution function gives the regions' quantiles their probability.
+    #[test]
+    fn chi_square_3_cdf_at_its_quantiles() {
+        let [q68, q95] = handeye_solver::uncertainty::CHI2_3_QUANTILES;
+        assert!((super::chi_square_3_cdf(q68) - 0.68).abs() < 1e-4);
+        assert!((super::chi_square_3_cdf(q95) - 0.95).abs() < 1e-4);
+        assert_eq!(super::chi_square_3_cdf(0.0), 0.0);
+        assert!((super::chi_square_3_cdf(1e3) - 1.0).abs() < 1e-12);
+    }
 
     #[test]
     fn quantiles_of_a_known_sample() {

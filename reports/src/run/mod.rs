@@ -4,7 +4,7 @@
 
 mod plots;
 
-pub use plots::{errors_svg, positioning_histogram_svg};
+pub use plots::{coverage_svg, errors_svg, positioning_histogram_svg};
 
 use std::fmt::Write as _;
 
@@ -349,7 +349,16 @@ fn uncertainty_table(out: &mut String, result: &RunResult) {
             );
         }
     }
-    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "\n![calibration of the stated uncertainty](coverage.svg)\n\n*How honest each method's \
+         covariance is: per unknown and block, the fraction of the {} trials whose true error lay \
+         inside the stated region of each probability (the chi-square(3) distribution of the \
+         normalised error squared), against that probability; honest on the dashed diagonal, \
+         optimistic below it; {}.*\n",
+        result.trials,
+        noise_model(result)
+    );
 }
 
 /// The noise model of a run, in words for a caption: the observer and the pixel noise.

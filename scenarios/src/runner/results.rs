@@ -142,10 +142,17 @@ pub struct Coverage {
     pub within: [[f64; 2]; 4],
     /// Per block, the median stated 1-sigma, degrees or millimetres.
     pub median_sigma: [f64; 4],
+    /// Per block, the calibration curve: at each of [`CALIBRATION_LEVELS`] the fraction of
+    /// trials inside the stated region of that probability (on the diagonal where honest).
+    pub calibration: [[f64; CALIBRATION_LEVELS.len()]; 4],
     /// Whether the covariances were the parametric bootstrap's (`[evaluation] bootstrap`)
     /// rather than the method's own.
     pub bootstrap: bool,
 }
+
+/// The probabilities of the stated regions a calibration curve ([`Coverage::calibration`]) is
+/// taken at.
+pub const CALIBRATION_LEVELS: [f64; 11] = [0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95];
 
 /// What a coverage says of the covariances that made it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -2,7 +2,7 @@
 //! samples made of it at the end.
 
 use crate::metric::{Metric, PerMetric};
-use crate::stats::Summary;
+use crate::stats::{Summary, chi_square_3_cdf};
 use handeye_solver::{Mat12, SolutionSigma};
 
 use super::*;
@@ -155,6 +155,13 @@ impl MethodValues {
                 .sigma
                 .each_ref()
                 .map(|s| Summary::of(s).map_or(0.0, |s| s.median)),
+            calibration: self.nees.each_ref().map(|nees| {
+                // Each trial's region probability: the chi-square(3) distribution at its NEES.
+                let p: Vec<f64> = nees.iter().map(|&x| chi_square_3_cdf(x)).collect();
+                CALIBRATION_LEVELS.map(|level| {
+                    p.iter().filter(|&&p| p <= level).count() as f64 / p.len().max(1) as f64
+                })
+            }),
             bootstrap: self.bootstrap,
         })
     }
