@@ -355,7 +355,7 @@ fn suite_run_of(
     out: &Path,
 ) -> Result<()> {
     for (file, joined) in files.iter().zip(&board.joined) {
-        let now = handeye_scenarios::suite::sha256_hex(
+        let now = handeye_scenarios::sweep::sha256_hex(
             &std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?,
         );
         if now != joined.sha256 {

@@ -109,6 +109,17 @@ fn planted(name: &str, plant: Plant, shift: usize) -> String {
 }
 
 /// The validator of `docs/schemas/<file>`.
+/// The OpenCV environment's Python (`target/external-venv`), or a failure saying how to make it.
+fn opencv_python() -> PathBuf {
+    let python = repo("target/external-venv/bin/python");
+    assert!(
+        python.exists(),
+        "{} is missing: run examples/external/make-opencv-venv (scripts/test does)",
+        python.display()
+    );
+    python
+}
+
 fn schema(file: &str) -> jsonschema::Validator {
     let path = repo("docs/schemas").join(file);
     let text = std::fs::read_to_string(&path).unwrap();

@@ -68,18 +68,23 @@ pub struct MethodStyle {
 /// first 105 places all differ, and the first 35 already in colour and marker together (what a
 /// scatter of points shows).
 pub fn method_styles(names: &[&str]) -> Vec<MethodStyle> {
+    places(names).into_iter().map(style_at).collect()
+}
+
+/// Each method's place: a built-in one's in [`Method::ALL`], any other the next after them in
+/// the order given.
+fn places(names: &[&str]) -> Vec<usize> {
     let mut next = Method::ALL.len();
     names
         .iter()
         .map(|name| {
-            let place = Method::ALL
+            Method::ALL
                 .iter()
                 .position(|m| m.name() == *name)
                 .unwrap_or_else(|| {
                     next += 1;
                     next - 1
-                });
-            style_at(place)
+                })
         })
         .collect()
 }
@@ -93,16 +98,8 @@ pub const DISTINCT_STYLES: usize = PALETTE.len() * MARKERS.len() * DASHES.len();
 /// order. One group while the figure has at most [`DISTINCT_STYLES`] methods; a figure with
 /// more draws each group in panels of its own.
 pub fn style_groups(names: &[&str]) -> Vec<Vec<usize>> {
-    let mut next = Method::ALL.len();
     let mut groups: Vec<Vec<usize>> = Vec::new();
-    for (k, name) in names.iter().enumerate() {
-        let place = Method::ALL
-            .iter()
-            .position(|m| m.name() == *name)
-            .unwrap_or_else(|| {
-                next += 1;
-                next - 1
-            });
+    for (k, place) in places(names).into_iter().enumerate() {
         let group = place / DISTINCT_STYLES;
         if groups.len() <= group {
             groups.resize(group + 1, Vec::new());

@@ -219,7 +219,7 @@ fn sources_of(sweep_text: &str, base_path: &Path, base_text: &str) -> Sources {
 }
 
 /// SHA-256 of `bytes` as lowercase hex.
-fn sha256_hex(bytes: &[u8]) -> String {
+pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
     format!("{:x}", sha2::Sha256::digest(bytes))
 }
@@ -415,7 +415,9 @@ pub struct CellFailure {
     pub first_error: String,
 }
 
-fn sweep_error(path: &Path, key: &str, message: String) -> ScenarioError {
+/// An error of a file the sweep or suite reads (its first line: the file as a whole, or a key
+/// without a place of its own).
+pub(crate) fn sweep_error(path: &Path, key: &str, message: String) -> ScenarioError {
     ScenarioError {
         file: path.display().to_string(),
         line: 1,

@@ -653,29 +653,41 @@ fn encoder_aware_ml_refine_reaches_the_bound_and_beats_the_closed_forms() {
     }
 }
 
+/// A run of `studies/reference-analytic.toml` with each line that starts with a key of
+/// `replaced` replaced by its text, and `extra` appended.
+fn run_reference_analytic(replaced: &[(&str, &str)], extra: &str) -> RunResult {
+    let base = std::fs::read_to_string(path("studies/reference-analytic.toml")).unwrap();
+    let lines: Vec<&str> = base
+        .lines()
+        .map(|l| {
+            replaced
+                .iter()
+                .find(|(key, _)| l.starts_with(key))
+                .map_or(l, |(_, text)| text)
+        })
+        .collect();
+    let text = format!("{}\n{extra}", lines.join("\n"));
+    let scenario = Scenario::parse(&text, &path("studies/reference-analytic.toml")).unwrap();
+    Experiment::new(scenario, None, None).unwrap().run(&|| {})
+}
+
 /// ml-refine's stated covariance (the inverse Fisher information at its optimum) is honest over
 /// 1000 analytic trials of the reference set-up, with pixel noise alone and with encoder noise:
 /// each block's 95 % coverage within 0.93-0.97 (three binomial standard deviations about 0.95
 /// at this count), its 68 % coverage within 0.64-0.72, and the verdict honest.
 fn ml_refine_states_an_honest_covariance() {
     use handeye_scenarios::runner::{Honesty, UNCERTAINTY_BLOCKS};
-    let base = std::fs::read_to_string(path("studies/reference-analytic.toml")).unwrap();
-    let base: String = base
-        .lines()
-        .map(|l| match l {
-            l if l.starts_with("methods") => "methods = [\"ml-refine\"]",
-            l if l.starts_with("trials") => "trials = 1000",
-            l => l,
-        })
-        .collect::<Vec<_>>()
-        .join("\n");
     for (what, extra) in [
         ("pixel noise", ""),
         ("encoder noise", "\n[robot]\nencoder_sigma_deg = 0.005\n"),
     ] {
-        let text = format!("{base}\n{extra}");
-        let scenario = Scenario::parse(&text, &path("studies/reference-analytic.toml")).unwrap();
-        let result = Experiment::new(scenario, None, None).unwrap().run(&|| {});
+        let result = run_reference_analytic(
+            &[
+                ("methods", "methods = [\"ml-refine\"]"),
+                ("trials", "trials = 1000"),
+            ],
+            extra,
+        );
         let coverage = result.summaries[0].coverage.unwrap();
         for (b, metric) in UNCERTAINTY_BLOCKS.iter().enumerate() {
             let [c68, c95] = coverage.within[b];
@@ -698,19 +710,17 @@ fn ml_refine_states_an_honest_covariance() {
 /// its own.
 fn the_bootstrap_gives_closed_forms_an_honest_covariance() {
     use handeye_scenarios::runner::{Honesty, UNCERTAINTY_BLOCKS};
-    let base = std::fs::read_to_string(path("studies/reference-analytic.toml")).unwrap();
-    let text: String = base
-        .lines()
-        .map(|l| match l {
-            l if l.starts_with("methods") => "methods = [\"tsai-lenz\", \"shah\", \"ml-refine\"]",
-            l if l.starts_with("trials") => "trials = 200",
-            l if l.starts_with("groups") => "groups = 5\nbootstrap = 100",
-            l => l,
-        })
-        .collect::<Vec<_>>()
-        .join("\n");
-    let scenario = Scenario::parse(&text, &path("studies/reference-analytic.toml")).unwrap();
-    let result = Experiment::new(scenario, None, None).unwrap().run(&|| {});
+    let result = run_reference_analytic(
+        &[
+            (
+                "methods",
+                "methods = [\"tsai-lenz\", \"shah\", \"ml-refine\"]",
+            ),
+            ("trials", "trials = 200"),
+            ("groups", "groups = 5\nbootstrap = 100"),
+        ],
+        "",
+    );
     for s in &result.summaries {
         let coverage = s.coverage.unwrap();
         assert_eq!(coverage.bootstrap, s.method != "ml-refine", "{}", s.method);

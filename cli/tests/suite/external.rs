@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use crate::{assert_exit, handeye, repo, scratch};
+use crate::{assert_exit, handeye, opencv_python, repo, scratch};
 
 /// A scenario with the external methods `(name, command)` (the command's first word is
 /// `python3`, the rest its arguments) on the analytic reference set-up.
@@ -230,12 +230,7 @@ fn trial_metrics(csv: &str, method: &str) -> Vec<Vec<f64>> {
 /// of trials.csv.
 #[test]
 fn opencv_through_the_protocol_equals_the_handeye_baselines_in_every_trial() {
-    let python = repo("target/external-venv/bin/python");
-    assert!(
-        python.exists(),
-        "{} is missing: run examples/external/make-opencv-venv (scripts/test does)",
-        python.display()
-    );
+    opencv_python();
     for (file, name) in [
         ("opencv.toml", "external-opencv"),
         ("opencv-eye-in-hand.toml", "external-opencv-eye-in-hand"),

@@ -4,7 +4,7 @@
 use serde_json::Value;
 
 use super::schemas::assert_matches;
-use crate::{assert_exit, handeye, repo, schema, scratch};
+use crate::{assert_exit, handeye, opencv_python, repo, schema, scratch};
 
 /// The suite version the tests run.
 fn suite_dir() -> String {
@@ -54,12 +54,7 @@ fn largest_difference(a: &Value, b: &Value, path: &str) -> f64 {
 /// `--verify` reproduces it (exit 0) and names the figure edited by hand (exit 1).
 #[test]
 fn an_external_method_ranks_next_to_the_built_ins_and_the_leaderboard_verifies() {
-    let python = repo("target/external-venv/bin/python");
-    assert!(
-        python.exists(),
-        "{} is missing: run examples/external/make-opencv-venv (scripts/test does)",
-        python.display()
-    );
+    opencv_python();
     let out = scratch("suite-smoke");
     let opencv = repo("scenarios/external/opencv.toml");
     let r = handeye(&[

@@ -398,7 +398,7 @@ fn protocol_requests_and_responses_match_their_json_schemas() {
         assert_matches(&request, &value, "eye-in-hand request");
         assert_eq!(value["setup"], "eye-in-hand");
     }
-    let solved = Command::new(repo("target/external-venv/bin/python"))
+    let solved = Command::new(crate::opencv_python())
         .args([
             repo("examples/external/opencv.py").to_str().unwrap(),
             "tsai",

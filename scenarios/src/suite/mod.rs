@@ -15,7 +15,7 @@ use handeye_solver::SetUp;
 use serde::{Deserialize, Serialize};
 
 use crate::scenario::{ExternalSection, Scenario, ScenarioError};
-use crate::sweep::Sweep;
+use crate::sweep::{Sweep, sha256_hex, sweep_error};
 
 /// A tier of the suite: how many trials and cells each track runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -144,29 +144,13 @@ pub struct Track {
     pub not_joined: Vec<(String, String)>,
 }
 
-fn suite_error(path: &Path, key: &str, message: String) -> ScenarioError {
-    ScenarioError {
-        file: path.display().to_string(),
-        line: 1,
-        column: 1,
-        key: key.into(),
-        message,
-    }
-}
-
-/// SHA-256 of `bytes` as lowercase hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::Digest;
-    format!("{:x}", sha2::Sha256::digest(bytes))
-}
-
 impl Suite {
     /// Reads `dir/suite.toml` and checks its tracks' names and tiers (the sweeps themselves are
     /// read by [`Suite::tracks`]).
     pub fn load(dir: &Path) -> Result<Self, ScenarioError> {
         let path = dir.join("suite.toml");
         let text = std::fs::read_to_string(&path).map_err(|e| {
-            suite_error(
+            sweep_error(
                 &path,
                 "-",
                 format!(
@@ -179,19 +163,19 @@ impl Suite {
             let offset = e.span().map_or(0, |s| s.start);
             ScenarioError {
                 line: text[..offset.min(text.len())].matches('\n').count() + 1,
-                ..suite_error(&path, "-", e.message().trim().to_string())
+                ..sweep_error(&path, "-", e.message().trim().to_string())
             }
         })?;
         for (k, track) in file.tracks.iter().enumerate() {
             if !crate::scenario::is_method_name(&track.name) {
-                return Err(suite_error(
+                return Err(sweep_error(
                     &path,
                     &format!("track[{k}].name"),
                     "a track name is 1-64 lowercase letters, digits or '-'".into(),
                 ));
             }
             if file.tracks[..k].iter().any(|t| t.name == track.name) {
-                return Err(suite_error(
+                return Err(sweep_error(
                     &path,
                     &format!("track[{k}].name"),
                     format!("two tracks are named {}", track.name),
@@ -199,7 +183,7 @@ impl Suite {
             }
             for tier in Tier::ALL {
                 if track.tier(tier).trials == 0 {
-                    return Err(suite_error(
+                    return Err(sweep_error(
                         &path,
                         &format!("track[{k}].{}.trials", tier.name()),
                         "a tier runs at least one trial a cell".into(),
@@ -230,7 +214,7 @@ impl Suite {
         for spec in &self.file.tracks {
             let path = self.dir.join(&spec.sweep);
             let text = std::fs::read(&path).map_err(|e| {
-                suite_error(&path, "-", format!("cannot read the track's sweep: {e}"))
+                sweep_error(&path, "-", format!("cannot read the track's sweep: {e}"))
             })?;
             let cells = spec.tier(tier).clone();
             let not_joined = std::cell::RefCell::new(Vec::new());
@@ -276,7 +260,7 @@ impl Suite {
             });
         }
         if let Some(k) = named.iter().position(|n| !n) {
-            return Err(suite_error(
+            return Err(sweep_error(
                 &self.dir.join("suite.toml"),
                 "--method",
                 format!(
@@ -338,9 +322,9 @@ impl JoiningFile {
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let scenario = Scenario::load(path)?;
         let text = std::fs::read(path)
-            .map_err(|e| suite_error(path, "-", format!("cannot read the file: {e}")))?;
+            .map_err(|e| sweep_error(path, "-", format!("cannot read the file: {e}")))?;
         if scenario.file.external.is_empty() {
-            return Err(suite_error(
+            return Err(sweep_error(
                 path,
                 "external",
                 "the file has no [[external]] method to join the suite with".into(),
@@ -352,7 +336,7 @@ impl JoiningFile {
         } else {
             folder
         })
-        .map_err(|e| suite_error(path, "-", format!("cannot resolve its folder: {e}")))?;
+        .map_err(|e| sweep_error(path, "-", format!("cannot resolve its folder: {e}")))?;
         let externals = scenario
             .file
             .external
