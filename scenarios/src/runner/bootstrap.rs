@@ -2,8 +2,9 @@
 //! N`): N data sets drawn around the method's own answer from the analytic model of its
 //! calibration set (the same stations, board points and reported robot poses; pixel noise at
 //! the run's sigma on every coordinate, each reported pose moved by its station's pose
-//! covariance), each solved by the method; the sample covariance of their answers in
-//! `handeye_solver::ml_refine`'s parameters is the method's covariance. Rendered runs draw from
+//! covariance), each solved by the method; the mean squared error matrix of their answers about
+//! its answer, in `handeye_solver::ml_refine`'s parameters, is the method's covariance (their
+//! spread and their bias together). Rendered runs draw from
 //! the same analytic model at the noise table's sigma.
 
 use handeye_solver::monocular::{MonoCalibrationData, MonoPoint};
@@ -134,21 +135,21 @@ impl SetData {
     }
 }
 
-/// The sample covariance of `answers` about their mean, in `handeye_solver::ml_refine`'s
-/// parameters relative to `about`; `None` with fewer than [`MIN_BOOTSTRAP_DRAWS`].
-pub(super) fn sample_covariance(
+/// The mean squared error matrix of `answers` about `about` (the answer they were drawn
+/// around), in `handeye_solver::ml_refine`'s parameters: their covariance plus the square of
+/// their mean offset, so that a method whose answers are biased (the mean of its answers on
+/// data drawn around its answer is off that answer) states that bias too; `None` with fewer
+/// than [`MIN_BOOTSTRAP_DRAWS`].
+pub(super) fn mean_squared_error(
     answers: &[HandEyeTransforms],
     about: &HandEyeTransforms,
 ) -> Option<Mat12> {
     if answers.len() < MIN_BOOTSTRAP_DRAWS {
         return None;
     }
-    let errors: Vec<SVector<f64, 12>> = answers.iter().map(|a| parameter_error(a, about)).collect();
-    let n = errors.len() as f64;
-    let mean = errors.iter().sum::<SVector<f64, 12>>() / n;
-    let sum = errors.iter().fold(Mat12::zeros(), |c, e| {
-        let d = e - mean;
-        c + d * d.transpose()
+    let sum = answers.iter().fold(Mat12::zeros(), |c, a| {
+        let e: SVector<f64, 12> = parameter_error(a, about);
+        c + e * e.transpose()
     });
-    Some(sum / (n - 1.0))
+    Some(sum / answers.len() as f64)
 }

@@ -755,7 +755,7 @@ impl Experiment {
                     .map(|a| a.transforms)
             })
             .collect();
-        super::bootstrap::sample_covariance(&answers, about)
+        super::bootstrap::mean_squared_error(&answers, about)
     }
 
     /// `method`'s answer from `data` in trial `t`, or why there is none. Seed roles go to every
