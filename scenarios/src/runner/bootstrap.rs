@@ -19,7 +19,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use super::trial::SetData;
+use super::set_data::SetData;
 
 /// The fewest draws a bootstrap covariance is made of (fewer give a covariance too noisy for its
 /// regions to mean their probability).

@@ -24,6 +24,7 @@ mod observed;
 mod outliers;
 mod positioning;
 mod results;
+mod set_data;
 mod setup;
 mod stages;
 mod streams;

@@ -9,15 +9,13 @@ use handeye_sim::noise::robot::{JointErrorModel, RobotStation};
 use handeye_sim::physics::settling::settle_station;
 use handeye_sim::render::{LinkBox, Views, arm_links};
 use handeye_solver::diagnose::suspect_answer;
-use handeye_solver::eye_in_hand::{
-    EyeInHandTransforms, cramer_rao_bound_eye_in_hand, eye_to_hand_form,
-};
+use handeye_solver::eye_in_hand::{EyeInHandTransforms, cramer_rao_bound_eye_in_hand};
 use handeye_solver::monocular::{
     MonoCalibrationData, MonoStation, cramer_rao_bound_monocular,
     cramer_rao_bound_monocular_eye_in_hand,
 };
 use handeye_solver::uncertainty::{block_nees, parameter_error};
-use handeye_solver::{Board, ObservedPoint, Pose, PosePair, SeedProtocol, StationObservation};
+use handeye_solver::{Board, ObservedPoint, Pose, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, SolveOptions};
 use handeye_solver::{
     Mat12, Observability, RobotPoseNoise, SetUp, SolutionSigma, cramer_rao_bound,
@@ -37,6 +35,7 @@ use crate::sources::dynamics;
 use super::observed::{self, Observed};
 use super::outliers;
 use super::positioning::{positioning, table};
+use super::set_data::SetData;
 use super::stages;
 use super::streams::{Stream, stream};
 use super::summary::KeptValues;
@@ -50,39 +49,6 @@ pub(super) struct CalibrationSet {
     planted: Vec<usize>,
     /// How well they determine the calibration.
     geometry: Option<SetGeometry>,
-}
-
-/// A calibration set's stations as the rig's cameras saw them.
-#[derive(Clone)]
-pub(super) enum SetData {
-    /// Both cameras' points.
-    Pair(CalibrationData),
-    /// The left camera's alone (`[rig] cameras = 1`).
-    Left(MonoCalibrationData),
-}
-
-impl SetData {
-    /// Each station's reported robot pose with its board pose (stereo: fitted to the
-    /// triangulated points; one camera: by PnP), in `setup`'s eye-to-hand form: what station
-    /// rejection fits.
-    fn eye_to_hand_pairs(&self, setup: SetUp) -> handeye_solver::Result<Vec<PosePair>> {
-        let pairs = match self {
-            Self::Pair(data) => data.pose_pairs(),
-            Self::Left(mono) => mono.pose_pairs(),
-        };
-        pairs.map(|pairs| match setup {
-            SetUp::EyeToHand => pairs,
-            SetUp::EyeInHand => eye_to_hand_form(&pairs),
-        })
-    }
-
-    /// The stations left after the `rejected` ones (ascending indices), to be solved.
-    fn without(&self, rejected: &[usize]) -> Self {
-        match self {
-            Self::Pair(data) => Self::Pair(outliers::without(data, rejected)),
-            Self::Left(mono) => Self::Left(outliers::without_monocular(mono, rejected)),
-        }
-    }
 }
 
 /// What a trial's methods are scored against: its test stations, the board model the
