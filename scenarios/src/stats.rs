@@ -38,6 +38,14 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
 }
 
+/// The median of `values` as [`Summary::median`] takes it, without the rest of a summary (its
+/// interval's resampling); `None` when empty.
+pub fn median(values: &[f64]) -> Option<f64> {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    (!sorted.is_empty()).then(|| quantile(&sorted, 0.5))
+}
+
 /// The 95 % percentile-bootstrap interval of the median of ascending `sorted` (non-empty).
 fn median_interval(sorted: &[f64]) -> [f64; 2] {
     let n = sorted.len();

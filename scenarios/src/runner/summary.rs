@@ -2,7 +2,7 @@
 //! samples made of it at the end.
 
 use crate::metric::{Metric, PerMetric};
-use crate::stats::{Summary, chi_square_3_cdf};
+use crate::stats::{Summary, chi_square_3_cdf, median};
 use handeye_solver::{Mat12, SolutionSigma};
 
 use super::*;
@@ -151,10 +151,7 @@ impl MethodValues {
                 .nees
                 .each_ref()
                 .map(|n| [fraction(n, c68), fraction(n, c95)]),
-            median_sigma: self
-                .sigma
-                .each_ref()
-                .map(|s| Summary::of(s).map_or(0.0, |s| s.median)),
+            median_sigma: self.sigma.each_ref().map(|s| median(s).unwrap_or(0.0)),
             calibration: self.nees.each_ref().map(|nees| {
                 // Each trial's region probability: the chi-square(3) distribution at its NEES.
                 let p: Vec<f64> = nees.iter().map(|&x| chi_square_3_cdf(x)).collect();

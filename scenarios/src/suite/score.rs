@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Shows, Tier};
 use crate::metric::Metric;
+use crate::stats::median;
 use crate::sweep::{AxisValue, CellBound, CellRecord};
 
 /// The version of `leaderboard.json`'s layout (`docs/schemas/leaderboard.v1.schema.json`).
@@ -234,18 +235,6 @@ fn geometric_mean(values: impl IntoIterator<Item = f64>) -> Option<f64> {
     (n > 0).then(|| (sum / n as f64).exp())
 }
 
-fn median(values: &mut [f64]) -> Option<f64> {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    (n > 0).then(|| {
-        if n % 2 == 1 {
-            values[n / 2]
-        } else {
-            0.5 * (values[n / 2 - 1] + values[n / 2])
-        }
-    })
-}
-
 /// One track's scores from its cells.
 pub fn track_scores(run: &TrackRun) -> TrackScores {
     let setup = run.records.first().map_or(SetUp::EyeToHand, |r| r.setup);
@@ -301,7 +290,7 @@ pub fn track_scores(run: &TrackRun) -> TrackScores {
                 failure_rate: failed as f64 / trials.max(1) as f64,
                 efficiency: blocks(|c| c.efficiency, geometric),
                 bias: blocks(|c| c.bias, arithmetic),
-                median_solve_ms: median(&mut run.solve_ms.get(name).cloned().unwrap_or_default()),
+                median_solve_ms: run.solve_ms.get(name).and_then(|ms| median(ms)),
                 cells,
             }
         })
