@@ -14,7 +14,7 @@ use handeye_solver::{
     CalibrationData, HandEyeSolution, HandEyeTransforms, Method, PairPolicy, PosePair, SetUp,
     SolveOptions, calibrate_from_poses,
 };
-use handeye_solver::{RobustOptions, calibrate_robust, station_residuals};
+use handeye_solver::{RobustOptions, calibrate_robust};
 use serde_json::{Value, json};
 
 use crate::console::outln;
@@ -149,11 +149,11 @@ fn warnings(setup: SetUp, pairs: &[PosePair]) -> Vec<String> {
     out
 }
 
-/// Median of `station_residuals` of a solution, millimetres.
+/// The consistency residual of a solution on `pairs` (both in the eye-to-hand form),
+/// millimetres (`handeye_solver::quality::consistency_residual_m`).
 fn median_residual_mm(pairs: &[PosePair], solution: &HandEyeSolution) -> Option<f64> {
-    let mut r = station_residuals(pairs, &solution.transforms, 0.5);
-    r.sort_by(f64::total_cmp);
-    r.get(r.len() / 2).map(|m| m * 1e3)
+    handeye_solver::quality::consistency_residual_m(SetUp::EyeToHand, pairs, &solution.transforms)
+        .map(|m| m * 1e3)
 }
 
 /// Detects the board in every frame's stereo pair: the observations (for the methods that need

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use handeye_scenarios::scenario::Observer;
+use handeye_scenarios::scenario::{Observer, PlanObjective};
 
 mod calibrate;
 mod console;
@@ -18,6 +18,7 @@ mod init;
 mod methods;
 mod offline;
 mod output;
+mod plan;
 mod render;
 mod run;
 mod suite;
@@ -167,6 +168,43 @@ enum Command {
         /// Finish the cells a previous run of this sweep left.
         #[arg(long)]
         resume: bool,
+        #[command(flatten)]
+        figures: FigureArgs,
+    },
+    /// Plan a scenario's spread stations (default: the reference set-up): draw candidates as
+    /// its spread stations are drawn (reachable, collision-free, the board in view), choose N
+    /// that minimise the Cramer-Rao bound of the camera's unknown (greedily, then by
+    /// exchange; deterministic for the file's seed) and write OUT/stations.csv (joints in
+    /// degrees, flange poses), OUT/plan.json, OUT/plan.md (the predicted 1-sigma errors against
+    /// random stations) and OUT/stations.{svg,png,pdf}. `[protocol] stations = "planned"` runs a
+    /// scenario on such a plan.
+    Plan {
+        /// Scenario file.
+        scenario: Option<PathBuf>,
+        /// Stations to plan (default: the file's spread_stations).
+        #[arg(long)]
+        stations: Option<usize>,
+        /// Candidate stations to draw (default: the file's plan_candidates, 2000).
+        #[arg(long)]
+        candidates: Option<usize>,
+        /// What to minimise (default: the file's plan_objective, translation).
+        #[arg(long, value_enum)]
+        objective: Option<ObjectiveArg>,
+        /// Order the stations so that every prefix is well conditioned (a user who stops early
+        /// keeps a good set).
+        #[arg(long)]
+        order: bool,
+        /// Plan the fewest stations whose bound of the camera's position is at most this,
+        /// millimetres (1 sigma).
+        #[arg(long)]
+        target_mm: Option<f64>,
+        /// Plan the fewest stations whose bound of the camera's rotation is at most this,
+        /// degrees (1 sigma).
+        #[arg(long)]
+        target_deg: Option<f64>,
+        /// Output folder.
+        #[arg(long, default_value = "out/plan")]
+        out: PathBuf,
         #[command(flatten)]
         figures: FigureArgs,
     },
@@ -439,6 +477,17 @@ enum OutputArg {
     YamlOpencv,
 }
 
+/// A plan's objective on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ObjectiveArg {
+    /// The camera's position.
+    Translation,
+    /// The camera's rotation.
+    Rotation,
+    /// The position plus the rotation at the working distance.
+    Both,
+}
+
 /// The observer on the command line.
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum ObserverArg {
@@ -600,6 +649,33 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 run::Outcome::Failed => ExitCode::from(1),
             })
         }
+        Command::Plan {
+            scenario,
+            stations,
+            candidates,
+            objective,
+            order,
+            target_mm,
+            target_deg,
+            out,
+            figures,
+        } => plan::plan(&plan::Request {
+            scenario: scenario.as_deref(),
+            stations,
+            candidates,
+            objective: objective.map(|o| match o {
+                ObjectiveArg::Translation => PlanObjective::Translation,
+                ObjectiveArg::Rotation => PlanObjective::Rotation,
+                ObjectiveArg::Both => PlanObjective::Both,
+            }),
+            order,
+            target: handeye_scenarios::runner::PlanTarget {
+                translation_mm: target_mm,
+                rotation_deg: target_deg,
+            },
+            out: &out,
+            figure_width: figures.figure_width_mm,
+        }),
         Command::Render {
             scenario,
             station,

@@ -282,7 +282,7 @@ fn trials_per_cell(records: &[handeye_scenarios::sweep::CellRecord]) -> String {
 }
 
 /// `cells.csv`, `report.md`, `summary.json` (the sweep's name and every cell record); `errors.{svg,png}` where the
-/// sweep has one numeric axis, and `errors-vs-pixel-sigma.{svg,png}` where that axis changes
+/// sweep has one numeric axis (and at most a second of a few values), and `errors-vs-pixel-sigma.{svg,png}` where that axis changes
 /// the pixel sigma (image noise).
 fn write_outputs(
     records: &[handeye_scenarios::sweep::CellRecord],

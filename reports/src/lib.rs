@@ -11,6 +11,7 @@ mod fonts;
 pub mod junit;
 pub mod leaderboard;
 pub mod pdf;
+pub mod plan;
 pub mod png;
 pub mod run;
 pub mod style;
@@ -41,6 +42,12 @@ pub(crate) fn tick(v: f64) -> String {
     } else {
         text
     }
+}
+
+/// `v` to three significant digits without trailing zeros, scientific below 0.001 and from
+/// 10^5 (as the log axes label their ticks): for figures whose scale is not known in advance.
+pub fn significant(v: f64) -> String {
+    tick(v)
 }
 
 /// Ticks of a log x axis: the swept values themselves (at most 12, spread evenly).
@@ -86,11 +93,12 @@ pub struct Panel {
     pub axis: &'static str,
     /// Per method: its curve.
     pub series: Vec<Curve>,
-    /// The Cramer-Rao bound as an RMS error (dotted), if any.
-    pub bound: Vec<(f64, f64)>,
-    /// The median error the bound implies (dashed): what a method's median curve is to be
-    /// compared with; empty where it is not known.
-    pub bound_median: Vec<(f64, f64)>,
+    /// The Cramer-Rao bound as an RMS error (dotted), one line per group of curves that
+    /// share one (a sweep's second axis), if any.
+    pub bound: Vec<Vec<(f64, f64)>>,
+    /// The median error the bound implies (dashed), lines as `bound`'s: what a method's median
+    /// curve is to be compared with; empty where it is not known.
+    pub bound_median: Vec<Vec<(f64, f64)>>,
 }
 
 /// One method's curve in a [`Panel`].
@@ -456,8 +464,8 @@ fn grouped_curves_svg(
                 .iter()
                 .flat_map(|c| &c.points)
                 .chain(&bar_ends)
-                .chain(&panel.bound)
-                .chain(&panel.bound_median)
+                .chain(panel.bound.iter().flatten())
+                .chain(panel.bound_median.iter().flatten())
                 .filter(positive)
                 .copied()
                 .collect();
@@ -483,12 +491,14 @@ fn grouped_curves_svg(
         styles: &styles,
         bounds: [
             (
-                panels.iter().any(|p| !p.bound_median.is_empty()),
+                panels
+                    .iter()
+                    .any(|p| p.bound_median.iter().any(|l| !l.is_empty())),
                 (8, 5),
                 "Cramer-Rao: implied median",
             ),
             (
-                panels.iter().any(|p| !p.bound.is_empty()),
+                panels.iter().any(|p| p.bound.iter().any(|l| !l.is_empty())),
                 (2, 4),
                 "Cramer-Rao bound (RMS)",
             ),
@@ -608,7 +618,11 @@ fn grouped_curves_svg(
                         .map_err(|e| err(&e))?;
                 }
             }
-            for (points, dash) in [(&panel.bound_median, (8, 5)), (&panel.bound, (2, 4))] {
+            let lines = [(&panel.bound_median, (8, 5)), (&panel.bound, (2, 4))];
+            for (points, dash) in lines
+                .iter()
+                .flat_map(|(l, d)| l.iter().map(move |p| (p, *d)))
+            {
                 let points: Vec<(f64, f64)> = points.iter().filter(positive).copied().collect();
                 if !points.is_empty() {
                     chart

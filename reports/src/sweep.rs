@@ -8,6 +8,9 @@ use handeye_scenarios::sweep::{CellBound, CellRecord, CellStatistics};
 
 use crate::{FigureWidth, PlotError};
 
+/// The most values a sweep's second axis may have for its plot (a curve per method and value).
+const MAX_GROUPS: usize = 4;
+
 /// What a sweep plot's horizontal axis shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SweepAxis {
@@ -20,10 +23,11 @@ pub enum SweepAxis {
 }
 
 /// Median errors of the camera's unknown (`T_base_cam`, eye-in-hand `T_ee_cam`) per method
-/// against the sweep's one axis (`SweepAxis::Value`; a
+/// (and per value of a second axis of at most four values) against the sweep's first axis
+/// (`SweepAxis::Value`; a
 /// vector's length for vector values) or
 /// the cells' pixel sigma, with the Cramer-Rao bound: the plot of a sweep's `cells.csv`.
-/// `None` when the sweep has more than one axis, the value is not numeric, or (for
+/// `None` when the sweep has more axes, the value is not numeric, or (for
 /// `PixelSigma`) the pixel sigma is the same in every cell. Laid out for `width` where given
 /// ([`crate::curves_svg`]).
 pub fn sweep_svg(
@@ -35,9 +39,28 @@ pub fn sweep_svg(
     let Some(first) = records.first() else {
         return Ok(None);
     };
-    if first.values.len() != 1 {
-        return Ok(None);
-    }
+    // A second axis of a few values (say `protocol.stations = "random", "planned"`) gives
+    // each method a curve per value, and the bound a line per value.
+    let groups: Vec<(Option<String>, Vec<usize>)> = match first.values.len() {
+        1 => vec![(None, (0..records.len()).collect())],
+        2 if axis == SweepAxis::Value => {
+            let mut groups: Vec<(Option<String>, Vec<usize>)> = Vec::new();
+            for (i, r) in records.iter().enumerate() {
+                let v = &r.values[1];
+                let key = v.key.rsplit('.').next().unwrap_or(&v.key);
+                let label = Some(format!("{key} = {}", v.text().trim_matches('"')));
+                match groups.iter_mut().find(|(l, _)| *l == label) {
+                    Some((_, cells)) => cells.push(i),
+                    None => groups.push((label, vec![i])),
+                }
+            }
+            if groups.len() > MAX_GROUPS {
+                return Ok(None);
+            }
+            groups
+        }
+        _ => return Ok(None),
+    };
     let (key, x): (String, Vec<Option<f64>>) = match axis {
         SweepAxis::Value if first.values[0].value.is_array() => (
             format!(
@@ -76,11 +99,15 @@ pub fn sweep_svg(
     }
     let x: Vec<f64> = x.into_iter().flatten().collect();
     let methods: Vec<String> = first.methods.iter().map(|c| c.method.clone()).collect();
-    let bound_points = |bound: &dyn Fn(&CellRecord) -> Option<f64>| {
-        records
+    let bound_lines = |bound: &dyn Fn(&CellRecord) -> Option<f64>| {
+        groups
             .iter()
-            .zip(&x)
-            .filter_map(|(r, x)| bound(r).map(|b| (*x, b)))
+            .map(|(_, cells)| {
+                cells
+                    .iter()
+                    .filter_map(|&i| bound(&records[i]).map(|b| (x[i], b)))
+                    .collect::<Vec<_>>()
+            })
             .collect::<Vec<_>>()
     };
     let panel = |metric: Metric| Panel {
@@ -88,17 +115,21 @@ pub fn sweep_svg(
         axis: metric.unit().median_axis(),
         series: methods
             .iter()
-            .map(|m| {
-                let statistics: Vec<(f64, &CellStatistics)> = records
+            .flat_map(|m| groups.iter().map(move |g| (m, g)))
+            .map(|(m, (label, cells))| {
+                let statistics: Vec<(f64, &CellStatistics)> = cells
                     .iter()
-                    .zip(&x)
-                    .filter_map(|(r, x)| {
+                    .filter_map(|&i| {
+                        let r = &records[i];
                         let cell = r.methods.iter().find(|c| &c.method == m)?;
-                        cell.metric(metric, r.setup).map(|v| (*x, v))
+                        cell.metric(metric, r.setup).map(|v| (x[i], v))
                     })
                     .collect();
                 Curve {
-                    method: m.clone(),
+                    method: match label {
+                        Some(l) => format!("{m}, {l}"),
+                        None => m.clone(),
+                    },
                     points: statistics.iter().map(|(x, v)| (*x, v.median)).collect(),
                     ci95: statistics
                         .iter()
@@ -107,8 +138,8 @@ pub fn sweep_svg(
                 }
             })
             .collect(),
-        bound: bound_points(&|r| r.cramer_rao.and_then(|b| b.get(metric))),
-        bound_median: bound_points(&|r| r.cramer_rao_median.and_then(|b| b.get(metric))),
+        bound: bound_lines(&|r| r.cramer_rao.and_then(|b| b.get(metric))),
+        bound_median: bound_lines(&|r| r.cramer_rao_median.and_then(|b| b.get(metric))),
     };
     let panels = [panel(Metric::BaseCamRot), panel(Metric::BaseCamTrans)];
     curves_svg(&panels, &key, width).map(Some)

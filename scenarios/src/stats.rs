@@ -46,6 +46,45 @@ pub fn median(values: &[f64]) -> Option<f64> {
     (!sorted.is_empty()).then(|| quantile(&sorted, 0.5))
 }
 
+/// The ranks of `values` from 1, ties given their mean rank.
+fn ranks(values: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+    let mut ranks = vec![0.0; values.len()];
+    let mut start = 0;
+    while start < order.len() {
+        let mut end = start + 1;
+        while end < order.len() && values[order[end]] == values[order[start]] {
+            end += 1;
+        }
+        let mean = (start + end + 1) as f64 / 2.0;
+        for &i in &order[start..end] {
+            ranks[i] = mean;
+        }
+        start = end;
+    }
+    ranks
+}
+
+/// Spearman's rank correlation of the pairs `(x, y)`: Pearson's correlation of their ranks
+/// (ties at their mean rank), from -1 to 1; `None` with fewer than 3 pairs or where either
+/// side is constant.
+pub fn spearman(pairs: &[(f64, f64)]) -> Option<f64> {
+    if pairs.len() < 3 {
+        return None;
+    }
+    let x = ranks(&pairs.iter().map(|p| p.0).collect::<Vec<_>>());
+    let y = ranks(&pairs.iter().map(|p| p.1).collect::<Vec<_>>());
+    let mean = (pairs.len() + 1) as f64 / 2.0;
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (a, b) in x.iter().zip(&y) {
+        sxy += (a - mean) * (b - mean);
+        sxx += (a - mean) * (a - mean);
+        syy += (b - mean) * (b - mean);
+    }
+    (sxx > 0.0 && syy > 0.0).then(|| sxy / (sxx * syy).sqrt())
+}
+
 /// The 95 % percentile-bootstrap interval of the median of ascending `sorted` (non-empty).
 fn median_interval(sorted: &[f64]) -> [f64; 2] {
     let n = sorted.len();
@@ -103,9 +142,28 @@ pub fn chi_square_3_cdf(x: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::Summary;
+    use super::{Summary, spearman};
     use rand::SeedableRng;
     use rand_distr::Distribution;
+
+    /// Spearman's rho: 1 for any increasing relation, -1 for a decreasing one, ties at their
+    /// mean rank (Pearson's correlation of the ranks, 18 / 19 here), none for a constant side
+    /// or too few pairs.
+    #[test]
+    fn spearman_ranks_with_ties() {
+        let up: Vec<(f64, f64)> = (1..20)
+            .map(|i| (f64::from(i), f64::from(i).powi(3)))
+            .collect();
+        assert!((spearman(&up).unwrap() - 1.0).abs() < 1e-12);
+        let down: Vec<(f64, f64)> = up.iter().map(|&(x, y)| (x, -y)).collect();
+        assert!((spearman(&down).unwrap() + 1.0).abs() < 1e-12);
+        // Ranks x: 1, 2.5, 2.5, 4, 5; y: 1, 3, 2, 4.5, 4.5.
+        let tied = [(1.0, 1.0), (2.0, 3.0), (2.0, 2.0), (3.0, 4.0), (4.0, 4.0)];
+        let r = spearman(&tied).unwrap();
+        assert!((r - 18.0 / 19.0).abs() < 1e-12, "{r}");
+        assert_eq!(spearman(&[(1.0, 2.0), (2.0, 2.0), (3.0, 2.0)]), None);
+        assert_eq!(spearman(&[(1.0, 2.0), (2.0, 3.0)]), None);
+    }
 
     /// The chi-square(3) distribution function gives the regions' quantiles their probability.
     #[test]

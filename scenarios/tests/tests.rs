@@ -790,6 +790,138 @@ fn one_camera_ml_refine_reaches_the_monocular_bound() {
     }
 }
 
+/// `studies/reference-planning.toml` at 8 spread stations, drawn (`random`) or planned, 200 trials:
+/// the planned set halves ml-refine's RMS error of the camera's position and meets its own
+/// predicted bound; a plan is the same on one thread as on all; bad plan keys are located.
+fn planned_stations_beat_random_ones_at_their_bound() {
+    use handeye_scenarios::scenario::KeyValue;
+    let base = std::fs::read_to_string(path("studies/reference-planning.toml")).unwrap();
+    let with = |stations: &str, extra: &str| {
+        let text =
+            format!("{base}\n[protocol]\nspread_stations = 8\nstations = \"{stations}\"\n{extra}");
+        Scenario::parse(&text, &path("planning.toml"))
+    };
+    let run = |stations: &str| {
+        let scenario = with(stations, "")
+            .unwrap()
+            .with_overrides(&[("test", "trials", KeyValue::Integer(200))])
+            .unwrap();
+        let experiment = Experiment::new(scenario, None, None).unwrap();
+        let predicted = experiment
+            .planner(None)
+            .unwrap()
+            .plan(8, true)
+            .unwrap()
+            .predicted;
+        (experiment.run(&|| {}), predicted)
+    };
+    let ((random, _), (planned, predicted)) = (run("random"), run("planned"));
+    let rms = |result: &RunResult, metric: Metric| {
+        let s = result.summaries.iter().find(|s| s.method == "ml-refine");
+        s.unwrap().metric(metric).unwrap().rms
+    };
+    let (r, p) = (
+        rms(&random, Metric::BaseCamTrans),
+        rms(&planned, Metric::BaseCamTrans),
+    );
+    println!(
+        "ml-refine base_cam_trans_mm RMS: random {r:.5}, planned {p:.5} (ratio {:.3}), \
+         predicted {:.5}",
+        p / r,
+        predicted.base_cam_trans_mm
+    );
+    assert!(p <= 0.5 * r, "planned {p} against random {r}");
+    assert!(
+        (p / predicted.base_cam_trans_mm - 1.0).abs() < 0.15,
+        "{p} against the predicted {}",
+        predicted.base_cam_trans_mm
+    );
+    let rot = rms(&planned, Metric::BaseCamRot);
+    assert!(
+        (rot / predicted.base_cam_rot_deg - 1.0).abs() < 0.15,
+        "{rot}"
+    );
+    // The candidates come from their own streams, chunk by chunk: one thread plans the same.
+    let plan = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let experiment = Experiment::new(with("planned", "").unwrap(), None, Some(1)).unwrap();
+            experiment.planner(None).unwrap().plan(8, true).unwrap()
+        })
+    };
+    assert_eq!(plan(1), plan(2));
+    for (extra, key, expected) in [
+        (
+            "plan_candidates = 5\n",
+            "protocol.plan_candidates",
+            "at least spread_stations",
+        ),
+        (
+            "plan_objective = \"volume\"\n",
+            "protocol.plan_objective",
+            "translation",
+        ),
+    ] {
+        let err = with("planned", extra).unwrap_err();
+        assert_eq!(err.key, key, "{err}");
+        assert!(err.to_string().contains(expected), "{err}");
+    }
+    let err = with("best", "").unwrap_err();
+    assert_eq!(err.key, "protocol.stations", "{err}");
+    assert!(err.to_string().contains("planned"), "{err}");
+}
+
+/// `studies/reference-quality.toml` (leave-one-out on), 150 trials: every method gets the four
+/// quality figures; none predicts ml-refine's error (an efficient estimator's residuals are
+/// independent of its error), while the residuals of andreff's biased answers order its
+/// translation errors; without `leave_one_out` that figure is absent.
+fn quality_figures_say_how_far_to_trust_them() {
+    use handeye_scenarios::runner::QualityFigure;
+    let trust = |file: &str| {
+        let result = Experiment::new(Scenario::load(&path(file)).unwrap(), None, Some(150))
+            .unwrap()
+            .run(&|| {});
+        result.summaries
+    };
+    let summaries = trust("studies/reference-quality.toml");
+    let of = |method: &str, figure: QualityFigure| {
+        let s = summaries.iter().find(|s| s.method == method).unwrap();
+        *s.quality.iter().find(|q| q.figure == figure).unwrap()
+    };
+    for s in &summaries {
+        assert_eq!(s.quality.len(), 4, "{}", s.method);
+        for q in &s.quality {
+            assert_eq!(q.trials, 150, "{} {:?}", s.method, q.figure);
+            assert!(q.factor.iter().all(|f| f.is_some_and(|f| f > 0.0)), "{q:?}");
+        }
+    }
+    for figure in QualityFigure::ALL {
+        let ml = of("ml-refine", figure);
+        let andreff = of("andreff", figure);
+        println!(
+            "{}: ml-refine rho {:?}, andreff rho {:?}",
+            figure.name(),
+            ml.rank_correlation,
+            andreff.rank_correlation
+        );
+        assert!(ml.rank_correlation[1].unwrap().abs() < 0.3, "{ml:?}");
+        assert!(andreff.rank_correlation[1].unwrap() > 0.7, "{andreff:?}");
+    }
+    let plain = trust("studies/reference-analytic.toml");
+    let figures: Vec<QualityFigure> = plain[0].quality.iter().map(|q| q.figure).collect();
+    assert_eq!(
+        figures,
+        [
+            QualityFigure::Consistency,
+            QualityFigure::Reprojection,
+            QualityFigure::Positioning
+        ]
+    );
+}
+
 /// Spread stations whose rotation axes lie within 2 deg of the tool axis make a nearly
 /// degenerate set: every trial's descriptors say so (axis spread and translation condition far
 /// below the default set's), and the closed forms' errors grow.
@@ -1421,7 +1553,15 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 22] = [
+    let checks: [(&str, fn()); 24] = [
+        (
+            "quality_figures_say_how_far_to_trust_them",
+            quality_figures_say_how_far_to_trust_them,
+        ),
+        (
+            "planned_stations_beat_random_ones_at_their_bound",
+            planned_stations_beat_random_ones_at_their_bound,
+        ),
         (
             "eye_in_hand_runs_recover_the_truth_and_name_their_unknowns",
             eye_in_hand_runs_recover_the_truth_and_name_their_unknowns,

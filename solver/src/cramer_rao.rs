@@ -7,8 +7,8 @@
 use nalgebra::Matrix6;
 
 use crate::refine::{
-    FitStation, Mat12, PoseSigma, Projection, SolutionSigma, accumulate, check_information,
-    pose_factors, stereo_stations,
+    FitStation, Mat12, PoseSigma, Projection, SolutionSigma, check_information, pose_factors,
+    station_normal, stereo_stations,
 };
 use crate::{Board, HandEyeError, HandEyeTransforms, Pose, Result, StereoRig};
 
@@ -57,48 +57,117 @@ pub fn cramer_rao_bound(
     pixel_sigma_px: f64,
     robot: RobotPoseNoise<'_>,
 ) -> Result<CramerRaoBound> {
+    let truth = HandEyeTransforms {
+        base_from_cam: *true_base_from_cam,
+        flange_from_target: *true_flange_from_target,
+    };
+    let informations: Informations = stereo_informations;
+    bound_with(
+        informations,
+        (rig, board),
+        true_base_from_flange,
+        &truth,
+        pixel_sigma_px,
+        robot,
+    )
+}
+
+/// The per-station information of one camera model's problem (eye-to-hand form): the stations'
+/// flange poses, the truth, the pixel sigma and the robot pose noise as in
+/// [`cramer_rao_bound`].
+pub(crate) type Informations = fn(
+    &StereoRig,
+    &Board,
+    &[Pose],
+    &HandEyeTransforms,
+    f64,
+    RobotPoseNoise<'_>,
+) -> Result<Vec<Mat12>>;
+
+/// The bound of a problem whose stations' information `informations` gives: their sum
+/// inverted.
+pub(crate) fn bound_with(
+    informations: Informations,
+    (rig, board): (&StereoRig, &Board),
+    true_base_from_flange: &[Pose],
+    truth: &HandEyeTransforms,
+    pixel_sigma_px: f64,
+    robot: RobotPoseNoise<'_>,
+) -> Result<CramerRaoBound> {
+    let information = informations(
+        rig,
+        board,
+        true_base_from_flange,
+        truth,
+        pixel_sigma_px,
+        robot,
+    )?;
+    bound_from_information(&information.iter().sum())
+}
+
+/// The Fisher information of each station of [`cramer_rao_bound`]'s problem.
+pub(crate) fn stereo_informations(
+    rig: &StereoRig,
+    board: &Board,
+    true_base_from_flange: &[Pose],
+    truth: &HandEyeTransforms,
+    pixel_sigma_px: f64,
+    robot: RobotPoseNoise<'_>,
+) -> Result<Vec<Mat12>> {
     check_pixel_sigma(pixel_sigma_px)?;
     let stations = crate::data::exact_observations(
         rig,
         board,
         true_base_from_flange,
-        true_base_from_cam,
-        true_flange_from_target,
+        &truth.base_from_cam,
+        &truth.flange_from_target,
     )?;
-    bound_of(
+    informations_of(
         rig,
         board,
         &stereo_stations(&stations),
         robot,
-        &HandEyeTransforms {
-            base_from_cam: *true_base_from_cam,
-            flange_from_target: *true_flange_from_target,
-        },
+        truth,
         pixel_sigma_px,
     )
 }
 
-/// The bound of the exact `stations` `camera` sees at `truth`, with `pixel_sigma_px` per
-/// coordinate and `robot` pose noise: the inverse of the refinement's information there.
-pub(crate) fn bound_of<const K: usize, C: Projection<K>>(
+/// The Fisher information of each of the exact `stations` `camera` sees at `truth` (the
+/// refinement's 12 parameters), with `pixel_sigma_px` per coordinate and `robot` pose noise:
+/// a station set's information is the sum of its stations'.
+pub(crate) fn informations_of<const K: usize, C: Projection<K>>(
     camera: &C,
     board: &Board,
     stations: &[FitStation<'_, C::Point>],
     robot: RobotPoseNoise<'_>,
     truth: &HandEyeTransforms,
     pixel_sigma_px: f64,
-) -> Result<CramerRaoBound> {
+) -> Result<Vec<Mat12>> {
     let factors = robot_factors(robot, stations.len())?;
-    let normal = accumulate(
-        camera,
-        board,
-        stations,
-        &factors,
-        &truth.base_from_cam.inverse(),
-        &truth.flange_from_target,
-        pixel_sigma_px,
-    )?;
-    let covariance = check_information(&normal.h)?;
+    let cam_from_base = truth.base_from_cam.inverse();
+    stations
+        .iter()
+        .zip(&factors)
+        .enumerate()
+        .map(|(i, (s, factor))| {
+            station_normal(
+                camera,
+                board,
+                (i, s),
+                factor,
+                &cam_from_base,
+                &truth.flange_from_target,
+                pixel_sigma_px,
+            )
+            .map(|n| n.h)
+        })
+        .collect()
+}
+
+/// The bound a Fisher information `information` of the 12 parameters gives (its inverse);
+/// fails where it is singular.
+pub fn bound_from_information(information: &Mat12) -> Result<CramerRaoBound> {
+    let covariance = check_information(information)?;
     Ok(CramerRaoBound {
         sigma: SolutionSigma::from_covariance(&covariance),
         covariance,

@@ -119,9 +119,9 @@ pub fn cramer_rao_bound_eye_in_hand(
     pixel_sigma_px: f64,
     robot: RobotPoseNoise<'_>,
 ) -> Result<EyeInHandBound> {
-    bound_in_eye_to_hand_form(
+    in_eye_to_hand_form(
         true_base_from_flange,
-        truth,
+        &truth.eye_to_hand_form(),
         robot,
         |inverted, form, robot| {
             cramer_rao_bound(
@@ -135,16 +135,18 @@ pub fn cramer_rao_bound_eye_in_hand(
             )
         },
     )
+    .map(EyeInHandBound::from)
 }
 
-/// An eye-in-hand bound computed by `bound` in the eye-to-hand form: the robot poses inverted,
-/// `robot`'s pose noise carried to them by the adjoint, the truth in its form.
-pub(crate) fn bound_in_eye_to_hand_form(
+/// What `compute` gives of an eye-in-hand set-up in the eye-to-hand form (a bound, or its
+/// stations' information): the robot poses inverted, `robot`'s pose noise carried to them by
+/// the adjoint, the truth in its `form`.
+pub(crate) fn in_eye_to_hand_form<T>(
     true_base_from_flange: &[Pose],
-    truth: &EyeInHandTransforms,
+    form: &HandEyeTransforms,
     robot: RobotPoseNoise<'_>,
-    bound: impl FnOnce(&[Pose], &HandEyeTransforms, RobotPoseNoise<'_>) -> Result<CramerRaoBound>,
-) -> Result<EyeInHandBound> {
+    compute: impl FnOnce(&[Pose], &HandEyeTransforms, RobotPoseNoise<'_>) -> Result<T>,
+) -> Result<T> {
     let carried = |covariances: &mut dyn Iterator<Item = Matrix6<f64>>| -> Vec<Matrix6<f64>> {
         true_base_from_flange
             .iter()
@@ -169,17 +171,23 @@ pub(crate) fn bound_in_eye_to_hand_form(
         }
     };
     let inverted: Vec<Pose> = true_base_from_flange.iter().map(Pose::inverse).collect();
-    let bound = bound(
+    compute(
         &inverted,
-        &truth.eye_to_hand_form(),
+        form,
         covariances
             .as_deref()
             .map_or(RobotPoseNoise::Exact, RobotPoseNoise::PerStation),
-    )?;
-    Ok(EyeInHandBound {
-        sigma: EyeInHandSigma::from_eye_to_hand_form(&bound.sigma),
-        covariance: bound.covariance,
-    })
+    )
+}
+
+impl From<CramerRaoBound> for EyeInHandBound {
+    /// The eye-in-hand bound of its eye-to-hand form's.
+    fn from(bound: CramerRaoBound) -> Self {
+        Self {
+            sigma: EyeInHandSigma::from_eye_to_hand_form(&bound.sigma),
+            covariance: bound.covariance,
+        }
+    }
 }
 
 /// A method's eye-in-hand answer: the two unknowns and what the method knows about them (its

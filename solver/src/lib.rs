@@ -71,6 +71,7 @@
 
 mod cramer_rao;
 mod data;
+pub mod design;
 pub mod detect;
 pub mod diagnose;
 mod error;
@@ -84,6 +85,7 @@ mod observability;
 pub mod pnp;
 #[cfg(feature = "files")]
 pub mod poses;
+pub mod quality;
 pub mod reference;
 mod refine;
 mod rig;
@@ -95,7 +97,7 @@ mod solution;
 mod solve;
 pub mod uncertainty;
 
-pub use cramer_rao::{CramerRaoBound, RobotPoseNoise, cramer_rao_bound};
+pub use cramer_rao::{CramerRaoBound, RobotPoseNoise, bound_from_information, cramer_rao_bound};
 pub use data::{
     Board, CalibrationData, ObservedPoint, PointStation, PosePair, SeedProtocol,
     StationObservation, fit_board_pose,

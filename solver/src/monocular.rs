@@ -13,11 +13,12 @@
 
 use nalgebra::{Matrix2, Matrix6, Point2, Point3, SMatrix, SVector, Vector3};
 
-use crate::cramer_rao::{CramerRaoBound, bound_of, check_pixel_sigma};
+use crate::Mat12;
+use crate::cramer_rao::{CramerRaoBound, bound_with, check_pixel_sigma, informations_of};
 use crate::data::{PointStation, PosePair, SeedProtocol, seed_roles, validate_station};
 use crate::eye_in_hand::{
-    EyeInHandBound, EyeInHandSolution, EyeInHandTransforms, bound_in_eye_to_hand_form,
-    eye_to_hand_form, form_options, inverted_robot_pose,
+    EyeInHandBound, EyeInHandSolution, EyeInHandTransforms, eye_to_hand_form, form_options,
+    in_eye_to_hand_form, inverted_robot_pose,
 };
 use crate::pnp::{Pinhole, PlanarPose, board_pose};
 use crate::refine::{FitStation, Projection, RefineOptions, Refined, refine_stations};
@@ -85,7 +86,7 @@ pub struct MonoEyeInHandSolution {
 }
 
 /// The left camera of a rig as the refinement's projection: two pixel coordinates per point.
-struct LeftCamera<'a>(&'a StereoRig);
+pub(crate) struct LeftCamera<'a>(pub(crate) &'a StereoRig);
 
 impl Projection<2> for LeftCamera<'_> {
     type Point = MonoPoint;
@@ -444,7 +445,7 @@ pub fn ml_refine_monocular(
 }
 
 /// The stations as the refinement fits them.
-fn fit_stations(stations: &[MonoStation]) -> Vec<FitStation<'_, MonoPoint>> {
+pub(crate) fn fit_stations(stations: &[MonoStation]) -> Vec<FitStation<'_, MonoPoint>> {
     stations
         .iter()
         .map(|s| FitStation {
@@ -512,23 +513,43 @@ pub fn cramer_rao_bound_monocular(
     pixel_sigma_px: f64,
     robot: RobotPoseNoise<'_>,
 ) -> Result<CramerRaoBound> {
+    let truth = HandEyeTransforms {
+        base_from_cam: *true_base_from_cam,
+        flange_from_target: *true_flange_from_target,
+    };
+    bound_with(
+        monocular_informations,
+        (rig, board),
+        true_base_from_flange,
+        &truth,
+        pixel_sigma_px,
+        robot,
+    )
+}
+
+/// The Fisher information of each station of [`cramer_rao_bound_monocular`]'s problem.
+pub(crate) fn monocular_informations(
+    rig: &StereoRig,
+    board: &Board,
+    true_base_from_flange: &[Pose],
+    truth: &HandEyeTransforms,
+    pixel_sigma_px: f64,
+    robot: RobotPoseNoise<'_>,
+) -> Result<Vec<Mat12>> {
     check_pixel_sigma(pixel_sigma_px)?;
     let stations = exact_monocular_observations(
         rig,
         board,
         true_base_from_flange,
-        true_base_from_cam,
-        true_flange_from_target,
+        &truth.base_from_cam,
+        &truth.flange_from_target,
     )?;
-    bound_of(
+    informations_of(
         &LeftCamera(rig),
         board,
         &fit_stations(&stations),
         robot,
-        &HandEyeTransforms {
-            base_from_cam: *true_base_from_cam,
-            flange_from_target: *true_flange_from_target,
-        },
+        truth,
         pixel_sigma_px,
     )
 }
@@ -545,9 +566,9 @@ pub fn cramer_rao_bound_monocular_eye_in_hand(
     pixel_sigma_px: f64,
     robot: RobotPoseNoise<'_>,
 ) -> Result<EyeInHandBound> {
-    bound_in_eye_to_hand_form(
+    in_eye_to_hand_form(
         true_base_from_flange,
-        truth,
+        &truth.eye_to_hand_form(),
         robot,
         |inverted, form, robot| {
             cramer_rao_bound_monocular(
@@ -561,4 +582,5 @@ pub fn cramer_rao_bound_monocular_eye_in_hand(
             )
         },
     )
+    .map(EyeInHandBound::from)
 }

@@ -129,6 +129,18 @@ pub(crate) struct Normal {
     residuals: usize,
 }
 
+impl Normal {
+    /// The RMS of the residuals per coordinate, in units of the noise (pixels at a sigma of
+    /// 1); 0 without residuals.
+    pub(crate) fn rms(&self) -> f64 {
+        if self.residuals == 0 {
+            0.0
+        } else {
+            (self.cost / self.residuals as f64).sqrt()
+        }
+    }
+}
+
 fn retract(cam_from_base: &Pose, flange_from_target: &Pose, d: &Vec12) -> (Pose, Pose) {
     let left = Pose::from_parts(
         nalgebra::Vector3::new(d[3], d[4], d[5]).into(),
@@ -212,12 +224,48 @@ pub(crate) fn stereo_stations(
 }
 
 /// The normal equations at (`cam_from_base`, `flange_from_target`) of the points `camera` sees,
-/// each station whitened by its pose factor from [`pose_factors`] (one per station).
+/// each station whitened by its pose factor from [`pose_factors`] (one per station): the sum of
+/// each station's [`station_normal`].
 pub(crate) fn accumulate<const K: usize, C: Projection<K>>(
     camera: &C,
     board: &Board,
     stations: &[FitStation<'_, C::Point>],
     factors: &[Option<Matrix6<f64>>],
+    cam_from_base: &Pose,
+    flange_from_target: &Pose,
+    sigma_px: f64,
+) -> Result<Normal> {
+    let mut out = Normal {
+        h: Mat12::zeros(),
+        g: Vec12::zeros(),
+        cost: 0.0,
+        residuals: 0,
+    };
+    for (i, (s, factor)) in stations.iter().zip(factors).enumerate() {
+        let one = station_normal(
+            camera,
+            board,
+            (i, s),
+            factor,
+            cam_from_base,
+            flange_from_target,
+            sigma_px,
+        )?;
+        out.h += one.h;
+        out.g += one.g;
+        out.cost += one.cost;
+        out.residuals += one.residuals;
+    }
+    Ok(out)
+}
+
+/// The normal equations of station `i` alone (`s`, whitened by its pose `factor`): stations
+/// are independent, so a set's information is the sum of its stations'.
+pub(crate) fn station_normal<const K: usize, C: Projection<K>>(
+    camera: &C,
+    board: &Board,
+    (i, s): (usize, &FitStation<'_, C::Point>),
+    factor: &Option<Matrix6<f64>>,
     cam_from_base: &Pose,
     flange_from_target: &Pose,
     sigma_px: f64,
@@ -228,75 +276,68 @@ pub(crate) fn accumulate<const K: usize, C: Projection<K>>(
         .rotation
         .to_rotation_matrix()
         .into_inner();
-    let mut out = Normal {
-        h: Mat12::zeros(),
-        g: Vec12::zeros(),
-        cost: 0.0,
-        residuals: 0,
-    };
-    for (i, (s, factor)) in stations.iter().zip(factors).enumerate() {
-        let r_a = s
-            .base_from_flange
-            .rotation
-            .to_rotation_matrix()
-            .into_inner();
-        let r_ca = r_cb * r_a;
-        let r_total = r_ca * r_ft;
-        let mut jtj = Mat12::zeros();
-        let mut jtr = Vec12::zeros();
-        let mut ata = Matrix6::zeros();
-        let mut atj = SMatrix::<f64, 6, 12>::zeros();
-        let mut atr = SVector::<f64, 6>::zeros();
-        let mut rtr = 0.0;
-        for obs in s.points {
-            let b = board.points[C::id(obs)];
-            let q_f = flange_from_target * b;
-            let p = cam_from_base * (s.base_from_flange * q_f);
-            let r = camera.residual(&p, obs)?;
-            let jp = camera.jacobian(&p);
-            let mut dp = SMatrix::<f64, 3, 12>::zeros();
-            dp.fixed_view_mut::<3, 3>(0, 0).copy_from(&-skew(&p.coords));
-            dp.fixed_view_mut::<3, 3>(0, 3)
-                .copy_from(&Matrix3::identity());
-            dp.fixed_view_mut::<3, 3>(0, 6)
-                .copy_from(&(-r_total * skew(&b.coords)));
-            dp.fixed_view_mut::<3, 3>(0, 9).copy_from(&r_total);
-            let j = jp * dp;
-            jtj += j.transpose() * j;
-            jtr += j.transpose() * r;
-            rtr += r.norm_squared();
-            if factor.is_some() {
-                let mut da = SMatrix::<f64, 3, 6>::zeros();
-                da.fixed_view_mut::<3, 3>(0, 0)
-                    .copy_from(&(-r_ca * skew(&q_f.coords)));
-                da.fixed_view_mut::<3, 3>(0, 3).copy_from(&r_ca);
-                let ja = jp * da;
-                ata += ja.transpose() * ja;
-                atj += ja.transpose() * j;
-                atr += ja.transpose() * r;
-            }
+    let r_a = s
+        .base_from_flange
+        .rotation
+        .to_rotation_matrix()
+        .into_inner();
+    let r_ca = r_cb * r_a;
+    let r_total = r_ca * r_ft;
+    let mut jtj = Mat12::zeros();
+    let mut jtr = Vec12::zeros();
+    let mut ata = Matrix6::zeros();
+    let mut atj = SMatrix::<f64, 6, 12>::zeros();
+    let mut atr = SVector::<f64, 6>::zeros();
+    let mut rtr = 0.0;
+    for obs in s.points {
+        let b = board.points[C::id(obs)];
+        let q_f = flange_from_target * b;
+        let p = cam_from_base * (s.base_from_flange * q_f);
+        let r = camera.residual(&p, obs)?;
+        let jp = camera.jacobian(&p);
+        let mut dp = SMatrix::<f64, 3, 12>::zeros();
+        dp.fixed_view_mut::<3, 3>(0, 0).copy_from(&-skew(&p.coords));
+        dp.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&Matrix3::identity());
+        dp.fixed_view_mut::<3, 3>(0, 6)
+            .copy_from(&(-r_total * skew(&b.coords)));
+        dp.fixed_view_mut::<3, 3>(0, 9).copy_from(&r_total);
+        let j = jp * dp;
+        jtj += j.transpose() * j;
+        jtr += j.transpose() * r;
+        rtr += r.norm_squared();
+        if factor.is_some() {
+            let mut da = SMatrix::<f64, 3, 6>::zeros();
+            da.fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&(-r_ca * skew(&q_f.coords)));
+            da.fixed_view_mut::<3, 3>(0, 3).copy_from(&r_ca);
+            let ja = jp * da;
+            ata += ja.transpose() * ja;
+            atj += ja.transpose() * j;
+            atr += ja.transpose() * r;
         }
-        out.residuals += K * s.points.len();
-        if let Some(l) = &factor {
-            // Woodbury with S_a = L L^T: C^-1 = w (I - B M^-1 B^T), B = J_a L,
-            // M = sigma^2 I + B^T B.
-            let m = Matrix6::identity() * (sigma_px * sigma_px) + l.transpose() * ata * l;
-            let Some(chol) = Cholesky::new(m) else {
-                return Err(HandEyeError::Degenerate {
-                    reason: format!("station {i}: the robot pose whitening matrix is singular"),
-                });
-            };
-            let (btj, btr) = (l.transpose() * atj, l.transpose() * atr);
-            let (m_btj, m_btr) = (chol.solve(&btj), chol.solve(&btr));
-            jtj -= btj.transpose() * m_btj;
-            jtr -= btj.transpose() * m_btr;
-            rtr -= btr.dot(&m_btr);
-        }
-        out.h += jtj * w;
-        out.g += jtr * w;
-        out.cost += rtr * w;
     }
-    Ok(out)
+    if let Some(l) = &factor {
+        // Woodbury with S_a = L L^T: C^-1 = w (I - B M^-1 B^T), B = J_a L,
+        // M = sigma^2 I + B^T B.
+        let m = Matrix6::identity() * (sigma_px * sigma_px) + l.transpose() * ata * l;
+        let Some(chol) = Cholesky::new(m) else {
+            return Err(HandEyeError::Degenerate {
+                reason: format!("station {i}: the robot pose whitening matrix is singular"),
+            });
+        };
+        let (btj, btr) = (l.transpose() * atj, l.transpose() * atr);
+        let (m_btj, m_btr) = (chol.solve(&btj), chol.solve(&btr));
+        jtj -= btj.transpose() * m_btj;
+        jtr -= btj.transpose() * m_btr;
+        rtr -= btr.dot(&m_btr);
+    }
+    Ok(Normal {
+        h: jtj * w,
+        g: jtr * w,
+        cost: rtr * w,
+        residuals: K * s.points.len(),
+    })
 }
 
 /// A square-root factor `L` of station `i`'s pose covariance (`L L^T = covariance`), which
@@ -458,7 +499,7 @@ fn refine_fit<const K: usize, C: Projection<K>>(
             rms_px: f64::INFINITY,
         });
     }
-    let rms_px = sigma * (normal.cost / normal.residuals as f64).sqrt();
+    let rms_px = sigma * normal.rms();
     let mut covariance = check_information(&normal.h)?;
     if options.pixel_sigma_px.is_none() {
         // Residual-based variance estimate in place of the unit sigma used so far.

@@ -11,6 +11,7 @@ mod hostile;
 mod init;
 mod leaderboard;
 mod methods;
+mod plan;
 mod run;
 mod schemas;
 mod sweep;

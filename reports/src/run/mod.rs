@@ -54,6 +54,7 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
                 })),
                 "metrics": metrics,
                 "uncertainty": uncertainty_json(s, result.setup),
+                "quality": quality_json(s, result.setup),
             }))
         })
         .collect::<Result<_, serde_json::Error>>()?;
@@ -107,7 +108,7 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
 /// adds the trial's board-pose counts, [`BOARD_POSE_COLUMNS`]).
 pub fn trials_csv_header(setup: SetUp, cameras: u32) -> String {
     format!(
-        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},{},{},message,stations_lost_why,planted_stations,rejected_stations,rotation_axis_spread_deg,translation_condition,warning{}\n",
+        "trial,method,status,rank_deficient,stations_lost,pixel_error_px,{},{},{},{},message,stations_lost_why,planted_stations,rejected_stations,rotation_axis_spread_deg,translation_condition,warning{}\n",
         Metric::ALL.map(|m| m.name(setup)).join(","),
         UNCERTAINTY_BLOCKS
             .map(|m| format!("sigma_{}", m.name(setup)))
@@ -115,9 +116,14 @@ pub fn trials_csv_header(setup: SetUp, cameras: u32) -> String {
         UNCERTAINTY_BLOCKS
             .map(|m| format!("nees_{}", block_name(m, setup)))
             .join(","),
+        QUALITY_COLUMNS.join(","),
         if cameras == 1 { BOARD_POSE_COLUMNS } else { "" }
     )
 }
+
+/// The quality figures' columns of `trials.csv` (`positioning_mm`, the fourth figure, is a
+/// metric's column).
+pub const QUALITY_COLUMNS: [&str; 3] = ["consistency_mm", "reprojection_px", "leave_one_out_mm"];
 
 /// The columns of `trials.csv` a one-camera run adds: per trial, its calibration stations with a
 /// board pose from their view, those whose pose is the flipped planar solution, and those
@@ -154,6 +160,12 @@ pub fn trials_csv_rows(t: &TrialResult) -> String {
                 .join(","),
             None => ",".repeat(2 * UNCERTAINTY_BLOCKS.len() - 1),
         };
+        let quality = {
+            let q = m.quality.unwrap_or_default();
+            [q.consistency_mm, q.reprojection_px, q.leave_one_out_mm]
+                .map(|x| x.map_or(String::new(), |x| format!("{x:.9}")))
+                .join(",")
+        };
         let list = |stations: &[usize]| {
             stations
                 .iter()
@@ -163,7 +175,7 @@ pub fn trials_csv_rows(t: &TrialResult) -> String {
         };
         let _ = writeln!(
             out,
-            "{},{},{},{},{},{},{metrics},{uncertainty},\"{}\",\"{}\",{},{},{},{},\"{}\"",
+            "{},{},{},{},{},{},{metrics},{uncertainty},{quality},\"{}\",\"{}\",{},{},{},{},\"{}\"",
             t.trial,
             m.method,
             if m.error.is_some() { "error" } else { "ok" },
@@ -309,6 +321,71 @@ fn uncertainty_json(s: &MethodSummary, setup: SetUp) -> serde_json::Value {
         "covariance": if c.bootstrap { "bootstrap" } else { "stated" },
         "blocks": blocks,
     })
+}
+
+/// A method's quality figures in `summary.json`: per figure its trials, and its rank
+/// correlation with and factor to the camera's true rotation and position errors, by metric
+/// name.
+fn quality_json(s: &MethodSummary, setup: SetUp) -> serde_json::Value {
+    use serde_json::json;
+    let camera = [Metric::BaseCamRot, Metric::BaseCamTrans].map(|m| m.name(setup));
+    s.quality
+        .iter()
+        .map(|q| {
+            json!({
+                "figure": q.figure.name(),
+                "trials": q.trials,
+                "rank_correlation": {
+                    camera[0]: q.rank_correlation[0],
+                    camera[1]: q.rank_correlation[1],
+                },
+                "factor": { camera[0]: q.factor[0], camera[1]: q.factor[1] },
+            })
+        })
+        .collect()
+}
+
+/// The report's section "which quality figures you can trust": per method and figure, the
+/// rank correlation with the camera's true errors and the factor that turns the figure into
+/// an expected true error.
+fn quality_table(out: &mut String, result: &RunResult) {
+    if result.summaries.iter().all(|s| s.quality.is_empty()) {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "## Which quality figures you can trust\n\nWhat a user without ground truth can compute \
+         of an answer, against the true errors of the camera ({}) over the {} trials: Spearman's \
+         rank correlation rho (1: the figure orders the trials as their errors do, 0: not at \
+         all) and the median of true error over figure (the factor that turns the figure into \
+         an expected error). The consistency residual is the median over the calibration \
+         stations of the robot's and the camera's disagreement about the board (rotation at \
+         0.5 m plus translation); the reprojection RMS that of the board points; \
+         leave-one-station-out the median disagreement at each station under the answer from \
+         the others (`[evaluation] leave_one_out`); positioning the seed's test on held-out \
+         stations.\n\n| method | figure | trials | rho, rotation | rho, translation | factor, \
+         deg per unit | factor, mm per unit |\n|---|---|---:|---:|---:|---:|---:|",
+        result.setup.unknown_matrices()[0],
+        result.trials
+    );
+    let number = |v: Option<f64>, digits: usize| v.map_or("-".into(), |v| format!("{v:.digits$}"));
+    for s in &result.summaries {
+        for q in &s.quality {
+            let _ = writeln!(
+                out,
+                "| {} | {} (`{}`) | {} | {} | {} | {} | {} |",
+                s.method,
+                q.figure.label(),
+                q.figure.name(),
+                q.trials,
+                number(q.rank_correlation[0], 2),
+                number(q.rank_correlation[1], 2),
+                q.factor[0].map_or("-".into(), crate::tick),
+                q.factor[1].map_or("-".into(), crate::tick),
+            );
+        }
+    }
+    out.push('\n');
 }
 
 /// The report's section on stated uncertainties: per method that states a covariance and per
@@ -503,6 +580,7 @@ pub fn markdown(result: &RunResult) -> String {
     }
     rejection_table(&mut out, result);
     uncertainty_table(&mut out, result);
+    quality_table(&mut out, result);
     if !result.thresholds.is_empty() {
         let _ = writeln!(out, "## Thresholds\n");
         let _ = writeln!(

@@ -22,6 +22,7 @@
 mod bootstrap;
 mod observed;
 mod outliers;
+mod planning;
 mod positioning;
 mod results;
 mod set_data;
@@ -32,6 +33,7 @@ mod summary;
 mod trial;
 
 pub use bootstrap::MIN_BOOTSTRAP_DRAWS;
+pub use planning::{PlanTarget, PlanView, PlannedStation, Planner, RANDOM_SETS, StationPlan};
 pub use results::*;
 pub use summary::{MethodSample, SAMPLE_TRIALS, TRIAL_CHUNK};
 

@@ -91,6 +91,94 @@ pub struct MethodTrial {
     pub rejected_stations: Option<Vec<usize>>,
     /// How well its calibration set determines the calibration.
     pub geometry: Option<SetGeometry>,
+    /// What a user without ground truth would see of its answer; `None` when it failed.
+    pub quality: Option<QualityFigures>,
+}
+
+/// The quality figures a user can compute without ground truth (`handeye_solver::quality`)
+/// of one answer on its calibration set.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct QualityFigures {
+    /// The consistency residual: the median over the stations of the robot's and the camera's
+    /// disagreement about the board (rotation at 0.5 m plus translation), millimetres.
+    pub consistency_mm: Option<f64>,
+    /// The RMS reprojection error of the board points, pixels per coordinate.
+    pub reprojection_px: Option<f64>,
+    /// The leave-one-station-out prediction error: the median over the stations of the
+    /// consistency residual at each under the answer from the others, millimetres
+    /// (`[evaluation] leave_one_out`).
+    pub leave_one_out_mm: Option<f64>,
+}
+
+/// A quality figure a user can compute without ground truth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QualityFigure {
+    /// [`QualityFigures::consistency_mm`].
+    Consistency,
+    /// [`QualityFigures::reprojection_px`].
+    Reprojection,
+    /// [`QualityFigures::leave_one_out_mm`].
+    LeaveOneOut,
+    /// The positioning test on held-out stations (the metric `positioning_mm`): the robot's
+    /// reported board points against the camera's, at the test stations.
+    Positioning,
+}
+
+impl QualityFigure {
+    /// Every figure, in the files' order.
+    pub const ALL: [QualityFigure; 4] = [
+        QualityFigure::Consistency,
+        QualityFigure::Reprojection,
+        QualityFigure::LeaveOneOut,
+        QualityFigure::Positioning,
+    ];
+
+    /// The name files use (with its unit).
+    pub fn name(self) -> &'static str {
+        match self {
+            QualityFigure::Consistency => "consistency_mm",
+            QualityFigure::Reprojection => "reprojection_px",
+            QualityFigure::LeaveOneOut => "leave_one_out_mm",
+            QualityFigure::Positioning => "positioning_mm",
+        }
+    }
+
+    /// What it is, in words.
+    pub fn label(self) -> &'static str {
+        match self {
+            QualityFigure::Consistency => "consistency residual",
+            QualityFigure::Reprojection => "reprojection RMS",
+            QualityFigure::LeaveOneOut => "leave-one-station-out",
+            QualityFigure::Positioning => "positioning on held-out stations",
+        }
+    }
+
+    /// Its value in one trial of a method.
+    pub fn of(self, trial: &MethodTrial) -> Option<f64> {
+        let q = trial.quality?;
+        match self {
+            QualityFigure::Consistency => q.consistency_mm,
+            QualityFigure::Reprojection => q.reprojection_px,
+            QualityFigure::LeaveOneOut => q.leave_one_out_mm,
+            QualityFigure::Positioning => trial.metrics.as_ref()?[Metric::Positioning.index()],
+        }
+    }
+}
+
+/// How well one quality figure predicted a method's true errors over a run's trials.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QualityTrust {
+    /// The figure.
+    pub figure: QualityFigure,
+    /// Trials with the figure and the true errors.
+    pub trials: usize,
+    /// Spearman's rank correlation of the figure with the true error of the camera's rotation
+    /// and of its position (1: it orders the trials as their errors do; 0: not at all).
+    pub rank_correlation: [Option<f64>; 2],
+    /// The median over the trials of the true error over the figure, for the camera's rotation
+    /// (degrees per unit of the figure) and position (millimetres per unit): what turns the
+    /// figure into an expected true error.
+    pub factor: [Option<f64>; 2],
 }
 
 /// A method's stated covariance in one trial against the truth
@@ -321,6 +409,9 @@ pub struct MethodSummary {
     pub metrics: PerMetric<Option<Summary>>,
     /// How honest its stated covariances were, where it stated one.
     pub coverage: Option<Coverage>,
+    /// How well each quality figure predicted its true errors ([`QualityFigure::ALL`] order,
+    /// those some trial had).
+    pub quality: Vec<QualityTrust>,
 }
 
 impl MethodSummary {

@@ -3,7 +3,8 @@
 
 use handeye_solver::eye_in_hand::eye_to_hand_form;
 use handeye_solver::monocular::MonoCalibrationData;
-use handeye_solver::{CalibrationData, PosePair, SetUp};
+use handeye_solver::quality;
+use handeye_solver::{CalibrationData, HandEyeTransforms, PosePair, SetUp};
 
 use super::outliers;
 
@@ -21,14 +22,31 @@ impl SetData {
     /// triangulated points; one camera: by PnP), in `setup`'s eye-to-hand form: what station
     /// rejection fits.
     pub(super) fn eye_to_hand_pairs(&self, setup: SetUp) -> handeye_solver::Result<Vec<PosePair>> {
-        let pairs = match self {
-            Self::Pair(data) => data.pose_pairs(),
-            Self::Left(mono) => mono.pose_pairs(),
-        };
-        pairs.map(|pairs| match setup {
+        self.pose_pairs().map(|pairs| match setup {
             SetUp::EyeToHand => pairs,
             SetUp::EyeInHand => eye_to_hand_form(&pairs),
         })
+    }
+
+    /// Each station's reported robot pose with its board pose, as the set-up gives them.
+    pub(super) fn pose_pairs(&self) -> handeye_solver::Result<Vec<PosePair>> {
+        match self {
+            Self::Pair(data) => data.pose_pairs(),
+            Self::Left(mono) => mono.pose_pairs(),
+        }
+    }
+
+    /// The RMS reprojection error of the board points under `answer` (in the eye-to-hand
+    /// form), pixels per coordinate of every image the set has.
+    pub(super) fn reprojection_rms_px(
+        &self,
+        setup: SetUp,
+        answer: &HandEyeTransforms,
+    ) -> handeye_solver::Result<f64> {
+        match self {
+            Self::Pair(data) => quality::reprojection_rms_px(setup, data, answer),
+            Self::Left(mono) => quality::reprojection_rms_px_monocular(setup, mono, answer),
+        }
     }
 
     /// The stations left after the `rejected` ones (ascending indices), to be solved.

@@ -13,7 +13,7 @@ use crate::calibrator::{BuiltIn, Calibrator, Entry, MethodKind, Registry};
 use crate::external::ExternalMethod;
 use crate::observer::{self, RendererPool, View};
 use crate::scenario::{
-    KeyValue, MethodId, MethodRun, Observer, ROBUST_SUFFIX, Scenario, ScenarioError,
+    KeyValue, MethodId, MethodRun, Observer, ROBUST_SUFFIX, Scenario, ScenarioError, StationChoice,
 };
 
 use super::*;
@@ -43,11 +43,25 @@ impl Experiment {
             None => scenario,
         };
         let setup = Cell::new(&scenario)?;
-        let plan = TrialPlan::new(
+        let mut plan = TrialPlan::new(
             &scenario,
             &setup,
             observer.unwrap_or(scenario.file.observer),
         )?;
+        let p = &scenario.file.protocol;
+        if p.stations == StationChoice::Planned {
+            let planned = Planner::new(
+                &scenario,
+                &setup,
+                &plan,
+                p.plan_candidates,
+                p.plan_objective,
+            )?
+            .plan(plan.spread_count, true)?
+            .as_stations();
+            plan.spread0 = planned.clone();
+            plan.planned = Some(planned);
+        }
         Ok(Self {
             trials: scenario.file.trials,
             registry: registry(&scenario, plan.pixel_sigma_px),
@@ -243,6 +257,29 @@ impl Experiment {
             }
         }
         Ok(())
+    }
+
+    /// A planner of this experiment's spread stations (`handeye plan`): the file's
+    /// `[protocol] plan_candidates` drawn as the spread stations are, minimising `objective`
+    /// (default: the file's `plan_objective`) at the nominal set-up.
+    pub fn planner(
+        &self,
+        objective: Option<crate::scenario::PlanObjective>,
+    ) -> Result<Planner<'_>, ScenarioError> {
+        let p = &self.scenario.file.protocol;
+        Planner::new(
+            &self.scenario,
+            &self.setup,
+            &self.plan,
+            p.plan_candidates,
+            objective.unwrap_or(p.plan_objective),
+        )
+    }
+
+    /// Spread stations per trial (the file's `spread_stations`, 0 meaning the seed protocol's
+    /// count).
+    pub fn spread_count(&self) -> usize {
+        self.plan.spread_count
     }
 
     /// The flange at home, base frame (the nominal arm at the seed protocol's first station).

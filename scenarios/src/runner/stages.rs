@@ -299,8 +299,12 @@ pub(super) struct TrialPlan {
     pub observer: Observer,
     /// The seed protocol's stations (the same in every trial).
     pub seed: Stations,
-    /// Trial 0's spread stations (a dry run at set-up; each trial draws its own).
+    /// Trial 0's spread stations (a dry run at set-up; each trial draws its own), or the
+    /// planned ones.
     pub spread0: Stations,
+    /// The planned spread stations every trial measures (`[protocol] stations = "planned"`,
+    /// set by the experiment once the plan is built); `None`: each trial draws its own.
+    pub planned: Option<Stations>,
     /// Spread stations per trial.
     pub spread_count: usize,
     /// How the spread stations are drawn.
@@ -389,6 +393,7 @@ impl TrialPlan {
             observer,
             seed,
             spread0,
+            planned: None,
             spread_count,
             spread_options,
             robot_noise: RobotNoise::of(&f.robot.noise),
@@ -415,6 +420,8 @@ pub(super) struct Evaluation {
     pub robust: RobustOptions,
     /// Bootstrap draws per trial for methods that state no covariance; 0: none.
     pub bootstrap: usize,
+    /// Whether to compute the leave-one-station-out quality figure.
+    pub leave_one_out: bool,
 }
 
 impl Evaluation {
@@ -426,6 +433,7 @@ impl Evaluation {
             shift_m: e.shift_mm * 1e-3,
             rotation_rad: e.rotation_deg.to_radians(),
             bootstrap: e.bootstrap,
+            leave_one_out: e.leave_one_out,
             robust: RobustOptions {
                 samples: r.samples,
                 cutoff: r.cutoff,

@@ -20,6 +20,8 @@ pub(crate) enum Stream {
     Setup = 4,
     /// The trial's rig calibration error (`[rig_error]` sigmas).
     RigError = 5,
+    /// A station plan's candidates (not a trial's: the index is the candidates' chunk).
+    Plan = 6,
 }
 
 /// Trial `trial`'s stream `which` of the master `seed`: ChaCha8 stream `(trial << 8) + which`.

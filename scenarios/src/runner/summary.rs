@@ -26,6 +26,7 @@ impl Experiment {
                 rejection: m.robust.then_some(k.rejection),
                 metrics: Metric::ALL.map(|metric| Summary::of(&k.values[metric.index()])),
                 coverage: k.coverage(),
+                quality: k.quality_trust(),
             })
             .collect();
         let mut thresholds = Vec::new();
@@ -133,6 +134,9 @@ struct MethodValues {
     sigma: [Vec<f64>; 4],
     /// Whether those covariances were the bootstrap's.
     bootstrap: bool,
+    /// Per quality figure ([`QualityFigure::ALL`]), each trial's (figure, camera rotation
+    /// error, camera translation error).
+    quality: [Vec<[f64; 3]>; 4],
 }
 
 impl MethodValues {
@@ -161,6 +165,33 @@ impl MethodValues {
             }),
             bootstrap: self.bootstrap,
         })
+    }
+
+    /// How well each quality figure ordered and scaled the true errors of the camera.
+    fn quality_trust(&self) -> Vec<QualityTrust> {
+        QualityFigure::ALL
+            .iter()
+            .zip(&self.quality)
+            .filter(|(_, values)| !values.is_empty())
+            .map(|(&figure, values)| {
+                let block = |k: usize| {
+                    let pairs: Vec<(f64, f64)> = values.iter().map(|v| (v[0], v[k])).collect();
+                    let ratios: Vec<f64> = values
+                        .iter()
+                        .filter(|v| v[0] > 0.0)
+                        .map(|v| v[k] / v[0])
+                        .collect();
+                    (crate::stats::spearman(&pairs), median(&ratios))
+                };
+                let (rot, trans) = (block(1), block(2));
+                QualityTrust {
+                    figure,
+                    trials: values.len(),
+                    rank_correlation: [rot.0, trans.0],
+                    factor: [rot.1, trans.1],
+                }
+            })
+            .collect()
     }
 
     fn sample(&self) -> MethodSample {
@@ -251,6 +282,14 @@ impl KeptValues {
             if let Some(values) = &m.metrics {
                 for (list, v) in kept.values.iter_mut().zip(values) {
                     list.extend(*v);
+                }
+            }
+            if let Some(errors) = &m.metrics {
+                let camera = [Metric::BaseCamRot, Metric::BaseCamTrans].map(|x| errors[x.index()]);
+                if let [Some(rot), Some(trans)] = camera {
+                    for (kept, figure) in kept.quality.iter_mut().zip(QualityFigure::ALL) {
+                        kept.extend(figure.of(m).map(|f| [f, rot, trans]));
+                    }
                 }
             }
             if let Some(u) = &m.uncertainty {

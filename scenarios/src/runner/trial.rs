@@ -9,17 +9,12 @@ use handeye_sim::noise::robot::{JointErrorModel, RobotStation};
 use handeye_sim::physics::settling::settle_station;
 use handeye_sim::render::{LinkBox, Views, arm_links};
 use handeye_solver::diagnose::suspect_answer;
-use handeye_solver::eye_in_hand::{EyeInHandTransforms, cramer_rao_bound_eye_in_hand};
-use handeye_solver::monocular::{
-    MonoCalibrationData, MonoStation, cramer_rao_bound_monocular,
-    cramer_rao_bound_monocular_eye_in_hand,
-};
+use handeye_solver::monocular::{MonoCalibrationData, MonoStation};
+use handeye_solver::quality;
 use handeye_solver::uncertainty::{block_nees, parameter_error};
-use handeye_solver::{Board, ObservedPoint, Pose, SeedProtocol, StationObservation};
+use handeye_solver::{Board, ObservedPoint, Pose, PosePair, SeedProtocol, StationObservation};
 use handeye_solver::{CalibrationData, HandEyeTransforms, SolveOptions};
-use handeye_solver::{
-    Mat12, Observability, RobotPoseNoise, SetUp, SolutionSigma, cramer_rao_bound,
-};
+use handeye_solver::{Mat12, Observability, SetUp, SolutionSigma, bound_from_information};
 use nalgebra::{Translation3, Unit, UnitQuaternion, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -34,6 +29,7 @@ use crate::sources::dynamics;
 
 use super::observed::{self, Observed};
 use super::outliers;
+use super::planning;
 use super::positioning::{positioning, table};
 use super::set_data::SetData;
 use super::stages;
@@ -318,14 +314,17 @@ impl Experiment {
         };
         // One check for the trial's drawn stations: it counts those turned down for collisions.
         let check = self.setup.check(&truth, workcell);
-        let spread = protocol::spread(
-            &self.setup.arm,
-            &self.setup.home,
-            self.plan.spread_count,
-            &self.plan.spread_options,
-            &check,
-            &mut poses,
-        );
+        let spread = match &self.plan.planned {
+            Some(planned) => Ok(planned.clone()),
+            None => protocol::spread(
+                &self.setup.arm,
+                &self.setup.home,
+                self.plan.spread_count,
+                &self.plan.spread_options,
+                &check,
+                &mut poses,
+            ),
+        };
         let cramer_rao_covariance = spread
             .as_ref()
             .ok()
@@ -584,7 +583,7 @@ impl Experiment {
             Err(e) => Err(e.clone()),
         };
         let runtime_ms = started.elapsed().as_secs_f64() * 1e3;
-        let (metrics, error, rank_deficient, warning, uncertainty) = match outcome {
+        let (metrics, error, rank_deficient, warning, uncertainty, quality) = match outcome {
             Ok(answer) => {
                 let est = answer.transforms;
                 // An answer from outside handeye is checked for the usual client mistakes.
@@ -628,9 +627,20 @@ impl Experiment {
                         bootstrap,
                     });
                 let rank_deficient = answer.rank_deficient;
-                (Some(metrics), None, rank_deficient, warning, uncertainty)
+                let quality = solved
+                    .as_ref()
+                    .ok()
+                    .map(|data| self.quality_figures(run, t, data, &est));
+                (
+                    Some(metrics),
+                    None,
+                    rank_deficient,
+                    warning,
+                    uncertainty,
+                    quality,
+                )
             }
-            Err(error) => (None, Some(error), false, None, None),
+            Err(error) => (None, Some(error), false, None, None, None),
         };
         MethodTrial {
             method: name,
@@ -643,6 +653,43 @@ impl Experiment {
             planted_stations: set.planted.clone(),
             rejected_stations: rejected,
             geometry: set.geometry,
+            quality,
+        }
+    }
+
+    /// The quality figures a user without ground truth would compute of `answer` (eye-to-hand
+    /// form) on the set `data` that `run` solved in trial `t`: the consistency residual, the
+    /// reprojection RMS and, with `[evaluation] leave_one_out`, the leave-one-station-out
+    /// prediction error (the method solved once without each station).
+    fn quality_figures(
+        &self,
+        run: MethodRun,
+        t: usize,
+        data: &SetData,
+        answer: &HandEyeTransforms,
+    ) -> QualityFigures {
+        let setup = self.setup.setup;
+        let pairs = data.pose_pairs().ok();
+        let mm = |m: f64| m * 1e3;
+        let leave_one_out = |pairs: &[PosePair]| {
+            quality::leave_one_out_m(setup, pairs, |i| {
+                let rest = data.without(&[i]);
+                self.solve_set(run.method, t, &rest)
+                    .ok()
+                    .map(|a| a.transforms)
+            })
+        };
+        QualityFigures {
+            consistency_mm: pairs
+                .as_deref()
+                .and_then(|p| quality::consistency_residual_m(setup, p, answer))
+                .map(mm),
+            reprojection_px: data.reprojection_rms_px(setup, answer).ok(),
+            leave_one_out_mm: pairs
+                .as_deref()
+                .filter(|_| self.evaluation.leave_one_out)
+                .and_then(leave_one_out)
+                .map(mm),
         }
     }
 
@@ -650,50 +697,12 @@ impl Experiment {
     /// noise and per-station robot noise (encoder noise through the arm's Jacobian,
     /// reported-pose noise), as the inverse Fisher information; `None` where it is singular.
     fn bound_covariance(&self, stations: &Stations, truth: &HandEyeTransforms) -> Option<Mat12> {
-        let covariances: Option<Vec<_>> = stations
-            .joints
-            .iter()
-            .map(|q| {
-                self.plan
-                    .robot_noise
-                    .per_station()
-                    .pose_covariance(&self.setup.arm, q)
-            })
-            .collect();
-        let robot = covariances
-            .as_deref()
-            .map_or(RobotPoseNoise::Exact, RobotPoseNoise::PerStation);
-        let board = self.setup.board.grid.model();
-        let (rig, poses, sigma_px) = (
-            &self.setup.rig,
-            &stations.base_from_flange,
-            self.plan.pixel_sigma_px,
-        );
-        let one = self.cameras() == 1;
-        match self.setup.setup {
-            SetUp::EyeToHand => {
-                let bound = if one {
-                    cramer_rao_bound_monocular
-                } else {
-                    cramer_rao_bound
-                };
-                let (x, y) = (&truth.base_from_cam, &truth.flange_from_target);
-                bound(rig, &board, poses, x, y, sigma_px, robot)
-                    .ok()
-                    .map(|b| b.covariance)
-            }
-            SetUp::EyeInHand => {
-                let bound = if one {
-                    cramer_rao_bound_monocular_eye_in_hand
-                } else {
-                    cramer_rao_bound_eye_in_hand
-                };
-                let truth = EyeInHandTransforms::from_eye_to_hand_form(truth);
-                bound(rig, &board, poses, &truth, sigma_px, robot)
-                    .ok()
-                    .map(|b| b.covariance)
-            }
-        }
+        let information =
+            planning::station_information(&self.setup, &self.plan, self.cameras(), stations, truth)
+                .ok()?;
+        bound_from_information(&information.iter().sum())
+            .ok()
+            .map(|b| b.covariance)
     }
 
     /// The parametric bootstrap covariance of `run`'s answer `about` from `data` in trial `t`

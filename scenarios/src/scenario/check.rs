@@ -425,6 +425,13 @@ fn check_protocol(
         p.spread_stations,
         fail,
     )?;
+    expect(
+        (p.spread_stations.max(3)..=100_000).contains(&p.plan_candidates),
+        &["protocol", "plan_candidates"],
+        "at least spread_stations (and 3), at most 100000 candidates",
+        p.plan_candidates,
+        fail,
+    )?;
     check_keys(protocol::EVALUATION_KEYS, &f.evaluation).map_err(at(&["evaluation"], fail))?;
     let draws = f.evaluation.bootstrap;
     expect(

@@ -33,7 +33,10 @@ pub fn key_tables() -> Vec<(&'static str, String)> {
             key_table(image_noise::KEYS) + image_noise::BIT_DEPTH_ROW,
         ),
         ("analytic", pixel_noise::key_table()),
-        ("evaluation", key_table(protocol::EVALUATION_KEYS)),
+        (
+            "evaluation",
+            key_table(protocol::EVALUATION_KEYS) + protocol::EVALUATION_OTHER_ROWS,
+        ),
         (
             "outliers",
             key_table(outliers::KEYS) + outliers::PIXEL_T_DOF_ROW,

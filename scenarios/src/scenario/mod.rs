@@ -17,7 +17,9 @@ pub(crate) use check::is_method_name;
 pub use key_tables::key_tables;
 pub use load::KeyValue;
 pub(crate) use load::{locate, set_key};
-pub use protocol::{EvaluationSection, ProtocolSection, RobustSection};
+pub use protocol::{
+    EvaluationSection, PlanObjective, ProtocolSection, RobustSection, StationChoice,
+};
 pub use robot::{ArmSection, DEFAULT_PRESET, DhTableConvention, HOME_HINT_RAD, RobotSection};
 
 use std::collections::BTreeMap;

@@ -28,6 +28,50 @@ pub struct ProtocolSection {
     /// degrees: 180 spreads them over the sphere, a few degrees makes them nearly parallel (a
     /// degenerate set).
     pub spread_axis_cone_deg: f64,
+    /// How the spread stations are chosen: drawn afresh each trial, or planned once.
+    pub stations: StationChoice,
+    /// Planned stations: candidates drawn (as the spread stations are) to choose from.
+    pub plan_candidates: usize,
+    /// Planned stations: what the plan minimises.
+    pub plan_objective: PlanObjective,
+}
+
+/// How the spread stations are chosen (`[protocol] stations`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StationChoice {
+    /// `random`: each trial draws its own (`spread_*` keys).
+    #[default]
+    Random,
+    /// `planned`: chosen once from `plan_candidates` draws of the nominal set-up to minimise
+    /// the Cramer-Rao bound (`plan_objective`); every trial measures the same set.
+    Planned,
+}
+
+/// What a station plan minimises: the bound's mean squared error of the camera's unknown
+/// (`base_from_cam` eye-to-hand, `flange_from_cam` eye-in-hand).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlanObjective {
+    /// `translation`: the camera's position.
+    #[default]
+    Translation,
+    /// `rotation`: the camera's rotation.
+    Rotation,
+    /// `both`: the position's plus the rotation's times the working distance (the length of
+    /// `home_in_camera_mm`) squared, the error both give a point on the board.
+    Both,
+}
+
+impl PlanObjective {
+    /// The name files and the command line use.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlanObjective::Translation => "translation",
+            PlanObjective::Rotation => "rotation",
+            PlanObjective::Both => "both",
+        }
+    }
 }
 
 impl Default for ProtocolSection {
@@ -41,6 +85,9 @@ impl Default for ProtocolSection {
             spread_max_angle_deg: 30.0,
             spread_shift_mm: 50.0,
             spread_axis_cone_deg: 180.0,
+            stations: StationChoice::Random,
+            plan_candidates: 2000,
+            plan_objective: PlanObjective::Translation,
         }
     }
 }
@@ -84,6 +131,9 @@ pub struct EvaluationSection {
     /// Parametric bootstrap draws per trial for the covariance of each method that states
     /// none (`runner::bootstrap`); 0: none.
     pub bootstrap: usize,
+    /// Whether each method is also solved once without each calibration station, for the
+    /// leave-one-station-out quality figure (as many more solves as stations).
+    pub leave_one_out: bool,
 }
 
 impl Default for EvaluationSection {
@@ -93,6 +143,7 @@ impl Default for EvaluationSection {
             shift_mm: 60.0,
             rotation_deg: 20.0,
             bootstrap: 0,
+            leave_one_out: false,
         }
     }
 }
@@ -162,6 +213,9 @@ pub const PROTOCOL_KEYS: &[KeyDoc<ProtocolSection>] = &[
 pub const PROTOCOL_OTHER_ROWS: &str = "\
 | `home_in_camera_mm` | mm | z over 100 | `[75, 0, 800]` | board centre at home in the left camera frame (the board faces the rig with the reference set-up's slight tilt) |
 | `spread_stations` | - | 0, or 3 to 1000 | 0 | stations for the AX=XB / AX=YB methods and `ml-refine`, home included; 0 = as many as the seed protocol (13), so every method gets the same number |
+| `stations` | - | `random`, `planned` | `random` | `random`: each trial draws its spread stations; `planned`: chosen once from `plan_candidates` spread draws of the nominal set-up to minimise the Cramer-Rao bound (`handeye plan`), every trial measuring that set with its own errors |
+| `plan_candidates` | - | `spread_stations` to 100000 | 2000 | planned stations: candidates drawn to choose from |
+| `plan_objective` | - | `translation`, `rotation`, `both` | `translation` | planned stations: the bound's mean squared error of the camera's position, its rotation, or the position's plus the rotation's times the working distance squared |
 ";
 
 /// The keys of `[evaluation]`.
@@ -203,6 +257,11 @@ pub const EVALUATION_KEYS: &[KeyDoc<EvaluationSection>] = &[
         |s: &EvaluationSection| s.bootstrap as f64,
     ),
 ];
+
+/// The key table's row of `leave_one_out`.
+pub const EVALUATION_OTHER_ROWS: &str = "\
+| `leave_one_out` | - | `true`, `false` | `false` | also solve each method once without each calibration station, and report the leave-one-station-out prediction error as a quality figure (`leave_one_out_mm`); costs as many solves as stations a method and trial |
+";
 
 /// The keys of `[robust]`.
 pub const ROBUST_KEYS: &[KeyDoc<RobustSection>] = &[

@@ -69,7 +69,7 @@ pub(super) fn random_cell(r: &mut impl Rng, n: usize) -> (EyeInHandTransforms, V
 }
 
 /// Exact eye-in-hand pose pairs.
-fn exact_pairs(truth: &EyeInHandTransforms, flanges: &[Pose]) -> Vec<PosePair> {
+pub(super) fn exact_pairs(truth: &EyeInHandTransforms, flanges: &[Pose]) -> Vec<PosePair> {
     flanges
         .iter()
         .map(|a| PosePair {
@@ -81,7 +81,7 @@ fn exact_pairs(truth: &EyeInHandTransforms, flanges: &[Pose]) -> Vec<PosePair> {
 
 /// Exact eye-in-hand stereo observations on the reference rig with a 7 x 5 board: observed in
 /// the eye-to-hand form, whose form is the eye-in-hand data.
-fn exact_data(truth: &EyeInHandTransforms, flanges: &[Pose]) -> CalibrationData {
+pub(super) fn exact_data(truth: &EyeInHandTransforms, flanges: &[Pose]) -> CalibrationData {
     let form = truth.eye_to_hand_form();
     let inverted: Vec<Pose> = flanges.iter().map(|a| a.inverse()).collect();
     let rig = StereoRig::reference();

@@ -1,5 +1,6 @@
 mod common;
 mod degenerate;
+mod design;
 mod detect;
 mod exact;
 mod eye_in_hand;
@@ -7,3 +8,4 @@ mod fixtures;
 mod monocular;
 mod noise;
 mod pnp;
+mod quality;

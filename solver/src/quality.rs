@@ -1,0 +1,128 @@
+//! Quality figures a user can compute without ground truth, from the stations' data and an
+//! answer: the consistency residual of the stations' pose pairs, the reprojection RMS of the
+//! board points, and the leave-one-station-out prediction error. A simulation measures how
+//! well each predicts the true error (`handeye run`'s "which quality figures you can trust").
+//!
+//! The answer is in the eye-to-hand form (eye-in-hand: `flange_from_cam` in `base_from_cam`,
+//! `base_from_target` in `flange_from_target`), the data as the robot and the cameras gave it.
+
+use crate::eye_in_hand::eye_to_hand_form;
+use crate::monocular::{LeftCamera, MonoCalibrationData, fit_stations};
+use crate::refine::{FitStation, Projection, stereo_stations};
+use crate::{
+    Board, CalibrationData, HandEyeTransforms, PosePair, Result, SetUp, station_residuals,
+};
+
+/// The length that turns a station's rotation mismatch into a distance in the consistency
+/// residual, metres (as `handeye calibrate` reports it).
+pub const CONSISTENCY_LEVER_M: f64 = 0.5;
+
+/// The median over `pairs` (robot and board poses as measured, in `setup`'s own form) of each
+/// station's mismatch under `answer`: `T_base_ee_i T_ee_target` against `T_base_cam
+/// T_cam_target_i`, the rotation's angle at [`CONSISTENCY_LEVER_M`] plus the translation's,
+/// metres; `None` without stations.
+pub fn consistency_residual_m(
+    setup: SetUp,
+    pairs: &[PosePair],
+    answer: &HandEyeTransforms,
+) -> Option<f64> {
+    let pairs = match setup {
+        SetUp::EyeToHand => pairs.to_vec(),
+        SetUp::EyeInHand => eye_to_hand_form(pairs),
+    };
+    median(station_residuals(&pairs, answer, CONSISTENCY_LEVER_M))
+}
+
+/// The median of `values`, `None` when empty.
+fn median(mut values: Vec<f64>) -> Option<f64> {
+    values.sort_by(f64::total_cmp);
+    values.get(values.len() / 2).copied()
+}
+
+/// The RMS per image coordinate of the board points' reprojection residuals under `answer`:
+/// every observed point projected through `T_cam_base T_base_ee_i T_ee_target` (eye-in-hand:
+/// `T_cam_ee T_ee_base_i T_base_target`) into both images, against where it was seen, pixels.
+pub fn reprojection_rms_px(
+    setup: SetUp,
+    data: &CalibrationData,
+    answer: &HandEyeTransforms,
+) -> Result<f64> {
+    rms_of(
+        &data.rig,
+        &data.board,
+        stereo_stations(&data.stations),
+        setup,
+        answer,
+    )
+}
+
+/// [`reprojection_rms_px`] of the left camera's points alone.
+pub fn reprojection_rms_px_monocular(
+    setup: SetUp,
+    data: &MonoCalibrationData,
+    answer: &HandEyeTransforms,
+) -> Result<f64> {
+    rms_of(
+        &LeftCamera(&data.rig),
+        &data.board,
+        fit_stations(&data.stations),
+        setup,
+        answer,
+    )
+}
+
+/// The reprojection RMS of `stations` seen by `camera`, their robot poses inverted
+/// eye-in-hand.
+fn rms_of<const K: usize, C: Projection<K>>(
+    camera: &C,
+    board: &Board,
+    stations: Vec<FitStation<'_, C::Point>>,
+    setup: SetUp,
+    answer: &HandEyeTransforms,
+) -> Result<f64> {
+    let (cam_from_base, flange_from_target) =
+        (answer.base_from_cam.inverse(), answer.flange_from_target);
+    let (mut sum, mut count) = (0.0, 0usize);
+    for s in &stations {
+        let base_from_flange = match setup {
+            SetUp::EyeToHand => s.base_from_flange,
+            SetUp::EyeInHand => s.base_from_flange.inverse(),
+        };
+        let cam_from_target = cam_from_base * base_from_flange * flange_from_target;
+        for point in s.points {
+            let p = cam_from_target * board.points[C::id(point)];
+            sum += camera.residual(&p, point)?.norm_squared();
+            count += K;
+        }
+    }
+    Ok(if count == 0 {
+        0.0
+    } else {
+        (sum / count as f64).sqrt()
+    })
+}
+
+/// The leave-one-station-out prediction error: for each station `i` of `pairs` (in `setup`'s
+/// own form), the answer `solve_without(i)` gives from the other stations, and that answer's
+/// consistency residual at station `i` (as [`consistency_residual_m`] measures one); the
+/// median over the stations, metres. Stations whose solve fails are skipped; `None` where
+/// every one fails.
+pub fn leave_one_out_m(
+    setup: SetUp,
+    pairs: &[PosePair],
+    mut solve_without: impl FnMut(usize) -> Option<HandEyeTransforms>,
+) -> Option<f64> {
+    let form = match setup {
+        SetUp::EyeToHand => pairs.to_vec(),
+        SetUp::EyeInHand => eye_to_hand_form(pairs),
+    };
+    let predicted: Vec<f64> = (0..form.len())
+        .filter_map(|i| {
+            let answer = solve_without(i)?;
+            station_residuals(std::slice::from_ref(&form[i]), &answer, CONSISTENCY_LEVER_M)
+                .first()
+                .copied()
+        })
+        .collect();
+    median(predicted)
+}
