@@ -1,6 +1,6 @@
 """Writes the noisy OpenCV reference fixtures (fixtures/opencv-noisy): eye-to-hand pose sets of
 N = 3, 5, 20, 50, 200 stations at three noise levels (0.01 deg / 0.1 mm, 0.1 deg / 0.5 mm,
-1 deg / 5 mm per axis on both streams) and two seeds, each with OpenCV's answer for every
+1 deg / 5 mm per axis on both streams) and two seeds (ten for N = 20 at 0.1 deg / 0.5 mm), each with OpenCV's answer for every
 hand-eye method it implements and the independent Shiu-Ahmad of peers/shiu_ahmad.py.
 
 OpenCV is called as the fixtures' README (fixtures/opencv/README.md) describes: calibrateHandEye
@@ -40,6 +40,10 @@ STATIONS = [3, 5, 20, 50, 200]
 EYE_IN_HAND_STATIONS = [5, 20, 50]
 NOISE = [(0.01, 0.1), (0.1, 0.5), (1.0, 5.0)]
 SEEDS = [1, 2]
+# One size at one noise level gets ten seeds: `calibrate`'s stated uncertainty is tested against
+# the spread of the answers over them.
+SPREAD_SET = (20, 0.1, 0.5)
+SPREAD_SEEDS = list(range(1, 11))
 OPENCV_NAMES = {
     "tsai-lenz": "cv_TSAI",
     "park-martin": "cv_PARK",
@@ -136,7 +140,8 @@ def main():
     os.makedirs(args.out_eye_in_hand, exist_ok=True)
     for n in STATIONS:
         for rot_deg, trans_mm in NOISE:
-            for seed in SEEDS:
+            seeds = SPREAD_SEEDS if (n, rot_deg, trans_mm) == SPREAD_SET else SEEDS
+            for seed in seeds:
                 stem = f"e2h_n{n}_r{rot_deg:g}_t{trans_mm:g}_s{seed}"
                 write(args.out, stem, one_set(n, rot_deg, trans_mm, seed))
     for n in EYE_IN_HAND_STATIONS:

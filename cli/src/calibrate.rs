@@ -10,11 +10,12 @@ use anyhow::{Result, bail};
 use handeye_scenarios::metric::Metric;
 use handeye_solver::eye_in_hand::{self, calibrate_eye_in_hand};
 use handeye_solver::pose_rows;
+use handeye_solver::scatter::{self, ResidualNoise};
 use handeye_solver::{
     CalibrationData, HandEyeSolution, HandEyeTransforms, Method, PairPolicy, PosePair, SetUp,
     SolveOptions, calibrate_from_poses,
 };
-use handeye_solver::{RobustOptions, calibrate_robust};
+use handeye_solver::{RobustOptions, SolutionSigma, calibrate_robust};
 use serde_json::{Value, json};
 
 use crate::console::outln;
@@ -98,6 +99,22 @@ pub struct Request {
     pub output: Output,
     /// Least-median-of-squares outlier rejection before each method.
     pub robust: bool,
+    /// Bootstrap draws for each pose method's uncertainty from the data's scatter; 0: none.
+    pub uncertainty_draws: usize,
+}
+
+/// The seed of the uncertainty's bootstrap draws: the same data give the same uncertainty.
+const UNCERTAINTY_SEED: u64 = 2018;
+
+/// A method's uncertainty: 1-sigma and the 95 % region's largest error per unknown, from the
+/// data's scatter (pose methods) or the method's own covariance (`ml-refine`).
+struct Uncertainty {
+    /// `scatter` or `stated`.
+    source: &'static str,
+    sigma: SolutionSigma,
+    bound_95: SolutionSigma,
+    /// Bootstrap draws whose answer broke down (left out; the method is unstable here).
+    broke_down: usize,
 }
 
 struct Outcome {
@@ -109,6 +126,8 @@ struct Outcome {
     /// millimetres: how well `T_base_ee_i T_ee_target = T_base_cam T_cam_target_i` holds.
     residual_mm: Option<f64>,
     runtime_us: f64,
+    /// Its uncertainty, where one could be given.
+    uncertainty: Option<Uncertainty>,
 }
 
 /// `doctor`'s consistency tests on the data a calibration is about to use, as warnings: the
@@ -346,7 +365,7 @@ pub fn calibrate(request: &Request) -> Result<bool> {
         pair_policy: request.pairs,
         ..SolveOptions::default()
     };
-    let outcomes: Vec<Outcome> = methods
+    let mut outcomes: Vec<Outcome> = methods
         .iter()
         .map(|&method| {
             solve(
@@ -358,13 +377,14 @@ pub fn calibrate(request: &Request) -> Result<bool> {
             )
         })
         .collect();
+    let noise = uncertainties(&mut outcomes, &pairs, &options, request.uncertainty_draws);
     let warnings = warnings(setup, &pairs);
     let text = match request.output {
-        Output::Table => table(setup, &outcomes, &counts, truth.as_ref()),
+        Output::Table => table(setup, &outcomes, &counts, truth.as_ref(), noise.as_ref()),
         Output::Json => serde_json::to_string_pretty(&to_json(
             setup,
             &outcomes,
-            &counts,
+            (&counts, noise.as_ref()),
             truth.as_ref(),
             &warnings,
         ))?,
@@ -375,6 +395,63 @@ pub fn calibrate(request: &Request) -> Result<bool> {
         eprintln!("warning: {w}");
     }
     Ok(outcomes.iter().any(|o| o.solution.is_ok()))
+}
+
+/// Gives each solved outcome its uncertainty: `ml-refine` its own covariance's, each pose method
+/// (with `draws` > 0) the bootstrap's under the data's noise (`handeye_solver::scatter`: the
+/// residuals under the best-fitting answer, the stations a `--robust` method kept). Returns that
+/// noise, where it could be estimated.
+fn uncertainties(
+    outcomes: &mut [Outcome],
+    pairs: &[PosePair],
+    options: &SolveOptions,
+    draws: usize,
+) -> Option<ResidualNoise> {
+    for o in outcomes.iter_mut() {
+        if let Ok(c) = o.solution.as_ref().map(|s| s.diagnostics.covariance) {
+            o.uncertainty = c.map(|c| Uncertainty {
+                source: "stated",
+                sigma: SolutionSigma::from_covariance(&c),
+                bound_95: scatter::bound_95(&c),
+                broke_down: 0,
+            });
+        }
+    }
+    let answers: Vec<HandEyeTransforms> = outcomes
+        .iter()
+        .filter_map(|o| o.solution.as_ref().ok().map(|s| s.transforms))
+        .collect();
+    let noise = scatter::data_noise(pairs, &answers).ok()?;
+    if draws == 0 {
+        return Some(noise);
+    }
+    for o in outcomes.iter_mut() {
+        let Ok(s) = &o.solution else { continue };
+        if o.uncertainty.is_some() || !o.method.uses_poses_only() {
+            continue;
+        }
+        let kept: Vec<PosePair> = pairs
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !o.rejected.contains(i))
+            .map(|(_, p)| *p)
+            .collect();
+        o.uncertainty = scatter::scatter_uncertainty(
+            o.method,
+            (&kept, &noise),
+            &s.transforms,
+            options,
+            (draws, UNCERTAINTY_SEED),
+        )
+        .ok()
+        .map(|u| Uncertainty {
+            source: "scatter",
+            sigma: u.sigma,
+            bound_95: u.bound_95,
+            broke_down: u.broke_down,
+        });
+    }
+    Some(noise)
 }
 
 /// The pose pairs in the eye-to-hand form of `setup`'s data (`pairs` themselves eye-to-hand,
@@ -454,6 +531,7 @@ fn solve(
         solution,
         rejected,
         runtime_us: times[times.len() / 2],
+        uncertainty: None,
     }
 }
 
@@ -475,10 +553,21 @@ fn errors(setup: SetUp, solution: &HandEyeSolution, truth: Option<&HandEyeTransf
     })
 }
 
+/// A method's uncertainty in the JSON: whose it is, its 1-sigma and the 95 % region's largest
+/// error per unknown (by metric name), and the bootstrap draws that broke down.
+fn uncertainty_json(setup: SetUp, u: &Uncertainty) -> Value {
+    json!({
+        "source": u.source,
+        "sigma": by_metric(setup, |m| m.bound(&u.sigma)),
+        "bound_95": by_metric(setup, |m| m.bound(&u.bound_95)),
+        "broke_down": u.broke_down,
+    })
+}
+
 fn to_json(
     setup: SetUp,
     outcomes: &[Outcome],
-    counts: &InputCounts,
+    (counts, noise): (&InputCounts, Option<&ResidualNoise>),
     truth: Option<&HandEyeTransforms>,
     warnings: &[String],
 ) -> Value {
@@ -494,6 +583,7 @@ fn to_json(
                 "sigma": s.diagnostics.sigma.map(|g| by_metric(setup, |m| m.bound(&g))),
                 "errors": errors(setup, s, truth),
                 "consistency_residual_mm": o.residual_mm,
+                "uncertainty": o.uncertainty.as_ref().map(|u| uncertainty_json(setup, u)),
                 "rejected_stations": o.rejected,
                 "runtime_us": o.runtime_us,
             }),
@@ -508,6 +598,11 @@ fn to_json(
     let mut out = json!({
         "schema_version": CALIBRATE_SCHEMA_VERSION,
         "inputs": counts,
+        "noise": noise.map(|n| json!({
+            "rotation_deg": n.rotation_sigma_rad().to_degrees(),
+            "translation_mm": n.translation_sigma_m() * 1e3,
+            "stations": n.stations,
+        })),
         "warnings": warnings,
         "results": results,
     });
@@ -523,18 +618,31 @@ fn table(
     outcomes: &[Outcome],
     counts: &InputCounts,
     truth: Option<&HandEyeTransforms>,
+    noise: Option<&ResidualNoise>,
 ) -> String {
     let mut out = format!(
         "{} pose pairs ({} robot and {} camera rows skipped without a measurement, {} unpaired)\n",
         counts.pairs, counts.skipped_robot_rows, counts.skipped_camera_rows, counts.unpaired_rows
     );
+    if let Some(n) = noise {
+        let _ = writeln!(
+            out,
+            "noise from the residuals under the best fit: {:.4} deg and {:.3} mm per axis; \
+             1-sigma and 95 % bound of {} from it (ml-refine: its own covariance)",
+            n.rotation_sigma_rad().to_degrees(),
+            n.translation_sigma_m() * 1e3,
+            setup.unknown_matrices()[0]
+        );
+    }
     let _ = writeln!(
         out,
-        "{:<16} {:>34} {:>13} {:>10}{}",
+        "{:<16} {:>34} {:>13} {:>10} {:>22} {:>22}{}",
         "method",
         format!("{} t (mm)", setup.unknown_matrices()[0]),
         "residual (mm)",
         "time (us)",
+        "1-sigma deg / mm",
+        "95 % bound deg / mm",
         if truth.is_some() {
             "   rot err (deg)  trans err (mm)"
         } else {
@@ -553,6 +661,16 @@ fn table(
                     o.residual_mm.map_or("-".into(), |r| format!("{r:.3}")),
                     o.runtime_us
                 );
+                let pair = |s: &SolutionSigma| {
+                    format!("{:.4} / {:.3}", s.base_cam_rot_deg, s.base_cam_trans_mm)
+                };
+                let (sigma, bound) = o
+                    .uncertainty
+                    .as_ref()
+                    .map_or(("-".into(), "-".into()), |u| {
+                        (pair(&u.sigma), pair(&u.bound_95))
+                    });
+                let _ = write!(out, " {sigma:>22} {bound:>22}");
                 if let Some(truth) = truth {
                     let e = s.errors_against(truth);
                     let _ = write!(

@@ -150,6 +150,10 @@ enum Command {
         /// and list them.
         #[arg(long)]
         robust: bool,
+        /// Bootstrap draws for each pose method's uncertainty from the data's own scatter
+        /// (the noise the residuals show under the best fit); 0: none.
+        #[arg(long, default_value_t = 200)]
+        uncertainty_draws: usize,
     },
     /// Run a sweep file (a base scenario and axes of values) cell by cell; each finished cell is
     /// appended to DIR/<name>/cells.jsonl, so `--resume` finishes an interrupted sweep, and
@@ -759,6 +763,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             repeat,
             output,
             robust,
+            uncertainty_draws,
         } => {
             let (source, setup) = input.source()?;
             let methods = methods
@@ -784,6 +789,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                     OutputArg::YamlOpencv => calibrate::Output::YamlOpencv,
                 },
                 robust,
+                uncertainty_draws,
             };
             Ok(if calibrate::calibrate(&request)? {
                 ExitCode::SUCCESS

@@ -90,6 +90,7 @@ pub mod reference;
 mod refine;
 mod rig;
 mod robust;
+pub mod scatter;
 mod seed;
 mod seed_protocol;
 mod setup;

@@ -433,6 +433,13 @@ fn calibrate_eye_in_hand_names_its_unknowns_and_equals_opencv() {
     for r in results {
         let method = r["method"].as_str().unwrap();
         assert!(r.get("base_from_cam").is_none(), "{method}: {r}");
+        // The uncertainty is named for the set-up's unknowns too.
+        let u = &r["uncertainty"];
+        assert_eq!(u["source"], "scatter", "{method}: {u}");
+        assert!(
+            u["sigma"]["flange_cam_trans_mm"].as_f64().unwrap() > 0.0,
+            "{method}: {u}"
+        );
         let e = &r["errors"];
         assert!(
             e["flange_cam_rot_deg"].as_f64().unwrap() < 0.5
@@ -484,4 +491,52 @@ fn calibrate_eye_in_hand_names_its_unknowns_and_equals_opencv() {
         stderr.contains("--method xie-peng-ls needs the board points"),
         "{stderr}"
     );
+}
+
+/// `calibrate` states an uncertainty from the data's own scatter: the noise the residuals show
+/// (0.1 deg per axis on both streams gives a mismatch of about 0.14 deg), and per pose method
+/// its 1-sigma and 95 % bound of `T_base_cam` in the table and the JSON; `--uncertainty-draws
+/// 0` turns the bootstrap off. (How honest it is: `cargo test -p handeye-solver --test tests
+/// scatter`, the spread over ten fixtures.)
+#[test]
+fn calibrate_states_an_uncertainty_from_the_data() {
+    let poses = fixture("e2h_n20_s1002.csv");
+    let table = handeye(&["calibrate", "--poses", &poses]);
+    assert_exit(&table, 0);
+    let text = String::from_utf8_lossy(&table.stdout);
+    assert!(
+        text.contains("noise from the residuals under the best fit")
+            && text.contains("1-sigma deg / mm")
+            && text.contains("95 % bound deg / mm"),
+        "{text}"
+    );
+    let json = json_of(&handeye(&[
+        "calibrate",
+        "--poses",
+        &poses,
+        "--output",
+        "json",
+    ]));
+    let rot = json["noise"]["rotation_deg"].as_f64().unwrap();
+    assert!((0.1..0.2).contains(&rot), "{rot}");
+    for r in json["results"].as_array().unwrap() {
+        let u = &r["uncertainty"];
+        assert_eq!(u["source"], "scatter", "{r}");
+        let (sigma, bound) = (
+            u["sigma"]["base_cam_trans_mm"].as_f64().unwrap(),
+            u["bound_95"]["base_cam_trans_mm"].as_f64().unwrap(),
+        );
+        assert!(sigma > 0.5 && sigma < 5.0 && bound > sigma, "{r}");
+    }
+    let off = json_of(&handeye(&[
+        "calibrate",
+        "--poses",
+        &poses,
+        "--output",
+        "json",
+        "--uncertainty-draws",
+        "0",
+    ]));
+    assert!(off["results"][0]["uncertainty"].is_null(), "{off}");
+    assert!(off["noise"].is_object(), "{off}");
 }

@@ -84,7 +84,7 @@ fn entry_difference(a: &Pose, b: &Matrix4<f64>) -> f64 {
 }
 
 /// Every OpenCV method equals OpenCV 5.1 to 1e-9 (entries, metres) on the noisy sets: the
-/// shared s1002 / s1003 sets and the 30 sets of `fixtures/opencv-noisy` (N = 3 to 200, 0.01 to
+/// shared s1002 / s1003 sets and the 38 sets of `fixtures/opencv-noisy` (N = 3 to 200, 0.01 to
 /// 1 deg and 0.1 to 5 mm of noise, two seeds), wherever OpenCV's answer is sound; Shiu-Ahmad
 /// equals the independent Python implementation (`peers/shiu_ahmad.py`) to the same tolerance.
 /// Where OpenCV's answer is not sound (its Tsai with fewer than two motions between 17 and 116
@@ -141,7 +141,7 @@ fn every_method_equals_its_reference_on_noisy_data() {
         }
     }
     let sets = fixture_sets(&fixture_dir().join("../opencv-noisy"));
-    assert_eq!(sets.len(), 30, "fixtures in opencv-noisy");
+    assert_eq!(sets.len(), 38, "fixtures in opencv-noisy");
     for (stem, json) in sets {
         let pairs = json_pairs(&json);
         let truth = HandEyeTransforms {

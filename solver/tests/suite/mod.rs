@@ -9,3 +9,4 @@ mod monocular;
 mod noise;
 mod pnp;
 mod quality;
+mod scatter;
