@@ -171,8 +171,7 @@ fn warnings(setup: SetUp, pairs: &[PosePair]) -> Vec<String> {
 /// The consistency residual of a solution on `pairs` (both in the eye-to-hand form),
 /// millimetres (`handeye_solver::quality::consistency_residual_m`).
 fn median_residual_mm(pairs: &[PosePair], solution: &HandEyeSolution) -> Option<f64> {
-    handeye_solver::quality::consistency_residual_m(SetUp::EyeToHand, pairs, &solution.transforms)
-        .map(|m| m * 1e3)
+    handeye_solver::quality::consistency_residual_m(pairs, &solution.transforms).map(|m| m * 1e3)
 }
 
 /// Detects the board in every frame's stereo pair: the observations (for the methods that need

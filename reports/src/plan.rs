@@ -6,6 +6,7 @@
 use std::fmt::Write as _;
 
 use handeye_scenarios::runner::{PlanView, StationPlan};
+use handeye_scenarios::scenario::PlanObjective;
 use handeye_solver::{SetUp, SolutionSigma};
 use plotters::prelude::*;
 
@@ -130,9 +131,10 @@ pub fn plan_markdown(plan: &StationPlan, context: &PlanContext<'_>) -> String {
         context.scenario,
         context.setup.name(),
         plan.candidates,
-        match plan.objective.name() {
-            "both" => "position and rotation (at the working distance)",
-            other => other,
+        match plan.objective {
+            PlanObjective::Both => "position and rotation (at the working distance)",
+            PlanObjective::Translation => "translation",
+            PlanObjective::Rotation => "rotation",
         },
         plan.exchanges,
         match &context.target {

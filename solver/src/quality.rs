@@ -3,12 +3,13 @@
 //! board points, and the leave-one-station-out prediction error. A simulation measures how
 //! well each predicts the true error (`handeye run`'s "which quality figures you can trust").
 //!
-//! The answer is in the eye-to-hand form (eye-in-hand: `flange_from_cam` in `base_from_cam`,
-//! `base_from_target` in `flange_from_target`), the data as the robot and the cameras gave it.
+//! The answer and the pose pairs are in the eye-to-hand form (eye-in-hand: the robot poses
+//! inverted, `flange_from_cam` in `base_from_cam`, `base_from_target` in `flange_from_target`);
+//! the observations as the robot and the cameras gave them.
 
-use crate::eye_in_hand::eye_to_hand_form;
 use crate::monocular::{LeftCamera, MonoCalibrationData, fit_stations};
 use crate::refine::{FitStation, Projection, stereo_stations};
+use crate::robust::median;
 use crate::{
     Board, CalibrationData, HandEyeTransforms, PosePair, Result, SetUp, station_residuals,
 };
@@ -17,26 +18,12 @@ use crate::{
 /// residual, metres (as `handeye calibrate` reports it).
 pub const CONSISTENCY_LEVER_M: f64 = 0.5;
 
-/// The median over `pairs` (robot and board poses as measured, in `setup`'s own form) of each
-/// station's mismatch under `answer`: `T_base_ee_i T_ee_target` against `T_base_cam
-/// T_cam_target_i`, the rotation's angle at [`CONSISTENCY_LEVER_M`] plus the translation's,
-/// metres; `None` without stations.
-pub fn consistency_residual_m(
-    setup: SetUp,
-    pairs: &[PosePair],
-    answer: &HandEyeTransforms,
-) -> Option<f64> {
-    let pairs = match setup {
-        SetUp::EyeToHand => pairs.to_vec(),
-        SetUp::EyeInHand => eye_to_hand_form(pairs),
-    };
-    median(station_residuals(&pairs, answer, CONSISTENCY_LEVER_M))
-}
-
-/// The median of `values`, `None` when empty.
-fn median(mut values: Vec<f64>) -> Option<f64> {
-    values.sort_by(f64::total_cmp);
-    values.get(values.len() / 2).copied()
+/// The median over `pairs` (robot and board poses as measured) of each station's mismatch
+/// under `answer`: `T_base_ee_i T_ee_target` against `T_base_cam T_cam_target_i`, the
+/// rotation's angle at [`CONSISTENCY_LEVER_M`] plus the translation's, metres; `None` without
+/// stations.
+pub fn consistency_residual_m(pairs: &[PosePair], answer: &HandEyeTransforms) -> Option<f64> {
+    median(&station_residuals(pairs, answer, CONSISTENCY_LEVER_M))
 }
 
 /// The RMS per image coordinate of the board points' reprojection residuals under `answer`:
@@ -102,27 +89,25 @@ fn rms_of<const K: usize, C: Projection<K>>(
     })
 }
 
-/// The leave-one-station-out prediction error: for each station `i` of `pairs` (in `setup`'s
-/// own form), the answer `solve_without(i)` gives from the other stations, and that answer's
-/// consistency residual at station `i` (as [`consistency_residual_m`] measures one); the
-/// median over the stations, metres. Stations whose solve fails are skipped; `None` where
-/// every one fails.
+/// The leave-one-station-out prediction error: for each station `i` of `pairs`, the answer
+/// `solve_without(i)` gives from the other stations, and that answer's consistency residual at
+/// station `i` (as [`consistency_residual_m`] measures one); the median over the stations,
+/// metres. Stations whose solve fails are skipped; `None` where every one fails.
 pub fn leave_one_out_m(
-    setup: SetUp,
     pairs: &[PosePair],
     mut solve_without: impl FnMut(usize) -> Option<HandEyeTransforms>,
 ) -> Option<f64> {
-    let form = match setup {
-        SetUp::EyeToHand => pairs.to_vec(),
-        SetUp::EyeInHand => eye_to_hand_form(pairs),
-    };
-    let predicted: Vec<f64> = (0..form.len())
+    let predicted: Vec<f64> = (0..pairs.len())
         .filter_map(|i| {
             let answer = solve_without(i)?;
-            station_residuals(std::slice::from_ref(&form[i]), &answer, CONSISTENCY_LEVER_M)
-                .first()
-                .copied()
+            station_residuals(
+                std::slice::from_ref(&pairs[i]),
+                &answer,
+                CONSISTENCY_LEVER_M,
+            )
+            .first()
+            .copied()
         })
         .collect();
-    median(predicted)
+    median(&predicted)
 }

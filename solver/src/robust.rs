@@ -101,10 +101,11 @@ pub fn station_residuals(pairs: &[PosePair], t: &HandEyeTransforms, lever_m: f64
         .collect()
 }
 
-fn median(values: &[f64]) -> f64 {
+/// The median of `values` (the upper one of an even count); `None` when empty.
+pub(crate) fn median(values: &[f64]) -> Option<f64> {
     let mut v = values.to_vec();
     v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+    v.get(v.len() / 2).copied()
 }
 
 /// The stations a least-median-of-squares fit of `method` (one that works on poses) rejects:
@@ -135,7 +136,8 @@ pub fn reject_outliers(
             continue;
         };
         let t = hypothesis.transforms;
-        let score = median(&station_residuals(pairs, &t, options.lever_m));
+        // `pairs` is not empty (checked above): every score is a number.
+        let score = median(&station_residuals(pairs, &t, options.lever_m)).unwrap_or(f64::INFINITY);
         if best.as_ref().is_none_or(|(s, _)| score < *s) {
             best = Some((score, t));
         }
@@ -150,7 +152,8 @@ pub fn reject_outliers(
     };
     // Rousseeuw's robust scale of the least-median-of-squares fit.
     let residuals_m = station_residuals(pairs, &hypothesis, options.lever_m);
-    let scale = 1.4826 * (1.0 + 5.0 / (n - need).max(1) as f64) * median(&residuals_m);
+    let scale =
+        1.4826 * (1.0 + 5.0 / (n - need).max(1) as f64) * median(&residuals_m).unwrap_or(0.0);
     let rejected = residuals_m
         .iter()
         .enumerate()

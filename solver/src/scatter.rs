@@ -215,9 +215,8 @@ pub fn scatter_uncertainty(
     // median) says the method is unstable there; it is counted, not averaged in.
     let block_norm = |e: &SVector<f64, 12>, b: usize| e.fixed_rows::<3>(3 * b).norm();
     let medians: [f64; 4] = std::array::from_fn(|b| {
-        let mut norms: Vec<f64> = errors.iter().map(|e| block_norm(e, b)).collect();
-        norms.sort_by(f64::total_cmp);
-        norms.get(norms.len() / 2).copied().unwrap_or(0.0)
+        let norms: Vec<f64> = errors.iter().map(|e| block_norm(e, b)).collect();
+        crate::robust::median(&norms).unwrap_or(0.0)
     });
     let kept: Vec<&SVector<f64, 12>> = errors
         .iter()

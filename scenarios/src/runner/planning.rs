@@ -151,8 +151,8 @@ pub struct Planner<'a> {
 
 impl<'a> Planner<'a> {
     /// Draws `count` candidates (home first, then the scenario's spread draws, chunk by chunk
-    /// from the master seed's plan streams) and computes their information; `key` names the
-    /// file key a failure is reported at.
+    /// from the master seed's plan streams) and computes their information; a failure is
+    /// reported at `[protocol] plan_candidates`.
     pub(super) fn new(
         scenario: &'a Scenario,
         cell: &'a Cell,

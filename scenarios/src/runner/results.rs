@@ -155,11 +155,11 @@ impl QualityFigure {
 
     /// Its value in one trial of a method.
     pub fn of(self, trial: &MethodTrial) -> Option<f64> {
-        let q = trial.quality?;
+        let q = trial.quality.as_ref();
         match self {
-            QualityFigure::Consistency => q.consistency_mm,
-            QualityFigure::Reprojection => q.reprojection_px,
-            QualityFigure::LeaveOneOut => q.leave_one_out_mm,
+            QualityFigure::Consistency => q?.consistency_mm,
+            QualityFigure::Reprojection => q?.reprojection_px,
+            QualityFigure::LeaveOneOut => q?.leave_one_out_mm,
             QualityFigure::Positioning => trial.metrics.as_ref()?[Metric::Positioning.index()],
         }
     }

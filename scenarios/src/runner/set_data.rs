@@ -22,18 +22,14 @@ impl SetData {
     /// triangulated points; one camera: by PnP), in `setup`'s eye-to-hand form: what station
     /// rejection fits.
     pub(super) fn eye_to_hand_pairs(&self, setup: SetUp) -> handeye_solver::Result<Vec<PosePair>> {
-        self.pose_pairs().map(|pairs| match setup {
+        let pairs = match self {
+            Self::Pair(data) => data.pose_pairs(),
+            Self::Left(mono) => mono.pose_pairs(),
+        };
+        pairs.map(|pairs| match setup {
             SetUp::EyeToHand => pairs,
             SetUp::EyeInHand => eye_to_hand_form(&pairs),
         })
-    }
-
-    /// Each station's reported robot pose with its board pose, as the set-up gives them.
-    pub(super) fn pose_pairs(&self) -> handeye_solver::Result<Vec<PosePair>> {
-        match self {
-            Self::Pair(data) => data.pose_pairs(),
-            Self::Left(mono) => mono.pose_pairs(),
-        }
     }
 
     /// The RMS reprojection error of the board points under `answer` (in the eye-to-hand

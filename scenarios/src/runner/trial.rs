@@ -41,6 +41,9 @@ use super::*;
 pub(super) struct CalibrationSet {
     /// The seen stations.
     data: SetData,
+    /// Their pose pairs (each robot pose with the board pose the cameras saw) in the set-up's
+    /// eye-to-hand form: what station rejection, the answer check and the quality figures fit.
+    pairs: handeye_solver::Result<Vec<PosePair>>,
     /// Which of them (indices into the stations) carry a planted gross error.
     planted: Vec<usize>,
     /// How well they determine the calibration.
@@ -543,6 +546,7 @@ impl Experiment {
         };
         CalibrationSet {
             geometry: geometry(&eye_to_hand_poses),
+            pairs: data.eye_to_hand_pairs(self.setup.setup),
             planted: seen
                 .iter()
                 .enumerate()
@@ -567,8 +571,7 @@ impl Experiment {
         let started = Instant::now();
         // The set the method solves: after station rejection for a `-robust` one.
         let (rejected, solved) = if run.robust {
-            let pairs = set.data.eye_to_hand_pairs(self.setup.setup);
-            match outliers::reject(run.method, pairs, &self.evaluation.robust) {
+            match outliers::reject(run.method, set.pairs.clone(), &self.evaluation.robust) {
                 Ok(rejected) => {
                     let inliers = set.data.without(&rejected);
                     (Some(rejected), Ok(std::borrow::Cow::Owned(inliers)))
@@ -590,10 +593,10 @@ impl Experiment {
                 let warning = match self.entry(run.method).kind {
                     MethodKind::BuiltIn => None,
                     MethodKind::External | MethodKind::Library => set
-                        .data
-                        .eye_to_hand_pairs(self.setup.setup)
+                        .pairs
+                        .as_ref()
                         .ok()
-                        .and_then(|pairs| suspect_answer(&pairs, &est))
+                        .and_then(|pairs| suspect_answer(pairs, &est))
                         .map(|s| s.to_string()),
                 };
                 let e = est.errors_against(tests.truth);
@@ -627,10 +630,14 @@ impl Experiment {
                         bootstrap,
                     });
                 let rank_deficient = answer.rank_deficient;
-                let quality = solved
-                    .as_ref()
-                    .ok()
-                    .map(|data| self.quality_figures(run, t, data, &est));
+                // The solved set's pairs: a `-robust` method's inliers.
+                let solved_pairs: Option<Vec<PosePair>> = set.pairs.as_ref().ok().map(|pairs| {
+                    let kept = |i: &usize| rejected.as_ref().is_none_or(|r| !r.contains(i));
+                    (0..pairs.len()).filter(kept).map(|i| pairs[i]).collect()
+                });
+                let quality = solved.as_ref().ok().map(|data| {
+                    self.quality_figures(run, t, (data, solved_pairs.as_deref()), &est)
+                });
                 (
                     Some(metrics),
                     None,
@@ -658,21 +665,21 @@ impl Experiment {
     }
 
     /// The quality figures a user without ground truth would compute of `answer` (eye-to-hand
-    /// form) on the set `data` that `run` solved in trial `t`: the consistency residual, the
-    /// reprojection RMS and, with `[evaluation] leave_one_out`, the leave-one-station-out
-    /// prediction error (the method solved once without each station).
+    /// form) on the set `data` that `run` solved in trial `t`, `pairs` its pose pairs in that
+    /// form: the consistency residual, the reprojection RMS and, with `[evaluation]
+    /// leave_one_out`, the leave-one-station-out prediction error (the method solved once
+    /// without each station).
     fn quality_figures(
         &self,
         run: MethodRun,
         t: usize,
-        data: &SetData,
+        (data, pairs): (&SetData, Option<&[PosePair]>),
         answer: &HandEyeTransforms,
     ) -> QualityFigures {
         let setup = self.setup.setup;
-        let pairs = data.pose_pairs().ok();
         let mm = |m: f64| m * 1e3;
         let leave_one_out = |pairs: &[PosePair]| {
-            quality::leave_one_out_m(setup, pairs, |i| {
+            quality::leave_one_out_m(pairs, |i| {
                 let rest = data.without(&[i]);
                 self.solve_set(run.method, t, &rest)
                     .ok()
@@ -681,12 +688,10 @@ impl Experiment {
         };
         QualityFigures {
             consistency_mm: pairs
-                .as_deref()
-                .and_then(|p| quality::consistency_residual_m(setup, p, answer))
+                .and_then(|p| quality::consistency_residual_m(p, answer))
                 .map(mm),
             reprojection_px: data.reprojection_rms_px(setup, answer).ok(),
             leave_one_out_mm: pairs
-                .as_deref()
                 .filter(|_| self.evaluation.leave_one_out)
                 .and_then(leave_one_out)
                 .map(mm),

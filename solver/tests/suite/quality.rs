@@ -2,7 +2,7 @@
 //! and with one camera, the size of a known error away from it, and the leave-one-out figure
 //! through any solver.
 
-use handeye_solver::eye_in_hand::EyeInHandTransforms;
+use handeye_solver::eye_in_hand::{EyeInHandTransforms, eye_to_hand_form};
 use handeye_solver::quality::{
     consistency_residual_m, leave_one_out_m, reprojection_rms_px, reprojection_rms_px_monocular,
 };
@@ -30,10 +30,10 @@ fn quality_figures_vanish_at_the_truth_and_see_a_known_error() {
     let e2h = SetUp::EyeToHand;
     assert!(reprojection_rms_px(e2h, &data, &truth).unwrap() < 1e-9);
     assert!(reprojection_rms_px_monocular(e2h, &mono, &truth).unwrap() < 1e-9);
-    assert!(consistency_residual_m(e2h, &pairs, &truth).unwrap() < 1e-12);
+    assert!(consistency_residual_m(&pairs, &truth).unwrap() < 1e-12);
     // A camera 1 mm off: every station's board 1 mm off, some pixels off.
     let off = moved(&truth);
-    let c = consistency_residual_m(e2h, &pairs, &off).unwrap();
+    let c = consistency_residual_m(&pairs, &off).unwrap();
     assert!((c - 1e-3).abs() < 1e-9, "{c}");
     assert!(reprojection_rms_px(e2h, &data, &off).unwrap() > 0.5);
     // Leave one out through a solver: exact data give the truth without any station.
@@ -48,8 +48,8 @@ fn quality_figures_vanish_at_the_truth_and_see_a_known_error() {
             .ok()
             .map(|s| s.transforms)
     };
-    assert!(leave_one_out_m(e2h, &pairs, solve).unwrap() < 1e-9);
-    assert_eq!(leave_one_out_m(e2h, &pairs, |_| None), None);
+    assert!(leave_one_out_m(&pairs, solve).unwrap() < 1e-9);
+    assert_eq!(leave_one_out_m(&pairs, |_| None), None);
 }
 
 #[test]
@@ -60,6 +60,6 @@ fn eye_in_hand_quality_figures_take_the_data_as_it_comes() {
     let form = cell.eye_to_hand_form();
     let e = SetUp::EyeInHand;
     assert!(reprojection_rms_px(e, &data, &form).unwrap() < 1e-9);
-    assert!(consistency_residual_m(e, &pairs, &form).unwrap() < 1e-12);
+    assert!(consistency_residual_m(&eye_to_hand_form(&pairs), &form).unwrap() < 1e-12);
     assert!(reprojection_rms_px(e, &data, &moved(&form)).unwrap() > 0.5);
 }
