@@ -310,10 +310,23 @@ enum Command {
     },
     /// Check pose data for the usual mistakes (inverted robot or camera poses, eye-in-hand data,
     /// quaternion order, millimetres, a shifted pairing, degenerate motions) and say which fix
-    /// makes it consistent. Exit 0 when consistent, 1 when a mistake was found, 2 for bad input.
+    /// makes it consistent; then how precisely the data determine the camera's unknown (the
+    /// data's own scatter, as `calibrate` states it), against --target-deg / --target-mm where
+    /// given. Exit 0 when consistent (and precise enough), 1 when a mistake was found or a target
+    /// missed, 2 for bad input.
     Doctor {
         #[command(flatten)]
         input: PoseArgs,
+        /// The largest camera rotation error the calibration's 95 % region may reach, degrees:
+        /// exit 1 where the data's own scatter says it is not met.
+        #[arg(long, value_name = "DEG")]
+        target_deg: Option<f64>,
+        /// The largest camera translation error the 95 % region may reach, millimetres.
+        #[arg(long, value_name = "MM")]
+        target_mm: Option<f64>,
+        /// Bootstrap draws of the calibration's uncertainty (at least 20; 0: none).
+        #[arg(long, default_value_t = 200, value_name = "N")]
+        uncertainty_draws: usize,
     },
     /// Find the reference dot board in a rectified stereo pair (8- or 16-bit PNGs): identified
     /// sub-pixel dots, the rectification check, triangulated points with covariances and the
@@ -750,11 +763,25 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         } => {
             sweep::report(&dirs, &out, partial, figures.figure_width_mm).map(|()| ExitCode::SUCCESS)
         }
-        Command::Doctor { input } => Ok(if calibrate::doctor(input.source()?)? {
-            ExitCode::SUCCESS
-        } else {
-            ExitCode::from(1)
-        }),
+        Command::Doctor {
+            input,
+            target_deg,
+            target_mm,
+            uncertainty_draws,
+        } => Ok(
+            if calibrate::doctor(
+                input.source()?,
+                calibrate::PrecisionTarget {
+                    rot_deg: target_deg,
+                    trans_mm: target_mm,
+                    draws: uncertainty_draws,
+                },
+            )? {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            },
+        ),
         Command::Calibrate {
             input,
             truth,

@@ -16,7 +16,7 @@ use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::Scenario;
 use handeye_solver::monocular::MonoCalibrationData;
 use handeye_solver::pose_rows;
-use handeye_solver::{CalibrationData, HandEyeTransforms, Pose, SeedProtocol, SetUp};
+use handeye_solver::{CalibrationData, Pose, SeedProtocol, SetUp};
 use serde_json::Value;
 
 use crate::console::{Progress, outln};
@@ -103,8 +103,9 @@ impl Calibrator for Recorder {
     }
 }
 
-/// A method's answers by trial: the transforms, or why there are none.
-type Answers = BTreeMap<usize, Result<HandEyeTransforms, String>>;
+/// A method's answers by trial: the transforms (with the covariance stated for them, where
+/// the estimate gave one), or why there are none.
+type Answers = BTreeMap<usize, Result<Answer, String>>;
 
 /// Answers recorded offline, by trial, for a method that got `stations` in a run of `setup`.
 struct Replay {
@@ -153,7 +154,7 @@ impl Replay {
     /// The recorded answer of trial `trial`, or why there is none.
     fn answer(&self, trial: usize) -> Result<Answer, MethodError> {
         match self.answers.get(&trial) {
-            Some(Ok(transforms)) => Ok(Answer::from(*transforms)),
+            Some(Ok(answer)) => Ok(*answer),
             Some(Err(why)) => Err(MethodError::Failed(why.clone())),
             None => Err(MethodError::Failed(format!(
                 "no estimate for trial {trial} in {}",

@@ -282,8 +282,9 @@ fn trials_per_cell(records: &[handeye_scenarios::sweep::CellRecord]) -> String {
 }
 
 /// `cells.csv`, `report.md`, `summary.json` (the sweep's name and every cell record); `errors.{svg,png}` where the
-/// sweep has one numeric axis (and at most a second of a few values), and `errors-vs-pixel-sigma.{svg,png}` where that axis changes
-/// the pixel sigma (image noise).
+/// sweep has one numeric axis (and at most a second of a few values), `errors-vs-pixel-sigma.{svg,png}` where that axis changes
+/// the pixel sigma (image noise), and `coverage.{svg,png}` where a method stated covariances
+/// and the sweep has one numeric axis.
 fn write_outputs(
     records: &[handeye_scenarios::sweep::CellRecord],
     dir: &Path,
@@ -323,6 +324,18 @@ fn write_outputs(
             write_plot(dir, stem, &svg, width)?;
             plots.push((format!("{stem}.png"), caption));
         }
+    }
+    if let Some(svg) = handeye_reports::sweep::sweep_coverage_svg(records, width)? {
+        write_plot(dir, "coverage", &svg, width)?;
+        plots.push((
+            "coverage.png".into(),
+            format!(
+                "How honest the stated covariances stay: per unknown and block, the fraction of \
+                 the {trials} a cell whose true error lay inside the method's stated 95 % \
+                 region, against the swept value; honest on the dashed line at 0.95, \
+                 optimistic below it."
+            ),
+        ));
     }
     let plots: Vec<(&str, &str)> = plots
         .iter()

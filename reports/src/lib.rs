@@ -7,6 +7,7 @@
 //! host names, so two runs of the same scenario or sweep diff cleanly.
 #![deny(missing_docs)]
 
+mod coverage;
 mod fonts;
 pub mod junit;
 pub mod leaderboard;

@@ -4,6 +4,7 @@
 use std::fmt::Write as _;
 
 use handeye_scenarios::metric::Metric;
+use handeye_scenarios::runner::{CovarianceSource, UncertaintyRecord};
 use handeye_scenarios::sweep::{CellBound, CellRecord, CellStatistics};
 
 use crate::{FigureWidth, PlotError};
@@ -62,20 +63,7 @@ pub fn sweep_svg(
         _ => return Ok(None),
     };
     let (key, x): (String, Vec<Option<f64>>) = match axis {
-        SweepAxis::Value if first.values[0].value.is_array() => (
-            format!(
-                "|{}|, length of the swept vector",
-                crate::style::axis_label(&first.values[0].key)
-            ),
-            records
-                .iter()
-                .map(|r| r.values[0].vector_length())
-                .collect(),
-        ),
-        SweepAxis::Value => (
-            crate::style::axis_label(&first.values[0].key),
-            records.iter().map(|r| r.values[0].number()).collect(),
-        ),
+        SweepAxis::Value => value_axis(records),
         SweepAxis::PixelSigma => {
             // Sweeping the pixel sigma itself, the value plot already is this one.
             if first.values[0].key == "analytic.pixel_sigma_px"
@@ -145,6 +133,102 @@ pub fn sweep_svg(
     curves_svg(&panels, &key, width).map(Some)
 }
 
+/// The first axis's label and each cell's value of it as a number (a vector's length for
+/// vector values; `None` where not numeric).
+fn value_axis(records: &[CellRecord]) -> (String, Vec<Option<f64>>) {
+    let Some(first) = records.first() else {
+        return (String::new(), Vec::new());
+    };
+    let label = crate::style::axis_label(&first.values[0].key);
+    if first.values[0].value.is_array() {
+        (
+            format!("|{label}|, length of the swept vector"),
+            records
+                .iter()
+                .map(|r| r.values[0].vector_length())
+                .collect(),
+        )
+    } else {
+        (
+            label,
+            records.iter().map(|r| r.values[0].number()).collect(),
+        )
+    }
+}
+
+/// The 95 % coverage of each method's stated covariances (its own, or the bootstrap's) per
+/// uncertainty block against the sweep's one numeric axis (a vector's length for vector
+/// values), the dashed line at 0.95 where honest covariances lie: where a model error makes
+/// them optimistic. `None` when no method stated one, the sweep has more than one axis or the
+/// value is not numeric. Laid out for `width` where given.
+pub fn sweep_coverage_svg(
+    records: &[CellRecord],
+    width: Option<FigureWidth>,
+) -> Result<Option<String>, PlotError> {
+    use crate::coverage::{CoverageCurves, CoverageFigure, coverage_panels_svg};
+    use handeye_scenarios::runner::UNCERTAINTY_BLOCKS;
+    let Some(first) = records.first() else {
+        return Ok(None);
+    };
+    if first.values.len() != 1 {
+        return Ok(None);
+    }
+    let (x_desc, x) = value_axis(records);
+    let Some(x) = x.into_iter().collect::<Option<Vec<f64>>>() else {
+        return Ok(None);
+    };
+    let methods: Vec<&str> = first.methods.iter().map(|c| c.method.as_str()).collect();
+    let blocks = UNCERTAINTY_BLOCKS.map(|m| m.name(first.setup));
+    let curves: Vec<CoverageCurves> = methods
+        .iter()
+        .filter_map(|&m| {
+            let stated: Vec<(f64, &UncertaintyRecord)> = records
+                .iter()
+                .zip(&x)
+                .filter_map(|(r, &x)| {
+                    let cell = r.methods.iter().find(|c| c.method == m)?;
+                    cell.uncertainty.as_ref().map(|u| (x, u))
+                })
+                .collect();
+            let bootstrap = stated.first()?.1.covariance == CovarianceSource::Bootstrap;
+            Some(CoverageCurves {
+                method: m.to_string(),
+                label: format!("{m}{}", if bootstrap { " (bootstrap)" } else { "" }),
+                points: blocks.map(|block| {
+                    stated
+                        .iter()
+                        .filter_map(|(x, u)| u.blocks.get(block).map(|c| (*x, c.coverage_95)))
+                        .collect()
+                }),
+            })
+        })
+        .collect();
+    if curves.is_empty() {
+        return Ok(None);
+    }
+    let (lo, hi) = x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1.0)
+    };
+    let x_range = (lo - pad, hi + pad);
+    let figure = CoverageFigure {
+        methods: &methods,
+        titles: UNCERTAINTY_BLOCKS.map(|m| m.label(first.setup)),
+        x_desc: &x_desc,
+        x_range,
+        y_desc: "95 % coverage",
+        reference: [(x_range.0, 0.95), (x_range.1, 0.95)],
+        curves,
+    };
+    coverage_panels_svg(&figure, width).map(Some)
+}
+
 /// The version of a sweep's `summary.json` layout
 /// (`docs/schemas/sweep-summary.v1.schema.json`).
 pub const SWEEP_SUMMARY_SCHEMA_VERSION: u32 = 1;
@@ -203,15 +287,7 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
         let digits = metric.digits() + 1;
         let title = format!("{} ({})", metric.label(first.setup), metric.unit().symbol());
         let _ = writeln!(out, "\n### {title}, median over the trials\n");
-        let _ = write!(out, "| method |");
-        for r in records {
-            let _ = write!(out, " {} |", label(r));
-        }
-        let _ = write!(out, "\n|---|");
-        for _ in records {
-            let _ = write!(out, "---:|");
-        }
-        out.push('\n');
+        cell_columns(&mut out, &["method"], records, &label);
         for m in &methods {
             let _ = write!(out, "| {m} |");
             for r in records {
@@ -268,6 +344,8 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
             out.push('\n');
         }
     }
+    coverage_table(&mut out, records, &methods, &label);
+    quality_table(&mut out, records, &methods, &label);
     let failures: Vec<String> = records
         .iter()
         .flat_map(|r| {
@@ -287,4 +365,133 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
         let _ = writeln!(out, "\n### Failures\n\n{}", failures.join("\n"));
     }
     out
+}
+
+/// The sweep report's table of stated uncertainty: per method that stated a covariance in some
+/// cell and per block, each cell's 95 % coverage with its verdict where not honest.
+fn coverage_table(
+    out: &mut String,
+    records: &[CellRecord],
+    methods: &[&str],
+    label: &dyn Fn(&CellRecord) -> String,
+) {
+    use handeye_scenarios::runner::{Honesty, UNCERTAINTY_BLOCKS};
+    fn stated<'a>(r: &'a CellRecord, m: &str) -> Option<&'a UncertaintyRecord> {
+        r.methods
+            .iter()
+            .find(|c| c.method == m)
+            .and_then(|c| c.uncertainty.as_ref())
+    }
+    let stating: Vec<&str> = methods
+        .iter()
+        .copied()
+        .filter(|m| records.iter().any(|r| stated(r, m).is_some()))
+        .collect();
+    let Some(first) = records.first() else {
+        return;
+    };
+    if stating.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "\n### Stated uncertainty: 95 % coverage\n\nThe fraction of each cell's trials whose \
+         true error lay inside the method's stated 95 % region (its normalised error squared \
+         below the chi-square(3) quantile, per block); marked optimistic or pessimistic where \
+         more than three binomial standard deviations from 0.95. The covariance is the method's \
+         own, or the parametric bootstrap's (`[evaluation] bootstrap`).\n"
+    );
+    cell_columns(out, &["method", "unknown"], records, label);
+    for m in stating {
+        for metric in UNCERTAINTY_BLOCKS {
+            let _ = write!(out, "| {m} | {} |", metric.label(first.setup));
+            for r in records {
+                let block = stated(r, m).and_then(|u| u.blocks.get(metric.name(r.setup)));
+                match block {
+                    Some(b) => {
+                        let verdict = match b.honesty {
+                            Some(h @ (Honesty::Optimistic | Honesty::Pessimistic)) => {
+                                format!(" {}", h.name())
+                            }
+                            _ => String::new(),
+                        };
+                        let _ = write!(out, " {:.3}{verdict} |", b.coverage_95);
+                    }
+                    None => out.push_str(" - |"),
+                }
+            }
+            out.push('\n');
+        }
+    }
+}
+
+/// The sweep report's table of quality figures: per method and figure some cell had, each
+/// cell's rank correlation of the figure with the camera's true rotation and position errors.
+fn quality_table(
+    out: &mut String,
+    records: &[CellRecord],
+    methods: &[&str],
+    label: &dyn Fn(&CellRecord) -> String,
+) {
+    let figures = handeye_scenarios::sweep::quality_figures(records);
+    let Some(first) = records.first() else {
+        return;
+    };
+    if figures.is_empty() {
+        return;
+    }
+    let camera = [Metric::BaseCamRot, Metric::BaseCamTrans].map(|m| m.name(first.setup));
+    let _ = writeln!(
+        out,
+        "\n### Quality figures: rank correlation with the true errors\n\nSpearman's rho of each \
+         figure a user can compute without ground truth with the true error of the camera's \
+         rotation / position over each cell's trials (1: it orders the trials as their errors \
+         do, 0: not at all).\n"
+    );
+    cell_columns(out, &["method", "figure"], records, label);
+    let rho = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
+    for m in methods {
+        for figure in &figures {
+            let cells: Vec<Option<&handeye_scenarios::runner::QualityRecord>> = records
+                .iter()
+                .map(|r| {
+                    let cell = r.methods.iter().find(|c| c.method == *m)?;
+                    cell.quality.iter().find(|q| q.figure == *figure)
+                })
+                .collect();
+            if cells.iter().all(Option::is_none) {
+                continue;
+            }
+            let _ = write!(out, "| {m} | `{figure}` |");
+            for q in cells {
+                match q {
+                    Some(q) => {
+                        let [rot, trans] =
+                            camera.map(|c| rho(q.rank_correlation.get(c).copied().flatten()));
+                        let _ = write!(out, " {rot} / {trans} |");
+                    }
+                    None => out.push_str(" - |"),
+                }
+            }
+            out.push('\n');
+        }
+    }
+}
+
+/// A table's header: the leading columns, then a right-aligned column per cell (its label).
+fn cell_columns(
+    out: &mut String,
+    lead: &[&str],
+    records: &[CellRecord],
+    label: &dyn Fn(&CellRecord) -> String,
+) {
+    let _ = write!(out, "| {} |", lead.join(" | "));
+    for r in records {
+        let _ = write!(out, " {} |", label(r));
+    }
+    let _ = write!(out, "\n|{}", "---|".repeat(lead.len()));
+    for _ in records {
+        let _ = write!(out, "---:|");
+    }
+    out.push('\n');
 }

@@ -13,7 +13,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::calibrator::Calibrator;
 use crate::metric::{Metric, Statistic};
-use crate::runner::{BoardPoseCounts, Experiment, MethodSummary, RunResult};
+use crate::runner::{
+    BoardPoseCounts, Experiment, MethodSummary, QualityRecord, RunResult, UncertaintyRecord,
+};
 use crate::scenario::{Scenario, ScenarioError, set_key};
 
 /// One axis of a sweep: a dotted scenario key and its values.
@@ -371,6 +373,15 @@ pub struct CellMethod {
     /// Per metric by name (every [`Metric`], in [`Metric::ALL`] order): its statistics over
     /// the cell's trials, `null` where no trial produced it.
     pub metrics: IndexMap<String, Option<CellStatistics>>,
+    /// How honest its stated covariances were over the cell's trials, where it stated one
+    /// (ml-refine's own; any method's with `[evaluation] bootstrap`); absent otherwise and from
+    /// records written before handeye recorded it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<UncertaintyRecord>,
+    /// How well each quality figure without ground truth predicted its camera errors over the
+    /// cell's trials (the figures some trial had); absent where none did.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub quality: Vec<QualityRecord>,
 }
 
 impl CellMethod {
@@ -743,6 +754,8 @@ fn summarise(s: &MethodSummary, setup: SetUp) -> CellMethod {
                 (metric.name(setup).to_string(), statistics)
             })
             .collect(),
+        uncertainty: s.coverage.as_ref().map(|c| c.record(setup)),
+        quality: s.quality.iter().map(|q| q.record(setup)).collect(),
     }
 }
 
@@ -798,10 +811,27 @@ pub fn read_journal(path: &Path, repair: bool) -> Result<Vec<CellRecord>, std::i
     Ok(records)
 }
 
+/// The quality figures some method of `records` had, by name, in the order first met.
+pub fn quality_figures(records: &[CellRecord]) -> Vec<&str> {
+    let mut figures: Vec<&str> = Vec::new();
+    for q in records
+        .iter()
+        .flat_map(|r| &r.methods)
+        .flat_map(|m| &m.quality)
+    {
+        if !figures.contains(&q.figure.as_str()) {
+            figures.push(&q.figure);
+        }
+    }
+    figures
+}
+
 /// `cells.csv` of finished cells (from one or many shard folders): one row per cell and
 /// method, the axis values, median (with its 95 % interval, `_median_ci95_low`/`_high`), mean
 /// and p90 of every metric, the Cramer-Rao bound (RMS)
-/// and the median it implies, in
+/// and the median it implies; where methods stated covariances, each block's 68 % and 95 %
+/// coverage (`<block>_coverage_68`/`_95`), and where trials had quality figures, each figure's
+/// rank correlation with the camera's errors (`<figure>_rho_<metric>`); in
 /// cell then method order with fixed precision.
 pub fn cells_csv(records: &[CellRecord]) -> String {
     use std::fmt::Write as _;
@@ -839,9 +869,32 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
             .map(String::from),
         );
     }
+    // Cells whose methods stated covariances or had quality figures add their coverage and
+    // rank correlations, by the names `summary.json` gives them.
+    let uncertainty: Vec<String> = records
+        .iter()
+        .flat_map(|r| &r.methods)
+        .find_map(|m| m.uncertainty.as_ref())
+        .map(|u| u.blocks.keys().cloned().collect())
+        .unwrap_or_default();
+    for block in &uncertainty {
+        header.push(format!("{block}_coverage_68"));
+        header.push(format!("{block}_coverage_95"));
+    }
+    let figures = quality_figures(records);
+    let camera = [Metric::BaseCamRot, Metric::BaseCamTrans].map(|m| m.name(setup));
+    for figure in &figures {
+        header.extend(camera.map(|c| format!("{figure}_rho_{c}")));
+    }
     let _ = writeln!(out, "{}", header.join(","));
     for r in records {
-        for CellMethod { method, metrics } in &r.methods {
+        for CellMethod {
+            method,
+            metrics,
+            uncertainty: stated,
+            quality,
+        } in &r.methods
+        {
             let mut row: Vec<String> = vec![r.cell.to_string()];
             row.extend(r.values.iter().map(AxisValue::text));
             row.extend([
@@ -879,6 +932,20 @@ pub fn cells_csv(records: &[CellRecord]) -> String {
                     ]
                     .map(|v| v.map_or(String::new(), |v| v.to_string())),
                 );
+            }
+            for block in &uncertainty {
+                let coverage = stated.as_ref().and_then(|u| u.blocks.get(block));
+                row.extend(match coverage {
+                    Some(c) => [c.coverage_68, c.coverage_95].map(|x| format!("{x:.4}")),
+                    None => [String::new(), String::new()],
+                });
+            }
+            for figure in &figures {
+                let q = quality.iter().find(|q| q.figure == *figure);
+                row.extend(camera.map(|c| {
+                    q.and_then(|q| q.rank_correlation.get(c).copied().flatten())
+                        .map_or(String::new(), |rho| format!("{rho:.4}"))
+                }));
             }
             let _ = writeln!(out, "{}", row.join(","));
         }

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Faulty and hostile external methods for the CLI tests, one per first argument: each reads
 requests as the protocol says (or does not) and misbehaves in its own way; `identity` answers
-correctly formed identity transforms. The hostile ones answer, when they answer, with
+correctly formed identity transforms; `stated-covariance` adds a covariance to its answers (1 mrad
+and 1 mm per axis), `bad-covariance` an asymmetric one. The hostile ones answer, when they answer, with
 examples/external/minimal.py's Park-Martin, so each answer can be held against handeye's
 `park-martin` in the same trial. Each writes `pgid N` to stderr when it starts, so a test can
 check that its process group is gone after the run."""
@@ -57,6 +58,13 @@ def hostile(kind):
             write({"error": f"trial {trial}: this client solves odd trials only"})
             continue
         response = calibrate(request)
+        if kind == "stated-covariance":
+            # An isotropic 1-sigma of 1 mrad and 1 mm per axis on every block.
+            response["covariance"] = [[1e-6 if i == j else 0.0 for j in range(12)]
+                                      for i in range(12)]
+        if kind == "bad-covariance":
+            response["covariance"] = [[1e-6 if i == j else (1e-7 if i < j else 0.0)
+                                       for j in range(12)] for i in range(12)]
         if kind == "inverted":
             response["base_from_cam"] = inverse(response["base_from_cam"])
         if kind == "wrong-trial":
@@ -70,7 +78,8 @@ def hostile(kind):
 
 
 HOSTILE = ("never-reads", "child-holds-pipes", "exits-child-holds-pipes", "extra-line",
-           "alternate-error", "inverted", "wrong-trial", "correct")
+           "alternate-error", "inverted", "wrong-trial", "correct", "stated-covariance",
+           "bad-covariance")
 
 
 def main():

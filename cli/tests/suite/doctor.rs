@@ -84,3 +84,52 @@ fn doctor_tells_the_set_ups_apart() {
         assert!(stdout.contains(says), "{setup}: {stdout}");
     }
 }
+
+/// `doctor` states how precisely the data determine `T_base_cam` from their own scatter, with
+/// the same model, seed and draws as `calibrate` (so the same 1-sigma as `calibrate`'s
+/// park-martin row), and judges it against `--target-mm` / `--target-deg`: exit 0 where the
+/// 95 % region is within, 1 where not.
+#[test]
+fn doctor_judges_the_precision_by_the_data_scatter() {
+    let poses = fixture("e2h_n20_s1002.csv");
+    let plain = handeye(&["doctor", "--poses", &poses]);
+    let stdout = String::from_utf8_lossy(&plain.stdout).to_string();
+    assert_eq!(plain.status.code(), Some(0), "{stdout}");
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("precision from the data's own scatter"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let json = crate::json_of(&handeye(&[
+        "calibrate",
+        "--poses",
+        &poses,
+        "--method",
+        "park-martin",
+        "--output",
+        "json",
+    ]));
+    let u = &json["results"][0]["uncertainty"];
+    let [sigma_deg, sigma_mm, bound_mm] = [
+        &u["sigma"]["base_cam_rot_deg"],
+        &u["sigma"]["base_cam_trans_mm"],
+        &u["bound_95"]["base_cam_trans_mm"],
+    ]
+    .map(|v| v.as_f64().unwrap());
+    assert!(
+        line.contains(&format!("1-sigma {sigma_deg:.4} deg / {sigma_mm:.3} mm")),
+        "{line} against calibrate's {u}"
+    );
+    let loose = format!("{:.3}", 2.0 * bound_mm);
+    let tight = format!("{:.3}", 0.5 * bound_mm);
+    let ok = handeye(&["doctor", "--poses", &poses, "--target-mm", &loose]);
+    let text = String::from_utf8_lossy(&ok.stdout);
+    assert_eq!(ok.status.code(), Some(0), "{text}");
+    assert!(text.contains("PRECISE ENOUGH"), "{text}");
+    let short = handeye(&["doctor", "--poses", &poses, "--target-mm", &tight]);
+    let text = String::from_utf8_lossy(&short.stdout);
+    assert_eq!(short.status.code(), Some(1), "{text}");
+    assert!(
+        text.contains("NOT PRECISE ENOUGH") && text.contains("handeye plan"),
+        "{text}"
+    );
+}

@@ -111,6 +111,46 @@ fn export_offline_and_score_equal_the_live_run() {
         &d("x"),
     ]);
     assert_eq!(r.status.code(), Some(2));
+    // Estimates that state a covariance (1 mm and 1 mrad per axis) are scored as a live
+    // method's: its coverage in summary.json, "stated".
+    let identity_1e6: Vec<Vec<f64>> = (0..12)
+        .map(|i| (0..12).map(|j| if i == j { 1e-6 } else { 0.0 }).collect())
+        .collect();
+    let stated: Vec<String> = String::from_utf8_lossy(&solved)
+        .lines()
+        .map(|line| {
+            let mut v: serde_json::Value = serde_json::from_str(line).unwrap();
+            v["covariance"] = serde_json::json!(identity_1e6);
+            v.to_string()
+        })
+        .collect();
+    let with_covariance = out.join("with-covariance.jsonl");
+    std::fs::write(&with_covariance, stated.join("\n")).unwrap();
+    let r = handeye(&[
+        "score",
+        scenario,
+        "--estimates",
+        with_covariance.to_str().unwrap(),
+        "--out",
+        &d("covariance"),
+    ]);
+    assert_exit(&r, 0);
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("covariance/external-minimal/summary.json")).unwrap(),
+    )
+    .unwrap();
+    let minimal = summary["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["method"] == "minimal")
+        .unwrap();
+    assert_eq!(minimal["uncertainty"]["covariance"], "stated", "{minimal}");
+    let sigma = &minimal["uncertainty"]["blocks"]["base_cam_trans_mm"]["median_sigma"];
+    assert!(
+        (sigma.as_f64().unwrap() - 3f64.sqrt()).abs() < 1e-9,
+        "{sigma}"
+    );
     // A file short of trials is refused, naming them, unless --partial.
     let short = out.join("short.jsonl");
     let first_three: Vec<&[u8]> = solved.split(|b| *b == b'\n').take(3).collect();

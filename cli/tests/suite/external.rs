@@ -273,3 +273,84 @@ fn opencv_through_the_protocol_equals_the_handeye_baselines_in_every_trial() {
         }
     }
 }
+
+/// An external method may state a covariance with its answer (`"covariance"`, 12 x 12): it is
+/// tested against the truth as `ml-refine`'s own is (`sigma_*` and `nees_*` in trials.csv, the
+/// coverage in summary.json, "stated"); an asymmetric one is a protocol fault that fails the
+/// trial with the reason.
+#[test]
+fn an_external_method_states_its_own_covariance() {
+    let clients = repo("cli/tests/external/clients.py");
+    let clients = clients.to_str().unwrap();
+    let stated = ["python3", clients, "stated-covariance"];
+    let bad = ["python3", clients, "bad-covariance"];
+    let scenario = external_scenario(
+        "stated-covariance",
+        6,
+        &[
+            ("stated-covariance", &stated[..], 10.0),
+            ("bad-covariance", &bad[..], 10.0),
+        ],
+    );
+    let out = scratch("stated-covariance-out");
+    let r = handeye(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    let csv = std::fs::read_to_string(out.join("stated-covariance/trials.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let column = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no {name} in {header:?}"))
+    };
+    let (error, sigma, nees) = (
+        column("base_cam_trans_mm"),
+        column("sigma_base_cam_trans_mm"),
+        column("nees_base_cam_trans"),
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let stated_rows: Vec<&Vec<&str>> = rows
+        .iter()
+        .filter(|r| r[1] == "stated-covariance")
+        .collect();
+    assert_eq!(stated_rows.len(), 6);
+    for row in stated_rows {
+        let number = |k: usize| row[k].parse::<f64>().unwrap();
+        // 1 mm per axis: the RMS error it states is sqrt(3) mm, and the NEES of the camera's
+        // position error e (mm) is e^2 / (1 mm)^2.
+        assert!((number(sigma) - 3f64.sqrt()).abs() < 1e-6, "{row:?}");
+        let e = number(error);
+        // trials.csv prints the NEES to 6 decimals.
+        assert!(
+            (number(nees) - e * e).abs() <= 1e-6 + 1e-4 * e * e,
+            "{row:?}"
+        );
+    }
+    for row in rows.iter().filter(|r| r[1] == "bad-covariance") {
+        assert!(
+            row.join(",").contains("`covariance` is not symmetric"),
+            "{row:?}"
+        );
+    }
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("stated-covariance/summary.json")).unwrap(),
+    )
+    .unwrap();
+    let method = summary["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["method"] == "stated-covariance")
+        .unwrap();
+    assert_eq!(method["uncertainty"]["covariance"], "stated", "{method}");
+    assert_eq!(
+        method["uncertainty"]["blocks"]["base_cam_trans_mm"]["trials"],
+        6
+    );
+}

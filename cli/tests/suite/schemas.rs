@@ -206,7 +206,8 @@ fn json_outputs_match_their_schemas() {
     let header = csv.lines().next().unwrap();
     assert!(
         header.contains(",flange_cam_rot_deg_median,")
-            && header.ends_with("crb_median_flange_cam_trans_mm"),
+            && header.contains(",crb_median_flange_cam_trans_mm,")
+            && header.contains(",flange_cam_trans_mm_coverage_95,"),
         "{header}"
     );
     let report = std::fs::read_to_string(dir.join("sweep/schema-sweep-eih/report.md")).unwrap();
@@ -236,7 +237,7 @@ fn json_outputs_match_their_schemas() {
         csv.lines()
             .next()
             .unwrap()
-            .ends_with(",ambiguous_board_poses")
+            .contains(",ambiguous_board_poses")
     );
 
     let calibrated = ok(handeye(&[

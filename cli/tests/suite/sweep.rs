@@ -295,3 +295,80 @@ fn pixel_noise_figure_prints_in_a_column() {
     assert_exit(&bad, 2);
     assert!(String::from_utf8_lossy(&bad.stderr).contains("40 to 500"));
 }
+
+/// A sweep records each cell's coverage of the stated covariances and the quality figures'
+/// rank correlations (`cells.jsonl`, `cells.csv`, `report.md`, `coverage.{svg,png}`): ml-refine's
+/// own covariance is honest with an exact rig and turns optimistic under a rig baseline error
+/// of 0.75 mm, and the report says so.
+#[test]
+fn a_sweep_shows_where_the_stated_uncertainty_turns_optimistic() {
+    let dir = scratch("coverage-sweep");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = dir.join("reference-coverage.toml");
+    std::fs::write(
+        &base,
+        "name = \"reference-coverage\"\nseed = 7\ntrials = 200\nobserver = \"analytic\"\n\
+         methods = [\"ml-refine\"]\n\n[analytic]\npixel_sigma_px = 0.1\n",
+    )
+    .unwrap();
+    let sweep = dir.join("coverage.toml");
+    std::fs::write(
+        &sweep,
+        "name = \"coverage\"\nscenario = \"reference-coverage.toml\"\n\n[[axis]]\n\
+         key = \"rig_error.baseline_mm\"\nvalues = [0.0, 0.75]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    assert_exit(
+        &handeye(&[
+            "sweep",
+            sweep.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        0,
+    );
+    let journal = std::fs::read_to_string(out.join("coverage/cells.jsonl")).unwrap();
+    let cells: Vec<serde_json::Value> = journal
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let block = |cell: usize| {
+        cells[cell]["methods"][0]["uncertainty"]["blocks"]["base_cam_trans_mm"].clone()
+    };
+    let (exact, off) = (block(0), block(1));
+    let covered = exact["coverage_95"].as_f64().unwrap();
+    assert!((0.9..=0.99).contains(&covered), "{exact}");
+    assert_eq!(exact["honesty"], "honest", "{exact}");
+    assert!(off["coverage_95"].as_f64().unwrap() < 0.5, "{off}");
+    assert_eq!(off["honesty"], "optimistic", "{off}");
+    assert_eq!(
+        cells[0]["methods"][0]["uncertainty"]["covariance"],
+        "stated"
+    );
+    let figures: Vec<&str> = cells[0]["methods"][0]["quality"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|q| q["figure"].as_str().unwrap())
+        .collect();
+    assert!(figures.contains(&"consistency_mm"), "{figures:?}");
+    let csv = std::fs::read_to_string(out.join("coverage/cells.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.contains("base_cam_trans_mm_coverage_95")
+            && header.contains("consistency_mm_rho_base_cam_trans_mm"),
+        "{header}"
+    );
+    let report = std::fs::read_to_string(out.join("coverage/report.md")).unwrap();
+    assert!(
+        report.contains("### Stated uncertainty: 95 % coverage")
+            && report.contains("optimistic")
+            && report.contains("![")
+            && report.contains("coverage.png"),
+        "{report}"
+    );
+    assert!(out.join("coverage/coverage.png").exists());
+    let svg = std::fs::read_to_string(out.join("coverage/coverage.svg")).unwrap();
+    assert!(svg.contains("95 % coverage"), "no axis label");
+}

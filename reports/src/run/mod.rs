@@ -53,8 +53,12 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
                     "recall": r.recall(),
                 })),
                 "metrics": metrics,
-                "uncertainty": uncertainty_json(s, result.setup),
-                "quality": quality_json(s, result.setup),
+                "uncertainty": serde_json::to_value(
+                    s.coverage.as_ref().map(|c| c.record(result.setup))
+                )?,
+                "quality": serde_json::to_value(
+                    s.quality.iter().map(|q| q.record(result.setup)).collect::<Vec<_>>()
+                )?,
             }))
         })
         .collect::<Result<_, serde_json::Error>>()?;
@@ -291,58 +295,6 @@ fn block_name(metric: Metric, setup: SetUp) -> &'static str {
     name.strip_suffix("_deg")
         .or_else(|| name.strip_suffix("_mm"))
         .unwrap_or(name)
-}
-
-/// A method's stated uncertainty in `summary.json`: whose covariance it is (the method's own or
-/// the bootstrap's) and per block its trials, the median stated 1-sigma, the 68 % and 95 %
-/// coverage and the verdict; `null` where it has none.
-fn uncertainty_json(s: &MethodSummary, setup: SetUp) -> serde_json::Value {
-    use serde_json::{Map, Value, json};
-    let Some(c) = &s.coverage else {
-        return Value::Null;
-    };
-    let blocks: Map<String, Value> = UNCERTAINTY_BLOCKS
-        .iter()
-        .enumerate()
-        .map(|(b, &m)| {
-            (
-                m.name(setup).to_string(),
-                json!({
-                    "trials": c.trials[b],
-                    "median_sigma": c.median_sigma[b],
-                    "coverage_68": c.within[b][0],
-                    "coverage_95": c.within[b][1],
-                    "honesty": c.honesty(b).map(Honesty::name),
-                }),
-            )
-        })
-        .collect();
-    json!({
-        "covariance": if c.bootstrap { "bootstrap" } else { "stated" },
-        "blocks": blocks,
-    })
-}
-
-/// A method's quality figures in `summary.json`: per figure its trials, and its rank
-/// correlation with and factor to the camera's true rotation and position errors, by metric
-/// name.
-fn quality_json(s: &MethodSummary, setup: SetUp) -> serde_json::Value {
-    use serde_json::json;
-    let camera = [Metric::BaseCamRot, Metric::BaseCamTrans].map(|m| m.name(setup));
-    s.quality
-        .iter()
-        .map(|q| {
-            json!({
-                "figure": q.figure.name(),
-                "trials": q.trials,
-                "rank_correlation": {
-                    camera[0]: q.rank_correlation[0],
-                    camera[1]: q.rank_correlation[1],
-                },
-                "factor": { camera[0]: q.factor[0], camera[1]: q.factor[1] },
-            })
-        })
-        .collect()
 }
 
 /// The report's section "which quality figures you can trust": per method and figure, the

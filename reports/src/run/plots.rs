@@ -305,98 +305,38 @@ pub fn coverage_svg(
     result: &RunResult,
     width: Option<FigureWidth>,
 ) -> Result<Option<String>, PlotError> {
+    use crate::coverage::{CoverageCurves, CoverageFigure, coverage_panels_svg};
     use handeye_scenarios::runner::{CALIBRATION_LEVELS, UNCERTAINTY_BLOCKS};
-    let err = |e: &dyn std::fmt::Display| PlotError(e.to_string());
-    let names: Vec<&str> = result.summaries.iter().map(|s| s.method.as_str()).collect();
-    let styles = crate::style::method_styles(&names);
-    let covered: Vec<usize> = (0..names.len())
-        .filter(|&i| result.summaries[i].coverage.is_some())
+    let methods: Vec<&str> = result.summaries.iter().map(|s| s.method.as_str()).collect();
+    let curves: Vec<CoverageCurves> = result
+        .summaries
+        .iter()
+        .filter_map(|s| {
+            let c = s.coverage.as_ref()?;
+            Some(CoverageCurves {
+                method: s.method.clone(),
+                label: format!(
+                    "{}{}",
+                    s.method,
+                    if c.bootstrap { " (bootstrap)" } else { "" }
+                ),
+                points: c
+                    .calibration
+                    .map(|fractions| CALIBRATION_LEVELS.iter().copied().zip(fractions).collect()),
+            })
+        })
         .collect();
-    if covered.is_empty() {
+    if curves.is_empty() {
         return Ok(None);
     }
-    // The smallest text, the legend's, is 12 px.
-    let width = width.map_or(900, |w| w.canvas_px(12.0));
-    let legend_rows = covered.len().div_ceil(3) as u32;
-    let panels_height = width * 5 / 6;
-    let size = (width, panels_height + 20 + 22 * legend_rows);
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(&e))?;
-        let (top, legend) = root.split_vertically(panels_height);
-        for (panel, (b, metric)) in top
-            .split_evenly((2, 2))
-            .iter()
-            .zip(UNCERTAINTY_BLOCKS.iter().enumerate())
-        {
-            let title = metric.label(result.setup);
-            let mut chart = ChartBuilder::on(panel)
-                .caption(title, ("sans-serif", 14))
-                .margin(10)
-                .x_label_area_size(40)
-                .y_label_area_size(50)
-                .build_cartesian_2d(0f64..1f64, 0f64..1f64)
-                .map_err(|e| err(&e))?;
-            chart
-                .configure_mesh()
-                .x_desc("probability of the stated region")
-                .y_desc("fraction of trials inside")
-                .label_style(("sans-serif", 12))
-                .light_line_style(TRANSPARENT)
-                .bold_line_style(BLACK.mix(0.12))
-                .draw()
-                .map_err(|e| err(&e))?;
-            chart
-                .draw_series(DashedLineSeries::new(
-                    [(0.0, 0.0), (1.0, 1.0)],
-                    6,
-                    4,
-                    BLACK.stroke_width(1),
-                ))
-                .map_err(|e| err(&e))?;
-            for &i in &covered {
-                let Some(c) = &result.summaries[i].coverage else {
-                    continue;
-                };
-                let points: Vec<(f64, f64)> = CALIBRATION_LEVELS
-                    .iter()
-                    .zip(c.calibration[b])
-                    .map(|(&p, f)| (p, f))
-                    .collect();
-                let look = styles[i];
-                let line = look.colour.stroke_width(2);
-                match look.dash {
-                    Some((dash, gap)) => chart
-                        .draw_series(DashedLineSeries::new(points.clone(), dash, gap, line))
-                        .map(|_| ()),
-                    None => chart
-                        .draw_series(LineSeries::new(points.clone(), line))
-                        .map(|_| ()),
-                }
-                .map_err(|e| err(&e))?;
-                for p in points {
-                    look.draw_marker(chart.plotting_area(), p, 6)
-                        .map_err(|e| err(&e))?;
-                }
-            }
-        }
-        let font = ("sans-serif", 12).into_font().color(&BLACK);
-        let column = (width / 3) as i32;
-        for (k, &i) in covered.iter().enumerate() {
-            let (x, y) = (column * (k % 3) as i32, 14 + 22 * (k / 3) as i32);
-            styles[i]
-                .draw_legend_sample(&legend, (x + 14, y), 30)
-                .map_err(|e| err(&e))?;
-            let source = match &result.summaries[i].coverage {
-                Some(c) if c.bootstrap => " (bootstrap)",
-                _ => "",
-            };
-            legend
-                .draw_text(&format!("{}{source}", names[i]), &font, (x + 52, y - 7))
-                .map_err(|e| err(&e))?;
-        }
-        root.present().map_err(|e| err(&e))?;
-    }
-    Ok(Some(svg))
+    let figure = CoverageFigure {
+        methods: &methods,
+        titles: UNCERTAINTY_BLOCKS.map(|m| m.label(result.setup)),
+        x_desc: "probability of the stated region",
+        x_range: (0.0, 1.0),
+        y_desc: "fraction of trials inside",
+        reference: [(0.0, 0.0), (1.0, 1.0)],
+        curves,
+    };
+    coverage_panels_svg(&figure, width).map(Some)
 }

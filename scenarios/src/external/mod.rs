@@ -21,7 +21,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
 use handeye_solver::monocular::MonoCalibrationData;
-use handeye_solver::{CalibrationData, HandEyeTransforms, SeedProtocol};
+use handeye_solver::{CalibrationData, SeedProtocol};
 use serde_json::Value;
 
 pub use process::end_all_processes;
@@ -96,7 +96,6 @@ impl Calibrator for ExternalMethod {
             self.spec.stations,
             seed_roles,
         ))
-        .map(Answer::from)
     }
 
     /// One request of one camera's points to a process of the method (its `[[external]]`
@@ -114,7 +113,6 @@ impl Calibrator for ExternalMethod {
             self.spec.stations,
             seed_roles,
         ))
-        .map(Answer::from)
     }
 }
 
@@ -181,7 +179,7 @@ impl ExternalMethod {
     /// them), answered by an idle process of this method or a new one. The method's own error
     /// keeps the process; a fault kills it (with its process group) and fails the request with
     /// the reason.
-    pub fn solve(&self, request: &Value) -> Result<HandEyeTransforms, MethodError> {
+    pub fn solve(&self, request: &Value) -> Result<Answer, MethodError> {
         let trial = request
             .get("trial")
             .and_then(Value::as_u64)

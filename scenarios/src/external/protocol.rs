@@ -2,13 +2,13 @@
 //! cameras' points or one's), and the checks of a response line (JSON, addressed to its request, keys, finite numbers, rotations).
 
 use handeye_solver::monocular::{MonoCalibrationData, MonoPoint};
-use handeye_solver::{Board, CalibrationData, HandEyeTransforms, Pose, SeedProtocol, SetUp};
+use handeye_solver::{Board, CalibrationData, HandEyeTransforms, Mat12, Pose, SeedProtocol, SetUp};
 use handeye_solver::{ObservedPoint, StereoRig};
 use handeye_solver::{pose_from_matrix, pose_rows};
 use nalgebra::{Matrix2, Matrix4, Matrix6};
 use serde_json::{Value, json};
 
-use crate::calibrator::StationSet;
+use crate::calibrator::{Answer, StationSet};
 
 /// The protocol version this runner speaks.
 pub const PROTOCOL: u32 = 1;
@@ -22,17 +22,18 @@ const SHOWN_CHARS: usize = 80;
 /// A well-formed response: the method's answer, or its own account of why it has none.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Response {
-    /// The two transforms.
-    Solved(HandEyeTransforms),
+    /// The two transforms, and the covariance the method states for them where it gave one
+    /// (boxed: a covariance is 1 kB).
+    Solved(Box<Answer>),
     /// The method's `{"error": ...}`: a normal answer that says this trial has no solution.
     Failed(String),
 }
 
 impl Response {
-    /// The transforms, or the method's error as the trial's failure message.
-    pub fn into_result(self) -> Result<HandEyeTransforms, String> {
+    /// The answer, or the method's error as the trial's failure message.
+    pub fn into_result(self) -> Result<Answer, String> {
         match self {
-            Response::Solved(t) => Ok(t),
+            Response::Solved(a) => Ok(*a),
             Response::Failed(message) => Err(format!("the method failed: {message}")),
         }
     }
@@ -108,10 +109,56 @@ pub fn response(value: &Value, setup: SetUp) -> Result<Response, String> {
     };
     // Eye-in-hand answers name their unknowns; the runner keeps them in the eye-to-hand form.
     let [camera, board] = setup.unknowns();
-    Ok(Response::Solved(HandEyeTransforms {
-        base_from_cam: pose(camera)?,
-        flange_from_target: pose(board)?,
-    }))
+    Ok(Response::Solved(Box::new(Answer {
+        transforms: HandEyeTransforms {
+            base_from_cam: pose(camera)?,
+            flange_from_target: pose(board)?,
+        },
+        rank_deficient: false,
+        covariance: value.get("covariance").map(covariance).transpose()?,
+    })))
+}
+
+/// Relative tolerance of a stated covariance's symmetry (of its largest entry).
+const SYMMETRY_TOLERANCE: f64 = 1e-9;
+
+/// A response's `"covariance"`: 12 rows of 12 finite numbers, symmetric to
+/// [`SYMMETRY_TOLERANCE`] of its largest entry, with a non-negative diagonal; the order of
+/// `handeye_solver::uncertainty::parameter_error` (the camera's rotation, radians, and
+/// translation, metres, then the board's; docs/external.md). `Err` is a protocol fault.
+fn covariance(value: &Value) -> Result<Mat12, String> {
+    let rows = value
+        .as_array()
+        .filter(|r| r.len() == 12)
+        .ok_or_else(|| format!("`covariance` is not 12 rows: {}", shown(&value.to_string())))?;
+    let mut c = Mat12::zeros();
+    for (i, row) in rows.iter().enumerate() {
+        let row = row
+            .as_array()
+            .filter(|r| r.len() == 12)
+            .ok_or_else(|| format!("`covariance` row {i} is not 12 numbers"))?;
+        for (j, v) in row.iter().enumerate() {
+            c[(i, j)] = v
+                .as_f64()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("`covariance`[{i}][{j}] is not a finite number: {v}"))?;
+        }
+    }
+    let largest = c.amax();
+    let asymmetry = (c - c.transpose()).amax();
+    if asymmetry > SYMMETRY_TOLERANCE * largest {
+        return Err(format!(
+            "`covariance` is not symmetric (entries differ from their transposes by up to \
+             {asymmetry:e}, its largest entry is {largest:e})"
+        ));
+    }
+    if let Some(i) = (0..12).find(|&i| c[(i, i)] < 0.0) {
+        return Err(format!(
+            "`covariance`[{i}][{i}] is negative ({:e}): a variance is not",
+            c[(i, i)]
+        ));
+    }
+    Ok(c)
 }
 
 /// A response line read and checked ([`read_line`], then [`response`]); `Err` is a protocol

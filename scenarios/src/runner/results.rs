@@ -1,7 +1,8 @@
 //! The results of a run: per trial and method, per method over trials, thresholds, Table 1.
 
 use handeye_solver::{Mat12, SetUp, SolutionSigma};
-use serde::Serialize;
+use indexmap::IndexMap;
+use serde::{Deserialize, Serialize};
 
 use crate::metric::{Metric, PerMetric};
 use crate::scenario::Observer;
@@ -192,12 +193,26 @@ pub struct StatedUncertainty {
     /// The normalised estimation error squared of each block (chi-square with 3 degrees of
     /// freedom where the covariance is honest); `None` where the block is not positive definite.
     pub nees: [Option<f64>; 4],
-    /// Whether the covariance is the parametric bootstrap's (`[evaluation] bootstrap`) rather
-    /// than the method's own.
-    pub bootstrap: bool,
+    /// Where the covariance is the parametric bootstrap's (`[evaluation] bootstrap`) rather
+    /// than the method's own, the draws it was estimated from.
+    pub draws: Option<usize>,
 }
 
 impl StatedUncertainty {
+    /// The probability of the smallest stated region of block `b` that holds the true error:
+    /// the chi-square(3) distribution at its NEES for the method's own covariance, and for a
+    /// bootstrap's Hotelling's T-squared of its draws (a covariance estimated from N draws
+    /// makes the NEES heavier-tailed: with chi-square's quantile its 95 % region holds the
+    /// error 0.931 of the time at N = 50). Uniform on 0-1 where the covariance is honest;
+    /// `None` where the block has no NEES.
+    pub fn region_probability(&self, b: usize) -> Option<f64> {
+        let nees = self.nees[b]?;
+        Some(match self.draws {
+            None => crate::stats::chi_square_3_cdf(nees),
+            Some(n) => crate::stats::hotelling_3_cdf(nees, n),
+        })
+    }
+
     /// The 1-sigma of each block, in [`UNCERTAINTY_BLOCKS`] order.
     pub fn sigmas(&self) -> [f64; 4] {
         let s = &self.sigma;
@@ -221,7 +236,8 @@ pub const UNCERTAINTY_BLOCKS: [Metric; 4] = [
 
 /// How honest a method's stated covariances were over a run's trials: per block
 /// ([`UNCERTAINTY_BLOCKS`]), the fraction of trials whose true error lies inside the stated
-/// 68 % and 95 % regions (NEES below the chi-square(3) quantile).
+/// 68 % and 95 % regions ([`StatedUncertainty::region_probability`] at most 0.68, 0.95: the NEES
+/// below the chi-square(3) quantile, or for a bootstrap's covariance Hotelling's).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Coverage {
     /// Per block, the trials with a NEES.
@@ -242,8 +258,10 @@ pub struct Coverage {
 /// taken at.
 pub const CALIBRATION_LEVELS: [f64; 11] = [0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95];
 
-/// What a coverage says of the covariances that made it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// What a coverage says of the covariances that made it (in files: `honest`, `optimistic`,
+/// `pessimistic`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Honesty {
     /// The 95 % coverage is within three binomial standard deviations of 0.95.
     Honest,
@@ -281,6 +299,105 @@ impl Coverage {
         } else {
             Honesty::Honest
         })
+    }
+}
+
+/// Whose covariance a coverage was measured on (in files: `stated`, `bootstrap`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CovarianceSource {
+    /// The method's own.
+    Stated,
+    /// The parametric bootstrap's (`[evaluation] bootstrap`).
+    Bootstrap,
+}
+
+/// One block's coverage as `summary.json` and a sweep's cells write it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlockCoverage {
+    /// Trials with a NEES of the block.
+    pub trials: usize,
+    /// The median stated 1-sigma, degrees or millimetres (the block's unit).
+    pub median_sigma: f64,
+    /// Fraction of trials inside the stated 68 % region.
+    pub coverage_68: f64,
+    /// Fraction inside the stated 95 % region.
+    pub coverage_95: f64,
+    /// The verdict ([`Coverage::honesty`]); `null` without trials.
+    pub honesty: Option<Honesty>,
+}
+
+/// A method's stated uncertainty over trials as files write it: whose covariance it is, and
+/// per block ([`UNCERTAINTY_BLOCKS`]) by metric name its coverage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertaintyRecord {
+    /// The method's own covariance or the bootstrap's.
+    pub covariance: CovarianceSource,
+    /// Per block, by the metric's name in the set-up (`base_cam_rot_deg`, ...).
+    pub blocks: IndexMap<String, BlockCoverage>,
+}
+
+impl Coverage {
+    /// The coverage as files write it, blocks named for `setup`.
+    pub fn record(&self, setup: SetUp) -> UncertaintyRecord {
+        UncertaintyRecord {
+            covariance: if self.bootstrap {
+                CovarianceSource::Bootstrap
+            } else {
+                CovarianceSource::Stated
+            },
+            blocks: UNCERTAINTY_BLOCKS
+                .iter()
+                .enumerate()
+                .map(|(b, &m)| {
+                    let block = BlockCoverage {
+                        trials: self.trials[b],
+                        median_sigma: self.median_sigma[b],
+                        coverage_68: self.within[b][0],
+                        coverage_95: self.within[b][1],
+                        honesty: self.honesty(b),
+                    };
+                    (m.name(setup).to_string(), block)
+                })
+                .collect(),
+        }
+    }
+}
+
+/// How well a quality figure predicted a method's true camera errors, as files write it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QualityRecord {
+    /// The figure's name ([`QualityFigure::name`]).
+    pub figure: String,
+    /// Trials with the figure and the true errors.
+    pub trials: usize,
+    /// Spearman's rank correlation with the camera's rotation and position errors, by metric
+    /// name.
+    pub rank_correlation: IndexMap<String, Option<f64>>,
+    /// The median true error over the figure, by metric name.
+    pub factor: IndexMap<String, Option<f64>>,
+}
+
+impl QualityTrust {
+    /// The figure's trust as files write it, the camera's metrics named for `setup`.
+    pub fn record(&self, setup: SetUp) -> QualityRecord {
+        let camera = [Metric::BaseCamRot, Metric::BaseCamTrans].map(|m| m.name(setup).to_string());
+        let by_metric = |values: [Option<f64>; 2]| {
+            camera
+                .iter()
+                .cloned()
+                .zip(values)
+                .collect::<IndexMap<_, _>>()
+        };
+        QualityRecord {
+            figure: self.figure.name().into(),
+            trials: self.trials,
+            rank_correlation: by_metric(self.rank_correlation),
+            factor: by_metric(self.factor),
+        }
     }
 }
 

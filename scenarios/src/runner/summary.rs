@@ -2,7 +2,7 @@
 //! samples made of it at the end.
 
 use crate::metric::{Metric, PerMetric};
-use crate::stats::{Summary, chi_square_3_cdf, median};
+use crate::stats::{Summary, median};
 use handeye_solver::{Mat12, SolutionSigma};
 
 use super::*;
@@ -129,8 +129,10 @@ struct MethodValues {
     rank_deficient: usize,
     /// The station rejection's counts (`-robust` methods).
     rejection: RejectionSummary,
-    /// Per uncertainty block, the NEES and the stated 1-sigma of the trials that stated one.
-    nees: [Vec<f64>; 4],
+    /// Per uncertainty block, the stated region's probability at the true error
+    /// ([`StatedUncertainty::region_probability`]) and the stated 1-sigma of the trials that
+    /// stated one.
+    region: [Vec<f64>; 4],
     sigma: [Vec<f64>; 4],
     /// Whether those covariances were the bootstrap's.
     bootstrap: bool,
@@ -145,24 +147,20 @@ impl MethodValues {
         if self.sigma.iter().all(Vec::is_empty) {
             return None;
         }
-        let fraction = |nees: &[f64], limit: f64| {
-            nees.iter().filter(|&&x| x <= limit).count() as f64 / nees.len().max(1) as f64
+        let fraction = |p: &[f64], level: f64| {
+            p.iter().filter(|&&p| p <= level).count() as f64 / p.len().max(1) as f64
         };
-        let [c68, c95] = handeye_solver::uncertainty::CHI2_3_QUANTILES;
         Some(Coverage {
-            trials: self.nees.each_ref().map(Vec::len),
+            trials: self.region.each_ref().map(Vec::len),
             within: self
-                .nees
+                .region
                 .each_ref()
-                .map(|n| [fraction(n, c68), fraction(n, c95)]),
+                .map(|p| [fraction(p, 0.68), fraction(p, 0.95)]),
             median_sigma: self.sigma.each_ref().map(|s| median(s).unwrap_or(0.0)),
-            calibration: self.nees.each_ref().map(|nees| {
-                // Each trial's region probability: the chi-square(3) distribution at its NEES.
-                let p: Vec<f64> = nees.iter().map(|&x| chi_square_3_cdf(x)).collect();
-                CALIBRATION_LEVELS.map(|level| {
-                    p.iter().filter(|&&p| p <= level).count() as f64 / p.len().max(1) as f64
-                })
-            }),
+            calibration: self
+                .region
+                .each_ref()
+                .map(|p| CALIBRATION_LEVELS.map(|level| fraction(p, level))),
             bootstrap: self.bootstrap,
         })
     }
@@ -293,10 +291,10 @@ impl KeptValues {
                 }
             }
             if let Some(u) = &m.uncertainty {
-                kept.bootstrap |= u.bootstrap;
+                kept.bootstrap |= u.draws.is_some();
                 for (b, sigma) in u.sigmas().into_iter().enumerate() {
                     kept.sigma[b].push(sigma);
-                    kept.nees[b].extend(u.nees[b]);
+                    kept.region[b].extend(u.region_probability(b));
                 }
             }
         }

@@ -616,19 +616,17 @@ impl Experiment {
                 if t == 0 {
                     tables.push(table(&name, &fixed, &varied));
                 }
-                let stated = answer.covariance.map(|c| (c, false));
+                let stated = answer.covariance.map(|c| (c, None));
                 let drawn = || {
                     let data = solved.as_ref().ok()?;
                     self.bootstrap_covariance(run, t, data, &est)
-                        .map(|c| (c, true))
+                        .map(|(c, draws)| (c, Some(draws)))
                 };
-                let uncertainty = stated
-                    .or_else(drawn)
-                    .map(|(c, bootstrap)| StatedUncertainty {
-                        sigma: SolutionSigma::from_covariance(&c),
-                        nees: block_nees(&parameter_error(&est, tests.truth), &c),
-                        bootstrap,
-                    });
+                let uncertainty = stated.or_else(drawn).map(|(c, draws)| StatedUncertainty {
+                    sigma: SolutionSigma::from_covariance(&c),
+                    nees: block_nees(&parameter_error(&est, tests.truth), &c),
+                    draws,
+                });
                 let rank_deficient = answer.rank_deficient;
                 // The solved set's pairs: a `-robust` method's inliers.
                 let solved_pairs: Option<Vec<PosePair>> = set.pairs.as_ref().ok().map(|pairs| {
@@ -711,15 +709,16 @@ impl Experiment {
     }
 
     /// The parametric bootstrap covariance of `run`'s answer `about` from `data` in trial `t`
-    /// (`[evaluation] bootstrap` draws; see [`super::bootstrap`]); `None` without draws or
-    /// where fewer than [`super::MIN_BOOTSTRAP_DRAWS`] solved.
+    /// (`[evaluation] bootstrap` draws; see [`super::bootstrap`]) and the draws that solved and
+    /// went into it; `None` without draws or where fewer than [`super::MIN_BOOTSTRAP_DRAWS`]
+    /// solved.
     fn bootstrap_covariance(
         &self,
         run: MethodRun,
         t: usize,
         data: &SetData,
         about: &HandEyeTransforms,
-    ) -> Option<Mat12> {
+    ) -> Option<(Mat12, usize)> {
         let draws = self.evaluation.bootstrap;
         if draws == 0 {
             return None;
@@ -735,7 +734,7 @@ impl Experiment {
                     .map(|a| a.transforms)
             })
             .collect();
-        super::bootstrap::mean_squared_error(&answers, about)
+        super::bootstrap::mean_squared_error(&answers, about).map(|c| (c, answers.len()))
     }
 
     /// `method`'s answer from `data` in trial `t`, or why there is none. Seed roles go to every

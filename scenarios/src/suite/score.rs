@@ -528,6 +528,8 @@ mod tests {
         CellMethod {
             method: method.into(),
             metrics,
+            uncertainty: None,
+            quality: Vec::new(),
         }
     }
 
