@@ -41,6 +41,19 @@ fn json_of(output: &Output) -> serde_json::Value {
     serde_json::from_slice(&output.stdout).unwrap()
 }
 
+/// The entry of `method` in the run summary at `path`.
+fn summary_method(path: &std::path::Path, method: &str) -> serde_json::Value {
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    summary["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["method"] == method)
+        .unwrap_or_else(|| panic!("no {method} in {}", path.display()))
+        .clone()
+}
+
 fn fixture(name: &str) -> String {
     repo(&format!("fixtures/opencv/{name}"))
         .to_str()

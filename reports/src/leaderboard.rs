@@ -307,6 +307,27 @@ pub fn leaderboard_markdown(board: &Leaderboard, heat_map: Option<&str>) -> Stri
         );
         out.push_str(&table(&|m| blocks_text(m.bias, Some(4)), &bias));
     }
+    if board
+        .tracks
+        .iter()
+        .any(|t| t.methods.iter().any(|m| m.coverage_95.is_some()))
+    {
+        out.push_str(
+            "\n## Stated uncertainty\n\nFor methods that state a covariance with their answer: \
+             per track, the fraction of its trials whose camera rotation / translation error lay \
+             inside the stated 95 % region (honest near 0.95; the model-error tracks show how \
+             far a stated uncertainty is to be trusted when the model is wrong). It does not \
+             enter the score.\n\n",
+        );
+        out.push_str(&table(
+            &|m| {
+                m.coverage_95.map_or(String::new(), |c| {
+                    format!("{:.3} / {:.3}", c.rotation, c.translation)
+                })
+            },
+            &all,
+        ));
+    }
     out.push_str("\n## Tracks\n");
     for track in &board.tracks {
         track_markdown(&mut out, track);

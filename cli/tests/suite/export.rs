@@ -135,16 +135,10 @@ fn export_offline_and_score_equal_the_live_run() {
         &d("covariance"),
     ]);
     assert_exit(&r, 0);
-    let summary: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(out.join("covariance/external-minimal/summary.json")).unwrap(),
-    )
-    .unwrap();
-    let minimal = summary["methods"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|m| m["method"] == "minimal")
-        .unwrap();
+    let minimal = crate::summary_method(
+        &out.join("covariance/external-minimal/summary.json"),
+        "minimal",
+    );
     assert_eq!(minimal["uncertainty"]["covariance"], "stated", "{minimal}");
     let sigma = &minimal["uncertainty"]["blocks"]["base_cam_trans_mm"]["median_sigma"];
     assert!(

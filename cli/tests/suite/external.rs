@@ -338,16 +338,10 @@ fn an_external_method_states_its_own_covariance() {
             "{row:?}"
         );
     }
-    let summary: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(out.join("stated-covariance/summary.json")).unwrap(),
-    )
-    .unwrap();
-    let method = summary["methods"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|m| m["method"] == "stated-covariance")
-        .unwrap();
+    let method = crate::summary_method(
+        &out.join("stated-covariance/summary.json"),
+        "stated-covariance",
+    );
     assert_eq!(method["uncertainty"]["covariance"], "stated", "{method}");
     assert_eq!(
         method["uncertainty"]["blocks"]["base_cam_trans_mm"]["trials"],

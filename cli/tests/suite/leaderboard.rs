@@ -99,6 +99,19 @@ fn an_external_method_ranks_next_to_the_built_ins_and_the_leaderboard_verifies()
     assert_eq!(ranked[0], "ml-refine");
     let markdown = std::fs::read_to_string(out.join("leaderboard.md")).unwrap();
     assert!(markdown.contains("| cv-park |"), "{markdown}");
+    // ml-refine states its covariance: its 95 % coverage per track (the closed forms state
+    // none in the suite).
+    for track in tracks {
+        let coverage = &method(track, "ml-refine")["coverage_95"];
+        let translation = coverage["translation"].as_f64();
+        assert!(
+            translation.is_some_and(|c| (0.0..=1.0).contains(&c)),
+            "{}: {coverage}",
+            track["name"]
+        );
+        assert!(method(track, "park-martin").get("coverage_95").is_none());
+    }
+    assert!(markdown.contains("## Stated uncertainty"), "{markdown}");
     for f in ["efficiency.svg", "efficiency.png", "efficiency.pdf"] {
         assert!(out.join(f).exists(), "{f}");
     }

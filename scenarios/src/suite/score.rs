@@ -11,7 +11,10 @@
 //! trials dividing the ratio by `1 - f`, a cell failed in every trial counting
 //! [`FAILED_CELL_RATIO`] and no ratio counting more (so that no one track decides the
 //! overall score). The overall score is the geometric mean of the relative errors over
-//! the tracks the method ran; 1 is the best method on every track.
+//! the tracks the method ran; 1 is the best method on every track. Where a method states a
+//! covariance, each cell and track also carries the 95 % coverage of the camera's rotation and
+//! translation (how often the true error lay inside its stated region); it does not enter the
+//! score.
 
 use std::collections::BTreeMap;
 
@@ -174,6 +177,11 @@ pub struct MethodScores {
     /// The median over cells of its median solve time, milliseconds: a fact of the machine,
     /// the one figure `--verify` does not compare; absent for cells run by an earlier process.
     pub median_solve_ms: Option<f64>,
+    /// The fraction of the track's trials whose camera rotation / translation error lay inside
+    /// the method's stated 95 % region (the mean over cells, which have equal trials), where it
+    /// stated a covariance in every cell; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coverage_95: Option<Blocks>,
     /// Per cell.
     pub cells: Vec<MethodCell>,
 }
@@ -197,6 +205,10 @@ pub struct MethodCell {
     pub bias: Option<Blocks>,
     /// Its relative error in this cell (the geometric mean of both blocks').
     pub relative_error: f64,
+    /// The 95 % coverage of its stated covariance for the camera's rotation / translation over
+    /// the cell's trials (the cell record's `uncertainty`), where it stated one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coverage_95: Option<Blocks>,
 }
 
 /// What one track ran, for [`track_scores`].
@@ -291,6 +303,7 @@ pub fn track_scores(run: &TrackRun) -> TrackScores {
                 efficiency: blocks(|c| c.efficiency, geometric),
                 bias: blocks(|c| c.bias, arithmetic),
                 median_solve_ms: run.solve_ms.get(name).and_then(|ms| median(ms)),
+                coverage_95: blocks(|c| c.coverage_95, arithmetic),
                 cells,
             }
         })
@@ -350,6 +363,14 @@ fn method_cell(r: &CellRecord, name: &str, best: &[Option<f64>; 2], shows: Shows
         .collect::<Option<Vec<f64>>>()
         .map(|v| [v[0], v[1]]);
     let bound = r.cramer_rao.map(|b| b.values());
+    let coverage_95 = found.and_then(|m| m.uncertainty.as_ref()).and_then(|u| {
+        let [rotation, translation] =
+            CAMERA.map(|metric| u.blocks.get(metric.name(setup)).map(|b| b.coverage_95));
+        Some(Blocks {
+            rotation: rotation?,
+            translation: translation?,
+        })
+    });
     let blocks = |f: fn(f64, f64) -> f64| {
         rms.zip(bound).map(|(rms, bound)| Blocks {
             rotation: f(rms[0], bound[0]),
@@ -385,6 +406,7 @@ fn method_cell(r: &CellRecord, name: &str, best: &[Option<f64>; 2], shows: Shows
         efficiency,
         bias,
         relative_error: geometric_mean(ratios).unwrap_or(FAILED_CELL_RATIO),
+        coverage_95,
     }
 }
 
@@ -566,6 +588,43 @@ mod tests {
             solve_ms: &BTreeMap::new(),
             not_joined: &[],
         })
+    }
+
+    /// A method that states a covariance carries its camera blocks' 95 % coverage per cell
+    /// and, per track, their mean over the cells; one that states none carries none.
+    #[test]
+    fn the_coverage_of_a_stated_covariance_is_carried() {
+        use crate::runner::{BlockCoverage, CovarianceSource, UncertaintyRecord};
+        let stating = |rot: f64, trans: f64| {
+            let mut e = entry("a", [1.0, 2.0]);
+            let block = |coverage_95: f64| BlockCoverage {
+                trials: 10,
+                median_sigma: 1.0,
+                coverage_68: 0.7,
+                coverage_95,
+                honesty: None,
+            };
+            e.uncertainty = Some(UncertaintyRecord {
+                covariance: CovarianceSource::Stated,
+                blocks: [("base_cam_rot_deg", rot), ("base_cam_trans_mm", trans)]
+                    .into_iter()
+                    .map(|(name, c)| (name.to_string(), block(c)))
+                    .collect(),
+            });
+            e
+        };
+        let records = [
+            record(vec![stating(0.9, 0.6), entry("b", [1.0, 2.0])], Vec::new()),
+            record(vec![stating(1.0, 0.8), entry("b", [1.0, 2.0])], Vec::new()),
+        ];
+        let t = scores(&records, Shows::Efficiency);
+        let a = &t.methods[0];
+        let cell = a.cells[1].coverage_95.unwrap();
+        assert_eq!((cell.rotation, cell.translation), (1.0, 0.8));
+        let track = a.coverage_95.unwrap();
+        assert!((track.rotation - 0.95).abs() < 1e-12 && (track.translation - 0.7).abs() < 1e-12);
+        assert!(t.methods[1].coverage_95.is_none());
+        assert!(t.methods[1].cells.iter().all(|c| c.coverage_95.is_none()));
     }
 
     /// At the bound, efficiency 1 and bias 0; at twice its errors, efficiency 1/4, relative
