@@ -61,9 +61,8 @@ pub fn cramer_rao_bound(
         base_from_cam: *true_base_from_cam,
         flange_from_target: *true_flange_from_target,
     };
-    let informations: Informations = stereo_informations;
     bound_with(
-        informations,
+        stereo_informations,
         (rig, board),
         true_base_from_flange,
         &truth,
