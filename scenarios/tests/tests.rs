@@ -140,6 +140,33 @@ fn observers_agree_within(scenario: Scenario, ml_refine_tolerance: f64) {
     }
 }
 
+/// Under photon shot noise (1000 electrons of full well at 2 DN read noise, shot-noise
+/// dominated) the noise table's pixel sigma is what the detector does on the renders, within
+/// 5 %: the centroid weighs the bright plate around each dot more than its dark core, which the
+/// prediction's shot level must follow (at the mean level, 0.5, it was 14 % low).
+fn the_noise_table_predicts_the_detector_under_shot_noise() {
+    use handeye_scenarios::scenario::KeyValue;
+    let scenario = Scenario::load(&path("ci/observers-agree.toml"))
+        .unwrap()
+        .with_overrides(&[
+            ("test", "image_noise.read_noise_dn", KeyValue::Float(2.0)),
+            ("test", "image_noise.full_well_e", KeyValue::Float(1000.0)),
+        ])
+        .unwrap();
+    let rendered = Experiment::new(scenario, Some(Observer::Rendered), Some(4))
+        .unwrap()
+        .run(&|| {});
+    let (predicted, measured) = (
+        rendered.pixel_sigma_px,
+        rendered.measured_pixel_error_px.unwrap(),
+    );
+    println!("shot noise: predicted {predicted:.5} px, measured {measured:.5} px per coordinate");
+    assert!(
+        (measured / predicted - 1.0).abs() < 0.05,
+        "predicted {predicted} px, measured {measured} px"
+    );
+}
+
 /// A baseline 0.5 % longer than the methods are told scales every triangulated point by
 /// `lambda = b_told / b_true` about the left camera: the consistent explanation of the images
 /// is a camera moved by `(1 - lambda) |flange - camera|` towards the flange and a board mount
@@ -1553,7 +1580,7 @@ fn main() -> std::process::ExitCode {
             })
         })
         .collect();
-    let checks: [(&str, fn()); 24] = [
+    let checks: [(&str, fn()); 25] = [
         (
             "quality_figures_say_how_far_to_trust_them",
             quality_figures_say_how_far_to_trust_them,
@@ -1574,6 +1601,10 @@ fn main() -> std::process::ExitCode {
         (
             "observers_agree_with_one_camera",
             observers_agree_with_one_camera,
+        ),
+        (
+            "the_noise_table_predicts_the_detector_under_shot_noise",
+            the_noise_table_predicts_the_detector_under_shot_noise,
         ),
         (
             "a_baseline_error_gives_the_predicted_translation_bias",
