@@ -212,7 +212,7 @@ enum Command {
         #[command(flatten)]
         figures: FigureArgs,
     },
-    /// Run the standard suite (scenarios/suite/v1): every track (one error source each) at a
+    /// Run the standard suite (scenarios/suite/v2): every track (one error source each) at a
     /// tier's cells and trials, each an ordinary sweep into OUT/tracks/<track>/, scored into
     /// OUT/leaderboard.md, OUT/leaderboard.json and OUT/efficiency.{svg,png,pdf} (docs/suite.md).
     /// FILE... are scenario files whose [[external]] methods join every track they calibrate.
@@ -232,7 +232,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// The suite version's folder.
-        #[arg(long, default_value = "scenarios/suite/v1")]
+        #[arg(long, default_value = "scenarios/suite/v2")]
         suite: PathBuf,
         /// Run one deterministic slice of every track (`I/N`, `auto`, `auto/N`, as `sweep
         /// --shard`) into OUT/tracks/<track>/shard-I-of-N/ and write no leaderboard; once every

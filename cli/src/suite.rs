@@ -282,7 +282,27 @@ pub fn verify(path: &Path, suite_dir: &Path, out: &Path) -> Result<ExitCode> {
     }
     let board: Leaderboard = serde_json::from_value(value.clone())
         .with_context(|| format!("{}: not a leaderboard", path.display()))?;
-    let suite = Suite::load(suite_dir)?;
+    let mut notes = Vec::new();
+    let mut suite = Suite::load(suite_dir)?;
+    // A leaderboard of another version is verified against that version's folder beside this
+    // one (`scenarios/suite/v1` for a version 1 leaderboard), where it is there.
+    let sibling = suite_dir.with_file_name(format!("v{}", board.suite_version));
+    let other = (suite.file.version != board.suite_version)
+        .then(|| Suite::load(&sibling).ok())
+        .flatten()
+        .filter(|other| other.file.version == board.suite_version);
+    let suite_dir: &Path = match other {
+        Some(other) => {
+            notes.push(format!(
+                "the leaderboard is of suite version {}: verified against {}",
+                board.suite_version,
+                sibling.display()
+            ));
+            suite = other;
+            &sibling
+        }
+        None => suite_dir,
+    };
     if suite.file.version != board.suite_version {
         bail!(
             "{} is of suite version {}, {} holds version {}: give --suite the folder of \
@@ -294,7 +314,6 @@ pub fn verify(path: &Path, suite_dir: &Path, out: &Path) -> Result<ExitCode> {
             board.suite_version
         );
     }
-    let mut notes = Vec::new();
     if suite.sha256 != board.suite_sha256 {
         notes.push(format!(
             "{}/suite.toml differs from the one that made the leaderboard",

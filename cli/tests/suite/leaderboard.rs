@@ -8,7 +8,20 @@ use crate::{assert_exit, handeye, opencv_python, repo, schema, scratch};
 
 /// The suite version the tests run.
 fn suite_dir() -> String {
-    repo("scenarios/suite/v1").to_str().unwrap().to_string()
+    repo("scenarios/suite/v2").to_str().unwrap().to_string()
+}
+
+/// `handeye suite --verify BOARD` against the version the tests run, into scratch folder `name`.
+fn verify(board: &std::path::Path, name: &str) -> std::process::Output {
+    handeye(&[
+        "suite",
+        "--verify",
+        board.to_str().unwrap(),
+        "--suite",
+        &suite_dir(),
+        "--out",
+        scratch(name).to_str().unwrap(),
+    ])
 }
 
 /// A method's entry in a track of a leaderboard.
@@ -117,17 +130,6 @@ fn an_external_method_ranks_next_to_the_built_ins_and_the_leaderboard_verifies()
     }
     assert!(out.join("tracks/pixel-noise/report.md").exists());
 
-    let verify = |board: &std::path::Path, name: &str| {
-        handeye(&[
-            "suite",
-            "--verify",
-            board.to_str().unwrap(),
-            "--suite",
-            &suite_dir(),
-            "--out",
-            scratch(name).to_str().unwrap(),
-        ])
-    };
     let r = verify(&out.join("leaderboard.json"), "suite-verify");
     assert_exit(&r, 0);
     let said = String::from_utf8_lossy(&r.stdout);
@@ -152,6 +154,34 @@ fn an_external_method_ranks_next_to_the_built_ins_and_the_leaderboard_verifies()
         said.contains(
             "tracks[pixel-noise].methods[ml-refine].cells[cell 1].medians.base_cam_trans_mm"
         ),
+        "{said}"
+    );
+}
+
+/// A leaderboard of suite version 1 verifies against version 1's folder beside the version it
+/// is given (the default, version 2), and says so.
+#[test]
+fn an_older_versions_leaderboard_verifies_against_its_own_folder() {
+    let out = scratch("suite-v1-smoke");
+    let v1 = repo("scenarios/suite/v1");
+    let r = handeye(&[
+        "suite",
+        "--tier",
+        "smoke",
+        "--method",
+        "park-martin",
+        "--suite",
+        v1.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    let r = verify(&out.join("leaderboard.json"), "suite-v1-verify");
+    assert_exit(&r, 0);
+    let said = String::from_utf8_lossy(&r.stdout);
+    assert!(said.contains("verified: every figure"), "{said}");
+    assert!(
+        said.contains("of suite version 1: verified against") && said.contains("v1"),
         "{said}"
     );
 }
@@ -212,15 +242,7 @@ fn the_suite_in_shards_merges_to_the_unsharded_figures() {
         assert!(!out.join("leaderboard.json").exists());
     }
     assert_exit(&run(&[]), 0);
-    let r = handeye(&[
-        "suite",
-        "--verify",
-        out.join("leaderboard.json").to_str().unwrap(),
-        "--suite",
-        &suite_dir(),
-        "--out",
-        scratch("suite-shards-verify").to_str().unwrap(),
-    ]);
+    let r = verify(&out.join("leaderboard.json"), "suite-shards-verify");
     assert_exit(&r, 0);
     assert_exit(&run(&[]), 2);
 }

@@ -3,9 +3,10 @@
 //! whose set-up and camera count they calibrate. [`score`] turns the tracks' cells into the
 //! leaderboard.
 //!
-//! A suite version is a folder (`scenarios/suite/v1/`): `suite.toml` names the tracks and their
-//! tiers, the tracks' sweep files and base scenarios sit beside it. A new track, or any change
-//! to a track, is a new version.
+//! A suite version is a folder (`scenarios/suite/v2/`): `suite.toml` names the tracks and their
+//! tiers, and the tracks' sweep files and base scenarios, beside it or, where a later version
+//! keeps an earlier one's unchanged, in that version's folder (`../v1/`). A new track, or any
+//! change to a track or its tiers, is a new version.
 
 pub mod score;
 
@@ -358,23 +359,47 @@ impl JoiningFile {
 mod tests {
     use super::*;
 
-    /// The shipped suite loads: every track of every tier builds its cells, the tiers' cells are
-    /// in their grids and the smoke tier is a subset of the standard one.
+    /// The shipped suite versions load: every track of every tier builds its cells, the tiers'
+    /// cells are in their grids and the smoke tier is a subset of the standard one; version 2
+    /// keeps version 1's tracks and changes one track's tiers.
     #[test]
     fn every_track_of_every_tier_of_the_shipped_suite_loads() {
-        let suite = Suite::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("suite/v1"))
-            .unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(suite.file.version, 1);
-        for tier in Tier::ALL {
-            let tracks = suite
-                .tracks(tier, &[], &[])
-                .unwrap_or_else(|e| panic!("{}: {e}", tier.name()));
-            assert_eq!(tracks.len(), suite.file.tracks.len(), "{}", tier.name());
-        }
-        for track in &suite.file.tracks {
-            let (smoke, standard) = (&track.smoke.cells, &track.standard.cells);
-            if let (Some(smoke), Some(standard)) = (smoke, standard) {
-                assert!(smoke.iter().all(|c| standard.contains(c)), "{}", track.name);
+        let load = |version: u32| {
+            let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("suite/v{version}"));
+            let suite = Suite::load(&dir).unwrap_or_else(|e| panic!("v{version}: {e}"));
+            assert_eq!(suite.file.version, version);
+            suite
+        };
+        let (v1, suite) = (load(1), load(2));
+        let names = |s: &Suite| {
+            s.file
+                .tracks
+                .iter()
+                .map(|t| t.name.clone())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(names(&v1), names(&suite));
+        let changed: Vec<&str> = v1
+            .file
+            .tracks
+            .iter()
+            .zip(&suite.file.tracks)
+            .filter(|(a, b)| a.standard != b.standard || a.smoke != b.smoke)
+            .map(|(a, _)| a.name.as_str())
+            .collect();
+        assert_eq!(changed, ["image-noise"]);
+        for s in [&v1, &suite] {
+            for tier in Tier::ALL {
+                let tracks = s
+                    .tracks(tier, &[], &[])
+                    .unwrap_or_else(|e| panic!("{}: {e}", tier.name()));
+                assert_eq!(tracks.len(), s.file.tracks.len(), "{}", tier.name());
+            }
+            for track in &s.file.tracks {
+                let (smoke, standard) = (&track.smoke.cells, &track.standard.cells);
+                if let (Some(smoke), Some(standard)) = (smoke, standard) {
+                    assert!(smoke.iter().all(|c| standard.contains(c)), "{}", track.name);
+                }
             }
         }
         let only = ["ml-refine".to_string()];
