@@ -512,7 +512,7 @@ fn uncertainties(
             o.uncertainty = c.map(|c| Uncertainty {
                 source: "stated",
                 sigma: SolutionSigma::from_covariance(&c),
-                bound_95: scatter::bound_95(&c),
+                bound_95: scatter::bound_95(&c, None),
                 broke_down: 0,
             });
         }

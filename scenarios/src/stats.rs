@@ -191,6 +191,14 @@ mod tests {
         let many = super::hotelling_3_cdf(q95, 1_000_000);
         assert!((many - 0.95).abs() < 1e-4, "{many}");
         assert_eq!(super::hotelling_3_cdf(q95, 2), 0.0);
+        // The solver's 95 % region of a bootstrap covariance (`calibrate`'s bound) holds 0.95
+        // by this law at any number of draws.
+        for draws in [20, 50, 200] {
+            let q = handeye_solver::uncertainty::region_quantile_95(Some(draws));
+            let p = super::hotelling_3_cdf(q, draws);
+            assert!((p - 0.95).abs() < 1e-6, "{draws}: {q} holds {p}");
+        }
+        assert_eq!(handeye_solver::uncertainty::region_quantile_95(None), q95);
     }
 
     /// The chi-square(3) distribution function gives the regions' quantiles their probability.

@@ -14,7 +14,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::uncertainty::{CHI2_3_QUANTILES, parameter_error};
+use crate::uncertainty::{parameter_error, region_quantile_95};
 use crate::{
     HandEyeError, HandEyeTransforms, Mat12, Method, Pose, PosePair, Result, SolutionSigma,
     SolveOptions, calibrate_from_poses,
@@ -129,8 +129,9 @@ pub struct ScatterUncertainty {
     pub covariance: Mat12,
     /// Its 1-sigma per block (degrees, millimetres).
     pub sigma: SolutionSigma,
-    /// The largest error inside each block's 95 % region (`sqrt(7.81 * largest eigenvalue)`),
-    /// degrees and millimetres.
+    /// The largest error inside each block's 95 % region (`sqrt(q * largest eigenvalue)` with
+    /// `q` Hotelling's T-squared quantile for the draws, [`region_quantile_95`]), degrees and
+    /// millimetres.
     pub bound_95: SolutionSigma,
     /// Draws the method solved and that went into the covariance (of those asked).
     pub solved: usize,
@@ -140,12 +141,15 @@ pub struct ScatterUncertainty {
     pub broke_down: usize,
 }
 
-/// The largest error inside each block's 95 % region of `covariance`, degrees and millimetres.
-pub fn bound_95(covariance: &Mat12) -> SolutionSigma {
+/// The largest error inside each block's 95 % region of `covariance`, degrees and millimetres:
+/// the region of an exact covariance (`draws` `None`, chi-square's) or of one estimated from
+/// `draws` bootstrap draws (Hotelling's T-squared, [`region_quantile_95`]).
+pub fn bound_95(covariance: &Mat12, draws: Option<usize>) -> SolutionSigma {
+    let quantile = region_quantile_95(draws);
     let block = |k: usize| {
         let c = covariance.fixed_view::<3, 3>(k, k).into_owned();
         let largest = SymmetricEigen::new(c).eigenvalues.max().max(0.0);
-        (CHI2_3_QUANTILES[1] * largest).sqrt()
+        (quantile * largest).sqrt()
     };
     SolutionSigma {
         base_cam_rot_deg: block(0).to_degrees(),
@@ -237,7 +241,7 @@ pub fn scatter_uncertainty(
     Ok(ScatterUncertainty {
         noise,
         sigma: SolutionSigma::from_covariance(&covariance),
-        bound_95: bound_95(&covariance),
+        bound_95: bound_95(&covariance, Some(solved)),
         covariance,
         solved,
         broke_down,

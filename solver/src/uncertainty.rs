@@ -35,6 +35,20 @@ pub const COVERAGE_LEVELS: [f64; 2] = [0.68, 0.95];
 /// below the first lies in the stated 68 % region, below the second in the 95 % region.
 pub const CHI2_3_QUANTILES: [f64; 2] = [3.5059, 7.8147];
 
+/// The 95 % quantile of a block's NEES under a covariance estimated from `draws` zero-mean
+/// samples (Hotelling's T-squared of dimension 3: `3 draws / (draws - 2)` times the F(3,
+/// draws - 2) quantile), or under an exact one (`None`: chi-square(3)'s, 7.81). 8.03 at 200
+/// draws, 8.75 at 50; `None` and fewer than 3 draws give chi-square's.
+pub fn region_quantile_95(draws: Option<usize>) -> f64 {
+    use statrs::distribution::{ContinuousCDF, FisherSnedecor};
+    match draws.filter(|&n| n >= 3).map(|n| n as f64) {
+        None => CHI2_3_QUANTILES[1],
+        Some(n) => FisherSnedecor::new(3.0, n - 2.0).map_or(CHI2_3_QUANTILES[1], |f| {
+            3.0 * n / (n - 2.0) * f.inverse_cdf(COVERAGE_LEVELS[1])
+        }),
+    }
+}
+
 /// The NEES `e_b^T C_bb^-1 e_b` of each 3-vector block `b` of `error` (rotation and translation
 /// of `base_from_cam`, then of `flange_from_target`) under `covariance`'s 3x3 diagonal blocks;
 /// `None` for a block that is not positive definite.
