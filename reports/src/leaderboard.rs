@@ -184,6 +184,20 @@ fn blocks_text(b: Option<Blocks>, digits: Option<usize>) -> String {
     })
 }
 
+/// An efficiency's 95 % interval per block, `[low, high] / [low, high]` by
+/// [`efficiency_text`]; `-` without one.
+fn interval_text(interval: Option<[Blocks; 2]>) -> String {
+    interval.map_or("-".into(), |[low, high]| {
+        format!(
+            "[{}, {}] / [{}, {}]",
+            efficiency_text(low.rotation),
+            efficiency_text(high.rotation),
+            efficiency_text(low.translation),
+            efficiency_text(high.translation)
+        )
+    })
+}
+
 fn percent(rate: f64) -> String {
     if rate == 0.0 {
         "0".into()
@@ -292,6 +306,13 @@ pub fn leaderboard_markdown(board: &Leaderboard, heat_map: Option<&str>) -> Stri
             );
         }
         out.push_str(&table(&|m| blocks_text(m.efficiency, None), &efficiency));
+        out.push_str(
+            "\nHow far to trust them: each efficiency's 95 % interval (the percentile bootstrap \
+             of each cell's RMS over its trials, the geometric mean of the cells' ends). An \
+             efficiency from n trials is uncertain by about 1 / sqrt(n) of itself, one trial's \
+             squared error varying by about its mean: 22 % at 20 trials, 7 % at 200.\n\n",
+        );
+        out.push_str(&table(&|m| interval_text(m.efficiency_ci95), &efficiency));
     }
     let bias: Vec<&TrackScores> = board
         .tracks
@@ -362,7 +383,7 @@ fn track_markdown(out: &mut String, track: &TrackScores) {
         let _ = writeln!(out, "- `{}` did not join: {}", n.method, n.reason);
     }
     let figure = match track.shows {
-        Shows::Efficiency => "efficiency rot / trans",
+        Shows::Efficiency => "efficiency rot / trans (95 % interval)",
         Shows::Bias => "bias rot (deg) / trans (mm)",
     };
     let names: Vec<String> = [
@@ -392,9 +413,13 @@ fn track_markdown(out: &mut String, track: &TrackScores) {
                         .map_or("-".into(), |v| format!("{v:.5}"))
                 })
                 .collect();
-            let (value, digits) = match track.shows {
-                Shows::Efficiency => (c.efficiency, None),
-                Shows::Bias => (c.bias, Some(4)),
+            let shown = match track.shows {
+                Shows::Efficiency => format!(
+                    "{} ({})",
+                    blocks_text(c.efficiency, None),
+                    interval_text(c.efficiency_ci95)
+                ),
+                Shows::Bias => blocks_text(c.bias, Some(4)),
             };
             let _ = writeln!(
                 out,
@@ -402,7 +427,7 @@ fn track_markdown(out: &mut String, track: &TrackScores) {
                 m.method,
                 cell.values.first().map_or("-".into(), |v| v.text()),
                 medians.join(" | "),
-                blocks_text(value, digits),
+                shown,
                 c.failed_trials,
                 m.median_solve_ms
                     .map_or("-".into(), |ms| format!("{ms:.3}"))

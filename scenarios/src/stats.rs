@@ -1,8 +1,8 @@
-//! Order statistics for summaries, and the median's bootstrap interval.
+//! Order statistics for summaries, and the bootstrap intervals of the median and the RMS.
 
 use rand::{Rng, SeedableRng};
 
-/// Bootstrap resamples behind [`Summary::median_ci95`].
+/// Bootstrap resamples behind [`Summary::median_ci95`] and [`Summary::rms_ci95`].
 pub const BOOTSTRAP_RESAMPLES: usize = 2000;
 
 /// The bootstrap's fixed seed: the same values give the same interval in every run, on any
@@ -24,6 +24,10 @@ pub struct Summary {
     pub mean: f64,
     /// Root mean square.
     pub rms: f64,
+    /// The RMS's 95 % confidence interval `[low, high]`: the percentile bootstrap of
+    /// [`Summary::median_ci95`] (the same resamples) applied to the RMS. What an efficiency
+    /// against a Cramer-Rao bound (`(bound / RMS)^2`) is uncertain by.
+    pub rms_ci95: [f64; 2],
     /// 90th percentile (linear interpolation between order statistics).
     pub p90: f64,
     /// Largest value.
@@ -85,28 +89,45 @@ pub fn spearman(pairs: &[(f64, f64)]) -> Option<f64> {
     (sxx > 0.0 && syy > 0.0).then(|| sxy / (sxx * syy).sqrt())
 }
 
-/// The 95 % percentile-bootstrap interval of the median of ascending `sorted` (non-empty).
-fn median_interval(sorted: &[f64]) -> [f64; 2] {
-    let n = sorted.len();
+/// The 95 % percentile-bootstrap interval of `statistic` over `n` values: its 2.5th and 97.5th
+/// percentiles over [`BOOTSTRAP_RESAMPLES`] resamples with replacement, each handed to
+/// `statistic` as the resample's indices into the values (seeded: the same for every call).
+fn bootstrap_interval(n: usize, mut statistic: impl FnMut(&mut [usize]) -> f64) -> [f64; 2] {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(BOOTSTRAP_SEED);
-    // Resampled indices into `sorted`: the k-th smallest index is the k-th smallest value.
     let mut picks = vec![0usize; n];
-    let mut medians: Vec<f64> = (0..BOOTSTRAP_RESAMPLES)
+    let mut values: Vec<f64> = (0..BOOTSTRAP_RESAMPLES)
         .map(|_| {
             for p in &mut picks {
                 *p = rng.random_range(0..n);
             }
-            let (_, &mut upper, _) = picks.select_nth_unstable(n / 2);
-            if n % 2 == 1 {
-                sorted[upper]
-            } else {
-                let lower = picks[..n / 2].iter().max().copied().unwrap_or(upper);
-                0.5 * (sorted[lower] + sorted[upper])
-            }
+            statistic(&mut picks)
         })
         .collect();
-    medians.sort_by(f64::total_cmp);
-    [quantile(&medians, 0.025), quantile(&medians, 0.975)]
+    values.sort_by(f64::total_cmp);
+    [quantile(&values, 0.025), quantile(&values, 0.975)]
+}
+
+/// The 95 % percentile-bootstrap interval of the median of ascending `sorted` (non-empty).
+fn median_interval(sorted: &[f64]) -> [f64; 2] {
+    let n = sorted.len();
+    // The k-th smallest index is the k-th smallest value.
+    bootstrap_interval(n, |picks| {
+        let (_, &mut upper, _) = picks.select_nth_unstable(n / 2);
+        if n % 2 == 1 {
+            sorted[upper]
+        } else {
+            let lower = picks[..n / 2].iter().max().copied().unwrap_or(upper);
+            0.5 * (sorted[lower] + sorted[upper])
+        }
+    })
+}
+
+/// The 95 % percentile-bootstrap interval of the RMS of `values` (non-empty).
+fn rms_interval(values: &[f64]) -> [f64; 2] {
+    bootstrap_interval(values.len(), |picks| {
+        let squares: f64 = picks.iter().map(|&i| values[i] * values[i]).sum();
+        (squares / picks.len() as f64).sqrt()
+    })
 }
 
 impl Summary {
@@ -124,6 +145,7 @@ impl Summary {
             median_ci95: median_interval(&sorted),
             mean: sorted.iter().sum::<f64>() / n as f64,
             rms: (sorted.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt(),
+            rms_ci95: rms_interval(&sorted),
             p90: quantile(&sorted, 0.9),
             max: sorted[n - 1],
         })
@@ -224,6 +246,37 @@ mod tests {
             1.0 <= lo && lo <= s.median && s.median <= hi && hi <= 5.0,
             "{lo} {hi}"
         );
+    }
+
+    /// The RMS's interval holds the sample's RMS and covers the true RMS of the norm of a
+    /// standard normal 3-vector (sqrt(3): an error like a block's) close to 95 % of the time
+    /// over 400 samples of 100, the trials of a rendered suite cell (the binomial's 3-sigma
+    /// band around 0.95 is 0.917 to 0.983; the percentile bootstrap runs a little narrow, so
+    /// the floor is 0.9).
+    #[test]
+    fn rms_interval_covers_the_true_rms() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let normal = rand_distr::StandardNormal;
+        let norm = |rng: &mut rand_chacha::ChaCha8Rng| {
+            (0..3)
+                .map(|_| {
+                    let x: f64 = normal.sample(rng);
+                    x * x
+                })
+                .sum::<f64>()
+                .sqrt()
+        };
+        let mut covered = 0;
+        for _ in 0..400 {
+            let sample: Vec<f64> = (0..100).map(|_| norm(&mut rng)).collect();
+            let s = Summary::of(&sample).unwrap();
+            let [lo, hi] = s.rms_ci95;
+            assert!(lo <= s.rms && s.rms <= hi, "{lo} {} {hi}", s.rms);
+            covered += usize::from(lo <= 3f64.sqrt() && 3f64.sqrt() <= hi);
+        }
+        let fraction = covered as f64 / 400.0;
+        println!("RMS interval coverage {fraction}");
+        assert!((0.9..=0.99).contains(&fraction), "{fraction}");
     }
 
     /// The interval is the same for the same values in any order, and covers the true median

@@ -410,6 +410,10 @@ pub struct CellStatistics {
     /// written before handeye recorded it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rms: Option<f64>,
+    /// The RMS's 95 % confidence interval `[low, high]` (`stats::Summary::rms_ci95`); absent
+    /// from records written before handeye gave it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rms_ci95: Option<[f64; 2]>,
     /// 90th percentile.
     pub p90: f64,
 }
@@ -749,6 +753,7 @@ fn summarise(s: &MethodSummary, setup: SetUp) -> CellMethod {
                     median_ci95: Some(m.median_ci95),
                     mean: m.mean,
                     rms: Some(m.rms),
+                    rms_ci95: Some(m.rms_ci95),
                     p90: m.p90,
                 });
                 (metric.name(setup).to_string(), statistics)

@@ -125,6 +125,26 @@ fn an_external_method_ranks_next_to_the_built_ins_and_the_leaderboard_verifies()
         assert!(method(track, "park-martin").get("coverage_95").is_none());
     }
     assert!(markdown.contains("## Stated uncertainty"), "{markdown}");
+    // Every efficiency comes with its 95 % interval, per track and cell.
+    assert!(markdown.contains("How far to trust them"), "{markdown}");
+    for track in tracks.iter().filter(|t| t["shows"] == "efficiency") {
+        let m = method(track, "ml-refine");
+        for interval in std::iter::once(&m["efficiency_ci95"]).chain(
+            m["cells"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|c| &c["efficiency_ci95"]),
+        ) {
+            for block in ["rotation", "translation"] {
+                let (low, high) = (
+                    interval[0][block].as_f64().unwrap(),
+                    interval[1][block].as_f64().unwrap(),
+                );
+                assert!(0.0 < low && low <= high, "{}: {interval}", track["name"]);
+            }
+        }
+    }
     for f in ["efficiency.svg", "efficiency.png", "efficiency.pdf"] {
         assert!(out.join(f).exists(), "{f}");
     }

@@ -171,6 +171,12 @@ pub struct MethodScores {
     /// The geometric mean over cells of its efficiency, where the track shows efficiency and
     /// every cell has a bound and an answer.
     pub efficiency: Option<Blocks>,
+    /// The efficiency's 95 % interval `[low, high]`: the geometric means over cells of the
+    /// cells' interval ends (exact where the cells are the same trials at other noise levels,
+    /// as most tracks' are; wider than the truth where they are independent), where every cell
+    /// has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub efficiency_ci95: Option<[Blocks; 2]>,
     /// The mean over cells of its bias (degrees, millimetres), where the track shows bias and
     /// every cell has a bound and an answer.
     pub bias: Option<Blocks>,
@@ -201,6 +207,10 @@ pub struct MethodCell {
     pub rms: Option<Blocks>,
     /// Efficiency, where the track shows it and the cell has a bound.
     pub efficiency: Option<Blocks>,
+    /// The efficiency's 95 % interval `[low, high]`, from the RMS's (the trials' percentile
+    /// bootstrap, `stats::Summary::rms_ci95`), where the efficiency is finite and positive.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub efficiency_ci95: Option<[Blocks; 2]>,
     /// Bias (degrees, millimetres), where the track shows it and the cell has a bound.
     pub bias: Option<Blocks>,
     /// Its relative error in this cell (the geometric mean of both blocks').
@@ -301,6 +311,9 @@ pub fn track_scores(run: &TrackRun) -> TrackScores {
                     .unwrap_or(FAILED_CELL_RATIO),
                 failure_rate: failed as f64 / trials.max(1) as f64,
                 efficiency: blocks(|c| c.efficiency, geometric),
+                efficiency_ci95: blocks(|c| c.efficiency_ci95.map(|i| i[0]), geometric)
+                    .zip(blocks(|c| c.efficiency_ci95.map(|i| i[1]), geometric))
+                    .map(<[Blocks; 2]>::from),
                 bias: blocks(|c| c.bias, arithmetic),
                 median_solve_ms: run.solve_ms.get(name).and_then(|ms| median(ms)),
                 coverage_95: blocks(|c| c.coverage_95, arithmetic),
@@ -377,6 +390,27 @@ fn method_cell(r: &CellRecord, name: &str, best: &[Option<f64>; 2], shows: Shows
             translation: f(rms[1], bound[1]),
         })
     };
+    // The efficiency at each end of the RMS's interval: the high RMS gives the low efficiency.
+    let efficiency_ci95 = match (shows, bound) {
+        (Shows::Efficiency, Some(bound)) => {
+            let [rotation, translation] =
+                CAMERA.map(|metric| stat(metric).and_then(|s| s.rms_ci95));
+            rotation.zip(translation).and_then(|(r, t)| {
+                let at = |end: usize| Blocks {
+                    rotation: (bound[0] / r[end]).powi(2),
+                    translation: (bound[1] / t[end]).powi(2),
+                };
+                let [low, high] = [at(1), at(0)];
+                let sound = |b: &Blocks| {
+                    [b.rotation, b.translation]
+                        .iter()
+                        .all(|v| v.is_finite() && *v > 0.0)
+                };
+                (sound(&low) && sound(&high)).then_some([low, high])
+            })
+        }
+        _ => None,
+    };
     let (efficiency, bias) = match shows {
         Shows::Efficiency => (blocks(|rms, bound| (bound / rms).powi(2)), None),
         Shows::Bias => (
@@ -404,6 +438,7 @@ fn method_cell(r: &CellRecord, name: &str, best: &[Option<f64>; 2], shows: Shows
             translation,
         }),
         efficiency,
+        efficiency_ci95,
         bias,
         relative_error: geometric_mean(ratios).unwrap_or(FAILED_CELL_RATIO),
         coverage_95,
@@ -536,6 +571,7 @@ mod tests {
             median_ci95: None,
             mean: median,
             rms: Some(1.2 * median),
+            rms_ci95: Some([1.1 * median, 1.3 * median]),
             p90: median,
         };
         let mut metrics = IndexMap::new();
@@ -645,6 +681,22 @@ mod tests {
         let (a, b) = (&t.methods[0], &t.methods[1]);
         let e = a.efficiency.unwrap();
         assert!((e.rotation - 1.0).abs() < 1e-12 && (e.translation - 1.0).abs() < 1e-12);
+        // The RMS's interval 1.1-1.3 times the median about an RMS of 1.2: the efficiency
+        // between (1.2 / 1.3)^2 and (1.2 / 1.1)^2.
+        let [low, high] = a.efficiency_ci95.unwrap();
+        assert!(
+            (low.rotation - (1.2f64 / 1.3).powi(2)).abs() < 1e-12,
+            "{low:?}"
+        );
+        assert!(
+            (high.translation - (1.2f64 / 1.1).powi(2)).abs() < 1e-12,
+            "{high:?}"
+        );
+        assert!(
+            scores(&records, Shows::Bias).methods[0]
+                .efficiency_ci95
+                .is_none()
+        );
         assert!((b.efficiency.unwrap().rotation - 0.25).abs() < 1e-12);
         assert!((a.relative_error - 1.0).abs() < 1e-12);
         assert!((b.relative_error - 2.0).abs() < 1e-12);
