@@ -407,6 +407,9 @@ fn precision(setup: SetUp, pairs: &[PosePair], target: PrecisionTarget) -> bool 
             target.draws
         );
     }
+    if !judged {
+        return true;
+    }
     let misses: Vec<String> = [
         (target.rot_deg, u.bound_95.base_cam_rot_deg, "deg"),
         (target.trans_mm, u.bound_95.base_cam_trans_mm, "mm"),
@@ -417,9 +420,6 @@ fn precision(setup: SetUp, pairs: &[PosePair], target: PrecisionTarget) -> bool 
         (bound > limit).then(|| format!("{bound:.4} {unit} over the target {limit} {unit}"))
     })
     .collect();
-    if !judged {
-        return true;
-    }
     if misses.is_empty() {
         outln!("PRECISE ENOUGH: the 95 % region of {camera} is within the target");
         true

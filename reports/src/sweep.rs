@@ -396,8 +396,9 @@ fn coverage_table(
     let _ = writeln!(
         out,
         "\n### Stated uncertainty: 95 % coverage\n\nThe fraction of each cell's trials whose \
-         true error lay inside the method's stated 95 % region (its normalised error squared \
-         below the chi-square(3) quantile, per block); marked optimistic or pessimistic where \
+         true error lay inside the method's stated 95 % region (per block, by its normalised \
+         error squared: chi-square(3) for the method's own covariance, Hotelling's T-squared \
+         of its draws for the bootstrap's); marked optimistic or pessimistic where \
          more than three binomial standard deviations from 0.95. The covariance is the method's \
          own, or the parametric bootstrap's (`[evaluation] bootstrap`).\n"
     );

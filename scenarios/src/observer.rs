@@ -34,10 +34,6 @@ pub const DETECTOR_PX_PER_DN: f64 = 0.00267;
 /// Dot radius in the image at the reference home (7.5 mm at 0.8 m, f = 1200 px), pixels.
 pub const REFERENCE_DOT_RADIUS_PX: f64 = 11.25;
 
-/// Plate and dot reflectance of the rendered board (`DotBoard::reference`).
-const PLATE_ALBEDO: f64 = 0.9;
-const DOT_ALBEDO: f64 = 0.1;
-
 /// The detector's centroid window reaches this far past a dot's edge, pixels.
 const WINDOW_MARGIN_PX: f64 = 3.0;
 
@@ -52,9 +48,11 @@ pub fn predicted_pixel_sigma(noise: &ImageNoise, dot_radius_px: f64) -> f64 {
     let size = |r: f64| ((r + WINDOW_MARGIN_PX) / r).powi(2);
     let size_factor = size(radius) / size(REFERENCE_DOT_RADIUS_PX);
     let full = noise.bit_depth.full_scale();
-    // Sensor levels (0-1 of full scale) of plate and dot: `0.5 + contrast (I - 0.5)`, exposed.
+    // Sensor levels (0-1 of full scale) of the rendered board's plate and dots:
+    // `0.5 + contrast (I - 0.5)`, exposed.
     let level = |albedo: f64| (0.5 + noise.contrast * (albedo - 0.5)) * noise.exposure;
-    let (plate, dot) = (level(PLATE_ALBEDO), level(DOT_ALBEDO));
+    let board = DotBoard::reference();
+    let (plate, dot) = (level(board.plate_albedo), level(board.dot_albedo));
     let contrast_dn = (plate - dot) * full;
     let shot_var_dn = noise.full_well_e.map_or(0.0, |e| {
         centroid_shot_level(radius, plate, dot) * full * full / e

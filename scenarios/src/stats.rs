@@ -152,29 +152,6 @@ impl Summary {
     }
 }
 
-/// The chi-square distribution function with 3 degrees of freedom at `x`; 0 for `x <= 0`.
-pub fn chi_square_3_cdf(x: f64) -> f64 {
-    use statrs::distribution::{ChiSquared, ContinuousCDF};
-    if !(x > 0.0) {
-        return 0.0;
-    }
-    ChiSquared::new(3.0).map_or(0.0, |d| d.cdf(x))
-}
-
-/// The distribution function at `x` of Hotelling's T-squared of dimension 3 with a covariance
-/// estimated from `draws` zero-mean samples: the law of `e' S^-1 e` where `e` is normal and
-/// independent of `S`, the mean of `draws` outer products (`3 draws / (draws - 2)` times an
-/// F(3, draws - 2) variable). Chi-square(3)'s as `draws` grows; 0 for `x <= 0` and for fewer than
-/// 3 draws.
-pub fn hotelling_3_cdf(x: f64, draws: usize) -> f64 {
-    use statrs::distribution::{ContinuousCDF, FisherSnedecor};
-    if !(x > 0.0) || draws < 3 {
-        return 0.0;
-    }
-    let n = draws as f64;
-    FisherSnedecor::new(3.0, n - 2.0).map_or(0.0, |f| f.cdf(x * (n - 2.0) / (3.0 * n)))
-}
-
 #[cfg(test)]
 mod tests {
     use super::{Summary, spearman};
@@ -198,39 +175,6 @@ mod tests {
         assert!((r - 18.0 / 19.0).abs() < 1e-12, "{r}");
         assert_eq!(spearman(&[(1.0, 2.0), (2.0, 2.0), (3.0, 2.0)]), None);
         assert_eq!(spearman(&[(1.0, 2.0), (2.0, 3.0)]), None);
-    }
-
-    /// Hotelling's T-squared with a covariance from 50 draws gives chi-square's 95 % quantile
-    /// the probability 0.931 (a Monte Carlo of 20000 such draws gave 0.9309) and tends to
-    /// chi-square's as the draws grow.
-    #[test]
-    fn hotelling_from_few_draws_and_many() {
-        let [_, q95] = handeye_solver::uncertainty::CHI2_3_QUANTILES;
-        let p50 = super::hotelling_3_cdf(q95, 50);
-        assert!((p50 - 0.931).abs() < 0.002, "{p50}");
-        let p100 = super::hotelling_3_cdf(q95, 100);
-        assert!(p50 < p100 && p100 < 0.95, "{p100}");
-        let many = super::hotelling_3_cdf(q95, 1_000_000);
-        assert!((many - 0.95).abs() < 1e-4, "{many}");
-        assert_eq!(super::hotelling_3_cdf(q95, 2), 0.0);
-        // The solver's 95 % region of a bootstrap covariance (`calibrate`'s bound) holds 0.95
-        // by this law at any number of draws.
-        for draws in [20, 50, 200] {
-            let q = handeye_solver::uncertainty::region_quantile_95(Some(draws));
-            let p = super::hotelling_3_cdf(q, draws);
-            assert!((p - 0.95).abs() < 1e-6, "{draws}: {q} holds {p}");
-        }
-        assert_eq!(handeye_solver::uncertainty::region_quantile_95(None), q95);
-    }
-
-    /// The chi-square(3) distribution function gives the regions' quantiles their probability.
-    #[test]
-    fn chi_square_3_cdf_at_its_quantiles() {
-        let [q68, q95] = handeye_solver::uncertainty::CHI2_3_QUANTILES;
-        assert!((super::chi_square_3_cdf(q68) - 0.68).abs() < 1e-4);
-        assert!((super::chi_square_3_cdf(q95) - 0.95).abs() < 1e-4);
-        assert_eq!(super::chi_square_3_cdf(0.0), 0.0);
-        assert!((super::chi_square_3_cdf(1e3) - 1.0).abs() < 1e-12);
     }
 
     #[test]

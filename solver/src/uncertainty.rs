@@ -1,8 +1,11 @@
 //! An answer's stated covariance against the truth: the error in [`crate::ml_refine`]'s
 //! parameters and its normalised estimation error squared (NEES) per block, which follows a
-//! chi-square distribution with 3 degrees of freedom when the covariance is honest.
+//! chi-square distribution with 3 degrees of freedom when the covariance is honest (Hotelling's
+//! T-squared when the covariance was estimated from bootstrap draws), and the stated regions'
+//! quantiles and probabilities under those laws.
 
 use nalgebra::{Cholesky, Matrix3, SVector, Vector3};
+use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor};
 
 use crate::{HandEyeTransforms, Mat12};
 
@@ -35,17 +38,41 @@ pub const COVERAGE_LEVELS: [f64; 2] = [0.68, 0.95];
 /// below the first lies in the stated 68 % region, below the second in the 95 % region.
 pub const CHI2_3_QUANTILES: [f64; 2] = [3.5059, 7.8147];
 
+/// Hotelling's T-squared of dimension 3 with a covariance estimated from `draws` zero-mean
+/// samples (the law of `e' S^-1 e` where `e` is normal and independent of `S`, the mean of
+/// `draws` outer products) as `scale` times an F(3, draws - 2) variable: the F and `scale = 3
+/// draws / (draws - 2)`. Chi-square(3)'s as `draws` grows; `None` for fewer than 3 draws.
+fn hotelling_3(draws: usize) -> Option<(FisherSnedecor, f64)> {
+    let n = draws as f64;
+    let f = FisherSnedecor::new(3.0, n - 2.0)
+        .ok()
+        .filter(|_| draws >= 3)?;
+    Some((f, 3.0 * n / (n - 2.0)))
+}
+
 /// The 95 % quantile of a block's NEES under a covariance estimated from `draws` zero-mean
-/// samples (Hotelling's T-squared of dimension 3: `3 draws / (draws - 2)` times the F(3,
-/// draws - 2) quantile), or under an exact one (`None`: chi-square(3)'s, 7.81). 8.03 at 200
-/// draws, 8.75 at 50; `None` and fewer than 3 draws give chi-square's.
+/// samples (Hotelling's T-squared, `3 draws / (draws - 2)` times the F(3, draws - 2)
+/// quantile), or under an exact one (`None`: chi-square(3)'s, 7.81). 8.03 at 200 draws, 8.75
+/// at 50; `None` and fewer than 3 draws give chi-square's.
 pub fn region_quantile_95(draws: Option<usize>) -> f64 {
-    use statrs::distribution::{ContinuousCDF, FisherSnedecor};
-    match draws.filter(|&n| n >= 3).map(|n| n as f64) {
+    match draws.and_then(hotelling_3) {
         None => CHI2_3_QUANTILES[1],
-        Some(n) => FisherSnedecor::new(3.0, n - 2.0).map_or(CHI2_3_QUANTILES[1], |f| {
-            3.0 * n / (n - 2.0) * f.inverse_cdf(COVERAGE_LEVELS[1])
-        }),
+        Some((f, scale)) => scale * f.inverse_cdf(COVERAGE_LEVELS[1]),
+    }
+}
+
+/// The probability of the smallest stated region that holds an error of NEES `nees`: the
+/// chi-square(3) distribution function for an exact covariance (`draws` `None`), Hotelling's
+/// T-squared's for one estimated from `draws` samples (with chi-square's quantile its 95 %
+/// region holds the error 0.931 of the time at 50 draws). Uniform on 0-1 where the covariance
+/// is honest; 0 for `nees <= 0` and for fewer than 3 draws.
+pub fn region_probability(nees: f64, draws: Option<usize>) -> f64 {
+    if !(nees > 0.0) {
+        return 0.0;
+    }
+    match draws {
+        None => ChiSquared::new(3.0).map_or(0.0, |d| d.cdf(nees)),
+        Some(n) => hotelling_3(n).map_or(0.0, |(f, scale)| f.cdf(nees / scale)),
     }
 }
 
@@ -69,6 +96,39 @@ mod tests {
 
     use super::*;
     use crate::Pose;
+
+    /// Hotelling's T-squared with a covariance from 50 draws gives chi-square's 95 % quantile
+    /// the probability 0.931 (a Monte Carlo of 20000 such draws gave 0.9309) and tends to
+    /// chi-square's as the draws grow; the 95 % region of a bootstrap covariance
+    /// ([`region_quantile_95`], `calibrate`'s bound) holds 0.95 by this law at any number of
+    /// draws.
+    #[test]
+    fn hotelling_from_few_draws_and_many() {
+        let [_, q95] = CHI2_3_QUANTILES;
+        let p50 = region_probability(q95, Some(50));
+        assert!((p50 - 0.931).abs() < 0.002, "{p50}");
+        let p100 = region_probability(q95, Some(100));
+        assert!(p50 < p100 && p100 < 0.95, "{p100}");
+        let many = region_probability(q95, Some(1_000_000));
+        assert!((many - 0.95).abs() < 1e-4, "{many}");
+        assert_eq!(region_probability(q95, Some(2)), 0.0);
+        for draws in [20, 50, 200] {
+            let q = region_quantile_95(Some(draws));
+            let p = region_probability(q, Some(draws));
+            assert!((p - 0.95).abs() < 1e-6, "{draws}: {q} holds {p}");
+        }
+        assert_eq!(region_quantile_95(None), q95);
+    }
+
+    /// The chi-square(3) distribution function gives the regions' quantiles their probability.
+    #[test]
+    fn chi_square_3_cdf_at_its_quantiles() {
+        let [q68, q95] = CHI2_3_QUANTILES;
+        assert!((region_probability(q68, None) - 0.68).abs() < 1e-4);
+        assert!((region_probability(q95, None) - 0.95).abs() < 1e-4);
+        assert_eq!(region_probability(0.0, None), 0.0);
+        assert!((region_probability(1e3, None) - 1.0).abs() < 1e-12);
+    }
 
     /// The error inverts the retraction: a known perturbation comes back exactly, and a
     /// perturbation of one sigma along a block's axis has NEES 1.

@@ -355,8 +355,9 @@ fn uncertainty_table(out: &mut String, result: &RunResult) {
         out,
         "## Stated uncertainty\n\nMethods that state a covariance with their answer: the \
          median 1-sigma it states, and how often the true error lay inside its 68 % and 95 % \
-         regions (the normalised error squared against chi-square with 3 degrees of freedom \
-         per block); optimistic or pessimistic where the 95 % coverage is more than three \
+         regions (per block, the normalised error squared against chi-square with 3 degrees of \
+         freedom, or against Hotelling's T-squared of the draws for a bootstrap's covariance); \
+         optimistic or pessimistic where the 95 % coverage is more than three \
          binomial standard deviations from 0.95. Covariance: the method's own (stated), or a \
          parametric bootstrap's (`[evaluation] bootstrap`: data sets drawn around its answer \
          and solved by it).\n\n| method | unknown | median 1-sigma | 68 % \

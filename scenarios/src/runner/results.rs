@@ -199,18 +199,15 @@ pub struct StatedUncertainty {
 }
 
 impl StatedUncertainty {
-    /// The probability of the smallest stated region of block `b` that holds the true error:
-    /// the chi-square(3) distribution at its NEES for the method's own covariance, and for a
-    /// bootstrap's Hotelling's T-squared of its draws (a covariance estimated from N draws
-    /// makes the NEES heavier-tailed: with chi-square's quantile its 95 % region holds the
-    /// error 0.931 of the time at N = 50). Uniform on 0-1 where the covariance is honest;
-    /// `None` where the block has no NEES.
+    /// The probability of the smallest stated region of block `b` that holds the true error
+    /// (`handeye_solver::uncertainty::region_probability` of its NEES: chi-square(3)'s for the
+    /// method's own covariance, Hotelling's T-squared of its draws for a bootstrap's). Uniform
+    /// on 0-1 where the covariance is honest; `None` where the block has no NEES.
     pub fn region_probability(&self, b: usize) -> Option<f64> {
         let nees = self.nees[b]?;
-        Some(match self.draws {
-            None => crate::stats::chi_square_3_cdf(nees),
-            Some(n) => crate::stats::hotelling_3_cdf(nees, n),
-        })
+        Some(handeye_solver::uncertainty::region_probability(
+            nees, self.draws,
+        ))
     }
 
     /// The 1-sigma of each block, in [`UNCERTAINTY_BLOCKS`] order.
