@@ -283,6 +283,23 @@ fn print_table(result: &RunResult) {
     for line in result.summaries.iter().filter_map(|s| s.failure_line()) {
         outln!("{line}");
     }
+    // Methods of one station set lost the same stations: one line for them together.
+    let mut lost: Vec<(Vec<&str>, &handeye_scenarios::runner::StationLoss)> = Vec::new();
+    for s in result.summaries.iter().filter(|s| s.station_loss.lost > 0) {
+        match lost.iter_mut().find(|(_, loss)| **loss == s.station_loss) {
+            Some((methods, _)) => methods.push(&s.method),
+            None => lost.push((vec![&s.method], &s.station_loss)),
+        }
+    }
+    for (methods, loss) in lost {
+        outln!(
+            "{}: {} of {} calibration stations lost: {}",
+            methods.join(", "),
+            loss.lost,
+            loss.stations,
+            loss.first.as_deref().unwrap_or("no reason recorded")
+        );
+    }
     for line in result.summaries.iter().filter_map(|s| s.warning_line()) {
         eprintln!("{line}");
     }

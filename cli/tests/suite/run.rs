@@ -339,6 +339,38 @@ fn lost_stations_say_why_in_trials_csv() {
         row.contains("seed station 0: no marker") && row.contains("spread station"),
         "{row}"
     );
+    // The console, report.md and summary.json say it per station set, with the first reason.
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        stdout.contains("xie-peng, xie-peng-ls: ")
+            && stdout.contains(" calibration stations lost: seed station 0: no marker"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("calibration stations lost: spread station"),
+        "{stdout}"
+    );
+    let report = std::fs::read_to_string(out.join("demo/report.md")).unwrap();
+    assert!(
+        report.contains("- `xie-peng` lost ") && report.contains("calibration stations"),
+        "{report}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("demo/summary.json")).unwrap())
+            .unwrap();
+    let xie_peng = &summary["methods"][0];
+    assert_eq!(xie_peng["method"], "xie-peng");
+    let (stations, lost) = (
+        xie_peng["calibration_stations"].as_u64().unwrap(),
+        xie_peng["calibration_stations_lost"].as_u64().unwrap(),
+    );
+    assert!(stations == 13 && lost > 0 && lost <= stations, "{xie_peng}");
+    assert!(
+        xie_peng["first_station_lost"]
+            .as_str()
+            .is_some_and(|f| f.starts_with("seed station 0: no marker")),
+        "{xie_peng}"
+    );
 }
 
 /// The attribute `name` of an SVG element's text.

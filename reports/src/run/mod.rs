@@ -41,6 +41,9 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
                 "solved": s.solved,
                 "failed": s.failed,
                 "first_failure": s.first_failure,
+                "calibration_stations": s.station_loss.stations,
+                "calibration_stations_lost": s.station_loss.lost,
+                "first_station_lost": s.station_loss.first,
                 "warned": s.warned,
                 "first_warning": s.first_warning,
                 "rank_deficient_trials": s.rank_deficient_trials,
@@ -602,6 +605,17 @@ pub fn markdown(result: &RunResult) -> String {
                 s.method,
                 s.failed,
                 s.solved + s.failed
+            );
+        }
+        let loss = &s.station_loss;
+        if loss.lost > 0 {
+            let _ = writeln!(
+                out,
+                "- `{}` lost {} of its {} calibration stations over the trials; first: {}",
+                s.method,
+                loss.lost,
+                loss.stations,
+                loss.first.as_deref().unwrap_or("-")
             );
         }
         if let Some(w) = &s.first_warning {

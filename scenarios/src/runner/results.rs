@@ -471,6 +471,29 @@ impl RejectionSummary {
     }
 }
 
+/// A calibration station set's stations and those lost: of one trial, or summed over a run's
+/// trials.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StationLoss {
+    /// Stations the set was to have.
+    pub stations: usize,
+    /// Those lost (not placed, or not observed).
+    pub lost: usize,
+    /// Why the first was lost (`seed station 7: no marker L found`).
+    pub first: Option<String>,
+}
+
+impl StationLoss {
+    /// Adds `other`'s stations and losses, keeping the first reason.
+    pub fn add(&mut self, other: &StationLoss) {
+        self.stations += other.stations;
+        self.lost += other.lost;
+        if self.first.is_none() {
+            self.first.clone_from(&other.first);
+        }
+    }
+}
+
 /// One trial.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialResult {
@@ -480,6 +503,9 @@ pub struct TrialResult {
     pub stations_lost: usize,
     /// Why each lost station was lost (`spread station 3: ...`), in station order.
     pub stations_lost_why: Vec<String>,
+    /// The calibration station sets' losses: the seed protocol's and the spread stations'
+    /// (each zero where no method used the set).
+    pub calibration_loss: CalibrationLoss,
     /// RMS of the observed minus true image positions per coordinate, pixels.
     pub pixel_error_px: Option<f64>,
     /// Every method.
@@ -500,6 +526,25 @@ pub struct TrialResult {
     pub tables: Vec<PositioningTable>,
 }
 
+/// The losses of both calibration station sets.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CalibrationLoss {
+    /// The seed protocol's stations (`xie-peng`, `xie-peng-ls`).
+    pub seed: StationLoss,
+    /// The spread stations (every other method).
+    pub spread: StationLoss,
+}
+
+impl CalibrationLoss {
+    /// The loss of the set `set`.
+    pub fn of(&self, set: crate::calibrator::StationSet) -> &StationLoss {
+        match set {
+            crate::calibrator::StationSet::Seed => &self.seed,
+            crate::calibrator::StationSet::Spread => &self.spread,
+        }
+    }
+}
+
 /// A method's summary over trials.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MethodSummary {
@@ -511,6 +556,8 @@ pub struct MethodSummary {
     pub failed: usize,
     /// Its first failure's message.
     pub first_failure: Option<String>,
+    /// Its calibration stations over the trials, and those lost before it was given them.
+    pub station_loss: StationLoss,
     /// Trials whose answer carried a warning ([`MethodTrial::warning`]).
     pub warned: usize,
     /// The first of those warnings.

@@ -20,6 +20,10 @@ impl Experiment {
                 solved: k.solved,
                 failed: k.failed,
                 first_failure: k.first_failure.clone(),
+                station_loss: kept
+                    .calibration_loss
+                    .of(self.entry(m.method).method.stations())
+                    .clone(),
                 warned: k.warned,
                 first_warning: k.first_warning.clone(),
                 rank_deficient_trials: k.rank_deficient,
@@ -218,6 +222,7 @@ pub(super) struct KeptValues {
     pixel_error_square_sum: f64,
     pixel_error_trials: usize,
     board_poses: Option<BoardPoseCounts>,
+    calibration_loss: CalibrationLoss,
 }
 
 impl KeptValues {
@@ -238,11 +243,16 @@ impl KeptValues {
             pixel_error_square_sum: 0.0,
             pixel_error_trials: 0,
             board_poses: None,
+            calibration_loss: CalibrationLoss::default(),
         }
     }
 
     pub(super) fn add(&mut self, trial: &TrialResult) {
         self.collision_redraws += trial.collision_redraws;
+        self.calibration_loss.seed.add(&trial.calibration_loss.seed);
+        self.calibration_loss
+            .spread
+            .add(&trial.calibration_loss.spread);
         if let Some(counts) = trial.board_poses {
             *self
                 .board_poses

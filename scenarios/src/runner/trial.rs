@@ -396,13 +396,42 @@ impl Experiment {
                 2 * groups
             ));
         }
+        let mut calibration_loss = CalibrationLoss {
+            seed: StationLoss {
+                stations: if needs_seed { seed_obs.len() } else { 0 },
+                ..StationLoss::default()
+            },
+            // Spread stations that could not be placed are lost before any is observed.
+            spread: match (&spread, needs_spread) {
+                (Err(_), true) => StationLoss {
+                    stations: self.plan.spread_count,
+                    lost: self.plan.spread_count,
+                    first: why_lost.first().cloned(),
+                },
+                (Ok(_), true) => StationLoss {
+                    stations: self.plan.spread_count,
+                    ..StationLoss::default()
+                },
+                (_, false) => StationLoss::default(),
+            },
+        };
         let all = [&seed_obs, &spread_obs, &fixed_obs, &varied_obs];
         for (set, observed) in ["seed", "spread", "test", "varied test"].iter().zip(all) {
             for o in observed {
                 if let Err(e) = &o.seen {
                     lost += 1;
                     // The observer's error names the station: `station 3: ...`.
-                    why_lost.push(format!("{set} {e}"));
+                    let why = format!("{set} {e}");
+                    let calibration = match *set {
+                        "seed" => Some(&mut calibration_loss.seed),
+                        "spread" => Some(&mut calibration_loss.spread),
+                        _ => None,
+                    };
+                    if let Some(loss) = calibration {
+                        loss.lost += 1;
+                        loss.first.get_or_insert_with(|| why.clone());
+                    }
+                    why_lost.push(why);
                 }
             }
         }
@@ -455,6 +484,7 @@ impl Experiment {
             trial: t,
             stations_lost: lost,
             stations_lost_why: why_lost,
+            calibration_loss,
             pixel_error_px,
             methods,
             cramer_rao_covariance,
