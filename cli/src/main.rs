@@ -212,7 +212,7 @@ enum Command {
         #[command(flatten)]
         figures: FigureArgs,
     },
-    /// Run the standard suite (scenarios/suite/v2): every track (one error source each) at a
+    /// Run the standard suite (version 2, shipped inside handeye): every track (one error source each) at a
     /// tier's cells and trials, each an ordinary sweep into OUT/tracks/<track>/, scored into
     /// OUT/leaderboard.md, OUT/leaderboard.json and OUT/efficiency.{svg,png,pdf} (docs/suite.md).
     /// FILE... are scenario files whose [[external]] methods join every track they calibrate.
@@ -231,9 +231,10 @@ enum Command {
         /// out/suite-verify.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// The suite version's folder.
-        #[arg(long, default_value = "scenarios/suite/v2")]
-        suite: PathBuf,
+        /// Run the suite version in this folder (a `suite.toml` with its tracks' files);
+        /// default: the version shipped inside handeye (scenarios/suite/v2 as it was built).
+        #[arg(long = "suite-dir", alias = "suite", value_name = "DIR")]
+        suite_dir: Option<PathBuf>,
         /// Run one deterministic slice of every track (`I/N`, `auto`, `auto/N`, as `sweep
         /// --shard`) into OUT/tracks/<track>/shard-I-of-N/ and write no leaderboard; once every
         /// shard has run into OUT, the same command without --shard merges and scores them.
@@ -734,27 +735,40 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             tier,
             methods,
             out,
-            suite,
+            suite_dir,
             verify,
             shard,
             figures,
-        } => match verify {
-            Some(board) => suite::verify(
-                &board,
-                &suite,
-                &out.unwrap_or_else(|| "out/suite-verify".into()),
-            ),
-            None => suite::suite(&suite::SuiteRun {
-                suite: &suite,
-                tier: tier.into(),
-                files: &files,
-                methods: &methods,
-                out: &out.unwrap_or_else(|| "out/suite".into()),
-                width: figures.figure_width_mm,
-                shard: shard.as_deref().map(sweep::parse_shard).transpose()?,
-            })
-            .map(|()| ExitCode::SUCCESS),
-        },
+        } => {
+            let out = out.unwrap_or_else(|| {
+                if verify.is_some() {
+                    "out/suite-verify".into()
+                } else {
+                    "out/suite".into()
+                }
+            });
+            // Held to the end of the run, which reads the definitions as it goes.
+            let shipped = match suite_dir {
+                Some(_) => None,
+                None => Some(suite::ShippedSuite::write()?),
+            };
+            let suite_dir = suite_dir
+                .or_else(|| shipped.as_ref().map(|s| s.dir().to_path_buf()))
+                .unwrap_or_default();
+            match verify {
+                Some(board) => suite::verify(&board, &suite_dir, &out),
+                None => suite::suite(&suite::SuiteRun {
+                    suite: &suite_dir,
+                    tier: tier.into(),
+                    files: &files,
+                    methods: &methods,
+                    out: &out,
+                    width: figures.figure_width_mm,
+                    shard: shard.as_deref().map(sweep::parse_shard).transpose()?,
+                })
+                .map(|()| ExitCode::SUCCESS),
+            }
+        }
         Command::Report {
             dirs,
             out,

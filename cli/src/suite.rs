@@ -40,6 +40,43 @@ pub struct SuiteRun<'a> {
     pub shard: Option<(usize, usize)>,
 }
 
+/// The suite definitions shipped inside handeye, written to a temporary folder for one run
+/// (every version, so that `--verify` finds an older one beside the default) and removed when
+/// dropped.
+pub struct ShippedSuite {
+    root: PathBuf,
+    default: PathBuf,
+}
+
+impl ShippedSuite {
+    /// Writes them; [`ShippedSuite::dir`] is the default version's folder.
+    pub fn write() -> Result<Self> {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.subsec_nanos());
+        let root =
+            std::env::temp_dir().join(format!("handeye-suite-{}-{nanos}", std::process::id()));
+        let default = handeye_scenarios::suite::shipped::write_to(&root).with_context(|| {
+            format!(
+                "cannot write the shipped suite definitions to {}",
+                root.display()
+            )
+        })?;
+        Ok(Self { root, default })
+    }
+
+    /// The default version's folder.
+    pub fn dir(&self) -> &Path {
+        &self.default
+    }
+}
+
+impl Drop for ShippedSuite {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.root);
+    }
+}
+
 /// The shard folders (`shard-I-of-N`) of a track's folder, sorted.
 fn shard_dirs(dir: &Path) -> Vec<PathBuf> {
     let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -260,6 +297,22 @@ fn print_ranking(board: &Leaderboard) {
         );
     }
     outln!();
+    for track in &board.tracks {
+        let trials: usize = track.cells.iter().map(|c| c.trials).sum();
+        for m in &track.methods {
+            let failed: usize = m.cells.iter().map(|c| c.failed_trials).sum();
+            if failed == 0 {
+                continue;
+            }
+            let every = if failed == trials { "warning: " } else { "" };
+            outln!(
+                "{every}{} failed {failed} of {trials} trials in {}: {}",
+                m.method,
+                track.name,
+                m.first_failure.as_deref().unwrap_or("no reason recorded")
+            );
+        }
+    }
 }
 
 /// Reruns what the leaderboard at `path` names into `out` and compares every figure (timings
@@ -305,7 +358,7 @@ pub fn verify(path: &Path, suite_dir: &Path, out: &Path) -> Result<ExitCode> {
     };
     if suite.file.version != board.suite_version {
         bail!(
-            "{} is of suite version {}, {} holds version {}: give --suite the folder of \
+            "{} is of suite version {}, {} holds version {}: give --suite-dir the folder of \
              version {}",
             path.display(),
             board.suite_version,

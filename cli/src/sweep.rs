@@ -165,7 +165,33 @@ pub fn run_sweep(
         sweep.cells.len(),
         dir.join("cells.csv").display()
     );
+    for line in failed_every_trial(&records) {
+        outln!("{line}");
+    }
     Ok(())
+}
+
+/// A warning line per method that failed every trial of some cell: `warning: M failed every
+/// trial in K of N cells; cell C: <the first reason>`.
+fn failed_every_trial(records: &[handeye_scenarios::sweep::CellRecord]) -> Vec<String> {
+    let mut found: Vec<(&str, usize, String)> = Vec::new();
+    for r in records {
+        for f in r.failures.iter().filter(|f| f.failed_trials >= r.trials) {
+            match found.iter_mut().find(|(m, _, _)| *m == f.method) {
+                Some((_, cells, _)) => *cells += 1,
+                None => found.push((&f.method, 1, format!("cell {}: {}", r.cell, f.first_error))),
+            }
+        }
+    }
+    found
+        .into_iter()
+        .map(|(method, cells, first)| {
+            format!(
+                "warning: {method} failed every trial in {cells} of {} cells; {first}",
+                records.len()
+            )
+        })
+        .collect()
 }
 
 /// Merges the journals of `dirs` (shards of one sweep) into `out/`. Every folder must hold the

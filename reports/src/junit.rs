@@ -3,7 +3,8 @@
 use handeye_scenarios::runner::RunResult;
 
 /// JUnit XML: one test suite per scenario, one test case per threshold (named
-/// `method metric statistic <= limit`), failing with the measured value.
+/// `method metric statistic <= limit`), failing with the measured value, as the exit code
+/// does; every method's failures and warnings in the suite's system-err.
 pub fn junit(results: &[RunResult]) -> Result<String, quick_junit::SerializeError> {
     use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
     let mut report = Report::new("handeye");

@@ -260,6 +260,7 @@ pub fn leaderboard_markdown(board: &Leaderboard, heat_map: Option<&str>) -> Stri
             percent(r.failure_rate)
         );
     }
+    failures_markdown(&mut out, board);
     out.push_str("\n## Relative error by track\n\n");
     let table = |value: &dyn Fn(&MethodScores) -> String, tracks: &[&TrackScores]| {
         let mut t = format!(
@@ -354,6 +355,43 @@ pub fn leaderboard_markdown(board: &Leaderboard, heat_map: Option<&str>) -> Stri
         track_markdown(&mut out, track);
     }
     out
+}
+
+/// The failures section, where a method failed a trial: per track and method, the failed
+/// trials and the first reason, so that a failing method says why where it is ranked.
+fn failures_markdown(out: &mut String, board: &Leaderboard) {
+    let rows: Vec<String> = board
+        .tracks
+        .iter()
+        .flat_map(|t| {
+            let trials: usize = t.cells.iter().map(|c| c.trials).sum();
+            t.methods.iter().filter_map(move |m| {
+                let failed: usize = m.cells.iter().map(|c| c.failed_trials).sum();
+                (failed > 0).then(|| {
+                    format!(
+                        "| {} | {} | {failed} of {trials} | {} |",
+                        m.method,
+                        t.name,
+                        m.first_failure
+                            .as_deref()
+                            .unwrap_or("-")
+                            .replace('|', "\\|")
+                    )
+                })
+            })
+        })
+        .collect();
+    if rows.is_empty() {
+        return;
+    }
+    out.push_str(
+        "\n## Failures\n\nEvery track where a method failed a trial, with the first reason \
+         (`tracks/<track>/report.md` lists each cell's).\n\n| method | track | failed trials | \
+         first reason |\n|---|---|---:|---|\n",
+    );
+    for row in rows {
+        let _ = writeln!(out, "{row}");
+    }
 }
 
 /// One track's section: what it measures, its cells and per method and cell the medians of

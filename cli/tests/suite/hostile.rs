@@ -173,7 +173,13 @@ fn solved_rows_match_the_twin(dir: &Path, kind: &str) -> Vec<Row> {
 #[test]
 fn a_client_that_never_reads_times_out_on_the_write() {
     let (r, dir) = run_hostile("never-reads", 4, 2.0, "", &[]);
+    // Without a threshold the run passes, and says that the method failed every trial.
     assert_exit(&r, 0);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        stdout.contains("warning: never-reads failed every trial (4 of 4): "),
+        "{stdout}"
+    );
     let failed = solved_rows_match_the_twin(&dir, "never-reads");
     assert_eq!(failed.len(), 4);
     for row in failed {
@@ -241,12 +247,18 @@ fn extra_lines_and_answers_for_another_trial_are_protocol_faults() {
     assert!(failed.iter().all(|f| f.message.contains(reason)));
     let stdout = String::from_utf8_lossy(&r.stdout);
     assert!(
-        stdout.contains(&format!("wrong-trial: 4 of 4 trials failed: {reason}")),
+        stdout.contains(&format!(
+            "warning: wrong-trial failed every trial (4 of 4): {reason}"
+        )),
         "{stdout}"
     );
     let xml = std::fs::read_to_string(&junit).unwrap();
     assert!(
         xml.contains("4 of 4 trials failed, the first: protocol fault"),
+        "{xml}"
+    );
+    assert!(
+        xml.contains("warning: wrong-trial failed every trial (4 of 4): protocol fault"),
         "{xml}"
     );
 }

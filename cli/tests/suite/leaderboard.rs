@@ -17,7 +17,7 @@ fn verify(board: &std::path::Path, name: &str) -> std::process::Output {
         "suite",
         "--verify",
         board.to_str().unwrap(),
-        "--suite",
+        "--suite-dir",
         &suite_dir(),
         "--out",
         scratch(name).to_str().unwrap(),
@@ -81,7 +81,7 @@ fn an_external_method_ranks_next_to_the_built_ins_and_the_leaderboard_verifies()
         "cv-park",
         "--method",
         "ml-refine",
-        "--suite",
+        "--suite-dir",
         &suite_dir(),
         "--out",
         out.to_str().unwrap(),
@@ -190,7 +190,7 @@ fn an_older_versions_leaderboard_verifies_against_its_own_folder() {
         "smoke",
         "--method",
         "park-martin",
-        "--suite",
+        "--suite-dir",
         v1.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
@@ -211,7 +211,7 @@ fn an_older_versions_leaderboard_verifies_against_its_own_folder() {
 #[test]
 fn suite_bad_input_is_exit_2_and_named() {
     let run = |args: &[&str]| {
-        let mut all = vec!["suite", "--tier", "smoke", "--suite"];
+        let mut all = vec!["suite", "--tier", "smoke", "--suite-dir"];
         let dir = suite_dir();
         all.push(&dir);
         all.extend_from_slice(args);
@@ -249,7 +249,7 @@ fn the_suite_in_shards_merges_to_the_unsharded_figures() {
             "park-martin",
             "--method",
             "ml-refine",
-            "--suite",
+            "--suite-dir",
             &dir,
             "--out",
             out.to_str().unwrap(),
@@ -265,4 +265,71 @@ fn the_suite_in_shards_merges_to_the_unsharded_figures() {
     let r = verify(&out.join("leaderboard.json"), "suite-shards-verify");
     assert_exit(&r, 0);
     assert_exit(&run(&[]), 2);
+}
+
+/// From a folder outside any checkout, with no `--suite-dir`: the shipped definitions run (the
+/// same definition hashes as the checkout's), and an external method that fails every trial
+/// says why on the console, in leaderboard.md's failures and in leaderboard.json.
+#[test]
+fn the_shipped_suite_runs_anywhere_and_a_failing_method_says_why() {
+    let clients = repo("cli/tests/external/clients.py");
+    let elsewhere = scratch("suite-elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let joining = elsewhere.join("garbage.toml");
+    std::fs::write(
+        &joining,
+        format!(
+            "name = \"garbage-method\"\ntrials = 2\nobserver = \"analytic\"\n\
+             methods = [\"garbage\"]\n\n[[external]]\nname = \"garbage\"\n\
+             command = [\"python3\", {:?}, \"garbage\"]\ntimeout_s = 5.0\n",
+            clients.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let r = std::process::Command::new(env!("CARGO_BIN_EXE_handeye"))
+        .args([
+            "suite",
+            "--tier",
+            "smoke",
+            "garbage.toml",
+            "--method",
+            "park-martin",
+            "--method",
+            "garbage",
+            "--out",
+            "out",
+        ])
+        .current_dir(&elsewhere)
+        .output()
+        .unwrap();
+    assert_exit(&r, 0);
+    let out = elsewhere.join("out");
+    let entries: Vec<String> = std::fs::read_dir(&elsewhere)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(entries.len(), 2, "only garbage.toml and out/: {entries:?}");
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        stdout.contains("warning: garbage failed 16 of 16 trials in pixel-noise: cell 1: "),
+        "{stdout}"
+    );
+    let markdown = std::fs::read_to_string(out.join("leaderboard.md")).unwrap();
+    assert!(markdown.contains("## Failures"), "{markdown}");
+    assert!(
+        markdown.contains("| garbage | pixel-noise | 16 of 16 | cell 1: "),
+        "{markdown}"
+    );
+    let board: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("leaderboard.json")).unwrap())
+            .unwrap();
+    assert_matches(
+        &schema("leaderboard.v1.schema.json"),
+        &board,
+        "leaderboard.json",
+    );
+    let track = &board["tracks"][0];
+    let reason = method(track, "garbage")["first_failure"].as_str().unwrap();
+    assert!(reason.starts_with("cell 1: "), "{reason}");
+    assert!(method(track, "park-martin").get("first_failure").is_none());
 }

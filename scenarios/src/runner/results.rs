@@ -576,16 +576,28 @@ pub struct MethodSummary {
 }
 
 impl MethodSummary {
-    /// `NAME: k of n trials failed: <the first reason>`, where some trial failed.
+    /// `NAME: k of n trials failed: <the first reason>`, where some trial failed; `warning:
+    /// NAME failed every trial (n of n): <the first reason>` where no trial solved.
     pub fn failure_line(&self) -> Option<String> {
         self.first_failure.as_ref().map(|f| {
-            format!(
-                "{}: {} of {} trials failed: {f}",
-                self.method,
-                self.failed,
-                self.solved + self.failed
-            )
+            let trials = self.solved + self.failed;
+            if self.failed_every_trial() {
+                format!(
+                    "warning: {} failed every trial ({trials} of {trials}): {f}",
+                    self.method
+                )
+            } else {
+                format!(
+                    "{}: {} of {trials} trials failed: {f}",
+                    self.method, self.failed
+                )
+            }
         })
+    }
+
+    /// Whether the method ran trials and solved none of them.
+    pub fn failed_every_trial(&self) -> bool {
+        self.solved == 0 && self.failed > 0
     }
 
     /// `warning: NAME: the answer looks wrong in k of n trials: <the first warning>`, where

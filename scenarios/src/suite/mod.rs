@@ -6,9 +6,11 @@
 //! A suite version is a folder (`scenarios/suite/v2/`): `suite.toml` names the tracks and their
 //! tiers, and the tracks' sweep files and base scenarios, beside it or, where a later version
 //! keeps an earlier one's unchanged, in that version's folder (`../v1/`). A new track, or any
-//! change to a track or its tiers, is a new version.
+//! change to a track or its tiers, is a new version. Every version ships inside handeye
+//! ([`shipped`]).
 
 pub mod score;
+pub mod shipped;
 
 use std::path::{Path, PathBuf};
 
@@ -155,8 +157,8 @@ impl Suite {
                 &path,
                 "-",
                 format!(
-                    "cannot read the suite definition: {e} (run from a handeye checkout, or \
-                     give --suite the folder of a suite version)"
+                    "cannot read the suite definition: {e} (give --suite-dir the folder of a \
+                     suite version, or leave it out for the version shipped with handeye)"
                 ),
             )
         })?;

@@ -168,6 +168,10 @@ pub struct MethodScores {
     pub relative_error: f64,
     /// Failed trials over the track's trials.
     pub failure_rate: f64,
+    /// Why it failed: the first failure's reason in the first cell where it failed (`cell N:
+    /// reason`); absent where it failed no trial.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_failure: Option<String>,
     /// The geometric mean over cells of its efficiency, where the track shows efficiency and
     /// every cell has a bound and an answer.
     pub efficiency: Option<Blocks>,
@@ -200,6 +204,9 @@ pub struct MethodCell {
     pub cell: usize,
     /// Trials it failed.
     pub failed_trials: usize,
+    /// The first failed trial's reason, where it failed one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_failure: Option<String>,
     /// Median errors of both unknowns by metric name (`base_cam_rot_deg`, ...; eye-in-hand
     /// `flange_cam_rot_deg`, ...), `null` where no trial solved.
     pub medians: BTreeMap<String, Option<f64>>,
@@ -310,6 +317,11 @@ pub fn track_scores(run: &TrackRun) -> TrackScores {
                 relative_error: geometric_mean(cells.iter().map(|c| c.relative_error))
                     .unwrap_or(FAILED_CELL_RATIO),
                 failure_rate: failed as f64 / trials.max(1) as f64,
+                first_failure: cells.iter().find_map(|c| {
+                    c.first_failure
+                        .as_ref()
+                        .map(|reason| format!("cell {}: {reason}", c.cell))
+                }),
                 efficiency: blocks(|c| c.efficiency, geometric),
                 efficiency_ci95: blocks(|c| c.efficiency_ci95.map(|i| i[0]), geometric)
                     .zip(blocks(|c| c.efficiency_ci95.map(|i| i[1]), geometric))
@@ -353,13 +365,15 @@ pub fn track_scores(run: &TrackRun) -> TrackScores {
 fn method_cell(r: &CellRecord, name: &str, best: &[Option<f64>; 2], shows: Shows) -> MethodCell {
     let setup = r.setup;
     let found = r.methods.iter().find(|m| m.method == name);
-    let failed_trials = r
-        .failures
-        .iter()
-        .find(|f| f.method == name)
-        .map_or(if found.is_some() { 0 } else { r.trials }, |f| {
-            f.failed_trials
-        });
+    let failure = r.failures.iter().find(|f| f.method == name);
+    let failed_trials = failure.map_or(if found.is_some() { 0 } else { r.trials }, |f| {
+        f.failed_trials
+    });
+    let first_failure = match failure {
+        Some(f) => Some(f.first_error.clone()),
+        None if found.is_none() => Some("the method did not run in this cell".into()),
+        None => None,
+    };
     let stat = |metric: Metric| found.and_then(|m| m.metric(metric, setup));
     let medians = UNKNOWNS
         .iter()
@@ -432,6 +446,7 @@ fn method_cell(r: &CellRecord, name: &str, best: &[Option<f64>; 2], shows: Shows
     MethodCell {
         cell: r.cell,
         failed_trials,
+        first_failure,
         medians,
         rms: rms.map(|[rotation, translation]| Blocks {
             rotation,
