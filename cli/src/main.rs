@@ -248,8 +248,10 @@ enum Command {
         figures: FigureArgs,
     },
     /// Merge the output folders of a sweep's shards into OUT/{cells.csv, report.md,
-    /// summary.json, errors.{svg,png}, errors-vs-pixel-sigma.{svg,png}}; exit 2 when the
-    /// folders hold different sweeps or miss cells (unless --partial).
+    /// summary.json}, with errors.{svg,png} where the sweep has one numeric axis,
+    /// errors-vs-pixel-sigma.{svg,png} where that axis changes the pixel sigma (image noise)
+    /// and coverage.{svg,png} where a method stated covariances; exit 2 when the folders hold
+    /// different sweeps or miss cells (unless --partial).
     Report {
         /// Shard output folders (each with a cells.jsonl).
         #[arg(required = true)]

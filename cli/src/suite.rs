@@ -36,8 +36,8 @@ pub struct SuiteRun<'a> {
     pub out: &'a Path,
     /// Figure width.
     pub width: Option<FigureWidth>,
-    /// Run only this shard of every track (`I`, `N`) and write no leaderboard.
-    pub shard: Option<(usize, usize)>,
+    /// Run only this shard of every track and write no leaderboard.
+    pub shard: Option<crate::sweep::ShardRequest>,
 }
 
 /// The suite definitions shipped inside handeye, written to a temporary folder for one run
@@ -109,6 +109,8 @@ pub fn suite(run: &SuiteRun) -> Result<()> {
         .collect::<Result<_, _>>()?;
     let tracks = suite.tracks(run.tier, &joining, run.methods)?;
     let track_dir = |name: &str| run.out.join("tracks").join(name);
+    let track_dirs: Vec<PathBuf> = tracks.iter().map(|t| track_dir(&t.spec.name)).collect();
+    let shard = run.shard.map(|s| s.resolve(&track_dirs)).transpose()?;
     let merging = run.shard.is_none()
         && tracks
             .iter()
@@ -133,9 +135,9 @@ pub fn suite(run: &SuiteRun) -> Result<()> {
         let dir = track_dir(&track.spec.name);
         let solve_ms: RefCell<BTreeMap<String, Vec<f64>>> = RefCell::default();
         let manifest = track.sweep.manifest((0, 1));
-        let records = if let Some((i, n)) = run.shard {
-            let shard = dir.join(format!("shard-{i}-of-{n}"));
-            run_sweep(&track.sweep, &shard, run.shard, false, run.width, &|_| {})
+        let records = if let Some((i, n)) = shard {
+            let folder = dir.join(format!("shard-{i}-of-{n}"));
+            run_sweep(&track.sweep, &folder, shard, false, run.width, &|_| {})
                 .with_context(|| format!("track {}", track.spec.name))?;
             continue;
         } else if merging {
@@ -172,7 +174,7 @@ pub fn suite(run: &SuiteRun) -> Result<()> {
             not_joined: &track.not_joined,
         }));
     }
-    if let Some((i, n)) = run.shard {
+    if let Some((i, n)) = shard {
         outln!(
             "suite v{} {} tier, shard {i}/{n}: {} tracks in {:.0} s. When every shard has run \
              into {}, `handeye suite --tier {}` with the same files and --method into it merges \

@@ -13,11 +13,24 @@ use handeye_scenarios::sweep::{Manifest, Sweep, cells_csv, read_journal};
 use crate::console::{Progress, outln};
 use crate::output::{write_file, write_plot, write_station_thumbnail};
 
+/// A `--shard` as given, before the output folder is looked at ([`ShardRequest::resolve`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ShardRequest {
+    /// The shard's index.
+    pub index: usize,
+    /// The shard count.
+    pub count: usize,
+    /// With `--shard auto`, the Slurm task's own `SLURM_ARRAY_TASK_ID`: the count came from
+    /// `SLURM_ARRAY_TASK_COUNT`, which a task resubmitted on its own (`sbatch --array=K`) sets to
+    /// 1.
+    pub slurm_task_id: Option<usize>,
+}
+
 /// Parses `--shard`: `I/N` (0 <= I < N), `auto` (a Slurm job array's task: the index from
 /// `SLURM_ARRAY_TASK_ID` less `SLURM_ARRAY_TASK_MIN`, the count from `SLURM_ARRAY_TASK_COUNT`)
 /// or `auto/N` (the index from a Kubernetes Indexed Job's `JOB_COMPLETION_INDEX`, else from
 /// Slurm, the count N given).
-pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
+pub fn parse_shard(text: &str) -> Result<ShardRequest> {
     let env = |name: &str| -> Result<Option<usize>> {
         std::env::var(name)
             .ok()
@@ -37,6 +50,7 @@ pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
             None => None,
         })
     };
+    let mut slurm_task_id = None;
     let (i, n) = match text.split_once('/') {
         None if text == "auto" => {
             let i = slurm_index()?;
@@ -48,6 +62,7 @@ pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
                      --shard auto/N, or the shard, --shard I/N"
                 );
             };
+            slurm_task_id = env("SLURM_ARRAY_TASK_ID")?;
             (i, n)
         }
         Some(("auto", n)) => {
@@ -73,19 +88,78 @@ pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
     if n == 0 || i >= n {
         bail!("--shard {text}: need 0 <= I < N, got I = {i}, N = {n}");
     }
-    Ok((i, n))
+    Ok(ShardRequest {
+        index: i,
+        count: n,
+        slurm_task_id,
+    })
+}
+
+/// The counts `N` of the `shard-I-of-N` folders in `folders`, ascending, each once.
+fn shard_counts(folders: &[PathBuf]) -> Vec<usize> {
+    let mut counts: Vec<usize> = folders
+        .iter()
+        .flat_map(|f| std::fs::read_dir(f).into_iter().flatten().flatten())
+        .filter_map(|e| {
+            let name = e.file_name().into_string().ok()?;
+            let (_, n) = name.strip_prefix("shard-")?.split_once("-of-")?;
+            n.parse().ok()
+        })
+        .collect();
+    counts.sort_unstable();
+    counts.dedup();
+    counts
+}
+
+impl ShardRequest {
+    /// The shard `(I, N)` to run into `folders` (a sweep's output folder, or every track's):
+    /// the one asked for where they hold no shards or shards of its count; with `--shard auto`
+    /// where they hold shards of one other count (a Slurm task resubmitted on its own counts
+    /// 1), that count, the task's id the index. Shards of another count than an explicit one,
+    /// or of several counts, are refused (exit 2), naming both.
+    pub fn resolve(&self, folders: &[PathBuf]) -> Result<(usize, usize)> {
+        let counts = shard_counts(folders);
+        let held = || {
+            let places: Vec<String> = folders.iter().map(|f| f.display().to_string()).collect();
+            let shards: Vec<String> = counts.iter().map(|n| format!("shard-*-of-{n}")).collect();
+            format!("{} holds {}", places.join(", "), shards.join(" and "))
+        };
+        match (counts.as_slice(), self.slurm_task_id) {
+            ([], _) => Ok((self.index, self.count)),
+            ([n], _) if *n == self.count => Ok((self.index, self.count)),
+            ([n], Some(id)) if id < *n => {
+                eprintln!(
+                    "--shard auto: {}; running shard {id}/{n} there (SLURM_ARRAY_TASK_COUNT \
+                     says {}, as for a task resubmitted on its own)",
+                    held(),
+                    self.count
+                );
+                Ok((id, *n))
+            }
+            _ => bail!(
+                "--shard asks for shard {}/{} but {}: run every shard with the count already \
+                 there (--shard I/N with that N), or into another --out",
+                self.index,
+                self.count,
+                held()
+            ),
+        }
+    }
 }
 
 /// Runs `file`'s cells of `shard` into `out/<name>/` (or `out/<name>/shard-I-of-N/`).
 pub fn sweep(
     file: &Path,
     out: &Path,
-    shard: Option<(usize, usize)>,
+    shard: Option<ShardRequest>,
     resume: bool,
     width: Option<FigureWidth>,
 ) -> Result<()> {
     let sweep = Sweep::load(file)?;
     let mut dir = out.join(&sweep.file.name);
+    let shard = shard
+        .map(|s| s.resolve(std::slice::from_ref(&dir)))
+        .transpose()?;
     if let Some((i, n)) = shard {
         dir = dir.join(format!("shard-{i}-of-{n}"));
     }

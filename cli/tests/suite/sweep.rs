@@ -215,6 +215,50 @@ fn sweep_definitions_are_checked_on_resume_and_merge_and_shards_follow_the_sched
     let r = sweep_shard(file, "unused", "auto", &[]);
     assert_eq!(r.status.code(), Some(2), "--shard auto outside a job array");
 
+    // A Slurm task resubmitted on its own (`sbatch --array=1`: the count 1) reruns shard 1 of
+    // the folder's 2, resuming what it began; an explicit other count is refused, naming both.
+    let resubmitted = scratch("guarded-resubmitted");
+    let resubmitted = resubmitted.to_str().unwrap();
+    let r = sweep_shard(file, resubmitted, "0/2", &[]);
+    assert_exit(&r, 0);
+    let lone = [
+        ("SLURM_ARRAY_TASK_ID", "1"),
+        ("SLURM_ARRAY_TASK_MIN", "1"),
+        ("SLURM_ARRAY_TASK_COUNT", "1"),
+    ];
+    let mut resume = Command::new(env!("CARGO_BIN_EXE_handeye"));
+    resume.args([
+        "sweep",
+        file,
+        "--out",
+        resubmitted,
+        "--shard",
+        "auto",
+        "--resume",
+    ]);
+    let r = resume.envs(lone).output().unwrap();
+    assert_exit(&r, 0);
+    let said = String::from_utf8_lossy(&r.stderr);
+    assert!(said.contains("running shard 1/2 there"), "{said}");
+    assert!(!std::path::Path::new(&format!("{resubmitted}/guarded/shard-0-of-1")).exists());
+    let merged = format!("{resubmitted}/merged");
+    let r = handeye(&[
+        "report",
+        &format!("{resubmitted}/guarded/shard-0-of-2"),
+        &format!("{resubmitted}/guarded/shard-1-of-2"),
+        "--out",
+        &merged,
+    ]);
+    assert_exit(&r, 0);
+    assert!(std::fs::read(format!("{merged}/cells.csv")).unwrap() == expected);
+    let r = sweep_shard(file, resubmitted, "0/3", &[]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("shard 0/3") && stderr.contains("shard-*-of-2"),
+        "{stderr}"
+    );
+
     let slurm = scratch("guarded-slurm");
     let shard0 = format!("{}/guarded/shard-0-of-2", slurm.to_str().unwrap());
     let partial = scratch("guarded-partial");
