@@ -725,13 +725,19 @@ fn table(
         counts.pairs, counts.skipped_robot_rows, counts.skipped_camera_rows, counts.unpaired_rows
     );
     if let Some(n) = noise {
+        let ml_refine_ran = outcomes.iter().any(|o| o.method == Method::MlRefine);
         let _ = writeln!(
             out,
             "noise from the residuals under the best fit: {:.4} deg and {:.3} mm per axis; \
-             1-sigma and 95 % bound of {} from it (ml-refine: its own covariance)",
+             1-sigma and 95 % bound of {} from it{}",
             n.rotation_sigma_rad().to_degrees(),
             n.translation_sigma_m() * 1e3,
-            setup.unknown_matrices()[0]
+            setup.unknown_matrices()[0],
+            if ml_refine_ran {
+                " (ml-refine: its own covariance)"
+            } else {
+                ""
+            }
         );
     }
     let _ = writeln!(

@@ -185,7 +185,9 @@ enum Command {
     Plan {
         /// Scenario file.
         scenario: Option<PathBuf>,
-        /// Stations to plan (default: the file's spread_stations).
+        /// Stations to plan (default: the file's spread_stations); with --target-mm or
+        /// --target-deg the most (default: 4x the file's spread_stations), with a warning and
+        /// exit 1 where the target needs more.
         #[arg(long)]
         stations: Option<usize>,
         /// Candidate stations to draw (default: the file's plan_candidates, 2000).

@@ -9,7 +9,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use handeye_reports::plan::{PlanContext, plan_json, plan_markdown, stations_csv, stations_svg};
 use handeye_reports::{FigureWidth, significant};
-use handeye_scenarios::runner::{Experiment, PlanTarget};
+use handeye_scenarios::runner::{Experiment, PlanTarget, Targeted};
 use handeye_scenarios::scenario::{KeyValue, PlanObjective, Scenario};
 
 use crate::console::outln;
@@ -35,8 +35,13 @@ pub struct Request<'a> {
     pub figure_width: Option<FigureWidth>,
 }
 
+/// With a target and no `--stations`, the most stations planned, as a multiple of the
+/// scenario's spread count.
+pub const TARGET_CAP_FACTOR: usize = 4;
+
 /// Plans the stations and writes the plan's files: exit 0, or 1 where no plan from the
-/// candidates reaches the target.
+/// candidates reaches the target, or none of the most stations allowed does (the plan of that
+/// many is written, with a warning that says about how many would).
 pub fn plan(request: &Request<'_>) -> Result<ExitCode> {
     let started = Instant::now();
     let (scenario, name) = match request.scenario {
@@ -60,10 +65,30 @@ pub fn plan(request: &Request<'_>) -> Result<ExitCode> {
     let planner = experiment.planner(request.objective)?;
     let drawn = started.elapsed();
     let targeted = request.target.translation_mm.is_some() || request.target.rotation_deg.is_some();
+    // With a target, at most --stations, else a few times the scenario's spread set.
+    let most = request
+        .stations
+        .unwrap_or(TARGET_CAP_FACTOR * experiment.spread_count());
+    let mut reached = true;
     let plan = if targeted {
-        match planner.smallest(&request.target, request.order)? {
-            Some(p) => p,
-            None => {
+        match planner.smallest(&request.target, request.order, most)? {
+            Targeted::Met(p) => p,
+            Targeted::Capped { plan, needed } => {
+                eprintln!(
+                    "warning: the target needs more than the {most} stations planned at most \
+                     ({}): at least about {needed} (the bound falls no faster than 1 / \
+                     sqrt(stations)); wrote the plan of {most}, which does not reach it; give a \
+                     larger --stations, or relax the target",
+                    if request.stations.is_some() {
+                        "--stations".to_string()
+                    } else {
+                        format!("{TARGET_CAP_FACTOR}x the scenario's spread_stations")
+                    }
+                );
+                reached = false;
+                plan
+            }
+            Targeted::Unreachable => {
                 eprintln!(
                     "no plan from the {} candidates reaches the target (all of them together \
                      do not): draw more (--candidates), widen the spread keys or relax it",
@@ -95,6 +120,8 @@ pub fn plan(request: &Request<'_>) -> Result<ExitCode> {
         setup,
         ordered: request.order,
         target,
+        reached,
+        cameras: experiment.cameras(),
     };
     write_file(&out.join("plan.md"), plan_markdown(&plan, &context))?;
     write_file(
@@ -125,5 +152,9 @@ pub fn plan(request: &Request<'_>) -> Result<ExitCode> {
         "wrote {}/{{stations.csv, plan.json, plan.md, stations.svg, stations.png, stations.pdf}}",
         out.display()
     );
-    Ok(ExitCode::SUCCESS)
+    Ok(if reached {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }

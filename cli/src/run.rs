@@ -236,6 +236,25 @@ fn write(
     )
 }
 
+/// What a run estimated and from what: the unknown, the set-up, the cameras and the station
+/// sets (`T_base_cam, eye-to-hand, 2 cameras; stations: seed protocol 13, spread 13 drawn in
+/// each trial`).
+fn what_ran(result: &RunResult) -> String {
+    let (seed, spread) = result.stations;
+    format!(
+        "{}, {}, {} camera{}; stations: seed protocol {seed}, spread {spread} {}",
+        result.setup.unknown_matrices()[0],
+        result.setup,
+        result.cameras,
+        if result.cameras == 1 { "" } else { "s" },
+        if result.planned {
+            "planned (the same in every trial)"
+        } else {
+            "drawn in each trial"
+        }
+    )
+}
+
 fn print_table(result: &RunResult) {
     outln!(
         "\n{} ({}, {} trials)",
@@ -243,6 +262,7 @@ fn print_table(result: &RunResult) {
         result.observer.name(),
         result.trials
     );
+    outln!("{}", what_ran(result));
     // The method column fits the longest name (`daniilidis-robust`).
     let name_width = result
         .summaries

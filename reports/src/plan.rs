@@ -54,6 +54,11 @@ pub struct PlanContext<'a> {
     pub ordered: bool,
     /// The target the plan's size was chosen for, in words (`None`: the size was given).
     pub target: Option<String>,
+    /// Whether the plan reaches that target (`false`: it is the plan of the most stations
+    /// allowed, which does not).
+    pub reached: bool,
+    /// Cameras that see the board: 2, or 1 (the rig's left camera alone).
+    pub cameras: u32,
 }
 
 /// The version of `plan.json`'s layout (`docs/schemas/plan.v1.schema.json`).
@@ -129,7 +134,15 @@ pub fn plan_markdown(plan: &StationPlan, context: &PlanContext<'_>) -> String {
          minimise the Cramer-Rao bound's mean squared error of the camera's {} under the \
          scenario's pixel and robot noise, greedily and then by exchange ({} swaps).{}\n\n",
         context.scenario,
-        context.setup.name(),
+        format!(
+            "{}, {}",
+            context.setup.name(),
+            if context.cameras == 1 {
+                "one camera: the rig's left camera alone, the monocular bound"
+            } else {
+                "two cameras"
+            }
+        ),
         plan.candidates,
         match plan.objective {
             PlanObjective::Both => "position and rotation (at the working distance)",
@@ -138,7 +151,11 @@ pub fn plan_markdown(plan: &StationPlan, context: &PlanContext<'_>) -> String {
         },
         plan.exchanges,
         match &context.target {
-            Some(t) => format!(" {n} is the smallest plan that reaches {t}."),
+            Some(t) if context.reached => format!(" {n} is the smallest plan that reaches {t}."),
+            Some(t) => format!(
+                " **{n} stations, the most allowed, do not reach {t}**: the plan of {n} is \
+                 shown."
+            ),
             None => String::new(),
         },
     );

@@ -113,6 +113,35 @@ fn plan_finds_the_smallest_set_for_a_target() {
         last > 0.05,
         "{n} stations reach 0.05 mm, {fewer} give {last}"
     );
+    // A target that needs far more stations than the most allowed (4x the file's 13 without
+    // --stations, else --stations): the plan of that many, a warning and exit 1.
+    for (extra, most) in [(None, 52), (Some("20"), 20)] {
+        let out = scratch(&format!("plan-capped-{most}"));
+        let mut args = vec![
+            "plan",
+            scenario.to_str().unwrap(),
+            "--target-mm",
+            "0.01",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if let Some(n) = extra {
+            args.extend(["--stations", n]);
+        }
+        let r = handeye(&args);
+        assert_exit(&r, 1);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert!(
+            stderr.contains(&format!(
+                "warning: the target needs more than the {most} stations planned at most"
+            )),
+            "{stderr}"
+        );
+        let csv = std::fs::read_to_string(out.join("stations.csv")).unwrap();
+        assert_eq!(prefix_bounds(&csv).len(), most, "{csv}");
+        let md = std::fs::read_to_string(out.join("plan.md")).unwrap();
+        assert!(md.contains("the most allowed, do not reach"), "{md}");
+    }
     // A target no set of the candidates reaches: exit 1, saying so.
     let out = scratch("plan-unreachable");
     let r = handeye(&[
@@ -140,7 +169,7 @@ fn plan_serves_eye_in_hand_and_custom_arms() {
         0,
     );
     let md = std::fs::read_to_string(out.join("plan.md")).unwrap();
-    assert!(md.contains("(eye-in-hand)"), "{md}");
+    assert!(md.contains("(eye-in-hand, two cameras)"), "{md}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
     super::schemas::assert_matches(&schema("plan.v1.schema.json"), &json, "plan.json");

@@ -81,7 +81,7 @@ fn json_outputs_match_their_schemas() {
     );
     // A run with one camera says so, and matches the schema.
     let one_camera = repo("scenarios/ci/one-camera.toml");
-    ok(handeye(&[
+    let r = ok(handeye(&[
         "run",
         one_camera.to_str().unwrap(),
         "--trials",
@@ -89,6 +89,13 @@ fn json_outputs_match_their_schemas() {
         "--out",
         &d("run"),
     ]));
+    // The console says what ran: the unknown, the set-up, the cameras and the stations.
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        stdout.contains("T_base_cam, eye-to-hand, 1 camera; stations: seed protocol ")
+            && stdout.contains(" drawn in each trial"),
+        "{stdout}"
+    );
     let summary = read(dir.join("run/ci-one-camera/summary.json"));
     assert_matches(&run, &summary, "one-camera run summary.json");
     assert_eq!(summary["cameras"], 1);

@@ -417,13 +417,18 @@ pub fn markdown(result: &RunResult) -> String {
     }
     let _ = writeln!(
         out,
-        "Observer `{}`, {} trials, seed {}; seed protocol {} stations, spread set {} stations. \
-         Pixel sigma {:.4} px{}.\n",
+        "Observer `{}`, {} trials, seed {}; seed protocol {} stations, spread set {} stations \
+         {}. Pixel sigma {:.4} px{}.\n",
         result.observer.name(),
         result.trials,
         result.seed,
         result.stations.0,
         result.stations.1,
+        if result.planned {
+            "planned (`[protocol] stations = \"planned\"`: the same in every trial)"
+        } else {
+            "drawn in each trial"
+        },
         result.pixel_sigma_px,
         result
             .measured_pixel_error_px

@@ -33,7 +33,9 @@ mod summary;
 mod trial;
 
 pub use bootstrap::MIN_BOOTSTRAP_DRAWS;
-pub use planning::{PlanTarget, PlanView, PlannedStation, Planner, RANDOM_SETS, StationPlan};
+pub use planning::{
+    PlanTarget, PlanView, PlannedStation, Planner, RANDOM_SETS, StationPlan, Targeted,
+};
 pub use results::*;
 pub use summary::{MethodSample, SAMPLE_TRIALS, TRIAL_CHUNK};
 

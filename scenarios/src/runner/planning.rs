@@ -129,6 +129,30 @@ pub struct PlanTarget {
 }
 
 impl PlanTarget {
+    /// The stations a plan of `stations` whose bound is `sigma` would need at least to meet the
+    /// target: the bound falls at most as `1 / sqrt(stations)` (as fast as for more of the same
+    /// stations; an optimal plan's next stations are worse than its first): an estimate from
+    /// below, for a message.
+    pub fn stations_needed(&self, sigma: &SolutionSigma, stations: usize) -> usize {
+        let ratio = |bound: f64, target: Option<f64>| {
+            target.map_or(1.0, |t| {
+                if t > 0.0 {
+                    (bound / t).max(1.0)
+                } else {
+                    f64::INFINITY
+                }
+            })
+        };
+        let worst = ratio(sigma.base_cam_trans_mm, self.translation_mm)
+            .max(ratio(sigma.base_cam_rot_deg, self.rotation_deg));
+        let needed = (stations as f64 * worst * worst).ceil();
+        if needed.is_finite() && needed < usize::MAX as f64 {
+            needed as usize
+        } else {
+            usize::MAX
+        }
+    }
+
     fn met_by(&self, sigma: &SolutionSigma) -> bool {
         self.translation_mm
             .is_none_or(|t| sigma.base_cam_trans_mm <= t)
@@ -136,6 +160,23 @@ impl PlanTarget {
                 .rotation_deg
                 .is_none_or(|r| sigma.base_cam_rot_deg <= r)
     }
+}
+
+/// What a search for the smallest plan that meets a target found.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Targeted {
+    /// The smallest plan that meets it.
+    Met(StationPlan),
+    /// No plan of the most stations allowed meets it: the plan of that many, and at least how
+    /// many stations would ([`PlanTarget::stations_needed`], at most the candidates).
+    Capped {
+        /// The plan of the most stations allowed.
+        plan: StationPlan,
+        /// At least about how many stations would meet the target.
+        needed: usize,
+    },
+    /// Not even all the candidates together meet it.
+    Unreachable,
 }
 
 /// The candidates of a scenario and their information: plans of any size come from it.
@@ -274,14 +315,16 @@ impl<'a> Planner<'a> {
         })
     }
 
-    /// The smallest plan whose bound meets `target`: sizes doubled from 3 until one meets it,
-    /// then bisected (a larger optimal set is never worse); `None` where even all candidates
-    /// together do not.
+    /// The smallest plan of at most `most` stations whose bound meets `target`: sizes doubled
+    /// from 3 until one meets it, then bisected (a larger optimal set is never worse);
+    /// [`Targeted::Capped`] with the plan of `most` where that does not, and
+    /// [`Targeted::Unreachable`] where even all candidates together do not.
     pub fn smallest(
         &self,
         target: &PlanTarget,
         ordered: bool,
-    ) -> Result<Option<StationPlan>, ScenarioError> {
+        most: usize,
+    ) -> Result<Targeted, ScenarioError> {
         let meets = |n: usize| {
             design::design(&self.information, n, self.solver_objective())
                 .ok()
@@ -294,14 +337,20 @@ impl<'a> Planner<'a> {
         let all = self.candidates();
         let together: Mat12 = self.information.iter().sum();
         if !bound_from_information(&together).is_ok_and(|b| target.met_by(&b.sigma)) {
-            return Ok(None);
+            return Ok(Targeted::Unreachable);
         }
+        let most = most.clamp(3, all);
         let (mut lo, mut hi) = (2, 3);
         while !meets(hi) {
             if hi == all {
-                return Ok(None);
+                return Ok(Targeted::Unreachable);
             }
-            (lo, hi) = (hi, (hi * 2).min(all));
+            if hi == most {
+                let plan = self.plan(most, ordered)?;
+                let needed = target.stations_needed(&plan.predicted, most).min(all);
+                return Ok(Targeted::Capped { plan, needed });
+            }
+            (lo, hi) = (hi, (hi * 2).min(most));
         }
         // `lo` does not meet the target (or is below the smallest plan), `hi` does.
         while hi - lo > 1 {
@@ -312,7 +361,7 @@ impl<'a> Planner<'a> {
                 lo = mid;
             }
         }
-        self.plan(hi, ordered).map(Some)
+        self.plan(hi, ordered).map(Targeted::Met)
     }
 
     /// The median bound of the scenario's random spread sets of `n` stations (trials 0 to

@@ -663,6 +663,9 @@ pub struct RunResult {
     pub measured_pixel_error_px: Option<f64>,
     /// Stations of the seed protocol, and of the spread set.
     pub stations: (usize, usize),
+    /// Whether the spread set is planned (`[protocol] stations = "planned"`: the same stations
+    /// in every trial) rather than drawn at random in each trial.
+    pub planned: bool,
     /// Spread and test station draws turned down for collisions with the workcell, over all
     /// trials.
     pub collision_redraws: usize,

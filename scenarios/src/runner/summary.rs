@@ -81,6 +81,7 @@ impl Experiment {
             pixel_sigma_px: self.plan.pixel_sigma_px,
             measured_pixel_error_px,
             stations: (self.plan.seed.joints.len(), self.plan.spread_count),
+            planned: self.plan.planned.is_some(),
             collision_redraws: kept.collision_redraws,
             dynamics: self.setup.dynamics.is_some(),
             flange_error_mm: (kept.flange_error_trials > 0)
