@@ -35,10 +35,11 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Start a project: write DIR/scenario.toml (the reference set-up, park-martin and your
-    /// method) and DIR/my_method.py (a working external method in standard-library Python, to
-    /// replace with yours); `handeye run DIR/scenario.toml` runs them as they are. Existing
-    /// files are kept (exit 2) unless --force.
+    /// Start a project: write DIR/scenario.toml (the reference set-up in the --setup with
+    /// --cameras, park-martin and your method) and DIR/my_method.py (a working external method
+    /// in standard-library Python, both set-ups, to replace with yours); `handeye run
+    /// DIR/scenario.toml` runs them as they are. Existing files are kept (exit 2) unless
+    /// --force.
     Init {
         /// The project folder.
         #[arg(default_value = "handeye-project")]
@@ -46,9 +47,16 @@ enum Command {
         /// Overwrite the two files where they exist.
         #[arg(long)]
         force: bool,
+        /// The set-up: eye-to-hand (the rig in the cell) or eye-in-hand (on the flange).
+        #[arg(long, value_enum, default_value_t = SetUpArg::EyeToHand)]
+        setup: SetUpArg,
+        /// Cameras that see the board: 2 (the stereo rig) or 1 (its left camera alone).
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=2))]
+        cameras: u32,
     },
     /// List every method a run can use: name, kind (built-in, external, library), set-ups,
-    /// station set and a description; with a scenario file, its external methods too.
+    /// camera counts, station set and a description; with a scenario file, its external
+    /// methods too.
     Methods {
         /// Scenario file (default: the built-in reference scenario).
         scenario: Option<PathBuf>,
@@ -433,6 +441,15 @@ enum SetUpArg {
     EyeInHand,
 }
 
+impl From<SetUpArg> for handeye_solver::SetUp {
+    fn from(setup: SetUpArg) -> Self {
+        match setup {
+            SetUpArg::EyeToHand => Self::EyeToHand,
+            SetUpArg::EyeInHand => Self::EyeInHand,
+        }
+    }
+}
+
 impl PoseArgs {
     /// The poses' source and their set-up.
     fn source(self) -> Result<(calibrate::Source, handeye_solver::SetUp)> {
@@ -446,10 +463,7 @@ impl PoseArgs {
             rig,
             setup,
         } = self;
-        let setup = match setup {
-            SetUpArg::EyeToHand => handeye_solver::SetUp::EyeToHand,
-            SetUpArg::EyeInHand => handeye_solver::SetUp::EyeInHand,
-        };
+        let setup = setup.into();
         let source = match (images, rig, robot, camera, poses, robot_tum, camera_tum) {
             (Some(dir), Some(rig), Some(robot), None, None, None, None) => {
                 calibrate::Source::Images { dir, robot, rig }
@@ -592,7 +606,12 @@ fn private_runtime_dir() -> Option<PathBuf> {
 /// a failure (exit code 2).
 fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
-        Command::Init { dir, force } => init::init(&dir, force).map(|()| ExitCode::SUCCESS),
+        Command::Init {
+            dir,
+            force,
+            setup,
+            cameras,
+        } => init::init(&dir, force, setup.into(), cameras).map(|()| ExitCode::SUCCESS),
         Command::Methods { scenario } => {
             methods::methods(scenario.as_deref()).map(|()| ExitCode::SUCCESS)
         }

@@ -9,7 +9,7 @@ use handeye_scenarios::scenario::Scenario;
 use crate::console::outln;
 
 /// Prints the methods of `scenario` (default: the built-in reference scenario): name, kind,
-/// set-ups, station set and description.
+/// set-ups, camera counts, station set and description.
 pub fn methods(scenario: Option<&Path>) -> Result<()> {
     let scenario = match scenario {
         Some(path) => Scenario::load(path)?,
@@ -40,19 +40,30 @@ pub fn methods(scenario: Option<&Path>) -> Result<()> {
         .unwrap_or(0)
         .max(7)
         + 2;
+    let cameras_of = |entry: &handeye_scenarios::calibrator::Entry| {
+        entry
+            .method
+            .cameras()
+            .iter()
+            .map(u32::to_string)
+            .collect::<Vec<_>>()
+            .join(",")
+    };
     outln!(
-        "{:<width$}{:<10}{:<setups_width$}{:<10}description",
+        "{:<width$}{:<10}{:<setups_width$}{:<9}{:<10}description",
         "method",
         "kind",
         "set-ups",
+        "cameras",
         "stations"
     );
     for entry in entries {
         outln!(
-            "{:<width$}{:<10}{:<setups_width$}{:<10}{}",
+            "{:<width$}{:<10}{:<setups_width$}{:<9}{:<10}{}",
             entry.name,
             entry.kind.name(),
             setups_of(entry),
+            cameras_of(entry),
             entry.method.stations().name(),
             entry.method.description()
         );

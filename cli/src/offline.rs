@@ -58,6 +58,10 @@ impl Calibrator for Recorder {
         &self.setup
     }
 
+    fn cameras(&self) -> &[u32] {
+        &[1, 2]
+    }
+
     fn calibrate(
         &self,
         trial: usize,
@@ -122,6 +126,10 @@ impl Calibrator for Replay {
 
     fn setups(&self) -> &[SetUp] {
         &self.setup
+    }
+
+    fn cameras(&self) -> &[u32] {
+        &[1, 2]
     }
 
     fn description(&self) -> String {

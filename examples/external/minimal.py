@@ -6,8 +6,10 @@ CALIB_HAND_EYE_PARK) computes it, so a run with both shows the same errors.
 handeye writes one request per line on stdin (a JSON object: the rig, the board, and per
 station the robot's reported T_base_flange and the board pose T_cam_target, 4x4 row-major,
 metres) and reads one response per line on stdout: {"base_from_cam": 4x4,
-"flange_from_target": 4x4} or {"error": "text"}. Keys this client does not use are ignored, as
-the protocol asks.
+"flange_from_target": 4x4}, or eye-in-hand ("setup": "eye-in-hand" in the request)
+{"flange_from_cam": 4x4, "base_from_target": 4x4}, or {"error": "text"}. Keys this client does
+not use are ignored, as the protocol asks; with one camera (`[rig] cameras = 1`) each
+T_cam_target is handeye's PnP pose of that view, so nothing changes here.
 
 In a scenario file:
 
@@ -121,15 +123,9 @@ def pose(r, t):
     return [r[0] + [t[0]], r[1] + [t[1]], r[2] + [t[2]], [0.0, 0.0, 0.0, 1.0]]
 
 
-def calibrate(request):
-    stations = [s for s in request["stations"] if s.get("cam_from_target") is not None]
-    if len(stations) < 3:
-        raise ValueError(f"{len(stations)} stations with a board pose; need 3")
-    robot = [s["base_from_flange"] for s in stations]
-    camera = [s["cam_from_target"] for s in stations]
-    robot_inv, camera_inv = [inverse(t) for t in robot], [inverse(t) for t in camera]
-    motions = [(rigid_mul(robot[j], robot_inv[i]), rigid_mul(camera[j], camera_inv[i]))
-               for i in range(len(stations)) for j in range(i + 1, len(stations))]
+def park_martin(motions):
+    """X of A X = X B from (A, B) motion pairs: Park & Martin's rotation, least-squares
+    translation."""
     # Rotation: M = sum beta alpha^T, R = polar factor of M^T.
     m = [[0.0] * 3 for _ in range(3)]
     for a, b in motions:
@@ -149,12 +145,39 @@ def calibrate(request):
                 rhs[i] += c[i] * d
                 for j in range(3):
                     normal[i][j] += c[i] * c[j]
-    base_from_cam = pose(r, solve3(normal, rhs))
+    return pose(r, solve3(normal, rhs))
+
+
+def mean_pose(poses):
+    """The chordal mean of rigid transforms."""
+    s = [[sum(p[i][j] for p in poses) for j in range(3)] for i in range(3)]
+    t = [sum(p[i][3] for p in poses) / len(poses) for i in range(3)]
+    return pose(polar(s), t)
+
+
+def calibrate(request):
+    stations = [s for s in request["stations"] if s.get("cam_from_target") is not None]
+    if len(stations) < 3:
+        raise ValueError(f"{len(stations)} stations with a board pose; need 3")
+    robot = [s["base_from_flange"] for s in stations]
+    camera = [s["cam_from_target"] for s in stations]
+    robot_inv, camera_inv = [inverse(t) for t in robot], [inverse(t) for t in camera]
+    pairs = [(i, j) for i in range(len(stations)) for j in range(i + 1, len(stations))]
+    if request.get("setup") == "eye-in-hand":
+        # base_from_flange_i * X * cam_from_target_i = base_from_target for every station, so
+        # (T_flange_base_j T_base_flange_i) X = X (T_cam_target_j T_target_cam_i), as OpenCV
+        # pairs them.
+        motions = [(rigid_mul(robot_inv[j], robot[i]), rigid_mul(camera[j], camera_inv[i]))
+                   for i, j in pairs]
+        flange_from_cam = park_martin(motions)
+        per_station = [mat_mul(mat_mul(a, flange_from_cam), b) for a, b in zip(robot, camera)]
+        return {"flange_from_cam": flange_from_cam, "base_from_target": mean_pose(per_station)}
+    motions = [(rigid_mul(robot[j], robot_inv[i]), rigid_mul(camera[j], camera_inv[i]))
+               for i, j in pairs]
+    base_from_cam = park_martin(motions)
     # The board mounting: chordal mean of T_flange_base T_base_cam T_cam_target_i.
     per_station = [mat_mul(mat_mul(inverse(a), base_from_cam), b) for a, b in zip(robot, camera)]
-    s = [[sum(p[i][j] for p in per_station) for j in range(3)] for i in range(3)]
-    t = [sum(p[i][3] for p in per_station) / len(per_station) for i in range(3)]
-    return {"base_from_cam": base_from_cam, "flange_from_target": pose(polar(s), t)}
+    return {"base_from_cam": base_from_cam, "flange_from_target": mean_pose(per_station)}
 
 
 def main():

@@ -31,6 +31,59 @@ fn init_writes_a_project_that_runs_as_it_is() {
     assert_exit(&handeye(&["init", dir.to_str().unwrap(), "--force"]), 0);
 }
 
+/// `init --setup eye-in-hand --cameras 1` writes a scenario of that set-up (the unknown
+/// T_ee_cam, the left camera alone) whose method answers it: every trial solved, its
+/// thresholds (named for the eye-in-hand unknown) held, its errors park-martin's.
+#[test]
+fn init_writes_an_eye_in_hand_one_camera_project_that_runs() {
+    let dir = scratch("init-eye-in-hand");
+    let r = handeye(&[
+        "init",
+        dir.to_str().unwrap(),
+        "--setup",
+        "eye-in-hand",
+        "--cameras",
+        "1",
+    ]);
+    assert_exit(&r, 0);
+    let text = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
+    assert!(
+        text.contains("setup = \"eye-in-hand\"")
+            && text.contains("cameras = 1")
+            && text.contains("flange_cam_rot_deg"),
+        "{text}"
+    );
+    let out = scratch("init-eye-in-hand-out");
+    let r = handeye(&[
+        "run",
+        dir.join("scenario.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        stdout.contains("T_ee_cam, eye-in-hand, 1 camera;"),
+        "{stdout}"
+    );
+    let median = |method: &str| -> Vec<String> {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(&format!("{method} ")))
+            .unwrap_or_else(|| panic!("{stdout}"));
+        assert!(line.contains("20/20"), "{line}");
+        line.split_whitespace().skip(2).map(String::from).collect()
+    };
+    assert_eq!(median("my-method"), median("park-martin"), "{stdout}");
+    let r = handeye(&[
+        "init",
+        scratch("init-three").to_str().unwrap(),
+        "--cameras",
+        "3",
+    ]);
+    assert_exit(&r, 2);
+}
+
 /// `--version` names the binary; completions come for the usual shells.
 #[test]
 fn version_and_completions() {

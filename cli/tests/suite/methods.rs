@@ -2,8 +2,8 @@
 
 use crate::{assert_exit, handeye, repo};
 
-/// Every built-in method with its set-ups (both) and station set, and a scenario's external
-/// method as external (eye-to-hand only, until protocol 1 carries the set-up).
+/// Every built-in method with its set-ups (both), camera counts (both) and station set, and a
+/// scenario's external method as external (its own set-ups and cameras: eye-to-hand, two).
 #[test]
 fn methods_lists_the_registry_of_a_run() {
     let r = handeye(&["methods"]);
@@ -19,8 +19,9 @@ fn methods_lists_the_registry_of_a_run() {
     for row in &rows {
         assert_eq!(row[1], "built-in", "{row:?}");
         assert_eq!(row[2], "eye-to-hand,eye-in-hand", "{row:?}");
+        assert_eq!(row[3], "1,2", "{row:?}");
         let seed = row[0].starts_with("xie-peng");
-        assert_eq!(row[3], if seed { "seed" } else { "spread" }, "{row:?}");
+        assert_eq!(row[4], if seed { "seed" } else { "spread" }, "{row:?}");
     }
     let r = handeye(&[
         "methods",
@@ -35,7 +36,8 @@ fn methods_lists_the_registry_of_a_run() {
     assert!(
         minimal.contains("external")
             && minimal.contains("minimal.py")
-            && !minimal.contains("eye-in-hand"),
+            && !minimal.contains("eye-in-hand")
+            && minimal.split_whitespace().nth(3) == Some("2"),
         "{minimal}"
     );
 }

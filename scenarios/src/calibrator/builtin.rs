@@ -36,6 +36,10 @@ impl Calibrator for BuiltIn {
         &SetUp::ALL
     }
 
+    fn cameras(&self) -> &[u32] {
+        &[1, 2]
+    }
+
     fn description(&self) -> String {
         self.method.description().into()
     }

@@ -112,6 +112,12 @@ pub trait Calibrator: Send + Sync {
         &[SetUp::EyeToHand]
     }
 
+    /// The camera counts it calibrates from: 2, the stereo pair's points; 1, the left
+    /// camera's alone ([`Calibrator::calibrate_monocular`]). Default: two.
+    fn cameras(&self) -> &[u32] {
+        &[2]
+    }
+
     /// What it is, in one line (`handeye methods`).
     fn description(&self) -> String {
         "a method added from Rust".into()

@@ -60,6 +60,10 @@ impl Calibrator for ExternalMethod {
         &self.spec.setups
     }
 
+    fn cameras(&self) -> &[u32] {
+        &self.spec.cameras
+    }
+
     fn description(&self) -> String {
         format!("the program {:?}", self.spec.command)
     }
