@@ -71,7 +71,11 @@ fn run_files(options: &RunOptions) -> Result<Outcome> {
             for warning in scenario.unit_warnings() {
                 eprintln!("warning: {warning}");
             }
-            Experiment::new(scenario, options.observer, options.trials)
+            let experiment = Experiment::new(scenario, options.observer, options.trials)?;
+            for warning in experiment.view_warnings() {
+                eprintln!("warning: {warning}");
+            }
+            Ok::<_, handeye_scenarios::scenario::ScenarioError>(experiment)
         })
         .collect::<Result<Vec<_>, _>>()?;
     if let Some(estimates) = &options.estimates {

@@ -455,3 +455,51 @@ fn no_two_methods_of_a_run_share_a_style() {
         looks.len()
     );
 }
+
+/// A rendered one-camera eye-in-hand scenario on the default seed protocol (as `init --setup
+/// eye-in-hand --cameras 1` with the rendered observer): the protocol's stations 7 and 9 put a
+/// marker dot past the image's edge. The load warns of them, naming the keys; the run loses
+/// them in every trial and says so with the detector's reason.
+#[test]
+fn stations_the_detector_will_lose_are_warned_of_and_said() {
+    let scenario = scratch("eye-in-hand-mono-rendered.toml");
+    std::fs::write(
+        &scenario,
+        "name = \"eih-mono\"\nseed = 1\ntrials = 1\nobserver = \"rendered\"\n\
+         setup = \"eye-in-hand\"\nmethods = [\"xie-peng-ls\", \"park-martin\"]\n\n\
+         [rig]\ncameras = 1\n",
+    )
+    .unwrap();
+    let out = scratch("eye-in-hand-mono-rendered");
+    let r = handeye(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        stderr.contains("seed protocol stations 7, 9 put a marker dot of the board")
+            && stderr.contains("seed_rotation_deg (20)"),
+        "{stderr}"
+    );
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        stdout.contains(
+            "xie-peng-ls: 2 of 13 calibration stations lost: seed station 7: no marker L found"
+        ),
+        "{stdout}"
+    );
+    // The analytic observer sees every point in view: no warning.
+    let r = handeye(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--observer",
+        "analytic",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    assert!(!String::from_utf8_lossy(&r.stderr).contains("marker dot"));
+}

@@ -9,7 +9,7 @@ use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{Views, arm_links};
 use handeye_solver::{HandEyeTransforms, Method, Pose};
 
-use crate::calibrator::{BuiltIn, Calibrator, Entry, MethodKind, Registry};
+use crate::calibrator::{BuiltIn, Calibrator, Entry, MethodKind, Registry, StationSet};
 use crate::external::ExternalMethod;
 use crate::observer::{self, RendererPool, View};
 use crate::scenario::{
@@ -285,6 +285,89 @@ impl Experiment {
     /// The flange at home, base frame (the nominal arm at the seed protocol's first station).
     pub fn home_base_from_flange(&self) -> Pose {
         self.setup.arm.forward(&self.setup.home)
+    }
+
+    /// Where the rendered observer will lose seed protocol stations of a method that uses them:
+    /// stations whose view (the told rig, exact robot) puts one of the board's marker dots out
+    /// of a camera's image, within its radius of the edge or behind a link. The detector needs
+    /// all three to identify the board, so each such station is lost in every trial; the
+    /// warning names the stations and the keys that move them. Empty for the analytic
+    /// observer, which sees every point in view.
+    pub fn view_warnings(&self) -> Vec<String> {
+        let seeded = self
+            .scenario
+            .methods
+            .iter()
+            .any(|r| self.entry(r.method).method.stations() == StationSet::Seed);
+        if self.plan.observer != Observer::Rendered || !seeded {
+            return Vec::new();
+        }
+        let grid = &self.setup.board.grid;
+        let rig = handeye_sim::rig::TrueRig::exact(self.setup.rig);
+        let (width, height) = (
+            f64::from(self.setup.rig.width_px),
+            f64::from(self.setup.rig.height_px),
+        );
+        let solids = solids_of(self.setup.setup, self.setup.workcell.as_ref());
+        let model = grid.model();
+        let mut hidden = Vec::new();
+        for (k, q) in self.plan.seed.joints.iter().enumerate() {
+            let (cam_from_base, cam_from_target) = camera_and_board(
+                self.setup.setup,
+                &self.setup.truth,
+                &self.setup.arm.forward(q),
+            );
+            let links = arm_links(&self.setup.arm, q, LINK_HALF_WIDTH_M);
+            let truth = board_truth(
+                &rig,
+                &self.setup.board,
+                &cam_from_target,
+                &cam_from_base,
+                &links,
+                &solids,
+            );
+            let lost = grid.markers().iter().any(|&id| {
+                let t = &truth[id];
+                let depth = (cam_from_target * model.points[id]).z.max(1e-9);
+                let margin = self.setup.rig.focal_px * grid.marker_radius_m / depth;
+                let clear = |visible: bool, [x, y]: [f64; 2]| {
+                    visible
+                        && x >= margin
+                        && y >= margin
+                        && x <= width - 1.0 - margin
+                        && y <= height - 1.0 - margin
+                };
+                !clear(t.visible_left, t.left_px)
+                    || (self.cameras() == 2 && !clear(t.visible_right, t.right_px))
+            });
+            if lost {
+                hidden.push(k.to_string());
+            }
+        }
+        if hidden.is_empty() {
+            return Vec::new();
+        }
+        let p = &self.scenario.file.protocol;
+        vec![format!(
+            "{}: seed protocol station{} {} put{} a marker dot of the board (ids {:?}) at or \
+             past the edge of {}: the rendered observer's detector cannot identify the board \
+             there, so the seed methods lose {} in every trial; make [protocol] \
+             seed_rotation_deg ({}) or seed_translation_mm ({}) smaller, or bring the board \
+             nearer the middle of the image ([protocol] home_in_camera_mm)",
+            self.scenario.path.display(),
+            if hidden.len() == 1 { "" } else { "s" },
+            hidden.join(", "),
+            if hidden.len() == 1 { "s" } else { "" },
+            grid.markers(),
+            if self.cameras() == 1 {
+                "the image"
+            } else {
+                "an image"
+            },
+            if hidden.len() == 1 { "it" } else { "them" },
+            p.seed_rotation_deg,
+            p.seed_translation_mm
+        )]
     }
 
     /// Stations `render_station` numbers: the seed protocol's, then trial 0's spread stations.
