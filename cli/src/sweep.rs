@@ -432,7 +432,8 @@ fn write_outputs(
             format!(
                 "How honest the stated covariances stay: per unknown and block, the fraction of \
                  the {trials} a cell whose true error lay inside the method's stated 95 % \
-                 region, against the swept value; honest on the dashed line at 0.95, \
+                 region, against the swept value; honest on the dashed line at 0.95 (grey: \
+                 the binomial 95 % band honest regions fall in at this trial count), \
                  optimistic below it."
             ),
         ));

@@ -33,6 +33,9 @@ pub(crate) struct CoverageFigure<'a> {
     pub y_desc: &'a str,
     /// The dashed line honest covariances lie on, data coordinates.
     pub reference: [(f64, f64); 2],
+    /// A band of the vertical axis drawn in grey behind the curves (the binomial 95 % band of
+    /// honest covariances' coverage for the trial count), where there is one.
+    pub band: Option<[f64; 2]>,
     /// The methods' curves.
     pub curves: Vec<CoverageCurves>,
 }
@@ -78,6 +81,14 @@ pub(crate) fn coverage_panels_svg(
                 .bold_line_style(BLACK.mix(0.12))
                 .draw()
                 .map_err(|e| err(&e))?;
+            if let Some([low, high]) = figure.band {
+                chart
+                    .draw_series([Rectangle::new(
+                        [(figure.x_range.0, low), (figure.x_range.1, high)],
+                        BLACK.mix(0.08).filled(),
+                    )])
+                    .map_err(|e| err(&e))?;
+            }
             chart
                 .draw_series(DashedLineSeries::new(
                     figure.reference,

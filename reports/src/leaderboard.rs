@@ -49,10 +49,64 @@ fn viridis(t: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-/// The colour scale's position of an efficiency: log2 from 1/16 (0) to 1 (1), clamped.
-fn scale_position(efficiency: f64) -> f64 {
-    (efficiency.log2() / 4.0 + 1.0).clamp(0.0, 1.0)
+/// The heat map's colour scale: logarithmic from the smallest efficiency shown (0) to the
+/// largest or 1, whichever is more (1), so that it spans the data however far below the bound
+/// a method lies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ColourScale {
+    /// The efficiency at the scale's bottom.
+    low: f64,
+    /// The efficiency at its top.
+    high: f64,
 }
+
+impl ColourScale {
+    /// The scale of `values` (efficiencies; those not finite and positive are left out), from a
+    /// little below the smallest to 1 or the largest.
+    fn of(values: impl Iterator<Item = f64>) -> Self {
+        let (low, high) = values
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .fold((1.0f64, 1.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        // An order of magnitude at least, so that near-equal values keep their colours apart
+        // from the bound's.
+        Self {
+            low: low.min(high / 10.0),
+            high,
+        }
+    }
+
+    /// The position of `efficiency` on the scale, 0 at `low` to 1 at `high`.
+    fn position(self, efficiency: f64) -> f64 {
+        ((efficiency / self.low).ln() / (self.high / self.low).ln()).clamp(0.0, 1.0)
+    }
+
+    /// The colour bar's labels: its two ends and the powers of ten between them (at most six,
+    /// thinned evenly, none so near an end that the labels would touch), in one notation.
+    fn labels(self) -> Vec<(String, f64)> {
+        let ticks = crate::decade_ticks(self.low, self.high);
+        let decades: Vec<f64> = ticks
+            .into_iter()
+            .filter(|v| (v.log10() - v.log10().round()).abs() < 1e-9)
+            .filter(|&v| {
+                let t = self.position(v);
+                t > 0.08 && t < 0.92
+            })
+            .collect();
+        let step = decades.len().div_ceil(6).max(1);
+        let mut values = vec![self.high];
+        values.extend(decades.into_iter().rev().step_by(step));
+        values.push(self.low);
+        let scientific = crate::scientific_axis(&values);
+        values
+            .into_iter()
+            .map(|v| (crate::axis_tick(v, scientific), self.position(v)))
+            .collect()
+    }
+}
+
+/// Cells of the heat map from fewer trials than this are marked: their efficiency is uncertain
+/// by 1 / sqrt(trials) of itself or more (14 % at 50).
+pub const FEW_TRIALS: usize = 50;
 
 /// The heat map of efficiency (the geometric mean of both blocks), methods in ranking order x
 /// the tracks that show efficiency, each cell's value written in it where it fits; `None` when
@@ -76,6 +130,16 @@ pub fn efficiency_heat_map_svg(
                 .any(|t| t.methods.iter().any(|s| s.method == *m))
         })
         .collect();
+    let scale = ColourScale::of(
+        tracks
+            .iter()
+            .flat_map(|t| t.methods.iter().filter_map(shown_efficiency)),
+    );
+    // A track whose cells ran fewer than FEW_TRIALS trials has its cells marked.
+    let few: Vec<bool> = tracks
+        .iter()
+        .map(|t| t.cells.iter().map(|c| c.trials).min().unwrap_or(0) < FEW_TRIALS)
+        .collect();
     let (names_px, bar_px, top_px, row_px) = (150u32, 90u32, 150u32, 24u32);
     let cell_px = match width {
         Some(w) => {
@@ -83,9 +147,10 @@ pub fn efficiency_heat_map_svg(
         }
         None => 64,
     };
+    let note_px = if few.contains(&true) { 22 } else { 0 };
     let canvas = (
         names_px + cell_px * tracks.len() as u32 + bar_px,
-        top_px + row_px * methods.len() as u32 + 20,
+        (top_px + row_px * methods.len() as u32 + 20 + note_px).max(top_px + 180),
     );
     let font = ("sans-serif", 12).into_font().color(&BLACK);
     let mut svg = String::new();
@@ -115,15 +180,16 @@ pub fn efficiency_heat_map_svg(
                     .iter()
                     .find(|m| m.method == *method)
                     .and_then(shown_efficiency);
-                let fill = value.map_or(RGBColor(225, 225, 225), |v| viridis(scale_position(v)));
+                let fill = value.map_or(RGBColor(225, 225, 225), |v| viridis(scale.position(v)));
                 root.draw(&Rectangle::new(
                     [(x, y), (x + cell_px as i32 - 1, y + row_px as i32 - 1)],
                     fill.filled(),
                 ))
                 .map_err(|e| err(&e))?;
                 if cell_px >= 34 {
-                    let text = value.map_or("-".to_string(), efficiency_text);
-                    let light = value.is_some_and(|v| scale_position(v) > 0.6);
+                    let mark = if few[k] && value.is_some() { "*" } else { "" };
+                    let text = value.map_or("-".to_string(), |v| efficiency_text(v) + mark);
+                    let light = value.is_some_and(|v| scale.position(v) > 0.6);
                     let ink = if light || value.is_none() {
                         BLACK
                     } else {
@@ -138,7 +204,19 @@ pub fn efficiency_heat_map_svg(
                 }
             }
         }
-        // The colour bar: 1/16 at the bottom to 1 at the top.
+        if note_px > 0 {
+            let y = (top_px + row_px * methods.len() as u32 + 8) as i32;
+            root.draw_text(
+                &format!(
+                    "*: from fewer than {FEW_TRIALS} trials a cell (uncertain by 1 / sqrt(trials) \
+                     of itself or more)"
+                ),
+                &font,
+                (8, y),
+            )
+            .map_err(|e| err(&e))?;
+        }
+        // The colour bar: the scale's bottom at the bottom, its top at the top.
         let (bar_x, bar_h) = ((names_px + cell_px * tracks.len() as u32 + 16) as i32, 160);
         for step in 0..bar_h {
             let t = 1.0 - f64::from(step) / f64::from(bar_h - 1);
@@ -149,9 +227,9 @@ pub fn efficiency_heat_map_svg(
             ))
             .map_err(|e| err(&e))?;
         }
-        for (label, t) in [("1", 1.0), ("1/2", 0.75), ("1/4", 0.5), ("1/16", 0.0)] {
+        for (label, t) in scale.labels() {
             let y = top_px as i32 + ((1.0 - t) * f64::from(bar_h - 1)) as i32;
-            root.draw_text(label, &font, (bar_x + 20, y - 6))
+            root.draw_text(&label, &font, (bar_x + 20, y - 6))
                 .map_err(|e| err(&e))?;
         }
         root.present().map_err(|e| err(&e))?;
@@ -471,5 +549,31 @@ fn track_markdown(out: &mut String, track: &TrackScores) {
                     .map_or("-".into(), |ms| format!("{ms:.3}"))
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The smoke tier's spread (daniilidis at 6.1e-11, one method at 1.87 from 3 trials): the
+    /// scale spans both, so the closed forms near 0.006 no longer share the bottom colour.
+    #[test]
+    fn the_colour_scale_spans_the_data() {
+        let scale = ColourScale::of([6.1e-11, 0.0059, 0.0068, 0.94, 1.87].into_iter());
+        assert_eq!((scale.low, scale.high), (6.1e-11, 1.87));
+        assert!((scale.position(1.87) - 1.0).abs() < 1e-12);
+        assert!(scale.position(6.1e-11).abs() < 1e-12);
+        assert!(scale.position(0.0068) - scale.position(0.0059) > 0.005);
+        let labels = scale.labels();
+        assert!(labels.len() >= 3 && labels.len() <= 8, "{labels:?}");
+        assert!(labels.iter().all(|(l, _)| l.contains('e')), "{labels:?}");
+        // Near the bound alone, a decade below it still shows.
+        let near = ColourScale::of([0.9, 1.02].into_iter());
+        assert!(
+            (near.low - 0.102).abs() < 1e-12 && near.high == 1.02,
+            "{near:?}"
+        );
+        assert_eq!(ColourScale::of(std::iter::empty()).high, 1.0);
     }
 }

@@ -45,6 +45,41 @@ pub(crate) fn tick(v: f64) -> String {
     }
 }
 
+/// Whether an axis with the tick values `ticks` labels them all in scientific notation: where
+/// any of them would be on its own ([`tick`]: below 0.001 or from 10^5), so that one axis never
+/// mixes `5.0e-4` with `0.001`.
+pub(crate) fn scientific_axis(ticks: &[f64]) -> bool {
+    ticks
+        .iter()
+        .any(|&v| v > 0.0 && !(-3.0..5.0).contains(&v.log10().floor()))
+}
+
+/// A tick label on an axis that [`scientific_axis`] says is scientific (`5.0e-4`, `1.0e-3`), or
+/// else as [`tick`] writes it.
+pub(crate) fn axis_tick(v: f64, scientific: bool) -> String {
+    if scientific && v > 0.0 {
+        format!("{v:.1e}")
+    } else {
+        tick(v)
+    }
+}
+
+/// A tick label of a linear axis from 0 to `top`: the decimals its tick spacing needs and no
+/// more (`50`, `2.5`, `0.05`), never `50.00`.
+pub(crate) fn linear_tick(v: f64, top: f64) -> String {
+    let decimals = if top > 0.0 {
+        (1.0 - (top / 5.0).log10().floor()).clamp(0.0, 6.0) as usize
+    } else {
+        0
+    };
+    let text = format!("{v:.decimals$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
 /// `v` to three significant digits without trailing zeros, scientific below 0.001 and from
 /// 10^5 (as the log axes label their ticks): for figures whose scale is not known in advance.
 pub fn significant(v: f64) -> String {
@@ -555,24 +590,24 @@ fn grouped_curves_svg(
                 continue;
             };
             let (all, x_lo, x_hi, y_lo, y_hi) = (all, *x_lo, *x_hi, *y_lo, *y_hi);
+            let (x_keys, y_keys) = (x_ticks(all), decade_ticks(y_lo, y_hi));
+            let (x_scientific, y_scientific) = (scientific_axis(&x_keys), scientific_axis(&y_keys));
             let mut chart = ChartBuilder::on(area)
                 .caption(panel.title, ("sans-serif", caption_size(panel.title)))
                 .margin(12)
                 .x_label_area_size(50)
                 .y_label_area_size(75)
                 .build_cartesian_2d(
-                    (x_lo..x_hi).log_scale().with_key_points(x_ticks(all)),
-                    (y_lo..y_hi)
-                        .log_scale()
-                        .with_key_points(decade_ticks(y_lo, y_hi)),
+                    (x_lo..x_hi).log_scale().with_key_points(x_keys),
+                    (y_lo..y_hi).log_scale().with_key_points(y_keys),
                 )
                 .map_err(|e| err(&e))?;
             chart
                 .configure_mesh()
                 .x_labels(8)
                 .y_labels(8)
-                .x_label_formatter(&|v| tick(*v))
-                .y_label_formatter(&|v| tick(*v))
+                .x_label_formatter(&|v| axis_tick(*v, x_scientific))
+                .y_label_formatter(&|v| axis_tick(*v, y_scientific))
                 .label_style(("sans-serif", 14))
                 .light_line_style(TRANSPARENT)
                 .bold_line_style(BLACK.mix(0.12))
@@ -748,6 +783,20 @@ mod tests {
         ];
         for (v, text) in cases {
             assert_eq!(tick(v), text);
+        }
+    }
+
+    #[test]
+    fn one_axis_has_one_notation() {
+        let ticks = decade_ticks(4e-4, 2e-2);
+        assert!(scientific_axis(&ticks));
+        let labels: Vec<String> = ticks.iter().map(|&v| axis_tick(v, true)).collect();
+        assert_eq!(labels[..3], ["5.0e-4", "1.0e-3", "2.0e-3"]);
+        let plain = decade_ticks(0.01, 2.0);
+        assert!(!scientific_axis(&plain));
+        assert_eq!(axis_tick(0.05, false), "0.05");
+        for (v, top, text) in [(50.0, 60.0, "50"), (2.5, 4.0, "2.5"), (0.05, 0.2, "0.05")] {
+            assert_eq!(linear_tick(v, top), text, "{v} on an axis to {top}");
         }
     }
 }

@@ -211,12 +211,17 @@ pub fn sweep_coverage_svg(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
             (lo.min(v), hi.max(v))
         });
+    // The axis spans the data: a twentieth of the span beyond each end, and for one level half
+    // of the value either side (half a unit about zero).
     let pad = if hi > lo {
         0.05 * (hi - lo)
+    } else if lo != 0.0 {
+        0.5 * lo.abs()
     } else {
-        0.5 * lo.abs().max(1.0)
+        0.5
     };
     let x_range = (lo - pad, hi + pad);
+    let trials = records.iter().map(|r| r.trials).min().unwrap_or(0);
     let figure = CoverageFigure {
         methods: &methods,
         titles: UNCERTAINTY_BLOCKS.map(|m| m.label(first.setup)),
@@ -224,9 +229,19 @@ pub fn sweep_coverage_svg(
         x_range,
         y_desc: "95 % coverage",
         reference: [(x_range.0, 0.95), (x_range.1, 0.95)],
+        band: coverage_band(trials),
         curves,
     };
     coverage_panels_svg(&figure, width).map(Some)
+}
+
+/// The binomial 95 % band of the coverage that honest 95 % regions give over `trials` trials:
+/// `0.95 +- 1.96 sqrt(0.95 * 0.05 / trials)`, within [0, 1]; `None` without trials.
+pub fn coverage_band(trials: usize) -> Option<[f64; 2]> {
+    (trials > 0).then(|| {
+        let half = 1.96 * (0.95 * 0.05 / trials as f64).sqrt();
+        [(0.95 - half).max(0.0), (0.95 + half).min(1.0)]
+    })
 }
 
 /// The version of a sweep's `summary.json` layout

@@ -69,15 +69,15 @@ pub fn errors_svg(result: &RunResult, width: Option<FigureWidth>) -> Result<Stri
             };
             // Methods top to bottom on the vertical axis, errors on a log horizontal axis.
             let row = |i: usize| (names.len() - 1 - i) as f64;
+            let x_keys = crate::decade_ticks(lo, hi);
+            let x_scientific = crate::scientific_axis(&x_keys);
             let mut chart = ChartBuilder::on(panel)
                 .caption(&title, ("sans-serif", caption_size(&title)))
                 .margin(10)
                 .x_label_area_size(45)
                 .y_label_area_size(110)
                 .build_cartesian_2d(
-                    (lo..hi)
-                        .log_scale()
-                        .with_key_points(crate::decade_ticks(lo, hi)),
+                    (lo..hi).log_scale().with_key_points(x_keys),
                     -0.5f64..(names.len() as f64 - 0.5),
                 )
                 .map_err(|e| PlotError(e.to_string()))?;
@@ -93,7 +93,7 @@ pub fn errors_svg(result: &RunResult, width: Option<FigureWidth>) -> Result<Stri
                     }
                 })
                 .y_label_style(("sans-serif", 12))
-                .x_label_formatter(&|v| crate::tick(*v))
+                .x_label_formatter(&|v| crate::axis_tick(*v, x_scientific))
                 .x_desc(match (stacked, result.trials > SAMPLE_TRIALS) {
                     // Narrow, the report's caption says what the lines are.
                     (true, _) => "per trial, median (bar), bound (lines)",
@@ -247,7 +247,7 @@ pub fn positioning_histogram_svg(
                 .configure_mesh()
                 .x_labels(5)
                 .y_labels(4)
-                .x_label_formatter(&|v| format!("{v:.2}"))
+                .x_label_formatter(&|v| crate::linear_tick(*v, top + 2.0 * width))
                 .y_label_formatter(&|v| format!("{v:.0}"))
                 .x_desc("distance (mm)")
                 .y_desc("points")
@@ -336,6 +336,7 @@ pub fn coverage_svg(
         x_range: (0.0, 1.0),
         y_desc: "fraction of trials inside",
         reference: [(0.0, 0.0), (1.0, 1.0)],
+        band: None,
         curves,
     };
     coverage_panels_svg(&figure, width).map(Some)
