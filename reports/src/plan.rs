@@ -127,6 +127,15 @@ fn figures(setup: SetUp, s: &SolutionSigma) -> [(String, f64); 4] {
 /// bound of the scenario's random spread sets of the same size, and the stations.
 pub fn plan_markdown(plan: &StationPlan, context: &PlanContext<'_>) -> String {
     let n = plan.stations.len();
+    let cell = format!(
+        "{}, {}",
+        context.setup.name(),
+        if context.cameras == 1 {
+            "one camera: the rig's left camera alone, the monocular bound"
+        } else {
+            "two cameras"
+        }
+    );
     let mut md = format!(
         "# Station plan: {n} stations\n\n\
          Scenario `{}` ({}). {} candidate stations were drawn as the scenario draws its spread \
@@ -134,15 +143,7 @@ pub fn plan_markdown(plan: &StationPlan, context: &PlanContext<'_>) -> String {
          minimise the Cramer-Rao bound's mean squared error of the camera's {} under the \
          scenario's pixel and robot noise, greedily and then by exchange ({} swaps).{}\n\n",
         context.scenario,
-        format!(
-            "{}, {}",
-            context.setup.name(),
-            if context.cameras == 1 {
-                "one camera: the rig's left camera alone, the monocular bound"
-            } else {
-                "two cameras"
-            }
-        ),
+        cell,
         plan.candidates,
         match plan.objective {
             PlanObjective::Both => "position and rotation (at the working distance)",
