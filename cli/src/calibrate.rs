@@ -227,6 +227,11 @@ fn read_images(
     Ok((pairs, counts, data))
 }
 
+/// The fewest pose pairs `calibrate` and `doctor` take: three determine a hand-eye calibration
+/// but leave almost nothing to check it by or to estimate the noise from, so both ask for
+/// four.
+pub const MIN_POSE_PAIRS: usize = 4;
+
 /// Reads the pose pairs of `source`, at least `need` of them, and the board observations where
 /// the source has images.
 fn read(
@@ -281,7 +286,7 @@ const DOCTOR_METHOD: Method = Method::ParkMartin;
 /// determine the calibration (the data's own scatter through [`DOCTOR_METHOD`]); `Ok(true)` when
 /// the data are consistent and meet `target`.
 pub fn doctor((source, setup): (Source, SetUp), target: PrecisionTarget) -> Result<bool> {
-    let (pairs, counts, _) = read(&source, 4)?;
+    let (pairs, counts, _) = read(&source, MIN_POSE_PAIRS)?;
     let pairs = form(setup, &pairs);
     let d = handeye_solver::diagnose::diagnose(&pairs);
     outln!("{}: {} pose pairs", source.files(), counts.pairs);
@@ -436,7 +441,7 @@ fn precision(setup: SetUp, pairs: &[PosePair], target: PrecisionTarget) -> bool 
 /// Runs `request`; `Ok(true)` when at least one method solved the data.
 pub fn calibrate(request: &Request) -> Result<bool> {
     let setup = request.setup;
-    let (pairs, counts, data) = read(&request.source, 3)?;
+    let (pairs, counts, data) = read(&request.source, MIN_POSE_PAIRS)?;
     // Everything below works on the eye-to-hand form: the data as it is eye-to-hand, with the
     // robot poses inverted eye-in-hand (its `base_from_cam` is then `flange_from_cam`).
     let pairs = form(setup, &pairs);

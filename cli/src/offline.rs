@@ -227,7 +227,10 @@ pub fn export(
             SetUp::EyeToHand => (truth.flange_from_target, truth.base_from_cam),
             SetUp::EyeInHand => (truth.base_from_cam, truth.flange_from_target),
         };
+        // KinHEC's `configuration` names the set-up, so that a truth read as the other one is
+        // refused (`calibrate --truth` without the run's --setup).
         let truth_json = serde_json::json!({
+            "configuration": setup.name().replace('-', "_"),
             "X_matrix": pose_rows(&x),
             "Y_matrix": pose_rows(&y),
         });

@@ -11,7 +11,7 @@ use anyhow::{Context, Result};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::{KeyValue, Scenario};
 use handeye_scenarios::station::RenderedStation;
-use handeye_solver::Pose;
+use handeye_solver::{Pose, SetUp, pose_rows};
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
 
 use crate::console::{Progress, outln};
@@ -117,8 +117,9 @@ fn write_station(rendered: &RenderedStation, out: &Path, prefix: &str) -> Result
 /// Renders stations `0..count` into the layout of `calibrate --images`: `K_left.png`,
 /// `K_right.png` and `K_truth.json` per station, `robot.csv` (`frame` and the true flange
 /// poses as `base_ee_meas_*`, metres and a (w, x, y, z) quaternion), `rig.json`, and
-/// `truth.json` (`X_matrix` = `flange_from_target`, `Y_matrix` = `base_from_cam`, the form
-/// `calibrate --truth` reads).
+/// `truth.json` in the form `calibrate --truth` reads, with KinHEC's `configuration` naming the
+/// set-up: eye-to-hand `X_matrix` = `T_ee_target`, `Y_matrix` = `T_base_cam`; eye-in-hand
+/// `X_matrix` = `T_ee_cam`, `Y_matrix` = `T_base_target`.
 fn render_set(experiment: &Experiment, count: usize, request: &Request<'_>) -> Result<()> {
     let available = experiment.station_count();
     if count < 3 || count > available {
@@ -154,9 +155,23 @@ fn render_set(experiment: &Experiment, count: usize, request: &Request<'_>) -> R
         &out.join("rig.json"),
         serde_json::to_string_pretty(&truth.rig).context("rig to JSON")?,
     )?;
+    // A station's truth holds this station's camera and board; eye-in-hand the constant
+    // unknowns are the camera on the flange and the board in the base.
+    let setup = experiment.scenario().file.setup;
+    let (x, y) = match setup {
+        SetUp::EyeToHand => (truth.flange_from_target, truth.base_from_cam),
+        SetUp::EyeInHand => {
+            let base_from_flange = matrix_pose(&truth.base_from_flange);
+            (
+                pose_rows(&(base_from_flange.inverse() * matrix_pose(&truth.base_from_cam))),
+                pose_rows(&(base_from_flange * matrix_pose(&truth.flange_from_target))),
+            )
+        }
+    };
     let hand_eye = serde_json::json!({
-        "X_matrix": truth.flange_from_target,
-        "Y_matrix": truth.base_from_cam,
+        "configuration": setup.name().replace('-', "_"),
+        "X_matrix": x,
+        "Y_matrix": y,
     });
     output::write_file(
         &out.join("truth.json"),

@@ -96,6 +96,29 @@ fn export_offline_and_score_equal_the_live_run() {
             < 0.5,
         "{json}"
     );
+    // The truth names its set-up, so scoring it as eye-in-hand is refused, naming both.
+    let truth = std::fs::read_to_string(format!("{trial}/truth.json")).unwrap();
+    assert!(
+        truth.contains("\"configuration\": \"eye_to_hand\""),
+        "{truth}"
+    );
+    let wrong = handeye(&[
+        "calibrate",
+        "--robot",
+        &format!("{trial}/robot.csv"),
+        "--camera",
+        &format!("{trial}/camera.csv"),
+        "--truth",
+        &format!("{trial}/truth.json"),
+        "--setup",
+        "eye-in-hand",
+    ]);
+    assert_exit(&wrong, 2);
+    let stderr = String::from_utf8_lossy(&wrong.stderr);
+    assert!(
+        stderr.contains("the truth is eye-to-hand") && stderr.contains("--setup eye-to-hand"),
+        "{stderr}"
+    );
     let built_in = out.join("built-in.jsonl");
     std::fs::write(
         &built_in,
