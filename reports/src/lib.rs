@@ -750,9 +750,12 @@ mod tests {
         names.extend((0..108).map(|k| format!("m-{k:03}")));
         let names: Vec<&str> = names.iter().map(String::as_str).collect();
         let groups = style::style_groups(&names);
+        // The built-in methods and, after the block their -robust variants keep, the others:
+        // the first group holds the places below DISTINCT_STYLES.
+        let first = style::DISTINCT_STYLES - handeye_solver::Method::ALL.len();
         assert_eq!(
             groups.iter().map(Vec::len).collect::<Vec<_>>(),
-            [style::DISTINCT_STYLES, names.len() - style::DISTINCT_STYLES]
+            [first, names.len() - first]
         );
         for group in &groups {
             let members: Vec<&str> = group.iter().map(|&k| names[k]).collect();
@@ -761,7 +764,8 @@ mod tests {
                 assert!(styles[a + 1..].iter().all(|y| y != x), "{}", members[a]);
             }
         }
-        assert_eq!(style::style_groups(&names[..105]).len(), 1);
+        assert_eq!(style::style_groups(&names[..first]).len(), 1);
+        assert_eq!(style::style_groups(&names[..=first]).len(), 2);
         let svg = curves_svg(&[panel(&names, 1.1)], "x", None).unwrap();
         assert_eq!(svg.matches("<g transform=\"translate(0,").count(), 2);
         for name in &names {

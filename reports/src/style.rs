@@ -3,7 +3,8 @@
 //! A method keeps its style in every figure: a colour from the Okabe-Ito palette (safe for
 //! colour-blind readers; its yellow, too pale on white, is left out), a marker shape and a dash
 //! pattern, so that a greyscale print still tells the methods apart. Built-in methods take their
-//! place in [`Method::ALL`]; any other method the next free place in the figure's list.
+//! place in [`Method::ALL`], their `-robust` variants the same place in a second block; any
+//! other method the next free place after both, in the figure's order.
 
 use handeye_solver::Method;
 use plotters::coord::CoordTranslate;
@@ -61,26 +62,32 @@ pub struct MethodStyle {
 }
 
 /// The styles of a figure's methods, in the order given: a built-in method keeps its fixed
-/// style (its place in [`Method::ALL`]); every other method (an external or library one, a
-/// `-robust` variant) takes the next place after the built-in ones, in the order the methods
-/// are given, so that a run's, a sweep's or a suite's figures (which list their methods alike)
-/// style each method alike. Colour, marker and dash cycle with coprime periods (7, 5, 3): the
-/// first 105 places all differ, and the first 35 already in colour and marker together (what a
+/// style (its place in [`Method::ALL`]), and so does its `-robust` variant (the same place in a
+/// second block of as many); every other method (an external or library one, or its `-robust`
+/// variant) takes the next place after both blocks, in the order the methods are given. So an
+/// external method keeps its style in every figure of a suite, whichever tracks add `-robust`
+/// variants before it. Colour, marker and dash cycle with coprime periods (7, 5, 3): the first
+/// 105 places all differ, and the first 35 already in colour and marker together (what a
 /// scatter of points shows).
 pub fn method_styles(names: &[&str]) -> Vec<MethodStyle> {
     places(names).into_iter().map(style_at).collect()
 }
 
-/// Each method's place: a built-in one's in [`Method::ALL`], any other the next after them in
-/// the order given.
+/// Each method's place: a built-in one's in [`Method::ALL`], its `-robust` variant's the same
+/// in the block after, any other the next after both blocks in the order given.
 fn places(names: &[&str]) -> Vec<usize> {
-    let mut next = Method::ALL.len();
+    let built_in = Method::ALL.len();
+    let place_of = |name: &str| Method::ALL.iter().position(|m| m.name() == name);
+    let mut next = 2 * built_in;
     names
         .iter()
         .map(|name| {
-            Method::ALL
-                .iter()
-                .position(|m| m.name() == *name)
+            place_of(name)
+                .or_else(|| {
+                    name.strip_suffix(handeye_scenarios::scenario::ROBUST_SUFFIX)
+                        .and_then(place_of)
+                        .map(|k| built_in + k)
+                })
                 .unwrap_or_else(|| {
                     next += 1;
                     next - 1
@@ -219,6 +226,12 @@ mod tests {
             }
         }
         assert_eq!(method_styles(&["my-axyb"]), method_styles(&["my-axyb"]));
+        // An external method's style does not move with the -robust variants before it (as the
+        // suite's tracks list them: the outliers track adds them, the others do not).
+        let plain = method_styles(&["tsai-lenz", "ml-refine", "mine"]);
+        let robust = method_styles(&["tsai-lenz", "tsai-lenz-robust", "ml-refine-robust", "mine"]);
+        assert_eq!(plain[2], robust[3]);
+        assert_ne!(robust[0], robust[1]);
     }
 
     #[test]
