@@ -400,17 +400,27 @@ fn write_outputs(
     let camera = Metric::BaseCamRot.label(setup);
     let camera = camera.split(':').next().unwrap_or(camera);
     let trials = trials_per_cell(records);
+    let levels: std::collections::BTreeSet<String> = records
+        .iter()
+        .filter_map(|r| r.values.first().map(|v| v.text()))
+        .collect();
+    let errors_caption = if levels.len() == 1 {
+        format!(
+            "The median rotation and translation errors of the {camera} per method at the one \
+             swept value, over {trials} a cell, each with its 95 % confidence interval (bars; a \
+             seeded bootstrap over the trials); methods on one row coincide; dashed: the median \
+             error the Cramer-Rao bound implies, dotted: the bound as RMS."
+        )
+    } else {
+        format!(
+            "The median rotation and translation errors of the {camera} per method against \
+             the swept value, over {trials} a cell, each with its 95 % confidence interval \
+             (bars; a seeded bootstrap over the trials); dashed: the median error the \
+             Cramer-Rao bound implies, dotted: the bound as RMS."
+        )
+    };
     let captions = [
-        (
-            SweepAxis::Value,
-            "errors",
-            format!(
-                "The median rotation and translation errors of the {camera} per method against \
-                 the swept value, over {trials} a cell, each with its 95 % confidence interval \
-                 (bars; a seeded bootstrap over the trials); dashed: the median error the \
-                 Cramer-Rao bound implies, dotted: the bound as RMS."
-            ),
-        ),
+        (SweepAxis::Value, "errors", errors_caption),
         (
             SweepAxis::PixelSigma,
             "errors-vs-pixel-sigma",

@@ -8,6 +8,7 @@
 #![deny(missing_docs)]
 
 mod coverage;
+mod dots;
 mod fonts;
 pub mod junit;
 pub mod leaderboard;
@@ -381,7 +382,8 @@ const MIN_PANEL_WIDTH: u32 = 380;
 /// Height of a stacked panel, pixels.
 const STACKED_PANEL_HEIGHT: u32 = 330;
 
-/// Median-error curves against a swept value, one panel per entry of `panels`, log axes fitted
+/// Median-error curves against a swept value (a dot chart where every curve has one point:
+/// [`dots`]), one panel per entry of `panels`, log axes fitted
 /// to the data, every method in its own style ([`style::method_styles`]), each median's 95 %
 /// interval a bar, the bound's implied median dashed and its RMS dotted, and one legend that
 /// names the methods whose curves coincide in a panel (drawn over each other within the line's
@@ -397,6 +399,15 @@ pub fn curves_svg(
     x_desc: &str,
     width: Option<FigureWidth>,
 ) -> Result<String, PlotError> {
+    if dots::is_one_level(panels) {
+        let x = panels
+            .iter()
+            .flat_map(|p| &p.series)
+            .find_map(|c| c.points.first())
+            .map(|p| p.0);
+        let value = x.map_or(x_desc.to_string(), |x| format!("{x_desc} = {}", tick(x)));
+        return dots::dot_chart_svg(panels, &value, width);
+    }
     let names: Vec<&str> = panels
         .first()
         .map(|p| p.series.iter().map(|c| c.method.as_str()).collect())
