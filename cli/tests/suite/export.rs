@@ -75,19 +75,26 @@ fn export_offline_and_score_equal_the_live_run() {
     let d = |p: &str| out.join(p).to_str().unwrap().to_string();
     let solved = export_solve_and_score(scenario, "external-minimal", &out);
     let trial = d("export/external-minimal/trial-0000");
-    let calibrated = handeye(&[
-        "calibrate",
-        "--robot",
-        &format!("{trial}/robot.csv"),
-        "--camera",
-        &format!("{trial}/camera.csv"),
-        "--truth",
-        &format!("{trial}/truth.json"),
-        "--method",
-        "park-martin",
-        "--output",
-        "json",
-    ]);
+    // `calibrate` of the trial's exported streams against its truth, with `extra`.
+    let calibrate = |extra: &[&str]| {
+        let (robot, camera, truth) = (
+            format!("{trial}/robot.csv"),
+            format!("{trial}/camera.csv"),
+            format!("{trial}/truth.json"),
+        );
+        let mut args = vec![
+            "calibrate",
+            "--robot",
+            &robot,
+            "--camera",
+            &camera,
+            "--truth",
+            &truth,
+        ];
+        args.extend_from_slice(extra);
+        handeye(&args)
+    };
+    let calibrated = calibrate(&["--method", "park-martin", "--output", "json"]);
     let json = json_of(&calibrated);
     assert!(
         json["results"][0]["errors"]["base_cam_rot_deg"]
@@ -102,17 +109,7 @@ fn export_offline_and_score_equal_the_live_run() {
         truth.contains("\"configuration\": \"eye_to_hand\""),
         "{truth}"
     );
-    let wrong = handeye(&[
-        "calibrate",
-        "--robot",
-        &format!("{trial}/robot.csv"),
-        "--camera",
-        &format!("{trial}/camera.csv"),
-        "--truth",
-        &format!("{trial}/truth.json"),
-        "--setup",
-        "eye-in-hand",
-    ]);
+    let wrong = calibrate(&["--setup", "eye-in-hand"]);
     assert_exit(&wrong, 2);
     let stderr = String::from_utf8_lossy(&wrong.stderr);
     assert!(

@@ -2,29 +2,37 @@
 
 use crate::{assert_exit, handeye, scratch};
 
-/// `init` writes a scenario and a Python method that run as they are (the method solves every
-/// trial, as park-martin does, and its thresholds hold), and keeps existing files.
-#[test]
-fn init_writes_a_project_that_runs_as_it_is() {
-    let dir = scratch("init-project");
-    let r = handeye(&["init", dir.to_str().unwrap()]);
-    assert_exit(&r, 0);
-    let out = scratch("init-out");
+/// `handeye init DIR ARGS...` (exit 0), then `handeye run DIR/scenario.toml` into scratch
+/// folder `out` (exit 0, no threshold failed): the run's stdout.
+fn init_and_run(name: &str, args: &[&str], out: &str) -> String {
+    let dir = scratch(name);
+    let mut init = vec!["init", dir.to_str().unwrap()];
+    init.extend_from_slice(args);
+    assert_exit(&handeye(&init), 0);
     let r = handeye(&[
         "run",
         dir.join("scenario.toml").to_str().unwrap(),
         "--out",
-        out.to_str().unwrap(),
+        scratch(out).to_str().unwrap(),
     ]);
     assert_exit(&r, 0);
-    let stdout = String::from_utf8_lossy(&r.stdout);
+    let stdout = String::from_utf8_lossy(&r.stdout).into_owned();
+    assert!(!stdout.contains("FAIL"), "{stdout}");
+    stdout
+}
+
+/// `init` writes a scenario and a Python method that run as they are (the method solves every
+/// trial, as park-martin does, and its thresholds hold), and keeps existing files.
+#[test]
+fn init_writes_a_project_that_runs_as_it_is() {
+    let stdout = init_and_run("init-project", &[], "init-out");
     assert!(
         stdout
             .lines()
             .any(|l| l.starts_with("my-method") && l.contains("20/20")),
         "{stdout}"
     );
-    assert!(!stdout.contains("FAIL"), "{stdout}");
+    let dir = scratch("init-project");
     let again = handeye(&["init", dir.to_str().unwrap()]);
     assert_exit(&again, 2);
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
@@ -36,32 +44,18 @@ fn init_writes_a_project_that_runs_as_it_is() {
 /// thresholds (named for the eye-in-hand unknown) held, its errors park-martin's.
 #[test]
 fn init_writes_an_eye_in_hand_one_camera_project_that_runs() {
-    let dir = scratch("init-eye-in-hand");
-    let r = handeye(&[
-        "init",
-        dir.to_str().unwrap(),
-        "--setup",
-        "eye-in-hand",
-        "--cameras",
-        "1",
-    ]);
-    assert_exit(&r, 0);
-    let text = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
+    let stdout = init_and_run(
+        "init-eye-in-hand",
+        &["--setup", "eye-in-hand", "--cameras", "1"],
+        "init-eye-in-hand-out",
+    );
+    let text = std::fs::read_to_string(scratch("init-eye-in-hand").join("scenario.toml")).unwrap();
     assert!(
         text.contains("setup = \"eye-in-hand\"")
             && text.contains("cameras = 1")
             && text.contains("flange_cam_rot_deg"),
         "{text}"
     );
-    let out = scratch("init-eye-in-hand-out");
-    let r = handeye(&[
-        "run",
-        dir.join("scenario.toml").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_exit(&r, 0);
-    let stdout = String::from_utf8_lossy(&r.stdout);
     assert!(
         stdout.contains("T_ee_cam, eye-in-hand, 1 camera;"),
         "{stdout}"
