@@ -138,7 +138,8 @@ fn warnings(setup: SetUp, pairs: &[PosePair]) -> Vec<String> {
     if pairs.len() < 4 {
         return Vec::new();
     }
-    let d = handeye_solver::diagnose::diagnose(pairs);
+    // The form of the form is the data as given: the diagnosis undoes each mistake there.
+    let d = handeye_solver::diagnose::diagnose_as(setup, &form(setup, pairs));
     let mut out = Vec::new();
     if let Some((mistake, after_m)) = d.mistake {
         out.push(format!(
@@ -286,9 +287,9 @@ const DOCTOR_METHOD: Method = Method::ParkMartin;
 /// determine the calibration (the data's own scatter through [`DOCTOR_METHOD`]); `Ok(true)` when
 /// the data are consistent and meet `target`.
 pub fn doctor((source, setup): (Source, SetUp), target: PrecisionTarget) -> Result<bool> {
-    let (pairs, counts, _) = read(&source, MIN_POSE_PAIRS)?;
-    let pairs = form(setup, &pairs);
-    let d = handeye_solver::diagnose::diagnose(&pairs);
+    let (given, counts, _) = read(&source, MIN_POSE_PAIRS)?;
+    let d = handeye_solver::diagnose::diagnose_as(setup, &given);
+    let pairs = form(setup, &given);
     outln!("{}: {} pose pairs", source.files(), counts.pairs);
     outln!(
         "paired motions differ by {:.4} deg in rotation angle and {} along their rotation axes \

@@ -399,24 +399,44 @@ fn degeneracy(pairs: &[PosePair]) -> Option<Degeneracy> {
     })
 }
 
-/// Diagnoses `pairs` (at least 4).
+/// Diagnoses eye-to-hand `pairs` (at least 4): [`diagnose_as`] eye-to-hand.
 pub fn diagnose(pairs: &[PosePair]) -> Diagnosis {
-    let given = angle_mismatch(pairs);
+    diagnose_as(SetUp::EyeToHand, pairs)
+}
+
+/// Diagnoses `given` (at least 4), the streams as `setup`'s data gives them (`T_base_ee` and
+/// `T_cam_target`): each candidate fix is made on the streams as given, where the mistake was
+/// made, and the data then put in the eye-to-hand form the tests work on. (Eye-in-hand, the form
+/// inverts each robot pose: reordering an inverted pose's quaternion is not undoing the order of
+/// the pose written, so a fix made on the form would miss the mistake.)
+pub fn diagnose_as(setup: SetUp, given: &[PosePair]) -> Diagnosis {
+    let form = |p: Vec<PosePair>| match setup {
+        SetUp::EyeToHand => p,
+        SetUp::EyeInHand => crate::eye_in_hand::eye_to_hand_form(&p),
+    };
+    let pairs = &form(given.to_vec());
+    let given_angle = angle_mismatch(pairs);
     let id = |p: &Pose| *p;
     let inv = |p: &Pose| p.inverse();
     let milli = |p: &Pose| scaled(p, 1e-3);
     let mut candidates: Vec<(Mistake, Vec<PosePair>)> = vec![
-        (Mistake::RobotInverted, map(pairs, inv, id)),
-        (Mistake::CameraInverted, map(pairs, id, inv)),
-        (Mistake::RobotQuaternionOrder, map(pairs, reorder, id)),
-        (Mistake::CameraQuaternionOrder, map(pairs, id, reorder)),
-        (Mistake::RobotMillimetres, map(pairs, milli, id)),
-        (Mistake::CameraMillimetres, map(pairs, id, milli)),
-        (Mistake::BothQuaternionOrder, map(pairs, reorder, reorder)),
+        (Mistake::RobotInverted, form(map(given, inv, id))),
+        (Mistake::CameraInverted, form(map(given, id, inv))),
+        (Mistake::RobotQuaternionOrder, form(map(given, reorder, id))),
+        (
+            Mistake::CameraQuaternionOrder,
+            form(map(given, id, reorder)),
+        ),
+        (Mistake::RobotMillimetres, form(map(given, milli, id))),
+        (Mistake::CameraMillimetres, form(map(given, id, milli))),
+        (
+            Mistake::BothQuaternionOrder,
+            form(map(given, reorder, reorder)),
+        ),
     ];
     for k in [-3i32, -2, -1, 1, 2, 3] {
-        if pairs.len() as i32 - k.abs() >= 4 {
-            candidates.push((Mistake::ShiftedPairing(k), shifted(pairs, k)));
+        if given.len() as i32 - k.abs() >= 4 {
+            candidates.push((Mistake::ShiftedPairing(k), form(shifted(given, k))));
         }
     }
     let residual_m = residual(pairs);
@@ -432,6 +452,7 @@ pub fn diagnose(pairs: &[PosePair]) -> Diagnosis {
     };
     let mistake = match by_size {
         Some(m) => {
+            // Scaling a translation commutes with the form's inversion.
             let fixed = match m {
                 Mistake::BothMillimetres => map(pairs, milli, milli),
                 Mistake::RobotMillimetres => map(pairs, milli, id),
@@ -448,10 +469,10 @@ pub fn diagnose(pairs: &[PosePair]) -> Diagnosis {
     };
     let pitch_mismatch_m = pitch_mismatch(pairs);
     let explained_m = EXPLAINED_FACTOR
-        * (0.5 * given.to_radians() + pitch_mismatch_m.unwrap_or(0.0))
+        * (0.5 * given_angle.to_radians() + pitch_mismatch_m.unwrap_or(0.0))
         + EXPLAINED_FLOOR_M;
     Diagnosis {
-        angle_mismatch_deg: given,
+        angle_mismatch_deg: given_angle,
         residual_m,
         pitch_mismatch_m,
         explained_m,

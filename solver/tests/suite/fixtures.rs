@@ -307,6 +307,39 @@ fn diagnose_names_each_planted_mistake() {
         );
         assert_eq!(d.mistake.map(|m| m.0), Some(expected), "{name}: {d:?}");
     }
+    // Eye-in-hand each fix is made on the streams as given, not on the eye-to-hand form whose
+    // robot poses are inverted (where a reordered quaternion cannot be put right): the
+    // quaternion order of either stream or both is named, and the data as it is is consistent.
+    use handeye_solver::SetUp;
+    use handeye_solver::diagnose::diagnose_as;
+    let eih = read_pairs("../opencv-eye-in-hand/eih_n20_r0.1_t0.5_s1");
+    let d = diagnose_as(SetUp::EyeInHand, &eih);
+    assert!(d.consistent(), "eye-in-hand as it is: {d:?}");
+    let planted = |robot: &dyn Fn(&Pose) -> Pose, camera: &dyn Fn(&Pose) -> Pose| {
+        eih.iter()
+            .map(|p| PosePair {
+                base_from_flange: robot(&p.base_from_flange),
+                cam_from_target: camera(&p.cam_from_target),
+            })
+            .collect::<Vec<_>>()
+    };
+    for (name, data, expected) in [
+        ("robot", planted(&swap, &id), Mistake::RobotQuaternionOrder),
+        (
+            "camera",
+            planted(&id, &swap),
+            Mistake::CameraQuaternionOrder,
+        ),
+        ("both", planted(&swap, &swap), Mistake::BothQuaternionOrder),
+    ] {
+        let d = diagnose_as(SetUp::EyeInHand, &data);
+        assert_eq!(
+            d.mistake.map(|m| m.0),
+            Some(expected),
+            "eye-in-hand {name}: {d:?}"
+        );
+        assert!(!d.consistent(), "eye-in-hand {name}");
+    }
     // Degenerate motions: every station turns about the flange z axis, or none turns at all.
     let truth = reference("e2h_n20_s1002").truth;
     let observe = |flanges: &mut dyn Iterator<Item = Pose>| -> Vec<PosePair> {
