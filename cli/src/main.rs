@@ -14,6 +14,7 @@ use handeye_scenarios::scenario::{Observer, PlanObjective};
 mod calibrate;
 mod console;
 mod detect;
+mod doctor;
 mod init;
 mod methods;
 mod offline;
@@ -806,9 +807,9 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             target_mm,
             uncertainty_draws,
         } => Ok(
-            if calibrate::doctor(
+            if doctor::doctor(
                 input.source()?,
-                calibrate::PrecisionTarget {
+                doctor::PrecisionTarget {
                     rot_deg: target_deg,
                     trans_mm: target_mm,
                     draws: uncertainty_draws,
