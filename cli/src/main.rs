@@ -4,7 +4,7 @@
 //! `handeye_scenarios`, files from `handeye_reports`, calibration from `handeye_solver`. No
 //! library depends on it.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
@@ -20,6 +20,7 @@ mod methods;
 mod offline;
 mod output;
 mod plan;
+mod process;
 mod render;
 mod run;
 mod suite;
@@ -546,8 +547,8 @@ enum Depth {
 }
 
 fn main() -> ExitCode {
-    let runtime_dir = private_runtime_dir();
-    end_external_methods_with_the_run();
+    let runtime_dir = process::private_runtime_dir();
+    process::end_external_methods_with_the_run();
     let code = match dispatch(Cli::parse()) {
         Ok(code) => code,
         Err(e) => {
@@ -559,48 +560,6 @@ fn main() -> ExitCode {
         std::fs::remove_dir_all(dir).ok();
     }
     code
-}
-
-/// External methods run in process groups of their own, so the terminal's Ctrl-C reaches
-/// only handeye: on Ctrl-C (or SIGTERM, SIGHUP) this kills every group and leaves with exit
-/// code 130; a panic kills them too, so the trials still running fail at once instead of
-/// waiting for their time-outs.
-fn end_external_methods_with_the_run() {
-    use handeye_scenarios::external::end_all_processes;
-    let handler = ctrlc::set_handler(|| {
-        end_all_processes();
-        eprintln!("\ninterrupted: every external method's processes were killed");
-        std::process::exit(130);
-    });
-    if let Err(e) = handler {
-        eprintln!("warning: no Ctrl-C handler ({e}); an interrupted run may leave processes");
-    }
-    let default_hook = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        default_hook(info);
-        end_all_processes();
-    }));
-}
-
-/// Mesa's Vulkan drivers print `error: XDG_RUNTIME_DIR is invalid or not set` whenever the
-/// variable is missing (a container, a CI job, `sudo`), though offscreen rendering needs no
-/// window system. Where it is unset or not a folder, this points it at a private folder made
-/// for this process (removed at exit), which it returns.
-#[allow(unsafe_code)]
-fn private_runtime_dir() -> Option<PathBuf> {
-    let valid = std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| Path::new(&d).is_dir());
-    if valid {
-        return None;
-    }
-    let dir = std::env::temp_dir().join(format!("handeye-runtime-{}", std::process::id()));
-    let mut builder = std::fs::DirBuilder::new();
-    #[cfg(unix)]
-    std::os::unix::fs::DirBuilderExt::mode(&mut builder, 0o700);
-    builder.recursive(true).create(&dir).ok()?;
-    // SAFETY: called first thing in `main`, before any other thread exists, so nothing reads
-    // the environment concurrently.
-    unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };
-    Some(dir)
 }
 
 /// Runs the command; `Ok` carries the exit code (1: a threshold failed), `Err` is bad input or
