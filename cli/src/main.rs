@@ -27,7 +27,8 @@ mod suite;
 mod sweep;
 mod workers;
 
-/// Test harness and benchmark suite for eye-to-hand calibration with a fixed stereo rig.
+/// Test harness and benchmark suite for robot hand-eye calibration: eye-to-hand or eye-in-hand,
+/// a rectified stereo rig or one camera, every classic method and yours.
 #[derive(Parser)]
 #[command(name = "handeye", version, about)]
 struct Cli {

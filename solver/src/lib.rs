@@ -1,9 +1,11 @@
-//! Eye-to-hand calibration of a six-axis robot and a fixed, rectified parallel stereo rig.
+//! Hand-eye calibration of a six-axis robot and a camera rig (a rectified stereo pair, or one
+//! camera), eye-to-hand (the rig in the cell) or eye-in-hand (the rig on the flange).
 //!
-//! The robot holds a planar calibration board (the *target*) at its flange; the stereo rig is
-//! fixed in the robot's world. The crate estimates `base_from_cam` (the pose of the left camera in
-//! the robot base frame) and `flange_from_target` (the board's mounting on the flange) from robot
-//! poses and stereo observations of the board, with:
+//! Eye-to-hand, the robot holds a planar calibration board (the *target*) at its flange and the
+//! rig is fixed in the robot's world: the crate estimates `base_from_cam` (the pose of the left
+//! camera in the robot base frame) and `flange_from_target` (the board's mounting on the
+//! flange) from robot poses and observations of the board (eye-in-hand, below, the camera on the
+//! flange and the board in the cell), with:
 //!
 //! * the seed method of Xie & Peng (2018), literally ([`Method::XiePeng`]) and corrected
 //!   ([`Method::XiePengLs`]);
