@@ -230,7 +230,7 @@ pub fn export(
         // KinHEC's `configuration` names the set-up, so that a truth read as the other one is
         // refused (`calibrate --truth` without the run's --setup).
         let truth_json = serde_json::json!({
-            "configuration": setup.name().replace('-', "_"),
+            "configuration": setup.configuration(),
             "X_matrix": pose_rows(&x),
             "Y_matrix": pose_rows(&y),
         });

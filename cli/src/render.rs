@@ -169,7 +169,7 @@ fn render_set(experiment: &Experiment, count: usize, request: &Request<'_>) -> R
         }
     };
     let hand_eye = serde_json::json!({
-        "configuration": setup.name().replace('-', "_"),
+        "configuration": setup.configuration(),
         "X_matrix": x,
         "Y_matrix": y,
     });

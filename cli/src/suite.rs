@@ -302,7 +302,7 @@ fn print_ranking(board: &Leaderboard) {
     for track in &board.tracks {
         let trials: usize = track.cells.iter().map(|c| c.trials).sum();
         for m in &track.methods {
-            let failed: usize = m.cells.iter().map(|c| c.failed_trials).sum();
+            let failed = m.failed_trials();
             if failed == 0 {
                 continue;
             }

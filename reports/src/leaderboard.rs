@@ -444,7 +444,7 @@ fn failures_markdown(out: &mut String, board: &Leaderboard) {
         .flat_map(|t| {
             let trials: usize = t.cells.iter().map(|c| c.trials).sum();
             t.methods.iter().filter_map(move |m| {
-                let failed: usize = m.cells.iter().map(|c| c.failed_trials).sum();
+                let failed = m.failed_trials();
                 (failed > 0).then(|| {
                     format!(
                         "| {} | {} | {failed} of {trials} | {} |",

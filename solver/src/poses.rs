@@ -361,14 +361,12 @@ fn read_xy(file: &Path, setup: SetUp) -> Result<[Pose; 2], InputError> {
         .map_err(|e| error(file, None, None, format!("cannot read: {e}")))?;
     let value: serde_json::Value = serde_json::from_str(&non_finite_to_null(&text))
         .map_err(|e| error(file, Some(e.line()), None, format!("not JSON: {e}")))?;
-    let theirs = match value
+    let written = value
         .get("configuration")
-        .and_then(serde_json::Value::as_str)
-    {
-        Some("eye_to_hand") => Some(SetUp::EyeToHand),
-        Some("eye_in_hand") => Some(SetUp::EyeInHand),
-        _ => None,
-    };
+        .and_then(serde_json::Value::as_str);
+    let theirs = SetUp::ALL
+        .into_iter()
+        .find(|s| Some(s.configuration()) == written);
     if let Some(theirs) = theirs.filter(|t| *t != setup) {
         // KinHEC's X is the unknown on the flange side: T_ee_target, or T_ee_cam.
         let [camera, board] = theirs.unknown_matrices();
@@ -383,7 +381,7 @@ fn read_xy(file: &Path, setup: SetUp) -> Result<[Pose; 2], InputError> {
             format!(
                 "the truth is {theirs} ({}: X_matrix = {x}, Y_matrix = {y}), but the poses are \
                  read as {setup}: calibrate with --setup {theirs}",
-                theirs.name().replace('-', "_")
+                theirs.configuration()
             ),
         ));
     }

@@ -32,6 +32,15 @@ impl SetUp {
         }
     }
 
+    /// Its name as KinHEC's `configuration` key writes it (`eye_to_hand`, `eye_in_hand`): what
+    /// truth files carry, so that a truth read as the other set-up is refused.
+    pub fn configuration(self) -> &'static str {
+        match self {
+            SetUp::EyeToHand => "eye_to_hand",
+            SetUp::EyeInHand => "eye_in_hand",
+        }
+    }
+
     /// The two unknowns' names, camera first (`base_from_cam`, `flange_from_target` or
     /// `flange_from_cam`, `base_from_target`).
     pub fn unknowns(self) -> [&'static str; 2] {

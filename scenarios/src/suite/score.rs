@@ -196,6 +196,13 @@ pub struct MethodScores {
     pub cells: Vec<MethodCell>,
 }
 
+impl MethodScores {
+    /// Trials it failed, over the track's cells.
+    pub fn failed_trials(&self) -> usize {
+        self.cells.iter().map(|c| c.failed_trials).sum()
+    }
+}
+
 /// A method's figures in one cell.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -485,7 +492,7 @@ pub fn ranking(tracks: &[TrackScores]) -> Vec<RankRow> {
             };
             relative[k].push(m.relative_error);
             rows[k].tracks += 1;
-            counts[k][0] += m.cells.iter().map(|c| c.failed_trials).sum::<usize>();
+            counts[k][0] += m.failed_trials();
             counts[k][1] += trials;
         }
     }
