@@ -78,6 +78,12 @@ pub enum HandEyeError {
         /// What is wrong.
         reason: String,
     },
+    /// A camera description is unusable: its intrinsics or its lens model.
+    #[error("invalid camera: {reason}")]
+    InvalidCamera {
+        /// What is wrong.
+        reason: String,
+    },
     /// A point cannot be triangulated (non-positive disparity) or projected (behind the camera).
     #[error("cannot triangulate or project: {reason}")]
     Geometry {

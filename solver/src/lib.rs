@@ -17,6 +17,9 @@
 //!   [`ml_refine`]) and the Cramer-Rao bound of the whole problem ([`cramer_rao_bound`]);
 //! * robust estimation by least median of squares ([`calibrate_robust`]) and a diagnosis of
 //!   the usual set-up mistakes ([`diagnose`]);
+//! * the camera model ([`camera`]: intrinsics and a lens model, none or OpenCV's `plumb_bob`,
+//!   `rational_polynomial` and fisheye `equidistant`, projecting with its Jacobians and
+//!   undistorting as OpenCV does, to 1e-9 px);
 //! * the dot-grid detector and stereo matcher that turn a pair of rectified images into board
 //!   points ([`detect`]);
 //! * the board's pose from one camera's view ([`pnp`]: IPPE's two solutions refined by
@@ -71,6 +74,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod camera;
 mod cramer_rao;
 mod data;
 pub mod design;

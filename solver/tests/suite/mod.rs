@@ -1,3 +1,4 @@
+mod camera;
 mod common;
 mod degenerate;
 mod design;
