@@ -20,7 +20,7 @@ use crate::eye_in_hand::{
     EyeInHandBound, EyeInHandSolution, EyeInHandTransforms, eye_to_hand_form, form_options,
     in_eye_to_hand_form, inverted_robot_pose,
 };
-use crate::pnp::{Pinhole, PlanarPose, board_pose};
+use crate::pnp::{PlanarPose, board_pose};
 use crate::refine::{FitStation, Projection, RefineOptions, Refined, refine_stations};
 use crate::seed::{xie_peng, xie_peng_eye_in_hand, xie_peng_ls, xie_peng_ls_eye_in_hand};
 use crate::solve::{finished, refine_start, refined_solution};
@@ -198,7 +198,7 @@ impl MonoCalibrationData {
         let covariances: Option<Vec<Matrix2<f64>>> =
             s.points.iter().map(|p| p.covariance).collect();
         board_pose(
-            &Pinhole::left_of(&self.rig),
+            &self.rig.left_camera(),
             &board,
             &image,
             covariances.as_deref(),

@@ -3,6 +3,7 @@
 
 use nalgebra::{Matrix2, Matrix3, Matrix3x4, Matrix4, Point2, Point3, Vector3};
 
+use crate::camera::{Camera, Intrinsics, Lens};
 use crate::{HandEyeError, Result};
 
 /// A rectified, parallel binocular rig. Both cameras share the focal length, the principal row
@@ -221,6 +222,32 @@ impl StereoRig {
             f * iz,
             -f * p_cam.y * iz2,
         )
+    }
+
+    /// The left camera: the rig's focal length, its left principal point and image size, no
+    /// lens distortion (the pair is rectified).
+    pub fn left_camera(&self) -> Camera {
+        self.camera(self.left_cx_px)
+    }
+
+    /// The right camera (in its own frame, `baseline_m` along the left camera's +x axis):
+    /// the rig's focal length, its right principal point and image size, no lens distortion.
+    pub fn right_camera(&self) -> Camera {
+        self.camera(self.right_cx_px)
+    }
+
+    fn camera(&self, cx_px: f64) -> Camera {
+        Camera {
+            intrinsics: Intrinsics {
+                fx_px: self.focal_px,
+                fy_px: self.focal_px,
+                cx_px,
+                cy_px: self.cy_px,
+                width_px: self.width_px,
+                height_px: self.height_px,
+            },
+            lens: Lens::None,
+        }
     }
 
     /// The right camera's optical centre in the left camera frame, metres.

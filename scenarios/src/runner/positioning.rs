@@ -1,6 +1,6 @@
 //! The seed's positioning test (eq. 12) and its Table 1 layout.
 
-use handeye_solver::pnp::{Pinhole, board_pose};
+use handeye_solver::pnp::board_pose;
 use handeye_solver::{Board, HandEyeTransforms, SetUp, StereoRig};
 use nalgebra::{Point2, Point3};
 
@@ -75,7 +75,7 @@ fn measured_points(
         SeenPoints::Left(points) => {
             let model: Vec<Point3<f64>> = points.iter().map(|p| board.points[p.id]).collect();
             let image: Vec<Point2<f64>> = points.iter().map(|p| p.pixel).collect();
-            let pose = board_pose(&Pinhole::left_of(rig), &model, &image, None)
+            let pose = board_pose(&rig.left_camera(), &model, &image, None)
                 .ok()?
                 .cam_from_target;
             Some(

@@ -235,34 +235,71 @@ impl Camera {
     /// ([`Intrinsics::contains`]).
     pub fn project(&self, p_cam: &Point3<f64>) -> Result<Point2<f64>> {
         let undistorted = normalised(p_cam)?;
-        let distorted = match self.lens.model() {
-            None => undistorted,
-            Some(lens) => lens.distort(&undistorted).0,
+        let Some(lens) = self.lens.model() else {
+            return finite_pixel(self.pinhole_pixel(p_cam));
         };
-        finite_pixel(self.intrinsics.pixel_of(&distorted))
+        finite_pixel(self.intrinsics.pixel_of(&lens.distort(&undistorted).0))
+    }
+
+    /// [`Camera::project`] with its Jacobian with respect to the point (pixels per metre).
+    pub fn project_with_point_jacobian(
+        &self,
+        p_cam: &Point3<f64>,
+    ) -> Result<(Point2<f64>, Matrix2x3<f64>)> {
+        let undistorted = normalised(p_cam)?;
+        let i = &self.intrinsics;
+        let Some(lens) = self.lens.model() else {
+            let (x, y, z) = (p_cam.x, p_cam.y, p_cam.z);
+            let jacobian = Matrix2x3::new(
+                i.fx_px / z,
+                0.0,
+                -i.fx_px * x / (z * z),
+                0.0,
+                i.fy_px / z,
+                -i.fy_px * y / (z * z),
+            );
+            return Ok((finite_pixel(self.pinhole_pixel(p_cam))?, jacobian));
+        };
+        let (distorted, d_lens) = lens.distort(&undistorted);
+        let iz = 1.0 / p_cam.z;
+        let d_normalised =
+            Matrix2x3::new(iz, 0.0, -undistorted.x * iz, 0.0, iz, -undistorted.y * iz);
+        let focal = Matrix2::new(i.fx_px, 0.0, 0.0, i.fy_px);
+        Ok((
+            finite_pixel(i.pixel_of(&distorted))?,
+            focal * d_lens * d_normalised,
+        ))
     }
 
     /// [`Camera::project`] with the Jacobians with respect to the point, the intrinsics and
     /// the lens coefficients.
     pub fn project_with_jacobians(&self, p_cam: &Point3<f64>) -> Result<Projected> {
+        let (pixel, d_point) = self.project_with_point_jacobian(p_cam)?;
         let undistorted = normalised(p_cam)?;
-        let (distorted, d_lens_point, d_lens) = match self.lens.model() {
-            None => (undistorted, Matrix2::identity(), Matrix2xX::zeros(0)),
-            Some(lens) => {
-                let (distorted, d_point) = lens.distort(&undistorted);
-                (distorted, d_point, lens.coefficient_jacobian(&undistorted))
-            }
+        let i = &self.intrinsics;
+        let (distorted, d_lens) = match self.lens.model() {
+            None => (undistorted, Matrix2xX::zeros(0)),
+            Some(lens) => (
+                lens.distort(&undistorted).0,
+                Matrix2::new(i.fx_px, 0.0, 0.0, i.fy_px) * lens.coefficient_jacobian(&undistorted),
+            ),
         };
-        let focal = Matrix2::new(self.intrinsics.fx_px, 0.0, 0.0, self.intrinsics.fy_px);
-        let iz = 1.0 / p_cam.z;
-        let d_normalised =
-            Matrix2x3::new(iz, 0.0, -undistorted.x * iz, 0.0, iz, -undistorted.y * iz);
         Ok(Projected {
-            pixel: finite_pixel(self.intrinsics.pixel_of(&distorted))?,
-            d_point: focal * d_lens_point * d_normalised,
+            pixel,
+            d_point,
             d_intrinsics: Matrix2x4::new(distorted.x, 0.0, 1.0, 0.0, 0.0, distorted.y, 0.0, 1.0),
-            d_lens: focal * d_lens,
+            d_lens,
         })
+    }
+
+    /// An ideal pinhole's pixel, `c + f x / z` (the arithmetic handeye's PnP has always used,
+    /// kept so that its answers stay bit for bit).
+    fn pinhole_pixel(&self, p_cam: &Point3<f64>) -> Point2<f64> {
+        let i = &self.intrinsics;
+        Point2::new(
+            i.cx_px + i.fx_px * p_cam.x / p_cam.z,
+            i.cy_px + i.fy_px * p_cam.y / p_cam.z,
+        )
     }
 
     /// The undistorted normalised coordinates `(x / z, y / z)` of a pixel's ray. Fails for a

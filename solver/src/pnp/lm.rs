@@ -3,18 +3,17 @@
 //! whitened by its covariance where it has one.
 
 use nalgebra::{
-    Matrix2, Matrix2x3, Matrix3, Matrix6, Point2, Point3, SMatrix, UnitQuaternion, Vector2,
-    Vector3, Vector6,
+    Matrix2, Matrix3, Matrix6, Point2, Point3, SMatrix, UnitQuaternion, Vector2, Vector3, Vector6,
 };
 
-use super::Pinhole;
+use crate::camera::Camera;
 use crate::geometry::skew;
 use crate::{HandEyeError, Pose, Result};
 
 /// What the refinement fits: the camera, the board's points and their pixels, and each point's
 /// whitening (`W` with `W^T W` the inverse covariance), where given.
 pub(super) struct Observations<'a> {
-    pub camera: &'a Pinhole,
+    pub camera: &'a Camera,
     pub board: &'a [Point3<f64>],
     pub image: &'a [Point2<f64>],
     pub whitening: Option<&'a [Matrix2<f64>]>,
@@ -46,32 +45,21 @@ impl Observations<'_> {
         pose: &Pose,
         mut jacobian: Option<&mut Vec<SMatrix<f64, 2, 6>>>,
     ) -> Option<Vec<Vector2<f64>>> {
-        let f = self.camera.focal_px;
         let mut out = Vec::with_capacity(self.board.len());
         if let Some(j) = jacobian.as_deref_mut() {
             j.clear();
         }
         for (i, (x, u)) in self.board.iter().zip(self.image).enumerate() {
             let turned = pose.rotation * x.coords;
-            let p = turned + pose.translation.vector;
-            if p.z <= 0.0 {
-                return None;
-            }
-            let predicted = Vector2::new(
-                self.camera.cx_px + f * p.x / p.z,
-                self.camera.cy_px + f * p.y / p.z,
-            );
+            let p = Point3::from(turned + pose.translation.vector);
             let w = self.whitening.map_or(Matrix2::identity(), |w| w[i]);
-            out.push(w * (predicted - u.coords));
-            if let Some(j) = jacobian.as_deref_mut() {
-                let projection = Matrix2x3::new(
-                    f / p.z,
-                    0.0,
-                    -f * p.x / (p.z * p.z),
-                    0.0,
-                    f / p.z,
-                    -f * p.y / (p.z * p.z),
-                );
+            let Some(j) = jacobian.as_deref_mut() else {
+                out.push(w * (self.camera.project(&p).ok()? - u));
+                continue;
+            };
+            let (predicted, projection) = self.camera.project_with_point_jacobian(&p).ok()?;
+            out.push(w * (predicted - u));
+            {
                 let mut d = SMatrix::<f64, 3, 6>::zeros();
                 d.fixed_view_mut::<3, 3>(0, 0).copy_from(&(-skew(&turned)));
                 d.fixed_view_mut::<3, 3>(0, 3)

@@ -13,47 +13,8 @@ mod lm;
 
 use nalgebra::{Matrix2, Point2, Point3};
 
-use crate::{HandEyeError, Pose, Result, StereoRig};
-
-/// A pinhole camera without distortion: focal length and principal point, pixels.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Pinhole {
-    /// Focal length, pixels.
-    pub focal_px: f64,
-    /// Principal column, pixels.
-    pub cx_px: f64,
-    /// Principal row, pixels.
-    pub cy_px: f64,
-}
-
-impl Pinhole {
-    /// The left camera of `rig`.
-    pub fn left_of(rig: &StereoRig) -> Self {
-        Self {
-            focal_px: rig.focal_px,
-            cx_px: rig.left_cx_px,
-            cy_px: rig.cy_px,
-        }
-    }
-
-    /// The pixel of a camera-frame point; `None` at or behind the camera's plane.
-    pub fn project(&self, p_cam: &Point3<f64>) -> Option<Point2<f64>> {
-        (p_cam.z > 0.0).then(|| {
-            Point2::new(
-                self.cx_px + self.focal_px * p_cam.x / p_cam.z,
-                self.cy_px + self.focal_px * p_cam.y / p_cam.z,
-            )
-        })
-    }
-
-    /// The normalised image coordinates (`x / z`, `y / z`) of a pixel.
-    fn normalised(&self, px: &Point2<f64>) -> Point2<f64> {
-        Point2::new(
-            (px.x - self.cx_px) / self.focal_px,
-            (px.y - self.cy_px) / self.focal_px,
-        )
-    }
-}
+use crate::camera::Camera;
+use crate::{HandEyeError, Pose, Result};
 
 /// A board's pose from one view: the better of the two refined IPPE solutions and the other.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,22 +59,31 @@ const MAX_ITERATIONS: usize = 100;
 /// Two refined solutions closer than this (rotation, radians; translation, metres) are one.
 const SAME_POSE: f64 = 1e-9;
 
-/// The pose of a planar board from one view: `board` the board's points in the target frame
-/// (all with z = 0, metres), `image` their pixels in the same order, `covariances` their 2 x 2
-/// pixel covariances (px^2) where the detector gives them. Needs four points, not all on one
-/// line.
+/// The pose of a planar board from one view through `camera` (its lens included: the pixels
+/// are undistorted for IPPE and the refinement reprojects through the lens): `board` the
+/// board's points in the target frame (all with z = 0, metres), `image` their pixels in the
+/// same order, `covariances` their 2 x 2 pixel covariances (px^2) where the detector gives
+/// them. Needs four points, not all on one line.
 ///
 /// # Errors
-/// Too few points, inputs of different lengths, a non-finite number, a point off the board's
-/// plane, a degenerate (collinear) set, or a refinement that does not converge.
+/// An invalid camera, too few points, inputs of different lengths, a non-finite number, a pixel
+/// the lens cannot have made, a point off the board's plane, a degenerate (collinear) set, or a
+/// refinement that does not converge.
 ///
 /// # Example
 /// ```
-/// use handeye_solver::pnp::{Pinhole, board_pose};
+/// use handeye_solver::camera::{Camera, Intrinsics, Lens, PlumbBob};
+/// use handeye_solver::pnp::board_pose;
 /// use handeye_solver::Pose;
 /// use nalgebra::{Point3, Translation3, UnitQuaternion};
 ///
-/// let camera = Pinhole { focal_px: 1200.0, cx_px: 640.0, cy_px: 480.0 };
+/// let camera = Camera {
+///     intrinsics: Intrinsics {
+///         fx_px: 1200.0, fy_px: 1198.0, cx_px: 640.0, cy_px: 480.0,
+///         width_px: 1280, height_px: 960,
+///     },
+///     lens: Lens::PlumbBob(PlumbBob::new([-0.25, 0.08, 0.001, -0.0005, 0.0])),
+/// };
 /// let truth = Pose::from_parts(
 ///     Translation3::new(0.05, -0.02, 0.8),
 ///     UnitQuaternion::from_euler_angles(2.9, 0.2, 0.1),
@@ -126,13 +96,16 @@ const SAME_POSE: f64 = 1e-9;
 /// assert!((pose.cam_from_target.translation.vector - truth.translation.vector).norm() < 1e-9);
 /// ```
 pub fn board_pose(
-    camera: &Pinhole,
+    camera: &Camera,
     board: &[Point3<f64>],
     image: &[Point2<f64>],
     covariances: Option<&[Matrix2<f64>]>,
 ) -> Result<PlanarPose> {
     check(camera, board, image, covariances)?;
-    let normalised: Vec<Point2<f64>> = image.iter().map(|p| camera.normalised(p)).collect();
+    let normalised = image
+        .iter()
+        .map(|p| camera.undistort(p))
+        .collect::<Result<Vec<_>>>()?;
     let whitening = covariances.map(lm::whitening).transpose()?;
     let observations = lm::Observations {
         camera,
@@ -168,7 +141,7 @@ pub fn board_pose(
 
 /// The inputs' counts, finiteness and planarity.
 fn check(
-    camera: &Pinhole,
+    camera: &Camera,
     board: &[Point3<f64>],
     image: &[Point2<f64>],
     covariances: Option<&[Matrix2<f64>]>,
@@ -190,15 +163,15 @@ fn check(
             need: 4,
         });
     }
-    let finite = [camera.focal_px, camera.cx_px, camera.cy_px]
+    camera.validate()?;
+    let finite = board
         .iter()
-        .chain(board.iter().flat_map(|p| p.coords.iter()))
+        .flat_map(|p| p.coords.iter())
         .chain(image.iter().flat_map(|p| p.coords.iter()))
         .all(|v| v.is_finite());
-    if !finite || camera.focal_px <= 0.0 {
+    if !finite {
         return Err(HandEyeError::NonFinite {
-            what: "the camera, a board point or an image point (or a focal length not above 0)"
-                .into(),
+            what: "a board point or an image point".into(),
         });
     }
     if let Some(p) = board.iter().find(|p| p.z.abs() > 1e-12) {

@@ -2,7 +2,8 @@
 //! degenerate input, covariance weighting, the planar ambiguity, and OpenCV's `solvePnP`
 //! (IPPE, then ITERATIVE from it) on noisy points to 1e-6 (`fixtures/opencv-pnp`).
 
-use handeye_solver::pnp::{Pinhole, PlanarPose, board_pose};
+use handeye_solver::camera::{Camera, Equidistant, Intrinsics, Lens, RationalPolynomial};
+use handeye_solver::pnp::{PlanarPose, board_pose};
 use handeye_solver::{Board, HandEyeError, Pose, StereoRig};
 use nalgebra::{Matrix2, Point2, Point3, Translation3, UnitQuaternion, Vector3};
 use proptest::prelude::*;
@@ -11,8 +12,8 @@ use rand_distr::{Distribution, Normal};
 
 use super::common::*;
 
-fn camera() -> Pinhole {
-    Pinhole::left_of(&StereoRig::reference())
+fn camera() -> Camera {
+    StereoRig::reference().left_camera()
 }
 
 /// A board pose `distance_m` in front of the camera, tilted by `tilt_rad` about a random axis in
@@ -69,6 +70,29 @@ proptest! {
         prop_assert!(rot < 1e-9 && trans < 1e-9, "{rot:e} rad, {trans:e} m at {distance} m, {tilt_deg} deg");
         prop_assert!(pose.rms_px < 1e-7, "{}", pose.rms_px);
         prop_assert!(!pose.ambiguous());
+    }
+
+    /// Noise-free through a distorting lens (a calibrated rational lens, a fisheye): the
+    /// pixels are undistorted for IPPE and refined through the lens, so the pose comes out to
+    /// 1e-9 rad and 1e-9 m as through a pinhole.
+    #[test]
+    fn exact_points_through_a_lens_give_the_pose(seed in any::<u64>(), distance in 0.4f64..2.0, tilt_deg in 0.0f64..60.0, fisheye in any::<bool>()) {
+        let mut r = rng(seed);
+        let truth = random_pose(&mut r, distance, tilt_deg.to_radians());
+        let lens = match fisheye {
+            true => Lens::Equidistant(Equidistant::new([-0.012, 0.021, -0.0064, 0.0009])),
+            false => Lens::RationalPolynomial(RationalPolynomial::new([
+                2.5, 1.2, 0.0007, -0.0011, 0.05, 2.85, 1.9, 0.26,
+            ])),
+        };
+        let camera = Camera { lens, ..camera() };
+        let board = Board::reference().points;
+        let image: Vec<_> = board.iter().map(|p| camera.project(&(truth * p)).unwrap()).collect();
+        let pose = board_pose(&camera, &board, &image, None)
+            .map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let (rot, trans) = pose_error(&pose.cam_from_target, &truth);
+        prop_assert!(rot < 1e-9 && trans < 1e-9, "{rot:e} rad, {trans:e} m at {distance} m, {tilt_deg} deg");
+        prop_assert!(pose.rms_px < 1e-7, "{}", pose.rms_px);
     }
 }
 
@@ -205,10 +229,16 @@ fn opencv_solve_pnp_agrees() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let c = &json["camera"];
-    let camera = Pinhole {
-        focal_px: c["focal_px"].as_f64().unwrap(),
-        cx_px: c["cx_px"].as_f64().unwrap(),
-        cy_px: c["cy_px"].as_f64().unwrap(),
+    let focal = c["focal_px"].as_f64().unwrap();
+    let camera = Camera {
+        intrinsics: Intrinsics {
+            fx_px: focal,
+            fy_px: focal,
+            cx_px: c["cx_px"].as_f64().unwrap(),
+            cy_px: c["cy_px"].as_f64().unwrap(),
+            ..camera().intrinsics
+        },
+        lens: Lens::None,
     };
     let list = |v: &serde_json::Value| -> Vec<Vec<f64>> {
         v.as_array()
