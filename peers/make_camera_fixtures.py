@@ -13,6 +13,12 @@ For each camera (intrinsics, an image size and a lens model in ROS's names: `non
   (`cv2.fisheye.undistortPoints`) run to convergence (its default stops after 5 fixed-point
   steps, short of the root at strong distortion): normalised coordinates (x / z, y / z).
 
+It also writes each camera as OpenCV's FileStorage writes it, `files/<name>.yaml` and
+`files/<name>.xml` (`camera_matrix`, `distortion_coefficients`, `distortion_model`,
+`image_width`, `image_height`; the plumb_bob cameras' coefficients as a 1-D array, which
+FileStorage writes as an `opencv-nd-matrix`), for the camera file reader's test
+(`opencv_camera_files_read_as_written`).
+
 Usage: python peers/make_camera_fixtures.py --out fixtures/opencv-camera
 """
 
@@ -117,13 +123,28 @@ def fixture(c, rng):
     }
 
 
+def write_files(c, folder):
+    """The camera as cv2.FileStorage writes it, in YAML and in XML."""
+    for ext in ("yaml", "xml"):
+        fs = cv2.FileStorage(os.path.join(folder, f"{c['name']}.{ext}"), cv2.FILE_STORAGE_WRITE)
+        fs.write("image_width", c["width"])
+        fs.write("image_height", c["height"])
+        fs.write("camera_matrix", camera_matrix(c))
+        d = coefficients(c)
+        fs.write("distortion_coefficients", d if c["distortion_model"] == "plumb_bob" else d.reshape(1, -1))
+        fs.write("distortion_model", c["distortion_model"])
+        fs.release()
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", required=True)
     args = parser.parse_args()
     rng = np.random.default_rng(2018)
     cameras = [fixture(c, rng) for c in CAMERAS]
-    os.makedirs(args.out, exist_ok=True)
+    os.makedirs(os.path.join(args.out, "files"), exist_ok=True)
+    for c in CAMERAS:
+        write_files(c, os.path.join(args.out, "files"))
     with open(os.path.join(args.out, "camera.json"), "w") as f:
         json.dump({"opencv": cv2.__version__, "cameras": cameras}, f)
         f.write("\n")

@@ -13,6 +13,8 @@
 //! the trait) and a [`Lens`] variant naming it (see docs/architecture.md).
 
 mod equidistant;
+#[cfg(feature = "files")]
+pub mod files;
 mod rational;
 
 use nalgebra::{Matrix2, Matrix2x3, Matrix2x4, Matrix2xX, Matrix3, Point2, Point3, Vector2};

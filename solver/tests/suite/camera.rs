@@ -25,7 +25,7 @@ fn rows(v: &Value) -> Vec<Vec<f64>> {
     v.as_array().unwrap().iter().map(numbers).collect()
 }
 
-fn fixture_camera(c: &Value) -> Camera {
+pub fn fixture_camera(c: &Value) -> Camera {
     let k = rows(&c["camera_matrix"]);
     let lens = Lens::from_coefficients(
         c["distortion_model"].as_str().unwrap(),

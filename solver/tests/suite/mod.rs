@@ -1,4 +1,6 @@
 mod camera;
+#[cfg(feature = "files")]
+mod camera_files;
 mod common;
 mod degenerate;
 mod design;
