@@ -57,7 +57,9 @@ pub const AMBIGUITY_RATIO: f64 = 1.5;
 const MAX_ITERATIONS: usize = 100;
 
 /// Two refined solutions closer than this (rotation, radians; translation, metres) are one.
-const SAME_POSE: f64 = 1e-9;
+/// Where both IPPE starts refine to the same minimum, their stopping points differ by up to
+/// 1e-6; distinct minima (the mirror pose) differ by a tenth or more.
+const SAME_POSE: f64 = 1e-5;
 
 /// The pose of a planar board from one view through `camera` (its lens included: the pixels
 /// are undistorted for IPPE and the refinement reprojects through the lens): `board` the

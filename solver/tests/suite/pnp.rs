@@ -294,3 +294,38 @@ fn opencv_solve_pnp_agrees() {
         worst[3]
     );
 }
+
+/// Where both IPPE starts refine to one minimum, the two stopping points differ by up to 1e-6
+/// (rad, m) and are one pose, never an alternative (which would count the view ambiguous, and
+/// flipped by a coin's toss): over 2000 noisy views of a small board far away and of the
+/// reference board, every alternative differs from the chosen pose by more than 1e-3, while
+/// the genuine mirror solutions are kept.
+#[test]
+fn one_minimum_reached_twice_is_one_pose() {
+    let small = Board::grid(4, 3, 0.02).points;
+    let reference = Board::reference().points;
+    let mut r = rng(11);
+    let mut kept = 0;
+    for (board, distance, tilt_deg, sigma) in
+        [(&small, 1.5, 10.0, 0.5), (&reference, 1.2, 20.0, 0.1)]
+    {
+        let noise = Normal::new(0.0, sigma).unwrap();
+        for _ in 0..1000 {
+            let truth = random_pose(&mut r, distance, f64::to_radians(tilt_deg));
+            let image: Vec<_> = pixels(&truth, board)
+                .iter()
+                .map(|p| Point2::new(p.x + noise.sample(&mut r), p.y + noise.sample(&mut r)))
+                .collect();
+            let pose = board_pose(&camera(), board, &image, None).unwrap();
+            if let Some(alternative) = pose.alternative {
+                let (rot, trans) = pose_error(&alternative, &pose.cam_from_target);
+                assert!(
+                    rot.max(trans) > 1e-3,
+                    "a duplicate kept: {rot:e} rad, {trans:e} m"
+                );
+                kept += 1;
+            }
+        }
+    }
+    assert!(kept > 1000, "{kept} mirror solutions kept");
+}
