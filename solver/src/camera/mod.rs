@@ -251,14 +251,15 @@ impl Camera {
         let undistorted = normalised(p_cam)?;
         let i = &self.intrinsics;
         let Some(lens) = self.lens.model() else {
-            let (x, y, z) = (p_cam.x, p_cam.y, p_cam.z);
+            let iz = 1.0 / p_cam.z;
+            let iz2 = iz * iz;
             let jacobian = Matrix2x3::new(
-                i.fx_px / z,
+                i.fx_px * iz,
                 0.0,
-                -i.fx_px * x / (z * z),
+                -i.fx_px * p_cam.x * iz2,
                 0.0,
-                i.fy_px / z,
-                -i.fy_px * y / (z * z),
+                i.fy_px * iz,
+                -i.fy_px * p_cam.y * iz2,
             );
             return Ok((finite_pixel(self.pinhole_pixel(p_cam))?, jacobian));
         };
@@ -294,13 +295,14 @@ impl Camera {
         })
     }
 
-    /// An ideal pinhole's pixel, `c + f x / z` (the arithmetic handeye's PnP has always used,
-    /// kept so that its answers stay bit for bit).
+    /// An ideal pinhole's pixel, `x (f / z) + c`: the rectified pair's arithmetic
+    /// ([`crate::StereoRig::project`]), so that a camera of the rig projects as the rig does,
+    /// bit for bit.
     fn pinhole_pixel(&self, p_cam: &Point3<f64>) -> Point2<f64> {
         let i = &self.intrinsics;
         Point2::new(
-            i.cx_px + i.fx_px * p_cam.x / p_cam.z,
-            i.cy_px + i.fy_px * p_cam.y / p_cam.z,
+            p_cam.x * (i.fx_px / p_cam.z) + i.cx_px,
+            p_cam.y * (i.fy_px / p_cam.z) + i.cy_px,
         )
     }
 
