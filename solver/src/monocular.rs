@@ -14,6 +14,7 @@
 use nalgebra::{Matrix2, Matrix6, Point2, Point3, SMatrix, SVector, Vector3};
 
 use crate::Mat12;
+use crate::camera::Camera;
 use crate::cramer_rao::{CramerRaoBound, bound_with, check_pixel_sigma, informations_of};
 use crate::data::{PointStation, PosePair, SeedProtocol, seed_roles, validate_station};
 use crate::eye_in_hand::{
@@ -85,10 +86,9 @@ pub struct MonoEyeInHandSolution {
     pub board_poses: Vec<PlanarPose>,
 }
 
-/// The left camera of a rig as the refinement's projection: two pixel coordinates per point.
-pub(crate) struct LeftCamera<'a>(pub(crate) &'a StereoRig);
-
-impl Projection<2> for LeftCamera<'_> {
+/// One camera as the refinement's projection: two pixel coordinates per point, through its
+/// lens.
+impl Projection<2> for Camera {
     type Point = MonoPoint;
 
     fn id(point: &MonoPoint) -> usize {
@@ -96,15 +96,12 @@ impl Projection<2> for LeftCamera<'_> {
     }
 
     fn residual(&self, p: &Point3<f64>, obs: &MonoPoint) -> Result<SVector<f64, 2>> {
-        let pred = self.0.project(p)?;
-        Ok(pred.left - obs.pixel)
+        Ok(self.project(p)? - obs.pixel)
     }
 
     fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, 2, 3> {
-        self.0
-            .projection_jacobian(p)
-            .fixed_rows::<2>(0)
-            .into_owned()
+        self.project_with_point_jacobian(p)
+            .map_or_else(|_| SMatrix::zeros(), |(_, jacobian)| jacobian)
     }
 }
 
@@ -435,7 +432,7 @@ pub fn ml_refine_monocular(
 ) -> Result<Refined> {
     data.validate()?;
     refine_stations(
-        &LeftCamera(&data.rig),
+        &data.rig.left_camera(),
         &data.board,
         &fit_stations(&data.stations),
         data.stations.iter().map(|s| s.pose_covariance),
@@ -466,12 +463,7 @@ pub fn exact_monocular_observations(
     flange_from_target: &Pose,
 ) -> Result<Vec<MonoStation>> {
     let cam_from_base = base_from_cam.inverse();
-    let inside = |p: &Point2<f64>| {
-        p.x >= -0.5
-            && p.y >= -0.5
-            && p.x <= rig.width_px as f64 - 0.5
-            && p.y <= rig.height_px as f64 - 0.5
-    };
+    let camera = rig.left_camera();
     base_from_flange
         .iter()
         .map(|a| {
@@ -483,8 +475,8 @@ pub fn exact_monocular_observations(
                 if p.z <= 0.0 || normal.dot(&p.coords) >= 0.0 {
                     continue;
                 }
-                let pixel = rig.project(&p)?.left;
-                if inside(&pixel) {
+                let pixel = camera.project(&p)?;
+                if camera.intrinsics.contains(&pixel) {
                     points.push(MonoPoint {
                         id,
                         pixel,
@@ -545,7 +537,7 @@ pub(crate) fn monocular_informations(
         &truth.flange_from_target,
     )?;
     informations_of(
-        &LeftCamera(rig),
+        &rig.left_camera(),
         board,
         &fit_stations(&stations),
         robot,

@@ -7,7 +7,7 @@
 //! inverted, `flange_from_cam` in `base_from_cam`, `base_from_target` in `flange_from_target`);
 //! the observations as the robot and the cameras gave them.
 
-use crate::monocular::{LeftCamera, MonoCalibrationData, fit_stations};
+use crate::monocular::{MonoCalibrationData, fit_stations};
 use crate::refine::{FitStation, Projection, stereo_stations};
 use crate::robust::median;
 use crate::{
@@ -50,7 +50,7 @@ pub fn reprojection_rms_px_monocular(
     answer: &HandEyeTransforms,
 ) -> Result<f64> {
     rms_of(
-        &LeftCamera(&data.rig),
+        &data.rig.left_camera(),
         &data.board,
         fit_stations(&data.stations),
         setup,

@@ -115,13 +115,8 @@ impl StereoRig {
     /// Whether both image positions fall inside the images (pixel centres from 0 to size - 1,
     /// with half a pixel of border).
     pub fn sees(&self, px: &StereoPixel) -> bool {
-        let inside = |p: &Point2<f64>| {
-            p.x >= -0.5
-                && p.y >= -0.5
-                && p.x <= self.width_px as f64 - 0.5
-                && p.y <= self.height_px as f64 - 0.5
-        };
-        inside(&px.left) && inside(&px.right)
+        let image = self.left_camera().intrinsics;
+        image.contains(&px.left) && image.contains(&px.right)
     }
 
     /// The corrected disparity `d - c1 + c2 = (x_l - c1) - (x_r - c2)`, pixels; positive for
