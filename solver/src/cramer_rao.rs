@@ -7,8 +7,8 @@
 use nalgebra::Matrix6;
 
 use crate::refine::{
-    FitStation, Mat12, PoseSigma, Projection, SolutionSigma, check_information, pose_factors,
-    station_normal, stereo_stations,
+    FitStation, Mat12, PoseSigma, Projection, SolutionSigma, check_information, fit_stations,
+    pose_factors, station_normal,
 };
 use crate::{Board, HandEyeError, HandEyeTransforms, Pose, Result, StereoRig};
 
@@ -124,7 +124,7 @@ pub(crate) fn stereo_informations(
     informations_of(
         rig,
         board,
-        &stereo_stations(&stations),
+        &fit_stations(&stations),
         robot,
         truth,
         pixel_sigma_px,

@@ -48,19 +48,36 @@ pub struct ObservedPoint {
     pub pixel_covariance: Option<StereoPixelCovariance>,
 }
 
-/// One station: the flange pose the robot reports and the board points the rig saw there.
+/// A board point as a camera set-up saw it: [`ObservedPoint`] (both cameras of the pair) or
+/// [`crate::monocular::MonoPoint`] (one camera).
+pub trait BoardPoint {
+    /// Its index into [`Board::points`].
+    fn id(&self) -> usize;
+}
+
+impl BoardPoint for ObservedPoint {
+    fn id(&self) -> usize {
+        self.id
+    }
+}
+
+/// One station: the flange pose the robot reports and the board points the rig saw there
+/// (`P`: [`ObservedPoint`] for the pair, [`crate::monocular::MonoPoint`] for one camera).
 #[derive(Debug, Clone, PartialEq)]
-pub struct StationObservation {
+pub struct Station<P> {
     /// Flange pose reported by the robot controller, in the base frame.
     pub base_from_flange: Pose,
-    /// Board points identified in both images.
-    pub points: Vec<ObservedPoint>,
+    /// Board points identified in the images.
+    pub points: Vec<P>,
     /// Covariance of `base_from_flange` where it is known, as a right perturbation in the
     /// flange frame (rotation, radians, then translation, metres): encoder noise through the
     /// arm's Jacobian, `J S_q J^T`. [`crate::ml_refine`] whitens the station by it in place of
     /// [`crate::RefineOptions::robot_pose_sigma`]; `None`: that option's (or an exact robot).
     pub pose_covariance: Option<nalgebra::Matrix6<f64>>,
 }
+
+/// A station of the stereo pair: the board points both cameras saw.
+pub type StationObservation = Station<ObservedPoint>;
 
 /// One station after triangulation: board points in the left camera frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -130,29 +147,31 @@ impl SeedProtocol {
 }
 
 /// Everything the image-based methods consume: the rig, the board, the stations and optionally
-/// the seed protocol roles.
+/// the seed protocol roles. `P` is what one board point's observation is: both cameras of the
+/// pair ([`ObservedPoint`], the default) or one camera ([`crate::monocular::MonoPoint`],
+/// [`crate::monocular::MonoCalibrationData`]).
 #[derive(Debug, Clone, PartialEq)]
-pub struct CalibrationData {
-    /// The stereo rig (intrinsics and baseline).
+pub struct CalibrationData<P = ObservedPoint> {
+    /// The stereo rig (intrinsics and baseline); with one camera, its left camera is the one.
     pub rig: StereoRig,
     /// The board model.
     pub board: Board,
     /// The stations, in the order they were visited.
-    pub stations: Vec<StationObservation>,
+    pub stations: Vec<Station<P>>,
     /// Roles for the seed methods; `None` lets them classify the stations themselves
     /// (home = station 0, tolerances 1e-6 rad and 1e-6 m).
     pub protocol: Option<SeedProtocol>,
 }
 
-impl CalibrationData {
-    /// Checks the rig, every robot pose and every observation (ids on the board, finite pixels).
+impl<P: BoardPoint> CalibrationData<P> {
+    /// Checks the rig, every robot pose and every observation's id (on the board).
     pub fn validate(&self) -> Result<()> {
         self.rig.validate()?;
         for (i, s) in self.stations.iter().enumerate() {
             validate_station(
                 i,
                 &s.base_from_flange,
-                s.points.iter().map(|p| p.id),
+                s.points.iter().map(BoardPoint::id),
                 &self.board,
             )?;
         }
@@ -166,7 +185,9 @@ impl CalibrationData {
             self.stations.iter().map(|s| s.base_from_flange),
         )
     }
+}
 
+impl CalibrationData {
     /// Triangulates every observed point of every station with eq. (1).
     pub fn point_stations(&self) -> Result<Vec<PointStation>> {
         self.validate()?;
@@ -204,7 +225,7 @@ impl CalibrationData {
 }
 
 /// Checks station `i`: its robot pose, and that every point id is on `board`.
-pub(crate) fn validate_station(
+fn validate_station(
     i: usize,
     base_from_flange: &Pose,
     mut ids: impl Iterator<Item = usize>,
@@ -225,7 +246,7 @@ pub(crate) fn validate_station(
 
 /// The seed protocol roles: `given`, or a classification of the reported flange poses `robot`
 /// (home = station 0, tolerances 1e-6 rad and 1e-6 m).
-pub(crate) fn seed_roles(
+fn seed_roles(
     given: Option<&SeedProtocol>,
     robot: impl Iterator<Item = Pose>,
 ) -> Result<SeedProtocol> {

@@ -16,13 +16,13 @@ use nalgebra::{Matrix2, Matrix6, Point2, Point3, SMatrix, SVector, Vector3};
 use crate::Mat12;
 use crate::camera::Camera;
 use crate::cramer_rao::{CramerRaoBound, bound_with, check_pixel_sigma, informations_of};
-use crate::data::{PointStation, PosePair, SeedProtocol, seed_roles, validate_station};
+use crate::data::{BoardPoint, PointStation, PosePair, Station};
 use crate::eye_in_hand::{
     EyeInHandBound, EyeInHandSolution, EyeInHandTransforms, eye_to_hand_form, form_options,
     in_eye_to_hand_form, inverted_robot_pose,
 };
 use crate::pnp::{PlanarPose, board_pose};
-use crate::refine::{FitStation, Projection, RefineOptions, Refined, refine_stations};
+use crate::refine::{Projection, RefineOptions, Refined, fit_stations, refine_stations};
 use crate::seed::{xie_peng, xie_peng_eye_in_hand, xie_peng_ls, xie_peng_ls_eye_in_hand};
 use crate::solve::{finished, refine_start, refined_solution};
 use crate::{
@@ -41,31 +41,19 @@ pub struct MonoPoint {
     pub covariance: Option<Matrix2<f64>>,
 }
 
-/// One station: the reported flange pose and the board points the camera saw there.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MonoStation {
-    /// Flange pose reported by the robot controller, in the base frame.
-    pub base_from_flange: Pose,
-    /// Board points identified in the image.
-    pub points: Vec<MonoPoint>,
-    /// Covariance of `base_from_flange` where known (as
-    /// [`crate::StationObservation::pose_covariance`]).
-    pub pose_covariance: Option<Matrix6<f64>>,
+impl BoardPoint for MonoPoint {
+    fn id(&self) -> usize {
+        self.id
+    }
 }
 
-/// Everything a monocular calibration consumes.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MonoCalibrationData {
-    /// The rig whose left camera saw the board (its focal length, left principal point and
-    /// image size; the baseline and the right camera are not used).
-    pub rig: StereoRig,
-    /// The board model.
-    pub board: Board,
-    /// The stations, in the order they were visited.
-    pub stations: Vec<MonoStation>,
-    /// Roles for the seed methods (as [`crate::CalibrationData::protocol`]).
-    pub protocol: Option<SeedProtocol>,
-}
+/// One station of one camera: the reported flange pose and the board points the camera saw
+/// there.
+pub type MonoStation = Station<MonoPoint>;
+
+/// Everything a monocular calibration consumes: the data type of the pair with one camera's
+/// points (the rig's left camera saw the board; its baseline and right camera are not used).
+pub type MonoCalibrationData = CalibrationData<MonoPoint>;
 
 /// A monocular calibration's answer and the board pose of every station (with the other planar
 /// solution, so flips and ambiguous views can be counted).
@@ -138,20 +126,6 @@ impl MonoCalibrationData {
         }
     }
 
-    /// Checks the rig, every robot pose and every point id.
-    pub fn validate(&self) -> Result<()> {
-        self.rig.validate()?;
-        for (i, s) in self.stations.iter().enumerate() {
-            validate_station(
-                i,
-                &s.base_from_flange,
-                s.points.iter().map(|p| p.id),
-                &self.board,
-            )?;
-        }
-        Ok(())
-    }
-
     /// The board pose of every station from its view (PnP, each point weighted by its
     /// covariance where every point of the station has one); an error names the station.
     pub fn board_poses(&self) -> Result<Vec<PlanarPose>> {
@@ -204,15 +178,6 @@ impl MonoCalibrationData {
             station,
             reason: format!("no board pose from its view: {e}"),
         })
-    }
-
-    /// The seed protocol roles: the given ones, or a classification of the robot poses (as
-    /// [`crate::CalibrationData::seed_protocol`]).
-    pub fn seed_protocol(&self) -> Result<SeedProtocol> {
-        seed_roles(
-            self.protocol.as_ref(),
-            self.stations.iter().map(|s| s.base_from_flange),
-        )
     }
 }
 
@@ -439,17 +404,6 @@ pub fn ml_refine_monocular(
         start,
         options,
     )
-}
-
-/// The stations as the refinement fits them.
-pub(crate) fn fit_stations(stations: &[MonoStation]) -> Vec<FitStation<'_, MonoPoint>> {
-    stations
-        .iter()
-        .map(|s| FitStation {
-            base_from_flange: s.base_from_flange,
-            points: &s.points,
-        })
-        .collect()
 }
 
 /// Exact monocular observations of the board at each flange pose: every board point in front

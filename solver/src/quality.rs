@@ -7,8 +7,8 @@
 //! inverted, `flange_from_cam` in `base_from_cam`, `base_from_target` in `flange_from_target`);
 //! the observations as the robot and the cameras gave them.
 
-use crate::monocular::{MonoCalibrationData, fit_stations};
-use crate::refine::{FitStation, Projection, stereo_stations};
+use crate::monocular::MonoCalibrationData;
+use crate::refine::{FitStation, Projection, fit_stations};
 use crate::robust::median;
 use crate::{
     Board, CalibrationData, HandEyeTransforms, PosePair, Result, SetUp, station_residuals,
@@ -37,7 +37,7 @@ pub fn reprojection_rms_px(
     rms_of(
         &data.rig,
         &data.board,
-        stereo_stations(&data.stations),
+        fit_stations(&data.stations),
         setup,
         answer,
     )

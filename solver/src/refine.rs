@@ -11,8 +11,8 @@
 //! rotations with additive translation increments.
 //!
 //! With robot pose noise (a right perturbation of each reported flange pose with covariance
-//! `S_a,i`: the station's own [`StationObservation::pose_covariance`], or [`PoseSigma`] per
-//! axis) the residuals of one station are correlated; each station is whitened by
+//! `S_a,i`: the station's own [`crate::Station::pose_covariance`], or [`PoseSigma`] per axis)
+//! the residuals of one station are correlated; each station is whitened by
 //! `C_i = sigma^2 I + J_a,i S_a,i J_a,i^T` (errors-in-variables), using the Woodbury identity on
 //! a square-root factor of `S_a,i` so the cost stays linear in the number of points and a
 //! singular `S_a,i` (a joint without encoder noise) is fine.
@@ -21,7 +21,7 @@ use nalgebra::{
     Cholesky, Matrix3, Matrix6, Point3, SMatrix, SVector, SymmetricEigen, UnitQuaternion,
 };
 
-use crate::data::{CalibrationData, ObservedPoint, StationObservation};
+use crate::data::{CalibrationData, ObservedPoint, Station};
 use crate::geometry::skew;
 use crate::{Board, HandEyeError, HandEyeTransforms, Pose, Result, StereoRig};
 
@@ -58,7 +58,7 @@ pub struct RefineOptions {
     /// Default: `None`.
     pub pixel_sigma_px: Option<f64>,
     /// Robot pose noise to whiten each station by (errors-in-variables), where the station has
-    /// no [`StationObservation::pose_covariance`] of its own. Default: `None` (exact robot).
+    /// no [`crate::Station::pose_covariance`] of its own. Default: `None` (exact robot).
     pub robot_pose_sigma: Option<PoseSigma>,
     /// Levenberg-Marquardt iteration limit. Default: 50.
     pub max_iterations: usize,
@@ -210,10 +210,8 @@ pub(crate) struct FitStation<'a, P> {
     pub points: &'a [P],
 }
 
-/// Stereo stations as the refinement fits them.
-pub(crate) fn stereo_stations(
-    stations: &[StationObservation],
-) -> Vec<FitStation<'_, ObservedPoint>> {
+/// Stations (of the pair or of one camera) as the refinement fits them.
+pub(crate) fn fit_stations<P>(stations: &[Station<P>]) -> Vec<FitStation<'_, P>> {
     stations
         .iter()
         .map(|s| FitStation {
@@ -394,7 +392,7 @@ pub fn ml_refine(
     refine_stations(
         &data.rig,
         &data.board,
-        &stereo_stations(&data.stations),
+        &fit_stations(&data.stations),
         data.stations.iter().map(|s| s.pose_covariance),
         start,
         options,
