@@ -6,9 +6,10 @@
 
 use nalgebra::Matrix6;
 
+use crate::camera::Projection;
 use crate::refine::{
-    FitStation, Mat12, PoseSigma, Projection, SolutionSigma, check_information, fit_stations,
-    pose_factors, station_normal,
+    FitStation, Mat12, PoseSigma, SolutionSigma, check_information, fit_stations, pose_factors,
+    station_normal,
 };
 use crate::{Board, HandEyeError, HandEyeTransforms, Pose, Result, StereoRig};
 

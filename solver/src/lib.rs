@@ -13,8 +13,8 @@
 //!   Andreff, and the AX=YB methods of Shah and Li: each one that OpenCV 5.1 implements is
 //!   OpenCV's algorithm, answer for answer wherever OpenCV's answer is sound, and the variants
 //!   that improve on it have names of their own (`andreff-refit`, `li-refit`);
-//! * maximum-likelihood refinement on the stereo reprojection error ([`Method::MlRefine`],
-//!   [`ml_refine`]) and the Cramer-Rao bound of the whole problem ([`cramer_rao_bound`]);
+//! * maximum-likelihood refinement on the reprojection error, the pair's or one camera's
+//!   ([`Method::MlRefine`], [`ml_refine`], through the camera models' [`camera::Projection`]) and the Cramer-Rao bound of the whole problem ([`cramer_rao_bound`]);
 //! * robust estimation by least median of squares ([`calibrate_robust`]) and a diagnosis of
 //!   the usual set-up mistakes ([`diagnose`]);
 //! * the camera model ([`camera`]: intrinsics and a lens model, none or OpenCV's `plumb_bob`,

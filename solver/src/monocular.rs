@@ -11,10 +11,9 @@
 //! PnP points and the rest go through the data's eye-to-hand form as [`crate::eye_in_hand`]
 //! does; [`cramer_rao_bound_monocular_eye_in_hand`] is their bound.
 
-use nalgebra::{Matrix2, Matrix6, Point2, Point3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix2, Matrix6, Point2, Point3, Vector3};
 
 use crate::Mat12;
-use crate::camera::Camera;
 use crate::cramer_rao::{CramerRaoBound, bound_with, check_pixel_sigma, informations_of};
 use crate::data::{BoardPoint, PointStation, PosePair, Station};
 use crate::eye_in_hand::{
@@ -22,7 +21,7 @@ use crate::eye_in_hand::{
     in_eye_to_hand_form, inverted_robot_pose,
 };
 use crate::pnp::{PlanarPose, board_pose};
-use crate::refine::{Projection, RefineOptions, Refined, fit_stations, refine_stations};
+use crate::refine::fit_stations;
 use crate::seed::{xie_peng, xie_peng_eye_in_hand, xie_peng_ls, xie_peng_ls_eye_in_hand};
 use crate::solve::{finished, refine_start, refined_solution};
 use crate::{
@@ -72,25 +71,6 @@ pub struct MonoEyeInHandSolution {
     pub solution: EyeInHandSolution,
     /// Each station's board pose from its view, in station order.
     pub board_poses: Vec<PlanarPose>,
-}
-
-/// One camera as the refinement's projection: two pixel coordinates per point, through its
-/// lens.
-impl Projection<2> for Camera {
-    type Point = MonoPoint;
-
-    fn id(point: &MonoPoint) -> usize {
-        point.id
-    }
-
-    fn residual(&self, p: &Point3<f64>, obs: &MonoPoint) -> Result<SVector<f64, 2>> {
-        Ok(self.project(p)? - obs.pixel)
-    }
-
-    fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, 2, 3> {
-        self.project_with_point_jacobian(p)
-            .map_or_else(|_| SMatrix::zeros(), |(_, jacobian)| jacobian)
-    }
 }
 
 impl MonoPoint {
@@ -284,7 +264,7 @@ pub fn calibrate_monocular_eye_in_hand(
                     _ => from_poses(start),
                 })?;
                 let form = eye_to_hand_form_of_mono(data, default);
-                let refined = ml_refine_monocular(&form, &start.transforms, &form_options.refine)?;
+                let refined = crate::ml_refine(&form, &start.transforms, &form_options.refine)?;
                 refined_solution(refined, start)?
             } else {
                 from_poses(method)?
@@ -380,30 +360,11 @@ fn solve(
         }
         Method::MlRefine => {
             let start = refine_start(options, |m| solve(m, data, pairs, options))?;
-            let refined = ml_refine_monocular(data, &start.transforms, &options.refine)?;
+            let refined = crate::ml_refine(data, &start.transforms, &options.refine)?;
             refined_solution(refined, start)
         }
         _ => calibrate_from_poses(method, pairs, options),
     }
-}
-
-/// Refines `base_from_cam` and `flange_from_target` by Levenberg-Marquardt on the monocular
-/// reprojection error of every observed point (2 coordinates, `pixel_sigma_px` each), from
-/// `start`, robot poses whitened as [`crate::ml_refine`] does.
-pub fn ml_refine_monocular(
-    data: &MonoCalibrationData,
-    start: &HandEyeTransforms,
-    options: &RefineOptions,
-) -> Result<Refined> {
-    data.validate()?;
-    refine_stations(
-        &data.rig.left_camera(),
-        &data.board,
-        &fit_stations(&data.stations),
-        data.stations.iter().map(|s| s.pose_covariance),
-        start,
-        options,
-    )
 }
 
 /// Exact monocular observations of the board at each flange pose: every board point in front

@@ -7,8 +7,9 @@
 //! inverted, `flange_from_cam` in `base_from_cam`, `base_from_target` in `flange_from_target`);
 //! the observations as the robot and the cameras gave them.
 
-use crate::monocular::MonoCalibrationData;
-use crate::refine::{FitStation, Projection, fit_stations};
+use crate::camera::{Projection, View};
+use crate::data::BoardPoint;
+use crate::refine::{FitStation, fit_stations};
 use crate::robust::median;
 use crate::{
     Board, CalibrationData, HandEyeTransforms, PosePair, Result, SetUp, station_residuals,
@@ -28,29 +29,15 @@ pub fn consistency_residual_m(pairs: &[PosePair], answer: &HandEyeTransforms) ->
 
 /// The RMS per image coordinate of the board points' reprojection residuals under `answer`:
 /// every observed point projected through `T_cam_base T_base_ee_i T_ee_target` (eye-in-hand:
-/// `T_cam_ee T_ee_base_i T_base_target`) into both images, against where it was seen, pixels.
-pub fn reprojection_rms_px(
+/// `T_cam_ee T_ee_base_i T_base_target`) into the images that saw it (both of the pair, or one
+/// camera's), against where it was seen, pixels.
+pub fn reprojection_rms_px<const K: usize, P: View<K>>(
     setup: SetUp,
-    data: &CalibrationData,
+    data: &CalibrationData<P>,
     answer: &HandEyeTransforms,
 ) -> Result<f64> {
     rms_of(
-        &data.rig,
-        &data.board,
-        fit_stations(&data.stations),
-        setup,
-        answer,
-    )
-}
-
-/// [`reprojection_rms_px`] of the left camera's points alone.
-pub fn reprojection_rms_px_monocular(
-    setup: SetUp,
-    data: &MonoCalibrationData,
-    answer: &HandEyeTransforms,
-) -> Result<f64> {
-    rms_of(
-        &data.rig.left_camera(),
+        &P::projection(&data.rig),
         &data.board,
         fit_stations(&data.stations),
         setup,
@@ -77,7 +64,7 @@ fn rms_of<const K: usize, C: Projection<K>>(
         };
         let cam_from_target = cam_from_base * base_from_flange * flange_from_target;
         for point in s.points {
-            let p = cam_from_target * board.points[C::id(point)];
+            let p = cam_from_target * board.points[point.id()];
             sum += camera.residual(&p, point)?.norm_squared();
             count += K;
         }

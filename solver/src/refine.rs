@@ -17,13 +17,12 @@
 //! a square-root factor of `S_a,i` so the cost stays linear in the number of points and a
 //! singular `S_a,i` (a joint without encoder noise) is fine.
 
-use nalgebra::{
-    Cholesky, Matrix3, Matrix6, Point3, SMatrix, SVector, SymmetricEigen, UnitQuaternion,
-};
+use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, SVector, SymmetricEigen, UnitQuaternion};
 
-use crate::data::{CalibrationData, ObservedPoint, Station};
+use crate::camera::{Projection, View};
+use crate::data::{BoardPoint, CalibrationData, Station};
 use crate::geometry::skew;
-use crate::{Board, HandEyeError, HandEyeTransforms, Pose, Result, StereoRig};
+use crate::{Board, HandEyeError, HandEyeTransforms, Pose, Result};
 
 /// A 12 x 12 covariance of the calibration's parameters, in [`ml_refine`]'s order: the
 /// rotation (rad) and translation (m) of `base_from_cam`, then those of `flange_from_target`.
@@ -167,41 +166,6 @@ pub(crate) fn pose_factors(
         .collect()
 }
 
-/// A camera model the refinement fits: the `K` pixel coordinates one board point gives (the
-/// stereo rig's four, one camera's two), their residuals and their Jacobian.
-pub(crate) trait Projection<const K: usize> {
-    /// One observed board point.
-    type Point;
-    /// Its id on the board.
-    fn id(point: &Self::Point) -> usize;
-    /// Predicted minus observed pixels of `point`, the board point being at `p` (camera frame).
-    fn residual(&self, p: &Point3<f64>, point: &Self::Point) -> Result<SVector<f64, K>>;
-    /// The Jacobian of the predicted pixels at `p`, pixels per metre.
-    fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, K, 3>;
-}
-
-impl Projection<4> for StereoRig {
-    type Point = ObservedPoint;
-
-    fn id(point: &ObservedPoint) -> usize {
-        point.id
-    }
-
-    fn residual(&self, p: &Point3<f64>, obs: &ObservedPoint) -> Result<SVector<f64, 4>> {
-        let pred = self.project(p)?;
-        Ok(nalgebra::Vector4::new(
-            pred.left.x - obs.pixel.left.x,
-            pred.left.y - obs.pixel.left.y,
-            pred.right.x - obs.pixel.right.x,
-            pred.right.y - obs.pixel.right.y,
-        ))
-    }
-
-    fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, 4, 3> {
-        self.projection_jacobian(p)
-    }
-}
-
 /// One station as the refinement fits it: the reported flange pose and the points seen there.
 pub(crate) struct FitStation<'a, P> {
     /// Flange pose reported by the robot, in the base frame.
@@ -288,7 +252,7 @@ pub(crate) fn station_normal<const K: usize, C: Projection<K>>(
     let mut atr = SVector::<f64, 6>::zeros();
     let mut rtr = 0.0;
     for obs in s.points {
-        let b = board.points[C::id(obs)];
+        let b = board.points[obs.id()];
         let q_f = flange_from_target * b;
         let p = cam_from_base * (s.base_from_flange * q_f);
         let r = camera.residual(&p, obs)?;
@@ -379,18 +343,19 @@ pub(crate) fn check_information(h: &Mat12) -> Result<Mat12> {
     Ok(inv)
 }
 
-/// Refines `base_from_cam` and `flange_from_target` by Levenberg-Marquardt on the stereo
-/// reprojection error of every observed board point at every station, starting from the given
-/// estimate (any closed form). Returns the refined transforms and their covariance from the
-/// Fisher information at the solution.
-pub fn ml_refine(
-    data: &CalibrationData,
+/// Refines `base_from_cam` and `flange_from_target` by Levenberg-Marquardt on the reprojection
+/// error of every observed board point at every station (in both images of the pair, or in one
+/// camera's: whichever `P` the data holds), starting from the given estimate (any closed form).
+/// Returns the refined transforms and their covariance from the Fisher information at the
+/// solution.
+pub fn ml_refine<const K: usize, P: View<K>>(
+    data: &CalibrationData<P>,
     start: &HandEyeTransforms,
     options: &RefineOptions,
 ) -> Result<Refined> {
     data.validate()?;
     refine_stations(
-        &data.rig,
+        &P::projection(&data.rig),
         &data.board,
         &fit_stations(&data.stations),
         data.stations.iter().map(|s| s.pose_covariance),

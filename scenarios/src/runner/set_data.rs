@@ -41,7 +41,7 @@ impl SetData {
     ) -> handeye_solver::Result<f64> {
         match self {
             Self::Pair(data) => quality::reprojection_rms_px(setup, data, answer),
-            Self::Left(mono) => quality::reprojection_rms_px_monocular(setup, mono, answer),
+            Self::Left(mono) => quality::reprojection_rms_px(setup, mono, answer),
         }
     }
 

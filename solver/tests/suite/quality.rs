@@ -3,9 +3,7 @@
 //! through any solver.
 
 use handeye_solver::eye_in_hand::{EyeInHandTransforms, eye_to_hand_form};
-use handeye_solver::quality::{
-    consistency_residual_m, leave_one_out_m, reprojection_rms_px, reprojection_rms_px_monocular,
-};
+use handeye_solver::quality::{consistency_residual_m, leave_one_out_m, reprojection_rms_px};
 use handeye_solver::{HandEyeTransforms, Method, Pose, SetUp, SolveOptions, calibrate_from_poses};
 use nalgebra::Translation3;
 
@@ -29,7 +27,7 @@ fn quality_figures_vanish_at_the_truth_and_see_a_known_error() {
     let truth = setup.truth;
     let e2h = SetUp::EyeToHand;
     assert!(reprojection_rms_px(e2h, &data, &truth).unwrap() < 1e-9);
-    assert!(reprojection_rms_px_monocular(e2h, &mono, &truth).unwrap() < 1e-9);
+    assert!(reprojection_rms_px(e2h, &mono, &truth).unwrap() < 1e-9);
     assert!(consistency_residual_m(&pairs, &truth).unwrap() < 1e-12);
     // A camera 1 mm off: every station's board 1 mm off, some pixels off.
     let off = moved(&truth);

@@ -1,0 +1,86 @@
+//! The hook between the camera models and everything that fits pixels (maximum-likelihood
+//! refinement, the Cramer-Rao bound, the reprojection figures): a [`Projection`] predicts the
+//! `K` pixel coordinates of one board point, and a [`View`] names the projection of the points
+//! a set-up observes (both cameras of the pair, or one camera).
+
+use nalgebra::{Point3, SMatrix, SVector, Vector4};
+
+use super::Camera;
+use crate::data::{BoardPoint, ObservedPoint};
+use crate::monocular::MonoPoint;
+use crate::{Result, StereoRig};
+
+/// A camera model as the refinement fits it: the `K` pixel coordinates one board point gives
+/// (the stereo pair's four, `(x_l, y_l, x_r, y_r)`; one camera's two), their residuals and their
+/// Jacobian. Points in the (left) camera's optical frame, metres; pixels.
+pub trait Projection<const K: usize> {
+    /// One observed board point.
+    type Point: BoardPoint;
+
+    /// Predicted minus observed pixels of `point`, the board point being at `p`. Fails for a
+    /// point the model cannot project (behind the camera).
+    fn residual(&self, p: &Point3<f64>, point: &Self::Point) -> Result<SVector<f64, K>>;
+
+    /// The Jacobian of the predicted pixels at `p`, pixels per metre; `p` in front of the
+    /// camera.
+    fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, K, 3>;
+}
+
+/// What one board point's observation is, and the projection of the rig that predicts it:
+/// [`ObservedPoint`] through the pair ([`StereoRig`], four coordinates), [`MonoPoint`] through
+/// the rig's left camera ([`Camera`], two).
+pub trait View<const K: usize>: BoardPoint + Sized {
+    /// The projection that predicts this observation.
+    type Projection: Projection<K, Point = Self>;
+
+    /// The projection of `rig` that sees this kind of observation.
+    fn projection(rig: &StereoRig) -> Self::Projection;
+}
+
+impl Projection<4> for StereoRig {
+    type Point = ObservedPoint;
+
+    fn residual(&self, p: &Point3<f64>, obs: &ObservedPoint) -> Result<SVector<f64, 4>> {
+        let pred = self.project(p)?;
+        Ok(Vector4::new(
+            pred.left.x - obs.pixel.left.x,
+            pred.left.y - obs.pixel.left.y,
+            pred.right.x - obs.pixel.right.x,
+            pred.right.y - obs.pixel.right.y,
+        ))
+    }
+
+    fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, 4, 3> {
+        self.projection_jacobian(p)
+    }
+}
+
+/// One camera: two pixel coordinates per point, through its lens.
+impl Projection<2> for Camera {
+    type Point = MonoPoint;
+
+    fn residual(&self, p: &Point3<f64>, obs: &MonoPoint) -> Result<SVector<f64, 2>> {
+        Ok(self.project(p)? - obs.pixel)
+    }
+
+    fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, 2, 3> {
+        self.project_with_point_jacobian(p)
+            .map_or_else(|_| SMatrix::zeros(), |(_, jacobian)| jacobian)
+    }
+}
+
+impl View<4> for ObservedPoint {
+    type Projection = StereoRig;
+
+    fn projection(rig: &StereoRig) -> StereoRig {
+        *rig
+    }
+}
+
+impl View<2> for MonoPoint {
+    type Projection = Camera;
+
+    fn projection(rig: &StereoRig) -> Camera {
+        rig.left_camera()
+    }
+}
