@@ -3,6 +3,7 @@
 
 use nalgebra::{Point3, Vector3};
 
+use crate::camera::Projection;
 use crate::geometry::{kabsch_pose, validate_pose};
 use crate::{HandEyeError, Pose, Result, StereoPixel, StereoPixelCovariance, StereoRig};
 
@@ -53,6 +54,42 @@ pub struct ObservedPoint {
 pub trait BoardPoint {
     /// Its index into [`Board::points`].
     fn id(&self) -> usize;
+}
+
+/// What one board point's observation is to the methods: the projection of the rig that
+/// predicts it (`K` pixel coordinates), and what a station's points give the closed forms.
+/// [`ObservedPoint`] (the pair: triangulated, the board fitted by Kabsch) and
+/// [`crate::monocular::MonoPoint`] (the left camera: the board's pose by PnP) implement it, so
+/// [`crate::calibrate`], [`crate::ml_refine`] and the figures take `CalibrationData` of either.
+pub trait View<const K: usize>: BoardPoint + Clone + Sized {
+    /// The projection that predicts this observation.
+    type Projection: Projection<K, Point = Self>;
+
+    /// The projection of `rig` that sees this kind of observation.
+    fn projection(rig: &StereoRig) -> Self::Projection;
+
+    /// Each station's board points in the (left) camera frame, sorted by id: what the seed
+    /// methods take.
+    fn point_stations(data: &CalibrationData<Self>) -> Result<Vec<PointStation>>;
+
+    /// Each station's robot pose with its board pose in the camera: what the pose methods take.
+    fn pose_pairs(data: &CalibrationData<Self>) -> Result<Vec<PosePair>>;
+}
+
+impl View<4> for ObservedPoint {
+    type Projection = StereoRig;
+
+    fn projection(rig: &StereoRig) -> StereoRig {
+        *rig
+    }
+
+    fn point_stations(data: &CalibrationData) -> Result<Vec<PointStation>> {
+        data.point_stations()
+    }
+
+    fn pose_pairs(data: &CalibrationData) -> Result<Vec<PosePair>> {
+        data.pose_pairs()
+    }
 }
 
 impl BoardPoint for ObservedPoint {

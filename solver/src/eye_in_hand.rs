@@ -26,7 +26,7 @@ use crate::seed::{xie_peng_eye_in_hand, xie_peng_ls_eye_in_hand};
 use crate::solve::{refine, seed_solution};
 use crate::{
     Board, CalibrationData, Diagnostics, HandEyeError, HandEyeTransforms, Mat12, Method, Pose,
-    PosePair, Result, RobotPoseNoise, SolutionSigma, SolveOptions, StereoRig, calibrate,
+    PosePair, Result, RobotPoseNoise, SolutionSigma, SolveOptions, StereoRig, View, calibrate,
     calibrate_from_poses, cramer_rao_bound,
 };
 
@@ -222,15 +222,19 @@ pub fn eye_to_hand_form(pairs: &[PosePair]) -> Vec<PosePair> {
         .collect()
 }
 
-/// The eye-to-hand form of eye-in-hand stereo data: each robot pose inverted, and its
-/// covariance (a right perturbation of `base_from_flange`) carried to the inverse's right
-/// perturbation by the adjoint; no seed roles. The form of the form is the data itself.
-pub fn eye_to_hand_form_of_data(data: &CalibrationData) -> CalibrationData {
+/// The eye-to-hand form of eye-in-hand data (of the pair or of one camera): each robot pose
+/// inverted, and its covariance (a right perturbation of `base_from_flange`) carried to the
+/// inverse's right perturbation by the adjoint; no seed roles. The form of the form is the data
+/// itself.
+pub fn eye_to_hand_form_of_data<P: Clone>(data: &CalibrationData<P>) -> CalibrationData<P> {
     form_of_data(data, None)
 }
 
 /// [`eye_to_hand_form_of_data`], a station without a pose covariance taking `default`'s.
-fn form_of_data(data: &CalibrationData, default: Option<Matrix6<f64>>) -> CalibrationData {
+fn form_of_data<P: Clone>(
+    data: &CalibrationData<P>,
+    default: Option<Matrix6<f64>>,
+) -> CalibrationData<P> {
     let mut form = data.clone();
     form.protocol = None;
     for station in &mut form.stations {
@@ -278,10 +282,10 @@ fn covariance_of_inverse(pose: &Pose, covariance: &Matrix6<f64>) -> Matrix6<f64>
 /// sigma of the options (a right perturbation of each `base_from_flange`) becomes the
 /// covariance of every station that has none of its own, so that it reaches the form through
 /// the adjoint like theirs.
-fn form_with_options(
-    data: &CalibrationData,
+fn form_with_options<P: Clone>(
+    data: &CalibrationData<P>,
     options: &SolveOptions,
-) -> (CalibrationData, SolveOptions) {
+) -> (CalibrationData<P>, SolveOptions) {
     let (default, options) = form_options(options);
     (form_of_data(data, default), options)
 }
@@ -356,9 +360,9 @@ pub fn calibrate_eye_in_hand_from_poses(
 /// (the data's seed protocol as it is), the others on the data's eye-to-hand form. `ml-refine`
 /// starts, unless told otherwise, from the first of `xie-peng-ls`, `tsai-lenz` and `li` that
 /// solves the data.
-pub fn calibrate_eye_in_hand(
+pub fn calibrate_eye_in_hand<const K: usize, P: View<K>>(
     method: Method,
-    data: &CalibrationData,
+    data: &CalibrationData<P>,
     options: &SolveOptions,
 ) -> Result<EyeInHandSolution> {
     // The seed methods in their own form, on the data as it is; the others on its eye-to-hand

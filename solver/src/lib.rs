@@ -107,7 +107,7 @@ pub mod uncertainty;
 pub use cramer_rao::{CramerRaoBound, RobotPoseNoise, bound_from_information, cramer_rao_bound};
 pub use data::{
     Board, BoardPoint, CalibrationData, ObservedPoint, PointStation, PosePair, SeedProtocol,
-    Station, StationObservation, fit_board_pose,
+    Station, StationObservation, View, fit_board_pose,
 };
 pub use error::HandEyeError;
 pub use geometry::{Matrix4RowMajor, pose_from_matrix, pose_rows};

@@ -7,7 +7,8 @@
 //! inverted, `flange_from_cam` in `base_from_cam`, `base_from_target` in `flange_from_target`);
 //! the observations as the robot and the cameras gave them.
 
-use crate::camera::{Projection, View};
+use crate::View;
+use crate::camera::Projection;
 use crate::data::BoardPoint;
 use crate::refine::{FitStation, fit_stations};
 use crate::robust::median;

@@ -19,7 +19,8 @@
 
 use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, SVector, SymmetricEigen, UnitQuaternion};
 
-use crate::camera::{Projection, View};
+use crate::View;
+use crate::camera::Projection;
 use crate::data::{BoardPoint, CalibrationData, Station};
 use crate::geometry::skew;
 use crate::{Board, HandEyeError, HandEyeTransforms, Pose, Result};

@@ -2,7 +2,7 @@
 //! each method and settle its answer. The types they share live below it ([`crate::Method`],
 //! [`crate::HandEyeSolution`]).
 
-use crate::data::{CalibrationData, PosePair};
+use crate::data::{CalibrationData, PosePair, View};
 use crate::geometry::validate_pose;
 use crate::methods;
 use crate::motion::{PairPolicy, eye_to_hand_motions};
@@ -140,8 +140,10 @@ pub fn calibrate_from_poses(
     )
 }
 
-/// Calibrates with `method` from stereo observations: triangulates the board points, fits board
-/// poses where the method needs them, and solves.
+/// Calibrates with `method` from observations of the board: the pair's (the points
+/// triangulated, board poses fitted to them where the method needs them) or one camera's (the
+/// board's pose in each view by PnP, and the points it puts in the camera frame), and solves.
+/// A station whose view gives no board pose fails the calibration.
 ///
 /// # Example
 /// ```
@@ -157,9 +159,9 @@ pub fn calibrate_from_poses(
 /// assert!(solution.diagnostics.sigma.is_some());
 /// # Ok::<(), handeye_solver::HandEyeError>(())
 /// ```
-pub fn calibrate(
+pub fn calibrate<const K: usize, P: View<K>>(
     method: Method,
-    data: &CalibrationData,
+    data: &CalibrationData<P>,
     options: &SolveOptions,
 ) -> Result<HandEyeSolution> {
     match method {
@@ -167,21 +169,21 @@ pub fn calibrate(
             seed_solution(method, data, options, [xie_peng, xie_peng_ls], |t| t)
         }
         Method::MlRefine => refine(data, options, |m| calibrate(m, data, options)),
-        _ => calibrate_from_poses(method, &data.pose_pairs()?, options),
+        _ => calibrate_from_poses(method, &P::pose_pairs(data)?, options),
     }
 }
 
 /// `method`, `xie-peng` (`literal`) or `xie-peng-ls` (`corrected`) of one set-up, on `data`'s
-/// triangulated stations and seed roles; its answer turned into the eye-to-hand form by `form`
-/// and settled.
-pub(crate) fn seed_solution<T>(
+/// stations of points in the camera frame and seed roles; its answer turned into the
+/// eye-to-hand form by `form` and settled.
+pub(crate) fn seed_solution<const K: usize, P: View<K>, T>(
     method: Method,
-    data: &CalibrationData,
+    data: &CalibrationData<P>,
     options: &SolveOptions,
     [literal, corrected]: [SeedMethod<T>; 2],
     form: impl Fn(T) -> HandEyeTransforms,
 ) -> Result<HandEyeSolution> {
-    let stations = data.point_stations()?;
+    let stations = P::point_stations(data)?;
     let protocol = data.seed_protocol()?;
     let solve = if method == Method::XiePeng {
         literal
@@ -201,8 +203,8 @@ pub(crate) fn seed_solution<T>(
 
 /// `ml-refine` on `data` (eye-to-hand or an eye-to-hand form) from the answer `start` gives for
 /// the start [`refine_start`] picks.
-pub(crate) fn refine(
-    data: &CalibrationData,
+pub(crate) fn refine<const K: usize, P: View<K>>(
+    data: &CalibrationData<P>,
     options: &SolveOptions,
     start: impl Fn(Method) -> Result<HandEyeSolution>,
 ) -> Result<HandEyeSolution> {

@@ -1,10 +1,8 @@
 //! The solver's methods behind [`Calibrator`], as a run calls them.
 
 use handeye_solver::eye_in_hand::calibrate_eye_in_hand;
-use handeye_solver::monocular::{
-    MonoCalibrationData, calibrate_monocular, calibrate_monocular_eye_in_hand,
-};
-use handeye_solver::{CalibrationData, Method, SeedProtocol, SolveOptions, calibrate};
+use handeye_solver::monocular::MonoCalibrationData;
+use handeye_solver::{CalibrationData, Method, SeedProtocol, SolveOptions, View, calibrate};
 
 use super::{Answer, Calibrator, MethodError, SetUp, StationSet};
 
@@ -50,6 +48,28 @@ impl Calibrator for BuiltIn {
         data: &CalibrationData,
         _seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
+        self.solve(data)
+    }
+
+    /// The same solver functions on one camera's points (the board's pose in each view by
+    /// PnP; `handeye_solver::monocular`).
+    fn calibrate_monocular(
+        &self,
+        _trial: usize,
+        data: &MonoCalibrationData,
+        _seed_roles: Option<&SeedProtocol>,
+    ) -> Result<Answer, MethodError> {
+        self.solve(data)
+    }
+}
+
+impl BuiltIn {
+    /// The method on `data` (the pair's points or one camera's) in the run's set-up; an
+    /// eye-in-hand answer in its eye-to-hand form.
+    fn solve<const K: usize, P: View<K>>(
+        &self,
+        data: &CalibrationData<P>,
+    ) -> Result<Answer, MethodError> {
         let options = self.options(data.stations.iter().any(|s| s.pose_covariance.is_some()));
         let (transforms, diagnostics) = match self.setup {
             SetUp::EyeToHand => {
@@ -68,35 +88,6 @@ impl Calibrator for BuiltIn {
         })
     }
 
-    /// The board's pose from each view by PnP, as `handeye_solver::monocular` solves it in
-    /// either set-up (eye-in-hand, the answer in its eye-to-hand form).
-    fn calibrate_monocular(
-        &self,
-        _trial: usize,
-        data: &MonoCalibrationData,
-        _seed_roles: Option<&SeedProtocol>,
-    ) -> Result<Answer, MethodError> {
-        let options = self.options(data.stations.iter().any(|s| s.pose_covariance.is_some()));
-        let (transforms, diagnostics) = match self.setup {
-            SetUp::EyeToHand => {
-                let answer = calibrate_monocular(self.method, data, &options)?;
-                (answer.solution.transforms, answer.solution.diagnostics)
-            }
-            SetUp::EyeInHand => {
-                let answer = calibrate_monocular_eye_in_hand(self.method, data, &options)?;
-                let solution = answer.solution;
-                (solution.transforms.eye_to_hand_form(), solution.diagnostics)
-            }
-        };
-        Ok(Answer {
-            transforms,
-            rank_deficient: diagnostics.rank_deficient(),
-            covariance: diagnostics.covariance,
-        })
-    }
-}
-
-impl BuiltIn {
     /// The solver's options for this method: the literal seed method's minimum-norm solution
     /// allowed, and, where the stations carry pose covariances (`robot_whitened`), ML with the
     /// robot's noise in its model (each station whitened by its pose covariance, weighed

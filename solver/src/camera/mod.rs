@@ -21,7 +21,7 @@ mod rational;
 use nalgebra::{Matrix2, Matrix2x3, Matrix2x4, Matrix2xX, Matrix3, Point2, Point3, Vector2};
 
 pub use equidistant::Equidistant;
-pub use projection::{Projection, View};
+pub use projection::Projection;
 pub use rational::{PlumbBob, RationalPolynomial};
 
 use crate::{HandEyeError, Result};

@@ -1,7 +1,7 @@
 //! The hook between the camera models and everything that fits pixels (maximum-likelihood
 //! refinement, the Cramer-Rao bound, the reprojection figures): a [`Projection`] predicts the
-//! `K` pixel coordinates of one board point, and a [`View`] names the projection of the points
-//! a set-up observes (both cameras of the pair, or one camera).
+//! `K` pixel coordinates of one board point (a point type names its projection through
+//! [`crate::View`]).
 
 use nalgebra::{Point3, SMatrix, SVector, Vector4};
 
@@ -24,17 +24,6 @@ pub trait Projection<const K: usize> {
     /// The Jacobian of the predicted pixels at `p`, pixels per metre; `p` in front of the
     /// camera.
     fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, K, 3>;
-}
-
-/// What one board point's observation is, and the projection of the rig that predicts it:
-/// [`ObservedPoint`] through the pair ([`StereoRig`], four coordinates), [`MonoPoint`] through
-/// the rig's left camera ([`Camera`], two).
-pub trait View<const K: usize>: BoardPoint + Sized {
-    /// The projection that predicts this observation.
-    type Projection: Projection<K, Point = Self>;
-
-    /// The projection of `rig` that sees this kind of observation.
-    fn projection(rig: &StereoRig) -> Self::Projection;
 }
 
 impl Projection<4> for StereoRig {
@@ -66,21 +55,5 @@ impl Projection<2> for Camera {
     fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, 2, 3> {
         self.project_with_point_jacobian(p)
             .map_or_else(|_| SMatrix::zeros(), |(_, jacobian)| jacobian)
-    }
-}
-
-impl View<4> for ObservedPoint {
-    type Projection = StereoRig;
-
-    fn projection(rig: &StereoRig) -> StereoRig {
-        *rig
-    }
-}
-
-impl View<2> for MonoPoint {
-    type Projection = Camera;
-
-    fn projection(rig: &StereoRig) -> Camera {
-        rig.left_camera()
     }
 }

@@ -3,15 +3,14 @@
 //! projection, ml-refine at that bound over 400 trials, and what a second camera buys; the same
 //! eye-in-hand (the camera on the flange).
 
-use handeye_solver::eye_in_hand::EyeInHandTransforms;
+use handeye_solver::eye_in_hand::{EyeInHandTransforms, calibrate_eye_in_hand};
 use handeye_solver::monocular::{
-    MonoCalibrationData, calibrate_monocular, calibrate_monocular_eye_in_hand,
-    cramer_rao_bound_monocular, cramer_rao_bound_monocular_eye_in_hand,
+    MonoCalibrationData, cramer_rao_bound_monocular, cramer_rao_bound_monocular_eye_in_hand,
     exact_monocular_observations,
 };
 use handeye_solver::{
     Board, HandEyeError, HandEyeTransforms, Method, Pose, PoseSigma, RobotPoseNoise, SolveOptions,
-    StereoRig, cramer_rao_bound, seed_stations,
+    StereoRig, calibrate, cramer_rao_bound, seed_stations,
 };
 use nalgebra::{SVector, Translation3, UnitQuaternion, Vector3};
 use proptest::prelude::*;
@@ -71,14 +70,14 @@ proptest! {
         for method in Method::ALL {
             let seed_method = matches!(method, Method::XiePeng | Method::XiePengLs);
             let data = if seed_method { &seed_set } else { &spread };
-            match calibrate_monocular(method, data, &SolveOptions::default()) {
-                Ok(mono) => {
-                    let e = errors_si(&mono.solution, &truth);
+            match calibrate(method, data, &SolveOptions::default()) {
+                Ok(solution) => {
+                    let e = errors_si(&solution, &truth);
                     prop_assert!(
                         e[0] < 1e-9 && e[1] < 1e-9 && e[2] < 1e-9 && e[3] < 1e-9,
                         "{method}: errors (rad, m, rad, m) {e:?}"
                     );
-                    prop_assert!(mono.board_poses.iter().all(|p| p.rms_px < 1e-7));
+                    prop_assert!(data.board_poses().unwrap().iter().all(|p| p.rms_px < 1e-7));
                 }
                 Err(HandEyeError::RankDeficient { .. }) if method == Method::XiePeng => {}
                 Err(e) => return Err(TestCaseError::fail(format!("{method}: {e}"))),
@@ -93,7 +92,7 @@ fn a_view_without_a_board_pose_names_its_station() {
     let setup = reference();
     let mut data = setup.observe_exact_monocular().unwrap();
     data.stations[3].points.truncate(3);
-    let err = calibrate_monocular(Method::TsaiLenz, &data, &SolveOptions::default()).unwrap_err();
+    let err = calibrate(Method::TsaiLenz, &data, &SolveOptions::default()).unwrap_err();
     assert!(
         matches!(&err, HandEyeError::Protocol { station: 3, reason } if reason.contains("too few")),
         "{err}"
@@ -115,8 +114,8 @@ fn the_left_view_of_stereo_data_calibrates_alone() {
         assert_eq!(seen, left);
     }
     for method in [Method::TsaiLenz, Method::MlRefine] {
-        let answer = calibrate_monocular(method, &mono, &SolveOptions::default()).unwrap();
-        let e = errors_si(&answer.solution, &setup.truth);
+        let answer = calibrate(method, &mono, &SolveOptions::default()).unwrap();
+        let e = errors_si(&answer, &setup.truth);
         assert!(e.iter().all(|v| *v < 1e-9), "{method}: {e:?}");
     }
 }
@@ -213,9 +212,9 @@ fn ml_refine_reaches_the_monocular_bound() {
     let mut sum_sq = [0.0f64; 4];
     for t in 0..trials {
         let noisy = with_noise(&exact, sigma_px, 9000 + t);
-        let mono = calibrate_monocular(Method::MlRefine, &noisy, &SolveOptions::default())
+        let mono = calibrate(Method::MlRefine, &noisy, &SolveOptions::default())
             .unwrap_or_else(|e| panic!("trial {t}: {e}"));
-        let e = errors_si(&mono.solution, &truth);
+        let e = errors_si(&mono, &truth);
         let values = [e[0].to_degrees(), e[1] * 1e3, e[2].to_degrees(), e[3] * 1e3];
         for (s, v) in sum_sq.iter_mut().zip(values) {
             *s += v * v;
@@ -262,9 +261,7 @@ fn what_a_second_camera_buys() {
         let (mut one, mut two) = ([0.0f64; 2], [0.0f64; 2]);
         for t in 0..trials {
             let noisy = with_noise(&mono, sigma_px, 100 + t);
-            let solution = calibrate_monocular(method, &noisy, &SolveOptions::default())
-                .unwrap()
-                .solution;
+            let solution = calibrate(method, &noisy, &SolveOptions::default()).unwrap();
             let e = errors_si(&solution, &setup.truth);
             (one[0], one[1]) = (one[0] + e[0] * e[0], one[1] + e[1] * e[1]);
             let noisy = with_pixel_noise(&stereo, sigma_px, &mut rng(100 + t));
@@ -307,8 +304,8 @@ fn eye_in_hand_errors_si(
     options: &SolveOptions,
     truth: &EyeInHandTransforms,
 ) -> Result<[f64; 4], HandEyeError> {
-    let answer = calibrate_monocular_eye_in_hand(method, data, options)?;
-    let e = answer.solution.errors_against(truth);
+    let answer = calibrate_eye_in_hand(method, data, options)?;
+    let e = answer.errors_against(truth);
     Ok([
         e.flange_cam_rot_deg.to_radians(),
         e.flange_cam_trans_mm * 1e-3,
@@ -358,8 +355,7 @@ fn an_eye_in_hand_view_without_a_board_pose_names_its_station() {
     let mut data = exact_mono_eye_in_hand(&truth, &flanges, None);
     data.stations[2].points.truncate(3);
     for method in [Method::TsaiLenz, Method::XiePengLs, Method::MlRefine] {
-        let err =
-            calibrate_monocular_eye_in_hand(method, &data, &SolveOptions::default()).unwrap_err();
+        let err = calibrate_eye_in_hand(method, &data, &SolveOptions::default()).unwrap_err();
         assert!(
             matches!(&err, HandEyeError::Protocol { station: 2, reason } if reason.contains("too few")),
             "{method}: {err}"
@@ -441,9 +437,8 @@ fn ml_refine_reaches_the_monocular_eye_in_hand_bound() {
     let (truth, _, exact, bound) = mono_eye_in_hand_cell(sigma_px);
     assert_eye_in_hand_rms_at_bound("0.1 px, one camera", 400, &bound.sigma, |t| {
         let noisy = with_noise(&exact, sigma_px, 7000 + t);
-        calibrate_monocular_eye_in_hand(Method::MlRefine, &noisy, &SolveOptions::default())
+        calibrate_eye_in_hand(Method::MlRefine, &noisy, &SolveOptions::default())
             .unwrap_or_else(|e| panic!("trial {t}: {e}"))
-            .solution
             .errors_against(&truth)
     });
 }
