@@ -9,9 +9,7 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::{Context, Result, bail};
 use handeye_scenarios::calibrator::{Answer, Calibrator, MethodError, StationSet};
-use handeye_scenarios::external::{
-    Response, board_poses, monocular_board_poses, parse_response, request, request_monocular,
-};
+use handeye_scenarios::external::{Response, board_poses, parse_response, request};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::Scenario;
 use handeye_solver::monocular::MonoCalibrationData;
@@ -90,7 +88,7 @@ impl Calibrator for Recorder {
         data: &MonoCalibrationData,
         seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
-        let r = request_monocular(
+        let r = request(
             &self.name,
             trial,
             (data, self.setup[0]),
@@ -101,7 +99,7 @@ impl Calibrator for Recorder {
             .stations
             .iter()
             .map(|s| s.base_from_flange)
-            .zip(monocular_board_poses(data))
+            .zip(board_poses(data))
             .collect();
         self.record(trial, r, streams)
     }

@@ -26,8 +26,8 @@ use serde_json::Value;
 
 pub use process::end_all_processes;
 pub use protocol::{
-    PROTOCOL, Response, board_poses, check_addressed, monocular_board_poses, parse_response,
-    read_line, request, request_monocular, response,
+    PROTOCOL, RequestPoint, Response, board_poses, check_addressed, parse_response, read_line,
+    request, response,
 };
 
 use crate::calibrator::{Answer, Calibrator, MethodError, SetUp, StationSet};
@@ -110,7 +110,7 @@ impl Calibrator for ExternalMethod {
         data: &MonoCalibrationData,
         seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
-        self.solve(&request_monocular(
+        self.solve(&request(
             &self.spec.name,
             trial,
             (data, self.setup),

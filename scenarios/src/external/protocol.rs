@@ -172,31 +172,72 @@ fn rows(m: &Matrix2<f64>) -> [[f64; 2]; 2] {
     [[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]
 }
 
-/// A station's image point as the protocol writes it, with the detector's covariances where
-/// there are some.
-fn point(p: &ObservedPoint) -> Value {
-    let mut point = json!({
-        "id": p.id,
-        "left_px": [p.pixel.left.x, p.pixel.left.y],
-        "right_px": [p.pixel.right.x, p.pixel.right.y],
-    });
-    if let Some(c) = &p.pixel_covariance {
-        point["left_cov_px"] = json!(rows(&c.left));
-        point["right_cov_px"] = json!(rows(&c.right));
-    }
-    point
+/// A board point as the protocol writes it, and what its kind of data says to a method: how
+/// many cameras saw it and each station's board pose as handeye's own pose methods get it.
+pub trait RequestPoint {
+    /// The cameras that see this kind of point: 2 (the pair) or 1.
+    const CAMERAS: u32;
+
+    /// The point as the protocol writes it, with the detector's covariances where there are
+    /// some.
+    fn json(&self) -> Value;
+
+    /// Each station's board pose as handeye's own pose methods get it from `data`, `None`
+    /// where there is none.
+    fn board_poses(data: &CalibrationData<Self>) -> Vec<Option<Pose>>
+    where
+        Self: Sized;
 }
 
-/// One camera's image point as the protocol writes it: the left image alone.
-fn left_point(p: &MonoPoint) -> Value {
-    let mut point = json!({
-        "id": p.id,
-        "left_px": [p.pixel.x, p.pixel.y],
-    });
-    if let Some(c) = &p.covariance {
-        point["left_cov_px"] = json!(rows(c));
+/// Both images of the pair; board poses fitted to the triangulated points, `None` for every
+/// station where a station has none.
+impl RequestPoint for ObservedPoint {
+    const CAMERAS: u32 = 2;
+
+    fn json(&self) -> Value {
+        let mut point = json!({
+            "id": self.id,
+            "left_px": [self.pixel.left.x, self.pixel.left.y],
+            "right_px": [self.pixel.right.x, self.pixel.right.y],
+        });
+        if let Some(c) = &self.pixel_covariance {
+            point["left_cov_px"] = json!(rows(&c.left));
+            point["right_cov_px"] = json!(rows(&c.right));
+        }
+        point
     }
-    point
+
+    fn board_poses(data: &CalibrationData) -> Vec<Option<Pose>> {
+        match data.pose_pairs() {
+            Ok(pairs) if pairs.len() == data.stations.len() => {
+                pairs.into_iter().map(|p| Some(p.cam_from_target)).collect()
+            }
+            _ => vec![None; data.stations.len()],
+        }
+    }
+}
+
+/// One camera (`[rig] cameras = 1`): `left_px` (and `left_cov_px`) alone; each station's PnP
+/// board pose from its view, `None` where the view gives none.
+impl RequestPoint for MonoPoint {
+    const CAMERAS: u32 = 1;
+
+    fn json(&self) -> Value {
+        let mut point = json!({
+            "id": self.id,
+            "left_px": [self.pixel.x, self.pixel.y],
+        });
+        if let Some(c) = &self.covariance {
+            point["left_cov_px"] = json!(rows(c));
+        }
+        point
+    }
+
+    fn board_poses(data: &MonoCalibrationData) -> Vec<Option<Pose>> {
+        (0..data.stations.len())
+            .map(|i| data.station_board_pose(i).ok().map(|p| p.cam_from_target))
+            .collect()
+    }
 }
 
 /// One station of a request: the robot's reported pose, the board pose handeye's own pose
@@ -277,32 +318,22 @@ fn request_of(
     request
 }
 
-/// Each station's board pose as handeye's own pose methods get it from `data` (fitted to the
-/// triangulated points), `None` for every station where a station has none.
-pub fn board_poses(data: &CalibrationData) -> Vec<Option<Pose>> {
-    match data.pose_pairs() {
-        Ok(pairs) if pairs.len() == data.stations.len() => {
-            pairs.into_iter().map(|p| Some(p.cam_from_target)).collect()
-        }
-        _ => vec![None; data.stations.len()],
-    }
-}
-
-/// Each station's board pose from one camera's view of `data`, by PnP as handeye's own pose
-/// methods get it, `None` where the view gives none.
-pub fn monocular_board_poses(data: &MonoCalibrationData) -> Vec<Option<Pose>> {
-    (0..data.stations.len())
-        .map(|i| data.station_board_pose(i).ok().map(|p| p.cam_from_target))
-        .collect()
+/// Each station's board pose as handeye's own pose methods get it from `data` (of the pair
+/// or of one camera: [`RequestPoint::board_poses`]).
+pub fn board_poses<P: RequestPoint>(data: &CalibrationData<P>) -> Vec<Option<Pose>> {
+    P::board_poses(data)
 }
 
 /// The request of trial `trial` for `method` on `data` (the station set it asked for; the seed
 /// roles with the seed protocol), in `setup` (said as `"setup"` eye-in-hand; eye-to-hand
-/// requests are as before the key existed).
-pub fn request(
+/// requests are as before the key existed). From one camera's data (`[rig] cameras = 1`) the
+/// rig says `"cameras": 1`, each point has `left_px` (and `left_cov_px`) alone, and each
+/// station's `cam_from_target` is its PnP board pose from the view (`null` where the view
+/// gives none).
+pub fn request<P: RequestPoint>(
     method: &str,
     trial: usize,
-    (data, setup): (&CalibrationData, SetUp),
+    (data, setup): (&CalibrationData<P>, SetUp),
     stations: StationSet,
     seed_roles: Option<&SeedProtocol>,
 ) -> Value {
@@ -313,49 +344,13 @@ pub fn request(
         .map(|(s, cam_from_target)| RequestStation {
             base_from_flange: &s.base_from_flange,
             cam_from_target,
-            points: s.points.iter().map(point).collect(),
+            points: s.points.iter().map(RequestPoint::json).collect(),
             pose_covariance: s.pose_covariance.as_ref(),
         })
         .collect();
     let cell = RequestCell {
         rig: &data.rig,
-        cameras: 2,
-        board: &data.board,
-        setup,
-    };
-    request_of(
-        (method, trial),
-        cell,
-        request_stations,
-        stations,
-        seed_roles,
-    )
-}
-
-/// [`request`] from one camera's `data` (`[rig] cameras = 1`): the rig says `"cameras": 1`, each
-/// point has `left_px` (and `left_cov_px`) alone, and each station's `cam_from_target` is its
-/// PnP board pose from the view (`null` where the view gives none).
-pub fn request_monocular(
-    method: &str,
-    trial: usize,
-    (data, setup): (&MonoCalibrationData, SetUp),
-    stations: StationSet,
-    seed_roles: Option<&SeedProtocol>,
-) -> Value {
-    let request_stations = data
-        .stations
-        .iter()
-        .zip(monocular_board_poses(data))
-        .map(|(s, cam_from_target)| RequestStation {
-            base_from_flange: &s.base_from_flange,
-            cam_from_target,
-            points: s.points.iter().map(left_point).collect(),
-            pose_covariance: s.pose_covariance.as_ref(),
-        })
-        .collect();
-    let cell = RequestCell {
-        rig: &data.rig,
-        cameras: 1,
+        cameras: P::CAMERAS,
         board: &data.board,
         setup,
     };
