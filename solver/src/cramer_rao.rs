@@ -7,13 +7,17 @@
 use nalgebra::Matrix6;
 
 use crate::camera::Projection;
+use crate::eye_in_hand::in_eye_to_hand_form;
+use crate::monocular::MonoPoint;
 use crate::refine::{
     FitStation, Mat12, PoseSigma, SolutionSigma, check_information, fit_stations, pose_factors,
     station_normal,
 };
-use crate::{Board, HandEyeError, HandEyeTransforms, Pose, Result, StereoRig};
+use crate::{
+    Board, HandEyeError, HandEyeTransforms, ObservedPoint, Pose, Result, SetUp, StereoRig, View,
+};
 
-/// The noise of the reported flange poses in [`cramer_rao_bound`], as a right perturbation in
+/// The noise of the reported flange poses in a [`BoundProblem`], as a right perturbation in
 /// the flange frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RobotPoseNoise<'a> {
@@ -35,10 +39,73 @@ pub struct CramerRaoBound {
     pub sigma: SolutionSigma,
 }
 
-/// The Cramer-Rao bound on `base_from_cam` and `flange_from_target` for a rig, a board, the true
-/// flange poses of a station set and the true transforms, with `pixel_sigma_px` of noise per
-/// image coordinate and `robot` pose noise. Only board points in front of the rig and
-/// inside both images count. The result bounds the RMS error of any unbiased estimator.
+/// Which cameras of the rig see the board in a bound's problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cameras {
+    /// Both cameras of the stereo rig.
+    Stereo,
+    /// The rig's left camera alone.
+    Left,
+}
+
+/// The calibration problem a Cramer-Rao bound is computed for: a set-up seen by some cameras
+/// of a rig, a board, the true flange poses of a station set, the truth, and the noise. Only
+/// board points in front of the cameras, inside their images and on the board's face turned
+/// towards them count.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundProblem<'a> {
+    /// The set-up: which unknowns.
+    pub setup: SetUp,
+    /// The cameras that see the board.
+    pub cameras: Cameras,
+    /// The rig.
+    pub rig: &'a StereoRig,
+    /// The board.
+    pub board: &'a Board,
+    /// The true flange poses of the stations, base frame.
+    pub true_base_from_flange: &'a [Pose],
+    /// The true unknowns in the eye-to-hand form (eye-in-hand:
+    /// [`crate::eye_in_hand::EyeInHandTransforms::eye_to_hand_form`]).
+    pub truth: HandEyeTransforms,
+    /// The pixel noise, 1 sigma per image coordinate, pixels.
+    pub pixel_sigma_px: f64,
+    /// The noise of the reported flange poses.
+    pub robot: RobotPoseNoise<'a>,
+}
+
+impl BoundProblem<'_> {
+    /// The Fisher information of each station (the refinement's 12 parameters, eye-in-hand in
+    /// the eye-to-hand form's order): a station set's information is the sum of its
+    /// stations', which [`cramer_rao_bound`] inverts.
+    pub fn station_information(&self) -> Result<Vec<Mat12>> {
+        let informations: Informations = match self.cameras {
+            Cameras::Stereo => informations::<4, ObservedPoint>,
+            Cameras::Left => informations::<2, MonoPoint>,
+        };
+        let (rig, board, sigma) = (self.rig, self.board, self.pixel_sigma_px);
+        match self.setup {
+            SetUp::EyeToHand => informations(
+                rig,
+                board,
+                self.true_base_from_flange,
+                &self.truth,
+                sigma,
+                self.robot,
+            ),
+            SetUp::EyeInHand => in_eye_to_hand_form(
+                self.true_base_from_flange,
+                &self.truth,
+                self.robot,
+                |inverted, form, robot| informations(rig, board, inverted, form, sigma, robot),
+            ),
+        }
+    }
+}
+
+/// The Cramer-Rao bound of `problem`: the inverse of its stations' summed Fisher information,
+/// on `base_from_cam` and `flange_from_target` (eye-in-hand on `flange_from_cam` and
+/// `base_from_target` in that order: [`crate::eye_in_hand::EyeInHandBound`] names them). It
+/// bounds the RMS error of any unbiased estimator.
 ///
 /// # Example
 /// ```
@@ -49,33 +116,13 @@ pub struct CramerRaoBound {
 /// assert!(bound.sigma.base_cam_rot_deg > 0.0 && bound.sigma.base_cam_rot_deg < 0.01);
 /// # Ok::<(), handeye_solver::HandEyeError>(())
 /// ```
-pub fn cramer_rao_bound(
-    rig: &StereoRig,
-    board: &Board,
-    true_base_from_flange: &[Pose],
-    true_base_from_cam: &Pose,
-    true_flange_from_target: &Pose,
-    pixel_sigma_px: f64,
-    robot: RobotPoseNoise<'_>,
-) -> Result<CramerRaoBound> {
-    let truth = HandEyeTransforms {
-        base_from_cam: *true_base_from_cam,
-        flange_from_target: *true_flange_from_target,
-    };
-    bound_with(
-        stereo_informations,
-        (rig, board),
-        true_base_from_flange,
-        &truth,
-        pixel_sigma_px,
-        robot,
-    )
+pub fn cramer_rao_bound(problem: &BoundProblem<'_>) -> Result<CramerRaoBound> {
+    bound_from_information(&problem.station_information()?.iter().sum())
 }
 
 /// The per-station information of one camera model's problem (eye-to-hand form): the stations'
-/// flange poses, the truth, the pixel sigma and the robot pose noise as in
-/// [`cramer_rao_bound`].
-pub(crate) type Informations = fn(
+/// flange poses, the truth, the pixel sigma and the robot pose noise as in [`BoundProblem`].
+type Informations = fn(
     &StereoRig,
     &Board,
     &[Pose],
@@ -84,29 +131,8 @@ pub(crate) type Informations = fn(
     RobotPoseNoise<'_>,
 ) -> Result<Vec<Mat12>>;
 
-/// The bound of a problem whose stations' information `informations` gives: their sum
-/// inverted.
-pub(crate) fn bound_with(
-    informations: Informations,
-    (rig, board): (&StereoRig, &Board),
-    true_base_from_flange: &[Pose],
-    truth: &HandEyeTransforms,
-    pixel_sigma_px: f64,
-    robot: RobotPoseNoise<'_>,
-) -> Result<CramerRaoBound> {
-    let information = informations(
-        rig,
-        board,
-        true_base_from_flange,
-        truth,
-        pixel_sigma_px,
-        robot,
-    )?;
-    bound_from_information(&information.iter().sum())
-}
-
-/// The Fisher information of each station of [`cramer_rao_bound`]'s problem.
-pub(crate) fn stereo_informations(
+/// The Fisher information of each station of the eye-to-hand problem seen as `P` sees it.
+fn informations<const K: usize, P: View<K>>(
     rig: &StereoRig,
     board: &Board,
     true_base_from_flange: &[Pose],
@@ -115,15 +141,9 @@ pub(crate) fn stereo_informations(
     robot: RobotPoseNoise<'_>,
 ) -> Result<Vec<Mat12>> {
     check_pixel_sigma(pixel_sigma_px)?;
-    let stations = crate::data::exact_observations(
-        rig,
-        board,
-        true_base_from_flange,
-        &truth.base_from_cam,
-        &truth.flange_from_target,
-    )?;
+    let stations = P::exact_stations(rig, board, true_base_from_flange, truth)?;
     informations_of(
-        rig,
+        &P::projection(rig),
         board,
         &fit_stations(&stations),
         robot,
@@ -135,7 +155,7 @@ pub(crate) fn stereo_informations(
 /// The Fisher information of each of the exact `stations` `camera` sees at `truth` (the
 /// refinement's 12 parameters), with `pixel_sigma_px` per coordinate and `robot` pose noise:
 /// a station set's information is the sum of its stations'.
-pub(crate) fn informations_of<const K: usize, C: Projection<K>>(
+fn informations_of<const K: usize, C: Projection<K>>(
     camera: &C,
     board: &Board,
     stations: &[FitStation<'_, C::Point>],
@@ -175,7 +195,7 @@ pub fn bound_from_information(information: &Mat12) -> Result<CramerRaoBound> {
 }
 
 /// Fails unless `pixel_sigma_px` is positive and finite.
-pub(crate) fn check_pixel_sigma(pixel_sigma_px: f64) -> Result<()> {
+fn check_pixel_sigma(pixel_sigma_px: f64) -> Result<()> {
     if pixel_sigma_px > 0.0 && pixel_sigma_px.is_finite() {
         Ok(())
     } else {

@@ -5,7 +5,9 @@ use nalgebra::{Point3, Vector3};
 
 use crate::camera::Projection;
 use crate::geometry::{kabsch_pose, validate_pose};
-use crate::{HandEyeError, Pose, Result, StereoPixel, StereoPixelCovariance, StereoRig};
+use crate::{
+    HandEyeError, HandEyeTransforms, Pose, Result, StereoPixel, StereoPixelCovariance, StereoRig,
+};
 
 /// The calibration board: its feature points in the target frame (metres, on the plane z = 0),
 /// indexed by point id.
@@ -74,6 +76,16 @@ pub trait View<const K: usize>: BoardPoint + Clone + Sized {
 
     /// Each station's robot pose with its board pose in the camera: what the pose methods take.
     fn pose_pairs(data: &CalibrationData<Self>) -> Result<Vec<PosePair>>;
+
+    /// Exact observations of `board` at each true flange pose under `truth` (eye-to-hand): every
+    /// point in front of the cameras, inside their images and on the board's face turned towards
+    /// them, at its exact pixels; the reported robot poses the true ones.
+    fn exact_stations(
+        rig: &StereoRig,
+        board: &Board,
+        true_base_from_flange: &[Pose],
+        truth: &HandEyeTransforms,
+    ) -> Result<Vec<Station<Self>>>;
 }
 
 impl View<4> for ObservedPoint {
@@ -89,6 +101,21 @@ impl View<4> for ObservedPoint {
 
     fn pose_pairs(data: &CalibrationData) -> Result<Vec<PosePair>> {
         data.pose_pairs()
+    }
+
+    fn exact_stations(
+        rig: &StereoRig,
+        board: &Board,
+        true_base_from_flange: &[Pose],
+        truth: &HandEyeTransforms,
+    ) -> Result<Vec<StationObservation>> {
+        exact_observations(
+            rig,
+            board,
+            true_base_from_flange,
+            &truth.base_from_cam,
+            &truth.flange_from_target,
+        )
     }
 }
 

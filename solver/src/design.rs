@@ -2,8 +2,9 @@
 //! bound of the camera's unknown is smallest.
 //!
 //! Stations are independent, so a set's Fisher information is the sum of its stations'
-//! ([`station_information`], in the 12 parameters of [`crate::ml_refine`]: rotation then
-//! translation of the camera's unknown, then of the other); the bound is its inverse.
+//! ([`crate::BoundProblem::station_information`], in the 12 parameters of
+//! [`crate::ml_refine`]: rotation then translation of the camera's unknown, then of the
+//! other); the bound is its inverse.
 //! [`design`] picks `n` candidates greedily (each step the one that lowers the objective most, a
 //! tiny ridge keeping the first, singular, steps comparable), then exchanges a chosen station for
 //! an unchosen one while that lowers the objective (Fedorov's exchange), so the result is a local
@@ -12,11 +13,7 @@
 
 use nalgebra::{Cholesky, Matrix3};
 
-use crate::StereoRig;
-use crate::cramer_rao::{Informations, stereo_informations};
-use crate::eye_in_hand::in_eye_to_hand_form;
-use crate::monocular::monocular_informations;
-use crate::{Board, HandEyeError, HandEyeTransforms, Mat12, Pose, Result, RobotPoseNoise, SetUp};
+use crate::{HandEyeError, Mat12, Result};
 
 /// The ridge, relative to the mean candidate's information diagonal, that makes the greedy
 /// steps' singular information invertible; small enough to leave a determined set's
@@ -25,15 +22,6 @@ const RIDGE: f64 = 1e-9;
 
 /// Exchange passes at most (each tries every chosen station against every candidate).
 const MAX_PASSES: usize = 50;
-
-/// Which cameras of the rig observe.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Cameras {
-    /// Both cameras of the stereo rig.
-    Stereo,
-    /// The rig's left camera alone.
-    Left,
-}
 
 /// What a station design minimises: a variance of the camera's unknown (`base_from_cam`
 /// eye-to-hand, `flange_from_cam` eye-in-hand) under the Cramer-Rao bound.
@@ -85,43 +73,6 @@ impl Objective {
     }
 }
 
-/// The Fisher information of each station (flange at `true_base_from_flange[i]`, base frame)
-/// of a set-up `setup` seen by `cameras` of `rig`, `truth` in the eye-to-hand form
-/// ([`crate::eye_in_hand::EyeInHandTransforms::eye_to_hand_form`] eye-in-hand),
-/// `pixel_sigma_px` of noise per image coordinate and `robot` pose noise. The sum over a set
-/// inverts to the bound [`crate::cramer_rao_bound`] (and its eye-in-hand and one-camera
-/// forms) give for that set.
-pub fn station_information(
-    (setup, cameras): (SetUp, Cameras),
-    rig: &StereoRig,
-    board: &Board,
-    true_base_from_flange: &[Pose],
-    truth: &HandEyeTransforms,
-    pixel_sigma_px: f64,
-    robot: RobotPoseNoise<'_>,
-) -> Result<Vec<Mat12>> {
-    let informations: Informations = match cameras {
-        Cameras::Stereo => stereo_informations,
-        Cameras::Left => monocular_informations,
-    };
-    match setup {
-        SetUp::EyeToHand => informations(
-            rig,
-            board,
-            true_base_from_flange,
-            truth,
-            pixel_sigma_px,
-            robot,
-        ),
-        SetUp::EyeInHand => in_eye_to_hand_form(
-            true_base_from_flange,
-            truth,
-            robot,
-            |inverted, form, robot| informations(rig, board, inverted, form, pixel_sigma_px, robot),
-        ),
-    }
-}
-
 /// A chosen station set.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Design {
@@ -156,7 +107,7 @@ fn best_addition(
 }
 
 /// Chooses `n` of the candidate stations whose Fisher informations are `information` (from
-/// [`station_information`]) to minimise `objective`'s value of their bound: greedily, then by
+/// [`crate::BoundProblem::station_information`]) to minimise `objective`'s value of their bound: greedily, then by
 /// exchange until no single swap improves it. Deterministic (ties go to the lower index).
 /// Fails with fewer than 3 stations asked or fewer candidates than asked, and where the best
 /// set found leaves the unknowns undetermined.

@@ -25,9 +25,8 @@ use crate::cramer_rao::CramerRaoBound;
 use crate::seed::{xie_peng_eye_in_hand, xie_peng_ls_eye_in_hand};
 use crate::solve::{refine, seed_solution};
 use crate::{
-    Board, CalibrationData, Diagnostics, HandEyeError, HandEyeTransforms, Mat12, Method, Pose,
-    PosePair, Result, RobotPoseNoise, SolutionSigma, SolveOptions, StereoRig, View, calibrate,
-    calibrate_from_poses, cramer_rao_bound,
+    CalibrationData, Diagnostics, HandEyeError, HandEyeTransforms, Mat12, Method, Pose, PosePair,
+    Result, RobotPoseNoise, SolutionSigma, SolveOptions, View, calibrate, calibrate_from_poses,
 };
 
 /// 1-sigma figures of the eye-in-hand unknowns: a bound, or what a method knows of its own
@@ -57,26 +56,16 @@ impl EyeInHandSigma {
     }
 }
 
-/// The Cramer-Rao bound of an eye-in-hand set-up.
-#[derive(Debug, Clone, PartialEq)]
-pub struct EyeInHandBound {
-    /// Inverse Fisher information of the 12 parameters of the eye-to-hand form (a left
-    /// perturbation of `cam_from_flange`, a right perturbation of `base_from_target`).
-    pub covariance: Mat12,
-    /// The bound as 1-sigma RMS errors.
-    pub sigma: EyeInHandSigma,
-}
-
-/// The Cramer-Rao bound on `flange_from_cam` and `base_from_target` for a rig on the flange, a
-/// board fixed in the cell, the true flange poses of a station set and the true transforms,
-/// with `pixel_sigma_px` of noise per image coordinate and `robot` pose noise (a right
-/// perturbation of each `base_from_flange`, as eye-to-hand): the eye-to-hand form's bound
-/// ([`cramer_rao_bound`]), the robot noise carried to the inverted poses by the adjoint.
+/// The Cramer-Rao bound of an eye-in-hand set-up: [`crate::cramer_rao_bound`] of an
+/// eye-in-hand [`crate::BoundProblem`] (its eye-to-hand form's bound, the robot noise carried to
+/// the inverted poses by the adjoint), named for `flange_from_cam` and `base_from_target`.
 ///
 /// # Example
 /// ```
-/// use handeye_solver::eye_in_hand::{EyeInHandTransforms, cramer_rao_bound_eye_in_hand};
-/// use handeye_solver::{Board, Pose, RobotPoseNoise, StereoRig};
+/// use handeye_solver::eye_in_hand::{EyeInHandBound, EyeInHandTransforms};
+/// use handeye_solver::{
+///     Board, BoundProblem, Cameras, Pose, RobotPoseNoise, SetUp, StereoRig, cramer_rao_bound,
+/// };
 /// use nalgebra::{Translation3, UnitQuaternion};
 ///
 /// let truth = EyeInHandTransforms {
@@ -100,42 +89,28 @@ pub struct EyeInHandBound {
 ///         truth.base_from_target * cam_from_target.inverse() * truth.flange_from_cam.inverse()
 ///     })
 ///     .collect();
-/// let bound = cramer_rao_bound_eye_in_hand(
-///     &StereoRig::reference(),
-///     &Board::reference(),
-///     &flanges,
-///     &truth,
-///     0.1,
-///     RobotPoseNoise::Exact,
-/// )?;
+/// let (rig, board) = (StereoRig::reference(), Board::reference());
+/// let problem = BoundProblem {
+///     setup: SetUp::EyeInHand,
+///     cameras: Cameras::Stereo,
+///     rig: &rig,
+///     board: &board,
+///     true_base_from_flange: &flanges,
+///     truth: truth.eye_to_hand_form(),
+///     pixel_sigma_px: 0.1,
+///     robot: RobotPoseNoise::Exact,
+/// };
+/// let bound = EyeInHandBound::from(cramer_rao_bound(&problem)?);
 /// assert!(bound.sigma.flange_cam_rot_deg > 0.0 && bound.sigma.flange_cam_rot_deg < 0.05);
 /// # Ok::<(), handeye_solver::HandEyeError>(())
 /// ```
-pub fn cramer_rao_bound_eye_in_hand(
-    rig: &StereoRig,
-    board: &Board,
-    true_base_from_flange: &[Pose],
-    truth: &EyeInHandTransforms,
-    pixel_sigma_px: f64,
-    robot: RobotPoseNoise<'_>,
-) -> Result<EyeInHandBound> {
-    in_eye_to_hand_form(
-        true_base_from_flange,
-        &truth.eye_to_hand_form(),
-        robot,
-        |inverted, form, robot| {
-            cramer_rao_bound(
-                rig,
-                board,
-                inverted,
-                &form.base_from_cam,
-                &form.flange_from_target,
-                pixel_sigma_px,
-                robot,
-            )
-        },
-    )
-    .map(EyeInHandBound::from)
+#[derive(Debug, Clone, PartialEq)]
+pub struct EyeInHandBound {
+    /// Inverse Fisher information of the 12 parameters of the eye-to-hand form (a left
+    /// perturbation of `cam_from_flange`, a right perturbation of `base_from_target`).
+    pub covariance: Mat12,
+    /// The bound as 1-sigma RMS errors.
+    pub sigma: EyeInHandSigma,
 }
 
 /// What `compute` gives of an eye-in-hand set-up in the eye-to-hand form (a bound, or its

@@ -104,7 +104,9 @@ mod solution;
 mod solve;
 pub mod uncertainty;
 
-pub use cramer_rao::{CramerRaoBound, RobotPoseNoise, bound_from_information, cramer_rao_bound};
+pub use cramer_rao::{
+    BoundProblem, Cameras, CramerRaoBound, RobotPoseNoise, bound_from_information, cramer_rao_bound,
+};
 pub use data::{
     Board, BoardPoint, CalibrationData, ObservedPoint, PointStation, PosePair, SeedProtocol,
     Station, StationObservation, View, fit_board_pose,

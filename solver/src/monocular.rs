@@ -6,13 +6,13 @@
 //! board points those poses put in the camera frame (what a monocular user of the seed method
 //! would do: the depth of every point comes from the board's model, not from a second view),
 //! and `ml-refine` on the monocular reprojection error, whose Cramer-Rao bound
-//! [`cramer_rao_bound_monocular`] gives.
+//! [`crate::cramer_rao_bound`] gives for a [`crate::BoundProblem`] seen by
+//! [`crate::Cameras::Left`].
 //!
 //! The unknowns and frames are those of [`crate::calibrate`] (eye-to-hand: `base_from_cam` of
 //! the left camera, `flange_from_target`). Eye-in-hand (`flange_from_cam`, `base_from_target`)
 //! the seed methods take their eye-in-hand form on the PnP points and the rest go through the
-//! data's eye-to-hand form as [`crate::eye_in_hand`] does;
-//! [`cramer_rao_bound_monocular_eye_in_hand`] is their bound.
+//! data's eye-to-hand form as [`crate::eye_in_hand`] does, with the same bound eye-in-hand.
 //!
 //! # Example
 //! ```
@@ -28,16 +28,12 @@
 
 use nalgebra::{Matrix2, Point2, Point3, Vector3};
 
-use crate::Mat12;
 use crate::camera::Camera;
-use crate::cramer_rao::{CramerRaoBound, bound_with, check_pixel_sigma, informations_of};
 use crate::data::{BoardPoint, PointStation, PosePair, Station};
-use crate::eye_in_hand::{EyeInHandBound, EyeInHandTransforms, in_eye_to_hand_form};
 use crate::pnp::{PlanarPose, board_pose};
-use crate::refine::fit_stations;
 use crate::{
     Board, CalibrationData, HandEyeError, HandEyeTransforms, ObservedPoint, Pose, Result,
-    RobotPoseNoise, StereoRig, View,
+    StereoRig, View,
 };
 
 /// One board point seen by the camera.
@@ -193,6 +189,21 @@ impl View<2> for MonoPoint {
     fn pose_pairs(data: &MonoCalibrationData) -> Result<Vec<PosePair>> {
         data.pose_pairs()
     }
+
+    fn exact_stations(
+        rig: &StereoRig,
+        board: &Board,
+        true_base_from_flange: &[Pose],
+        truth: &HandEyeTransforms,
+    ) -> Result<Vec<MonoStation>> {
+        exact_monocular_observations(
+            rig,
+            board,
+            true_base_from_flange,
+            &truth.base_from_cam,
+            &truth.flange_from_target,
+        )
+    }
 }
 
 /// Exact monocular observations of the board at each flange pose: every board point in front
@@ -234,88 +245,4 @@ pub fn exact_monocular_observations(
             })
         })
         .collect()
-}
-
-/// The Cramer-Rao bound on `base_from_cam` and `flange_from_target` with the rig's left camera
-/// alone, as [`crate::cramer_rao_bound`] gives it for the stereo rig: `pixel_sigma_px` per image
-/// coordinate, `robot` pose noise, the points the camera sees.
-pub fn cramer_rao_bound_monocular(
-    rig: &StereoRig,
-    board: &Board,
-    true_base_from_flange: &[Pose],
-    true_base_from_cam: &Pose,
-    true_flange_from_target: &Pose,
-    pixel_sigma_px: f64,
-    robot: RobotPoseNoise<'_>,
-) -> Result<CramerRaoBound> {
-    let truth = HandEyeTransforms {
-        base_from_cam: *true_base_from_cam,
-        flange_from_target: *true_flange_from_target,
-    };
-    bound_with(
-        monocular_informations,
-        (rig, board),
-        true_base_from_flange,
-        &truth,
-        pixel_sigma_px,
-        robot,
-    )
-}
-
-/// The Fisher information of each station of [`cramer_rao_bound_monocular`]'s problem.
-pub(crate) fn monocular_informations(
-    rig: &StereoRig,
-    board: &Board,
-    true_base_from_flange: &[Pose],
-    truth: &HandEyeTransforms,
-    pixel_sigma_px: f64,
-    robot: RobotPoseNoise<'_>,
-) -> Result<Vec<Mat12>> {
-    check_pixel_sigma(pixel_sigma_px)?;
-    let stations = exact_monocular_observations(
-        rig,
-        board,
-        true_base_from_flange,
-        &truth.base_from_cam,
-        &truth.flange_from_target,
-    )?;
-    informations_of(
-        &rig.left_camera(),
-        board,
-        &fit_stations(&stations),
-        robot,
-        truth,
-        pixel_sigma_px,
-    )
-}
-
-/// [`cramer_rao_bound_monocular`] eye-in-hand: the bound on `flange_from_cam` and
-/// `base_from_target` with the rig's left camera alone on the flange, computed in the
-/// eye-to-hand form (robot poses inverted, their noise carried by the adjoint) as
-/// [`crate::eye_in_hand::cramer_rao_bound_eye_in_hand`] computes the stereo one.
-pub fn cramer_rao_bound_monocular_eye_in_hand(
-    rig: &StereoRig,
-    board: &Board,
-    true_base_from_flange: &[Pose],
-    truth: &EyeInHandTransforms,
-    pixel_sigma_px: f64,
-    robot: RobotPoseNoise<'_>,
-) -> Result<EyeInHandBound> {
-    in_eye_to_hand_form(
-        true_base_from_flange,
-        &truth.eye_to_hand_form(),
-        robot,
-        |inverted, form, robot| {
-            cramer_rao_bound_monocular(
-                rig,
-                board,
-                inverted,
-                &form.base_from_cam,
-                &form.flange_from_target,
-                pixel_sigma_px,
-                robot,
-            )
-        },
-    )
-    .map(EyeInHandBound::from)
 }

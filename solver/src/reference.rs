@@ -8,12 +8,12 @@
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
-use crate::cramer_rao::{CramerRaoBound, RobotPoseNoise, cramer_rao_bound};
+use crate::cramer_rao::{BoundProblem, Cameras, CramerRaoBound, RobotPoseNoise, cramer_rao_bound};
 pub use crate::data::exact_observations;
 use crate::data::{CalibrationData, SeedProtocol};
 use crate::refine::PoseSigma;
 use crate::seed_protocol::{SEED_ROTATION_RAD, SEED_TRANSLATION_M, seed_stations};
-use crate::{Board, HandEyeTransforms, Pose, PosePair, Result, StereoRig};
+use crate::{Board, HandEyeTransforms, Pose, PosePair, Result, SetUp, StereoRig};
 
 /// A complete, exactly known calibration set-up.
 #[derive(Debug, Clone, PartialEq)]
@@ -149,20 +149,35 @@ impl ReferenceSetup {
         })
     }
 
-    /// The Cramer-Rao bound of this set-up (see [`cramer_rao_bound`]).
+    /// The Cramer-Rao bound of this set-up seen by the stereo pair (see [`cramer_rao_bound`]).
     pub fn cramer_rao_bound(
         &self,
         pixel_sigma_px: f64,
         robot_pose_sigma: Option<PoseSigma>,
     ) -> Result<CramerRaoBound> {
-        cramer_rao_bound(
-            &self.rig,
-            &self.board,
-            &self.base_from_flange,
-            &self.truth.base_from_cam,
-            &self.truth.flange_from_target,
+        cramer_rao_bound(&self.bound_problem(
+            Cameras::Stereo,
             pixel_sigma_px,
             robot_pose_sigma.map_or(RobotPoseNoise::Exact, RobotPoseNoise::PerAxis),
-        )
+        ))
+    }
+
+    /// This set-up's problem as a Cramer-Rao bound sees it, eye-to-hand, seen by `cameras`.
+    pub fn bound_problem<'a>(
+        &'a self,
+        cameras: Cameras,
+        pixel_sigma_px: f64,
+        robot: RobotPoseNoise<'a>,
+    ) -> BoundProblem<'a> {
+        BoundProblem {
+            setup: SetUp::EyeToHand,
+            cameras,
+            rig: &self.rig,
+            board: &self.board,
+            true_base_from_flange: &self.base_from_flange,
+            truth: self.truth,
+            pixel_sigma_px,
+            robot,
+        }
     }
 }

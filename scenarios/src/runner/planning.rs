@@ -5,7 +5,8 @@
 //! with the bound of the scenario's random spread sets of the same size to compare.
 
 use handeye_sim::arm::protocol::{self, Stations};
-use handeye_solver::design::{self, Cameras, Objective};
+use handeye_solver::design::{self, Objective};
+use handeye_solver::{BoundProblem, Cameras};
 use handeye_solver::{
     HandEyeError, Mat12, RobotPoseNoise, SeedProtocol, SolutionSigma, bound_from_information,
 };
@@ -48,15 +49,18 @@ pub(super) fn station_information(
     } else {
         Cameras::Stereo
     };
-    design::station_information(
-        (cell.setup, cameras),
-        &cell.rig,
-        &cell.board.grid.model(),
-        &stations.base_from_flange,
-        truth,
-        plan.pixel_sigma_px,
+    let board = cell.board.grid.model();
+    BoundProblem {
+        setup: cell.setup,
+        cameras,
+        rig: &cell.rig,
+        board: &board,
+        true_base_from_flange: &stations.base_from_flange,
+        truth: *truth,
+        pixel_sigma_px: plan.pixel_sigma_px,
         robot,
-    )
+    }
+    .station_information()
 }
 
 /// One planned station.

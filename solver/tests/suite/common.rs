@@ -388,3 +388,27 @@ pub fn assert_eye_in_hand_bound_is_the_projections(
         );
     }
 }
+
+/// The Cramer-Rao bound of a set-up seen by `cameras` of `rig` at the true flange poses and
+/// `truth` (in the eye-to-hand form; eye-in-hand: `EyeInHandTransforms::eye_to_hand_form`).
+#[allow(clippy::too_many_arguments)]
+pub fn bound_of(
+    (setup, cameras): (handeye_solver::SetUp, handeye_solver::Cameras),
+    rig: &StereoRig,
+    board: &Board,
+    true_base_from_flange: &[Pose],
+    truth: &HandEyeTransforms,
+    pixel_sigma_px: f64,
+    robot: handeye_solver::RobotPoseNoise<'_>,
+) -> Result<handeye_solver::CramerRaoBound, handeye_solver::HandEyeError> {
+    handeye_solver::cramer_rao_bound(&handeye_solver::BoundProblem {
+        setup,
+        cameras,
+        rig,
+        board,
+        true_base_from_flange,
+        truth: *truth,
+        pixel_sigma_px,
+        robot,
+    })
+}

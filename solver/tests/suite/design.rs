@@ -1,96 +1,24 @@
-//! Station design: the per-station information sums to the bound's inverse in every set-up, the
-//! design beats random subsets and no single swap improves it, the order is a permutation whose
-//! prefixes are good, and impossible requests are typed errors.
+//! Station design: the design beats random subsets and no single swap improves it, the order is
+//! a permutation whose prefixes are good, and impossible requests are typed errors.
 
-use handeye_solver::design::{Cameras, Objective, design, order, station_information};
-use handeye_solver::eye_in_hand::{EyeInHandTransforms, cramer_rao_bound_eye_in_hand};
-use handeye_solver::monocular::{
-    cramer_rao_bound_monocular, cramer_rao_bound_monocular_eye_in_hand,
-};
+use handeye_solver::design::{Objective, design, order};
 use handeye_solver::reference::ReferenceSetup;
-use handeye_solver::{
-    HandEyeError, Mat12, PoseSigma, RobotPoseNoise, SetUp, bound_from_information, cramer_rao_bound,
-};
+use handeye_solver::{Cameras, HandEyeError, Mat12, RobotPoseNoise, bound_from_information};
 use rand::Rng;
 use rand::seq::index::sample;
 
 use super::common::rng;
-use super::eye_in_hand::random_cell;
 
-/// 1 px is 0.1 px of noise per coordinate; 0.05 deg and 0.1 mm per axis of pose noise.
+/// Pixel noise per image coordinate, pixels.
 const SIGMA_PX: f64 = 0.1;
-
-fn pose_sigma() -> PoseSigma {
-    PoseSigma {
-        rotation_rad: 0.05f64.to_radians(),
-        translation_m: 1e-4,
-    }
-}
-
-/// Relative difference of two matrices (Frobenius).
-fn relative(a: &Mat12, b: &Mat12) -> f64 {
-    (a - b).norm() / b.norm()
-}
-
-#[test]
-fn station_information_sums_to_the_bound_in_every_set_up() {
-    let reference = ReferenceSetup::spread(12);
-    let (rig, board, truth) = (reference.rig, &reference.board, reference.truth);
-    let poses = &reference.base_from_flange;
-    let robot = RobotPoseNoise::PerAxis(pose_sigma());
-    let sum = |setup, cameras, poses: &[_], truth| -> Mat12 {
-        station_information((setup, cameras), &rig, board, poses, truth, SIGMA_PX, robot)
-            .unwrap()
-            .iter()
-            .sum()
-    };
-    let (x, y) = (&truth.base_from_cam, &truth.flange_from_target);
-    let stereo = cramer_rao_bound(&rig, board, poses, x, y, SIGMA_PX, robot).unwrap();
-    let mono = cramer_rao_bound_monocular(&rig, board, poses, x, y, SIGMA_PX, robot).unwrap();
-    let from_sum = |h: Mat12| bound_from_information(&h).unwrap().covariance;
-    let e = relative(
-        &from_sum(sum(SetUp::EyeToHand, Cameras::Stereo, poses, &truth)),
-        &stereo.covariance,
-    );
-    assert!(e < 1e-9, "stereo {e:e}");
-    let e = relative(
-        &from_sum(sum(SetUp::EyeToHand, Cameras::Left, poses, &truth)),
-        &mono.covariance,
-    );
-    assert!(e < 1e-9, "one camera {e:e}");
-
-    let (cell, flanges): (EyeInHandTransforms, _) = random_cell(&mut rng(31), 10);
-    let form = cell.eye_to_hand_form();
-    let stereo =
-        cramer_rao_bound_eye_in_hand(&rig, board, &flanges, &cell, SIGMA_PX, robot).unwrap();
-    let mono =
-        cramer_rao_bound_monocular_eye_in_hand(&rig, board, &flanges, &cell, SIGMA_PX, robot)
-            .unwrap();
-    let e = relative(
-        &from_sum(sum(SetUp::EyeInHand, Cameras::Stereo, &flanges, &form)),
-        &stereo.covariance,
-    );
-    assert!(e < 1e-9, "eye-in-hand stereo {e:e}");
-    let e = relative(
-        &from_sum(sum(SetUp::EyeInHand, Cameras::Left, &flanges, &form)),
-        &mono.covariance,
-    );
-    assert!(e < 1e-9, "eye-in-hand one camera {e:e}");
-}
 
 /// The reference set-up's information at 60 candidate spread stations.
 fn candidates() -> Vec<Mat12> {
     let reference = ReferenceSetup::spread(60);
-    station_information(
-        (SetUp::EyeToHand, Cameras::Stereo),
-        &reference.rig,
-        &reference.board,
-        &reference.base_from_flange,
-        &reference.truth,
-        SIGMA_PX,
-        RobotPoseNoise::Exact,
-    )
-    .unwrap()
+    reference
+        .bound_problem(Cameras::Stereo, SIGMA_PX, RobotPoseNoise::Exact)
+        .station_information()
+        .unwrap()
 }
 
 /// The objective of the candidates `set`, or infinity where it is singular.

@@ -4,13 +4,13 @@
 //! and degenerate input is a typed error.
 
 use handeye_solver::eye_in_hand::{
-    EyeInHandTransforms, calibrate_eye_in_hand, calibrate_eye_in_hand_from_poses,
-    cramer_rao_bound_eye_in_hand, eye_to_hand_form, eye_to_hand_form_of_data,
+    EyeInHandBound, EyeInHandTransforms, calibrate_eye_in_hand, calibrate_eye_in_hand_from_poses,
+    eye_to_hand_form, eye_to_hand_form_of_data,
 };
 use handeye_solver::reference::exact_observations;
 use handeye_solver::{
-    Board, CalibrationData, HandEyeError, Method, Pose, PosePair, PoseSigma, RobotPoseNoise,
-    SeedOptions, SeedProtocol, SolveOptions, StereoRig, seed_stations,
+    Board, CalibrationData, Cameras, HandEyeError, Method, Pose, PosePair, PoseSigma,
+    RobotPoseNoise, SeedOptions, SeedProtocol, SetUp, SolveOptions, StereoRig, seed_stations,
 };
 use nalgebra::{Translation3, UnitQuaternion};
 use proptest::prelude::*;
@@ -19,7 +19,7 @@ use rand::Rng;
 
 use super::common::{
     OPENCV_REFERENCES, assert_eye_in_hand_bound_is_the_projections,
-    assert_eye_in_hand_rms_at_bound, fixture_dir, fixture_sets, json_matrix, json_pairs,
+    assert_eye_in_hand_rms_at_bound, bound_of, fixture_dir, fixture_sets, json_matrix, json_pairs,
     random_rotation, random_unit, rng, with_pixel_noise,
 };
 
@@ -371,15 +371,18 @@ fn bound_cell(
 ) {
     let (truth, flanges) = random_cell(&mut rng(2026), 15);
     let data = exact_data(&truth, &flanges);
-    let bound = cramer_rao_bound_eye_in_hand(
-        &data.rig,
-        &data.board,
-        &flanges,
-        &truth,
-        pixel_sigma_px,
-        RobotPoseNoise::Exact,
-    )
-    .expect("a well-spread cell has a bound");
+    let bound = EyeInHandBound::from(
+        bound_of(
+            (SetUp::EyeInHand, Cameras::Stereo),
+            &data.rig,
+            &data.board,
+            &flanges,
+            &truth.eye_to_hand_form(),
+            pixel_sigma_px,
+            RobotPoseNoise::Exact,
+        )
+        .expect("a well-spread cell has a bound"),
+    );
     (truth, flanges, data, bound)
 }
 
@@ -425,13 +428,23 @@ fn the_eye_in_hand_bound_matches_finite_differences_of_its_own_projection() {
         rotation_rad: 2e-4,
         translation_m: 1e-4,
     };
-    let bound_of = |noise| {
-        cramer_rao_bound_eye_in_hand(&exact.rig, &exact.board, &flanges, &truth, sigma_px, noise)
-            .unwrap()
+    let with_noise = |noise| {
+        EyeInHandBound::from(
+            bound_of(
+                (SetUp::EyeInHand, Cameras::Stereo),
+                &exact.rig,
+                &exact.board,
+                &flanges,
+                &truth.eye_to_hand_form(),
+                sigma_px,
+                noise,
+            )
+            .unwrap(),
+        )
     };
-    let per_axis = bound_of(RobotPoseNoise::PerAxis(robot));
+    let per_axis = with_noise(RobotPoseNoise::PerAxis(robot));
     let covariances = vec![robot.covariance(); flanges.len()];
-    let per_station = bound_of(RobotPoseNoise::PerStation(&covariances));
+    let per_station = with_noise(RobotPoseNoise::PerStation(&covariances));
     assert_eq!(per_axis, per_station);
     assert!(per_axis.sigma.flange_cam_trans_mm > bound.sigma.flange_cam_trans_mm);
     let noisy = with_pixel_noise(&exact, sigma_px, &mut rng(9));
@@ -446,11 +459,12 @@ fn the_eye_in_hand_bound_matches_finite_differences_of_its_own_projection() {
     options.refine.robot_pose_sigma = None;
     let by_station = calibrate_eye_in_hand(Method::MlRefine, &given, &options).unwrap();
     assert_eq!(by_option.transforms, by_station.transforms);
-    let short = cramer_rao_bound_eye_in_hand(
+    let short = bound_of(
+        (SetUp::EyeInHand, Cameras::Stereo),
         &exact.rig,
         &exact.board,
         &flanges,
-        &truth,
+        &truth.eye_to_hand_form(),
         sigma_px,
         RobotPoseNoise::PerStation(&covariances[1..]),
     );

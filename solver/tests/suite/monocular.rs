@@ -3,14 +3,11 @@
 //! projection, ml-refine at that bound over 400 trials, and what a second camera buys; the same
 //! eye-in-hand (the camera on the flange).
 
-use handeye_solver::eye_in_hand::{EyeInHandTransforms, calibrate_eye_in_hand};
-use handeye_solver::monocular::{
-    MonoCalibrationData, cramer_rao_bound_monocular, cramer_rao_bound_monocular_eye_in_hand,
-    exact_monocular_observations,
-};
+use handeye_solver::eye_in_hand::{EyeInHandBound, EyeInHandTransforms, calibrate_eye_in_hand};
+use handeye_solver::monocular::{MonoCalibrationData, exact_monocular_observations};
 use handeye_solver::{
-    Board, HandEyeError, HandEyeTransforms, Method, Pose, PoseSigma, RobotPoseNoise, SolveOptions,
-    StereoRig, calibrate, cramer_rao_bound, seed_stations,
+    Board, Cameras, HandEyeError, HandEyeTransforms, Method, Pose, PoseSigma, RobotPoseNoise,
+    SetUp, SolveOptions, StereoRig, calibrate, seed_stations,
 };
 use nalgebra::{SVector, Translation3, UnitQuaternion, Vector3};
 use proptest::prelude::*;
@@ -124,12 +121,12 @@ fn the_left_view_of_stereo_data_calibrates_alone() {
 fn mono_cell(sigma_px: f64) -> (HandEyeTransforms, Vec<Pose>, MonoCalibrationData, [f64; 4]) {
     let setup = handeye_solver::reference::ReferenceSetup::spread(15);
     let data = exact_mono(&setup.truth, &setup.base_from_flange, None);
-    let bound = cramer_rao_bound_monocular(
+    let bound = bound_of(
+        (SetUp::EyeToHand, Cameras::Left),
         &data.rig,
         &data.board,
         &setup.base_from_flange,
-        &setup.truth.base_from_cam,
-        &setup.truth.flange_from_target,
+        &setup.truth,
         sigma_px,
         RobotPoseNoise::Exact,
     )
@@ -180,12 +177,12 @@ fn the_monocular_bound_matches_finite_differences_of_its_projection() {
             "finite differences {ours:?}, bound {bound:?}"
         );
     }
-    let stereo = cramer_rao_bound(
+    let stereo = bound_of(
+        (SetUp::EyeToHand, Cameras::Stereo),
         &exact.rig,
         &exact.board,
         &flanges,
-        &truth.base_from_cam,
-        &truth.flange_from_target,
+        &truth,
         sigma_px,
         RobotPoseNoise::Exact,
     )
@@ -371,19 +368,22 @@ fn mono_eye_in_hand_cell(
     EyeInHandTransforms,
     Vec<Pose>,
     MonoCalibrationData,
-    handeye_solver::eye_in_hand::EyeInHandBound,
+    EyeInHandBound,
 ) {
     let (truth, flanges) = random_cell(&mut rng(2026), 15);
     let data = exact_mono_eye_in_hand(&truth, &flanges, None);
-    let bound = cramer_rao_bound_monocular_eye_in_hand(
-        &data.rig,
-        &data.board,
-        &flanges,
-        &truth,
-        pixel_sigma_px,
-        RobotPoseNoise::Exact,
-    )
-    .expect("a well-spread cell has a bound");
+    let bound = EyeInHandBound::from(
+        bound_of(
+            (SetUp::EyeInHand, Cameras::Left),
+            &data.rig,
+            &data.board,
+            &flanges,
+            &truth.eye_to_hand_form(),
+            pixel_sigma_px,
+            RobotPoseNoise::Exact,
+        )
+        .expect("a well-spread cell has a bound"),
+    );
     (truth, flanges, data, bound)
 }
 
@@ -412,20 +412,26 @@ fn the_monocular_eye_in_hand_bound_matches_finite_differences_of_its_projection(
         rotation_rad: 2e-4,
         translation_m: 1e-4,
     };
-    let bound_of = |noise| {
-        cramer_rao_bound_monocular_eye_in_hand(
-            &exact.rig,
-            &exact.board,
-            &flanges,
-            &truth,
-            sigma_px,
-            noise,
+    let with_noise = |noise| {
+        EyeInHandBound::from(
+            bound_of(
+                (SetUp::EyeInHand, Cameras::Left),
+                &exact.rig,
+                &exact.board,
+                &flanges,
+                &truth.eye_to_hand_form(),
+                sigma_px,
+                noise,
+            )
+            .unwrap(),
         )
-        .unwrap()
     };
-    let per_axis = bound_of(RobotPoseNoise::PerAxis(robot));
+    let per_axis = with_noise(RobotPoseNoise::PerAxis(robot));
     let covariances = vec![robot.covariance(); flanges.len()];
-    assert_eq!(per_axis, bound_of(RobotPoseNoise::PerStation(&covariances)));
+    assert_eq!(
+        per_axis,
+        with_noise(RobotPoseNoise::PerStation(&covariances))
+    );
     assert!(per_axis.sigma.flange_cam_trans_mm > bound.sigma.flange_cam_trans_mm);
 }
 

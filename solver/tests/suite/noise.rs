@@ -222,7 +222,7 @@ fn assert_whitening_reaches_the_bound(
 /// positive semi-definite is a typed error.
 #[test]
 fn ml_refine_whitens_each_station_by_its_own_pose_covariance() {
-    use handeye_solver::{HandEyeError, RobotPoseNoise, cramer_rao_bound};
+    use handeye_solver::{Cameras, HandEyeError, RobotPoseNoise, cramer_rao_bound};
     use nalgebra::{Matrix6, SMatrix, Translation3, UnitQuaternion, Vector3};
     let setup = reference();
     let exact = setup.observe_exact().unwrap();
@@ -241,15 +241,11 @@ fn ml_refine_whitens_each_station_by_its_own_pose_covariance() {
         })
         .collect();
     let covariances: Vec<Matrix6<f64>> = roots.iter().map(|a| a * a.transpose()).collect();
-    let bound = cramer_rao_bound(
-        &setup.rig,
-        &setup.board,
-        &setup.base_from_flange,
-        &setup.truth.base_from_cam,
-        &setup.truth.flange_from_target,
+    let bound = cramer_rao_bound(&setup.bound_problem(
+        Cameras::Stereo,
         pixel,
         RobotPoseNoise::PerStation(&covariances),
-    )
+    ))
     .unwrap()
     .sigma;
     let mut whitened = SolveOptions::default();
@@ -284,15 +280,11 @@ fn ml_refine_whitens_each_station_by_its_own_pose_covariance() {
     ));
     // One covariance per flange pose, or a typed error.
     assert!(matches!(
-        cramer_rao_bound(
-            &setup.rig,
-            &setup.board,
-            &setup.base_from_flange,
-            &setup.truth.base_from_cam,
-            &setup.truth.flange_from_target,
+        cramer_rao_bound(&setup.bound_problem(
+            Cameras::Stereo,
             pixel,
             RobotPoseNoise::PerStation(&covariances[1..]),
-        ),
+        )),
         Err(HandEyeError::Mismatch { .. })
     ));
 }
