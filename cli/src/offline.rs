@@ -8,11 +8,10 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 use anyhow::{Context, Result, bail};
-use handeye_scenarios::calibrator::{Answer, Calibrator, MethodError, StationSet};
-use handeye_scenarios::external::{Response, board_poses, parse_response, request};
+use handeye_scenarios::calibrator::{Answer, Calibrator, MethodError, StationSet, TrialData};
+use handeye_scenarios::external::{RequestPoint, Response, board_poses, parse_response, request};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::Scenario;
-use handeye_solver::monocular::MonoCalibrationData;
 use handeye_solver::pose_rows;
 use handeye_solver::{CalibrationData, Pose, SeedProtocol, SetUp};
 use serde_json::Value;
@@ -45,6 +44,30 @@ impl Recorder {
         }
         Err(MethodError::Failed("exported for offline solving".into()))
     }
+
+    /// Records trial `trial`'s request on `data` (the pair's points or one camera's) with its
+    /// robot and board pose streams.
+    fn record_data<P: RequestPoint>(
+        &self,
+        trial: usize,
+        data: &CalibrationData<P>,
+        seed_roles: Option<&SeedProtocol>,
+    ) -> Result<Answer, MethodError> {
+        let r = request(
+            &self.name,
+            trial,
+            (data, self.setup[0]),
+            self.stations,
+            seed_roles,
+        );
+        let streams = data
+            .stations
+            .iter()
+            .map(|s| s.base_from_flange)
+            .zip(board_poses(data))
+            .collect();
+        self.record(trial, r, streams)
+    }
 }
 
 impl Calibrator for Recorder {
@@ -63,45 +86,13 @@ impl Calibrator for Recorder {
     fn calibrate(
         &self,
         trial: usize,
-        data: &CalibrationData,
+        data: TrialData<'_>,
         seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
-        let r = request(
-            &self.name,
-            trial,
-            (data, self.setup[0]),
-            self.stations,
-            seed_roles,
-        );
-        let streams = data
-            .stations
-            .iter()
-            .map(|s| s.base_from_flange)
-            .zip(board_poses(data))
-            .collect();
-        self.record(trial, r, streams)
-    }
-
-    fn calibrate_monocular(
-        &self,
-        trial: usize,
-        data: &MonoCalibrationData,
-        seed_roles: Option<&SeedProtocol>,
-    ) -> Result<Answer, MethodError> {
-        let r = request(
-            &self.name,
-            trial,
-            (data, self.setup[0]),
-            self.stations,
-            seed_roles,
-        );
-        let streams = data
-            .stations
-            .iter()
-            .map(|s| s.base_from_flange)
-            .zip(board_poses(data))
-            .collect();
-        self.record(trial, r, streams)
+        match data {
+            TrialData::Pair(data) => self.record_data(trial, data, seed_roles),
+            TrialData::Left(data) => self.record_data(trial, data, seed_roles),
+        }
     }
 }
 
@@ -140,16 +131,7 @@ impl Calibrator for Replay {
     fn calibrate(
         &self,
         trial: usize,
-        _data: &CalibrationData,
-        _seed_roles: Option<&SeedProtocol>,
-    ) -> Result<Answer, MethodError> {
-        self.answer(trial)
-    }
-
-    fn calibrate_monocular(
-        &self,
-        trial: usize,
-        _data: &MonoCalibrationData,
+        _data: TrialData<'_>,
         _seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
         self.answer(trial)

@@ -10,11 +10,11 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use handeye_scenarios::calibrator::{Answer, Calibrator, MethodError};
+use handeye_scenarios::calibrator::{Answer, Calibrator, MethodError, TrialData};
 use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::Scenario;
-use handeye_solver::{CalibrationData, Method, SeedProtocol, SolveOptions};
+use handeye_solver::{Method, SeedProtocol, SolveOptions};
 
 /// Tsai-Lenz, refined by maximum likelihood.
 struct TsaiThenMl;
@@ -23,14 +23,15 @@ impl Calibrator for TsaiThenMl {
     fn calibrate(
         &self,
         _trial: usize,
-        data: &CalibrationData,
+        data: TrialData<'_>,
         _seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
         let options = SolveOptions {
             refine_from: Some(Method::TsaiLenz),
             ..SolveOptions::default()
         };
-        let solution = handeye_solver::calibrate(Method::MlRefine, data, &options)?;
+        // Both cameras' points (a method for one camera too matches on TrialData::Left).
+        let solution = handeye_solver::calibrate(Method::MlRefine, data.pair()?, &options)?;
         Ok(solution.transforms.into())
     }
 

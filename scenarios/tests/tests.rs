@@ -1328,7 +1328,7 @@ impl handeye_scenarios::calibrator::Calibrator for Oracle {
     fn calibrate(
         &self,
         _trial: usize,
-        _data: &handeye_solver::CalibrationData,
+        _data: handeye_scenarios::calibrator::TrialData<'_>,
         _seed_roles: Option<&handeye_solver::SeedProtocol>,
     ) -> Result<handeye_scenarios::calibrator::Answer, handeye_scenarios::calibrator::MethodError>
     {

@@ -1,10 +1,9 @@
 //! The solver's methods behind [`Calibrator`], as a run calls them.
 
 use handeye_solver::eye_in_hand::calibrate_eye_in_hand;
-use handeye_solver::monocular::MonoCalibrationData;
 use handeye_solver::{CalibrationData, Method, SeedProtocol, SolveOptions, View, calibrate};
 
-use super::{Answer, Calibrator, MethodError, SetUp, StationSet};
+use super::{Answer, Calibrator, MethodError, SetUp, StationSet, TrialData};
 
 /// A method built into handeye, in the run's set-up, with the run's pixel noise for the methods
 /// that weigh it.
@@ -45,21 +44,13 @@ impl Calibrator for BuiltIn {
     fn calibrate(
         &self,
         _trial: usize,
-        data: &CalibrationData,
+        data: TrialData<'_>,
         _seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
-        self.solve(data)
-    }
-
-    /// The same solver functions on one camera's points (the board's pose in each view by
-    /// PnP; `handeye_solver::monocular`).
-    fn calibrate_monocular(
-        &self,
-        _trial: usize,
-        data: &MonoCalibrationData,
-        _seed_roles: Option<&SeedProtocol>,
-    ) -> Result<Answer, MethodError> {
-        self.solve(data)
+        match data {
+            TrialData::Pair(data) => self.solve(data),
+            TrialData::Left(data) => self.solve(data),
+        }
     }
 }
 

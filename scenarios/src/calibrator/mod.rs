@@ -17,6 +17,28 @@ use handeye_solver::monocular::MonoCalibrationData;
 use handeye_solver::{CalibrationData, HandEyeError, HandEyeTransforms, Mat12, SeedProtocol};
 use serde::{Deserialize, Serialize};
 
+/// What a method is given in one trial: the stations as the rig's cameras saw them.
+#[derive(Debug, Clone, Copy)]
+pub enum TrialData<'a> {
+    /// Both cameras' points (`[rig] cameras = 2`).
+    Pair(&'a CalibrationData),
+    /// The left camera's alone (`[rig] cameras = 1`).
+    Left(&'a MonoCalibrationData),
+}
+
+impl<'a> TrialData<'a> {
+    /// Both cameras' points, for a method that takes only those; one camera's data is a failed
+    /// trial saying so.
+    pub fn pair(self) -> Result<&'a CalibrationData, MethodError> {
+        match self {
+            Self::Pair(data) => Ok(data),
+            Self::Left(_) => Err(MethodError::Failed(
+                "this method takes two cameras' points; it has no monocular form".into(),
+            )),
+        }
+    }
+}
+
 /// The station set a method gets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -113,7 +135,7 @@ pub trait Calibrator: Send + Sync {
     }
 
     /// The camera counts it calibrates from: 2, the stereo pair's points; 1, the left
-    /// camera's alone ([`Calibrator::calibrate_monocular`]). Default: two.
+    /// camera's alone ([`TrialData::Left`]). Default: two.
     fn cameras(&self) -> &[u32] {
         &[2]
     }
@@ -136,26 +158,14 @@ pub trait Calibrator: Send + Sync {
     }
 
     /// Calibrates trial `trial` from `data` (the station set of [`Calibrator::stations`], robot
-    /// poses as reported, image points as observed); `seed_roles` says which station is which
-    /// for the seed protocol. An `Err` fails this trial of the method with its text.
+    /// poses as reported, image points as observed: both cameras' points, or the left camera's
+    /// alone where `[rig] cameras = 1` and [`Calibrator::cameras`] lists 1); `seed_roles` says
+    /// which station is which for the seed protocol. An `Err` fails this trial of the method
+    /// with its text.
     fn calibrate(
         &self,
         trial: usize,
-        data: &CalibrationData,
+        data: TrialData<'_>,
         seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError>;
-
-    /// Calibrates trial `trial` from what one camera saw (`[rig] cameras = 1`): `data` holds the
-    /// left image positions only, as [`Calibrator::calibrate`]'s holds both. Default: no answer
-    /// (a method that takes stereo points only).
-    fn calibrate_monocular(
-        &self,
-        _trial: usize,
-        _data: &MonoCalibrationData,
-        _seed_roles: Option<&SeedProtocol>,
-    ) -> Result<Answer, MethodError> {
-        Err(MethodError::Failed(
-            "this method takes two cameras' points; it has no monocular form".into(),
-        ))
-    }
 }

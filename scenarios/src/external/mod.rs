@@ -20,7 +20,6 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 
-use handeye_solver::monocular::MonoCalibrationData;
 use handeye_solver::{CalibrationData, SeedProtocol};
 use serde_json::Value;
 
@@ -30,7 +29,7 @@ pub use protocol::{
     request, response,
 };
 
-use crate::calibrator::{Answer, Calibrator, MethodError, SetUp, StationSet};
+use crate::calibrator::{Answer, Calibrator, MethodError, SetUp, StationSet, TrialData};
 use crate::scenario::ExternalSection;
 use process::Process;
 
@@ -86,37 +85,19 @@ impl Calibrator for ExternalMethod {
         Ok(())
     }
 
-    /// One request to a process of the method (see [`ExternalMethod::solve`]).
+    /// One request to a process of the method (see [`ExternalMethod::solve`]): both cameras'
+    /// points, or one camera's (its `[[external]]` entry lists `cameras = [1]`).
     fn calibrate(
         &self,
         trial: usize,
-        data: &CalibrationData,
+        data: TrialData<'_>,
         seed_roles: Option<&SeedProtocol>,
     ) -> Result<Answer, MethodError> {
-        self.solve(&request(
-            &self.spec.name,
-            trial,
-            (data, self.setup),
-            self.spec.stations,
-            seed_roles,
-        ))
-    }
-
-    /// One request of one camera's points to a process of the method (its `[[external]]`
-    /// entry lists `cameras = [1]`).
-    fn calibrate_monocular(
-        &self,
-        trial: usize,
-        data: &MonoCalibrationData,
-        seed_roles: Option<&SeedProtocol>,
-    ) -> Result<Answer, MethodError> {
-        self.solve(&request(
-            &self.spec.name,
-            trial,
-            (data, self.setup),
-            self.spec.stations,
-            seed_roles,
-        ))
+        let request = match data {
+            TrialData::Pair(data) => self.request(trial, data, seed_roles),
+            TrialData::Left(data) => self.request(trial, data, seed_roles),
+        };
+        self.solve(&request)
     }
 }
 
@@ -137,6 +118,22 @@ impl Log {
 }
 
 impl ExternalMethod {
+    /// The protocol's request of trial `trial` on `data` (the pair's points or one camera's).
+    fn request<P: RequestPoint>(
+        &self,
+        trial: usize,
+        data: &CalibrationData<P>,
+        seed_roles: Option<&SeedProtocol>,
+    ) -> Value {
+        request(
+            &self.spec.name,
+            trial,
+            (data, self.setup),
+            self.spec.stations,
+            seed_roles,
+        )
+    }
+
     /// The method of `spec` in a run of `setup`, its relative program path resolved against
     /// `scenario_dir` (an empty path is the current folder).
     pub fn new(spec: &ExternalSection, scenario_dir: &Path, setup: SetUp) -> Self {

@@ -21,7 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
-use crate::calibrator::{Answer, MethodKind, StationSet};
+use crate::calibrator::{Answer, MethodKind, StationSet, TrialData};
 use crate::metric::Metric;
 use crate::observer::{self, ObserveError, RendererPool, Seen, SeenPoints, View};
 use crate::scenario::{MethodId, MethodRun, Observer};
@@ -767,33 +767,17 @@ impl Experiment {
         super::bootstrap::mean_squared_error(&answers, about).map(|c| (c, answers.len()))
     }
 
-    /// `method`'s answer from `data` in trial `t`, or why there is none. Seed roles go to every
-    /// method where `data` has them.
-    fn solve(&self, method: MethodId, t: usize, data: &CalibrationData) -> Result<Answer, String> {
-        self.entry(method)
-            .method
-            .calibrate(t, data, data.protocol.as_ref())
-            .map_err(|e| e.to_string())
-    }
-
-    /// [`Experiment::solve`] or [`Experiment::solve_monocular`], as `data` was seen.
+    /// `method`'s answer from `data` in trial `t` (both cameras' points or the left one's, as
+    /// the set was seen), or why there is none. Seed roles go to every method where `data` has
+    /// them.
     fn solve_set(&self, method: MethodId, t: usize, data: &SetData) -> Result<Answer, String> {
-        match data {
-            SetData::Pair(data) => self.solve(method, t, data),
-            SetData::Left(mono) => self.solve_monocular(method, t, mono),
-        }
-    }
-
-    /// [`Experiment::solve`] from what one camera saw.
-    fn solve_monocular(
-        &self,
-        method: MethodId,
-        t: usize,
-        data: &MonoCalibrationData,
-    ) -> Result<Answer, String> {
+        let (view, protocol) = match data {
+            SetData::Pair(data) => (TrialData::Pair(data), data.protocol.as_ref()),
+            SetData::Left(mono) => (TrialData::Left(mono), mono.protocol.as_ref()),
+        };
         self.entry(method)
             .method
-            .calibrate_monocular(t, data, data.protocol.as_ref())
+            .calibrate(t, view, protocol)
             .map_err(|e| e.to_string())
     }
 
