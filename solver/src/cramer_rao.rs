@@ -14,7 +14,8 @@ use crate::refine::{
     station_normal,
 };
 use crate::{
-    Board, HandEyeError, HandEyeTransforms, ObservedPoint, Pose, Result, SetUp, StereoRig, View,
+    Board, HandEyeError, HandEyeTransforms, ObservedPoint, Pose, Result, SetUp, Station, StereoRig,
+    View,
 };
 
 /// The noise of the reported flange poses in a [`BoundProblem`], as a right perturbation in
@@ -141,7 +142,13 @@ fn informations<const K: usize, P: View<K>>(
     robot: RobotPoseNoise<'_>,
 ) -> Result<Vec<Mat12>> {
     check_pixel_sigma(pixel_sigma_px)?;
-    let stations = P::exact_stations(rig, board, true_base_from_flange, truth)?;
+    let stations: Vec<Station<P>> = crate::data::exact_observations(
+        rig,
+        board,
+        true_base_from_flange,
+        &truth.base_from_cam,
+        &truth.flange_from_target,
+    )?;
     informations_of(
         &P::projection(rig),
         board,

@@ -5,9 +5,7 @@ use nalgebra::{Point3, Vector3};
 
 use crate::camera::Projection;
 use crate::geometry::{kabsch_pose, validate_pose};
-use crate::{
-    HandEyeError, HandEyeTransforms, Pose, Result, StereoPixel, StereoPixelCovariance, StereoRig,
-};
+use crate::{HandEyeError, Pose, Result, StereoPixel, StereoPixelCovariance, StereoRig};
 
 /// The calibration board: its feature points in the target frame (metres, on the plane z = 0),
 /// indexed by point id.
@@ -77,15 +75,9 @@ pub trait View<const K: usize>: BoardPoint + Clone + Sized {
     /// Each station's robot pose with its board pose in the camera: what the pose methods take.
     fn pose_pairs(data: &CalibrationData<Self>) -> Result<Vec<PosePair>>;
 
-    /// Exact observations of `board` at each true flange pose under `truth` (eye-to-hand): every
-    /// point in front of the cameras, inside their images and on the board's face turned towards
-    /// them, at its exact pixels; the reported robot poses the true ones.
-    fn exact_stations(
-        rig: &StereoRig,
-        board: &Board,
-        true_base_from_flange: &[Pose],
-        truth: &HandEyeTransforms,
-    ) -> Result<Vec<Station<Self>>>;
+    /// The exact observation of board point `id` at `p_cam` (the (left) camera frame, in front
+    /// of it): its exact pixels, `None` where they fall outside the images.
+    fn exact_point(rig: &StereoRig, id: usize, p_cam: &Point3<f64>) -> Result<Option<Self>>;
 }
 
 impl View<4> for ObservedPoint {
@@ -103,19 +95,13 @@ impl View<4> for ObservedPoint {
         data.pose_pairs()
     }
 
-    fn exact_stations(
-        rig: &StereoRig,
-        board: &Board,
-        true_base_from_flange: &[Pose],
-        truth: &HandEyeTransforms,
-    ) -> Result<Vec<StationObservation>> {
-        exact_observations(
-            rig,
-            board,
-            true_base_from_flange,
-            &truth.base_from_cam,
-            &truth.flange_from_target,
-        )
+    fn exact_point(rig: &StereoRig, id: usize, p_cam: &Point3<f64>) -> Result<Option<Self>> {
+        let pixel = rig.project(p_cam)?;
+        Ok(rig.sees(&pixel).then_some(ObservedPoint {
+            id,
+            pixel,
+            pixel_covariance: None,
+        }))
     }
 }
 
@@ -336,16 +322,17 @@ pub fn fit_board_pose(board: &Board, station: &PointStation, index: usize) -> Re
     )
 }
 
-/// Exact stereo observations of the board at each flange pose: every board point in front of
-/// the rig, inside both images and on the face of the board turned towards the camera (the
-/// target's +z axis), with its exact projections. The reported robot poses equal the true ones.
-pub fn exact_observations(
+/// Exact observations of the board at each flange pose, as `P` sees it (both cameras of the
+/// pair or the left one): every board point in front of the camera, on the face of the board
+/// turned towards it (the target's +z axis) and inside the images, at its exact pixels. The
+/// reported robot poses equal the true ones.
+pub fn exact_observations<const K: usize, P: View<K>>(
     rig: &StereoRig,
     board: &Board,
     base_from_flange: &[Pose],
     base_from_cam: &Pose,
     flange_from_target: &Pose,
-) -> Result<Vec<StationObservation>> {
+) -> Result<Vec<Station<P>>> {
     let cam_from_base = base_from_cam.inverse();
     base_from_flange
         .iter()
@@ -358,16 +345,9 @@ pub fn exact_observations(
                 if p.z <= 0.0 || normal.dot(&p.coords) >= 0.0 {
                     continue;
                 }
-                let pixel = rig.project(&p)?;
-                if rig.sees(&pixel) {
-                    points.push(ObservedPoint {
-                        id,
-                        pixel,
-                        pixel_covariance: None,
-                    });
-                }
+                points.extend(P::exact_point(rig, id, &p)?);
             }
-            Ok(StationObservation {
+            Ok(Station {
                 base_from_flange: *a,
                 points,
                 pose_covariance: None,

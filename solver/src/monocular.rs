@@ -26,15 +26,12 @@
 //! # Ok::<(), handeye_solver::HandEyeError>(())
 //! ```
 
-use nalgebra::{Matrix2, Point2, Point3, Vector3};
+use nalgebra::{Matrix2, Point2, Point3};
 
 use crate::camera::Camera;
 use crate::data::{BoardPoint, PointStation, PosePair, Station};
 use crate::pnp::{PlanarPose, board_pose};
-use crate::{
-    Board, CalibrationData, HandEyeError, HandEyeTransforms, ObservedPoint, Pose, Result,
-    StereoRig, View,
-};
+use crate::{CalibrationData, HandEyeError, ObservedPoint, Result, StereoRig, View};
 
 /// One board point seen by the camera.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -190,59 +187,13 @@ impl View<2> for MonoPoint {
         data.pose_pairs()
     }
 
-    fn exact_stations(
-        rig: &StereoRig,
-        board: &Board,
-        true_base_from_flange: &[Pose],
-        truth: &HandEyeTransforms,
-    ) -> Result<Vec<MonoStation>> {
-        exact_monocular_observations(
-            rig,
-            board,
-            true_base_from_flange,
-            &truth.base_from_cam,
-            &truth.flange_from_target,
-        )
+    fn exact_point(rig: &StereoRig, id: usize, p_cam: &Point3<f64>) -> Result<Option<Self>> {
+        let camera = rig.left_camera();
+        let pixel = camera.project(p_cam)?;
+        Ok(camera.intrinsics.contains(&pixel).then_some(MonoPoint {
+            id,
+            pixel,
+            covariance: None,
+        }))
     }
-}
-
-/// Exact monocular observations of the board at each flange pose: every board point in front
-/// of the camera, inside its image and on the board's face turned towards it, at its exact
-/// pixel. The reported robot poses equal the true ones.
-pub fn exact_monocular_observations(
-    rig: &StereoRig,
-    board: &Board,
-    base_from_flange: &[Pose],
-    base_from_cam: &Pose,
-    flange_from_target: &Pose,
-) -> Result<Vec<MonoStation>> {
-    let cam_from_base = base_from_cam.inverse();
-    let camera = rig.left_camera();
-    base_from_flange
-        .iter()
-        .map(|a| {
-            let cam_from_target = cam_from_base * a * flange_from_target;
-            let normal = cam_from_target.rotation * Vector3::z();
-            let mut points = Vec::with_capacity(board.points.len());
-            for (id, b) in board.points.iter().enumerate() {
-                let p = cam_from_target * b;
-                if p.z <= 0.0 || normal.dot(&p.coords) >= 0.0 {
-                    continue;
-                }
-                let pixel = camera.project(&p)?;
-                if camera.intrinsics.contains(&pixel) {
-                    points.push(MonoPoint {
-                        id,
-                        pixel,
-                        covariance: None,
-                    });
-                }
-            }
-            Ok(MonoStation {
-                base_from_flange: *a,
-                points,
-                pose_covariance: None,
-            })
-        })
-        .collect()
 }

@@ -13,7 +13,7 @@ pub use crate::data::exact_observations;
 use crate::data::{CalibrationData, SeedProtocol};
 use crate::refine::PoseSigma;
 use crate::seed_protocol::{SEED_ROTATION_RAD, SEED_TRANSLATION_M, seed_stations};
-use crate::{Board, HandEyeTransforms, Pose, PosePair, Result, SetUp, StereoRig};
+use crate::{Board, HandEyeTransforms, Pose, PosePair, Result, SetUp, StereoRig, View};
 
 /// A complete, exactly known calibration set-up.
 #[derive(Debug, Clone, PartialEq)]
@@ -116,29 +116,23 @@ impl ReferenceSetup {
         }
     }
 
-    /// Noise-free observations of every station: exact projections of the visible board points.
+    /// Noise-free observations of every station by the stereo pair: exact projections of the
+    /// visible board points ([`exact_observations`]), with the protocol roles.
     pub fn observe_exact(&self) -> Result<CalibrationData> {
+        self.observe_exact_as()
+    }
+
+    /// [`ReferenceSetup::observe_exact`] by the rig's left camera alone.
+    pub fn observe_exact_monocular(&self) -> Result<crate::monocular::MonoCalibrationData> {
+        self.observe_exact_as()
+    }
+
+    /// Noise-free observations of every station as `P` sees them.
+    fn observe_exact_as<const K: usize, P: View<K>>(&self) -> Result<CalibrationData<P>> {
         Ok(CalibrationData {
             rig: self.rig,
             board: self.board.clone(),
             stations: exact_observations(
-                &self.rig,
-                &self.board,
-                &self.base_from_flange,
-                &self.truth.base_from_cam,
-                &self.truth.flange_from_target,
-            )?,
-            protocol: Some(self.protocol.clone()),
-        })
-    }
-
-    /// Exact observations of every station by the rig's left camera alone (see
-    /// [`crate::monocular::exact_monocular_observations`]), with the protocol roles.
-    pub fn observe_exact_monocular(&self) -> Result<crate::monocular::MonoCalibrationData> {
-        Ok(crate::monocular::MonoCalibrationData {
-            rig: self.rig,
-            board: self.board.clone(),
-            stations: crate::monocular::exact_monocular_observations(
                 &self.rig,
                 &self.board,
                 &self.base_from_flange,

@@ -4,7 +4,8 @@
 //! eye-in-hand (the camera on the flange).
 
 use handeye_solver::eye_in_hand::{EyeInHandBound, EyeInHandTransforms, calibrate_eye_in_hand};
-use handeye_solver::monocular::{MonoCalibrationData, exact_monocular_observations};
+use handeye_solver::monocular::MonoCalibrationData;
+use handeye_solver::reference::exact_observations;
 use handeye_solver::{
     Board, Cameras, HandEyeError, HandEyeTransforms, Method, Pose, PoseSigma, RobotPoseNoise,
     SetUp, SolveOptions, StereoRig, calibrate, seed_stations,
@@ -24,7 +25,7 @@ fn exact_mono(
 ) -> MonoCalibrationData {
     let rig = StereoRig::reference();
     let board = Board::reference();
-    let stations = exact_monocular_observations(
+    let stations = exact_observations(
         &rig,
         &board,
         robot,
@@ -239,7 +240,7 @@ fn what_a_second_camera_buys() {
     let stereo = handeye_solver::CalibrationData {
         rig: mono.rig,
         board: mono.board.clone(),
-        stations: handeye_solver::reference::exact_observations(
+        stations: exact_observations(
             &mono.rig,
             &mono.board,
             &setup.base_from_flange,
