@@ -220,7 +220,7 @@ fn read_images(
     }
     counts.pairs = pairs.len();
     let data = CalibrationData {
-        rig,
+        rig: rig.into(),
         board: grid.model(),
         stations,
         protocol: None,

@@ -48,7 +48,7 @@ fn main() -> Result<(), common::Error> {
         }
     }
     let data = CalibrationData {
-        rig,
+        rig: rig.into(),
         board: grid.model(),
         stations,
         protocol: None,

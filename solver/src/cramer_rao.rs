@@ -7,15 +7,14 @@
 use nalgebra::Matrix6;
 
 use crate::camera::Projection;
-use crate::eye_in_hand::in_eye_to_hand_form;
+use crate::eye_in_hand::{EyeInHandBound, EyeInHandSigma, in_eye_to_hand_form};
 use crate::monocular::MonoPoint;
 use crate::refine::{
     FitStation, Mat12, PoseSigma, SolutionSigma, check_information, fit_stations, pose_factors,
     station_normal,
 };
 use crate::{
-    Board, HandEyeError, HandEyeTransforms, ObservedPoint, Pose, Result, SetUp, Station, StereoRig,
-    View,
+    Board, HandEyeError, HandEyeTransforms, ObservedPoint, Pose, Result, Rig, SetUp, Station, View,
 };
 
 /// The noise of the reported flange poses in a [`BoundProblem`], as a right perturbation in
@@ -59,8 +58,8 @@ pub struct BoundProblem<'a> {
     pub setup: SetUp,
     /// The cameras that see the board.
     pub cameras: Cameras,
-    /// The rig.
-    pub rig: &'a StereoRig,
+    /// The cameras (a pair for [`Cameras::Stereo`]; [`Cameras::Left`] takes its left camera).
+    pub rig: Rig,
     /// The board.
     pub board: &'a Board,
     /// The true flange poses of the stations, base frame.
@@ -83,7 +82,7 @@ impl BoundProblem<'_> {
             Cameras::Stereo => informations::<4, ObservedPoint>,
             Cameras::Left => informations::<2, MonoPoint>,
         };
-        let (rig, board, sigma) = (self.rig, self.board, self.pixel_sigma_px);
+        let (rig, board, sigma) = (&self.rig, self.board, self.pixel_sigma_px);
         match self.setup {
             SetUp::EyeToHand => informations(
                 rig,
@@ -123,18 +122,12 @@ pub fn cramer_rao_bound(problem: &BoundProblem<'_>) -> Result<CramerRaoBound> {
 
 /// The per-station information of one camera model's problem (eye-to-hand form): the stations'
 /// flange poses, the truth, the pixel sigma and the robot pose noise as in [`BoundProblem`].
-type Informations = fn(
-    &StereoRig,
-    &Board,
-    &[Pose],
-    &HandEyeTransforms,
-    f64,
-    RobotPoseNoise<'_>,
-) -> Result<Vec<Mat12>>;
+type Informations =
+    fn(&Rig, &Board, &[Pose], &HandEyeTransforms, f64, RobotPoseNoise<'_>) -> Result<Vec<Mat12>>;
 
 /// The Fisher information of each station of the eye-to-hand problem seen as `P` sees it.
 fn informations<const K: usize, P: View<K>>(
-    rig: &StereoRig,
+    rig: &Rig,
     board: &Board,
     true_base_from_flange: &[Pose],
     truth: &HandEyeTransforms,
@@ -150,7 +143,7 @@ fn informations<const K: usize, P: View<K>>(
         &truth.flange_from_target,
     )?;
     informations_of(
-        &P::projection(rig),
+        &P::projection(rig)?,
         board,
         &fit_stations(&stations),
         robot,
@@ -233,6 +226,16 @@ pub(crate) fn robot_factors(
                 });
             }
             pose_factors(covariances.iter().map(|c| Some(*c)), None)
+        }
+    }
+}
+
+impl From<CramerRaoBound> for EyeInHandBound {
+    /// The eye-in-hand bound of its eye-to-hand form's.
+    fn from(bound: CramerRaoBound) -> Self {
+        Self {
+            sigma: EyeInHandSigma::from_eye_to_hand_form(&bound.sigma),
+            covariance: bound.covariance,
         }
     }
 }

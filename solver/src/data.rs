@@ -5,7 +5,8 @@ use nalgebra::{Point3, Vector3};
 
 use crate::camera::Projection;
 use crate::geometry::{kabsch_pose, validate_pose};
-use crate::{HandEyeError, Pose, Result, StereoPixel, StereoPixelCovariance, StereoRig};
+use crate::rig::CameraPair;
+use crate::{HandEyeError, Pose, Result, Rig, StereoPixel, StereoPixelCovariance};
 
 /// The calibration board: its feature points in the target frame (metres, on the plane z = 0),
 /// indexed by point id.
@@ -65,8 +66,9 @@ pub trait View<const K: usize>: BoardPoint + Clone + Sized {
     /// The projection that predicts this observation.
     type Projection: Projection<K, Point = Self>;
 
-    /// The projection of `rig` that sees this kind of observation.
-    fn projection(rig: &StereoRig) -> Self::Projection;
+    /// The projection of `rig` that sees this kind of observation. Fails for a rig without
+    /// the cameras it needs (observations by both cameras of a one-camera rig).
+    fn projection(rig: &Rig) -> Result<Self::Projection>;
 
     /// Each station's board points in the (left) camera frame, sorted by id: what the seed
     /// methods take.
@@ -77,14 +79,18 @@ pub trait View<const K: usize>: BoardPoint + Clone + Sized {
 
     /// The exact observation of board point `id` at `p_cam` (the (left) camera frame, in front
     /// of it): its exact pixels, `None` where they fall outside the images.
-    fn exact_point(rig: &StereoRig, id: usize, p_cam: &Point3<f64>) -> Result<Option<Self>>;
+    fn exact_point(
+        projection: &Self::Projection,
+        id: usize,
+        p_cam: &Point3<f64>,
+    ) -> Result<Option<Self>>;
 }
 
 impl View<4> for ObservedPoint {
-    type Projection = StereoRig;
+    type Projection = CameraPair;
 
-    fn projection(rig: &StereoRig) -> StereoRig {
-        *rig
+    fn projection(rig: &Rig) -> Result<CameraPair> {
+        rig.camera_pair()
     }
 
     fn point_stations(data: &CalibrationData) -> Result<Vec<PointStation>> {
@@ -95,9 +101,12 @@ impl View<4> for ObservedPoint {
         data.pose_pairs()
     }
 
-    fn exact_point(rig: &StereoRig, id: usize, p_cam: &Point3<f64>) -> Result<Option<Self>> {
-        let pixel = rig.project(p_cam)?;
-        Ok(rig.sees(&pixel).then_some(ObservedPoint {
+    fn exact_point(pair: &CameraPair, id: usize, p_cam: &Point3<f64>) -> Result<Option<Self>> {
+        if !pair.in_front(p_cam) {
+            return Ok(None);
+        }
+        let pixel = pair.project(p_cam)?;
+        Ok(pair.sees(&pixel).then_some(ObservedPoint {
             id,
             pixel,
             pixel_covariance: None,
@@ -202,8 +211,9 @@ impl SeedProtocol {
 /// [`crate::monocular::MonoCalibrationData`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CalibrationData<P = ObservedPoint> {
-    /// The stereo rig (intrinsics and baseline); with one camera, its left camera is the one.
-    pub rig: StereoRig,
+    /// The cameras: a pair for [`ObservedPoint`]s; for one camera's points the rig's left (or
+    /// only) camera is the one.
+    pub rig: Rig,
     /// The board model.
     pub board: Board,
     /// The stations, in the order they were visited.
@@ -238,16 +248,18 @@ impl<P: BoardPoint> CalibrationData<P> {
 }
 
 impl CalibrationData {
-    /// Triangulates every observed point of every station with eq. (1).
+    /// Triangulates every observed point of every station ([`CameraPair::triangulate`]: eq. (1)
+    /// for a rectified pair).
     pub fn point_stations(&self) -> Result<Vec<PointStation>> {
         self.validate()?;
+        let pair = self.rig.camera_pair()?;
         self.stations
             .iter()
             .map(|s| {
                 let mut points = s
                     .points
                     .iter()
-                    .map(|p| Ok((p.id, self.rig.triangulate(&p.pixel)?)))
+                    .map(|p| Ok((p.id, pair.triangulate(&p.pixel)?)))
                     .collect::<Result<Vec<_>>>()?;
                 points.sort_by_key(|(id, _)| *id);
                 Ok(PointStation {
@@ -327,13 +339,14 @@ pub fn fit_board_pose(board: &Board, station: &PointStation, index: usize) -> Re
 /// turned towards it (the target's +z axis) and inside the images, at its exact pixels. The
 /// reported robot poses equal the true ones.
 pub fn exact_observations<const K: usize, P: View<K>>(
-    rig: &StereoRig,
+    rig: &Rig,
     board: &Board,
     base_from_flange: &[Pose],
     base_from_cam: &Pose,
     flange_from_target: &Pose,
 ) -> Result<Vec<Station<P>>> {
     let cam_from_base = base_from_cam.inverse();
+    let projection = P::projection(rig)?;
     base_from_flange
         .iter()
         .map(|a| {
@@ -345,7 +358,7 @@ pub fn exact_observations<const K: usize, P: View<K>>(
                 if p.z <= 0.0 || normal.dot(&p.coords) >= 0.0 {
                     continue;
                 }
-                points.extend(P::exact_point(rig, id, &p)?);
+                points.extend(P::exact_point(&projection, id, &p)?);
             }
             Ok(Station {
                 base_from_flange: *a,

@@ -21,7 +21,6 @@ use nalgebra::{Matrix3, Matrix6};
 
 pub use crate::solution::{EyeInHandErrors, EyeInHandTransforms};
 
-use crate::cramer_rao::CramerRaoBound;
 use crate::seed::{xie_peng_eye_in_hand, xie_peng_ls_eye_in_hand};
 use crate::solve::{refine, seed_solution};
 use crate::{
@@ -93,7 +92,7 @@ impl EyeInHandSigma {
 /// let problem = BoundProblem {
 ///     setup: SetUp::EyeInHand,
 ///     cameras: Cameras::Stereo,
-///     rig: &rig,
+///     rig: rig.into(),
 ///     board: &board,
 ///     true_base_from_flange: &flanges,
 ///     truth: truth.eye_to_hand_form(),
@@ -153,16 +152,6 @@ pub(crate) fn in_eye_to_hand_form<T>(
             .as_deref()
             .map_or(RobotPoseNoise::Exact, RobotPoseNoise::PerStation),
     )
-}
-
-impl From<CramerRaoBound> for EyeInHandBound {
-    /// The eye-in-hand bound of its eye-to-hand form's.
-    fn from(bound: CramerRaoBound) -> Self {
-        Self {
-            sigma: EyeInHandSigma::from_eye_to_hand_form(&bound.sigma),
-            covariance: bound.covariance,
-        }
-    }
 }
 
 /// A method's eye-in-hand answer: the two unknowns and what the method knows about them (its

@@ -94,7 +94,7 @@ pub mod poses;
 pub mod quality;
 pub mod reference;
 mod refine;
-mod rig;
+pub mod rig;
 mod robust;
 pub mod scatter;
 mod seed;
@@ -117,7 +117,7 @@ pub use method::{Method, SolveOptions, UnknownMethod};
 pub use motion::PairPolicy;
 pub use observability::Observability;
 pub use refine::{Mat12, PoseSigma, RefineOptions, Refined, SolutionSigma, ml_refine};
-pub use rig::{StereoPixel, StereoPixelCovariance, StereoRig};
+pub use rig::{Rig, StereoPixel, StereoPixelCovariance, StereoRig};
 pub use robust::{
     Rejection, RobustOptions, RobustSolution, calibrate_robust, reject_outliers, station_residuals,
 };

@@ -31,7 +31,7 @@ use nalgebra::{Matrix2, Point2, Point3};
 use crate::camera::Camera;
 use crate::data::{BoardPoint, PointStation, PosePair, Station};
 use crate::pnp::{PlanarPose, board_pose};
-use crate::{CalibrationData, HandEyeError, ObservedPoint, Result, StereoRig, View};
+use crate::{CalibrationData, HandEyeError, ObservedPoint, Result, Rig, View};
 
 /// One board point seen by the camera.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -141,15 +141,11 @@ impl MonoCalibrationData {
         let image: Vec<Point2<f64>> = s.points.iter().map(|p| p.pixel).collect();
         let covariances: Option<Vec<Matrix2<f64>>> =
             s.points.iter().map(|p| p.covariance).collect();
-        board_pose(
-            &self.rig.left_camera(),
-            &board,
-            &image,
-            covariances.as_deref(),
-        )
-        .map_err(|e| HandEyeError::Protocol {
-            station,
-            reason: format!("no board pose from its view: {e}"),
+        board_pose(&self.rig.left, &board, &image, covariances.as_deref()).map_err(|e| {
+            HandEyeError::Protocol {
+                station,
+                reason: format!("no board pose from its view: {e}"),
+            }
         })
     }
 }
@@ -157,8 +153,8 @@ impl MonoCalibrationData {
 impl View<2> for MonoPoint {
     type Projection = Camera;
 
-    fn projection(rig: &StereoRig) -> Camera {
-        rig.left_camera()
+    fn projection(rig: &Rig) -> Result<Camera> {
+        Ok(rig.left)
     }
 
     /// The board points each station's PnP board pose puts in the camera frame.
@@ -187,8 +183,7 @@ impl View<2> for MonoPoint {
         data.pose_pairs()
     }
 
-    fn exact_point(rig: &StereoRig, id: usize, p_cam: &Point3<f64>) -> Result<Option<Self>> {
-        let camera = rig.left_camera();
+    fn exact_point(camera: &Camera, id: usize, p_cam: &Point3<f64>) -> Result<Option<Self>> {
         let pixel = camera.project(p_cam)?;
         Ok(camera.intrinsics.contains(&pixel).then_some(MonoPoint {
             id,

@@ -38,7 +38,7 @@ pub fn reprojection_rms_px<const K: usize, P: View<K>>(
     answer: &HandEyeTransforms,
 ) -> Result<f64> {
     rms_of(
-        &P::projection(&data.rig),
+        &P::projection(&data.rig)?,
         &data.board,
         fit_stations(&data.stations),
         setup,

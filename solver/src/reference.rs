@@ -130,10 +130,10 @@ impl ReferenceSetup {
     /// Noise-free observations of every station as `P` sees them.
     fn observe_exact_as<const K: usize, P: View<K>>(&self) -> Result<CalibrationData<P>> {
         Ok(CalibrationData {
-            rig: self.rig,
+            rig: self.rig.into(),
             board: self.board.clone(),
             stations: exact_observations(
-                &self.rig,
+                &self.rig.into(),
                 &self.board,
                 &self.base_from_flange,
                 &self.truth.base_from_cam,
@@ -166,7 +166,7 @@ impl ReferenceSetup {
         BoundProblem {
             setup: SetUp::EyeToHand,
             cameras,
-            rig: &self.rig,
+            rig: self.rig.into(),
             board: &self.board,
             true_base_from_flange: &self.base_from_flange,
             truth: self.truth,

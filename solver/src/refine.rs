@@ -356,7 +356,7 @@ pub fn ml_refine<const K: usize, P: View<K>>(
 ) -> Result<Refined> {
     data.validate()?;
     refine_stations(
-        &P::projection(&data.rig),
+        &P::projection(&data.rig)?,
         &data.board,
         &fit_stations(&data.stations),
         data.stations.iter().map(|s| s.pose_covariance),

@@ -449,6 +449,18 @@ fn protocol_requests_and_responses_match_their_json_schemas() {
         !request.is_valid(&one_claimed),
         "accepted right_px with one camera"
     );
+    let mut one_listed = stereo.clone();
+    one_listed["cameras"].as_array_mut().unwrap().truncate(1);
+    assert!(
+        !request.is_valid(&one_listed),
+        "accepted right_px with one camera listed"
+    );
+    let mut unlisted = stereo.clone();
+    unlisted.as_object_mut().unwrap().remove("cameras");
+    assert!(
+        !request.is_valid(&unlisted),
+        "accepted a request without cameras"
+    );
     let mut no_right = stereo;
     if let Some(point) = no_right["stations"][0]["points"][0].as_object_mut() {
         point.remove("right_px");

@@ -1,9 +1,10 @@
 //! Protocol version 1's messages (`docs/external.md`): the request of a trial (from two
 //! cameras' points or one's), and the checks of a response line (JSON, addressed to its request, keys, finite numbers, rotations).
 
+use handeye_solver::camera::Camera;
 use handeye_solver::monocular::{MonoCalibrationData, MonoPoint};
 use handeye_solver::{Board, CalibrationData, HandEyeTransforms, Mat12, Pose, SeedProtocol, SetUp};
-use handeye_solver::{ObservedPoint, StereoRig};
+use handeye_solver::{ObservedPoint, Rig};
 use handeye_solver::{pose_from_matrix, pose_rows};
 use nalgebra::{Matrix2, Matrix4, Matrix6};
 use serde_json::{Value, json};
@@ -252,10 +253,35 @@ struct RequestStation<'a> {
 /// What a request says of the cell: the rig (and how many of its cameras see), the board and
 /// the set-up.
 struct RequestCell<'a> {
-    rig: &'a StereoRig,
+    rig: &'a Rig,
     cameras: u32,
     board: &'a Board,
     setup: SetUp,
+}
+
+/// The first `cameras` cameras of `rig` in OpenCV's form: each one's `name`, `camera_matrix`
+/// (3x3 rows), `distortion_model` (ROS's name; `none` for an ideal pinhole),
+/// `distortion_coefficients` (OpenCV's order), `width` and `height` (pixels), and the right
+/// camera's `right_from_left` (4x4 rows, metres: the left camera frame in the right one's).
+fn cameras_json(rig: &Rig, cameras: u32) -> Value {
+    let camera_json = |name: &str, camera: &Camera| {
+        let i = &camera.intrinsics;
+        json!({
+            "name": name,
+            "camera_matrix": [[i.fx_px, 0.0, i.cx_px], [0.0, i.fy_px, i.cy_px], [0.0, 0.0, 1.0]],
+            "distortion_model": camera.lens.name(),
+            "distortion_coefficients": camera.lens.coefficients(),
+            "width": i.width_px,
+            "height": i.height_px,
+        })
+    };
+    let mut list = vec![camera_json("left", &rig.left)];
+    if let (2, Some(right)) = (cameras, &rig.right) {
+        let mut json = camera_json("right", &right.camera);
+        json["right_from_left"] = json!(pose_rows(&right.right_from_left));
+        list.push(json);
+    }
+    Value::Array(list)
 }
 
 /// The request of `trial` for `method` on `stations` of `cell`, with the seed roles where the
@@ -267,7 +293,6 @@ fn request_of(
     station_set: StationSet,
     seed_roles: Option<&SeedProtocol>,
 ) -> Value {
-    let rig = cell.rig;
     let stations_json: Vec<Value> = stations
         .into_iter()
         .map(|s| {
@@ -284,11 +309,12 @@ fn request_of(
             station
         })
         .collect();
-    let mut request = json!({
-        "protocol": PROTOCOL,
-        "method": method,
-        "trial": trial,
-        "rig": {
+    let mut request = serde_json::Map::new();
+    request.insert("protocol".into(), json!(PROTOCOL));
+    request.insert("method".into(), json!(method));
+    request.insert("trial".into(), json!(trial));
+    if let Some(rig) = cell.rig.rectified() {
+        let mut parameters = json!({
             "focal_px": rig.focal_px,
             "left_cx_px": rig.left_cx_px,
             "right_cx_px": rig.right_cx_px,
@@ -296,15 +322,21 @@ fn request_of(
             "baseline_m": rig.baseline_m,
             "width_px": rig.width_px,
             "height_px": rig.height_px,
-        },
-        "board": {
-            "points_m": cell.board.points.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
-        },
-        "stations": stations_json,
-    });
-    if cell.cameras != 2 {
-        request["rig"]["cameras"] = json!(cell.cameras);
+        });
+        if cell.cameras != 2 {
+            parameters["cameras"] = json!(cell.cameras);
+        }
+        request.insert("rig".into(), parameters);
     }
+    request.insert("cameras".into(), cameras_json(cell.rig, cell.cameras));
+    request.insert(
+        "board".into(),
+        json!({
+            "points_m": cell.board.points.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+        }),
+    );
+    request.insert("stations".into(), Value::Array(stations_json));
+    let mut request = Value::Object(request);
     if cell.setup != SetUp::EyeToHand {
         request["setup"] = json!(cell.setup.name());
     }
@@ -329,7 +361,9 @@ pub fn board_poses<P: RequestPoint>(data: &CalibrationData<P>) -> Vec<Option<Pos
 /// requests are as before the key existed). From one camera's data (`[rig] cameras = 1`) the
 /// rig says `"cameras": 1`, each point has `left_px` (and `left_cov_px`) alone, and each
 /// station's `cam_from_target` is its PnP board pose from the view (`null` where the view
-/// gives none).
+/// gives none). Every request lists the cameras that see in OpenCV's form (`cameras`); a
+/// rectified pair's requests also describe it by its parameters (`rig`), as before that list
+/// existed.
 pub fn request<P: RequestPoint>(
     method: &str,
     trial: usize,
@@ -361,4 +395,91 @@ pub fn request<P: RequestPoint>(
         stations,
         seed_roles,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use handeye_solver::camera::Lens;
+    use handeye_solver::reference::ReferenceSetup;
+    use nalgebra::{Translation3, UnitQuaternion};
+
+    use super::*;
+
+    fn cameras_of(request: &Value) -> Vec<(String, Camera, Option<Pose>)> {
+        request["cameras"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| {
+                let k: Vec<Vec<f64>> = serde_json::from_value(c["camera_matrix"].clone()).unwrap();
+                let coefficients: Vec<f64> =
+                    serde_json::from_value(c["distortion_coefficients"].clone()).unwrap();
+                let camera = Camera {
+                    intrinsics: handeye_solver::camera::Intrinsics {
+                        fx_px: k[0][0],
+                        fy_px: k[1][1],
+                        cx_px: k[0][2],
+                        cy_px: k[1][2],
+                        width_px: c["width"].as_u64().unwrap() as u32,
+                        height_px: c["height"].as_u64().unwrap() as u32,
+                    },
+                    lens: Lens::from_coefficients(
+                        c["distortion_model"].as_str().unwrap(),
+                        &coefficients,
+                    )
+                    .unwrap(),
+                };
+                let pose = c.get("right_from_left").map(|m| {
+                    let rows: [[f64; 4]; 4] = serde_json::from_value(m.clone()).unwrap();
+                    pose_from_matrix(
+                        &Matrix4::from_fn(|r, k| rows[r][k]),
+                        1e-12,
+                        "right_from_left",
+                    )
+                    .unwrap()
+                });
+                (c["name"].as_str().unwrap().to_owned(), camera, pose)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_request_lists_its_cameras_as_opencv_takes_them() {
+        let setup = ReferenceSetup::seed_protocol();
+        let mut data = setup.observe_exact().unwrap();
+        let rectified = request("m", 0, (&data, SetUp::EyeToHand), StationSet::Spread, None);
+        assert_eq!(rectified["rig"]["baseline_m"], json!(0.15));
+        let listed = cameras_of(&rectified);
+        assert_eq!(listed.len(), 2);
+        assert_eq!(listed[0].1, setup.rig.left_camera());
+        assert_eq!(listed[1].1, setup.rig.right_camera());
+        assert_eq!(listed[1].2.unwrap().translation.vector.x, -0.15);
+
+        // A verged pair with lenses: no rectified block, every parameter in the list.
+        let right = data.rig.right.as_mut().unwrap();
+        right.right_from_left = Pose::from_parts(
+            Translation3::new(-0.15, 0.002, 0.01),
+            UnitQuaternion::from_euler_angles(0.0, 0.17, 0.0),
+        );
+        right.camera.lens =
+            Lens::from_coefficients("equidistant", &[0.1, -0.02, 0.003, 0.0]).unwrap();
+        data.rig.left.lens = Lens::from_coefficients(
+            "rational_polynomial",
+            &[-0.3, 0.1, 1e-4, 2e-4, 0.0, 0.1, 0.0, 0.0],
+        )
+        .unwrap();
+        let general = request("m", 0, (&data, SetUp::EyeToHand), StationSet::Spread, None);
+        assert!(general.get("rig").is_none());
+        let listed = cameras_of(&general);
+        assert_eq!(listed[0], ("left".into(), data.rig.left, None));
+        let right = data.rig.right.unwrap();
+        assert_eq!((listed[1].0.as_str(), listed[1].1), ("right", right.camera));
+        let pose = listed[1].2.unwrap();
+        assert!((pose.to_homogeneous() - right.right_from_left.to_homogeneous()).norm() < 1e-15);
+
+        // One camera: the left one alone.
+        let left = MonoCalibrationData::left_view_of(&data);
+        let one = request("m", 0, (&left, SetUp::EyeToHand), StationSet::Spread, None);
+        assert_eq!(cameras_of(&one).len(), 1);
+    }
 }

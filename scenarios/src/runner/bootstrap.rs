@@ -86,11 +86,12 @@ impl SetData {
         };
         match self {
             Self::Pair(data) => {
+                let pair = data.rig.camera_pair().ok()?;
                 let mut out: CalibrationData = data.clone();
                 for station in &mut out.stations {
                     let seen = cam_from_target(about, &station.base_from_flange, setup);
                     for p in &mut station.points {
-                        let exact = data.rig.project(&(seen * data.board.points[p.id])).ok()?;
+                        let exact = pair.project(&(seen * data.board.points[p.id])).ok()?;
                         *p = ObservedPoint {
                             id: p.id,
                             pixel: StereoPixel {
@@ -113,8 +114,11 @@ impl SetData {
                 for station in &mut out.stations {
                     let seen = cam_from_target(about, &station.base_from_flange, setup);
                     for p in &mut station.points {
-                        let exact = mono.rig.project(&(seen * mono.board.points[p.id])).ok()?;
-                        let left: Point2<f64> = exact.left;
+                        let left = mono
+                            .rig
+                            .left
+                            .project(&(seen * mono.board.points[p.id]))
+                            .ok()?;
                         *p = MonoPoint {
                             id: p.id,
                             pixel: Point2::new(left.x + noise(rng), left.y + noise(rng)),

@@ -53,7 +53,7 @@ pub(super) fn station_information(
     BoundProblem {
         setup: cell.setup,
         cameras,
-        rig: &cell.rig,
+        rig: cell.rig.into(),
         board: &board,
         true_base_from_flange: &stations.base_from_flange,
         truth: *truth,

@@ -548,7 +548,7 @@ impl Experiment {
         };
         let data = match self.views() {
             Views::Pair => SetData::Pair(CalibrationData {
-                rig: self.setup.rig,
+                rig: self.setup.rig.into(),
                 board: board.clone(),
                 stations: seen
                     .iter()
@@ -561,7 +561,7 @@ impl Experiment {
                 protocol,
             }),
             Views::Left => SetData::Left(MonoCalibrationData {
-                rig: self.setup.rig,
+                rig: self.setup.rig.into(),
                 board: board.clone(),
                 stations: seen
                     .iter()

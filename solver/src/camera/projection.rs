@@ -3,12 +3,12 @@
 //! `K` pixel coordinates of one board point (a point type names its projection through
 //! [`crate::View`]).
 
-use nalgebra::{Point3, SMatrix, SVector, Vector4};
+use nalgebra::{Point3, SMatrix, SVector};
 
 use super::Camera;
-use crate::data::{BoardPoint, ObservedPoint};
+use crate::Result;
+use crate::data::BoardPoint;
 use crate::monocular::MonoPoint;
-use crate::{Result, StereoRig};
 
 /// A camera model as the refinement fits it: the `K` pixel coordinates one board point gives
 /// (the stereo pair's four, `(x_l, y_l, x_r, y_r)`; one camera's two), their residuals and their
@@ -24,24 +24,6 @@ pub trait Projection<const K: usize> {
     /// The Jacobian of the predicted pixels at `p`, pixels per metre; `p` in front of the
     /// camera.
     fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, K, 3>;
-}
-
-impl Projection<4> for StereoRig {
-    type Point = ObservedPoint;
-
-    fn residual(&self, p: &Point3<f64>, obs: &ObservedPoint) -> Result<SVector<f64, 4>> {
-        let pred = self.project(p)?;
-        Ok(Vector4::new(
-            pred.left.x - obs.pixel.left.x,
-            pred.left.y - obs.pixel.left.y,
-            pred.right.x - obs.pixel.right.x,
-            pred.right.y - obs.pixel.right.y,
-        ))
-    }
-
-    fn jacobian(&self, p: &Point3<f64>) -> SMatrix<f64, 4, 3> {
-        self.projection_jacobian(p)
-    }
 }
 
 /// One camera: two pixel coordinates per point, through its lens.

@@ -1,5 +1,6 @@
 //! The rectified parallel stereo rig of the seed paper: projection, triangulation (eq. 1) and the
-//! first-order covariance of a triangulated point.
+//! first-order covariance of a triangulated point. It is one case of [`super::Rig`], the
+//! shorthand every scenario of the seed kind uses.
 
 use nalgebra::{Matrix2, Matrix3, Matrix3x4, Matrix4, Point2, Point3, Vector3};
 

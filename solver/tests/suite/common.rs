@@ -137,7 +137,7 @@ pub fn exact_data(
     let rig = StereoRig::reference();
     let board = Board::grid(7, 5, 0.03);
     let stations = exact_observations(
-        &rig,
+        &handeye_solver::Rig::from(rig),
         &board,
         robot,
         &truth.base_from_cam,
@@ -145,7 +145,7 @@ pub fn exact_data(
     )
     .expect("board in front of the rig");
     CalibrationData {
-        rig,
+        rig: rig.into(),
         board,
         stations,
         protocol,
@@ -302,44 +302,59 @@ pub fn assert_eye_in_hand_rms_at_bound(
     bound: &handeye_solver::eye_in_hand::EyeInHandSigma,
     errors: impl Fn(u64) -> handeye_solver::eye_in_hand::EyeInHandErrors,
 ) {
+    assert_rms_at_bound(
+        label,
+        trials,
+        [
+            ("flange_cam_rot_deg", bound.flange_cam_rot_deg),
+            ("flange_cam_trans_mm", bound.flange_cam_trans_mm),
+            ("base_target_rot_deg", bound.base_target_rot_deg),
+            ("base_target_trans_mm", bound.base_target_trans_mm),
+        ],
+        |t| {
+            let e = errors(t);
+            [
+                e.flange_cam_rot_deg,
+                e.flange_cam_trans_mm,
+                e.base_target_rot_deg,
+                e.base_target_trans_mm,
+            ]
+        },
+    );
+}
+
+/// Asserts that the RMS over `trials` of each of four errors (`errors(t)`, in the order of
+/// `bounds`: each one's name and bound) is within 0.9-1.1 of its bound, printing the ratios
+/// under `label`; the report of every quantity is in the failure message.
+pub fn assert_rms_at_bound(
+    label: &str,
+    trials: u64,
+    bounds: [(&str, f64); 4],
+    mut errors: impl FnMut(u64) -> [f64; 4],
+) {
     let mut sum_sq = [0.0f64; 4];
     for t in 0..trials {
-        let e = errors(t);
-        let values = [
-            e.flange_cam_rot_deg,
-            e.flange_cam_trans_mm,
-            e.base_target_rot_deg,
-            e.base_target_trans_mm,
-        ];
-        for (s, v) in sum_sq.iter_mut().zip(values) {
+        for (s, v) in sum_sq.iter_mut().zip(errors(t)) {
             *s += v * v;
         }
     }
-    let bounds = [
-        bound.flange_cam_rot_deg,
-        bound.flange_cam_trans_mm,
-        bound.base_target_rot_deg,
-        bound.base_target_trans_mm,
-    ];
-    let names = [
-        "flange_cam_rot_deg",
-        "flange_cam_trans_mm",
-        "base_target_rot_deg",
-        "base_target_trans_mm",
-    ];
+    let ratios: Vec<f64> = sum_sq
+        .iter()
+        .zip(bounds)
+        .map(|(s, (_, b))| (s / trials as f64).sqrt() / b)
+        .collect();
     let mut report = String::new();
-    for ((name, s), b) in names.iter().zip(sum_sq).zip(bounds) {
-        let rms = (s / trials as f64).sqrt();
+    for ((name, b), ratio) in bounds.iter().zip(&ratios) {
         report.push_str(&format!(
-            "{name}: rms {rms:.5}, bound {b:.5}, ratio {:.3}\n",
-            rms / b
+            "{name}: rms {:.5}, bound {b:.5}, ratio {ratio:.3}\n",
+            ratio * b
         ));
     }
     println!("{trials} trials, {label}\n{report}");
-    for (s, b) in sum_sq.iter().zip(bounds) {
-        let ratio = (s / trials as f64).sqrt() / b;
-        assert!((0.9..=1.1).contains(&ratio), "{report}");
-    }
+    assert!(
+        ratios.iter().all(|r| (0.9..=1.1).contains(r)),
+        "{label}\n{report}"
+    );
 }
 
 /// Asserts that `bound` (an eye-in-hand bound at `sigma_px`) equals, to 1e-5 relative, the
@@ -348,7 +363,7 @@ pub fn assert_eye_in_hand_rms_at_bound(
 /// differentiated numerically in right perturbations (rotation, then translation) of `truth`'s
 /// `flange_from_cam` and `base_from_target`: both images' pixels, or the left one's alone.
 pub fn assert_eye_in_hand_bound_is_the_projections(
-    (rig, board): (&StereoRig, &Board),
+    (rig, board): (&handeye_solver::Rig, &Board),
     truth: &handeye_solver::eye_in_hand::EyeInHandTransforms,
     stations: &[(Pose, Vec<usize>)],
     (sigma_px, left_only): (f64, bool),
@@ -358,6 +373,7 @@ pub fn assert_eye_in_hand_bound_is_the_projections(
         pose * Translation3::new(d[3], d[4], d[5])
             * UnitQuaternion::from_scaled_axis(Vector3::new(d[0], d[1], d[2]))
     };
+    let pair = rig.camera_pair().unwrap();
     let pixels = |p: &nalgebra::SVector<f64, 12>| {
         let x = perturbed(&truth.flange_from_cam, &p.as_slice()[..6]);
         let y = perturbed(&truth.base_from_target, &p.as_slice()[6..]);
@@ -365,7 +381,9 @@ pub fn assert_eye_in_hand_bound_is_the_projections(
         for (flange, ids) in stations {
             let cam_from_target = (flange * x).inverse() * y;
             for id in ids {
-                let px = rig.project(&(cam_from_target * board.points[*id])).unwrap();
+                let px = pair
+                    .project(&(cam_from_target * board.points[*id]))
+                    .unwrap();
                 out.extend([px.left.x, px.left.y]);
                 if !left_only {
                     out.extend([px.right.x, px.right.y]);
@@ -394,7 +412,7 @@ pub fn assert_eye_in_hand_bound_is_the_projections(
 #[allow(clippy::too_many_arguments)]
 pub fn bound_of(
     (setup, cameras): (handeye_solver::SetUp, handeye_solver::Cameras),
-    rig: &StereoRig,
+    rig: &handeye_solver::Rig,
     board: &Board,
     true_base_from_flange: &[Pose],
     truth: &HandEyeTransforms,
@@ -404,7 +422,7 @@ pub fn bound_of(
     handeye_solver::cramer_rao_bound(&handeye_solver::BoundProblem {
         setup,
         cameras,
-        rig,
+        rig: *rig,
         board,
         true_base_from_flange,
         truth: *truth,

@@ -87,7 +87,7 @@ pub(super) fn exact_data(truth: &EyeInHandTransforms, flanges: &[Pose]) -> Calib
     let rig = StereoRig::reference();
     let board = Board::grid(7, 5, 0.03);
     let stations = exact_observations(
-        &rig,
+        &handeye_solver::Rig::from(rig),
         &board,
         &inverted,
         &form.base_from_cam,
@@ -95,7 +95,7 @@ pub(super) fn exact_data(truth: &EyeInHandTransforms, flanges: &[Pose]) -> Calib
     )
     .expect("the board in front of the flange rig");
     eye_to_hand_form_of_data(&CalibrationData {
-        rig,
+        rig: rig.into(),
         board,
         stations,
         protocol: None,

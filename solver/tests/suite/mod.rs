@@ -12,4 +12,5 @@ mod monocular;
 mod noise;
 mod pnp;
 mod quality;
+mod rig;
 mod scatter;

@@ -26,7 +26,7 @@ fn exact_mono(
     let rig = StereoRig::reference();
     let board = Board::reference();
     let stations = exact_observations(
-        &rig,
+        &handeye_solver::Rig::from(rig),
         &board,
         robot,
         &truth.base_from_cam,
@@ -34,7 +34,7 @@ fn exact_mono(
     )
     .expect("board in front of the camera");
     MonoCalibrationData {
-        rig,
+        rig: rig.into(),
         board,
         stations,
         protocol,
@@ -165,7 +165,7 @@ fn the_monocular_bound_matches_finite_differences_of_its_projection() {
         for (s, f) in exact.stations.iter().zip(&flanges) {
             for o in &s.points {
                 let q = left * f * right * exact.board.points[o.id];
-                let px = exact.rig.project(&q).unwrap().left;
+                let px = exact.rig.left.project(&q).unwrap();
                 out.extend([px.x, px.y]);
             }
         }
