@@ -1,6 +1,6 @@
 //! `handeye render`: one station of a scenario (default: the reference set-up) rendered with
-//! wgpu, written as `left.png`, `right.png`, `truth.json` and `stereo.png` (both images at half
-//! size with the detected dots marked); or, with `--stations N`, a calibration set of the first
+//! wgpu, written as `left.png`, `right.png`, `truth.json`, `stereo.png` (both images at half
+//! size with the detected dots marked) and the told cameras as ROS calibration files; or, with `--stations N`, a calibration set of the first
 //! N stations in the layout `calibrate --images` reads.
 
 use std::path::Path;
@@ -10,7 +10,8 @@ use std::fmt::Write as _;
 use anyhow::{Context, Result};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::{KeyValue, Scenario};
-use handeye_scenarios::station::RenderedStation;
+use handeye_scenarios::station::{RenderedStation, StationTruth};
+use handeye_solver::camera::camera_info_yaml;
 use handeye_solver::{Pose, SetUp, pose_rows};
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
 
@@ -85,6 +86,7 @@ fn render_one(experiment: &Experiment, request: &Request<'_>) -> Result<()> {
     let (station, out) = (request.station, request.out);
     let rendered = experiment.render_station(station, &experiment.image_noise(), request.seed)?;
     write_station(&rendered, out, "")?;
+    write_camera_infos(&rendered.truth, out)?;
     let (left, right) = output::write_thumbnail(experiment, &rendered, &out.join("stereo.png"))?;
     let visible = rendered.truth.points.iter().filter(|p| p.visible()).count();
     outln!(
@@ -94,7 +96,8 @@ fn render_one(experiment: &Experiment, request: &Request<'_>) -> Result<()> {
     );
     outln!(
         "detected {left} dots in the left image and {right} in the right; wrote \
-         {}/{{left.png, right.png, truth.json, stereo.png}}",
+         {}/{{left.png, right.png, truth.json, stereo.png, left_camera_info.yaml, \
+         right_camera_info.yaml}}",
         out.display()
     );
     Ok(())
@@ -112,6 +115,22 @@ fn write_station(rendered: &RenderedStation, out: &Path, prefix: &str) -> Result
     }
     let json = serde_json::to_string_pretty(&rendered.truth).context("truth to JSON")?;
     output::write_file(&out.join(format!("{prefix}truth.json")), json)
+}
+
+/// Writes the rig the methods are told (`truth.rig`) as ROS calibration files,
+/// `left_camera_info.yaml` and `right_camera_info.yaml`.
+fn write_camera_infos(truth: &StationTruth, out: &Path) -> Result<()> {
+    let rig = &truth.rig;
+    for (name, camera, tx_px) in [
+        ("left", rig.left_camera(), 0.0),
+        ("right", rig.right_camera(), -rig.focal_px * rig.baseline_m),
+    ] {
+        output::write_file(
+            &out.join(format!("{name}_camera_info.yaml")),
+            camera_info_yaml(name, &camera, tx_px),
+        )?;
+    }
+    Ok(())
 }
 
 /// Renders stations `0..count` into the layout of `calibrate --images`: `K_left.png`,
@@ -151,6 +170,7 @@ fn render_set(experiment: &Experiment, count: usize, request: &Request<'_>) -> R
     progress.finish();
     let truth = last.context("no station rendered")?;
     output::write_file(&out.join("robot.csv"), robot)?;
+    write_camera_infos(&truth, out)?;
     output::write_file(
         &out.join("rig.json"),
         serde_json::to_string_pretty(&truth.rig).context("rig to JSON")?,
@@ -179,7 +199,7 @@ fn render_set(experiment: &Experiment, count: usize, request: &Request<'_>) -> R
     )?;
     outln!(
         "rendered stations 0-{} into {}: K_left.png, K_right.png, K_truth.json, robot.csv, \
-         rig.json, truth.json (calibrate --images {dir} --robot {dir}/robot.csv --rig \
+         rig.json, left_camera_info.yaml, right_camera_info.yaml, truth.json (calibrate --images {dir} --robot {dir}/robot.csv --rig \
          {dir}/rig.json)",
         count - 1,
         out.display(),

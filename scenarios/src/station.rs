@@ -5,6 +5,7 @@
 pub use handeye_sim::noise::image::{BitDepth, Blur, Gray16, ImageNoise};
 use handeye_sim::render::truth::PointTruth;
 use handeye_solver::StereoRig;
+use handeye_solver::camera::OpenCvCamera;
 use serde::Serialize;
 
 use handeye_solver::Matrix4RowMajor;
@@ -45,6 +46,9 @@ pub struct StationTruth {
     /// The rig the methods are told (`[rig]`; the images show the rig as built, with
     /// `[rig_error]`'s fixed error, and `points` are its exact projections).
     pub rig: StereoRig,
+    /// The cameras as built (what drew the images and projects `points`), in OpenCV's form,
+    /// each with the board in its frame: the left camera, then the right one.
+    pub cameras: Vec<TruthCamera>,
     /// Commanded joints, radians.
     pub joints_rad: [f64; 6],
     /// The left camera in the base (eye-in-hand: where the flange carries it at this station).
@@ -58,6 +62,31 @@ pub struct StationTruth {
     pub cam_from_target: Matrix4RowMajor,
     /// Every board point: exact pixel positions and visibility.
     pub points: Vec<PointTruth>,
+}
+
+/// One camera of a rendered station's rig as built.
+#[derive(Debug, Clone, Serialize)]
+pub struct TruthCamera {
+    /// Its intrinsics, lens and image size.
+    #[serde(flatten)]
+    pub camera: OpenCvCamera,
+    /// The board in this camera's optical frame (4x4 row-major, metres).
+    pub cam_from_target: Matrix4RowMajor,
+}
+
+impl TruthCamera {
+    /// Both cameras of `rig` (as built) with the board at `cam_from_target` (left camera).
+    pub fn of_rig(rig: &handeye_solver::Rig, cam_from_target: &handeye_solver::Pose) -> Vec<Self> {
+        let left = Self {
+            camera: rig.left.opencv_form("left"),
+            cam_from_target: handeye_solver::pose_rows(cam_from_target),
+        };
+        let right = rig.right.iter().map(|right| Self {
+            camera: right.camera.opencv_form("right"),
+            cam_from_target: handeye_solver::pose_rows(&(right.right_from_left * cam_from_target)),
+        });
+        std::iter::once(left).chain(right).collect()
+    }
 }
 
 /// A rendered station: both images and the truth.

@@ -3,7 +3,8 @@
 //! rotation of the right camera that leaves vertical disparity, and residual radial distortion
 //! of each lens). The renderer draws with it and the ground truth projects with it.
 
-use handeye_solver::{Pose, StereoPixel, StereoRig};
+use handeye_solver::camera::{Camera as SolverCamera, Intrinsics, Lens, PlumbBob};
+use handeye_solver::{Pose, Rig, StereoPixel, StereoRig};
 use nalgebra::{Matrix2, Point2, Point3, UnitQuaternion, Vector2, Vector3};
 
 /// Residual radial distortion of one true camera: a point at normalised (undistorted) image
@@ -304,6 +305,37 @@ impl TrueRig {
             right: self.pixel(Camera::Right, &p_right)?,
         })
     }
+
+    /// The rig as built in the solver's camera model: each camera's true intrinsics with its
+    /// radial distortion as a `plumb_bob` lens (k1, k2; no tangential terms, k3 = 0; `none`
+    /// where it has none), the right camera at [`TrueRig::camera_from_left`]. It projects as
+    /// this rig does, to rounding.
+    pub fn cameras(&self) -> Rig {
+        let camera = |camera: Camera| {
+            let r = &self.pinhole;
+            let lens = self.lens(camera);
+            SolverCamera {
+                intrinsics: Intrinsics {
+                    fx_px: r.focal_px,
+                    fy_px: r.focal_px,
+                    cx_px: self.cx_px(camera),
+                    cy_px: r.cy_px,
+                    width_px: r.width_px,
+                    height_px: r.height_px,
+                },
+                lens: if lens.is_none() {
+                    Lens::None
+                } else {
+                    Lens::PlumbBob(PlumbBob::new([lens.k1, lens.k2, 0.0, 0.0, 0.0]))
+                },
+            }
+        };
+        Rig::pair(
+            camera(Camera::Left),
+            camera(Camera::Right),
+            self.camera_from_left(Camera::Right),
+        )
+    }
 }
 
 #[cfg(test)]
@@ -363,6 +395,29 @@ mod tests {
             assert_eq!(rig.project(&behind), None);
             assert!(told.project(&behind).is_err());
         }
+    }
+
+    /// The rig as built in the solver's camera model (what truth files list) projects as the
+    /// simulator does, lenses and the right camera's rotation included.
+    #[test]
+    fn the_cameras_as_built_project_as_the_rig_does() {
+        let rig = distorted();
+        let pair = rig.cameras().camera_pair().unwrap();
+        for k in 0..200 {
+            let p = Point3::new(
+                -0.3 + 0.6 * (k % 13) as f64 / 13.0,
+                -0.2 + 0.4 * (k % 11) as f64 / 11.0,
+                0.5 + (k % 7) as f64 / 7.0,
+            );
+            let ours = rig.project(&p).unwrap();
+            let solver = pair.project(&p).unwrap();
+            assert!((ours.left - solver.left).norm() < 1e-9, "{p}");
+            assert!((ours.right - solver.right).norm() < 1e-9, "{p}");
+        }
+        assert_eq!(
+            TrueRig::exact(StereoRig::reference()).cameras().rectified(),
+            Some(StereoRig::reference())
+        );
     }
 
     #[test]

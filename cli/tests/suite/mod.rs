@@ -12,6 +12,7 @@ mod init;
 mod leaderboard;
 mod methods;
 mod plan;
+mod render;
 mod run;
 mod schemas;
 mod sweep;

@@ -1,7 +1,6 @@
 //! Protocol version 1's messages (`docs/external.md`): the request of a trial (from two
 //! cameras' points or one's), and the checks of a response line (JSON, addressed to its request, keys, finite numbers, rotations).
 
-use handeye_solver::camera::Camera;
 use handeye_solver::monocular::{MonoCalibrationData, MonoPoint};
 use handeye_solver::{Board, CalibrationData, HandEyeTransforms, Mat12, Pose, SeedProtocol, SetUp};
 use handeye_solver::{ObservedPoint, Rig};
@@ -264,20 +263,9 @@ struct RequestCell<'a> {
 /// `distortion_coefficients` (OpenCV's order), `width` and `height` (pixels), and the right
 /// camera's `right_from_left` (4x4 rows, metres: the left camera frame in the right one's).
 fn cameras_json(rig: &Rig, cameras: u32) -> Value {
-    let camera_json = |name: &str, camera: &Camera| {
-        let i = &camera.intrinsics;
-        json!({
-            "name": name,
-            "camera_matrix": [[i.fx_px, 0.0, i.cx_px], [0.0, i.fy_px, i.cy_px], [0.0, 0.0, 1.0]],
-            "distortion_model": camera.lens.name(),
-            "distortion_coefficients": camera.lens.coefficients(),
-            "width": i.width_px,
-            "height": i.height_px,
-        })
-    };
-    let mut list = vec![camera_json("left", &rig.left)];
+    let mut list = vec![json!(rig.left.opencv_form("left"))];
     if let (2, Some(right)) = (cameras, &rig.right) {
-        let mut json = camera_json("right", &right.camera);
+        let mut json = json!(right.camera.opencv_form("right"));
         json["right_from_left"] = json!(pose_rows(&right.right_from_left));
         list.push(json);
     }
@@ -399,7 +387,7 @@ pub fn request<P: RequestPoint>(
 
 #[cfg(test)]
 mod tests {
-    use handeye_solver::camera::Lens;
+    use handeye_solver::camera::{Camera, Lens};
     use handeye_solver::reference::ReferenceSetup;
     use nalgebra::{Translation3, UnitQuaternion};
 

@@ -383,7 +383,9 @@ impl Experiment {
         noise: &ImageNoise,
         seed: u64,
     ) -> Result<crate::station::RenderedStation, crate::station::StationError> {
-        use crate::station::{RenderedStation, StationError, StationTruth, TRUTH_SCHEMA_VERSION};
+        use crate::station::{
+            RenderedStation, StationError, StationTruth, TRUTH_SCHEMA_VERSION, TruthCamera,
+        };
         use handeye_solver::pose_rows;
         noise.validate()?;
         let count = self.station_count();
@@ -432,6 +434,7 @@ impl Experiment {
             truth: StationTruth {
                 station: index,
                 rig: self.setup.rig,
+                cameras: TruthCamera::of_rig(&self.setup.true_rig.cameras(), &cam_from_target),
                 joints_rad: std::array::from_fn(|i| q[i]),
                 schema_version: TRUTH_SCHEMA_VERSION,
                 base_from_cam: pose_rows(&base_from_cam),

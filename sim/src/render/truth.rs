@@ -15,6 +15,9 @@ use crate::rig::TrueRig;
 pub struct PointTruth {
     /// The point's id on the board.
     pub id: usize,
+    /// Its position on the board (the target frame, metres), so that any tool can reproject
+    /// it with a camera of the truth's `cameras`.
+    pub target_m: [f64; 3],
     /// Exact position in the left image, pixels.
     pub left_px: [f64; 2],
     /// Exact position in the right image, pixels.
@@ -103,6 +106,7 @@ pub fn board_truth(
             };
             PointTruth {
                 id,
+                target_m: [b.x, b.y, b.z],
                 left_px: left.unwrap_or([f64::NAN; 2]),
                 right_px: right.unwrap_or([f64::NAN; 2]),
                 visible_left: inside(left) && sees(&Vector3::zeros()),

@@ -12,15 +12,23 @@
 //! normalised coordinates with its two Jacobians; undistortion by Newton's method comes with
 //! the trait) and a [`Lens`] variant naming it (see docs/architecture.md).
 
+#[cfg(feature = "files")]
+mod camera_info;
 mod equidistant;
 #[cfg(feature = "files")]
 pub mod files;
+#[cfg(feature = "serde")]
+mod opencv_form;
 mod projection;
 mod rational;
 
 use nalgebra::{Matrix2, Matrix2x3, Matrix2x4, Matrix2xX, Matrix3, Point2, Point3, Vector2};
 
+#[cfg(feature = "files")]
+pub use camera_info::camera_info_yaml;
 pub use equidistant::Equidistant;
+#[cfg(feature = "serde")]
+pub use opencv_form::OpenCvCamera;
 pub use projection::Projection;
 pub use rational::{PlumbBob, RationalPolynomial};
 
