@@ -5,10 +5,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use handeye_reports::FigureWidth;
+use handeye_reports::sweep::cells_csv;
 use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::{Experiment, RunResult};
 use handeye_scenarios::scenario::Observer;
-use handeye_scenarios::sweep::{Manifest, Sweep, cells_csv, read_journal};
+use handeye_scenarios::sweep::{Manifest, Sweep, read_journal};
 
 use crate::console::{Progress, outln};
 use crate::output::{write_file, write_plot, write_station_thumbnail};

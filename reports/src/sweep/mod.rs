@@ -1,5 +1,9 @@
-//! Reports of a sweep's finished cells: `summary.json`, the Markdown report and the plot of
-//! median errors against the swept value.
+//! Reports of a sweep's finished cells: `cells.csv`, `summary.json`, the Markdown report and
+//! the plot of median errors against the swept value.
+
+mod cells_csv;
+
+pub use cells_csv::cells_csv;
 
 use std::fmt::Write as _;
 
@@ -449,7 +453,7 @@ fn quality_table(
     methods: &[&str],
     label: &dyn Fn(&CellRecord) -> String,
 ) {
-    let figures = handeye_scenarios::sweep::quality_figures(records);
+    let figures = cells_csv::quality_figures(records);
     let Some(first) = records.first() else {
         return;
     };
