@@ -407,6 +407,28 @@ pub fn assert_eye_in_hand_bound_is_the_projections(
     }
 }
 
+/// The eye-in-hand Cramer-Rao bound of `truth` seen by `cameras` of `rig` at the true flange
+/// poses `flanges` (the bound of its eye-to-hand form, named for the eye-in-hand unknowns).
+pub fn eye_in_hand_bound(
+    cameras: handeye_solver::Cameras,
+    (rig, board): (&handeye_solver::Rig, &Board),
+    flanges: &[Pose],
+    truth: &handeye_solver::eye_in_hand::EyeInHandTransforms,
+    pixel_sigma_px: f64,
+    robot: handeye_solver::RobotPoseNoise<'_>,
+) -> Result<handeye_solver::eye_in_hand::EyeInHandBound, handeye_solver::HandEyeError> {
+    bound_of(
+        (handeye_solver::SetUp::EyeInHand, cameras),
+        rig,
+        board,
+        flanges,
+        &truth.eye_to_hand_form(),
+        pixel_sigma_px,
+        robot,
+    )
+    .map(handeye_solver::eye_in_hand::EyeInHandBound::from)
+}
+
 /// The Cramer-Rao bound of a set-up seen by `cameras` of `rig` at the true flange poses and
 /// `truth` (in the eye-to-hand form; eye-in-hand: `EyeInHandTransforms::eye_to_hand_form`).
 #[allow(clippy::too_many_arguments)]

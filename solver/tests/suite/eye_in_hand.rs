@@ -4,13 +4,13 @@
 //! and degenerate input is a typed error.
 
 use handeye_solver::eye_in_hand::{
-    EyeInHandBound, EyeInHandTransforms, calibrate_eye_in_hand, calibrate_eye_in_hand_from_poses,
-    eye_to_hand_form, eye_to_hand_form_of_data,
+    EyeInHandTransforms, calibrate_eye_in_hand, calibrate_eye_in_hand_from_poses, eye_to_hand_form,
+    eye_to_hand_form_of_data,
 };
 use handeye_solver::reference::exact_observations;
 use handeye_solver::{
     Board, CalibrationData, Cameras, HandEyeError, Method, Pose, PosePair, PoseSigma,
-    RobotPoseNoise, SeedOptions, SeedProtocol, SetUp, SolveOptions, StereoRig, seed_stations,
+    RobotPoseNoise, SeedOptions, SeedProtocol, SolveOptions, StereoRig, seed_stations,
 };
 use nalgebra::{Translation3, UnitQuaternion};
 use proptest::prelude::*;
@@ -19,8 +19,8 @@ use rand::Rng;
 
 use super::common::{
     OPENCV_REFERENCES, assert_eye_in_hand_bound_is_the_projections,
-    assert_eye_in_hand_rms_at_bound, bound_of, fixture_dir, fixture_sets, json_matrix, json_pairs,
-    random_rotation, random_unit, rng, with_pixel_noise,
+    assert_eye_in_hand_rms_at_bound, eye_in_hand_bound, fixture_dir, fixture_sets, json_matrix,
+    json_pairs, random_rotation, random_unit, rng, with_pixel_noise,
 };
 
 /// A random eye-in-hand cell and `n` flange poses from which the flange rig sees the board
@@ -371,18 +371,15 @@ fn bound_cell(
 ) {
     let (truth, flanges) = random_cell(&mut rng(2026), 15);
     let data = exact_data(&truth, &flanges);
-    let bound = EyeInHandBound::from(
-        bound_of(
-            (SetUp::EyeInHand, Cameras::Stereo),
-            &data.rig,
-            &data.board,
-            &flanges,
-            &truth.eye_to_hand_form(),
-            pixel_sigma_px,
-            RobotPoseNoise::Exact,
-        )
-        .expect("a well-spread cell has a bound"),
-    );
+    let bound = eye_in_hand_bound(
+        Cameras::Stereo,
+        (&data.rig, &data.board),
+        &flanges,
+        &truth,
+        pixel_sigma_px,
+        RobotPoseNoise::Exact,
+    )
+    .expect("a well-spread cell has a bound");
     (truth, flanges, data, bound)
 }
 
@@ -429,18 +426,15 @@ fn the_eye_in_hand_bound_matches_finite_differences_of_its_own_projection() {
         translation_m: 1e-4,
     };
     let with_noise = |noise| {
-        EyeInHandBound::from(
-            bound_of(
-                (SetUp::EyeInHand, Cameras::Stereo),
-                &exact.rig,
-                &exact.board,
-                &flanges,
-                &truth.eye_to_hand_form(),
-                sigma_px,
-                noise,
-            )
-            .unwrap(),
+        eye_in_hand_bound(
+            Cameras::Stereo,
+            (&exact.rig, &exact.board),
+            &flanges,
+            &truth,
+            sigma_px,
+            noise,
         )
+        .unwrap()
     };
     let per_axis = with_noise(RobotPoseNoise::PerAxis(robot));
     let covariances = vec![robot.covariance(); flanges.len()];
@@ -459,12 +453,11 @@ fn the_eye_in_hand_bound_matches_finite_differences_of_its_own_projection() {
     options.refine.robot_pose_sigma = None;
     let by_station = calibrate_eye_in_hand(Method::MlRefine, &given, &options).unwrap();
     assert_eq!(by_option.transforms, by_station.transforms);
-    let short = bound_of(
-        (SetUp::EyeInHand, Cameras::Stereo),
-        &exact.rig,
-        &exact.board,
+    let short = eye_in_hand_bound(
+        Cameras::Stereo,
+        (&exact.rig, &exact.board),
         &flanges,
-        &truth.eye_to_hand_form(),
+        &truth,
         sigma_px,
         RobotPoseNoise::PerStation(&covariances[1..]),
     );

@@ -373,18 +373,15 @@ fn mono_eye_in_hand_cell(
 ) {
     let (truth, flanges) = random_cell(&mut rng(2026), 15);
     let data = exact_mono_eye_in_hand(&truth, &flanges, None);
-    let bound = EyeInHandBound::from(
-        bound_of(
-            (SetUp::EyeInHand, Cameras::Left),
-            &data.rig,
-            &data.board,
-            &flanges,
-            &truth.eye_to_hand_form(),
-            pixel_sigma_px,
-            RobotPoseNoise::Exact,
-        )
-        .expect("a well-spread cell has a bound"),
-    );
+    let bound = eye_in_hand_bound(
+        Cameras::Left,
+        (&data.rig, &data.board),
+        &flanges,
+        &truth,
+        pixel_sigma_px,
+        RobotPoseNoise::Exact,
+    )
+    .expect("a well-spread cell has a bound");
     (truth, flanges, data, bound)
 }
 
@@ -414,18 +411,15 @@ fn the_monocular_eye_in_hand_bound_matches_finite_differences_of_its_projection(
         translation_m: 1e-4,
     };
     let with_noise = |noise| {
-        EyeInHandBound::from(
-            bound_of(
-                (SetUp::EyeInHand, Cameras::Left),
-                &exact.rig,
-                &exact.board,
-                &flanges,
-                &truth.eye_to_hand_form(),
-                sigma_px,
-                noise,
-            )
-            .unwrap(),
+        eye_in_hand_bound(
+            Cameras::Left,
+            (&exact.rig, &exact.board),
+            &flanges,
+            &truth,
+            sigma_px,
+            noise,
         )
+        .unwrap()
     };
     let per_axis = with_noise(RobotPoseNoise::PerAxis(robot));
     let covariances = vec![robot.covariance(); flanges.len()];
