@@ -31,7 +31,7 @@ fn detection(c: &mut Criterion) {
         .expect("a wgpu adapter (scripts/setup)");
     let (left, right) = (gray(&station.left), gray(&station.right));
     let (rig, grid, options) = (
-        station.truth.rig,
+        station.truth.rig.expect("the reference rig is rectified"),
         DotGrid::reference(),
         DetectorOptions::default(),
     );

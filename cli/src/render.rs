@@ -10,9 +10,9 @@ use std::fmt::Write as _;
 use anyhow::{Context, Result};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::{KeyValue, Scenario};
-use handeye_scenarios::station::{RenderedStation, StationTruth};
+use handeye_scenarios::station::RenderedStation;
 use handeye_solver::camera::camera_info_yaml;
-use handeye_solver::{Pose, SetUp, pose_rows};
+use handeye_solver::{Pose, Rig, SetUp, pose_rows};
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
 
 use crate::console::{Progress, outln};
@@ -86,7 +86,7 @@ fn render_one(experiment: &Experiment, request: &Request<'_>) -> Result<()> {
     let (station, out) = (request.station, request.out);
     let rendered = experiment.render_station(station, &experiment.image_noise(), request.seed)?;
     write_station(&rendered, out, "")?;
-    write_camera_infos(&rendered.truth, out)?;
+    write_camera_infos(&experiment.scenario().rig, out)?;
     let (left, right) = output::write_thumbnail(experiment, &rendered, &out.join("stereo.png"))?;
     let visible = rendered.truth.points.iter().filter(|p| p.visible()).count();
     outln!(
@@ -117,14 +117,17 @@ fn write_station(rendered: &RenderedStation, out: &Path, prefix: &str) -> Result
     output::write_file(&out.join(format!("{prefix}truth.json")), json)
 }
 
-/// Writes the rig the methods are told (`truth.rig`) as ROS calibration files,
-/// `left_camera_info.yaml` and `right_camera_info.yaml`.
-fn write_camera_infos(truth: &StationTruth, out: &Path) -> Result<()> {
-    let rig = &truth.rig;
-    for (name, camera, tx_px) in [
-        ("left", rig.left_camera(), 0.0),
-        ("right", rig.right_camera(), -rig.focal_px * rig.baseline_m),
-    ] {
+/// Writes the rig the methods are told (`[rig]`) as ROS calibration files,
+/// `left_camera_info.yaml` and (for a pair) `right_camera_info.yaml`; a rectified pair's right
+/// projection matrix carries `Tx = -fx * baseline`, as ROS's stereo tools write it.
+fn write_camera_infos(rig: &Rig, out: &Path) -> Result<()> {
+    let right = rig.right.map(|right| {
+        let tx_px = rig
+            .rectified()
+            .map_or(0.0, |pair| -pair.focal_px * pair.baseline_m);
+        ("right", right.camera, tx_px)
+    });
+    for (name, camera, tx_px) in [("left", rig.left, 0.0)].into_iter().chain(right) {
         output::write_file(
             &out.join(format!("{name}_camera_info.yaml")),
             camera_info_yaml(name, &camera, tx_px),
@@ -170,10 +173,14 @@ fn render_set(experiment: &Experiment, count: usize, request: &Request<'_>) -> R
     progress.finish();
     let truth = last.context("no station rendered")?;
     output::write_file(&out.join("robot.csv"), robot)?;
-    write_camera_infos(&truth, out)?;
+    write_camera_infos(&experiment.scenario().rig, out)?;
+    let rig = truth.rig.context(
+        "an image set's rig.json is a rectified pair, which `calibrate --images` detects with: \
+         render a set with the shorthand keys of [rig]",
+    )?;
     output::write_file(
         &out.join("rig.json"),
-        serde_json::to_string_pretty(&truth.rig).context("rig to JSON")?,
+        serde_json::to_string_pretty(&rig).context("rig to JSON")?,
     )?;
     // A station's truth holds this station's camera and board; eye-in-hand the constant
     // unknowns are the camera on the flange and the board in the base.

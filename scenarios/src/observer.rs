@@ -17,7 +17,7 @@ use handeye_solver::detect::{
     DetectError, DetectorOptions, GrayImage, StereoDetection, detect_board, detect_stereo,
 };
 use handeye_solver::monocular::MonoPoint;
-use handeye_solver::{Pose, StereoPixel, StereoRig};
+use handeye_solver::{HandEyeError, Pose, Rig, StereoPixel, StereoRig};
 use nalgebra::{Matrix2, Point2};
 use rand::Rng;
 
@@ -248,7 +248,7 @@ pub fn exact(board: &DotBoard, view: &View<'_>) -> Vec<ObservedPoint> {
         view.solids,
     )
     .into_iter()
-    .filter(|t| t.visible())
+    .filter(|t| t.seen_by(view.rig))
     .map(|t| ObservedPoint {
         id: t.id,
         pixel: StereoPixel {
@@ -333,9 +333,10 @@ thread_local! {
     });
 }
 
-/// Detects `board` in a rendered pair whose samples run up to `full_scale` DN.
+/// Detects `board` in a rendered pair whose samples run up to `full_scale` DN. The detector
+/// joins the two images' dots along the rows of a rectified pair: `rig` must be one.
 pub fn detect_pair(
-    rig: &StereoRig,
+    rig: &Rig,
     board: &DotBoard,
     left: &Gray16,
     right: &Gray16,
@@ -350,13 +351,27 @@ pub fn detect_pair(
         )
     };
     detect_stereo(
-        rig,
+        &rectified_pair(rig)?,
         &gray(left)?,
         &gray(right)?,
         &board.grid,
         &DetectorOptions::default(),
     )
 }
+
+/// The rectified pair the stereo detector needs, or why `rig` is not one.
+fn rectified_pair(rig: &Rig) -> Result<StereoRig, DetectError> {
+    rig.rectified().ok_or_else(|| {
+        DetectError::from(HandEyeError::InvalidRig {
+            reason: RENDERED_PAIR.into(),
+        })
+    })
+}
+
+/// Why the rendered observer refuses a pair that is not the rectified one.
+pub const RENDERED_PAIR: &str = "the rendered observer's stereo detector joins the dots along \
+     the rows of a rectified pinhole pair (the shorthand keys of [rig]) and cannot detect this \
+     pair";
 
 /// Renders `views` (with the rig as built), applies `noise` (two keys per view, drawn from
 /// `rng` in view order, the right one unused where the left camera sees alone) and detects the
@@ -366,7 +381,7 @@ pub fn detect_pair(
 /// sensor runs there too. Station `k` of the errors is `views[k]`.
 pub fn rendered(
     renderers: &RendererPool,
-    told: &StereoRig,
+    told: &Rig,
     board: &DotBoard,
     views: &[View<'_>],
     exact: &[Vec<ObservedPoint>],
@@ -447,7 +462,7 @@ pub fn rendered(
 /// the detector reads them), and the detected points' distances from `exact`.
 #[allow(clippy::too_many_arguments)] // the rigs and board, the truth, the samples, the buffers
 fn detected(
-    told: &StereoRig,
+    told: &Rig,
     board: &DotBoard,
     view: &View<'_>,
     exact: &[ObservedPoint],
@@ -456,10 +471,8 @@ fn detected(
     gray: &mut [GrayImage; 2],
     station: usize,
 ) -> Result<Seen, ObserveError> {
-    let (w, h) = (
-        view.rig.pinhole.width_px as usize,
-        view.rig.pinhole.height_px as usize,
-    );
+    let (w, h) = view.rig.image_size();
+    let (w, h) = (w as usize, h as usize);
     let full_scale = noise.bit_depth.full_scale() as f32;
     let detect = |source| ObserveError::Detect { station, source };
     for (image, samples) in gray.iter_mut().zip(samples).take(view.views.count()) {
@@ -494,7 +507,8 @@ fn detected(
             pixel_errors,
         });
     }
-    let found = detect_stereo(told, &gray[0], &gray[1], &board.grid, &options).map_err(detect)?;
+    let pair = rectified_pair(told).map_err(detect)?;
+    let found = detect_stereo(&pair, &gray[0], &gray[1], &board.grid, &options).map_err(detect)?;
     let mut pixel_errors = Vec::new();
     for dot in &found.dots {
         if let Ok(k) = exact.binary_search_by_key(&dot.id, |e| e.id) {

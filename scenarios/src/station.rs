@@ -43,9 +43,11 @@ pub struct StationTruth {
     pub schema_version: u32,
     /// Station index in the protocol.
     pub station: usize,
-    /// The rig the methods are told (`[rig]`; the images show the rig as built, with
-    /// `[rig_error]`'s fixed error, and `points` are its exact projections).
-    pub rig: StereoRig,
+    /// The rectified pair the methods are told (`[rig]`; the images show the rig as built,
+    /// with `[rig_error]`'s fixed error, and `points` are its exact projections); absent where
+    /// the told rig is not a rectified pair (`cameras` lists every camera as built).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rig: Option<StereoRig>,
     /// The cameras as built (what drew the images and projects `points`), in OpenCV's form,
     /// each with the board in its frame: the left camera, then the right one.
     pub cameras: Vec<TruthCamera>,

@@ -9,6 +9,8 @@ use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::{Experiment, RunResult};
 use handeye_scenarios::scenario::{Observer, Scenario};
 
+mod suite;
+
 fn path(relative: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(relative)
 }
@@ -1673,11 +1675,16 @@ fn main() -> std::process::ExitCode {
             library_methods_run_in_experiments_and_sweeps,
         ),
     ];
-    trials.extend(checks.map(|(name, check)| {
-        libtest_mimic::Trial::test(name, move || {
-            check();
-            Ok(())
-        })
-    }));
+    trials.extend(
+        checks
+            .into_iter()
+            .chain(suite::told_rig::CHECKS)
+            .map(|(name, check)| {
+                libtest_mimic::Trial::test(name, move || {
+                    check();
+                    Ok(())
+                })
+            }),
+    );
     libtest_mimic::run(&args, trials).exit_code()
 }

@@ -1,14 +1,16 @@
-//! The stereo rig as built: the rectified [`StereoRig`] the methods are told, with the
-//! calibration error real rigs carry (focal length, principal points, baseline, a residual
-//! rotation of the right camera that leaves vertical disparity, and residual radial distortion
-//! of each lens). The renderer draws with it and the ground truth projects with it.
+//! The rig as built: the [`Rig`] the methods are told, with the calibration error real rigs
+//! carry (focal length, principal points, baseline, a residual rotation of the right camera,
+//! and residual radial distortion of each lens). The renderer draws with it and the ground
+//! truth projects with it.
 
-use handeye_solver::camera::{Camera as SolverCamera, Intrinsics, Lens, PlumbBob};
-use handeye_solver::{Pose, Rig, StereoPixel, StereoRig};
-use nalgebra::{Matrix2, Point2, Point3, UnitQuaternion, Vector2, Vector3};
+use handeye_solver::camera::{Camera as SolverCamera, Lens};
+use handeye_solver::{Pose, Rig, StereoRig};
+use nalgebra::{Point2, Point3, UnitQuaternion, Vector3};
 
-/// Residual radial distortion of one true camera: a point at normalised (undistorted) image
-/// coordinates `x` (`(u - c) / f`, unitless) appears at `x (1 + k1 r^2 + k2 r^4)`, `r = |x|`.
+/// Residual radial distortion: the amounts added to a lens's first two radial coefficients
+/// (`k1`, `k2` of `plumb_bob`, `rational_polynomial` and `equidistant`; an ideal pinhole
+/// becomes a `plumb_bob` lens of these two). For a pinhole a point at normalised (undistorted)
+/// image coordinates `x` appears at `x (1 + k1 r^2 + k2 r^4)`, `r = |x|`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RadialDistortion {
     /// Second-order coefficient, unitless.
@@ -18,44 +20,37 @@ pub struct RadialDistortion {
 }
 
 impl RadialDistortion {
-    /// Whether the lens is an ideal pinhole (both coefficients zero).
+    /// Whether both coefficients are zero.
     pub fn is_none(&self) -> bool {
         self.k1 == 0.0 && self.k2 == 0.0
     }
 
-    /// The radial scale `1 + k1 r^2 + k2 r^4` at squared normalised radius `r2`.
-    pub fn scale(&self, r2: f64) -> f64 {
-        1.0 + self.k1 * r2 + self.k2 * r2 * r2
-    }
-
-    /// The distorted normalised coordinates of the undistorted `x`.
-    pub fn distort(&self, x: Vector2<f64>) -> Vector2<f64> {
-        x * self.scale(x.norm_squared())
-    }
-
-    /// The undistorted normalised coordinates that distort to `xd` (Newton's method from `xd`,
-    /// to 1e-15; the distortion is one to one where [`RadialDistortion::is_monotonic_to`]).
-    pub fn undistort(&self, xd: Vector2<f64>) -> Vector2<f64> {
-        let mut x = xd;
-        for _ in 0..20 {
-            let residual = self.distort(x) - xd;
-            let Some(step) = self.jacobian(x).lu().solve(&residual) else {
-                break;
-            };
-            x -= step;
-            if step.norm() <= 1e-15 {
-                break;
-            }
+    /// The radial lens `x (1 + k1 r^2 + k2 r^4)` that `lens` is, if it is one: an ideal pinhole
+    /// (both zero) or a `plumb_bob` lens without tangential terms or k3.
+    pub fn of_lens(lens: &Lens) -> Option<Self> {
+        match lens {
+            Lens::None => Some(Self::default()),
+            Lens::PlumbBob(_) => match lens.coefficients()[..] {
+                [k1, k2, 0.0, 0.0, 0.0] => Some(Self { k1, k2 }),
+                _ => None,
+            },
+            _ => None,
         }
-        x
     }
 
-    /// The Jacobian of [`RadialDistortion::distort`] at the undistorted `x`:
-    /// `s I + 2 (k1 + 2 k2 r^2) x x^T`.
-    pub fn jacobian(&self, x: Vector2<f64>) -> Matrix2<f64> {
-        let r2 = x.norm_squared();
-        Matrix2::identity() * self.scale(r2)
-            + x * x.transpose() * (2.0 * (self.k1 + 2.0 * self.k2 * r2))
+    /// `lens` with these amounts added to its first two radial coefficients.
+    pub fn added_to(&self, lens: &Lens) -> Lens {
+        if self.is_none() {
+            return *lens;
+        }
+        let (model, mut coefficients) = match lens {
+            Lens::None => ("plumb_bob", vec![0.0; 5]),
+            _ => (lens.name(), lens.coefficients()),
+        };
+        coefficients[0] += self.k1;
+        coefficients[1] += self.k2;
+        // The same model with the same number of finite coefficients always builds.
+        Lens::from_coefficients(model, &coefficients).unwrap_or(*lens)
     }
 
     /// Whether the distorted radius `r s(r^2)` grows with `r` up to squared radius `r2_max`
@@ -77,7 +72,7 @@ impl RadialDistortion {
 /// How the rig as built differs from the one the methods are told (true minus told).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RigError {
-    /// Focal length error of both cameras, pixels.
+    /// Focal length error of both cameras (fx and fy alike), pixels.
     pub focal_px: f64,
     /// Principal column error of the left camera, pixels.
     pub left_cx_px: f64,
@@ -85,25 +80,25 @@ pub struct RigError {
     pub right_cx_px: f64,
     /// Principal row error of both cameras, pixels.
     pub cy_px: f64,
-    /// Baseline error, metres.
+    /// Baseline error (the distance between the optical centres), metres.
     pub baseline_m: f64,
-    /// Rotation of the right camera from its rectified orientation, a rotation vector in the
-    /// right camera's frame (x right, y down, z forward), radians; about x it gives a vertical
+    /// Rotation of the right camera from its told orientation, a rotation vector in the right
+    /// camera's frame (x right, y down, z forward), radians; about x it gives a vertical
     /// disparity of about `f * angle` pixels.
     pub right_rotation_rad: Vector3<f64>,
-    /// Radial distortion of the left lens.
+    /// Residual radial distortion of the left lens.
     pub left_lens: RadialDistortion,
-    /// Radial distortion of the right lens.
+    /// Residual radial distortion of the right lens.
     pub right_lens: RadialDistortion,
 }
 
 /// Why a rig error cannot be built into a rig.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RigErrorInvalid {
-    /// The true pinhole parameters are not a rig (a non-positive focal length or baseline).
+    /// The true cameras are not a rig (a non-positive focal length or baseline).
     #[error("the true rig is not a rig: {0}")]
     Pinhole(String),
-    /// A lens folds over inside the image (its distorted radius stops growing).
+    /// A radial lens folds over inside the image (its distorted radius stops growing).
     #[error(
         "the {camera} lens's distortion (k1 = {k1}, k2 = {k2}) folds over inside the image: \
          1 + 3 k1 r^2 + 5 k2 r^4 must stay positive up to the image corner (r^2 = {r2_max:.3})"
@@ -123,76 +118,136 @@ pub enum RigErrorInvalid {
 /// Which camera of the rig.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Camera {
-    /// The left camera (the rig's frame).
+    /// The left camera (the rig's frame), or the only one.
     Left,
-    /// The right camera.
+    /// The right camera of a pair.
     Right,
 }
 
-/// The rig as built: true pinhole parameters (the told rig plus its error), the right camera's
-/// rotation from the rectified orientation, and each lens's distortion. With no rotation and
-/// no distortion it projects exactly as its [`StereoRig`] does.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TrueRig {
-    /// Focal length, principal points, baseline and image size as built.
-    pub pinhole: StereoRig,
-    /// Rotation of the right camera from the rectified orientation (`rectified_from_right`).
-    pub right_rotation: UnitQuaternion<f64>,
-    /// The left lens.
-    pub left_lens: RadialDistortion,
-    /// The right lens.
-    pub right_lens: RadialDistortion,
+impl Camera {
+    /// "left" or "right".
+    pub fn name(self) -> &'static str {
+        match self {
+            Camera::Left => "left",
+            Camera::Right => "right",
+        }
+    }
 }
 
-impl From<StereoRig> for TrueRig {
-    fn from(rig: StereoRig) -> Self {
-        Self::exact(rig)
-    }
+/// What the renderer needs of one camera: an ideal pinhole with one focal length, square
+/// pixels, and at most radial distortion (`k1`, `k2`), placed in the rig.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DrawnCamera {
+    /// Focal length (fx = fy), pixels.
+    pub focal_px: f64,
+    /// Principal column, pixels.
+    pub cx_px: f64,
+    /// Principal row, pixels.
+    pub cy_px: f64,
+    /// Image width, pixels.
+    pub width_px: u32,
+    /// Image height, pixels.
+    pub height_px: u32,
+    /// The lens's radial distortion (zero for an ideal pinhole).
+    pub lens: RadialDistortion,
+    /// The largest squared normalised radius of an image corner.
+    pub corner_radius2: f64,
+    /// The left camera frame (the rig's) in this camera's frame.
+    pub camera_from_left: Pose,
+}
+
+/// The rig as built: its cameras (the told rig plus its error). A rectified pinhole pair
+/// projects in the arithmetic of [`StereoRig::project`], bit for bit; any other rig through
+/// each camera's own model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrueRig {
+    /// The cameras as built.
+    cameras: Rig,
+    /// The rectified pair they are, if they are one.
+    rectified: Option<StereoRig>,
 }
 
 impl TrueRig {
-    /// A rig built exactly as `rig` says.
-    pub fn exact(rig: StereoRig) -> Self {
+    /// A rig built exactly as `rig` says (a [`Rig`], or a [`StereoRig`] as one).
+    pub fn exact(rig: impl Into<Rig>) -> Self {
+        let rig = rig.into();
         Self {
-            pinhole: rig,
-            right_rotation: UnitQuaternion::identity(),
-            left_lens: RadialDistortion::default(),
-            right_lens: RadialDistortion::default(),
+            cameras: rig,
+            rectified: rig.rectified(),
         }
     }
 
-    /// The rig that `told` describes, built with `error`.
-    pub fn new(told: &StereoRig, error: &RigError) -> Result<Self, RigErrorInvalid> {
-        let pinhole = StereoRig {
-            focal_px: told.focal_px + error.focal_px,
-            left_cx_px: told.left_cx_px + error.left_cx_px,
-            right_cx_px: told.right_cx_px + error.right_cx_px,
-            cy_px: told.cy_px + error.cy_px,
-            baseline_m: told.baseline_m + error.baseline_m,
-            ..*told
+    /// The rig that `told` describes, built with `error` (the right camera's errors unused
+    /// for one camera).
+    pub fn new(told: &Rig, error: &RigError) -> Result<Self, RigErrorInvalid> {
+        let camera = |camera: &SolverCamera, cx_px: f64, lens: &RadialDistortion| {
+            let mut built = *camera;
+            let i = &mut built.intrinsics;
+            i.fx_px += error.focal_px;
+            i.fy_px += error.focal_px;
+            i.cx_px += cx_px;
+            i.cy_px += error.cy_px;
+            built.lens = lens.added_to(&camera.lens);
+            built
         };
-        pinhole
+        let left = camera(&told.left, error.left_cx_px, &error.left_lens);
+        let cameras = match &told.right {
+            None => Rig::one(left),
+            Some(right)
+                if error.baseline_m == 0.0 && error.right_rotation_rad == Vector3::zeros() =>
+            {
+                Rig::pair(
+                    left,
+                    camera(&right.camera, error.right_cx_px, &error.right_lens),
+                    right.right_from_left,
+                )
+            }
+            Some(right) => {
+                let left_from_right = right.right_from_left.inverse();
+                let centre = left_from_right.translation.vector;
+                let distance = centre.norm();
+                if !(distance + error.baseline_m > 0.0) {
+                    return Err(RigErrorInvalid::Pinhole(format!(
+                        "the baseline as built, {:.3} mm, must be positive",
+                        (distance + error.baseline_m) * 1e3
+                    )));
+                }
+                // The centre moves along the baseline (for a rectified pair `b / b` is 1
+                // exactly, so the baseline is `b + error`).
+                let centre = centre + centre / distance * error.baseline_m;
+                let rotation = if error.right_rotation_rad == Vector3::zeros() {
+                    left_from_right.rotation
+                } else {
+                    left_from_right.rotation
+                        * UnitQuaternion::from_scaled_axis(error.right_rotation_rad)
+                };
+                let right_from_left = if rotation == UnitQuaternion::identity() {
+                    Pose::translation(-centre.x, -centre.y, -centre.z)
+                } else {
+                    Pose::from_parts(centre.into(), rotation).inverse()
+                };
+                Rig::pair(
+                    left,
+                    camera(&right.camera, error.right_cx_px, &error.right_lens),
+                    right_from_left,
+                )
+            }
+        };
+        cameras
             .validate()
             .map_err(|e| RigErrorInvalid::Pinhole(e.to_string()))?;
-        let rig = Self {
-            pinhole,
-            right_rotation: if error.right_rotation_rad == Vector3::zeros() {
-                UnitQuaternion::identity()
-            } else {
-                UnitQuaternion::from_scaled_axis(error.right_rotation_rad)
-            },
-            left_lens: error.left_lens,
-            right_lens: error.right_lens,
-        };
-        for camera in [Camera::Left, Camera::Right] {
-            let lens = rig.lens(camera);
-            let r2_max = 1.44 * rig.corner_radius2(camera);
+        let rig = Self::exact(cameras);
+        for which in [Camera::Left, Camera::Right] {
+            let Some(camera) = rig.camera(which) else {
+                continue;
+            };
+            let Some(lens) = RadialDistortion::of_lens(&camera.lens) else {
+                continue;
+            };
+            let r2_max = 1.44 * corner_radius2(camera);
             if !lens.is_monotonic_to(r2_max) {
                 return Err(RigErrorInvalid::FoldsOver {
-                    camera: match camera {
-                        Camera::Left => "left",
-                        Camera::Right => "right",
-                    },
+                    camera: which.name(),
                     k1: lens.k1,
                     k2: lens.k2,
                     r2_max,
@@ -202,177 +257,180 @@ impl TrueRig {
         Ok(rig)
     }
 
-    /// Whether the rig is the rectified pinhole pair of [`TrueRig::pinhole`].
-    pub fn is_rectified_pinhole(&self) -> bool {
-        self.right_rotation == UnitQuaternion::identity()
-            && self.left_lens.is_none()
-            && self.right_lens.is_none()
+    /// The cameras as built, in the solver's camera model (what truth files list).
+    pub fn cameras(&self) -> Rig {
+        self.cameras
     }
 
-    /// The lens of `camera`.
-    pub fn lens(&self, camera: Camera) -> RadialDistortion {
+    /// The rectified pinhole pair the rig as built is, if it is one.
+    pub fn rectified(&self) -> Option<StereoRig> {
+        self.rectified
+    }
+
+    /// `camera` as built; `None` for the right camera of a one-camera rig.
+    pub fn camera(&self, camera: Camera) -> Option<&SolverCamera> {
         match camera {
-            Camera::Left => self.left_lens,
-            Camera::Right => self.right_lens,
+            Camera::Left => Some(&self.cameras.left),
+            Camera::Right => self.cameras.right.as_ref().map(|r| &r.camera),
         }
-    }
-
-    /// Principal column of `camera`, pixels.
-    pub fn cx_px(&self, camera: Camera) -> f64 {
-        match camera {
-            Camera::Left => self.pinhole.left_cx_px,
-            Camera::Right => self.pinhole.right_cx_px,
-        }
-    }
-
-    /// The largest squared normalised radius of an image corner of `camera`.
-    pub fn corner_radius2(&self, camera: Camera) -> f64 {
-        let r = &self.pinhole;
-        let (cx, f) = (self.cx_px(camera), r.focal_px);
-        let xs = [-0.5 - cx, r.width_px as f64 - 0.5 - cx];
-        let ys = [-0.5 - r.cy_px, r.height_px as f64 - 0.5 - r.cy_px];
-        xs.iter()
-            .flat_map(|x| ys.iter().map(move |y| (x * x + y * y) / (f * f)))
-            .fold(0.0, f64::max)
     }
 
     /// `camera_from_left`: the left camera frame (the rig's) in `camera`'s frame.
-    pub fn camera_from_left(&self, camera: Camera) -> Pose {
+    pub fn camera_from_left(&self, camera: Camera) -> Option<Pose> {
         match camera {
-            Camera::Left => Pose::identity(),
-            Camera::Right if self.right_rotation == UnitQuaternion::identity() => {
-                Pose::translation(-self.pinhole.baseline_m, 0.0, 0.0)
-            }
-            Camera::Right => {
-                let left_from_right = Pose::from_parts(
-                    Vector3::new(self.pinhole.baseline_m, 0.0, 0.0).into(),
-                    self.right_rotation,
-                );
-                left_from_right.inverse()
-            }
+            Camera::Left => Some(Pose::identity()),
+            Camera::Right => self.cameras.right.as_ref().map(|r| r.right_from_left),
         }
     }
 
-    /// The optical centre of the right camera, left camera frame, metres.
-    pub fn right_centre(&self) -> Vector3<f64> {
-        self.pinhole.right_centre()
+    /// The left camera's image size (width, height), pixels.
+    pub fn image_size(&self) -> (u32, u32) {
+        let i = &self.cameras.left.intrinsics;
+        (i.width_px, i.height_px)
+    }
+
+    /// The optical centre of the right camera, left camera frame, metres; `None` for one
+    /// camera.
+    pub fn right_centre(&self) -> Option<Vector3<f64>> {
+        if let Some(rectified) = &self.rectified {
+            return Some(rectified.right_centre());
+        }
+        let right = self.cameras.right.as_ref()?;
+        Some(right.right_from_left.inverse().translation.vector)
     }
 
     /// The pixel of `camera` that sees the point `p` of that camera's own frame (metres);
-    /// `None` on or behind the camera plane.
+    /// `None` on or behind the camera plane, or for a camera the rig has not.
     pub fn pixel(&self, camera: Camera, p: &Point3<f64>) -> Option<Point2<f64>> {
-        if !(p.z > 0.0) {
-            return None;
-        }
-        let x = self
-            .lens(camera)
-            .distort(Vector2::new(p.x / p.z, p.y / p.z));
-        let f = self.pinhole.focal_px;
-        Some(Point2::new(
-            f * x.x + self.cx_px(camera),
-            f * x.y + self.pinhole.cy_px,
-        ))
+        self.camera(camera)?.project(p).ok()
     }
 
-    /// The direction (camera frame, z = 1) of the ray that `camera`'s pixel `(u, v)` sees.
-    pub fn ray(&self, camera: Camera, u: f64, v: f64) -> Vector3<f64> {
-        let f = self.pinhole.focal_px;
-        let xd = Vector2::new((u - self.cx_px(camera)) / f, (v - self.pinhole.cy_px) / f);
-        let x = self.lens(camera).undistort(xd);
-        Vector3::new(x.x, x.y, 1.0)
+    /// The direction (camera frame, z = 1) of the ray that `camera`'s pixel `(u, v)` sees;
+    /// `None` where the lens made no such pixel or the rig has no such camera.
+    pub fn ray(&self, camera: Camera, u: f64, v: f64) -> Option<Vector3<f64>> {
+        let x = self.camera(camera)?.undistort(&Point2::new(u, v)).ok()?;
+        Some(Vector3::new(x.x, x.y, 1.0))
     }
 
-    /// Projects a point of the left camera frame (metres) into both images; `None` when it is
-    /// on or behind either camera's plane. The simulator's own projection, not the solver's:
-    /// for a rectified pinhole rig it is written in the same arithmetic as
-    /// [`StereoRig::project`], so the two agree bit for bit, which a test holds.
-    pub fn project(&self, p_left: &Point3<f64>) -> Option<StereoPixel> {
-        if self.is_rectified_pinhole() {
+    /// Projects a point of the left camera frame (metres) into each image: the left pixel and
+    /// the right one (`None` on or behind that camera's plane, or where the rig has no right
+    /// camera). The simulator's own projection, not the solver's: for a rectified pinhole
+    /// pair it is written in the same arithmetic as [`StereoRig::project`], so the two agree
+    /// bit for bit, which a test holds.
+    pub fn project(&self, p_left: &Point3<f64>) -> [Option<Point2<f64>>; 2] {
+        if let Some(rig) = &self.rectified {
             if !(p_left.z > 0.0) {
-                return None;
+                return [None, None];
             }
-            let rig = &self.pinhole;
             let inv_z = rig.focal_px / p_left.z;
             let v = p_left.y * inv_z + rig.cy_px;
-            return Some(StereoPixel {
-                left: Point2::new(p_left.x * inv_z + rig.left_cx_px, v),
-                right: Point2::new((p_left.x - rig.baseline_m) * inv_z + rig.right_cx_px, v),
-            });
+            return [
+                Some(Point2::new(p_left.x * inv_z + rig.left_cx_px, v)),
+                Some(Point2::new(
+                    (p_left.x - rig.baseline_m) * inv_z + rig.right_cx_px,
+                    v,
+                )),
+            ];
         }
-        let p_right = self.camera_from_left(Camera::Right) * p_left;
-        Some(StereoPixel {
-            left: self.pixel(Camera::Left, p_left)?,
-            right: self.pixel(Camera::Right, &p_right)?,
-        })
+        let right = self
+            .camera_from_left(Camera::Right)
+            .and_then(|right_from_left| self.pixel(Camera::Right, &(right_from_left * p_left)));
+        [self.pixel(Camera::Left, p_left), right]
     }
 
-    /// The rig as built in the solver's camera model: each camera's true intrinsics with its
-    /// radial distortion as a `plumb_bob` lens (k1, k2; no tangential terms, k3 = 0; `none`
-    /// where it has none), the right camera at [`TrueRig::camera_from_left`]. It projects as
-    /// this rig does, to rounding.
-    pub fn cameras(&self) -> Rig {
-        let camera = |camera: Camera| {
-            let r = &self.pinhole;
-            let lens = self.lens(camera);
-            SolverCamera {
-                intrinsics: Intrinsics {
-                    fx_px: r.focal_px,
-                    fy_px: r.focal_px,
-                    cx_px: self.cx_px(camera),
-                    cy_px: r.cy_px,
-                    width_px: r.width_px,
-                    height_px: r.height_px,
-                },
-                lens: if lens.is_none() {
-                    Lens::None
-                } else {
-                    Lens::PlumbBob(PlumbBob::new([lens.k1, lens.k2, 0.0, 0.0, 0.0]))
-                },
-            }
+    /// `camera` as the renderer draws it. Fails for a camera the rig has not, or one the
+    /// renderer cannot draw: fx != fy, a lens other than radial `plumb_bob` (k1, k2 alone),
+    /// or an image of another size than the left one's.
+    pub fn drawn(&self, camera: Camera) -> Result<DrawnCamera, String> {
+        let (Some(c), Some(camera_from_left)) =
+            (self.camera(camera), self.camera_from_left(camera))
+        else {
+            return Err(format!("the rig has no {} camera", camera.name()));
         };
-        Rig::pair(
-            camera(Camera::Left),
-            camera(Camera::Right),
-            self.camera_from_left(Camera::Right),
-        )
+        let i = &c.intrinsics;
+        if i.fx_px != i.fy_px {
+            return Err(format!(
+                "the renderer draws square pixels; the {} camera has fx = {} px, fy = {} px",
+                camera.name(),
+                i.fx_px,
+                i.fy_px
+            ));
+        }
+        if (i.width_px, i.height_px) != self.image_size() {
+            return Err("the renderer draws both images at the left image's size".into());
+        }
+        let lens = RadialDistortion::of_lens(&c.lens).ok_or_else(|| {
+            format!(
+                "the renderer draws an ideal pinhole or radial plumb_bob distortion (k1, k2); \
+                 the {} camera's lens is {} {:?}",
+                camera.name(),
+                c.lens.name(),
+                c.lens.coefficients()
+            )
+        })?;
+        Ok(DrawnCamera {
+            focal_px: i.fx_px,
+            cx_px: i.cx_px,
+            cy_px: i.cy_px,
+            width_px: i.width_px,
+            height_px: i.height_px,
+            lens,
+            corner_radius2: corner_radius2(c),
+            camera_from_left,
+        })
     }
+}
+
+/// The largest squared normalised radius of an image corner of `camera` (pixel centres at
+/// integers, the image from -0.5 to size - 0.5).
+fn corner_radius2(camera: &SolverCamera) -> f64 {
+    let i = &camera.intrinsics;
+    let aspect2 = (i.fx_px / i.fy_px).powi(2);
+    let xs = [-0.5 - i.cx_px, i.width_px as f64 - 0.5 - i.cx_px];
+    let ys = [-0.5 - i.cy_px, i.height_px as f64 - 0.5 - i.cy_px];
+    xs.iter()
+        .flat_map(|x| {
+            ys.iter()
+                .map(move |y| (x * x + y * y * aspect2) / (i.fx_px * i.fx_px))
+        })
+        .fold(0.0, f64::max)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn distorted() -> TrueRig {
-        TrueRig::new(
-            &StereoRig::reference(),
-            &RigError {
-                focal_px: 3.0,
-                left_cx_px: -1.5,
-                right_cx_px: 2.0,
-                cy_px: 0.5,
-                baseline_m: 0.00075,
-                right_rotation_rad: Vector3::new(1e-3, -5e-4, 2e-4),
-                left_lens: RadialDistortion {
-                    k1: -0.05,
-                    k2: 0.01,
-                },
-                right_lens: RadialDistortion {
-                    k1: 0.03,
-                    k2: -0.004,
-                },
+    fn told() -> Rig {
+        StereoRig::reference().into()
+    }
+
+    fn error() -> RigError {
+        RigError {
+            focal_px: 3.0,
+            left_cx_px: -1.5,
+            right_cx_px: 2.0,
+            cy_px: 0.5,
+            baseline_m: 0.00075,
+            right_rotation_rad: Vector3::new(1e-3, -5e-4, 2e-4),
+            left_lens: RadialDistortion {
+                k1: -0.05,
+                k2: 0.01,
             },
-        )
-        .unwrap()
+            right_lens: RadialDistortion {
+                k1: 0.03,
+                k2: -0.004,
+            },
+        }
     }
 
     /// The simulator's projection (its own code) against the solver's, on points over the
-    /// view and behind it; and the general path (lenses, the right camera's pose) with no error
-    /// against the rectified one, to rounding.
+    /// view and behind it; and each camera's own model against the rectified arithmetic, to
+    /// rounding.
     #[test]
     fn an_exact_rig_projects_as_its_stereo_rig_bit_for_bit() {
-        let told = StereoRig::reference();
-        let rig = TrueRig::new(&told, &RigError::default()).unwrap();
-        assert!(rig.is_rectified_pinhole());
+        let stereo = StereoRig::reference();
+        let rig = TrueRig::new(&told(), &RigError::default()).unwrap();
+        assert_eq!(rig.rectified(), Some(stereo));
         for i in 0..200 {
             let t = f64::from(i);
             let p = Point3::new(
@@ -380,52 +438,95 @@ mod tests {
                 0.3 * (0.53 * t).cos(),
                 0.3 + 1.5 * (0.5 + 0.5 * (0.71 * t).sin()),
             );
-            assert_eq!(rig.project(&p), told.project(&p).ok(), "{p}");
-            let general = StereoPixel {
-                left: rig.pixel(Camera::Left, &p).unwrap(),
-                right: rig
-                    .pixel(Camera::Right, &(rig.camera_from_left(Camera::Right) * p))
-                    .unwrap(),
-            };
-            let exact = rig.project(&p).unwrap();
-            assert!((general.left - exact.left).norm() < 1e-9, "{p}");
-            assert!((general.right - exact.right).norm() < 1e-9, "{p}");
+            let solver = stereo.project(&p).unwrap();
+            assert_eq!(
+                rig.project(&p),
+                [Some(solver.left), Some(solver.right)],
+                "{p}"
+            );
+            let right_from_left = rig.camera_from_left(Camera::Right).unwrap();
+            let left = rig.pixel(Camera::Left, &p).unwrap();
+            let right = rig.pixel(Camera::Right, &(right_from_left * p)).unwrap();
+            assert!((left - solver.left).norm() < 1e-9, "{p}");
+            assert!((right - solver.right).norm() < 1e-9, "{p}");
         }
         for behind in [Point3::new(0.1, 0.0, 0.0), Point3::new(0.1, 0.0, -0.5)] {
-            assert_eq!(rig.project(&behind), None);
-            assert!(told.project(&behind).is_err());
+            assert_eq!(rig.project(&behind), [None, None]);
+            assert!(stereo.project(&behind).is_err());
         }
     }
 
-    /// The rig as built in the solver's camera model (what truth files list) projects as the
-    /// simulator does, lenses and the right camera's rotation included.
+    /// Each error lands where it says: both focal lengths, each principal point, the lenses'
+    /// first two coefficients, the baseline along itself and the right camera's rotation in
+    /// its own frame.
     #[test]
-    fn the_cameras_as_built_project_as_the_rig_does() {
-        let rig = distorted();
-        let pair = rig.cameras().camera_pair().unwrap();
-        for k in 0..200 {
-            let p = Point3::new(
-                -0.3 + 0.6 * (k % 13) as f64 / 13.0,
-                -0.2 + 0.4 * (k % 11) as f64 / 11.0,
-                0.5 + (k % 7) as f64 / 7.0,
-            );
-            let ours = rig.project(&p).unwrap();
-            let solver = pair.project(&p).unwrap();
-            assert!((ours.left - solver.left).norm() < 1e-9, "{p}");
-            assert!((ours.right - solver.right).norm() < 1e-9, "{p}");
-        }
-        assert_eq!(
-            TrueRig::exact(StereoRig::reference()).cameras().rectified(),
-            Some(StereoRig::reference())
+    fn the_cameras_as_built_carry_each_error() {
+        let (stereo, e) = (StereoRig::reference(), error());
+        let rig = TrueRig::new(&told(), &e).unwrap();
+        assert_eq!(rig.rectified(), None);
+        let left = rig.camera(Camera::Left).unwrap();
+        let right = rig.camera(Camera::Right).unwrap();
+        assert_eq!(left.intrinsics.fx_px, stereo.focal_px + 3.0);
+        assert_eq!(left.intrinsics.fy_px, stereo.focal_px + 3.0);
+        assert_eq!(left.intrinsics.cx_px, stereo.left_cx_px - 1.5);
+        assert_eq!(right.intrinsics.cx_px, stereo.right_cx_px + 2.0);
+        assert_eq!(right.intrinsics.cy_px, stereo.cy_px + 0.5);
+        assert_eq!(left.lens.name(), "plumb_bob");
+        assert_eq!(left.lens.coefficients(), vec![-0.05, 0.01, 0.0, 0.0, 0.0]);
+        assert_eq!(RadialDistortion::of_lens(&right.lens), Some(e.right_lens));
+        let centre = rig.right_centre().unwrap();
+        assert!((centre - Vector3::new(stereo.baseline_m + 0.00075, 0.0, 0.0)).norm() < 1e-15);
+        let left_from_right = rig.camera_from_left(Camera::Right).unwrap().inverse();
+        let angle = left_from_right
+            .rotation
+            .angle_to(&UnitQuaternion::from_scaled_axis(e.right_rotation_rad));
+        assert!(angle < 1e-15, "{angle}");
+    }
+
+    /// A general told pair (verged, a rational lens) keeps its pose exactly with no error, and
+    /// moves its right camera along the baseline with a baseline error.
+    #[test]
+    fn a_general_pair_is_built_around_its_own_pose() {
+        let mut general = told();
+        general.left.lens = Lens::from_coefficients(
+            "rational_polynomial",
+            &[0.1, -0.02, 0.001, -0.0005, 0.0, 0.05, 0.0, 0.0],
+        )
+        .unwrap();
+        let right = general.right.as_mut().unwrap();
+        right.right_from_left = Pose::from_parts(
+            Vector3::new(-0.12, 0.01, 0.02).into(),
+            UnitQuaternion::from_euler_angles(0.01, 0.17, -0.02),
         );
+        let exact = TrueRig::new(&general, &RigError::default()).unwrap();
+        assert_eq!(exact.cameras(), general);
+        let longer = TrueRig::new(
+            &general,
+            &RigError {
+                baseline_m: 0.01,
+                ..RigError::default()
+            },
+        )
+        .unwrap();
+        let (a, b) = (
+            exact.right_centre().unwrap(),
+            longer.right_centre().unwrap(),
+        );
+        assert!((b.norm() - a.norm() - 0.01).abs() < 1e-15);
+        assert!(a.normalize().dot(&b.normalize()) > 1.0 - 1e-15);
+        assert!(
+            exact.drawn(Camera::Left).is_err(),
+            "a rational lens is not drawn"
+        );
+        assert!(exact.drawn(Camera::Right).is_ok());
     }
 
     #[test]
     fn rays_and_pixels_invert_each_other_through_the_distortion() {
-        let rig = distorted();
+        let rig = TrueRig::new(&told(), &error()).unwrap();
         for camera in [Camera::Left, Camera::Right] {
             for (u, v) in [(0.0, 0.0), (1279.0, 959.0), (640.0, 100.0), (17.0, 900.0)] {
-                let ray = rig.ray(camera, u, v);
+                let ray = rig.ray(camera, u, v).unwrap();
                 let back = rig.pixel(camera, &Point3::from(ray * 0.9)).unwrap();
                 assert!(
                     (back - Point2::new(u, v)).norm() < 1e-9,
@@ -436,37 +537,32 @@ mod tests {
     }
 
     #[test]
-    fn the_distortion_jacobian_is_its_derivative() {
-        let lens = RadialDistortion {
-            k1: -0.08,
-            k2: 0.02,
-        };
-        let x = Vector2::new(0.31, -0.22);
-        let j = lens.jacobian(x);
-        let h = 1e-7;
-        for k in 0..2 {
-            let mut dx = Vector2::zeros();
-            dx[k] = h;
-            let numeric = (lens.distort(x + dx) - lens.distort(x - dx)) / (2.0 * h);
-            assert!((numeric - j.column(k)).norm() < 1e-8);
-        }
-    }
-
-    #[test]
     fn a_pitched_right_camera_gives_vertical_disparity_of_f_times_the_angle() {
-        let told = StereoRig::reference();
+        let stereo = StereoRig::reference();
         let angle = 1e-3;
         let rig = TrueRig::new(
-            &told,
+            &told(),
             &RigError {
                 right_rotation_rad: Vector3::new(angle, 0.0, 0.0),
                 ..RigError::default()
             },
         )
         .unwrap();
-        let px = rig.project(&Point3::new(0.0, 0.0, 0.8)).unwrap();
-        let dy = px.right.y - px.left.y;
-        assert!((dy - told.focal_px * angle).abs() < 0.01, "{dy}");
+        let [Some(left), Some(right)] = rig.project(&Point3::new(0.0, 0.0, 0.8)) else {
+            panic!("not seen");
+        };
+        let dy = right.y - left.y;
+        assert!((dy - stereo.focal_px * angle).abs() < 0.01, "{dy}");
+    }
+
+    #[test]
+    fn a_one_camera_rig_has_no_right_image() {
+        let rig = TrueRig::new(&Rig::one(StereoRig::reference().left_camera()), &error()).unwrap();
+        let [left, right] = rig.project(&Point3::new(0.0, 0.0, 0.8));
+        assert!(left.is_some() && right.is_none());
+        assert_eq!(rig.right_centre(), None);
+        assert!(rig.drawn(Camera::Right).is_err());
+        assert_eq!(rig.drawn(Camera::Left).unwrap().lens, error().left_lens);
     }
 
     #[test]
@@ -475,7 +571,7 @@ mod tests {
             left_lens: RadialDistortion { k1: -0.8, k2: 0.0 },
             ..RigError::default()
         };
-        let refused = TrueRig::new(&StereoRig::reference(), &error);
+        let refused = TrueRig::new(&told(), &error);
         assert!(matches!(
             refused,
             Err(RigErrorInvalid::FoldsOver { camera: "left", .. })
@@ -485,7 +581,7 @@ mod tests {
             ..RigError::default()
         };
         assert!(matches!(
-            TrueRig::new(&StereoRig::reference(), &error),
+            TrueRig::new(&told(), &error),
             Err(RigErrorInvalid::Pinhole(_))
         ));
     }

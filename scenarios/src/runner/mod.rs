@@ -49,7 +49,7 @@ use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{SolidBox, arm_links};
 use handeye_sim::rig::TrueRig;
-use handeye_solver::{HandEyeTransforms, Pose, SetUp, StereoRig};
+use handeye_solver::{HandEyeTransforms, Pose, Rig, SetUp};
 
 use crate::calibrator::Registry;
 use crate::scenario::Scenario;
@@ -143,7 +143,7 @@ impl<'a> BoardInView<'a> {
     /// The check of a set-up: no collision, at least half the board's points (and 12) in view.
     fn new(
         setup: SetUp,
-        rig: &'a StereoRig,
+        rig: &'a Rig,
         board: &'a DotBoard,
         truth: &HandEyeTransforms,
         workcell: Option<&'a Workcell>,
@@ -179,7 +179,7 @@ impl StationCheck for BoardInView<'_> {
             &self.solids,
         )
         .iter()
-        .filter(|t| t.visible())
+        .filter(|t| t.seen_by(&self.rig))
         .count();
         if seen >= self.min_points {
             Ok(())

@@ -53,7 +53,7 @@ pub(super) fn station_information(
     BoundProblem {
         setup: cell.setup,
         cameras,
-        rig: cell.rig.into(),
+        rig: cell.rig,
         board: &board,
         true_base_from_flange: &stations.base_from_flange,
         truth: *truth,
@@ -415,13 +415,17 @@ impl<'a> Planner<'a> {
         let left = |pose: &handeye_solver::Pose, p: Point3<f64>| {
             let (_, cam_from_target) = camera_and_board(cell.setup, &cell.truth, pose);
             cell.rig
+                .left
                 .project(&(cam_from_target * p))
                 .ok()
-                .map(|px| (px.left.x, px.left.y))
+                .map(|px| (px.x, px.y))
         };
         let corners = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)];
         PlanView {
-            image_px: (cell.rig.width_px, cell.rig.height_px),
+            image_px: (
+                cell.rig.left.intrinsics.width_px,
+                cell.rig.left.intrinsics.height_px,
+            ),
             boards: stations
                 .iter()
                 .map(|s| {

@@ -1,7 +1,7 @@
 //! The seed's positioning test (eq. 12) and its Table 1 layout.
 
 use handeye_solver::pnp::board_pose;
-use handeye_solver::{Board, HandEyeTransforms, SetUp, StereoRig};
+use handeye_solver::{Board, HandEyeTransforms, Rig, SetUp};
 use nalgebra::{Point2, Point3};
 
 use super::observed::Observed;
@@ -18,7 +18,7 @@ use crate::observer::SeenPoints;
 /// points are triangulated from two cameras; from one, they are where the station's PnP board
 /// pose from the left view puts the board's points (what a monocular user measures with).
 pub(super) fn positioning(
-    (setup, rig, board): (SetUp, &StereoRig, &Board),
+    (setup, rig, board): (SetUp, &Rig, &Board),
     estimate: &HandEyeTransforms,
     truth: &HandEyeTransforms,
     stations: &[Observed],
@@ -61,21 +61,24 @@ pub(super) fn positioning(
 /// triangulated from a pair, or where the left view's PnP board pose puts them; `None` where
 /// one view gives no pose (too few points).
 fn measured_points(
-    rig: &StereoRig,
+    rig: &Rig,
     board: &Board,
     points: &SeenPoints,
 ) -> Option<Vec<(usize, Point3<f64>)>> {
     match points {
-        SeenPoints::Pair(points) => Some(
-            points
-                .iter()
-                .filter_map(|p| Some((p.id, rig.triangulate(&p.pixel).ok()?)))
-                .collect(),
-        ),
+        SeenPoints::Pair(points) => {
+            let pair = rig.camera_pair().ok()?;
+            Some(
+                points
+                    .iter()
+                    .filter_map(|p| Some((p.id, pair.triangulate(&p.pixel).ok()?)))
+                    .collect(),
+            )
+        }
         SeenPoints::Left(points) => {
             let model: Vec<Point3<f64>> = points.iter().map(|p| board.points[p.id]).collect();
             let image: Vec<Point2<f64>> = points.iter().map(|p| p.pixel).collect();
-            let pose = board_pose(&rig.left_camera(), &model, &image, None)
+            let pose = board_pose(&rig.left, &model, &image, None)
                 .ok()?
                 .cam_from_target;
             Some(

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use handeye_sim::noise::image::{ImageNoise, NoiseKey};
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{Views, arm_links};
+use handeye_sim::rig::Camera;
 use handeye_solver::{HandEyeTransforms, Method, Pose};
 
 use crate::calibrator::{BuiltIn, Calibrator, Entry, MethodKind, Registry, StationSet};
@@ -17,6 +18,40 @@ use crate::scenario::{
 };
 
 use super::*;
+
+/// Whether the rendered observer can draw and detect `cell`'s rig: the renderer draws square
+/// pixels with at most radial distortion, and the stereo detector needs a rectified pair.
+fn renderable(scenario: &Scenario, cell: &Cell) -> Result<(), ScenarioError> {
+    let g = &scenario.file.rig;
+    let key = if g.left.is_some() {
+        "left"
+    } else if g.right_from_left_mm.is_some() {
+        "right_from_left_mm"
+    } else if g.right_from_left_rpy_deg.is_some() {
+        "right_from_left_rpy_deg"
+    } else {
+        "cameras"
+    };
+    let fail = |message: String| {
+        scenario.error_at(
+            &["rig", key],
+            format!("{message} (or run with observer = \"analytic\")"),
+        )
+    };
+    let pair = g.cameras() == 2;
+    if pair && cell.rig.rectified().is_none() {
+        return Err(fail(observer::RENDERED_PAIR.into()));
+    }
+    let cameras: &[Camera] = if pair {
+        &[Camera::Left, Camera::Right]
+    } else {
+        &[Camera::Left]
+    };
+    for &camera in cameras {
+        cell.true_rig.drawn(camera).map_err(fail)?;
+    }
+    Ok(())
+}
 
 impl Experiment {
     /// The reference set-up ([`Scenario::reference`]: the seed protocol on the KR 6 R900,
@@ -43,11 +78,11 @@ impl Experiment {
             None => scenario,
         };
         let setup = Cell::new(&scenario)?;
-        let mut plan = TrialPlan::new(
-            &scenario,
-            &setup,
-            observer.unwrap_or(scenario.file.observer),
-        )?;
+        let observer = observer.unwrap_or(scenario.file.observer);
+        if observer == Observer::Rendered {
+            renderable(&scenario, &setup)?;
+        }
+        let mut plan = TrialPlan::new(&scenario, &setup, observer)?;
         let p = &scenario.file.protocol;
         if p.stations == StationChoice::Planned {
             let planned = Planner::new(
@@ -304,10 +339,8 @@ impl Experiment {
         }
         let grid = &self.setup.board.grid;
         let rig = handeye_sim::rig::TrueRig::exact(self.setup.rig);
-        let (width, height) = (
-            f64::from(self.setup.rig.width_px),
-            f64::from(self.setup.rig.height_px),
-        );
+        let told = &self.setup.rig.left.intrinsics;
+        let (width, height) = (f64::from(told.width_px), f64::from(told.height_px));
         let solids = solids_of(self.setup.setup, self.setup.workcell.as_ref());
         let model = grid.model();
         let mut hidden = Vec::new();
@@ -329,7 +362,7 @@ impl Experiment {
             let lost = grid.markers().iter().any(|&id| {
                 let t = &truth[id];
                 let depth = (cam_from_target * model.points[id]).z.max(1e-9);
-                let margin = self.setup.rig.focal_px * grid.marker_radius_m / depth;
+                let margin = told.fx_px * grid.marker_radius_m / depth;
                 let clear = |visible: bool, [x, y]: [f64; 2]| {
                     visible
                         && x >= margin
@@ -433,7 +466,7 @@ impl Experiment {
             bit_depth: noise.bit_depth,
             truth: StationTruth {
                 station: index,
-                rig: self.setup.rig,
+                rig: self.setup.rig.rectified(),
                 cameras: TruthCamera::of_rig(&self.setup.true_rig.cameras(), &cam_from_target),
                 joints_rad: std::array::from_fn(|i| q[i]),
                 schema_version: TRUTH_SCHEMA_VERSION,

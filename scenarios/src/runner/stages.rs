@@ -14,7 +14,7 @@ use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::rig::TrueRig;
 use handeye_solver::detect::DotGrid;
 use handeye_solver::eye_in_hand::EyeInHandTransforms;
-use handeye_solver::{HandEyeTransforms, Pose, RobustOptions, SetUp, StereoRig};
+use handeye_solver::{HandEyeTransforms, Pose, Rig, RobustOptions, SetUp};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
 use crate::observer;
@@ -35,8 +35,8 @@ pub(super) struct Cell {
     pub setup: SetUp,
     /// The nominal arm (what the controller models).
     pub arm: Arm,
-    /// The rig the methods are told (`[rig]`).
-    pub rig: StereoRig,
+    /// The rig the methods are told (`[rig]`, [`Scenario::rig`]).
+    pub rig: Rig,
     /// The rig as built with `[rig_error]`'s fixed error (every trial's where it has no
     /// sigmas).
     pub true_rig: TrueRig,
@@ -61,7 +61,7 @@ pub(super) struct Cell {
 /// at the target frame) eye-to-hand, the rig's body eye-in-hand.
 pub(super) fn carried(
     setup: SetUp,
-    rig: &StereoRig,
+    rig: &Rig,
     board: &DotBoard,
     truth: &HandEyeTransforms,
 ) -> Carried {
@@ -71,8 +71,15 @@ pub(super) fn carried(
             flange_from_box: truth.flange_from_target,
             half_extents_m: board_half_extents_m(board),
         },
-        SetUp::EyeInHand => Carried::stereo_rig(&truth.base_from_cam, rig.baseline_m),
+        SetUp::EyeInHand => Carried::stereo_rig(&truth.base_from_cam, rig_width_m(rig)),
     }
+}
+
+/// The distance between a pair's optical centres (the rig body's width beyond the cameras'
+/// own), metres; 0 for one camera.
+pub(super) fn rig_width_m(rig: &Rig) -> f64 {
+    rig.right
+        .map_or(0.0, |r| r.right_from_left.translation.vector.norm())
 }
 
 /// The board as a box 5 mm thick, metres.
@@ -87,7 +94,7 @@ fn board_half_extents_m(board: &DotBoard) -> Vector3<f64> {
 pub(super) fn workcell_of(
     section: &WorkcellSection,
     setup: SetUp,
-    rig: &StereoRig,
+    rig: &Rig,
     board: &DotBoard,
     truth: &HandEyeTransforms,
 ) -> Workcell {
@@ -134,7 +141,7 @@ impl Cell {
             .arm()
             .ok_or_else(|| scenario.error_at(&["robot", "preset"], "unknown preset".into()))?;
         let g = &f.rig;
-        let rig = g.stereo_rig();
+        let rig = scenario.rig;
         let true_rig = RigErrorModel::of(&f.rig_error)
             .fixed_rig(&rig)
             .map_err(|e| scenario.error_at(&["rig_error"], e.to_string()))?;
@@ -383,7 +390,8 @@ impl TrialPlan {
         // The rendered observer's methods are told what the noise table predicts.
         let predicted_px = observer::predicted_pixel_sigma(
             &image_noise,
-            f.rig.focal_px * setup.board.grid.dot_radius_m / (p.home_in_camera_mm[2] * 1e-3),
+            setup.rig.left.intrinsics.fx_px * setup.board.grid.dot_radius_m
+                / (p.home_in_camera_mm[2] * 1e-3),
         );
         let pixel_sigma_px = match observer {
             Observer::Analytic => pixel_noise::sigma_px(&f.analytic, predicted_px),

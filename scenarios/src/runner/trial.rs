@@ -548,7 +548,7 @@ impl Experiment {
         };
         let data = match self.views() {
             Views::Pair => SetData::Pair(CalibrationData {
-                rig: self.setup.rig.into(),
+                rig: self.setup.rig,
                 board: board.clone(),
                 stations: seen
                     .iter()
@@ -561,7 +561,7 @@ impl Experiment {
                 protocol,
             }),
             Views::Left => SetData::Left(MonoCalibrationData {
-                rig: self.setup.rig.into(),
+                rig: self.setup.rig,
                 board: board.clone(),
                 stations: seen
                     .iter()
@@ -905,7 +905,10 @@ mod tests {
             let (Some(workcell), Some(dynamics)) = experiment.varied_cell(&truth) else {
                 panic!("trial {t}: no workcell or dynamics of its own");
             };
-            let body = Carried::stereo_rig(&truth.base_from_cam, experiment.setup.rig.baseline_m);
+            let body = Carried::stereo_rig(
+                &truth.base_from_cam,
+                super::stages::rig_width_m(&experiment.setup.rig),
+            );
             assert_eq!(workcell.carried, body);
             assert_eq!(
                 dynamics.payload_com_m,

@@ -3,7 +3,9 @@
 
 use handeye_sim::arm::presets;
 use handeye_sim::physics::collision::BUILT_IN_BODIES;
-use handeye_solver::Method;
+use std::path::Path;
+
+use handeye_solver::{Method, Rig};
 
 use crate::keys::{KeyProblem, check_keys};
 use crate::sources;
@@ -188,10 +190,16 @@ fn check_robot(
 /// against its pitch, the boxes.
 fn check_cell(
     f: &ScenarioFile,
+    dir: &Path,
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
-) -> Result<(), ScenarioError> {
+) -> Result<Rig, ScenarioError> {
     let g = &f.rig;
-    check_keys(cell::RIG_KEYS, g).map_err(at(&["rig"], fail))?;
+    check_keys(rig::RIG_KEYS, g).map_err(at(&["rig"], fail))?;
+    let rig = g.told_rig(dir).map_err(|p| {
+        let mut key = vec!["rig"];
+        key.extend(p.key);
+        fail(&key, p.message)
+    })?;
     let b = &f.board;
     check_keys(cell::BOARD_KEYS, b).map_err(at(&["board"], fail))?;
     expect(
@@ -217,7 +225,7 @@ fn check_cell(
     )?;
     check_placement(f, fail)?;
     let Some(w) = &f.workcell else {
-        return Ok(());
+        return Ok(rig);
     };
     check_keys(cell::WORKCELL_KEYS, w).map_err(at(&["workcell"], fail))?;
     for (k, b) in w.boxes.iter().enumerate() {
@@ -253,7 +261,7 @@ fn check_cell(
             format!("{:?}", b.rpy_deg),
         )?;
     }
-    Ok(())
+    Ok(rig)
 }
 
 /// Where the rig and the board are, for the file's set-up: eye-to-hand the rig stands in the
@@ -447,12 +455,12 @@ fn check_protocol(
 /// The error sources' own sections and keys (each source checks its keys).
 fn check_sources(
     f: &ScenarioFile,
+    rig: &Rig,
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
 ) -> Result<(), ScenarioError> {
     sources::setup_variation::check(&f.setup_variation(), f.setup)
         .map_err(|(section, p)| fail(&[section, p.key], p.message))?;
-    sources::rig_error::check(&f.rig_error, &f.rig.stereo_rig())
-        .map_err(at(&["rig_error"], fail))?;
+    sources::rig_error::check(&f.rig_error, rig).map_err(at(&["rig_error"], fail))?;
     sources::image_noise::check(&f.image_noise).map_err(at(&["image_noise"], fail))?;
     sources::pixel_noise::check(&f.analytic).map_err(at(&["analytic"], fail))?;
     sources::outliers::check(&f.outliers).map_err(at(&["outliers"], fail))
@@ -614,8 +622,9 @@ fn check_cameras(
 /// Every range and cross-key check; the methods by name.
 pub(super) fn check(
     f: &ScenarioFile,
+    dir: &Path,
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
-) -> Result<Vec<MethodRun>, ScenarioError> {
+) -> Result<(Vec<MethodRun>, Rig), ScenarioError> {
     let name_ok = !f.name.is_empty()
         && f.name.len() <= 64
         && f.name
@@ -693,10 +702,10 @@ pub(super) fn check(
         out
     };
     check_robot(&f.robot, fail)?;
-    check_cell(f, fail)?;
+    let rig = check_cell(f, dir, fail)?;
     check_cameras(f, &methods, fail)?;
     check_protocol(f, fail)?;
-    check_sources(f, fail)?;
+    check_sources(f, &rig, fail)?;
     for (name, limits) in &f.thresholds {
         let method = resolve(name).ok_or_else(|| {
             fail(
@@ -736,5 +745,5 @@ pub(super) fn check(
             )?;
         }
     }
-    Ok(methods)
+    Ok((methods, rig))
 }

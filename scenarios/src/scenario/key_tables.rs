@@ -7,7 +7,7 @@ use crate::sources::{
     dynamics, image_noise, outliers, pixel_noise, rig_error, robot_noise, setup_variation,
 };
 
-use super::{cell, protocol};
+use super::{cell, protocol, rig};
 
 /// Every key table as Markdown (key, unit, range, default, meaning), with the name of its
 /// README marker, in the README's order.
@@ -16,7 +16,7 @@ pub fn key_tables() -> Vec<(&'static str, String)> {
         ("robot_noise", key_table(robot_noise::KEYS)),
         ("dynamics", key_table(dynamics::KEYS) + dynamics::ARRAY_ROWS),
         ("workcell", key_table(cell::WORKCELL_KEYS) + cell::BOXES_ROW),
-        ("rig", key_table(cell::RIG_KEYS) + cell::RIG_POINT_ROWS),
+        ("rig", key_table(rig::RIG_KEYS) + rig::RIG_POINT_ROWS),
         ("rig_variation", key_table(setup_variation::RIG_KEYS)),
         ("rig_error", key_table(rig_error::KEYS)),
         (

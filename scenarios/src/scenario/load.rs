@@ -21,6 +21,11 @@ fn key_on_line(source: &str, offset: usize) -> Option<String> {
     (!key.is_empty() && !key.starts_with('[')).then(|| key.to_string())
 }
 
+/// The folder a scenario file's relative paths (camera files) start from.
+fn folder_of(path: &Path) -> &Path {
+    path.parent().unwrap_or(Path::new("."))
+}
+
 /// Byte offset to 1-based (line, column).
 fn line_column(source: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(source.len());
@@ -132,6 +137,7 @@ impl Scenario {
                 external: Vec::new(),
             },
             path: PathBuf::from("<built-in reference scenario>"),
+            rig: RigSection::default().stereo_rig().into(),
             methods: Method::ALL
                 .map(|m| MethodRun::plain(MethodId::BuiltIn(m)))
                 .to_vec(),
@@ -166,11 +172,12 @@ impl Scenario {
                 message,
             }
         };
-        let methods = check(&file, &fail)?;
+        let (methods, rig) = check(&file, folder_of(path), &fail)?;
         Ok(Self {
             file,
             path: path.to_path_buf(),
             methods,
+            rig,
             source: source.to_string(),
         })
     }
@@ -333,10 +340,11 @@ impl Scenario {
                 None => self.error_at(path, message),
             }
         };
-        let methods = check(&file, &fail)?;
+        let (methods, rig) = check(&file, folder_of(&self.path), &fail)?;
         Ok(Self {
             file,
             methods,
+            rig,
             ..self
         })
     }

@@ -10,9 +10,10 @@ mod check;
 mod key_tables;
 mod load;
 mod protocol;
+mod rig;
 mod robot;
 
-pub use cell::{BoardSection, BoxSection, RigSection, WorkcellSection};
+pub use cell::{BoardSection, BoxSection, WorkcellSection};
 pub(crate) use check::is_method_name;
 pub use key_tables::key_tables;
 pub use load::KeyValue;
@@ -20,6 +21,7 @@ pub(crate) use load::{locate, set_key};
 pub use protocol::{
     EvaluationSection, PlanObjective, ProtocolSection, RobustSection, StationChoice,
 };
+pub use rig::{CameraSpec, InlineCamera, RigProblem, RigSection};
 pub use robot::{ArmSection, DEFAULT_PRESET, DhTableConvention, HOME_HINT_RAD, RobotSection};
 
 use std::collections::BTreeMap;
@@ -346,6 +348,9 @@ pub struct Scenario {
     pub path: PathBuf,
     /// The methods, in the file's order.
     pub methods: Vec<MethodRun>,
+    /// The rig the methods are told: `[rig]` with its camera files read
+    /// ([`RigSection::told_rig`]).
+    pub rig: handeye_solver::Rig,
     /// The file's text (for locating keys in later errors).
     source: String,
 }

@@ -3,7 +3,7 @@
 //! model itself, how a miscalibrated rig projects, is `handeye_sim::rig::TrueRig`.
 
 use handeye_sim::rig::{RadialDistortion, RigError, RigErrorInvalid, TrueRig};
-use handeye_solver::StereoRig;
+use handeye_solver::Rig;
 use nalgebra::Vector3;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -28,7 +28,7 @@ pub struct RigErrorSection {
     pub cy_px: f64,
     /// Baseline error, millimetres. Default: 0.
     pub baseline_mm: f64,
-    /// Rotation of the right camera from its rectified orientation about its x axis (the
+    /// Rotation of the right camera from its told orientation about its x axis (the
     /// rotation vector's x component, right camera frame), degrees: a vertical disparity of
     /// about `f * angle` pixels. Default: 0.
     pub rectification_x_deg: f64,
@@ -38,7 +38,8 @@ pub struct RigErrorSection {
     /// The same about the right camera's optical axis: a vertical disparity growing across the
     /// image. Default: 0.
     pub rectification_z_deg: f64,
-    /// Residual radial distortion of both lenses, second order, unitless. Default: 0.
+    /// Residual radial distortion of both lenses, second order, unitless: added to each lens's
+    /// k1 (an ideal pinhole becomes a `plumb_bob` lens). Default: 0.
     pub k1: f64,
     /// The same, fourth order. Default: 0.
     pub k2: f64,
@@ -169,7 +170,7 @@ pub const KEYS: &[KeyDoc<RigErrorSection>] = &[
         "k1",
         Unit::None,
         0.5,
-        "residual radial distortion of both lenses, second order; `1 + 3 k1 r^2 + 5 k2 r^4` must stay positive to 1.2 times the image corner's radius (the lens must not fold over)",
+        "residual radial distortion of both lenses, second order, added to each lens's k1 (an ideal pinhole becomes `plumb_bob`); a radial lens's `1 + 3 k1 r^2 + 5 k2 r^4` must stay positive to 1.2 times the image corner's radius (the lens must not fold over)",
         |s| s.k1,
     ),
     error("k2", Unit::None, 0.5, "the same, fourth order", |s| s.k2),
@@ -249,13 +250,13 @@ const fn sigma(
 /// Checks `[rig_error]` against the rig `told` (`[rig]`): each key in its range, and a fixed
 /// error that gives a valid rig (a positive baseline and focal length, lenses that do not fold
 /// over inside the image).
-pub fn check(section: &RigErrorSection, told: &StereoRig) -> Result<(), KeyProblem> {
+pub fn check(section: &RigErrorSection, told: &Rig) -> Result<(), KeyProblem> {
     check_keys(KEYS, section)?;
     let error = section.fixed();
     TrueRig::new(told, &error).map(drop).map_err(|why| {
         let key = match why {
             RigErrorInvalid::FoldsOver { .. } => "k1",
-            _ if told.baseline_m + error.baseline_m <= 0.0 => "baseline_mm",
+            RigErrorInvalid::Pinhole(_) if error.baseline_m < 0.0 => "baseline_mm",
             _ => "focal_px",
         };
         KeyProblem {
@@ -316,18 +317,13 @@ impl RigErrorModel {
     }
 
     /// The rig `told` describes with the fixed error.
-    pub(crate) fn fixed_rig(&self, told: &StereoRig) -> Result<TrueRig, RigErrorInvalid> {
+    pub(crate) fn fixed_rig(&self, told: &Rig) -> Result<TrueRig, RigErrorInvalid> {
         TrueRig::new(told, &self.fixed)
     }
 
     /// A trial's rig: the fixed error plus one draw of the sigmas from `rng` (drawn again where
     /// a lens would fold over inside the image; `fixed` after [`DRAWS`] such draws).
-    pub(crate) fn trial_rig(
-        &self,
-        told: &StereoRig,
-        fixed: TrueRig,
-        rng: &mut ChaCha8Rng,
-    ) -> TrueRig {
+    pub(crate) fn trial_rig(&self, told: &Rig, fixed: TrueRig, rng: &mut ChaCha8Rng) -> TrueRig {
         let mut normal = |sigma: f64| -> f64 {
             let z: f64 = StandardNormal.sample(rng);
             sigma * z
@@ -368,7 +364,8 @@ mod tests {
 
     #[test]
     fn trial_rigs_scatter_by_their_sigmas_and_never_fold_over() {
-        let told = StereoRig::reference();
+        let stereo = handeye_solver::StereoRig::reference();
+        let told = Rig::from(stereo);
         let section = RigErrorSection {
             baseline_mm: 0.75,
             focal_sigma_px: 5.0,
@@ -379,14 +376,17 @@ mod tests {
         let model = RigErrorModel::of(&section);
         assert!(!model.is_fixed());
         let fixed = model.fixed_rig(&told).unwrap();
-        assert_eq!(fixed.pinhole.baseline_m, told.baseline_m + 0.00075);
+        assert_eq!(
+            fixed.rectified().unwrap().baseline_m,
+            stereo.baseline_m + 0.00075
+        );
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let rigs: Vec<TrueRig> = (0..400)
             .map(|_| model.trial_rig(&told, fixed, &mut rng))
             .collect();
         let focal: Vec<f64> = rigs
             .iter()
-            .map(|r| r.pinhole.focal_px - told.focal_px)
+            .map(|r| r.cameras().left.intrinsics.fx_px - stereo.focal_px)
             .collect();
         let mean = focal.iter().sum::<f64>() / focal.len() as f64;
         let sd = (focal.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / 399.0).sqrt();
@@ -395,14 +395,17 @@ mod tests {
             "{mean} {sd}"
         );
         for rig in &rigs {
-            assert_eq!(rig.pinhole.baseline_m, fixed.pinhole.baseline_m);
+            assert_eq!(rig.right_centre(), fixed.right_centre());
             for camera in [Camera::Left, Camera::Right] {
-                let r2 = 1.44 * rig.corner_radius2(camera);
-                assert!(rig.lens(camera).is_monotonic_to(r2));
+                let drawn = rig.drawn(camera).unwrap();
+                assert!(drawn.lens.is_monotonic_to(1.44 * drawn.corner_radius2));
             }
         }
         // The two lenses are drawn apart.
-        assert!(rigs.iter().all(|r| r.left_lens != r.right_lens));
+        assert!(rigs.iter().all(|r| {
+            let pair = r.cameras();
+            pair.left.lens != pair.right.unwrap().camera.lens
+        }));
         let mut again = ChaCha8Rng::seed_from_u64(7);
         assert_eq!(model.trial_rig(&told, fixed, &mut again), rigs[0]);
     }

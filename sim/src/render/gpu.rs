@@ -1,9 +1,9 @@
 //! The wgpu side: adapter selection, the two pipelines (board, arm links), offscreen targets and
 //! readback. A synchronous facade over wgpu's asynchronous calls (`pollster::block_on`).
 
-use handeye_solver::{Pose, StereoRig};
+use handeye_solver::Pose;
 
-use crate::rig::{Camera, TrueRig};
+use crate::rig::{Camera, DrawnCamera};
 use nalgebra::{Matrix4, Point3};
 use wgpu::util::DeviceExt;
 
@@ -41,9 +41,9 @@ fn columns(m: &Matrix4<f64>) -> [[f32; 4]; 4] {
 
 /// Projection from camera coordinates to wgpu clip space for pinhole intrinsics, with the
 /// project's pixel convention ((0, 0) = centre of the top-left pixel) and depth in [near, far].
-fn clip_from_cam(rig: &StereoRig, cx: f64, near: f64, far: f64) -> Matrix4<f64> {
-    let (w, h) = (rig.width_px as f64, rig.height_px as f64);
-    let f = rig.focal_px;
+fn clip_from_cam(camera: &DrawnCamera, near: f64, far: f64) -> Matrix4<f64> {
+    let (w, h) = (camera.width_px as f64, camera.height_px as f64);
+    let (f, cx) = (camera.focal_px, camera.cx_px);
     let zs = far / (far - near);
     Matrix4::new(
         2.0 * f / w,
@@ -52,7 +52,7 @@ fn clip_from_cam(rig: &StereoRig, cx: f64, near: f64, far: f64) -> Matrix4<f64> 
         0.0,
         0.0,
         -2.0 * f / h,
-        1.0 - 2.0 * (rig.cy_px + 0.5) / h,
+        1.0 - 2.0 * (camera.cy_px + 0.5) / h,
         0.0,
         0.0,
         0.0,
@@ -533,11 +533,12 @@ impl Renderer {
 
     /// Checks `scene`'s rig and makes the targets its size; returns the size.
     fn prepare(&mut self, scene: &super::Scene<'_>) -> Result<(u32, u32), RenderError> {
-        let rig = &scene.rig.pinhole;
-        rig.validate()
-            .map_err(|e| RenderError::InvalidScene(e.to_string()))?;
-        self.ensure_targets(rig.width_px, rig.height_px);
-        Ok((rig.width_px, rig.height_px))
+        let left = scene
+            .rig
+            .drawn(Camera::Left)
+            .map_err(RenderError::InvalidScene)?;
+        self.ensure_targets(left.width_px, left.height_px);
+        Ok((left.width_px, left.height_px))
     }
 
     /// Maps `buffers` for reading, waiting for `submission` (or all work submitted).
@@ -609,12 +610,9 @@ impl Renderer {
         right: bool,
         encoder: &mut wgpu::CommandEncoder,
     ) -> Result<Vec<wgpu::Buffer>, RenderError> {
-        let true_rig: &TrueRig = scene.rig;
-        let rig = &true_rig.pinhole;
-        let camera = if right { Camera::Right } else { Camera::Left };
-        let shift = true_rig.camera_from_left(camera);
-        let cx = true_rig.cx_px(camera);
-        let lens = true_rig.lens(camera);
+        let which = if right { Camera::Right } else { Camera::Left };
+        let camera = scene.rig.drawn(which).map_err(RenderError::InvalidScene)?;
+        let (shift, lens) = (camera.camera_from_left, camera.lens);
         let distorted = !lens.is_none();
         let cam_from_target = shift * scene.cam_from_target;
         let cam_from_base = shift * scene.cam_from_base;
@@ -622,14 +620,19 @@ impl Renderer {
         let markers = pattern.grid.markers();
         let (hx, hy) = pattern.half_extents_m();
         let uniform = ViewUniform {
-            clip_from_cam: columns(&clip_from_cam(rig, cx, 0.01, 20.0)),
+            clip_from_cam: columns(&clip_from_cam(&camera, 0.01, 20.0)),
             cam_from_target: columns(&cam_from_target.to_homogeneous()),
-            board_from_pixel: board_from_pixel(&cam_from_target, rig.focal_px, cx, rig.cy_px)?,
+            board_from_pixel: board_from_pixel(
+                &cam_from_target,
+                camera.focal_px,
+                camera.cx_px,
+                camera.cy_px,
+            )?,
             cam_from_base: columns(&cam_from_base.to_homogeneous()),
             intrinsics: [
-                rig.focal_px as f32,
-                cx as f32,
-                rig.cy_px as f32,
+                camera.focal_px as f32,
+                camera.cx_px as f32,
+                camera.cy_px as f32,
                 scene.background as f32,
             ],
             board: [
@@ -657,7 +660,7 @@ impl Renderer {
                 lens.k1 as f32,
                 lens.k2 as f32,
                 if distorted { 1.0 } else { 0.0 },
-                (1.44 * true_rig.corner_radius2(camera)) as f32,
+                (1.44 * camera.corner_radius2) as f32,
             ],
         };
         // The board reaches 5 % beyond the plate so its edge is antialiased in the shader; a

@@ -74,15 +74,16 @@ impl DotBoard {
         samples: usize,
         background: f64,
     ) -> Vec<f64> {
-        let cam_from_target = rig.camera_from_left(camera) * left_cam_from_target;
+        let Some(camera_from_left) = rig.camera_from_left(camera) else {
+            return Vec::new();
+        };
+        let cam_from_target = camera_from_left * left_cam_from_target;
         let target_from_cam = cam_from_target.inverse();
         let o = cam_from_target.translation.vector;
         let n: Vector3<f64> = cam_from_target.rotation * Vector3::z();
         let (hx, hy) = self.half_extents_m();
-        let (w, h) = (
-            rig.pinhole.width_px as usize,
-            rig.pinhole.height_px as usize,
-        );
+        let (w, h) = rig.image_size();
+        let (w, h) = (w as usize, h as usize);
         let mut out = vec![background; w * h];
         for v in 0..h {
             for u in 0..w {
@@ -91,7 +92,10 @@ impl DotBoard {
                     for j in 0..samples {
                         let su = u as f64 + (i as f64 + 0.5) / samples as f64 - 0.5;
                         let sv = v as f64 + (j as f64 + 0.5) / samples as f64 - 0.5;
-                        let dir = rig.ray(camera, su, sv);
+                        let Some(dir) = rig.ray(camera, su, sv) else {
+                            sum += background;
+                            continue;
+                        };
                         let denom = dir.dot(&n);
                         let t = o.dot(&n) / denom;
                         let q = target_from_cam * Point3::from(dir * t);

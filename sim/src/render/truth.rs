@@ -3,12 +3,12 @@
 //! hidden behind a link box or one of the cell's fixed boxes).
 
 use handeye_solver::Pose;
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Point2, Point3, Vector3};
 use serde::Serialize;
 
 use super::pattern::DotBoard;
 use super::{BoxFrame, LinkBox, SolidBox};
-use crate::rig::TrueRig;
+use crate::rig::{Camera, TrueRig};
 
 /// One board point's truth.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -32,6 +32,11 @@ impl PointTruth {
     /// Seen by both cameras.
     pub fn visible(&self) -> bool {
         self.visible_left && self.visible_right
+    }
+
+    /// Seen by every camera of `rig`: both of a pair, the left one of one camera.
+    pub fn seen_by(&self, rig: &TrueRig) -> bool {
+        self.visible_left && (self.visible_right || rig.camera(Camera::Right).is_none())
     }
 }
 
@@ -89,28 +94,24 @@ pub fn board_truth(
         .enumerate()
         .map(|(id, b)| {
             let p: Point3<f64> = cam_from_target * b;
-            let projected = rig.project(&p);
-            let inside = |px: Option<[f64; 2]>| {
-                px.is_some_and(|[x, y]| {
-                    x >= -0.5
-                        && y >= -0.5
-                        && x <= rig.pinhole.width_px as f64 - 0.5
-                        && y <= rig.pinhole.height_px as f64 - 0.5
-                })
+            let [left, right] = rig.project(&p).map(|px| px.map(|px| [px.x, px.y]));
+            let inside = |camera: Camera, px: Option<[f64; 2]>| {
+                px.zip(rig.camera(camera))
+                    .is_some_and(|([x, y], c)| c.intrinsics.contains(&Point2::new(x, y)))
             };
-            let left = projected.map(|s| [s.left.x, s.left.y]);
-            let right = projected.map(|s| [s.right.x, s.right.y]);
-            let sees = |centre: &Vector3<f64>| {
-                normal.dot(&(p.coords - centre)) < 0.0
-                    && !occluders.iter().any(|o| blocked(centre, &p.coords, o))
+            let sees = |centre: Option<Vector3<f64>>| {
+                centre.is_some_and(|centre| {
+                    normal.dot(&(p.coords - centre)) < 0.0
+                        && !occluders.iter().any(|o| blocked(&centre, &p.coords, o))
+                })
             };
             PointTruth {
                 id,
                 target_m: [b.x, b.y, b.z],
                 left_px: left.unwrap_or([f64::NAN; 2]),
                 right_px: right.unwrap_or([f64::NAN; 2]),
-                visible_left: inside(left) && sees(&Vector3::zeros()),
-                visible_right: inside(right) && sees(&right_centre),
+                visible_left: inside(Camera::Left, left) && sees(Some(Vector3::zeros())),
+                visible_right: inside(Camera::Right, right) && sees(right_centre),
             }
         })
         .collect()

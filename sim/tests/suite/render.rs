@@ -52,7 +52,7 @@ fn rendered_board_matches_the_analytic_reference() {
 #[test]
 fn a_miscalibrated_rig_renders_as_its_rays_see() {
     let rig = TrueRig::new(
-        &small_rig(),
+        &small_rig().into(),
         &RigError {
             right_rotation_rad: Vector3::new(2e-3, -1e-3, 1.5e-3),
             left_lens: RadialDistortion {
@@ -85,7 +85,7 @@ fn matches_the_analytic_reference(rig: &TrueRig, label: &str) {
         views: Views::Pair,
     };
     let frame = renderer.render(&scene).unwrap();
-    let rig_pinhole = rig.pinhole;
+    let (width_px, height_px) = rig.image_size();
     let views = [
         ("left", &frame.left, Camera::Left),
         ("right", &frame.right, Camera::Right),
@@ -108,23 +108,23 @@ fn matches_the_analytic_reference(rig: &TrueRig, label: &str) {
             save_gray(
                 &dir.join(format!("{label}-{name}-actual.png")),
                 &actual,
-                rig_pinhole.width_px,
-                rig_pinhole.height_px,
+                width_px,
+                height_px,
                 255.0,
             );
             save_gray(
                 &dir.join(format!("{label}-{name}-expected.png")),
                 &reference,
-                rig_pinhole.width_px,
-                rig_pinhole.height_px,
+                width_px,
+                height_px,
                 255.0,
             );
             let abs: Vec<f64> = diff.iter().map(|d| d.abs()).collect();
             save_gray(
                 &dir.join(format!("{label}-{name}-difference.png")),
                 &abs,
-                rig_pinhole.width_px,
-                rig_pinhole.height_px,
+                width_px,
+                height_px,
                 8.0,
             );
             panic!(
