@@ -14,10 +14,11 @@ use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, SolidBox, Stere
 use handeye_sim::rig::TrueRig;
 use handeye_solver::ObservedPoint;
 use handeye_solver::detect::{
-    DetectError, DetectorOptions, GrayImage, StereoDetection, detect_board, detect_stereo,
+    DetectError, DetectorOptions, GrayImage, StereoDetection, detect_board_through,
+    detect_pair as detect_pair_images,
 };
 use handeye_solver::monocular::MonoPoint;
-use handeye_solver::{HandEyeError, Pose, Rig, StereoPixel, StereoRig};
+use handeye_solver::{Pose, Rig, StereoPixel};
 use nalgebra::{Matrix2, Point2};
 use rand::Rng;
 
@@ -333,8 +334,7 @@ thread_local! {
     });
 }
 
-/// Detects `board` in a rendered pair whose samples run up to `full_scale` DN. The detector
-/// joins the two images' dots along the rows of a rectified pair: `rig` must be one.
+/// Detects `board` in a rendered pair of `rig` whose samples run up to `full_scale` DN.
 pub fn detect_pair(
     rig: &Rig,
     board: &DotBoard,
@@ -350,28 +350,14 @@ pub fn detect_pair(
             full_scale as f32,
         )
     };
-    detect_stereo(
-        &rectified_pair(rig)?,
+    detect_pair_images(
+        &rig.camera_pair()?,
         &gray(left)?,
         &gray(right)?,
         &board.grid,
         &DetectorOptions::default(),
     )
 }
-
-/// The rectified pair the stereo detector needs, or why `rig` is not one.
-fn rectified_pair(rig: &Rig) -> Result<StereoRig, DetectError> {
-    rig.rectified().ok_or_else(|| {
-        DetectError::from(HandEyeError::InvalidRig {
-            reason: RENDERED_PAIR.into(),
-        })
-    })
-}
-
-/// Why the rendered observer refuses a pair that is not the rectified one.
-pub const RENDERED_PAIR: &str = "the rendered observer's stereo detector joins the dots along \
-     the rows of a rectified pinhole pair (the shorthand keys of [rig]) and cannot detect this \
-     pair";
 
 /// Renders `views` (with the rig as built), applies `noise` (two keys per view, drawn from
 /// `rng` in view order, the right one unused where the left camera sees alone) and detects the
@@ -480,7 +466,8 @@ fn detected(
     }
     let options = DetectorOptions::default();
     if view.views == Views::Left {
-        let found = detect_board(&gray[0], &board.grid, &options).map_err(detect)?;
+        let found =
+            detect_board_through(&gray[0], &told.left, &board.grid, &options).map_err(detect)?;
         let points: Vec<MonoPoint> = found
             .dots
             .iter()
@@ -507,8 +494,9 @@ fn detected(
             pixel_errors,
         });
     }
-    let pair = rectified_pair(told).map_err(detect)?;
-    let found = detect_stereo(&pair, &gray[0], &gray[1], &board.grid, &options).map_err(detect)?;
+    let pair = told.camera_pair().map_err(|e| detect(e.into()))?;
+    let found =
+        detect_pair_images(&pair, &gray[0], &gray[1], &board.grid, &options).map_err(detect)?;
     let mut pixel_errors = Vec::new();
     for dot in &found.dots {
         if let Ok(k) = exact.binary_search_by_key(&dot.id, |e| e.id) {

@@ -134,12 +134,13 @@ impl Camera {
     }
 }
 
-/// What the renderer needs of one camera: an ideal pinhole with one focal length, square
-/// pixels, and at most radial distortion (`k1`, `k2`), placed in the rig.
+/// What the renderer needs of one camera: its intrinsics and lens, placed in the rig.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DrawnCamera {
-    /// Focal length (fx = fy), pixels.
-    pub focal_px: f64,
+    /// Horizontal focal length, pixels.
+    pub fx_px: f64,
+    /// Vertical focal length, pixels.
+    pub fy_px: f64,
     /// Principal column, pixels.
     pub cx_px: f64,
     /// Principal row, pixels.
@@ -148,8 +149,8 @@ pub struct DrawnCamera {
     pub width_px: u32,
     /// Image height, pixels.
     pub height_px: u32,
-    /// The lens's radial distortion (zero for an ideal pinhole).
-    pub lens: RadialDistortion,
+    /// The lens.
+    pub lens: Lens,
     /// The largest squared normalised radius of an image corner.
     pub corner_radius2: f64,
     /// The left camera frame (the rig's) in this camera's frame.
@@ -338,9 +339,8 @@ impl TrueRig {
         [self.pixel(Camera::Left, p_left), right]
     }
 
-    /// `camera` as the renderer draws it. Fails for a camera the rig has not, or one the
-    /// renderer cannot draw: fx != fy, a lens other than radial `plumb_bob` (k1, k2 alone),
-    /// or an image of another size than the left one's.
+    /// `camera` as the renderer draws it. Fails for a camera the rig has not, or an image of
+    /// another size than the left one's (the renderer draws both at one size).
     pub fn drawn(&self, camera: Camera) -> Result<DrawnCamera, String> {
         let (Some(c), Some(camera_from_left)) =
             (self.camera(camera), self.camera_from_left(camera))
@@ -348,33 +348,24 @@ impl TrueRig {
             return Err(format!("the rig has no {} camera", camera.name()));
         };
         let i = &c.intrinsics;
-        if i.fx_px != i.fy_px {
+        if (i.width_px, i.height_px) != self.image_size() {
             return Err(format!(
-                "the renderer draws square pixels; the {} camera has fx = {} px, fy = {} px",
-                camera.name(),
-                i.fx_px,
-                i.fy_px
+                "the renderer draws both images at one size; the right camera's is {} x {} px, \
+                 the left one's {} x {} px",
+                i.width_px,
+                i.height_px,
+                self.image_size().0,
+                self.image_size().1
             ));
         }
-        if (i.width_px, i.height_px) != self.image_size() {
-            return Err("the renderer draws both images at the left image's size".into());
-        }
-        let lens = RadialDistortion::of_lens(&c.lens).ok_or_else(|| {
-            format!(
-                "the renderer draws an ideal pinhole or radial plumb_bob distortion (k1, k2); \
-                 the {} camera's lens is {} {:?}",
-                camera.name(),
-                c.lens.name(),
-                c.lens.coefficients()
-            )
-        })?;
         Ok(DrawnCamera {
-            focal_px: i.fx_px,
+            fx_px: i.fx_px,
+            fy_px: i.fy_px,
             cx_px: i.cx_px,
             cy_px: i.cy_px,
             width_px: i.width_px,
             height_px: i.height_px,
-            lens,
+            lens: c.lens,
             corner_radius2: corner_radius2(c),
             camera_from_left,
         })
@@ -514,11 +505,7 @@ mod tests {
         );
         assert!((b.norm() - a.norm() - 0.01).abs() < 1e-15);
         assert!(a.normalize().dot(&b.normalize()) > 1.0 - 1e-15);
-        assert!(
-            exact.drawn(Camera::Left).is_err(),
-            "a rational lens is not drawn"
-        );
-        assert!(exact.drawn(Camera::Right).is_ok());
+        assert_eq!(exact.drawn(Camera::Left).unwrap().lens, general.left.lens);
     }
 
     #[test]
@@ -562,7 +549,11 @@ mod tests {
         assert!(left.is_some() && right.is_none());
         assert_eq!(rig.right_centre(), None);
         assert!(rig.drawn(Camera::Right).is_err());
-        assert_eq!(rig.drawn(Camera::Left).unwrap().lens, error().left_lens);
+        let drawn = rig.drawn(Camera::Left).unwrap();
+        assert_eq!(
+            RadialDistortion::of_lens(&drawn.lens),
+            Some(error().left_lens)
+        );
     }
 
     #[test]

@@ -19,8 +19,7 @@ use crate::scenario::{
 
 use super::*;
 
-/// Whether the rendered observer can draw and detect `cell`'s rig: the renderer draws square
-/// pixels with at most radial distortion, and the stereo detector needs a rectified pair.
+/// Whether the rendered observer can draw `cell`'s rig (both images at one size).
 fn renderable(scenario: &Scenario, cell: &Cell) -> Result<(), ScenarioError> {
     let g = &scenario.file.rig;
     let key = if g.left.is_some() {
@@ -39,9 +38,6 @@ fn renderable(scenario: &Scenario, cell: &Cell) -> Result<(), ScenarioError> {
         )
     };
     let pair = g.cameras() == 2;
-    if pair && cell.rig.rectified().is_none() {
-        return Err(fail(observer::RENDERED_PAIR.into()));
-    }
     let cameras: &[Camera] = if pair {
         &[Camera::Left, Camera::Right]
     } else {

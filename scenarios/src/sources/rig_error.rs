@@ -398,7 +398,8 @@ mod tests {
             assert_eq!(rig.right_centre(), fixed.right_centre());
             for camera in [Camera::Left, Camera::Right] {
                 let drawn = rig.drawn(camera).unwrap();
-                assert!(drawn.lens.is_monotonic_to(1.44 * drawn.corner_radius2));
+                let lens = RadialDistortion::of_lens(&drawn.lens).unwrap();
+                assert!(lens.is_monotonic_to(1.44 * drawn.corner_radius2));
             }
         }
         // The two lenses are drawn apart.

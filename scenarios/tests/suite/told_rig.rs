@@ -10,7 +10,7 @@ use handeye_scenarios::scenario::{Observer, Scenario};
 use super::super::median;
 
 /// The checks of this module, for the harness.
-pub const CHECKS: [(&str, fn()); 4] = [
+pub const CHECKS: [(&str, fn()); 5] = [
     (
         "told_rig::opencv_camera_files_and_a_general_pair_calibrate_exactly",
         opencv_camera_files_and_a_general_pair_calibrate_exactly,
@@ -26,6 +26,10 @@ pub const CHECKS: [(&str, fn()); 4] = [
     (
         "told_rig::camera_keys_are_checked_and_located",
         camera_keys_are_checked_and_located,
+    ),
+    (
+        "told_rig::rendered_lenses_and_verged_pairs_detect_as_well_as_pinholes",
+        rendered_lenses_and_verged_pairs_detect_as_well_as_pinholes,
     ),
 ];
 
@@ -216,23 +220,61 @@ fn camera_keys_are_checked_and_located() {
     );
     println!("{error}");
     std::fs::remove_dir_all(&dir).unwrap();
-    // What the renderer cannot draw or the detector cannot join is refused before any trial.
-    for (rig, key) in [
-        (
-            "right_from_left_rpy_deg = [0.0, 5.0, 0.0]",
-            "right_from_left_rpy_deg",
-        ),
-        ("cameras = 1\nleft = \"files/rational.yaml\"", "left"),
+    // What the renderer cannot draw (two image sizes) is refused before any trial.
+    let rig = "left = \"files/pinhole.yaml\"\nright = \"files/plumb-bob-pincushion.yaml\"";
+    let scenario = scenario("opencv-camera", rig, "").unwrap();
+    let Err(error) = Experiment::new(scenario, Some(Observer::Rendered), Some(1)) else {
+        panic!("{rig}: the rendered observer took it");
+    };
+    let error = error.to_string();
+    assert!(
+        error.contains("rig.left") && error.contains("one size") && error.contains("analytic"),
+        "{error}"
+    );
+    println!("{error}");
+}
+
+/// Rendered through the detector: the reference pair, the same pair through `plumb_bob` lenses
+/// with k1 = -0.3 (barrel; told to the methods), and that pair verged by 6 deg with its right
+/// camera moved. The detector's error against the truth stays within 1.2 times the pinhole
+/// pair's, and every method solves every trial.
+fn rendered_lenses_and_verged_pairs_detect_as_well_as_pinholes() {
+    let camera = |cx: f64| {
+        format!(
+            "{{ camera_matrix = [[1200.0, 0.0, {cx:?}], [0.0, 1200.0, 480.0], [0.0, 0.0, 1.0]], \
+             width = 1280, height = 960, distortion_model = \"plumb_bob\", \
+             distortion_coefficients = [-0.3, 0.0, 0.0, 0.0, 0.0] }}"
+        )
+    };
+    let lenses = format!("left = {}\nright = {}", camera(650.0), camera(630.0));
+    let verged = format!(
+        "{lenses}\nright_from_left_mm = [-149.0, 5.0, 8.0]\n\
+         right_from_left_rpy_deg = [0.3, -6.0, 0.2]"
+    );
+    let mut errors = Vec::new();
+    for (what, rig) in [
+        ("pinhole pair", String::new()),
+        ("k1 = -0.3 pair", lenses),
+        ("verged k1 = -0.3 pair", verged),
     ] {
-        let scenario = scenario("opencv-camera", rig, "").unwrap();
-        let Err(error) = Experiment::new(scenario, Some(Observer::Rendered), Some(1)) else {
-            panic!("{rig}: the rendered observer took it");
-        };
-        let error = error.to_string();
-        assert!(
-            error.contains(&format!("rig.{key}")) && error.contains("analytic"),
-            "{error}"
+        let text = format!(
+            "name = \"rendered-lens\"\nseed = 11\ntrials = 2\nobserver = \"rendered\"\n\
+             methods = [\"xie-peng-ls\", \"ml-refine\"]\n[image_noise]\nread_noise_dn = 2.0\n\
+             [rig]\n{rig}\n"
         );
-        println!("{error}");
+        let scenario = Scenario::parse(&text, &fixtures().join("scenario.toml")).unwrap();
+        let result = run(scenario);
+        let px = result.measured_pixel_error_px.unwrap();
+        for s in &result.summaries {
+            assert_eq!(s.failed, 0, "{what}, {}: {:?}", s.method, s.first_failure);
+        }
+        println!(
+            "{what}: detector error {px:.4} px RMS per coordinate, ml-refine {:.4} deg",
+            median(&result, "ml-refine", Metric::BaseCamRot)
+        );
+        errors.push(px);
+    }
+    for px in &errors[1..] {
+        assert!(px / errors[0] <= 1.2, "{errors:?}");
     }
 }

@@ -12,7 +12,7 @@ struct View {
     board_from_pixel: mat4x4<f32>,
     // Rigid transform of base coordinates into this camera (for the arm's links).
     cam_from_base: mat4x4<f32>,
-    // f, cx, cy (pixels), background radiance.
+    // fx, fy, cx, cy (pixels).
     intrinsics: vec4<f32>,
     // pitch (m), dot radius (m), marker radius (m), columns.
     board: vec4<f32>,
@@ -20,11 +20,15 @@ struct View {
     board2: vec4<f32>,
     // Marker dots (ids as floats), up to four; negative = unused.
     markers: vec4<f32>,
-    // Half extents of the plate (m), unused, unused.
+    // Half extents of the plate (m), background radiance, unused.
     plate: vec4<f32>,
-    // Radial distortion of this camera's lens: k1, k2, 1 when distorted (else 0), and the
-    // squared normalised radius beyond which vertices are not distorted further.
+    // The lens's coefficients in OpenCV's order: plumb_bob and rational_polynomial k1, k2, p1,
+    // p2 here and k3, k4, k5, k6 in lens2 (plumb_bob's k4-k6 zero); equidistant k1-k4 here.
     lens: vec4<f32>,
+    lens2: vec4<f32>,
+    // The lens model (0 none, 1 plumb_bob or rational_polynomial, 2 equidistant), and the
+    // squared normalised radius beyond which vertices are not distorted further.
+    lens_model: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> view: View;
@@ -34,27 +38,80 @@ struct BoardOut {
 };
 
 // A camera-frame point moved to where the lens images it: the clip position of the distorted
-// pixel at the point's own depth.
+// pixel at the point's own depth. Beyond the limit radius the point keeps the limit's radial
+// scale.
 fn distorted(cam: vec4<f32>) -> vec4<f32> {
-    if (view.lens.z < 0.5 || cam.z < 1e-3) {
+    if (view.lens_model.x < 0.5 || cam.z < 1e-3) {
         return cam;
     }
-    let r2 = min(dot(cam.xy, cam.xy) / (cam.z * cam.z), view.lens.w);
-    let s = 1.0 + view.lens.x * r2 + view.lens.y * r2 * r2;
-    return vec4<f32>(cam.xy * s, cam.zw);
+    let x = cam.xy / cam.z;
+    let r2 = dot(x, x);
+    if (r2 <= view.lens_model.y) {
+        return vec4<f32>(distort(x) * cam.z, cam.zw);
+    }
+    let limit = x * sqrt(view.lens_model.y / r2);
+    let scale = length(distort(limit)) / length(limit);
+    return vec4<f32>(cam.xy * scale, cam.zw);
 }
 
-// The lens's distortion of normalised coordinates, and its Jacobian.
+// The lens's distortion of normalised (undistorted) coordinates, as OpenCV's projectPoints
+// (and cv2.fisheye's) computes it.
 fn distort(x: vec2<f32>) -> vec2<f32> {
     let r2 = dot(x, x);
-    return x * (1.0 + view.lens.x * r2 + view.lens.y * r2 * r2);
+    if (view.lens_model.x > 1.5) {
+        let r = sqrt(r2);
+        let theta = atan(r);
+        let t2 = theta * theta;
+        let k = view.lens;
+        let theta_d = theta * (1.0 + t2 * (k.x + t2 * (k.y + t2 * (k.z + t2 * k.w))));
+        return x * select(1.0, theta_d / r, r > 1e-8);
+    }
+    let k = view.lens;
+    let k2 = view.lens2;
+    let radial = (1.0 + k.x * r2 + k.y * r2 * r2 + k2.x * r2 * r2 * r2)
+        / (1.0 + k2.y * r2 + k2.z * r2 * r2 + k2.w * r2 * r2 * r2);
+    let xy = x.x * x.y;
+    let tangential = vec2<f32>(
+        2.0 * k.z * xy + k.w * (r2 + 2.0 * x.x * x.x),
+        k.z * (r2 + 2.0 * x.y * x.y) + 2.0 * k.w * xy,
+    );
+    return x * radial + tangential;
 }
 
+// The Jacobian of `distort` (columns: by x, by y).
 fn distortion_jacobian(x: vec2<f32>) -> mat2x2<f32> {
     let r2 = dot(x, x);
-    let s = 1.0 + view.lens.x * r2 + view.lens.y * r2 * r2;
-    let g = 2.0 * (view.lens.x + 2.0 * view.lens.y * r2);
-    return mat2x2<f32>(s + g * x.x * x.x, g * x.x * x.y, g * x.x * x.y, s + g * x.y * x.y);
+    if (view.lens_model.x > 1.5) {
+        let r = sqrt(r2);
+        if (r < 1e-6) {
+            return mat2x2<f32>(1.0, 0.0, 0.0, 1.0);
+        }
+        let theta = atan(r);
+        let t2 = theta * theta;
+        let k = view.lens;
+        let theta_d = theta * (1.0 + t2 * (k.x + t2 * (k.y + t2 * (k.z + t2 * k.w))));
+        let d_theta_d = 1.0 + t2 * (3.0 * k.x + t2 * (5.0 * k.y + t2 * (7.0 * k.z + t2 * 9.0 * k.w)));
+        let s = theta_d / r;
+        // d s / d r, over r (the radial part is x x^T / r times it).
+        let ds = (d_theta_d / (1.0 + r2) - s) / r2;
+        return mat2x2<f32>(s + ds * x.x * x.x, ds * x.x * x.y, ds * x.x * x.y, s + ds * x.y * x.y);
+    }
+    let k = view.lens;
+    let k2 = view.lens2;
+    let n = 1.0 + k.x * r2 + k.y * r2 * r2 + k2.x * r2 * r2 * r2;
+    let d = 1.0 + k2.y * r2 + k2.z * r2 * r2 + k2.w * r2 * r2 * r2;
+    let dn = k.x + 2.0 * k.y * r2 + 3.0 * k2.x * r2 * r2;
+    let dd = k2.y + 2.0 * k2.z * r2 + 3.0 * k2.w * r2 * r2;
+    let s = n / d;
+    let g = 2.0 * (dn * d - n * dd) / (d * d);
+    let p1 = k.z;
+    let p2 = k.w;
+    return mat2x2<f32>(
+        s + g * x.x * x.x + 2.0 * p1 * x.y + 6.0 * p2 * x.x,
+        g * x.x * x.y + 2.0 * p1 * x.x + 2.0 * p2 * x.y,
+        g * x.x * x.y + 2.0 * p1 * x.x + 2.0 * p2 * x.y,
+        s + g * x.y * x.y + 6.0 * p1 * x.y + 2.0 * p2 * x.x,
+    );
 }
 
 fn inverse2(m: mat2x2<f32>) -> mat2x2<f32> {
@@ -123,16 +180,20 @@ fn board_radiance(position: vec4<f32>, distorted: bool) -> f32 {
     // derivative of the undistorted pixel by the distorted one (columns).
     var undistorted_by_pixel = mat2x2<f32>(1.0, 0.0, 0.0, 1.0);
     if (distorted) {
-        let f = view.intrinsics.x;
-        let c = view.intrinsics.yz;
+        let f = view.intrinsics.xy;
+        let c = view.intrinsics.zw;
         let xd = (vec2<f32>(u, v) - c) / f;
         var x = xd;
-        for (var i = 0; i < 4; i++) {
+        for (var i = 0; i < 6; i++) {
             x = x - inverse2(distortion_jacobian(x)) * (distort(x) - xd);
         }
-        undistorted_by_pixel = inverse2(distortion_jacobian(x));
-        u = f * x.x + c.x;
-        v = f * x.y + c.y;
+        // In pixels: diag(f) J^-1 diag(1 / f).
+        let j = inverse2(distortion_jacobian(x));
+        undistorted_by_pixel = mat2x2<f32>(
+            j[0].x, j[0].y * f.y / f.x, j[1].x * f.x / f.y, j[1].y,
+        );
+        u = f.x * x.x + c.x;
+        v = f.y * x.y + c.y;
     }
     // Board point and the Jacobian of the homography there: the mapping is affine across one
     // pixel to far below a pixel's size, so du and dv span the pixel's footprint on the board.
@@ -165,7 +226,7 @@ fn board_radiance(position: vec4<f32>, distorted: bool) -> f32 {
     let cover_y = footprint_coverage(ey, sy * du.y, sy * dv.y);
     let plate_cover = cover_x * cover_y;
     let on_plate = mix(view.board2.y, view.board2.z, dot_cover);
-    return mix(view.intrinsics.w, on_plate, plate_cover);
+    return mix(view.plate.z, on_plate, plate_cover);
 }
 
 @fragment

@@ -2,6 +2,7 @@
 //! readback. A synchronous facade over wgpu's asynchronous calls (`pollster::block_on`).
 
 use handeye_solver::Pose;
+use handeye_solver::camera::Lens;
 
 use crate::rig::{Camera, DrawnCamera};
 use nalgebra::{Matrix4, Point3};
@@ -26,6 +27,8 @@ struct ViewUniform {
     markers: [f32; 4],
     plate: [f32; 4],
     lens: [f32; 4],
+    lens2: [f32; 4],
+    lens_model: [f32; 4],
 }
 
 #[repr(C)]
@@ -43,15 +46,15 @@ fn columns(m: &Matrix4<f64>) -> [[f32; 4]; 4] {
 /// project's pixel convention ((0, 0) = centre of the top-left pixel) and depth in [near, far].
 fn clip_from_cam(camera: &DrawnCamera, near: f64, far: f64) -> Matrix4<f64> {
     let (w, h) = (camera.width_px as f64, camera.height_px as f64);
-    let (f, cx) = (camera.focal_px, camera.cx_px);
+    let (fx, fy, cx) = (camera.fx_px, camera.fy_px, camera.cx_px);
     let zs = far / (far - near);
     Matrix4::new(
-        2.0 * f / w,
+        2.0 * fx / w,
         0.0,
         2.0 * (cx + 0.5) / w - 1.0,
         0.0,
         0.0,
-        -2.0 * f / h,
+        -2.0 * fy / h,
         1.0 - 2.0 * (camera.cy_px + 0.5) / h,
         0.0,
         0.0,
@@ -65,17 +68,31 @@ fn clip_from_cam(camera: &DrawnCamera, near: f64, far: f64) -> Matrix4<f64> {
     )
 }
 
+/// The shader's lens model (0 none, 1 `plumb_bob` or `rational_polynomial`, 2 `equidistant`)
+/// and its eight coefficients in OpenCV's order (`plumb_bob` as a rational lens with k4-k6
+/// zero, `equidistant` k1-k4 then zeros).
+fn lens_uniform(lens: &Lens) -> (f32, [f64; 8]) {
+    let mut coefficients = [0.0; 8];
+    let given = lens.coefficients();
+    coefficients[..given.len()].copy_from_slice(&given);
+    let model = match lens {
+        Lens::None => 0.0,
+        Lens::PlumbBob(_) | Lens::RationalPolynomial(_) => 1.0,
+        Lens::Equidistant(_) => 2.0,
+    };
+    (model, coefficients)
+}
+
 /// The homography taking project pixel coordinates `(u, v, 1)` to board-plane coordinates
 /// `(x, y, w)`: the inverse of `K [r1 r2 t]` for the board pose in the camera (f64, then f32).
 fn board_from_pixel(
     cam_from_target: &Pose,
-    f: f64,
-    cx: f64,
-    cy: f64,
+    camera: &DrawnCamera,
 ) -> Result<[[f32; 4]; 4], RenderError> {
     let r = cam_from_target.rotation.to_rotation_matrix().into_inner();
     let t = cam_from_target.translation.vector;
-    let k = nalgebra::Matrix3::new(f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0);
+    let c = camera;
+    let k = nalgebra::Matrix3::new(c.fx_px, 0.0, c.cx_px, 0.0, c.fy_px, c.cy_px, 0.0, 0.0, 1.0);
     let h = k * nalgebra::Matrix3::from_columns(&[
         r.column(0).into_owned(),
         r.column(1).into_owned(),
@@ -612,8 +629,9 @@ impl Renderer {
     ) -> Result<Vec<wgpu::Buffer>, RenderError> {
         let which = if right { Camera::Right } else { Camera::Left };
         let camera = scene.rig.drawn(which).map_err(RenderError::InvalidScene)?;
-        let (shift, lens) = (camera.camera_from_left, camera.lens);
-        let distorted = !lens.is_none();
+        let shift = camera.camera_from_left;
+        let (model, coefficients) = lens_uniform(&camera.lens);
+        let distorted = model > 0.0;
         let cam_from_target = shift * scene.cam_from_target;
         let cam_from_base = shift * scene.cam_from_base;
         let pattern: &DotBoard = scene.pattern;
@@ -622,18 +640,13 @@ impl Renderer {
         let uniform = ViewUniform {
             clip_from_cam: columns(&clip_from_cam(&camera, 0.01, 20.0)),
             cam_from_target: columns(&cam_from_target.to_homogeneous()),
-            board_from_pixel: board_from_pixel(
-                &cam_from_target,
-                camera.focal_px,
-                camera.cx_px,
-                camera.cy_px,
-            )?,
+            board_from_pixel: board_from_pixel(&cam_from_target, &camera)?,
             cam_from_base: columns(&cam_from_base.to_homogeneous()),
             intrinsics: [
-                camera.focal_px as f32,
+                camera.fx_px as f32,
+                camera.fy_px as f32,
                 camera.cx_px as f32,
                 camera.cy_px as f32,
-                scene.background as f32,
             ],
             board: [
                 pattern.grid.pitch_m as f32,
@@ -653,15 +666,12 @@ impl Renderer {
                 markers[2] as f32,
                 -1.0,
             ],
-            plate: [hx as f32, hy as f32, 0.0, 0.0],
+            plate: [hx as f32, hy as f32, scene.background as f32, 0.0],
+            lens: [0, 1, 2, 3].map(|k| coefficients[k] as f32),
+            lens2: [4, 5, 6, 7].map(|k| coefficients[k] as f32),
             // Vertices are distorted up to 1.2 times the corner radius (where the rig checked
-            // the lens is one to one), and clamped beyond.
-            lens: [
-                lens.k1 as f32,
-                lens.k2 as f32,
-                if distorted { 1.0 } else { 0.0 },
-                (1.44 * camera.corner_radius2) as f32,
-            ],
+            // a radial lens is one to one), and keep that radius's scale beyond.
+            lens_model: [model, (1.44 * camera.corner_radius2) as f32, 0.0, 0.0],
         };
         // The board reaches 5 % beyond the plate so its edge is antialiased in the shader; a
         // distorted view bends its straight lines, so it is drawn as a fine grid then.

@@ -70,6 +70,43 @@ fn a_miscalibrated_rig_renders_as_its_rays_see() {
     matches_the_analytic_reference(&rig, "bent-board");
 }
 
+/// Every lens model the solver knows, drawn as its rays see: a `plumb_bob` lens with
+/// tangential terms and k3 and fx != fy on the left beside a `rational_polynomial` one on the
+/// right, then an `equidistant` (fisheye) pair, verged by 3 deg.
+#[test]
+fn every_lens_model_renders_as_its_rays_see() {
+    use handeye_solver::Rig;
+    use handeye_solver::camera::Lens;
+    let lens =
+        |model: &str, coefficients: &[f64]| Lens::from_coefficients(model, coefficients).unwrap();
+    for (label, left, right) in [
+        (
+            "brown-rational",
+            lens("plumb_bob", &[-0.18, 0.06, 0.002, -0.0015, -0.01]),
+            lens(
+                "rational_polynomial",
+                &[0.3, -0.1, -0.001, 0.002, 0.01, 0.45, -0.08, 0.02],
+            ),
+        ),
+        (
+            "fisheye",
+            lens("equidistant", &[-0.02, 0.01, -0.004, 0.001]),
+            lens("equidistant", &[0.03, -0.01, 0.002, 0.0]),
+        ),
+    ] {
+        let mut rig = Rig::from(small_rig());
+        rig.left.lens = left;
+        rig.left.intrinsics.fy_px = 431.0;
+        let right_camera = rig.right.as_mut().unwrap();
+        right_camera.camera.lens = right;
+        right_camera.right_from_left = Pose::from_parts(
+            Translation3::new(-0.15, 0.002, 0.004),
+            UnitQuaternion::from_euler_angles(0.002, 3f64.to_radians(), -0.001),
+        );
+        matches_the_analytic_reference(&TrueRig::exact(rig), label);
+    }
+}
+
 fn matches_the_analytic_reference(rig: &TrueRig, label: &str) {
     let pattern = DotBoard::reference();
     let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");

@@ -1,11 +1,12 @@
 //! Identifying the candidates: the marker L, growth over grid neighbours, sub-pixel measurement
 //! and perspective correction, with a homography refitted as the board fills in.
 
-use nalgebra::{Matrix3, Point2};
+use nalgebra::{Matrix3, Point2, Point3};
 
 use super::blobs::{self, Candidate, DotWindow, MAX_CANDIDATES};
 use super::homography::{apply, circle_image_centre, fit_affine, fit_homography, jacobian};
 use super::{BoardDetection, DetectError, DetectedDot, DetectorOptions, DotGrid, GrayImage};
+use crate::camera::Camera;
 
 /// A candidate whose area exceeds this multiple of the median of its 8 nearest neighbours' is
 /// marker-sized (markers have twice a dot's area; perspective across a steep board shrinks that).
@@ -162,12 +163,16 @@ fn pairs(
         .unzip()
 }
 
-/// Identifies `candidates` as dots of `grid` and measures each identified dot.
+/// Identifies `candidates` as dots of `grid` and measures each identified dot. Through a
+/// `camera` with a lens, the homography is fitted in the undistorted (pinhole) image, where the
+/// board's image is one, and each dot's centroid is corrected by the difference between the
+/// image of its centre and the area centroid of its image through the lens.
 pub(super) fn identify(
     image: &GrayImage,
     candidates: &[Candidate],
     grid: &DotGrid,
     options: &DetectorOptions,
+    camera: Option<&Camera>,
 ) -> Result<BoardDetection, DetectError> {
     if candidates.len() > MAX_CANDIDATES {
         return Err(DetectError::NoMarkers {
@@ -284,11 +289,20 @@ pub(super) fn identify(
         if board.len() < options.min_points.max(6) {
             return Err(too_few(board.len()));
         }
-        h = fit_homography(&board, &corrected).ok_or_else(|| too_few(board.len()))?;
+        // Through a lens the board's image is a homography of it in the undistorted image.
+        let pinhole: Vec<Point2<f64>> = match camera {
+            None => corrected.clone(),
+            Some(camera) => corrected
+                .iter()
+                .map(|p| to_pinhole(camera, p).unwrap_or(Point2::new(f64::NAN, f64::NAN)))
+                .collect(),
+        };
+        h = fit_homography(&board, &pinhole).ok_or_else(|| too_few(board.len()))?;
         let residuals: Vec<f64> = board
             .iter()
-            .zip(&corrected)
+            .zip(&pinhole)
             .map(|(b, p)| apply(&h, b).map_or(f64::INFINITY, |q| (q - p).norm()))
+            .map(|r| if r.is_nan() { f64::INFINITY } else { r })
             .collect();
         rms = (residuals.iter().map(|r| r * r).sum::<f64>() / residuals.len() as f64).sqrt();
         // Drop outliers (a dot measured wrongly is left out, never kept under a wrong id).
@@ -302,8 +316,17 @@ pub(super) fn identify(
             .iter()
             .filter_map(|&(id, centroid, _, _)| {
                 let xy = board_xy(grid, id);
-                let centre = circle_image_centre(&h, &xy, grid.radius_m(id))?;
-                Some(centroid + (apply(&h, &xy)? - centre))
+                let radius = grid.radius_m(id);
+                match camera {
+                    None => {
+                        let centre = circle_image_centre(&h, &xy, radius)?;
+                        Some(centroid + (apply(&h, &xy)? - centre))
+                    }
+                    Some(camera) => {
+                        let image = through_lens(camera, &apply(&h, &xy)?)?;
+                        Some(centroid + (image - dot_area_centroid(camera, &h, &xy, radius)?))
+                    }
+                }
             })
             .collect();
         if corrected.len() != measured.len() {
@@ -334,4 +357,51 @@ pub(super) fn identify(
         image_from_board: h,
         homography_rms_px: rms,
     })
+}
+
+/// Rings and spokes of the quadrature of [`dot_area_centroid`].
+const CENTROID_RINGS: usize = 6;
+const CENTROID_SPOKES: usize = 16;
+
+/// The area centroid of the image through `camera`'s lens of the disk of `radius` about board
+/// point `c`, the board imaged into the undistorted image by `h`: what the detector's centroid
+/// measures there (midpoint rule over rings and spokes of the disk, each cell weighed by its
+/// image's area from the map's Jacobian by central differences).
+fn dot_area_centroid(
+    camera: &Camera,
+    h: &Matrix3<f64>,
+    c: &Point2<f64>,
+    radius: f64,
+) -> Option<Point2<f64>> {
+    let image = |b: Point2<f64>| through_lens(camera, &apply(h, &b)?);
+    let step = 1e-3 * radius;
+    let (mut sum, mut weight) = (nalgebra::Vector2::zeros(), 0.0);
+    for i in 0..CENTROID_RINGS {
+        let rho = radius * (i as f64 + 0.5) / CENTROID_RINGS as f64;
+        for k in 0..CENTROID_SPOKES {
+            let theta = std::f64::consts::TAU * (k as f64 + 0.5) / CENTROID_SPOKES as f64;
+            let b = c + nalgebra::Vector2::new(theta.cos(), theta.sin()) * rho;
+            let dx = image(b + nalgebra::Vector2::new(step, 0.0))?
+                - image(b - nalgebra::Vector2::new(step, 0.0))?;
+            let dy = image(b + nalgebra::Vector2::new(0.0, step))?
+                - image(b - nalgebra::Vector2::new(0.0, step))?;
+            // The cell's board area is rho d(rho) d(theta), its image's that times |det J|.
+            let w = rho * (dx.x * dy.y - dx.y * dy.x).abs();
+            sum += image(b)?.coords * w;
+            weight += w;
+        }
+    }
+    (weight > 0.0).then(|| Point2::from(sum / weight))
+}
+
+/// The pixel an ideal pinhole of `camera`'s intrinsics would see where the lens put `pixel`.
+fn to_pinhole(camera: &Camera, pixel: &Point2<f64>) -> Option<Point2<f64>> {
+    let x = camera.undistort(pixel).ok()?;
+    Some(camera.intrinsics.pixel_of(&x.coords))
+}
+
+/// The pixel the lens puts where an ideal pinhole of `camera`'s intrinsics sees `pinhole`.
+fn through_lens(camera: &Camera, pinhole: &Point2<f64>) -> Option<Point2<f64>> {
+    let x = camera.intrinsics.distorted_of(pinhole);
+    camera.project(&Point3::new(x.x, x.y, 1.0)).ok()
 }

@@ -22,6 +22,9 @@
 //! 4. **Perspective correction**: the centroid of a circle's image is not the image of its
 //!    centre. With the board-to-image homography `H`, the circle's image conic is
 //!    `H^-T C H^-1`; each centroid is moved by `H(c) - centre(H^-T C H^-1)`, and `H` is refitted.
+//!    Through a camera with a lens ([`detect_board_through`]) `H` is fitted in the undistorted
+//!    image and each centroid is moved by the image of `H(c)` through the lens minus the area
+//!    centroid of the dot's image through it (a quadrature over the disk).
 //!
 //! Images are single-channel, any bit depth ([`GrayImage`]); the board must be seen from its
 //! front, whole dots only (a dot cut by the image border or an occluder is left out).
@@ -35,8 +38,11 @@ mod stereo;
 
 use nalgebra::{Matrix2, Matrix3, Point2};
 
-pub use stereo::{RectificationCheck, StereoDetection, TriangulatedDot, detect_stereo};
+pub use stereo::{
+    RectificationCheck, StereoDetection, TriangulatedDot, detect_pair, detect_stereo,
+};
 
+use crate::camera::{Camera, Lens};
 use crate::{Board, HandEyeError};
 
 /// The layout of a dot board, in the target frame (metres, plane z = 0).
@@ -190,10 +196,12 @@ pub struct DetectorOptions {
     /// Largest accepted distance of a dot from its predicted position while identifying, as a
     /// fraction of the local pitch. Default: 0.25.
     pub match_fraction: f64,
-    /// Largest median `|y_l - y_r|` of a rectified pair, pixels; more fails with
-    /// [`DetectError::NotRectified`]. Default: 1.0.
+    /// Largest median disagreement of a pair's two images, pixels: a rectified pair's
+    /// `|y_l - y_r|`, any other pair's [`crate::rig::CameraPair::disagreement`]; more fails with
+    /// [`DetectError::NotRectified`] (or [`DetectError::ImagesDisagree`]). Default: 1.0.
     pub max_row_disagreement_px: f64,
-    /// A point whose rows disagree by more than this is dropped from a pair, pixels. Default: 3.0.
+    /// A point whose images disagree by more than this is dropped from a pair, pixels.
+    /// Default: 3.0.
     pub max_point_row_disagreement_px: f64,
     /// Pixel noise (1 sigma per coordinate) for the triangulation covariances, pixels; `None`
     /// uses each dot's own [`DetectedDot::covariance_px`]. Default: `None`.
@@ -288,6 +296,24 @@ pub enum DetectError {
         /// The tolerance, pixels.
         tolerance_px: f64,
     },
+    /// The two images of a pair that is not rectified do not see one point per dot: their
+    /// positions disagree with the told pair's geometry (a camera or its pose is not what the
+    /// rig says).
+    #[error(
+        "the two images disagree with the pair's geometry: median triangulation residual \
+         {median_px:.3} px (max {max_px:.3} px, both images summed) over {points} dots, \
+         tolerance {tolerance_px} px: are the cameras and right_from_left those of the rig?"
+    )]
+    ImagesDisagree {
+        /// Median disagreement ([`crate::rig::CameraPair::disagreement`]), pixels.
+        median_px: f64,
+        /// Largest disagreement, pixels.
+        max_px: f64,
+        /// Dots compared.
+        points: usize,
+        /// The tolerance, pixels.
+        tolerance_px: f64,
+    },
     /// Triangulation or the pose fit failed.
     #[error(transparent)]
     Geometry(#[from] HandEyeError),
@@ -346,5 +372,21 @@ pub fn detect_board(
 ) -> Result<BoardDetection, DetectError> {
     grid.validate()?;
     let candidates = blobs::candidates(image, options)?;
-    identify::identify(image, &candidates, grid, options)
+    identify::identify(image, &candidates, grid, options, None)
+}
+
+/// [`detect_board`] in an image of `camera`: where it has a lens, each dot's perspective
+/// correction is made in the undistorted image and its centre distorted back (the pixels stay
+/// the image's own). An ideal pinhole detects as [`detect_board`] does.
+pub fn detect_board_through(
+    image: &GrayImage,
+    camera: &Camera,
+    grid: &DotGrid,
+    options: &DetectorOptions,
+) -> Result<BoardDetection, DetectError> {
+    grid.validate()?;
+    camera.validate()?;
+    let candidates = blobs::candidates(image, options)?;
+    let lens = (camera.lens != Lens::None).then_some(camera);
+    identify::identify(image, &candidates, grid, options, lens)
 }

@@ -1,11 +1,15 @@
-//! A rectified pair: both detections joined by id, the rectification check, eq. (1)
-//! triangulation with covariances, and the board pose.
+//! A pair of cameras: both detections joined by id, the check that the two images see one
+//! point per dot (a rectified pair's rows, any other pair's triangulation residuals),
+//! triangulation with covariances (eq. 1 for a rectified pair), and the board pose.
 
 use nalgebra::{Matrix3, Matrix4, Matrix6, Point3, SMatrix, UnitQuaternion, Vector3, Vector6};
 
-use super::{BoardDetection, DetectError, DetectorOptions, DotGrid, GrayImage, detect_board};
+use super::{
+    BoardDetection, DetectError, DetectorOptions, DotGrid, GrayImage, detect_board_through,
+};
 use crate::data::{ObservedPoint, StationObservation};
 use crate::geometry::{kabsch_pose, skew};
+use crate::rig::CameraPair;
 use crate::{Pose, StereoPixel, StereoPixelCovariance, StereoRig};
 
 /// One dot found in both images and triangulated.
@@ -24,18 +28,20 @@ pub struct TriangulatedDot {
     pub covariance: Matrix3<f64>,
 }
 
-/// How well the rows of the pair agree, over the dots found in both images.
+/// How well the two images agree, over the dots found in both: a rectified pair's row
+/// disagreement `|y_l - y_r|`, any other pair's [`CameraPair::disagreement`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RectificationCheck {
-    /// Median `|y_l - y_r|`, pixels.
+    /// Median disagreement, pixels.
     pub median_px: f64,
-    /// Largest `|y_l - y_r|`, pixels.
+    /// Largest disagreement, pixels.
     pub max_px: f64,
-    /// Dots left out because their rows disagree by more than the per-point tolerance.
+    /// Dots left out because they disagree by more than the per-point tolerance (or cannot be
+    /// triangulated).
     pub dropped: Vec<usize>,
 }
 
-/// The board measured by a rectified stereo pair.
+/// The board measured by a pair of cameras.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StereoDetection {
     /// The left image's detection.
@@ -73,8 +79,7 @@ impl StereoDetection {
     }
 }
 
-/// Detects the board in both images of a rectified pair of `rig`, joins the dots by id, checks
-/// the rectification, triangulates and fits the board pose.
+/// Detects the board in both images of a rectified pair of `rig` ([`detect_pair`]).
 pub fn detect_stereo(
     rig: &StereoRig,
     left: &GrayImage,
@@ -83,8 +88,31 @@ pub fn detect_stereo(
     options: &DetectorOptions,
 ) -> Result<StereoDetection, DetectError> {
     rig.validate()?;
-    let expected = (rig.width_px as usize, rig.height_px as usize);
-    for (image, what) in [(left, "left image vs rig"), (right, "right image vs rig")] {
+    detect_pair(&CameraPair::from(*rig), left, right, grid, options)
+}
+
+/// Detects the board in both images of `pair` (each through its own lens), joins the dots by
+/// id, checks that the two images agree (a rectified pair's rows, any other pair's
+/// triangulation residuals), triangulates and fits the board pose.
+pub fn detect_pair(
+    pair: &CameraPair,
+    left: &GrayImage,
+    right: &GrayImage,
+    grid: &DotGrid,
+    options: &DetectorOptions,
+) -> Result<StereoDetection, DetectError> {
+    let size = |c: &crate::camera::Camera| {
+        (
+            c.intrinsics.width_px as usize,
+            c.intrinsics.height_px as usize,
+        )
+    };
+    for (image, camera, what) in [
+        (left, pair.left(), "left image vs rig"),
+        (right, pair.right(), "right image vs rig"),
+    ] {
+        camera.validate()?;
+        let expected = size(camera);
         if (image.width, image.height) != expected {
             return Err(DetectError::SizeMismatch {
                 what,
@@ -101,16 +129,22 @@ pub fn detect_stereo(
             other => other,
         }
     };
-    let left = detect_board(left, grid, options).map_err(tag("the left image"))?;
-    let right = detect_board(right, grid, options).map_err(tag("the right image"))?;
+    let left =
+        detect_board_through(left, pair.left(), grid, options).map_err(tag("the left image"))?;
+    let right =
+        detect_board_through(right, pair.right(), grid, options).map_err(tag("the right image"))?;
     let mut rows = Vec::new();
     let mut dropped = Vec::new();
     let mut joined = Vec::new();
     for l in &left.dots {
         let Some(r) = right.dot(l.id) else { continue };
-        let dy = (l.pixel.y - r.pixel.y).abs();
+        let pixel = StereoPixel {
+            left: l.pixel,
+            right: r.pixel,
+        };
+        let dy = pair.disagreement(&pixel).unwrap_or(f64::INFINITY);
         rows.push(dy);
-        if dy > options.max_point_row_disagreement_px {
+        if !(dy <= options.max_point_row_disagreement_px) {
             dropped.push(l.id);
         } else {
             // Pixel covariance in the order (x_l, x_r, y_l, y_r).
@@ -138,10 +172,7 @@ pub fn detect_stereo(
             );
             joined.push((
                 l.id,
-                StereoPixel {
-                    left: l.pixel,
-                    right: r.pixel,
-                },
+                pixel,
                 StereoPixelCovariance {
                     left: cl,
                     right: cr,
@@ -165,11 +196,25 @@ pub fn detect_stereo(
         dropped,
     };
     if rectification.median_px > options.max_row_disagreement_px {
-        return Err(DetectError::NotRectified {
-            median_px: rectification.median_px,
-            max_px: rectification.max_px,
-            points: rows.len(),
-            tolerance_px: options.max_row_disagreement_px,
+        let (median_px, max_px, points, tolerance_px) = (
+            rectification.median_px,
+            rectification.max_px,
+            rows.len(),
+            options.max_row_disagreement_px,
+        );
+        return Err(match pair.rectified() {
+            Some(_) => DetectError::NotRectified {
+                median_px,
+                max_px,
+                points,
+                tolerance_px,
+            },
+            None => DetectError::ImagesDisagree {
+                median_px,
+                max_px,
+                points,
+                tolerance_px,
+            },
         });
     }
     if joined.len() < options.min_points {
@@ -186,8 +231,8 @@ pub fn detect_stereo(
                 id,
                 pixel,
                 pixel_covariance,
-                point: rig.triangulate(&pixel)?,
-                covariance: rig.triangulation_covariance_of(&pixel, &sigmas)?,
+                point: pair.triangulate(&pixel)?,
+                covariance: pair.triangulation_covariance_of(&pixel, &sigmas)?,
             })
         })
         .collect::<Result<Vec<_>, crate::HandEyeError>>()?;
@@ -196,7 +241,7 @@ pub fn detect_stereo(
     let measured: Vec<Point3<f64>> = dots.iter().map(|d| d.point).collect();
     let kabsch = kabsch_pose(&board, &measured, "triangulated board dots")?;
     let pixels: Vec<StereoPixel> = dots.iter().map(|d| d.pixel).collect();
-    let (refined, rms) = refine_board_pose(rig, &board, &pixels, kabsch);
+    let (refined, rms) = refine_board_pose(pair, &board, &pixels, kabsch);
     Ok(StereoDetection {
         left,
         right,
@@ -208,7 +253,7 @@ pub fn detect_stereo(
     })
 }
 
-fn residuals(rig: &StereoRig, pose: &Pose, board: &[Point3<f64>], pixels: &[StereoPixel]) -> f64 {
+fn residuals(rig: &CameraPair, pose: &Pose, board: &[Point3<f64>], pixels: &[StereoPixel]) -> f64 {
     board
         .iter()
         .zip(pixels)
@@ -223,7 +268,7 @@ fn residuals(rig: &StereoRig, pose: &Pose, board: &[Point3<f64>], pixels: &[Ster
 /// Gauss-Newton on the stereo reprojection error over a left perturbation `(omega, v)` of the
 /// board pose (`P -> P + omega x P + v`); returns the pose and the RMS error per coordinate.
 fn refine_board_pose(
-    rig: &StereoRig,
+    rig: &CameraPair,
     board: &[Point3<f64>],
     pixels: &[StereoPixel],
     start: Pose,
@@ -249,7 +294,10 @@ fn refine_board_pose(
                 .copy_from(&(-skew(&p.coords)));
             dp.fixed_view_mut::<3, 3>(0, 3)
                 .copy_from(&Matrix3::identity());
-            let j = rig.projection_jacobian(&p) * dp;
+            let Ok(jp) = rig.projection_jacobian(&p) else {
+                continue;
+            };
+            let j = jp * dp;
             normal += j.transpose() * j;
             gradient += j.transpose() * r;
         }

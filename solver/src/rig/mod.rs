@@ -125,14 +125,21 @@ impl Rig {
 impl From<StereoRig> for Rig {
     /// The rectified pair as a rig: its two cameras, the right one `baseline_m` along +x.
     fn from(rig: StereoRig) -> Self {
-        Self::pair(
-            rig.left_camera(),
-            rig.right_camera(),
-            Pose::from_parts(
-                Translation3::new(-rig.baseline_m, 0.0, 0.0),
-                UnitQuaternion::identity(),
-            ),
-        )
+        Self {
+            left: rig.left_camera(),
+            right: Some(rectified_right(&rig)),
+        }
+    }
+}
+
+/// The right camera of a rectified pair, `baseline_m` along the left camera's +x.
+fn rectified_right(rig: &StereoRig) -> RightCamera {
+    RightCamera {
+        camera: rig.right_camera(),
+        right_from_left: Pose::from_parts(
+            Translation3::new(-rig.baseline_m, 0.0, 0.0),
+            UnitQuaternion::identity(),
+        ),
     }
 }
 

@@ -2,7 +2,7 @@
 //! images, its Jacobian, and two-view triangulation (no row alignment assumed). A rectified
 //! parallel pair projects and triangulates as [`StereoRig`] does (eq. 1), bit for bit.
 
-use nalgebra::{Matrix3, Matrix4x3, Point3, SMatrix, SVector, Vector3, Vector4};
+use nalgebra::{Matrix3, Matrix4, Matrix4x3, Point3, SMatrix, SVector, Vector3, Vector4};
 
 use super::{RightCamera, StereoPixel, StereoRig};
 use crate::camera::{Camera, Projection};
@@ -43,6 +43,54 @@ impl CameraPair {
     /// The rectified parallel pair this pair is, if it is one ([`super::Rig::rectified`]).
     pub fn rectified(&self) -> Option<&StereoRig> {
         self.rectified.as_ref()
+    }
+
+    /// The left camera.
+    pub fn left(&self) -> &Camera {
+        &self.left
+    }
+
+    /// The right camera.
+    pub fn right(&self) -> &Camera {
+        &self.right
+    }
+
+    /// How far a pair of image positions is from being one point's, pixels: a rectified
+    /// pair's row disagreement `|y_l - y_r|`; any other pair's sum of both images' distances
+    /// from the triangulated point's projections (which for a rectified pair is the row
+    /// disagreement too). Fails where the point cannot be triangulated.
+    pub fn disagreement(&self, px: &StereoPixel) -> Result<f64> {
+        if self.rectified.is_some() {
+            return Ok((px.left.y - px.right.y).abs());
+        }
+        let p = self.triangulate(px)?;
+        let r = self.residual(&p, px)?;
+        Ok(r.fixed_rows::<2>(0).norm() + r.fixed_rows::<2>(2).norm())
+    }
+
+    /// First-order covariance (m^2) of [`CameraPair::triangulate`]'s point when the pixel
+    /// coordinates in the order `(x_l, x_r, y_l, y_r)` have covariance `pixel_covariance`
+    /// (px^2): a rectified pair's eq. (1) ([`StereoRig::triangulation_covariance_of`]), any other
+    /// pair's least-squares point `(J^T J)^-1 J^T` through it.
+    pub fn triangulation_covariance_of(
+        &self,
+        px: &StereoPixel,
+        pixel_covariance: &Matrix4<f64>,
+    ) -> Result<Matrix3<f64>> {
+        if let Some(rig) = &self.rectified {
+            return rig.triangulation_covariance_of(px, pixel_covariance);
+        }
+        let j = self.projection_jacobian(&self.triangulate(px)?)?;
+        let gain = (j.transpose() * j)
+            .try_inverse()
+            .ok_or_else(|| geometry("the two rays are parallel"))?
+            * j.transpose();
+        // From (x_l, x_r, y_l, y_r) to the Jacobian's (x_l, y_l, x_r, y_r).
+        let order = Matrix4::new(
+            1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        );
+        let covariance = order * pixel_covariance * order.transpose();
+        Ok(gain * covariance * gain.transpose())
     }
 
     /// Projects a left-camera-frame point into both images, through each lens. Fails for a
@@ -145,6 +193,13 @@ impl CameraPair {
     }
 }
 
+impl From<StereoRig> for CameraPair {
+    /// The rectified pair as a pair of cameras, the right one `baseline_m` along +x.
+    fn from(rig: StereoRig) -> Self {
+        Self::new(rig.left_camera(), super::rectified_right(&rig))
+    }
+}
+
 fn geometry(reason: &str) -> HandEyeError {
     HandEyeError::Geometry {
         reason: reason.into(),
@@ -198,6 +253,46 @@ mod tests {
             let q = pair.triangulate(&pair.project(&p).unwrap()).unwrap();
             assert!((p - q).norm() < 1e-12, "{p} vs {q}");
         }
+    }
+
+    /// The general pair's triangulation covariance is the first-order propagation of the
+    /// pixel covariance through the triangulation itself (finite differences of `triangulate`),
+    /// and its disagreement is zero for a point's own images and grows with a mismatch.
+    #[test]
+    fn a_verged_pair_propagates_pixel_noise_and_measures_disagreement() {
+        let pair = verged();
+        let px = pair.project(&Point3::new(0.08, -0.04, 0.95)).unwrap();
+        assert!(pair.disagreement(&px).unwrap() < 1e-9);
+        let mut moved = px;
+        moved.right.y += 1.0;
+        let d = pair.disagreement(&moved).unwrap();
+        assert!(d > 0.5 && d < 1.5, "{d}");
+        // Pixel covariance in the order (x_l, x_r, y_l, y_r), correlated.
+        let sigma = Matrix4::new(
+            0.04, 0.0, 0.01, 0.0, 0.0, 0.09, 0.0, -0.02, 0.01, 0.0, 0.05, 0.0, 0.0, -0.02, 0.0,
+            0.06,
+        );
+        let covariance = pair.triangulation_covariance_of(&px, &sigma).unwrap();
+        let h = 1e-6;
+        let mut numeric = SMatrix::<f64, 3, 4>::zeros();
+        for k in 0..4 {
+            let shifted = |step: f64| {
+                let mut q = px;
+                match k {
+                    0 => q.left.x += step,
+                    1 => q.right.x += step,
+                    2 => q.left.y += step,
+                    _ => q.right.y += step,
+                }
+                pair.triangulate(&q).unwrap().coords
+            };
+            numeric.set_column(k, &((shifted(h) - shifted(-h)) / (2.0 * h)));
+        }
+        let expected = numeric * sigma * numeric.transpose();
+        assert!(
+            (covariance - expected).norm() < 1e-6 * expected.norm(),
+            "{covariance} vs {expected}"
+        );
     }
 
     #[test]
