@@ -7,66 +7,96 @@ use handeye_solver::camera::{Camera as SolverCamera, Lens};
 use handeye_solver::{Pose, Rig, StereoRig};
 use nalgebra::{Point2, Point3, UnitQuaternion, Vector3};
 
-/// Residual radial distortion: the amounts added to a lens's first two radial coefficients
-/// (`k1`, `k2` of `plumb_bob`, `rational_polynomial` and `equidistant`; an ideal pinhole
-/// becomes a `plumb_bob` lens of these two). For a pinhole a point at normalised (undistorted)
-/// image coordinates `x` appears at `x (1 + k1 r^2 + k2 r^4)`, `r = |x|`.
+/// Residual lens distortion: amounts added to a lens's coefficients, in OpenCV's names. For
+/// `plumb_bob` and `rational_polynomial` all five (k1, k2, p1, p2, k3: the first five of both in
+/// OpenCV's order); for `equidistant` k1, k2 and k3 (it has no tangential terms); an ideal
+/// pinhole becomes a `plumb_bob` lens of them. For a pinhole a point at normalised
+/// (undistorted) image coordinates `x` then appears at `x (1 + k1 r^2 + k2 r^4 + k3 r^6)` plus
+/// the tangential terms, `r = |x|`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct RadialDistortion {
-    /// Second-order coefficient, unitless.
+pub struct LensError {
+    /// Second-order radial coefficient, unitless.
     pub k1: f64,
-    /// Fourth-order coefficient, unitless.
+    /// Fourth-order radial coefficient, unitless.
     pub k2: f64,
+    /// First tangential coefficient, unitless.
+    pub p1: f64,
+    /// Second tangential coefficient, unitless.
+    pub p2: f64,
+    /// Sixth-order radial coefficient, unitless.
+    pub k3: f64,
 }
 
-impl RadialDistortion {
-    /// Whether both coefficients are zero.
+impl LensError {
+    /// Whether every amount is zero.
     pub fn is_none(&self) -> bool {
-        self.k1 == 0.0 && self.k2 == 0.0
+        *self == Self::default()
     }
 
-    /// The radial lens `x (1 + k1 r^2 + k2 r^4)` that `lens` is, if it is one: an ideal pinhole
-    /// (both zero) or a `plumb_bob` lens without tangential terms or k3.
-    pub fn of_lens(lens: &Lens) -> Option<Self> {
-        match lens {
-            Lens::None => Some(Self::default()),
-            Lens::PlumbBob(_) => match lens.coefficients()[..] {
-                [k1, k2, 0.0, 0.0, 0.0] => Some(Self { k1, k2 }),
-                _ => None,
-            },
-            _ => None,
-        }
-    }
-
-    /// `lens` with these amounts added to its first two radial coefficients.
-    pub fn added_to(&self, lens: &Lens) -> Lens {
+    /// `lens` with these amounts added to its coefficients. Fails for tangential terms on an
+    /// `equidistant` lens.
+    pub fn added_to(&self, lens: &Lens) -> Result<Lens, String> {
         if self.is_none() {
-            return *lens;
+            return Ok(*lens);
         }
         let (model, mut coefficients) = match lens {
             Lens::None => ("plumb_bob", vec![0.0; 5]),
-            _ => (lens.name(), lens.coefficients()),
+            Lens::PlumbBob(_) => ("plumb_bob", lens.coefficients()),
+            Lens::RationalPolynomial(_) => ("rational_polynomial", lens.coefficients()),
+            Lens::Equidistant(_) if self.p1 != 0.0 || self.p2 != 0.0 => {
+                return Err(
+                    "an equidistant (fisheye) lens has no tangential terms: p1 and p2 must be 0"
+                        .into(),
+                );
+            }
+            Lens::Equidistant(_) => {
+                let mut c = lens.coefficients();
+                c[0] += self.k1;
+                c[1] += self.k2;
+                c[2] += self.k3;
+                return Lens::from_coefficients("equidistant", &c).map_err(|e| e.to_string());
+            }
         };
-        coefficients[0] += self.k1;
-        coefficients[1] += self.k2;
-        // The same model with the same number of finite coefficients always builds.
-        Lens::from_coefficients(model, &coefficients).unwrap_or(*lens)
+        for (c, e) in coefficients
+            .iter_mut()
+            .zip([self.k1, self.k2, self.p1, self.p2, self.k3])
+        {
+            *c += e;
+        }
+        Lens::from_coefficients(model, &coefficients).map_err(|e| e.to_string())
     }
+}
 
-    /// Whether the distorted radius `r s(r^2)` grows with `r` up to squared radius `r2_max`
-    /// (`1 + 3 k1 r^2 + 5 k2 r^4 > 0` there), so that every image point has one ray.
-    pub fn is_monotonic_to(&self, r2_max: f64) -> bool {
-        let slope = |r2: f64| 1.0 + 3.0 * self.k1 * r2 + 5.0 * self.k2 * r2 * r2;
-        // The slope is a quadratic in r^2: check both ends and its extremum.
-        let vertex = if self.k2 != 0.0 {
-            -3.0 * self.k1 / (10.0 * self.k2)
-        } else {
-            0.0
-        };
-        [0.0, r2_max, vertex.clamp(0.0, r2_max)]
-            .into_iter()
-            .all(|r2| slope(r2) > 0.0)
+/// The radial coefficients (k1, k2, k3) of a lens that is radial alone: an ideal pinhole
+/// (zeros) or a `plumb_bob` lens without tangential terms.
+pub fn radial_coefficients(lens: &Lens) -> Option<[f64; 3]> {
+    match lens {
+        Lens::None => Some([0.0; 3]),
+        Lens::PlumbBob(_) => match lens.coefficients()[..] {
+            [k1, k2, 0.0, 0.0, k3] => Some([k1, k2, k3]),
+            _ => None,
+        },
+        _ => None,
     }
+}
+
+/// Whether the radial lens `x (1 + k1 r^2 + k2 r^4 + k3 r^6)` is one to one up to squared
+/// radius `r2_max`: its distorted radius grows with `r` (`1 + 3 k1 r^2 + 5 k2 r^4 + 7 k3 r^6 >
+/// 0` there), so that every image point has one ray.
+pub fn radial_is_monotonic_to([k1, k2, k3]: [f64; 3], r2_max: f64) -> bool {
+    let slope = |r2: f64| 1.0 + 3.0 * k1 * r2 + 5.0 * k2 * r2 * r2 + 7.0 * k3 * r2 * r2 * r2;
+    // Without k3 the slope is a quadratic in r^2: both ends and its extremum decide. With k3,
+    // also 256 points between the ends.
+    let vertex = if k2 != 0.0 {
+        -3.0 * k1 / (10.0 * k2)
+    } else {
+        0.0
+    };
+    let samples = if k3 == 0.0 { 0 } else { 256 };
+    [0.0, r2_max, vertex.clamp(0.0, r2_max)]
+        .into_iter()
+        .chain((1..samples).map(|k| r2_max * k as f64 / samples as f64))
+        .all(|r2| slope(r2) > 0.0)
 }
 
 /// How the rig as built differs from the one the methods are told (true minus told).
@@ -74,22 +104,29 @@ impl RadialDistortion {
 pub struct RigError {
     /// Focal length error of both cameras (fx and fy alike), pixels.
     pub focal_px: f64,
+    /// Error of both cameras' fy alone, on top of `focal_px` (a pixel aspect error), pixels.
+    pub fy_px: f64,
     /// Principal column error of the left camera, pixels.
     pub left_cx_px: f64,
     /// Principal column error of the right camera, pixels.
     pub right_cx_px: f64,
     /// Principal row error of both cameras, pixels.
     pub cy_px: f64,
+    /// Principal row error of the right camera alone, on top of `cy_px`, pixels.
+    pub right_cy_px: f64,
     /// Baseline error (the distance between the optical centres), metres.
     pub baseline_m: f64,
+    /// The right camera's centre moved after the baseline error, in the left camera's frame,
+    /// metres.
+    pub right_shift_m: Vector3<f64>,
     /// Rotation of the right camera from its told orientation, a rotation vector in the right
     /// camera's frame (x right, y down, z forward), radians; about x it gives a vertical
     /// disparity of about `f * angle` pixels.
     pub right_rotation_rad: Vector3<f64>,
-    /// Residual radial distortion of the left lens.
-    pub left_lens: RadialDistortion,
-    /// Residual radial distortion of the right lens.
-    pub right_lens: RadialDistortion,
+    /// Residual distortion of the left lens.
+    pub left_lens: LensError,
+    /// Residual distortion of the right lens.
+    pub right_lens: LensError,
 }
 
 /// Why a rig error cannot be built into a rig.
@@ -98,10 +135,20 @@ pub enum RigErrorInvalid {
     /// The true cameras are not a rig (a non-positive focal length or baseline).
     #[error("the true rig is not a rig: {0}")]
     Pinhole(String),
+    /// A lens error does not fit the lens (tangential terms on a fisheye lens).
+    #[error("the {camera} lens: {message}")]
+    Lens {
+        /// "left" or "right".
+        camera: &'static str,
+        /// What does not fit.
+        message: String,
+    },
     /// A radial lens folds over inside the image (its distorted radius stops growing).
     #[error(
-        "the {camera} lens's distortion (k1 = {k1}, k2 = {k2}) folds over inside the image: \
-         1 + 3 k1 r^2 + 5 k2 r^4 must stay positive up to the image corner (r^2 = {r2_max:.3})"
+        "the {camera} lens's distortion (k1 = {k1}, k2 = {k2}{}) folds over inside the image: \
+         1 + 3 k1 r^2 + 5 k2 r^4{} must stay positive up to the image corner (r^2 = {r2_max:.3})",
+        if *k3 == 0.0 { String::new() } else { format!(", k3 = {k3}") },
+        if *k3 == 0.0 { "" } else { " + 7 k3 r^6" }
     )]
     FoldsOver {
         /// "left" or "right".
@@ -110,6 +157,8 @@ pub enum RigErrorInvalid {
         k1: f64,
         /// The lens's k2.
         k2: f64,
+        /// The lens's k3.
+        k3: f64,
         /// Squared normalised radius of the farthest image corner, with a 20 % margin.
         r2_max: f64,
     },
@@ -181,28 +230,40 @@ impl TrueRig {
     /// The rig that `told` describes, built with `error` (the right camera's errors unused
     /// for one camera).
     pub fn new(told: &Rig, error: &RigError) -> Result<Self, RigErrorInvalid> {
-        let camera = |camera: &SolverCamera, cx_px: f64, lens: &RadialDistortion| {
+        let camera = |which: Camera, camera: &SolverCamera| {
+            let (cx_px, cy_px, lens) = match which {
+                Camera::Left => (error.left_cx_px, error.cy_px, &error.left_lens),
+                Camera::Right => (
+                    error.right_cx_px,
+                    error.cy_px + error.right_cy_px,
+                    &error.right_lens,
+                ),
+            };
             let mut built = *camera;
             let i = &mut built.intrinsics;
             i.fx_px += error.focal_px;
-            i.fy_px += error.focal_px;
+            i.fy_px += error.focal_px + error.fy_px;
             i.cx_px += cx_px;
-            i.cy_px += error.cy_px;
-            built.lens = lens.added_to(&camera.lens);
-            built
+            i.cy_px += cy_px;
+            built.lens = lens
+                .added_to(&camera.lens)
+                .map_err(|message| RigErrorInvalid::Lens {
+                    camera: which.name(),
+                    message,
+                })?;
+            Ok(built)
         };
-        let left = camera(&told.left, error.left_cx_px, &error.left_lens);
+        let left = camera(Camera::Left, &told.left)?;
+        let unmoved = error.baseline_m == 0.0
+            && error.right_shift_m == Vector3::zeros()
+            && error.right_rotation_rad == Vector3::zeros();
         let cameras = match &told.right {
             None => Rig::one(left),
-            Some(right)
-                if error.baseline_m == 0.0 && error.right_rotation_rad == Vector3::zeros() =>
-            {
-                Rig::pair(
-                    left,
-                    camera(&right.camera, error.right_cx_px, &error.right_lens),
-                    right.right_from_left,
-                )
-            }
+            Some(right) if unmoved => Rig::pair(
+                left,
+                camera(Camera::Right, &right.camera)?,
+                right.right_from_left,
+            ),
             Some(right) => {
                 let left_from_right = right.right_from_left.inverse();
                 let centre = left_from_right.translation.vector;
@@ -215,7 +276,7 @@ impl TrueRig {
                 }
                 // The centre moves along the baseline (for a rectified pair `b / b` is 1
                 // exactly, so the baseline is `b + error`).
-                let centre = centre + centre / distance * error.baseline_m;
+                let centre = centre + centre / distance * error.baseline_m + error.right_shift_m;
                 let rotation = if error.right_rotation_rad == Vector3::zeros() {
                     left_from_right.rotation
                 } else {
@@ -227,11 +288,7 @@ impl TrueRig {
                 } else {
                     Pose::from_parts(centre.into(), rotation).inverse()
                 };
-                Rig::pair(
-                    left,
-                    camera(&right.camera, error.right_cx_px, &error.right_lens),
-                    right_from_left,
-                )
+                Rig::pair(left, camera(Camera::Right, &right.camera)?, right_from_left)
             }
         };
         cameras
@@ -242,15 +299,17 @@ impl TrueRig {
             let Some(camera) = rig.camera(which) else {
                 continue;
             };
-            let Some(lens) = RadialDistortion::of_lens(&camera.lens) else {
+            let Some(radial) = radial_coefficients(&camera.lens) else {
                 continue;
             };
             let r2_max = 1.44 * corner_radius2(camera);
-            if !lens.is_monotonic_to(r2_max) {
+            if !radial_is_monotonic_to(radial, r2_max) {
+                let [k1, k2, k3] = radial;
                 return Err(RigErrorInvalid::FoldsOver {
                     camera: which.name(),
-                    k1: lens.k1,
-                    k2: lens.k2,
+                    k1,
+                    k2,
+                    k3,
                     r2_max,
                 });
             }
@@ -403,14 +462,17 @@ mod tests {
             cy_px: 0.5,
             baseline_m: 0.00075,
             right_rotation_rad: Vector3::new(1e-3, -5e-4, 2e-4),
-            left_lens: RadialDistortion {
+            left_lens: LensError {
                 k1: -0.05,
                 k2: 0.01,
+                ..LensError::default()
             },
-            right_lens: RadialDistortion {
+            right_lens: LensError {
                 k1: 0.03,
                 k2: -0.004,
+                ..LensError::default()
             },
+            ..RigError::default()
         }
     }
 
@@ -464,7 +526,7 @@ mod tests {
         assert_eq!(right.intrinsics.cy_px, stereo.cy_px + 0.5);
         assert_eq!(left.lens.name(), "plumb_bob");
         assert_eq!(left.lens.coefficients(), vec![-0.05, 0.01, 0.0, 0.0, 0.0]);
-        assert_eq!(RadialDistortion::of_lens(&right.lens), Some(e.right_lens));
+        assert_eq!(radial_coefficients(&right.lens), Some([0.03, -0.004, 0.0]));
         let centre = rig.right_centre().unwrap();
         assert!((centre - Vector3::new(stereo.baseline_m + 0.00075, 0.0, 0.0)).norm() < 1e-15);
         let left_from_right = rig.camera_from_left(Camera::Right).unwrap().inverse();
@@ -550,16 +612,81 @@ mod tests {
         assert_eq!(rig.right_centre(), None);
         assert!(rig.drawn(Camera::Right).is_err());
         let drawn = rig.drawn(Camera::Left).unwrap();
-        assert_eq!(
-            RadialDistortion::of_lens(&drawn.lens),
-            Some(error().left_lens)
+        assert_eq!(radial_coefficients(&drawn.lens), Some([-0.05, 0.01, 0.0]));
+    }
+
+    /// The rest of the errors: fy alone, the right camera's principal row, its centre moved
+    /// across the baseline, tangential terms and k3 (added to a rational lens's own), and the
+    /// refusals of what does not fit.
+    #[test]
+    fn every_intrinsic_lens_coefficient_and_the_pose_carry_an_error() {
+        let mut told = told();
+        let rational = [0.1, -0.02, 0.001, -0.0005, 0.003, 0.05, 0.0, 0.0];
+        told.right.as_mut().unwrap().camera.lens =
+            Lens::from_coefficients("rational_polynomial", &rational).unwrap();
+        let lens = LensError {
+            k1: 0.01,
+            p1: 2e-4,
+            p2: -1e-4,
+            k3: 0.002,
+            ..LensError::default()
+        };
+        let e = RigError {
+            fy_px: 1.5,
+            right_cy_px: -0.7,
+            right_shift_m: Vector3::new(0.0, 0.001, -0.002),
+            left_lens: lens,
+            right_lens: lens,
+            ..RigError::default()
+        };
+        let rig = TrueRig::new(&told, &e).unwrap();
+        let stereo = StereoRig::reference();
+        let (left, right) = (
+            rig.camera(Camera::Left).unwrap(),
+            rig.camera(Camera::Right).unwrap(),
         );
+        assert_eq!(left.intrinsics.fx_px, stereo.focal_px);
+        assert_eq!(left.intrinsics.fy_px, stereo.focal_px + 1.5);
+        assert_eq!(left.intrinsics.cy_px, stereo.cy_px);
+        assert_eq!(right.intrinsics.cy_px, stereo.cy_px - 0.7);
+        assert_eq!(
+            left.lens.coefficients(),
+            vec![0.01, 0.0, 2e-4, -1e-4, 0.002]
+        );
+        let expected: Vec<f64> = rational
+            .iter()
+            .zip([0.01, 0.0, 2e-4, -1e-4, 0.002, 0.0, 0.0, 0.0])
+            .map(|(c, e)| c + e)
+            .collect();
+        assert_eq!(right.lens.coefficients(), expected);
+        let centre = rig.right_centre().unwrap();
+        let moved = Vector3::new(stereo.baseline_m, 0.001, -0.002);
+        assert!((centre - moved).norm() < 1e-15, "{centre}");
+        // Tangential terms on a fisheye lens, and a k3 that folds the lens, are refused.
+        let mut fisheye = told;
+        fisheye.left.lens = Lens::from_coefficients("equidistant", &[0.0; 4]).unwrap();
+        assert!(matches!(
+            TrueRig::new(&fisheye, &e),
+            Err(RigErrorInvalid::Lens { camera: "left", .. })
+        ));
+        let folding = RigError {
+            left_lens: LensError {
+                k3: -2.0,
+                ..LensError::default()
+            },
+            ..RigError::default()
+        };
+        let refused = TrueRig::new(&self::told(), &folding).unwrap_err();
+        assert!(refused.to_string().contains("k3 = -2"), "{refused}");
     }
 
     #[test]
     fn a_lens_that_folds_over_inside_the_image_is_refused() {
         let error = RigError {
-            left_lens: RadialDistortion { k1: -0.8, k2: 0.0 },
+            left_lens: LensError {
+                k1: -0.8,
+                ..LensError::default()
+            },
             ..RigError::default()
         };
         let refused = TrueRig::new(&told(), &error);

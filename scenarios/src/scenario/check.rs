@@ -580,11 +580,15 @@ fn check_cameras(
         return Ok(());
     }
     let one = "with [rig] cameras = 1";
-    // The pair's own rig errors: one camera's are the left camera's (focal_px, left_cx_px,
-    // cy_px, k1, k2 and their sigmas).
+    // The pair's own rig errors: one camera's are the left camera's (focal_px, fy_px,
+    // left_cx_px, cy_px, the lens keys and their sigmas).
     let e = &f.rig_error;
     for (key, value) in [
         ("right_cx_px", e.right_cx_px),
+        ("right_cy_px", e.right_cy_px),
+        ("right_y_mm", e.right_y_mm),
+        ("right_z_mm", e.right_z_mm),
+        ("right_shift_sigma_mm", e.right_shift_sigma_mm),
         ("baseline_mm", e.baseline_mm),
         ("rectification_x_deg", e.rectification_x_deg),
         ("rectification_y_deg", e.rectification_y_deg),
@@ -596,8 +600,8 @@ fn check_cameras(
             value == 0.0,
             &["rig_error", key],
             &format!(
-                "0 {one} (an error of the stereo pair; one camera's are focal_px, left_cx_px, \
-                 cy_px, k1, k2 and their sigmas)"
+                "0 {one} (an error of the stereo pair; one camera's are focal_px, fy_px, \
+                 left_cx_px, cy_px, k1, k2, k3, p1, p2 and their sigmas)"
             ),
             format!("{value}"),
             fail,

@@ -2,7 +2,7 @@
 //! calibration error of the told rig, and each trial's own draw around it (stream 5). The rig
 //! model itself, how a miscalibrated rig projects, is `handeye_sim::rig::TrueRig`.
 
-use handeye_sim::rig::{RadialDistortion, RigError, RigErrorInvalid, TrueRig};
+use handeye_sim::rig::{LensError, RigError, RigErrorInvalid, TrueRig};
 use handeye_solver::Rig;
 use nalgebra::Vector3;
 use rand_chacha::ChaCha8Rng;
@@ -57,17 +57,64 @@ pub struct RigErrorSection {
     pub k1_sigma: f64,
     /// Per-trial k2, each lens its own, 1 sigma. Default: 0.
     pub k2_sigma: f64,
+    /// Error of both cameras' fy alone, on top of `focal_px` (a pixel aspect error), pixels.
+    /// Default: 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub fy_px: f64,
+    /// Principal row error of the right camera alone, on top of `cy_px`, pixels. Default: 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub right_cy_px: f64,
+    /// The right camera's centre moved along the left camera's y axis (across a rectified
+    /// baseline), millimetres. Default: 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub right_y_mm: f64,
+    /// The same along the left camera's optical axis, millimetres. Default: 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub right_z_mm: f64,
+    /// Residual tangential distortion of both lenses, first coefficient, unitless: added to
+    /// each lens's p1 (`plumb_bob`, `rational_polynomial`; not for `equidistant`). Default: 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub p1: f64,
+    /// The same, second coefficient. Default: 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub p2: f64,
+    /// Residual radial distortion of both lenses, sixth order, unitless: added to each lens's
+    /// k3. Default: 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub k3: f64,
+    /// Per-trial p1 and p2, each lens its own, 1 sigma. Default: 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub p_sigma: f64,
+    /// Per-trial k3, each lens its own, 1 sigma. Default: 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub k3_sigma: f64,
+    /// Per-trial move of the right camera's centre along the left camera's y and z axes, 1
+    /// sigma, millimetres. Default: 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub right_shift_sigma_mm: f64,
+}
+
+/// Whether a key is at its default, 0 (the keys added after the first are written only when
+/// set).
+fn is_zero(value: &f64) -> bool {
+    *value == 0.0
 }
 
 impl RigErrorSection {
     /// The fixed error in metres and radians, both lenses alike.
     pub fn fixed(&self) -> RigError {
-        let lens = RadialDistortion {
+        let lens = LensError {
             k1: self.k1,
             k2: self.k2,
+            p1: self.p1,
+            p2: self.p2,
+            k3: self.k3,
         };
         RigError {
             focal_px: self.focal_px,
+            fy_px: self.fy_px,
+            right_cy_px: self.right_cy_px,
+            right_shift_m: Vector3::new(0.0, self.right_y_mm, self.right_z_mm) * 1e-3,
             left_cx_px: self.left_cx_px,
             right_cx_px: self.right_cx_px,
             cy_px: self.cy_px,
@@ -97,6 +144,16 @@ impl Default for RigErrorSection {
             rectification_z_deg: 0.0,
             k1: 0.0,
             k2: 0.0,
+            fy_px: 0.0,
+            right_cy_px: 0.0,
+            right_y_mm: 0.0,
+            right_z_mm: 0.0,
+            p1: 0.0,
+            p2: 0.0,
+            k3: 0.0,
+            p_sigma: 0.0,
+            k3_sigma: 0.0,
+            right_shift_sigma_mm: 0.0,
             focal_sigma_px: 0.0,
             cx_sigma_px: 0.0,
             cy_sigma_px: 0.0,
@@ -174,6 +231,49 @@ pub const KEYS: &[KeyDoc<RigErrorSection>] = &[
         |s| s.k1,
     ),
     error("k2", Unit::None, 0.5, "the same, fourth order", |s| s.k2),
+    error(
+        "k3",
+        Unit::None,
+        0.5,
+        "the same, sixth order (added to each lens's k3)",
+        |s| s.k3,
+    ),
+    error(
+        "p1",
+        Unit::None,
+        0.05,
+        "residual tangential distortion of both lenses, added to each lens's p1 (not for `equidistant`)",
+        |s| s.p1,
+    ),
+    error("p2", Unit::None, 0.05, "the same, p2", |s| s.p2),
+    error(
+        "fy_px",
+        Unit::Px,
+        200.0,
+        "error of both cameras' fy alone, on top of `focal_px` (a pixel aspect error)",
+        |s| s.fy_px,
+    ),
+    error(
+        "right_cy_px",
+        Unit::Px,
+        200.0,
+        "principal row error of the right camera alone, on top of `cy_px`",
+        |s| s.right_cy_px,
+    ),
+    error(
+        "right_y_mm",
+        Unit::Mm,
+        100.0,
+        "the right camera's centre moved along the left camera's y axis (across a rectified baseline)",
+        |s| s.right_y_mm,
+    ),
+    error(
+        "right_z_mm",
+        Unit::Mm,
+        100.0,
+        "the same along the left camera's optical axis",
+        |s| s.right_z_mm,
+    ),
     sigma(
         "focal_sigma_px",
         Unit::Px,
@@ -223,6 +323,27 @@ pub const KEYS: &[KeyDoc<RigErrorSection>] = &[
         "per-trial k2, each lens its own, 1 sigma",
         |s| s.k2_sigma,
     ),
+    sigma(
+        "k3_sigma",
+        Unit::None,
+        0.05,
+        "per-trial k3, each lens its own, 1 sigma",
+        |s| s.k3_sigma,
+    ),
+    sigma(
+        "p_sigma",
+        Unit::None,
+        0.005,
+        "per-trial p1 and p2, each lens its own, 1 sigma",
+        |s| s.p_sigma,
+    ),
+    sigma(
+        "right_shift_sigma_mm",
+        Unit::Mm,
+        10.0,
+        "per-trial move of the right camera's centre along the left camera's y and z axes, 1 sigma",
+        |s| s.right_shift_sigma_mm,
+    ),
 ];
 
 /// A fixed error of `[rig_error]`: either sign, up to `max`.
@@ -256,6 +377,7 @@ pub fn check(section: &RigErrorSection, told: &Rig) -> Result<(), KeyProblem> {
     TrueRig::new(told, &error).map(drop).map_err(|why| {
         let key = match why {
             RigErrorInvalid::FoldsOver { .. } => "k1",
+            RigErrorInvalid::Lens { .. } => "p1",
             RigErrorInvalid::Pinhole(_) if error.baseline_m < 0.0 => "baseline_mm",
             _ => "focal_px",
         };
@@ -279,6 +401,9 @@ struct RigErrorSigma {
     rectification_rad: f64,
     k1: f64,
     k2: f64,
+    p: f64,
+    k3: f64,
+    right_shift_m: f64,
 }
 
 impl RigErrorSigma {
@@ -307,6 +432,9 @@ impl RigErrorModel {
                 rectification_rad: section.rectification_sigma_deg.to_radians(),
                 k1: section.k1_sigma,
                 k2: section.k2_sigma,
+                p: section.p_sigma,
+                k3: section.k3_sigma,
+                right_shift_m: section.right_shift_sigma_mm * 1e-3,
             },
         }
     }
@@ -330,13 +458,17 @@ impl RigErrorModel {
         };
         let (f, s) = (&self.fixed, &self.sigma);
         for _ in 0..DRAWS {
-            let mut lens = |base: RadialDistortion| RadialDistortion {
+            let mut lens = |base: LensError| LensError {
                 k1: base.k1 + normal(s.k1),
                 k2: base.k2 + normal(s.k2),
+                ..base
             };
             let (left_lens, right_lens) = (lens(f.left_lens), lens(f.right_lens));
-            let error = RigError {
+            let mut error = RigError {
                 focal_px: f.focal_px + normal(s.focal_px),
+                fy_px: f.fy_px,
+                right_cy_px: f.right_cy_px,
+                right_shift_m: f.right_shift_m,
                 left_cx_px: f.left_cx_px + normal(s.cx_px),
                 right_cx_px: f.right_cx_px + normal(s.cx_px),
                 cy_px: f.cy_px + normal(s.cy_px),
@@ -346,6 +478,16 @@ impl RigErrorModel {
                 left_lens,
                 right_lens,
             };
+            // The sources added later draw only where they have a sigma, so that a file
+            // without them draws what it drew before they were.
+            let mut optional = |sigma: f64| if sigma == 0.0 { 0.0 } else { normal(sigma) };
+            for lens in [&mut error.left_lens, &mut error.right_lens] {
+                lens.p1 += optional(s.p);
+                lens.p2 += optional(s.p);
+                lens.k3 += optional(s.k3);
+            }
+            error.right_shift_m +=
+                Vector3::new(0.0, optional(s.right_shift_m), optional(s.right_shift_m));
             if let Ok(rig) = TrueRig::new(told, &error) {
                 return rig;
             }
@@ -358,7 +500,7 @@ impl RigErrorModel {
 mod tests {
     use rand::SeedableRng;
 
-    use handeye_sim::rig::Camera;
+    use handeye_sim::rig::{Camera, radial_coefficients, radial_is_monotonic_to};
 
     use super::*;
 
@@ -398,8 +540,8 @@ mod tests {
             assert_eq!(rig.right_centre(), fixed.right_centre());
             for camera in [Camera::Left, Camera::Right] {
                 let drawn = rig.drawn(camera).unwrap();
-                let lens = RadialDistortion::of_lens(&drawn.lens).unwrap();
-                assert!(lens.is_monotonic_to(1.44 * drawn.corner_radius2));
+                let lens = radial_coefficients(&drawn.lens).unwrap();
+                assert!(radial_is_monotonic_to(lens, 1.44 * drawn.corner_radius2));
             }
         }
         // The two lenses are drawn apart.

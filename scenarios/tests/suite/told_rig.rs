@@ -10,7 +10,7 @@ use handeye_scenarios::scenario::{Observer, Scenario};
 use super::super::median;
 
 /// The checks of this module, for the harness.
-pub const CHECKS: [(&str, fn()); 5] = [
+pub const CHECKS: [(&str, fn()); 6] = [
     (
         "told_rig::opencv_camera_files_and_a_general_pair_calibrate_exactly",
         opencv_camera_files_and_a_general_pair_calibrate_exactly,
@@ -30,6 +30,10 @@ pub const CHECKS: [(&str, fn()); 5] = [
     (
         "told_rig::rendered_lenses_and_verged_pairs_detect_as_well_as_pinholes",
         rendered_lenses_and_verged_pairs_detect_as_well_as_pinholes,
+    ),
+    (
+        "told_rig::every_rig_error_key_reaches_the_rig_as_built",
+        every_rig_error_key_reaches_the_rig_as_built,
     ),
 ];
 
@@ -276,5 +280,53 @@ fn rendered_lenses_and_verged_pairs_detect_as_well_as_pinholes() {
     }
     for px in &errors[1..] {
         assert!(px / errors[0] <= 1.2, "{errors:?}");
+    }
+}
+
+/// Each `[rig_error]` key of the intrinsics, the lenses and the pair's pose biases the methods
+/// (told the file's rig, noise-free) where zero error leaves them exact; one that does not fit
+/// the told rig is an error at its key.
+fn every_rig_error_key_reaches_the_rig_as_built() {
+    let rig = "left = \"files/plumb-bob-barrel.yaml\"\nright = \"files/pinhole.yaml\"";
+    for key in [
+        "fy_px = 2.0",
+        "right_cy_px = 0.5",
+        "right_y_mm = 1.0",
+        "right_z_mm = 2.0",
+        "p1 = 0.001",
+        "p2 = -0.001",
+        "k3 = 0.02",
+        "p_sigma = 0.001",
+        "k3_sigma = 0.01",
+        "right_shift_sigma_mm = 1.0",
+    ] {
+        let extra = format!("{NOISE_FREE}[rig_error]\n{key}\n");
+        let result = run(scenario("opencv-camera", rig, &extra).unwrap());
+        let rot = median(&result, "ml-refine", Metric::BaseCamRot);
+        let trans = median(&result, "ml-refine", Metric::BaseCamTrans);
+        println!("{key}: ml-refine {rot:.2e} deg, {trans:.2e} mm");
+        assert!(rot > 1e-5 || trans > 1e-4, "{key}: {rot} deg {trans} mm");
+    }
+    for (folder, rig, key, says) in [
+        (
+            "ros-camera-info",
+            "cameras = 1\nleft = \"fisheye-message.yaml\"",
+            "p1 = 0.001",
+            "no tangential terms",
+        ),
+        (
+            "opencv-camera",
+            "cameras = 1\nleft = \"files/pinhole.yaml\"",
+            "right_y_mm = 1.0",
+            "an error of the stereo pair",
+        ),
+    ] {
+        let error = scenario(folder, rig, &format!("[rig_error]\n{key}\n")).unwrap_err();
+        let name = key.split(' ').next().unwrap();
+        assert!(
+            error.contains(&format!("rig_error.{name}")) && error.contains(says),
+            "{error}"
+        );
+        println!("{error}");
     }
 }

@@ -4,7 +4,7 @@ use handeye_sim::noise::image::{BitDepth, Blur, ImageNoise};
 use handeye_sim::render::pattern::DotBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene, SolidBox, Views};
-use handeye_sim::rig::{Camera, RadialDistortion, RigError, TrueRig};
+use handeye_sim::rig::{Camera, LensError, RigError, TrueRig};
 use handeye_solver::{Pose, StereoRig};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
@@ -55,13 +55,15 @@ fn a_miscalibrated_rig_renders_as_its_rays_see() {
         &small_rig().into(),
         &RigError {
             right_rotation_rad: Vector3::new(2e-3, -1e-3, 1.5e-3),
-            left_lens: RadialDistortion {
+            left_lens: LensError {
                 k1: -0.12,
                 k2: 0.03,
+                ..LensError::default()
             },
-            right_lens: RadialDistortion {
+            right_lens: LensError {
                 k1: 0.08,
                 k2: -0.01,
+                ..LensError::default()
             },
             ..RigError::default()
         },
