@@ -183,23 +183,11 @@ impl Camera {
     }
 }
 
-/// What the renderer needs of one camera: its intrinsics and lens, placed in the rig.
+/// What the renderer needs of one camera: the camera as built, placed in the rig.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DrawnCamera {
-    /// Horizontal focal length, pixels.
-    pub fx_px: f64,
-    /// Vertical focal length, pixels.
-    pub fy_px: f64,
-    /// Principal column, pixels.
-    pub cx_px: f64,
-    /// Principal row, pixels.
-    pub cy_px: f64,
-    /// Image width, pixels.
-    pub width_px: u32,
-    /// Image height, pixels.
-    pub height_px: u32,
-    /// The lens.
-    pub lens: Lens,
+    /// Its intrinsics and lens.
+    pub camera: SolverCamera,
     /// The largest squared normalised radius of an image corner.
     pub corner_radius2: f64,
     /// The left camera frame (the rig's) in this camera's frame.
@@ -418,13 +406,7 @@ impl TrueRig {
             ));
         }
         Ok(DrawnCamera {
-            fx_px: i.fx_px,
-            fy_px: i.fy_px,
-            cx_px: i.cx_px,
-            cy_px: i.cy_px,
-            width_px: i.width_px,
-            height_px: i.height_px,
-            lens: c.lens,
+            camera: *c,
             corner_radius2: corner_radius2(c),
             camera_from_left,
         })
@@ -567,7 +549,10 @@ mod tests {
         );
         assert!((b.norm() - a.norm() - 0.01).abs() < 1e-15);
         assert!(a.normalize().dot(&b.normalize()) > 1.0 - 1e-15);
-        assert_eq!(exact.drawn(Camera::Left).unwrap().lens, general.left.lens);
+        assert_eq!(
+            exact.drawn(Camera::Left).unwrap().camera.lens,
+            general.left.lens
+        );
     }
 
     #[test]
@@ -612,7 +597,10 @@ mod tests {
         assert_eq!(rig.right_centre(), None);
         assert!(rig.drawn(Camera::Right).is_err());
         let drawn = rig.drawn(Camera::Left).unwrap();
-        assert_eq!(radial_coefficients(&drawn.lens), Some([-0.05, 0.01, 0.0]));
+        assert_eq!(
+            radial_coefficients(&drawn.camera.lens),
+            Some([-0.05, 0.01, 0.0])
+        );
     }
 
     /// The rest of the errors: fy alone, the right camera's principal row, its centre moved

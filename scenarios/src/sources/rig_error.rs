@@ -540,7 +540,7 @@ mod tests {
             assert_eq!(rig.right_centre(), fixed.right_centre());
             for camera in [Camera::Left, Camera::Right] {
                 let drawn = rig.drawn(camera).unwrap();
-                let lens = radial_coefficients(&drawn.lens).unwrap();
+                let lens = radial_coefficients(&drawn.camera.lens).unwrap();
                 assert!(radial_is_monotonic_to(lens, 1.44 * drawn.corner_radius2));
             }
         }

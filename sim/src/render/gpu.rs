@@ -2,9 +2,9 @@
 //! readback. A synchronous facade over wgpu's asynchronous calls (`pollster::block_on`).
 
 use handeye_solver::Pose;
-use handeye_solver::camera::Lens;
+use handeye_solver::camera::{Intrinsics, Lens};
 
-use crate::rig::{Camera, DrawnCamera};
+use crate::rig::Camera;
 use nalgebra::{Matrix4, Point3};
 use wgpu::util::DeviceExt;
 
@@ -44,7 +44,7 @@ fn columns(m: &Matrix4<f64>) -> [[f32; 4]; 4] {
 
 /// Projection from camera coordinates to wgpu clip space for pinhole intrinsics, with the
 /// project's pixel convention ((0, 0) = centre of the top-left pixel) and depth in [near, far].
-fn clip_from_cam(camera: &DrawnCamera, near: f64, far: f64) -> Matrix4<f64> {
+fn clip_from_cam(camera: &Intrinsics, near: f64, far: f64) -> Matrix4<f64> {
     let (w, h) = (camera.width_px as f64, camera.height_px as f64);
     let (fx, fy, cx) = (camera.fx_px, camera.fy_px, camera.cx_px);
     let zs = far / (far - near);
@@ -87,7 +87,7 @@ fn lens_uniform(lens: &Lens) -> (f32, [f64; 8]) {
 /// `(x, y, w)`: the inverse of `K [r1 r2 t]` for the board pose in the camera (f64, then f32).
 fn board_from_pixel(
     cam_from_target: &Pose,
-    camera: &DrawnCamera,
+    camera: &Intrinsics,
 ) -> Result<[[f32; 4]; 4], RenderError> {
     let r = cam_from_target.rotation.to_rotation_matrix().into_inner();
     let t = cam_from_target.translation.vector;
@@ -554,8 +554,12 @@ impl Renderer {
             .rig
             .drawn(Camera::Left)
             .map_err(RenderError::InvalidScene)?;
-        self.ensure_targets(left.width_px, left.height_px);
-        Ok((left.width_px, left.height_px))
+        let (width, height) = (
+            left.camera.intrinsics.width_px,
+            left.camera.intrinsics.height_px,
+        );
+        self.ensure_targets(width, height);
+        Ok((width, height))
     }
 
     /// Maps `buffers` for reading, waiting for `submission` (or all work submitted).
@@ -628,9 +632,9 @@ impl Renderer {
         encoder: &mut wgpu::CommandEncoder,
     ) -> Result<Vec<wgpu::Buffer>, RenderError> {
         let which = if right { Camera::Right } else { Camera::Left };
-        let camera = scene.rig.drawn(which).map_err(RenderError::InvalidScene)?;
-        let shift = camera.camera_from_left;
-        let (model, coefficients) = lens_uniform(&camera.lens);
+        let drawn = scene.rig.drawn(which).map_err(RenderError::InvalidScene)?;
+        let (shift, camera) = (drawn.camera_from_left, drawn.camera.intrinsics);
+        let (model, coefficients) = lens_uniform(&drawn.camera.lens);
         let distorted = model > 0.0;
         let cam_from_target = shift * scene.cam_from_target;
         let cam_from_base = shift * scene.cam_from_base;
@@ -671,7 +675,7 @@ impl Renderer {
             lens2: [4, 5, 6, 7].map(|k| coefficients[k] as f32),
             // Vertices are distorted up to 1.2 times the corner radius (where the rig checked
             // a radial lens is one to one), and keep that radius's scale beyond.
-            lens_model: [model, (1.44 * camera.corner_radius2) as f32, 0.0, 0.0],
+            lens_model: [model, (1.44 * drawn.corner_radius2) as f32, 0.0, 0.0],
         };
         // The board reaches 5 % beyond the plate so its edge is antialiased in the shader; a
         // distorted view bends its straight lines, so it is drawn as a fine grid then.
