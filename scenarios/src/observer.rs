@@ -14,8 +14,7 @@ use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, SolidBox, Stere
 use handeye_sim::rig::TrueRig;
 use handeye_solver::ObservedPoint;
 use handeye_solver::detect::{
-    DetectError, DetectorOptions, GrayImage, StereoDetection, detect_board_through,
-    detect_pair as detect_pair_images,
+    DetectError, DetectorOptions, GrayImage, StereoDetection, detect_board_through, detect_pair,
 };
 use handeye_solver::monocular::MonoPoint;
 use handeye_solver::{Pose, Rig, StereoPixel};
@@ -335,7 +334,7 @@ thread_local! {
 }
 
 /// Detects `board` in a rendered pair of `rig` whose samples run up to `full_scale` DN.
-pub fn detect_pair(
+pub fn detect_rendered_pair(
     rig: &Rig,
     board: &DotBoard,
     left: &Gray16,
@@ -350,7 +349,7 @@ pub fn detect_pair(
             full_scale as f32,
         )
     };
-    detect_pair_images(
+    detect_pair(
         &rig.camera_pair()?,
         &gray(left)?,
         &gray(right)?,
@@ -495,8 +494,7 @@ fn detected(
         });
     }
     let pair = told.camera_pair().map_err(|e| detect(e.into()))?;
-    let found =
-        detect_pair_images(&pair, &gray[0], &gray[1], &board.grid, &options).map_err(detect)?;
+    let found = detect_pair(&pair, &gray[0], &gray[1], &board.grid, &options).map_err(detect)?;
     let mut pixel_errors = Vec::new();
     for dot in &found.dots {
         if let Ok(k) = exact.binary_search_by_key(&dot.id, |e| e.id) {

@@ -489,7 +489,7 @@ impl Experiment {
         &self,
         station: &crate::station::RenderedStation,
     ) -> Result<handeye_solver::detect::StereoDetection, handeye_solver::detect::DetectError> {
-        observer::detect_pair(
+        observer::detect_rendered_pair(
             &self.setup.rig,
             &self.setup.board,
             &station.left,

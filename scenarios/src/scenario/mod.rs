@@ -5,6 +5,7 @@
 //! This file holds the schema (the sections and their defaults); `load` reads a file and
 //! locates its keys, `check` checks every value.
 
+mod camera_spec;
 mod cell;
 mod check;
 mod key_tables;
@@ -13,6 +14,7 @@ mod protocol;
 mod rig;
 mod robot;
 
+pub use camera_spec::{CameraSpec, InlineCamera, RigProblem};
 pub use cell::{BoardSection, BoxSection, WorkcellSection};
 pub(crate) use check::is_method_name;
 pub use key_tables::key_tables;
@@ -21,7 +23,7 @@ pub(crate) use load::{locate, set_key};
 pub use protocol::{
     EvaluationSection, PlanObjective, ProtocolSection, RobustSection, StationChoice,
 };
-pub use rig::{CameraSpec, InlineCamera, RigProblem, RigSection};
+pub use rig::RigSection;
 pub use robot::{ArmSection, DEFAULT_PRESET, DhTableConvention, HOME_HINT_RAD, RobotSection};
 
 use std::collections::BTreeMap;

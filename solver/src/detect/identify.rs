@@ -290,17 +290,18 @@ pub(super) fn identify(
             return Err(too_few(board.len()));
         }
         // Through a lens the board's image is a homography of it in the undistorted image.
-        let pinhole: Vec<Point2<f64>> = match camera {
-            None => corrected.clone(),
+        let pinhole: std::borrow::Cow<[Point2<f64>]> = match camera {
+            None => (&corrected[..]).into(),
             Some(camera) => corrected
                 .iter()
                 .map(|p| to_pinhole(camera, p).unwrap_or(Point2::new(f64::NAN, f64::NAN)))
-                .collect(),
+                .collect::<Vec<_>>()
+                .into(),
         };
         h = fit_homography(&board, &pinhole).ok_or_else(|| too_few(board.len()))?;
         let residuals: Vec<f64> = board
             .iter()
-            .zip(&pinhole)
+            .zip(pinhole.iter())
             .map(|(b, p)| apply(&h, b).map_or(f64::INFINITY, |q| (q - p).norm()))
             .map(|r| if r.is_nan() { f64::INFINITY } else { r })
             .collect();

@@ -111,7 +111,6 @@ pub fn detect_pair(
         (left, pair.left(), "left image vs rig"),
         (right, pair.right(), "right image vs rig"),
     ] {
-        camera.validate()?;
         let expected = size(camera);
         if (image.width, image.height) != expected {
             return Err(DetectError::SizeMismatch {
