@@ -29,7 +29,8 @@ fn detection(c: &mut Criterion) {
         .expect("the reference set-up")
         .render_station(3, &noise, 1)
         .expect("a wgpu adapter (scripts/setup)");
-    let (left, right) = (gray(&station.left), gray(&station.right));
+    let right = station.right.as_ref().expect("the reference rig is a pair");
+    let (left, right) = (gray(&station.left), gray(right));
     let (rig, grid, options) = (
         station.truth.rig.expect("the reference rig is rectified"),
         DotGrid::reference(),

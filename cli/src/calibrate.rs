@@ -13,12 +13,13 @@ use handeye_solver::pose_rows;
 use handeye_solver::scatter::{self, ResidualNoise};
 use handeye_solver::{
     CalibrationData, HandEyeSolution, HandEyeTransforms, Method, PairPolicy, PosePair, SetUp,
-    SolveOptions, calibrate_from_poses,
+    SolveOptions, View, calibrate_from_poses,
 };
 use handeye_solver::{RobustOptions, SolutionSigma, calibrate_robust};
 use serde_json::{Value, json};
 
 use crate::console::outln;
+use crate::images::{self, ImageData};
 use handeye_solver::poses::{self, InputCounts};
 
 /// The version of `calibrate --output json`'s layout (`docs/schemas/calibrate.v1.schema.json`).
@@ -38,8 +39,9 @@ pub enum Source {
     },
     /// One merged pose CSV.
     Merged(PathBuf),
-    /// A folder of rectified stereo pairs `<frame>_left.png`, `<frame>_right.png`, a robot pose
-    /// file with a `frame` column, and the rig (JSON): the full pipeline through the detector.
+    /// A folder of images `<frame>_left.png` (and, for a pair, `<frame>_right.png`), a robot
+    /// pose file with a `frame` column, and the rig file (`crate::images::read_rig_file`): the
+    /// full pipeline through the detector.
     Images {
         /// The folder.
         dir: PathBuf,
@@ -175,59 +177,6 @@ fn median_residual_mm(pairs: &[PosePair], solution: &HandEyeSolution) -> Option<
     handeye_solver::quality::consistency_residual_m(pairs, &solution.transforms).map(|m| m * 1e3)
 }
 
-/// Detects the board in every frame's stereo pair: the observations (for the methods that need
-/// board points) and the pose pairs (board pose from the detection).
-fn read_images(
-    dir: &std::path::Path,
-    robot: &std::path::Path,
-    rig: &std::path::Path,
-) -> Result<(Vec<PosePair>, InputCounts, CalibrationData)> {
-    use handeye_solver::detect::io::{read_png, read_rig};
-    use handeye_solver::detect::{DetectorOptions, DotGrid, detect_stereo};
-    let rig = read_rig(rig)?;
-    let (frames, skipped) = poses::read_robot_frames(robot)?;
-    let grid = DotGrid::reference();
-    let mut counts = InputCounts {
-        skipped_robot_rows: skipped,
-        ..InputCounts::default()
-    };
-    let (mut pairs, mut stations) = (Vec::new(), Vec::new());
-    for (frame, base_from_flange) in frames {
-        let [left, right] = ["left", "right"].map(|side| dir.join(format!("{frame}_{side}.png")));
-        if !left.exists() || !right.exists() {
-            counts.unpaired_rows += 1;
-            continue;
-        }
-        match detect_stereo(
-            &rig,
-            &read_png(&left)?,
-            &read_png(&right)?,
-            &grid,
-            &DetectorOptions::default(),
-        ) {
-            Ok(found) => {
-                pairs.push(PosePair {
-                    base_from_flange,
-                    cam_from_target: found.cam_from_target,
-                });
-                stations.push(found.observation(base_from_flange));
-            }
-            Err(e) => {
-                eprintln!("frame {frame}: no board measured ({e}); skipped");
-                counts.skipped_camera_rows += 1;
-            }
-        }
-    }
-    counts.pairs = pairs.len();
-    let data = CalibrationData {
-        rig: rig.into(),
-        board: grid.model(),
-        stations,
-        protocol: None,
-    };
-    Ok((pairs, counts, data))
-}
-
 /// The fewest pose pairs `calibrate` and `doctor` take: three determine a hand-eye calibration
 /// but leave almost nothing to check it by or to estimate the noise from, so both ask for
 /// four.
@@ -238,13 +187,13 @@ pub const MIN_POSE_PAIRS: usize = 4;
 pub(crate) fn read(
     source: &Source,
     need: usize,
-) -> Result<(Vec<PosePair>, InputCounts, Option<CalibrationData>)> {
+) -> Result<(Vec<PosePair>, InputCounts, Option<ImageData>)> {
     let (pairs, counts, data) = match source {
         Source::Kinhec { robot, camera } => with_none(poses::read_kinhec(robot, camera)?),
         Source::Merged(file) => with_none(poses::read_merged(file)?),
         Source::Tum { robot, camera } => with_none(poses::read_tum_pair(robot, camera)?),
         Source::Images { dir, robot, rig } => {
-            let (pairs, counts, data) = read_images(dir, robot, rig)?;
+            let (pairs, counts, data) = images::read_images(dir, robot, rig)?;
             (pairs, counts, Some(data))
         }
     };
@@ -264,7 +213,7 @@ pub(crate) fn read(
 
 fn with_none(
     (pairs, counts): (Vec<PosePair>, InputCounts),
-) -> (Vec<PosePair>, InputCounts, Option<CalibrationData>) {
+) -> (Vec<PosePair>, InputCounts, Option<ImageData>) {
     (pairs, counts, None)
 }
 
@@ -293,7 +242,7 @@ pub fn calibrate(request: &Request) -> Result<bool> {
     if let (None, Some(m)) = (&data, methods.iter().find(|m| !m.uses_poses_only())) {
         bail!(
             "--method {m} needs the board points of every station, which pose files do not \
-             carry: give the stereo images as --images DIR with --robot and --rig"
+             carry: give the images as --images DIR with --robot and --rig"
         );
     }
     let options = SolveOptions {
@@ -398,11 +347,28 @@ pub(crate) fn form(setup: SetUp, pairs: &[PosePair]) -> Vec<PosePair> {
     }
 }
 
-/// `method` on the data: `pairs` in the eye-to-hand form, `data` (the stereo observations,
-/// where there are images) as read.
+/// `method` on the board points of `data` in `setup`, in the eye-to-hand form.
+fn solve_points<const K: usize, P: View<K>>(
+    method: Method,
+    setup: SetUp,
+    data: &CalibrationData<P>,
+    options: &SolveOptions,
+) -> handeye_solver::Result<HandEyeSolution> {
+    match setup {
+        SetUp::EyeToHand => handeye_solver::calibrate(method, data, options),
+        SetUp::EyeInHand => calibrate_eye_in_hand(method, data, options).map(|s| HandEyeSolution {
+            method,
+            transforms: s.transforms.eye_to_hand_form(),
+            diagnostics: s.diagnostics,
+        }),
+    }
+}
+
+/// `method` on the data: `pairs` in the eye-to-hand form, `data` (the board points, where
+/// there are images) as read.
 fn solve(
     method: Method,
-    (setup, pairs, data): (SetUp, &[PosePair], Option<&CalibrationData>),
+    (setup, pairs, data): (SetUp, &[PosePair], Option<&ImageData>),
     options: &SolveOptions,
     repeat: usize,
     robust: bool,
@@ -411,15 +377,9 @@ fn solve(
     // it rejected.
     let call = || {
         if let (false, Some(data)) = (method.uses_poses_only(), data) {
-            match setup {
-                SetUp::EyeToHand => handeye_solver::calibrate(method, data, options),
-                SetUp::EyeInHand => {
-                    calibrate_eye_in_hand(method, data, options).map(|s| HandEyeSolution {
-                        method,
-                        transforms: s.transforms.eye_to_hand_form(),
-                        diagnostics: s.diagnostics,
-                    })
-                }
+            match data {
+                ImageData::Pair(data) => solve_points(method, setup, data, options),
+                ImageData::Left(data) => solve_points(method, setup, data, options),
             }
             .map(|s| (s, Vec::new()))
         } else if robust {

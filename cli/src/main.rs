@@ -15,6 +15,7 @@ mod calibrate;
 mod console;
 mod detect;
 mod doctor;
+mod images;
 mod init;
 mod methods;
 mod offline;
@@ -99,8 +100,9 @@ enum Command {
         figures: FigureArgs,
     },
     /// Render one station of a scenario (default: the reference set-up, the seed protocol on
-    /// the KR 6 R900) with wgpu and write left.png, right.png, truth.json and stereo.png (both
-    /// images at half size with the detected dots marked).
+    /// the KR 6 R900) with wgpu and write left.png, right.png (a pair), truth.json, stereo.png
+    /// (the images at half size with the detected dots marked) and the told cameras'
+    /// left/right_camera_info.yaml.
     Render {
         /// Scenario file; its rig, board, arm and image noise are used (the noise options below
         /// override the noise).
@@ -108,9 +110,10 @@ enum Command {
         /// Station: 0-12 the seed protocol (0 = home), then the spread stations of trial 0.
         #[arg(long, default_value_t = 0, conflicts_with = "stations")]
         station: usize,
-        /// Render a calibration set instead: stations 0 to N-1 as K_left.png, K_right.png and
-        /// K_truth.json, with robot.csv, rig.json and truth.json, the layout `calibrate
-        /// --images` reads.
+        /// Render a calibration set instead: N spread stations (trial 0's, with `[protocol]
+        /// spread_stations = N`) as K_left.png, K_right.png (a pair) and K_truth.json, with
+        /// robot.csv, the cameras, rig.toml (a rectified pair: rig.json too) and truth.json,
+        /// the layout `calibrate --images` reads.
         #[arg(long, value_name = "N")]
         stations: Option<usize>,
         /// Output folder.
@@ -382,11 +385,15 @@ struct PoseArgs {
     /// TUM trajectory of the board in the camera.
     #[arg(long, requires = "robot_tum")]
     camera_tum: Option<PathBuf>,
-    /// A folder of rectified stereo pairs `<frame>_left.png` / `<frame>_right.png` (the
-    /// reference dot board); with --robot (a `frame` column and `base_ee_meas_*`) and --rig.
+    /// A folder of images of the reference dot board, `<frame>_left.png` (one camera) or
+    /// `<frame>_left.png` and `<frame>_right.png` (a pair); with --robot (a `frame` column and
+    /// `base_ee_meas_*`) and --rig.
     #[arg(long, requires_all = ["robot", "rig"], conflicts_with_all = ["camera", "poses"])]
     images: Option<PathBuf>,
-    /// The rig file (JSON) of --images.
+    /// The cameras of --images: a `.toml` file's `[rig]` table (scenario keys; `render
+    /// --stations` writes rig.toml), a ROS camera_info YAML or OpenCV FileStorage YAML/XML (one
+    /// camera), or a rectified pair's `.json` (focal_px, left_cx_px, right_cx_px, cy_px,
+    /// baseline_m, width_px, height_px).
     #[arg(long, requires = "images")]
     rig: Option<PathBuf>,
     /// Where the camera is: `eye-to-hand` (in the cell, the board on the flange; the unknowns

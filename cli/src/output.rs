@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use handeye_reports::FigureWidth;
 use handeye_reports::pdf::svg_to_pdf;
-use handeye_reports::png::{ThumbnailImage, stereo_thumbnail_png, svg_to_png};
+use handeye_reports::png::{ThumbnailImage, svg_to_png, thumbnail_png};
 use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::station::RenderedStation;
 
@@ -32,36 +32,33 @@ pub fn write_plot(dir: &Path, stem: &str, svg: &str, width: Option<FigureWidth>)
     write_file(&dir.join(format!("{stem}.pdf")), pdf)
 }
 
-/// Detects the board in `station` and writes both images side by side at half size with the
-/// detected dots marked to `path`; returns how many dots each image showed.
+/// Detects the board in `station` and writes its images (both, or the one camera's) side by
+/// side at half size with the detected dots marked to `path`; returns how many dots each image
+/// showed (the left, then the right).
 pub fn write_thumbnail(
     experiment: &Experiment,
     station: &RenderedStation,
     path: &Path,
-) -> Result<(usize, usize)> {
+) -> Result<Vec<usize>> {
     let found = experiment
         .detect_station(station)
         .with_context(|| format!("no board detected in station {}", station.truth.station))?;
     let full_scale = station.bit_depth.full_scale() as u16;
-    let centres = |d: &handeye_solver::detect::BoardDetection| -> Vec<(f64, f64)> {
-        d.dots.iter().map(|d| (d.pixel.x, d.pixel.y)).collect()
-    };
-    let (left, right) = (centres(&found.left), centres(&found.right));
-    let png = stereo_thumbnail_png(
-        &ThumbnailImage {
-            image: &station.left,
+    let dots: Vec<Vec<(f64, f64)>> = found
+        .iter()
+        .map(|d| d.dots.iter().map(|d| (d.pixel.x, d.pixel.y)).collect())
+        .collect();
+    let images: Vec<ThumbnailImage> = std::iter::once(&station.left)
+        .chain(&station.right)
+        .zip(&dots)
+        .map(|(image, dots)| ThumbnailImage {
+            image,
             full_scale,
-            dots: &left,
-        },
-        &ThumbnailImage {
-            image: &station.right,
-            full_scale,
-            dots: &right,
-        },
-        2,
-    )?;
-    write_file(path, png)?;
-    Ok((left.len(), right.len()))
+            dots,
+        })
+        .collect();
+    write_file(path, thumbnail_png(&images, 2)?)?;
+    Ok(dots.iter().map(Vec::len).collect())
 }
 
 /// What the detector saw: the experiment's station 0 rendered with its image noise and seed,

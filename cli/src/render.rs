@@ -1,7 +1,8 @@
 //! `handeye render`: one station of a scenario (default: the reference set-up) rendered with
-//! wgpu, written as `left.png`, `right.png`, `truth.json`, `stereo.png` (both images at half
-//! size with the detected dots marked) and the told cameras as ROS calibration files; or, with `--stations N`, a calibration set of the first
-//! N stations in the layout `calibrate --images` reads.
+//! wgpu, written as `left.png`, `right.png` (a pair), `truth.json`, `stereo.png` (the images
+//! at half size with the detected dots marked) and the told cameras as ROS calibration files;
+//! or, with `--stations N`, a calibration set of N spread stations in the layout `calibrate
+//! --images` reads.
 
 use std::path::Path;
 
@@ -15,8 +16,12 @@ use handeye_solver::camera::camera_info_yaml;
 use handeye_solver::{Pose, Rig, SetUp, pose_rows};
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
 
+use crate::calibrate::MIN_POSE_PAIRS;
 use crate::console::{Progress, outln};
 use crate::output;
+
+/// The most stations `render --stations` renders (`[protocol] spread_stations`' limit).
+const MAX_SET_STATIONS: usize = 1000;
 
 /// What to render.
 pub struct Request<'a> {
@@ -73,83 +78,154 @@ pub fn render(request: &Request<'_>) -> Result<()> {
         )
     }))
     .collect();
-    let experiment = Experiment::new(source.with_overrides(&overrides)?, None, None)?;
+    let source = source.with_overrides(&overrides)?;
     match request.stations {
-        Some(n) => render_set(&experiment, n, request),
-        None => render_one(&experiment, request),
+        Some(n) => render_set(source, n, request),
+        None => render_one(&Experiment::new(source, None, None)?, request),
     }
 }
 
-/// Renders station `request.station` into `left.png`, `right.png`, `truth.json` and
-/// `stereo.png`.
+/// Renders station `request.station` into `left.png`, `right.png` (a pair), `truth.json`,
+/// `stereo.png` and the told cameras' ROS calibration files.
 fn render_one(experiment: &Experiment, request: &Request<'_>) -> Result<()> {
     let (station, out) = (request.station, request.out);
     let rendered = experiment.render_station(station, &experiment.image_noise(), request.seed)?;
-    write_station(&rendered, out, "")?;
-    write_camera_infos(&experiment.scenario().rig, out)?;
-    let (left, right) = output::write_thumbnail(experiment, &rendered, &out.join("stereo.png"))?;
-    let visible = rendered.truth.points.iter().filter(|p| p.visible()).count();
+    let mut written = write_station(&rendered, out, "")?;
+    let found = output::write_thumbnail(experiment, &rendered, &out.join("stereo.png"))?;
+    written.push("stereo.png".into());
+    written.extend(write_camera_infos(&told_cameras(experiment), out)?);
+    let pair = rendered.right.is_some();
+    let visible = rendered
+        .truth
+        .points
+        .iter()
+        .filter(|p| if pair { p.visible() } else { p.visible_left })
+        .count();
     outln!(
-        "station {station}: {visible} of {} board points visible in both images; rendered on {}",
+        "station {station}: {visible} of {} board points visible in {}; rendered on {}",
         rendered.truth.points.len(),
+        if pair { "both images" } else { "the image" },
         rendered.adapter
     );
+    let dots = match found.as_slice() {
+        [left, right] => format!("{left} dots in the left image and {right} in the right"),
+        counts => format!("{} dots in the image", counts.iter().sum::<usize>()),
+    };
     outln!(
-        "detected {left} dots in the left image and {right} in the right; wrote \
-         {}/{{left.png, right.png, truth.json, stereo.png, left_camera_info.yaml, \
-         right_camera_info.yaml}}",
-        out.display()
+        "detected {dots}; wrote {}/{{{}}}",
+        out.display(),
+        written.join(", ")
     );
     Ok(())
 }
 
 /// Writes a rendered station's images and truth into `out` as `{prefix}left.png`,
-/// `{prefix}right.png` and `{prefix}truth.json`.
-fn write_station(rendered: &RenderedStation, out: &Path, prefix: &str) -> Result<()> {
+/// `{prefix}right.png` (a pair) and `{prefix}truth.json`; returns the names written.
+fn write_station(rendered: &RenderedStation, out: &Path, prefix: &str) -> Result<Vec<String>> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    for (side, img) in [("left", &rendered.left), ("right", &rendered.right)] {
-        let path = out.join(format!("{prefix}{side}.png"));
+    let mut written = Vec::new();
+    let right = rendered.right.as_ref().map(|image| ("right", image));
+    for (side, img) in std::iter::once(("left", &rendered.left)).chain(right) {
+        let name = format!("{prefix}{side}.png");
+        let path = out.join(&name);
         rendered
             .save_png(img, &path)
             .with_context(|| format!("cannot write {}", path.display()))?;
+        written.push(name);
     }
     let json = serde_json::to_string_pretty(&rendered.truth).context("truth to JSON")?;
-    output::write_file(&out.join(format!("{prefix}truth.json")), json)
+    let name = format!("{prefix}truth.json");
+    output::write_file(&out.join(&name), json)?;
+    written.push(name);
+    Ok(written)
 }
 
 /// Writes the rig the methods are told (`[rig]`) as ROS calibration files,
-/// `left_camera_info.yaml` and (for a pair) `right_camera_info.yaml`; a rectified pair's right
-/// projection matrix carries `Tx = -fx * baseline`, as ROS's stereo tools write it.
-fn write_camera_infos(rig: &Rig, out: &Path) -> Result<()> {
+/// `left_camera_info.yaml` and (for a pair) `right_camera_info.yaml`, and returns their names; a
+/// rectified pair's right projection matrix carries `Tx = -fx * baseline`, as ROS's stereo
+/// tools write it.
+fn write_camera_infos(rig: &Rig, out: &Path) -> Result<Vec<String>> {
     let right = rig.right.map(|right| {
         let tx_px = rig
             .rectified()
             .map_or(0.0, |pair| -pair.focal_px * pair.baseline_m);
         ("right", right.camera, tx_px)
     });
+    let mut written = Vec::new();
     for (name, camera, tx_px) in [("left", rig.left, 0.0)].into_iter().chain(right) {
-        output::write_file(
-            &out.join(format!("{name}_camera_info.yaml")),
-            camera_info_yaml(name, &camera, tx_px),
-        )?;
+        let file = format!("{name}_camera_info.yaml");
+        output::write_file(&out.join(&file), camera_info_yaml(name, &camera, tx_px))?;
+        written.push(file);
     }
-    Ok(())
+    Ok(written)
 }
 
-/// Renders stations `0..count` into the layout of `calibrate --images`: `K_left.png`,
-/// `K_right.png` and `K_truth.json` per station, `robot.csv` (`frame` and the true flange
-/// poses as `base_ee_meas_*`, metres and a (w, x, y, z) quaternion), `rig.json`, and
-/// `truth.json` in the form `calibrate --truth` reads, with KinHEC's `configuration` naming the
-/// set-up: eye-to-hand `X_matrix` = `T_ee_target`, `Y_matrix` = `T_base_cam`; eye-in-hand
-/// `X_matrix` = `T_ee_cam`, `Y_matrix` = `T_base_target`.
-fn render_set(experiment: &Experiment, count: usize, request: &Request<'_>) -> Result<()> {
-    let available = experiment.station_count();
-    if count < 3 || count > available {
-        anyhow::bail!(
-            "--stations {count}: this set-up has {available} stations and a calibration needs \
-             at least 3"
+/// The cameras the methods are told: the scenario's rig, or its left camera alone where
+/// `[rig] cameras = 1`.
+fn told_cameras(experiment: &Experiment) -> Rig {
+    let rig = experiment.scenario().rig;
+    match experiment.cameras() {
+        1 => Rig::one(rig.left),
+        _ => rig,
+    }
+}
+
+/// `rig.toml`: the told rig as a scenario's `[rig]` keys, its cameras the ROS calibration
+/// files beside it and a pair's right camera placed by `right_from_left_mm` and
+/// `right_from_left_rpy_deg` (roll, pitch, yaw), the rig file `calibrate --images` reads.
+fn rig_toml(rig: &Rig) -> String {
+    let mut text = String::from(
+        "# The rig the methods are told, as a scenario file's [rig] keys: the cameras are the\n\
+         # ROS calibration files beside this file (`handeye calibrate --images . --rig rig.toml`).\n\
+         [rig]\n",
+    );
+    let _ = writeln!(text, "cameras = {}", 1 + usize::from(rig.right.is_some()));
+    let _ = writeln!(text, "left = \"left_camera_info.yaml\"");
+    if let Some(right) = &rig.right {
+        let pose = right.right_from_left;
+        let t = pose.translation.vector * 1e3;
+        let (roll, pitch, yaw) = pose.rotation.euler_angles();
+        let _ = writeln!(text, "right = \"right_camera_info.yaml\"");
+        let _ = writeln!(
+            text,
+            "right_from_left_mm = [{:?}, {:?}, {:?}]",
+            t.x, t.y, t.z
+        );
+        let _ = writeln!(
+            text,
+            "right_from_left_rpy_deg = [{:?}, {:?}, {:?}]",
+            // + 0.0: no -0.0 in the file.
+            roll.to_degrees() + 0.0,
+            pitch.to_degrees() + 0.0,
+            yaw.to_degrees() + 0.0
         );
     }
+    text
+}
+
+/// Renders a calibration set of `count` stations, trial 0's spread stations with
+/// `[protocol] spread_stations = count` (spread over the arm's reach, each with the board in
+/// view), into the layout of `calibrate --images`: `K_left.png` (and, for a pair,
+/// `K_right.png`) and `K_truth.json` per station, `robot.csv` (`frame` and the true flange
+/// poses as `base_ee_meas_*`, metres and a (w, x, y, z) quaternion), the told cameras'
+/// `*_camera_info.yaml`, `rig.toml` (and, for a rectified pair, `rig.json`), and `truth.json`
+/// in the form `calibrate --truth` reads, with KinHEC's `configuration` naming the set-up:
+/// eye-to-hand `X_matrix` = `T_ee_target`, `Y_matrix` = `T_base_cam`; eye-in-hand `X_matrix` =
+/// `T_ee_cam`, `Y_matrix` = `T_base_target`.
+fn render_set(source: Scenario, count: usize, request: &Request<'_>) -> Result<()> {
+    if !(MIN_POSE_PAIRS..=MAX_SET_STATIONS).contains(&count) {
+        anyhow::bail!(
+            "--stations {count}: a calibration set has {MIN_POSE_PAIRS} to {MAX_SET_STATIONS} \
+             stations"
+        );
+    }
+    let spread = [(
+        "--stations",
+        "protocol.spread_stations",
+        KeyValue::Integer(count as i64),
+    )];
+    let experiment = Experiment::new(source.with_overrides(&spread)?, None, None)?;
+    let first = experiment.seed_station_count();
     let out = request.out;
     let mut robot = String::from(
         "frame,base_ee_meas_px,base_ee_meas_py,base_ee_meas_pz,base_ee_meas_qw,base_ee_meas_qx,\
@@ -157,9 +233,11 @@ fn render_set(experiment: &Experiment, count: usize, request: &Request<'_>) -> R
     );
     let progress = Progress::new("rendering stations".into(), count as u64, "stations")?;
     let mut last = None;
+    let mut images = Vec::new();
     for k in 0..count {
-        let rendered = experiment.render_station(k, &experiment.image_noise(), request.seed)?;
-        write_station(&rendered, out, &format!("{k}_"))?;
+        let rendered =
+            experiment.render_station(first + k, &experiment.image_noise(), request.seed)?;
+        images = write_station(&rendered, out, &format!("{k}_"))?;
         let pose = matrix_pose(&rendered.truth.base_from_flange);
         let (t, q) = (pose.translation.vector, pose.rotation.quaternion());
         let _ = writeln!(
@@ -173,15 +251,17 @@ fn render_set(experiment: &Experiment, count: usize, request: &Request<'_>) -> R
     progress.finish();
     let truth = last.context("no station rendered")?;
     output::write_file(&out.join("robot.csv"), robot)?;
-    write_camera_infos(&experiment.scenario().rig, out)?;
-    let rig = truth.rig.context(
-        "an image set's rig.json is a rectified pair, which `calibrate --images` detects with: \
-         render a set with the shorthand keys of [rig]",
-    )?;
-    output::write_file(
-        &out.join("rig.json"),
-        serde_json::to_string_pretty(&rig).context("rig to JSON")?,
-    )?;
+    let rig = told_cameras(&experiment);
+    let mut written = write_camera_infos(&rig, out)?;
+    output::write_file(&out.join("rig.toml"), rig_toml(&rig))?;
+    written.push("rig.toml".into());
+    if let (Some(pair), Some(_)) = (&truth.rig, rig.right) {
+        output::write_file(
+            &out.join("rig.json"),
+            serde_json::to_string_pretty(pair).context("rig to JSON")?,
+        )?;
+        written.push("rig.json".into());
+    }
     // A station's truth holds this station's camera and board; eye-in-hand the constant
     // unknowns are the camera on the flange and the board in the base.
     let setup = experiment.scenario().file.setup;
@@ -204,12 +284,21 @@ fn render_set(experiment: &Experiment, count: usize, request: &Request<'_>) -> R
         &out.join("truth.json"),
         serde_json::to_string_pretty(&hand_eye).context("truth to JSON")?,
     )?;
+    let per_station = images
+        .iter()
+        .map(|name| name.replacen(&format!("{}_", count - 1), "K_", 1))
+        .collect::<Vec<_>>()
+        .join(", ");
     outln!(
-        "rendered stations 0-{} into {}: K_left.png, K_right.png, K_truth.json, robot.csv, \
-         rig.json, left_camera_info.yaml, right_camera_info.yaml, truth.json (calibrate --images {dir} --robot {dir}/robot.csv --rig \
-         {dir}/rig.json)",
+        "rendered {count} spread stations into {dir}: {per_station} (K = 0-{}), robot.csv, \
+         {}, truth.json (calibrate --images {dir} --robot {dir}/robot.csv --rig {dir}/rig.toml \
+         --truth {dir}/truth.json{})",
         count - 1,
-        out.display(),
+        written.join(", "),
+        match setup {
+            SetUp::EyeToHand => "",
+            SetUp::EyeInHand => " --setup eye-in-hand",
+        },
         dir = out.display()
     );
     Ok(())

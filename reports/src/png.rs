@@ -26,8 +26,9 @@ pub fn svg_to_png(svg: &str, scale: f32) -> Result<Vec<u8>, PlotError> {
     pixmap.encode_png().map_err(|e| PlotError(e.to_string()))
 }
 
-/// One image of a stereo pair for [`stereo_thumbnail_png`]: samples in DN up to `full_scale`,
+/// One image of a station for [`thumbnail_png`]: samples in DN up to `full_scale`,
 /// and the detected dot centres, pixels (x right, y down, origin at the top-left pixel's centre).
+#[derive(Clone, Copy)]
 pub struct ThumbnailImage<'a> {
     /// The image.
     pub image: &'a ImageBuffer<Luma<u16>, Vec<u16>>,
@@ -37,14 +38,11 @@ pub struct ThumbnailImage<'a> {
     pub dots: &'a [(f64, f64)],
 }
 
-/// Left and right images side by side, each downscaled by `shrink` (1 = full size), with a
-/// green cross on every detected dot and faint rows every 60 output pixels (the pair is
-/// rectified: a dot sits on the same row in both images), as PNG bytes.
-pub fn stereo_thumbnail_png(
-    left: &ThumbnailImage,
-    right: &ThumbnailImage,
-    shrink: u32,
-) -> Result<Vec<u8>, PlotError> {
+/// A station's images side by side (the left, then the right of a pair; one image for one
+/// camera), each downscaled by `shrink` (1 = full size), with a green cross on every detected
+/// dot and faint rows every 60 output pixels (a rectified pair's dots sit on the same row in
+/// both images), as PNG bytes.
+pub fn thumbnail_png(images: &[ThumbnailImage], shrink: u32) -> Result<Vec<u8>, PlotError> {
     let shrink = shrink.max(1);
     let half = |t: &ThumbnailImage| -> RgbImage {
         let scale = 255.0 / f32::from(t.full_scale.max(1));
@@ -84,15 +82,16 @@ pub fn stereo_thumbnail_png(
         }
         rgb
     };
-    let (l, r) = (half(left), half(right));
+    let small: Vec<RgbImage> = images.iter().map(half).collect();
     let gap = 8;
-    let mut out = RgbImage::from_pixel(
-        l.width() + gap + r.width(),
-        l.height().max(r.height()),
-        Rgb([255, 255, 255]),
-    );
-    imageops::replace(&mut out, &l, 0, 0);
-    imageops::replace(&mut out, &r, i64::from(l.width() + gap), 0);
+    let width = small.iter().map(|s| s.width() + gap).sum::<u32>().max(gap) - gap;
+    let height = small.iter().map(RgbImage::height).max().unwrap_or(1);
+    let mut out = RgbImage::from_pixel(width.max(1), height, Rgb([255, 255, 255]));
+    let mut x = 0;
+    for image in &small {
+        imageops::replace(&mut out, image, i64::from(x), 0);
+        x += image.width() + gap;
+    }
     let mut bytes = Vec::new();
     out.write_to(
         &mut std::io::Cursor::new(&mut bytes),
@@ -132,10 +131,13 @@ mod tests {
             full_scale: 255,
             dots: &dots,
         };
-        let image = decode(&stereo_thumbnail_png(&side, &side, 2).expect("drawn"));
+        let image = decode(&thumbnail_png(&[side, side], 2).expect("drawn"));
         assert_eq!((image.width(), image.height()), (100 + 8 + 100, 50));
         assert_eq!(image.get_pixel(25, 25), &Rgb([0, 220, 0]));
         assert_eq!(image.get_pixel(108 + 25, 25), &Rgb([0, 220, 0]));
         assert_eq!(image.get_pixel(10, 10)[0], 100);
+        // One camera: its image alone.
+        let one = decode(&thumbnail_png(&[side], 2).expect("drawn"));
+        assert_eq!((one.width(), one.height()), (100, 50));
     }
 }

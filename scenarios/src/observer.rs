@@ -14,7 +14,7 @@ use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, SolidBox, Stere
 use handeye_sim::rig::TrueRig;
 use handeye_solver::ObservedPoint;
 use handeye_solver::detect::{
-    DetectError, DetectorOptions, GrayImage, StereoDetection, detect_board_through, detect_pair,
+    BoardDetection, DetectError, DetectorOptions, GrayImage, detect_board_through, detect_pair,
 };
 use handeye_solver::monocular::MonoPoint;
 use handeye_solver::{Pose, Rig, StereoPixel};
@@ -333,14 +333,16 @@ thread_local! {
     });
 }
 
-/// Detects `board` in a rendered pair of `rig` whose samples run up to `full_scale` DN.
-pub fn detect_rendered_pair(
+/// Detects `board` in a rendered station of `rig` whose samples run up to `full_scale` DN: in
+/// the pair (`right` given) as one detection, else in the left image through the left camera;
+/// what was found in each image (the left, then the right).
+pub fn detect_rendered(
     rig: &Rig,
     board: &DotBoard,
     left: &Gray16,
-    right: &Gray16,
+    right: Option<&Gray16>,
     full_scale: f64,
-) -> Result<StereoDetection, DetectError> {
+) -> Result<Vec<BoardDetection>, DetectError> {
     let gray = |image: &Gray16| {
         GrayImage::new(
             image.width() as usize,
@@ -349,13 +351,44 @@ pub fn detect_rendered_pair(
             full_scale as f32,
         )
     };
-    detect_pair(
-        &rig.camera_pair()?,
-        &gray(left)?,
-        &gray(right)?,
-        &board.grid,
-        &DetectorOptions::default(),
-    )
+    let options = DetectorOptions::default();
+    match right {
+        Some(right) => {
+            let found = detect_pair(
+                &rig.camera_pair()?,
+                &gray(left)?,
+                &gray(right)?,
+                &board.grid,
+                &options,
+            )?;
+            Ok(vec![found.left, found.right])
+        }
+        None => Ok(vec![detect_board_through(
+            &gray(left)?,
+            &rig.left,
+            &board.grid,
+            &options,
+        )?]),
+    }
+}
+
+/// The board points of one camera's detection as a calibration takes them: each dot's pixel
+/// with the covariance the image noise gives plus the detector's noise-free floor (a
+/// noise-free render's covariance is zero, which PnP cannot weight by), or `options`' fixed
+/// pixel sigma where it sets one.
+pub fn left_points(found: &BoardDetection, options: &DetectorOptions) -> Vec<MonoPoint> {
+    found
+        .dots
+        .iter()
+        .map(|d| MonoPoint {
+            id: d.id,
+            pixel: d.pixel,
+            covariance: Some(options.pixel_sigma_px.map_or(
+                d.covariance_px + Matrix2::identity() * DETECTOR_FLOOR_PX.powi(2),
+                |s| Matrix2::identity() * (s * s),
+            )),
+        })
+        .collect()
 }
 
 /// Renders `views` (with the rig as built), applies `noise` (two keys per view, drawn from
@@ -467,20 +500,7 @@ fn detected(
     if view.views == Views::Left {
         let found =
             detect_board_through(&gray[0], &told.left, &board.grid, &options).map_err(detect)?;
-        let points: Vec<MonoPoint> = found
-            .dots
-            .iter()
-            .map(|d| MonoPoint {
-                id: d.id,
-                pixel: d.pixel,
-                // The covariance the image noise gives plus the detector's noise-free floor
-                // (a noise-free render's covariance is zero, which PnP cannot weight by).
-                covariance: Some(options.pixel_sigma_px.map_or(
-                    d.covariance_px + Matrix2::identity() * DETECTOR_FLOOR_PX.powi(2),
-                    |s| Matrix2::identity() * (s * s),
-                )),
-            })
-            .collect();
+        let points = left_points(&found, &options);
         let pixel_errors = points
             .iter()
             .filter_map(|p| {

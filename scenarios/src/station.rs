@@ -91,12 +91,13 @@ impl TruthCamera {
     }
 }
 
-/// A rendered station: both images and the truth.
+/// A rendered station: its images (both, or the left alone for `[rig] cameras = 1`) and the
+/// truth.
 pub struct RenderedStation {
     /// Left image, in DN of the noise model's bit depth (0-255 for 8-bit).
     pub left: Gray16,
-    /// Right image, likewise.
-    pub right: Gray16,
+    /// Right image, likewise; `None` where the left camera sees alone.
+    pub right: Option<Gray16>,
     /// The bit depth of the samples.
     pub bit_depth: BitDepth,
     /// Ground truth.

@@ -281,8 +281,11 @@ fn calibrate_from_a_folder_of_rendered_stereo_pairs() {
     ]));
     assert_eq!(result["inputs"]["pairs"], 16);
     for r in result["results"].as_array().unwrap() {
-        if r["method"] == "xie-peng" {
-            continue; // rank deficient by design: a typed error, reported as such
+        if r["method"] == "xie-peng" || r["method"] == "xie-peng-ls" {
+            // The seed methods need the seed protocol's translation stations, which a spread
+            // set has not: a typed error, reported as such.
+            assert_eq!(r["status"], "error", "{r}");
+            continue;
         }
         assert_eq!(r["status"], "ok", "{r}");
         if r["method"] == "ml-refine" {
@@ -291,6 +294,165 @@ fn calibrate_from_a_folder_of_rendered_stereo_pairs() {
             assert!(e["base_cam_trans_mm"].as_f64().unwrap() < 0.05, "{r}");
         }
     }
+    // The same pair as rig.toml (the [rig] keys naming the ROS camera files beside it, whose
+    // zero plumb_bob lenses are ideal pinholes) is the same rectified rig: the same answers.
+    let rig_toml = json_of(&handeye(&[
+        "calibrate",
+        "--images",
+        dir.to_str().unwrap(),
+        "--robot",
+        dir.join("robot.csv").to_str().unwrap(),
+        "--rig",
+        dir.join("rig.toml").to_str().unwrap(),
+        "--output",
+        "json",
+    ]));
+    let answers = |v: &serde_json::Value| -> Vec<serde_json::Value> {
+        v["results"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["base_from_cam"].clone())
+            .collect()
+    };
+    assert_eq!(answers(&rig_toml), answers(&result));
+}
+
+/// One camera, eye-in-hand (the issue a new user hit: a set of pure translations that every
+/// method called degenerate, and left images that `calibrate --images` could not pair):
+/// `render --stations 12` of `init --setup eye-in-hand --cameras 1`'s scenario writes left
+/// images alone, spread over the arm's reach, with `rig.toml` naming the one camera; every
+/// method but the seed ones (which need the seed protocol) solves it, ml-refine within 0.002
+/// deg / 0.02 mm of T_ee_cam, the others within 0.01 deg / 0.5 mm; the camera file itself
+/// is the same rig; a missing image is named; a bad rig file names its line and key.
+#[test]
+fn calibrate_from_a_folder_of_one_camera_eye_in_hand_images() {
+    let project = scratch("images-mono-project");
+    assert_exit(
+        &handeye(&[
+            "init",
+            project.to_str().unwrap(),
+            "--setup",
+            "eye-in-hand",
+            "--cameras",
+            "1",
+            "--force",
+        ]),
+        0,
+    );
+    let scenario = project.join("scenario.toml");
+    // One station: the left image alone, and its thumbnail.
+    let one = scratch("render-mono");
+    let r = handeye(&[
+        "render",
+        scenario.to_str().unwrap(),
+        "--out",
+        one.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        stdout.contains("visible in the image") && stdout.contains("dots in the image"),
+        "{stdout}"
+    );
+    for (file, written) in [
+        ("left.png", true),
+        ("stereo.png", true),
+        ("right.png", false),
+        ("right_camera_info.yaml", false),
+    ] {
+        assert_eq!(one.join(file).exists(), written, "{file}");
+    }
+    let dir = scratch("images-mono");
+    let r = handeye(&[
+        "render",
+        scenario.to_str().unwrap(),
+        "--stations",
+        "12",
+        "--read-noise-dn",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("--setup eye-in-hand"), "{stdout}");
+    for k in 0..12 {
+        assert!(dir.join(format!("{k}_left.png")).is_file(), "{k}_left.png");
+        assert!(
+            !dir.join(format!("{k}_right.png")).exists(),
+            "{k}_right.png"
+        );
+    }
+    assert!(!dir.join("rig.json").exists() && !dir.join("right_camera_info.yaml").exists());
+    let calibrate = |rig: &str| {
+        handeye(&[
+            "calibrate",
+            "--images",
+            dir.to_str().unwrap(),
+            "--robot",
+            dir.join("robot.csv").to_str().unwrap(),
+            "--rig",
+            dir.join(rig).to_str().unwrap(),
+            "--truth",
+            dir.join("truth.json").to_str().unwrap(),
+            "--setup",
+            "eye-in-hand",
+            "--output",
+            "json",
+        ])
+    };
+    let result = json_of(&calibrate("rig.toml"));
+    assert_eq!(result["inputs"]["pairs"], 12, "{result}");
+    for r in result["results"].as_array().unwrap() {
+        let method = r["method"].as_str().unwrap();
+        if method.starts_with("xie-peng") {
+            assert_eq!(r["status"], "error", "{r}");
+            continue;
+        }
+        assert_eq!(r["status"], "ok", "{r}");
+        let (rot, trans) = match method {
+            "ml-refine" => (0.002, 0.02),
+            _ => (0.01, 0.5),
+        };
+        let e = &r["errors"];
+        assert!(e["flange_cam_rot_deg"].as_f64().unwrap() < rot, "{r}");
+        assert!(e["flange_cam_trans_mm"].as_f64().unwrap() < trans, "{r}");
+    }
+    let answers = |v: &serde_json::Value| -> Vec<serde_json::Value> {
+        v["results"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["flange_from_cam"].clone())
+            .collect()
+    };
+    let camera_file = json_of(&calibrate("left_camera_info.yaml"));
+    assert_eq!(answers(&camera_file), answers(&result));
+    // A missing image is named, and its frame is unpaired.
+    std::fs::remove_file(dir.join("3_left.png")).unwrap();
+    let lost = calibrate("rig.toml");
+    let stderr = String::from_utf8_lossy(&lost.stderr);
+    assert!(
+        stderr.contains("frame 3: no ") && stderr.contains("3_left.png"),
+        "{stderr}"
+    );
+    let lost = json_of(&lost);
+    assert_eq!(lost["inputs"]["pairs"], 11, "{lost}");
+    assert_eq!(lost["inputs"]["unpaired_rows"], 1, "{lost}");
+    // A bad rig file: its line and key.
+    std::fs::write(
+        dir.join("bad.toml"),
+        "# a rig\n[rig]\ncameras = 3\nleft = \"left_camera_info.yaml\"\n",
+    )
+    .unwrap();
+    let bad = calibrate("bad.toml");
+    assert_exit(&bad, 2);
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        stderr.contains("bad.toml:3") && stderr.contains("rig.cameras"),
+        "{stderr}"
+    );
 }
 
 /// `calibrate` runs doctor's consistency tests: on clean data no warning; on data in

@@ -180,12 +180,8 @@ fn set_up_faults_exit_2_before_any_trial() {
             "command line: --read-noise-dn: expected a value from 0 to 10000",
         ),
         (
-            vec!["render", "--stations", "2", "--out", out],
-            "--stations 2: this set-up has 26 stations and a calibration needs at least 3",
-        ),
-        (
-            vec!["render", "--stations", "27", "--out", out],
-            "--stations 27: this set-up has 26 stations",
+            vec!["render", "--stations", "3", "--out", out],
+            "--stations 3: a calibration set has 4 to 1000 stations",
         ),
     ] {
         let output = handeye(&args);

@@ -401,7 +401,13 @@ impl Experiment {
 
     /// Stations `render_station` numbers: the seed protocol's, then trial 0's spread stations.
     pub fn station_count(&self) -> usize {
-        self.plan.seed.joints.len() + self.plan.spread0.joints.len()
+        self.seed_station_count() + self.plan.spread0.joints.len()
+    }
+
+    /// The seed protocol's stations, which `render_station` numbers first (trial 0's spread
+    /// stations follow them).
+    pub fn seed_station_count(&self) -> usize {
+        self.plan.seed.joints.len()
     }
 
     /// Renders station `index` (see [`Experiment::station_count`]) with an exact robot, image
@@ -450,12 +456,15 @@ impl Experiment {
             cam_from_base,
             links: &links,
             solids: &solids,
-            views: Views::Pair,
+            views: self.views(),
         };
         let frame = observer::render_frame(&renderers, &self.setup.board, &view)?;
         let key = |camera: u64| NoiseKey::new(seed, 2 * index as u64 + camera);
         let left = noise.apply_keyed(&frame.left, key(0))?;
-        let right = noise.apply_keyed(&frame.right, key(1))?;
+        let right = match view.views {
+            Views::Pair => Some(noise.apply_keyed(&frame.right, key(1))?),
+            Views::Left => None,
+        };
         Ok(RenderedStation {
             left,
             right,
@@ -484,16 +493,18 @@ impl Experiment {
     }
 
     /// Runs the detector on a station from [`Experiment::render_station`] with the scenario's
-    /// rig and board, as the rendered observer does.
+    /// rig and board, as the rendered observer does: what it found in each image (the left,
+    /// then the right where there is one).
     pub fn detect_station(
         &self,
         station: &crate::station::RenderedStation,
-    ) -> Result<handeye_solver::detect::StereoDetection, handeye_solver::detect::DetectError> {
-        observer::detect_rendered_pair(
+    ) -> Result<Vec<handeye_solver::detect::BoardDetection>, handeye_solver::detect::DetectError>
+    {
+        observer::detect_rendered(
             &self.setup.rig,
             &self.setup.board,
             &station.left,
-            &station.right,
+            station.right.as_ref(),
             station.bit_depth.full_scale(),
         )
     }

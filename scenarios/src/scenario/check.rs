@@ -186,6 +186,21 @@ fn check_robot(
     Ok(())
 }
 
+/// `[rig]`: its keys' ranges, then the rig the methods are told (camera files relative to
+/// `dir`).
+pub(super) fn check_rig(
+    g: &RigSection,
+    dir: &Path,
+    fail: &dyn Fn(&[&str], String) -> ScenarioError,
+) -> Result<Rig, ScenarioError> {
+    check_keys(rig::RIG_KEYS, g).map_err(at(&["rig"], fail))?;
+    g.told_rig(dir).map_err(|p| {
+        let mut key = vec!["rig"];
+        key.extend(p.key);
+        fail(&key, p.message)
+    })
+}
+
 /// `[rig]`, `[board]` and `[workcell]`: the keys' ranges, the rig's view, the board's radii
 /// against its pitch, the boxes.
 fn check_cell(
@@ -193,13 +208,7 @@ fn check_cell(
     dir: &Path,
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
 ) -> Result<Rig, ScenarioError> {
-    let g = &f.rig;
-    check_keys(rig::RIG_KEYS, g).map_err(at(&["rig"], fail))?;
-    let rig = g.told_rig(dir).map_err(|p| {
-        let mut key = vec!["rig"];
-        key.extend(p.key);
-        fail(&key, p.message)
-    })?;
+    let rig = check_rig(&f.rig, dir, fail)?;
     let b = &f.board;
     check_keys(cell::BOARD_KEYS, b).map_err(at(&["board"], fail))?;
     expect(

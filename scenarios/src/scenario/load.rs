@@ -21,6 +21,68 @@ fn key_on_line(source: &str, offset: usize) -> Option<String> {
     (!key.is_empty() && !key.starts_with('[')).then(|| key.to_string())
 }
 
+/// TOML text as `T`; an error is located at its line, column and key.
+fn deserialize<T: serde::de::DeserializeOwned>(
+    source: &str,
+    path: &Path,
+) -> Result<T, ScenarioError> {
+    toml::from_str(source).map_err(|e| {
+        let offset = e.span().map_or(0, |s| s.start);
+        let (line, column) = line_column(source, offset);
+        ScenarioError {
+            file: path.display().to_string(),
+            line,
+            column,
+            key: spans::key_at(source, offset)
+                .or_else(|| key_on_line(source, offset))
+                .unwrap_or_else(|| "-".into()),
+            message: e.message().trim().to_string(),
+        }
+    })
+}
+
+/// The checks' error maker for the file `path` holding `source`: a message about the value at
+/// a dotted key, located at its line and column.
+fn failure_in<'a>(
+    source: &'a str,
+    path: &'a Path,
+) -> impl Fn(&[&str], String) -> ScenarioError + 'a {
+    move |key: &[&str], message: String| {
+        let span: Range<usize> = spans::find(source, key).unwrap_or(0..0);
+        let (line, column) = line_column(source, span.start);
+        ScenarioError {
+            file: path.display().to_string(),
+            line,
+            column,
+            key: key.join("."),
+            message,
+        }
+    }
+}
+
+/// The `[rig]` table of a TOML file, whatever else the file holds.
+#[derive(serde::Deserialize)]
+struct RigTable {
+    /// The table; absent, every key's default (the seed's rectified pair).
+    #[serde(default)]
+    rig: RigSection,
+}
+
+/// Reads the rig of a rig file: the `[rig]` table of a TOML file (a scenario file, or the
+/// `rig.toml` of `handeye render --stations`) with its camera files relative to the file,
+/// checked as a scenario's is; every problem names the file, the line and the key.
+pub fn read_rig(path: &Path) -> Result<handeye_solver::Rig, ScenarioError> {
+    let source = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        file: path.display().to_string(),
+        line: 1,
+        column: 1,
+        key: "-".into(),
+        message: format!("cannot read the file: {e}"),
+    })?;
+    let table: RigTable = deserialize(&source, path)?;
+    super::check::check_rig(&table.rig, folder_of(path), &failure_in(&source, path))
+}
+
 /// The folder a scenario file's relative paths (camera files) start from.
 fn folder_of(path: &Path) -> &Path {
     path.parent().unwrap_or(Path::new("."))
@@ -147,31 +209,8 @@ impl Scenario {
 
     /// Parses and checks scenario text; `path` names it in errors.
     pub fn parse(source: &str, path: &Path) -> Result<Self, ScenarioError> {
-        let file_name = path.display().to_string();
-        let file: ScenarioFile = toml::from_str(source).map_err(|e| {
-            let offset = e.span().map_or(0, |s| s.start);
-            let (line, column) = line_column(source, offset);
-            ScenarioError {
-                file: file_name.clone(),
-                line,
-                column,
-                key: spans::key_at(source, offset)
-                    .or_else(|| key_on_line(source, offset))
-                    .unwrap_or_else(|| "-".into()),
-                message: e.message().trim().to_string(),
-            }
-        })?;
-        let fail = |path: &[&str], message: String| {
-            let span: Range<usize> = spans::find(source, path).unwrap_or(0..0);
-            let (line, column) = line_column(source, span.start);
-            ScenarioError {
-                file: file_name.clone(),
-                line,
-                column,
-                key: path.join("."),
-                message,
-            }
-        };
+        let file: ScenarioFile = deserialize(source, path)?;
+        let fail = failure_in(source, path);
         let (methods, rig) = check(&file, folder_of(path), &fail)?;
         Ok(Self {
             file,

@@ -79,11 +79,13 @@ mod tests {
         camera.lens = Lens::None;
         let path = dir.join("pinhole.yaml");
         std::fs::write(&path, camera_info_yaml("left", &camera, 0.0)).unwrap();
-        let read = read_camera(&path).unwrap();
-        assert_eq!(
-            (read.intrinsics, read.lens.coefficients()),
-            (camera.intrinsics, vec![0.0; 5])
+        // Written as ROS writes a pinhole, plumb_bob with zeros; read back as the pinhole.
+        assert!(
+            std::fs::read_to_string(&path)
+                .unwrap()
+                .contains("plumb_bob")
         );
+        assert_eq!(read_camera(&path).unwrap(), camera);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

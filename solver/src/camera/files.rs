@@ -4,7 +4,8 @@
 //! entries) and XML. Each gives a [`Camera`]: the camera matrix (`camera_matrix` or `k`), the
 //! image size (`image_width`/`image_height` or `width`/`height`) and the lens
 //! (`distortion_model` with `distortion_coefficients` or `d`; without a model name, OpenCV's
-//! convention by count: none for 0, `plumb_bob` for 4 or 5, `rational_polynomial` for 8).
+//! convention by count: none for 0, `plumb_bob` for 4 or 5, `rational_polynomial` for 8; a
+//! `plumb_bob` or `rational_polynomial` lens of zeros is an ideal pinhole).
 //! Every problem names the file, the line and the key.
 
 use std::path::Path;
@@ -437,6 +438,16 @@ fn camera_of(entries: Entries, file: &str) -> Result<Camera, CameraFileError> {
             false => fail(d_line, names.coefficients, e.to_string()),
         }
     })?;
+    // A polynomial lens of zeros is no distortion (ROS writes a rectified camera so, and OpenCV
+    // reads it so): an ideal pinhole, so that a pair of them is recognised as rectified.
+    let lens = match lens {
+        Lens::PlumbBob(_) | Lens::RationalPolynomial(_)
+            if coefficients.iter().all(|&c| c == 0.0) =>
+        {
+            Lens::None
+        }
+        lens => lens,
+    };
     let camera = Camera { intrinsics, lens };
     camera
         .validate()
