@@ -108,7 +108,7 @@ pub struct Request {
 /// The seed of the uncertainty's bootstrap draws: the same data give the same uncertainty.
 pub(crate) const UNCERTAINTY_SEED: u64 = 2018;
 
-/// A method's uncertainty: 1-sigma and the 95 % region's largest error per unknown, from the
+/// A method's uncertainty: 1-sigma and the 95 % bound of the error's size per unknown, from the
 /// data's scatter (pose methods) or the method's own covariance (`ml-refine`).
 struct Uncertainty {
     /// `scatter` or `stated`.
@@ -296,7 +296,7 @@ fn uncertainties(
             o.uncertainty = c.map(|c| Uncertainty {
                 source: "stated",
                 sigma: SolutionSigma::from_covariance(&c),
-                bound_95: scatter::bound_95(&c, None),
+                bound_95: handeye_solver::error_size::bound_95(&c),
                 broke_down: 0,
             });
         }
@@ -448,8 +448,8 @@ fn errors(setup: SetUp, solution: &HandEyeSolution, truth: Option<&HandEyeTransf
     })
 }
 
-/// A method's uncertainty in the JSON: whose it is, its 1-sigma and the 95 % region's largest
-/// error per unknown (by metric name), and the bootstrap draws that broke down.
+/// A method's uncertainty in the JSON: whose it is, its 1-sigma and the 95 % bound of the
+/// error's size per unknown (by metric name), and the bootstrap draws that broke down.
 fn uncertainty_json(setup: SetUp, u: &Uncertainty) -> Value {
     json!({
         "source": u.source,

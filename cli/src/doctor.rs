@@ -10,12 +10,12 @@ use crate::calibrate::{MIN_POSE_PAIRS, Source, UNCERTAINTY_SEED, form, read};
 use crate::console::outln;
 
 /// What `doctor` asks of the calibration the data give: the largest errors of the camera's
-/// unknown its 95 % region may reach, and the bootstrap draws that measure it.
+/// unknown its 95 % bound may reach, and the bootstrap draws that measure it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PrecisionTarget {
-    /// The 95 % region's largest rotation error allowed, degrees (`--target-deg`).
+    /// The largest 95 % bound of the rotation error allowed, degrees (`--target-deg`).
     pub rot_deg: Option<f64>,
-    /// The 95 % region's largest translation error allowed, millimetres (`--target-mm`).
+    /// The largest 95 % bound of the translation error allowed, millimetres (`--target-mm`).
     pub trans_mm: Option<f64>,
     /// Bootstrap draws of the uncertainty (`--uncertainty-draws`); 0: none.
     pub draws: usize,
@@ -137,7 +137,7 @@ fn precision(setup: SetUp, pairs: &[PosePair], target: PrecisionTarget) -> bool 
     };
     outln!(
         "precision from the data's own scatter ({:.4} deg and {:.3} mm per axis per station): \
-         {DOCTOR_METHOD}'s {camera} 1-sigma {:.4} deg / {:.3} mm, its 95 % region within {:.4} \
+         {DOCTOR_METHOD}'s {camera} 1-sigma {:.4} deg / {:.3} mm, its 95 % bound {:.4} \
          deg / {:.3} mm",
         u.noise.rotation_sigma_rad().to_degrees(),
         u.noise.translation_sigma_m() * 1e3,
@@ -168,11 +168,11 @@ fn precision(setup: SetUp, pairs: &[PosePair], target: PrecisionTarget) -> bool 
     })
     .collect();
     if misses.is_empty() {
-        outln!("PRECISE ENOUGH: the 95 % region of {camera} is within the target");
+        outln!("PRECISE ENOUGH: the 95 % bound of {camera} is within the target");
         true
     } else {
         outln!(
-            "NOT PRECISE ENOUGH: the 95 % region of {camera} reaches {}: add stations with \
+            "NOT PRECISE ENOUGH: the 95 % bound of {camera} is {}: add stations with \
              larger rotations about more axes (`handeye plan` chooses them)",
             misses.join(" and ")
         );

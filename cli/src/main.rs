@@ -336,11 +336,11 @@ enum Command {
     Doctor {
         #[command(flatten)]
         input: PoseArgs,
-        /// The largest camera rotation error the calibration's 95 % region may reach, degrees:
-        /// exit 1 where the data's own scatter says it is not met.
+        /// The largest camera rotation error the calibration's 95 % bound (the error's 95 %
+        /// quantile) may reach, degrees: exit 1 where the data's own scatter says it is not met.
         #[arg(long, value_name = "DEG")]
         target_deg: Option<f64>,
-        /// The largest camera translation error the 95 % region may reach, millimetres.
+        /// The largest camera translation error the 95 % bound may reach, millimetres.
         #[arg(long, value_name = "MM")]
         target_mm: Option<f64>,
         /// Bootstrap draws of the calibration's uncertainty (at least 20; 0: none).

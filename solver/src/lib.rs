@@ -81,6 +81,7 @@ pub mod design;
 pub mod detect;
 pub mod diagnose;
 mod error;
+pub mod error_size;
 pub mod eye_in_hand;
 mod geometry;
 mod method;

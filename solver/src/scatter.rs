@@ -4,6 +4,10 @@
 //! fitted parameters); a parametric bootstrap then draws data sets from that model around the
 //! answer, solves each with the method, and takes the mean squared error of their answers about
 //! it (the spread plus any bias the method has under that noise) as the answer's covariance.
+//! Its 95 % bound is a bootstrap-t: each draw's error size over the noise scale its own
+//! residuals show, whose 95 % quantile the data's noise scale multiplies, so that a noise level
+//! estimated from few stations widens the bound as much as it should (at 4 stations as at 20,
+//! `scripts/bound-coverage`).
 //! Which stream the scatter came from, the robot's or the camera's, the residuals cannot tell;
 //! the draws put half of it on each (the methods respond to the two differently).
 //!
@@ -14,7 +18,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::uncertainty::{parameter_error, region_quantile_95};
+use crate::uncertainty::parameter_error;
 use crate::{
     HandEyeError, HandEyeTransforms, Mat12, Method, Pose, PosePair, Result, SolutionSigma,
     SolveOptions, calibrate_from_poses,
@@ -49,6 +53,15 @@ impl ResidualNoise {
     /// The per-axis 1-sigma of the mismatch's translation, metres.
     pub fn translation_sigma_m(&self) -> f64 {
         (self.covariance.fixed_view::<3, 3>(3, 3).trace() / 3.0).sqrt()
+    }
+
+    /// The traces of the rotation (radians squared) and translation (metres squared) blocks of
+    /// the covariance: the noise's size, which a bootstrap draw's error is studentized by.
+    fn traces(&self) -> [f64; 2] {
+        [
+            self.covariance.fixed_view::<3, 3>(0, 0).trace(),
+            self.covariance.fixed_view::<3, 3>(3, 3).trace(),
+        ]
     }
 }
 
@@ -129,9 +142,12 @@ pub struct ScatterUncertainty {
     pub covariance: Mat12,
     /// Its 1-sigma per block (degrees, millimetres).
     pub sigma: SolutionSigma,
-    /// The largest error inside each block's 95 % region (`sqrt(q * largest eigenvalue)` with
-    /// `q` Hotelling's T-squared quantile for the draws, [`region_quantile_95`]), degrees and
-    /// millimetres.
+    /// The 95 % quantile of each block's error size (rotation angle, degrees; translation
+    /// distance, millimetres), a bootstrap-t: the draws' error sizes, each divided by the noise
+    /// scale its own residuals show, give the quantile that the data's own noise scale
+    /// multiplies. So the bound carries the uncertainty of a noise level estimated from few
+    /// residuals, and it is the error's quantile, not the radius of a ball around its
+    /// ellipsoid.
     pub bound_95: SolutionSigma,
     /// Draws the method solved and that went into the covariance (of those asked).
     pub solved: usize,
@@ -141,29 +157,96 @@ pub struct ScatterUncertainty {
     pub broke_down: usize,
 }
 
-/// The largest error inside each block's 95 % region of `covariance`, degrees and millimetres:
-/// the region of an exact covariance (`draws` `None`, chi-square's) or of one estimated from
-/// `draws` bootstrap draws (Hotelling's T-squared, [`region_quantile_95`]).
-pub fn bound_95(covariance: &Mat12, draws: Option<usize>) -> SolutionSigma {
-    let quantile = region_quantile_95(draws);
-    let block = |k: usize| {
-        let c = covariance.fixed_view::<3, 3>(k, k).into_owned();
-        let largest = SymmetricEigen::new(c).eigenvalues.max().max(0.0);
-        (quantile * largest).sqrt()
-    };
-    SolutionSigma {
-        base_cam_rot_deg: block(0).to_degrees(),
-        base_cam_trans_mm: block(3) * 1e3,
-        flange_target_rot_deg: block(6).to_degrees(),
-        flange_target_trans_mm: block(9) * 1e3,
+/// Stations' worth of weight the noise model gives the diagonal of the residuals' covariance
+/// against the full matrix estimated from `N - 2` stations' worth: a covariance of few
+/// stations' residuals lacks the directions the fitted answer absorbed, which are the
+/// directions that move the answer, and a bootstrap drawn from it understates the error (86 %
+/// of true errors inside the 95 % bound at 4 stations without it, `scripts/bound-coverage`).
+const NOISE_SHRINK_STATIONS: f64 = 6.0;
+
+/// The residuals' covariance as the bootstrap draws from it: shrunk towards its diagonal by
+/// [`NOISE_SHRINK_STATIONS`].
+fn drawing_covariance(noise: &ResidualNoise) -> Matrix6<f64> {
+    let dof = noise.stations.saturating_sub(2) as f64;
+    let diagonal = Matrix6::from_diagonal(&noise.covariance.diagonal());
+    (noise.covariance * dof + diagonal * NOISE_SHRINK_STATIONS) / (dof + NOISE_SHRINK_STATIONS)
+}
+
+/// One solved bootstrap draw: its answer's error about the answer drawn around, in the 12
+/// parameters, and the traces of the rotation and translation blocks of the noise its own
+/// residuals show.
+type Draw = (SVector<f64, 12>, [f64; 2]);
+
+/// `draws` data sets around `answer` (draw `k` from ChaCha8 stream `first_stream + k` of
+/// `seed`): the stations exact under it, the robot and camera poses each carrying half of a
+/// mismatch drawn from `covariance`, each solved by `method`; the draws it solved with a finite
+/// answer.
+fn bootstrap(
+    method: Method,
+    (pairs, answer): (&[PosePair], &HandEyeTransforms),
+    covariance: &Matrix6<f64>,
+    options: &SolveOptions,
+    (draws, seed, first_stream): (usize, u64, u64),
+) -> Vec<Draw> {
+    // A square root of half the mismatch's covariance: half goes to each stream.
+    let eig = SymmetricEigen::new(covariance * 0.5);
+    let half_root =
+        eig.eigenvectors * Matrix6::from_diagonal(&eig.eigenvalues.map(|l| l.max(0.0).sqrt()));
+    let (x, y) = (answer.flange_from_target, answer.base_from_cam);
+    let mut solved = Vec::with_capacity(draws);
+    for k in 0..draws {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(first_stream + k as u64);
+        let mut draw = || {
+            let z = SVector::<f64, 6>::from_fn(|_, _| StandardNormal.sample(&mut rng));
+            let d = half_root * z;
+            Pose::from_parts(
+                Translation3::from(Vector3::new(d[3], d[4], d[5])),
+                UnitQuaternion::from_scaled_axis(Vector3::new(d[0], d[1], d[2])),
+            )
+        };
+        let drawn: Vec<PosePair> = pairs
+            .iter()
+            .map(|p| {
+                // Half the mismatch on the robot (`T_base_ee X d_r X^-1`), half on the camera
+                // (`Y^-1 T_base_ee X d_c^-1`): the mismatch is then `d_c d_r`.
+                let (robot, camera) = (draw(), draw());
+                PosePair {
+                    base_from_flange: p.base_from_flange * x * robot * x.inverse(),
+                    cam_from_target: y.inverse() * p.base_from_flange * x * camera.inverse(),
+                }
+            })
+            .collect();
+        let Ok(s) = calibrate_from_poses(method, &drawn, options) else {
+            continue;
+        };
+        let e = parameter_error(&s.transforms, answer);
+        // The draw's own noise estimate, made as the data's is: its residuals under its answer.
+        if let (true, Ok(own)) = (
+            e.iter().all(|x| x.is_finite()),
+            residual_noise(&drawn, &s.transforms),
+        ) {
+            solved.push((e, own.traces()));
+        }
     }
+    solved
+}
+
+/// The size of block `b` (rotation and translation of `base_from_cam`, then of
+/// `flange_from_target`) of a 12-parameter error.
+fn block_norm(e: &SVector<f64, 12>, b: usize) -> f64 {
+    e.fixed_rows::<3>(3 * b).norm()
 }
 
 /// The uncertainty of `method`'s `answer` on `pairs` under the data's `noise` (from
 /// [`data_noise`]): `draws` data sets (at least [`MIN_DRAWS`]; draw `k` from ChaCha8 stream `k`
 /// of `seed`) of exact stations under the answer (the reported robot poses kept) whose robot and
-/// camera poses each carry half of a mismatch drawn from `noise`, each solved by the method with
-/// `options`. Fails where fewer than [`MIN_DRAWS`] draws solve without breaking down.
+/// camera poses each carry half of a mismatch drawn from `noise` (shrunk towards its diagonal,
+/// [`NOISE_SHRINK_STATIONS`]), each solved by the method with `options`. The 95 % bound
+/// studentizes each draw's error by its own noise estimate's scale for the block (the rotation
+/// noise's RMS; for a translation, the translation noise's with the rotation's at
+/// [`crate::quality::CONSISTENCY_LEVER_M`]). Fails where fewer than [`MIN_DRAWS`] draws solve
+/// without breaking down.
 pub fn scatter_uncertainty(
     method: Method,
     (pairs, noise): (&[PosePair], &ResidualNoise),
@@ -179,56 +262,26 @@ pub fn scatter_uncertainty(
         });
     }
     let noise = *noise;
-    // A square root of half the mismatch's covariance: half goes to each stream.
-    let eig = SymmetricEigen::new(noise.covariance * 0.5);
-    let half_root =
-        eig.eigenvectors * Matrix6::from_diagonal(&eig.eigenvalues.map(|l| l.max(0.0).sqrt()));
-    let mut errors = Vec::with_capacity(draws);
-    for k in 0..draws {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(k as u64);
-        let mut draw = || {
-            let z = SVector::<f64, 6>::from_fn(|_, _| StandardNormal.sample(&mut rng));
-            let d = half_root * z;
-            Pose::from_parts(
-                Translation3::from(Vector3::new(d[3], d[4], d[5])),
-                UnitQuaternion::from_scaled_axis(Vector3::new(d[0], d[1], d[2])),
-            )
-        };
-        let (x, y) = (answer.flange_from_target, answer.base_from_cam);
-        let drawn: Vec<PosePair> = pairs
-            .iter()
-            .map(|p| {
-                // Half the mismatch on the robot (`T_base_ee X d_r X^-1`), half on the camera
-                // (`Y^-1 T_base_ee X d_c^-1`): the mismatch is then `d_c d_r`.
-                let (robot, camera) = (draw(), draw());
-                PosePair {
-                    base_from_flange: p.base_from_flange * x * robot * x.inverse(),
-                    cam_from_target: y.inverse() * p.base_from_flange * x * camera.inverse(),
-                }
-            })
-            .collect();
-        if let Ok(s) = calibrate_from_poses(method, &drawn, options) {
-            let e = parameter_error(&s.transforms, answer);
-            if e.iter().all(|x| x.is_finite()) {
-                errors.push(e);
-            }
-        }
-    }
+    let covariance = drawing_covariance(&noise);
+    let errors = bootstrap(
+        method,
+        (pairs, answer),
+        &covariance,
+        options,
+        (draws, seed, 0),
+    );
     // A draw whose answer broke down (a block's error over BREAKDOWN_FACTOR times the draws'
     // median) says the method is unstable there; it is counted, not averaged in.
-    let block_norm = |e: &SVector<f64, 12>, b: usize| e.fixed_rows::<3>(3 * b).norm();
     let medians: [f64; 4] = std::array::from_fn(|b| {
-        let norms: Vec<f64> = errors.iter().map(|e| block_norm(e, b)).collect();
+        let norms: Vec<f64> = errors.iter().map(|(e, _)| block_norm(e, b)).collect();
         crate::robust::median(&norms).unwrap_or(0.0)
     });
-    let kept: Vec<&SVector<f64, 12>> = errors
+    let kept: Vec<&Draw> = errors
         .iter()
-        .filter(|e| (0..4).all(|b| block_norm(e, b) <= BREAKDOWN_FACTOR * medians[b]))
+        .filter(|(e, _)| (0..4).all(|b| block_norm(e, b) <= BREAKDOWN_FACTOR * medians[b]))
         .collect();
     let solved = kept.len();
     let broke_down = errors.len() - solved;
-    let sum: Mat12 = kept.iter().map(|e| *e * e.transpose()).sum();
     if solved < MIN_DRAWS {
         return Err(HandEyeError::Degenerate {
             reason: format!(
@@ -237,12 +290,41 @@ pub fn scatter_uncertainty(
             ),
         });
     }
-    let covariance = sum / solved as f64;
+    let mse: Mat12 = kept.iter().map(|(e, _)| e * e.transpose()).sum::<Mat12>() / solved as f64;
+    // A block's noise scale: the rotation noise's RMS for a rotation, for a translation the
+    // translation noise's with the rotation noise's at the consistency lever.
+    let lever = crate::quality::CONSISTENCY_LEVER_M;
+    let scale = |[rotation, translation]: &[f64; 2], b: usize| match b % 2 {
+        0 => rotation.max(0.0).sqrt(),
+        _ => (translation + lever * lever * rotation).max(0.0).sqrt(),
+    };
+    let data_traces = residual_noise(pairs, answer)?.traces();
+    let bound: [f64; 4] = std::array::from_fn(|b| {
+        // The draws' errors studentized by their own scale, where every scale is positive;
+        // else (noise-free data) the errors as they are.
+        let data_scale = scale(&data_traces, b);
+        let studentized = data_scale > 0.0 && kept.iter().all(|(_, t)| scale(t, b) > 0.0);
+        let mut sizes: Vec<f64> = kept
+            .iter()
+            .map(|(e, t)| match studentized {
+                true => block_norm(e, b) / scale(t, b),
+                false => block_norm(e, b),
+            })
+            .collect();
+        sizes.sort_by(f64::total_cmp);
+        let rank = ((0.95 * (solved + 1) as f64).ceil() as usize).clamp(1, solved);
+        sizes[rank - 1] * if studentized { data_scale } else { 1.0 }
+    });
     Ok(ScatterUncertainty {
         noise,
-        sigma: SolutionSigma::from_covariance(&covariance),
-        bound_95: bound_95(&covariance, Some(solved)),
-        covariance,
+        sigma: SolutionSigma::from_covariance(&mse),
+        bound_95: SolutionSigma {
+            base_cam_rot_deg: bound[0].to_degrees(),
+            base_cam_trans_mm: bound[1] * 1e3,
+            flange_target_rot_deg: bound[2].to_degrees(),
+            flange_target_trans_mm: bound[3] * 1e3,
+        },
+        covariance: mse,
         solved,
         broke_down,
     })

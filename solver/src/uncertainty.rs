@@ -100,8 +100,8 @@ mod tests {
     /// Hotelling's T-squared with a covariance from 50 draws gives chi-square's 95 % quantile
     /// the probability 0.931 (a Monte Carlo of 20000 such draws gave 0.9309) and tends to
     /// chi-square's as the draws grow; the 95 % region of a bootstrap covariance
-    /// ([`region_quantile_95`], `calibrate`'s bound) holds 0.95 by this law at any number of
-    /// draws.
+    /// ([`region_quantile_95`], the scenarios' coverage) holds 0.95 by this law at any number
+    /// of draws.
     #[test]
     fn hotelling_from_few_draws_and_many() {
         let [_, q95] = CHI2_3_QUANTILES;

@@ -88,7 +88,7 @@ fn doctor_tells_the_set_ups_apart() {
 /// `doctor` states how precisely the data determine `T_base_cam` from their own scatter, with
 /// the same model, seed and draws as `calibrate` (so the same 1-sigma as `calibrate --method
 /// park-martin`), and judges it against `--target-mm` / `--target-deg`: exit 0 where the
-/// 95 % region is within, 1 where not.
+/// 95 % bound is within, 1 where not.
 #[test]
 fn doctor_judges_the_precision_by_the_data_scatter() {
     let poses = fixture("e2h_n20_s1002.csv");
