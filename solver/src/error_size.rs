@@ -1,11 +1,13 @@
-//! The size of a Gaussian error: the 95 % quantile of `|e|` for a 3-vector `e ~ N(0, C)`, what
-//! a bound on a rotation angle or a translation distance states. `|e|^2` is a weighted sum of
+//! The size of a Gaussian error: the quantiles of `|e|` for a 3-vector `e ~ N(0, C)`, what a
+//! bound on a rotation angle or a translation distance states (the 95 % one) and the median
+//! error an efficient estimator has (the Cramer-Rao bound's implied median). `|e|^2` is a weighted sum of
 //! three chi-square(1) variables with the eigenvalues of `C` for weights (a generalised
 //! chi-square), so the quantile lies between `1.96 sqrt(l_max)` (one direction) and
 //! `sqrt(7.81 l_max)` (isotropic): the radius of the ball around the 95 % ellipsoid, the bound
 //! this replaces, overstates it for every covariance that is not isotropic.
 
 use nalgebra::{Matrix3, SymmetricEigen};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
 use statrs::function::erf::erf;
 
 use crate::{Mat12, SolutionSigma};
@@ -68,11 +70,12 @@ fn weighted_chi_square_cdf([l1, l2, l3]: [f64; 3], x: f64) -> f64 {
     })
 }
 
-/// The 95 % quantile of `|e|` for `e ~ N(0, covariance)` (a 3 x 3 block: radians or metres):
-/// found by bisection to 1e-9 of itself. 0 for a zero (or not positive semi-definite, or not
-/// finite) covariance.
-pub fn error_size_quantile_95(covariance: &Matrix3<f64>) -> f64 {
-    if !covariance.iter().all(|x| x.is_finite()) {
+/// The `probability` quantile (in (0, 1)) of `|e|` for `e ~ N(0, covariance)` (a 3 x 3
+/// block: radians or metres), found by bisection to 1e-9 of itself. 0 for a zero (or not
+/// finite) covariance or a probability outside (0, 1).
+pub fn error_size_quantile(covariance: &Matrix3<f64>, probability: f64) -> f64 {
+    let usable = covariance.iter().all(|x| x.is_finite()) && probability > 0.0 && probability < 1.0;
+    if !usable {
         return 0.0;
     }
     let mut l = SymmetricEigen::new(0.5 * (covariance + covariance.transpose()))
@@ -85,11 +88,12 @@ pub fn error_size_quantile_95(covariance: &Matrix3<f64>) -> f64 {
     }
     let weights = [1.0, l[1] / top, l[2] / top];
     // In units of the largest eigenvalue the quantile of |e|^2 lies between chi-square(1)'s
-    // 3.84 and chi-square(3)'s 7.82.
-    let (mut low, mut high) = (3.8, 7.9);
+    // and chi-square(3)'s.
+    let chi2 = |dof: f64| ChiSquared::new(dof).map_or(f64::NAN, |d| d.inverse_cdf(probability));
+    let (mut low, mut high) = (0.99 * chi2(1.0), 1.01 * chi2(3.0));
     while high - low > 1e-9 * high {
         let mid = 0.5 * (low + high);
-        match weighted_chi_square_cdf(weights, mid) < 0.95 {
+        match weighted_chi_square_cdf(weights, mid) < probability {
             true => low = mid,
             false => high = mid,
         }
@@ -97,18 +101,33 @@ pub fn error_size_quantile_95(covariance: &Matrix3<f64>) -> f64 {
     (0.5 * (low + high) * top).sqrt()
 }
 
-/// The 95 % quantile of each block's error size under `covariance` (in
-/// [`crate::ml_refine`]'s 12 parameters, an exact covariance such as its own): the rotation
-/// angles in degrees, the translation distances in millimetres.
-pub fn bound_95(covariance: &Mat12) -> SolutionSigma {
-    let block =
-        |k: usize| error_size_quantile_95(&covariance.fixed_view::<3, 3>(k, k).into_owned());
+/// The 95 % quantile of `|e|` for `e ~ N(0, covariance)`: [`error_size_quantile`] at 0.95.
+pub fn error_size_quantile_95(covariance: &Matrix3<f64>) -> f64 {
+    error_size_quantile(covariance, 0.95)
+}
+
+/// The `probability` quantile of each block's error size under `covariance` (in
+/// [`crate::ml_refine`]'s 12 parameters): the rotation angles in degrees, the translation
+/// distances in millimetres.
+pub fn block_quantiles(covariance: &Mat12, probability: f64) -> SolutionSigma {
+    let block = |k: usize| {
+        error_size_quantile(
+            &covariance.fixed_view::<3, 3>(k, k).into_owned(),
+            probability,
+        )
+    };
     SolutionSigma {
         base_cam_rot_deg: block(0).to_degrees(),
         base_cam_trans_mm: block(3) * 1e3,
         flange_target_rot_deg: block(6).to_degrees(),
         flange_target_trans_mm: block(9) * 1e3,
     }
+}
+
+/// The 95 % quantile of each block's error size under an exact `covariance` (such as
+/// ml-refine's own): [`block_quantiles`] at 0.95.
+pub fn bound_95(covariance: &Mat12) -> SolutionSigma {
+    block_quantiles(covariance, 0.95)
 }
 
 #[cfg(test)]
@@ -139,6 +158,15 @@ mod tests {
             "{diagonal}"
         );
         assert_eq!(error_size_quantile_95(&Matrix3::zeros()), 0.0);
+        // Medians: a normal's 0.6745 sigma along one direction, chi-square(3)'s sqrt(2.366)
+        // isotropic.
+        let median_one = error_size_quantile(&Matrix3::from_diagonal(&[1.0, 0.0, 0.0].into()), 0.5);
+        assert!((median_one - 0.674_49).abs() < 1e-4, "{median_one}");
+        let median_iso = error_size_quantile(&Matrix3::identity(), 0.5);
+        assert!(
+            (median_iso - 2.365_974_f64.sqrt()).abs() < 1e-4,
+            "{median_iso}"
+        );
         assert_eq!(
             error_size_quantile_95(&Matrix3::from_element(f64::NAN)),
             0.0

@@ -244,6 +244,17 @@ fn calibrate_robust_lists_the_mispaired_station() {
     );
 }
 
+/// Every method's answer `key` (`base_from_cam`, `flange_from_cam`) in `calibrate --output
+/// json`'s results, in order.
+fn answers(result: &serde_json::Value, key: &str) -> Vec<serde_json::Value> {
+    result["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r[key].clone())
+        .collect()
+}
+
 /// The full pipeline on images: 16 stations of the reference set-up rendered by `handeye
 /// render --stations 16` (2 DN read noise) into a folder with a robot pose file, the rig and
 /// the truth, then `calibrate --images`: every method that applies solves it, `ml-refine`
@@ -307,15 +318,10 @@ fn calibrate_from_a_folder_of_rendered_stereo_pairs() {
         "--output",
         "json",
     ]));
-    let answers = |v: &serde_json::Value| -> Vec<serde_json::Value> {
-        v["results"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|r| r["base_from_cam"].clone())
-            .collect()
-    };
-    assert_eq!(answers(&rig_toml), answers(&result));
+    assert_eq!(
+        answers(&rig_toml, "base_from_cam"),
+        answers(&result, "base_from_cam")
+    );
 }
 
 /// One camera, eye-in-hand (the issue a new user hit: a set of pure translations that every
@@ -419,16 +425,11 @@ fn calibrate_from_a_folder_of_one_camera_eye_in_hand_images() {
         assert!(e["flange_cam_rot_deg"].as_f64().unwrap() < rot, "{r}");
         assert!(e["flange_cam_trans_mm"].as_f64().unwrap() < trans, "{r}");
     }
-    let answers = |v: &serde_json::Value| -> Vec<serde_json::Value> {
-        v["results"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|r| r["flange_from_cam"].clone())
-            .collect()
-    };
     let camera_file = json_of(&calibrate("left_camera_info.yaml"));
-    assert_eq!(answers(&camera_file), answers(&result));
+    assert_eq!(
+        answers(&camera_file, "flange_from_cam"),
+        answers(&result, "flange_from_cam")
+    );
     // A missing image is named, and its frame is unpaired.
     std::fs::remove_file(dir.join("3_left.png")).unwrap();
     let lost = calibrate("rig.toml");

@@ -60,6 +60,17 @@ fn failure_in<'a>(
     }
 }
 
+/// The text of the file `path`, or an error naming it.
+fn read_source(path: &Path) -> Result<String, ScenarioError> {
+    std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        file: path.display().to_string(),
+        line: 1,
+        column: 1,
+        key: "-".into(),
+        message: format!("cannot read the file: {e}"),
+    })
+}
+
 /// The `[rig]` table of a TOML file, whatever else the file holds.
 #[derive(serde::Deserialize)]
 struct RigTable {
@@ -72,13 +83,7 @@ struct RigTable {
 /// `rig.toml` of `handeye render --stations`) with its camera files relative to the file,
 /// checked as a scenario's is; every problem names the file, the line and the key.
 pub fn read_rig(path: &Path) -> Result<handeye_solver::Rig, ScenarioError> {
-    let source = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-        file: path.display().to_string(),
-        line: 1,
-        column: 1,
-        key: "-".into(),
-        message: format!("cannot read the file: {e}"),
-    })?;
+    let source = read_source(path)?;
     let table: RigTable = deserialize(&source, path)?;
     super::check::check_rig(&table.rig, folder_of(path), &failure_in(&source, path))
 }
@@ -162,14 +167,7 @@ mod spans {
 impl Scenario {
     /// Reads and checks a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let source = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: path.display().to_string(),
-            line: 1,
-            column: 1,
-            key: "-".into(),
-            message: format!("cannot read the file: {e}"),
-        })?;
-        Self::parse(&source, path)
+        Self::parse(&read_source(path)?, path)
     }
 
     /// The built-in reference scenario: every key at its default (the seed's rig and board, the
