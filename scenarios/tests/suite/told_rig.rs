@@ -7,35 +7,17 @@ use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::{Experiment, RunResult};
 use handeye_scenarios::scenario::{Observer, Scenario};
 
-use super::super::median;
+use crate::median;
 
-/// The checks of this module, for the harness.
-pub const CHECKS: [(&str, fn()); 6] = [
-    (
-        "told_rig::opencv_camera_files_and_a_general_pair_calibrate_exactly",
-        opencv_camera_files_and_a_general_pair_calibrate_exactly,
-    ),
-    (
-        "told_rig::inline_cameras_equal_to_the_shorthand_keys_change_nothing",
-        inline_cameras_equal_to_the_shorthand_keys_change_nothing,
-    ),
-    (
-        "told_rig::a_lens_error_on_a_told_lens_biases_the_methods",
-        a_lens_error_on_a_told_lens_biases_the_methods,
-    ),
-    (
-        "told_rig::camera_keys_are_checked_and_located",
-        camera_keys_are_checked_and_located,
-    ),
-    (
-        "told_rig::rendered_lenses_and_verged_pairs_detect_as_well_as_pinholes",
-        rendered_lenses_and_verged_pairs_detect_as_well_as_pinholes,
-    ),
-    (
-        "told_rig::every_rig_error_key_reaches_the_rig_as_built",
-        every_rig_error_key_reaches_the_rig_as_built,
-    ),
-];
+checks!(
+    "told_rig":
+    opencv_camera_files_and_a_general_pair_calibrate_exactly,
+    inline_cameras_equal_to_the_shorthand_keys_change_nothing,
+    a_lens_error_on_a_told_lens_biases_the_methods,
+    camera_keys_are_checked_and_located,
+    rendered_lenses_and_verged_pairs_detect_as_well_as_pinholes,
+    every_rig_error_key_reaches_the_rig_as_built,
+);
 
 /// The workspace's `fixtures/` folder.
 fn fixtures() -> PathBuf {
