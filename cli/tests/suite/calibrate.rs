@@ -244,6 +244,25 @@ fn calibrate_robust_lists_the_mispaired_station() {
     );
 }
 
+/// `calibrate --images DIR --robot DIR/robot.csv --rig DIR/RIG --output json` with `extra`
+/// arguments.
+fn calibrate_images(dir: &std::path::Path, rig: &str, extra: &[&str]) -> std::process::Output {
+    let (robot, rig) = (dir.join("robot.csv"), dir.join(rig));
+    let mut args = vec![
+        "calibrate",
+        "--images",
+        dir.to_str().unwrap(),
+        "--robot",
+        robot.to_str().unwrap(),
+        "--rig",
+        rig.to_str().unwrap(),
+        "--output",
+        "json",
+    ];
+    args.extend_from_slice(extra);
+    handeye(&args)
+}
+
 /// Every method's answer `key` (`base_from_cam`, `flange_from_cam`) in `calibrate --output
 /// json`'s results, in order.
 fn answers(result: &serde_json::Value, key: &str) -> Vec<serde_json::Value> {
@@ -277,19 +296,12 @@ fn calibrate_from_a_folder_of_rendered_stereo_pairs() {
             assert!(dir.join(format!("{k}_{file}")).is_file(), "{k}_{file}");
         }
     }
-    let result = json_of(&handeye(&[
-        "calibrate",
-        "--images",
-        dir.to_str().unwrap(),
-        "--robot",
-        dir.join("robot.csv").to_str().unwrap(),
-        "--rig",
-        dir.join("rig.json").to_str().unwrap(),
-        "--truth",
-        dir.join("truth.json").to_str().unwrap(),
-        "--output",
-        "json",
-    ]));
+    let truth = dir.join("truth.json");
+    let result = json_of(&calibrate_images(
+        &dir,
+        "rig.json",
+        &["--truth", truth.to_str().unwrap()],
+    ));
     assert_eq!(result["inputs"]["pairs"], 16);
     for r in result["results"].as_array().unwrap() {
         if r["method"] == "xie-peng" || r["method"] == "xie-peng-ls" {
@@ -307,17 +319,7 @@ fn calibrate_from_a_folder_of_rendered_stereo_pairs() {
     }
     // The same pair as rig.toml (the [rig] keys naming the ROS camera files beside it, whose
     // zero plumb_bob lenses are ideal pinholes) is the same rectified rig: the same answers.
-    let rig_toml = json_of(&handeye(&[
-        "calibrate",
-        "--images",
-        dir.to_str().unwrap(),
-        "--robot",
-        dir.join("robot.csv").to_str().unwrap(),
-        "--rig",
-        dir.join("rig.toml").to_str().unwrap(),
-        "--output",
-        "json",
-    ]));
+    let rig_toml = json_of(&calibrate_images(&dir, "rig.toml", &[]));
     assert_eq!(
         answers(&rig_toml, "base_from_cam"),
         answers(&result, "base_from_cam")
@@ -391,22 +393,13 @@ fn calibrate_from_a_folder_of_one_camera_eye_in_hand_images() {
         );
     }
     assert!(!dir.join("rig.json").exists() && !dir.join("right_camera_info.yaml").exists());
+    let truth = dir.join("truth.json");
     let calibrate = |rig: &str| {
-        handeye(&[
-            "calibrate",
-            "--images",
-            dir.to_str().unwrap(),
-            "--robot",
-            dir.join("robot.csv").to_str().unwrap(),
-            "--rig",
-            dir.join(rig).to_str().unwrap(),
-            "--truth",
-            dir.join("truth.json").to_str().unwrap(),
-            "--setup",
-            "eye-in-hand",
-            "--output",
-            "json",
-        ])
+        calibrate_images(
+            &dir,
+            rig,
+            &["--truth", truth.to_str().unwrap(), "--setup", "eye-in-hand"],
+        )
     };
     let result = json_of(&calibrate("rig.toml"));
     assert_eq!(result["inputs"]["pairs"], 12, "{result}");
