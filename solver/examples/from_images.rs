@@ -10,8 +10,9 @@
 //! ```
 //!
 //! It detects the board in every pair, triangulates it, and calibrates with the corrected seed
-//! method, Tsai-Lenz and the maximum-likelihood refinement; with a truth file, it checks that
-//! `ml-refine` is within 0.01 deg and 0.05 mm.
+//! method (where the stations include the seed protocol's translations; otherwise it prints the
+//! method's typed error), Tsai-Lenz and the maximum-likelihood refinement; with a truth file, it
+//! checks that `ml-refine` is within 0.01 deg and 0.05 mm.
 
 mod common;
 
@@ -65,7 +66,16 @@ fn main() -> Result<(), common::Error> {
     );
     let options = SolveOptions::default();
     for method in [Method::XiePengLs, Method::TsaiLenz, Method::MlRefine] {
-        let solution = calibrate(method, &data, &options)?;
+        let solution = match calibrate(method, &data, &options) {
+            Ok(solution) => solution,
+            // The seed method needs the seed protocol's translation stations, which a set of
+            // spread stations (`handeye render --stations`) has not: its typed error says so.
+            Err(e) if method == Method::XiePengLs => {
+                println!("{method}: {e}");
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
         common::print_solution(&solution, truth.as_ref());
         if let (Method::MlRefine, Some(truth)) = (method, &truth) {
             let e = solution.errors_against(truth);
