@@ -149,7 +149,9 @@ pub struct Diagnosis {
     pub residual_m: Option<f64>,
     /// Median difference of the paired motions' translations along their rotation axes
     /// (the screw pitch, equal for conjugate motions whatever `X` and `Y` are), metres, over
-    /// the motions that turn more than [`PITCH_MIN_ANGLE_DEG`]; `None` without such motions.
+    /// the motions that turn more than [`PITCH_MIN_ANGLE_DEG`], after the best scale between
+    /// the two streams' pitches (a scale between them is a mistake to find, not scatter);
+    /// `None` without such motions.
     pub pitch_mismatch_m: Option<f64>,
     /// The largest median station residual the data's own scatter explains, metres:
     /// [`EXPLAINED_FACTOR`] x (0.5 m x the angle mismatch in radians + the pitch mismatch).
@@ -209,8 +211,11 @@ const EXPLAINED_FLOOR_M: f64 = 1e-6;
 /// no cell's size but millimetres read as metres, metres.
 pub const CELL_SIZE_M: f64 = 10.0;
 
-/// Median |pitch(A_j^-1 A_i) - pitch(B_j^-1 B_i)| over the station pairs whose motions turn
-/// over [`PITCH_MIN_ANGLE_DEG`], metres.
+/// Median |pitch(A_j^-1 A_i) - s pitch(B_j^-1 B_i)| over the station pairs whose motions turn
+/// over [`PITCH_MIN_ANGLE_DEG`], metres, with `s` the least-squares scale between the two
+/// streams' pitches: the scatter of the pitches, which a scale between the streams (a board of
+/// another size, another unit) does not inflate, so that the residual such a scale leaves is
+/// not explained away by the very mismatch it makes.
 fn pitch_mismatch(pairs: &[PosePair]) -> Option<f64> {
     let pitch = |m: &Pose| {
         m.rotation
@@ -218,18 +223,22 @@ fn pitch_mismatch(pairs: &[PosePair]) -> Option<f64> {
             .filter(|(_, angle)| *angle > PITCH_MIN_ANGLE_DEG.to_radians())
             .map(|(axis, _)| m.translation.vector.dot(&axis))
     };
-    let mut d = Vec::new();
+    let mut pitches = Vec::new();
     for i in 0..pairs.len() {
         for j in i + 1..pairs.len() {
             let (a, b) = (&pairs[i], &pairs[j]);
             let robot = pitch(&(b.base_from_flange.inverse() * a.base_from_flange));
             let camera = pitch(&(b.cam_from_target.inverse() * a.cam_from_target));
             if let (Some(r), Some(c)) = (robot, camera) {
-                d.push((r - c).abs());
+                pitches.push((r, c));
             }
         }
     }
-    median(d)
+    let (rc, cc) = pitches
+        .iter()
+        .fold((0.0, 0.0), |(rc, cc), (r, c)| (rc + r * c, cc + c * c));
+    let scale = if cc > 0.0 { rc / cc } else { 1.0 };
+    median(pitches.iter().map(|(r, c)| (r - scale * c).abs()).collect())
 }
 
 /// The median of `values`; `None` when empty.

@@ -299,6 +299,34 @@ fn diagnose_names_each_planted_mistake() {
             Mistake::BothMillimetres,
         ),
     ];
+    // Camera translations 1.5x the robot's (a board of another size): no fix names it, and the
+    // scatter that explains a residual is measured after the best scale between the streams'
+    // screw pitches, so the mismatch the scale makes does not explain itself away.
+    let scaled = corrupt(&id, &|p: &Pose| {
+        let mut p = *p;
+        p.translation.vector *= 1.5;
+        p
+    });
+    let d = diagnose(&scaled);
+    println!(
+        "camera translations 1.5x: residual {:?} m, explained {} m",
+        d.residual_m, d.explained_m
+    );
+    assert!(!d.consistent() && !d.residual_explained(), "{d:?}");
+    // Honest noise up to 1 deg / 5 mm per axis on both streams is consistent, eye-to-hand and
+    // eye-in-hand, at 5 to 200 stations: the scale-fitted scatter does not shrink with it.
+    for (dir, setup) in [
+        ("../opencv-noisy", handeye_solver::SetUp::EyeToHand),
+        ("../opencv-eye-in-hand", handeye_solver::SetUp::EyeInHand),
+    ] {
+        for (stem, json) in super::common::fixture_sets(&super::common::fixture_dir().join(dir)) {
+            if stem.contains("_n3_") {
+                continue; // three stations: below doctor's four
+            }
+            let d = handeye_solver::diagnose::diagnose_as(setup, &super::common::json_pairs(&json));
+            assert!(d.consistent(), "{stem}: {d:?}");
+        }
+    }
     for (name, data, expected) in cases {
         let d = diagnose(&data);
         println!(
