@@ -195,8 +195,9 @@ pub fn export(
         .lock()
         .map_err(|_| anyhow::anyhow!("a trial panicked"))?;
     let mut lines = String::new();
-    let truth = experiment.truth();
     for (trial, (r, streams)) in recorded.iter() {
+        // Each trial's own truth: `[rig]` placement and `[board]` mount sigmas vary it.
+        let truth = experiment.trial_truth(*trial);
         let _ = writeln!(lines, "{r}");
         let trial_dir = dir.join(format!("trial-{trial:04}"));
         write_streams(&trial_dir, streams)?;

@@ -234,3 +234,61 @@ fn one_camera_export_offline_and_score_equal_the_live_run() {
         "{camera}"
     );
 }
+
+/// A set-up that varies from trial to trial (`[rig] placement_sigma_mm`, `[board]
+/// mount_sigma_deg`): each exported trial's truth is that trial's, so `calibrate --truth` of
+/// any trial's streams finds the nearly noise-free data's answer (1e-6 px) within 0.001 mm
+/// (every trial's truth was the nominal set-up's before).
+#[test]
+fn exported_truths_are_each_trials_own() {
+    let dir = scratch("export-varied");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = dir.join("varied.toml");
+    std::fs::write(
+        &scenario,
+        "name = \"varied\"\nobserver = \"analytic\"\nmethods = [\"park-martin\"]\n\n\
+         [analytic]\npixel_sigma_px = 1e-6\n\n[rig]\nplacement_sigma_mm = 5.0\n\
+         placement_sigma_deg = 0.5\n\n[board]\nmount_sigma_deg = 0.5\n",
+    )
+    .unwrap();
+    let out = dir.join("export");
+    let r = handeye(&[
+        "export",
+        scenario.to_str().unwrap(),
+        "--method",
+        "sets",
+        "--trials",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    let trial = |t: usize| out.join(format!("varied/trial-{t:04}"));
+    let truths = [0, 1].map(|t| std::fs::read_to_string(trial(t).join("truth.json")).unwrap());
+    assert_ne!(truths[0], truths[1], "each trial has its own set-up");
+    for t in [0, 1] {
+        let d = trial(t);
+        let json = json_of(&handeye(&[
+            "calibrate",
+            "--robot",
+            d.join("robot.csv").to_str().unwrap(),
+            "--camera",
+            d.join("camera.csv").to_str().unwrap(),
+            "--truth",
+            d.join("truth.json").to_str().unwrap(),
+            "--method",
+            "park-martin",
+            "--output",
+            "json",
+        ]));
+        let e = &json["results"][0]["errors"];
+        assert!(
+            e["base_cam_trans_mm"].as_f64().unwrap() < 1e-3,
+            "trial {t}: {json}"
+        );
+        assert!(
+            e["base_cam_rot_deg"].as_f64().unwrap() < 1e-4,
+            "trial {t}: {json}"
+        );
+    }
+}

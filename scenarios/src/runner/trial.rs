@@ -495,9 +495,10 @@ impl Experiment {
         }
     }
 
-    /// Trial `t`'s true transforms: the set-up's, varied by `[rig]`'s placement and
-    /// `[board]`'s mount sigmas from a stream of their own.
-    fn trial_truth(&self, t: usize) -> HandEyeTransforms {
+    /// Trial `t`'s true transforms (the eye-to-hand form, as [`Experiment::truth`]): the
+    /// set-up's, varied by `[rig]`'s placement and `[board]`'s mount sigmas from a stream of
+    /// their own.
+    pub fn trial_truth(&self, t: usize) -> HandEyeTransforms {
         self.plan
             .setup_variation
             .trial_truth(&self.setup.truth, || {
