@@ -19,7 +19,8 @@ use handeye_solver::{RobustOptions, SolutionSigma, calibrate_robust};
 use serde_json::{Value, json};
 
 use crate::console::outln;
-use crate::images::{self, ImageData};
+use crate::images::ImageData;
+use crate::source::{MIN_POSE_PAIRS, Source, read};
 use handeye_solver::poses::{self, InputCounts};
 
 /// The version of `calibrate --output json`'s layout (`docs/schemas/calibrate.v1.schema.json`).
@@ -27,50 +28,6 @@ const CALIBRATE_SCHEMA_VERSION: u32 = 1;
 
 /// How long `--repeat` warms the solver up before timing it.
 const WARM_UP: std::time::Duration = std::time::Duration::from_millis(50);
-
-/// Where the poses come from.
-pub enum Source {
-    /// KinHEC's robot and camera CSV files.
-    Kinhec {
-        /// `<id>_robot.csv`.
-        robot: PathBuf,
-        /// `<id>_camera.csv`.
-        camera: PathBuf,
-    },
-    /// One merged pose CSV.
-    Merged(PathBuf),
-    /// A folder of images `<frame>_left.png` (and, for a pair, `<frame>_right.png`), a robot
-    /// pose file with a `frame` column, and the rig file (`crate::images::read_rig_file`): the
-    /// full pipeline through the detector.
-    Images {
-        /// The folder.
-        dir: PathBuf,
-        /// Robot poses by frame.
-        robot: PathBuf,
-        /// The rig file.
-        rig: PathBuf,
-    },
-    /// TUM trajectories of the robot and the camera.
-    Tum {
-        /// Robot trajectory (`T_base_ee`).
-        robot: PathBuf,
-        /// Camera trajectory (`T_cam_target`).
-        camera: PathBuf,
-    },
-}
-
-impl Source {
-    /// The input files, for messages.
-    pub(crate) fn files(&self) -> String {
-        match self {
-            Source::Kinhec { robot, camera } | Source::Tum { robot, camera } => {
-                format!("{} + {}", robot.display(), camera.display())
-            }
-            Source::Merged(file) => file.display().to_string(),
-            Source::Images { dir, robot, .. } => format!("{} + {}", dir.display(), robot.display()),
-        }
-    }
-}
 
 /// Output formats.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -177,46 +134,6 @@ fn median_residual_mm(pairs: &[PosePair], solution: &HandEyeSolution) -> Option<
     handeye_solver::quality::consistency_residual_m(pairs, &solution.transforms).map(|m| m * 1e3)
 }
 
-/// The fewest pose pairs `calibrate` and `doctor` take: three determine a hand-eye calibration
-/// but leave almost nothing to check it by or to estimate the noise from, so both ask for
-/// four.
-pub const MIN_POSE_PAIRS: usize = 4;
-
-/// Reads the pose pairs of `source`, at least `need` of them, and the board observations where
-/// the source has images.
-pub(crate) fn read(
-    source: &Source,
-    need: usize,
-) -> Result<(Vec<PosePair>, InputCounts, Option<ImageData>)> {
-    let (pairs, counts, data) = match source {
-        Source::Kinhec { robot, camera } => with_none(poses::read_kinhec(robot, camera)?),
-        Source::Merged(file) => with_none(poses::read_merged(file)?),
-        Source::Tum { robot, camera } => with_none(poses::read_tum_pair(robot, camera)?),
-        Source::Images { dir, robot, rig } => {
-            let (pairs, counts, data) = images::read_images(dir, robot, rig)?;
-            (pairs, counts, Some(data))
-        }
-    };
-    if pairs.len() < need {
-        bail!(
-            "{}: only {} usable pose pairs ({} robot and {} camera rows without a measurement, \
-             {} unpaired); need at least {need}",
-            source.files(),
-            pairs.len(),
-            counts.skipped_robot_rows,
-            counts.skipped_camera_rows,
-            counts.unpaired_rows
-        );
-    }
-    Ok((pairs, counts, data))
-}
-
-fn with_none(
-    (pairs, counts): (Vec<PosePair>, InputCounts),
-) -> (Vec<PosePair>, InputCounts, Option<ImageData>) {
-    (pairs, counts, None)
-}
-
 /// Runs `request`; `Ok(true)` when at least one method solved the data.
 pub fn calibrate(request: &Request) -> Result<bool> {
     let setup = request.setup;
@@ -296,7 +213,7 @@ fn uncertainties(
             o.uncertainty = c.map(|c| Uncertainty {
                 source: "stated",
                 sigma: SolutionSigma::from_covariance(&c),
-                bound_95: handeye_solver::error_size::bound_95(&c),
+                bound_95: handeye_solver::error_size::block_quantiles(&c, 0.95),
                 broke_down: 0,
             });
         }

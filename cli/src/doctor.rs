@@ -6,8 +6,9 @@ use anyhow::Result;
 use handeye_solver::scatter;
 use handeye_solver::{Method, PosePair, SetUp, SolveOptions, calibrate_from_poses};
 
-use crate::calibrate::{MIN_POSE_PAIRS, Source, UNCERTAINTY_SEED, form, read};
+use crate::calibrate::{UNCERTAINTY_SEED, form};
 use crate::console::outln;
+use crate::source::{MIN_POSE_PAIRS, Source, read};
 
 /// What `doctor` asks of the calibration the data give: the largest errors of the camera's
 /// unknown its 95 % bound may reach, and the bootstrap draws that measure it.

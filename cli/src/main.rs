@@ -24,6 +24,7 @@ mod plan;
 mod process;
 mod render;
 mod run;
+mod source;
 mod suite;
 mod sweep;
 mod workers;
@@ -462,7 +463,7 @@ impl From<SetUpArg> for handeye_solver::SetUp {
 
 impl PoseArgs {
     /// The poses' source and their set-up.
-    fn source(self) -> Result<(calibrate::Source, handeye_solver::SetUp)> {
+    fn source(self) -> Result<(source::Source, handeye_solver::SetUp)> {
         let PoseArgs {
             robot,
             camera,
@@ -476,14 +477,14 @@ impl PoseArgs {
         let setup = setup.into();
         let source = match (images, rig, robot, camera, poses, robot_tum, camera_tum) {
             (Some(dir), Some(rig), Some(robot), None, None, None, None) => {
-                calibrate::Source::Images { dir, robot, rig }
+                source::Source::Images { dir, robot, rig }
             }
             (None, None, Some(robot), Some(camera), None, None, None) => {
-                calibrate::Source::Kinhec { robot, camera }
+                source::Source::Kinhec { robot, camera }
             }
-            (None, None, None, None, Some(file), None, None) => calibrate::Source::Merged(file),
+            (None, None, None, None, Some(file), None, None) => source::Source::Merged(file),
             (None, None, None, None, None, Some(robot), Some(camera)) => {
-                calibrate::Source::Tum { robot, camera }
+                source::Source::Tum { robot, camera }
             }
             _ => anyhow::bail!(
                 "give the poses as --robot and --camera, --poses, --robot-tum and \

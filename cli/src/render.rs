@@ -16,9 +16,9 @@ use handeye_solver::camera::camera_info_yaml;
 use handeye_solver::{Pose, Rig, SetUp, pose_rows};
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
 
-use crate::calibrate::MIN_POSE_PAIRS;
 use crate::console::{Progress, outln};
 use crate::output;
+use crate::source::MIN_POSE_PAIRS;
 
 /// The most stations `render --stations` renders (`[protocol] spread_stations`' limit).
 const MAX_SET_STATIONS: usize = 1000;

@@ -101,14 +101,10 @@ pub fn error_size_quantile(covariance: &Matrix3<f64>, probability: f64) -> f64 {
     (0.5 * (low + high) * top).sqrt()
 }
 
-/// The 95 % quantile of `|e|` for `e ~ N(0, covariance)`: [`error_size_quantile`] at 0.95.
-pub fn error_size_quantile_95(covariance: &Matrix3<f64>) -> f64 {
-    error_size_quantile(covariance, 0.95)
-}
-
 /// The `probability` quantile of each block's error size under `covariance` (in
 /// [`crate::ml_refine`]'s 12 parameters): the rotation angles in degrees, the translation
-/// distances in millimetres.
+/// distances in millimetres. At 0.95 it is the bound stated for an exact covariance (such as
+/// ml-refine's own).
 pub fn block_quantiles(covariance: &Mat12, probability: f64) -> SolutionSigma {
     let block = |k: usize| {
         error_size_quantile(
@@ -124,12 +120,6 @@ pub fn block_quantiles(covariance: &Mat12, probability: f64) -> SolutionSigma {
     }
 }
 
-/// The 95 % quantile of each block's error size under an exact `covariance` (such as
-/// ml-refine's own): [`block_quantiles`] at 0.95.
-pub fn bound_95(covariance: &Mat12) -> SolutionSigma {
-    block_quantiles(covariance, 0.95)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -139,16 +129,16 @@ mod tests {
     /// 0.05) = 2.44775. Rotated covariances give their eigenvalues' answer.
     #[test]
     fn the_ends_and_the_middle_have_their_closed_forms() {
-        let one = error_size_quantile_95(&Matrix3::from_diagonal(&[4.0, 0.0, 0.0].into()));
+        let one = error_size_quantile(&Matrix3::from_diagonal(&[4.0, 0.0, 0.0].into()), 0.95);
         assert!((one - 2.0 * 1.959_964).abs() < 1e-5, "{one}");
-        let iso = error_size_quantile_95(&Matrix3::identity());
+        let iso = error_size_quantile(&Matrix3::identity(), 0.95);
         assert!((iso - 7.814_728_f64.sqrt()).abs() < 1e-5, "{iso}");
-        let two = error_size_quantile_95(&Matrix3::from_diagonal(&[1.0, 1.0, 0.0].into()));
+        let two = error_size_quantile(&Matrix3::from_diagonal(&[1.0, 1.0, 0.0].into()), 0.95);
         assert!((two - (-2.0 * 0.05_f64.ln()).sqrt()).abs() < 1e-5, "{two}");
         let r = nalgebra::Rotation3::from_euler_angles(0.3, -0.7, 1.1).into_inner();
         let d = Matrix3::from_diagonal(&[1e-6, 4e-7, 1e-8].into());
-        let rotated = error_size_quantile_95(&(r * d * r.transpose()));
-        let diagonal = error_size_quantile_95(&d);
+        let rotated = error_size_quantile(&(r * d * r.transpose()), 0.95);
+        let diagonal = error_size_quantile(&d, 0.95);
         assert!(
             (rotated / diagonal - 1.0).abs() < 1e-6,
             "{rotated} vs {diagonal}"
@@ -157,7 +147,7 @@ mod tests {
             diagonal > 1.96e-3 && diagonal < 7.82f64.sqrt() * 1e-3,
             "{diagonal}"
         );
-        assert_eq!(error_size_quantile_95(&Matrix3::zeros()), 0.0);
+        assert_eq!(error_size_quantile(&Matrix3::zeros(), 0.95), 0.0);
         // Medians: a normal's 0.6745 sigma along one direction, chi-square(3)'s sqrt(2.366)
         // isotropic.
         let median_one = error_size_quantile(&Matrix3::from_diagonal(&[1.0, 0.0, 0.0].into()), 0.5);
@@ -168,7 +158,7 @@ mod tests {
             "{median_iso}"
         );
         assert_eq!(
-            error_size_quantile_95(&Matrix3::from_element(f64::NAN)),
+            error_size_quantile(&Matrix3::from_element(f64::NAN), 0.95),
             0.0
         );
     }
@@ -181,7 +171,7 @@ mod tests {
         use rand_distr::{Distribution, StandardNormal};
         let sigma = [1.0, 0.5, 0.1];
         let covariance = Matrix3::from_diagonal(&sigma.map(|s| s * s).into());
-        let q = error_size_quantile_95(&covariance);
+        let q = error_size_quantile(&covariance, 0.95);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let draws = 200_000;
         let inside = (0..draws)

@@ -1,0 +1,95 @@
+//! Where `calibrate` and `doctor` take their data from: pose files (KinHEC, merged, TUM) or a
+//! folder of images, read into pose pairs (and, from images, the board points), with the
+//! fewest pairs both take.
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use handeye_solver::PosePair;
+use handeye_solver::poses::{self, InputCounts};
+
+use crate::images::{self, ImageData};
+
+/// Where the poses come from.
+pub enum Source {
+    /// KinHEC's robot and camera CSV files.
+    Kinhec {
+        /// `<id>_robot.csv`.
+        robot: PathBuf,
+        /// `<id>_camera.csv`.
+        camera: PathBuf,
+    },
+    /// One merged pose CSV.
+    Merged(PathBuf),
+    /// A folder of images `<frame>_left.png` (and, for a pair, `<frame>_right.png`), a robot
+    /// pose file with a `frame` column, and the rig file (`crate::images::read_rig_file`): the
+    /// full pipeline through the detector.
+    Images {
+        /// The folder.
+        dir: PathBuf,
+        /// Robot poses by frame.
+        robot: PathBuf,
+        /// The rig file.
+        rig: PathBuf,
+    },
+    /// TUM trajectories of the robot and the camera.
+    Tum {
+        /// Robot trajectory (`T_base_ee`).
+        robot: PathBuf,
+        /// Camera trajectory (`T_cam_target`).
+        camera: PathBuf,
+    },
+}
+
+impl Source {
+    /// The input files, for messages.
+    pub(crate) fn files(&self) -> String {
+        match self {
+            Source::Kinhec { robot, camera } | Source::Tum { robot, camera } => {
+                format!("{} + {}", robot.display(), camera.display())
+            }
+            Source::Merged(file) => file.display().to_string(),
+            Source::Images { dir, robot, .. } => format!("{} + {}", dir.display(), robot.display()),
+        }
+    }
+}
+
+/// The fewest pose pairs `calibrate` and `doctor` take: three determine a hand-eye calibration
+/// but leave almost nothing to check it by or to estimate the noise from, so both ask for
+/// four.
+pub const MIN_POSE_PAIRS: usize = 4;
+
+/// Reads the pose pairs of `source`, at least `need` of them, and the board observations where
+/// the source has images.
+pub(crate) fn read(
+    source: &Source,
+    need: usize,
+) -> Result<(Vec<PosePair>, InputCounts, Option<ImageData>)> {
+    let (pairs, counts, data) = match source {
+        Source::Kinhec { robot, camera } => with_none(poses::read_kinhec(robot, camera)?),
+        Source::Merged(file) => with_none(poses::read_merged(file)?),
+        Source::Tum { robot, camera } => with_none(poses::read_tum_pair(robot, camera)?),
+        Source::Images { dir, robot, rig } => {
+            let (pairs, counts, data) = images::read_images(dir, robot, rig)?;
+            (pairs, counts, Some(data))
+        }
+    };
+    if pairs.len() < need {
+        bail!(
+            "{}: only {} usable pose pairs ({} robot and {} camera rows without a measurement, \
+             {} unpaired); need at least {need}",
+            source.files(),
+            pairs.len(),
+            counts.skipped_robot_rows,
+            counts.skipped_camera_rows,
+            counts.unpaired_rows
+        );
+    }
+    Ok((pairs, counts, data))
+}
+
+fn with_none(
+    (pairs, counts): (Vec<PosePair>, InputCounts),
+) -> (Vec<PosePair>, InputCounts, Option<ImageData>) {
+    (pairs, counts, None)
+}
