@@ -10,7 +10,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use handeye_sim::arm::ik::IkOptions;
 use handeye_sim::arm::{Joints, presets};
 use handeye_sim::noise::image::{Blur, ImageNoise, NoiseKey, SensorScratch};
-use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::pattern::PrintedBoard;
 use handeye_sim::render::{Renderer, Scene, Views, arm_links};
 use handeye_sim::rig::TrueRig;
 use handeye_solver::reference::ReferenceSetup;
@@ -27,7 +27,7 @@ fn stereo_pair(c: &mut Criterion) {
         .expect("reference station is reachable");
     let cam_from_base = setup.truth.base_from_cam.inverse();
     let links = arm_links(&arm, &q, 0.04);
-    let pattern = DotBoard::reference();
+    let pattern = PrintedBoard::reference();
     let rig = TrueRig::exact(setup.rig);
     let scene = Scene {
         rig: &rig,

@@ -6,11 +6,10 @@ use std::path::Path;
 use anyhow::Result;
 use handeye_scenarios::observer::left_points;
 use handeye_solver::detect::io::read_png;
-use handeye_solver::detect::{
-    DetectorOptions, DotGrid, detect_board_through, detect_pair, detect_stereo,
-};
+use handeye_solver::detect::{DetectorOptions, detect_board_through, detect_pair, detect_stereo};
 use handeye_solver::monocular::{MonoCalibrationData, MonoStation};
 use handeye_solver::poses::{self, InputCounts};
+use handeye_solver::target::Target;
 use handeye_solver::{CalibrationData, PosePair, Rig};
 
 /// Reads a rig file, by its extension: `.json`, a rectified pair (`focal_px`, `left_cx_px`,
@@ -29,6 +28,15 @@ pub fn read_rig_file(path: &Path) -> Result<Rig> {
     })
 }
 
+/// Reads a board file, the `[board]` table of a TOML file (a scenario file, or `render
+/// --stations`' `board.toml`); `None`, the reference dot board.
+pub fn read_board_file(path: Option<&Path>) -> Result<Target> {
+    Ok(match path {
+        Some(path) => handeye_scenarios::scenario::read_board(path)?,
+        None => Target::reference(),
+    })
+}
+
 /// The board points of an image set, as its cameras saw them.
 pub enum ImageData {
     /// Both images of every frame (a pair).
@@ -37,8 +45,9 @@ pub enum ImageData {
     Left(MonoCalibrationData),
 }
 
-/// Detects the reference board in every frame of `dir` that `robot` (a `frame` column and
-/// `base_ee_meas_*`) lists, through the cameras of the rig file `rig` ([`read_rig_file`]):
+/// Detects the board of the board file `board` ([`read_board_file`]) in every frame of `dir`
+/// that `robot` (a `frame` column and `base_ee_meas_*`) lists, through the cameras of the rig
+/// file `rig` ([`read_rig_file`]):
 /// `<frame>_left.png` and, for a pair, `<frame>_right.png`. A frame whose image is missing is
 /// unpaired, one without a board (or, one camera, without a board pose) skipped, each said on
 /// stderr. Gives the pose pairs (the board pose of each frame), the counts and the points.
@@ -46,11 +55,12 @@ pub fn read_images(
     dir: &Path,
     robot: &Path,
     rig: &Path,
+    board: Option<&Path>,
 ) -> Result<(Vec<PosePair>, InputCounts, ImageData)> {
     let rig_file = rig;
     let rig = read_rig_file(rig)?;
+    let target = read_board_file(board)?;
     let (frames, skipped) = poses::read_robot_frames(robot)?;
-    let grid = DotGrid::reference();
     let options = DetectorOptions::default();
     let mut counts = InputCounts {
         skipped_robot_rows: skipped,
@@ -84,8 +94,8 @@ pub fn read_images(
                 let (left, right) = (read_png(&left)?, read_png(&right)?);
                 // A rectified pair is detected row by row, as the rendered observer does.
                 let found = match &rectified {
-                    Some(stereo) => detect_stereo(stereo, &left, &right, &grid, &options),
-                    None => detect_pair(&pair, &left, &right, &grid, &options),
+                    Some(stereo) => detect_stereo(stereo, &left, &right, &target, &options),
+                    None => detect_pair(&pair, &left, &right, &target, &options),
                 };
                 match found {
                     Ok(found) => {
@@ -103,7 +113,7 @@ pub fn read_images(
             }
             ImageData::Pair(CalibrationData {
                 rig,
-                board: grid.model(),
+                board: target.model(),
                 stations,
                 protocol: None,
             })
@@ -111,7 +121,7 @@ pub fn read_images(
         false => {
             let mut data = MonoCalibrationData {
                 rig,
-                board: grid.model(),
+                board: target.model(),
                 stations: Vec::new(),
                 protocol: None,
             };
@@ -121,7 +131,7 @@ pub fn read_images(
                     counts.unpaired_rows += 1;
                     continue;
                 }
-                let found = detect_board_through(&read_png(&left)?, &rig.left, &grid, &options)
+                let found = detect_board_through(&read_png(&left)?, &rig.left, &target, &options)
                     .map(|found| MonoStation {
                         base_from_flange,
                         points: left_points(&found, &options),

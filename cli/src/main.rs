@@ -348,18 +348,26 @@ enum Command {
         #[arg(long, default_value_t = 200, value_name = "N")]
         uncertainty_draws: usize,
     },
-    /// Find the reference dot board in a rectified stereo pair (8- or 16-bit PNGs): identified
-    /// sub-pixel dots, the rectification check, triangulated points with covariances and the
-    /// board pose, printed and written as JSON.
+    /// Find the board (--board: a dot board or a chessboard; default the reference dot board)
+    /// in one image or a pair (8- or 16-bit PNGs) through the cameras of --rig: its points by
+    /// id with their covariances (a pair's triangulated, with the images' agreement) and the
+    /// board pose, printed and written as JSON (detection.json, schema version 2).
     Detect {
         /// Left image (PNG).
         left: PathBuf,
-        /// Right image (PNG).
-        right: PathBuf,
-        /// Rig file (JSON: focal_px, left_cx_px, right_cx_px, cy_px, baseline_m, width_px,
-        /// height_px); default: the reference rig.
+        /// Right image (PNG), for a pair; without it, the left image alone through the rig's
+        /// one camera.
+        right: Option<PathBuf>,
+        /// Rig file, as `calibrate --rig`: a `.toml` file's `[rig]` table, a camera file (one
+        /// camera) or a rectified pair's `.json` (focal_px, left_cx_px, right_cx_px, cy_px,
+        /// baseline_m, width_px, height_px); default: the reference rig (its left camera for
+        /// one image).
         #[arg(long)]
         rig: Option<PathBuf>,
+        /// Board file: a `.toml` file's `[board]` table (as `calibrate --board`); default: the
+        /// reference dot board.
+        #[arg(long)]
+        board: Option<PathBuf>,
         /// Where to write the detection.
         #[arg(long, default_value = "out/detection.json")]
         out: PathBuf,
@@ -386,9 +394,9 @@ struct PoseArgs {
     /// TUM trajectory of the board in the camera.
     #[arg(long, requires = "robot_tum")]
     camera_tum: Option<PathBuf>,
-    /// A folder of images of the reference dot board, `<frame>_left.png` (one camera) or
-    /// `<frame>_left.png` and `<frame>_right.png` (a pair); with --robot (a `frame` column and
-    /// `base_ee_meas_*`) and --rig.
+    /// A folder of images of the board (--board; default the reference dot board),
+    /// `<frame>_left.png` (one camera) or `<frame>_left.png` and `<frame>_right.png` (a pair);
+    /// with --robot (a `frame` column and `base_ee_meas_*`) and --rig.
     #[arg(long, requires_all = ["robot", "rig"], conflicts_with_all = ["camera", "poses"])]
     images: Option<PathBuf>,
     /// The cameras of --images: a `.toml` file's `[rig]` table (scenario keys; `render
@@ -397,6 +405,12 @@ struct PoseArgs {
     /// baseline_m, width_px, height_px).
     #[arg(long, requires = "images")]
     rig: Option<PathBuf>,
+    /// The board of --images: a `.toml` file's `[board]` table (scenario keys: `kind = "dots"`
+    /// or `"chessboard"`, `cols`, `rows`, `pitch_mm` or `square_mm`, the dots' radii; a
+    /// scenario file, or the `board.toml` `render --stations` writes). Default: the reference
+    /// dot board.
+    #[arg(long, requires = "images")]
+    board: Option<PathBuf>,
     /// Where the camera is: `eye-to-hand` (in the cell, the board on the flange; the unknowns
     /// T_base_cam and T_ee_target) or `eye-in-hand` (on the flange, the board in the cell;
     /// T_ee_cam and T_base_target). The poses are T_base_ee and T_cam_target either way.
@@ -472,13 +486,17 @@ impl PoseArgs {
             camera_tum,
             images,
             rig,
+            board,
             setup,
         } = self;
         let setup = setup.into();
         let source = match (images, rig, robot, camera, poses, robot_tum, camera_tum) {
-            (Some(dir), Some(rig), Some(robot), None, None, None, None) => {
-                source::Source::Images { dir, robot, rig }
-            }
+            (Some(dir), Some(rig), Some(robot), None, None, None, None) => source::Source::Images {
+                dir,
+                robot,
+                rig,
+                board,
+            },
             (None, None, Some(robot), Some(camera), None, None, None) => {
                 source::Source::Kinhec { robot, camera }
             }
@@ -834,7 +852,15 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             left,
             right,
             rig,
+            board,
             out,
-        } => detect::detect(&left, &right, rig.as_deref(), &out).map(|()| ExitCode::SUCCESS),
+        } => detect::detect(
+            &left,
+            right.as_deref(),
+            rig.as_deref(),
+            board.as_deref(),
+            &out,
+        )
+        .map(|()| ExitCode::SUCCESS),
     }
 }

@@ -46,7 +46,7 @@ pub fn write_thumbnail(
     let full_scale = station.bit_depth.full_scale() as u16;
     let dots: Vec<Vec<(f64, f64)>> = found
         .iter()
-        .map(|d| d.dots.iter().map(|d| (d.pixel.x, d.pixel.y)).collect())
+        .map(|d| d.points.iter().map(|d| (d.pixel.x, d.pixel.y)).collect())
         .collect();
     let images: Vec<ThumbnailImage> = std::iter::once(&station.left)
         .chain(&station.right)

@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 
 use anyhow::{Context, Result};
 use handeye_scenarios::runner::Experiment;
-use handeye_scenarios::scenario::{KeyValue, Scenario};
+use handeye_scenarios::scenario::{BoardKind, BoardSection, KeyValue, Scenario};
 use handeye_scenarios::station::RenderedStation;
 use handeye_solver::camera::camera_info_yaml;
 use handeye_solver::{Pose, Rig, SetUp, pose_rows};
@@ -203,12 +203,32 @@ fn rig_toml(rig: &Rig) -> String {
     text
 }
 
+/// The `[board]` table of a board file (`calibrate --board`): the pattern's keys of `board`.
+fn board_toml(board: &BoardSection) -> String {
+    let pattern = match board.kind {
+        BoardKind::Dots => format!(
+            "kind = \"dots\"\ncols = {}\nrows = {}\npitch_mm = {:?}\ndot_radius_mm = {:?}\n\
+             marker_radius_mm = {:?}\n",
+            board.cols, board.rows, board.pitch_mm, board.dot_radius_mm, board.marker_radius_mm
+        ),
+        BoardKind::Chessboard => format!(
+            "kind = \"chessboard\"\ncols = {}\nrows = {}\nsquare_mm = {:?}\n",
+            board.cols, board.rows, board.square_mm
+        ),
+    };
+    format!(
+        "# The board of this image set (calibrate --images ... --board this-file), written by \
+         handeye render --stations.\n[board]\n{pattern}"
+    )
+}
+
 /// Renders a calibration set of `count` stations, trial 0's spread stations with
 /// `[protocol] spread_stations = count` (spread over the arm's reach, each with the board in
 /// view), into the layout of `calibrate --images`: `K_left.png` (and, for a pair,
 /// `K_right.png`) and `K_truth.json` per station, `robot.csv` (`frame` and the true flange
 /// poses as `base_ee_meas_*`, metres and a (w, x, y, z) quaternion), the told cameras'
-/// `*_camera_info.yaml`, `rig.toml` (and, for a rectified pair, `rig.json`), and `truth.json`
+/// `*_camera_info.yaml`, `rig.toml` (and, for a rectified pair, `rig.json`), `board.toml`
+/// (the board's `[board]` table), and `truth.json`
 /// in the form `calibrate --truth` reads, with KinHEC's `configuration` naming the set-up:
 /// eye-to-hand `X_matrix` = `T_ee_target`, `Y_matrix` = `T_base_cam`; eye-in-hand `X_matrix` =
 /// `T_ee_cam`, `Y_matrix` = `T_base_target`.
@@ -255,6 +275,11 @@ fn render_set(source: Scenario, count: usize, request: &Request<'_>) -> Result<(
     let mut written = write_camera_infos(&rig, out)?;
     output::write_file(&out.join("rig.toml"), rig_toml(&rig))?;
     written.push("rig.toml".into());
+    output::write_file(
+        &out.join("board.toml"),
+        board_toml(&experiment.scenario().file.board),
+    )?;
+    written.push("board.toml".into());
     if let (Some(pair), Some(_)) = (&truth.rig, rig.right) {
         output::write_file(
             &out.join("rig.json"),
@@ -292,7 +317,7 @@ fn render_set(source: Scenario, count: usize, request: &Request<'_>) -> Result<(
     outln!(
         "rendered {count} spread stations into {dir}: {per_station} (K = 0-{}), robot.csv, \
          {}, truth.json (calibrate --images {dir} --robot {dir}/robot.csv --rig {dir}/rig.toml \
-         --truth {dir}/truth.json{})",
+         --board {dir}/board.toml --truth {dir}/truth.json{})",
         count - 1,
         written.join(", "),
         match setup {

@@ -31,6 +31,8 @@ pub enum Source {
         robot: PathBuf,
         /// The rig file.
         rig: PathBuf,
+        /// The board file (`crate::images::read_board_file`); `None`, the reference dot board.
+        board: Option<PathBuf>,
     },
     /// TUM trajectories of the robot and the camera.
     Tum {
@@ -69,8 +71,13 @@ pub(crate) fn read(
         Source::Kinhec { robot, camera } => with_none(poses::read_kinhec(robot, camera)?),
         Source::Merged(file) => with_none(poses::read_merged(file)?),
         Source::Tum { robot, camera } => with_none(poses::read_tum_pair(robot, camera)?),
-        Source::Images { dir, robot, rig } => {
-            let (pairs, counts, data) = images::read_images(dir, robot, rig)?;
+        Source::Images {
+            dir,
+            robot,
+            rig,
+            board,
+        } => {
+            let (pairs, counts, data) = images::read_images(dir, robot, rig, board.as_deref())?;
             (pairs, counts, Some(data))
         }
     };

@@ -8,15 +8,17 @@ use std::sync::Mutex;
 
 use handeye_sim::noise::image::{Gray16, ImageNoise, NoiseKey, SensorScratch};
 use handeye_sim::noise::pixel::PixelNoise;
-use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::pattern::PrintedBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{LinkBox, RenderError, Renderer, Scene, SolidBox, StereoFrame, Views};
 use handeye_sim::rig::TrueRig;
 use handeye_solver::ObservedPoint;
 use handeye_solver::detect::{
-    BoardDetection, DetectError, DetectorOptions, GrayImage, detect_board_through, detect_pair,
+    BoardDetection, DetectError, DetectorOptions, GrayImage, corner_sigma_px, detect_board_through,
+    detect_pair,
 };
 use handeye_solver::monocular::MonoPoint;
+use handeye_solver::target::Target;
 use handeye_solver::{Pose, Rig, StereoPixel};
 use nalgebra::{Matrix2, Point2};
 use rand::Rng;
@@ -37,27 +39,59 @@ pub const REFERENCE_DOT_RADIUS_PX: f64 = 11.25;
 /// The detector's centroid window reaches this far past a dot's edge, pixels.
 const WINDOW_MARGIN_PX: f64 = 3.0;
 
-/// The detector's pixel sigma per coordinate that the README's noise table predicts for
+/// The detector's pixel sigma per coordinate that the noise tables predict for `noise` and
+/// `target` seen at `focal_over_depth_px_per_m` (the focal length over the board's distance,
+/// pixels per metre): for dots, the README's table of dots of that image radius; for a
+/// chessboard's corners, [`corner_sigma_px`] (a corner's fit window does not grow with the
+/// square), at the contrast and noise in 8-bit DN.
+pub fn predicted_pixel_sigma(
+    noise: &ImageNoise,
+    target: &Target,
+    focal_over_depth_px_per_m: f64,
+) -> f64 {
+    match target {
+        Target::Dots(grid) => dot_pixel_sigma(noise, focal_over_depth_px_per_m * grid.dot_radius_m),
+        Target::Chessboard(_) => {
+            let (contrast_dn, sigma_dn) = contrast_and_noise_dn(noise, 0.68);
+            let to_8_bit = 255.0 / noise.bit_depth.full_scale();
+            corner_sigma_px(sigma_dn * to_8_bit, contrast_dn * to_8_bit)
+        }
+    }
+}
+
+/// The rendered board's ink-to-plate contrast in DN, and the noise in DN where shot noise
+/// counts as read noise at `shot_level` (0-1 of full scale).
+fn contrast_and_noise_dn(noise: &ImageNoise, shot_level: f64) -> (f64, f64) {
+    let full = noise.bit_depth.full_scale();
+    // Sensor levels (0-1 of full scale) of the rendered board's plate and ink:
+    // `0.5 + contrast (I - 0.5)`, exposed.
+    let level = |albedo: f64| (0.5 + noise.contrast * (albedo - 0.5)) * noise.exposure;
+    let board = PrintedBoard::reference();
+    let (plate, ink) = (level(board.plate_albedo), level(board.ink_albedo));
+    let shot_var_dn = noise
+        .full_well_e
+        .map_or(0.0, |e| shot_level * full * full / e);
+    (
+        (plate - ink) * full,
+        (noise.read_noise_dn.powi(2) + shot_var_dn).sqrt(),
+    )
+}
+
+/// The dot detector's pixel sigma per coordinate that the README's noise table predicts for
 /// `noise` with dots of `dot_radius_px`: the noise-free floor and the read-noise slope scaled to
 /// the dot contrast in DN and to the dot size (the centroid's first-order variance grows as
 /// `((R + 3) / R)^4` with the 3 px window margin), with photon shot noise as extra read noise
 /// at the level [`centroid_shot_level`] weighs the samples by. Blur is not modelled (it changes
 /// the error little).
-pub fn predicted_pixel_sigma(noise: &ImageNoise, dot_radius_px: f64) -> f64 {
+fn dot_pixel_sigma(noise: &ImageNoise, dot_radius_px: f64) -> f64 {
     let radius = dot_radius_px.max(1.0);
     let size = |r: f64| ((r + WINDOW_MARGIN_PX) / r).powi(2);
     let size_factor = size(radius) / size(REFERENCE_DOT_RADIUS_PX);
-    let full = noise.bit_depth.full_scale();
-    // Sensor levels (0-1 of full scale) of the rendered board's plate and dots:
-    // `0.5 + contrast (I - 0.5)`, exposed.
     let level = |albedo: f64| (0.5 + noise.contrast * (albedo - 0.5)) * noise.exposure;
-    let board = DotBoard::reference();
-    let (plate, dot) = (level(board.plate_albedo), level(board.dot_albedo));
-    let contrast_dn = (plate - dot) * full;
-    let shot_var_dn = noise.full_well_e.map_or(0.0, |e| {
-        centroid_shot_level(radius, plate, dot) * full * full / e
-    });
-    let sigma_dn = (noise.read_noise_dn.powi(2) + shot_var_dn).sqrt();
+    let board = PrintedBoard::reference();
+    let (plate, dot) = (level(board.plate_albedo), level(board.ink_albedo));
+    let (contrast_dn, sigma_dn) =
+        contrast_and_noise_dn(noise, centroid_shot_level(radius, plate, dot));
     let slope = DETECTOR_PX_PER_DN * 204.0 / contrast_dn * size_factor;
     (DETECTOR_FLOOR_PX.powi(2) + (slope * sigma_dn).powi(2)).sqrt()
 }
@@ -238,7 +272,7 @@ const LINK_ALBEDO: f64 = 0.55;
 /// The exact, noise-free observation of `view`: every board point both cameras of the rig as
 /// built see (inside both images, front face, not behind a link) at its exact image positions,
 /// by increasing id.
-pub fn exact(board: &DotBoard, view: &View<'_>) -> Vec<ObservedPoint> {
+pub fn exact(board: &PrintedBoard, view: &View<'_>) -> Vec<ObservedPoint> {
     board_truth(
         view.rig,
         board,
@@ -290,7 +324,7 @@ pub fn analytic(
 }
 
 /// The scene of `view`: the board, the links, the cell's fixed boxes and the background.
-fn scene<'a>(board: &'a DotBoard, view: &View<'a>) -> Scene<'a> {
+fn scene<'a>(board: &'a PrintedBoard, view: &View<'a>) -> Scene<'a> {
     Scene {
         rig: view.rig,
         pattern: board,
@@ -308,7 +342,7 @@ fn scene<'a>(board: &'a DotBoard, view: &View<'a>) -> Scene<'a> {
 /// camera sees alone).
 pub fn render_frame(
     renderers: &RendererPool,
-    board: &DotBoard,
+    board: &PrintedBoard,
     view: &View<'_>,
 ) -> Result<StereoFrame, RenderError> {
     renderers.with(|renderer| renderer.render(&scene(board, view)))
@@ -338,7 +372,7 @@ thread_local! {
 /// what was found in each image (the left, then the right).
 pub fn detect_rendered(
     rig: &Rig,
-    board: &DotBoard,
+    board: &PrintedBoard,
     left: &Gray16,
     right: Option<&Gray16>,
     full_scale: f64,
@@ -358,7 +392,7 @@ pub fn detect_rendered(
                 &rig.camera_pair()?,
                 &gray(left)?,
                 &gray(right)?,
-                &board.grid,
+                &board.target,
                 &options,
             )?;
             Ok(vec![found.left, found.right])
@@ -366,7 +400,7 @@ pub fn detect_rendered(
         None => Ok(vec![detect_board_through(
             &gray(left)?,
             &rig.left,
-            &board.grid,
+            &board.target,
             &options,
         )?]),
     }
@@ -378,7 +412,7 @@ pub fn detect_rendered(
 /// pixel sigma where it sets one.
 pub fn left_points(found: &BoardDetection, options: &DetectorOptions) -> Vec<MonoPoint> {
     found
-        .dots
+        .points
         .iter()
         .map(|d| MonoPoint {
             id: d.id,
@@ -400,7 +434,7 @@ pub fn left_points(found: &BoardDetection, options: &DetectorOptions) -> Vec<Mon
 pub fn rendered(
     renderers: &RendererPool,
     told: &Rig,
-    board: &DotBoard,
+    board: &PrintedBoard,
     views: &[View<'_>],
     exact: &[Vec<ObservedPoint>],
     noise: &ImageNoise,
@@ -481,7 +515,7 @@ pub fn rendered(
 #[allow(clippy::too_many_arguments)] // the rigs and board, the truth, the samples, the buffers
 fn detected(
     told: &Rig,
-    board: &DotBoard,
+    board: &PrintedBoard,
     view: &View<'_>,
     exact: &[ObservedPoint],
     noise: &ImageNoise,
@@ -499,7 +533,7 @@ fn detected(
     let options = DetectorOptions::default();
     if view.views == Views::Left {
         let found =
-            detect_board_through(&gray[0], &told.left, &board.grid, &options).map_err(detect)?;
+            detect_board_through(&gray[0], &told.left, &board.target, &options).map_err(detect)?;
         let points = left_points(&found, &options);
         let pixel_errors = points
             .iter()
@@ -514,9 +548,9 @@ fn detected(
         });
     }
     let pair = told.camera_pair().map_err(|e| detect(e.into()))?;
-    let found = detect_pair(&pair, &gray[0], &gray[1], &board.grid, &options).map_err(detect)?;
+    let found = detect_pair(&pair, &gray[0], &gray[1], &board.target, &options).map_err(detect)?;
     let mut pixel_errors = Vec::new();
-    for dot in &found.dots {
+    for dot in &found.points {
         if let Ok(k) = exact.binary_search_by_key(&dot.id, |e| e.id) {
             pixel_errors.push((dot.pixel.left - exact[k].pixel.left).norm());
             pixel_errors.push((dot.pixel.right - exact[k].pixel.right).norm());
@@ -542,14 +576,14 @@ mod tests {
             read_noise_dn: 2.0,
             ..ImageNoise::default()
         };
-        let sigma = predicted_pixel_sigma(&read_only, REFERENCE_DOT_RADIUS_PX);
+        let sigma = dot_pixel_sigma(&read_only, REFERENCE_DOT_RADIUS_PX);
         assert!((sigma - 0.00545).abs() < 0.00001, "{sigma}");
         // Shot noise adds at the weighed level, not at the mean of plate and dot.
         let shot = ImageNoise {
             full_well_e: Some(1000.0),
             ..read_only
         };
-        let with_shot = predicted_pixel_sigma(&shot, REFERENCE_DOT_RADIUS_PX);
+        let with_shot = dot_pixel_sigma(&shot, REFERENCE_DOT_RADIUS_PX);
         let sigma_dn = (4.0 + level * 255.0 * 255.0 / 1000.0_f64).sqrt();
         let expected = (DETECTOR_FLOOR_PX.powi(2) + (DETECTOR_PX_PER_DN * sigma_dn).powi(2)).sqrt();
         assert!(

@@ -19,8 +19,9 @@ mod common;
 use std::path::PathBuf;
 
 use handeye_solver::detect::io::{read_png, read_rig};
-use handeye_solver::detect::{DetectorOptions, DotGrid, detect_stereo};
+use handeye_solver::detect::{DetectorOptions, detect_stereo};
 use handeye_solver::poses::{read_robot_frames, read_truth};
+use handeye_solver::target::Target;
 use handeye_solver::{CalibrationData, Method, SolveOptions, calibrate};
 
 fn main() -> Result<(), common::Error> {
@@ -29,7 +30,7 @@ fn main() -> Result<(), common::Error> {
         .map(PathBuf::from)
         .ok_or("usage: from_images DIR (see the example's docs for the layout)")?;
     let rig = read_rig(&dir.join("rig.json"))?;
-    let grid = DotGrid::reference();
+    let target = Target::reference();
     let mut stations = Vec::new();
     let (frames, skipped) = read_robot_frames(&dir.join("robot.csv"))?;
     if skipped > 0 {
@@ -41,7 +42,7 @@ fn main() -> Result<(), common::Error> {
             &rig,
             &read_png(&left)?,
             &read_png(&right)?,
-            &grid,
+            &target,
             &DetectorOptions::default(),
         ) {
             Ok(found) => stations.push(found.observation(base_from_flange)),
@@ -50,7 +51,7 @@ fn main() -> Result<(), common::Error> {
     }
     let data = CalibrationData {
         rig: rig.into(),
-        board: grid.model(),
+        board: target.model(),
         stations,
         protocol: None,
     };

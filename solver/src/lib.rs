@@ -103,6 +103,7 @@ mod seed_protocol;
 mod setup;
 mod solution;
 mod solve;
+pub mod target;
 pub mod uncertainty;
 
 pub use cramer_rao::{

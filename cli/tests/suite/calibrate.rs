@@ -449,6 +449,79 @@ fn calibrate_from_a_folder_of_one_camera_eye_in_hand_images() {
     );
 }
 
+/// A chessboard (`[board] kind = "chessboard"`), one camera: `render --stations 12` writes
+/// `board.toml` beside the images; `detect` finds all 54 corners of a view with it, and
+/// `calibrate --images --board board.toml` calibrates every pose method and ml-refine (within
+/// 0.005 deg / 0.05 mm); without --board the dot detector finds no board in any frame (exit 2).
+#[test]
+fn calibrate_from_a_folder_of_chessboard_images() {
+    let scenario = scratch("chessboard.toml");
+    std::fs::write(
+        &scenario,
+        "name = \"chessboard\"\nobserver = \"rendered\"\n\n[rig]\ncameras = 1\n\n[board]\n\
+         kind = \"chessboard\"\ncols = 9\nrows = 6\nsquare_mm = 30.0\n",
+    )
+    .unwrap();
+    let dir = scratch("images-chessboard");
+    let r = handeye(&[
+        "render",
+        scenario.to_str().unwrap(),
+        "--stations",
+        "12",
+        "--read-noise-dn",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("--board"), "{stdout}");
+    let (board, rig) = (dir.join("board.toml"), dir.join("rig.toml"));
+    let detection = dir.join("0_detection.json");
+    assert_exit(
+        &handeye(&[
+            "detect",
+            dir.join("0_left.png").to_str().unwrap(),
+            "--board",
+            board.to_str().unwrap(),
+            "--rig",
+            rig.to_str().unwrap(),
+            "--out",
+            detection.to_str().unwrap(),
+        ]),
+        0,
+    );
+    let found: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&detection).unwrap()).unwrap();
+    assert_eq!(found["board"], "chessboard");
+    assert_eq!(found["points"].as_array().unwrap().len(), 54, "{found}");
+    let truth = dir.join("truth.json");
+    let result = json_of(&calibrate_images(
+        &dir,
+        "rig.toml",
+        &[
+            "--board",
+            board.to_str().unwrap(),
+            "--truth",
+            truth.to_str().unwrap(),
+        ],
+    ));
+    assert_eq!(result["inputs"]["pairs"], 12, "{result}");
+    for r in result["results"].as_array().unwrap() {
+        if r["method"].as_str().unwrap().starts_with("xie-peng") {
+            continue;
+        }
+        assert_eq!(r["status"], "ok", "{r}");
+        if r["method"] == "ml-refine" {
+            let e = &r["errors"];
+            assert!(e["base_cam_rot_deg"].as_f64().unwrap() < 0.005, "{r}");
+            assert!(e["base_cam_trans_mm"].as_f64().unwrap() < 0.05, "{r}");
+        }
+    }
+    let dots = calibrate_images(&dir, "rig.toml", &[]);
+    assert_exit(&dots, 2);
+}
+
 /// `calibrate` runs doctor's consistency tests: on clean data no warning; on data in
 /// millimetres, with (x, y, z, w) quaternions, inverted robot poses or a shifted pairing a
 /// warning naming the mistake (on stderr, and in the JSON's `warnings`), each method's

@@ -286,11 +286,36 @@ fn json_outputs_match_their_schemas() {
     ]));
     let detection = read(dir.join("render/detection.json"));
     assert_matches(
-        &schema("detection.v1.schema.json"),
+        &schema("detection.v2.schema.json"),
         &detection,
         "detection.json",
     );
-    assert!(detection["dots"].as_array().unwrap().len() > 40);
+    assert!(detection["points"].as_array().unwrap().len() > 40);
+    // The left image alone, through the reference rig's left camera: PnP's pose.
+    ok(handeye(&[
+        "detect",
+        &d("render/left.png"),
+        "--out",
+        &d("render/detection-left.json"),
+    ]));
+    let left = read(dir.join("render/detection-left.json"));
+    assert_matches(
+        &schema("detection.v2.schema.json"),
+        &left,
+        "detection.json of one image",
+    );
+    assert_eq!(left["cameras"], 1);
+    assert_eq!(
+        left["points"].as_array().unwrap().len(),
+        detection["points"].as_array().unwrap().len()
+    );
+    let depth = |d: &serde_json::Value| d["cam_from_target"][2][3].as_f64().unwrap();
+    assert!(
+        (depth(&left) - depth(&detection)).abs() < 0.005,
+        "{} vs {}",
+        depth(&left),
+        depth(&detection)
+    );
 }
 
 /// The protocol's JSON Schemas (`docs/schemas/external-{request,response}.v1.schema.json`)

@@ -45,7 +45,7 @@ use handeye_sim::arm::protocol::StationCheck;
 use handeye_sim::arm::{Arm, Joints};
 use handeye_sim::physics::collision::{self, Workcell};
 use handeye_sim::physics::settling::Dynamics;
-use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::pattern::PrintedBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{SolidBox, arm_links};
 use handeye_sim::rig::TrueRig;
@@ -128,7 +128,7 @@ fn solids_of(setup: SetUp, workcell: Option<&Workcell>) -> Vec<SolidBox> {
 struct BoardInView<'a> {
     /// The told rig (the stations are planned with what is known).
     rig: TrueRig,
-    board: &'a DotBoard,
+    board: &'a PrintedBoard,
     setup: SetUp,
     /// The unknowns in the eye-to-hand form.
     truth: HandEyeTransforms,
@@ -144,7 +144,7 @@ impl<'a> BoardInView<'a> {
     fn new(
         setup: SetUp,
         rig: &'a Rig,
-        board: &'a DotBoard,
+        board: &'a PrintedBoard,
         truth: &HandEyeTransforms,
         workcell: Option<&'a Workcell>,
     ) -> Self {
@@ -153,7 +153,7 @@ impl<'a> BoardInView<'a> {
             board,
             setup,
             truth: *truth,
-            min_points: (board.grid.cols * board.grid.rows / 2).max(12),
+            min_points: (board.target.point_count() / 2).max(12),
             workcell,
             solids: solids_of(setup, workcell),
             collisions: std::cell::Cell::new(0),

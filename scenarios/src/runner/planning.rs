@@ -49,7 +49,7 @@ pub(super) fn station_information(
     } else {
         Cameras::Stereo
     };
-    let board = cell.board.grid.model();
+    let board = cell.board.model();
     BoundProblem {
         setup: cell.setup,
         cameras,

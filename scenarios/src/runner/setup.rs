@@ -8,6 +8,7 @@ use handeye_sim::noise::image::{ImageNoise, NoiseKey};
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{Views, arm_links};
 use handeye_sim::rig::Camera;
+use handeye_solver::target::Target;
 use handeye_solver::{HandEyeTransforms, Method, Pose};
 
 use crate::calibrator::{BuiltIn, Calibrator, Entry, MethodKind, Registry, StationSet};
@@ -319,9 +320,10 @@ impl Experiment {
     }
 
     /// Where the rendered observer will lose seed protocol stations of a method that uses them:
-    /// stations whose view (the told rig, exact robot) puts one of the board's marker dots out
-    /// of a camera's image, within its radius of the edge or behind a link. The detector needs
-    /// all three to identify the board, so each such station is lost in every trial; the
+    /// stations whose view (the told rig, exact robot) puts one of the points the detector
+    /// needs to identify the board (a dot board's three marker dots, every corner of a
+    /// chessboard) out of a camera's image, within its radius (half a square) of the edge or
+    /// behind a link, so each such station is lost in every trial; the
     /// warning names the stations and the keys that move them. Empty for the analytic
     /// observer, which sees every point in view.
     pub fn view_warnings(&self) -> Vec<String> {
@@ -333,12 +335,23 @@ impl Experiment {
         if self.plan.observer != Observer::Rendered || !seeded {
             return Vec::new();
         }
-        let grid = &self.setup.board.grid;
+        let (needed, radius_m, what): (Vec<usize>, f64, String) = match &self.setup.board.target {
+            Target::Dots(grid) => (
+                grid.markers().to_vec(),
+                grid.marker_radius_m,
+                format!("a marker dot of the board (ids {:?})", grid.markers()),
+            ),
+            Target::Chessboard(board) => (
+                (0..board.cols * board.rows).collect(),
+                0.5 * board.square_m,
+                "a corner of the chessboard (it is identified only when whole)".into(),
+            ),
+        };
         let rig = handeye_sim::rig::TrueRig::exact(self.setup.rig);
         let told = &self.setup.rig.left.intrinsics;
         let (width, height) = (f64::from(told.width_px), f64::from(told.height_px));
         let solids = solids_of(self.setup.setup, self.setup.workcell.as_ref());
-        let model = grid.model();
+        let model = self.setup.board.model();
         let mut hidden = Vec::new();
         for (k, q) in self.plan.seed.joints.iter().enumerate() {
             let (cam_from_base, cam_from_target) = camera_and_board(
@@ -355,10 +368,10 @@ impl Experiment {
                 &links,
                 &solids,
             );
-            let lost = grid.markers().iter().any(|&id| {
+            let lost = needed.iter().any(|&id| {
                 let t = &truth[id];
                 let depth = (cam_from_target * model.points[id]).z.max(1e-9);
-                let margin = told.fx_px * grid.marker_radius_m / depth;
+                let margin = told.fx_px * radius_m / depth;
                 let clear = |visible: bool, [x, y]: [f64; 2]| {
                     visible
                         && x >= margin
@@ -378,7 +391,7 @@ impl Experiment {
         }
         let p = &self.scenario.file.protocol;
         vec![format!(
-            "{}: seed protocol station{} {} put{} a marker dot of the board (ids {:?}) at or \
+            "{}: seed protocol station{} {} put{} {} at or \
              past the edge of {}: the rendered observer's detector cannot identify the board \
              there, so the seed methods lose {} in every trial; make [protocol] \
              seed_rotation_deg ({}) or seed_translation_mm ({}) smaller, or bring the board \
@@ -387,7 +400,7 @@ impl Experiment {
             if hidden.len() == 1 { "" } else { "s" },
             hidden.join(", "),
             if hidden.len() == 1 { "s" } else { "" },
-            grid.markers(),
+            what,
             if self.cameras() == 1 {
                 "the image"
             } else {

@@ -10,9 +10,8 @@ use handeye_sim::noise::image::ImageNoise;
 use handeye_sim::noise::pixel::PixelNoise;
 use handeye_sim::physics::collision::{self, Carried, Obstacle, Workcell};
 use handeye_sim::physics::settling::{Dynamics, settle};
-use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::pattern::PrintedBoard;
 use handeye_sim::rig::TrueRig;
-use handeye_solver::detect::DotGrid;
 use handeye_solver::eye_in_hand::EyeInHandTransforms;
 use handeye_solver::{HandEyeTransforms, Pose, Rig, RobustOptions, SetUp};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
@@ -41,7 +40,7 @@ pub(super) struct Cell {
     /// sigmas).
     pub true_rig: TrueRig,
     /// The rendered board.
-    pub board: DotBoard,
+    pub board: PrintedBoard,
     /// The true unknowns in the eye-to-hand form: eye-to-hand `base_from_cam` and
     /// `flange_from_target`, eye-in-hand `flange_from_cam` (in `base_from_cam`) and
     /// `base_from_target` (in `flange_from_target`).
@@ -62,7 +61,7 @@ pub(super) struct Cell {
 pub(super) fn carried(
     setup: SetUp,
     rig: &Rig,
-    board: &DotBoard,
+    board: &PrintedBoard,
     truth: &HandEyeTransforms,
 ) -> Carried {
     match setup {
@@ -83,7 +82,7 @@ pub(super) fn rig_width_m(rig: &Rig) -> f64 {
 }
 
 /// The board as a box 5 mm thick, metres.
-fn board_half_extents_m(board: &DotBoard) -> Vector3<f64> {
+fn board_half_extents_m(board: &PrintedBoard) -> Vector3<f64> {
     let (hx, hy) = board.half_extents_m();
     Vector3::new(hx, hy, 0.0025)
 }
@@ -95,7 +94,7 @@ pub(super) fn workcell_of(
     section: &WorkcellSection,
     setup: SetUp,
     rig: &Rig,
-    board: &DotBoard,
+    board: &PrintedBoard,
     truth: &HandEyeTransforms,
 ) -> Workcell {
     let top_z_m = section.table_top_mm * 1e-3;
@@ -153,17 +152,11 @@ impl Cell {
             )
         };
         let b = &f.board;
-        let grid = DotGrid {
-            cols: b.cols,
-            rows: b.rows,
-            pitch_m: b.pitch_mm * 1e-3,
-            dot_radius_m: b.dot_radius_mm * 1e-3,
-            marker_radius_m: b.marker_radius_mm * 1e-3,
-        };
-        let board = DotBoard {
-            grid,
-            margin_m: grid.pitch_m,
-            ..DotBoard::reference()
+        let target = f.board.target();
+        let board = PrintedBoard {
+            target,
+            margin_m: target.pitch_m(),
+            ..PrintedBoard::reference()
         };
         // Board facing the rig with the reference set-up's slight tilt.
         let cam_from_target_home = Pose::from_parts(
@@ -390,8 +383,8 @@ impl TrialPlan {
         // The rendered observer's methods are told what the noise table predicts.
         let predicted_px = observer::predicted_pixel_sigma(
             &image_noise,
-            setup.rig.left.intrinsics.fx_px * setup.board.grid.dot_radius_m
-                / (p.home_in_camera_mm[2] * 1e-3),
+            &setup.board.target,
+            setup.rig.left.intrinsics.fx_px / (p.home_in_camera_mm[2] * 1e-3),
         );
         let pixel_sigma_px = match observer {
             Observer::Analytic => pixel_noise::sigma_px(&f.analytic, predicted_px),

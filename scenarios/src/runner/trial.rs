@@ -368,7 +368,7 @@ impl Experiment {
         let flange_error_mm = mean_flange_error_mm(&[&seed_obs, &spread_obs]);
         // Gross errors, from a stream of their own (the other streams draw as without them).
         let mut outlier_rng = stream(f.seed, t, Stream::Outliers);
-        let board_points = self.setup.board.grid.cols * self.setup.board.grid.rows;
+        let board_points = self.setup.board.target.point_count();
         let seed_plan = self.plan.outliers.plan(seed_obs.len(), &mut outlier_rng);
         let seed_planted = observed::plant(&mut seed_obs, &seed_plan, board_points);
         let spread_plan = self.plan.outliers.plan(spread_obs.len(), &mut outlier_rng);
@@ -444,7 +444,7 @@ impl Experiment {
         let pixel_error_px = (!errors.is_empty()).then(|| {
             (errors.iter().map(|e| e * e).sum::<f64>() / (2 * errors.len()) as f64).sqrt()
         });
-        let model_board = self.setup.board.grid.model();
+        let model_board = self.setup.board.model();
         let seed_complete = seed_obs.iter().all(|o| o.seen.is_ok());
         let seed_set = self.calibration_set(
             &seed_obs,

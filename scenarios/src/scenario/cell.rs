@@ -4,6 +4,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use handeye_solver::detect::DotGrid;
+use handeye_solver::target::{Chessboard, Target};
+
 use crate::keys::{KeyDoc, Unit};
 
 /// Default `[board]` `mount_mm` (eye-to-hand).
@@ -15,16 +18,31 @@ pub const BOARD_MOUNT_RPY_DEG: [f64; 3] = [1.718_873_385_393_1, -1.145_915_590_2
 /// mm out along base x.
 pub const BOARD_POSITION_MM: [f64; 3] = [500.0, 0.0, -200.0];
 
-/// The dot board and its mounting on the flange.
+/// Which pattern the board carries (`[board] kind`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoardKind {
+    /// The seed's dot grid with its three marker dots.
+    #[default]
+    Dots,
+    /// A chessboard; `cols` x `rows` are its inner corners, `square_mm` its square.
+    Chessboard,
+}
+
+/// The board (its pattern) and its mounting on the flange or its place in the cell.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BoardSection {
-    /// Dots per row.
+    /// The pattern: `dots` (default) or `chessboard`.
+    pub kind: BoardKind,
+    /// Points per row: dots, or a chessboard's inner corners.
     pub cols: usize,
-    /// Rows of dots.
+    /// Rows of points.
     pub rows: usize,
-    /// Dot spacing, millimetres.
+    /// Dot spacing, millimetres (a dot board's).
     pub pitch_mm: f64,
+    /// A chessboard's square, millimetres. Default: 30.
+    pub square_mm: f64,
     /// Dot radius, millimetres.
     pub dot_radius_mm: f64,
     /// Marker dot radius, millimetres.
@@ -74,12 +92,34 @@ impl BoardSection {
     }
 }
 
+impl BoardSection {
+    /// The target the board carries, in metres.
+    pub fn target(&self) -> Target {
+        match self.kind {
+            BoardKind::Dots => Target::Dots(DotGrid {
+                cols: self.cols,
+                rows: self.rows,
+                pitch_m: self.pitch_mm * 1e-3,
+                dot_radius_m: self.dot_radius_mm * 1e-3,
+                marker_radius_m: self.marker_radius_mm * 1e-3,
+            }),
+            BoardKind::Chessboard => Target::Chessboard(Chessboard {
+                cols: self.cols,
+                rows: self.rows,
+                square_m: self.square_mm * 1e-3,
+            }),
+        }
+    }
+}
+
 impl Default for BoardSection {
     fn default() -> Self {
         Self {
+            kind: BoardKind::Dots,
             cols: 11,
             rows: 8,
             pitch_mm: 30.0,
+            square_mm: 30.0,
             dot_radius_mm: 7.5,
             marker_radius_mm: 10.5,
             mount_mm: None,
@@ -141,9 +181,9 @@ pub const BOARD_KEYS: &[KeyDoc<BoardSection>] = &[
     KeyDoc::closed(
         "cols",
         Unit::Count,
-        "a number of dots per row",
+        "a number of points per row",
         (3.0, 100.0),
-        "dots per row",
+        "points per row: dots, or a chessboard's inner corners",
         |s| s.cols as f64,
     ),
     KeyDoc::closed(
@@ -151,7 +191,7 @@ pub const BOARD_KEYS: &[KeyDoc<BoardSection>] = &[
         Unit::Count,
         "a number of rows",
         (3.0, 100.0),
-        "rows of dots",
+        "rows of points",
         |s| s.rows as f64,
     ),
     KeyDoc::closed(
@@ -159,15 +199,26 @@ pub const BOARD_KEYS: &[KeyDoc<BoardSection>] = &[
         Unit::Mm,
         "a pitch",
         (0.0, 1000.0),
-        "dot spacing",
+        "dot spacing (a dot board's)",
         |s: &BoardSection| s.pitch_mm,
+    )
+    .open_low()
+    .open_high(),
+    KeyDoc::closed(
+        "square_mm",
+        Unit::Mm,
+        "a square",
+        (0.0, 1000.0),
+        "a chessboard's square",
+        |s: &BoardSection| s.square_mm,
     )
     .open_low()
     .open_high(),
 ];
 
-/// The key table's rows of `[board]`'s radii and mount.
+/// The key table's rows of `[board]`'s kind, radii and mount.
 pub const BOARD_OTHER_ROWS: &str = "\
+| `kind` | - | `dots` or `chessboard` (inner corners `cols` x `rows`, one even and one odd) | `dots` | the board's pattern |
 | `dot_radius_mm` | mm | above 0, under 0.35 x pitch | 7.5 | dot radius |
 | `marker_radius_mm` | mm | over 1.2 x the dot radius, under 0.45 x pitch | 10.5 | marker radius |
 | `mount_mm` | mm | finite; eye-to-hand only | `[10, -5, 60]` | `T_ee_target` translation |

@@ -201,6 +201,53 @@ pub(super) fn check_rig(
     })
 }
 
+/// `[board]`'s pattern: the keys' ranges, a dot board's radii against its pitch, a
+/// chessboard's inner-corner counts of different parity.
+pub(super) fn check_board(
+    b: &cell::BoardSection,
+    fail: &dyn Fn(&[&str], String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    check_keys(cell::BOARD_KEYS, b).map_err(at(&["board"], fail))?;
+    match b.kind {
+        cell::BoardKind::Dots => {
+            expect(
+                b.dot_radius_mm > 0.0 && b.dot_radius_mm < 0.35 * b.pitch_mm,
+                &["board", "dot_radius_mm"],
+                &format!(
+                    "a radius in (0, {:.2}) mm (0.35 x pitch)",
+                    0.35 * b.pitch_mm
+                ),
+                b.dot_radius_mm,
+                fail,
+            )?;
+            expect(
+                b.marker_radius_mm > 1.2 * b.dot_radius_mm
+                    && b.marker_radius_mm < 0.45 * b.pitch_mm,
+                &["board", "marker_radius_mm"],
+                &format!(
+                    "a radius in ({:.2}, {:.2}) mm (over 1.2 x the dot radius, under 0.45 x pitch)",
+                    1.2 * b.dot_radius_mm,
+                    0.45 * b.pitch_mm
+                ),
+                b.marker_radius_mm,
+                fail,
+            )?;
+        }
+        cell::BoardKind::Chessboard => expect(
+            !(b.cols + b.rows).is_multiple_of(2),
+            &["board", "rows"],
+            &format!(
+                "a count of the other parity from cols = {} (one of a chessboard's inner-corner \
+                 counts even and the other odd, else a half turn of the board looks the same)",
+                b.cols
+            ),
+            b.rows,
+            fail,
+        )?,
+    }
+    Ok(())
+}
+
 /// `[rig]`, `[board]` and `[workcell]`: the keys' ranges, the rig's view, the board's radii
 /// against its pitch, the boxes.
 fn check_cell(
@@ -210,28 +257,7 @@ fn check_cell(
 ) -> Result<Rig, ScenarioError> {
     let rig = check_rig(&f.rig, dir, fail)?;
     let b = &f.board;
-    check_keys(cell::BOARD_KEYS, b).map_err(at(&["board"], fail))?;
-    expect(
-        b.dot_radius_mm > 0.0 && b.dot_radius_mm < 0.35 * b.pitch_mm,
-        &["board", "dot_radius_mm"],
-        &format!(
-            "a radius in (0, {:.2}) mm (0.35 x pitch)",
-            0.35 * b.pitch_mm
-        ),
-        b.dot_radius_mm,
-        fail,
-    )?;
-    expect(
-        b.marker_radius_mm > 1.2 * b.dot_radius_mm && b.marker_radius_mm < 0.45 * b.pitch_mm,
-        &["board", "marker_radius_mm"],
-        &format!(
-            "a radius in ({:.2}, {:.2}) mm (over 1.2 x the dot radius, under 0.45 x pitch)",
-            1.2 * b.dot_radius_mm,
-            0.45 * b.pitch_mm
-        ),
-        b.marker_radius_mm,
-        fail,
-    )?;
+    check_board(b, fail)?;
     check_placement(f, fail)?;
     let Some(w) = &f.workcell else {
         return Ok(rig);

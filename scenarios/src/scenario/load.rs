@@ -88,6 +88,24 @@ pub fn read_rig(path: &Path) -> Result<handeye_solver::Rig, ScenarioError> {
     super::check::check_rig(&table.rig, folder_of(path), &failure_in(&source, path))
 }
 
+/// The `[board]` table of a TOML file, whatever else the file holds.
+#[derive(serde::Deserialize)]
+struct BoardTable {
+    /// The table; absent, every key's default (the seed's dot board).
+    #[serde(default)]
+    board: super::cell::BoardSection,
+}
+
+/// Reads the board of a board file: the `[board]` table of a TOML file (a scenario file, or
+/// the `board.toml` of `handeye render --stations`), checked as a scenario's is (the mount's
+/// keys are read and left alone); every problem names the file, the line and the key.
+pub fn read_board(path: &Path) -> Result<handeye_solver::target::Target, ScenarioError> {
+    let source = read_source(path)?;
+    let table: BoardTable = deserialize(&source, path)?;
+    super::check::check_board(&table.board, &failure_in(&source, path))?;
+    Ok(table.board.target())
+}
+
 /// The folder a scenario file's relative paths (camera files) start from.
 fn folder_of(path: &Path) -> &Path {
     path.parent().unwrap_or(Path::new("."))

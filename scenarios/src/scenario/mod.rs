@@ -15,10 +15,10 @@ mod rig;
 mod robot;
 
 pub use camera_spec::{CameraSpec, InlineCamera, RigProblem};
-pub use cell::{BoardSection, BoxSection, WorkcellSection};
+pub use cell::{BoardKind, BoardSection, BoxSection, WorkcellSection};
 pub(crate) use check::is_method_name;
 pub use key_tables::key_tables;
-pub use load::{KeyValue, read_rig};
+pub use load::{KeyValue, read_board, read_rig};
 pub(crate) use load::{locate, set_key};
 pub use protocol::{
     EvaluationSection, PlanObjective, ProtocolSection, RobustSection, StationChoice,

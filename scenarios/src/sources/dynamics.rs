@@ -6,7 +6,7 @@
 
 use handeye_sim::physics::collision::Carried;
 use handeye_sim::physics::settling::Dynamics;
-use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::pattern::PrintedBoard;
 use handeye_solver::SetUp;
 use serde::{Deserialize, Serialize};
 
@@ -140,7 +140,7 @@ pub fn check(section: &DynamicsSection) -> Result<(), KeyProblem> {
 pub fn model(
     section: &DynamicsSection,
     setup: SetUp,
-    board: &DotBoard,
+    board: &PrintedBoard,
     carried: &Carried,
 ) -> Dynamics {
     let default_kg = match setup {

@@ -13,6 +13,7 @@ checks!(
     rendered_and_analytic_observers_agree_within_15_percent,
     observers_agree_with_distortion_and_rectification_error,
     observers_agree_with_one_camera,
+    observers_agree_with_a_chessboard,
     the_noise_table_predicts_the_detector_under_shot_noise,
     rendered_station_truth_matches_the_solver_projection_and_the_image,
 );
@@ -56,6 +57,21 @@ fn observers_agree_with_one_camera() {
         .with_overrides(&[("test", "rig.cameras", KeyValue::Integer(1))])
         .unwrap();
     observers_agree_within(scenario, 0.25);
+}
+
+/// The same with a 9 x 6 chessboard of 30 mm squares instead of the dot board, 40 trials: the
+/// corner noise model (`handeye_solver::detect::corner_sigma_px`) predicts the detector's
+/// corners at 8 DN as the dot table predicts the dots, and the methods' errors agree.
+fn observers_agree_with_a_chessboard() {
+    use handeye_scenarios::scenario::KeyValue;
+    let file = path("ci/observers-agree.toml");
+    let source = std::fs::read_to_string(&file).unwrap()
+        + "\n[board]\nkind = \"chessboard\"\ncols = 9\nrows = 6\nsquare_mm = 30.0\n";
+    let scenario = Scenario::parse(&source, &file)
+        .unwrap()
+        .with_overrides(&[("test", "trials", KeyValue::Integer(40))])
+        .unwrap();
+    observers_agree(scenario);
 }
 
 fn observers_agree(scenario: Scenario) {

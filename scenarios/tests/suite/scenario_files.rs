@@ -83,6 +83,14 @@ fn errors_are_located() {
         "{}:4:12: rig.focal_px:",
         path("inline.toml").display()
     )));
+    // A chessboard whose counts are both even looks the same after a half turn.
+    let err = Scenario::parse(
+        "name = \"x\"\n\n[board]\nkind = \"chessboard\"\ncols = 8\nrows = 6\n",
+        &path("inline.toml"),
+    )
+    .unwrap_err();
+    assert_eq!((err.line, err.key.as_str()), (6, "board.rows"), "{err}");
+    assert!(err.to_string().contains("half turn"), "{err}");
 }
 
 /// Every shipped study loads (all its cells build and pass the checks), and `cells` picks a

@@ -1,4 +1,4 @@
-// Offscreen stereo view of a dot board and the arm's links.
+// Offscreen stereo view of a dot board or a chessboard and the arm's links.
 // Pixel convention of the project: (0, 0) is the centre of the top-left pixel, so a fragment at
 // framebuffer position p has project pixel coordinates p - 0.5.
 
@@ -14,9 +14,10 @@ struct View {
     cam_from_base: mat4x4<f32>,
     // fx, fy, cx, cy (pixels).
     intrinsics: vec4<f32>,
-    // pitch (m), dot radius (m), marker radius (m), columns.
+    // Dots: pitch (m), dot radius (m), marker radius (m), columns. Chessboard: square (m), 0,
+    // 0, inner corners per row.
     board: vec4<f32>,
-    // rows, plate albedo, dot albedo, link albedo.
+    // rows (of dots or inner corners), plate albedo, ink albedo, link albedo.
     board2: vec4<f32>,
     // Marker dots (ids as floats), up to four; negative = unused.
     markers: vec4<f32>,
@@ -171,9 +172,41 @@ fn footprint_coverage(d0: f32, a: f32, b: f32) -> f32 {
     return select(rows, select(0.0, 1.0, d0 < 0.0), steep < 1e-12);
 }
 
-// The board's radiance at a fragment. `distorted` is a constant at each entry point below, so
-// the undistorting Newton iteration is compiled only into the distorted view's shader.
-fn board_radiance(position: vec4<f32>, distorted: bool) -> f32 {
+// The ink of the chessboard's square (i, j) (columns and rows of squares from the board's
+// most negative x and y): 1 on a black square of the field ((i + j) even), else 0.
+fn chess_ink(i: f32, j: f32) -> f32 {
+    let inside = i >= 0.0 && j >= 0.0 && i <= view.board.w && j <= view.board2.x;
+    let black = (i32(max(i + j, 0.0)) % 2) == 0;
+    return select(0.0, 1.0, inside && black);
+}
+
+// Coverage of the footprint (centre q, spanned by du and dv on the board) by the chessboard's
+// black squares: the footprint's share beyond the nearest vertical and the nearest horizontal
+// square edge (each a straight edge, `footprint_coverage`) weighs the four squares about the
+// nearest corner as a separable filter does (exact where one edge crosses the footprint, and
+// point-symmetric about a corner, so a corner's image stays where the corner is).
+fn chess_coverage(q: vec2<f32>, du: vec2<f32>, dv: vec2<f32>) -> f32 {
+    let s = view.board.x;
+    let half = 0.5 * s * vec2<f32>(view.board.w + 1.0, view.board2.x + 1.0);
+    let g = (q + half) / s;
+    let cell = floor(g);
+    let f = g - cell;
+    let step = select(vec2<f32>(-1.0), vec2<f32>(1.0), f > vec2<f32>(0.5));
+    let distance = min(f, vec2<f32>(1.0) - f) * s;
+    let cx = footprint_coverage(distance.x, du.x, dv.x);
+    let cy = footprint_coverage(distance.y, du.y, dv.y);
+    let here = chess_ink(cell.x, cell.y);
+    let across_x = chess_ink(cell.x + step.x, cell.y);
+    let across_y = chess_ink(cell.x, cell.y + step.y);
+    let diagonal = chess_ink(cell.x + step.x, cell.y + step.y);
+    return (1.0 - cx) * ((1.0 - cy) * here + cy * across_y)
+        + cx * ((1.0 - cy) * across_x + cy * diagonal);
+}
+
+// The board's radiance at a fragment. `distorted` and `chess` are constants at each entry
+// point below, so the undistorting Newton iteration is compiled only into the distorted
+// views' shaders, and each pattern's coverage only into its own.
+fn board_radiance(position: vec4<f32>, distorted: bool, chess: bool) -> f32 {
     var u = position.x - 0.5;
     var v = position.y - 0.5;
     // Through a distorted lens: the undistorted pixel (Newton from the distorted one) and the
@@ -210,33 +243,48 @@ fn board_radiance(position: vec4<f32>, distorted: bool) -> f32 {
         du = du0 * j[0].x + dv * j[0].y;
         dv = du0 * j[1].x + dv * j[1].y;
     }
-    let nearest = nearest_dot(centre);
     // Signed distances to the plate's sides; their outward normals are +-x and +-y, so the
     // footprint's rates along them are the components of du and dv.
     let ex = abs(centre.x) - view.plate.x;
     let ey = abs(centre.y) - view.plate.y;
     let sx = sign(centre.x);
     let sy = sign(centre.y);
-    // Coverage of the footprint by the dot and by the plate, each in closed form; a dot never
+    // Coverage of the footprint by the ink and by the plate, each in closed form; the ink never
     // comes within a pixel of the plate's border.
-    let dot_cover = footprint_coverage(nearest.x, dot(nearest.yz, du), dot(nearest.yz, dv));
+    var ink_cover: f32;
+    if (chess) {
+        ink_cover = chess_coverage(centre, du, dv);
+    } else {
+        let nearest = nearest_dot(centre);
+        ink_cover = footprint_coverage(nearest.x, dot(nearest.yz, du), dot(nearest.yz, dv));
+    }
     // The plate is the intersection of two strips: its coverage is the product of theirs
     // (exact away from the corners, close at them).
     let cover_x = footprint_coverage(ex, sx * du.x, sx * dv.x);
     let cover_y = footprint_coverage(ey, sy * du.y, sy * dv.y);
     let plate_cover = cover_x * cover_y;
-    let on_plate = mix(view.board2.y, view.board2.z, dot_cover);
+    let on_plate = mix(view.board2.y, view.board2.z, ink_cover);
     return mix(view.plate.z, on_plate, plate_cover);
 }
 
 @fragment
 fn board_fs(in: BoardOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(board_radiance(in.position, false), 0.0, 0.0, 1.0);
+    return vec4<f32>(board_radiance(in.position, false, false), 0.0, 0.0, 1.0);
 }
 
 @fragment
 fn board_distorted_fs(in: BoardOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(board_radiance(in.position, true), 0.0, 0.0, 1.0);
+    return vec4<f32>(board_radiance(in.position, true, false), 0.0, 0.0, 1.0);
+}
+
+@fragment
+fn chessboard_fs(in: BoardOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(board_radiance(in.position, false, true), 0.0, 0.0, 1.0);
+}
+
+@fragment
+fn chessboard_distorted_fs(in: BoardOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(board_radiance(in.position, true, true), 0.0, 0.0, 1.0);
 }
 
 struct LinkOut {

@@ -3,12 +3,13 @@
 
 use handeye_solver::Pose;
 use handeye_solver::camera::{Intrinsics, Lens};
+use handeye_solver::target::Target;
 
 use crate::rig::Camera;
 use nalgebra::{Matrix4, Point3};
 use wgpu::util::DeviceExt;
 
-use super::pattern::DotBoard;
+use super::pattern::PrintedBoard;
 use super::readback::padded_row_bytes;
 use super::sensor::{SensorBuffers, SensorPipelines};
 use super::{LinkBox, RadianceImage, RadianceRows, RenderError, SolidBox, StereoFrame};
@@ -110,6 +111,13 @@ fn board_from_pixel(
     Ok(out)
 }
 
+/// Which pattern a board pipeline draws (the index of its pipelines).
+#[derive(Clone, Copy)]
+enum BoardKind {
+    Dots = 0,
+    Chessboard = 1,
+}
+
 struct Targets {
     width: u32,
     height: u32,
@@ -139,8 +147,8 @@ pub struct PendingFrame {
 pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    /// The board through a pinhole lens, and through a radially distorted one.
-    board_pipelines: [wgpu::RenderPipeline; 2],
+    /// Each [`BoardKind`]'s board through a pinhole lens, and through a distorted one.
+    board_pipelines: [[wgpu::RenderPipeline; 2]; 2],
     link_pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     adapter: String,
@@ -253,17 +261,25 @@ impl Renderer {
             })
         };
         let board_pipelines = [
-            ("board", "board_fs"),
-            ("distorted board", "board_distorted_fs"),
+            [
+                ("dot board", "board_fs"),
+                ("distorted dot board", "board_distorted_fs"),
+            ],
+            [
+                ("chessboard", "chessboard_fs"),
+                ("distorted chessboard", "chessboard_distorted_fs"),
+            ],
         ]
-        .map(|(label, fs)| {
-            pipeline(
-                label,
-                "board_vs",
-                fs,
-                &wgpu::vertex_attr_array![0 => Float32x3],
-                12,
-            )
+        .map(|kind| {
+            kind.map(|(label, fs)| {
+                pipeline(
+                    label,
+                    "board_vs",
+                    fs,
+                    &wgpu::vertex_attr_array![0 => Float32x3],
+                    12,
+                )
+            })
         });
         let link_pipeline = pipeline(
             "links",
@@ -638,9 +654,30 @@ impl Renderer {
         let distorted = model > 0.0;
         let cam_from_target = shift * scene.cam_from_target;
         let cam_from_base = shift * scene.cam_from_base;
-        let pattern: &DotBoard = scene.pattern;
-        let markers = pattern.grid.markers();
+        let pattern: &PrintedBoard = scene.pattern;
         let (hx, hy) = pattern.half_extents_m();
+        let (kind, board, board2_x, markers) = match &pattern.target {
+            Target::Dots(grid) => {
+                let m = grid.markers();
+                (
+                    BoardKind::Dots,
+                    [
+                        grid.pitch_m as f32,
+                        grid.dot_radius_m as f32,
+                        grid.marker_radius_m as f32,
+                        grid.cols as f32,
+                    ],
+                    grid.rows as f32,
+                    [m[0] as f32, m[1] as f32, m[2] as f32, -1.0],
+                )
+            }
+            Target::Chessboard(chess) => (
+                BoardKind::Chessboard,
+                [chess.square_m as f32, 0.0, 0.0, chess.cols as f32],
+                chess.rows as f32,
+                [-1.0; 4],
+            ),
+        };
         let uniform = ViewUniform {
             clip_from_cam: columns(&clip_from_cam(&camera, 0.01, 20.0)),
             cam_from_target: columns(&cam_from_target.to_homogeneous()),
@@ -652,24 +689,14 @@ impl Renderer {
                 camera.cx_px as f32,
                 camera.cy_px as f32,
             ],
-            board: [
-                pattern.grid.pitch_m as f32,
-                pattern.grid.dot_radius_m as f32,
-                pattern.grid.marker_radius_m as f32,
-                pattern.grid.cols as f32,
-            ],
+            board,
             board2: [
-                pattern.grid.rows as f32,
+                board2_x,
                 pattern.plate_albedo as f32,
-                pattern.dot_albedo as f32,
+                pattern.ink_albedo as f32,
                 scene.link_albedo as f32,
             ],
-            markers: [
-                markers[0] as f32,
-                markers[1] as f32,
-                markers[2] as f32,
-                -1.0,
-            ],
+            markers,
             plate: [hx as f32, hy as f32, scene.background as f32, 0.0],
             lens: [0, 1, 2, 3].map(|k| coefficients[k] as f32),
             lens2: [4, 5, 6, 7].map(|k| coefficients[k] as f32),
@@ -748,7 +775,7 @@ impl Renderer {
             });
             pass.set_bind_group(0, &bind_group, &[]);
             // The board first: links behind it then fail the depth test early.
-            pass.set_pipeline(&self.board_pipelines[usize::from(distorted)]);
+            pass.set_pipeline(&self.board_pipelines[kind as usize][usize::from(distorted)]);
             pass.set_vertex_buffer(0, quad_buffer.slice(..));
             pass.draw(0..quad.len() as u32, 0..1);
             if let Some(buffer) = &link_buffer {

@@ -21,7 +21,7 @@ pub use no_gpu::{MappedFrame, PendingFrame, Renderer};
 use handeye_solver::Pose;
 use nalgebra::Point3;
 
-use pattern::DotBoard;
+use pattern::PrintedBoard;
 
 /// Why rendering failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -152,7 +152,7 @@ pub struct Scene<'a> {
     /// rotation).
     pub rig: &'a crate::rig::TrueRig,
     /// The board's pattern.
-    pub pattern: &'a DotBoard,
+    pub pattern: &'a PrintedBoard,
     /// True pose of the board in the left camera.
     pub cam_from_target: Pose,
     /// Pose of the robot base in the left camera (for the links).

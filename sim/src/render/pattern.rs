@@ -1,70 +1,62 @@
-//! The calibration board's pattern: a grid of circular dots with three larger marker dots in one
-//! corner as the orientation cue, and its exact (analytic) image for reference.
+//! The printed calibration board: its [`Target`] (the seed's dot grid, with three larger
+//! marker dots in one corner as the orientation cue, or a chessboard) on a plate with a border
+//! and reflectances, and its exact (analytic) image for reference.
 
-use handeye_solver::detect::DotGrid;
+use handeye_solver::target::{Chessboard, Target};
 use handeye_solver::{Board, Pose};
 use nalgebra::{Point3, Vector3};
 
 use crate::rig::{Camera, TrueRig};
 
-/// A printed dot board: the solver's [`DotGrid`] layout (dot `id = row * cols + col` centred like
-/// [`Board::grid`], three larger marker dots at ids 0, 1 and `cols`) on a plate with a border and
-/// reflectances.
+/// A printed board: the solver's [`Target`] layout (point `id = row * cols + col` centred like
+/// [`Board::grid`]) in ink on a plate with a border.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DotBoard {
-    /// Where the dots are and how large, target frame, metres.
-    pub grid: DotGrid,
-    /// Plate border beyond the outer dot centres, metres.
+pub struct PrintedBoard {
+    /// What is printed and where, target frame, metres.
+    pub target: Target,
+    /// Plate border beyond the outermost dot centres or the chessboard's squares, metres.
     pub margin_m: f64,
     /// Reflectance of the plate, 0-1.
     pub plate_albedo: f64,
-    /// Reflectance of the dots, 0-1.
-    pub dot_albedo: f64,
+    /// Reflectance of the ink (the dots, the black squares), 0-1.
+    pub ink_albedo: f64,
 }
 
-impl DotBoard {
-    /// The reference board: [`DotGrid::reference`] with a 30 mm border, plate 0.9, dots 0.1.
+impl PrintedBoard {
+    /// The reference board: [`Target::reference`] with a 30 mm border, plate 0.9, dots 0.1.
     pub fn reference() -> Self {
         Self {
-            grid: DotGrid::reference(),
+            target: Target::reference(),
             margin_m: 0.030,
             plate_albedo: 0.9,
-            dot_albedo: 0.1,
+            ink_albedo: 0.1,
         }
     }
 
-    /// The board model the solver uses: the dot centres by id.
+    /// The board model the solver uses: the points by id.
     pub fn model(&self) -> Board {
-        self.grid.model()
+        self.target.model()
     }
 
     /// Half extents of the plate in its plane, metres.
     pub fn half_extents_m(&self) -> (f64, f64) {
-        let g = &self.grid;
-        (
-            0.5 * (g.cols as f64 - 1.0) * g.pitch_m + self.margin_m,
-            0.5 * (g.rows as f64 - 1.0) * g.pitch_m + self.margin_m,
-        )
+        let (hx, hy) = self.target.half_extents_m();
+        (hx + self.margin_m, hy + self.margin_m)
     }
 
-    /// Signed distance (m) from a point of the board plane to the nearest dot's edge (negative
-    /// inside a dot), the same function the shader evaluates.
-    pub fn dot_distance(&self, x: f64, y: f64) -> f64 {
-        let g = &self.grid;
-        let ox = -0.5 * (g.cols as f64 - 1.0) * g.pitch_m;
-        let oy = -0.5 * (g.rows as f64 - 1.0) * g.pitch_m;
-        let c = ((x - ox) / g.pitch_m)
-            .round()
-            .clamp(0.0, g.cols as f64 - 1.0);
-        let r = ((y - oy) / g.pitch_m)
-            .round()
-            .clamp(0.0, g.rows as f64 - 1.0);
-        let id = r as usize * g.cols + c as usize;
-        (x - (ox + c * g.pitch_m)).hypot(y - (oy + r * g.pitch_m)) - g.radius_m(id)
+    /// Whether the board point `(x, y)` (metres, on the plate) is inked: inside a dot, or on a
+    /// black square.
+    pub fn inked(&self, x: f64, y: f64) -> bool {
+        match &self.target {
+            Target::Dots(grid) => dot_distance(grid, x, y) < 0.0,
+            Target::Chessboard(board) => board
+                .square_at(x, y)
+                .is_some_and(|(i, j)| Chessboard::is_black(i, j)),
+        }
     }
 
     /// The analytic reference image of the board alone (no arm) in `camera` of the rig as
-    /// built: each pixel's exact plate/dot coverage by `samples` x `samples` rays per pixel
+    /// built: each pixel's exact plate/ink coverage by `samples` x `samples` rays per pixel
     /// (through the lens's distortion), in f64; `background` where no ray hits the plate.
     pub fn reference_image(
         &self,
@@ -101,8 +93,8 @@ impl DotBoard {
                         let q = target_from_cam * Point3::from(dir * t);
                         sum += if !(t > 0.0) || q.x.abs() > hx || q.y.abs() > hy {
                             background
-                        } else if self.dot_distance(q.x, q.y) < 0.0 {
-                            self.dot_albedo
+                        } else if self.inked(q.x, q.y) {
+                            self.ink_albedo
                         } else {
                             self.plate_albedo
                         };
@@ -113,4 +105,20 @@ impl DotBoard {
         }
         out
     }
+}
+
+/// Signed distance (m) from a point of the board plane to the nearest dot's edge of `grid`
+/// (negative inside a dot), the same function the shader evaluates.
+fn dot_distance(grid: &handeye_solver::detect::DotGrid, x: f64, y: f64) -> f64 {
+    let g = grid;
+    let ox = -0.5 * (g.cols as f64 - 1.0) * g.pitch_m;
+    let oy = -0.5 * (g.rows as f64 - 1.0) * g.pitch_m;
+    let c = ((x - ox) / g.pitch_m)
+        .round()
+        .clamp(0.0, g.cols as f64 - 1.0);
+    let r = ((y - oy) / g.pitch_m)
+        .round()
+        .clamp(0.0, g.rows as f64 - 1.0);
+    let id = r as usize * g.cols + c as usize;
+    (x - (ox + c * g.pitch_m)).hypot(y - (oy + r * g.pitch_m)) - g.radius_m(id)
 }

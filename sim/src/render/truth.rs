@@ -6,7 +6,7 @@ use handeye_solver::Pose;
 use nalgebra::{Point2, Point3, Vector3};
 use serde::Serialize;
 
-use super::pattern::DotBoard;
+use super::pattern::PrintedBoard;
 use super::{BoxFrame, LinkBox, SolidBox};
 use crate::rig::{Camera, TrueRig};
 
@@ -74,7 +74,7 @@ fn blocked(from: &Vector3<f64>, to: &Vector3<f64>, frame: &BoxFrame) -> bool {
 /// `cam_from_base`) as occluders.
 pub fn board_truth(
     rig: &TrueRig,
-    pattern: &DotBoard,
+    pattern: &PrintedBoard,
     cam_from_target: &Pose,
     cam_from_base: &Pose,
     links: &[LinkBox],

@@ -1,7 +1,7 @@
 //! The wgpu renderer against analytic references; image noise statistics; ground truth.
 
 use handeye_sim::noise::image::{BitDepth, Blur, ImageNoise};
-use handeye_sim::render::pattern::DotBoard;
+use handeye_sim::render::pattern::PrintedBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{LinkBox, RadianceImage, RenderError, Renderer, Scene, SolidBox, Views};
 use handeye_sim::rig::{Camera, LensError, RigError, TrueRig};
@@ -45,6 +45,29 @@ fn save_gray(path: &std::path::Path, values: &[f64], w: u32, h: u32, scale: f64)
 #[test]
 fn rendered_board_matches_the_analytic_reference() {
     matches_the_analytic_reference(&TrueRig::exact(small_rig()), "board");
+}
+
+/// A chessboard (9 x 6 inner corners of 30 mm squares, a one-square border) the same, through
+/// an ideal pinhole pair and through the distorted lenses of the rig test below.
+#[test]
+fn rendered_chessboard_matches_the_analytic_reference() {
+    use handeye_solver::target::{Chessboard, Target};
+    let chessboard = PrintedBoard {
+        target: Target::Chessboard(Chessboard {
+            cols: 9,
+            rows: 6,
+            square_m: 0.030,
+        }),
+        ..PrintedBoard::reference()
+    };
+    matches_the_analytic_reference_of(&TrueRig::exact(small_rig()), "chessboard", &chessboard);
+    let mut rig = handeye_solver::Rig::from(small_rig());
+    rig.left.lens = handeye_solver::camera::Lens::from_coefficients(
+        "plumb_bob",
+        &[-0.18, 0.06, 0.002, -0.0015, -0.01],
+    )
+    .unwrap();
+    matches_the_analytic_reference_of(&TrueRig::exact(rig), "bent-chessboard", &chessboard);
 }
 
 /// The same through distorted lenses (barrel left, pincushion right) and a right camera
@@ -110,11 +133,14 @@ fn every_lens_model_renders_as_its_rays_see() {
 }
 
 fn matches_the_analytic_reference(rig: &TrueRig, label: &str) {
-    let pattern = DotBoard::reference();
+    matches_the_analytic_reference_of(rig, label, &PrintedBoard::reference());
+}
+
+fn matches_the_analytic_reference_of(rig: &TrueRig, label: &str, pattern: &PrintedBoard) {
     let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
     let scene = Scene {
         rig,
-        pattern: &pattern,
+        pattern,
         cam_from_target: tilted_board(),
         cam_from_base: Pose::identity(),
         links: &[],
@@ -179,7 +205,7 @@ fn matches_the_analytic_reference(rig: &TrueRig, label: &str) {
 #[test]
 fn links_and_fixed_boxes_occlude_the_board_consistently() {
     let rig = TrueRig::exact(small_rig());
-    let pattern = DotBoard::reference();
+    let pattern = PrintedBoard::reference();
     let cam_from_target = tilted_board();
     // A bar across the view, 0.3 m in front of the camera (camera frame = base frame here).
     let links = [LinkBox {
@@ -397,7 +423,7 @@ fn image_noise_is_keyed_per_pixel() {
 fn the_device_sensor_matches_the_cpu_reference() {
     use handeye_sim::noise::image::{Gray16, NoiseKey, SensorScratch};
     let rig = TrueRig::exact(small_rig());
-    let pattern = DotBoard::reference();
+    let pattern = PrintedBoard::reference();
     let links = [LinkBox {
         a: Point3::new(-0.3, 0.0, 0.45),
         b: Point3::new(0.3, 0.0, 0.45),
@@ -489,7 +515,7 @@ fn sensing_in_place_matches_sensing_a_copy() {
     use handeye_sim::noise::image::{NoiseKey, SensorScratch};
     use handeye_sim::render::RadianceRows;
     let rig = TrueRig::exact(small_rig());
-    let pattern = DotBoard::reference();
+    let pattern = PrintedBoard::reference();
     let scene = Scene {
         rig: &rig,
         pattern: &pattern,
@@ -580,7 +606,7 @@ fn sensing_in_place_matches_sensing_a_copy() {
 fn a_left_only_exposure_is_the_pairs_left_image() {
     use handeye_sim::noise::image::{NoiseKey, SensorScratch};
     let rig = TrueRig::exact(small_rig());
-    let pattern = DotBoard::reference();
+    let pattern = PrintedBoard::reference();
     let pair = Scene {
         rig: &rig,
         pattern: &pattern,

@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Point2, Point3};
 
 use super::blobs::{self, Candidate, DotWindow, MAX_CANDIDATES};
 use super::homography::{apply, circle_image_centre, fit_affine, fit_homography, jacobian};
-use super::{BoardDetection, DetectError, DetectedDot, DetectorOptions, DotGrid, GrayImage};
+use super::{BoardDetection, DetectError, DetectedPoint, DetectorOptions, DotGrid, GrayImage};
 use crate::camera::Camera;
 
 /// A candidate whose area exceeds this multiple of the median of its 8 nearest neighbours' is
@@ -342,19 +342,18 @@ pub(super) fn identify(
     if measured.len() < options.min_points {
         return Err(too_few(measured.len()));
     }
-    let dots: Vec<DetectedDot> = measured
+    let points: Vec<DetectedPoint> = measured
         .iter()
         .zip(&corrected)
-        .map(|(&(id, _, area_px, covariance_px), &pixel)| DetectedDot {
+        .map(|(&(id, _, _, covariance_px), &pixel)| DetectedPoint {
             id,
             pixel,
-            area_px,
             covariance_px,
         })
         .collect();
     Ok(BoardDetection {
-        unidentified: candidates.len().saturating_sub(dots.len()),
-        dots,
+        unidentified: candidates.len().saturating_sub(points.len()),
+        points,
         image_from_board: h,
         homography_rms_px: rms,
     })

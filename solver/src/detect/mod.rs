@@ -1,6 +1,8 @@
-//! Finding the dot board in rectified stereo images and measuring it in 3-D: sub-pixel dot
-//! centres identified by id, the rectification check, eq. (1) triangulation with covariances,
-//! and the board pose (Kabsch, then refined on the stereo reprojection error).
+//! Finding the board ([`Target`]) in one image or a pair and measuring it in 3-D: sub-pixel
+//! dot centres or chessboard corners identified by id, the pair's agreement check (a rectified
+//! pair's rows), triangulation with covariances (eq. (1) for a rectified pair), and the board
+//! pose (Kabsch, then refined on the stereo reprojection error). A chessboard's corners are
+//! found as `chessboard` says; the rest of this page is the dot board's.
 //!
 //! # Pattern
 //! The board is a [`DotGrid`]: dark dots on a light plate, dot `id = row * cols + col` at the
@@ -30,6 +32,8 @@
 //! front, whole dots only (a dot cut by the image border or an occluder is left out).
 
 mod blobs;
+mod chessboard;
+pub use chessboard::{CORNER_FLOOR_PX, CORNER_PX_PER_DN, corner_sigma_px};
 pub(crate) mod homography;
 mod identify;
 #[cfg(feature = "png")]
@@ -39,79 +43,13 @@ mod stereo;
 use nalgebra::{Matrix2, Matrix3, Point2};
 
 pub use stereo::{
-    RectificationCheck, StereoDetection, TriangulatedDot, detect_pair, detect_stereo,
+    RectificationCheck, StereoDetection, TriangulatedPoint, detect_pair, detect_stereo,
 };
 
+use crate::HandEyeError;
 use crate::camera::{Camera, Lens};
-use crate::{Board, HandEyeError};
-
-/// The layout of a dot board, in the target frame (metres, plane z = 0).
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct DotGrid {
-    /// Dots per row.
-    pub cols: usize,
-    /// Rows of dots.
-    pub rows: usize,
-    /// Centre-to-centre spacing, metres.
-    pub pitch_m: f64,
-    /// Radius of an ordinary dot, metres.
-    pub dot_radius_m: f64,
-    /// Radius of the three marker dots (ids 0, 1 and `cols`), metres.
-    pub marker_radius_m: f64,
-}
-
-impl DotGrid {
-    /// The reference board: 11 x 8 dots at 30 mm pitch, 7.5 mm dots, 10.5 mm markers.
-    pub fn reference() -> Self {
-        Self {
-            cols: 11,
-            rows: 8,
-            pitch_m: 0.030,
-            dot_radius_m: 0.0075,
-            marker_radius_m: 0.0105,
-        }
-    }
-
-    /// The marker dot ids: the corner, its neighbour along +x, its neighbour along +y.
-    pub fn markers(&self) -> [usize; 3] {
-        [0, 1, self.cols]
-    }
-
-    /// The radius of dot `id`, metres.
-    pub fn radius_m(&self, id: usize) -> f64 {
-        if self.markers().contains(&id) {
-            self.marker_radius_m
-        } else {
-            self.dot_radius_m
-        }
-    }
-
-    /// The board model: the dot centres by id.
-    pub fn model(&self) -> Board {
-        Board::grid(self.cols, self.rows, self.pitch_m)
-    }
-
-    /// Checks that the layout is usable: at least 3 x 3 dots, markers larger than dots, and dots
-    /// that do not touch.
-    pub fn validate(&self) -> Result<(), DetectError> {
-        let ok = self.cols >= 3
-            && self.rows >= 3
-            && self.pitch_m > 0.0
-            && self.dot_radius_m > 0.0
-            && self.marker_radius_m > 1.2 * self.dot_radius_m
-            && self.marker_radius_m < 0.45 * self.pitch_m
-            && self.pitch_m.is_finite();
-        if ok {
-            Ok(())
-        } else {
-            Err(DetectError::InvalidPattern(format!(
-                "{self:?}: need at least 3 x 3 dots, marker radius over 1.2x the dot radius and \
-                 under 0.45x the pitch"
-            )))
-        }
-    }
-}
+pub use crate::target::DotGrid;
+use crate::target::{InvalidTarget, Target};
 
 /// A single-channel image, row-major, samples scaled to 0-1 of the source's full scale. The
 /// default is the empty image (0 x 0), to [`GrayImage::refill`].
@@ -204,7 +142,7 @@ pub struct DetectorOptions {
     /// Default: 3.0.
     pub max_point_row_disagreement_px: f64,
     /// Pixel noise (1 sigma per coordinate) for the triangulation covariances, pixels; `None`
-    /// uses each dot's own [`DetectedDot::covariance_px`]. Default: `None`.
+    /// uses each dot's own [`DetectedPoint::covariance_px`]. Default: `None`.
     pub pixel_sigma_px: Option<f64>,
 }
 
@@ -245,9 +183,9 @@ pub enum DetectError {
         /// The expected size.
         expected: (usize, usize),
     },
-    /// The board layout is unusable.
-    #[error("invalid dot pattern: {0}")]
-    InvalidPattern(String),
+    /// The detector's settings are unusable.
+    #[error("invalid detector settings: {0}")]
+    InvalidSettings(String),
     /// The image has no contrast at all.
     #[error("blank image: no tile has a dark-to-light difference of {min_contrast} of full scale")]
     Blank {
@@ -314,6 +252,9 @@ pub enum DetectError {
         /// The tolerance, pixels.
         tolerance_px: f64,
     },
+    /// The board layout is unusable ([`Target::validate`]).
+    #[error(transparent)]
+    InvalidTarget(#[from] InvalidTarget),
     /// Triangulation or the pose fit failed.
     #[error(transparent)]
     Geometry(#[from] HandEyeError),
@@ -327,17 +268,16 @@ pub enum DetectError {
     },
 }
 
-/// One identified dot in one image.
+/// One identified board point in one image: a dot's centre or a chessboard's corner.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DetectedDot {
-    /// The dot's id on the board.
+pub struct DetectedPoint {
+    /// The point's id on the board.
     pub id: usize,
-    /// Its centre (the image of the dot's centre, perspective-corrected), pixels.
+    /// Its image: the image of the dot's centre (perspective-corrected), or the corner's
+    /// sub-pixel saddle point, pixels.
     pub pixel: Point2<f64>,
-    /// Its area, pixels.
-    pub area_px: f64,
-    /// Covariance of `pixel` from the image noise (first order, with the noise level measured on
-    /// the plate around the dot), px^2.
+    /// Covariance of `pixel` from the image noise (first order, with the noise level measured
+    /// in the image), px^2.
     pub covariance_px: Matrix2<f64>,
 }
 
@@ -345,7 +285,7 @@ pub struct DetectedDot {
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoardDetection {
     /// The identified dots, by increasing id.
-    pub dots: Vec<DetectedDot>,
+    pub points: Vec<DetectedPoint>,
     /// Homography from board coordinates (x, y, 1), metres, to pixels (homogeneous).
     pub image_from_board: Matrix3<f64>,
     /// RMS distance of the dots from the homography's prediction, pixels.
@@ -356,37 +296,49 @@ pub struct BoardDetection {
 
 impl BoardDetection {
     /// The dot with `id`, if identified.
-    pub fn dot(&self, id: usize) -> Option<&DetectedDot> {
-        self.dots
+    pub fn dot(&self, id: usize) -> Option<&DetectedPoint> {
+        self.points
             .binary_search_by_key(&id, |d| d.id)
             .ok()
-            .map(|i| &self.dots[i])
+            .map(|i| &self.points[i])
     }
 }
 
-/// Finds and identifies the dots of `grid` in `image`.
+/// Finds and identifies the points of `target` in `image`: the dots, or a chessboard's inner
+/// corners (all of them).
 pub fn detect_board(
     image: &GrayImage,
-    grid: &DotGrid,
+    target: &Target,
     options: &DetectorOptions,
 ) -> Result<BoardDetection, DetectError> {
-    grid.validate()?;
-    let candidates = blobs::candidates(image, options)?;
-    identify::identify(image, &candidates, grid, options, None)
+    target.validate()?;
+    match target {
+        Target::Dots(grid) => {
+            let candidates = blobs::candidates(image, options)?;
+            identify::identify(image, &candidates, grid, options, None)
+        }
+        Target::Chessboard(board) => chessboard::detect(image, board, options),
+    }
 }
 
 /// [`detect_board`] in an image of `camera`: where it has a lens, each dot's perspective
 /// correction is made in the undistorted image and its centre distorted back (the pixels stay
-/// the image's own). An ideal pinhole detects as [`detect_board`] does.
+/// the image's own); a corner needs no correction. An ideal pinhole detects as
+/// [`detect_board`] does.
 pub fn detect_board_through(
     image: &GrayImage,
     camera: &Camera,
-    grid: &DotGrid,
+    target: &Target,
     options: &DetectorOptions,
 ) -> Result<BoardDetection, DetectError> {
-    grid.validate()?;
+    target.validate()?;
     camera.validate()?;
-    let candidates = blobs::candidates(image, options)?;
-    let lens = (camera.lens != Lens::None).then_some(camera);
-    identify::identify(image, &candidates, grid, options, lens)
+    match target {
+        Target::Dots(grid) => {
+            let candidates = blobs::candidates(image, options)?;
+            let lens = (camera.lens != Lens::None).then_some(camera);
+            identify::identify(image, &candidates, grid, options, lens)
+        }
+        Target::Chessboard(board) => chessboard::detect(image, board, options),
+    }
 }

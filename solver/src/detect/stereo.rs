@@ -4,17 +4,16 @@
 
 use nalgebra::{Matrix3, Matrix4, Matrix6, Point3, SMatrix, UnitQuaternion, Vector3, Vector6};
 
-use super::{
-    BoardDetection, DetectError, DetectorOptions, DotGrid, GrayImage, detect_board_through,
-};
+use super::{BoardDetection, DetectError, DetectorOptions, GrayImage, detect_board_through};
 use crate::data::{ObservedPoint, StationObservation};
 use crate::geometry::{kabsch_pose, skew};
 use crate::rig::CameraPair;
+use crate::target::Target;
 use crate::{Pose, StereoPixel, StereoPixelCovariance, StereoRig};
 
 /// One dot found in both images and triangulated.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TriangulatedDot {
+pub struct TriangulatedPoint {
     /// The dot's id on the board.
     pub id: usize,
     /// Its centre in both images, pixels.
@@ -49,7 +48,7 @@ pub struct StereoDetection {
     /// The right image's detection.
     pub right: BoardDetection,
     /// Dots found in both, by increasing id.
-    pub dots: Vec<TriangulatedDot>,
+    pub points: Vec<TriangulatedPoint>,
     /// The row agreement of the pair.
     pub rectification: RectificationCheck,
     /// Kabsch fit of the board model to the triangulated dots: the board in the left camera.
@@ -66,7 +65,7 @@ impl StereoDetection {
         StationObservation {
             base_from_flange,
             points: self
-                .dots
+                .points
                 .iter()
                 .map(|d| ObservedPoint {
                     id: d.id,
@@ -84,11 +83,11 @@ pub fn detect_stereo(
     rig: &StereoRig,
     left: &GrayImage,
     right: &GrayImage,
-    grid: &DotGrid,
+    target: &Target,
     options: &DetectorOptions,
 ) -> Result<StereoDetection, DetectError> {
     rig.validate()?;
-    detect_pair(&CameraPair::from(*rig), left, right, grid, options)
+    detect_pair(&CameraPair::from(*rig), left, right, target, options)
 }
 
 /// Detects the board in both images of `pair` (each through its own lens), joins the dots by
@@ -98,7 +97,7 @@ pub fn detect_pair(
     pair: &CameraPair,
     left: &GrayImage,
     right: &GrayImage,
-    grid: &DotGrid,
+    target: &Target,
     options: &DetectorOptions,
 ) -> Result<StereoDetection, DetectError> {
     let size = |c: &crate::camera::Camera| {
@@ -129,13 +128,13 @@ pub fn detect_pair(
         }
     };
     let left =
-        detect_board_through(left, pair.left(), grid, options).map_err(tag("the left image"))?;
-    let right =
-        detect_board_through(right, pair.right(), grid, options).map_err(tag("the right image"))?;
+        detect_board_through(left, pair.left(), target, options).map_err(tag("the left image"))?;
+    let right = detect_board_through(right, pair.right(), target, options)
+        .map_err(tag("the right image"))?;
     let mut rows = Vec::new();
     let mut dropped = Vec::new();
     let mut joined = Vec::new();
-    for l in &left.dots {
+    for l in &left.points {
         let Some(r) = right.dot(l.id) else { continue };
         let pixel = StereoPixel {
             left: l.pixel,
@@ -226,7 +225,7 @@ pub fn detect_pair(
     let dots = joined
         .into_iter()
         .map(|(id, pixel, pixel_covariance, sigmas)| {
-            Ok(TriangulatedDot {
+            Ok(TriangulatedPoint {
                 id,
                 pixel,
                 pixel_covariance,
@@ -235,7 +234,7 @@ pub fn detect_pair(
             })
         })
         .collect::<Result<Vec<_>, crate::HandEyeError>>()?;
-    let model = grid.model();
+    let model = target.model();
     let board: Vec<Point3<f64>> = dots.iter().map(|d| model.points[d.id]).collect();
     let measured: Vec<Point3<f64>> = dots.iter().map(|d| d.point).collect();
     let kabsch = kabsch_pose(&board, &measured, "triangulated board dots")?;
@@ -244,7 +243,7 @@ pub fn detect_pair(
     Ok(StereoDetection {
         left,
         right,
-        dots,
+        points: dots,
         rectification,
         cam_from_target_kabsch: kabsch,
         cam_from_target: refined,

@@ -2,6 +2,7 @@
 //! and tilt, 8- and 16-bit input, and garbage that must give typed errors.
 
 use handeye_solver::detect::{DetectError, DetectorOptions, DotGrid, GrayImage, detect_board};
+use handeye_solver::target::{Chessboard, Target};
 use handeye_solver::{Pose, StereoRig};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -129,9 +130,9 @@ fn drawn_boards_are_identified_at_any_spin_and_tilt() {
         } else {
             image8(&values)
         };
-        let found = detect_board(&image, &grid, &DetectorOptions::default()).unwrap();
+        let found = detect_board(&image, &Target::Dots(grid), &DetectorOptions::default()).unwrap();
         let mut worst: f64 = 0.0;
-        for dot in &found.dots {
+        for dot in &found.points {
             let truth = rig.project(&(pose * model.points[dot.id])).unwrap().left;
             worst = worst.max((dot.pixel - truth).norm());
         }
@@ -144,19 +145,65 @@ fn drawn_boards_are_identified_at_any_spin_and_tilt() {
             })
             .count();
         assert!(
-            found.dots.len() + 2 >= expected,
+            found.points.len() + 2 >= expected,
             "case {case}: {} of {expected} dots",
-            found.dots.len()
+            found.points.len()
         );
         // 6 x 6 rays per pixel leave ~0.01 px of drawing error.
         assert!(worst < 0.02, "case {case} ({sixteen}): worst {worst} px");
     }
 }
 
+/// A chessboard at any spin (a half turn included) and tilts to 50 deg, in both of the board's
+/// parities (9 x 6 and 6 x 9 inner corners), its transposed labels and mirrored grids resolved:
+/// every corner identified with its own id, within 0.1 px of the projection of its corner (a
+/// corner of the wrong id would be a square, 25 px, off; these sharp drawings, unblurred, are
+/// harder for the saddle fit than a lens's images).
+#[test]
+fn drawn_chessboards_are_identified_at_any_spin_and_tilt() {
+    let rig = camera();
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    for case in 0..8 {
+        let (cols, rows) = if case % 2 == 0 { (9, 6) } else { (6, 9) };
+        let board = Chessboard {
+            cols,
+            rows,
+            square_m: 0.025,
+        };
+        let target = Target::Chessboard(board);
+        let (hx, hy) = board.half_extents_m();
+        // A quarter turn per case and a little more, so every orientation is drawn.
+        let spin = case as f64 * std::f64::consts::FRAC_PI_2 + rng.random_range(-0.3..0.3);
+        let pose = facing(
+            [
+                rng.random_range(-0.02..0.02),
+                rng.random_range(-0.02..0.02),
+                0.7,
+            ],
+            rng.random_range(0.0..50f64).to_radians(),
+            rng.random_range(0.0..std::f64::consts::TAU),
+            spin,
+        );
+        let values = draw(&pose, (hx + 0.02, hy + 0.02), 6, 0.3, |x, y| {
+            board
+                .square_at(x, y)
+                .is_some_and(|(i, j)| Chessboard::is_black(i, j))
+        });
+        let found = detect_board(&image8(&values), &target, &DetectorOptions::default()).unwrap();
+        let model = target.model();
+        assert_eq!(found.points.len(), cols * rows, "case {case}");
+        for corner in &found.points {
+            let truth = rig.project(&(pose * model.points[corner.id])).unwrap().left;
+            let e = (corner.pixel - truth).norm();
+            assert!(e < 0.1, "case {case}: corner {} {e} px off", corner.id);
+        }
+    }
+}
+
 fn assert_no_board(image: &GrayImage, what: &str) -> DetectError {
     let grid = DotGrid::reference();
-    match detect_board(image, &grid, &DetectorOptions::default()) {
-        Ok(found) => panic!("{what}: found a board of {} dots", found.dots.len()),
+    match detect_board(image, &Target::Dots(grid), &DetectorOptions::default()) {
+        Ok(found) => panic!("{what}: found a board of {} dots", found.points.len()),
         Err(e) => {
             println!("{what}: {e}");
             e
@@ -213,7 +260,7 @@ fn garbage_images_give_typed_errors() {
         ..DotGrid::reference()
     };
     assert!(matches!(
-        detect_board(&blank, &bad, &DetectorOptions::default()),
-        Err(DetectError::InvalidPattern(_))
+        detect_board(&blank, &Target::Dots(bad), &DetectorOptions::default()),
+        Err(DetectError::InvalidTarget(_))
     ));
 }
