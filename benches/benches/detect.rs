@@ -1,14 +1,19 @@
 #![allow(missing_docs)] // criterion_group! generates undocumented functions
 //! Detector speed: one 1280x960 8-bit image of the reference station 3 (board, arm links,
-//! background, 1 DN read noise), rendered once, then detected; and a whole stereo pair (both
-//! detections, rectification check, triangulation, board pose).
+//! background, 1 DN read noise), rendered once, then detected; a whole stereo pair (both
+//! detections, rectification check, triangulation, board pose); and the same station with a
+//! 9 x 6 chessboard of 30 mm squares (2 DN, 0.8 px blur) in place of the dot board.
 
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use std::path::Path;
+
 use handeye_scenarios::runner::Experiment;
-use handeye_scenarios::station::{Gray16, ImageNoise};
-use handeye_solver::detect::{DetectorOptions, DotGrid, GrayImage, detect_board, detect_stereo};
+use handeye_scenarios::scenario::Scenario;
+use handeye_scenarios::station::{Blur, Gray16, ImageNoise};
+use handeye_solver::detect::{DetectorOptions, GrayImage, detect_board, detect_stereo};
+use handeye_solver::target::Target;
 
 fn gray(samples: &Gray16) -> GrayImage {
     GrayImage::new(
@@ -18,6 +23,28 @@ fn gray(samples: &Gray16) -> GrayImage {
         255.0,
     )
     .expect("image size")
+}
+
+/// Station 3 of the reference set-up with a 9 x 6 chessboard of 30 mm squares, its left image
+/// at 2 DN read noise and 0.8 px of blur, and the board.
+fn chessboard_image() -> (GrayImage, Target) {
+    let source = "name = \"chessboard\"\nobserver = \"rendered\"\n\n[board]\nkind = \
+                  \"chessboard\"\ncols = 9\nrows = 6\nsquare_mm = 30.0\n";
+    let scenario = Scenario::parse(source, Path::new("chessboard.toml")).expect("the scenario");
+    let experiment = Experiment::new(scenario, None, None).expect("the set-up");
+    let noise = ImageNoise {
+        read_noise_dn: 2.0,
+        blur: Some(Blur::Gaussian { sigma_px: 0.8 }),
+        ..ImageNoise::default()
+    };
+    let station = experiment
+        .render_station(3, &noise, 1)
+        .expect("a wgpu adapter (scripts/setup)");
+    let target = experiment.scenario().file.board.target();
+    let found = detect_board(&gray(&station.left), &target, &DetectorOptions::default())
+        .expect("the chessboard in view");
+    println!("{} chessboard corners identified", found.points.len());
+    (gray(&station.left), target)
 }
 
 fn detection(c: &mut Criterion) {
@@ -33,11 +60,11 @@ fn detection(c: &mut Criterion) {
     let (left, right) = (gray(&station.left), gray(right));
     let (rig, grid, options) = (
         station.truth.rig.expect("the reference rig is rectified"),
-        DotGrid::reference(),
+        Target::reference(),
         DetectorOptions::default(),
     );
     let found = detect_board(&left, &grid, &options).expect("board in view");
-    println!("{} dots identified", found.dots.len());
+    println!("{} dots identified", found.points.len());
     let mut group = c.benchmark_group("detect");
     group.throughput(Throughput::Elements(1));
     group.bench_function("image-1280x960", |b| {
@@ -45,6 +72,10 @@ fn detection(c: &mut Criterion) {
     });
     group.bench_function("stereo-pair-1280x960", |b| {
         b.iter(|| detect_stereo(&rig, &left, &right, &grid, &options).expect("pair"))
+    });
+    let (chessboard, target) = chessboard_image();
+    group.bench_function("chessboard-1280x960", |b| {
+        b.iter(|| detect_board(&chessboard, &target, &options).expect("chessboard"))
     });
     group.finish();
 }

@@ -1,0 +1,211 @@
+"""handeye's chessboard detector against OpenCV's on the same rendered views.
+
+`handeye render --stations N` renders N spread stations of a one-camera chessboard scenario
+(the image noise and tilts below) with each view's true corner pixels (`K_truth.json`);
+`handeye detect` finds the board in each `K_left.png`, and OpenCV's `findChessboardCornersSB`
+with `CALIB_CB_ACCURACY` (and `CALIB_CB_NORMALIZE_IMAGE`, its default) in the same images,
+timed in this process. Both are scored against the truth of the corners the view shows: the
+detection rate (images with the board found, corners found of those visible), the RMS
+distance to the truth per image coordinate, and handeye's mislabelled corners (by id; OpenCV's
+corners are matched to the nearest true corner, its ordering left aside). Prints a Markdown
+table; --json writes the figures.
+
+    python peers/chessboard_compare.py --handeye target/release/handeye [--views 40]
+"""
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+SCENARIO = """name = "chessboard-views"
+seed = {seed}
+trials = 1
+observer = "rendered"
+methods = ["park-martin"]
+
+[rig]
+cameras = 1
+
+[board]
+kind = "chessboard"
+cols = {cols}
+rows = {rows}
+square_mm = {square_mm}
+
+[image_noise]
+read_noise_dn = {read_noise_dn}
+blur_sigma_px = {blur_px}
+bit_depth = 8
+
+[protocol]
+spread_min_angle_deg = 5
+spread_max_angle_deg = {max_tilt_deg}
+"""
+
+
+def run(args, **kw):
+    out = subprocess.run(args, capture_output=True, text=True, **kw)
+    if out.returncode != 0:
+        sys.exit(f"{' '.join(map(str, args))} failed ({out.returncode}):\n{out.stderr}")
+    return out
+
+
+def score(found, truth):
+    """Distances (px) of found corners {id: (x, y)} from the truth, and mislabelled ids."""
+    errors, wrong = [], 0
+    for pid, (x, y) in found.items():
+        t = truth.get(pid)
+        if t is None or np.hypot(x - t[0], y - t[1]) > 1.0:
+            wrong += 1
+            continue
+        errors.append(np.hypot(x - t[0], y - t[1]))
+    return errors, wrong
+
+
+def nearest(corners, truth):
+    """OpenCV's corners matched to the nearest true corner (its order aside): {id: (x, y)}."""
+    ids = list(truth)
+    t = np.array([truth[i] for i in ids])
+    out = {}
+    for x, y in corners:
+        k = int(np.argmin(np.hypot(t[:, 0] - x, t[:, 1] - y)))
+        out[ids[k]] = (float(x), float(y))
+    return out
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--handeye", default="target/release/handeye")
+    p.add_argument("--views", type=int, default=40)
+    p.add_argument("--seed", type=int, default=44)
+    p.add_argument("--cols", type=int, default=9)
+    p.add_argument("--rows", type=int, default=6)
+    p.add_argument("--square-mm", type=float, default=30.0)
+    p.add_argument("--read-noise-dn", type=float, default=2.0)
+    p.add_argument("--blur-px", type=float, default=0.8)
+    p.add_argument("--max-tilt-deg", type=float, default=60.0)
+    p.add_argument("--json", type=Path)
+    a = p.parse_args()
+    cols, rows = a.cols, a.rows
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        scenario = tmp / "views.toml"
+        scenario.write_text(
+            SCENARIO.format(
+                seed=a.seed,
+                cols=cols,
+                rows=rows,
+                square_mm=a.square_mm,
+                read_noise_dn=a.read_noise_dn,
+                blur_px=a.blur_px,
+                max_tilt_deg=a.max_tilt_deg,
+            )
+        )
+        views = tmp / "views"
+        run([a.handeye, "render", scenario, "--stations", str(a.views), "--out", views])
+        tally = {
+            "handeye": {"found": 0, "corners": 0, "errors": [], "wrong": 0, "ms": []},
+            "opencv": {"found": 0, "corners": 0, "errors": [], "wrong": 0, "ms": []},
+        }
+        visible_total, tilts = 0, []
+        for k in range(a.views):
+            truth_doc = json.loads((views / f"{k}_truth.json").read_text())
+            truth = {
+                pt["id"]: pt["left_px"] for pt in truth_doc["points"] if pt["visible_left"]
+            }
+            visible_total += len(truth)
+            normal = np.array(truth_doc["cam_from_target"])[:3, 2]
+            tilts.append(float(np.degrees(np.arccos(abs(normal[2])))))
+            image = views / f"{k}_left.png"
+            detection = tmp / f"{k}_detection.json"
+            out = subprocess.run(
+                [
+                    a.handeye,
+                    "detect",
+                    image,
+                    "--board",
+                    views / "board.toml",
+                    "--rig",
+                    views / "rig.toml",
+                    "--out",
+                    detection,
+                ],
+                capture_output=True,
+                text=True,
+            )
+            h = tally["handeye"]
+            if out.returncode == 0:
+                d = json.loads(detection.read_text())
+                found = {pt["id"]: pt["left_px"] for pt in d["points"]}
+                errors, wrong = score(found, truth)
+                h["found"] += 1
+                h["corners"] += len(found) - wrong
+                h["errors"] += errors
+                h["wrong"] += wrong
+                h["ms"].append(d["detect_ms"])
+            gray = cv2.imread(str(image), cv2.IMREAD_GRAYSCALE)
+            started = time.perf_counter()
+            ok, corners = cv2.findChessboardCornersSB(
+                gray, (cols, rows), flags=cv2.CALIB_CB_ACCURACY + cv2.CALIB_CB_NORMALIZE_IMAGE
+            )
+            o = tally["opencv"]
+            o["ms"].append((time.perf_counter() - started) * 1e3)
+            if ok:
+                errors, wrong = score(nearest(corners.reshape(-1, 2), truth), truth)
+                o["found"] += 1
+                o["corners"] += len(errors)
+                o["errors"] += errors
+                o["wrong"] += wrong
+    figures = {
+        "views": a.views,
+        "tilt_deg_max": max(tilts),
+        "tilt_deg_median": statistics.median(tilts),
+        "visible_corners": visible_total,
+    }
+    print(
+        f"{a.views} one-camera views of a {cols} x {rows} chessboard ({a.square_mm} mm squares), "
+        f"{a.read_noise_dn} DN read noise, {a.blur_px} px blur, tilts {min(tilts):.0f}-"
+        f"{max(tilts):.0f} deg (median {statistics.median(tilts):.0f}):\n"
+    )
+    print("| detector | images with the board | corners found | RMS per coordinate (px) | max (px) | mislabelled | median time (ms) |")
+    print("|---|---|---|---|---|---|---|")
+    for name, t in tally.items():
+        e = np.array(t["errors"])
+        rms = float(np.sqrt((e**2).mean() / 2)) if len(e) else float("nan")
+        row = {
+            "images_found": t["found"],
+            "corners_found": t["corners"],
+            "rms_px_per_coordinate": rms,
+            "max_px": float(e.max()) if len(e) else float("nan"),
+            "mislabelled": t["wrong"],
+            "median_ms": statistics.median(t["ms"]) if t["ms"] else float("nan"),
+        }
+        figures[name] = row
+        label = {
+            "handeye": "handeye (ChESS + saddle point, calib-targets grid)",
+            "opencv": f"OpenCV {cv2.__version__} findChessboardCornersSB (ACCURACY)",
+        }[name]
+        print(
+            f"| {label} | {t['found']}/{a.views} | {t['corners']}/{visible_total} | {rms:.4f} "
+            f"| {row['max_px']:.3f} | {t['wrong']} | {row['median_ms']:.1f} |"
+        )
+    h, o = figures["handeye"], figures["opencv"]
+    print(
+        f"\nhandeye / OpenCV: RMS {h['rms_px_per_coordinate'] / o['rms_px_per_coordinate']:.2f}x, "
+        f"time {h['median_ms'] / o['median_ms']:.3f}x (handeye's time inside `detect`, PnP "
+        "included; OpenCV's in this process)"
+    )
+    if a.json:
+        a.json.write_text(json.dumps(figures, indent=2))
+
+
+if __name__ == "__main__":
+    main()
