@@ -13,7 +13,7 @@ use handeye_solver::detect::{
     DetectError, DetectorOptions, GrayImage, detect_board, detect_stereo,
 };
 use handeye_solver::reference::ReferenceSetup;
-use handeye_solver::target::{Chessboard, Target};
+use handeye_solver::target::{Chessboard, DotGrid, Target};
 use nalgebra::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -637,4 +637,142 @@ fn chessboard_corners_are_found_whole_and_within_hundredths_of_a_pixel() {
     assert!(noisy.rms_per_coordinate() <= 0.03);
     let ratio = rms(&noisy.predicted) / noisy.rms_per_coordinate();
     assert!((0.5..=2.0).contains(&ratio), "stated / actual {ratio}");
+}
+
+/// The image of a circle's centre is not the centre of its image: the dot board's perspective
+/// bias, the distance from the projection of a dot's centre to the centre of its image (the
+/// conic `H^-T C H^-1`, `H` the board-to-image homography of the view), pixels.
+fn conic_bias_px(view_from_target: &Pose, grid: &DotGrid, id: usize, focal_px: f64) -> f64 {
+    let model = grid.model();
+    let c = model.points[id];
+    let r = view_from_target.rotation.to_rotation_matrix().into_inner();
+    let t = view_from_target.translation.vector;
+    let k = nalgebra::Matrix3::new(focal_px, 0.0, 0.0, 0.0, focal_px, 0.0, 0.0, 0.0, 1.0);
+    let h = k * nalgebra::Matrix3::from_columns(&[
+        r.column(0).into_owned(),
+        r.column(1).into_owned(),
+        t,
+    ]);
+    let radius = grid.radius_m(id);
+    let circle = nalgebra::Matrix3::new(
+        1.0,
+        0.0,
+        -c.x,
+        0.0,
+        1.0,
+        -c.y,
+        -c.x,
+        -c.y,
+        c.x * c.x + c.y * c.y - radius * radius,
+    );
+    let inverse = h.try_inverse().unwrap();
+    let q = inverse.transpose() * circle * inverse;
+    let centre = nalgebra::Matrix2::new(q[(0, 0)], q[(0, 1)], q[(1, 0)], q[(1, 1)])
+        .try_inverse()
+        .unwrap()
+        * -nalgebra::Vector2::new(q[(0, 2)], q[(1, 2)]);
+    let image = h * nalgebra::Vector3::new(c.x, c.y, 1.0);
+    (centre - image.xy() / image.z).norm()
+}
+
+/// The dot board's perspective bias, measured: 10 mm, 5 mm and 2.5 mm dots (9 x 7 at 35 mm) at
+/// 0.6 m, noise-free, tilted 0-60 deg about a random in-plane axis (8 views per tilt). The
+/// centre of a dot's image lies up to 0.1 px and more from the image of its centre at 60 deg
+/// (growing with the radius squared); the detector's conic correction leaves a mean error
+/// vector per view under 0.005 px for every size and tilt. (The marker L of 10 mm dots is lost
+/// in some views at 60 deg, whose markers nearly touch their neighbours: at most half.)
+#[test]
+fn the_dot_boards_perspective_bias_is_corrected_to_under_five_thousandths_of_a_pixel() {
+    let setup = ReferenceSetup::seed_protocol();
+    let rig = TrueRig::exact(setup.rig);
+    let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
+    let mut rng = ChaCha8Rng::seed_from_u64(60);
+    let noise = ImageNoise::default();
+    println!(
+        "| dot radius (mm) | tilt (deg) | views identified | uncorrected bias, mean (px) | after \
+         correction: mean error vector per view, worst (px) | RMS error (px) |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for radius_mm in [10.0, 5.0, 2.5] {
+        let grid = DotGrid {
+            cols: 9,
+            rows: 7,
+            pitch_m: 0.035,
+            dot_radius_m: radius_mm * 1e-3,
+            marker_radius_m: 1.4 * radius_mm * 1e-3,
+        };
+        let board = PrintedBoard {
+            target: Target::Dots(grid),
+            ..PrintedBoard::reference()
+        };
+        for tilt_deg in [0.0, 20.0, 40.0, 60.0] {
+            let (mut bias, mut worst, mut errors) = (Vec::new(), 0.0f64, Vec::new());
+            let mut lost = 0;
+            for _ in 0..8 {
+                let phi = rng.random_range(0.0..std::f64::consts::TAU);
+                let axis = Unit::new_normalize(Vector3::new(phi.cos(), phi.sin(), 0.0));
+                let cam_from_target = Pose::from_parts(
+                    Translation3::new(0.05, 0.0, 0.6),
+                    UnitQuaternion::from_axis_angle(&axis, f64::to_radians(tilt_deg))
+                        * UnitQuaternion::from_euler_angles(
+                            std::f64::consts::PI,
+                            0.0,
+                            rng.random_range(-0.5..0.5),
+                        ),
+                );
+                let frame = renderer
+                    .render(&Scene {
+                        rig: &rig,
+                        pattern: &board,
+                        cam_from_target,
+                        cam_from_base: Pose::identity(),
+                        links: &[],
+                        solids: &[],
+                        background: 0.3,
+                        link_albedo: 0.55,
+                        views: Views::Left,
+                    })
+                    .unwrap();
+                let truth =
+                    board_truth(&rig, &board, &cam_from_target, &Pose::identity(), &[], &[]);
+                let samples = noise.apply_keyed(&frame.left, NoiseKey::new(0, 0)).unwrap();
+                let Ok(found) = detect_board(
+                    &gray(&samples, &noise),
+                    &board.target,
+                    &DetectorOptions::default(),
+                ) else {
+                    lost += 1;
+                    continue;
+                };
+                let mut sum = nalgebra::Vector2::zeros();
+                for p in &found.points {
+                    let t = truth[p.id].left_px;
+                    let e = p.pixel.coords - nalgebra::Vector2::new(t[0], t[1]);
+                    sum += e;
+                    errors.push(e.norm());
+                    bias.push(conic_bias_px(
+                        &cam_from_target,
+                        &grid,
+                        p.id,
+                        setup.rig.focal_px,
+                    ));
+                }
+                worst = worst.max((sum / found.points.len() as f64).norm());
+            }
+            let mean_bias = bias.iter().sum::<f64>() / bias.len() as f64;
+            println!(
+                "| {radius_mm} | {tilt_deg} | {} | {mean_bias:.4} | {worst:.4} | {:.4} |",
+                8 - lost,
+                rms(&errors)
+            );
+            assert!(
+                worst < 0.005,
+                "{radius_mm} mm dots at {tilt_deg} deg: {worst} px of bias left"
+            );
+            assert!(
+                lost <= 4,
+                "{radius_mm} mm dots at {tilt_deg} deg: {lost} views lost"
+            );
+        }
+    }
 }
