@@ -263,6 +263,25 @@ fn calibrate_images(dir: &std::path::Path, rig: &str, extra: &[&str]) -> std::pr
     handeye(&args)
 }
 
+/// `render SCENARIO --stations 12 --read-noise-dn 2` into the scratch folder `name`: the folder
+/// and what the command printed.
+fn render_twelve_stations(scenario: &std::path::Path, name: &str) -> (std::path::PathBuf, String) {
+    let dir = scratch(name);
+    let r = handeye(&[
+        "render",
+        scenario.to_str().unwrap(),
+        "--stations",
+        "12",
+        "--read-noise-dn",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_exit(&r, 0);
+    let stdout = String::from_utf8_lossy(&r.stdout).into_owned();
+    (dir, stdout)
+}
+
 /// Every method's answer `key` (`base_from_cam`, `flange_from_cam`) in `calibrate --output
 /// json`'s results, in order.
 fn answers(result: &serde_json::Value, key: &str) -> Vec<serde_json::Value> {
@@ -371,19 +390,7 @@ fn calibrate_from_a_folder_of_one_camera_eye_in_hand_images() {
     ] {
         assert_eq!(one.join(file).exists(), written, "{file}");
     }
-    let dir = scratch("images-mono");
-    let r = handeye(&[
-        "render",
-        scenario.to_str().unwrap(),
-        "--stations",
-        "12",
-        "--read-noise-dn",
-        "2",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert_exit(&r, 0);
-    let stdout = String::from_utf8_lossy(&r.stdout);
+    let (dir, stdout) = render_twelve_stations(&scenario, "images-mono");
     assert!(stdout.contains("--setup eye-in-hand"), "{stdout}");
     for k in 0..12 {
         assert!(dir.join(format!("{k}_left.png")).is_file(), "{k}_left.png");
@@ -462,19 +469,7 @@ fn calibrate_from_a_folder_of_chessboard_images() {
          kind = \"chessboard\"\ncols = 9\nrows = 6\nsquare_mm = 30.0\n",
     )
     .unwrap();
-    let dir = scratch("images-chessboard");
-    let r = handeye(&[
-        "render",
-        scenario.to_str().unwrap(),
-        "--stations",
-        "12",
-        "--read-noise-dn",
-        "2",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert_exit(&r, 0);
-    let stdout = String::from_utf8_lossy(&r.stdout);
+    let (dir, stdout) = render_twelve_stations(&scenario, "images-chessboard");
     assert!(stdout.contains("--board"), "{stdout}");
     let (board, rig) = (dir.join("board.toml"), dir.join("rig.toml"));
     let detection = dir.join("0_detection.json");

@@ -10,11 +10,11 @@ use handeye_sim::render::{LinkBox, Renderer, Scene, StereoFrame, Views, arm_link
 use handeye_sim::rig::TrueRig;
 use handeye_solver::Pose;
 use handeye_solver::detect::{
-    DetectError, DetectorOptions, GrayImage, detect_board, detect_stereo,
+    DetectError, DetectorOptions, GrayImage, circle_image_centre, detect_board, detect_stereo,
 };
 use handeye_solver::reference::ReferenceSetup;
 use handeye_solver::target::{Chessboard, DotGrid, Target};
-use nalgebra::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Point2, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -38,30 +38,18 @@ fn random_view(
     setup: &ReferenceSetup,
     max_tilt_deg: f64,
 ) -> View {
-    random_view_at(rng, arm, home, setup, max_tilt_deg, 0.55..1.1)
-}
-
-/// [`random_view`] at distances `z_m` from the left camera.
-fn random_view_at(
-    rng: &mut ChaCha8Rng,
-    arm: &Arm,
-    home: &Joints,
-    setup: &ReferenceSetup,
-    max_tilt_deg: f64,
-    z_m: std::ops::Range<f64>,
-) -> View {
     random_view_of(
         rng,
         arm,
         home,
         setup,
         max_tilt_deg,
-        z_m,
+        0.55..1.1,
         PrintedBoard::reference(),
     )
 }
 
-/// [`random_view_at`] of `board`: a view where the detector can identify it (a dot board's
+/// [`random_view`] of `board` at distances `z_m` from the left camera: a view where the detector can identify it (a dot board's
 /// three markers in both images, every corner of a chessboard).
 fn random_view_of(
     rng: &mut ChaCha8Rng,
@@ -570,7 +558,15 @@ fn detection_holds_under_blur_uneven_exposure_and_16_bit() {
 fn detection_error_at_the_reference_stations() {
     let levels = [2.0, 8.0];
     let tallies = tally_views(&levels.map(read_noise), 30, 78, |rng, arm, home, setup| {
-        random_view_at(rng, arm, home, setup, 30.0, 0.75..0.85)
+        random_view_of(
+            rng,
+            arm,
+            home,
+            setup,
+            30.0,
+            0.75..0.85,
+            PrintedBoard::reference(),
+        )
     });
     for (sigma, tally) in levels.iter().zip(&tallies) {
         let measured = tally.rms_per_coordinate();
@@ -653,26 +649,9 @@ fn conic_bias_px(view_from_target: &Pose, grid: &DotGrid, id: usize, focal_px: f
         r.column(1).into_owned(),
         t,
     ]);
-    let radius = grid.radius_m(id);
-    let circle = nalgebra::Matrix3::new(
-        1.0,
-        0.0,
-        -c.x,
-        0.0,
-        1.0,
-        -c.y,
-        -c.x,
-        -c.y,
-        c.x * c.x + c.y * c.y - radius * radius,
-    );
-    let inverse = h.try_inverse().unwrap();
-    let q = inverse.transpose() * circle * inverse;
-    let centre = nalgebra::Matrix2::new(q[(0, 0)], q[(0, 1)], q[(1, 0)], q[(1, 1)])
-        .try_inverse()
-        .unwrap()
-        * -nalgebra::Vector2::new(q[(0, 2)], q[(1, 2)]);
+    let centre = circle_image_centre(&h, &Point2::new(c.x, c.y), grid.radius_m(id)).unwrap();
     let image = h * nalgebra::Vector3::new(c.x, c.y, 1.0);
-    (centre - image.xy() / image.z).norm()
+    (centre.coords - image.xy() / image.z).norm()
 }
 
 /// The dot board's perspective bias, measured: 10 mm, 5 mm and 2.5 mm dots (9 x 7 at 35 mm) at

@@ -103,13 +103,11 @@ pub(crate) fn fit_homography(board: &[Point2<f64>], image: &[Point2<f64>]) -> Op
     (scale.abs() > 1e-300 && full.iter().all(|v| v.is_finite())).then(|| full / scale)
 }
 
-/// The centre of the image of the circle of radius `r` about board point `c` under `h` (the
-/// centre of the conic `h^-T C h^-1`), pixels.
-pub(super) fn circle_image_centre(
-    h: &Matrix3<f64>,
-    c: &Point2<f64>,
-    r: f64,
-) -> Option<Point2<f64>> {
+/// The centre of the image of the circle of radius `r` (metres) about board point `c` (board
+/// coordinates, metres) under the board-to-image homography `h`: the centre of the conic
+/// `h^-T C h^-1`, pixels. It is not `h(c)`, the image of the circle's centre: the difference is
+/// the dot board's perspective bias, which the detector corrects. `None` for a singular `h`.
+pub fn circle_image_centre(h: &Matrix3<f64>, c: &Point2<f64>, r: f64) -> Option<Point2<f64>> {
     let circle = Matrix3::new(
         1.0,
         0.0,

@@ -35,6 +35,7 @@ mod blobs;
 mod chessboard;
 pub use chessboard::{CORNER_FLOOR_PX, CORNER_PX_PER_DN, corner_sigma_px};
 pub(crate) mod homography;
+pub use homography::circle_image_centre;
 mod identify;
 #[cfg(feature = "png")]
 pub mod io;
