@@ -358,9 +358,13 @@ fn systematic_errors_are_smooth_and_pose_dependent() {
     );
 }
 
-/// The same seed gives bit-identical true and reported poses on 1 and 2 threads.
+/// A station's true and reported poses depend on its own random stream alone: drawn in order,
+/// in reverse order and spread over 2 threads, the 200 stations are the same bits (no state
+/// is carried from one draw to the next), and no two streams draw the same station (the
+/// stream is used). Thread-count independence of whole runs is the runner's (scenarios and CLI
+/// tests); this is what it rests on.
 #[test]
-fn stations_are_bit_identical_across_thread_counts() {
+fn stations_depend_on_their_stream_alone() {
     use rayon::prelude::*;
     use std::hash::{Hash, Hasher};
     let arm = presets::kr6_r900();
@@ -377,33 +381,33 @@ fn stations_are_bit_identical_across_thread_counts() {
         }),
     };
     let real = model.realise(&arm, &mut ChaCha8Rng::seed_from_u64(5));
-    let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            (0..200u64)
-                .into_par_iter()
-                .map(|k| {
-                    let mut rng = ChaCha8Rng::seed_from_u64(42);
-                    rng.set_stream(k);
-                    let q = Joints::from_fn(|_, _| rng.random_range(-1.0..1.0));
-                    model.station(&arm, &real, &q, &mut rng)
-                })
-                .collect::<Vec<_>>()
-        })
-    };
-    let hash = |stations: &[handeye_sim::noise::robot::RobotStation]| {
+    let draw = |k: u64| {
+        let mut rng = ChaCha8Rng::seed_from_u64(42);
+        rng.set_stream(k);
+        let q = Joints::from_fn(|_, _| rng.random_range(-1.0..1.0));
+        let s = model.station(&arm, &real, &q, &mut rng);
         let mut h = std::collections::hash_map::DefaultHasher::new();
-        for s in stations {
-            for p in [s.true_base_from_flange, s.reported_base_from_flange] {
-                for v in p.to_homogeneous().iter() {
-                    v.to_bits().hash(&mut h);
-                }
+        for p in [s.true_base_from_flange, s.reported_base_from_flange] {
+            for v in p.to_homogeneous().iter() {
+                v.to_bits().hash(&mut h);
             }
         }
         h.finish()
     };
-    assert_eq!(hash(&run(1)), hash(&run(2)));
+    let forward: Vec<u64> = (0..200).map(draw).collect();
+    let mut reverse: Vec<u64> = (0..200).rev().map(draw).collect();
+    reverse.reverse();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let parallel: Vec<u64> = pool.install(|| (0..200).into_par_iter().map(draw).collect());
+    assert_eq!(forward, reverse);
+    assert_eq!(forward, parallel);
+    let distinct: std::collections::HashSet<_> = forward.iter().collect();
+    assert_eq!(
+        distinct.len(),
+        forward.len(),
+        "two streams drew the same station"
+    );
 }

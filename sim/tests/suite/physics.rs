@@ -205,9 +205,11 @@ fn settled_stations_carry_the_gravity_sag() {
     assert!(sag > 1e-5 && sag < 5e-3, "sag {sag} m");
 }
 
-/// Settled stations are bit-identical for the same seed on 1 and 2 threads.
+/// A settled station depends on its own stream alone: 8 stations settled in order, in reverse
+/// order and over 2 threads are the same bits (each settling builds its own physics world, and
+/// nothing of one carries into the next), and no two are alike.
 #[test]
-fn settled_stations_are_bit_identical_across_thread_counts() {
+fn settled_stations_depend_on_their_stream_alone() {
     use handeye_sim::noise::robot::JointErrorModel;
     use handeye_sim::physics::settling::settle_station;
     use rand::{Rng, SeedableRng};
@@ -217,28 +219,28 @@ fn settled_stations_are_bit_identical_across_thread_counts() {
         encoder_sigma_rad: [1e-4; 6],
         ..Default::default()
     };
-    let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            (0..8u64)
-                .into_par_iter()
-                .map(|k| {
-                    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
-                    rng.set_stream(k);
-                    let q = pose_q() + Joints::from_fn(|_, _| rng.random_range(-0.2..0.2));
-                    let s = model.station(&arm, &arm, &q, &mut rng);
-                    let s = settle_station(&s, &arm, &Dynamics::default()).unwrap();
-                    s.true_base_from_flange
-                        .to_homogeneous()
-                        .iter()
-                        .map(|v| v.to_bits())
-                        .collect::<Vec<u64>>()
-                })
-                .collect::<Vec<_>>()
-        })
+    let settle = |k: u64| {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        rng.set_stream(k);
+        let q = pose_q() + Joints::from_fn(|_, _| rng.random_range(-0.2..0.2));
+        let s = model.station(&arm, &arm, &q, &mut rng);
+        let s = settle_station(&s, &arm, &Dynamics::default()).unwrap();
+        s.true_base_from_flange
+            .to_homogeneous()
+            .iter()
+            .map(|v| v.to_bits())
+            .collect::<Vec<u64>>()
     };
-    assert_eq!(run(1), run(2));
+    let forward: Vec<_> = (0..8).map(settle).collect();
+    let mut reverse: Vec<_> = (0..8).rev().map(settle).collect();
+    reverse.reverse();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let parallel: Vec<_> = pool.install(|| (0..8).into_par_iter().map(settle).collect());
+    assert_eq!(forward, reverse);
+    assert_eq!(forward, parallel);
+    let distinct: std::collections::HashSet<_> = forward.iter().collect();
+    assert_eq!(distinct.len(), forward.len(), "two streams settled alike");
 }
