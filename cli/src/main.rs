@@ -102,7 +102,7 @@ enum Command {
     },
     /// Render one station of a scenario (default: the reference set-up, the seed protocol on
     /// the KR 6 R900) with wgpu and write left.png, right.png (a pair), truth.json, stereo.png
-    /// (the images at half size with the detected dots marked) and the told cameras'
+    /// (the images at half size with the detected points marked) and the told cameras'
     /// left/right_camera_info.yaml.
     Render {
         /// Scenario file; its rig, board, arm and image noise are used (the noise options below

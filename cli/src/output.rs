@@ -1,5 +1,5 @@
 //! Writing results: files with their folder made first, plots as SVG, PNG and PDF side by side, and
-//! the thumbnail of a rendered stereo pair with its detected dots.
+//! the thumbnail of a rendered stereo pair with its detected points.
 
 use std::path::Path;
 
@@ -33,7 +33,7 @@ pub fn write_plot(dir: &Path, stem: &str, svg: &str, width: Option<FigureWidth>)
 }
 
 /// Detects the board in `station` and writes its images (both, or the one camera's) side by
-/// side at half size with the detected dots marked to `path`; returns how many dots each image
+/// side at half size with the detected points marked to `path`; returns how many points each image
 /// showed (the left, then the right).
 pub fn write_thumbnail(
     experiment: &Experiment,

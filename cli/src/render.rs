@@ -13,6 +13,7 @@ use handeye_scenarios::runner::Experiment;
 use handeye_scenarios::scenario::{BoardKind, BoardSection, KeyValue, Scenario};
 use handeye_scenarios::station::RenderedStation;
 use handeye_solver::camera::camera_info_yaml;
+use handeye_solver::target::Target;
 use handeye_solver::{Pose, Rig, SetUp, pose_rows};
 use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
 
@@ -107,12 +108,17 @@ fn render_one(experiment: &Experiment, request: &Request<'_>) -> Result<()> {
         if pair { "both images" } else { "the image" },
         rendered.adapter
     );
-    let dots = match found.as_slice() {
-        [left, right] => format!("{left} dots in the left image and {right} in the right"),
-        counts => format!("{} dots in the image", counts.iter().sum::<usize>()),
+    // The board's points by their name: a dot board's dots, a chessboard's corners.
+    let points = match experiment.scenario().file.board.target() {
+        Target::Dots(_) => "dots",
+        Target::Chessboard(_) => "corners",
+    };
+    let seen = match found.as_slice() {
+        [left, right] => format!("{left} {points} in the left image and {right} in the right"),
+        counts => format!("{} {points} in the image", counts.iter().sum::<usize>()),
     };
     outln!(
-        "detected {dots}; wrote {}/{{{}}}",
+        "detected {seen}; wrote {}/{{{}}}",
         out.display(),
         written.join(", ")
     );
