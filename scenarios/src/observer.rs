@@ -59,15 +59,19 @@ pub fn predicted_pixel_sigma(
     }
 }
 
+/// Sensor levels (0-1 of full scale) of the rendered board's plate and ink under `noise`:
+/// `0.5 + contrast (I - 0.5)`, exposed.
+fn board_levels(noise: &ImageNoise) -> (f64, f64) {
+    let level = |albedo: f64| (0.5 + noise.contrast * (albedo - 0.5)) * noise.exposure;
+    let board = PrintedBoard::reference();
+    (level(board.plate_albedo), level(board.ink_albedo))
+}
+
 /// The rendered board's ink-to-plate contrast in DN, and the noise in DN where shot noise
 /// counts as read noise at `shot_level` (0-1 of full scale).
 fn contrast_and_noise_dn(noise: &ImageNoise, shot_level: f64) -> (f64, f64) {
     let full = noise.bit_depth.full_scale();
-    // Sensor levels (0-1 of full scale) of the rendered board's plate and ink:
-    // `0.5 + contrast (I - 0.5)`, exposed.
-    let level = |albedo: f64| (0.5 + noise.contrast * (albedo - 0.5)) * noise.exposure;
-    let board = PrintedBoard::reference();
-    let (plate, ink) = (level(board.plate_albedo), level(board.ink_albedo));
+    let (plate, ink) = board_levels(noise);
     let shot_var_dn = noise
         .full_well_e
         .map_or(0.0, |e| shot_level * full * full / e);
@@ -87,9 +91,7 @@ fn dot_pixel_sigma(noise: &ImageNoise, dot_radius_px: f64) -> f64 {
     let radius = dot_radius_px.max(1.0);
     let size = |r: f64| ((r + WINDOW_MARGIN_PX) / r).powi(2);
     let size_factor = size(radius) / size(REFERENCE_DOT_RADIUS_PX);
-    let level = |albedo: f64| (0.5 + noise.contrast * (albedo - 0.5)) * noise.exposure;
-    let board = PrintedBoard::reference();
-    let (plate, dot) = (level(board.plate_albedo), level(board.ink_albedo));
+    let (plate, dot) = board_levels(noise);
     let (contrast_dn, sigma_dn) =
         contrast_and_noise_dn(noise, centroid_shot_level(radius, plate, dot));
     let slope = DETECTOR_PX_PER_DN * 204.0 / contrast_dn * size_factor;

@@ -51,8 +51,9 @@ pub fn corner_sigma_px(noise_dn: f64, contrast_dn: f64) -> f64 {
     (CORNER_FLOOR_PX.powi(2) + (slope * noise_dn).powi(2)).sqrt()
 }
 
-/// Finds and identifies the inner corners of `board` in `image`: every corner, or none (a
-/// chessboard's labels are known only when the whole board is seen).
+/// Finds and identifies the inner corners of `board` in `image`: none unless every row and
+/// column of corners is seen (a chessboard's labels are known only then); a corner inside may
+/// be missing.
 pub(super) fn detect(
     image: &GrayImage,
     board: &Chessboard,
@@ -78,34 +79,29 @@ pub(super) fn detect(
     let detector = ChessboardDetector::new(ChessboardParams::default())
         .map_err(|e| DetectError::InvalidSettings(e.to_string()))?;
     // Coarse to fine first; where that leaves corners out, the full image too, and the more
-    // complete of the two identified grids.
-    let mut best = (0, None);
+    // complete of the two identified grids (with its corner cloud's size).
+    let mut best: Option<(ChessboardDetection, (Vec<usize>, f64), usize)> = None;
+    let mut most = 0;
     for coarse_to_fine in [true, false] {
         let frame = detect_corner_frame(&view, &corner_config(coarse_to_fine));
         let Some(found) = detector.detect(&frame.corners) else {
             continue;
         };
-        let count = found.corners.len();
-        let identified = best
-            .1
+        most = most.max(found.corners.len());
+        let better = best
             .as_ref()
-            .map_or(0, |(found, _, _): &(ChessboardDetection, _, _)| {
-                found.corners.len()
-            });
-        match identify(image, board, &found.corners) {
-            Some(identified_as) if count > identified => {
-                best = (
-                    count.max(best.0),
-                    Some((found, identified_as, frame.corners.len())),
-                );
-            }
-            _ => best.0 = best.0.max(count),
+            .is_none_or(|(b, _, _)| found.corners.len() > b.corners.len());
+        if better && let Some(identified) = identify(image, board, &found.corners) {
+            best = Some((found, identified, frame.corners.len()));
         }
-        if identified.max(count) == need && best.1.is_some() {
+        if best
+            .as_ref()
+            .is_some_and(|(b, _, _)| b.corners.len() == need)
+        {
             break;
         }
     }
-    let (found, (ids, contrast), candidates) = best.1.ok_or(too_few(best.0))?;
+    let (found, (ids, contrast), candidates) = best.ok_or(too_few(most))?;
     // The image's noise less the rounding the floor holds, in DN.
     let noise_dn = chess_corners::estimate_noise_sigma_u8(
         &samples,
