@@ -348,10 +348,11 @@ enum Command {
         #[arg(long, default_value_t = 200, value_name = "N")]
         uncertainty_draws: usize,
     },
-    /// Find the board (--board: a dot board or a chessboard; default the reference dot board)
-    /// in one image or a pair (8- or 16-bit PNGs) through the cameras of --rig: its points by
-    /// id with their covariances (a pair's triangulated, with the images' agreement) and the
-    /// board pose, printed and written as JSON (detection.json, schema version 2).
+    /// Find the board (--board: a dot board, a chessboard or a ChArUco board; default the
+    /// reference dot board) in one image or a pair (8- or 16-bit PNGs) through the cameras of
+    /// --rig: its points by id with their covariances (a pair's triangulated, with the images'
+    /// agreement) and the board pose, printed and written as JSON (detection.json, schema
+    /// version 2).
     Detect {
         /// Left image (PNG).
         left: PathBuf,
@@ -405,10 +406,10 @@ struct PoseArgs {
     /// baseline_m, width_px, height_px).
     #[arg(long, requires = "images")]
     rig: Option<PathBuf>,
-    /// The board of --images: a `.toml` file's `[board]` table (scenario keys: `kind = "dots"`
-    /// or `"chessboard"`, `cols`, `rows`, `pitch_mm` or `square_mm`, the dots' radii; a
-    /// scenario file, or the `board.toml` `render --stations` writes). Default: the reference
-    /// dot board.
+    /// The board of --images: a `.toml` file's `[board]` table (scenario keys: `kind = "dots"`,
+    /// `"chessboard"` or `"charuco"`, `cols`, `rows`, `pitch_mm` or `square_mm`, the dots'
+    /// radii, a ChArUco board's `squares_x`, `squares_y`, `marker_mm`, `dictionary`; a scenario
+    /// file, or the `board.toml` `render --stations` writes). Default: the reference dot board.
     #[arg(long, requires = "images")]
     board: Option<PathBuf>,
     /// Where the camera is: `eye-to-hand` (in the cell, the board on the flange; the unknowns

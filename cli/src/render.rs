@@ -108,10 +108,11 @@ fn render_one(experiment: &Experiment, request: &Request<'_>) -> Result<()> {
         if pair { "both images" } else { "the image" },
         rendered.adapter
     );
-    // The board's points by their name: a dot board's dots, a chessboard's corners.
+    // The board's points by their name: a dot board's dots, the corners of a chessboard or a
+    // ChArUco board.
     let points = match experiment.scenario().file.board.target() {
         Target::Dots(_) => "dots",
-        Target::Chessboard(_) => "corners",
+        Target::Chessboard(_) | Target::Charuco(_) => "corners",
     };
     let seen = match found.as_slice() {
         [left, right] => format!("{left} {points} in the left image and {right} in the right"),
@@ -220,6 +221,15 @@ fn board_toml(board: &BoardSection) -> String {
         BoardKind::Chessboard => format!(
             "kind = \"chessboard\"\ncols = {}\nrows = {}\nsquare_mm = {:?}\n",
             board.cols, board.rows, board.square_mm
+        ),
+        BoardKind::Charuco => format!(
+            "kind = \"charuco\"\nsquares_x = {}\nsquares_y = {}\nsquare_mm = {:?}\n\
+             marker_mm = {:?}\ndictionary = \"{}\"\n",
+            board.squares_x,
+            board.squares_y,
+            board.square_mm,
+            board.marker_mm,
+            board.dictionary.name()
         ),
     };
     format!(

@@ -42,8 +42,8 @@ const WINDOW_MARGIN_PX: f64 = 3.0;
 /// The detector's pixel sigma per coordinate that the noise tables predict for `noise` and
 /// `target` seen at `focal_over_depth_px_per_m` (the focal length over the board's distance,
 /// pixels per metre): for dots, the README's table of dots of that image radius; for a
-/// chessboard's corners, [`corner_sigma_px`] (a corner's fit window does not grow with the
-/// square), at the contrast and noise in 8-bit DN.
+/// chessboard's or a ChArUco board's corners, [`corner_sigma_px`] (a corner's fit window does
+/// not grow with the square), at the contrast and noise in 8-bit DN.
 pub fn predicted_pixel_sigma(
     noise: &ImageNoise,
     target: &Target,
@@ -51,7 +51,7 @@ pub fn predicted_pixel_sigma(
 ) -> f64 {
     match target {
         Target::Dots(grid) => dot_pixel_sigma(noise, focal_over_depth_px_per_m * grid.dot_radius_m),
-        Target::Chessboard(_) => {
+        Target::Chessboard(_) | Target::Charuco(_) => {
             let (contrast_dn, sigma_dn) = contrast_and_noise_dn(noise, 0.68);
             let to_8_bit = 255.0 / noise.bit_depth.full_scale();
             corner_sigma_px(sigma_dn * to_8_bit, contrast_dn * to_8_bit)

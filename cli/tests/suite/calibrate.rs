@@ -517,6 +517,90 @@ fn calibrate_from_a_folder_of_chessboard_images() {
     assert_exit(&dots, 2);
 }
 
+/// A ChArUco board larger than the view (`[board] kind = "charuco"`, 19 x 14 squares of 30 mm
+/// before a 2300 px lens at 0.8 m), one camera: in the 12 rendered stations a third of the
+/// corners lie out of view on average, the markers identify the rest, `detect` reports the
+/// kind and OpenCV's corner ids, and `calibrate --images` answers ml-refine within 1.2x of its
+/// stated 95 % bound.
+#[test]
+fn calibrate_from_charuco_images_with_a_third_of_the_board_out_of_view() {
+    let scenario = scratch("charuco.toml");
+    std::fs::write(
+        &scenario,
+        "name = \"charuco\"\nobserver = \"rendered\"\n\n[rig]\ncameras = 1\nfocal_px = 2300\n\n\
+         [board]\nkind = \"charuco\"\nsquares_x = 19\nsquares_y = 14\nsquare_mm = 30.0\n\
+         marker_mm = 22.0\ndictionary = \"DICT_5X5_250\"\n",
+    )
+    .unwrap();
+    let (dir, _) = render_twelve_stations(&scenario, "images-charuco");
+    let mut out_of_view = Vec::new();
+    for k in 0..12 {
+        let truth: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("{k}_truth.json"))).unwrap(),
+        )
+        .unwrap();
+        let points = truth["points"].as_array().unwrap();
+        let seen = points.iter().filter(|p| p["visible_left"] == true).count();
+        out_of_view.push(1.0 - seen as f64 / points.len() as f64);
+    }
+    let mean = out_of_view.iter().sum::<f64>() / 12.0;
+    println!("out of view: {out_of_view:.2?}, mean {mean:.3}");
+    assert!(mean > 0.3, "a third of the board out of view: {mean}");
+    let (board, rig) = (dir.join("board.toml"), dir.join("rig.toml"));
+    let detection = dir.join("0_detection.json");
+    assert_exit(
+        &handeye(&[
+            "detect",
+            dir.join("0_left.png").to_str().unwrap(),
+            "--board",
+            board.to_str().unwrap(),
+            "--rig",
+            rig.to_str().unwrap(),
+            "--out",
+            detection.to_str().unwrap(),
+        ]),
+        0,
+    );
+    let found: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&detection).unwrap()).unwrap();
+    assert_eq!(found["board"], "charuco");
+    let ids: Vec<u64> = found["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["id"].as_u64().unwrap())
+        .collect();
+    assert!(
+        ids.len() > 100 && ids.iter().all(|&id| id < 18 * 13),
+        "{ids:?}"
+    );
+    let truth = dir.join("truth.json");
+    let result = json_of(&calibrate_images(
+        &dir,
+        "rig.toml",
+        &[
+            "--board",
+            board.to_str().unwrap(),
+            "--truth",
+            truth.to_str().unwrap(),
+        ],
+    ));
+    assert_eq!(result["inputs"]["pairs"], 12, "{result}");
+    let ml = result["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["method"] == "ml-refine")
+        .unwrap();
+    assert_eq!(ml["status"], "ok", "{ml}");
+    for key in ["base_cam_rot_deg", "base_cam_trans_mm"] {
+        let error = ml["errors"][key].as_f64().unwrap();
+        let bound = ml["uncertainty"]["bound_95"][key].as_f64().unwrap();
+        println!("ml-refine {key}: {error:.5} against a 95 % bound of {bound:.5}");
+        assert!(error <= 1.2 * bound, "{key}: {error} over 1.2 x {bound}");
+    }
+}
+
 /// `calibrate` runs doctor's consistency tests: on clean data no warning; on data in
 /// millimetres, with (x, y, z, w) quaternions, inverted robot poses or a shifted pairing a
 /// warning naming the mistake (on stderr, and in the JSON's `warnings`), each method's

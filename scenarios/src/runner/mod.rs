@@ -49,6 +49,7 @@ use handeye_sim::render::pattern::PrintedBoard;
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{SolidBox, arm_links};
 use handeye_sim::rig::TrueRig;
+use handeye_solver::target::Target;
 use handeye_solver::{HandEyeTransforms, Pose, Rig, SetUp};
 
 use crate::calibrator::Registry;
@@ -140,7 +141,8 @@ struct BoardInView<'a> {
 }
 
 impl<'a> BoardInView<'a> {
-    /// The check of a set-up: no collision, at least half the board's points (and 12) in view.
+    /// The check of a set-up: no collision, at least half the board's points (and 12) in view;
+    /// a quarter of a ChArUco board's (its markers identify a part of it).
     fn new(
         setup: SetUp,
         rig: &'a Rig,
@@ -153,7 +155,11 @@ impl<'a> BoardInView<'a> {
             board,
             setup,
             truth: *truth,
-            min_points: (board.target.point_count() / 2).max(12),
+            min_points: match board.target {
+                Target::Charuco(_) => board.target.point_count() / 4,
+                _ => board.target.point_count() / 2,
+            }
+            .max(12),
             workcell,
             solids: solids_of(setup, workcell),
             collisions: std::cell::Cell::new(0),

@@ -8,6 +8,7 @@ use handeye_sim::noise::image::{ImageNoise, NoiseKey};
 use handeye_sim::render::truth::board_truth;
 use handeye_sim::render::{Views, arm_links};
 use handeye_sim::rig::Camera;
+use handeye_solver::detect::DetectorOptions;
 use handeye_solver::target::Target;
 use handeye_solver::{HandEyeTransforms, Method, Pose};
 
@@ -322,7 +323,8 @@ impl Experiment {
     /// Where the rendered observer will lose seed protocol stations of a method that uses them:
     /// stations whose view (the told rig, exact robot) puts one of the points the detector
     /// needs to identify the board (a dot board's three marker dots, every corner of a
-    /// chessboard) out of a camera's image, within its radius (half a square) of the edge or
+    /// chessboard, the detector's minimum of a ChArUco board's corners) out of a camera's
+    /// image, within its radius (half a square) of the edge or
     /// behind a link, so each such station is lost in every trial; the
     /// warning names the stations and the keys that move them. Empty for the analytic
     /// observer, which sees every point in view.
@@ -335,18 +337,31 @@ impl Experiment {
         if self.plan.observer != Observer::Rendered || !seeded {
             return Vec::new();
         }
-        let (needed, radius_m, what): (Vec<usize>, f64, String) = match &self.setup.board.target {
-            Target::Dots(grid) => (
-                grid.markers().to_vec(),
-                grid.marker_radius_m,
-                format!("a marker dot of the board (ids {:?})", grid.markers()),
-            ),
-            Target::Chessboard(board) => (
-                (0..board.cols * board.rows).collect(),
-                0.5 * board.square_m,
-                "a corner of the chessboard (it is identified only when whole)".into(),
-            ),
-        };
+        // The points the detector needs, how many of them at least, and how far from the edge.
+        let (needed, at_least, radius_m, what): (Vec<usize>, usize, f64, String) =
+            match &self.setup.board.target {
+                Target::Dots(grid) => (
+                    grid.markers().to_vec(),
+                    3,
+                    grid.marker_radius_m,
+                    format!("a marker dot of the board (ids {:?})", grid.markers()),
+                ),
+                Target::Chessboard(board) => (
+                    (0..board.cols * board.rows).collect(),
+                    board.cols * board.rows,
+                    0.5 * board.square_m,
+                    "a corner of the chessboard (it is identified only when whole)".into(),
+                ),
+                Target::Charuco(board) => {
+                    let min = DetectorOptions::default().min_points;
+                    (
+                        (0..board.inner_cols() * board.inner_rows()).collect(),
+                        min,
+                        0.5 * board.square_m,
+                        format!("so many corners of the ChArUco board (fewer than {min} clear)"),
+                    )
+                }
+            };
         let rig = handeye_sim::rig::TrueRig::exact(self.setup.rig);
         let told = &self.setup.rig.left.intrinsics;
         let (width, height) = (f64::from(told.width_px), f64::from(told.height_px));
@@ -368,7 +383,7 @@ impl Experiment {
                 &links,
                 &solids,
             );
-            let lost = needed.iter().any(|&id| {
+            let clear = needed.iter().filter(|&&id| {
                 let t = &truth[id];
                 let depth = (cam_from_target * model.points[id]).z.max(1e-9);
                 let margin = told.fx_px * radius_m / depth;
@@ -379,10 +394,10 @@ impl Experiment {
                         && x <= width - 1.0 - margin
                         && y <= height - 1.0 - margin
                 };
-                !clear(t.visible_left, t.left_px)
-                    || (self.cameras() == 2 && !clear(t.visible_right, t.right_px))
+                clear(t.visible_left, t.left_px)
+                    && (self.cameras() != 2 || clear(t.visible_right, t.right_px))
             });
-            if lost {
+            if clear.count() < at_least {
                 hidden.push(k.to_string());
             }
         }

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use handeye_solver::detect::DotGrid;
-use handeye_solver::target::{Chessboard, Target};
+use handeye_solver::target::{Charuco, Chessboard, MarkerDictionary, Target};
 
 use crate::keys::{KeyDoc, Unit};
 
@@ -27,13 +27,16 @@ pub enum BoardKind {
     Dots,
     /// A chessboard; `cols` x `rows` are its inner corners, `square_mm` its square.
     Chessboard,
+    /// A ChArUco board as OpenCV draws it: `squares_x` x `squares_y` squares of `square_mm`,
+    /// markers of `marker_mm` from OpenCV's `dictionary`.
+    Charuco,
 }
 
 /// The board (its pattern) and its mounting on the flange or its place in the cell.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BoardSection {
-    /// The pattern: `dots` (default) or `chessboard`.
+    /// The pattern: `dots` (default), `chessboard` or `charuco`.
     pub kind: BoardKind,
     /// Points per row: dots, or a chessboard's inner corners.
     pub cols: usize,
@@ -41,8 +44,16 @@ pub struct BoardSection {
     pub rows: usize,
     /// Dot spacing, millimetres (a dot board's).
     pub pitch_mm: f64,
-    /// A chessboard's square, millimetres. Default: 30.
+    /// A chessboard's or a ChArUco board's square, millimetres. Default: 30.
     pub square_mm: f64,
+    /// A ChArUco board's squares per row. Default: 11.
+    pub squares_x: usize,
+    /// A ChArUco board's rows of squares. Default: 8.
+    pub squares_y: usize,
+    /// A ChArUco board's marker side (its black border included), millimetres. Default: 22.
+    pub marker_mm: f64,
+    /// A ChArUco board's marker dictionary, OpenCV's name. Default: `DICT_5X5_100`.
+    pub dictionary: MarkerDictionary,
     /// Dot radius, millimetres.
     pub dot_radius_mm: f64,
     /// Marker dot radius, millimetres.
@@ -108,6 +119,13 @@ impl BoardSection {
                 rows: self.rows,
                 square_m: self.square_mm * 1e-3,
             }),
+            BoardKind::Charuco => Target::Charuco(Charuco {
+                squares_x: self.squares_x,
+                squares_y: self.squares_y,
+                square_m: self.square_mm * 1e-3,
+                marker_m: self.marker_mm * 1e-3,
+                dictionary: self.dictionary,
+            }),
         }
     }
 }
@@ -120,6 +138,10 @@ impl Default for BoardSection {
             rows: 8,
             pitch_mm: 30.0,
             square_mm: 30.0,
+            squares_x: 11,
+            squares_y: 8,
+            marker_mm: 22.0,
+            dictionary: MarkerDictionary::default(),
             dot_radius_mm: 7.5,
             marker_radius_mm: 10.5,
             mount_mm: None,
@@ -209,8 +231,34 @@ pub const BOARD_KEYS: &[KeyDoc<BoardSection>] = &[
         Unit::Mm,
         "a square",
         (0.0, 1000.0),
-        "a chessboard's square",
+        "a chessboard's or a ChArUco board's square",
         |s: &BoardSection| s.square_mm,
+    )
+    .open_low()
+    .open_high(),
+    KeyDoc::closed(
+        "squares_x",
+        Unit::Count,
+        "a number of squares per row",
+        (3.0, 100.0),
+        "a ChArUco board's squares per row",
+        |s| s.squares_x as f64,
+    ),
+    KeyDoc::closed(
+        "squares_y",
+        Unit::Count,
+        "a number of rows of squares",
+        (3.0, 100.0),
+        "a ChArUco board's rows of squares",
+        |s| s.squares_y as f64,
+    ),
+    KeyDoc::closed(
+        "marker_mm",
+        Unit::Mm,
+        "a marker side",
+        (0.0, 1000.0),
+        "a ChArUco board's marker side, its black border included (under the square)",
+        |s: &BoardSection| s.marker_mm,
     )
     .open_low()
     .open_high(),
@@ -218,7 +266,8 @@ pub const BOARD_KEYS: &[KeyDoc<BoardSection>] = &[
 
 /// The key table's rows of `[board]`'s kind, radii and mount.
 pub const BOARD_OTHER_ROWS: &str = "\
-| `kind` | - | `dots` or `chessboard` (inner corners `cols` x `rows`, one even and one odd) | `dots` | the board's pattern |
+| `kind` | - | `dots`, `chessboard` (inner corners `cols` x `rows`, one even and one odd) or `charuco` (OpenCV's board of `squares_x` x `squares_y`) | `dots` | the board's pattern |
+| `dictionary` | - | OpenCV's predefined names, `DICT_4X4_50` to `DICT_7X7_1000`, `DICT_ARUCO_ORIGINAL`, `DICT_APRILTAG_*`; a code for every white square | `DICT_5X5_100` | a ChArUco board's markers (OpenCV's bits) |
 | `dot_radius_mm` | mm | above 0, under 0.35 x pitch | 7.5 | dot radius |
 | `marker_radius_mm` | mm | over 1.2 x the dot radius, under 0.45 x pitch | 10.5 | marker radius |
 | `mount_mm` | mm | finite; eye-to-hand only | `[10, -5, 60]` | `T_ee_target` translation |

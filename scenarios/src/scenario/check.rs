@@ -202,7 +202,8 @@ pub(super) fn check_rig(
 }
 
 /// `[board]`'s pattern: the keys' ranges, a dot board's radii against its pitch, a
-/// chessboard's inner-corner counts of different parity.
+/// chessboard's inner-corner counts of different parity, a ChArUco board's marker inside its
+/// square and codes for all its markers.
 pub(super) fn check_board(
     b: &cell::BoardSection,
     fail: &dyn Fn(&[&str], String) -> ScenarioError,
@@ -230,6 +231,27 @@ pub(super) fn check_board(
                     0.45 * b.pitch_mm
                 ),
                 b.marker_radius_mm,
+                fail,
+            )?;
+        }
+        cell::BoardKind::Charuco => {
+            expect(
+                b.marker_mm < b.square_mm,
+                &["board", "marker_mm"],
+                &format!("a marker side under the square, {} mm", b.square_mm),
+                b.marker_mm,
+                fail,
+            )?;
+            let markers = b.squares_x * b.squares_y / 2;
+            let codes = b.dictionary.codes().len();
+            expect(
+                codes >= markers,
+                &["board", "dictionary"],
+                &format!(
+                    "a dictionary of at least {markers} codes (one per white square of {} x {})",
+                    b.squares_x, b.squares_y
+                ),
+                format!("{} ({codes} codes)", b.dictionary.name()),
                 fail,
             )?;
         }

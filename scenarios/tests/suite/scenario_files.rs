@@ -91,6 +91,33 @@ fn errors_are_located() {
     .unwrap_err();
     assert_eq!((err.line, err.key.as_str()), (6, "board.rows"), "{err}");
     assert!(err.to_string().contains("half turn"), "{err}");
+    // A ChArUco board: a marker as large as its square, a dictionary with too few codes, a
+    // name OpenCV does not have; each named at its key and line.
+    let charuco = |keys: &str| {
+        Scenario::parse(
+            &format!("name = \"x\"\n\n[board]\nkind = \"charuco\"\n{keys}"),
+            &path("inline.toml"),
+        )
+    };
+    let err = charuco("square_mm = 30.0\nmarker_mm = 30.0\n").unwrap_err();
+    assert_eq!(
+        (err.line, err.key.as_str()),
+        (6, "board.marker_mm"),
+        "{err}"
+    );
+    let err =
+        charuco("squares_x = 12\nsquares_y = 10\ndictionary = \"DICT_4X4_50\"\n").unwrap_err();
+    assert_eq!(
+        (err.line, err.key.as_str()),
+        (7, "board.dictionary"),
+        "{err}"
+    );
+    assert!(err.to_string().contains("at least 60 codes"), "{err}");
+    let err = charuco("dictionary = \"DICT_5X5_101\"\n").unwrap_err();
+    assert_eq!(err.line, 5, "{err}");
+    assert!(err.to_string().contains("DICT_5X5_100"), "{err}");
+    let good = charuco("squares_x = 12\nsquares_y = 10\ndictionary = \"DICT_4X4_100\"\n").unwrap();
+    assert_eq!(good.file.board.target().point_count(), 11 * 9);
 }
 
 /// Every shipped study loads (all its cells build and pass the checks), and `cells` picks a

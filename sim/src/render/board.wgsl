@@ -1,4 +1,4 @@
-// Offscreen stereo view of a dot board or a chessboard and the arm's links.
+// Offscreen stereo view of a dot board, a chessboard or a ChArUco board and the arm's links.
 // Pixel convention of the project: (0, 0) is the centre of the top-left pixel, so a fragment at
 // framebuffer position p has project pixel coordinates p - 0.5.
 
@@ -15,9 +15,9 @@ struct View {
     // fx, fy, cx, cy (pixels).
     intrinsics: vec4<f32>,
     // Dots: pitch (m), dot radius (m), marker radius (m), columns. Chessboard: square (m), 0,
-    // 0, inner corners per row.
+    // 0, inner corners per row. ChArUco: square (m), marker (m), marker bits, squares per row.
     board: vec4<f32>,
-    // rows (of dots or inner corners), plate albedo, ink albedo, link albedo.
+    // rows (of dots, inner corners or ChArUco squares), plate albedo, ink albedo, link albedo.
     board2: vec4<f32>,
     // Marker dots (ids as floats), up to four; negative = unused.
     markers: vec4<f32>,
@@ -33,6 +33,14 @@ struct View {
 };
 
 @group(0) @binding(0) var<uniform> view: View;
+
+// A ChArUco board's marker codes by id, two to a vec4 (low, high 32 bits each): bit
+// row * bits + col is 1 where that cell of the upright marker is black.
+struct MarkerCodes {
+    codes: array<vec4<u32>, 512>,
+};
+
+@group(0) @binding(1) var<uniform> marker_codes: MarkerCodes;
 
 struct BoardOut {
     @builtin(position) position: vec4<f32>,
@@ -203,10 +211,85 @@ fn chess_coverage(q: vec2<f32>, du: vec2<f32>, dv: vec2<f32>) -> f32 {
         + cx * ((1.0 - cy) * across_x + cy * diagonal);
 }
 
-// The board's radiance at a fragment. `distorted` and `chess` are constants at each entry
-// point below, so the undistorting Newton iteration is compiled only into the distorted
-// views' shaders, and each pattern's coverage only into its own.
-fn board_radiance(position: vec4<f32>, distorted: bool, chess: bool) -> f32 {
+// Along one axis of OpenCV's board frame (metres from the board's top-left corner, y down):
+// the square holding t, the printed cell within it (0 the margin before the marker, 1 its
+// border, 2 to bits + 1 its bits, bits + 2 the border after, bits + 3 the margin after), the
+// distance to the nearest cell edge and the step (+-1) to the cell across it.
+fn charuco_axis(t: f32) -> vec4<f32> {
+    let s = view.board.x;
+    let bits = view.board.z;
+    let margin = 0.5 * (s - view.board.y);
+    let b = view.board.y / (bits + 2.0);
+    let square = floor(t / s);
+    let within = t - square * s;
+    let k = clamp(floor((within - margin) / b), 0.0, bits + 1.0);
+    let before = within < margin;
+    let after = within >= s - margin;
+    let cell = select(select(1.0 + k, bits + 3.0, after), 0.0, before);
+    let lo = select(select(margin + k * b, s - margin, after), 0.0, before);
+    let hi = select(select(margin + (k + 1.0) * b, s, after), margin, before);
+    let to_lo = within - lo;
+    let to_hi = hi - within;
+    return vec4<f32>(square, cell, min(to_lo, to_hi), select(-1.0, 1.0, to_hi < to_lo));
+}
+
+// The (square, cell) one step along an axis from `at` (`charuco_axis`'s x, y and w).
+fn charuco_step(at: vec4<f32>) -> vec2<f32> {
+    let last = view.board.z + 3.0;
+    let next = at.y + at.w;
+    return select(
+        select(vec2<f32>(at.x, next), vec2<f32>(at.x + 1.0, 0.0), next > last),
+        vec2<f32>(at.x - 1.0, last),
+        next < 0.0,
+    );
+}
+
+// The ink of the ChArUco cell at (square, cell) along x and along y: 1 on a black square
+// ((i + j) even, the top-left one black) and on a marker's border and black bits, 0 on the
+// white margins and off the field.
+fn charuco_ink(x: vec2<f32>, y: vec2<f32>) -> f32 {
+    let bits = view.board.z;
+    let inside = x.x >= 0.0 && y.x >= 0.0 && x.x < view.board.w && y.x < view.board2.x;
+    let i = u32(max(x.x, 0.0));
+    let j = u32(max(y.x, 0.0));
+    let black_square = ((i + j) % 2u) == 0u;
+    let margin = min(x.y, y.y) < 0.5 || max(x.y, y.y) > bits + 2.5;
+    let border = min(x.y, y.y) < 1.5 || max(x.y, y.y) > bits + 1.5;
+    let columns = u32(view.board.w);
+    let id = min((j / 2u) * columns + (j % 2u) * (columns / 2u) + i / 2u, 1023u);
+    let bit = u32(clamp((y.y - 2.0) * bits + (x.y - 2.0), 0.0, 63.0));
+    let word = marker_codes.codes[id / 2u];
+    let code = select(word.xy, word.zw, (id % 2u) == 1u);
+    let half = select(code.x, code.y, bit >= 32u);
+    let value = f32((half >> (bit % 32u)) & 1u);
+    let on_white = select(select(value, 1.0, border), 0.0, margin);
+    return select(0.0, select(on_white, 1.0, black_square), inside);
+}
+
+// Coverage of the footprint (centre q, spanned by du and dv on the board) by the ChArUco
+// board's ink: its squares and marker cells form one grid of rectangles, so the footprint's
+// share beyond the nearest cell edge along each axis weighs the four cells about the nearest
+// cell corner, as `chess_coverage` does with squares. OpenCV's frame is x + W / 2, H / 2 - y;
+// the coverage does not depend on the sign of a footprint's rate.
+fn charuco_coverage(q: vec2<f32>, du: vec2<f32>, dv: vec2<f32>) -> f32 {
+    let half = 0.5 * view.board.x * vec2<f32>(view.board.w, view.board2.x);
+    let ax = charuco_axis(q.x + half.x);
+    let ay = charuco_axis(half.y - q.y);
+    let cx = footprint_coverage(ax.z, du.x, dv.x);
+    let cy = footprint_coverage(ay.z, du.y, dv.y);
+    let x0 = ax.xy;
+    let y0 = ay.xy;
+    let x1 = charuco_step(ax);
+    let y1 = charuco_step(ay);
+    return (1.0 - cx) * ((1.0 - cy) * charuco_ink(x0, y0) + cy * charuco_ink(x0, y1))
+        + cx * ((1.0 - cy) * charuco_ink(x1, y0) + cy * charuco_ink(x1, y1));
+}
+
+// The board's radiance at a fragment. `distorted` and `pattern` (0 dots, 1 chessboard, 2
+// ChArUco) are constants at each entry point below, so the undistorting Newton iteration is
+// compiled only into the distorted views' shaders, and each pattern's coverage only into its
+// own.
+fn board_radiance(position: vec4<f32>, distorted: bool, pattern: u32) -> f32 {
     var u = position.x - 0.5;
     var v = position.y - 0.5;
     // Through a distorted lens: the undistorted pixel (Newton from the distorted one) and the
@@ -252,7 +335,9 @@ fn board_radiance(position: vec4<f32>, distorted: bool, chess: bool) -> f32 {
     // Coverage of the footprint by the ink and by the plate, each in closed form; the ink never
     // comes within a pixel of the plate's border.
     var ink_cover: f32;
-    if (chess) {
+    if (pattern == 2u) {
+        ink_cover = charuco_coverage(centre, du, dv);
+    } else if (pattern == 1u) {
         ink_cover = chess_coverage(centre, du, dv);
     } else {
         let nearest = nearest_dot(centre);
@@ -269,22 +354,32 @@ fn board_radiance(position: vec4<f32>, distorted: bool, chess: bool) -> f32 {
 
 @fragment
 fn board_fs(in: BoardOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(board_radiance(in.position, false, false), 0.0, 0.0, 1.0);
+    return vec4<f32>(board_radiance(in.position, false, 0u), 0.0, 0.0, 1.0);
 }
 
 @fragment
 fn board_distorted_fs(in: BoardOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(board_radiance(in.position, true, false), 0.0, 0.0, 1.0);
+    return vec4<f32>(board_radiance(in.position, true, 0u), 0.0, 0.0, 1.0);
 }
 
 @fragment
 fn chessboard_fs(in: BoardOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(board_radiance(in.position, false, true), 0.0, 0.0, 1.0);
+    return vec4<f32>(board_radiance(in.position, false, 1u), 0.0, 0.0, 1.0);
 }
 
 @fragment
 fn chessboard_distorted_fs(in: BoardOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(board_radiance(in.position, true, true), 0.0, 0.0, 1.0);
+    return vec4<f32>(board_radiance(in.position, true, 1u), 0.0, 0.0, 1.0);
+}
+
+@fragment
+fn charuco_fs(in: BoardOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(board_radiance(in.position, false, 2u), 0.0, 0.0, 1.0);
+}
+
+@fragment
+fn charuco_distorted_fs(in: BoardOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(board_radiance(in.position, true, 2u), 0.0, 0.0, 1.0);
 }
 
 struct LinkOut {

@@ -2,120 +2,26 @@
 //! readback. A synchronous facade over wgpu's asynchronous calls (`pollster::block_on`).
 
 use handeye_solver::Pose;
-use handeye_solver::camera::{Intrinsics, Lens};
-use handeye_solver::target::Target;
+use nalgebra::Point3;
 
 use crate::rig::Camera;
-use nalgebra::{Matrix4, Point3};
 use wgpu::util::DeviceExt;
 
 use super::pattern::PrintedBoard;
 use super::readback::padded_row_bytes;
 use super::sensor::{SensorBuffers, SensorPipelines};
+use super::uniforms::{
+    MarkerCodes, PatternUniform, ViewUniform, board_from_pixel, clip_from_cam, columns,
+    lens_uniform,
+};
 use super::{LinkBox, RadianceImage, RadianceRows, RenderError, SolidBox, StereoFrame};
 use crate::noise::image::{ImageNoise, NoiseKey, SensorScratch};
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct ViewUniform {
-    clip_from_cam: [[f32; 4]; 4],
-    cam_from_target: [[f32; 4]; 4],
-    board_from_pixel: [[f32; 4]; 4],
-    cam_from_base: [[f32; 4]; 4],
-    intrinsics: [f32; 4],
-    board: [f32; 4],
-    board2: [f32; 4],
-    markers: [f32; 4],
-    plate: [f32; 4],
-    lens: [f32; 4],
-    lens2: [f32; 4],
-    lens_model: [f32; 4],
-}
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct LinkVertex {
     position: [f32; 3],
     normal: [f32; 3],
-}
-
-fn columns(m: &Matrix4<f64>) -> [[f32; 4]; 4] {
-    std::array::from_fn(|c| std::array::from_fn(|r| m[(r, c)] as f32))
-}
-
-/// Projection from camera coordinates to wgpu clip space for pinhole intrinsics, with the
-/// project's pixel convention ((0, 0) = centre of the top-left pixel) and depth in [near, far].
-fn clip_from_cam(camera: &Intrinsics, near: f64, far: f64) -> Matrix4<f64> {
-    let (w, h) = (camera.width_px as f64, camera.height_px as f64);
-    let (fx, fy, cx) = (camera.fx_px, camera.fy_px, camera.cx_px);
-    let zs = far / (far - near);
-    Matrix4::new(
-        2.0 * fx / w,
-        0.0,
-        2.0 * (cx + 0.5) / w - 1.0,
-        0.0,
-        0.0,
-        -2.0 * fy / h,
-        1.0 - 2.0 * (camera.cy_px + 0.5) / h,
-        0.0,
-        0.0,
-        0.0,
-        zs,
-        -near * zs,
-        0.0,
-        0.0,
-        1.0,
-        0.0,
-    )
-}
-
-/// The shader's lens model (0 none, 1 `plumb_bob` or `rational_polynomial`, 2 `equidistant`)
-/// and its eight coefficients in OpenCV's order (`plumb_bob` as a rational lens with k4-k6
-/// zero, `equidistant` k1-k4 then zeros).
-fn lens_uniform(lens: &Lens) -> (f32, [f64; 8]) {
-    let mut coefficients = [0.0; 8];
-    let given = lens.coefficients();
-    coefficients[..given.len()].copy_from_slice(&given);
-    let model = match lens {
-        Lens::None => 0.0,
-        Lens::PlumbBob(_) | Lens::RationalPolynomial(_) => 1.0,
-        Lens::Equidistant(_) => 2.0,
-    };
-    (model, coefficients)
-}
-
-/// The homography taking project pixel coordinates `(u, v, 1)` to board-plane coordinates
-/// `(x, y, w)`: the inverse of `K [r1 r2 t]` for the board pose in the camera (f64, then f32).
-fn board_from_pixel(
-    cam_from_target: &Pose,
-    camera: &Intrinsics,
-) -> Result<[[f32; 4]; 4], RenderError> {
-    let r = cam_from_target.rotation.to_rotation_matrix().into_inner();
-    let t = cam_from_target.translation.vector;
-    let c = camera;
-    let k = nalgebra::Matrix3::new(c.fx_px, 0.0, c.cx_px, 0.0, c.fy_px, c.cy_px, 0.0, 0.0, 1.0);
-    let h = k * nalgebra::Matrix3::from_columns(&[
-        r.column(0).into_owned(),
-        r.column(1).into_owned(),
-        t,
-    ]);
-    let inv = h
-        .try_inverse()
-        .ok_or_else(|| RenderError::InvalidScene("the board is seen edge-on".into()))?;
-    let mut out = [[0.0f32; 4]; 4];
-    for (c, column) in out.iter_mut().enumerate().take(3) {
-        for (r, value) in column.iter_mut().enumerate().take(3) {
-            *value = inv[(r, c)] as f32;
-        }
-    }
-    Ok(out)
-}
-
-/// Which pattern a board pipeline draws (the index of its pipelines).
-#[derive(Clone, Copy)]
-enum BoardKind {
-    Dots = 0,
-    Chessboard = 1,
 }
 
 struct Targets {
@@ -148,7 +54,7 @@ pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     /// Each [`BoardKind`]'s board through a pinhole lens, and through a distorted one.
-    board_pipelines: [[wgpu::RenderPipeline; 2]; 2],
+    board_pipelines: [[wgpu::RenderPipeline; 2]; 3],
     link_pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     adapter: String,
@@ -207,16 +113,21 @@ impl Renderer {
         });
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("view"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            // The view's uniforms, and a ChArUco board's marker codes.
+            entries: &[0, 1].map(|binding| wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: if binding == 0 {
+                    wgpu::ShaderStages::VERTEX_FRAGMENT
+                } else {
+                    wgpu::ShaderStages::FRAGMENT
+                },
                 ty: wgpu::BindingType::Buffer {
                     ty: wgpu::BufferBindingType::Uniform,
                     has_dynamic_offset: false,
                     min_binding_size: None,
                 },
                 count: None,
-            }],
+            }),
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("view"),
@@ -268,6 +179,10 @@ impl Renderer {
             [
                 ("chessboard", "chessboard_fs"),
                 ("distorted chessboard", "chessboard_distorted_fs"),
+            ],
+            [
+                ("ChArUco board", "charuco_fs"),
+                ("distorted ChArUco board", "charuco_distorted_fs"),
             ],
         ]
         .map(|kind| {
@@ -656,28 +571,12 @@ impl Renderer {
         let cam_from_base = shift * scene.cam_from_base;
         let pattern: &PrintedBoard = scene.pattern;
         let (hx, hy) = pattern.half_extents_m();
-        let (kind, board, board2_x, markers) = match &pattern.target {
-            Target::Dots(grid) => {
-                let m = grid.markers();
-                (
-                    BoardKind::Dots,
-                    [
-                        grid.pitch_m as f32,
-                        grid.dot_radius_m as f32,
-                        grid.marker_radius_m as f32,
-                        grid.cols as f32,
-                    ],
-                    grid.rows as f32,
-                    [m[0] as f32, m[1] as f32, m[2] as f32, -1.0],
-                )
-            }
-            Target::Chessboard(chess) => (
-                BoardKind::Chessboard,
-                [chess.square_m as f32, 0.0, 0.0, chess.cols as f32],
-                chess.rows as f32,
-                [-1.0; 4],
-            ),
-        };
+        let PatternUniform {
+            kind,
+            board,
+            board2_x,
+            markers,
+        } = PatternUniform::of(&pattern.target);
         let uniform = ViewUniform {
             clip_from_cam: columns(&clip_from_cam(&camera, 0.01, 20.0)),
             cam_from_target: columns(&cam_from_target.to_homogeneous()),
@@ -719,13 +618,24 @@ impl Renderer {
             contents: bytemuck::bytes_of(&uniform),
             usage: wgpu::BufferUsages::UNIFORM,
         });
+        let codes_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("marker codes"),
+            contents: bytemuck::bytes_of(&MarkerCodes::of(&pattern.target)?),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("view"),
             layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform_buffer.as_entire_binding(),
-            }],
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniform_buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: codes_buffer.as_entire_binding(),
+                },
+            ],
         });
         let quad_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("board"),
@@ -784,7 +694,7 @@ impl Renderer {
                 pass.draw(0..links.len() as u32, 0..1);
             }
         }
-        let mut resources = vec![uniform_buffer, quad_buffer];
+        let mut resources = vec![uniform_buffer, codes_buffer, quad_buffer];
         resources.extend(link_buffer);
         Ok(resources)
     }

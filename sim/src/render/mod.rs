@@ -1,4 +1,4 @@
-//! Offscreen wgpu rendering of the stereo rig's view: the dot board on the flange, the arm's
+//! Offscreen wgpu rendering of the stereo rig's view: the printed board, the arm's
 //! links as shaded boxes that can occlude it, and a background (radiance; the sensor is
 //! [`crate::noise::image`]); and the exact ground truth of every board point.
 
@@ -12,6 +12,8 @@ mod readback;
 #[cfg(feature = "render")]
 mod sensor;
 pub mod truth;
+#[cfg(feature = "render")]
+mod uniforms;
 
 #[cfg(feature = "render")]
 pub use gpu::{MappedFrame, PendingFrame, Renderer};

@@ -1,5 +1,6 @@
 //! The printed calibration board: its [`Target`] (the seed's dot grid, with three larger
-//! marker dots in one corner as the orientation cue, or a chessboard) on a plate with a border
+//! marker dots in one corner as the orientation cue, a chessboard, or a ChArUco board as
+//! OpenCV draws it) on a plate with a border
 //! and reflectances, and its exact (analytic) image for reference.
 
 use handeye_solver::target::{Chessboard, Target};
@@ -14,7 +15,7 @@ use crate::rig::{Camera, TrueRig};
 pub struct PrintedBoard {
     /// What is printed and where, target frame, metres.
     pub target: Target,
-    /// Plate border beyond the outermost dot centres or the chessboard's squares, metres.
+    /// Plate border beyond the outermost dot centres or the squares' field, metres.
     pub margin_m: f64,
     /// Reflectance of the plate, 0-1.
     pub plate_albedo: f64,
@@ -44,14 +45,15 @@ impl PrintedBoard {
         (hx + self.margin_m, hy + self.margin_m)
     }
 
-    /// Whether the board point `(x, y)` (metres, on the plate) is inked: inside a dot, or on a
-    /// black square.
+    /// Whether the board point `(x, y)` (metres, on the plate) is inked: inside a dot, on a
+    /// black square, or on a marker's border or black bit.
     pub fn inked(&self, x: f64, y: f64) -> bool {
         match &self.target {
             Target::Dots(grid) => dot_distance(grid, x, y) < 0.0,
             Target::Chessboard(board) => board
                 .square_at(x, y)
                 .is_some_and(|(i, j)| Chessboard::is_black(i, j)),
+            Target::Charuco(board) => board.inked(x, y),
         }
     }
 

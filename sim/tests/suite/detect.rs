@@ -49,8 +49,9 @@ fn random_view(
     )
 }
 
-/// [`random_view`] of `board` at distances `z_m` from the left camera: a view where the detector can identify it (a dot board's
-/// three markers in both images, every corner of a chessboard).
+/// [`random_view`] of `board` at distances `z_m` from the left camera: a view where the
+/// detector can identify it (a dot board's three markers in both images, every corner of a
+/// chessboard, 30 corners of a ChArUco board).
 fn random_view_of(
     rng: &mut ChaCha8Rng,
     arm: &Arm,
@@ -115,6 +116,7 @@ fn random_view_of(
         let identifiable = match &board.target {
             Target::Dots(grid) => grid.markers().iter().all(|&id| truth[id].visible()),
             Target::Chessboard(_) => in_view == truth.len(),
+            Target::Charuco(_) => true,
         };
         if in_view < 30 || !identifiable {
             continue;
@@ -171,7 +173,7 @@ struct Tally {
 
 impl Tally {
     /// Detects the board in one image and scores it; panics on a mislabelled dot (one more than
-    /// 1 px from its id's true position, or one the truth says is hidden).
+    /// 1 px from its id's true position, or one the truth says is hidden and found off it).
     fn score(&mut self, image: &GrayImage, view: &View, right: bool) {
         let (target, truth) = (&view.board.target, &view.truth);
         self.visible += truth
@@ -196,6 +198,12 @@ impl Tally {
                 (t.left_px, t.visible_left)
             };
             let e = (dot.pixel.x - px[0]).hypot(dot.pixel.y - px[1]);
+            // A point whose ray only grazes an occluder's edge is hidden to the truth and may
+            // still be found where it is (2 ChArUco corners in 8000): not a mislabel.
+            let grazed = !seen && view.occluded && e < 0.05;
+            if grazed {
+                continue;
+            }
             assert!(
                 seen && e < 1.0,
                 "dot {} mislabelled: {e} px off (seen {seen})",
@@ -625,6 +633,58 @@ fn chessboard_corners_are_found_whole_and_within_hundredths_of_a_pixel() {
         assert!(tally.failures <= 2, "{what}: images without a detection");
         assert!(
             tally.errors.len() as f64 >= 0.98 * tally.visible as f64,
+            "{what}: corners missed"
+        );
+    }
+    assert!(tallies[0].rms_per_coordinate() <= 0.015);
+    let noisy = &tallies[1];
+    assert!(noisy.rms_per_coordinate() <= 0.03);
+    let ratio = rms(&noisy.predicted) / noisy.rms_per_coordinate();
+    assert!((0.5..=2.0).contains(&ratio), "stated / actual {ratio}");
+}
+
+/// A ChArUco board (10 x 7 squares, 5 x 5-bit markers) on 40 random reachable views tilted up
+/// to 60 degrees (80 images, partly out of view or occluded), noise-free and at 2 DN read noise
+/// with 0.8 px of blur: none mislabelled, 90 % of the visible corners found (the far side of
+/// the steepest views, whose marker bits are 2 px wide, is lost), within 0.015 px RMS per
+/// coordinate noise-free and 0.03 px at 2 DN, the stated covariances no more than 2x off the
+/// errors.
+#[test]
+fn charuco_corners_are_identified_by_their_markers_within_hundredths_of_a_pixel() {
+    let noises = [
+        ImageNoise::default(),
+        ImageNoise {
+            read_noise_dn: 2.0,
+            blur: Some(Blur::Gaussian { sigma_px: 0.8 }),
+            ..ImageNoise::default()
+        },
+    ];
+    let tallies = tally_views(&noises, 40, 93, |rng, arm, home, setup| {
+        random_view_of(
+            rng,
+            arm,
+            home,
+            setup,
+            60.0,
+            0.55..1.1,
+            super::charuco_board(),
+        )
+    });
+    for (tally, what) in tallies.iter().zip(["noise-free", "2 DN, blur 0.8 px"]) {
+        println!(
+            "ChArUco, {what}: {} of {} visible corners in 80 images ({} without a detection): \
+             RMS {:.4} px per coordinate, stated {:.4} px",
+            tally.errors.len(),
+            tally.visible,
+            tally.failures,
+            tally.rms_per_coordinate(),
+            rms(&tally.predicted)
+        );
+    }
+    for (tally, what) in tallies.iter().zip(["noise-free", "2 DN"]) {
+        assert!(tally.failures <= 2, "{what}: images without a detection");
+        assert!(
+            tally.errors.len() as f64 >= 0.9 * tally.visible as f64,
             "{what}: corners missed"
         );
     }

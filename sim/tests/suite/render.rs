@@ -70,6 +70,35 @@ fn rendered_chessboard_matches_the_analytic_reference() {
     matches_the_analytic_reference_of(&TrueRig::exact(rig), "bent-chessboard", &chessboard);
 }
 
+/// A ChArUco board (6 x 4 squares of 50 mm, 40 mm markers of OpenCV's `DICT_4X4_50`: marker
+/// cells of 3 px in these 400 x 300 images, as the coverage needs one cell edge per pixel and
+/// axis) the same, through an ideal pinhole pair and through a distorted lens: the markers'
+/// bits are drawn where the CPU reference inks them. The worst pixel may reach 20 DN (16.1
+/// measured, a chessboard's 14.4): cells of 3 px put more cell corners, where the separable
+/// weighing of the four cells about one approximates a sheared footprint, under the pixels.
+#[test]
+fn rendered_charuco_board_matches_the_analytic_reference() {
+    use handeye_solver::target::{Charuco, MarkerDictionary, Target};
+    let board = PrintedBoard {
+        target: Target::Charuco(Charuco {
+            squares_x: 6,
+            squares_y: 4,
+            square_m: 0.050,
+            marker_m: 0.040,
+            dictionary: MarkerDictionary::named("DICT_4X4_50").unwrap(),
+        }),
+        ..PrintedBoard::reference()
+    };
+    matches_the_analytic_reference_within(&TrueRig::exact(small_rig()), "charuco", &board, 20.0);
+    let mut rig = handeye_solver::Rig::from(small_rig());
+    rig.left.lens = handeye_solver::camera::Lens::from_coefficients(
+        "plumb_bob",
+        &[-0.18, 0.06, 0.002, -0.0015, -0.01],
+    )
+    .unwrap();
+    matches_the_analytic_reference_within(&TrueRig::exact(rig), "bent-charuco", &board, 20.0);
+}
+
 /// The same through distorted lenses (barrel left, pincushion right) and a right camera
 /// turned from its rectified orientation: the renderer bends what the rays bend.
 #[test]
@@ -137,6 +166,17 @@ fn matches_the_analytic_reference(rig: &TrueRig, label: &str) {
 }
 
 fn matches_the_analytic_reference_of(rig: &TrueRig, label: &str, pattern: &PrintedBoard) {
+    matches_the_analytic_reference_within(rig, label, pattern, 16.0);
+}
+
+/// [`matches_the_analytic_reference_of`] with `max_dn` as the worst pixel's bound (0.5 DN RMS
+/// still).
+fn matches_the_analytic_reference_within(
+    rig: &TrueRig,
+    label: &str,
+    pattern: &PrintedBoard,
+    max_dn: f64,
+) {
     let mut renderer = Renderer::new().expect("a wgpu adapter (install mesa-vulkan-drivers)");
     let scene = Scene {
         rig,
@@ -166,7 +206,7 @@ fn matches_the_analytic_reference_of(rig: &TrueRig, label: &str, pattern: &Print
         let rms = (diff.iter().map(|d| d * d).sum::<f64>() / diff.len() as f64).sqrt();
         let max = diff.iter().fold(0.0f64, |m, d| m.max(d.abs()));
         println!("{label} {name}: {rms:.3} DN RMS, {max:.2} DN max against the analytic reference");
-        if rms > 0.5 || max > 16.0 {
+        if rms > 0.5 || max > max_dn {
             let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/golden");
             std::fs::create_dir_all(&dir).unwrap();
             let actual: Vec<f64> = image.data.iter().map(|v| f64::from(*v)).collect();

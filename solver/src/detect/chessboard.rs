@@ -3,27 +3,25 @@
 //! `calib-targets-chessboard` crate, then identified here: the whole board's corners, the
 //! labels turned to the board's own by the front face's handedness and the colour of the
 //! squares (the square beside point 0 is black, a half turn would make it white).
-//!
-//! The corner finder reads 8-bit samples: images of a higher bit depth are rounded to 8 bits
-//! first. A corner's image is the image of the corner through any lens (a point goes to a point),
-//! so no correction is needed, unlike a dot's.
+//! The covariance and the detection's homography are `corners`'s.
 
 use calib_targets_chessboard::{
     ChessboardCorner, ChessboardDetection, ChessboardDetector, ChessboardParams, GrayImageView,
     detect_corner_frame,
 };
 use calib_targets_core::{DetectorConfig, ImageRefiner};
-use nalgebra::{Matrix2, Point2};
+use nalgebra::Point2;
 
-use super::{BoardDetection, DetectError, DetectedPoint, DetectorOptions, GrayImage, homography};
+use super::corners::{FoundCorners, corner_detection, eight_bit, square_levels};
+use super::{BoardDetection, DetectError, DetectorOptions, GrayImage, homography};
 use crate::target::Chessboard;
 
 /// The corner finder's settings: ChESS, coarse-to-fine (seeds on a pyramid, refined in the
 /// full image: fast) or on the full image alone (finds more corners of a steep board), and the
-/// saddle-point refiner. Each corner's covariance is [`corner_sigma_px`]'s, from the image's
-/// estimated noise and the squares' contrast (the corner finder's own adds a floor measured on
-/// real lenses, 4x the error on these images).
-fn corner_config(coarse_to_fine: bool) -> DetectorConfig {
+/// saddle-point refiner. Each corner's covariance is `corners::corner_sigma_px`'s, from the
+/// image's estimated noise and the squares' contrast (the corner finder's own adds a floor
+/// measured on real lenses, 4x the error on these images).
+pub(super) fn corner_config(coarse_to_fine: bool) -> DetectorConfig {
     let mut config = if coarse_to_fine {
         DetectorConfig::chess_multiscale()
     } else {
@@ -31,24 +29,6 @@ fn corner_config(coarse_to_fine: bool) -> DetectorConfig {
     };
     config.refiner = Some(ImageRefiner::saddle_point());
     config
-}
-
-/// Corner error per image coordinate on noise-free 8-bit renders (the rounding to 8 bits
-/// included), pixels: 40 views to 60 degrees of tilt, squares of 30-65 px
-/// (`chessboard_corners_are_found_whole_and_within_hundredths_of_a_pixel` in the sim tests).
-pub const CORNER_FLOOR_PX: f64 = 0.0108;
-
-/// Corner error per image coordinate per DN of Gaussian read noise at a contrast of 204 DN
-/// (plate 0.9, ink 0.1 of 8-bit full scale), pixels per DN: the same views at 2 DN with 0.8 px
-/// of blur, the floor taken out in quadrature. It scales with the noise over the contrast.
-pub const CORNER_PX_PER_DN: f64 = 0.0048;
-
-/// A corner's standard error per image coordinate, pixels, at read noise `noise_dn` and
-/// ink-to-plate `contrast_dn` (both in 8-bit DN): [`CORNER_FLOOR_PX`] and
-/// [`CORNER_PX_PER_DN`] in quadrature.
-pub fn corner_sigma_px(noise_dn: f64, contrast_dn: f64) -> f64 {
-    let slope = CORNER_PX_PER_DN * 204.0 / contrast_dn.max(1.0);
-    (CORNER_FLOOR_PX.powi(2) + (slope * noise_dn).powi(2)).sqrt()
 }
 
 /// Finds and identifies the inner corners of `board` in `image`: none unless every row and
@@ -60,11 +40,7 @@ pub(super) fn detect(
     options: &DetectorOptions,
 ) -> Result<BoardDetection, DetectError> {
     board.validate()?;
-    let samples: Vec<u8> = image
-        .data()
-        .iter()
-        .map(|v| (v * 255.0 + 0.5).clamp(0.0, 255.0) as u8)
-        .collect();
+    let samples = eight_bit(image);
     let view = GrayImageView {
         width: image.width(),
         height: image.height(),
@@ -102,50 +78,22 @@ pub(super) fn detect(
         }
     }
     let (found, (ids, contrast), candidates) = best.ok_or(too_few(most))?;
-    // The image's noise less the rounding the floor holds, in DN.
-    let noise_dn = chess_corners::estimate_noise_sigma_u8(
-        &samples,
-        image.width() as u32,
-        image.height() as u32,
-    )
-    .ok()
-    .flatten()
-    .map_or(0.0, |s| (f64::from(s).powi(2) - 1.0 / 12.0).max(0.0).sqrt());
-    let variance = corner_sigma_px(noise_dn, contrast * 255.0).powi(2);
-    let mut points: Vec<DetectedPoint> = found
-        .corners
-        .iter()
-        .zip(ids)
-        .map(|(c, id)| DetectedPoint {
-            id,
-            pixel: Point2::new(f64::from(c.position.x), f64::from(c.position.y)),
-            covariance_px: Matrix2::identity() * variance,
+    let corners = ids
+        .into_iter()
+        .zip(&found.corners)
+        .map(|(id, c)| {
+            (
+                id,
+                Point2::new(f64::from(c.position.x), f64::from(c.position.y)),
+            )
         })
         .collect();
-    points.sort_by_key(|p| p.id);
-    let model = board.model();
-    let board_xy: Vec<Point2<f64>> = points
-        .iter()
-        .map(|p| Point2::new(model.points[p.id].x, model.points[p.id].y))
-        .collect();
-    let image_xy: Vec<Point2<f64>> = points.iter().map(|p| p.pixel).collect();
-    let image_from_board =
-        homography::fit_homography(&board_xy, &image_xy).ok_or(too_few(points.len()))?;
-    let squared: f64 = board_xy
-        .iter()
-        .zip(&image_xy)
-        .filter_map(|(b, i)| Some((homography::apply(&image_from_board, b)? - i).norm_squared()))
-        .sum();
-    let homography_rms_px = (squared / points.len() as f64).sqrt();
-    if points.len() < options.min_points {
-        return Err(too_few(points.len()));
-    }
-    Ok(BoardDetection {
-        unidentified: candidates.saturating_sub(points.len()),
-        points,
-        image_from_board,
-        homography_rms_px,
-    })
+    let found = FoundCorners {
+        corners,
+        contrast,
+        candidates,
+    };
+    corner_detection(image, &samples, &board.model(), found, need, options)
 }
 
 /// The board ids of the labelled `corners` (in their order) and the contrast of the board's
@@ -208,29 +156,14 @@ fn identify(
     let image_from_labels = at(&labels)?;
     // The mean sample of the inner squares by the colour these labels give them: square
     // (col + 1, row + 1) of the board lies between corners (col, row) and (col + 1, row + 1).
-    let (mut black, mut white) = ((0.0, 0usize), (0.0, 0usize));
-    for row in 0..rows - 1 {
-        for col in 0..cols - 1 {
+    let squares = (0..rows - 1).flat_map(|row| {
+        (0..cols - 1).map(move |col| {
             let centre = Point2::new(f64::from(col) + 0.5, f64::from(row) + 0.5);
-            let p = homography::apply(&image_from_labels, &centre)?;
-            let (x, y) = (p.x.round(), p.y.round());
-            if x < 0.0 || y < 0.0 || x >= image.width() as f64 || y >= image.height() as f64 {
-                continue;
-            }
-            let value = f64::from(image.at(x as usize, y as usize));
-            let slot = if Chessboard::is_black(col as usize + 1, row as usize + 1) {
-                &mut black
-            } else {
-                &mut white
-            };
-            slot.0 += value;
-            slot.1 += 1;
-        }
-    }
-    if black.1 == 0 || white.1 == 0 {
-        return None;
-    }
-    let (black, white) = (black.0 / black.1 as f64, white.0 / white.1 as f64);
+            let black = Chessboard::is_black(col as usize + 1, row as usize + 1);
+            (centre, black)
+        })
+    });
+    let (black, white) = square_levels(image, &image_from_labels, squares)?;
     let turned = black > white;
     let ids = labels
         .iter()

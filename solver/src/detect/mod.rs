@@ -2,7 +2,8 @@
 //! dot centres or chessboard corners identified by id, the pair's agreement check (a rectified
 //! pair's rows), triangulation with covariances (eq. (1) for a rectified pair), and the board
 //! pose (Kabsch, then refined on the stereo reprojection error). A chessboard's corners are
-//! found as `chessboard` says; the rest of this page is the dot board's.
+//! found as `chessboard` says, a ChArUco board's as `charuco` says; the rest of this page is
+//! the dot board's.
 //!
 //! # Pattern
 //! The board is a [`DotGrid`]: dark dots on a light plate, dot `id = row * cols + col` at the
@@ -32,8 +33,10 @@
 //! front, whole dots only (a dot cut by the image border or an occluder is left out).
 
 mod blobs;
+mod charuco;
 mod chessboard;
-pub use chessboard::{CORNER_FLOOR_PX, CORNER_PX_PER_DN, corner_sigma_px};
+mod corners;
+pub use corners::{CORNER_FLOOR_PX, CORNER_PX_PER_DN, corner_sigma_px};
 pub(crate) mod homography;
 pub use homography::circle_image_centre;
 mod identify;
@@ -305,8 +308,8 @@ impl BoardDetection {
     }
 }
 
-/// Finds and identifies the points of `target` in `image`: the dots, or a chessboard's inner
-/// corners (all of them).
+/// Finds and identifies the points of `target` in `image`: the dots, a chessboard's inner
+/// corners (all of them), or the inner corners of a ChArUco board its markers identify.
 pub fn detect_board(
     image: &GrayImage,
     target: &Target,
@@ -319,6 +322,7 @@ pub fn detect_board(
             identify::identify(image, &candidates, grid, options, None)
         }
         Target::Chessboard(board) => chessboard::detect(image, board, options),
+        Target::Charuco(board) => charuco::detect(image, board, options),
     }
 }
 
@@ -341,5 +345,6 @@ pub fn detect_board_through(
             identify::identify(image, &candidates, grid, options, lens)
         }
         Target::Chessboard(board) => chessboard::detect(image, board, options),
+        Target::Charuco(board) => charuco::detect(image, board, options),
     }
 }

@@ -1,6 +1,8 @@
 mod camera;
 #[cfg(feature = "files")]
 mod camera_files;
+#[cfg(feature = "png")]
+mod charuco;
 mod common;
 mod degenerate;
 mod design;

@@ -2,6 +2,10 @@
 //! frame, metres, plane z = 0, centred on the origin), its extent and its checks. The renderer,
 //! the detectors, the noise model, the scenario checks and the CLI all take a [`Target`].
 
+mod charuco;
+
+pub use charuco::{CellIndex, Charuco, MarkerDictionary};
+
 use crate::Board;
 
 /// Why a board layout is unusable: what is wrong and what a usable one needs.
@@ -146,7 +150,7 @@ impl Chessboard {
     }
 }
 
-/// A calibration target: the seed's dot board or a chessboard.
+/// A calibration target: the seed's dot board, a chessboard or a ChArUco board.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(tag = "kind", rename_all = "snake_case"))]
@@ -155,6 +159,8 @@ pub enum Target {
     Dots(DotGrid),
     /// A chessboard; its points are the inner corners.
     Chessboard(Chessboard),
+    /// A ChArUco board as OpenCV draws it; its points are the inner corners, OpenCV's ids.
+    Charuco(Charuco),
 }
 
 impl Target {
@@ -163,11 +169,12 @@ impl Target {
         Self::Dots(DotGrid::reference())
     }
 
-    /// The target's name in files and messages: `dots` or `chessboard`.
+    /// The target's name in files and messages: `dots`, `chessboard` or `charuco`.
     pub fn kind(&self) -> &'static str {
         match self {
             Self::Dots(_) => "dots",
             Self::Chessboard(_) => "chessboard",
+            Self::Charuco(_) => "charuco",
         }
     }
 
@@ -176,6 +183,7 @@ impl Target {
         match self {
             Self::Dots(grid) => grid.model(),
             Self::Chessboard(board) => board.model(),
+            Self::Charuco(board) => board.model(),
         }
     }
 
@@ -184,6 +192,7 @@ impl Target {
         match self {
             Self::Dots(grid) => grid.cols * grid.rows,
             Self::Chessboard(board) => board.cols * board.rows,
+            Self::Charuco(board) => board.inner_cols() * board.inner_rows(),
         }
     }
 
@@ -192,11 +201,12 @@ impl Target {
         match self {
             Self::Dots(grid) => grid.pitch_m,
             Self::Chessboard(board) => board.square_m,
+            Self::Charuco(board) => board.square_m,
         }
     }
 
     /// Half extents of what is printed around the outermost points, metres: the dots' outer
-    /// centres, or the chessboard's squares (a plate's border is measured from here).
+    /// centres, or the squares' field (a plate's border is measured from here).
     pub fn half_extents_m(&self) -> (f64, f64) {
         match self {
             Self::Dots(grid) => (
@@ -204,14 +214,17 @@ impl Target {
                 0.5 * (grid.rows as f64 - 1.0) * grid.pitch_m,
             ),
             Self::Chessboard(board) => board.half_extents_m(),
+            Self::Charuco(board) => board.half_extents_m(),
         }
     }
 
-    /// Checks that the layout is usable ([`DotGrid::validate`], [`Chessboard::validate`]).
+    /// Checks that the layout is usable ([`DotGrid::validate`], [`Chessboard::validate`],
+    /// [`Charuco::validate`]).
     pub fn validate(&self) -> Result<(), InvalidTarget> {
         match self {
             Self::Dots(grid) => grid.validate(),
             Self::Chessboard(board) => board.validate(),
+            Self::Charuco(board) => board.validate(),
         }
     }
 }

@@ -1,16 +1,19 @@
-"""handeye's chessboard detector against OpenCV's on the same rendered views.
+"""handeye's chessboard and ChArUco detectors against OpenCV's on the same rendered views.
 
-`handeye render --stations N` renders N spread stations of a one-camera chessboard scenario
-(the image noise and tilts below) with each view's true corner pixels (`K_truth.json`);
-`handeye detect` finds the board in each `K_left.png`, and OpenCV's `findChessboardCornersSB`
-with `CALIB_CB_ACCURACY` (and `CALIB_CB_NORMALIZE_IMAGE`, its default) in the same images,
-timed in this process. Both are scored against the truth of the corners the view shows: the
-detection rate (images with the board found, corners found of those visible), the RMS
-distance to the truth per image coordinate, and handeye's mislabelled corners (by id; OpenCV's
-corners are matched to the nearest true corner, its ordering left aside). Prints a Markdown
-table; --json writes the figures.
+`handeye render --stations N` renders N spread stations of a one-camera scenario with the board
+(`--board chessboard`: 9 x 6 inner corners of 30 mm squares; `--board charuco`: 10 x 7 squares
+of 30 mm, 22 mm markers of `DICT_5X5_100`, the same field) at the image noise and tilts below,
+with each view's true corner pixels (`K_truth.json`); `handeye detect` finds the board in each
+`K_left.png`, and OpenCV in the same images, timed in this process: `findChessboardCornersSB`
+with `CALIB_CB_ACCURACY` (and `CALIB_CB_NORMALIZE_IMAGE`, its default) for a chessboard,
+`cv2.aruco.CharucoDetector` (its default parameters) for a ChArUco board. Both are scored
+against the truth of the corners the view shows: the detection rate (images with the board
+found, corners found of those visible), the RMS distance to the truth per image coordinate,
+and the mislabelled corners (by id; OpenCV's chessboard corners are matched to the nearest
+true corner, its ordering left aside, while its ChArUco ids are OpenCV's and handeye's alike).
+Prints a Markdown table; --json writes the figures.
 
-    python peers/chessboard_compare.py --handeye target/release/handeye [--views 40]
+    python peers/target_compare.py --handeye target/release/handeye [--board charuco] [--views 40]
 """
 
 import argparse
@@ -25,7 +28,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-SCENARIO = """name = "chessboard-views"
+SCENARIO = """name = "target-views"
 seed = {seed}
 trials = 1
 observer = "rendered"
@@ -35,11 +38,7 @@ methods = ["park-martin"]
 cameras = 1
 
 [board]
-kind = "chessboard"
-cols = {cols}
-rows = {rows}
-square_mm = {square_mm}
-
+{board}
 [image_noise]
 read_noise_dn = {read_noise_dn}
 blur_sigma_px = {blur_px}
@@ -81,14 +80,51 @@ def nearest(corners, truth):
     return out
 
 
+def board_table(a):
+    """The scenario's `[board]` keys for --board."""
+    if a.board == "chessboard":
+        return f'kind = "chessboard"\ncols = {a.cols}\nrows = {a.rows}\nsquare_mm = {a.square_mm}\n'
+    return (
+        f'kind = "charuco"\nsquares_x = {a.cols + 1}\nsquares_y = {a.rows + 1}\n'
+        f'square_mm = {a.square_mm}\nmarker_mm = {a.marker_mm}\ndictionary = "{a.dictionary}"\n'
+    )
+
+
+def opencv_detector(a):
+    """OpenCV's detector for --board: a function of a gray image giving {id: (x, y)} (ids
+    OpenCV's, or None to match by the nearest true corner) or None where no board is found."""
+    if a.board == "chessboard":
+        def chessboard(gray):
+            ok, corners = cv2.findChessboardCornersSB(
+                gray, (a.cols, a.rows), flags=cv2.CALIB_CB_ACCURACY + cv2.CALIB_CB_NORMALIZE_IMAGE
+            )
+            return (None, corners.reshape(-1, 2)) if ok else None
+        return chessboard
+    dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, a.dictionary))
+    board = cv2.aruco.CharucoBoard(
+        (a.cols + 1, a.rows + 1), a.square_mm, a.marker_mm, dictionary
+    )
+    detector = cv2.aruco.CharucoDetector(board)
+
+    def charuco(gray):
+        corners, ids, _, _ = detector.detectBoard(gray)
+        if ids is None or len(ids) == 0:
+            return None
+        return (ids.reshape(-1).tolist(), corners.reshape(-1, 2))
+    return charuco
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--handeye", default="target/release/handeye")
+    p.add_argument("--board", choices=["chessboard", "charuco"], default="chessboard")
     p.add_argument("--views", type=int, default=40)
     p.add_argument("--seed", type=int, default=44)
-    p.add_argument("--cols", type=int, default=9)
-    p.add_argument("--rows", type=int, default=6)
+    p.add_argument("--cols", type=int, default=9, help="inner corners per row")
+    p.add_argument("--rows", type=int, default=6, help="rows of inner corners")
     p.add_argument("--square-mm", type=float, default=30.0)
+    p.add_argument("--marker-mm", type=float, default=22.0, help="a ChArUco board's markers")
+    p.add_argument("--dictionary", default="DICT_5X5_100", help="a ChArUco board's markers")
     p.add_argument("--read-noise-dn", type=float, default=2.0)
     p.add_argument("--blur-px", type=float, default=0.8)
     p.add_argument("--max-tilt-deg", type=float, default=60.0)
@@ -101,9 +137,7 @@ def main():
         scenario.write_text(
             SCENARIO.format(
                 seed=a.seed,
-                cols=cols,
-                rows=rows,
-                square_mm=a.square_mm,
+                board=board_table(a),
                 read_noise_dn=a.read_noise_dn,
                 blur_px=a.blur_px,
                 max_tilt_deg=a.max_tilt_deg,
@@ -116,6 +150,7 @@ def main():
             "opencv": {"found": 0, "corners": 0, "errors": [], "wrong": 0, "ms": []},
         }
         visible_total, tilts = 0, []
+        opencv = opencv_detector(a)
         for k in range(a.views):
             truth_doc = json.loads((views / f"{k}_truth.json").read_text())
             truth = {
@@ -153,13 +188,17 @@ def main():
                 h["ms"].append(d["detect_ms"])
             gray = cv2.imread(str(image), cv2.IMREAD_GRAYSCALE)
             started = time.perf_counter()
-            ok, corners = cv2.findChessboardCornersSB(
-                gray, (cols, rows), flags=cv2.CALIB_CB_ACCURACY + cv2.CALIB_CB_NORMALIZE_IMAGE
-            )
+            answer = opencv(gray)
             o = tally["opencv"]
             o["ms"].append((time.perf_counter() - started) * 1e3)
-            if ok:
-                errors, wrong = score(nearest(corners.reshape(-1, 2), truth), truth)
+            if answer is not None:
+                ids, corners = answer
+                found = (
+                    nearest(corners, truth)
+                    if ids is None
+                    else {i: (float(x), float(y)) for i, (x, y) in zip(ids, corners)}
+                )
+                errors, wrong = score(found, truth)
                 o["found"] += 1
                 o["corners"] += len(errors)
                 o["errors"] += errors
@@ -170,8 +209,14 @@ def main():
         "tilt_deg_median": statistics.median(tilts),
         "visible_corners": visible_total,
     }
+    what = (
+        f"a {cols} x {rows} chessboard ({a.square_mm} mm squares)"
+        if a.board == "chessboard"
+        else f"a {cols + 1} x {rows + 1} ChArUco board ({a.square_mm} mm squares, "
+        f"{a.marker_mm} mm {a.dictionary} markers)"
+    )
     print(
-        f"{a.views} one-camera views of a {cols} x {rows} chessboard ({a.square_mm} mm squares), "
+        f"{a.views} one-camera views of {what}, "
         f"{a.read_noise_dn} DN read noise, {a.blur_px} px blur, tilts {min(tilts):.0f}-"
         f"{max(tilts):.0f} deg (median {statistics.median(tilts):.0f}):\n"
     )
@@ -190,9 +235,11 @@ def main():
         }
         figures[name] = row
         label = {
-            "handeye": "handeye (ChESS + saddle point, calib-targets grid)",
-            "opencv": f"OpenCV {cv2.__version__} findChessboardCornersSB (ACCURACY)",
-        }[name]
+            ("handeye", "chessboard"): "handeye (ChESS + saddle point, calib-targets grid)",
+            ("handeye", "charuco"): "handeye (ChESS + saddle point, calib-targets ChArUco)",
+            ("opencv", "chessboard"): f"OpenCV {cv2.__version__} findChessboardCornersSB (ACCURACY)",
+            ("opencv", "charuco"): f"OpenCV {cv2.__version__} CharucoDetector",
+        }[(name, a.board)]
         print(
             f"| {label} | {t['found']}/{a.views} | {t['corners']}/{visible_total} | {rms:.4f} "
             f"| {row['max_px']:.3f} | {t['wrong']} | {row['median_ms']:.1f} |"

@@ -1,0 +1,139 @@
+//! Finding a ChArUco board: ChESS corners refined to the image's saddle point (`chess-corners`,
+//! as for a chessboard), the chessboard grid grown from them, the ArUco markers decoded in its
+//! cells and the grid aligned to the board by them (the `calib-targets-charuco` crate). A
+//! partial view is used: every corner the aligned grid holds keeps its OpenCV id. The
+//! covariance and the detection's homography are `corners`'s.
+
+use calib_targets_charuco::{CharucoDetector, CharucoParams, GrayImageView};
+use nalgebra::{Matrix3, Point2};
+
+use super::chessboard::corner_config;
+use super::corners::{FoundCorners, corner_detection, eight_bit, square_levels};
+use super::{BoardDetection, DetectError, DetectorOptions, GrayImage, homography};
+use crate::target::Charuco;
+
+/// Finds the inner corners of `board` in `image` that its decoded markers identify.
+pub(super) fn detect(
+    image: &GrayImage,
+    board: &Charuco,
+    options: &DetectorOptions,
+) -> Result<BoardDetection, DetectError> {
+    board.validate()?;
+    let samples = eight_bit(image);
+    let view = GrayImageView {
+        width: image.width(),
+        height: image.height(),
+        data: &samples,
+    };
+    let need = board.inner_cols() * board.inner_rows();
+    let mut params = CharucoParams::for_board(board.spec());
+    params.chess = corner_config(false);
+    let detector =
+        CharucoDetector::new(params).map_err(|e| DetectError::InvalidSettings(e.to_string()))?;
+    let cloud = detector.detect_corners(&view);
+    let found =
+        detector
+            .detect_with_corners(&view, &cloud)
+            .map_err(|_| DetectError::TooFewPoints {
+                image: "the image",
+                found: 0,
+                need: need.max(options.min_points),
+            })?;
+    let cloud = cloud.len();
+    let corners: Vec<(usize, Point2<f64>)> = found
+        .corners
+        .iter()
+        .filter(|c| (c.id as usize) < need)
+        .map(|c| {
+            let pixel = Point2::new(f64::from(c.position.x), f64::from(c.position.y));
+            (c.id as usize, pixel)
+        })
+        .collect();
+    let corners = consistent_with_neighbours(corners, board.inner_cols());
+    let contrast = contrast(image, board, &corners).unwrap_or(0.0);
+    let found = FoundCorners {
+        corners,
+        contrast,
+        candidates: cloud,
+    };
+    corner_detection(image, &samples, &board.model(), found, need, options)
+}
+
+/// How far (pixels) a corner may lie from where the homography of its neighbours puts it: a
+/// corner's noise is hundredths of a pixel and a lens bends a square's image by less than this,
+/// while a corner beside an occluder or the plate's edge, re-found on an edge that is not the
+/// board's, lies a pixel and more off.
+const NEIGHBOUR_TOLERANCE_PX: f64 = 0.3;
+
+/// The corners less those that disagree with their neighbours: each corner is predicted by the
+/// homography of the corners within one square of it (two where one gives fewer than five),
+/// and the one furthest from its prediction is dropped while it is over
+/// [`NEIGHBOUR_TOLERANCE_PX`] off. A corner with too few neighbours to predict it is kept.
+fn consistent_with_neighbours(
+    mut corners: Vec<(usize, Point2<f64>)>,
+    cols: usize,
+) -> Vec<(usize, Point2<f64>)> {
+    let grid = |id: usize| Point2::new((id % cols) as f64, (id / cols) as f64);
+    loop {
+        let worst = (0..corners.len())
+            .filter_map(|k| {
+                let at = grid(corners[k].0);
+                let neighbours = |reach: f64| -> (Vec<Point2<f64>>, Vec<Point2<f64>>) {
+                    corners
+                        .iter()
+                        .enumerate()
+                        .filter(|&(j, (id, _))| {
+                            let g = grid(*id);
+                            j != k && (g.x - at.x).abs() <= reach && (g.y - at.y).abs() <= reach
+                        })
+                        .map(|(_, (id, pixel))| (grid(*id), *pixel))
+                        .unzip()
+                };
+                let (mut from, mut to) = neighbours(1.0);
+                if from.len() < 5 {
+                    (from, to) = neighbours(2.0);
+                }
+                if from.len() < 5 {
+                    return None;
+                }
+                let h = homography::fit_homography(&from, &to)?;
+                let off = (homography::apply(&h, &at)? - corners[k].1).norm();
+                Some((k, off))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        match worst {
+            Some((k, off)) if off > NEIGHBOUR_TOLERANCE_PX => {
+                corners.remove(k);
+            }
+            _ => return corners,
+        }
+    }
+}
+
+/// The squares' contrast (white less black, 0-1 of full scale) about the found corners: the
+/// black squares' centres against the white squares' margins (the middle of the strip above
+/// each marker), through the homography from OpenCV's board frame in squares to the image.
+fn contrast(image: &GrayImage, board: &Charuco, corners: &[(usize, Point2<f64>)]) -> Option<f64> {
+    let cols = board.inner_cols();
+    let squares: Vec<Point2<f64>> = corners
+        .iter()
+        .map(|(id, _)| Point2::new((id % cols + 1) as f64, (id / cols + 1) as f64))
+        .collect();
+    let pixels: Vec<Point2<f64>> = corners.iter().map(|(_, p)| *p).collect();
+    let image_from_squares: Matrix3<f64> = homography::fit_homography(&squares, &pixels)?;
+    let margin = 0.25 * (1.0 - board.marker_m / board.square_m);
+    let seen = |i: usize, j: usize| {
+        squares
+            .iter()
+            .any(|s| (s.x - i as f64 - 0.5).abs() <= 0.5 && (s.y - j as f64 - 0.5).abs() <= 0.5)
+    };
+    let samples = (0..board.squares_y).flat_map(|j| {
+        (0..board.squares_x).filter_map(move |i| {
+            let black = board.marker_at(i as i64, j as i64).is_none();
+            let y = if black { 0.5 } else { margin };
+            seen(i, j).then_some((Point2::new(i as f64 + 0.5, j as f64 + y), black))
+        })
+    });
+    let (black, white) = square_levels(image, &image_from_squares, samples.collect::<Vec<_>>())?;
+    Some((white - black).max(0.0))
+}
