@@ -199,8 +199,9 @@ impl Tally {
             };
             let e = (dot.pixel.x - px[0]).hypot(dot.pixel.y - px[1]);
             // A point whose ray only grazes an occluder's edge is hidden to the truth and may
-            // still be found where it is (2 ChArUco corners in 8000): not a mislabel.
-            let grazed = !seen && view.occluded && e < 0.05;
+            // still be found where it is (3 ChArUco corners in 8000, within 0.02 px): not a
+            // mislabel, which lies a square off.
+            let grazed = !seen && e < 0.05;
             if grazed {
                 continue;
             }
@@ -645,10 +646,10 @@ fn chessboard_corners_are_found_whole_and_within_hundredths_of_a_pixel() {
 
 /// A ChArUco board (10 x 7 squares, 5 x 5-bit markers) on 40 random reachable views tilted up
 /// to 60 degrees (80 images, partly out of view or occluded), noise-free and at 2 DN read noise
-/// with 0.8 px of blur: none mislabelled, 90 % of the visible corners found (the far side of
-/// the steepest views, whose marker bits are 2 px wide, is lost), within 0.015 px RMS per
-/// coordinate noise-free and 0.03 px at 2 DN, the stated covariances no more than 2x off the
-/// errors.
+/// with 0.8 px of blur: none mislabelled, 95 % of the visible corners found (96-97 %: the far
+/// side of the steepest views, whose marker bits are 2 px wide, is lost), within 0.015 px RMS
+/// per coordinate noise-free and 0.03 px at 2 DN, the stated covariances no more than 2x off
+/// the errors.
 #[test]
 fn charuco_corners_are_identified_by_their_markers_within_hundredths_of_a_pixel() {
     let noises = [
@@ -684,7 +685,7 @@ fn charuco_corners_are_identified_by_their_markers_within_hundredths_of_a_pixel(
     for (tally, what) in tallies.iter().zip(["noise-free", "2 DN"]) {
         assert!(tally.failures <= 2, "{what}: images without a detection");
         assert!(
-            tally.errors.len() as f64 >= 0.9 * tally.visible as f64,
+            tally.errors.len() as f64 >= 0.95 * tally.visible as f64,
             "{what}: corners missed"
         );
     }

@@ -8,7 +8,7 @@ use calib_targets_charuco::{CharucoDetector, CharucoParams, GrayImageView};
 use nalgebra::{Matrix3, Point2};
 
 use super::chessboard::corner_config;
-use super::corners::{FoundCorners, corner_detection, eight_bit, square_levels};
+use super::corners::{FoundCorners, IdentifiedCorners, corner_detection, eight_bit, square_levels};
 use super::{BoardDetection, DetectError, DetectorOptions, GrayImage, homography};
 use crate::target::Charuco;
 
@@ -25,22 +25,63 @@ pub(super) fn detect(
         height: image.height(),
         data: &samples,
     };
+    // The full image first; where that leaves out corners the board's homography puts inside
+    // the image, the image upscaled 2x too (ChESS's ring of 5 px then stays inside the white
+    // margin about a corner of small squares, which a marker's border crosses otherwise), and
+    // the pass that identifies more (its corners refined again in the image itself: a saddle
+    // fitted to interpolated samples is off by a hundredth of a pixel).
+    let (mut corners, mut cloud) = pass(&view, board, corner_config(false), false)?;
+    if corners.len() < in_image(image, board, &corners) {
+        let upscaled = corner_config(false).with_upscale(chess_corners::UpscaleConfig::fixed(2));
+        if let Ok((more, more_cloud)) = pass(&view, board, upscaled, true)
+            && more.len() > corners.len()
+        {
+            (corners, cloud) = (more, more_cloud);
+        }
+    }
+    if corners.is_empty() {
+        return Err(DetectError::TooFewPoints {
+            image: "the image",
+            found: 0,
+            need: options.min_points,
+        });
+    }
+    let contrast = contrast(image, board, &corners).unwrap_or(0.0);
+    let found = FoundCorners {
+        corners,
+        contrast,
+        candidates: cloud,
+    };
+    // A part of the board is identified: the options' minimum is what it needs.
+    corner_detection(
+        image,
+        &samples,
+        &board.model(),
+        found,
+        options.min_points,
+        options,
+    )
+}
+
+/// One detection with the corner finder's `config`: the corners its markers identify, by id
+/// (`refine`d again in the image where the finder ran on an upscaled one), less those that
+/// disagree with their neighbours, and the size of the corner cloud.
+fn pass(
+    view: &GrayImageView<'_>,
+    board: &Charuco,
+    config: calib_targets_core::DetectorConfig,
+    refine: bool,
+) -> Result<(IdentifiedCorners, usize), DetectError> {
     let need = board.inner_cols() * board.inner_rows();
     let mut params = CharucoParams::for_board(board.spec());
-    params.chess = corner_config(false);
+    params.chess = config;
     let detector =
         CharucoDetector::new(params).map_err(|e| DetectError::InvalidSettings(e.to_string()))?;
-    let cloud = detector.detect_corners(&view);
-    let found =
-        detector
-            .detect_with_corners(&view, &cloud)
-            .map_err(|_| DetectError::TooFewPoints {
-                image: "the image",
-                found: 0,
-                need: need.max(options.min_points),
-            })?;
-    let cloud = cloud.len();
-    let corners: Vec<(usize, Point2<f64>)> = found
+    let cloud = detector.detect_corners(view);
+    let Ok(found) = detector.detect_with_corners(view, &cloud) else {
+        return Ok((Vec::new(), cloud.len()));
+    };
+    let corners = found
         .corners
         .iter()
         .filter(|c| (c.id as usize) < need)
@@ -49,14 +90,65 @@ pub(super) fn detect(
             (c.id as usize, pixel)
         })
         .collect();
-    let corners = consistent_with_neighbours(corners, board.inner_cols());
-    let contrast = contrast(image, board, &corners).unwrap_or(0.0);
-    let found = FoundCorners {
-        corners,
-        contrast,
-        candidates: cloud,
+    let corners = if refine {
+        refined_in_the_image(view, corners)
+    } else {
+        corners
     };
-    corner_detection(image, &samples, &board.model(), found, need, options)
+    Ok((
+        consistent_with_neighbours(corners, board.inner_cols()),
+        cloud.len(),
+    ))
+}
+
+/// The `corners` (found on the image upscaled) refined to the saddle point of the image's own
+/// samples; a corner the refiner rejects keeps its place.
+fn refined_in_the_image(view: &GrayImageView<'_>, corners: IdentifiedCorners) -> IdentifiedCorners {
+    use chess_corners_core::{CornerRefiner, RefineContext, RefineStatus};
+    let Some(image) =
+        chess_corners_core::ImageView::from_u8_slice(view.width, view.height, view.data)
+    else {
+        return corners;
+    };
+    let mut refiner = chess_corners_core::SaddlePointRefiner::new(
+        chess_corners_core::SaddlePointConfig::default(),
+    );
+    let reach = f64::from(refiner.radius()) + 2.0;
+    let (w, h) = (view.width as f64, view.height as f64);
+    corners
+        .into_iter()
+        .map(|(id, p)| {
+            if p.x < reach || p.y < reach || p.x > w - 1.0 - reach || p.y > h - 1.0 - reach {
+                return (id, p);
+            }
+            let r = refiner.refine(
+                [p.x as f32, p.y as f32],
+                RefineContext::new(Some(image), None),
+            );
+            if r.status == RefineStatus::Accepted {
+                (id, Point2::new(f64::from(r.x), f64::from(r.y)))
+            } else {
+                (id, p)
+            }
+        })
+        .collect()
+}
+
+/// How many of the board's corners the homography of the found `corners` puts inside the
+/// image, at least a corner finder's reach (6 px) from its edge; 0 with fewer than 4 found.
+fn in_image(image: &GrayImage, board: &Charuco, corners: &[(usize, Point2<f64>)]) -> usize {
+    let cols = board.inner_cols();
+    let grid = |id: usize| Point2::new((id % cols) as f64, (id / cols) as f64);
+    let (from, to): (Vec<Point2<f64>>, Vec<Point2<f64>>) =
+        corners.iter().map(|(id, p)| (grid(*id), *p)).unzip();
+    let Some(image_from_grid) = homography::fit_homography(&from, &to) else {
+        return 0;
+    };
+    let (w, h) = (image.width() as f64, image.height() as f64);
+    (0..cols * board.inner_rows())
+        .filter_map(|id| homography::apply(&image_from_grid, &grid(id)))
+        .filter(|p| p.x >= 6.0 && p.y >= 6.0 && p.x <= w - 7.0 && p.y <= h - 7.0)
+        .count()
 }
 
 /// How far (pixels) a corner may lie from where the homography of its neighbours puts it: a
@@ -69,10 +161,7 @@ const NEIGHBOUR_TOLERANCE_PX: f64 = 0.3;
 /// homography of the corners within one square of it (two where one gives fewer than five),
 /// and the one furthest from its prediction is dropped while it is over
 /// [`NEIGHBOUR_TOLERANCE_PX`] off. A corner with too few neighbours to predict it is kept.
-fn consistent_with_neighbours(
-    mut corners: Vec<(usize, Point2<f64>)>,
-    cols: usize,
-) -> Vec<(usize, Point2<f64>)> {
+fn consistent_with_neighbours(mut corners: IdentifiedCorners, cols: usize) -> IdentifiedCorners {
     let grid = |id: usize| Point2::new((id % cols) as f64, (id / cols) as f64);
     loop {
         let worst = (0..corners.len())

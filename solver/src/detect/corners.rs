@@ -60,10 +60,13 @@ pub(super) fn square_levels(
     (black.1 > 0 && white.1 > 0).then(|| (black.0 / black.1 as f64, white.0 / white.1 as f64))
 }
 
+/// Corners identified by board id, each with its pixel.
+pub(super) type IdentifiedCorners = Vec<(usize, Point2<f64>)>;
+
 /// What a corner detector identified in one image.
 pub(super) struct FoundCorners {
     /// The corners: board id, pixel.
-    pub corners: Vec<(usize, Point2<f64>)>,
+    pub corners: IdentifiedCorners,
     /// The squares' contrast, white less black, 0-1 of full scale.
     pub contrast: f64,
     /// How many corners the corner finder found, identified or not.

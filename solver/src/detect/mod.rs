@@ -213,14 +213,14 @@ pub enum DetectError {
         /// L shapes found.
         count: usize,
     },
-    /// Too few dots were identified.
-    #[error("only {found} board dots identified in {image}, need {need}")]
+    /// Too few board points (dots or corners) were identified.
+    #[error("only {found} board points identified in {image}, need {need}")]
     TooFewPoints {
         /// Where: `the left image`, `the right image`, `both images` or `the image`.
         image: &'static str,
-        /// Dots identified.
+        /// Points identified.
         found: usize,
-        /// Dots needed.
+        /// Points needed.
         need: usize,
     },
     /// The rows of the two images disagree: the pair is not rectified or the rig is wrong.
