@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
+use std::time::{Duration, Instant};
 
 mod suite;
 
@@ -119,6 +120,24 @@ fn planted(name: &str, plant: Plant, shift: usize) -> String {
     let path = scratch(&format!("{name}.csv"));
     std::fs::write(&path, out.join("\n")).unwrap();
     path.to_str().unwrap().to_string()
+}
+
+/// Fails when `pgrep ARGS` still finds a process 2 s after the run (a killed process is gone
+/// once the system has reaped it, a few milliseconds after its kill).
+fn assert_gone(args: &[&str]) {
+    let started = Instant::now();
+    loop {
+        let left = Command::new("pgrep").args(args).output().unwrap();
+        if left.stdout.is_empty() {
+            return;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(2),
+            "processes left (pgrep {args:?}): {}",
+            String::from_utf8_lossy(&left.stdout)
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
 }
 
 /// The validator of `docs/schemas/<file>`.

@@ -15,13 +15,15 @@ use handeye_sim::rig::TrueRig;
 use handeye_solver::ObservedPoint;
 use handeye_solver::detect::{
     BoardDetection, DetectError, DetectorOptions, GrayImage, corner_sigma_px, detect_board_through,
-    detect_pair,
+    detect_pair, join_pair,
 };
 use handeye_solver::monocular::MonoPoint;
 use handeye_solver::target::Target;
 use handeye_solver::{Pose, Rig, StereoPixel};
 use nalgebra::{Matrix2, Point2};
 use rand::Rng;
+
+use crate::external::{DetectorImage, ExternalDetector};
 
 /// Detector error per image coordinate on noise-free 8-bit renders of the reference board,
 /// pixels (README, detection: 0.0011 px RMS distance to the truth over 400 images).
@@ -432,7 +434,9 @@ pub fn left_points(found: &BoardDetection, options: &DetectorOptions) -> Vec<Mon
 /// board in each with the `told` rig; the pixel errors are against each view's noise-free
 /// observation in `exact`. On a CPU adapter the device
 /// renders the next view while this thread senses and detects the current one; on a GPU the
-/// sensor runs there too. Station `k` of the errors is `views[k]`.
+/// sensor runs there too. Station `k` of the errors is `views[k]`. `external` (a detector and
+/// the trial) detects in place of handeye's own detector.
+#[allow(clippy::too_many_arguments)] // the rigs and board, the views, their truth, the noise
 pub fn rendered(
     renderers: &RendererPool,
     told: &Rig,
@@ -441,6 +445,7 @@ pub fn rendered(
     exact: &[Vec<ObservedPoint>],
     noise: &ImageNoise,
     rng: &mut impl Rng,
+    external: Option<(&ExternalDetector, usize)>,
 ) -> Vec<Result<Seen, ObserveError>> {
     let keys: Vec<[NoiseKey; 2]> = views
         .iter()
@@ -496,46 +501,71 @@ pub fn rendered(
             };
             out.push(sensed.map_err(ObserveError::from).and_then(|()| {
                 let samples = [&mut *left, &mut *right];
-                detected(
-                    told,
-                    board,
-                    view,
-                    &exact[station],
-                    noise,
+                let images = Images {
                     samples,
                     gray,
                     station,
-                )
+                    external,
+                };
+                detected(told, board, view, &exact[station], noise, images)
             }));
         }
         out
     })
 }
 
-/// Detects the board in the samples of `view` (station `station`; `gray` holds the images as
-/// the detector reads them), and the detected points' distances from `exact`.
-#[allow(clippy::too_many_arguments)] // the rigs and board, the truth, the samples, the buffers
+/// One view's images as the detectors read them: the sensor's samples (left, right), the
+/// buffers of their gray images, the station, and the external detector with the trial where
+/// one detects in place of handeye's own.
+struct Images<'a, 'd> {
+    samples: [&'a mut Vec<u16>; 2],
+    gray: &'a mut [GrayImage; 2],
+    station: usize,
+    external: Option<(&'d ExternalDetector, usize)>,
+}
+
+/// Detects the board in the samples of `view` (with handeye's detector or the external one),
+/// and the detected points' distances from `exact`.
 fn detected(
     told: &Rig,
     board: &PrintedBoard,
     view: &View<'_>,
     exact: &[ObservedPoint],
     noise: &ImageNoise,
-    samples: [&mut Vec<u16>; 2],
-    gray: &mut [GrayImage; 2],
-    station: usize,
+    images: Images<'_, '_>,
 ) -> Result<Seen, ObserveError> {
+    let Images {
+        samples,
+        gray,
+        station,
+        external,
+    } = images;
     let (w, h) = view.rig.image_size();
-    let (w, h) = (w as usize, h as usize);
     let full_scale = noise.bit_depth.full_scale() as f32;
     let detect = |source| ObserveError::Detect { station, source };
-    for (image, samples) in gray.iter_mut().zip(samples).take(view.views.count()) {
-        image.refill(w, h, samples, full_scale).map_err(detect)?;
+    for (image, samples) in gray.iter_mut().zip(&samples).take(view.views.count()) {
+        image
+            .refill(w as usize, h as usize, samples, full_scale)
+            .map_err(detect)?;
     }
     let options = DetectorOptions::default();
+    // The board in image k (0 left, 1 right) through its camera.
+    let find = |k: usize, camera: &handeye_solver::camera::Camera| match external {
+        Some((detector, trial)) => detector.detect(
+            &DetectorImage {
+                trial,
+                station,
+                camera: ["left", "right"][k],
+                samples: samples[k],
+                size: (w, h),
+                bit_depth: if full_scale > 255.0 { 16 } else { 8 },
+            },
+            &board.target,
+        ),
+        None => detect_board_through(&gray[k], camera, &board.target, &options),
+    };
     if view.views == Views::Left {
-        let found =
-            detect_board_through(&gray[0], &told.left, &board.target, &options).map_err(detect)?;
+        let found = find(0, &told.left).map_err(detect)?;
         let points = left_points(&found, &options);
         let pixel_errors = points
             .iter()
@@ -550,7 +580,14 @@ fn detected(
         });
     }
     let pair = told.camera_pair().map_err(|e| detect(e.into()))?;
-    let found = detect_pair(&pair, &gray[0], &gray[1], &board.target, &options).map_err(detect)?;
+    let found = match external {
+        None => detect_pair(&pair, &gray[0], &gray[1], &board.target, &options),
+        Some(_) => find(0, pair.left()).and_then(|left| {
+            let right = find(1, pair.right())?;
+            join_pair(&pair, left, right, &board.target, &options)
+        }),
+    }
+    .map_err(detect)?;
     let mut pixel_errors = Vec::new();
     for dot in &found.points {
         if let Ok(k) = exact.binary_search_by_key(&dot.id, |e| e.id) {

@@ -282,6 +282,26 @@ fn render_twelve_stations(scenario: &std::path::Path, name: &str) -> (std::path:
     (dir, stdout)
 }
 
+/// `detect` of station 0's left image of a `render --stations` folder with its `board.toml`
+/// and `rig.toml`: the detection.json it writes.
+fn detect_first_view(dir: &std::path::Path) -> serde_json::Value {
+    let detection = dir.join("0_detection.json");
+    assert_exit(
+        &handeye(&[
+            "detect",
+            dir.join("0_left.png").to_str().unwrap(),
+            "--board",
+            dir.join("board.toml").to_str().unwrap(),
+            "--rig",
+            dir.join("rig.toml").to_str().unwrap(),
+            "--out",
+            detection.to_str().unwrap(),
+        ]),
+        0,
+    );
+    serde_json::from_str(&std::fs::read_to_string(&detection).unwrap()).unwrap()
+}
+
 /// Every method's answer `key` (`base_from_cam`, `flange_from_cam`) in `calibrate --output
 /// json`'s results, in order.
 fn answers(result: &serde_json::Value, key: &str) -> Vec<serde_json::Value> {
@@ -471,23 +491,8 @@ fn calibrate_from_a_folder_of_chessboard_images() {
     .unwrap();
     let (dir, stdout) = render_twelve_stations(&scenario, "images-chessboard");
     assert!(stdout.contains("--board"), "{stdout}");
-    let (board, rig) = (dir.join("board.toml"), dir.join("rig.toml"));
-    let detection = dir.join("0_detection.json");
-    assert_exit(
-        &handeye(&[
-            "detect",
-            dir.join("0_left.png").to_str().unwrap(),
-            "--board",
-            board.to_str().unwrap(),
-            "--rig",
-            rig.to_str().unwrap(),
-            "--out",
-            detection.to_str().unwrap(),
-        ]),
-        0,
-    );
-    let found: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&detection).unwrap()).unwrap();
+    let board = dir.join("board.toml");
+    let found = detect_first_view(&dir);
     assert_eq!(found["board"], "chessboard");
     assert_eq!(found["points"].as_array().unwrap().len(), 54, "{found}");
     let truth = dir.join("truth.json");
@@ -546,23 +551,8 @@ fn calibrate_from_charuco_images_with_a_third_of_the_board_out_of_view() {
     let mean = out_of_view.iter().sum::<f64>() / 12.0;
     println!("out of view: {out_of_view:.2?}, mean {mean:.3}");
     assert!(mean > 0.3, "a third of the board out of view: {mean}");
-    let (board, rig) = (dir.join("board.toml"), dir.join("rig.toml"));
-    let detection = dir.join("0_detection.json");
-    assert_exit(
-        &handeye(&[
-            "detect",
-            dir.join("0_left.png").to_str().unwrap(),
-            "--board",
-            board.to_str().unwrap(),
-            "--rig",
-            rig.to_str().unwrap(),
-            "--out",
-            detection.to_str().unwrap(),
-        ]),
-        0,
-    );
-    let found: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&detection).unwrap()).unwrap();
+    let board = dir.join("board.toml");
+    let found = detect_first_view(&dir);
     assert_eq!(found["board"], "charuco");
     let ids: Vec<u64> = found["points"]
         .as_array()

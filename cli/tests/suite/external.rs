@@ -1,9 +1,8 @@
 //! External methods through `run` and `sweep`: faulty clients, logs, the built-in twin, OpenCV.
 
 use std::path::PathBuf;
-use std::process::Command;
 
-use crate::{assert_exit, handeye, opencv_python, repo, scratch};
+use crate::{assert_exit, assert_gone, handeye, opencv_python, repo, scratch};
 
 /// A scenario with the external methods `(name, command)` (the command's first word is
 /// `python3`, the rest its arguments) on the analytic reference set-up.
@@ -96,15 +95,7 @@ fn faulty_external_methods_fail_their_trials_and_never_hang_the_run() {
         (400_000..=1 << 20).contains(&log),
         "stderr log of {log} bytes"
     );
-    let left = Command::new("pgrep")
-        .args(["-f", &format!("{clients} hang")])
-        .output()
-        .unwrap();
-    assert!(
-        left.stdout.is_empty(),
-        "processes left: {}",
-        String::from_utf8_lossy(&left.stdout)
-    );
+    assert_gone(&["-f", &format!("{clients} hang")]);
 
     let missing = external_scenario("missing", 2, &[("nowhere", &["no-such-program-x"], 5.0)]);
     let r = handeye(&[

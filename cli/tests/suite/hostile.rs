@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use crate::{assert_exit, handeye, repo, scratch};
+use crate::{assert_exit, assert_gone, handeye, repo, scratch};
 
 /// The scenario `name` with `park-martin` and the client `kind` of clients.py as the external
 /// method `kind` (the analytic reference set-up), plus `extra` TOML. The client's command line
@@ -78,24 +78,6 @@ fn groups(log: &Path) -> Vec<String> {
         .filter_map(|l| l.split_whitespace().next())
         .map(str::to_string)
         .collect()
-}
-
-/// Fails when `pgrep ARGS` still finds a process 2 s after the run (a killed process is gone
-/// once the system has reaped it, a few milliseconds after its kill).
-fn assert_gone(args: &[&str]) {
-    let started = Instant::now();
-    loop {
-        let left = Command::new("pgrep").args(args).output().unwrap();
-        if left.stdout.is_empty() {
-            return;
-        }
-        assert!(
-            started.elapsed() < Duration::from_secs(2),
-            "processes left (pgrep {args:?}): {}",
-            String::from_utf8_lossy(&left.stdout)
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
 }
 
 /// Fails when a process of one of the groups `group_ids`, or one whose command line holds

@@ -4,6 +4,7 @@
 mod calibrate;
 mod console;
 mod detect;
+mod detectors;
 mod doctor;
 mod export;
 mod external;

@@ -98,6 +98,9 @@ pub fn summary_json(result: &RunResult) -> Result<String, serde_json::Error> {
         "thresholds": result.thresholds,
         "table1": result.table1,
     });
+    if let Some(detector) = &result.detector {
+        summary["detector"] = json!(detector);
+    }
     // Eye-to-hand stereo files stay as they were; eye-in-hand and one-camera ones say so.
     if result.setup != SetUp::EyeToHand {
         summary["setup"] = json!(result.setup.name());
@@ -396,9 +399,13 @@ fn uncertainty_table(out: &mut String, result: &RunResult) {
 
 /// The noise model of a run, in words for a caption: the observer and the pixel noise.
 fn noise_model(result: &RunResult) -> String {
-    let observer = match result.observer.name() {
-        "rendered" => "rendered images, the detector's noise table predicting",
-        _ => "analytic observer,",
+    let observer = match (result.observer.name(), &result.detector) {
+        ("rendered", Some(detector)) => format!(
+            "rendered images seen by the external detector `{detector}`, handeye's detector's \
+             noise table predicting"
+        ),
+        ("rendered", None) => "rendered images, the detector's noise table predicting".into(),
+        _ => "analytic observer,".into(),
     };
     format!(
         "{observer} {:.4} px of pixel noise per coordinate",
@@ -417,9 +424,13 @@ pub fn markdown(result: &RunResult) -> String {
     }
     let _ = writeln!(
         out,
-        "Observer `{}`, {} trials, seed {}; seed protocol {} stations, spread set {} stations \
+        "Observer `{}`{}, {} trials, seed {}; seed protocol {} stations, spread set {} stations \
          {}. Pixel sigma {:.4} px{}.\n",
         result.observer.name(),
+        result
+            .detector
+            .as_ref()
+            .map_or(String::new(), |d| format!(" (the external detector `{d}`)")),
         result.trials,
         result.seed,
         result.stations.0,

@@ -12,6 +12,7 @@
 //! that trial with the reason and kills the process's whole process group; the next request
 //! starts a fresh process. Every process is killed when the run ends ([`process`]).
 
+mod detector;
 mod process;
 mod protocol;
 
@@ -23,6 +24,7 @@ use std::time::Duration;
 use handeye_solver::{CalibrationData, SeedProtocol};
 use serde_json::Value;
 
+pub use detector::{DETECTOR_PROTOCOL, DetectorImage, ExternalDetector, UNSTATED_SIGMA_FLOOR_PX};
 pub use process::end_all_processes;
 pub use protocol::{
     PROTOCOL, RequestPoint, Response, board_poses, check_addressed, parse_response, read_line,
@@ -31,7 +33,7 @@ pub use protocol::{
 
 use crate::calibrator::{Answer, Calibrator, MethodError, SetUp, StationSet, TrialData};
 use crate::scenario::ExternalSection;
-use process::Process;
+use process::{Pool, Process};
 
 /// How much of a method's stderr its log keeps, bytes; the rest is counted, not written.
 const LOG_CAP: usize = 1 << 20;
@@ -45,7 +47,7 @@ pub struct ExternalMethod {
     program: PathBuf,
     /// The scenario file's folder: the processes' working directory.
     dir: PathBuf,
-    idle: Mutex<Vec<Process>>,
+    idle: Pool,
     /// Where its processes' stderr goes (none: discarded).
     log: Mutex<Option<Arc<Mutex<Log>>>>,
 }
@@ -101,6 +103,28 @@ impl Calibrator for ExternalMethod {
     }
 }
 
+/// An external program `program` (a command's first word) resolved against `scenario_dir`
+/// (an empty path is the current folder), and the absolute folder it runs in: a relative
+/// path with a `/` joins the folder, a bare name is looked up on `PATH`.
+fn resolve_program(program: &str, scenario_dir: &Path) -> (PathBuf, PathBuf) {
+    let scenario_dir = if scenario_dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        scenario_dir
+    };
+    // Absolute, because the process runs in `scenario_dir` and a relative program path
+    // would be looked up from there on some platforms and from here on others.
+    let scenario_dir =
+        std::path::absolute(scenario_dir).unwrap_or_else(|_| scenario_dir.to_path_buf());
+    let path = PathBuf::from(program);
+    let path = if path.is_relative() && program.contains('/') {
+        scenario_dir.join(path)
+    } else {
+        path
+    };
+    (path, scenario_dir)
+}
+
 /// A capped stderr log shared by the method's processes.
 struct Log {
     file: std::fs::File,
@@ -137,27 +161,13 @@ impl ExternalMethod {
     /// The method of `spec` in a run of `setup`, its relative program path resolved against
     /// `scenario_dir` (an empty path is the current folder).
     pub fn new(spec: &ExternalSection, scenario_dir: &Path, setup: SetUp) -> Self {
-        let scenario_dir = if scenario_dir.as_os_str().is_empty() {
-            Path::new(".")
-        } else {
-            scenario_dir
-        };
-        // Absolute, because the process runs in `scenario_dir` and a relative program path
-        // would be looked up from there on some platforms and from here on others.
-        let scenario_dir =
-            std::path::absolute(scenario_dir).unwrap_or_else(|_| scenario_dir.to_path_buf());
-        let program = PathBuf::from(&spec.command[0]);
-        let program = if program.is_relative() && spec.command[0].contains('/') {
-            scenario_dir.join(program)
-        } else {
-            program
-        };
+        let (program, dir) = resolve_program(&spec.command[0], scenario_dir);
         Self {
             spec: spec.clone(),
             setup,
             program,
-            dir: scenario_dir,
-            idle: Mutex::new(Vec::new()),
+            dir,
+            idle: Pool::default(),
             log: Mutex::new(None),
         }
     }
@@ -185,15 +195,9 @@ impl ExternalMethod {
             .get("trial")
             .and_then(Value::as_u64)
             .map_or(0, |t| t as usize);
-        let idle = self
+        let mut process = self
             .idle
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .pop();
-        let mut process = match idle {
-            Some(p) => p,
-            None => self.start().map_err(MethodError::Fault)?,
-        };
+            .take(|| self.start().map_err(MethodError::Fault))?;
         let mut line = request.to_string();
         line.push('\n');
         let timeout = Duration::from_secs_f64(self.spec.timeout_s);
@@ -206,10 +210,7 @@ impl ExternalMethod {
             });
         match answer {
             Ok(answer) => {
-                self.idle
-                    .lock()
-                    .unwrap_or_else(PoisonError::into_inner)
-                    .push(process);
+                self.idle.give(process);
                 answer.into_result().map_err(MethodError::Failed)
             }
             // Dropping the process kills its group.

@@ -49,6 +49,34 @@ fn kill_group(group: u32) {
     let _ = group;
 }
 
+/// The idle processes of one external program (a method or a detector): a worker takes one (or
+/// starts one where none is idle) for each request and gives it back after an answer; a process
+/// that faulted is dropped instead, which kills its group.
+#[derive(Default)]
+pub(super) struct Pool {
+    idle: Mutex<Vec<Process>>,
+}
+
+impl Pool {
+    /// An idle process, or a new one from `start`.
+    pub(super) fn take<E>(&self, start: impl FnOnce() -> Result<Process, E>) -> Result<Process, E> {
+        let idle = self
+            .idle
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .pop();
+        idle.map_or_else(start, Ok)
+    }
+
+    /// Gives `process` back for the next request.
+    pub(super) fn give(&self, process: Process) {
+        self.idle
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .push(process);
+    }
+}
+
 /// A running process of an external method.
 pub(super) struct Process {
     child: Child,

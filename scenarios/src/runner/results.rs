@@ -645,6 +645,9 @@ pub struct RunResult {
     pub description: String,
     /// Observer used.
     pub observer: Observer,
+    /// The rendered observer's external detector (`detector`), by name; `None`: handeye's own
+    /// detectors, or the analytic observer.
+    pub detector: Option<String>,
     /// Where the camera is: the metrics and the bound are named for this set-up's unknowns
     /// ([`crate::metric::Metric::name`]).
     pub setup: SetUp,

@@ -108,8 +108,8 @@ impl Experiment {
 
 impl Experiment {
     /// Checks what the trials need from this machine before any of them runs: with the rendered
-    /// observer, that a graphics adapter opens; for each external method, that its command
-    /// starts. A failure here is a fault of the set-up, to be reported as such (exit 2) rather
+    /// observer, that a graphics adapter opens; for the external detector and each external
+    /// method, that its command starts. A failure here is a fault of the set-up, to be reported as such (exit 2) rather
     /// than as every method failing.
     pub fn preflight(&self) -> Result<(), String> {
         if self.plan.observer == Observer::Rendered {
@@ -120,6 +120,9 @@ impl Experiment {
                      --observer analytic): {e}"
                 )
             })?;
+        }
+        if let Some(detector) = &self.plan.detector {
+            detector.preflight()?;
         }
         for entry in self.registry.iter() {
             entry.method.preflight()?;

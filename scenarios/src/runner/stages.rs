@@ -16,6 +16,9 @@ use handeye_solver::eye_in_hand::EyeInHandTransforms;
 use handeye_solver::{HandEyeTransforms, Pose, Rig, RobustOptions, SetUp};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 
+use std::sync::Arc;
+
+use crate::external::ExternalDetector;
 use crate::observer;
 use crate::scenario::{Observer, Scenario, ScenarioError, WorkcellSection};
 use crate::sources::outliers::OutlierModel;
@@ -324,6 +327,8 @@ pub(super) struct TrialPlan {
     pub pixel_sigma_px: f64,
     /// Gross errors planted in the calibration stations.
     pub outliers: OutlierModel,
+    /// The rendered observer's external detector (`detector`); `None`: handeye's own.
+    pub detector: Option<Arc<ExternalDetector>>,
 }
 
 impl TrialPlan {
@@ -404,8 +409,22 @@ impl TrialPlan {
             pixel_noise: pixel_noise::model(pixel_sigma_px, f.outliers.pixel_t_dof),
             pixel_sigma_px,
             outliers: OutlierModel::of(&f.outliers),
+            detector: external_detector(scenario, observer),
         })
     }
+}
+
+/// The file's external detector where the rendered observer runs it (the checks make sure
+/// `detector` names one), its program resolved against the scenario's folder.
+fn external_detector(scenario: &Scenario, observer: Observer) -> Option<Arc<ExternalDetector>> {
+    let f = &scenario.file;
+    let spec = f.external_detector.iter().find(|d| d.name == f.detector)?;
+    if observer != Observer::Rendered {
+        return None;
+    }
+    let dir = scenario.path.parent().unwrap_or(std::path::Path::new("."));
+    let dir = spec.dir.as_ref().map_or(dir.to_path_buf(), |d| dir.join(d));
+    Some(Arc::new(ExternalDetector::new(spec, &dir)))
 }
 
 /// How the methods are scored: the positioning test's stations and the station rejection of

@@ -73,6 +73,7 @@ impl Experiment {
             name: f.name.clone(),
             description: f.description.clone(),
             observer: self.plan.observer,
+            detector: self.plan.detector.as_ref().map(|d| d.spec.name.clone()),
             setup: f.setup,
             seed: f.seed,
             cameras: f.rig.cameras(),

@@ -66,6 +66,8 @@ pub(super) struct TestStations<'a> {
 /// What a trial's stations are observed in: the rig as built, the real arm, the joint-error
 /// model and the true transforms (the set-up's, varied per trial by `[rig]`/`[board]` sigmas).
 struct TrialCell<'a> {
+    /// The trial's index.
+    trial: usize,
     /// The rig as built in this trial.
     rig: &'a TrueRig,
     /// The arm's dynamics, the payload where this trial's board mount puts it.
@@ -216,6 +218,7 @@ impl Experiment {
                 &exact,
                 &self.plan.image_noise,
                 image_rng,
+                self.plan.detector.as_deref().map(|d| (d, cell.trial)),
             )
             .into_iter()
             .zip(&placed)
@@ -308,6 +311,7 @@ impl Experiment {
         let workcell = workcell.as_ref().or(self.setup.workcell.as_ref());
         let solids = solids_of(self.setup.setup, workcell);
         let cell = TrialCell {
+            trial: t,
             rig: &rig,
             dynamics: dynamics.as_ref().or(self.setup.dynamics.as_ref()),
             real: &real,

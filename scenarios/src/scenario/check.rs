@@ -128,19 +128,30 @@ fn check_externals(
         if f.external[..k].iter().any(|other| other.name == e.name) {
             return Err(at("name", format!("{:?} is declared twice", e.name)));
         }
-        if e.command.is_empty() || e.command[0].is_empty() {
-            return Err(at(
-                "command",
-                "expected the program and its arguments, e.g. [\"python3\", \"my_method.py\"]"
-                    .into(),
-            ));
-        }
-        if !(e.timeout_s > 0.0 && e.timeout_s <= 3600.0) {
-            return Err(at(
-                "timeout_s",
-                format!("expected seconds in (0, 3600], got {}", e.timeout_s),
-            ));
-        }
+        check_program(&e.command, e.timeout_s, "my_method.py", &at)?;
+    }
+    Ok(())
+}
+
+/// An external program's `command` (a program and its arguments; `example` names a script in
+/// the message) and `timeout_s` (seconds in (0, 3600]), each located by `at` at its key.
+pub(super) fn check_program(
+    command: &[String],
+    timeout_s: f64,
+    example: &str,
+    at: &dyn Fn(&str, String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    if command.is_empty() || command[0].is_empty() {
+        return Err(at(
+            "command",
+            format!("expected the program and its arguments, e.g. [\"python3\", \"{example}\"]"),
+        ));
+    }
+    if !(timeout_s > 0.0 && timeout_s <= 3600.0) {
+        return Err(at(
+            "timeout_s",
+            format!("expected seconds in (0, 3600], got {timeout_s}"),
+        ));
     }
     Ok(())
 }
@@ -706,6 +717,7 @@ pub(super) fn check(
         fail,
     )?;
     check_externals(f, fail)?;
+    super::detector::check_detectors(f, fail)?;
     let known = || {
         Method::ALL
             .iter()

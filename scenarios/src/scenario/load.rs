@@ -213,6 +213,8 @@ impl Scenario {
                 robust: RobustSection::default(),
                 thresholds: BTreeMap::new(),
                 external: Vec::new(),
+                detector: super::BUILT_IN_DETECTOR.into(),
+                external_detector: Vec::new(),
             },
             path: PathBuf::from("<built-in reference scenario>"),
             rig: RigSection::default().stereo_rig().into(),

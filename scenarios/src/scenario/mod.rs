@@ -8,6 +8,7 @@
 mod camera_spec;
 mod cell;
 mod check;
+mod detector;
 mod key_tables;
 mod load;
 mod protocol;
@@ -17,6 +18,7 @@ mod robot;
 pub use camera_spec::{CameraSpec, InlineCamera, RigProblem};
 pub use cell::{BoardKind, BoardSection, BoxSection, WorkcellSection};
 pub(crate) use check::is_method_name;
+pub use detector::{BUILT_IN_DETECTOR, ExternalDetectorSection};
 pub use key_tables::key_tables;
 pub use load::{KeyValue, read_board, read_rig};
 pub(crate) use load::{locate, set_key};
@@ -219,6 +221,14 @@ pub struct ScenarioFile {
     /// (`docs/external.md`); their names go into `methods` like built-in ones.
     #[serde(default)]
     pub external: Vec<ExternalSection>,
+    /// The rendered observer's detector: `built-in` (handeye's, the default) or the name of
+    /// an `[[external_detector]]`.
+    #[serde(default = "detector::built_in")]
+    pub detector: String,
+    /// Detectors outside handeye, run as processes over the detector protocol
+    /// (`docs/external.md`); `detector` picks one.
+    #[serde(default)]
+    pub external_detector: Vec<ExternalDetectorSection>,
 }
 
 /// One `[[external]]` method: a program that answers calibration requests, one JSON object per

@@ -589,6 +589,45 @@ fn detection_error_at_the_reference_stations() {
     }
 }
 
+/// The corner tests' images: noise-free, and 2 DN of read noise with 0.8 px of blur.
+fn corner_noises() -> [ImageNoise; 2] {
+    [
+        ImageNoise::default(),
+        ImageNoise {
+            read_noise_dn: 2.0,
+            blur: Some(Blur::Gaussian { sigma_px: 0.8 }),
+            ..ImageNoise::default()
+        },
+    ]
+}
+
+/// The corner tests' figures and bounds on [`corner_noises`]' two tallies of `board`: at most
+/// 2 images without a detection and `found` of the visible corners in each, within 0.015 px
+/// RMS per coordinate noise-free and 0.03 px noisy, the stated sigma within 2x of the error.
+fn assert_corner_tallies(board: &str, tallies: &[Tally], found: f64) {
+    for (tally, what) in tallies.iter().zip(["noise-free", "2 DN, blur 0.8 px"]) {
+        println!(
+            "{board}, {what}: {} of {} visible corners in 80 images ({} without a detection): \
+             RMS {:.4} px per coordinate, stated {:.4} px",
+            tally.errors.len(),
+            tally.visible,
+            tally.failures,
+            tally.rms_per_coordinate(),
+            rms(&tally.predicted)
+        );
+        assert!(tally.failures <= 2, "{what}: images without a detection");
+        assert!(
+            tally.errors.len() as f64 >= found * tally.visible as f64,
+            "{what}: corners missed"
+        );
+    }
+    assert!(tallies[0].rms_per_coordinate() <= 0.015);
+    let noisy = &tallies[1];
+    assert!(noisy.rms_per_coordinate() <= 0.03);
+    let ratio = rms(&noisy.predicted) / noisy.rms_per_coordinate();
+    assert!((0.5..=2.0).contains(&ratio), "stated / actual {ratio}");
+}
+
 /// The 9 x 6 inner-corner chessboard of 30 mm squares the chessboard tests render, on a plate
 /// with a one-square border.
 fn chessboard() -> PrintedBoard {
@@ -608,40 +647,10 @@ fn chessboard() -> PrintedBoard {
 /// 0.03 px at 2 DN, and the stated covariances no more than 2x off the errors.
 #[test]
 fn chessboard_corners_are_found_whole_and_within_hundredths_of_a_pixel() {
-    let noises = [
-        ImageNoise::default(),
-        ImageNoise {
-            read_noise_dn: 2.0,
-            blur: Some(Blur::Gaussian { sigma_px: 0.8 }),
-            ..ImageNoise::default()
-        },
-    ];
-    let tallies = tally_views(&noises, 40, 92, |rng, arm, home, setup| {
+    let tallies = tally_views(&corner_noises(), 40, 92, |rng, arm, home, setup| {
         random_view_of(rng, arm, home, setup, 60.0, 0.55..1.1, chessboard())
     });
-    for (tally, what) in tallies.iter().zip(["noise-free", "2 DN, blur 0.8 px"]) {
-        let predicted = rms(&tally.predicted);
-        println!(
-            "chessboard, {what}: {} of {} visible corners in 80 images ({} without a \
-             detection): RMS {:.4} px per coordinate, stated {predicted:.4} px",
-            tally.errors.len(),
-            tally.visible,
-            tally.failures,
-            tally.rms_per_coordinate()
-        );
-    }
-    for (tally, what) in tallies.iter().zip(["noise-free", "2 DN"]) {
-        assert!(tally.failures <= 2, "{what}: images without a detection");
-        assert!(
-            tally.errors.len() as f64 >= 0.98 * tally.visible as f64,
-            "{what}: corners missed"
-        );
-    }
-    assert!(tallies[0].rms_per_coordinate() <= 0.015);
-    let noisy = &tallies[1];
-    assert!(noisy.rms_per_coordinate() <= 0.03);
-    let ratio = rms(&noisy.predicted) / noisy.rms_per_coordinate();
-    assert!((0.5..=2.0).contains(&ratio), "stated / actual {ratio}");
+    assert_corner_tallies("chessboard", &tallies, 0.98);
 }
 
 /// A ChArUco board (10 x 7 squares, 5 x 5-bit markers) on 40 random reachable views tilted up
@@ -652,15 +661,7 @@ fn chessboard_corners_are_found_whole_and_within_hundredths_of_a_pixel() {
 /// the errors.
 #[test]
 fn charuco_corners_are_identified_by_their_markers_within_hundredths_of_a_pixel() {
-    let noises = [
-        ImageNoise::default(),
-        ImageNoise {
-            read_noise_dn: 2.0,
-            blur: Some(Blur::Gaussian { sigma_px: 0.8 }),
-            ..ImageNoise::default()
-        },
-    ];
-    let tallies = tally_views(&noises, 40, 93, |rng, arm, home, setup| {
+    let tallies = tally_views(&corner_noises(), 40, 93, |rng, arm, home, setup| {
         random_view_of(
             rng,
             arm,
@@ -671,29 +672,7 @@ fn charuco_corners_are_identified_by_their_markers_within_hundredths_of_a_pixel(
             super::charuco_board(),
         )
     });
-    for (tally, what) in tallies.iter().zip(["noise-free", "2 DN, blur 0.8 px"]) {
-        println!(
-            "ChArUco, {what}: {} of {} visible corners in 80 images ({} without a detection): \
-             RMS {:.4} px per coordinate, stated {:.4} px",
-            tally.errors.len(),
-            tally.visible,
-            tally.failures,
-            tally.rms_per_coordinate(),
-            rms(&tally.predicted)
-        );
-    }
-    for (tally, what) in tallies.iter().zip(["noise-free", "2 DN"]) {
-        assert!(tally.failures <= 2, "{what}: images without a detection");
-        assert!(
-            tally.errors.len() as f64 >= 0.95 * tally.visible as f64,
-            "{what}: corners missed"
-        );
-    }
-    assert!(tallies[0].rms_per_coordinate() <= 0.015);
-    let noisy = &tallies[1];
-    assert!(noisy.rms_per_coordinate() <= 0.03);
-    let ratio = rms(&noisy.predicted) / noisy.rms_per_coordinate();
-    assert!((0.5..=2.0).contains(&ratio), "stated / actual {ratio}");
+    assert_corner_tallies("ChArUco", &tallies, 0.95);
 }
 
 /// The image of a circle's centre is not the centre of its image: the dot board's perspective

@@ -47,6 +47,17 @@ fn rendered_board_matches_the_analytic_reference() {
     matches_the_analytic_reference(&TrueRig::exact(small_rig()), "board");
 }
 
+/// The small rig with a `plumb_bob` lens on its left camera (barrel, tangential terms, k3).
+fn bent_small_rig() -> TrueRig {
+    let mut rig = handeye_solver::Rig::from(small_rig());
+    rig.left.lens = handeye_solver::camera::Lens::from_coefficients(
+        "plumb_bob",
+        &[-0.18, 0.06, 0.002, -0.0015, -0.01],
+    )
+    .unwrap();
+    TrueRig::exact(rig)
+}
+
 /// A chessboard (9 x 6 inner corners of 30 mm squares, a one-square border) the same, through
 /// an ideal pinhole pair and through the distorted lenses of the rig test below.
 #[test]
@@ -61,13 +72,7 @@ fn rendered_chessboard_matches_the_analytic_reference() {
         ..PrintedBoard::reference()
     };
     matches_the_analytic_reference_of(&TrueRig::exact(small_rig()), "chessboard", &chessboard);
-    let mut rig = handeye_solver::Rig::from(small_rig());
-    rig.left.lens = handeye_solver::camera::Lens::from_coefficients(
-        "plumb_bob",
-        &[-0.18, 0.06, 0.002, -0.0015, -0.01],
-    )
-    .unwrap();
-    matches_the_analytic_reference_of(&TrueRig::exact(rig), "bent-chessboard", &chessboard);
+    matches_the_analytic_reference_of(&bent_small_rig(), "bent-chessboard", &chessboard);
 }
 
 /// A ChArUco board (6 x 4 squares of 50 mm, 40 mm markers of OpenCV's `DICT_4X4_50`: marker
@@ -90,13 +95,7 @@ fn rendered_charuco_board_matches_the_analytic_reference() {
         ..PrintedBoard::reference()
     };
     matches_the_analytic_reference_within(&TrueRig::exact(small_rig()), "charuco", &board, 20.0);
-    let mut rig = handeye_solver::Rig::from(small_rig());
-    rig.left.lens = handeye_solver::camera::Lens::from_coefficients(
-        "plumb_bob",
-        &[-0.18, 0.06, 0.002, -0.0015, -0.01],
-    )
-    .unwrap();
-    matches_the_analytic_reference_within(&TrueRig::exact(rig), "bent-charuco", &board, 20.0);
+    matches_the_analytic_reference_within(&bent_small_rig(), "bent-charuco", &board, 20.0);
 }
 
 /// The same through distorted lenses (barrel left, pincushion right) and a right camera

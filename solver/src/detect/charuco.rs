@@ -8,7 +8,9 @@ use calib_targets_charuco::{CharucoDetector, CharucoParams, GrayImageView};
 use nalgebra::{Matrix3, Point2};
 
 use super::chessboard::corner_config;
-use super::corners::{FoundCorners, IdentifiedCorners, corner_detection, eight_bit, square_levels};
+use super::corners::{
+    FoundCorners, IdentifiedCorners, corner_detection, eight_bit, square_levels, view_of,
+};
 use super::{BoardDetection, DetectError, DetectorOptions, GrayImage, homography};
 use crate::target::Charuco;
 
@@ -20,11 +22,7 @@ pub(super) fn detect(
 ) -> Result<BoardDetection, DetectError> {
     board.validate()?;
     let samples = eight_bit(image);
-    let view = GrayImageView {
-        width: image.width(),
-        height: image.height(),
-        data: &samples,
-    };
+    let view = view_of(image, &samples);
     // The full image first; where that leaves out corners the board's homography puts inside
     // the image, the image upscaled 2x too (ChESS's ring of 5 px then stays inside the white
     // margin about a corner of small squares, which a marker's border crosses otherwise), and

@@ -6,13 +6,13 @@
 //! The covariance and the detection's homography are `corners`'s.
 
 use calib_targets_chessboard::{
-    ChessboardCorner, ChessboardDetection, ChessboardDetector, ChessboardParams, GrayImageView,
+    ChessboardCorner, ChessboardDetection, ChessboardDetector, ChessboardParams,
     detect_corner_frame,
 };
 use calib_targets_core::{DetectorConfig, ImageRefiner};
 use nalgebra::Point2;
 
-use super::corners::{FoundCorners, corner_detection, eight_bit, square_levels};
+use super::corners::{FoundCorners, corner_detection, eight_bit, square_levels, view_of};
 use super::{BoardDetection, DetectError, DetectorOptions, GrayImage, homography};
 use crate::target::Chessboard;
 
@@ -41,11 +41,7 @@ pub(super) fn detect(
 ) -> Result<BoardDetection, DetectError> {
     board.validate()?;
     let samples = eight_bit(image);
-    let view = GrayImageView {
-        width: image.width(),
-        height: image.height(),
-        data: &samples,
-    };
+    let view = view_of(image, &samples);
     let need = board.cols * board.rows;
     let too_few = |found| DetectError::TooFewPoints {
         image: "the image",

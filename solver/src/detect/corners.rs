@@ -5,6 +5,7 @@
 //! A corner's image is the image of the corner through any lens (a point goes to a point), so
 //! no correction is needed, unlike a dot's.
 
+use calib_targets_core::GrayImageView;
 use nalgebra::{Matrix2, Matrix3, Point2};
 
 use super::{BoardDetection, DetectError, DetectedPoint, DetectorOptions, GrayImage, homography};
@@ -36,6 +37,15 @@ pub(super) fn eight_bit(image: &GrayImage) -> Vec<u8> {
         .iter()
         .map(|v| (v * 255.0 + 0.5).clamp(0.0, 255.0) as u8)
         .collect()
+}
+
+/// The corner finder's view of `samples`, the 8-bit samples of `image`.
+pub(super) fn view_of<'a>(image: &GrayImage, samples: &'a [u8]) -> GrayImageView<'a> {
+    GrayImageView {
+        width: image.width(),
+        height: image.height(),
+        data: samples,
+    }
 }
 
 /// The mean samples (0-1 of full scale) of the `(point, black)` sample points (in the units

@@ -56,7 +56,7 @@ pub(super) fn fit_affine(board: &[Point2<f64>], image: &[Point2<f64>]) -> Option
 /// Homography `board -> image` by the normalised DLT (Hartley): the null vector of the stacked
 /// constraints, from the eigen-decomposition of their 9 x 9 normal matrix. Needs four points in
 /// general position.
-pub(crate) fn fit_homography(board: &[Point2<f64>], image: &[Point2<f64>]) -> Option<Matrix3<f64>> {
+pub fn fit_homography(board: &[Point2<f64>], image: &[Point2<f64>]) -> Option<Matrix3<f64>> {
     if board.len() < 4 || board.len() != image.len() {
         return None;
     }

@@ -38,7 +38,7 @@ mod chessboard;
 mod corners;
 pub use corners::{CORNER_FLOOR_PX, CORNER_PX_PER_DN, corner_sigma_px};
 pub(crate) mod homography;
-pub use homography::circle_image_centre;
+pub use homography::{circle_image_centre, fit_homography};
 mod identify;
 #[cfg(feature = "png")]
 pub mod io;
@@ -47,7 +47,7 @@ mod stereo;
 use nalgebra::{Matrix2, Matrix3, Point2};
 
 pub use stereo::{
-    RectificationCheck, StereoDetection, TriangulatedPoint, detect_pair, detect_stereo,
+    RectificationCheck, StereoDetection, TriangulatedPoint, detect_pair, detect_stereo, join_pair,
 };
 
 use crate::HandEyeError;
@@ -190,6 +190,9 @@ pub enum DetectError {
     /// The detector's settings are unusable.
     #[error("invalid detector settings: {0}")]
     InvalidSettings(String),
+    /// A detector outside handeye failed or broke its protocol: its name and what happened.
+    #[error("external detector {0}")]
+    External(String),
     /// The image has no contrast at all.
     #[error("blank image: no tile has a dark-to-light difference of {min_contrast} of full scale")]
     Blank {

@@ -131,6 +131,19 @@ pub fn detect_pair(
         detect_board_through(left, pair.left(), target, options).map_err(tag("the left image"))?;
     let right = detect_board_through(right, pair.right(), target, options)
         .map_err(tag("the right image"))?;
+    join_pair(pair, left, right, target, options)
+}
+
+/// The points of `left` and `right` (detections of `target` in the two images of `pair`, by
+/// any detector) joined by id as [`detect_pair`] joins its own: the images' agreement checked,
+/// the joined points triangulated and the board pose fitted.
+pub fn join_pair(
+    pair: &CameraPair,
+    left: BoardDetection,
+    right: BoardDetection,
+    target: &Target,
+    options: &DetectorOptions,
+) -> Result<StereoDetection, DetectError> {
     let mut rows = Vec::new();
     let mut dropped = Vec::new();
     let mut joined = Vec::new();

@@ -1,0 +1,42 @@
+#!/usr/bin/env python3
+"""Faulty external detectors for the CLI tests, one per first argument (the detector protocol,
+docs/external.md): `crash` exits at its first request, `hang` never answers, `garbage` answers a
+line that is not JSON, `bad-id` an id the board does not have, `twice` one id twice,
+`off-image` a pixel off the image, `misaddressed` an answer to another station, `refuses` the
+protocol's {"error": ...}. Each answers with the request's address where it answers at all."""
+
+import json
+import sys
+import time
+
+
+def main():
+    kind = sys.argv[1]
+    for line in sys.stdin:
+        request = json.loads(line)
+        address = {k: request[k] for k in ("trial", "station", "camera")}
+        point = {"id": 0, "pixel": [10.0, 10.0]}
+        if kind == "crash":
+            sys.exit(3)
+        if kind == "hang":
+            time.sleep(3600)
+        if kind == "garbage":
+            answer = "this is not JSON"
+        elif kind == "bad-id":
+            answer = json.dumps({**address, "points": [{"id": 100000, "pixel": [10.0, 10.0]}]})
+        elif kind == "twice":
+            answer = json.dumps({**address, "points": [point, point]})
+        elif kind == "off-image":
+            answer = json.dumps({**address, "points": [{"id": 0, "pixel": [-5.0, 10.0]}]})
+        elif kind == "misaddressed":
+            answer = json.dumps({**address, "station": address["station"] + 1, "points": []})
+        elif kind == "refuses":
+            answer = json.dumps({**address, "error": "no board here"})
+        else:
+            sys.exit(f"unknown kind {kind}")
+        sys.stdout.write(answer + "\n")
+        sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()
