@@ -2,7 +2,8 @@
 //! Detector speed: one 1280x960 8-bit image of the reference station 3 (board, arm links,
 //! background, 1 DN read noise), rendered once, then detected; a whole stereo pair (both
 //! detections, rectification check, triangulation, board pose); and the same station with a
-//! 9 x 6 chessboard of 30 mm squares (2 DN, 0.8 px blur) in place of the dot board.
+//! 9 x 6 chessboard of 30 mm squares, and with a ChArUco board of the same field (10 x 7
+//! squares, 22 mm `DICT_5X5_100` markers), at 2 DN and 0.8 px blur, in place of the dot board.
 
 use std::time::Duration;
 
@@ -25,12 +26,11 @@ fn gray(samples: &Gray16) -> GrayImage {
     .expect("image size")
 }
 
-/// Station 3 of the reference set-up with a 9 x 6 chessboard of 30 mm squares, its left image
-/// at 2 DN read noise and 0.8 px of blur, and the board.
-fn chessboard_image() -> (GrayImage, Target) {
-    let source = "name = \"chessboard\"\nobserver = \"rendered\"\n\n[board]\nkind = \
-                  \"chessboard\"\ncols = 9\nrows = 6\nsquare_mm = 30.0\n";
-    let scenario = Scenario::parse(source, Path::new("chessboard.toml")).expect("the scenario");
+/// Station 3 of the reference set-up with the `[board]` keys `board` (a `kind` named `what`),
+/// its left image at 2 DN read noise and 0.8 px of blur, and the board.
+fn board_image(what: &str, board: &str) -> (GrayImage, Target) {
+    let source = format!("name = \"{what}\"\nobserver = \"rendered\"\n\n[board]\n{board}");
+    let scenario = Scenario::parse(&source, Path::new("board.toml")).expect("the scenario");
     let experiment = Experiment::new(scenario, None, None).expect("the set-up");
     let noise = ImageNoise {
         read_noise_dn: 2.0,
@@ -42,8 +42,8 @@ fn chessboard_image() -> (GrayImage, Target) {
         .expect("a wgpu adapter (scripts/setup)");
     let target = experiment.scenario().file.board.target();
     let found = detect_board(&gray(&station.left), &target, &DetectorOptions::default())
-        .expect("the chessboard in view");
-    println!("{} chessboard corners identified", found.points.len());
+        .expect("the board in view");
+    println!("{} {what} corners identified", found.points.len());
     (gray(&station.left), target)
 }
 
@@ -73,10 +73,23 @@ fn detection(c: &mut Criterion) {
     group.bench_function("stereo-pair-1280x960", |b| {
         b.iter(|| detect_stereo(&rig, &left, &right, &grid, &options).expect("pair"))
     });
-    let (chessboard, target) = chessboard_image();
-    group.bench_function("chessboard-1280x960", |b| {
-        b.iter(|| detect_board(&chessboard, &target, &options).expect("chessboard"))
-    });
+    let boards = [
+        (
+            "chessboard",
+            "kind = \"chessboard\"\ncols = 9\nrows = 6\nsquare_mm = 30.0\n",
+        ),
+        (
+            "charuco",
+            "kind = \"charuco\"\nsquares_x = 10\nsquares_y = 7\nsquare_mm = 30.0\n\
+             marker_mm = 22.0\n",
+        ),
+    ];
+    for (what, keys) in boards {
+        let (image, target) = board_image(what, keys);
+        group.bench_function(format!("{what}-1280x960"), |b| {
+            b.iter(|| detect_board(&image, &target, &options).expect(what))
+        });
+    }
     group.finish();
 }
 

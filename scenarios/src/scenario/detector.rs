@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
-use super::check::{check_program, is_method_name};
+use super::rules::{check_program, is_method_name};
 use super::{Observer, ScenarioError, ScenarioFile};
 
 /// The name of handeye's own detectors (`detector`'s default).

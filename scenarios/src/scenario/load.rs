@@ -85,7 +85,7 @@ struct RigTable {
 pub fn read_rig(path: &Path) -> Result<handeye_solver::Rig, ScenarioError> {
     let source = read_source(path)?;
     let table: RigTable = deserialize(&source, path)?;
-    super::check::check_rig(&table.rig, folder_of(path), &failure_in(&source, path))
+    super::check_cell::check_rig(&table.rig, folder_of(path), &failure_in(&source, path))
 }
 
 /// The `[board]` table of a TOML file, whatever else the file holds.
@@ -102,7 +102,7 @@ struct BoardTable {
 pub fn read_board(path: &Path) -> Result<handeye_solver::target::Target, ScenarioError> {
     let source = read_source(path)?;
     let table: BoardTable = deserialize(&source, path)?;
-    super::check::check_board(&table.board, &failure_in(&source, path))?;
+    super::check_cell::check_board(&table.board, &failure_in(&source, path))?;
     Ok(table.board.target())
 }
 

@@ -8,16 +8,17 @@
 mod camera_spec;
 mod cell;
 mod check;
+mod check_cell;
 mod detector;
 mod key_tables;
 mod load;
 mod protocol;
 mod rig;
 mod robot;
+mod rules;
 
 pub use camera_spec::{CameraSpec, InlineCamera, RigProblem};
 pub use cell::{BoardKind, BoardSection, BoxSection, WorkcellSection};
-pub(crate) use check::is_method_name;
 pub use detector::{BUILT_IN_DETECTOR, ExternalDetectorSection};
 pub use key_tables::key_tables;
 pub use load::{KeyValue, read_board, read_rig};
@@ -27,6 +28,7 @@ pub use protocol::{
 };
 pub use rig::RigSection;
 pub use robot::{ArmSection, DEFAULT_PRESET, DhTableConvention, HOME_HINT_RAD, RobotSection};
+pub(crate) use rules::is_method_name;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
