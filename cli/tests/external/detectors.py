@@ -3,11 +3,15 @@
 docs/external.md): `crash` exits at its first request, `hang` never answers, `garbage` answers a
 line that is not JSON, `bad-id` an id the board does not have, `twice` one id twice,
 `off-image` a pixel off the image, `misaddressed` an answer to another station, `refuses` the
-protocol's {"error": ...}. Each answers with the request's address where it answers at all."""
+protocol's {"error": ...}; `record DIR` keeps each request (`DIR/requests.jsonl`) and a copy of
+its image (`DIR/<n>.png`) and answers no points. Each answers with the request's address where
+it answers at all."""
 
 import json
+import shutil
 import sys
 import time
+from pathlib import Path
 
 
 def main():
@@ -20,7 +24,15 @@ def main():
             sys.exit(3)
         if kind == "hang":
             time.sleep(3600)
-        if kind == "garbage":
+        if kind == "record":
+            folder = Path(sys.argv[2])
+            folder.mkdir(parents=True, exist_ok=True)
+            with open(folder / "requests.jsonl", "a") as f:
+                f.write(line if line.endswith("\n") else line + "\n")
+                count = sum(1 for _ in open(folder / "requests.jsonl"))
+            shutil.copy(request["image"], folder / f"{count - 1}.png")
+            answer = json.dumps({**address, "points": []})
+        elif kind == "garbage":
             answer = "this is not JSON"
         elif kind == "bad-id":
             answer = json.dumps({**address, "points": [{"id": 100000, "pixel": [10.0, 10.0]}]})
