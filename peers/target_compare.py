@@ -1,19 +1,21 @@
-"""handeye's chessboard and ChArUco detectors against OpenCV's on the same rendered views.
+"""handeye's dot, chessboard and ChArUco detectors against OpenCV's on the same rendered views.
 
 `handeye render --stations N` renders N spread stations of a one-camera scenario with the board
 (`--board chessboard`: 9 x 6 inner corners of 30 mm squares; `--board charuco`: 10 x 7 squares
-of 30 mm, 22 mm markers of `DICT_5X5_100`, the same field) at the image noise and tilts below,
+of 30 mm, 22 mm markers of `DICT_5X5_100`; `--board dots`: 11 x 8 dots at 30 mm pitch, 7.5 mm
+dots, the same field) at the image noise and tilts below,
 with each view's true corner pixels (`K_truth.json`); `handeye detect` finds the board in each
 `K_left.png`, and OpenCV in the same images, timed in this process: `findChessboardCornersSB`
 with `CALIB_CB_ACCURACY` (and `CALIB_CB_NORMALIZE_IMAGE`, its default) for a chessboard,
-`cv2.aruco.CharucoDetector` (its default parameters) for a ChArUco board. Both are scored
+`cv2.aruco.CharucoDetector` (its default parameters) for a ChArUco board, `findCirclesGrid`
+(symmetric grid) for the dots. Both are scored
 against the truth of the corners the view shows: the detection rate (images with the board
 found, corners found of those visible), the RMS distance to the truth per image coordinate,
-and the mislabelled corners (by id; OpenCV's chessboard corners are matched to the nearest
-true corner, its ordering left aside, while its ChArUco ids are OpenCV's and handeye's alike).
-Prints a Markdown table; --json writes the figures.
+and the mislabelled corners (by id; OpenCV's chessboard corners and dot centres are matched to
+the nearest true point, its ordering left aside, while its ChArUco ids are OpenCV's and
+handeye's alike), overall and by tilt. Prints Markdown tables; --json writes the figures.
 
-    python peers/target_compare.py --handeye target/release/handeye [--board charuco] [--views 40]
+    python peers/target_compare.py --handeye target/release/handeye [--board dots|chessboard|charuco]
 """
 
 import argparse
@@ -81,7 +83,14 @@ def nearest(corners, truth):
 
 
 def board_table(a):
-    """The scenario's `[board]` keys for --board."""
+    """The scenario's `[board]` keys for --board (a dot board: (cols + 2) x (rows + 2) dots at
+    the square as pitch, the reference radii scaled, so its field is the chessboard's)."""
+    if a.board == "dots":
+        scale = a.square_mm / 30.0
+        return (
+            f'kind = "dots"\ncols = {a.cols + 2}\nrows = {a.rows + 2}\npitch_mm = {a.square_mm}\n'
+            f'dot_radius_mm = {7.5 * scale}\nmarker_radius_mm = {10.5 * scale}\n'
+        )
     if a.board == "chessboard":
         return f'kind = "chessboard"\ncols = {a.cols}\nrows = {a.rows}\nsquare_mm = {a.square_mm}\n'
     return (
@@ -93,6 +102,13 @@ def board_table(a):
 def opencv_detector(a):
     """OpenCV's detector for --board: a function of a gray image giving {id: (x, y)} (ids
     OpenCV's, or None to match by the nearest true corner) or None where no board is found."""
+    if a.board == "dots":
+        def dots(gray):
+            ok, centres = cv2.findCirclesGrid(
+                gray, (a.cols + 2, a.rows + 2), flags=cv2.CALIB_CB_SYMMETRIC_GRID
+            )
+            return (None, centres.reshape(-1, 2)) if ok else None
+        return dots
     if a.board == "chessboard":
         def chessboard(gray):
             ok, corners = cv2.findChessboardCornersSB(
@@ -117,7 +133,7 @@ def opencv_detector(a):
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--handeye", default="target/release/handeye")
-    p.add_argument("--board", choices=["chessboard", "charuco"], default="chessboard")
+    p.add_argument("--board", choices=["dots", "chessboard", "charuco"], default="chessboard")
     p.add_argument("--views", type=int, default=40)
     p.add_argument("--seed", type=int, default=44)
     p.add_argument("--cols", type=int, default=9, help="inner corners per row")
@@ -150,6 +166,9 @@ def main():
             "opencv": {"found": 0, "corners": 0, "errors": [], "wrong": 0, "ms": []},
         }
         visible_total, tilts = 0, []
+        # Per view: its tilt, its visible points, and per detector the points found and their
+        # errors.
+        per_view = []
         opencv = opencv_detector(a)
         for k in range(a.views):
             truth_doc = json.loads((views / f"{k}_truth.json").read_text())
@@ -176,6 +195,8 @@ def main():
                 capture_output=True,
                 text=True,
             )
+            view = {"tilt": tilts[-1], "visible": len(truth), "handeye": [], "opencv": []}
+            per_view.append(view)
             h = tally["handeye"]
             if out.returncode == 0:
                 d = json.loads(detection.read_text())
@@ -186,6 +207,7 @@ def main():
                 h["errors"] += errors
                 h["wrong"] += wrong
                 h["ms"].append(d["detect_ms"])
+                view["handeye"] = errors
             gray = cv2.imread(str(image), cv2.IMREAD_GRAYSCALE)
             started = time.perf_counter()
             answer = opencv(gray)
@@ -203,18 +225,19 @@ def main():
                 o["corners"] += len(errors)
                 o["errors"] += errors
                 o["wrong"] += wrong
+                view["opencv"] = errors
     figures = {
         "views": a.views,
         "tilt_deg_max": max(tilts),
         "tilt_deg_median": statistics.median(tilts),
         "visible_corners": visible_total,
     }
-    what = (
-        f"a {cols} x {rows} chessboard ({a.square_mm} mm squares)"
-        if a.board == "chessboard"
-        else f"a {cols + 1} x {rows + 1} ChArUco board ({a.square_mm} mm squares, "
-        f"{a.marker_mm} mm {a.dictionary} markers)"
-    )
+    what = {
+        "dots": f"a {cols + 2} x {rows + 2} dot board ({a.square_mm} mm pitch)",
+        "chessboard": f"a {cols} x {rows} chessboard ({a.square_mm} mm squares)",
+        "charuco": f"a {cols + 1} x {rows + 1} ChArUco board ({a.square_mm} mm squares, "
+        f"{a.marker_mm} mm {a.dictionary} markers)",
+    }[a.board]
     print(
         f"{a.views} one-camera views of {what}, "
         f"{a.read_noise_dn} DN read noise, {a.blur_px} px blur, tilts {min(tilts):.0f}-"
@@ -235,6 +258,8 @@ def main():
         }
         figures[name] = row
         label = {
+            ("handeye", "dots"): "handeye (blobs, conic-corrected centres)",
+            ("opencv", "dots"): f"OpenCV {cv2.__version__} findCirclesGrid (symmetric)",
             ("handeye", "chessboard"): "handeye (ChESS + saddle point, calib-targets grid)",
             ("handeye", "charuco"): "handeye (ChESS + saddle point, calib-targets ChArUco)",
             ("opencv", "chessboard"): f"OpenCV {cv2.__version__} findChessboardCornersSB (ACCURACY)",
@@ -250,6 +275,24 @@ def main():
         f"time {h['median_ms'] / o['median_ms']:.3f}x (handeye's time inside `detect`, PnP "
         "included; OpenCV's in this process)"
     )
+    print("\nBy tilt (points found of those visible, RMS per coordinate):\n")
+    print("| tilt (deg) | views | handeye found | handeye RMS (px) | OpenCV found | OpenCV RMS (px) |")
+    print("|---|---|---|---|---|---|")
+    figures["by_tilt"] = []
+    for lo, hi in [(0, 20), (20, 40), (40, 90)]:
+        views_in = [v for v in per_view if lo <= v["tilt"] < hi]
+        if not views_in:
+            continue
+        visible = sum(v["visible"] for v in views_in)
+        row = {"tilt_deg": [lo, hi], "views": len(views_in), "visible": visible}
+        cells = []
+        for name in ("handeye", "opencv"):
+            e = np.array([x for v in views_in for x in v[name]])
+            rms = float(np.sqrt((e**2).mean() / 2)) if len(e) else float("nan")
+            row[name] = {"found": len(e), "rms_px_per_coordinate": rms}
+            cells += [f"{len(e)}/{visible}", f"{rms:.4f}"]
+        figures["by_tilt"].append(row)
+        print(f"| {lo}-{hi} | {len(views_in)} | " + " | ".join(cells) + " |")
     if a.json:
         a.json.write_text(json.dumps(figures, indent=2))
 
