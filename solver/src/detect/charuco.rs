@@ -23,17 +23,29 @@ pub(super) fn detect(
     board.validate()?;
     let samples = eight_bit(image);
     let view = view_of(image, &samples);
-    // The full image first; where that leaves out corners the board's homography puts inside
-    // the image, the image upscaled 2x too (ChESS's ring of 5 px then stays inside the white
-    // margin about a corner of small squares, which a marker's border crosses otherwise), and
-    // the pass that identifies more (its corners refined again in the image itself: a saddle
-    // fitted to interpolated samples is off by a hundredth of a pixel).
-    let (mut corners, mut cloud) = pass(&view, board, corner_config(false), false)?;
-    if corners.len() < in_image(image, board, &corners) {
-        let upscaled = corner_config(false).with_upscale(chess_corners::UpscaleConfig::fixed(2));
-        if let Ok((more, more_cloud)) = pass(&view, board, upscaled, true)
-            && more.len() > corners.len()
-        {
+    // Seeds on a half-size image first, then the full image, where each pass leaves out
+    // corners the board's homography puts inside the image; then the image upscaled 2x
+    // (ChESS's ring of 5 px then stays inside the white margin about a corner of small
+    // squares, which a marker's border crosses otherwise), its corners refined again in the
+    // image itself (a saddle fitted to interpolated samples is off by a hundredth of a pixel).
+    // A pass after one that found part of the board looks only where that part puts the
+    // board. The pass that identifies most is kept.
+    let upscaled = corner_config(1).with_upscale(chess_corners::UpscaleConfig::fixed(2));
+    let passes = [
+        (corner_config(2), false),
+        (corner_config(1), false),
+        (upscaled, true),
+    ];
+    let (mut corners, mut cloud): (IdentifiedCorners, usize) = (Vec::new(), 0);
+    for (config, upscaled) in passes {
+        let image_from_grid = image_from_grid(board, &corners);
+        if image_from_grid.is_some_and(|h| corners.len() >= in_image(image, board, &h)) {
+            break;
+        }
+        let region =
+            image_from_grid.map_or(Region::whole(image), |h| Region::of_board(image, board, &h));
+        let (more, more_cloud) = pass(&view, region, board, config, upscaled)?;
+        if more.len() > corners.len() {
             (corners, cloud) = (more, more_cloud);
         }
     }
@@ -61,22 +73,121 @@ pub(super) fn detect(
     )
 }
 
-/// One detection with the corner finder's `config`: the corners its markers identify, by id
-/// (`refine`d again in the image where the finder ran on an upscaled one), less those that
-/// disagree with their neighbours, and the size of the corner cloud.
+/// A rectangle of the image, pixels: its top-left sample and its size.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Region {
+    x0: usize,
+    y0: usize,
+    width: usize,
+    height: usize,
+}
+
+impl Region {
+    /// The whole of `image`.
+    fn whole(image: &GrayImage) -> Self {
+        Self {
+            x0: 0,
+            y0: 0,
+            width: image.width(),
+            height: image.height(),
+        }
+    }
+
+    /// The part of `image` that holds `board` where `image_from_grid` puts it: the bounding
+    /// box of its squares (one square beyond the outer corners) grown by another square on
+    /// every side, so that the corner finder's ring and the markers' cells about the outer
+    /// corners are inside; the whole image where the board's image is not finite.
+    fn of_board(image: &GrayImage, board: &Charuco, image_from_grid: &Matrix3<f64>) -> Self {
+        let (cols, rows) = (board.inner_cols() as f64, board.inner_rows() as f64);
+        let outline = [
+            (-2.0, -2.0),
+            (cols + 1.0, -2.0),
+            (-2.0, rows + 1.0),
+            (cols + 1.0, rows + 1.0),
+        ];
+        // The box of the outline's image (a quadrilateral, convex for a board seen from the
+        // front); an edge of the board behind the camera leaves the whole image.
+        let corners: Option<Vec<Point2<f64>>> = outline
+            .iter()
+            .map(|&(c, r)| homography::apply(image_from_grid, &Point2::new(c, r)))
+            .collect();
+        let Some(corners) =
+            corners.filter(|c| c.iter().all(|p| p.x.is_finite() && p.y.is_finite()))
+        else {
+            return Self::whole(image);
+        };
+        let (w, h) = (image.width() as f64, image.height() as f64);
+        let lo = |v: f64, size: f64| v.floor().clamp(0.0, size) as usize;
+        let hi = |v: f64, size: f64| v.ceil().clamp(0.0, size) as usize;
+        let (x0, x1) = (
+            lo(corners.iter().map(|p| p.x).fold(f64::INFINITY, f64::min), w),
+            hi(
+                corners
+                    .iter()
+                    .map(|p| p.x)
+                    .fold(f64::NEG_INFINITY, f64::max),
+                w,
+            ),
+        );
+        let (y0, y1) = (
+            lo(corners.iter().map(|p| p.y).fold(f64::INFINITY, f64::min), h),
+            hi(
+                corners
+                    .iter()
+                    .map(|p| p.y)
+                    .fold(f64::NEG_INFINITY, f64::max),
+                h,
+            ),
+        );
+        if x1 <= x0 || y1 <= y0 {
+            return Self::whole(image);
+        }
+        Self {
+            x0,
+            y0,
+            width: x1 - x0,
+            height: y1 - y0,
+        }
+    }
+
+    /// The region's samples of the `width`-wide `samples`, row by row.
+    fn samples(&self, samples: &[u8], width: usize) -> Vec<u8> {
+        (self.y0..self.y0 + self.height)
+            .flat_map(|y| &samples[y * width + self.x0..y * width + self.x0 + self.width])
+            .copied()
+            .collect()
+    }
+}
+
+/// One detection with the corner finder's `config` in `region` of the image `view`: the
+/// corners its markers identify, by id, in the image's pixels (`refine`d again in the image
+/// where the finder ran on an upscaled one), less those that disagree with their neighbours,
+/// and the size of the corner cloud.
 fn pass(
     view: &GrayImageView<'_>,
+    region: Region,
     board: &Charuco,
     config: calib_targets_core::DetectorConfig,
     refine: bool,
 ) -> Result<(IdentifiedCorners, usize), DetectError> {
+    let cropped;
+    let view = if region.width == view.width && region.height == view.height {
+        *view
+    } else {
+        cropped = region.samples(view.data, view.width);
+        GrayImageView {
+            width: region.width,
+            height: region.height,
+            data: &cropped,
+        }
+    };
     let need = board.inner_cols() * board.inner_rows();
     let mut params = CharucoParams::for_board(board.spec());
     params.chess = config;
     let detector =
         CharucoDetector::new(params).map_err(|e| DetectError::InvalidSettings(e.to_string()))?;
-    let cloud = detector.detect_corners(view);
-    let Ok(found) = detector.detect_with_corners(view, &cloud) else {
+    let cloud = detector.detect_corners(&view);
+    let Ok(found) = detector.detect_with_corners(&view, &cloud) else {
         return Ok((Vec::new(), cloud.len()));
     };
     let corners = found
@@ -89,10 +200,15 @@ fn pass(
         })
         .collect();
     let corners = if refine {
-        refined_in_the_image(view, corners)
+        refined_in_the_image(&view, corners)
     } else {
         corners
     };
+    let offset = nalgebra::Vector2::new(region.x0 as f64, region.y0 as f64);
+    let corners = corners
+        .into_iter()
+        .map(|(id, p)| (id, p + offset))
+        .collect();
     Ok((
         consistent_with_neighbours(corners, board.inner_cols()),
         cloud.len(),
@@ -132,19 +248,25 @@ fn refined_in_the_image(view: &GrayImageView<'_>, corners: IdentifiedCorners) ->
         .collect()
 }
 
-/// How many of the board's corners the homography of the found `corners` puts inside the
-/// image, at least a corner finder's reach (6 px) from its edge; 0 with fewer than 4 found.
-fn in_image(image: &GrayImage, board: &Charuco, corners: &[(usize, Point2<f64>)]) -> usize {
+/// The homography from the board's corner grid (column, row) to the image that the found
+/// `corners` fit; `None` with fewer than 4.
+fn image_from_grid(board: &Charuco, corners: &[(usize, Point2<f64>)]) -> Option<Matrix3<f64>> {
     let cols = board.inner_cols();
-    let grid = |id: usize| Point2::new((id % cols) as f64, (id / cols) as f64);
-    let (from, to): (Vec<Point2<f64>>, Vec<Point2<f64>>) =
-        corners.iter().map(|(id, p)| (grid(*id), *p)).unzip();
-    let Some(image_from_grid) = homography::fit_homography(&from, &to) else {
-        return 0;
-    };
+    let (from, to): (Vec<Point2<f64>>, Vec<Point2<f64>>) = corners
+        .iter()
+        .map(|(id, p)| (Point2::new((id % cols) as f64, (id / cols) as f64), *p))
+        .unzip();
+    homography::fit_homography(&from, &to)
+}
+
+/// How many of the board's corners `image_from_grid` puts inside the image, at least a corner
+/// finder's reach (6 px) from its edge.
+fn in_image(image: &GrayImage, board: &Charuco, image_from_grid: &Matrix3<f64>) -> usize {
+    let cols = board.inner_cols();
     let (w, h) = (image.width() as f64, image.height() as f64);
     (0..cols * board.inner_rows())
-        .filter_map(|id| homography::apply(&image_from_grid, &grid(id)))
+        .map(|id| Point2::new((id % cols) as f64, (id / cols) as f64))
+        .filter_map(|g| homography::apply(image_from_grid, &g))
         .filter(|p| p.x >= 6.0 && p.y >= 6.0 && p.x <= w - 7.0 && p.y <= h - 7.0)
         .count()
 }

@@ -10,26 +10,42 @@ use calib_targets_chessboard::{
     detect_corner_frame,
 };
 use calib_targets_core::{DetectorConfig, ImageRefiner};
+use chess_corners::MultiscaleConfig;
 use nalgebra::Point2;
 
 use super::corners::{FoundCorners, corner_detection, eight_bit, square_levels, view_of};
 use super::{BoardDetection, DetectError, DetectorOptions, GrayImage, homography};
 use crate::target::Chessboard;
 
-/// The corner finder's settings: ChESS, coarse-to-fine (seeds on a pyramid, refined in the
-/// full image: fast) or on the full image alone (finds more corners of a steep board), and the
-/// saddle-point refiner. Each corner's covariance is `corners::corner_sigma_px`'s, from the
-/// image's estimated noise and the squares' contrast (the corner finder's own adds a floor
-/// measured on real lenses, 4x the error on these images).
-pub(super) fn corner_config(coarse_to_fine: bool) -> DetectorConfig {
-    let mut config = if coarse_to_fine {
-        DetectorConfig::chess_multiscale()
-    } else {
-        DetectorConfig::chess()
-    };
+/// The corner finder's settings: ChESS with the saddle-point refiner, seeded on an image
+/// pyramid of `levels` (each half the one before; 1 = the full image alone). Coarse to fine
+/// is fast (ChESS runs on the coarsest level, then about each seed in the full image); the
+/// full image alone finds more corners of a steep board, and a ChArUco board's corners need a
+/// finer coarsest level than a chessboard's (a marker's border blurs into the white margin
+/// about a corner at a quarter of the size). Each corner's covariance is
+/// `corners::corner_sigma_px`'s, from the image's estimated noise and the squares' contrast
+/// (the corner finder's own adds a floor measured on real lenses, 4x the error on these
+/// images).
+pub(super) fn corner_config(levels: u8) -> DetectorConfig {
+    let mut config = DetectorConfig::chess();
+    if levels > 1 {
+        config.multiscale = MultiscaleConfig::pyramid(levels, MIN_LEVEL_PX, SEED_REACH_PX);
+    }
     config.refiner = Some(ImageRefiner::saddle_point());
     config
 }
+
+/// The smallest side of a pyramid level, pixels (`chess-corners`'s default): a level smaller
+/// than this is not made.
+const MIN_LEVEL_PX: usize = 128;
+
+/// The half-width about a coarse seed searched in the full image, coarsest-level pixels
+/// (`chess-corners`'s default: 12 px of a 1280 px image seeded on a quarter of it).
+const SEED_REACH_PX: u32 = 3;
+
+/// The chessboard's corner-finder passes, each run only where those before leave corners
+/// out: seeds on a quarter-size image, then the full image.
+const CHESSBOARD_PASSES: [u8; 2] = [3, 1];
 
 /// Finds and identifies the inner corners of `board` in `image`: none unless every row and
 /// column of corners is seen (a chessboard's labels are known only then); a corner inside may
@@ -50,12 +66,12 @@ pub(super) fn detect(
     };
     let detector = ChessboardDetector::new(ChessboardParams::default())
         .map_err(|e| DetectError::InvalidSettings(e.to_string()))?;
-    // Coarse to fine first; where that leaves corners out, the full image too, and the more
-    // complete of the two identified grids (with its corner cloud's size).
+    // Each pass where those before leave corners out; the most complete identified grid
+    // (with its corner cloud's size).
     let mut best: Option<(ChessboardDetection, (Vec<usize>, f64), usize)> = None;
     let mut most = 0;
-    for coarse_to_fine in [true, false] {
-        let frame = detect_corner_frame(&view, &corner_config(coarse_to_fine));
+    for levels in CHESSBOARD_PASSES {
+        let frame = detect_corner_frame(&view, &corner_config(levels));
         let Some(found) = detector.detect(&frame.corners) else {
             continue;
         };
