@@ -288,6 +288,7 @@ pub fn detect_rendered(
     left: &Gray16,
     right: Option<&Gray16>,
     full_scale: f64,
+    options: &DetectorOptions,
 ) -> Result<Vec<BoardDetection>, DetectError> {
     let gray = |image: &Gray16| {
         GrayImage::new(
@@ -297,7 +298,6 @@ pub fn detect_rendered(
             full_scale as f32,
         )
     };
-    let options = DetectorOptions::default();
     match right {
         Some(right) => {
             let found = detect_pair(
@@ -305,7 +305,7 @@ pub fn detect_rendered(
                 &gray(left)?,
                 &gray(right)?,
                 &board.target,
-                &options,
+                options,
             )?;
             Ok(vec![found.left, found.right])
         }
@@ -313,7 +313,7 @@ pub fn detect_rendered(
             &gray(left)?,
             &rig.left,
             &board.target,
-            &options,
+            options,
         )?]),
     }
 }
@@ -353,6 +353,7 @@ pub fn rendered(
     exact: &[Vec<ObservedPoint>],
     noise: &ImageNoise,
     rng: &mut impl Rng,
+    options: &DetectorOptions,
     external: Option<(&ExternalDetector, usize)>,
 ) -> Vec<Result<Seen, ObserveError>> {
     let keys: Vec<[NoiseKey; 2]> = views
@@ -415,7 +416,7 @@ pub fn rendered(
                     station,
                     external,
                 };
-                detected(told, board, view, &exact[station], noise, images)
+                detected(told, board, view, &exact[station], noise, options, images)
             }));
         }
         out
@@ -440,6 +441,7 @@ fn detected(
     view: &View<'_>,
     exact: &[ObservedPoint],
     noise: &ImageNoise,
+    options: &DetectorOptions,
     images: Images<'_, '_>,
 ) -> Result<Seen, ObserveError> {
     let Images {
@@ -456,7 +458,6 @@ fn detected(
             .refill(w as usize, h as usize, samples, full_scale)
             .map_err(detect)?;
     }
-    let options = DetectorOptions::default();
     // The board in image k (0 left, 1 right) through its camera.
     let find = |k: usize, camera: &handeye_solver::camera::Camera| match external {
         Some((detector, trial)) => detector.detect(
@@ -470,11 +471,11 @@ fn detected(
             },
             &board.target,
         ),
-        None => detect_board_through(&gray[k], camera, &board.target, &options),
+        None => detect_board_through(&gray[k], camera, &board.target, options),
     };
     if view.views == Views::Left {
         let found = find(0, &told.left).map_err(detect)?;
-        let points = left_points(&found, &options);
+        let points = left_points(&found, options);
         let pixel_errors = points
             .iter()
             .filter_map(|p| {
@@ -489,10 +490,10 @@ fn detected(
     }
     let pair = told.camera_pair().map_err(|e| detect(e.into()))?;
     let found = match external {
-        None => detect_pair(&pair, &gray[0], &gray[1], &board.target, &options),
+        None => detect_pair(&pair, &gray[0], &gray[1], &board.target, options),
         Some(_) => find(0, pair.left()).and_then(|left| {
             let right = find(1, pair.right())?;
-            join_pair(&pair, left, right, &board.target, &options)
+            join_pair(&pair, left, right, &board.target, options)
         }),
     }
     .map_err(detect)?;

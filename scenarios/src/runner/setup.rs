@@ -537,6 +537,7 @@ impl Experiment {
             &station.left,
             station.right.as_ref(),
             station.bit_depth.full_scale(),
+            &self.plan.detector_options,
         )
     }
 

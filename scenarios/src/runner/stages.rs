@@ -12,6 +12,7 @@ use handeye_sim::physics::collision::{self, Carried, Obstacle, Workcell};
 use handeye_sim::physics::settling::{Dynamics, settle};
 use handeye_sim::render::pattern::PrintedBoard;
 use handeye_sim::rig::TrueRig;
+use handeye_solver::detect::DetectorOptions;
 use handeye_solver::eye_in_hand::EyeInHandTransforms;
 use handeye_solver::{HandEyeTransforms, Pose, Rig, RobustOptions, SetUp};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
@@ -329,6 +330,9 @@ pub(super) struct TrialPlan {
     pub outliers: OutlierModel,
     /// The rendered observer's external detector (`detector`); `None`: handeye's own.
     pub detector: Option<Arc<ExternalDetector>>,
+    /// handeye's detector's options (`[board] correct_perspective`); the joining of an external
+    /// detector's two images takes them too.
+    pub detector_options: DetectorOptions,
 }
 
 impl TrialPlan {
@@ -410,6 +414,10 @@ impl TrialPlan {
             pixel_sigma_px,
             outliers: OutlierModel::of(&f.outliers),
             detector: external_detector(scenario, observer),
+            detector_options: DetectorOptions {
+                correct_perspective: f.board.correct_perspective,
+                ..DetectorOptions::default()
+            },
         })
     }
 }

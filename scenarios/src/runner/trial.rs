@@ -218,6 +218,7 @@ impl Experiment {
                 &exact,
                 &self.plan.image_noise,
                 image_rng,
+                &self.plan.detector_options,
                 self.plan.detector.as_deref().map(|d| (d, cell.trial)),
             )
             .into_iter()

@@ -58,6 +58,10 @@ pub struct BoardSection {
     pub dot_radius_mm: f64,
     /// Marker dot radius, millimetres.
     pub marker_radius_mm: f64,
+    /// Whether the rendered observer's detector corrects each dot's centroid for perspective
+    /// (the image of the dot's centre in place of its image's centroid); `false` measures what
+    /// the correction is worth. A dot board's only. Default: `true`.
+    pub correct_perspective: bool,
     /// Eye-to-hand: `T_ee_target` translation, millimetres. Default: [`BOARD_MOUNT_MM`].
     pub mount_mm: Option<[f64; 3]>,
     /// Eye-to-hand: `T_ee_target` rotation as roll, pitch, yaw (about x, then y, then z of the
@@ -144,6 +148,7 @@ impl Default for BoardSection {
             dictionary: MarkerDictionary::default(),
             dot_radius_mm: 7.5,
             marker_radius_mm: 10.5,
+            correct_perspective: true,
             mount_mm: None,
             mount_rpy_deg: None,
             position_mm: None,
@@ -270,6 +275,7 @@ pub const BOARD_OTHER_ROWS: &str = "\
 | `dictionary` | - | OpenCV's predefined names, `DICT_4X4_50` to `DICT_7X7_1000`, `DICT_ARUCO_ORIGINAL`, `DICT_APRILTAG_*`; a code for every white square | `DICT_5X5_100` | a ChArUco board's markers (OpenCV's bits) |
 | `dot_radius_mm` | mm | above 0, under 0.35 x pitch | 7.5 | dot radius |
 | `marker_radius_mm` | mm | over 1.2 x the dot radius, under 0.45 x pitch | 10.5 | marker radius |
+| `correct_perspective` | - | `true` or `false`; a dot board's | `true` | the detector moves each dot's centroid to the image of its centre (`false`: the centroid, to measure the bias) |
 | `mount_mm` | mm | finite; eye-to-hand only | `[10, -5, 60]` | `T_ee_target` translation |
 | `mount_rpy_deg` | deg | finite; eye-to-hand only | `[1.72, -1.15, 90]` | `T_ee_target` rotation: roll, pitch, yaw about flange x, y, z |
 | `position_mm` | mm | finite; eye-in-hand only | `[500, 0, -200]` | `T_base_target` translation: the board's centre in the base |

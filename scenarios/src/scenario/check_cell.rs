@@ -60,6 +60,14 @@ pub(super) fn check_board(
                 fail,
             )?;
         }
+        _ if !b.correct_perspective => expect(
+            false,
+            &["board", "correct_perspective"],
+            "true: only a dot board's centres have a perspective correction (a corner's image \
+             is the image of the corner)",
+            false,
+            fail,
+        )?,
         cell::BoardKind::Charuco => {
             expect(
                 b.marker_mm < b.square_mm,

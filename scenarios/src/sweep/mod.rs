@@ -98,11 +98,15 @@ fn relocate(
         .split_once(" (")
         .map_or(e.file.as_str(), |(_, rest)| rest.trim_end_matches(')'));
     let message = format!("{} ({cell})", e.message);
-    let from_sweep =
-        file.axes.iter().any(|a| a.key == e.key) || (e.key == "trials" && file.trials.is_some());
+    // An axis sets its key, and every key under it where its values are tables.
+    let axis = file
+        .axes
+        .iter()
+        .find(|a| a.key == e.key || e.key.starts_with(&format!("{}.", a.key)));
+    let from_sweep = axis.is_some() || (e.key == "trials" && file.trials.is_some());
     if from_sweep {
         // The axis is named by its `key = "..."` line; `trials` is a key of its own.
-        let quoted = format!("\"{}\"", e.key);
+        let quoted = format!("\"{}\"", axis.map_or(e.key.as_str(), |a| a.key.as_str()));
         let line = sweep_text
             .lines()
             .position(|l| {

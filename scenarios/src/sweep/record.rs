@@ -56,15 +56,10 @@ pub struct AxisValue {
 }
 
 impl AxisValue {
-    /// The value as the sweep file writes it (`0.5`, `"seed"`, `[0.1, 0, 0]`).
+    /// The value as the sweep file writes it (`0.5`, `"seed"`, `[0.1, 0, 0]`, a table as
+    /// `{kind = "chessboard", cols = 9}`).
     pub fn text(&self) -> String {
-        match &self.value {
-            serde_json::Value::Array(items) => {
-                let items: Vec<String> = items.iter().map(ToString::to_string).collect();
-                format!("[{}]", items.join(", "))
-            }
-            other => other.to_string(),
-        }
+        toml_text(&self.value)
     }
 
     /// The value as a number, where it is one.
@@ -77,6 +72,25 @@ impl AxisValue {
         let items = self.value.as_array()?;
         let squares: Option<f64> = items.iter().map(|v| v.as_f64().map(|x| x * x)).sum();
         squares.map(f64::sqrt)
+    }
+}
+
+/// `value` as TOML writes it inline: arrays `[a, b]`, tables `{key = value, ...}` in their
+/// order, strings quoted, numbers as JSON writes them.
+fn toml_text(value: &serde_json::Value) -> String {
+    match value {
+        serde_json::Value::Array(items) => {
+            let items: Vec<String> = items.iter().map(toml_text).collect();
+            format!("[{}]", items.join(", "))
+        }
+        serde_json::Value::Object(table) => {
+            let entries: Vec<String> = table
+                .iter()
+                .map(|(k, v)| format!("{k} = {}", toml_text(v)))
+                .collect();
+            format!("{{{}}}", entries.join(", "))
+        }
+        other => other.to_string(),
     }
 }
 

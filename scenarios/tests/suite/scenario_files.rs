@@ -179,6 +179,43 @@ fn studies_load_and_cells_select_a_subset() {
         err.key == "axis" && err.message.contains("a sweep runs one set-up"),
         "{err}"
     );
+    // An axis of tables sets a whole section per cell: the cells hold each table's board, and
+    // a bad key inside one is placed at the axis's line of the sweep file.
+    let file = dir.join("boards.toml");
+    let boards = |second: &str| {
+        format!(
+            "name = \"boards\"\nscenario = {base:?}\n\n[[axis]]\nkey = \"board\"\nvalues = [\n  \
+             {{ kind = \"dots\" }},\n  {second},\n]\n"
+        )
+    };
+    std::fs::write(
+        &file,
+        boards("{ kind = \"chessboard\", cols = 9, rows = 6, square_mm = 25.0 }"),
+    )
+    .unwrap();
+    let sweep = Sweep::load(&file).unwrap();
+    let kinds: Vec<&str> = sweep
+        .cells
+        .iter()
+        .map(|(_, s)| s.file.board.target().kind())
+        .collect();
+    assert_eq!(kinds, ["dots", "chessboard"]);
+    assert_eq!(sweep.cells[1].1.file.board.square_mm, 25.0);
+    std::fs::write(
+        &file,
+        boards("{ kind = \"chessboard\", cols = 9, rows = 6, correct_perspective = false }"),
+    )
+    .unwrap();
+    let err = Sweep::load(&file)
+        .err()
+        .expect("no correction to switch off");
+    assert_eq!(
+        (err.key.as_str(), err.line),
+        ("board.correct_perspective", 5),
+        "{err}"
+    );
+    assert!(err.file.ends_with("boards.toml"), "{err}");
+    assert!(err.message.contains("only a dot board's"), "{err}");
 }
 
 /// A method that answers the truth it is given: what a library method's results look like.

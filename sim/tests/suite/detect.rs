@@ -698,8 +698,11 @@ fn conic_bias_px(view_from_target: &Pose, grid: &DotGrid, id: usize, focal_px: f
 /// 0.6 m, noise-free, tilted 0-60 deg about a random in-plane axis (8 views per tilt). The
 /// centre of a dot's image lies up to 0.1 px and more from the image of its centre at 60 deg
 /// (growing with the radius squared); the detector's conic correction leaves a mean error
-/// vector per view under 0.005 px for every size and tilt. (The marker L of 10 mm dots is lost
-/// in some views at 60 deg, whose markers nearly touch their neighbours: at most half.)
+/// vector per view under 0.005 px for every size and tilt; with the correction switched off
+/// (`DetectorOptions::correct_perspective`), the dots' errors are their biases, within
+/// 0.005 px RMS.
+/// (The marker L of 10 mm dots is lost in some views at 60 deg, whose markers nearly touch
+/// their neighbours: at most half.)
 #[test]
 fn the_dot_boards_perspective_bias_is_corrected_to_under_five_thousandths_of_a_pixel() {
     let setup = ReferenceSetup::seed_protocol();
@@ -709,9 +712,10 @@ fn the_dot_boards_perspective_bias_is_corrected_to_under_five_thousandths_of_a_p
     let noise = ImageNoise::default();
     println!(
         "| dot radius (mm) | tilt (deg) | views identified | uncorrected bias, mean (px) | after \
-         correction: mean error vector per view, worst (px) | RMS error (px) |"
+         correction: mean error vector per view, worst (px) | RMS error (px) | uncorrected: \
+         error less bias, RMS (px) |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|");
     for radius_mm in [10.0, 5.0, 2.5] {
         let grid = DotGrid {
             cols: 9,
@@ -726,6 +730,7 @@ fn the_dot_boards_perspective_bias_is_corrected_to_under_five_thousandths_of_a_p
         };
         for tilt_deg in [0.0, 20.0, 40.0, 60.0] {
             let (mut bias, mut worst, mut errors) = (Vec::new(), 0.0f64, Vec::new());
+            let mut uncorrected_off = Vec::new();
             let mut lost = 0;
             for _ in 0..8 {
                 let phi = rng.random_range(0.0..std::f64::consts::TAU);
@@ -777,12 +782,31 @@ fn the_dot_boards_perspective_bias_is_corrected_to_under_five_thousandths_of_a_p
                     ));
                 }
                 worst = worst.max((sum / found.points.len() as f64).norm());
+                let uncorrected = DetectorOptions {
+                    correct_perspective: false,
+                    ..DetectorOptions::default()
+                };
+                let raw = detect_board(&gray(&samples, &noise), &board.target, &uncorrected)
+                    .expect("the board found without the correction too");
+                for p in &raw.points {
+                    let t = truth[p.id].left_px;
+                    let error = (p.pixel.coords - nalgebra::Vector2::new(t[0], t[1])).norm();
+                    let expected = conic_bias_px(&cam_from_target, &grid, p.id, setup.rig.focal_px);
+                    uncorrected_off.push(error - expected);
+                }
             }
             let mean_bias = bias.iter().sum::<f64>() / bias.len() as f64;
             println!(
-                "| {radius_mm} | {tilt_deg} | {} | {mean_bias:.4} | {worst:.4} | {:.4} |",
+                "| {radius_mm} | {tilt_deg} | {} | {mean_bias:.4} | {worst:.4} | {:.4} | {:.4} |",
                 8 - lost,
-                rms(&errors)
+                rms(&errors),
+                rms(&uncorrected_off)
+            );
+            assert!(
+                rms(&uncorrected_off) < 0.005,
+                "{radius_mm} mm dots at {tilt_deg} deg, uncorrected: the errors {} px RMS from \
+                 their biases",
+                rms(&uncorrected_off)
             );
             assert!(
                 worst < 0.005,

@@ -316,6 +316,9 @@ pub(super) fn identify(
         corrected = measured
             .iter()
             .filter_map(|&(id, centroid, _, _)| {
+                if !options.correct_perspective {
+                    return Some(centroid);
+                }
                 let xy = board_xy(grid, id);
                 let radius = grid.radius_m(id);
                 match camera {

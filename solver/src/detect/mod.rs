@@ -148,6 +148,10 @@ pub struct DetectorOptions {
     /// Pixel noise (1 sigma per coordinate) for the triangulation covariances, pixels; `None`
     /// uses each dot's own [`DetectedPoint::covariance_px`]. Default: `None`.
     pub pixel_sigma_px: Option<f64>,
+    /// Whether each dot's centroid is moved to the image of its centre (the perspective
+    /// correction, step 4 above); `false` keeps the centroids, to measure the bias the
+    /// correction removes. A corner needs none. Default: `true`.
+    pub correct_perspective: bool,
 }
 
 impl Default for DetectorOptions {
@@ -160,6 +164,7 @@ impl Default for DetectorOptions {
             max_row_disagreement_px: 1.0,
             max_point_row_disagreement_px: 3.0,
             pixel_sigma_px: None,
+            correct_perspective: true,
         }
     }
 }
