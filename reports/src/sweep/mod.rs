@@ -350,6 +350,18 @@ pub fn sweep_markdown(records: &[CellRecord], name: &str, plots: &[(&str, &str)]
             let _ = write!(out, " {:.4} |", r.pixel_sigma_px);
         }
         out.push('\n');
+        if records.iter().any(|r| r.measured_pixel_error_px.is_some()) {
+            let _ = write!(out, "| measured pixel error, RMS (px) |");
+            for r in records {
+                match r.measured_pixel_error_px {
+                    Some(e) => {
+                        let _ = write!(out, " {e:.4} |");
+                    }
+                    None => out.push_str(" - |"),
+                }
+            }
+            out.push('\n');
+        }
         if records.iter().any(|r| r.board_poses.is_some()) {
             let _ = write!(out, "| flipped board poses (ambiguous) |");
             for r in records {

@@ -621,6 +621,7 @@ mod tests {
             setup: SetUp::EyeToHand,
             trials: 10,
             pixel_sigma_px: 0.1,
+            measured_pixel_error_px: None,
             cramer_rao: Some(CellBound::EyeToHand {
                 base_cam_rot_deg: 1.2,
                 base_cam_trans_mm: 2.4,

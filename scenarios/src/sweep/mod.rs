@@ -412,6 +412,7 @@ impl Sweep {
                 trials: result.trials,
                 board_poses: result.board_poses,
                 pixel_sigma_px: result.pixel_sigma_px,
+                measured_pixel_error_px: result.measured_pixel_error_px,
                 cramer_rao: result
                     .cramer_rao
                     .as_ref()

@@ -133,6 +133,22 @@ fn studies_load_and_cells_select_a_subset() {
             assert!(!sweep.cells.is_empty(), "{name}");
         }
     }
+    // The shipped sweep over detectors (its cells' scenarios name the OpenCV client).
+    let detectors = Sweep::load(&path("external/detectors.toml")).unwrap();
+    let labels: Vec<String> = detectors
+        .cells
+        .iter()
+        .map(|(values, s)| format!("{} {}", s.file.board.target().kind(), values[1]))
+        .collect();
+    assert_eq!(
+        labels,
+        [
+            "chessboard \"built-in\"",
+            "chessboard \"opencv\"",
+            "charuco \"built-in\"",
+            "charuco \"opencv\""
+        ]
+    );
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("sweep-subset");
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
