@@ -49,6 +49,7 @@ bit_depth = 8
 [protocol]
 spread_min_angle_deg = 5
 spread_max_angle_deg = {max_tilt_deg}
+home_in_camera_mm = [75.0, 0.0, {distance_mm}]
 """
 
 
@@ -130,6 +131,103 @@ def opencv_detector(a):
     return charuco
 
 
+def square_px(truth_doc, a):
+    """A square's (or a dot pitch's) image in a view, pixels: the median distance between
+    true neighbouring points along a row, the view's foreshortening included."""
+    cols = a.cols + 2 if a.board == "dots" else a.cols
+    at = {pt["id"]: pt["left_px"] for pt in truth_doc["points"]}
+    steps = [
+        float(np.hypot(at[i + 1][0] - at[i][0], at[i + 1][1] - at[i][1]))
+        for i in at
+        if i + 1 in at and (i + 1) % cols != 0
+    ]
+    return statistics.median(steps) if steps else float("nan")
+
+
+def score_views(a, tmp, distance_mm, opencv, tally, tilts, per_view):
+    """Renders --views views of --board with its home station `distance_mm` from the camera
+    into `tmp`, detects the board in each with handeye and with `opencv`, adds the scores to
+    `tally`, the tilts to `tilts` and each view to `per_view`; returns the points visible."""
+    scenario = tmp / "views.toml"
+    scenario.write_text(
+        SCENARIO.format(
+            seed=a.seed,
+            board=board_table(a),
+            read_noise_dn=a.read_noise_dn,
+            blur_px=a.blur_px,
+            max_tilt_deg=a.max_tilt_deg,
+            distance_mm=distance_mm,
+        )
+    )
+    views = tmp / "views"
+    run([a.handeye, "render", scenario, "--stations", str(a.views), "--out", views])
+    visible_total = 0
+    for k in range(a.views):
+        truth_doc = json.loads((views / f"{k}_truth.json").read_text())
+        truth = {
+            pt["id"]: pt["left_px"] for pt in truth_doc["points"] if pt["visible_left"]
+        }
+        visible_total += len(truth)
+        normal = np.array(truth_doc["cam_from_target"])[:3, 2]
+        tilts.append(float(np.degrees(np.arccos(abs(normal[2])))))
+        image = views / f"{k}_left.png"
+        detection = tmp / f"{k}_detection.json"
+        out = subprocess.run(
+            [
+                a.handeye,
+                "detect",
+                image,
+                "--board",
+                views / "board.toml",
+                "--rig",
+                views / "rig.toml",
+                "--out",
+                detection,
+            ],
+            capture_output=True,
+            text=True,
+        )
+        view = {
+            "distance_mm": distance_mm,
+            "square_px": square_px(truth_doc, a),
+            "tilt": tilts[-1],
+            "visible": len(truth),
+            "handeye": [],
+            "opencv": [],
+        }
+        per_view.append(view)
+        h = tally["handeye"]
+        if out.returncode == 0:
+            d = json.loads(detection.read_text())
+            found = {pt["id"]: pt["left_px"] for pt in d["points"]}
+            errors, wrong = score(found, truth)
+            h["found"] += 1
+            h["corners"] += len(found) - wrong
+            h["errors"] += errors
+            h["wrong"] += wrong
+            h["ms"].append(d["detect_ms"])
+            view["handeye"] = errors
+        gray = cv2.imread(str(image), cv2.IMREAD_GRAYSCALE)
+        started = time.perf_counter()
+        answer = opencv(gray)
+        o = tally["opencv"]
+        o["ms"].append((time.perf_counter() - started) * 1e3)
+        if answer is not None:
+            ids, corners = answer
+            found = (
+                nearest(corners, truth)
+                if ids is None
+                else {i: (float(x), float(y)) for i, (x, y) in zip(ids, corners)}
+            )
+            errors, wrong = score(found, truth)
+            o["found"] += 1
+            o["corners"] += len(errors)
+            o["errors"] += errors
+            o["wrong"] += wrong
+            view["opencv"] = errors
+    return visible_total
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--handeye", default="target/release/handeye")
@@ -144,90 +242,32 @@ def main():
     p.add_argument("--read-noise-dn", type=float, default=2.0)
     p.add_argument("--blur-px", type=float, default=0.8)
     p.add_argument("--max-tilt-deg", type=float, default=60.0)
+    p.add_argument(
+        "--distances-mm",
+        default="800",
+        help="the board's distance at home from the camera, comma-separated: --views views at "
+        "each (the stations follow the home station), and a table by distance where several",
+    )
     p.add_argument("--json", type=Path)
     a = p.parse_args()
     cols, rows = a.cols, a.rows
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        scenario = tmp / "views.toml"
-        scenario.write_text(
-            SCENARIO.format(
-                seed=a.seed,
-                board=board_table(a),
-                read_noise_dn=a.read_noise_dn,
-                blur_px=a.blur_px,
-                max_tilt_deg=a.max_tilt_deg,
-            )
-        )
-        views = tmp / "views"
-        run([a.handeye, "render", scenario, "--stations", str(a.views), "--out", views])
-        tally = {
-            "handeye": {"found": 0, "corners": 0, "errors": [], "wrong": 0, "ms": []},
-            "opencv": {"found": 0, "corners": 0, "errors": [], "wrong": 0, "ms": []},
-        }
-        visible_total, tilts = 0, []
-        # Per view: its tilt, its visible points, and per detector the points found and their
-        # errors.
-        per_view = []
-        opencv = opencv_detector(a)
-        for k in range(a.views):
-            truth_doc = json.loads((views / f"{k}_truth.json").read_text())
-            truth = {
-                pt["id"]: pt["left_px"] for pt in truth_doc["points"] if pt["visible_left"]
-            }
-            visible_total += len(truth)
-            normal = np.array(truth_doc["cam_from_target"])[:3, 2]
-            tilts.append(float(np.degrees(np.arccos(abs(normal[2])))))
-            image = views / f"{k}_left.png"
-            detection = tmp / f"{k}_detection.json"
-            out = subprocess.run(
-                [
-                    a.handeye,
-                    "detect",
-                    image,
-                    "--board",
-                    views / "board.toml",
-                    "--rig",
-                    views / "rig.toml",
-                    "--out",
-                    detection,
-                ],
-                capture_output=True,
-                text=True,
-            )
-            view = {"tilt": tilts[-1], "visible": len(truth), "handeye": [], "opencv": []}
-            per_view.append(view)
-            h = tally["handeye"]
-            if out.returncode == 0:
-                d = json.loads(detection.read_text())
-                found = {pt["id"]: pt["left_px"] for pt in d["points"]}
-                errors, wrong = score(found, truth)
-                h["found"] += 1
-                h["corners"] += len(found) - wrong
-                h["errors"] += errors
-                h["wrong"] += wrong
-                h["ms"].append(d["detect_ms"])
-                view["handeye"] = errors
-            gray = cv2.imread(str(image), cv2.IMREAD_GRAYSCALE)
-            started = time.perf_counter()
-            answer = opencv(gray)
-            o = tally["opencv"]
-            o["ms"].append((time.perf_counter() - started) * 1e3)
-            if answer is not None:
-                ids, corners = answer
-                found = (
-                    nearest(corners, truth)
-                    if ids is None
-                    else {i: (float(x), float(y)) for i, (x, y) in zip(ids, corners)}
-                )
-                errors, wrong = score(found, truth)
-                o["found"] += 1
-                o["corners"] += len(errors)
-                o["errors"] += errors
-                o["wrong"] += wrong
-                view["opencv"] = errors
+    distances = [float(d) for d in a.distances_mm.split(",")]
+    tally = {
+        "handeye": {"found": 0, "corners": 0, "errors": [], "wrong": 0, "ms": []},
+        "opencv": {"found": 0, "corners": 0, "errors": [], "wrong": 0, "ms": []},
+    }
+    visible_total, tilts = 0, []
+    # Per view: its distance and tilt, its visible points, and per detector the points found
+    # and their errors.
+    per_view = []
+    opencv = opencv_detector(a)
+    for distance_mm in distances:
+        with tempfile.TemporaryDirectory() as tmp:
+            visible_total += score_views(a, Path(tmp), distance_mm, opencv, tally, tilts, per_view)
+    views_total = a.views * len(distances)
     figures = {
-        "views": a.views,
+        "views": views_total,
+        "distances_mm": distances,
         "tilt_deg_max": max(tilts),
         "tilt_deg_median": statistics.median(tilts),
         "visible_corners": visible_total,
@@ -238,8 +278,9 @@ def main():
         "charuco": f"a {cols + 1} x {rows + 1} ChArUco board ({a.square_mm} mm squares, "
         f"{a.marker_mm} mm {a.dictionary} markers)",
     }[a.board]
+    at = ", ".join(f"{d:.0f}" for d in distances)
     print(
-        f"{a.views} one-camera views of {what}, "
+        f"{views_total} one-camera views of {what} at {at} mm, "
         f"{a.read_noise_dn} DN read noise, {a.blur_px} px blur, tilts {min(tilts):.0f}-"
         f"{max(tilts):.0f} deg (median {statistics.median(tilts):.0f}):\n"
     )
@@ -266,7 +307,7 @@ def main():
             ("opencv", "charuco"): f"OpenCV {cv2.__version__} CharucoDetector",
         }[(name, a.board)]
         print(
-            f"| {label} | {t['found']}/{a.views} | {t['corners']}/{visible_total} | {rms:.4f} "
+            f"| {label} | {t['found']}/{views_total} | {t['corners']}/{visible_total} | {rms:.4f} "
             f"| {row['max_px']:.3f} | {t['wrong']} | {row['median_ms']:.1f} |"
         )
     h, o = figures["handeye"], figures["opencv"]
@@ -293,6 +334,29 @@ def main():
             cells += [f"{len(e)}/{visible}", f"{rms:.4f}"]
         figures["by_tilt"].append(row)
         print(f"| {lo}-{hi} | {len(views_in)} | " + " | ".join(cells) + " |")
+    if len(distances) > 1:
+        print("\nBy distance (the home station's board centre from the camera; points found of")
+        print("those visible, RMS per coordinate, median pixels per square):\n")
+        print(
+            "| distance (mm) | views | px per square | handeye found | handeye RMS (px) "
+            "| OpenCV found | OpenCV RMS (px) |"
+        )
+        print("|---|---|---|---|---|---|---|")
+        figures["by_distance"] = []
+        for d in distances:
+            views_in = [v for v in per_view if v["distance_mm"] == d]
+            visible = sum(v["visible"] for v in views_in)
+            square_px = statistics.median(v["square_px"] for v in views_in)
+            row = {"distance_mm": d, "views": len(views_in), "visible": visible,
+                   "square_px_median": square_px}
+            cells = []
+            for name in ("handeye", "opencv"):
+                e = np.array([x for v in views_in for x in v[name]])
+                rms = float(np.sqrt((e**2).mean() / 2)) if len(e) else float("nan")
+                row[name] = {"found": len(e), "rms_px_per_coordinate": rms}
+                cells += [f"{len(e)}/{visible}", f"{rms:.4f}"]
+            figures["by_distance"].append(row)
+            print(f"| {d:.0f} | {len(views_in)} | {square_px:.1f} | " + " | ".join(cells) + " |")
     if a.json:
         a.json.write_text(json.dumps(figures, indent=2))
 
