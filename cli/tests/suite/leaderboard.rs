@@ -8,7 +8,7 @@ use crate::{assert_exit, handeye, opencv_python, repo, schema, scratch};
 
 /// The suite version the tests run.
 fn suite_dir() -> String {
-    repo("scenarios/suite/v2").to_str().unwrap().to_string()
+    repo("scenarios/suite/v3").to_str().unwrap().to_string()
 }
 
 /// `handeye suite --verify BOARD` against the version the tests run, into scratch folder `name`.
@@ -95,7 +95,7 @@ fn an_external_method_ranks_next_to_the_built_ins_and_the_leaderboard_verifies()
         "leaderboard.json",
     );
     let tracks = board["tracks"].as_array().unwrap();
-    assert_eq!(tracks.len(), 13, "every track runs the three methods");
+    assert_eq!(tracks.len(), 14, "every track runs the three methods");
     for track in tracks {
         assert_eq!(track["methods"].as_array().unwrap().len(), 3);
         let (ours, theirs) = (method(track, "park-martin"), method(track, "cv-park"));
@@ -179,7 +179,7 @@ fn an_external_method_ranks_next_to_the_built_ins_and_the_leaderboard_verifies()
 }
 
 /// A leaderboard of suite version 1 verifies against version 1's folder beside the version it
-/// is given (the default, version 2), and says so.
+/// is given (the default, version 3), and says so.
 #[test]
 fn an_older_versions_leaderboard_verifies_against_its_own_folder() {
     let out = scratch("suite-v1-smoke");

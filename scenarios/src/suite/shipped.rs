@@ -12,7 +12,7 @@ mod files {
 pub use files::FILES;
 
 /// The version `handeye suite` runs unless told another: the newest shipped.
-pub const DEFAULT_VERSION: u32 = 2;
+pub const DEFAULT_VERSION: u32 = 3;
 
 /// Writes every shipped version's files under `dir` (`dir/v1/...`, `dir/v2/...`, as in
 /// `scenarios/suite/`) and returns the folder of [`DEFAULT_VERSION`].
@@ -53,7 +53,9 @@ mod tests {
         let version = write_to(&dir).expect("written");
         let suite = super::super::Suite::load(&version).expect("a suite");
         assert_eq!(suite.file.version, DEFAULT_VERSION);
-        let on_disk = Path::new(env!("CARGO_MANIFEST_DIR")).join("suite/v2");
+        let on_disk = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("suite")
+            .join(format!("v{DEFAULT_VERSION}"));
         assert_eq!(
             suite.sha256,
             super::super::Suite::load(&on_disk).expect("a suite").sha256
