@@ -9,7 +9,8 @@ use nalgebra::{Matrix3, Point2};
 
 use super::chessboard::corner_config;
 use super::corners::{
-    FoundCorners, IdentifiedCorners, corner_detection, eight_bit, square_levels, view_of,
+    FoundCorners, IdentifiedCorners, beside_the_noise, corner_detection, eight_bit, square_levels,
+    view_of,
 };
 use super::{BoardDetection, DetectError, DetectorOptions, GrayImage, homography};
 use crate::target::Charuco;
@@ -23,13 +24,32 @@ pub(super) fn detect(
     board.validate()?;
     let samples = eight_bit(image);
     let view = view_of(image, &samples);
-    // Seeds on a half-size image first, then the full image, where each pass leaves out
-    // corners the board's homography puts inside the image; then the image upscaled 2x
-    // (ChESS's ring of 5 px then stays inside the white margin about a corner of small
-    // squares, which a marker's border crosses otherwise), its corners refined again in the
-    // image itself (a saddle fitted to interpolated samples is off by a hundredth of a pixel).
-    // A pass after one that found part of the board looks only where that part puts the
-    // board. The pass that identifies most is kept.
+    let (found, noise_dn) =
+        beside_the_noise(image, &samples, || find(image, &view, board, options));
+    // A part of the board is identified: the options' minimum is what it needs.
+    corner_detection(
+        noise_dn,
+        &board.model(),
+        found?,
+        options.min_points,
+        options,
+    )
+}
+
+/// The corners of `board` in `image` (whose 8-bit samples `view` shows) that its markers
+/// identify. Seeds on a half-size image first, then the full image, where each pass leaves
+/// out corners the board's homography puts inside the image; then the image upscaled 2x
+/// (ChESS's ring of 5 px then stays inside the white margin about a corner of small squares,
+/// which a marker's border crosses otherwise), its corners refined again in the image itself
+/// (a saddle fitted to interpolated samples is off by a hundredth of a pixel). A pass after
+/// one that found part of the board looks only where that part puts the board. The pass that
+/// identifies most is kept.
+fn find(
+    image: &GrayImage,
+    view: &GrayImageView<'_>,
+    board: &Charuco,
+    options: &DetectorOptions,
+) -> Result<FoundCorners, DetectError> {
     let upscaled = corner_config(1).with_upscale(chess_corners::UpscaleConfig::fixed(2));
     let passes = [
         (corner_config(2), false),
@@ -44,7 +64,7 @@ pub(super) fn detect(
         }
         let region =
             image_from_grid.map_or(Region::whole(image), |h| Region::of_board(image, board, &h));
-        let (more, more_cloud) = pass(&view, region, board, config, upscaled)?;
+        let (more, more_cloud) = pass(view, region, board, config, upscaled)?;
         if more.len() > corners.len() {
             (corners, cloud) = (more, more_cloud);
         }
@@ -57,20 +77,11 @@ pub(super) fn detect(
         });
     }
     let contrast = contrast(image, board, &corners).unwrap_or(0.0);
-    let found = FoundCorners {
+    Ok(FoundCorners {
         corners,
         contrast,
         candidates: cloud,
-    };
-    // A part of the board is identified: the options' minimum is what it needs.
-    corner_detection(
-        image,
-        &samples,
-        &board.model(),
-        found,
-        options.min_points,
-        options,
-    )
+    })
 }
 
 /// A rectangle of the image, pixels: its top-left sample and its size.

@@ -9,11 +9,13 @@ use calib_targets_chessboard::{
     ChessboardCorner, ChessboardDetection, ChessboardDetector, ChessboardParams,
     detect_corner_frame,
 };
-use calib_targets_core::{DetectorConfig, ImageRefiner};
+use calib_targets_core::{DetectorConfig, GrayImageView, ImageRefiner};
 use chess_corners::MultiscaleConfig;
 use nalgebra::Point2;
 
-use super::corners::{FoundCorners, corner_detection, eight_bit, square_levels, view_of};
+use super::corners::{
+    FoundCorners, beside_the_noise, corner_detection, eight_bit, square_levels, view_of,
+};
 use super::{BoardDetection, DetectError, DetectorOptions, GrayImage, homography};
 use crate::target::Chessboard;
 
@@ -59,6 +61,21 @@ pub(super) fn detect(
     let samples = eight_bit(image);
     let view = view_of(image, &samples);
     let need = board.cols * board.rows;
+    let (found, noise_dn) =
+        beside_the_noise(image, &samples, || find(image, &view, board, need, options));
+    corner_detection(noise_dn, &board.model(), found?, need, options)
+}
+
+/// The identified corners of `board` (`need` of them) in `image`, whose 8-bit samples `view`
+/// shows: each corner-finder pass where those before leave corners out, the most complete
+/// identified grid kept (with its corner cloud's size).
+fn find(
+    image: &GrayImage,
+    view: &GrayImageView<'_>,
+    board: &Chessboard,
+    need: usize,
+    options: &DetectorOptions,
+) -> Result<FoundCorners, DetectError> {
     let too_few = |found| DetectError::TooFewPoints {
         image: "the image",
         found,
@@ -66,12 +83,10 @@ pub(super) fn detect(
     };
     let detector = ChessboardDetector::new(ChessboardParams::default())
         .map_err(|e| DetectError::InvalidSettings(e.to_string()))?;
-    // Each pass where those before leave corners out; the most complete identified grid
-    // (with its corner cloud's size).
     let mut best: Option<(ChessboardDetection, (Vec<usize>, f64), usize)> = None;
     let mut most = 0;
     for levels in CHESSBOARD_PASSES {
-        let frame = detect_corner_frame(&view, &corner_config(levels));
+        let frame = detect_corner_frame(view, &corner_config(levels));
         let Some(found) = detector.detect(&frame.corners) else {
             continue;
         };
@@ -100,12 +115,11 @@ pub(super) fn detect(
             )
         })
         .collect();
-    let found = FoundCorners {
+    Ok(FoundCorners {
         corners,
         contrast,
         candidates,
-    };
-    corner_detection(image, &samples, &board.model(), found, need, options)
+    })
 }
 
 /// The board ids of the labelled `corners` (in their order) and the contrast of the board's

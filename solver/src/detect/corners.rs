@@ -87,14 +87,32 @@ pub(super) struct FoundCorners {
     pub candidates: usize,
 }
 
-/// The detection of the identified corners `found` of `model`: sorted by id, each with
-/// [`corner_sigma_px`]'s covariance at the image's estimated noise (from its 8-bit `samples`)
-/// and the squares' contrast, the homography fitted to them, the corner finder's other
-/// candidates as unidentified; too few (of the board's `need`) where fewer than the options'
-/// minimum remain.
-pub(super) fn corner_detection(
+/// `find` (the corner finder's work) beside the estimate of `image`'s read noise from its
+/// 8-bit `samples` (DN, the rounding the floor of [`corner_sigma_px`] holds taken out), on
+/// two of rayon's threads where it has them: the grid stage of a corner finder runs on one
+/// thread, and the estimate (0.2 ms of a 1280 x 960 image) then costs nothing. Either result
+/// is the same on any thread count.
+pub(super) fn beside_the_noise<T: Send>(
     image: &GrayImage,
     samples: &[u8],
+    find: impl FnOnce() -> T + Send,
+) -> (T, f64) {
+    let noise_dn = || {
+        chess_corners::estimate_noise_sigma_u8(samples, image.width() as u32, image.height() as u32)
+            .ok()
+            .flatten()
+            .map_or(0.0, |s| (f64::from(s).powi(2) - 1.0 / 12.0).max(0.0).sqrt())
+    };
+    rayon::join(find, noise_dn)
+}
+
+/// The detection of the identified corners `found` of `model`: sorted by id, each with
+/// [`corner_sigma_px`]'s covariance at the image's read noise `noise_dn` (DN, from
+/// [`beside_the_noise`]) and the squares' contrast, the homography fitted to them, the corner
+/// finder's other candidates as unidentified; too few (of the board's `need`) where fewer
+/// than the options' minimum remain.
+pub(super) fn corner_detection(
+    noise_dn: f64,
     model: &Board,
     found: FoundCorners,
     need: usize,
@@ -113,15 +131,6 @@ pub(super) fn corner_detection(
     if found.len() < options.min_points {
         return Err(too_few(found.len()));
     }
-    // The image's noise less the rounding the floor holds, in DN.
-    let noise_dn = chess_corners::estimate_noise_sigma_u8(
-        samples,
-        image.width() as u32,
-        image.height() as u32,
-    )
-    .ok()
-    .flatten()
-    .map_or(0.0, |s| (f64::from(s).powi(2) - 1.0 / 12.0).max(0.0).sqrt());
     let variance = corner_sigma_px(noise_dn, contrast * 255.0).powi(2);
     found.sort_by_key(|(id, _)| *id);
     let points: Vec<DetectedPoint> = found
