@@ -229,7 +229,7 @@ enum Command {
         #[command(flatten)]
         figures: FigureArgs,
     },
-    /// Run the standard suite (version 2, shipped inside handeye): every track (one error source each) at a
+    /// Run the standard suite (its newest version, shipped inside handeye): every track (one error source each) at a
     /// tier's cells and trials, each an ordinary sweep into OUT/tracks/<track>/, scored into
     /// OUT/leaderboard.md, OUT/leaderboard.json and OUT/efficiency.{svg,png,pdf} (docs/suite.md).
     /// FILE... are scenario files whose [[external]] methods join every track they calibrate.

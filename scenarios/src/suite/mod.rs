@@ -363,7 +363,8 @@ mod tests {
 
     /// The shipped suite versions load: every track of every tier builds its cells, the tiers'
     /// cells are in their grids and the smoke tier is a subset of the standard one; version 2
-    /// keeps version 1's tracks and changes one track's tiers.
+    /// keeps version 1's tracks and changes one track's tiers; version 3 keeps version 2's
+    /// tracks and tiers and adds the targets track, each cell a board of its own kind.
     #[test]
     fn every_track_of_every_tier_of_the_shipped_suite_loads() {
         let load = |version: u32| {
@@ -390,7 +391,36 @@ mod tests {
             .map(|(a, _)| a.name.as_str())
             .collect();
         assert_eq!(changed, ["image-noise"]);
-        for s in [&v1, &suite] {
+        let v3 = load(3);
+        let v3_names = names(&v3);
+        let kept: Vec<&String> = v3_names.iter().filter(|n| *n != "targets").collect();
+        assert_eq!(kept, names(&suite).iter().collect::<Vec<_>>());
+        for (old, new) in suite
+            .file
+            .tracks
+            .iter()
+            .zip(v3.file.tracks.iter().filter(|t| t.name != "targets"))
+        {
+            assert_eq!(
+                (&old.smoke, &old.standard),
+                (&new.smoke, &new.standard),
+                "{}",
+                old.name
+            );
+        }
+        let targets = v3.tracks(Tier::Standard, &[], &[]).unwrap();
+        let targets = targets
+            .iter()
+            .find(|t| t.spec.name == "targets")
+            .expect("the targets track");
+        let kinds: Vec<&str> = targets
+            .sweep
+            .cells
+            .iter()
+            .map(|(_, s)| s.file.board.target().kind())
+            .collect();
+        assert_eq!(kinds, ["dots", "chessboard", "charuco"]);
+        for s in [&v1, &suite, &v3] {
             for tier in Tier::ALL {
                 let tracks = s
                     .tracks(tier, &[], &[])
