@@ -30,9 +30,9 @@ pub struct CellRecord {
     pub trials: usize,
     /// Pixel sigma of the cell's observer, pixels.
     pub pixel_sigma_px: f64,
-    /// The rendered observer's detected minus true image positions over the cell's trials,
-    /// RMS per coordinate, pixels (the detector's own error, an external one's included);
-    /// absent with the analytic observer.
+    /// Observed minus true image positions over the cell's trials, RMS per coordinate, pixels:
+    /// the rendered observer's detector's own error (an external detector's included), the
+    /// analytic observer's drawn noise; absent where no trial observed a point.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub measured_pixel_error_px: Option<f64>,
     /// Cramer-Rao bound of the camera's unknown (`T_base_cam`, eye-in-hand `T_ee_cam`) as RMS
