@@ -22,6 +22,8 @@
 //!   undistorting as OpenCV does, to 1e-9 px);
 //! * the dot-grid detector and stereo matcher that turn a pair of rectified images into board
 //!   points ([`detect`]);
+//! * poses on two clocks ([`time`]: a stream's pose between its samples, the camera clock's
+//!   offset from the robot's by angular-speed cross-correlation, keyframes of a dense stream);
 //! * the board's pose from one camera's view ([`pnp`]: IPPE's two solutions refined by
 //!   Levenberg-Marquardt, the planar ambiguity flagged; OpenCV's `solvePnP` to 1e-6), and
 //!   calibration with the left camera alone ([`monocular`]: every method, `ml-refine` on the
@@ -104,6 +106,7 @@ mod setup;
 mod solution;
 mod solve;
 pub mod target;
+pub mod time;
 pub mod uncertainty;
 
 pub use cramer_rao::{

@@ -16,3 +16,4 @@ mod pnp;
 mod quality;
 mod rig;
 mod scatter;
+mod time;
