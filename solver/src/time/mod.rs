@@ -4,8 +4,10 @@
 //! rotation, linear for the translation); [`estimate_offset`] finds the camera clock's offset
 //! from the robot's by cross-correlating the two streams' angular speeds (Furrer et al. 2017:
 //! the angle a rigid motion turns through over an interval is the same seen from any frame)
-//! with a parabolic sub-sample peak; [`keyframes`] picks the poses of a dense stream that
-//! are far enough apart to calibrate from (KinHEC's rule by default).
+//! with a parabolic sub-sample peak and its jackknife standard error;
+//! [`pairs_at_camera_times`] pairs each camera frame with the robot's pose at its instant;
+//! [`keyframes`] picks the poses of a dense stream that are far enough apart to calibrate
+//! from (KinHEC's rule by default).
 //!
 //! Times are seconds on the clock named; an offset is the camera clock minus the robot clock
 //! (KinHEC's convention): a frame stamped `s` on the camera clock was taken at `s - offset` on
@@ -13,10 +15,12 @@
 
 mod keyframes;
 mod offset;
+mod pairs;
 mod stream;
 
 pub use keyframes::{KeyframeRule, keyframes};
 pub use offset::{OffsetEstimate, OffsetOptions, estimate_offset};
+pub use pairs::pairs_at_camera_times;
 pub use stream::PoseStream;
 
 /// Why a stream could not be made or two streams not be aligned.

@@ -28,6 +28,9 @@ pub struct OffsetEstimate {
     /// The offset, seconds: a frame stamped `s` by the camera was taken at `s - offset_s` on
     /// the robot's clock.
     pub offset_s: f64,
+    /// Its standard error, seconds: the block jackknife over ten contiguous tenths of the
+    /// camera intervals (each left out in turn, the offset searched again near the estimate).
+    pub sigma_s: f64,
     /// The correlation of the two angular-speed series at the offset (1: a perfect match).
     pub correlation: f64,
     /// The camera intervals compared.
@@ -46,6 +49,7 @@ const MIN_INTERVALS: usize = 10;
 /// moved by the offset (the robot's poses interpolated, [`PoseStream::at`]), and the best
 /// offset is refined by the parabola through the correlation at it and its two neighbours.
 /// Only the camera intervals inside the robot's span at every offset searched are compared.
+/// The standard error is the block jackknife's (each tenth of the intervals left out).
 /// Fails where fewer than 10 are, where the camera's angular speed barely varies, or where
 /// the best match lies at the edge of the search.
 pub fn estimate_offset(
@@ -87,51 +91,108 @@ pub fn estimate_offset(
         });
     }
     let steps = (max / step).floor() as i64;
-    let correlation_at = |offset: f64| -> f64 {
-        let robot_speed: Vec<f64> = usable
-            .iter()
-            .map(|&k| {
-                let (a, b) = (times[k] - offset, times[k + 1] - offset);
-                match (robot.at(a), robot.at(b)) {
-                    (Some(p), Some(q)) => (p.rotation.inverse() * q.rotation).angle() / (b - a),
-                    _ => f64::NAN,
-                }
-            })
-            .collect();
-        pearson(&camera_speed, &robot_speed)
+    let intervals: Vec<usize> = (0..usable.len()).collect();
+    let search = Search {
+        robot,
+        times,
+        usable: &usable,
+        camera_speed: &camera_speed,
+        step,
     };
-    let grid: Vec<(f64, f64)> = (-steps..=steps)
-        .map(|i| {
-            let offset = i as f64 * step;
-            (offset, correlation_at(offset))
-        })
-        .collect();
-    let best = (0..grid.len())
-        .filter(|&i| grid[i].1.is_finite())
-        .max_by(|&i, &j| grid[i].1.total_cmp(&grid[j].1))
-        .ok_or(TimeError::NoMotion {
-            spread_deg_s: spread.to_degrees(),
-        })?;
-    if best == 0 || best == grid.len() - 1 {
+    let (offset_s, correlation, best) = search.peak(&intervals, -steps, steps)?;
+    if best == -steps || best == steps {
         return Err(TimeError::AtTheEdge {
-            offset_ms: grid[best].0 * 1e3,
+            offset_ms: best as f64 * step * 1e3,
             max_offset_ms: max * 1e3,
         });
     }
-    // The vertex of the parabola through the peak and its neighbours, within half a step.
-    let (l, c, r) = (grid[best - 1].1, grid[best].1, grid[best + 1].1);
-    let curvature = l - 2.0 * c + r;
-    let shift = if curvature < 0.0 {
-        (0.5 * (l - r) / curvature).clamp(-0.5, 0.5)
+    // The block jackknife: each tenth of the intervals left out, the peak searched again
+    // within 20 steps of the estimate's.
+    const BLOCKS: usize = 10;
+    let n = intervals.len();
+    let leave_outs: Vec<f64> = (0..BLOCKS)
+        .filter_map(|b| {
+            let kept: Vec<usize> = intervals
+                .iter()
+                .copied()
+                .filter(|&i| i * BLOCKS / n != b)
+                .collect();
+            search
+                .peak(&kept, best - 20, best + 20)
+                .ok()
+                .map(|(o, _, _)| o)
+        })
+        .collect();
+    let sigma_s = if leave_outs.len() == BLOCKS {
+        let mean = leave_outs.iter().sum::<f64>() / BLOCKS as f64;
+        let spread = leave_outs.iter().map(|o| (o - mean).powi(2)).sum::<f64>();
+        ((BLOCKS - 1) as f64 / BLOCKS as f64 * spread).sqrt()
     } else {
-        0.0
+        f64::INFINITY
     };
-    let offset_s = grid[best].0 + shift * step;
     Ok(OffsetEstimate {
         offset_s,
-        correlation: c,
-        intervals: usable.len(),
+        sigma_s,
+        correlation,
+        intervals: n,
     })
+}
+
+/// The correlation search over the camera intervals `usable` (by index into the camera
+/// stream) with their angular speeds `camera_speed`, on a grid of `step` seconds.
+struct Search<'a> {
+    robot: &'a PoseStream,
+    times: &'a [f64],
+    usable: &'a [usize],
+    camera_speed: &'a [f64],
+    step: f64,
+}
+
+impl Search<'_> {
+    /// The correlation of the camera's angular speed over the intervals `chosen` (indices into
+    /// `usable`) with the robot's over the same intervals `offset` seconds earlier.
+    fn correlation_at(&self, chosen: &[usize], offset: f64) -> f64 {
+        let (camera, robot): (Vec<f64>, Vec<f64>) = chosen
+            .iter()
+            .map(|&i| {
+                let k = self.usable[i];
+                let (a, b) = (self.times[k] - offset, self.times[k + 1] - offset);
+                let robot = match (self.robot.at(a), self.robot.at(b)) {
+                    (Some(p), Some(q)) => (p.rotation.inverse() * q.rotation).angle() / (b - a),
+                    _ => f64::NAN,
+                };
+                (self.camera_speed[i], robot)
+            })
+            .unzip();
+        pearson(&camera, &robot)
+    }
+
+    /// The best offset on the grid points `from..=to` (in steps) for the intervals `chosen`,
+    /// refined by the parabola through it and its neighbours: the offset (seconds), the
+    /// correlation there and the grid point.
+    fn peak(&self, chosen: &[usize], from: i64, to: i64) -> Result<(f64, f64, i64), TimeError> {
+        let grid: Vec<(i64, f64)> = (from..=to)
+            .map(|i| (i, self.correlation_at(chosen, i as f64 * self.step)))
+            .collect();
+        let best = (0..grid.len())
+            .filter(|&i| grid[i].1.is_finite())
+            .max_by(|&i, &j| grid[i].1.total_cmp(&grid[j].1))
+            .ok_or(TimeError::NoMotion { spread_deg_s: 0.0 })?;
+        let (point, c) = grid[best];
+        let shift = if best > 0 && best + 1 < grid.len() {
+            // The vertex of the parabola through the peak and its neighbours.
+            let (l, r) = (grid[best - 1].1, grid[best + 1].1);
+            let curvature = l - 2.0 * c + r;
+            if curvature < 0.0 {
+                (0.5 * (l - r) / curvature).clamp(-0.5, 0.5)
+            } else {
+                0.0
+            }
+        } else {
+            0.0
+        };
+        Ok(((point as f64 + shift) * self.step, c, point))
+    }
 }
 
 /// The standard deviation of `x` (population).

@@ -4,6 +4,7 @@
 use handeye_solver::Pose;
 use handeye_solver::time::{
     KeyframeRule, OffsetOptions, PoseStream, TimeError, estimate_offset, keyframes,
+    pairs_at_camera_times,
 };
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use rand::Rng;
@@ -144,28 +145,38 @@ fn a_bad_stream_is_refused_naming_the_sample() {
 
 /// A planted 33 ms offset, a 30 Hz camera with 2 ms of stamp jitter and 0.005 deg of pose
 /// noise, a 250 Hz robot, 20 s of smooth motion: over 100 trials the estimate's median error
-/// is under 1 ms (and none is off by more than 5 ms); with neither jitter nor noise it is
-/// under 0.1 ms.
+/// is under 1 ms (and none is off by more than 5 ms), and its stated standard error is honest:
+/// the RMS of the errors over each trial's sigma within 0.7-1.4 and 90-99 % of the errors
+/// within 2 sigma; with neither jitter nor noise it is under 0.1 ms.
 #[test]
 fn a_planted_offset_is_found_within_a_millisecond() {
     let options = OffsetOptions::default();
-    let mut errors: Vec<f64> = (0..100)
+    let found: Vec<(f64, f64)> = (0..100)
         .map(|trial| {
             let (robot, camera) = streams(trial, 20.0, 30.0, 0.033, 0.002, 0.005f64.to_radians());
             let found = estimate_offset(&robot, &camera, &options).unwrap();
-            (found.offset_s - 0.033).abs()
+            (found.offset_s - 0.033, found.sigma_s)
         })
         .collect();
+    let mut errors: Vec<f64> = found.iter().map(|(e, _)| e.abs()).collect();
     errors.sort_by(f64::total_cmp);
     let median_ms = errors[50] * 1e3;
+    let normalised = (found.iter().map(|(e, s)| (e / s).powi(2)).sum::<f64>() / 100.0).sqrt();
+    let within = found.iter().filter(|(e, s)| e.abs() <= 2.0 * s).count();
+    let mut sigmas: Vec<f64> = found.iter().map(|(_, s)| *s).collect();
+    sigmas.sort_by(f64::total_cmp);
     println!(
         "offset error over 100 trials: median {median_ms:.3} ms, 90th percentile {:.3} ms, \
-         worst {:.3} ms",
+         worst {:.3} ms; stated sigma median {:.3} ms, RMS of error / sigma {normalised:.2}, \
+         {within} of 100 within 2 sigma",
         errors[90] * 1e3,
-        errors[99] * 1e3
+        errors[99] * 1e3,
+        sigmas[50] * 1e3
     );
     assert!(median_ms < 1.0, "median {median_ms} ms");
     assert!(errors[99] < 0.005, "worst {} ms", errors[99] * 1e3);
+    assert!((0.7..=1.4).contains(&normalised), "{normalised}");
+    assert!((90..=99).contains(&within), "{within}");
     for trial in 0..5 {
         let (robot, camera) = streams(trial, 20.0, 30.0, -0.0718, 0.0, 0.0);
         let found = estimate_offset(&robot, &camera, &options).unwrap();
@@ -217,6 +228,34 @@ fn offsets_that_cannot_be_told_are_typed_errors() {
         matches!(err, TimeError::TooShort { usable: 0, .. }),
         "{err}"
     );
+}
+
+/// Each camera frame pairs with the robot's pose at its instant on the robot's clock: with the
+/// true offset the pairs are the true ones (the board's pose is the flange's seen through the
+/// fixed camera and mount), and frames outside the robot's span are left out.
+#[test]
+fn camera_frames_pair_with_the_robots_pose_at_their_instant() {
+    let (robot, camera) = streams(3, 10.0, 30.0, 0.05, 0.0, 0.0);
+    let (pairs, frames) = pairs_at_camera_times(&robot, &camera, 0.05);
+    assert_eq!(pairs.len(), camera.poses().len());
+    assert_eq!(frames, (0..camera.poses().len()).collect::<Vec<_>>());
+    // cam_from_target = cam_from_base * base_from_flange * flange_from_target for every pair:
+    // the same cam_from_base * ... relation between any two pairs' relative motions.
+    let relative = |a: &handeye_solver::PosePair, b: &handeye_solver::PosePair| {
+        let robot = a.base_from_flange.inverse() * b.base_from_flange;
+        let seen = a.cam_from_target.inverse() * b.cam_from_target;
+        (robot.rotation.angle() - seen.rotation.angle()).abs()
+    };
+    // Interpolating the 250 Hz robot between its samples costs under 0.001 deg here.
+    let worst = pairs
+        .windows(2)
+        .map(|w| relative(&w[0], &w[1]))
+        .fold(0.0, f64::max);
+    assert!(worst < 0.001f64.to_radians(), "{worst}");
+    // Shifted by a second, the frames of the first second have no robot pose.
+    let (shifted, frames) = pairs_at_camera_times(&robot, &camera, 1.0);
+    assert_eq!(shifted.len(), frames.len());
+    assert!(frames[0] > 0 && shifted.len() < pairs.len());
 }
 
 /// KinHEC's rule keeps a pose once it has turned 5 deg or moved 2 cm from the last one kept,
