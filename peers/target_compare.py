@@ -131,6 +131,18 @@ def opencv_detector(a):
     return charuco
 
 
+def score_group(views_in, visible, row):
+    """Each detector's points found and RMS per coordinate over the views `views_in` (of
+    `visible` visible points), into `row`; the table's cells."""
+    cells = []
+    for name in ("handeye", "opencv"):
+        e = np.array([x for v in views_in for x in v[name]])
+        rms = float(np.sqrt((e**2).mean() / 2)) if len(e) else float("nan")
+        row[name] = {"found": len(e), "rms_px_per_coordinate": rms}
+        cells += [f"{len(e)}/{visible}", f"{rms:.4f}"]
+    return cells
+
+
 def square_px(truth_doc, a):
     """A square's (or a dot pitch's) image in a view, pixels: the median distance between
     true neighbouring points along a row, the view's foreshortening included."""
@@ -326,12 +338,7 @@ def main():
             continue
         visible = sum(v["visible"] for v in views_in)
         row = {"tilt_deg": [lo, hi], "views": len(views_in), "visible": visible}
-        cells = []
-        for name in ("handeye", "opencv"):
-            e = np.array([x for v in views_in for x in v[name]])
-            rms = float(np.sqrt((e**2).mean() / 2)) if len(e) else float("nan")
-            row[name] = {"found": len(e), "rms_px_per_coordinate": rms}
-            cells += [f"{len(e)}/{visible}", f"{rms:.4f}"]
+        cells = score_group(views_in, visible, row)
         figures["by_tilt"].append(row)
         print(f"| {lo}-{hi} | {len(views_in)} | " + " | ".join(cells) + " |")
     if len(distances) > 1:
@@ -349,12 +356,7 @@ def main():
             square_px = statistics.median(v["square_px"] for v in views_in)
             row = {"distance_mm": d, "views": len(views_in), "visible": visible,
                    "square_px_median": square_px}
-            cells = []
-            for name in ("handeye", "opencv"):
-                e = np.array([x for v in views_in for x in v[name]])
-                rms = float(np.sqrt((e**2).mean() / 2)) if len(e) else float("nan")
-                row[name] = {"found": len(e), "rms_px_per_coordinate": rms}
-                cells += [f"{len(e)}/{visible}", f"{rms:.4f}"]
+            cells = score_group(views_in, visible, row)
             figures["by_distance"].append(row)
             print(f"| {d:.0f} | {len(views_in)} | {square_px:.1f} | " + " | ".join(cells) + " |")
     if a.json:

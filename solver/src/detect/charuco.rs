@@ -127,29 +127,19 @@ impl Region {
         else {
             return Self::whole(image);
         };
-        let (w, h) = (image.width() as f64, image.height() as f64);
-        let lo = |v: f64, size: f64| v.floor().clamp(0.0, size) as usize;
-        let hi = |v: f64, size: f64| v.ceil().clamp(0.0, size) as usize;
-        let (x0, x1) = (
-            lo(corners.iter().map(|p| p.x).fold(f64::INFINITY, f64::min), w),
-            hi(
-                corners
-                    .iter()
-                    .map(|p| p.x)
-                    .fold(f64::NEG_INFINITY, f64::max),
-                w,
-            ),
-        );
-        let (y0, y1) = (
-            lo(corners.iter().map(|p| p.y).fold(f64::INFINITY, f64::min), h),
-            hi(
-                corners
-                    .iter()
-                    .map(|p| p.y)
-                    .fold(f64::NEG_INFINITY, f64::max),
-                h,
-            ),
-        );
+        // The pixels the coordinates `v` span, clamped to `0..size`.
+        let span = |v: &mut dyn Iterator<Item = f64>, size: usize| {
+            let (min, max) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+            let size = size as f64;
+            (
+                min.floor().clamp(0.0, size) as usize,
+                max.ceil().clamp(0.0, size) as usize,
+            )
+        };
+        let (x0, x1) = span(&mut corners.iter().map(|p| p.x), image.width());
+        let (y0, y1) = span(&mut corners.iter().map(|p| p.y), image.height());
         if x1 <= x0 || y1 <= y0 {
             return Self::whole(image);
         }
