@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
-use crate::source;
+use crate::{source, streams};
 
 /// Test harness and benchmark suite for robot hand-eye calibration: eye-to-hand or eye-in-hand,
 /// a rectified stereo rig or one camera, every classic method and yours.
@@ -133,6 +133,22 @@ pub(crate) enum Command {
         /// Motion pairs of the AX=XB methods.
         #[arg(long, value_enum, default_value_t = PairsArg::All)]
         pairs: PairsArg,
+        /// Keyframes: the least turn from the last keyframe, degrees.
+        #[arg(long, default_value_t = 5.0)]
+        keyframe_deg: f64,
+        /// Keyframes: the least move from the last keyframe, millimetres.
+        #[arg(long, default_value_t = 20.0)]
+        keyframe_mm: f64,
+        /// Keyframes: the most kept (thinned evenly beyond it).
+        #[arg(long, default_value_t = 200)]
+        keyframe_max: usize,
+        /// Pair two timestamped streams (--robot and --camera, or --robot-tum and --camera-tum)
+        /// by instant, each camera frame with the robot's pose at its time (interpolated),
+        /// instead of by equal stamps: `estimate` finds the camera clock's offset from the
+        /// robot's (angular-speed cross-correlation, printed with its sigma), a number gives it
+        /// in milliseconds (camera clock minus robot clock, KinHEC's convention).
+        #[arg(long, value_name = "estimate|MS")]
+        time_offset: Option<streams::TimeOffset>,
         /// Time each solver call this many times and report the median (after untimed
         /// warm-up calls, for up to 50 ms, when it is above 1).
         #[arg(long, default_value_t = 1)]
@@ -509,6 +525,10 @@ pub(crate) enum PairsArg {
     All,
     /// Consecutive stations only.
     Consecutive,
+    /// The consecutive motions of the keyframes a dense stream holds: a station once the
+    /// flange has turned --keyframe-deg or moved --keyframe-mm from the last one kept, at most
+    /// --keyframe-max (KinHEC's protocol by default).
+    Keyframes,
 }
 
 /// Output formats of `calibrate`.

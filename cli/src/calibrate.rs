@@ -21,7 +21,9 @@ use serde_json::{Value, json};
 use crate::console::outln;
 use crate::images::ImageData;
 use crate::source::{MIN_POSE_PAIRS, Source, read};
+use crate::streams::{TimeOffset, keyframe_pairs, read_in_time, time_lines};
 use handeye_solver::poses::{self, InputCounts};
+use handeye_solver::time::KeyframeRule;
 
 /// The version of `calibrate --output json`'s layout (`docs/schemas/calibrate.v1.schema.json`).
 const CALIBRATE_SCHEMA_VERSION: u32 = 1;
@@ -60,6 +62,12 @@ pub struct Request {
     pub robust: bool,
     /// Bootstrap draws for each pose method's uncertainty from the data's scatter; 0: none.
     pub uncertainty_draws: usize,
+    /// Pair two timestamped streams by instant at this offset of the camera clock; `None`:
+    /// by equal time stamps.
+    pub time_offset: Option<TimeOffset>,
+    /// Calibrate from the keyframes this rule keeps (their consecutive motions) instead of
+    /// every station.
+    pub keyframes: Option<KeyframeRule>,
 }
 
 /// The seed of the uncertainty's bootstrap draws: the same data give the same uncertainty.
@@ -137,7 +145,20 @@ fn median_residual_mm(pairs: &[PosePair], solution: &HandEyeSolution) -> Option<
 /// Runs `request`; `Ok(true)` when at least one method solved the data.
 pub fn calibrate(request: &Request) -> Result<bool> {
     let setup = request.setup;
-    let (pairs, counts, data) = read(&request.source, MIN_POSE_PAIRS)?;
+    let (pairs, counts, data, paired) = match request.time_offset {
+        None => {
+            let (pairs, counts, data) = read(&request.source, MIN_POSE_PAIRS)?;
+            (pairs, counts, data, None)
+        }
+        Some(offset) => {
+            let (pairs, counts, paired) = read_in_time(&request.source, offset, MIN_POSE_PAIRS)?;
+            (pairs, counts, None, Some(paired))
+        }
+    };
+    let (pairs, kept) = match &request.keyframes {
+        None => (pairs, None),
+        Some(rule) => keyframe_pairs(pairs, rule, data.is_some())?,
+    };
     // Everything below works on the eye-to-hand form: the data as it is eye-to-hand, with the
     // robot poses inverted eye-in-hand (its `base_from_cam` is then `flange_from_cam`).
     let pairs = form(setup, &pairs);
@@ -162,8 +183,9 @@ pub fn calibrate(request: &Request) -> Result<bool> {
              carry: give the images as --images DIR with --robot and --rig"
         );
     }
+    // Keyframes are far apart by construction: their consecutive motions are the ones to use.
     let options = SolveOptions {
-        pair_policy: request.pairs,
+        pair_policy: kept.map_or(request.pairs, |_| PairPolicy::Consecutive),
         ..SolveOptions::default()
     };
     let mut outcomes: Vec<Outcome> = methods
@@ -181,14 +203,33 @@ pub fn calibrate(request: &Request) -> Result<bool> {
     let noise = uncertainties(&mut outcomes, &pairs, &options, request.uncertainty_draws);
     let warnings = warnings(setup, &pairs);
     let text = match request.output {
-        Output::Table => table(setup, &outcomes, &counts, truth.as_ref(), noise.as_ref()),
-        Output::Json => serde_json::to_string_pretty(&to_json(
-            setup,
-            &outcomes,
-            (&counts, noise.as_ref()),
-            truth.as_ref(),
-            &warnings,
-        ))?,
+        Output::Table => {
+            time_lines(paired.as_ref(), kept.as_ref())
+                + &table(setup, &outcomes, &counts, truth.as_ref(), noise.as_ref())
+        }
+        Output::Json => {
+            let mut out = to_json(
+                setup,
+                &outcomes,
+                (&counts, noise.as_ref()),
+                truth.as_ref(),
+                &warnings,
+            );
+            if let Some(p) = &paired {
+                out["time_offset"] = json!({
+                    "offset_ms": p.offset_ms,
+                    "sigma_ms": p.sigma_ms,
+                    "estimated": p.sigma_ms.is_some(),
+                    "correlation": p.correlation,
+                    "frames_paired": p.frames,
+                    "frames_left_out": p.left_out,
+                });
+            }
+            if let Some(k) = &kept {
+                out["keyframes"] = json!({ "kept": k.kept, "of": k.of });
+            }
+            serde_json::to_string_pretty(&out)?
+        }
         Output::YamlOpencv => yaml_opencv(setup, &outcomes),
     };
     outln!("{text}");

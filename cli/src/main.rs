@@ -27,6 +27,7 @@ mod process;
 mod render;
 mod run;
 mod source;
+mod streams;
 mod suite;
 mod sweep;
 mod workers;
@@ -269,6 +270,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             truth,
             methods,
             pairs,
+            keyframe_deg,
+            keyframe_mm,
+            keyframe_max,
+            time_offset,
             repeat,
             output,
             robust,
@@ -289,8 +294,18 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 methods,
                 pairs: match pairs {
                     PairsArg::All => handeye_solver::PairPolicy::All,
-                    PairsArg::Consecutive => handeye_solver::PairPolicy::Consecutive,
+                    PairsArg::Consecutive | PairsArg::Keyframes => {
+                        handeye_solver::PairPolicy::Consecutive
+                    }
                 },
+                keyframes: matches!(pairs, PairsArg::Keyframes).then(|| {
+                    handeye_solver::time::KeyframeRule {
+                        min_rotation_rad: keyframe_deg.to_radians(),
+                        min_translation_m: keyframe_mm * 1e-3,
+                        max_keyframes: keyframe_max,
+                    }
+                }),
+                time_offset,
                 repeat,
                 output: match output {
                     OutputArg::Table => calibrate::Output::Table,

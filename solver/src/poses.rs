@@ -7,6 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use crate::time::PoseStream;
 use crate::{HandEyeTransforms, Pose, PosePair, SetUp};
 use nalgebra::{Matrix4, Quaternion, Translation3, UnitQuaternion};
 
@@ -233,6 +234,70 @@ pub fn read_kinhec(
     let mut counts = InputCounts::default();
     let pairs = pair_by_time((r, robot), (c, camera), &mut counts)?;
     Ok((pairs, counts))
+}
+
+/// KinHEC's robot and camera files as two pose streams, each on its own clock (for pairing by
+/// instant, `crate::time`): the rows with a measurement by their `t` column, seconds; rows
+/// without one are skipped and counted, and a time that is not after the row before is an
+/// error naming its line.
+pub fn read_kinhec_streams(
+    robot: &Path,
+    camera: &Path,
+) -> Result<(PoseStream, PoseStream, InputCounts), InputError> {
+    let r = read_csv(robot)?.poses(robot, "base_ee_meas", "t")?;
+    let c = read_csv(camera)?.poses(camera, "cam_target_meas", "t")?;
+    streams_of((r, robot), (c, camera))
+}
+
+/// Two TUM trajectories, robot (`T_base_ee`) and camera (`T_cam_target`), as pose streams on
+/// their own clocks (their timestamps, seconds).
+pub fn read_tum_streams(
+    robot: &Path,
+    camera: &Path,
+) -> Result<(PoseStream, PoseStream, InputCounts), InputError> {
+    streams_of((read_tum(robot)?, robot), (read_tum(camera)?, camera))
+}
+
+/// The robot's and the camera's rows as streams, with the rows skipped counted.
+fn streams_of(
+    (robot, robot_file): (Rows, &Path),
+    (camera, camera_file): (Rows, &Path),
+) -> Result<(PoseStream, PoseStream, InputCounts), InputError> {
+    let mut counts = InputCounts::default();
+    let r = stream(robot, robot_file, &mut counts.skipped_robot_rows)?;
+    let c = stream(camera, camera_file, &mut counts.skipped_camera_rows)?;
+    Ok((r, c, counts))
+}
+
+/// The rows with a pose as a stream, the rows without one counted in `skipped`.
+fn stream(rows: Rows, file: &Path, skipped: &mut usize) -> Result<PoseStream, InputError> {
+    let (mut times, mut poses): (Vec<f64>, Vec<Pose>) = (Vec::new(), Vec::new());
+    let mut previous: Option<(usize, f64)> = None;
+    for (line, t, pose) in rows {
+        let Some(pose) = pose else {
+            *skipped += 1;
+            continue;
+        };
+        let time: f64 = t
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite())
+            .ok_or_else(|| error(file, Some(line), Some("t"), format!("{t:?} is not a time")))?;
+        if let Some((at, before)) = previous
+            && time <= before
+        {
+            return Err(error(
+                file,
+                Some(line),
+                Some("t"),
+                format!("{time} s is not after line {at}'s {before} s: a stream's times increase"),
+            ));
+        }
+        previous = Some((line, time));
+        times.push(time);
+        poses.push(pose);
+    }
+    PoseStream::new(times, poses).map_err(|e| error(file, None, None, e.to_string()))
 }
 
 /// A robot pose file for an image folder: a `frame` column naming each station's images and

@@ -16,4 +16,5 @@ mod plan;
 mod render;
 mod run;
 mod schemas;
+mod streams;
 mod sweep;
