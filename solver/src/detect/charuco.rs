@@ -249,13 +249,18 @@ fn refined_in_the_image(view: &GrayImageView<'_>, corners: IdentifiedCorners) ->
         .collect()
 }
 
+/// Corner `id`'s place in the board's corner grid of `cols` columns: (column, row).
+fn grid_point(id: usize, cols: usize) -> Point2<f64> {
+    Point2::new((id % cols) as f64, (id / cols) as f64)
+}
+
 /// The homography from the board's corner grid (column, row) to the image that the found
 /// `corners` fit; `None` with fewer than 4.
 fn image_from_grid(board: &Charuco, corners: &[(usize, Point2<f64>)]) -> Option<Matrix3<f64>> {
     let cols = board.inner_cols();
     let (from, to): (Vec<Point2<f64>>, Vec<Point2<f64>>) = corners
         .iter()
-        .map(|(id, p)| (Point2::new((id % cols) as f64, (id / cols) as f64), *p))
+        .map(|(id, p)| (grid_point(*id, cols), *p))
         .unzip();
     homography::fit_homography(&from, &to)
 }
@@ -266,7 +271,7 @@ fn in_image(image: &GrayImage, board: &Charuco, image_from_grid: &Matrix3<f64>) 
     let cols = board.inner_cols();
     let (w, h) = (image.width() as f64, image.height() as f64);
     (0..cols * board.inner_rows())
-        .map(|id| Point2::new((id % cols) as f64, (id / cols) as f64))
+        .map(|id| grid_point(id, cols))
         .filter_map(|g| homography::apply(image_from_grid, &g))
         .filter(|p| p.x >= 6.0 && p.y >= 6.0 && p.x <= w - 7.0 && p.y <= h - 7.0)
         .count()
@@ -283,7 +288,7 @@ const NEIGHBOUR_TOLERANCE_PX: f64 = 0.3;
 /// and the one furthest from its prediction is dropped while it is over
 /// [`NEIGHBOUR_TOLERANCE_PX`] off. A corner with too few neighbours to predict it is kept.
 fn consistent_with_neighbours(mut corners: IdentifiedCorners, cols: usize) -> IdentifiedCorners {
-    let grid = |id: usize| Point2::new((id % cols) as f64, (id / cols) as f64);
+    let grid = |id: usize| grid_point(id, cols);
     loop {
         let worst = (0..corners.len())
             .filter_map(|k| {
