@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
-use crate::{source, streams};
+use handeye_cli::{calibrate, source, streams};
 
 /// Test harness and benchmark suite for robot hand-eye calibration: eye-to-hand or eye-in-hand,
 /// a rectified stereo rig or one camera, every classic method and yours.
@@ -162,7 +162,7 @@ pub(crate) enum Command {
         robust: bool,
         /// Bootstrap draws for each pose method's uncertainty from the data's own scatter
         /// (the noise the residuals show under the best fit); 0: none.
-        #[arg(long, default_value_t = 200)]
+        #[arg(long, default_value_t = calibrate::DEFAULT_UNCERTAINTY_DRAWS)]
         uncertainty_draws: usize,
     },
     /// Run a sweep file (a base scenario and axes of values) cell by cell; each finished cell is
@@ -340,7 +340,7 @@ pub(crate) enum Command {
         #[arg(long, value_name = "MM")]
         target_mm: Option<f64>,
         /// Bootstrap draws of the calibration's uncertainty (at least 20; 0: none).
-        #[arg(long, default_value_t = 200, value_name = "N")]
+        #[arg(long, default_value_t = calibrate::DEFAULT_UNCERTAINTY_DRAWS, value_name = "N")]
         uncertainty_draws: usize,
     },
     /// Find the board (--board: a dot board, a chessboard or a ChArUco board; default the

@@ -70,6 +70,10 @@ pub struct Request {
     pub keyframes: Option<KeyframeRule>,
 }
 
+/// Bootstrap draws of each pose method's uncertainty where none are asked for (`calibrate`'s
+/// and `doctor`'s `--uncertainty-draws`).
+pub const DEFAULT_UNCERTAINTY_DRAWS: usize = 200;
+
 /// The seed of the uncertainty's bootstrap draws: the same data give the same uncertainty.
 pub(crate) const UNCERTAINTY_SEED: u64 = 2018;
 
@@ -142,8 +146,32 @@ fn median_residual_mm(pairs: &[PosePair], solution: &HandEyeSolution) -> Option<
     handeye_solver::quality::consistency_residual_m(pairs, &solution.transforms).map(|m| m * 1e3)
 }
 
-/// Runs `request`; `Ok(true)` when at least one method solved the data.
+/// What one `calibrate` call found.
+pub struct Calibrated {
+    /// The JSON object of `--output json` (`docs/schemas/calibrate.v1.schema.json`), where the
+    /// request asked for JSON.
+    pub json: Option<Value>,
+    /// What `calibrate` prints, in the request's output format.
+    pub text: String,
+    /// The consistency tests' warnings on the data (`doctor`'s, in one line each).
+    pub warnings: Vec<String>,
+    /// Whether at least one method solved the data.
+    pub solved: bool,
+}
+
+/// Runs `request`, printing its output and warnings; `Ok(true)` when at least one method solved
+/// the data.
 pub fn calibrate(request: &Request) -> Result<bool> {
+    let calibrated = calibration(request)?;
+    outln!("{}", calibrated.text);
+    for w in &calibrated.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(calibrated.solved)
+}
+
+/// Runs `request`: every method on its data, in its output format.
+pub fn calibration(request: &Request) -> Result<Calibrated> {
     let setup = request.setup;
     let (pairs, counts, data, paired) = match request.time_offset {
         None => {
@@ -202,6 +230,7 @@ pub fn calibrate(request: &Request) -> Result<bool> {
         .collect();
     let noise = uncertainties(&mut outcomes, &pairs, &options, request.uncertainty_draws);
     let warnings = warnings(setup, &pairs);
+    let mut json_out = None;
     let text = match request.output {
         Output::Table => {
             time_lines(paired.as_ref(), kept.as_ref())
@@ -228,15 +257,18 @@ pub fn calibrate(request: &Request) -> Result<bool> {
             if let Some(k) = &kept {
                 out["keyframes"] = json!({ "kept": k.kept, "of": k.of });
             }
-            serde_json::to_string_pretty(&out)?
+            let text = serde_json::to_string_pretty(&out)?;
+            json_out = Some(out);
+            text
         }
         Output::YamlOpencv => yaml_opencv(setup, &outcomes),
     };
-    outln!("{text}");
-    for w in &warnings {
-        eprintln!("warning: {w}");
-    }
-    Ok(outcomes.iter().any(|o| o.solution.is_ok()))
+    Ok(Calibrated {
+        json: json_out,
+        text,
+        warnings,
+        solved: outcomes.iter().any(|o| o.solution.is_ok()),
+    })
 }
 
 /// Gives each solved outcome its uncertainty: `ml-refine` its own covariance's, each pose method

@@ -1,8 +1,6 @@
-//! `handeye`: the command-line front door of the handeye workspace. It owns the commands, their
-//! arguments, console output (tables, progress, heartbeats) and exit codes (0 pass, 1 a
-//! threshold failed, 2 bad input or a broken set-up); experiments come from
-//! `handeye_scenarios`, files from `handeye_reports`, calibration from `handeye_solver`. No
-//! library depends on it.
+//! `handeye`: the command-line front door of the handeye workspace. It owns the arguments and
+//! the exit codes (0 pass, 1 a threshold failed, 2 bad input or a broken set-up); what each
+//! command does is the `handeye_cli` library's.
 
 use std::process::ExitCode;
 
@@ -13,24 +11,11 @@ use handeye_scenarios::scenario::{Observer, PlanObjective};
 use args::{Cli, Command, Depth, ObjectiveArg, ObserverArg, OutputArg, PairsArg, StationsArg};
 
 mod args;
-mod calibrate;
-mod console;
-mod detect;
-mod doctor;
-mod images;
-mod init;
-mod methods;
-mod offline;
-mod output;
-mod plan;
-mod process;
-mod render;
-mod run;
-mod source;
-mod streams;
-mod suite;
-mod sweep;
-mod workers;
+
+use handeye_cli::{
+    calibrate, console, detect, doctor, init, methods, offline, plan, process, render, run, suite,
+    sweep,
+};
 
 fn main() -> ExitCode {
     let runtime_dir = process::private_runtime_dir();
@@ -66,7 +51,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let mut command = Cli::command();
             let mut script = Vec::new();
             clap_complete::generate(shell, &mut command, "handeye", &mut script);
-            console::outln!("{}", String::from_utf8_lossy(&script).trim_end());
+            let script = String::from_utf8_lossy(&script);
+            console::write_stdout(format_args!("{}\n", script.trim_end()));
             Ok(ExitCode::SUCCESS)
         }
         Command::Run {
@@ -147,7 +133,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             out,
             figures,
         } => plan::plan(&plan::Request {
-            scenario: scenario.as_deref(),
+            scenario: scenario
+                .as_deref()
+                .map(handeye_scenarios::scenario::Scenario::load)
+                .transpose()?,
             stations,
             candidates,
             objective: objective.map(|o| match o {
@@ -174,7 +163,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             seed,
             bit_depth,
         } => render::render(&render::Request {
-            scenario: scenario.as_deref(),
+            scenario: scenario
+                .as_deref()
+                .map(handeye_scenarios::scenario::Scenario::load)
+                .transpose()?,
             station,
             stations,
             out: &out,
@@ -196,8 +188,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             figures,
         } => {
             let shard = shard.as_deref().map(sweep::parse_shard).transpose()?;
-            sweep::sweep(&file, &out, shard, resume, figures.figure_width_mm)
-                .map(|()| ExitCode::SUCCESS)
+            sweep::sweep(&file, &out, (shard, resume), &[], figures.figure_width_mm)
+                .map(|_| ExitCode::SUCCESS)
         }
         Command::Suite {
             files,
@@ -234,6 +226,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                     out: &out,
                     width: figures.figure_width_mm,
                     shard: shard.as_deref().map(sweep::parse_shard).transpose()?,
+                    library: &[],
                 })
                 .map(|()| ExitCode::SUCCESS),
             }

@@ -17,8 +17,9 @@ use crate::output::{write_file, write_plot};
 
 /// What to plan.
 pub struct Request<'a> {
-    /// The scenario file; the reference set-up without one.
-    pub scenario: Option<&'a Path>,
+    /// The scenario (read from its file, or the Python package's dict); the reference set-up
+    /// without one.
+    pub scenario: Option<Scenario>,
     /// Stations to plan (default: the scenario's spread count); with a target, the most.
     pub stations: Option<usize>,
     /// Candidates to draw (default: the file's `plan_candidates`).
@@ -44,8 +45,8 @@ pub const TARGET_CAP_FACTOR: usize = 4;
 /// many is written, with a warning that says about how many would).
 pub fn plan(request: &Request<'_>) -> Result<ExitCode> {
     let started = Instant::now();
-    let (scenario, name) = match request.scenario {
-        Some(path) => (Scenario::load(path)?, path.display().to_string()),
+    let (scenario, name) = match &request.scenario {
+        Some(scenario) => (scenario.clone(), scenario.path.display().to_string()),
         None => (Scenario::reference(), "the reference set-up".to_string()),
     };
     let to_key = |n: usize| KeyValue::Integer(i64::try_from(n).unwrap_or(i64::MAX));

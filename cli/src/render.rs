@@ -26,8 +26,9 @@ const MAX_SET_STATIONS: usize = 1000;
 
 /// What to render.
 pub struct Request<'a> {
-    /// The scenario file; the reference set-up without one.
-    pub scenario: Option<&'a Path>,
+    /// The scenario (read from its file, or the Python package's dict); the reference set-up
+    /// without one.
+    pub scenario: Option<Scenario>,
     /// The station (the seed protocol's, then trial 0's spread stations).
     pub station: usize,
     /// Render a calibration set of stations `0..N` instead of one station.
@@ -49,8 +50,18 @@ pub struct Request<'a> {
 /// Renders `request.station` and writes its files; the noise options go through the range
 /// checks of the scenario keys they replace.
 pub fn render(request: &Request<'_>) -> Result<()> {
-    let source = match request.scenario {
-        Some(path) => Scenario::load(path)?,
+    let source = scenario_of(request)?;
+    match request.stations {
+        Some(n) => render_set(source, n, request),
+        None => render_one(&Experiment::new(source, None, None)?, request),
+    }
+}
+
+/// The scenario `request` renders: its own (or the reference set-up) with the noise options in
+/// place of its keys, checked as those keys are; its unit warnings printed.
+pub fn scenario_of(request: &Request<'_>) -> Result<Scenario> {
+    let source = match &request.scenario {
+        Some(scenario) => scenario.clone(),
         None => Scenario::reference(),
     };
     for warning in source.unit_warnings() {
@@ -79,11 +90,7 @@ pub fn render(request: &Request<'_>) -> Result<()> {
         )
     }))
     .collect();
-    let source = source.with_overrides(&overrides)?;
-    match request.stations {
-        Some(n) => render_set(source, n, request),
-        None => render_one(&Experiment::new(source, None, None)?, request),
-    }
+    Ok(source.with_overrides(&overrides)?)
 }
 
 /// Renders station `request.station` into `left.png`, `right.png` (a pair), `truth.json`,

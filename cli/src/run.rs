@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use handeye_scenarios::metric::Metric;
-use handeye_scenarios::runner::{Experiment, RunResult};
+use handeye_scenarios::runner::{Experiment, RunResult, TrialResult};
 use handeye_scenarios::scenario::{Observer, Scenario};
 use serde_json::json;
 
@@ -88,7 +88,6 @@ fn run_files(options: &RunOptions) -> Result<Outcome> {
     let pool = workers.pool();
     let mut results = Vec::new();
     for experiment in &experiments {
-        let started = Instant::now();
         let progress = Progress::new(
             format!(
                 "{} ({})",
@@ -99,19 +98,13 @@ fn run_files(options: &RunOptions) -> Result<Outcome> {
             "trials",
         )?;
         let dir = options.out.join(&experiment.scenario().file.name);
-        let result = pool.install(|| stream_trials(experiment, &dir, &|| progress.inc()))?;
-        progress.finish();
-        let wall_s = started.elapsed().as_secs_f64();
-        write(
-            &result,
-            &dir,
-            wall_s,
-            pool.current_num_threads(),
-            options.figure_width,
+        let result = run_experiment(
+            experiment,
+            (pool, &|| progress.inc()),
+            Some((&dir, options.figure_width)),
+            &mut |_| {},
         )?;
-        if experiment.observer() == Observer::Rendered {
-            write_station_thumbnail(experiment, &dir.join("stereo.png"));
-        }
+        progress.finish();
         print_table(&result);
         outln!("report: {}\n", dir.join("report.md").display());
         results.push(result);
@@ -145,22 +138,30 @@ fn preflight(experiments: &mut [Experiment], options: &RunOptions) -> Result<()>
             options.out.join(pair[0]).display()
         );
     }
-    for name in &names {
-        let dir = options.out.join(name);
-        std::fs::create_dir_all(&dir)
-            .with_context(|| format!("cannot create the output folder {}", dir.display()))?;
-    }
     if let Some(path) = &options.junit {
         write_file(path, "").with_context(|| "the --junit file cannot be written")?;
     }
     for experiment in experiments.iter_mut() {
-        experiment
-            .preflight()
-            .map_err(|e| anyhow::anyhow!("{}: {e}", experiment.scenario().path.display()))?;
-        let logs = options
-            .out
-            .join(&experiment.scenario().file.name)
-            .join("external");
+        let dir = options.out.join(&experiment.scenario().file.name);
+        prepare(experiment, Some(&dir))?;
+    }
+    Ok(())
+}
+
+/// What would otherwise fail every trial of `experiment`, checked before any runs (an exit 2):
+/// the report folder `dir` that cannot be made, a rendered observer without a graphics
+/// adapter, an external method's command that does not start. Each external method's stderr
+/// goes to `dir/external/<method>.log`.
+pub fn prepare(experiment: &mut Experiment, dir: Option<&Path>) -> Result<()> {
+    if let Some(dir) = dir {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create the output folder {}", dir.display()))?;
+    }
+    experiment
+        .preflight()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", experiment.scenario().path.display()))?;
+    if let Some(dir) = dir {
+        let logs = dir.join("external");
         experiment.log_externals_to(&logs).with_context(|| {
             format!(
                 "cannot write the external methods' logs in {}",
@@ -171,14 +172,27 @@ fn preflight(experiments: &mut [Experiment], options: &RunOptions) -> Result<()>
     Ok(())
 }
 
-/// Runs `experiment`, writing `dir/trials.csv` a trial at a time as the trials finish (in
-/// trial order), so a long run holds only what its summaries need.
-fn stream_trials(
+/// Runs `experiment`'s trials on `pool`, calling `progress` after each and handing each to
+/// `on_trial` as it finishes (in trial order). With a report folder (and the printed width its
+/// figures are laid out for), writes `run`'s files there: `trials.csv` a trial at a time (so
+/// a long run holds only what its summaries need), then the summary, report, plots, timings
+/// and, rendered, the station thumbnail.
+pub fn run_experiment(
     experiment: &Experiment,
-    dir: &Path,
-    progress: &(dyn Fn() + Sync),
+    (pool, progress): (&rayon::ThreadPool, &(dyn Fn() + Sync)),
+    report: Option<(&Path, Option<handeye_reports::FigureWidth>)>,
+    on_trial: &mut (dyn FnMut(&TrialResult) + Send),
 ) -> Result<RunResult> {
     use std::io::Write as _;
+    let started = Instant::now();
+    let Some((dir, width)) = report else {
+        return Ok(pool.install(|| {
+            experiment.run_streaming(progress, &mut |trial| {
+                on_trial(trial);
+                Ok::<(), std::convert::Infallible>(())
+            })
+        })?);
+    };
     let path = dir.join("trials.csv");
     let cannot = |e: std::io::Error| anyhow::anyhow!("cannot write {}: {e}", path.display());
     let file = std::fs::File::create(&path).map_err(cannot)?;
@@ -191,12 +205,20 @@ fn stream_trials(
         .as_bytes(),
     )
     .map_err(cannot)?;
-    let result = experiment
-        .run_streaming(progress, &mut |trial| {
-            csv.write_all(handeye_reports::run::trials_csv_rows(trial).as_bytes())
+    let result = pool
+        .install(|| {
+            experiment.run_streaming(progress, &mut |trial| {
+                on_trial(trial);
+                csv.write_all(handeye_reports::run::trials_csv_rows(trial).as_bytes())
+            })
         })
         .map_err(cannot)?;
     csv.flush().map_err(cannot)?;
+    let wall_s = started.elapsed().as_secs_f64();
+    write(&result, dir, wall_s, pool.current_num_threads(), width)?;
+    if experiment.observer() == Observer::Rendered {
+        write_station_thumbnail(experiment, &dir.join("stereo.png"));
+    }
     Ok(result)
 }
 

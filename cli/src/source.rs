@@ -41,6 +41,14 @@ pub enum Source {
         /// Camera trajectory (`T_cam_target`).
         camera: PathBuf,
     },
+    /// Pose pairs already in memory (the Python package's arrays), `what` naming them for
+    /// messages.
+    Poses {
+        /// The pairs, as a pose file would give them.
+        pairs: Vec<PosePair>,
+        /// What they are, for messages (`"the arrays"`).
+        what: String,
+    },
 }
 
 impl Source {
@@ -52,6 +60,7 @@ impl Source {
             }
             Source::Merged(file) => file.display().to_string(),
             Source::Images { dir, robot, .. } => format!("{} + {}", dir.display(), robot.display()),
+            Source::Poses { what, .. } => what.clone(),
         }
     }
 }
@@ -71,6 +80,13 @@ pub(crate) fn read(
         Source::Kinhec { robot, camera } => with_none(poses::read_kinhec(robot, camera)?),
         Source::Merged(file) => with_none(poses::read_merged(file)?),
         Source::Tum { robot, camera } => with_none(poses::read_tum_pair(robot, camera)?),
+        Source::Poses { pairs, .. } => {
+            let counts = InputCounts {
+                pairs: pairs.len(),
+                ..InputCounts::default()
+            };
+            (pairs.clone(), counts, None)
+        }
         Source::Images {
             dir,
             robot,

@@ -63,7 +63,7 @@ pub(crate) fn read_in_time(
     let (robot, camera, mut counts) = match source {
         Source::Kinhec { robot, camera } => poses::read_kinhec_streams(robot, camera)?,
         Source::Tum { robot, camera } => poses::read_tum_streams(robot, camera)?,
-        Source::Merged(_) | Source::Images { .. } => bail!(
+        Source::Merged(_) | Source::Images { .. } | Source::Poses { .. } => bail!(
             "--time-offset pairs two streams on their own clocks: give them as --robot and \
              --camera (KinHEC's files) or --robot-tum and --camera-tum"
         ),

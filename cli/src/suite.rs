@@ -38,6 +38,9 @@ pub struct SuiteRun<'a> {
     pub width: Option<FigureWidth>,
     /// Run only this shard of every track and write no leaderboard.
     pub shard: Option<crate::sweep::ShardRequest>,
+    /// Methods added from a library, in every track whose set-up and camera count they
+    /// calibrate (beside `methods`, which filters the built-in and joining ones).
+    pub library: &'a crate::sweep::LibraryMethods,
 }
 
 /// The suite definitions shipped inside handeye, written to a temporary folder for one run
@@ -107,7 +110,22 @@ pub fn suite(run: &SuiteRun) -> Result<()> {
         .iter()
         .map(|f| JoiningFile::load(f))
         .collect::<Result<_, _>>()?;
-    let tracks = suite.tracks(run.tier, &joining, run.methods)?;
+    let mut tracks = suite.tracks(run.tier, &joining, run.methods)?;
+    for track in &mut tracks {
+        let Some((_, base)) = track.sweep.cells.first() else {
+            continue;
+        };
+        let (setup, cameras) = (base.file.setup, base.file.rig.cameras());
+        let joining: Vec<_> = run
+            .library
+            .iter()
+            .filter(|(_, m)| m.setups().contains(&setup) && m.cameras().contains(&cameras))
+            .cloned()
+            .collect();
+        for (name, method) in joining {
+            track.sweep.add_method(&name, method);
+        }
+    }
     let track_dir = |name: &str| run.out.join("tracks").join(name);
     let track_dirs: Vec<PathBuf> = tracks.iter().map(|t| track_dir(&t.spec.name)).collect();
     let shard = run.shard.map(|s| s.resolve(&track_dirs)).transpose()?;
@@ -447,5 +465,6 @@ fn suite_run_of(
         out,
         width: None,
         shard: None,
+        library: &[],
     })
 }

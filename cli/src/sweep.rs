@@ -2,10 +2,12 @@
 //! interruption, shards for job arrays, and the merged `cells.csv`.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use handeye_reports::FigureWidth;
 use handeye_reports::sweep::cells_csv;
+use handeye_scenarios::calibrator::Calibrator;
 use handeye_scenarios::metric::Metric;
 use handeye_scenarios::runner::{Experiment, RunResult};
 use handeye_scenarios::scenario::Observer;
@@ -148,15 +150,23 @@ impl ShardRequest {
     }
 }
 
-/// Runs `file`'s cells of `shard` into `out/<name>/` (or `out/<name>/shard-I-of-N/`).
+/// Methods added from a library (Rust or the Python package) by name, run in every cell or
+/// track they calibrate.
+pub type LibraryMethods = [(String, Arc<dyn Calibrator>)];
+
+/// Runs `file`'s cells of `shard` into `out/<name>/` (or `out/<name>/shard-I-of-N/`), with
+/// `library`'s methods in every cell; returns that folder.
 pub fn sweep(
     file: &Path,
     out: &Path,
-    shard: Option<ShardRequest>,
-    resume: bool,
+    (shard, resume): (Option<ShardRequest>, bool),
+    library: &LibraryMethods,
     width: Option<FigureWidth>,
-) -> Result<()> {
-    let sweep = Sweep::load(file)?;
+) -> Result<PathBuf> {
+    let mut sweep = Sweep::load(file)?;
+    for (name, method) in library {
+        sweep.add_method(name, Arc::clone(method));
+    }
     let mut dir = out.join(&sweep.file.name);
     let shard = shard
         .map(|s| s.resolve(std::slice::from_ref(&dir)))
@@ -164,7 +174,8 @@ pub fn sweep(
     if let Some((i, n)) = shard {
         dir = dir.join(format!("shard-{i}-of-{n}"));
     }
-    run_sweep(&sweep, &dir, shard, resume, width, &|_| {})
+    run_sweep(&sweep, &dir, shard, resume, width, &|_| {})?;
+    Ok(dir)
 }
 
 /// Runs `sweep`'s cells of `shard` into `dir` (refusing a folder with results unless `resume`)

@@ -58,18 +58,23 @@ fn pose_from(
     row: usize,
     column: &str,
 ) -> Result<Pose, InputError> {
-    let [w, x, y, z] = q;
+    pose_from_position_quaternion(p, q)
+        .map_err(|message| error(file, Some(row), Some(column), message))
+}
+
+/// A pose from a position (metres) and a unit quaternion in the order w, x, y, z, exactly as
+/// the pose files are read; `Err` says why the quaternion is not a unit one.
+pub fn pose_from_position_quaternion(p: [f64; 3], q_wxyz: [f64; 4]) -> Result<Pose, String> {
+    let [w, x, y, z] = q_wxyz;
     let norm = (w * w + x * x + y * y + z * z).sqrt();
     if !((norm - 1.0).abs() < 1e-6) {
-        return Err(error(
-            file,
-            Some(row),
-            Some(column),
-            format!(
-                "the quaternion has norm {norm:.9}, not 1 (check the component order and that \
-                 the values are not rounded or in degrees)"
-            ),
+        return Err(format!(
+            "the quaternion has norm {norm:.9}, not 1 (check the component order and that the \
+             values are not rounded or in degrees)"
         ));
+    }
+    if p.iter().any(|v| !v.is_finite()) {
+        return Err("the position is not finite".into());
     }
     Ok(Pose::from_parts(
         Translation3::new(p[0], p[1], p[2]),

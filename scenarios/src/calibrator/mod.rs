@@ -8,6 +8,8 @@
 mod builtin;
 mod registry;
 
+use std::sync::Arc;
+
 pub use builtin::BuiltIn;
 pub use registry::{Entry, Registry};
 
@@ -138,6 +140,13 @@ pub trait Calibrator: Send + Sync {
     /// camera's alone ([`TrialData::Left`]). Default: two.
     fn cameras(&self) -> &[u32] {
         &[2]
+    }
+
+    /// This method as it joins a run in `setup` ([`Experiment::add_method`](crate::runner::Experiment::add_method)):
+    /// a method whose requests or answers depend on the set-up (the Python package's, which
+    /// names the unknowns of its answers) returns its form for it. Default: `None`, itself.
+    fn for_setup(&self, _setup: SetUp) -> Option<Arc<dyn Calibrator>> {
+        None
     }
 
     /// What it is, in one line (`handeye methods`).

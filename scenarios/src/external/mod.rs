@@ -27,8 +27,8 @@ use serde_json::Value;
 pub use detector::{DETECTOR_PROTOCOL, DetectorImage, ExternalDetector, UNSTATED_SIGMA_FLOOR_PX};
 pub use process::end_all_processes;
 pub use protocol::{
-    PROTOCOL, RequestPoint, Response, board_poses, check_addressed, parse_response, read_line,
-    request, response,
+    PROTOCOL, RequestPoint, RequestStation, Response, TrialRequest, board_poses, check_addressed,
+    parse_response, read_line, request, response,
 };
 
 use crate::calibrator::{Answer, Calibrator, MethodError, SetUp, StationSet, TrialData};

@@ -2,7 +2,7 @@
 //! cameras' points or one's), and the checks of a response line (JSON, addressed to its request, keys, finite numbers, rotations).
 
 use handeye_solver::monocular::{MonoCalibrationData, MonoPoint};
-use handeye_solver::{Board, CalibrationData, HandEyeTransforms, Mat12, Pose, SeedProtocol, SetUp};
+use handeye_solver::{CalibrationData, HandEyeTransforms, Mat12, Pose, SeedProtocol, SetUp};
 use handeye_solver::{ObservedPoint, Rig};
 use handeye_solver::{pose_from_matrix, pose_rows};
 use nalgebra::{Matrix2, Matrix4, Matrix6};
@@ -178,9 +178,18 @@ pub trait RequestPoint {
     /// The cameras that see this kind of point: 2 (the pair) or 1.
     const CAMERAS: u32;
 
-    /// The point as the protocol writes it, with the detector's covariances where there are
-    /// some.
-    fn json(&self) -> Value;
+    /// Its index into the board's points.
+    fn id(&self) -> usize;
+
+    /// Its position in the left image, pixels.
+    fn left_px(&self) -> [f64; 2];
+
+    /// Its position in the right image, pixels; `None` with one camera.
+    fn right_px(&self) -> Option<[f64; 2]>;
+
+    /// The detector's covariance of its left and right positions (pixels squared), where it
+    /// stated them (the right one `None` with one camera).
+    fn covariances_px(&self) -> Option<(Matrix2<f64>, Option<Matrix2<f64>>)>;
 
     /// Each station's board pose as handeye's own pose methods get it from `data`, `None`
     /// where there is none.
@@ -189,22 +198,43 @@ pub trait RequestPoint {
         Self: Sized;
 }
 
+/// A point as the protocol writes it: `id`, `left_px`, `right_px` (two cameras), then the
+/// covariances `left_cov_px` and `right_cov_px` where the detector stated them.
+fn point_json<P: RequestPoint>(point: &P) -> Value {
+    let mut json = serde_json::Map::new();
+    json.insert("id".into(), json!(point.id()));
+    json.insert("left_px".into(), json!(point.left_px()));
+    if let Some(right) = point.right_px() {
+        json.insert("right_px".into(), json!(right));
+    }
+    if let Some((left, right)) = point.covariances_px() {
+        json.insert("left_cov_px".into(), json!(rows(&left)));
+        if let Some(right) = right {
+            json.insert("right_cov_px".into(), json!(rows(&right)));
+        }
+    }
+    Value::Object(json)
+}
+
 /// Both images of the pair; board poses fitted to the triangulated points, `None` for every
 /// station where a station has none.
 impl RequestPoint for ObservedPoint {
     const CAMERAS: u32 = 2;
 
-    fn json(&self) -> Value {
-        let mut point = json!({
-            "id": self.id,
-            "left_px": [self.pixel.left.x, self.pixel.left.y],
-            "right_px": [self.pixel.right.x, self.pixel.right.y],
-        });
-        if let Some(c) = &self.pixel_covariance {
-            point["left_cov_px"] = json!(rows(&c.left));
-            point["right_cov_px"] = json!(rows(&c.right));
-        }
-        point
+    fn id(&self) -> usize {
+        self.id
+    }
+
+    fn left_px(&self) -> [f64; 2] {
+        [self.pixel.left.x, self.pixel.left.y]
+    }
+
+    fn right_px(&self) -> Option<[f64; 2]> {
+        Some([self.pixel.right.x, self.pixel.right.y])
+    }
+
+    fn covariances_px(&self) -> Option<(Matrix2<f64>, Option<Matrix2<f64>>)> {
+        self.pixel_covariance.map(|c| (c.left, Some(c.right)))
     }
 
     fn board_poses(data: &CalibrationData) -> Vec<Option<Pose>> {
@@ -222,15 +252,20 @@ impl RequestPoint for ObservedPoint {
 impl RequestPoint for MonoPoint {
     const CAMERAS: u32 = 1;
 
-    fn json(&self) -> Value {
-        let mut point = json!({
-            "id": self.id,
-            "left_px": [self.pixel.x, self.pixel.y],
-        });
-        if let Some(c) = &self.covariance {
-            point["left_cov_px"] = json!(rows(c));
-        }
-        point
+    fn id(&self) -> usize {
+        self.id
+    }
+
+    fn left_px(&self) -> [f64; 2] {
+        [self.pixel.x, self.pixel.y]
+    }
+
+    fn right_px(&self) -> Option<[f64; 2]> {
+        None
+    }
+
+    fn covariances_px(&self) -> Option<(Matrix2<f64>, Option<Matrix2<f64>>)> {
+        self.covariance.map(|c| (c, None))
     }
 
     fn board_poses(data: &MonoCalibrationData) -> Vec<Option<Pose>> {
@@ -238,24 +273,6 @@ impl RequestPoint for MonoPoint {
             .map(|i| data.station_board_pose(i).ok().map(|p| p.cam_from_target))
             .collect()
     }
-}
-
-/// One station of a request: the robot's reported pose, the board pose handeye's own pose
-/// methods get (`None` where there is none), the image points and the pose covariance.
-struct RequestStation<'a> {
-    base_from_flange: &'a Pose,
-    cam_from_target: Option<Pose>,
-    points: Vec<Value>,
-    pose_covariance: Option<&'a Matrix6<f64>>,
-}
-
-/// What a request says of the cell: the rig (and how many of its cameras see), the board and
-/// the set-up.
-struct RequestCell<'a> {
-    rig: &'a Rig,
-    cameras: u32,
-    board: &'a Board,
-    setup: SetUp,
 }
 
 /// The first `cameras` cameras of `rig` in OpenCV's form: each one's `name`, `camera_matrix`
@@ -272,86 +289,142 @@ fn cameras_json(rig: &Rig, cameras: u32) -> Value {
     Value::Array(list)
 }
 
-/// The request of `trial` for `method` on `stations` of `cell`, with the seed roles where the
-/// method asked for the seed protocol's stations.
-fn request_of(
-    (method, trial): (&str, usize),
-    cell: RequestCell<'_>,
-    stations: Vec<RequestStation<'_>>,
-    station_set: StationSet,
-    seed_roles: Option<&SeedProtocol>,
-) -> Value {
-    let stations_json: Vec<Value> = stations
-        .into_iter()
-        .map(|s| {
-            let mut station = json!({
-                "base_from_flange": pose_rows(s.base_from_flange),
-                "cam_from_target": s.cam_from_target.as_ref().map(pose_rows),
-                "points": s.points,
-            });
-            if let Some(c) = s.pose_covariance {
-                let rows: [[f64; 6]; 6] =
-                    std::array::from_fn(|r| std::array::from_fn(|k| c[(r, k)]));
-                station["pose_covariance"] = json!(rows);
-            }
-            station
-        })
-        .collect();
-    let mut request = serde_json::Map::new();
-    request.insert("protocol".into(), json!(PROTOCOL));
-    request.insert("method".into(), json!(method));
-    request.insert("trial".into(), json!(trial));
-    if let Some(rig) = cell.rig.rectified() {
-        let mut parameters = json!({
-            "focal_px": rig.focal_px,
-            "left_cx_px": rig.left_cx_px,
-            "right_cx_px": rig.right_cx_px,
-            "cy_px": rig.cy_px,
-            "baseline_m": rig.baseline_m,
-            "width_px": rig.width_px,
-            "height_px": rig.height_px,
-        });
-        if cell.cameras != 2 {
-            parameters["cameras"] = json!(cell.cameras);
-        }
-        request.insert("rig".into(), parameters);
-    }
-    request.insert("cameras".into(), cameras_json(cell.rig, cell.cameras));
-    request.insert(
-        "board".into(),
-        json!({
-            "points_m": cell.board.points.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
-        }),
-    );
-    request.insert("stations".into(), Value::Array(stations_json));
-    let mut request = Value::Object(request);
-    if cell.setup != SetUp::EyeToHand {
-        request["setup"] = json!(cell.setup.name());
-    }
-    if let (StationSet::Seed, Some(roles)) = (station_set, seed_roles) {
-        request["seed_roles"] = json!({
-            "home": roles.home,
-            "translations": roles.translations,
-            "rotations": roles.rotations,
-        });
-    }
-    request
-}
-
 /// Each station's board pose as handeye's own pose methods get it from `data` (of the pair
 /// or of one camera: [`RequestPoint::board_poses`]).
 pub fn board_poses<P: RequestPoint>(data: &CalibrationData<P>) -> Vec<Option<Pose>> {
     P::board_poses(data)
 }
 
-/// The request of trial `trial` for `method` on `data` (the station set it asked for; the seed
-/// roles with the seed protocol), in `setup` (said as `"setup"` eye-in-hand; eye-to-hand
-/// requests are as before the key existed). From one camera's data (`[rig] cameras = 1`) the
-/// rig says `"cameras": 1`, each point has `left_px` (and `left_cov_px`) alone, and each
-/// station's `cam_from_target` is its PnP board pose from the view (`null` where the view
-/// gives none). Every request lists the cameras that see in OpenCV's form (`cameras`); a
-/// rectified pair's requests also describe it by its parameters (`rig`), as before that list
-/// existed.
+/// One station of a request: the robot's reported pose (`T_base_flange`), the board pose
+/// handeye's own pose methods get (`T_cam_target`; `None` where there is none), the image
+/// points and the reported pose's covariance (flange frame, rotation then translation).
+pub struct RequestStation<'a, P> {
+    /// The flange pose the robot reported.
+    pub base_from_flange: &'a Pose,
+    /// The board pose from this station's view, where it has one.
+    pub cam_from_target: Option<Pose>,
+    /// The points the cameras saw.
+    pub points: &'a [P],
+    /// The robot pose's covariance, where the scenario states one.
+    pub pose_covariance: Option<&'a Matrix6<f64>>,
+}
+
+impl<P: RequestPoint> RequestStation<'_, P> {
+    fn json(&self) -> Value {
+        let mut station = json!({
+            "base_from_flange": pose_rows(self.base_from_flange),
+            "cam_from_target": self.cam_from_target.as_ref().map(pose_rows),
+            "points": self.points.iter().map(point_json).collect::<Vec<_>>(),
+        });
+        if let Some(c) = self.pose_covariance {
+            let rows: [[f64; 6]; 6] = std::array::from_fn(|r| std::array::from_fn(|k| c[(r, k)]));
+            station["pose_covariance"] = json!(rows);
+        }
+        station
+    }
+}
+
+/// One trial's request of protocol version 1 for one method, typed: its stations, and the
+/// rest of it as JSON around them. [`TrialRequest::to_json`] is what goes down the pipe to an
+/// external program; an in-process method (the Python package's) reads the same parts.
+pub struct TrialRequest<'a, P> {
+    /// `protocol`, `method`, `trial`, `rig` (a rectified pair's parameters), `cameras` and
+    /// `board`: the keys before the stations, in their order.
+    pub head: serde_json::Map<String, Value>,
+    /// The stations.
+    pub stations: Vec<RequestStation<'a, P>>,
+    /// `setup` (eye-in-hand only) and `seed_roles` (the seed protocol's stations only): the
+    /// keys after them.
+    pub tail: serde_json::Map<String, Value>,
+}
+
+impl<'a, P: RequestPoint> TrialRequest<'a, P> {
+    /// The request of trial `trial` for `method` on `data` (the station set it asked for; the
+    /// seed roles with the seed protocol), in `setup` (said as `"setup"` eye-in-hand;
+    /// eye-to-hand requests are as before the key existed). From one camera's data (`[rig]
+    /// cameras = 1`) the rig says `"cameras": 1`, each point has `left_px` (and `left_cov_px`)
+    /// alone, and each station's `cam_from_target` is its PnP board pose from the view (`null`
+    /// where the view gives none). Every request lists the cameras that see in OpenCV's form
+    /// (`cameras`); a rectified pair's requests also describe it by its parameters (`rig`), as
+    /// before that list existed.
+    pub fn new(
+        (method, trial): (&str, usize),
+        (data, setup): (&'a CalibrationData<P>, SetUp),
+        station_set: StationSet,
+        seed_roles: Option<&SeedProtocol>,
+    ) -> Self {
+        let stations = data
+            .stations
+            .iter()
+            .zip(board_poses(data))
+            .map(|(s, cam_from_target)| RequestStation {
+                base_from_flange: &s.base_from_flange,
+                cam_from_target,
+                points: &s.points,
+                pose_covariance: s.pose_covariance.as_ref(),
+            })
+            .collect();
+        let mut head = serde_json::Map::new();
+        head.insert("protocol".into(), json!(PROTOCOL));
+        head.insert("method".into(), json!(method));
+        head.insert("trial".into(), json!(trial));
+        if let Some(rig) = data.rig.rectified() {
+            let mut parameters = json!({
+                "focal_px": rig.focal_px,
+                "left_cx_px": rig.left_cx_px,
+                "right_cx_px": rig.right_cx_px,
+                "cy_px": rig.cy_px,
+                "baseline_m": rig.baseline_m,
+                "width_px": rig.width_px,
+                "height_px": rig.height_px,
+            });
+            if P::CAMERAS != 2 {
+                parameters["cameras"] = json!(P::CAMERAS);
+            }
+            head.insert("rig".into(), parameters);
+        }
+        head.insert("cameras".into(), cameras_json(&data.rig, P::CAMERAS));
+        head.insert(
+            "board".into(),
+            json!({
+                "points_m": data.board.points.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+            }),
+        );
+        let mut tail = serde_json::Map::new();
+        if setup != SetUp::EyeToHand {
+            tail.insert("setup".into(), json!(setup.name()));
+        }
+        if let (StationSet::Seed, Some(roles)) = (station_set, seed_roles) {
+            tail.insert(
+                "seed_roles".into(),
+                json!({
+                    "home": roles.home,
+                    "translations": roles.translations,
+                    "rotations": roles.rotations,
+                }),
+            );
+        }
+        Self {
+            head,
+            stations,
+            tail,
+        }
+    }
+
+    /// The request as JSON, as it goes down the pipe.
+    pub fn to_json(&self) -> Value {
+        let mut request = self.head.clone();
+        request.insert(
+            "stations".into(),
+            Value::Array(self.stations.iter().map(RequestStation::json).collect()),
+        );
+        request.extend(self.tail.clone());
+        Value::Object(request)
+    }
+}
+
+/// The request of trial `trial` for `method` on `data` as JSON ([`TrialRequest::new`], then
+/// [`TrialRequest::to_json`]).
 pub fn request<P: RequestPoint>(
     method: &str,
     trial: usize,
@@ -359,30 +432,7 @@ pub fn request<P: RequestPoint>(
     stations: StationSet,
     seed_roles: Option<&SeedProtocol>,
 ) -> Value {
-    let request_stations = data
-        .stations
-        .iter()
-        .zip(board_poses(data))
-        .map(|(s, cam_from_target)| RequestStation {
-            base_from_flange: &s.base_from_flange,
-            cam_from_target,
-            points: s.points.iter().map(RequestPoint::json).collect(),
-            pose_covariance: s.pose_covariance.as_ref(),
-        })
-        .collect();
-    let cell = RequestCell {
-        rig: &data.rig,
-        cameras: P::CAMERAS,
-        board: &data.board,
-        setup,
-    };
-    request_of(
-        (method, trial),
-        cell,
-        request_stations,
-        stations,
-        seed_roles,
-    )
+    TrialRequest::new((method, trial), (data, setup), stations, seed_roles).to_json()
 }
 
 #[cfg(test)]

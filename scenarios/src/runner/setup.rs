@@ -131,8 +131,9 @@ impl Experiment {
     }
 
     /// Adds a method implemented in Rust under `name`, after the scenario's methods: it runs in
-    /// every trial like them. Fails when `name` is not a method name (1-64 lowercase letters,
-    /// digits or '-') or is already taken.
+    /// every trial like them, in its form for the scenario's set-up
+    /// ([`Calibrator::for_setup`]). Fails when `name` is not a method name (1-64 lowercase
+    /// letters, digits or '-') or is already taken.
     pub fn add_method(
         &mut self,
         name: &str,
@@ -156,6 +157,7 @@ impl Experiment {
                 ),
             });
         }
+        let method = method.for_setup(setup).unwrap_or(method);
         let valid = crate::scenario::is_method_name(name);
         let taken = self
             .scenario
