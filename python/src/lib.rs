@@ -7,6 +7,7 @@ mod calibrate;
 mod convert;
 mod errors;
 mod method;
+mod outputs;
 mod plan;
 mod render;
 mod request;

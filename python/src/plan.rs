@@ -11,8 +11,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::errors::{bad_input, failed};
+use crate::outputs::{json_file, written_files};
 use crate::scenario::load;
-use crate::studies::{json_file, written_files};
 
 /// The objective named `name`.
 fn objective(name: &str) -> PyResult<PlanObjective> {

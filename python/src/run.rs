@@ -15,6 +15,7 @@ use pyo3::types::PyDict;
 use crate::convert::to_python;
 use crate::errors::{bad_input, failed};
 use crate::method::library;
+use crate::outputs::written_files;
 use crate::scenario::{load, warn};
 
 /// The observer named `name` (`"rendered"` or `"analytic"`).
@@ -91,29 +92,6 @@ impl PerTrial {
     }
 }
 
-/// The files a run wrote into `dir`, by their stem (`report`, `summary`, `trials`, `errors`,
-/// ...), each the path of its first form (`.md`, `.json`, `.csv`, `.svg`, `.png`).
-fn report_files(dir: &std::path::Path) -> Vec<(String, PathBuf)> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|entries| {
-            entries
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.is_file())
-                .collect()
-        })
-        .unwrap_or_default();
-    files.sort();
-    let mut out: Vec<(String, PathBuf)> = Vec::new();
-    for path in files {
-        let (Some(stem), Some(ext)) = (path.file_stem(), path.extension()) else {
-            continue;
-        };
-        let key = format!("{}_{}", stem.to_string_lossy(), ext.to_string_lossy());
-        out.push((key.replace('-', "_"), path));
-    }
-    out
-}
-
 /// Runs the trials of `scenario` (a path or a dict of its keys) with the Python methods
 /// `methods` (`(name, function, stations)`) beside the scenario's own; with `out`, writes the
 /// report into `out/<name>/` as `handeye run --out` does. Returns a dict: `name`, `setup`,
@@ -171,14 +149,7 @@ pub fn run<'py>(
     out.set_item("per_trial", per_trial.to_dict(py, &result)?)?;
     out.set_item("summary", to_python(py, &summary)?)?;
     match &dir {
-        Some(dir) => {
-            let files = PyDict::new(py);
-            files.set_item("dir", dir)?;
-            for (key, path) in report_files(dir) {
-                files.set_item(key, path)?;
-            }
-            out.set_item("report", files)?;
-        }
+        Some(dir) => out.set_item("report", written_files(py, dir)?)?,
         None => out.set_item("report", py.None())?,
     }
     Ok(out)

@@ -2,7 +2,7 @@
 //! suite's leaderboard, as `handeye sweep` and `handeye suite` run them, with Python functions
 //! as methods in process in every cell and track.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use handeye_cli::suite::{ShippedSuite, SuiteRun, suite as run_suite};
 use handeye_cli::sweep::{parse_shard, sweep as run_sweep};
@@ -14,37 +14,7 @@ use pyo3::types::PyDict;
 use crate::convert::to_python;
 use crate::errors::{bad_input, failed};
 use crate::method::library;
-
-/// The JSON file `path` as a Python object.
-pub fn json_file<'py>(py: Python<'py>, path: &Path) -> PyResult<Bound<'py, PyAny>> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| bad_input(format!("cannot read {}: {e}", path.display())))?;
-    let value: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| bad_input(format!("{}: {e}", path.display())))?;
-    to_python(py, &value)
-}
-
-/// Every file in `dir` (not below it) by its name with `.` as `_` (`report_md`,
-/// `cells_csv`), and the folder itself as `dir`.
-pub fn written_files<'py>(py: Python<'py>, dir: &Path) -> PyResult<Bound<'py, PyDict>> {
-    let out = PyDict::new(py);
-    out.set_item("dir", dir)?;
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|entries| {
-            entries
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| p.is_file())
-                .collect()
-        })
-        .unwrap_or_default();
-    paths.sort();
-    for path in paths {
-        if let Some(name) = path.file_name().and_then(|n| n.to_str()) {
-            out.set_item(name.replace(['.', '-'], "_"), &path)?;
-        }
-    }
-    Ok(out)
-}
+use crate::outputs::{json_file, written_files};
 
 /// Runs the sweep file `file` into `out/<name>/` (a shard `"I/N"` of it into
 /// `shard-I-of-N/`; `resume` finishes an interrupted one) with the Python methods `methods`
