@@ -1,12 +1,15 @@
 #!/usr/bin/env python3
 """handeye from Python, as a notebook would use it: run a scenario, look at the trials as arrays,
 add your own method (a Python function), and calibrate your own poses. Run it from the
-repository's root after `pip install ./python` (plus matplotlib for the figure):
+repository's root after `pip install ./python` (plus matplotlib for the figure, written to
+out/first-steps.png):
 
     python examples/python/first_steps.py
 
 Each step is a cell of its own in a notebook.
 """
+
+import os
 
 import numpy as np
 
@@ -83,7 +86,8 @@ try:
     ax.set_ylabel("T_base_cam rotation error (deg)")
     ax.legend()
     fig.tight_layout()
-    fig.savefig("first-steps.png", dpi=150)
-    print("wrote first-steps.png")
+    os.makedirs("out", exist_ok=True)
+    fig.savefig("out/first-steps.png", dpi=150)
+    print("wrote out/first-steps.png")
 except ImportError:
     pass

@@ -39,10 +39,12 @@ def test_a_file_with_overrides_and_its_report(tmp_path):
     assert len(rows) == 1 + 3 * len(result.methods)
 
 
-def test_the_seed_decides_and_the_thread_count_does_not():
-    one = handeye.run(SMALL, threads=1, seed=3)
-    two = handeye.run(SMALL, threads=2, seed=3)
-    other = handeye.run(SMALL, threads=2, seed=4)
+def test_the_seed_decides_and_the_thread_count_does_not(opencv_methods):
+    mine = {"cv-park": lambda request: opencv_methods.calibrate("park", request)}
+    one = handeye.run(SMALL, threads=1, seed=3, methods=mine)
+    two = handeye.run(SMALL, threads=2, seed=3, methods=mine)
+    other = handeye.run(SMALL, threads=2, seed=4, methods=mine)
+    assert "cv-park" in one.methods
     for method in one.methods:
         for metric, values in one.metrics[method].items():
             assert np.array_equal(values, two.metrics[method][metric], equal_nan=True)
@@ -83,3 +85,13 @@ def test_bad_input_is_a_handeye_error(scenario, options, message):
     with pytest.raises(handeye.HandeyeError) as error:
         handeye.run(scenario, **options)
     assert message in str(error.value)
+
+
+def test_the_example_script_runs(tmp_path):
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, str(REPO / "examples" / "python" / "first_steps.py")],
+                          cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "refit-camera median rotation error" in done.stdout
