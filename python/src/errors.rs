@@ -21,3 +21,25 @@ pub fn bad_input(message: impl std::fmt::Display) -> PyErr {
 pub fn failed(error: anyhow::Error) -> PyErr {
     HandeyeError::new_err(format!("{error:#}"))
 }
+
+/// The one of `all` whose `name` is `given`; else the error of the argument `what` listing the
+/// names (`observer: expected "rendered" or "analytic", got "drawn"`).
+pub fn named<T: Copy>(
+    what: &str,
+    all: &[T],
+    name: fn(T) -> &'static str,
+    given: &str,
+) -> PyResult<T> {
+    if let Some(found) = all.iter().copied().find(|t| name(*t) == given) {
+        return Ok(found);
+    }
+    let names: Vec<String> = all.iter().map(|t| format!("{:?}", name(*t))).collect();
+    let listed = match names.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
+    };
+    Err(bad_input(format!(
+        "{what}: expected {listed}, got {given:?}"
+    )))
+}

@@ -12,7 +12,7 @@ use handeye_solver::{CalibrationData, SeedProtocol};
 use pyo3::prelude::*;
 
 use crate::convert::from_python;
-use crate::errors::bad_input;
+use crate::errors::{bad_input, named};
 use crate::request::request_to_python;
 
 /// Every set-up and camera count: the request says which one a trial is.
@@ -150,15 +150,12 @@ pub fn library(
             if !function.is_callable() {
                 return Err(bad_input(format!("methods[{name:?}] is not callable")));
             }
-            let stations = match stations.as_str() {
-                "spread" => StationSet::Spread,
-                "seed" => StationSet::Seed,
-                other => {
-                    return Err(bad_input(format!(
-                        "stations: expected \"spread\" or \"seed\", got {other:?}"
-                    )));
-                }
-            };
+            let stations = named(
+                "stations",
+                &[StationSet::Spread, StationSet::Seed],
+                StationSet::name,
+                stations,
+            )?;
             let method: Arc<dyn Calibrator> =
                 Arc::new(PythonMethod::new(name, function, stations)?);
             Ok((name.clone(), method))

@@ -10,20 +10,18 @@ use handeye_scenarios::scenario::PlanObjective;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::errors::{bad_input, failed};
+use crate::errors::{failed, named};
 use crate::outputs::{json_file, written_files};
 use crate::scenario::load;
 
 /// The objective named `name`.
 fn objective(name: &str) -> PyResult<PlanObjective> {
-    match name {
-        "translation" => Ok(PlanObjective::Translation),
-        "rotation" => Ok(PlanObjective::Rotation),
-        "both" => Ok(PlanObjective::Both),
-        other => Err(bad_input(format!(
-            "objective: expected \"translation\", \"rotation\" or \"both\", got {other:?}"
-        ))),
-    }
+    let all = [
+        PlanObjective::Translation,
+        PlanObjective::Rotation,
+        PlanObjective::Both,
+    ];
+    named("objective", &all, PlanObjective::name, name)
 }
 
 /// Plans the spread stations of `scenario` (a path or a dict; `None`, the reference set-up)

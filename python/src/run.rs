@@ -13,20 +13,19 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::to_python;
-use crate::errors::{bad_input, failed};
+use crate::errors::{bad_input, failed, named};
 use crate::method::library;
 use crate::outputs::written_files;
 use crate::scenario::{load, warn};
 
 /// The observer named `name` (`"rendered"` or `"analytic"`).
 pub fn observer(name: &str) -> PyResult<Observer> {
-    match name {
-        "rendered" => Ok(Observer::Rendered),
-        "analytic" => Ok(Observer::Analytic),
-        other => Err(bad_input(format!(
-            "observer: expected \"rendered\" or \"analytic\", got {other:?}"
-        ))),
-    }
+    named(
+        "observer",
+        &[Observer::Rendered, Observer::Analytic],
+        Observer::name,
+        name,
+    )
 }
 
 /// What each method did in each trial, gathered as the trials finish.

@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::to_python;
-use crate::errors::{bad_input, failed};
+use crate::errors::{bad_input, failed, named};
 use crate::method::library;
 use crate::outputs::{json_file, written_files};
 
@@ -55,14 +55,12 @@ pub fn sweep<'py>(
 
 /// The tier named `name`.
 fn tier(name: &str) -> PyResult<Tier> {
-    [Tier::Smoke, Tier::Standard, Tier::Full]
-        .into_iter()
-        .find(|t| t.name() == name)
-        .ok_or_else(|| {
-            bad_input(format!(
-                "tier: expected \"smoke\", \"standard\" or \"full\", got {name:?}"
-            ))
-        })
+    named(
+        "tier",
+        &[Tier::Smoke, Tier::Standard, Tier::Full],
+        Tier::name,
+        name,
+    )
 }
 
 /// Runs the standard suite's `tier` (the shipped definitions, or those in `suite_dir`) into
