@@ -116,9 +116,9 @@ pub(crate) enum Command {
         #[arg(long, value_enum)]
         bit_depth: Option<Depth>,
     },
-    /// Calibrate real pose data: KinHEC CSV (--robot, --camera), one merged CSV (--poses) or
-    /// TUM trajectories (--robot-tum, --camera-tum); every method that works on poses, or those
-    /// named. Exit 0 when one solved, 2 for unreadable or invalid input.
+    /// Calibrate real pose data: KinHEC CSV (--robot, --camera), one merged CSV (--poses), TUM
+    /// trajectories (--robot-tum, --camera-tum) or a ROS 2 bag (--bag); every method that works
+    /// on poses, or those named. Exit 0 when one solved, 2 for unreadable or invalid input.
     Calibrate {
         #[command(flatten)]
         input: PoseArgs,
@@ -153,8 +153,10 @@ pub(crate) enum Command {
         /// warm-up calls, for up to 50 ms, when it is above 1).
         #[arg(long, default_value_t = 1)]
         repeat: usize,
-        /// Output: a table, one JSON object, or OpenCV FileStorage YAML.
-        #[arg(long, value_enum, default_value_t = OutputArg::Table)]
+        /// Output: a table, one JSON object, OpenCV FileStorage YAML, or the camera's pose as ROS
+        /// takes it (a static transform command, a URDF joint, an easy_handeye file; frames
+        /// from --base-frame, --tool-frame, --camera-frame).
+        #[arg(long, visible_alias = "format", value_enum, default_value_t = OutputArg::Table)]
         output: OutputArg,
         /// Reject outlier stations first (least median of squares over random minimal sets)
         /// and list them.
@@ -297,6 +299,11 @@ pub(crate) enum Command {
         /// Override the file's number of trials.
         #[arg(long)]
         trials: Option<usize>,
+        /// Also write each trial's streams as a ROS 2 bag, `trial-NNNN/bag/`, in this storage
+        /// (`mcap` or `sqlite3`): /tf with the tool in the base (base_link -> tool0) and the
+        /// target in the camera (camera -> target), station k at k seconds.
+        #[arg(long, value_name = "mcap|sqlite3")]
+        bag: Option<handeye_ros::Storage>,
     },
     /// Score estimates computed offline exactly as `run` scores a live method: FILE has one
     /// response per line with its `trial` and `method`; writes what `run` writes, with its exit
@@ -407,6 +414,31 @@ pub(crate) struct PoseArgs {
     /// file, or the `board.toml` `render --stations` writes). Default: the reference dot board.
     #[arg(long, requires = "images")]
     pub(crate) board: Option<PathBuf>,
+    /// A ROS 2 bag (its folder, or its .db3 or .mcap file) whose /tf and /tf_static hold the
+    /// session: the tool in the base (--base-frame to --tool-frame) and the target in the
+    /// camera (--camera-frame to --target-frame), each chained through the tf tree and each
+    /// camera stamp paired with the robot's pose at that instant (--time-offset for another).
+    #[arg(
+        long,
+        requires_all = ["camera_frame", "target_frame"],
+        conflicts_with_all = ["robot", "camera", "poses", "robot_tum", "images"]
+    )]
+    pub(crate) bag: Option<PathBuf>,
+    /// The robot's base frame in --bag, and the parent of the camera's pose in the ROS output
+    /// formats eye-to-hand.
+    #[arg(long, default_value = "base_link")]
+    pub(crate) base_frame: String,
+    /// The robot's tool (flange) frame in --bag, and the parent of the camera's pose in the ROS
+    /// output formats eye-in-hand.
+    #[arg(long, default_value = "tool0")]
+    pub(crate) tool_frame: String,
+    /// The camera's frame in --bag (the frame the detections are given in), and the child of
+    /// the calibrated pose in the ROS output formats (default there: camera).
+    #[arg(long)]
+    pub(crate) camera_frame: Option<String>,
+    /// The target's frame in --bag (the detected board's).
+    #[arg(long)]
+    pub(crate) target_frame: Option<String>,
     /// Where the camera is: `eye-to-hand` (in the cell, the board on the flange; the unknowns
     /// T_base_cam and T_ee_target) or `eye-in-hand` (on the flange, the board in the cell;
     /// T_ee_cam and T_base_target). The poses are T_base_ee and T_cam_target either way.
@@ -472,8 +504,14 @@ impl From<SetUpArg> for handeye_solver::SetUp {
 }
 
 impl PoseArgs {
-    /// The poses' source and their set-up.
-    pub(crate) fn source(self) -> Result<(source::Source, handeye_solver::SetUp)> {
+    /// The poses' source, their set-up and the frames named (for the ROS output formats).
+    pub(crate) fn source(
+        self,
+    ) -> Result<(
+        source::Source,
+        handeye_solver::SetUp,
+        handeye_ros::SessionFrames,
+    )> {
         let PoseArgs {
             robot,
             camera,
@@ -483,9 +521,27 @@ impl PoseArgs {
             images,
             rig,
             board,
+            bag,
+            base_frame,
+            tool_frame,
+            camera_frame,
+            target_frame,
             setup,
         } = self;
         let setup = setup.into();
+        let frames = handeye_ros::SessionFrames {
+            base: base_frame,
+            tool: tool_frame,
+            camera: camera_frame.unwrap_or_else(|| "camera".into()),
+            target: target_frame.unwrap_or_else(|| "target".into()),
+        };
+        if let Some(path) = bag {
+            let bag = source::Source::Bag {
+                path,
+                frames: frames.clone(),
+            };
+            return Ok((bag, setup, frames));
+        }
         let source = match (images, rig, robot, camera, poses, robot_tum, camera_tum) {
             (Some(dir), Some(rig), Some(robot), None, None, None, None) => source::Source::Images {
                 dir,
@@ -502,10 +558,10 @@ impl PoseArgs {
             }
             _ => anyhow::bail!(
                 "give the poses as --robot and --camera, --poses, --robot-tum and \
-                     --camera-tum, or --images with --robot and --rig"
+                     --camera-tum, --bag, or --images with --robot and --rig"
             ),
         };
-        Ok((source, setup))
+        Ok((source, setup, frames))
     }
 }
 
@@ -539,7 +595,15 @@ pub(crate) enum OutputArg {
     /// One JSON object on stdout.
     Json,
     /// OpenCV FileStorage YAML.
+    #[value(alias = "yaml")]
     YamlOpencv,
+    /// The `ros2 run tf2_ros static_transform_publisher` command publishing the camera's pose
+    /// (one method's: name it with --method).
+    Ros2StaticTf,
+    /// A fixed URDF joint placing the camera (one method's).
+    UrdfJoint,
+    /// easy_handeye2's calibration YAML (one method's).
+    EasyHandeye,
 }
 
 /// A plan's objective on the command line.

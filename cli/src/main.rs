@@ -12,6 +12,7 @@ use args::{Cli, Command, Depth, ObjectiveArg, ObserverArg, OutputArg, PairsArg, 
 
 mod args;
 
+use calibrate::RosFormat;
 use handeye_cli::{
     calibrate, console, detect, doctor, init, methods, offline, plan, process, render, run, suite,
     sweep,
@@ -88,12 +89,14 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             stations,
             out,
             trials,
+            bag,
         } => {
             let stations = match stations {
                 StationsArg::Spread => handeye_scenarios::calibrator::StationSet::Spread,
                 StationsArg::Seed => handeye_scenarios::calibrator::StationSet::Seed,
             };
-            offline::export(&scenario, &out, trials, &method, stations).map(|()| ExitCode::SUCCESS)
+            offline::export(&scenario, &out, trials, (&method, stations), bag)
+                .map(|()| ExitCode::SUCCESS)
         }
         Command::Score {
             scenario,
@@ -246,7 +249,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             uncertainty_draws,
         } => Ok(
             if doctor::doctor(
-                input.source()?,
+                input.source().map(|(source, setup, _)| (source, setup))?,
                 doctor::PrecisionTarget {
                     rot_deg: target_deg,
                     trans_mm: target_mm,
@@ -272,7 +275,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             robust,
             uncertainty_draws,
         } => {
-            let (source, setup) = input.source()?;
+            let (source, setup, frames) = input.source()?;
             let methods = methods
                 .iter()
                 .map(|m| {
@@ -304,6 +307,11 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                     OutputArg::Table => calibrate::Output::Table,
                     OutputArg::Json => calibrate::Output::Json,
                     OutputArg::YamlOpencv => calibrate::Output::YamlOpencv,
+                    OutputArg::Ros2StaticTf => calibrate::Output::Ros(RosFormat::StaticTf, frames),
+                    OutputArg::UrdfJoint => calibrate::Output::Ros(RosFormat::UrdfJoint, frames),
+                    OutputArg::EasyHandeye => {
+                        calibrate::Output::Ros(RosFormat::EasyHandeye, frames)
+                    }
                 },
                 robust,
                 uncertainty_draws,

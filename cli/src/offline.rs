@@ -160,8 +160,8 @@ pub fn export(
     file: &Path,
     out: &Path,
     trials: Option<usize>,
-    method: &str,
-    stations: StationSet,
+    (method, stations): (&str, StationSet),
+    bag: Option<handeye_ros::Storage>,
 ) -> Result<()> {
     let scenario = Scenario::load(file)?;
     let declared = scenario.file.external.iter().find(|e| e.name == method);
@@ -201,6 +201,9 @@ pub fn export(
         let _ = writeln!(lines, "{r}");
         let trial_dir = dir.join(format!("trial-{trial:04}"));
         write_streams(&trial_dir, streams)?;
+        if let Some(storage) = bag {
+            write_bag(&trial_dir.join("bag"), streams, storage)?;
+        }
         // KinHEC's unknowns, as `calibrate --truth` reads them: eye-to-hand X = T_ee_target, Y =
         // T_base_cam; eye-in-hand X = T_ee_cam, Y = T_base_target (the form's base_from_cam
         // and flange_from_target).
@@ -255,6 +258,40 @@ fn write_streams(dir: &Path, streams: &Streams) -> Result<()> {
     write_file(&dir.join("robot.csv"), robot)?;
     write_file(&dir.join("camera.csv"), camera)?;
     write_file(&dir.join("poses.csv"), merged)
+}
+
+/// The frames of an exported bag: the tool in the base, the target in the camera.
+pub const BAG_FRAMES: [&str; 4] = ["base_link", "tool0", "camera", "target"];
+
+/// One trial's streams as a ROS 2 bag in `dir` (replaced): station k's robot pose
+/// (`base_link` -> `tool0`) and board pose (`camera` -> `target`, where the board was seen) on
+/// `/tf` at k seconds.
+fn write_bag(dir: &Path, streams: &Streams, storage: handeye_ros::Storage) -> Result<()> {
+    use handeye_ros::{Stamp, Transform};
+    let [base, tool, camera, target] = BAG_FRAMES;
+    let mut transforms = Vec::new();
+    for (k, (base_from_flange, board)) in streams.iter().enumerate() {
+        let stamp = Stamp {
+            sec: i32::try_from(k)?,
+            nanosec: 0,
+        };
+        transforms.push((
+            Transform::from_pose(stamp, base, tool, base_from_flange),
+            false,
+        ));
+        if let Some(cam_from_target) = board {
+            transforms.push((
+                Transform::from_pose(stamp, camera, target, cam_from_target),
+                false,
+            ));
+        }
+    }
+    // Re-exporting replaces a trial's bag as it replaces its CSV files.
+    if dir.exists() {
+        std::fs::remove_dir_all(dir)?;
+    }
+    handeye_ros::write_transforms(dir, storage, &transforms)?;
+    Ok(())
 }
 
 /// Trial numbers as `0, 1, 2, 5` (the first ten, then how many more).

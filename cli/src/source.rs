@@ -1,5 +1,5 @@
-//! Where `calibrate` and `doctor` take their data from: pose files (KinHEC, merged, TUM) or a
-//! folder of images, read into pose pairs (and, from images, the board points), with the
+//! Where `calibrate` and `doctor` take their data from: pose files (KinHEC, merged, TUM), a
+//! ROS 2 bag's `/tf` or a folder of images, read into pose pairs (and, from images, the board points), with the
 //! fewest pairs both take.
 
 use std::path::PathBuf;
@@ -41,6 +41,14 @@ pub enum Source {
         /// Camera trajectory (`T_cam_target`).
         camera: PathBuf,
     },
+    /// A rosbag2 recording's `/tf` and `/tf_static` (sqlite3 or MCAP): the robot's chain and
+    /// the camera's, each camera frame paired with the robot's pose at its stamp.
+    Bag {
+        /// The bag's folder, or its storage file.
+        path: PathBuf,
+        /// The session's frames.
+        frames: handeye_ros::SessionFrames,
+    },
     /// Pose pairs already in memory (the Python package's arrays), `what` naming them for
     /// messages.
     Poses {
@@ -58,7 +66,7 @@ impl Source {
             Source::Kinhec { robot, camera } | Source::Tum { robot, camera } => {
                 format!("{} + {}", robot.display(), camera.display())
             }
-            Source::Merged(file) => file.display().to_string(),
+            Source::Merged(file) | Source::Bag { path: file, .. } => file.display().to_string(),
             Source::Images { dir, robot, .. } => format!("{} + {}", dir.display(), robot.display()),
             Source::Poses { what, .. } => what.clone(),
         }
@@ -80,6 +88,11 @@ pub(crate) fn read(
         Source::Kinhec { robot, camera } => with_none(poses::read_kinhec(robot, camera)?),
         Source::Merged(file) => with_none(poses::read_merged(file)?),
         Source::Tum { robot, camera } => with_none(poses::read_tum_pair(robot, camera)?),
+        Source::Bag { .. } => {
+            let (pairs, counts, _) =
+                crate::streams::read_in_time(source, crate::streams::TimeOffset::Given(0.0), need)?;
+            (pairs, counts, None)
+        }
         Source::Poses { pairs, .. } => {
             let counts = InputCounts {
                 pairs: pairs.len(),

@@ -24,6 +24,8 @@ import numpy as np
 
 from ._handeye import HandeyeError, __version__
 from ._handeye import calibrate as _calibrate
+from ._handeye import calibrate_bag as _calibrate_bag
+from ._handeye import read_bag as _read_bag
 from ._handeye import plan as _plan
 from ._handeye import render as _render
 from ._handeye import run as _run
@@ -36,7 +38,9 @@ __all__ = [
     "RunResult",
     "__version__",
     "calibrate",
+    "calibrate_bag",
     "plan",
+    "read_bag",
     "render",
     "run",
     "suite",
@@ -257,6 +261,46 @@ def calibrate(
     options = {} if uncertainty_draws is None else {"uncertainty_draws": uncertainty_draws}
     return _calibrate(robot_poses, camera_poses, setup=setup, methods=methods, pairs=pairs,
                       robust=robust, truth=None if truth is None else os.fspath(truth), **options)
+
+
+def read_bag(path: Union[str, "os.PathLike[str]"]) -> Dict[str, Any]:
+    """Every transform on ``/tf`` and ``/tf_static`` of a ROS 2 bag (its folder, or its
+    ``.db3`` or ``.mcap`` file; sqlite3 or MCAP storage), in bag-time order, exactly as
+    recorded: ``stamp_ns`` and ``bag_time_ns`` (int64 nanoseconds), ``parent`` and ``child``
+    (frame names), ``translation`` ``(N, 3)`` in metres, ``rotation_xyzw`` ``(N, 4)`` in ROS's
+    order x, y, z, w, and ``static`` (on ``/tf_static``).
+
+    >>> read_bag("no-such.bag")
+    Traceback (most recent call last):
+    ...
+    handeye.HandeyeError: no-such.bag: no such file or folder
+    """
+    return _read_bag(os.fspath(path))
+
+
+def calibrate_bag(
+    path: Union[str, "os.PathLike[str]"],
+    *,
+    camera_frame: str,
+    target_frame: str,
+    base_frame: str = "base_link",
+    tool_frame: str = "tool0",
+    setup: str = "eye-to-hand",
+    methods: Optional[List[str]] = None,
+    time_offset_ms: Optional[Union[float, str]] = None,
+    uncertainty_draws: Optional[int] = None,
+) -> Dict[str, Any]:
+    """Calibrates the session a ROS 2 bag recorded, as ``handeye calibrate --bag`` does, and
+    returns the same object as :func:`calibrate`. The robot's pose is the tool in the base
+    (``base_frame`` to ``tool_frame``), the camera's the target in the camera
+    (``camera_frame`` to ``target_frame``), each chained through the tf tree; each camera stamp
+    is paired with the robot's pose at that instant, or ``time_offset_ms`` later on the
+    camera's clock (a number, or ``"estimate"`` to estimate it from the motion).
+    """
+    options = {} if uncertainty_draws is None else {"uncertainty_draws": uncertainty_draws}
+    return _calibrate_bag(os.fspath(path), camera_frame=camera_frame, target_frame=target_frame,
+                          base_frame=base_frame, tool_frame=tool_frame, setup=setup,
+                          methods=methods, time_offset_ms=time_offset_ms, **options)
 
 
 def _scenario_argument(scenario: Optional[Scenario]):

@@ -1,6 +1,6 @@
 """Type stubs of handeye's native module. The public API is `handeye` (``__init__.py``)."""
 
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 __version__: str
 
@@ -17,6 +17,21 @@ def calibrate(
     robust: bool = ...,
     uncertainty_draws: int = ...,
     truth: Optional[str] = ...,
+) -> Dict[str, Any]: ...
+
+def read_bag(path: str) -> Dict[str, Any]: ...
+
+def calibrate_bag(
+    path: str,
+    *,
+    camera_frame: str,
+    target_frame: str,
+    base_frame: str = ...,
+    tool_frame: str = ...,
+    setup: str = ...,
+    methods: Optional[List[str]] = ...,
+    time_offset_ms: Optional[Union[float, str]] = ...,
+    uncertainty_draws: int = ...,
 ) -> Dict[str, Any]: ...
 
 def run(

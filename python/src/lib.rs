@@ -2,6 +2,7 @@
 //! library (`handeye_cli`) called from Python, numpy arrays in and out, and Python functions as
 //! methods in process. The package's Python layer (`python/handeye/`) is the API people use.
 
+mod bag;
 mod bench;
 mod calibrate;
 mod convert;
@@ -17,11 +18,13 @@ mod studies;
 
 use pyo3::prelude::*;
 
-/// The module: `calibrate`, `run`, `sweep`, `suite`, `plan`, `render`, the `HandeyeError`
+/// The module: `calibrate`, `read_bag`, `calibrate_bag`, `run`, `sweep`, `suite`, `plan`, `render`, the `HandeyeError`
 /// exception, and `call_overhead` for the benchmark of a Python method's call.
 #[pymodule]
 fn _handeye(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(calibrate::calibrate, m)?)?;
+    m.add_function(wrap_pyfunction!(bag::read_bag, m)?)?;
+    m.add_function(wrap_pyfunction!(bag::calibrate_bag, m)?)?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(studies::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(studies::suite, m)?)?;

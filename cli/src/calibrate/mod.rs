@@ -1,5 +1,5 @@
-//! `handeye calibrate`: every requested method on real pose data, as a table, JSON or OpenCV
-//! FileStorage YAML. Eye-in-hand data is solved in its eye-to-hand form (the robot poses
+//! `handeye calibrate`: every requested method on real pose data, as a table, JSON, OpenCV
+//! FileStorage YAML, or one method's camera pose as ROS takes it. Eye-in-hand data is solved in its eye-to-hand form (the robot poses
 //! inverted, `handeye_solver::eye_in_hand`) and reported with its own unknowns.
 
 use std::path::PathBuf;
@@ -24,7 +24,7 @@ use handeye_solver::time::KeyframeRule;
 
 mod output;
 
-use output::{table, to_json, yaml_opencv};
+use output::{ros, table, to_json, yaml_opencv};
 
 /// The version of `calibrate --output json`'s layout (`docs/schemas/calibrate.v1.schema.json`).
 const CALIBRATE_SCHEMA_VERSION: u32 = 1;
@@ -33,7 +33,7 @@ const CALIBRATE_SCHEMA_VERSION: u32 = 1;
 const WARM_UP: std::time::Duration = std::time::Duration::from_millis(50);
 
 /// Output formats.
-#[derive(Clone, Copy, PartialEq, Eq)]
+#[derive(Clone, PartialEq, Eq)]
 pub enum Output {
     /// A table for people.
     Table,
@@ -41,7 +41,12 @@ pub enum Output {
     Json,
     /// OpenCV FileStorage YAML.
     YamlOpencv,
+    /// One method's camera pose (`T_base_cam` eye-to-hand, `T_tool_cam` eye-in-hand) in a ROS
+    /// format, with the frames' names.
+    Ros(RosFormat, handeye_ros::SessionFrames),
 }
+
+pub use output::RosFormat;
 
 /// Settings of one `calibrate` call.
 pub struct Request {
@@ -232,7 +237,7 @@ pub fn calibration(request: &Request) -> Result<Calibrated> {
     let noise = uncertainties(&mut outcomes, &pairs, &options, request.uncertainty_draws);
     let warnings = warnings(setup, &pairs);
     let mut json_out = None;
-    let text = match request.output {
+    let text = match &request.output {
         Output::Table => {
             time_lines(paired.as_ref(), kept.as_ref())
                 + &table(setup, &outcomes, &counts, truth.as_ref(), noise.as_ref())
@@ -263,6 +268,7 @@ pub fn calibration(request: &Request) -> Result<Calibrated> {
             text
         }
         Output::YamlOpencv => yaml_opencv(setup, &outcomes),
+        Output::Ros(format, frames) => ros(*format, setup, &outcomes, frames)?,
     };
     Ok(Calibrated {
         json: json_out,

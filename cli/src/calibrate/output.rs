@@ -1,5 +1,6 @@
-//! `calibrate`'s answers in its three output formats: the JSON object
-//! (`docs/schemas/calibrate.v1.schema.json`), the table for people and OpenCV FileStorage YAML.
+//! `calibrate`'s answers in its output formats: the JSON object
+//! (`docs/schemas/calibrate.v1.schema.json`), the table for people, OpenCV FileStorage YAML
+//! and the ROS formats of one camera pose.
 
 use std::fmt::Write as _;
 
@@ -197,4 +198,71 @@ pub(super) fn yaml_opencv(setup: SetUp, outcomes: &[Outcome]) -> String {
         }
     }
     out
+}
+
+/// A ROS format of one calibrated camera pose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RosFormat {
+    /// `ros2 run tf2_ros static_transform_publisher ...`.
+    StaticTf,
+    /// A fixed URDF joint.
+    UrdfJoint,
+    /// easy_handeye2's calibration YAML.
+    EasyHandeye,
+}
+
+impl RosFormat {
+    fn name(self) -> &'static str {
+        match self {
+            Self::StaticTf => "ros2-static-tf",
+            Self::UrdfJoint => "urdf-joint",
+            Self::EasyHandeye => "easy-handeye",
+        }
+    }
+}
+
+/// The one method's camera pose in `format`: the pose of the camera in the base (eye-to-hand)
+/// or the tool (eye-in-hand), under `frames`' names. An error where not exactly one method was
+/// asked for or it did not solve.
+pub(super) fn ros(
+    format: RosFormat,
+    setup: SetUp,
+    outcomes: &[Outcome],
+    frames: &handeye_ros::SessionFrames,
+) -> anyhow::Result<String> {
+    let [o] = outcomes else {
+        anyhow::bail!(
+            "--output {} writes one transform: name its method with --method (one of {} asked)",
+            format.name(),
+            outcomes.len()
+        );
+    };
+    let s = o.solution.as_ref().map_err(|e| {
+        anyhow::anyhow!(
+            "--output {}: {} did not solve: {e}",
+            format.name(),
+            o.method
+        )
+    })?;
+    // In the eye-to-hand form's `base_from_cam` an eye-in-hand run holds `flange_from_cam`.
+    let pose = &s.transforms.base_from_cam;
+    let parent = match setup {
+        SetUp::EyeToHand => frames.base.as_str(),
+        SetUp::EyeInHand => frames.tool.as_str(),
+    };
+    let child = frames.camera.as_str();
+    Ok(match format {
+        RosFormat::StaticTf => handeye_ros::answer::static_transform_command(pose, parent, child),
+        RosFormat::UrdfJoint => handeye_ros::answer::urdf_joint(pose, parent, child),
+        RosFormat::EasyHandeye => handeye_ros::answer::easy_handeye(
+            pose,
+            &handeye_ros::answer::EasyHandeyeFrames {
+                robot_base: &frames.base,
+                robot_effector: &frames.tool,
+                tracking_base: child,
+                tracking_marker: &frames.target,
+            },
+            setup == SetUp::EyeInHand,
+        ),
+    })
 }

@@ -1,6 +1,7 @@
 //! Test modules of the `handeye` binary, one per command or subject, in the one test binary
 //! `cli.rs`.
 
+mod bags;
 mod calibrate;
 mod console;
 mod detect;

@@ -53,12 +53,16 @@ impl PoseStream {
         (self.times_s[0], self.times_s[self.times_s.len() - 1])
     }
 
-    /// The pose at time `t_s`: between the samples about it, the rotation by Slerp and the
-    /// translation linearly; `None` outside the stream's span.
+    /// The pose at time `t_s`: a sample's own pose at its time, between the samples about it
+    /// the rotation by Slerp and the translation linearly; `None` outside the stream's span.
     pub fn at(&self, t_s: f64) -> Option<Pose> {
         let (first, last) = self.span_s();
         if !(first..=last).contains(&t_s) {
             return None;
+        }
+        // Slerp at 0 or 1 rounds; a sample's instant gives the sample exactly.
+        if let Ok(k) = self.times_s.binary_search_by(|t| t.total_cmp(&t_s)) {
+            return Some(self.poses[k]);
         }
         // The first sample later than t (the last sample itself at t = last).
         let k = self

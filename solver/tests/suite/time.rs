@@ -106,7 +106,7 @@ fn streams(
     )
 }
 
-/// A stream's pose at a sample is the sample; halfway between two, the rotation is turned
+/// A stream's pose at a sample is the sample, bit for bit; halfway between two, the rotation is turned
 /// half way (Slerp) and the translation is the midpoint; outside its span there is none.
 #[test]
 fn a_stream_interpolates_between_its_samples() {
@@ -117,7 +117,7 @@ fn a_stream_interpolates_between_its_samples() {
     );
     let stream = PoseStream::new(vec![1.0, 3.0], vec![a, b]).unwrap();
     assert_eq!(stream.at(1.0), Some(a));
-    assert!((stream.at(3.0).unwrap().to_homogeneous() - b.to_homogeneous()).norm() < 1e-12);
+    assert_eq!(stream.at(3.0), Some(b));
     let mid = stream.at(2.0).unwrap();
     assert!((mid.rotation.angle() - 0.4).abs() < 1e-12);
     assert!((mid.translation.vector - Vector3::new(0.1, -0.2, 0.3)).norm() < 1e-12);
