@@ -26,6 +26,8 @@ from ._handeye import HandeyeError, __version__
 from ._handeye import calibrate as _calibrate
 from ._handeye import calibrate_bag as _calibrate_bag
 from ._handeye import read_bag as _read_bag
+from ._handeye import urdf_chain as _urdf_chain
+from ._handeye import urdf_forward as _urdf_forward
 from ._handeye import plan as _plan
 from ._handeye import render as _render
 from ._handeye import run as _run
@@ -45,6 +47,8 @@ __all__ = [
     "run",
     "suite",
     "sweep",
+    "urdf_chain",
+    "urdf_forward",
 ]
 
 Scenario = Union[str, "os.PathLike[str]", Mapping[str, Any]]
@@ -301,6 +305,29 @@ def calibrate_bag(
     return _calibrate_bag(os.fspath(path), camera_frame=camera_frame, target_frame=target_frame,
                           base_frame=base_frame, tool_frame=tool_frame, setup=setup,
                           methods=methods, time_offset_ms=time_offset_ms, **options)
+
+
+def urdf_chain(path: Union[str, "os.PathLike[str]"], base_link: str,
+               tip_link: str) -> Dict[str, Any]:
+    """The serial chain of a URDF arm from ``base_link`` to ``tip_link``, as the simulator
+    reads it: its moving joints' ``names``, ``kinds`` (``"revolute"``, ``"continuous"``,
+    ``"prismatic"``; fixed joints are folded into the next joint's origin) and ``limits``
+    (``(n, 2)``, radians or metres). xacro files are refused with the command that expands them.
+
+    >>> urdf_chain("no-such.urdf", "base_link", "tool0")
+    Traceback (most recent call last):
+    ...
+    handeye.HandeyeError: no-such.urdf: No such file or directory (os error 2)
+    """
+    return _urdf_chain(os.fspath(path), base_link, tip_link)
+
+
+def urdf_forward(path: Union[str, "os.PathLike[str]"], base_link: str, tip_link: str,
+                 joints: Any) -> np.ndarray:
+    """Forward kinematics of a URDF arm: ``T_base_tip`` (the tip link's frame in the base
+    link's, metres) at each row of ``joints`` (``(N, n)``, radians and metres, in
+    :func:`urdf_chain`'s order), as an ``(N, 4, 4)`` array."""
+    return _urdf_forward(os.fspath(path), base_link, tip_link, joints)
 
 
 def _scenario_argument(scenario: Optional[Scenario]):

@@ -34,6 +34,10 @@ def calibrate_bag(
     uncertainty_draws: int = ...,
 ) -> Dict[str, Any]: ...
 
+def urdf_chain(path: str, base_link: str, tip_link: str) -> Dict[str, Any]: ...
+
+def urdf_forward(path: str, base_link: str, tip_link: str, joints: Any) -> Any: ...
+
 def run(
     scenario: Any,
     *,

@@ -15,16 +15,19 @@ mod request;
 mod run;
 mod scenario;
 mod studies;
+mod urdf;
 
 use pyo3::prelude::*;
 
-/// The module: `calibrate`, `read_bag`, `calibrate_bag`, `run`, `sweep`, `suite`, `plan`, `render`, the `HandeyeError`
+/// The module: `calibrate`, `read_bag`, `calibrate_bag`, `urdf_chain`, `urdf_forward`, `run`, `sweep`, `suite`, `plan`, `render`, the `HandeyeError`
 /// exception, and `call_overhead` for the benchmark of a Python method's call.
 #[pymodule]
 fn _handeye(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(calibrate::calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(bag::read_bag, m)?)?;
     m.add_function(wrap_pyfunction!(bag::calibrate_bag, m)?)?;
+    m.add_function(wrap_pyfunction!(urdf::urdf_chain, m)?)?;
+    m.add_function(wrap_pyfunction!(urdf::urdf_forward, m)?)?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(studies::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(studies::suite, m)?)?;

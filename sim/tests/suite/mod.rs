@@ -5,6 +5,7 @@ mod detect;
 mod physics;
 #[cfg(feature = "render")]
 mod render;
+mod urdf;
 
 /// Joints that put the flange of `arm` at the home pose of the solver's reference set-up
 /// (`ReferenceSetup::seed_protocol`), elbow up, wrist flipped towards the rig.
