@@ -206,7 +206,22 @@ fn a_malformed_urdf_is_named_by_file_line_and_element() {
     );
     let text = error_of(&no_limit, "a", "b");
     assert!(text.contains("revolute without a <limit>"), "{text}");
-    let xacro = "<robot name=\"r\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\"/>";
+    let xacro = "<robot name=\"r\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">\n  \
+                 <xacro:property name=\"l\" value=\"1\"/>\n</robot>";
     let text = error_of(xacro, "a", "b");
+    assert!(
+        text.starts_with("arm.urdf:2: this is a xacro file"),
+        "{text}"
+    );
     assert!(text.contains("xacro FILE.urdf.xacro > FILE.urdf"), "{text}");
+    let substituted = two(
+        "  <joint name=\"j\" type=\"fixed\"><origin xyz=\"${l} 0 0\"/>\n    <parent \
+         link=\"a\"/><child link=\"b\"/></joint>",
+    );
+    assert!(error_of(&substituted, "a", "b").contains("this is a xacro file"));
+    // xacro's own output keeps the namespace declaration; it is read.
+    let expanded = "<robot name=\"r\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">\n  \
+                    <link name=\"a\"/><link name=\"b\"/>\n  <joint name=\"j\" \
+                    type=\"continuous\"><parent link=\"a\"/><child link=\"b\"/></joint>\n</robot>";
+    assert_eq!(chain_of(expanded, "a", "b").dof(), 1);
 }
