@@ -191,8 +191,14 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             figures,
         } => {
             let shard = shard.as_deref().map(sweep::parse_shard).transpose()?;
-            sweep::sweep(&file, &out, (shard, resume), &[], figures.figure_width_mm)
-                .map(|_| ExitCode::SUCCESS)
+            sweep::sweep(
+                &file,
+                &out,
+                (shard, resume),
+                (&[], &|| Ok(())),
+                figures.figure_width_mm,
+            )
+            .map(|_| ExitCode::SUCCESS)
         }
         Command::Suite {
             files,
@@ -230,6 +236,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                     width: figures.figure_width_mm,
                     shard: shard.as_deref().map(sweep::parse_shard).transpose()?,
                     library: &[],
+                    stop: &|| Ok(()),
                 })
                 .map(|()| ExitCode::SUCCESS),
             }

@@ -102,7 +102,7 @@ fn run_files(options: &RunOptions) -> Result<Outcome> {
             experiment,
             (pool, &|| progress.inc()),
             Some((&dir, options.figure_width)),
-            &mut |_| {},
+            &mut |_| Ok(()),
         )?;
         progress.finish();
         print_table(&result);
@@ -173,7 +173,8 @@ pub fn prepare(experiment: &mut Experiment, dir: Option<&Path>) -> Result<()> {
 }
 
 /// Runs `experiment`'s trials on `pool`, calling `progress` after each and handing each to
-/// `on_trial` as it finishes (in trial order). With a report folder (and the printed width its
+/// `on_trial` as it finishes (in trial order; an error from it stops the run after the trials
+/// under way, and is the run's error). With a report folder (and the printed width its
 /// figures are laid out for), writes `run`'s files there: `trials.csv` a trial at a time (so
 /// a long run holds only what its summaries need), then the summary, report, plots, timings
 /// and, rendered, the station thumbnail.
@@ -181,17 +182,12 @@ pub fn run_experiment(
     experiment: &Experiment,
     (pool, progress): (&rayon::ThreadPool, &(dyn Fn() + Sync)),
     report: Option<(&Path, Option<handeye_reports::FigureWidth>)>,
-    on_trial: &mut (dyn FnMut(&TrialResult) + Send),
+    on_trial: &mut (dyn FnMut(&TrialResult) -> Result<()> + Send),
 ) -> Result<RunResult> {
     use std::io::Write as _;
     let started = Instant::now();
     let Some((dir, width)) = report else {
-        return Ok(pool.install(|| {
-            experiment.run_streaming(progress, &mut |trial| {
-                on_trial(trial);
-                Ok::<(), std::convert::Infallible>(())
-            })
-        })?);
+        return pool.install(|| experiment.run_streaming(progress, on_trial));
     };
     let path = dir.join("trials.csv");
     let cannot = |e: std::io::Error| anyhow::anyhow!("cannot write {}: {e}", path.display());
@@ -205,14 +201,13 @@ pub fn run_experiment(
         .as_bytes(),
     )
     .map_err(cannot)?;
-    let result = pool
-        .install(|| {
-            experiment.run_streaming(progress, &mut |trial| {
-                on_trial(trial);
-                csv.write_all(handeye_reports::run::trials_csv_rows(trial).as_bytes())
-            })
+    let result = pool.install(|| {
+        experiment.run_streaming(progress, &mut |trial| {
+            on_trial(trial)?;
+            csv.write_all(handeye_reports::run::trials_csv_rows(trial).as_bytes())
+                .map_err(cannot)
         })
-        .map_err(cannot)?;
+    })?;
     csv.flush().map_err(cannot)?;
     let wall_s = started.elapsed().as_secs_f64();
     write(&result, dir, wall_s, pool.current_num_threads(), width)?;

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use handeye_solver::PosePair;
 use handeye_solver::poses::{self, InputCounts};
+use handeye_solver::time::PoseStream;
 
 use crate::images::{self, ImageData};
 
@@ -88,9 +89,13 @@ pub(crate) fn read(
         Source::Kinhec { robot, camera } => with_none(poses::read_kinhec(robot, camera)?),
         Source::Merged(file) => with_none(poses::read_merged(file)?),
         Source::Tum { robot, camera } => with_none(poses::read_tum_pair(robot, camera)?),
-        Source::Bag { .. } => {
-            let (pairs, counts, _) =
-                crate::streams::read_in_time(source, crate::streams::TimeOffset::Given(0.0), need)?;
+        Source::Bag { path, frames } => {
+            // Each camera stamp with the robot's pose at that instant (`--time-offset` for
+            // another): a bag's streams are on one clock.
+            let (robot, camera, mut counts) = bag_streams(path, frames)?;
+            let (pairs, paired) = handeye_solver::time::pairs_at_camera_times(&robot, &camera, 0.0);
+            counts.pairs = pairs.len();
+            counts.unpaired_rows = camera.poses().len() - paired.len();
             (pairs, counts, None)
         }
         Source::Poses { pairs, .. } => {
@@ -122,6 +127,22 @@ pub(crate) fn read(
         );
     }
     Ok((pairs, counts, data))
+}
+
+/// The robot's and the camera's streams of a bag, with what was left out counted.
+pub(crate) fn bag_streams(
+    path: &std::path::Path,
+    frames: &handeye_ros::SessionFrames,
+) -> Result<(PoseStream, PoseStream, InputCounts)> {
+    let recorded = handeye_ros::read_transforms(path)?;
+    let session = handeye_ros::session(&recorded, frames)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let counts = InputCounts {
+        skipped_robot_rows: session.robot_left_out,
+        skipped_camera_rows: session.camera_left_out,
+        ..InputCounts::default()
+    };
+    Ok((session.robot, session.camera, counts))
 }
 
 fn with_none(

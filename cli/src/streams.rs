@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use anyhow::{Result, bail};
 use handeye_solver::PosePair;
 use handeye_solver::poses::{self, InputCounts};
-use handeye_solver::time::{KeyframeRule, PoseStream, keyframes};
+use handeye_solver::time::{KeyframeRule, keyframes};
 
 use crate::source::{MIN_POSE_PAIRS, Source};
 
@@ -51,22 +51,6 @@ pub struct PairedInTime {
     pub left_out: usize,
 }
 
-/// The robot's and the camera's streams of a bag, with what was left out counted.
-fn bag_streams(
-    path: &std::path::Path,
-    frames: &handeye_ros::SessionFrames,
-) -> Result<(PoseStream, PoseStream, InputCounts)> {
-    let recorded = handeye_ros::read_transforms(path)?;
-    let session = handeye_ros::session(&recorded, frames)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    let counts = InputCounts {
-        skipped_robot_rows: session.robot_left_out,
-        skipped_camera_rows: session.camera_left_out,
-        ..InputCounts::default()
-    };
-    Ok((session.robot, session.camera, counts))
-}
-
 /// The pose pairs of a timestamped `source` (KinHEC's or TUM files, a bag) paired by instant: each
 /// camera frame with the robot's pose at its time on the robot's clock (interpolated), at
 /// `offset`; at least `need` of them.
@@ -79,7 +63,7 @@ pub(crate) fn read_in_time(
     let (robot, camera, mut counts) = match source {
         Source::Kinhec { robot, camera } => poses::read_kinhec_streams(robot, camera)?,
         Source::Tum { robot, camera } => poses::read_tum_streams(robot, camera)?,
-        Source::Bag { path, frames } => bag_streams(path, frames)?,
+        Source::Bag { path, frames } => crate::source::bag_streams(path, frames)?,
         Source::Merged(_) | Source::Images { .. } | Source::Poses { .. } => bail!(
             "--time-offset pairs two streams on their own clocks: give them as --robot and \
              --camera (KinHEC's files), --robot-tum and --camera-tum, or --bag"

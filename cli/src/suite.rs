@@ -38,6 +38,8 @@ pub struct SuiteRun<'a> {
     pub width: Option<FigureWidth>,
     /// Run only this shard of every track and write no leaderboard.
     pub shard: Option<crate::sweep::ShardRequest>,
+    /// Asked after each cell of every track (`crate::sweep::Stop`).
+    pub stop: crate::sweep::Stop<'a>,
     /// Methods added from a library, in every track whose set-up and camera count they
     /// calibrate (beside `methods`, which filters the built-in and joining ones).
     pub library: &'a crate::sweep::LibraryMethods,
@@ -155,8 +157,10 @@ pub fn suite(run: &SuiteRun) -> Result<()> {
         let manifest = track.sweep.manifest((0, 1));
         let records = if let Some((i, n)) = shard {
             let folder = dir.join(format!("shard-{i}-of-{n}"));
-            run_sweep(&track.sweep, &folder, shard, false, run.width, &|_| {})
-                .with_context(|| format!("track {}", track.spec.name))?;
+            run_sweep(&track.sweep, &folder, shard, false, run.width, &|_| {
+                (run.stop)()
+            })
+            .with_context(|| format!("track {}", track.spec.name))?;
             continue;
         } else if merging {
             merged_shards(
@@ -174,6 +178,7 @@ pub fn suite(run: &SuiteRun) -> Result<()> {
                         .or_default()
                         .push(sample.median_solve_ms);
                 }
+                (run.stop)()
             })
             .with_context(|| format!("track {}", track.spec.name))?;
             read_journal(&dir.join("cells.jsonl"), false)?
@@ -466,5 +471,6 @@ fn suite_run_of(
         width: None,
         shard: None,
         library: &[],
+        stop: &|| Ok(()),
     })
 }

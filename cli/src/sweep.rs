@@ -154,13 +154,17 @@ impl ShardRequest {
 /// track they calibrate.
 pub type LibraryMethods = [(String, Arc<dyn Calibrator>)];
 
+/// Called after each cell of a sweep or suite: an error stops the run there (the cell not
+/// journaled, so `--resume` runs it again) and is the run's error.
+pub type Stop<'a> = &'a (dyn Fn() -> Result<()> + Sync);
+
 /// Runs `file`'s cells of `shard` into `out/<name>/` (or `out/<name>/shard-I-of-N/`), with
-/// `library`'s methods in every cell; returns that folder.
+/// `library`'s methods in every cell, asking `stop` after each; returns that folder.
 pub fn sweep(
     file: &Path,
     out: &Path,
     (shard, resume): (Option<ShardRequest>, bool),
-    library: &LibraryMethods,
+    (library, stop): (&LibraryMethods, Stop),
     width: Option<FigureWidth>,
 ) -> Result<PathBuf> {
     let mut sweep = Sweep::load(file)?;
@@ -174,20 +178,20 @@ pub fn sweep(
     if let Some((i, n)) = shard {
         dir = dir.join(format!("shard-{i}-of-{n}"));
     }
-    run_sweep(&sweep, &dir, shard, resume, width, &|_| {})?;
+    run_sweep(&sweep, &dir, shard, resume, width, &|_| stop())?;
     Ok(dir)
 }
 
 /// Runs `sweep`'s cells of `shard` into `dir` (refusing a folder with results unless `resume`)
 /// and writes its outputs; `on_cell` sees each cell's result as it finishes (the suite takes
-/// its solve times).
+/// its solve times), and an error from it stops the sweep there.
 pub fn run_sweep(
     sweep: &Sweep,
     dir: &Path,
     shard: Option<(usize, usize)>,
     resume: bool,
     width: Option<FigureWidth>,
-    on_cell: &dyn Fn(&RunResult),
+    on_cell: &dyn Fn(&RunResult) -> Result<()>,
 ) -> Result<()> {
     let file = &sweep.path;
     for warning in sweep.unit_warnings() {
@@ -230,7 +234,7 @@ pub fn run_sweep(
             shard.unwrap_or((0, 1)),
             &|done, total| progress.set(done as u64, total as u64),
             &|index, experiment, result| {
-                on_cell(result);
+                on_cell(result).map_err(|e| std::io::Error::other(format!("{e:#}")))?;
                 cell_plots(
                     &dir.join(format!("cell-{index}")),
                     experiment,

@@ -7,6 +7,7 @@ mod bench;
 mod calibrate;
 mod convert;
 mod errors;
+mod interrupt;
 mod method;
 mod outputs;
 mod plan;

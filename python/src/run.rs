@@ -14,6 +14,7 @@ use pyo3::types::PyDict;
 
 use crate::convert::to_python;
 use crate::errors::{bad_input, failed, named};
+use crate::interrupt::Interrupt;
 use crate::method::library;
 use crate::outputs::written_files;
 use crate::scenario::{load, warn};
@@ -123,15 +124,21 @@ pub fn run<'py>(
     prepare(&mut experiment, dir.as_deref()).map_err(failed)?;
     let workers = Workers::start(threads).map_err(failed)?;
     let mut per_trial = PerTrial::default();
-    let result = py
-        .detach(|| {
+    // Ctrl-C stops the run after the trials under way and raises KeyboardInterrupt.
+    let interrupt = Interrupt::default();
+    let result = interrupt
+        .run(py, || {
             run_experiment(
                 &experiment,
                 (workers.pool(), &|| {}),
                 dir.as_deref().map(|d| (d, None)),
-                &mut |trial| per_trial.add(trial),
+                &mut |trial| {
+                    interrupt.check()?;
+                    per_trial.add(trial);
+                    Ok(())
+                },
             )
-        })
+        })?
         .map_err(failed)?;
     drop(workers);
     let summary: serde_json::Value =

@@ -13,6 +13,7 @@ use pyo3::types::PyDict;
 
 use crate::convert::to_python;
 use crate::errors::{bad_input, failed, named};
+use crate::interrupt::Interrupt;
 use crate::method::library;
 use crate::outputs::{json_file, written_files};
 
@@ -36,8 +37,18 @@ pub fn sweep<'py>(
         .map(parse_shard)
         .transpose()
         .map_err(failed)?;
-    let dir = py
-        .detach(|| run_sweep(&file, &out, (shard, resume), &library, None))
+    // Ctrl-C stops the sweep after the cell under way (`resume=True` finishes it later).
+    let interrupt = Interrupt::default();
+    let dir = interrupt
+        .run(py, || {
+            run_sweep(
+                &file,
+                &out,
+                (shard, resume),
+                (&library, &|| interrupt.check()),
+                None,
+            )
+        })?
         .map_err(failed)?;
     let records = read_journal(&dir.join("cells.jsonl"), false).map_err(bad_input)?;
     let records = serde_json::to_value(&records).map_err(bad_input)?;
@@ -87,19 +98,22 @@ pub fn suite<'py>(
     let suite_dir = suite_dir
         .or_else(|| shipped.as_ref().map(|s| s.dir().to_path_buf()))
         .unwrap_or_default();
-    py.detach(|| {
-        run_suite(&SuiteRun {
-            suite: &suite_dir,
-            tier,
-            files: &files,
-            methods: &only,
-            out: &out,
-            width: None,
-            shard: None,
-            library: &library,
-        })
-    })
-    .map_err(failed)?;
+    let interrupt = Interrupt::default();
+    interrupt
+        .run(py, || {
+            run_suite(&SuiteRun {
+                suite: &suite_dir,
+                tier,
+                files: &files,
+                methods: &only,
+                out: &out,
+                width: None,
+                shard: None,
+                library: &library,
+                stop: &|| interrupt.check(),
+            })
+        })?
+        .map_err(failed)?;
     drop(shipped);
     let result = PyDict::new(py);
     result.set_item("leaderboard", json_file(py, &out.join("leaderboard.json"))?)?;
