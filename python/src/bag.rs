@@ -1,15 +1,16 @@
 //! `handeye.read_bag` and `handeye.calibrate_bag`: a ROS 2 bag's transforms as numpy arrays,
 //! and `handeye calibrate --bag` on it.
 
-use handeye_cli::calibrate::{DEFAULT_UNCERTAINTY_DRAWS, Output, Request, calibration};
+use handeye_cli::calibrate::{DEFAULT_UNCERTAINTY_DRAWS, Output, Request};
 use handeye_cli::source::Source;
 use handeye_cli::streams::TimeOffset;
-use handeye_solver::{Method, PairPolicy, SetUp};
+use handeye_solver::PairPolicy;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{shaped, to_python};
-use crate::errors::{bad_input, failed};
+use crate::calibrate::{answer, setup_and_methods};
+use crate::convert::shaped;
+use crate::errors::bad_input;
 
 /// Every transform on `/tf` and `/tf_static` of the bag at `path` (its folder, or its `.db3` or
 /// `.mcap` file), in bag-time order, as they were recorded: `stamp_ns` and `bag_time_ns`
@@ -79,12 +80,7 @@ pub fn calibrate_bag<'py>(
     time_offset_ms: Option<&Bound<'py, PyAny>>,
     uncertainty_draws: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let setup: SetUp = setup.parse().map_err(bad_input)?;
-    let methods = methods
-        .unwrap_or_default()
-        .iter()
-        .map(|m| m.parse::<Method>().map_err(bad_input))
-        .collect::<PyResult<Vec<_>>>()?;
+    let (setup, methods) = setup_and_methods(setup, methods)?;
     let time_offset = match time_offset_ms {
         None => None,
         Some(v) => Some(
@@ -115,8 +111,5 @@ pub fn calibrate_bag<'py>(
         time_offset,
         keyframes: None,
     };
-    let calibrated = py.detach(|| calibration(&request)).map_err(failed)?;
-    to_python(py, &calibrated.json.unwrap_or_default())?
-        .cast_into::<PyDict>()
-        .map_err(PyErr::from)
+    answer(py, &request)
 }

@@ -84,12 +84,7 @@ pub fn calibrate<'py>(
             robot.len()
         )));
     }
-    let setup: SetUp = setup.parse().map_err(bad_input)?;
-    let methods = methods
-        .unwrap_or_default()
-        .iter()
-        .map(|m| m.parse::<Method>().map_err(bad_input))
-        .collect::<PyResult<Vec<_>>>()?;
+    let (setup, methods) = setup_and_methods(setup, methods)?;
     let pairs_policy = match pairs {
         "all" => PairPolicy::All,
         "consecutive" => PairPolicy::Consecutive,
@@ -122,9 +117,27 @@ pub fn calibrate<'py>(
         time_offset: None,
         keyframes: None,
     };
-    let calibrated = py.detach(|| calibration(&request)).map_err(failed)?;
-    let json = calibrated.json.unwrap_or_default();
-    to_python(py, &json)?
+    answer(py, &request)
+}
+
+/// The set-up and methods a call names (`None`: every pose method), parsed.
+pub fn setup_and_methods(
+    setup: &str,
+    methods: Option<Vec<String>>,
+) -> PyResult<(SetUp, Vec<Method>)> {
+    let setup: SetUp = setup.parse().map_err(bad_input)?;
+    let methods = methods
+        .unwrap_or_default()
+        .iter()
+        .map(|m| m.parse::<Method>().map_err(bad_input))
+        .collect::<PyResult<Vec<_>>>()?;
+    Ok((setup, methods))
+}
+
+/// `request` (a JSON one) calibrated with the GIL released, its JSON object as a dict.
+pub fn answer<'py>(py: Python<'py>, request: &Request) -> PyResult<Bound<'py, PyDict>> {
+    let calibrated = py.detach(|| calibration(request)).map_err(failed)?;
+    to_python(py, &calibrated.json.unwrap_or_default())?
         .cast_into::<PyDict>()
         .map_err(PyErr::from)
 }
