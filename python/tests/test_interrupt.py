@@ -10,8 +10,12 @@ import time
 
 from conftest import REPO
 
+# A child started in the background inherits SIGINT ignored (a shell does that to background
+# jobs, and CI runs so); an interactive session has Python's own handler, which each child
+# installs first.
 CHILD = r"""
-import sys, time
+import signal, sys, time
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import handeye
 started = time.monotonic()
 print("started", flush=True)
@@ -25,7 +29,8 @@ except KeyboardInterrupt:
 
 
 SWEEP_CHILD = r"""
-import sys, time
+import signal, sys, time
+signal.signal(signal.SIGINT, signal.default_int_handler)
 import handeye
 slow = lambda request: time.sleep(0.02) or {"error": "slow"}
 print("started", flush=True)
@@ -41,12 +46,17 @@ def interrupted(args, after_s):
     """Runs a child Python on `args`, sends it SIGINT `after_s` seconds after it starts, and
     returns its output and how long it took to stop."""
     child = subprocess.Popen([sys.executable, "-c", *args], stdout=subprocess.PIPE, text=True)
-    assert child.stdout.readline().strip() == "started"
-    time.sleep(after_s)
-    sent = time.monotonic()
-    child.send_signal(signal.SIGINT)
-    out, _ = child.communicate(timeout=120)
-    return out, time.monotonic() - sent
+    try:
+        assert child.stdout.readline().strip() == "started"
+        time.sleep(after_s)
+        sent = time.monotonic()
+        child.send_signal(signal.SIGINT)
+        out, _ = child.communicate(timeout=120)
+        return out, time.monotonic() - sent
+    finally:
+        # No child outlives the test, whatever it did.
+        child.kill()
+        child.wait()
 
 
 def test_ctrl_c_stops_a_long_run_with_keyboard_interrupt():
