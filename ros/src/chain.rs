@@ -6,6 +6,7 @@
 use std::collections::{BTreeSet, HashMap};
 
 use handeye_solver::Pose;
+use handeye_solver::time::interpolate;
 
 use crate::bag::Recorded;
 
@@ -79,10 +80,7 @@ impl Edge {
             Err(k) => {
                 let (t0, t1) = (self.stamps_ns[k - 1], self.stamps_ns[k]);
                 let u = (t_ns - t0) as f64 / (t1 - t0) as f64;
-                let (a, b) = (&self.poses[k - 1], &self.poses[k]);
-                let rotation = a.rotation.slerp(&b.rotation, u);
-                let translation = a.translation.vector.lerp(&b.translation.vector, u);
-                Some(Pose::from_parts(translation.into(), rotation))
+                Some(interpolate(&self.poses[k - 1], &self.poses[k], u))
             }
         }
     }
@@ -208,13 +206,12 @@ impl TfTree {
         from: &'a str,
         to: &'a str,
     ) -> Result<(Vec<&'a Edge>, Vec<&'a Edge>), ChainError> {
-        for frame in [from, to] {
-            if !self.frames().contains(frame) {
-                return Err(ChainError::UnknownFrame {
-                    frame: frame.to_owned(),
-                    known: self.frames().into_iter().collect::<Vec<_>>().join(", "),
-                });
-            }
+        let frames = self.frames();
+        if let Some(frame) = [from, to].into_iter().find(|f| !frames.contains(f)) {
+            return Err(ChainError::UnknownFrame {
+                frame: frame.to_owned(),
+                known: frames.into_iter().collect::<Vec<_>>().join(", "),
+            });
         }
         let up = self.ancestors(from)?;
         let down = self.ancestors(to)?;

@@ -3,7 +3,7 @@
 //! stamp, serialized as CDR.
 
 use handeye_solver::Pose;
-use nalgebra::{Quaternion, Translation3, UnitQuaternion};
+use handeye_solver::poses::pose_from_position_quaternion;
 
 use crate::cdr::{self, CdrError};
 
@@ -87,24 +87,9 @@ impl Transform {
     /// `T_parent_child` as a pose; `Err` says why the quaternion is not a unit one.
     pub fn pose(&self) -> Result<Pose, String> {
         let [x, y, z, w] = self.rotation_xyzw;
-        let norm = (x * x + y * y + z * z + w * w).sqrt();
-        if !((norm - 1.0).abs() < 1e-6) {
-            return Err(format!(
-                "the rotation of {} in {} has norm {norm:.9}, not 1",
-                self.child, self.parent
-            ));
-        }
-        if self.translation.iter().any(|v| !v.is_finite()) {
-            return Err(format!(
-                "the translation of {} in {} is not finite",
-                self.child, self.parent
-            ));
-        }
-        let [tx, ty, tz] = self.translation;
-        Ok(Pose::from_parts(
-            Translation3::new(tx, ty, tz),
-            UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)),
-        ))
+        // Checked and built as the pose files' poses are.
+        pose_from_position_quaternion(self.translation, [w, x, y, z])
+            .map_err(|e| format!("{} in {}: {e}", self.child, self.parent))
     }
 
     /// The message of `pose` (`T_parent_child`) at `stamp`.

@@ -21,7 +21,7 @@ mod stream;
 pub use keyframes::{KeyframeRule, keyframes};
 pub use offset::{OffsetEstimate, OffsetOptions, estimate_offset};
 pub use pairs::pairs_at_camera_times;
-pub use stream::PoseStream;
+pub use stream::{PoseStream, interpolate};
 
 /// Why a stream could not be made or two streams not be aligned.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

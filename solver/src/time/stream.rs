@@ -71,9 +71,14 @@ impl PoseStream {
             .min(self.times_s.len() - 1);
         let (t0, t1) = (self.times_s[k - 1], self.times_s[k]);
         let (a, b) = (&self.poses[k - 1], &self.poses[k]);
-        let u = (t_s - t0) / (t1 - t0);
-        let rotation = a.rotation.slerp(&b.rotation, u);
-        let translation = a.translation.vector.lerp(&b.translation.vector, u);
-        Some(Pose::from_parts(translation.into(), rotation))
+        Some(interpolate(a, b, (t_s - t0) / (t1 - t0)))
     }
+}
+
+/// The pose the fraction `u` (0 to 1) of the way from `a` to `b`: the rotation by Slerp, the
+/// translation linearly.
+pub fn interpolate(a: &Pose, b: &Pose, u: f64) -> Pose {
+    let rotation = a.rotation.slerp(&b.rotation, u);
+    let translation = a.translation.vector.lerp(&b.translation.vector, u);
+    Pose::from_parts(translation.into(), rotation)
 }
